@@ -1,0 +1,76 @@
+#include "command.h"
+
+#include "slf/slf/exr_io.h"
+
+#include <nlohmann/json.hpp>
+
+namespace slf::app {
+
+namespace {
+
+std::string human_bytes(double b) {
+    const char* units[] = {"B", "KiB", "MiB", "GiB", "TiB"};
+    int u = 0;
+    while (b >= 1024 && u < 4) b /= 1024, ++u;
+    return fmt::format("{:.3g} {}", b, units[u]);
+}
+
+nlohmann::json vec_json(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
+
+}  // namespace
+
+std::function<int()> setup_info(CLI::App& sub) {
+    struct Options {
+        std::string input;
+        bool json = false;
+    };
+    auto o = std::make_shared<Options>();
+    sub.add_option("FILE", o->input, "Raw SLF (.exr)")->required();
+    sub.add_flag("--json", o->json, "Machine-readable summary on stdout");
+    return [o] {
+        SlfFileInfo info = read_slf_exr_info(o->input);
+        SlfReadOptions ro;
+        ro.allow_non_finite = true;  // reported, not refused
+        SurfaceLightField slf = read_slf_exr(o->input, ro);
+        SlfStats s = compute_stats(slf);
+        const DirectionSet& set = slf.directions();
+        if (o->json) {
+            nlohmann::json j = {{"file", o->input},
+                                {"format", "slf-raw"},
+                                {"version", info.version},
+                                {"width", slf.width()},
+                                {"height", slf.height()},
+                                {"texels", slf.texel_count()},
+                                {"valid_texels", s.valid_texels},
+                                {"direction_set", set.name()},
+                                {"directions", set.size()},
+                                {"directions_in_domain", set.domain_size()},
+                                {"pixel_type", to_string(info.pixel_type)},
+                                {"compression", info.compression},
+                                {"file_bytes", info.file_bytes},
+                                {"float_bytes", slf.raw_float_bytes()},
+                                {"half_bytes", slf.raw_float_bytes() / 2},
+                                {"min", vec_json(s.min)},
+                                {"max", vec_json(s.max)},
+                                {"mean", vec_json(s.mean)},
+                                {"non_finite", s.non_finite}};
+            print(j.dump(2) + "\n");
+            return 0;
+        }
+        std::string out;
+        out += fmt::format("file:        {} (raw SLF v{}, {} {}, {} on disk)\n", o->input, info.version,
+                           to_string(info.pixel_type), info.compression, human_bytes(double(info.file_bytes)));
+        out += fmt::format("atlas:       {} x {} texels, {} valid ({:.1f}%)\n", slf.width(), slf.height(),
+                           s.valid_texels, 100.0 * s.valid_texels / slf.texel_count());
+        out += fmt::format("directions:  {} ({} directions, {} in the domain)\n", set.name(), set.size(), set.domain_size());
+        out += fmt::format("radiance:    min ({:.4g}, {:.4g}, {:.4g})  max ({:.4g}, {:.4g}, {:.4g})  mean ({:.4g}, {:.4g}, {:.4g})\n",
+                           s.min.x(), s.min.y(), s.min.z(), s.max.x(), s.max.y(), s.max.z(), s.mean.x(), s.mean.y(), s.mean.z());
+        out += fmt::format("non-finite:  {}\n", s.non_finite);
+        out += fmt::format("raw size:    {} as float, {} as half\n", human_bytes(double(slf.raw_float_bytes())),
+                           human_bytes(double(slf.raw_float_bytes()) / 2));
+        print(out);
+        return 0;
+    };
+}
+
+}  // namespace slf::app

@@ -1,0 +1,38 @@
+// The `slf` command: a table of subcommands, one file each.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <functional>
+#include <string>
+
+namespace slf::app {
+
+// Adds a subcommand's options to `sub`; returns what runs it once the line is parsed (its
+// return value is the exit status).
+using Setup = std::function<std::function<int()>(CLI::App& sub)>;
+
+struct Command {
+    const char* name;
+    const char* summary;
+    Setup setup;
+};
+
+std::function<int()> setup_info(CLI::App& sub);
+std::function<int()> setup_import(CLI::App& sub);
+std::function<int()> setup_export(CLI::App& sub);
+std::function<int()> setup_slices(CLI::App& sub);
+std::function<int()> setup_synth(CLI::App& sub);
+std::function<int()> setup_resample(CLI::App& sub);
+
+// Global flags shared by every subcommand.
+struct GlobalOptions {
+    bool quiet = false;
+};
+GlobalOptions& global_options();
+
+// Prints to stdout (results), used by the commands.
+void print(const std::string& text);
+
+}  // namespace slf::app

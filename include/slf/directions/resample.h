@@ -1,0 +1,49 @@
+// Resampling per-direction data from one direction set to another.
+//
+// Each target direction is a fixed linear combination of source values, precomputed once as a
+// sparse matrix and applied to every texel:
+//  * source parabolic:N: bilinear interpolation in the parabolic map with clamp-to-edge, exactly
+//    what texture hardware does in the renderer (the rim fill makes the horizon correct);
+//  * any other source: Shepard (inverse squared distance) interpolation over the kNeighbours
+//    nearest source directions (D. Shepard 1968, "A two-dimensional interpolation function for
+//    irregularly-spaced data").
+// A target that coincides with a source direction (chord < DirectionSet::kMatchChord, or a texel
+// centre for parabolic sources) copies that value exactly, so resampling onto the same
+// directions is lossless.
+#pragma once
+
+#include "slf/directions/direction_set.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace slf {
+
+class Resampler {
+public:
+    Resampler(const DirectionSet& from, const DirectionSet& to);
+
+    std::size_t source_size() const { return m_source_size; }
+    std::size_t target_size() const { return m_row_start.size() - 1; }
+    bool is_identity() const { return m_identity; }
+
+    // dst[t * channels + c] = sum_k w_k src[s_k * channels + c] for every target t.
+    void apply(const float* src, float* dst, int channels) const;
+
+    struct Tap {
+        std::uint32_t source;
+        float weight;
+    };
+    // The taps of target t (weights sum to 1).
+    std::vector<Tap> taps(std::size_t t) const;
+
+    static constexpr int kNeighbours = 4;
+
+private:
+    std::size_t m_source_size = 0;
+    bool m_identity = false;
+    std::vector<std::uint32_t> m_row_start;
+    std::vector<Tap> m_taps;
+};
+
+}  // namespace slf

@@ -1,0 +1,67 @@
+// OpenEXR I/O of surface light fields (normative spec: docs/file-formats.md, "Raw SLF").
+//
+// One multi-part file: part 0 "mask" (UINT channel "valid") carries the manifest attributes;
+// parts 1..D "view_NNN" hold RGB radiance of one local direction each (HALF or FLOAT), with the
+// direction as a V3f attribute.
+#pragma once
+
+#include "slf/slf/surface_light_field.h"
+
+#include <filesystem>
+#include <string>
+
+namespace slf {
+
+enum class ExrPixelType { Half, Float };
+enum class ExrCompression { None, Zip, Piz };
+
+struct SlfWriteOptions {
+    ExrPixelType pixel_type = ExrPixelType::Half;
+    ExrCompression compression = ExrCompression::Zip;
+};
+
+struct SlfReadOptions {
+    // When false (the default), NaN or Inf radiance is an error that reports the count.
+    bool allow_non_finite = false;
+};
+
+// What a raw SLF file holds, read from its headers only (validated, nothing large allocated).
+struct SlfFileInfo {
+    int version = 0;
+    int width = 0, height = 0;
+    DirectionSet directions;
+    ExrPixelType pixel_type = ExrPixelType::Half;
+    std::string compression;
+    std::uint64_t file_bytes = 0;
+};
+
+inline constexpr int kSlfFormatVersion = 1;
+inline constexpr float kHalfMax = 65504.0f;
+
+// Writes atomically. Throws slf::Error when HALF cannot represent a value (|v| > 65504).
+void write_slf_exr(const std::filesystem::path& path, const SurfaceLightField& slf,
+                   const SlfWriteOptions& options = {});
+SlfFileInfo read_slf_exr_info(const std::filesystem::path& path);
+SurfaceLightField read_slf_exr(const std::filesystem::path& path, const SlfReadOptions& options = {});
+
+// Throws slf::Error(where, ...) if any value is NaN or Inf, with their count and the first one.
+void check_finite(const SurfaceLightField& slf, const std::string& where);
+
+std::string to_string(ExrPixelType type);
+ExrCompression parse_compression(const std::string& name, const std::string& where);
+
+// Plain RGBA images (the per-view files of `slf import` / `slf export`).
+struct RgbaImage {
+    int width = 0, height = 0;
+    bool has_alpha = false;
+    std::vector<float> rgba;  // row-major, 4 floats per pixel; alpha = 1 when the file has none
+};
+RgbaImage read_rgba_exr(const std::filesystem::path& path);
+void write_rgba_exr(const std::filesystem::path& path, const RgbaImage& image, ExrPixelType type,
+                    ExrCompression compression = ExrCompression::Zip);
+
+// Sizes above which a reader refuses a file before allocating anything.
+inline constexpr int kMaxAtlasSide = 1 << 15;
+inline constexpr std::size_t kMaxDirections = 1 << 16;
+
+}  // namespace slf

@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# make demo: the whole pipeline that exists, on the built-in default.
+# Usage: scripts/demo.sh SLF_BINARY OUT_DIR [QUALITY]
+set -euo pipefail
+SLF=${1:-build/bin/slf}
+OUT=${2:-out/demo}
+QUALITY=${3:-default}
+case "$QUALITY" in
+  default) SIZE=256 ;;
+  high) SIZE=1024 ;;
+  *) echo "demo: QUALITY must be default or high, got '$QUALITY'" >&2; exit 2 ;;
+esac
+mkdir -p "$OUT"
+echo "== synthesise an analytic SLF (${SIZE}x${SIZE} texels, parabolic 8x8 view directions) and its mesh"
+"$SLF" synth --size "$SIZE" --directions parabolic:8 -o "$OUT/synth.exr" --mesh-out "$OUT/synth.obj"
+echo "== slf info"
+"$SLF" info "$OUT/synth.exr"
+echo "== contact sheet of view slices"
+"$SLF" slices "$OUT/synth.exr" --count 9 -o "$OUT/synth_slices.png"
+echo "== export as a per-view folder and import it back"
+"$SLF" export "$OUT/synth.exr" -o "$OUT/views"
+"$SLF" import "$OUT/views" -o "$OUT/reimported.exr"
+"$SLF" info "$OUT/reimported.exr" | sed -n 2,3p
+echo "demo: outputs in $OUT/"
+ls -la "$OUT"

@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package slfkit needs to build, test, benchmark and run its demo.
+# Idempotent: packages already present are skipped by apt. Works as root or through sudo.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake ninja-build pkg-config git
+  libeigen3-dev            # linear algebra, eigen-solvers
+  libopenexr-dev libimath-dev openexr   # HDR I/O (+ exrheader)
+  openimageio-tools        # oiiotool, used by tests to check our files are readable
+  libopenblas-dev          # SGEMM in the compressor
+  libtbb-dev               # parallel loops
+  libcli11-dev             # command line
+  nlohmann-json3-dev       # manifests and scene files
+  libstb-dev               # PNG writing
+  libfmt-dev               # formatting
+  libgtest-dev libgmock-dev libbenchmark-dev
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  if command -v sudo >/dev/null 2>&1; then SUDO="sudo"; else
+    echo "install-deps: need root or sudo to install: ${missing[*]}" >&2; exit 1
+  fi
+fi
+
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -qq
+$SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,444 @@
+#include "slf/slf/exr_io.h"
+
+#include "slf/core/atomic_file.h"
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+
+#include <ImfChannelList.h>
+#include <ImfFrameBuffer.h>
+#include <ImfHeader.h>
+#include <ImfInputFile.h>
+#include <ImfInputPart.h>
+#include <ImfIntAttribute.h>
+#include <ImfFloatAttribute.h>
+#include <ImfMultiPartInputFile.h>
+#include <ImfMultiPartOutputFile.h>
+#include <ImfOutputFile.h>
+#include <ImfOutputPart.h>
+#include <ImfPartType.h>
+#include <ImfStringAttribute.h>
+#include <ImfThreading.h>
+#include <ImfVecAttribute.h>
+#include <ImfCompression.h>
+
+#include <Imath/half.h>
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <optional>
+
+#include <unistd.h>
+
+namespace slf {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kAttrFormat = "slf:format";
+constexpr const char* kAttrVersion = "slf:version";
+constexpr const char* kAttrDirectionSet = "slf:directionSet";
+constexpr const char* kAttrDirectionCount = "slf:directionCount";
+constexpr const char* kAttrAtlasSize = "slf:atlasSize";
+constexpr const char* kAttrDirection = "slf:direction";
+constexpr const char* kAttrDirectionIndex = "slf:directionIndex";
+constexpr const char* kAttrSolidAngle = "slf:solidAngle";
+constexpr const char* kFormatRaw = "slf-raw";
+constexpr const char* kMaskPart = "mask";
+constexpr const char* kMaskChannel = "valid";
+
+void init_threads() {
+    static std::once_flag once;
+    std::call_once(once, [] { Imf::setGlobalThreadCount(std::max(1, hardware_threads())); });
+}
+
+Imf::Compression to_imf(ExrCompression c) {
+    switch (c) {
+    case ExrCompression::None: return Imf::NO_COMPRESSION;
+    case ExrCompression::Zip: return Imf::ZIP_COMPRESSION;
+    case ExrCompression::Piz: return Imf::PIZ_COMPRESSION;
+    }
+    return Imf::ZIP_COMPRESSION;
+}
+
+std::string compression_name(Imf::Compression c) {
+    switch (c) {
+    case Imf::NO_COMPRESSION: return "none";
+    case Imf::RLE_COMPRESSION: return "rle";
+    case Imf::ZIPS_COMPRESSION: return "zips";
+    case Imf::ZIP_COMPRESSION: return "zip";
+    case Imf::PIZ_COMPRESSION: return "piz";
+    case Imf::PXR24_COMPRESSION: return "pxr24";
+    case Imf::B44_COMPRESSION: return "b44";
+    case Imf::B44A_COMPRESSION: return "b44a";
+    case Imf::DWAA_COMPRESSION: return "dwaa";
+    case Imf::DWAB_COMPRESSION: return "dwab";
+    default: return "unknown";
+    }
+}
+
+std::string view_part_name(size_t d) { return fmt::format("view_{:03d}", d); }
+
+std::uint64_t physical_memory_bytes() {
+    long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || size <= 0) return std::uint64_t(1) << 40;
+    return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(size);
+}
+
+template <class T>
+const T* find_attr(const Imf::Header& h, const char* name) {
+    return h.findTypedAttribute<T>(name);
+}
+
+// Runs an OpenEXR call, turning its exceptions (Iex::BaseExc derives std::exception) into
+// slf::Error naming the file.
+template <class F>
+auto exr_guard(const fs::path& path, F&& f) {
+    try {
+        return f();
+    } catch (const Error&) {
+        throw;
+    } catch (const std::exception& e) {
+        throw Error(path.string(), "a readable OpenEXR file", e.what());
+    }
+}
+
+ExrPixelType pixel_type_of(const fs::path& path, const Imf::Channel* ch, const std::string& name) {
+    if (ch->type == Imf::HALF) return ExrPixelType::Half;
+    if (ch->type == Imf::FLOAT) return ExrPixelType::Float;
+    throw Error(path.string(), fmt::format("channel {} of type HALF or FLOAT", name), "type UINT");
+}
+
+}  // namespace
+
+std::string to_string(ExrPixelType type) { return type == ExrPixelType::Half ? "half" : "float"; }
+
+ExrCompression parse_compression(const std::string& name, const std::string& where) {
+    if (name == "none") return ExrCompression::None;
+    if (name == "zip") return ExrCompression::Zip;
+    if (name == "piz") return ExrCompression::Piz;
+    throw Error(where, "compression none, zip or piz", fmt::format("'{}'", name));
+}
+
+void check_finite(const SurfaceLightField& slf, const std::string& where) {
+    const size_t stride = slf.texel_stride();
+    std::vector<size_t> counts((slf.texel_count() + 4095) / 4096, 0);
+    parallel_for(counts.size(), 1, [&](size_t b, size_t e) {
+        for (size_t blk = b; blk < e; ++blk) {
+            size_t end = std::min(slf.texel_count(), (blk + 1) * 4096) * stride;
+            for (size_t i = blk * 4096 * stride; i < end; ++i) counts[blk] += !std::isfinite(slf.data()[i]);
+        }
+    });
+    size_t total = 0;
+    for (auto c : counts) total += c;
+    if (total == 0) return;
+    size_t first = 0;
+    while (std::isfinite(slf.data()[first])) ++first;
+    size_t texel = first / stride, d = (first % stride) / 3;
+    throw Error(where, "finite radiance values",
+                fmt::format("{} NaN/Inf values (first at texel ({}, {}), direction {}: {})", total,
+                            texel % slf.width(), texel / slf.width(), d, slf.data()[first]));
+}
+
+void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const SlfWriteOptions& options) {
+    init_threads();
+    const size_t d_count = slf.direction_count();
+    if (options.pixel_type == ExrPixelType::Half) {
+        float peak = 0;
+        for (size_t i = 0; i < slf.value_count(); ++i)
+            if (std::isfinite(slf.data()[i])) peak = std::max(peak, std::abs(slf.data()[i]));
+        if (peak > kHalfMax)
+            throw Error(path.string(), "radiance representable as HALF (|value| <= 65504)",
+                        fmt::format("a value of {}; write FLOAT instead", peak));
+    }
+    const int w = slf.width(), h = slf.height();
+    const Imath::Box2i window(Imath::V2i(0, 0), Imath::V2i(w - 1, h - 1));
+    std::vector<Imf::Header> headers;
+    headers.reserve(d_count + 1);
+    auto base_header = [&](const std::string& name) {
+        Imf::Header header(window, window);
+        header.setName(name);
+        header.setType(Imf::SCANLINEIMAGE);
+        header.compression() = to_imf(options.compression);
+        header.insert(kAttrFormat, Imf::StringAttribute(kFormatRaw));
+        header.insert(kAttrVersion, Imf::IntAttribute(kSlfFormatVersion));
+        return header;
+    };
+    {
+        Imf::Header mask = base_header(kMaskPart);
+        mask.channels().insert(kMaskChannel, Imf::Channel(Imf::UINT));
+        mask.insert(kAttrDirectionSet, Imf::StringAttribute(slf.directions().name()));
+        mask.insert(kAttrDirectionCount, Imf::IntAttribute(static_cast<int>(d_count)));
+        mask.insert(kAttrAtlasSize, Imf::V2iAttribute(Imath::V2i(w, h)));
+        headers.push_back(std::move(mask));
+    }
+    const Imf::PixelType type = options.pixel_type == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
+    for (size_t d = 0; d < d_count; ++d) {
+        Imf::Header view = base_header(view_part_name(d));
+        for (const char* c : {"R", "G", "B"}) view.channels().insert(c, Imf::Channel(type));
+        const Vec3f& dir = slf.directions().direction(d);
+        view.insert(kAttrDirection, Imf::V3fAttribute(Imath::V3f(dir.x(), dir.y(), dir.z())));
+        view.insert(kAttrDirectionIndex, Imf::IntAttribute(static_cast<int>(d)));
+        view.insert(kAttrSolidAngle, Imf::FloatAttribute(slf.directions().solid_angle(d)));
+        headers.push_back(std::move(view));
+    }
+
+    AtomicFile file(path);
+    try {
+        Imf::MultiPartOutputFile out(file.temp_path().c_str(), headers.data(), static_cast<int>(headers.size()));
+        std::vector<std::uint32_t> mask(slf.texel_count());
+        for (size_t t = 0; t < mask.size(); ++t) mask[t] = slf.valid(t) ? 1u : 0u;
+        {
+            Imf::OutputPart part(out, 0);
+            Imf::FrameBuffer fb;
+            fb.insert(kMaskChannel, Imf::Slice(Imf::UINT, reinterpret_cast<char*>(mask.data()),
+                                               sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
+            part.setFrameBuffer(fb);
+            part.writePixels(h);
+        }
+        // FLOAT parts read the texel-major storage in place through strides; HALF parts are
+        // converted one view at a time (OpenEXR converts types on input only).
+        const size_t xs = slf.texel_stride() * sizeof(float);
+        const size_t ys = xs * w;
+        char* base = reinterpret_cast<char*>(const_cast<float*>(slf.data()));
+        std::vector<Imath::half> view_half;
+        if (type == Imf::HALF) view_half.resize(slf.texel_count() * 3);
+        const char* names[3] = {"R", "G", "B"};
+        for (size_t d = 0; d < d_count; ++d) {
+            Imf::OutputPart part(out, static_cast<int>(d + 1));
+            Imf::FrameBuffer fb;
+            if (type == Imf::HALF) {
+                parallel_for(slf.texel_count(), 16384, [&](size_t b, size_t e) {
+                    for (size_t t = b; t < e; ++t)
+                        for (int c = 0; c < 3; ++c) view_half[t * 3 + c] = Imath::half(slf.texel(t)[d * 3 + c]);
+                });
+                char* hb = reinterpret_cast<char*>(view_half.data());
+                for (int c = 0; c < 3; ++c)
+                    fb.insert(names[c], Imf::Slice(Imf::HALF, hb + c * sizeof(Imath::half), 3 * sizeof(Imath::half),
+                                                   3 * sizeof(Imath::half) * w));
+            } else {
+                for (int c = 0; c < 3; ++c)
+                    fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + (d * 3 + c) * sizeof(float), xs, ys));
+            }
+            part.setFrameBuffer(fb);
+            part.writePixels(h);
+        }
+    } catch (const std::exception& e) {
+        throw Error(path.string(), "a writable OpenEXR file", e.what());
+    }
+    file.commit();
+}
+
+namespace {
+
+SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
+    const std::string where = path.string();
+    SlfFileInfo info;
+    const int parts = in.parts();
+    const Imf::Header& h0 = in.header(0);
+    const auto* format = find_attr<Imf::StringAttribute>(h0, kAttrFormat);
+    if (!format || format->value() != kFormatRaw)
+        throw Error(where, fmt::format("a raw SLF (attribute {} = \"{}\" in part 0)", kAttrFormat, kFormatRaw),
+                    format ? fmt::format("\"{}\"", format->value()) : std::string("no such attribute"));
+    const auto* version = find_attr<Imf::IntAttribute>(h0, kAttrVersion);
+    if (!version || version->value() < 1 || version->value() > kSlfFormatVersion)
+        throw Error(where, fmt::format("{} between 1 and {}", kAttrVersion, kSlfFormatVersion),
+                    version ? std::to_string(version->value()) : std::string("none"));
+    info.version = version->value();
+    if (!h0.hasName() || h0.name() != kMaskPart || !h0.channels().findChannel(kMaskChannel))
+        throw Error(where, "part 0 named \"mask\" with a channel \"valid\"",
+                    h0.hasName() ? fmt::format("part \"{}\"", h0.name()) : std::string("an unnamed part"));
+    const auto* count = find_attr<Imf::IntAttribute>(h0, kAttrDirectionCount);
+    const auto* set_name = find_attr<Imf::StringAttribute>(h0, kAttrDirectionSet);
+    if (!count || !set_name)
+        throw Error(where, fmt::format("attributes {} and {}", kAttrDirectionCount, kAttrDirectionSet), "missing");
+    if (count->value() < 1 || static_cast<size_t>(count->value()) > kMaxDirections)
+        throw Error(where, fmt::format("1 to {} directions", kMaxDirections), std::to_string(count->value()));
+    const size_t d_count = static_cast<size_t>(count->value());
+    if (static_cast<size_t>(parts) != d_count + 1)
+        throw Error(where, fmt::format("{} parts (mask + {} views)", d_count + 1, d_count),
+                    fmt::format("{} parts", parts));
+    const Imath::Box2i window = h0.dataWindow();
+    const long long w = static_cast<long long>(window.max.x) - window.min.x + 1;
+    const long long hgt = static_cast<long long>(window.max.y) - window.min.y + 1;
+    if (w < 1 || hgt < 1 || w > kMaxAtlasSide || hgt > kMaxAtlasSide)
+        throw Error(where, fmt::format("an atlas of 1 to {} texels a side", kMaxAtlasSide), fmt::format("{} x {}", w, hgt));
+    info.width = static_cast<int>(w);
+    info.height = static_cast<int>(hgt);
+    const std::uint64_t bytes = std::uint64_t(w) * std::uint64_t(hgt) * d_count * 3 * sizeof(float);
+    const std::uint64_t limit = physical_memory_bytes();
+    if (bytes > limit)
+        throw Error(where, fmt::format("an SLF that fits in memory ({} bytes)", limit),
+                    fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes));
+
+    std::vector<Vec3f> dirs(d_count);
+    std::vector<float> omega(d_count);
+    std::optional<ExrPixelType> type;
+    for (size_t d = 0; d < d_count; ++d) {
+        const Imf::Header& h = in.header(static_cast<int>(d + 1));
+        const std::string part = view_part_name(d);
+        if (!h.hasName() || h.name() != part)
+            throw Error(where, fmt::format("part {} named \"{}\"", d + 1, part),
+                        h.hasName() ? fmt::format("\"{}\"", h.name()) : std::string("no name"));
+        if (h.hasType() && h.type() != Imf::SCANLINEIMAGE)
+            throw Error(where, fmt::format("part {} a scanline image", part), h.type());
+        if (h.dataWindow() != window)
+            throw Error(where, fmt::format("part {} with the data window of the mask ({} x {})", part, w, hgt),
+                        fmt::format("{} x {}", h.dataWindow().max.x - h.dataWindow().min.x + 1,
+                                    h.dataWindow().max.y - h.dataWindow().min.y + 1));
+        for (const char* c : {"R", "G", "B"}) {
+            const Imf::Channel* ch = h.channels().findChannel(c);
+            if (!ch) throw Error(where, fmt::format("channels R, G, B in part {}", part), fmt::format("no channel {}", c));
+            ExrPixelType t = pixel_type_of(path, ch, part + "." + c);
+            if (ch->xSampling != 1 || ch->ySampling != 1)
+                throw Error(where, fmt::format("full-resolution channel {}.{}", part, c), "subsampled");
+            if (type && *type != t) throw Error(where, "one pixel type in every view part", "a mix of HALF and FLOAT");
+            type = t;
+        }
+        const auto* dir = find_attr<Imf::V3fAttribute>(h, kAttrDirection);
+        if (!dir) throw Error(where, fmt::format("attribute {} in part {}", kAttrDirection, part), "none");
+        dirs[d] = Vec3f(dir->value().x, dir->value().y, dir->value().z);
+        const auto* sa = find_attr<Imf::FloatAttribute>(h, kAttrSolidAngle);
+        omega[d] = sa ? sa->value() : 0.0f;
+    }
+    validate_directions(dirs, where);
+    const std::string name = set_name->value();
+    if (name.rfind("explicit:", 0) == 0) {
+        info.directions = DirectionSet::from_directions(dirs);
+    } else {
+        info.directions = DirectionSet::parse(name, where);
+        if (info.directions.size() != d_count)
+            throw Error(where, fmt::format("{} directions for {}", info.directions.size(), name), std::to_string(d_count));
+        for (size_t d = 0; d < d_count; ++d)
+            if ((info.directions.direction(d) - dirs[d]).norm() > DirectionSet::kMatchChord)
+                throw Error(where, fmt::format("direction {} of {} in part {}", d, name, view_part_name(d)),
+                            fmt::format("[{}, {}, {}]", dirs[d].x(), dirs[d].y(), dirs[d].z()));
+    }
+    info.pixel_type = *type;
+    info.compression = compression_name(in.header(1).compression());
+    std::error_code ec;
+    info.file_bytes = fs::file_size(path, ec);
+    return info;
+}
+
+}  // namespace
+
+SlfFileInfo read_slf_exr_info(const fs::path& path) {
+    return exr_guard(path, [&] {
+        Imf::MultiPartInputFile in(path.c_str());
+        return parse_headers(path, in);
+    });
+}
+
+SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& options) {
+    init_threads();
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
+    if (fs::is_directory(path, ec)) throw Error(path.string(), "a file", "a directory");
+    SurfaceLightField slf = exr_guard(path, [&] {
+        Imf::MultiPartInputFile in(path.c_str());
+        SlfFileInfo info = parse_headers(path, in);
+        SurfaceLightField out(info.width, info.height, info.directions);
+        const int w = info.width;
+        const Imath::Box2i window = in.header(0).dataWindow();
+        const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.y) * w + window.min.x;
+        {
+            std::vector<std::uint32_t> mask(out.texel_count(), 0);
+            Imf::InputPart part(in, 0);
+            Imf::FrameBuffer fb;
+            char* base = reinterpret_cast<char*>(mask.data() - origin);
+            fb.insert(kMaskChannel, Imf::Slice(Imf::UINT, base, sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
+            part.setFrameBuffer(fb);
+            part.readPixels(window.min.y, window.max.y);
+            for (size_t t = 0; t < mask.size(); ++t) out.set_valid(t, mask[t] != 0);
+        }
+        const size_t xs = out.texel_stride() * sizeof(float), ys = xs * w;
+        for (size_t d = 0; d < out.direction_count(); ++d) {
+            Imf::InputPart part(in, static_cast<int>(d + 1));
+            Imf::FrameBuffer fb;
+            const char* names[3] = {"R", "G", "B"};
+            char* base = reinterpret_cast<char*>(out.data()) - origin * static_cast<std::ptrdiff_t>(xs);
+            for (int c = 0; c < 3; ++c)
+                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + (d * 3 + c) * sizeof(float), xs, ys));
+            part.setFrameBuffer(fb);
+            part.readPixels(window.min.y, window.max.y);
+        }
+        return out;
+    });
+    if (!options.allow_non_finite) check_finite(slf, path.string());
+    return slf;
+}
+
+RgbaImage read_rgba_exr(const fs::path& path) {
+    init_threads();
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error(path.string(), "an existing image file", "no such file");
+    return exr_guard(path, [&] {
+        Imf::InputFile in(path.c_str());
+        const Imf::Header& h = in.header();
+        const Imath::Box2i window = h.dataWindow();
+        const long long w = static_cast<long long>(window.max.x) - window.min.x + 1;
+        const long long hgt = static_cast<long long>(window.max.y) - window.min.y + 1;
+        if (w < 1 || hgt < 1 || w > kMaxAtlasSide || hgt > kMaxAtlasSide)
+            throw Error(path.string(), fmt::format("an image of 1 to {} pixels a side", kMaxAtlasSide),
+                        fmt::format("{} x {}", w, hgt));
+        const Imf::ChannelList& ch = h.channels();
+        bool rgb = ch.findChannel("R") && ch.findChannel("G") && ch.findChannel("B");
+        bool grey = ch.findChannel("Y") != nullptr;
+        if (!rgb && !grey) {
+            std::string found;
+            for (auto it = ch.begin(); it != ch.end(); ++it) found += (found.empty() ? "" : ", ") + std::string(it.name());
+            throw Error(path.string(), "channels R, G, B (or Y)", found.empty() ? "no channels" : "channels " + found);
+        }
+        RgbaImage img;
+        img.width = static_cast<int>(w);
+        img.height = static_cast<int>(hgt);
+        img.has_alpha = ch.findChannel("A") != nullptr;
+        img.rgba.assign(static_cast<size_t>(w) * hgt * 4, 0.0f);
+        const size_t xs = 4 * sizeof(float), ys = xs * w;
+        const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.y) * w + window.min.x;
+        char* base = reinterpret_cast<char*>(img.rgba.data()) - origin * static_cast<std::ptrdiff_t>(xs);
+        Imf::FrameBuffer fb;
+        const char* names[3] = {"R", "G", "B"};
+        for (int c = 0; c < 3; ++c)
+            fb.insert(rgb ? names[c] : "Y", Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+        fb.insert("A", Imf::Slice(Imf::FLOAT, base + 3 * sizeof(float), xs, ys, 1, 1, 1.0));
+        in.setFrameBuffer(fb);
+        in.readPixels(window.min.y, window.max.y);
+        return img;
+    });
+}
+
+void write_rgba_exr(const fs::path& path, const RgbaImage& image, ExrPixelType type, ExrCompression compression) {
+    init_threads();
+    SLF_CHECK(image.width > 0 && image.height > 0 && image.rgba.size() == size_t(image.width) * image.height * 4);
+    AtomicFile file(path);
+    try {
+        Imf::Header header(image.width, image.height);
+        header.compression() = to_imf(compression);
+        const Imf::PixelType t = type == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
+        const char* names[4] = {"R", "G", "B", "A"};
+        const int channels = image.has_alpha ? 4 : 3;
+        for (int c = 0; c < channels; ++c) header.channels().insert(names[c], Imf::Channel(t));
+        Imf::OutputFile out(file.temp_path().c_str(), header);
+        Imf::FrameBuffer fb;
+        std::vector<Imath::half> halves;
+        if (t == Imf::HALF) {
+            halves.resize(image.rgba.size());
+            for (size_t i = 0; i < halves.size(); ++i) halves[i] = Imath::half(image.rgba[i]);
+        }
+        const size_t elem = t == Imf::HALF ? sizeof(Imath::half) : sizeof(float);
+        char* base = t == Imf::HALF ? reinterpret_cast<char*>(halves.data())
+                                    : reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
+        for (int c = 0; c < channels; ++c)
+            fb.insert(names[c], Imf::Slice(t, base + c * elem, 4 * elem, 4 * elem * image.width));
+        out.setFrameBuffer(fb);
+        out.writePixels(image.height);
+    } catch (const std::exception& e) {
+        throw Error(path.string(), "a writable OpenEXR file", e.what());
+    }
+    file.commit();
+}
+
+}  // namespace slf
