@@ -39,9 +39,15 @@ function(slf_add_module name)
   add_library(slf::${name} ALIAS slf_${name})
 endfunction()
 
-add_subdirectory(src/core)
-add_subdirectory(src/directions)
-add_subdirectory(src/slf)
+# Modules in dependency order (docs/architecture.md); each src/<module> defines slf_<module>.
+set(SLF_MODULES core directions slf compress scene bake material generate render)
+set(SLF_BUILT_MODULES "")
+foreach(module IN LISTS SLF_MODULES)
+  if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)
+    add_subdirectory(src/${module})
+    list(APPEND SLF_BUILT_MODULES ${module})
+  endif()
+endforeach()
 add_subdirectory(apps/slf)
 
 if(SLF_BUILD_TESTS)

@@ -1,3 +1,8 @@
-add_executable(slf main.cpp cmd_info.cpp cmd_import.cpp cmd_export.cpp cmd_resample.cpp cmd_slices.cpp cmd_synth.cpp)
-target_link_libraries(slf PRIVATE slf::slf CLI11::CLI11)
+# One file per subcommand (cmd_*.cpp); the table of subcommands is in commands.cpp.
+file(GLOB SLF_COMMAND_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cmd_*.cpp)
+add_executable(slf main.cpp commands.cpp ${SLF_COMMAND_SOURCES})
+foreach(module IN LISTS SLF_BUILT_MODULES)
+  target_link_libraries(slf PRIVATE slf::${module})
+endforeach()
+target_link_libraries(slf PRIVATE CLI11::CLI11)
 set_target_properties(slf PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

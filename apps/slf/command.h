@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <functional>
+#include <span>
 #include <string>
 
 namespace slf::app {
@@ -25,6 +26,9 @@ std::function<int()> setup_export(CLI::App& sub);
 std::function<int()> setup_slices(CLI::App& sub);
 std::function<int()> setup_synth(CLI::App& sub);
 std::function<int()> setup_resample(CLI::App& sub);
+
+// The table (commands.cpp).
+std::span<const Command> commands();
 
 // Global flags shared by every subcommand.
 struct GlobalOptions {

@@ -22,19 +22,6 @@ void print(const std::string& text) {
     std::fflush(stdout);
 }
 
-namespace {
-
-const Command kCommands[] = {
-    {"info", "Describe what an SLF file holds (size, directions, value range, bytes)", setup_info},
-    {"import", "Build an SLF from a folder of per-view EXR images and directions.json", setup_import},
-    {"export", "Write an SLF as a folder of per-view EXR images and directions.json", setup_export},
-    {"slices", "Write a contact sheet of view slices (PNG), labelled with their directions", setup_slices},
-    {"synth", "Synthesise an analytic SLF (and its mesh) with exactly known radiance", setup_synth},
-    {"resample", "Resample an SLF to another direction set and/or pixel type", setup_resample},
-};
-
-}  // namespace
-
 }  // namespace slf::app
 
 int main(int argc, char** argv) {
@@ -44,7 +31,7 @@ int main(int argc, char** argv) {
     app.fallthrough();
     app.add_flag("-q,--quiet", global_options().quiet, "No progress output");
     std::function<int()> run;
-    for (const Command& c : kCommands) {
+    for (const Command& c : commands()) {
         CLI::App* sub = app.add_subcommand(c.name, c.summary);
         auto runner = c.setup(*sub);
         sub->callback([&run, runner] { run = runner; });

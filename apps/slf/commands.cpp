@@ -1,0 +1,18 @@
+// The table of `slf` subcommands: {name, summary, setup}. Add a line here and a cmd_<name>.cpp.
+#include "command.h"
+
+namespace slf::app {
+
+std::span<const Command> commands() {
+    static const Command kCommands[] = {
+        {"info", "Describe what an SLF file holds (size, directions, value range, bytes)", setup_info},
+        {"import", "Build an SLF from a folder of per-view EXR images and directions.json", setup_import},
+        {"export", "Write an SLF as a folder of per-view EXR images and directions.json", setup_export},
+        {"slices", "Write a contact sheet of view slices (PNG), labelled with their directions", setup_slices},
+        {"synth", "Synthesise an analytic SLF (and its mesh) with exactly known radiance", setup_synth},
+        {"resample", "Resample an SLF to another direction set and/or pixel type", setup_resample},
+    };
+    return kCommands;
+}
+
+}  // namespace slf::app

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# make bench: runs every benchmark executable; each writes BUILD/bench/<name>.json.
+# BENCH_FILTER=<substring> runs only matching ones.
+set -euo pipefail
+BUILD=${1:-build}
+mkdir -p "$BUILD/bench"
+status=0
+for exe in "$BUILD"/bench-bin/bench_*; do
+  [ -x "$exe" ] || continue
+  name=$(basename "$exe" | sed 's/^bench_//')
+  if [ -n "${BENCH_FILTER:-}" ] && [[ "$name" != *"$BENCH_FILTER"* ]]; then continue; fi
+  echo "== bench $name"
+  if ! "$exe" --out "$BUILD/bench/$name.json" --work "$BUILD/bench/work"; then
+    echo "bench $name failed" >&2; status=1
+  fi
+done
+rm -rf "$BUILD/bench/work"
+echo "bench: results in $BUILD/bench/"
+exit $status
