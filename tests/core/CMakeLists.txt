@@ -1,0 +1,1 @@
+slf_add_test(core SOURCES test_core.cpp DEPS slf::core)

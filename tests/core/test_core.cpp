@@ -1,0 +1,89 @@
+#include "slf/core/atomic_file.h"
+#include "slf/core/error.h"
+#include "slf/core/image.h"
+#include "slf/core/parallel.h"
+#include "test_util.h"
+
+#include <atomic>
+#include <fstream>
+
+namespace slf {
+namespace {
+
+TEST(Error, CarriesWhereExpectedFound) {
+    Error e("scene.json", "an object", "an array");
+    EXPECT_EQ(std::string(e.what()), "scene.json: expected an object, found an array");
+    EXPECT_EQ(e.where(), "scene.json");
+}
+
+TEST(CheckDeathTest, AbortsWithFileAndLine) {
+    EXPECT_DEATH(SLF_CHECK(1 + 1 == 3, "arithmetic {}", 42), "test_core.cpp:[0-9]+: check failed: 1 \\+ 1 == 3: arithmetic 42");
+}
+
+TEST(AtomicFile, CommitRenamesAndAbandonRemoves) {
+    auto dir = test::scratch_dir();
+    {
+        AtomicFile f(dir / "sub" / "a.txt");
+        std::ofstream(f.temp_path()) << "hello";
+        EXPECT_FALSE(std::filesystem::exists(dir / "sub" / "a.txt"));
+        f.commit();
+    }
+    EXPECT_TRUE(std::filesystem::exists(dir / "sub" / "a.txt"));
+    {
+        AtomicFile f(dir / "b.txt");
+        std::ofstream(f.temp_path()) << "half";
+    }  // not committed
+    EXPECT_FALSE(std::filesystem::exists(dir / "b.txt"));
+    EXPECT_TRUE(test::temporaries(dir).empty());
+    write_file_atomic(dir / "c.txt", "abc");
+    std::ifstream in(dir / "c.txt");
+    std::string s;
+    in >> s;
+    EXPECT_EQ(s, "abc");
+}
+
+TEST(AtomicFile, UnwritableParentIsAnError) {
+    auto dir = test::scratch_dir();
+    std::ofstream(dir / "file") << "x";
+    EXPECT_THROW(write_file_atomic(dir / "file" / "inside.txt", "x"), Error);
+}
+
+TEST(Parallel, CoversEveryIndexOnceWhateverTheThreadCount) {
+    for (int threads : {1, 2}) {
+        ThreadLimit limit(threads);
+        std::vector<std::atomic<int>> hits(10007);
+        parallel_for(hits.size(), 64, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) hits[i]++;
+        });
+        for (auto& h : hits) ASSERT_EQ(h.load(), 1);
+    }
+}
+
+TEST(Image, SrgbEncodingMatchesTheStandard) {
+    EXPECT_EQ(encode_srgb8(0.0f), 0);
+    EXPECT_EQ(encode_srgb8(1.0f), 255);
+    EXPECT_EQ(encode_srgb8(2.0f), 255);
+    EXPECT_EQ(encode_srgb8(0.18f), 118);  // 0.4613 * 255
+    EXPECT_EQ(encode_srgb8(0.002f), 7);   // linear segment: 12.92 * 0.002 * 255 = 6.6
+}
+
+TEST(Image, TextIsDrawnInsideItsBox) {
+    Image8 img(200, 30);
+    img.draw_text(5, 5, "theta 30", Rgb8{255, 255, 255});
+    int lit = 0;
+    for (int y = 0; y < img.height(); ++y)
+        for (int x = 0; x < img.width(); ++x)
+            if (img.at(x, y).r) {
+                ++lit;
+                EXPECT_GE(x, 5);
+                EXPECT_LT(x, 5 + Image8::text_width("theta 30") + 1);
+                EXPECT_LT(y, 5 + Image8::text_height());
+            }
+    EXPECT_GT(lit, 20);
+    auto dir = test::scratch_dir();
+    write_png(dir / "t.png", img);
+    EXPECT_GT(std::filesystem::file_size(dir / "t.png"), 50u);
+}
+
+}  // namespace
+}  // namespace slf
