@@ -26,6 +26,10 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 # Common compile settings for every slfkit target.
 add_library(slf_options INTERFACE)
 target_compile_options(slf_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  # GCC 12 reports false -Wrestrict positives inside std::string concatenation (GCC bug 105329).
+  target_compile_options(slf_options INTERFACE -Wno-restrict)
+endif()
 if(SLF_WERROR)
   target_compile_options(slf_options INTERFACE -Werror)
 endif()

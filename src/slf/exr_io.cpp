@@ -324,7 +324,19 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
 
 }  // namespace
 
+namespace {
+
+void check_input_file(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
+    if (fs::is_directory(path, ec)) throw Error(path.string(), "a file", "a directory");
+}
+
+}  // namespace
+
 SlfFileInfo read_slf_exr_info(const fs::path& path) {
+    init_threads();
+    check_input_file(path);
     return exr_guard(path, [&] {
         Imf::MultiPartInputFile in(path.c_str());
         return parse_headers(path, in);
@@ -333,9 +345,7 @@ SlfFileInfo read_slf_exr_info(const fs::path& path) {
 
 SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& options) {
     init_threads();
-    std::error_code ec;
-    if (!fs::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
-    if (fs::is_directory(path, ec)) throw Error(path.string(), "a file", "a directory");
+    check_input_file(path);
     SurfaceLightField slf = exr_guard(path, [&] {
         Imf::MultiPartInputFile in(path.c_str());
         SlfFileInfo info = parse_headers(path, in);
@@ -401,11 +411,16 @@ RgbaImage read_rgba_exr(const fs::path& path) {
         char* base = reinterpret_cast<char*>(img.rgba.data()) - origin * static_cast<std::ptrdiff_t>(xs);
         Imf::FrameBuffer fb;
         const char* names[3] = {"R", "G", "B"};
-        for (int c = 0; c < 3; ++c)
-            fb.insert(rgb ? names[c] : "Y", Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+        if (rgb) {
+            for (int c = 0; c < 3; ++c) fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), xs, ys));
+        } else {
+            fb.insert("Y", Imf::Slice(Imf::FLOAT, base, xs, ys));
+        }
         fb.insert("A", Imf::Slice(Imf::FLOAT, base + 3 * sizeof(float), xs, ys, 1, 1, 1.0));
         in.setFrameBuffer(fb);
         in.readPixels(window.min.y, window.max.y);
+        if (!rgb)
+            for (size_t p = 0; p < img.rgba.size(); p += 4) img.rgba[p + 1] = img.rgba[p + 2] = img.rgba[p];
         return img;
     });
 }

@@ -78,7 +78,10 @@ std::optional<SurfacePoint> SynthObject::surface_at(const Vec2f& uv) const {
     float u0, v0, du, dv;
     chart_rect(f, u0, v0, du, dv);
     double a = (uv.x() - u0) / du, b = (uv.y() - v0) / dv;
-    if (a < 0 || a > 1 || b < 0 || b > 1) return std::nullopt;
+    // Points on the chart border (mesh vertices) are inside, up to float round-off of uv.
+    constexpr double kBorder = 1e-5;
+    if (a < -kBorder || a > 1 + kBorder || b < -kBorder || b > 1 + kBorder) return std::nullopt;
+    a = std::clamp(a, 0.0, 1.0), b = std::clamp(b, 0.0, 1.0);
     SurfacePoint p;
     p.position = sphere_point(f, a, b);
     p.frame = sphere_frame(f, a, b);

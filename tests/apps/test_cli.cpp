@@ -1,0 +1,123 @@
+// The `slf` command line: help, exit codes, error messages and outputs of every subcommand of
+// the foundation (docs: README "Commands").
+#include "slf/slf/exr_io.h"
+#include "test_util.h"
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+namespace slf {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_slf;
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+
+TEST(Cli, HelpAndUsageErrors) {
+    auto dir = test::scratch_dir();
+    auto r = run_slf("--help", dir);
+    EXPECT_EQ(r.status, 0);
+    for (const char* cmd : {"info", "import", "export", "slices", "synth", "resample"})
+        EXPECT_NE(r.out.find(cmd), std::string::npos) << cmd;
+    EXPECT_EQ(run_slf("synth --help", dir).status, 0);
+    EXPECT_EQ(run_slf("", dir).status, 2);
+    EXPECT_EQ(run_slf("frobnicate", dir).status, 2);
+    EXPECT_EQ(run_slf("synth", dir).status, 2);  // -o is required
+    r = run_slf("synth -o " + q(dir / "x.exr") + " --directions spiral:3", dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("error: --directions: expected a direction set"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "x.exr"));
+}
+
+TEST(Cli, SynthInfoSlicesExportImportResample) {
+    auto dir = test::scratch_dir();
+    auto r = run_slf("synth --size 24 --directions parabolic:4 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "s.obj"), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(fs::exists(dir / "s.obj"));
+    r = run_slf("info --json " + q(dir / "s.exr"), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["width"], 24);
+    EXPECT_EQ(j["directions"], 16);
+    EXPECT_EQ(j["direction_set"], "parabolic:4");
+    EXPECT_EQ(j["pixel_type"], "half");
+    EXPECT_GT(j["valid_texels"].get<int>(), 300);
+    EXPECT_EQ(j["non_finite"], 0);
+    r = run_slf("info " + q(dir / "s.exr"), dir);
+    EXPECT_NE(r.out.find("24 x 24 texels"), std::string::npos) << r.out;
+
+    r = run_slf("slices --count 5 " + q(dir / "s.exr") + " -o " + q(dir / "sheet.png"), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_GT(fs::file_size(dir / "sheet.png"), 1000u);
+
+    ASSERT_EQ(run_slf("export " + q(dir / "s.exr") + " -o " + q(dir / "views"), dir).status, 0);
+    ASSERT_EQ(run_slf("import " + q(dir / "views") + " -o " + q(dir / "back.exr"), dir).status, 0);
+    SurfaceLightField a = read_slf_exr(dir / "s.exr"), b = read_slf_exr(dir / "back.exr");
+    EXPECT_EQ(b.directions().name(), "parabolic:4");
+    for (size_t i = 0; i < a.value_count(); ++i) ASSERT_EQ(a.data()[i], b.data()[i]);  // HALF -> HALF: lossless
+
+    ASSERT_EQ(run_slf("resample " + q(dir / "s.exr") + " --directions ubo81 --float -o " + q(dir / "u.exr"), dir).status, 0);
+    SlfFileInfo info = read_slf_exr_info(dir / "u.exr");
+    EXPECT_EQ(info.directions.name(), "ubo81");
+    EXPECT_EQ(info.pixel_type, ExrPixelType::Float);
+    EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
+TEST(Cli, BadInputsExitTwoWithFileExpectedFound) {
+    auto dir = test::scratch_dir();
+    ASSERT_EQ(run_slf("synth --size 16 --directions parabolic:2 -o " + q(dir / "s.exr"), dir).status, 0);
+    std::ifstream in(dir / "s.exr", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    std::ofstream(dir / "cut.exr", std::ios::binary).write(bytes.data(), std::streamsize(bytes.size() / 2));
+    std::ofstream(dir / "junk.exr") << "junk";
+    fs::create_directories(dir / "empty");
+    fs::create_directories(dir / "lower");
+    std::ofstream(dir / "lower" / "directions.json") << R"({"directions": [[0, 0.6, -0.8]], "files": ["a.exr"]})";
+    fs::create_directories(dir / "nonunit");
+    std::ofstream(dir / "nonunit" / "directions.json") << R"({"directions": [[0, 0, 3]], "files": ["a.exr"]})";
+    struct Case {
+        std::string args, expected;
+    };
+    const Case cases[] = {
+        {"info " + q(dir / "missing.exr"), "missing.exr: expected an existing file, found no such file"},
+        {"info " + q(dir / "cut.exr"), "cut.exr: expected a readable OpenEXR file"},
+        {"info " + q(dir / "junk.exr"), "junk.exr: expected a readable OpenEXR file"},
+        {"slices " + q(dir / "cut.exr") + " -o " + q(dir / "o.png"), "cut.exr"},
+        {"export " + q(dir / "junk.exr") + " -o " + q(dir / "o"), "junk.exr"},
+        {"import " + q(dir / "empty") + " -o " + q(dir / "o.exr"), "expected a directions manifest, found an empty folder"},
+        {"import " + q(dir / "lower") + " -o " + q(dir / "o.exr"), "in the upper hemisphere"},
+        {"import " + q(dir / "nonunit") + " -o " + q(dir / "o.exr"), "unit direction 0"},
+        {"resample " + q(dir / "s.exr") + " --directions hemicube:3 -o " + q(dir / "o.exr"), "hemicube:N with even"},
+        {"slices " + q(dir / "s.exr") + " --pick 9 -o " + q(dir / "o.png"), "direction indices below 4"},
+    };
+    for (const auto& c : cases) {
+        auto r = run_slf(c.args, dir);
+        EXPECT_EQ(r.status, 2) << c.args << "\n" << r.err;
+        EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+        EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.args << "\n" << r.err;
+        EXPECT_TRUE(r.out.empty()) << r.out;
+    }
+    EXPECT_FALSE(fs::exists(dir / "o.exr"));
+    EXPECT_FALSE(fs::exists(dir / "o.png"));
+    EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
+TEST(Cli, NanValuesAreCountedByInfoAndRefusedElsewhere) {
+    auto dir = test::scratch_dir();
+    SurfaceLightField slf(4, 4, DirectionSet::parabolic(2));
+    slf.set_radiance(3, 1, Vec3f(NAN, 1, INFINITY));
+    SlfWriteOptions o;
+    o.pixel_type = ExrPixelType::Float;
+    write_slf_exr(dir / "nan.exr", slf, o);
+    auto r = run_slf("info --json " + q(dir / "nan.exr"), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["non_finite"], 2);
+    r = run_slf("slices " + q(dir / "nan.exr") + " -o " + q(dir / "o.png"), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("2 NaN/Inf values (first at texel (3, 0), direction 1"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace slf

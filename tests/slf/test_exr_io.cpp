@@ -1,0 +1,210 @@
+#include "exr_fixtures.h"
+#include "slf/core/error.h"
+#include "slf/slf/exr_io.h"
+#include "test_util.h"
+
+#include <Imath/half.h>
+
+#include <cmath>
+#include <fstream>
+
+namespace slf {
+namespace {
+
+namespace fs = std::filesystem;
+
+// HALF keeps 11 significant bits: relative error <= 2^-11.
+constexpr float kHalfRelativeError = 1.0f / 2048;
+
+SurfaceLightField sample_slf(const DirectionSet& set, int w = 7, int h = 5) {
+    SurfaceLightField slf(w, h, set);
+    for (size_t t = 0; t < slf.texel_count(); ++t)
+        for (size_t d = 0; d < slf.direction_count(); ++d)
+            slf.set_radiance(t, d, Vec3f(0.01f * t + d, std::sin(float(t * d)) + 1.5f, 1e-3f * d));
+    slf.set_valid(2, false);
+    for (size_t d = 0; d < slf.direction_count(); ++d) slf.set_radiance(2, d, Vec3f::Zero());
+    return slf;
+}
+
+std::string error_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+
+TEST(ExrIo, FloatRoundTripIsExact) {
+    auto dir = test::scratch_dir();
+    for (const char* spec : {"parabolic:4", "ubo81"}) {
+        SurfaceLightField slf = sample_slf(DirectionSet::parse(spec));
+        SlfWriteOptions o;
+        o.pixel_type = ExrPixelType::Float;
+        write_slf_exr(dir / "f.exr", slf, o);
+        SurfaceLightField back = read_slf_exr(dir / "f.exr");
+        EXPECT_EQ(back.directions().name(), spec);
+        EXPECT_EQ(back.mask(), slf.mask());
+        ASSERT_EQ(back.value_count(), slf.value_count());
+        for (size_t i = 0; i < slf.value_count(); ++i) ASSERT_EQ(back.data()[i], slf.data()[i]);
+        SlfFileInfo info = read_slf_exr_info(dir / "f.exr");
+        EXPECT_EQ(info.pixel_type, ExrPixelType::Float);
+        EXPECT_EQ(info.width, 7);
+        EXPECT_EQ(info.height, 5);
+        EXPECT_EQ(info.compression, "zip");
+    }
+    EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
+TEST(ExrIo, HalfRoundTripWithinHalfPrecision) {
+    auto dir = test::scratch_dir();
+    SurfaceLightField slf = sample_slf(DirectionSet::parabolic(8));
+    for (auto c : {ExrCompression::Zip, ExrCompression::Piz, ExrCompression::None}) {
+        SlfWriteOptions o;
+        o.compression = c;
+        write_slf_exr(dir / "h.exr", slf, o);
+        SurfaceLightField back = read_slf_exr(dir / "h.exr");
+        for (size_t i = 0; i < slf.value_count(); ++i) {
+            ASSERT_NEAR(back.data()[i], slf.data()[i], kHalfRelativeError * std::abs(slf.data()[i]) + 1e-7f);
+            ASSERT_EQ(back.data()[i], float(Imath::half(slf.data()[i])));  // exactly the HALF rounding
+        }
+    }
+}
+
+TEST(ExrIo, ExplicitDirectionsKeepTheirSolidAnglesAndOrder) {
+    auto dir = test::scratch_dir();
+    std::vector<Vec3f> dirs = {Vec3f(0, 0, 1), Vec3f(0.6f, 0, 0.8f), Vec3f(0, -0.6f, 0.8f)};
+    SurfaceLightField slf = sample_slf(DirectionSet::from_directions(dirs));
+    write_slf_exr(dir / "e.exr", slf);
+    SurfaceLightField back = read_slf_exr(dir / "e.exr");
+    EXPECT_EQ(back.directions().kind(), DirectionSetKind::Explicit);
+    EXPECT_TRUE(back.directions() == slf.directions());
+}
+
+TEST(ExrIo, HalfOverflowIsRefusedAndLeavesNoFile) {
+    auto dir = test::scratch_dir();
+    SurfaceLightField slf = sample_slf(DirectionSet::parabolic(2));
+    slf.set_radiance(0, 0, Vec3f(1e6f, 0, 0));
+    std::string e = error_of([&] { write_slf_exr(dir / "o.exr", slf); });
+    EXPECT_NE(e.find("HALF"), std::string::npos) << e;
+    EXPECT_FALSE(fs::exists(dir / "o.exr"));
+    EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
+TEST(ExrIo, NonFiniteValuesAreReportedWithTheirCount) {
+    auto dir = test::scratch_dir();
+    SurfaceLightField slf = sample_slf(DirectionSet::parabolic(2));
+    slf.set_radiance(4, 1, Vec3f(NAN, INFINITY, 1));
+    slf.set_radiance(6, 3, Vec3f(NAN, 0, 1));
+    SlfWriteOptions o;
+    o.pixel_type = ExrPixelType::Float;
+    write_slf_exr(dir / "n.exr", slf, o);
+    std::string e = error_of([&] { read_slf_exr(dir / "n.exr"); });
+    EXPECT_NE(e.find("3 NaN/Inf values"), std::string::npos) << e;
+    EXPECT_NE(e.find("n.exr"), std::string::npos) << e;
+    SlfReadOptions allow;
+    allow.allow_non_finite = true;
+    EXPECT_EQ(compute_stats(read_slf_exr(dir / "n.exr", allow)).non_finite, 3u);
+}
+
+TEST(ExrIo, MissingTruncatedAndGarbageFiles) {
+    auto dir = test::scratch_dir();
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "none.exr"); }).find("no such file"), std::string::npos);
+    EXPECT_NE(error_of([&] { read_slf_exr(dir); }).find("a directory"), std::string::npos);
+    std::ofstream(dir / "garbage.exr") << "this is not an EXR file at all";
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "garbage.exr"); }).find("garbage.exr: expected a readable OpenEXR file"),
+              std::string::npos);
+    // Truncated: every prefix length class (header only, part of the offsets, part of the data).
+    SurfaceLightField slf = sample_slf(DirectionSet::parabolic(4), 64, 64);
+    write_slf_exr(dir / "full.exr", slf);
+    auto size = fs::file_size(dir / "full.exr");
+    std::ifstream in(dir / "full.exr", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    for (double frac : {0.02, 0.1, 0.5, 0.9, 0.999}) {
+        fs::path cut = dir / "cut.exr";
+        std::ofstream(cut, std::ios::binary).write(bytes.data(), std::streamsize(size * frac));
+        std::string e = error_of([&] { read_slf_exr(cut); });
+        EXPECT_NE(e.find("cut.exr"), std::string::npos) << frac << ": " << e;
+    }
+}
+
+TEST(ExrIo, PlainImagesAndWrongStructureAreRefused) {
+    auto dir = test::scratch_dir();
+    test::write_plain_exr(dir / "plain.exr", 4, 4, {"R", "G", "B"});
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "plain.exr"); }).find("expected a raw SLF"), std::string::npos);
+
+    auto write_parts = [&](const fs::path& path, int declared, int views, bool wrong_channels, bool wrong_window) {
+        const Imath::Box2i win(Imath::V2i(0, 0), Imath::V2i(3, 3));
+        std::vector<Imf::Header> headers;
+        Imf::Header mask(win, win);
+        mask.setName("mask");
+        mask.setType(Imf::SCANLINEIMAGE);
+        mask.channels().insert("valid", Imf::Channel(Imf::UINT));
+        mask.insert("slf:format", Imf::StringAttribute("slf-raw"));
+        mask.insert("slf:version", Imf::IntAttribute(1));
+        mask.insert("slf:directionSet", Imf::StringAttribute("uniform:" + std::to_string(declared)));
+        mask.insert("slf:directionCount", Imf::IntAttribute(declared));
+        headers.push_back(mask);
+        DirectionSet set = DirectionSet::uniform(declared);
+        for (int d = 0; d < views; ++d) {
+            const Imath::Box2i vwin = wrong_window && d == 0 ? Imath::Box2i(Imath::V2i(0, 0), Imath::V2i(2, 3)) : win;
+            Imf::Header v(win, vwin);  // (display window, data window)
+            v.setName(fmt::format("view_{:03d}", d));
+            v.setType(Imf::SCANLINEIMAGE);
+            for (const char* c : {"R", "G", wrong_channels ? "Z" : "B"}) v.channels().insert(c, Imf::Channel(Imf::HALF));
+            const Vec3f& dd = set.direction(size_t(d));
+            v.insert("slf:direction", Imf::V3fAttribute(Imath::V3f(dd.x(), dd.y(), dd.z())));
+            headers.push_back(v);
+        }
+        Imf::MultiPartOutputFile out(path.c_str(), headers.data(), int(headers.size()));
+        std::vector<std::uint32_t> m(16, 1);
+        Imf::OutputPart p0(out, 0);
+        Imf::FrameBuffer fb;
+        fb.insert("valid", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(m.data()), 4, 16));
+        p0.setFrameBuffer(fb);
+        p0.writePixels(4);
+        std::vector<Imath::half> px(16 * 3, Imath::half(1.0f));
+        for (int d = 0; d < views; ++d) {
+            Imf::OutputPart p(out, d + 1);
+            Imf::FrameBuffer f;
+            int w = wrong_window && d == 0 ? 3 : 4;
+            for (const char* c : {"R", "G", wrong_channels ? "Z" : "B"})
+                f.insert(c, Imf::Slice(Imf::HALF, reinterpret_cast<char*>(px.data()), 2, 2 * w));
+            p.setFrameBuffer(f);
+            p.writePixels(4);
+        }
+    };
+    write_parts(dir / "ok.exr", 3, 3, false, false);
+    EXPECT_NO_THROW(read_slf_exr(dir / "ok.exr"));
+    write_parts(dir / "parts.exr", 3, 2, false, false);
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "parts.exr"); }).find("expected 4 parts (mask + 3 views), found 3 parts"),
+              std::string::npos);
+    write_parts(dir / "channels.exr", 3, 3, true, false);
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "channels.exr"); }).find("found no channel B"), std::string::npos);
+    write_parts(dir / "window.exr", 3, 3, false, true);
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "window.exr"); }).find("with the data window of the mask"),
+              std::string::npos);
+}
+
+TEST(ExrIo, RgbaImagesRoundTrip) {
+    auto dir = test::scratch_dir();
+    RgbaImage img;
+    img.width = 3, img.height = 2, img.has_alpha = true;
+    for (int i = 0; i < 24; ++i) img.rgba.push_back(0.125f * i);
+    write_rgba_exr(dir / "i.exr", img, ExrPixelType::Float);
+    RgbaImage back = read_rgba_exr(dir / "i.exr");
+    EXPECT_TRUE(back.has_alpha);
+    EXPECT_EQ(back.rgba, img.rgba);
+    test::write_plain_exr(dir / "grey.exr", 2, 2, {"Y"}, 0.25f);
+    RgbaImage grey = read_rgba_exr(dir / "grey.exr");
+    EXPECT_FALSE(grey.has_alpha);
+    EXPECT_EQ(grey.rgba[0], 0.25f);
+    EXPECT_EQ(grey.rgba[2], 0.25f);
+    EXPECT_EQ(grey.rgba[3], 1.0f);
+    test::write_plain_exr(dir / "depth.exr", 2, 2, {"Z"});
+    EXPECT_NE(error_of([&] { read_rgba_exr(dir / "depth.exr"); }).find("expected channels R, G, B (or Y), found channels Z"),
+              std::string::npos);
+}
+
+}  // namespace
+}  // namespace slf
