@@ -5,6 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
+  time                     # /usr/bin/time: peak memory in benchmarks
   libeigen3-dev            # linear algebra, eigen-solvers
   libopenexr-dev libimath-dev openexr   # HDR I/O (+ exrheader)
   openimageio-tools        # oiiotool, used by tests to check our files are readable
@@ -15,6 +16,8 @@ PACKAGES=(
   libstb-dev               # PNG writing
   libfmt-dev               # formatting
   libgtest-dev libgmock-dev libbenchmark-dev
+  libembree-dev            # ray tracing (bake)
+  libtinyobjloader-dev libtinygltf-dev   # OBJ / glTF meshes (scene)
 )
 
 missing=()
