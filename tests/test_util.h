@@ -1,12 +1,15 @@
 // Helpers shared by the test executables: scratch folders and running the `slf` command.
 #pragma once
 
+#include "slf/core/error.h"
+
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 #include <string>
 
@@ -56,6 +59,16 @@ inline std::vector<std::string> temporaries(const std::filesystem::path& dir) {
     for (auto& e : std::filesystem::recursive_directory_iterator(dir))
         if (e.path().filename().string().find(".tmp") != std::string::npos) found.push_back(e.path().string());
     return found;
+}
+
+// The message of the slf::Error that f throws, or "(no error)".
+inline std::string error_of(const std::function<void()>& f) {
+    try {
+        f();
+    } catch (const Error& e) {
+        return e.what();
+    }
+    return "(no error)";
 }
 
 }  // namespace slf::test

@@ -26,14 +26,7 @@ SurfaceLightField sample_slf(const DirectionSet& set, int w = 7, int h = 5) {
     return slf;
 }
 
-std::string error_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "(no error)";
-}
+using test::error_of;
 
 TEST(ExrIo, FloatRoundTripIsExact) {
     auto dir = test::scratch_dir();

@@ -12,14 +12,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string error_of(const std::function<void()>& f) {
-    try {
-        f();
-    } catch (const Error& e) {
-        return e.what();
-    }
-    return "(no error)";
-}
+using test::error_of;
 
 SurfaceLightField sample(const DirectionSet& set) {
     SurfaceLightField slf(6, 4, set);
