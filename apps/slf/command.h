@@ -26,6 +26,10 @@ std::function<int()> setup_export(CLI::App& sub);
 std::function<int()> setup_slices(CLI::App& sub);
 std::function<int()> setup_synth(CLI::App& sub);
 std::function<int()> setup_resample(CLI::App& sub);
+std::function<int()> setup_compress(CLI::App& sub);
+std::function<int()> setup_decompress(CLI::App& sub);
+std::function<int()> setup_eval(CLI::App& sub);
+std::function<int()> setup_rd(CLI::App& sub);
 
 // The table (commands.cpp).
 std::span<const Command> commands();

@@ -1,0 +1,109 @@
+#include "command.h"
+
+#include "slf/compress/compressor.h"
+#include "slf/compress/slfc_io.h"
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+#include "slf/slf/exr_io.h"
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+
+namespace slf::app {
+
+std::function<int()> setup_compress(CLI::App& sub) {
+    struct Options {
+        std::string input, output, method = "local-pca";
+        int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = 30, gutter = 2, map_side = 8;
+        std::uint64_t seed = 1;
+        double tolerance = 1e-3;
+        bool json = false;
+    };
+    auto o = std::make_shared<Options>();
+    sub.add_option("INPUT", o->input, "Raw SLF (.exr)")->required();
+    sub.add_option("-o,--output", o->output, "Compressed SLF (.slfc)")->required();
+    auto* clusters = sub.add_option("--clusters", o->clusters, "Clusters C (local-pca, vq)")->check(CLI::Range(1, 1 << 16));
+    auto* components = sub.add_option("--components", o->components, "PCA components K per cluster (local-pca, pca)")
+                           ->check(CLI::Range(0, 1 << 16));
+    sub.add_option("--method", o->method, "local-pca, pca (C = 1) or vq (K = 0)");
+    sub.add_option("--bits", o->bits, "Quantise weights to 16 or 8 bits with per-cluster ranges (default: HALF)")
+        ->check(CLI::IsMember({16, 8}));
+    sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
+    sub.add_option("--seed", o->seed, "Seed of the k-means++ seeding");
+    sub.add_option("--levels", o->levels, "Spatial mip levels (0: down to 1 x 1)")->check(CLI::Range(0, 32));
+    sub.add_option("--iterations", o->iterations, "Most fit/reassign iterations")->check(CLI::Range(1, 10000));
+    sub.add_option("--tolerance", o->tolerance, "Stop when the error improves by less than this fraction")
+        ->check(CLI::Range(0.0, 1.0));
+    sub.add_option("--gutter", o->gutter, "Rings of gutter dilation per level")->check(CLI::Range(0, 1024));
+    sub.add_option("--map-side", o->map_side, "Resample view directions to parabolic:N")->check(CLI::Range(2, 64));
+    sub.add_flag("--json", o->json, "Machine-readable summary on stdout");
+    return [o, clusters, components] {
+        CompressOptions co;
+        co.method = parse_compression_method(o->method, "--method");
+        co.clusters = o->clusters;
+        co.components = o->components;
+        if (co.method == CompressionMethod::Pca) {
+            if (clusters->count() > 0 && o->clusters != 1)
+                throw Error("--clusters", "1 (or nothing) with --method pca", std::to_string(o->clusters));
+            co.clusters = 1;
+        }
+        if (co.method == CompressionMethod::Vq) {
+            if (components->count() > 0 && o->components != 0)
+                throw Error("--components", "0 (or nothing) with --method vq", std::to_string(o->components));
+            co.components = 0;
+        }
+        co.encoding = o->bits == 16 ? WeightEncoding::Unorm16 : o->bits == 8 ? WeightEncoding::Unorm8 : WeightEncoding::Half;
+        co.seed = o->seed;
+        co.levels = o->levels;
+        co.max_iterations = o->iterations;
+        co.tolerance = o->tolerance;
+        co.gutter_rings = o->gutter;
+        co.map_side = o->map_side;
+        ThreadLimit limit(o->threads);
+        SurfaceLightField slf = read_slf_exr(o->input);
+        CompressResult r = compress(slf, co);
+        write_slfc(o->output, r.compressed);
+        std::error_code ec;
+        const std::uint64_t file_bytes = std::filesystem::file_size(o->output, ec);
+        const CompressedSlf& c = r.compressed;
+        const std::uint64_t raw_half = static_cast<std::uint64_t>(c.atlas_width) * c.atlas_height * c.direction_count() * 3 * 2;
+        if (o->json) {
+            nlohmann::json its = nlohmann::json::array();
+            for (const auto& it : r.stats.iterations)
+                its.push_back({{"iteration", it.iteration}, {"relative_rms", it.relative_rms}, {"moved", it.moved},
+                               {"reseeded", it.reseeded}, {"seconds", it.seconds}, {"accepted", it.accepted}});
+            nlohmann::json j = {{"input", o->input},
+                                {"output", o->output},
+                                {"method", to_string(c.method)},
+                                {"clusters", c.clusters},
+                                {"components", c.components},
+                                {"weight_encoding", to_string(c.encoding)},
+                                {"levels", c.levels.size()},
+                                {"valid_texels", r.stats.valid_texels},
+                                {"weighted_dims", r.stats.weighted_dims},
+                                {"fit_relative_rms", c.fit_relative_rms},
+                                {"iterations", its},
+                                {"payload_bytes", c.payload_bytes()},
+                                {"file_bytes", file_bytes},
+                                {"raw_half_bytes", raw_half},
+                                {"ratio_raw_half", file_bytes ? double(raw_half) / double(file_bytes) : 0.0},
+                                {"seconds", r.stats.seconds_total},
+                                {"seconds_fit", r.stats.seconds_fit},
+                                {"seconds_levels", r.stats.seconds_levels}};
+            print(j.dump(2) + "\n");
+            return 0;
+        }
+        print(fmt::format("compressed {} -> {}: {} {} clusters x {} components, {} weights, {} levels\n"
+                          "fit:     {} iterations, relative RMS {:.6f} over {} valid texels x {} values\n"
+                          "bytes:   {} payload, {} file; raw HALF {} (1:{:.1f})\n"
+                          "time:    {:.2f} s (fit {:.2f} s, levels {:.2f} s)\n",
+                          o->input, o->output, to_string(c.method), c.clusters, c.components, to_string(c.encoding),
+                          c.levels.size(), c.iterations, c.fit_relative_rms, r.stats.valid_texels, r.stats.weighted_dims,
+                          c.payload_bytes(), file_bytes, raw_half, file_bytes ? double(raw_half) / double(file_bytes) : 0.0,
+                          r.stats.seconds_total, r.stats.seconds_fit, r.stats.seconds_levels));
+        return 0;
+    };
+}
+
+}  // namespace slf::app

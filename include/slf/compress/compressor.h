@@ -1,0 +1,60 @@
+// Compression of a surface light field into a CompressedSlf: resampling to the parabolic map,
+// local PCA over the weighted values (valid texels, in-disk directions), rim fill of the bases,
+// spatial mip levels, gutter dilation and weight quantisation.
+//
+// Spatial mip levels are "computed manually" (the paper): level l + 1 averages the raw data of
+// the valid level-0 texels under each of its texels (box filter over 2 x 2 children, weighted by
+// their valid counts), then every coarse texel is projected on the level-0 bases of the cluster
+// that reconstructs it best. Gutter dilation then copies cluster and weights of covered texels
+// into `gutter_rings` rings of uncovered neighbours (8-neighbourhood, one ring at a time), so
+// that bilinear filtering at chart borders never reads an unfitted texel.
+#pragma once
+
+#include "slf/compress/compressed_slf.h"
+#include "slf/compress/local_pca.h"
+
+namespace slf {
+
+struct CompressOptions {
+    CompressionMethod method = CompressionMethod::LocalPca;
+    int clusters = 128;   // forced to 1 for Pca
+    int components = 4;   // forced to 0 for Vq
+    WeightEncoding encoding = WeightEncoding::Half;
+    std::uint64_t seed = 1;
+    int max_iterations = 30;
+    double tolerance = 1e-3;
+    int map_side = 8;       // the data is resampled to parabolic:map_side if needed
+    int levels = 0;         // spatial mip levels; 0: down to 1 x 1
+    int gutter_rings = 2;   // rings of dilation per level (0: none)
+    std::size_t seed_rows = 0;  // see FitOptions
+};
+
+struct CompressStats {
+    double seconds_total = 0, seconds_resample = 0, seconds_fit = 0, seconds_levels = 0, seconds_quantise = 0;
+    std::vector<IterationReport> iterations;
+    std::size_t valid_texels = 0;
+    std::size_t weighted_dims = 0;  // D used in the fit: in-disk directions x 3
+};
+
+struct CompressResult {
+    CompressedSlf compressed;
+    CompressStats stats;
+};
+
+// Throws slf::Error for bad options against the data (clusters > valid texels, components > D,
+// non-finite values, no valid texel). Reports each iteration with progress_message().
+CompressResult compress(const SurfaceLightField& slf, const CompressOptions& options,
+                        const IterationCallback& on_iteration = {});
+
+// Number of levels of the full chain for an atlas: down to 1 x 1.
+int full_mip_chain(int width, int height);
+
+// Level l + 1 of raw data from level l: values averaged over valid level-0 texels, `count` the
+// number of valid level-0 texels under each texel (updated to the coarse level's counts).
+SurfaceLightField downsample_level(const SurfaceLightField& fine, const std::vector<std::uint32_t>& fine_count,
+                                   std::vector<std::uint32_t>& coarse_count);
+
+// Gutter dilation of one level in place (see above). Texels with valid == 1 are the sources.
+void dilate_level(CompressedLevel& level, int components, int rings);
+
+}  // namespace slf

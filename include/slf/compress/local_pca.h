@@ -1,0 +1,118 @@
+// Local PCA: vector clustering in which every cluster is a mean plus a K-dimensional principal
+// subspace, and every vector belongs to the cluster that reconstructs it best.
+//
+// N. Kambhatla and T. K. Leen, 1997, "Dimension Reduction by Local Principal Component Analysis",
+// Neural Computation 9(7).
+// G. Mueller, J. Meseth and R. Klein, 2003, "Compression and Real-Time Rendering of Measured BTFs
+// Using Local PCA", Vision, Modeling and Visualization.
+// D. Arthur and S. Vassilvitskii, 2007, "k-means++: The Advantages of Careful Seeding", SODA.
+// W.-C. Chen et al., 2002, "Light Field Mapping: Efficient Representation and Hardware Rendering
+// of Surface Light Fields", SIGGRAPH (global PCA, the C = 1 baseline).
+//
+// The same code gives the baselines: C = 1 is global PCA, K = 0 is vector quantisation (k-means,
+// with k-means++ seeding).
+//
+// Algorithm: k-means++ seeds on a subsample; every row goes to its nearest seed; then alternate
+//  (a) per cluster: mean and top-K eigenvectors of the covariance (Eigen's self-adjoint solver),
+//  (b) every row to the cluster of least reconstruction error
+//        e(x, c) = ||x - mu_c||^2 - ||B_c^T (x - mu_c)||^2   (B_c orthonormal),
+//      computed for a block of rows against all clusters as one SGEMM X_block * [mu | B]
+//      (OpenBLAS, single-threaded per call), blocks in parallel,
+// until the total error stops improving by more than `tolerance` (relative) or no row moves.
+// The total error never increases: an iteration that would increase it is discarded.
+//
+// Determinism: blocks are fixed (independent of the thread count), every block writes its own
+// outputs, reductions add per-block partials in block order; the result depends only on the data
+// and the seed.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace slf {
+
+// Rows of a row-major float matrix, restricted to some columns. Row r of the problem is
+// data[rows[r] * stride + columns[j]], j = 0..columns.size()-1.
+struct FitData {
+    const float* data = nullptr;
+    std::size_t stride = 0;
+    std::vector<std::uint32_t> columns;  // the dimensions that carry weight
+    std::vector<std::uint32_t> rows;     // the rows that carry weight (valid texels)
+    std::size_t dims() const { return columns.size(); }
+};
+
+// Means and orthonormal bases over the FitData dimensions.
+struct LocalPcaModel {
+    int clusters = 0, components = 0, dims = 0;
+    std::vector<float> mean;   // clusters x dims
+    std::vector<float> basis;  // clusters x components x dims (row k of cluster c: a unit vector)
+    const float* mean_of(int c) const { return mean.data() + static_cast<std::size_t>(c) * dims; }
+    const float* basis_of(int c, int k) const {
+        return basis.data() + (static_cast<std::size_t>(c) * components + k) * dims;
+    }
+};
+
+struct FitOptions {
+    int clusters = 128;
+    int components = 4;
+    std::uint64_t seed = 1;
+    int max_iterations = 30;
+    // Stop when the total error improves by less than this fraction in one iteration.
+    double tolerance = 1e-3;
+    // Rows k-means++ looks at: max(kSeedRowsPerCluster * clusters, kMinSeedRows), at most all.
+    std::size_t seed_rows = 0;  // 0: that default
+    static constexpr std::size_t kSeedRowsPerCluster = 64;
+    static constexpr std::size_t kMinSeedRows = 4096;
+};
+
+struct IterationReport {
+    int iteration = 0;
+    double error = 0;          // sum of squared reconstruction errors over all rows
+    double relative_rms = 0;   // sqrt(error / sum ||x||^2)
+    std::size_t moved = 0;     // rows that changed cluster
+    std::size_t reseeded = 0;  // empty clusters given a new seed
+    double seconds = 0;        // wall time of this iteration
+    bool accepted = true;      // false: it increased the error and was discarded
+};
+
+// Per-row result of assigning rows to a model.
+struct Assignment {
+    std::vector<std::uint32_t> cluster;  // per row
+    std::vector<float> weights;          // per row, `components` floats: B_c^T (x - mu_c)
+    std::vector<double> error;           // per row, squared error ||x - mu_c - B_c w||^2
+    double total_error = 0;              // sum of `error`, added in block order
+};
+
+struct FitResult {
+    LocalPcaModel model;
+    Assignment assignment;
+    std::vector<IterationReport> iterations;
+    double data_energy = 0;  // sum ||x||^2 over the rows
+};
+
+// Called after every iteration (e.g. to report progress); may be empty.
+using IterationCallback = std::function<void(const IterationReport&)>;
+
+// Throws slf::Error when clusters > rows, components > dims, clusters < 1 or components < 0.
+FitResult fit_local_pca(const FitData& data, const FitOptions& options, const IterationCallback& on_iteration = {});
+
+// Assigns every row of `data` to the cluster of least reconstruction error (ties: the lower
+// cluster index) and computes its weights and exact error.
+Assignment assign_rows(const FitData& data, const LocalPcaModel& model);
+
+// Per-cluster mean and top-K principal components of the rows assigned to it. Clusters without
+// rows keep the mean and basis of `previous` (if given) or get a zero mean and unit basis.
+LocalPcaModel fit_clusters(const FitData& data, const std::vector<std::uint32_t>& cluster, int clusters,
+                           int components, const LocalPcaModel* previous = nullptr);
+
+// k-means++ seeds: `clusters` distinct rows of a deterministic subsample of `sample_rows` rows.
+// Returns indices into data.rows.
+std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& data, int clusters, std::size_t sample_rows,
+                                           std::uint64_t seed);
+
+// Rows per SGEMM block in the reassignment (fixed: results do not depend on the thread count).
+inline constexpr std::size_t kAssignBlockRows = 256;
+
+}  // namespace slf

@@ -1,0 +1,149 @@
+#include "slf/compress/compressed_slf.h"
+
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+
+#include <Imath/half.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace slf {
+
+std::string to_string(CompressionMethod m) {
+    switch (m) {
+    case CompressionMethod::LocalPca: return "local-pca";
+    case CompressionMethod::Pca: return "pca";
+    case CompressionMethod::Vq: return "vq";
+    }
+    return "local-pca";
+}
+
+CompressionMethod parse_compression_method(const std::string& name, const std::string& where) {
+    if (name == "local-pca") return CompressionMethod::LocalPca;
+    if (name == "pca") return CompressionMethod::Pca;
+    if (name == "vq") return CompressionMethod::Vq;
+    throw Error(where, "method local-pca, pca or vq", fmt::format("'{}'", name));
+}
+
+std::string to_string(WeightEncoding e) {
+    switch (e) {
+    case WeightEncoding::Half: return "half";
+    case WeightEncoding::Unorm16: return "unorm16";
+    case WeightEncoding::Unorm8: return "unorm8";
+    }
+    return "half";
+}
+
+WeightEncoding parse_weight_encoding(const std::string& name, const std::string& where) {
+    if (name == "half") return WeightEncoding::Half;
+    if (name == "unorm16") return WeightEncoding::Unorm16;
+    if (name == "unorm8") return WeightEncoding::Unorm8;
+    throw Error(where, "weight encoding half, unorm16 or unorm8", fmt::format("'{}'", name));
+}
+
+int weight_bits(WeightEncoding e) { return e == WeightEncoding::Unorm8 ? 8 : 16; }
+
+std::uint16_t encode_weight(float w, WeightEncoding e, float lo, float hi) {
+    if (e == WeightEncoding::Half) return Imath::half(w).bits();
+    const float top = e == WeightEncoding::Unorm16 ? 65535.0f : 255.0f;
+    if (!(hi > lo)) return 0;
+    float q = std::round((w - lo) / (hi - lo) * top);
+    return static_cast<std::uint16_t>(std::clamp(q, 0.0f, top));
+}
+
+float decode_weight(std::uint16_t code, WeightEncoding e, float lo, float hi) {
+    if (e == WeightEncoding::Half) {
+        Imath::half h;
+        h.setBits(code);
+        return static_cast<float>(h);
+    }
+    const float top = e == WeightEncoding::Unorm16 ? 65535.0f : 255.0f;
+    return lo + static_cast<float>(code) * ((hi - lo) / top);
+}
+
+float CompressedSlf::weight(const CompressedLevel& level, std::size_t t, int k) const {
+    const std::uint16_t code = level.weights[t * static_cast<std::size_t>(components) + k];
+    if (encoding == WeightEncoding::Half) return decode_weight(code, encoding, 0, 0);
+    const std::size_t r = static_cast<std::size_t>(level.cluster[t]) * components + k;
+    return decode_weight(code, encoding, range_lo[r], range_hi[r]);
+}
+
+void CompressedSlf::reconstruct(const CompressedLevel& level, std::size_t t, float* out) const {
+    const int c = static_cast<int>(level.cluster[t]);
+    const std::size_t n = direction_count() * 3;
+    const float* mean = layer(c, 0);
+    std::copy(mean, mean + n, out);
+    for (int k = 0; k < components; ++k) {
+        const float w = weight(level, t, k);
+        const float* b = layer(c, k + 1);
+        for (std::size_t i = 0; i < n; ++i) out[i] += w * b[i];
+    }
+}
+
+SurfaceLightField CompressedSlf::decompress(int level_index) const {
+    SLF_CHECK(level_index >= 0 && static_cast<std::size_t>(level_index) < levels.size());
+    const CompressedLevel& level = levels[static_cast<std::size_t>(level_index)];
+    SurfaceLightField out(level.width, level.height, directions());
+    parallel_for(level.texel_count(), 4096, [&](std::size_t b, std::size_t e) {
+        for (std::size_t t = b; t < e; ++t) {
+            out.set_valid(t, level.valid[t] != 0);
+            if (level.valid[t]) reconstruct(level, t, out.texel(t));
+        }
+    });
+    return out;
+}
+
+int CompressedSlf::index_bytes(int clusters) { return clusters <= 256 ? 1 : clusters <= 65536 ? 2 : 4; }
+
+std::uint64_t CompressedSlf::payload_bytes() const {
+    std::uint64_t bytes = bases.size() * sizeof(float) + (range_lo.size() + range_hi.size()) * sizeof(float);
+    const std::uint64_t per_texel = static_cast<std::uint64_t>(index_bytes(clusters)) +
+                                    static_cast<std::uint64_t>(components) * (weight_bits(encoding) / 8);
+    for (const auto& l : levels) bytes += l.texel_count() * per_texel;
+    return bytes;
+}
+
+void CompressedSlf::validate(const std::string& where) const {
+    if (map_side < 1 || map_side > 64) throw Error(where, "a parabolic map of 1 to 64 texels a side", std::to_string(map_side));
+    if (clusters < 1) throw Error(where, "at least 1 cluster", std::to_string(clusters));
+    if (components < 0 || static_cast<std::size_t>(components) > direction_count() * 3)
+        throw Error(where, fmt::format("0 to {} components", direction_count() * 3), std::to_string(components));
+    if (bases.size() != layer_count() * direction_count() * 3)
+        throw Error(where, fmt::format("{} basis values", layer_count() * direction_count() * 3), std::to_string(bases.size()));
+    for (float v : bases)
+        if (!std::isfinite(v)) throw Error(where, "finite basis values", "NaN or Inf");
+    const bool ranged = encoding != WeightEncoding::Half && components > 0;
+    const std::size_t nr = ranged ? static_cast<std::size_t>(clusters) * components : 0;
+    if (range_lo.size() != nr || range_hi.size() != nr)
+        throw Error(where, fmt::format("{} weight ranges", nr), std::to_string(range_lo.size()));
+    for (std::size_t i = 0; i < nr; ++i)
+        if (!std::isfinite(range_lo[i]) || !std::isfinite(range_hi[i]) || range_hi[i] < range_lo[i])
+            throw Error(where, "finite weight ranges with lo <= hi", fmt::format("[{}, {}] at {}", range_lo[i], range_hi[i], i));
+    if (levels.empty()) throw Error(where, "at least one mip level", "none");
+    if (levels[0].width != atlas_width || levels[0].height != atlas_height)
+        throw Error(where, fmt::format("level 0 of {} x {}", atlas_width, atlas_height),
+                    fmt::format("{} x {}", levels[0].width, levels[0].height));
+    for (std::size_t l = 0; l < levels.size(); ++l) {
+        const CompressedLevel& lv = levels[l];
+        if (l > 0 && (lv.width != (levels[l - 1].width + 1) / 2 || lv.height != (levels[l - 1].height + 1) / 2))
+            throw Error(where, fmt::format("level {} of {} x {}", l, (levels[l - 1].width + 1) / 2, (levels[l - 1].height + 1) / 2),
+                        fmt::format("{} x {}", lv.width, lv.height));
+        const std::size_t n = lv.texel_count();
+        if (lv.cluster.size() != n || lv.valid.size() != n || lv.weights.size() != n * static_cast<std::size_t>(components))
+            throw Error(where, fmt::format("level {} arrays of {} texels", l, n), "other sizes");
+        for (std::size_t t = 0; t < n; ++t)
+            if (lv.cluster[t] >= static_cast<std::uint32_t>(clusters))
+                throw Error(where, fmt::format("cluster indices below {} in level {}", clusters, l),
+                            fmt::format("{} at texel ({}, {})", lv.cluster[t], t % lv.width, t / lv.width));
+        if (encoding == WeightEncoding::Half)
+            for (std::size_t i = 0; i < lv.weights.size(); ++i)
+                if ((lv.weights[i] & 0x7c00u) == 0x7c00u)
+                    throw Error(where, fmt::format("finite HALF weights in level {}", l), "NaN or Inf");
+        if (encoding == WeightEncoding::Unorm8)
+            for (std::size_t i = 0; i < lv.weights.size(); ++i)
+                if (lv.weights[i] > 255) throw Error(where, "8-bit weight codes (0..255)", std::to_string(lv.weights[i]));
+    }
+}
+
+}  // namespace slf

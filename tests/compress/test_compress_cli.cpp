@@ -1,0 +1,99 @@
+#include "slf/compress/slfc_io.h"
+#include "slf/slf/exr_io.h"
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+namespace slf {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(CompressCli, CompressEvalDecompressRd) {
+    const fs::path dir = test::scratch_dir();
+    const std::string in = (dir / "s.exr").string(), out = (dir / "s.slfc").string();
+    ASSERT_EQ(test::run_slf("synth --size 32 -o " + in, dir).status, 0);
+    auto r = test::run_slf(fmt::format("compress {} -o {} --clusters 8 --components 3 --bits 8 --threads 2 --json", in, out), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["clusters"], 8);
+    EXPECT_EQ(j["weight_encoding"], "unorm8");
+    EXPECT_FALSE(j["iterations"].empty());
+    r = test::run_slf(fmt::format("eval {} {} --json --heatmap {}", in, out, (dir / "heat").string()), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    j = nlohmann::json::parse(r.out);
+    EXPECT_GT(j["relative_rms"].get<double>(), 0);
+    EXPECT_LT(j["relative_rms"].get<double>(), 0.2);
+    EXPECT_GT(j["ratio_raw_half"].get<double>(), 1);
+    EXPECT_GT(j["zip_half_bytes"].get<double>(), 0);
+    EXPECT_TRUE(fs::exists(dir / "heat" / "error_all.png"));
+    r = test::run_slf(fmt::format("eval {} {}", in, out), dir);
+    EXPECT_NE(r.out.find("PSNR"), std::string::npos) << r.out;
+    const std::string back = (dir / "back.exr").string();
+    ASSERT_EQ(test::run_slf(fmt::format("decompress {} -o {}", out, back), dir).status, 0);
+    SlfFileInfo info = read_slf_exr_info(back);
+    EXPECT_EQ(info.width, 32);
+    EXPECT_EQ(info.directions.name(), "parabolic:8");
+    ASSERT_EQ(test::run_slf(fmt::format("decompress {} -o {} --level 2", out, (dir / "l2.exr").string()), dir).status, 0);
+    EXPECT_EQ(read_slf_exr_info(dir / "l2.exr").width, 8);
+    r = test::run_slf(fmt::format("rd {} -o {} --clusters 2,4 --components 1,2 --pca-components 1,2,4 --vq-clusters 4,16 "
+                                  "--iterations 3",
+                                  in, (dir / "rd").string()),
+                      dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    for (const char* f : {"rd.md", "rd.json", "rd.png"}) EXPECT_TRUE(fs::exists(dir / "rd" / f)) << f;
+    EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
+TEST(CompressCli, BadInputsExitWithStatus2) {
+    const fs::path dir = test::scratch_dir();
+    const std::string in = (dir / "s.exr").string();
+    ASSERT_EQ(test::run_slf("synth --size 16 -o " + in, dir).status, 0);
+    auto expect_2 = [&](const std::string& args, const std::string& fragment) {
+        auto r = test::run_slf(args, dir);
+        EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
+        EXPECT_NE(r.err.find(fragment), std::string::npos) << args << "\n" << r.err;
+        EXPECT_EQ(r.err.find("internal"), std::string::npos) << r.err;
+    };
+    const std::string out = (dir / "o.slfc").string();
+    expect_2(fmt::format("compress {} -o {} --clusters 60000 --components 2", in, out), "valid texels");
+    expect_2(fmt::format("compress {} -o {} --clusters 4 --components 157", in, out), "components");
+    expect_2(fmt::format("compress {} -o {} --method pca --clusters 4", in, out), "--method pca");
+    expect_2(fmt::format("compress {} -o {} --method fancy", in, out), "local-pca, pca or vq");
+    EXPECT_FALSE(fs::exists(out));
+    // NaN input (FLOAT EXR can hold it).
+    SurfaceLightField nan_slf(8, 8, DirectionSet::parabolic(8));
+    nan_slf.texel(3)[7] = std::numeric_limits<float>::quiet_NaN();
+    SlfWriteOptions wo;
+    wo.pixel_type = ExrPixelType::Float;
+    write_slf_exr(dir / "nan.exr", nan_slf, wo);
+    expect_2(fmt::format("compress {} -o {} --clusters 2 --components 1", (dir / "nan.exr").string(), out), "NaN");
+    // Corrupt and truncated .slfc.
+    {
+        std::ofstream f(dir / "bad.slfc", std::ios::binary);
+        f << std::string(1000, 'z');
+    }
+    expect_2(fmt::format("eval {} {}", in, (dir / "bad.slfc").string()), "bad.slfc");
+    expect_2(fmt::format("decompress {} -o {}", (dir / "bad.slfc").string(), (dir / "x.exr").string()), "bad.slfc");
+    ASSERT_EQ(test::run_slf(fmt::format("compress {} -o {} --clusters 2 --components 1", in, out), dir).status, 0);
+    std::string bytes;
+    {
+        std::ifstream f(out, std::ios::binary);
+        bytes.assign(std::istreambuf_iterator<char>(f), {});
+    }
+    {
+        std::ofstream f(dir / "trunc.slfc", std::ios::binary);
+        f << bytes.substr(0, bytes.size() / 2);
+    }
+    expect_2(fmt::format("decompress {} -o {}", (dir / "trunc.slfc").string(), (dir / "x.exr").string()), "trunc.slfc");
+    expect_2(fmt::format("decompress {} -o {} --level 40", out, (dir / "x.exr").string()), "--level");
+    EXPECT_FALSE(fs::exists(dir / "x.exr"));
+}
+
+}  // namespace
+}  // namespace slf

@@ -1,0 +1,295 @@
+#include "slf/compress/compressor.h"
+#include "slf/compress/local_pca.h"
+#include "slf/compress/metrics.h"
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+#include "slf/slf/synth.h"
+
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+
+namespace slf {
+namespace {
+
+// Exactly low-rank data is recovered to float round-off.
+constexpr double kExactRelativeRms = 1e-4;
+// Relative slack when comparing error sums computed in different orders.
+constexpr double kErrorSlack = 1e-9;
+constexpr double kReferenceTolerance = 1e-4;
+
+struct Matrix {
+    std::vector<float> values;
+    std::size_t rows = 0, cols = 0;
+    FitData fit_data() const {
+        FitData d;
+        d.data = values.data();
+        d.stride = cols;
+        for (std::uint32_t j = 0; j < cols; ++j) d.columns.push_back(j);
+        for (std::uint32_t r = 0; r < rows; ++r) d.rows.push_back(r);
+        return d;
+    }
+};
+
+// C well-separated clusters, each exactly mean + rank-K.
+Matrix piecewise_low_rank(std::size_t rows, std::size_t dims, int C, int K, std::uint32_t seed) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> g(0.0, 1.0);
+    std::vector<Eigen::VectorXd> means;
+    std::vector<Eigen::MatrixXd> bases;
+    for (int c = 0; c < C; ++c) {
+        Eigen::VectorXd m(static_cast<Eigen::Index>(dims));
+        for (auto& v : m) v = 100.0 * g(rng);
+        Eigen::MatrixXd b(static_cast<Eigen::Index>(dims), K);
+        for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = g(rng);
+        if (K > 0) b = Eigen::HouseholderQR<Eigen::MatrixXd>(b).householderQ() * Eigen::MatrixXd::Identity(b.rows(), K);
+        means.push_back(m);
+        bases.push_back(b);
+    }
+    Matrix out;
+    out.rows = rows, out.cols = dims;
+    out.values.resize(rows * dims);
+    for (std::size_t r = 0; r < rows; ++r) {
+        const int c = static_cast<int>(r % static_cast<std::size_t>(C));
+        Eigen::VectorXd w(K);
+        for (auto& v : w) v = 3.0 * g(rng);
+        Eigen::VectorXd x = means[static_cast<std::size_t>(c)] + bases[static_cast<std::size_t>(c)] * w;
+        for (std::size_t j = 0; j < dims; ++j) out.values[r * dims + j] = static_cast<float>(x(static_cast<Eigen::Index>(j)));
+    }
+    return out;
+}
+
+TEST(LocalPca, RecoversExactlyPiecewiseLowRankData) {
+    Matrix m = piecewise_low_rank(3000, 30, 5, 3, 7);
+    FitOptions o;
+    o.clusters = 5, o.components = 3, o.tolerance = 0;
+    FitResult r = fit_local_pca(m.fit_data(), o);
+    EXPECT_LT(r.iterations.back().relative_rms, kExactRelativeRms);
+    // Every cluster holds exactly the rows of one generating cluster.
+    for (std::size_t i = 0; i < m.rows; ++i)
+        EXPECT_EQ(r.assignment.cluster[i], r.assignment.cluster[i % 5]) << "row " << i;
+}
+
+TEST(LocalPca, ErrorNeverIncreasesAcrossIterations) {
+    SurfaceLightField slf = SynthObject().make_slf(40, 40, DirectionSet::parabolic(8));
+    FitData d;
+    d.data = slf.data();
+    d.stride = slf.texel_stride();
+    for (std::uint32_t j = 0; j < slf.texel_stride(); ++j)
+        if (slf.directions().in_domain(j / 3)) d.columns.push_back(j);
+    for (std::uint32_t t = 0; t < slf.texel_count(); ++t)
+        if (slf.valid(t)) d.rows.push_back(t);
+    FitOptions o;
+    o.clusters = 12, o.components = 2, o.tolerance = 0, o.max_iterations = 25;
+    std::vector<double> seen;
+    FitResult r = fit_local_pca(d, o, [&](const IterationReport& it) { if (it.accepted) seen.push_back(it.error); });
+    ASSERT_GE(seen.size(), 3u);
+    for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_LE(seen[i], seen[i - 1] * (1 + kErrorSlack)) << "iteration " << i + 1;
+    // The reported error is the error of the returned model and assignment.
+    Assignment again = assign_rows(d, r.model);
+    EXPECT_NEAR(again.total_error, r.assignment.total_error, r.assignment.total_error * 1e-6);
+    EXPECT_NEAR(r.assignment.total_error, seen.back(), seen.back() * kErrorSlack);
+}
+
+TEST(LocalPca, GlobalPcaEqualsReference) {
+    std::mt19937 rng(3);
+    std::normal_distribution<double> g(0.0, 1.0);
+    const std::size_t n = 600, dims = 16;
+    Eigen::MatrixXd mix(dims, dims);
+    for (Eigen::Index i = 0; i < mix.size(); ++i) mix.data()[i] = g(rng);
+    Matrix m;
+    m.rows = n, m.cols = dims;
+    m.values.resize(n * dims);
+    Eigen::MatrixXd x(n, dims);
+    for (std::size_t r = 0; r < n; ++r) {
+        Eigen::VectorXd z(dims);
+        for (std::size_t j = 0; j < dims; ++j) z(Eigen::Index(j)) = g(rng) * std::pow(0.6, double(j));
+        Eigen::VectorXd v = mix * z + Eigen::VectorXd::Constant(dims, 5.0);
+        for (std::size_t j = 0; j < dims; ++j) m.values[r * dims + j] = static_cast<float>(v(Eigen::Index(j)));
+        x.row(Eigen::Index(r)) = v.cast<float>().cast<double>().transpose();
+    }
+    const int K = 3;
+    FitOptions o;
+    o.clusters = 1, o.components = K;
+    FitResult r = fit_local_pca(m.fit_data(), o);
+    // Reference: SVD of the centred data in double.
+    Eigen::RowVectorXd mean = x.colwise().mean();
+    Eigen::MatrixXd centred = x.rowwise() - mean;
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(centred, Eigen::ComputeThinV);
+    Eigen::MatrixXd v = svd.matrixV().leftCols(K);
+    Eigen::MatrixXd b(dims, K);
+    for (int k = 0; k < K; ++k)
+        for (std::size_t j = 0; j < dims; ++j) b(Eigen::Index(j), k) = r.model.basis_of(0, k)[j];
+    EXPECT_LT((b * b.transpose() - v * v.transpose()).norm(), kReferenceTolerance);
+    for (std::size_t j = 0; j < dims; ++j) EXPECT_NEAR(r.model.mean_of(0)[j], mean(Eigen::Index(j)), kReferenceTolerance * 10);
+    const double ref_error = (centred - centred * v * v.transpose()).squaredNorm();
+    EXPECT_NEAR(r.assignment.total_error, ref_error, ref_error * 1e-4);
+    EXPECT_EQ(r.iterations.size(), 1u);  // nothing can move with one cluster
+}
+
+TEST(LocalPca, VqEqualsReferenceKMeans) {
+    std::mt19937 rng(11);
+    std::normal_distribution<double> g(0.0, 1.0);
+    Matrix m;
+    m.rows = 800, m.cols = 6;
+    for (std::size_t i = 0; i < m.rows * m.cols; ++i) m.values.push_back(static_cast<float>(g(rng) + (i / m.cols) % 4 * 2.0));
+    const int C = 7;
+    FitData d = m.fit_data();
+    FitOptions o;
+    o.clusters = C, o.components = 0, o.tolerance = 0, o.max_iterations = 200;
+    FitResult r = fit_local_pca(d, o);
+    // Straightforward Lloyd iterations from the same k-means++ seeds.
+    std::vector<std::uint32_t> seeds = kmeans_pp_seeds(d, C, std::max<std::size_t>(FitOptions::kMinSeedRows, 64u * C), o.seed);
+    std::vector<std::vector<double>> means;
+    for (auto s : seeds) means.emplace_back(m.values.begin() + s * 6, m.values.begin() + s * 6 + 6);
+    std::vector<std::uint32_t> assign(m.rows, 0), prev;
+    for (int it = 0; it < 500 && assign != prev; ++it) {
+        prev = assign;
+        for (std::size_t i = 0; i < m.rows; ++i) {
+            double best = std::numeric_limits<double>::infinity();
+            for (int c = 0; c < C; ++c) {
+                double dd = 0;
+                for (int j = 0; j < 6; ++j) dd += std::pow(m.values[i * 6 + j] - means[c][j], 2);
+                if (dd < best) best = dd, assign[i] = static_cast<std::uint32_t>(c);
+            }
+        }
+        for (int c = 0; c < C; ++c) {
+            std::vector<double> s(6, 0.0);
+            int count = 0;
+            for (std::size_t i = 0; i < m.rows; ++i)
+                if (assign[i] == static_cast<std::uint32_t>(c)) {
+                    for (int j = 0; j < 6; ++j) s[j] += m.values[i * 6 + j];
+                    ++count;
+                }
+            ASSERT_GT(count, 0);
+            for (int j = 0; j < 6; ++j) means[c][j] = s[j] / count;
+        }
+    }
+    EXPECT_EQ(r.assignment.cluster, assign);
+    for (int c = 0; c < C; ++c)
+        for (int j = 0; j < 6; ++j) EXPECT_NEAR(r.model.mean_of(c)[j], means[c][j], kReferenceTolerance);
+}
+
+TEST(LocalPca, SeedsAreDistinctAndDeterministic) {
+    Matrix m = piecewise_low_rank(500, 8, 4, 1, 5);
+    FitData d = m.fit_data();
+    auto a = kmeans_pp_seeds(d, 20, 300, 42), b = kmeans_pp_seeds(d, 20, 300, 42), c = kmeans_pp_seeds(d, 20, 300, 43);
+    EXPECT_EQ(a, b);
+    EXPECT_NE(a, c);
+    std::sort(a.begin(), a.end());
+    EXPECT_EQ(std::unique(a.begin(), a.end()), a.end());
+}
+
+TEST(LocalPca, BadOptionsAreErrors) {
+    Matrix m = piecewise_low_rank(50, 8, 2, 1, 1);
+    FitOptions o;
+    o.clusters = 51, o.components = 1;
+    EXPECT_THROW(fit_local_pca(m.fit_data(), o), Error);
+    o.clusters = 2, o.components = 9;
+    EXPECT_THROW(fit_local_pca(m.fit_data(), o), Error);
+    o.components = 8;  // K = D is allowed
+    EXPECT_NO_THROW(fit_local_pca(m.fit_data(), o));
+    o.clusters = 0;
+    EXPECT_THROW(fit_local_pca(m.fit_data(), o), Error);
+}
+
+bool same(const CompressedSlf& a, const CompressedSlf& b) {
+    if (a.bases != b.bases || a.range_lo != b.range_lo || a.range_hi != b.range_hi || a.levels.size() != b.levels.size())
+        return false;
+    for (std::size_t l = 0; l < a.levels.size(); ++l)
+        if (a.levels[l].cluster != b.levels[l].cluster || a.levels[l].weights != b.levels[l].weights ||
+            a.levels[l].valid != b.levels[l].valid)
+            return false;
+    return true;
+}
+
+TEST(Compress, DeterministicAcrossThreadCounts) {
+    SurfaceLightField slf = SynthObject().make_slf(48, 48, DirectionSet::parabolic(8));
+    CompressOptions o;
+    o.clusters = 16, o.components = 3, o.encoding = WeightEncoding::Unorm16;
+    CompressResult one, two;
+    {
+        ThreadLimit limit(1);
+        one = compress(slf, o);
+    }
+    {
+        ThreadLimit limit(2);
+        two = compress(slf, o);
+    }
+    EXPECT_TRUE(same(one.compressed, two.compressed));
+    EXPECT_EQ(one.stats.iterations.size(), two.stats.iterations.size());
+}
+
+TEST(Compress, RecoversPiecewiseLowRankSlfIncludingRim) {
+    // Every texel is mean_c + B_c w over all 64 x 3 values (rim included): the fit sees the
+    // in-disk values only, the rim fill must recover the rest.
+    const int C = 3, K = 2;
+    Matrix m = piecewise_low_rank(32 * 32, 64 * 3, C, K, 9);
+    SurfaceLightField slf(32, 32, DirectionSet::parabolic(8));
+    for (std::size_t i = 0; i < slf.value_count(); ++i) slf.data()[i] = m.values[i] * 0.01f + 2.0f;
+    CompressOptions o;
+    o.clusters = C, o.components = K, o.encoding = WeightEncoding::Unorm16, o.tolerance = 0;
+    CompressResult r = compress(slf, o);
+    EXPECT_LT(r.compressed.fit_relative_rms, kExactRelativeRms);
+    SurfaceLightField back = r.compressed.decompress(0);
+    double err = 0, ref = 0;
+    for (std::size_t i = 0; i < slf.value_count(); ++i) {
+        err += std::pow(double(back.data()[i]) - slf.data()[i], 2);
+        ref += std::pow(double(slf.data()[i]), 2);
+    }
+    // 16-bit weights: quantisation error only (all directions, rim included).
+    EXPECT_LT(std::sqrt(err / ref), 1e-4);
+}
+
+TEST(Compress, BaselinesAndBadInputs) {
+    SurfaceLightField slf = SynthObject().make_slf(16, 16, DirectionSet::parabolic(8));
+    CompressOptions o;
+    o.method = CompressionMethod::Pca;
+    o.components = 5;
+    CompressResult pca = compress(slf, o);
+    EXPECT_EQ(pca.compressed.clusters, 1);
+    o.method = CompressionMethod::Vq;
+    o.clusters = 10;
+    CompressResult vq = compress(slf, o);
+    EXPECT_EQ(vq.compressed.components, 0);
+
+    o.method = CompressionMethod::LocalPca;
+    o.clusters = static_cast<int>(slf.valid_count()) + 1;
+    o.components = 2;
+    try {
+        compress(slf, o);
+        FAIL() << "C > valid texels accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("valid texels"), std::string::npos) << e.what();
+    }
+    o.clusters = 4;
+    o.components = 52 * 3 + 1;
+    EXPECT_THROW(compress(slf, o), Error);
+    o.components = 2;
+    slf.texel(slf.texel_index(8, 8))[5] = std::numeric_limits<float>::quiet_NaN();
+    try {
+        compress(slf, o);
+        FAIL() << "NaN accepted";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("NaN"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Compress, LocalPcaBeatsPcaAtSimilarBytes) {
+    SurfaceLightField slf = SynthObject().make_slf(64, 64, DirectionSet::parabolic(8));
+    CompressOptions o;
+    o.levels = 1;
+    o.clusters = 16, o.components = 3;
+    CompressResult lp = compress(slf, o);
+    o.method = CompressionMethod::Pca;
+    o.components = 10;  // more bytes than the local PCA above at this size
+    CompressResult pca = compress(slf, o);
+    EXPECT_GT(pca.compressed.payload_bytes(), lp.compressed.payload_bytes());
+    EXPECT_LT(compute_metrics(slf, lp.compressed).relative_rms, compute_metrics(slf, pca.compressed).relative_rms);
+}
+
+}  // namespace
+}  // namespace slf
