@@ -1,0 +1,435 @@
+// Outgoing SLF generation: naive quadrature, spherical harmonics, Haar wavelets (generator.h).
+// P.-P. Sloan, J. Kautz and J. Snyder, 2002, "Precomputed Radiance Transfer for Real-Time
+// Rendering in Dynamic, Low-Frequency Lighting Environments"; R. Ramamoorthi and P. Hanrahan,
+// 2001, "An Efficient Representation for Irradiance Environment Maps"; R. Ng, R. Ramamoorthi and
+// P. Hanrahan, 2003, "All-Frequency Shadows Using Non-linear Wavelet Lighting Approximation".
+#include "slf/generate/generator.h"
+
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+#include "slf/core/progress.h"
+#include "slf/directions/resample.h"
+#include "slf/generate/hemisphere_haar.h"
+#include "slf/generate/spherical_harmonics.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+namespace slf {
+
+namespace {
+
+using MatrixXfC = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
+constexpr std::size_t kTexelBlock = 128;  // texels per GEMM block (projection and convolution)
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+int parse_positive(std::string_view text, const std::string& where, const std::string& spec) {
+    int v = 0;
+    auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || ptr != text.data() + text.size() || v < 1)
+        throw Error(where, "a basis naive, sh:ORDER (1..20) or wavelet:K (K >= 1 or all)", fmt::format("'{}'", spec));
+    return v;
+}
+
+// (K x D) projection matrix of a direction set: A = G^(-1/2) Y^T W, with Y(d, k) = Y_k(d), W the
+// solid angles and G = Y^T W Y the Gram matrix of the SH restricted to the set (Loewdin
+// orthonormalisation, docs/conventions.md): the projected basis is orthonormal in the
+// quadrature's inner product, so the SH product integral is the quadrature integral of the
+// orthogonal projections, nested in the order. Eigenvalues below kGramFloor x the largest are
+// dropped (near-dependence of SH restricted to a hemisphere at high orders).
+constexpr double kGramFloor = 1e-9;
+MatrixXfC sh_weighted_matrix(int order, const DirectionSet& set) {
+    const int k_count = sh::coefficient_count(order);
+    const auto d_count = static_cast<Eigen::Index>(set.size());
+    Eigen::MatrixXd y(d_count, k_count);
+    std::vector<double> row(static_cast<std::size_t>(k_count));
+    Eigen::VectorXd w(d_count);
+    for (Eigen::Index d = 0; d < d_count; ++d) {
+        sh::evaluate(order, set.direction(static_cast<std::size_t>(d)).cast<double>(), row.data());
+        for (int k = 0; k < k_count; ++k) y(d, k) = row[static_cast<std::size_t>(k)];
+        w[d] = set.solid_angle(static_cast<std::size_t>(d));
+    }
+    const Eigen::MatrixXd gram = y.transpose() * w.asDiagonal() * y;
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(gram);
+    const Eigen::VectorXd lambda = eig.eigenvalues();
+    const double floor = kGramFloor * std::max(1e-300, lambda.maxCoeff());
+    Eigen::VectorXd inv_sqrt(k_count);
+    for (int k = 0; k < k_count; ++k) inv_sqrt[k] = lambda[k] > floor ? 1.0 / std::sqrt(lambda[k]) : 0.0;
+    const Eigen::MatrixXd g_inv_sqrt = eig.eigenvectors() * inv_sqrt.asDiagonal() * eig.eigenvectors().transpose();
+    return (g_inv_sqrt * y.transpose() * w.asDiagonal()).cast<float>();
+}
+
+std::size_t dense_size_of(const BasisSpec& basis, const DirectionSet& incoming) {
+    return basis.kind == BasisKind::SphericalHarmonics ? static_cast<std::size_t>(sh::coefficient_count(basis.order))
+                                                       : incoming.size();
+}
+
+void check_coverage(const DirectionSet& have, const DirectionSet& need, const std::string& where, const char* what,
+                    const char* need_name) {
+    const float min_cos = std::cos(radians(kMaxDirectionGapDeg));
+    for (std::size_t i = 0; i < need.size(); ++i) {
+        float best = -2;
+        for (const auto& d : have.directions()) best = std::max(best, d.dot(need.direction(i)));
+        if (best < min_cos) {
+            const Vec3f& n = need.direction(i);
+            throw Error(where, fmt::format("{} directions within {} degrees of every {} direction", what, kMaxDirectionGapDeg, need_name),
+                        fmt::format("{} {} directions ({}); the nearest to ({:.3f}, {:.3f}, {:.3f}) is {:.1f} degrees away",
+                                    have.size(), what, have.name(), n.x(), n.y(), n.z(),
+                                    degrees(std::acos(std::clamp(best, -1.0f, 1.0f)))));
+        }
+    }
+}
+
+}  // namespace
+
+BasisSpec BasisSpec::parse(const std::string& spec, const std::string& where) {
+    if (spec == "naive") return naive();
+    if (spec.rfind("sh:", 0) == 0) {
+        int order = parse_positive(std::string_view(spec).substr(3), where, spec);
+        if (order > sh::kMaxOrder)
+            throw Error(where, fmt::format("an SH order of at most {}", sh::kMaxOrder), fmt::format("'{}'", spec));
+        return spherical_harmonics(order);
+    }
+    if (spec == "wavelet:all" || spec == "wavelet") return wavelet(0);
+    if (spec.rfind("wavelet:", 0) == 0) return wavelet(parse_positive(std::string_view(spec).substr(8), where, spec));
+    throw Error(where, "a basis naive, sh:ORDER (1..20) or wavelet:K (K >= 1 or all)", fmt::format("'{}'", spec));
+}
+
+std::string BasisSpec::name() const {
+    switch (kind) {
+    case BasisKind::Naive: return "naive";
+    case BasisKind::SphericalHarmonics: return fmt::format("sh:{}", order);
+    case BasisKind::Wavelet: return coefficients > 0 ? fmt::format("wavelet:{}", coefficients) : "wavelet:all";
+    }
+    return "?";
+}
+
+ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis) {
+    SLF_CHECK(basis.kind != BasisKind::SphericalHarmonics || (basis.order >= 1 && basis.order <= sh::kMaxOrder),
+              "SH order {}", basis.order);
+    ProjectedIncoming out;
+    out.basis = basis;
+    out.width = li.width();
+    out.height = li.height();
+    out.directions = li.directions();
+    out.mask = li.mask();
+    const std::size_t d_count = li.direction_count(), n = li.texel_count();
+    const std::size_t k_count = dense_size_of(basis, li.directions());
+    out.dense_size = k_count;
+    out.dense.assign(n * 3 * k_count, 0.0f);
+    const std::size_t blocks = (n + kTexelBlock - 1) / kTexelBlock;
+    Progress progress("project incoming (" + basis.name() + ")", n, "texels");
+    if (basis.kind == BasisKind::Naive) {
+        parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
+            for (std::size_t t = b * kTexelBlock; t < std::min(n, e * kTexelBlock); ++t) {
+                if (!li.valid(t)) continue;
+                const float* src = li.texel(t);
+                for (int c = 0; c < 3; ++c) {
+                    float* dst = &out.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count];
+                    for (std::size_t d = 0; d < d_count; ++d) dst[d] = src[d * 3 + static_cast<std::size_t>(c)] * li.directions().solid_angle(d);
+                }
+            }
+            progress.add(std::min(n, e * kTexelBlock) - b * kTexelBlock);
+        });
+    } else if (basis.kind == BasisKind::SphericalHarmonics) {
+        const MatrixXfC a = sh_weighted_matrix(basis.order, li.directions());
+        parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
+            MatrixXfC x(static_cast<Eigen::Index>(d_count), static_cast<Eigen::Index>(3 * kTexelBlock));
+            for (std::size_t blk = b; blk < e; ++blk) {
+                const std::size_t t0 = blk * kTexelBlock, t1 = std::min(n, t0 + kTexelBlock), nb = t1 - t0;
+                for (std::size_t t = t0; t < t1; ++t) {
+                    const float* src = li.texel(t);
+                    const bool valid = li.valid(t);
+                    for (int c = 0; c < 3; ++c) {
+                        float* col = x.data() + ((t - t0) * 3 + static_cast<std::size_t>(c)) * d_count;
+                        for (std::size_t d = 0; d < d_count; ++d) col[d] = valid ? src[d * 3 + static_cast<std::size_t>(c)] : 0.0f;
+                    }
+                }
+                Eigen::Map<MatrixXfC> dst(&out.dense[t0 * 3 * k_count], static_cast<Eigen::Index>(k_count),
+                                          static_cast<Eigen::Index>(3 * nb));
+                dst.noalias() = a * x.leftCols(static_cast<Eigen::Index>(3 * nb));
+                progress.add(nb);
+            }
+        });
+    } else {
+        const HemisphereHaar haar(li.directions());
+        parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
+            for (std::size_t t = b * kTexelBlock; t < std::min(n, e * kTexelBlock); ++t) {
+                if (!li.valid(t)) continue;
+                for (int c = 0; c < 3; ++c)
+                    haar.forward(li.texel(t) + c, 3, &out.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count]);
+            }
+            progress.add(std::min(n, e * kTexelBlock) - b * kTexelBlock);
+        });
+    }
+    progress.finish();
+    if (basis.kind == BasisKind::Wavelet && basis.coefficients > 0 && static_cast<std::size_t>(basis.coefficients) < k_count)
+        return keep_largest(out, static_cast<std::size_t>(basis.coefficients));
+    return out;
+}
+
+ProjectedIncoming keep_largest(const ProjectedIncoming& dense, std::size_t k) {
+    SLF_CHECK(dense.basis.kind == BasisKind::Wavelet && !dense.sparse(), "keep_largest needs a dense wavelet projection");
+    SLF_CHECK(k >= 1, "k = {}", k);
+    ProjectedIncoming out;
+    out.basis = BasisSpec::wavelet(static_cast<int>(k));
+    out.width = dense.width;
+    out.height = dense.height;
+    out.directions = dense.directions;
+    out.mask = dense.mask;
+    out.dense_size = dense.dense_size;
+    const std::size_t kk = dense.dense_size;
+    if (k >= kk) {
+        out.basis = BasisSpec::wavelet(0);
+        out.dense = dense.dense;
+        return out;
+    }
+    const std::size_t n = dense.texel_count();
+    out.kept = k;
+    out.index.assign(n * k, 0);
+    out.values.assign(n * k * 3, 0.0f);
+    parallel_for(n, 256, [&](std::size_t b, std::size_t e) {
+        std::vector<float> mag(kk);
+        std::vector<std::uint32_t> ids(kk);
+        for (std::size_t t = b; t < e; ++t) {
+            if (!dense.mask[t]) continue;
+            const float* r = &dense.dense[t * 3 * kk];
+            for (std::size_t j = 0; j < kk; ++j) mag[j] = std::abs(r[j]) + std::abs(r[kk + j]) + std::abs(r[2 * kk + j]);
+            std::iota(ids.begin(), ids.end(), 0u);
+            auto by_size = [&](std::uint32_t p, std::uint32_t q) { return mag[p] != mag[q] ? mag[p] > mag[q] : p < q; };
+            std::nth_element(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(k), ids.end(), by_size);
+            std::sort(ids.begin(), ids.begin() + static_cast<std::ptrdiff_t>(k));  // memory order for the gather
+            for (std::size_t j = 0; j < k; ++j) {
+                out.index[t * k + j] = ids[j];
+                for (std::size_t c = 0; c < 3; ++c) out.values[(t * k + j) * 3 + c] = r[c * kk + ids[j]];
+            }
+        }
+    });
+    return out;
+}
+
+ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const DirectionSet& views, const BasisSpec& basis,
+                         const std::string& where) {
+    check_coverage(btf.lights(), incoming, where, "light", "incoming (Li)");
+    check_coverage(btf.views(), views, where, "view", "output view");
+    ProjectedBtf out;
+    out.basis = basis;
+    if (out.basis.kind == BasisKind::Wavelet) out.basis.coefficients = 0;
+    out.width = btf.width();
+    out.height = btf.height();
+    out.incoming = incoming;
+    out.views = views;
+    const std::size_t d_count = incoming.size(), v_count = views.size(), s_count = btf.texel_count();
+    const std::size_t k_count = dense_size_of(basis, incoming);
+    out.dense_size = k_count;
+    const std::uint64_t bytes = std::uint64_t(s_count) * 3 * v_count * k_count * sizeof(float);
+    if (bytes > kMaxTransferBytes)
+        throw Error(where, fmt::format("a {} transfer of at most {:.1f} GiB", basis.name(), kMaxTransferBytes / 1073741824.0),
+                    fmt::format("{:.1f} GiB ({} spatial texels x {} views x {} coefficients x 3); use a smaller tile "
+                                "(slf btf make --size) or spherical harmonics",
+                                bytes / 1073741824.0, s_count, v_count, k_count));
+    out.transfer.assign(s_count * 3 * v_count * k_count, 0.0f);
+
+    const Resampler rl(btf.lights(), incoming), rv(btf.views(), views);
+    std::vector<std::vector<Resampler::Tap>> view_taps(v_count);
+    for (std::size_t v = 0; v < v_count; ++v) view_taps[v] = rv.taps(v);
+    MatrixXfC sh_b;  // D x K: Y(d)^T w_d
+    if (basis.kind == BasisKind::SphericalHarmonics) sh_b = sh_weighted_matrix(basis.order, incoming).transpose();
+    std::unique_ptr<HemisphereHaar> haar;
+    if (basis.kind == BasisKind::Wavelet) haar = std::make_unique<HemisphereHaar>(incoming);
+
+    Progress progress("project BTF (" + basis.name() + ")", s_count, "texels");
+    const std::size_t l_in = btf.light_count() * 3;
+    parallel_for(s_count, 1, [&](std::size_t b, std::size_t e) {
+        std::vector<float> mixed(l_in);
+        std::vector<float> f(v_count * d_count * 3);  // [v][d][c]: f* at (incoming d, view v)
+        MatrixXfC fc(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(d_count));
+        std::vector<float> coef(d_count);
+        for (std::size_t s = b; s < e; ++s) {
+            for (std::size_t v = 0; v < v_count; ++v) {
+                std::fill(mixed.begin(), mixed.end(), 0.0f);
+                for (const auto& tap : view_taps[v]) {
+                    const float* src = btf.slice(s, tap.source);
+                    for (std::size_t i = 0; i < l_in; ++i) mixed[i] += tap.weight * src[i];
+                }
+                rl.apply(mixed.data(), &f[v * d_count * 3], 3);
+            }
+            for (int c = 0; c < 3; ++c) {
+                float* t = out.transfer.data() + (s * 3 + static_cast<std::size_t>(c)) * v_count * k_count;
+                switch (basis.kind) {
+                case BasisKind::Naive:
+                    for (std::size_t v = 0; v < v_count; ++v)
+                        for (std::size_t d = 0; d < d_count; ++d) t[d * v_count + v] = f[(v * d_count + d) * 3 + static_cast<std::size_t>(c)];
+                    break;
+                case BasisKind::SphericalHarmonics: {
+                    for (std::size_t v = 0; v < v_count; ++v)
+                        for (std::size_t d = 0; d < d_count; ++d)
+                            fc(static_cast<Eigen::Index>(v), static_cast<Eigen::Index>(d)) = f[(v * d_count + d) * 3 + static_cast<std::size_t>(c)];
+                    Eigen::Map<MatrixXfC> tm(t, static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(k_count));
+                    tm.noalias() = fc * sh_b;
+                    break;
+                }
+                case BasisKind::Wavelet:
+                    for (std::size_t v = 0; v < v_count; ++v) {
+                        haar->forward(&f[v * d_count * 3 + static_cast<std::size_t>(c)], 3, coef.data());
+                        for (std::size_t j = 0; j < d_count; ++j) t[j * v_count + v] = coef[j];
+                    }
+                    break;
+                }
+            }
+            progress.add(1);
+        }
+    });
+    progress.finish();
+    return out;
+}
+
+SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf, const GenerateOptions& options,
+                           GenerateStats* stats) {
+    const double t_start = now();
+    const bool same_basis = li.basis.kind == btf.basis.kind && li.basis.order == btf.basis.order;
+    SLF_CHECK(same_basis, "incoming projected in {}, BTF in {}", li.basis.name(), btf.basis.name());
+    if (!(li.directions == btf.incoming) || li.dense_size != btf.dense_size)
+        throw Error("generate", fmt::format("a BTF projected on the incoming SLF's directions ({})", li.directions.name()),
+                    fmt::format("one projected on {}", btf.incoming.name()));
+    SLF_CHECK(options.uv_scale > 0, "uv scale {}", options.uv_scale);
+    const std::size_t n = li.texel_count(), v_count = btf.views.size(), k_count = btf.dense_size;
+    SurfaceLightField lo(li.width, li.height, btf.views);
+    for (std::size_t t = 0; t < n; ++t) lo.set_valid(t, li.mask[t] != 0);
+
+    // Group valid texels by their BTF spatial texel (counting sort: deterministic order).
+    auto spatial_of = [&](std::size_t t) {
+        const float u = options.uv_scale * (static_cast<float>(t % li.width) + 0.5f) / li.width;
+        const float v = options.uv_scale * (static_cast<float>(t / li.width) + 0.5f) / li.height;
+        auto wrap = [](float x, int m) { return std::clamp(static_cast<int>((x - std::floor(x)) * m), 0, m - 1); };
+        return static_cast<std::size_t>(wrap(v, btf.height)) * btf.width + static_cast<std::size_t>(wrap(u, btf.width));
+    };
+    const std::size_t s_count = btf.texel_count();
+    std::vector<std::size_t> start(s_count + 1, 0);
+    std::vector<std::uint32_t> of_texel(n);
+    std::size_t valid = 0;
+    for (std::size_t t = 0; t < n; ++t)
+        if (li.mask[t]) of_texel[t] = static_cast<std::uint32_t>(spatial_of(t)), ++start[of_texel[t] + 1], ++valid;
+    for (std::size_t s = 0; s < s_count; ++s) start[s + 1] += start[s];
+    std::vector<std::uint32_t> members(valid);
+    {
+        std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+        for (std::size_t t = 0; t < n; ++t)
+            if (li.mask[t]) members[fill[of_texel[t]]++] = static_cast<std::uint32_t>(t);
+    }
+    // Work items: (spatial texel, chunk of at most kTexelBlock of its texels).
+    struct Item {
+        std::size_t s, begin, end;
+    };
+    std::vector<Item> items;
+    for (std::size_t s = 0; s < s_count; ++s)
+        for (std::size_t b = start[s]; b < start[s + 1]; b += kTexelBlock) items.push_back({s, b, std::min(start[s + 1], b + kTexelBlock)});
+
+    Progress progress("convolve (" + li.basis.name() + ")", valid, "texels");
+    parallel_for(items.size(), 1, [&](std::size_t ib, std::size_t ie) {
+        MatrixXfC coef(static_cast<Eigen::Index>(k_count), static_cast<Eigen::Index>(kTexelBlock));
+        MatrixXfC result(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(kTexelBlock));
+        std::vector<float> acc(v_count * 3);
+        for (std::size_t it = ib; it < ie; ++it) {
+            const Item& item = items[it];
+            const std::size_t nb = item.end - item.begin;
+            if (!li.sparse()) {
+                for (int c = 0; c < 3; ++c) {
+                    for (std::size_t j = 0; j < nb; ++j) {
+                        const std::size_t t = members[item.begin + j];
+                        std::copy_n(&li.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count], k_count, coef.data() + j * k_count);
+                    }
+                    Eigen::Map<const MatrixXfC> tm(btf.matrix(item.s, c), static_cast<Eigen::Index>(v_count),
+                                                   static_cast<Eigen::Index>(k_count));
+                    result.leftCols(static_cast<Eigen::Index>(nb)).noalias() = tm * coef.leftCols(static_cast<Eigen::Index>(nb));
+                    for (std::size_t j = 0; j < nb; ++j) {
+                        float* dst = lo.texel(members[item.begin + j]) + c;
+                        const float* col = result.data() + j * v_count;
+                        for (std::size_t v = 0; v < v_count; ++v) dst[v * 3] = col[v];
+                    }
+                }
+            } else {
+                const float* m[3] = {btf.matrix(item.s, 0), btf.matrix(item.s, 1), btf.matrix(item.s, 2)};
+                for (std::size_t j = 0; j < nb; ++j) {
+                    const std::size_t t = members[item.begin + j];
+                    std::fill(acc.begin(), acc.end(), 0.0f);
+                    float* a0 = acc.data();
+                    float* a1 = a0 + v_count;
+                    float* a2 = a1 + v_count;
+                    for (std::size_t q = 0; q < li.kept; ++q) {
+                        const std::size_t idx = li.index[t * li.kept + q];
+                        const float* w = &li.values[(t * li.kept + q) * 3];
+                        const float* c0 = m[0] + idx * v_count;
+                        const float* c1 = m[1] + idx * v_count;
+                        const float* c2 = m[2] + idx * v_count;
+                        for (std::size_t v = 0; v < v_count; ++v) {
+                            a0[v] += w[0] * c0[v];
+                            a1[v] += w[1] * c1[v];
+                            a2[v] += w[2] * c2[v];
+                        }
+                    }
+                    float* dst = lo.texel(t);
+                    for (std::size_t v = 0; v < v_count; ++v) dst[v * 3] = a0[v], dst[v * 3 + 1] = a1[v], dst[v * 3 + 2] = a2[v];
+                }
+            }
+            progress.add(nb);
+        }
+    });
+    progress.finish();
+    // Invalid texels hold zeros (the SLF constructor zero-fills; nothing above writes them).
+    if (stats) {
+        stats->seconds_convolve = now() - t_start;
+        stats->texels = valid;
+        stats->multiply_adds = static_cast<double>(valid) * static_cast<double>(v_count) * 3.0 *
+                               static_cast<double>(li.sparse() ? li.kept : k_count);
+    }
+    return lo;
+}
+
+SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis, const DirectionSet& views,
+                           const GenerateOptions& options, GenerateStats* stats, const std::string& where) {
+    const double t0 = now();
+    ProjectedBtf pb = project_btf(btf, li.directions(), views, basis, where);
+    const double t1 = now();
+    ProjectedIncoming pi = project_incoming(li, basis);
+    const double t2 = now();
+    SurfaceLightField lo = convolve(pi, pb, options, stats);
+    if (stats) stats->seconds_project_btf = t1 - t0, stats->seconds_project_incoming = t2 - t1;
+    return lo;
+}
+
+double relative_rms_error(const SurfaceLightField& a, const SurfaceLightField& r) {
+    if (a.width() != r.width() || a.height() != r.height() || !(a.directions() == r.directions()))
+        throw Error("error metric", fmt::format("SLFs of the same size and directions ({} x {}, {})", r.width(), r.height(),
+                                                r.directions().name()),
+                    fmt::format("{} x {}, {}", a.width(), a.height(), a.directions().name()));
+    std::vector<double> num(r.height(), 0.0), den(r.height(), 0.0);
+    const std::size_t d_count = r.direction_count();
+    parallel_for(static_cast<std::size_t>(r.height()), 1, [&](std::size_t b, std::size_t e) {
+        for (std::size_t y = b; y < e; ++y)
+            for (std::size_t x = 0; x < static_cast<std::size_t>(r.width()); ++x) {
+                const std::size_t t = y * r.width() + x;
+                if (!r.valid(t)) continue;
+                const float* pa = a.texel(t);
+                const float* pr = r.texel(t);
+                for (std::size_t d = 0; d < d_count; ++d) {
+                    if (!r.directions().in_domain(d)) continue;
+                    for (std::size_t c = 0; c < 3; ++c) {
+                        const double diff = pa[d * 3 + c] - pr[d * 3 + c];
+                        num[y] += diff * diff;
+                        den[y] += static_cast<double>(pr[d * 3 + c]) * pr[d * 3 + c];
+                    }
+                }
+            }
+    });
+    const double sn = std::accumulate(num.begin(), num.end(), 0.0), sd = std::accumulate(den.begin(), den.end(), 0.0);
+    return sd > 0 ? std::sqrt(sn / sd) : std::sqrt(sn);
+}
+
+}  // namespace slf

@@ -1,0 +1,106 @@
+#include "slf/material/btf.h"
+
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+#include "slf/directions/resample.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace slf {
+
+Btf::Btf(int width, int height, DirectionSet lights, DirectionSet views)
+    : m_width(width), m_height(height), m_lights(std::move(lights)), m_views(std::move(views)) {
+    SLF_CHECK(width > 0 && height > 0, "BTF size {} x {}", width, height);
+    SLF_CHECK(!m_lights.empty() && !m_views.empty(), "BTF without directions");
+    m_data = std::make_unique<float[]>(value_count());
+    std::fill_n(m_data.get(), value_count(), 0.0f);
+}
+
+std::size_t Btf::texel_at(float u, float v) const {
+    auto wrap = [](float x, int n) {
+        float f = x - std::floor(x);
+        int i = static_cast<int>(f * static_cast<float>(n));
+        return std::clamp(i, 0, n - 1);
+    };
+    return static_cast<std::size_t>(wrap(v, m_height)) * m_width + static_cast<std::size_t>(wrap(u, m_width));
+}
+
+Vec3f Btf::interpolate(std::size_t s, const Vec3f& light_local, const Vec3f& view_local) const {
+    SLF_CHECK(s < texel_count(), "texel {}", s);
+    DirectionSet wi = DirectionSet::from_directions({light_local});
+    DirectionSet wo = DirectionSet::from_directions({view_local});
+    Resampler rl(m_lights, wi), rv(m_views, wo);
+    Vec3f sum(0, 0, 0);
+    for (const auto& tv : rv.taps(0))
+        for (const auto& tl : rl.taps(0)) sum += tv.weight * tl.weight * value(s, tl.source, tv.source);
+    return sum;
+}
+
+Btf Btf::resampled(const DirectionSet& lights, const DirectionSet& views) const {
+    Btf out(m_width, m_height, lights, views);
+    out.m_name = m_name;
+    const Resampler rl(m_lights, lights), rv(m_views, views);
+    std::vector<std::vector<Resampler::Tap>> view_taps(views.size());
+    for (std::size_t v = 0; v < views.size(); ++v) view_taps[v] = rv.taps(v);
+    const std::size_t l_in = light_count() * kChannels;
+    parallel_for(texel_count(), 1, [&](std::size_t b, std::size_t e) {
+        std::vector<float> mixed(l_in);
+        for (std::size_t s = b; s < e; ++s) {
+            for (std::size_t v = 0; v < views.size(); ++v) {
+                std::fill(mixed.begin(), mixed.end(), 0.0f);
+                for (const auto& tap : view_taps[v]) {
+                    const float* src = slice(s, tap.source);
+                    for (std::size_t i = 0; i < l_in; ++i) mixed[i] += tap.weight * src[i];
+                }
+                rl.apply(mixed.data(), out.slice(s, v), kChannels);
+            }
+        }
+    });
+    return out;
+}
+
+void check_btf_values(const Btf& btf, const std::string& where) {
+    std::size_t bad = 0, first = 0;
+    const float* p = btf.data();
+    for (std::size_t i = 0; i < btf.value_count(); ++i)
+        if (!std::isfinite(p[i]) || p[i] < 0) {
+            if (bad++ == 0) first = i;
+        }
+    if (bad == 0) return;
+    const std::size_t per_texel = btf.view_count() * btf.light_count() * Btf::kChannels;
+    const std::size_t s = first / per_texel, rest = first % per_texel;
+    const std::size_t v = rest / (btf.light_count() * Btf::kChannels);
+    const std::size_t l = (rest / Btf::kChannels) % btf.light_count();
+    throw Error(where, "finite, non-negative apparent BRDF values",
+                fmt::format("{} bad values (first at texel {}, light {}, view {}: {})", bad, s, l, v, p[first]));
+}
+
+BtfStats compute_btf_stats(const Btf& btf) {
+    BtfStats st;
+    if (btf.value_count() == 0) return st;
+    Eigen::Vector3d mn = Eigen::Vector3d::Constant(1e300), mx = Eigen::Vector3d::Constant(-1e300), sum = Eigen::Vector3d::Zero();
+    Eigen::Vector3d albedo = Eigen::Vector3d::Zero();
+    for (std::size_t s = 0; s < btf.texel_count(); ++s)
+        for (std::size_t v = 0; v < btf.view_count(); ++v) {
+            const float* p = btf.slice(s, v);
+            for (std::size_t l = 0; l < btf.light_count(); ++l)
+                for (int c = 0; c < 3; ++c) {
+                    double x = p[l * 3 + c];
+                    mn[c] = std::min(mn[c], x);
+                    mx[c] = std::max(mx[c], x);
+                    sum[c] += x;
+                    albedo[c] += x * btf.lights().solid_angle(l);
+                }
+        }
+    const double n = static_cast<double>(btf.texel_count() * btf.view_count() * btf.light_count());
+    const double nv = static_cast<double>(btf.texel_count() * btf.view_count());
+    st.min = mn.cast<float>();
+    st.max = mx.cast<float>();
+    st.mean = (sum / n).cast<float>();
+    st.mean_albedo = (albedo / nv).cast<float>();
+    return st;
+}
+
+}  // namespace slf

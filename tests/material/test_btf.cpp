@@ -1,0 +1,142 @@
+#include "slf/core/atomic_file.h"
+#include "slf/core/error.h"
+#include "slf/material/analytic.h"
+#include "slf/material/btf.h"
+#include "slf/material/btf_io.h"
+#include "slf/slf/exr_io.h"
+
+#include "test_util.h"
+
+#include <cmath>
+
+using namespace slf;
+
+namespace {
+constexpr float kHalfRelTolerance = 1e-3f;     // HALF keeps 11 significant bits
+constexpr float kExactTolerance = 1e-6f;
+constexpr double kEnergyTolerance = 1e-5;
+
+Btf small_varied_btf() {
+    Btf btf(3, 2, DirectionSet::ubo81(), DirectionSet::parabolic(2));
+    for (std::size_t s = 0; s < btf.texel_count(); ++s)
+        for (std::size_t v = 0; v < btf.view_count(); ++v)
+            for (std::size_t l = 0; l < btf.light_count(); ++l)
+                btf.set_value(s, l, v, Vec3f(0.01f * s + 0.001f * l, 0.02f * v + 0.5f, 0.3f + 0.0001f * l * v));
+    btf.set_name("varied");
+    return btf;
+}
+}  // namespace
+
+TEST(Btf, LayoutAndTexelLookup) {
+    Btf btf(4, 2, DirectionSet::ubo81(), DirectionSet::hemicube(2));
+    EXPECT_EQ(btf.value_count(), 4u * 2 * 81 * 12 * 3);
+    btf.set_value(5, 7, 3, Vec3f(1, 2, 3));
+    EXPECT_EQ(btf.data()[((5 * 12 + 3) * 81 + 7) * 3 + 1], 2.0f);
+    EXPECT_EQ(btf.texel_at(0.0f, 0.0f), 0u);
+    EXPECT_EQ(btf.texel_at(0.99f, 0.99f), 7u);
+    EXPECT_EQ(btf.texel_at(1.3f, -0.2f), 1u * 4 + 1);  // wraps: u 0.3 -> x 1, v 0.8 -> y 1
+}
+
+TEST(Btf, LambertIntegratesToAlbedoOnItsLightSet) {
+    for (const char* spec : {"ubo81", "hemicube", "uniform:200", "parabolic:8"}) {
+        DirectionSet lights = DirectionSet::parse(spec);
+        Btf btf = make_lambert_btf(Vec3f(0.2f, 0.5f, 0.8f), lights, DirectionSet::ubo81());
+        BtfStats st = compute_btf_stats(btf);
+        EXPECT_NEAR(st.mean_albedo.x(), 0.2, kEnergyTolerance) << spec;
+        EXPECT_NEAR(st.mean_albedo.z(), 0.8, kEnergyTolerance) << spec;
+    }
+}
+
+TEST(Btf, GgxIsReciprocal) {
+    DirectionSet set = DirectionSet::ubo81();
+    Btf btf = make_ggx_btf(Vec3f::Constant(0.3f), 0.3f, set, set);
+    for (std::size_t l = 0; l < set.size(); l += 7)
+        for (std::size_t v = 0; v < set.size(); v += 5) {
+            const float fr_lv = btf.value(0, l, v).x() / std::max(1e-6f, set.direction(l).z());
+            const float fr_vl = btf.value(0, v, l).x() / std::max(1e-6f, set.direction(v).z());
+            EXPECT_NEAR(fr_lv, fr_vl, 1e-4f * std::max(1.0f, fr_lv));
+        }
+    // Energy: a rough GGX layer with white diffuse reflects at most everything.
+    EXPECT_LT(compute_btf_stats(btf).mean_albedo.x(), 1.0f);
+}
+
+TEST(Btf, InterpolationAndResamplingAreExactOnMeasuredDirections) {
+    Btf btf = small_varied_btf();
+    const Vec3f got = btf.interpolate(4, btf.lights().direction(17), btf.views().direction(2));
+    EXPECT_NEAR((got - btf.value(4, 17, 2)).norm(), 0.0f, kExactTolerance);
+    Btf same = btf.resampled(btf.lights(), btf.views());
+    for (std::size_t i = 0; i < btf.value_count(); ++i) ASSERT_NEAR(same.data()[i], btf.data()[i], kExactTolerance);
+    // Between measured directions the value lies within the neighbours' range.
+    Btf half = btf.resampled(DirectionSet::hemicube(4), DirectionSet::parabolic(2));
+    BtfStats a = compute_btf_stats(btf), b = compute_btf_stats(half);
+    EXPECT_GE(b.min.x(), a.min.x() - kExactTolerance);
+    EXPECT_LE(b.max.x(), a.max.x() + kExactTolerance);
+}
+
+TEST(BtfIo, RoundTripFloatAndHalf) {
+    auto dir = test::scratch_dir();
+    Btf btf = small_varied_btf();
+    write_btf_exr(dir / "f.btf.exr", btf, {ExrPixelType::Float, ExrCompression::Zip});
+    Btf back = read_btf_exr(dir / "f.btf.exr");
+    ASSERT_EQ(back.width(), 3);
+    ASSERT_EQ(back.height(), 2);
+    EXPECT_EQ(back.lights(), btf.lights());
+    EXPECT_EQ(back.views(), btf.views());
+    EXPECT_EQ(back.name(), "varied");
+    for (std::size_t i = 0; i < btf.value_count(); ++i) ASSERT_EQ(back.data()[i], btf.data()[i]);
+    write_btf_exr(dir / "h.btf.exr", btf);
+    Btf half = read_btf_exr(dir / "h.btf.exr");
+    for (std::size_t i = 0; i < btf.value_count(); ++i)
+        ASSERT_NEAR(half.data()[i], btf.data()[i], kHalfRelTolerance * std::abs(btf.data()[i]) + 1e-7f);
+    BtfFileInfo info = read_btf_info(dir / "h.btf.exr");
+    EXPECT_EQ(info.pixel_type, ExrPixelType::Half);
+    EXPECT_EQ(info.lights.name(), "ubo81");
+    EXPECT_EQ(info.views.name(), "parabolic:2");
+    EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
+TEST(BtfIo, ExplicitDirectionSetsRoundTrip) {
+    auto dir = test::scratch_dir();
+    std::vector<Vec3f> dirs = {Vec3f(0, 0, 1), Vec3f(0.5f, 0, 0.866f).normalized(), Vec3f(0, 0.6f, 0.8f)};
+    Btf btf(2, 2, DirectionSet::from_directions(dirs), DirectionSet::from_directions(dirs));
+    btf.set_value(3, 2, 1, Vec3f(0.25f, 0.5f, 1));
+    write_btf_exr(dir / "e.btf.exr", btf);
+    Btf back = read_btf_exr(dir / "e.btf.exr");
+    EXPECT_EQ(back.lights().kind(), DirectionSetKind::Explicit);
+    EXPECT_EQ(back.value(3, 2, 1), Vec3f(0.25f, 0.5f, 1));
+}
+
+TEST(BtfIo, BadFilesGiveClearErrors) {
+    auto dir = test::scratch_dir();
+    try {
+        read_btf_exr(dir / "missing.btf.exr");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("no such file"), std::string::npos);
+    }
+    // An SLF is not a BTF.
+    SurfaceLightField slf(4, 4, DirectionSet::parabolic(2));
+    write_slf_exr(dir / "slf.exr", slf);
+    try {
+        read_btf_exr(dir / "slf.exr");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("btf:format"), std::string::npos) << e.what();
+    }
+    // Not an EXR at all.
+    write_file_atomic(dir / "junk.btf.exr", "not an exr");
+    EXPECT_THROW(read_btf_exr(dir / "junk.btf.exr"), Error);
+    // Too large for HALF.
+    Btf big(1, 1, DirectionSet::ubo81(), DirectionSet::ubo81());
+    big.set_value(0, 0, 0, Vec3f(1e6f, 0, 0));
+    EXPECT_THROW(write_btf_exr(dir / "big.btf.exr", big), Error);
+    // Negative values are refused on read (apparent BRDFs are >= 0).
+    big.set_value(0, 0, 0, Vec3f(-1, 0, 0));
+    write_btf_exr(dir / "neg.btf.exr", big, {ExrPixelType::Float, ExrCompression::Zip});
+    try {
+        read_btf_exr(dir / "neg.btf.exr");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("non-negative"), std::string::npos) << e.what();
+    }
+}
