@@ -21,5 +21,8 @@ echo "== export as a per-view folder and import it back"
 "$SLF" export "$OUT/synth.exr" -o "$OUT/views"
 "$SLF" import "$OUT/views" -o "$OUT/reimported.exr"
 "$SLF" info "$OUT/reimported.exr" | sed -n 2,3p
+echo "== compress the demo SLF by local PCA (128 clusters x 4 components) and measure it"
+"$SLF" compress "$OUT/synth.exr" -o "$OUT/synth.slfc" --clusters 128 --components 4
+"$SLF" eval "$OUT/synth.exr" "$OUT/synth.slfc" --heatmap "$OUT/heatmaps"
 echo "demo: outputs in $OUT/"
 ls -la "$OUT"
