@@ -30,6 +30,7 @@ std::function<int()> setup_compress(CLI::App& sub);
 std::function<int()> setup_decompress(CLI::App& sub);
 std::function<int()> setup_eval(CLI::App& sub);
 std::function<int()> setup_rd(CLI::App& sub);
+std::function<int()> setup_bake(CLI::App& sub);
 
 // The table (commands.cpp).
 std::span<const Command> commands();

@@ -15,6 +15,7 @@ std::span<const Command> commands() {
         {"decompress", "Reconstruct a raw SLF (.exr) from a .slfc file", setup_decompress},
         {"eval", "Error metrics and heat maps of a .slfc file against its reference SLF", setup_eval},
         {"rd", "Rate-distortion study: local PCA, PCA and VQ over sizes (Markdown, JSON, PNG)", setup_rd},
+        {"bake", "Path-trace a scene: incoming SLF, reference outgoing SLF, camera images", setup_bake},
     };
     return kCommands;
 }

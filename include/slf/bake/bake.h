@@ -1,0 +1,62 @@
+// The bake: incoming SLF, reference outgoing SLF and camera images, with checkpoints.
+//
+// Work is split into square tiles of texels (or pixels), run in parallel (TBB); each finished
+// tile is appended to a checkpoint file, so a killed bake restarted with the same settings
+// resumes where it stopped. Every texel draws from its own random streams (random.h): results
+// do not depend on the thread count or on resumes. The final file is written atomically and the
+// checkpoint removed.
+#pragma once
+
+#include "slf/bake/path_tracer.h"
+#include "slf/directions/direction_set.h"
+#include "slf/scene/scene.h"
+#include "slf/slf/exr_io.h"
+#include "slf/slf/surface_light_field.h"
+
+#include <filesystem>
+#include <string>
+
+namespace slf {
+
+struct BakeOptions {
+    int width = 512, height = 512;          // atlas texels (or image pixels)
+    DirectionSet directions = DirectionSet::hemicube();
+    int spp = 16;                           // samples per texel and direction (per pixel)
+    std::uint64_t seed = 1;
+    int max_depth = 64;
+    int tile = 16;                          // tile side in texels
+    std::filesystem::path checkpoint;       // empty: none
+};
+
+struct BakeStats {
+    std::uint64_t rays = 0, paths = 0;
+    std::size_t tiles = 0, tiles_resumed = 0;
+    double seconds = 0;
+    double rays_per_second() const { return seconds > 0 ? static_cast<double>(rays) / seconds : 0; }
+};
+
+// The incoming SLF: for every valid texel and direction, incident radiance averaged over the
+// direction's solid-angle cell (direction_cells.h); zero where the ray hits the object.
+SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& options, BakeStats* stats = nullptr);
+
+// The reference outgoing SLF of the object wearing `material`, full global illumination
+// (object interreflection included), radiance point-sampled at each view direction.
+SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, const BakeOptions& options,
+                                BakeStats* stats = nullptr);
+
+// A path-traced picture from a camera of the scene (the object wears `material`); RGBA, alpha 1.
+RgbaImage bake_image(const Scene& scene, const Camera& camera, const Material& material, const BakeOptions& options,
+                     BakeStats* stats = nullptr);
+
+// Removes a finished bake's checkpoint (call after its output is written).
+void remove_checkpoint(const std::filesystem::path& checkpoint);
+
+// Analytic BRDFs by name, for `slf bake outgoing --material`:
+//   lambert:A | lambert:R,G,B          Lambertian albedo
+//   plastic:A|R,G,B:ROUGHNESS          Lambert + GGX (F0 0.04, alpha ROUGHNESS)
+//   mirror:F:A|R,G,B                   fraction F perfect mirror, the rest Lambertian
+//   scene                              the object's material in the scene file
+// Throws slf::Error(where, ...) on a bad spelling.
+Material parse_material_spec(const std::string& spec, const Material& scene_material, const std::string& where);
+
+}  // namespace slf

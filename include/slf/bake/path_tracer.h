@@ -1,0 +1,77 @@
+// A unidirectional path tracer over Embree 3 for the bake.
+//
+// Next-event estimation at every non-specular vertex, towards quad lights (uniform area sampling)
+// and the environment (importance-sampled equirectangular map, or cosine sampling around the
+// vertex normal for a constant environment), combined with BSDF sampling by multiple importance sampling with the
+// power heuristic; Russian roulette after kRouletteDepth bounces. Surfaces are two-sided.
+//
+// E. Veach and L. Guibas 1995, "Optimally Combining Sampling Techniques for Monte Carlo
+// Rendering", SIGGRAPH (MIS, power heuristic);
+// J. Arvo 1995, "Stratified Sampling of Spherical Triangles", SIGGRAPH (and its area sampling of
+// planar emitters, solid-angle pdf d^2 / (A cos));
+// M. Pharr, W. Jakob, G. Humphreys 2016, "Physically Based Rendering", 3rd ed., 13.6 and 14.2
+// (piecewise-constant 2D distributions for environment maps, Russian roulette);
+// B. Walter, S. Marschner, H. Li, K. Torrance 2007, "Microfacet Models for Refraction through
+// Rough Surfaces", EGSR (GGX D and its sampling);
+// E. Heitz 2014, "Understanding the Masking-Shadowing Function in Microfacet-Based BRDFs", JCGT
+// (height-correlated Smith visibility);
+// I. Wald, S. Woop, C. Benthin, G. Johnson, M. Ernst 2014, "Embree: A Kernel Framework for
+// Efficient CPU Ray Tracing", SIGGRAPH.
+//
+// Embree errors are recorded in the device callback (which never throws) and raised as
+// slf::Error after the call that produced them.
+#pragma once
+
+#include "slf/bake/random.h"
+#include "slf/scene/atlas.h"
+#include "slf/scene/scene.h"
+
+#include <cstdint>
+#include <memory>
+
+namespace slf {
+
+struct RayCount {
+    std::uint64_t rays = 0;  // intersection rays (rtcIntersect1) plus shadow rays (rtcOccluded1)
+    std::uint64_t paths = 0;
+};
+
+struct PathTracerOptions {
+    int max_depth = 64;           // bounces after the first hit; Russian roulette ends most paths
+    Material object_material;     // how the object reflects (outgoing, image, and indirect hits)
+};
+
+class PathTracer {
+public:
+    PathTracer(const Scene& scene, const PathTracerOptions& options = {});
+    ~PathTracer();
+    PathTracer(const PathTracer&) = delete;
+    PathTracer& operator=(const PathTracer&) = delete;
+
+    // Radiance arriving at the texel's surface point from world direction `dir` (pointing away
+    // from the surface). Rays that hit the object itself return exactly zero, as do directions
+    // below the geometric surface.
+    Vec3f incident(const AtlasTexel& texel, const Vec3f& dir, Pcg32& rng, RayCount& count) const;
+    // Radiance leaving the texel's surface point towards world direction `wo`, with full global
+    // illumination including the object's interreflection (the reference outgoing SLF).
+    Vec3f outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const;
+    // Radiance along a camera ray.
+    Vec3f camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const;
+    // Irradiance at a point with normal n, from everything but the object (one estimate).
+    Vec3f irradiance(const Vec3f& point, const Vec3f& normal, Pcg32& rng, RayCount& count) const;
+
+    // What the scene is lit by, for the rays/s comparison: casts `count` incoherent rays with
+    // random origins in the scene bounds and random directions (rtcIntersect1 each) over all
+    // worker threads. Returns wall seconds.
+    double cast_random_rays(std::uint64_t count, std::uint64_t seed) const;
+
+    static constexpr int kRouletteDepth = 3;
+    static constexpr float kRouletteMaxSurvival = 0.95f;
+    static constexpr float kRayOffset = 1e-4f;  // relative to the scene's extent
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> m_impl;
+};
+
+}  // namespace slf

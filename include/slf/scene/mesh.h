@@ -1,0 +1,73 @@
+// Triangle meshes with a UV atlas: loading (Wavefront OBJ via tinyobjloader, glTF 2.0 via
+// tinygltf), transforms and per-vertex tangents.
+//
+// Vertices are unified: positions, normals, tangents and uvs share one index per corner. The
+// tangent of a vertex points along increasing atlas u (docs/conventions.md, "Local frame"), so
+// the frame interpolated from it is the frame the bake, the generator and the renderer use.
+//
+// E. Lengyel 2001, "Computing Tangent Space Basis Vectors for an Arbitrary Mesh" (per-triangle
+// dp/du accumulated at the vertices, then Gram-Schmidt against the normal).
+#pragma once
+
+#include "slf/core/math.h"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace slf {
+
+struct Mesh {
+    std::vector<Vec3f> positions;
+    std::vector<Vec3f> normals;   // shading normals, unit (empty: flat shading)
+    std::vector<Vec3f> tangents;  // unit, along +u, orthogonal to the normal (empty without uvs)
+    std::vector<Vec2f> uvs;       // atlas coordinates in [0, 1]^2 (empty: none)
+    std::vector<std::array<std::uint32_t, 3>> triangles;
+
+    bool has_uvs() const { return !uvs.empty(); }
+    bool has_normals() const { return !normals.empty(); }
+    std::size_t vertex_count() const { return positions.size(); }
+    // Geometric normal of triangle i (unit, right-handed winding).
+    Vec3f face_normal(std::size_t i) const;
+    double area() const;
+    void append(const Mesh& other);  // attributes the other lacks are filled as needed
+};
+
+// Affine transform: world = linear * local + translation.
+struct Transform {
+    Eigen::Matrix3f linear = Eigen::Matrix3f::Identity();
+    Vec3f translation = Vec3f::Zero();
+
+    static Transform from_trs(const Vec3f& translate, const Vec3f& rotate_deg_xyz, const Vec3f& scale);
+    Vec3f point(const Vec3f& p) const { return linear * p + translation; }
+    bool is_identity() const;
+};
+
+// Transforms positions, normals (inverse transpose) and tangents in place.
+void transform_mesh(Mesh& mesh, const Transform& transform);
+
+// Area-weighted smooth vertex normals (replaces mesh.normals).
+void compute_vertex_normals(Mesh& mesh);
+// Per-vertex tangents along +u (Lengyel 2001); requires uvs and normals.
+void compute_vertex_tangents(Mesh& mesh);
+
+// Loads .obj (tinyobjloader) or .gltf/.glb (tinygltf, every triangle primitive of the default
+// scene with its node transforms). Missing normals are computed; tangents are computed when the
+// mesh has uvs. Throws slf::Error naming the file on a missing or malformed file.
+Mesh load_mesh(const std::filesystem::path& path);
+
+// A quad corner + s * edge_u + t * edge_v, s, t in [0, 1], uv = (s, t), two triangles facing
+// edge_u x edge_v.
+Mesh make_quad_mesh(const Vec3f& corner, const Vec3f& edge_u, const Vec3f& edge_v);
+
+// The six faces of the box [lo, hi] as quads named "-x", "+x", "-y", "+y", "-z", "+z", facing
+// into the box when `inward` (a room) and out of it otherwise.
+struct NamedMesh {
+    std::string name;
+    Mesh mesh;
+};
+std::vector<NamedMesh> make_box_faces(const Vec3f& lo, const Vec3f& hi, bool inward);
+
+}  // namespace slf

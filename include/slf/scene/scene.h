@@ -1,0 +1,95 @@
+// Scenes for the bake (normative schema: docs/file-formats.md, "Scene files").
+//
+// A scene is the object that carries the SLF (a mesh with a UV atlas), the environment around it
+// (meshes, quads and boxes, each with a diffuse colour, a mirror fraction and optionally an
+// emission), quad area lights, an optional environment (constant radiance or an equirectangular
+// EXR map) and named cameras. World space is right-handed with +z up; lengths in metres.
+#pragma once
+
+#include "slf/scene/mesh.h"
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace slf {
+
+// A surface's reflectance: (1 - mirror) * (Lambert(diffuse) + GGX specular) + mirror * perfect
+// mirror. specular = 0 means no glossy lobe (the default); roughness is the GGX alpha.
+struct Material {
+    Vec3f diffuse{0.5f, 0.5f, 0.5f};
+    float mirror = 0;
+    float specular = 0;   // Schlick F0 of the GGX lobe
+    float roughness = 0.3f;
+    Vec3f emission = Vec3f::Zero();  // radiance leaving the surface (both sides)
+
+    bool is_emissive() const { return emission.maxCoeff() > 0; }
+};
+
+struct Surface {
+    std::string name;
+    Mesh mesh;
+    Material material;
+};
+
+// A one-sided rectangular emitter corner + s * edge_u + t * edge_v, s, t in [0, 1], emitting
+// `radiance` towards edge_u x edge_v.
+struct QuadLight {
+    std::string name;
+    Vec3f corner = Vec3f::Zero();
+    Vec3f edge_u = Vec3f::UnitX();
+    Vec3f edge_v = Vec3f::UnitY();
+    Vec3f radiance = Vec3f::Ones();
+
+    Vec3f normal() const { return edge_u.cross(edge_v).normalized(); }
+    float area() const { return edge_u.cross(edge_v).norm(); }
+};
+
+// What rays that leave the scene see. With a map: radiance = scale * map(direction), where the
+// map is equirectangular over world directions: u = phi / 2 pi (phi from +x towards +y), v =
+// theta / pi (theta from +z), row 0 at the zenith. Without one: the constant `radiance`.
+struct Environment {
+    Vec3f radiance = Vec3f::Zero();
+    std::filesystem::path map;  // empty: constant
+    float scale = 1;
+
+    bool is_black() const { return map.empty() && radiance.maxCoeff() <= 0; }
+};
+
+struct Camera {
+    std::string name;
+    Vec3f position{0, -3, 1};
+    Vec3f look_at{0, 0, 1};
+    Vec3f up{0, 0, 1};
+    float fov_deg = 45;  // vertical
+    int width = 320, height = 240;
+};
+
+struct Scene {
+    std::string name;          // file path or builtin name, for messages
+    Surface object;            // carries the SLF; its mesh has a validated UV atlas
+    std::vector<Surface> surfaces;
+    std::vector<QuadLight> lights;
+    Environment environment;
+    std::vector<Camera> cameras;
+
+    const Camera& camera(const std::string& name) const;  // throws slf::Error listing the names
+    // Axis-aligned bounds of everything (object, surfaces, lights).
+    void bounds(Vec3f& lo, Vec3f& hi) const;
+    // A 64-bit digest of the geometry, materials, lights and environment (checkpoint identity).
+    std::uint64_t digest() const;
+};
+
+// Loads a scene file; paths in it are relative to the file's folder. Throws slf::Error with the
+// file and the JSON path of the offending entry on any problem: missing files, unknown keys,
+// wrong types, a mesh without uvs, overlapping UV charts.
+Scene load_scene(const std::filesystem::path& path);
+// Parses scene JSON text; `where` names it in errors, `base_dir` resolves relative paths.
+Scene parse_scene(const std::string& json_text, const std::string& where,
+                  const std::filesystem::path& base_dir);
+
+// The built-in scenes (builtin.h) or a file: "cushion-box", "sphere-furnace", or a path.
+Scene load_scene_or_builtin(const std::string& name_or_path);
+
+}  // namespace slf

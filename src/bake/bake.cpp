@@ -1,0 +1,434 @@
+#include "slf/bake/bake.h"
+
+#include "slf/bake/direction_cells.h"
+#include "slf/core/atomic_file.h"
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+#include "slf/core/progress.h"
+#include "slf/scene/atlas.h"
+
+#include <atomic>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <functional>
+#include <mutex>
+
+#include <unistd.h>
+
+namespace slf {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr char kCheckpointMagic[8] = {'S', 'L', 'F', 'C', 'K', 'P', 'T', '1'};
+constexpr std::uint32_t kTileMagic = 0x454c4954u;  // "TILE"
+
+std::uint64_t fnv1a(std::uint64_t h, const void* data, size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+    return h;
+}
+std::uint64_t fnv1a(std::uint64_t h, const std::string& s) { return fnv1a(h, s.data(), s.size()); }
+
+struct CheckpointHeader {
+    char magic[8];
+    std::uint64_t identity;
+    std::uint32_t width, height, tile, reserved;
+    std::uint64_t floats_per_item;
+};
+
+// A grid of items (texels or pixels) computed tile by tile, in parallel, with a checkpoint.
+struct TiledJob {
+    std::string stage;
+    int width = 0, height = 0, tile = 16;
+    std::size_t floats_per_item = 0;
+    std::uint64_t identity = 0;
+    std::uint64_t work_per_item = 1;  // progress units (primary rays) per active item
+    std::function<bool(int, int)> active;
+    std::function<void(int, int, float*, RayCount&)> compute;
+};
+
+class Checkpoint {
+public:
+    Checkpoint(fs::path path, const TiledJob& job) : m_path(std::move(path)), m_job(job) {
+        m_header = {};
+        std::memcpy(m_header.magic, kCheckpointMagic, 8);
+        m_header.identity = job.identity;
+        m_header.width = static_cast<std::uint32_t>(job.width);
+        m_header.height = static_cast<std::uint32_t>(job.height);
+        m_header.tile = static_cast<std::uint32_t>(job.tile);
+        m_header.floats_per_item = job.floats_per_item;
+    }
+    ~Checkpoint() {
+        if (m_file) std::fclose(m_file);
+    }
+
+    // Reads finished tiles into `data` (marking `done`), drops a torn tail, opens for appending.
+    std::size_t resume(std::vector<float>& data, std::vector<std::uint8_t>& done,
+                       const std::vector<std::vector<std::uint32_t>>& tile_items) {
+        std::size_t resumed = 0;
+        std::error_code ec;
+        std::uint64_t good_end = 0;
+        bool usable = false;
+        if (fs::exists(m_path, ec)) {
+            std::FILE* in = std::fopen(m_path.c_str(), "rb");
+            if (!in) throw Error(m_path.string(), "a readable checkpoint", std::strerror(errno));
+            CheckpointHeader h{};
+            if (std::fread(&h, sizeof h, 1, in) == 1 && std::memcmp(&h, &m_header, sizeof h) == 0) {
+                usable = true;
+                good_end = sizeof h;
+                std::vector<float> buf;
+                for (;;) {
+                    std::uint32_t head[2];
+                    std::uint64_t count = 0, sum = 0;
+                    if (std::fread(head, sizeof head, 1, in) != 1 || head[0] != kTileMagic) break;
+                    if (std::fread(&count, sizeof count, 1, in) != 1) break;
+                    std::uint32_t t = head[1];
+                    if (t >= tile_items.size() || count != tile_items[t].size() * m_job.floats_per_item) break;
+                    buf.resize(count);
+                    if (count && std::fread(buf.data(), sizeof(float), count, in) != count) break;
+                    if (std::fread(&sum, sizeof sum, 1, in) != 1) break;
+                    if (sum != record_sum(t, buf.data(), count)) break;
+                    const auto& items = tile_items[t];
+                    for (size_t k = 0; k < items.size(); ++k)
+                        std::memcpy(&data[static_cast<size_t>(items[k]) * m_job.floats_per_item],
+                                    &buf[k * m_job.floats_per_item], m_job.floats_per_item * sizeof(float));
+                    if (!done[t]) ++resumed;
+                    done[t] = 1;
+                    good_end = static_cast<std::uint64_t>(std::ftell(in));
+                }
+            }
+            std::fclose(in);
+            if (usable) fs::resize_file(m_path, good_end, ec);
+            else progress_message(fmt::format("{}: checkpoint is for other settings; starting over", m_path.string()));
+        }
+        ensure_parent_directory(m_path);
+        m_file = std::fopen(m_path.c_str(), usable ? "ab" : "wb");
+        if (!m_file) throw Error(m_path.string(), "a writable checkpoint file", std::strerror(errno));
+        if (!usable) write(&m_header, sizeof m_header);
+        flush();
+        return resumed;
+    }
+
+    void append(std::uint32_t t, const std::vector<float>& values) {
+        std::uint32_t head[2] = {kTileMagic, t};
+        std::uint64_t count = values.size(), sum = record_sum(t, values.data(), values.size());
+        write(head, sizeof head);
+        write(&count, sizeof count);
+        write(values.data(), values.size() * sizeof(float));
+        write(&sum, sizeof sum);
+        flush();
+    }
+
+private:
+    static std::uint64_t record_sum(std::uint32_t t, const float* v, std::size_t n) {
+        return fnv1a(fnv1a(1469598103934665603ull, &t, sizeof t), v, n * sizeof(float));
+    }
+    void write(const void* p, size_t n) {
+        if (n && std::fwrite(p, 1, n, m_file) != n) throw Error(m_path.string(), "a successful checkpoint write", std::strerror(errno));
+    }
+    void flush() {
+        if (std::fflush(m_file) != 0) throw Error(m_path.string(), "a successful checkpoint write", std::strerror(errno));
+    }
+
+    fs::path m_path;
+    const TiledJob& m_job;
+    CheckpointHeader m_header;
+    std::FILE* m_file = nullptr;
+};
+
+std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_path, BakeStats& stats) {
+    const int tx = (job.width + job.tile - 1) / job.tile, ty = (job.height + job.tile - 1) / job.tile;
+    const size_t tiles = static_cast<size_t>(tx) * ty;
+    std::vector<std::vector<std::uint32_t>> items(tiles);
+    std::uint64_t total_work = 0;
+    for (int t = 0; t < static_cast<int>(tiles); ++t) {
+        int x0 = (t % tx) * job.tile, y0 = (t / tx) * job.tile;
+        for (int y = y0; y < std::min(y0 + job.tile, job.height); ++y)
+            for (int x = x0; x < std::min(x0 + job.tile, job.width); ++x)
+                if (job.active(x, y)) items[static_cast<size_t>(t)].push_back(static_cast<std::uint32_t>(y * job.width + x));
+        total_work += items[static_cast<size_t>(t)].size() * job.work_per_item;
+    }
+    std::vector<float> data(static_cast<size_t>(job.width) * job.height * job.floats_per_item, 0.0f);
+    std::vector<std::uint8_t> done(tiles, 0);
+    std::unique_ptr<Checkpoint> ckpt;
+    stats.tiles = tiles;
+    if (!checkpoint_path.empty()) {
+        ckpt = std::make_unique<Checkpoint>(checkpoint_path, job);
+        stats.tiles_resumed = ckpt->resume(data, done, items);
+        if (stats.tiles_resumed)
+            progress_message(fmt::format("{}: resuming, {} of {} tiles from {}", job.stage, stats.tiles_resumed, tiles,
+                                         checkpoint_path.string()));
+    }
+    std::vector<std::uint32_t> todo;
+    std::uint64_t todo_work = 0;
+    for (size_t t = 0; t < tiles; ++t)
+        if (!done[t] && !items[t].empty()) todo.push_back(static_cast<std::uint32_t>(t)), todo_work += items[t].size() * job.work_per_item;
+        else if (!done[t] && ckpt) ckpt->append(static_cast<std::uint32_t>(t), {});
+    (void)total_work;
+    Progress progress(job.stage, todo_work, "primary rays");
+    std::mutex mutex;
+    std::atomic<std::uint64_t> rays{0}, paths{0};
+    auto t0 = std::chrono::steady_clock::now();
+    parallel_for(todo.size(), 1, [&](size_t b, size_t e) {
+        for (size_t i = b; i < e; ++i) {
+            const std::uint32_t t = todo[i];
+            const auto& its = items[t];
+            std::vector<float> values(its.size() * job.floats_per_item);
+            RayCount rc;
+            for (size_t k = 0; k < its.size(); ++k) {
+                int x = static_cast<int>(its[k] % static_cast<std::uint32_t>(job.width));
+                int y = static_cast<int>(its[k] / static_cast<std::uint32_t>(job.width));
+                job.compute(x, y, &values[k * job.floats_per_item], rc);
+            }
+            {
+                std::lock_guard lock(mutex);
+                for (size_t k = 0; k < its.size(); ++k)
+                    std::memcpy(&data[static_cast<size_t>(its[k]) * job.floats_per_item], &values[k * job.floats_per_item],
+                                job.floats_per_item * sizeof(float));
+                if (ckpt) ckpt->append(t, values);
+            }
+            rays += rc.rays;
+            paths += rc.paths;
+            progress.add(its.size() * job.work_per_item);
+        }
+    });
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.rays = rays.load();
+    stats.paths = paths.load();
+    progress.finish(fmt::format("{:.4g} rays in all ({:.3g} rays/s incl. bounces and shadow rays)",
+                                static_cast<double>(stats.rays), stats.rays_per_second()));
+    return data;
+}
+
+}  // namespace
+
+namespace {
+
+std::uint64_t options_identity(const std::string& mode, const Scene& scene, const BakeOptions& o) {
+    std::uint64_t h = fnv1a(1469598103934665603ull, mode);
+    std::uint64_t d = scene.digest();
+    h = fnv1a(h, &d, sizeof d);
+    h = fnv1a(h, o.directions.name());
+    std::int64_t v[6] = {o.width, o.height, o.spp, static_cast<std::int64_t>(o.seed), o.max_depth, o.tile};
+    h = fnv1a(h, v, sizeof v);
+    for (const auto& dir : o.directions.directions()) h = fnv1a(h, dir.data(), sizeof(Vec3f));
+    return h;
+}
+
+std::uint64_t material_identity(std::uint64_t h, const Material& m) {
+    float v[9] = {m.diffuse.x(), m.diffuse.y(), m.diffuse.z(), m.mirror, m.specular, m.roughness,
+                  m.emission.x(), m.emission.y(), m.emission.z()};
+    return fnv1a(h, v, sizeof v);
+}
+
+void check_options(const BakeOptions& o) {
+    SLF_CHECK(o.width > 0 && o.height > 0 && o.spp > 0 && o.tile > 0 && o.max_depth > 0);
+    SLF_CHECK(!o.directions.empty());
+}
+
+// A direction in the texel's upper hemisphere (rim directions lifted off the horizon).
+Vec3f above_horizon(Vec3f d) {
+    if (d.z() >= DirectionCells::kHorizonLift) return d;
+    d.z() = DirectionCells::kHorizonLift;
+    float xy = std::hypot(d.x(), d.y()), target = std::sqrt(1 - d.z() * d.z());
+    if (xy > 0) d.x() *= target / xy, d.y() *= target / xy;
+    return d;
+}
+
+}  // namespace
+
+SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& o, BakeStats* stats_out) {
+    check_options(o);
+    AtlasSampling atlas = sample_atlas(scene.object.mesh, o.width, o.height, scene.name + ": object");
+    PathTracerOptions po;
+    po.max_depth = o.max_depth;
+    po.object_material = scene.object.material;  // the object as the rest of the scene sees it
+    PathTracer tracer(scene, po);
+    DirectionCells cells(o.directions);
+    const size_t dcount = o.directions.size();
+    TiledJob job;
+    job.stage = "bake incoming";
+    job.width = o.width, job.height = o.height, job.tile = o.tile;
+    job.floats_per_item = dcount * 3;
+    job.identity = options_identity("incoming", scene, o);
+    job.work_per_item = dcount * static_cast<std::uint64_t>(o.spp);
+    job.active = [&](int x, int y) { return atlas.valid[static_cast<size_t>(y) * o.width + x] != 0; };
+    job.compute = [&](int x, int y, float* out, RayCount& rc) {
+        const size_t t = static_cast<size_t>(y) * o.width + x;
+        const AtlasTexel& texel = atlas.texels[t];
+        for (size_t d = 0; d < dcount; ++d) {
+            Pcg32 rng(stream_key(o.seed, t, d));
+            Vec2f shift = rng.next2();
+            Vec3f sum = Vec3f::Zero();
+            for (int s = 0; s < o.spp; ++s) {
+                CellSample cs = cells.sample(d, r2_point(static_cast<std::uint32_t>(s), shift));
+                if (cs.weight <= 0) continue;
+                sum += cs.weight * tracer.incident(texel, texel.frame.to_world(cs.dir_local), rng, rc);
+            }
+            sum /= static_cast<float>(o.spp);
+            out[3 * d] = sum.x(), out[3 * d + 1] = sum.y(), out[3 * d + 2] = sum.z();
+        }
+    };
+    BakeStats stats;
+    std::vector<float> data = run_tiled(job, o.checkpoint, stats);
+    SurfaceLightField slf(o.width, o.height, o.directions);
+    std::memcpy(slf.data(), data.data(), data.size() * sizeof(float));
+    for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
+    if (stats_out) *stats_out = stats;
+    return slf;
+}
+
+SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, const BakeOptions& o, BakeStats* stats_out) {
+    check_options(o);
+    AtlasSampling atlas = sample_atlas(scene.object.mesh, o.width, o.height, scene.name + ": object");
+    PathTracerOptions po;
+    po.max_depth = o.max_depth;
+    po.object_material = material;
+    PathTracer tracer(scene, po);
+    const size_t dcount = o.directions.size();
+    TiledJob job;
+    job.stage = "bake outgoing";
+    job.width = o.width, job.height = o.height, job.tile = o.tile;
+    job.floats_per_item = dcount * 3;
+    job.identity = material_identity(options_identity("outgoing", scene, o), material);
+    job.work_per_item = dcount * static_cast<std::uint64_t>(o.spp);
+    job.active = [&](int x, int y) { return atlas.valid[static_cast<size_t>(y) * o.width + x] != 0; };
+    job.compute = [&](int x, int y, float* out, RayCount& rc) {
+        const size_t t = static_cast<size_t>(y) * o.width + x;
+        const AtlasTexel& texel = atlas.texels[t];
+        for (size_t d = 0; d < dcount; ++d) {
+            Pcg32 rng(stream_key(o.seed, t, d));
+            Vec3f wo = texel.frame.to_world(above_horizon(o.directions.direction(d)));
+            Vec3f sum = Vec3f::Zero();
+            for (int s = 0; s < o.spp; ++s) sum += tracer.outgoing(texel, wo, rng, rc);
+            sum /= static_cast<float>(o.spp);
+            out[3 * d] = sum.x(), out[3 * d + 1] = sum.y(), out[3 * d + 2] = sum.z();
+        }
+    };
+    BakeStats stats;
+    std::vector<float> data = run_tiled(job, o.checkpoint, stats);
+    SurfaceLightField slf(o.width, o.height, o.directions);
+    std::memcpy(slf.data(), data.data(), data.size() * sizeof(float));
+    for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
+    if (stats_out) *stats_out = stats;
+    return slf;
+}
+
+RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& material, const BakeOptions& o,
+                     BakeStats* stats_out) {
+    check_options(o);
+    PathTracerOptions po;
+    po.max_depth = o.max_depth;
+    po.object_material = material;
+    PathTracer tracer(scene, po);
+    const Vec3f forward = (cam.look_at - cam.position).normalized();
+    const Vec3f right = forward.cross(cam.up).normalized();
+    const Vec3f up = right.cross(forward);
+    const float tan_half = std::tan(radians(cam.fov_deg) / 2);
+    const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
+    TiledJob job;
+    job.stage = "bake image";
+    job.width = o.width, job.height = o.height, job.tile = o.tile;
+    job.floats_per_item = 3;
+    std::uint64_t h = material_identity(options_identity("image", scene, o), material);
+    float camv[11] = {cam.position.x(), cam.position.y(), cam.position.z(), cam.look_at.x(), cam.look_at.y(),
+                      cam.look_at.z(), cam.up.x(), cam.up.y(), cam.up.z(), cam.fov_deg, 0};
+    job.identity = fnv1a(h, camv, sizeof camv);
+    job.work_per_item = static_cast<std::uint64_t>(o.spp);
+    job.active = [](int, int) { return true; };
+    job.compute = [&](int x, int y, float* out, RayCount& rc) {
+        const size_t t = static_cast<size_t>(y) * o.width + x;
+        Pcg32 rng(stream_key(o.seed, t));
+        Vec2f shift = rng.next2();
+        Vec3f sum = Vec3f::Zero();
+        for (int s = 0; s < o.spp; ++s) {
+            Vec2f j = r2_point(static_cast<std::uint32_t>(s), shift);
+            float sx = (2 * (x + j.x()) / o.width - 1) * tan_half * aspect;
+            float sy = (1 - 2 * (y + j.y()) / o.height) * tan_half;
+            Vec3f dir = (forward + sx * right + sy * up).normalized();
+            sum += tracer.camera(cam.position, dir, rng, rc);
+        }
+        sum /= static_cast<float>(o.spp);
+        out[0] = sum.x(), out[1] = sum.y(), out[2] = sum.z();
+    };
+    BakeStats stats;
+    std::vector<float> data = run_tiled(job, o.checkpoint, stats);
+    RgbaImage img;
+    img.width = o.width, img.height = o.height, img.has_alpha = true;
+    img.rgba.resize(static_cast<size_t>(o.width) * o.height * 4);
+    for (size_t i = 0; i < static_cast<size_t>(o.width) * o.height; ++i) {
+        img.rgba[4 * i] = data[3 * i], img.rgba[4 * i + 1] = data[3 * i + 1], img.rgba[4 * i + 2] = data[3 * i + 2];
+        img.rgba[4 * i + 3] = 1;
+    }
+    if (stats_out) *stats_out = stats;
+    return img;
+}
+
+void remove_checkpoint(const fs::path& checkpoint) {
+    if (checkpoint.empty()) return;
+    std::error_code ec;
+    fs::remove(checkpoint, ec);
+}
+
+namespace {
+
+std::vector<std::string> split(const std::string& s, char sep) {
+    std::vector<std::string> parts;
+    size_t start = 0;
+    for (;;) {
+        size_t p = s.find(sep, start);
+        parts.push_back(s.substr(start, p == std::string::npos ? std::string::npos : p - start));
+        if (p == std::string::npos) break;
+        start = p + 1;
+    }
+    return parts;
+}
+
+float parse_number(const std::string& s, const std::string& where, const std::string& spec, float lo, float hi) {
+    float v = 0;
+    auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+    if (ec != std::errc() || ptr != s.data() + s.size() || !(v >= lo && v <= hi))
+        throw Error(where, fmt::format("a number in [{}, {}] in a material like lambert:0.8, plastic:0.5,0.4,0.3:0.2 or mirror:0.5:0.8", lo, hi),
+                    fmt::format("'{}' in '{}'", s, spec));
+    return v;
+}
+
+Vec3f parse_albedo(const std::string& s, const std::string& where, const std::string& spec) {
+    auto parts = split(s, ',');
+    if (parts.size() == 1) return Vec3f::Constant(parse_number(parts[0], where, spec, 0, 1));
+    if (parts.size() == 3)
+        return {parse_number(parts[0], where, spec, 0, 1), parse_number(parts[1], where, spec, 0, 1),
+                parse_number(parts[2], where, spec, 0, 1)};
+    throw Error(where, "an albedo A or R,G,B", fmt::format("'{}' in '{}'", s, spec));
+}
+
+}  // namespace
+
+Material parse_material_spec(const std::string& spec, const Material& scene_material, const std::string& where) {
+    if (spec == "scene") return scene_material;
+    auto parts = split(spec, ':');
+    Material m;
+    if (parts[0] == "lambert" && parts.size() == 2) {
+        m.diffuse = parse_albedo(parts[1], where, spec);
+        return m;
+    }
+    if (parts[0] == "plastic" && parts.size() == 3) {
+        m.diffuse = parse_albedo(parts[1], where, spec);
+        m.specular = 0.04f;
+        m.roughness = parse_number(parts[2], where, spec, 1e-3f, 1);
+        return m;
+    }
+    if (parts[0] == "mirror" && parts.size() == 3) {
+        m.mirror = parse_number(parts[1], where, spec, 0, 1);
+        m.diffuse = parse_albedo(parts[2], where, spec);
+        return m;
+    }
+    throw Error(where, "a material: scene, lambert:A|R,G,B, plastic:A|R,G,B:ROUGHNESS or mirror:F:A|R,G,B",
+                fmt::format("'{}'", spec));
+}
+
+}  // namespace slf

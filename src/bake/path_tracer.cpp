@@ -1,0 +1,538 @@
+// E. Veach and L. Guibas 1995, "Optimally Combining Sampling Techniques for Monte Carlo
+// Rendering", SIGGRAPH (multiple importance sampling, power heuristic).
+// J. Arvo 1995, "Stratified Sampling of Spherical Triangles", SIGGRAPH (area sampling of planar
+// luminaires and the solid-angle density d^2 / (A cos)).
+// M. Pharr, W. Jakob, G. Humphreys 2016, "Physically Based Rendering", 3rd ed. (piecewise-constant
+// 2D distributions for environment maps, 13.6.7 and 14.2.4; Russian roulette, 13.7).
+// B. Walter, S. Marschner, H. Li, K. Torrance 2007, "Microfacet Models for Refraction through
+// Rough Surfaces", EGSR (GGX distribution and its sampling).
+// E. Heitz 2014, "Understanding the Masking-Shadowing Function in Microfacet-Based BRDFs", JCGT.
+// I. Wald et al. 2014, "Embree: A Kernel Framework for Efficient CPU Ray Tracing", SIGGRAPH.
+#include "slf/bake/path_tracer.h"
+
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+#include "slf/slf/exr_io.h"
+
+#include <embree3/rtcore.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <mutex>
+
+namespace slf {
+
+namespace {
+
+constexpr float kShadowEpsilon = 1e-4f;       // shadow rays stop this fraction short of the light
+constexpr float kSpecularSampleFraction = 0.5f;  // of non-mirror samples drawn from the GGX lobe
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+float luminance(const Vec3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
+float power_heuristic(float a, float b) {
+    float a2 = a * a, b2 = b * b;
+    return a2 + b2 > 0 ? a2 / (a2 + b2) : 0.0f;
+}
+
+float ggx_d(float cos_h, float alpha) {
+    float a2 = alpha * alpha, d = cos_h * cos_h * (a2 - 1) + 1;
+    return a2 / (kPi * d * d);
+}
+float smith_ggx_visibility(float n_dot_v, float n_dot_l, float alpha) {
+    float a2 = alpha * alpha;
+    float gv = n_dot_l * std::sqrt(n_dot_v * n_dot_v * (1 - a2) + a2);
+    float gl = n_dot_v * std::sqrt(n_dot_l * n_dot_l * (1 - a2) + a2);
+    return 0.5f / (gv + gl);
+}
+
+// The non-mirror part of a Material, local directions (z up), both above the surface.
+Vec3f eval_bsdf(const Material& m, const Vec3f& wi, const Vec3f& wo) {
+    if (wi.z() <= 0 || wo.z() <= 0) return Vec3f::Zero();
+    Vec3f f = m.diffuse / kPi;
+    if (m.specular > 0) {
+        Vec3f h = (wi + wo).normalized();
+        float fresnel = m.specular + (1 - m.specular) * std::pow(1 - std::clamp(wo.dot(h), 0.0f, 1.0f), 5.0f);
+        f += Vec3f::Constant(ggx_d(h.z(), m.roughness) * smith_ggx_visibility(wo.z(), wi.z(), m.roughness) * fresnel);
+    }
+    return (1 - m.mirror) * f;
+}
+
+float pdf_bsdf(const Material& m, const Vec3f& wi, const Vec3f& wo) {
+    if (wi.z() <= 0 || wo.z() <= 0) return 0;
+    float ps = m.specular > 0 ? kSpecularSampleFraction : 0.0f;
+    float p = (1 - ps) * wi.z() / kPi;
+    if (ps > 0) {
+        Vec3f h = (wi + wo).normalized();
+        float wo_h = wo.dot(h);
+        if (wo_h > 0) p += ps * ggx_d(h.z(), m.roughness) * h.z() / (4 * wo_h);
+    }
+    return (1 - m.mirror) * p;
+}
+
+struct BsdfSample {
+    Vec3f wi;          // local
+    Vec3f weight;      // f cos / pdf
+    float pdf = 0;
+    bool specular = false;
+};
+
+bool sample_bsdf(const Material& m, const Vec3f& wo, Pcg32& rng, BsdfSample& s) {
+    float u0 = rng.next();
+    Vec2f u = rng.next2();
+    if (u0 < m.mirror) {
+        s.wi = Vec3f(-wo.x(), -wo.y(), wo.z());
+        s.weight = Vec3f::Ones();
+        s.pdf = 0;
+        s.specular = true;
+        return wo.z() > 0;
+    }
+    float ps = m.specular > 0 ? kSpecularSampleFraction : 0.0f;
+    float v = (u0 - m.mirror) / (1 - m.mirror);  // reuse the lobe choice's remainder
+    if (v < ps) {
+        float a2 = m.roughness * m.roughness;
+        float cos_h = std::sqrt((1 - u.x()) / (1 + (a2 - 1) * u.x()));
+        float sin_h = std::sqrt(std::max(0.0f, 1 - cos_h * cos_h)), phi = 2 * kPi * u.y();
+        Vec3f h(sin_h * std::cos(phi), sin_h * std::sin(phi), cos_h);
+        s.wi = 2 * wo.dot(h) * h - wo;
+    } else {
+        float r = std::sqrt(u.x()), phi = 2 * kPi * u.y();
+        s.wi = Vec3f(r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - u.x())));
+    }
+    s.specular = false;
+    s.pdf = pdf_bsdf(m, s.wi, wo);
+    if (!(s.pdf > 0)) return false;
+    s.weight = eval_bsdf(m, s.wi, wo) * s.wi.z() / s.pdf;
+    return true;
+}
+
+// Piecewise-constant 2D distribution over [0, 1]^2 (pbrt's Distribution2D).
+struct Distribution2D {
+    int w = 0, h = 0;
+    std::vector<float> func, cond_cdf, marg_cdf;  // cond_cdf: h rows of w + 1, marg_cdf: h + 1
+    std::vector<float> row_integral;
+    float integral = 0;
+
+    void build(const std::vector<float>& f, int width, int height) {
+        w = width, h = height, func = f;
+        cond_cdf.assign(static_cast<size_t>(h) * (w + 1), 0);
+        row_integral.assign(static_cast<size_t>(h), 0);
+        marg_cdf.assign(static_cast<size_t>(h) + 1, 0);
+        for (int y = 0; y < h; ++y) {
+            float* c = &cond_cdf[static_cast<size_t>(y) * (w + 1)];
+            for (int x = 0; x < w; ++x) c[x + 1] = c[x] + func[static_cast<size_t>(y) * w + x] / w;
+            row_integral[static_cast<size_t>(y)] = c[w];
+            for (int x = 1; x <= w; ++x) c[x] = c[w] > 0 ? c[x] / c[w] : float(x) / w;
+            marg_cdf[static_cast<size_t>(y) + 1] = marg_cdf[static_cast<size_t>(y)] + row_integral[static_cast<size_t>(y)] / h;
+        }
+        integral = marg_cdf[static_cast<size_t>(h)];
+        for (int y = 1; y <= h; ++y) marg_cdf[static_cast<size_t>(y)] = integral > 0 ? marg_cdf[static_cast<size_t>(y)] / integral : float(y) / h;
+    }
+    static int find(const float* cdf, int n, float u) {  // largest i with cdf[i] <= u, i < n
+        int i = static_cast<int>(std::upper_bound(cdf, cdf + n + 1, u) - cdf) - 1;
+        return std::clamp(i, 0, n - 1);
+    }
+    Vec2f sample(const Vec2f& u, float& pdf) const {
+        int y = find(marg_cdf.data(), h, u.y());
+        float dy = (u.y() - marg_cdf[static_cast<size_t>(y)]) / std::max(marg_cdf[static_cast<size_t>(y) + 1] - marg_cdf[static_cast<size_t>(y)], 1e-30f);
+        const float* c = &cond_cdf[static_cast<size_t>(y) * (w + 1)];
+        int x = find(c, w, u.x());
+        float dx = (u.x() - c[x]) / std::max(c[x + 1] - c[x], 1e-30f);
+        pdf = integral > 0 ? func[static_cast<size_t>(y) * w + x] / integral : 0;
+        return {(x + std::clamp(dx, 0.0f, 1.0f)) / w, (y + std::clamp(dy, 0.0f, 1.0f)) / h};
+    }
+    float pdf(const Vec2f& uv) const {
+        int x = std::clamp(static_cast<int>(uv.x() * w), 0, w - 1), y = std::clamp(static_cast<int>(uv.y() * h), 0, h - 1);
+        return integral > 0 ? func[static_cast<size_t>(y) * w + x] / integral : 0;
+    }
+};
+
+struct EnvMap {
+    int w = 0, h = 0;
+    std::vector<Vec3f> rgb;
+    Distribution2D dist;
+
+    static Vec2f uv_of(const Vec3f& d) {
+        float phi = std::atan2(d.y(), d.x());
+        if (phi < 0) phi += 2 * kPi;
+        return {phi / (2 * kPi), std::acos(std::clamp(d.z(), -1.0f, 1.0f)) / kPi};
+    }
+    static Vec3f dir_of(const Vec2f& uv) {
+        float phi = 2 * kPi * uv.x(), theta = kPi * uv.y();
+        return {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
+    }
+    Vec3f lookup(const Vec3f& d) const {
+        Vec2f uv = uv_of(d);
+        int x = std::clamp(static_cast<int>(uv.x() * w), 0, w - 1), y = std::clamp(static_cast<int>(uv.y() * h), 0, h - 1);
+        return rgb[static_cast<size_t>(y) * w + x];
+    }
+};
+
+enum class GeomKind { Object, Surface, Light };
+struct GeomRecord {
+    GeomKind kind;
+    const Mesh* mesh = nullptr;  // Object, Surface
+    const Material* material = nullptr;
+    int light = -1;
+};
+
+struct Vertex {
+    Vec3f p, ng;  // ng on the side the path arrived from
+    Frame frame;
+    const Material* material;
+};
+
+}  // namespace
+
+struct PathTracer::Impl {
+    Scene scene;
+    PathTracerOptions options;
+    RTCDevice device = nullptr;
+    RTCScene rtc = nullptr;
+    std::vector<GeomRecord> geoms;
+    EnvMap env_map;
+    bool has_env_map = false, env_active = false;
+    float offset = 1e-4f;
+    int light_count = 0;  // quads + environment
+    mutable std::mutex error_mutex;
+    mutable std::string error;  // first Embree error, set by the callback
+
+    static void on_error(void* user, RTCError code, const char* str) noexcept {
+        auto* self = static_cast<Impl*>(user);
+        try {
+            std::lock_guard lock(self->error_mutex);
+            if (self->error.empty()) self->error = fmt::format("Embree error {}: {}", static_cast<int>(code), str ? str : "");
+        } catch (...) {
+        }
+    }
+    void raise_if_error(const char* what) const {
+        std::lock_guard lock(error_mutex);
+        if (!error.empty()) throw Error(scene.name, fmt::format("{} to succeed", what), error);
+    }
+
+    ~Impl() {
+        if (rtc) rtcReleaseScene(rtc);
+        if (device) rtcReleaseDevice(device);
+    }
+
+    void add_mesh(const Mesh& mesh, GeomRecord rec) {
+        RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        raise_if_error("creating a geometry");
+        auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                              3 * sizeof(float), mesh.positions.size()));
+        auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                  3 * sizeof(unsigned), mesh.triangles.size()));
+        raise_if_error("allocating geometry buffers");
+        for (size_t i = 0; i < mesh.positions.size(); ++i)
+            for (int c = 0; c < 3; ++c) v[3 * i + static_cast<size_t>(c)] = mesh.positions[i][c];
+        for (size_t i = 0; i < mesh.triangles.size(); ++i)
+            for (int c = 0; c < 3; ++c) ix[3 * i + static_cast<size_t>(c)] = mesh.triangles[i][static_cast<size_t>(c)];
+        rtcCommitGeometry(g);
+        unsigned id = rtcAttachGeometry(rtc, g);
+        rtcReleaseGeometry(g);
+        raise_if_error("attaching a geometry");
+        SLF_CHECK(id == geoms.size());
+        geoms.push_back(rec);
+    }
+
+    void build() {
+        device = rtcNewDevice(nullptr);
+        if (!device) throw Error(scene.name, "an Embree device", fmt::format("error {}", static_cast<int>(rtcGetDeviceError(nullptr))));
+        rtcSetDeviceErrorFunction(device, &Impl::on_error, this);
+        rtc = rtcNewScene(device);
+        rtcSetSceneBuildQuality(rtc, RTC_BUILD_QUALITY_HIGH);
+        add_mesh(scene.object.mesh, {GeomKind::Object, &scene.object.mesh, &options.object_material, -1});
+        for (const auto& s : scene.surfaces) add_mesh(s.mesh, {GeomKind::Surface, &s.mesh, &s.material, -1});
+        for (size_t l = 0; l < scene.lights.size(); ++l) {
+            const auto& L = scene.lights[l];
+            add_mesh(make_quad_mesh(L.corner, L.edge_u, L.edge_v), {GeomKind::Light, nullptr, nullptr, static_cast<int>(l)});
+        }
+        rtcCommitScene(rtc);
+        raise_if_error("building the ray tracing scene");
+        Vec3f lo, hi;
+        scene.bounds(lo, hi);
+        offset = PathTracer::kRayOffset * std::max(1.0f, (hi - lo).maxCoeff() + lo.cwiseAbs().maxCoeff());
+        if (!scene.environment.map.empty()) {
+            RgbaImage img = read_rgba_exr(scene.environment.map);
+            env_map.w = img.width, env_map.h = img.height;
+            env_map.rgb.resize(static_cast<size_t>(img.width) * img.height);
+            std::vector<float> f(env_map.rgb.size());
+            for (int y = 0; y < img.height; ++y) {
+                float sin_theta = std::sin(kPi * (y + 0.5f) / img.height);
+                for (int x = 0; x < img.width; ++x) {
+                    size_t i = static_cast<size_t>(y) * img.width + x;
+                    Vec3f c(img.rgba[4 * i], img.rgba[4 * i + 1], img.rgba[4 * i + 2]);
+                    if (!c.allFinite() || c.minCoeff() < 0)
+                        throw Error(scene.environment.map.string(), "finite, non-negative radiance", fmt::format("({}, {}, {}) at pixel ({}, {})", c.x(), c.y(), c.z(), x, y));
+                    env_map.rgb[i] = c * scene.environment.scale;
+                    f[i] = luminance(env_map.rgb[i]) * sin_theta;
+                }
+            }
+            env_map.dist.build(f, img.width, img.height);
+            has_env_map = true;
+            env_active = env_map.dist.integral > 0;
+        } else {
+            env_active = scene.environment.radiance.maxCoeff() > 0;
+        }
+        light_count = static_cast<int>(scene.lights.size()) + (env_active ? 1 : 0);
+    }
+
+    // --- rays -------------------------------------------------------------------------------
+    struct Hit {
+        bool found = false;
+        float t = 0;
+        unsigned geom = 0, prim = 0;
+        float u = 0, v = 0;
+    };
+    Hit intersect(const Vec3f& o, const Vec3f& d, RayCount& count) const {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+        RTCRayHit rh;
+        rh.ray.org_x = o.x(), rh.ray.org_y = o.y(), rh.ray.org_z = o.z();
+        rh.ray.dir_x = d.x(), rh.ray.dir_y = d.y(), rh.ray.dir_z = d.z();
+        rh.ray.tnear = 0, rh.ray.tfar = kInf, rh.ray.time = 0, rh.ray.mask = ~0u, rh.ray.id = 0, rh.ray.flags = 0;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(rtc, &ctx, &rh);
+        ++count.rays;
+        Hit h;
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
+        h.found = true;
+        h.t = rh.ray.tfar, h.geom = rh.hit.geomID, h.prim = rh.hit.primID, h.u = rh.hit.u, h.v = rh.hit.v;
+        return h;
+    }
+    bool occluded(const Vec3f& o, const Vec3f& d, float tfar, RayCount& count) const {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT;
+        RTCRay r;
+        r.org_x = o.x(), r.org_y = o.y(), r.org_z = o.z();
+        r.dir_x = d.x(), r.dir_y = d.y(), r.dir_z = d.z();
+        r.tnear = 0, r.tfar = tfar, r.time = 0, r.mask = ~0u, r.id = 0, r.flags = 0;
+        rtcOccluded1(rtc, &ctx, &r);
+        ++count.rays;
+        return r.tfar < 0;
+    }
+    Vec3f origin(const Vec3f& p, const Vec3f& ng, const Vec3f& dir) const {
+        return p + ng * (dir.dot(ng) >= 0 ? offset : -offset);
+    }
+
+    // --- emitters ---------------------------------------------------------------------------
+    Vec3f environment(const Vec3f& d) const {
+        if (has_env_map) return env_map.lookup(d);
+        return scene.environment.radiance;
+    }
+    // Solid-angle density of environment light sampling at a vertex with normal n, before light
+    // selection: the map's distribution, or for a constant environment the cosine lobe around n
+    // (which makes a Lambertian vertex in a uniform environment a zero-variance estimate).
+    float environment_pdf(const Vec3f& d, const Vec3f& n) const {
+        if (!env_active) return 0;
+        if (!has_env_map) return std::max(0.0f, d.dot(n)) / kPi;
+        Vec2f uv = EnvMap::uv_of(d);
+        float sin_theta = std::sin(kPi * uv.y());
+        return sin_theta > 0 ? env_map.dist.pdf(uv) / (2 * kPi * kPi * sin_theta) : 0;
+    }
+    float quad_pdf(const QuadLight& L, const Vec3f& p, const Vec3f& q) const {
+        Vec3f d = q - p;
+        float dist2 = d.squaredNorm();
+        float cos_l = L.normal().dot(-d.normalized());
+        return cos_l > 0 ? dist2 / (L.area() * cos_l) : 0;
+    }
+
+    // Direct light at a vertex by light sampling, MIS-weighted against BSDF sampling.
+    Vec3f next_event(const Vertex& v, const Vec3f& wo_l, Pcg32& rng, RayCount& count) const {
+        if (light_count == 0 || v.material->mirror >= 1) return Vec3f::Zero();
+        float pick = rng.next();
+        Vec2f u = rng.next2();
+        int k = std::min(static_cast<int>(pick * light_count), light_count - 1);
+        Vec3f wi, le;
+        float pdf_l, tfar;
+        if (k < static_cast<int>(scene.lights.size())) {
+            const QuadLight& L = scene.lights[static_cast<size_t>(k)];
+            Vec3f q = L.corner + u.x() * L.edge_u + u.y() * L.edge_v;
+            Vec3f d = q - v.p;
+            float dist = d.norm();
+            if (!(dist > 0)) return Vec3f::Zero();
+            wi = d / dist;
+            pdf_l = quad_pdf(L, v.p, q);
+            if (!(pdf_l > 0)) return Vec3f::Zero();
+            le = L.radiance;
+            tfar = (q - origin(v.p, v.ng, wi)).norm() * (1 - kShadowEpsilon);  // from the offset origin
+        } else {
+            if (has_env_map) {
+                float pdf_uv;
+                Vec2f uv = env_map.dist.sample(u, pdf_uv);
+                float sin_theta = std::sin(kPi * uv.y());
+                if (!(pdf_uv > 0) || !(sin_theta > 0)) return Vec3f::Zero();
+                wi = EnvMap::dir_of(uv);
+                pdf_l = pdf_uv / (2 * kPi * kPi * sin_theta);
+            } else {
+                float r = std::sqrt(u.x()), phi = 2 * kPi * u.y();
+                wi = v.frame.to_world(Vec3f(r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - u.x()))));
+                pdf_l = environment_pdf(wi, v.frame.n);
+                if (!(pdf_l > 0)) return Vec3f::Zero();
+            }
+            le = environment(wi);
+            tfar = kInf;
+        }
+        pdf_l /= static_cast<float>(light_count);
+        if (wi.dot(v.ng) <= 0) return Vec3f::Zero();
+        Vec3f wi_l = v.frame.to_local(wi);
+        Vec3f f = eval_bsdf(*v.material, wi_l, wo_l);
+        if (f.maxCoeff() <= 0 || le.maxCoeff() <= 0) return Vec3f::Zero();
+        if (occluded(origin(v.p, v.ng, wi), wi, tfar, count)) return Vec3f::Zero();
+        float w = power_heuristic(pdf_l, pdf_bsdf(*v.material, wi_l, wo_l));
+        return f.cwiseProduct(le) * (wi_l.z() * w / pdf_l);
+    }
+
+    // Surface vertex of a hit, with normals facing the side `dir` came from.
+    Vertex vertex_at(const Hit& h, const Vec3f& o, const Vec3f& dir) const {
+        const GeomRecord& g = geoms[h.geom];
+        const Mesh& m = *g.mesh;
+        const auto& tri = m.triangles[h.prim];
+        float w0 = 1 - h.u - h.v;
+        Vertex v;
+        v.p = w0 * m.positions[tri[0]] + h.u * m.positions[tri[1]] + h.v * m.positions[tri[2]];
+        (void)o;
+        v.ng = m.face_normal(h.prim);
+        Vec3f ns = m.has_normals() ? Vec3f(w0 * m.normals[tri[0]] + h.u * m.normals[tri[1]] + h.v * m.normals[tri[2]]) : v.ng;
+        if (!(ns.norm() > 0)) ns = v.ng;
+        if (v.ng.dot(dir) > 0) v.ng = -v.ng, ns = -ns;
+        if (ns.dot(v.ng) < 0) ns = v.ng;  // shading normal flipped against the geometry: use the geometric one
+        if (m.tangents.size() == m.positions.size()) {
+            Vec3f t = w0 * m.tangents[tri[0]] + h.u * m.tangents[tri[1]] + h.v * m.tangents[tri[2]];
+            v.frame = Frame::from_normal_tangent(ns, t);
+        } else {
+            v.frame = Frame::from_normal(ns);
+        }
+        v.material = g.material;
+        return v;
+    }
+
+    // Radiance leaving vertex v towards wo (world), emission of v excluded.
+    Vec3f path_from(Vertex v, Vec3f wo, Pcg32& rng, RayCount& count) const {
+        ++count.paths;
+        Vec3f radiance = Vec3f::Zero(), throughput = Vec3f::Ones();
+        for (int depth = 0;; ++depth) {
+            Vec3f wo_l = v.frame.to_local(wo);
+            if (wo_l.z() <= 0) break;
+            radiance += throughput.cwiseProduct(next_event(v, wo_l, rng, count));
+            BsdfSample bs;
+            if (!sample_bsdf(*v.material, wo_l, rng, bs)) break;
+            Vec3f wi = v.frame.to_world(bs.wi);
+            if (wi.dot(v.ng) <= 0) break;  // below the geometric surface: light leak, no contribution
+            throughput = throughput.cwiseProduct(bs.weight);
+            if (throughput.maxCoeff() <= 0) break;
+            Vec3f o = origin(v.p, v.ng, wi);
+            Hit h = intersect(o, wi, count);
+            if (!h.found) {
+                float w = bs.specular ? 1.0f : power_heuristic(bs.pdf, environment_pdf(wi, v.frame.n) / std::max(light_count, 1));
+                radiance += throughput.cwiseProduct(environment(wi)) * w;
+                break;
+            }
+            const GeomRecord& g = geoms[h.geom];
+            if (g.kind == GeomKind::Light) {
+                const QuadLight& L = scene.lights[static_cast<size_t>(g.light)];
+                if (L.normal().dot(wi) < 0) {
+                    Vec3f q = o + h.t * wi;
+                    float w = bs.specular ? 1.0f : power_heuristic(bs.pdf, quad_pdf(L, v.p, q) / light_count);
+                    radiance += throughput.cwiseProduct(L.radiance) * w;
+                }
+                break;  // emitters absorb
+            }
+            Vertex next = vertex_at(h, o, wi);
+            radiance += throughput.cwiseProduct(next.material->emission);
+            if (depth + 1 >= options.max_depth) break;
+            if (depth + 1 >= PathTracer::kRouletteDepth) {
+                float q = std::min(throughput.maxCoeff(), PathTracer::kRouletteMaxSurvival);
+                if (rng.next() >= q) break;
+                throughput /= q;
+            }
+            v = next;
+            wo = -wi;
+        }
+        return radiance;
+    }
+
+    // Radiance along a ray from o; `object_black`: the object returns zero.
+    Vec3f along_ray(const Vec3f& o, const Vec3f& dir, bool object_black, Pcg32& rng, RayCount& count) const {
+        Hit h = intersect(o, dir, count);
+        if (!h.found) return environment(dir);
+        const GeomRecord& g = geoms[h.geom];
+        if (g.kind == GeomKind::Light) {
+            const QuadLight& L = scene.lights[static_cast<size_t>(g.light)];
+            return L.normal().dot(dir) < 0 ? L.radiance : Vec3f::Zero();
+        }
+        if (g.kind == GeomKind::Object && object_black) return Vec3f::Zero();
+        Vertex v = vertex_at(h, o, dir);
+        return v.material->emission + path_from(v, -dir, rng, count);
+    }
+};
+
+PathTracer::PathTracer(const Scene& scene, const PathTracerOptions& options) : m_impl(std::make_unique<Impl>()) {
+    m_impl->scene = scene;
+    m_impl->options = options;
+    m_impl->build();
+}
+
+PathTracer::~PathTracer() = default;
+
+Vec3f PathTracer::incident(const AtlasTexel& texel, const Vec3f& dir, Pcg32& rng, RayCount& count) const {
+    if (dir.dot(texel.geometric_normal) <= 0) return Vec3f::Zero();  // into the object
+    Vec3f o = m_impl->origin(texel.position, texel.geometric_normal, dir);
+    return m_impl->along_ray(o, dir, true, rng, count);
+}
+
+Vec3f PathTracer::outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const {
+    Vertex v;
+    v.p = texel.position;
+    v.ng = texel.geometric_normal;
+    v.frame = texel.frame;
+    v.material = &m_impl->options.object_material;
+    return m_impl->path_from(v, wo, rng, count);
+}
+
+Vec3f PathTracer::camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const {
+    return m_impl->along_ray(origin, dir, false, rng, count);
+}
+
+Vec3f PathTracer::irradiance(const Vec3f& point, const Vec3f& normal, Pcg32& rng, RayCount& count) const {
+    static const Material kWhite{Vec3f::Ones(), 0, 0, 0.3f, Vec3f::Zero()};
+    Vertex v;
+    v.p = point;
+    v.ng = normal.normalized();
+    v.frame = Frame::from_normal(v.ng);
+    v.material = &kWhite;
+    return kPi * m_impl->path_from(v, v.ng, rng, count);
+}
+
+double PathTracer::cast_random_rays(std::uint64_t count, std::uint64_t seed) const {
+    Vec3f lo, hi;
+    m_impl->scene.bounds(lo, hi);
+    constexpr std::uint64_t kBlock = 4096;
+    const std::uint64_t blocks = (count + kBlock - 1) / kBlock;
+    std::atomic<std::uint64_t> hits{0};
+    auto t0 = std::chrono::steady_clock::now();
+    parallel_for(static_cast<size_t>(blocks), 1, [&](size_t b0, size_t b1) {
+        RayCount rc;
+        std::uint64_t found = 0;
+        for (size_t b = b0; b < b1; ++b) {
+            Pcg32 rng(stream_key(seed, b));
+            std::uint64_t n = std::min<std::uint64_t>(kBlock, count - b * kBlock);
+            for (std::uint64_t i = 0; i < n; ++i) {
+                Vec3f o = lo + Vec3f(rng.next(), rng.next(), rng.next()).cwiseProduct(hi - lo);
+                float z = 1 - 2 * rng.next(), r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * rng.next();
+                found += m_impl->intersect(o, Vec3f(r * std::cos(phi), r * std::sin(phi), z), rc).found ? 1 : 0;
+            }
+        }
+        hits += found;
+    });
+    double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    m_impl->raise_if_error("tracing rays");
+    return s;
+}
+
+}  // namespace slf

@@ -1,0 +1,350 @@
+#include "slf/scene/scene.h"
+
+#include "slf/core/error.h"
+#include "slf/scene/atlas.h"
+#include "slf/scene/builtin.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstring>
+#include <fstream>
+#include <initializer_list>
+#include <set>
+#include <sstream>
+
+namespace slf {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr int kSceneVersion = 1;
+constexpr int kMaxImageSide = 16384;
+
+// Parsing context: the file (for messages) and the folder relative paths are resolved against.
+struct Context {
+    std::string file;
+    fs::path base;
+
+    std::string at(const std::string& pointer) const { return file + ": " + (pointer.empty() ? "/" : pointer); }
+};
+
+std::string type_name(const json& j) { return j.type_name(); }
+
+void check_keys(const Context& c, const json& j, const std::string& ptr, std::initializer_list<const char*> allowed) {
+    if (!j.is_object()) throw Error(c.at(ptr), "an object", type_name(j));
+    for (auto it = j.begin(); it != j.end(); ++it) {
+        bool ok = false;
+        for (const char* k : allowed) ok |= it.key() == k;
+        if (!ok) {
+            std::string list;
+            for (const char* k : allowed) list += (list.empty() ? "" : ", ") + std::string(k);
+            throw Error(c.at(ptr), "only the keys " + list, fmt::format("unknown key '{}'", it.key()));
+        }
+    }
+}
+
+float get_float(const Context& c, const json& j, const std::string& ptr) {
+    if (!j.is_number()) throw Error(c.at(ptr), "a number", type_name(j));
+    return j.get<float>();
+}
+
+float get_float_in(const Context& c, const json& j, const std::string& ptr, float lo, float hi) {
+    float v = get_float(c, j, ptr);
+    if (!(v >= lo && v <= hi)) throw Error(c.at(ptr), fmt::format("a number in [{}, {}]", lo, hi), fmt::format("{}", v));
+    return v;
+}
+
+int get_int_in(const Context& c, const json& j, const std::string& ptr, int lo, int hi) {
+    if (!j.is_number_integer()) throw Error(c.at(ptr), "an integer", type_name(j));
+    long long v = j.get<long long>();
+    if (v < lo || v > hi) throw Error(c.at(ptr), fmt::format("an integer in [{}, {}]", lo, hi), std::to_string(v));
+    return static_cast<int>(v);
+}
+
+Vec3f get_vec3(const Context& c, const json& j, const std::string& ptr) {
+    if (!j.is_array() || j.size() != 3) throw Error(c.at(ptr), "an array of 3 numbers", j.dump());
+    Vec3f v;
+    for (int i = 0; i < 3; ++i) v[i] = get_float(c, j[static_cast<size_t>(i)], ptr + "/" + std::to_string(i));
+    return v;
+}
+
+// A colour: three non-negative numbers, or one number for grey.
+Vec3f get_colour(const Context& c, const json& j, const std::string& ptr, float hi) {
+    Vec3f v = j.is_number() ? Vec3f::Constant(get_float(c, j, ptr)) : get_vec3(c, j, ptr);
+    for (int i = 0; i < 3; ++i)
+        if (!(v[i] >= 0 && v[i] <= hi))
+            throw Error(c.at(ptr), fmt::format("values in [0, {}]", hi), fmt::format("{}", v[i]));
+    return v;
+}
+
+std::string get_string(const Context& c, const json& j, const std::string& ptr) {
+    if (!j.is_string()) throw Error(c.at(ptr), "a string", type_name(j));
+    return j.get<std::string>();
+}
+
+fs::path get_file(const Context& c, const json& j, const std::string& ptr) {
+    fs::path p = get_string(c, j, ptr);
+    if (p.is_relative()) p = c.base / p;
+    std::error_code ec;
+    if (!fs::is_regular_file(p, ec)) throw Error(c.at(ptr), "an existing file", fmt::format("no such file '{}'", p.string()));
+    return p;
+}
+
+Material parse_material(const Context& c, const json& j, const std::string& ptr, Material m = {}) {
+    check_keys(c, j, ptr, {"diffuse", "mirror", "specular", "roughness", "emission"});
+    if (j.contains("diffuse")) m.diffuse = get_colour(c, j["diffuse"], ptr + "/diffuse", 1);
+    if (j.contains("mirror")) m.mirror = get_float_in(c, j["mirror"], ptr + "/mirror", 0, 1);
+    if (j.contains("specular")) m.specular = get_float_in(c, j["specular"], ptr + "/specular", 0, 1);
+    if (j.contains("roughness")) m.roughness = get_float_in(c, j["roughness"], ptr + "/roughness", 1e-3f, 1);
+    if (j.contains("emission")) m.emission = get_colour(c, j["emission"], ptr + "/emission", 1e6f);
+    return m;
+}
+
+Transform parse_transform(const Context& c, const json& j, const std::string& ptr) {
+    check_keys(c, j, ptr, {"translate", "rotate_deg", "scale"});
+    Vec3f t = Vec3f::Zero(), r = Vec3f::Zero(), s = Vec3f::Ones();
+    if (j.contains("translate")) t = get_vec3(c, j["translate"], ptr + "/translate");
+    if (j.contains("rotate_deg")) r = get_vec3(c, j["rotate_deg"], ptr + "/rotate_deg");
+    if (j.contains("scale")) {
+        s = j["scale"].is_number() ? Vec3f::Constant(get_float(c, j["scale"], ptr + "/scale"))
+                                   : get_vec3(c, j["scale"], ptr + "/scale");
+        if (!(s.cwiseAbs().minCoeff() > 0)) throw Error(c.at(ptr + "/scale"), "non-zero scale factors", j["scale"].dump());
+    }
+    return Transform::from_trs(t, r, s);
+}
+
+Mesh parse_quad(const Context& c, const json& j, const std::string& ptr) {
+    check_keys(c, j, ptr, {"corner", "edge_u", "edge_v"});
+    for (const char* k : {"corner", "edge_u", "edge_v"})
+        if (!j.contains(k)) throw Error(c.at(ptr), fmt::format("a key '{}'", k), "none");
+    Vec3f eu = get_vec3(c, j["edge_u"], ptr + "/edge_u"), ev = get_vec3(c, j["edge_v"], ptr + "/edge_v");
+    if (!(eu.cross(ev).norm() > 0)) throw Error(c.at(ptr), "edges spanning a non-zero area", "parallel edges");
+    return make_quad_mesh(get_vec3(c, j["corner"], ptr + "/corner"), eu, ev);
+}
+
+// The geometry of an object or surface entry: exactly one of mesh, quad, builtin (object) or box.
+Mesh parse_shape(const Context& c, const json& j, const std::string& ptr, bool object) {
+    int count = int(j.contains("mesh")) + int(j.contains("quad")) + int(j.contains("builtin")) + int(j.contains("box"));
+    if (count != 1)
+        throw Error(c.at(ptr), object ? "exactly one of 'mesh', 'quad', 'builtin'" : "exactly one of 'mesh', 'quad', 'box'",
+                    fmt::format("{} of them", count));
+    Mesh mesh;
+    if (j.contains("mesh")) {
+        fs::path p = get_file(c, j["mesh"], ptr + "/mesh");
+        mesh = load_mesh(p);
+    } else if (j.contains("quad")) {
+        mesh = parse_quad(c, j["quad"], ptr + "/quad");
+    } else if (j.contains("builtin")) {
+        std::string name = get_string(c, j["builtin"], ptr + "/builtin");
+        if (name == "cushion") mesh = make_cushion_mesh();
+        else if (name == "sphere") mesh = make_sphere_mesh();
+        else throw Error(c.at(ptr + "/builtin"), "'cushion' or 'sphere'", fmt::format("'{}'", name));
+    }
+    if (j.contains("transform")) transform_mesh(mesh, parse_transform(c, j["transform"], ptr + "/transform"));
+    return mesh;
+}
+
+Camera parse_camera(const Context& c, const json& j, const std::string& ptr) {
+    check_keys(c, j, ptr, {"name", "position", "look_at", "up", "fov_deg", "width", "height"});
+    Camera cam;
+    if (!j.contains("name")) throw Error(c.at(ptr), "a key 'name'", "none");
+    cam.name = get_string(c, j["name"], ptr + "/name");
+    if (j.contains("position")) cam.position = get_vec3(c, j["position"], ptr + "/position");
+    if (j.contains("look_at")) cam.look_at = get_vec3(c, j["look_at"], ptr + "/look_at");
+    if (j.contains("up")) cam.up = get_vec3(c, j["up"], ptr + "/up");
+    if (j.contains("fov_deg")) cam.fov_deg = get_float_in(c, j["fov_deg"], ptr + "/fov_deg", 1, 170);
+    if (j.contains("width")) cam.width = get_int_in(c, j["width"], ptr + "/width", 1, kMaxImageSide);
+    if (j.contains("height")) cam.height = get_int_in(c, j["height"], ptr + "/height", 1, kMaxImageSide);
+    Vec3f fwd = cam.look_at - cam.position;
+    if (!(fwd.norm() > 0) || !(fwd.normalized().cross(cam.up.normalized()).norm() > 1e-3f))
+        throw Error(c.at(ptr), "a look_at away from the position and an up not along the view", "a degenerate camera");
+    return cam;
+}
+
+std::uint64_t fnv1a(std::uint64_t h, const void* data, size_t n) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
+    return h;
+}
+
+}  // namespace
+
+const Camera& Scene::camera(const std::string& camera_name) const {
+    for (const auto& c : cameras)
+        if (c.name == camera_name) return c;
+    std::string names;
+    for (const auto& c : cameras) names += (names.empty() ? "" : ", ") + c.name;
+    throw Error(name, fmt::format("a camera named one of: {}", names.empty() ? "(none defined)" : names),
+                fmt::format("'{}'", camera_name));
+}
+
+void Scene::bounds(Vec3f& lo, Vec3f& hi) const {
+    lo = Vec3f::Constant(std::numeric_limits<float>::max());
+    hi = -lo;
+    auto add = [&](const Vec3f& p) { lo = lo.cwiseMin(p), hi = hi.cwiseMax(p); };
+    for (const auto& p : object.mesh.positions) add(p);
+    for (const auto& s : surfaces)
+        for (const auto& p : s.mesh.positions) add(p);
+    for (const auto& l : lights) add(l.corner), add(l.corner + l.edge_u + l.edge_v);
+}
+
+std::uint64_t Scene::digest() const {
+    std::uint64_t h = 1469598103934665603ull;
+    auto mesh = [&](const Mesh& m) {
+        h = fnv1a(h, m.positions.data(), m.positions.size() * sizeof(Vec3f));
+        h = fnv1a(h, m.normals.data(), m.normals.size() * sizeof(Vec3f));
+        h = fnv1a(h, m.tangents.data(), m.tangents.size() * sizeof(Vec3f));
+        h = fnv1a(h, m.uvs.data(), m.uvs.size() * sizeof(Vec2f));
+        h = fnv1a(h, m.triangles.data(), m.triangles.size() * sizeof(m.triangles[0]));
+    };
+    auto material = [&](const Material& m) {
+        float v[10] = {m.diffuse.x(), m.diffuse.y(), m.diffuse.z(), m.mirror, m.specular, m.roughness,
+                       m.emission.x(), m.emission.y(), m.emission.z(), 0};
+        h = fnv1a(h, v, sizeof v);
+    };
+    mesh(object.mesh);
+    material(object.material);
+    for (const auto& s : surfaces) mesh(s.mesh), material(s.material);
+    for (const auto& l : lights) {
+        Vec3f v[4] = {l.corner, l.edge_u, l.edge_v, l.radiance};
+        h = fnv1a(h, v, sizeof v);
+    }
+    h = fnv1a(h, environment.radiance.data(), sizeof(Vec3f));
+    std::string map = environment.map.string();
+    h = fnv1a(h, map.data(), map.size());
+    h = fnv1a(h, &environment.scale, sizeof(float));
+    return h;
+}
+
+Scene parse_scene(const std::string& text, const std::string& where, const fs::path& base_dir) {
+    Context c{where, base_dir};
+    json root;
+    try {
+        root = json::parse(text);
+    } catch (const json::parse_error& e) {
+        throw Error(where, "valid JSON", e.what());
+    }
+    check_keys(c, root, "", {"version", "object", "surfaces", "lights", "environment", "cameras"});
+    if (root.contains("version") && get_int_in(c, root["version"], "/version", 1, 1000) != kSceneVersion)
+        throw Error(c.at("/version"), fmt::format("scene version {}", kSceneVersion), root["version"].dump());
+    Scene scene;
+    scene.name = where;
+    if (!root.contains("object")) throw Error(where, "a key 'object' (the mesh that carries the SLF)", "none");
+    {
+        const json& j = root["object"];
+        check_keys(c, j, "/object", {"name", "mesh", "quad", "builtin", "transform", "material"});
+        scene.object.name = j.contains("name") ? get_string(c, j["name"], "/object/name") : "object";
+        scene.object.mesh = parse_shape(c, j, "/object", true);
+        if (j.contains("material")) scene.object.material = parse_material(c, j["material"], "/object/material");
+        std::string at = c.at(j.contains("mesh") ? "/object/mesh" : "/object");
+        if (j.contains("mesh")) at = get_file(c, j["mesh"], "/object/mesh").string();
+        validate_atlas(scene.object.mesh, at);
+    }
+    if (root.contains("surfaces")) {
+        const json& arr = root["surfaces"];
+        if (!arr.is_array()) throw Error(c.at("/surfaces"), "an array", type_name(arr));
+        for (size_t i = 0; i < arr.size(); ++i) {
+            const std::string ptr = "/surfaces/" + std::to_string(i);
+            const json& j = arr[i];
+            check_keys(c, j, ptr, {"name", "mesh", "quad", "box", "transform", "material"});
+            std::string name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : fmt::format("surface{}", i);
+            Material mat = j.contains("material") ? parse_material(c, j["material"], ptr + "/material") : Material{};
+            if (j.contains("box")) {
+                const json& b = j["box"];
+                const std::string bp = ptr + "/box";
+                check_keys(c, b, bp, {"min", "max", "inward", "faces"});
+                if (!b.contains("min") || !b.contains("max")) throw Error(c.at(bp), "keys 'min' and 'max'", "one missing");
+                Vec3f lo = get_vec3(c, b["min"], bp + "/min"), hi = get_vec3(c, b["max"], bp + "/max");
+                if (!((hi - lo).minCoeff() > 0)) throw Error(c.at(bp), "max > min on every axis", b.dump());
+                bool inward = false;
+                if (b.contains("inward")) {
+                    if (!b["inward"].is_boolean()) throw Error(c.at(bp + "/inward"), "true or false", type_name(b["inward"]));
+                    inward = b["inward"].get<bool>();
+                }
+                if (b.contains("faces")) check_keys(c, b["faces"], bp + "/faces", {"-x", "+x", "-y", "+y", "-z", "+z"});
+                Transform xf = j.contains("transform") ? parse_transform(c, j["transform"], ptr + "/transform") : Transform{};
+                for (auto& face : make_box_faces(lo, hi, inward)) {
+                    Surface s;
+                    s.name = name + face.name;
+                    s.mesh = std::move(face.mesh);
+                    transform_mesh(s.mesh, xf);
+                    s.material = mat;
+                    if (b.contains("faces") && b["faces"].contains(face.name)) {
+                        const json& f = b["faces"][face.name];
+                        if (f.is_null()) continue;  // null: leave this face out
+                        s.material = parse_material(c, f, bp + "/faces/" + face.name, mat);
+                    }
+                    scene.surfaces.push_back(std::move(s));
+                }
+                continue;
+            }
+            Surface s;
+            s.name = name;
+            s.mesh = parse_shape(c, j, ptr, false);
+            s.material = mat;
+            scene.surfaces.push_back(std::move(s));
+        }
+    }
+    if (root.contains("lights")) {
+        const json& arr = root["lights"];
+        if (!arr.is_array()) throw Error(c.at("/lights"), "an array", type_name(arr));
+        for (size_t i = 0; i < arr.size(); ++i) {
+            const std::string ptr = "/lights/" + std::to_string(i);
+            const json& j = arr[i];
+            check_keys(c, j, ptr, {"name", "type", "corner", "edge_u", "edge_v", "radiance"});
+            if (j.contains("type") && get_string(c, j["type"], ptr + "/type") != "quad")
+                throw Error(c.at(ptr + "/type"), "'quad'", j["type"].dump());
+            for (const char* k : {"corner", "edge_u", "edge_v", "radiance"})
+                if (!j.contains(k)) throw Error(c.at(ptr), fmt::format("a key '{}'", k), "none");
+            QuadLight l;
+            l.name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : fmt::format("light{}", i);
+            l.corner = get_vec3(c, j["corner"], ptr + "/corner");
+            l.edge_u = get_vec3(c, j["edge_u"], ptr + "/edge_u");
+            l.edge_v = get_vec3(c, j["edge_v"], ptr + "/edge_v");
+            l.radiance = get_colour(c, j["radiance"], ptr + "/radiance", 1e9f);
+            if (!(l.area() > 0)) throw Error(c.at(ptr), "edges spanning a non-zero area", "parallel edges");
+            scene.lights.push_back(l);
+        }
+    }
+    if (root.contains("environment")) {
+        const json& j = root["environment"];
+        check_keys(c, j, "/environment", {"radiance", "map", "scale"});
+        if (j.contains("radiance") && j.contains("map"))
+            throw Error(c.at("/environment"), "one of 'radiance' or 'map'", "both");
+        if (j.contains("radiance")) scene.environment.radiance = get_colour(c, j["radiance"], "/environment/radiance", 1e9f);
+        if (j.contains("map")) scene.environment.map = get_file(c, j["map"], "/environment/map");
+        if (j.contains("scale")) scene.environment.scale = get_float_in(c, j["scale"], "/environment/scale", 0, 1e9f);
+    }
+    if (root.contains("cameras")) {
+        const json& arr = root["cameras"];
+        if (!arr.is_array()) throw Error(c.at("/cameras"), "an array", type_name(arr));
+        std::set<std::string> names;
+        for (size_t i = 0; i < arr.size(); ++i) {
+            Camera cam = parse_camera(c, arr[i], "/cameras/" + std::to_string(i));
+            if (!names.insert(cam.name).second)
+                throw Error(c.at("/cameras/" + std::to_string(i) + "/name"), "a unique camera name", cam.name);
+            scene.cameras.push_back(cam);
+        }
+    }
+    return scene;
+}
+
+Scene load_scene(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) throw Error(path.string(), "an existing scene file", "no such file");
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(path.string(), "a readable scene file", std::strerror(errno));
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return parse_scene(ss.str(), path.string(), path.parent_path());
+}
+
+Scene load_scene_or_builtin(const std::string& name_or_path) {
+    for (const auto& n : builtin_scene_names())
+        if (n == name_or_path) return builtin_scene(n);
+    return load_scene(name_or_path);
+}
+
+}  // namespace slf

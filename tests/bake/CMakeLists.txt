@@ -1,0 +1,1 @@
+slf_add_test(bake SOURCES test_bake.cpp DEPS slf::bake)

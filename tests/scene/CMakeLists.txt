@@ -1,0 +1,1 @@
+slf_add_test(scene SOURCES test_scene.cpp DEPS slf::scene)
