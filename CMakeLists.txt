@@ -53,6 +53,7 @@ foreach(module IN LISTS SLF_MODULES)
   endif()
 endforeach()
 add_subdirectory(apps/slf)
+add_subdirectory(apps/viewer)
 
 if(SLF_BUILD_TESTS)
   enable_testing()

@@ -24,5 +24,13 @@ echo "== export as a per-view folder and import it back"
 echo "== compress the demo SLF by local PCA (128 clusters x 4 components) and measure it"
 "$SLF" compress "$OUT/synth.exr" -o "$OUT/synth.slfc" --clusters 128 --components 4
 "$SLF" eval "$OUT/synth.exr" "$OUT/synth.slfc" --heatmap "$OUT/heatmaps"
+echo "== render the compressed demo SLF from several views (PNG tone-mapped, EXR linear HDR)"
+if [ ! -f "$OUT/synth.slfc" ]; then
+  "$SLF" compress "$OUT/synth.exr" -o "$OUT/synth.slfc" --clusters 128 --components 4
+fi
+"$SLF" render "$OUT/synth.slfc" --mesh "$OUT/synth.obj" --camera orbit:30,20,3 --views 6 --size 960x540 \
+  --msaa 4 --filter trilinear --tonemap neutral --auto-exposure -o "$OUT/render.png" --hdr "$OUT/render.exr"
+"$SLF" render "$OUT/synth.slfc" --mesh "$OUT/synth.obj" --camera orbit:30,20,3 --size 960x540 --view clusters \
+  --tonemap clamp -o "$OUT/render_clusters.png"
 echo "demo: outputs in $OUT/"
 ls -la "$OUT"

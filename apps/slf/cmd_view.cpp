@@ -1,0 +1,61 @@
+// slf view: the interactive viewer (apps/viewer).
+#include "command.h"
+
+#ifdef SLF_HAVE_RENDER
+#include "slf/core/error.h"
+#include "viewer.h"
+#endif
+
+namespace slf::app {
+
+std::function<int()> setup_view(CLI::App& sub) {
+    struct Options {
+        std::string input, mesh, camera = "orbit:30,20,3", size = "1280x720", tonemap = "neutral", filter = "bilinear",
+                                 view = "radiance", screenshot;
+        float exposure = 0;
+        bool auto_exposure = false, no_ui = false;
+        int msaa = 4, frames = 0;
+    };
+    auto o = std::make_shared<Options>();
+    sub.add_option("input", o->input, "Compressed SLF (.slfc)")->required();
+    sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs")->required();
+    sub.add_option("--camera", o->camera, "Initial camera: orbit:AZ,EL,DIST[,TX,TY,TZ] or look-at:...");
+    sub.add_option("--size", o->size, "Window size WIDTHxHEIGHT");
+    sub.add_option("--tonemap", o->tonemap, "clamp, reinhard, aces, neutral, agx");
+    sub.add_option("--exposure", o->exposure, "Exposure in EV");
+    sub.add_flag("--auto-exposure", o->auto_exposure, "Exposure from the log-average luminance");
+    sub.add_option("--filter", o->filter, "nearest, bilinear, trilinear");
+    sub.add_option("--view", o->view, "radiance, clusters, levels");
+    sub.add_option("--msaa", o->msaa, "Samples per pixel")->check(CLI::Range(1, 32));
+    sub.add_option("--frames", o->frames, "Close after N frames (0: when the window is closed)")->check(CLI::Range(0, 1000000));
+    sub.add_option("--screenshot", o->screenshot, "With --frames: write the 3D view (PNG) at the last frame");
+    sub.add_flag("--no-ui", o->no_ui, "Hide the control panel");
+    return [o]() -> int {
+#ifdef SLF_HAVE_RENDER
+        viewer::ViewerOptions v;
+        v.slfc = o->input;
+        v.mesh = o->mesh;
+        v.camera = o->camera;
+        int w = 0, h = 0;
+        char x = 0, extra = 0;
+        if (std::sscanf(o->size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1)
+            throw Error("--size", "WIDTHxHEIGHT", "'" + o->size + "'");
+        v.width = w, v.height = h;
+        v.msaa = o->msaa;
+        v.tonemap.op = parse_tone_mapper(o->tonemap, "--tonemap");
+        v.tonemap.exposure_ev = o->exposure;
+        v.tonemap.auto_exposure = o->auto_exposure;
+        v.draw.filter = parse_spatial_filter(o->filter, "--filter");
+        v.draw.view = parse_debug_view(o->view, "--view");
+        v.show_ui = !o->no_ui;
+        v.screenshot = o->screenshot;
+        v.frames = o->frames;
+        if (!v.screenshot.empty() && v.frames == 0) v.frames = 3;
+        return viewer::run(v);
+#else
+        throw std::runtime_error("slf was built without the render module");
+#endif
+    };
+}
+
+}  // namespace slf::app

@@ -1,0 +1,175 @@
+#include "viewer.h"
+
+#include "slf/compress/slfc_io.h"
+#include "slf/core/error.h"
+#include "slf/render/framebuffer.h"
+#include "slf/render/gl_context.h"
+#include "slf/render/offscreen_renderer.h"
+#include "slf/scene/mesh.h"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_opengl3.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+namespace slf::viewer {
+
+namespace {
+
+struct OrbitState {
+    float azimuth = 30, elevation = 20, distance = 3;
+    Vec3f target = Vec3f::Zero();
+    bool dragging = false;
+    double last_x = 0, last_y = 0;
+};
+
+void init_orbit(OrbitState& s, const Camera& c) {
+    const Vec3f off = c.eye - c.target;
+    s.distance = off.norm();
+    s.elevation = degrees(std::asin(std::clamp(off.y() / s.distance, -1.0f, 1.0f)));
+    s.azimuth = degrees(std::atan2(off.x(), off.z()));
+    s.target = c.target;
+}
+
+struct ImGuiGuard {
+    bool glfw = false, gl = false;
+    ~ImGuiGuard() {
+        if (gl) ImGui_ImplOpenGL3_Shutdown();
+        if (glfw) ImGui_ImplGlfw_Shutdown();
+        if (ImGui::GetCurrentContext()) ImGui::DestroyContext();
+    }
+};
+
+}  // namespace
+
+int run(const ViewerOptions& o) {
+    const CompressedSlf slfc = read_slfc(o.slfc);
+    const Mesh mesh = prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string());
+    check_atlas_fits(mesh, slfc, o.slfc.string());
+    const Camera initial = Camera::parse(o.camera, "--camera");
+
+    GlfwWindowContext window("slf view: " + o.slfc.filename().string(), o.width, o.height);
+    SlfMaterial material(slfc, o.slfc.string());
+    material.settings() = o.draw;
+    GpuMesh gpu_mesh(mesh);
+    ToneMapPass tonemap;
+    ToneMapSettings tm = o.tonemap;
+    OrbitState orbit;
+    init_orbit(orbit, initial);
+
+    ImGuiGuard guard;
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;
+    ImGui::StyleColorsDark();
+    guard.glfw = ImGui_ImplGlfw_InitForOpenGL(window.window(), true);
+    guard.gl = ImGui_ImplOpenGL3_Init("#version 450 core");
+    if (!guard.glfw || !guard.gl) throw Error("Dear ImGui", "GLFW and OpenGL 3 backends to initialise", "a failure");
+
+    std::unique_ptr<HdrFramebuffer> hdr;
+    int msaa = o.msaa;
+    bool show_ui = o.show_ui;
+    int frame = 0, screenshots = 0;
+    double frame_ms = 0, draw_ms = 0;
+    std::string status;
+    const char* kOps[] = {"clamp", "reinhard", "aces", "neutral", "agx"};
+    const char* kFilters[] = {"nearest", "bilinear", "trilinear"};
+    const char* kViews[] = {"radiance", "clusters", "levels"};
+    auto last = std::chrono::steady_clock::now();
+
+    while (!glfwWindowShouldClose(window.window())) {
+        glfwPollEvents();
+        int fw = 0, fh = 0;
+        glfwGetFramebufferSize(window.window(), &fw, &fh);
+        if (fw <= 0 || fh <= 0) continue;
+        if (!hdr || hdr->width() != fw || hdr->height() != fh || hdr->samples() != msaa)
+            hdr = std::make_unique<HdrFramebuffer>(fw, fh, msaa);
+
+        ImGui_ImplOpenGL3_NewFrame();
+        ImGui_ImplGlfw_NewFrame();
+        ImGui::NewFrame();
+        const ImGuiIO& io = ImGui::GetIO();
+        if (!io.WantCaptureMouse) {
+            double mx = 0, my = 0;
+            glfwGetCursorPos(window.window(), &mx, &my);
+            const bool down = glfwGetMouseButton(window.window(), GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+            if (down && orbit.dragging) {
+                orbit.azimuth -= static_cast<float>(mx - orbit.last_x) * 0.4f;
+                orbit.elevation = std::clamp(orbit.elevation + static_cast<float>(my - orbit.last_y) * 0.4f, -89.0f, 89.0f);
+            }
+            orbit.dragging = down;
+            orbit.last_x = mx, orbit.last_y = my;
+            if (io.MouseWheel != 0) orbit.distance = std::max(0.05f, orbit.distance * std::pow(0.9f, io.MouseWheel));
+        }
+        Camera cam = Camera::orbit(orbit.azimuth, orbit.elevation, orbit.distance, orbit.target);
+        cam.fov_y_deg = initial.fov_y_deg;
+
+        const auto t0 = std::chrono::steady_clock::now();
+        hdr->begin();
+        draw(gpu_mesh, material, ViewUniforms::from_camera(cam, fw, fh));
+        hdr->resolve();
+        tonemap.run(hdr->color_texture(), fw, fh, tm, 0);
+        glFinish();
+        draw_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        window.check_errors("slf view");
+        ++frame;
+
+        bool take = !o.screenshot.empty() && o.frames > 0 && frame == o.frames;
+        if (show_ui) {
+            ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+            ImGui::Begin("slf view");
+            ImGui::Text("%s", window.info().renderer.c_str());
+            ImGui::Text("frame %.2f ms, draw %.2f ms (%.0f fps)", frame_ms, draw_ms, frame_ms > 0 ? 1000.0 / frame_ms : 0.0);
+            ImGui::Text("%d x %d, %d clusters x %d components, %d levels", slfc.atlas_width, slfc.atlas_height, slfc.clusters,
+                        slfc.components, material.levels());
+            ImGui::Separator();
+            ImGui::SliderFloat("azimuth", &orbit.azimuth, -180, 180);
+            ImGui::SliderFloat("elevation", &orbit.elevation, -89, 89);
+            ImGui::SliderFloat("distance", &orbit.distance, 0.1f, 20.0f, "%.2f", ImGuiSliderFlags_Logarithmic);
+            ImGui::Separator();
+            int op = static_cast<int>(tm.op);
+            if (ImGui::Combo("tone mapper", &op, kOps, 5)) tm.op = static_cast<ToneMapper>(op);
+            ImGui::SliderFloat("exposure EV", &tm.exposure_ev, -10, 10);
+            ImGui::Checkbox("auto exposure", &tm.auto_exposure);
+            if (tm.op == ToneMapper::Reinhard) ImGui::SliderFloat("white point", &tm.white, 0.5f, 32.0f);
+            ImGui::Text("applied exposure %.2f EV", tonemap.last_exposure_ev());
+            ImGui::Separator();
+            int filter = static_cast<int>(material.settings().filter);
+            if (ImGui::Combo("filter", &filter, kFilters, 3)) material.settings().filter = static_cast<SpatialFilter>(filter);
+            int view = static_cast<int>(material.settings().view);
+            if (ImGui::Combo("view", &view, kViews, 3)) material.settings().view = static_cast<DebugView>(view);
+            ImGui::SliderFloat("lod bias", &material.settings().lod_bias, -4, 4);
+            int samples = msaa;
+            if (ImGui::SliderInt("MSAA", &samples, 1, std::min(8, gl::max_samples()))) msaa = samples;
+            if (ImGui::Button("screenshot")) take = true;
+            if (!status.empty()) ImGui::TextWrapped("%s", status.c_str());
+            ImGui::End();
+        }
+        if (take) {
+            // The 3D view only: read the window's back buffer before the UI is drawn over it.
+            const std::filesystem::path path =
+                o.screenshot.empty() ? std::filesystem::path(fmt::format("slf_view_{:03d}.png", screenshots)) : o.screenshot;
+            write_png(path, read_rgb8(0, 0, 0, fw, fh));
+            ++screenshots;
+            status = "saved " + path.string();
+            if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
+        }
+        ImGui::Render();
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        glViewport(0, 0, fw, fh);
+        ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+        window.swap_buffers();
+        const auto now = std::chrono::steady_clock::now();
+        frame_ms = std::chrono::duration<double, std::milli>(now - last).count();
+        last = now;
+        if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
+    }
+    return 0;
+}
+
+}  // namespace slf::viewer

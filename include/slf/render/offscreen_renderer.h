@@ -1,0 +1,38 @@
+// Headless rendering of one mesh with one material: HDR framebuffer (MSAA optional) ->
+// linear EXR-ready image, and the tone-mapping pass -> 8-bit image. What `slf render`, the
+// tests and the benchmark use.
+#pragma once
+
+#include "slf/render/framebuffer.h"
+#include "slf/render/slf_material.h"
+#include "slf/render/tonemap_pass.h"
+
+#include <optional>
+
+namespace slf {
+
+class OffscreenRenderer {
+public:
+    OffscreenRenderer(int width, int height, int msaa = 1);
+
+    int width() const { return m_hdr.width(); }
+    int height() const { return m_hdr.height(); }
+
+    // Clears, draws and resolves.
+    void render(const GpuMesh& mesh, const Material& material, const Camera& camera);
+    RgbaImage read_hdr() const { return m_hdr.read(); }
+    // Tone-maps the last render on the GPU and reads the result back (rows top first).
+    Image8 tone_mapped(const ToneMapSettings& settings);
+    const HdrFramebuffer& hdr() const { return m_hdr; }
+    float last_exposure_ev() const { return m_tonemap ? m_tonemap->last_exposure_ev() : 0.0f; }
+
+private:
+    HdrFramebuffer m_hdr;
+    std::optional<LdrTarget> m_ldr;
+    std::optional<ToneMapPass> m_tonemap;
+};
+
+// Writes an 8-bit image as PNG and an HDR image as a HALF RGBA EXR (both atomically).
+void write_hdr_exr(const std::filesystem::path& path, const RgbaImage& hdr);
+
+}  // namespace slf

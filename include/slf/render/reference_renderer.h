@@ -1,0 +1,52 @@
+// CPU reference renderer: a scan-converting rasteriser with a z-buffer and perspective-correct
+// interpolation that computes, per pixel centre, the same quantities as the GLSL shaders (local
+// frame, parabolic coordinates, level of detail, spatial filter, local-PCA reconstruction).
+// No MSAA and no near-plane clipping: triangles with a vertex behind the near plane are skipped.
+// Rows of the returned images are top first, like HdrFramebuffer::read().
+#pragma once
+
+#include "slf/compress/compressed_slf.h"
+#include "slf/directions/frame.h"
+#include "slf/render/camera.h"
+#include "slf/render/render_settings.h"
+#include "slf/scene/mesh.h"
+#include "slf/slf/exr_io.h"
+
+#include <functional>
+
+namespace slf {
+
+// Bilinear lookup of an N x N RGB parabolic map layer (GL LINEAR, CLAMP_TO_EDGE).
+Vec3f sample_parabolic_bilinear(const float* layer, int n, const Vec2f& map_uv);
+
+// Radiance of texel (x, y) of `level` towards parabolic coordinates `map_uv`.
+Vec3f reconstruct_texel(const CompressedSlf& slfc, int level, int x, int y, const Vec2f& map_uv);
+
+// The shader's spatial filter: radiance at atlas uv for level of detail lambda (already biased
+// and clamped to [0, levels - 1]).
+Vec3f filter_radiance(const CompressedSlf& slfc, const Vec2f& uv, float lambda, const Vec2f& map_uv, SpatialFilter filter);
+
+// What a shading callback gets per covered pixel.
+struct ShadePoint {
+    int x = 0, y = 0;      // pixel, rows top first
+    Vec3f position;        // interpolated world position
+    Frame frame;           // from the interpolated normal and tangent
+    Vec2f uv;              // atlas coordinates
+    Vec2f duv_dx, duv_dy;  // uv derivatives per pixel
+    Vec3f dir_local;       // unit direction towards the eye in `frame`
+};
+
+// Rasterises `mesh` (prepared: uvs, normals, tangents) and calls shade() for each covered pixel
+// (in parallel; shade must be thread-safe). Uncovered pixels are (0, 0, 0, 0), covered ones
+// have alpha 1.
+RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int width, int height,
+                                const std::function<Vec3f(const ShadePoint&)>& shade);
+
+// The SLF image the GPU renderer draws, computed on the CPU.
+RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
+                           const SlfDrawSettings& settings = {});
+
+// The level of detail (render_settings.h) for uv derivatives on an atlas of the given size.
+float level_of_detail(const Vec2f& duv_dx, const Vec2f& duv_dy, int atlas_width, int atlas_height, float bias, int levels);
+
+}  // namespace slf

@@ -1,0 +1,96 @@
+// Materials a host application binds to draw a mesh: the SLF material (the paper's scene-graph
+// ChunkMaterial: textures + GLSL program + uniforms) and a plain diffuse-texture material (the
+// benchmark baseline).
+//
+// SLF textures (docs/conventions.md, "Rendering"):
+//   unit 0  bases     2D array RGBA32F, N x N per layer, layer c * (K + 1) + k (k = 0: mean),
+//                     linear filtering, clamp to edge: hardware bilinear over the parabolic map
+//   unit 1  clusters  2D R16UI, every mip level packed in one atlas (level 0 at the origin,
+//                     levels >= 1 stacked to its right), fetched with texelFetch
+//   unit 2  weights   2D array RGBA16F (half encoding) or RGBA32F, same packing, ceil(K / 4)
+//                     layers holding weights 4k..4k+3
+#pragma once
+
+#include "slf/compress/compressed_slf.h"
+#include "slf/render/camera.h"
+#include "slf/render/gl_util.h"
+#include "slf/render/gpu_mesh.h"
+#include "slf/render/render_settings.h"
+#include "slf/slf/exr_io.h"
+
+#include <array>
+#include <string>
+
+namespace slf {
+
+struct ViewUniforms {
+    Mat4f view_projection = Mat4f::Identity();
+    Vec3f eye = Vec3f::Zero();
+    Vec2f viewport{1, 1};
+    static ViewUniforms from_camera(const Camera& camera, int width, int height);
+};
+
+class Material {
+public:
+    virtual ~Material() = default;
+    // Binds program, textures and uniforms for drawing with this view.
+    virtual void bind(const ViewUniforms& view) const = 0;
+};
+
+// Placement of each level in the packed atlas of the cluster and weight textures.
+struct LevelPacking {
+    int width = 0, height = 0;  // of the packed atlas
+    std::vector<std::array<int, 2>> origin, size;
+};
+LevelPacking pack_levels(const CompressedSlf& slfc);
+
+class SlfMaterial final : public Material {
+public:
+    // Uploads the textures; throws slf::Error(where, ...) when they exceed the GL limits or the
+    // file has more levels or components than the shader supports.
+    SlfMaterial(const CompressedSlf& slfc, const std::string& where);
+    void bind(const ViewUniforms& view) const override;
+
+    SlfDrawSettings& settings() { return m_settings; }
+    const SlfDrawSettings& settings() const { return m_settings; }
+    int levels() const { return m_levels; }
+    std::uint64_t texture_bytes() const { return m_texture_bytes; }
+
+    static constexpr int kMaxComponents = 16;
+
+private:
+    gl::Program m_program;
+    gl::Texture m_bases, m_clusters, m_weights;
+    LevelPacking m_packing;
+    int m_levels = 0, m_atlas_width = 0, m_atlas_height = 0, m_clusters_count = 0;
+    std::uint64_t m_texture_bytes = 0;
+    SlfDrawSettings m_settings;
+};
+
+// Radiance = texture(albedo, uv) (RGB, linear), trilinear mip-mapped: the plain diffuse-texture
+// shader used as the benchmark baseline.
+class DiffuseMaterial final : public Material {
+public:
+    explicit DiffuseMaterial(const RgbaImage& albedo);  // rows in atlas order (v with the row)
+    void bind(const ViewUniforms& view) const override;
+
+private:
+    gl::Program m_program;
+    gl::Texture m_texture;
+};
+
+void draw(const GpuMesh& mesh, const Material& material, const ViewUniforms& view);
+
+// The level-0 radiance towards the normal (parabolic map centre, bilinear) of every texel: the
+// diffuse texture of the benchmark baseline.
+RgbaImage normal_view_texture(const CompressedSlf& slfc);
+
+// Checks that the mesh's uvs address valid texels of the atlas: uvs in [0, 1] and at most
+// kMaxUncoveredFraction of the sample points (triangle corners and centroids) on texels that
+// are invalid at level 0 (after gutter dilation, a 3 x 3 neighbourhood with a valid texel
+// counts). Throws slf::Error(where, ...) otherwise.
+void check_atlas_fits(const Mesh& mesh, const CompressedSlf& slfc, const std::string& where);
+inline constexpr double kMaxUncoveredFraction = 0.02;
+inline constexpr float kUvSlack = 1e-4f;
+
+}  // namespace slf

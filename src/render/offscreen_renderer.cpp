@@ -1,0 +1,24 @@
+#include "slf/render/offscreen_renderer.h"
+
+namespace slf {
+
+OffscreenRenderer::OffscreenRenderer(int width, int height, int msaa) : m_hdr(width, height, msaa) {}
+
+void OffscreenRenderer::render(const GpuMesh& mesh, const Material& material, const Camera& camera) {
+    m_hdr.begin();
+    draw(mesh, material, ViewUniforms::from_camera(camera, m_hdr.width(), m_hdr.height()));
+    m_hdr.resolve();
+}
+
+Image8 OffscreenRenderer::tone_mapped(const ToneMapSettings& settings) {
+    if (!m_ldr) m_ldr.emplace(m_hdr.width(), m_hdr.height());
+    if (!m_tonemap) m_tonemap.emplace();
+    m_tonemap->run(m_hdr.color_texture(), m_hdr.width(), m_hdr.height(), settings, m_ldr->framebuffer());
+    return m_ldr->read();
+}
+
+void write_hdr_exr(const std::filesystem::path& path, const RgbaImage& hdr) {
+    write_rgba_exr(path, hdr, ExrPixelType::Half);
+}
+
+}  // namespace slf

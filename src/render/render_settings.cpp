@@ -1,0 +1,39 @@
+#include "slf/render/render_settings.h"
+
+#include "slf/core/error.h"
+
+namespace slf {
+
+SpatialFilter parse_spatial_filter(const std::string& name, const std::string& where) {
+    if (name == "nearest") return SpatialFilter::Nearest;
+    if (name == "bilinear") return SpatialFilter::Bilinear;
+    if (name == "trilinear") return SpatialFilter::Trilinear;
+    throw Error(where, "nearest, bilinear or trilinear", "'" + name + "'");
+}
+
+std::string to_string(SpatialFilter f) {
+    switch (f) {
+        case SpatialFilter::Nearest: return "nearest";
+        case SpatialFilter::Bilinear: return "bilinear";
+        case SpatialFilter::Trilinear: return "trilinear";
+    }
+    return "?";
+}
+
+DebugView parse_debug_view(const std::string& name, const std::string& where) {
+    if (name == "radiance") return DebugView::Radiance;
+    if (name == "clusters") return DebugView::Clusters;
+    if (name == "levels") return DebugView::Levels;
+    throw Error(where, "radiance, clusters or levels", "'" + name + "'");
+}
+
+std::string to_string(DebugView v) {
+    switch (v) {
+        case DebugView::Radiance: return "radiance";
+        case DebugView::Clusters: return "clusters";
+        case DebugView::Levels: return "levels";
+    }
+    return "?";
+}
+
+}  // namespace slf

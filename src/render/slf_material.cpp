@@ -1,0 +1,222 @@
+// The SLF material: local-PCA textures + program (the paper's ChunkMaterial) and the diffuse
+// baseline. W. Heidrich and H.-P. Seidel 1998, "View-independent Environment Maps" (the
+// parabolic map sampled with hardware bilinear filtering).
+#include "slf/render/slf_material.h"
+
+#include "slf/core/error.h"
+#include "slf/directions/parabolic.h"
+#include "slf/render/reference_renderer.h"
+
+
+#include <algorithm>
+#include <cmath>
+
+namespace slf {
+
+namespace {
+
+int weight_layers(int k) { return std::max(1, (k + 3) / 4); }
+
+}  // namespace
+
+ViewUniforms ViewUniforms::from_camera(const Camera& camera, int width, int height) {
+    ViewUniforms v;
+    v.view_projection = camera.view_projection(static_cast<float>(width) / static_cast<float>(height));
+    v.eye = camera.eye;
+    v.viewport = Vec2f(static_cast<float>(width), static_cast<float>(height));
+    return v;
+}
+
+LevelPacking pack_levels(const CompressedSlf& slfc) {
+    LevelPacking p;
+    int y = 0;
+    for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
+        const auto& lv = slfc.levels[l];
+        if (l == 0) {
+            p.origin.push_back({0, 0});
+        } else {
+            p.origin.push_back({slfc.levels[0].width, y});
+            y += lv.height;
+        }
+        p.size.push_back({lv.width, lv.height});
+        p.width = std::max(p.width, p.origin.back()[0] + lv.width);
+        p.height = std::max(p.height, p.origin.back()[1] + lv.height);
+    }
+    return p;
+}
+
+SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const std::string& where) {
+    slfc.validate(where);
+    const int n = slfc.map_side, k = slfc.components;
+    if (slfc.levels.empty()) throw Error(where, "at least one level", "none");
+    if (static_cast<int>(slfc.levels.size()) > kMaxRenderLevels)
+        throw Error(where, fmt::format("at most {} levels", kMaxRenderLevels), std::to_string(slfc.levels.size()));
+    if (k > kMaxComponents) throw Error(where, fmt::format("at most {} components", kMaxComponents), std::to_string(k));
+    if (slfc.clusters > 65536) throw Error(where, "at most 65536 clusters (R16UI indices)", std::to_string(slfc.clusters));
+    const int layers = static_cast<int>(slfc.layer_count());
+    if (layers > gl::max_array_layers())
+        throw Error(where, fmt::format("at most {} basis layers (GL_MAX_ARRAY_TEXTURE_LAYERS)", gl::max_array_layers()),
+                    fmt::format("{} clusters x {} = {}", slfc.clusters, k + 1, layers));
+    m_packing = pack_levels(slfc);
+    if (m_packing.width > gl::max_texture_size() || m_packing.height > gl::max_texture_size())
+        throw Error(where, fmt::format("a packed level atlas within GL_MAX_TEXTURE_SIZE {}", gl::max_texture_size()),
+                    fmt::format("{}x{}", m_packing.width, m_packing.height));
+    m_levels = static_cast<int>(slfc.levels.size());
+    m_atlas_width = slfc.atlas_width;
+    m_atlas_height = slfc.atlas_height;
+    m_clusters_count = slfc.clusters;
+
+    // Bases: RGBA32F array, N x N x layers, rows j in order (no flip).
+    {
+        std::vector<float> rgba(static_cast<std::size_t>(layers) * n * n * 4, 1.0f);
+        for (std::size_t i = 0; i < static_cast<std::size_t>(layers) * n * n; ++i)
+            for (int c = 0; c < 3; ++c) rgba[i * 4 + c] = slfc.bases[i * 3 + c];
+        m_bases = gl::create_texture(GL_TEXTURE_2D_ARRAY);
+        glTextureStorage3D(m_bases.id(), 1, GL_RGBA32F, n, n, layers);
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        glTextureSubImage3D(m_bases.id(), 0, 0, 0, 0, n, n, layers, GL_RGBA, GL_FLOAT, rgba.data());
+        glTextureParameteri(m_bases.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(m_bases.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(m_bases.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(m_bases.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        m_texture_bytes += rgba.size() * sizeof(float);
+    }
+    // Clusters and weights in the packed level atlas.
+    const int pw = m_packing.width, ph = m_packing.height, wl = weight_layers(k);
+    const bool half = slfc.encoding == WeightEncoding::Half;
+    std::vector<std::uint16_t> clusters(static_cast<std::size_t>(pw) * ph, 0);
+    std::vector<float> weights(static_cast<std::size_t>(pw) * ph * 4 * wl, 0.0f);
+    const std::size_t layer_stride = static_cast<std::size_t>(pw) * ph * 4;
+    for (int l = 0; l < m_levels; ++l) {
+        const CompressedLevel& lv = slfc.levels[static_cast<std::size_t>(l)];
+        const auto [ox, oy] = m_packing.origin[static_cast<std::size_t>(l)];
+        for (int y = 0; y < lv.height; ++y)
+            for (int x = 0; x < lv.width; ++x) {
+                const std::size_t t = static_cast<std::size_t>(y) * lv.width + x;
+                const std::size_t p = static_cast<std::size_t>(oy + y) * pw + (ox + x);
+                clusters[p] = static_cast<std::uint16_t>(lv.cluster[t]);
+                for (int j = 0; j < k; ++j)
+                    weights[static_cast<std::size_t>(j / 4) * layer_stride + p * 4 + static_cast<std::size_t>(j % 4)] =
+                        slfc.weight(lv, t, j);
+            }
+    }
+    m_clusters = gl::create_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(m_clusters.id(), 1, GL_R16UI, pw, ph);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage2D(m_clusters.id(), 0, 0, 0, pw, ph, GL_RED_INTEGER, GL_UNSIGNED_SHORT, clusters.data());
+    glTextureParameteri(m_clusters.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(m_clusters.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    m_texture_bytes += clusters.size() * 2;
+    m_weights = gl::create_texture(GL_TEXTURE_2D_ARRAY);
+    glTextureStorage3D(m_weights.id(), 1, half ? GL_RGBA16F : GL_RGBA32F, pw, ph, wl);
+    glTextureSubImage3D(m_weights.id(), 0, 0, 0, 0, pw, ph, wl, GL_RGBA, GL_FLOAT, weights.data());
+    glTextureParameteri(m_weights.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(m_weights.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    m_texture_bytes += weights.size() * (half ? 2 : 4);
+
+    m_program = gl::make_program("mesh.vert", "slf.frag", {fmt::format("SLF_K {}", k), fmt::format("SLF_LAYERS {}", wl)});
+}
+
+void SlfMaterial::bind(const ViewUniforms& view) const {
+    m_program.use();
+    glUniformMatrix4fv(m_program.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
+    glUniform3f(m_program.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
+    glUniform2f(m_program.uniform("u_atlas_size"), static_cast<float>(m_atlas_width), static_cast<float>(m_atlas_height));
+    const int levels = m_settings.max_level >= 0 ? std::min(m_levels, m_settings.max_level + 1) : m_levels;
+    glUniform1i(m_program.uniform("u_levels"), levels);
+    glUniform1i(m_program.uniform("u_filter"), static_cast<int>(m_settings.filter));
+    glUniform1i(m_program.uniform("u_view"), static_cast<int>(m_settings.view));
+    glUniform1f(m_program.uniform("u_lod_bias"), m_settings.lod_bias);
+    std::vector<GLint> origin, size;
+    for (int l = 0; l < m_levels; ++l) {
+        origin.insert(origin.end(), m_packing.origin[static_cast<std::size_t>(l)].begin(), m_packing.origin[static_cast<std::size_t>(l)].end());
+        size.insert(size.end(), m_packing.size[static_cast<std::size_t>(l)].begin(), m_packing.size[static_cast<std::size_t>(l)].end());
+    }
+    glUniform2iv(m_program.uniform("u_level_origin"), m_levels, origin.data());
+    glUniform2iv(m_program.uniform("u_level_size"), m_levels, size.data());
+    glBindTextureUnit(0, m_bases.id());
+    glBindTextureUnit(1, m_clusters.id());
+    glBindTextureUnit(2, m_weights.id());
+}
+
+DiffuseMaterial::DiffuseMaterial(const RgbaImage& albedo) : m_program(gl::make_program("mesh.vert", "diffuse.frag")) {
+    const int levels = 1 + static_cast<int>(std::floor(std::log2(std::max(albedo.width, albedo.height))));
+    m_texture = gl::create_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(m_texture.id(), levels, GL_RGBA16F, albedo.width, albedo.height);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage2D(m_texture.id(), 0, 0, 0, albedo.width, albedo.height, GL_RGBA, GL_FLOAT, albedo.rgba.data());
+    glGenerateTextureMipmap(m_texture.id());
+    glTextureParameteri(m_texture.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTextureParameteri(m_texture.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(m_texture.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(m_texture.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+}
+
+void DiffuseMaterial::bind(const ViewUniforms& view) const {
+    m_program.use();
+    glUniformMatrix4fv(m_program.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
+    glBindTextureUnit(0, m_texture.id());
+}
+
+void draw(const GpuMesh& mesh, const Material& material, const ViewUniforms& view) {
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_BLEND);
+    material.bind(view);
+    mesh.draw();
+}
+
+RgbaImage normal_view_texture(const CompressedSlf& slfc) {
+    const CompressedLevel& lv = slfc.levels.at(0);
+    RgbaImage img;
+    img.width = lv.width;
+    img.height = lv.height;
+    img.has_alpha = true;
+    img.rgba.assign(lv.texel_count() * 4, 0.0f);
+    const int n = slfc.map_side, k = slfc.components;
+    const Vec2f centre(0.5f, 0.5f);
+    for (std::size_t t = 0; t < lv.texel_count(); ++t) {
+        const int c = static_cast<int>(lv.cluster[t]);
+        Vec3f l = sample_parabolic_bilinear(slfc.layer(c, 0), n, centre);
+        for (int j = 0; j < k; ++j) l += slfc.weight(lv, t, j) * sample_parabolic_bilinear(slfc.layer(c, j + 1), n, centre);
+        for (int ch = 0; ch < 3; ++ch) img.rgba[t * 4 + static_cast<std::size_t>(ch)] = l[ch];
+        img.rgba[t * 4 + 3] = 1.0f;
+    }
+    return img;
+}
+
+void check_atlas_fits(const Mesh& mesh, const CompressedSlf& slfc, const std::string& where) {
+    const CompressedLevel& lv = slfc.levels.at(0);
+    for (const Vec2f& uv : mesh.uvs)
+        if (!(uv.x() >= -kUvSlack && uv.x() <= 1 + kUvSlack && uv.y() >= -kUvSlack && uv.y() <= 1 + kUvSlack))
+            throw Error(where, "mesh uvs inside the atlas [0, 1]^2", fmt::format("uv ({}, {})", uv.x(), uv.y()));
+    auto covered = [&](const Vec2f& uv) {
+        const int x = std::clamp(static_cast<int>(uv.x() * lv.width), 0, lv.width - 1);
+        const int y = std::clamp(static_cast<int>(uv.y() * lv.height), 0, lv.height - 1);
+        for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+                const int xx = x + dx, yy = y + dy;
+                if (xx >= 0 && yy >= 0 && xx < lv.width && yy < lv.height && lv.valid[static_cast<std::size_t>(yy) * lv.width + xx])
+                    return true;
+            }
+        return false;
+    };
+    std::size_t samples = 0, uncovered = 0;
+    for (const auto& tri : mesh.triangles) {
+        Vec2f centroid = Vec2f::Zero();
+        for (std::uint32_t i : tri) {
+            centroid += mesh.uvs[i] / 3.0f;
+            ++samples;
+            uncovered += covered(mesh.uvs[i]) ? 0 : 1;
+        }
+        ++samples;
+        uncovered += covered(centroid) ? 0 : 1;
+    }
+    const double fraction = samples ? static_cast<double>(uncovered) / static_cast<double>(samples) : 0.0;
+    if (fraction > kMaxUncoveredFraction)
+        throw Error(where, fmt::format("an atlas whose valid texels cover the mesh's uvs (at most {:.0f}% uncovered)", 100 * kMaxUncoveredFraction),
+                    fmt::format("{:.1f}% of uv samples on invalid texels ({} x {} atlas)", 100 * fraction, lv.width, lv.height));
+}
+
+}  // namespace slf

@@ -1,0 +1,139 @@
+// slf render and slf view from the command line: outputs, clear errors, the viewer under Xvfb.
+#include "test_util.h"
+
+#include "slf/core/error.h"
+#include "slf/slf/exr_io.h"
+
+#define STB_IMAGE_IMPLEMENTATION
+#include <stb_image.h>
+
+#include <cstdlib>
+
+namespace slf {
+namespace {
+
+// Viewer screenshot (GLX under Xvfb, llvmpipe) vs headless render (EGL): 8-bit codes.
+constexpr double kViewerMeanCodeTolerance = 1.0;
+constexpr double kViewerMaxFractionOff = 0.01;  // pixels differing by more than 8 codes
+
+struct Data {
+    std::filesystem::path dir, slfc, obj;
+};
+
+const Data& data() {
+    static const Data d = [] {
+        Data x;
+        x.dir = std::filesystem::temp_directory_path() / ("slfkit-render-cli-" + std::to_string(::getpid()));
+        std::filesystem::create_directories(x.dir);
+        x.slfc = x.dir / "s.slfc";
+        x.obj = x.dir / "s.obj";
+        auto r = test::run_slf("synth --size 64 -o " + (x.dir / "s.exr").string() + " --mesh-out " + x.obj.string(), x.dir);
+        EXPECT_EQ(r.status, 0) << r.err;
+        r = test::run_slf("compress " + (x.dir / "s.exr").string() + " -o " + x.slfc.string() + " --clusters 16 --components 4", x.dir);
+        EXPECT_EQ(r.status, 0) << r.err;
+        return x;
+    }();
+    return d;
+}
+
+std::vector<unsigned char> load_png(const std::filesystem::path& p, int& w, int& h) {
+    int n = 0;
+    unsigned char* px = stbi_load(p.string().c_str(), &w, &h, &n, 3);
+    if (!px) return {};
+    std::vector<unsigned char> v(px, px + static_cast<std::size_t>(w) * h * 3);
+    stbi_image_free(px);
+    return v;
+}
+
+TEST(RenderCli, WritesPngAndExrForEveryViewOfATurntable) {
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    const auto r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() +
+                                     " --size 120x80 --views 3 --msaa 4 --filter trilinear --tonemap agx --auto-exposure -o " +
+                                     (dir / "v.png").string() + " --hdr " + (dir / "v.exr").string(),
+                                 dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    for (int i = 0; i < 3; ++i) {
+        int w = 0, h = 0;
+        EXPECT_EQ(load_png(dir / fmt::format("v_{:03d}.png", i), w, h).size(), 120u * 80u * 3u);
+        const RgbaImage hdr = read_rgba_exr(dir / fmt::format("v_{:03d}.exr", i));
+        EXPECT_EQ(hdr.width, 120);
+        float maxv = 0;
+        for (float v : hdr.rgba) maxv = std::max(maxv, v);
+        EXPECT_GT(maxv, 0.0f);
+    }
+    EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
+TEST(RenderCli, GpuAndCpuRenderersAgree) {
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    const std::string common = "render " + d.slfc.string() + " --mesh " + d.obj.string() + " --size 96x96 --msaa 1 --camera orbit:20,10,3 ";
+    ASSERT_EQ(test::run_slf(common + "-o " + (dir / "g.png").string() + " --hdr " + (dir / "g.exr").string(), dir).status, 0);
+    ASSERT_EQ(test::run_slf(common + "--cpu -o " + (dir / "c.png").string() + " --hdr " + (dir / "c.exr").string(), dir).status, 0);
+    const RgbaImage g = read_rgba_exr(dir / "g.exr"), c = read_rgba_exr(dir / "c.exr");
+    double diff = 0, sum = 0;
+    for (std::size_t i = 0; i < g.rgba.size(); i += 4)
+        if (g.rgba[i + 3] > 0.5f && c.rgba[i + 3] > 0.5f)
+            for (int k = 0; k < 3; ++k) diff += std::abs(g.rgba[i + k] - c.rgba[i + k]), sum += c.rgba[i + k];
+    EXPECT_LT(diff / sum, 0.01);
+}
+
+TEST(RenderCli, ClearErrors) {
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    // A mesh without uvs.
+    {
+        std::ofstream f(dir / "nouv.obj");
+        f << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    }
+    auto r = test::run_slf("render " + d.slfc.string() + " --mesh " + (dir / "nouv.obj").string() + " -o " + (dir / "x.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("uv"), std::string::npos) << r.err;
+    // An atlas that does not fit the mesh: uvs outside [0, 1].
+    {
+        std::ofstream f(dir / "big.obj");
+        f << "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 3 0\nvt 0 3\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\n";
+    }
+    r = test::run_slf("render " + d.slfc.string() + " --mesh " + (dir / "big.obj").string() + " -o " + (dir / "x.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("s.slfc"), std::string::npos) << r.err;
+    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --tonemap filmic -o " + (dir / "x.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("--tonemap"), std::string::npos) << r.err;
+    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:1,2 -o " + (dir / "x.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
+}
+
+TEST(ViewerSmoke, ScreenshotUnderXvfbEqualsHeadlessRender) {
+    ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    const std::string view = " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 --tonemap aces --exposure 0.5 ";
+    const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+                            d.slfc.string() + view + "--size 200x150 --frames 3 --screenshot " + (dir / "view.png").string() +
+                            " >" + (dir / "out.txt").string() + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "out.txt");
+    ASSERT_EQ(test::run_slf("render " + d.slfc.string() + view + "--size 200x150 -o " + (dir / "render.png").string(), dir).status, 0);
+    int w1 = 0, h1 = 0, w2 = 0, h2 = 0;
+    const auto a = load_png(dir / "view.png", w1, h1), b = load_png(dir / "render.png", w2, h2);
+    ASSERT_EQ(w1, 200);
+    ASSERT_EQ(h1, 150);
+    ASSERT_EQ(a.size(), b.size());
+    double mean = 0;
+    std::size_t off = 0, lit = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        const int e = std::abs(a[i] - b[i]);
+        mean += e;
+        off += e > 8;
+        lit += b[i] > 20;
+    }
+    mean /= static_cast<double>(a.size());
+    EXPECT_GT(lit, a.size() / 10);
+    EXPECT_LT(mean, kViewerMeanCodeTolerance);
+    EXPECT_LT(static_cast<double>(off) / static_cast<double>(a.size()), kViewerMaxFractionOff);
+}
+
+}  // namespace
+}  // namespace slf

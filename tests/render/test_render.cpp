@@ -1,0 +1,268 @@
+// The SLF renderer: analytic radiance, GPU vs CPU reference, seams, filters and clear errors.
+#include "gl_fixture.h"
+#include "test_util.h"
+
+#include "slf/compress/compressor.h"
+#include "slf/render/gpu_mesh.h"
+#include "slf/render/offscreen_renderer.h"
+#include "slf/render/reference_renderer.h"
+#include "slf/slf/synth.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace slf {
+namespace {
+
+constexpr int kAtlas = 64;
+constexpr int kImage = 160;
+// GPU vs CPU reference: the same formulas; differences come from the rasteriser (edge pixels),
+// hardware filter weight precision and float evaluation order.
+constexpr double kGpuCpuMaxMeanRelative = 0.004;
+constexpr double kGpuCpuP99Relative = 0.03;
+// Against the analytic radiance: adds compression error (16 clusters x 4 components on 64 x 64),
+// the 8 x 8 parabolic resampling of a glossy lobe and the faceted mesh.
+constexpr double kAnalyticMeanRelative = 0.06;
+constexpr double kAnalyticP90Relative = 0.15;
+// Seams: radiance across chart and cluster borders varies no more than inside clusters.
+constexpr double kSeamRatio = 2.0;
+
+Mesh synth_mesh(const SynthObject& obj, int resolution = 24) {
+    const TriangleMesh t = obj.make_mesh(resolution);
+    Mesh m;
+    m.positions = t.positions, m.normals = t.normals, m.uvs = t.uvs, m.triangles = t.triangles;
+    return prepare_mesh_for_rendering(m, "synth mesh");
+}
+
+struct Fixture {
+    SynthObject obj;
+    CompressedSlf slfc;
+    Mesh mesh;
+};
+
+const Fixture& fixture() {
+    static const Fixture f = [] {
+        Fixture x;
+        const SurfaceLightField slf = x.obj.make_slf(kAtlas, kAtlas, DirectionSet::parabolic(8));
+        CompressOptions o;
+        o.clusters = 16;
+        o.components = 4;
+        o.max_iterations = 10;
+        x.slfc = compress(slf, o).compressed;
+        x.mesh = synth_mesh(x.obj);
+        return x;
+    }();
+    return f;
+}
+
+struct Stats {
+    double mean = 0, p90 = 0, p99 = 0;
+    std::size_t count = 0;
+};
+
+// Relative error |a - b| / (lum(b) + floor) over pixels both cover and whose 3 x 3 neighbours
+// are covered too (away from silhouettes).
+Stats compare(const RgbaImage& a, const RgbaImage& b, float floor_value = 0.02f) {
+    std::vector<double> e;
+    auto covered = [&](const RgbaImage& im, int x, int y) { return im.rgba[(static_cast<std::size_t>(y) * im.width + x) * 4 + 3] > 0.5f; };
+    for (int y = 1; y + 1 < a.height; ++y)
+        for (int x = 1; x + 1 < a.width; ++x) {
+            bool ok = true;
+            for (int dy = -1; dy <= 1 && ok; ++dy)
+                for (int dx = -1; dx <= 1 && ok; ++dx) ok = covered(a, x + dx, y + dy) && covered(b, x + dx, y + dy);
+            if (!ok) continue;
+            const float* p = &a.rgba[(static_cast<std::size_t>(y) * a.width + x) * 4];
+            const float* q = &b.rgba[(static_cast<std::size_t>(y) * b.width + x) * 4];
+            const double ref = luminance({q[0], q[1], q[2]}) + floor_value;
+            e.push_back((std::abs(p[0] - q[0]) + std::abs(p[1] - q[1]) + std::abs(p[2] - q[2])) / 3.0 / ref);
+        }
+    Stats s;
+    s.count = e.size();
+    if (e.empty()) return s;
+    for (double v : e) s.mean += v / static_cast<double>(e.size());
+    std::sort(e.begin(), e.end());
+    s.p90 = e[e.size() * 9 / 10];
+    s.p99 = e[e.size() * 99 / 100];
+    return s;
+}
+
+// Exact radiance of the sphere point each pixel shows, towards the eye; alpha 0 where the view
+// is grazing (near the silhouette) or the albedo checker changes within kEdgeTexels texels (the
+// atlas cannot resolve that edge, and it is not what this test measures).
+constexpr float kEdgeTexels = 1.5f;
+constexpr float kCheckerJump = 0.1f;  // the checker changes albedo by ~0.5, the tint by < 0.02 per texel
+RgbaImage analytic_truth(const Fixture& f, const Camera& cam) {
+    RgbaImage truth = render_reference_with(f.mesh, cam, kImage, kImage, [&](const ShadePoint& sp) {
+        const auto p = f.obj.surface_at(sp.uv);
+        if (!p) return Vec3f(-1, -1, -1);
+        const Vec3f d = p->frame.to_local((cam.eye - p->position).normalized());
+        if (d.z() < 0.25f) return Vec3f(-1, -1, -1);
+        const Vec3f a = f.obj.albedo(p->position);
+        const float e = kEdgeTexels / kAtlas;
+        for (const Vec2f& o : {Vec2f(e, 0), Vec2f(-e, 0), Vec2f(0, e), Vec2f(0, -e), Vec2f(e, e), Vec2f(-e, -e), Vec2f(e, -e), Vec2f(-e, e)}) {
+            const auto q = f.obj.surface_at(sp.uv + o);
+            if (q && (f.obj.albedo(q->position) - a).norm() > kCheckerJump) return Vec3f(-1, -1, -1);
+        }
+        return f.obj.radiance(*p, d);
+    });
+    for (std::size_t i = 0; i < truth.rgba.size() / 4; ++i)
+        if (truth.rgba[i * 4] < 0) truth.rgba[i * 4 + 3] = 0;
+    return truth;
+}
+
+void save_on_failure(const RgbaImage& img, const std::string& name) {
+    if (::testing::Test::HasFailure()) write_rgba_exr(name + "_actual.exr", img, ExrPixelType::Float);
+}
+
+using Render = test::GlTest;
+
+TEST_F(Render, GpuMatchesCpuReferenceForEveryFilter) {
+    const Fixture& f = fixture();
+    SlfMaterial material(f.slfc, "fixture");
+    GpuMesh gpu_mesh(f.mesh);
+    OffscreenRenderer r(kImage, kImage);
+    for (const Camera& cam : {Camera::orbit(30, 20, 3.2f), Camera::orbit(-120, -35, 9.0f)})
+        for (SpatialFilter filter : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
+            material.settings().filter = filter;
+            r.render(gpu_mesh, material, cam);
+            const RgbaImage gpu = r.read_hdr();
+            SlfDrawSettings s;
+            s.filter = filter;
+            const RgbaImage cpu = render_reference(f.mesh, f.slfc, cam, kImage, kImage, s);
+            const Stats st = compare(gpu, cpu);
+            EXPECT_GT(st.count, 1000u);
+            // Level rounding of nearest/bilinear may flip where GPU quad derivatives and exact
+            // derivatives straddle a level boundary: the 99th percentile allows for that.
+            EXPECT_LT(st.mean, kGpuCpuMaxMeanRelative * (filter == SpatialFilter::Trilinear ? 1 : 3)) << to_string(filter);
+            EXPECT_LT(st.p99, kGpuCpuP99Relative * (filter == SpatialFilter::Trilinear ? 1 : 3)) << to_string(filter);
+            save_on_failure(gpu, "gpu_" + to_string(filter));
+            save_on_failure(cpu, "cpu_" + to_string(filter));
+        }
+    context().check_errors("render");
+}
+
+TEST_F(Render, MatchesAnalyticRadianceAwayFromSilhouettes) {
+    const Fixture& f = fixture();
+    SlfMaterial material(f.slfc, "fixture");
+    material.settings().filter = SpatialFilter::Bilinear;
+    GpuMesh gpu_mesh(f.mesh);
+    OffscreenRenderer r(kImage, kImage);
+    const Camera cam = Camera::orbit(40, 25, 3.0f);
+    r.render(gpu_mesh, material, cam);
+    const RgbaImage gpu = r.read_hdr();
+    const RgbaImage masked = analytic_truth(f, cam);
+    const Stats st = compare(gpu, masked);
+    EXPECT_GT(st.count, 5000u);
+    EXPECT_LT(st.mean, kAnalyticMeanRelative);
+    EXPECT_LT(st.p90, kAnalyticP90Relative);
+    save_on_failure(gpu, "analytic_gpu");
+}
+
+// Seam metric: mean error against the analytic radiance of horizontally adjacent pixel pairs whose
+// uvs fall in different charts or clusters, over the same for pairs inside one cluster and chart.
+TEST_F(Render, NoSeamsAcrossClusterAndChartBorders) {
+    const Fixture& f = fixture();
+    SlfMaterial material(f.slfc, "fixture");
+    GpuMesh gpu_mesh(f.mesh);
+    OffscreenRenderer r(kImage, kImage);
+    const Camera cam = Camera::orbit(45, 35.26f, 2.6f);  // looks at a cube corner: three charts meet
+    const RgbaImage uv_image = render_reference_with(f.mesh, cam, kImage, kImage, [&](const ShadePoint& sp) {
+        const auto p = f.obj.surface_at(sp.uv);
+        const int x = std::clamp(static_cast<int>(sp.uv.x() * kAtlas), 0, kAtlas - 1);
+        const int y = std::clamp(static_cast<int>(sp.uv.y() * kAtlas), 0, kAtlas - 1);
+        const float cluster = static_cast<float>(f.slfc.levels[0].cluster[static_cast<std::size_t>(y) * kAtlas + x]);
+        return Vec3f(p ? static_cast<float>(p->chart) : -1.0f, cluster, 0);
+    });
+    const RgbaImage truth = analytic_truth(f, cam);
+    for (SpatialFilter filter : {SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
+        material.settings().filter = filter;
+        r.render(gpu_mesh, material, cam);
+        const RgbaImage img = r.read_hdr();
+        double across = 0, inside = 0;
+        std::size_t n_across = 0, n_inside = 0;
+        auto error = [&](std::size_t i) {
+            const double ref = luminance({truth.rgba[i * 4], truth.rgba[i * 4 + 1], truth.rgba[i * 4 + 2]}) + 0.02;
+            double d = 0;
+            for (int c = 0; c < 3; ++c) d += std::abs(img.rgba[i * 4 + c] - truth.rgba[i * 4 + c]);
+            return d / 3.0 / ref;
+        };
+        for (int y = 0; y < kImage; ++y)
+            for (int x = 0; x + 1 < kImage; ++x) {
+                const std::size_t a = static_cast<std::size_t>(y) * kImage + x, b = a + 1;
+                if (uv_image.rgba[a * 4 + 3] < 0.5f || uv_image.rgba[b * 4 + 3] < 0.5f) continue;
+                if (truth.rgba[a * 4 + 3] < 0.5f || truth.rgba[b * 4 + 3] < 0.5f) continue;
+                const bool border = uv_image.rgba[a * 4] != uv_image.rgba[b * 4] || uv_image.rgba[a * 4 + 1] != uv_image.rgba[b * 4 + 1];
+                const double e = 0.5 * (error(a) + error(b));
+                (border ? across : inside) += e;
+                ++(border ? n_across : n_inside);
+            }
+        ASSERT_GT(n_across, 20u);
+        ASSERT_GT(n_inside, 1000u);
+        // Seams would show as extra error where the chart or cluster changes.
+        const double ratio = (across / static_cast<double>(n_across)) / (inside / static_cast<double>(n_inside));
+        EXPECT_LT(ratio, kSeamRatio) << to_string(filter) << ": " << n_across << " border pairs";
+        RecordProperty("seam_ratio_" + to_string(filter), std::to_string(ratio));
+        save_on_failure(img, "seams_" + to_string(filter));
+    }
+}
+
+TEST_F(Render, DebugViewsAndMsaaRender) {
+    const Fixture& f = fixture();
+    SlfMaterial material(f.slfc, "fixture");
+    GpuMesh gpu_mesh(f.mesh);
+    OffscreenRenderer r(96, 64, 4);
+    for (DebugView v : {DebugView::Clusters, DebugView::Levels}) {
+        material.settings().view = v;
+        r.render(gpu_mesh, material, Camera::orbit(10, 10, 3.5f));
+        const RgbaImage img = r.read_hdr();
+        std::size_t lit = 0;
+        for (std::size_t i = 0; i < img.rgba.size() / 4; ++i) lit += img.rgba[i * 4 + 3] > 0.5f && img.rgba[i * 4] + img.rgba[i * 4 + 1] + img.rgba[i * 4 + 2] > 0.05f;
+        EXPECT_GT(lit, 1000u) << to_string(v);
+    }
+    const Image8 png = r.tone_mapped({});
+    EXPECT_EQ(png.width(), 96);
+    context().check_errors("debug views");
+}
+
+TEST_F(Render, DiffuseBaselineShowsItsTexture) {
+    const Fixture& f = fixture();
+    DiffuseMaterial diffuse(normal_view_texture(f.slfc));
+    GpuMesh gpu_mesh(f.mesh);
+    OffscreenRenderer r(kImage, kImage);
+    r.render(gpu_mesh, diffuse, Camera::orbit(0, 0, 3.0f));
+    const RgbaImage img = r.read_hdr();
+    const float* centre = &img.rgba[(static_cast<std::size_t>(kImage / 2) * kImage + kImage / 2) * 4];
+    EXPECT_GT(centre[0] + centre[1] + centre[2], 0.01f);
+    EXPECT_EQ(centre[3], 1.0f);
+}
+
+TEST(RenderErrors, MeshWithoutUvsAndAtlasThatDoesNotFit) {
+    Mesh m = make_quad_mesh(Vec3f(0, 0, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0));
+    m.uvs.clear();
+    m.tangents.clear();
+    try {
+        prepare_mesh_for_rendering(m, "plane.obj");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("plane.obj"), std::string::npos);
+        EXPECT_NE(std::string(e.what()).find("uv"), std::string::npos);
+    }
+    const Fixture& f = fixture();
+    EXPECT_NO_THROW(check_atlas_fits(f.mesh, f.slfc, "synth.slfc"));
+    // The synth atlas has gutters between its 3 x 2 charts: a quad over the whole atlas falls on
+    // invalid texels there.
+    Mesh quad = prepare_mesh_for_rendering(make_quad_mesh(Vec3f(0, 0, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0)), "quad");
+    for (auto& uv : quad.uvs) uv = Vec2f(uv.x(), 0.5f + (uv.y() - 0.5f) * 0.01f);  // the gutter band between chart rows
+    EXPECT_THROW(check_atlas_fits(quad, f.slfc, "synth.slfc"), Error);
+    Mesh outside = quad;
+    for (auto& uv : outside.uvs) uv *= 2.0f;
+    try {
+        check_atlas_fits(outside, f.slfc, "synth.slfc");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("[0, 1]"), std::string::npos) << e.what();
+    }
+}
+
+}  // namespace
+}  // namespace slf
