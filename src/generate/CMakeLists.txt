@@ -1,5 +1,5 @@
 # Outgoing SLF generation from an incoming SLF and a BTF: naive quadrature, spherical harmonics,
 # Haar wavelets; Eigen GEMMs for the projected convolution.
 slf_add_module(generate
-  SOURCES spherical_harmonics.cpp hemisphere_haar.cpp generator.cpp synthetic_incoming.cpp
-  DEPS slf::slf slf::material)
+  SOURCES spherical_harmonics.cpp hemisphere_haar.cpp generator.cpp synthetic_incoming.cpp projection_cache.cpp
+  DEPS slf::slf slf::material nlohmann_json::nlohmann_json)

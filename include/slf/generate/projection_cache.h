@@ -1,0 +1,23 @@
+// A projected incoming SLF on disk, so that a material swap does not re-project Li: a small
+// binary file (not an interchange format; little-endian, this build only):
+//   "SLFPROJ1", u32 header bytes, JSON header {basis, width, height, directions, dense_size,
+//   source_bytes, source_mtime}, then the mask (W*H bytes) and the dense coefficients (floats).
+// Written atomically. A cache whose header does not match the Li file it stands for (size,
+// modification time, basis) is ignored and rewritten.
+#pragma once
+
+#include "slf/generate/generator.h"
+
+#include <filesystem>
+#include <optional>
+
+namespace slf {
+
+void write_projection_cache(const std::filesystem::path& path, const ProjectedIncoming& li,
+                            const std::filesystem::path& source);
+// Nothing when the file is missing or stands for another source or basis; throws slf::Error
+// when it is corrupt.
+std::optional<ProjectedIncoming> read_projection_cache(const std::filesystem::path& path,
+                                                       const std::filesystem::path& source, const BasisSpec& basis);
+
+}  // namespace slf
