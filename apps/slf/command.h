@@ -26,6 +26,8 @@ std::function<int()> setup_export(CLI::App& sub);
 std::function<int()> setup_slices(CLI::App& sub);
 std::function<int()> setup_synth(CLI::App& sub);
 std::function<int()> setup_resample(CLI::App& sub);
+std::function<int()> setup_render(CLI::App& sub);
+std::function<int()> setup_view(CLI::App& sub);
 std::function<int()> setup_compress(CLI::App& sub);
 std::function<int()> setup_decompress(CLI::App& sub);
 std::function<int()> setup_eval(CLI::App& sub);

@@ -11,6 +11,8 @@ std::span<const Command> commands() {
         {"slices", "Write a contact sheet of view slices (PNG), labelled with their directions", setup_slices},
         {"synth", "Synthesise an analytic SLF (and its mesh) with exactly known radiance", setup_synth},
         {"resample", "Resample an SLF to another direction set and/or pixel type", setup_resample},
+        {"render", "Render a .slfc on its mesh headless (EGL) to PNG and HDR EXR; --views N turntable", setup_render},
+        {"view", "Interactive viewer (GLFW + Dear ImGui): orbit, exposure, tone mapper, filters", setup_view},
         {"compress", "Compress an SLF by local PCA (or PCA, VQ) into a .slfc file", setup_compress},
         {"decompress", "Reconstruct a raw SLF (.exr) from a .slfc file", setup_decompress},
         {"eval", "Error metrics and heat maps of a .slfc file against its reference SLF", setup_eval},
