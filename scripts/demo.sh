@@ -32,5 +32,17 @@ fi
   --msaa 4 --filter trilinear --tonemap neutral --auto-exposure -o "$OUT/render.png" --hdr "$OUT/render.exr"
 "$SLF" render "$OUT/synth.slfc" --mesh "$OUT/synth.obj" --camera orbit:30,20,3 --size 960x540 --view clusters \
   --tonemap clamp -o "$OUT/render_clusters.png"
+echo "== bake the incoming SLF of the built-in cushion-box (Embree path tracer; cached, delete the file to redo)"
+case "$QUALITY" in
+  high) BAKE_ARGS="--size 512 --directions hemicube --spp 16" ;;
+  *) BAKE_ARGS="--size 128 --directions hemicube:8 --spp 8" ;;
+esac
+LI="$OUT/cushion_Li_${QUALITY}.exr"
+if [ -f "$LI" ]; then echo "demo: $LI exists, skipping the bake"; else
+  # shellcheck disable=SC2086
+  "$SLF" bake incoming cushion-box $BAKE_ARGS -o "$LI"
+fi
+"$SLF" info "$LI"
+"$SLF" slices "$LI" --count 9 -o "$OUT/cushion_Li_slices.png"
 echo "demo: outputs in $OUT/"
 ls -la "$OUT"
