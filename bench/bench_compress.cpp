@@ -50,9 +50,9 @@ LocalPcaModel model_of(const CompressedSlf& c, const std::vector<std::uint32_t>&
     return m;
 }
 
-nlohmann::json iterations_json(const CompressStats& s) {
+nlohmann::json iterations_json(const std::vector<IterationReport>& its) {
     nlohmann::json a = nlohmann::json::array();
-    for (const auto& it : s.iterations)
+    for (const auto& it : its)
         a.push_back({{"iteration", it.iteration}, {"relative_rms", it.relative_rms}, {"moved", it.moved}, {"seconds", it.seconds},
                      {"accepted", it.accepted}});
     return a;
@@ -121,7 +121,8 @@ int main(int argc, char** argv) {
         {"compress_and_write_seconds", t_whole2}, {"target_seconds_at_most", 60}, {"met_time", t_whole2 <= 60},
         {"seconds_fit", paper.stats.seconds_fit}, {"seconds_levels", paper.stats.seconds_levels},
         {"seconds_quantise_dilate", paper.stats.seconds_quantise},
-        {"iterations", iterations_json(paper.stats)},
+        {"iterations", iterations_json(paper.stats.iterations)},
+        {"warm_start_iterations", iterations_json(paper.stats.warm_start_iterations)},
         {"raw_float_bytes", raw}, {"rss_with_data_bytes", rss_with_data}, {"peak_rss_bytes", peak},
         {"peak_over_raw", peak / raw}, {"target_peak_over_raw_at_most", 3}, {"met_memory", peak / raw <= 3},
         {"relative_rms", pm.relative_rms}, {"psnr_db", pm.psnr_db}, {"max_error", pm.max_error},

@@ -149,17 +149,21 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     fo.max_iterations = options.max_iterations;
     fo.tolerance = options.tolerance;
     fo.seed_rows = options.seed_rows;
+    fo.warm_start_rows = options.warm_start_rows;
     const std::string method_name = to_string(options.method);
     t0 = std::chrono::steady_clock::now();
     FitResult fit = fit_local_pca(data, fo, [&](const IterationReport& r) {
-        progress_message(fmt::format("{} {}x{} iteration {}: relative RMS {:.6f}, {} texels moved{}, {:.2f} s{}",
-                                     method_name, fo.clusters, fo.components, r.iteration, r.relative_rms, r.moved,
+        progress_message(fmt::format("{} {}x{} {} {}: relative RMS {:.6f}, {} texels moved{}, {:.2f} s{}",
+                                     method_name, fo.clusters, fo.components,
+                                     r.iteration < 0 ? "warm-start iteration" : "iteration", std::abs(r.iteration),
+                                     r.relative_rms, r.moved,
                                      r.reseeded ? fmt::format(", {} clusters re-seeded", r.reseeded) : std::string(),
                                      r.seconds, r.accepted ? "" : " (error rose: discarded, stopping)"));
         if (on_iteration) on_iteration(r);
     });
     stats.seconds_fit = seconds_since(t0);
     stats.iterations = fit.iterations;
+    stats.warm_start_iterations = fit.warm_start_iterations;
     const int C = fo.clusters, K = fo.components;
     const std::size_t Kp = static_cast<std::size_t>(K) + 1;
     const LocalPcaModel& model = fit.model;

@@ -389,17 +389,48 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                                         ? options.seed_rows
                                         : std::max(FitOptions::kSeedRowsPerCluster * static_cast<std::size_t>(C),
                                                    FitOptions::kMinSeedRows);
-    std::vector<std::uint32_t> seeds = kmeans_pp_seeds(d, C, sample_rows, options.seed);
-    LocalPcaModel seed_model;
-    seed_model.clusters = C;
-    seed_model.components = 0;
-    seed_model.dims = static_cast<int>(dims);
-    seed_model.mean.resize(static_cast<std::size_t>(C) * dims);
-    for (int c = 0; c < C; ++c) gather_row(d, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * dims);
-    Assignment current = assign_rows(d, seed_model);
     LocalPcaModel model;
     bool have_model = false;
-    double prev_error = std::numeric_limits<double>::infinity();
+    Assignment current;
+    const std::size_t warm = options.warm_start_rows;
+    if (warm > 0 && n > 2 * warm && static_cast<std::size_t>(C) <= warm) {
+        // Warm start on `warm` rows drawn without replacement (deterministic for the seed; not
+        // strided, which could alias with periodic structure), then continue on all rows.
+        SplitMix64 rng{options.seed ^ 0x5bd1e995u};
+        std::vector<std::uint32_t> pick(n);
+        std::iota(pick.begin(), pick.end(), 0u);
+        for (std::size_t i = 0; i < warm; ++i) std::swap(pick[i], pick[i + rng.below(n - i)]);
+        pick.resize(warm);
+        std::sort(pick.begin(), pick.end());
+        FitData sub;
+        sub.data = d.data;
+        sub.stride = d.stride;
+        sub.columns = d.columns;
+        for (auto r : pick) sub.rows.push_back(d.rows[r]);
+        FitOptions so = options;
+        so.warm_start_rows = 0;
+        FitResult pre = fit_local_pca(sub, so, [&](const IterationReport& r) {
+            if (on_iteration) {
+                IterationReport tagged = r;
+                tagged.iteration = -r.iteration;  // negative: warm-start iterations
+                on_iteration(tagged);
+            }
+        });
+        result.warm_start_iterations = pre.iterations;
+        model = std::move(pre.model);
+        have_model = true;
+        current = assign_rows(d, model);
+    } else {
+        std::vector<std::uint32_t> seeds = kmeans_pp_seeds(d, C, sample_rows, options.seed);
+        LocalPcaModel seed_model;
+        seed_model.clusters = C;
+        seed_model.components = 0;
+        seed_model.dims = static_cast<int>(dims);
+        seed_model.mean.resize(static_cast<std::size_t>(C) * dims);
+        for (int c = 0; c < C; ++c) gather_row(d, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * dims);
+        current = assign_rows(d, seed_model);
+    }
+    double prev_error = have_model ? current.total_error : std::numeric_limits<double>::infinity();
 
     for (int it = 1; it <= options.max_iterations; ++it) {
         const auto t0 = std::chrono::steady_clock::now();

@@ -73,6 +73,25 @@ TEST(LocalPca, RecoversExactlyPiecewiseLowRankData) {
         EXPECT_EQ(r.assignment.cluster[i], r.assignment.cluster[i % 5]) << "row " << i;
 }
 
+TEST(LocalPca, WarmStartOnSubsampleThenAllRows) {
+    Matrix m = piecewise_low_rank(4000, 20, 4, 2, 21);
+    FitOptions o;
+    o.clusters = 4, o.components = 2, o.tolerance = 0, o.warm_start_rows = 500;
+    std::vector<int> order;
+    std::vector<double> full;
+    FitResult r = fit_local_pca(m.fit_data(), o, [&](const IterationReport& it) {
+        order.push_back(it.iteration);
+        if (it.iteration > 0 && it.accepted) full.push_back(it.error);
+    });
+    EXPECT_FALSE(r.warm_start_iterations.empty());
+    EXPECT_FALSE(r.iterations.empty());
+    ASSERT_FALSE(order.empty());
+    EXPECT_LT(order.front(), 0);  // warm-start iterations come first, numbered negatively
+    EXPECT_GT(order.back(), 0);
+    for (std::size_t i = 1; i < full.size(); ++i) EXPECT_LE(full[i], full[i - 1] * (1 + kErrorSlack));
+    EXPECT_LT(r.iterations.back().relative_rms, kExactRelativeRms);
+}
+
 TEST(LocalPca, ErrorNeverIncreasesAcrossIterations) {
     SurfaceLightField slf = SynthObject().make_slf(40, 40, DirectionSet::parabolic(8));
     FitData d;

@@ -27,11 +27,13 @@ struct CompressOptions {
     int levels = 0;         // spatial mip levels; 0: down to 1 x 1
     int gutter_rings = 2;   // rings of dilation per level (0: none)
     std::size_t seed_rows = 0;  // see FitOptions
+    std::size_t warm_start_rows = FitOptions::kWarmStartRows;  // see FitOptions (0: off)
 };
 
 struct CompressStats {
     double seconds_total = 0, seconds_resample = 0, seconds_fit = 0, seconds_levels = 0, seconds_quantise = 0;
-    std::vector<IterationReport> iterations;
+    std::vector<IterationReport> iterations;             // on all valid texels
+    std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsample
     std::size_t valid_texels = 0;
     std::size_t weighted_dims = 0;  // D used in the fit: in-disk directions x 3
 };

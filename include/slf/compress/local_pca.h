@@ -12,7 +12,8 @@
 // The same code gives the baselines: C = 1 is global PCA, K = 0 is vector quantisation (k-means,
 // with k-means++ seeding).
 //
-// Algorithm: k-means++ seeds on a subsample; every row goes to its nearest seed; then alternate
+// Algorithm: k-means++ seeds on a subsample; every row goes to its nearest seed (for large data:
+// a warm start fits the model on a strided subsample first, see FitOptions); then alternate
 //  (a) per cluster: mean and top-K eigenvectors of the covariance (Eigen's self-adjoint solver),
 //  (b) every row to the cluster of least reconstruction error
 //        e(x, c) = ||x - mu_c||^2 - ||B_c^T (x - mu_c)||^2   (B_c orthonormal),
@@ -65,6 +66,11 @@ struct FitOptions {
     std::size_t seed_rows = 0;  // 0: that default
     static constexpr std::size_t kSeedRowsPerCluster = 64;
     static constexpr std::size_t kMinSeedRows = 4096;
+    // Warm start: with more than 2 x warm_start_rows rows, the model is first fitted (seeding
+    // and iterations) on warm_start_rows rows drawn at random (deterministic for the seed), and
+    // the full data starts from that model. Most iterations then run on the subsample. 0: off.
+    std::size_t warm_start_rows = kWarmStartRows;
+    static constexpr std::size_t kWarmStartRows = 131072;
 };
 
 struct IterationReport {
@@ -88,7 +94,8 @@ struct Assignment {
 struct FitResult {
     LocalPcaModel model;
     Assignment assignment;
-    std::vector<IterationReport> iterations;
+    std::vector<IterationReport> iterations;  // on all rows
+    std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsample (if any)
     double data_energy = 0;  // sum ||x||^2 over the rows
 };
 
