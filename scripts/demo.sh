@@ -1,48 +1,153 @@
 #!/usr/bin/env bash
-# make demo: the whole pipeline that exists, on the built-in default.
-# Usage: scripts/demo.sh SLF_BINARY OUT_DIR [QUALITY]
+# make demo: the whole pipeline on the built-in cushion-box (issue 6):
+#   bake the incoming SLF (cached) -> BTF leather-light -> generate the outgoing SLF (SH) ->
+#   compress (local PCA) -> render several views -> contact sheets -> eval -> report.md
+# Every stage's wall time is measured here; out/demo/report.md collects images, metrics, timings.
+# Usage: scripts/demo.sh SLF_BINARY OUT_DIR [QUALITY]   (QUALITY: default | high)
 set -euo pipefail
 SLF=${1:-build/bin/slf}
 OUT=${2:-out/demo}
 QUALITY=${3:-default}
 case "$QUALITY" in
-  default) SIZE=256 ;;
-  high) SIZE=1024 ;;
+  default)
+    BAKE_ARGS="--size 128 --directions hemicube:8 --spp 8"
+    BTF_SIZE=32; UV_SCALE=4; BASIS=sh:8; CLUSTERS=64; COMPONENTS=4; RENDER_SIZE=640x400; SYNTH_SIZE=64 ;;
+  high)
+    BAKE_ARGS="--size 512 --directions hemicube --spp 16"
+    BTF_SIZE=64; UV_SCALE=8; BASIS=sh:10; CLUSTERS=128; COMPONENTS=4; RENDER_SIZE=1280x800; SYNTH_SIZE=256 ;;
   *) echo "demo: QUALITY must be default or high, got '$QUALITY'" >&2; exit 2 ;;
 esac
 mkdir -p "$OUT"
-echo "== synthesise an analytic SLF (${SIZE}x${SIZE} texels, parabolic 8x8 view directions) and its mesh"
-"$SLF" synth --size "$SIZE" --directions parabolic:8 -o "$OUT/synth.exr" --mesh-out "$OUT/synth.obj"
-echo "== slf info"
-"$SLF" info "$OUT/synth.exr"
-echo "== contact sheet of view slices"
-"$SLF" slices "$OUT/synth.exr" --count 9 -o "$OUT/synth_slices.png"
-echo "== export as a per-view folder and import it back"
-"$SLF" export "$OUT/synth.exr" -o "$OUT/views"
-"$SLF" import "$OUT/views" -o "$OUT/reimported.exr"
-"$SLF" info "$OUT/reimported.exr" | sed -n 2,3p
-echo "== compress the demo SLF by local PCA (128 clusters x 4 components) and measure it"
-"$SLF" compress "$OUT/synth.exr" -o "$OUT/synth.slfc" --clusters 128 --components 4
-"$SLF" eval "$OUT/synth.exr" "$OUT/synth.slfc" --heatmap "$OUT/heatmaps"
-echo "== render the compressed demo SLF from several views (PNG tone-mapped, EXR linear HDR)"
-if [ ! -f "$OUT/synth.slfc" ]; then
-  "$SLF" compress "$OUT/synth.exr" -o "$OUT/synth.slfc" --clusters 128 --components 4
-fi
-"$SLF" render "$OUT/synth.slfc" --mesh "$OUT/synth.obj" --camera orbit:30,20,3 --views 6 --size 960x540 \
-  --msaa 4 --filter trilinear --tonemap neutral --auto-exposure -o "$OUT/render.png" --hdr "$OUT/render.exr"
-"$SLF" render "$OUT/synth.slfc" --mesh "$OUT/synth.obj" --camera orbit:30,20,3 --size 960x540 --view clusters \
-  --tonemap clamp -o "$OUT/render_clusters.png"
-echo "== bake the incoming SLF of the built-in cushion-box (Embree path tracer; cached, delete the file to redo)"
-case "$QUALITY" in
-  high) BAKE_ARGS="--size 512 --directions hemicube --spp 16" ;;
-  *) BAKE_ARGS="--size 128 --directions hemicube:8 --spp 8" ;;
-esac
+TIMES="$OUT/timings.tsv"
+: > "$TIMES"
+now() { date +%s.%N; }
+# stage NAME COMMAND...: runs the command, appends "NAME<TAB>seconds" to the timings table.
+stage() {
+  local name=$1; shift
+  echo "== $name"
+  local t0; t0=$(now)
+  "$@"
+  printf '%s\t%.2f\n' "$name" "$(echo "$(now) - $t0" | bc -l)" >> "$TIMES"
+}
+T_START=$(now)
+
+# --- a quick self-check of the raw-SLF tools on the analytic SLF (a few seconds) ------------------
+stage "synth: analytic SLF ${SYNTH_SIZE}^2, export/import round trip" bash -c '
+  "$0" synth --size "$2" --directions parabolic:8 -o "$1/synth.exr" --mesh-out "$1/synth.obj" &&
+  "$0" export "$1/synth.exr" -o "$1/views" && "$0" -q import "$1/views" -o "$1/reimported.exr" &&
+  "$0" info "$1/reimported.exr" | sed -n 2,3p' "$SLF" "$OUT" "$SYNTH_SIZE"
+
+# --- the cushion-box pipeline --------------------------------------------------------------------
 LI="$OUT/cushion_Li_${QUALITY}.exr"
-if [ -f "$LI" ]; then echo "demo: $LI exists, skipping the bake"; else
+BAKE_CACHED=no
+if [ -f "$LI" ]; then
+  BAKE_CACHED=yes
+  echo "== bake: $LI exists (cached; delete it to bake again)"
+else
   # shellcheck disable=SC2086
-  "$SLF" bake incoming cushion-box $BAKE_ARGS -o "$LI"
+  stage "bake incoming SLF (Embree path tracer)" \
+    bash -c '"$0" bake incoming cushion-box '"$BAKE_ARGS"' -o "$1" --json > "$2"' "$SLF" "$LI" "$OUT/bake.json"
 fi
-"$SLF" info "$LI"
-"$SLF" slices "$LI" --count 9 -o "$OUT/cushion_Li_slices.png"
-echo "demo: outputs in $OUT/"
-ls -la "$OUT"
+stage "contact sheet of the incoming SLF" "$SLF" slices "$LI" --count 9 -o "$OUT/cushion_Li_slices.png"
+
+BTF="$OUT/leather-light_${BTF_SIZE}.btf.exr"
+if [ -f "$BTF" ]; then echo "== btf: $BTF exists (cached)"; else
+  stage "BTF leather-light (${BTF_SIZE}^2 texels, ubo81 x ubo81)" "$SLF" btf make leather-light --size "$BTF_SIZE" -o "$BTF"
+fi
+"$SLF" btf info "$BTF" --json > "$OUT/btf.json"
+stage "BTF contact sheet" "$SLF" btf slices "$BTF" --count 9 -o "$OUT/btf_slices.png"
+
+LO="$OUT/cushion_Lo.exr"
+stage "generate outgoing SLF ($BASIS, parabolic:8)" bash -c \
+  '"$0" generate "$1" --btf "$2" --uv-scale "$3" --basis "$4" --view-directions parabolic:8 -o "$5" --json > "$6"' \
+  "$SLF" "$LI" "$BTF" "$UV_SCALE" "$BASIS" "$LO" "$OUT/generate.json"
+stage "generate naive (reference quadrature, for the basis error)" bash -c \
+  '"$0" generate "$1" --btf "$2" --uv-scale "$3" --basis naive --view-directions parabolic:8 -o "$4" --float --json > "$5"' \
+  "$SLF" "$LI" "$BTF" "$UV_SCALE" "$OUT/cushion_Lo_naive.exr" "$OUT/generate_naive.json"
+stage "contact sheet of the outgoing SLF" "$SLF" slices "$LO" --count 16 -o "$OUT/cushion_Lo_slices.png"
+
+SLFC="$OUT/cushion.slfc"
+stage "compress (local PCA, $CLUSTERS clusters x $COMPONENTS components)" bash -c \
+  '"$0" compress "$1" -o "$2" --clusters "$3" --components "$4" --json > "$5"' \
+  "$SLF" "$LO" "$SLFC" "$CLUSTERS" "$COMPONENTS" "$OUT/compress.json"
+stage "eval compressed vs uncompressed Lo" bash -c '"$0" eval "$1" "$2" --json --heatmap "$3" > "$4"' \
+  "$SLF" "$LO" "$SLFC" "$OUT/heatmaps" "$OUT/eval.json"
+stage "eval compressed vs naive-quadrature Lo" bash -c '"$0" eval "$1" "$2" --json > "$3"' \
+  "$SLF" "$OUT/cushion_Lo_naive.exr" "$SLFC" "$OUT/eval_naive.json"
+
+MESH="$OUT/cushion.obj"
+stage "export the cushion mesh" "$SLF" -q scene export-mesh cushion-box -o "$MESH"
+# The cushion sits at (0, 0, 0.55), 0.9 x 0.5 m; orbit around it.
+RENDER_OK=yes
+stage "render 6 turntable views (EGL, tone-mapped PNG + HDR EXR)" "$SLF" render "$SLFC" --mesh "$MESH" \
+  --camera orbit:30,35,1.6,0,0,0.55 --views 6 --size "$RENDER_SIZE" --msaa 4 --filter trilinear \
+  --tonemap neutral --auto-exposure -o "$OUT/cushion.png" --hdr "$OUT/cushion.exr" || RENDER_OK=no
+stage "render the cluster map" "$SLF" render "$SLFC" --mesh "$MESH" --camera orbit:30,35,1.6,0,0,0.55 \
+  --size "$RENDER_SIZE" --view clusters --tonemap clamp -o "$OUT/cushion_clusters.png" || RENDER_OK=no
+T_TOTAL=$(echo "$(now) - $T_START" | bc -l)
+
+# --- report --------------------------------------------------------------------------------------
+/usr/bin/python3 - "$OUT" "$QUALITY" "$T_TOTAL" "$BAKE_CACHED" "$BAKE_ARGS" "$BASIS" "$UV_SCALE" "$RENDER_OK" <<'PY'
+import json, os, sys, glob
+out, quality, total, cached, bake_args, basis, uv_scale, render_ok = sys.argv[1:9]
+def load(name):
+    p = os.path.join(out, name)
+    try:
+        with open(p) as f: return json.load(f)
+    except (OSError, ValueError): return None
+def fmt(v, nd=4):
+    if isinstance(v, float): return f"{v:.{nd}g}"
+    return str(v)
+L = [f"# slfkit demo: cushion-box ({quality})", ""]
+L.append("Pipeline: `bake incoming` -> `btf make leather-light` -> `generate` -> `compress` -> `render`, "
+         "`slices`, `eval`. All paths below are relative to this file.")
+L.append("")
+L.append("## Timings (wall seconds, this run)")
+L.append("")
+L.append("| stage | seconds |"); L.append("|---|---:|")
+with open(os.path.join(out, "timings.tsv")) as f:
+    for line in f:
+        name, s = line.rstrip("\n").split("\t"); L.append(f"| {name} | {s} |")
+L.append(f"| **total** | **{float(total):.2f}** |")
+if cached == "yes": L.append(""); L.append("The incoming SLF came from the cache (delete it to bake again).")
+try: L.append(""); L.append(f"Load average at the end: {open('/proc/loadavg').read().split()[:3]}, {os.cpu_count()} cores.")
+except OSError: pass
+b = load("bake.json")
+L += ["", "## Bake", "", f"`slf bake incoming cushion-box {bake_args}`", ""]
+if b: L.append(f"{b['valid_texels']} valid texels, {b['directions']} directions, {b['spp']} spp: "
+               f"{b['rays']:.4g} rays in {b['seconds']:.1f} s ({b['rays_per_second']/1e6:.2f} Mrays/s).")
+L += ["", "Incoming SLF, 9 of its directions:", "", "![incoming SLF](cushion_Li_slices.png)", ""]
+bt = load("btf.json")
+L += ["## Material", "", f"`leather-light` synthetic BTF, tiled {uv_scale} x over the atlas.", ""]
+if bt: L += ["```", json.dumps(bt, indent=1)[:1500], "```", ""]
+L += ["![BTF slices](btf_slices.png)", ""]
+g, gn = load("generate.json"), load("generate_naive.json")
+L += ["## Generation", "", "| basis | project Li (s) | project BTF (s) | convolve (s) |", "|---|---:|---:|---:|"]
+for j in (g, gn):
+    if j: L.append(f"| {j['basis']} | {j['seconds_project_incoming']:.3f} | {j['seconds_project_btf']:.3f} | {j['seconds_convolve']:.3f} |")
+L += ["", "Outgoing SLF, 16 of its 64 parabolic view directions:", "", "![outgoing SLF](cushion_Lo_slices.png)", ""]
+c, e, en = load("compress.json"), load("eval.json"), load("eval_naive.json")
+L += ["## Compression and error", ""]
+def metrics(title, j):
+    if not j: return [f"{title}: not available", ""]
+    rows = [f"{title}:", "", "| metric | value |", "|---|---:|"]
+    for k, v in j.items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool): rows.append(f"| {k} | {fmt(v)} |")
+    return rows + [""]
+L += metrics("`slf compress` summary", c)
+L += metrics(f"Compressed vs the uncompressed {basis} Lo (`slf eval`)", e)
+L += metrics("Compressed vs naive-quadrature Lo (basis + compression error)", en)
+heat = sorted(glob.glob(os.path.join(out, "heatmaps", "*.png")))[:4]
+if heat: L += ["Error heat maps (first views):", ""] + [f"![heat map]({os.path.relpath(h, out)})" for h in heat] + [""]
+L += ["## Renders", ""]
+views = sorted(glob.glob(os.path.join(out, "cushion_[0-9][0-9][0-9].png")))
+if render_ok != "yes": L += ["**`slf render` failed; see the demo's log.**", ""]
+for v in views: L.append(f"![{os.path.basename(v)}]({os.path.basename(v)})")
+if os.path.exists(os.path.join(out, "cushion_clusters.png")):
+    L += ["", "Cluster map (false colour):", "", "![clusters](cushion_clusters.png)"]
+L += ["", "HDR (linear) renders: `cushion_NNN.exr`."]
+with open(os.path.join(out, "report.md"), "w") as f: f.write("\n".join(L) + "\n")
+PY
+echo "demo: total $(printf %.1f "$T_TOTAL") s; report in $OUT/report.md"
+column -t -s $'\t' "$TIMES"
+[ "$RENDER_OK" = yes ] || { echo "demo: slf render failed" >&2; exit 1; }

@@ -34,6 +34,7 @@ std::function<int()> setup_eval(CLI::App& sub);
 std::function<int()> setup_rd(CLI::App& sub);
 std::function<int()> setup_btf(CLI::App& sub); std::function<int()> setup_generate(CLI::App& sub); std::function<int()> setup_swap(CLI::App& sub);
 std::function<int()> setup_bake(CLI::App& sub);
+std::function<int()> setup_scene(CLI::App& sub);
 
 // The table (commands.cpp).
 std::span<const Command> commands();

@@ -19,6 +19,7 @@ std::span<const Command> commands() {
         {"btf", "BTF materials: info, slices, make (synthetic), import (UBO2003 folders)", setup_btf}, {"generate", "Outgoing SLF from an incoming SLF and a BTF (naive, sh:N, wavelet:K)", setup_generate}, {"swap", "Material swap: generate + compress into .slfc, timed per stage", setup_swap},
         {"rd", "Rate-distortion study: local PCA, PCA and VQ over sizes (Markdown, JSON, PNG)", setup_rd},
         {"bake", "Path-trace a scene: incoming SLF, reference outgoing SLF, camera images", setup_bake},
+        {"scene", "Scene contents (object, lights, cameras) and the object's mesh as an OBJ for slf render", setup_scene},
     };
     return kCommands;
 }
