@@ -1,7 +1,11 @@
 // slf swap Li.exr --btf M.btf.exr -o M.slfc: the designer's material swap -- generation and
 // compression in one call, timed per stage. The projected Li is cached (--li-cache, default
-// Li.exr's folder/.slf-cache/<name>.<basis>.proj) so that a swap pays only the BTF projection,
-// the convolution and the compression.
+// Li.exr's folder/.slf-cache/<name>.<basis>.proj), and so is the projected BTF (--btf-cache,
+// default beside the BTF in .slf-cache/<name>.<basis>.<li directions>.proj), so that a swap pays
+// only the convolution and the compression. The clustering is warm-started from the previous
+// material's .slfc (--warm-start, or the existing output at -o when it matches the atlas and
+// cluster count): its level-0 texel -> cluster assignment replaces k-means++ seeding and at most
+// --warm-iterations iterations follow.
 #include "command.h"
 
 #include "slf/compress/compressor.h"
@@ -21,6 +25,10 @@
 namespace slf::app {
 
 namespace {
+// Iterations after a warm start: the previous material's clusters are close to the new optimum;
+// most of the remaining gain comes in the first few iterations.
+constexpr int kSwapWarmIterations = 3;
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -28,10 +36,10 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 std::function<int()> setup_swap(CLI::App& sub) {
     struct Options {
-        std::string input, btf, output, basis = "sh:6", cache, lo_out;
+        std::string input, btf, output, basis = "sh:6", cache, btf_cache, lo_out, warm_start;
         float uv_scale = 1;
-        int threads = 0, clusters = 128, components = 4, iterations = 30;
-        bool json = false, no_cache = false;
+        int threads = 0, clusters = 128, components = 4, iterations = 30, warm_iterations = kSwapWarmIterations;
+        bool json = false, no_cache = false, cold = false;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("INCOMING", o->input, "Incoming SLF (Li.exr)")->required();
@@ -40,7 +48,13 @@ std::function<int()> setup_swap(CLI::App& sub) {
     sub.add_option("--basis", o->basis, "sh:ORDER, wavelet:K or naive");
     sub.add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas")->check(CLI::PositiveNumber);
     sub.add_option("--li-cache", o->cache, "Projected-Li cache file (default: beside Li in .slf-cache/)");
-    sub.add_flag("--no-cache", o->no_cache, "Neither read nor write the projected-Li cache");
+    sub.add_option("--btf-cache", o->btf_cache, "Projected-BTF cache file (default: beside the BTF in .slf-cache/)");
+    sub.add_flag("--no-cache", o->no_cache, "Neither read nor write the projected-Li and projected-BTF caches");
+    sub.add_option("--warm-start", o->warm_start, "Previous material's .slfc to start the clustering from "
+                                                  "(default: the existing output, if it matches)");
+    sub.add_flag("--cold", o->cold, "No warm start: seed the clustering from scratch");
+    sub.add_option("--warm-iterations", o->warm_iterations, "Most local PCA iterations after a warm start")
+        ->check(CLI::Range(1, 10000));
     sub.add_option("--lo", o->lo_out, "Also write the raw outgoing SLF (.exr)");
     sub.add_option("--clusters", o->clusters, "Local PCA clusters")->check(CLI::Range(1, 1 << 16));
     sub.add_option("--components", o->components, "Local PCA components per cluster")->check(CLI::Range(0, 64));
@@ -74,14 +88,29 @@ std::function<int()> setup_swap(CLI::App& sub) {
             stages["project_li"] = seconds_since(t);
             if (!o->no_cache && !li->sparse()) write_projection_cache(cache, *li, o->input);
         }
+        const DirectionSet views = DirectionSet::parabolic(8);
+        fs::path btf_cache = o->btf_cache.empty()
+                                 ? fs::path(o->btf).parent_path() / ".slf-cache" /
+                                       (fs::path(o->btf).filename().string() + "." + basis.name() + "." + li->directions.name() + ".proj")
+                                 : fs::path(o->btf_cache);
+        for (auto& ch : const_cast<std::string&>(btf_cache.native()))
+            if (ch == ':') ch = '_';
         t = std::chrono::steady_clock::now();
-        Btf btf = read_btf_exr(o->btf);
-        stages["read_btf"] = seconds_since(t);
+        std::optional<ProjectedBtf> pb;
+        if (!o->no_cache) pb = read_btf_projection_cache(btf_cache, o->btf, basis, li->directions, views);
+        const bool btf_cache_hit = pb.has_value();
+        if (pb) {
+            stages["read_projected_btf"] = seconds_since(t);
+        } else {
+            Btf btf = read_btf_exr(o->btf);
+            stages["read_btf"] = seconds_since(t);
+            t = std::chrono::steady_clock::now();
+            pb = project_btf(btf, li->directions, views, basis, o->btf);
+            stages["project_btf"] = seconds_since(t);
+            if (!o->no_cache) write_btf_projection_cache(btf_cache, *pb, o->btf);
+        }
         t = std::chrono::steady_clock::now();
-        ProjectedBtf pb = project_btf(btf, li->directions, DirectionSet::parabolic(8), basis, o->btf);
-        stages["project_btf"] = seconds_since(t);
-        t = std::chrono::steady_clock::now();
-        SurfaceLightField lo = convolve(*li, pb, {o->uv_scale});
+        SurfaceLightField lo = convolve(*li, *pb, {o->uv_scale});
         stages["convolve"] = seconds_since(t);
         if (!o->lo_out.empty()) write_slf_exr(o->lo_out, lo);
         t = std::chrono::steady_clock::now();
@@ -89,23 +118,52 @@ std::function<int()> setup_swap(CLI::App& sub) {
         co.clusters = o->clusters;
         co.components = o->components;
         co.max_iterations = o->iterations;
+        // Warm start: an explicit --warm-start must match; the existing output is used if it does.
+        std::string warm_from;
+        if (!o->cold) {
+            const fs::path prev = o->warm_start.empty() ? fs::path(o->output) : fs::path(o->warm_start);
+            if (!o->warm_start.empty() || fs::exists(prev)) {
+                CompressedSlf p = read_slfc(prev);
+                const bool match = p.atlas_width == lo.width() && p.atlas_height == lo.height() && p.clusters == co.clusters &&
+                                   p.method == CompressionMethod::LocalPca && !p.levels.empty();
+                if (match) {
+                    co.initial_cluster = std::move(p.levels[0].cluster);
+                    co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
+                    warm_from = prev.string();
+                } else if (!o->warm_start.empty()) {
+                    throw Error(prev.string(), fmt::format("a local PCA .slfc of a {} x {} atlas with {} clusters", lo.width(),
+                                                           lo.height(), co.clusters),
+                                fmt::format("{} x {}, {} clusters ({})", p.atlas_width, p.atlas_height, p.clusters, to_string(p.method)));
+                }
+            }
+        }
+        stages["read_warm_start"] = seconds_since(t);
+        t = std::chrono::steady_clock::now();
         CompressResult r = compress(lo, co);
         stages["compress"] = seconds_since(t);
         t = std::chrono::steady_clock::now();
         write_slfc(o->output, r.compressed);
         stages["write_slfc"] = seconds_since(t);
         const double total = seconds_since(t_total);
-        const double swap = stages["project_btf"].get<double>() + stages["convolve"].get<double>() + stages["compress"].get<double>();
+        // The swap proper: what a material change costs once Li and the BTF are projected.
+        const double swap = stages["convolve"].get<double>() + stages["compress"].get<double>();
+        int iterations = 0;
+        for (const auto& it : r.stats.iterations) iterations += it.accepted;
         nlohmann::json j = {{"incoming", o->input}, {"btf", o->btf}, {"output", o->output}, {"basis", basis.name()},
                             {"atlas", {li_info.width, li_info.height}}, {"li_cache", cache_hit ? "hit" : "miss"},
+                            {"btf_cache", btf_cache_hit ? "hit" : "miss"}, {"warm_start", warm_from},
+                            {"iterations", iterations}, {"fit_relative_rms", r.compressed.fit_relative_rms},
                             {"seconds", stages}, {"seconds_generation_and_compression", swap}, {"seconds_total", total}};
         if (o->json) {
             print(j.dump(2) + "\n");
         } else {
             std::string lines;
             for (auto& [k, v] : stages.items()) lines += fmt::format("  {:<20} {:8.3f} s\n", k, v.get<double>());
-            print(fmt::format("{} ({} x {}, {}, Li cache {})\n{}  generation + compression {:.3f} s, total {:.3f} s\n", o->output,
-                              li_info.width, li_info.height, basis.name(), cache_hit ? "hit" : "miss", lines, swap, total));
+            print(fmt::format("{} ({} x {}, {}, Li cache {}, BTF cache {}, {})\n{}  {} iterations, fit relative RMS {:.5f}\n"
+                              "  generation (convolution) + compression {:.3f} s, total {:.3f} s\n",
+                              o->output, li_info.width, li_info.height, basis.name(), cache_hit ? "hit" : "miss",
+                              btf_cache_hit ? "hit" : "miss", warm_from.empty() ? "cold start" : "warm start from " + warm_from,
+                              lines, iterations, r.compressed.fit_relative_rms, swap, total));
         }
         return 0;
     };

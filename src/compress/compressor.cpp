@@ -150,6 +150,13 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     fo.tolerance = options.tolerance;
     fo.seed_rows = options.seed_rows;
     fo.warm_start_rows = options.warm_start_rows;
+    if (!options.initial_cluster.empty()) {
+        if (options.initial_cluster.size() != slf.texel_count())
+            throw Error("compress warm start", fmt::format("a cluster index per texel of the {} x {} atlas", slf.width(), slf.height()),
+                        fmt::format("{} indices", options.initial_cluster.size()));
+        fo.initial_assignment.reserve(data.rows.size());
+        for (auto t : data.rows) fo.initial_assignment.push_back(options.initial_cluster[t]);
+    }
     const std::string method_name = to_string(options.method);
     t0 = std::chrono::steady_clock::now();
     FitResult fit = fit_local_pca(data, fo, [&](const IterationReport& r) {

@@ -31,6 +31,41 @@ void single_threaded_blas() {
     std::call_once(once, [] { openblas_set_num_threads(1); });
 }
 
+// LAPACK's SSYEVR (MRRR; E. Anderson et al., 1999, "LAPACK Users' Guide"), as exported by
+// OpenBLAS (LP64, gfortran calling convention: hidden string lengths last).
+extern "C" void ssyevr_(const char* jobz, const char* range, const char* uplo, const int* n, float* a, const int* lda,
+                        const float* vl, const float* vu, const int* il, const int* iu, const float* abstol, int* m,
+                        float* w, float* z, const int* ldz, int* isuppz, float* work, const int* lwork, int* iwork,
+                        const int* liwork, int* info, std::size_t, std::size_t, std::size_t);
+
+// The top `k` eigenvectors (descending eigenvalues) of the symmetric dims x dims matrix `a`
+// (column-major, overwritten) into `vectors` (dims x k, column-major). Only the wanted
+// eigenvectors are computed: after the tridiagonal reduction, MRRR costs O(dims k) per vector,
+// where a full eigendecomposition accumulates all dims vectors. False when LAPACK fails.
+bool top_eigenvectors(std::vector<float>& a, int dims, int k, std::vector<float>& vectors) {
+    const char jobz = 'V', range = 'I', uplo = 'U';
+    const int il = dims - k + 1, iu = dims, lda = dims;
+    const float zero = 0.0f;
+    int m = 0, info = 0, lwork = -1, liwork = -1, iwork_query = 0;
+    float work_query = 0;
+    std::vector<float> w(static_cast<std::size_t>(dims)), z(static_cast<std::size_t>(dims) * k);
+    std::vector<int> isuppz(2 * static_cast<std::size_t>(k));
+    ssyevr_(&jobz, &range, &uplo, &dims, a.data(), &lda, &zero, &zero, &il, &iu, &zero, &m, w.data(), z.data(), &lda,
+            isuppz.data(), &work_query, &lwork, &iwork_query, &liwork, &info, 1, 1, 1);
+    if (info != 0) return false;
+    lwork = std::max(static_cast<int>(work_query), 26 * dims);
+    liwork = std::max(iwork_query, 10 * dims);
+    std::vector<float> work(static_cast<std::size_t>(lwork));
+    std::vector<int> iwork(static_cast<std::size_t>(liwork));
+    ssyevr_(&jobz, &range, &uplo, &dims, a.data(), &lda, &zero, &zero, &il, &iu, &zero, &m, w.data(), z.data(), &lda,
+            isuppz.data(), work.data(), &lwork, iwork.data(), &liwork, &info, 1, 1, 1);
+    if (info != 0 || m != k) return false;
+    vectors.resize(static_cast<std::size_t>(dims) * k);
+    for (int j = 0; j < k; ++j)  // ascending from LAPACK: reverse
+        std::copy_n(z.data() + static_cast<std::size_t>(k - 1 - j) * dims, dims, vectors.data() + static_cast<std::size_t>(j) * dims);
+    return true;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -290,11 +325,19 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
             // Accumulated in double, solved in float: the eigenvector accumulation of the
             // solver dominates the fit at small sizes and is about 4x faster in float, while
             // the principal subspace is accurate to float round-off either way.
+            // Only the top K eigenvectors are computed (LAPACK SSYEVR); Eigen's full solver is
+            // the fallback should LAPACK fail.
             Eigen::MatrixXf m = Eigen::MatrixXd(cov[c].selfadjointView<Eigen::Upper>()).cast<float>();
-            Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(m);
-            const Eigen::MatrixXf& v = solver.eigenvectors();  // ascending eigenvalues
+            std::vector<float> a(m.data(), m.data() + m.size()), top;
+            Eigen::MatrixXf v;
+            if (top_eigenvectors(a, static_cast<int>(dims), static_cast<int>(K), top)) {
+                v = Eigen::Map<const Eigen::MatrixXf>(top.data(), static_cast<Eigen::Index>(dims), static_cast<Eigen::Index>(K));
+            } else {
+                Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(m);
+                v = solver.eigenvectors().rowwise().reverse().leftCols(static_cast<Eigen::Index>(K));
+            }
             for (std::size_t k = 0; k < K; ++k) {
-                Eigen::VectorXd e = v.col(static_cast<Eigen::Index>(dims - 1 - k)).cast<double>();
+                Eigen::VectorXd e = v.col(static_cast<Eigen::Index>(k)).cast<double>();
                 // Sign convention: the entry of largest magnitude is positive.
                 Eigen::Index arg = 0;
                 e.cwiseAbs().maxCoeff(&arg);
@@ -393,7 +436,31 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     bool have_model = false;
     Assignment current;
     const std::size_t warm = options.warm_start_rows;
-    if (warm > 0 && n > 2 * warm && static_cast<std::size_t>(C) <= warm) {
+    if (!options.initial_assignment.empty()) {
+        if (options.initial_assignment.size() != n)
+            throw Error("local PCA", fmt::format("an initial assignment of {} rows", n),
+                        fmt::format("{} rows", options.initial_assignment.size()));
+        std::vector<std::size_t> count(static_cast<std::size_t>(C), 0);
+        for (auto c : options.initial_assignment) {
+            if (c >= static_cast<std::uint32_t>(C))
+                throw Error("local PCA", fmt::format("initial cluster indices below {}", C), fmt::format("index {}", c));
+            ++count[c];
+        }
+        current.cluster = options.initial_assignment;
+        // Errors only serve to re-seed empty clusters (rows of largest error first): use the
+        // distance to the origin, computed only when some cluster starts empty.
+        current.error.assign(n, 0.0);
+        if (std::find(count.begin(), count.end(), std::size_t(0)) != count.end())
+            parallel_for(n, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
+                std::vector<float> row(dims);
+                for (std::size_t r = b; r < e; ++r) {
+                    gather_row(d, r, nullptr, row.data());
+                    double acc = 0;
+                    for (float v : row) acc += double(v) * v;
+                    current.error[r] = acc;
+                }
+            });
+    } else if (warm > 0 && n > 2 * warm && static_cast<std::size_t>(C) <= warm) {
         // Warm start on `warm` rows drawn without replacement (deterministic for the seed; not
         // strided, which could alias with periodic structure), then continue on all rows.
         SplitMix64 rng{options.seed ^ 0x5bd1e995u};

@@ -236,21 +236,48 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
                                 bytes / 1073741824.0, s_count, v_count, k_count));
     out.transfer.assign(s_count * 3 * v_count * k_count, 0.0f);
 
-    const Resampler rl(btf.lights(), incoming), rv(btf.views(), views);
+    // Every basis is linear in the incoming values: coefficients = B^T f_in with B (D x K) --
+    // identity (naive), the weighted SH matrix, or the Haar transform. Li's directions are
+    // interpolated linearly from the BTF's light directions, f_in = R f_light (R: D x L, the
+    // Resampler's taps), so the transfer of one (spatial texel, channel) is
+    //   T (V x K) = F_light (V x L) * P,   P = R^T B (L x K),
+    // computed once: the BTF is projected on its own light directions, never interpolated to
+    // all D incoming directions per (spatial texel, view). Same operator as interpolating first.
+    const std::size_t l_count = btf.light_count();
+    MatrixXfC p_mat(static_cast<Eigen::Index>(l_count), static_cast<Eigen::Index>(k_count));
+    {
+        Eigen::MatrixXd b_mat(static_cast<Eigen::Index>(d_count), static_cast<Eigen::Index>(k_count));
+        switch (basis.kind) {
+        case BasisKind::Naive: b_mat.setIdentity(); break;
+        case BasisKind::SphericalHarmonics: b_mat = sh_weighted_matrix(basis.order, incoming).transpose().cast<double>(); break;
+        case BasisKind::Wavelet: {
+            const HemisphereHaar haar(incoming);
+            std::vector<float> unit(d_count, 0.0f), coef(d_count);
+            for (std::size_t d = 0; d < d_count; ++d) {
+                unit[d] = 1.0f;
+                haar.forward(unit.data(), 1, coef.data());
+                unit[d] = 0.0f;
+                for (std::size_t j = 0; j < d_count; ++j) b_mat(Eigen::Index(d), Eigen::Index(j)) = coef[j];
+            }
+            break;
+        }
+        }
+        Eigen::MatrixXd rt = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(l_count), static_cast<Eigen::Index>(d_count));
+        const Resampler rl(btf.lights(), incoming);
+        for (std::size_t d = 0; d < d_count; ++d)
+            for (const auto& tap : rl.taps(d)) rt(Eigen::Index(tap.source), Eigen::Index(d)) += tap.weight;
+        p_mat = (rt * b_mat).cast<float>();
+    }
+    const Resampler rv(btf.views(), views);
     std::vector<std::vector<Resampler::Tap>> view_taps(v_count);
     for (std::size_t v = 0; v < v_count; ++v) view_taps[v] = rv.taps(v);
-    MatrixXfC sh_b;  // D x K: Y(d)^T w_d
-    if (basis.kind == BasisKind::SphericalHarmonics) sh_b = sh_weighted_matrix(basis.order, incoming).transpose();
-    std::unique_ptr<HemisphereHaar> haar;
-    if (basis.kind == BasisKind::Wavelet) haar = std::make_unique<HemisphereHaar>(incoming);
 
     Progress progress("project BTF (" + basis.name() + ")", s_count, "texels");
-    const std::size_t l_in = btf.light_count() * 3;
+    const std::size_t l_in = l_count * 3;
     parallel_for(s_count, 1, [&](std::size_t b, std::size_t e) {
         std::vector<float> mixed(l_in);
-        std::vector<float> f(v_count * d_count * 3);  // [v][d][c]: f* at (incoming d, view v)
-        MatrixXfC fc(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(d_count));
-        std::vector<float> coef(d_count);
+        MatrixXfC fl[3];  // per channel: V x L, f* at (BTF light l, output view v)
+        for (auto& m : fl) m.resize(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(l_count));
         for (std::size_t s = b; s < e; ++s) {
             for (std::size_t v = 0; v < v_count; ++v) {
                 std::fill(mixed.begin(), mixed.end(), 0.0f);
@@ -258,30 +285,14 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
                     const float* src = btf.slice(s, tap.source);
                     for (std::size_t i = 0; i < l_in; ++i) mixed[i] += tap.weight * src[i];
                 }
-                rl.apply(mixed.data(), &f[v * d_count * 3], 3);
+                for (std::size_t l = 0; l < l_count; ++l)
+                    for (int c = 0; c < 3; ++c)
+                        fl[c](static_cast<Eigen::Index>(v), static_cast<Eigen::Index>(l)) = mixed[l * 3 + static_cast<std::size_t>(c)];
             }
             for (int c = 0; c < 3; ++c) {
                 float* t = out.transfer.data() + (s * 3 + static_cast<std::size_t>(c)) * v_count * k_count;
-                switch (basis.kind) {
-                case BasisKind::Naive:
-                    for (std::size_t v = 0; v < v_count; ++v)
-                        for (std::size_t d = 0; d < d_count; ++d) t[d * v_count + v] = f[(v * d_count + d) * 3 + static_cast<std::size_t>(c)];
-                    break;
-                case BasisKind::SphericalHarmonics: {
-                    for (std::size_t v = 0; v < v_count; ++v)
-                        for (std::size_t d = 0; d < d_count; ++d)
-                            fc(static_cast<Eigen::Index>(v), static_cast<Eigen::Index>(d)) = f[(v * d_count + d) * 3 + static_cast<std::size_t>(c)];
-                    Eigen::Map<MatrixXfC> tm(t, static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(k_count));
-                    tm.noalias() = fc * sh_b;
-                    break;
-                }
-                case BasisKind::Wavelet:
-                    for (std::size_t v = 0; v < v_count; ++v) {
-                        haar->forward(&f[v * d_count * 3 + static_cast<std::size_t>(c)], 3, coef.data());
-                        for (std::size_t j = 0; j < d_count; ++j) t[j * v_count + v] = coef[j];
-                    }
-                    break;
-                }
+                Eigen::Map<MatrixXfC> tm(t, static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(k_count));
+                tm.noalias() = fl[c] * p_mat;
             }
             progress.add(1);
         }

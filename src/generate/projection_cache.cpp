@@ -15,6 +15,9 @@ namespace fs = std::filesystem;
 
 namespace {
 constexpr char kMagic[8] = {'S', 'L', 'F', 'P', 'R', 'O', 'J', '1'};
+constexpr char kBtfMagic[8] = {'S', 'L', 'F', 'P', 'B', 'T', 'F', '1'};
+// Refused before allocating: a cache header claiming more transfer values than this.
+constexpr std::uint64_t kMaxCachedTransferValues = kMaxTransferBytes / sizeof(float);
 
 nlohmann::json source_stamp(const fs::path& source) {
     std::error_code ec;
@@ -74,6 +77,62 @@ std::optional<ProjectedIncoming> read_projection_cache(const fs::path& path, con
     in.read(reinterpret_cast<char*>(li.dense.data()), static_cast<std::streamsize>(li.dense.size() * sizeof(float)));
     if (!in) throw Error(path.string(), "a complete projection cache", "a truncated file; delete it");
     return li;
+}
+
+void write_btf_projection_cache(const fs::path& path, const ProjectedBtf& btf, const fs::path& source) {
+    nlohmann::json h = source_stamp(source);
+    h["basis"] = btf.basis.name();
+    h["width"] = btf.width;
+    h["height"] = btf.height;
+    h["incoming"] = btf.incoming.name();
+    h["views"] = btf.views.name();
+    h["dense_size"] = btf.dense_size;
+    const std::string header = h.dump();
+    std::string bytes(kBtfMagic, sizeof kBtfMagic);
+    const auto n = static_cast<std::uint32_t>(header.size());
+    bytes.append(reinterpret_cast<const char*>(&n), 4);
+    bytes += header;
+    bytes.append(reinterpret_cast<const char*>(btf.transfer.data()), btf.transfer.size() * sizeof(float));
+    ensure_parent_directory(path);
+    write_file_atomic(path, bytes);
+}
+
+std::optional<ProjectedBtf> read_btf_projection_cache(const fs::path& path, const fs::path& source, const BasisSpec& basis,
+                                                      const DirectionSet& incoming, const DirectionSet& views) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return std::nullopt;
+    char magic[8] = {};
+    std::uint32_t n = 0;
+    in.read(magic, 8);
+    in.read(reinterpret_cast<char*>(&n), 4);
+    if (!in || std::memcmp(magic, kBtfMagic, 8) != 0 || n > (1u << 20))
+        throw Error(path.string(), "a BTF projection cache (SLFPBTF1)", "another file; delete it");
+    std::string header(n, '\0');
+    in.read(header.data(), n);
+    nlohmann::json h = nlohmann::json::parse(header, nullptr, false);
+    if (h.is_discarded()) throw Error(path.string(), "a JSON cache header", "unreadable header; delete the file");
+    ProjectedBtf b;
+    b.basis = basis;
+    if (b.basis.kind == BasisKind::Wavelet) b.basis.coefficients = 0;  // as project_btf stores it
+    const nlohmann::json stamp = source_stamp(source);
+    if (h.value("basis", "") != b.basis.name() || h.value("incoming", "") != incoming.name() ||
+        h.value("views", "") != views.name() ||
+        h.value("source_bytes", std::uint64_t(0)) != stamp["source_bytes"].get<std::uint64_t>() ||
+        h.value("source_mtime", std::int64_t(0)) != stamp["source_mtime"].get<std::int64_t>())
+        return std::nullopt;
+    b.width = h.value("width", 0);
+    b.height = h.value("height", 0);
+    b.incoming = incoming;
+    b.views = views;
+    b.dense_size = h.value("dense_size", std::size_t(0));
+    const std::uint64_t count = std::uint64_t(b.texel_count()) * 3 * views.size() * b.dense_size;
+    if (b.width <= 0 || b.height <= 0 || b.dense_size == 0 || count > kMaxCachedTransferValues)
+        throw Error(path.string(), "a BTF projection cache with positive sizes within limits",
+                    fmt::format("{} x {} texels, {} coefficients; delete the file", b.width, b.height, b.dense_size));
+    b.transfer.resize(count);
+    in.read(reinterpret_cast<char*>(b.transfer.data()), static_cast<std::streamsize>(count * sizeof(float)));
+    if (!in) throw Error(path.string(), "a complete BTF projection cache", "a truncated file; delete it");
+    return b;
 }
 
 }  // namespace slf

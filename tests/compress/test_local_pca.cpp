@@ -113,6 +113,53 @@ TEST(LocalPca, ErrorNeverIncreasesAcrossIterations) {
     EXPECT_NEAR(r.assignment.total_error, seen.back(), seen.back() * kErrorSlack);
 }
 
+// Warm start from a given assignment (the material swap): from the exact clustering of
+// piecewise low-rank data it converges at once; from a perturbed one the error never increases.
+TEST(LocalPca, WarmStartFromInitialAssignment) {
+    constexpr int kMaxWarmIterations = 2;
+    Matrix m = piecewise_low_rank(3000, 30, 5, 3, 11);
+    FitOptions o;
+    o.clusters = 5, o.components = 3, o.tolerance = 0;
+    o.initial_assignment.resize(m.rows);
+    for (std::size_t r = 0; r < m.rows; ++r) o.initial_assignment[r] = static_cast<std::uint32_t>((r + 2) % 5);
+    FitResult exact = fit_local_pca(m.fit_data(), o);
+    ASSERT_FALSE(exact.iterations.empty());
+    EXPECT_LE(exact.iterations.size(), static_cast<std::size_t>(kMaxWarmIterations));
+    EXPECT_TRUE(exact.warm_start_iterations.empty());
+    EXPECT_EQ(exact.iterations.back().moved, 0u);
+    EXPECT_LT(exact.iterations.back().relative_rms, kExactRelativeRms);
+    for (std::size_t r = 0; r < m.rows; ++r) EXPECT_EQ(exact.assignment.cluster[r], o.initial_assignment[r]) << "row " << r;
+
+    // A quarter of the rows start in a wrong cluster, and cluster 4 starts empty.
+    SurfaceLightField slf = SynthObject().make_slf(40, 40, DirectionSet::parabolic(8));
+    FitData d;
+    d.data = slf.data();
+    d.stride = slf.texel_stride();
+    for (std::uint32_t j = 0; j < slf.texel_stride(); ++j)
+        if (slf.directions().in_domain(j / 3)) d.columns.push_back(j);
+    for (std::uint32_t t = 0; t < slf.texel_count(); ++t)
+        if (slf.valid(t)) d.rows.push_back(t);
+    FitOptions cold;
+    cold.clusters = 8, cold.components = 2, cold.tolerance = 0;
+    FitResult ref = fit_local_pca(d, cold);
+    FitOptions warm = cold;
+    warm.initial_assignment = ref.assignment.cluster;
+    for (std::size_t r = 0; r < d.rows.size(); r += 4) warm.initial_assignment[r] = static_cast<std::uint32_t>((r / 4) % 4);
+    for (auto& c : warm.initial_assignment)
+        if (c == 4) c = 5;
+    std::vector<double> seen;
+    FitResult r = fit_local_pca(d, warm, [&](const IterationReport& it) { if (it.accepted) seen.push_back(it.error); });
+    ASSERT_FALSE(seen.empty());
+    for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_LE(seen[i], seen[i - 1] * (1 + kErrorSlack)) << "iteration " << i + 1;
+    EXPECT_NEAR(r.assignment.total_error, seen.back(), seen.back() * kErrorSlack);
+
+    FitOptions bad = cold;
+    bad.initial_assignment.assign(d.rows.size() - 1, 0);
+    EXPECT_THROW(fit_local_pca(d, bad), Error);
+    bad.initial_assignment.assign(d.rows.size(), 8);
+    EXPECT_THROW(fit_local_pca(d, bad), Error);
+}
+
 TEST(LocalPca, GlobalPcaEqualsReference) {
     std::mt19937 rng(3);
     std::normal_distribution<double> g(0.0, 1.0);

@@ -1,7 +1,9 @@
 // One suite for all three bases (naive, spherical harmonics, wavelets).
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/directions/resample.h"
 #include "slf/generate/generator.h"
+#include "slf/generate/projection_cache.h"
 #include "slf/generate/synthetic_incoming.h"
 #include "slf/material/analytic.h"
 #include "slf/material/synthetic.h"
@@ -9,6 +11,7 @@
 #include "test_util.h"
 
 #include <cmath>
+#include <fstream>
 
 using namespace slf;
 
@@ -189,6 +192,55 @@ TEST(Generate, UvScaleRepeatsTheTile) {
     EXPECT_NEAR(lo.radiance(1, 0).x(), 1.0f, 1e-5f);
     EXPECT_NEAR(lo.radiance(2, 0).x(), 0.0f, 1e-6f);
     EXPECT_NEAR(lo.radiance(3, 0).x(), 1.0f, 1e-5f);
+}
+
+// The BTF is projected on its own light directions (P = R^T B); for the naive basis the
+// transfer must equal the BTF interpolated explicitly to Li's directions and the views.
+TEST(Generate, BtfProjectionEqualsExplicitInterpolation) {
+    constexpr float kInterpolationTolerance = 1e-5f;
+    const Btf& btf = leather();
+    ProjectedBtf pb = project_btf(btf, hemicube(), views(), BasisSpec::naive());
+    const Resampler rl(btf.lights(), hemicube()), rv(btf.views(), views());
+    const std::size_t V = views().size(), D = hemicube().size(), L = btf.light_count();
+    std::vector<float> mixed(L * 3), f(D * 3);
+    float worst = 0, scale = 0;
+    for (std::size_t s = 0; s < btf.texel_count(); ++s)
+        for (std::size_t v = 0; v < V; ++v) {
+            std::fill(mixed.begin(), mixed.end(), 0.0f);
+            for (const auto& tap : rv.taps(v))
+                for (std::size_t i = 0; i < L * 3; ++i) mixed[i] += tap.weight * btf.slice(s, tap.source)[i];
+            rl.apply(mixed.data(), f.data(), 3);
+            for (int c = 0; c < 3; ++c)
+                for (std::size_t d = 0; d < D; ++d) {
+                    const float want = f[d * 3 + static_cast<std::size_t>(c)];
+                    worst = std::max(worst, std::abs(pb.matrix(s, c)[d * V + v] - want));
+                    scale = std::max(scale, std::abs(want));
+                }
+        }
+    EXPECT_LE(worst, kInterpolationTolerance * std::max(scale, 1.0f));
+}
+
+TEST(Generate, BtfProjectionCacheRoundTrip) {
+    const auto dir = test::scratch_dir();
+    const auto source = dir / "m.btf.exr", cache = dir / "m.proj";
+    { std::ofstream(source) << "stand-in for the BTF file"; }
+    const BasisSpec sh = BasisSpec::spherical_harmonics(4);
+    ProjectedBtf pb = project_btf(leather(), hemicube(), views(), sh);
+    EXPECT_FALSE(read_btf_projection_cache(cache, source, sh, hemicube(), views()));  // missing
+    write_btf_projection_cache(cache, pb, source);
+    auto back = read_btf_projection_cache(cache, source, sh, hemicube(), views());
+    ASSERT_TRUE(back);
+    EXPECT_EQ(back->width, pb.width);
+    EXPECT_EQ(back->dense_size, pb.dense_size);
+    EXPECT_EQ(back->transfer, pb.transfer);
+    EXPECT_TRUE(back->incoming == pb.incoming && back->views == pb.views);
+    // Another basis or view set: a miss, not an error.
+    EXPECT_FALSE(read_btf_projection_cache(cache, source, BasisSpec::spherical_harmonics(5), hemicube(), views()));
+    EXPECT_FALSE(read_btf_projection_cache(cache, source, sh, hemicube(), DirectionSet::parabolic(6)));
+    // A truncated file is an error.
+    std::filesystem::resize_file(cache, std::filesystem::file_size(cache) - 4);
+    EXPECT_THROW(read_btf_projection_cache(cache, source, sh, hemicube(), views()), Error);
+    EXPECT_TRUE(test::temporaries(dir).empty());
 }
 
 TEST(Generate, BasisSpellings) {

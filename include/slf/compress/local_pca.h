@@ -71,6 +71,11 @@ struct FitOptions {
     // the full data starts from that model. Most iterations then run on the subsample. 0: off.
     std::size_t warm_start_rows = kWarmStartRows;
     static constexpr std::size_t kWarmStartRows = 131072;
+    // Warm start from a known clustering (e.g. the previous material's, for a material swap):
+    // one cluster index (< clusters) per row of FitData::rows. When given, k-means++ seeding and
+    // the subsample warm start are skipped and iteration 1 fits the clusters to this assignment.
+    // Empty: seed as usual.
+    std::vector<std::uint32_t> initial_assignment;
 };
 
 struct IterationReport {
@@ -102,7 +107,8 @@ struct FitResult {
 // Called after every iteration (e.g. to report progress); may be empty.
 using IterationCallback = std::function<void(const IterationReport&)>;
 
-// Throws slf::Error when clusters > rows, components > dims, clusters < 1 or components < 0.
+// Throws slf::Error when clusters > rows, components > dims, clusters < 1 or components < 0, or
+// an initial assignment has the wrong size or a cluster index >= clusters.
 FitResult fit_local_pca(const FitData& data, const FitOptions& options, const IterationCallback& on_iteration = {});
 
 // Assigns every row of `data` to the cluster of least reconstruction error (ties: the lower

@@ -4,6 +4,11 @@
 //   source_bytes, source_mtime}, then the mask (W*H bytes) and the dense coefficients (floats).
 // Written atomically. A cache whose header does not match the Li file it stands for (size,
 // modification time, basis) is ignored and rewritten.
+//
+// A projected BTF (the once-per-material cost of a swap) is cached the same way
+// (docs/file-formats.md, "Projection caches"):
+//   "SLFPBTF1", u32 header bytes, JSON header {basis, width, height, incoming, views, dense_size,
+//   source_bytes, source_mtime}, then the transfer matrices (floats, ProjectedBtf::transfer).
 #pragma once
 
 #include "slf/generate/generator.h"
@@ -19,5 +24,13 @@ void write_projection_cache(const std::filesystem::path& path, const ProjectedIn
 // when it is corrupt.
 std::optional<ProjectedIncoming> read_projection_cache(const std::filesystem::path& path,
                                                        const std::filesystem::path& source, const BasisSpec& basis);
+
+void write_btf_projection_cache(const std::filesystem::path& path, const ProjectedBtf& btf,
+                                const std::filesystem::path& source);
+// Nothing when the file is missing or stands for another BTF file, basis, incoming or view
+// direction set; throws slf::Error when it is corrupt.
+std::optional<ProjectedBtf> read_btf_projection_cache(const std::filesystem::path& path, const std::filesystem::path& source,
+                                                      const BasisSpec& basis, const DirectionSet& incoming,
+                                                      const DirectionSet& views);
 
 }  // namespace slf
