@@ -4,6 +4,7 @@
 #include "slf/bake/bake.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/material/btf_io.h"
 #include "slf/scene/builtin.h"
 
 #include <nlohmann/json.hpp>
@@ -13,7 +14,8 @@ namespace slf::app {
 namespace {
 
 struct BakeCli {
-    std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip";
+    std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip", btf;
+    float uv_scale = 1;
     int size = 512, spp = 16, max_depth = 64, tile = 16, threads = 0, width = 0, height = 0;
     std::uint64_t seed = 1;
     bool no_checkpoint = false, as_float = false, quick = false, json = false;
@@ -83,11 +85,15 @@ std::function<int()> setup_bake(CLI::App& sub) {
     CLI::App* incoming = sub.add_subcommand("incoming", "Incoming SLF: incident radiance per texel and direction cell (self-hits zero)");
     add_common(*incoming, *o, "Output raw SLF (.exr)");
     add_slf_outputs(*incoming, *o, "hemicube");
-    CLI::App* outgoing = sub.add_subcommand("outgoing", "Reference outgoing SLF with full global illumination for an analytic BRDF");
+    CLI::App* outgoing = sub.add_subcommand("outgoing", "Reference outgoing SLF with full global illumination (analytic BRDF or BTF)");
     add_common(*outgoing, *o, "Output raw SLF (.exr)");
     add_slf_outputs(*outgoing, *o, "parabolic:8");
     outgoing->add_option("--material", o->material,
                          "BRDF: scene, lambert:A|R,G,B, plastic:A|R,G,B:ROUGHNESS, mirror:F:A|R,G,B");
+    auto* btf_opt = outgoing->add_option("--btf", o->btf, "The object wears this BTF (.btf.exr) instead of --material");
+    outgoing->add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas (as slf generate)")
+        ->check(CLI::PositiveNumber)
+        ->needs(btf_opt);
     CLI::App* image = sub.add_subcommand("image", "Path-traced reference picture from a named camera (RGBA EXR)");
     add_common(*image, *o, "Output image (.exr)");
     image->add_option("--camera", o->camera, "Camera name (default: the scene's first camera)");
@@ -109,13 +115,26 @@ std::function<int()> setup_bake(CLI::App& sub) {
         }
         if (outgoing->parsed()) {
             BakeOptions b = make_options(*o, *outgoing, "parabolic:8", 64, 4);
-            Material m = parse_material_spec(o->material, scene.object.material, "--material");
+            const CLI::Option* material_opt = outgoing->get_option_no_throw("--material");
+            if (!o->btf.empty() && material_opt && material_opt->count() > 0)
+                throw Error("--material", "either --material or --btf", "both");
             BakeStats stats;
-            SurfaceLightField slf = bake_outgoing(scene, m, b, &stats);
+            SurfaceLightField slf;
+            std::string material_name;
+            if (!o->btf.empty()) {
+                Btf btf = read_btf_exr(o->btf);
+                material_name = "btf:" + btf.name();
+                slf = bake_outgoing(scene, btf, o->uv_scale, b, &stats);
+            } else {
+                Material m = parse_material_spec(o->material, scene.object.material, "--material");
+                material_name = o->material;
+                slf = bake_outgoing(scene, m, b, &stats);
+            }
             write_slf_exr(o->output, slf, write_options(*o));
             remove_checkpoint(b.checkpoint);
             report(*o, stats, {{"kind", "outgoing"}, {"size", b.width}, {"directions", b.directions.name()},
-                               {"spp", b.spp}, {"valid_texels", slf.valid_count()}});
+                               {"spp", b.spp}, {"valid_texels", slf.valid_count()}, {"material", material_name},
+                               {"uv_scale", o->uv_scale}});
             return 0;
         }
         if (scene.cameras.empty()) throw Error(scene.name, "a scene with at least one camera", "none");

@@ -282,29 +282,42 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& o, BakeSt
     return slf;
 }
 
-SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, const BakeOptions& o, BakeStats* stats_out) {
+namespace {
+
+// The outgoing bake for an analytic material or (btf set) a BTF.
+SurfaceLightField bake_outgoing_impl(const Scene& scene, const Material& material, const Btf* btf, float uv_scale,
+                                     std::uint64_t identity, const BakeOptions& o, BakeStats* stats_out) {
     check_options(o);
     AtlasSampling atlas = sample_atlas(scene.object.mesh, o.width, o.height, scene.name + ": object");
     PathTracerOptions po;
     po.max_depth = o.max_depth;
     po.object_material = material;
+    po.object_btf = btf;
+    po.btf_uv_scale = uv_scale;
     PathTracer tracer(scene, po);
     const size_t dcount = o.directions.size();
     TiledJob job;
     job.stage = "bake outgoing";
     job.width = o.width, job.height = o.height, job.tile = o.tile;
     job.floats_per_item = dcount * 3;
-    job.identity = material_identity(options_identity("outgoing", scene, o), material);
+    job.identity = identity;
     job.work_per_item = dcount * static_cast<std::uint64_t>(o.spp);
     job.active = [&](int x, int y) { return atlas.valid[static_cast<size_t>(y) * o.width + x] != 0; };
     job.compute = [&](int x, int y, float* out, RayCount& rc) {
         const size_t t = static_cast<size_t>(y) * o.width + x;
         const AtlasTexel& texel = atlas.texels[t];
+        size_t btf_texel = 0;
+        if (btf) {  // as generate(): the texel centre's atlas coordinates times the uv scale
+            const float u = uv_scale * (static_cast<float>(x) + 0.5f) / static_cast<float>(o.width);
+            const float v = uv_scale * (static_cast<float>(y) + 0.5f) / static_cast<float>(o.height);
+            btf_texel = btf->texel_at(u, v);
+        }
         for (size_t d = 0; d < dcount; ++d) {
             Pcg32 rng(stream_key(o.seed, t, d));
             Vec3f wo = texel.frame.to_world(above_horizon(o.directions.direction(d)));
             Vec3f sum = Vec3f::Zero();
-            for (int s = 0; s < o.spp; ++s) sum += tracer.outgoing(texel, wo, rng, rc);
+            for (int s = 0; s < o.spp; ++s)
+                sum += btf ? tracer.outgoing(texel, btf_texel, wo, rng, rc) : tracer.outgoing(texel, wo, rng, rc);
             sum /= static_cast<float>(o.spp);
             out[3 * d] = sum.x(), out[3 * d + 1] = sum.y(), out[3 * d + 2] = sum.z();
         }
@@ -316,6 +329,32 @@ SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, co
     for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
     if (stats_out) *stats_out = stats;
     return slf;
+}
+
+std::uint64_t btf_identity(std::uint64_t h, const Btf& btf, float uv_scale) {
+    std::int64_t dims[2] = {btf.width(), btf.height()};
+    h = fnv1a(h, dims, sizeof dims);
+    h = fnv1a(h, btf.lights().name());
+    h = fnv1a(h, btf.views().name());
+    h = fnv1a(h, &uv_scale, sizeof uv_scale);
+    return fnv1a(h, btf.data(), btf.value_count() * sizeof(float));
+}
+
+}  // namespace
+
+SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, const BakeOptions& o, BakeStats* stats_out) {
+    return bake_outgoing_impl(scene, material, nullptr, 1, material_identity(options_identity("outgoing", scene, o), material), o,
+                              stats_out);
+}
+
+SurfaceLightField bake_outgoing(const Scene& scene, const Btf& btf, float uv_scale, const BakeOptions& o, BakeStats* stats_out) {
+    SLF_CHECK(uv_scale > 0, "uv scale {}", uv_scale);
+    SLF_CHECK(btf.texel_count() > 0 && btf.data() != nullptr, "empty BTF");
+    Material carrier = scene.object.material;  // emission and mirror off: the BTF is all the reflection
+    carrier.emission = Vec3f::Zero();
+    carrier.mirror = 0;
+    return bake_outgoing_impl(scene, carrier, &btf, uv_scale, btf_identity(options_identity("outgoing-btf", scene, o), btf, uv_scale), o,
+                              stats_out);
 }
 
 RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& material, const BakeOptions& o,

@@ -182,7 +182,37 @@ struct Vertex {
     Vec3f p, ng;  // ng on the side the path arrived from
     Frame frame;
     const Material* material;
+    const Btf* btf = nullptr;  // set: reflects by this BTF's spatial texel btf_texel
+    std::size_t btf_texel = 0;
 };
+
+constexpr float kUniformHemispherePdf = 1.0f / (2 * kPi);
+
+// f cos theta_i of a vertex, local directions: the material's BSDF times the cosine, or the BTF's
+// apparent BRDF as it is (the cosine is in it).
+Vec3f eval_cos(const Vertex& v, const Vec3f& wi, const Vec3f& wo) {
+    if (wi.z() <= 0 || wo.z() <= 0) return Vec3f::Zero();
+    if (v.btf) return v.btf->interpolate(v.btf_texel, wi, wo).cwiseMax(0.0f);
+    return eval_bsdf(*v.material, wi, wo) * wi.z();
+}
+
+float pdf_vertex(const Vertex& v, const Vec3f& wi, const Vec3f& wo) {
+    if (v.btf) return wi.z() > 0 && wo.z() > 0 ? kUniformHemispherePdf : 0.0f;
+    return pdf_bsdf(*v.material, wi, wo);
+}
+
+bool sample_vertex(const Vertex& v, const Vec3f& wo, Pcg32& rng, BsdfSample& s) {
+    if (!v.btf) return sample_bsdf(*v.material, wo, rng, s);
+    (void)rng.next();  // the lobe choice, drawn as for materials: streams stay aligned
+    Vec2f u = rng.next2();
+    float z = u.x(), r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * u.y();
+    s.wi = Vec3f(r * std::cos(phi), r * std::sin(phi), z);
+    s.specular = false;
+    s.pdf = kUniformHemispherePdf;
+    if (!(wo.z() > 0) || !(s.wi.z() > 0)) return false;
+    s.weight = eval_cos(v, s.wi, wo) / s.pdf;
+    return true;
+}
 
 }  // namespace
 
@@ -381,11 +411,11 @@ struct PathTracer::Impl {
         pdf_l /= static_cast<float>(light_count);
         if (wi.dot(v.ng) <= 0) return Vec3f::Zero();
         Vec3f wi_l = v.frame.to_local(wi);
-        Vec3f f = eval_bsdf(*v.material, wi_l, wo_l);
-        if (f.maxCoeff() <= 0 || le.maxCoeff() <= 0) return Vec3f::Zero();
+        Vec3f f_cos = eval_cos(v, wi_l, wo_l);
+        if (f_cos.maxCoeff() <= 0 || le.maxCoeff() <= 0) return Vec3f::Zero();
         if (occluded(origin(v.p, v.ng, wi), wi, tfar, count)) return Vec3f::Zero();
-        float w = power_heuristic(pdf_l, pdf_bsdf(*v.material, wi_l, wo_l));
-        return f.cwiseProduct(le) * (wi_l.z() * w / pdf_l);
+        float w = power_heuristic(pdf_l, pdf_vertex(v, wi_l, wo_l));
+        return f_cos.cwiseProduct(le) * (w / pdf_l);
     }
 
     // Surface vertex of a hit, with normals facing the side `dir` came from.
@@ -409,6 +439,11 @@ struct PathTracer::Impl {
             v.frame = Frame::from_normal(ns);
         }
         v.material = g.material;
+        if (g.kind == GeomKind::Object && options.object_btf && m.has_uvs()) {
+            Vec2f uv = w0 * m.uvs[tri[0]] + h.u * m.uvs[tri[1]] + h.v * m.uvs[tri[2]];
+            v.btf = options.object_btf;
+            v.btf_texel = v.btf->texel_at(options.btf_uv_scale * uv.x(), options.btf_uv_scale * uv.y());
+        }
         return v;
     }
 
@@ -421,7 +456,7 @@ struct PathTracer::Impl {
             if (wo_l.z() <= 0) break;
             radiance += throughput.cwiseProduct(next_event(v, wo_l, rng, count));
             BsdfSample bs;
-            if (!sample_bsdf(*v.material, wo_l, rng, bs)) break;
+            if (!sample_vertex(v, wo_l, rng, bs)) break;
             Vec3f wi = v.frame.to_world(bs.wi);
             if (wi.dot(v.ng) <= 0) break;  // below the geometric surface: light leak, no contribution
             throughput = throughput.cwiseProduct(bs.weight);
@@ -492,6 +527,19 @@ Vec3f PathTracer::outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng,
     v.ng = texel.geometric_normal;
     v.frame = texel.frame;
     v.material = &m_impl->options.object_material;
+    return m_impl->path_from(v, wo, rng, count);
+}
+
+Vec3f PathTracer::outgoing(const AtlasTexel& texel, std::size_t btf_texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const {
+    SLF_CHECK(m_impl->options.object_btf != nullptr, "outgoing with a BTF texel needs options.object_btf");
+    SLF_CHECK(btf_texel < m_impl->options.object_btf->texel_count(), "BTF texel {}", btf_texel);
+    Vertex v;
+    v.p = texel.position;
+    v.ng = texel.geometric_normal;
+    v.frame = texel.frame;
+    v.material = &m_impl->options.object_material;
+    v.btf = m_impl->options.object_btf;
+    v.btf_texel = btf_texel;
     return m_impl->path_from(v, wo, rng, count);
 }
 

@@ -9,6 +9,7 @@
 
 #include "slf/bake/path_tracer.h"
 #include "slf/directions/direction_set.h"
+#include "slf/material/btf.h"
 #include "slf/scene/scene.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/surface_light_field.h"
@@ -42,6 +43,13 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& options, 
 // The reference outgoing SLF of the object wearing `material`, full global illumination
 // (object interreflection included), radiance point-sampled at each view direction.
 SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, const BakeOptions& options,
+                                BakeStats* stats = nullptr);
+
+// The reference outgoing SLF of the object wearing a BTF (btf.h: the apparent BRDF, cosine
+// included), full global illumination. Atlas texel (x, y) reads the BTF spatial texel at tile
+// coordinates uv_scale * ((x + 0.5) / W, (y + 0.5) / H), as generate() does; object hits deeper in
+// a path read it at uv_scale * their atlas uv. The ground truth that generation is judged against.
+SurfaceLightField bake_outgoing(const Scene& scene, const Btf& btf, float uv_scale, const BakeOptions& options,
                                 BakeStats* stats = nullptr);
 
 // A path-traced picture from a camera of the scene (the object wears `material`); RGBA, alpha 1.

@@ -23,6 +23,7 @@
 #pragma once
 
 #include "slf/bake/random.h"
+#include "slf/material/btf.h"
 #include "slf/scene/atlas.h"
 #include "slf/scene/scene.h"
 
@@ -39,6 +40,15 @@ struct RayCount {
 struct PathTracerOptions {
     int max_depth = 64;           // bounces after the first hit; Russian roulette ends most paths
     Material object_material;     // how the object reflects (outgoing, image, and indirect hits)
+    // When set, the object reflects by this BTF instead (its emission and mirror fraction are
+    // object_material's, which should then be zero): the apparent BRDF f*(wi, wo) of btf.h, which
+    // already holds the foreshortening cos theta_i, so a vertex adds f* Li (not f Li cos). The
+    // spatial texel is the one at btf_uv_scale * the atlas uv of the hit (Btf::texel_at), directions
+    // in the vertex's local frame (docs/conventions.md, "Local frame"), interpolated as
+    // Btf::interpolate does (the Resampler that generate() uses). Sampled uniformly over the
+    // hemisphere (f* is bounded, f* / cos need not be). Not owned; must outlive the tracer.
+    const Btf* object_btf = nullptr;
+    float btf_uv_scale = 1;
 };
 
 class PathTracer {
@@ -55,6 +65,9 @@ public:
     // Radiance leaving the texel's surface point towards world direction `wo`, with full global
     // illumination including the object's interreflection (the reference outgoing SLF).
     Vec3f outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const;
+    // The same with the object's BTF spatial texel given (options.object_btf set): the bake reads
+    // it at the atlas texel's centre, as generate() does.
+    Vec3f outgoing(const AtlasTexel& texel, std::size_t btf_texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const;
     // Radiance along a camera ray.
     Vec3f camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const;
     // Irradiance at a point with normal n, from everything but the object (one estimate).
