@@ -36,6 +36,7 @@ constexpr int kBaselineBtfSize = 8;  // tile of the interpolate-first baseline p
 constexpr int kThreads = 2;
 constexpr float kUvScale = 4.0f;
 constexpr int kWarmIterations = 3;
+constexpr std::size_t kSwapSubsampleRows = 32768;
 constexpr double kTargetSwapSeconds = 10;
 
 std::string load_average() {
@@ -177,6 +178,18 @@ int main(int argc, char** argv) {
     wo.max_iterations = kWarmIterations;
     const double t_warm = bench::time_seconds([&] { warm = compress(lo_b, wo); });
     const double q_warm = relative_rms_error(warm.compressed.decompress(0), lo_b);
+    // Swap preset without a usable previous clustering: seeding and most iterations on a
+    // subsample of B itself, then a few iterations on all texels.
+    CompressOptions so = co;
+    so.warm_start_rows = kSwapSubsampleRows;
+    so.warm_start_max_iterations = co.max_iterations;
+    so.max_iterations = kWarmIterations;
+    CompressResult sub;
+    const double t_sub = bench::time_seconds([&] { sub = compress(lo_b, so); });
+    const double q_sub = relative_rms_error(sub.compressed.decompress(0), lo_b);
+    out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"max_iterations", kWarmIterations},
+                             {"compress", compress_json(sub, t_sub, q_sub)}, {"seconds_swap", t_conv_b + t_sub},
+                             {"met", t_conv_b + t_sub <= kTargetSwapSeconds}};
     const double swap_cold = t_conv_b + t_cold, swap_warm = t_conv_b + t_warm;
     out["swap"] = {{"from", names[0]}, {"to", names[1]}, {"clusters", co.clusters}, {"components", co.components},
                    {"seconds_convolve", t_conv_b}, {"cold", compress_json(cold, t_cold, q_cold)},

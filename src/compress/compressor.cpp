@@ -150,6 +150,7 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     fo.tolerance = options.tolerance;
     fo.seed_rows = options.seed_rows;
     fo.warm_start_rows = options.warm_start_rows;
+    fo.warm_start_max_iterations = options.warm_start_max_iterations;
     if (!options.initial_cluster.empty()) {
         if (options.initial_cluster.size() != slf.texel_count())
             throw Error("compress warm start", fmt::format("a cluster index per texel of the {} x {} atlas", slf.width(), slf.height()),

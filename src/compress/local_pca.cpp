@@ -476,6 +476,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         for (auto r : pick) sub.rows.push_back(d.rows[r]);
         FitOptions so = options;
         so.warm_start_rows = 0;
+        if (options.warm_start_max_iterations > 0) so.max_iterations = options.warm_start_max_iterations;
         FitResult pre = fit_local_pca(sub, so, [&](const IterationReport& r) {
             if (on_iteration) {
                 IterationReport tagged = r;

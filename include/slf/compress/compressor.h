@@ -28,6 +28,7 @@ struct CompressOptions {
     int gutter_rings = 2;   // rings of dilation per level (0: none)
     std::size_t seed_rows = 0;  // see FitOptions
     std::size_t warm_start_rows = FitOptions::kWarmStartRows;  // see FitOptions (0: off)
+    int warm_start_max_iterations = 0;                          // see FitOptions
     // Warm start (material swap): a level-0 cluster index per atlas texel (width x height), e.g.
     // CompressedSlf::levels[0].cluster of the previous material's .slfc with the same atlas and
     // cluster count; see FitOptions::initial_assignment. Empty: seed as usual.

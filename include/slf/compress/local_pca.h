@@ -71,6 +71,10 @@ struct FitOptions {
     // the full data starts from that model. Most iterations then run on the subsample. 0: off.
     std::size_t warm_start_rows = kWarmStartRows;
     static constexpr std::size_t kWarmStartRows = 131072;
+    // Most iterations of the subsample warm start (0: max_iterations). With a small
+    // max_iterations for the full data (e.g. a material swap), the cheap subsample iterations
+    // can still run to convergence.
+    int warm_start_max_iterations = 0;
     // Warm start from a known clustering (e.g. the previous material's, for a material swap):
     // one cluster index (< clusters) per row of FitData::rows. When given, k-means++ seeding and
     // the subsample warm start are skipped and iteration 1 fits the clusters to this assignment.
