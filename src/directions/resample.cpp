@@ -75,9 +75,7 @@ Resampler::Resampler(const DirectionSet& from, const DirectionSet& to) : m_sourc
     parallel_for(targets, 16, [&](size_t begin, size_t end) {
         for (size_t t = begin; t < end; ++t) {
             if (m_identity) rows[t].push_back({static_cast<std::uint32_t>(t), 1.0f});
-            else if (from.kind() == DirectionSetKind::Parabolic)
-                bilinear_taps(to.direction(t), from.parameter(), rows[t]);
-            else shepard_taps(to.direction(t), from, rows[t]);
+            else taps_at(from, to.direction(t), rows[t]);
         }
     });
     m_row_start.push_back(0);
@@ -98,6 +96,12 @@ void Resampler::apply(const float* src, float* dst, int channels) const {
             for (int c = 0; c < channels; ++c) out[c] += tap.weight * in[c];
         }
     }
+}
+
+void Resampler::taps_at(const DirectionSet& from, const Vec3f& dir_local, std::vector<Tap>& out) {
+    SLF_CHECK(!from.empty());
+    if (from.kind() == DirectionSetKind::Parabolic) bilinear_taps(dir_local, from.parameter(), out);
+    else shepard_taps(dir_local, from, out);
 }
 
 std::vector<Resampler::Tap> Resampler::taps(std::size_t t) const {

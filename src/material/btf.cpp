@@ -29,12 +29,14 @@ std::size_t Btf::texel_at(float u, float v) const {
 
 Vec3f Btf::interpolate(std::size_t s, const Vec3f& light_local, const Vec3f& view_local) const {
     SLF_CHECK(s < texel_count(), "texel {}", s);
-    DirectionSet wi = DirectionSet::from_directions({light_local});
-    DirectionSet wo = DirectionSet::from_directions({view_local});
-    Resampler rl(m_lights, wi), rv(m_views, wo);
+    thread_local std::vector<Resampler::Tap> light_taps, view_taps;
+    light_taps.clear();
+    view_taps.clear();
+    Resampler::taps_at(m_lights, light_local, light_taps);
+    Resampler::taps_at(m_views, view_local, view_taps);
     Vec3f sum(0, 0, 0);
-    for (const auto& tv : rv.taps(0))
-        for (const auto& tl : rl.taps(0)) sum += tv.weight * tl.weight * value(s, tl.source, tv.source);
+    for (const auto& tv : view_taps)
+        for (const auto& tl : light_taps) sum += tv.weight * tl.weight * value(s, tl.source, tv.source);
     return sum;
 }
 

@@ -37,6 +37,10 @@ public:
     // The taps of target t (weights sum to 1).
     std::vector<Tap> taps(std::size_t t) const;
 
+    // The taps that interpolate `from` at one direction, appended to `out`: the same rule as a
+    // Resampler's rows, without building a target set (for lookups at arbitrary directions).
+    static void taps_at(const DirectionSet& from, const Vec3f& dir_local, std::vector<Tap>& out);
+
     static constexpr int kNeighbours = 4;
 
 private:

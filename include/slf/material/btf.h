@@ -66,7 +66,8 @@ public:
 
     // Interpolated value at arbitrary local light and view directions (z >= 0), texel s: the
     // Resampler's interpolation (Shepard over the nearest measured directions, bilinear for
-    // parabolic sets) applied in both directions. Slow per call; use resampled() in bulk.
+    // parabolic sets) applied in both directions. Cost: O(lights + views) per call (a nearest-
+    // direction search); use resampled() in bulk.
     Vec3f interpolate(std::size_t s, const Vec3f& light_local, const Vec3f& view_local) const;
 
     // The same BTF on other light and view direction sets (interpolated in both directions with
