@@ -5,7 +5,10 @@
 // "Compressed SLF (.slfc)"); spatial filtering per docs/conventions.md, "Rendering". The CPU
 // reference renderer (src/render/reference_renderer.cpp) computes the same formulas.
 //
-// Defines: SLF_K (components), SLF_LAYERS (weight texture layers, max(1, ceil(K / 4))).
+// Defines: SLF_K (components), SLF_LAYERS (weight texture layers, max(1, ceil(K / 4))),
+// SLF_FILTER (0 nearest, 1 bilinear, 2 trilinear), SLF_VIEW (0 radiance, 1 clusters, 2 levels).
+// Filter and view are compile-time: one program per combination, so that no fragment pays for
+// the paths it does not take (llvmpipe executes both sides of a branch on a SIMD vector).
 
 const int K = SLF_K;
 const int LAYERS = SLF_LAYERS;
@@ -22,8 +25,6 @@ uniform ivec2 u_level_origin[MAX_LEVELS];
 uniform ivec2 u_level_size[MAX_LEVELS];
 uniform vec2 u_atlas_size;  // level 0
 uniform int u_levels;
-uniform int u_filter;
-uniform int u_view;  // 0 radiance, 1 clusters, 2 levels
 uniform float u_lod_bias;
 uniform vec3 u_eye;
 
@@ -131,20 +132,20 @@ void main() {
     float lambda = clamp(0.5 * log2(rho2) + u_lod_bias, 0.0, float(u_levels - 1));
 
     vec3 radiance;
-    if (u_view == 2) {
-        radiance = level_colour(lambda);
-    } else if (u_view == 1) {
-        radiance = false_colour(texelFetch(u_clusters, nearest_texel(int(floor(lambda + 0.5)), v_uv), 0).r);
-    } else if (u_filter == FILTER_NEAREST) {
-        radiance = radiance_nearest(int(floor(lambda + 0.5)), v_uv, pm);
-    } else if (u_filter == FILTER_BILINEAR) {
-        radiance = radiance_bilinear(int(floor(lambda + 0.5)), v_uv, pm);
-    } else {
-        int l0 = int(floor(lambda));
-        int l1 = min(l0 + 1, u_levels - 1);
-        float s = lambda - float(l0);
-        radiance = radiance_bilinear(l0, v_uv, pm);
-        if (s > 0.0) radiance = mix(radiance, radiance_bilinear(l1, v_uv, pm), s);
-    }
+#if SLF_VIEW == 2
+    radiance = level_colour(lambda);
+#elif SLF_VIEW == 1
+    radiance = false_colour(texelFetch(u_clusters, nearest_texel(int(floor(lambda + 0.5)), v_uv), 0).r);
+#elif SLF_FILTER == 0
+    radiance = radiance_nearest(int(floor(lambda + 0.5)), v_uv, pm);
+#elif SLF_FILTER == 1
+    radiance = radiance_bilinear(int(floor(lambda + 0.5)), v_uv, pm);
+#else
+    int l0 = int(floor(lambda));
+    int l1 = min(l0 + 1, u_levels - 1);
+    float s = lambda - float(l0);
+    radiance = radiance_bilinear(l0, v_uv, pm);
+    if (s > 0.0) radiance = mix(radiance, radiance_bilinear(l1, v_uv, pm), s);
+#endif
     o_color = vec4(radiance, 1.0);
 }

@@ -114,26 +114,39 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const std::string& where) {
     glTextureParameteri(m_weights.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     m_texture_bytes += weights.size() * (half ? 2 : 4);
 
-    m_program = gl::make_program("mesh.vert", "slf.frag", {fmt::format("SLF_K {}", k), fmt::format("SLF_LAYERS {}", wl)});
+    m_components = k;
+    program();  // compile the default variant now: shader errors surface at construction
+}
+
+const gl::Program& SlfMaterial::program() const {
+    const int key = static_cast<int>(m_settings.filter) * 8 + static_cast<int>(m_settings.view);
+    auto it = m_programs.find(key);
+    if (it == m_programs.end()) {
+        const std::vector<std::string> defines = {fmt::format("SLF_K {}", m_components),
+                                                  fmt::format("SLF_LAYERS {}", weight_layers(m_components)),
+                                                  fmt::format("SLF_FILTER {}", static_cast<int>(m_settings.filter)),
+                                                  fmt::format("SLF_VIEW {}", static_cast<int>(m_settings.view))};
+        it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
+    }
+    return it->second;
 }
 
 void SlfMaterial::bind(const ViewUniforms& view) const {
-    m_program.use();
-    glUniformMatrix4fv(m_program.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
-    glUniform3f(m_program.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
-    glUniform2f(m_program.uniform("u_atlas_size"), static_cast<float>(m_atlas_width), static_cast<float>(m_atlas_height));
+    const gl::Program& prog = program();
+    prog.use();
+    glUniformMatrix4fv(prog.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
+    glUniform3f(prog.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
+    glUniform2f(prog.uniform("u_atlas_size"), static_cast<float>(m_atlas_width), static_cast<float>(m_atlas_height));
     const int levels = m_settings.max_level >= 0 ? std::min(m_levels, m_settings.max_level + 1) : m_levels;
-    glUniform1i(m_program.uniform("u_levels"), levels);
-    glUniform1i(m_program.uniform("u_filter"), static_cast<int>(m_settings.filter));
-    glUniform1i(m_program.uniform("u_view"), static_cast<int>(m_settings.view));
-    glUniform1f(m_program.uniform("u_lod_bias"), m_settings.lod_bias);
+    glUniform1i(prog.uniform("u_levels"), levels);
+    glUniform1f(prog.uniform("u_lod_bias"), m_settings.lod_bias);
     std::vector<GLint> origin, size;
     for (int l = 0; l < m_levels; ++l) {
         origin.insert(origin.end(), m_packing.origin[static_cast<std::size_t>(l)].begin(), m_packing.origin[static_cast<std::size_t>(l)].end());
         size.insert(size.end(), m_packing.size[static_cast<std::size_t>(l)].begin(), m_packing.size[static_cast<std::size_t>(l)].end());
     }
-    glUniform2iv(m_program.uniform("u_level_origin"), m_levels, origin.data());
-    glUniform2iv(m_program.uniform("u_level_size"), m_levels, size.data());
+    glUniform2iv(prog.uniform("u_level_origin"), m_levels, origin.data());
+    glUniform2iv(prog.uniform("u_level_size"), m_levels, size.data());
     glBindTextureUnit(0, m_bases.id());
     glBindTextureUnit(1, m_clusters.id());
     glBindTextureUnit(2, m_weights.id());

@@ -19,6 +19,7 @@
 #include "slf/slf/exr_io.h"
 
 #include <array>
+#include <map>
 #include <string>
 
 namespace slf {
@@ -59,7 +60,9 @@ public:
     static constexpr int kMaxComponents = 16;
 
 private:
-    gl::Program m_program;
+    const gl::Program& program() const;  // for the current filter and view, compiled on first use
+    mutable std::map<int, gl::Program> m_programs;
+    int m_components = 0;
     gl::Texture m_bases, m_clusters, m_weights;
     LevelPacking m_packing;
     int m_levels = 0, m_atlas_width = 0, m_atlas_height = 0, m_clusters_count = 0;
