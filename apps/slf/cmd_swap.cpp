@@ -2,10 +2,11 @@
 // compression in one call, timed per stage. The projected Li is cached (--li-cache, default
 // Li.exr's folder/.slf-cache/<name>.<basis>.proj), and so is the projected BTF (--btf-cache,
 // default beside the BTF in .slf-cache/<name>.<basis>.<li directions>.proj), so that a swap pays
-// only the convolution and the compression. The clustering is warm-started from the previous
-// material's .slfc (--warm-start, or the existing output at -o when it matches the atlas and
-// cluster count): its level-0 texel -> cluster assignment replaces k-means++ seeding and at most
-// --warm-iterations iterations follow.
+// only the convolution and the compression. The clustering is seeded and iterated on a
+// subsample, then at most --warm-iterations iterations run on all texels; or, with --warm-start
+// PREVIOUS.slfc (same atlas and cluster count), it starts from that file's level-0 texel ->
+// cluster assignment instead (fast, but a different material's clusters fit the new one poorly:
+// see bench/swap.cpp). --cold: a full fit from scratch.
 #include "command.h"
 
 #include "slf/compress/compressor.h"
@@ -28,6 +29,8 @@ namespace {
 // Iterations after a warm start: the previous material's clusters are close to the new optimum;
 // most of the remaining gain comes in the first few iterations.
 constexpr int kSwapWarmIterations = 3;
+// Rows of the subsample the clustering is seeded and iterated on when no warm start is given.
+constexpr std::size_t kSwapSubsampleRows = 32768;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -50,9 +53,8 @@ std::function<int()> setup_swap(CLI::App& sub) {
     sub.add_option("--li-cache", o->cache, "Projected-Li cache file (default: beside Li in .slf-cache/)");
     sub.add_option("--btf-cache", o->btf_cache, "Projected-BTF cache file (default: beside the BTF in .slf-cache/)");
     sub.add_flag("--no-cache", o->no_cache, "Neither read nor write the projected-Li and projected-BTF caches");
-    sub.add_option("--warm-start", o->warm_start, "Previous material's .slfc to start the clustering from "
-                                                  "(default: the existing output, if it matches)");
-    sub.add_flag("--cold", o->cold, "No warm start: seed the clustering from scratch");
+    sub.add_option("--warm-start", o->warm_start, "Previous material's .slfc to start the clustering from");
+    sub.add_flag("--cold", o->cold, "Full local PCA fit from scratch (no subsample phase, no warm start)");
     sub.add_option("--warm-iterations", o->warm_iterations, "Most local PCA iterations after a warm start")
         ->check(CLI::Range(1, 10000));
     sub.add_option("--lo", o->lo_out, "Also write the raw outgoing SLF (.exr)");
@@ -121,8 +123,8 @@ std::function<int()> setup_swap(CLI::App& sub) {
         // Warm start: an explicit --warm-start must match; the existing output is used if it does.
         std::string warm_from;
         if (!o->cold) {
-            const fs::path prev = o->warm_start.empty() ? fs::path(o->output) : fs::path(o->warm_start);
-            if (!o->warm_start.empty() || fs::exists(prev)) {
+            const fs::path prev = fs::path(o->warm_start);
+            if (!o->warm_start.empty()) {
                 CompressedSlf p = read_slfc(prev);
                 const bool match = p.atlas_width == lo.width() && p.atlas_height == lo.height() && p.clusters == co.clusters &&
                                    p.method == CompressionMethod::LocalPca && !p.levels.empty();
@@ -136,6 +138,13 @@ std::function<int()> setup_swap(CLI::App& sub) {
                                 fmt::format("{} x {}, {} clusters ({})", p.atlas_width, p.atlas_height, p.clusters, to_string(p.method)));
                 }
             }
+        }
+        if (!o->cold && warm_from.empty()) {
+            // No previous clustering: seed and iterate on a subsample, then a few full iterations
+            // (swap bench, 512 x 512: relative RMS within 3% of a full cold fit, 3.5x faster).
+            co.warm_start_rows = kSwapSubsampleRows;
+            co.warm_start_max_iterations = co.max_iterations;
+            co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
         }
         stages["read_warm_start"] = seconds_since(t);
         t = std::chrono::steady_clock::now();
