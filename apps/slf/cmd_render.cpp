@@ -92,13 +92,10 @@ std::function<int()> setup_render(CLI::App& sub) {
             renderer = std::make_unique<OffscreenRenderer>(width, height, o->msaa);
         }
         // Turntable about the target, keeping the base camera's elevation and distance.
-        const Vec3f offset = base.eye - base.target;
-        const float dist = offset.norm();
-        const float el = degrees(std::asin(std::clamp(offset.y() / dist, -1.0f, 1.0f)));
-        const float az = degrees(std::atan2(offset.x(), offset.z()));
+        const Camera::OrbitAngles a = base.orbit_angles();
         for (int i = 0; i < o->views; ++i) {
-            Camera cam = o->views > 1 ? Camera::orbit(az + 360.0f * static_cast<float>(i) / static_cast<float>(o->views), el, dist, base.target)
-                                      : base;
+            const float az = a.azimuth_deg + 360.0f * static_cast<float>(i) / static_cast<float>(o->views);
+            Camera cam = o->views > 1 ? Camera::orbit(az, a.elevation_deg, a.distance, base.target) : base;
             cam.fov_y_deg = base.fov_y_deg;
             RgbaImage hdr;
             Image8 ldr;

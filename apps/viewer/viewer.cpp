@@ -29,10 +29,10 @@ struct OrbitState {
 };
 
 void init_orbit(OrbitState& s, const Camera& c) {
-    const Vec3f off = c.eye - c.target;
-    s.distance = off.norm();
-    s.elevation = degrees(std::asin(std::clamp(off.y() / s.distance, -1.0f, 1.0f)));
-    s.azimuth = degrees(std::atan2(off.x(), off.z()));
+    const Camera::OrbitAngles a = c.orbit_angles();
+    s.distance = a.distance;
+    s.elevation = a.elevation_deg;
+    s.azimuth = a.azimuth_deg;
     s.target = c.target;
 }
 

@@ -12,9 +12,19 @@ Camera Camera::orbit(float azimuth_deg, float elevation_deg, float distance, con
     const float az = radians(azimuth_deg), el = radians(elevation_deg);
     Camera c;
     c.target = target;
-    c.eye = target + distance * Vec3f(std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az));
-    if (std::abs(std::cos(el)) < 1e-4f) c.up = Vec3f(0, 0, el > 0 ? -1.0f : 1.0f);
+    c.eye = target + distance * Vec3f(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    // Straight above or below: up is the horizontal direction the orbit came from.
+    if (std::abs(std::cos(el)) < 1e-4f) c.up = (el > 0 ? -1.0f : 1.0f) * Vec3f(std::cos(az), std::sin(az), 0);
     return c;
+}
+
+Camera::OrbitAngles Camera::orbit_angles() const {
+    const Vec3f off = eye - target;
+    OrbitAngles a;
+    a.distance = off.norm();
+    a.elevation_deg = degrees(std::asin(std::clamp(off.z() / a.distance, -1.0f, 1.0f)));
+    a.azimuth_deg = degrees(std::atan2(off.y(), off.x()));
+    return a;
 }
 
 Camera Camera::look_at(const Vec3f& eye, const Vec3f& target) {
@@ -22,7 +32,7 @@ Camera Camera::look_at(const Vec3f& eye, const Vec3f& target) {
     c.eye = eye;
     c.target = target;
     const Vec3f f = (target - eye).normalized();
-    if (std::abs(f.dot(c.up)) > 0.9999f) c.up = Vec3f(0, 0, -1);
+    if (std::abs(f.dot(c.up)) > 0.9999f) c.up = Vec3f(0, 1, 0);
     return c;
 }
 
