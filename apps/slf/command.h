@@ -26,15 +26,17 @@ std::function<int()> setup_export(CLI::App& sub);
 std::function<int()> setup_slices(CLI::App& sub);
 std::function<int()> setup_synth(CLI::App& sub);
 std::function<int()> setup_resample(CLI::App& sub);
-std::function<int()> setup_render(CLI::App& sub);
-std::function<int()> setup_view(CLI::App& sub);
+std::function<int()> setup_bake(CLI::App& sub);
+std::function<int()> setup_scene(CLI::App& sub);
 std::function<int()> setup_compress(CLI::App& sub);
 std::function<int()> setup_decompress(CLI::App& sub);
 std::function<int()> setup_eval(CLI::App& sub);
 std::function<int()> setup_rd(CLI::App& sub);
-std::function<int()> setup_btf(CLI::App& sub); std::function<int()> setup_generate(CLI::App& sub); std::function<int()> setup_swap(CLI::App& sub);
-std::function<int()> setup_bake(CLI::App& sub);
-std::function<int()> setup_scene(CLI::App& sub);
+std::function<int()> setup_btf(CLI::App& sub);
+std::function<int()> setup_generate(CLI::App& sub);
+std::function<int()> setup_swap(CLI::App& sub);
+std::function<int()> setup_render(CLI::App& sub);
+std::function<int()> setup_view(CLI::App& sub);
 
 // The table (commands.cpp).
 std::span<const Command> commands();

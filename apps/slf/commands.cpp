@@ -11,15 +11,17 @@ std::span<const Command> commands() {
         {"slices", "Write a contact sheet of view slices (PNG), labelled with their directions", setup_slices},
         {"synth", "Synthesise an analytic SLF (and its mesh) with exactly known radiance", setup_synth},
         {"resample", "Resample an SLF to another direction set and/or pixel type", setup_resample},
-        {"render", "Render a .slfc on its mesh headless (EGL) to PNG and HDR EXR; --views N turntable", setup_render},
-        {"view", "Interactive viewer (GLFW + Dear ImGui): orbit, exposure, tone mapper, filters", setup_view},
+        {"bake", "Path-trace a scene: incoming SLF, reference outgoing SLF, camera images", setup_bake},
+        {"scene", "Scene contents (object, lights, cameras) and the object's mesh as an OBJ for slf render", setup_scene},
         {"compress", "Compress an SLF by local PCA (or PCA, VQ) into a .slfc file", setup_compress},
         {"decompress", "Reconstruct a raw SLF (.exr) from a .slfc file", setup_decompress},
         {"eval", "Error metrics and heat maps of a .slfc file against its reference SLF", setup_eval},
-        {"btf", "BTF materials: info, slices, make (synthetic), import (UBO2003 folders)", setup_btf}, {"generate", "Outgoing SLF from an incoming SLF and a BTF (naive, sh:N, wavelet:K)", setup_generate}, {"swap", "Material swap: generate + compress into .slfc, timed per stage", setup_swap},
+        {"btf", "BTF materials: info, slices, make (synthetic), import (UBO2003 folders)", setup_btf},
+        {"generate", "Outgoing SLF from an incoming SLF and a BTF (naive, sh:N, wavelet:K)", setup_generate},
+        {"swap", "Material swap: generate + compress into .slfc, timed per stage", setup_swap},
         {"rd", "Rate-distortion study: local PCA, PCA and VQ over sizes (Markdown, JSON, PNG)", setup_rd},
-        {"bake", "Path-trace a scene: incoming SLF, reference outgoing SLF, camera images", setup_bake},
-        {"scene", "Scene contents (object, lights, cameras) and the object's mesh as an OBJ for slf render", setup_scene},
+        {"render", "Render a .slfc on its mesh headless (EGL) to PNG and HDR EXR; --views N turntable", setup_render},
+        {"view", "Interactive viewer (GLFW + Dear ImGui): orbit, exposure, tone mapper, filters", setup_view},
     };
     return kCommands;
 }
