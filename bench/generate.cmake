@@ -1,3 +1,3 @@
-# Outgoing-SLF generation: naive vs spherical harmonics vs wavelets (speed-up, error), and the
-# material swap (generation + compression) on a 512 x 512 incoming SLF.
-slf_add_bench(generate SOURCES generate.cpp DEPS slf::generate slf::compress)
+# Outgoing-SLF generation on cushion-box's incoming SLF: naive vs spherical harmonics vs wavelets
+# (speed-up, error). The material swap is bench/swap.cmake.
+slf_add_bench(generate SOURCES generate.cpp DEPS slf::generate slf::bake)

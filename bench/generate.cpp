@@ -1,19 +1,19 @@
 // Generation benchmark: Lo = integral f* Li over 768 hemicube directions into 64 parabolic view
 // directions, naive quadrature vs spherical harmonics (orders 3..10) vs Haar wavelets (k = 16..256),
 // with Li and the BTF projected once (costs reported separately), on the same data in the same
-// run; then the material swap (BTF projection + convolution + local PCA compression) on a
-// 512 x 512 incoming SLF with 2 threads. Writes JSON (--out), and beside it generate.md (table)
+// run, on the built-in cushion-box's baked incoming SLF (mirroring walls: high-frequency light).
+// The material swap (generation + compression) is bench/swap.cpp. Writes JSON (--out), and beside it generate.md (table)
 // and generate.png (error vs coefficients plot).
 #include "bench_util.h"
 
 #include <fmt/format.h>
 
-#include "slf/compress/compressor.h"
+#include "slf/bake/bake.h"
 #include "slf/core/image.h"
 #include "slf/core/parallel.h"
 #include "slf/generate/generator.h"
-#include "slf/generate/synthetic_incoming.h"
 #include "slf/material/synthetic.h"
+#include "slf/scene/builtin.h"
 #include "slf/slf/exr_io.h"
 
 #include <cmath>
@@ -24,11 +24,11 @@ using namespace slf;
 namespace {
 
 constexpr int kAtlas = 64;           // texels per side for the basis comparison
-constexpr int kSwapAtlas = 512;      // the swap target's incoming SLF
 constexpr int kBtfSize = 16;
 constexpr int kThreads = 2;
-constexpr double kTargetError = 0.02, kTargetSpeedup = 20, kTargetSwapSeconds = 10;
-constexpr int kRepeats = 3;          // convolutions timed as the best of kRepeats
+constexpr double kTargetError = 0.02, kTargetSpeedup = 20;
+constexpr int kRepeats = 5;          // convolutions timed as the best of kRepeats
+constexpr int kBakeSpp = 4;          // the cushion-box incoming bake for the basis comparison
 
 struct Row {
     std::string basis;
@@ -79,15 +79,20 @@ int main(int argc, char** argv) {
     ThreadLimit limit(kThreads);
     nlohmann::json out = {{"benchmark", "generate"}, {"machine", bench::machine_json()}, {"threads", kThreads}};
     const DirectionSet incoming = DirectionSet::hemicube(), views = DirectionSet::parabolic(8);
-    out["incoming"] = {{"source", "synthetic high-frequency incoming SLF (make_synthetic_incoming): bright lamps, a window, "
-                                  "an occluded wedge; the built-in scene's baked Li is not used by this benchmark"},
-                       {"atlas", kAtlas}, {"directions", incoming.name()}, {"views", views.name()}};
+    BakeOptions bo;
+    bo.width = bo.height = kAtlas;
+    bo.directions = incoming;
+    bo.spp = kBakeSpp;
+    SurfaceLightField li;
+    const double t_bake = bench::time_seconds([&] { li = bake_incoming(make_cushion_box(), bo); });
+    out["incoming"] = {{"source", fmt::format("cushion-box, slf bake incoming --size {} --directions {} --spp {}", kAtlas,
+                                              incoming.name(), kBakeSpp)},
+                       {"seconds_bake", t_bake}, {"atlas", kAtlas}, {"directions", incoming.name()}, {"views", views.name()}};
     SyntheticBtfOptions so;
     so.size = kBtfSize;
     Btf btf;
     out["btf"] = {{"preset", "leather-light"}, {"size", kBtfSize},
                   {"seconds_render", bench::time_seconds([&] { btf = make_synthetic_btf("leather-light", so); })}};
-    const SurfaceLightField li = make_synthetic_incoming(kAtlas, kAtlas, incoming);
     const GenerateOptions go{2.0f};
 
     auto best_convolve = [&](const ProjectedIncoming& pi, const ProjectedBtf& pb, SurfaceLightField& lo) {
@@ -155,36 +160,7 @@ int main(int argc, char** argv) {
                      {"best_speedup_within_error", best ? best->speedup : 0.0},
                      {"met", best && best->speedup >= kTargetSpeedup}};
 
-    // The material swap on a 512 x 512 incoming SLF: Li projected once (per scene, reported),
-    // then BTF projection + convolution + compression.
-    {
-        const BasisSpec basis = BasisSpec::spherical_harmonics(6);
-        SurfaceLightField big;
-        const double t_make = bench::time_seconds([&] { big = make_synthetic_incoming(kSwapAtlas, kSwapAtlas, incoming); });
-        ProjectedIncoming pi;
-        const double t_li = bench::time_seconds([&] { pi = project_incoming(big, basis); });
-        big = SurfaceLightField();
-        SyntheticBtfOptions bo;
-        bo.size = 64;
-        Btf leather64 = make_synthetic_btf("leather-light", bo);
-        ProjectedBtf pb;
-        SurfaceLightField lo;
-        const double t_btf = bench::time_seconds([&] { pb = project_btf(leather64, incoming, views, basis); });
-        const double t_conv = bench::time_seconds([&] { lo = convolve(pi, pb, {4.0f}); });
-        CompressOptions co;
-        CompressResult cr;
-        const double t_comp = bench::time_seconds([&] { cr = compress(lo, co); });
-        const double swap = t_btf + t_conv + t_comp;
-        out["swap"] = {{"atlas", kSwapAtlas}, {"directions", incoming.name()}, {"basis", basis.name()}, {"btf_size", 64},
-                       {"seconds_make_incoming", t_make}, {"seconds_project_li_once", t_li},
-                       {"seconds_project_btf", t_btf}, {"seconds_convolve", t_conv}, {"seconds_compress", t_comp},
-                       {"compress_clusters", co.clusters}, {"compress_components", co.components},
-                       {"seconds_generation_and_compression", swap}, {"target_seconds", kTargetSwapSeconds},
-                       {"met", swap <= kTargetSwapSeconds}};
-        md += fmt::format("\nMaterial swap, {0} x {0} texels x {1} incoming directions, {2}, 2 threads: BTF projection {3:.2f} s "
-                          "+ convolution {4:.2f} s + compression {5:.2f} s = {6:.2f} s (target {7} s); Li projected once in {8:.2f} s.\n",
-                          kSwapAtlas, incoming.size(), basis.name(), t_btf, t_conv, t_comp, swap, kTargetSwapSeconds, t_li);
-    }
+    // The material swap (generation + compression on 512 x 512 texels) is bench/swap.cpp.
     const std::filesystem::path base = args.out.parent_path().empty() ? std::filesystem::path(".") : args.out.parent_path();
     std::ofstream(base / "generate.md") << md;
     plot(rows, base / "generate.png");
