@@ -2,6 +2,7 @@
 
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/slf/exr_util.h"
 
 #include <ImfChannelList.h>
 #include <ImfDoubleAttribute.h>
@@ -19,7 +20,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <unistd.h>
 
 namespace slf {
 
@@ -48,15 +48,6 @@ constexpr const char* kRangesPart = "ranges";
 std::string level_part_name(std::size_t l) { return fmt::format("level_{:02d}", l); }
 std::string weight_channel(int k) { return fmt::format("w{:02d}", k); }
 
-Imf::Compression to_imf(ExrCompression c) {
-    switch (c) {
-    case ExrCompression::None: return Imf::NO_COMPRESSION;
-    case ExrCompression::Zip: return Imf::ZIP_COMPRESSION;
-    case ExrCompression::Piz: return Imf::PIZ_COMPRESSION;
-    }
-    return Imf::ZIP_COMPRESSION;
-}
-
 // FNV-1a (64 bit) over the payload in a fixed order: bases, ranges, then per level the cluster
 // indices (uint32), valid flags (uint8) and weight codes (uint16), little-endian as in memory.
 struct Fnv1a64 {
@@ -83,23 +74,6 @@ std::string payload_checksum(const CompressedSlf& s) {
 }
 
 Imath::Box2i window_of(int w, int h) { return Imath::Box2i(Imath::V2i(0, 0), Imath::V2i(w - 1, h - 1)); }
-
-std::uint64_t physical_memory_bytes() {
-    long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
-    if (pages <= 0 || size <= 0) return std::uint64_t(1) << 40;
-    return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(size);
-}
-
-template <class F>
-auto exr_guard(const fs::path& path, F&& f) {
-    try {
-        return f();
-    } catch (const Error&) {
-        throw;
-    } catch (const std::exception& e) {
-        throw Error(path.string(), "a readable .slfc (OpenEXR) file", e.what());
-    }
-}
 
 template <class T>
 const T& require_attr(const fs::path& path, const Imf::Header& h, const char* name, const std::string& part) {
@@ -139,7 +113,7 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
     const int N = s.map_side, K = s.components;
     const int layers = static_cast<int>(s.layer_count());
     const bool ranged = s.encoding != WeightEncoding::Half && K > 0;
-    const Imf::Compression comp = to_imf(options.compression);
+    const Imf::Compression comp = exr::to_imf(options.compression);
     // Multi-part files share one display window: the level-0 atlas.
     const Imath::Box2i display = window_of(s.atlas_width, s.atlas_height);
     std::vector<Imf::Header> headers;
@@ -247,7 +221,7 @@ CompressedSlf read_slfc(const fs::path& path) {
     if (!fs::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
     if (fs::is_directory(path, ec)) throw Error(path.string(), "a file", "a directory");
     const std::string where = path.string();
-    CompressedSlf s = exr_guard(path, [&] {
+    CompressedSlf s = exr::guard(path, "a readable .slfc (OpenEXR) file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         const Imf::Header& h0 = in.header(0);
         const auto* format = h0.findTypedAttribute<Imf::StringAttribute>(kAttrFormat);
@@ -313,8 +287,8 @@ CompressedSlf read_slfc(const fs::path& path) {
                 w = (w + 1) / 2, h = (h + 1) / 2;
             }
         }
-        if (bytes > physical_memory_bytes())
-            throw Error(where, fmt::format("a compressed SLF that fits in memory ({} bytes)", physical_memory_bytes()),
+        if (bytes > exr::physical_memory_bytes())
+            throw Error(where, fmt::format("a compressed SLF that fits in memory ({} bytes)", exr::physical_memory_bytes()),
                         fmt::format("{} bytes", bytes));
         require_part(path, h0, 0, kBasesPart, N, static_cast<int>(layers * N));
         for (const char* c : {"R", "G", "B"}) require_channel(path, h0, kBasesPart, c, Imf::FLOAT);
@@ -413,7 +387,7 @@ CompressedSlf read_slfc(const fs::path& path) {
         return out;
     });
     s.validate(where);
-    const std::string sum = exr_guard(path, [&] {
+    const std::string sum = exr::guard(path, "a readable .slfc (OpenEXR) file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         const auto* a = in.header(0).findTypedAttribute<Imf::StringAttribute>(kAttrChecksum);
         return a ? a->value() : std::string();

@@ -2,6 +2,7 @@
 
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/slf/exr_util.h"
 
 #include <ImfChannelList.h>
 #include <ImfCompression.h>
@@ -41,37 +42,6 @@ constexpr const char* kAttrViewDir = "btf:viewDirection";
 constexpr const char* kFormat = "slf-btf";
 constexpr const char* kManifestPart = "btf";
 constexpr float kDirectionMatch = 1e-3f;  // chord between a stored and a recomputed direction
-
-template <class F>
-auto exr_guard(const fs::path& path, F&& f) {
-    try {
-        return f();
-    } catch (const Error&) {
-        throw;
-    } catch (const std::exception& e) {
-        throw Error(path.string(), "a readable OpenEXR BTF file", e.what());
-    }
-}
-
-Imf::Compression to_imf(ExrCompression c) {
-    switch (c) {
-    case ExrCompression::None: return Imf::NO_COMPRESSION;
-    case ExrCompression::Zip: return Imf::ZIP_COMPRESSION;
-    case ExrCompression::Piz: return Imf::PIZ_COMPRESSION;
-    }
-    return Imf::ZIP_COMPRESSION;
-}
-
-std::string compression_name(Imf::Compression c) {
-    switch (c) {
-    case Imf::NO_COMPRESSION: return "none";
-    case Imf::ZIP_COMPRESSION: return "zip";
-    case Imf::ZIPS_COMPRESSION: return "zips";
-    case Imf::PIZ_COMPRESSION: return "piz";
-    case Imf::RLE_COMPRESSION: return "rle";
-    default: return "other";
-    }
-}
 
 std::vector<float> flatten(const DirectionSet& set) {
     std::vector<float> out;
@@ -152,7 +122,7 @@ BtfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
             if (p == 1 && std::string(c) == "R") info.pixel_type = ch->type == Imf::HALF ? ExrPixelType::Half : ExrPixelType::Float;
         }
     }
-    info.compression = compression_name(in.header(1).compression());
+    info.compression = exr::compression_name(in.header(1).compression());
     return info;
 }
 
@@ -177,7 +147,7 @@ void write_btf_exr(const fs::path& path, const Btf& btf, const BtfWriteOptions& 
         Imf::Header h(window, one);
         h.setName(kManifestPart);
         h.setType(Imf::SCANLINEIMAGE);
-        h.compression() = to_imf(options.compression);
+        h.compression() = exr::to_imf(options.compression);
         h.channels().insert("unused", Imf::Channel(Imf::FLOAT));
         h.insert(kAttrFormat, Imf::StringAttribute(kFormat));
         h.insert(kAttrVersion, Imf::IntAttribute(kBtfFormatVersion));
@@ -194,7 +164,7 @@ void write_btf_exr(const fs::path& path, const Btf& btf, const BtfWriteOptions& 
         Imf::Header h(window, window);
         h.setName(fmt::format("view_{:03d}", v));
         h.setType(Imf::SCANLINEIMAGE);
-        h.compression() = to_imf(options.compression);
+        h.compression() = exr::to_imf(options.compression);
         for (const char* c : {"R", "G", "B"}) h.channels().insert(c, Imf::Channel(type));
         h.insert(kAttrFormat, Imf::StringAttribute(kFormat));
         h.insert(kAttrViewIndex, Imf::IntAttribute(static_cast<int>(v)));
@@ -203,7 +173,7 @@ void write_btf_exr(const fs::path& path, const Btf& btf, const BtfWriteOptions& 
         headers.push_back(std::move(h));
     }
     AtomicFile file(path);
-    exr_guard(file.temp_path(), [&] {
+    exr::guard(file.temp_path(), "a writable OpenEXR BTF file", [&] {
         Imf::MultiPartOutputFile out(file.temp_path().c_str(), headers.data(), static_cast<int>(headers.size()));
         {
             float zero[1] = {0};
@@ -249,7 +219,7 @@ void write_btf_exr(const fs::path& path, const Btf& btf, const BtfWriteOptions& 
 
 BtfFileInfo read_btf_info(const fs::path& path) {
     if (!fs::exists(path)) throw Error(path.string(), "an existing BTF file", "no such file");
-    return exr_guard(path, [&] {
+    return exr::guard(path, "a readable OpenEXR BTF file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         BtfFileInfo info = parse_headers(path, in);
         info.file_bytes = fs::file_size(path);
@@ -259,7 +229,7 @@ BtfFileInfo read_btf_info(const fs::path& path) {
 
 Btf read_btf_exr(const fs::path& path) {
     if (!fs::exists(path)) throw Error(path.string(), "an existing BTF file", "no such file");
-    return exr_guard(path, [&] {
+    return exr::guard(path, "a readable OpenEXR BTF file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         BtfFileInfo info = parse_headers(path, in);
         Btf btf(info.width, info.height, info.lights, info.views);

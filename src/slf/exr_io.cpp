@@ -1,5 +1,7 @@
 #include "slf/slf/exr_io.h"
 
+#include "slf/slf/exr_util.h"
+
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
@@ -48,60 +50,11 @@ constexpr const char* kFormatRaw = "slf-raw";
 constexpr const char* kMaskPart = "mask";
 constexpr const char* kMaskChannel = "valid";
 
-void init_threads() {
-    static std::once_flag once;
-    std::call_once(once, [] { Imf::setGlobalThreadCount(std::max(1, hardware_threads())); });
-}
-
-Imf::Compression to_imf(ExrCompression c) {
-    switch (c) {
-    case ExrCompression::None: return Imf::NO_COMPRESSION;
-    case ExrCompression::Zip: return Imf::ZIP_COMPRESSION;
-    case ExrCompression::Piz: return Imf::PIZ_COMPRESSION;
-    }
-    return Imf::ZIP_COMPRESSION;
-}
-
-std::string compression_name(Imf::Compression c) {
-    switch (c) {
-    case Imf::NO_COMPRESSION: return "none";
-    case Imf::RLE_COMPRESSION: return "rle";
-    case Imf::ZIPS_COMPRESSION: return "zips";
-    case Imf::ZIP_COMPRESSION: return "zip";
-    case Imf::PIZ_COMPRESSION: return "piz";
-    case Imf::PXR24_COMPRESSION: return "pxr24";
-    case Imf::B44_COMPRESSION: return "b44";
-    case Imf::B44A_COMPRESSION: return "b44a";
-    case Imf::DWAA_COMPRESSION: return "dwaa";
-    case Imf::DWAB_COMPRESSION: return "dwab";
-    default: return "unknown";
-    }
-}
-
 std::string view_part_name(size_t d) { return fmt::format("view_{:03d}", d); }
-
-std::uint64_t physical_memory_bytes() {
-    long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
-    if (pages <= 0 || size <= 0) return std::uint64_t(1) << 40;
-    return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(size);
-}
 
 template <class T>
 const T* find_attr(const Imf::Header& h, const char* name) {
     return h.findTypedAttribute<T>(name);
-}
-
-// Runs an OpenEXR call, turning its exceptions (Iex::BaseExc derives std::exception) into
-// slf::Error naming the file.
-template <class F>
-auto exr_guard(const fs::path& path, F&& f) {
-    try {
-        return f();
-    } catch (const Error&) {
-        throw;
-    } catch (const std::exception& e) {
-        throw Error(path.string(), "a readable OpenEXR file", e.what());
-    }
 }
 
 ExrPixelType pixel_type_of(const fs::path& path, const Imf::Channel* ch, const std::string& name) {
@@ -142,7 +95,7 @@ void check_finite(const SurfaceLightField& slf, const std::string& where) {
 }
 
 void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const SlfWriteOptions& options) {
-    init_threads();
+    exr::init_threads();
     const size_t d_count = slf.direction_count();
     if (options.pixel_type == ExrPixelType::Half) {
         float peak = 0;
@@ -160,7 +113,7 @@ void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const Slf
         Imf::Header header(window, window);
         header.setName(name);
         header.setType(Imf::SCANLINEIMAGE);
-        header.compression() = to_imf(options.compression);
+        header.compression() = exr::to_imf(options.compression);
         header.insert(kAttrFormat, Imf::StringAttribute(kFormatRaw));
         header.insert(kAttrVersion, Imf::IntAttribute(kSlfFormatVersion));
         return header;
@@ -267,7 +220,7 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
     info.width = static_cast<int>(w);
     info.height = static_cast<int>(hgt);
     const std::uint64_t bytes = std::uint64_t(w) * std::uint64_t(hgt) * d_count * 3 * sizeof(float);
-    const std::uint64_t limit = physical_memory_bytes();
+    const std::uint64_t limit = exr::physical_memory_bytes();
     if (bytes > limit)
         throw Error(where, fmt::format("an SLF that fits in memory ({} bytes)", limit),
                     fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes));
@@ -316,7 +269,7 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
                             fmt::format("[{}, {}, {}]", dirs[d].x(), dirs[d].y(), dirs[d].z()));
     }
     info.pixel_type = *type;
-    info.compression = compression_name(in.header(1).compression());
+    info.compression = exr::compression_name(in.header(1).compression());
     std::error_code ec;
     info.file_bytes = fs::file_size(path, ec);
     return info;
@@ -324,29 +277,19 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
 
 }  // namespace
 
-namespace {
-
-void check_input_file(const fs::path& path) {
-    std::error_code ec;
-    if (!fs::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
-    if (fs::is_directory(path, ec)) throw Error(path.string(), "a file", "a directory");
-}
-
-}  // namespace
-
 SlfFileInfo read_slf_exr_info(const fs::path& path) {
-    init_threads();
-    check_input_file(path);
-    return exr_guard(path, [&] {
+    exr::init_threads();
+    exr::check_input_file(path);
+    return exr::guard(path, "a readable OpenEXR file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         return parse_headers(path, in);
     });
 }
 
 SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& options) {
-    init_threads();
-    check_input_file(path);
-    SurfaceLightField slf = exr_guard(path, [&] {
+    exr::init_threads();
+    exr::check_input_file(path);
+    SurfaceLightField slf = exr::guard(path, "a readable OpenEXR file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         SlfFileInfo info = parse_headers(path, in);
         SurfaceLightField out(info.width, info.height, info.directions);
@@ -381,10 +324,10 @@ SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& optio
 }
 
 RgbaImage read_rgba_exr(const fs::path& path) {
-    init_threads();
+    exr::init_threads();
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(path.string(), "an existing image file", "no such file");
-    return exr_guard(path, [&] {
+    return exr::guard(path, "a readable OpenEXR file", [&] {
         Imf::InputFile in(path.c_str());
         const Imf::Header& h = in.header();
         const Imath::Box2i window = h.dataWindow();
@@ -426,12 +369,12 @@ RgbaImage read_rgba_exr(const fs::path& path) {
 }
 
 void write_rgba_exr(const fs::path& path, const RgbaImage& image, ExrPixelType type, ExrCompression compression) {
-    init_threads();
+    exr::init_threads();
     SLF_CHECK(image.width > 0 && image.height > 0 && image.rgba.size() == size_t(image.width) * image.height * 4);
     AtomicFile file(path);
     try {
         Imf::Header header(image.width, image.height);
-        header.compression() = to_imf(compression);
+        header.compression() = exr::to_imf(compression);
         const Imf::PixelType t = type == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
         const char* names[4] = {"R", "G", "B", "A"};
         const int channels = image.has_alpha ? 4 : 3;
@@ -457,3 +400,49 @@ void write_rgba_exr(const fs::path& path, const RgbaImage& image, ExrPixelType t
 }
 
 }  // namespace slf
+
+namespace slf::exr {
+
+void init_threads() {
+    static std::once_flag once;
+    std::call_once(once, [] { Imf::setGlobalThreadCount(std::max(1, hardware_threads())); });
+}
+
+Imf::Compression to_imf(ExrCompression c) {
+    switch (c) {
+    case ExrCompression::None: return Imf::NO_COMPRESSION;
+    case ExrCompression::Zip: return Imf::ZIP_COMPRESSION;
+    case ExrCompression::Piz: return Imf::PIZ_COMPRESSION;
+    }
+    return Imf::ZIP_COMPRESSION;
+}
+
+std::string compression_name(Imf::Compression c) {
+    switch (c) {
+    case Imf::NO_COMPRESSION: return "none";
+    case Imf::RLE_COMPRESSION: return "rle";
+    case Imf::ZIPS_COMPRESSION: return "zips";
+    case Imf::ZIP_COMPRESSION: return "zip";
+    case Imf::PIZ_COMPRESSION: return "piz";
+    case Imf::PXR24_COMPRESSION: return "pxr24";
+    case Imf::B44_COMPRESSION: return "b44";
+    case Imf::B44A_COMPRESSION: return "b44a";
+    case Imf::DWAA_COMPRESSION: return "dwaa";
+    case Imf::DWAB_COMPRESSION: return "dwab";
+    default: return "unknown";
+    }
+}
+
+std::uint64_t physical_memory_bytes() {
+    long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
+    if (pages <= 0 || size <= 0) return std::uint64_t(1) << 40;
+    return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(size);
+}
+
+void check_input_file(const std::filesystem::path& path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
+    if (std::filesystem::is_directory(path, ec)) throw Error(path.string(), "a file", "a directory");
+}
+
+}  // namespace slf::exr
