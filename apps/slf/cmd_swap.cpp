@@ -120,7 +120,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
         co.clusters = o->clusters;
         co.components = o->components;
         co.max_iterations = o->iterations;
-        // Warm start: an explicit --warm-start must match; the existing output is used if it does.
+        // Warm start from an explicit --warm-start only; it must match the atlas and cluster count.
         std::string warm_from;
         if (!o->cold) {
             const fs::path prev = fs::path(o->warm_start);
@@ -132,7 +132,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
                     co.initial_cluster = std::move(p.levels[0].cluster);
                     co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
                     warm_from = prev.string();
-                } else if (!o->warm_start.empty()) {
+                } else {
                     throw Error(prev.string(), fmt::format("a local PCA .slfc of a {} x {} atlas with {} clusters", lo.width(),
                                                            lo.height(), co.clusters),
                                 fmt::format("{} x {}, {} clusters ({})", p.atlas_width, p.atlas_height, p.clusters, to_string(p.method)));
