@@ -204,6 +204,17 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
     return data;
 }
 
+// Runs a per-texel job over the atlas and collects its values into an SLF with the atlas's mask.
+SurfaceLightField run_atlas_job(const TiledJob& job, const AtlasSampling& atlas, const BakeOptions& o, BakeStats* stats_out) {
+    BakeStats stats;
+    std::vector<float> data = run_tiled(job, o.checkpoint, stats);
+    SurfaceLightField slf(o.width, o.height, o.directions);
+    std::memcpy(slf.data(), data.data(), data.size() * sizeof(float));
+    for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
+    if (stats_out) *stats_out = stats;
+    return slf;
+}
+
 }  // namespace
 
 namespace {
@@ -273,13 +284,7 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& o, BakeSt
             out[3 * d] = sum.x(), out[3 * d + 1] = sum.y(), out[3 * d + 2] = sum.z();
         }
     };
-    BakeStats stats;
-    std::vector<float> data = run_tiled(job, o.checkpoint, stats);
-    SurfaceLightField slf(o.width, o.height, o.directions);
-    std::memcpy(slf.data(), data.data(), data.size() * sizeof(float));
-    for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
-    if (stats_out) *stats_out = stats;
-    return slf;
+    return run_atlas_job(job, atlas, o, stats_out);
 }
 
 namespace {
@@ -322,13 +327,7 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const Material& materia
             out[3 * d] = sum.x(), out[3 * d + 1] = sum.y(), out[3 * d + 2] = sum.z();
         }
     };
-    BakeStats stats;
-    std::vector<float> data = run_tiled(job, o.checkpoint, stats);
-    SurfaceLightField slf(o.width, o.height, o.directions);
-    std::memcpy(slf.data(), data.data(), data.size() * sizeof(float));
-    for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
-    if (stats_out) *stats_out = stats;
-    return slf;
+    return run_atlas_job(job, atlas, o, stats_out);
 }
 
 std::uint64_t btf_identity(std::uint64_t h, const Btf& btf, float uv_scale) {
