@@ -6,6 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
   time                     # /usr/bin/time: peak memory in benchmarks
+  bc python3               # the demo script: stage timings and report.md
   libeigen3-dev            # linear algebra, eigen-solvers
   libopenexr-dev libimath-dev openexr   # HDR I/O (+ exrheader)
   openimageio-tools        # oiiotool, used by tests to check our files are readable

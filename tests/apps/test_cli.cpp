@@ -104,6 +104,22 @@ TEST(Cli, BadInputsExitTwoWithFileExpectedFound) {
     EXPECT_TRUE(test::temporaries(dir).empty());
 }
 
+TEST(Cli, StandardToolsReadWhatSlfWrites) {
+    // docs/file-formats.md: exrheader and oiiotool --info must read raw SLF files.
+    auto dir = test::scratch_dir();
+    ASSERT_EQ(run_slf("synth --size 16 --directions parabolic:2 -o " + q(dir / "s.exr"), dir).status, 0);
+    // parabolic:2 = 4 views + the mask part.
+    const std::pair<std::string, std::string> tools[] = {{"exrheader", "view_003"}, {"oiiotool --info -v", "5 subimages"}};
+    for (const auto& [tool, expected] : tools) {
+        const std::string cmd = tool + " " + q(dir / "s.exr") + " > " + q(dir / "tool.txt") + " 2>&1";
+        ASSERT_EQ(std::system(cmd.c_str()), 0) << tool;
+        std::ifstream in(dir / "tool.txt");
+        const std::string text((std::istreambuf_iterator<char>(in)), {});
+        EXPECT_NE(text.find("slf:directionSet"), std::string::npos) << tool << ":\n" << text;
+        EXPECT_NE(text.find(expected), std::string::npos) << tool << ":\n" << text;
+    }
+}
+
 TEST(Cli, NanValuesAreCountedByInfoAndRefusedElsewhere) {
     auto dir = test::scratch_dir();
     SurfaceLightField slf(4, 4, DirectionSet::parabolic(2));
