@@ -82,15 +82,8 @@ vec3 radiance_bilinear(int l, vec2 uv, vec2 pm) {
     float bw[4] = float[4]((1.0 - f.x) * (1.0 - f.y), f.x * (1.0 - f.y), (1.0 - f.x) * f.y, f.x * f.y);
     uint c[4];
     for (int i = 0; i < 4; ++i) c[i] = texelFetch(u_clusters, p[i], 0).r;
-    if (c[0] == c[1] && c[0] == c[2] && c[0] == c[3]) {
-        // One cluster: the radiance is linear in the weights, so blending the weights and
-        // reconstructing once equals blending the four reconstructions.
-        vec4 w[LAYERS];
-        for (int j = 0; j < LAYERS; ++j) w[j] = vec4(0.0);
-        for (int i = 0; i < 4; ++i)
-            for (int j = 0; j < LAYERS; ++j) w[j] += bw[i] * texelFetch(u_weights, ivec3(p[i], j), 0);
-        return reconstruct(c[0], w, pm);
-    }
+    // Always four reconstructions: a "same cluster" fast path is a divergent branch, and
+    // SIMD rasterisers (llvmpipe) execute both of its sides (bench/render.cpp).
     vec3 sum = vec3(0.0);
     for (int i = 0; i < 4; ++i) {
         vec4 w[LAYERS];
