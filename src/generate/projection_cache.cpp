@@ -7,6 +7,9 @@
 
 #include <cstring>
 #include <fstream>
+#include <initializer_list>
+#include <optional>
+#include <string_view>
 #include <sstream>
 
 namespace slf {
@@ -25,6 +28,42 @@ nlohmann::json source_stamp(const fs::path& source) {
     const auto mtime = fs::last_write_time(source, ec).time_since_epoch().count();
     return {{"source_bytes", static_cast<std::uint64_t>(bytes)}, {"source_mtime", static_cast<std::int64_t>(mtime)}};
 }
+
+// True when the header's source stamp matches the source file as it is now.
+bool same_source(const nlohmann::json& h, const fs::path& source) {
+    const nlohmann::json stamp = source_stamp(source);
+    return h.value("source_bytes", std::uint64_t(0)) == stamp["source_bytes"].get<std::uint64_t>() &&
+           h.value("source_mtime", std::int64_t(0)) == stamp["source_mtime"].get<std::int64_t>();
+}
+
+// A cache file: 8 magic bytes, u32 header length, the JSON header, then the payload.
+void write_cache(const fs::path& path, const char (&magic)[8], const nlohmann::json& h,
+                 std::initializer_list<std::string_view> payload) {
+    const std::string header = h.dump();
+    std::string bytes(magic, sizeof magic);
+    const auto n = static_cast<std::uint32_t>(header.size());
+    bytes.append(reinterpret_cast<const char*>(&n), 4);
+    bytes += header;
+    for (std::string_view part : payload) bytes.append(part);
+    ensure_parent_directory(path);
+    write_file_atomic(path, bytes);
+}
+
+// Reads the magic and the JSON header, leaving `in` at the payload; nothing when there is no file.
+std::optional<nlohmann::json> read_cache_header(std::ifstream& in, const fs::path& path, const char (&magic)[8],
+                                                const char* what) {
+    if (!in) return std::nullopt;
+    char found[8] = {};
+    std::uint32_t n = 0;
+    in.read(found, 8);
+    in.read(reinterpret_cast<char*>(&n), 4);
+    if (!in || std::memcmp(found, magic, 8) != 0 || n > (1u << 20)) throw Error(path.string(), what, "another file; delete it");
+    std::string header(n, '\0');
+    in.read(header.data(), n);
+    nlohmann::json h = nlohmann::json::parse(header, nullptr, false);
+    if (h.is_discarded()) throw Error(path.string(), "a JSON cache header", "unreadable header; delete the file");
+    return h;
+}
 }  // namespace
 
 void write_projection_cache(const fs::path& path, const ProjectedIncoming& li, const fs::path& source) {
@@ -35,40 +74,21 @@ void write_projection_cache(const fs::path& path, const ProjectedIncoming& li, c
     h["height"] = li.height;
     h["directions"] = li.directions.name();
     h["dense_size"] = li.dense_size;
-    const std::string header = h.dump();
-    std::string bytes(kMagic, sizeof kMagic);
-    const auto n = static_cast<std::uint32_t>(header.size());
-    bytes.append(reinterpret_cast<const char*>(&n), 4);
-    bytes += header;
-    bytes.append(reinterpret_cast<const char*>(li.mask.data()), li.mask.size());
-    bytes.append(reinterpret_cast<const char*>(li.dense.data()), li.dense.size() * sizeof(float));
-    ensure_parent_directory(path);
-    write_file_atomic(path, bytes);
+    write_cache(path, kMagic, h,
+                {{reinterpret_cast<const char*>(li.mask.data()), li.mask.size()},
+                 {reinterpret_cast<const char*>(li.dense.data()), li.dense.size() * sizeof(float)}});
 }
 
 std::optional<ProjectedIncoming> read_projection_cache(const fs::path& path, const fs::path& source, const BasisSpec& basis) {
     std::ifstream in(path, std::ios::binary);
-    if (!in) return std::nullopt;
-    char magic[8] = {};
-    std::uint32_t n = 0;
-    in.read(magic, 8);
-    in.read(reinterpret_cast<char*>(&n), 4);
-    if (!in || std::memcmp(magic, kMagic, 8) != 0 || n > (1u << 20))
-        throw Error(path.string(), "a projection cache (SLFPROJ1)", "another file; delete it");
-    std::string header(n, '\0');
-    in.read(header.data(), n);
-    nlohmann::json h = nlohmann::json::parse(header, nullptr, false);
-    if (h.is_discarded()) throw Error(path.string(), "a JSON cache header", "unreadable header; delete the file");
-    const nlohmann::json stamp = source_stamp(source);
-    if (h.value("basis", "") != basis.name() || h.value("source_bytes", std::uint64_t(0)) != stamp["source_bytes"].get<std::uint64_t>() ||
-        h.value("source_mtime", std::int64_t(0)) != stamp["source_mtime"].get<std::int64_t>())
-        return std::nullopt;
+    const auto h = read_cache_header(in, path, kMagic, "a projection cache (SLFPROJ1)");
+    if (!h || h->value("basis", "") != basis.name() || !same_source(*h, source)) return std::nullopt;
     ProjectedIncoming li;
     li.basis = basis;
-    li.width = h.value("width", 0);
-    li.height = h.value("height", 0);
-    li.directions = DirectionSet::parse(h.value("directions", ""), path.string());
-    li.dense_size = h.value("dense_size", std::size_t(0));
+    li.width = h->value("width", 0);
+    li.height = h->value("height", 0);
+    li.directions = DirectionSet::parse(h->value("directions", ""), path.string());
+    li.dense_size = h->value("dense_size", std::size_t(0));
     if (li.width <= 0 || li.height <= 0 || li.dense_size == 0)
         throw Error(path.string(), "a projection cache with a positive size", "zero sizes; delete the file");
     li.mask.resize(li.texel_count());
@@ -87,38 +107,20 @@ void write_btf_projection_cache(const fs::path& path, const ProjectedBtf& btf, c
     h["incoming"] = btf.incoming.name();
     h["views"] = btf.views.name();
     h["dense_size"] = btf.dense_size;
-    const std::string header = h.dump();
-    std::string bytes(kBtfMagic, sizeof kBtfMagic);
-    const auto n = static_cast<std::uint32_t>(header.size());
-    bytes.append(reinterpret_cast<const char*>(&n), 4);
-    bytes += header;
-    bytes.append(reinterpret_cast<const char*>(btf.transfer.data()), btf.transfer.size() * sizeof(float));
-    ensure_parent_directory(path);
-    write_file_atomic(path, bytes);
+    write_cache(path, kBtfMagic, h, {{reinterpret_cast<const char*>(btf.transfer.data()), btf.transfer.size() * sizeof(float)}});
 }
 
 std::optional<ProjectedBtf> read_btf_projection_cache(const fs::path& path, const fs::path& source, const BasisSpec& basis,
                                                       const DirectionSet& incoming, const DirectionSet& views) {
     std::ifstream in(path, std::ios::binary);
-    if (!in) return std::nullopt;
-    char magic[8] = {};
-    std::uint32_t n = 0;
-    in.read(magic, 8);
-    in.read(reinterpret_cast<char*>(&n), 4);
-    if (!in || std::memcmp(magic, kBtfMagic, 8) != 0 || n > (1u << 20))
-        throw Error(path.string(), "a BTF projection cache (SLFPBTF1)", "another file; delete it");
-    std::string header(n, '\0');
-    in.read(header.data(), n);
-    nlohmann::json h = nlohmann::json::parse(header, nullptr, false);
-    if (h.is_discarded()) throw Error(path.string(), "a JSON cache header", "unreadable header; delete the file");
+    const auto header = read_cache_header(in, path, kBtfMagic, "a BTF projection cache (SLFPBTF1)");
+    if (!header) return std::nullopt;
+    const nlohmann::json& h = *header;
     ProjectedBtf b;
     b.basis = basis;
     if (b.basis.kind == BasisKind::Wavelet) b.basis.coefficients = 0;  // as project_btf stores it
-    const nlohmann::json stamp = source_stamp(source);
     if (h.value("basis", "") != b.basis.name() || h.value("incoming", "") != incoming.name() ||
-        h.value("views", "") != views.name() ||
-        h.value("source_bytes", std::uint64_t(0)) != stamp["source_bytes"].get<std::uint64_t>() ||
-        h.value("source_mtime", std::int64_t(0)) != stamp["source_mtime"].get<std::int64_t>())
+        h.value("views", "") != views.name() || !same_source(h, source))
         return std::nullopt;
     b.width = h.value("width", 0);
     b.height = h.value("height", 0);
