@@ -93,6 +93,45 @@ inline void gather_row(const FitData& d, std::size_t r, const float* offset, flo
         for (std::size_t j = 0; j < n; ++j) out[j] = src[d.columns[j]];
 }
 
+// The two hot loops of the reassignment epilogue, compiled twice on x86-64 (AVX2+FMA and the
+// baseline ISA, chosen at load time): both are elementwise over clusters or dimensions.
+#if defined(__x86_64__) && defined(__GNUC__)
+#define SLF_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define SLF_SIMD_CLONES
+#endif
+
+// e[c] = mean_norm[c] - 2 q[c] - sum_k (q[(k+1) C + c] - bm[k C + c])^2 for c < C.
+SLF_SIMD_CLONES
+void cluster_errors(const float* __restrict q, const float* __restrict mean_norm, const float* __restrict bm,
+                    std::size_t C, std::size_t K, float* __restrict e) {
+    for (std::size_t c = 0; c < C; ++c) e[c] = mean_norm[c] - 2.0f * q[c];
+    for (std::size_t k = 0; k < K; ++k) {
+        const float* qk = q + (k + 1) * C;
+        const float* bk = bm + k * C;
+        for (std::size_t c = 0; c < C; ++c) {
+            const float w = qk[c] - bk[c];
+            e[c] -= w * w;
+        }
+    }
+}
+
+// ||x - mu - sum_k w_k b_k||^2 with the K basis vectors contiguous from `basis` (dims each);
+// the residual is formed in float, its energy summed in double.
+SLF_SIMD_CLONES
+double residual_energy(const float* __restrict x, const float* __restrict mu, const float* __restrict basis,
+                       const float* __restrict w, std::size_t dims, std::size_t K, float* __restrict resid) {
+    for (std::size_t j = 0; j < dims; ++j) resid[j] = x[j] - mu[j];
+    for (std::size_t k = 0; k < K; ++k) {
+        const float* bk = basis + k * dims;
+        const float wk = w[k];
+        for (std::size_t j = 0; j < dims; ++j) resid[j] -= wk * bk[j];
+    }
+    double e = 0;
+    for (std::size_t j = 0; j < dims; ++j) e += double(resid[j]) * resid[j];
+    return e;
+}
+
 std::vector<double> global_mean(const FitData& d, double* energy) {
     const std::size_t n = d.rows.size(), dims = d.dims();
     const std::size_t blocks = (n + kFitChunkRows - 1) / kFitChunkRows;
@@ -138,41 +177,44 @@ Assignment assign_rows(const FitData& d, const LocalPcaModel& model) {
             for (std::size_t j = 0; j < dims; ++j) acc[j] += model.mean_of(c)[j];
         for (std::size_t j = 0; j < dims; ++j) centre[j] = static_cast<float>(acc[j] / C);
     }
-    // M (dims x C(K+1), row-major): column c(K+1) = mu_c - centre, column c(K+1)+1+k = b_ck.
+    // M (dims x C(K+1), row-major), component-major columns: column c = mu_c - centre and
+    // column (k+1) C + c = b_ck, so that the error of every cluster is a contiguous loop over c.
+    const std::size_t Cs = static_cast<std::size_t>(C), Ks = static_cast<std::size_t>(K);
     std::vector<float> m(dims * cols);
-    std::vector<float> mean_norm(static_cast<std::size_t>(C));        // ||mu_c - centre||^2
-    std::vector<float> basis_dot_mean(static_cast<std::size_t>(C) * K);  // b_ck . (mu_c - centre)
-    for (int c = 0; c < C; ++c) {
-        const std::size_t col = static_cast<std::size_t>(c) * (K + 1);
+    std::vector<float> centred_mean(Cs * dims);  // mu_c - centre, row per cluster
+    std::vector<float> mean_norm(Cs);            // ||mu_c - centre||^2
+    std::vector<float> basis_dot_mean(Ks * Cs);  // [k C + c] = b_ck . (mu_c - centre)
+    for (std::size_t c = 0; c < Cs; ++c) {
         double nn = 0;
         for (std::size_t j = 0; j < dims; ++j) {
-            float v = model.mean_of(c)[j] - centre[j];
-            m[j * cols + col] = v;
+            const float v = model.mean_of(static_cast<int>(c))[j] - centre[j];
+            centred_mean[c * dims + j] = v;
+            m[j * cols + c] = v;
             nn += double(v) * v;
         }
-        mean_norm[static_cast<std::size_t>(c)] = static_cast<float>(nn);
-        for (int k = 0; k < K; ++k) {
+        mean_norm[c] = static_cast<float>(nn);
+        for (std::size_t k = 0; k < Ks; ++k) {
+            const float* bk = model.basis_of(static_cast<int>(c), static_cast<int>(k));
             double dot = 0;
             for (std::size_t j = 0; j < dims; ++j) {
-                float b = model.basis_of(c, k)[j];
-                m[j * cols + col + 1 + static_cast<std::size_t>(k)] = b;
-                dot += double(b) * (model.mean_of(c)[j] - centre[j]);
+                m[j * cols + (k + 1) * Cs + c] = bk[j];
+                dot += double(bk[j]) * centred_mean[c * dims + j];
             }
-            basis_dot_mean[static_cast<std::size_t>(c) * K + k] = static_cast<float>(dot);
+            basis_dot_mean[k * Cs + c] = static_cast<float>(dot);
         }
     }
 
     Assignment a;
-    a.cluster.assign(n, 0);
-    a.weights.assign(n * static_cast<std::size_t>(K), 0.0f);
-    a.error.assign(n, 0.0);
+    a.cluster.resize(n);
+    a.weights.resize(n * Ks);
+    a.error.resize(n);
     const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
     std::vector<double> block_error(blocks, 0.0);
     parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
-        thread_local std::vector<float> xb, p;
-        thread_local std::vector<double> resid;
+        thread_local std::vector<float> xb, p, e, resid;
         xb.resize(kAssignBlockRows * dims);
         p.resize(kAssignBlockRows * cols);
+        e.resize(Cs);
         resid.resize(dims);
         for (std::size_t b = b0; b < b1; ++b) {
             const std::size_t r0 = b * kAssignBlockRows, r1 = std::min(n, r0 + kAssignBlockRows), nb = r1 - r0;
@@ -184,39 +226,21 @@ Assignment assign_rows(const FitData& d, const LocalPcaModel& model) {
             for (std::size_t i = 0; i < nb; ++i) {
                 const float* x = xb.data() + i * dims;
                 const float* pi = p.data() + i * cols;
-                // ||x||^2 is common to all clusters: compare the rest.
-                int best = 0;
-                float best_e = std::numeric_limits<float>::infinity();
-                for (int c = 0; c < C; ++c) {
-                    const float* q = pi + static_cast<std::size_t>(c) * (K + 1);
-                    float e = mean_norm[static_cast<std::size_t>(c)] - 2.0f * q[0];
-                    const float* bm = basis_dot_mean.data() + static_cast<std::size_t>(c) * K;
-                    for (int k = 0; k < K; ++k) {
-                        float w = q[1 + k] - bm[k];
-                        e -= w * w;
-                    }
-                    if (e < best_e) best_e = e, best = c;
-                }
-                // Exact weights and error of the chosen cluster, in double.
-                const float* mu = model.mean_of(best);
-                for (std::size_t j = 0; j < dims; ++j) resid[j] = double(x[j]) + centre[j] - mu[j];
-                float* w = a.weights.data() + (r0 + i) * static_cast<std::size_t>(K);
-                for (int k = 0; k < K; ++k) {
-                    const float* bk = model.basis_of(best, k);
-                    double dot = 0;
-                    for (std::size_t j = 0; j < dims; ++j) dot += bk[j] * resid[j];
-                    w[k] = static_cast<float>(dot);
-                }
-                for (int k = 0; k < K; ++k) {
-                    const float* bk = model.basis_of(best, k);
-                    const double wk = w[k];
-                    for (std::size_t j = 0; j < dims; ++j) resid[j] -= wk * bk[j];
-                }
-                double e = 0;
-                for (std::size_t j = 0; j < dims; ++j) e += resid[j] * resid[j];
+                // Squared error of cluster c up to the common ||x||^2:
+                //   ||mu_c||^2 - 2 x.mu_c - sum_k (x.b_ck - mu_c.b_ck)^2   (centred coordinates)
+                cluster_errors(pi, mean_norm.data(), basis_dot_mean.data(), Cs, Ks, e.data());
+                std::size_t best = 0;
+                for (std::size_t c = 1; c < Cs; ++c)
+                    if (e[c] < e[best]) best = c;
+                // Weights of the chosen cluster from the GEMM; the error is that of the
+                // reconstruction with exactly these weights, summed in double.
+                float* w = a.weights.data() + (r0 + i) * Ks;
+                for (std::size_t k = 0; k < Ks; ++k) w[k] = pi[(k + 1) * Cs + best] - basis_dot_mean[k * Cs + best];
+                const double err = residual_energy(x, centred_mean.data() + best * dims, model.basis_of(static_cast<int>(best), 0),
+                                                   w, dims, Ks, resid.data());
                 a.cluster[r0 + i] = static_cast<std::uint32_t>(best);
-                a.error[r0 + i] = e;
-                sum += e;
+                a.error[r0 + i] = err;
+                sum += err;
             }
             block_error[b] = sum;
         }
