@@ -1,5 +1,6 @@
-// Render benchmark: frame times of the SLF material (nearest, bilinear, trilinear; MSAA 1 and 4)
-// against the plain diffuse-texture shader on the same mesh, at 1920 x 1080, glFinish-bounded.
+// Render benchmark: frame times of the SLF material (texel and fragment shading; nearest,
+// bilinear, trilinear; MSAA 1 and 4) against the plain diffuse-texture shader on the same mesh,
+// at 1920 x 1080, glFinish-bounded. The targets are read off texel shading (the default).
 //
 // The SLF: 1024 x 1024 texels, 128 clusters x 4 components. To keep set-up time small on the
 // benchmark machine it is built from a real local-PCA compression of the synthetic SLF at
@@ -106,7 +107,7 @@ int main(int argc, char** argv) {
 
         auto context = create_headless_context();
         GpuMesh gpu_mesh(mesh);
-        SlfMaterial slf_material(slfc, "bench");
+        SlfMaterial slf_material(slfc, mesh, "bench");
         DiffuseMaterial diffuse(normal_view_texture(slfc));
         nlohmann::json views = nlohmann::json::object();
         struct View {
@@ -125,14 +126,35 @@ int main(int argc, char** argv) {
             j["coverage"] = static_cast<double>(covered) / (static_cast<double>(kWidth) * kHeight);
             const Timing d = time_frames(r, gpu_mesh, diffuse, v.camera);
             j["diffuse"] = to_json(d);
-            for (SpatialFilter f : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
-                slf_material.settings().filter = f;
-                const Timing t = time_frames(r, gpu_mesh, slf_material, v.camera);
-                j[to_string(f)] = to_json(t);
-                j[to_string(f)]["ratio_to_diffuse"] = t.median_ms / d.median_ms;
-                if (std::string(v.name) == "close" && f == SpatialFilter::Bilinear)
-                    ratio_close = t.median_ms / d.median_ms, fps_close = 1000.0 / t.median_ms;
-                if (std::string(v.name) == "close" && f == SpatialFilter::Trilinear) trilinear_close = t.median_ms;
+            for (ShadingSpace sh : {ShadingSpace::Texel, ShadingSpace::Fragment}) {
+                slf_material.settings().shading = sh;
+                nlohmann::json js;
+                for (SpatialFilter f : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
+                    slf_material.settings().filter = f;
+                    const Timing t = time_frames(r, gpu_mesh, slf_material, v.camera);
+                    js[to_string(f)] = to_json(t);
+                    js[to_string(f)]["ratio_to_diffuse"] = t.median_ms / d.median_ms;
+                    if (std::string(v.name) == "close" && sh == ShadingSpace::Texel && f == SpatialFilter::Bilinear)
+                        ratio_close = t.median_ms / d.median_ms, fps_close = 1000.0 / t.median_ms;
+                    if (std::string(v.name) == "close" && sh == ShadingSpace::Texel && f == SpatialFilter::Trilinear)
+                        trilinear_close = t.median_ms;
+                }
+                j[to_string(sh) + "_shading"] = js;
+            }
+            slf_material.settings().shading = ShadingSpace::Texel;
+            slf_material.settings().filter = SpatialFilter::Bilinear;
+            {
+                // The texel-space pass alone (bind() runs it), every level shaded.
+                const ViewUniforms vu = ViewUniforms::from_camera(v.camera, kWidth, kHeight);
+                std::vector<double> ms;
+                for (int i = 0; i < kWarmup + kFrames; ++i) {
+                    const double t0 = bench::now_seconds();
+                    slf_material.bind(vu);
+                    glFinish();
+                    if (i >= kWarmup) ms.push_back((bench::now_seconds() - t0) * 1e3);
+                }
+                std::sort(ms.begin(), ms.end());
+                j["texel_pass_median_ms"] = ms[ms.size() / 2];
             }
             {
                 OffscreenRenderer r4(kWidth, kHeight, 4);

@@ -37,7 +37,7 @@ std::filesystem::path numbered(const std::filesystem::path& p, int i, int n) {
 std::function<int()> setup_render(CLI::App& sub) {
     struct Options {
         std::string input, mesh, camera = "orbit:30,20,3", look_at, size = "1920x1080", tonemap = "neutral",
-                                 filter = "bilinear", view = "radiance", output, hdr;
+                                 filter = "bilinear", shading = "texel", view = "radiance", output, hdr;
         float exposure = 0, white = 4, lod_bias = 0;
         bool auto_exposure = false, cpu = false;
         int msaa = 4, views = 1;
@@ -53,6 +53,7 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_flag("--auto-exposure", o->auto_exposure, "Exposure from the log-average luminance (key 0.18)");
     sub.add_option("--white", o->white, "Reinhard white point");
     sub.add_option("--filter", o->filter, "Spatial filter: nearest, bilinear, trilinear");
+    sub.add_option("--shading", o->shading, "Where the SLF is reconstructed: texel (once per atlas texel, then filtered) or fragment");
     sub.add_option("--lod-bias", o->lod_bias, "Added to the level of detail");
     sub.add_option("--view", o->view, "radiance, clusters (false colour), levels (false colour)");
     sub.add_option("--msaa", o->msaa, "Samples per pixel (1: off)")->check(CLI::Range(1, 32));
@@ -74,6 +75,7 @@ std::function<int()> setup_render(CLI::App& sub) {
         SlfDrawSettings ds;
         ds.filter = parse_spatial_filter(o->filter, "--filter");
         ds.view = parse_debug_view(o->view, "--view");
+        ds.shading = parse_shading_space(o->shading, "--shading");
         ds.lod_bias = o->lod_bias;
         if (o->cpu && ds.view != DebugView::Radiance) throw Error("--cpu", "--view radiance", o->view);
         const CompressedSlf slfc = read_slfc(o->input);
@@ -86,7 +88,7 @@ std::function<int()> setup_render(CLI::App& sub) {
         std::unique_ptr<OffscreenRenderer> renderer;
         if (!o->cpu) {
             context = create_headless_context();
-            material = std::make_unique<SlfMaterial>(slfc, o->input);
+            material = std::make_unique<SlfMaterial>(slfc, mesh, o->input);
             material->settings() = ds;
             gpu_mesh = std::make_unique<GpuMesh>(mesh);
             renderer = std::make_unique<OffscreenRenderer>(width, height, o->msaa);

@@ -11,7 +11,7 @@ namespace slf::app {
 std::function<int()> setup_view(CLI::App& sub) {
     struct Options {
         std::string input, mesh, camera = "orbit:30,20,3", size = "1280x720", tonemap = "neutral", filter = "bilinear",
-                                 view = "radiance", screenshot;
+                                 shading = "texel", view = "radiance", screenshot;
         float exposure = 0;
         bool auto_exposure = false, no_ui = false;
         int msaa = 4, frames = 0;
@@ -25,6 +25,7 @@ std::function<int()> setup_view(CLI::App& sub) {
     sub.add_option("--exposure", o->exposure, "Exposure in EV");
     sub.add_flag("--auto-exposure", o->auto_exposure, "Exposure from the log-average luminance");
     sub.add_option("--filter", o->filter, "nearest, bilinear, trilinear");
+    sub.add_option("--shading", o->shading, "texel or fragment");
     sub.add_option("--view", o->view, "radiance, clusters, levels");
     sub.add_option("--msaa", o->msaa, "Samples per pixel")->check(CLI::Range(1, 32));
     sub.add_option("--frames", o->frames, "Close after N frames (0: when the window is closed)")->check(CLI::Range(0, 1000000));
@@ -47,6 +48,7 @@ std::function<int()> setup_view(CLI::App& sub) {
         v.tonemap.auto_exposure = o->auto_exposure;
         v.draw.filter = parse_spatial_filter(o->filter, "--filter");
         v.draw.view = parse_debug_view(o->view, "--view");
+        v.draw.shading = parse_shading_space(o->shading, "--shading");
         v.show_ui = !o->no_ui;
         v.screenshot = o->screenshot;
         v.frames = o->frames;

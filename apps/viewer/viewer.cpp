@@ -54,7 +54,7 @@ int run(const ViewerOptions& o) {
     const Camera initial = Camera::parse(o.camera, "--camera");
 
     GlfwWindowContext window("slf view: " + o.slfc.filename().string(), o.width, o.height);
-    SlfMaterial material(slfc, o.slfc.string());
+    SlfMaterial material(slfc, mesh, o.slfc.string());
     material.settings() = o.draw;
     GpuMesh gpu_mesh(mesh);
     ToneMapPass tonemap;
@@ -80,6 +80,7 @@ int run(const ViewerOptions& o) {
     const char* kOps[] = {"clamp", "reinhard", "aces", "neutral", "agx"};
     const char* kFilters[] = {"nearest", "bilinear", "trilinear"};
     const char* kViews[] = {"radiance", "clusters", "levels"};
+    const char* kShadings[] = {"texel", "fragment"};
     auto last = std::chrono::steady_clock::now();
 
     while (!glfwWindowShouldClose(window.window())) {
@@ -141,6 +142,8 @@ int run(const ViewerOptions& o) {
             ImGui::Separator();
             int filter = static_cast<int>(material.settings().filter);
             if (ImGui::Combo("filter", &filter, kFilters, 3)) material.settings().filter = static_cast<SpatialFilter>(filter);
+            int shading = static_cast<int>(material.settings().shading);
+            if (ImGui::Combo("shading", &shading, kShadings, 2)) material.settings().shading = static_cast<ShadingSpace>(shading);
             int view = static_cast<int>(material.settings().view);
             if (ImGui::Combo("view", &view, kViews, 3)) material.settings().view = static_cast<DebugView>(view);
             ImGui::SliderFloat("lod bias", &material.settings().lod_bias, -4, 4);

@@ -43,15 +43,15 @@ Vec2f level_coord(const CompressedSlf& s, int l, const Vec2f& uv) {
     return {uv.x() * static_cast<float>(s.atlas_width) / scale, uv.y() * static_cast<float>(s.atlas_height) / scale};
 }
 
-Vec3f nearest(const CompressedSlf& s, int l, const Vec2f& uv, const Vec2f& pm) {
+Vec3f nearest(const CompressedSlf& s, int l, const Vec2f& uv, const TexelRadiance& texel) {
     const auto& lv = s.levels[static_cast<std::size_t>(l)];
     const Vec2f q = level_coord(s, l, uv);
     const int x = std::clamp(static_cast<int>(std::floor(q.x())), 0, lv.width - 1);
     const int y = std::clamp(static_cast<int>(std::floor(q.y())), 0, lv.height - 1);
-    return reconstruct_texel(s, l, x, y, pm);
+    return texel(l, x, y);
 }
 
-Vec3f bilinear(const CompressedSlf& s, int l, const Vec2f& uv, const Vec2f& pm) {
+Vec3f bilinear(const CompressedSlf& s, int l, const Vec2f& uv, const TexelRadiance& texel) {
     const auto& lv = s.levels[static_cast<std::size_t>(l)];
     const Vec2f q = level_coord(s, l, uv) - Vec2f(0.5f, 0.5f);
     const float qx0 = std::floor(q.x()), qy0 = std::floor(q.y());
@@ -59,27 +59,39 @@ Vec3f bilinear(const CompressedSlf& s, int l, const Vec2f& uv, const Vec2f& pm) 
     const int ix = static_cast<int>(qx0), iy = static_cast<int>(qy0);
     const int ax = std::clamp(ix, 0, lv.width - 1), bx = std::clamp(ix + 1, 0, lv.width - 1);
     const int ay = std::clamp(iy, 0, lv.height - 1), by = std::clamp(iy + 1, 0, lv.height - 1);
-    return (1 - fx) * (1 - fy) * reconstruct_texel(s, l, ax, ay, pm) + fx * (1 - fy) * reconstruct_texel(s, l, bx, ay, pm) +
-           (1 - fx) * fy * reconstruct_texel(s, l, ax, by, pm) + fx * fy * reconstruct_texel(s, l, bx, by, pm);
+    return (1 - fx) * (1 - fy) * texel(l, ax, ay) + fx * (1 - fy) * texel(l, bx, ay) + (1 - fx) * fy * texel(l, ax, by) +
+           fx * fy * texel(l, bx, by);
 }
 
 }  // namespace
 
-Vec3f filter_radiance(const CompressedSlf& s, const Vec2f& uv, float lambda, const Vec2f& pm, SpatialFilter filter) {
+Vec3f filter_radiance(const CompressedSlf& s, const Vec2f& uv, float lambda, SpatialFilter filter, const TexelRadiance& texel) {
     const int levels = static_cast<int>(s.levels.size());
     switch (filter) {
-        case SpatialFilter::Nearest: return nearest(s, static_cast<int>(std::floor(lambda + 0.5f)), uv, pm);
-        case SpatialFilter::Bilinear: return bilinear(s, static_cast<int>(std::floor(lambda + 0.5f)), uv, pm);
+        case SpatialFilter::Nearest: return nearest(s, static_cast<int>(std::floor(lambda + 0.5f)), uv, texel);
+        case SpatialFilter::Bilinear: return bilinear(s, static_cast<int>(std::floor(lambda + 0.5f)), uv, texel);
         case SpatialFilter::Trilinear: {
             const int l0 = static_cast<int>(std::floor(lambda));
             const int l1 = std::min(l0 + 1, levels - 1);
             const float t = lambda - static_cast<float>(l0);
-            Vec3f r = bilinear(s, l0, uv, pm);
-            if (t > 0) r = r * (1 - t) + bilinear(s, l1, uv, pm) * t;
+            Vec3f r = bilinear(s, l0, uv, texel);
+            if (t > 0) r = r * (1 - t) + bilinear(s, l1, uv, texel) * t;
             return r;
         }
     }
     return Vec3f::Zero();
+}
+
+Vec3f filter_radiance(const CompressedSlf& s, const Vec2f& uv, float lambda, const Vec2f& pm, SpatialFilter filter) {
+    return filter_radiance(s, uv, lambda, filter, [&](int l, int x, int y) { return reconstruct_texel(s, l, x, y, pm); });
+}
+
+Vec3f texel_space_radiance(const CompressedSlf& s, const TexelGeometry& g, const Vec3f& eye, int l, int x, int y) {
+    const auto& o = g.packing.origin[static_cast<std::size_t>(l)];
+    const int px = o[0] + x, py = o[1] + y;
+    if (!g.defined(px, py)) return Vec3f::Zero();
+    const Vec3f d = g.frame_at(px, py).to_local((eye - g.position_at(px, py)).normalized());
+    return reconstruct_texel(s, l, x, y, parabolic::map_from_direction(d));
 }
 
 float level_of_detail(const Vec2f& duv_dx, const Vec2f& duv_dy, int aw, int ah, float bias, int levels) {
@@ -185,10 +197,18 @@ RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Ca
     SLF_CHECK(settings.view == DebugView::Radiance, "the reference renderer draws radiance only");
     const int all = static_cast<int>(slfc.levels.size());
     const int levels = settings.max_level >= 0 ? std::min(all, settings.max_level + 1) : all;
+    if (settings.shading == ShadingSpace::Fragment)
+        return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {
+            const Vec2f pm = parabolic::map_from_direction(sp.dir_local);
+            const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
+            return filter_radiance(slfc, sp.uv, lambda, pm, settings.filter);
+        });
+    const TexelGeometry geometry = compute_texel_geometry(mesh, slfc, "reference renderer");
     return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {
-        const Vec2f pm = parabolic::map_from_direction(sp.dir_local);
         const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
-        return filter_radiance(slfc, sp.uv, lambda, pm, settings.filter);
+        return filter_radiance(slfc, sp.uv, lambda, settings.filter, [&](int l, int x, int y) {
+            return texel_space_radiance(slfc, geometry, camera.eye, l, x, y);
+        });
     });
 }
 

@@ -36,4 +36,18 @@ std::string to_string(DebugView v) {
     return "?";
 }
 
+ShadingSpace parse_shading_space(const std::string& name, const std::string& where) {
+    if (name == "texel") return ShadingSpace::Texel;
+    if (name == "fragment") return ShadingSpace::Fragment;
+    throw Error(where, "texel or fragment", "'" + name + "'");
+}
+
+std::string to_string(ShadingSpace s) {
+    switch (s) {
+        case ShadingSpace::Texel: return "texel";
+        case ShadingSpace::Fragment: return "fragment";
+    }
+    return "?";
+}
+
 }  // namespace slf

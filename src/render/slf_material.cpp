@@ -27,25 +27,7 @@ ViewUniforms ViewUniforms::from_camera(const Camera& camera, int width, int heig
     return v;
 }
 
-LevelPacking pack_levels(const CompressedSlf& slfc) {
-    LevelPacking p;
-    int y = 0;
-    for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
-        const auto& lv = slfc.levels[l];
-        if (l == 0) {
-            p.origin.push_back({0, 0});
-        } else {
-            p.origin.push_back({slfc.levels[0].width, y});
-            y += lv.height;
-        }
-        p.size.push_back({lv.width, lv.height});
-        p.width = std::max(p.width, p.origin.back()[0] + lv.width);
-        p.height = std::max(p.height, p.origin.back()[1] + lv.height);
-    }
-    return p;
-}
-
-SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const std::string& where) {
+SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where) {
     slfc.validate(where);
     const int n = slfc.map_side, k = slfc.components;
     if (slfc.levels.empty()) throw Error(where, "at least one level", "none");
@@ -114,24 +96,121 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const std::string& where) {
     glTextureParameteri(m_weights.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     m_texture_bytes += weights.size() * (half ? 2 : 4);
 
+    // Texel geometry and the radiance atlas of the texel-space pass.
+    {
+        const TexelGeometry g = compute_texel_geometry(mesh, slfc, where);
+        auto upload = [&](GLenum format, const std::vector<float>& data) {
+            gl::Texture t = gl::create_texture(GL_TEXTURE_2D);
+            glTextureStorage2D(t.id(), 1, format, pw, ph);
+            glTextureSubImage2D(t.id(), 0, 0, 0, pw, ph, GL_RGBA, GL_FLOAT, data.data());
+            glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+            glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+            m_texture_bytes += static_cast<std::uint64_t>(pw) * ph * (format == GL_RGBA32F ? 16 : 8);
+            return t;
+        };
+        m_position = upload(GL_RGBA32F, g.position);
+        m_normal = upload(GL_RGBA16F, g.normal);
+        m_tangent = upload(GL_RGBA16F, g.tangent);
+        // The radiance atlas: a GL mip chain when the level sizes are GL's (power-of-two
+        // atlases), so that fragments filter it with one hardware texture() call; otherwise the
+        // packed layout, filtered per level in the shader.
+        m_mipmapped = true;
+        for (int l = 0; l < m_levels; ++l)
+            m_mipmapped = m_mipmapped && m_packing.size[static_cast<std::size_t>(l)][0] == std::max(1, m_atlas_width >> l) &&
+                          m_packing.size[static_cast<std::size_t>(l)][1] == std::max(1, m_atlas_height >> l);
+        m_shaded = gl::create_texture(GL_TEXTURE_2D);
+        if (m_mipmapped) {
+            glTextureStorage2D(m_shaded.id(), m_levels, GL_RGBA16F, m_atlas_width, m_atlas_height);
+            glTextureParameteri(m_shaded.id(), GL_TEXTURE_BASE_LEVEL, 0);
+            glTextureParameteri(m_shaded.id(), GL_TEXTURE_MAX_LEVEL, m_levels - 1);
+        } else {
+            glTextureStorage2D(m_shaded.id(), 1, GL_RGBA16F, pw, ph);
+        }
+        glTextureParameteri(m_shaded.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(m_shaded.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(m_shaded.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(m_shaded.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        m_texture_bytes += static_cast<std::uint64_t>(pw) * ph * 8;
+        for (int l = 0; l < (m_mipmapped ? m_levels : 1); ++l) {
+            gl::Framebuffer fbo = gl::create_framebuffer();
+            glNamedFramebufferTexture(fbo.id(), GL_COLOR_ATTACHMENT0, m_shaded.id(), l);
+            const GLenum status = glCheckNamedFramebufferStatus(fbo.id(), GL_FRAMEBUFFER);
+            if (status != GL_FRAMEBUFFER_COMPLETE)
+                throw Error(where, "a complete framebuffer for the texel-space pass", fmt::format("status 0x{:x}", status));
+            m_shaded_fbos.push_back(std::move(fbo));
+        }
+        m_empty_vao = gl::create_vertex_array();
+    }
+
     m_components = k;
+    m_texel_program = gl::make_program("fullscreen.vert", "slf_texel.frag",
+                                       {fmt::format("SLF_K {}", k), fmt::format("SLF_LAYERS {}", weight_layers(k))});
     program();  // compile the default variant now: shader errors surface at construction
 }
 
 const gl::Program& SlfMaterial::program() const {
-    const int key = static_cast<int>(m_settings.filter) * 8 + static_cast<int>(m_settings.view);
+    const int key = static_cast<int>(m_settings.shading) * 64 + static_cast<int>(m_settings.filter) * 8 +
+                    static_cast<int>(m_settings.view);
     auto it = m_programs.find(key);
     if (it == m_programs.end()) {
         const std::vector<std::string> defines = {fmt::format("SLF_K {}", m_components),
                                                   fmt::format("SLF_LAYERS {}", weight_layers(m_components)),
                                                   fmt::format("SLF_FILTER {}", static_cast<int>(m_settings.filter)),
-                                                  fmt::format("SLF_VIEW {}", static_cast<int>(m_settings.view))};
+                                                  fmt::format("SLF_VIEW {}", static_cast<int>(m_settings.view)),
+                                                  fmt::format("SLF_SHADING {}", static_cast<int>(m_settings.shading)),
+                                                  fmt::format("SLF_MIPMAPPED {}", m_mipmapped ? 1 : 0)};
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;
 }
 
+void SlfMaterial::shade_texels(const ViewUniforms& view) const {
+    GLint framebuffer = 0, viewport[4] = {0, 0, 0, 0};
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &framebuffer);
+    glGetIntegerv(GL_VIEWPORT, viewport);
+    GLint scissor_box[4] = {0, 0, 0, 0};
+    glGetIntegerv(GL_SCISSOR_BOX, scissor_box);
+    const GLboolean depth = glIsEnabled(GL_DEPTH_TEST), scissor = glIsEnabled(GL_SCISSOR_TEST);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_SCISSOR_TEST);
+    m_texel_program.use();
+    glUniform3f(m_texel_program.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
+    glBindTextureUnit(0, m_bases.id());
+    glBindTextureUnit(1, m_clusters.id());
+    glBindTextureUnit(2, m_weights.id());
+    glBindTextureUnit(3, 0);  // the target: never bound for sampling while drawn into
+    glBindTextureUnit(4, m_position.id());
+    glBindTextureUnit(5, m_normal.id());
+    glBindTextureUnit(6, m_tangent.id());
+    glBindVertexArray(m_empty_vao.id());
+    // One draw per level (levels above the highest one drawn are not shaded), into its mip
+    // level or its rectangle of the packed atlas; the pass reads packed texel
+    // gl_FragCoord + u_offset.
+    const int levels = m_settings.max_level >= 0 ? std::min(m_levels, m_settings.max_level + 1) : m_levels;
+    for (int l = 0; l < levels; ++l) {
+        const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
+        const auto& sz = m_packing.size[static_cast<std::size_t>(l)];
+        if (m_mipmapped) {
+            glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbos[static_cast<std::size_t>(l)].id());
+            glViewport(0, 0, sz[0], sz[1]);
+            glUniform2i(m_texel_program.uniform("u_offset"), o[0], o[1]);
+        } else {
+            glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbos[0].id());
+            glViewport(o[0], o[1], sz[0], sz[1]);
+            glUniform2i(m_texel_program.uniform("u_offset"), 0, 0);
+        }
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(framebuffer));
+    glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
+    glScissor(scissor_box[0], scissor_box[1], scissor_box[2], scissor_box[3]);
+    if (scissor) glEnable(GL_SCISSOR_TEST);
+    if (depth) glEnable(GL_DEPTH_TEST);
+}
+
 void SlfMaterial::bind(const ViewUniforms& view) const {
+    const bool texel = m_settings.shading == ShadingSpace::Texel && m_settings.view == DebugView::Radiance;
+    if (texel) shade_texels(view);
     const gl::Program& prog = program();
     prog.use();
     glUniformMatrix4fv(prog.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
@@ -147,9 +226,21 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
     }
     glUniform2iv(prog.uniform("u_level_origin"), m_levels, origin.data());
     glUniform2iv(prog.uniform("u_level_size"), m_levels, size.data());
+    glUniform2f(prog.uniform("u_packed_size"), static_cast<float>(m_packing.width), static_cast<float>(m_packing.height));
     glBindTextureUnit(0, m_bases.id());
     glBindTextureUnit(1, m_clusters.id());
     glBindTextureUnit(2, m_weights.id());
+    if (texel && m_mipmapped) {
+        // The filter modes as GL's (docs/conventions.md, "Rendering"): level floor(lambda + 0.5)
+        // for nearest and bilinear, a blend of the two around lambda for trilinear.
+        const GLint min = m_settings.filter == SpatialFilter::Nearest    ? GL_NEAREST_MIPMAP_NEAREST
+                          : m_settings.filter == SpatialFilter::Bilinear ? GL_LINEAR_MIPMAP_NEAREST
+                                                                         : GL_LINEAR_MIPMAP_LINEAR;
+        glTextureParameteri(m_shaded.id(), GL_TEXTURE_MIN_FILTER, min);
+        glTextureParameteri(m_shaded.id(), GL_TEXTURE_MAG_FILTER, m_settings.filter == SpatialFilter::Nearest ? GL_NEAREST : GL_LINEAR);
+        glTextureParameteri(m_shaded.id(), GL_TEXTURE_MAX_LEVEL, levels - 1);
+    }
+    glBindTextureUnit(3, texel ? m_shaded.id() : 0);
 }
 
 DiffuseMaterial::DiffuseMaterial(const RgbaImage& albedo) : m_program(gl::make_program("mesh.vert", "diffuse.frag")) {

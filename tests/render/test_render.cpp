@@ -118,7 +118,7 @@ using Render = test::GlTest;
 
 TEST_F(Render, GpuMatchesCpuReferenceForEveryFilter) {
     const Fixture& f = fixture();
-    SlfMaterial material(f.slfc, "fixture");
+    SlfMaterial material(f.slfc, f.mesh, "fixture");
     GpuMesh gpu_mesh(f.mesh);
     OffscreenRenderer r(kImage, kImage);
     for (const Camera& cam : {Camera::orbit(30, 20, 3.2f), Camera::orbit(-120, -35, 9.0f)})
@@ -143,7 +143,7 @@ TEST_F(Render, GpuMatchesCpuReferenceForEveryFilter) {
 
 TEST_F(Render, MatchesAnalyticRadianceAwayFromSilhouettes) {
     const Fixture& f = fixture();
-    SlfMaterial material(f.slfc, "fixture");
+    SlfMaterial material(f.slfc, f.mesh, "fixture");
     material.settings().filter = SpatialFilter::Bilinear;
     GpuMesh gpu_mesh(f.mesh);
     OffscreenRenderer r(kImage, kImage);
@@ -162,7 +162,7 @@ TEST_F(Render, MatchesAnalyticRadianceAwayFromSilhouettes) {
 // uvs fall in different charts or clusters, over the same for pairs inside one cluster and chart.
 TEST_F(Render, NoSeamsAcrossClusterAndChartBorders) {
     const Fixture& f = fixture();
-    SlfMaterial material(f.slfc, "fixture");
+    SlfMaterial material(f.slfc, f.mesh, "fixture");
     GpuMesh gpu_mesh(f.mesh);
     OffscreenRenderer r(kImage, kImage);
     const Camera cam = Camera::orbit(45, 35.26f, 2.6f);  // looks at a cube corner: three charts meet
@@ -208,7 +208,7 @@ TEST_F(Render, NoSeamsAcrossClusterAndChartBorders) {
 
 TEST_F(Render, DebugViewsAndMsaaRender) {
     const Fixture& f = fixture();
-    SlfMaterial material(f.slfc, "fixture");
+    SlfMaterial material(f.slfc, f.mesh, "fixture");
     GpuMesh gpu_mesh(f.mesh);
     OffscreenRenderer r(96, 64, 4);
     for (DebugView v : {DebugView::Clusters, DebugView::Levels}) {

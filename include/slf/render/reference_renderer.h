@@ -9,6 +9,7 @@
 #include "slf/directions/frame.h"
 #include "slf/render/camera.h"
 #include "slf/render/render_settings.h"
+#include "slf/render/texel_geometry.h"
 #include "slf/scene/mesh.h"
 #include "slf/slf/exr_io.h"
 
@@ -22,9 +23,18 @@ Vec3f sample_parabolic_bilinear(const float* layer, int n, const Vec2f& map_uv);
 // Radiance of texel (x, y) of `level` towards parabolic coordinates `map_uv`.
 Vec3f reconstruct_texel(const CompressedSlf& slfc, int level, int x, int y, const Vec2f& map_uv);
 
+// Radiance of texel (x, y) of a level.
+using TexelRadiance = std::function<Vec3f(int level, int x, int y)>;
+
 // The shader's spatial filter: radiance at atlas uv for level of detail lambda (already biased
-// and clamped to [0, levels - 1]).
+// and clamped to [0, levels - 1]), blending the texel radiances `texel` gives.
+Vec3f filter_radiance(const CompressedSlf& slfc, const Vec2f& uv, float lambda, SpatialFilter filter, const TexelRadiance& texel);
+// Fragment shading: every texel reconstructed towards the same parabolic coordinates map_uv.
 Vec3f filter_radiance(const CompressedSlf& slfc, const Vec2f& uv, float lambda, const Vec2f& map_uv, SpatialFilter filter);
+
+// Texel shading (shaders/slf_texel.frag): the radiance of texel (x, y) of `level` towards `eye`
+// from the texel's surface point; zero where the texel geometry is undefined.
+Vec3f texel_space_radiance(const CompressedSlf& slfc, const TexelGeometry& geometry, const Vec3f& eye, int level, int x, int y);
 
 // What a shading callback gets per covered pixel.
 struct ShadePoint {
@@ -42,7 +52,7 @@ struct ShadePoint {
 RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int width, int height,
                                 const std::function<Vec3f(const ShadePoint&)>& shade);
 
-// The SLF image the GPU renderer draws, computed on the CPU.
+// The SLF image the GPU renderer draws, computed on the CPU (either shading space).
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
                            const SlfDrawSettings& settings = {});
 

@@ -24,8 +24,22 @@ enum class DebugView {
 DebugView parse_debug_view(const std::string& name, const std::string& where);
 std::string to_string(DebugView v);
 
+// Where the local-PCA reconstruction runs (docs/conventions.md, "Rendering").
+enum class ShadingSpace {
+    // Once per atlas texel of every level per frame, towards the eye from the texel's surface
+    // point, into a radiance atlas; fragments then filter that atlas (1 or 2 hardware bilinear
+    // fetches). Cost independent of the filter; the default.
+    Texel,
+    // Per fragment, towards the eye from the fragment: 1 (nearest), 4 (bilinear) or 8
+    // (trilinear) texel reconstructions per fragment, as in the paper.
+    Fragment,
+};
+ShadingSpace parse_shading_space(const std::string& name, const std::string& where);
+std::string to_string(ShadingSpace s);
+
 struct SlfDrawSettings {
     SpatialFilter filter = SpatialFilter::Bilinear;
+    ShadingSpace shading = ShadingSpace::Texel;
     DebugView view = DebugView::Radiance;
     float lod_bias = 0.0f;  // added to the level of detail
     int max_level = -1;     // highest level used (-1: all levels of the file)

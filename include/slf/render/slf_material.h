@@ -9,6 +9,11 @@
 //                     levels >= 1 stacked to its right), fetched with texelFetch
 //   unit 2  weights   2D array RGBA16F (half encoding) or RGBA32F, same packing, ceil(K / 4)
 //                     layers holding weights 4k..4k+3
+//   unit 3  shaded    2D RGBA16F: the radiance atlas of the texel-space pass (texel shading
+//                     only): a GL mip chain filtered by the hardware when the level sizes are
+//                     GL's (power-of-two atlases), else the same packing, linear filtering
+//   unit 4-6          2D RGBA32F position, RGBA16F normal and tangent, same packing: the texel
+//                     geometry (slf/render/texel_geometry.h) the texel-space pass reads
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
@@ -16,6 +21,7 @@
 #include "slf/render/gl_util.h"
 #include "slf/render/gpu_mesh.h"
 #include "slf/render/render_settings.h"
+#include "slf/render/texel_geometry.h"
 #include "slf/slf/exr_io.h"
 
 #include <array>
@@ -38,18 +44,15 @@ public:
     virtual void bind(const ViewUniforms& view) const = 0;
 };
 
-// Placement of each level in the packed atlas of the cluster and weight textures.
-struct LevelPacking {
-    int width = 0, height = 0;  // of the packed atlas
-    std::vector<std::array<int, 2>> origin, size;
-};
-LevelPacking pack_levels(const CompressedSlf& slfc);
-
 class SlfMaterial final : public Material {
 public:
-    // Uploads the textures; throws slf::Error(where, ...) when they exceed the GL limits or the
-    // file has more levels or components than the shader supports.
-    SlfMaterial(const CompressedSlf& slfc, const std::string& where);
+    // Uploads the textures and the texel geometry of `slfc` on `mesh` (prepared for
+    // rendering; the mesh the material is drawn on). Throws slf::Error(where, ...) when they
+    // exceed the GL limits, the file has more levels or components than the shader supports,
+    // or the mesh's charts overlap.
+    SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where);
+    // For texel shading of radiance, first runs the texel-space pass into the material's own
+    // framebuffer (the draw framebuffer, viewport and depth test are restored), then binds.
     void bind(const ViewUniforms& view) const override;
 
     SlfDrawSettings& settings() { return m_settings; }
@@ -60,10 +63,16 @@ public:
     static constexpr int kMaxComponents = 16;
 
 private:
-    const gl::Program& program() const;  // for the current filter and view, compiled on first use
+    const gl::Program& program() const;  // for the current settings, compiled on first use
+    void shade_texels(const ViewUniforms& view) const;
     mutable std::map<int, gl::Program> m_programs;
+    gl::Program m_texel_program;
     int m_components = 0;
     gl::Texture m_bases, m_clusters, m_weights;
+    gl::Texture m_shaded, m_position, m_normal, m_tangent;
+    std::vector<gl::Framebuffer> m_shaded_fbos;  // per mip level, or one for the packed atlas
+    bool m_mipmapped = false;
+    gl::VertexArray m_empty_vao;
     LevelPacking m_packing;
     int m_levels = 0, m_atlas_width = 0, m_atlas_height = 0, m_clusters_count = 0;
     std::uint64_t m_texture_bytes = 0;

@@ -1,0 +1,58 @@
+// Local-PCA reconstruction shared by slf.frag (per-fragment shading) and slf_texel.frag
+// (texel-space shading). W. Heidrich and H.-P. Seidel 1998, "View-independent Environment
+// Maps" (parabolic map); L = mean_c + sum_k w_k B_ck per texel (docs/file-formats.md,
+// "Compressed SLF (.slfc)"). The CPU reference renderer (src/render/reference_renderer.cpp)
+// computes the same formulas.
+//
+// Defines: SLF_K (components), SLF_LAYERS (weight texture layers, max(1, ceil(K / 4))).
+
+const int K = SLF_K;
+const int LAYERS = SLF_LAYERS;
+
+layout(binding = 0) uniform sampler2DArray u_bases;
+layout(binding = 1) uniform usampler2D u_clusters;
+layout(binding = 2) uniform sampler2DArray u_weights;
+
+// Duff et al. 2017, "Building an Orthonormal Basis, Revisited" (as slf::Frame::from_normal).
+void duff_basis(vec3 n, out vec3 t, out vec3 b) {
+    float s = n.z >= 0.0 ? 1.0 : -1.0;
+    float a = -1.0 / (s + n.z);
+    float c = n.x * n.y * a;
+    t = vec3(1.0 + s * n.x * n.x * a, s * c, -s * n.x);
+    b = vec3(c, s + n.y * n.y * a, -n.y);
+}
+
+// Parabolic map coordinates of the unit direction v (world) in the frame of slf::Frame::
+// from_normal_tangent(normal, tangent).
+vec2 parabolic_coords(vec3 v, vec3 normal, vec3 tangent) {
+    vec3 n = normalize(normal);
+    vec3 t = tangent - n * dot(n, tangent);
+    float len = length(t);
+    vec3 b;
+    if (len > 1e-6) {
+        t /= len;
+        b = cross(n, t);
+    } else {
+        duff_basis(n, t, b);
+    }
+    vec3 d = vec3(dot(v, t), dot(v, b), dot(v, n));
+    return 0.5 * (d.xy / (1.0 + max(d.z, 0.0)) + 1.0);
+}
+
+vec3 reconstruct(uint c, vec4 w[LAYERS], vec2 pm) {
+    float base = float(c) * float(K + 1);
+    vec3 l = texture(u_bases, vec3(pm, base)).rgb;
+    for (int k = 0; k < K; ++k) l += w[k >> 2][k & 3] * texture(u_bases, vec3(pm, base + float(k + 1))).rgb;
+    return l;
+}
+
+void fetch_weights(ivec2 p, out vec4 w[LAYERS]) {
+    for (int j = 0; j < LAYERS; ++j) w[j] = texelFetch(u_weights, ivec3(p, j), 0);
+}
+
+// Radiance of packed-atlas texel p towards parabolic coordinates pm.
+vec3 reconstruct_texel(ivec2 p, vec2 pm) {
+    vec4 w[LAYERS];
+    fetch_weights(p, w);
+    return reconstruct(texelFetch(u_clusters, p, 0).r, w, pm);
+}
