@@ -98,7 +98,17 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
 
     // Texel geometry and the radiance atlas of the texel-space pass.
     {
-        const TexelGeometry g = compute_texel_geometry(mesh, slfc, where);
+        // A mesh whose charts overlap has no texel geometry: fragment shading still draws it,
+        // texel shading reports why not when asked for (bind()).
+        TexelGeometry g;
+        try {
+            g = compute_texel_geometry(mesh, slfc, where);
+        } catch (const Error& e) {
+            m_texel_error = e;
+            g.packing = m_packing;
+            const std::size_t packed = static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph) * 4;
+            g.position.assign(packed, 0.0f), g.normal.assign(packed, 0.0f), g.tangent.assign(packed, 0.0f);
+        }
         auto upload = [&](GLenum format, const std::vector<float>& data) {
             gl::Texture t = gl::create_texture(GL_TEXTURE_2D);
             glTextureStorage2D(t.id(), 1, format, pw, ph);
@@ -210,6 +220,7 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
 
 void SlfMaterial::bind(const ViewUniforms& view) const {
     const bool texel = m_settings.shading == ShadingSpace::Texel && m_settings.view == DebugView::Radiance;
+    if (texel && m_texel_error) throw *m_texel_error;
     if (texel) shade_texels(view);
     const gl::Program& prog = program();
     prog.use();

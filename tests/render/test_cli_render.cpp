@@ -69,14 +69,17 @@ TEST(RenderCli, GpuAndCpuRenderersAgree) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
     const std::string common = "render " + d.slfc.string() + " --mesh " + d.obj.string() + " --size 96x96 --msaa 1 --camera orbit:20,10,3 ";
-    ASSERT_EQ(test::run_slf(common + "-o " + (dir / "g.png").string() + " --hdr " + (dir / "g.exr").string(), dir).status, 0);
-    ASSERT_EQ(test::run_slf(common + "--cpu -o " + (dir / "c.png").string() + " --hdr " + (dir / "c.exr").string(), dir).status, 0);
-    const RgbaImage g = read_rgba_exr(dir / "g.exr"), c = read_rgba_exr(dir / "c.exr");
-    double diff = 0, sum = 0;
-    for (std::size_t i = 0; i < g.rgba.size(); i += 4)
-        if (g.rgba[i + 3] > 0.5f && c.rgba[i + 3] > 0.5f)
-            for (int k = 0; k < 3; ++k) diff += std::abs(g.rgba[i + k] - c.rgba[i + k]), sum += c.rgba[i + k];
-    EXPECT_LT(diff / sum, 0.01);
+    for (const std::string shading : {"texel", "fragment"}) {
+        const std::string opts = common + "--shading " + shading + " ";
+        ASSERT_EQ(test::run_slf(opts + "-o " + (dir / "g.png").string() + " --hdr " + (dir / "g.exr").string(), dir).status, 0);
+        ASSERT_EQ(test::run_slf(opts + "--cpu -o " + (dir / "c.png").string() + " --hdr " + (dir / "c.exr").string(), dir).status, 0);
+        const RgbaImage g = read_rgba_exr(dir / "g.exr"), c = read_rgba_exr(dir / "c.exr");
+        double diff = 0, sum = 0;
+        for (std::size_t i = 0; i < g.rgba.size(); i += 4)
+            if (g.rgba[i + 3] > 0.5f && c.rgba[i + 3] > 0.5f)
+                for (int k = 0; k < 3; ++k) diff += std::abs(g.rgba[i + k] - c.rgba[i + k]), sum += c.rgba[i + k];
+        EXPECT_LT(diff / sum, 0.01) << shading;
+    }
 }
 
 TEST(RenderCli, ClearErrors) {
@@ -101,6 +104,9 @@ TEST(RenderCli, ClearErrors) {
     r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --tonemap filmic -o " + (dir / "x.png").string(), dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("--tonemap"), std::string::npos) << r.err;
+    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --shading vertex -o " + (dir / "x.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("--shading"), std::string::npos) << r.err;
     r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:1,2 -o " + (dir / "x.png").string(), dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));

@@ -116,29 +116,84 @@ void save_on_failure(const RgbaImage& img, const std::string& name) {
 
 using Render = test::GlTest;
 
-TEST_F(Render, GpuMatchesCpuReferenceForEveryFilter) {
+// GPU against the CPU reference for every filter of both shading spaces, on `slfc` and `mesh`.
+void expect_gpu_matches_cpu(const CompressedSlf& slfc, const Mesh& mesh, const std::string& name) {
+    SlfMaterial material(slfc, mesh, name);
+    GpuMesh gpu_mesh(mesh);
+    OffscreenRenderer r(kImage, kImage);
+    for (ShadingSpace shading : {ShadingSpace::Texel, ShadingSpace::Fragment})
+        for (const Camera& cam : {Camera::orbit(30, 20, 3.2f), Camera::orbit(-120, -35, 9.0f)})
+            for (SpatialFilter filter : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
+                SlfDrawSettings s;
+                s.filter = filter;
+                s.shading = shading;
+                material.settings() = s;
+                r.render(gpu_mesh, material, cam);
+                const RgbaImage gpu = r.read_hdr();
+                const RgbaImage cpu = render_reference(mesh, slfc, cam, kImage, kImage, s);
+                const Stats st = compare(gpu, cpu);
+                const std::string what = name + " " + to_string(shading) + " " + to_string(filter);
+                EXPECT_GT(st.count, 1000u) << what;
+                // Level rounding of nearest/bilinear may flip where GPU quad derivatives and exact
+                // derivatives straddle a level boundary: the 99th percentile allows for that.
+                EXPECT_LT(st.mean, kGpuCpuMaxMeanRelative * (filter == SpatialFilter::Trilinear ? 1 : 3)) << what;
+                EXPECT_LT(st.p99, kGpuCpuP99Relative * (filter == SpatialFilter::Trilinear ? 1 : 3)) << what;
+                save_on_failure(gpu, "gpu_" + name + "_" + to_string(shading) + "_" + to_string(filter));
+                save_on_failure(cpu, "cpu_" + name + "_" + to_string(shading) + "_" + to_string(filter));
+            }
+}
+
+TEST_F(Render, GpuMatchesCpuReferenceForEveryFilterAndShadingSpace) {
+    const Fixture& f = fixture();
+    expect_gpu_matches_cpu(f.slfc, f.mesh, "pot");
+}
+
+// A 48 x 40 atlas: its level sizes (ceil halving) are not GL's, so texel shading uses the packed
+// radiance atlas and the shader's own level selection instead of a GL mip chain.
+TEST_F(Render, GpuMatchesCpuReferenceOnANonPowerOfTwoAtlas) {
+    const Fixture& f = fixture();
+    const SurfaceLightField slf = f.obj.make_slf(48, 40, DirectionSet::parabolic(8));
+    CompressOptions o;
+    o.clusters = 8;
+    o.components = 3;
+    o.max_iterations = 6;
+    const CompressedSlf slfc = compress(slf, o).compressed;
+    ASSERT_EQ(slfc.levels[3].width, 6);
+    ASSERT_EQ(slfc.levels[3].height, 5);
+    ASSERT_EQ(slfc.levels[4].height, 3);  // GL's level 4 would be 2 high
+    expect_gpu_matches_cpu(slfc, f.mesh, "npot");
+}
+
+// The two shading spaces differ in the local view direction at which each texel is evaluated:
+// texel shading takes the direction from the texel's own surface point in the texel's own frame
+// (an exact sample of the SLF, then interpolated), fragment shading the fragment's direction in
+// the fragment's frame. On this 64^2 cube-sphere atlas the normal turns by about 0.07 rad per
+// texel (90 degrees over ~21 texels), so the two directions differ by up to ~0.035 rad, an
+// eighth of a texel of the 8 x 8 parabolic map (~0.25 rad): a few percent of a glossy lobe's
+// radiance at the worst pixels, far less on average. Plus the HALF radiance atlas (2^-11).
+constexpr double kTexelVsFragmentMeanRelative = 0.004;
+constexpr double kTexelVsFragmentP99Relative = 0.05;
+TEST_F(Render, TexelAndFragmentShadingAgree) {
     const Fixture& f = fixture();
     SlfMaterial material(f.slfc, f.mesh, "fixture");
     GpuMesh gpu_mesh(f.mesh);
     OffscreenRenderer r(kImage, kImage);
-    for (const Camera& cam : {Camera::orbit(30, 20, 3.2f), Camera::orbit(-120, -35, 9.0f)})
-        for (SpatialFilter filter : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
+    for (const Camera& cam : {Camera::orbit(30, 20, 2.2f), Camera::orbit(200, -10, 6.0f)})
+        for (SpatialFilter filter : {SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
             material.settings().filter = filter;
+            material.settings().shading = ShadingSpace::Texel;
             r.render(gpu_mesh, material, cam);
-            const RgbaImage gpu = r.read_hdr();
-            SlfDrawSettings s;
-            s.filter = filter;
-            const RgbaImage cpu = render_reference(f.mesh, f.slfc, cam, kImage, kImage, s);
-            const Stats st = compare(gpu, cpu);
+            const RgbaImage texel = r.read_hdr();
+            material.settings().shading = ShadingSpace::Fragment;
+            r.render(gpu_mesh, material, cam);
+            const RgbaImage fragment = r.read_hdr();
+            const Stats st = compare(texel, fragment);
             EXPECT_GT(st.count, 1000u);
-            // Level rounding of nearest/bilinear may flip where GPU quad derivatives and exact
-            // derivatives straddle a level boundary: the 99th percentile allows for that.
-            EXPECT_LT(st.mean, kGpuCpuMaxMeanRelative * (filter == SpatialFilter::Trilinear ? 1 : 3)) << to_string(filter);
-            EXPECT_LT(st.p99, kGpuCpuP99Relative * (filter == SpatialFilter::Trilinear ? 1 : 3)) << to_string(filter);
-            save_on_failure(gpu, "gpu_" + to_string(filter));
-            save_on_failure(cpu, "cpu_" + to_string(filter));
+            EXPECT_LT(st.mean, kTexelVsFragmentMeanRelative) << to_string(filter);
+            EXPECT_LT(st.p99, kTexelVsFragmentP99Relative) << to_string(filter);
+            RecordProperty("texel_vs_fragment_mean_" + to_string(filter), std::to_string(st.mean));
+            RecordProperty("texel_vs_fragment_p99_" + to_string(filter), std::to_string(st.p99));
         }
-    context().check_errors("render");
 }
 
 TEST_F(Render, MatchesAnalyticRadianceAwayFromSilhouettes) {
@@ -148,14 +203,19 @@ TEST_F(Render, MatchesAnalyticRadianceAwayFromSilhouettes) {
     GpuMesh gpu_mesh(f.mesh);
     OffscreenRenderer r(kImage, kImage);
     const Camera cam = Camera::orbit(40, 25, 3.0f);
-    r.render(gpu_mesh, material, cam);
-    const RgbaImage gpu = r.read_hdr();
     const RgbaImage masked = analytic_truth(f, cam);
-    const Stats st = compare(gpu, masked);
-    EXPECT_GT(st.count, 5000u);
-    EXPECT_LT(st.mean, kAnalyticMeanRelative);
-    EXPECT_LT(st.p90, kAnalyticP90Relative);
-    save_on_failure(gpu, "analytic_gpu");
+    for (ShadingSpace shading : {ShadingSpace::Texel, ShadingSpace::Fragment}) {
+        material.settings().shading = shading;
+        r.render(gpu_mesh, material, cam);
+        const RgbaImage gpu = r.read_hdr();
+        const Stats st = compare(gpu, masked);
+        EXPECT_GT(st.count, 5000u);
+        EXPECT_LT(st.mean, kAnalyticMeanRelative) << to_string(shading);
+        EXPECT_LT(st.p90, kAnalyticP90Relative) << to_string(shading);
+        RecordProperty("analytic_mean_" + to_string(shading), std::to_string(st.mean));
+        RecordProperty("analytic_p90_" + to_string(shading), std::to_string(st.p90));
+        save_on_failure(gpu, "analytic_gpu_" + to_string(shading));
+    }
 }
 
 // Seam metric: mean error against the analytic radiance of horizontally adjacent pixel pairs whose
@@ -174,8 +234,11 @@ TEST_F(Render, NoSeamsAcrossClusterAndChartBorders) {
         return Vec3f(p ? static_cast<float>(p->chart) : -1.0f, cluster, 0);
     });
     const RgbaImage truth = analytic_truth(f, cam);
+    for (ShadingSpace shading : {ShadingSpace::Texel, ShadingSpace::Fragment})
     for (SpatialFilter filter : {SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
         material.settings().filter = filter;
+        material.settings().shading = shading;
+        const std::string what = to_string(shading) + "_" + to_string(filter);
         r.render(gpu_mesh, material, cam);
         const RgbaImage img = r.read_hdr();
         double across = 0, inside = 0;
@@ -200,9 +263,9 @@ TEST_F(Render, NoSeamsAcrossClusterAndChartBorders) {
         ASSERT_GT(n_inside, 1000u);
         // Seams would show as extra error where the chart or cluster changes.
         const double ratio = (across / static_cast<double>(n_across)) / (inside / static_cast<double>(n_inside));
-        EXPECT_LT(ratio, kSeamRatio) << to_string(filter) << ": " << n_across << " border pairs";
-        RecordProperty("seam_ratio_" + to_string(filter), std::to_string(ratio));
-        save_on_failure(img, "seams_" + to_string(filter));
+        EXPECT_LT(ratio, kSeamRatio) << what << ": " << n_across << " border pairs";
+        RecordProperty("seam_ratio_" + what, std::to_string(ratio));
+        save_on_failure(img, "seams_" + what);
     }
 }
 
@@ -261,6 +324,80 @@ TEST(RenderErrors, MeshWithoutUvsAndAtlasThatDoesNotFit) {
         FAIL();
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("[0, 1]"), std::string::npos) << e.what();
+    }
+}
+
+// Two quads over the same uv square: no texel geometry. Fragment shading still draws the mesh;
+// texel shading is a clear error.
+TEST_F(Render, TexelShadingOfOverlappingChartsIsAClearError) {
+    const Fixture& f = fixture();
+    Mesh a = make_quad_mesh(Vec3f(-1, -1, 0), Vec3f(2, 0, 0), Vec3f(0, 2, 0));
+    const Mesh b = make_quad_mesh(Vec3f(-1, -1, 0.5f), Vec3f(2, 0, 0), Vec3f(0, 2, 0));
+    const std::uint32_t base = static_cast<std::uint32_t>(a.positions.size());
+    a.positions.insert(a.positions.end(), b.positions.begin(), b.positions.end());
+    a.normals.insert(a.normals.end(), b.normals.begin(), b.normals.end());
+    a.uvs.insert(a.uvs.end(), b.uvs.begin(), b.uvs.end());
+    a.tangents.clear();
+    for (auto t : b.triangles) a.triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+    const Mesh mesh = prepare_mesh_for_rendering(a, "overlap.obj");
+    SlfMaterial material(f.slfc, mesh, "overlap.slfc");
+    GpuMesh gpu_mesh(mesh);
+    OffscreenRenderer r(64, 64);
+    material.settings().shading = ShadingSpace::Fragment;
+    EXPECT_NO_THROW(r.render(gpu_mesh, material, Camera::orbit(0, 60, 4.0f)));
+    material.settings().shading = ShadingSpace::Texel;
+    try {
+        r.render(gpu_mesh, material, Camera::orbit(0, 60, 4.0f));
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("overlap.slfc"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("overlap"), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("--shading fragment"), std::string::npos) << e.what();
+    }
+    context().check_errors("overlap");
+}
+
+// Texel geometry of a flat quad whose uvs cover the left 5/8 of a 16 x 16 atlas: positions
+// are affine in uv, so every level's texel centre (the mean of its level-0 texel centres)
+// lies exactly where the quad maps it; texels more than kTexelGeometryRings past the chart stay
+// undefined; the frame is the quad's.
+TEST(TexelGeometry, FlatQuadLevelsAreExactAndTheGutterIsBounded) {
+    Mesh quad = make_quad_mesh(Vec3f(1, 2, 3), Vec3f(2, 0, 0), Vec3f(0, 0, 1));
+    constexpr float kU = 10.0f / 16.0f;
+    for (auto& uv : quad.uvs) uv.x() *= kU;
+    quad = prepare_mesh_for_rendering(quad, "quad");
+    CompressedSlf slfc;
+    slfc.atlas_width = slfc.atlas_height = 16;
+    for (int side = 16; side >= 1; side /= 2) {
+        CompressedLevel lv;
+        lv.width = lv.height = side;
+        slfc.levels.push_back(lv);
+    }
+    const TexelGeometry g = compute_texel_geometry(quad, slfc, "quad");
+    ASSERT_EQ(g.packing.width, 24);
+    ASSERT_EQ(g.packing.height, 16);
+    const Vec3f n = quad.normals[0].normalized();
+    for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
+        const int side = slfc.levels[l].width;
+        const float texel = static_cast<float>(1 << l) / 16.0f;  // uv per level-l texel
+        for (int y = 0; y < side; ++y)
+            for (int x = 0; x < side; ++x) {
+                const int px = g.packing.origin[l][0] + x, py = g.packing.origin[l][1] + y;
+                // Level-0 texel centres on the quad: x < 10 (centre u = (x + 0.5) / 16 < 10/16).
+                const int first = x << l, last = std::min(((x + 1) << l) - 1, 9);
+                if (first <= 9) {
+                    ASSERT_TRUE(g.defined(px, py)) << l << " " << x << " " << y;
+                    const float u = 0.5f * static_cast<float>(first + last + 1) / 16.0f / kU;  // of the quad's [0, 1]
+                    const float v = (static_cast<float>(y) + 0.5f) * texel;
+                    const Vec3f expected = Vec3f(1, 2, 3) + u * Vec3f(2, 0, 0) + v * Vec3f(0, 0, 1);
+                    EXPECT_LT((g.position_at(px, py) - expected).norm(), 1e-5f) << l << " " << x << " " << y;
+                    EXPECT_LT((g.frame_at(px, py).n - n).norm(), 1e-5f);
+                } else if (x - (9 >> l) > kTexelGeometryRings) {
+                    EXPECT_FALSE(g.defined(px, py)) << l << " " << x << " " << y;
+                } else {
+                    EXPECT_TRUE(g.defined(px, py)) << "gutter " << l << " " << x << " " << y;
+                }
+            }
     }
 }
 

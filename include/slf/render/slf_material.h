@@ -17,6 +17,7 @@
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
+#include "slf/core/error.h"
 #include "slf/render/camera.h"
 #include "slf/render/gl_util.h"
 #include "slf/render/gpu_mesh.h"
@@ -26,6 +27,7 @@
 
 #include <array>
 #include <map>
+#include <optional>
 #include <string>
 
 namespace slf {
@@ -48,11 +50,11 @@ class SlfMaterial final : public Material {
 public:
     // Uploads the textures and the texel geometry of `slfc` on `mesh` (prepared for
     // rendering; the mesh the material is drawn on). Throws slf::Error(where, ...) when they
-    // exceed the GL limits, the file has more levels or components than the shader supports,
-    // or the mesh's charts overlap.
+    // exceed the GL limits or the file has more levels or components than the shader supports.
     SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where);
     // For texel shading of radiance, first runs the texel-space pass into the material's own
-    // framebuffer (the draw framebuffer, viewport and depth test are restored), then binds.
+    // framebuffer (the draw framebuffer, viewport, scissor and depth test are restored), then
+    // binds. Texel shading of a mesh whose charts overlap throws slf::Error naming the file.
     void bind(const ViewUniforms& view) const override;
 
     SlfDrawSettings& settings() { return m_settings; }
@@ -72,6 +74,7 @@ private:
     gl::Texture m_shaded, m_position, m_normal, m_tangent;
     std::vector<gl::Framebuffer> m_shaded_fbos;  // per mip level, or one for the packed atlas
     bool m_mipmapped = false;
+    std::optional<Error> m_texel_error;  // why texel shading is unavailable (overlapping charts)
     gl::VertexArray m_empty_vao;
     LevelPacking m_packing;
     int m_levels = 0, m_atlas_width = 0, m_atlas_height = 0, m_clusters_count = 0;
