@@ -107,6 +107,8 @@ int main(int argc, char** argv) {
 
         auto context = create_headless_context();
         GpuMesh gpu_mesh(mesh);
+        Mesh tiny = prepare_mesh_for_rendering(make_quad_mesh(Vec3f(1e3f, 1e3f, 1e3f), Vec3f(1e-3f, 0, 0), Vec3f(0, 1e-3f, 0)), "tiny");
+        GpuMesh empty_mesh(tiny);
         SlfMaterial slf_material(slfc, mesh, "bench");
         DiffuseMaterial diffuse(normal_view_texture(slfc));
         nlohmann::json views = nlohmann::json::object();
@@ -126,6 +128,8 @@ int main(int argc, char** argv) {
             j["coverage"] = static_cast<double>(covered) / (static_cast<double>(kWidth) * kHeight);
             const Timing d = time_frames(r, gpu_mesh, diffuse, v.camera);
             j["diffuse"] = to_json(d);
+            // The frame floor: clear, one off-screen triangle, glFinish (what no shader can go below).
+            j["empty_frame"] = to_json(time_frames(r, empty_mesh, diffuse, v.camera));
             for (ShadingSpace sh : {ShadingSpace::Texel, ShadingSpace::Fragment}) {
                 slf_material.settings().shading = sh;
                 nlohmann::json js;

@@ -116,7 +116,11 @@ using IterationCallback = std::function<void(const IterationReport&)>;
 FitResult fit_local_pca(const FitData& data, const FitOptions& options, const IterationCallback& on_iteration = {});
 
 // Assigns every row of `data` to the cluster of least reconstruction error (ties: the lower
-// cluster index) and computes its weights and exact error.
+// cluster index) and computes its weights and error. One SGEMM per block of rows against all
+// means and bases (component-major columns) gives every cluster's error up to the common
+// ||x||^2 and the chosen cluster's weights (float products of the centred row); the stored
+// error is that of the reconstruction with exactly those weights, from the float residual
+// summed in double.
 Assignment assign_rows(const FitData& data, const LocalPcaModel& model);
 
 // Per-cluster mean and top-K principal components of the rows assigned to it. Clusters without
