@@ -226,6 +226,8 @@ struct PathTracer::Impl {
     bool has_env_map = false, env_active = false;
     float offset = 1e-4f;
     int light_count = 0;  // quads + environment
+    // Emitter selection: pmf and cdf over the quads, then the environment (if active).
+    std::vector<float> light_pmf, light_cdf;
     mutable std::mutex error_mutex;
     mutable std::string error;  // first Embree error, set by the callback
 
@@ -307,7 +309,53 @@ struct PathTracer::Impl {
             env_active = scene.environment.radiance.maxCoeff() > 0;
         }
         light_count = static_cast<int>(scene.lights.size()) + (env_active ? 1 : 0);
+        build_light_selection(lo, hi);
     }
+
+    // Power of each emitter (luminance-weighted; pbrt-v4's PowerLightSampler) and the selection
+    // distribution. Uniform when asked for, or when no emitter has power.
+    void build_light_selection(const Vec3f& lo, const Vec3f& hi) {
+        std::vector<double> power;
+        for (const auto& L : scene.lights) power.push_back(kPi * double(L.area()) * std::max(0.0f, luminance(L.radiance)));
+        if (env_active) {
+            double mean = 0;  // mean luminance over the sphere
+            if (has_env_map) {
+                double sum = 0;
+                for (int y = 0; y < env_map.h; ++y) {
+                    const double sin_theta = std::sin(kPi * (y + 0.5) / env_map.h);
+                    for (int x = 0; x < env_map.w; ++x)
+                        sum += luminance(env_map.rgb[static_cast<size_t>(y) * env_map.w + x]) * sin_theta;
+                }
+                // sum * (2 pi / W) (pi / H) is the integral over the sphere.
+                mean = sum * (2 * kPi / env_map.w) * (kPi / env_map.h) / (4 * kPi);
+            } else {
+                mean = std::max(0.0f, luminance(scene.environment.radiance));
+            }
+            const double r = 0.5 * double((hi - lo).norm());
+            power.push_back(kPi * r * r * 4 * kPi * mean);
+        }
+        double total = 0;
+        for (double p : power) total += p;
+        const bool uniform = options.light_selection == LightSelection::Uniform || !(total > 0) || !std::isfinite(total);
+        light_pmf.assign(power.size(), 0.0f);
+        light_cdf.assign(power.size(), 0.0f);
+        double acc = 0;
+        for (size_t i = 0; i < power.size(); ++i) {
+            const double pi = uniform ? 1.0 / double(power.size()) : power[i] / total;
+            light_pmf[i] = static_cast<float>(pi);
+            acc += pi;
+            light_cdf[i] = static_cast<float>(acc);
+        }
+        if (!light_cdf.empty()) light_cdf.back() = 1.0f;
+    }
+    // The emitter for a uniform number u in [0, 1) (never one of probability zero).
+    int pick_light(float u) const {
+        int k = static_cast<int>(std::upper_bound(light_cdf.begin(), light_cdf.end(), u) - light_cdf.begin());
+        k = std::min(k, light_count - 1);
+        while (k > 0 && light_pmf[static_cast<size_t>(k)] <= 0) --k;
+        return k;
+    }
+    float environment_pmf() const { return env_active ? light_pmf.back() : 0.0f; }
 
     // --- rays -------------------------------------------------------------------------------
     struct Hit {
@@ -377,7 +425,8 @@ struct PathTracer::Impl {
         if (light_count == 0 || v.material->mirror >= 1) return Vec3f::Zero();
         float pick = rng.next();
         Vec2f u = rng.next2();
-        int k = std::min(static_cast<int>(pick * light_count), light_count - 1);
+        const int k = pick_light(pick);
+        if (!(light_pmf[static_cast<size_t>(k)] > 0)) return Vec3f::Zero();
         Vec3f wi, le;
         float pdf_l, tfar;
         if (k < static_cast<int>(scene.lights.size())) {
@@ -408,7 +457,7 @@ struct PathTracer::Impl {
             le = environment(wi);
             tfar = kInf;
         }
-        pdf_l /= static_cast<float>(light_count);
+        pdf_l *= light_pmf[static_cast<size_t>(k)];
         if (wi.dot(v.ng) <= 0) return Vec3f::Zero();
         Vec3f wi_l = v.frame.to_local(wi);
         Vec3f f_cos = eval_cos(v, wi_l, wo_l);
@@ -464,7 +513,7 @@ struct PathTracer::Impl {
             Vec3f o = origin(v.p, v.ng, wi);
             Hit h = intersect(o, wi, count);
             if (!h.found) {
-                float w = bs.specular ? 1.0f : power_heuristic(bs.pdf, environment_pdf(wi, v.frame.n) / std::max(light_count, 1));
+                float w = bs.specular ? 1.0f : power_heuristic(bs.pdf, environment_pdf(wi, v.frame.n) * environment_pmf());
                 radiance += throughput.cwiseProduct(environment(wi)) * w;
                 break;
             }
@@ -473,7 +522,7 @@ struct PathTracer::Impl {
                 const QuadLight& L = scene.lights[static_cast<size_t>(g.light)];
                 if (L.normal().dot(wi) < 0) {
                     Vec3f q = o + h.t * wi;
-                    float w = bs.specular ? 1.0f : power_heuristic(bs.pdf, quad_pdf(L, v.p, q) / light_count);
+                    float w = bs.specular ? 1.0f : power_heuristic(bs.pdf, quad_pdf(L, v.p, q) * light_pmf[static_cast<size_t>(g.light)]);
                     radiance += throughput.cwiseProduct(L.radiance) * w;
                 }
                 break;  // emitters absorb

@@ -165,6 +165,49 @@ TEST(QuadLight, IrradianceMatchesThePolygonFormula) {
     }
 }
 
+// Two quad lights of 10:1 power, seen under similar geometry. Both selection rules are unbiased
+// (within 4 standard errors of the mean, measured from the samples, of Lambert's formula). Picking
+// light k with probability p_k adds a selection variance of about sum_k E_k^2 / p_k - E^2 to the
+// per-sample variance: (E1 - E2)^2 = 81 E2^2 for uniform selection, about 0 when p_k is
+// proportional to E_k as power selection makes it here; area sampling adds the same to both.
+// Power selection must at least halve the variance.
+TEST(QuadLight, PowerSelectionIsUnbiasedAndLowersVarianceOverUniform) {
+    Scene scene;
+    scene.name = "two-lights";
+    scene.object.mesh = small_quad(Vec3f::Zero(), 0.1f);
+    QuadLight bright, dim;
+    bright.corner = Vec3f(-0.6f, -0.05f, 1.0f), bright.edge_u = Vec3f(0, 0.1f, 0), bright.edge_v = Vec3f(0.1f, 0, 0);
+    bright.radiance = Vec3f::Constant(200);
+    dim.corner = Vec3f(0.1f, -0.5f, 1.0f), dim.edge_u = Vec3f(0, 1, 0), dim.edge_v = Vec3f(1, 0, 0);
+    dim.radiance = Vec3f::Constant(0.2f);
+    scene.lights = {bright, dim};
+    const Vec3f p(0, 0, 0), n(0, 0, 1);
+    auto corners = [](const QuadLight& L) {
+        return std::vector<Vec3f>{L.corner, L.corner + L.edge_u, L.corner + L.edge_u + L.edge_v, L.corner + L.edge_v};
+    };
+    const double expected = polygon_irradiance(p, n, corners(bright), 200.0) + polygon_irradiance(p, n, corners(dim), 0.2);
+    double variance[2] = {0, 0};
+    for (LightSelection sel : {LightSelection::Power, LightSelection::Uniform}) {
+        PathTracerOptions po;
+        po.light_selection = sel;
+        PathTracer tracer(scene, po);
+        RayCount rc;
+        const int samples = 40000;
+        double sum = 0, sum2 = 0;
+        for (int i = 0; i < samples; ++i) {
+            Pcg32 rng(stream_key(11, static_cast<std::uint64_t>(i)));
+            const double e = tracer.irradiance(p + Vec3f(0, 0, 1e-3f), n, rng, rc).x();
+            sum += e, sum2 += e * e;
+        }
+        const double mean = sum / samples, var = sum2 / samples - mean * mean;
+        const double standard_error = std::sqrt(var / samples);
+        EXPECT_NEAR(mean, expected, 4 * standard_error) << (sel == LightSelection::Power ? "power" : "uniform");
+        variance[sel == LightSelection::Power ? 0 : 1] = var;
+    }
+    EXPECT_LT(variance[0], 0.5 * variance[1]) << "power " << variance[0] << ", uniform " << variance[1];
+    RecordProperty("variance_power_over_uniform", std::to_string(variance[0] / variance[1]));
+}
+
 TEST(Mirror, WallReflectsAHiddenEmitterIntoTheMirrorDirection) {
     Scene scene;
     scene.name = "mirror";

@@ -1,9 +1,11 @@
 // A unidirectional path tracer over Embree 3 for the bake.
 //
-// Next-event estimation at every non-specular vertex, towards quad lights (uniform area sampling)
-// and the environment (importance-sampled equirectangular map, or cosine sampling around the
-// vertex normal for a constant environment), combined with BSDF sampling by multiple importance sampling with the
-// power heuristic; Russian roulette after kRouletteDepth bounces. Surfaces are two-sided.
+// Next-event estimation at every non-specular vertex, towards one emitter chosen in proportion to
+// its power (or uniformly, PathTracerOptions::light_selection): quad lights by uniform area
+// sampling, the environment by its importance-sampled equirectangular map, or cosine sampling
+// around the vertex normal for a constant environment. Combined with BSDF sampling by multiple
+// importance sampling with the power heuristic; Russian roulette after kRouletteDepth bounces.
+// Surfaces are two-sided.
 //
 // E. Veach and L. Guibas 1995, "Optimally Combining Sampling Techniques for Monte Carlo
 // Rendering", SIGGRAPH (MIS, power heuristic);
@@ -11,6 +13,8 @@
 // planar emitters, solid-angle pdf d^2 / (A cos));
 // M. Pharr, W. Jakob, G. Humphreys 2016, "Physically Based Rendering", 3rd ed., 13.6 and 14.2
 // (piecewise-constant 2D distributions for environment maps, Russian roulette);
+// M. Pharr, W. Jakob, G. Humphreys 2023, "Physically Based Rendering", 4th ed., 12.6 (light
+// sampling in proportion to power; an infinite light's power pi r^2 * 4 pi * mean radiance);
 // B. Walter, S. Marschner, H. Li, K. Torrance 2007, "Microfacet Models for Refraction through
 // Rough Surfaces", EGSR (GGX D and its sampling);
 // E. Heitz 2014, "Understanding the Masking-Shadowing Function in Microfacet-Based BRDFs", JCGT
@@ -37,7 +41,15 @@ struct RayCount {
     std::uint64_t paths = 0;
 };
 
+// How next-event estimation picks the emitter it samples.
+enum class LightSelection {
+    Power,    // probability proportional to emitted power (luminance): quad pi A L, environment
+              // pi r^2 * 4 pi * mean L over the sphere (r: the scene's bounding radius)
+    Uniform,  // every quad light and the environment equally likely
+};
+
 struct PathTracerOptions {
+    LightSelection light_selection = LightSelection::Power;
     int max_depth = 64;           // bounces after the first hit; Russian roulette ends most paths
     Material object_material;     // how the object reflects (outgoing, image, and indirect hits)
     // When set, the object reflects by this BTF instead (its emission and mirror fraction are
