@@ -11,6 +11,7 @@
 #include "slf/bake/path_tracer.h"
 
 #include "slf/core/error.h"
+#include "slf/core/microfacet.h"
 #include "slf/core/parallel.h"
 #include "slf/slf/exr_io.h"
 
@@ -37,17 +38,6 @@ float power_heuristic(float a, float b) {
     return a2 + b2 > 0 ? a2 / (a2 + b2) : 0.0f;
 }
 
-float ggx_d(float cos_h, float alpha) {
-    float a2 = alpha * alpha, d = cos_h * cos_h * (a2 - 1) + 1;
-    return a2 / (kPi * d * d);
-}
-float smith_ggx_visibility(float n_dot_v, float n_dot_l, float alpha) {
-    float a2 = alpha * alpha;
-    float gv = n_dot_l * std::sqrt(n_dot_v * n_dot_v * (1 - a2) + a2);
-    float gl = n_dot_v * std::sqrt(n_dot_l * n_dot_l * (1 - a2) + a2);
-    return 0.5f / (gv + gl);
-}
-
 // The non-mirror part of a Material, local directions (z up), both above the surface.
 Vec3f eval_bsdf(const Material& m, const Vec3f& wi, const Vec3f& wo) {
     if (wi.z() <= 0 || wo.z() <= 0) return Vec3f::Zero();
@@ -55,7 +45,7 @@ Vec3f eval_bsdf(const Material& m, const Vec3f& wi, const Vec3f& wo) {
     if (m.specular > 0) {
         Vec3f h = (wi + wo).normalized();
         float fresnel = m.specular + (1 - m.specular) * std::pow(1 - std::clamp(wo.dot(h), 0.0f, 1.0f), 5.0f);
-        f += Vec3f::Constant(ggx_d(h.z(), m.roughness) * smith_ggx_visibility(wo.z(), wi.z(), m.roughness) * fresnel);
+        f += Vec3f::Constant(ggx_ndf(h.z(), m.roughness) * ggx_visibility(wo.z(), wi.z(), m.roughness) * fresnel);
     }
     return (1 - m.mirror) * f;
 }
@@ -67,7 +57,7 @@ float pdf_bsdf(const Material& m, const Vec3f& wi, const Vec3f& wo) {
     if (ps > 0) {
         Vec3f h = (wi + wo).normalized();
         float wo_h = wo.dot(h);
-        if (wo_h > 0) p += ps * ggx_d(h.z(), m.roughness) * h.z() / (4 * wo_h);
+        if (wo_h > 0) p += ps * ggx_ndf(h.z(), m.roughness) * h.z() / (4 * wo_h);
     }
     return (1 - m.mirror) * p;
 }

@@ -5,6 +5,7 @@
 #include "slf/material/analytic.h"
 
 #include "slf/core/error.h"
+#include "slf/core/microfacet.h"
 
 #include <algorithm>
 #include <cmath>
@@ -17,10 +18,7 @@ constexpr float kMinAlpha = 1e-3f;
 
 float ggx_d(const Vec3f& h, float alpha) {
     if (h.z() <= 0) return 0;
-    const float a2 = std::max(alpha, kMinAlpha) * std::max(alpha, kMinAlpha);
-    const float c2 = h.z() * h.z();
-    const float d = c2 * (a2 - 1) + 1;
-    return a2 / (kPi * d * d);
+    return ggx_ndf(h.z(), std::max(alpha, kMinAlpha));
 }
 
 float smith_lambda(const Vec3f& w, float alpha) {

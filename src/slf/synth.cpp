@@ -2,6 +2,7 @@
 
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/core/microfacet.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
 
@@ -47,20 +48,6 @@ Frame sphere_frame(int f, double a, double b) {
     Vec3f n = sphere_point(f, a, b);
     Vec3f dpdu = sphere_point(f, a + h, b) - sphere_point(f, a - h, b);
     return Frame::from_normal_tangent(n, dpdu);
-}
-
-float ggx_d(float n_dot_h, float alpha) {
-    float a2 = alpha * alpha;
-    float d = n_dot_h * n_dot_h * (a2 - 1.0f) + 1.0f;
-    return a2 / (kPi * d * d);
-}
-
-// Height-correlated Smith visibility V = G / (4 (n.l)(n.v)) (Heitz 2014), finite at n.v = 0.
-float smith_ggx_visibility(float n_dot_v, float n_dot_l, float alpha) {
-    float a2 = alpha * alpha;
-    float gv = n_dot_l * std::sqrt(n_dot_v * n_dot_v * (1.0f - a2) + a2);
-    float gl = n_dot_v * std::sqrt(n_dot_l * n_dot_l * (1.0f - a2) + a2);
-    return 0.5f / (gv + gl);
 }
 
 }  // namespace
@@ -113,7 +100,7 @@ Vec3f SynthObject::radiance(const SurfacePoint& p, const Vec3f& wo) const {
         Vec3f h = (wl + wo).normalized();
         float v_dot_h = std::max(wo.dot(h), 0.0f);
         float fresnel = 0.04f + 0.96f * std::pow(1.0f - v_dot_h, 5.0f);
-        float spec = ggx_d(std::max(h.z(), 0.0f), alpha) * smith_ggx_visibility(n_dot_v, n_dot_l, alpha) * fresnel;
+        float spec = ggx_ndf(std::max(h.z(), 0.0f), alpha) * ggx_visibility(n_dot_v, n_dot_l, alpha) * fresnel;
         Vec3f f = kd / kPi + Vec3f::Constant(spec);
         lo += f.cwiseProduct(light.irradiance) * n_dot_l;
     }
