@@ -11,6 +11,7 @@
 #include "slf/scene/mesh.h"
 
 #include <filesystem>
+#include <optional>
 #endif
 
 namespace slf::app {
@@ -86,6 +87,8 @@ std::function<int()> setup_render(CLI::App& sub) {
         std::unique_ptr<SlfMaterial> material;
         std::unique_ptr<GpuMesh> gpu_mesh;
         std::unique_ptr<OffscreenRenderer> renderer;
+        std::optional<TexelGeometry> geometry;  // --cpu with texel shading: once for every view
+        if (o->cpu && ds.shading == ShadingSpace::Texel) geometry = compute_texel_geometry(mesh, slfc, o->input);
         if (!o->cpu) {
             context = create_headless_context();
             material = std::make_unique<SlfMaterial>(slfc, mesh, o->input);
@@ -102,7 +105,7 @@ std::function<int()> setup_render(CLI::App& sub) {
             RgbaImage hdr;
             Image8 ldr;
             if (o->cpu) {
-                hdr = render_reference(mesh, slfc, cam, width, height, ds);
+                hdr = render_reference(mesh, slfc, cam, width, height, ds, geometry ? &*geometry : nullptr);
                 ldr = tone_map_image(hdr, tm);
             } else {
                 renderer->render(*gpu_mesh, *material, cam);

@@ -338,12 +338,11 @@ struct PathTracer::Impl {
         }
         if (!light_cdf.empty()) light_cdf.back() = 1.0f;
     }
-    // The emitter for a uniform number u in [0, 1) (never one of probability zero).
+    // The emitter for a uniform number u in [0, 1): the first whose cdf exceeds u, so never one
+    // of probability zero (its cdf equals its predecessor's).
     int pick_light(float u) const {
-        int k = static_cast<int>(std::upper_bound(light_cdf.begin(), light_cdf.end(), u) - light_cdf.begin());
-        k = std::min(k, light_count - 1);
-        while (k > 0 && light_pmf[static_cast<size_t>(k)] <= 0) --k;
-        return k;
+        const auto k = std::upper_bound(light_cdf.begin(), light_cdf.end(), u) - light_cdf.begin();
+        return std::min(static_cast<int>(k), light_count - 1);
     }
     float environment_pmf() const { return env_active ? light_pmf.back() : 0.0f; }
 

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace slf {
 
@@ -193,7 +194,7 @@ RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int widt
 }
 
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
-                           const SlfDrawSettings& settings) {
+                           const SlfDrawSettings& settings, const TexelGeometry* geometry) {
     SLF_CHECK(settings.view == DebugView::Radiance, "the reference renderer draws radiance only");
     const int all = static_cast<int>(slfc.levels.size());
     const int levels = settings.max_level >= 0 ? std::min(all, settings.max_level + 1) : all;
@@ -203,11 +204,12 @@ RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Ca
             const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
             return filter_radiance(slfc, sp.uv, lambda, pm, settings.filter);
         });
-    const TexelGeometry geometry = compute_texel_geometry(mesh, slfc, "reference renderer");
+    std::optional<TexelGeometry> own;
+    if (!geometry) geometry = &own.emplace(compute_texel_geometry(mesh, slfc, "reference renderer"));
     return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {
         const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
         return filter_radiance(slfc, sp.uv, lambda, settings.filter, [&](int l, int x, int y) {
-            return texel_space_radiance(slfc, geometry, camera.eye, l, x, y);
+            return texel_space_radiance(slfc, *geometry, camera.eye, l, x, y);
         });
     });
 }

@@ -96,19 +96,24 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
     glTextureParameteri(m_weights.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
     m_texture_bytes += weights.size() * (half ? 2 : 4);
 
-    // Texel geometry and the radiance atlas of the texel-space pass.
-    {
-        // A mesh whose charts overlap has no texel geometry: fragment shading still draws it,
-        // texel shading reports why not when asked for (bind()).
-        TexelGeometry g;
-        try {
-            g = compute_texel_geometry(mesh, slfc, where);
-        } catch (const Error& e) {
-            m_texel_error = e;
-            g.packing = m_packing;
-            const std::size_t packed = static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph) * 4;
-            g.position.assign(packed, 0.0f), g.normal.assign(packed, 0.0f), g.tangent.assign(packed, 0.0f);
-        }
+    // The radiance atlas: a GL mip chain when the level sizes are GL's (power-of-two atlases),
+    // so that fragments filter it with one hardware texture() call; otherwise the packed layout,
+    // filtered per level in the shader.
+    m_mipmapped = true;
+    for (int l = 0; l < m_levels; ++l)
+        m_mipmapped = m_mipmapped && m_packing.size[static_cast<std::size_t>(l)][0] == std::max(1, m_atlas_width >> l) &&
+                      m_packing.size[static_cast<std::size_t>(l)][1] == std::max(1, m_atlas_height >> l);
+    // Texel geometry and the radiance atlas of the texel-space pass. A mesh whose charts overlap
+    // has no texel geometry: fragment shading still draws it, texel shading reports why not
+    // when asked for (bind()).
+    std::optional<TexelGeometry> geometry;
+    try {
+        geometry = compute_texel_geometry(mesh, slfc, where);
+    } catch (const Error& e) {
+        m_texel_error = e;
+    }
+    if (geometry) {
+        const TexelGeometry& g = *geometry;
         auto upload = [&](GLenum format, const std::vector<float>& data) {
             gl::Texture t = gl::create_texture(GL_TEXTURE_2D);
             glTextureStorage2D(t.id(), 1, format, pw, ph);
@@ -121,13 +126,6 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         m_position = upload(GL_RGBA32F, g.position);
         m_normal = upload(GL_RGBA16F, g.normal);
         m_tangent = upload(GL_RGBA16F, g.tangent);
-        // The radiance atlas: a GL mip chain when the level sizes are GL's (power-of-two
-        // atlases), so that fragments filter it with one hardware texture() call; otherwise the
-        // packed layout, filtered per level in the shader.
-        m_mipmapped = true;
-        for (int l = 0; l < m_levels; ++l)
-            m_mipmapped = m_mipmapped && m_packing.size[static_cast<std::size_t>(l)][0] == std::max(1, m_atlas_width >> l) &&
-                          m_packing.size[static_cast<std::size_t>(l)][1] == std::max(1, m_atlas_height >> l);
         m_shaded = gl::create_texture(GL_TEXTURE_2D);
         if (m_mipmapped) {
             glTextureStorage2D(m_shaded.id(), m_levels, GL_RGBA16F, m_atlas_width, m_atlas_height);
@@ -140,7 +138,12 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         glTextureParameteri(m_shaded.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
         glTextureParameteri(m_shaded.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
         glTextureParameteri(m_shaded.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-        m_texture_bytes += static_cast<std::uint64_t>(pw) * ph * 8;
+        std::uint64_t shaded_texels = static_cast<std::uint64_t>(pw) * ph;
+        if (m_mipmapped) {
+            shaded_texels = 0;
+            for (const auto& sz : m_packing.size) shaded_texels += static_cast<std::uint64_t>(sz[0]) * sz[1];
+        }
+        m_texture_bytes += shaded_texels * 8;
         for (int l = 0; l < (m_mipmapped ? m_levels : 1); ++l) {
             gl::Framebuffer fbo = gl::create_framebuffer();
             glNamedFramebufferTexture(fbo.id(), GL_COLOR_ATTACHMENT0, m_shaded.id(), l);

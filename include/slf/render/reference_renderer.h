@@ -52,9 +52,10 @@ struct ShadePoint {
 RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int width, int height,
                                 const std::function<Vec3f(const ShadePoint&)>& shade);
 
-// The SLF image the GPU renderer draws, computed on the CPU (either shading space).
+// The SLF image the GPU renderer draws, computed on the CPU (either shading space). Texel
+// shading uses `geometry` (compute_texel_geometry(mesh, slfc)); when null it is computed here.
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
-                           const SlfDrawSettings& settings = {});
+                           const SlfDrawSettings& settings = {}, const TexelGeometry* geometry = nullptr);
 
 // The level of detail (render_settings.h) for uv derivatives on an atlas of the given size.
 float level_of_detail(const Vec2f& duv_dx, const Vec2f& duv_dy, int atlas_width, int atlas_height, float bias, int levels);
