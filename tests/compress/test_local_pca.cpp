@@ -34,6 +34,18 @@ struct Matrix {
     }
 };
 
+// The valid texels of an SLF over its in-disk values (as the compressor fits them).
+FitData fit_data_of(const SurfaceLightField& slf) {
+    FitData d;
+    d.data = slf.data();
+    d.stride = slf.texel_stride();
+    for (std::uint32_t j = 0; j < slf.texel_stride(); ++j)
+        if (slf.directions().in_domain(j / 3)) d.columns.push_back(j);
+    for (std::uint32_t t = 0; t < slf.texel_count(); ++t)
+        if (slf.valid(t)) d.rows.push_back(t);
+    return d;
+}
+
 // C well-separated clusters, each exactly mean + rank-K.
 Matrix piecewise_low_rank(std::size_t rows, std::size_t dims, int C, int K, std::uint32_t seed) {
     std::mt19937 rng(seed);
@@ -94,13 +106,7 @@ TEST(LocalPca, WarmStartOnSubsampleThenAllRows) {
 
 TEST(LocalPca, ErrorNeverIncreasesAcrossIterations) {
     SurfaceLightField slf = SynthObject().make_slf(40, 40, DirectionSet::parabolic(8));
-    FitData d;
-    d.data = slf.data();
-    d.stride = slf.texel_stride();
-    for (std::uint32_t j = 0; j < slf.texel_stride(); ++j)
-        if (slf.directions().in_domain(j / 3)) d.columns.push_back(j);
-    for (std::uint32_t t = 0; t < slf.texel_count(); ++t)
-        if (slf.valid(t)) d.rows.push_back(t);
+    const FitData d = fit_data_of(slf);
     FitOptions o;
     o.clusters = 12, o.components = 2, o.tolerance = 0, o.max_iterations = 25;
     std::vector<double> seen;
@@ -132,13 +138,7 @@ TEST(LocalPca, WarmStartFromInitialAssignment) {
 
     // A quarter of the rows start in a wrong cluster, and cluster 4 starts empty.
     SurfaceLightField slf = SynthObject().make_slf(40, 40, DirectionSet::parabolic(8));
-    FitData d;
-    d.data = slf.data();
-    d.stride = slf.texel_stride();
-    for (std::uint32_t j = 0; j < slf.texel_stride(); ++j)
-        if (slf.directions().in_domain(j / 3)) d.columns.push_back(j);
-    for (std::uint32_t t = 0; t < slf.texel_count(); ++t)
-        if (slf.valid(t)) d.rows.push_back(t);
+    const FitData d = fit_data_of(slf);
     FitOptions cold;
     cold.clusters = 8, cold.components = 2, cold.tolerance = 0;
     FitResult ref = fit_local_pca(d, cold);
