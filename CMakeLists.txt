@@ -1,6 +1,12 @@
 cmake_minimum_required(VERSION 3.25)
 project(slfkit VERSION 0.1.0 LANGUAGES CXX)
 
+# ccache when present (the install script adds it): rebuilds after a branch switch take seconds.
+find_program(SLF_CCACHE ccache)
+if(SLF_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${SLF_CCACHE})
+endif()
+
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)

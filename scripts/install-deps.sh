@@ -5,6 +5,7 @@ set -euo pipefail
 
 PACKAGES=(
   build-essential cmake ninja-build pkg-config git
+  ccache                   # compiler cache (a clean build is ~9 min on 2 cores)
   time                     # /usr/bin/time: peak memory in benchmarks
   bc python3               # the demo script: stage timings and report.md
   libeigen3-dev            # linear algebra, eigen-solvers
