@@ -417,6 +417,7 @@ struct PathTracer::Impl {
         const int k = pick_light(pick);
         if (!(light_pmf[static_cast<size_t>(k)] > 0)) return Vec3f::Zero();
         Vec3f wi, le;
+        Vec3f shadow_dir;  // the shadow ray's unit direction from the offset origin
         float pdf_l, tfar;
         if (k < static_cast<int>(scene.lights.size())) {
             const QuadLight& L = scene.lights[static_cast<size_t>(k)];
@@ -428,7 +429,14 @@ struct PathTracer::Impl {
             pdf_l = quad_pdf(L, v.p, q);
             if (!(pdf_l > 0)) return Vec3f::Zero();
             le = L.radiance;
-            tfar = (q - origin(v.p, v.ng, wi)).norm() * (1 - kShadowEpsilon);  // from the offset origin
+            // The shadow ray aims at q from the offset origin (pbrt-v4's SpawnRayTo): along wi
+            // from there it would cross the light's plane offset * sin^2 / cos short of q, which
+            // exceeds kShadowEpsilon at oblique angles, and the light itself would occlude q.
+            const Vec3f o = origin(v.p, v.ng, wi), to_q = q - o;
+            const float dist_o = to_q.norm();
+            if (!(dist_o > 0)) return Vec3f::Zero();
+            shadow_dir = to_q / dist_o;
+            tfar = dist_o * (1 - kShadowEpsilon);
         } else {
             if (has_env_map) {
                 float pdf_uv;
@@ -444,6 +452,7 @@ struct PathTracer::Impl {
                 if (!(pdf_l > 0)) return Vec3f::Zero();
             }
             le = environment(wi);
+            shadow_dir = wi;
             tfar = kInf;
         }
         pdf_l *= light_pmf[static_cast<size_t>(k)];
@@ -451,7 +460,7 @@ struct PathTracer::Impl {
         Vec3f wi_l = v.frame.to_local(wi);
         Vec3f f_cos = eval_cos(v, wi_l, wo_l);
         if (f_cos.maxCoeff() <= 0 || le.maxCoeff() <= 0) return Vec3f::Zero();
-        if (occluded(origin(v.p, v.ng, wi), wi, tfar, count)) return Vec3f::Zero();
+        if (occluded(origin(v.p, v.ng, wi), shadow_dir, tfar, count)) return Vec3f::Zero();
         float w = power_heuristic(pdf_l, pdf_vertex(v, wi_l, wo_l));
         return f_cos.cwiseProduct(le) * (w / pdf_l);
     }

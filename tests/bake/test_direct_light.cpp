@@ -1,0 +1,130 @@
+// Direct light from quad emitters against Lambert's polygon formula (closed form), over a grid of
+// floors, light sizes, positions and heights, with an unseen object at two places in the scene.
+//
+// This grid caught the shadow-ray bug of issue 13: the shadow ray left the offset origin along
+// the direction from the un-offset point, so it crossed the light's plane offset * sin^2 / cos
+// before its end point and the light occluded itself for oblique lights (0.5 % of the radiance
+// was left on a 3 m floor lit 35 degrees off-axis). The offset scales with the scene bounds,
+// which is why floor size and the unseen object's position mattered.
+#include "slf/bake/path_tracer.h"
+#include "slf/scene/builtin.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace slf {
+namespace {
+
+// Each point's estimate must be within 1 % of the closed form. Samples are drawn in batches of
+// kBatch until the estimator's measured relative standard error is below kMaxStandardError (most
+// points need one batch; large lights close to the floor up to ~30), so a 1 % miss is more than
+// 3 standard errors: a bias, not noise.
+constexpr double kDirectLightTolerance = 0.01;
+constexpr double kMaxStandardError = 0.002;
+constexpr int kBatch = 4096;
+constexpr int kMaxSamples = 128 * kBatch;
+constexpr float kAlbedo = 0.5f;
+constexpr float kRadiance = 10.0f;
+
+double polygon_irradiance(const Vec3d& p, const Vec3d& n, const std::vector<Vec3d>& corners, double radiance) {
+    double sum = 0;
+    for (size_t i = 0; i < corners.size(); ++i) {
+        Vec3d a = (corners[i] - p).normalized(), b = (corners[(i + 1) % corners.size()] - p).normalized();
+        sum += std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * n.dot(a.cross(b).normalized());
+    }
+    return std::abs(sum) * radiance / 2;
+}
+
+struct Case {
+    float floor_side, light_side, x, y, height;
+    Vec3f object_at;
+    float object_scale;
+};
+
+Scene make_case(const Case& c) {
+    Scene s;
+    s.name = "direct-light grid";
+    s.object.name = "ball";
+    s.object.mesh = make_sphere_mesh(8);
+    Transform t;
+    t.linear *= c.object_scale;
+    t.translation = c.object_at;
+    transform_mesh(s.object.mesh, t);
+    Surface floor;
+    floor.name = "floor";
+    floor.mesh = make_quad_mesh(Vec3f(-c.floor_side / 2, -c.floor_side / 2, 0), Vec3f(c.floor_side, 0, 0),
+                                Vec3f(0, c.floor_side, 0));
+    floor.material.diffuse = Vec3f::Constant(kAlbedo);
+    s.surfaces.push_back(floor);
+    QuadLight l;  // facing down: edge_u x edge_v = -z
+    l.corner = Vec3f(c.x - c.light_side / 2, c.y - c.light_side / 2, c.height);
+    l.edge_u = Vec3f(0, c.light_side, 0);
+    l.edge_v = Vec3f(c.light_side, 0, 0);
+    l.radiance = Vec3f::Constant(kRadiance);
+    s.lights.push_back(l);
+    return s;
+}
+
+TEST(DirectLight, FloorRadianceMatchesLambertsPolygonFormulaOverAGrid) {
+    const float floors[] = {1, 2, 3, 4, 8};
+    const float lights[] = {0.05f, 0.1f, 0.3f, 1.0f};
+    // A dozen light positions (x, y, height): overhead, 0.3 / 0.7 / 1.5 m off-axis in several
+    // directions, low and high.
+    const Vec3f positions[] = {{0, 0, 1},      {0.3f, 0, 1},      {0.7f, 0, 1},   {0, -0.7f, 1},
+                               {-0.7f, 0.5f, 1}, {1.5f, 1.0f, 1}, {0, 0, 0.3f},   {0.7f, 0, 0.3f},
+                               {0.5f, 0.5f, 2.5f}, {-1.5f, 0, 2.5f}, {0.7f, 0.0f, 5}, {3, 3, 1.5f}};
+    const Vec3f points[] = {{0, 0, 0}, {0.2f, -0.1f, 0}, {-0.3f, 0.25f, 0}};
+    struct Unseen { Vec3f at; float scale; };
+    const Unseen objects[] = {{{0, 0, -0.5f}, 0.01f}, {{0, 0, -5}, 1.0f}};
+    int checked = 0;
+    double worst = 0, worst_se = 0;
+    for (float floor_side : floors)
+        for (float light_side : lights)
+            for (const Vec3f& pos : positions)
+                for (const Unseen& obj : objects) {
+                    if (pos.z() - 0.01f <= 0) continue;
+                    const Case c{floor_side, light_side, pos.x(), pos.y(), pos.z(), obj.at, obj.scale};
+                    const Scene scene = make_case(c);
+                    const PathTracer tracer(scene);
+                    const QuadLight& l = scene.lights.front();
+                    const std::vector<Vec3d> corners = {l.corner.cast<double>(), (l.corner + l.edge_u).cast<double>(),
+                                                        (l.corner + l.edge_u + l.edge_v).cast<double>(),
+                                                        (l.corner + l.edge_v).cast<double>()};
+                    for (size_t k = 0; k < std::size(points); ++k) {
+                        const Vec3f& p = points[k];
+                        if (std::abs(p.x()) >= floor_side / 2 || std::abs(p.y()) >= floor_side / 2) continue;
+                        const double expected =
+                            kAlbedo / kPiD * polygon_irradiance(p.cast<double>(), Vec3d::UnitZ(), corners, kRadiance);
+                        Pcg32 rng(stream_key(7, static_cast<std::uint64_t>(checked)));
+                        RayCount rc;
+                        double sum = 0, sum2 = 0, mean = 0, se = 1;
+                        // A camera ray straight down from just above the point (below every light).
+                        const Vec3f eye = p + Vec3f(0, 0, 0.005f);
+                        for (int n = 0; n < kMaxSamples && se >= kMaxStandardError;) {
+                            for (int s = 0; s < kBatch; ++s, ++n) {
+                                const double v = tracer.camera(eye, -Vec3f::UnitZ(), rng, rc).x();
+                                sum += v, sum2 += v * v;
+                            }
+                            mean = sum / n;
+                            se = std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n) / expected;
+                        }
+                        const double rel = mean / expected - 1;
+                        worst = std::max(worst, std::abs(rel));
+                        worst_se = std::max(worst_se, se);
+                        EXPECT_LT(std::abs(rel), kDirectLightTolerance)
+                            << "floor " << floor_side << " m, light " << light_side << " m at (" << pos.x() << ", " << pos.y()
+                            << ", " << pos.z() << "), object at z " << obj.at.z() << ", point (" << p.x() << ", " << p.y()
+                            << "): " << mean << " vs " << expected;
+                        EXPECT_LT(se, kMaxStandardError) << "too noisy to test at 1 %";
+                        ++checked;
+                    }
+                }
+    EXPECT_GT(checked, 400);
+    std::printf("direct light grid: %d points, worst relative error %.4f, worst standard error %.4f\n", checked, worst,
+                worst_se);
+}
+
+}  // namespace
+}  // namespace slf
