@@ -39,6 +39,25 @@ double rectangle_solid_angle(double a0, double a1, double b0, double b1) {
     return f(a1, b1) - f(a0, b1) - f(a1, b0) + f(a0, b0);
 }
 
+// Integral over the rectangle [a0, a1] x [b0, b1] of a plane at unit distance of
+// g(a, b) / r^3 (r^2 = 1 + a^2 + b^2): with g the numerator of cos theta, the cell's cosine
+// integral (dw = da db / r^3, cos theta = g / r). Midpoint rule on kCosineSubsamples^2 points:
+// relative error ~1e-5 for the hemicube's cells.
+constexpr int kCosineSubsamples = 32;
+constexpr double kMinCellCosine = 0.01;  // centre cosines below this are clamped (rim texels)
+template <class G>
+double rectangle_integral(double a0, double a1, double b0, double b1, G g) {
+    double sum = 0;
+    const double da = (a1 - a0) / kCosineSubsamples, db = (b1 - b0) / kCosineSubsamples;
+    for (int j = 0; j < kCosineSubsamples; ++j)
+        for (int i = 0; i < kCosineSubsamples; ++i) {
+            const double a = a0 + (i + 0.5) * da, b = b0 + (j + 0.5) * db;
+            const double r2 = 1 + a * a + b * b;
+            sum += g(a, b) / (r2 * r2);
+        }
+    return sum * da * db;
+}
+
 int parse_int(std::string_view text, const std::string& where, std::string_view spec) {
     int value = 0;
     auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
@@ -59,27 +78,37 @@ DirectionSet DirectionSet::parabolic(int n) {
     set.m_dirs.resize(count);
     set.m_solid_angle.resize(count);
     set.m_in_domain.resize(count);
-    double total = 0;
-    std::vector<double> omega(count);
+    double total = 0, total_cos = 0;
+    std::vector<double> omega(count), cos_omega(count);
     for (int j = 0; j < n; ++j) {
         for (int i = 0; i < n; ++i) {
             size_t k = static_cast<size_t>(j) * n + i;
             Vec2f c = parabolic::texel_centre(i, j, n);
             set.m_dirs[k] = parabolic::direction_from_map(c);
             set.m_in_domain[k] = parabolic::in_disk(c) ? 1 : 0;
-            double sum = 0;
+            double sum = 0, sum_cos = 0;
             for (int sy = 0; sy < kSolidAngleSubsamples; ++sy)
                 for (int sx = 0; sx < kSolidAngleSubsamples; ++sx) {
                     Vec2f uv((i + (sx + 0.5f) / kSolidAngleSubsamples) / n,
                              (j + (sy + 0.5f) / kSolidAngleSubsamples) / n);
-                    sum += parabolic::jacobian(uv);
+                    const double jac = parabolic::jacobian(uv);
+                    sum += jac;
+                    if (jac > 0) sum_cos += jac * std::max(0.0f, parabolic::direction_from_map(uv).z());
                 }
-            omega[k] = sum / (double(kSolidAngleSubsamples) * kSolidAngleSubsamples * n * n);
+            const double scale = 1.0 / (double(kSolidAngleSubsamples) * kSolidAngleSubsamples * n * n);
+            omega[k] = sum * scale;
+            cos_omega[k] = sum_cos * scale;
             total += omega[k];
+            total_cos += cos_omega[k];
         }
     }
     // Normalise away the quadrature error of the disk boundary: the cells tile the hemisphere.
     for (size_t k = 0; k < count; ++k) set.m_solid_angle[k] = static_cast<float>(omega[k] * 2 * kPiD / total);
+    // The same for the cosine integrals (they sum to pi), divided by the centre's cosine.
+    set.m_cosine_weight.resize(count);
+    for (size_t k = 0; k < count; ++k)
+        set.m_cosine_weight[k] = static_cast<float>(cos_omega[k] * kPiD / total_cos /
+                                                    std::max(double(set.m_dirs[k].z()), kMinCellCosine));
     return set;
 }
 
@@ -100,12 +129,18 @@ DirectionSet DirectionSet::hemicube(int n) {
     set.m_kind = DirectionSetKind::Hemicube;
     set.m_param = n;
     const double cell = 2.0 / n;
+    std::vector<double> cos_integral;  // of each cell, for cosine_quadrature_weight()
     // Top face z = 1, row-major in (y, x).
     for (int j = 0; j < n; ++j)
         for (int i = 0; i < n; ++i) {
             double x0 = -1 + i * cell, y0 = -1 + j * cell;
             set.m_dirs.push_back(Vec3f(float(x0 + cell / 2), float(y0 + cell / 2), 1.0f).normalized());
             set.m_solid_angle.push_back(float(rectangle_solid_angle(x0, x0 + cell, y0, y0 + cell)));
+            // cos theta = 1 / r on the top face.
+            cos_integral.push_back(rectangle_integral(x0, x0 + cell, y0, y0 + cell, [](double, double b) {
+                (void)b;
+                return 1.0;
+            }));
         }
     // Side faces +x, +y, -x, -y: rows in z from the horizon up, columns along the face.
     const Vec3d axes[4][2] = {{{1, 0, 0}, {0, 1, 0}},
@@ -119,9 +154,17 @@ DirectionSet DirectionSet::hemicube(int n) {
                 Vec3d c = axis[0] + (a0 + cell / 2) * axis[1] + Vec3d(0, 0, z0 + cell / 2);
                 set.m_dirs.push_back(c.normalized().cast<float>());
                 set.m_solid_angle.push_back(float(rectangle_solid_angle(a0, a0 + cell, z0, z0 + cell)));
+                // cos theta = z / r on a side face (z the second face coordinate).
+                cos_integral.push_back(rectangle_integral(a0, a0 + cell, z0, z0 + cell, [](double, double z) { return z; }));
             }
     }
     set.m_in_domain.assign(set.m_dirs.size(), 1);
+    double total_cos = 0;
+    for (double c : cos_integral) total_cos += c;
+    set.m_cosine_weight.resize(set.m_dirs.size());
+    for (size_t k = 0; k < set.m_dirs.size(); ++k)
+        set.m_cosine_weight[k] = static_cast<float>(cos_integral[k] * kPiD / total_cos /
+                                                    std::max(double(set.m_dirs[k].z()), kMinCellCosine));
     return set;
 }
 
@@ -133,11 +176,16 @@ DirectionSet DirectionSet::ubo81() {
     DirectionSet set;
     set.m_kind = DirectionSetKind::Ubo81;
     for (int r = 0; r < 6; ++r) {
-        double ring = 2 * kPiD * (std::cos(kBoundDeg[r] * kPiD / 180) - std::cos(kBoundDeg[r + 1] * kPiD / 180));
+        const double b0 = kBoundDeg[r] * kPiD / 180, b1 = kBoundDeg[r + 1] * kPiD / 180;
+        const double ring = 2 * kPiD * (std::cos(b0) - std::cos(b1));
+        // Integral of cos theta over the ring: pi (sin^2 b1 - sin^2 b0).
+        const double ring_cos = kPiD * (std::sin(b1) * std::sin(b1) - std::sin(b0) * std::sin(b0));
+        const double cos_centre = std::cos(kThetaDeg[r] * kPiD / 180);
         for (int k = 0; k < kCount[r]; ++k) {
             float phi = static_cast<float>(2 * kPiD * k / kCount[r]);
             set.m_dirs.push_back(direction_from_angles(radians(float(kThetaDeg[r])), phi));
             set.m_solid_angle.push_back(static_cast<float>(ring / kCount[r]));
+            set.m_cosine_weight.push_back(static_cast<float>(ring_cos / kCount[r] / cos_centre));
         }
     }
     set.m_in_domain.assign(set.m_dirs.size(), 1);

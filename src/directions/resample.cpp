@@ -67,7 +67,7 @@ void shepard_taps(const Vec3f& dir, const DirectionSet& from, std::vector<Resamp
 
 }  // namespace
 
-Resampler::Resampler(const DirectionSet& from, const DirectionSet& to) : m_source_size(from.size()) {
+Resampler::Resampler(const DirectionSet& from, const DirectionSet& to, Weighting weighting) : m_source_size(from.size()) {
     SLF_CHECK(!from.empty() && !to.empty());
     m_identity = from == to;
     const size_t targets = to.size();
@@ -75,7 +75,7 @@ Resampler::Resampler(const DirectionSet& from, const DirectionSet& to) : m_sourc
     parallel_for(targets, 16, [&](size_t begin, size_t end) {
         for (size_t t = begin; t < end; ++t) {
             if (m_identity) rows[t].push_back({static_cast<std::uint32_t>(t), 1.0f});
-            else taps_at(from, to.direction(t), rows[t]);
+            else taps_at(from, to.direction(t), rows[t], weighting);
         }
     });
     m_row_start.push_back(0);
@@ -98,10 +98,18 @@ void Resampler::apply(const float* src, float* dst, int channels) const {
     }
 }
 
-void Resampler::taps_at(const DirectionSet& from, const Vec3f& dir_local, std::vector<Tap>& out) {
+void Resampler::taps_at(const DirectionSet& from, const Vec3f& dir_local, std::vector<Tap>& out, Weighting weighting) {
     SLF_CHECK(!from.empty());
+    const std::size_t first = out.size();
     if (from.kind() == DirectionSetKind::Parabolic) bilinear_taps(dir_local, from.parameter(), out);
     else shepard_taps(dir_local, from, out);
+    if (weighting == Weighting::Cosine) {
+        const float cos_target = std::max(0.0f, dir_local.z());
+        for (std::size_t k = first; k < out.size(); ++k) {
+            const float cos_source = std::max(from.direction(out[k].source).z(), kMinCosine);
+            out[k].weight *= cos_target / cos_source;
+        }
+    }
 }
 
 std::vector<Resampler::Tap> Resampler::taps(std::size_t t) const {

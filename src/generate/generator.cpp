@@ -263,7 +263,7 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
         }
         }
         Eigen::MatrixXd rt = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(l_count), static_cast<Eigen::Index>(d_count));
-        const Resampler rl(btf.lights(), incoming);
+        const Resampler rl(btf.lights(), incoming, Resampler::Weighting::Cosine);
         for (std::size_t d = 0; d < d_count; ++d)
             for (const auto& tap : rl.taps(d)) rt(Eigen::Index(tap.source), Eigen::Index(d)) += tap.weight;
         p_mat = (rt * b_mat).cast<float>();

@@ -53,16 +53,13 @@ Vec3f microfacet_brdf(const Vec3f& wi, const Vec3f& wo, const Vec3f& diffuse, co
 Btf make_lambert_btf(const Vec3f& albedo, const DirectionSet& lights, const DirectionSet& views, int size) {
     Btf btf(size, size, lights, views);
     btf.set_name(fmt::format("lambert:{},{},{}", albedo.x(), albedo.y(), albedo.z()));
-    // Discrete cosine integral of the light set: the renormalisation makes sum_l f* omega_l = albedo.
-    double cos_integral = 0;
-    for (std::size_t l = 0; l < lights.size(); ++l)
-        cos_integral += std::max(0.0f, lights.direction(l).z()) * lights.solid_angle(l);
-    SLF_CHECK(cos_integral > 0, "light set {} has no solid angle", lights.name());
-    const float norm = static_cast<float>(1.0 / cos_integral);
+    // Exactly rho / pi cos theta_i: no renormalisation by the set's discrete cosine sum. Light
+    // interpolation (Resampler::Weighting::Cosine) keeps it exact between the measured rings, and
+    // cosine_quadrature_weight() integrates it to rho on every set.
     for (std::size_t s = 0; s < btf.texel_count(); ++s)
         for (std::size_t v = 0; v < views.size(); ++v)
             for (std::size_t l = 0; l < lights.size(); ++l)
-                btf.set_value(s, l, v, albedo * (std::max(0.0f, lights.direction(l).z()) * norm));
+                btf.set_value(s, l, v, albedo * (std::max(0.0f, lights.direction(l).z()) / kPi));
     return btf;
 }
 

@@ -32,7 +32,7 @@ Vec3f Btf::interpolate(std::size_t s, const Vec3f& light_local, const Vec3f& vie
     thread_local std::vector<Resampler::Tap> light_taps, view_taps;
     light_taps.clear();
     view_taps.clear();
-    Resampler::taps_at(m_lights, light_local, light_taps);
+    Resampler::taps_at(m_lights, light_local, light_taps, Resampler::Weighting::Cosine);
     Resampler::taps_at(m_views, view_local, view_taps);
     Vec3f sum(0, 0, 0);
     for (const auto& tv : view_taps)
@@ -43,7 +43,7 @@ Vec3f Btf::interpolate(std::size_t s, const Vec3f& light_local, const Vec3f& vie
 Btf Btf::resampled(const DirectionSet& lights, const DirectionSet& views) const {
     Btf out(m_width, m_height, lights, views);
     out.m_name = m_name;
-    const Resampler rl(m_lights, lights), rv(m_views, views);
+    const Resampler rl(m_lights, lights, Resampler::Weighting::Cosine), rv(m_views, views);
     std::vector<std::vector<Resampler::Tap>> view_taps(views.size());
     for (std::size_t v = 0; v < views.size(); ++v) view_taps[v] = rv.taps(v);
     const std::size_t l_in = light_count() * kChannels;
@@ -93,7 +93,7 @@ BtfStats compute_btf_stats(const Btf& btf) {
                     mn[c] = std::min(mn[c], x);
                     mx[c] = std::max(mx[c], x);
                     sum[c] += x;
-                    albedo[c] += x * btf.lights().solid_angle(l);
+                    albedo[c] += x * btf.lights().cosine_quadrature_weight(l);
                 }
         }
     const double n = static_cast<double>(btf.texel_count() * btf.view_count() * btf.light_count());

@@ -58,8 +58,11 @@ TEST(CliMaterial, BtfMakeInfoSlices) {
 
 TEST(CliMaterial, GenerateLambertScalesTheIncomingRadiance) {
     Fixture f;
-    // A uniform Li: resample the synth layout, then overwrite it with radiance 2.
-    SurfaceLightField li = read_slf_exr(f.li);
+    // A uniform Li on hemicube:16 (its cell-centre quadrature integrates the cosine to 1.0013 pi;
+    // the fixture's coarse hemicube:4 to 1.02 pi), then overwritten with radiance 2.
+    auto made = run_slf("synth --size 12 --directions hemicube -o " + q(f.dir / "li16.exr"), f.dir);
+    ASSERT_EQ(made.status, 0) << made.err;
+    SurfaceLightField li = read_slf_exr(f.dir / "li16.exr");
     for (size_t i = 0; i < li.value_count(); ++i) li.data()[i] = 2.0f;
     write_slf_exr(f.dir / "uniform.exr", li);
     auto r = run_slf("generate " + q(f.dir / "uniform.exr") + " --btf " + q(f.btf) +

@@ -110,7 +110,8 @@ TEST(ReferenceOutgoing, NaiveGenerationEqualsTheReferenceBakeWithoutSelfInterref
 
 TEST(ReferenceOutgoing, ALambertBtfMatchesTheAnalyticLambertBake) {
     // The same path tracer with the BTF route and with its own Lambert material: equal within
-    // noise (the Lambert BTF is renormalised to the albedo on its light set, interpolation aside).
+    // noise (the Lambert BTF holds exactly rho / pi cos theta_i, and cosine-weighted light
+    // interpolation keeps it exact at every sampled direction, down to the horizon).
     const Scene scene = flat_quad_scene();
     const float albedo = 0.5f;
     const Btf btf = make_lambert_btf(Vec3f::Constant(albedo), DirectionSet::ubo81(), DirectionSet::ubo81());

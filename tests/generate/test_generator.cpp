@@ -1,6 +1,7 @@
 // One suite for all three bases (naive, spherical harmonics, wavelets).
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/directions/frame.h"
 #include "slf/directions/resample.h"
 #include "slf/generate/generator.h"
 #include "slf/generate/projection_cache.h"
@@ -18,6 +19,10 @@ using namespace slf;
 namespace {
 constexpr double kExactRelTolerance = 1e-5;     // float rounding of a 768-term sum
 constexpr double kQuadratureTolerance = 3e-3;   // hemicube quadrature vs closed-form integral
+// A Lambert BTF holds exactly rho / pi cos theta; Li's hemicube:16 cell-centre quadrature
+// integrates the cosine to 1.0013 pi (DirectionSet::cosine_quadrature_weight), so a uniform field
+// gives rho L (1 + 1.3e-3) rather than rho L.
+constexpr double kHemicubeCosineTolerance = 2e-3;
 constexpr double kShUniformTolerance = 0.02;    // SH of a hemisphere-supported constant (ringing)
 constexpr int kAtlas = 8;
 
@@ -65,7 +70,7 @@ TEST_P(AllBases, LambertUnderUniformLightGivesAlbedoTimesRadiance) {
     SurfaceLightField lo = generate(li, btf, BasisSpec::parse(c.basis), views());
     ASSERT_EQ(lo.directions(), views());  // output directly in the parabolic view directions
     const Vec3f expected = albedo.cwiseProduct(radiance);
-    const double tol = c.exact_for_uniform ? kExactRelTolerance : kShUniformTolerance;
+    const double tol = c.exact_for_uniform ? kHemicubeCosineTolerance : kShUniformTolerance;
     for (std::size_t t = 0; t < lo.texel_count(); ++t) {
         EXPECT_EQ(lo.valid(t), t != 5);
         for (std::size_t v = 0; v < views().size(); ++v) {
@@ -182,6 +187,38 @@ TEST(Generate, ErrorFallsMonotonicallyWithTheCoefficientCount) {
     }
 }
 
+// Issue 13, bug 2: a Lambert BTF on the 81-direction UBO2003 light set must reproduce analytic
+// Lambert within 1 % (it was ~9 % relative RMS: values renormalised to 0.944 rho / pi and light
+// interpolation holding cos 75 degrees down to the horizon). Under a uniform field Lo = rho L;
+// under a single light (one hemicube cell lit, at each of several elevations down to 84 degrees)
+// Lo = rho / pi cos theta_d L omega_d, the analytic Lambert reflection of that cell.
+TEST(Generate, LambertBtfOnUbo81MatchesAnalyticLambert) {
+    constexpr double kLambertUbo81Tolerance = 0.01;
+    const float rho = 0.7f;
+    const Btf btf = make_lambert_btf(Vec3f::Constant(rho), DirectionSet::ubo81(), views());
+    for (const char* basis : {"naive", "wavelet:all"}) {
+        SurfaceLightField uniform = generate(make_uniform_incoming(2, 2, hemicube(), Vec3f::Ones()), btf,
+                                             BasisSpec::parse(basis), views());
+        for (std::size_t v = 0; v < views().size(); ++v)
+            EXPECT_NEAR(uniform.radiance(0, v).x(), rho, kLambertUbo81Tolerance * rho) << basis << " view " << v;
+    }
+    // Single lights: the hemicube cells nearest these elevations, azimuth 20 degrees.
+    for (float theta_deg : {0.0f, 30.0f, 60.0f, 72.0f, 78.0f, 84.0f}) {
+        const Vec3f target = direction_from_angles(radians(theta_deg), radians(20.0f));
+        std::size_t d = 0;
+        for (std::size_t k = 0; k < hemicube().size(); ++k)
+            if (hemicube().direction(k).dot(target) > hemicube().direction(d).dot(target)) d = k;
+        SurfaceLightField li(1, 1, hemicube());
+        li.set_valid(0, true);
+        const float radiance = 100.0f;
+        li.set_radiance(0, d, Vec3f::Constant(radiance));
+        SurfaceLightField lo = generate(li, btf, BasisSpec::naive(), views());
+        const double want = rho / kPiD * hemicube().direction(d).z() * radiance * hemicube().solid_angle(d);
+        for (std::size_t v = 0; v < views().size(); ++v)
+            EXPECT_NEAR(lo.radiance(0, v).x(), want, kLambertUbo81Tolerance * want) << theta_deg << " deg, view " << v;
+    }
+}
+
 TEST(Generate, UvScaleRepeatsTheTile) {
     // A 2 x 1 tile with black and white texels, repeated twice across a 4 x 1 atlas.
     Btf btf(2, 1, hemicube(), views());
@@ -189,9 +226,10 @@ TEST(Generate, UvScaleRepeatsTheTile) {
     std::copy_n(white.slice(0, 0), btf.view_count() * btf.light_count() * 3, btf.slice(1, 0));
     SurfaceLightField lo = generate(make_uniform_incoming(4, 1, hemicube(), Vec3f::Ones()), btf, BasisSpec::naive(), views(), {2.0f});
     EXPECT_NEAR(lo.radiance(0, 0).x(), 0.0f, 1e-6f);
-    EXPECT_NEAR(lo.radiance(1, 0).x(), 1.0f, 1e-5f);
+    EXPECT_NEAR(lo.radiance(1, 0).x(), 1.0f, kHemicubeCosineTolerance);
     EXPECT_NEAR(lo.radiance(2, 0).x(), 0.0f, 1e-6f);
-    EXPECT_NEAR(lo.radiance(3, 0).x(), 1.0f, 1e-5f);
+    EXPECT_NEAR(lo.radiance(3, 0).x(), 1.0f, kHemicubeCosineTolerance);
+    EXPECT_FLOAT_EQ(lo.radiance(1, 0).x(), lo.radiance(3, 0).x());
 }
 
 // The BTF is projected on its own light directions (P = R^T B); for the naive basis the
@@ -200,7 +238,7 @@ TEST(Generate, BtfProjectionEqualsExplicitInterpolation) {
     constexpr float kInterpolationTolerance = 1e-5f;
     const Btf& btf = leather();
     ProjectedBtf pb = project_btf(btf, hemicube(), views(), BasisSpec::naive());
-    const Resampler rl(btf.lights(), hemicube()), rv(btf.views(), views());
+    const Resampler rl(btf.lights(), hemicube(), Resampler::Weighting::Cosine), rv(btf.views(), views());
     const std::size_t V = views().size(), D = hemicube().size(), L = btf.light_count();
     std::vector<float> mixed(L * 3), f(D * 3);
     float worst = 0, scale = 0;

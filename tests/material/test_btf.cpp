@@ -1,5 +1,6 @@
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/directions/frame.h"
 #include "slf/material/analytic.h"
 #include "slf/material/btf.h"
 #include "slf/material/btf_io.h"
@@ -37,14 +38,39 @@ TEST(Btf, LayoutAndTexelLookup) {
     EXPECT_EQ(btf.texel_at(1.3f, -0.2f), 1u * 4 + 1);  // wraps: u 0.3 -> x 1, v 0.8 -> y 1
 }
 
+// make_lambert_btf stores exactly rho / pi cos theta_i (no renormalisation); the cosine
+// quadrature weights integrate it to rho. parabolic:8 loses 0.1 %: its rim-fill texels sit on the
+// horizon, where f* is zero, though part of their cell lies inside the disk.
 TEST(Btf, LambertIntegratesToAlbedoOnItsLightSet) {
+    constexpr double kParabolicRimTolerance = 2e-3;  // relative
     for (const char* spec : {"ubo81", "hemicube", "uniform:200", "parabolic:8"}) {
         DirectionSet lights = DirectionSet::parse(spec);
         Btf btf = make_lambert_btf(Vec3f(0.2f, 0.5f, 0.8f), lights, DirectionSet::ubo81());
+        for (std::size_t l = 0; l < lights.size(); ++l)
+            ASSERT_NEAR(btf.value(0, l, 3).y(), 0.5 / kPiD * std::max(0.0f, lights.direction(l).z()), 1e-7) << spec;
         BtfStats st = compute_btf_stats(btf);
-        EXPECT_NEAR(st.mean_albedo.x(), 0.2, kEnergyTolerance) << spec;
-        EXPECT_NEAR(st.mean_albedo.z(), 0.8, kEnergyTolerance) << spec;
+        const double tol = std::string(spec) == "parabolic:8" ? kParabolicRimTolerance : kEnergyTolerance / 0.2;
+        EXPECT_NEAR(st.mean_albedo.x(), 0.2, tol * 0.2) << spec;
+        EXPECT_NEAR(st.mean_albedo.z(), 0.8, tol * 0.8) << spec;
     }
+}
+
+// Light interpolation of apparent BRDFs keeps the cosine (Resampler::Weighting::Cosine): a
+// Lambert BTF on ubo81 is exactly rho / pi cos theta at every direction, including between the
+// last ring (75 degrees) and the horizon, where f* must fall to zero, and across the rings.
+TEST(Btf, LambertOnUbo81InterpolatesExactlyToTheHorizon) {
+    const float rho = 0.6f;
+    Btf btf = make_lambert_btf(Vec3f::Constant(rho), DirectionSet::ubo81(), DirectionSet::ubo81());
+    for (float theta_deg : {0.0f, 7.0f, 22.0f, 50.0f, 70.0f, 75.0f, 80.0f, 85.0f, 89.0f, 90.0f})
+        for (float phi_deg : {0.0f, 11.0f, 100.0f, 251.0f}) {
+            const Vec3f wi = direction_from_angles(radians(theta_deg), radians(phi_deg));
+            const float want = rho / kPi * std::max(0.0f, wi.z());
+            EXPECT_NEAR(btf.interpolate(0, wi, Vec3f::UnitZ()).x(), want, 1e-5f) << theta_deg << " deg";
+        }
+    // The same through resampling onto a dense set.
+    Btf dense = btf.resampled(DirectionSet::hemicube(), DirectionSet::ubo81());
+    for (std::size_t l = 0; l < dense.light_count(); ++l)
+        ASSERT_NEAR(dense.value(0, l, 0).x(), rho / kPi * dense.lights().direction(l).z(), 1e-5f);
 }
 
 TEST(Btf, GgxIsReciprocal) {

@@ -48,6 +48,16 @@ public:
     const std::vector<Vec3f>& directions() const { return m_dirs; }
     float solid_angle(std::size_t i) const { return m_solid_angle[i]; }
     const std::vector<float>& solid_angles() const { return m_solid_angle; }
+    // Quadrature weight for data that holds the cosine (apparent BRDFs f* = f cos theta, btf.h):
+    // the cosine integral of direction i's cell divided by cos theta_i, so that
+    // sum_i w_i f_i cos theta_i is exact for f constant over each cell (the weights of a set
+    // integrate cos theta to pi). ubo81's wide rings need it most (the last spans 67.5..90
+    // degrees): with plain solid angles sum_i cos theta_i omega_i is 1.059 pi there, 1.0013 pi on
+    // hemicube:16. Analytic for ubo81, numerical for hemicube and parabolic sets; equal to
+    // solid_angle(i) for uniform and explicit sets.
+    float cosine_quadrature_weight(std::size_t i) const {
+        return m_cosine_weight.empty() ? m_solid_angle[i] : m_cosine_weight[i];
+    }
     // False only for parabolic texels whose centre lies outside the disk (the rim fill): they
     // carry no weight in fitting and error metrics.
     bool in_domain(std::size_t i) const { return m_in_domain[i] != 0; }
@@ -65,6 +75,7 @@ private:
     int m_param = 0;
     std::vector<Vec3f> m_dirs;
     std::vector<float> m_solid_angle;
+    std::vector<float> m_cosine_weight;  // empty: equal to m_solid_angle
     std::vector<unsigned char> m_in_domain;
 };
 

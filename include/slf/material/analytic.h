@@ -1,9 +1,9 @@
 // Analytic BRDFs and the degenerate (spatially uniform) BTFs made from them, for tests and as
 // reference materials.
 //
-//   Lambert: f* = albedo / pi * cos theta_i, renormalised per light set so that the discrete
-//            hemispherical integral sum_l f*(l) solid_angle(l) is exactly the albedo (the
-//            quadrature then conserves energy exactly: see make_lambert_btf).
+//   Lambert: f* = albedo / pi * cos theta_i exactly, on every light set. Light interpolation
+//            (Resampler::Weighting::Cosine) keeps it exact at any direction, and the cosine
+//            quadrature weights (DirectionSet::cosine_quadrature_weight) integrate it to the albedo.
 //   GGX:     f* = [albedo / pi + D_GGX(h) G2_Smith(wi, wo) F_Schlick(wi . h) / (4 cos_i cos_o)]
 //            * cos theta_i, F0 = kDielectricF0 (B. Walter, S. Marschner, H. Li, K. Torrance 2007,
 //            "Microfacet Models for Refraction through Rough Surfaces"; E. Heitz 2014,
