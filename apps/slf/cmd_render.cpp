@@ -4,6 +4,7 @@
 #ifdef SLF_HAVE_RENDER
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
+#include "slf/package/manifest.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
 #include "slf/render/reference_renderer.h"
@@ -32,6 +33,91 @@ std::filesystem::path numbered(const std::filesystem::path& p, int i, int n) {
     return p.parent_path() / fmt::format("{}_{:03d}{}", p.stem().string(), i, p.extension().string());
 }
 
+// A camera of a scene package by name ("NAME" or "scene:NAME"), else the usual spellings.
+Camera package_camera(const PackageManifest& m, const std::string& spec, bool given) {
+    std::string name = spec.rfind("scene:", 0) == 0 ? spec.substr(6) : spec;
+    if (!given) {
+        if (m.cameras.empty()) return Camera::orbit(30, 20, 3);
+        name = m.cameras.front().name;
+    }
+    if (name.find(':') == std::string::npos) {
+        std::string names;
+        for (const auto& c : m.cameras) {
+            if (c.name == name) {
+                Camera cam = Camera::look_at(c.position, c.look_at);
+                cam.up = c.up;
+                cam.fov_y_deg = c.fov_deg;
+                return cam;
+            }
+            names += (names.empty() ? "" : ", ") + c.name;
+        }
+        throw Error("--camera", fmt::format("a camera of {} (one of: {}) or orbit:/look-at:", m.folder.string(), names),
+                    "'" + spec + "'");
+    }
+    return Camera::parse(spec, "--camera");
+}
+
+// Every object of a scene package with its SLF material, emitters with their radiance, the other
+// surfaces with their emission (black when none).
+int render_package(const std::string& input, const std::string& camera_spec, bool camera_given, int width, int height,
+                   int msaa, const SlfDrawSettings& ds, const ToneMapSettings& tm, const std::string& output,
+                   const std::string& hdr_output, double gpu_budget_mb) {
+    const PackageManifest m = read_package(input);
+    const Camera cam = package_camera(m, camera_spec, camera_given);
+    std::vector<CompressedSlf> slfcs;
+    std::vector<Mesh> meshes;
+    slfcs.reserve(m.objects.size());
+    for (const auto& o : m.objects) {
+        slfcs.push_back(read_slfc(o.slfc));
+        meshes.push_back(prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string()));
+        check_atlas_fits(meshes.back(), slfcs.back(), o.slfc.string());
+    }
+    std::unique_ptr<GlContext> context = create_headless_context();
+    std::vector<std::unique_ptr<SlfMaterial>> materials;
+    std::vector<std::unique_ptr<EmissiveMaterial>> flat;
+    std::vector<std::unique_ptr<GpuMesh>> gpu;
+    std::vector<OffscreenRenderer::Draw> draws;
+    std::vector<std::pair<std::uint64_t, std::string>> bytes;
+    std::uint64_t total = 0;
+    for (size_t i = 0; i < m.objects.size(); ++i) {
+        materials.push_back(std::make_unique<SlfMaterial>(slfcs[i], meshes[i], m.objects[i].slfc.string()));
+        materials.back()->settings() = ds;
+        gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
+        draws.push_back({gpu.back().get(), materials.back().get()});
+        bytes.emplace_back(materials.back()->texture_bytes(), m.objects[i].name);
+        total += materials.back()->texture_bytes();
+    }
+    if (gpu_budget_mb > 0 && double(total) > gpu_budget_mb * 1e6) {
+        std::sort(bytes.rbegin(), bytes.rend());
+        std::string largest;
+        for (size_t i = 0; i < std::min<size_t>(3, bytes.size()); ++i)
+            largest += fmt::format("{}{} {:.1f} MB", i ? ", " : "", bytes[i].second, bytes[i].first / 1e6);
+        throw Error("--gpu-budget", fmt::format("GPU textures of at most {:.1f} MB", gpu_budget_mb),
+                    fmt::format("{:.1f} MB for {} objects (largest: {})", total / 1e6, m.objects.size(), largest));
+    }
+    for (const auto& s : m.surfaces) {
+        Mesh mesh = load_mesh(s.mesh);
+        gpu.push_back(std::make_unique<GpuMesh>(mesh));
+        flat.push_back(std::make_unique<EmissiveMaterial>(s.emission));
+        draws.push_back({gpu.back().get(), flat.back().get()});
+    }
+    for (const auto& l : m.lights) {
+        gpu.push_back(std::make_unique<GpuMesh>(make_quad_mesh(l.corner, l.edge_u, l.edge_v)));
+        flat.push_back(std::make_unique<EmissiveMaterial>(l.radiance));
+        draws.push_back({gpu.back().get(), flat.back().get()});
+    }
+    OffscreenRenderer renderer(width, height, msaa);
+    renderer.render(draws, cam);
+    const Image8 ldr = renderer.tone_mapped(tm);
+    context->check_errors("slf render");
+    write_png(output, ldr);
+    if (!hdr_output.empty()) write_hdr_exr(hdr_output, renderer.read_hdr());
+    if (!global_options().quiet)
+        print(fmt::format("{}: {} objects, {:.1f} MB of GPU textures, {}x{} with {}\n", output, m.objects.size(), total / 1e6,
+                          width, height, context->info().summary()));
+    return 0;
+}
+
 }  // namespace
 #endif
 
@@ -40,13 +126,17 @@ std::function<int()> setup_render(CLI::App& sub) {
         std::string input, mesh, camera = "orbit:30,20,3", look_at, size = "1920x1080", tonemap = "neutral",
                                  filter = "bilinear", shading = "texel", view = "radiance", output, hdr;
         float exposure = 0, white = 4, lod_bias = 0;
+        double gpu_budget = 0;
         bool auto_exposure = false, cpu = false;
         int msaa = 4, views = 1;
     };
     auto o = std::make_shared<Options>();
-    sub.add_option("input", o->input, "Compressed SLF (.slfc)")->required();
-    sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs (.obj, .gltf, .glb)")->required();
-    sub.add_option("--camera", o->camera, "orbit:AZ,EL,DIST[,TX,TY,TZ] (degrees) or look-at:EX,EY,EZ,TX,TY,TZ");
+    sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
+    sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs (.obj, .gltf, .glb); not for a scene package");
+    auto* camera_opt = sub.add_option("--camera", o->camera,
+                   "orbit:AZ,EL,DIST[,TX,TY,TZ] (degrees), look-at:EX,EY,EZ,TX,TY,TZ, or a scene package camera NAME / scene:NAME");
+    sub.add_option("--gpu-budget", o->gpu_budget, "Scene package: refuse more GPU texture memory than this (MB; 0: no limit)")
+        ->check(CLI::Range(0.0, 1e9));
     sub.add_option("--look-at", o->look_at, "EX,EY,EZ,TX,TY,TZ (same as --camera look-at:...)");
     sub.add_option("--size", o->size, "Image size WIDTHxHEIGHT");
     sub.add_option("--tonemap", o->tonemap, "clamp, reinhard, aces, neutral, agx");
@@ -63,11 +153,12 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_flag("--cpu", o->cpu, "Use the CPU reference renderer (no MSAA)");
     sub.add_option("-o,--output", o->output, "Tone-mapped image (.png)")->required();
     sub.add_option("--hdr", o->hdr, "Also write the linear HDR image (.exr, RGBA HALF)");
-    return [o]() -> int {
+    return [o, camera_opt]() -> int {
 #ifdef SLF_HAVE_RENDER
         const auto [width, height] = parse_size(o->size, "--size");
-        Camera base = Camera::parse(o->look_at.empty() ? o->camera : "look-at:" + o->look_at,
-                                    o->look_at.empty() ? "--camera" : "--look-at");
+        const bool package = is_scene_package(o->input);
+        Camera base = package ? Camera{} : Camera::parse(o->look_at.empty() ? o->camera : "look-at:" + o->look_at,
+                                                         o->look_at.empty() ? "--camera" : "--look-at");
         ToneMapSettings tm;
         tm.op = parse_tone_mapper(o->tonemap, "--tonemap");
         tm.exposure_ev = o->exposure;
@@ -79,6 +170,14 @@ std::function<int()> setup_render(CLI::App& sub) {
         ds.shading = parse_shading_space(o->shading, "--shading");
         ds.lod_bias = o->lod_bias;
         if (o->cpu && ds.view != DebugView::Radiance) throw Error("--cpu", "--view radiance", o->view);
+        if (is_scene_package(o->input)) {
+            if (!o->mesh.empty()) throw Error("--mesh", "no mesh with a scene package (its meshes are in it)", o->mesh);
+            if (o->cpu || o->views > 1) throw Error(o->cpu ? "--cpu" : "--views", "the GPU renderer and one view for a scene package", "the option");
+            return render_package(o->input, o->look_at.empty() ? o->camera : "look-at:" + o->look_at,
+                                  camera_opt->count() > 0 || !o->look_at.empty(), width, height, o->msaa, ds, tm, o->output,
+                                  o->hdr, o->gpu_budget);
+        }
+        if (o->mesh.empty()) throw Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
         const CompressedSlf slfc = read_slfc(o->input);
         const Mesh mesh = prepare_mesh_for_rendering(load_mesh(o->mesh), o->mesh);
         check_atlas_fits(mesh, slfc, o->input);

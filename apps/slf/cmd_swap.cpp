@@ -16,6 +16,7 @@
 #include "slf/generate/generator.h"
 #include "slf/generate/projection_cache.h"
 #include "slf/material/btf_io.h"
+#include "slf/package/precompute.h"
 #include "slf/slf/exr_io.h"
 
 #include <nlohmann/json.hpp>
@@ -39,15 +40,16 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 std::function<int()> setup_swap(CLI::App& sub) {
     struct Options {
-        std::string input, btf, output, basis = "sh:6", cache, btf_cache, lo_out, warm_start;
+        std::string input, btf, output, basis = "sh:6", cache, btf_cache, lo_out, warm_start, object;
         float uv_scale = 1;
         int threads = 0, clusters = 128, components = 4, iterations = 30, warm_iterations = kSwapWarmIterations;
         bool json = false, no_cache = false, cold = false;
     };
     auto o = std::make_shared<Options>();
-    sub.add_option("INCOMING", o->input, "Incoming SLF (Li.exr)")->required();
+    sub.add_option("INCOMING", o->input, "Incoming SLF (Li.exr), or a scene package (ROOM.slfscene) with --object")->required();
     sub.add_option("--btf", o->btf, "Material (.btf.exr)")->required();
-    sub.add_option("-o,--output", o->output, "Compressed outgoing SLF (.slfc)")->required();
+    sub.add_option("-o,--output", o->output, "Compressed outgoing SLF (.slfc); not with a scene package");
+    sub.add_option("--object", o->object, "With a scene package: the object to re-generate and re-compress");
     sub.add_option("--basis", o->basis, "sh:ORDER, wavelet:K or naive");
     sub.add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas")->check(CLI::PositiveNumber);
     sub.add_option("--li-cache", o->cache, "Projected-Li cache file (default: beside Li in .slf-cache/)");
@@ -66,6 +68,16 @@ std::function<int()> setup_swap(CLI::App& sub) {
     return [o] {
         namespace fs = std::filesystem;
         ThreadLimit limit(o->threads);
+        if (is_scene_package(o->input)) {
+            if (o->object.empty()) throw Error("--object", "the object of the scene package to swap", "none");
+            if (!o->output.empty()) throw Error("-o", "no output with a scene package (the package is updated)", o->output);
+            const double seconds = swap_package_object(o->input, o->object, o->btf, o->uv_scale, {});
+            if (o->json) print(nlohmann::json({{"package", o->input}, {"object", o->object}, {"seconds", seconds}}).dump(2) + "\n");
+            else if (!global_options().quiet) print(fmt::format("{}: '{}' now wears {} ({:.2f} s)\n", o->input, o->object, o->btf, seconds));
+            return 0;
+        }
+        if (!o->object.empty()) throw Error("--object", "a scene package as INCOMING", o->input);
+        if (o->output.empty()) throw Error("-o", "the output .slfc", "none");
         const BasisSpec basis = BasisSpec::parse(o->basis, "--basis");
         nlohmann::json stages = nlohmann::json::object();
         auto t = std::chrono::steady_clock::now();

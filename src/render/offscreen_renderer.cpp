@@ -10,6 +10,13 @@ void OffscreenRenderer::render(const GpuMesh& mesh, const Material& material, co
     m_hdr.resolve();
 }
 
+void OffscreenRenderer::render(const std::vector<Draw>& draws, const Camera& camera) {
+    m_hdr.begin();
+    const ViewUniforms view = ViewUniforms::from_camera(camera, m_hdr.width(), m_hdr.height());
+    for (const Draw& d : draws) draw(*d.mesh, *d.material, view);
+    m_hdr.resolve();
+}
+
 Image8 OffscreenRenderer::tone_mapped(const ToneMapSettings& settings) {
     if (!m_ldr) m_ldr.emplace(m_hdr.width(), m_hdr.height());
     if (!m_tonemap) m_tonemap.emplace();

@@ -276,6 +276,15 @@ void DiffuseMaterial::bind(const ViewUniforms& view) const {
     glBindTextureUnit(0, m_texture.id());
 }
 
+EmissiveMaterial::EmissiveMaterial(const Vec3f& radiance)
+    : m_program(gl::make_program("mesh.vert", "emissive.frag")), m_radiance(radiance) {}
+
+void EmissiveMaterial::bind(const ViewUniforms& view) const {
+    m_program.use();
+    glUniformMatrix4fv(m_program.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
+    glUniform3f(m_program.uniform("u_radiance"), m_radiance.x(), m_radiance.y(), m_radiance.z());
+}
+
 void draw(const GpuMesh& mesh, const Material& material, const ViewUniforms& view) {
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);

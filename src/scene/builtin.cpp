@@ -183,6 +183,18 @@ Scene make_cushion_box() {
     scene.cameras.push_back({"overview", {0.0f, -1.45f, 1.35f}, {0, 0, 0.6f}, {0, 0, 1}, 62, 320, 240});
     scene.cameras.push_back({"closeup", {0.55f, -0.75f, 0.95f}, {0, 0, 0.57f}, {0, 0, 1}, 42, 320, 240});
     validate_atlas(scene.object.mesh, "cushion-box: object");
+    scene.objects = {SlfObject{scene.object, {}, 1, 0}};
+    return scene;
+}
+
+Scene make_cushion_room() {
+    Scene scene = make_cushion_box();
+    scene.name = "cushion-room";
+    // Every surface of the room carries an SLF: the walls, floor, ceiling and pedestal join the
+    // cushion as objects (their quads' uvs span [0, 1]^2: valid atlases).
+    for (auto& s : scene.surfaces) scene.objects.push_back(SlfObject{std::move(s), {}, 1, 0});
+    scene.surfaces.clear();
+    scene.cameras.push_back({"corner", {1.2f, -1.25f, 1.9f}, {-0.3f, 0.4f, 0.5f}, {0, 0, 1}, 70, 320, 240});
     return scene;
 }
 
@@ -194,15 +206,17 @@ Scene make_sphere_furnace(float albedo, float environment) {
     scene.object.material.diffuse = Vec3f::Constant(albedo);
     scene.environment.radiance = Vec3f::Constant(environment);
     scene.cameras.push_back({"front", {0, -4, 0}, {0, 0, 0}, {0, 0, 1}, 40, 160, 160});
+    scene.objects = {SlfObject{scene.object, {}, 1, 0}};
     return scene;
 }
 
-std::vector<std::string> builtin_scene_names() { return {"cushion-box", "sphere-furnace"}; }
+std::vector<std::string> builtin_scene_names() { return {"cushion-box", "cushion-room", "sphere-furnace"}; }
 
 Scene builtin_scene(const std::string& name) {
     if (name == "cushion-box") return make_cushion_box();
+    if (name == "cushion-room") return make_cushion_room();
     if (name == "sphere-furnace") return make_sphere_furnace();
-    throw Error("scene", "a built-in scene (cushion-box, sphere-furnace) or a scene file", fmt::format("'{}'", name));
+    throw Error("scene", "a built-in scene (cushion-box, cushion-room, sphere-furnace) or a scene file", fmt::format("'{}'", name));
 }
 
 }  // namespace slf

@@ -185,9 +185,48 @@ void Scene::bounds(Vec3f& lo, Vec3f& hi) const {
     hi = -lo;
     auto add = [&](const Vec3f& p) { lo = lo.cwiseMin(p), hi = hi.cwiseMax(p); };
     for (const auto& p : object.mesh.positions) add(p);
+    for (const auto& o : objects)
+        for (const auto& p : o.surface.mesh.positions) add(p);
     for (const auto& s : surfaces)
         for (const auto& p : s.mesh.positions) add(p);
     for (const auto& l : lights) add(l.corner), add(l.corner + l.edge_u + l.edge_v);
+}
+
+std::size_t Scene::object_index(const std::string& object_name) const {
+    if (objects.empty() && object.name == object_name) return 0;
+    for (std::size_t i = 0; i < objects.size(); ++i)
+        if (objects[i].surface.name == object_name) return i;
+    std::string names;
+    for (const auto& o : objects) names += (names.empty() ? "" : ", ") + o.surface.name;
+    throw Error(name, fmt::format("an object named one of: {}", names), fmt::format("'{}'", object_name));
+}
+
+Scene Scene::for_object(std::size_t i) const {
+    if (objects.empty() && i == 0) return *this;  // a scene built in code with `object` only
+    SLF_CHECK(i < objects.size(), "object {} of {}", i, objects.size());
+    Scene s;
+    s.name = name;
+    s.object = objects[i].surface;
+    s.objects = {objects[i]};
+    for (std::size_t k = 0; k < objects.size(); ++k)
+        if (k != i) s.surfaces.push_back(objects[k].surface);
+    s.surfaces.insert(s.surfaces.end(), surfaces.begin(), surfaces.end());
+    s.lights = lights;
+    s.environment = environment;
+    s.cameras = cameras;
+    return s;
+}
+
+int atlas_side_for(const Mesh& mesh, float texels_per_metre, int min_side, int max_side) {
+    double uv_area = 0;
+    for (const auto& t : mesh.triangles) {
+        const Vec2f a = mesh.uvs[t[1]] - mesh.uvs[t[0]], b = mesh.uvs[t[2]] - mesh.uvs[t[0]];
+        uv_area += 0.5 * std::abs(double(a.x()) * b.y() - double(a.y()) * b.x());
+    }
+    if (!(uv_area > 0)) return min_side;
+    const double side = std::sqrt(mesh.area() / uv_area) * texels_per_metre;
+    const int rounded = static_cast<int>(std::ceil(std::min(side, double(max_side)) / 4.0)) * 4;
+    return std::clamp(rounded, min_side, max_side);
 }
 
 std::uint64_t Scene::digest() const {
@@ -206,6 +245,7 @@ std::uint64_t Scene::digest() const {
     };
     mesh(object.mesh);
     material(object.material);
+    for (std::size_t i = 1; i < objects.size(); ++i) mesh(objects[i].surface.mesh), material(objects[i].surface.material);
     for (const auto& s : surfaces) mesh(s.mesh), material(s.material);
     for (const auto& l : lights) {
         Vec3f v[4] = {l.corner, l.edge_u, l.edge_v, l.radiance};
@@ -226,22 +266,107 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
     } catch (const json::parse_error& e) {
         throw Error(where, "valid JSON", e.what());
     }
-    check_keys(c, root, "", {"version", "object", "surfaces", "lights", "environment", "cameras"});
+    check_keys(c, root, "", {"version", "object", "objects", "surfaces", "lights", "environment", "cameras"});
     if (root.contains("version") && get_int_in(c, root["version"], "/version", 1, 1000) != kSceneVersion)
         throw Error(c.at("/version"), fmt::format("scene version {}", kSceneVersion), root["version"].dump());
     Scene scene;
     scene.name = where;
-    if (!root.contains("object")) throw Error(where, "a key 'object' (the mesh that carries the SLF)", "none");
-    {
+    if (!root.contains("object") && !root.contains("objects"))
+        throw Error(where, "a key 'object' or 'objects' (the meshes that carry SLFs)", "neither");
+    std::set<std::string> object_names;
+    auto add_object = [&](SlfObject o, const std::string& ptr, const std::string& atlas_where) {
+        if (!object_names.insert(o.surface.name).second)
+            throw Error(c.at(ptr + "/name"), "a unique object name", fmt::format("a second object '{}'", o.surface.name));
+        validate_atlas(o.surface.mesh, atlas_where);
+        scene.objects.push_back(std::move(o));
+    };
+    if (root.contains("object")) {
         const json& j = root["object"];
         check_keys(c, j, "/object", {"name", "mesh", "quad", "builtin", "transform", "material"});
-        scene.object.name = j.contains("name") ? get_string(c, j["name"], "/object/name") : "object";
-        scene.object.mesh = parse_shape(c, j, "/object", true);
-        if (j.contains("material")) scene.object.material = parse_material(c, j["material"], "/object/material");
+        SlfObject o;
+        o.surface.name = j.contains("name") ? get_string(c, j["name"], "/object/name") : "object";
+        o.surface.mesh = parse_shape(c, j, "/object", true);
+        if (j.contains("material")) o.surface.material = parse_material(c, j["material"], "/object/material");
         std::string at = c.at(j.contains("mesh") ? "/object/mesh" : "/object");
         if (j.contains("mesh")) at = get_file(c, j["mesh"], "/object/mesh").string();
-        validate_atlas(scene.object.mesh, at);
+        add_object(std::move(o), "/object", at);
     }
+    // An entry of `objects` or `surfaces`: one surface, or six for a box (named NAME-x ... NAME+z).
+    auto parse_entry = [&](const json& j, const std::string& ptr, const std::string& default_name,
+                           bool object) -> std::vector<Surface> {
+        std::string name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : default_name;
+        Material mat = j.contains("material") ? parse_material(c, j["material"], ptr + "/material") : Material{};
+        std::vector<Surface> out;
+        if (j.contains("box")) {
+            if (int(j.contains("mesh")) + int(j.contains("quad")) + int(j.contains("builtin")) > 0)
+                throw Error(c.at(ptr), "exactly one of 'mesh', 'quad', 'builtin', 'box'", "more than one");
+            const json& b = j["box"];
+            const std::string bp = ptr + "/box";
+            check_keys(c, b, bp, {"min", "max", "inward", "faces"});
+            if (!b.contains("min") || !b.contains("max")) throw Error(c.at(bp), "keys 'min' and 'max'", "one missing");
+            Vec3f lo = get_vec3(c, b["min"], bp + "/min"), hi = get_vec3(c, b["max"], bp + "/max");
+            if (!((hi - lo).minCoeff() > 0)) throw Error(c.at(bp), "max > min on every axis", b.dump());
+            bool inward = false;
+            if (b.contains("inward")) {
+                if (!b["inward"].is_boolean()) throw Error(c.at(bp + "/inward"), "true or false", type_name(b["inward"]));
+                inward = b["inward"].get<bool>();
+            }
+            if (b.contains("faces")) check_keys(c, b["faces"], bp + "/faces", {"-x", "+x", "-y", "+y", "-z", "+z"});
+            Transform xf = j.contains("transform") ? parse_transform(c, j["transform"], ptr + "/transform") : Transform{};
+            for (auto& face : make_box_faces(lo, hi, inward)) {
+                Surface s;
+                s.name = name + face.name;
+                s.mesh = std::move(face.mesh);
+                transform_mesh(s.mesh, xf);
+                s.material = mat;
+                if (b.contains("faces") && b["faces"].contains(face.name)) {
+                    const json& f = b["faces"][face.name];
+                    if (f.is_null()) continue;  // null: leave this face out
+                    s.material = parse_material(c, f, bp + "/faces/" + face.name, mat);
+                }
+                out.push_back(std::move(s));
+            }
+            return out;
+        }
+        Surface s;
+        s.name = name;
+        s.mesh = parse_shape(c, j, ptr, object);
+        s.material = mat;
+        out.push_back(std::move(s));
+        return out;
+    };
+    if (root.contains("objects")) {
+        const json& arr = root["objects"];
+        if (!arr.is_array()) throw Error(c.at("/objects"), "an array", type_name(arr));
+        for (size_t i = 0; i < arr.size(); ++i) {
+            const std::string ptr = "/objects/" + std::to_string(i);
+            const json& j = arr[i];
+            check_keys(c, j, ptr, {"name", "mesh", "quad", "builtin", "box", "transform", "material", "slf", "btf",
+                                   "uv_scale", "atlas_size"});
+            bool slf = true;
+            if (j.contains("slf")) {
+                if (!j["slf"].is_boolean()) throw Error(c.at(ptr + "/slf"), "true or false", type_name(j["slf"]));
+                slf = j["slf"].get<bool>();
+            }
+            std::vector<Surface> parts = parse_entry(j, ptr, fmt::format("object{}", i), true);
+            if (!slf) {
+                for (auto& p : parts) scene.surfaces.push_back(std::move(p));
+                continue;
+            }
+            for (auto& p : parts) {
+                SlfObject o;
+                o.surface = std::move(p);
+                if (j.contains("btf")) o.btf = get_file(c, j["btf"], ptr + "/btf");
+                if (j.contains("uv_scale")) o.uv_scale = get_float_in(c, j["uv_scale"], ptr + "/uv_scale", 1e-3f, 1e4f);
+                if (j.contains("atlas_size")) o.atlas_size = get_int_in(c, j["atlas_size"], ptr + "/atlas_size", 4, 8192);
+                const std::string at =
+                    j.contains("mesh") ? get_file(c, j["mesh"], ptr + "/mesh").string() : c.at(ptr) + " (" + o.surface.name + ")";
+                add_object(std::move(o), ptr, at);
+            }
+        }
+        if (scene.objects.empty()) throw Error(c.at("/objects"), "at least one object with \"slf\": true", "none");
+    }
+    scene.object = scene.objects.front().surface;
     if (root.contains("surfaces")) {
         const json& arr = root["surfaces"];
         if (!arr.is_array()) throw Error(c.at("/surfaces"), "an array", type_name(arr));
@@ -249,42 +374,7 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
             const std::string ptr = "/surfaces/" + std::to_string(i);
             const json& j = arr[i];
             check_keys(c, j, ptr, {"name", "mesh", "quad", "box", "transform", "material"});
-            std::string name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : fmt::format("surface{}", i);
-            Material mat = j.contains("material") ? parse_material(c, j["material"], ptr + "/material") : Material{};
-            if (j.contains("box")) {
-                const json& b = j["box"];
-                const std::string bp = ptr + "/box";
-                check_keys(c, b, bp, {"min", "max", "inward", "faces"});
-                if (!b.contains("min") || !b.contains("max")) throw Error(c.at(bp), "keys 'min' and 'max'", "one missing");
-                Vec3f lo = get_vec3(c, b["min"], bp + "/min"), hi = get_vec3(c, b["max"], bp + "/max");
-                if (!((hi - lo).minCoeff() > 0)) throw Error(c.at(bp), "max > min on every axis", b.dump());
-                bool inward = false;
-                if (b.contains("inward")) {
-                    if (!b["inward"].is_boolean()) throw Error(c.at(bp + "/inward"), "true or false", type_name(b["inward"]));
-                    inward = b["inward"].get<bool>();
-                }
-                if (b.contains("faces")) check_keys(c, b["faces"], bp + "/faces", {"-x", "+x", "-y", "+y", "-z", "+z"});
-                Transform xf = j.contains("transform") ? parse_transform(c, j["transform"], ptr + "/transform") : Transform{};
-                for (auto& face : make_box_faces(lo, hi, inward)) {
-                    Surface s;
-                    s.name = name + face.name;
-                    s.mesh = std::move(face.mesh);
-                    transform_mesh(s.mesh, xf);
-                    s.material = mat;
-                    if (b.contains("faces") && b["faces"].contains(face.name)) {
-                        const json& f = b["faces"][face.name];
-                        if (f.is_null()) continue;  // null: leave this face out
-                        s.material = parse_material(c, f, bp + "/faces/" + face.name, mat);
-                    }
-                    scene.surfaces.push_back(std::move(s));
-                }
-                continue;
-            }
-            Surface s;
-            s.name = name;
-            s.mesh = parse_shape(c, j, ptr, false);
-            s.material = mat;
-            scene.surfaces.push_back(std::move(s));
+            for (auto& p : parse_entry(j, ptr, fmt::format("surface{}", i), false)) scene.surfaces.push_back(std::move(p));
         }
     }
     if (root.contains("lights")) {

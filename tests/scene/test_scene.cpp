@@ -214,7 +214,7 @@ TEST(SceneFile, BadInputGivesClearErrors) {
 
     write_text(dir / "broken.json", R"({"object": )");
     EXPECT_NE(error_of([&] { load_scene(dir / "broken.json"); }).find("valid JSON"), std::string::npos);
-    EXPECT_NE(error_of([&] { builtin_scene("cushion-room"); }).find("cushion-box"), std::string::npos);
+    EXPECT_NE(error_of([&] { builtin_scene("cushion-attic"); }).find("cushion-box"), std::string::npos);
 }
 
 TEST(Builtin, ScenesAreComplete) {

@@ -20,6 +20,12 @@ public:
 
     // Clears, draws and resolves.
     void render(const GpuMesh& mesh, const Material& material, const Camera& camera);
+    // A whole scene: every (mesh, material) pair into one frame, depth-tested.
+    struct Draw {
+        const GpuMesh* mesh;
+        const Material* material;
+    };
+    void render(const std::vector<Draw>& draws, const Camera& camera);
     RgbaImage read_hdr() const { return m_hdr.read(); }
     // Tone-maps the last render on the GPU and reads the result back (rows top first).
     Image8 tone_mapped(const ToneMapSettings& settings);

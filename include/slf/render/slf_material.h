@@ -94,6 +94,18 @@ private:
     gl::Texture m_texture;
 };
 
+// Constant radiance (linear RGB) on every fragment: emitters drawn with their radiance, and the
+// surfaces of a whole scene that carry no SLF (black unless emissive).
+class EmissiveMaterial final : public Material {
+public:
+    explicit EmissiveMaterial(const Vec3f& radiance);
+    void bind(const ViewUniforms& view) const override;
+
+private:
+    gl::Program m_program;
+    Vec3f m_radiance;
+};
+
 void draw(const GpuMesh& mesh, const Material& material, const ViewUniforms& view);
 
 // The level-0 radiance towards the normal (parabolic map centre, bilinear) of every texel: the

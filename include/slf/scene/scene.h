@@ -66,20 +66,41 @@ struct Camera {
     int width = 320, height = 240;
 };
 
+// A surface that carries an SLF in a whole scene (docs/file-formats.md, "objects"), with what
+// its precomputation needs.
+struct SlfObject {
+    Surface surface;            // its mesh has a validated UV atlas
+    std::filesystem::path btf;  // empty: it reflects by surface.material (reference outgoing bake)
+    float uv_scale = 1;         // BTF tile repetitions across its atlas
+    int atlas_size = 0;         // atlas side in texels; 0: from the texel density (atlas_side_for)
+};
+
 struct Scene {
     std::string name;          // file path or builtin name, for messages
-    Surface object;            // carries the SLF; its mesh has a validated UV atlas
-    std::vector<Surface> surfaces;
+    Surface object;            // carries the SLF; its mesh has a validated UV atlas (objects[0])
+    // Every surface that carries an SLF, `object` first (the single `object` key gives one).
+    std::vector<SlfObject> objects;
+    std::vector<Surface> surfaces;  // light and occlude the objects, carry no SLF
     std::vector<QuadLight> lights;
     Environment environment;
     std::vector<Camera> cameras;
 
     const Camera& camera(const std::string& name) const;  // throws slf::Error listing the names
+    // Index of the SLF object called `name`; throws slf::Error listing the names.
+    std::size_t object_index(const std::string& name) const;
+    // The one-object view of a whole scene that the bake works on: `object` = objects[i], every
+    // other SLF object joins `surfaces` with its analytic material (a BTF object's `material` is
+    // what it shows to the others: the bake carries one BTF at a time).
+    Scene for_object(std::size_t i) const;
     // Axis-aligned bounds of everything (object, surfaces, lights).
     void bounds(Vec3f& lo, Vec3f& hi) const;
     // A 64-bit digest of the geometry, materials, lights and environment (checkpoint identity).
     std::uint64_t digest() const;
 };
+
+// Atlas side (texels) for a mesh at `texels_per_metre`: sqrt(3D area / uv area) * density,
+// rounded up to a multiple of 4 and clamped to [min_side, max_side].
+int atlas_side_for(const Mesh& mesh, float texels_per_metre, int min_side = 16, int max_side = 2048);
 
 // Loads a scene file; paths in it are relative to the file's folder. Throws slf::Error with the
 // file and the JSON path of the offending entry on any problem: missing files, unknown keys,

@@ -1,0 +1,64 @@
+// slf precompute SCENE -o ROOM.slfscene: the whole pipeline on a whole scene -- every SLF object
+// baked, generated (BTF objects) and compressed into one scene package that slf render opens.
+// Resumable: rerun the same command after a kill (finished objects are kept, a bake in progress
+// resumes from its checkpoint).
+#include "command.h"
+
+#include "slf/core/error.h"
+#include "slf/core/parallel.h"
+#include "slf/package/precompute.h"
+#include "slf/scene/scene.h"
+
+#include <nlohmann/json.hpp>
+
+namespace slf::app {
+
+std::function<int()> setup_precompute(CLI::App& sub) {
+    struct Options {
+        std::string scene, output, quality = "preview";
+        float texel_density = 0;
+        int spp = 0, clusters = 0, threads = 0;
+        std::uint64_t seed = 1;
+        bool json = false;
+    };
+    auto o = std::make_shared<Options>();
+    sub.add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-room, cushion-box, sphere-furnace")->required();
+    sub.add_option("-o,--output", o->output, "Scene package folder (ROOM.slfscene)")->required();
+    sub.add_option("--quality", o->quality, "preview (16 texels/m, 4 spp, 32 clusters) or final (64 texels/m, 64 spp, 128 clusters)")
+        ->capture_default_str();
+    sub.add_option("--texel-density", o->texel_density, "Texels per metre (default: the preset's); objects' atlas_size wins")
+        ->check(CLI::Range(0.01f, 100000.0f));
+    sub.add_option("--spp", o->spp, "Samples per texel and direction (default: the preset's)")->check(CLI::Range(1, 1 << 20));
+    sub.add_option("--clusters", o->clusters, "Local PCA clusters per object (default: the preset's)")->check(CLI::Range(1, 1 << 16));
+    sub.add_option("--seed", o->seed, "Random seed");
+    sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 4096));
+    sub.add_flag("--json", o->json, "Print a JSON summary to stdout");
+    return [o] {
+        ThreadLimit limit(o->threads);
+        PrecomputeOptions p;
+        p.quality = parse_quality(o->quality, "--quality");
+        p.texel_density = o->texel_density;
+        p.spp = o->spp;
+        p.clusters = o->clusters;
+        p.seed = o->seed;
+        const Scene scene = load_scene_or_builtin(o->scene);
+        const PrecomputeReport r = precompute_scene(scene, o->output, p);
+        if (o->json) {
+            nlohmann::json objects = nlohmann::json::array();
+            for (const auto& ob : r.objects)
+                objects.push_back({{"name", ob.name}, {"route", ob.route}, {"atlas_size", ob.atlas_size},
+                                   {"seconds_bake", ob.seconds_bake}, {"seconds_generate", ob.seconds_generate},
+                                   {"seconds_compress", ob.seconds_compress}, {"slfc_bytes", ob.slfc_bytes},
+                                   {"resumed", ob.resumed}});
+            print(nlohmann::json({{"package", o->output}, {"seconds", r.seconds}, {"package_bytes", r.package_bytes},
+                                  {"objects", objects}})
+                      .dump(2) +
+                  "\n");
+        } else if (!global_options().quiet) {
+            print(fmt::format("{}: {} objects, {:.1f} MB, {:.1f} s\n", o->output, r.objects.size(), r.package_bytes / 1e6, r.seconds));
+        }
+        return 0;
+    };
+}
+
+}  // namespace slf::app

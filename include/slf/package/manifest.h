@@ -1,0 +1,84 @@
+// Scene package manifests (.slfscene): a whole scene precomputed, every SLF object with its compressed SLF,
+// in one folder that `slf render` and `slf view` open (normative layout: docs/file-formats.md,
+// "Scene packages"):
+//
+//   ROOM.slfscene/
+//     scene.json            the manifest (PackageManifest): objects, meshes, .slfc files,
+//                           surfaces without an SLF, quad emitters, cameras, environment
+//     meshes/NAME.obj       world-space meshes with their atlas uvs (one per object or surface)
+//     objects/NAME.slfc     the compressed outgoing SLF of each object
+//     cache/NAME.li.exr     the incoming SLF of each BTF object (for `slf swap --object`)
+//
+// precompute_scene() writes the package in a sibling folder `.ROOM.slfscene.partial` and renames
+// it into place when every object is done, so a package is never half-written under its name; a
+// killed run resumes from the partial folder (finished objects are kept, a bake in progress
+// resumes from its checkpoint).
+#pragma once
+
+#include "slf/core/math.h"
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace slf {
+
+struct PackageObject {
+    std::string name;
+    std::filesystem::path mesh;  // absolute once read
+    std::filesystem::path slfc;
+    std::filesystem::path incoming;  // empty unless the object wears a BTF
+    std::filesystem::path btf;       // empty: analytic material
+    float uv_scale = 1;
+    // The analytic material (what it shows the other objects; scene.h's Material).
+    Vec3f diffuse{0.5f, 0.5f, 0.5f}, emission = Vec3f::Zero();
+    float mirror = 0, specular = 0, roughness = 0.3f;
+    int atlas_size = 0;
+    std::uint64_t slfc_bytes = 0;
+};
+
+struct PackageSurface {  // carries no SLF: drawn with its emission (black when it has none)
+    std::string name;
+    std::filesystem::path mesh;
+    Vec3f emission = Vec3f::Zero();
+};
+
+// The scene module's QuadLight and Camera, without its types (the render module has its own
+// Camera and Material: this header is what both sides include).
+struct PackageLight {
+    std::string name;
+    Vec3f corner = Vec3f::Zero(), edge_u = Vec3f::UnitX(), edge_v = Vec3f::UnitY(), radiance = Vec3f::Ones();
+};
+struct PackageCamera {
+    std::string name;
+    Vec3f position{0, -3, 1}, look_at{0, 0, 1}, up{0, 0, 1};
+    float fov_deg = 45;  // vertical
+    int width = 320, height = 240;
+};
+
+struct PackageManifest {
+    std::filesystem::path folder;  // the package
+    std::string source;            // the scene it was precomputed from
+    std::string quality;
+    std::vector<PackageObject> objects;
+    std::vector<PackageSurface> surfaces;
+    std::vector<PackageLight> lights;
+    std::vector<PackageCamera> cameras;
+    Vec3f environment = Vec3f::Zero();  // constant background radiance
+
+    std::size_t object_index(const std::string& name) const;  // throws slf::Error listing the names
+};
+
+inline constexpr const char* kManifestName = "scene.json";
+inline constexpr int kPackageVersion = 1;
+
+// True when `path` is a folder holding a manifest.
+bool is_scene_package(const std::filesystem::path& path);
+// Reads and checks a manifest (every referenced file exists); paths become absolute.
+PackageManifest read_package(const std::filesystem::path& folder);
+// Writes the manifest of `m` into m.folder (atomically); paths are written relative to it.
+void write_manifest(const PackageManifest& m);
+
+}  // namespace slf

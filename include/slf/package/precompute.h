@@ -1,0 +1,50 @@
+// The whole-scene precomputation into a scene package (manifest.h) and the per-object swap.
+#pragma once
+
+#include "slf/package/manifest.h"
+#include "slf/scene/scene.h"
+
+namespace slf {
+
+enum class Quality { Preview, Final };
+Quality parse_quality(const std::string& name, const std::string& where);
+
+struct PrecomputeOptions {
+    Quality quality = Quality::Preview;
+    float texel_density = 0;  // texels per metre; 0: the preset's
+    std::uint64_t seed = 1;
+    // Overrides of the preset (0: the preset's).
+    int spp = 0;
+    int clusters = 0;
+};
+
+struct PrecomputeObjectReport {
+    std::string name;
+    int atlas_size = 0;
+    std::size_t valid_texels = 0;
+    double seconds_bake = 0, seconds_generate = 0, seconds_compress = 0;
+    std::uint64_t slfc_bytes = 0;
+    bool resumed = false;  // finished by an earlier, interrupted run
+    std::string route;     // "reference" (analytic material) or "btf" (incoming + generate)
+};
+
+struct PrecomputeReport {
+    std::vector<PrecomputeObjectReport> objects;
+    double seconds = 0;
+    std::uint64_t package_bytes = 0;
+};
+
+// Bakes, generates and compresses every SLF object of `scene` into the package `output`
+// (see the header comment). Objects with an analytic material get the reference outgoing bake
+// (full global illumination, the other objects lit by the same path tracer); objects with a BTF
+// get the incoming bake (self-hits zero: the fast path neglects only the object's own
+// interreflection; the other objects appear with their analytic materials) and naive generation.
+// Throws slf::Error before any work on bad input (atlas too large, unreadable BTF).
+PrecomputeReport precompute_scene(const Scene& scene, const std::filesystem::path& output, const PrecomputeOptions& options);
+
+// Re-generates and re-compresses one BTF object of a package from its cached incoming SLF with
+// another BTF; rewrites its .slfc and the manifest. Returns seconds taken.
+double swap_package_object(const std::filesystem::path& package, const std::string& object,
+                           const std::filesystem::path& btf, float uv_scale, const PrecomputeOptions& options);
+
+}  // namespace slf

@@ -1,0 +1,448 @@
+// Scene packages: the manifest, the whole-scene precomputation and the per-object material swap.
+// The method per object is the paper's (G. Mueller, J. Meseth, M. Sattler, R. Sarlette and
+// R. Klein, 2005, "Acquisition, Synthesis and Rendering of Bidirectional Texture Functions";
+// the SLF pipeline of docs/architecture.md): bake -> generate -> compress, object by object.
+#include "slf/package/precompute.h"
+
+#include "slf/bake/bake.h"
+#include "slf/compress/compressor.h"
+#include "slf/compress/slfc_io.h"
+#include "slf/core/atomic_file.h"
+#include "slf/core/error.h"
+#include "slf/core/progress.h"
+#include "slf/generate/generator.h"
+#include "slf/material/btf_io.h"
+#include "slf/slf/exr_io.h"
+#include "slf/slf/synth.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace slf {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+json vec_json(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
+
+Vec3f json_vec(const json& j, const std::string& where) {
+    if (!j.is_array() || j.size() != 3) throw Error(where, "an array of 3 numbers", j.dump());
+    Vec3f v;
+    for (int i = 0; i < 3; ++i) {
+        if (!j[static_cast<size_t>(i)].is_number()) throw Error(where, "an array of 3 numbers", j.dump());
+        v[i] = j[static_cast<size_t>(i)].get<float>();
+        if (!std::isfinite(v[i])) throw Error(where, "finite numbers", j.dump());
+    }
+    return v;
+}
+
+json material_json(const Material& m) {
+    return {{"diffuse", vec_json(m.diffuse)}, {"mirror", m.mirror}, {"specular", m.specular},
+            {"roughness", m.roughness}, {"emission", vec_json(m.emission)}};
+}
+
+// A file name for an object: its name with anything but [A-Za-z0-9._+-] replaced by '_'.
+std::string file_stem(const std::string& name) {
+    std::string s = name;
+    for (char& ch : s)
+        if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '_' || ch == '-' || ch == '+')) ch = '_';
+    return s.empty() ? "object" : s;
+}
+
+TriangleMesh to_triangle_mesh(const Mesh& m) {
+    TriangleMesh t;
+    t.positions = m.positions;
+    t.uvs = m.uvs;
+    if (t.uvs.empty()) t.uvs.assign(m.positions.size(), Vec2f::Zero());
+    if (m.has_normals()) {
+        t.normals = m.normals;
+    } else {
+        Mesh copy = m;
+        compute_vertex_normals(copy);
+        t.normals = copy.normals;
+    }
+    t.triangles = m.triangles;
+    return t;
+}
+
+struct Preset {
+    float texel_density;  // texels per metre
+    int min_atlas, max_atlas;
+    DirectionSet views, incoming;
+    int spp_outgoing, spp_incoming;
+    int clusters, components;
+};
+
+Preset preset_of(const PrecomputeOptions& o) {
+    Preset p = o.quality == Quality::Preview
+                   ? Preset{16, 16, 256, DirectionSet::parabolic(8), DirectionSet::hemicube(8), 4, 2, 32, 4}
+                   : Preset{64, 32, 2048, DirectionSet::parabolic(8), DirectionSet::hemicube(16), 64, 16, 128, 4};
+    if (o.texel_density > 0) p.texel_density = o.texel_density;
+    if (o.spp > 0) p.spp_outgoing = p.spp_incoming = o.spp;
+    if (o.clusters > 0) p.clusters = o.clusters;
+    return p;
+}
+
+CompressOptions compress_options_for(const SurfaceLightField& lo, const Preset& p, std::uint64_t seed) {
+    CompressOptions c;
+    // Small objects (a pedestal face) have few texels: at least 16 texels per cluster.
+    c.clusters = std::max(1, std::min<int>(p.clusters, static_cast<int>(lo.valid_count() / 16)));
+    c.components = p.components;
+    c.seed = seed;
+    return c;
+}
+
+// Identity of one object's work: its one-object scene, the route and the settings.
+std::uint64_t object_identity(const Scene& one, const SlfObject& o, const Preset& p, std::uint64_t seed, int atlas) {
+    std::uint64_t h = one.digest();
+    auto mix = [&](const void* d, size_t n) {
+        const auto* b = static_cast<const unsigned char*>(d);
+        for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+    };
+    const std::string btf = o.btf.string();
+    mix(btf.data(), btf.size());
+    mix(&o.uv_scale, sizeof o.uv_scale);
+    int v[6] = {atlas, p.spp_outgoing, p.spp_incoming, p.clusters, p.components, static_cast<int>(p.incoming.size())};
+    mix(v, sizeof v);
+    mix(&seed, sizeof seed);
+    return h;
+}
+
+std::string read_text(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(path.string(), "a readable file", std::strerror(errno));
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+}  // namespace
+
+Quality parse_quality(const std::string& name, const std::string& where) {
+    if (name == "preview") return Quality::Preview;
+    if (name == "final") return Quality::Final;
+    throw Error(where, "preview or final", "'" + name + "'");
+}
+
+std::size_t PackageManifest::object_index(const std::string& name) const {
+    for (std::size_t i = 0; i < objects.size(); ++i)
+        if (objects[i].name == name) return i;
+    std::string names;
+    for (const auto& o : objects) names += (names.empty() ? "" : ", ") + o.name;
+    throw Error(folder.string(), fmt::format("an object named one of: {}", names), "'" + name + "'");
+}
+
+bool is_scene_package(const fs::path& path) {
+    std::error_code ec;
+    return fs::is_directory(path, ec) && fs::is_regular_file(path / kManifestName, ec);
+}
+
+void write_manifest(const PackageManifest& m) {
+    auto rel = [&](const fs::path& p) { return p.empty() ? std::string() : fs::relative(p, m.folder).generic_string(); };
+    json objects = json::array(), surfaces = json::array(), lights = json::array(), cameras = json::array();
+    for (const auto& o : m.objects) {
+        Material mat;
+        mat.diffuse = o.diffuse, mat.emission = o.emission, mat.mirror = o.mirror, mat.specular = o.specular, mat.roughness = o.roughness;
+        json j = {{"name", o.name}, {"mesh", rel(o.mesh)}, {"slfc", rel(o.slfc)}, {"atlas_size", o.atlas_size},
+                  {"material", material_json(mat)}, {"slfc_bytes", o.slfc_bytes}};
+        if (!o.btf.empty()) j["btf"] = fs::absolute(o.btf).string(), j["uv_scale"] = o.uv_scale;
+        if (!o.incoming.empty()) j["incoming"] = rel(o.incoming);
+        objects.push_back(j);
+    }
+    for (const auto& s : m.surfaces) surfaces.push_back({{"name", s.name}, {"mesh", rel(s.mesh)}, {"emission", vec_json(s.emission)}});
+    for (const auto& l : m.lights)
+        lights.push_back({{"name", l.name}, {"corner", vec_json(l.corner)}, {"edge_u", vec_json(l.edge_u)},
+                          {"edge_v", vec_json(l.edge_v)}, {"radiance", vec_json(l.radiance)}});
+    for (const auto& c : m.cameras)
+        cameras.push_back({{"name", c.name}, {"position", vec_json(c.position)}, {"look_at", vec_json(c.look_at)},
+                           {"up", vec_json(c.up)}, {"fov_deg", c.fov_deg}, {"width", c.width}, {"height", c.height}});
+    json root = {{"format", "slfscene"}, {"version", kPackageVersion}, {"source", m.source}, {"quality", m.quality},
+                 {"objects", objects}, {"surfaces", surfaces}, {"lights", lights}, {"cameras", cameras},
+                 {"environment", {{"radiance", vec_json(m.environment)}}}};
+    write_file_atomic(m.folder / kManifestName, root.dump(2) + "\n");
+}
+
+PackageManifest read_package(const fs::path& folder) {
+    const fs::path file = folder / kManifestName;
+    if (!is_scene_package(folder)) throw Error(folder.string(), "a scene package (a folder with scene.json)", "none");
+    json root;
+    try {
+        root = json::parse(read_text(file));
+    } catch (const json::exception& e) {
+        throw Error(file.string(), "a valid scene package manifest", e.what());
+    }
+    auto at = [&](const std::string& ptr) { return file.string() + ": " + ptr; };
+    auto str = [&](const json& j, const char* key, const std::string& ptr) {
+        if (!j.is_object() || !j.contains(key) || !j[key].is_string()) throw Error(at(ptr), fmt::format("a string '{}'", key), "none");
+        return j[key].get<std::string>();
+    };
+    auto file_in = [&](const json& j, const char* key, const std::string& ptr) {
+        fs::path p = folder / str(j, key, ptr);
+        std::error_code ec;
+        if (!fs::is_regular_file(p, ec)) throw Error(at(ptr + "/" + key), "an existing file", "no such file '" + p.string() + "'");
+        return p;
+    };
+    if (!root.is_object() || root.value("format", "") != "slfscene")
+        throw Error(file.string(), "a manifest with \"format\": \"slfscene\"", "another JSON file");
+    if (!root.contains("version") || !root["version"].is_number_integer() || root["version"].get<int>() != kPackageVersion)
+        throw Error(at("/version"), fmt::format("version {}", kPackageVersion), root.contains("version") ? root["version"].dump() : "none");
+    PackageManifest m;
+    m.folder = fs::absolute(folder);
+    m.source = root.value("source", "");
+    m.quality = root.value("quality", "");
+    if (!root.contains("objects") || !root["objects"].is_array() || root["objects"].empty())
+        throw Error(at("/objects"), "a non-empty array of objects", "none");
+    std::set<std::string> names;
+    for (size_t i = 0; i < root["objects"].size(); ++i) {
+        const json& j = root["objects"][i];
+        const std::string ptr = "/objects/" + std::to_string(i);
+        PackageObject o;
+        o.name = str(j, "name", ptr);
+        if (!names.insert(o.name).second) throw Error(at(ptr + "/name"), "a unique object name", "'" + o.name + "'");
+        o.mesh = file_in(j, "mesh", ptr);
+        o.slfc = file_in(j, "slfc", ptr);
+        if (j.contains("incoming")) o.incoming = file_in(j, "incoming", ptr);
+        if (j.contains("btf")) o.btf = str(j, "btf", ptr);
+        if (j.contains("uv_scale") && j["uv_scale"].is_number()) o.uv_scale = j["uv_scale"].get<float>();
+        if (j.contains("atlas_size") && j["atlas_size"].is_number_integer()) o.atlas_size = j["atlas_size"].get<int>();
+        if (j.contains("slfc_bytes") && j["slfc_bytes"].is_number_unsigned()) o.slfc_bytes = j["slfc_bytes"].get<std::uint64_t>();
+        if (j.contains("material") && j["material"].is_object()) {
+            const json& mj = j["material"];
+            if (mj.contains("diffuse")) o.diffuse = json_vec(mj["diffuse"], at(ptr + "/material/diffuse"));
+            if (mj.contains("emission")) o.emission = json_vec(mj["emission"], at(ptr + "/material/emission"));
+            o.mirror = mj.value("mirror", 0.0f);
+            o.specular = mj.value("specular", 0.0f);
+            o.roughness = mj.value("roughness", 0.3f);
+        }
+        m.objects.push_back(std::move(o));
+    }
+    if (root.contains("surfaces") && root["surfaces"].is_array())
+        for (size_t i = 0; i < root["surfaces"].size(); ++i) {
+            const json& j = root["surfaces"][i];
+            const std::string ptr = "/surfaces/" + std::to_string(i);
+            PackageSurface s;
+            s.name = str(j, "name", ptr);
+            s.mesh = file_in(j, "mesh", ptr);
+            if (j.contains("emission")) s.emission = json_vec(j["emission"], at(ptr + "/emission"));
+            m.surfaces.push_back(std::move(s));
+        }
+    if (root.contains("lights") && root["lights"].is_array())
+        for (size_t i = 0; i < root["lights"].size(); ++i) {
+            const json& j = root["lights"][i];
+            const std::string ptr = "/lights/" + std::to_string(i);
+            PackageLight l;
+            l.name = str(j, "name", ptr);
+            for (const char* k : {"corner", "edge_u", "edge_v", "radiance"})
+                if (!j.contains(k)) throw Error(at(ptr), fmt::format("a key '{}'", k), "none");
+            l.corner = json_vec(j["corner"], at(ptr + "/corner"));
+            l.edge_u = json_vec(j["edge_u"], at(ptr + "/edge_u"));
+            l.edge_v = json_vec(j["edge_v"], at(ptr + "/edge_v"));
+            l.radiance = json_vec(j["radiance"], at(ptr + "/radiance"));
+            m.lights.push_back(l);
+        }
+    if (root.contains("cameras") && root["cameras"].is_array())
+        for (size_t i = 0; i < root["cameras"].size(); ++i) {
+            const json& j = root["cameras"][i];
+            const std::string ptr = "/cameras/" + std::to_string(i);
+            PackageCamera c;
+            c.name = str(j, "name", ptr);
+            c.position = json_vec(j.value("position", json::array({0, -3, 1})), at(ptr + "/position"));
+            c.look_at = json_vec(j.value("look_at", json::array({0, 0, 1})), at(ptr + "/look_at"));
+            c.up = json_vec(j.value("up", json::array({0, 0, 1})), at(ptr + "/up"));
+            c.fov_deg = j.value("fov_deg", 45.0f);
+            if (!(c.fov_deg > 0 && c.fov_deg < 180)) throw Error(at(ptr + "/fov_deg"), "a field of view in (0, 180)", std::to_string(c.fov_deg));
+            c.width = j.value("width", 320);
+            c.height = j.value("height", 240);
+            m.cameras.push_back(c);
+        }
+    if (root.contains("environment") && root["environment"].is_object() && root["environment"].contains("radiance"))
+        m.environment = json_vec(root["environment"]["radiance"], at("/environment/radiance"));
+    return m;
+}
+
+PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, const PrecomputeOptions& options) {
+    const double t_start = now();
+    const Preset preset = preset_of(options);
+    std::vector<SlfObject> objects = scene.objects;
+    if (objects.empty()) objects.push_back(SlfObject{scene.object, {}, 1, 0});
+
+    // Everything that can be refused is checked before any work or any file.
+    std::vector<int> atlas(objects.size());
+    for (size_t i = 0; i < objects.size(); ++i) {
+        const SlfObject& o = objects[i];
+        atlas[i] = o.atlas_size > 0 ? o.atlas_size
+                                    : atlas_side_for(o.surface.mesh, preset.texel_density, preset.min_atlas, preset.max_atlas);
+        if (!o.btf.empty()) {
+            const BtfFileInfo info = read_btf_info(o.btf);
+            (void)info;
+        }
+    }
+    fs::path out = output;
+    if (out.filename().empty()) out = out.parent_path();
+    const fs::path partial = out.parent_path() / ("." + out.filename().string() + ".partial");
+    std::error_code ec;
+    fs::create_directories(partial / "meshes", ec);
+    fs::create_directories(partial / "objects", ec);
+    fs::create_directories(partial / "cache", ec);
+    if (ec) throw Error(partial.string(), "a writable folder for the package", ec.message());
+
+    PackageManifest manifest;
+    manifest.folder = fs::absolute(partial);
+    manifest.source = scene.name;
+    manifest.quality = options.quality == Quality::Preview ? "preview" : "final";
+    for (const auto& l : scene.lights) manifest.lights.push_back({l.name, l.corner, l.edge_u, l.edge_v, l.radiance});
+    for (const auto& c : scene.cameras)
+        manifest.cameras.push_back({c.name, c.position, c.look_at, c.up, c.fov_deg, c.width, c.height});
+    manifest.environment = scene.environment.map.empty() ? scene.environment.radiance : Vec3f::Zero();
+
+    // Work per object for the ETA: valid-texel estimate (atlas area) x directions x spp.
+    std::vector<double> work(objects.size());
+    double total_work = 0, done_work = 0;
+    for (size_t i = 0; i < objects.size(); ++i) {
+        const bool btf = !objects[i].btf.empty();
+        work[i] = double(atlas[i]) * atlas[i] *
+                  (btf ? double(preset.incoming.size()) * preset.spp_incoming : double(preset.views.size()) * preset.spp_outgoing);
+        total_work += work[i];
+    }
+
+    PrecomputeReport report;
+    const double t_work = now();
+    for (size_t i = 0; i < objects.size(); ++i) {
+        const SlfObject& o = objects[i];
+        const Scene one = scene.objects.empty() ? scene : scene.for_object(i);
+        const std::string stem = file_stem(o.surface.name);
+        const fs::path mesh_path = manifest.folder / "meshes" / (stem + ".obj");
+        const fs::path slfc_path = manifest.folder / "objects" / (stem + ".slfc");
+        const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
+        const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
+        const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i]);
+        const std::string stamp = fmt::format("{:016x}\n", identity);
+
+        PrecomputeObjectReport r;
+        r.name = o.surface.name;
+        r.atlas_size = atlas[i];
+        r.route = o.btf.empty() ? "reference" : "btf";
+        const double elapsed = now() - t_work;
+        const std::string eta = done_work > 0 ? fmt::format(", ETA {:.0f} s", elapsed / done_work * (total_work - done_work)) : "";
+        progress_message(fmt::format("precompute: object {}/{} '{}' ({}, atlas {}x{}{})", i + 1, objects.size(), o.surface.name,
+                                     r.route, atlas[i], atlas[i], eta));
+
+        write_obj(mesh_path, to_triangle_mesh(o.surface.mesh));
+        const bool finished = fs::is_regular_file(slfc_path, ec) && fs::is_regular_file(stamp_path, ec) &&
+                              read_text(stamp_path) == stamp;
+        if (finished) {
+            r.resumed = true;
+        } else {
+            BakeOptions b;
+            b.width = b.height = atlas[i];
+            b.seed = options.seed;
+            SurfaceLightField lo;
+            double t0 = now();
+            BakeStats stats;
+            if (o.btf.empty()) {
+                b.directions = preset.views;
+                b.spp = preset.spp_outgoing;
+                b.checkpoint = manifest.folder / "cache" / (stem + ".lo.ckpt");
+                lo = bake_outgoing(one, o.surface.material, b, &stats);
+                r.seconds_bake = now() - t0;
+            } else {
+                b.directions = preset.incoming;
+                b.spp = preset.spp_incoming;
+                b.checkpoint = manifest.folder / "cache" / (stem + ".li.ckpt");
+                SurfaceLightField li = bake_incoming(one, b, &stats);
+                write_slf_exr(li_path, li);
+                r.seconds_bake = now() - t0;
+                t0 = now();
+                const Btf btf = read_btf_exr(o.btf);
+                GenerateOptions g;
+                g.uv_scale = o.uv_scale;
+                lo = generate(li, btf, BasisSpec::naive(), preset.views, g, nullptr, o.btf.string());
+                r.seconds_generate = now() - t0;
+            }
+            remove_checkpoint(b.checkpoint);
+            t0 = now();
+            CompressResult c = compress(lo, compress_options_for(lo, preset, options.seed));
+            write_slfc(slfc_path, c.compressed);
+            r.seconds_compress = now() - t0;
+            write_file_atomic(stamp_path, stamp);
+        }
+        r.slfc_bytes = fs::file_size(slfc_path, ec);
+        r.valid_texels = 0;
+        done_work += work[i];
+
+        PackageObject po;
+        po.name = o.surface.name;
+        po.mesh = mesh_path;
+        po.slfc = slfc_path;
+        if (!o.btf.empty()) po.incoming = li_path, po.btf = o.btf, po.uv_scale = o.uv_scale;
+        const Material& mat = o.surface.material;
+        po.diffuse = mat.diffuse, po.emission = mat.emission, po.mirror = mat.mirror, po.specular = mat.specular;
+        po.roughness = mat.roughness;
+        po.atlas_size = atlas[i];
+        po.slfc_bytes = r.slfc_bytes;
+        manifest.objects.push_back(po);
+        report.objects.push_back(r);
+    }
+    for (const auto& s : scene.surfaces) {
+        PackageSurface ps;
+        ps.name = s.name;
+        ps.mesh = manifest.folder / "meshes" / ("surface-" + file_stem(s.name) + ".obj");
+        ps.emission = s.material.emission;
+        write_obj(ps.mesh, to_triangle_mesh(s.mesh));
+        manifest.surfaces.push_back(ps);
+    }
+    write_manifest(manifest);
+
+    // Into place: an existing package is replaced only now, by renames.
+    const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old");
+    fs::remove_all(old, ec);
+    if (fs::exists(out, ec)) {
+        fs::rename(out, old, ec);
+        if (ec) throw Error(out.string(), "a package folder that can be replaced", ec.message());
+    }
+    fs::rename(partial, out, ec);
+    if (ec) throw Error(out.string(), "a package folder that can be written", ec.message());
+    fs::remove_all(old, ec);
+    for (const auto& entry : fs::recursive_directory_iterator(out, ec))
+        if (entry.is_regular_file(ec)) report.package_bytes += entry.file_size(ec);
+    report.seconds = now() - t_start;
+    return report;
+}
+
+double swap_package_object(const fs::path& package, const std::string& object, const fs::path& btf_path, float uv_scale,
+                           const PrecomputeOptions& options) {
+    const double t0 = now();
+    PackageManifest m = read_package(package);
+    PackageObject& o = m.objects[m.object_index(object)];
+    if (o.incoming.empty())
+        throw Error(package.string(), fmt::format("object '{}' precomputed with a BTF (it has a cached incoming SLF)", object),
+                    "an object with an analytic material (re-run slf precompute with \"btf\" in its scene entry)");
+    const Preset preset = preset_of(options);
+    const Btf btf = read_btf_exr(btf_path);
+    const SurfaceLightField li = read_slf_exr(o.incoming);
+    GenerateOptions g;
+    g.uv_scale = uv_scale;
+    const SurfaceLightField lo = generate(li, btf, BasisSpec::naive(), preset.views, g, nullptr, btf_path.string());
+    CompressResult c = compress(lo, compress_options_for(lo, preset, options.seed));
+    write_slfc(o.slfc, c.compressed);
+    std::error_code ec;
+    o.btf = fs::absolute(btf_path);
+    o.uv_scale = uv_scale;
+    o.slfc_bytes = fs::file_size(o.slfc, ec);
+    m.folder = fs::absolute(package);
+    write_manifest(m);
+    // The object's stamp no longer describes its .slfc: a precompute rerun would keep it.
+    fs::remove(m.folder / "objects" / (file_stem(object) + ".done"), ec);
+    return now() - t0;
+}
+
+}  // namespace slf

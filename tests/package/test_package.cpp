@@ -1,0 +1,191 @@
+// Whole scenes: the `objects` key, one-object views, the precompute job into a scene package,
+// resuming, the per-object swap, rendering a package, and bad input.
+#include "slf/compress/slfc_io.h"
+#include "slf/core/error.h"
+#include "slf/package/precompute.h"
+#include "slf/scene/builtin.h"
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+namespace slf {
+namespace {
+
+namespace fs = std::filesystem;
+using test::error_of;
+
+constexpr const char* kTwoObjects = R"({"version": 1,
+ "objects": [
+   {"name": "ball", "builtin": "sphere", "transform": {"translate": [0, 0, 0.5], "scale": 0.3},
+    "material": {"diffuse": 0.6}, "atlas_size": 24},
+   {"name": "room", "box": {"min": [-1, -1, 0], "max": [1, 1, 2], "inward": true,
+    "faces": {"+z": {"diffuse": 0.8}, "-y": null}}, "material": {"diffuse": [0.5, 0.4, 0.3]}},
+   {"name": "blocker", "quad": {"corner": [0.5, 0.5, 0.2], "edge_u": [0.2, 0, 0], "edge_v": [0, 0.2, 0]}, "slf": false}],
+ "lights": [{"name": "lamp", "corner": [-0.2, -0.2, 1.95], "edge_u": [0, 0.4, 0], "edge_v": [0.4, 0, 0], "radiance": 8}],
+ "cameras": [{"name": "inside", "position": [0, -0.9, 1.0], "look_at": [0, 0, 0.5], "fov_deg": 60, "width": 64, "height": 48}]})";
+
+fs::path write_scene(const fs::path& dir, const std::string& text) {
+    const fs::path p = dir / "scene.json";
+    std::ofstream(p) << text;
+    return p;
+}
+
+TEST(Objects, ManyObjectsBoxFacesAndSurfacesThatOnlyLight) {
+    const Scene s = parse_scene(kTwoObjects, "two.json", ".");
+    ASSERT_EQ(s.objects.size(), 6u);  // the ball and five faces of the box (-y left out)
+    EXPECT_EQ(s.objects[0].surface.name, "ball");
+    EXPECT_EQ(s.objects[0].atlas_size, 24);
+    EXPECT_EQ(s.objects[1].surface.name, "room-x");
+    EXPECT_EQ(s.object.name, "ball");
+    ASSERT_EQ(s.surfaces.size(), 1u);
+    EXPECT_EQ(s.surfaces[0].name, "blocker");
+    EXPECT_EQ(s.object_index("room+z"), 5u - 0u);
+    EXPECT_FLOAT_EQ(s.objects[s.object_index("room+z")].surface.material.diffuse.x(), 0.8f);
+    // The one-object view: the object, and every other object among the surfaces.
+    const Scene one = s.for_object(2);
+    EXPECT_EQ(one.object.name, s.objects[2].surface.name);
+    EXPECT_EQ(one.surfaces.size(), 5u + 1u);
+    EXPECT_NE(one.digest(), s.for_object(3).digest());
+    EXPECT_NE(error_of([&] { (void)s.object_index("sofa"); }).find("room+x"), std::string::npos);
+}
+
+TEST(Objects, TheSingleObjectKeyStaysValid) {
+    const Scene s = builtin_scene("cushion-box");
+    ASSERT_EQ(s.objects.size(), 1u);
+    EXPECT_EQ(s.objects[0].surface.name, "cushion");
+    EXPECT_EQ(builtin_scene("cushion-room").objects.size(), 12u);
+}
+
+TEST(Objects, BadInputNamesTheEntry) {
+    EXPECT_NE(error_of([] { parse_scene(R"({"surfaces": []})", "s.json", "."); }).find("'object' or 'objects'"), std::string::npos);
+    const std::string dup = R"({"objects": [{"name": "a", "builtin": "sphere"}, {"name": "a", "builtin": "sphere"}]})";
+    const std::string e = error_of([&] { parse_scene(dup, "s.json", "."); });
+    EXPECT_NE(e.find("/objects/1/name"), std::string::npos) << e;
+    EXPECT_NE(e.find("unique object name"), std::string::npos) << e;
+    EXPECT_NE(error_of([] { parse_scene(R"({"objects": [{"builtin": "sphere", "slf": 1}]})", "s.json", "."); }).find("/objects/0/slf"),
+              std::string::npos);
+    EXPECT_NE(error_of([] { parse_scene(R"({"objects": [{"builtin": "sphere", "slf": false}]})", "s.json", "."); })
+                  .find("at least one object"),
+              std::string::npos);
+    EXPECT_NE(error_of([] { parse_scene(R"({"objects": [{"builtin": "sphere", "atlas_size": 1}]})", "s.json", "."); })
+                  .find("/objects/0/atlas_size"),
+              std::string::npos);
+}
+
+TEST(Objects, AtlasSideFollowsTheTexelDensity) {
+    const Mesh quad = make_quad_mesh(Vec3f::Zero(), Vec3f(3, 0, 0), Vec3f(0, 3, 0));
+    EXPECT_EQ(atlas_side_for(quad, 16), 48);
+    EXPECT_EQ(atlas_side_for(quad, 1), 16);          // the minimum
+    EXPECT_EQ(atlas_side_for(quad, 1e4f, 16, 512), 512);  // the maximum
+}
+
+TEST(Precompute, WritesAPackageThatResumesAndSwapsOneObject) {
+    const fs::path dir = test::scratch_dir();
+    const Scene scene = load_scene(write_scene(dir, kTwoObjects));
+    PrecomputeOptions o;
+    o.spp = 2;
+    const fs::path out = dir / "two.slfscene";
+    const PrecomputeReport r = precompute_scene(scene, out, o);
+    ASSERT_EQ(r.objects.size(), 6u);
+    EXPECT_FALSE(fs::exists(dir / ".two.slfscene.partial"));
+    const PackageManifest m = read_package(out);
+    ASSERT_EQ(m.objects.size(), 6u);
+    EXPECT_EQ(m.surfaces.size(), 1u);
+    EXPECT_EQ(m.lights.size(), 1u);
+    ASSERT_EQ(m.cameras.size(), 1u);
+    EXPECT_EQ(m.cameras[0].name, "inside");
+    for (const auto& ob : m.objects) {
+        const CompressedSlf c = read_slfc(ob.slfc);
+        EXPECT_EQ(c.levels.at(0).width, ob.atlas_size) << ob.name;
+        EXPECT_GT(ob.slfc_bytes, 0u);
+    }
+    EXPECT_EQ(m.objects[0].atlas_size, 24);  // the per-object override
+    EXPECT_EQ(m.objects[1].atlas_size, 32);  // 2 m faces at 16 texels per metre
+
+    // The same settings again: every object is found finished in the partial folder of a killed
+    // run (simulated by renaming the package back), and the result is identical.
+    const std::uint64_t bytes0 = fs::file_size(m.objects[3].slfc);
+    fs::rename(out, dir / ".two.slfscene.partial");
+    const PrecomputeReport again = precompute_scene(scene, out, o);
+    for (const auto& ob : again.objects) EXPECT_TRUE(ob.resumed) << ob.name;
+    EXPECT_EQ(fs::file_size(read_package(out).objects[3].slfc), bytes0);
+
+    // An object without a BTF has no cached incoming SLF: the swap says so.
+    const std::string e = error_of([&] { swap_package_object(out, "ball", dir / "none.btf.exr", 1, o); });
+    EXPECT_NE(e.find("analytic material"), std::string::npos) << e;
+}
+
+TEST(Precompute, BtfObjectsGoThroughTheIncomingBakeAndSwap) {
+    const fs::path dir = test::scratch_dir();
+    auto r = test::run_slf("btf make lambert:0.5 --size 2 --directions ubo81 -o " + (dir / "a.btf.exr").string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    r = test::run_slf("btf make lambert:0.9 --size 2 --directions ubo81 -o " + (dir / "b.btf.exr").string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const std::string text = R"({"objects": [{"name": "ball", "builtin": "sphere", "btf": "a.btf.exr", "atlas_size": 16},
+       {"name": "floor", "quad": {"corner": [-2, -2, -1], "edge_u": [4, 0, 0], "edge_v": [0, 4, 0]}, "atlas_size": 8}],
+       "environment": {"radiance": 1}})";
+    const Scene scene = load_scene(write_scene(dir, text));
+    PrecomputeOptions o;
+    o.spp = 2;
+    const fs::path out = dir / "b.slfscene";
+    const PrecomputeReport rep = precompute_scene(scene, out, o);
+    EXPECT_EQ(rep.objects[0].route, "btf");
+    EXPECT_EQ(rep.objects[1].route, "reference");
+    const PackageManifest m = read_package(out);
+    ASSERT_FALSE(m.objects[0].incoming.empty());
+    const CompressedSlf before = read_slfc(m.objects[0].slfc);
+    swap_package_object(out, "ball", dir / "b.btf.exr", 1, o);
+    const PackageManifest after = read_package(out);
+    EXPECT_EQ(after.objects[0].btf.filename(), "b.btf.exr");
+    const CompressedSlf swapped = read_slfc(after.objects[0].slfc);
+    // Albedo 0.9 against 0.5 under the same Li: the mean outgoing radiance grows by 0.9 / 0.5
+    // (within the compression error of either file).
+    auto mean_of = [](const CompressedSlf& c) {
+        const SurfaceLightField lo = c.decompress(0);
+        double sum = 0;
+        std::size_t n = 0;
+        for (std::size_t t = 0; t < lo.texel_count(); ++t)
+            if (lo.valid(t))
+                for (std::size_t d = 0; d < lo.direction_count(); ++d) sum += lo.radiance(t, d).mean(), ++n;
+        return sum / static_cast<double>(n);
+    };
+    EXPECT_NEAR(mean_of(swapped) / mean_of(before), 0.9 / 0.5, 0.02);
+}
+
+TEST(PrecomputeCli, RendersAPackageAndRefusesBadInput) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path scene = write_scene(dir, kTwoObjects);
+    const std::string pkg = (dir / "room.slfscene").string();
+    auto r = test::run_slf("precompute " + scene.string() + " --spp 2 --json -o " + pkg, dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("\"objects\""), std::string::npos);
+    r = test::run_slf("render " + pkg + " --camera inside --size 64x48 --msaa 1 -o " + (dir / "room.png").string() + " --hdr " +
+                          (dir / "room.exr").string(),
+                      dir);
+    if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(fs::exists(dir / "room.png"));
+    r = test::run_slf("render " + pkg + " --camera sofa -o " + (dir / "x.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("inside"), std::string::npos) << r.err;
+    r = test::run_slf("render " + pkg + " --gpu-budget 0.001 -o " + (dir / "y.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("largest"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "y.png"));
+    // Bad scenes: exit 2, no package left behind.
+    const std::string dup = R"({"objects": [{"name": "a", "builtin": "sphere"}, {"name": "a", "builtin": "sphere"}]})";
+    r = test::run_slf("precompute " + write_scene(dir, dup).string() + " -o " + (dir / "dup.slfscene").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("error:"), std::string::npos);
+    EXPECT_FALSE(fs::exists(dir / "dup.slfscene"));
+    EXPECT_FALSE(fs::exists(dir / ".dup.slfscene.partial"));
+    r = test::run_slf("precompute cushion-room --quality draft -o " + (dir / "q.slfscene").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("preview or final"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace slf
