@@ -166,6 +166,16 @@ struct GeomRecord {
     const Mesh* mesh = nullptr;  // Object, Surface
     const Material* material = nullptr;
     int light = -1;
+    int first_emitter = -1;  // an emissive Surface: the emitter of its triangle 0 (one per triangle)
+};
+
+// What next-event estimation can pick, in this order: the quad lights (emitter i = light i), the
+// triangles of emissive surfaces, point and spot lights, directional lights, the environment.
+enum class EmitterKind { Quad, Triangle, Point, Directional, Environment };
+struct Emitter {
+    EmitterKind kind;
+    int index = 0;            // into scene.lights / point_lights / directional_lights
+    unsigned geom = 0, prim = 0;  // Triangle
 };
 
 struct Vertex {
@@ -177,6 +187,11 @@ struct Vertex {
 };
 
 constexpr float kUniformHemispherePdf = 1.0f / (2 * kPi);
+
+float triangle_area(const Mesh& m, unsigned prim) {
+    const auto& t = m.triangles[prim];
+    return 0.5f * (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]).norm();
+}
 
 // f cos theta_i of a vertex, local directions: the material's BSDF times the cosine, or the BTF's
 // apparent BRDF as it is (the cosine is in it).
@@ -215,8 +230,9 @@ struct PathTracer::Impl {
     EnvMap env_map;
     bool has_env_map = false, env_active = false;
     float offset = 1e-4f;
-    int light_count = 0;  // quads + environment
-    // Emitter selection: pmf and cdf over the quads, then the environment (if active).
+    int light_count = 0;  // emitters.size()
+    std::vector<Emitter> emitters;
+    // Emitter selection: pmf and cdf over `emitters` (the environment last, if active).
     std::vector<float> light_pmf, light_cdf;
     mutable std::mutex error_mutex;
     mutable std::string error;  // first Embree error, set by the callback
@@ -298,7 +314,17 @@ struct PathTracer::Impl {
         } else {
             env_active = scene.environment.radiance.maxCoeff() > 0;
         }
-        light_count = static_cast<int>(scene.lights.size()) + (env_active ? 1 : 0);
+        for (size_t l = 0; l < scene.lights.size(); ++l) emitters.push_back({EmitterKind::Quad, static_cast<int>(l)});
+        for (unsigned g = 0; g < geoms.size(); ++g) {
+            if (geoms[g].kind != GeomKind::Surface || !geoms[g].material->is_emissive()) continue;
+            geoms[g].first_emitter = static_cast<int>(emitters.size());
+            for (unsigned t = 0; t < geoms[g].mesh->triangles.size(); ++t) emitters.push_back({EmitterKind::Triangle, 0, g, t});
+        }
+        for (size_t l = 0; l < scene.point_lights.size(); ++l) emitters.push_back({EmitterKind::Point, static_cast<int>(l)});
+        for (size_t l = 0; l < scene.directional_lights.size(); ++l)
+            emitters.push_back({EmitterKind::Directional, static_cast<int>(l)});
+        if (env_active) emitters.push_back({EmitterKind::Environment});
+        light_count = static_cast<int>(emitters.size());
         build_light_selection(lo, hi);
     }
 
@@ -306,7 +332,31 @@ struct PathTracer::Impl {
     // distribution. Uniform when asked for, or when no emitter has power.
     void build_light_selection(const Vec3f& lo, const Vec3f& hi) {
         std::vector<double> power;
-        for (const auto& L : scene.lights) power.push_back(kPi * double(L.area()) * std::max(0.0f, luminance(L.radiance)));
+        const double r = 0.5 * double((hi - lo).norm());  // the scene's bounding radius
+        for (const Emitter& e : emitters) {
+            switch (e.kind) {
+            case EmitterKind::Quad: {
+                const QuadLight& L = scene.lights[static_cast<size_t>(e.index)];
+                power.push_back(kPi * double(L.area()) * std::max(0.0f, luminance(L.radiance)));
+                break;
+            }
+            case EmitterKind::Triangle: {  // two-sided: 2 pi A L
+                const GeomRecord& g = geoms[e.geom];
+                power.push_back(2 * kPi * triangle_area(*g.mesh, e.prim) * std::max(0.0f, luminance(g.material->emission)));
+                break;
+            }
+            case EmitterKind::Point: {  // 4 pi I; a spot: 2 pi (1 - (cos_inner + cos_outer) / 2) I (pbrt-v4)
+                const PointLight& L = scene.point_lights[static_cast<size_t>(e.index)];
+                const double solid = L.is_spot() ? 2 * kPi * (1 - 0.5 * (L.cos_inner + L.cos_outer)) : 4 * kPi;
+                power.push_back(solid * std::max(0.0f, luminance(L.intensity)));
+                break;
+            }
+            case EmitterKind::Directional:  // pi r^2 E
+                power.push_back(kPi * r * r * std::max(0.0f, luminance(scene.directional_lights[static_cast<size_t>(e.index)].irradiance)));
+                break;
+            case EmitterKind::Environment: break;
+            }
+        }
         if (env_active) {
             double mean = 0;  // mean luminance over the sphere
             if (has_env_map) {
@@ -321,7 +371,6 @@ struct PathTracer::Impl {
             } else {
                 mean = std::max(0.0f, luminance(scene.environment.radiance));
             }
-            const double r = 0.5 * double((hi - lo).norm());
             power.push_back(kPi * r * r * 4 * kPi * mean);
         }
         double total = 0;
@@ -402,6 +451,13 @@ struct PathTracer::Impl {
         float sin_theta = std::sin(kPi * uv.y());
         return sin_theta > 0 ? env_map.dist.pdf(uv) / (2 * kPi * kPi * sin_theta) : 0;
     }
+    // Solid-angle density of uniform area sampling of triangle `prim` of an emissive surface, seen
+    // along unit `wi` at distance `dist` (two-sided: |cos|).
+    static float triangle_pdf(const GeomRecord& g, unsigned prim, const Vec3f& wi, float dist) {
+        const float cos_l = std::abs(g.mesh->face_normal(prim).dot(wi));
+        const float area = triangle_area(*g.mesh, prim);
+        return cos_l > 0 && area > 0 ? dist * dist / (area * cos_l) : 0.0f;
+    }
     float quad_pdf(const QuadLight& L, const Vec3f& p, const Vec3f& q) const {
         Vec3f d = q - p;
         float dist2 = d.squaredNorm();
@@ -416,11 +472,24 @@ struct PathTracer::Impl {
         Vec2f u = rng.next2();
         const int k = pick_light(pick);
         if (!(light_pmf[static_cast<size_t>(k)] > 0)) return Vec3f::Zero();
-        Vec3f wi, le;
-        Vec3f shadow_dir;  // the shadow ray's unit direction from the offset origin
-        float pdf_l, tfar;
-        if (k < static_cast<int>(scene.lights.size())) {
-            const QuadLight& L = scene.lights[static_cast<size_t>(k)];
+        Vec3f wi = Vec3f::UnitZ(), le = Vec3f::Zero();
+        Vec3f shadow_dir = wi;  // the shadow ray's unit direction from the offset origin
+        float pdf_l = 0, tfar = 0;
+        bool delta = false;  // point and directional lights: no MIS (BSDF sampling never hits them)
+        // The shadow ray aims at q from the offset origin (pbrt-v4's SpawnRayTo): along wi from
+        // there it would cross the light's plane offset * sin^2 / cos short of q, which exceeds
+        // kShadowEpsilon at oblique angles, and the light itself would occlude q.
+        auto aim_at = [&](const Vec3f& q) {
+            const Vec3f to_q = q - origin(v.p, v.ng, wi);
+            const float dist_o = to_q.norm();
+            shadow_dir = dist_o > 0 ? Vec3f(to_q / dist_o) : wi;
+            tfar = dist_o * (1 - kShadowEpsilon);
+            return dist_o > 0;
+        };
+        const Emitter& e = emitters[static_cast<size_t>(k)];
+        switch (e.kind) {
+        case EmitterKind::Quad: {
+            const QuadLight& L = scene.lights[static_cast<size_t>(e.index)];
             Vec3f q = L.corner + u.x() * L.edge_u + u.y() * L.edge_v;
             Vec3f d = q - v.p;
             float dist = d.norm();
@@ -429,15 +498,48 @@ struct PathTracer::Impl {
             pdf_l = quad_pdf(L, v.p, q);
             if (!(pdf_l > 0)) return Vec3f::Zero();
             le = L.radiance;
-            // The shadow ray aims at q from the offset origin (pbrt-v4's SpawnRayTo): along wi
-            // from there it would cross the light's plane offset * sin^2 / cos short of q, which
-            // exceeds kShadowEpsilon at oblique angles, and the light itself would occlude q.
-            const Vec3f o = origin(v.p, v.ng, wi), to_q = q - o;
-            const float dist_o = to_q.norm();
-            if (!(dist_o > 0)) return Vec3f::Zero();
-            shadow_dir = to_q / dist_o;
-            tfar = dist_o * (1 - kShadowEpsilon);
-        } else {
+            if (!aim_at(q)) return Vec3f::Zero();
+            break;
+        }
+        case EmitterKind::Triangle: {  // uniform area sampling, two-sided emission
+            const GeomRecord& g = geoms[e.geom];
+            const auto& t = g.mesh->triangles[e.prim];
+            const float su = std::sqrt(u.x());
+            const Vec3f q = (1 - su) * g.mesh->positions[t[0]] + su * (1 - u.y()) * g.mesh->positions[t[1]] +
+                            su * u.y() * g.mesh->positions[t[2]];
+            const Vec3f d = q - v.p;
+            const float dist = d.norm();
+            if (!(dist > 0)) return Vec3f::Zero();
+            wi = d / dist;
+            pdf_l = triangle_pdf(g, e.prim, wi, dist);
+            if (!(pdf_l > 0)) return Vec3f::Zero();
+            le = g.material->emission;
+            if (!aim_at(q)) return Vec3f::Zero();
+            break;
+        }
+        case EmitterKind::Point: {
+            const PointLight& L = scene.point_lights[static_cast<size_t>(e.index)];
+            const Vec3f d = L.position - v.p;
+            const float dist = d.norm();
+            if (!(dist > 0)) return Vec3f::Zero();
+            wi = d / dist;
+            le = L.intensity_towards(-wi) / (dist * dist);
+            pdf_l = 1;
+            delta = true;
+            if (!aim_at(L.position)) return Vec3f::Zero();
+            break;
+        }
+        case EmitterKind::Directional: {
+            const DirectionalLight& L = scene.directional_lights[static_cast<size_t>(e.index)];
+            wi = -L.direction;
+            le = L.irradiance;
+            pdf_l = 1;
+            delta = true;
+            shadow_dir = wi;
+            tfar = kInf;
+            break;
+        }
+        case EmitterKind::Environment: {
             if (has_env_map) {
                 float pdf_uv;
                 Vec2f uv = env_map.dist.sample(u, pdf_uv);
@@ -454,6 +556,8 @@ struct PathTracer::Impl {
             le = environment(wi);
             shadow_dir = wi;
             tfar = kInf;
+            break;
+        }
         }
         pdf_l *= light_pmf[static_cast<size_t>(k)];
         if (wi.dot(v.ng) <= 0) return Vec3f::Zero();
@@ -461,7 +565,7 @@ struct PathTracer::Impl {
         Vec3f f_cos = eval_cos(v, wi_l, wo_l);
         if (f_cos.maxCoeff() <= 0 || le.maxCoeff() <= 0) return Vec3f::Zero();
         if (occluded(origin(v.p, v.ng, wi), shadow_dir, tfar, count)) return Vec3f::Zero();
-        float w = power_heuristic(pdf_l, pdf_vertex(v, wi_l, wo_l));
+        float w = delta ? 1.0f : power_heuristic(pdf_l, pdf_vertex(v, wi_l, wo_l));
         return f_cos.cwiseProduct(le) * (w / pdf_l);
     }
 
@@ -526,7 +630,14 @@ struct PathTracer::Impl {
                 break;  // emitters absorb
             }
             Vertex next = vertex_at(h, o, wi);
-            radiance += throughput.cwiseProduct(next.material->emission);
+            if (next.material->is_emissive()) {
+                // Emissive surfaces are also sampled by next-event estimation: MIS-weight the hit.
+                float w = 1;
+                if (!bs.specular && g.first_emitter >= 0)
+                    w = power_heuristic(bs.pdf, triangle_pdf(g, h.prim, wi, h.t) *
+                                                    light_pmf[static_cast<size_t>(g.first_emitter) + h.prim]);
+                radiance += throughput.cwiseProduct(next.material->emission) * w;
+            }
             if (depth + 1 >= options.max_depth) break;
             if (depth + 1 >= PathTracer::kRouletteDepth) {
                 float q = std::min(throughput.maxCoeff(), PathTracer::kRouletteMaxSurvival);

@@ -190,6 +190,17 @@ void Scene::bounds(Vec3f& lo, Vec3f& hi) const {
     for (const auto& s : surfaces)
         for (const auto& p : s.mesh.positions) add(p);
     for (const auto& l : lights) add(l.corner), add(l.corner + l.edge_u + l.edge_v);
+    for (const auto& l : point_lights) add(l.position);
+}
+
+Vec3f PointLight::intensity_towards(const Vec3f& d) const {
+    if (!is_spot()) return intensity;
+    const float c = d.dot(direction);
+    if (c <= cos_outer) return Vec3f::Zero();
+    if (c >= cos_inner) return intensity;
+    // KHR_lights_punctual's smooth profile: the square of a linear ramp in cos between the cones.
+    const float t = (c - cos_outer) / std::max(cos_inner - cos_outer, 1e-6f);
+    return intensity * (t * t);
 }
 
 std::size_t Scene::object_index(const std::string& object_name) const {
@@ -212,6 +223,8 @@ Scene Scene::for_object(std::size_t i) const {
         if (k != i) s.surfaces.push_back(objects[k].surface);
     s.surfaces.insert(s.surfaces.end(), surfaces.begin(), surfaces.end());
     s.lights = lights;
+    s.point_lights = point_lights;
+    s.directional_lights = directional_lights;
     s.environment = environment;
     s.cameras = cameras;
     return s;
@@ -249,6 +262,15 @@ std::uint64_t Scene::digest() const {
     for (const auto& s : surfaces) mesh(s.mesh), material(s.material);
     for (const auto& l : lights) {
         Vec3f v[4] = {l.corner, l.edge_u, l.edge_v, l.radiance};
+        h = fnv1a(h, v, sizeof v);
+    }
+    for (const auto& l : point_lights) {
+        float v[11] = {l.position.x(), l.position.y(), l.position.z(), l.intensity.x(), l.intensity.y(), l.intensity.z(),
+                       l.direction.x(), l.direction.y(), l.direction.z(), l.cos_inner, l.cos_outer};
+        h = fnv1a(h, v, sizeof v);
+    }
+    for (const auto& l : directional_lights) {
+        Vec3f v[2] = {l.direction, l.irradiance};
         h = fnv1a(h, v, sizeof v);
     }
     h = fnv1a(h, environment.radiance.data(), sizeof(Vec3f));
@@ -383,9 +405,43 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
         for (size_t i = 0; i < arr.size(); ++i) {
             const std::string ptr = "/lights/" + std::to_string(i);
             const json& j = arr[i];
+            const std::string type = j.contains("type") ? get_string(c, j["type"], ptr + "/type") : "quad";
+            const std::string light_name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : fmt::format("light{}", i);
+            auto unit = [&](const char* key) {
+                if (!j.contains(key)) throw Error(c.at(ptr), fmt::format("a key '{}'", key), "none");
+                const Vec3f d = get_vec3(c, j[key], ptr + "/" + key);
+                if (!(d.norm() > 0) || !d.allFinite()) throw Error(c.at(ptr + "/" + key), "a non-zero direction", j[key].dump());
+                return Vec3f(d.normalized());
+            };
+            if (type == "point" || type == "spot") {
+                check_keys(c, j, ptr, {"name", "type", "position", "intensity", "direction", "inner_cone_deg", "outer_cone_deg"});
+                PointLight l;
+                l.name = light_name;
+                if (!j.contains("position") || !j.contains("intensity")) throw Error(c.at(ptr), "keys 'position' and 'intensity'", "one missing");
+                l.position = get_vec3(c, j["position"], ptr + "/position");
+                l.intensity = get_colour(c, j["intensity"], ptr + "/intensity", 1e12f);
+                if (type == "spot") {
+                    l.direction = unit("direction");
+                    const float outer = j.contains("outer_cone_deg") ? get_float_in(c, j["outer_cone_deg"], ptr + "/outer_cone_deg", 0.01f, 90) : 45;
+                    const float inner = j.contains("inner_cone_deg") ? get_float_in(c, j["inner_cone_deg"], ptr + "/inner_cone_deg", 0, outer) : 0;
+                    l.cos_outer = std::cos(radians(outer));
+                    l.cos_inner = std::cos(radians(inner));
+                }
+                scene.point_lights.push_back(l);
+                continue;
+            }
+            if (type == "directional") {
+                check_keys(c, j, ptr, {"name", "type", "direction", "irradiance"});
+                DirectionalLight l;
+                l.name = light_name;
+                l.direction = unit("direction");
+                if (!j.contains("irradiance")) throw Error(c.at(ptr), "a key 'irradiance'", "none");
+                l.irradiance = get_colour(c, j["irradiance"], ptr + "/irradiance", 1e12f);
+                scene.directional_lights.push_back(l);
+                continue;
+            }
+            if (type != "quad") throw Error(c.at(ptr + "/type"), "'quad', 'point', 'spot' or 'directional'", j["type"].dump());
             check_keys(c, j, ptr, {"name", "type", "corner", "edge_u", "edge_v", "radiance"});
-            if (j.contains("type") && get_string(c, j["type"], ptr + "/type") != "quad")
-                throw Error(c.at(ptr + "/type"), "'quad'", j["type"].dump());
             for (const char* k : {"corner", "edge_u", "edge_v", "radiance"})
                 if (!j.contains(k)) throw Error(c.at(ptr), fmt::format("a key '{}'", k), "none");
             QuadLight l;

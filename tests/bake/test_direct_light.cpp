@@ -7,6 +7,7 @@
 // was left on a 3 m floor lit 35 degrees off-axis). The offset scales with the scene bounds,
 // which is why floor size and the unseen object's position mattered.
 #include "slf/bake/path_tracer.h"
+#include "slf/directions/frame.h"
 #include "slf/scene/builtin.h"
 
 #include <gtest/gtest.h>
@@ -124,6 +125,98 @@ TEST(DirectLight, FloorRadianceMatchesLambertsPolygonFormulaOverAGrid) {
     EXPECT_GT(checked, 400);
     std::printf("direct light grid: %d points, worst relative error %.4f, worst standard error %.4f\n", checked, worst,
                 worst_se);
+}
+
+// Mean of the floor radiance estimate at p (camera ray straight down from just above it), in
+// batches until the relative standard error is below kMaxStandardError.
+double floor_radiance(const PathTracer& tracer, const Vec3f& p, double expected, std::uint64_t key) {
+    Pcg32 rng(stream_key(11, key));
+    RayCount rc;
+    double sum = 0, sum2 = 0, mean = 0, se = 1;
+    const Vec3f eye = p + Vec3f(0, 0, 0.005f);
+    for (int n = 0; n < kMaxSamples && se >= kMaxStandardError;) {
+        for (int s = 0; s < kBatch; ++s, ++n) {
+            const double v = tracer.camera(eye, -Vec3f::UnitZ(), rng, rc).x();
+            sum += v, sum2 += v * v;
+        }
+        mean = sum / n;
+        se = expected > 0 ? std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n) / expected : 0;
+    }
+    return mean;
+}
+
+Scene floor_scene() {
+    Case c{4, 0.1f, 0, 0, 1, Vec3f(0, 0, -1), 0.01f};
+    Scene s = make_case(c);
+    s.lights.clear();
+    return s;
+}
+
+// Point and spot lights (delta lights, next-event estimation only): E = I cos / d^2, zero outside
+// a spot's outer cone, I within its inner cone.
+TEST(DirectLight, PointAndSpotLightsMatchTheInverseSquareLaw) {
+    Scene s = floor_scene();
+    PointLight point;
+    point.position = Vec3f(0.4f, -0.3f, 1.2f);
+    point.intensity = Vec3f::Constant(5);
+    s.point_lights.push_back(point);
+    PointLight spot = point;
+    spot.position = Vec3f(-0.5f, 0.2f, 0.8f);
+    spot.direction = Vec3f(0, 0, -1);
+    spot.cos_inner = std::cos(radians(20)), spot.cos_outer = std::cos(radians(30));
+    spot.intensity = Vec3f::Constant(3);
+    s.point_lights.push_back(spot);
+    const PathTracer tracer(s);
+    int key = 0;
+    for (const Vec3f& p : {Vec3f(0, 0, 0), Vec3f(0.3f, 0.1f, 0), Vec3f(-0.5f, 0.25f, 0), Vec3f(-0.9f, 0.2f, 0), Vec3f(1, 1, 0)}) {
+        double e = 0;
+        for (const PointLight& l : s.point_lights) {
+            const Vec3d d = (l.position - p).cast<double>();
+            const double dist = d.norm(), cos_floor = d.z() / dist;
+            e += l.intensity_towards((-d / dist).cast<float>()).x() * cos_floor / (dist * dist);
+        }
+        const double expected = kAlbedo / kPiD * e;
+        EXPECT_NEAR(floor_radiance(tracer, p, expected, static_cast<std::uint64_t>(key++)), expected, kDirectLightTolerance * expected)
+            << p.transpose();
+    }
+    // Inside the spot's inner cone the falloff is 1; beyond its outer cone 0.
+    EXPECT_FLOAT_EQ(spot.intensity_towards(Vec3f(0, 0, -1)).x(), 3.0f);
+    EXPECT_FLOAT_EQ(spot.intensity_towards(direction_from_angles(radians(165), 0)).x(), 3.0f);  // 15 deg off the axis
+    EXPECT_FLOAT_EQ(spot.intensity_towards(Vec3f(1, 0, -0.2f).normalized()).x(), 0.0f);
+}
+
+TEST(DirectLight, DirectionalLightGivesIrradianceTimesCosine) {
+    Scene s = floor_scene();
+    DirectionalLight sun;
+    sun.direction = Vec3f(0.3f, 0.2f, -1).normalized();
+    sun.irradiance = Vec3f::Constant(2);
+    s.directional_lights.push_back(sun);
+    const PathTracer tracer(s);
+    const double expected = kAlbedo / kPiD * 2 * -sun.direction.z();
+    EXPECT_NEAR(floor_radiance(tracer, Vec3f(0.1f, 0.2f, 0), expected, 1), expected, kDirectLightTolerance * expected);
+}
+
+// An emissive surface (two-sided, sampled by next-event estimation triangle by triangle and
+// MIS-weighted against BSDF hits) lights the floor as a quad light of the same radiance does:
+// Lambert's polygon formula.
+TEST(DirectLight, EmissiveSurfacesAreSampledAsAreaLights) {
+    Scene s = floor_scene();
+    Surface lamp;
+    lamp.name = "lamp";
+    lamp.mesh = make_quad_mesh(Vec3f(0.3f, -0.2f, 0.6f), Vec3f(0.3f, 0, 0), Vec3f(0, 0.4f, 0.1f));
+    lamp.material.diffuse = Vec3f::Zero();
+    lamp.material.emission = Vec3f::Constant(4);
+    s.surfaces.push_back(lamp);
+    const PathTracer tracer(s);
+    const Mesh& m = lamp.mesh;
+    const std::vector<Vec3d> corners = {m.positions[0].cast<double>(), m.positions[1].cast<double>(), m.positions[2].cast<double>(),
+                                        m.positions[3].cast<double>()};
+    int key = 100;
+    for (const Vec3f& p : {Vec3f(0, 0, 0), Vec3f(0.45f, 0, 0), Vec3f(-0.6f, 0.3f, 0)}) {
+        const double expected = kAlbedo / kPiD * polygon_irradiance(p.cast<double>(), Vec3d::UnitZ(), corners, 4);
+        EXPECT_NEAR(floor_radiance(tracer, p, expected, static_cast<std::uint64_t>(key++)), expected, kDirectLightTolerance * expected)
+            << p.transpose();
+    }
 }
 
 }  // namespace

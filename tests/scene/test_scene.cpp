@@ -237,3 +237,38 @@ TEST(Builtin, ScenesAreComplete) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+TEST(SceneFile, PointSpotAndDirectionalLights) {
+    const std::string text = R"({"object": {"builtin": "sphere"}, "lights": [
+        {"type": "point", "name": "bulb", "position": [0, 0, 2], "intensity": [1, 2, 3]},
+        {"type": "spot", "name": "spot", "position": [1, 0, 2], "direction": [0, 0, -2], "intensity": 4,
+         "inner_cone_deg": 10, "outer_cone_deg": 20},
+        {"type": "directional", "name": "sun", "direction": [0, 1, -1], "irradiance": 5},
+        {"name": "panel", "corner": [0, 0, 2], "edge_u": [0, 1, 0], "edge_v": [1, 0, 0], "radiance": 1}]})";
+    const Scene s = parse_scene(text, "lights.json", ".");
+    ASSERT_EQ(s.point_lights.size(), 2u);
+    ASSERT_EQ(s.directional_lights.size(), 1u);
+    ASSERT_EQ(s.lights.size(), 1u);
+    EXPECT_FALSE(s.point_lights[0].is_spot());
+    EXPECT_TRUE(s.point_lights[1].is_spot());
+    EXPECT_FLOAT_EQ(s.point_lights[1].direction.z(), -1.0f);
+    EXPECT_NEAR(s.point_lights[1].cos_outer, std::cos(20 * kPiD / 180), 1e-6);
+    EXPECT_NEAR(s.directional_lights[0].direction.norm(), 1.0f, 1e-6f);
+    auto err = [](const std::string& lights) {
+        return test::error_of([&] { parse_scene(R"({"object": {"builtin": "sphere"}, "lights": [)" + lights + "]}", "l.json", "."); });
+    };
+    EXPECT_NE(err(R"({"type": "laser"})").find("'point', 'spot' or 'directional'"), std::string::npos);
+    EXPECT_NE(err(R"({"type": "point", "position": [0, 0, 1]})").find("/lights/0"), std::string::npos);
+    EXPECT_NE(err(R"({"type": "spot", "position": [0, 0, 1], "intensity": 1, "direction": [0, 0, 0]})").find("/lights/0/direction"),
+              std::string::npos);
+    EXPECT_NE(err(R"({"type": "spot", "position": [0, 0, 1], "intensity": 1, "direction": [0, 0, -1], "outer_cone_deg": 120})")
+                  .find("outer_cone_deg"),
+              std::string::npos);
+    EXPECT_NE(err(R"({"type": "directional", "direction": [0, 0, -1], "irradiance": -1})").find("irradiance"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace slf

@@ -46,6 +46,30 @@ struct QuadLight {
     float area() const { return edge_u.cross(edge_v).norm(); }
 };
 
+// A point light, or a spot light when cos_outer > -1: radiant intensity `intensity` (radiance x
+// area per steradian, W/sr in the scene's units) towards directions within the cone about
+// `direction`, smoothly falling off between the inner and outer cone (glTF KHR_lights_punctual's
+// profile). Delta lights: sampled only by next-event estimation.
+struct PointLight {
+    std::string name;
+    Vec3f position = Vec3f::Zero();
+    Vec3f intensity = Vec3f::Ones();
+    Vec3f direction = -Vec3f::UnitZ();  // spot axis (unit), the way the light shines
+    float cos_inner = -1, cos_outer = -1;  // spot cone; -1: a point light (all directions)
+
+    bool is_spot() const { return cos_outer > -1; }
+    // Intensity towards unit direction d (from the light): intensity x the spot falloff.
+    Vec3f intensity_towards(const Vec3f& d) const;
+};
+
+// A distant light: `irradiance` on a surface facing it, arriving along `direction` (unit, the
+// way the light travels).
+struct DirectionalLight {
+    std::string name;
+    Vec3f direction = -Vec3f::UnitZ();
+    Vec3f irradiance = Vec3f::Ones();
+};
+
 // What rays that leave the scene see. With a map: radiance = scale * map(direction), where the
 // map is equirectangular over world directions: u = phi / 2 pi (phi from +x towards +y), v =
 // theta / pi (theta from +z), row 0 at the zenith. Without one: the constant `radiance`.
@@ -82,6 +106,8 @@ struct Scene {
     std::vector<SlfObject> objects;
     std::vector<Surface> surfaces;  // light and occlude the objects, carry no SLF
     std::vector<QuadLight> lights;
+    std::vector<PointLight> point_lights;              // "type": "point" and "spot"
+    std::vector<DirectionalLight> directional_lights;  // "type": "directional"
     Environment environment;
     std::vector<Camera> cameras;
 
