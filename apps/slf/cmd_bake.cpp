@@ -14,7 +14,7 @@ namespace slf::app {
 namespace {
 
 struct BakeCli {
-    std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip", btf;
+    std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip", btf, object;
     float uv_scale = 1;
     int size = 512, spp = 16, max_depth = 64, tile = 16, threads = 0, width = 0, height = 0;
     std::uint64_t seed = 1;
@@ -24,6 +24,7 @@ struct BakeCli {
 void add_common(CLI::App& c, BakeCli& o, const std::string& what) {
     c.add_option("SCENE", o.scene, "Scene file (.json) or built-in: cushion-box, sphere-furnace")->required();
     c.add_option("-o,--output", o.output, what)->required();
+    c.add_option("--object", o.object, "Whole scenes: the object to bake (default: the first); the others light and occlude it");
     c.add_option("--spp", o.spp, "Samples per texel and direction (per pixel for images)")->check(CLI::Range(1, 1 << 20));
     c.add_option("--seed", o.seed, "Random seed (results are deterministic for a seed)");
     c.add_option("--max-depth", o.max_depth, "Most bounces per path (Russian roulette ends most earlier)")->check(CLI::Range(1, 1024));
@@ -103,6 +104,13 @@ std::function<int()> setup_bake(CLI::App& sub) {
     return [o, incoming, outgoing, image] {
         ThreadLimit limit(o->threads);
         Scene scene = load_scene_or_builtin(o->scene);
+        if (!o->object.empty() || !scene.objects.empty()) {
+            const std::size_t i = o->object.empty() ? 0 : scene.object_index(o->object);
+            if (!scene.objects.empty() && scene.objects[i].needs_atlas)
+                throw Error(scene.name, fmt::format("object '{}' with a lightmap atlas (uvs in [0, 1], no overlaps)", scene.objects[i].surface.name),
+                            "a mesh without one: slf precompute generates it, or slf scene import");
+            scene = scene.for_object(i);
+        }
         if (incoming->parsed()) {
             BakeOptions b = make_options(*o, *incoming, "hemicube:8", 64, 4);
             BakeStats stats;

@@ -4,6 +4,7 @@
 // the SLF pipeline of docs/architecture.md): bake -> generate -> compress, object by object.
 #include "slf/package/precompute.h"
 
+#include "slf/atlas/atlas_generator.h"
 #include "slf/bake/bake.h"
 #include "slf/compress/compressor.h"
 #include "slf/compress/slfc_io.h"
@@ -275,10 +276,26 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     std::vector<SlfObject> objects = scene.objects;
     if (objects.empty()) objects.push_back(SlfObject{scene.object, {}, 1, 0});
 
-    // Everything that can be refused is checked before any work or any file.
+    // Everything that can be refused is checked before any work or any file. Objects without a
+    // usable atlas get a generated one (src/atlas) at the texel density, in this copy of the scene.
+    Scene work_scene = scene;
     std::vector<int> atlas(objects.size());
     for (size_t i = 0; i < objects.size(); ++i) {
-        const SlfObject& o = objects[i];
+        SlfObject& o = objects[i];
+        if (o.needs_atlas) {
+            AtlasOptions ao;
+            ao.texel_density = preset.texel_density;
+            ao.max_size = preset.max_atlas;
+            GeneratedAtlas g = generate_atlas(o.surface.mesh, ao, scene.name + ": object '" + o.surface.name + "'");
+            o.surface.mesh = std::move(g.mesh);
+            o.needs_atlas = false;
+            // The SLF atlas is square (the bake's texel grid): the larger side, uvs rescaled.
+            const int side = std::max(g.width, g.height);
+            for (auto& uv : o.surface.mesh.uvs) uv = Vec2f(uv.x() * g.width / side, uv.y() * g.height / side);
+            compute_vertex_tangents(o.surface.mesh);
+            if (o.atlas_size == 0) o.atlas_size = side;
+            if (!work_scene.objects.empty()) work_scene.objects[i] = o;
+        }
         atlas[i] = o.atlas_size > 0 ? o.atlas_size
                                     : atlas_side_for(o.surface.mesh, preset.texel_density, preset.min_atlas, preset.max_atlas);
         if (!o.btf.empty()) {
@@ -318,7 +335,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     const double t_work = now();
     for (size_t i = 0; i < objects.size(); ++i) {
         const SlfObject& o = objects[i];
-        const Scene one = scene.objects.empty() ? scene : scene.for_object(i);
+        const Scene one = work_scene.objects.empty() ? work_scene : work_scene.for_object(i);
         const std::string stem = file_stem(o.surface.name);
         const fs::path mesh_path = manifest.folder / "meshes" / (stem + ".obj");
         const fs::path slfc_path = manifest.folder / "objects" / (stem + ".slfc");

@@ -296,10 +296,20 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
     if (!root.contains("object") && !root.contains("objects"))
         throw Error(where, "a key 'object' or 'objects' (the meshes that carry SLFs)", "neither");
     std::set<std::string> object_names;
-    auto add_object = [&](SlfObject o, const std::string& ptr, const std::string& atlas_where) {
+    // `strict`: the single `object` key needs a valid atlas; entries of `objects` without one are
+    // marked needs_atlas (precompute generates it).
+    auto add_object = [&](SlfObject o, const std::string& ptr, const std::string& atlas_where, bool strict) {
         if (!object_names.insert(o.surface.name).second)
             throw Error(c.at(ptr + "/name"), "a unique object name", fmt::format("a second object '{}'", o.surface.name));
-        validate_atlas(o.surface.mesh, atlas_where);
+        if (strict) {
+            validate_atlas(o.surface.mesh, atlas_where);
+        } else {
+            try {
+                validate_atlas(o.surface.mesh, atlas_where);
+            } catch (const Error&) {
+                o.needs_atlas = true;
+            }
+        }
         scene.objects.push_back(std::move(o));
     };
     if (root.contains("object")) {
@@ -311,7 +321,7 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
         if (j.contains("material")) o.surface.material = parse_material(c, j["material"], "/object/material");
         std::string at = c.at(j.contains("mesh") ? "/object/mesh" : "/object");
         if (j.contains("mesh")) at = get_file(c, j["mesh"], "/object/mesh").string();
-        add_object(std::move(o), "/object", at);
+        add_object(std::move(o), "/object", at, true);
     }
     // An entry of `objects` or `surfaces`: one surface, or six for a box (named NAME-x ... NAME+z).
     auto parse_entry = [&](const json& j, const std::string& ptr, const std::string& default_name,
@@ -383,12 +393,12 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
                 if (j.contains("atlas_size")) o.atlas_size = get_int_in(c, j["atlas_size"], ptr + "/atlas_size", 4, 8192);
                 const std::string at =
                     j.contains("mesh") ? get_file(c, j["mesh"], ptr + "/mesh").string() : c.at(ptr) + " (" + o.surface.name + ")";
-                add_object(std::move(o), ptr, at);
+                add_object(std::move(o), ptr, at, false);
             }
         }
         if (scene.objects.empty()) throw Error(c.at("/objects"), "at least one object with \"slf\": true", "none");
     }
-    scene.object = scene.objects.front().surface;
+    scene.object = scene.objects.front().surface;  // (its atlas may still be missing: needs_atlas)
     if (root.contains("surfaces")) {
         const json& arr = root["surfaces"];
         if (!arr.is_array()) throw Error(c.at("/surfaces"), "an array", type_name(arr));

@@ -3,6 +3,7 @@
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
 #include "slf/package/precompute.h"
+#include "slf/scene/atlas.h"
 #include "slf/scene/builtin.h"
 
 #include "test_util.h"
@@ -153,6 +154,40 @@ TEST(Precompute, BtfObjectsGoThroughTheIncomingBakeAndSwap) {
         return sum / static_cast<double>(n);
     };
     EXPECT_NEAR(mean_of(swapped) / mean_of(before), 0.9 / 0.5, 0.02);
+}
+
+// A designer's mesh without lightmap uvs (an OBJ with positions only): the object is marked
+// needs_atlas at load, the per-object bake refuses it, precompute generates its atlas.
+TEST(Precompute, GeneratesTheAtlasOfAMeshWithoutUvs) {
+    const fs::path dir = test::scratch_dir();
+    {
+        std::ofstream obj(dir / "box.obj");
+        const float v[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+        for (const auto& p : v) obj << "v " << p[0] - 0.5f << " " << p[1] - 0.5f << " " << p[2] << "\n";
+        const int f[12][3] = {{1, 3, 2}, {1, 4, 3}, {5, 6, 7}, {5, 7, 8}, {1, 2, 6}, {1, 6, 5},
+                              {2, 3, 7}, {2, 7, 6}, {3, 4, 8}, {3, 8, 7}, {4, 1, 5}, {4, 5, 8}};
+        for (const auto& t : f) obj << "f " << t[0] << " " << t[1] << " " << t[2] << "\n";
+    }
+    const std::string text = R"({"objects": [{"name": "crate", "mesh": "box.obj"}],
+        "surfaces": [{"name": "floor", "quad": {"corner": [-3, -3, 0], "edge_u": [6, 0, 0], "edge_v": [0, 6, 0]}}],
+        "environment": {"radiance": 1}})";
+    const fs::path scene_file = write_scene(dir, text);
+    const Scene scene = load_scene(scene_file);
+    ASSERT_EQ(scene.objects.size(), 1u);
+    EXPECT_TRUE(scene.objects[0].needs_atlas);
+    auto r = test::run_slf("bake incoming " + scene_file.string() + " --quick -o " + (dir / "li.exr").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("slf precompute generates it"), std::string::npos) << r.err;
+    PrecomputeOptions o;
+    o.spp = 1;
+    const PrecomputeReport rep = precompute_scene(scene, dir / "crate.slfscene", o);
+    ASSERT_EQ(rep.objects.size(), 1u);
+    const PackageManifest m = read_package(dir / "crate.slfscene");
+    const Mesh mesh = load_mesh(m.objects[0].mesh);
+    ASSERT_TRUE(mesh.has_uvs());
+    EXPECT_NO_THROW(validate_atlas(mesh, "generated"));
+    const CompressedSlf c = read_slfc(m.objects[0].slfc);
+    EXPECT_EQ(c.levels.at(0).width, m.objects[0].atlas_size);
 }
 
 TEST(PrecomputeCli, RendersAPackageAndRefusesBadInput) {

@@ -97,6 +97,9 @@ struct SlfObject {
     std::filesystem::path btf;  // empty: it reflects by surface.material (reference outgoing bake)
     float uv_scale = 1;         // BTF tile repetitions across its atlas
     int atlas_size = 0;         // atlas side in texels; 0: from the texel density (atlas_side_for)
+    // Its mesh has no usable lightmap atlas (no uvs, uvs outside [0, 1] or overlapping charts):
+    // slf precompute generates one (src/atlas) before baking; the per-object bake refuses it.
+    bool needs_atlas = false;
 };
 
 struct Scene {
