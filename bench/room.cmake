@@ -1,0 +1,5 @@
+if(TARGET slf::render AND TARGET slf::package)
+  slf_add_bench(room SOURCES bench_room.cpp DEPS slf::render slf::package)
+  target_compile_definitions(bench_room PRIVATE SLF_BINARY="$<TARGET_FILE:slf>")
+  add_dependencies(bench_room slf)
+endif()
