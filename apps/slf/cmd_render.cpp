@@ -106,8 +106,12 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
         flat.push_back(std::make_unique<EmissiveMaterial>(l.radiance));
         draws.push_back({gpu.back().get(), flat.back().get()});
     }
+    std::unique_ptr<EnvironmentBackground> background;
+    if (!m.environment_map.empty())
+        background = std::make_unique<EnvironmentBackground>(read_rgba_exr(m.environment_map), m.environment_scale,
+                                                             m.environment_map.string());
     OffscreenRenderer renderer(width, height, msaa);
-    renderer.render(draws, cam);
+    renderer.render(draws, cam, m.environment, background.get());
     const Image8 ldr = renderer.tone_mapped(tm);
     context->check_errors("slf render");
     write_png(output, ldr);

@@ -169,6 +169,8 @@ void write_manifest(const PackageManifest& m) {
     json root = {{"format", "slfscene"}, {"version", kPackageVersion}, {"source", m.source}, {"quality", m.quality},
                  {"objects", objects}, {"surfaces", surfaces}, {"lights", lights}, {"cameras", cameras},
                  {"environment", {{"radiance", vec_json(m.environment)}}}};
+    if (!m.environment_map.empty())
+        root["environment"]["map"] = rel(m.environment_map), root["environment"]["scale"] = m.environment_scale;
     write_file_atomic(m.folder / kManifestName, root.dump(2) + "\n");
 }
 
@@ -265,8 +267,14 @@ PackageManifest read_package(const fs::path& folder) {
             c.height = j.value("height", 240);
             m.cameras.push_back(c);
         }
-    if (root.contains("environment") && root["environment"].is_object() && root["environment"].contains("radiance"))
-        m.environment = json_vec(root["environment"]["radiance"], at("/environment/radiance"));
+    if (root.contains("environment") && root["environment"].is_object()) {
+        const json& e = root["environment"];
+        if (e.contains("radiance")) m.environment = json_vec(e["radiance"], at("/environment/radiance"));
+        if (e.contains("map")) {
+            m.environment_map = file_in(e, "map", "/environment");
+            m.environment_scale = e.value("scale", 1.0f);
+        }
+    }
     return m;
 }
 
@@ -320,6 +328,12 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     for (const auto& c : scene.cameras)
         manifest.cameras.push_back({c.name, c.position, c.look_at, c.up, c.fov_deg, c.width, c.height});
     manifest.environment = scene.environment.map.empty() ? scene.environment.radiance : Vec3f::Zero();
+    if (!scene.environment.map.empty()) {
+        manifest.environment_map = manifest.folder / ("environment" + scene.environment.map.extension().string());
+        fs::copy_file(scene.environment.map, manifest.environment_map, fs::copy_options::overwrite_existing, ec);
+        if (ec) throw Error(manifest.environment_map.string(), "a copy of the environment map", ec.message());
+        manifest.environment_scale = scene.environment.scale;
+    }
 
     // Work per object for the ETA: valid-texel estimate (atlas area) x directions x spp.
     std::vector<double> work(objects.size());

@@ -46,11 +46,11 @@ HdrFramebuffer::HdrFramebuffer(int width, int height, int samples) : m_width(wid
     check_complete(m_resolve_fbo.id(), "HDR framebuffer");
 }
 
-void HdrFramebuffer::begin() {
+void HdrFramebuffer::begin(const Vec3f& background) {
     const GLuint fbo = m_samples > 1 ? m_msaa_fbo.id() : m_resolve_fbo.id();
     glBindFramebuffer(GL_FRAMEBUFFER, fbo);
     glViewport(0, 0, m_width, m_height);
-    const float zero[4] = {0, 0, 0, 0};
+    const float zero[4] = {background.x(), background.y(), background.z(), 0};
     const float one = 1.0f;
     glClearNamedFramebufferfv(fbo, GL_COLOR, 0, zero);
     glClearNamedFramebufferfv(fbo, GL_DEPTH, 0, &one);

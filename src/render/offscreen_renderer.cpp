@@ -10,8 +10,10 @@ void OffscreenRenderer::render(const GpuMesh& mesh, const Material& material, co
     m_hdr.resolve();
 }
 
-void OffscreenRenderer::render(const std::vector<Draw>& draws, const Camera& camera) {
-    m_hdr.begin();
+void OffscreenRenderer::render(const std::vector<Draw>& draws, const Camera& camera, const Vec3f& background,
+                               const EnvironmentBackground* environment) {
+    m_hdr.begin(background);
+    if (environment) environment->draw(camera, m_hdr.width(), m_hdr.height());
     const ViewUniforms view = ViewUniforms::from_camera(camera, m_hdr.width(), m_hdr.height());
     for (const Draw& d : draws) draw(*d.mesh, *d.material, view);
     m_hdr.resolve();

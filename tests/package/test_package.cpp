@@ -5,6 +5,7 @@
 #include "slf/package/precompute.h"
 #include "slf/scene/atlas.h"
 #include "slf/scene/builtin.h"
+#include "slf/slf/exr_io.h"
 
 #include "test_util.h"
 
@@ -220,6 +221,42 @@ TEST(PrecomputeCli, RendersAPackageAndRefusesBadInput) {
     r = test::run_slf("precompute cushion-room --quality draft -o " + (dir / "q.slfscene").string(), dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("preview or final"), std::string::npos) << r.err;
+}
+
+// The environment map is copied into the package and drawn behind the objects with the path
+// tracer's mapping: a map that is blue above the horizon and orange below shows blue at the top of
+// a level view and orange at the bottom (HDR values, within HALF rounding and bilinear blur).
+TEST(PrecomputeCli, DrawsTheEnvironmentMapBehindTheScene) {
+    const fs::path dir = test::scratch_dir();
+    RgbaImage sky;
+    sky.width = 64, sky.height = 32, sky.has_alpha = true;
+    sky.rgba.resize(64 * 32 * 4);
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x) {
+            float* p = &sky.rgba[(static_cast<size_t>(y) * 64 + x) * 4];
+            const bool up = y < 16;
+            p[0] = up ? 0.2f : 1.0f, p[1] = up ? 0.4f : 0.5f, p[2] = up ? 1.0f : 0.1f, p[3] = 1;
+        }
+    write_rgba_exr(dir / "sky.exr", sky, ExrPixelType::Float);
+    const std::string text = R"({"objects": [{"name": "ball", "builtin": "sphere", "transform": {"scale": 0.2}, "atlas_size": 16}],
+        "environment": {"map": "sky.exr", "scale": 2},
+        "cameras": [{"name": "level", "position": [0, -3, 0], "look_at": [0, 0, 0], "fov_deg": 60}]})";
+    const std::string pkg = (dir / "sky.slfscene").string();
+    auto r = test::run_slf("precompute " + write_scene(dir, text).string() + " --spp 1 -o " + pkg, dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(fs::exists(dir / "sky.slfscene" / "environment.exr"));
+    r = test::run_slf("render " + pkg + " --camera level --size 64x48 --msaa 1 -o " + (dir / "s.png").string() + " --hdr " +
+                          (dir / "s.exr").string(),
+                      dir);
+    if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
+    ASSERT_EQ(r.status, 0) << r.err;
+    const RgbaImage img = read_rgba_exr(dir / "s.exr");
+    auto px = [&](int x, int y) { return Vec3f(img.rgba[(static_cast<size_t>(y) * img.width + x) * 4], img.rgba[(static_cast<size_t>(y) * img.width + x) * 4 + 1],
+                                               img.rgba[(static_cast<size_t>(y) * img.width + x) * 4 + 2]); };
+    EXPECT_NEAR(px(3, 2).z(), 2.0f, 0.02f);   // top left: sky, blue x scale 2
+    EXPECT_NEAR(px(3, 2).x(), 0.4f, 0.01f);
+    EXPECT_NEAR(px(60, 45).x(), 2.0f, 0.02f);  // bottom right: ground, orange x 2
+    EXPECT_NEAR(px(60, 45).z(), 0.2f, 0.01f);
 }
 
 }  // namespace

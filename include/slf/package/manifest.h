@@ -67,6 +67,8 @@ struct PackageManifest {
     std::vector<PackageLight> lights;
     std::vector<PackageCamera> cameras;
     Vec3f environment = Vec3f::Zero();  // constant background radiance
+    std::filesystem::path environment_map;  // equirectangular EXR copied into the package; empty: none
+    float environment_scale = 1;
 
     std::size_t object_index(const std::string& name) const;  // throws slf::Error listing the names
 };

@@ -21,7 +21,7 @@ public:
     int samples() const { return m_samples; }
 
     // Binds the draw framebuffer, sets the viewport, clears to (0, 0, 0, 0) and depth 1.
-    void begin();
+    void begin(const Vec3f& background = Vec3f::Zero());  // clears to the background radiance (alpha 0)
     // Resolves MSAA samples into the colour texture (no-op without MSAA).
     void resolve();
     GLuint color_texture() const { return m_color.id(); }  // RGBA16F, valid after resolve()

@@ -3,6 +3,7 @@
 // tests and the benchmark use.
 #pragma once
 
+#include "slf/render/background.h"
 #include "slf/render/framebuffer.h"
 #include "slf/render/slf_material.h"
 #include "slf/render/tonemap_pass.h"
@@ -20,12 +21,15 @@ public:
 
     // Clears, draws and resolves.
     void render(const GpuMesh& mesh, const Material& material, const Camera& camera);
-    // A whole scene: every (mesh, material) pair into one frame, depth-tested.
+    // A whole scene: every (mesh, material) pair into one frame, depth-tested, over a constant
+    // background radiance (the scene's constant environment).
     struct Draw {
         const GpuMesh* mesh;
         const Material* material;
     };
-    void render(const std::vector<Draw>& draws, const Camera& camera);
+    // With `environment`, its map is drawn behind the objects instead.
+    void render(const std::vector<Draw>& draws, const Camera& camera, const Vec3f& background = Vec3f::Zero(),
+                const EnvironmentBackground* environment = nullptr);
     RgbaImage read_hdr() const { return m_hdr.read(); }
     // Tone-maps the last render on the GPU and reads the result back (rows top first).
     Image8 tone_mapped(const ToneMapSettings& settings);
