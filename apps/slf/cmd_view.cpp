@@ -1,9 +1,12 @@
-// slf view: the interactive viewer (apps/viewer).
+// slf view: the interactive viewer (apps/viewer), on a .slfc with its mesh or on a whole scene
+// package (ROOM.slfscene).
 #include "command.h"
 
 #ifdef SLF_HAVE_RENDER
 #include "slf/core/error.h"
 #include "viewer.h"
+
+#include <filesystem>
 #endif
 
 namespace slf::app {
@@ -12,14 +15,18 @@ std::function<int()> setup_view(CLI::App& sub) {
     struct Options {
         std::string input, mesh, camera = "orbit:30,20,3", size = "1280x720", tonemap = "neutral", filter = "bilinear",
                                  shading = "texel", view = "radiance", screenshot;
-        float exposure = 0;
+        float exposure = 0, speed = 0;
         bool auto_exposure = false, no_ui = false;
         int msaa = 4, frames = 0;
     };
     auto o = std::make_shared<Options>();
-    sub.add_option("input", o->input, "Compressed SLF (.slfc)")->required();
-    sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs")->required();
-    sub.add_option("--camera", o->camera, "Initial camera: orbit:AZ,EL,DIST[,TX,TY,TZ] or look-at:...");
+    sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
+    sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs (required for a .slfc; not for a scene package)");
+    auto* camera_opt = sub.add_option("--camera", o->camera,
+                                      "Initial camera: orbit:AZ,EL,DIST[,TX,TY,TZ] or look-at:...; for a scene package also a "
+                                      "scene camera NAME / scene:NAME (default: fitted to the scene)");
+    sub.add_option("--speed", o->speed, "Scene package: fly speed in m/s (default: from the size of the scene)")
+        ->check(CLI::Range(0.01f, 1000.0f));
     sub.add_option("--size", o->size, "Window size WIDTHxHEIGHT");
     sub.add_option("--tonemap", o->tonemap, "clamp, reinhard, aces, neutral, agx");
     sub.add_option("--exposure", o->exposure, "Exposure in EV");
@@ -31,12 +38,19 @@ std::function<int()> setup_view(CLI::App& sub) {
     sub.add_option("--frames", o->frames, "Close after N frames (0: when the window is closed)")->check(CLI::Range(0, 1000000));
     sub.add_option("--screenshot", o->screenshot, "With --frames: write the 3D view (PNG) at the last frame");
     sub.add_flag("--no-ui", o->no_ui, "Hide the control panel");
-    return [o]() -> int {
+    return [o, camera_opt]() -> int {
 #ifdef SLF_HAVE_RENDER
+        std::error_code ec;
+        if (!std::filesystem::exists(o->input, ec))
+            throw Error(o->input, viewer::is_package_input(o->input) ? "a scene package (a folder with scene.json)"
+                                                                      : "a compressed SLF (.slfc) or a scene package",
+                        "no such file or folder");
         viewer::ViewerOptions v;
         v.slfc = o->input;
         v.mesh = o->mesh;
         v.camera = o->camera;
+        v.camera_given = camera_opt->count() > 0;
+        v.speed = o->speed;
         int w = 0, h = 0;
         char x = 0, extra = 0;
         if (std::sscanf(o->size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1)

@@ -22,7 +22,7 @@ std::span<const Command> commands() {
         {"precompute", "Whole scene: bake, generate and compress every object into a scene package (.slfscene)", setup_precompute},
         {"rd", "Rate-distortion study: local PCA, PCA and VQ over sizes (Markdown, JSON, PNG)", setup_rd},
         {"render", "Render a .slfc on its mesh headless (EGL) to PNG and HDR EXR; --views N turntable", setup_render},
-        {"view", "Interactive viewer (GLFW + Dear ImGui): orbit, exposure, tone mapper, filters", setup_view},
+        {"view", "Interactive viewer (GLFW + Dear ImGui): a .slfc (orbit) or a whole .slfscene (fly-through, picking)", setup_view},
     };
     return kCommands;
 }

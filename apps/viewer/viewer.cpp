@@ -1,5 +1,7 @@
 #include "viewer.h"
 
+#include "viewer_ui.h"
+
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
 #include "slf/render/framebuffer.h"
@@ -36,18 +38,16 @@ void init_orbit(OrbitState& s, const Camera& c) {
     s.target = c.target;
 }
 
-struct ImGuiGuard {
-    bool glfw = false, gl = false;
-    ~ImGuiGuard() {
-        if (gl) ImGui_ImplOpenGL3_Shutdown();
-        if (glfw) ImGui_ImplGlfw_Shutdown();
-        if (ImGui::GetCurrentContext()) ImGui::DestroyContext();
-    }
-};
-
 }  // namespace
 
+bool is_package_input(const std::filesystem::path& path) {
+    std::error_code ec;
+    return std::filesystem::is_directory(path, ec) || path.extension() == ".slfscene";
+}
+
 int run(const ViewerOptions& o) {
+    if (is_package_input(o.slfc)) return run_package(o);
+    if (o.mesh.empty()) throw Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
     const CompressedSlf slfc = read_slfc(o.slfc);
     const Mesh mesh = prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string());
     check_atlas_fits(mesh, slfc, o.slfc.string());
@@ -62,14 +62,7 @@ int run(const ViewerOptions& o) {
     OrbitState orbit;
     init_orbit(orbit, initial);
 
-    ImGuiGuard guard;
-    IMGUI_CHECKVERSION();
-    ImGui::CreateContext();
-    ImGui::GetIO().IniFilename = nullptr;
-    ImGui::StyleColorsDark();
-    guard.glfw = ImGui_ImplGlfw_InitForOpenGL(window.window(), true);
-    guard.gl = ImGui_ImplOpenGL3_Init("#version 450 core");
-    if (!guard.glfw || !guard.gl) throw Error("Dear ImGui", "GLFW and OpenGL 3 backends to initialise", "a failure");
+    ImGuiSession imgui(window.window());
 
     std::unique_ptr<HdrFramebuffer> hdr;
     int msaa = o.msaa;
@@ -77,10 +70,6 @@ int run(const ViewerOptions& o) {
     int frame = 0, screenshots = 0;
     double frame_ms = 0, draw_ms = 0;
     std::string status;
-    const char* kOps[] = {"clamp", "reinhard", "aces", "neutral", "agx"};
-    const char* kFilters[] = {"nearest", "bilinear", "trilinear"};
-    const char* kViews[] = {"radiance", "clusters", "levels"};
-    const char* kShadings[] = {"texel", "fragment"};
     auto last = std::chrono::steady_clock::now();
 
     while (!glfwWindowShouldClose(window.window())) {
@@ -133,31 +122,17 @@ int run(const ViewerOptions& o) {
             ImGui::SliderFloat("elevation", &orbit.elevation, -89, 89);
             ImGui::SliderFloat("distance", &orbit.distance, 0.1f, 20.0f, "%.2f", ImGuiSliderFlags_Logarithmic);
             ImGui::Separator();
-            int op = static_cast<int>(tm.op);
-            if (ImGui::Combo("tone mapper", &op, kOps, 5)) tm.op = static_cast<ToneMapper>(op);
-            ImGui::SliderFloat("exposure EV", &tm.exposure_ev, -10, 10);
-            ImGui::Checkbox("auto exposure", &tm.auto_exposure);
-            if (tm.op == ToneMapper::Reinhard) ImGui::SliderFloat("white point", &tm.white, 0.5f, 32.0f);
-            ImGui::Text("applied exposure %.2f EV", tonemap.last_exposure_ev());
+            tone_map_panel(tm, tonemap);
             ImGui::Separator();
-            int filter = static_cast<int>(material.settings().filter);
-            if (ImGui::Combo("filter", &filter, kFilters, 3)) material.settings().filter = static_cast<SpatialFilter>(filter);
-            int shading = static_cast<int>(material.settings().shading);
-            if (ImGui::Combo("shading", &shading, kShadings, 2)) material.settings().shading = static_cast<ShadingSpace>(shading);
-            int view = static_cast<int>(material.settings().view);
-            if (ImGui::Combo("view", &view, kViews, 3)) material.settings().view = static_cast<DebugView>(view);
-            ImGui::SliderFloat("lod bias", &material.settings().lod_bias, -4, 4);
-            int samples = msaa;
-            if (ImGui::SliderInt("MSAA", &samples, 1, std::min(8, gl::max_samples()))) msaa = samples;
+            draw_settings_panel(material.settings(), msaa);
             if (ImGui::Button("screenshot")) take = true;
             if (!status.empty()) ImGui::TextWrapped("%s", status.c_str());
             ImGui::End();
         }
         if (take) {
             // The 3D view only: read the window's back buffer before the UI is drawn over it.
-            const std::filesystem::path path =
-                o.screenshot.empty() ? std::filesystem::path(fmt::format("slf_view_{:03d}.png", screenshots)) : o.screenshot;
-            write_png(path, read_rgb8(0, 0, 0, fw, fh));
+            const std::filesystem::path path = screenshot_path(o.screenshot, screenshots);
+            write_back_buffer_png(path, fw, fh);
             ++screenshots;
             status = "saved " + path.string();
             if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);

@@ -1,6 +1,13 @@
 // slf view: an interactive window (GLFW + Dear ImGui) on a .slfc and its mesh: orbit camera,
 // exposure, tone mapper, spatial filter, false-colour views of clusters and levels, frame
 // time, screenshots. Runs under Xvfb; --frames and --screenshot make it scriptable.
+//
+// On a scene package (ROOM.slfscene, slf/package/manifest.h) it walks through the whole scene:
+// every object with its SLF material (one set of draw settings for all), surfaces and quad
+// lights with their emission; a fly-through camera (WASD, Q/E, mouse look, speed in m/s), the
+// scene's cameras as bookmarks (keys 1..9), fit-to-scene, and picking of objects by a click
+// (name, SLF size, fit error). With --camera NAME the first frame is exactly what
+// `slf render ROOM.slfscene --camera NAME` renders.
 #pragma once
 
 #include "slf/render/render_settings.h"
@@ -12,8 +19,13 @@
 namespace slf::viewer {
 
 struct ViewerOptions {
-    std::filesystem::path slfc, mesh;
+    std::filesystem::path slfc;  // a .slfc, or a scene package folder
+    std::filesystem::path mesh;  // the .slfc's mesh; empty for a scene package
     std::string camera = "orbit:30,20,3";
+    // Scene package: whether `camera` was given (a scene camera NAME / scene:NAME, orbit:, look-at:);
+    // when not, the camera is fitted to the bounds of the scene.
+    bool camera_given = false;
+    float speed = 0;  // scene package: fly speed in m/s (0: from the size of the scene)
     int width = 1280, height = 720;
     int msaa = 4;
     ToneMapSettings tonemap;
@@ -25,8 +37,16 @@ struct ViewerOptions {
     int frames = 0;
 };
 
+// True when `path` names a scene package (a folder with a manifest, or a path ending in
+// .slfscene, whose absence is then reported as a missing package).
+bool is_package_input(const std::filesystem::path& path);
+
 // Opens the window and runs until it is closed (or the frame count is reached). Throws
-// slf::Error on bad input or when no window can be opened.
+// slf::Error on bad input or when no window can be opened; bad input is reported before a
+// window opens.
 int run(const ViewerOptions& options);
+
+// The scene-package viewer (run() dispatches to it for package inputs).
+int run_package(const ViewerOptions& options);
 
 }  // namespace slf::viewer

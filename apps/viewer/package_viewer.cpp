@@ -1,0 +1,405 @@
+// slf view ROOM.slfscene: a walk through a whole precomputed scene (viewer.h).
+//
+// Draws what `slf render ROOM.slfscene` draws (apps/slf/cmd_render.cpp, render_package()), with
+// the same OffscreenRenderer: every object with its SlfMaterial, then the surfaces without an
+// SLF with their emission, then the quad lights with their radiance, over the environment
+// (constant radiance or map), then tone-mapped into the window, so that a screenshot from a
+// scene camera equals the headless render.
+#include "viewer.h"
+
+#include "fly_camera.h"
+#include "pick.h"
+#include "viewer_ui.h"
+
+#include "slf/compress/slfc_io.h"
+#include "slf/core/error.h"
+#include "slf/package/manifest.h"
+#include "slf/render/background.h"
+#include "slf/render/framebuffer.h"
+#include "slf/render/gl_context.h"
+#include "slf/render/offscreen_renderer.h"
+#include "slf/scene/mesh.h"
+#include "slf/slf/exr_io.h"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <fmt/format.h>
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_opengl3.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <optional>
+
+namespace slf::viewer {
+
+namespace {
+
+constexpr float kFitFovDeg = 60.0f;        // vertical field of view of the fitted camera
+constexpr float kLookDegPerPixel = 0.25f;  // mouse look sensitivity
+constexpr double kClickSlopPixels = 3.0;   // a left press that moves further is a drag (look)
+constexpr float kWheelSpeedFactor = 1.25f;  // per wheel notch
+constexpr float kFastFactor = 4.0f;         // with shift held
+constexpr float kMinSpeed = 0.01f, kMaxSpeed = 1000.0f;  // m/s
+constexpr double kMaxFrameDt = 0.25;        // s: a stall does not teleport the camera
+
+// A scene camera as `slf render` builds it.
+Camera scene_camera(const PackageCamera& c) {
+    Camera cam = Camera::look_at(c.position, c.look_at);
+    cam.up = c.up;
+    cam.fov_y_deg = c.fov_deg;
+    return cam;
+}
+
+// --camera for a package: a scene camera NAME or scene:NAME, else orbit:/look-at: (the
+// spellings of `slf render`).
+Camera parse_package_camera(const PackageManifest& m, const std::string& spec) {
+    const std::string name = spec.rfind("scene:", 0) == 0 ? spec.substr(6) : spec;
+    if (name.find(':') != std::string::npos) return Camera::parse(spec, "--camera");
+    std::string names;
+    for (const auto& c : m.cameras) {
+        if (c.name == name) return scene_camera(c);
+        names += (names.empty() ? "" : ", ") + c.name;
+    }
+    throw Error("--camera", fmt::format("a camera of {} (one of: {}) or orbit:/look-at:", m.folder.string(), names.empty() ? "none" : names),
+                "'" + spec + "'");
+}
+
+std::string format_bytes(std::uint64_t b) {
+    if (b >= 1000000) return fmt::format("{:.2f} MB", static_cast<double>(b) / 1e6);
+    if (b >= 1000) return fmt::format("{:.1f} kB", static_cast<double>(b) / 1e3);
+    return fmt::format("{} B", b);
+}
+
+// What the UI shows of an object.
+struct ObjectInfo {
+    std::string name;
+    int atlas_width = 0, atlas_height = 0, clusters = 0, components = 0, levels = 0;
+    std::uint64_t slfc_bytes = 0, texture_bytes = 0;
+    double fit_relative_rms = 0;
+};
+
+// What a mesh of the draw list is: an object, a surface or a light of the manifest.
+struct Pickable {
+    enum class Kind { Object, Surface, Light } kind;
+    std::size_t index;  // into the manifest's objects / surfaces / lights
+};
+
+struct CameraControl {
+    FlyCamera fly;
+    // The exact camera of the last jump (a scene camera or --camera) until the user moves: the
+    // fly state drops roll and rounds the view direction through angles.
+    std::optional<Camera> pinned;
+    Camera current() const { return pinned ? *pinned : fly.camera(); }
+    void jump(const Camera& c) {
+        fly = FlyCamera::from_camera(c);
+        pinned = c;
+    }
+};
+
+}  // namespace
+
+int run_package(const ViewerOptions& o) {
+    if (!o.mesh.empty()) throw Error("--mesh", "no mesh with a scene package (its meshes are in it)", o.mesh.string());
+    // Everything that can fail on bad input happens before the window opens.
+    const PackageManifest m = read_package(o.slfc);
+    std::vector<CompressedSlf> slfcs;
+    std::vector<Mesh> meshes;  // objects, then surfaces, then lights: the draw order
+    std::vector<Pickable> pickables;
+    std::vector<ObjectInfo> infos;
+    slfcs.reserve(m.objects.size());
+    for (std::size_t i = 0; i < m.objects.size(); ++i) {
+        const PackageObject& ob = m.objects[i];
+        slfcs.push_back(read_slfc(ob.slfc));
+        meshes.push_back(prepare_mesh_for_rendering(load_mesh(ob.mesh), ob.mesh.string()));
+        check_atlas_fits(meshes.back(), slfcs.back(), ob.slfc.string());
+        pickables.push_back({Pickable::Kind::Object, i});
+        const CompressedSlf& s = slfcs.back();
+        ObjectInfo info{ob.name, s.atlas_width, s.atlas_height, s.clusters, s.components, 0, ob.slfc_bytes, 0, s.fit_relative_rms};
+        if (info.slfc_bytes == 0) {
+            std::error_code ec;
+            const auto size = std::filesystem::file_size(ob.slfc, ec);
+            if (!ec) info.slfc_bytes = size;
+        }
+        infos.push_back(info);
+    }
+    for (std::size_t i = 0; i < m.surfaces.size(); ++i) {
+        meshes.push_back(load_mesh(m.surfaces[i].mesh));
+        pickables.push_back({Pickable::Kind::Surface, i});
+    }
+    for (std::size_t i = 0; i < m.lights.size(); ++i) {
+        const PackageLight& l = m.lights[i];
+        meshes.push_back(make_quad_mesh(l.corner, l.edge_u, l.edge_v));
+        pickables.push_back({Pickable::Kind::Light, i});
+    }
+    std::optional<RgbaImage> environment_map;  // behind the scene, as `slf render` draws it
+    if (!m.environment_map.empty()) environment_map = read_rgba_exr(m.environment_map);
+    std::vector<const Mesh*> mesh_ptrs;
+    for (const Mesh& mesh : meshes) mesh_ptrs.push_back(&mesh);
+    const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
+    const Camera fitted = fit_scene(mesh_ptrs, kFitFovDeg, aspect);
+    const Camera initial = o.camera_given ? parse_package_camera(m, o.camera) : fitted;
+    Bounds bounds;
+    for (const Mesh& mesh : meshes) bounds.extend(mesh_bounds(mesh));
+    const float scene_radius = bounds.empty() ? 1.0f : 0.5f * (bounds.hi - bounds.lo).norm();
+    float speed = o.speed > 0 ? o.speed : std::clamp(0.5f * scene_radius, 0.1f, 100.0f);
+
+    GlfwWindowContext window("slf view: " + m.folder.filename().string(), o.width, o.height);
+    std::vector<std::unique_ptr<SlfMaterial>> materials;
+    std::vector<std::unique_ptr<EmissiveMaterial>> flat;
+    std::vector<std::unique_ptr<GpuMesh>> gpu;
+    std::vector<OffscreenRenderer::Draw> draws;
+    std::uint64_t texture_bytes = 0;
+    for (std::size_t i = 0; i < m.objects.size(); ++i) {
+        materials.push_back(std::make_unique<SlfMaterial>(slfcs[i], meshes[i], m.objects[i].slfc.string()));
+        materials.back()->settings() = o.draw;
+        infos[i].levels = materials.back()->levels();
+        infos[i].texture_bytes = materials.back()->texture_bytes();
+        texture_bytes += infos[i].texture_bytes;
+        gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
+        draws.push_back({gpu.back().get(), materials.back().get()});
+    }
+    slfcs.clear();
+    slfcs.shrink_to_fit();  // uploaded: the textures hold them now
+    for (std::size_t i = m.objects.size(); i < meshes.size(); ++i) {
+        const Pickable& p = pickables[i];
+        gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
+        flat.push_back(std::make_unique<EmissiveMaterial>(p.kind == Pickable::Kind::Surface ? m.surfaces[p.index].emission
+                                                                                         : m.lights[p.index].radiance));
+        draws.push_back({gpu.back().get(), flat.back().get()});
+    }
+    std::unique_ptr<EnvironmentBackground> background;
+    if (environment_map)
+        background = std::make_unique<EnvironmentBackground>(*environment_map, m.environment_scale, m.environment_map.string());
+    environment_map.reset();
+    ToneMapPass tonemap;
+    ToneMapSettings tm = o.tonemap;
+    SlfDrawSettings ds = o.draw;
+    CameraControl control;
+    control.jump(initial);
+    if (!o.camera_given) control.pinned.reset();  // the fitted view is the fly state's own
+
+    ImGuiSession imgui(window.window());
+
+    std::unique_ptr<OffscreenRenderer> renderer;  // the HDR frame, drawn as `slf render` draws it
+    int msaa = o.msaa;
+    bool show_ui = o.show_ui;
+    int frame = 0, screenshots = 0;
+    double frame_ms = 0, draw_ms = 0;
+    std::string status;
+    // The selection: a mesh of the draw list (picked in the view or chosen in the object table),
+    // with the distance of the pick.
+    int selected = -1;
+    float picked_distance = -1;  // m; negative: chosen in the table
+    bool picked_sky = false;
+    int bookmark = -1;  // the scene camera last jumped to
+    // Mouse: left press position and whether it became a drag; the last cursor position.
+    bool left_down = false, left_drag = false, right_down = false;
+    double press_x = 0, press_y = 0, last_x = 0, last_y = 0;
+    std::array<bool, 9> digit_was_down{};
+    bool fit_key_was_down = false;
+    double last_time = glfwGetTime();
+
+    auto jump_to = [&](int index) {
+        if (index < 0 || index >= static_cast<int>(m.cameras.size())) return;
+        control.jump(scene_camera(m.cameras[static_cast<std::size_t>(index)]));
+        bookmark = index;
+    };
+    auto fit = [&] {
+        control.jump(fitted);
+        control.pinned.reset();
+        bookmark = -1;
+    };
+    auto pick_at = [&](double x, double y) {
+        int ww = 0, wh = 0;
+        glfwGetWindowSize(window.window(), &ww, &wh);
+        if (ww <= 0 || wh <= 0) return;
+        const Ray ray = camera_ray(control.current(), static_cast<float>(x), static_cast<float>(y), static_cast<float>(ww),
+                                   static_cast<float>(wh));
+        const std::optional<PickHit> hit = pick(mesh_ptrs, ray);
+        selected = hit ? hit->mesh : -1;
+        picked_distance = hit ? hit->t : -1.0f;
+        picked_sky = !hit;
+    };
+
+    while (!glfwWindowShouldClose(window.window())) {
+        glfwPollEvents();
+        // Frame-rate independent movement: the time since the previous frame, from GLFW's clock.
+        const double now_s = glfwGetTime();
+        const double elapsed_s = now_s - last_time;
+        const float dt = static_cast<float>(std::clamp(elapsed_s, 0.0, kMaxFrameDt));
+        last_time = now_s;
+        if (frame > 0) frame_ms = elapsed_s * 1000.0;
+        int fw = 0, fh = 0;
+        glfwGetFramebufferSize(window.window(), &fw, &fh);
+        if (fw <= 0 || fh <= 0) continue;
+        if (!renderer || renderer->width() != fw || renderer->height() != fh || renderer->hdr().samples() != msaa)
+            renderer = std::make_unique<OffscreenRenderer>(fw, fh, msaa);
+
+        ImGui_ImplOpenGL3_NewFrame();
+        ImGui_ImplGlfw_NewFrame();
+        ImGui::NewFrame();
+        const ImGuiIO& io = ImGui::GetIO();
+        GLFWwindow* w = window.window();
+        double mx = 0, my = 0;
+        glfwGetCursorPos(w, &mx, &my);
+        const bool left = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+        const bool right = glfwGetMouseButton(w, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS;
+        // Presses over the UI belong to it; a drag that started in the view keeps looking.
+        if (left && !left_down && !io.WantCaptureMouse) {
+            left_down = true, left_drag = false;
+            press_x = mx, press_y = my;
+        } else if (!left && left_down) {
+            if (!left_drag) pick_at(mx, my);
+            left_down = false;
+        }
+        if (left_down && !left_drag && std::hypot(mx - press_x, my - press_y) > kClickSlopPixels) left_drag = true;
+        if (right && !right_down && !io.WantCaptureMouse) right_down = true;
+        if (!right) right_down = false;
+        if ((left_down && left_drag) || right_down) {
+            const float dx = static_cast<float>(mx - last_x), dy = static_cast<float>(my - last_y);
+            if (dx != 0 || dy != 0) {
+                control.fly.look(-dx * kLookDegPerPixel, -dy * kLookDegPerPixel);
+                control.pinned.reset();
+            }
+        }
+        last_x = mx, last_y = my;
+        if (!io.WantCaptureMouse && io.MouseWheel != 0)
+            speed = std::clamp(speed * std::pow(kWheelSpeedFactor, io.MouseWheel), kMinSpeed, kMaxSpeed);
+        if (!io.WantCaptureKeyboard) {
+            auto key = [&](int k) { return glfwGetKey(w, k) == GLFW_PRESS; };
+            const Vec3f input(static_cast<float>(key(GLFW_KEY_D)) - static_cast<float>(key(GLFW_KEY_A)),
+                              static_cast<float>(key(GLFW_KEY_W)) - static_cast<float>(key(GLFW_KEY_S)),
+                              static_cast<float>(key(GLFW_KEY_E)) - static_cast<float>(key(GLFW_KEY_Q)));
+            if (input.squaredNorm() > 0) {
+                const bool fast = key(GLFW_KEY_LEFT_SHIFT) || key(GLFW_KEY_RIGHT_SHIFT);
+                control.fly.move(input, speed * (fast ? kFastFactor : 1.0f), dt);
+                control.pinned.reset();
+            }
+            for (int d = 0; d < 9; ++d) {
+                const bool down = key(GLFW_KEY_1 + d);
+                if (down && !digit_was_down[static_cast<std::size_t>(d)]) jump_to(d);
+                digit_was_down[static_cast<std::size_t>(d)] = down;
+            }
+            const bool fdown = key(GLFW_KEY_F);
+            if (fdown && !fit_key_was_down) fit();
+            fit_key_was_down = fdown;
+        }
+        const Camera cam = control.current();
+
+        const auto t0 = std::chrono::steady_clock::now();
+        for (auto& mat : materials) mat->settings() = ds;
+        renderer->render(draws, cam, m.environment, background.get());
+        tonemap.run(renderer->hdr().color_texture(), fw, fh, tm, 0);
+        glFinish();
+        draw_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        window.check_errors("slf view");
+        ++frame;
+
+        bool take = !o.screenshot.empty() && o.frames > 0 && frame == o.frames;
+        if (show_ui) {
+            ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
+            ImGui::SetNextWindowSize(ImVec2(410, static_cast<float>(std::max(200, std::min(fh - 16, 760)))), ImGuiCond_FirstUseEver);
+            ImGui::Begin("slf view");
+            ImGui::Text("%s", window.info().renderer.c_str());
+            ImGui::Text("frame %.2f ms, draw %.2f ms (%.0f fps)", frame_ms, draw_ms, frame_ms > 0 ? 1000.0 / frame_ms : 0.0);
+            ImGui::Text("%s: %zu objects, %zu surfaces, %zu lights", m.folder.filename().string().c_str(), m.objects.size(),
+                        m.surfaces.size(), m.lights.size());
+            ImGui::Text("GPU textures %s", format_bytes(texture_bytes).c_str());
+            ImGui::Separator();
+            // Camera: position, angles, speed, bookmarks.
+            ImGui::Text("eye %.2f, %.2f, %.2f m", cam.eye.x(), cam.eye.y(), cam.eye.z());
+            float yaw = control.fly.yaw_deg, pitch = control.fly.pitch_deg, fov = control.fly.fov_y_deg;
+            if (ImGui::SliderFloat("yaw", &yaw, -180, 180)) control.fly.yaw_deg = yaw, control.pinned.reset();
+            if (ImGui::SliderFloat("pitch", &pitch, -kMaxPitchDeg, kMaxPitchDeg)) control.fly.pitch_deg = pitch, control.pinned.reset();
+            if (ImGui::SliderFloat("fov", &fov, 10, 120)) control.fly.fov_y_deg = fov, control.pinned.reset();
+            ImGui::SliderFloat("speed m/s", &speed, kMinSpeed, kMaxSpeed, "%.2f", ImGuiSliderFlags_Logarithmic);
+            const std::string preview = bookmark >= 0 ? fmt::format("{} {}", bookmark + 1, m.cameras[static_cast<std::size_t>(bookmark)].name)
+                                                      : std::string("(free)");
+            if (ImGui::BeginCombo("camera", preview.c_str())) {
+                for (int i = 0; i < static_cast<int>(m.cameras.size()); ++i) {
+                    const std::string label = fmt::format("{} {}", i + 1, m.cameras[static_cast<std::size_t>(i)].name);
+                    if (ImGui::Selectable(label.c_str(), i == bookmark)) jump_to(i);
+                }
+                ImGui::EndCombo();
+            }
+            ImGui::SameLine();
+            if (ImGui::Button("fit")) fit();
+            ImGui::TextDisabled("WASD move, Q/E down/up, shift fast, wheel: speed");
+            ImGui::TextDisabled("drag: look, click: pick, 1-9: cameras, F: fit");
+            ImGui::Separator();
+            // The selected object.
+            if (selected >= 0) {
+                const Pickable& p = pickables[static_cast<std::size_t>(selected)];
+                const std::string at = picked_distance >= 0 ? fmt::format(" at {:.2f} m", picked_distance) : std::string();
+                if (p.kind == Pickable::Kind::Object) {
+                    const ObjectInfo& info = infos[p.index];
+                    ImGui::Text("%s%s", info.name.c_str(), at.c_str());
+                    ImGui::Text("atlas %d x %d, %d levels", info.atlas_width, info.atlas_height, info.levels);
+                    ImGui::Text("%d clusters x %d components", info.clusters, info.components);
+                    ImGui::Text(".slfc %s, GPU %s", format_bytes(info.slfc_bytes).c_str(), format_bytes(info.texture_bytes).c_str());
+                    ImGui::Text("fit error %.3f%% relative RMS", 100.0 * info.fit_relative_rms);
+                } else if (p.kind == Pickable::Kind::Surface) {
+                    const PackageSurface& s = m.surfaces[p.index];
+                    ImGui::Text("%s%s: surface, no SLF", s.name.c_str(), at.c_str());
+                    ImGui::Text("emission %.3g, %.3g, %.3g", s.emission.x(), s.emission.y(), s.emission.z());
+                } else {
+                    const PackageLight& l = m.lights[p.index];
+                    ImGui::Text("%s%s: light", l.name.c_str(), at.c_str());
+                    ImGui::Text("radiance %.3g, %.3g, %.3g", l.radiance.x(), l.radiance.y(), l.radiance.z());
+                }
+            } else {
+                ImGui::TextDisabled(picked_sky ? "picked nothing (sky)" : "click an object to pick it");
+            }
+            if (ImGui::CollapsingHeader("objects") &&
+                ImGui::BeginTable("objects", 5, ImGuiTableFlags_RowBg | ImGuiTableFlags_SizingFixedFit | ImGuiTableFlags_BordersInnerV)) {
+                for (const char* h : {"name", "atlas", "clusters x K", ".slfc", "error"}) ImGui::TableSetupColumn(h);
+                ImGui::TableHeadersRow();
+                for (std::size_t i = 0; i < infos.size(); ++i) {  // objects come first in the draw list
+                    const ObjectInfo& info = infos[i];
+                    ImGui::TableNextRow();
+                    ImGui::TableNextColumn();
+                    if (ImGui::Selectable(info.name.c_str(), selected == static_cast<int>(i), ImGuiSelectableFlags_SpanAllColumns))
+                        selected = static_cast<int>(i), picked_distance = -1, picked_sky = false;
+                    ImGui::TableNextColumn();
+                    ImGui::Text("%d x %d", info.atlas_width, info.atlas_height);
+                    ImGui::TableNextColumn();
+                    ImGui::Text("%d x %d", info.clusters, info.components);
+                    ImGui::TableNextColumn();
+                    ImGui::Text("%s", format_bytes(info.slfc_bytes).c_str());
+                    ImGui::TableNextColumn();
+                    ImGui::Text("%.2f%%", 100.0 * info.fit_relative_rms);
+                }
+                ImGui::EndTable();
+            }
+            ImGui::Separator();
+            tone_map_panel(tm, tonemap);
+            ImGui::Separator();
+            draw_settings_panel(ds, msaa);
+            if (ImGui::Button("screenshot")) take = true;
+            if (!status.empty()) ImGui::TextWrapped("%s", status.c_str());
+            ImGui::End();
+        }
+        if (take) {
+            // The 3D view only: read the window's back buffer before the UI is drawn over it.
+            const std::filesystem::path path = screenshot_path(o.screenshot, screenshots);
+            write_back_buffer_png(path, fw, fh);
+            ++screenshots;
+            status = "saved " + path.string();
+            if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
+        }
+        ImGui::Render();
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        glViewport(0, 0, fw, fh);
+        ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+        window.swap_buffers();
+        if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
+    }
+    return 0;
+}
+
+}  // namespace slf::viewer

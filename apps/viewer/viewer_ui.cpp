@@ -1,0 +1,73 @@
+#include "viewer_ui.h"
+
+#include "slf/core/error.h"
+#include "slf/render/framebuffer.h"
+#include "slf/render/gl_util.h"
+
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+#include <fmt/format.h>
+#include <imgui.h>
+#include <imgui_impl_glfw.h>
+#include <imgui_impl_opengl3.h>
+
+#include <algorithm>
+
+namespace slf::viewer {
+
+ImGuiSession::ImGuiSession(GLFWwindow* window) {
+    IMGUI_CHECKVERSION();
+    ImGui::CreateContext();
+    ImGui::GetIO().IniFilename = nullptr;
+    ImGui::StyleColorsDark();
+    m_glfw = ImGui_ImplGlfw_InitForOpenGL(window, true);
+    m_gl = ImGui_ImplOpenGL3_Init("#version 450 core");
+    if (!m_glfw || !m_gl) {
+        shutdown();
+        throw Error("Dear ImGui", "GLFW and OpenGL 3 backends to initialise", "a failure");
+    }
+}
+
+ImGuiSession::~ImGuiSession() { shutdown(); }
+
+void ImGuiSession::shutdown() {
+    if (m_gl) ImGui_ImplOpenGL3_Shutdown();
+    if (m_glfw) ImGui_ImplGlfw_Shutdown();
+    m_gl = m_glfw = false;
+    if (ImGui::GetCurrentContext()) ImGui::DestroyContext();
+}
+
+void tone_map_panel(ToneMapSettings& tm, const ToneMapPass& pass) {
+    static const char* kOps[] = {"clamp", "reinhard", "aces", "neutral", "agx"};
+    int op = static_cast<int>(tm.op);
+    if (ImGui::Combo("tone mapper", &op, kOps, 5)) tm.op = static_cast<ToneMapper>(op);
+    ImGui::SliderFloat("exposure EV", &tm.exposure_ev, -10, 10);
+    ImGui::Checkbox("auto exposure", &tm.auto_exposure);
+    if (tm.op == ToneMapper::Reinhard) ImGui::SliderFloat("white point", &tm.white, 0.5f, 32.0f);
+    ImGui::Text("applied exposure %.2f EV", pass.last_exposure_ev());
+}
+
+void draw_settings_panel(SlfDrawSettings& s, int& msaa) {
+    static const char* kFilters[] = {"nearest", "bilinear", "trilinear"};
+    static const char* kViews[] = {"radiance", "clusters", "levels"};
+    static const char* kShadings[] = {"texel", "fragment"};
+    int filter = static_cast<int>(s.filter);
+    if (ImGui::Combo("filter", &filter, kFilters, 3)) s.filter = static_cast<SpatialFilter>(filter);
+    int shading = static_cast<int>(s.shading);
+    if (ImGui::Combo("shading", &shading, kShadings, 2)) s.shading = static_cast<ShadingSpace>(shading);
+    int view = static_cast<int>(s.view);
+    if (ImGui::Combo("view", &view, kViews, 3)) s.view = static_cast<DebugView>(view);
+    ImGui::SliderFloat("lod bias", &s.lod_bias, -4, 4);
+    int samples = msaa;
+    if (ImGui::SliderInt("MSAA", &samples, 1, std::min(8, gl::max_samples()))) msaa = samples;
+}
+
+std::filesystem::path screenshot_path(const std::filesystem::path& fixed, int counter) {
+    return fixed.empty() ? std::filesystem::path(fmt::format("slf_view_{:03d}.png", counter)) : fixed;
+}
+
+void write_back_buffer_png(const std::filesystem::path& path, int width, int height) {
+    write_png(path, read_rgb8(0, 0, 0, width, height));
+}
+
+}  // namespace slf::viewer

@@ -1,0 +1,40 @@
+// Pieces of the slf view window shared by the single-SLF and the scene-package viewers: Dear
+// ImGui set-up and tear-down, the tone-mapping and SLF draw-settings panels, screenshots of the
+// 3D view.
+#pragma once
+
+#include "slf/render/render_settings.h"
+#include "slf/render/tonemap.h"
+#include "slf/render/tonemap_pass.h"
+
+#include <filesystem>
+
+struct GLFWwindow;
+
+namespace slf::viewer {
+
+// Creates the ImGui context and its GLFW + OpenGL 3 backends; the destructor shuts down what
+// was initialised. Throws slf::Error when a backend fails to initialise.
+class ImGuiSession {
+public:
+    explicit ImGuiSession(GLFWwindow* window);
+    ~ImGuiSession();
+    ImGuiSession(const ImGuiSession&) = delete;
+    ImGuiSession& operator=(const ImGuiSession&) = delete;
+
+private:
+    void shutdown();
+    bool m_glfw = false, m_gl = false;
+};
+
+// Tone mapper, exposure, auto exposure, white point and the applied exposure.
+void tone_map_panel(ToneMapSettings& tm, const ToneMapPass& pass);
+// Spatial filter, shading space, debug view, lod bias and the MSAA sample count.
+void draw_settings_panel(SlfDrawSettings& settings, int& msaa);
+
+// The next free default screenshot name: slf_view_NNN.png (NNN = counter), or `fixed` if set.
+std::filesystem::path screenshot_path(const std::filesystem::path& fixed, int counter);
+// Writes the window's back buffer (the 3D view, before the UI is drawn) as PNG.
+void write_back_buffer_png(const std::filesystem::path& path, int width, int height);
+
+}  // namespace slf::viewer
