@@ -101,6 +101,10 @@ std::function<int()> setup_bake(CLI::App& sub) {
     image->add_option("--width", o->width, "Image width (default: the camera's)")->check(CLI::Range(1, 16384));
     image->add_option("--height", o->height, "Image height (default: the camera's)")->check(CLI::Range(1, 16384));
     image->add_option("--material", o->material, "The object's BRDF, as for outgoing");
+    auto* image_btf = image->add_option("--btf", o->btf, "The object wears this BTF (.btf.exr) instead of --material");
+    image->add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas (as slf generate)")
+        ->check(CLI::PositiveNumber)
+        ->needs(image_btf);
     return [o, incoming, outgoing, image] {
         ThreadLimit limit(o->threads);
         Scene scene = load_scene_or_builtin(o->scene);
@@ -150,9 +154,17 @@ std::function<int()> setup_bake(CLI::App& sub) {
         BakeOptions b = make_options(*o, *image, "", 0, 8);
         b.width = o->width ? o->width : (o->quick ? std::max(1, cam.width / 2) : cam.width);
         b.height = o->height ? o->height : (o->quick ? std::max(1, cam.height / 2) : cam.height);
-        Material m = parse_material_spec(o->material, scene.object.material, "--material");
+        const CLI::Option* image_material = image->get_option_no_throw("--material");
+        if (!o->btf.empty() && image_material && image_material->count() > 0)
+            throw Error("--material", "either --material or --btf", "both");
         BakeStats stats;
-        RgbaImage img = bake_image(scene, cam, m, b, &stats);
+        RgbaImage img;
+        if (!o->btf.empty()) {
+            const Btf btf = read_btf_exr(o->btf);
+            img = bake_image(scene, cam, btf, o->uv_scale, b, &stats);
+        } else {
+            img = bake_image(scene, cam, parse_material_spec(o->material, scene.object.material, "--material"), b, &stats);
+        }
         write_rgba_exr(o->output, img, ExrPixelType::Float);
         remove_checkpoint(b.checkpoint);
         report(*o, stats, {{"kind", "image"}, {"camera", cam.name}, {"width", b.width}, {"height", b.height}, {"spp", b.spp}});

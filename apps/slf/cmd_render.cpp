@@ -1,5 +1,6 @@
 // slf render: headless rendering of a .slfc on its mesh to PNG (tone-mapped) and EXR (linear).
 #include "command.h"
+#include "fidelity.h"
 
 #ifdef SLF_HAVE_RENDER
 #include "slf/compress/slfc_io.h"
@@ -127,7 +128,7 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
 
 std::function<int()> setup_render(CLI::App& sub) {
     struct Options {
-        std::string input, mesh, camera = "orbit:30,20,3", look_at, size = "1920x1080", tonemap = "neutral",
+        std::string input, mesh, scene, camera = "orbit:30,20,3", look_at, size = "1920x1080", tonemap = "neutral",
                                  filter = "bilinear", shading = "texel", view = "radiance", output, hdr;
         float exposure = 0, white = 4, lod_bias = 0;
         double gpu_budget = 0;
@@ -139,6 +140,7 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs (.obj, .gltf, .glb); not for a scene package");
     auto* camera_opt = sub.add_option("--camera", o->camera,
                    "orbit:AZ,EL,DIST[,TX,TY,TZ] (degrees), look-at:EX,EY,EZ,TX,TY,TZ, or a scene package camera NAME / scene:NAME");
+    sub.add_option("--scene", o->scene, "With --camera scene:NAME on a .slfc: the scene file (or built-in) holding the camera");
     sub.add_option("--gpu-budget", o->gpu_budget, "Scene package: refuse more GPU texture memory than this (MB; 0: no limit)")
         ->check(CLI::Range(0.0, 1e9));
     sub.add_option("--look-at", o->look_at, "EX,EY,EZ,TX,TY,TZ (same as --camera look-at:...)");
@@ -161,8 +163,16 @@ std::function<int()> setup_render(CLI::App& sub) {
 #ifdef SLF_HAVE_RENDER
         const auto [width, height] = parse_size(o->size, "--size");
         const bool package = is_scene_package(o->input);
-        Camera base = package ? Camera{} : Camera::parse(o->look_at.empty() ? o->camera : "look-at:" + o->look_at,
-                                                         o->look_at.empty() ? "--camera" : "--look-at");
+        Camera base;
+        if (!package && o->camera.rfind("scene:", 0) == 0) {
+            if (o->scene.empty()) throw Error("--camera", "--scene SCENE with a scene camera", o->camera);
+            const PackageCamera c = scene_camera(o->scene, o->camera.substr(6));
+            base = Camera::look_at(c.position, c.look_at);
+            base.up = c.up;
+            base.fov_y_deg = c.fov_deg;  // the scene camera's own field of view
+        } else if (!package) {
+            base = Camera::parse(o->look_at.empty() ? o->camera : "look-at:" + o->look_at, o->look_at.empty() ? "--camera" : "--look-at");
+        }
         ToneMapSettings tm;
         tm.op = parse_tone_mapper(o->tonemap, "--tonemap");
         tm.exposure_ev = o->exposure;

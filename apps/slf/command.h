@@ -36,6 +36,7 @@ std::function<int()> setup_btf(CLI::App& sub);
 std::function<int()> setup_generate(CLI::App& sub);
 std::function<int()> setup_swap(CLI::App& sub);
 std::function<int()> setup_precompute(CLI::App& sub);
+std::function<int()> setup_fidelity(CLI::App& sub);
 std::function<int()> setup_render(CLI::App& sub);
 std::function<int()> setup_view(CLI::App& sub);
 

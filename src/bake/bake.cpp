@@ -356,12 +356,11 @@ SurfaceLightField bake_outgoing(const Scene& scene, const Btf& btf, float uv_sca
                               stats_out);
 }
 
-RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& material, const BakeOptions& o,
-                     BakeStats* stats_out) {
+namespace {
+
+RgbaImage bake_image_impl(const Scene& scene, const Camera& cam, const PathTracerOptions& po, std::uint64_t identity,
+                          const BakeOptions& o, BakeStats* stats_out) {
     check_options(o);
-    PathTracerOptions po;
-    po.max_depth = o.max_depth;
-    po.object_material = material;
     PathTracer tracer(scene, po);
     const Vec3f forward = (cam.look_at - cam.position).normalized();
     const Vec3f right = forward.cross(cam.up).normalized();
@@ -372,12 +371,16 @@ RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& mate
     job.stage = "bake image";
     job.width = o.width, job.height = o.height, job.tile = o.tile;
     job.floats_per_item = 3;
-    std::uint64_t h = material_identity(options_identity("image", scene, o), material);
     float camv[11] = {cam.position.x(), cam.position.y(), cam.position.z(), cam.look_at.x(), cam.look_at.y(),
                       cam.look_at.z(), cam.up.x(), cam.up.y(), cam.up.z(), cam.fov_deg, 0};
-    job.identity = fnv1a(h, camv, sizeof camv);
+    job.identity = fnv1a(identity, camv, sizeof camv);
     job.work_per_item = static_cast<std::uint64_t>(o.spp);
     job.active = [](int, int) { return true; };
+    auto ray_dir = [&](float px, float py) {
+        const float sx = (2 * px / o.width - 1) * tan_half * aspect;
+        const float sy = (1 - 2 * py / o.height) * tan_half;
+        return Vec3f((forward + sx * right + sy * up).normalized());
+    };
     job.compute = [&](int x, int y, float* out, RayCount& rc) {
         const size_t t = static_cast<size_t>(y) * o.width + x;
         Pcg32 rng(stream_key(o.seed, t));
@@ -385,10 +388,7 @@ RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& mate
         Vec3f sum = Vec3f::Zero();
         for (int s = 0; s < o.spp; ++s) {
             Vec2f j = r2_point(static_cast<std::uint32_t>(s), shift);
-            float sx = (2 * (x + j.x()) / o.width - 1) * tan_half * aspect;
-            float sy = (1 - 2 * (y + j.y()) / o.height) * tan_half;
-            Vec3f dir = (forward + sx * right + sy * up).normalized();
-            sum += tracer.camera(cam.position, dir, rng, rc);
+            sum += tracer.camera(cam.position, ray_dir(x + j.x(), y + j.y()), rng, rc);
         }
         sum /= static_cast<float>(o.spp);
         out[0] = sum.x(), out[1] = sum.y(), out[2] = sum.z();
@@ -398,12 +398,37 @@ RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& mate
     RgbaImage img;
     img.width = o.width, img.height = o.height, img.has_alpha = true;
     img.rgba.resize(static_cast<size_t>(o.width) * o.height * 4);
-    for (size_t i = 0; i < static_cast<size_t>(o.width) * o.height; ++i) {
-        img.rgba[4 * i] = data[3 * i], img.rgba[4 * i + 1] = data[3 * i + 1], img.rgba[4 * i + 2] = data[3 * i + 2];
-        img.rgba[4 * i + 3] = 1;
-    }
+    for (int y = 0; y < o.height; ++y)
+        for (int x = 0; x < o.width; ++x) {
+            const size_t i = static_cast<size_t>(y) * o.width + x;
+            img.rgba[4 * i] = data[3 * i], img.rgba[4 * i + 1] = data[3 * i + 1], img.rgba[4 * i + 2] = data[3 * i + 2];
+            img.rgba[4 * i + 3] = tracer.first_hit_is_object(cam.position, ray_dir(x + 0.5f, y + 0.5f)) ? 1.0f : 0.0f;
+        }
     if (stats_out) *stats_out = stats;
     return img;
+}
+
+}  // namespace
+
+RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& material, const BakeOptions& o,
+                     BakeStats* stats_out) {
+    PathTracerOptions po;
+    po.max_depth = o.max_depth;
+    po.object_material = material;
+    return bake_image_impl(scene, cam, po, material_identity(options_identity("image", scene, o), material), o, stats_out);
+}
+
+RgbaImage bake_image(const Scene& scene, const Camera& cam, const Btf& btf, float uv_scale, const BakeOptions& o,
+                     BakeStats* stats_out) {
+    SLF_CHECK(uv_scale > 0 && std::isfinite(uv_scale), "uv scale {}", uv_scale);
+    PathTracerOptions po;
+    po.max_depth = o.max_depth;
+    po.object_material = scene.object.material;  // emission and mirror off: the BTF is all the reflection
+    po.object_material.mirror = 0;
+    po.object_material.emission = Vec3f::Zero();
+    po.object_btf = &btf;
+    po.btf_uv_scale = uv_scale;
+    return bake_image_impl(scene, cam, po, btf_identity(options_identity("image-btf", scene, o), btf, uv_scale), o, stats_out);
 }
 
 void remove_checkpoint(const fs::path& checkpoint) {

@@ -705,6 +705,12 @@ Vec3f PathTracer::camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayC
     return m_impl->along_ray(origin, dir, false, rng, count);
 }
 
+bool PathTracer::first_hit_is_object(const Vec3f& origin, const Vec3f& dir) const {
+    RayCount rc;
+    const auto h = m_impl->intersect(origin, dir, rc);
+    return h.found && m_impl->geoms[h.geom].kind == GeomKind::Object;
+}
+
 Vec3f PathTracer::irradiance(const Vec3f& point, const Vec3f& normal, Pcg32& rng, RayCount& count) const {
     static const Material kWhite{Vec3f::Ones(), 0, 0, 0.3f, Vec3f::Zero()};
     Vertex v;

@@ -187,6 +187,19 @@ Scene make_cushion_box() {
     return scene;
 }
 
+Scene make_sphere_box() {
+    Scene scene = make_cushion_box();
+    scene.name = "sphere-box";
+    scene.object.name = "sphere";
+    scene.object.mesh = make_sphere_mesh();
+    transform_mesh(scene.object.mesh, Transform::from_trs({0, 0, 0.72f}, {0, 0, 0}, {0.25f, 0.25f, 0.25f}));
+    scene.object.material = Material{};
+    scene.object.material.diffuse = Vec3f::Constant(0.6f);
+    validate_atlas(scene.object.mesh, "sphere-box: object");
+    scene.objects = {SlfObject{scene.object, {}, 1, 0}};
+    return scene;
+}
+
 Scene make_cushion_room() {
     Scene scene = make_cushion_box();
     scene.name = "cushion-room";
@@ -210,13 +223,14 @@ Scene make_sphere_furnace(float albedo, float environment) {
     return scene;
 }
 
-std::vector<std::string> builtin_scene_names() { return {"cushion-box", "cushion-room", "sphere-furnace"}; }
+std::vector<std::string> builtin_scene_names() { return {"cushion-box", "cushion-room", "sphere-box", "sphere-furnace"}; }
 
 Scene builtin_scene(const std::string& name) {
     if (name == "cushion-box") return make_cushion_box();
     if (name == "cushion-room") return make_cushion_room();
+    if (name == "sphere-box") return make_sphere_box();
     if (name == "sphere-furnace") return make_sphere_furnace();
-    throw Error("scene", "a built-in scene (cushion-box, cushion-room, sphere-furnace) or a scene file", fmt::format("'{}'", name));
+    throw Error("scene", "a built-in scene (cushion-box, cushion-room, sphere-box, sphere-furnace) or a scene file", fmt::format("'{}'", name));
 }
 
 }  // namespace slf

@@ -82,6 +82,8 @@ public:
     Vec3f outgoing(const AtlasTexel& texel, std::size_t btf_texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const;
     // Radiance along a camera ray.
     Vec3f camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const;
+    // True when the first surface along the ray is the object (the pixel mask of a picture).
+    bool first_hit_is_object(const Vec3f& origin, const Vec3f& dir) const;
     // Irradiance at a point with normal n, from everything but the object (one estimate).
     Vec3f irradiance(const Vec3f& point, const Vec3f& normal, Pcg32& rng, RayCount& count) const;
 

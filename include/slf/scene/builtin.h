@@ -6,6 +6,8 @@
 //    atlas (top and bottom halves, meeting at the equator seam), gutters and smooth tangents.
 //  * cushion-room: the same room as a whole scene (the paper's Figure 3): every wall, the floor,
 //    the ceiling and the five visible pedestal faces carry an SLF beside the cushion (12 objects).
+//  * sphere-box: the cushion-box room with a Lambertian sphere (radius 0.25 m, albedo 0.6) on
+//    the pedestal instead of the cushion: the convex object of the fidelity targets.
 //  * sphere-furnace: a unit-radius cube-sphere (six charts) inside a uniform white environment
 //    (radiance 1), for white-furnace validation.
 #pragma once
@@ -38,6 +40,7 @@ inline constexpr float kAtlasGutter = 0.02f;
 Scene make_cushion_box();
 Scene make_sphere_furnace(float albedo = 0.5f, float environment = 1.0f);
 Scene make_cushion_room();
+Scene make_sphere_box();
 
 std::vector<std::string> builtin_scene_names();
 // Throws slf::Error listing the names when `name` is not one.

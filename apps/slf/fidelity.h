@@ -1,0 +1,36 @@
+// slf fidelity: the two halves of the trust report. The render module's Camera and Material are
+// not the scene module's, so the command lives in two translation units: cmd_fidelity.cpp (scene,
+// bake, generate, compress, metrics, report) and fidelity_render.cpp (GL renders and tone-mapped
+// pictures), which share only these plain types.
+#pragma once
+
+#include "slf/core/image.h"
+#include "slf/package/manifest.h"
+#include "slf/slf/exr_io.h"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace slf::app {
+
+// One real-time render: a .slfc on its mesh.
+struct FidelityRender {
+    std::filesystem::path slfc, mesh;
+};
+
+// Renders each .slfc on its mesh from the camera (vertical fov as given) at width x height with
+// the default draw settings (texel shading, bilinear) and MSAA 4: linear HDR, alpha = coverage.
+// Returns also the renderer's description.
+std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const PackageCamera& camera, int width,
+                                           int height, std::string* renderer);
+
+// Tone-maps (neutral, exposure `ev`) an HDR image to 8 bits.
+Image8 tone_map_for_fidelity(const RgbaImage& hdr, float ev);
+// The automatic exposure (EV) of an image (log-average luminance to key 0.18).
+float exposure_for_fidelity(const RgbaImage& hdr);
+
+// A scene camera by name, as the manifest's plain camera (for slf render --camera scene:NAME).
+PackageCamera scene_camera(const std::string& scene, const std::string& name);
+
+}  // namespace slf::app

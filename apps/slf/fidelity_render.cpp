@@ -1,0 +1,59 @@
+// The GL half of slf fidelity (fidelity.h).
+#include "fidelity.h"
+
+#ifdef SLF_HAVE_RENDER
+#include "slf/compress/slfc_io.h"
+#include "slf/render/gl_context.h"
+#include "slf/render/offscreen_renderer.h"
+#include "slf/render/tonemap.h"
+#include "slf/scene/mesh.h"
+#endif
+#include "slf/core/error.h"
+
+namespace slf::app {
+
+#ifdef SLF_HAVE_RENDER
+std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const PackageCamera& c, int width,
+                                           int height, std::string* renderer) {
+    auto context = create_headless_context();
+    Camera cam = Camera::look_at(c.position, c.look_at);
+    cam.up = c.up;
+    cam.fov_y_deg = c.fov_deg;
+    OffscreenRenderer r(width, height, 4);
+    std::vector<RgbaImage> out;
+    for (const auto& f : renders) {
+        const CompressedSlf slfc = read_slfc(f.slfc);
+        const Mesh mesh = prepare_mesh_for_rendering(load_mesh(f.mesh), f.mesh.string());
+        check_atlas_fits(mesh, slfc, f.slfc.string());
+        SlfMaterial material(slfc, mesh, f.slfc.string());
+        GpuMesh gpu(mesh);
+        r.render(gpu, material, cam);
+        out.push_back(r.read_hdr());
+        context->check_errors("slf fidelity");
+    }
+    if (renderer) *renderer = context->info().summary();
+    return out;
+}
+
+Image8 tone_map_for_fidelity(const RgbaImage& hdr, float ev) {
+    ToneMapSettings tm;
+    tm.op = ToneMapper::Neutral;
+    tm.exposure_ev = ev;
+    tm.auto_exposure = false;
+    return tone_map_image(hdr, tm);
+}
+
+float exposure_for_fidelity(const RgbaImage& hdr) {
+    ToneMapSettings tm;
+    tm.auto_exposure = true;
+    return effective_exposure_ev(hdr, tm);
+}
+#else
+std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>&, const PackageCamera&, int, int, std::string*) {
+    throw Error("slf fidelity", "a build with the render module", "none");
+}
+Image8 tone_map_for_fidelity(const RgbaImage&, float) { throw Error("slf fidelity", "a build with the render module", "none"); }
+float exposure_for_fidelity(const RgbaImage&) { return 0; }
+#endif
+
+}  // namespace slf::app
