@@ -71,10 +71,10 @@ struct Metrics {
 // The object's pixels: first hit of the reference's pixel centre is the object, in its 4-
 // neighbourhood too (edges mix object and background differently in the two renderers), and
 // fully covered in the real-time render.
-std::vector<std::uint8_t> object_mask(const RgbaImage& reference, const RgbaImage& render) {
-    const int w = reference.width, h = reference.height;
+std::vector<std::uint8_t> object_mask(const std::vector<std::uint8_t>& first_hit, const RgbaImage& render) {
+    const int w = render.width, h = render.height;
     std::vector<std::uint8_t> m(static_cast<size_t>(w) * h, 0);
-    auto ref_alpha = [&](int x, int y) { return reference.rgba[(static_cast<size_t>(y) * w + x) * 4 + 3]; };
+    auto ref_alpha = [&](int x, int y) { return first_hit[static_cast<size_t>(y) * w + x] ? 1.0f : 0.0f; };
     for (int y = 1; y + 1 < h; ++y)
         for (int x = 1; x + 1 < w; ++x) {
             const size_t i = static_cast<size_t>(y) * w + x;
@@ -235,7 +235,8 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         BakeOptions bi;
         bi.width = width, bi.height = height, bi.spp = o->spp_image, bi.seed = o->seed;
         progress_message("fidelity: path-traced reference picture (2 seeds)");
-        const RgbaImage ref_a = bake_image(scene, cam, btf, o->uv_scale, bi);
+        std::vector<std::uint8_t> first_hit;
+        const RgbaImage ref_a = bake_image(scene, cam, btf, o->uv_scale, bi, nullptr, &first_hit);
         bi.seed = o->seed + 1;
         const RgbaImage ref_b = bake_image(scene, cam, btf, o->uv_scale, bi);
         RgbaImage ref = ref_a;  // the reference: the mean of the two seeds
@@ -291,7 +292,7 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         const std::vector<RgbaImage> images = render_for_fidelity(renders, pc, width, height, &renderer);
 
         // Metrics over the object's pixels.
-        const std::vector<std::uint8_t> mask = object_mask(ref, images.back());
+        const std::vector<std::uint8_t> mask = object_mask(first_hit, images.back());
         const float ev = exposure_for_fidelity(ref);
         write_png(out / "reference.png", tone_map_for_fidelity(ref, ev));
         // The reference's noise: |a - b|^2 / 4 summed over the object's pixels is the variance of

@@ -359,7 +359,7 @@ SurfaceLightField bake_outgoing(const Scene& scene, const Btf& btf, float uv_sca
 namespace {
 
 RgbaImage bake_image_impl(const Scene& scene, const Camera& cam, const PathTracerOptions& po, std::uint64_t identity,
-                          const BakeOptions& o, BakeStats* stats_out) {
+                          const BakeOptions& o, BakeStats* stats_out, std::vector<std::uint8_t>* mask) {
     check_options(o);
     PathTracer tracer(scene, po);
     const Vec3f forward = (cam.look_at - cam.position).normalized();
@@ -402,8 +402,14 @@ RgbaImage bake_image_impl(const Scene& scene, const Camera& cam, const PathTrace
         for (int x = 0; x < o.width; ++x) {
             const size_t i = static_cast<size_t>(y) * o.width + x;
             img.rgba[4 * i] = data[3 * i], img.rgba[4 * i + 1] = data[3 * i + 1], img.rgba[4 * i + 2] = data[3 * i + 2];
-            img.rgba[4 * i + 3] = tracer.first_hit_is_object(cam.position, ray_dir(x + 0.5f, y + 0.5f)) ? 1.0f : 0.0f;
+            img.rgba[4 * i + 3] = 1;
         }
+    if (mask) {
+        mask->assign(static_cast<size_t>(o.width) * o.height, 0);
+        for (int y = 0; y < o.height; ++y)
+            for (int x = 0; x < o.width; ++x)
+                (*mask)[static_cast<size_t>(y) * o.width + x] = tracer.first_hit_is_object(cam.position, ray_dir(x + 0.5f, y + 0.5f)) ? 1 : 0;
+    }
     if (stats_out) *stats_out = stats;
     return img;
 }
@@ -411,15 +417,16 @@ RgbaImage bake_image_impl(const Scene& scene, const Camera& cam, const PathTrace
 }  // namespace
 
 RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& material, const BakeOptions& o,
-                     BakeStats* stats_out) {
+                     BakeStats* stats_out, std::vector<std::uint8_t>* object_mask) {
     PathTracerOptions po;
     po.max_depth = o.max_depth;
     po.object_material = material;
-    return bake_image_impl(scene, cam, po, material_identity(options_identity("image", scene, o), material), o, stats_out);
+    return bake_image_impl(scene, cam, po, material_identity(options_identity("image", scene, o), material), o, stats_out,
+                           object_mask);
 }
 
 RgbaImage bake_image(const Scene& scene, const Camera& cam, const Btf& btf, float uv_scale, const BakeOptions& o,
-                     BakeStats* stats_out) {
+                     BakeStats* stats_out, std::vector<std::uint8_t>* object_mask) {
     SLF_CHECK(uv_scale > 0 && std::isfinite(uv_scale), "uv scale {}", uv_scale);
     PathTracerOptions po;
     po.max_depth = o.max_depth;
@@ -428,7 +435,8 @@ RgbaImage bake_image(const Scene& scene, const Camera& cam, const Btf& btf, floa
     po.object_material.emission = Vec3f::Zero();
     po.object_btf = &btf;
     po.btf_uv_scale = uv_scale;
-    return bake_image_impl(scene, cam, po, btf_identity(options_identity("image-btf", scene, o), btf, uv_scale), o, stats_out);
+    return bake_image_impl(scene, cam, po, btf_identity(options_identity("image-btf", scene, o), btf, uv_scale), o, stats_out,
+                           object_mask);
 }
 
 void remove_checkpoint(const fs::path& checkpoint) {

@@ -52,14 +52,15 @@ SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, co
 SurfaceLightField bake_outgoing(const Scene& scene, const Btf& btf, float uv_scale, const BakeOptions& options,
                                 BakeStats* stats = nullptr);
 
-// A path-traced picture from a camera of the scene (the object wears `material`); RGBA, alpha 1
-// where the pixel centre's primary ray hits the object first, 0 elsewhere (the object's mask).
+// A path-traced picture from a camera of the scene (the object wears `material`); RGBA, alpha 1.
+// `object_mask`, when given, receives per pixel 1 where the pixel centre's primary ray hits the
+// object first, else 0.
 RgbaImage bake_image(const Scene& scene, const Camera& camera, const Material& material, const BakeOptions& options,
-                     BakeStats* stats = nullptr);
+                     BakeStats* stats = nullptr, std::vector<std::uint8_t>* object_mask = nullptr);
 // The same with the object wearing a BTF, read at uv_scale * the atlas uv of each hit (as
 // bake_outgoing with a BTF does): the path-traced reference picture of a material.
 RgbaImage bake_image(const Scene& scene, const Camera& camera, const Btf& btf, float uv_scale, const BakeOptions& options,
-                     BakeStats* stats = nullptr);
+                     BakeStats* stats = nullptr, std::vector<std::uint8_t>* object_mask = nullptr);
 
 // Removes a finished bake's checkpoint (call after its output is written).
 void remove_checkpoint(const std::filesystem::path& checkpoint);
