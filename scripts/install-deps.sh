@@ -20,6 +20,7 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libembree-dev            # ray tracing (bake)
   libtinyobjloader-dev libtinygltf-dev   # OBJ / glTF meshes (scene)
+  libassimp-dev            # FBX, COLLADA, OBJ, PLY ... scene import (slf scene import, package)
   libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev   # headless OpenGL 4.5 (render)
   libglfw3-dev libimgui-dev   # viewer window + Dear ImGui (glfw/opengl3 backends)
   xvfb xauth               # viewer smoke test under a virtual X server

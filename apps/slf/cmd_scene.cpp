@@ -1,7 +1,9 @@
-// slf scene info|export-mesh: what a scene holds, and its object's mesh as an OBJ for `slf render`.
+// slf scene info|export-mesh|import: what a scene holds, its object's mesh as an OBJ for `slf render`,
+// and a designer's scene (glTF, FBX, COLLADA, OBJ, PLY) imported into scene JSON + one OBJ per object.
 #include "command.h"
 
 #include "slf/core/error.h"
+#include "slf/package/importer.h"
 #include "slf/scene/builtin.h"
 #include "slf/scene/scene.h"
 #include "slf/slf/synth.h"
@@ -34,6 +36,43 @@ TriangleMesh to_triangle_mesh(const Mesh& m, const std::string& where) {
     return t;
 }
 
+struct ImportArgs {
+    std::string input, output;
+    float texel_density = 32;
+    int max_atlas = 8192;
+    bool json = false, no_lightmap_check = false;
+};
+
+int run_import(const ImportArgs& a) {
+    ImportOptions options;
+    options.texel_density = a.texel_density;
+    options.max_atlas_size = a.max_atlas;
+    options.check_lightmap_uvs = !a.no_lightmap_check;
+    const ImportReport r = import_scene(a.input, a.output, options);
+    if (a.json) {
+        nlohmann::json objects = nlohmann::json::array();
+        for (const auto& ob : r.objects)
+            objects.push_back({{"name", ob.name}, {"mesh", ob.mesh}, {"vertices", ob.vertices}, {"triangles", ob.triangles},
+                               {"uv_source", ob.uv_source}, {"atlas_size", ob.atlas_size}, {"slf", ob.slf}, {"emissive", ob.emissive}});
+        print(nlohmann::json({{"input", a.input}, {"scene", r.scene.string()}, {"meshes", r.meshes.string()}, {"format", r.format},
+                              {"objects", objects}, {"lights", r.lights}, {"cameras", r.cameras}, {"warnings", r.warnings},
+                              {"seconds_read", r.seconds_read}, {"seconds_lightmaps", r.seconds_lightmaps},
+                              {"seconds_write", r.seconds_write}})
+                  .dump(2) +
+              "\n");
+        return 0;
+    }
+    if (global_options().quiet) return 0;
+    std::string text = fmt::format("{}: {} objects, {} lights, {} cameras from {} ({}) in {:.2f} s\n", r.scene.string(), r.objects.size(),
+                                   r.lights, r.cameras, a.input, r.format, r.seconds_read + r.seconds_lightmaps + r.seconds_write);
+    for (const auto& ob : r.objects)
+        text += fmt::format("  {}: {} triangles, lightmap {} ({}^2){}{}\n", ob.name, ob.triangles, ob.uv_source, ob.atlas_size,
+                            ob.emissive ? ", emissive" : "", ob.slf ? "" : ", no SLF (pure emitter)");
+    for (const auto& w : r.warnings) text += "  warning: " + w + "\n";
+    print(text);
+    return 0;
+}
+
 }  // namespace
 
 std::function<int()> setup_scene(CLI::App& sub) {
@@ -50,7 +89,20 @@ std::function<int()> setup_scene(CLI::App& sub) {
     mesh->add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-box, sphere-furnace")->required();
     mesh->add_option("-o,--output", o->output, "Mesh (.obj)")->required();
     mesh->add_flag("--json", o->json, "Machine-readable summary on stdout");
-    return [o, info, mesh] {
+    auto a = std::make_shared<ImportArgs>();
+    CLI::App* imp = sub.add_subcommand("import", "Import a glTF/FBX/COLLADA/OBJ/PLY scene as scene JSON + one OBJ per object");
+    imp->add_option("IN", a->input, "Scene file: .gltf, .glb, .fbx, .dae, .obj, .ply (anything Assimp reads)")->required();
+    imp->add_option("-o,--output", a->output, "Scene file to write (scene.json; meshes go to scene.meshes/ beside it)")->required();
+    imp->add_option("--texel-density", a->texel_density, "Texels per metre of the lightmap atlases (atlas_size)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.01f, 100000.0f));
+    imp->add_option("--max-atlas", a->max_atlas, "Largest atlas side in texels; a larger generated atlas is an error")
+        ->capture_default_str()
+        ->check(CLI::Range(16, 8192));
+    imp->add_flag("--no-lightmap-check", a->no_lightmap_check, "Take TEXCOORD_1 as the lightmap without checking it for overlaps");
+    imp->add_flag("--json", a->json, "Machine-readable summary on stdout");
+    return [o, a, info, mesh, imp] {
+        if (imp->parsed()) return run_import(*a);
         Scene scene = load_scene_or_builtin(o->scene);
         const Mesh& m = scene.object.mesh;
         Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;

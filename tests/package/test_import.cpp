@@ -1,0 +1,824 @@
+// Scene import (slf/package/importer.h): glTF files built here (JSON with base64 data URIs, or
+// .glb bytes), plus OBJ and ASCII FBX through Assimp. One test per item of the import: hierarchy
+// flattening and names, axes, lightmap uv choice, materials, emitters, lights, cameras, the
+// written scene (load_scene, slf precompute), and every kind of bad input.
+#include "slf/atlas/atlas_generator.h"
+#include "slf/core/error.h"
+#include "slf/package/importer.h"
+#include "slf/scene/scene.h"
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+
+namespace slf {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using test::error_of;
+
+constexpr float kTol = 1e-5f;
+
+std::string base64(const std::string& bytes) {
+    static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string out;
+    std::size_t i = 0;
+    for (; i + 2 < bytes.size(); i += 3) {
+        const unsigned v = (unsigned char)bytes[i] << 16 | (unsigned char)bytes[i + 1] << 8 | (unsigned char)bytes[i + 2];
+        for (int k = 3; k >= 0; --k) out += kAlphabet[(v >> (6 * k)) & 63];
+    }
+    if (i < bytes.size()) {
+        unsigned v = (unsigned char)bytes[i] << 16;
+        if (i + 1 < bytes.size()) v |= (unsigned char)bytes[i + 1] << 8;
+        out += kAlphabet[(v >> 18) & 63];
+        out += kAlphabet[(v >> 12) & 63];
+        out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
+        out += '=';
+    }
+    return out;
+}
+
+// Builds a glTF 2.0 asset: one binary buffer, accessors, meshes, nodes; written as .gltf (data
+// URI or an external .bin) or .glb.
+struct Gltf {
+    json root = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", json::array({{{"nodes", json::array()}}})},
+                 {"nodes", json::array()}, {"meshes", json::array()}, {"accessors", json::array()}, {"bufferViews", json::array()}};
+    std::string bin;
+
+    int view(const void* data, std::size_t bytes) {
+        while (bin.size() % 4) bin += '\0';
+        root["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", bytes}});
+        bin.append(static_cast<const char*>(data), bytes);
+        return int(root["bufferViews"].size()) - 1;
+    }
+    int accessor(const std::vector<float>& v, int comps) {
+        static const char* kTypes[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
+        json a = {{"bufferView", view(v.data(), v.size() * 4)}, {"componentType", 5126}, {"count", v.size() / std::size_t(comps)},
+                  {"type", kTypes[comps]}};
+        if (comps == 3) {  // POSITION needs min and max
+            json lo = json::array(), hi = json::array();
+            for (int c = 0; c < 3; ++c) {
+                float l = std::numeric_limits<float>::max(), h = -l;
+                for (std::size_t i = std::size_t(c); i < v.size(); i += 3) l = std::min(l, v[i]), h = std::max(h, v[i]);
+                lo.push_back(l), hi.push_back(h);
+            }
+            a["min"] = lo, a["max"] = hi;
+        }
+        root["accessors"].push_back(a);
+        return int(root["accessors"].size()) - 1;
+    }
+    int indices(const std::vector<std::uint32_t>& idx) {
+        root["accessors"].push_back(
+            {{"bufferView", view(idx.data(), idx.size() * 4)}, {"componentType", 5125}, {"count", idx.size()}, {"type", "SCALAR"}});
+        return int(root["accessors"].size()) - 1;
+    }
+    // A primitive: positions, triangle indices, optional uv sets and material.
+    json primitive(const std::vector<float>& pos, const std::vector<std::uint32_t>& idx, const std::vector<float>& uv0 = {},
+                   const std::vector<float>& uv1 = {}, int material = -1) {
+        json p = {{"attributes", {{"POSITION", accessor(pos, 3)}}}, {"indices", indices(idx)}};
+        if (!uv0.empty()) p["attributes"]["TEXCOORD_0"] = accessor(uv0, 2);
+        if (!uv1.empty()) p["attributes"]["TEXCOORD_1"] = accessor(uv1, 2);
+        if (material >= 0) p["material"] = material;
+        return p;
+    }
+    int mesh(const std::string& name, const std::vector<json>& prims) {
+        root["meshes"].push_back({{"name", name}, {"primitives", prims}});
+        return int(root["meshes"].size()) - 1;
+    }
+    int node(json n, bool is_root = true) {
+        root["nodes"].push_back(n);
+        const int i = int(root["nodes"].size()) - 1;
+        if (is_root) root["scenes"][0]["nodes"].push_back(i);
+        return i;
+    }
+    int material(json m) {
+        root["materials"].push_back(m);
+        return int(root["materials"].size()) - 1;
+    }
+    json with_buffer(const std::string& uri) const {
+        json r = root;
+        r["buffers"] = json::array({{{"byteLength", bin.size()}, {"uri", uri}}});
+        return r;
+    }
+    fs::path write(const fs::path& path) const {
+        std::ofstream(path) << with_buffer("data:application/octet-stream;base64," + base64(bin)).dump(1);
+        return path;
+    }
+    fs::path write_glb(const fs::path& path) const {
+        json r = root;
+        r["buffers"] = json::array({{{"byteLength", bin.size()}}});
+        std::string text = r.dump();
+        while (text.size() % 4) text += ' ';
+        std::string data = bin;
+        while (data.size() % 4) data += '\0';
+        auto u32 = [](std::uint32_t v) { return std::string(reinterpret_cast<const char*>(&v), 4); };
+        const std::uint32_t total = 12 + 8 + std::uint32_t(text.size()) + 8 + std::uint32_t(data.size());
+        std::ofstream(path, std::ios::binary) << "glTF" << u32(2) << u32(total) << u32(std::uint32_t(text.size())) << "JSON" << text
+                                              << u32(std::uint32_t(data.size())) << "BIN" << '\0' << data;
+        return path;
+    }
+};
+
+// A unit quad in the glTF x-y plane (facing +z), uvs covering [0, 1]^2.
+const std::vector<float> kQuad = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0};
+const std::vector<std::uint32_t> kQuadIdx = {0, 1, 2, 0, 2, 3};
+const std::vector<float> kQuadUv = {0, 1, 1, 1, 1, 0, 0, 0};
+const std::vector<float> kTiledUv = {0, 4, 4, 4, 4, 0, 0, 0};  // repeats: overlaps itself
+
+// An axis-aligned box [0, s]^3 with 24 vertices; every face mapped onto the whole uv square
+// (overlapping charts: a tiled texture's uvs).
+void box(float s, std::vector<float>& pos, std::vector<std::uint32_t>& idx, std::vector<float>& tiled_uv) {
+    const int faces[6][4][3] = {{{0, 0, 0}, {0, 1, 0}, {1, 1, 0}, {1, 0, 0}}, {{0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}},
+                                {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {0, 0, 1}}, {{0, 1, 0}, {0, 1, 1}, {1, 1, 1}, {1, 1, 0}},
+                                {{0, 0, 0}, {0, 0, 1}, {0, 1, 1}, {0, 1, 0}}, {{1, 0, 0}, {1, 1, 0}, {1, 1, 1}, {1, 0, 1}}};
+    for (int f = 0; f < 6; ++f) {
+        const auto base = std::uint32_t(pos.size() / 3);
+        for (int c = 0; c < 4; ++c) {
+            for (int k = 0; k < 3; ++k) pos.push_back(s * float(faces[f][c][k]));
+            tiled_uv.push_back(c == 1 || c == 2 ? 1.0f : 0.0f);
+            tiled_uv.push_back(c >= 2 ? 1.0f : 0.0f);
+        }
+        for (std::uint32_t k : {0u, 1u, 2u, 0u, 2u, 3u}) idx.push_back(base + k);
+    }
+}
+
+std::string read_text(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+const ImportedObject& object_named(const ImportedScene& s, const std::string& name) {
+    for (const auto& o : s.objects)
+        if (o.name == name) return o;
+    ADD_FAILURE() << "no object " << name;
+    static ImportedObject none;
+    return none;
+}
+
+void expect_vec(const Vec3f& actual, const Vec3f& expected, float tol = kTol) {
+    EXPECT_LT((actual - expected).norm(), tol) << "actual (" << actual.transpose() << "), expected (" << expected.transpose() << ")";
+}
+
+Vec3f json_vec(const json& j) { return Vec3f(j[0].get<float>(), j[1].get<float>(), j[2].get<float>()); }
+
+// --- 1. hierarchy and names ---------------------------------------------------------------------
+
+TEST(Import, HierarchyIsFlattenedWithTrsAndMatrixTransforms) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    const int quad = g.mesh("panel", {g.primitive(kQuad, kQuadIdx, kQuadUv)});
+    // parent: translate (10, 0, 0), rotate 90 degrees about +y (x -> -z); child: a matrix scaling by 2.
+    const float h = std::sqrt(0.5f);
+    const json matrix = {2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 1, 1};  // column-major, translation (0, 0, 1)
+    const int child = g.node({{"name", "child"}, {"mesh", quad}, {"matrix", matrix}}, false);
+    g.node({{"name", "parent"}, {"translation", {10, 0, 0}}, {"rotation", {0, h, 0, h}}, {"children", {child}}});
+    const ImportedScene s = read_gltf(g.write(dir / "h.gltf"));
+    ASSERT_EQ(s.objects.size(), 1u);
+    const Mesh& m = s.objects[0].mesh;
+    // glTF world of local (1, 0, 0): child -> (2, 0, 1); R_y(90): (x, y, z) -> (z, y, -x) = (1, 0, -2); + (10, 0, 0).
+    // Project frame (x, -z, y): (11, 2, 0).
+    expect_vec(m.positions[1], Vec3f(11, 2, 0));
+    expect_vec(m.positions[0], Vec3f(11, 0, 0));  // local origin -> (0, 0, 1) -> (1, 0, 0) -> (11, 0, 0)
+    EXPECT_EQ(s.objects[0].name, "child");
+    EXPECT_NE(s.objects[0].origin.find("mesh 'panel'"), std::string::npos);
+}
+
+TEST(Import, EveryNodePrimitiveInstanceIsOneUniquelyNamedObject) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    const int chair = g.mesh("chair_mesh", {g.primitive(kQuad, kQuadIdx, kQuadUv)});
+    const int lamp = g.mesh("lamp_mesh", {g.primitive(kQuad, kQuadIdx, kQuadUv), g.primitive(kQuad, kQuadIdx, kQuadUv)});
+    g.node({{"name", "chair"}, {"mesh", chair}});
+    g.node({{"name", "chair"}, {"mesh", chair}, {"translation", {2, 0, 0}}});
+    g.node({{"name", "chair"}, {"mesh", chair}, {"translation", {4, 0, 0}}});
+    g.node({{"mesh", chair}, {"translation", {6, 0, 0}}});  // unnamed node: the mesh's name
+    g.node({{"name", "lamp"}, {"mesh", lamp}});
+    const ImportedScene s = read_gltf(g.write(dir / "n.gltf"));
+    std::vector<std::string> names;
+    for (const auto& o : s.objects) names.push_back(o.name);
+    EXPECT_EQ(names, (std::vector<std::string>{"chair", "chair.1", "chair.2", "chair_mesh", "lamp:0", "lamp:1"}));
+    expect_vec(object_named(s, "chair.2").mesh.positions[0], Vec3f(4, 0, 0));
+    // The written files: one OBJ per object, unique names.
+    const ImportReport r = write_imported_scene(s, dir / "scene.json");
+    std::set<std::string> files;
+    for (const auto& o : r.objects) files.insert(o.mesh);
+    EXPECT_EQ(files.size(), 6u);
+    EXPECT_TRUE(fs::exists(dir / "scene.meshes" / "lamp_0.obj"));
+}
+
+// --- 2. axes ------------------------------------------------------------------------------------
+
+TEST(Import, GltfYUpBecomesZUpWithWindingAndNormalsKept) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    json p = g.primitive({1, 2, 3, 2, 2, 3, 1, 3, 3}, {0, 1, 2});
+    p["attributes"]["NORMAL"] = g.accessor({0, 0, 1, 0, 0, 1, 0, 0, 1}, 3);
+    g.node({{"name", "tri"}, {"mesh", g.mesh("tri", {p})}});
+    const ImportedScene s = read_gltf(g.write(dir / "a.gltf"));
+    const Mesh& m = s.objects[0].mesh;
+    expect_vec(m.positions[0], Vec3f(1, -3, 2));  // (x, y, z) -> (x, -z, y)
+    expect_vec(m.positions[1], Vec3f(2, -3, 2));
+    expect_vec(m.normals[0], Vec3f(0, -1, 0));    // glTF +z (towards the viewer) -> project -y
+    expect_vec(m.face_normal(0), Vec3f(0, -1, 0)); // counter-clockwise winding kept
+}
+
+// --- 3. lightmap uvs ----------------------------------------------------------------------------
+
+TEST(Import, LightmapUvsComeFromTexcoord1ThenTexcoord0ElseAreGenerated) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    std::vector<float> bpos, buv;
+    std::vector<std::uint32_t> bidx;
+    box(1, bpos, bidx, buv);
+    g.node({{"name", "uv1"}, {"mesh", g.mesh("a", {g.primitive(kQuad, kQuadIdx, kTiledUv, kQuadUv)})}});
+    g.node({{"name", "uv0"}, {"mesh", g.mesh("b", {g.primitive(kQuad, kQuadIdx, kQuadUv)})}});
+    g.node({{"name", "tiled"}, {"mesh", g.mesh("c", {g.primitive(bpos, bidx, buv)})}});
+    g.node({{"name", "bare"}, {"mesh", g.mesh("d", {g.primitive(bpos, bidx)})}});
+    ImportedScene s = read_gltf(g.write(dir / "uv.gltf"));
+    ImportOptions options;
+    options.texel_density = 40;
+    assign_lightmaps(s, options);
+    EXPECT_EQ(object_named(s, "uv1").uv_source, UvSource::Texcoord1);
+    EXPECT_EQ(object_named(s, "uv0").uv_source, UvSource::Texcoord0);
+    EXPECT_EQ(object_named(s, "tiled").uv_source, UvSource::Generated);
+    EXPECT_EQ(object_named(s, "bare").uv_source, UvSource::Generated);
+    // File uvs: atlas_size from the texel density (1 m^2 at 40 texels/m: 40).
+    EXPECT_EQ(object_named(s, "uv0").atlas_size, atlas_side_for(object_named(s, "uv0").mesh, 40, 16, 8192));
+    EXPECT_EQ(object_named(s, "uv0").atlas_size, 40);
+    for (const auto& o : s.objects) {
+        SCOPED_TRACE(o.name);
+        EXPECT_TRUE(atlas_is_usable(o.mesh, o.atlas_size, o.atlas_size));
+        EXPECT_NO_THROW(validate_atlas(o.mesh, o.name));
+        EXPECT_EQ(o.mesh.uvs.size(), o.mesh.positions.size());
+    }
+    // Generated: six charts on a 1 m box at 40 texels/m, a square atlas.
+    EXPECT_GE(object_named(s, "bare").charts, 6u);
+    EXPECT_GE(object_named(s, "bare").atlas_size, 40);
+    // --no-lightmap-check: TEXCOORD_1 taken as it is, even when it overlaps.
+    Gltf g2;
+    g2.node({{"name", "trusted"}, {"mesh", g2.mesh("a", {g2.primitive(kQuad, kQuadIdx, kQuadUv, kTiledUv)})}});
+    ImportedScene s2 = read_gltf(g2.write(dir / "trusted.gltf"));
+    options.check_lightmap_uvs = false;
+    assign_lightmaps(s2, options);
+    EXPECT_EQ(s2.objects[0].uv_source, UvSource::Texcoord1);
+    ImportedScene s3 = read_gltf(dir / "trusted.gltf");
+    options.check_lightmap_uvs = true;
+    assign_lightmaps(s3, options);
+    EXPECT_EQ(s3.objects[0].uv_source, UvSource::Texcoord0);
+}
+
+TEST(Import, StripsAndFansAreTriangulated) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    json strip = g.primitive(kQuad, {0, 1, 3, 2}, kQuadUv);
+    strip["mode"] = 5;
+    json fan = g.primitive(kQuad, {0, 1, 2, 3}, kQuadUv);
+    fan["mode"] = 6;
+    g.node({{"name", "strip"}, {"mesh", g.mesh("s", {strip})}});
+    g.node({{"name", "fan"}, {"mesh", g.mesh("f", {fan})}});
+    const ImportedScene s = read_gltf(g.write(dir / "sf.gltf"));
+    for (const auto& o : s.objects) {
+        SCOPED_TRACE(o.name);
+        ASSERT_EQ(o.mesh.triangles.size(), 2u);
+        EXPECT_NEAR(o.mesh.area(), 1.0, 1e-6);
+        for (std::size_t t = 0; t < 2; ++t) expect_vec(o.mesh.face_normal(t), Vec3f(0, -1, 0));  // consistent winding
+    }
+}
+
+TEST(Import, SparseAndQuantizedAccessorsAreDecoded) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    g.root["extensionsUsed"] = {"KHR_mesh_quantization"};
+    g.root["extensionsRequired"] = {"KHR_mesh_quantization"};
+    // Quantized: int16 positions (not normalised) of a 2 x 2 quad.
+    const std::vector<std::int16_t> q = {0, 0, 0, 2, 0, 0, 2, 2, 0, 0, 2, 0};
+    g.root["accessors"].push_back({{"bufferView", g.view(q.data(), q.size() * 2)}, {"componentType", 5122}, {"count", 4},
+                                   {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {2, 2, 0}}});
+    json quantized = {{"attributes", {{"POSITION", 0}}}, {"indices", g.indices(kQuadIdx)}};
+    // Sparse: the unit quad with vertex 2 moved to (3, 3, 0).
+    const int dense = g.accessor(kQuad, 3);
+    const std::vector<std::uint32_t> which = {2};
+    const std::vector<float> moved = {3, 3, 0};
+    g.root["accessors"][std::size_t(dense)]["sparse"] = {{"count", 1},
+                                                        {"indices", {{"bufferView", g.view(which.data(), 4)}, {"componentType", 5125}}},
+                                                        {"values", {{"bufferView", g.view(moved.data(), 12)}}}};
+    g.root["accessors"][std::size_t(dense)]["max"] = {3, 3, 0};
+    json sparse = {{"attributes", {{"POSITION", dense}}}, {"indices", g.indices(kQuadIdx)}};
+    g.node({{"name", "quantized"}, {"mesh", g.mesh("q", {quantized})}});
+    g.node({{"name", "sparse"}, {"mesh", g.mesh("s", {sparse})}});
+    const ImportedScene s = read_gltf(g.write(dir / "acc.gltf"));
+    expect_vec(object_named(s, "quantized").mesh.positions[2], Vec3f(2, 0, 2));
+    expect_vec(object_named(s, "sparse").mesh.positions[2], Vec3f(3, 0, 3));
+    expect_vec(object_named(s, "sparse").mesh.positions[1], Vec3f(1, 0, 0));
+}
+
+// --- 4. materials -------------------------------------------------------------------------------
+
+TEST(Import, MetallicRoughnessMapsToTheSceneMaterial) {
+    MetallicRoughness dielectric;
+    dielectric.base_colour = Vec3f(0.8f, 0.4f, 0.2f);
+    dielectric.metallic = 0;
+    dielectric.perceptual_roughness = 0.5f;
+    Material m = material_from_metallic_roughness(dielectric);
+    expect_vec(m.diffuse, Vec3f(0.8f, 0.4f, 0.2f));
+    EXPECT_FLOAT_EQ(m.specular, 0.04f);
+    EXPECT_FLOAT_EQ(m.roughness, 0.25f);
+    EXPECT_EQ(m.mirror, 0.0f);
+
+    MetallicRoughness gold = dielectric;
+    gold.base_colour = Vec3f(1.0f, 0.8f, 0.3f);
+    gold.metallic = 1;
+    gold.perceptual_roughness = 0.2f;  // alpha 0.04, alpha^2 < 0.01: polished
+    m = material_from_metallic_roughness(gold);
+    expect_vec(m.diffuse, Vec3f::Zero());
+    EXPECT_NEAR(m.specular, luminance(gold.base_colour), 1e-6);
+    EXPECT_NEAR(m.roughness, 0.04f, 1e-6);
+    EXPECT_FLOAT_EQ(m.mirror, 1.0f);
+
+    MetallicRoughness half = gold;
+    half.metallic = 0.5f;
+    half.perceptual_roughness = 0.6f;  // alpha 0.36: the GGX lobe carries it
+    m = material_from_metallic_roughness(half);
+    expect_vec(m.diffuse, gold.base_colour * 0.5f);
+    EXPECT_NEAR(m.specular, 0.02f + 0.5f * luminance(gold.base_colour), 1e-6);
+    EXPECT_EQ(m.mirror, 0.0f);
+    MetallicRoughness smooth = half;
+    smooth.perceptual_roughness = 0;
+    EXPECT_FLOAT_EQ(material_from_metallic_roughness(smooth).roughness, 1e-3f);
+    EXPECT_NEAR(srgb_to_linear(0.5f), 0.214041f, 1e-5);
+}
+
+// A 2 x 1 binary PPM (stb_image, which tinygltf decodes with, reads it like a PNG).
+std::string ppm(std::initializer_list<unsigned char> rgb) {
+    return std::string("P6\n2 1\n255\n") + std::string(rgb.begin(), rgb.end());
+}
+
+TEST(Import, GltfMaterialsUseFactorsTimesTextureMeansInLinearSpace) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    g.root["images"] = json::array({{{"uri", "data:image/png;base64," + base64(ppm({255, 0, 0, 0, 0, 255}))}},
+                                    {{"uri", "data:image/png;base64," + base64(ppm({0, 128, 255, 0, 64, 0}))}}});
+    g.root["textures"] = json::array({{{"source", 0}}, {{"source", 1}}});
+    const int textured = g.material({{"pbrMetallicRoughness",
+                                      {{"baseColorFactor", {0.5, 1, 1, 1}}, {"baseColorTexture", {{"index", 0}}},
+                                       {"metallicFactor", 1.0}, {"roughnessFactor", 1.0}, {"metallicRoughnessTexture", {{"index", 1}}}}}});
+    const int plain = g.material({{"pbrMetallicRoughness", {{"baseColorFactor", {0.2, 0.3, 0.4, 1}}, {"metallicFactor", 0.0},
+                                                            {"roughnessFactor", 0.7}}}});
+    g.node({{"name", "textured"}, {"mesh", g.mesh("a", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, textured)})}});
+    g.node({{"name", "plain"}, {"mesh", g.mesh("b", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, plain)})}});
+    g.node({{"name", "default"}, {"mesh", g.mesh("c", {g.primitive(kQuad, kQuadIdx, kQuadUv)})}});
+    const ImportedScene s = read_gltf(g.write(dir / "m.gltf"));
+    // Base: 0.5 x mean(red, blue) = (0.25, 0, 0.5); metallic = mean blue of texture 1 = 0.5 (linear);
+    // roughness = mean green = (128 + 64) / 2 / 255.
+    const Material& t = object_named(s, "textured").material;
+    const float metal = 0.5f, rough = (128 + 64) / 2.0f / 255.0f;
+    const Vec3f base(0.25f, 0, 0.5f);
+    expect_vec(t.diffuse, base * (1 - metal), 1e-4f);
+    EXPECT_NEAR(t.specular, 0.04f * (1 - metal) + metal * luminance(base), 1e-4);
+    EXPECT_NEAR(t.roughness, rough * rough, 1e-4);
+    const Material& p = object_named(s, "plain").material;
+    expect_vec(p.diffuse, Vec3f(0.2f, 0.3f, 0.4f));
+    EXPECT_NEAR(p.roughness, 0.49f, 1e-6);
+    EXPECT_FLOAT_EQ(p.specular, 0.04f);
+    // No material: glTF's default (base 1, metallic 1, roughness 1).
+    const Material& d = object_named(s, "default").material;
+    expect_vec(d.diffuse, Vec3f::Zero());
+    EXPECT_NEAR(d.specular, 1.0f, 1e-6);
+    EXPECT_FLOAT_EQ(d.roughness, 1.0f);
+}
+
+// --- 5. emitters --------------------------------------------------------------------------------
+
+TEST(Import, EmissiveMaterialsKeepTheirEmissionAndPureEmittersCarryNoSlf) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    const int bulb = g.material({{"pbrMetallicRoughness", {{"baseColorFactor", {0, 0, 0, 1}}}},
+                                 {"emissiveFactor", {1, 0.8, 0.5}},
+                                 {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", 10}}}}}});
+    const int shade = g.material({{"pbrMetallicRoughness", {{"baseColorFactor", {0.9, 0.9, 0.8, 1}}, {"metallicFactor", 0}}},
+                                  {"emissiveFactor", {0.5, 0.4, 0.3}}});
+    g.root["extensionsUsed"] = {"KHR_materials_emissive_strength"};
+    g.root["extensionsRequired"] = {"KHR_materials_emissive_strength"};
+    g.node({{"name", "bulb"}, {"mesh", g.mesh("a", {g.primitive(kQuad, kQuadIdx, {}, {}, bulb)})}});
+    g.node({{"name", "shade"}, {"mesh", g.mesh("b", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, shade)})}});
+    const fs::path out = dir / "scene.json";
+    import_scene(g.write(dir / "e.gltf"), out);
+    const json j = json::parse(read_text(out));
+    ASSERT_EQ(j["objects"].size(), 2u);
+    const json& b = j["objects"][0];
+    EXPECT_EQ(b["name"], "bulb");
+    EXPECT_EQ(b["slf"], false);
+    expect_vec(json_vec(b["material"]["emission"]), Vec3f(10, 8, 5));
+    const json& sh = j["objects"][1];
+    EXPECT_FALSE(sh.contains("slf"));
+    expect_vec(json_vec(sh["material"]["emission"]), Vec3f(0.5f, 0.4f, 0.3f));
+    expect_vec(json_vec(sh["material"]["diffuse"]), Vec3f(0.9f, 0.9f, 0.8f));
+    const Scene scene = load_scene(out);
+    ASSERT_EQ(scene.objects.size(), 1u);
+    EXPECT_EQ(scene.objects[0].surface.name, "shade");
+    ASSERT_EQ(scene.surfaces.size(), 1u);
+    expect_vec(scene.surfaces[0].material.emission, Vec3f(10, 8, 5));
+}
+
+// --- 6. lights ----------------------------------------------------------------------------------
+
+TEST(Import, PunctualLightsBecomeSceneLightsInWorldSpace) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    g.root["extensionsUsed"] = {"KHR_lights_punctual"};
+    g.root["extensions"] = {{"KHR_lights_punctual",
+                             {{"lights",
+                               {{{"type", "point"}, {"name", "bulb"}, {"color", {1, 0.5, 0.25}}, {"intensity", 20}, {"range", 5}},
+                                {{"type", "spot"}, {"color", {1, 1, 1}}, {"intensity", 100},
+                                 {"spot", {{"innerConeAngle", 0.2}, {"outerConeAngle", 0.5}}}},
+                                {{"type", "directional"}, {"intensity", 3}}}}}}};
+    auto light = [](int i) { return json{{"KHR_lights_punctual", {{"light", i}}}}; };
+    g.node({{"name", "quad"}, {"mesh", g.mesh("q", {g.primitive(kQuad, kQuadIdx, kQuadUv)})}});
+    g.node({{"name", "lamp"}, {"translation", {1, 2, 3}}, {"extensions", light(0)}});
+    g.node({{"name", "lamp"}, {"translation", {0, 3, 0}}, {"rotation", {-std::sqrt(0.5), 0, 0, std::sqrt(0.5)}},
+            {"extensions", light(1)}});  // -90 degrees about x: -z -> -y (pointing down in glTF)
+    g.node({{"name", "sun"}, {"extensions", light(2)}});
+    const fs::path out = dir / "scene.json";
+    const ImportReport r = import_scene(g.write(dir / "l.gltf"), out);
+    EXPECT_EQ(r.lights, 3u);
+    const json lights = json::parse(read_text(out))["lights"];
+    ASSERT_EQ(lights.size(), 3u);
+    EXPECT_EQ(lights[0], json::parse(R"({"type": "point", "name": "lamp", "position": [1, -3, 2], "intensity": [20, 10, 5]})"));
+    const json& spot = lights[1];
+    EXPECT_EQ(spot["type"], "spot");
+    EXPECT_EQ(spot["name"], "lamp.1");
+    expect_vec(json_vec(spot["position"]), Vec3f(0, 0, 3));
+    expect_vec(json_vec(spot["direction"]), Vec3f(0, 0, -1));  // glTF -y is the project's -z
+    expect_vec(json_vec(spot["intensity"]), Vec3f(100, 100, 100));
+    EXPECT_NEAR(spot["inner_cone_deg"].get<double>(), 0.2 * 180 / kPiD, 1e-4);
+    EXPECT_NEAR(spot["outer_cone_deg"].get<double>(), 0.5 * 180 / kPiD, 1e-4);
+    std::set<std::string> keys;
+    for (auto it = spot.begin(); it != spot.end(); ++it) keys.insert(it.key());
+    EXPECT_EQ(keys, (std::set<std::string>{"type", "name", "position", "direction", "intensity", "inner_cone_deg", "outer_cone_deg"}));
+    // Directional, no rotation: along the node's -z, glTF (0, 0, -1) -> project (0, 1, 0).
+    EXPECT_EQ(lights[2], json::parse(R"({"type": "directional", "name": "sun", "direction": [0, 1, 0], "irradiance": [3, 3, 3]})"));
+    bool range_noted = false;
+    for (const auto& w : r.warnings) range_noted |= w.find("range 5 ignored") != std::string::npos;
+    EXPECT_TRUE(range_noted);
+}
+
+// --- 7. cameras ---------------------------------------------------------------------------------
+
+TEST(Import, PerspectiveCamerasAreConvertedAndOrthographicOnesSkipped) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    g.root["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.8}, {"znear", 0.1}, {"aspectRatio", 1.6}}}},
+                         {{"type", "perspective"}, {"perspective", {{"yfov", 1.0}, {"znear", 0.1}}}},
+                         {{"type", "orthographic"}, {"orthographic", {{"xmag", 1}, {"ymag", 1}, {"znear", 0.1}, {"zfar", 10}}}}};
+    g.node({{"name", "quad"}, {"mesh", g.mesh("q", {g.primitive(kQuad, kQuadIdx, kQuadUv)})}});
+    g.node({{"name", "view"}, {"camera", 0}, {"translation", {0, 1.5, 4}}});  // looking along glTF -z
+    g.node({{"name", "view"}, {"camera", 1}, {"translation", {1, 1, 1}}});
+    g.node({{"name", "plan"}, {"camera", 2}});
+    const fs::path out = dir / "scene.json";
+    const ImportReport r = import_scene(g.write(dir / "c.gltf"), out);
+    const json cams = json::parse(read_text(out))["cameras"];
+    ASSERT_EQ(cams.size(), 2u);
+    EXPECT_EQ(cams[0]["name"], "view");
+    expect_vec(json_vec(cams[0]["position"]), Vec3f(0, -4, 1.5f));
+    expect_vec(json_vec(cams[0]["look_at"]), Vec3f(0, -3, 1.5f));  // glTF -z -> project +y
+    expect_vec(json_vec(cams[0]["up"]), Vec3f(0, 0, 1));
+    EXPECT_NEAR(cams[0]["fov_deg"].get<double>(), 0.8 * 180 / kPiD, 1e-4);
+    EXPECT_EQ(cams[0]["width"], 1280);
+    EXPECT_EQ(cams[0]["height"], 800);
+    EXPECT_EQ(cams[1]["name"], "view.1");
+    EXPECT_EQ(cams[1]["height"], 720);
+    bool skipped = false;
+    for (const auto& w : r.warnings) skipped |= w.find("orthographic camera") != std::string::npos;
+    EXPECT_TRUE(skipped);
+    const Scene scene = load_scene(out);
+    ASSERT_EQ(scene.cameras.size(), 2u);
+    EXPECT_EQ(scene.camera("view.1").height, 720);
+}
+
+// --- 8. the written scene -----------------------------------------------------------------------
+
+TEST(Import, TheWrittenSceneLoadsWithRelativeMeshPathsAndAtlasSizes) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    std::vector<float> bpos, buv;
+    std::vector<std::uint32_t> bidx;
+    box(0.5f, bpos, bidx, buv);
+    g.node({{"name", "floor"}, {"mesh", g.mesh("f", {g.primitive({-2, 0, 2, 2, 0, 2, 2, 0, -2, -2, 0, -2}, kQuadIdx, kQuadUv)})}});
+    g.node({{"name", "cube/1"}, {"translation", {0, 0.5, 0}}, {"mesh", g.mesh("c", {g.primitive(bpos, bidx, buv)})}});
+    fs::create_directories(dir / "out");
+    const fs::path out = dir / "out" / "room.json";
+    const ImportReport r = import_scene(g.write_glb(dir / "room.glb"), out, ImportOptions{16, 8192, true});
+    EXPECT_EQ(r.format, "glTF");
+    const json j = json::parse(read_text(out));
+    EXPECT_EQ(j["version"], 1);
+    EXPECT_EQ(j["objects"][0]["mesh"], "room.meshes/floor.obj");
+    EXPECT_EQ(j["objects"][1]["mesh"], "room.meshes/cube_1.obj");
+    EXPECT_EQ(j["objects"][0]["atlas_size"], 64);  // 4 m at 16 texels/m
+    std::set<std::string> keys;
+    for (auto it = j["objects"][1].begin(); it != j["objects"][1].end(); ++it) keys.insert(it.key());
+    EXPECT_EQ(keys, (std::set<std::string>{"name", "mesh", "atlas_size", "material"}));
+    const Scene s = load_scene(out);
+    ASSERT_EQ(s.objects.size(), 2u);
+    EXPECT_EQ(s.objects[1].surface.name, "cube/1");
+    EXPECT_EQ(s.objects[1].atlas_size, r.objects[1].atlas_size);
+    EXPECT_NEAR(s.objects[0].surface.mesh.area(), 16.0, 1e-4);
+    EXPECT_NEAR(s.objects[1].surface.mesh.area(), 1.5, 1e-4);
+    Vec3f lo, hi;
+    s.bounds(lo, hi);
+    expect_vec(lo, Vec3f(-2, -2, 0), 1e-4f);
+    expect_vec(hi, Vec3f(2, 2, 1), 1e-4f);  // the cube stands on the floor: +z up
+    EXPECT_TRUE(test::temporaries(dir).empty());
+    // Importing again replaces the scene and its mesh folder.
+    EXPECT_NO_THROW(import_scene(dir / "room.glb", out));
+    EXPECT_TRUE(test::temporaries(dir).empty());
+    EXPECT_EQ(std::distance(fs::directory_iterator(dir / "out"), fs::directory_iterator()), 2);
+}
+
+TEST(Import, CommandLineImportThenPrecomputeRuns) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    std::vector<float> bpos, buv;
+    std::vector<std::uint32_t> bidx;
+    box(0.4f, bpos, bidx, buv);
+    const int lampshade = g.material({{"pbrMetallicRoughness", {{"baseColorFactor", {0, 0, 0, 1}}}}, {"emissiveFactor", {4, 4, 4}}});
+    g.node({{"name", "floor"}, {"mesh", g.mesh("f", {g.primitive({-1, 0, 1, 1, 0, 1, 1, 0, -1, -1, 0, -1}, kQuadIdx, kQuadUv)})}});
+    g.node({{"name", "cube"}, {"mesh", g.mesh("c", {g.primitive(bpos, bidx, buv)})}});
+    g.node({{"name", "lamp"}, {"translation", {0, 1.5, 0}}, {"mesh", g.mesh("l", {g.primitive(kQuad, kQuadIdx, {}, {}, lampshade)})}});
+    g.root["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.9}, {"znear", 0.1}, {"aspectRatio", 1.0}}}}};
+    g.node({{"name", "eye"}, {"camera", 0}, {"translation", {0, 1, 3}}});
+    g.write(dir / "room.gltf");
+    const auto r = test::run_slf(fmt::format("scene import {} -o {} --texel-density 8 --json", (dir / "room.gltf").string(),
+                                             (dir / "room.json").string()),
+                                 dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const json summary = json::parse(r.out);
+    ASSERT_EQ(summary["objects"].size(), 3u);
+    EXPECT_EQ(summary["objects"][0]["uv_source"], "TEXCOORD_0");
+    EXPECT_EQ(summary["objects"][1]["uv_source"], "generated");
+    EXPECT_EQ(summary["objects"][2]["slf"], false);
+    EXPECT_EQ(summary["cameras"], 1);
+    const auto p = test::run_slf(fmt::format("precompute {} --spp 1 --threads 2 -o {}", (dir / "room.json").string(),
+                                             (dir / "room.slfscene").string()),
+                                 dir);
+    ASSERT_EQ(p.status, 0) << p.err;
+    EXPECT_TRUE(fs::exists(dir / "room.slfscene" / "scene.json"));
+    // The text summary names each object's lightmap source.
+    const auto t = test::run_slf(fmt::format("scene import {} -o {}", (dir / "room.gltf").string(), (dir / "again.json").string()), dir);
+    ASSERT_EQ(t.status, 0) << t.err;
+}
+
+// --- 9. bad input -------------------------------------------------------------------------------
+
+// Runs `slf scene import` on `input`: status 2, "error:" naming every piece of `mentions`, and no
+// output (no scene file, no mesh folder, no temporaries) left behind.
+void expect_refused(const fs::path& input, const std::vector<std::string>& mentions) {
+    const fs::path dir = input.parent_path(), out = dir / "out.json";
+    const auto r = test::run_slf(fmt::format("scene import {} -o {}", input.string(), out.string()), dir);
+    EXPECT_EQ(r.status, 2) << r.err;
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    for (const auto& m : mentions) EXPECT_NE(r.err.find(m), std::string::npos) << "'" << m << "' not in: " << r.err;
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(fs::exists(dir / "out.meshes"));
+    EXPECT_TRUE(test::temporaries(dir).empty());
+    for (auto& e : fs::directory_iterator(dir)) EXPECT_EQ(e.path().filename().string().find(".import"), std::string::npos) << e.path();
+}
+
+Gltf one_quad(const std::string& node = "chair", const std::string& mesh = "seat") {
+    Gltf g;
+    g.node({{"name", node}, {"mesh", g.mesh(mesh, {g.primitive(kQuad, kQuadIdx, kQuadUv)})}});
+    return g;
+}
+
+TEST(ImportErrors, MissingBuffer) {
+    const fs::path dir = test::scratch_dir();
+    const Gltf g = one_quad();
+    std::ofstream(dir / "bad.gltf") << g.with_buffer("missing.bin").dump();
+    expect_refused(dir / "bad.gltf", {"bad.gltf", "/buffers/0", "missing.bin", "mesh 'seat' (0) of node 'chair' (0)", "no such file"});
+}
+
+TEST(ImportErrors, UnsupportedRequiredExtension) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g = one_quad();
+    g.root["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+    g.root["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+    expect_refused(g.write(dir / "draco.gltf"), {"draco.gltf", "extensionsRequired", "KHR_draco_mesh_compression"});
+}
+
+TEST(ImportErrors, LinesAndPoints) {
+    const fs::path dir = test::scratch_dir();
+    for (int mode : {0, 1}) {
+        Gltf g;
+        json p = g.primitive(kQuad, kQuadIdx, kQuadUv);
+        p["mode"] = mode;
+        g.node({{"name", "wire"}, {"mesh", g.mesh("edges", {p})}});
+        expect_refused(g.write(dir / fmt::format("mode{}.gltf", mode)),
+                       {fmt::format("mode{}.gltf", mode), "node 'wire'", "mesh 'edges'", mode == 0 ? "(points)" : "(lines)"});
+    }
+}
+
+TEST(ImportErrors, NanPositions) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    std::vector<float> pos = kQuad;
+    pos[4] = std::numeric_limits<float>::quiet_NaN();
+    g.node({{"name", "broken"}, {"mesh", g.mesh("shard", {g.primitive(pos, kQuadIdx, kQuadUv)})}});
+    g.root["accessors"][0].erase("min");  // min/max of NaN would not survive the JSON
+    g.root["accessors"][0].erase("max");
+    expect_refused(g.write(dir / "nan.gltf"), {"nan.gltf", "node 'broken'", "mesh 'shard'", "POSITION", "finite", "vertex 1"});
+}
+
+TEST(ImportErrors, NodeCycle) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g = one_quad();
+    const int b = g.node({{"name", "b"}, {"children", {0}}}, false);
+    g.root["nodes"][0]["children"] = {b};
+    expect_refused(g.write(dir / "cycle.gltf"), {"cycle.gltf", "acyclic", "node 'chair' (0)", "node 'b' (1)"});
+    Gltf self = one_quad();
+    self.root["nodes"][0]["children"] = {0};
+    expect_refused(self.write(dir / "self.gltf"), {"self.gltf", "acyclic", "node 'chair'"});
+}
+
+TEST(ImportErrors, OutOfRangeIndices) {
+    const fs::path dir = test::scratch_dir();
+    Gltf accessor = one_quad();
+    accessor.root["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 17;
+    expect_refused(accessor.write(dir / "accessor.gltf"), {"accessor.gltf", "node 'chair'", "mesh 'seat'", "POSITION", "accessor index", "17"});
+    Gltf view = one_quad();
+    view.root["accessors"][0]["bufferView"] = 9;
+    expect_refused(view.write(dir / "view.gltf"), {"view.gltf", "mesh 'seat'", "bufferView index", "9"});
+    Gltf buffer = one_quad();
+    buffer.root["bufferViews"][0]["buffer"] = 3;
+    expect_refused(buffer.write(dir / "buffer.gltf"), {"buffer.gltf", "mesh 'seat'", "buffer index", "3"});
+    Gltf overrun = one_quad();
+    overrun.root["accessors"][0]["count"] = 4000;
+    expect_refused(overrun.write(dir / "overrun.gltf"), {"overrun.gltf", "mesh 'seat'", "past its end"});
+    Gltf mesh = one_quad();
+    mesh.root["nodes"][0]["mesh"] = 5;
+    expect_refused(mesh.write(dir / "mesh.gltf"), {"mesh.gltf", "node 'chair'", "mesh index", "5"});
+    Gltf material = one_quad();
+    material.root["meshes"][0]["primitives"][0]["material"] = 2;
+    expect_refused(material.write(dir / "material.gltf"), {"material.gltf", "mesh 'seat'", "material index", "2"});
+    Gltf child = one_quad();
+    child.root["nodes"][0]["children"] = {8};
+    expect_refused(child.write(dir / "child.gltf"), {"child.gltf", "node 'chair'", "child node indices", "8"});
+    Gltf vertex = one_quad();
+    vertex.root["accessors"][1]["count"] = 6;
+    vertex.bin.replace(std::size_t(vertex.root["bufferViews"][1]["byteOffset"].get<int>()), 4, std::string("\x09\0\0\0", 4));
+    expect_refused(vertex.write(dir / "vertex.gltf"), {"vertex.gltf", "mesh 'seat'", "vertex indices below 4", "9"});
+}
+
+TEST(ImportErrors, FilesAssimpCannotRead) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "garbage.fbx") << "this is not an FBX file at all\n";
+    expect_refused(dir / "garbage.fbx", {"garbage.fbx", "Assimp"});
+    expect_refused(dir / "absent.dae", {"absent.dae", "no such file"});
+}
+
+TEST(ImportErrors, AGeneratedAtlasBeyondTheSizeLimit) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    // A 300 m triangle at 32 texels/m needs ~9600 texels: more than 8192.
+    g.node({{"name", "hall"}, {"mesh", g.mesh("floor", {g.primitive({0, 0, 0, 300, 0, 0, 0, 0, -300}, {0, 1, 2})})}});
+    expect_refused(g.write(dir / "big.gltf"), {"big.gltf", "'hall'", "mesh 'floor'"});
+}
+
+TEST(ImportErrors, OnlyEmittersOrNothing) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    const int e = g.material({{"pbrMetallicRoughness", {{"baseColorFactor", {0, 0, 0, 1}}}}, {"emissiveFactor", {1, 1, 1}}});
+    g.node({{"name", "bulb"}, {"mesh", g.mesh("b", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, e)})}});
+    expect_refused(g.write(dir / "emitters.gltf"), {"emitters.gltf", "pure emitter"});
+}
+
+// --- Assimp formats -----------------------------------------------------------------------------
+
+TEST(ImportAssimp, ObjIsTakenAsYUp) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "tri.obj") << "o wedge\nv 0 0 0\nv 1 0 0\nv 0 2 0\nv 0 0 3\nf 1 2 3\nf 1 3 4\nf 1 4 2\n";
+    const ImportedScene s = read_scene_file(dir / "tri.obj");
+    ASSERT_EQ(s.objects.size(), 1u);
+    EXPECT_EQ(s.objects[0].name, "wedge");
+    const Mesh& m = s.objects[0].mesh;
+    Vec3f lo = Vec3f::Constant(1e9f), hi = -lo;
+    for (const auto& p : m.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    expect_vec(lo, Vec3f(0, -3, 0));  // obj z (0..3) -> project -y; obj y (0..2) -> project z
+    expect_vec(hi, Vec3f(1, 0, 2));
+    const fs::path out = dir / "scene.json";
+    const ImportReport r = import_scene(dir / "tri.obj", out);
+    EXPECT_EQ(r.objects[0].uv_source, "generated");
+    EXPECT_NO_THROW(load_scene(out));
+}
+
+// An ASCII FBX 7.4 file: one triangle in a Z-up file whose unit is the metre (UnitScaleFactor 100).
+std::string fbx_triangle(int up_axis, double unit_scale) {
+    return fmt::format(R"(; FBX 7.4.0 project file
+FBXHeaderExtension:  {{
+	FBXHeaderVersion: 1003
+	FBXVersion: 7400
+}}
+GlobalSettings:  {{
+	Version: 1000
+	Properties70:  {{
+		P: "UpAxis", "int", "Integer", "",{0}
+		P: "UpAxisSign", "int", "Integer", "",1
+		P: "FrontAxis", "int", "Integer", "",{1}
+		P: "FrontAxisSign", "int", "Integer", "",{2}
+		P: "CoordAxis", "int", "Integer", "",0
+		P: "CoordAxisSign", "int", "Integer", "",1
+		P: "UnitScaleFactor", "double", "Number", "",{3}
+	}}
+}}
+Objects:  {{
+	Geometry: 1000, "Geometry::tri", "Mesh" {{
+		Vertices: *9 {{
+			a: 0,0,0,1,0,0,0,2,0
+		}}
+		PolygonVertexIndex: *3 {{
+			a: 0,1,-3
+		}}
+		GeometryVersion: 124
+	}}
+	Model: 2000, "Model::wedge", "Mesh" {{
+		Version: 232
+	}}
+}}
+Connections:  {{
+	C: "OO",2000,0
+	C: "OO",1000,2000
+}}
+)",
+                       up_axis, up_axis == 2 ? 1 : 2, up_axis == 2 ? -1 : 1, unit_scale);
+}
+
+TEST(ImportAssimp, FbxAxesAndUnitsComeFromItsGlobalSettings) {
+    const fs::path dir = test::scratch_dir();
+    // Z-up, front -y (Blender's), metres: the file's coordinates are the project's.
+    std::ofstream(dir / "zup.fbx") << fbx_triangle(2, 100);
+    const ImportedScene z = read_scene_file(dir / "zup.fbx");
+    ASSERT_EQ(z.objects.size(), 1u) << (z.warnings.empty() ? "" : z.warnings[0]);
+    expect_vec(z.objects[0].mesh.positions[2], Vec3f(0, 2, 0));
+    // Y-up (Maya's default), centimetres: (x, y, z) -> (x, -z, y) / 100.
+    std::ofstream(dir / "yup.fbx") << fbx_triangle(1, 1);
+    const ImportedScene y = read_scene_file(dir / "yup.fbx");
+    ASSERT_EQ(y.objects.size(), 1u);
+    expect_vec(y.objects[0].mesh.positions[2], Vec3f(0, 0, 0.02f));
+    expect_vec(y.objects[0].mesh.positions[1], Vec3f(0.01f, 0, 0));
+}
+
+// COLLADA 1.4.1, Z-up (Assimp turns it +y up, the importer back to +z up): a triangle, a point
+// light and a camera placed by <lookat>.
+constexpr const char* kColladaRoom = R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="meter" meter="1"/><up_axis>Z_UP</up_axis></asset>
+  <library_cameras><camera id="cam" name="cam"><optics><technique_common><perspective>
+    <xfov>60</xfov><aspect_ratio>1.5</aspect_ratio><znear>0.1</znear><zfar>100</zfar>
+  </perspective></technique_common></optics></camera></library_cameras>
+  <library_lights><light id="lamp" name="lamp"><technique_common><point><color>10 8 6</color></point></technique_common></light></library_lights>
+  <library_geometries><geometry id="tri" name="tri"><mesh>
+    <source id="tri-pos"><float_array id="tri-pos-array" count="9">0 0 0 1 0 0 0 1 0</float_array>
+      <technique_common><accessor source="#tri-pos-array" count="3" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+      </accessor></technique_common></source>
+    <vertices id="tri-vtx"><input semantic="POSITION" source="#tri-pos"/></vertices>
+    <triangles count="1"><input semantic="VERTEX" source="#tri-vtx" offset="0"/><p>0 1 2</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="scene">
+    <node id="floor" name="floor"><instance_geometry url="#tri"/></node>
+    <node id="bulb" name="bulb"><translate>1 2 3</translate><instance_light url="#lamp"/></node>
+    <node id="eye" name="eye"><lookat>0 -5 1 0 0 1 0 0 1</lookat><instance_camera url="#cam"/></node>
+  </visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#scene"/></scene>
+</COLLADA>
+)";
+
+TEST(ImportAssimp, ColladaLightsAndCamerasInTheProjectFrame) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "room.dae") << kColladaRoom;
+    const ImportedScene s = read_scene_file(dir / "room.dae");
+    ASSERT_EQ(s.objects.size(), 1u);
+    expect_vec(s.objects[0].mesh.positions[2], Vec3f(0, 1, 0));  // Z-up file: coordinates kept
+    expect_vec(s.objects[0].mesh.face_normal(0), Vec3f(0, 0, 1));
+    ASSERT_EQ(s.lights.size(), 1u);
+    EXPECT_EQ(s.lights[0].type, ImportedLight::Type::Point);
+    expect_vec(s.lights[0].position, Vec3f(1, 2, 3));
+    expect_vec(s.lights[0].intensity, Vec3f(10, 8, 6));
+    ASSERT_EQ(s.cameras.size(), 1u);
+    const Camera& c = s.cameras[0];
+    expect_vec(c.position, Vec3f(0, -5, 1), 1e-4f);
+    expect_vec(c.look_at - c.position, Vec3f(0, 1, 0), 1e-4f);
+    expect_vec(c.up, Vec3f(0, 0, 1), 1e-4f);
+    EXPECT_NEAR(c.fov_deg, 2 * std::atan(std::tan(30 * kPiD / 180) / 1.5) * 180 / kPiD, 0.01);  // xfov 60, aspect 1.5
+    EXPECT_EQ(c.height, 853);
+}
+
+}  // namespace
+}  // namespace slf
