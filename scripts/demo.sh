@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# make demo: the whole pipeline on the built-in cushion-box (issue 6):
+# make demo: the whole pipeline on the built-in cushion-box:
 #   bake the incoming SLF (cached) -> BTF leather-light -> generate the outgoing SLF (SH) ->
-#   compress (local PCA) -> render several views -> contact sheets -> eval -> report.md
+#   compress (local PCA) -> render several views -> contact sheets -> eval -> the trust report
+#   (slf fidelity) -> whole scenes: the cushion room with every surface an SLF (slf precompute,
+#   slf render of the package) and a glTF room the demo writes and imports -> report.md
 # Every stage's wall time is measured here; out/demo/report.md collects images, metrics, timings.
 # Usage: scripts/demo.sh SLF_BINARY OUT_DIR [QUALITY]   (QUALITY: default | high)
 set -euo pipefail
@@ -11,10 +13,14 @@ QUALITY=${3:-default}
 case "$QUALITY" in
   default)
     BAKE_ARGS="--size 128 --directions hemicube:8 --spp 8"
-    BTF_SIZE=32; UV_SCALE=4; BASIS=sh:8; CLUSTERS=64; COMPONENTS=4; RENDER_SIZE=640x400; SYNTH_SIZE=64 ;;
+    BTF_SIZE=32; UV_SCALE=4; BASIS=sh:8; CLUSTERS=64; COMPONENTS=4; RENDER_SIZE=640x400; SYNTH_SIZE=64
+    ROOM_ARGS="--texel-density 24 --spp 16"; ROOM_SIZE=960x600
+    FIDELITY_ARGS="--atlas 128 --spp-image 128 --spp 8" ;;
   high)
     BAKE_ARGS="--size 512 --directions hemicube --spp 16"
-    BTF_SIZE=64; UV_SCALE=8; BASIS=sh:10; CLUSTERS=128; COMPONENTS=4; RENDER_SIZE=1280x800; SYNTH_SIZE=256 ;;
+    BTF_SIZE=64; UV_SCALE=8; BASIS=sh:10; CLUSTERS=128; COMPONENTS=4; RENDER_SIZE=1280x800; SYNTH_SIZE=256
+    ROOM_ARGS="--quality final"; ROOM_SIZE=1920x1200
+    FIDELITY_ARGS="--atlas 128 --spp-image 1024 --spp 64" ;;
   *) echo "demo: QUALITY must be default or high, got '$QUALITY'" >&2; exit 2 ;;
 esac
 mkdir -p "$OUT"
@@ -84,6 +90,36 @@ stage "render 6 turntable views (EGL, tone-mapped PNG + HDR EXR)" "$SLF" render 
   --tonemap neutral --auto-exposure -o "$OUT/cushion.png" --hdr "$OUT/cushion.exr" || RENDER_OK=no
 stage "render the cluster map" "$SLF" render "$SLFC" --mesh "$MESH" --camera orbit:30,35,1.6,0,0,0.55 \
   --size "$RENDER_SIZE" --view clusters --tonemap clamp -o "$OUT/cushion_clusters.png" || RENDER_OK=no
+
+# --- the trust report: real-time vs path-traced reference, with the error budget per stage -------
+stage "fidelity report: cushion with leather-light, camera closeup" bash -c \
+  '"$0" -q fidelity cushion-box --btf "$1" --uv-scale "$2" --camera closeup -o "$3" '"$FIDELITY_ARGS"' --json > "$3.json"' \
+  "$SLF" "$BTF" "$UV_SCALE" "$OUT/fidelity" || RENDER_OK=no
+
+# --- whole scenes: the paper's Figure 3 (every surface of the room an SLF) ------------------------
+ROOM="$OUT/room.slfscene"
+# shellcheck disable=SC2086
+stage "precompute the whole room: 12 SLF objects (bake, compress)" bash -c \
+  '"$0" -q precompute cushion-room -o "$1" '"$ROOM_ARGS"' --json > "$2"' "$SLF" "$ROOM" "$OUT/room.json"
+for cam in overview closeup corner; do
+  stage "render the room: camera $cam" "$SLF" -q render "$ROOM" --camera "$cam" --size "$ROOM_SIZE" --msaa 4 \
+    --filter trilinear --auto-exposure -o "$OUT/room_$cam.png" --hdr "$OUT/room_$cam.exr" || RENDER_OK=no
+done
+# The half-mirror back wall seen from two places: its view-dependent reflection moves.
+stage "render the mirror wall from two viewpoints" bash -c \
+  '"$0" -q render "$1" --camera look-at:-0.9,-1.2,1.1,0.3,1.5,0.7 --size "$2" --auto-exposure -o "$3/room_mirror_a.png" &&
+   "$0" -q render "$1" --camera look-at:0.9,-1.2,1.1,-0.3,1.5,0.7 --size "$2" --auto-exposure -o "$3/room_mirror_b.png"' \
+  "$SLF" "$ROOM" "$ROOM_SIZE" "$OUT" || RENDER_OK=no
+
+# --- a designer's scene: glTF in (+Y up, no lightmap uvs, emissive lamp, spot light, camera) -------
+stage "write a glTF 2.0 room (scripts/make_demo_gltf.py)" /usr/bin/python3 "$(dirname "$0")/make_demo_gltf.py" "$OUT/gltf_room.gltf"
+stage "import the glTF scene (atlases generated)" bash -c \
+  '"$0" -q scene import "$1" -o "$2" --texel-density 12 --json > "$3"' "$SLF" "$OUT/gltf_room.gltf" "$OUT/gltf_room/scene.json" "$OUT/gltf_import.json"
+stage "precompute the imported scene" bash -c \
+  '"$0" -q precompute "$1" -o "$2" --texel-density 24 --spp 16 --json > "$3"' \
+  "$SLF" "$OUT/gltf_room/scene.json" "$OUT/gltf_room.slfscene" "$OUT/gltf_room.json"
+stage "render the imported scene from its camera" "$SLF" -q render "$OUT/gltf_room.slfscene" --camera door \
+  --size "$ROOM_SIZE" --filter trilinear --auto-exposure -o "$OUT/gltf_room_door.png" || RENDER_OK=no
 T_TOTAL=$(echo "$(now) - $T_START" | bc -l)
 
 # --- report --------------------------------------------------------------------------------------
@@ -146,6 +182,47 @@ for v in views: L.append(f"![{os.path.basename(v)}]({os.path.basename(v)})")
 if os.path.exists(os.path.join(out, "cushion_clusters.png")):
     L += ["", "Cluster map (false colour):", "", "![clusters](cushion_clusters.png)"]
 L += ["", "HDR (linear) renders: `cushion_NNN.exr`."]
+def package_section(title, summary_name, images, note):
+    rows = [f"## {title}", "", note, ""]
+    j = load(summary_name)
+    if j:
+        rows += [f"{len(j['objects'])} objects, package {j['package_bytes'] / 1e6:.2f} MB on disk, precomputed in {j['seconds']:.1f} s.", "",
+                 "| object | route | atlas | bake (s) | compress (s) | .slfc bytes |", "|---|---|---:|---:|---:|---:|"]
+        for o in j["objects"]:
+            rows.append(f"| {o['name']} | {o['route']} | {o['atlas_size']}² | {o['seconds_bake']:.2f} | {o['seconds_compress']:.2f} | {o['slfc_bytes']} |")
+        rows.append("")
+    for img in images:
+        if os.path.exists(os.path.join(out, img)): rows.append(f"![{img}]({img})")
+    return rows + [""]
+fid = load("fidelity.json")
+L += ["## Trust report: real-time vs path-traced reference", ""]
+if fid:
+    f = fid["realtime_vs_reference"]
+    L += [f"`slf fidelity cushion-box --btf leather-light --camera closeup` ([full report](fidelity/report.md)): relative RMSE "
+          f"**{100 * f['relative_rmse_noise_removed']:.2f} %** with the reference's noise removed "
+          f"({100 * f['relative_rmse']:.2f} % against the {fid['image']['spp']}-spp reference, whose own noise is "
+          f"{100 * fid['reference_noise_relative_rmse']:.2f} %), Delta E mean {f['delta_e_mean']:.2f}.", "",
+          "| stage | relative RMSE (noise removed) | share |", "|---|---:|---:|"]
+    for st in fid["stages"]:
+        L.append(f"| {st['title']} | {100 * st['metrics']['relative_rmse_noise_removed']:.2f} % | {100 * st['added_relative_rmse']:+.2f} % |")
+    L += ["", "| reference | real-time | relative error (white = 10 %) |", "|---|---|---|",
+          "| ![](fidelity/reference.png) | ![](fidelity/R4_realtime.png) | ![](fidelity/heat_realtime.png) |", ""]
+else:
+    L += ["not available (see the demo's log)", ""]
+L += [""] + package_section("Whole scene: the cushion room (the paper's Figure 3)", "room.json",
+    ["room_overview.png", "room_closeup.png", "room_corner.png", "room_mirror_a.png", "room_mirror_b.png"],
+    "`slf precompute cushion-room` makes every wall, the floor, the ceiling, the pedestal and the cushion an SLF object "
+    "(reference outgoing bake with full global illumination, local PCA per object) and `slf render room.slfscene` draws "
+    "them all. The last two images look at the half-mirror back wall from two places: the reflection moves with the "
+    "viewer, which a diffuse lightmap cannot show. Noise: the preview bake's caustics through the mirror walls "
+    "(light reflected by a mirror onto a diffuse wall cannot be sampled by next-event estimation).")
+gi = load("gltf_import.json")
+L += package_section("A designer's scene: glTF in", "gltf_room.json", ["gltf_room_door.png"],
+    "`scripts/make_demo_gltf.py` writes a glTF 2.0 room the way a modelling tool would (+Y up, node hierarchy, "
+    "metallic-roughness materials, an emissive lamp shade with KHR_materials_emissive_strength, a KHR_lights_punctual "
+    "spot, a camera, no lightmap uvs); `slf scene import` turns it into the project's scene JSON with generated "
+    "atlases, `slf precompute` and `slf render --camera door` do the rest.")
+if gi: L += ["Import summary:", "", "```", json.dumps(gi, indent=1)[:2500], "```", ""]
 with open(os.path.join(out, "report.md"), "w") as f: f.write("\n".join(L) + "\n")
 PY
 echo "demo: total $(printf %.1f "$T_TOTAL") s; report in $OUT/report.md"
