@@ -21,6 +21,7 @@ namespace {
 constexpr double kDegenerateTexelArea = 1e-10;  // triangles at or below this (texels^2) get no chart
 constexpr float kDegenerateUvArea = 1e-14f;     // as slf/scene/atlas.cpp: uv triangles it skips
 constexpr double kMaxDegenerateUvAreaFraction = 0.01;  // atlas_is_usable(): surface on zero-area uvs
+constexpr std::size_t kMaxChartTriangles = 8192;   // larger charts are bisected before LSCM (its cost)
 
 struct Chart {
     std::vector<std::uint32_t> triangles;  // ascending
@@ -107,6 +108,9 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
             }
             return out;
         };
+        // LSCM's sparse solve grows faster than linearly with the chart: very large charts (a
+        // million-triangle terrain is one normal cone) are bisected first.
+        if (nt > kMaxChartTriangles) return split();
         if (nt > 1 && chart_euler_characteristic(chart.triangles, triangles, adjacency) != 1) return split();
         AcceptedChart& acc = out.chart;
         acc.triangles = chart.triangles;
