@@ -13,7 +13,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <csignal>
 #include <fstream>
+#include <iterator>
+#include <thread>
+
+#include <spawn.h>
+#include <sys/wait.h>
+
+extern char** environ;
 
 namespace slf {
 namespace {
@@ -298,6 +307,57 @@ TEST(Fidelity, ReportOnTheWhiteFurnace) {
     r = test::run_slf("fidelity sphere-furnace --btf " + (dir / "l.btf.exr").string() + " --camera sofa -o " + (dir / "r3").string(), dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("front"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace slf
+
+namespace slf {
+namespace {
+
+bool same_file_bytes(const fs::path& a, const fs::path& b) {
+    std::ifstream fa(a, std::ios::binary), fb(b, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(fa), {}) == std::string(std::istreambuf_iterator<char>(fb), {});
+}
+
+// slf precompute killed (SIGKILL) after its first objects: no package under the final name, and
+// the rerun resumes (finished objects kept, a bake in progress from its checkpoint) to a package
+// whose .slfc files are byte-identical to an uninterrupted run's.
+TEST(PrecomputeCli, KilledRunResumesToIdenticalFiles) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path scene = write_scene(dir, kTwoObjects);
+    const std::string killed = (dir / "killed.slfscene").string(), fresh = (dir / "fresh.slfscene").string();
+    std::vector<std::string> args = {SLF_BINARY, "--quiet", "precompute", scene.string(), "--spp", "8", "--threads", "1", "-o", killed};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_t pid = 0;
+    ASSERT_EQ(posix_spawn(&pid, SLF_BINARY, nullptr, nullptr, argv.data(), environ), 0);
+    const fs::path partial = dir / ".killed.slfscene.partial" / "objects";
+    auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    std::error_code ec;
+    auto done_count = [&] {
+        int n = 0;
+        for (const auto& e : fs::directory_iterator(partial, ec))
+            if (e.path().extension() == ".done") ++n;
+        return n;
+    };
+    while (std::chrono::steady_clock::now() < deadline && done_count() < 2) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    ASSERT_EQ(::kill(pid, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "precompute finished before it could be killed";
+    EXPECT_FALSE(fs::exists(killed)) << "a killed precompute left a package under the final name";
+
+    auto r = test::run_slf("precompute " + scene.string() + " --spp 8 --threads 1 --json -o " + killed, dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("\"resumed\": true"), std::string::npos) << r.out;
+    r = test::run_slf("precompute " + scene.string() + " --spp 8 --threads 1 -o " + fresh, dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const PackageManifest a = read_package(killed), b = read_package(fresh);
+    ASSERT_EQ(a.objects.size(), b.objects.size());
+    for (size_t i = 0; i < a.objects.size(); ++i) EXPECT_TRUE(same_file_bytes(a.objects[i].slfc, b.objects[i].slfc)) << a.objects[i].name;
+    EXPECT_FALSE(fs::exists(dir / ".killed.slfscene.partial"));
 }
 
 }  // namespace
