@@ -5,7 +5,10 @@
 #include "slf/core/error.h"
 #include "slf/core/progress.h"
 
+#include <cctype>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <memory>
 #include <new>
@@ -21,6 +24,28 @@ void print(const std::string& text) {
     std::fwrite(text.data(), 1, text.size(), stdout);
     std::fflush(stdout);
 }
+
+namespace {
+
+// Every option value that is a number must be finite: "nan", "inf" and overflowing literals like
+// 1e999 are refused for every option of every subcommand at once (CLI11's range checks let NaN
+// through, since every comparison with it is false).
+void check_finite_numbers(const CLI::App& app) {
+    for (const CLI::Option* opt : app.get_options()) {
+        for (const std::string& value : opt->results()) {
+            if (value.empty()) continue;
+            const char* begin = value.c_str();
+            char* end = nullptr;
+            const double v = std::strtod(begin, &end);
+            if (end == begin || *end != '\0') continue;  // not a plain number (a path, a spec)
+            if (!std::isfinite(v))
+                throw slf::Error(opt->get_name(), "a finite number", "'" + value + "'");
+        }
+    }
+    for (const CLI::App* sub : app.get_subcommands()) check_finite_numbers(*sub);
+}
+
+}  // namespace
 
 }  // namespace slf::app
 
@@ -38,9 +63,22 @@ int main(int argc, char** argv) {
     }
     try {
         app.parse(argc, argv);
+    } catch (const CLI::CallForHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForAllHelp& e) {
+        return app.exit(e);
+    } catch (const CLI::CallForVersion& e) {
+        return app.exit(e);
     } catch (const CLI::ParseError& e) {
-        int code = app.exit(e);
-        return code == 0 ? 0 : 2;
+        // One line with the project's prefix (CLI11 would print its message and the usage).
+        std::fprintf(stderr, "error: %s (see --help)\n", e.what());
+        return 2;
+    }
+    try {
+        check_finite_numbers(app);
+    } catch (const slf::Error& e) {
+        std::fprintf(stderr, "error: %s\n", e.what());
+        return 2;
     }
     if (!global_options().quiet) slf::set_progress_sink(slf::make_stderr_progress_sink());
     try {

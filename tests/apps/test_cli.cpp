@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <fstream>
 
 namespace slf {
@@ -29,6 +30,31 @@ TEST(Cli, HelpAndUsageErrors) {
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("error: --directions: expected a direction set"), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(dir / "x.exr"));
+}
+
+// Issue 12, classes 3 and 10: every floating-point option refuses non-finite values (NaN passes
+// CLI11's range checks), and command-line errors are one line with the `error:` prefix.
+TEST(Cli, NonFiniteNumbersAndParseErrorsAreOneErrorLine) {
+    auto dir = test::scratch_dir();
+    const std::string out = " -o " + q(dir / "out.png");
+    const char* cases[][2] = {
+        {"render x.slfc --mesh m.obj --lod-bias nan", "--lod-bias"},
+        {"render x.slfc --mesh m.obj --exposure -inf", "--exposure"},
+        {"generate li.exr --btf m.btf.exr --uv-scale nan", "--uv-scale"},
+        {"bake outgoing cushion-box --btf m.btf.exr --uv-scale nan", "--uv-scale"},
+        {"compress lo.exr --tolerance nan", "--tolerance"},
+        {"precompute cushion-room --texel-density inf", "--texel-density"},
+        {"btf make fabric --size 0", "--size"},
+        {"synth --size abc", "--size"},
+    };
+    for (const auto& c : cases) {
+        auto r = run_slf(std::string(c[0]) + out, dir);
+        EXPECT_EQ(r.status, 2) << c[0];
+        EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << c[0] << ": " << r.err;
+        EXPECT_NE(r.err.find(c[1]), std::string::npos) << c[0] << ": " << r.err;
+        EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c[0] << ": " << r.err;
+        EXPECT_FALSE(fs::exists(dir / "out.png"));
+    }
 }
 
 TEST(Cli, SynthInfoSlicesExportImportResample) {
