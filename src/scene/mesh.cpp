@@ -51,6 +51,16 @@ Mesh load_obj(const fs::path& path) {
             for (int k = 0; k < 3; ++k) {
                 const auto& i = idx[f + static_cast<size_t>(k)];
                 if (i.vertex_index < 0) throw Error(path.string(), "faces with vertex indices", "a face without one");
+                // Indices into the file's v / vt / vn lists, checked before they are read.
+                auto check = [&](int index, size_t count, const char* what) {
+                    if (index >= static_cast<int>(count))
+                        throw Error(path.string(), fmt::format("{} indices in 1..{} (the file defines {})", what, count, count),
+                                    fmt::format("{} in face {}{}", index + 1, f / 3 + 1,
+                                                shape.name.empty() ? std::string() : " of '" + shape.name + "'"));
+                };
+                check(i.vertex_index, attrib.vertices.size() / 3, "vertex");
+                if (i.texcoord_index >= 0) check(i.texcoord_index, attrib.texcoords.size() / 2, "texture coordinate");
+                if (i.normal_index >= 0) check(i.normal_index, attrib.normals.size() / 3, "normal");
                 any_uv |= i.texcoord_index >= 0;
                 all_uv &= i.texcoord_index >= 0;
                 all_normals &= i.normal_index >= 0;
@@ -58,6 +68,9 @@ Mesh load_obj(const fs::path& path) {
                 auto [it, inserted] = unified.try_emplace(key, static_cast<std::uint32_t>(mesh.positions.size()));
                 if (inserted) {
                     const float* p = &attrib.vertices[3 * static_cast<size_t>(i.vertex_index)];
+                    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+                        throw Error(path.string(), "finite vertex positions",
+                                    fmt::format("({}, {}, {}) at vertex {}", p[0], p[1], p[2], i.vertex_index + 1));
                     mesh.positions.emplace_back(p[0], p[1], p[2]);
                     if (i.texcoord_index >= 0) {
                         const float* t = &attrib.texcoords[2 * static_cast<size_t>(i.texcoord_index)];

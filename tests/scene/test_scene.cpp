@@ -272,3 +272,28 @@ TEST(SceneFile, PointSpotAndDirectionalLights) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// Issue 12, class 1: OBJ face indices are range-checked before they are read (they used to read
+// out of bounds and often exit 0 with garbage geometry).
+TEST(SceneFile, ObjFaceIndicesOutOfRangeAreErrors) {
+    const auto dir = test::scratch_dir();
+    const std::pair<const char*, const char*> cases[] = {
+        {"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 99/1\n", "vertex indices in 1..3"},
+        {"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/7\n", "texture coordinate indices in 1..1"},
+        {"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//5\n", "normal indices in 1..1"},
+    };
+    int k = 0;
+    for (const auto& [obj, expected] : cases) {
+        const auto path = dir / fmt::format("bad{}.obj", k++);
+        std::ofstream(path) << obj;
+        const std::string e = test::error_of([&] { load_mesh(path); });
+        EXPECT_NE(e.find(path.string()), std::string::npos) << e;
+        EXPECT_NE(e.find(expected), std::string::npos) << e;
+    }
+}
+
+}  // namespace
+}  // namespace slf
