@@ -33,6 +33,7 @@
 #include "slf/core/progress.h"
 #include "slf/generate/generator.h"
 #include "slf/material/btf_io.h"
+#include "slf/package/mesh_output.h"
 #include "slf/scene/scene.h"
 #include "slf/slf/synth.h"
 
@@ -273,14 +274,7 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
                           compress_with(lo_basis, kNearLosslessClusters, kNearLosslessComponents, o->seed)});
         stages.push_back({"R4_realtime", fmt::format("R4: local PCA {} x {} (+ compression): the real-time image", o->clusters, o->components),
                           compress_with(lo_basis, o->clusters, o->components, o->seed)});
-        TriangleMesh tm;
-        tm.positions = scene.object.mesh.positions;
-        tm.uvs = scene.object.mesh.uvs;
-        Mesh with_normals = scene.object.mesh;
-        if (!with_normals.has_normals()) compute_vertex_normals(with_normals);
-        tm.normals = with_normals.normals;
-        tm.triangles = scene.object.mesh.triangles;
-        write_obj(out / "object.obj", tm);
+        write_obj(out / "object.obj", triangle_mesh_of(scene.object.mesh));
         std::vector<FidelityRender> renders;
         for (const auto& s : stages) {
             write_slfc(out / (s.key + ".slfc"), s.slfc);

@@ -4,6 +4,7 @@
 
 #include "slf/core/error.h"
 #include "slf/package/importer.h"
+#include "slf/package/mesh_output.h"
 #include "slf/scene/builtin.h"
 #include "slf/scene/scene.h"
 #include "slf/slf/synth.h"
@@ -18,23 +19,6 @@ namespace {
 
 nlohmann::json vec_json(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
 
-// The object's mesh in world space, as written for the renderer: positions, atlas uvs and
-// shading normals share one index per corner (the renderer recomputes tangents along +u).
-TriangleMesh to_triangle_mesh(const Mesh& m, const std::string& where) {
-    if (!m.has_uvs()) throw Error(where, "an object mesh with a UV atlas", "a mesh without uvs");
-    TriangleMesh t;
-    t.positions = m.positions;
-    t.uvs = m.uvs;
-    if (m.has_normals()) {
-        t.normals = m.normals;
-    } else {
-        Mesh copy = m;
-        compute_vertex_normals(copy);
-        t.normals = copy.normals;
-    }
-    t.triangles = m.triangles;
-    return t;
-}
 
 struct ImportArgs {
     std::string input, output;
@@ -111,7 +95,8 @@ std::function<int()> setup_scene(CLI::App& sub) {
                                  {"triangles", m.triangles.size()}, {"area", m.area()},
                                  {"bounds_min", vec_json(lo)}, {"bounds_max", vec_json(hi)}};
         if (mesh->parsed()) {
-            write_obj(o->output, to_triangle_mesh(m, scene.name + ": object"));
+            if (!m.has_uvs()) throw Error(scene.name + ": object", "an object mesh with a UV atlas", "a mesh without uvs");
+            write_obj(o->output, triangle_mesh_of(m));
             if (o->json) print(nlohmann::json{{"output", o->output}, {"scene", scene.name}, {"object", object}}.dump(2) + "\n");
             else if (!global_options().quiet)
                 print(fmt::format("{}: wrote {} ({} vertices, {} triangles)\n", scene.name, o->output, m.vertex_count(),

@@ -8,6 +8,8 @@
 // plain intermediate scene description.
 #include "slf/package/importer.h"
 
+#include "slf/package/mesh_output.h"
+
 #include "slf/atlas/atlas_generator.h"
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
@@ -896,21 +898,6 @@ std::string mesh_file_name(const std::string& name, std::set<std::string>& used_
     for (int k = 1; used_lower.count(lower(file)); ++k) file = fmt::format("{}-{}", stem, k);
     used_lower.insert(lower(file));
     return file + ".obj";
-}
-
-TriangleMesh triangle_mesh_of(const Mesh& m) {
-    TriangleMesh t;
-    t.positions = m.positions;
-    t.normals = m.normals;
-    t.uvs = m.uvs;
-    if (t.uvs.size() != t.positions.size()) t.uvs.assign(t.positions.size(), Vec2f::Zero());
-    if (t.normals.size() != t.positions.size()) {
-        Mesh copy = m;
-        compute_vertex_normals(copy);
-        t.normals = copy.normals;
-    }
-    t.triangles = m.triangles;
-    return t;
 }
 
 // A folder beside the output, removed unless commit() moved its contents into place.

@@ -13,6 +13,7 @@
 #include "slf/core/progress.h"
 #include "slf/generate/generator.h"
 #include "slf/material/btf_io.h"
+#include "slf/package/mesh_output.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/synth.h"
 
@@ -57,22 +58,6 @@ std::string file_stem(const std::string& name) {
     for (char& ch : s)
         if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '_' || ch == '-' || ch == '+')) ch = '_';
     return s.empty() ? "object" : s;
-}
-
-TriangleMesh to_triangle_mesh(const Mesh& m) {
-    TriangleMesh t;
-    t.positions = m.positions;
-    t.uvs = m.uvs;
-    if (t.uvs.empty()) t.uvs.assign(m.positions.size(), Vec2f::Zero());
-    if (m.has_normals()) {
-        t.normals = m.normals;
-    } else {
-        Mesh copy = m;
-        compute_vertex_normals(copy);
-        t.normals = copy.normals;
-    }
-    t.triangles = m.triangles;
-    return t;
 }
 
 struct Preset {
@@ -367,7 +352,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         progress_message(fmt::format("precompute: object {}/{} '{}' ({}, atlas {}x{}{})", i + 1, objects.size(), o.surface.name,
                                      r.route, atlas[i], atlas[i], eta));
 
-        write_obj(mesh_path, to_triangle_mesh(o.surface.mesh));
+        write_obj(mesh_path, triangle_mesh_of(o.surface.mesh));
         const bool finished = fs::is_regular_file(slfc_path, ec) && fs::is_regular_file(stamp_path, ec) &&
                               read_text(stamp_path) == stamp;
         if (finished) {
@@ -428,7 +413,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         ps.name = s.name;
         ps.mesh = manifest.folder / "meshes" / ("surface-" + file_stem(s.name) + ".obj");
         ps.emission = s.material.emission;
-        write_obj(ps.mesh, to_triangle_mesh(s.mesh));
+        write_obj(ps.mesh, triangle_mesh_of(s.mesh));
         manifest.surfaces.push_back(ps);
     }
     write_manifest(manifest);
