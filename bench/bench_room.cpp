@@ -1,8 +1,8 @@
 // Whole-scene benchmark (issue: whole scenes): the cushion room precomputed into a scene package
 // (12 SLF objects), then drawn at 1920 x 1080 from its overview camera with every object's SLF
-// material (texel shading, bilinear; the default) against the same meshes, atlases and target
-// drawn with the plain diffuse-texture shader (each object's level-0 radiance towards the normal,
-// trilinear mip-mapped). glFinish-bounded frames, median of kFrames after kWarmup, both
+// material (texel shading, trilinear) against the same meshes, atlases and target drawn with the
+// plain diffuse-texture shader (each object's level-0 radiance towards the normal, trilinear
+// mip-mapped: the same filter). glFinish-bounded frames, median of kFrames after kWarmup, both
 // measured in this run. Also: the package's bytes on disk and the GPU texture bytes per object.
 #include "bench_util.h"
 
@@ -19,7 +19,7 @@ using namespace slf;
 namespace {
 
 constexpr int kWidth = 1920, kHeight = 1080;
-constexpr int kWarmup = 5, kFrames = 40;
+constexpr int kWarmup = 3, kFrames = 20;
 
 double median_frame_ms(OffscreenRenderer& r, const std::vector<OffscreenRenderer::Draw>& draws, const Camera& cam) {
     for (int i = 0; i < kWarmup; ++i) r.render(draws, cam);
@@ -71,6 +71,7 @@ int main(int argc, char** argv) {
     for (size_t i = 0; i < m.objects.size(); ++i) {
         gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
         slf.push_back(std::make_unique<SlfMaterial>(slfcs[i], meshes[i], m.objects[i].slfc.string()));
+        slf.back()->settings().filter = SpatialFilter::Trilinear;  // the baseline's filter: like with like
         diffuse.push_back(std::make_unique<DiffuseMaterial>(normal_view_texture(slfcs[i])));
         slf_draws.push_back({gpu.back().get(), slf.back().get()});
         diffuse_draws.push_back({gpu.back().get(), diffuse.back().get()});
@@ -89,15 +90,20 @@ int main(int argc, char** argv) {
     Camera cam = Camera::look_at(c.position, c.look_at);
     cam.fov_y_deg = c.fov_deg;
     OffscreenRenderer r(kWidth, kHeight, 1);
-    // Alternate the two variants three times: a shared, noisy machine drifts.
-    std::vector<double> slf_ms, diffuse_ms;
-    for (int rep = 0; rep < 3; ++rep) {
+    // Alternate the two variants kPairs times and take the median of the per-pair ratios: the
+    // shared machine's speed drifts by tens of per cent within a minute.
+    constexpr int kPairs = 9;
+    std::vector<double> slf_ms, diffuse_ms, ratios;
+    for (int rep = 0; rep < kPairs; ++rep) {
         diffuse_ms.push_back(median_frame_ms(r, diffuse_draws, cam));
         slf_ms.push_back(median_frame_ms(r, slf_draws, cam));
+        ratios.push_back(slf_ms.back() / diffuse_ms.back());
     }
-    std::sort(slf_ms.begin(), slf_ms.end());
-    std::sort(diffuse_ms.begin(), diffuse_ms.end());
-    const double s = slf_ms[1], d = diffuse_ms[1];
+    auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        return v[v.size() / 2];
+    };
+    const double s = median(slf_ms), d = median(diffuse_ms), ratio = median(ratios);
     bench::write_json(args, {{"machine", bench::machine_json()},
                              {"gl", context->info().summary()},
                              {"scene", "cushion-room (12 SLF objects, texel density 24/m, 4 spp)"},
@@ -106,7 +112,8 @@ int main(int argc, char** argv) {
                              {"gpu_texture_bytes_total", slf_bytes},
                              {"objects", objects},
                              {"frame", {{"size", "1920x1080"}, {"camera", c.name}, {"msaa", 1}, {"frames", kFrames},
-                                        {"slf_texel_bilinear_ms", s}, {"diffuse_trilinear_ms", d}, {"ratio", s / d},
+                                        {"slf_texel_trilinear_ms", s}, {"diffuse_trilinear_ms", d}, {"ratio", ratio}, {"pairs", kPairs},
+                                        {"ratios", ratios},
                                         {"slf_fps", 1000.0 / s}, {"target_ratio", 1.5}}}});
     return 0;
 }

@@ -12,9 +12,10 @@ void OffscreenRenderer::render(const GpuMesh& mesh, const Material& material, co
 
 void OffscreenRenderer::render(const std::vector<Draw>& draws, const Camera& camera, const Vec3f& background,
                                const EnvironmentBackground* environment) {
+    const ViewUniforms view = ViewUniforms::from_camera(camera, m_hdr.width(), m_hdr.height());
+    for (const Draw& d : draws) d.material->prepare(view);  // every texel pass before the frame's target
     m_hdr.begin(background);
     if (environment) environment->draw(camera, m_hdr.width(), m_hdr.height());
-    const ViewUniforms view = ViewUniforms::from_camera(camera, m_hdr.width(), m_hdr.height());
     for (const Draw& d : draws) draw(*d.mesh, *d.material, view);
     m_hdr.resolve();
 }

@@ -221,10 +221,22 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
     if (depth) glEnable(GL_DEPTH_TEST);
 }
 
+void SlfMaterial::prepare(const ViewUniforms& view) const {
+    const bool texel = m_settings.shading == ShadingSpace::Texel && m_settings.view == DebugView::Radiance;
+    if (!texel) return;
+    if (m_texel_error) throw *m_texel_error;
+    shade_texels(view);
+    m_prepared = true;
+    m_prepared_view = view.view_projection;
+    m_prepared_eye = view.eye;
+}
+
 void SlfMaterial::bind(const ViewUniforms& view) const {
     const bool texel = m_settings.shading == ShadingSpace::Texel && m_settings.view == DebugView::Radiance;
     if (texel && m_texel_error) throw *m_texel_error;
-    if (texel) shade_texels(view);
+    const bool reuse = m_prepared && m_prepared_view == view.view_projection && m_prepared_eye == view.eye;
+    if (texel && !reuse) shade_texels(view);
+    m_prepared = false;  // one frame: settings may change before the next
     const gl::Program& prog = program();
     prog.use();
     glUniformMatrix4fv(prog.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());

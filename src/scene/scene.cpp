@@ -237,8 +237,10 @@ int atlas_side_for(const Mesh& mesh, float texels_per_metre, int min_side, int m
         uv_area += 0.5 * std::abs(double(a.x()) * b.y() - double(a.y()) * b.x());
     }
     if (!(uv_area > 0)) return min_side;
+    // The nearest power of two (in log scale): the renderer's texel shading filters such atlases
+    // with one hardware trilinear lookup, NPOT ones level by level in the shader.
     const double side = std::sqrt(mesh.area() / uv_area) * texels_per_metre;
-    const int rounded = static_cast<int>(std::ceil(std::min(side, double(max_side)) / 4.0)) * 4;
+    const int rounded = 1 << std::clamp(static_cast<int>(std::lround(std::log2(std::max(side, 1.0)))), 0, 30);
     return std::clamp(rounded, min_side, max_side);
 }
 

@@ -251,9 +251,9 @@ TEST(Import, LightmapUvsComeFromTexcoord1ThenTexcoord0ElseAreGenerated) {
     EXPECT_EQ(object_named(s, "uv0").uv_source, UvSource::Texcoord0);
     EXPECT_EQ(object_named(s, "tiled").uv_source, UvSource::Generated);
     EXPECT_EQ(object_named(s, "bare").uv_source, UvSource::Generated);
-    // File uvs: atlas_size from the texel density (1 m^2 at 40 texels/m: 40).
+    // File uvs: atlas_size from the texel density (1 m^2 at 40 texels/m: 40, the nearest power of two 32).
     EXPECT_EQ(object_named(s, "uv0").atlas_size, atlas_side_for(object_named(s, "uv0").mesh, 40, 16, 8192));
-    EXPECT_EQ(object_named(s, "uv0").atlas_size, 40);
+    EXPECT_EQ(object_named(s, "uv0").atlas_size, 32);
     for (const auto& o : s.objects) {
         SCOPED_TRACE(o.name);
         EXPECT_TRUE(atlas_is_usable(o.mesh, o.atlas_size, o.atlas_size));

@@ -90,7 +90,8 @@ TEST(Objects, BadInputNamesTheEntry) {
 
 TEST(Objects, AtlasSideFollowsTheTexelDensity) {
     const Mesh quad = make_quad_mesh(Vec3f::Zero(), Vec3f(3, 0, 0), Vec3f(0, 3, 0));
-    EXPECT_EQ(atlas_side_for(quad, 16), 48);
+    EXPECT_EQ(atlas_side_for(quad, 16), 64);  // 48 texels: the nearest power of two in log scale
+    EXPECT_EQ(atlas_side_for(quad, 10), 32);  // 30 texels
     EXPECT_EQ(atlas_side_for(quad, 1), 16);          // the minimum
     EXPECT_EQ(atlas_side_for(quad, 1e4f, 16, 512), 512);  // the maximum
 }
@@ -116,7 +117,7 @@ TEST(Precompute, WritesAPackageThatResumesAndSwapsOneObject) {
         EXPECT_GT(ob.slfc_bytes, 0u);
     }
     EXPECT_EQ(m.objects[0].atlas_size, 24);  // the per-object override
-    EXPECT_EQ(m.objects[1].atlas_size, 32);  // 2 m faces at 16 texels per metre
+    EXPECT_EQ(m.objects[1].atlas_size, 32);  // 2 m faces at 16 texels per metre: 32
 
     // The same settings again: every object is found finished in the partial folder of a killed
     // run (simulated by renaming the package back), and the result is identical.

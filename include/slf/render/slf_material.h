@@ -44,6 +44,11 @@ public:
     virtual ~Material() = default;
     // Binds program, textures and uniforms for drawing with this view.
     virtual void bind(const ViewUniforms& view) const = 0;
+    // Work done before the frame's draws, into the material's own targets (the SLF's texel-space
+    // pass). A frame of many objects prepares them all before it binds its render target, so the
+    // rasteriser switches targets once rather than twice per object (on llvmpipe each switch
+    // flushes the frame's binned geometry). bind() does it itself when it was not done.
+    virtual void prepare(const ViewUniforms& view) const { (void)view; }
 };
 
 class SlfMaterial final : public Material {
@@ -56,6 +61,9 @@ public:
     // framebuffer (the draw framebuffer, viewport, scissor and depth test are restored), then
     // binds. Texel shading of a mesh whose charts overlap throws slf::Error naming the file.
     void bind(const ViewUniforms& view) const override;
+    // Runs the texel-space pass for this view now (texel shading); the next bind() with the same
+    // view reuses it.
+    void prepare(const ViewUniforms& view) const override;
 
     SlfDrawSettings& settings() { return m_settings; }
     const SlfDrawSettings& settings() const { return m_settings; }
@@ -68,6 +76,9 @@ private:
     const gl::Program& program() const;  // for the current settings, compiled on first use
     void shade_texels(const ViewUniforms& view) const;
     mutable std::map<int, gl::Program> m_programs;
+    mutable bool m_prepared = false;  // the shaded atlas holds m_prepared_view's texel pass
+    mutable Mat4f m_prepared_view = Mat4f::Zero();
+    mutable Vec3f m_prepared_eye = Vec3f::Zero();
     gl::Program m_texel_program;
     int m_components = 0;
     gl::Texture m_bases, m_clusters, m_weights;

@@ -128,7 +128,8 @@ struct Scene {
 };
 
 // Atlas side (texels) for a mesh at `texels_per_metre`: sqrt(3D area / uv area) * density,
-// rounded up to a multiple of 4 and clamped to [min_side, max_side].
+// rounded to the nearest power of two (in log scale: the renderer filters power-of-two atlases
+// with hardware mip maps) and clamped to [min_side, max_side].
 int atlas_side_for(const Mesh& mesh, float texels_per_metre, int min_side = 16, int max_side = 2048);
 
 // Loads a scene file; paths in it are relative to the file's folder. Throws slf::Error with the
