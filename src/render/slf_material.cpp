@@ -144,9 +144,17 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
             for (const auto& sz : m_packing.size) shaded_texels += static_cast<std::uint64_t>(sz[0]) * sz[1];
         }
         m_texture_bytes += shaded_texels * 8;
-        for (int l = 0; l < (m_mipmapped ? m_levels : 1); ++l) {
+        // A mip chain is shaded into a packed staging atlas in one render target, then copied
+        // level by level into the chain (glCopyImageSubData): one target switch per frame and
+        // object instead of one per level, which llvmpipe pays with a flush each.
+        if (m_mipmapped) {
+            m_shaded_packed = gl::create_texture(GL_TEXTURE_2D);
+            glTextureStorage2D(m_shaded_packed.id(), 1, GL_RGBA16F, pw, ph);
+            m_texture_bytes += static_cast<std::uint64_t>(pw) * ph * 8;
+        }
+        {
             gl::Framebuffer fbo = gl::create_framebuffer();
-            glNamedFramebufferTexture(fbo.id(), GL_COLOR_ATTACHMENT0, m_shaded.id(), l);
+            glNamedFramebufferTexture(fbo.id(), GL_COLOR_ATTACHMENT0, m_mipmapped ? m_shaded_packed.id() : m_shaded.id(), 0);
             const GLenum status = glCheckNamedFramebufferStatus(fbo.id(), GL_FRAMEBUFFER);
             if (status != GL_FRAMEBUFFER_COMPLETE)
                 throw Error(where, "a complete framebuffer for the texel-space pass", fmt::format("status 0x{:x}", status));
@@ -196,24 +204,25 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
     glBindTextureUnit(5, m_normal.id());
     glBindTextureUnit(6, m_tangent.id());
     glBindVertexArray(m_empty_vao.id());
-    // One draw per level (levels above the highest one drawn are not shaded), into its mip
-    // level or its rectangle of the packed atlas; the pass reads packed texel
-    // gl_FragCoord + u_offset.
+    // One draw per level (levels above the highest one drawn are not shaded) into its rectangle
+    // of the packed atlas (the pass reads packed texel gl_FragCoord + u_offset); for a mip chain
+    // the rectangles are then copied into its levels.
     const int levels = m_settings.max_level >= 0 ? std::min(m_levels, m_settings.max_level + 1) : m_levels;
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbos[0].id());
+    glUniform2i(m_texel_program.uniform("u_offset"), 0, 0);
     for (int l = 0; l < levels; ++l) {
         const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
         const auto& sz = m_packing.size[static_cast<std::size_t>(l)];
-        if (m_mipmapped) {
-            glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbos[static_cast<std::size_t>(l)].id());
-            glViewport(0, 0, sz[0], sz[1]);
-            glUniform2i(m_texel_program.uniform("u_offset"), o[0], o[1]);
-        } else {
-            glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbos[0].id());
-            glViewport(o[0], o[1], sz[0], sz[1]);
-            glUniform2i(m_texel_program.uniform("u_offset"), 0, 0);
-        }
+        glViewport(o[0], o[1], sz[0], sz[1]);
         glDrawArrays(GL_TRIANGLES, 0, 3);
     }
+    if (m_mipmapped)
+        for (int l = 0; l < levels; ++l) {
+            const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
+            const auto& sz = m_packing.size[static_cast<std::size_t>(l)];
+            glCopyImageSubData(m_shaded_packed.id(), GL_TEXTURE_2D, 0, o[0], o[1], 0, m_shaded.id(), GL_TEXTURE_2D, l, 0, 0, 0,
+                               sz[0], sz[1], 1);
+        }
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(framebuffer));
     glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
     glScissor(scissor_box[0], scissor_box[1], scissor_box[2], scissor_box[3]);
