@@ -184,6 +184,8 @@ std::function<int()> setup_render(CLI::App& sub) {
         ds.shading = parse_shading_space(o->shading, "--shading");
         ds.lod_bias = o->lod_bias;
         if (o->cpu && ds.view != DebugView::Radiance) throw Error("--cpu", "--view radiance", o->view);
+        if (o->views <= 1)
+            check_outputs({{"-o", o->output}, {"--hdr", o->hdr}}, {{"input", o->input}, {"--mesh", o->mesh}});
         if (is_scene_package(o->input)) {
             if (!o->mesh.empty()) throw Error("--mesh", "no mesh with a scene package (its meshes are in it)", o->mesh);
             if (o->cpu || o->views > 1) throw Error(o->cpu ? "--cpu" : "--views", "the GPU renderer and one view for a scene package", "the option");

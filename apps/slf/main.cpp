@@ -6,9 +6,14 @@
 #include "slf/core/progress.h"
 
 #include <cctype>
+#include <filesystem>
+
+#include <fcntl.h>
+#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
 #include <memory>
 #include <new>
@@ -23,6 +28,37 @@ GlobalOptions& global_options() {
 void print(const std::string& text) {
     std::fwrite(text.data(), 1, text.size(), stdout);
     std::fflush(stdout);
+}
+
+void check_outputs(const std::vector<NamedPath>& outputs, const std::vector<NamedPath>& inputs) {
+    namespace fs = std::filesystem;
+    auto same = [](const std::string& a, const std::string& b) {
+        std::error_code ec;
+        return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+    };
+    for (size_t i = 0; i < outputs.size(); ++i) {
+        const auto& o = outputs[i];
+        if (o.path.empty()) continue;
+        fs::path folder = fs::path(o.path).parent_path();
+        if (folder.empty()) folder = ".";
+        std::error_code ec;
+        if (!fs::is_directory(folder, ec))
+            throw slf::Error(o.option, "an output in an existing folder", fmt::format("no folder '{}'", folder.string()));
+        // Writable for real (access() says yes to root everywhere, /proc included): create a probe.
+        const fs::path probe = folder / fmt::format(".slf-probe-{}", ::getpid());
+        const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+        if (fd < 0)
+            throw slf::Error(o.option, "an output in a writable folder",
+                             fmt::format("'{}': {}", folder.string(), std::strerror(errno)));
+        ::close(fd);
+        ::unlink(probe.c_str());
+        for (const auto& in : inputs)
+            if (!in.path.empty() && same(o.path, in.path))
+                throw slf::Error(o.option, fmt::format("an output other than the input {}", in.option), "'" + o.path + "'");
+        for (size_t k = 0; k < i; ++k)
+            if (!outputs[k].path.empty() && same(o.path, outputs[k].path))
+                throw slf::Error(o.option, fmt::format("an output other than {}", outputs[k].option), "'" + o.path + "'");
+    }
 }
 
 namespace {

@@ -57,6 +57,31 @@ TEST(Cli, NonFiniteNumbersAndParseErrorsAreOneErrorLine) {
     }
 }
 
+// Issue 12, class 8: a command with two outputs checks both before writing either, and refuses
+// an output that names an input.
+TEST(Cli, TwoOutputsAreCheckedBeforeEitherIsWritten) {
+    auto dir = test::scratch_dir();
+    auto r = run_slf("synth --size 8 -o " + q(dir / "s.exr") + " --mesh-out /proc/m.obj", dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("--mesh-out"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "s.exr"));
+    r = run_slf("synth --size 8 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "no-such-folder" / "m.obj"), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_FALSE(fs::exists(dir / "s.exr"));
+    r = run_slf("synth --size 8 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "s.exr"), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("an output other than -o"), std::string::npos) << r.err;
+    ASSERT_EQ(run_slf("synth --size 8 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "m.obj"), dir).status, 0);
+    r = run_slf("render " + q(dir / "none.slfc") + " --mesh " + q(dir / "m.obj") + " -o " + q(dir / "o.png") + " --hdr /proc/x.exr", dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("--hdr"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "o.png"));
+    r = run_slf("render " + q(dir / "none.slfc") + " --mesh " + q(dir / "m.obj") + " -o " + q(dir / "m.obj"), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("other than the input --mesh"), std::string::npos) << r.err;
+    EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
 TEST(Cli, SynthInfoSlicesExportImportResample) {
     auto dir = test::scratch_dir();
     auto r = run_slf("synth --size 24 --directions parabolic:4 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "s.obj"), dir);
