@@ -7,6 +7,9 @@
 #include <atomic>
 #include <fstream>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 namespace slf {
 namespace {
 
@@ -40,6 +43,25 @@ TEST(AtomicFile, CommitRenamesAndAbandonRemoves) {
     std::string s;
     in >> s;
     EXPECT_EQ(s, "abc");
+}
+
+// Issue 12, class 9: temporaries of processes that died during their final write (kill -9) are
+// removed by the next write of the same output; a live process's are kept.
+TEST(AtomicFile, StaleTemporariesOfDeadProcessesAreCleaned) {
+    const auto dir = test::scratch_dir();
+    // A pid that is not running: a child that has exited and been reaped.
+    const pid_t dead = ::fork();
+    if (dead == 0) ::_exit(0);
+    ::waitpid(dead, nullptr, 0);
+    const auto stale = dir / fmt::format(".out.tmp{}-0.exr", dead);
+    const auto live = dir / fmt::format(".out.tmp{}-7.exr", ::getppid());  // our parent is alive
+    const auto other = dir / fmt::format(".other.tmp{}-0.exr", dead);
+    for (const auto& p : {stale, live, other}) std::ofstream(p) << "x";
+    write_file_atomic(dir / "out.exr", "new");
+    EXPECT_FALSE(std::filesystem::exists(stale));
+    EXPECT_TRUE(std::filesystem::exists(live));
+    EXPECT_TRUE(std::filesystem::exists(other));  // another output's: left to its own next write
+    EXPECT_TRUE(std::filesystem::exists(dir / "out.exr"));
 }
 
 TEST(AtomicFile, UnwritableParentIsAnError) {
