@@ -50,7 +50,8 @@ std::function<int()> setup_btf(CLI::App& sub) {
     CLI::App* slices = sub.add_subcommand("slices", "Contact sheet of the view slices under one light (PNG)");
     slices->add_option("FILE", o->input, "BTF (.btf.exr)")->required();
     slices->add_option("-o,--output", o->output, "Contact sheet (.png)")->required();
-    slices->add_option("--light-theta", o->light_theta, "Light elevation from the normal, degrees (nearest light)");
+    slices->add_option("--light-theta", o->light_theta, "Light angle from the normal, degrees (nearest light)")
+        ->check(CLI::Range(0.0f, 90.0f));
     slices->add_option("--light-phi", o->light_phi, "Light azimuth, degrees");
     slices->add_option("--count", o->count, "Number of view slices");
     slices->add_option("--tile", o->tile, "Longest side of a slice in pixels")->check(CLI::Range(8, 4096));

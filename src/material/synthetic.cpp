@@ -161,8 +161,9 @@ Vec3f parse_rgb(std::string_view text, const std::string& where, const std::stri
         std::string part(text.substr(start, end - start));
         float x = 0;
         auto [ptr, ec] = std::from_chars(part.data(), part.data() + part.size(), x);
-        if (ec != std::errc() || ptr != part.data() + part.size() || part.empty() || !(x >= 0))
-            throw Error(where, "a colour A or R,G,B of non-negative numbers", fmt::format("'{}'", spec));
+        // An albedo: in [0, 1] (a surface cannot reflect more than it receives).
+        if (ec != std::errc() || ptr != part.data() + part.size() || part.empty() || !(x >= 0 && x <= 1))
+            throw Error(where, "a colour A or R,G,B of albedos in [0, 1]", fmt::format("'{}'", spec));
         values.push_back(x);
         start = end + 1;
     }

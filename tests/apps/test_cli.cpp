@@ -46,6 +46,8 @@ TEST(Cli, NonFiniteNumbersAndParseErrorsAreOneErrorLine) {
         {"precompute cushion-room --texel-density inf", "--texel-density"},
         {"btf make fabric --size 0", "--size"},
         {"synth --size abc", "--size"},
+        {"btf make lambert:2", "albedos in [0, 1]"},  // class 7: albedo > 1
+        {"btf slices m.btf.exr --light-theta 200", "--light-theta"},
     };
     for (const auto& c : cases) {
         auto r = run_slf(std::string(c[0]) + out, dir);
