@@ -68,6 +68,27 @@ Scene make_case(const Case& c) {
     return s;
 }
 
+// Mean of the floor radiance estimate at p (a camera ray straight down from just above it, below
+// every light), in batches until the relative standard error is below kMaxStandardError; the
+// final standard error in *standard_error.
+double floor_radiance(const PathTracer& tracer, const Vec3f& p, double expected, std::uint64_t key,
+                      double* standard_error = nullptr) {
+    Pcg32 rng(stream_key(11, key));
+    RayCount rc;
+    double sum = 0, sum2 = 0, mean = 0, se = 1;
+    const Vec3f eye = p + Vec3f(0, 0, 0.005f);
+    for (int n = 0; n < kMaxSamples && se >= kMaxStandardError;) {
+        for (int s = 0; s < kBatch; ++s, ++n) {
+            const double v = tracer.camera(eye, -Vec3f::UnitZ(), rng, rc).x();
+            sum += v, sum2 += v * v;
+        }
+        mean = sum / n;
+        se = expected > 0 ? std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n) / expected : 0;
+    }
+    if (standard_error) *standard_error = se;
+    return mean;
+}
+
 TEST(DirectLight, FloorRadianceMatchesLambertsPolygonFormulaOverAGrid) {
     const float floors[] = {1, 2, 3, 4, 8};
     const float lights[] = {0.05f, 0.1f, 0.3f, 1.0f};
@@ -98,19 +119,8 @@ TEST(DirectLight, FloorRadianceMatchesLambertsPolygonFormulaOverAGrid) {
                         if (std::abs(p.x()) >= floor_side / 2 || std::abs(p.y()) >= floor_side / 2) continue;
                         const double expected =
                             kAlbedo / kPiD * polygon_irradiance(p.cast<double>(), Vec3d::UnitZ(), corners, kRadiance);
-                        Pcg32 rng(stream_key(7, static_cast<std::uint64_t>(checked)));
-                        RayCount rc;
-                        double sum = 0, sum2 = 0, mean = 0, se = 1;
-                        // A camera ray straight down from just above the point (below every light).
-                        const Vec3f eye = p + Vec3f(0, 0, 0.005f);
-                        for (int n = 0; n < kMaxSamples && se >= kMaxStandardError;) {
-                            for (int s = 0; s < kBatch; ++s, ++n) {
-                                const double v = tracer.camera(eye, -Vec3f::UnitZ(), rng, rc).x();
-                                sum += v, sum2 += v * v;
-                            }
-                            mean = sum / n;
-                            se = std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n) / expected;
-                        }
+                        double se = 0;
+                        const double mean = floor_radiance(tracer, p, expected, static_cast<std::uint64_t>(checked), &se);
                         const double rel = mean / expected - 1;
                         worst = std::max(worst, std::abs(rel));
                         worst_se = std::max(worst_se, se);
@@ -125,24 +135,6 @@ TEST(DirectLight, FloorRadianceMatchesLambertsPolygonFormulaOverAGrid) {
     EXPECT_GT(checked, 400);
     std::printf("direct light grid: %d points, worst relative error %.4f, worst standard error %.4f\n", checked, worst,
                 worst_se);
-}
-
-// Mean of the floor radiance estimate at p (camera ray straight down from just above it), in
-// batches until the relative standard error is below kMaxStandardError.
-double floor_radiance(const PathTracer& tracer, const Vec3f& p, double expected, std::uint64_t key) {
-    Pcg32 rng(stream_key(11, key));
-    RayCount rc;
-    double sum = 0, sum2 = 0, mean = 0, se = 1;
-    const Vec3f eye = p + Vec3f(0, 0, 0.005f);
-    for (int n = 0; n < kMaxSamples && se >= kMaxStandardError;) {
-        for (int s = 0; s < kBatch; ++s, ++n) {
-            const double v = tracer.camera(eye, -Vec3f::UnitZ(), rng, rc).x();
-            sum += v, sum2 += v * v;
-        }
-        mean = sum / n;
-        se = expected > 0 ? std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n) / expected : 0;
-    }
-    return mean;
 }
 
 Scene floor_scene() {
