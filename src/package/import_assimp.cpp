@@ -46,12 +46,6 @@ Transform transform_of(const aiMatrix4x4& m) {
     return t;
 }
 
-Transform compose(const Transform& parent, const Transform& local) {
-    Transform t;
-    t.linear = parent.linear * local.linear;
-    t.translation = parent.linear * local.translation + parent.translation;
-    return t;
-}
 
 Vec3f vec(const aiVector3D& v) { return Vec3f(v.x, v.y, v.z); }
 Vec3f colour(const aiColor3D& c) { return Vec3f(c.r, c.g, c.b); }
@@ -197,7 +191,7 @@ void read_nodes(AssimpReader& r, const Transform& root) {
     while (!stack.empty()) {
         auto [node, parent] = stack.back();
         stack.pop_back();
-        const Transform world = compose(parent, transform_of(node->mTransformation));
+        const Transform world = parent * transform_of(node->mTransformation);
         r.world_of_node.emplace(node->mName.C_Str(), world);
         for (unsigned k = 0; k < node->mNumMeshes; ++k) read_mesh(r, node, node->mMeshes[k], k, world);
         for (unsigned c = node->mNumChildren; c-- > 0;) stack.emplace_back(node->mChildren[c], world);

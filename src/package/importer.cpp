@@ -380,32 +380,6 @@ std::vector<std::array<std::uint32_t, 3>> triangles_of(int mode, const std::vect
     return tris;
 }
 
-Transform node_local_transform(const tinygltf::Node& node) {
-    Transform t;
-    if (node.matrix.size() == 16) {  // column-major
-        for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) t.linear(r, c) = static_cast<float>(node.matrix[static_cast<std::size_t>(c * 4 + r)]);
-        t.translation = Vec3f(float(node.matrix[12]), float(node.matrix[13]), float(node.matrix[14]));
-        return t;
-    }
-    Eigen::Matrix3f s = Eigen::Matrix3f::Identity();
-    if (node.scale.size() == 3) s.diagonal() = Vec3f(float(node.scale[0]), float(node.scale[1]), float(node.scale[2]));
-    Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
-    if (node.rotation.size() == 4)
-        q = Eigen::Quaternionf(float(node.rotation[3]), float(node.rotation[0]), float(node.rotation[1]), float(node.rotation[2]));
-    t.linear = q.normalized().toRotationMatrix() * s;  // T * R * S
-    if (node.translation.size() == 3)
-        t.translation = Vec3f(float(node.translation[0]), float(node.translation[1]), float(node.translation[2]));
-    return t;
-}
-
-Transform compose(const Transform& parent, const Transform& local) {
-    Transform t;
-    t.linear = parent.linear * local.linear;
-    t.translation = parent.linear * local.translation + parent.translation;
-    return t;
-}
-
 std::string node_label(const tinygltf::Model& model, int n) {
     return quoted_name("node", model.nodes[static_cast<std::size_t>(n)].name, n);
 }
@@ -722,9 +696,10 @@ ImportedScene read_gltf(const fs::path& path) {
     while (!stack.empty()) {
         auto [n, parent] = stack.back();
         stack.pop_back();
-        const Transform world = compose(parent, node_local_transform(model.nodes[static_cast<std::size_t>(n)]));
+        const tinygltf::Node& node = model.nodes[static_cast<std::size_t>(n)];
+        const Transform world = parent * Transform::from_gltf_node(node.matrix, node.translation, node.rotation, node.scale);
         read_node(r, n, world);
-        const auto& children = model.nodes[static_cast<std::size_t>(n)].children;
+        const auto& children = node.children;
         for (auto it = children.rbegin(); it != children.rend(); ++it) stack.emplace_back(*it, world);
     }
     return out;

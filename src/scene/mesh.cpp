@@ -151,32 +151,6 @@ std::vector<std::uint32_t> read_indices(const tinygltf::Model& model, int index,
     return out;
 }
 
-Transform node_transform(const tinygltf::Node& node) {
-    Transform t;
-    if (node.matrix.size() == 16) {
-        for (int r = 0; r < 3; ++r)
-            for (int c = 0; c < 3; ++c) t.linear(r, c) = static_cast<float>(node.matrix[static_cast<size_t>(c * 4 + r)]);
-        t.translation = Vec3f(float(node.matrix[12]), float(node.matrix[13]), float(node.matrix[14]));
-        return t;
-    }
-    Eigen::Matrix3f s = Eigen::Matrix3f::Identity();
-    if (node.scale.size() == 3) s.diagonal() = Vec3f(float(node.scale[0]), float(node.scale[1]), float(node.scale[2]));
-    Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
-    if (node.rotation.size() == 4)
-        q = Eigen::Quaternionf(float(node.rotation[3]), float(node.rotation[0]), float(node.rotation[1]), float(node.rotation[2]));
-    t.linear = q.normalized().toRotationMatrix() * s;
-    if (node.translation.size() == 3)
-        t.translation = Vec3f(float(node.translation[0]), float(node.translation[1]), float(node.translation[2]));
-    return t;
-}
-
-Transform compose(const Transform& a, const Transform& b) {  // a after b
-    Transform t;
-    t.linear = a.linear * b.linear;
-    t.translation = a.linear * b.translation + a.translation;
-    return t;
-}
-
 Mesh load_gltf(const fs::path& path) {
     tinygltf::Model model;
     tinygltf::TinyGLTF loader;
@@ -190,7 +164,7 @@ Mesh load_gltf(const fs::path& path) {
     std::vector<Mesh> parts;
     std::function<void(int, const Transform&)> visit = [&](int node_index, const Transform& parent) {
         const auto& node = model.nodes.at(static_cast<size_t>(node_index));
-        Transform world = compose(parent, node_transform(node));
+        Transform world = parent * Transform::from_gltf_node(node.matrix, node.translation, node.rotation, node.scale);
         if (node.mesh >= 0) {
             for (const auto& prim : model.meshes.at(static_cast<size_t>(node.mesh)).primitives) {
                 if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
@@ -276,6 +250,24 @@ void Mesh::append(const Mesh& other) {
     extend(uvs, other.uvs, Vec2f(0, 0));
     positions.insert(positions.end(), other.positions.begin(), other.positions.end());
     for (const auto& t : other.triangles) triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
+}
+
+Transform Transform::from_gltf_node(const std::vector<double>& matrix, const std::vector<double>& translation,
+                                     const std::vector<double>& rotation, const std::vector<double>& scale) {
+    Transform t;
+    if (matrix.size() == 16) {  // column-major
+        for (int r = 0; r < 3; ++r)
+            for (int c = 0; c < 3; ++c) t.linear(r, c) = static_cast<float>(matrix[static_cast<size_t>(c * 4 + r)]);
+        t.translation = Vec3f(float(matrix[12]), float(matrix[13]), float(matrix[14]));
+        return t;
+    }
+    Eigen::Matrix3f s = Eigen::Matrix3f::Identity();
+    if (scale.size() == 3) s.diagonal() = Vec3f(float(scale[0]), float(scale[1]), float(scale[2]));
+    Eigen::Quaternionf q = Eigen::Quaternionf::Identity();
+    if (rotation.size() == 4) q = Eigen::Quaternionf(float(rotation[3]), float(rotation[0]), float(rotation[1]), float(rotation[2]));
+    t.linear = q.normalized().toRotationMatrix() * s;  // T * R * S
+    if (translation.size() == 3) t.translation = Vec3f(float(translation[0]), float(translation[1]), float(translation[2]));
+    return t;
 }
 
 Transform Transform::from_trs(const Vec3f& translate, const Vec3f& rotate_deg, const Vec3f& scale) {

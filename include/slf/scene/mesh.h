@@ -41,7 +41,19 @@ struct Transform {
     Vec3f translation = Vec3f::Zero();
 
     static Transform from_trs(const Vec3f& translate, const Vec3f& rotate_deg_xyz, const Vec3f& scale);
+    // A glTF node's local transform: its column-major `matrix` when it has 16 values, else
+    // T * R * S from `translation`, `rotation` (quaternion x, y, z, w) and `scale` (each may be
+    // empty: identity), as tinygltf holds them.
+    static Transform from_gltf_node(const std::vector<double>& matrix, const std::vector<double>& translation,
+                                    const std::vector<double>& rotation, const std::vector<double>& scale);
     Vec3f point(const Vec3f& p) const { return linear * p + translation; }
+    // This transform applied after `inner` (world = parent * local).
+    Transform operator*(const Transform& inner) const {
+        Transform t;
+        t.linear = linear * inner.linear;
+        t.translation = linear * inner.translation + translation;
+        return t;
+    }
     bool is_identity() const;
 };
 
