@@ -118,8 +118,9 @@ std::vector<Vec3d> blurred_lab(const Image8& img) {
     return out;
 }
 
-Metrics compare(const RgbaImage& a, const RgbaImage& ref, const std::vector<std::uint8_t>& mask, float ev,
-                double noise_sq_sum = 0) {
+// `ref_lab`: blurred_lab() of the tone-mapped reference (the same for every comparison).
+Metrics compare(const RgbaImage& a, const RgbaImage& ref, const std::vector<Vec3d>& ref_lab, const std::vector<std::uint8_t>& mask,
+                float ev, double noise_sq_sum) {
     Metrics m;
     Vec3d diff2 = Vec3d::Zero(), ref2 = Vec3d::Zero(), sum_a = Vec3d::Zero(), sum_r = Vec3d::Zero();
     for (size_t i = 0; i < mask.size(); ++i) {
@@ -140,10 +141,10 @@ Metrics compare(const RgbaImage& a, const RgbaImage& ref, const std::vector<std:
         m.rel_rmse_rgb[c] = std::sqrt(diff2[c] / std::max(ref2[c], 1e-30));
         m.mean_ratio_rgb[c] = sum_a[c] / std::max(sum_r[c], 1e-30);
     }
-    const std::vector<Vec3d> la = blurred_lab(tone_map_for_fidelity(a, ev)), lr = blurred_lab(tone_map_for_fidelity(ref, ev));
+    const std::vector<Vec3d> la = blurred_lab(tone_map_for_fidelity(a, ev));
     std::vector<double> de;
     for (size_t i = 0; i < mask.size(); ++i)
-        if (mask[i]) de.push_back((la[i] - lr[i]).norm());
+        if (mask[i]) de.push_back((la[i] - ref_lab[i]).norm());
     double sum = 0;
     for (double d : de) sum += d;
     m.delta_e_mean = sum / static_cast<double>(de.size());
@@ -288,7 +289,9 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         // Metrics over the object's pixels.
         const std::vector<std::uint8_t> mask = object_mask(first_hit, images.back());
         const float ev = exposure_for_fidelity(ref);
-        write_png(out / "reference.png", tone_map_for_fidelity(ref, ev));
+        const Image8 ref_ldr = tone_map_for_fidelity(ref, ev);
+        write_png(out / "reference.png", ref_ldr);
+        const std::vector<Vec3d> ref_lab = blurred_lab(ref_ldr);
         // The reference's noise: |a - b|^2 / 4 summed over the object's pixels is the variance of
         // the two-seed mean; relative to the reference's energy, its square root is the noise RMSE.
         double noise_sq = 0, ref_sq = 0;
@@ -304,7 +307,7 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         double previous = 0;
         std::vector<Metrics> ms;
         for (size_t k = 0; k < stages.size(); ++k) {
-            const Metrics m = compare(images[k], ref, mask, ev, noise_sq);
+            const Metrics m = compare(images[k], ref, ref_lab, mask, ev, noise_sq);
             ms.push_back(m);
             write_rgba_exr(out / (stages[k].key + ".exr"), images[k], ExrPixelType::Half);
             write_png(out / (stages[k].key + ".png"), tone_map_for_fidelity(images[k], ev));

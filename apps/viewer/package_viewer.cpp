@@ -384,18 +384,7 @@ int run_package(const ViewerOptions& o) {
             if (!status.empty()) ImGui::TextWrapped("%s", status.c_str());
             ImGui::End();
         }
-        if (take) {
-            // The 3D view only: read the window's back buffer before the UI is drawn over it.
-            const std::filesystem::path path = screenshot_path(o.screenshot, screenshots);
-            write_back_buffer_png(path, fw, fh);
-            ++screenshots;
-            status = "saved " + path.string();
-            if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
-        }
-        ImGui::Render();
-        glBindFramebuffer(GL_FRAMEBUFFER, 0);
-        glViewport(0, 0, fw, fh);
-        ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+        finish_frame(window.window(), take, o.screenshot, o.frames, frame, screenshots, status, fw, fh);
         window.swap_buffers();
         if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
     }

@@ -70,4 +70,20 @@ void write_back_buffer_png(const std::filesystem::path& path, int width, int hei
     write_png(path, read_rgb8(0, 0, 0, width, height));
 }
 
+void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& screenshot, int frames, int frame,
+                  int& screenshots, std::string& status, int width, int height) {
+    if (take) {
+        // The 3D view only: read the window's back buffer before the UI is drawn over it.
+        const std::filesystem::path path = screenshot_path(screenshot, screenshots);
+        write_back_buffer_png(path, width, height);
+        ++screenshots;
+        status = "saved " + path.string();
+        if (frames > 0 && frame >= frames) glfwSetWindowShouldClose(window, GLFW_TRUE);
+    }
+    ImGui::Render();
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glViewport(0, 0, width, height);
+    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+}
+
 }  // namespace slf::viewer

@@ -8,6 +8,7 @@
 #include "slf/render/tonemap_pass.h"
 
 #include <filesystem>
+#include <string>
 
 struct GLFWwindow;
 
@@ -36,5 +37,11 @@ void draw_settings_panel(SlfDrawSettings& settings, int& msaa);
 std::filesystem::path screenshot_path(const std::filesystem::path& fixed, int counter);
 // Writes the window's back buffer (the 3D view, before the UI is drawn) as PNG.
 void write_back_buffer_png(const std::filesystem::path& path, int width, int height);
+
+// The end of a frame before the buffer swap: with `take`, the 3D view is saved as a screenshot
+// (numbered, or `screenshot` when set; `status` says where) and the window closes when `frames`
+// (> 0) have been drawn; then the UI is drawn over the view.
+void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& screenshot, int frames, int frame,
+                  int& screenshots, std::string& status, int width, int height);
 
 }  // namespace slf::viewer

@@ -230,7 +230,6 @@ struct PathTracer::Impl {
     EnvMap env_map;
     bool has_env_map = false, env_active = false;
     float offset = 1e-4f;
-    int light_count = 0;  // emitters.size()
     std::vector<Emitter> emitters;
     // Emitter selection: pmf and cdf over `emitters` (the environment last, if active).
     std::vector<float> light_pmf, light_cdf;
@@ -324,7 +323,6 @@ struct PathTracer::Impl {
         for (size_t l = 0; l < scene.directional_lights.size(); ++l)
             emitters.push_back({EmitterKind::Directional, static_cast<int>(l)});
         if (env_active) emitters.push_back({EmitterKind::Environment});
-        light_count = static_cast<int>(emitters.size());
         build_light_selection(lo, hi);
     }
 
@@ -391,7 +389,7 @@ struct PathTracer::Impl {
     // of probability zero (its cdf equals its predecessor's).
     int pick_light(float u) const {
         const auto k = std::upper_bound(light_cdf.begin(), light_cdf.end(), u) - light_cdf.begin();
-        return std::min(static_cast<int>(k), light_count - 1);
+        return std::min(static_cast<int>(k), static_cast<int>(emitters.size()) - 1);
     }
     float environment_pmf() const { return env_active ? light_pmf.back() : 0.0f; }
 
@@ -467,7 +465,7 @@ struct PathTracer::Impl {
 
     // Direct light at a vertex by light sampling, MIS-weighted against BSDF sampling.
     Vec3f next_event(const Vertex& v, const Vec3f& wo_l, Pcg32& rng, RayCount& count) const {
-        if (light_count == 0 || v.material->mirror >= 1) return Vec3f::Zero();
+        if (emitters.empty() || v.material->mirror >= 1) return Vec3f::Zero();
         float pick = rng.next();
         Vec2f u = rng.next2();
         const int k = pick_light(pick);

@@ -392,7 +392,6 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);
-        r.valid_texels = 0;
         done_work += work[i];
 
         PackageObject po;

@@ -152,14 +152,11 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
             glTextureStorage2D(m_shaded_packed.id(), 1, GL_RGBA16F, pw, ph);
             m_texture_bytes += static_cast<std::uint64_t>(pw) * ph * 8;
         }
-        {
-            gl::Framebuffer fbo = gl::create_framebuffer();
-            glNamedFramebufferTexture(fbo.id(), GL_COLOR_ATTACHMENT0, m_mipmapped ? m_shaded_packed.id() : m_shaded.id(), 0);
-            const GLenum status = glCheckNamedFramebufferStatus(fbo.id(), GL_FRAMEBUFFER);
-            if (status != GL_FRAMEBUFFER_COMPLETE)
-                throw Error(where, "a complete framebuffer for the texel-space pass", fmt::format("status 0x{:x}", status));
-            m_shaded_fbos.push_back(std::move(fbo));
-        }
+        m_shaded_fbo = gl::create_framebuffer();
+        glNamedFramebufferTexture(m_shaded_fbo.id(), GL_COLOR_ATTACHMENT0, m_mipmapped ? m_shaded_packed.id() : m_shaded.id(), 0);
+        const GLenum status = glCheckNamedFramebufferStatus(m_shaded_fbo.id(), GL_FRAMEBUFFER);
+        if (status != GL_FRAMEBUFFER_COMPLETE)
+            throw Error(where, "a complete framebuffer for the texel-space pass", fmt::format("status 0x{:x}", status));
         m_empty_vao = gl::create_vertex_array();
     }
 
@@ -208,7 +205,7 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
     // of the packed atlas (the pass reads packed texel gl_FragCoord + u_offset); for a mip chain
     // the rectangles are then copied into its levels.
     const int levels = m_settings.max_level >= 0 ? std::min(m_levels, m_settings.max_level + 1) : m_levels;
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbos[0].id());
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbo.id());
     glUniform2i(m_texel_program.uniform("u_offset"), 0, 0);
     for (int l = 0; l < levels; ++l) {
         const auto& o = m_packing.origin[static_cast<std::size_t>(l)];

@@ -21,7 +21,6 @@ struct PrecomputeOptions {
 struct PrecomputeObjectReport {
     std::string name;
     int atlas_size = 0;
-    std::size_t valid_texels = 0;
     double seconds_bake = 0, seconds_generate = 0, seconds_compress = 0;
     std::uint64_t slfc_bytes = 0;
     bool resumed = false;  // finished by an earlier, interrupted run

@@ -84,7 +84,7 @@ private:
     gl::Texture m_bases, m_clusters, m_weights;
     gl::Texture m_shaded, m_position, m_normal, m_tangent;
     gl::Texture m_shaded_packed;  // mip chains: the packed staging atlas the texel pass draws into
-    std::vector<gl::Framebuffer> m_shaded_fbos;  // one: the packed atlas (m_shaded or m_shaded_packed)
+    gl::Framebuffer m_shaded_fbo;  // the packed atlas the texel pass draws into (m_shaded or m_shaded_packed)
     bool m_mipmapped = false;
     std::optional<Error> m_texel_error;  // why texel shading is unavailable (overlapping charts)
     gl::VertexArray m_empty_vao;
