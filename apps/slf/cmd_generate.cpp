@@ -1,4 +1,4 @@
-// slf generate Li.exr --btf M.btf.exr [--uv-scale S] [--basis naive|sh:ORDER|wavelet:K]
+// slf generate Li.exr --btf M.btf.exr [--uv-scale S] [--basis naive|lights|sh:ORDER|wavelet:K]
 //   [--view-directions parabolic:8] -o Lo.exr
 #include "command.h"
 
@@ -23,7 +23,7 @@ std::function<int()> setup_generate(CLI::App& sub) {
     sub.add_option("INCOMING", o->input, "Incoming SLF (Li.exr, local incident directions)")->required();
     sub.add_option("--btf", o->btf, "Material (.btf.exr)")->required();
     sub.add_option("-o,--output", o->output, "Outgoing SLF (.exr)")->required();
-    sub.add_option("--basis", o->basis, "naive, sh:ORDER (1..20) or wavelet:K (K or all)");
+    sub.add_option("--basis", o->basis, "naive, lights (the BTF's own light directions: naive's result at L instead of D coefficients), sh:ORDER (1..20) or wavelet:K (K or all)");
     sub.add_option("--view-directions", o->views, "Output view directions (default parabolic:8, ready for slf compress)");
     sub.add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas")->check(CLI::PositiveNumber);
     sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));

@@ -50,7 +50,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
     sub.add_option("--btf", o->btf, "Material (.btf.exr)")->required();
     sub.add_option("-o,--output", o->output, "Compressed outgoing SLF (.slfc); not with a scene package");
     sub.add_option("--object", o->object, "With a scene package: the object to re-generate and re-compress");
-    sub.add_option("--basis", o->basis, "sh:ORDER, wavelet:K or naive");
+    sub.add_option("--basis", o->basis, "sh:ORDER, wavelet:K, lights (the BTF's own light directions: exact, L coefficients) or naive");
     sub.add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas")->check(CLI::PositiveNumber);
     sub.add_option("--li-cache", o->cache, "Projected-Li cache file (default: beside Li in .slf-cache/)");
     sub.add_option("--btf-cache", o->btf_cache, "Projected-BTF cache file (default: beside the BTF in .slf-cache/)");
@@ -78,7 +78,9 @@ std::function<int()> setup_swap(CLI::App& sub) {
         }
         if (!o->object.empty()) throw Error("--object", "a scene package as INCOMING", o->input);
         if (o->output.empty()) throw Error("-o", "the output .slfc", "none");
-        const BasisSpec basis = BasisSpec::parse(o->basis, "--basis");
+        BasisSpec basis = BasisSpec::parse(o->basis, "--basis");
+        // lights: Li is projected on the BTF's own light directions, read from its header.
+        if (basis.kind == BasisKind::Lights) basis = basis.bound_to(read_btf_info(o->btf).lights);
         nlohmann::json stages = nlohmann::json::object();
         auto t = std::chrono::steady_clock::now();
         const auto t_total = t;

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cstring>
 #include <chrono>
 #include <cmath>
 #include <numeric>
@@ -33,7 +34,7 @@ int parse_positive(std::string_view text, const std::string& where, const std::s
     int v = 0;
     auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
     if (ec != std::errc() || ptr != text.data() + text.size() || v < 1)
-        throw Error(where, "a basis naive, sh:ORDER (1..20) or wavelet:K (K >= 1 or all)", fmt::format("'{}'", spec));
+        throw Error(where, "a basis naive, lights, sh:ORDER (1..20) or wavelet:K (K >= 1 or all)", fmt::format("'{}'", spec));
     return v;
 }
 
@@ -65,9 +66,37 @@ MatrixXfC sh_weighted_matrix(int order, const DirectionSet& set) {
     return (g_inv_sqrt * y.transpose() * w.asDiagonal()).cast<float>();
 }
 
+// (L x D) projection of Li on the BTF light directions' interpolation kernels: A(l, d) =
+// r_l(wd) solid_angle(d), r the cosine-weighted Resampler taps from the light set to Li's
+// directions -- the same taps project_btf and Btf::interpolate use, so that sum_l f*_l (A Li)_l is
+// naive's sum_d f*(wd) Li(wd) solid_angle(d) reassociated.
+MatrixXfC lights_weighted_matrix(const DirectionSet& lights, const DirectionSet& incoming) {
+    MatrixXfC a = MatrixXfC::Zero(static_cast<Eigen::Index>(lights.size()), static_cast<Eigen::Index>(incoming.size()));
+    const Resampler r(lights, incoming, Resampler::Weighting::Cosine);
+    for (std::size_t d = 0; d < incoming.size(); ++d)
+        for (const auto& tap : r.taps(d)) a(Eigen::Index(tap.source), Eigen::Index(d)) += tap.weight * incoming.solid_angle(d);
+    return a;
+}
+
 std::size_t dense_size_of(const BasisSpec& basis, const DirectionSet& incoming) {
-    return basis.kind == BasisKind::SphericalHarmonics ? static_cast<std::size_t>(sh::coefficient_count(basis.order))
-                                                       : incoming.size();
+    switch (basis.kind) {
+    case BasisKind::SphericalHarmonics: return static_cast<std::size_t>(sh::coefficient_count(basis.order));
+    case BasisKind::Lights: return basis.lights.size();
+    default: return incoming.size();
+    }
+}
+
+// FNV-1a over the directions' bits: names explicit light sets apart in cache keys.
+std::uint32_t direction_hash(const DirectionSet& set) {
+    std::uint32_t h = 2166136261u;
+    for (const Vec3f& d : set.directions())
+        for (int i = 0; i < 3; ++i) {
+            std::uint32_t bits = 0;
+            const float f = d[i];
+            std::memcpy(&bits, &f, 4);
+            for (int b = 0; b < 4; ++b) h = (h ^ ((bits >> (8 * b)) & 0xffu)) * 16777619u;
+        }
+    return h;
 }
 
 void check_coverage(const DirectionSet& have, const DirectionSet& need, const std::string& where, const char* what,
@@ -90,6 +119,7 @@ void check_coverage(const DirectionSet& have, const DirectionSet& need, const st
 
 BasisSpec BasisSpec::parse(const std::string& spec, const std::string& where) {
     if (spec == "naive") return naive();
+    if (spec == "lights") return btf_lights({});
     if (spec.rfind("sh:", 0) == 0) {
         int order = parse_positive(std::string_view(spec).substr(3), where, spec);
         if (order > sh::kMaxOrder)
@@ -98,7 +128,13 @@ BasisSpec BasisSpec::parse(const std::string& spec, const std::string& where) {
     }
     if (spec == "wavelet:all" || spec == "wavelet") return wavelet(0);
     if (spec.rfind("wavelet:", 0) == 0) return wavelet(parse_positive(std::string_view(spec).substr(8), where, spec));
-    throw Error(where, "a basis naive, sh:ORDER (1..20) or wavelet:K (K >= 1 or all)", fmt::format("'{}'", spec));
+    throw Error(where, "a basis naive, lights, sh:ORDER (1..20) or wavelet:K (K >= 1 or all)", fmt::format("'{}'", spec));
+}
+
+BasisSpec BasisSpec::bound_to(const DirectionSet& btf_light_set) const {
+    BasisSpec b = *this;
+    if (b.kind == BasisKind::Lights && b.lights.empty()) b.lights = btf_light_set;
+    return b;
 }
 
 std::string BasisSpec::name() const {
@@ -106,6 +142,10 @@ std::string BasisSpec::name() const {
     case BasisKind::Naive: return "naive";
     case BasisKind::SphericalHarmonics: return fmt::format("sh:{}", order);
     case BasisKind::Wavelet: return coefficients > 0 ? fmt::format("wavelet:{}", coefficients) : "wavelet:all";
+    case BasisKind::Lights:
+        if (lights.empty()) return "lights";
+        if (lights.kind() == DirectionSetKind::Explicit) return fmt::format("lights:{}-{:08x}", lights.name(), direction_hash(lights));
+        return "lights:" + lights.name();
     }
     return "?";
 }
@@ -113,6 +153,7 @@ std::string BasisSpec::name() const {
 ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis) {
     SLF_CHECK(basis.kind != BasisKind::SphericalHarmonics || (basis.order >= 1 && basis.order <= sh::kMaxOrder),
               "SH order {}", basis.order);
+    SLF_CHECK(basis.kind != BasisKind::Lights || !basis.lights.empty(), "the lights basis is not bound to a BTF light set");
     ProjectedIncoming out;
     out.basis = basis;
     out.width = li.width();
@@ -137,8 +178,9 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
             }
             progress.add(std::min(n, e * kTexelBlock) - b * kTexelBlock);
         });
-    } else if (basis.kind == BasisKind::SphericalHarmonics) {
-        const MatrixXfC a = sh_weighted_matrix(basis.order, li.directions());
+    } else if (basis.kind == BasisKind::SphericalHarmonics || basis.kind == BasisKind::Lights) {
+        const MatrixXfC a = basis.kind == BasisKind::Lights ? lights_weighted_matrix(basis.lights, li.directions())
+                                                            : sh_weighted_matrix(basis.order, li.directions());
         parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
             MatrixXfC x(static_cast<Eigen::Index>(d_count), static_cast<Eigen::Index>(3 * kTexelBlock));
             for (std::size_t blk = b; blk < e; ++blk) {
@@ -217,16 +259,20 @@ ProjectedIncoming keep_largest(const ProjectedIncoming& dense, std::size_t k) {
 ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const DirectionSet& views, const BasisSpec& basis,
                          const std::string& where) {
     check_coverage(btf.lights(), incoming, where, "light", "incoming (Li)");
+    if (basis.kind == BasisKind::Lights && !basis.lights.empty() && !(basis.lights == btf.lights()))
+        throw Error(where, fmt::format("a BTF measured on the light directions the basis was made for ({})", basis.bound_to({}).name()),
+                    fmt::format("light directions {}", btf.lights().name()));
+    const BasisSpec bound = basis.bound_to(btf.lights());
     check_coverage(btf.views(), views, where, "view", "output view");
     ProjectedBtf out;
-    out.basis = basis;
+    out.basis = bound;
     if (out.basis.kind == BasisKind::Wavelet) out.basis.coefficients = 0;
     out.width = btf.width();
     out.height = btf.height();
     out.incoming = incoming;
     out.views = views;
     const std::size_t d_count = incoming.size(), v_count = views.size(), s_count = btf.texel_count();
-    const std::size_t k_count = dense_size_of(basis, incoming);
+    const std::size_t k_count = dense_size_of(bound, incoming);
     out.dense_size = k_count;
     const std::uint64_t bytes = std::uint64_t(s_count) * 3 * v_count * k_count * sizeof(float);
     if (bytes > kMaxTransferBytes)
@@ -248,7 +294,8 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
     {
         Eigen::MatrixXd b_mat(static_cast<Eigen::Index>(d_count), static_cast<Eigen::Index>(k_count));
         switch (basis.kind) {
-        case BasisKind::Naive: b_mat.setIdentity(); break;
+        case BasisKind::Naive:
+        case BasisKind::Lights: b_mat.setIdentity(); break;
         case BasisKind::SphericalHarmonics: b_mat = sh_weighted_matrix(basis.order, incoming).transpose().cast<double>(); break;
         case BasisKind::Wavelet: {
             const HemisphereHaar haar(incoming);
@@ -266,7 +313,9 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
         const Resampler rl(btf.lights(), incoming, Resampler::Weighting::Cosine);
         for (std::size_t d = 0; d < d_count; ++d)
             for (const auto& tap : rl.taps(d)) rt(Eigen::Index(tap.source), Eigen::Index(d)) += tap.weight;
-        p_mat = (rt * b_mat).cast<float>();
+        // lights: coefficients are already on the BTF's light directions, P = identity (L x L).
+        p_mat = basis.kind == BasisKind::Lights ? MatrixXfC::Identity(static_cast<Eigen::Index>(l_count), static_cast<Eigen::Index>(l_count))
+                                                : MatrixXfC((rt * b_mat).cast<float>());
     }
     const Resampler rv(btf.views(), views);
     std::vector<std::vector<Resampler::Tap>> view_taps(v_count);
@@ -304,7 +353,8 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
 SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf, const GenerateOptions& options,
                            GenerateStats* stats) {
     const double t_start = now();
-    const bool same_basis = li.basis.kind == btf.basis.kind && li.basis.order == btf.basis.order;
+    const bool same_basis =
+        li.basis.kind == btf.basis.kind && li.basis.order == btf.basis.order && li.basis.lights == btf.basis.lights;
     SLF_CHECK(same_basis, "incoming projected in {}, BTF in {}", li.basis.name(), btf.basis.name());
     if (!(li.directions == btf.incoming) || li.dense_size != btf.dense_size)
         throw Error("generate", fmt::format("a BTF projected on the incoming SLF's directions ({})", li.directions.name()),
@@ -408,7 +458,7 @@ SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const Ba
     const double t0 = now();
     ProjectedBtf pb = project_btf(btf, li.directions(), views, basis, where);
     const double t1 = now();
-    ProjectedIncoming pi = project_incoming(li, basis);
+    ProjectedIncoming pi = project_incoming(li, pb.basis);
     const double t2 = now();
     SurfaceLightField lo = convolve(pi, pb, options, stats);
     if (stats) stats->seconds_project_btf = t1 - t0, stats->seconds_project_incoming = t2 - t1;

@@ -381,7 +381,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 const Btf btf = read_btf_exr(o.btf);
                 GenerateOptions g;
                 g.uv_scale = o.uv_scale;
-                lo = generate(li, btf, BasisSpec::naive(), preset.views, g, nullptr, o.btf.string());
+                // The BTF's own light directions: naive quadrature's result at L instead of D coefficients.
+                lo = generate(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, o.btf.string());
                 r.seconds_generate = now() - t0;
             }
             remove_checkpoint(b.checkpoint);
@@ -446,7 +447,7 @@ double swap_package_object(const fs::path& package, const std::string& object, c
     const SurfaceLightField li = read_slf_exr(o.incoming);
     GenerateOptions g;
     g.uv_scale = uv_scale;
-    const SurfaceLightField lo = generate(li, btf, BasisSpec::naive(), preset.views, g, nullptr, btf_path.string());
+    const SurfaceLightField lo = generate(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, btf_path.string());
     CompressResult c = compress(lo, compress_options_for(lo, preset, options.seed));
     write_slfc(o.slfc, c.compressed);
     std::error_code ec;

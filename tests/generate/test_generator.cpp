@@ -1,4 +1,4 @@
-// One suite for all three bases (naive, spherical harmonics, wavelets).
+// One suite for all bases (naive, the BTF's light directions, spherical harmonics, wavelets).
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/frame.h"
@@ -122,14 +122,15 @@ TEST_P(AllBases, BtfWithoutTheNeededDirectionsIsRefused) {
 
 TEST_P(AllBases, ProjectionsOnDifferentDirectionSetsDoNotMix) {
     const Case c = GetParam();
-    const BasisSpec basis = BasisSpec::parse(c.basis);
+    const BasisSpec basis = BasisSpec::parse(c.basis).bound_to(hemicube());  // the Lambert BTF's light set
     ProjectedIncoming li = project_incoming(make_uniform_incoming(2, 2, DirectionSet::uniform(300), Vec3f::Ones()), basis);
     ProjectedBtf btf = project_btf(make_lambert_btf(Vec3f::Ones(), hemicube(), views()), hemicube(), views(), basis);
     EXPECT_THROW(convolve(li, btf), Error);
 }
 
 INSTANTIATE_TEST_SUITE_P(Bases, AllBases,
-                         ::testing::Values(Case{"naive", kExactRelTolerance, true}, Case{"sh:10", 0.02, false},
+                         ::testing::Values(Case{"naive", kExactRelTolerance, true}, Case{"lights", kExactRelTolerance, true},
+                                           Case{"sh:10", 0.02, false},
                                            Case{"wavelet:all", kExactRelTolerance, true}, Case{"wavelet:128", 0.05, true}),
                          [](const auto& param_info) {
                              std::string n = param_info.param.basis;
@@ -281,7 +282,38 @@ TEST(Generate, BtfProjectionCacheRoundTrip) {
     EXPECT_TRUE(test::temporaries(dir).empty());
 }
 
+// The lights basis (the BTF's own light directions) is naive quadrature reassociated: on
+// leather-light's ubo81 lights 81 coefficients per texel and channel instead of hemicube's 768
+// (the parameterised suite checks the result against naive to kExactRelTolerance).
+TEST(Generate, LightsBasisHasOneCoefficientPerBtfLightAndNeedsThatBtf) {
+    const BasisSpec lights = BasisSpec::parse("lights").bound_to(leather().lights());
+    EXPECT_EQ(lights.name(), "lights:" + leather().lights().name());
+    ProjectedIncoming li = project_incoming(busy_incoming(), lights);
+    EXPECT_EQ(li.dense_size, leather().light_count());
+    ProjectedBtf pb = project_btf(leather(), hemicube(), views(), lights);
+    EXPECT_EQ(pb.dense_size, leather().light_count());
+    GenerateStats naive_stats, lights_stats;
+    (void)convolve(project_incoming(busy_incoming(), BasisSpec::naive()), project_btf(leather(), hemicube(), views(), BasisSpec::naive()),
+                   {2.0f}, &naive_stats);
+    (void)convolve(li, pb, {2.0f}, &lights_stats);
+    EXPECT_DOUBLE_EQ(naive_stats.multiply_adds / lights_stats.multiply_adds,
+                     static_cast<double>(hemicube().size()) / static_cast<double>(leather().light_count()));
+    // Made for another light set: refused, naming the BTF.
+    try {
+        project_btf(leather(), hemicube(), views(), BasisSpec::btf_lights(hemicube()), "M.btf.exr");
+        FAIL();
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("M.btf.exr"), std::string::npos) << e.what();
+    }
+    // Explicit sets of the same size get different names (cache keys).
+    const DirectionSet a = DirectionSet::from_directions({Vec3f(0, 0, 1), Vec3f(0.6f, 0, 0.8f)});
+    const DirectionSet b = DirectionSet::from_directions({Vec3f(0, 0, 1), Vec3f(0, 0.6f, 0.8f)});
+    EXPECT_NE(BasisSpec::btf_lights(a).name(), BasisSpec::btf_lights(b).name());
+}
+
 TEST(Generate, BasisSpellings) {
+    EXPECT_EQ(BasisSpec::parse("lights").kind, BasisKind::Lights);
+    EXPECT_EQ(BasisSpec::parse("lights").name(), "lights");
     EXPECT_EQ(BasisSpec::parse("sh:10").order, 10);
     EXPECT_EQ(BasisSpec::parse("wavelet:64").coefficients, 64);
     EXPECT_EQ(BasisSpec::parse("wavelet:all").name(), "wavelet:all");

@@ -8,7 +8,14 @@
 //               texel in its local frame, the BTF per (spatial texel, view direction);
 //   wavelet:K   Haar wavelets on the equal-area hemisphere square (hemisphere_haar.h) with
 //               non-linear approximation: the K largest coefficients of Li per texel (K = 0 or
-//               "wavelet:all": every coefficient, which equals naive exactly).
+//               "wavelet:all": every coefficient, which equals naive exactly);
+//   lights      the BTF's own light directions: the BTF is known only at its L measured light
+//               directions and interpolated between them (Resampler, cosine weighting), so
+//               f*(wi) = sum_l r_l(wi) f*_l and the integral is exactly sum_l f*_l c_l with
+//               c_l = sum_d r_l(wd) Li(wd) solid_angle(d), Li's projection on the interpolation
+//               kernels. The same number as naive (up to float rounding) at L instead of D
+//               coefficients (ubo81: 81 instead of hemicube's 768). Exact for that BTF's light
+//               set only: the basis carries the set.
 // Each basis projects Li once per scene (project_incoming) and the BTF once per material
 // (project_btf); a swap then pays only convolve(): per texel, Lo coefficients in the output view
 // directions = transfer matrix of its BTF spatial texel (V x K per channel) x Li coefficients.
@@ -38,18 +45,25 @@
 
 namespace slf {
 
-enum class BasisKind { Naive, SphericalHarmonics, Wavelet };
+enum class BasisKind { Naive, SphericalHarmonics, Wavelet, Lights };
 
 struct BasisSpec {
     BasisKind kind = BasisKind::Naive;
     int order = 0;         // SH order (bands 0 .. order - 1)
     int coefficients = 0;  // wavelet: kept coefficients per texel (0: all)
+    DirectionSet lights;   // lights: the BTF's light directions (empty until bound to a BTF)
 
-    // "naive", "sh:ORDER", "wavelet:K" or "wavelet:all"; throws slf::Error(where, ...).
+    // "naive", "sh:ORDER", "wavelet:K", "wavelet:all" or "lights" (unbound: generate() binds it
+    // to the BTF's light set, see bound_to()); throws slf::Error(where, ...).
     static BasisSpec parse(const std::string& spec, const std::string& where = "--basis");
     static BasisSpec naive() { return {}; }
-    static BasisSpec spherical_harmonics(int order) { return {BasisKind::SphericalHarmonics, order, 0}; }
-    static BasisSpec wavelet(int coefficients) { return {BasisKind::Wavelet, 0, coefficients}; }
+    static BasisSpec spherical_harmonics(int order) { return {BasisKind::SphericalHarmonics, order, 0, {}}; }
+    static BasisSpec wavelet(int coefficients) { return {BasisKind::Wavelet, 0, coefficients, {}}; }
+    static BasisSpec btf_lights(const DirectionSet& lights) { return {BasisKind::Lights, 0, 0, lights}; }
+    // This basis with an unbound `lights` bound to `btf_light_set`; other bases unchanged.
+    BasisSpec bound_to(const DirectionSet& btf_light_set) const;
+    // "lights:<set name>" once bound; explicit sets add a hash of their directions, so that a
+    // cache keyed by the name never mixes two explicit sets of the same size.
     std::string name() const;
     bool operator==(const BasisSpec&) const = default;
 };
