@@ -1,12 +1,19 @@
 // Render benchmark: frame times of the SLF material (texel and fragment shading; nearest,
 // bilinear, trilinear; MSAA 1 and 4) against the plain diffuse-texture shader on the same mesh,
-// at 1920 x 1080, glFinish-bounded. The targets are read off texel shading (the default).
+// with the same back-face culling (the mesh is closed) and the same mip filter, at 1920 x 1080.
+// Frames are pipelined as in `slf view`: a batch of frames is issued with no glFinish between
+// them and timed over wall time up to one glFinish at its end (ms per frame = batch time /
+// frames); GL_TIME_ELAPSED queries are reported beside it (on llvmpipe they time the rasteriser
+// threads only). The target ratio is the median of kRounds paired batches (diffuse, then SLF,
+// in one run). The targets are read off texel shading (the default).
 //
-// The SLF: 1024 x 1024 texels, 128 clusters x 4 components. To keep set-up time small on the
-// benchmark machine it is built from a real local-PCA compression of the synthetic SLF at
-// 256 x 256 (128 clusters): levels 0 and 1 are that level 0 upsampled (nearest, x4 and x2),
-// levels 2.. are its levels. Cluster regions therefore have the shapes clustering gives; the
-// per-fragment work (texel fetches, cluster borders, reconstruction) is that of any 1024^2 SLF.
+// The SLF: 1024 x 1024 texels, 128 clusters x 4 components, 11 levels. To keep set-up time
+// small on the benchmark machine it is built from a real local-PCA compression (8 iterations)
+// of the synthetic cube-sphere SLF (slf/slf/synth.h, parabolic 8 x 8 directions) at 256 x 256
+// (128 clusters x 4): levels 0 and 1 are that level 0 upsampled (nearest, x4 and x2), levels
+// 2.. are its levels 0.. (256^2 down to 1^2). Cluster regions therefore have the shapes
+// clustering gives; the per-texel work (texel fetches, reconstruction) is that of any 1024^2
+// SLF. The mesh: the cube sphere at 64 x 64 quads per face (49152 triangles, closed).
 #include "bench_util.h"
 
 #include "slf/compress/compressor.h"
@@ -25,8 +32,7 @@ namespace {
 
 constexpr int kWidth = 1920, kHeight = 1080;
 constexpr int kAtlas = 1024, kSourceAtlas = 256, kClusters = 128, kComponents = 4;
-constexpr int kWarmup = 5;
-constexpr int kFrames = 60;
+constexpr int kWarmup = 3;
 
 CompressedSlf make_bench_slfc(const std::filesystem::path& cache) {
     if (std::filesystem::exists(cache)) return read_slfc(cache);
@@ -63,32 +69,64 @@ CompressedSlf make_bench_slfc(const std::filesystem::path& cache) {
     return out;
 }
 
+constexpr int kBatch = 20;   // frames per pipelined batch
+constexpr int kRounds = 7;   // paired batches of the target ratios
+constexpr int kBatches = 3;  // batches per plain timing (median)
+
 struct Timing {
-    double median_ms = 0, mean_ms = 0, p90_ms = 0, min_ms = 0;
+    double ms = 0;          // per frame, median over batches of (batch wall time / frames)
+    double serial_ms = 0;   // glFinish after every frame (the latency of one frame), median
+    double timer_ms = -1;   // GL_TIME_ELAPSED per frame, median (-1: no result)
 };
 
-Timing time_frames(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam) {
-    for (int i = 0; i < kWarmup; ++i) r.render(mesh, m, cam);
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+// One pipelined batch: frames issued back to back, one glFinish at the end.
+double batch_ms(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam, int frames = kBatch) {
     glFinish();
-    std::vector<double> ms;
-    for (int i = 0; i < kFrames; ++i) {
-        const double t0 = bench::now_seconds();
-        r.render(mesh, m, cam);
-        glFinish();
-        ms.push_back((bench::now_seconds() - t0) * 1e3);
-    }
+    const double t0 = bench::now_seconds();
+    for (int i = 0; i < frames; ++i) r.render(mesh, m, cam);
+    glFinish();
+    return (bench::now_seconds() - t0) * 1e3 / frames;
+}
+
+Timing time_frames(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam, int batches = kBatches) {
+    for (int i = 0; i < kWarmup; ++i) r.render(mesh, m, cam);
     Timing t;
-    t.mean_ms = std::accumulate(ms.begin(), ms.end(), 0.0) / static_cast<double>(ms.size());
-    std::sort(ms.begin(), ms.end());
-    t.median_ms = ms[ms.size() / 2];
-    t.p90_ms = ms[ms.size() * 9 / 10];
-    t.min_ms = ms.front();
+    std::vector<double> b;
+    for (int i = 0; i < batches; ++i) b.push_back(batch_ms(r, mesh, m, cam));
+    t.ms = median(b);
+    // Serial frames with a timer query around each (the query result read after glFinish).
+    std::vector<double> serial, timer;
+    GLuint q = 0;
+    glCreateQueries(GL_TIME_ELAPSED, 1, &q);
+    for (int i = 0; i < 5; ++i) {
+        const double t0 = bench::now_seconds();
+        glBeginQuery(GL_TIME_ELAPSED, q);
+        r.render(mesh, m, cam);
+        glEndQuery(GL_TIME_ELAPSED);
+        glFinish();
+        serial.push_back((bench::now_seconds() - t0) * 1e3);
+        GLuint64 ns = 0;
+        glGetQueryObjectui64v(q, GL_QUERY_RESULT, &ns);
+        timer.push_back(static_cast<double>(ns) * 1e-6);
+    }
+    glDeleteQueries(1, &q);
+    t.serial_ms = median(serial);
+    t.timer_ms = median(timer);
     return t;
 }
 
 nlohmann::json to_json(const Timing& t) {
-    return {{"median_ms", t.median_ms}, {"mean_ms", t.mean_ms}, {"p90_ms", t.p90_ms}, {"min_ms", t.min_ms},
-            {"fps_median", 1000.0 / t.median_ms}};
+    return {{"ms", t.ms}, {"fps", 1000.0 / t.ms}, {"serial_ms", t.serial_ms}, {"timer_query_ms", t.timer_ms}};
+}
+
+nlohmann::json to_json(const SlfMaterial::TexelPassStats& s) {
+    return {{"tiles_shaded", s.tiles_shaded}, {"tiles_total", s.tiles_total}, {"texels_shaded", s.texels_shaded},
+            {"texels_total", s.texels_total}, {"texel_fraction", static_cast<double>(s.texels_shaded) / static_cast<double>(s.texels_total)}};
 }
 
 }  // namespace
@@ -117,7 +155,7 @@ int main(int argc, char** argv) {
             Camera camera;
         };
         const View kViews[] = {{"close", Camera::orbit(30, 15, 1.75f)}, {"far", Camera::orbit(30, 15, 5.0f)}};
-        double ratio_close = 0, fps_close = 0, trilinear_close = 0;
+        nlohmann::json targets = nlohmann::json::object();
         for (const View& v : kViews) {
             nlohmann::json j;
             OffscreenRenderer r(kWidth, kHeight, 1);
@@ -126,48 +164,85 @@ int main(int argc, char** argv) {
             std::size_t covered = 0;
             for (std::size_t i = 0; i < img.rgba.size() / 4; ++i) covered += img.rgba[i * 4 + 3] > 0.5f;
             j["coverage"] = static_cast<double>(covered) / (static_cast<double>(kWidth) * kHeight);
-            const Timing d = time_frames(r, gpu_mesh, diffuse, v.camera);
-            j["diffuse"] = to_json(d);
-            // The frame floor: clear, one off-screen triangle, glFinish (what no shader can go below).
+            // The frame floor: clear, one off-screen triangle (what no shader can go below).
             j["empty_frame"] = to_json(time_frames(r, empty_mesh, diffuse, v.camera));
+
+            // The target: texel shading, bilinear, against the diffuse texture with the same
+            // filter (GL_LINEAR_MIPMAP_NEAREST both), kRounds paired pipelined batches.
+            slf_material.settings() = SlfDrawSettings{};
+            slf_material.settings().filter = SpatialFilter::Bilinear;
+            diffuse.set_filter(SpatialFilter::Bilinear);
+            for (int i = 0; i < kWarmup; ++i) r.render(gpu_mesh, diffuse, v.camera), r.render(gpu_mesh, slf_material, v.camera);
+            std::vector<double> ratios, d_ms, s_ms;
+            for (int round = 0; round < kRounds; ++round) {
+                d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera));
+                s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera));
+                ratios.push_back(s_ms.back() / d_ms.back());
+            }
+            std::sort(ratios.begin(), ratios.end());
+            const double ratio = median(ratios);
+            j["bilinear_paired"] = {{"rounds", kRounds}, {"frames_per_batch", kBatch}, {"ratio_median", ratio},
+                                    {"ratio_min", ratios.front()}, {"ratio_max", ratios.back()},
+                                    {"slf_ms_median", median(s_ms)}, {"diffuse_ms_median", median(d_ms)},
+                                    {"slf_fps", 1000.0 / median(s_ms)}, {"diffuse_fps", 1000.0 / median(d_ms)}};
+            j["texel_pass_tiles"] = to_json(slf_material.last_texel_pass());
+            targets[v.name] = {{"bilinear_over_diffuse", ratio}, {"slf_fps", 1000.0 / median(s_ms)},
+                               {"tiles_shaded", slf_material.last_texel_pass().tiles_shaded},
+                               {"tiles_total", slf_material.last_texel_pass().tiles_total},
+                               {"texel_fraction", static_cast<double>(slf_material.last_texel_pass().texels_shaded) /
+                                                      static_cast<double>(slf_material.last_texel_pass().texels_total)}};
+
+            // Every filter, both shading spaces, each against the diffuse texture with its filter.
+            for (SpatialFilter f : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
+                diffuse.set_filter(f);
+                j["diffuse"][to_string(f)] = to_json(time_frames(r, gpu_mesh, diffuse, v.camera));
+            }
             for (ShadingSpace sh : {ShadingSpace::Texel, ShadingSpace::Fragment}) {
-                slf_material.settings().shading = sh;
                 nlohmann::json js;
                 for (SpatialFilter f : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
+                    slf_material.settings().shading = sh;
                     slf_material.settings().filter = f;
-                    const Timing t = time_frames(r, gpu_mesh, slf_material, v.camera);
+                    const Timing t = time_frames(r, gpu_mesh, slf_material, v.camera, sh == ShadingSpace::Fragment ? 1 : kBatches);
                     js[to_string(f)] = to_json(t);
-                    js[to_string(f)]["ratio_to_diffuse"] = t.median_ms / d.median_ms;
-                    if (std::string(v.name) == "close" && sh == ShadingSpace::Texel && f == SpatialFilter::Bilinear)
-                        ratio_close = t.median_ms / d.median_ms, fps_close = 1000.0 / t.median_ms;
-                    if (std::string(v.name) == "close" && sh == ShadingSpace::Texel && f == SpatialFilter::Trilinear)
-                        trilinear_close = t.median_ms;
+                    js[to_string(f)]["ratio_to_diffuse"] = t.ms / j["diffuse"][to_string(f)]["ms"].get<double>();
                 }
                 j[to_string(sh) + "_shading"] = js;
             }
-            slf_material.settings().shading = ShadingSpace::Texel;
-            slf_material.settings().filter = SpatialFilter::Bilinear;
-            {
-                // The texel-space pass alone (bind() runs it), every level shaded.
-                const ViewUniforms vu = ViewUniforms::from_camera(v.camera, kWidth, kHeight);
-                std::vector<double> ms;
-                for (int i = 0; i < kWarmup + kFrames; ++i) {
-                    const double t0 = bench::now_seconds();
-                    slf_material.bind(vu);
+            // Texel shading, bilinear, without tile culling (every texel of every level): what culling saves.
+            slf_material.settings() = SlfDrawSettings{};
+            slf_material.settings().cull_texels = false;
+            j["texel_shading_unculled_bilinear"] = to_json(time_frames(r, gpu_mesh, slf_material, v.camera));
+            // The texel-space pass alone (prepare()), culled and unculled, pipelined.
+            const ViewUniforms vu = ViewUniforms::from_camera(v.camera, kWidth, kHeight);
+            for (bool cull : {true, false}) {
+                slf_material.settings().cull_texels = cull;
+                std::vector<double> b;
+                for (int rep = 0; rep < kBatches; ++rep) {
                     glFinish();
-                    if (i >= kWarmup) ms.push_back((bench::now_seconds() - t0) * 1e3);
+                    const double t0 = bench::now_seconds();
+                    for (int i = 0; i < kBatch; ++i) slf_material.prepare(vu);
+                    glFinish();
+                    b.push_back((bench::now_seconds() - t0) * 1e3 / kBatch);
                 }
-                std::sort(ms.begin(), ms.end());
-                j["texel_pass_median_ms"] = ms[ms.size() / 2];
+                j[cull ? "texel_pass_ms" : "texel_pass_unculled_ms"] = median(b);
             }
+            slf_material.settings() = SlfDrawSettings{};
             {
                 OffscreenRenderer r4(kWidth, kHeight, 4);
-                slf_material.settings().filter = SpatialFilter::Bilinear;
-                j["bilinear_msaa4"] = to_json(time_frames(r4, gpu_mesh, slf_material, v.camera));
-                j["diffuse_msaa4"] = to_json(time_frames(r4, gpu_mesh, diffuse, v.camera));
+                diffuse.set_filter(SpatialFilter::Bilinear);
+                j["bilinear_msaa4"] = to_json(time_frames(r4, gpu_mesh, slf_material, v.camera, 1));
+                j["diffuse_bilinear_msaa4"] = to_json(time_frames(r4, gpu_mesh, diffuse, v.camera, 1));
             }
             views[v.name] = j;
             context->check_errors("bench");
+        }
+        const double close_ratio = targets["close"]["bilinear_over_diffuse"].get<double>();
+        targets["ratio_target"] = 1.3;
+        targets["ratio_met"] = close_ratio <= 1.3;
+        for (const View& v : kViews) {
+            targets[v.name]["texel_pass_ms"] = views[v.name]["texel_pass_ms"];
+            targets[v.name]["texel_pass_unculled_ms"] = views[v.name]["texel_pass_unculled_ms"];
+            targets[v.name]["coverage"] = views[v.name]["coverage"];
         }
         const char* lp = std::getenv("LP_NUM_THREADS");
         nlohmann::json out = {
@@ -179,14 +254,18 @@ int main(int argc, char** argv) {
             {"image", {{"width", kWidth}, {"height", kHeight}}},
             {"slf", {{"atlas", kAtlas}, {"clusters", slfc.clusters}, {"components", slfc.components},
                      {"levels", slfc.levels.size()}, {"texture_bytes", slf_material.texture_bytes()},
-                     {"construction", "256^2 local-PCA fit, levels 0-1 upsampled to 1024^2 (see bench/render.cpp)"}}},
+                     {"construction", "synthetic cube-sphere SLF (parabolic 8x8) at 256^2, local-PCA 128 clusters x 4 components "
+                                      "(8 iterations); levels 0-1 of the 1024^2 SLF are its level 0 upsampled x4 and x2 (nearest), "
+                                      "levels 2.. its levels (bench/render.cpp)"}}},
             {"mesh_triangles", mesh.triangles.size()},
-            {"frames", kFrames},
+            {"mesh_closed", gpu_mesh.culls_back_faces()},
+            {"timing", "pipelined batches of " + std::to_string(kBatch) + " frames, wall time per frame; median of " +
+                           std::to_string(kBatches) + " batches (fragment shading, MSAA: 1); target ratios: median of " +
+                           std::to_string(kRounds) + " paired batches; serial_ms: glFinish after each frame, median of 5; "
+                           "timer_query_ms: GL_TIME_ELAPSED of those frames"},
             {"setup_seconds", setup_s},
             {"views", views},
-            {"targets", {{"bilinear_fps_close", fps_close}, {"bilinear_fps_target", 60.0}, {"fps_met", fps_close >= 60.0},
-                         {"bilinear_over_diffuse_close", ratio_close}, {"ratio_target", 2.5}, {"ratio_met", ratio_close <= 2.5},
-                         {"trilinear_over_bilinear_close", trilinear_close * fps_close / 1000.0}}},
+            {"targets", targets},
         };
         bench::write_json(args, out);
     } catch (const std::exception& e) {

@@ -15,6 +15,7 @@
 #include "slf/core/error.h"
 #include "slf/package/manifest.h"
 #include "slf/render/background.h"
+#include "slf/render/frame_timer.h"
 #include "slf/render/framebuffer.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
@@ -190,6 +191,7 @@ int run_package(const ViewerOptions& o) {
     bool show_ui = o.show_ui;
     int frame = 0, screenshots = 0;
     double frame_ms = 0, draw_ms = 0;
+    FrameTimer timer;
     std::string status;
     // The selection: a mesh of the draw list (picked in the view or chosen in the object table),
     // with the distance of the pick.
@@ -291,12 +293,13 @@ int run_package(const ViewerOptions& o) {
         }
         const Camera cam = control.current();
 
-        const auto t0 = std::chrono::steady_clock::now();
+        // Pipelined: no glFinish; the GPU time arrives frames later from a timer query.
         for (auto& mat : materials) mat->settings() = ds;
+        timer.begin();
         renderer->render(draws, cam, m.environment, background.get());
         tonemap.run(renderer->hdr().color_texture(), fw, fh, tm, 0);
-        glFinish();
-        draw_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        timer.end();
+        if (const auto ms = timer.poll()) draw_ms = *ms;
         window.check_errors("slf view");
         ++frame;
 
@@ -306,7 +309,7 @@ int run_package(const ViewerOptions& o) {
             ImGui::SetNextWindowSize(ImVec2(410, static_cast<float>(std::max(200, std::min(fh - 16, 760)))), ImGuiCond_FirstUseEver);
             ImGui::Begin("slf view");
             ImGui::Text("%s", window.info().renderer.c_str());
-            ImGui::Text("frame %.2f ms, draw %.2f ms (%.0f fps)", frame_ms, draw_ms, frame_ms > 0 ? 1000.0 / frame_ms : 0.0);
+            ImGui::Text("frame %.2f ms (%.0f fps), GPU timer %.2f ms", frame_ms, frame_ms > 0 ? 1000.0 / frame_ms : 0.0, draw_ms);
             ImGui::Text("%s: %zu objects, %zu surfaces, %zu lights", m.folder.filename().string().c_str(), m.objects.size(),
                         m.surfaces.size(), m.lights.size());
             ImGui::Text("GPU textures %s", format_bytes(texture_bytes).c_str());

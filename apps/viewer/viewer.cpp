@@ -4,6 +4,7 @@
 
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
+#include "slf/render/frame_timer.h"
 #include "slf/render/framebuffer.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
@@ -69,6 +70,7 @@ int run(const ViewerOptions& o) {
     bool show_ui = o.show_ui;
     int frame = 0, screenshots = 0;
     double frame_ms = 0, draw_ms = 0;
+    FrameTimer timer;
     std::string status;
     auto last = std::chrono::steady_clock::now();
 
@@ -99,13 +101,15 @@ int run(const ViewerOptions& o) {
         Camera cam = Camera::orbit(orbit.azimuth, orbit.elevation, orbit.distance, orbit.target);
         cam.fov_y_deg = initial.fov_y_deg;
 
-        const auto t0 = std::chrono::steady_clock::now();
+        // Pipelined: no glFinish; the GPU time of the draw arrives frames later from a timer
+        // query, the frame time is wall time between swaps.
+        timer.begin();
         hdr->begin();
         draw(gpu_mesh, material, ViewUniforms::from_camera(cam, fw, fh));
         hdr->resolve();
         tonemap.run(hdr->color_texture(), fw, fh, tm, 0);
-        glFinish();
-        draw_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        timer.end();
+        if (const auto ms = timer.poll()) draw_ms = *ms;
         window.check_errors("slf view");
         ++frame;
 
@@ -114,7 +118,9 @@ int run(const ViewerOptions& o) {
             ImGui::SetNextWindowPos(ImVec2(8, 8), ImGuiCond_FirstUseEver);
             ImGui::Begin("slf view");
             ImGui::Text("%s", window.info().renderer.c_str());
-            ImGui::Text("frame %.2f ms, draw %.2f ms (%.0f fps)", frame_ms, draw_ms, frame_ms > 0 ? 1000.0 / frame_ms : 0.0);
+            ImGui::Text("frame %.2f ms (%.0f fps), GPU timer %.2f ms", frame_ms, frame_ms > 0 ? 1000.0 / frame_ms : 0.0, draw_ms);
+            const SlfMaterial::TexelPassStats& tp = material.last_texel_pass();
+            if (tp.tiles_total > 0) ImGui::Text("texel pass: %zu of %zu tiles", tp.tiles_shaded, tp.tiles_total);
             ImGui::Text("%d x %d, %d clusters x %d components, %d levels", slfc.atlas_width, slfc.atlas_height, slfc.clusters,
                         slfc.components, material.levels());
             ImGui::Separator();

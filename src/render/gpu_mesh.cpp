@@ -19,7 +19,7 @@ Mesh prepare_mesh_for_rendering(Mesh mesh, const std::string& where) {
     return mesh;
 }
 
-GpuMesh::GpuMesh(const Mesh& mesh) {
+GpuMesh::GpuMesh(const Mesh& mesh, FaceCulling culling) : m_cull_back(slf::culls_back_faces(mesh, culling)) {
     SLF_CHECK(mesh.has_uvs() && mesh.normals.size() == mesh.positions.size() &&
               mesh.tangents.size() == mesh.positions.size(), "mesh not prepared for rendering");
     std::vector<float> v(mesh.positions.size() * kFloatsPerVertex);

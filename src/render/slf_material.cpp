@@ -27,7 +27,8 @@ ViewUniforms ViewUniforms::from_camera(const Camera& camera, int width, int heig
     return v;
 }
 
-SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where) {
+SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where, FaceCulling culling)
+    : m_cull_back(slf::culls_back_faces(mesh, culling)) {
     slfc.validate(where);
     const int n = slfc.map_side, k = slfc.components;
     if (slfc.levels.empty()) throw Error(where, "at least one level", "none");
@@ -152,12 +153,37 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
             glTextureStorage2D(m_shaded_packed.id(), 1, GL_RGBA16F, pw, ph);
             m_texture_bytes += static_cast<std::uint64_t>(pw) * ph * 8;
         }
+        // The culled pass draws straight into each level of a mip chain (no copy: a copy makes
+        // llvmpipe wait for the pass before the frame's draws are binned).
+        if (m_mipmapped)
+            for (int l = 0; l < m_levels; ++l) {
+                m_level_fbos.push_back(gl::create_framebuffer());
+                glNamedFramebufferTexture(m_level_fbos.back().id(), GL_COLOR_ATTACHMENT0, m_shaded.id(), l);
+                const GLenum st = glCheckNamedFramebufferStatus(m_level_fbos.back().id(), GL_FRAMEBUFFER);
+                if (st != GL_FRAMEBUFFER_COMPLETE)
+                    throw Error(where, "a complete framebuffer per level for the texel-space pass", fmt::format("status 0x{:x}", st));
+            }
         m_shaded_fbo = gl::create_framebuffer();
         glNamedFramebufferTexture(m_shaded_fbo.id(), GL_COLOR_ATTACHMENT0, m_mipmapped ? m_shaded_packed.id() : m_shaded.id(), 0);
         const GLenum status = glCheckNamedFramebufferStatus(m_shaded_fbo.id(), GL_FRAMEBUFFER);
         if (status != GL_FRAMEBUFFER_COMPLETE)
             throw Error(where, "a complete framebuffer for the texel-space pass", fmt::format("status 0x{:x}", status));
         m_empty_vao = gl::create_vertex_array();
+        // The tiles of the culled pass: one point sprite each, its rect an integer attribute.
+        GLfloat point_range[2] = {0, 0};
+        glGetFloatv(GL_POINT_SIZE_RANGE, point_range);
+        if (point_range[1] < static_cast<float>(kTexelTileSize))
+            throw Error(where, fmt::format("GL_POINT_SIZE_RANGE up to at least {} (the texel pass's tiles)", kTexelTileSize),
+                        fmt::format("{}", point_range[1]));
+        m_tiles = compute_texel_tiles(mesh, m_packing);
+        m_tile_buffer = gl::create_buffer();
+        m_tile_vao = gl::create_vertex_array();
+        glVertexArrayVertexBuffer(m_tile_vao.id(), 0, m_tile_buffer.id(), 0, sizeof(std::array<int, 4>));
+        glEnableVertexArrayAttrib(m_tile_vao.id(), 0);
+        glVertexArrayAttribIFormat(m_tile_vao.id(), 0, 4, GL_INT, 0);
+        glVertexArrayAttribBinding(m_tile_vao.id(), 0, 0);
+        m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag",
+                                          {fmt::format("SLF_K {}", k), fmt::format("SLF_LAYERS {}", weight_layers(k))});
     }
 
     m_components = k;
@@ -188,11 +214,11 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
     glGetIntegerv(GL_VIEWPORT, viewport);
     GLint scissor_box[4] = {0, 0, 0, 0};
     glGetIntegerv(GL_SCISSOR_BOX, scissor_box);
-    const GLboolean depth = glIsEnabled(GL_DEPTH_TEST), scissor = glIsEnabled(GL_SCISSOR_TEST);
+    const GLboolean depth = glIsEnabled(GL_DEPTH_TEST), scissor = glIsEnabled(GL_SCISSOR_TEST),
+                    cull = glIsEnabled(GL_CULL_FACE);
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_SCISSOR_TEST);
-    m_texel_program.use();
-    glUniform3f(m_texel_program.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
+    glDisable(GL_CULL_FACE);
     glBindTextureUnit(0, m_bases.id());
     glBindTextureUnit(1, m_clusters.id());
     glBindTextureUnit(2, m_weights.id());
@@ -200,31 +226,110 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
     glBindTextureUnit(4, m_position.id());
     glBindTextureUnit(5, m_normal.id());
     glBindTextureUnit(6, m_tangent.id());
-    glBindVertexArray(m_empty_vao.id());
-    // One draw per level (levels above the highest one drawn are not shaded) into its rectangle
-    // of the packed atlas (the pass reads packed texel gl_FragCoord + u_offset); for a mip chain
-    // the rectangles are then copied into its levels.
     const int levels = m_settings.max_level >= 0 ? std::min(m_levels, m_settings.max_level + 1) : m_levels;
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbo.id());
-    glUniform2i(m_texel_program.uniform("u_offset"), 0, 0);
-    for (int l = 0; l < levels; ++l) {
-        const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
-        const auto& sz = m_packing.size[static_cast<std::size_t>(l)];
-        glViewport(o[0], o[1], sz[0], sz[1]);
-        glDrawArrays(GL_TRIANGLES, 0, 3);
-    }
-    if (m_mipmapped)
+    // The packed-atlas rectangles the pass wrote (level, x, y, width, height): what a mip chain
+    // copies into its levels. Culled: runs of adjacent tiles along each row of tiles.
+    struct Written {
+        int level, x, y, w, h;
+    };
+    std::vector<Written> written;
+    m_last_pass = {};
+    m_last_pass.tiles_total = m_tiles.grid_tiles;
+    if (m_settings.cull_texels) {
+        // The tiles the view can read (texel_tiles.h), one point sprite each over the whole
+        // packed atlas; the others keep what earlier frames wrote, which no fragment reads.
+        const TileCuller culler(view.view_projection, view.eye, view.viewport, levels, m_settings.lod_bias,
+                                m_settings.filter == SpatialFilter::Trilinear, m_cull_back);
+        m_tile_rects.clear();
+        m_tile_levels.clear();
+        for (const TexelTile& t : m_tiles.tiles) {
+            if (!culler.visible(t)) continue;
+            m_tile_rects.push_back(t.rect);
+            m_tile_levels.push_back(t.level);
+            m_last_pass.texels_shaded += static_cast<std::size_t>(t.rect[2]) * static_cast<std::size_t>(t.rect[3]);
+            Written* last = written.empty() ? nullptr : &written.back();
+            if (last && last->level == t.level && last->y == t.rect[1] && last->h == t.rect[3] && last->x + last->w == t.rect[0])
+                last->w += t.rect[2];
+            else
+                written.push_back({t.level, t.rect[0], t.rect[1], t.rect[2], t.rect[3]});
+        }
+        m_last_pass.tiles_shaded = m_tile_rects.size();
+        if (!m_tile_rects.empty()) {
+            // New storage every frame: the rasteriser may still read last frame's.
+            glNamedBufferData(m_tile_buffer.id(), static_cast<GLsizeiptr>(m_tile_rects.size() * sizeof(std::array<int, 4>)),
+                              m_tile_rects.data(), GL_STREAM_DRAW);
+            m_tile_program.use();
+            glUniform3f(m_tile_program.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
+            glBindVertexArray(m_tile_vao.id());
+            glEnable(GL_PROGRAM_POINT_SIZE);
+            if (m_mipmapped) {
+                // Level by level into the chain's own level (target texel = packed texel - origin).
+                std::size_t first = 0;
+                for (int l = 0; l < levels && first < m_tile_rects.size(); ++l) {
+                    std::size_t end = first;
+                    while (end < m_tile_rects.size() && m_tile_levels[end] == l) ++end;
+                    if (end == first) continue;
+                    const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
+                    const auto& sz = m_packing.size[static_cast<std::size_t>(l)];
+                    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_level_fbos[static_cast<std::size_t>(l)].id());
+                    glViewport(0, 0, sz[0], sz[1]);
+                    glUniform2i(m_tile_program.uniform("u_offset"), o[0], o[1]);
+                    glUniform2f(m_tile_program.uniform("u_target_size"), static_cast<float>(sz[0]), static_cast<float>(sz[1]));
+                    glDrawArrays(GL_POINTS, static_cast<GLint>(first), static_cast<GLsizei>(end - first));
+                    first = end;
+                }
+                written.clear();  // nothing to copy
+            } else {
+                glUniform2i(m_tile_program.uniform("u_offset"), 0, 0);
+                glUniform2f(m_tile_program.uniform("u_target_size"), static_cast<float>(m_packing.width),
+                            static_cast<float>(m_packing.height));
+                glViewport(0, 0, m_packing.width, m_packing.height);
+                glDrawArrays(GL_POINTS, 0, static_cast<GLsizei>(m_tile_rects.size()));
+            }
+            glDisable(GL_PROGRAM_POINT_SIZE);
+        }
+    } else {
+        // One draw per level into its rectangle of the packed atlas (the pass reads packed texel
+        // gl_FragCoord + u_offset).
+        m_texel_program.use();
+        glUniform3f(m_texel_program.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
+        glUniform2i(m_texel_program.uniform("u_offset"), 0, 0);
+        glBindVertexArray(m_empty_vao.id());
         for (int l = 0; l < levels; ++l) {
             const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
             const auto& sz = m_packing.size[static_cast<std::size_t>(l)];
-            glCopyImageSubData(m_shaded_packed.id(), GL_TEXTURE_2D, 0, o[0], o[1], 0, m_shaded.id(), GL_TEXTURE_2D, l, 0, 0, 0,
-                               sz[0], sz[1], 1);
+            glViewport(o[0], o[1], sz[0], sz[1]);
+            glDrawArrays(GL_TRIANGLES, 0, 3);
+            written.push_back({l, o[0], o[1], sz[0], sz[1]});
+            m_last_pass.texels_shaded += static_cast<std::size_t>(sz[0]) * static_cast<std::size_t>(sz[1]);
+        }
+        m_last_pass.tiles_shaded = m_tiles.grid_tiles;
+    }
+    for (int l = 0; l < levels; ++l) {
+        const auto& sz = m_packing.size[static_cast<std::size_t>(l)];
+        m_last_pass.texels_total += static_cast<std::size_t>(sz[0]) * static_cast<std::size_t>(sz[1]);
+    }
+    if (m_mipmapped)
+        for (const Written& w : written) {
+            const auto& o = m_packing.origin[static_cast<std::size_t>(w.level)];
+            glCopyImageSubData(m_shaded_packed.id(), GL_TEXTURE_2D, 0, w.x, w.y, 0, m_shaded.id(), GL_TEXTURE_2D, w.level,
+                               w.x - o[0], w.y - o[1], 0, w.w, w.h, 1);
         }
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(framebuffer));
     glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
     glScissor(scissor_box[0], scissor_box[1], scissor_box[2], scissor_box[3]);
     if (scissor) glEnable(GL_SCISSOR_TEST);
     if (depth) glEnable(GL_DEPTH_TEST);
+    if (cull) glEnable(GL_CULL_FACE);
+}
+
+void SlfMaterial::fill_radiance_atlas(float value) const {
+    if (!m_shaded) return;
+    const float rgba[4] = {value, value, value, value};
+    for (int l = 0; l < (m_mipmapped ? m_levels : 1); ++l) glClearTexImage(m_shaded.id(), l, GL_RGBA, GL_FLOAT, rgba);
+    if (m_shaded_packed) glClearTexImage(m_shaded_packed.id(), 0, GL_RGBA, GL_FLOAT, rgba);
+    m_prepared = false;
 }
 
 void SlfMaterial::prepare(const ViewUniforms& view) const {
@@ -288,6 +393,14 @@ DiffuseMaterial::DiffuseMaterial(const RgbaImage& albedo) : m_program(gl::make_p
     glTextureParameteri(m_texture.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
 }
 
+void DiffuseMaterial::set_filter(SpatialFilter filter) {
+    const GLint min = filter == SpatialFilter::Nearest    ? GL_NEAREST_MIPMAP_NEAREST
+                      : filter == SpatialFilter::Bilinear ? GL_LINEAR_MIPMAP_NEAREST
+                                                          : GL_LINEAR_MIPMAP_LINEAR;
+    glTextureParameteri(m_texture.id(), GL_TEXTURE_MIN_FILTER, min);
+    glTextureParameteri(m_texture.id(), GL_TEXTURE_MAG_FILTER, filter == SpatialFilter::Nearest ? GL_NEAREST : GL_LINEAR);
+}
+
 void DiffuseMaterial::bind(const ViewUniforms& view) const {
     m_program.use();
     glUniformMatrix4fv(m_program.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
@@ -306,7 +419,13 @@ void EmissiveMaterial::bind(const ViewUniforms& view) const {
 void draw(const GpuMesh& mesh, const Material& material, const ViewUniforms& view) {
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
-    glDisable(GL_CULL_FACE);
+    if (mesh.culls_back_faces()) {
+        glEnable(GL_CULL_FACE);
+        glCullFace(GL_BACK);
+        glFrontFace(GL_CCW);
+    } else {
+        glDisable(GL_CULL_FACE);
+    }
     glDisable(GL_BLEND);
     material.bind(view);
     mesh.draw();

@@ -43,6 +43,9 @@ struct SlfDrawSettings {
     DebugView view = DebugView::Radiance;
     float lod_bias = 0.0f;  // added to the level of detail
     int max_level = -1;     // highest level used (-1: all levels of the file)
+    // Texel shading: shade only the atlas tiles the view can read (slf/render/texel_tiles.h);
+    // false shades every texel of every level used (the same image, tests/render).
+    bool cull_texels = true;
 };
 
 // Level of detail (GL's lambda): 0.5 * log2(max(|d(uv*size)/dx|^2, |d(uv*size)/dy|^2)) + bias,

@@ -19,10 +19,12 @@
 #include "slf/compress/compressed_slf.h"
 #include "slf/core/error.h"
 #include "slf/render/camera.h"
+#include "slf/render/face_culling.h"
 #include "slf/render/gl_util.h"
 #include "slf/render/gpu_mesh.h"
 #include "slf/render/render_settings.h"
 #include "slf/render/texel_geometry.h"
+#include "slf/render/texel_tiles.h"
 #include "slf/slf/exr_io.h"
 
 #include <array>
@@ -56,7 +58,10 @@ public:
     // Uploads the textures and the texel geometry of `slfc` on `mesh` (prepared for
     // rendering; the mesh the material is drawn on). Throws slf::Error(where, ...) when they
     // exceed the GL limits or the file has more levels or components than the shader supports.
-    SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where);
+    // `culling` must be the GpuMesh's: the texel pass skips back-facing tiles only when the
+    // mesh's back faces are culled.
+    SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where,
+                FaceCulling culling = FaceCulling::Auto);
     // For texel shading of radiance, first runs the texel-space pass into the material's own
     // framebuffer (the draw framebuffer, viewport, scissor and depth test are restored), then
     // binds. Texel shading of a mesh whose charts overlap throws slf::Error naming the file.
@@ -68,6 +73,16 @@ public:
     SlfDrawSettings& settings() { return m_settings; }
     const SlfDrawSettings& settings() const { return m_settings; }
     int levels() const { return m_levels; }
+    // What the last texel-space pass shaded: tiles (texels_* counts the tiles' texels) out of
+    // the tiles of every level's grid; without culling every texel of the levels used.
+    struct TexelPassStats {
+        std::size_t tiles_shaded = 0, tiles_total = 0, texels_shaded = 0, texels_total = 0;
+    };
+    const TexelPassStats& last_texel_pass() const { return m_last_pass; }
+    bool culls_back_faces() const { return m_cull_back; }
+    // Tests: fills every texel of the radiance atlas (each level, and the staging atlas) with
+    // `value`, so that a fragment that reads a texel no later texel pass wrote shows it.
+    void fill_radiance_atlas(float value) const;
     std::uint64_t texture_bytes() const { return m_texture_bytes; }
 
     static constexpr int kMaxComponents = 16;
@@ -80,6 +95,15 @@ private:
     mutable Mat4f m_prepared_view = Mat4f::Zero();
     mutable Vec3f m_prepared_eye = Vec3f::Zero();
     gl::Program m_texel_program;
+    gl::Program m_tile_program;  // the texel pass over culled tiles (texel_tile.vert)
+    TexelTiles m_tiles;
+    gl::Buffer m_tile_buffer;    // per frame: the rects of the tiles shaded
+    gl::VertexArray m_tile_vao;
+    std::vector<gl::Framebuffer> m_level_fbos;  // mip chains: one per level of m_shaded
+    mutable std::vector<std::array<int, 4>> m_tile_rects;
+    mutable std::vector<int> m_tile_levels;
+    mutable TexelPassStats m_last_pass;
+    bool m_cull_back = false;
     int m_components = 0;
     gl::Texture m_bases, m_clusters, m_weights;
     gl::Texture m_shaded, m_position, m_normal, m_tangent;
@@ -100,6 +124,8 @@ class DiffuseMaterial final : public Material {
 public:
     explicit DiffuseMaterial(const RgbaImage& albedo);  // rows in atlas order (v with the row)
     void bind(const ViewUniforms& view) const override;
+    // The mip filter, as the SLF's texel shading samples its radiance atlas (trilinear by default).
+    void set_filter(SpatialFilter filter);
 
 private:
     gl::Program m_program;
@@ -118,6 +144,7 @@ private:
     Vec3f m_radiance;
 };
 
+// Depth-tested, back faces culled where the mesh culls them (GpuMesh::culls_back_faces).
 void draw(const GpuMesh& mesh, const Material& material, const ViewUniforms& view);
 
 // The level-0 radiance towards the normal (parabolic map centre, bilinear) of every texel: the
