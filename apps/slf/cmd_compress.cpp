@@ -14,11 +14,12 @@ namespace slf::app {
 
 std::function<int()> setup_compress(CLI::App& sub) {
     struct Options {
-        std::string input, output, method = "local-pca";
-        int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = 30, gutter = 2, map_side = 8;
+        std::string input, output, method = "local-pca", checkpoint;
+        int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = CompressOptions{}.max_iterations,
+            final_iterations = CompressOptions::kFinalMaxIterations, gutter = 2, map_side = 8;
         std::uint64_t seed = 1;
         double tolerance = 1e-3;
-        bool json = false;
+        bool json = false, no_checkpoint = false;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("INPUT", o->input, "Raw SLF (.exr)")->required();
@@ -32,13 +33,21 @@ std::function<int()> setup_compress(CLI::App& sub) {
     sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
     sub.add_option("--seed", o->seed, "Seed of the k-means++ seeding");
     sub.add_option("--levels", o->levels, "Spatial mip levels (0: down to 1 x 1)")->check(CLI::Range(0, 32));
-    sub.add_option("--iterations", o->iterations, "Most fit/reassign iterations")->check(CLI::Range(1, 10000));
+    auto* iterations = sub.add_option("--iterations", o->iterations,
+                                      "Most fit/reassign iterations per stage (default: 30, and 60 for a subsample stage)")
+                           ->check(CLI::Range(1, 10000));
+    sub.add_option("--final-iterations", o->final_iterations,
+                   "Most iterations on all texels after the subsample stage (large inputs; see docs/architecture.md)")
+        ->check(CLI::Range(1, 10000));
     sub.add_option("--tolerance", o->tolerance, "Stop when the error improves by less than this fraction")
         ->check(CLI::Range(0.0, 1.0));
     sub.add_option("--gutter", o->gutter, "Rings of gutter dilation per level")->check(CLI::Range(0, 1024));
     sub.add_option("--map-side", o->map_side, "Resample view directions to parabolic:N")->check(CLI::Range(2, 64));
+    sub.add_option("--checkpoint", o->checkpoint,
+                   "Fit checkpoint, written after every iteration (default: OUTPUT.ckpt); rerun the same command to resume");
+    sub.add_flag("--no-checkpoint", o->no_checkpoint, "Do not write a checkpoint");
     sub.add_flag("--json", o->json, "Machine-readable summary on stdout");
-    return [o, clusters, components] {
+    return [o, clusters, components, iterations] {
         CompressOptions co;
         co.method = parse_compression_method(o->method, "--method");
         co.clusters = o->clusters;
@@ -57,13 +66,17 @@ std::function<int()> setup_compress(CLI::App& sub) {
         co.seed = o->seed;
         co.levels = o->levels;
         co.max_iterations = o->iterations;
+        co.final_max_iterations = o->final_iterations;
+        if (iterations->count() > 0) co.warm_start_max_iterations = o->iterations;
         co.tolerance = o->tolerance;
         co.gutter_rings = o->gutter;
         co.map_side = o->map_side;
+        if (!o->no_checkpoint) co.checkpoint = o->checkpoint.empty() ? o->output + ".ckpt" : o->checkpoint;
         ThreadLimit limit(o->threads);
         SurfaceLightField slf = read_slf_exr(o->input);
         CompressResult r = compress(slf, co);
         write_slfc(o->output, r.compressed);
+        remove_fit_checkpoint(co.checkpoint);
         std::error_code ec;
         const std::uint64_t file_bytes = std::filesystem::file_size(o->output, ec);
         const CompressedSlf& c = r.compressed;
@@ -84,6 +97,8 @@ std::function<int()> setup_compress(CLI::App& sub) {
                                 {"weighted_dims", r.stats.weighted_dims},
                                 {"fit_relative_rms", c.fit_relative_rms},
                                 {"iterations", its},
+                                {"warm_start_iterations", r.stats.warm_start_iterations.size()},
+                                {"resumed_iterations", r.stats.resumed_iterations},
                                 {"payload_bytes", c.payload_bytes()},
                                 {"file_bytes", file_bytes},
                                 {"raw_half_bytes", raw_half},

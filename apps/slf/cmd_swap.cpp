@@ -6,7 +6,7 @@
 // subsample, then at most --warm-iterations iterations run on all texels; or, with --warm-start
 // PREVIOUS.slfc (same atlas and cluster count), it starts from that file's level-0 texel ->
 // cluster assignment instead (fast, but a different material's clusters fit the new one poorly:
-// see bench/swap.cpp). --cold: a full fit from scratch.
+// see bench/swap.cpp). --cold: a fit from scratch with the slf compress schedule.
 #include "command.h"
 
 #include "slf/compress/compressor.h"
@@ -56,7 +56,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
     sub.add_option("--btf-cache", o->btf_cache, "Projected-BTF cache file (default: beside the BTF in .slf-cache/)");
     sub.add_flag("--no-cache", o->no_cache, "Neither read nor write the projected-Li and projected-BTF caches");
     sub.add_option("--warm-start", o->warm_start, "Previous material's .slfc to start the clustering from");
-    sub.add_flag("--cold", o->cold, "Full local PCA fit from scratch (no subsample phase, no warm start)");
+    sub.add_flag("--cold", o->cold, "Local PCA fit from scratch with slf compress's schedule (no swap preset, no warm start)");
     sub.add_option("--warm-iterations", o->warm_iterations, "Most local PCA iterations after a warm start")
         ->check(CLI::Range(1, 10000));
     sub.add_option("--lo", o->lo_out, "Also write the raw outgoing SLF (.exr)");

@@ -121,12 +121,14 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
         throw Error("compress", "a parabolic map of 2 to 64 texels a side", std::to_string(options.map_side));
     if (options.levels < 0) throw Error("compress", "0 (full chain) or more mip levels", std::to_string(options.levels));
     if (options.gutter_rings < 0) throw Error("compress", "0 or more gutter rings", std::to_string(options.gutter_rings));
+    auto t0 = std::chrono::steady_clock::now();
     check_finite(input, "compress input");
+    stats.seconds_prepare = seconds_since(t0);
 
     // Resample to the parabolic map the renderer filters.
     const DirectionSet target = DirectionSet::parabolic(options.map_side);
     std::optional<SurfaceLightField> resampled;
-    auto t0 = std::chrono::steady_clock::now();
+    t0 = std::chrono::steady_clock::now();
     if (!(input.directions() == target)) resampled = input.resampled(target);
     const SurfaceLightField& slf = resampled ? *resampled : input;
     stats.seconds_resample = seconds_since(t0);
@@ -137,7 +139,9 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
         for (std::uint32_t c = 0; c < 3; ++c)
             (target.in_domain(d) ? columns : rim).push_back(static_cast<std::uint32_t>(d * 3 + c));
 
+    t0 = std::chrono::steady_clock::now();
     FitData data = make_fit_data(slf, columns, nullptr);
+    stats.seconds_prepare += seconds_since(t0);
     stats.valid_texels = data.rows.size();
     stats.weighted_dims = columns.size();
     if (data.rows.empty()) throw Error("compress input", "at least one valid texel", "none");
@@ -151,6 +155,10 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     fo.seed_rows = options.seed_rows;
     fo.warm_start_rows = options.warm_start_rows;
     fo.warm_start_max_iterations = options.warm_start_max_iterations;
+    fo.warm_start_growth = options.warm_start_growth;
+    fo.final_max_iterations = options.final_max_iterations;
+    fo.stable_fraction = options.stable_fraction;
+    fo.checkpoint = options.checkpoint;
     if (!options.initial_cluster.empty()) {
         if (options.initial_cluster.size() != slf.texel_count())
             throw Error("compress warm start", fmt::format("a cluster index per texel of the {} x {} atlas", slf.width(), slf.height()),
@@ -172,6 +180,10 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     stats.seconds_fit = seconds_since(t0);
     stats.iterations = fit.iterations;
     stats.warm_start_iterations = fit.warm_start_iterations;
+    stats.stages = fit.stages;
+    stats.seconds_seeding = fit.seconds_seeding;
+    stats.seconds_checkpoint = fit.seconds_checkpoint;
+    stats.resumed_iterations = fit.resumed_iterations;
     const int C = fo.clusters, K = fo.components;
     const std::size_t Kp = static_cast<std::size_t>(K) + 1;
     const LocalPcaModel& model = fit.model;
@@ -191,6 +203,7 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
 
     // Bases over all directions: in-disk values from the fit, rim values by least squares
     // x_rim ~ m_rim + B_rim w over each cluster's texels.
+    t0 = std::chrono::steady_clock::now();
     out.bases.assign(static_cast<std::size_t>(C) * Kp * values, 0.0f);
     for (int c = 0; c < C; ++c)
         for (std::size_t j = 0; j < columns.size(); ++j) {
@@ -224,6 +237,8 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
             }
         });
     }
+
+    stats.seconds_rim = seconds_since(t0);
 
     // Levels: cluster and float weights per texel.
     t0 = std::chrono::steady_clock::now();

@@ -1,8 +1,10 @@
 // Local PCA fitting (references in slf/compress/local_pca.h).
 #include "slf/compress/local_pca.h"
 
+#include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/core/progress.h"
 
 #include <Eigen/Eigenvalues>
 #include <cblas.h>
@@ -10,9 +12,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <fstream>
 #include <limits>
 #include <mutex>
 #include <numeric>
+#include <optional>
 
 namespace slf {
 
@@ -162,6 +167,12 @@ std::vector<double> global_mean(const FitData& d, double* energy) {
 }  // namespace
 
 Assignment assign_rows(const FitData& d, const LocalPcaModel& model) {
+    Assignment a;
+    assign_rows(d, model, a);
+    return a;
+}
+
+void assign_rows(const FitData& d, const LocalPcaModel& model, Assignment& a) {
     single_threaded_blas();
     const std::size_t n = d.rows.size(), dims = d.dims();
     SLF_CHECK(static_cast<std::size_t>(model.dims) == dims && model.clusters >= 1 && model.components >= 0);
@@ -204,10 +215,10 @@ Assignment assign_rows(const FitData& d, const LocalPcaModel& model) {
         }
     }
 
-    Assignment a;
     a.cluster.resize(n);
     a.weights.resize(n * Ks);
     a.error.resize(n);
+    a.total_error = 0;
     const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
     std::vector<double> block_error(blocks, 0.0);
     parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
@@ -246,7 +257,6 @@ Assignment assign_rows(const FitData& d, const LocalPcaModel& model) {
         }
     });
     for (double e : block_error) a.total_error += e;
-    return a;
 }
 
 LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters,
@@ -268,14 +278,6 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
         std::vector<std::size_t> fill(start.begin(), start.end() - 1);
         for (std::size_t r = 0; r < n; ++r) order[fill[cluster[r]]++] = static_cast<std::uint32_t>(r);
     }
-    // Work items: fixed chunks of each cluster's rows.
-    struct Chunk {
-        std::size_t cluster, begin, end;
-    };
-    std::vector<Chunk> chunks;
-    for (std::size_t c = 0; c < C; ++c)
-        for (std::size_t b = start[c]; b < start[c + 1]; b += kFitChunkRows)
-            chunks.push_back({c, b, std::min(start[c + 1], b + kFitChunkRows)});
 
     LocalPcaModel model;
     model.clusters = clusters;
@@ -284,60 +286,36 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
     model.mean.assign(C * dims, 0.0f);
     model.basis.assign(C * K * dims, 0.0f);
 
-    // Means.
-    std::vector<std::vector<double>> part(chunks.size());
-    parallel_for(chunks.size(), 1, [&](std::size_t i0, std::size_t i1) {
-        std::vector<float> row(dims);
-        for (std::size_t i = i0; i < i1; ++i) {
-            part[i].assign(dims, 0.0);
-            for (std::size_t o = chunks[i].begin; o < chunks[i].end; ++o) {
-                gather_row(d, order[o], nullptr, row.data());
-                for (std::size_t j = 0; j < dims; ++j) part[i][j] += row[j];
-            }
-        }
-    });
-    std::vector<std::vector<double>> mean(C, std::vector<double>(dims, 0.0));
-    for (std::size_t i = 0; i < chunks.size(); ++i)
-        for (std::size_t j = 0; j < dims; ++j) mean[chunks[i].cluster][j] += part[i][j];
-    for (std::size_t c = 0; c < C; ++c) {
-        const std::size_t count = start[c + 1] - start[c];
-        for (std::size_t j = 0; j < dims; ++j) {
-            if (count > 0) mean[c][j] /= static_cast<double>(count);
-            else mean[c][j] = previous ? previous->mean_of(static_cast<int>(c))[j] : 0.0;
-            model.mean[c * dims + j] = static_cast<float>(mean[c][j]);
-        }
-    }
-    if (K == 0) return model;
-
-    // Covariances (upper triangle of the row-major product, accumulated in double).
-    parallel_for(chunks.size(), 1, [&](std::size_t i0, std::size_t i1) {
-        std::vector<float> y(kSyrkRows * dims), prod(dims * dims);
-        for (std::size_t i = i0; i < i1; ++i) {
-            const std::size_t c = chunks[i].cluster;
-            part[i].assign(dims * dims, 0.0);
-            for (std::size_t o = chunks[i].begin; o < chunks[i].end; o += kSyrkRows) {
-                const std::size_t nb = std::min(chunks[i].end, o + kSyrkRows) - o;
-                for (std::size_t r = 0; r < nb; ++r) {
-                    gather_row(d, order[o + r], nullptr, y.data() + r * dims);
-                    for (std::size_t j = 0; j < dims; ++j) y[r * dims + j] -= model.mean[c * dims + j];
-                }
-                cblas_ssyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(dims), static_cast<int>(nb), 1.0f,
-                            y.data(), static_cast<int>(dims), 0.0f, prod.data(), static_cast<int>(dims));
-                for (std::size_t a = 0; a < dims; ++a)
-                    for (std::size_t b = a; b < dims; ++b) part[i][a * dims + b] += prod[a * dims + b];
-            }
-        }
-    });
-    std::vector<Eigen::MatrixXd> cov(C, Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(dims), static_cast<Eigen::Index>(dims)));
-    for (std::size_t i = 0; i < chunks.size(); ++i) {
-        Eigen::MatrixXd& m = cov[chunks[i].cluster];
-        for (std::size_t a = 0; a < dims; ++a)
-            for (std::size_t b = a; b < dims; ++b) m(Eigen::Index(a), Eigen::Index(b)) += part[i][a * dims + b];
-    }
-    part.clear();
+    // One work item per cluster: its mean, covariance and top-K eigenvectors. Within a cluster,
+    // sums run over fixed chunks of kFitChunkRows rows (a double partial each) added in chunk
+    // order, so the result does not depend on the thread count. Buffers are per thread and
+    // reused: allocating (and page-faulting) them per chunk and iteration cost as much as the
+    // arithmetic at subsample sizes.
     parallel_for(C, 1, [&](std::size_t c0, std::size_t c1) {
+        thread_local std::vector<float> row, y, prod, a, top;
+        thread_local std::vector<double> sum, part;
+        row.resize(dims);
+        y.resize(kSyrkRows * dims);
+        prod.resize(dims * dims);
+        sum.resize(dims * dims);
+        part.resize(dims * dims);
         for (std::size_t c = c0; c < c1; ++c) {
-            const std::size_t count = start[c + 1] - start[c];
+            const std::size_t b0 = start[c], b1 = start[c + 1], count = b1 - b0;
+            // Mean.
+            std::fill_n(sum.begin(), dims, 0.0);
+            for (std::size_t b = b0; b < b1; b += kFitChunkRows) {
+                std::fill_n(part.begin(), dims, 0.0);
+                for (std::size_t o = b; o < std::min(b1, b + kFitChunkRows); ++o) {
+                    gather_row(d, order[o], nullptr, row.data());
+                    for (std::size_t j = 0; j < dims; ++j) part[j] += row[j];
+                }
+                for (std::size_t j = 0; j < dims; ++j) sum[j] += part[j];
+            }
+            float* mean = model.mean.data() + c * dims;
+            for (std::size_t j = 0; j < dims; ++j)
+                mean[j] = count > 0 ? static_cast<float>(sum[j] / static_cast<double>(count))
+                                    : (previous ? previous->mean_of(static_cast<int>(c))[j] : 0.0f);
+            if (K == 0) continue;
             float* basis = model.basis.data() + c * K * dims;
             if (count == 0) {
                 for (std::size_t k = 0; k < K; ++k)
@@ -346,18 +324,39 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
                                                        : (j == k ? 1.0f : 0.0f);
                 continue;
             }
-            // Accumulated in double, solved in float: the eigenvector accumulation of the
-            // solver dominates the fit at small sizes and is about 4x faster in float, while
-            // the principal subspace is accurate to float round-off either way.
-            // Only the top K eigenvectors are computed (LAPACK SSYEVR); Eigen's full solver is
-            // the fallback should LAPACK fail.
-            Eigen::MatrixXf m = Eigen::MatrixXd(cov[c].selfadjointView<Eigen::Upper>()).cast<float>();
-            std::vector<float> a(m.data(), m.data() + m.size()), top;
+            // Covariance (upper triangle of the row-major product, accumulated in double).
+            std::fill(sum.begin(), sum.end(), 0.0);
+            for (std::size_t b = b0; b < b1; b += kFitChunkRows) {
+                const std::size_t e = std::min(b1, b + kFitChunkRows);
+                std::fill(part.begin(), part.end(), 0.0);
+                for (std::size_t o = b; o < e; o += kSyrkRows) {
+                    const std::size_t nb = std::min(e, o + kSyrkRows) - o;
+                    for (std::size_t r = 0; r < nb; ++r) {
+                        gather_row(d, order[o + r], nullptr, y.data() + r * dims);
+                        for (std::size_t j = 0; j < dims; ++j) y[r * dims + j] -= mean[j];
+                    }
+                    cblas_ssyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(dims), static_cast<int>(nb), 1.0f,
+                                y.data(), static_cast<int>(dims), 0.0f, prod.data(), static_cast<int>(dims));
+                    for (std::size_t i = 0; i < dims; ++i)
+                        for (std::size_t j = i; j < dims; ++j) part[i * dims + j] += prod[i * dims + j];
+                }
+                for (std::size_t i = 0; i < dims; ++i)
+                    for (std::size_t j = i; j < dims; ++j) sum[i * dims + j] += part[i * dims + j];
+            }
+            // Accumulated in double, solved in float: the principal subspace is accurate to float
+            // round-off either way. Only the top K eigenvectors are computed (LAPACK SSYEVR);
+            // Eigen's full solver is the fallback should LAPACK fail.
+            a.resize(dims * dims);
+            for (std::size_t i = 0; i < dims; ++i)
+                for (std::size_t j = i; j < dims; ++j) a[i * dims + j] = a[j * dims + i] = static_cast<float>(sum[i * dims + j]);
             Eigen::MatrixXf v;
             if (top_eigenvectors(a, static_cast<int>(dims), static_cast<int>(K), top)) {
                 v = Eigen::Map<const Eigen::MatrixXf>(top.data(), static_cast<Eigen::Index>(dims), static_cast<Eigen::Index>(K));
             } else {
-                Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(m);
+                for (std::size_t i = 0; i < dims; ++i)
+                    for (std::size_t j = i; j < dims; ++j) a[i * dims + j] = a[j * dims + i] = static_cast<float>(sum[i * dims + j]);
+                Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(
+                    Eigen::Map<const Eigen::MatrixXf>(a.data(), static_cast<Eigen::Index>(dims), static_cast<Eigen::Index>(dims)));
                 v = solver.eigenvectors().rowwise().reverse().leftCols(static_cast<Eigen::Index>(K));
             }
             for (std::size_t k = 0; k < K; ++k) {
@@ -369,7 +368,6 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
                 e.normalize();
                 for (std::size_t j = 0; j < dims; ++j) basis[k * dims + j] = static_cast<float>(e(Eigen::Index(j)));
             }
-            cov[c].resize(0, 0);
         }
     });
     return model;
@@ -435,6 +433,228 @@ std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::
     return seeds;
 }
 
+
+namespace {
+
+// --- the schedule --------------------------------------------------------------------------
+
+// One stage: the rows it fits (indices into the full FitData's rows; empty with `all`) and its
+// iteration limit.
+struct Stage {
+    std::vector<std::uint32_t> pick;
+    bool all = false;
+    int max_iterations = 0;
+};
+
+FitData stage_data(const FitData& d, const Stage& s) {
+    FitData sub;
+    sub.data = d.data;
+    sub.stride = d.stride;
+    sub.columns = d.columns;
+    sub.rows.reserve(s.pick.size());
+    for (auto r : s.pick) sub.rows.push_back(d.rows[r]);
+    return sub;
+}
+
+// The iteration state between two iterations of a stage. After an accepted iteration (and at
+// the start of a stage with a model) `current` is exactly assign_rows(stage rows, model) and
+// prev_error its total error: a checkpoint needs only the model.
+struct FitState {
+    LocalPcaModel model;
+    bool have_model = false;
+    Assignment current;
+    double prev_error = std::numeric_limits<double>::infinity();
+};
+
+// --- checkpoints (docs/file-formats.md, "Compression checkpoints") --------------------------
+
+constexpr char kFitCheckpointMagic[8] = {'S', 'L', 'F', 'F', 'I', 'T', 'C', '1'};
+constexpr std::size_t kMaxCheckpointReports = 1 << 20;
+
+std::uint64_t mix64(std::uint64_t h, std::uint64_t v) {
+    h ^= v + 0x9e3779b97f4a7c15ull + (h << 6) + (h >> 2);
+    h ^= h >> 31;
+    h *= 0xbf58476d1ce4e5b9ull;
+    return h ^ (h >> 29);
+}
+
+template <class T>
+std::uint64_t mix_bits(std::uint64_t h, const T& v) {
+    static_assert(sizeof(T) <= 8);
+    std::uint64_t bits = 0;
+    std::memcpy(&bits, &v, sizeof(T));
+    return mix64(h, bits);
+}
+
+// A digest of everything the fit's result depends on: the values of every row (in the fit's
+// columns), the rows, the columns and the options. Blocks are digested in parallel, combined in
+// block order.
+std::uint64_t fit_identity(const FitData& d, const FitOptions& o) {
+    const std::size_t n = d.rows.size(), dims = d.dims();
+    const std::size_t blocks = (n + kFitChunkRows - 1) / kFitChunkRows;
+    std::vector<std::uint64_t> part(blocks, 0);
+    parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
+        std::vector<float> row(dims);
+        for (std::size_t b = b0; b < b1; ++b) {
+            std::uint64_t h = 0x6a09e667f3bcc909ull ^ b;
+            for (std::size_t r = b * kFitChunkRows; r < std::min(n, (b + 1) * kFitChunkRows); ++r) {
+                gather_row(d, r, nullptr, row.data());
+                std::uint64_t acc = d.rows[r];
+                for (std::size_t j = 0; j + 1 < dims; j += 2) {
+                    std::uint32_t a, c;
+                    std::memcpy(&a, &row[j], 4);
+                    std::memcpy(&c, &row[j + 1], 4);
+                    acc = (acc ^ ((std::uint64_t(a) << 32) | c)) * 0x100000001b3ull + 0x9e3779b97f4a7c15ull;
+                }
+                if (dims % 2) acc = mix_bits(acc, row[dims - 1]);
+                h = mix64(h, acc);
+            }
+            part[b] = h;
+        }
+    });
+    std::uint64_t h = mix64(0x243f6a8885a308d3ull, n);
+    for (auto p : part) h = mix64(h, p);
+    for (auto c : d.columns) h = mix64(h, c);
+    h = mix64(h, static_cast<std::uint64_t>(o.clusters));
+    h = mix64(h, static_cast<std::uint64_t>(o.components));
+    h = mix64(h, o.seed);
+    h = mix64(h, static_cast<std::uint64_t>(o.max_iterations));
+    h = mix_bits(h, o.tolerance);
+    h = mix64(h, o.seed_rows);
+    h = mix64(h, o.warm_start_rows);
+    h = mix64(h, static_cast<std::uint64_t>(o.warm_start_max_iterations));
+    h = mix64(h, static_cast<std::uint64_t>(o.warm_start_growth));
+    h = mix64(h, static_cast<std::uint64_t>(o.final_max_iterations));
+    h = mix_bits(h, o.stable_fraction);
+    h = mix64(h, o.initial_assignment.size());
+    for (auto c : o.initial_assignment) h = mix64(h, c);
+    return h;
+}
+
+struct FitCheckpoint {
+    std::uint64_t identity = 0;
+    std::uint32_t stage = 0;      // the stage to continue; == stage count: the fit is finished
+    std::uint32_t iteration = 0;  // iterations of that stage already done
+    LocalPcaModel model;
+    std::vector<IterationReport> reports;  // every finished iteration, all stages, in order
+};
+
+template <class T>
+void put(std::string& out, const T& v) {
+    out.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+
+std::uint64_t bytes_digest(const char* p, std::size_t n) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 1099511628211ull;
+    return h;
+}
+
+constexpr std::size_t kReportBytes = 4 + 4 + 8 + 8 + 8 + 8 + 8 + 8 + 8 + 8 + 1;
+constexpr std::size_t kCheckpointHeaderBytes = 8 + 8 + 4 + 4 + 4 + 4 + 4 + 4;
+
+void write_fit_checkpoint(const std::filesystem::path& path, const FitCheckpoint& c) {
+    std::string out;
+    out.reserve(kCheckpointHeaderBytes + (c.model.mean.size() + c.model.basis.size()) * 4 + c.reports.size() * kReportBytes + 8);
+    out.append(kFitCheckpointMagic, 8);
+    put(out, c.identity);
+    put(out, c.stage);
+    put(out, c.iteration);
+    put(out, static_cast<std::int32_t>(c.model.clusters));
+    put(out, static_cast<std::int32_t>(c.model.components));
+    put(out, static_cast<std::int32_t>(c.model.dims));
+    put(out, static_cast<std::uint32_t>(c.reports.size()));
+    out.append(reinterpret_cast<const char*>(c.model.mean.data()), c.model.mean.size() * 4);
+    out.append(reinterpret_cast<const char*>(c.model.basis.data()), c.model.basis.size() * 4);
+    for (const auto& r : c.reports) {
+        put(out, static_cast<std::int32_t>(r.iteration));
+        put(out, static_cast<std::int32_t>(r.stage));
+        put(out, r.error);
+        put(out, r.relative_rms);
+        put(out, static_cast<std::uint64_t>(r.moved));
+        put(out, static_cast<std::uint64_t>(r.reseeded));
+        put(out, r.seconds);
+        put(out, r.seconds_fit);
+        put(out, r.seconds_assign);
+        put(out, static_cast<std::uint64_t>(r.rows));
+        put(out, static_cast<std::uint8_t>(r.accepted ? 1 : 0));
+    }
+    put(out, bytes_digest(out.data(), out.size()));
+    ensure_parent_directory(path);
+    write_file_atomic(path, out);
+}
+
+// The checkpoint at `path` if it is intact and for this identity and shape; otherwise nothing
+// (a message says why when a file was there).
+std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& path, std::uint64_t identity, int clusters,
+                                                 int components, std::size_t dims, std::size_t stage_count) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) return std::nullopt;
+    auto discard = [&](const char* why) -> std::optional<FitCheckpoint> {
+        progress_message(fmt::format("{}: checkpoint {}; starting over", path.string(), why));
+        return std::nullopt;
+    };
+    const std::size_t model_floats = static_cast<std::size_t>(clusters) * dims * (1 + static_cast<std::size_t>(components));
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    const std::size_t fixed = kCheckpointHeaderBytes + model_floats * 4 + 8;
+    if (ec || size < fixed || size > fixed + kMaxCheckpointReports * kReportBytes) return discard("of another size");
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes(static_cast<std::size_t>(size), '\0');
+    if (!in.read(bytes.data(), static_cast<std::streamsize>(size))) return discard("unreadable");
+    std::uint64_t sum = 0;
+    std::memcpy(&sum, bytes.data() + size - 8, 8);
+    if (std::memcmp(bytes.data(), kFitCheckpointMagic, 8) != 0 || sum != bytes_digest(bytes.data(), bytes.size() - 8))
+        return discard("damaged");
+    std::size_t at = 8;
+    auto get = [&](auto& v) {
+        std::memcpy(&v, bytes.data() + at, sizeof v);
+        at += sizeof v;
+    };
+    FitCheckpoint c;
+    std::int32_t cl = 0, co = 0, di = 0;
+    std::uint32_t count = 0;
+    get(c.identity);
+    get(c.stage);
+    get(c.iteration);
+    get(cl);
+    get(co);
+    get(di);
+    get(count);
+    if (c.identity != identity || cl != clusters || co != components || di != static_cast<std::int32_t>(dims))
+        return discard("is for other data or settings");
+    if (size != fixed + std::uintmax_t(count) * kReportBytes || c.stage > stage_count) return discard("damaged");
+    c.model.clusters = clusters, c.model.components = components, c.model.dims = static_cast<int>(dims);
+    c.model.mean.resize(static_cast<std::size_t>(clusters) * dims);
+    c.model.basis.resize(static_cast<std::size_t>(clusters) * components * dims);
+    std::memcpy(c.model.mean.data(), bytes.data() + at, c.model.mean.size() * 4);
+    at += c.model.mean.size() * 4;
+    std::memcpy(c.model.basis.data(), bytes.data() + at, c.model.basis.size() * 4);
+    at += c.model.basis.size() * 4;
+    for (float v : c.model.mean)
+        if (!std::isfinite(v)) return discard("damaged");
+    for (float v : c.model.basis)
+        if (!std::isfinite(v)) return discard("damaged");
+    c.reports.resize(count);
+    for (auto& r : c.reports) {
+        std::int32_t it = 0, st = 0;
+        std::uint64_t moved = 0, reseeded = 0, rows = 0;
+        std::uint8_t accepted = 0;
+        get(it), get(st), get(r.error), get(r.relative_rms), get(moved), get(reseeded), get(r.seconds), get(r.seconds_fit),
+            get(r.seconds_assign), get(rows), get(accepted);
+        if (st < 0 || static_cast<std::size_t>(st) >= stage_count) return discard("damaged");
+        r.iteration = it, r.stage = st, r.moved = moved, r.reseeded = reseeded, r.rows = rows, r.accepted = accepted != 0;
+    }
+    return c;
+}
+
+}  // namespace
+
+void remove_fit_checkpoint(const std::filesystem::path& checkpoint) {
+    if (checkpoint.empty()) return;
+    std::error_code ec;
+    std::filesystem::remove(checkpoint, ec);
+}
+
 FitResult fit_local_pca(const FitData& d, const FitOptions& options, const IterationCallback& on_iteration) {
     const std::size_t n = d.rows.size(), dims = d.dims();
     const int C = options.clusters, K = options.components;
@@ -448,133 +668,217 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         throw Error("local PCA", fmt::format("at most as many components as dimensions D = {}", dims),
                     fmt::format("{} components", K));
     if (options.max_iterations < 1) throw Error("local PCA", "at least 1 iteration", std::to_string(options.max_iterations));
-
-    FitResult result;
-    global_mean(d, &result.data_energy);
-    const double energy = std::max(result.data_energy, std::numeric_limits<double>::min());
-    const std::size_t sample_rows = options.seed_rows > 0
-                                        ? options.seed_rows
-                                        : std::max(FitOptions::kSeedRowsPerCluster * static_cast<std::size_t>(C),
-                                                   FitOptions::kMinSeedRows);
-    LocalPcaModel model;
-    bool have_model = false;
-    Assignment current;
-    const std::size_t warm = options.warm_start_rows;
     if (!options.initial_assignment.empty()) {
         if (options.initial_assignment.size() != n)
             throw Error("local PCA", fmt::format("an initial assignment of {} rows", n),
                         fmt::format("{} rows", options.initial_assignment.size()));
-        std::vector<std::size_t> count(static_cast<std::size_t>(C), 0);
-        for (auto c : options.initial_assignment) {
+        for (auto c : options.initial_assignment)
             if (c >= static_cast<std::uint32_t>(C))
                 throw Error("local PCA", fmt::format("initial cluster indices below {}", C), fmt::format("index {}", c));
-            ++count[c];
-        }
-        current.cluster = options.initial_assignment;
-        // Errors only serve to re-seed empty clusters (rows of largest error first): use the
-        // distance to the origin, computed only when some cluster starts empty.
-        current.error.assign(n, 0.0);
-        if (std::find(count.begin(), count.end(), std::size_t(0)) != count.end())
-            parallel_for(n, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
-                std::vector<float> row(dims);
-                for (std::size_t r = b; r < e; ++r) {
-                    gather_row(d, r, nullptr, row.data());
-                    double acc = 0;
-                    for (float v : row) acc += double(v) * v;
-                    current.error[r] = acc;
-                }
-            });
-    } else if (warm > 0 && n > 2 * warm && static_cast<std::size_t>(C) <= warm) {
-        // Warm start on `warm` rows drawn without replacement (deterministic for the seed; not
-        // strided, which could alias with periodic structure), then continue on all rows.
+    }
+
+    FitResult result;
+    global_mean(d, &result.data_energy);
+    const std::size_t sample_rows = options.seed_rows > 0
+                                        ? options.seed_rows
+                                        : std::max(FitOptions::kSeedRowsPerCluster * static_cast<std::size_t>(C),
+                                                   FitOptions::kMinSeedRows);
+
+    // The schedule: warm-start stages on nested random subsamples (drawn without replacement,
+    // deterministic for the seed; not strided, which could alias with periodic structure), then
+    // all rows.
+    std::vector<Stage> stages;
+    const std::size_t warm = options.warm_start_rows;
+    const int sub_iterations = options.warm_start_max_iterations > 0 ? options.warm_start_max_iterations : options.max_iterations;
+    if (options.initial_assignment.empty() && warm > 0 && n > 2 * warm && static_cast<std::size_t>(C) <= warm) {
         SplitMix64 rng{options.seed ^ 0x5bd1e995u};
-        std::vector<std::uint32_t> pick(n);
-        std::iota(pick.begin(), pick.end(), 0u);
-        for (std::size_t i = 0; i < warm; ++i) std::swap(pick[i], pick[i + rng.below(n - i)]);
-        pick.resize(warm);
-        std::sort(pick.begin(), pick.end());
-        FitData sub;
-        sub.data = d.data;
-        sub.stride = d.stride;
-        sub.columns = d.columns;
-        for (auto r : pick) sub.rows.push_back(d.rows[r]);
-        FitOptions so = options;
-        so.warm_start_rows = 0;
-        if (options.warm_start_max_iterations > 0) so.max_iterations = options.warm_start_max_iterations;
-        FitResult pre = fit_local_pca(sub, so, [&](const IterationReport& r) {
+        std::vector<std::uint32_t> perm(n);
+        std::iota(perm.begin(), perm.end(), 0u);
+        std::size_t drawn = 0;
+        for (std::size_t size = warm; 2 * size < n;) {
+            for (; drawn < size; ++drawn) std::swap(perm[drawn], perm[drawn + rng.below(n - drawn)]);
+            Stage s;
+            s.pick.assign(perm.begin(), perm.begin() + static_cast<std::ptrdiff_t>(size));
+            std::sort(s.pick.begin(), s.pick.end());
+            s.max_iterations = sub_iterations;
+            stages.push_back(std::move(s));
+            if (options.warm_start_growth < 2) break;
+            size *= static_cast<std::size_t>(options.warm_start_growth);
+        }
+    }
+    {
+        Stage all;
+        all.all = true;
+        all.max_iterations = !stages.empty() && options.final_max_iterations > 0 ? options.final_max_iterations
+                                                                                 : options.max_iterations;
+        stages.push_back(std::move(all));
+    }
+    result.stages.resize(stages.size());
+
+    // Resume from a checkpoint, if there is one for this fit.
+    std::uint64_t identity = 0;
+    std::optional<FitCheckpoint> resume;
+    std::vector<IterationReport> reports;
+    if (!options.checkpoint.empty()) {
+        const auto t0 = std::chrono::steady_clock::now();
+        identity = fit_identity(d, options);
+        resume = read_fit_checkpoint(options.checkpoint, identity, C, K, dims, stages.size());
+        result.seconds_checkpoint += seconds_since(t0);
+    }
+    auto save = [&](std::uint32_t stage, std::uint32_t iteration, const LocalPcaModel& model) {
+        if (options.checkpoint.empty()) return;
+        const auto t0 = std::chrono::steady_clock::now();
+        FitCheckpoint c;
+        c.identity = identity;
+        c.stage = stage;
+        c.iteration = iteration;
+        c.model = model;
+        c.reports = reports;
+        write_fit_checkpoint(options.checkpoint, c);
+        result.seconds_checkpoint += seconds_since(t0);
+    };
+
+    FitState state;
+    std::size_t first_stage = 0;
+    int first_iteration = 0;
+    if (resume) {
+        reports = resume->reports;
+        result.resumed_iterations = reports.size();
+        for (const auto& r : reports) ++result.stages[static_cast<std::size_t>(r.stage)].iterations;
+        state.model = std::move(resume->model);
+        state.have_model = true;
+        first_stage = resume->stage;
+        first_iteration = static_cast<int>(resume->iteration);
+        progress_message(fmt::format("{}: resuming the fit after {} iterations", options.checkpoint.string(), reports.size()));
+    }
+
+    for (std::size_t s = first_stage; s < stages.size(); ++s) {
+        const auto t_stage = std::chrono::steady_clock::now();
+        const Stage& stage = stages[s];
+        std::optional<FitData> owned;
+        if (!stage.all) owned = stage_data(d, stage);
+        const FitData& sd = owned ? *owned : d;
+        const std::size_t sn = sd.rows.size();
+        double energy = result.data_energy;
+        if (owned) global_mean(sd, &energy);
+        energy = std::max(energy, std::numeric_limits<double>::min());
+
+        int iteration0 = 0;
+        if (s == first_stage && resume) {
+            iteration0 = first_iteration;
+            state.current = assign_rows(sd, state.model);
+            state.prev_error = state.current.total_error;
+        } else if (state.have_model) {
+            state.current = assign_rows(sd, state.model);  // the previous stage's model on these rows
+            state.prev_error = state.current.total_error;
+        } else if (!options.initial_assignment.empty()) {
+            state.current = Assignment{};
+            state.current.cluster = options.initial_assignment;
+            // Errors only serve to re-seed empty clusters (rows of largest error first): use the
+            // distance to the origin, computed only when some cluster starts empty.
+            state.current.error.assign(n, 0.0);
+            std::vector<std::size_t> count(static_cast<std::size_t>(C), 0);
+            for (auto c : state.current.cluster) ++count[c];
+            if (std::find(count.begin(), count.end(), std::size_t(0)) != count.end())
+                parallel_for(n, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
+                    std::vector<float> row(dims);
+                    for (std::size_t r = b; r < e; ++r) {
+                        gather_row(d, r, nullptr, row.data());
+                        double acc = 0;
+                        for (float v : row) acc += double(v) * v;
+                        state.current.error[r] = acc;
+                    }
+                });
+        } else {
+            const auto t0 = std::chrono::steady_clock::now();
+            std::vector<std::uint32_t> seeds = kmeans_pp_seeds(sd, C, sample_rows, options.seed);
+            LocalPcaModel seed_model;
+            seed_model.clusters = C;
+            seed_model.components = 0;
+            seed_model.dims = static_cast<int>(dims);
+            seed_model.mean.resize(static_cast<std::size_t>(C) * dims);
+            for (int c = 0; c < C; ++c)
+                gather_row(sd, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * dims);
+            state.current = assign_rows(sd, seed_model);
+            result.seconds_seeding = seconds_since(t0);
+        }
+
+        const bool last = s + 1 == stages.size();
+        bool stage_done = false;
+        Assignment spare;
+        for (int it = iteration0 + 1; it <= stage.max_iterations && !stage_done; ++it) {
+            const auto t0 = std::chrono::steady_clock::now();
+            LocalPcaModel next = fit_clusters(sd, state.current.cluster, C, K, state.have_model ? &state.model : nullptr);
+            IterationReport rep;
+            rep.seconds_fit = seconds_since(t0);
+            // Empty clusters: re-seed each at a distinct row of largest current error.
+            std::vector<std::size_t> count(static_cast<std::size_t>(C), 0);
+            for (auto c : state.current.cluster) ++count[c];
+            std::vector<int> empty;
+            for (int c = 0; c < C; ++c)
+                if (count[static_cast<std::size_t>(c)] == 0) empty.push_back(c);
+            if (!empty.empty()) {
+                std::vector<std::uint32_t> by_error(sn);
+                std::iota(by_error.begin(), by_error.end(), 0u);
+                const std::size_t take = std::min(empty.size(), sn);
+                const auto& err = state.current.error;
+                std::partial_sort(by_error.begin(), by_error.begin() + static_cast<std::ptrdiff_t>(take), by_error.end(),
+                                  [&](std::uint32_t a, std::uint32_t b) { return err[a] != err[b] ? err[a] > err[b] : a < b; });
+                for (std::size_t i = 0; i < take; ++i) {
+                    const int c = empty[i];
+                    gather_row(sd, by_error[i], nullptr, next.mean.data() + static_cast<std::size_t>(c) * dims);
+                    for (int k = 0; k < K; ++k)
+                        for (std::size_t j = 0; j < dims; ++j)
+                            next.basis[(static_cast<std::size_t>(c) * K + k) * dims + j] = j == static_cast<std::size_t>(k) ? 1.0f : 0.0f;
+                }
+            }
+            const auto t1 = std::chrono::steady_clock::now();
+            Assignment& assigned = spare;  // its buffers are reused from iteration to iteration
+            assign_rows(sd, next, assigned);
+            rep.seconds_assign = seconds_since(t1);
+            rep.iteration = it;
+            rep.stage = static_cast<int>(s);
+            rep.rows = sn;
+            rep.error = assigned.total_error;
+            rep.relative_rms = std::sqrt(assigned.total_error / energy);
+            rep.reseeded = empty.size();
+            for (std::size_t r = 0; r < sn; ++r) rep.moved += assigned.cluster[r] != state.current.cluster[r];
+            rep.seconds = seconds_since(t0);
+            if (state.have_model && assigned.total_error > state.prev_error) {
+                rep.accepted = false;
+                stage_done = true;
+            } else {
+                state.model = std::move(next);
+                state.have_model = true;
+                std::swap(state.current, assigned);
+                const bool converged = rep.moved == 0 || rep.error <= 0 ||
+                                       (std::isfinite(state.prev_error) &&
+                                        state.prev_error - rep.error <= options.tolerance * state.prev_error) ||
+                                       (options.stable_fraction > 0 && double(rep.moved) <= options.stable_fraction * double(sn));
+                state.prev_error = rep.error;
+                stage_done = converged || it == stage.max_iterations;
+            }
+            reports.push_back(rep);
+            ++result.stages[s].iterations;
+            if (stage_done) save(static_cast<std::uint32_t>(s + 1), 0, state.model);
+            else save(static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(it), state.model);
             if (on_iteration) {
-                IterationReport tagged = r;
-                tagged.iteration = -r.iteration;  // negative: warm-start iterations
+                IterationReport tagged = rep;
+                if (!last) tagged.iteration = -rep.iteration;  // negative: warm-start iterations
                 on_iteration(tagged);
             }
-        });
-        result.warm_start_iterations = pre.iterations;
-        model = std::move(pre.model);
-        have_model = true;
-        current = assign_rows(d, model);
-    } else {
-        std::vector<std::uint32_t> seeds = kmeans_pp_seeds(d, C, sample_rows, options.seed);
-        LocalPcaModel seed_model;
-        seed_model.clusters = C;
-        seed_model.components = 0;
-        seed_model.dims = static_cast<int>(dims);
-        seed_model.mean.resize(static_cast<std::size_t>(C) * dims);
-        for (int c = 0; c < C; ++c) gather_row(d, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * dims);
-        current = assign_rows(d, seed_model);
-    }
-    double prev_error = have_model ? current.total_error : std::numeric_limits<double>::infinity();
-
-    for (int it = 1; it <= options.max_iterations; ++it) {
-        const auto t0 = std::chrono::steady_clock::now();
-        LocalPcaModel next = fit_clusters(d, current.cluster, C, K, have_model ? &model : nullptr);
-        // Empty clusters: re-seed each at a distinct row of largest current error.
-        std::vector<std::size_t> count(static_cast<std::size_t>(C), 0);
-        for (auto c : current.cluster) ++count[c];
-        std::vector<int> empty;
-        for (int c = 0; c < C; ++c)
-            if (count[static_cast<std::size_t>(c)] == 0) empty.push_back(c);
-        if (!empty.empty()) {
-            std::vector<std::uint32_t> by_error(n);
-            std::iota(by_error.begin(), by_error.end(), 0u);
-            const std::size_t take = std::min(empty.size(), n);
-            std::partial_sort(by_error.begin(), by_error.begin() + static_cast<std::ptrdiff_t>(take), by_error.end(),
-                              [&](std::uint32_t a, std::uint32_t b) {
-                                  return current.error[a] != current.error[b] ? current.error[a] > current.error[b] : a < b;
-                              });
-            for (std::size_t i = 0; i < take; ++i) {
-                const int c = empty[i];
-                gather_row(d, by_error[i], nullptr, next.mean.data() + static_cast<std::size_t>(c) * dims);
-                for (int k = 0; k < K; ++k)
-                    for (std::size_t j = 0; j < dims; ++j)
-                        next.basis[(static_cast<std::size_t>(c) * K + k) * dims + j] = j == static_cast<std::size_t>(k) ? 1.0f : 0.0f;
-            }
         }
-        Assignment assigned = assign_rows(d, next);
-        IterationReport rep;
-        rep.iteration = it;
-        rep.error = assigned.total_error;
-        rep.relative_rms = std::sqrt(assigned.total_error / energy);
-        rep.reseeded = empty.size();
-        for (std::size_t r = 0; r < n; ++r) rep.moved += assigned.cluster[r] != current.cluster[r];
-        rep.seconds = seconds_since(t0);
-        if (have_model && assigned.total_error > prev_error) {
-            rep.accepted = false;
-            result.iterations.push_back(rep);
-            if (on_iteration) on_iteration(rep);
-            break;
-        }
-        model = std::move(next);
-        have_model = true;
-        current = std::move(assigned);
-        result.iterations.push_back(rep);
-        if (on_iteration) on_iteration(rep);
-        const bool converged = rep.moved == 0 || rep.error <= 0 ||
-                               (std::isfinite(prev_error) && prev_error - rep.error <= options.tolerance * prev_error);
-        prev_error = rep.error;
-        if (converged) break;
+        result.stages[s].rows = sn;
+        result.stages[s].seconds += seconds_since(t_stage);
     }
-    result.model = std::move(model);
-    result.assignment = std::move(current);
+    if (first_stage == stages.size()) {  // resumed a finished fit: its assignment again
+        state.current = assign_rows(d, state.model);
+        result.stages.back().rows = n;
+    }
+    for (const auto& r : reports)
+        (static_cast<std::size_t>(r.stage) + 1 == stages.size() ? result.iterations : result.warm_start_iterations).push_back(r);
+    result.model = std::move(state.model);
+    result.assignment = std::move(state.current);
     return result;
 }
 

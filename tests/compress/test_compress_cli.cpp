@@ -5,9 +5,18 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <thread>
+
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+extern char** environ;
 
 namespace slf {
 namespace {
@@ -93,6 +102,80 @@ TEST(CompressCli, BadInputsExitWithStatus2) {
     expect_2(fmt::format("decompress {} -o {}", (dir / "trunc.slfc").string(), (dir / "x.exr").string()), "trunc.slfc");
     expect_2(fmt::format("decompress {} -o {} --level 40", out, (dir / "x.exr").string()), "--level");
     EXPECT_FALSE(fs::exists(dir / "x.exr"));
+}
+
+
+// Reports in a fit checkpoint (u32 at byte 36, docs/file-formats.md), 0 while there is none.
+std::uint32_t checkpoint_reports(const fs::path& ckpt) {
+    std::ifstream f(ckpt, std::ios::binary);
+    char head[40];
+    if (!f.read(head, sizeof head)) return 0;
+    std::uint32_t n = 0;
+    std::memcpy(&n, head + 36, 4);
+    return n;
+}
+
+std::string file_bytes(const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+// slf compress killed (SIGKILL) twice at different iterations resumes from its checkpoint each
+// time, to a .slfc byte-identical to an uninterrupted run's; no output under the final name
+// before, no checkpoint or temporary file after.
+TEST(CompressCli, KilledCompressResumesToTheSameFile) {
+    const fs::path dir = test::scratch_dir();
+    const std::string in = (dir / "s.exr").string();
+    ASSERT_EQ(test::run_slf("synth --size 160 -o " + in, dir).status, 0);
+    const std::string opts = " --clusters 32 --components 4 --tolerance 0 --iterations 30 --threads 1";
+    const fs::path out = dir / "killed.slfc", ckpt = dir / "killed.slfc.ckpt";
+    std::uint32_t last = 0;
+    for (std::uint32_t kill_after : {3u, 8u}) {
+        std::vector<std::string> args = {SLF_BINARY, "--quiet", "compress", in,       "-o",       out.string(),  "--clusters",
+                                         "32",       "--components", "4",  "--tolerance", "0", "--iterations", "30",
+                                         "--threads", "1"};
+        std::vector<char*> argv;
+        for (auto& a : args) argv.push_back(a.data());
+        argv.push_back(nullptr);
+        pid_t pid = 0;
+        ASSERT_EQ(posix_spawn(&pid, SLF_BINARY, nullptr, nullptr, argv.data(), environ), 0);
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+        while (std::chrono::steady_clock::now() < deadline && checkpoint_reports(ckpt) < kill_after)
+            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        ASSERT_EQ(::kill(pid, SIGKILL), 0);
+        int status = 0;
+        ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+        ASSERT_TRUE(WIFSIGNALED(status)) << "compress finished before it could be killed";
+        EXPECT_FALSE(fs::exists(out)) << "a killed compress left its output";
+        ASSERT_TRUE(fs::exists(ckpt));
+        const std::uint32_t reports = checkpoint_reports(ckpt);
+        EXPECT_GE(reports, kill_after);
+        EXPECT_GE(reports, last);  // the second run went on from the first run's checkpoint
+        last = reports;
+    }
+    auto r = test::run_slf(fmt::format("compress {} -o {}{} --json", in, out.string(), opts), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_GE(j["resumed_iterations"].get<std::uint32_t>(), last);
+    EXPECT_FALSE(fs::exists(ckpt)) << "the checkpoint outlived a finished compress";
+
+    const fs::path fresh = dir / "fresh.slfc";
+    r = test::run_slf(fmt::format("compress {} -o {}{} --no-checkpoint --json", in, fresh.string(), opts), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["resumed_iterations"].get<int>(), 0);
+    EXPECT_FALSE(fs::exists(dir / "fresh.slfc.ckpt"));
+    const std::string a = file_bytes(out), b = file_bytes(fresh);
+    EXPECT_FALSE(a.empty());
+    EXPECT_TRUE(a == b) << "the resumed .slfc differs from an uninterrupted run's";
+    EXPECT_TRUE(test::temporaries(dir).empty());
+
+    // A damaged checkpoint is reported and ignored: same file again.
+    { std::ofstream(ckpt, std::ios::binary) << std::string(5000, 'x'); }
+    const fs::path again = dir / "again.slfc";
+    r = test::run_slf(fmt::format("compress {} -o {}{} --checkpoint {}", in, again.string(), opts, ckpt.string()), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(file_bytes(again) == b);
+    EXPECT_FALSE(fs::exists(ckpt));
 }
 
 }  // namespace

@@ -9,8 +9,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <limits>
 #include <random>
+
+#include <unistd.h>
 
 namespace slf {
 namespace {
@@ -355,6 +359,142 @@ TEST(Compress, LocalPcaBeatsPcaAtSimilarBytes) {
     CompressResult pca = compress(slf, o);
     EXPECT_GT(pca.compressed.payload_bytes(), lp.compressed.payload_bytes());
     EXPECT_LT(compute_metrics(slf, lp.compressed).relative_rms, compute_metrics(slf, pca.compressed).relative_rms);
+}
+
+
+// --- the coarse-to-fine schedule and checkpoints ------------------------------------------
+
+// Stages grow by warm_start_growth while below half the rows, the last stage has all rows, and
+// the schedule still recovers exactly low-rank data.
+TEST(LocalPca, CoarseToFineStagesGrowAndEndOnAllRows) {
+    Matrix m = piecewise_low_rank(20000, 16, 4, 2, 5);
+    FitOptions o;
+    o.clusters = 4, o.components = 2, o.tolerance = 0, o.warm_start_rows = 1000, o.warm_start_growth = 3;
+    FitResult r = fit_local_pca(m.fit_data(), o);
+    ASSERT_EQ(r.stages.size(), 4u);  // 1000, 3000, 9000 (27000 is more than half), then all
+    EXPECT_EQ(r.stages[0].rows, 1000u);
+    EXPECT_EQ(r.stages[1].rows, 3000u);
+    EXPECT_EQ(r.stages[2].rows, 9000u);
+    EXPECT_EQ(r.stages[3].rows, 20000u);
+    for (const auto& it : r.warm_start_iterations) EXPECT_LT(it.stage, 3);
+    for (const auto& it : r.iterations) {
+        EXPECT_EQ(it.stage, 3);
+        EXPECT_EQ(it.rows, 20000u);
+    }
+    EXPECT_LT(r.iterations.back().relative_rms, kExactRelativeRms);
+    // One warm-start stage (growth 0) is the schedule before issue 15: one stage of 1000 rows.
+    o.warm_start_growth = 0;
+    EXPECT_EQ(fit_local_pca(m.fit_data(), o).stages.size(), 2u);
+}
+
+// The assignment is stable: a stage stops once at most stable_fraction of its rows moved.
+TEST(LocalPca, StableFractionStopsAStage) {
+    SurfaceLightField slf = SynthObject().make_slf(48, 48, DirectionSet::parabolic(8));
+    const FitData d = fit_data_of(slf);
+    FitOptions o;
+    o.clusters = 12, o.components = 2, o.tolerance = 0, o.max_iterations = 40, o.warm_start_rows = 0;
+    FitResult all = fit_local_pca(d, o);
+    o.stable_fraction = 0.02;
+    FitResult stable = fit_local_pca(d, o);
+    ASSERT_FALSE(stable.iterations.empty());
+    EXPECT_LE(double(stable.iterations.back().moved), 0.02 * double(d.rows.size()));
+    for (std::size_t i = 0; i + 1 < stable.iterations.size(); ++i)
+        EXPECT_GT(double(stable.iterations[i].moved), 0.02 * double(d.rows.size())) << "iteration " << i + 1;
+    EXPECT_LT(stable.iterations.size(), all.iterations.size());
+}
+
+bool same_fit(const FitResult& a, const FitResult& b) {
+    return a.model.mean == b.model.mean && a.model.basis == b.model.basis && a.assignment.cluster == b.assignment.cluster &&
+           a.assignment.weights == b.assignment.weights && a.assignment.error == b.assignment.error &&
+           a.assignment.total_error == b.assignment.total_error && a.iterations.size() == b.iterations.size() &&
+           a.warm_start_iterations.size() == b.warm_start_iterations.size();
+}
+
+struct Interrupted {};
+
+// A fit interrupted after any iteration (the callback throws, as a kill would stop it) and
+// rerun with the same checkpoint gives a bit-identical result, through every stage change;
+// a finished fit's checkpoint resumes to the same result without iterating.
+TEST(LocalPca, CheckpointResumesBitIdenticallyAfterEveryIteration) {
+    SurfaceLightField slf = SynthObject().make_slf(48, 48, DirectionSet::parabolic(8));
+    const FitData d = fit_data_of(slf);
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("slfkit-ckpt-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    FitOptions o;
+    o.clusters = 8, o.components = 2, o.tolerance = 1e-4, o.max_iterations = 6, o.seed = 3;
+    o.warm_start_rows = 300, o.warm_start_growth = 2, o.warm_start_max_iterations = 5;
+    const FitResult ref = fit_local_pca(d, o);
+    ASSERT_GE(ref.stages.size(), 3u);
+    const std::size_t total = ref.iterations.size() + ref.warm_start_iterations.size();
+    ASSERT_GE(total, 6u);
+    {
+        ThreadLimit one(1);  // the thread count does not matter either
+        EXPECT_TRUE(same_fit(fit_local_pca(d, o), ref));
+    }
+    o.checkpoint = dir / "fit.ckpt";
+    for (std::size_t stop = 1; stop <= total; ++stop) {
+        remove_fit_checkpoint(o.checkpoint);
+        std::size_t calls = 0;
+        EXPECT_THROW(fit_local_pca(d, o,
+                                   [&](const IterationReport&) {
+                                       if (++calls == stop) throw Interrupted{};
+                                   }),
+                     Interrupted);
+        ASSERT_TRUE(std::filesystem::exists(o.checkpoint)) << "stop " << stop;
+        FitResult resumed = fit_local_pca(d, o);
+        EXPECT_EQ(resumed.resumed_iterations, stop);
+        EXPECT_TRUE(same_fit(resumed, ref)) << "interrupted after iteration " << stop << " of " << total;
+        // The checkpoint now describes the finished fit: a rerun reads everything back.
+        FitResult again = fit_local_pca(d, o);
+        EXPECT_EQ(again.resumed_iterations, total);
+        EXPECT_TRUE(same_fit(again, ref));
+    }
+    remove_fit_checkpoint(o.checkpoint);
+    EXPECT_FALSE(std::filesystem::exists(o.checkpoint));
+    std::filesystem::remove_all(dir);
+}
+
+// A checkpoint for other options, a damaged or a truncated one is ignored (and replaced).
+TEST(LocalPca, ForeignOrDamagedCheckpointsAreIgnored) {
+    SurfaceLightField slf = SynthObject().make_slf(40, 40, DirectionSet::parabolic(8));
+    const FitData d = fit_data_of(slf);
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("slfkit-ckpt2-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    FitOptions o;
+    o.clusters = 6, o.components = 2, o.max_iterations = 8, o.checkpoint = dir / "fit.ckpt";
+    const FitResult ref = fit_local_pca(d, o);
+    ASSERT_TRUE(std::filesystem::exists(o.checkpoint));
+    auto read_bytes = [&] {
+        std::ifstream in(o.checkpoint, std::ios::binary);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
+    auto write_bytes = [&](const std::string& b) { std::ofstream(o.checkpoint, std::ios::binary) << b; };
+    const std::string good = read_bytes();
+
+    FitOptions other = o;
+    other.seed = 2;  // other settings: starts over, and its own checkpoint replaces the file
+    EXPECT_EQ(fit_local_pca(d, other).resumed_iterations, 0u);
+    EXPECT_NE(read_bytes(), good);
+    for (std::size_t at : {std::size_t(20), good.size() / 2, good.size() - 3}) {
+        std::string bad = good;
+        bad[at] = static_cast<char>(bad[at] ^ 0x5a);
+        write_bytes(bad);
+        FitResult r = fit_local_pca(d, o);
+        EXPECT_EQ(r.resumed_iterations, 0u) << "flipped byte " << at;
+        EXPECT_TRUE(same_fit(r, ref));
+    }
+    for (std::size_t keep : {std::size_t(0), std::size_t(7), good.size() - 1}) {
+        write_bytes(good.substr(0, keep));
+        FitResult r = fit_local_pca(d, o);
+        EXPECT_EQ(r.resumed_iterations, 0u) << "truncated to " << keep;
+        EXPECT_TRUE(same_fit(r, ref));
+    }
+    write_bytes(good);
+    EXPECT_EQ(fit_local_pca(d, o).resumed_iterations, ref.iterations.size());
+    // Other data (one value changed) does not match the identity either.
+    slf.texel(d.rows[7])[d.columns[3]] += 0.5f;
+    EXPECT_EQ(fit_local_pca(fit_data_of(slf), o).resumed_iterations, 0u);
+    std::filesystem::remove_all(dir);
 }
 
 }  // namespace

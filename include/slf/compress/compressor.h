@@ -27,8 +27,21 @@ struct CompressOptions {
     int levels = 0;         // spatial mip levels; 0: down to 1 x 1
     int gutter_rings = 2;   // rings of dilation per level (0: none)
     std::size_t seed_rows = 0;  // see FitOptions
-    std::size_t warm_start_rows = FitOptions::kWarmStartRows;  // see FitOptions (0: off)
-    int warm_start_max_iterations = 0;                          // see FitOptions
+    // The schedule (see FitOptions): above 2 x warm_start_rows valid texels, seeding and up to
+    // warm_start_max_iterations iterations on a warm_start_rows subsample (to `tolerance`), then
+    // at most final_max_iterations on all texels; smaller inputs: up to max_iterations on all.
+    // Before issue 15 the warm start was capped at 30 iterations and all texels ran up to 30
+    // (17 at paper scale, for 1.4% lower error; bench_compress reports both schedules).
+    std::size_t warm_start_rows = FitOptions::kWarmStartRows;  // 0: off
+    int warm_start_max_iterations = kWarmStartMaxIterations;
+    int final_max_iterations = kFinalMaxIterations;
+    static constexpr int kWarmStartMaxIterations = 60;
+    static constexpr int kFinalMaxIterations = 3;
+    int warm_start_growth = 0;                                  // see FitOptions
+    double stable_fraction = 0;                                 // see FitOptions
+    // Fit checkpoint (see FitOptions::checkpoint), empty: none. The caller removes it after the
+    // output is written (remove_fit_checkpoint).
+    std::filesystem::path checkpoint;
     // Warm start (material swap): a level-0 cluster index per atlas texel (width x height), e.g.
     // CompressedSlf::levels[0].cluster of the previous material's .slfc with the same atlas and
     // cluster count; see FitOptions::initial_assignment. Empty: seed as usual.
@@ -37,8 +50,13 @@ struct CompressOptions {
 
 struct CompressStats {
     double seconds_total = 0, seconds_resample = 0, seconds_fit = 0, seconds_levels = 0, seconds_quantise = 0;
+    double seconds_prepare = 0;  // validity/finiteness checks and the fit's row list
+    double seconds_rim = 0;      // least-squares rim fill of the bases
     std::vector<IterationReport> iterations;             // on all valid texels
-    std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsample
+    std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsamples
+    std::vector<StageReport> stages;                     // the fit's schedule (FitResult::stages)
+    double seconds_seeding = 0, seconds_checkpoint = 0;  // parts of seconds_fit
+    std::size_t resumed_iterations = 0;                  // read back from the checkpoint
     std::size_t valid_texels = 0;
     std::size_t weighted_dims = 0;  // D used in the fit: in-disk directions x 3
 };

@@ -13,7 +13,8 @@
 // with k-means++ seeding).
 //
 // Algorithm: k-means++ seeds on a subsample; every row goes to its nearest seed (for large data:
-// a warm start fits the model on a strided subsample first, see FitOptions); then alternate
+// a coarse-to-fine schedule fits the model on nested random subsamples first, see FitOptions);
+// then alternate
 //  (a) per cluster: mean and top-K eigenvectors of the covariance (Eigen's self-adjoint solver),
 //  (b) every row to the cluster of least reconstruction error
 //        e(x, c) = ||x - mu_c||^2 - ||B_c^T (x - mu_c)||^2   (B_c orthonormal),
@@ -29,6 +30,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <vector>
 
@@ -71,10 +73,28 @@ struct FitOptions {
     // the full data starts from that model. Most iterations then run on the subsample. 0: off.
     std::size_t warm_start_rows = kWarmStartRows;
     static constexpr std::size_t kWarmStartRows = 131072;
-    // Most iterations of the subsample warm start (0: max_iterations). With a small
+    // Most iterations of each subsample stage (0: max_iterations). With a small
     // max_iterations for the full data (e.g. a material swap), the cheap subsample iterations
     // can still run to convergence.
     int warm_start_max_iterations = 0;
+    // Most iterations on all rows after warm-start stages (0: max_iterations). The subsample
+    // stages converge cheaply; on all rows the error then improves by a fraction of a percent
+    // per iteration (bench_compress: 3 iterations end within 1.5% of 17).
+    int final_max_iterations = 0;
+    // Coarse-to-fine schedule: after the first warm-start stage, further stages of
+    // warm_start_growth times as many rows each (nested: every stage holds the rows of the one
+    // before, drawn by continuing the same shuffle), while a stage holds less than half the rows;
+    // each iterates to `tolerance`, the next starts from its model. 0 or 1: one warm-start stage.
+    int warm_start_growth = 0;
+    // Also stop a stage when at most this fraction of its rows changed cluster in an iteration
+    // (the assignment is stable). 0: only the error tolerance (and "no row moved").
+    double stable_fraction = 0;
+    // Checkpoint file (docs/file-formats.md, "Compression checkpoints"), empty: none. Written
+    // atomically after every iteration (the model and the reports so far); a fit started with
+    // the same data and options resumes after the last finished iteration and gives a
+    // bit-identical result. A checkpoint for other data or options, or a damaged one, is ignored
+    // (and replaced). The caller removes it once its output is written (remove_fit_checkpoint).
+    std::filesystem::path checkpoint;
     // Warm start from a known clustering (e.g. the previous material's, for a material swap):
     // one cluster index (< clusters) per row of FitData::rows. When given, k-means++ seeding and
     // the subsample warm start are skipped and iteration 1 fits the clusters to this assignment.
@@ -89,7 +109,19 @@ struct IterationReport {
     std::size_t moved = 0;     // rows that changed cluster
     std::size_t reseeded = 0;  // empty clusters given a new seed
     double seconds = 0;        // wall time of this iteration
+    double seconds_fit = 0;    // of which fitting means and bases (fit_clusters)
+    double seconds_assign = 0; // of which the reassignment (assign_rows)
     bool accepted = true;      // false: it increased the error and was discarded
+    int stage = 0;             // schedule stage (0: the first; the last stage has all rows)
+    std::size_t rows = 0;      // rows of that stage
+};
+
+// One stage of the schedule: its rows, iterations and wall time (iterations plus the
+// reassignment that carries the previous stage's model over to these rows).
+struct StageReport {
+    std::size_t rows = 0;
+    int iterations = 0;
+    double seconds = 0;
 };
 
 // Per-row result of assigning rows to a model.
@@ -104,8 +136,12 @@ struct FitResult {
     LocalPcaModel model;
     Assignment assignment;
     std::vector<IterationReport> iterations;  // on all rows
-    std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsample (if any)
+    std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsamples (if any), all stages
+    std::vector<StageReport> stages;                     // the schedule, the last stage on all rows
     double data_energy = 0;  // sum ||x||^2 over the rows
+    std::size_t resumed_iterations = 0;  // iterations read back from the checkpoint (not rerun)
+    double seconds_seeding = 0;          // k-means++ seeding and the first assignment
+    double seconds_checkpoint = 0;       // identity digest, checkpoint reads and writes
 };
 
 // Called after every iteration (e.g. to report progress); may be empty.
@@ -122,6 +158,8 @@ FitResult fit_local_pca(const FitData& data, const FitOptions& options, const It
 // error is that of the reconstruction with exactly those weights, from the float residual
 // summed in double.
 Assignment assign_rows(const FitData& data, const LocalPcaModel& model);
+// The same into `out`, reusing its buffers.
+void assign_rows(const FitData& data, const LocalPcaModel& model, Assignment& out);
 
 // Per-cluster mean and top-K principal components of the rows assigned to it. Clusters without
 // rows keep the mean and basis of `previous` (if given) or get a zero mean and unit basis.
@@ -132,6 +170,9 @@ LocalPcaModel fit_clusters(const FitData& data, const std::vector<std::uint32_t>
 // Returns indices into data.rows.
 std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& data, int clusters, std::size_t sample_rows,
                                            std::uint64_t seed);
+
+// Removes a fit checkpoint (after the output it led to is written). Missing files are fine.
+void remove_fit_checkpoint(const std::filesystem::path& checkpoint);
 
 // Rows per SGEMM block in the reassignment (fixed: results do not depend on the thread count).
 inline constexpr std::size_t kAssignBlockRows = 256;
