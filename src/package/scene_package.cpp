@@ -387,8 +387,12 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             }
             remove_checkpoint(b.checkpoint);
             t0 = now();
-            CompressResult c = compress(lo, compress_options_for(lo, preset, options.seed));
+            // The fit resumes from its checkpoint after a kill (bit-identical .slfc).
+            CompressOptions co = compress_options_for(lo, preset, options.seed);
+            co.checkpoint = manifest.folder / "cache" / (stem + ".slfc.ckpt");
+            CompressResult c = compress(lo, co);
             write_slfc(slfc_path, c.compressed);
+            remove_fit_checkpoint(co.checkpoint);
             r.seconds_compress = now() - t0;
             write_file_atomic(stamp_path, stamp);
         }
