@@ -1,31 +1,79 @@
-// Benchmarks of the compressor against the targets of issue 3:
-//  * paper scale (1024 x 1024 texels, parabolic 8 x 8, RGB, 128 clusters x 4 components): whole
-//    compression time (target <= 60 s on 2 cores) and peak memory (target <= 3x raw float data);
-//  * one reassignment pass vs one cblas_sgemm of the same shape (n x D times D x C(K+1)),
-//    both at 1 and 2 threads (target: pass <= 2x SGEMM);
-//  * speed-up of the whole compression from 1 to 2 threads;
+// Benchmarks of the compressor (issues 3, 13 and 15):
+//  * paper scale (1024 x 1024 texels, parabolic 8 x 8, RGB, 128 clusters x 4 components), end
+//    to end as `slf compress` runs it (read the HALF EXR, compress with a checkpoint, write the
+//    .slfc), median of kRepeats runs, with the stage breakdown (read, resample, fit stages,
+//    rim fill, mip levels, quantisation and dilation, write; target <= 15 s on 2 cores), against
+//    the schedule before issue 15 (one 131072-row warm start, then up to 30 iterations on all
+//    rows to a 1e-3 tolerance: "today's converged result") on the same data, relative RMS side by
+//    side (target: within 2%), and the flops the run does against the SGEMM throughput;
+//  * one reassignment pass against one cblas_sgemm of the same shape (n x D times D x C(K+1))
+//    into a 2 GB result, and against the same SGEMM blocked like the pass (256-row blocks into a
+//    cache-resident per-thread buffer), at 1 and 2 threads, median of kPassRepeats;
+//  * speed-up of the whole compression from 1 to 2 threads (identical results);
+//  * compression ratios against raw HALF (all texels), the valid texels' HALF payload and a ZIP
+//    HALF OpenEXR, for the synthetic SLF and for the path-traced cushion Lo (cushion-box's Li,
+//    bake-derived: cushion_li.h, with the leather-light BTF), both schedules on each;
 //  * local PCA vs global PCA at equal payload bytes on the synthetic SLF (target: error <= 1/2).
-// Environment: SLF_BENCH_SIZE overrides the paper-scale atlas side (default 1024).
+// Environment: SLF_BENCH_SIZE overrides the paper-scale atlas side (default 1024);
+// SLF_BENCH_QUICK=1 skips the 1-thread run and the PCA comparison. The bake-derived Li is cached
+// in <folder of --out>/cache and reused.
 #include "bench_util.h"
+#include "cushion_li.h"
 
 #include "slf/compress/compressor.h"
 #include "slf/compress/metrics.h"
 #include "slf/compress/rd_study.h"
 #include "slf/compress/slfc_io.h"
 #include "slf/core/parallel.h"
+#include "slf/material/synthetic.h"
+#include "slf/slf/exr_io.h"
 #include "slf/slf/synth.h"
 
 #include <cblas.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <random>
 
 using namespace slf;
+namespace fs = std::filesystem;
 
 namespace {
+
+constexpr int kRepeats = 3;
+constexpr int kPassRepeats = 5;
+constexpr double kTargetSeconds = 15;
+constexpr double kTargetRmsRatio = 1.02;
+constexpr float kCushionUvScale = 4.0f;
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
+}
+
+std::string load_average() {
+    std::ifstream in("/proc/loadavg");
+    std::string line;
+    std::getline(in, line);
+    return line;
+}
+
+// The schedule before issue 15 (the reference "today's converged result").
+CompressOptions previous_schedule() {
+    CompressOptions o;
+    o.warm_start_rows = 131072;
+    o.warm_start_growth = 0;
+    o.warm_start_max_iterations = 0;
+    o.final_max_iterations = 0;
+    o.max_iterations = 30;
+    o.tolerance = 1e-3;
+    o.stable_fraction = 0;
+    return o;
+}
 
 std::vector<std::uint32_t> domain_columns(const DirectionSet& set) {
     std::vector<std::uint32_t> cols;
@@ -53,9 +101,133 @@ LocalPcaModel model_of(const CompressedSlf& c, const std::vector<std::uint32_t>&
 nlohmann::json iterations_json(const std::vector<IterationReport>& its) {
     nlohmann::json a = nlohmann::json::array();
     for (const auto& it : its)
-        a.push_back({{"iteration", it.iteration}, {"relative_rms", it.relative_rms}, {"moved", it.moved}, {"seconds", it.seconds},
-                     {"accepted", it.accepted}});
+        a.push_back({{"stage", it.stage}, {"rows", it.rows}, {"iteration", it.iteration}, {"relative_rms", it.relative_rms},
+                     {"moved", it.moved}, {"seconds", it.seconds}, {"seconds_fit", it.seconds_fit},
+                     {"seconds_assign", it.seconds_assign}, {"accepted", it.accepted}});
     return a;
+}
+
+// Floating-point operations of a compression: every reassignment pass (2 n D C(K+1)), every
+// covariance (n D (D + 1), SSYRK's triangle) and the mip levels' passes; eigen-solves, means and
+// the epilogues are left out (small against these).
+double run_gflop(const CompressStats& s, const CompressedSlf& c) {
+    const double D = static_cast<double>(s.weighted_dims), N = double(c.clusters) * (c.components + 1);
+    double flop = 0;
+    auto iteration = [&](const IterationReport& r) { flop += 2.0 * r.rows * D * N + double(r.rows) * D * (D + 1); };
+    for (const auto& r : s.warm_start_iterations) iteration(r);
+    for (const auto& r : s.iterations) iteration(r);
+    for (std::size_t i = 0; i < s.stages.size(); ++i)  // the pass that starts each stage
+        flop += 2.0 * s.stages[i].rows * D * (i == 0 ? double(c.clusters) : N);
+    for (std::size_t l = 1; l < c.levels.size(); ++l) {
+        std::size_t valid = 0;
+        for (auto v : c.levels[l].valid) valid += v;
+        flop += 2.0 * valid * D * N;
+    }
+    return flop / 1e9;
+}
+
+nlohmann::json stats_json(const CompressStats& s, const CompressedSlf& c) {
+    nlohmann::json stages = nlohmann::json::array();
+    for (const auto& st : s.stages) stages.push_back({{"rows", st.rows}, {"iterations", st.iterations}, {"seconds", st.seconds}});
+    return {{"seconds_compress", s.seconds_total},
+            {"seconds_prepare", s.seconds_prepare},
+            {"seconds_resample", s.seconds_resample},
+            {"seconds_fit", s.seconds_fit},
+            {"seconds_fit_seeding", s.seconds_seeding},
+            {"seconds_fit_checkpoint", s.seconds_checkpoint},
+            {"fit_stages", stages},
+            {"seconds_rim_fill", s.seconds_rim},
+            {"seconds_levels", s.seconds_levels},
+            {"seconds_quantise_dilate", s.seconds_quantise},
+            {"iterations", iterations_json(s.iterations)},
+            {"warm_start_iterations", iterations_json(s.warm_start_iterations)},
+            {"gflop", run_gflop(s, c)}};
+}
+
+// Compression ratios of `c` (written to `file`) against the raw data `slf`.
+nlohmann::json ratios_json(const SurfaceLightField& slf, const CompressedSlf& c, const fs::path& file) {
+    Metrics m = compute_metrics(slf, c);
+    std::error_code ec;
+    m.file_bytes = fs::file_size(file, ec);
+    m.zip_half_bytes = zip_half_exr_bytes(slf);
+    const double valid_half = double(slf.valid_count()) * double(slf.direction_count()) * 3 * 2;
+    return {{"relative_rms", m.relative_rms},
+            {"psnr_db", m.psnr_db},
+            {"payload_bytes", m.payload_bytes},
+            {"file_bytes", m.file_bytes},
+            {"raw_half_bytes", m.raw_half_bytes},
+            {"valid_texels_half_bytes", valid_half},
+            {"zip_half_exr_bytes", m.zip_half_bytes},
+            {"ratio_raw_half_over_file", m.ratio_raw_half()},
+            {"ratio_valid_half_over_payload", valid_half / double(m.payload_bytes)},
+            {"ratio_valid_half_over_file", valid_half / double(m.file_bytes)},
+            {"ratio_zip_half_over_file", m.ratio_zip_half()},
+            {"ratio_zip_half_over_payload", double(m.zip_half_bytes) / double(m.payload_bytes)}};
+}
+
+struct Timed {
+    CompressResult result;
+    double seconds_compress_and_write = 0, seconds_write = 0;
+};
+
+// compress + write as `slf compress` does (checkpoint on, removed after the write).
+Timed compress_and_write(const SurfaceLightField& slf, CompressOptions o, const fs::path& out) {
+    Timed t;
+    o.checkpoint = out.string() + ".ckpt";
+    remove_fit_checkpoint(o.checkpoint);
+    t.seconds_compress_and_write = bench::time_seconds([&] {
+        t.result = compress(slf, o);
+        t.seconds_write = bench::time_seconds([&] { write_slfc(out, t.result.compressed); });
+        remove_fit_checkpoint(o.checkpoint);
+    });
+    return t;
+}
+
+// The default schedule (kRepeats runs, median) against the previous one, on the same data.
+nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work, const std::string& name, int repeats,
+                              double read_seconds, CompressResult* keep = nullptr) {
+    std::vector<double> totals;
+    Timed best;
+    nlohmann::json runs = nlohmann::json::array();
+    for (int r = 0; r < repeats; ++r) {
+        Timed t = compress_and_write(slf, CompressOptions{}, work / (name + ".slfc"));
+        totals.push_back(t.seconds_compress_and_write + read_seconds);
+        runs.push_back({{"seconds_compress_and_write", t.seconds_compress_and_write}, {"seconds_write", t.seconds_write}});
+        if (r == 0 || t.seconds_compress_and_write <= best.seconds_compress_and_write) best = std::move(t);
+    }
+    nlohmann::json now = ratios_json(slf, best.result.compressed, work / (name + ".slfc"));
+    Timed ref = compress_and_write(slf, previous_schedule(), work / (name + "_previous.slfc"));
+    nlohmann::json before = ratios_json(slf, ref.result.compressed, work / (name + "_previous.slfc"));
+    const double t_now = median(totals), t_before = ref.seconds_compress_and_write + read_seconds;
+    const double rms_ratio = now["relative_rms"].get<double>() / before["relative_rms"].get<double>();
+    const double gflop = run_gflop(best.result.stats, best.result.compressed);
+    nlohmann::json breakdown = stats_json(best.result.stats, best.result.compressed);
+    breakdown["seconds_read"] = read_seconds;
+    breakdown["seconds_write"] = best.seconds_write;
+    if (keep) *keep = std::move(best.result);
+    nlohmann::json j = {
+        {"end_to_end_seconds_median", t_now},
+        {"end_to_end_seconds_runs", totals},
+        {"runs", runs},
+        {"seconds_read", read_seconds},
+        {"breakdown_fastest_run", breakdown},
+        {"quality", now},
+        {"gflop", gflop},
+        {"previous_schedule",
+         {{"end_to_end_seconds", t_before},
+          {"breakdown", stats_json(ref.result.stats, ref.result.compressed)},
+          {"quality", before},
+          {"gflop", run_gflop(ref.result.stats, ref.result.compressed)}}},
+        {"speedup_over_previous", t_before / t_now},
+        {"relative_rms_over_previous", rms_ratio},
+        {"target_seconds_at_most", kTargetSeconds},
+        {"target_relative_rms_over_previous_at_most", kTargetRmsRatio},
+        {"met_time", t_now <= kTargetSeconds},
+        {"met_quality", rms_ratio <= kTargetRmsRatio}};
+    std::printf("%s: %.1f s end to end (previous schedule %.1f s), relative RMS %.5f (previous %.5f, ratio %.4f)\n", name.c_str(),
+                t_now, t_before, now["relative_rms"].get<double>(), before["relative_rms"].get<double>(), rms_ratio);
+    std::fflush(stdout);
+    return j;
 }
 
 // Global PCA relative RMS at the payload bytes of `target` (log-log interpolation over K).
@@ -87,122 +259,183 @@ nlohmann::json pca_at_equal_bytes(const SurfaceLightField& slf, const CompressOp
             {"met", at ? nlohmann::json(local_rms / *at <= 0.5) : nlohmann::json(nullptr)}};
 }
 
+// One reassignment pass against SGEMM of the same shape: whole (into an n x N result) and
+// blocked like the pass (kAssignBlockRows-row blocks of pre-gathered rows into a per-thread
+// buffer that stays in cache, blocks in parallel), median of kPassRepeats each.
+nlohmann::json pass_vs_sgemm(const SurfaceLightField& slf, const CompressedSlf& compressed) {
+    const std::vector<std::uint32_t> cols = domain_columns(slf.directions());
+    FitData d;
+    d.data = slf.data();
+    d.stride = slf.texel_stride();
+    d.columns = cols;
+    for (std::uint32_t t = 0; t < slf.texel_count(); ++t)
+        if (slf.valid(t)) d.rows.push_back(t);
+    const LocalPcaModel model = model_of(compressed, cols);
+    const std::size_t n = d.rows.size(), D = cols.size(), N = static_cast<std::size_t>(model.clusters) * (model.components + 1);
+    const double gflop = 2.0 * double(n) * double(D) * double(N) / 1e9;
+    std::vector<float> x(n * D), m(D * N);
+    for (std::size_t r = 0; r < n; ++r)
+        for (std::size_t j = 0; j < D; ++j) x[r * D + j] = slf.texel(d.rows[r])[cols[j]];
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<float> u(-1, 1);
+    for (auto& v : m) v = u(rng);
+    auto blocked = [&] {
+        const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
+        parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
+            thread_local std::vector<float> c;
+            c.resize(kAssignBlockRows * N);
+            for (std::size_t b = b0; b < b1; ++b) {
+                const std::size_t r0 = b * kAssignBlockRows, nb = std::min(n, r0 + kAssignBlockRows) - r0;
+                cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(nb), static_cast<int>(N),
+                            static_cast<int>(D), 1.0f, x.data() + r0 * D, static_cast<int>(D), m.data(), static_cast<int>(N), 0.0f,
+                            c.data(), static_cast<int>(N));
+            }
+        });
+    };
+    auto repeat = [&](auto&& f) {
+        f();  // warm-up
+        std::vector<double> t;
+        for (int i = 0; i < kPassRepeats; ++i) t.push_back(bench::time_seconds(f));
+        return median(t);
+    };
+    nlohmann::json j = {{"shape", fmt::format("{} x {} times {} x {}", n, D, D, N)}, {"gflop", gflop},
+                        {"repeats", kPassRepeats}, {"statistic", "median"}};
+    Assignment a;
+    for (int threads : {2, 1}) {
+        ThreadLimit limit(threads);
+        openblas_set_num_threads(1);
+        const double pass = repeat([&] { assign_rows(d, model, a); });
+        const double block = repeat(blocked);
+        const std::string t = threads == 1 ? "1_thread" : "2_threads";
+        j["pass_seconds_" + t] = pass;
+        j["blocked_sgemm_seconds_" + t] = block;
+        j["blocked_sgemm_gflops_" + t] = gflop / block;
+        j["ratio_pass_over_blocked_sgemm_" + t] = pass / block;
+    }
+    // The whole product into an n x N result (2 GB at paper scale), OpenBLAS threading.
+    {
+        std::vector<float> c(n * N);
+        auto whole = [&] {
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(n), static_cast<int>(N), static_cast<int>(D),
+                        1.0f, x.data(), static_cast<int>(D), m.data(), static_cast<int>(N), 0.0f, c.data(), static_cast<int>(N));
+        };
+        openblas_set_num_threads(2);
+        const double w2 = repeat(whole);
+        openblas_set_num_threads(1);
+        j["whole_sgemm_seconds_2_threads"] = w2;
+        j["whole_sgemm_gflops_2_threads"] = gflop / w2;
+        j["ratio_pass_over_whole_sgemm_2_threads"] = j["pass_seconds_2_threads"].get<double>() / w2;
+    }
+    j["target_ratio_at_most"] = 2;
+    j["met"] = j["ratio_pass_over_blocked_sgemm_2_threads"].get<double>() <= 2;
+    std::printf("reassignment pass %.3f s vs blocked sgemm %.3f s (%.0f GFLOP/s), 2 threads\n",
+                j["pass_seconds_2_threads"].get<double>(), j["blocked_sgemm_seconds_2_threads"].get<double>(),
+                j["blocked_sgemm_gflops_2_threads"].get<double>());
+    std::fflush(stdout);
+    return j;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
     bench::Args args = bench::parse_args(argc, argv);
     const int side = std::getenv("SLF_BENCH_SIZE") ? std::atoi(std::getenv("SLF_BENCH_SIZE")) : 1024;
-    nlohmann::json out = {{"machine", bench::machine_json()}, {"bench", "compress"}};
+    const bool quick = std::getenv("SLF_BENCH_QUICK") != nullptr;
+    const fs::path cache_dir = (args.out.has_parent_path() ? args.out.parent_path() : fs::path(".")) / "cache";
+    nlohmann::json out = {{"machine", bench::machine_json()}, {"bench", "compress"}, {"threads", 2},
+                          {"load_average_start", load_average()}};
+    ThreadLimit two(2);
 
-    // --- paper scale -------------------------------------------------------------------------
+    // --- paper scale, synthetic SLF ----------------------------------------------------------
     SurfaceLightField slf;
     const double t_synth = bench::time_seconds([&] { slf = SynthObject().make_slf(side, side, DirectionSet::parabolic(8)); });
+    const fs::path input = args.work / "paper.exr";
+    write_slf_exr(input, slf);  // the input of `slf compress`: HALF, ZIP
+    SurfaceLightField read_back;
+    const double t_read = bench::time_seconds([&] { read_back = read_slf_exr(input); });
+    read_back = SurfaceLightField();
     const double raw = static_cast<double>(slf.raw_float_bytes());
-    const double rss_with_data = bench::current_rss_bytes();
-    CompressOptions po;  // defaults: local PCA 128 x 4, HALF weights, full mip chain
     CompressResult paper;
-    double t_whole2 = 0;
-    {
-        ThreadLimit limit(2);
-        t_whole2 = bench::time_seconds([&] {
-            paper = compress(slf, po);
-            write_slfc(args.work / "paper.slfc", paper.compressed);
-        });
-    }
-    const double peak = bench::peak_rss_bytes();
-    Metrics pm = compute_metrics(slf, paper.compressed);
-    std::error_code ec;
-    pm.file_bytes = std::filesystem::file_size(args.work / "paper.slfc", ec);
-    pm.zip_half_bytes = zip_half_exr_bytes(slf);
-    out["paper_scale"] = {
-        {"texels", slf.texel_count()}, {"valid_texels", paper.stats.valid_texels}, {"directions", "parabolic:8"},
-        {"weighted_dims", paper.stats.weighted_dims}, {"clusters", 128}, {"components", 4},
-        {"synth_seconds", t_synth}, {"threads", 2},
-        {"compress_and_write_seconds", t_whole2}, {"target_seconds_at_most", 60}, {"met_time", t_whole2 <= 60},
-        {"seconds_fit", paper.stats.seconds_fit}, {"seconds_levels", paper.stats.seconds_levels},
-        {"seconds_quantise_dilate", paper.stats.seconds_quantise},
-        {"iterations", iterations_json(paper.stats.iterations)},
-        {"warm_start_iterations", iterations_json(paper.stats.warm_start_iterations)},
-        {"raw_float_bytes", raw}, {"rss_with_data_bytes", rss_with_data}, {"peak_rss_bytes", peak},
-        {"peak_over_raw", peak / raw}, {"target_peak_over_raw_at_most", 3}, {"met_memory", peak / raw <= 3},
-        {"relative_rms", pm.relative_rms}, {"psnr_db", pm.psnr_db}, {"max_error", pm.max_error},
-        {"payload_bytes", pm.payload_bytes}, {"file_bytes", pm.file_bytes}, {"raw_half_bytes", pm.raw_half_bytes},
-        {"zip_half_bytes", pm.zip_half_bytes}, {"ratio_raw_half", pm.ratio_raw_half()}, {"ratio_zip_half", pm.ratio_zip_half()}};
-    std::printf("paper scale: %.1f s, peak %.2fx raw, relative RMS %.5f\n", t_whole2, peak / raw, pm.relative_rms);
-    std::fflush(stdout);
+    out["paper_scale"] = schedules_json(slf, args.work, "paper", kRepeats, t_read, &paper);
+    out["paper_scale"]["texels"] = slf.texel_count();
+    out["paper_scale"]["valid_texels"] = paper.stats.valid_texels;
+    out["paper_scale"]["weighted_dims"] = paper.stats.weighted_dims;
+    out["paper_scale"]["directions"] = "parabolic:8";
+    out["paper_scale"]["clusters"] = 128;
+    out["paper_scale"]["components"] = 4;
+    out["paper_scale"]["synth_seconds"] = t_synth;
+    out["paper_scale"]["peak_rss_bytes"] = bench::peak_rss_bytes();
+    out["paper_scale"]["peak_over_raw"] = bench::peak_rss_bytes() / raw;
+    out["paper_scale"]["raw_float_bytes"] = raw;
 
-    // --- reassignment pass vs SGEMM ------------------------------------------------------------
+    // --- reassignment pass vs SGEMM -----------------------------------------------------------
+    out["reassignment_vs_sgemm"] = pass_vs_sgemm(slf, paper.compressed);
     {
-        const std::vector<std::uint32_t> cols = domain_columns(slf.directions());
-        FitData d;
-        d.data = slf.data();
-        d.stride = slf.texel_stride();
-        d.columns = cols;
-        for (std::uint32_t t = 0; t < slf.texel_count(); ++t)
-            if (slf.valid(t)) d.rows.push_back(t);
-        LocalPcaModel model = model_of(paper.compressed, cols);
-        const std::size_t n = d.rows.size(), D = cols.size(), N = static_cast<std::size_t>(model.clusters) * (model.components + 1);
-        double pass1 = 0, pass2 = 0;
-        {
-            ThreadLimit limit(2);
-            assign_rows(d, model);  // warm-up
-            pass2 = bench::time_seconds([&] { assign_rows(d, model); });
-        }
-        {
-            ThreadLimit limit(1);
-            pass1 = bench::time_seconds([&] { assign_rows(d, model); });
-        }
-        std::vector<float> x(n * D), m(D * N), c(n * N);
-        for (std::size_t r = 0; r < n; ++r)
-            for (std::size_t j = 0; j < D; ++j) x[r * D + j] = slf.texel(d.rows[r])[cols[j]];
-        std::mt19937 rng(1);
-        std::uniform_real_distribution<float> u(-1, 1);
-        for (auto& v : m) v = u(rng);
-        auto sgemm = [&] {
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(n), static_cast<int>(N), static_cast<int>(D),
-                        1.0f, x.data(), static_cast<int>(D), m.data(), static_cast<int>(N), 0.0f, c.data(), static_cast<int>(N));
-        };
-        openblas_set_num_threads(2);
-        sgemm();  // warm-up (pages of c)
-        const double g2 = bench::time_seconds(sgemm);
-        openblas_set_num_threads(1);
-        const double g1 = bench::time_seconds(sgemm);
-        const double gflop = 2.0 * double(n) * double(D) * double(N) / 1e9;
-        out["reassignment_vs_sgemm"] = {
-            {"shape", fmt::format("{} x {} times {} x {}", n, D, D, N)}, {"gflop", gflop},
-            {"pass_seconds_2_threads", pass2}, {"sgemm_seconds_2_threads", g2}, {"ratio_2_threads", pass2 / g2},
-            {"pass_seconds_1_thread", pass1}, {"sgemm_seconds_1_thread", g1}, {"ratio_1_thread", pass1 / g1},
-            {"sgemm_gflops_2_threads", gflop / g2}, {"pass_speedup_1_to_2_threads", pass1 / pass2},
-            {"target_ratio_at_most", 2}, {"met", pass2 / g2 <= 2}};
-        std::printf("reassignment pass %.2f s vs sgemm %.2f s (2 threads)\n", pass2, g2);
-        std::fflush(stdout);
+        // The physical limit: the run's flops at the blocked SGEMM's throughput.
+        const double gflop = out["paper_scale"]["gflop"].get<double>();
+        const double rate = out["reassignment_vs_sgemm"]["blocked_sgemm_gflops_2_threads"].get<double>();
+        const double fit = paper.stats.seconds_fit;
+        out["paper_scale"]["sgemm_bound"] = {
+            {"gflop", gflop},
+            {"blocked_sgemm_gflops_2_threads", rate},
+            {"seconds_at_sgemm_rate", gflop / rate},
+            {"seconds_fit_and_levels", fit + paper.stats.seconds_levels},
+            {"fraction_of_sgemm_rate", (gflop / rate) / (fit + paper.stats.seconds_levels)}};
     }
 
     // --- thread speed-up of the whole compression ------------------------------------------------
-    {
+    if (!quick) {
         CompressResult one;
-        double t1 = 0;
+        double t1 = 0, t2 = 0;
         {
             ThreadLimit limit(1);
-            t1 = bench::time_seconds([&] { one = compress(slf, po); });
+            t1 = bench::time_seconds([&] { one = compress(slf, CompressOptions{}); });
         }
-        out["thread_speedup"] = {{"compress_seconds_1_thread", t1}, {"compress_seconds_2_threads", paper.stats.seconds_total},
-                                 {"speedup", t1 / paper.stats.seconds_total},
+        t2 = bench::time_seconds([&] { paper = compress(slf, CompressOptions{}); });
+        out["thread_speedup"] = {{"compress_seconds_1_thread", t1}, {"compress_seconds_2_threads", t2}, {"speedup", t1 / t2},
                                  {"identical_results", one.compressed.bases == paper.compressed.bases &&
-                                                           one.compressed.levels[0].cluster == paper.compressed.levels[0].cluster}};
-        std::printf("1 thread %.1f s, 2 threads %.1f s\n", t1, paper.stats.seconds_total);
+                                                           one.compressed.levels[0].cluster == paper.compressed.levels[0].cluster &&
+                                                           one.compressed.levels[0].weights == paper.compressed.levels[0].weights}};
+        std::printf("1 thread %.1f s, 2 threads %.1f s\n", t1, t2);
         std::fflush(stdout);
     }
 
     // --- quality: local PCA vs global PCA at equal bytes ------------------------------------------
-    out["quality_paper_scale"] = pca_at_equal_bytes(slf, po, pm.payload_bytes, pm.relative_rms);
-    {
+    if (!quick) {
+        const Metrics pm = compute_metrics(slf, paper.compressed);
+        out["quality_paper_scale"] = pca_at_equal_bytes(slf, CompressOptions{}, pm.payload_bytes, pm.relative_rms);
         SurfaceLightField demo = SynthObject().make_slf(256, 256, DirectionSet::parabolic(8));
-        CompressResult lp = compress(demo, po);
+        CompressResult lp = compress(demo, CompressOptions{});
         Metrics lm = compute_metrics(demo, lp.compressed);
-        out["quality_demo_256"] = pca_at_equal_bytes(demo, po, lm.payload_bytes, lm.relative_rms);
+        out["quality_demo_256"] = pca_at_equal_bytes(demo, CompressOptions{}, lm.payload_bytes, lm.relative_rms);
         out["quality_demo_256"]["local_pca_payload_bytes"] = lm.payload_bytes;
     }
+    slf = SurfaceLightField();
+    paper = CompressResult{};
+
+    // --- the path-traced cushion Lo ---------------------------------------------------------------
+    {
+        nlohmann::json li_info;
+        SurfaceLightField lo;
+        {
+            ProjectedIncoming li = bench::cushion_projected_li(cache_dir, side, li_info);
+            SyntheticBtfOptions bo;
+            Btf btf = make_synthetic_btf("leather-light", bo);
+            const ProjectedBtf pb = project_btf(btf, li.directions, DirectionSet::parabolic(8), li.basis);
+            lo = convolve(li, pb, {kCushionUvScale});
+        }
+        const fs::path lo_file = args.work / "cushion_lo.exr";
+        write_slf_exr(lo_file, lo);
+        SurfaceLightField back;
+        const double t_lo_read = bench::time_seconds([&] { back = read_slf_exr(lo_file); });
+        back = SurfaceLightField();
+        out["cushion_lo"] = schedules_json(lo, args.work, "cushion", quick ? 1 : kRepeats, t_lo_read);
+        out["cushion_lo"]["incoming"] = li_info;
+        out["cushion_lo"]["btf"] = "leather-light (synthetic, 64 x 64 tile)";
+        out["cushion_lo"]["uv_scale"] = kCushionUvScale;
+        out["cushion_lo"]["valid_texels"] = lo.valid_count();
+    }
+    out["load_average_end"] = load_average();
     bench::write_json(args, out);
     return 0;
 }

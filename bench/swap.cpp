@@ -1,25 +1,30 @@
-// Material swap benchmark (issue 6 target: generation + compression of a 512 x 512-texel
-// incoming SLF in at most 10 s on 2 cores). The incoming SLF is the synthetic high-frequency one
-// (synthetic_incoming.h) over the 768 hemicube directions: baking cushion-box's Li at 512 x 512
-// takes far longer than a benchmark run. Stages, all with 2 threads, in one run:
-//   Li projected once (per scene), each BTF projected once (per material; also the old
-//   interpolate-to-every-incoming-direction projection on a small tile as a baseline, and the
-//   projected-BTF cache write/read), then material A -> B: convolution + compression cold
-//   (k-means++ seeding) and warm (started from A's texel -> cluster assignment).
+// Material swap benchmark (issue 15 target: generation + compression + write of a 1024 x 1024
+// texel, 128 x 4 material swap in at most 10 s on 2 cores, error within 5% of a cold full fit).
+// The incoming SLF is bake-derived (cushion_li.h): cushion-box's cushion, Li path-traced once at
+// a low sample count over the 768 hemicube directions, projected on SH order 6, cached in
+// <folder of --out>/cache and reused. Stages, all with 2 threads, in one run:
+//   Li projected once (per scene; read from the cache), each BTF projected once (per material;
+//   also the old interpolate-to-every-incoming-direction projection on a small tile as a
+//   baseline, and the projected-BTF cache write/read), then material A -> B: convolution +
+//   compression + write with the swap preset (`slf swap`: seeding and iterations on a subsample,
+//   then a few on all texels), warm (from A's texel -> cluster assignment), with the default
+//   `slf compress` schedule, and the cold full fit it is judged against (the schedule before
+//   issue 15: up to 30 iterations on all texels).
 // Quality: relative RMS of the decompressed level 0 against the uncompressed generated Lo
 // (in-disk directions, valid texels). The load average (/proc/loadavg) is recorded before and
 // after: the machine is shared.
 #include "bench_util.h"
+#include "cushion_li.h"
 
 #include <fmt/format.h>
 
 #include "slf/compress/compressor.h"
+#include "slf/compress/slfc_io.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/resample.h"
 #include "slf/generate/generator.h"
 #include "slf/generate/projection_cache.h"
 #include "slf/generate/spherical_harmonics.h"
-#include "slf/generate/synthetic_incoming.h"
 #include "slf/material/synthetic.h"
 
 #include <Eigen/Core>
@@ -27,10 +32,11 @@
 #include <fstream>
 
 using namespace slf;
+namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kAtlas = 512;  // --atlas N overrides (e.g. 256 for profiling)
+constexpr int kAtlas = 1024;  // --atlas N overrides (e.g. 256 for profiling)
 constexpr int kBtfSize = 64;
 constexpr int kBaselineBtfSize = 8;  // tile of the interpolate-first baseline projection
 constexpr int kThreads = 2;
@@ -38,6 +44,7 @@ constexpr float kUvScale = 4.0f;
 constexpr int kWarmIterations = 3;
 constexpr std::size_t kSwapSubsampleRows = 32768;
 constexpr double kTargetSwapSeconds = 10;
+constexpr double kTargetErrorOverCold = 1.05;
 
 std::string load_average() {
     std::ifstream in("/proc/loadavg");
@@ -107,20 +114,18 @@ int main(int argc, char** argv) {
     out["machine"] = bench::machine_json();
     out["threads"] = kThreads;
     out["load_average_start"] = load_average();
-    out["incoming"] = {{"source", "make_synthetic_incoming (baking cushion-box at 512 x 512 is too slow for a benchmark)"},
-                       {"atlas", atlas}};
     const DirectionSet incoming = DirectionSet::hemicube(), views = DirectionSet::parabolic(8);
-    const BasisSpec basis = BasisSpec::spherical_harmonics(6);
+    const fs::path cache_dir = (args.out.has_parent_path() ? args.out.parent_path() : fs::path(".")) / "cache";
+
+    // Per scene: Li, projected once (bake-derived, cached).
+    nlohmann::json li_info;
+    ProjectedIncoming li;
+    const double t_li = bench::time_seconds([&] { li = bench::cushion_projected_li(cache_dir, atlas, li_info); });
+    const BasisSpec basis = li.basis;
+    out["incoming"] = li_info;
     out["basis"] = basis.name();
     out["directions"] = incoming.name();
-
-    // Per scene: Li, projected once.
-    SurfaceLightField li_raw;
-    const double t_make_li = bench::time_seconds([&] { li_raw = make_synthetic_incoming(atlas, atlas, incoming); });
-    ProjectedIncoming li;
-    const double t_li = bench::time_seconds([&] { li = project_incoming(li_raw, basis); });
-    li_raw = SurfaceLightField();
-    out["once_per_scene"] = {{"seconds_make_incoming", t_make_li}, {"seconds_project_li", t_li}};
+    out["once_per_scene"] = {{"seconds_projected_li", t_li}, {"cache_hit", li_info["cache_hit"]}};
 
     // Per material: the BTF, projected once (and cached).
     const std::string names[2] = {"leather-light", "fabric"};
@@ -160,50 +165,67 @@ int main(int argc, char** argv) {
     // Material A, compressed from scratch: the previous state of the design session.
     SurfaceLightField lo_a;
     const double t_conv_a = bench::time_seconds([&] { lo_a = convolve(li, pb[0], {kUvScale}); });
-    CompressOptions co;
+    CompressOptions co;  // the slf compress schedule
     CompressResult ra;
     const double t_comp_a = bench::time_seconds([&] { ra = compress(lo_a, co); });
     const double q_a = relative_rms_error(ra.compressed.decompress(0), lo_a);
     out["material_a"] = {{"name", names[0]}, {"seconds_convolve", t_conv_a}, {"compress", compress_json(ra, t_comp_a, q_a)}};
     lo_a = SurfaceLightField();
 
-    // Swap to material B: cold, then warm from A's clustering.
+    // Swap to material B. Each variant: compression + write of the .slfc (the swap's output).
     SurfaceLightField lo_b;
     const double t_conv_b = bench::time_seconds([&] { lo_b = convolve(li, pb[1], {kUvScale}); });
-    CompressResult cold, warm;
-    const double t_cold = bench::time_seconds([&] { cold = compress(lo_b, co); });
-    const double q_cold = relative_rms_error(cold.compressed.decompress(0), lo_b);
+    auto run = [&](const CompressOptions& o, const std::string& name, double& seconds, double& quality) {
+        CompressResult r;
+        seconds = bench::time_seconds([&] {
+            r = compress(lo_b, o);
+            write_slfc(args.work / (name + ".slfc"), r.compressed);
+        });
+        quality = relative_rms_error(r.compressed.decompress(0), lo_b);
+        return r;
+    };
+    // The cold full fit: the schedule before issue 15 (warm start capped at 30 iterations, then up
+    // to 30 on all texels).
+    CompressOptions full = co;
+    full.warm_start_max_iterations = 0, full.final_max_iterations = 0, full.max_iterations = 30;
+    double t_cold = 0, q_cold = 0, t_default = 0, q_default = 0, t_warm = 0, q_warm = 0, t_sub = 0, q_sub = 0;
+    const CompressResult cold = run(full, "cold", t_cold, q_cold);
+    const CompressResult dflt = run(co, "default", t_default, q_default);
     CompressOptions wo = co;
     wo.initial_cluster = ra.compressed.levels[0].cluster;
     wo.max_iterations = kWarmIterations;
-    const double t_warm = bench::time_seconds([&] { warm = compress(lo_b, wo); });
-    const double q_warm = relative_rms_error(warm.compressed.decompress(0), lo_b);
-    // Swap preset without a usable previous clustering: seeding and most iterations on a
-    // subsample of B itself, then a few iterations on all texels.
+    const CompressResult warm = run(wo, "warm", t_warm, q_warm);
+    // Swap preset (slf swap without --warm-start): seeding and most iterations on a subsample
+    // of B itself, then a few iterations on all texels.
     CompressOptions so = co;
     so.warm_start_rows = kSwapSubsampleRows;
-    so.warm_start_max_iterations = co.max_iterations;
-    so.max_iterations = kWarmIterations;
-    CompressResult sub;
-    const double t_sub = bench::time_seconds([&] { sub = compress(lo_b, so); });
-    const double q_sub = relative_rms_error(sub.compressed.decompress(0), lo_b);
-    out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"max_iterations", kWarmIterations},
-                             {"compress", compress_json(sub, t_sub, q_sub)}, {"seconds_swap", t_conv_b + t_sub},
-                             {"met", t_conv_b + t_sub <= kTargetSwapSeconds}};
-    const double swap_cold = t_conv_b + t_cold, swap_warm = t_conv_b + t_warm;
-    out["swap"] = {{"from", names[0]}, {"to", names[1]}, {"clusters", co.clusters}, {"components", co.components},
-                   {"seconds_convolve", t_conv_b}, {"cold", compress_json(cold, t_cold, q_cold)},
+    so.warm_start_max_iterations = 30;
+    so.final_max_iterations = kWarmIterations;
+    const CompressResult sub = run(so, "swap", t_sub, q_sub);
+    const double swap_sub = t_conv_b + t_sub;
+    out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"final_max_iterations", kWarmIterations},
+                             {"compress_and_write", compress_json(sub, t_sub, q_sub)}, {"seconds_swap", swap_sub},
+                             {"error_over_cold", q_sub / q_cold}, {"target_seconds", kTargetSwapSeconds},
+                             {"target_error_over_cold_at_most", kTargetErrorOverCold},
+                             {"met", swap_sub <= kTargetSwapSeconds && q_sub / q_cold <= kTargetErrorOverCold}};
+    const double swap_warm = t_conv_b + t_warm;
+    out["swap"] = {{"from", names[0]}, {"to", names[1]}, {"atlas", atlas}, {"clusters", co.clusters},
+                   {"components", co.components}, {"seconds_convolve", t_conv_b},
+                   {"cold_full_fit", compress_json(cold, t_cold, q_cold)},
+                   {"default_schedule", compress_json(dflt, t_default, q_default)},
                    {"warm", compress_json(warm, t_warm, q_warm)}, {"warm_max_iterations", kWarmIterations},
-                   {"seconds_swap_cold", swap_cold}, {"seconds_swap_warm", swap_warm},
-                   {"target_seconds", kTargetSwapSeconds}, {"met_warm", swap_warm <= kTargetSwapSeconds},
-                   {"met_cold", swap_cold <= kTargetSwapSeconds}};
+                   {"seconds_swap_cold", t_conv_b + t_cold}, {"seconds_swap_default", t_conv_b + t_default},
+                   {"seconds_swap_warm", swap_warm}, {"warm_error_over_cold", q_warm / q_cold},
+                   {"default_error_over_cold", q_default / q_cold}, {"target_seconds", kTargetSwapSeconds},
+                   {"met_warm", swap_warm <= kTargetSwapSeconds && q_warm / q_cold <= kTargetErrorOverCold}};
     out["load_average_end"] = load_average();
     bench::write_json(args, out);
     std::fprintf(stderr, "%s\n",
-                 fmt::format("swap {} -> {}: convolution {:.2f} s + compression cold {:.2f} s (rel. RMS {:.4f}) / warm {:.2f} s "
-                             "(rel. RMS {:.4f}); BTF projection {:.2f} s once per material; Li projection {:.2f} s once\n",
-                             names[0], names[1], t_conv_b, t_cold, q_cold, t_warm, q_warm,
-                             per_material[names[1]]["seconds_project_btf"].get<double>(), t_li)
+                 fmt::format("swap {} -> {} at {}^2: convolution {:.2f} s + compression and write: swap preset {:.2f} s "
+                             "(rel. RMS {:.4f}, {:.3f} x cold), cold full fit {:.2f} s (rel. RMS {:.4f}), warm {:.2f} s "
+                             "(rel. RMS {:.4f}); BTF projection {:.2f} s once per material",
+                             names[0], names[1], atlas, t_conv_b, t_sub, q_sub, q_sub / q_cold, t_cold, q_cold, t_warm, q_warm,
+                             per_material[names[1]]["seconds_project_btf"].get<double>())
                      .c_str());
     return 0;
 }
