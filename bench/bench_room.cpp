@@ -2,8 +2,9 @@
 // (12 SLF objects), then drawn at 1920 x 1080 from its overview camera with every object's SLF
 // material (texel shading, trilinear) against the same meshes, atlases and target drawn with the
 // plain diffuse-texture shader (each object's level-0 radiance towards the normal, trilinear
-// mip-mapped: the same filter). glFinish-bounded frames, median of kFrames after kWarmup, both
-// measured in this run. Also: the package's bytes on disk and the GPU texture bytes per object.
+// mip-mapped: the same filter), the same back-face culling. Pipelined frames (no glFinish between
+// them: kFrames over wall time after kWarmup), both measured in this run. Also: the package's
+// bytes on disk and the GPU texture bytes per object.
 #include "bench_util.h"
 
 #include "slf/compress/slfc_io.h"
@@ -21,18 +22,15 @@ namespace {
 constexpr int kWidth = 1920, kHeight = 1080;
 constexpr int kWarmup = 3, kFrames = 20;
 
-double median_frame_ms(OffscreenRenderer& r, const std::vector<OffscreenRenderer::Draw>& draws, const Camera& cam) {
+// Pipelined, as `slf view` draws: kFrames frames issued back to back, one glFinish at the end;
+// wall time per frame.
+double frame_ms(OffscreenRenderer& r, const std::vector<OffscreenRenderer::Draw>& draws, const Camera& cam) {
     for (int i = 0; i < kWarmup; ++i) r.render(draws, cam);
     glFinish();
-    std::vector<double> ms;
-    for (int i = 0; i < kFrames; ++i) {
-        const double t0 = bench::now_seconds();
-        r.render(draws, cam);
-        glFinish();
-        ms.push_back((bench::now_seconds() - t0) * 1e3);
-    }
-    std::sort(ms.begin(), ms.end());
-    return ms[ms.size() / 2];
+    const double t0 = bench::now_seconds();
+    for (int i = 0; i < kFrames; ++i) r.render(draws, cam);
+    glFinish();
+    return (bench::now_seconds() - t0) * 1e3 / kFrames;
 }
 
 }  // namespace
@@ -95,8 +93,8 @@ int main(int argc, char** argv) {
     constexpr int kPairs = 9;
     std::vector<double> slf_ms, diffuse_ms, ratios;
     for (int rep = 0; rep < kPairs; ++rep) {
-        diffuse_ms.push_back(median_frame_ms(r, diffuse_draws, cam));
-        slf_ms.push_back(median_frame_ms(r, slf_draws, cam));
+        diffuse_ms.push_back(frame_ms(r, diffuse_draws, cam));
+        slf_ms.push_back(frame_ms(r, slf_draws, cam));
         ratios.push_back(slf_ms.back() / diffuse_ms.back());
     }
     auto median = [](std::vector<double> v) {

@@ -98,8 +98,9 @@ void main() {
 #if SLF_VIEW == 2
     radiance = level_colour(lambda);
 #elif SLF_VIEW == 0 && SLF_SHADING == 0 && SLF_MIPMAPPED == 1
-    // The sampler's filters and GL_TEXTURE_MAX_LEVEL implement SLF_FILTER and u_levels.
-    radiance = texture(u_shaded, v_uv, u_lod_bias).rgb;
+    // The sampler's filters, GL_TEXTURE_MAX_LEVEL and GL_TEXTURE_LOD_BIAS implement SLF_FILTER,
+    // u_levels and u_lod_bias (a bias argument here would cost llvmpipe a per-pixel lambda).
+    radiance = texture(u_shaded, v_uv).rgb;
 #elif SLF_VIEW == 1
     radiance = false_colour(texelFetch(u_clusters, nearest_texel(int(floor(lambda + 0.5)), v_uv), 0).r);
 #elif SLF_FILTER == 0

@@ -376,6 +376,7 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
         glTextureParameteri(m_shaded.id(), GL_TEXTURE_MIN_FILTER, min);
         glTextureParameteri(m_shaded.id(), GL_TEXTURE_MAG_FILTER, m_settings.filter == SpatialFilter::Nearest ? GL_NEAREST : GL_LINEAR);
         glTextureParameteri(m_shaded.id(), GL_TEXTURE_MAX_LEVEL, levels - 1);
+        glTextureParameterf(m_shaded.id(), GL_TEXTURE_LOD_BIAS, m_settings.lod_bias);
     }
     glBindTextureUnit(3, texel ? m_shaded.id() : 0);
 }

@@ -1,7 +1,8 @@
-// GL contexts, debug output, embedded shaders, HDR framebuffers and EXR readback.
+// GL contexts, debug output, embedded shaders, HDR framebuffers and EXR readback, frame timers.
 #include "gl_fixture.h"
 #include "test_util.h"
 
+#include "slf/render/frame_timer.h"
 #include "slf/render/framebuffer.h"
 #include "slf/render/gl_util.h"
 
@@ -90,6 +91,28 @@ TEST_F(Gl, EveryEmbeddedShaderCompiles) {
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("slf.frag"), std::string::npos) << e.what();
     }
+}
+
+TEST_F(Gl, FrameTimerReportsFinishedFramesWithoutWaiting) {
+    FrameTimer timer;
+    EXPECT_FALSE(timer.poll());  // nothing timed yet
+    HdrFramebuffer fb(256, 256, 1);
+    const float c[4] = {1, 2, 3, 1};
+    // More frames than slots, never polled: the oldest results are dropped, the newest kept.
+    for (int i = 0; i < FrameTimer::kSlots + 2; ++i) {
+        timer.begin();
+        fb.begin();
+        glClearBufferfv(GL_COLOR, 0, c);
+        fb.resolve();
+        timer.end();
+    }
+    glFinish();
+    const std::optional<double> ms = timer.poll();
+    ASSERT_TRUE(ms.has_value());
+    EXPECT_GE(*ms, 0.0);
+    EXPECT_LT(*ms, 10000.0);
+    EXPECT_FALSE(timer.poll());  // each result is reported once
+    context().check_errors("frame timer");
 }
 
 TEST_F(Gl, HdrFramebufferKeepsValuesAboveOneAndWritesExr) {
