@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <tuple>
+#include <utility>
 
 namespace slf {
 
@@ -41,13 +43,13 @@ std::vector<ClipVertex> clip_to_box(std::vector<ClipVertex> poly, const Vec2f& l
     return poly;
 }
 
-// Largest world length of one level-0 texel on the triangle: the largest singular value of
-// d(position) / d(texel), infinite for degenerate uvs.
-float max_texel_extent(const Vec3f (&p)[3], const Vec2f (&st0)[3]) {
+// Largest and smallest world length of one level-0 texel on the triangle: the singular values
+// of d(position) / d(texel); infinite and zero for degenerate uvs.
+std::pair<float, float> texel_extents(const Vec3f (&p)[3], const Vec2f (&st0)[3]) {
     const Vec2f d1 = st0[1] - st0[0], d2 = st0[2] - st0[0];
     const float det = d1.x() * d2.y() - d1.y() * d2.x();
     const float scale = std::max(d1.squaredNorm(), d2.squaredNorm());
-    if (!(std::abs(det) > 1e-6f * scale) || !(scale > 0)) return kInf;
+    if (!(std::abs(det) > 1e-6f * scale) || !(scale > 0)) return {kInf, 0.0f};
     Eigen::Matrix<float, 3, 2> e;
     e.col(0) = p[1] - p[0];
     e.col(1) = p[2] - p[0];
@@ -57,7 +59,7 @@ float max_texel_extent(const Vec3f (&p)[3], const Vec2f (&st0)[3]) {
     const Eigen::Matrix2f jtj = j.transpose() * j;
     const float tr = jtj.trace(), dt = jtj.determinant();
     const float disc = std::sqrt(std::max(0.0f, 0.25f * tr * tr - dt));
-    return std::sqrt(std::max(0.0f, 0.5f * tr + disc)) * 1.0001f;
+    return {std::sqrt(std::max(0.0f, 0.5f * tr + disc)) * 1.0001f, std::sqrt(std::max(0.0f, 0.5f * tr - disc)) * 0.9999f};
 }
 
 }  // namespace
@@ -69,7 +71,7 @@ TexelTiles compute_texel_tiles(const Mesh& mesh, const LevelPacking& packing, in
     const float w0 = static_cast<float>(packing.size[0][0]), h0 = static_cast<float>(packing.size[0][1]);
     const std::size_t tris = mesh.triangles.size();
     std::vector<Vec3f> face_normal(tris);
-    std::vector<float> extent(tris);
+    std::vector<float> extent(tris), min_extent(tris);
     for (std::size_t i = 0; i < tris; ++i) {
         const auto& t = mesh.triangles[i];
         const Vec3f p[3] = {mesh.positions[t[0]], mesh.positions[t[1]], mesh.positions[t[2]]};
@@ -77,7 +79,7 @@ TexelTiles compute_texel_tiles(const Mesh& mesh, const LevelPacking& packing, in
                               mesh.uvs[t[2]].cwiseProduct(Vec2f(w0, h0))};
         const Vec3f n = (p[1] - p[0]).cross(p[2] - p[0]);
         face_normal[i] = n.norm() > 0 ? Vec3f(n.normalized()) : Vec3f::Zero();
-        extent[i] = max_texel_extent(p, st0);
+        std::tie(extent[i], min_extent[i]) = texel_extents(p, st0);
     }
     for (std::size_t l = 0; l < packing.size.size(); ++l) {
         const int wl = packing.size[l][0], hl = packing.size[l][1];
@@ -87,7 +89,7 @@ TexelTiles compute_texel_tiles(const Mesh& mesh, const LevelPacking& packing, in
         struct Accum {
             Vec3f lo = Vec3f::Constant(kInf), hi = Vec3f::Constant(-kInf);
             Vec3f normal_sum = Vec3f::Zero();
-            float extent = 0;
+            float extent = 0, min_extent = kInf;
             bool degenerate_normal = false;
             std::vector<std::uint32_t> triangles;
         };
@@ -134,6 +136,7 @@ TexelTiles compute_texel_tiles(const Mesh& mesh, const LevelPacking& packing, in
                     a.normal_sum += face_normal[i];
                     a.degenerate_normal = a.degenerate_normal || face_normal[i].isZero();
                     a.extent = std::max(a.extent, extent[i]);
+                    a.min_extent = std::min(a.min_extent, min_extent[i]);
                     a.triangles.push_back(static_cast<std::uint32_t>(i));
                 }
         }
@@ -149,6 +152,7 @@ TexelTiles compute_texel_tiles(const Mesh& mesh, const LevelPacking& packing, in
                 // Half the box diagonal, grown for the float rounding of the clipped points.
                 tile.radius = 0.5f * (a.hi - a.lo).norm() * 1.0001f + 1e-7f * tile.center.norm();
                 tile.max_texel_extent = a.extent;
+                tile.min_texel_extent = a.min_extent;
                 const float len = a.normal_sum.norm();
                 if (!a.degenerate_normal && len > 1e-3f) {
                     tile.cone_axis = a.normal_sum / len;
@@ -185,7 +189,29 @@ TileCuller::TileCuller(const Mat4f& vp, const Vec3f& eye, const Vec2f& viewport,
         const float pitch = std::min(2.0f / (viewport.x() * fx), 2.0f / (viewport.y() * fy));
         const float corner2 = 1.0f / (fx * fx) + 1.0f / (fy * fy);
         m_min_angle_per_pixel = 0.999f * pitch / (1.0f + corner2);
+        // On the axis, where neighbouring rays are furthest apart.
+        m_max_angle_per_pixel = 1.001f * std::max(2.0f / (viewport.x() * fx), 2.0f / (viewport.y() * fy));
     }
+}
+
+float TileCuller::max_lambda(const TexelTile& tile) const {
+    if (!(m_max_angle_per_pixel > 0) || !(tile.min_texel_extent > 0) || tile.cone_cos <= 0) return kInf;
+    const Vec3f d = m_eye - tile.center;
+    const float dist = d.norm();
+    if (!(dist > tile.radius)) return kInf;
+    // Angles between a normal n of the cone and a view direction towards the eye from a point
+    // of the sphere lie within phi +- delta, phi the axis's angle to the centre's view direction.
+    const float phi = std::acos(std::clamp(tile.cone_axis.dot(d) / dist, -1.0f, 1.0f));
+    const float delta = std::asin(std::min(1.0f, tile.radius / dist)) + std::acos(std::clamp(tile.cone_cos, -1.0f, 1.0f));
+    const float lo = phi - delta, hi = phi + delta;
+    constexpr float kHalfPi = 1.57079632679f;
+    if (lo <= kHalfPi && hi >= kHalfPi) return kInf;  // grazing somewhere: no bound
+    // |cos| of the incidence (open meshes: from either side), at least this.
+    const float min_cos = std::min(std::abs(std::cos(std::max(lo, 0.0f))), std::abs(std::cos(std::min(hi, 3.14159265f))));
+    if (!(min_cos > kMinBoundedCos)) return kInf;
+    // A pixel's footprint on the surface is at most (farthest distance x widest angle) / cos.
+    const float footprint = (dist + tile.radius) * m_max_angle_per_pixel / min_cos;
+    return std::log2(footprint / tile.min_texel_extent) + m_lod_bias;
 }
 
 bool TileCuller::in_frustum(const TexelTile& tile) const {
@@ -221,6 +247,10 @@ bool TileCuller::visible(const TexelTile& tile) const {
     // lambda < level + 0.5; trilinear floor(lambda) and the next: where lambda < level + 1.
     const float reach = m_trilinear ? 1.0f : 0.5f;
     if (tile.level < m_levels - 1 && min_lambda(tile) - kLodSlack >= static_cast<float>(tile.level) + reach) return false;
+    // And a level above the bottom only where lambda >= level - 0.5 (nearest, bilinear) or
+    // level - 1 (trilinear): llvmpipe's rho never exceeds the Euclidean one, so its lambda is at
+    // most this bound, less the slack of its log2.
+    if (tile.level > 0 && max_lambda(tile) + kLodUpperSlack < static_cast<float>(tile.level) - reach) return false;
     return true;
 }
 

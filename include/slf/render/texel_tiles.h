@@ -11,8 +11,8 @@
 //   - a bounding sphere (frustum test),
 //   - the cone of their geometric normals (back-facing test: only where back faces are culled,
 //     a closed mesh; GL culls by winding, which is the geometric normal's side of the eye),
-//   - the largest world length of one level-0 texel over them (level-of-detail test: no
-//     fragment of a tile that is far and fine selects its level).
+//   - the largest and smallest world length of one level-0 texel over them (level-of-detail
+//     tests: no fragment of a tile that is far and fine, or near and coarse, selects its level).
 // Tiles no triangle reaches are not listed: no fragment ever reads them.
 //
 // Every test is conservative: a tile that any drawn fragment reads is kept (tested against the
@@ -40,6 +40,7 @@ struct TexelTile {
     Vec3f cone_axis = Vec3f::Zero();  // unit; normals n of the tile satisfy dot(n, axis) >= cone_cos
     float cone_cos = -1, cone_sin = 0;  // cone_cos <= 0: no cone (the facing test never culls)
     float max_texel_extent = 0;         // world length per level-0 texel, max over the tile's triangles (inf: degenerate uvs)
+    float min_texel_extent = 0;         // the same, min (0: degenerate uvs)
 };
 
 struct TexelTiles {
@@ -57,6 +58,10 @@ TexelTiles compute_texel_tiles(const Mesh& mesh, const LevelPacking& packing, in
 // log2), and derivatives of 2 x 2 pixel quads taken between helper pixels off the triangle
 // (nearer to the eye than the tile's sphere only at grazing angles, where lambda is large).
 inline constexpr float kLodSlack = 1.25f;
+// Slack of the upper bound (coarse levels no fragment reaches): llvmpipe's lambda is at most the
+// Euclidean one up to its fast log2; and the incidence below which no upper bound is taken.
+inline constexpr float kLodUpperSlack = 0.5f;
+inline constexpr float kMinBoundedCos = 0.05f;
 
 // Per frame: which tiles the view can read.
 class TileCuller {
@@ -71,11 +76,15 @@ public:
     bool back_facing(const TexelTile& tile) const;
     // Lower bound of any fragment's level of detail for the tile's texels (GL's lambda before clamping, bias included).
     float min_lambda(const TexelTile& tile) const;
+    // Upper bound, from the widest pixel angle, the farthest point and the most grazing
+    // incidence the tile's normal cone allows (infinite where it allows grazing).
+    float max_lambda(const TexelTile& tile) const;
 
 private:
     std::array<Eigen::Vector4f, 6> m_planes;  // normalised, inside >= 0
     Vec3f m_eye;
     float m_min_angle_per_pixel = 0;  // radians, the smallest angle between neighbouring pixel rays
+    float m_max_angle_per_pixel = 0;  // and the largest
     int m_levels = 1;
     float m_lod_bias = 0;
     bool m_trilinear = false;
