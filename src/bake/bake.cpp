@@ -311,18 +311,22 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const Material& materia
     job.compute = [&](int x, int y, float* out, RayCount& rc) {
         const size_t t = static_cast<size_t>(y) * o.width + x;
         const AtlasTexel& texel = atlas.texels[t];
-        size_t btf_texel = 0;
-        if (btf) {  // as generate(): the texel centre's atlas coordinates times the uv scale
-            const float u = uv_scale * (static_cast<float>(x) + 0.5f) / static_cast<float>(o.width);
-            const float v = uv_scale * (static_cast<float>(y) + 0.5f) / static_cast<float>(o.height);
-            btf_texel = btf->texel_at(u, v);
-        }
+        // As generate(): the tile at the texel centre's atlas coordinates times the uv scale,
+        // reconstructed bilinearly -- here by stochastic filtering, one spatial texel per sample.
+        const float u = uv_scale * (static_cast<float>(x) + 0.5f) / static_cast<float>(o.width);
+        const float v = uv_scale * (static_cast<float>(y) + 0.5f) / static_cast<float>(o.height);
         for (size_t d = 0; d < dcount; ++d) {
             Pcg32 rng(stream_key(o.seed, t, d));
             Vec3f wo = texel.frame.to_world(above_horizon(o.directions.direction(d)));
             Vec3f sum = Vec3f::Zero();
-            for (int s = 0; s < o.spp; ++s)
-                sum += btf ? tracer.outgoing(texel, btf_texel, wo, rng, rc) : tracer.outgoing(texel, wo, rng, rc);
+            for (int s = 0; s < o.spp; ++s) {
+                if (!btf) {
+                    sum += tracer.outgoing(texel, wo, rng, rc);
+                    continue;
+                }
+                const float xi_u = rng.next(), xi_v = rng.next();
+                sum += tracer.outgoing(texel, btf->texel_at_stochastic(u, v, xi_u, xi_v), wo, rng, rc);
+            }
             sum /= static_cast<float>(o.spp);
             out[3 * d] = sum.x(), out[3 * d + 1] = sum.y(), out[3 * d + 2] = sum.z();
         }

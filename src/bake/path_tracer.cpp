@@ -428,6 +428,7 @@ struct PathTracer::Impl {
         r.tnear = 0, r.tfar = tfar, r.time = 0, r.mask = ~0u, r.id = 0, r.flags = 0;
         rtcOccluded1(rtc, &ctx, &r);
         ++count.rays;
+        ++count.shadow_rays;
         return r.tfar < 0;
     }
     Vec3f origin(const Vec3f& p, const Vec3f& ng, const Vec3f& dir) const {
@@ -568,7 +569,7 @@ struct PathTracer::Impl {
     }
 
     // Surface vertex of a hit, with normals facing the side `dir` came from.
-    Vertex vertex_at(const Hit& h, const Vec3f& o, const Vec3f& dir) const {
+    Vertex vertex_at(const Hit& h, const Vec3f& o, const Vec3f& dir, Pcg32& rng) const {
         const GeomRecord& g = geoms[h.geom];
         const Mesh& m = *g.mesh;
         const auto& tri = m.triangles[h.prim];
@@ -591,7 +592,9 @@ struct PathTracer::Impl {
         if (g.kind == GeomKind::Object && options.object_btf && m.has_uvs()) {
             Vec2f uv = w0 * m.uvs[tri[0]] + h.u * m.uvs[tri[1]] + h.v * m.uvs[tri[2]];
             v.btf = options.object_btf;
-            v.btf_texel = v.btf->texel_at(options.btf_uv_scale * uv.x(), options.btf_uv_scale * uv.y());
+            // Bilinear spatial reconstruction, by stochastic filtering (Btf::texel_at_stochastic).
+            const float xi_u = rng.next(), xi_v = rng.next();
+            v.btf_texel = v.btf->texel_at_stochastic(options.btf_uv_scale * uv.x(), options.btf_uv_scale * uv.y(), xi_u, xi_v);
         }
         return v;
     }
@@ -627,7 +630,7 @@ struct PathTracer::Impl {
                 }
                 break;  // emitters absorb
             }
-            Vertex next = vertex_at(h, o, wi);
+            Vertex next = vertex_at(h, o, wi, rng);
             if (next.material->is_emissive()) {
                 // Emissive surfaces are also sampled by next-event estimation: MIS-weight the hit.
                 float w = 1;
@@ -658,7 +661,7 @@ struct PathTracer::Impl {
             return L.normal().dot(dir) < 0 ? L.radiance : Vec3f::Zero();
         }
         if (g.kind == GeomKind::Object && object_black) return Vec3f::Zero();
-        Vertex v = vertex_at(h, o, dir);
+        Vertex v = vertex_at(h, o, dir, rng);
         return v.material->emission + path_from(v, -dir, rng, count);
     }
 };
@@ -719,7 +722,7 @@ Vec3f PathTracer::irradiance(const Vec3f& point, const Vec3f& normal, Pcg32& rng
     return kPi * m_impl->path_from(v, v.ng, rng, count);
 }
 
-double PathTracer::cast_random_rays(std::uint64_t count, std::uint64_t seed) const {
+double PathTracer::cast_random_rays(std::uint64_t count, std::uint64_t seed, RayKind kind) const {
     Vec3f lo, hi;
     m_impl->scene.bounds(lo, hi);
     constexpr std::uint64_t kBlock = 4096;
@@ -734,6 +737,13 @@ double PathTracer::cast_random_rays(std::uint64_t count, std::uint64_t seed) con
             std::uint64_t n = std::min<std::uint64_t>(kBlock, count - b * kBlock);
             for (std::uint64_t i = 0; i < n; ++i) {
                 Vec3f o = lo + Vec3f(rng.next(), rng.next(), rng.next()).cwiseProduct(hi - lo);
+                if (kind == RayKind::Occluded) {
+                    const Vec3f q = lo + Vec3f(rng.next(), rng.next(), rng.next()).cwiseProduct(hi - lo);
+                    const float len = (q - o).norm();
+                    if (!(len > 0)) continue;
+                    found += m_impl->occluded(o, (q - o) / len, len, rc) ? 1 : 0;
+                    continue;
+                }
                 float z = 1 - 2 * rng.next(), r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * rng.next();
                 found += m_impl->intersect(o, Vec3f(r * std::cos(phi), r * std::sin(phi), z), rc).found ? 1 : 0;
             }

@@ -15,6 +15,7 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cstring>
 #include <chrono>
@@ -364,90 +365,107 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
     SurfaceLightField lo(li.width, li.height, btf.views);
     for (std::size_t t = 0; t < n; ++t) lo.set_valid(t, li.mask[t] != 0);
 
-    // Group valid texels by their BTF spatial texel (counting sort: deterministic order).
-    auto spatial_of = [&](std::size_t t) {
+    // The BTF tile is reconstructed bilinearly (Btf::bilinear_texels; the path tracer filters the
+    // same way): texel t's Lo is sum_k w_k T(s_k) c_t over the four spatial texels around its
+    // centre's tile coordinate. One pass per corner k; within a pass each texel appears once, so
+    // the passes accumulate without races and in a fixed order. When texel centres fall on tile
+    // texel centres (atlas side = uv scale x tile side), corners 1..3 weigh 0 and are skipped.
+    std::vector<std::array<Btf::SpatialTap, 4>> taps(n);
+    std::size_t valid = 0;
+    for (std::size_t t = 0; t < n; ++t) {
+        if (!li.mask[t]) continue;
+        ++valid;
         const float u = options.uv_scale * (static_cast<float>(t % li.width) + 0.5f) / li.width;
         const float v = options.uv_scale * (static_cast<float>(t / li.width) + 0.5f) / li.height;
-        auto wrap = [](float x, int m) { return std::clamp(static_cast<int>((x - std::floor(x)) * m), 0, m - 1); };
-        return static_cast<std::size_t>(wrap(v, btf.height)) * btf.width + static_cast<std::size_t>(wrap(u, btf.width));
-    };
-    const std::size_t s_count = btf.texel_count();
-    std::vector<std::size_t> start(s_count + 1, 0);
-    std::vector<std::uint32_t> of_texel(n);
-    std::size_t valid = 0;
-    for (std::size_t t = 0; t < n; ++t)
-        if (li.mask[t]) of_texel[t] = static_cast<std::uint32_t>(spatial_of(t)), ++start[of_texel[t] + 1], ++valid;
-    for (std::size_t s = 0; s < s_count; ++s) start[s + 1] += start[s];
-    std::vector<std::uint32_t> members(valid);
-    {
-        std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-        for (std::size_t t = 0; t < n; ++t)
-            if (li.mask[t]) members[fill[of_texel[t]]++] = static_cast<std::uint32_t>(t);
+        taps[t] = Btf::bilinear_texels(u, v, btf.width, btf.height);
     }
-    // Work items: (spatial texel, chunk of at most kTexelBlock of its texels).
-    struct Item {
-        std::size_t s, begin, end;
-    };
-    std::vector<Item> items;
-    for (std::size_t s = 0; s < s_count; ++s)
-        for (std::size_t b = start[s]; b < start[s + 1]; b += kTexelBlock) items.push_back({s, b, std::min(start[s + 1], b + kTexelBlock)});
-
+    const std::size_t s_count = btf.texel_count();
     Progress progress("convolve (" + li.basis.name() + ")", valid, "texels");
-    parallel_for(items.size(), 1, [&](std::size_t ib, std::size_t ie) {
-        MatrixXfC coef(static_cast<Eigen::Index>(k_count), static_cast<Eigen::Index>(kTexelBlock));
-        MatrixXfC result(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(kTexelBlock));
-        std::vector<float> acc(v_count * 3);
-        for (std::size_t it = ib; it < ie; ++it) {
-            const Item& item = items[it];
-            const std::size_t nb = item.end - item.begin;
-            if (!li.sparse()) {
-                for (int c = 0; c < 3; ++c) {
-                    for (std::size_t j = 0; j < nb; ++j) {
-                        const std::size_t t = members[item.begin + j];
-                        std::copy_n(&li.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count], k_count, coef.data() + j * k_count);
-                    }
-                    Eigen::Map<const MatrixXfC> tm(btf.matrix(item.s, c), static_cast<Eigen::Index>(v_count),
-                                                   static_cast<Eigen::Index>(k_count));
-                    result.leftCols(static_cast<Eigen::Index>(nb)).noalias() = tm * coef.leftCols(static_cast<Eigen::Index>(nb));
-                    for (std::size_t j = 0; j < nb; ++j) {
-                        float* dst = lo.texel(members[item.begin + j]) + c;
-                        const float* col = result.data() + j * v_count;
-                        for (std::size_t v = 0; v < v_count; ++v) dst[v * 3] = col[v];
-                    }
-                }
-            } else {
-                const float* m[3] = {btf.matrix(item.s, 0), btf.matrix(item.s, 1), btf.matrix(item.s, 2)};
-                for (std::size_t j = 0; j < nb; ++j) {
-                    const std::size_t t = members[item.begin + j];
-                    std::fill(acc.begin(), acc.end(), 0.0f);
-                    float* a0 = acc.data();
-                    float* a1 = a0 + v_count;
-                    float* a2 = a1 + v_count;
-                    for (std::size_t q = 0; q < li.kept; ++q) {
-                        const std::size_t idx = li.index[t * li.kept + q];
-                        const float* w = &li.values[(t * li.kept + q) * 3];
-                        const float* c0 = m[0] + idx * v_count;
-                        const float* c1 = m[1] + idx * v_count;
-                        const float* c2 = m[2] + idx * v_count;
-                        for (std::size_t v = 0; v < v_count; ++v) {
-                            a0[v] += w[0] * c0[v];
-                            a1[v] += w[1] * c1[v];
-                            a2[v] += w[2] * c2[v];
+    std::size_t products = 0;  // (texel, spatial texel) pairs convolved
+    for (int corner = 0; corner < 4; ++corner) {
+        // Texels of this corner with a non-zero weight, grouped by spatial texel (counting sort:
+        // deterministic order).
+        std::vector<std::size_t> start(s_count + 1, 0);
+        std::size_t members_count = 0;
+        for (std::size_t t = 0; t < n; ++t)
+            if (li.mask[t] && taps[t][corner].weight > 0) ++start[taps[t][corner].texel + 1], ++members_count;
+        if (members_count == 0) continue;
+        products += members_count;
+        for (std::size_t s = 0; s < s_count; ++s) start[s + 1] += start[s];
+        std::vector<std::uint32_t> members(members_count);
+        {
+            std::vector<std::size_t> fill(start.begin(), start.end() - 1);
+            for (std::size_t t = 0; t < n; ++t)
+                if (li.mask[t] && taps[t][corner].weight > 0) members[fill[taps[t][corner].texel]++] = static_cast<std::uint32_t>(t);
+        }
+        // Work items: (spatial texel, chunk of at most kTexelBlock of its texels).
+        struct Item {
+            std::size_t s, begin, end;
+        };
+        std::vector<Item> items;
+        for (std::size_t s = 0; s < s_count; ++s)
+            for (std::size_t b = start[s]; b < start[s + 1]; b += kTexelBlock) items.push_back({s, b, std::min(start[s + 1], b + kTexelBlock)});
+
+        parallel_for(items.size(), 1, [&](std::size_t ib, std::size_t ie) {
+            MatrixXfC coef(static_cast<Eigen::Index>(k_count), static_cast<Eigen::Index>(kTexelBlock));
+            MatrixXfC result(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(kTexelBlock));
+            std::vector<float> acc(v_count * 3);
+            for (std::size_t it = ib; it < ie; ++it) {
+                const Item& item = items[it];
+                const std::size_t nb = item.end - item.begin;
+                if (!li.sparse()) {
+                    for (int c = 0; c < 3; ++c) {
+                        for (std::size_t j = 0; j < nb; ++j) {
+                            const std::size_t t = members[item.begin + j];
+                            std::copy_n(&li.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count], k_count, coef.data() + j * k_count);
+                        }
+                        Eigen::Map<const MatrixXfC> tm(btf.matrix(item.s, c), static_cast<Eigen::Index>(v_count),
+                                                       static_cast<Eigen::Index>(k_count));
+                        result.leftCols(static_cast<Eigen::Index>(nb)).noalias() = tm * coef.leftCols(static_cast<Eigen::Index>(nb));
+                        for (std::size_t j = 0; j < nb; ++j) {
+                            const std::size_t t = members[item.begin + j];
+                            const float w = taps[t][corner].weight;
+                            float* dst = lo.texel(t) + c;
+                            const float* col = result.data() + j * v_count;
+                            for (std::size_t v = 0; v < v_count; ++v) dst[v * 3] += w * col[v];
                         }
                     }
-                    float* dst = lo.texel(t);
-                    for (std::size_t v = 0; v < v_count; ++v) dst[v * 3] = a0[v], dst[v * 3 + 1] = a1[v], dst[v * 3 + 2] = a2[v];
+                } else {
+                    const float* m[3] = {btf.matrix(item.s, 0), btf.matrix(item.s, 1), btf.matrix(item.s, 2)};
+                    for (std::size_t j = 0; j < nb; ++j) {
+                        const std::size_t t = members[item.begin + j];
+                        std::fill(acc.begin(), acc.end(), 0.0f);
+                        float* a0 = acc.data();
+                        float* a1 = a0 + v_count;
+                        float* a2 = a1 + v_count;
+                        for (std::size_t q = 0; q < li.kept; ++q) {
+                            const std::size_t idx = li.index[t * li.kept + q];
+                            const float* wq = &li.values[(t * li.kept + q) * 3];
+                            const float* c0 = m[0] + idx * v_count;
+                            const float* c1 = m[1] + idx * v_count;
+                            const float* c2 = m[2] + idx * v_count;
+                            for (std::size_t v = 0; v < v_count; ++v) {
+                                a0[v] += wq[0] * c0[v];
+                                a1[v] += wq[1] * c1[v];
+                                a2[v] += wq[2] * c2[v];
+                            }
+                        }
+                        const float w = taps[t][corner].weight;
+                        float* dst = lo.texel(t);
+                        for (std::size_t v = 0; v < v_count; ++v)
+                            dst[v * 3] += w * a0[v], dst[v * 3 + 1] += w * a1[v], dst[v * 3 + 2] += w * a2[v];
+                    }
                 }
+                if (corner == 0) progress.add(nb);
             }
-            progress.add(nb);
-        }
-    });
+        });
+    }
     progress.finish();
     // Invalid texels hold zeros (the SLF constructor zero-fills; nothing above writes them).
     if (stats) {
         stats->seconds_convolve = now() - t_start;
         stats->texels = valid;
-        stats->multiply_adds = static_cast<double>(valid) * static_cast<double>(v_count) * 3.0 *
+        stats->multiply_adds = static_cast<double>(products) * static_cast<double>(v_count) * 3.0 *
                                static_cast<double>(li.sparse() ? li.kept : k_count);
     }
     return lo;

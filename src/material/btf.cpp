@@ -27,6 +27,41 @@ std::size_t Btf::texel_at(float u, float v) const {
     return static_cast<std::size_t>(wrap(v, m_height)) * m_width + static_cast<std::size_t>(wrap(u, m_width));
 }
 
+namespace {
+// The texel index below continuous texel coordinate x (texel centres at i + 0.5), wrapped into
+// [0, n), and the weight of the next one.
+struct LinearSpan {
+    int i0, i1;
+    float frac;
+};
+LinearSpan linear_span(float x, int n) {
+    const float f = (x - std::floor(x)) * static_cast<float>(n) - 0.5f;  // in [-0.5, n - 0.5)
+    const float lo = std::floor(f);
+    LinearSpan s;
+    s.frac = std::clamp(f - lo, 0.0f, 1.0f);
+    s.i0 = static_cast<int>(lo);
+    s.i1 = s.i0 + 1;
+    s.i0 = (s.i0 % n + n) % n;
+    s.i1 = (s.i1 % n + n) % n;
+    return s;
+}
+}  // namespace
+
+std::array<Btf::SpatialTap, 4> Btf::bilinear_texels(float u, float v, int width, int height) {
+    const LinearSpan x = linear_span(u, width), y = linear_span(v, height);
+    auto at = [&](int i, int j) { return static_cast<std::size_t>(j) * width + static_cast<std::size_t>(i); };
+    return {{{at(x.i0, y.i0), (1 - x.frac) * (1 - y.frac)},
+             {at(x.i1, y.i0), x.frac * (1 - y.frac)},
+             {at(x.i0, y.i1), (1 - x.frac) * y.frac},
+             {at(x.i1, y.i1), x.frac * y.frac}}};
+}
+
+std::size_t Btf::texel_at_stochastic(float u, float v, float xi_u, float xi_v) const {
+    const LinearSpan x = linear_span(u, m_width), y = linear_span(v, m_height);
+    const int i = xi_u < x.frac ? x.i1 : x.i0, j = xi_v < y.frac ? y.i1 : y.i0;
+    return static_cast<std::size_t>(j) * m_width + static_cast<std::size_t>(i);
+}
+
 Vec3f Btf::interpolate(std::size_t s, const Vec3f& light_local, const Vec3f& view_local) const {
     SLF_CHECK(s < texel_count(), "texel {}", s);
     thread_local std::vector<Resampler::Tap> light_taps, view_taps;

@@ -233,6 +233,26 @@ TEST(Generate, UvScaleRepeatsTheTile) {
     EXPECT_FLOAT_EQ(lo.radiance(1, 0).x(), lo.radiance(3, 0).x());
 }
 
+// Atlas texel centres between tile texel centres read the bilinear blend of the neighbouring
+// spatial texels (the path tracer reconstructs the tile the same way): a black / white 2 x 1 tile
+// twice across 8 texels gives 0.25, 0.25, 0.75, 0.75, ... of white.
+TEST(Generate, TileIsReconstructedBilinearlyBetweenTexelCentres) {
+    Btf btf(2, 1, hemicube(), views());
+    Btf white = make_lambert_btf(Vec3f::Ones(), hemicube(), views());
+    std::copy_n(white.slice(0, 0), btf.view_count() * btf.light_count() * 3, btf.slice(1, 0));
+    const SurfaceLightField li = make_uniform_incoming(8, 1, hemicube(), Vec3f::Ones());
+    const SurfaceLightField white_lo = generate(li, white, BasisSpec::naive(), views());
+    for (const char* basis : {"naive", "lights", "sh:4", "wavelet:all", "wavelet:16"}) {
+        SurfaceLightField lo = generate(li, btf, BasisSpec::parse(basis), views(), {2.0f});
+        SurfaceLightField ref_white = generate(li, white, BasisSpec::parse(basis), views());
+        const float want[8] = {0.25f, 0.25f, 0.75f, 0.75f, 0.25f, 0.25f, 0.75f, 0.75f};
+        for (std::size_t t = 0; t < 8; ++t)
+            for (std::size_t v = 0; v < views().size(); v += 7)
+                EXPECT_NEAR(lo.radiance(t, v).x(), want[t] * ref_white.radiance(t, v).x(), 1e-5f) << basis << " texel " << t;
+    }
+    EXPECT_NEAR(white_lo.radiance(0, 0).x(), 1.0f, kHemicubeCosineTolerance);
+}
+
 // The BTF is projected on its own light directions (P = R^T B); for the naive basis the
 // transfer must equal the BTF interpolated explicitly to Li's directions and the views.
 TEST(Generate, BtfProjectionEqualsExplicitInterpolation) {

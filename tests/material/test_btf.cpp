@@ -38,6 +38,35 @@ TEST(Btf, LayoutAndTexelLookup) {
     EXPECT_EQ(btf.texel_at(1.3f, -0.2f), 1u * 4 + 1);  // wraps: u 0.3 -> x 1, v 0.8 -> y 1
 }
 
+// Bilinear spatial reconstruction: texel centres at (i + 0.5) / W, wrapped like GL_REPEAT.
+TEST(Btf, BilinearTexelsWeighTheFourNeighboursAndWrap) {
+    Btf btf(4, 2, DirectionSet::ubo81(), DirectionSet::hemicube(2));
+    // On a texel centre: that texel alone.
+    auto at_centre = btf.bilinear_texels(2.5f / 4, 0.5f / 2);
+    EXPECT_EQ(at_centre[0].texel, 2u);
+    EXPECT_FLOAT_EQ(at_centre[0].weight, 1.0f);
+    for (int k = 1; k < 4; ++k) EXPECT_EQ(at_centre[static_cast<std::size_t>(k)].weight, 0.0f);
+    // u = 0.05 lies 0.3 texels left of texel 0's centre: 0.3 of texel 3 (wrapped), 0.7 of texel 0;
+    // v = 0.5 is halfway between the two rows' centres.
+    auto taps = btf.bilinear_texels(0.05f, 0.5f);
+    float sum = 0;
+    for (const auto& t : taps) sum += t.weight;
+    EXPECT_NEAR(sum, 1.0f, 1e-6f);
+    EXPECT_EQ(taps[0].texel, 3u);  // (x 3, y 0)
+    EXPECT_NEAR(taps[0].weight, 0.3f * 0.5f, 1e-5f);
+    EXPECT_EQ(taps[1].texel, 0u);  // (x 0, y 0)
+    EXPECT_NEAR(taps[1].weight, 0.7f * 0.5f, 1e-5f);
+    EXPECT_EQ(taps[2].texel, 7u);  // (x 3, y 1)
+    EXPECT_EQ(taps[3].texel, 4u);  // (x 0, y 1)
+    // The stochastic lookup draws each texel with its weight: over a grid of (xi_u, xi_v) the
+    // frequencies equal the weights up to the grid's resolution.
+    constexpr int kGrid = 200;
+    std::vector<int> hits(btf.texel_count(), 0);
+    for (int i = 0; i < kGrid; ++i)
+        for (int j = 0; j < kGrid; ++j) ++hits[btf.texel_at_stochastic(0.05f, 0.5f, (i + 0.5f) / kGrid, (j + 0.5f) / kGrid)];
+    for (const auto& t : taps) EXPECT_NEAR(hits[t.texel] / double(kGrid * kGrid), t.weight, 1.0 / kGrid) << t.texel;
+}
+
 // make_lambert_btf stores exactly rho / pi cos theta_i (no renormalisation); the cosine
 // quadrature weights integrate it to rho. parabolic:8 loses 0.1 %: its rim-fill texels sit on the
 // horizon, where f* is zero, though part of their cell lies inside the disk.

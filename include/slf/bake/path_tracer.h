@@ -37,8 +37,15 @@
 namespace slf {
 
 struct RayCount {
-    std::uint64_t rays = 0;  // intersection rays (rtcIntersect1) plus shadow rays (rtcOccluded1)
+    std::uint64_t rays = 0;         // intersection rays (rtcIntersect1) plus shadow rays (rtcOccluded1)
+    std::uint64_t shadow_rays = 0;  // of which shadow rays
     std::uint64_t paths = 0;
+};
+
+// The kind of ray a throughput measurement casts.
+enum class RayKind {
+    Intersect,  // rtcIntersect1: the closest hit (path segments)
+    Occluded,   // rtcOccluded1: any hit on a finite segment (shadow rays)
 };
 
 // How next-event estimation picks the emitter it samples.
@@ -55,7 +62,9 @@ struct PathTracerOptions {
     // When set, the object reflects by this BTF instead (its emission and mirror fraction are
     // object_material's, which should then be zero): the apparent BRDF f*(wi, wo) of btf.h, which
     // already holds the foreshortening cos theta_i, so a vertex adds f* Li (not f Li cos). The
-    // spatial texel is the one at btf_uv_scale * the atlas uv of the hit (Btf::texel_at), directions
+    // spatial texel is drawn at btf_uv_scale * the atlas uv of the hit by stochastic bilinear
+    // filtering (Btf::texel_at_stochastic: the bilinearly reconstructed tile, as generate() and
+    // the renderer's GL_LINEAR atlas reconstruct it), directions
     // in the vertex's local frame (docs/conventions.md, "Local frame"), interpolated as
     // Btf::interpolate does (the Resampler that generate() uses). Sampled uniformly over the
     // hemisphere (f* is bounded, f* / cos need not be). Not owned; must outlive the tracer.
@@ -87,10 +96,11 @@ public:
     // Irradiance at a point with normal n, from everything but the object (one estimate).
     Vec3f irradiance(const Vec3f& point, const Vec3f& normal, Pcg32& rng, RayCount& count) const;
 
-    // What the scene is lit by, for the rays/s comparison: casts `count` incoherent rays with
-    // random origins in the scene bounds and random directions (rtcIntersect1 each) over all
-    // worker threads. Returns wall seconds.
-    double cast_random_rays(std::uint64_t count, std::uint64_t seed) const;
+    // Raw Embree throughput in this scene, for the rays/s comparison: casts `count` incoherent rays
+    // over all worker threads, with the same context flags as the path tracer. Intersect: random
+    // origins in the scene bounds, random directions, unbounded. Occluded: segments between two
+    // random points in the bounds (like shadow rays to a light sample). Returns wall seconds.
+    double cast_random_rays(std::uint64_t count, std::uint64_t seed, RayKind kind = RayKind::Intersect) const;
 
     static constexpr int kRouletteDepth = 3;
     static constexpr float kRouletteMaxSurvival = 0.95f;

@@ -28,8 +28,11 @@
 // Approximation"; G. Mueller et al., 2005, "Acquisition, Synthesis and Rendering of
 // Bidirectional Texture Functions".
 //
-// The BTF tile is repeated over the atlas: atlas texel (x, y) reads the BTF spatial texel at tile
-// coordinates (uv_scale (x + 0.5) / W, uv_scale (y + 0.5) / H), wrapped (nearest texel). BTF
+// The BTF tile is repeated over the atlas: atlas texel (x, y) reads the tile at coordinates
+// (uv_scale (x + 0.5) / W, uv_scale (y + 0.5) / H), wrapped and reconstructed bilinearly
+// (Btf::bilinear_texels: Lo = sum of the four neighbouring spatial texels' Lo by their weights;
+// the path tracer filters the same way). When W = uv_scale x the tile width (and likewise H),
+// texel centres fall on tile texel centres and each texel reads exactly one spatial texel. BTF
 // directions are interpolated onto Li's directions and the output view directions (Resampler);
 // every needed direction must lie within kMaxDirectionGapDeg of a BTF direction.
 #pragma once

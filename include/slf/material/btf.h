@@ -18,6 +18,7 @@
 
 #include "slf/directions/direction_set.h"
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -63,6 +64,23 @@ public:
 
     // The spatial texel a tile coordinate (wrapped into [0, 1)) falls into (nearest, no filter).
     std::size_t texel_at(float u, float v) const;
+
+    // Spatial reconstruction of the tile (docs/conventions.md, "BTF spatial filtering"): bilinear
+    // between texel centres, wrapped (the tile repeats), like a GL_LINEAR / GL_REPEAT texture.
+    // The four texels around tile coordinate (u, v) and their weights (summing to 1; a weight is
+    // 0 when (u, v) lies on a texel centre's row or column).
+    struct SpatialTap {
+        std::size_t texel;
+        float weight;
+    };
+    std::array<SpatialTap, 4> bilinear_texels(float u, float v) const { return bilinear_texels(u, v, m_width, m_height); }
+    // The same on any width x height tile (projected BTFs share the layout).
+    static std::array<SpatialTap, 4> bilinear_texels(float u, float v, int width, int height);
+    // One of those four texels, drawn with probability equal to its weight from two uniform
+    // numbers in [0, 1): stochastic texture filtering. Anything linear in f (reflected radiance)
+    // then has the bilinearly filtered BTF's expectation at one texel lookup per sample (M. Pharr
+    // et al., 2024, "Filtering After Shading With Stochastic Texture Filtering").
+    std::size_t texel_at_stochastic(float u, float v, float xi_u, float xi_v) const;
 
     // Interpolated value at arbitrary local light and view directions (z >= 0), texel s: the
     // Resampler's interpolation (Shepard over the nearest measured directions, bilinear for
