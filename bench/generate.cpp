@@ -1,5 +1,7 @@
 // Generation benchmark: Lo = integral f* Li over 768 hemicube directions into 64 parabolic view
-// directions, naive quadrature vs spherical harmonics (orders 3..10) vs Haar wavelets (k = 16..256),
+// directions, naive quadrature and the exact quadrature on the BTF's 81 light directions (basis
+// `lights`, the fair baseline: the same result at 81 instead of 768 coefficients) vs spherical
+// harmonics (orders 3..10) vs Haar wavelets (k = 16..256),
 // with Li and the BTF projected once (costs reported separately), on the same data in the same
 // run, on the built-in cushion-box's baked incoming SLF (mirroring walls: high-frequency light).
 // The material swap (generation + compression) is bench/swap.cpp. Writes JSON (--out), and beside it generate.md (table)
@@ -16,6 +18,7 @@
 #include "slf/scene/builtin.h"
 #include "slf/slf/exr_io.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 
@@ -27,7 +30,7 @@ constexpr int kAtlas = 64;           // texels per side for the basis comparison
 constexpr int kBtfSize = 16;
 constexpr int kThreads = 2;
 constexpr double kTargetError = 0.02, kTargetSpeedup = 20;
-constexpr int kRepeats = 5;          // convolutions timed as the best of kRepeats
+constexpr int kRepeats = 5;          // every timing: the median of kRepeats runs
 constexpr int kBakeSpp = 4;          // the cushion-box incoming bake for the basis comparison
 
 struct Row {
@@ -95,69 +98,81 @@ int main(int argc, char** argv) {
                   {"seconds_render", bench::time_seconds([&] { btf = make_synthetic_btf("leather-light", so); })}};
     const GenerateOptions go{2.0f};
 
-    auto best_convolve = [&](const ProjectedIncoming& pi, const ProjectedBtf& pb, SurfaceLightField& lo) {
-        double best = 1e30;
-        for (int r = 0; r < kRepeats; ++r) best = std::min(best, bench::time_seconds([&] { lo = convolve(pi, pb, go); }));
-        return best;
+    // Every timing is the median of kRepeats runs on the same data.
+    auto median_of = [&](auto&& f) {
+        std::vector<double> t;
+        for (int r = 0; r < kRepeats; ++r) t.push_back(bench::time_seconds(f));
+        std::nth_element(t.begin(), t.begin() + kRepeats / 2, t.end());
+        return t[kRepeats / 2];
     };
     std::vector<Row> rows;
-    SurfaceLightField naive;
-    {
-        Row r{"naive", static_cast<int>(incoming.size())};
+    // A basis projected once for Li and once for the BTF, then convolved.
+    auto measure = [&](const std::string& label, int coefficients, const BasisSpec& basis, SurfaceLightField& lo) {
+        Row r{label, coefficients};
         ProjectedIncoming pi;
         ProjectedBtf pb;
-        r.project_li = bench::time_seconds([&] { pi = project_incoming(li, BasisSpec::naive()); });
-        r.project_btf = bench::time_seconds([&] { pb = project_btf(btf, incoming, views, BasisSpec::naive()); });
-        r.convolve = best_convolve(pi, pb, naive);
-        r.speedup = 1;
-        rows.push_back(r);
-    }
-    const double naive_seconds = rows[0].convolve;
+        r.project_btf = bench::time_seconds([&] { pb = project_btf(btf, incoming, views, basis); });
+        r.project_li = median_of([&] { pi = project_incoming(li, pb.basis); });
+        r.convolve = median_of([&] { lo = convolve(pi, pb, go); });
+        return r;
+    };
+    SurfaceLightField naive, exact;
+    rows.push_back(measure("naive", static_cast<int>(incoming.size()), BasisSpec::naive(), naive));
+    // The exact quadrature on the BTF's own light directions (zero error: naive reassociated).
+    rows.push_back(measure("lights", static_cast<int>(btf.light_count()), BasisSpec::btf_lights(btf.lights()), exact));
+    rows.back().error = relative_rms_error(exact, naive);
     for (int order = 3; order <= 10; ++order) {
-        Row r{fmt::format("sh:{}", order), order * order};
-        ProjectedIncoming pi;
-        ProjectedBtf pb;
         SurfaceLightField lo;
-        r.project_li = bench::time_seconds([&] { pi = project_incoming(li, BasisSpec::spherical_harmonics(order)); });
-        r.project_btf = bench::time_seconds([&] { pb = project_btf(btf, incoming, views, BasisSpec::spherical_harmonics(order)); });
-        r.convolve = best_convolve(pi, pb, lo);
-        r.error = relative_rms_error(lo, naive);
-        r.speedup = naive_seconds / r.convolve;
-        rows.push_back(r);
+        rows.push_back(measure(fmt::format("sh:{}", order), order * order, BasisSpec::spherical_harmonics(order), lo));
+        rows.back().error = relative_rms_error(lo, naive);
     }
     {
         ProjectedIncoming dense;
         ProjectedBtf pb;
-        const double t_li = bench::time_seconds([&] { dense = project_incoming(li, BasisSpec::wavelet(0)); });
         const double t_btf = bench::time_seconds([&] { pb = project_btf(btf, incoming, views, BasisSpec::wavelet(0)); });
+        const double t_li = median_of([&] { dense = project_incoming(li, BasisSpec::wavelet(0)); });
         for (int k : {16, 32, 64, 128, 256}) {
             Row r{fmt::format("wavelet:{}", k), k};
             ProjectedIncoming pi;
             SurfaceLightField lo;
-            r.project_li = t_li + bench::time_seconds([&] { pi = keep_largest(dense, static_cast<std::size_t>(k)); });
+            r.project_li = t_li + median_of([&] { pi = keep_largest(dense, static_cast<std::size_t>(k)); });
             r.project_btf = t_btf;
-            r.convolve = best_convolve(pi, pb, lo);
+            r.convolve = median_of([&] { lo = convolve(pi, pb, go); });
             r.error = relative_rms_error(lo, naive);
-            r.speedup = naive_seconds / r.convolve;
             rows.push_back(r);
         }
     }
+    const Row& naive_row = rows[0];
+    const Row& lights_row = rows[1];
     nlohmann::json table = nlohmann::json::array();
-    std::string md = "| basis | coefficients | project Li (s) | project BTF (s) | convolve (s) | speed-up vs naive | rel. RMS error |\n"
-                     "|---|---:|---:|---:|---:|---:|---:|\n";
+    std::string md = "Speed-ups of the convolution alone (a swap with cached projections) and of a first, uncached generation "
+                     "(Li projection + convolution; the BTF projection is per material and listed apart), each against naive "
+                     "768-direction quadrature and against the exact quadrature on the BTF's 81 light directions (`lights`). "
+                     "Median of " + std::to_string(kRepeats) + " runs.\n\n"
+                     "| basis | coefficients | project Li (s) | project BTF (s) | convolve (s) | vs naive | vs lights | "
+                     "first run vs naive | first run vs lights | rel. RMS error |\n"
+                     "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     const Row* best = nullptr;
-    for (const Row& r : rows) {
+    for (Row& r : rows) {
+        r.speedup = naive_row.convolve / r.convolve;
+        const double vs_lights = lights_row.convolve / r.convolve;
+        const double first = r.project_li + r.convolve;
+        const double first_vs_naive = (naive_row.project_li + naive_row.convolve) / first;
+        const double first_vs_lights = (lights_row.project_li + lights_row.convolve) / first;
         table.push_back({{"basis", r.basis}, {"coefficients", r.coefficients}, {"seconds_project_li", r.project_li},
                          {"seconds_project_btf", r.project_btf}, {"seconds_convolve", r.convolve}, {"speedup", r.speedup},
-                         {"relative_rms_error", r.error}});
-        md += fmt::format("| {} | {} | {:.3f} | {:.3f} | {:.4f} | {:.1f}x | {:.2f}% |\n", r.basis, r.coefficients, r.project_li,
-                          r.project_btf, r.convolve, r.speedup, 100 * r.error);
-        if (r.basis != "naive" && r.error <= kTargetError && (!best || r.speedup > best->speedup)) best = &r;
+                         {"speedup_vs_lights", vs_lights}, {"speedup_with_li_projection", first_vs_naive},
+                         {"speedup_with_li_projection_vs_lights", first_vs_lights}, {"relative_rms_error", r.error}});
+        md += fmt::format("| {} | {} | {:.4f} | {:.3f} | {:.4f} | {:.1f}x | {:.2f}x | {:.1f}x | {:.2f}x | {:.2f}% |\n", r.basis,
+                          r.coefficients, r.project_li, r.project_btf, r.convolve, r.speedup, vs_lights, first_vs_naive,
+                          first_vs_lights, 100 * r.error);
+        if (r.basis != "naive" && r.basis != "lights" && r.error <= kTargetError && (!best || r.speedup > best->speedup)) best = &r;
     }
     out["table"] = table;
     out["target"] = {{"max_error", kTargetError}, {"min_speedup", kTargetSpeedup},
                      {"best_basis_within_error", best ? best->basis : "none"},
                      {"best_speedup_within_error", best ? best->speedup : 0.0},
+                     {"best_speedup_within_error_vs_lights", best ? lights_row.convolve / best->convolve : 0.0},
                      {"met", best && best->speedup >= kTargetSpeedup}};
 
     // The material swap (generation + compression on 512 x 512 texels) is bench/swap.cpp.

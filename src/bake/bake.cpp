@@ -171,7 +171,7 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
     (void)total_work;
     Progress progress(job.stage, todo_work, "primary rays");
     std::mutex mutex;
-    std::atomic<std::uint64_t> rays{0}, paths{0};
+    std::atomic<std::uint64_t> rays{0}, paths{0}, shadow_rays{0};
     auto t0 = std::chrono::steady_clock::now();
     parallel_for(todo.size(), 1, [&](size_t b, size_t e) {
         for (size_t i = b; i < e; ++i) {
@@ -192,12 +192,14 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
                 if (ckpt) ckpt->append(t, values);
             }
             rays += rc.rays;
+            shadow_rays += rc.shadow_rays;
             paths += rc.paths;
             progress.add(its.size() * job.work_per_item);
         }
     });
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     stats.rays = rays.load();
+    stats.shadow_rays = shadow_rays.load();
     stats.paths = paths.load();
     progress.finish(fmt::format("{:.4g} rays in all ({:.3g} rays/s incl. bounces and shadow rays)",
                                 static_cast<double>(stats.rays), stats.rays_per_second()));

@@ -84,18 +84,16 @@ float value_percentile(const SurfaceLightField& slf, double q) {
     return in_bin[k];
 }
 
-Metrics compute_metrics(const SurfaceLightField& ref, const CompressedSlf& cs, int level_index) {
-    SLF_CHECK(level_index >= 0 && static_cast<std::size_t>(level_index) < cs.levels.size());
-    const CompressedLevel& level = cs.levels[static_cast<std::size_t>(level_index)];
-    if (!(ref.directions() == cs.directions()))
-        throw Error("metrics", fmt::format("a reference over {}", cs.directions().name()), ref.directions().name());
-    if (ref.width() != level.width || ref.height() != level.height)
-        throw Error("metrics", fmt::format("a reference of {} x {} texels", level.width, level.height),
-                    fmt::format("{} x {}", ref.width(), ref.height()));
+namespace {
+
+// The metrics of `actual` against `ref`, `actual` given per texel by fill(t, out) (the texel's
+// values in ref's layout). Blocks are reduced in index order: deterministic.
+template <class Fill>
+Metrics metrics_of(const SurfaceLightField& ref, Fill&& fill) {
     const std::vector<std::uint32_t> cols = domain_values(ref.directions());
     const std::size_t texels = ref.texel_count(), blocks = (texels + kMetricBlockTexels - 1) / kMetricBlockTexels;
     struct Partial {
-        double err2 = 0, ref2 = 0, max = 0;
+        double err2 = 0, ref2 = 0, err2_sa = 0, ref2_sa = 0, max = 0;
         std::size_t n = 0;
     };
     std::vector<Partial> parts(blocks);
@@ -105,12 +103,14 @@ Metrics compute_metrics(const SurfaceLightField& ref, const CompressedSlf& cs, i
             Partial& p = parts[b];
             for (std::size_t t = b * kMetricBlockTexels; t < std::min(texels, (b + 1) * kMetricBlockTexels); ++t) {
                 if (!ref.valid(t)) continue;
-                cs.reconstruct(level, t, rec.data());
+                fill(t, rec.data());
                 const float* x = ref.texel(t);
                 for (auto c : cols) {
-                    const double e = double(x[c]) - rec[c];
+                    const double e = double(x[c]) - rec[c], w = ref.directions().solid_angle(c / 3);
                     p.err2 += e * e;
                     p.ref2 += double(x[c]) * x[c];
+                    p.err2_sa += w * e * e;
+                    p.ref2_sa += w * double(x[c]) * x[c];
                     p.max = std::max(p.max, std::abs(e));
                 }
                 p.n += cols.size();
@@ -118,18 +118,44 @@ Metrics compute_metrics(const SurfaceLightField& ref, const CompressedSlf& cs, i
         }
     });
     Partial all;
-    for (const auto& p : parts) all.err2 += p.err2, all.ref2 += p.ref2, all.max = std::max(all.max, p.max), all.n += p.n;
+    for (const auto& p : parts)
+        all.err2 += p.err2, all.ref2 += p.ref2, all.err2_sa += p.err2_sa, all.ref2_sa += p.ref2_sa,
+            all.max = std::max(all.max, p.max), all.n += p.n;
     Metrics m;
     m.values = all.n;
     m.relative_rms = all.ref2 > 0 ? std::sqrt(all.err2 / all.ref2) : 0.0;
+    m.relative_rms_solid_angle = all.ref2_sa > 0 ? std::sqrt(all.err2_sa / all.ref2_sa) : 0.0;
     m.rmse = all.n ? std::sqrt(all.err2 / static_cast<double>(all.n)) : 0.0;
     m.max_error = all.max;
     m.peak = value_percentile(ref, kPsnrPercentile);
     m.psnr_db = m.rmse > 0 && m.peak > 0 ? 20.0 * std::log10(m.peak / m.rmse) : std::numeric_limits<double>::infinity();
-    m.payload_bytes = cs.payload_bytes();
     m.raw_half_bytes = ref.raw_float_bytes() / 2;
     m.raw_float_bytes = ref.raw_float_bytes();
     return m;
+}
+
+}  // namespace
+
+Metrics compute_metrics(const SurfaceLightField& ref, const CompressedSlf& cs, int level_index) {
+    SLF_CHECK(level_index >= 0 && static_cast<std::size_t>(level_index) < cs.levels.size());
+    const CompressedLevel& level = cs.levels[static_cast<std::size_t>(level_index)];
+    if (!(ref.directions() == cs.directions()))
+        throw Error("metrics", fmt::format("a reference over {}", cs.directions().name()), ref.directions().name());
+    if (ref.width() != level.width || ref.height() != level.height)
+        throw Error("metrics", fmt::format("a reference of {} x {} texels", level.width, level.height),
+                    fmt::format("{} x {}", ref.width(), ref.height()));
+    Metrics m = metrics_of(ref, [&](std::size_t t, float* out) { cs.reconstruct(level, t, out); });
+    m.payload_bytes = cs.payload_bytes();
+    return m;
+}
+
+Metrics compute_metrics(const SurfaceLightField& ref, const SurfaceLightField& actual) {
+    if (!(ref.directions() == actual.directions()))
+        throw Error("metrics", fmt::format("an SLF over {}", ref.directions().name()), actual.directions().name());
+    if (ref.width() != actual.width() || ref.height() != actual.height())
+        throw Error("metrics", fmt::format("an SLF of {} x {} texels", ref.width(), ref.height()),
+                    fmt::format("{} x {}", actual.width(), actual.height()));
+    return metrics_of(ref, [&](std::size_t t, float* out) { std::copy_n(actual.texel(t), ref.texel_stride(), out); });
 }
 
 std::uint64_t zip_half_exr_bytes(const SurfaceLightField& slf) {

@@ -31,6 +31,7 @@ struct BakeOptions {
 
 struct BakeStats {
     std::uint64_t rays = 0, paths = 0;
+    std::uint64_t shadow_rays = 0;  // of `rays`, the rtcOccluded1 ones (the rest are rtcIntersect1)
     std::size_t tiles = 0, tiles_resumed = 0;
     double seconds = 0;
     double rays_per_second() const { return seconds > 0 ? static_cast<double>(rays) / seconds : 0; }

@@ -1,7 +1,13 @@
 // Error metrics of a compressed SLF against its reference, over valid texels and in-disk
 // directions (the values that carry weight in the fit), and per-view error heat maps.
 //
-//   relative RMS  ||X - X'||_F / ||X||_F
+//   relative RMS  ||X - X'||_F / ||X||_F: every (texel, in-disk direction, channel) weighs the
+//                 same, as in the fit -- on a parabolic map the texels near the rim stand for
+//                 less solid angle than those near the pole (about 1/4 at the rim)
+//   relative RMS, solid-angle weighted
+//                 sqrt(sum omega_d (x - x')^2 / sum omega_d x^2): each direction weighted by the
+//                 solid angle it stands for, i.e. the L2 error of the radiance over the
+//                 hemisphere (the integral a path tracer's estimate converges to)
 //   PSNR          20 log10(p / RMSE), p = the 99.9th percentile of the reference values (HDR
 //                 data has no fixed peak; the percentile ignores a few highlights)
 //   max error     max |x - x'|
@@ -22,7 +28,7 @@ inline constexpr double kPsnrPercentile = 0.999;
 
 struct Metrics {
     std::size_t values = 0;  // compared values: valid texels x in-disk directions x 3
-    double relative_rms = 0, rmse = 0, psnr_db = 0, max_error = 0, peak = 0;
+    double relative_rms = 0, relative_rms_solid_angle = 0, rmse = 0, psnr_db = 0, max_error = 0, peak = 0;
     std::uint64_t payload_bytes = 0, file_bytes = 0, raw_half_bytes = 0, zip_half_bytes = 0, raw_float_bytes = 0;
     double ratio_raw_half() const { return file_bytes ? double(raw_half_bytes) / double(file_bytes) : 0.0; }
     double ratio_zip_half() const { return file_bytes ? double(zip_half_bytes) / double(file_bytes) : 0.0; }
@@ -31,6 +37,8 @@ struct Metrics {
 // `reference` must be over the compressed SLF's directions (resample it first) and atlas size.
 // file_bytes and zip_half_bytes are left 0 (filled in by the caller who knows the files).
 Metrics compute_metrics(const SurfaceLightField& reference, const CompressedSlf& compressed, int level = 0);
+// Two raw SLFs of the same size and directions (resample first): payload and file bytes 0.
+Metrics compute_metrics(const SurfaceLightField& reference, const SurfaceLightField& actual);
 
 // Exact q-quantile (0..1) of the values of valid texels and in-domain directions.
 float value_percentile(const SurfaceLightField& slf, double q);
