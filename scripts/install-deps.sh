@@ -24,6 +24,7 @@ PACKAGES=(
   libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev   # headless OpenGL 4.5 (render)
   libglfw3-dev libimgui-dev   # viewer window + Dear ImGui (glfw/opengl3 backends)
   xvfb xauth               # viewer smoke test under a virtual X server
+  clang libclang-rt-14-dev # libFuzzer targets (make fuzz; libclang_rt.fuzzer)
 )
 
 missing=()

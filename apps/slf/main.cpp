@@ -3,6 +3,7 @@
 #include "command.h"
 
 #include "slf/core/error.h"
+#include "slf/core/memory_limit.h"
 #include "slf/core/progress.h"
 
 #include <cctype>
@@ -81,6 +82,30 @@ void check_finite_numbers(const CLI::App& app) {
     for (const CLI::App* sub : app.get_subcommands()) check_finite_numbers(*sub);
 }
 
+// An output (-o/--output) that names an existing input of the same command would replace the
+// input (issue 12, class 8): refused for every subcommand at once, before anything runs. Inputs
+// are the other option and positional values that name existing files.
+void check_output_is_not_an_input(const CLI::App& app) {
+    namespace fs = std::filesystem;
+    for (const CLI::App* sub : app.get_subcommands()) {
+        check_output_is_not_an_input(*sub);
+        const CLI::Option* output = sub->get_option_no_throw("--output");
+        if (!output || output->results().empty()) continue;
+        std::error_code ec;
+        const fs::path out = fs::weakly_canonical(output->results().front(), ec);
+        if (ec) continue;
+        for (const CLI::Option* opt : sub->get_options()) {
+            if (opt == output) continue;
+            for (const std::string& value : opt->results()) {
+                if (value.empty() || !fs::exists(value, ec)) continue;
+                if (fs::weakly_canonical(value, ec) == out && !ec)
+                    throw slf::Error(output->get_name(), fmt::format("an output other than the input {}", opt->get_name()),
+                                     "'" + output->results().front() + "'");
+            }
+        }
+    }
+}
+
 }  // namespace
 
 }  // namespace slf::app
@@ -91,6 +116,9 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.fallthrough();
     app.add_flag("-q,--quiet", global_options().quiet, "No progress output");
+    std::string max_memory;
+    app.add_option("--max-memory", max_memory,
+                   "Largest allocation a reader or job may make, e.g. 4G, 512M (default: 75% of available memory)");
     std::function<int()> run;
     for (const Command& c : commands()) {
         CLI::App* sub = app.add_subcommand(c.name, c.summary);
@@ -112,6 +140,8 @@ int main(int argc, char** argv) {
     }
     try {
         check_finite_numbers(app);
+        check_output_is_not_an_input(app);
+        if (!max_memory.empty()) slf::set_memory_limit_bytes(slf::parse_memory_size(max_memory, "--max-memory"));
     } catch (const slf::Error& e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         return 2;

@@ -1,5 +1,6 @@
 #include "slf/bake/bake.h"
 
+#include "slf/bake/checkpoint.h"
 #include "slf/bake/direction_cells.h"
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
@@ -23,22 +24,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr char kCheckpointMagic[8] = {'S', 'L', 'F', 'C', 'K', 'P', 'T', '1'};
-constexpr std::uint32_t kTileMagic = 0x454c4954u;  // "TILE"
-
 std::uint64_t fnv1a(std::uint64_t h, const void* data, size_t n) {
     const auto* p = static_cast<const unsigned char*>(data);
     for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
     return h;
 }
 std::uint64_t fnv1a(std::uint64_t h, const std::string& s) { return fnv1a(h, s.data(), s.size()); }
-
-struct CheckpointHeader {
-    char magic[8];
-    std::uint64_t identity;
-    std::uint32_t width, height, tile, reserved;
-    std::uint64_t floats_per_item;
-};
 
 // A grid of items (texels or pixels) computed tile by tile, in parallel, with a checkpoint.
 struct TiledJob {
@@ -49,95 +40,6 @@ struct TiledJob {
     std::uint64_t work_per_item = 1;  // progress units (primary rays) per active item
     std::function<bool(int, int)> active;
     std::function<void(int, int, float*, RayCount&)> compute;
-};
-
-class Checkpoint {
-public:
-    Checkpoint(fs::path path, const TiledJob& job) : m_path(std::move(path)), m_job(job) {
-        m_header = {};
-        std::memcpy(m_header.magic, kCheckpointMagic, 8);
-        m_header.identity = job.identity;
-        m_header.width = static_cast<std::uint32_t>(job.width);
-        m_header.height = static_cast<std::uint32_t>(job.height);
-        m_header.tile = static_cast<std::uint32_t>(job.tile);
-        m_header.floats_per_item = job.floats_per_item;
-    }
-    ~Checkpoint() {
-        if (m_file) std::fclose(m_file);
-    }
-
-    // Reads finished tiles into `data` (marking `done`), drops a torn tail, opens for appending.
-    std::size_t resume(std::vector<float>& data, std::vector<std::uint8_t>& done,
-                       const std::vector<std::vector<std::uint32_t>>& tile_items) {
-        std::size_t resumed = 0;
-        std::error_code ec;
-        std::uint64_t good_end = 0;
-        bool usable = false;
-        if (fs::exists(m_path, ec)) {
-            std::FILE* in = std::fopen(m_path.c_str(), "rb");
-            if (!in) throw Error(m_path.string(), "a readable checkpoint", std::strerror(errno));
-            CheckpointHeader h{};
-            if (std::fread(&h, sizeof h, 1, in) == 1 && std::memcmp(&h, &m_header, sizeof h) == 0) {
-                usable = true;
-                good_end = sizeof h;
-                std::vector<float> buf;
-                for (;;) {
-                    std::uint32_t head[2];
-                    std::uint64_t count = 0, sum = 0;
-                    if (std::fread(head, sizeof head, 1, in) != 1 || head[0] != kTileMagic) break;
-                    if (std::fread(&count, sizeof count, 1, in) != 1) break;
-                    std::uint32_t t = head[1];
-                    if (t >= tile_items.size() || count != tile_items[t].size() * m_job.floats_per_item) break;
-                    buf.resize(count);
-                    if (count && std::fread(buf.data(), sizeof(float), count, in) != count) break;
-                    if (std::fread(&sum, sizeof sum, 1, in) != 1) break;
-                    if (sum != record_sum(t, buf.data(), count)) break;
-                    const auto& items = tile_items[t];
-                    for (size_t k = 0; k < items.size(); ++k)
-                        std::memcpy(&data[static_cast<size_t>(items[k]) * m_job.floats_per_item],
-                                    &buf[k * m_job.floats_per_item], m_job.floats_per_item * sizeof(float));
-                    if (!done[t]) ++resumed;
-                    done[t] = 1;
-                    good_end = static_cast<std::uint64_t>(std::ftell(in));
-                }
-            }
-            std::fclose(in);
-            if (usable) fs::resize_file(m_path, good_end, ec);
-            else progress_message(fmt::format("{}: checkpoint is for other settings; starting over", m_path.string()));
-        }
-        ensure_parent_directory(m_path);
-        m_file = std::fopen(m_path.c_str(), usable ? "ab" : "wb");
-        if (!m_file) throw Error(m_path.string(), "a writable checkpoint file", std::strerror(errno));
-        if (!usable) write(&m_header, sizeof m_header);
-        flush();
-        return resumed;
-    }
-
-    void append(std::uint32_t t, const std::vector<float>& values) {
-        std::uint32_t head[2] = {kTileMagic, t};
-        std::uint64_t count = values.size(), sum = record_sum(t, values.data(), values.size());
-        write(head, sizeof head);
-        write(&count, sizeof count);
-        write(values.data(), values.size() * sizeof(float));
-        write(&sum, sizeof sum);
-        flush();
-    }
-
-private:
-    static std::uint64_t record_sum(std::uint32_t t, const float* v, std::size_t n) {
-        return fnv1a(fnv1a(1469598103934665603ull, &t, sizeof t), v, n * sizeof(float));
-    }
-    void write(const void* p, size_t n) {
-        if (n && std::fwrite(p, 1, n, m_file) != n) throw Error(m_path.string(), "a successful checkpoint write", std::strerror(errno));
-    }
-    void flush() {
-        if (std::fflush(m_file) != 0) throw Error(m_path.string(), "a successful checkpoint write", std::strerror(errno));
-    }
-
-    fs::path m_path;
-    const TiledJob& m_job;
-    CheckpointHeader m_header;
-    std::FILE* m_file = nullptr;
 };
 
 std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_path, BakeStats& stats) {
@@ -157,7 +59,7 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
     std::unique_ptr<Checkpoint> ckpt;
     stats.tiles = tiles;
     if (!checkpoint_path.empty()) {
-        ckpt = std::make_unique<Checkpoint>(checkpoint_path, job);
+        ckpt = std::make_unique<Checkpoint>(checkpoint_path, job.identity, job.width, job.height, job.tile, job.floats_per_item);
         stats.tiles_resumed = ckpt->resume(data, done, items);
         if (stats.tiles_resumed)
             progress_message(fmt::format("{}: resuming, {} of {} tiles from {}", job.stage, stats.tiles_resumed, tiles,

@@ -6,9 +6,11 @@
 #include "slf/directions/parabolic.h"
 
 #include <algorithm>
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <numeric>
+#include <unordered_map>
 
 namespace slf {
 
@@ -307,6 +309,36 @@ void validate_directions(const std::vector<Vec3f>& dirs, const std::string& wher
                         fmt::format("{} of length {}", text, d.norm()));
         if (d.z() < -kUnitTolerance)
             throw Error(where, fmt::format("direction {} in the upper hemisphere (z >= 0)", k), text);
+    }
+}
+
+void check_distinct_directions(const std::vector<Vec3f>& dirs, const std::string& where) {
+    // Cells of side kDistinctChord: two directions closer than that lie in neighbouring cells.
+    auto cell_of = [](const Vec3f& d) {
+        return std::array<long long, 3>{static_cast<long long>(std::floor(d.x() / kDistinctChord)),
+                                        static_cast<long long>(std::floor(d.y() / kDistinctChord)),
+                                        static_cast<long long>(std::floor(d.z() / kDistinctChord))};
+    };
+    auto key_of = [](const std::array<long long, 3>& c) {
+        return (static_cast<unsigned long long>(c[0]) * 73856093ull) ^ (static_cast<unsigned long long>(c[1]) * 19349663ull) ^
+               (static_cast<unsigned long long>(c[2]) * 83492791ull);
+    };
+    std::unordered_multimap<unsigned long long, std::size_t> grid;
+    grid.reserve(dirs.size());
+    for (std::size_t k = 0; k < dirs.size(); ++k) {
+        if (!dirs[k].allFinite()) continue;  // validate_directions reports those
+        const auto c = cell_of(dirs[k]);
+        for (long long dx = -1; dx <= 1; ++dx)
+            for (long long dy = -1; dy <= 1; ++dy)
+                for (long long dz = -1; dz <= 1; ++dz) {
+                    const auto range = grid.equal_range(key_of({c[0] + dx, c[1] + dy, c[2] + dz}));
+                    for (auto it = range.first; it != range.second; ++it)
+                        if ((dirs[it->second] - dirs[k]).norm() < kDistinctChord)
+                            throw Error(where, fmt::format("distinct directions (no two within {})", kDistinctChord),
+                                        fmt::format("directions {} and {} both [{}, {}, {}]", it->second, k, dirs[k].x(),
+                                                    dirs[k].y(), dirs[k].z()));
+                }
+        grid.emplace(key_of(c), k);
     }
 }
 

@@ -34,7 +34,10 @@ void bilinear_taps(const Vec3f& dir, int n, std::vector<Resampler::Tap>& out) {
                                                            {j1 * n + i0, (1 - wx) * wy},
                                                            {j1 * n + i1, wx * wy}}};
     size_t first = out.size();
-    for (auto [idx, w] : corners) {
+    for (const auto& corner : corners) {
+        // Not a structured binding: clang before 16 cannot capture one (the fuzz build uses clang).
+        const int idx = corner.first;
+        const float w = corner.second;
         if (w <= 0) continue;
         auto it = std::find_if(out.begin() + static_cast<std::ptrdiff_t>(first), out.end(),
                                [idx](const Resampler::Tap& t) { return t.source == std::uint32_t(idx); });

@@ -2,6 +2,7 @@
 
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/core/memory_limit.h"
 #include "slf/slf/exr_util.h"
 
 #include <ImfChannelList.h>
@@ -65,7 +66,13 @@ DirectionSet decode_set(const fs::path& path, const Imf::Header& h, const char* 
     for (std::size_t i = 0; i < list.size(); ++i) list[i] = Vec3f(v[3 * i], v[3 * i + 1], v[3 * i + 2]);
     validate_directions(list, path.string() + " (" + dirs_attr + ")");
     const std::string& spelling = name->value();
-    if (spelling.rfind("explicit", 0) != 0) {
+    if (spelling.rfind("explicit", 0) == 0) {
+        if (spelling != fmt::format("explicit:{}", list.size()))
+            throw Error(path.string(), fmt::format("{} = 'explicit:{}' ({} has {} directions)", name_attr, list.size(), dirs_attr,
+                                                   list.size()),
+                        fmt::format("'{}'", spelling));
+        check_distinct_directions(list, path.string() + " (" + dirs_attr + ")");
+    } else {
         DirectionSet set = DirectionSet::parse(spelling, path.string() + " (" + name_attr + ")");
         bool same = set.size() == list.size();
         for (std::size_t i = 0; same && i < list.size(); ++i)
@@ -103,12 +110,30 @@ BtfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
     const std::uint64_t values = std::uint64_t(info.width) * info.height * info.lights.size() * info.views.size() * 3;
     if (values > kMaxBtfValues)
         throw Error(path.string(), fmt::format("at most {} values", kMaxBtfValues), fmt::format("{}", values));
+    // The BTF and one view's image, both float.
+    const std::uint64_t bytes = values * sizeof(float) + values / info.views.size() * sizeof(float);
+    if (bytes > memory_limit_bytes())
+        throw Error(path.string(), fmt::format("a BTF within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
+                    fmt::format("{} x {} texels x {} lights x {} views = {} bytes", info.width, info.height, info.lights.size(),
+                                info.views.size(), bytes));
     if (static_cast<std::size_t>(in.parts()) != info.views.size() + 1)
         throw Error(path.string(), fmt::format("{} parts (manifest + one per view)", info.views.size() + 1),
                     fmt::format("{} parts", in.parts()));
     const Imath::Box2i expected(Imath::V2i(0, 0), Imath::V2i(info.width - 1, info.height * static_cast<int>(info.lights.size()) - 1));
     for (int p = 1; p < in.parts(); ++p) {
         const Imf::Header& vh = in.header(p);
+        const auto* index = vh.findTypedAttribute<Imf::IntAttribute>(kAttrViewIndex);
+        if (!index || index->value() != p - 1)
+            throw Error(path.string(), fmt::format("attribute {} = {} in view part {}", kAttrViewIndex, p - 1, p),
+                        index ? std::to_string(index->value()) : std::string("no such attribute"));
+        const auto* view_dir = vh.findTypedAttribute<Imf::V3fAttribute>(kAttrViewDir);
+        const Vec3f expected_dir = info.views.direction(static_cast<std::size_t>(p - 1));
+        if (!view_dir || !(Vec3f(view_dir->value().x, view_dir->value().y, view_dir->value().z) - expected_dir).norm() < kDirectionMatch)
+            throw Error(path.string(),
+                        fmt::format("attribute {} in view part {} equal to view direction {} [{}, {}, {}]", kAttrViewDir, p, p - 1,
+                                    expected_dir.x(), expected_dir.y(), expected_dir.z()),
+                        view_dir ? fmt::format("[{}, {}, {}]", view_dir->value().x, view_dir->value().y, view_dir->value().z)
+                                 : std::string("no such attribute"));
         if (vh.dataWindow() != expected)
             throw Error(path.string(), fmt::format("view part {} of {} x {} pixels (tile x lights)", p, info.width,
                                                    info.height * info.lights.size()),
@@ -218,8 +243,9 @@ void write_btf_exr(const fs::path& path, const Btf& btf, const BtfWriteOptions& 
 }
 
 BtfFileInfo read_btf_info(const fs::path& path) {
-    if (!fs::exists(path)) throw Error(path.string(), "an existing BTF file", "no such file");
-    return exr::guard(path, "a readable OpenEXR BTF file", [&] {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error(path.string(), "an existing BTF file", "no such file");
+    return exr::guard_read(path, "a readable OpenEXR BTF file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         BtfFileInfo info = parse_headers(path, in);
         info.file_bytes = fs::file_size(path);
@@ -228,8 +254,9 @@ BtfFileInfo read_btf_info(const fs::path& path) {
 }
 
 Btf read_btf_exr(const fs::path& path) {
-    if (!fs::exists(path)) throw Error(path.string(), "an existing BTF file", "no such file");
-    return exr::guard(path, "a readable OpenEXR BTF file", [&] {
+    std::error_code ec;
+    if (!fs::exists(path, ec)) throw Error(path.string(), "an existing BTF file", "no such file");
+    return exr::guard_read(path, "a readable OpenEXR BTF file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         BtfFileInfo info = parse_headers(path, in);
         Btf btf(info.width, info.height, info.lights, info.views);

@@ -7,6 +7,8 @@
 #include "slf/material/synthetic.h"
 
 #include "slf/core/error.h"
+#include "slf/core/memory_limit.h"
+#include "slf/material/btf_io.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/frame.h"
 #include "slf/material/analytic.h"
@@ -321,6 +323,17 @@ Btf make_synthetic_btf(const std::string& preset, const SyntheticBtfOptions& opt
     if (std::find(presets.begin(), presets.end(), preset) == presets.end())
         throw Error(where, "a preset leather-light, fabric, brushed-metal, lambert:A|R,G,B or ggx:ALPHA[:A|R,G,B]",
                     fmt::format("'{}'", preset));
+    // Refused up front, with the estimate, rather than running out of memory on the way (issue
+    // 12, class 6): the BTF itself (floats), at most kMaxBtfValues values as every reader.
+    const std::uint64_t values =
+        std::uint64_t(options.size) * options.size * options.lights.size() * options.views.size() * 3;
+    const std::uint64_t bytes = values * sizeof(float);
+    if (values > kMaxBtfValues || bytes > memory_limit_bytes())
+        throw Error(where, fmt::format("a BTF of at most {} values and within the memory limit ({:.1f} GiB, --max-memory)",
+                                       kMaxBtfValues, memory_limit_bytes() / 1073741824.0),
+                    fmt::format("{} values = {:.1f} GiB ({}^2 texels x {} lights x {} views x 3); use a smaller --size or "
+                                "direction set",
+                                values, bytes / 1073741824.0, options.size, options.lights.size(), options.views.size()));
     MicroGeometry g = make_micro_geometry(preset, options.size * SyntheticBtfOptions::kMicroPerTexel, options.seed);
     Btf btf = render_btf(g, options);
     btf.set_name(preset);

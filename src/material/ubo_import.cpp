@@ -4,6 +4,8 @@
 #include "slf/material/ubo_import.h"
 
 #include "slf/core/error.h"
+#include "slf/core/memory_limit.h"
+#include "slf/material/btf_io.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/frame.h"
 #include "slf/slf/exr_io.h"
@@ -117,7 +119,11 @@ Btf import_ubo_folder(const fs::path& dir, const UboImportOptions& options) {
             std::string key = (*it)[1].str();
             std::transform(key.begin(), key.end(), key.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
             const int slot = key == "tl" ? 0 : key == "pl" ? 1 : key == "tv" ? 2 : 3;
-            v[slot] = std::stof((*it)[2].str());
+            // Digits only (the pattern), so the parse fails only by overflow: refused, named.
+            const std::string digits = (*it)[2].str();
+            const auto [end, err] = std::from_chars(digits.data(), digits.data() + digits.size(), v[slot]);
+            if (err != std::errc() || end != digits.data() + digits.size() || !std::isfinite(v[slot]))
+                throw Error(e.path().string(), "angles in degrees that a float holds", fmt::format("'{}'", digits));
             seen |= 1 << slot;
         }
         if (seen != 15) continue;
@@ -176,6 +182,12 @@ Btf import_ubo_folder(const fs::path& dir, const UboImportOptions& options) {
     if (options.max_side > 0)
         while (std::max(w, h) / factor > options.max_side) factor *= 2;
     const int bw = std::max(1, w / factor), bh = std::max(1, h / factor);
+    // Before allocating: the BTF's size within every reader's bounds (btf_io.h, --max-memory).
+    const std::uint64_t values = std::uint64_t(bw) * std::uint64_t(bh) * l_count * v_count * 3;
+    if (values > kMaxBtfValues || values * sizeof(float) > memory_limit_bytes())
+        throw Error(dir.string(), fmt::format("a BTF of at most {} values within the memory limit ({} bytes, --max-memory)",
+                                              kMaxBtfValues, memory_limit_bytes()),
+                    fmt::format("{} x {} texels x {} lights x {} views = {} values; use --max-side", bw, bh, l_count, v_count, values));
     Btf btf(bw, bh, lights, views);
     btf.set_name(dir.filename().string());
     parallel_for(grid.size(), 1, [&](std::size_t b, std::size_t e) {

@@ -168,6 +168,9 @@ nlohmann::json gltf_json(const fs::path& path, bool binary) {
     std::uint32_t length = 0;
     if (!in.read(header, 20) || std::memcmp(header + 16, "JSON", 4) != 0) return nullptr;
     std::memcpy(&length, header + 12, 4);
+    std::error_code ec;
+    const std::uint64_t file_bytes = fs::file_size(path, ec);
+    if (ec || std::uint64_t(length) + 20 > file_bytes) return nullptr;  // a chunk longer than the file
     std::string text(length, '\0');
     if (!in.read(text.data(), std::streamsize(length))) return nullptr;
     return nlohmann::json::parse(text, nullptr, false);

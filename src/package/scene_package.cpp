@@ -20,8 +20,10 @@
 #include <nlohmann/json.hpp>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -41,10 +43,37 @@ Vec3f json_vec(const json& j, const std::string& where) {
     Vec3f v;
     for (int i = 0; i < 3; ++i) {
         if (!j[static_cast<size_t>(i)].is_number()) throw Error(where, "an array of 3 numbers", j.dump());
-        v[i] = j[static_cast<size_t>(i)].get<float>();
-        if (!std::isfinite(v[i])) throw Error(where, "finite numbers", j.dump());
+        // In double first: a double outside float's range converted to float is undefined.
+        const double d = j[static_cast<size_t>(i)].get<double>();
+        if (!(std::abs(d) <= std::numeric_limits<float>::max())) throw Error(where, "finite numbers within float range", j.dump());
+        v[i] = static_cast<float>(d);
     }
     return v;
+}
+
+// j[key] as a float within float's range, `fallback` when absent; anything else is an error.
+float json_float(const json& j, const char* key, float fallback, const std::string& where) {
+    if (!j.contains(key)) return fallback;
+    const json& v = j[key];
+    if (!v.is_number() || !(std::abs(v.get<double>()) <= std::numeric_limits<float>::max()))
+        throw Error(where + "/" + key, "a finite number", v.dump());
+    return static_cast<float>(v.get<double>());
+}
+
+// j[key] as an int in [lo, hi], `fallback` when absent.
+int json_int(const json& j, const char* key, int fallback, int lo, int hi, const std::string& where) {
+    if (!j.contains(key)) return fallback;
+    const json& v = j[key];
+    if (!v.is_number_integer() || v.get<long long>() < lo || v.get<long long>() > hi)
+        throw Error(where + "/" + key, fmt::format("an integer in [{}, {}]", lo, hi), v.dump());
+    return static_cast<int>(v.get<long long>());
+}
+
+// j[key] as a string, `fallback` when absent.
+std::string json_string(const json& j, const char* key, const std::string& fallback, const std::string& where) {
+    if (!j.contains(key)) return fallback;
+    if (!j[key].is_string()) throw Error(where + "/" + key, "a string", j[key].dump());
+    return j[key].get<std::string>();
 }
 
 json material_json(const Material& m) {
@@ -179,14 +208,14 @@ PackageManifest read_package(const fs::path& folder) {
         if (!fs::is_regular_file(p, ec)) throw Error(at(ptr + "/" + key), "an existing file", "no such file '" + p.string() + "'");
         return p;
     };
-    if (!root.is_object() || root.value("format", "") != "slfscene")
+    if (!root.is_object() || !root.contains("format") || root["format"] != "slfscene")
         throw Error(file.string(), "a manifest with \"format\": \"slfscene\"", "another JSON file");
     if (!root.contains("version") || !root["version"].is_number_integer() || root["version"].get<int>() != kPackageVersion)
         throw Error(at("/version"), fmt::format("version {}", kPackageVersion), root.contains("version") ? root["version"].dump() : "none");
     PackageManifest m;
     m.folder = fs::absolute(folder);
-    m.source = root.value("source", "");
-    m.quality = root.value("quality", "");
+    m.source = json_string(root, "source", "", at(""));
+    m.quality = json_string(root, "quality", "", at(""));
     if (!root.contains("objects") || !root["objects"].is_array() || root["objects"].empty())
         throw Error(at("/objects"), "a non-empty array of objects", "none");
     std::set<std::string> names;
@@ -200,16 +229,16 @@ PackageManifest read_package(const fs::path& folder) {
         o.slfc = file_in(j, "slfc", ptr);
         if (j.contains("incoming")) o.incoming = file_in(j, "incoming", ptr);
         if (j.contains("btf")) o.btf = str(j, "btf", ptr);
-        if (j.contains("uv_scale") && j["uv_scale"].is_number()) o.uv_scale = j["uv_scale"].get<float>();
-        if (j.contains("atlas_size") && j["atlas_size"].is_number_integer()) o.atlas_size = j["atlas_size"].get<int>();
+        o.uv_scale = json_float(j, "uv_scale", o.uv_scale, at(ptr));
+        o.atlas_size = json_int(j, "atlas_size", 0, 0, kMaxAtlasSide, at(ptr));
         if (j.contains("slfc_bytes") && j["slfc_bytes"].is_number_unsigned()) o.slfc_bytes = j["slfc_bytes"].get<std::uint64_t>();
         if (j.contains("material") && j["material"].is_object()) {
             const json& mj = j["material"];
             if (mj.contains("diffuse")) o.diffuse = json_vec(mj["diffuse"], at(ptr + "/material/diffuse"));
             if (mj.contains("emission")) o.emission = json_vec(mj["emission"], at(ptr + "/material/emission"));
-            o.mirror = mj.value("mirror", 0.0f);
-            o.specular = mj.value("specular", 0.0f);
-            o.roughness = mj.value("roughness", 0.3f);
+            o.mirror = json_float(mj, "mirror", 0.0f, at(ptr + "/material"));
+            o.specular = json_float(mj, "specular", 0.0f, at(ptr + "/material"));
+            o.roughness = json_float(mj, "roughness", 0.3f, at(ptr + "/material"));
         }
         m.objects.push_back(std::move(o));
     }
@@ -243,13 +272,13 @@ PackageManifest read_package(const fs::path& folder) {
             const std::string ptr = "/cameras/" + std::to_string(i);
             PackageCamera c;
             c.name = str(j, "name", ptr);
-            c.position = json_vec(j.value("position", json::array({0, -3, 1})), at(ptr + "/position"));
-            c.look_at = json_vec(j.value("look_at", json::array({0, 0, 1})), at(ptr + "/look_at"));
-            c.up = json_vec(j.value("up", json::array({0, 0, 1})), at(ptr + "/up"));
-            c.fov_deg = j.value("fov_deg", 45.0f);
+            if (j.contains("position")) c.position = json_vec(j["position"], at(ptr + "/position"));
+            if (j.contains("look_at")) c.look_at = json_vec(j["look_at"], at(ptr + "/look_at"));
+            if (j.contains("up")) c.up = json_vec(j["up"], at(ptr + "/up"));
+            c.fov_deg = json_float(j, "fov_deg", 45.0f, at(ptr));
             if (!(c.fov_deg > 0 && c.fov_deg < 180)) throw Error(at(ptr + "/fov_deg"), "a field of view in (0, 180)", std::to_string(c.fov_deg));
-            c.width = j.value("width", 320);
-            c.height = j.value("height", 240);
+            c.width = json_int(j, "width", 320, 1, 16384, at(ptr));
+            c.height = json_int(j, "height", 240, 1, 16384, at(ptr));
             m.cameras.push_back(c);
         }
     if (root.contains("environment") && root["environment"].is_object()) {
@@ -257,7 +286,7 @@ PackageManifest read_package(const fs::path& folder) {
         if (e.contains("radiance")) m.environment = json_vec(e["radiance"], at("/environment/radiance"));
         if (e.contains("map")) {
             m.environment_map = file_in(e, "map", "/environment");
-            m.environment_scale = e.value("scale", 1.0f);
+            m.environment_scale = json_float(e, "scale", 1.0f, at("/environment"));
         }
     }
     return m;

@@ -74,12 +74,18 @@ Mesh load_obj(const fs::path& path) {
                     mesh.positions.emplace_back(p[0], p[1], p[2]);
                     if (i.texcoord_index >= 0) {
                         const float* t = &attrib.texcoords[2 * static_cast<size_t>(i.texcoord_index)];
+                        if (!std::isfinite(t[0]) || !std::isfinite(t[1]))
+                            throw Error(path.string(), "finite texture coordinates",
+                                        fmt::format("({}, {}) at vt {}", t[0], t[1], i.texcoord_index + 1));
                         mesh.uvs.emplace_back(t[0], t[1]);
                     } else {
                         mesh.uvs.emplace_back(0, 0);
                     }
                     if (i.normal_index >= 0) {
                         const float* n = &attrib.normals[3 * static_cast<size_t>(i.normal_index)];
+                        if (!std::isfinite(n[0]) || !std::isfinite(n[1]) || !std::isfinite(n[2]))
+                            throw Error(path.string(), "finite normals",
+                                        fmt::format("({}, {}, {}) at vn {}", n[0], n[1], n[2], i.normal_index + 1));
                         mesh.normals.emplace_back(Vec3f(n[0], n[1], n[2]).normalized());
                     } else {
                         mesh.normals.emplace_back(0, 0, 1);
@@ -98,25 +104,54 @@ Mesh load_obj(const fs::path& path) {
     return mesh;
 }
 
+// The bytes of accessor `index`: its element count, stride and first byte, every index
+// (accessor, buffer view, buffer) range-checked and the last element inside its buffer.
+struct AccessorBytes {
+    const tinygltf::Accessor* accessor = nullptr;
+    const unsigned char* data = nullptr;
+    size_t stride = 0;
+};
+
+AccessorBytes accessor_bytes(const tinygltf::Model& model, int index, int element_bytes, const std::string& where) {
+    if (index < 0 || static_cast<size_t>(index) >= model.accessors.size())
+        throw Error(where, fmt::format("an accessor index below {}", model.accessors.size()), std::to_string(index));
+    const auto& acc = model.accessors[static_cast<size_t>(index)];
+    if (acc.sparse.isSparse) throw Error(where, fmt::format("accessor {} without sparse storage", index), "a sparse accessor");
+    if (acc.bufferView < 0 || static_cast<size_t>(acc.bufferView) >= model.bufferViews.size())
+        throw Error(where, fmt::format("accessor {} with a buffer view index below {}", index, model.bufferViews.size()),
+                    std::to_string(acc.bufferView));
+    const auto& view = model.bufferViews[static_cast<size_t>(acc.bufferView)];
+    if (view.buffer < 0 || static_cast<size_t>(view.buffer) >= model.buffers.size())
+        throw Error(where, fmt::format("buffer view {} with a buffer index below {}", acc.bufferView, model.buffers.size()),
+                    std::to_string(view.buffer));
+    const auto& buffer = model.buffers[static_cast<size_t>(view.buffer)];
+    const size_t stride = view.byteStride ? view.byteStride : static_cast<size_t>(element_bytes);
+    // In 64-bit arithmetic with every term bounded by the buffer size: no overflow.
+    const std::uint64_t size = buffer.data.size();
+    const std::uint64_t base = std::uint64_t(view.byteOffset) + acc.byteOffset;
+    const bool inside = view.byteOffset <= size && acc.byteOffset <= size && stride <= size && acc.count <= size &&
+                        (acc.count == 0 || base + std::uint64_t(stride) * (acc.count - 1) + element_bytes <= size);
+    if (!inside)
+        throw Error(where, fmt::format("accessor {} inside its buffer ({} bytes)", index, size),
+                    fmt::format("{} elements of {} bytes, stride {}, from byte {}", acc.count, element_bytes, stride, base));
+    return {&acc, acc.count ? buffer.data.data() + base : nullptr, stride};
+}
+
 // Reads accessor `index` as `components` floats per element (normalised integer types too).
 std::vector<float> read_accessor(const tinygltf::Model& model, int index, int components, const std::string& where) {
     if (index < 0 || static_cast<size_t>(index) >= model.accessors.size())
-        throw Error(where, "a valid accessor index", std::to_string(index));
-    const auto& acc = model.accessors[static_cast<size_t>(index)];
-    int ncomp = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(acc.type));
+        throw Error(where, fmt::format("an accessor index below {}", model.accessors.size()), std::to_string(index));
+    const auto& a = model.accessors[static_cast<size_t>(index)];
+    int ncomp = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
     if (ncomp != components) throw Error(where, fmt::format("{} components per element", components), std::to_string(ncomp));
-    if (acc.bufferView < 0) throw Error(where, "an accessor with a buffer view", "a sparse or empty accessor");
-    const auto& view = model.bufferViews[static_cast<size_t>(acc.bufferView)];
-    const auto& buffer = model.buffers[static_cast<size_t>(view.buffer)];
-    int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(acc.componentType));
-    size_t stride = view.byteStride ? view.byteStride : static_cast<size_t>(csize * ncomp);
-    size_t base = view.byteOffset + acc.byteOffset;
-    if (acc.count > 0 && base + stride * (acc.count - 1) + static_cast<size_t>(csize * ncomp) > buffer.data.size())
-        throw Error(where, "an accessor inside its buffer", "one past its end");
+    int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.componentType));
+    if (csize <= 0) throw Error(where, "float, normalised ubyte or ushort components", std::to_string(a.componentType));
+    const AccessorBytes bytes = accessor_bytes(model, index, csize * ncomp, where);
+    const auto& acc = *bytes.accessor;
     std::vector<float> out(acc.count * static_cast<size_t>(components));
     for (size_t e = 0; e < acc.count; ++e)
         for (int c = 0; c < components; ++c) {
-            const unsigned char* p = buffer.data.data() + base + e * stride + static_cast<size_t>(c * csize);
+            const unsigned char* p = bytes.data + e * bytes.stride + static_cast<size_t>(c * csize);
             float v = 0;
             switch (acc.componentType) {
             case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&v, p, 4); break;
@@ -124,23 +159,24 @@ std::vector<float> read_accessor(const tinygltf::Model& model, int index, int co
             case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, p, 2); v = s / 65535.0f; break; }
             default: throw Error(where, "float, normalised ubyte or ushort components", std::to_string(acc.componentType));
             }
+            if (!std::isfinite(v)) throw Error(where, fmt::format("finite values in accessor {}", index), fmt::format("{} in element {}", v, e));
             out[e * static_cast<size_t>(components) + static_cast<size_t>(c)] = v;
         }
     return out;
 }
 
 std::vector<std::uint32_t> read_indices(const tinygltf::Model& model, int index, const std::string& where) {
-    const auto& acc = model.accessors.at(static_cast<size_t>(index));
-    const auto& view = model.bufferViews.at(static_cast<size_t>(acc.bufferView));
-    const auto& buffer = model.buffers.at(static_cast<size_t>(view.buffer));
-    int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(acc.componentType));
-    size_t stride = view.byteStride ? view.byteStride : static_cast<size_t>(csize);
-    size_t base = view.byteOffset + acc.byteOffset;
-    if (acc.count > 0 && base + stride * (acc.count - 1) + static_cast<size_t>(csize) > buffer.data.size())
-        throw Error(where, "an index accessor inside its buffer", "one past its end");
+    if (index < 0 || static_cast<size_t>(index) >= model.accessors.size())
+        throw Error(where, fmt::format("an index accessor below {}", model.accessors.size()), std::to_string(index));
+    const auto& a = model.accessors[static_cast<size_t>(index)];
+    int csize = tinygltf::GetComponentSizeInBytes(static_cast<std::uint32_t>(a.componentType));
+    if (csize <= 0 || a.type != TINYGLTF_TYPE_SCALAR)
+        throw Error(where, fmt::format("scalar unsigned integer indices in accessor {}", index), std::to_string(a.componentType));
+    const AccessorBytes bytes = accessor_bytes(model, index, csize, where);
+    const auto& acc = *bytes.accessor;
     std::vector<std::uint32_t> out(acc.count);
     for (size_t e = 0; e < acc.count; ++e) {
-        const unsigned char* p = buffer.data.data() + base + e * stride;
+        const unsigned char* p = bytes.data + e * bytes.stride;
         switch (acc.componentType) {
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: out[e] = *p; break;
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, p, 2); out[e] = s; break; }
@@ -162,11 +198,24 @@ Mesh load_gltf(const fs::path& path) {
     Mesh result;
     bool any_uv = false, all_uv = true, all_normals = true;
     std::vector<Mesh> parts;
+    // glTF 2.0, section 3.5.1: the node hierarchy is a set of disjoint strict trees. A node met
+    // a second time is a cycle (or a node with two parents, whose copies could multiply without
+    // bound): refused instead of recursing for ever.
+    std::vector<std::uint8_t> seen(model.nodes.size(), 0);
     std::function<void(int, const Transform&)> visit = [&](int node_index, const Transform& parent) {
-        const auto& node = model.nodes.at(static_cast<size_t>(node_index));
+        if (node_index < 0 || static_cast<size_t>(node_index) >= model.nodes.size())
+            throw Error(where, fmt::format("node indices below {}", model.nodes.size()), std::to_string(node_index));
+        if (seen[static_cast<size_t>(node_index)])
+            throw Error(where, "a node hierarchy of disjoint trees (no cycles, one parent per node)",
+                        fmt::format("node {} reached twice", node_index));
+        seen[static_cast<size_t>(node_index)] = 1;
+        const auto& node = model.nodes[static_cast<size_t>(node_index)];
+        if (node.mesh >= 0 && static_cast<size_t>(node.mesh) >= model.meshes.size())
+            throw Error(where, fmt::format("node {} with a mesh index below {}", node_index, model.meshes.size()),
+                        std::to_string(node.mesh));
         Transform world = parent * Transform::from_gltf_node(node.matrix, node.translation, node.rotation, node.scale);
         if (node.mesh >= 0) {
-            for (const auto& prim : model.meshes.at(static_cast<size_t>(node.mesh)).primitives) {
+            for (const auto& prim : model.meshes[static_cast<size_t>(node.mesh)].primitives) {
                 if (prim.mode != TINYGLTF_MODE_TRIANGLES && prim.mode != -1) continue;
                 auto pos_it = prim.attributes.find("POSITION");
                 if (pos_it == prim.attributes.end()) throw Error(where, "primitives with POSITION", "one without");
@@ -186,6 +235,10 @@ Mesh load_gltf(const fs::path& path) {
                 } else {
                     all_uv = false;
                 }
+                if ((!m.normals.empty() && m.normals.size() != m.positions.size()) ||
+                    (!m.uvs.empty() && m.uvs.size() != m.positions.size()))
+                    throw Error(where, fmt::format("NORMAL and TEXCOORD_0 with one element per POSITION ({})", m.positions.size()),
+                                fmt::format("{} normals, {} uvs", m.normals.size(), m.uvs.size()));
                 std::vector<std::uint32_t> idx;
                 if (prim.indices >= 0) idx = read_indices(model, prim.indices, where);
                 else for (std::uint32_t i = 0; i < m.positions.size(); ++i) idx.push_back(i);
@@ -204,9 +257,17 @@ Mesh load_gltf(const fs::path& path) {
     };
     int scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
     if (model.scenes.empty()) {
-        for (size_t n = 0; n < model.nodes.size(); ++n) visit(static_cast<int>(n), Transform{});
+        // No scene: every root node (one that is nobody's child).
+        std::vector<std::uint8_t> is_child(model.nodes.size(), 0);
+        for (const auto& node : model.nodes)
+            for (int child : node.children)
+                if (child >= 0 && static_cast<size_t>(child) < model.nodes.size()) is_child[static_cast<size_t>(child)] = 1;
+        for (size_t n = 0; n < model.nodes.size(); ++n)
+            if (!is_child[n]) visit(static_cast<int>(n), Transform{});
     } else {
-        for (int n : model.scenes.at(static_cast<size_t>(scene_index)).nodes) visit(n, Transform{});
+        if (scene_index >= static_cast<int>(model.scenes.size()))
+            throw Error(where, fmt::format("a default scene index below {}", model.scenes.size()), std::to_string(scene_index));
+        for (int n : model.scenes[static_cast<size_t>(scene_index)].nodes) visit(n, Transform{});
     }
     if (any_uv && !all_uv) throw Error(where, "TEXCOORD_0 on every primitive or on none", "some primitives without");
     for (auto& p : parts) {

@@ -6,9 +6,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <initializer_list>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -47,7 +49,11 @@ void check_keys(const Context& c, const json& j, const std::string& ptr, std::in
 
 float get_float(const Context& c, const json& j, const std::string& ptr) {
     if (!j.is_number()) throw Error(c.at(ptr), "a number", type_name(j));
-    return j.get<float>();
+    // Checked in double: converting a double outside float's range to float is undefined.
+    const double v = j.get<double>();
+    if (!(std::abs(v) <= std::numeric_limits<float>::max()))
+        throw Error(c.at(ptr), "a finite number within float range (|x| < 3.4e38)", j.dump());
+    return static_cast<float>(v);
 }
 
 float get_float_in(const Context& c, const json& j, const std::string& ptr, float lo, float hi) {
@@ -287,7 +293,7 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
     json root;
     try {
         root = json::parse(text);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, and out_of_range for numbers such as 1e999
         throw Error(where, "valid JSON", e.what());
     }
     check_keys(c, root, "", {"version", "object", "objects", "surfaces", "lights", "environment", "cameras"});

@@ -4,6 +4,7 @@
 
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/core/memory_limit.h"
 #include "slf/core/parallel.h"
 
 #include <ImfChannelList.h>
@@ -30,7 +31,6 @@
 #include <mutex>
 #include <optional>
 
-#include <unistd.h>
 
 namespace slf {
 
@@ -219,10 +219,14 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
         throw Error(where, fmt::format("an atlas of 1 to {} texels a side", kMaxAtlasSide), fmt::format("{} x {}", w, hgt));
     info.width = static_cast<int>(w);
     info.height = static_cast<int>(hgt);
+    const auto* atlas = find_attr<Imf::V2iAttribute>(h0, kAttrAtlasSize);
+    if (!atlas || atlas->value().x != w || atlas->value().y != hgt)
+        throw Error(where, fmt::format("attribute {} equal to the data window ({} x {})", kAttrAtlasSize, w, hgt),
+                    atlas ? fmt::format("{} x {}", atlas->value().x, atlas->value().y) : std::string("no such attribute"));
     const std::uint64_t bytes = std::uint64_t(w) * std::uint64_t(hgt) * d_count * 3 * sizeof(float);
     const std::uint64_t limit = exr::physical_memory_bytes();
     if (bytes > limit)
-        throw Error(where, fmt::format("an SLF that fits in memory ({} bytes)", limit),
+        throw Error(where, fmt::format("an SLF within the memory limit ({} bytes, --max-memory)", limit),
                     fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes));
 
     std::vector<Vec3f> dirs(d_count);
@@ -234,6 +238,14 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
         if (!h.hasName() || h.name() != part)
             throw Error(where, fmt::format("part {} named \"{}\"", d + 1, part),
                         h.hasName() ? fmt::format("\"{}\"", h.name()) : std::string("no name"));
+        const auto* part_format = find_attr<Imf::StringAttribute>(h, kAttrFormat);
+        if (!part_format || part_format->value() != kFormatRaw)
+            throw Error(where, fmt::format("attribute {} = \"{}\" in part {}", kAttrFormat, kFormatRaw, part),
+                        part_format ? fmt::format("\"{}\"", part_format->value()) : std::string("no such attribute"));
+        const auto* index = find_attr<Imf::IntAttribute>(h, kAttrDirectionIndex);
+        if (!index || index->value() != static_cast<int>(d))
+            throw Error(where, fmt::format("attribute {} = {} in part {}", kAttrDirectionIndex, d, part),
+                        index ? std::to_string(index->value()) : std::string("no such attribute"));
         if (h.hasType() && h.type() != Imf::SCANLINEIMAGE)
             throw Error(where, fmt::format("part {} a scanline image", part), h.type());
         if (h.dataWindow() != window)
@@ -253,11 +265,18 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
         if (!dir) throw Error(where, fmt::format("attribute {} in part {}", kAttrDirection, part), "none");
         dirs[d] = Vec3f(dir->value().x, dir->value().y, dir->value().z);
         const auto* sa = find_attr<Imf::FloatAttribute>(h, kAttrSolidAngle);
+        if (sa && !(std::isfinite(sa->value()) && sa->value() >= 0.0f))
+            throw Error(where, fmt::format("attribute {} in part {} a finite solid angle >= 0", kAttrSolidAngle, part),
+                        fmt::format("{}", sa->value()));
         omega[d] = sa ? sa->value() : 0.0f;
     }
     validate_directions(dirs, where);
     const std::string name = set_name->value();
-    if (name.rfind("explicit:", 0) == 0) {
+    if (name.rfind("explicit", 0) == 0) {
+        if (name != fmt::format("explicit:{}", d_count))
+            throw Error(where, fmt::format("{} = \"explicit:{}\" ({} view parts)", kAttrDirectionSet, d_count, d_count),
+                        fmt::format("\"{}\"", name));
+        check_distinct_directions(dirs, where);
         info.directions = DirectionSet::from_directions(dirs);
     } else {
         info.directions = DirectionSet::parse(name, where);
@@ -279,8 +298,7 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
 
 SlfFileInfo read_slf_exr_info(const fs::path& path) {
     exr::init_threads();
-    exr::check_input_file(path);
-    return exr::guard(path, "a readable OpenEXR file", [&] {
+    return exr::guard_read(path, "a readable OpenEXR file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         return parse_headers(path, in);
     });
@@ -288,8 +306,7 @@ SlfFileInfo read_slf_exr_info(const fs::path& path) {
 
 SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& options) {
     exr::init_threads();
-    exr::check_input_file(path);
-    SurfaceLightField slf = exr::guard(path, "a readable OpenEXR file", [&] {
+    SurfaceLightField slf = exr::guard_read(path, "a readable OpenEXR file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         SlfFileInfo info = parse_headers(path, in);
         SurfaceLightField out(info.width, info.height, info.directions);
@@ -327,7 +344,7 @@ RgbaImage read_rgba_exr(const fs::path& path) {
     exr::init_threads();
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(path.string(), "an existing image file", "no such file");
-    return exr::guard(path, "a readable OpenEXR file", [&] {
+    return exr::guard_read(path, "a readable OpenEXR file", [&] {
         Imf::InputFile in(path.c_str());
         const Imf::Header& h = in.header();
         const Imath::Box2i window = h.dataWindow();
@@ -344,6 +361,10 @@ RgbaImage read_rgba_exr(const fs::path& path) {
             for (auto it = ch.begin(); it != ch.end(); ++it) found += (found.empty() ? "" : ", ") + std::string(it.name());
             throw Error(path.string(), "channels R, G, B (or Y)", found.empty() ? "no channels" : "channels " + found);
         }
+        const std::uint64_t bytes = std::uint64_t(w) * std::uint64_t(hgt) * 4 * sizeof(float);
+        if (bytes > memory_limit_bytes())
+            throw Error(path.string(), fmt::format("an image within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
+                        fmt::format("{} x {} pixels = {} bytes", w, hgt, bytes));
         RgbaImage img;
         img.width = static_cast<int>(w);
         img.height = static_cast<int>(hgt);
@@ -433,11 +454,7 @@ std::string compression_name(Imf::Compression c) {
     }
 }
 
-std::uint64_t physical_memory_bytes() {
-    long pages = ::sysconf(_SC_PHYS_PAGES), size = ::sysconf(_SC_PAGE_SIZE);
-    if (pages <= 0 || size <= 0) return std::uint64_t(1) << 40;
-    return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(size);
-}
+std::uint64_t physical_memory_bytes() { return memory_limit_bytes(); }
 
 void check_input_file(const std::filesystem::path& path) {
     std::error_code ec;

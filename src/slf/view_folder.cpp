@@ -7,7 +7,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 namespace slf {
@@ -55,11 +57,18 @@ SurfaceLightField import_view_folder(const fs::path& dir, const fs::path& manife
         const json& d = jd[k];
         if (!d.is_array() || d.size() != 3 || !d[0].is_number() || !d[1].is_number() || !d[2].is_number())
             throw Error(where, fmt::format("directions[{}] as [x, y, z]", k), d.dump());
-        dirs.emplace_back(d[0].get<float>(), d[1].get<float>(), d[2].get<float>());
+        // In double: a double outside float's range is undefined as a float, so such values are
+        // refused here; validate_directions() refuses the rest that is not unit.
+        const double x = d[0].get<double>(), y = d[1].get<double>(), z = d[2].get<double>();
+        constexpr double kFloatMax = std::numeric_limits<float>::max();
+        if (!(std::abs(x) <= kFloatMax && std::abs(y) <= kFloatMax && std::abs(z) <= kFloatMax))
+            throw Error(where, fmt::format("directions[{}] as numbers within float range", k), d.dump());
+        dirs.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
         if (!jf[k].is_string()) throw Error(where, fmt::format("files[{}] as a file name", k), jf[k].dump());
         files.push_back(dir / jf[k].get<std::string>());
     }
     validate_directions(dirs, where);
+    check_distinct_directions(dirs, where);
     for (const auto& f : files)
         if (!fs::is_regular_file(f, ec)) throw Error(f.string(), fmt::format("an image listed in {}", where), "no such file");
 

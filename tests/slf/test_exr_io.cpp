@@ -1,11 +1,14 @@
 #include "exr_fixtures.h"
 #include "slf/core/error.h"
+#include "slf/core/memory_limit.h"
 #include "slf/slf/exr_io.h"
 #include "test_util.h"
 
 #include <Imath/half.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 
 namespace slf {
@@ -137,6 +140,7 @@ TEST(ExrIo, PlainImagesAndWrongStructureAreRefused) {
         mask.insert("slf:version", Imf::IntAttribute(1));
         mask.insert("slf:directionSet", Imf::StringAttribute("uniform:" + std::to_string(declared)));
         mask.insert("slf:directionCount", Imf::IntAttribute(declared));
+        mask.insert("slf:atlasSize", Imf::V2iAttribute(Imath::V2i(4, 4)));
         headers.push_back(mask);
         DirectionSet set = DirectionSet::uniform(declared);
         for (int d = 0; d < views; ++d) {
@@ -147,6 +151,9 @@ TEST(ExrIo, PlainImagesAndWrongStructureAreRefused) {
             for (const char* c : {"R", "G", wrong_channels ? "Z" : "B"}) v.channels().insert(c, Imf::Channel(Imf::HALF));
             const Vec3f& dd = set.direction(size_t(d));
             v.insert("slf:direction", Imf::V3fAttribute(Imath::V3f(dd.x(), dd.y(), dd.z())));
+            v.insert("slf:directionIndex", Imf::IntAttribute(d));
+            v.insert("slf:format", Imf::StringAttribute("slf-raw"));
+            v.insert("slf:version", Imf::IntAttribute(1));
             headers.push_back(v);
         }
         Imf::MultiPartOutputFile out(path.c_str(), headers.data(), int(headers.size()));
@@ -197,6 +204,118 @@ TEST(ExrIo, RgbaImagesRoundTrip) {
     test::write_plain_exr(dir / "depth.exr", 2, 2, {"Z"});
     EXPECT_NE(error_of([&] { read_rgba_exr(dir / "depth.exr"); }).find("expected channels R, G, B (or Y), found channels Z"),
               std::string::npos);
+}
+
+}  // namespace
+}  // namespace slf
+
+namespace slf {
+namespace {
+
+std::string file_bytes(const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+// The 4 bytes after "name\0type\0" (the declared size) or after it (the value) set to `value`.
+void set_int_after(std::string& bytes, const std::string& name, const std::string& type, std::size_t offset, std::int32_t value) {
+    const std::string key = name + std::string(1, '\0') + type + std::string(1, '\0');
+    const std::size_t at = bytes.find(key);
+    ASSERT_NE(at, std::string::npos) << name;
+    std::memcpy(bytes.data() + at + key.size() + offset, &value, 4);
+}
+
+// Issue 12, class 4: a header attribute declaring far more bytes than the file has is refused by
+// the bounded header scan before OpenEXR sizes a buffer from it (it used to cost seconds and GBs).
+TEST(ExrIo, AttributeSizeBombsAreRefusedBeforeOpenExrReadsThem) {
+    auto dir = test::scratch_dir();
+    write_slf_exr(dir / "s.exr", sample_slf(DirectionSet::parabolic(2)));
+    for (const char* attr : {"slf:directionSet", "slf:format"}) {
+        std::string bytes = file_bytes(dir / "s.exr");
+        set_int_after(bytes, attr, "string", 0, 0x7ffffff0);
+        std::ofstream(dir / "bomb.exr", std::ios::binary) << bytes;
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::string e = error_of([&] { read_slf_exr_info(dir / "bomb.exr"); });
+        EXPECT_NE(e.find(fmt::format("attribute '{}' (string) lies within the file", attr)), std::string::npos) << e;
+        EXPECT_NE(e.find("past the end"), std::string::npos) << e;
+        EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+    }
+    // The same guard in front of the RGBA image reader (environment maps, view images).
+    RgbaImage img;
+    img.width = 2, img.height = 2;
+    img.rgba.assign(16, 1.0f);
+    write_rgba_exr(dir / "i.exr", img, ExrPixelType::Half);
+    std::string bytes = file_bytes(dir / "i.exr");
+    set_int_after(bytes, "channels", "chlist", 0, 0x40000000);
+    std::ofstream(dir / "bomb-image.exr", std::ios::binary) << bytes;
+    EXPECT_NE(error_of([&] { read_rgba_exr(dir / "bomb-image.exr"); }).find("attribute 'channels' (chlist)"), std::string::npos);
+}
+
+// Issue 12, class 5: sizes from a header are bounded by what the file can hold (an 8000^2-texel
+// SLF in a few KB is refused before anything is allocated) and by --max-memory.
+TEST(ExrIo, AllocationsAreBoundedByTheFileAndTheMemoryLimit) {
+    auto dir = test::scratch_dir();
+    write_slf_exr(dir / "s.exr", sample_slf(DirectionSet::parabolic(2), 16, 16));
+    std::string bytes = file_bytes(dir / "s.exr");
+    const std::string key = std::string("dataWindow") + '\0' + "box2i" + '\0';
+    for (std::size_t at = bytes.find(key); at != std::string::npos; at = bytes.find(key, at + 1)) {
+        const std::int32_t box[4] = {0, 0, 7999, 7999};
+        std::memcpy(bytes.data() + at + key.size() + 4, box, 16);
+    }
+    std::ofstream(dir / "huge.exr", std::ios::binary) << bytes;
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "huge.exr"); }).find("chunk offset tables fit in it"), std::string::npos);
+    // A window the offset tables allow but the pixels do not: 16 rows of 1 million texels,
+    // 4 views, in a few KB of ZIP data (at most 1100:1).
+    bytes = file_bytes(dir / "s.exr");
+    for (std::size_t at = bytes.find(key); at != std::string::npos; at = bytes.find(key, at + 1)) {
+        const std::int32_t box[4] = {0, 0, 999999, 15};
+        std::memcpy(bytes.data() + at + key.size() + 4, box, 16);
+    }
+    std::ofstream(dir / "wide.exr", std::ios::binary) << bytes;
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "wide.exr"); }).find("whose pixels its"), std::string::npos);
+
+    EXPECT_NO_THROW(read_slf_exr(dir / "s.exr"));
+    set_memory_limit_bytes(16 * 16 * 4 * 3 * sizeof(float) - 1);
+    const std::string e = error_of([&] { read_slf_exr(dir / "s.exr"); });
+    set_memory_limit_bytes(0);
+    EXPECT_NE(e.find("within the memory limit"), std::string::npos) << e;
+    EXPECT_NO_THROW(read_slf_exr(dir / "s.exr"));
+    EXPECT_GT(memory_limit_bytes(), 0u);
+    EXPECT_LE(memory_limit_bytes(), available_memory_bytes());
+    EXPECT_EQ(parse_memory_size("2G", "m"), std::uint64_t(2) << 30);
+    EXPECT_EQ(parse_memory_size("512M", "m"), std::uint64_t(512) << 20);
+    EXPECT_EQ(parse_memory_size("1000", "m"), 1000u);
+    EXPECT_NE(error_of([] { parse_memory_size("2X", "--max-memory"); }).find("--max-memory: expected a memory size"), std::string::npos);
+}
+
+// Issue 12, class 7: headers that contradict themselves are refused, not read.
+TEST(ExrIo, InconsistentManifestsAreRefused) {
+    auto dir = test::scratch_dir();
+    write_slf_exr(dir / "s.exr", sample_slf(DirectionSet::parabolic(2), 8, 8));
+    const std::string good = file_bytes(dir / "s.exr");
+    auto refused = [&](std::string bytes, const std::string& expected) {
+        std::ofstream(dir / "bad.exr", std::ios::binary) << bytes;
+        const std::string e = error_of([&] { read_slf_exr_info(dir / "bad.exr"); });
+        EXPECT_NE(e.find(expected), std::string::npos) << e;
+    };
+    std::string b = good;
+    set_int_after(b, "slf:atlasSize", "v2i", 4, 9);
+    refused(b, "slf:atlasSize equal to the data window (8 x 8), found 9 x 8");
+    b = good;
+    set_int_after(b, "slf:directionIndex", "int", 4, 2);
+    refused(b, "slf:directionIndex = 0 in part view_000, found 2");
+    b = good;
+    b.replace(b.find("parabolic:2"), 11, "explicit:99");
+    refused(b, "slf:directionSet = \"explicit:4\" (4 view parts), found \"explicit:99\"");
+    b = good;
+    const std::size_t second = b.find("slf:format", b.find("slf:format") + 1);
+    b.replace(second, 10, "slf:formaX");
+    refused(b, "slf:format = \"slf-raw\" in part view_000, found no such attribute");
+    // Explicit sets: duplicates are refused.
+    std::vector<Vec3f> dirs = {Vec3f(0, 0, 1), Vec3f(0.6f, 0, 0.8f), Vec3f(0.6f, 0, 0.8f)};
+    EXPECT_NE(error_of([&] { check_distinct_directions(dirs, "list"); }).find("directions 1 and 2"), std::string::npos);
+    dirs[2] = Vec3f(0, 0.6f, 0.8f);
+    EXPECT_NO_THROW(check_distinct_directions(dirs, "list"));
 }
 
 }  // namespace

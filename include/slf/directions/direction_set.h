@@ -85,4 +85,10 @@ private:
 void validate_directions(const std::vector<Vec3f>& dirs, const std::string& where);
 inline constexpr float kUnitTolerance = 1e-3f;
 
+// Checks that an explicit list of directions (a user's directions.json, an explicit set in a
+// file) holds no two within kDistinctChord of each other: a repeated direction has no solid
+// angle of its own. Throws slf::Error naming the first pair. O(n) (a hash grid).
+void check_distinct_directions(const std::vector<Vec3f>& dirs, const std::string& where);
+inline constexpr float kDistinctChord = 1e-4f;
+
 }  // namespace slf

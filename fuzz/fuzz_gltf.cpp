@@ -1,0 +1,7 @@
+// libFuzzer target "gltf": what it reads is fuzz/harness.h's feed_gltf().
+#include "harness.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    slf::fuzz::feed_gltf(data, size, [](auto&& call) { slf::fuzz::expect_error_or_success(call); });
+    return 0;
+}

@@ -1,0 +1,7 @@
+// libFuzzer target "slf_exr": what it reads is fuzz/harness.h's feed_slf_exr().
+#include "harness.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    slf::fuzz::feed_slf_exr(data, size, [](auto&& call) { slf::fuzz::expect_error_or_success(call); });
+    return 0;
+}

@@ -1,0 +1,67 @@
+// Every input the fuzz targets found a fault with (tests/data/fuzz/<target>/, one file each) is
+// fed to the same readers again (fuzz/harness.h): each reader call must end in slf::Error --
+// the input is bad -- and in nothing else (no other exception; a crash or sanitizer report
+// fails the test executable).
+#include "harness.h"
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <functional>
+#include <map>
+
+namespace slf {
+namespace {
+
+namespace fs = std::filesystem;
+
+using Feed = std::function<void(const std::uint8_t*, std::size_t, const std::function<void(const std::function<void()>&)>&)>;
+
+const std::map<std::string, Feed>& feeds() {
+    static const std::map<std::string, Feed> table = {
+        {"slf_exr", [](auto d, auto n, auto& r) { fuzz::feed_slf_exr(d, n, r); }},
+        {"slfc", [](auto d, auto n, auto& r) { fuzz::feed_slfc(d, n, r); }},
+        {"btf_exr", [](auto d, auto n, auto& r) { fuzz::feed_btf_exr(d, n, r); }},
+        {"env_map", [](auto d, auto n, auto& r) { fuzz::feed_env_map(d, n, r); }},
+        {"projection_cache", [](auto d, auto n, auto& r) { fuzz::feed_projection_cache(d, n, r); }},
+        {"checkpoint", [](auto d, auto n, auto& r) { fuzz::feed_checkpoint(d, n, r); }},
+        {"scene_json", [](auto d, auto n, auto& r) { fuzz::feed_scene_json(d, n, r); }},
+        {"obj", [](auto d, auto n, auto& r) { fuzz::feed_obj(d, n, r); }},
+        {"gltf", [](auto d, auto n, auto& r) { fuzz::feed_gltf(d, n, r); }},
+        {"directions_json", [](auto d, auto n, auto& r) { fuzz::feed_directions_json(d, n, r); }},
+        {"ubo_names", [](auto d, auto n, auto& r) { fuzz::feed_ubo_names(d, n, r); }},
+        {"slfscene", [](auto d, auto n, auto& r) { fuzz::feed_slfscene(d, n, r); }},
+    };
+    return table;
+}
+
+TEST(FuzzRegressions, EveryFindingIsAnErrorNow) {
+    const fs::path root = SLF_FUZZ_DATA_DIR;
+    ASSERT_TRUE(fs::is_directory(root)) << root;
+    std::size_t inputs = 0;
+    for (const auto& target : fs::directory_iterator(root)) {
+        if (!target.is_directory()) continue;
+        const std::string name = target.path().filename().string();
+        ASSERT_TRUE(feeds().count(name)) << "tests/data/fuzz/" << name << ": no such fuzz target";
+        for (const auto& file : fs::directory_iterator(target.path())) {
+            std::ifstream in(file.path(), std::ios::binary);
+            const std::string bytes((std::istreambuf_iterator<char>(in)), {});
+            std::size_t errors = 0;
+            feeds().at(name)(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size(), [&](const std::function<void()>& call) {
+                try {
+                    call();
+                } catch (const Error&) {
+                    ++errors;
+                } catch (const std::exception& e) {
+                    ADD_FAILURE() << file.path() << ": an exception other than slf::Error: " << e.what();
+                }
+            });
+            EXPECT_GT(errors, 0u) << file.path() << ": accepted without an slf::Error";
+            ++inputs;
+        }
+    }
+    EXPECT_GT(inputs, 0u);
+}
+
+}  // namespace
+}  // namespace slf
