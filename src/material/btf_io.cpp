@@ -128,7 +128,7 @@ BtfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
                         index ? std::to_string(index->value()) : std::string("no such attribute"));
         const auto* view_dir = vh.findTypedAttribute<Imf::V3fAttribute>(kAttrViewDir);
         const Vec3f expected_dir = info.views.direction(static_cast<std::size_t>(p - 1));
-        if (!view_dir || !(Vec3f(view_dir->value().x, view_dir->value().y, view_dir->value().z) - expected_dir).norm() < kDirectionMatch)
+        if (!view_dir || !((Vec3f(view_dir->value().x, view_dir->value().y, view_dir->value().z) - expected_dir).norm() < kDirectionMatch))
             throw Error(path.string(),
                         fmt::format("attribute {} in view part {} equal to view direction {} [{}, {}, {}]", kAttrViewDir, p, p - 1,
                                     expected_dir.x(), expected_dir.y(), expected_dir.z()),
