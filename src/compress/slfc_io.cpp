@@ -221,7 +221,7 @@ CompressedSlf read_slfc(const fs::path& path) {
     if (!fs::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
     if (fs::is_directory(path, ec)) throw Error(path.string(), "a file", "a directory");
     const std::string where = path.string();
-    CompressedSlf s = exr::guard(path, "a readable .slfc (OpenEXR) file", [&] {
+    CompressedSlf s = exr::guard_read(path, "a readable .slfc (OpenEXR) file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         const Imf::Header& h0 = in.header(0);
         const auto* format = h0.findTypedAttribute<Imf::StringAttribute>(kAttrFormat);
