@@ -247,7 +247,7 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"import {D}/no-such-folder -o {O}", {"no-such-folder", "a folder of per-view images"}},
         // Compressed SLFs.
         {"decompress {D}/cut.slfc -o {O}", {"cut.slfc", "expected a readable .slfc"}},
-        {"decompress {D}/empty.slfc -o {O}", {"empty.slfc", "expected a readable .slfc"}},
+        {"decompress {D}/empty.slfc -o {O}", {"empty.slfc", "expected a readable OpenEXR file"}},
         {"decompress {D}/good.exr -o {O}", {"good.exr", "a compressed SLF"}},
         {"decompress {D}/clusters.slfc -o {O}", {"clusters.slfc", "slfc:clusters"}},
         {"decompress {D}/format.slfc -o {O}", {"format.slfc", "slf-compresseX"}},
