@@ -36,11 +36,6 @@ Mesh bumpy_torus(int rings, int segments) {
     return m;
 }
 
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -67,8 +62,8 @@ int main(int argc, char** argv) {
     bench::write_json(args, {{"machine", bench::machine_json()},
                              {"mesh", "bumpy torus, 100000 triangles, no uvs (OBJ)"},
                              {"triangles", mesh.triangles.size()},
-                             {"parse_obj_seconds_median", median(parse)},
-                             {"generate_atlas_seconds_median", median(generate)},
+                             {"parse_obj_seconds_median", bench::median(parse)},
+                             {"generate_atlas_seconds_median", bench::median(generate)},
                              {"target_seconds", 10},
                              {"charts", g.charts},
                              {"atlas", {{"width", g.width}, {"height", g.height}, {"texel_density", 256}}},

@@ -21,10 +21,6 @@ namespace {
 constexpr std::uint64_t kRawRays = 4'000'000;
 constexpr int kRepeats = 3;
 
-double median(std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-}
 constexpr double kTargetRatio = 0.5;
 // The demo's default (scripts/demo.sh): slf bake incoming cushion-box --size 128 --directions hemicube:8 --spp 8
 constexpr int kDemoSize = 128, kDemoSpp = 8, kDemoHemicube = 8;
@@ -46,7 +42,7 @@ int main(int argc, char** argv) {
         raw_i.push_back(static_cast<double>(kRawRays) / tracer.cast_random_rays(kRawRays, 1 + r, RayKind::Intersect));
         raw_o.push_back(static_cast<double>(kRawRays) / tracer.cast_random_rays(kRawRays, 1 + r, RayKind::Occluded));
     }
-    const double rate_i = median(raw_i), rate_o = median(raw_o);
+    const double rate_i = bench::median(raw_i), rate_o = bench::median(raw_o);
 
     // Path tracing: an incoming bake, every ray counted (bounces and shadow rays).
     BakeOptions o;
@@ -59,7 +55,7 @@ int main(int argc, char** argv) {
         bake_incoming(scene, o, &pt);
         pt_seconds.push_back(pt.seconds);
     }
-    const double pt_s = median(pt_seconds);
+    const double pt_s = bench::median(pt_seconds);
     const double pt_rate = static_cast<double>(pt.rays) / pt_s;
     const std::uint64_t pt_intersect = pt.rays - pt.shadow_rays;
     const double raw_equivalent_s = static_cast<double>(pt_intersect) / rate_i + static_cast<double>(pt.shadow_rays) / rate_o;

@@ -50,11 +50,6 @@ constexpr double kTargetSeconds = 15;
 constexpr double kTargetRmsRatio = 1.02;
 constexpr float kCushionUvScale = 4.0f;
 
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : (v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]));
-}
-
 std::string load_average() {
     std::ifstream in("/proc/loadavg");
     std::string line;
@@ -198,7 +193,7 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
     nlohmann::json now = ratios_json(slf, best.result.compressed, work / (name + ".slfc"));
     Timed ref = compress_and_write(slf, previous_schedule(), work / (name + "_previous.slfc"));
     nlohmann::json before = ratios_json(slf, ref.result.compressed, work / (name + "_previous.slfc"));
-    const double t_now = median(totals), t_before = ref.seconds_compress_and_write + read_seconds;
+    const double t_now = bench::median(totals), t_before = ref.seconds_compress_and_write + read_seconds;
     const double rms_ratio = now["relative_rms"].get<double>() / before["relative_rms"].get<double>();
     const double gflop = run_gflop(best.result.stats, best.result.compressed);
     nlohmann::json breakdown = stats_json(best.result.stats, best.result.compressed);
@@ -296,7 +291,7 @@ nlohmann::json pass_vs_sgemm(const SurfaceLightField& slf, const CompressedSlf& 
         f();  // warm-up
         std::vector<double> t;
         for (int i = 0; i < kPassRepeats; ++i) t.push_back(bench::time_seconds(f));
-        return median(t);
+        return bench::median(t);
     };
     nlohmann::json j = {{"shape", fmt::format("{} x {} times {} x {}", n, D, D, N)}, {"gflop", gflop},
                         {"repeats", kPassRepeats}, {"statistic", "median"}};

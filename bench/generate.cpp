@@ -102,8 +102,7 @@ int main(int argc, char** argv) {
     auto median_of = [&](auto&& f) {
         std::vector<double> t;
         for (int r = 0; r < kRepeats; ++r) t.push_back(bench::time_seconds(f));
-        std::nth_element(t.begin(), t.begin() + kRepeats / 2, t.end());
-        return t[kRepeats / 2];
+        return bench::median(t);
     };
     std::vector<Row> rows;
     // A basis projected once for Li and once for the BTF, then convolved.

@@ -292,11 +292,13 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
     // all D incoming directions per (spatial texel, view). Same operator as interpolating first.
     const std::size_t l_count = btf.light_count();
     MatrixXfC p_mat(static_cast<Eigen::Index>(l_count), static_cast<Eigen::Index>(k_count));
-    {
+    // lights: coefficients are already on the BTF's light directions, P = identity (L x L).
+    if (basis.kind == BasisKind::Lights) p_mat.setIdentity();
+    else {
         Eigen::MatrixXd b_mat(static_cast<Eigen::Index>(d_count), static_cast<Eigen::Index>(k_count));
         switch (basis.kind) {
-        case BasisKind::Naive:
-        case BasisKind::Lights: b_mat.setIdentity(); break;
+        case BasisKind::Lights:  // handled above
+        case BasisKind::Naive: b_mat.setIdentity(); break;
         case BasisKind::SphericalHarmonics: b_mat = sh_weighted_matrix(basis.order, incoming).transpose().cast<double>(); break;
         case BasisKind::Wavelet: {
             const HemisphereHaar haar(incoming);
@@ -314,9 +316,7 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
         const Resampler rl(btf.lights(), incoming, Resampler::Weighting::Cosine);
         for (std::size_t d = 0; d < d_count; ++d)
             for (const auto& tap : rl.taps(d)) rt(Eigen::Index(tap.source), Eigen::Index(d)) += tap.weight;
-        // lights: coefficients are already on the BTF's light directions, P = identity (L x L).
-        p_mat = basis.kind == BasisKind::Lights ? MatrixXfC::Identity(static_cast<Eigen::Index>(l_count), static_cast<Eigen::Index>(l_count))
-                                                : MatrixXfC((rt * b_mat).cast<float>());
+        p_mat = (rt * b_mat).cast<float>();
     }
     const Resampler rv(btf.views(), views);
     std::vector<std::vector<Resampler::Tap>> view_taps(v_count);
