@@ -25,7 +25,14 @@ PACKAGES=(
   libglfw3-dev libimgui-dev   # viewer window + Dear ImGui (glfw/opengl3 backends)
   xvfb xauth               # viewer smoke test under a virtual X server
   clang libclang-rt-14-dev # libFuzzer targets (make fuzz; libclang_rt.fuzzer)
+  libopenmpi-dev openmpi-bin   # MPI bake, generation and compression (mpirun -np N slf ...)
+  libopenscenegraph-dev    # osgSLF: the SLF material as an OpenSceneGraph node kit
+  libmeshoptimizer-dev     # simplified meshes for the final pass
+  nodejs                   # the Khronos glTF-Validator (npm gltf-validator) in the export tests
 )
+# npm: Debian's package, unless the installed nodejs brings its own (NodeSource's does, and
+# conflicts with Debian's npm).
+if ! command -v npm >/dev/null 2>&1; then PACKAGES+=(npm); fi
 
 missing=()
 for p in "${PACKAGES[@]}"; do
