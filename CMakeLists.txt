@@ -43,6 +43,14 @@ find_package(fmt REQUIRED CONFIG)
 find_package(nlohmann_json 3.11 REQUIRED CONFIG)
 find_package(CLI11 2.1 REQUIRED CONFIG)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# MPI (OpenMPI): mpirun -np N slf bake|compress|generate (src/dist). On when found; OFF builds
+# the same code as one process.
+find_package(MPI COMPONENTS CXX QUIET)
+option(SLF_MPI "Distributed bake, generation and compression over MPI (src/dist)" ${MPI_CXX_FOUND})
+if(SLF_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "SLF_MPI is ON but no MPI was found (bash scripts/install-deps.sh installs OpenMPI)")
+endif()
+find_program(SLF_MPIEXEC NAMES mpirun mpiexec)
 
 # Common compile settings for every slfkit target.
 add_library(slf_options INTERFACE)
@@ -65,7 +73,7 @@ function(slf_add_module name)
 endfunction()
 
 # Modules in dependency order (docs/architecture.md); each src/<module> defines slf_<module>.
-set(SLF_MODULES core directions slf compress scene atlas bake material generate package render)
+set(SLF_MODULES core dist directions slf compress scene atlas bake material generate package render)
 set(SLF_BUILT_MODULES "")
 foreach(module IN LISTS SLF_MODULES)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)

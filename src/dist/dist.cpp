@@ -1,0 +1,295 @@
+// The process group (slf/dist/dist.h): MPI when built with it and started by a launcher,
+// otherwise one process.
+#include "slf/dist/dist.h"
+
+#include "slf/core/error.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <list>
+#include <thread>
+
+#ifdef SLF_HAVE_MPI
+#include <mpi.h>
+#endif
+
+namespace slf::dist {
+
+namespace {
+
+Context g_world;
+bool g_mpi = false;  // MPI initialised by init()
+
+// Tag of the messages of send_to_root.
+constexpr int kResultTag = 7;
+
+bool started_by_launcher() {
+    for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
+        if (std::getenv(v)) return true;
+    return false;
+}
+
+template <class T>
+std::vector<T> ordered_sum_impl(std::span<const T> mine, std::size_t shards, std::size_t width) {
+    const Range r = my_range(shards);
+    SLF_CHECK(mine.size() == r.size() * width, "ordered_sum: {} values for {} shards x {}", mine.size(), r.size(), width);
+    std::vector<T> all = world().distributed() ? allgather(mine) : std::vector<T>(mine.begin(), mine.end());
+    SLF_CHECK(all.size() == shards * width);
+    std::vector<T> out(width, T(0));
+    if (shards == 0) return out;
+    std::copy_n(all.begin(), width, out.begin());
+    for (std::size_t s = 1; s < shards; ++s)
+        for (std::size_t j = 0; j < width; ++j) out[j] += all[s * width + j];
+    return out;
+}
+
+#ifdef SLF_HAVE_MPI
+struct PendingSend {
+    MPI_Request request = MPI_REQUEST_NULL;
+    std::vector<std::uint8_t> bytes;
+};
+std::list<PendingSend> g_sends;
+
+// Sends complete as they can; finished ones are dropped.
+void reap_sends() {
+    for (auto it = g_sends.begin(); it != g_sends.end();) {
+        int done = 0;
+        MPI_Test(&it->request, &done, MPI_STATUS_IGNORE);
+        it = done ? g_sends.erase(it) : std::next(it);
+    }
+}
+
+Message receive_probed(const MPI_Status& st) {
+    int count = 0;
+    MPI_Get_count(&st, MPI_BYTE, &count);
+    Message m;
+    m.source = st.MPI_SOURCE;
+    m.bytes.resize(static_cast<std::size_t>(count));
+    MPI_Recv(m.bytes.data(), count, MPI_BYTE, st.MPI_SOURCE, kResultTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+    return m;
+}
+#endif
+
+}  // namespace
+
+const Context& world() { return g_world; }
+
+bool built_with_mpi() {
+#ifdef SLF_HAVE_MPI
+    return true;
+#else
+    return false;
+#endif
+}
+
+void init(int* argc, char*** argv) {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi || !started_by_launcher()) return;
+    int provided = 0;
+    // Only the main thread calls MPI (outside parallel loops).
+    MPI_Init_thread(argc, argv, MPI_THREAD_FUNNELED, &provided);
+    g_mpi = true;
+    MPI_Comm_rank(MPI_COMM_WORLD, &g_world.rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &g_world.size);
+    // Errors are ours to report (error_exit); MPI's own end the job.
+    MPI_Comm_set_errhandler(MPI_COMM_WORLD, MPI_ERRORS_ARE_FATAL);
+#else
+    (void)argc, (void)argv;
+#endif
+}
+
+void finalize() {
+#ifdef SLF_HAVE_MPI
+    if (!g_mpi) return;
+    complete_sends();
+    MPI_Finalize();
+    g_mpi = false;
+    g_world = Context{};
+#endif
+}
+
+int error_exit(const std::string& line, int code) {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1) {
+        if (!g_world.is_root()) std::this_thread::sleep_for(std::chrono::milliseconds(300));
+        std::fprintf(stderr, "%s\n", line.c_str());
+        std::fflush(stderr);
+        MPI_Abort(MPI_COMM_WORLD, code);
+        std::_Exit(code);
+    }
+#endif
+    std::fprintf(stderr, "%s\n", line.c_str());
+    return code;
+}
+
+void barrier() {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi) MPI_Barrier(MPI_COMM_WORLD);
+#endif
+}
+
+void broadcast(void* data, std::size_t bytes, int root) {
+#ifdef SLF_HAVE_MPI
+    if (!g_mpi || g_world.size == 1) return;
+    auto* p = static_cast<char*>(data);
+    constexpr std::size_t kChunk = std::size_t(1) << 30;  // MPI counts are int
+    for (std::size_t at = 0; at < bytes; at += kChunk)
+        MPI_Bcast(p + at, static_cast<int>(std::min(kChunk, bytes - at)), MPI_BYTE, root, MPI_COMM_WORLD);
+#else
+    (void)data, (void)bytes, (void)root;
+#endif
+}
+
+void broadcast(std::string& s, int root) {
+    std::uint64_t n = s.size();
+    broadcast(&n, sizeof n, root);
+    s.resize(static_cast<std::size_t>(n));
+    if (n) broadcast(s.data(), s.size(), root);
+}
+
+std::vector<std::uint8_t> allgather(std::span<const std::uint8_t> mine, std::vector<std::size_t>* counts) {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1) {
+        const int n = g_world.size;
+        std::uint64_t size = mine.size();
+        std::vector<std::uint64_t> sizes(static_cast<std::size_t>(n));
+        MPI_Allgather(&size, 1, MPI_UINT64_T, sizes.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
+        std::uint64_t total = 0;
+        for (auto s : sizes) total += s;
+        std::vector<std::uint8_t> out(static_cast<std::size_t>(total));
+        // One broadcast per rank (counts may pass 2^31 in all, MPI_Allgatherv's int limit).
+        std::uint64_t at = 0;
+        for (int r = 0; r < n; ++r) {
+            const std::size_t s = static_cast<std::size_t>(sizes[static_cast<std::size_t>(r)]);
+            if (r == g_world.rank && s) std::memcpy(out.data() + at, mine.data(), s);
+            broadcast(out.data() + at, s, r);
+            at += s;
+        }
+        if (counts) counts->assign(sizes.begin(), sizes.end());
+        return out;
+    }
+#endif
+    if (counts) counts->assign(1, mine.size());
+    return {mine.begin(), mine.end()};
+}
+
+std::uint64_t sum(std::uint64_t mine) {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1) {
+        std::uint64_t out = 0;
+        MPI_Allreduce(&mine, &out, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+        return out;
+    }
+#endif
+    return mine;
+}
+
+Range split(std::size_t count, int rank, int size) {
+    SLF_CHECK(size >= 1 && rank >= 0 && rank < size);
+    const std::size_t s = static_cast<std::size_t>(size), r = static_cast<std::size_t>(rank);
+    const std::size_t base = count / s, extra = count % s;
+    Range out;
+    out.begin = r * base + std::min(r, extra);
+    out.end = out.begin + base + (r < extra ? 1 : 0);
+    return out;
+}
+
+std::vector<double> ordered_sum(std::span<const double> mine, std::size_t shards, std::size_t width) {
+    return ordered_sum_impl(mine, shards, width);
+}
+std::vector<float> ordered_sum(std::span<const float> mine, std::size_t shards, std::size_t width) {
+    return ordered_sum_impl(mine, shards, width);
+}
+
+WorkQueue::WorkQueue(std::uint64_t count) : m_count(count) {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1) {
+        auto* win = new MPI_Win;
+        const MPI_Aint bytes = g_world.is_root() ? static_cast<MPI_Aint>(sizeof(std::uint64_t)) : 0;
+        MPI_Win_allocate(bytes, sizeof(std::uint64_t), MPI_INFO_NULL, MPI_COMM_WORLD, &m_counter, win);
+        if (g_world.is_root()) *m_counter = 0;
+        MPI_Barrier(MPI_COMM_WORLD);  // the counter is zero before anyone adds to it
+        MPI_Win_lock_all(0, *win);
+        m_window = win;
+    }
+#endif
+}
+
+WorkQueue::~WorkQueue() {
+#ifdef SLF_HAVE_MPI
+    if (m_window) {
+        auto* win = static_cast<MPI_Win*>(m_window);
+        MPI_Win_unlock_all(*win);
+        MPI_Win_free(win);
+        delete win;
+    }
+#endif
+}
+
+std::optional<std::uint64_t> WorkQueue::next() {
+#ifdef SLF_HAVE_MPI
+    if (m_window) {
+        auto* win = static_cast<MPI_Win*>(m_window);
+        const std::uint64_t one = 1;
+        std::uint64_t got = 0;
+        MPI_Fetch_and_op(&one, &got, MPI_UINT64_T, 0, 0, MPI_SUM, *win);
+        MPI_Win_flush(0, *win);
+        if (got >= m_count) return std::nullopt;
+        return got;
+    }
+#endif
+    if (m_local >= m_count) return std::nullopt;
+    return m_local++;
+}
+
+void send_to_root(std::vector<std::uint8_t> bytes) {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1) {
+        SLF_CHECK(!g_world.is_root() && bytes.size() < (std::size_t(1) << 31));
+        reap_sends();
+        g_sends.emplace_back();
+        PendingSend& p = g_sends.back();
+        p.bytes = std::move(bytes);
+        MPI_Isend(p.bytes.data(), static_cast<int>(p.bytes.size()), MPI_BYTE, 0, kResultTag, MPI_COMM_WORLD, &p.request);
+        return;
+    }
+#endif
+    (void)bytes;
+    SLF_CHECK(false, "send_to_root in a single process");
+}
+
+void complete_sends() {
+#ifdef SLF_HAVE_MPI
+    for (auto& p : g_sends) MPI_Wait(&p.request, MPI_STATUS_IGNORE);
+    g_sends.clear();
+#endif
+}
+
+std::optional<Message> poll_root() {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1) {
+        int flag = 0;
+        MPI_Status st;
+        MPI_Iprobe(MPI_ANY_SOURCE, kResultTag, MPI_COMM_WORLD, &flag, &st);
+        if (!flag) return std::nullopt;
+        return receive_probed(st);
+    }
+#endif
+    return std::nullopt;
+}
+
+Message receive_root() {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1) {
+        MPI_Status st;
+        MPI_Probe(MPI_ANY_SOURCE, kResultTag, MPI_COMM_WORLD, &st);
+        return receive_probed(st);
+    }
+#endif
+    SLF_CHECK(false, "receive_root in a single process");
+    return {};
+}
+
+}  // namespace slf::dist

@@ -1,0 +1,153 @@
+// dist: the process group, run as one process (ctest label dist) and under mpirun -np 2 and 3
+// (label mpi). Every test is collective: all ranks run the same tests in the same order.
+#include "slf/dist/dist.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <numeric>
+
+namespace slf {
+namespace {
+
+// A deterministic value per (shard, j) with magnitudes from 1e-3 to 1e15, so that the sum's
+// bits depend on the order of the additions.
+double partial_value(std::size_t shard, std::size_t j) {
+    std::uint64_t z = shard * 0x9e3779b97f4a7c15ull + j * 0xbf58476d1ce4e5b9ull + 12345;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    z ^= z >> 31;
+    const double u = static_cast<double>(z >> 11) * 0x1.0p-53;
+    const double scale = std::pow(10.0, static_cast<double>((shard * 7 + j * 3) % 19) - 3.0);
+    return (u - 0.3) * scale;
+}
+
+TEST(Dist, SplitCoversEveryUnitOnceInRankOrder) {
+    for (std::size_t count : {0u, 1u, 2u, 7u, 64u, 1001u})
+        for (int size = 1; size <= 6; ++size) {
+            std::size_t next = 0, smallest = count, largest = 0;
+            for (int r = 0; r < size; ++r) {
+                const dist::Range range = dist::split(count, r, size);
+                EXPECT_EQ(range.begin, next) << count << " units, rank " << r << " of " << size;
+                next = range.end;
+                smallest = std::min(smallest, range.size());
+                largest = std::max(largest, range.size());
+            }
+            EXPECT_EQ(next, count);
+            EXPECT_LE(largest - std::min(smallest, largest), 1u) << "uneven split";
+        }
+}
+
+TEST(Dist, OrderedSumHasTheBitsOfTheSequentialSumAtAnyRankCount) {
+    const std::size_t shards = 37, width = 5;
+    const dist::Range mine = dist::my_range(shards);
+    std::vector<double> partials;
+    std::vector<float> partials_f;
+    for (std::size_t s = mine.begin; s < mine.end; ++s)
+        for (std::size_t j = 0; j < width; ++j) {
+            partials.push_back(partial_value(s, j));
+            partials_f.push_back(static_cast<float>(partial_value(s, j)));
+        }
+    const std::vector<double> got = dist::ordered_sum(partials, shards, width);
+    const std::vector<float> got_f = dist::ordered_sum(partials_f, shards, width);
+    // The one-process definition: p_0 + p_1 + ... left to right.
+    std::vector<double> want(width);
+    std::vector<float> want_f(width);
+    for (std::size_t j = 0; j < width; ++j) {
+        want[j] = partial_value(0, j);
+        want_f[j] = static_cast<float>(partial_value(0, j));
+        for (std::size_t s = 1; s < shards; ++s) {
+            want[j] += partial_value(s, j);
+            want_f[j] += static_cast<float>(partial_value(s, j));
+        }
+    }
+    ASSERT_EQ(got.size(), width);
+    EXPECT_EQ(std::memcmp(got.data(), want.data(), width * sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(got_f.data(), want_f.data(), width * sizeof(float)), 0);
+    // The data is order-sensitive: summed back to front, some bits differ (so the check above
+    // would catch an order that depended on the rank count).
+    bool differs = false;
+    for (std::size_t j = 0; j < width; ++j) {
+        double rev = partial_value(shards - 1, j);
+        for (std::size_t s = shards - 1; s-- > 0;) rev += partial_value(s, j);
+        differs |= rev != want[j];
+    }
+    EXPECT_TRUE(differs);
+}
+
+TEST(Dist, WorkQueueHandsOutEveryIndexExactlyOnce) {
+    const std::uint64_t count = 97;
+    std::vector<std::uint64_t> got;
+    {
+        dist::WorkQueue queue(count);
+        while (auto i = queue.next()) got.push_back(*i);
+    }
+    std::vector<std::uint64_t> all = dist::allgather<std::uint64_t>(got);
+    std::sort(all.begin(), all.end());
+    std::vector<std::uint64_t> want(count);
+    std::iota(want.begin(), want.end(), 0u);
+    EXPECT_EQ(all, want);
+}
+
+TEST(Dist, BroadcastAndAllgatherCarryTheRootsAndEveryRanksBytes) {
+    const auto& w = dist::world();
+    std::string s = w.is_root() ? std::string("from the root") : std::string();
+    dist::broadcast(s);
+    EXPECT_EQ(s, "from the root");
+    std::vector<int> v = w.is_root() ? std::vector<int>{4, 5, 6} : std::vector<int>{};
+    dist::broadcast(v);
+    EXPECT_EQ(v, (std::vector<int>{4, 5, 6}));
+    // Rank r contributes r + 1 copies of r.
+    std::vector<int> mine(static_cast<std::size_t>(w.rank) + 1, w.rank);
+    std::vector<int> all = dist::allgather<int>(mine);
+    std::vector<int> want;
+    for (int r = 0; r < w.size; ++r) want.insert(want.end(), static_cast<std::size_t>(r) + 1, r);
+    EXPECT_EQ(all, want);
+    EXPECT_EQ(dist::sum(static_cast<std::uint64_t>(w.rank) + 1), static_cast<std::uint64_t>(w.size) * (w.size + 1) / 2);
+}
+
+TEST(Dist, ResultsSentToTheRootArriveWithTheirSource) {
+    const auto& w = dist::world();
+    if (!w.distributed()) {
+        EXPECT_FALSE(dist::poll_root().has_value());
+        return;
+    }
+    constexpr int kPerRank = 3;
+    if (!w.is_root()) {
+        for (int k = 0; k < kPerRank; ++k) {
+            std::vector<std::uint8_t> bytes(1000 + static_cast<std::size_t>(k) * 100000, static_cast<std::uint8_t>(w.rank * 10 + k));
+            dist::send_to_root(std::move(bytes));
+        }
+        dist::complete_sends();
+    } else {
+        std::vector<int> seen(static_cast<std::size_t>(w.size), 0);
+        for (int m = 0; m < kPerRank * (w.size - 1); ++m) {
+            dist::Message msg = dist::receive_root();
+            ASSERT_GT(msg.source, 0);
+            ASSERT_LT(msg.source, w.size);
+            const int k = seen[static_cast<std::size_t>(msg.source)]++;  // in order per source (MPI non-overtaking)
+            EXPECT_EQ(msg.bytes.size(), 1000 + static_cast<std::size_t>(k) * 100000);
+            EXPECT_EQ(msg.bytes.front(), static_cast<std::uint8_t>(msg.source * 10 + k));
+        }
+    }
+    dist::barrier();
+}
+
+}  // namespace
+}  // namespace slf
+
+int main(int argc, char** argv) {
+    slf::dist::Session session(&argc, &argv);
+    ::testing::InitGoogleTest(&argc, argv);
+    // Under mpirun only the root prints results (every rank still checks, and fails the job).
+    if (!slf::dist::world().is_root()) {
+        auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
+        delete listeners.Release(listeners.default_result_printer());
+    }
+    const int status = RUN_ALL_TESTS();
+    // Every rank's verdict: the job fails if any rank failed.
+    const std::uint64_t failed = slf::dist::sum(status != 0 ? 1u : 0u);
+    return failed ? 1 : 0;
+}
