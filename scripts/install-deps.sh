@@ -41,6 +41,8 @@ for p in "${PACKAGES[@]}"; do
   fi
 done
 
+# The glTF-Validator for the export tests, after the packages (npm), whichever exit is taken.
+trap 'rc=$?; [ $rc -ne 0 ] || bash "$(dirname "$0")/install-gltf-validator.sh" || exit 1' EXIT
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#PACKAGES[@]} packages present"
   exit 0

@@ -13,7 +13,7 @@ function(slf_add_test name)
     PROPERTIES LABELS "${name};${T_LABELS}" DISCOVERY_TIMEOUT 60)
 endfunction()
 
-foreach(dir IN LISTS SLF_BUILT_MODULES ITEMS apps fuzz)
+foreach(dir IN LISTS SLF_BUILT_MODULES ITEMS apps fuzz gltf)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

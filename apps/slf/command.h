@@ -23,6 +23,7 @@ struct Command {
 std::function<int()> setup_info(CLI::App& sub);
 std::function<int()> setup_import(CLI::App& sub);
 std::function<int()> setup_export(CLI::App& sub);
+std::function<int()> setup_export_gltf(CLI::App& sub);
 std::function<int()> setup_slices(CLI::App& sub);
 std::function<int()> setup_synth(CLI::App& sub);
 std::function<int()> setup_resample(CLI::App& sub);

@@ -8,6 +8,7 @@ std::span<const Command> commands() {
         {"info", "Describe what an SLF file holds (size, directions, value range, bytes)", setup_info},
         {"import", "Build an SLF from a folder of per-view EXR images and directions.json", setup_import},
         {"export", "Write an SLF as a folder of per-view EXR images and directions.json", setup_export},
+        {"export-gltf", "Write the baked result as glTF 2.0 (.glb/.gltf): lightmaps as emissive textures, L1 directional coefficients", setup_export_gltf},
         {"slices", "Write a contact sheet of view slices (PNG), labelled with their directions", setup_slices},
         {"synth", "Synthesise an analytic SLF (and its mesh) with exactly known radiance", setup_synth},
         {"resample", "Resample an SLF to another direction set and/or pixel type", setup_resample},

@@ -53,6 +53,19 @@ void write_png(const std::filesystem::path& path, const Image8& image) {
     file.commit();
 }
 
+std::vector<std::uint8_t> encode_png(const Image8& image) {
+    SLF_CHECK(image.width() > 0 && image.height() > 0);
+    std::vector<std::uint8_t> bytes;
+    auto append = [](void* context, void* data, int size) {
+        auto* out = static_cast<std::vector<std::uint8_t>*>(context);
+        const auto* p = static_cast<const std::uint8_t*>(data);
+        out->insert(out->end(), p, p + size);
+    };
+    int ok = stbi_write_png_to_func(append, &bytes, image.width(), image.height(), 3, image.pixels().data(), image.width() * 3);
+    if (!ok) throw Error("PNG encoder", "an encoded image", "stbi_write_png_to_func failed");
+    return bytes;
+}
+
 std::uint8_t encode_srgb8(float linear) {
     float x = std::clamp(std::isfinite(linear) ? linear : 0.0f, 0.0f, 1.0f);
     float s = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;

@@ -37,6 +37,8 @@ private:
 
 // Writes a PNG atomically; throws slf::Error on failure.
 void write_png(const std::filesystem::path& path, const Image8& image);
+// The PNG file's bytes (for containers such as glTF).
+std::vector<std::uint8_t> encode_png(const Image8& image);
 
 // Linear value -> sRGB-encoded 8-bit (IEC 61966-2-1 transfer function), clamped to [0, 1].
 std::uint8_t encode_srgb8(float linear);

@@ -1,0 +1,66 @@
+// The baked result as glTF 2.0 for stock viewers and game engines (`slf export-gltf`; normative
+// layout: docs/file-formats.md, "glTF export").
+//
+// Per SLF object: its mesh in glTF axes (+y up) with the atlas as TEXCOORD_1 (and TEXCOORD_0, the
+// same accessor), NORMAL and TANGENT (the texel frame: t = TANGENT.xyz along atlas +u, b =
+// cross(NORMAL, t), TANGENT.w = +1); a material with black base colour, no specular
+// (KHR_materials_specular) and the view-averaged lightmap (lightmap.h) as its emissiveTexture,
+// scaled by KHR_materials_emissive_strength; and the L1 spherical-harmonic coefficients of the
+// view-dependent radiance under the custom extension SLFKIT_directional_lightmap (used, never
+// required). Surfaces without an SLF and the quad lights are meshes with a constant emission.
+#pragma once
+
+#include "slf/compress/compressed_slf.h"
+#include "slf/package/manifest.h"
+#include "slf/scene/mesh.h"
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace slf {
+
+struct GltfExportOptions {
+    bool directional = true;  // write the SLFKIT_directional_lightmap coefficients
+    bool fill_gutters = true; // fill invalid texels (lightmap.h) so filtering never reads black
+};
+
+struct GltfObjectInput {
+    std::string name;
+    Mesh mesh;  // world space (+z up) with its atlas uvs
+    CompressedSlf slfc;
+};
+
+struct GltfEmitterInput {  // a surface without an SLF or a quad light: constant emission
+    std::string name;
+    Mesh mesh;
+    Vec3f emission = Vec3f::Zero();
+};
+
+struct GltfExportObjectReport {
+    std::string name;
+    int width = 0, height = 0;
+    std::size_t triangles = 0;
+    float lightmap_max = 0;               // the emissive strength scale M
+    Vec3f lightmap_mean = Vec3f::Zero();  // over the valid texels, linear
+};
+
+struct GltfExportReport {
+    std::vector<GltfExportObjectReport> objects;
+    std::size_t emitters = 0;
+    std::uint64_t bytes = 0;  // all files written
+};
+
+// Writes `output` (.glb, or .gltf with STEM.bin and STEM_*.png beside it), atomically. Throws
+// slf::Error when an object's mesh has no uvs or the output is not .gltf/.glb.
+GltfExportReport export_gltf(const std::vector<GltfObjectInput>& objects, const std::vector<GltfEmitterInput>& emitters,
+                             const std::filesystem::path& output, const GltfExportOptions& options = {});
+
+// Every object, surface and quad light of a scene package.
+GltfExportReport export_package_gltf(const PackageManifest& package, const std::filesystem::path& output,
+                                     const GltfExportOptions& options = {});
+
+// The extension's name and the PNG encodings (docs/file-formats.md).
+inline constexpr const char* kDirectionalLightmapExtension = "SLFKIT_directional_lightmap";
+
+}  // namespace slf
