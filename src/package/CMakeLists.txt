@@ -10,3 +10,5 @@ slf_add_module(package
   SOURCES scene_package.cpp mesh_output.cpp importer.cpp import_assimp.cpp gltf_writer.cpp gltf_export.cpp lightmap.cpp
   DEPS slf::bake slf::generate slf::compress slf::material slf::slf slf::atlas nlohmann_json::nlohmann_json)
 target_link_libraries(slf_package PRIVATE TinyGLTF::TinyGLTF PkgConfig::ASSIMP)
+# The manifest reader on its own (readers of packages need neither bake nor scene: src/osg).
+target_sources(slf_package PRIVATE manifest.cpp)

@@ -27,6 +27,56 @@ ViewUniforms ViewUniforms::from_camera(const Camera& camera, int width, int heig
     return v;
 }
 
+SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing) {
+    SlfTextureArrays a;
+    const int n = slfc.map_side, k = slfc.components;
+    a.layers = static_cast<int>(slfc.layer_count());
+    a.weight_layers = weight_layers(k);
+    a.half_weights = slfc.encoding == WeightEncoding::Half;
+    a.bases.assign(static_cast<std::size_t>(a.layers) * n * n * 4, 1.0f);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(a.layers) * n * n; ++i)
+        for (int c = 0; c < 3; ++c) a.bases[i * 4 + c] = slfc.bases[i * 3 + c];
+    const int pw = packing.width, ph = packing.height, wl = a.weight_layers;
+    a.clusters.assign(static_cast<std::size_t>(pw) * ph, 0);
+    a.weights.assign(static_cast<std::size_t>(pw) * ph * 4 * wl, 0.0f);
+    const std::size_t layer_stride = static_cast<std::size_t>(pw) * ph * 4;
+    for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
+        const CompressedLevel& lv = slfc.levels[l];
+        const auto [ox, oy] = packing.origin[l];
+        for (int y = 0; y < lv.height; ++y)
+            for (int x = 0; x < lv.width; ++x) {
+                const std::size_t t = static_cast<std::size_t>(y) * lv.width + x;
+                const std::size_t p = static_cast<std::size_t>(oy + y) * pw + (ox + x);
+                a.clusters[p] = static_cast<std::uint16_t>(lv.cluster[t]);
+                for (int j = 0; j < k; ++j)
+                    a.weights[static_cast<std::size_t>(j / 4) * layer_stride + p * 4 + static_cast<std::size_t>(j % 4)] =
+                        slfc.weight(lv, t, j);
+            }
+    }
+    return a;
+}
+
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped) {
+    return {fmt::format("SLF_K {}", components),
+            fmt::format("SLF_LAYERS {}", weight_layers(components)),
+            fmt::format("SLF_FILTER {}", static_cast<int>(s.filter)),
+            fmt::format("SLF_VIEW {}", static_cast<int>(s.view)),
+            fmt::format("SLF_SHADING {}", static_cast<int>(s.shading)),
+            fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0)};
+}
+
+std::vector<std::string> slf_texel_program_defines(int components) {
+    return {fmt::format("SLF_K {}", components), fmt::format("SLF_LAYERS {}", weight_layers(components))};
+}
+
+bool slf_radiance_mipmapped(const CompressedSlf& slfc, const LevelPacking& packing) {
+    bool mipmapped = true;
+    for (std::size_t l = 0; l < slfc.levels.size(); ++l)
+        mipmapped = mipmapped && packing.size[l][0] == std::max(1, slfc.atlas_width >> l) &&
+                    packing.size[l][1] == std::max(1, slfc.atlas_height >> l);
+    return mipmapped;
+}
+
 SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where, FaceCulling culling)
     : m_cull_back(slf::culls_back_faces(mesh, culling)) {
     slfc.validate(where);
@@ -49,40 +99,24 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
     m_atlas_height = slfc.atlas_height;
     m_clusters_count = slfc.clusters;
 
-    // Bases: RGBA32F array, N x N x layers, rows j in order (no flip).
+    // Bases: RGBA32F array, N x N x layers, rows j in order (no flip); clusters and weights in
+    // the packed level atlas (slf_texture_arrays).
+    const SlfTextureArrays arrays = slf_texture_arrays(slfc, m_packing);
     {
-        std::vector<float> rgba(static_cast<std::size_t>(layers) * n * n * 4, 1.0f);
-        for (std::size_t i = 0; i < static_cast<std::size_t>(layers) * n * n; ++i)
-            for (int c = 0; c < 3; ++c) rgba[i * 4 + c] = slfc.bases[i * 3 + c];
         m_bases = gl::create_texture(GL_TEXTURE_2D_ARRAY);
         glTextureStorage3D(m_bases.id(), 1, GL_RGBA32F, n, n, layers);
         glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-        glTextureSubImage3D(m_bases.id(), 0, 0, 0, 0, n, n, layers, GL_RGBA, GL_FLOAT, rgba.data());
+        glTextureSubImage3D(m_bases.id(), 0, 0, 0, 0, n, n, layers, GL_RGBA, GL_FLOAT, arrays.bases.data());
         glTextureParameteri(m_bases.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
         glTextureParameteri(m_bases.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
         glTextureParameteri(m_bases.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
         glTextureParameteri(m_bases.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-        m_texture_bytes += rgba.size() * sizeof(float);
+        m_texture_bytes += arrays.bases.size() * sizeof(float);
     }
-    // Clusters and weights in the packed level atlas.
-    const int pw = m_packing.width, ph = m_packing.height, wl = weight_layers(k);
-    const bool half = slfc.encoding == WeightEncoding::Half;
-    std::vector<std::uint16_t> clusters(static_cast<std::size_t>(pw) * ph, 0);
-    std::vector<float> weights(static_cast<std::size_t>(pw) * ph * 4 * wl, 0.0f);
-    const std::size_t layer_stride = static_cast<std::size_t>(pw) * ph * 4;
-    for (int l = 0; l < m_levels; ++l) {
-        const CompressedLevel& lv = slfc.levels[static_cast<std::size_t>(l)];
-        const auto [ox, oy] = m_packing.origin[static_cast<std::size_t>(l)];
-        for (int y = 0; y < lv.height; ++y)
-            for (int x = 0; x < lv.width; ++x) {
-                const std::size_t t = static_cast<std::size_t>(y) * lv.width + x;
-                const std::size_t p = static_cast<std::size_t>(oy + y) * pw + (ox + x);
-                clusters[p] = static_cast<std::uint16_t>(lv.cluster[t]);
-                for (int j = 0; j < k; ++j)
-                    weights[static_cast<std::size_t>(j / 4) * layer_stride + p * 4 + static_cast<std::size_t>(j % 4)] =
-                        slfc.weight(lv, t, j);
-            }
-    }
+    const int pw = m_packing.width, ph = m_packing.height, wl = arrays.weight_layers;
+    const bool half = arrays.half_weights;
+    const std::vector<std::uint16_t>& clusters = arrays.clusters;
+    const std::vector<float>& weights = arrays.weights;
     m_clusters = gl::create_texture(GL_TEXTURE_2D);
     glTextureStorage2D(m_clusters.id(), 1, GL_R16UI, pw, ph);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
@@ -100,10 +134,7 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
     // The radiance atlas: a GL mip chain when the level sizes are GL's (power-of-two atlases),
     // so that fragments filter it with one hardware texture() call; otherwise the packed layout,
     // filtered per level in the shader.
-    m_mipmapped = true;
-    for (int l = 0; l < m_levels; ++l)
-        m_mipmapped = m_mipmapped && m_packing.size[static_cast<std::size_t>(l)][0] == std::max(1, m_atlas_width >> l) &&
-                      m_packing.size[static_cast<std::size_t>(l)][1] == std::max(1, m_atlas_height >> l);
+    m_mipmapped = slf_radiance_mipmapped(slfc, m_packing);
     // Texel geometry and the radiance atlas of the texel-space pass. A mesh whose charts overlap
     // has no texel geometry: fragment shading still draws it, texel shading reports why not
     // when asked for (bind()).
@@ -182,13 +213,11 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         glEnableVertexArrayAttrib(m_tile_vao.id(), 0);
         glVertexArrayAttribIFormat(m_tile_vao.id(), 0, 4, GL_INT, 0);
         glVertexArrayAttribBinding(m_tile_vao.id(), 0, 0);
-        m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag",
-                                          {fmt::format("SLF_K {}", k), fmt::format("SLF_LAYERS {}", weight_layers(k))});
+        m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag", slf_texel_program_defines(k));
     }
 
     m_components = k;
-    m_texel_program = gl::make_program("fullscreen.vert", "slf_texel.frag",
-                                       {fmt::format("SLF_K {}", k), fmt::format("SLF_LAYERS {}", weight_layers(k))});
+    m_texel_program = gl::make_program("fullscreen.vert", "slf_texel.frag", slf_texel_program_defines(k));
     program();  // compile the default variant now: shader errors surface at construction
 }
 
@@ -197,12 +226,7 @@ const gl::Program& SlfMaterial::program() const {
                     static_cast<int>(m_settings.view);
     auto it = m_programs.find(key);
     if (it == m_programs.end()) {
-        const std::vector<std::string> defines = {fmt::format("SLF_K {}", m_components),
-                                                  fmt::format("SLF_LAYERS {}", weight_layers(m_components)),
-                                                  fmt::format("SLF_FILTER {}", static_cast<int>(m_settings.filter)),
-                                                  fmt::format("SLF_VIEW {}", static_cast<int>(m_settings.view)),
-                                                  fmt::format("SLF_SHADING {}", static_cast<int>(m_settings.shading)),
-                                                  fmt::format("SLF_MIPMAPPED {}", m_mipmapped ? 1 : 0)};
+        const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped);
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;

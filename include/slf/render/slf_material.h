@@ -144,6 +144,23 @@ private:
     Vec3f m_radiance;
 };
 
+// What SlfMaterial uploads, as plain arrays (also what the OpenSceneGraph kit, src/osg, uploads
+// through OSG): bases RGBA (layer-major, N x N each, alpha 1), the packed cluster indices and
+// ceil(K / 4) layers of packed weights (4 per texel), the layout of the header's comment.
+struct SlfTextureArrays {
+    int layers = 0, weight_layers = 0;
+    bool half_weights = false;  // RGBA16F weights (else RGBA32F)
+    std::vector<float> bases;
+    std::vector<std::uint16_t> clusters;
+    std::vector<float> weights;
+};
+SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing);
+// The defines of slf.frag / mesh.vert (one program per combination) and of slf_texel.frag.
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped);
+std::vector<std::string> slf_texel_program_defines(int components);
+// True when the radiance atlas of texel shading is a GL mip chain (every level's size is GL's).
+bool slf_radiance_mipmapped(const CompressedSlf& slfc, const LevelPacking& packing);
+
 // Depth-tested, back faces culled where the mesh culls them (GpuMesh::culls_back_faces).
 void draw(const GpuMesh& mesh, const Material& material, const ViewUniforms& view);
 
