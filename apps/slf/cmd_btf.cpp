@@ -1,6 +1,7 @@
 // slf btf info|slices|make|import: BTF files (docs/file-formats.md, "BTF files").
 #include "command.h"
 
+#include "slf/core/image.h"
 #include "slf/core/error.h"
 #include "slf/material/btf_io.h"
 #include "slf/material/synthetic.h"
@@ -49,7 +50,7 @@ std::function<int()> setup_btf(CLI::App& sub) {
     info->add_flag("--json", o->json, "Machine-readable summary");
     CLI::App* slices = sub.add_subcommand("slices", "Contact sheet of the view slices under one light (PNG)");
     slices->add_option("FILE", o->input, "BTF (.btf.exr)")->required();
-    slices->add_option("-o,--output", o->output, "Contact sheet (.png)")->required();
+    slices->add_option("-o,--output", o->output, "Contact sheet (.png, .jpg; the format follows the extension)")->required();
     slices->add_option("--light-theta", o->light_theta, "Light angle from the normal, degrees (nearest light)")
         ->check(CLI::Range(0.0f, 90.0f));
     slices->add_option("--light-phi", o->light_phi, "Light azimuth, degrees");
@@ -99,12 +100,13 @@ std::function<int()> setup_btf(CLI::App& sub) {
             return 0;
         }
         if (slices->parsed()) {
+            check_ldr_image_output(o->output, "--output");
             Btf btf = read_btf_exr(o->input);
             ContactSheetOptions co;
             co.count = o->count;
             co.tile = o->tile;
             if (ev->count() > 0) co.exposure_ev = o->exposure;
-            write_png(o->output, make_contact_sheet(light_slice(btf, nearest_light(btf, o->light_theta, o->light_phi)), co));
+            write_image(o->output, make_contact_sheet(light_slice(btf, nearest_light(btf, o->light_theta, o->light_phi)), co));
             return 0;
         }
         if (make->parsed()) {

@@ -3,6 +3,7 @@
 #include "fidelity.h"
 
 #ifdef SLF_HAVE_RENDER
+#include "slf/slf/image_output.h"
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
 #include "slf/package/manifest.h"
@@ -115,8 +116,8 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
     renderer.render(draws, cam, m.environment, background.get());
     const Image8 ldr = renderer.tone_mapped(tm);
     context->check_errors("slf render");
-    write_png(output, ldr);
-    if (!hdr_output.empty()) write_hdr_exr(hdr_output, renderer.read_hdr());
+    write_image(output, ldr);
+    if (!hdr_output.empty()) write_image(hdr_output, renderer.read_hdr());
     if (!global_options().quiet)
         print(fmt::format("{}: {} objects, {:.1f} MB of GPU textures, {}x{} with {}\n", output, m.objects.size(), total / 1e6,
                           width, height, context->info().summary()));
@@ -157,8 +158,8 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("--views", o->views, "Turntable: N views at azimuth steps of 360/N, files numbered _000...")
         ->check(CLI::Range(1, 360));
     sub.add_flag("--cpu", o->cpu, "Use the CPU reference renderer (no MSAA)");
-    sub.add_option("-o,--output", o->output, "Tone-mapped image (.png)")->required();
-    sub.add_option("--hdr", o->hdr, "Also write the linear HDR image (.exr, RGBA HALF)");
+    sub.add_option("-o,--output", o->output, "Tone-mapped image (.png, .jpg; the format follows the extension)")->required();
+    sub.add_option("--hdr", o->hdr, "Also write the linear HDR image (.exr RGBA HALF, or .hdr RGBE)");
     return [o, camera_opt]() -> int {
 #ifdef SLF_HAVE_RENDER
         const auto [width, height] = parse_size(o->size, "--size");
@@ -184,6 +185,9 @@ std::function<int()> setup_render(CLI::App& sub) {
         ds.shading = parse_shading_space(o->shading, "--shading");
         ds.lod_bias = o->lod_bias;
         if (o->cpu && ds.view != DebugView::Radiance) throw Error("--cpu", "--view radiance", o->view);
+        // The formats follow the extensions (slf/core/image.h), checked before any work.
+        check_ldr_image_output(o->output, "-o");
+        if (!o->hdr.empty()) check_hdr_image_output(o->hdr, "--hdr");
         if (o->views <= 1)
             check_outputs({{"-o", o->output}, {"--hdr", o->hdr}}, {{"input", o->input}, {"--mesh", o->mesh}});
         if (is_scene_package(o->input)) {
@@ -229,11 +233,11 @@ std::function<int()> setup_render(CLI::App& sub) {
                 context->check_errors("slf render");
             }
             const auto png = numbered(o->output, i, o->views);
-            write_png(png, ldr);
+            write_image(png, ldr);
             std::string line = fmt::format("{}", png.string());
             if (!o->hdr.empty()) {
                 const auto exr = numbered(o->hdr, i, o->views);
-                write_hdr_exr(exr, hdr);
+                write_image(exr, hdr);
                 line += " " + exr.string();
             }
             if (!global_options().quiet) print(line + "\n");

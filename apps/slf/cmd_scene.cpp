@@ -69,9 +69,9 @@ std::function<int()> setup_scene(CLI::App& sub) {
     CLI::App* info = sub.add_subcommand("info", "The scene's object, surfaces, lights and cameras");
     info->add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-box, sphere-furnace")->required();
     info->add_flag("--json", o->json, "Machine-readable summary on stdout");
-    CLI::App* mesh = sub.add_subcommand("export-mesh", "Write the object's mesh (world space, atlas uvs, normals) as an OBJ");
+    CLI::App* mesh = sub.add_subcommand("export-mesh", "Write the object's mesh (world space, atlas uvs, normals) as OBJ, glTF or GLB (by the extension)");
     mesh->add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-box, sphere-furnace")->required();
-    mesh->add_option("-o,--output", o->output, "Mesh (.obj)")->required();
+    mesh->add_option("-o,--output", o->output, "Mesh (.obj, .gltf + .bin, .glb; the format follows the extension)")->required();
     mesh->add_flag("--json", o->json, "Machine-readable summary on stdout");
     auto a = std::make_shared<ImportArgs>();
     CLI::App* imp = sub.add_subcommand("import", "Import a glTF/FBX/COLLADA/OBJ/PLY scene as scene JSON + one OBJ per object");
@@ -87,6 +87,7 @@ std::function<int()> setup_scene(CLI::App& sub) {
     imp->add_flag("--json", a->json, "Machine-readable summary on stdout");
     return [o, a, info, mesh, imp] {
         if (imp->parsed()) return run_import(*a);
+        if (mesh->parsed()) check_mesh_output(o->output, "--output");
         Scene scene = load_scene_or_builtin(o->scene);
         const Mesh& m = scene.object.mesh;
         Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
@@ -96,7 +97,7 @@ std::function<int()> setup_scene(CLI::App& sub) {
                                  {"bounds_min", vec_json(lo)}, {"bounds_max", vec_json(hi)}};
         if (mesh->parsed()) {
             if (!m.has_uvs()) throw Error(scene.name + ": object", "an object mesh with a UV atlas", "a mesh without uvs");
-            write_obj(o->output, triangle_mesh_of(m));
+            write_mesh(o->output, triangle_mesh_of(m), scene.object.name);
             if (o->json) print(nlohmann::json{{"output", o->output}, {"scene", scene.name}, {"object", object}}.dump(2) + "\n");
             else if (!global_options().quiet)
                 print(fmt::format("{}: wrote {} ({} vertices, {} triangles)\n", scene.name, o->output, m.vertex_count(),

@@ -3,6 +3,7 @@
 #include "command.h"
 
 #ifdef SLF_HAVE_RENDER
+#include "slf/core/image.h"
 #include "slf/core/error.h"
 #include "viewer.h"
 
@@ -36,7 +37,7 @@ std::function<int()> setup_view(CLI::App& sub) {
     sub.add_option("--view", o->view, "radiance, clusters, levels");
     sub.add_option("--msaa", o->msaa, "Samples per pixel")->check(CLI::Range(1, 32));
     sub.add_option("--frames", o->frames, "Close after N frames (0: when the window is closed)")->check(CLI::Range(0, 1000000));
-    sub.add_option("--screenshot", o->screenshot, "With --frames: write the 3D view (PNG) at the last frame");
+    sub.add_option("--screenshot", o->screenshot, "With --frames: write the 3D view at the last frame (.png, .jpg by the extension)");
     sub.add_flag("--no-ui", o->no_ui, "Hide the control panel");
     return [o, camera_opt]() -> int {
 #ifdef SLF_HAVE_RENDER
@@ -64,6 +65,7 @@ std::function<int()> setup_view(CLI::App& sub) {
         v.draw.view = parse_debug_view(o->view, "--view");
         v.draw.shading = parse_shading_space(o->shading, "--shading");
         v.show_ui = !o->no_ui;
+        if (!o->screenshot.empty()) check_ldr_image_output(o->screenshot, "--screenshot");
         v.screenshot = o->screenshot;
         v.frames = o->frames;
         if (!v.screenshot.empty() && v.frames == 0) v.frames = 3;

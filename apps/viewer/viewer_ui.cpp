@@ -67,7 +67,7 @@ std::filesystem::path screenshot_path(const std::filesystem::path& fixed, int co
 }
 
 void write_back_buffer_png(const std::filesystem::path& path, int width, int height) {
-    write_png(path, read_rgb8(0, 0, 0, width, height));
+    write_image(path, read_rgb8(0, 0, 0, width, height));
 }
 
 void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& screenshot, int frames, int frame,

@@ -7,6 +7,7 @@
 #include <stb_image_write.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 
 namespace slf {
@@ -50,6 +51,43 @@ void write_png(const std::filesystem::path& path, const Image8& image) {
     int ok = stbi_write_png(file.temp_path().c_str(), image.width(), image.height(), 3,
                             image.pixels().data(), image.width() * 3);
     if (!ok) throw Error(path.string(), "a writable PNG file", "stbi_write_png failed");
+    file.commit();
+}
+
+ImageFormat image_format_of(const std::filesystem::path& path, const std::string& where) {
+    std::string e = path.extension().string();
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (e == ".png") return ImageFormat::Png;
+    if (e == ".jpg" || e == ".jpeg") return ImageFormat::Jpeg;
+    if (e == ".exr") return ImageFormat::Exr;
+    if (e == ".hdr") return ImageFormat::Hdr;
+    throw Error(where, "an image file named .png, .jpg, .jpeg, .exr or .hdr",
+                "'" + path.string() + "'" + (e.empty() ? " (no extension)" : " (extension " + e + ")"));
+}
+
+bool is_hdr_format(ImageFormat f) { return f == ImageFormat::Exr || f == ImageFormat::Hdr; }
+
+void check_ldr_image_output(const std::filesystem::path& path, const std::string& option) {
+    if (is_hdr_format(image_format_of(path, option)))
+        throw Error(option, "an 8-bit image (.png, .jpg, .jpeg) for the tone-mapped picture",
+                    "'" + path.string() + "' (an HDR format: use the HDR output option)");
+}
+
+void check_hdr_image_output(const std::filesystem::path& path, const std::string& option) {
+    if (!is_hdr_format(image_format_of(path, option)))
+        throw Error(option, "an HDR image (.exr, .hdr) for linear radiance",
+                    "'" + path.string() + "' (an 8-bit format would clip it)");
+}
+
+void write_image(const std::filesystem::path& path, const Image8& image) {
+    const ImageFormat f = image_format_of(path, path.string());
+    if (f == ImageFormat::Png) return write_png(path, image);
+    if (f != ImageFormat::Jpeg)
+        throw Error(path.string(), "an 8-bit image file (.png, .jpg, .jpeg)", "an HDR extension for an 8-bit picture");
+    SLF_CHECK(image.width() > 0 && image.height() > 0);
+    AtomicFile file(path);
+    int ok = stbi_write_jpg(file.temp_path().c_str(), image.width(), image.height(), 3, image.pixels().data(), kJpegQuality);
+    if (!ok) throw Error(path.string(), "a writable JPEG file", "stbi_write_jpg failed");
     file.commit();
 }
 

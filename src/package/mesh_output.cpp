@@ -1,5 +1,12 @@
 #include "slf/package/mesh_output.h"
 
+#include "gltf_writer.h"
+
+#include "slf/core/error.h"
+
+#include <algorithm>
+#include <cctype>
+
 namespace slf {
 
 TriangleMesh triangle_mesh_of(const Mesh& m) {
@@ -15,6 +22,30 @@ TriangleMesh triangle_mesh_of(const Mesh& m) {
     }
     t.triangles = m.triangles;
     return t;
+}
+
+void check_mesh_output(const std::filesystem::path& path, const std::string& option) {
+    std::string e = path.extension().string();
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    if (e != ".obj" && e != ".gltf" && e != ".glb")
+        throw Error(option, "a mesh file named .obj, .gltf or .glb", "'" + path.string() + "'");
+}
+
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name) {
+    check_mesh_output(path, path.string());
+    if (!gltf::is_gltf_path(path)) return write_obj(path, mesh);
+    std::vector<Vec3f> positions(mesh.positions.size()), normals(mesh.positions.size());
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
+        positions[i] = gltf::to_gltf_axes(mesh.positions[i]);
+        Vec3f n = i < mesh.normals.size() ? mesh.normals[i] : Vec3f::UnitZ();
+        n = n.squaredNorm() > 1e-20f && n.allFinite() ? Vec3f(n.normalized()) : Vec3f::UnitZ();
+        normals[i] = gltf::to_gltf_axes(n);
+    }
+    std::vector<Vec2f> uvs = mesh.uvs;
+    if (uvs.size() != positions.size()) uvs.assign(positions.size(), Vec2f::Zero());
+    gltf::Writer w(path);
+    w.add_triangle_mesh(name, positions, normals, {}, uvs, mesh.triangles, -1);
+    w.write();
 }
 
 }  // namespace slf

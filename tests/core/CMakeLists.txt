@@ -1,1 +1,1 @@
-slf_add_test(core SOURCES test_core.cpp DEPS slf::core)
+slf_add_test(core SOURCES test_core.cpp test_image.cpp DEPS slf::core)

@@ -7,7 +7,9 @@
 #include "slf/generate/spherical_harmonics.h"
 #include "slf/package/gltf_export.h"
 #include "slf/package/lightmap.h"
+#include "slf/package/mesh_output.h"
 #include "slf/package/precompute.h"
+#include "slf/slf/image_output.h"
 
 #include "test_util.h"
 
@@ -256,6 +258,50 @@ TEST(GltfExport, GltfWithSideFilesAndTheCommandLine) {
     if (std::getenv("SLF_SKIP_GLTF_VALIDATOR")) GTEST_SKIP() << "SLF_SKIP_GLTF_VALIDATOR set";
     EXPECT_EQ(run_validator(dir / "room.gltf", dir), 0) << slurp(dir / "validator.txt");
     EXPECT_EQ(run_validator(dir / "ball.glb", dir), 0) << slurp(dir / "validator.txt");
+}
+
+}  // namespace
+}  // namespace slf
+
+namespace slf {
+namespace {
+
+// HDR outputs by extension (slf/slf/image_output.h): OpenEXR and Radiance RGBE by signature, and
+// meshes (slf/package/mesh_output.h): OBJ, glTF and GLB.
+TEST(ImageOutput, HdrByExtension) {
+    const std::filesystem::path dir = test::scratch_dir();
+    RgbaImage img;
+    img.width = 4, img.height = 3;
+    img.rgba.assign(4 * 3 * 4, 2.5f);
+    write_image(dir / "a.exr", img);
+    write_image(dir / "a.hdr", img);
+    EXPECT_EQ(read_rgba_exr(dir / "a.exr").rgba.at(5), 2.5f);
+    std::ifstream hdr(dir / "a.hdr", std::ios::binary);
+    std::string magic(10, '\0');
+    hdr.read(magic.data(), 10);
+    EXPECT_EQ(magic, "#?RADIANCE");
+    EXPECT_NE(test::error_of([&] { write_image(dir / "a.png", img); }).find("HDR"), std::string::npos);
+    EXPECT_FALSE(std::filesystem::exists(dir / "a.png"));
+}
+
+TEST(MeshOutput, GlbFollowsTheExtension) {
+    const std::filesystem::path dir = test::scratch_dir();
+    TriangleMesh t = triangle_mesh_of(make_quad_mesh(Vec3f::Zero(), Vec3f(1, 0, 0), Vec3f(0, 1, 0)));
+    write_mesh(dir / "q.glb", t, "quad");
+    write_mesh(dir / "q.gltf", t, "quad");
+    write_mesh(dir / "q.obj", t, "quad");
+    tinygltf::Model model;
+    tinygltf::TinyGLTF loader;
+    std::string err, warn;
+    ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, (dir / "q.glb").string())) << err;
+    ASSERT_EQ(model.meshes.size(), 1u);
+    EXPECT_TRUE(model.meshes[0].primitives[0].attributes.count("TEXCOORD_1"));
+    // +z up becomes +y up: the quad's normal (0, 0, 1) is glTF's (0, 1, 0).
+    const Mesh back = load_mesh(dir / "q.glb");
+    EXPECT_NEAR(back.face_normal(0).y(), 1.0f, 1e-6f);
+    EXPECT_TRUE(std::filesystem::exists(dir / "q.bin"));
+    EXPECT_EQ(load_mesh(dir / "q.obj").triangles.size(), 2u);
+    EXPECT_NE(test::error_of([&] { write_mesh(dir / "q.stl", t); }).find(".obj, .gltf or .glb"), std::string::npos);
 }
 
 }  // namespace

@@ -37,6 +37,22 @@ private:
 
 // Writes a PNG atomically; throws slf::Error on failure.
 void write_png(const std::filesystem::path& path, const Image8& image);
+
+// Image outputs follow their extension (case-insensitive), everywhere: .png, .jpg / .jpeg
+// (8-bit, tone-mapped pictures) and .exr, .hdr (linear HDR: slf/slf/image_output.h). Anything
+// else is an error, raised before any work starts (check_*_image_output).
+enum class ImageFormat { Png, Jpeg, Exr, Hdr };
+// The format a path's extension names; throws slf::Error(where, ...) for any other extension.
+ImageFormat image_format_of(const std::filesystem::path& path, const std::string& where);
+bool is_hdr_format(ImageFormat f);
+// Throws slf::Error(option, ...) unless `path` names an 8-bit format (.png, .jpg, .jpeg).
+void check_ldr_image_output(const std::filesystem::path& path, const std::string& option);
+// Throws slf::Error(option, ...) unless `path` names an HDR format (.exr, .hdr).
+void check_hdr_image_output(const std::filesystem::path& path, const std::string& option);
+// Writes a PNG or a JPEG (quality kJpegQuality) by the extension, atomically. Throws slf::Error
+// for other extensions.
+inline constexpr int kJpegQuality = 95;
+void write_image(const std::filesystem::path& path, const Image8& image);
 // The PNG file's bytes (for containers such as glTF).
 std::vector<std::uint8_t> encode_png(const Image8& image);
 

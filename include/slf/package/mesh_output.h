@@ -10,4 +10,11 @@ namespace slf {
 
 TriangleMesh triangle_mesh_of(const Mesh& mesh);
 
+// Writes a mesh by the extension, atomically: .obj (write_obj), .gltf (+ STEM.bin beside it) or
+// .glb (glTF 2.0 in +y-up axes, docs/conventions.md "Imported scenes": (x, y, z) -> (x, z, -y);
+// the atlas uvs as TEXCOORD_0 and TEXCOORD_1, unit normals, no material). Any other extension
+// is an slf::Error naming `option`; check_mesh_output() raises it before any work.
+void check_mesh_output(const std::filesystem::path& path, const std::string& option);
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name = "mesh");
+
 }  // namespace slf
