@@ -73,7 +73,7 @@ function(slf_add_module name)
 endfunction()
 
 # Modules in dependency order (docs/architecture.md); each src/<module> defines slf_<module>.
-set(SLF_MODULES core dist directions slf compress scene atlas bake material generate package render)
+set(SLF_MODULES core dist directions slf compress scene atlas bake material generate package render osg)
 set(SLF_BUILT_MODULES "")
 foreach(module IN LISTS SLF_MODULES)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)

@@ -111,6 +111,20 @@ stage "render the mirror wall from two viewpoints" bash -c \
    "$0" -q render "$1" --camera look-at:0.9,-1.2,1.1,-0.3,1.5,0.7 --size "$2" --auto-exposure -o "$3/room_mirror_b.png"' \
   "$SLF" "$ROOM" "$ROOM_SIZE" "$OUT" || RENDER_OK=no
 
+# --- the room through OpenSceneGraph (osgSLF, its osgDB kit), beside slf render's closeup ----------
+# osgslf_render: an OSG pbuffer (GLX, so under xvfb-run), the same camera and tone mapping.
+OSG_RENDER="$(dirname "$SLF")/osgslf_render"
+export DEMO_OSG=no
+if [ -x "$OSG_RENDER" ] && command -v xvfb-run >/dev/null 2>&1; then
+  rm -f "$OUT/osg.png" "$OUT/osg.exr"
+  stage "render the room through OpenSceneGraph (osgSLF): camera closeup" bash -c \
+    'timeout 300 xvfb-run -a -s "-screen 0 640x480x24" "$0" "$1" --camera closeup --size "$2" --filter trilinear \
+       --auto-exposure -o "$3/osg.png" --hdr "$3/osg.exr"' "$OSG_RENDER" "$ROOM" "$ROOM_SIZE" "$OUT"
+  [ -f "$OUT/osg.png" ] && DEMO_OSG=yes
+else
+  echo "== OpenSceneGraph render skipped ($OSG_RENDER or xvfb-run missing: build with SLF_OSG=ON)"
+fi
+
 # --- a designer's scene: glTF in (+Y up, no lightmap uvs, emissive lamp, spot light, camera) -------
 stage "write a glTF 2.0 room (scripts/make_demo_gltf.py)" /usr/bin/python3 "$(dirname "$0")/make_demo_gltf.py" "$OUT/gltf_room.gltf"
 stage "import the glTF scene (atlases generated)" bash -c \
@@ -216,6 +230,13 @@ L += [""] + package_section("Whole scene: the cushion room (the paper's Figure 3
     "them all. The last two images look at the half-mirror back wall from two places: the reflection moves with the "
     "viewer, which a diffuse lightmap cannot show. Noise: the preview bake's caustics through the mirror walls "
     "(light reflected by a mirror onto a diffuse wall cannot be sampled by next-event estimation).")
+if os.environ.get("DEMO_OSG") == "yes":
+    L += ["## The room in OpenSceneGraph (osgSLF)", "",
+          "The same package and camera through OpenSceneGraph 3.6: the osgSLF node kit's SLF material (the textures and "
+          "GLSL programs of `slf render` as an `osg::StateSet`, the eye from OSG's cull visitor), rendered off-screen by "
+          "`osgslf_render` (no MSAA; `slf render` here uses 4x). `osgviewer room.slfscene` shows the same "
+          "(README, \"OpenSceneGraph\").", "",
+          "| slf render | OpenSceneGraph (osgSLF) |", "|---|---|", "| ![](room_closeup.png) | ![](osg.png) |", ""]
 gi = load("gltf_import.json")
 L += package_section("A designer's scene: glTF in", "gltf_room.json", ["gltf_room_door.png"],
     "`scripts/make_demo_gltf.py` writes a glTF 2.0 room the way a modelling tool would (+Y up, node hierarchy, "

@@ -1,0 +1,168 @@
+// osgslf_render: renders a scene package (or one .slfc on its mesh) through OpenSceneGraph with
+// osgSLF, off-screen, to a linear HDR EXR and a tone-mapped PNG -- the same camera spellings,
+// image conventions and tone mapping as `slf render`, so the two can be compared (tests/osg)
+// and shown side by side (scripts/demo.sh). The context is an OSG pbuffer (GLX: needs an X
+// display, e.g. xvfb-run); the frame is drawn into an RGBA16F framebuffer object, as slf render's.
+//
+//   osgslf_render INPUT [--mesh M] [--shading texel|fragment] [--filter F] [--lod-bias X] [--camera C]
+//                 [--size WxH] [--near-far camera|auto] [--auto-exposure] [--hdr OUT.exr] [-o OUT.png]
+#include "osgSLF/osgSLF.h"
+
+#include "slf/core/error.h"
+#include "slf/core/image.h"
+#include "slf/package/manifest.h"
+#include "slf/render/camera.h"
+#include "slf/render/tonemap.h"
+#include "slf/slf/exr_io.h"
+
+#include <osg/GLExtensions>
+#include <osg/ValueObject>
+#include <osg/Version>
+#include <osgViewer/Viewer>
+
+#include <cstdio>
+#include <map>
+#include <string>
+
+namespace {
+
+int fail(const std::string& message) {
+    std::fprintf(stderr, "%s\n", message.rfind("error:", 0) == 0 ? message.c_str() : ("error: " + message).c_str());
+    return 2;
+}
+
+slf::Camera camera_of(const std::string& input, const std::string& spec, bool given) {
+    if (slf::is_scene_package(input) && (!given || spec.find(':') == std::string::npos)) {
+        const slf::PackageManifest m = slf::read_package(input);
+        std::string names;
+        for (const auto& c : m.cameras) {
+            if (!given || c.name == spec) {
+                slf::Camera cam = slf::Camera::look_at(c.position, c.look_at);
+                cam.up = c.up;
+                cam.fov_y_deg = c.fov_deg;
+                return cam;
+            }
+            names += (names.empty() ? "" : ", ") + c.name;
+        }
+        if (!given) return slf::Camera::orbit(30, 20, 3);  // slf render's default without cameras
+        throw slf::Error("--camera", "a camera of " + input + " (one of: " + names + ") or orbit:/look-at:", "'" + spec + "'");
+    }
+    return slf::Camera::parse(spec, "--camera");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::map<std::string, std::string> opt = {{"--camera", "orbit:30,20,3"}, {"--size", "640x480"}, {"--shading", "texel"},
+                                              {"--filter", "bilinear"}, {"--lod-bias", "0"}, {"--near-far", "camera"}};
+    std::string input;
+    bool camera_given = false;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "-h" || a == "--help") {
+            std::printf("usage: osgslf_render INPUT(.slfscene | .slfc) [--mesh M] [--shading texel|fragment] "
+                        "[--filter nearest|bilinear|trilinear] [--lod-bias X] [--camera orbit:...|look-at:...|NAME] [--size WxH] "
+                        "[--near-far camera|auto] [--auto-exposure] [--hdr OUT.exr] [-o OUT.png]\n");
+            return 0;
+        }
+        if (a == "--auto-exposure") {
+            opt[a] = "1";
+        } else if (a.rfind("-", 0) == 0) {
+            if (i + 1 >= argc) return fail(a + ": expected a value, found none");
+            if (a != "--mesh" && a != "--shading" && a != "--filter" && a != "--lod-bias" && a != "--near-far" && a != "--camera" && a != "--size" && a != "--hdr" && a != "-o")
+                return fail(a + ": expected one of --mesh --shading --filter --lod-bias --near-far --camera --size --hdr -o, found an unknown option");
+            opt[a] = argv[++i];
+            camera_given = camera_given || a == "--camera";
+        } else if (input.empty()) {
+            input = a;
+        } else {
+            return fail("'" + a + "': expected one input, found a second");
+        }
+    }
+    if (input.empty()) return fail("input: expected a scene package or a .slfc, found none");
+    if (!opt.count("--hdr") && !opt.count("-o")) return fail("-o/--hdr: expected an output (PNG and/or EXR), found none");
+    try {
+        int width = 0, height = 0;
+        char x = 0, extra = 0;
+        if (std::sscanf(opt["--size"].c_str(), "%d%c%d%c", &width, &x, &height, &extra) != 3 || x != 'x' || width < 1 || height < 1 ||
+            width > 16384 || height > 16384)
+            throw slf::Error("--size", "WIDTHxHEIGHT, e.g. 640x480", "'" + opt["--size"] + "'");
+        const slf::Camera cam = camera_of(input, opt["--camera"], camera_given);
+        const osgSLF::Options o = osgSLF::parse_options("shading=" + opt["--shading"] + " filter=" + opt["--filter"] + " lod_bias=" + opt["--lod-bias"]);
+        osg::ref_ptr<osg::Group> scene;
+        osg::Vec3 environment(0, 0, 0);
+        if (slf::is_scene_package(input)) {
+            scene = osgSLF::read_package(input, o);
+            scene->getUserValue("slf_environment", environment);
+        } else {
+            if (!opt.count("--mesh")) throw slf::Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
+            scene = osgSLF::create_object(input, opt["--mesh"], o);
+        }
+
+        osg::ref_ptr<osg::GraphicsContext::Traits> traits = new osg::GraphicsContext::Traits;
+        traits->readDISPLAY();  // $DISPLAY (xvfb-run sets it)
+        traits->setUndefinedScreenDetailsToDefaultScreen();
+        traits->width = width;
+        traits->height = height;
+        traits->pbuffer = true;
+        traits->doubleBuffer = false;
+        traits->alpha = 8;
+        traits->depth = 24;
+        osg::ref_ptr<osg::GraphicsContext> gc = osg::GraphicsContext::createGraphicsContext(traits.get());
+        if (!gc || !gc->valid())
+            throw slf::Error("OpenSceneGraph", "a pbuffer graphics context (GLX: an X display; run under xvfb-run)", "none");
+
+        osgViewer::Viewer viewer;
+        viewer.setThreadingModel(osgViewer::Viewer::SingleThreaded);
+        viewer.setCameraManipulator(nullptr);
+        osg::Camera* camera = viewer.getCamera();
+        camera->setGraphicsContext(gc.get());
+        camera->setViewport(0, 0, width, height);
+        camera->setRenderTargetImplementation(osg::Camera::FRAME_BUFFER_OBJECT);
+        osg::ref_ptr<osg::Image> image = new osg::Image;
+        image->allocateImage(width, height, 1, GL_RGBA, GL_FLOAT);
+        image->setInternalTextureFormat(GL_RGBA16F_ARB);  // slf render's HDR target
+        camera->attach(osg::Camera::COLOR_BUFFER0, image.get());
+        camera->attach(osg::Camera::DEPTH_BUFFER, GL_DEPTH_COMPONENT24);
+        camera->setClearColor(osg::Vec4(environment, 0.0f));
+        camera->setClearMask(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        // camera: slf's near and far planes (0.01, 100); auto: OSG fits them to the scene's bounds
+        // after the cull traversal, as osgviewer does.
+        if (opt["--near-far"] != "camera" && opt["--near-far"] != "auto")
+            throw slf::Error("--near-far", "camera or auto", "'" + opt["--near-far"] + "'");
+        camera->setComputeNearFarMode(opt["--near-far"] == "auto" ? osg::CullSettings::COMPUTE_NEAR_FAR_USING_BOUNDING_VOLUMES
+                                                                   : osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
+        camera->setProjectionMatrixAsPerspective(cam.fov_y_deg, static_cast<double>(width) / height, cam.near_plane, cam.far_plane);
+        camera->setViewMatrixAsLookAt(osg::Vec3d(cam.eye.x(), cam.eye.y(), cam.eye.z()),
+                                      osg::Vec3d(cam.target.x(), cam.target.y(), cam.target.z()),
+                                      osg::Vec3d(cam.up.x(), cam.up.y(), cam.up.z()));
+        viewer.setSceneData(scene.get());
+        viewer.realize();
+        if (!viewer.isRealized()) throw slf::Error("OpenSceneGraph", "a realized viewer", "none");
+        gc->makeCurrent();
+        const std::string context_error = osgSLF::check_context(gc->getState()->getContextID());
+        if (!context_error.empty()) return fail(context_error);
+        viewer.frame();
+
+        // Rows bottom first (GL) -> top first (slf's image order).
+        slf::RgbaImage hdr;
+        hdr.width = width;
+        hdr.height = height;
+        hdr.has_alpha = true;
+        hdr.rgba.resize(static_cast<std::size_t>(width) * height * 4);
+        const auto* src = reinterpret_cast<const float*>(image->data());
+        for (int y = 0; y < height; ++y)
+            std::copy_n(src + static_cast<std::size_t>(height - 1 - y) * width * 4, static_cast<std::size_t>(width) * 4,
+                        hdr.rgba.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y) * width * 4));
+        if (opt.count("--hdr")) slf::write_rgba_exr(opt["--hdr"], hdr, slf::ExrPixelType::Half);
+        slf::ToneMapSettings tm;  // slf render's defaults: neutral, exposure 0
+        tm.auto_exposure = opt.count("--auto-exposure") > 0;
+        if (opt.count("-o")) slf::write_png(opt["-o"], slf::tone_map_image(hdr, tm));
+        const osg::GLExtensions* ext = osg::GLExtensions::Get(gc->getState()->getContextID(), false);
+        std::printf("%s: %dx%d through OpenSceneGraph %s, OpenGL %.1f\n", opt.count("-o") ? opt["-o"].c_str() : opt["--hdr"].c_str(),
+                    width, height, osgGetVersion(), ext ? ext->glVersion : 0.0f);
+        return 0;
+    } catch (const std::exception& e) {
+        return fail(e.what());
+    }
+}
