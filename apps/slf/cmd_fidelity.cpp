@@ -1,19 +1,25 @@
 // slf fidelity SCENE --btf M.btf.exr --camera NAME -o report/: the trust report. How far is the
 // real-time image of the compressed SLF from a converged path-traced picture of the same camera,
 // and which stage of the pipeline the difference comes from -- each stage measured by successive
-// substitution: the images R1..R4 each add one approximation to the previous one, all rendered by
-// the real-time renderer from the same camera, and every stage's share is the growth of the
-// relative RMSE (over the object's pixels) against the reference when it is substituted in, so the
-// shares add up exactly to the final image's error (a telescoping sum):
-//   reference  path-traced picture with the BTF on the object (seed 1; seed 2 gives the noise)
-//   R1  the reference outgoing SLF (path-traced, full GI incl. self-interreflection) on the
-//       atlas's texels and the 8 x 8 parabolic view directions: discretisation, direction
-//       resampling, spatial filtering and mip selection, and that bake's own noise
-//   R2  naive generation from the baked incoming SLF: + neglected self-interreflection
-//   R3  generation in the chosen basis (default sh:6): + basis truncation
-//   R4  the local PCA .slfc of R3's SLF (C x K): + compression -- the real-time image
-// R1..R3 are stored "near-losslessly" (local PCA with many clusters and components; its fit
-// error is reported) since the renderer draws only .slfc files.
+// substitution: the images S1..S8 each add one approximation to the previous one, and every
+// stage's share is the growth of the relative RMSE (over the object's pixels, the reference's
+// noise variance removed) against the reference when it is substituted in, so the shares add up
+// exactly to the final image's error (a telescoping sum):
+//   reference  path-traced picture with the BTF on the object (mean of seeds S, S + 1; their
+//              difference is its noise)
+//   S1  per atlas texel the radiance towards the camera (a bake of the one direction each texel
+//       is seen from; two seeds, noise removed), bilinear on level 0: the atlas discretisation
+//   S2  the reference outgoing SLF (path-traced, full GI incl. self-interreflection; two seeds,
+//       noise removed) on the 8 x 8 parabolic map, level 0: + direction discretisation
+//   S3  the same image with that bake's noise kept: + bake noise
+//   S4  the same SLF through the real-time filter and mip levels: + spatial filtering and mips
+//   S5  naive generation from the baked incoming SLF: + neglected self-interreflection
+//   S6  generation in the chosen basis (default sh:6): + basis truncation
+//   S7  the local PCA .slfc of S6's SLF (C x K): + compression
+//   S8  `slf render` of that .slfc (GPU; MSAA 4): + the real-time renderer against its CPU
+//       reference -- the real-time image
+// S1..S7 are drawn by the CPU reference renderer (render/reference_renderer.h: the shaders'
+// arithmetic, texel shading, bilinear) from SLFs held losslessly (compress/lossless.h).
 //
 // The perceptual metric is a FLIP-like difference of the tone-mapped pictures: the mean and 99th
 // percentile of CIE76 Delta E between the CIELAB values of the two 8-bit sRGB images after a 3 x 3
@@ -24,7 +30,10 @@
 #include "fidelity.h"
 
 #include "slf/bake/bake.h"
+#include "slf/bake/path_tracer.h"
+#include "slf/bake/random.h"
 #include "slf/compress/compressor.h"
+#include "slf/compress/lossless.h"
 #include "slf/compress/metrics.h"
 #include "slf/compress/slfc_io.h"
 #include "slf/core/atomic_file.h"
@@ -34,6 +43,7 @@
 #include "slf/generate/generator.h"
 #include "slf/material/btf_io.h"
 #include "slf/package/mesh_output.h"
+#include "slf/scene/atlas.h"
 #include "slf/scene/scene.h"
 #include "slf/slf/synth.h"
 
@@ -55,8 +65,82 @@ PackageCamera scene_camera(const std::string& scene_name, const std::string& nam
 
 namespace {
 
-constexpr int kNearLosslessClusters = 96;    // x (16 + 1) basis layers: within llvmpipe's 2048
-constexpr int kNearLosslessComponents = 16;  // the renderer's most (SlfMaterial::kMaxComponents)
+// Samples per texel of the bake towards the camera, per sample of the SLF bakes: it traces one
+// direction per texel where they trace 64, so 16 x the samples cost a quarter of their rays.
+constexpr int kEyeSppFactor = 16;
+
+// Per atlas texel, the radiance leaving it towards the camera's eye: the outgoing bake with the
+// one direction the camera sees each texel from, where the SLF interpolates an 8 x 8 map. Traced
+// as bake_outgoing() traces the BTF (the same carrier material, stochastic bilinear BTF texels).
+struct EyeBake {
+    int side = 0;
+    std::vector<Vec3f> radiance;
+    std::vector<std::uint8_t> valid;
+    // The values with the compressor's gutter dilation (2 rings of the 8-neighbourhood), so that
+    // bilinear filtering at chart edges reads what it reads in an .slfc.
+    std::vector<Vec3f> dilated(int rings) const {
+        std::vector<Vec3f> v = radiance;
+        std::vector<std::uint8_t> filled = valid;
+        static constexpr int kOffsets[8][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
+        for (int r = 0; r < rings; ++r) {
+            std::vector<std::uint8_t> next = filled;
+            for (int y = 0; y < side; ++y)
+                for (int x = 0; x < side; ++x) {
+                    const size_t t = static_cast<size_t>(y) * side + x;
+                    if (filled[t]) continue;
+                    for (const auto& o : kOffsets) {
+                        const int nx = x + o[0], ny = y + o[1];
+                        if (nx < 0 || ny < 0 || nx >= side || ny >= side) continue;
+                        const size_t s = static_cast<size_t>(ny) * side + nx;
+                        if (!filled[s]) continue;
+                        v[t] = v[s];
+                        next[t] = 1;
+                        break;
+                    }
+                }
+            filled.swap(next);
+        }
+        return v;
+    }
+};
+
+EyeBake bake_towards_eye(const Scene& scene, const Btf& btf, float uv_scale, const Vec3f& eye, int side, int spp, std::uint64_t seed) {
+    const AtlasSampling atlas = sample_atlas(scene.object.mesh, side, side, scene.name + ": object");
+    PathTracerOptions po;
+    po.object_material = scene.object.material;
+    po.object_material.emission = Vec3f::Zero();
+    po.object_material.mirror = 0;
+    po.object_btf = &btf;
+    po.btf_uv_scale = uv_scale;
+    const PathTracer tracer(scene, po);
+    EyeBake e;
+    e.side = side;
+    e.radiance.assign(static_cast<size_t>(side) * side, Vec3f::Zero());
+    e.valid = atlas.valid;
+    constexpr std::uint64_t kStream = 0x657965;  // "eye": streams apart from the SLF bakes'
+    parallel_for(static_cast<size_t>(side), 1, [&](size_t y0, size_t y1) {
+        RayCount rc;
+        for (size_t y = y0; y < y1; ++y)
+            for (int x = 0; x < side; ++x) {
+                const size_t t = y * static_cast<size_t>(side) + static_cast<size_t>(x);
+                if (!atlas.valid[t]) continue;
+                const AtlasTexel& texel = atlas.texels[t];
+                Vec3f local = texel.frame.to_local((eye - texel.position).normalized());
+                local.z() = std::max(local.z(), 1e-3f);  // seen from below: not drawn (masked)
+                const Vec3f wo = texel.frame.to_world(local.normalized());
+                const float u = uv_scale * (static_cast<float>(x) + 0.5f) / static_cast<float>(side);
+                const float v = uv_scale * (static_cast<float>(y) + 0.5f) / static_cast<float>(side);
+                Pcg32 rng(stream_key(seed, t, kStream));
+                Vec3f sum = Vec3f::Zero();
+                for (int s = 0; s < spp; ++s) {
+                    const float xi_u = rng.next(), xi_v = rng.next();
+                    sum += tracer.outgoing(texel, btf.texel_at_stochastic(u, v, xi_u, xi_v), wo, rng, rc);
+                }
+                e.radiance[t] = sum / static_cast<float>(spp);
+            }
+    });
+    return e;
+}
 
 struct Metrics {
     double rel_rmse = 0;
@@ -246,92 +330,131 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
             if (i % 4 != 3) ref.rgba[i] = 0.5f * (ref_a.rgba[i] + ref_b.rgba[i]);
         write_rgba_exr(out / "reference.exr", ref, ExrPixelType::Float);
 
-        // The SLFs of each stage.
+        // The SLFs of each stage. The reference outgoing SLF is baked with two seeds: their mean is
+        // the stage's SLF, their difference its noise.
         const DirectionSet views = DirectionSet::parabolic(8);
         BakeOptions bo;
         bo.width = bo.height = o->atlas, bo.spp = o->spp_bake, bo.seed = o->seed, bo.directions = views;
-        progress_message("fidelity: reference outgoing SLF (BTF, full GI)");
-        const SurfaceLightField lo_ref = bake_outgoing(scene, btf, o->uv_scale, bo);
-        BakeOptions bn = bo;
-        bn.directions = incoming;
+        progress_message("fidelity: reference outgoing SLF (BTF, full GI; 2 seeds)");
+        const SurfaceLightField lo_ref_a = bake_outgoing(scene, btf, o->uv_scale, bo);
+        bo.seed = o->seed + 1;
+        const SurfaceLightField lo_ref_b = bake_outgoing(scene, btf, o->uv_scale, bo);
+        SurfaceLightField lo_ref(lo_ref_a.width(), lo_ref_a.height(), lo_ref_a.directions());
+        for (std::size_t t = 0; t < lo_ref.texel_count(); ++t) lo_ref.set_valid(t, lo_ref_a.valid(t));
+        for (std::size_t i = 0; i < lo_ref.value_count(); ++i) lo_ref.data()[i] = 0.5f * (lo_ref_a.data()[i] + lo_ref_b.data()[i]);
+        progress_message(fmt::format("fidelity: radiance towards the camera per texel ({} spp; 2 seeds)", kEyeSppFactor * o->spp_bake));
+        const EyeBake eye_a = bake_towards_eye(scene, btf, o->uv_scale, cam.position, o->atlas, kEyeSppFactor * o->spp_bake, o->seed);
+        const EyeBake eye_b = bake_towards_eye(scene, btf, o->uv_scale, cam.position, o->atlas, kEyeSppFactor * o->spp_bake, o->seed + 1);
+        BakeOptions bn;
+        bn.width = bn.height = o->atlas, bn.spp = o->spp_bake, bn.seed = o->seed, bn.directions = incoming;
         progress_message("fidelity: incoming SLF");
         const SurfaceLightField li = bake_incoming(scene, bn);
         GenerateOptions g;
         g.uv_scale = o->uv_scale;
         const SurfaceLightField lo_naive = generate(li, btf, BasisSpec::naive(), views, g, nullptr, o->btf);
         const SurfaceLightField lo_basis = generate(li, btf, basis, views, g, nullptr, o->btf);
+        progress_message("fidelity: compressing the real-time SLF");
+        const CompressedSlf realtime = compress_with(lo_basis, o->clusters, o->components, o->seed);
 
-        progress_message("fidelity: compressing the stage SLFs");
-        struct Stage {
-            std::string key, title;
-            CompressedSlf slfc;
-        };
-        std::vector<Stage> stages;
-        stages.push_back({"R1_reference_slf", "R1: reference outgoing SLF on the atlas x parabolic 8 x 8 (discretisation, direction resampling, spatial filter and mips, bake noise)",
-                          compress_with(lo_ref, kNearLosslessClusters, kNearLosslessComponents, o->seed)});
-        stages.push_back({"R2_naive", "R2: naive generation from the incoming SLF (+ neglected self-interreflection)",
-                          compress_with(lo_naive, kNearLosslessClusters, kNearLosslessComponents, o->seed)});
-        stages.push_back({"R3_basis", "R3: generation in " + basis.name() + " (+ basis truncation)",
-                          compress_with(lo_basis, kNearLosslessClusters, kNearLosslessComponents, o->seed)});
-        stages.push_back({"R4_realtime", fmt::format("R4: local PCA {} x {} (+ compression): the real-time image", o->clusters, o->components),
-                          compress_with(lo_basis, o->clusters, o->components, o->seed)});
-        write_obj(out / "object.obj", triangle_mesh_of(scene.object.mesh));
-        std::vector<FidelityRender> renders;
-        for (const auto& s : stages) {
-            write_slfc(out / (s.key + ".slfc"), s.slfc);
-            renders.push_back({out / (s.key + ".slfc"), out / "object.obj"});
-        }
-        progress_message("fidelity: real-time renders");
-        std::string renderer;
+        // The stage images: every stage but the last drawn by the CPU reference renderer (the
+        // GLSL shaders' arithmetic on the CPU, render/reference_renderer.h) from SLFs held
+        // losslessly (compress/lossless.h: one cluster per texel), the last by `slf render`.
+        const CompressedSlf slf_ref_a = lossless_compressed(lo_ref_a), slf_ref_b = lossless_compressed(lo_ref_b),
+                            ref_mean = lossless_compressed(lo_ref), naive = lossless_compressed(lo_naive),
+                            basis_slfc = lossless_compressed(lo_basis);
+        const fs::path mesh_path = out / "object.obj";
+        write_obj(mesh_path, triangle_mesh_of(scene.object.mesh));
+        write_slfc(out / "realtime.slfc", realtime);
         const PackageCamera pc{cam.name, cam.position, cam.look_at, cam.up, cam.fov_deg, width, height};
-        const std::vector<RgbaImage> images = render_for_fidelity(renders, pc, width, height, &renderer);
+        progress_message("fidelity: stage images (CPU reference renderer)");
+        const RgbaImage e_a = render_texel_values_for_fidelity(mesh_path, ref_mean, eye_a.dilated(CompressOptions{}.gutter_rings), pc, width, height);
+        const RgbaImage e_b = render_texel_values_for_fidelity(mesh_path, ref_mean, eye_b.dilated(CompressOptions{}.gutter_rings), pc, width, height);
+        RgbaImage e_mean = e_a;
+        for (size_t i = 0; i < e_mean.rgba.size(); ++i) e_mean.rgba[i] = 0.5f * (e_a.rgba[i] + e_b.rgba[i]);
+        const std::vector<RgbaImage> cpu = render_cpu_for_fidelity(
+            mesh_path, {{&slf_ref_a, 0}, {&slf_ref_b, 0}, {&ref_mean, 0}, {&ref_mean, -1}, {&naive, -1}, {&basis_slfc, -1}, {&realtime, -1}}, pc,
+            width, height);
+        progress_message("fidelity: real-time render");
+        std::string renderer;
+        const std::vector<RgbaImage> gpu = render_for_fidelity({{out / "realtime.slfc", mesh_path}}, pc, width, height, &renderer);
 
         // Metrics over the object's pixels.
-        const std::vector<std::uint8_t> mask = object_mask(first_hit, images.back());
+        const std::vector<std::uint8_t> mask = object_mask(first_hit, gpu.back());
         const float ev = exposure_for_fidelity(ref);
         const Image8 ref_ldr = tone_map_for_fidelity(ref, ev);
         write_png(out / "reference.png", ref_ldr);
         const std::vector<Vec3d> ref_lab = blurred_lab(ref_ldr);
-        // The reference's noise: |a - b|^2 / 4 summed over the object's pixels is the variance of
-        // the two-seed mean; relative to the reference's energy, its square root is the noise RMSE.
-        double noise_sq = 0, ref_sq = 0;
+        // A two-seed mean's noise: |a - b|^2 / 4 summed over the object's pixels is its variance;
+        // relative to the reference's energy, its square root is the noise RMSE.
+        auto noise_of = [&](const RgbaImage& a, const RgbaImage& b) {
+            double sq = 0;
+            for (size_t i = 0; i < mask.size(); ++i)
+                if (mask[i])
+                    for (int c = 0; c < 3; ++c) {
+                        const double d = a.rgba[i * 4 + static_cast<size_t>(c)] - b.rgba[i * 4 + static_cast<size_t>(c)];
+                        sq += d * d / 4;
+                    }
+            return sq;
+        };
+        double ref_sq = 0;
         for (size_t i = 0; i < mask.size(); ++i)
             if (mask[i])
-                for (int c = 0; c < 3; ++c) {
-                    const double d = ref_a.rgba[i * 4 + static_cast<size_t>(c)] - ref_b.rgba[i * 4 + static_cast<size_t>(c)];
-                    noise_sq += d * d / 4;
-                    ref_sq += double(ref.rgba[i * 4 + static_cast<size_t>(c)]) * ref.rgba[i * 4 + static_cast<size_t>(c)];
-                }
-        const double noise_rel = std::sqrt(noise_sq / std::max(ref_sq, 1e-30));
+                for (int c = 0; c < 3; ++c) ref_sq += double(ref.rgba[i * 4 + static_cast<size_t>(c)]) * ref.rgba[i * 4 + static_cast<size_t>(c)];
+        const double noise_sq = noise_of(ref_a, ref_b), eye_noise_sq = noise_of(e_a, e_b), bake_noise_sq = noise_of(cpu[0], cpu[1]);
+        auto relative = [&](double sq) { return std::sqrt(sq / std::max(ref_sq, 1e-30)); };
+        const double noise_rel = relative(noise_sq);
+
+        // Successive substitution: each row's image and the noise variance removed from its error.
+        struct Stage {
+            std::string key, title;
+            const RgbaImage* image;
+            double removed_sq;  // noise variance removed besides the reference's
+        };
+        const std::vector<Stage> stages = {
+            {"S1_texels", "atlas discretisation: radiance towards the camera per texel, bilinear on level 0 (that bake's noise removed)",
+             &e_mean, eye_noise_sq},
+            {"S2_directions", "direction discretisation: the reference outgoing SLF on the 8 x 8 parabolic map, level 0 (its bake noise removed)",
+             &cpu[2], bake_noise_sq},
+            {"S3_bake_noise", "noise of the reference outgoing bake (the same image, its noise kept)", &cpu[2], 0},
+            {"S4_filter", "spatial filtering and mip selection: the same SLF through the real-time filter and levels", &cpu[3], 0},
+            {"S5_naive", "neglected self-interreflection: naive generation from the incoming SLF", &cpu[4], 0},
+            {"S6_basis", "basis truncation: generation in " + basis.name(), &cpu[5], 0},
+            {"S7_compression", fmt::format("compression: the local PCA {} x {} .slfc", o->clusters, o->components), &cpu[6], 0},
+            {"S8_realtime", "real-time renderer against its CPU reference (GPU arithmetic, MSAA 4): the real-time image", &gpu[0], 0}};
         nlohmann::json stage_json = nlohmann::json::array();
         double previous = 0;
         std::vector<Metrics> ms;
-        for (size_t k = 0; k < stages.size(); ++k) {
-            const Metrics m = compare(images[k], ref, ref_lab, mask, ev, noise_sq);
+        for (const Stage& st : stages) {
+            const Metrics m = compare(*st.image, ref, ref_lab, mask, ev, noise_sq + st.removed_sq);
             ms.push_back(m);
-            write_rgba_exr(out / (stages[k].key + ".exr"), images[k], ExrPixelType::Half);
-            write_png(out / (stages[k].key + ".png"), tone_map_for_fidelity(images[k], ev));
-            stage_json.push_back({{"stage", stages[k].key}, {"title", stages[k].title}, {"metrics", metrics_json(m)},
-                                  {"added_relative_rmse", m.rel_rmse_denoised - previous},
-                                  {"slfc_fit_relative_rms", stages[k].slfc.fit_relative_rms},
-                                  {"clusters", stages[k].slfc.clusters}, {"components", stages[k].slfc.components}});
+            write_rgba_exr(out / (st.key + ".exr"), *st.image, ExrPixelType::Half);
+            write_png(out / (st.key + ".png"), tone_map_for_fidelity(*st.image, ev));
+            stage_json.push_back({{"stage", st.key},
+                                  {"title", st.title},
+                                  {"metrics", metrics_json(m)},
+                                  {"noise_removed_relative_rmse", relative(st.removed_sq)},
+                                  {"added_relative_rmse", m.rel_rmse_denoised - previous}});
             previous = m.rel_rmse_denoised;
         }
         const Metrics& final_m = ms.back();
+        const RgbaImage& realtime_image = gpu[0];
         // The difference (signed, linear) and the relative-error heat map of the real-time image.
         RgbaImage diff = ref;
         for (size_t i = 0; i < mask.size(); ++i)
             for (int c = 0; c < 4; ++c)
                 diff.rgba[i * 4 + static_cast<size_t>(c)] =
-                    c == 3 ? float(mask[i]) : mask[i] ? images.back().rgba[i * 4 + static_cast<size_t>(c)] - ref.rgba[i * 4 + static_cast<size_t>(c)] : 0.0f;
+                    c == 3 ? float(mask[i]) : mask[i] ? realtime_image.rgba[i * 4 + static_cast<size_t>(c)] - ref.rgba[i * 4 + static_cast<size_t>(c)] : 0.0f;
         write_rgba_exr(out / "difference.exr", diff, ExrPixelType::Float);
         constexpr double kHeatScale = 0.10;  // white = 10 % relative error
-        write_png(out / "heat_realtime.png", heat_map(images.back(), ref, mask, kHeatScale));
+        write_png(out / "heat_realtime.png", heat_map(realtime_image, ref, mask, kHeatScale));
 
         nlohmann::json report = {
             {"scene", scene.name}, {"object", scene.object.name}, {"camera", cam.name}, {"btf", o->btf}, {"uv_scale", o->uv_scale},
             {"image", {{"width", width}, {"height", height}, {"spp", o->spp_image}}},
-            {"slf", {{"atlas", o->atlas}, {"spp", o->spp_bake}, {"incoming", incoming.name()}, {"views", views.name()}, {"basis", basis.name()}}},
+            {"slf", {{"atlas", o->atlas}, {"spp", o->spp_bake}, {"spp_towards_camera", kEyeSppFactor * o->spp_bake},
+                     {"incoming", incoming.name()}, {"views", views.name()}, {"basis", basis.name()}}},
+            {"realtime_slfc", {{"clusters", realtime.clusters}, {"components", realtime.components},
+                               {"fit_relative_rms", realtime.fit_relative_rms}}},
             {"renderer", renderer},
             {"reference_noise_relative_rmse", noise_rel},
             {"stages", stage_json},
@@ -346,7 +469,7 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
                           "of the {} x {} local PCA .slfc on {} ({}).\n\n",
                           o->btf, o->uv_scale, width, height, o->spp_image, o->clusters, o->components, renderer, basis.name());
         md += "| reference (path traced) | real-time | relative error (white = 10 %) |\n|---|---|---|\n";
-        md += "| ![reference](reference.png) | ![real-time](R4_realtime.png) | ![heat map](heat_realtime.png) |\n\n";
+        md += "| ![reference](reference.png) | ![real-time](S8_realtime.png) | ![heat map](heat_realtime.png) |\n\n";
         md += fmt::format("**Real-time vs reference over the object's {} pixels: relative RMSE {:.2f} % with the "
                           "reference's noise removed** ({:.2f} % against the noisy reference, whose own noise is {:.2f} %), per channel "
                           "{:.2f} / {:.2f} / {:.2f} %, mean ratio {:.3f} / {:.3f} / {:.3f}; Delta E (blurred CIELAB) mean {:.2f}, "
@@ -358,23 +481,27 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         md += "The reference is the mean of two path-traced pictures (seeds S and S + 1); their difference estimates its "
               "noise, whose variance is removed from every squared error (an unbiased estimate of the error against the "
               "converged picture). Each row substitutes one more approximation; its share is the growth of that "
-              "noise-removed relative RMSE, so the shares add up to the real-time image's error. R1-R3 are stored "
-              "near-losslessly (local PCA with many clusters and components: their fit error is in the last column).\n\n";
-        md += "| stage | relative RMSE (noise removed) | against the noisy reference | share | Delta E mean | .slfc fit error |\n"
-              "|---|---:|---:|---:|---:|---:|\n";
-        md += fmt::format("| path-tracing noise of the reference (two-seed mean) | | {:.2f} % | (removed) | | |\n", 100 * noise_rel);
+              "noise-removed relative RMSE, so the shares add up to the real-time image's error. Rows S1 and S2 also "
+              "remove the noise of their own two-seed bakes; S3 puts the outgoing bake's noise back. S1-S7 are drawn by "
+              "the CPU reference renderer (the shaders' arithmetic; texel shading, bilinear, no MSAA) from SLFs held "
+              "losslessly; S8 is `slf render`'s image.\n\n";
+        md += "| stage | relative RMSE (noise removed) | against the noisy reference | share | Delta E mean |\n"
+              "|---|---:|---:|---:|---:|\n";
+        md += fmt::format("| path-tracing noise of the reference (two-seed mean) | | {:.2f} % | (removed) | |\n", 100 * noise_rel);
         previous = 0;
         for (size_t k = 0; k < stages.size(); ++k) {
-            md += fmt::format("| {} | {:.2f} % | {:.2f} % | {:+.2f} % | {:.2f} | {:.3f} % |\n", stages[k].title,
+            md += fmt::format("| {}: {} | {:.2f} % | {:.2f} % | {:+.2f} % | {:.2f} |\n", stages[k].key, stages[k].title,
                               100 * ms[k].rel_rmse_denoised, 100 * ms[k].rel_rmse, 100 * (ms[k].rel_rmse_denoised - previous),
-                              ms[k].delta_e_mean, 100 * stages[k].slfc.fit_relative_rms);
+                              ms[k].delta_e_mean);
             previous = ms[k].rel_rmse_denoised;
         }
-        md += fmt::format("| **sum of the shares = the real-time image's error** | | | **{:.2f} %** | | |\n\n",
+        md += fmt::format("| **sum of the shares = the real-time image's error** | | | **{:.2f} %** | |\n\n",
                           100 * final_m.rel_rmse_denoised);
-        md += "Stage images: R1_reference_slf.png, R2_naive.png, R3_basis.png, R4_realtime.png (HDR: .exr); the signed "
-              "difference real-time minus reference: difference.exr. A negative share means that approximation happened to "
-              "cancel part of an earlier one.\n";
+        md += fmt::format("The real-time .slfc's own fit error: {:.3f} % relative RMS over the SLF's values. Stage images: "
+                          "S1_texels.png ... S8_realtime.png (HDR: .exr); the signed difference real-time minus reference: "
+                          "difference.exr. A negative share means that approximation happened to cancel part of an earlier "
+                          "one (or, in S2 and S3, that a bake's noise estimate exceeds what its image adds).\n",
+                          100 * realtime.fit_relative_rms);
         write_file_atomic(out / "report.md", md);
         if (o->json) print(report.dump(2) + "\n");
         else if (!global_options().quiet)

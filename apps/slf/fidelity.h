@@ -4,6 +4,7 @@
 // pictures), which share only these plain types.
 #pragma once
 
+#include "slf/compress/compressed_slf.h"
 #include "slf/core/image.h"
 #include "slf/package/manifest.h"
 #include "slf/slf/exr_io.h"
@@ -24,6 +25,20 @@ struct FidelityRender {
 // Returns also the renderer's description.
 std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const PackageCamera& camera, int width,
                                            int height, std::string* renderer);
+
+// One CPU render (render/reference_renderer.h) of a .slfc in memory, with the real-time image's
+// draw settings (texel shading, bilinear): max_level 0 reads level 0 only (no mip selection),
+// -1 every level. No MSAA.
+struct FidelityCpuRender {
+    const CompressedSlf* slfc = nullptr;
+    int max_level = -1;
+};
+std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path& mesh, const std::vector<FidelityCpuRender>& renders,
+                                               const PackageCamera& camera, int width, int height);
+// Per-texel radiance values of the level-0 atlas (`layout`'s size; row-major, texel = y * W + x)
+// drawn as the texel shader filters a level-0 texel's radiance (bilinear, level 0, no MSAA).
+RgbaImage render_texel_values_for_fidelity(const std::filesystem::path& mesh, const CompressedSlf& layout,
+                                           const std::vector<Vec3f>& values, const PackageCamera& camera, int width, int height);
 
 // Tone-maps (neutral, exposure `ev`) an HDR image to 8 bits.
 Image8 tone_map_for_fidelity(const RgbaImage& hdr, float ev);

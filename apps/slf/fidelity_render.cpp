@@ -5,6 +5,7 @@
 #include "slf/compress/slfc_io.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
+#include "slf/render/reference_renderer.h"
 #include "slf/render/tonemap.h"
 #include "slf/scene/mesh.h"
 #endif
@@ -35,6 +36,43 @@ std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& re
     return out;
 }
 
+namespace {
+
+Camera render_camera(const PackageCamera& c) {
+    Camera cam = Camera::look_at(c.position, c.look_at);
+    cam.up = c.up;
+    cam.fov_y_deg = c.fov_deg;
+    return cam;
+}
+
+}  // namespace
+
+std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path& mesh_path, const std::vector<FidelityCpuRender>& renders,
+                                               const PackageCamera& c, int width, int height) {
+    const Mesh mesh = prepare_mesh_for_rendering(load_mesh(mesh_path), mesh_path.string());
+    const Camera cam = render_camera(c);
+    std::vector<RgbaImage> out;
+    for (const auto& f : renders) {
+        check_atlas_fits(mesh, *f.slfc, "slf fidelity");
+        SlfDrawSettings s;
+        s.max_level = f.max_level;
+        out.push_back(render_reference(mesh, *f.slfc, cam, width, height, s));
+    }
+    return out;
+}
+
+RgbaImage render_texel_values_for_fidelity(const std::filesystem::path& mesh_path, const CompressedSlf& layout,
+                                           const std::vector<Vec3f>& values, const PackageCamera& c, int width, int height) {
+    SLF_CHECK(values.size() == static_cast<std::size_t>(layout.atlas_width) * layout.atlas_height, "texel values of the atlas");
+    const Mesh mesh = prepare_mesh_for_rendering(load_mesh(mesh_path), mesh_path.string());
+    check_atlas_fits(mesh, layout, "slf fidelity");
+    return render_reference_with(mesh, render_camera(c), width, height, [&](const ShadePoint& sp) {
+        return filter_radiance(layout, sp.uv, 0.0f, SpatialFilter::Bilinear, [&](int, int x, int y) {
+            return values[static_cast<std::size_t>(y) * static_cast<std::size_t>(layout.atlas_width) + static_cast<std::size_t>(x)];
+        });
+    });
+}
+
 Image8 tone_map_for_fidelity(const RgbaImage& hdr, float ev) {
     ToneMapSettings tm;
     tm.op = ToneMapper::Neutral;
@@ -50,6 +88,14 @@ float exposure_for_fidelity(const RgbaImage& hdr) {
 }
 #else
 std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>&, const PackageCamera&, int, int, std::string*) {
+    throw Error("slf fidelity", "a build with the render module", "none");
+}
+std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path&, const std::vector<FidelityCpuRender>&, const PackageCamera&,
+                                               int, int) {
+    throw Error("slf fidelity", "a build with the render module", "none");
+}
+RgbaImage render_texel_values_for_fidelity(const std::filesystem::path&, const CompressedSlf&, const std::vector<Vec3f>&,
+                                           const PackageCamera&, int, int) {
     throw Error("slf fidelity", "a build with the render module", "none");
 }
 Image8 tone_map_for_fidelity(const RgbaImage&, float) { throw Error("slf fidelity", "a build with the render module", "none"); }

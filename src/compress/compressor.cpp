@@ -4,6 +4,8 @@
 #include "slf/compress/compressor.h"
 
 #include "slf/core/error.h"
+#include "slf/core/fault_injection.h"
+#include "slf/core/memory_limit.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
 #include "slf/slf/exr_io.h"
@@ -38,6 +40,42 @@ FitData make_fit_data(const SurfaceLightField& s, const std::vector<std::uint32_
     for (std::size_t t = 0; t < s.texel_count(); ++t)
         if (count ? (*count)[t] > 0 : s.valid(t)) d.rows.push_back(static_cast<std::uint32_t>(t));
     return d;
+}
+
+std::size_t fitted_values(const DirectionSet& map) {
+    std::size_t n = 0;
+    for (std::size_t d = 0; d < map.size(); ++d) n += map.in_domain(d) ? 3 : 0;
+    return n;
+}
+
+// Refuses, before anything is allocated, a fit this input cannot support or this machine cannot
+// hold. Fitted values per texel (dims: 3 per in-disk direction of the parabolic map) cost per
+// fitting thread 24 dims^2 bytes (the float product, two double accumulators and the float
+// eigen-problem of a cluster's covariance) and per cluster an O(dims^3) eigen-solve: on a 16^2
+// atlas, --map-side 64 (9684 values) took 2.9 GB and 90 s. A map finer than the default must
+// therefore have at least as many valid texels as values: with fewer, every covariance has rank
+// below its size, and a finer map adds unknowns but no data. The default map is always allowed
+// (small objects of a scene have few texels).
+void check_fit_size(const SurfaceLightField& input, const CompressOptions& options) {
+    const DirectionSet map = DirectionSet::parabolic(options.map_side);
+    const std::size_t dims = fitted_values(map), valid = input.valid_count();
+    const std::size_t default_dims = fitted_values(DirectionSet::parabolic(CompressOptions{}.map_side));
+    if (dims > default_dims && dims > valid)
+        throw Error("--map-side", fmt::format("a parabolic map with at most as many fitted values per texel as the input has "
+                                              "valid texels ({}), or the default --map-side {}",
+                                              valid, CompressOptions{}.map_side),
+                    fmt::format("--map-side {}: {} values per texel", options.map_side, dims));
+    const double threads = static_cast<double>(std::max(1, hardware_threads()));
+    const double C = options.method == CompressionMethod::Pca ? 1.0 : options.clusters;
+    const double K = options.method == CompressionMethod::Vq ? 0.0 : options.components;
+    const double resampled = input.directions() == map ? 0.0 : double(input.texel_count()) * double(map.size()) * 3 * 4;
+    const double bytes = resampled + threads * 24.0 * double(dims) * double(dims) + 2.0 * C * (K + 1) * double(dims) * 4 +
+                         double(valid) * (K + 2) * 4;
+    if (bytes > static_cast<double>(memory_limit_bytes()))
+        throw Error("compress", fmt::format("a fit within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
+                    fmt::format("about {:.0f} bytes for {} values per texel (--map-side {}), {} clusters x {} components, "
+                                "{} threads",
+                                bytes, dims, options.map_side, C, K, threads));
 }
 
 }  // namespace
@@ -123,6 +161,7 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     if (options.gutter_rings < 0) throw Error("compress", "0 or more gutter rings", std::to_string(options.gutter_rings));
     auto t0 = std::chrono::steady_clock::now();
     check_finite(input, "compress input");
+    check_fit_size(input, options);
     stats.seconds_prepare = seconds_since(t0);
 
     // Resample to the parabolic map the renderer filters.
@@ -176,6 +215,7 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
                                      r.reseeded ? fmt::format(", {} clusters re-seeded", r.reseeded) : std::string(),
                                      r.seconds, r.accepted ? "" : " (error rose: discarded, stopping)"));
         if (on_iteration) on_iteration(r);
+        fault_point("compress-iteration");  // the kill/resume tests (the checkpoint is written)
     });
     stats.seconds_fit = seconds_since(t0);
     stats.iterations = fit.iterations;

@@ -6,6 +6,7 @@
 #include "slf/generate/generator.h"
 
 #include "slf/core/error.h"
+#include "slf/core/memory_limit.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
 #include "slf/directions/resample.h"
@@ -473,6 +474,16 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
 
 SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis, const DirectionSet& views,
                            const GenerateOptions& options, GenerateStats* stats, const std::string& where) {
+    // Refused before anything is allocated: the transfer, Li's coefficients and the outgoing SLF
+    // together within the memory limit (--max-memory; wavelet:K's sparse Li counted dense).
+    const std::uint64_t k = dense_size_of(basis.bound_to(btf.lights()), li.directions());
+    const double bytes = 4.0 * 3 * (double(btf.texel_count()) * double(views.size()) * double(k) +
+                                    double(li.texel_count()) * (double(k) + double(views.size())));
+    if (bytes > static_cast<double>(memory_limit_bytes()))
+        throw Error(where.empty() ? std::string("generate") : where,
+                    fmt::format("a generation within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
+                    fmt::format("about {:.0f} bytes: {} x {} texels, {} output view directions ({}), {} coefficients ({})",
+                                bytes, li.width(), li.height(), views.size(), views.name(), k, basis.name()));
     const double t0 = now();
     ProjectedBtf pb = project_btf(btf, li.directions(), views, basis, where);
     const double t1 = now();

@@ -218,6 +218,13 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"export {D}/bomb.exr -o {O}", {"bomb.exr", "attribute 'slf:directionSet'", "past the end"}, "out-views"},
         {"resample {D}/huge-window.exr -o {O}", {"huge-window.exr", "chunk offset tables"}},
         {"compress {D}/huge-window.exr -o {O} --no-checkpoint", {"huge-window.exr"}, "out.slfc"},
+        // Fits this input cannot support or this machine cannot hold (class 6), refused up front.
+        {"compress {D}/good.exr -o {O} --map-side 64 --no-checkpoint", {"--map-side", "valid texels (224)", "9684 values"},
+         "out.slfc"},
+        {"--max-memory 1M compress {D}/good.exr -o {O} --no-checkpoint",
+         {"within the memory limit", "--max-memory", "--map-side 8"}, "out.slfc"},
+        {"--max-memory 100K generate {D}/good.exr --btf {D}/good.btf.exr -o {O}",
+         {"within the memory limit", "--max-memory", "parabolic:8"}},
         {"info {D}/atlas-size.exr", {"atlas-size.exr", "slf:atlasSize equal to the data window (16 x 16)", "17 x 16"}},
         {"info {D}/direction-index.exr", {"direction-index.exr", "slf:directionIndex = 1 in part view_001", "found 3"}},
         {"info {D}/explicit99.exr", {"explicit99.exr", "explicit:4", "\"explicit:99\""}},

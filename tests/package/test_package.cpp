@@ -291,9 +291,10 @@ TEST(Fidelity, ReportOnTheWhiteFurnace) {
     if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
     ASSERT_EQ(r.status, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
-    for (const char* f : {"report.md", "report.json", "reference.png", "R4_realtime.png", "heat_realtime.png", "difference.exr"})
+    for (const char* f : {"report.md", "report.json", "reference.png", "S1_texels.png", "S8_realtime.png", "heat_realtime.png",
+                          "difference.exr"})
         EXPECT_TRUE(fs::exists(out / f)) << f;
-    ASSERT_EQ(j["stages"].size(), 4u);
+    ASSERT_EQ(j["stages"].size(), 8u);
     double sum = 0;
     for (const auto& s : j["stages"]) sum += s["added_relative_rmse"].get<double>();
     const auto& final_m = j["realtime_vs_reference"];
@@ -354,6 +355,39 @@ TEST(PrecomputeCli, KilledRunResumesToIdenticalFiles) {
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_NE(r.out.find("\"resumed\": true"), std::string::npos) << r.out;
     r = test::run_slf("precompute " + scene.string() + " --spp 8 --threads 1 -o " + fresh, dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const PackageManifest a = read_package(killed), b = read_package(fresh);
+    ASSERT_EQ(a.objects.size(), b.objects.size());
+    for (size_t i = 0; i < a.objects.size(); ++i) EXPECT_TRUE(same_file_bytes(a.objects[i].slfc, b.objects[i].slfc)) << a.objects[i].name;
+    EXPECT_FALSE(fs::exists(dir / ".killed.slfscene.partial"));
+}
+
+// slf precompute killed (SIGKILL) inside an object's compression, twice, at chosen fit iterations
+// (SLF_KILL_AT, slf/core/fault_injection.h: a racing poll cannot hit a fit of milliseconds): the
+// fit's checkpoint is left, no package under the final name, and the rerun resumes the fit to a
+// package whose .slfc files are byte-identical to an uninterrupted run's.
+TEST(PrecomputeCli, KilledDuringCompressionResumesToIdenticalFiles) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path scene = write_scene(dir, kTwoObjects);
+    const std::string killed = (dir / "killed.slfscene").string(), fresh = (dir / "fresh.slfscene").string();
+    const std::string args = "precompute " + scene.string() + " --spp 8 --threads 1 -o ";
+    const fs::path cache = dir / ".killed.slfscene.partial" / "cache";
+    for (const char* at : {"compress-iteration:2", "compress-iteration:5"}) {
+        ::setenv("SLF_KILL_AT", at, 1);
+        auto r = test::run_slf(args + killed, dir);
+        ::unsetenv("SLF_KILL_AT");
+        ASSERT_EQ(r.status, 128 + SIGKILL) << at << ": " << r.err;
+        EXPECT_FALSE(fs::exists(killed)) << "a killed precompute left a package under the final name";
+        int checkpoints = 0;
+        std::error_code ec;
+        for (const auto& e : fs::directory_iterator(cache, ec))
+            if (e.path().string().ends_with(".slfc.ckpt")) ++checkpoints;
+        EXPECT_EQ(checkpoints, 1) << at << ": the fit in progress keeps its checkpoint";
+    }
+    auto r = test::run_slf(args + killed + " --json", dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("\"resumed\": true"), std::string::npos) << r.out;
+    r = test::run_slf(args + fresh, dir);
     ASSERT_EQ(r.status, 0) << r.err;
     const PackageManifest a = read_package(killed), b = read_package(fresh);
     ASSERT_EQ(a.objects.size(), b.objects.size());
