@@ -220,7 +220,7 @@ if fid:
     for st in fid["stages"]:
         L.append(f"| {st['title']} | {100 * st['metrics']['relative_rmse_noise_removed']:.2f} % | {100 * st['added_relative_rmse']:+.2f} % |")
     L += ["", "| reference | real-time | relative error (white = 10 %) |", "|---|---|---|",
-          "| ![](fidelity/reference.png) | ![](fidelity/S8_realtime.png) | ![](fidelity/heat_realtime.png) |", ""]
+          "| ![](fidelity/reference.png) | ![](fidelity/S7_realtime.png) | ![](fidelity/heat_realtime.png) |", ""]
 else:
     L += ["not available (see the demo's log)", ""]
 L += [""] + package_section("Whole scene: the cushion room (the paper's Figure 3)", "room.json",

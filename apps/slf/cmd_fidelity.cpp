@@ -1,24 +1,25 @@
 // slf fidelity SCENE --btf M.btf.exr --camera NAME -o report/: the trust report. How far is the
 // real-time image of the compressed SLF from a converged path-traced picture of the same camera,
 // and which stage of the pipeline the difference comes from -- each stage measured by successive
-// substitution: the images S1..S8 each add one approximation to the previous one, and every
+// substitution: the images S1..S7 each add one approximation to the previous one, and every
 // stage's share is the growth of the relative RMSE (over the object's pixels, the reference's
 // noise variance removed) against the reference when it is substituted in, so the shares add up
 // exactly to the final image's error (a telescoping sum):
 //   reference  path-traced picture with the BTF on the object (mean of seeds S, S + 1; their
 //              difference is its noise)
 //   S1  per atlas texel the radiance towards the camera (a bake of the one direction each texel
-//       is seen from; two seeds, noise removed), bilinear on level 0: the atlas discretisation
-//   S2  the reference outgoing SLF (path-traced, full GI incl. self-interreflection; two seeds,
-//       noise removed) on the 8 x 8 parabolic map, level 0: + direction discretisation
-//   S3  the same image with that bake's noise kept: + bake noise
-//   S4  the same SLF through the real-time filter and mip levels: + spatial filtering and mips
-//   S5  naive generation from the baked incoming SLF: + neglected self-interreflection
-//   S6  generation in the chosen basis (default sh:6): + basis truncation
-//   S7  the local PCA .slfc of S6's SLF (C x K): + compression
-//   S8  `slf render` of that .slfc (GPU; MSAA 4): + the real-time renderer against its CPU
+//       is seen from), bilinear on level 0: the atlas discretisation
+//   S2  the reference outgoing SLF (path-traced, full GI incl. self-interreflection) on the
+//       8 x 8 parabolic map, level 0: + direction discretisation
+//   S3  the same SLF through the real-time filter and mip levels: + spatial filtering and mips
+//       (S1-S3 are side bakes of two seeds each: their noise is estimated and removed too)
+//   S4  naive generation from the baked incoming SLF: + neglected self-interreflection (and
+//       the incoming bake's noise: the real-time pipeline's own bake, one seed)
+//   S5  generation in the chosen basis (default sh:6): + basis truncation
+//   S6  the local PCA .slfc of S5's SLF (C x K): + compression
+//   S7  `slf render` of that .slfc (GPU; MSAA 4): + the real-time renderer against its CPU
 //       reference -- the real-time image
-// S1..S7 are drawn by the CPU reference renderer (render/reference_renderer.h: the shaders'
+// S1..S6 are drawn by the CPU reference renderer (render/reference_renderer.h: the shaders'
 // arithmetic, texel shading, bilinear) from SLFs held losslessly (compress/lossless.h).
 //
 // The perceptual metric is a FLIP-like difference of the tone-mapped pictures: the mean and 99th
@@ -372,8 +373,10 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         RgbaImage e_mean = e_a;
         for (size_t i = 0; i < e_mean.rgba.size(); ++i) e_mean.rgba[i] = 0.5f * (e_a.rgba[i] + e_b.rgba[i]);
         const std::vector<RgbaImage> cpu = render_cpu_for_fidelity(
-            mesh_path, {{&slf_ref_a, 0}, {&slf_ref_b, 0}, {&ref_mean, 0}, {&ref_mean, -1}, {&naive, -1}, {&basis_slfc, -1}, {&realtime, -1}}, pc,
-            width, height);
+            mesh_path,
+            {{&slf_ref_a, 0}, {&slf_ref_b, 0}, {&ref_mean, 0}, {&slf_ref_a, -1}, {&slf_ref_b, -1}, {&ref_mean, -1}, {&naive, -1},
+             {&basis_slfc, -1}, {&realtime, -1}},
+            pc, width, height);
         progress_message("fidelity: real-time render");
         std::string renderer;
         const std::vector<RgbaImage> gpu = render_for_fidelity({{out / "realtime.slfc", mesh_path}}, pc, width, height, &renderer);
@@ -400,7 +403,8 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         for (size_t i = 0; i < mask.size(); ++i)
             if (mask[i])
                 for (int c = 0; c < 3; ++c) ref_sq += double(ref.rgba[i * 4 + static_cast<size_t>(c)]) * ref.rgba[i * 4 + static_cast<size_t>(c)];
-        const double noise_sq = noise_of(ref_a, ref_b), eye_noise_sq = noise_of(e_a, e_b), bake_noise_sq = noise_of(cpu[0], cpu[1]);
+        const double noise_sq = noise_of(ref_a, ref_b), eye_noise_sq = noise_of(e_a, e_b), bake_noise_sq = noise_of(cpu[0], cpu[1]),
+                     filtered_bake_noise_sq = noise_of(cpu[3], cpu[4]);
         auto relative = [&](double sq) { return std::sqrt(sq / std::max(ref_sq, 1e-30)); };
         const double noise_rel = relative(noise_sq);
 
@@ -411,16 +415,16 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
             double removed_sq;  // noise variance removed besides the reference's
         };
         const std::vector<Stage> stages = {
-            {"S1_texels", "atlas discretisation: radiance towards the camera per texel, bilinear on level 0 (that bake's noise removed)",
-             &e_mean, eye_noise_sq},
-            {"S2_directions", "direction discretisation: the reference outgoing SLF on the 8 x 8 parabolic map, level 0 (its bake noise removed)",
-             &cpu[2], bake_noise_sq},
-            {"S3_bake_noise", "noise of the reference outgoing bake (the same image, its noise kept)", &cpu[2], 0},
-            {"S4_filter", "spatial filtering and mip selection: the same SLF through the real-time filter and levels", &cpu[3], 0},
-            {"S5_naive", "neglected self-interreflection: naive generation from the incoming SLF", &cpu[4], 0},
-            {"S6_basis", "basis truncation: generation in " + basis.name(), &cpu[5], 0},
-            {"S7_compression", fmt::format("compression: the local PCA {} x {} .slfc", o->clusters, o->components), &cpu[6], 0},
-            {"S8_realtime", "real-time renderer against its CPU reference (GPU arithmetic, MSAA 4): the real-time image", &gpu[0], 0}};
+            {"S1_texels", "atlas discretisation: radiance towards the camera per texel, bilinear on level 0", &e_mean, eye_noise_sq},
+            {"S2_directions", "direction discretisation: the reference outgoing SLF on the 8 x 8 parabolic map, level 0", &cpu[2],
+             bake_noise_sq},
+            {"S3_filter", "spatial filtering and mip selection: the same SLF through the real-time filter and levels", &cpu[5],
+             filtered_bake_noise_sq},
+            {"S4_naive", "neglected self-interreflection (and the incoming bake's noise): naive generation from the incoming SLF",
+             &cpu[6], 0},
+            {"S5_basis", "basis truncation: generation in " + basis.name(), &cpu[7], 0},
+            {"S6_compression", fmt::format("compression: the local PCA {} x {} .slfc", o->clusters, o->components), &cpu[8], 0},
+            {"S7_realtime", "real-time renderer against its CPU reference (GPU arithmetic, MSAA 4): the real-time image", &gpu[0], 0}};
         nlohmann::json stage_json = nlohmann::json::array();
         double previous = 0;
         std::vector<Metrics> ms;
@@ -457,6 +461,8 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
                                {"fit_relative_rms", realtime.fit_relative_rms}}},
             {"renderer", renderer},
             {"reference_noise_relative_rmse", noise_rel},
+            {"bake_noise_relative_rmse", {{"towards_camera", relative(eye_noise_sq)}, {"outgoing_level0", relative(bake_noise_sq)},
+                                          {"outgoing_filtered", relative(filtered_bake_noise_sq)}}},
             {"stages", stage_json},
             {"realtime_vs_reference", metrics_json(final_m)},
             {"budget_rule", "successive substitution: each stage's share is the growth of the noise-removed relative RMSE "
@@ -469,7 +475,7 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
                           "of the {} x {} local PCA .slfc on {} ({}).\n\n",
                           o->btf, o->uv_scale, width, height, o->spp_image, o->clusters, o->components, renderer, basis.name());
         md += "| reference (path traced) | real-time | relative error (white = 10 %) |\n|---|---|---|\n";
-        md += "| ![reference](reference.png) | ![real-time](S8_realtime.png) | ![heat map](heat_realtime.png) |\n\n";
+        md += "| ![reference](reference.png) | ![real-time](S7_realtime.png) | ![heat map](heat_realtime.png) |\n\n";
         md += fmt::format("**Real-time vs reference over the object's {} pixels: relative RMSE {:.2f} % with the "
                           "reference's noise removed** ({:.2f} % against the noisy reference, whose own noise is {:.2f} %), per channel "
                           "{:.2f} / {:.2f} / {:.2f} %, mean ratio {:.3f} / {:.3f} / {:.3f}; Delta E (blurred CIELAB) mean {:.2f}, "
@@ -481,13 +487,19 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         md += "The reference is the mean of two path-traced pictures (seeds S and S + 1); their difference estimates its "
               "noise, whose variance is removed from every squared error (an unbiased estimate of the error against the "
               "converged picture). Each row substitutes one more approximation; its share is the growth of that "
-              "noise-removed relative RMSE, so the shares add up to the real-time image's error. Rows S1 and S2 also "
-              "remove the noise of their own two-seed bakes; S3 puts the outgoing bake's noise back. S1-S7 are drawn by "
-              "the CPU reference renderer (the shaders' arithmetic; texel shading, bilinear, no MSAA) from SLFs held "
-              "losslessly; S8 is `slf render`'s image.\n\n";
+              "noise-removed relative RMSE, so the shares add up to the real-time image's error. S1-S3 are measured on "
+              "side bakes made only for this report (the real-time image does not use them), each baked with two seeds "
+              "whose difference gives its noise, removed as well; the real-time pipeline's own incoming bake is one seed, "
+              "so its noise stays in S4's share. A noise estimate has an uncertainty of its own (about +-1 % at the "
+              "default samples when the bake's noise is several %), so small or negative shares in S1-S3 are within it. "
+              "S1-S6 are drawn by the CPU reference renderer (the shaders' arithmetic; texel shading, bilinear, no MSAA) "
+              "from SLFs held losslessly; S7 is `slf render`'s image.\n\n";
         md += "| stage | relative RMSE (noise removed) | against the noisy reference | share | Delta E mean |\n"
               "|---|---:|---:|---:|---:|\n";
         md += fmt::format("| path-tracing noise of the reference (two-seed mean) | | {:.2f} % | (removed) | |\n", 100 * noise_rel);
+        md += fmt::format("| noise of the side bakes (two-seed means; removed from S1, S2, S3) | | {:.2f} / {:.2f} / {:.2f} % | "
+                          "(removed) | |\n",
+                          100 * relative(eye_noise_sq), 100 * relative(bake_noise_sq), 100 * relative(filtered_bake_noise_sq));
         previous = 0;
         for (size_t k = 0; k < stages.size(); ++k) {
             md += fmt::format("| {}: {} | {:.2f} % | {:.2f} % | {:+.2f} % | {:.2f} |\n", stages[k].key, stages[k].title,
@@ -498,9 +510,9 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         md += fmt::format("| **sum of the shares = the real-time image's error** | | | **{:.2f} %** | |\n\n",
                           100 * final_m.rel_rmse_denoised);
         md += fmt::format("The real-time .slfc's own fit error: {:.3f} % relative RMS over the SLF's values. Stage images: "
-                          "S1_texels.png ... S8_realtime.png (HDR: .exr); the signed difference real-time minus reference: "
+                          "S1_texels.png ... S7_realtime.png (HDR: .exr); the signed difference real-time minus reference: "
                           "difference.exr. A negative share means that approximation happened to cancel part of an earlier "
-                          "one (or, in S2 and S3, that a bake's noise estimate exceeds what its image adds).\n",
+                          "one, or (S1-S3) lies within a noise estimate's uncertainty.\n",
                           100 * realtime.fit_relative_rms);
         write_file_atomic(out / "report.md", md);
         if (o->json) print(report.dump(2) + "\n");

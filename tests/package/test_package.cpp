@@ -291,10 +291,10 @@ TEST(Fidelity, ReportOnTheWhiteFurnace) {
     if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
     ASSERT_EQ(r.status, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
-    for (const char* f : {"report.md", "report.json", "reference.png", "S1_texels.png", "S8_realtime.png", "heat_realtime.png",
+    for (const char* f : {"report.md", "report.json", "reference.png", "S1_texels.png", "S7_realtime.png", "heat_realtime.png",
                           "difference.exr"})
         EXPECT_TRUE(fs::exists(out / f)) << f;
-    ASSERT_EQ(j["stages"].size(), 8u);
+    ASSERT_EQ(j["stages"].size(), 7u);
     double sum = 0;
     for (const auto& s : j["stages"]) sum += s["added_relative_rmse"].get<double>();
     const auto& final_m = j["realtime_vs_reference"];
