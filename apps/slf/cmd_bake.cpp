@@ -4,6 +4,7 @@
 #include "slf/bake/bake.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/dist/dist.h"
 #include "slf/material/btf_io.h"
 #include "slf/scene/builtin.h"
 
@@ -66,7 +67,8 @@ BakeOptions make_options(const BakeCli& o, const CLI::App& cmd, const std::strin
 void report(const BakeCli& o, const BakeStats& s, nlohmann::json extra) {
     if (!o.json) return;
     nlohmann::json j = {{"output", o.output}, {"seconds", s.seconds}, {"rays", s.rays}, {"paths", s.paths},
-                        {"rays_per_second", s.rays_per_second()}, {"tiles", s.tiles}, {"tiles_resumed", s.tiles_resumed}};
+                        {"rays_per_second", s.rays_per_second()}, {"tiles", s.tiles}, {"tiles_resumed", s.tiles_resumed},
+                        {"processes", dist::world().size}};
     j.update(extra);
     print(j.dump(2) + "\n");
 }
@@ -119,6 +121,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
             BakeOptions b = make_options(*o, *incoming, "hemicube:8", 64, 4);
             BakeStats stats;
             SurfaceLightField slf = bake_incoming(scene, b, &stats);
+            if (!dist::world().is_root()) return 0;  // mpirun: the root writes
             write_slf_exr(o->output, slf, write_options(*o));
             remove_checkpoint(b.checkpoint);
             report(*o, stats, {{"kind", "incoming"}, {"size", b.width}, {"directions", b.directions.name()},
@@ -142,6 +145,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
                 material_name = o->material;
                 slf = bake_outgoing(scene, m, b, &stats);
             }
+            if (!dist::world().is_root()) return 0;  // mpirun: the root writes
             write_slf_exr(o->output, slf, write_options(*o));
             remove_checkpoint(b.checkpoint);
             report(*o, stats, {{"kind", "outgoing"}, {"size", b.width}, {"directions", b.directions.name()},
@@ -165,6 +169,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
         } else {
             img = bake_image(scene, cam, parse_material_spec(o->material, scene.object.material, "--material"), b, &stats);
         }
+        if (!dist::world().is_root()) return 0;  // mpirun: the root writes
         write_rgba_exr(o->output, img, ExrPixelType::Float);
         remove_checkpoint(b.checkpoint);
         report(*o, stats, {{"kind", "image"}, {"camera", cam.name}, {"width", b.width}, {"height", b.height}, {"spp", b.spp}});

@@ -4,6 +4,7 @@
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/dist/dist.h"
 #include "slf/slf/exr_io.h"
 
 #include <nlohmann/json.hpp>
@@ -74,7 +75,10 @@ std::function<int()> setup_compress(CLI::App& sub) {
         if (!o->no_checkpoint) co.checkpoint = o->checkpoint.empty() ? o->output + ".ckpt" : o->checkpoint;
         ThreadLimit limit(o->threads);
         SurfaceLightField slf = read_slf_exr(o->input);
+        // mpirun: every rank reads the whole SLF and shares the fit's work (local_pca.cpp); the
+        // root writes.
         CompressResult r = compress(slf, co);
+        if (!dist::world().is_root()) return 0;
         write_slfc(o->output, r.compressed);
         remove_fit_checkpoint(co.checkpoint);
         std::error_code ec;

@@ -4,6 +4,7 @@
 
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/dist/dist.h"
 #include "slf/generate/generator.h"
 #include "slf/material/btf_io.h"
 #include "slf/slf/exr_io.h"
@@ -37,6 +38,7 @@ std::function<int()> setup_generate(CLI::App& sub) {
         Btf btf = read_btf_exr(o->btf);
         GenerateStats st;
         SurfaceLightField lo = generate(li, btf, basis, views, {o->uv_scale}, &st, o->btf);
+        if (!dist::world().is_root()) return 0;  // mpirun: not sharded yet; every rank computes, the root writes
         SlfWriteOptions wo;
         wo.pixel_type = o->as_float ? ExrPixelType::Float : ExrPixelType::Half;
         write_slf_exr(o->output, lo, wo);

@@ -4,6 +4,8 @@
 // resumes from its checkpoint).
 #include "command.h"
 
+#include "slf/dist/dist.h"
+
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/package/precompute.h"
@@ -34,6 +36,9 @@ std::function<int()> setup_precompute(CLI::App& sub) {
     sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 4096));
     sub.add_flag("--json", o->json, "Print a JSON summary to stdout");
     return [o] {
+        if (dist::world().distributed())
+            throw Error("mpirun", "one process for slf precompute (not distributed yet; bake and compress are)",
+                        fmt::format("{} processes", dist::world().size));
         ThreadLimit limit(o->threads);
         PrecomputeOptions p;
         p.quality = parse_quality(o->quality, "--quality");

@@ -5,6 +5,7 @@
 #include "slf/core/error.h"
 #include "slf/core/memory_limit.h"
 #include "slf/core/progress.h"
+#include "slf/dist/dist.h"
 
 #include <cctype>
 #include <filesystem>
@@ -27,6 +28,7 @@ GlobalOptions& global_options() {
 }
 
 void print(const std::string& text) {
+    if (!slf::dist::world().is_root()) return;  // mpirun: results come from the root alone
     std::fwrite(text.data(), 1, text.size(), stdout);
     std::fflush(stdout);
 }
@@ -112,6 +114,8 @@ void check_output_is_not_an_input(const CLI::App& app) {
 
 int main(int argc, char** argv) {
     using namespace slf::app;
+    // MPI when started by mpirun (src/dist); errors below end every rank (error_exit).
+    slf::dist::Session dist_session(&argc, &argv);
     CLI::App app{"slf: precomputed global illumination as compressed surface light fields"};
     app.require_subcommand(1);
     app.fallthrough();
@@ -135,28 +139,23 @@ int main(int argc, char** argv) {
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
         // One line with the project's prefix (CLI11 would print its message and the usage).
-        std::fprintf(stderr, "error: %s (see --help)\n", e.what());
-        return 2;
+        return slf::dist::error_exit(fmt::format("error: {} (see --help)", e.what()), 2);
     }
     try {
         check_finite_numbers(app);
         check_output_is_not_an_input(app);
         if (!max_memory.empty()) slf::set_memory_limit_bytes(slf::parse_memory_size(max_memory, "--max-memory"));
     } catch (const slf::Error& e) {
-        std::fprintf(stderr, "error: %s\n", e.what());
-        return 2;
+        return slf::dist::error_exit(fmt::format("error: {}", e.what()), 2);
     }
-    if (!global_options().quiet) slf::set_progress_sink(slf::make_stderr_progress_sink());
+    if (!global_options().quiet && slf::dist::world().is_root()) slf::set_progress_sink(slf::make_stderr_progress_sink());
     try {
         return run ? run() : 2;
     } catch (const slf::Error& e) {
-        std::fprintf(stderr, "error: %s\n", e.what());
-        return 2;
+        return slf::dist::error_exit(fmt::format("error: {}", e.what()), 2);
     } catch (const std::bad_alloc&) {
-        std::fprintf(stderr, "error: internal: out of memory\n");
-        return 1;
+        return slf::dist::error_exit("error: internal: out of memory", 1);
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "error: internal: %s\n", e.what());
-        return 1;
+        return slf::dist::error_exit(fmt::format("error: internal: {}", e.what()), 1);
     }
 }

@@ -6,6 +6,7 @@
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
+#include "slf/dist/dist.h"
 #include "slf/scene/atlas.h"
 
 #include <atomic>
@@ -42,7 +43,10 @@ struct TiledJob {
     std::function<void(int, int, float*, RayCount&)> compute;
 };
 
+std::vector<float> run_tiled_distributed(const TiledJob& job, const fs::path& checkpoint_path, BakeStats& stats);
+
 std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_path, BakeStats& stats) {
+    if (dist::world().distributed()) return run_tiled_distributed(job, checkpoint_path, stats);
     const int tx = (job.width + job.tile - 1) / job.tile, ty = (job.height + job.tile - 1) / job.tile;
     const size_t tiles = static_cast<size_t>(tx) * ty;
     std::vector<std::vector<std::uint32_t>> items(tiles);
@@ -108,10 +112,118 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
     return data;
 }
 
+// run_tiled over the processes of dist::world(): tiles are handed out dynamically (a rank asks
+// the work queue for the next one), every finished tile is sent to the root, which keeps the
+// checkpoint (records from every rank; a rerun with any process count resumes from it) and the
+// result. Every texel draws from its own random streams, so which rank computes a tile does not
+// change its values: the root's result has the bits of a one-process run. Other ranks return
+// an empty vector.
+std::vector<float> run_tiled_distributed(const TiledJob& job, const fs::path& checkpoint_path, BakeStats& stats) {
+    const bool root = dist::world().is_root();
+    const int tx = (job.width + job.tile - 1) / job.tile, ty = (job.height + job.tile - 1) / job.tile;
+    const size_t tiles = static_cast<size_t>(tx) * ty;
+    std::vector<std::vector<std::uint32_t>> items(tiles);
+    for (int t = 0; t < static_cast<int>(tiles); ++t) {
+        int x0 = (t % tx) * job.tile, y0 = (t / tx) * job.tile;
+        for (int y = y0; y < std::min(y0 + job.tile, job.height); ++y)
+            for (int x = x0; x < std::min(x0 + job.tile, job.width); ++x)
+                if (job.active(x, y)) items[static_cast<size_t>(t)].push_back(static_cast<std::uint32_t>(y * job.width + x));
+    }
+    std::vector<float> data;
+    std::unique_ptr<Checkpoint> ckpt;
+    std::vector<std::uint32_t> todo;
+    std::uint64_t todo_work = 0, resumed = 0;
+    stats.tiles = tiles;
+    if (root) {
+        data.assign(static_cast<size_t>(job.width) * job.height * job.floats_per_item, 0.0f);
+        std::vector<std::uint8_t> done(tiles, 0);
+        if (!checkpoint_path.empty()) {
+            ckpt = std::make_unique<Checkpoint>(checkpoint_path, job.identity, job.width, job.height, job.tile, job.floats_per_item);
+            resumed = ckpt->resume(data, done, items);
+            if (resumed)
+                progress_message(fmt::format("{}: resuming, {} of {} tiles from {}", job.stage, resumed, tiles,
+                                             checkpoint_path.string()));
+        }
+        for (size_t t = 0; t < tiles; ++t)
+            if (!done[t] && !items[t].empty()) todo.push_back(static_cast<std::uint32_t>(t)), todo_work += items[t].size() * job.work_per_item;
+            else if (!done[t] && ckpt) ckpt->append(static_cast<std::uint32_t>(t), {});
+    }
+    dist::broadcast(todo);
+    dist::broadcast(&resumed, sizeof resumed);
+    stats.tiles_resumed = resumed;
+    Progress progress(fmt::format("{} ({} processes)", job.stage, dist::world().size), todo_work, "primary rays");
+    // The root files a finished tile: its values into the result, a record into the checkpoint.
+    auto file_tile = [&](std::uint32_t t, const std::vector<float>& values) {
+        const auto& its = items[t];
+        SLF_CHECK(values.size() == its.size() * job.floats_per_item, "tile {}: {} values", t, values.size());
+        for (size_t k = 0; k < its.size(); ++k)
+            std::memcpy(&data[static_cast<size_t>(its[k]) * job.floats_per_item], &values[k * job.floats_per_item],
+                        job.floats_per_item * sizeof(float));
+        if (ckpt) ckpt->append(t, values);
+        progress.add(its.size() * job.work_per_item);
+    };
+    auto file_message = [&](const dist::Message& m) {
+        std::uint32_t t = 0;
+        SLF_CHECK(m.bytes.size() >= sizeof t);
+        std::memcpy(&t, m.bytes.data(), sizeof t);
+        SLF_CHECK(t < tiles, "tile {} from rank {}", t, m.source);
+        std::vector<float> values((m.bytes.size() - sizeof t) / sizeof(float));
+        std::memcpy(values.data(), m.bytes.data() + sizeof t, values.size() * sizeof(float));
+        file_tile(t, values);
+    };
+    RayCount total;
+    auto t0 = std::chrono::steady_clock::now();
+    std::size_t mine = 0, received = 0;
+    {
+        dist::WorkQueue queue(todo.size());
+        while (auto next = queue.next()) {
+            const std::uint32_t t = todo[static_cast<size_t>(*next)];
+            const auto& its = items[t];
+            std::vector<float> values(its.size() * job.floats_per_item);
+            std::vector<RayCount> counts(its.size());
+            // The threads of this rank share the tile, one texel each.
+            parallel_for(its.size(), 1, [&](size_t b, size_t e) {
+                for (size_t k = b; k < e; ++k) {
+                    int x = static_cast<int>(its[k] % static_cast<std::uint32_t>(job.width));
+                    int y = static_cast<int>(its[k] / static_cast<std::uint32_t>(job.width));
+                    job.compute(x, y, &values[k * job.floats_per_item], counts[k]);
+                }
+            });
+            for (const auto& rc : counts) total.rays += rc.rays, total.shadow_rays += rc.shadow_rays, total.paths += rc.paths;
+            ++mine;
+            if (root) {
+                file_tile(t, values);
+                while (auto m = dist::poll_root()) file_message(*m), ++received;
+            } else {
+                std::vector<std::uint8_t> bytes(sizeof t + values.size() * sizeof(float));
+                std::memcpy(bytes.data(), &t, sizeof t);
+                std::memcpy(bytes.data() + sizeof t, values.data(), values.size() * sizeof(float));
+                dist::send_to_root(std::move(bytes));
+            }
+        }
+        if (root) {
+            // Every tile the root did not compute comes from another rank.
+            const std::uint64_t others = todo.size() - mine;
+            for (; received < others; ++received) file_message(dist::receive_root());
+        } else {
+            dist::complete_sends();
+        }
+    }
+    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.rays = dist::sum(total.rays);
+    stats.shadow_rays = dist::sum(total.shadow_rays);
+    stats.paths = dist::sum(total.paths);
+    progress.finish(fmt::format("{:.4g} rays in all ({:.3g} rays/s incl. bounces and shadow rays)",
+                                static_cast<double>(stats.rays), stats.rays_per_second()));
+    return data;
+}
+
 // Runs a per-texel job over the atlas and collects its values into an SLF with the atlas's mask.
 SurfaceLightField run_atlas_job(const TiledJob& job, const AtlasSampling& atlas, const BakeOptions& o, BakeStats* stats_out) {
     BakeStats stats;
     std::vector<float> data = run_tiled(job, o.checkpoint, stats);
+    if (stats_out) *stats_out = stats;
+    if (data.empty()) return {};  // a rank other than the root of a distributed bake
     SurfaceLightField slf(o.width, o.height, o.directions);
     std::memcpy(slf.data(), data.data(), data.size() * sizeof(float));
     for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
@@ -303,6 +415,8 @@ RgbaImage bake_image_impl(const Scene& scene, const Camera& cam, const PathTrace
     };
     BakeStats stats;
     std::vector<float> data = run_tiled(job, o.checkpoint, stats);
+    if (stats_out) *stats_out = stats;
+    if (data.empty()) return {};  // a rank other than the root of a distributed bake
     RgbaImage img;
     img.width = o.width, img.height = o.height, img.has_alpha = true;
     img.rgba.resize(static_cast<size_t>(o.width) * o.height * 4);

@@ -2,4 +2,4 @@
 pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 slf_add_module(compress
   SOURCES local_pca.cpp compressed_slf.cpp compressor.cpp lossless.cpp slfc_io.cpp metrics.cpp rd_study.cpp
-  DEPS slf::slf PkgConfig::OPENBLAS)
+  DEPS slf::slf slf::dist PkgConfig::OPENBLAS)

@@ -5,6 +5,7 @@
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
+#include "slf/dist/dist.h"
 
 #include <Eigen/Eigenvalues>
 #include <cblas.h>
@@ -259,8 +260,21 @@ void assign_rows(const FitData& d, const LocalPcaModel& model, Assignment& a) {
     for (double e : block_error) a.total_error += e;
 }
 
+namespace {
+LocalPcaModel fit_cluster_range(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters, int components,
+                                const LocalPcaModel* previous, std::size_t c_begin, std::size_t c_end);
+}  // namespace
+
 LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters,
                            int components, const LocalPcaModel* previous) {
+    return fit_cluster_range(d, cluster, clusters, components, previous, 0, static_cast<std::size_t>(std::max(clusters, 0)));
+}
+
+namespace {
+
+// fit_clusters for clusters [c_begin, c_end) only (the others keep zero means and bases).
+LocalPcaModel fit_cluster_range(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters, int components,
+                                const LocalPcaModel* previous, std::size_t c_begin, std::size_t c_end) {
     single_threaded_blas();
     const std::size_t n = d.rows.size(), dims = d.dims();
     SLF_CHECK(cluster.size() == n && clusters >= 1 && components >= 0 && static_cast<std::size_t>(components) <= dims);
@@ -291,7 +305,8 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
     // order, so the result does not depend on the thread count. Buffers are per thread and
     // reused: allocating (and page-faulting) them per chunk and iteration cost as much as the
     // arithmetic at subsample sizes.
-    parallel_for(C, 1, [&](std::size_t c0, std::size_t c1) {
+    parallel_for(c_end - c_begin, 1, [&](std::size_t i0, std::size_t i1) {
+        const std::size_t c0 = c_begin + i0, c1 = c_begin + i1;
         thread_local std::vector<float> row, y, prod, a, top;
         thread_local std::vector<double> sum, part;
         row.resize(dims);
@@ -372,6 +387,64 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
     });
     return model;
 }
+
+// --- the fit over the processes of dist::world() ------------------------------------------
+// Every rank holds all rows (it read the whole SLF). The reassignment is split by whole blocks
+// of kAssignBlockRows rows (each block's rows, SGEMM and error sum are those of one process),
+// the fit by clusters (each cluster's sums, covariance and eigen-solve are those of one
+// process); results are gathered in rank order, and the total error is the fixed-order sum of
+// the per-block errors. So every rank ends each iteration with the one-process bits.
+
+void assign_rows_shared(const FitData& d, const LocalPcaModel& model, Assignment& a) {
+    if (!dist::world().distributed()) return assign_rows(d, model, a);
+    const std::size_t n = d.rows.size(), K = static_cast<std::size_t>(model.components);
+    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
+    const dist::Range br = dist::my_range(blocks);
+    const std::size_t r0 = std::min(n, br.begin * kAssignBlockRows), r1 = std::min(n, br.end * kAssignBlockRows);
+    FitData mine;
+    mine.data = d.data;
+    mine.stride = d.stride;
+    mine.columns = d.columns;
+    mine.rows.assign(d.rows.begin() + static_cast<std::ptrdiff_t>(r0), d.rows.begin() + static_cast<std::ptrdiff_t>(r1));
+    Assignment part;
+    if (!mine.rows.empty()) assign_rows(mine, model, part);
+    // Per-block error sums, as assign_rows adds them (row order from 0).
+    std::vector<double> block_error(br.size(), 0.0);
+    for (std::size_t b = 0; b < br.size(); ++b) {
+        double sum = 0;
+        for (std::size_t r = b * kAssignBlockRows; r < std::min(r1 - r0, (b + 1) * kAssignBlockRows); ++r) sum += part.error[r];
+        block_error[b] = sum;
+    }
+    a.cluster = dist::allgather<std::uint32_t>(part.cluster);
+    a.weights = dist::allgather<float>(part.weights);
+    a.error = dist::allgather<double>(part.error);
+    SLF_CHECK(a.cluster.size() == n && a.weights.size() == n * K && a.error.size() == n);
+    const std::vector<double> total = dist::ordered_sum(block_error, blocks, 1);
+    a.total_error = 0;
+    a.total_error += total[0];  // assign_rows adds the block sums to 0 in block order
+}
+
+Assignment assign_rows_shared(const FitData& d, const LocalPcaModel& model) {
+    Assignment a;
+    assign_rows_shared(d, model, a);
+    return a;
+}
+
+LocalPcaModel fit_clusters_shared(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters, int components,
+                                  const LocalPcaModel* previous) {
+    if (!dist::world().distributed()) return fit_clusters(d, cluster, clusters, components, previous);
+    const dist::Range cr = dist::my_range(static_cast<std::size_t>(clusters));
+    LocalPcaModel model = fit_cluster_range(d, cluster, clusters, components, previous, cr.begin, cr.end);
+    const std::size_t dims = static_cast<std::size_t>(model.dims), K = static_cast<std::size_t>(components);
+    std::span<const float> mean(model.mean.data() + cr.begin * dims, cr.size() * dims);
+    std::span<const float> basis(model.basis.data() + cr.begin * K * dims, cr.size() * K * dims);
+    model.mean = dist::allgather<float>(mean);
+    model.basis = dist::allgather<float>(basis);
+    SLF_CHECK(model.mean.size() == static_cast<std::size_t>(clusters) * dims && model.basis.size() == static_cast<std::size_t>(clusters) * K * dims);
+    return model;
+}
+
+}  // namespace
 
 std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::size_t sample_rows, std::uint64_t seed) {
     const std::size_t n = d.rows.size(), dims = d.dims(), C = static_cast<std::size_t>(clusters);
@@ -726,7 +799,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         result.seconds_checkpoint += seconds_since(t0);
     }
     auto save = [&](std::uint32_t stage, std::uint32_t iteration, const LocalPcaModel& model) {
-        if (options.checkpoint.empty()) return;
+        if (options.checkpoint.empty() || !dist::world().is_root()) return;  // mpirun: the root writes it
         const auto t0 = std::chrono::steady_clock::now();
         FitCheckpoint c;
         c.identity = identity;
@@ -766,10 +839,10 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         int iteration0 = 0;
         if (s == first_stage && resume) {
             iteration0 = first_iteration;
-            state.current = assign_rows(sd, state.model);
+            state.current = assign_rows_shared(sd, state.model);
             state.prev_error = state.current.total_error;
         } else if (state.have_model) {
-            state.current = assign_rows(sd, state.model);  // the previous stage's model on these rows
+            state.current = assign_rows_shared(sd, state.model);  // the previous stage's model on these rows
             state.prev_error = state.current.total_error;
         } else if (!options.initial_assignment.empty()) {
             state.current = Assignment{};
@@ -799,7 +872,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             seed_model.mean.resize(static_cast<std::size_t>(C) * dims);
             for (int c = 0; c < C; ++c)
                 gather_row(sd, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * dims);
-            state.current = assign_rows(sd, seed_model);
+            state.current = assign_rows_shared(sd, seed_model);
             result.seconds_seeding = seconds_since(t0);
         }
 
@@ -808,7 +881,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         Assignment spare;
         for (int it = iteration0 + 1; it <= stage.max_iterations && !stage_done; ++it) {
             const auto t0 = std::chrono::steady_clock::now();
-            LocalPcaModel next = fit_clusters(sd, state.current.cluster, C, K, state.have_model ? &state.model : nullptr);
+            LocalPcaModel next = fit_clusters_shared(sd, state.current.cluster, C, K, state.have_model ? &state.model : nullptr);
             IterationReport rep;
             rep.seconds_fit = seconds_since(t0);
             // Empty clusters: re-seed each at a distinct row of largest current error.
@@ -834,7 +907,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             }
             const auto t1 = std::chrono::steady_clock::now();
             Assignment& assigned = spare;  // its buffers are reused from iteration to iteration
-            assign_rows(sd, next, assigned);
+            assign_rows_shared(sd, next, assigned);
             rep.seconds_assign = seconds_since(t1);
             rep.iteration = it;
             rep.stage = static_cast<int>(s);
@@ -872,7 +945,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         result.stages[s].seconds += seconds_since(t_stage);
     }
     if (first_stage == stages.size()) {  // resumed a finished fit: its assignment again
-        state.current = assign_rows(d, state.model);
+        state.current = assign_rows_shared(d, state.model);
         result.stages.back().rows = n;
     }
     for (const auto& r : reports)

@@ -8,3 +8,14 @@ if(SLF_MPI AND SLF_MPIEXEC)
     set_tests_properties(dist.mpi_np${np} PROPERTIES LABELS "mpi;dist" TIMEOUT 120)
   endforeach()
 endif()
+
+# The slf command under mpirun against one process (tests/dist/mpi_cli.sh).
+if(SLF_MPI AND SLF_MPIEXEC)
+  foreach(case bake bake-kill compress)
+    foreach(np 2 3)
+      add_test(NAME dist.mpi_cli_${case}_np${np}
+        COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_cli.sh ${SLF_MPIEXEC} $<TARGET_FILE:slf> ${np} ${case})
+      set_tests_properties(dist.mpi_cli_${case}_np${np} PROPERTIES LABELS "mpi;dist" TIMEOUT 180)
+    endforeach()
+  endforeach()
+endif()

@@ -5,6 +5,11 @@
 // resumes where it stopped. Every texel draws from its own random streams (random.h): results
 // do not depend on the thread count or on resumes. The final file is written atomically and the
 // checkpoint removed.
+//
+// Under mpirun (slf/dist/dist.h, several ranks) the bakes are collective: every rank calls them
+// with the same arguments, tiles are handed out dynamically and sent to the root, which keeps
+// the checkpoint and returns the result, bit-identical to one process; the other ranks return
+// an empty SLF / image (their stats hold the whole job's ray counts).
 #pragma once
 
 #include "slf/bake/path_tracer.h"

@@ -1,0 +1,75 @@
+#!/usr/bin/env bash
+# ctest (label mpi): `mpirun -np NP slf ...` against one process, byte for byte.
+#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress
+# bake:      incoming and image bakes at NP ranks give the files of one process.
+# bake-kill: a rank SIGKILLed mid-bake fails the job (non-zero, no output); a rerun at another
+#            rank count resumes from the checkpoint to the one-process file.
+set -euo pipefail
+MPIRUN=$1 SLF=$2 NP=$3 CASE=$4
+DIR=$(mktemp -d "${TMPDIR:-/tmp}/slf-mpi-XXXXXX")
+trap 'rm -rf "$DIR"' EXIT
+cd "$DIR"
+mpi() { "$MPIRUN" --oversubscribe --allow-run-as-root -np "$1" "${@:2}"; }
+fail() { echo "FAIL: $*" >&2; exit 1; }
+
+case "$CASE" in
+bake)
+  INC=(bake incoming cushion-box --size 32 --directions hemicube:8 --spp 4 --tile 4 --threads 1)
+  "$SLF" --quiet "${INC[@]}" -o one.exr
+  mpi "$NP" "$SLF" --quiet "${INC[@]}" -o many.exr
+  cmp one.exr many.exr || fail "incoming bake at $NP ranks differs from one process"
+  [ ! -e many.exr.ckpt ] || fail "checkpoint left after a finished bake"
+  IMG=(bake image cushion-box --width 24 --height 16 --spp 2 --tile 4 --threads 1)
+  "$SLF" --quiet "${IMG[@]}" -o one_img.exr
+  mpi "$NP" "$SLF" --quiet "${IMG[@]}" -o many_img.exr
+  cmp one_img.exr many_img.exr || fail "image bake at $NP ranks differs from one process"
+  # An error on every rank: one error line from the root, exit status 2, no output.
+  set +e
+  mpi "$NP" "$SLF" --quiet bake incoming no-such-scene.json -o bad.exr 2> err.txt
+  status=$?
+  set -e
+  [ "$status" -eq 2 ] || fail "bad input exited $status, expected 2"
+  grep -q '^error: .*no-such-scene' err.txt || fail "no error line naming the file: $(cat err.txt)"
+  [ ! -e bad.exr ] || fail "output after an error"
+  ;;
+bake-kill)
+  INC=(bake incoming cushion-box --size 48 --directions hemicube:8 --spp 8 --tile 4 --threads 1)
+  "$SLF" --quiet "${INC[@]}" -o one.exr
+  mpi "$NP" "$SLF" --quiet "${INC[@]}" -o many.exr &
+  job=$!
+  # Once some tiles are in the checkpoint, SIGKILL one rank (mpirun's last child, not mpirun).
+  tile_bytes=$((16 * 192 * 3 * 4))
+  for _ in $(seq 1 2000); do
+    if [ -e many.exr.ckpt ] && [ "$(stat -c %s many.exr.ckpt)" -gt $((6 * tile_bytes)) ]; then break; fi
+    sleep 0.01
+  done
+  launcher=$(pgrep -P "$job" -f "$MPIRUN" | head -n 1 || true)
+  [ -n "$launcher" ] || fail "no mpirun found"
+  victim=$(pgrep -P "$launcher" -f "$SLF" | tail -n 1 || true)
+  [ -n "$victim" ] || fail "no rank to kill (the bake finished first?)"
+  kill -9 "$victim"
+  set +e
+  wait "$job"
+  status=$?
+  set -e
+  [ "$status" -ne 0 ] || fail "the job succeeded although a rank was killed"
+  [ ! -e many.exr ] || fail "a failed job left its output"
+  [ -e many.exr.ckpt ] || fail "no checkpoint after the failed job"
+  # Resume at another rank count.
+  NP2=$(( NP == 2 ? 3 : 2 ))
+  mpi "$NP2" "$SLF" --quiet "${INC[@]}" --json -o many.exr > resumed.json
+  grep -q '"tiles_resumed": [1-9]' resumed.json || fail "nothing resumed: $(cat resumed.json)"
+  cmp one.exr many.exr || fail "resumed bake differs from one process"
+  ;;
+compress)
+  # A small baked Li (resampled to parabolic:8 by compress), 8 clusters x 2 components.
+  "$SLF" --quiet bake incoming cushion-box --size 32 --directions hemicube:8 --spp 2 --tile 8 -o li.exr
+  CMP=(compress li.exr --clusters 8 --components 2 --threads 1)
+  "$SLF" --quiet "${CMP[@]}" -o one.slfc
+  mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc
+  cmp one.slfc many.slfc || fail "compression at $NP ranks differs from one process"
+  [ ! -e many.slfc.ckpt ] || fail "checkpoint left after a finished compression"
+  ;;
+*) fail "unknown case $CASE" ;;
+esac
+echo "ok: $CASE at $NP ranks"
