@@ -1,6 +1,7 @@
 // slf bake incoming|outgoing|image: the path-traced precomputation (src/bake).
 #include "command.h"
 
+#include "slf/slf/image_output.h"
 #include "slf/bake/bake.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
@@ -153,6 +154,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
                                {"uv_scale", o->uv_scale}});
             return 0;
         }
+        check_hdr_image_output(o->output, "--output");  // before the bake
         if (scene.cameras.empty()) throw Error(scene.name, "a scene with at least one camera", "none");
         const Camera& cam = o->camera.empty() ? scene.cameras.front() : scene.camera(o->camera);
         BakeOptions b = make_options(*o, *image, "", 0, 8);
@@ -170,7 +172,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
             img = bake_image(scene, cam, parse_material_spec(o->material, scene.object.material, "--material"), b, &stats);
         }
         if (!dist::world().is_root()) return 0;  // mpirun: the root writes
-        write_rgba_exr(o->output, img, ExrPixelType::Float);
+        write_image(o->output, img, ExrPixelType::Float);  // .exr or .hdr by the extension
         remove_checkpoint(b.checkpoint);
         report(*o, stats, {{"kind", "image"}, {"camera", cam.name}, {"width", b.width}, {"height", b.height}, {"spp", b.spp}});
         return 0;

@@ -115,14 +115,15 @@ std::function<int()> setup_btf(CLI::App& sub) {
             so.lights = DirectionSet::parse(o->directions, "--directions");
             so.views = o->views.empty() ? so.lights : DirectionSet::parse(o->views, "--view-directions");
             so.seed = o->seed;
-            Btf btf = make_synthetic_btf(o->preset, so, "PRESET");
-            write_btf_exr(o->output, btf, wo);
+            Btf btf = progress_stage("btf make", o->preset, [&] { return make_synthetic_btf(o->preset, so, "PRESET"); });
+            progress_stage("write", o->output, [&] { write_btf_exr(o->output, btf, wo); });
             return 0;
         }
         UboImportOptions io;
         io.scale = o->scale;
         io.max_side = o->max_side;
-        write_btf_exr(o->output, import_ubo_folder(o->folder, io), wo);
+        Btf imported = import_ubo_folder(o->folder, io);
+        progress_stage("write", o->output, [&] { write_btf_exr(o->output, imported, wo); });
         return 0;
     };
 }

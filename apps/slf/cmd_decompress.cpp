@@ -1,5 +1,7 @@
 #include "command.h"
 
+#include "slf/core/parallel.h"
+
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
 #include "slf/slf/exr_io.h"
@@ -22,11 +24,24 @@ std::function<int()> setup_decompress(CLI::App& sub) {
         SlfWriteOptions wo;
         wo.compression = parse_compression(o->compression, "--compression");
         wo.pixel_type = o->as_float ? ExrPixelType::Float : ExrPixelType::Half;
-        CompressedSlf c = read_slfc(o->input);
+        CompressedSlf c = progress_stage("read", o->input, [&] { return read_slfc(o->input); });
         if (static_cast<std::size_t>(o->level) >= c.levels.size())
             throw Error("--level", fmt::format("a level below {} (the file's level count)", c.levels.size()),
                         std::to_string(o->level));
-        write_slf_exr(o->output, c.decompress(o->level), wo);
+        // As CompressedSlf::decompress, texel by texel with progress.
+        const CompressedLevel& lv = c.levels[o->level];
+        SurfaceLightField slf(lv.width, lv.height, c.directions());
+        Progress progress("decompress", lv.texel_count(), "texels");
+        parallel_for(lv.texel_count(), 4096, [&](std::size_t b, std::size_t e) {
+            for (std::size_t t = b; t < e; ++t) {
+                slf.set_valid(t, lv.valid[t] != 0);
+                if (lv.valid[t]) c.reconstruct(lv, t, slf.texel(t));
+                else std::fill(slf.texel(t), slf.texel(t) + slf.texel_stride(), 0.0f);
+            }
+            progress.add(e - b);
+        });
+        progress.finish(fmt::format("level {}: {} x {} texels", o->level, lv.width, lv.height));
+        progress_stage("write", o->output, [&] { write_slf_exr(o->output, slf, wo); });
         return 0;
     };
 }

@@ -51,6 +51,8 @@ std::function<int()> setup_export_gltf(CLI::App& sub) {
             GltfObjectInput in;
             in.slfc = read_slfc(o->input);
             in.mesh = load_mesh(o->mesh);
+            if (!in.mesh.has_uvs())
+                throw Error(o->mesh, "a mesh with the .slfc's atlas uvs", "a mesh without texture coordinates");
             in.name = fs::path(o->input).stem().string();
             r = export_gltf({std::move(in)}, {}, o->output, options);
         }

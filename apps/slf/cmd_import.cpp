@@ -20,7 +20,7 @@ std::function<int()> setup_import(CLI::App& sub) {
         if (!o->resample.empty()) slf = slf.resampled(DirectionSet::parse(o->resample, "--resample"));
         SlfWriteOptions wo;
         wo.pixel_type = o->as_float ? ExrPixelType::Float : ExrPixelType::Half;
-        write_slf_exr(o->output, slf, wo);
+        progress_stage("write", o->output, [&] { write_slf_exr(o->output, slf, wo); });
         return 0;
     };
 }

@@ -27,7 +27,7 @@ std::function<int()> setup_synth(CLI::App& sub) {
         SynthObject object;
         SurfaceLightField slf = object.make_slf(o->size, o->size, set);
         check_outputs({{"-o", o->output}, {"--mesh-out", o->mesh_out}}, {});
-        write_slf_exr(o->output, slf, wo);
+        progress_stage("write", o->output, [&] { write_slf_exr(o->output, slf, wo); });
         if (!o->mesh_out.empty()) write_obj(o->mesh_out, object.make_mesh(o->mesh_resolution));
         return 0;
     };

@@ -1,6 +1,8 @@
 // The `slf` command: a table of subcommands, one file each.
 #pragma once
 
+#include "slf/core/progress.h"
+
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
@@ -49,6 +51,27 @@ struct GlobalOptions {
     bool quiet = false;
 };
 GlobalOptions& global_options();
+
+// `slf --version [--gl]` (version.cpp): slfkit's and the libraries' versions; with gl, the GL
+// renderer of a headless context.
+std::string version_text(bool gl);
+
+// Runs f() as one progress stage (slf/core/progress.h: a line with its time, a bar on a TTY), for
+// library calls that report no progress of their own (reading, writing a file).
+template <class F>
+auto progress_stage(const std::string& stage, const std::string& summary, F&& f) {
+    Progress p(stage, 1, "steps");
+    if constexpr (std::is_void_v<decltype(f())>) {
+        f();
+        p.add(1);
+        p.finish(summary);
+    } else {
+        auto result = f();
+        p.add(1);
+        p.finish(summary);
+        return result;
+    }
+}
 
 // Prints to stdout (results), used by the commands.
 void print(const std::string& text);

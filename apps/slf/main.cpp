@@ -116,10 +116,34 @@ int main(int argc, char** argv) {
     using namespace slf::app;
     // MPI when started by mpirun (src/dist); errors below end every rank (error_exit).
     slf::dist::Session dist_session(&argc, &argv);
+    // slf --version [--gl]: before the parse (which requires a subcommand).
+    {
+        bool version = false, gl = false, other = false;
+        for (int i = 1; i < argc; ++i) {
+            const std::string arg = argv[i];
+            if (arg == "--version") version = true;
+            else if (arg == "--gl") gl = true;
+            else other = true;
+        }
+        if (version && !other) {
+            try {
+                print(version_text(gl));
+                return 0;
+            } catch (const slf::Error& e) {
+                std::fprintf(stderr, "error: %s\n", e.what());
+                return 2;
+            }
+        }
+    }
     CLI::App app{"slf: precomputed global illumination as compressed surface light fields"};
+    // --help shows every option's default (subcommands inherit this from the app).
+    app.option_defaults()->always_capture_default();
     app.require_subcommand(1);
     app.fallthrough();
     app.add_flag("-q,--quiet", global_options().quiet, "No progress output");
+    static bool version_flag = false, gl_flag = false;  // handled before the parse (above)
+    app.add_flag("--version", version_flag, "Print the slfkit version and the library versions (with --gl: the GL renderer too)");
+    app.add_flag("--gl", gl_flag, "With --version: open a headless GL context and print its renderer and version");
     std::string max_memory;
     app.add_option("--max-memory", max_memory,
                    "Largest allocation a reader or job may make, e.g. 4G, 512M (default: 75% of available memory)");

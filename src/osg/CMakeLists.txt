@@ -68,7 +68,9 @@ target_link_libraries(osgSLF
   PUBLIC slf_options ${OPENSCENEGRAPH_LIBRARIES}
   PRIVATE Eigen3::Eigen fmt::fmt TBB::tbb Imath::Imath PkgConfig::STB OpenEXR::OpenEXR nlohmann_json::nlohmann_json
           tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF PkgConfig::OSGSLF_EPOXY OpenGL::GL)
-target_link_options(osgSLF PRIVATE -Wl,--no-undefined)
+if(NOT SLF_FUZZ)  # clang's sanitizer runtimes live in the executable: a shared object leaves them undefined
+  target_link_options(osgSLF PRIVATE -Wl,--no-undefined)
+endif()
 add_library(slf::osg ALIAS osgSLF)
 
 add_subdirectory(${PROJECT_SOURCE_DIR}/plugins/osgdb_slf ${CMAKE_BINARY_DIR}/plugins/osgdb_slf)

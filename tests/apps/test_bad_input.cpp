@@ -311,6 +311,20 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         // Scene packages.
         {"render {D}/bad.slfscene -o {O}", {"scene.json", "/objects/0", "an existing file"}, "out.png"},
         {"render {D}/format.slfscene -o {O}", {"scene.json", "\"format\": \"slfscene\""}, "out.png"},
+        // glTF export (issue 11): wrong file kind, missing mesh, unwritable or unsupported output.
+        {"export-gltf {D}/good.exr --mesh {D}/good.obj -o {O}", {"good.exr"}, "out.glb"},
+        {"export-gltf {D}/good.slfc -o {O}", {"--mesh", "needs --mesh"}, "out.glb"},
+        {"export-gltf {D}/good.slfc --mesh {D}/no-uv.obj -o {O}", {"no-uv.obj", "atlas uvs"}, "out.gltf"},
+        {"export-gltf {D}/good.slfc --mesh {D}/missing.obj -o {O}", {"missing.obj"}, "out.gltf"},
+        {"export-gltf {D}/no-such.slfscene -o {O}", {"no-such.slfscene", "no such file"}, "out.glb"},
+        {"export-gltf {D}/good.slfc --mesh {D}/good.obj -o {O}", {"--output", "a .glb or .gltf file"}, "out.fbx"},
+        {"export-gltf {D}/good.slfc --mesh {D}/good.obj -o /proc/out.glb", {"--output", "writable folder"}, "never-written"},
+        // Output formats follow the extension (issue 11): refused before any work.
+        {"render {D}/good.slfc --mesh {D}/good.obj --cpu -o {O}", {"-o", ".tif"}, "out.tif"},
+        {"render {D}/good.slfc --mesh {D}/good.obj --cpu -o {O}", {"-o", "8-bit image"}, "out.exr"},
+        {"render {D}/good.slfc --mesh {D}/good.obj --cpu -o {D}/never.png --hdr {O}", {"--hdr", "HDR image"}, "out.png"},
+        {"slices {D}/good.exr -o {O}", {"--output", ".bmp"}, "out.bmp"},
+        {"scene export-mesh cushion-box -o {O}", {"--output", ".obj, .gltf or .glb"}, "out.stl"},
     };
     ASSERT_GE(cases.size(), 60u);
     int index = 0;

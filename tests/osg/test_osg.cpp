@@ -112,12 +112,14 @@ TEST_F(OsgSlf, RendersAPackageAsSlfRenderDoesInBothShadingSpaces) {
     const fs::path pkg = make_package(dir);
     // The last run lets OSG fit near and far to the scene after culling, as osgviewer does: the
     // matrices the shaders get are the ones OSG draws with, not the cull's.
+    // Three frames there: the texel pass and the eye are per frame, not once.
     struct Run {
         const char *shading, *filter, *near_far;
+        int frames;
     };
-    const Run runs[] = {{"texel", "bilinear", "camera"}, {"texel", "trilinear", "camera"}, {"fragment", "bilinear", "camera"},
-                        {"texel", "bilinear", "auto"}};
-    for (const auto& [shading, filter, near_far] : runs) {
+    const Run runs[] = {{"texel", "bilinear", "camera", 1}, {"texel", "trilinear", "camera", 1}, {"fragment", "bilinear", "camera", 1},
+                        {"texel", "bilinear", "auto", 3}};
+    for (const auto& [shading, filter, near_far, frames] : runs) {
         const std::string tag = std::string(shading) + "_" + filter + "_" + near_far;
         SCOPED_TRACE(tag);
         const fs::path ours = dir / ("slf_" + tag + ".exr"), theirs = dir / ("osg_" + tag + ".exr");
@@ -127,8 +129,8 @@ TEST_F(OsgSlf, RendersAPackageAsSlfRenderDoesInBothShadingSpaces) {
                                      dir);
         ASSERT_EQ(r.status, 0) << r.err;
         const std::string cmd = xvfb() + OSGSLF_RENDER +
-                                fmt::format(" {} --camera {} --size {} --shading {} --filter {} --near-far {} --hdr {} -o {}", pkg.string(), kCamera,
-                                            kSize, shading, filter, near_far, theirs.string(), (dir / ("osg_" + tag + ".png")).string()) +
+                                fmt::format(" {} --camera {} --size {} --shading {} --filter {} --near-far {} --frames {} --hdr {} -o {}",
+                                            pkg.string(), kCamera, kSize, shading, filter, near_far, frames, theirs.string(), (dir / ("osg_" + tag + ".png")).string()) +
                                 " >" + (dir / "osg.out").string() + " 2>" + (dir / "osg.err").string();
         ASSERT_EQ(run(cmd), 0) << slurp(dir / "osg.err");
         const Comparison c = compare(read_rgba_exr(theirs), read_rgba_exr(ours));

@@ -5,7 +5,8 @@
 // display, e.g. xvfb-run); the frame is drawn into an RGBA16F framebuffer object, as slf render's.
 //
 //   osgslf_render INPUT [--mesh M] [--shading texel|fragment] [--filter F] [--lod-bias X] [--camera C]
-//                 [--size WxH] [--near-far camera|auto] [--auto-exposure] [--hdr OUT.exr] [-o OUT.png]
+//                 [--size WxH] [--near-far camera|auto] [--frames N]
+//                 [--auto-exposure] [--hdr OUT.exr] [-o OUT.png]
 #include "osgSLF/osgSLF.h"
 
 #include "slf/core/error.h"
@@ -54,7 +55,7 @@ slf::Camera camera_of(const std::string& input, const std::string& spec, bool gi
 
 int main(int argc, char** argv) {
     std::map<std::string, std::string> opt = {{"--camera", "orbit:30,20,3"}, {"--size", "640x480"}, {"--shading", "texel"},
-                                              {"--filter", "bilinear"}, {"--lod-bias", "0"}, {"--near-far", "camera"}};
+                                              {"--filter", "bilinear"}, {"--lod-bias", "0"}, {"--near-far", "camera"}, {"--frames", "1"}};
     std::string input;
     bool camera_given = false;
     for (int i = 1; i < argc; ++i) {
@@ -62,15 +63,15 @@ int main(int argc, char** argv) {
         if (a == "-h" || a == "--help") {
             std::printf("usage: osgslf_render INPUT(.slfscene | .slfc) [--mesh M] [--shading texel|fragment] "
                         "[--filter nearest|bilinear|trilinear] [--lod-bias X] [--camera orbit:...|look-at:...|NAME] [--size WxH] "
-                        "[--near-far camera|auto] [--auto-exposure] [--hdr OUT.exr] [-o OUT.png]\n");
+                        "[--near-far camera|auto] [--frames N] [--auto-exposure] [--hdr OUT.exr] [-o OUT.png]\n");
             return 0;
         }
         if (a == "--auto-exposure") {
             opt[a] = "1";
         } else if (a.rfind("-", 0) == 0) {
             if (i + 1 >= argc) return fail(a + ": expected a value, found none");
-            if (a != "--mesh" && a != "--shading" && a != "--filter" && a != "--lod-bias" && a != "--near-far" && a != "--camera" && a != "--size" && a != "--hdr" && a != "-o")
-                return fail(a + ": expected one of --mesh --shading --filter --lod-bias --near-far --camera --size --hdr -o, found an unknown option");
+            if (a != "--mesh" && a != "--shading" && a != "--filter" && a != "--lod-bias" && a != "--near-far" && a != "--frames" && a != "--camera" && a != "--size" && a != "--hdr" && a != "-o")
+                return fail(a + ": expected one of --mesh --shading --filter --lod-bias --near-far --frames --camera --size --hdr -o, found an unknown option");
             opt[a] = argv[++i];
             camera_given = camera_given || a == "--camera";
         } else if (input.empty()) {
@@ -112,7 +113,12 @@ int main(int argc, char** argv) {
         if (!gc || !gc->valid())
             throw slf::Error("OpenSceneGraph", "a pbuffer graphics context (GLX: an X display; run under xvfb-run)", "none");
 
+        int frames = 0;
+        if (std::sscanf(opt["--frames"].c_str(), "%d%c", &frames, &extra) != 1 || frames < 1 || frames > 1000)
+            throw slf::Error("--frames", "a frame count in [1, 1000]", "'" + opt["--frames"] + "'");
         osgViewer::Viewer viewer;
+        // One thread. (DrawThreadPerContext, osgviewer's default on multi-core machines, crashes
+        // this pbuffer set-up here even with fragment shading; not investigated yet.)
         viewer.setThreadingModel(osgViewer::Viewer::SingleThreaded);
         viewer.setCameraManipulator(nullptr);
         osg::Camera* camera = viewer.getCamera();
@@ -139,10 +145,13 @@ int main(int argc, char** argv) {
         viewer.setSceneData(scene.get());
         viewer.realize();
         if (!viewer.isRealized()) throw slf::Error("OpenSceneGraph", "a realized viewer", "none");
+        // The context's version (GLExtensions: filled in by makeCurrent), then released for the
+        // viewer's own threads.
         gc->makeCurrent();
         const std::string context_error = osgSLF::check_context(gc->getState()->getContextID());
+        gc->releaseContext();
         if (!context_error.empty()) return fail(context_error);
-        viewer.frame();
+        for (int f = 0; f < frames; ++f) viewer.frame();
 
         // Rows bottom first (GL) -> top first (slf's image order).
         slf::RgbaImage hdr;
