@@ -26,7 +26,7 @@ PACKAGES=(
   xvfb xauth               # viewer smoke test under a virtual X server
   clang libclang-rt-14-dev # libFuzzer targets (make fuzz; libclang_rt.fuzzer)
   libopenmpi-dev openmpi-bin   # MPI bake, generation and compression (mpirun -np N slf ...)
-  libopenscenegraph-dev    # osgSLF: the SLF material as an OpenSceneGraph node kit
+  libopenscenegraph-dev openscenegraph   # osgSLF: the OpenSceneGraph node kit; osgviewer for packages
   libmeshoptimizer-dev     # simplified meshes for the final pass
   nodejs                   # the Khronos glTF-Validator (npm gltf-validator) in the export tests
 )

@@ -123,6 +123,7 @@ int main(int argc, char** argv) {
             const std::string arg = argv[i];
             if (arg == "--version") version = true;
             else if (arg == "--gl") gl = true;
+            else if (arg == "-q" || arg == "--quiet") continue;
             else other = true;
         }
         if (version && !other) {
