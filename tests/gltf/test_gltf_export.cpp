@@ -306,3 +306,50 @@ TEST(MeshOutput, GlbFollowsTheExtension) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// slf --version lists the libraries; --help shows every option's default (issue 11).
+TEST(Cli, VersionAndHelpDefaults) {
+    const std::filesystem::path dir = test::scratch_dir();
+    auto r = test::run_slf("--version", dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    for (const char* s : {"slf ", "Embree 3.", "OpenEXR 3.", "Eigen 3.", "oneTBB ", "OpenBLAS ", "CLI11 "})
+        EXPECT_NE(r.out.find(s), std::string::npos) << s << " in " << r.out;
+    EXPECT_EQ(r.out.find("GL "), std::string::npos);  // only with --gl
+    r = test::run_slf("render --help", dir);
+    EXPECT_NE(r.out.find("--tonemap TEXT=neutral"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--size TEXT=1920x1080"), std::string::npos) << r.out;
+    r = test::run_slf("scene import --help", dir);
+    EXPECT_NE(r.out.find("=32"), std::string::npos) << r.out;  // --texel-density
+    r = test::run_slf("export --help", dir);
+    EXPECT_NE(r.out.find("--dilate"), std::string::npos) << r.out;
+}
+
+// slf export --dilate: texels outside the charts (alpha 0) hold chart values, chart texels are kept.
+TEST(Cli, ExportDilateFillsTheGutters) {
+    const std::filesystem::path dir = test::scratch_dir();
+    auto r = test::run_slf("synth --size 24 --directions parabolic:2 -o " + (dir / "s.exr").string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    ASSERT_EQ(test::run_slf("export " + (dir / "s.exr").string() + " -o " + (dir / "plain").string(), dir).status, 0);
+    r = test::run_slf("export " + (dir / "s.exr").string() + " --dilate -o " + (dir / "dilated").string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const RgbaImage plain = read_rgba_exr(dir / "plain" / "view_000.exr"), dilated = read_rgba_exr(dir / "dilated" / "view_000.exr");
+    std::size_t gutter = 0, filled = 0;
+    for (std::size_t p = 0; p < plain.rgba.size() / 4; ++p) {
+        EXPECT_EQ(plain.rgba[p * 4 + 3], dilated.rgba[p * 4 + 3]);
+        if (plain.rgba[p * 4 + 3] > 0) {
+            EXPECT_EQ(plain.rgba[p * 4], dilated.rgba[p * 4]);
+        } else {
+            ++gutter;
+            EXPECT_EQ(plain.rgba[p * 4], 0.0f);
+            if (dilated.rgba[p * 4] > 0) ++filled;
+        }
+    }
+    EXPECT_GT(gutter, 0u);
+    EXPECT_EQ(filled, gutter);  // the synthetic SLF is positive everywhere on its charts
+}
+
+}  // namespace
+}  // namespace slf
