@@ -9,12 +9,14 @@ CTEST_FLAGS ?=
 # "Hardening"), without the slow label. Address errors and undefined behaviour abort; leak checking
 # is off: Mesa's llvmpipe leaves allocations at exit that LeakSanitizer cannot attribute (its JIT
 # frames carry no unwind information, so the stacks end at calloc and no suppression can match
-# them), and every GL test and every `slf render` subprocess would fail on them.
+# them), and every GL test and every `slf render` subprocess would fail on them. The mpi label
+# (mpirun of several ranks) is left out too until it has been run under the sanitizers: OpenMPI's
+# launcher and transports in ASan-instrumented ranks were not yet checked; the normal stage runs it.
 SANITIZE ?=
 ifeq ($(SANITIZE),1)
 BUILD := build-asan
 CMAKE_FLAGS += -DSLF_SANITIZE=ON -DSLF_BUILD_BENCH=OFF
-CTEST_FLAGS += -LE slow --timeout 900
+CTEST_FLAGS += -LE "slow|mpi" --timeout 900
 export ASAN_OPTIONS ?= detect_leaks=0:abort_on_error=1:detect_stack_use_after_return=0
 export UBSAN_OPTIONS ?= print_stacktrace=1:halt_on_error=1
 endif
