@@ -119,7 +119,8 @@ if [ -x "$OSG_RENDER" ] && command -v xvfb-run >/dev/null 2>&1; then
   rm -f "$OUT/osg.png" "$OUT/osg.exr"
   stage "render the room through OpenSceneGraph (osgSLF): camera closeup" bash -c \
     'timeout 300 xvfb-run -a -s "-screen 0 640x480x24" "$0" "$1" --camera closeup --size "$2" --filter trilinear \
-       --auto-exposure -o "$3/osg.png" --hdr "$3/osg.exr"' "$OSG_RENDER" "$ROOM" "$ROOM_SIZE" "$OUT"
+       --auto-exposure -o "$3/osg.png" --hdr "$3/osg.exr"' "$OSG_RENDER" "$ROOM" "$ROOM_SIZE" "$OUT" \
+    || echo "== OpenSceneGraph render failed (see above); the report leaves it out"
   [ -f "$OUT/osg.png" ] && DEMO_OSG=yes
 else
   echo "== OpenSceneGraph render skipped ($OSG_RENDER or xvfb-run missing: build with SLF_OSG=ON)"
