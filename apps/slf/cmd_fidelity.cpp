@@ -53,6 +53,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <numeric>
 
 namespace slf::app {
 
@@ -77,30 +78,17 @@ struct EyeBake {
     int side = 0;
     std::vector<Vec3f> radiance;
     std::vector<std::uint8_t> valid;
-    // The values with the compressor's gutter dilation (2 rings of the 8-neighbourhood), so that
-    // bilinear filtering at chart edges reads what it reads in an .slfc.
+    // The values with the compressor's gutter dilation (dilate_level: rings of the
+    // 8-neighbourhood), so that bilinear filtering at chart edges reads what it reads in an .slfc.
     std::vector<Vec3f> dilated(int rings) const {
-        std::vector<Vec3f> v = radiance;
-        std::vector<std::uint8_t> filled = valid;
-        static constexpr int kOffsets[8][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
-        for (int r = 0; r < rings; ++r) {
-            std::vector<std::uint8_t> next = filled;
-            for (int y = 0; y < side; ++y)
-                for (int x = 0; x < side; ++x) {
-                    const size_t t = static_cast<size_t>(y) * side + x;
-                    if (filled[t]) continue;
-                    for (const auto& o : kOffsets) {
-                        const int nx = x + o[0], ny = y + o[1];
-                        if (nx < 0 || ny < 0 || nx >= side || ny >= side) continue;
-                        const size_t s = static_cast<size_t>(ny) * side + nx;
-                        if (!filled[s]) continue;
-                        v[t] = v[s];
-                        next[t] = 1;
-                        break;
-                    }
-                }
-            filled.swap(next);
-        }
+        CompressedLevel level;  // each texel its own "cluster": dilation copies the index
+        level.width = level.height = side;
+        level.cluster.resize(radiance.size());
+        std::iota(level.cluster.begin(), level.cluster.end(), 0u);
+        level.valid = valid;
+        dilate_level(level, 0, rings);
+        std::vector<Vec3f> v(radiance.size());
+        for (size_t t = 0; t < v.size(); ++t) v[t] = radiance[level.cluster[t]];
         return v;
     }
 };
