@@ -152,7 +152,25 @@ std::string BasisSpec::name() const {
     return "?";
 }
 
+namespace {
+
+// Texels [begin, end) of shards [first_shard, last_shard) of n texels.
+std::pair<std::size_t, std::size_t> shard_texels(std::size_t n, std::size_t first_shard, std::size_t last_shard) {
+    const std::size_t shards = generate_shard_count(n);
+    const std::size_t first = std::min(first_shard, shards), last = std::max(first, std::min(last_shard, shards));
+    return {std::min(n, first * kGenerateShardTexels), std::min(n, last * kGenerateShardTexels)};
+}
+
+ProjectedIncoming keep_largest_in(const ProjectedIncoming& dense, std::size_t k, std::size_t t_begin, std::size_t t_end);
+
+}  // namespace
+
 ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis) {
+    return project_incoming(li, basis, 0, SIZE_MAX);
+}
+
+ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis, std::size_t first_shard,
+                                   std::size_t last_shard) {
     SLF_CHECK(basis.kind != BasisKind::SphericalHarmonics || (basis.order >= 1 && basis.order <= sh::kMaxOrder),
               "SH order {}", basis.order);
     SLF_CHECK(basis.kind != BasisKind::Lights || !basis.lights.empty(), "the lights basis is not bound to a BTF light set");
@@ -166,10 +184,14 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
     const std::size_t k_count = dense_size_of(basis, li.directions());
     out.dense_size = k_count;
     out.dense.assign(n * 3 * k_count, 0.0f);
-    const std::size_t blocks = (n + kTexelBlock - 1) / kTexelBlock;
-    Progress progress("project incoming (" + basis.name() + ")", n, "texels");
+    // Blocks of kTexelBlock texels counted from texel 0 (shards hold whole blocks), so a block's
+    // GEMM is the same whichever shards are computed.
+    const auto [t_begin, t_end] = shard_texels(n, first_shard, last_shard);
+    const std::size_t block0 = t_begin / kTexelBlock, blocks = (t_end + kTexelBlock - 1) / kTexelBlock - block0;
+    Progress progress("project incoming (" + basis.name() + ")", t_end - t_begin, "texels");
     if (basis.kind == BasisKind::Naive) {
         parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
+            b += block0, e += block0;
             for (std::size_t t = b * kTexelBlock; t < std::min(n, e * kTexelBlock); ++t) {
                 if (!li.valid(t)) continue;
                 const float* src = li.texel(t);
@@ -185,7 +207,7 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
                                                             : sh_weighted_matrix(basis.order, li.directions());
         parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
             MatrixXfC x(static_cast<Eigen::Index>(d_count), static_cast<Eigen::Index>(3 * kTexelBlock));
-            for (std::size_t blk = b; blk < e; ++blk) {
+            for (std::size_t blk = block0 + b; blk < block0 + e; ++blk) {
                 const std::size_t t0 = blk * kTexelBlock, t1 = std::min(n, t0 + kTexelBlock), nb = t1 - t0;
                 for (std::size_t t = t0; t < t1; ++t) {
                     const float* src = li.texel(t);
@@ -204,6 +226,7 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
     } else {
         const HemisphereHaar haar(li.directions());
         parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
+            b += block0, e += block0;
             for (std::size_t t = b * kTexelBlock; t < std::min(n, e * kTexelBlock); ++t) {
                 if (!li.valid(t)) continue;
                 for (int c = 0; c < 3; ++c)
@@ -214,11 +237,17 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
     }
     progress.finish();
     if (basis.kind == BasisKind::Wavelet && basis.coefficients > 0 && static_cast<std::size_t>(basis.coefficients) < k_count)
-        return keep_largest(out, static_cast<std::size_t>(basis.coefficients));
+        return keep_largest_in(out, static_cast<std::size_t>(basis.coefficients), t_begin, t_end);
     return out;
 }
 
 ProjectedIncoming keep_largest(const ProjectedIncoming& dense, std::size_t k) {
+    return keep_largest_in(dense, k, 0, dense.texel_count());
+}
+
+namespace {
+
+ProjectedIncoming keep_largest_in(const ProjectedIncoming& dense, std::size_t k, std::size_t t_begin, std::size_t t_end) {
     SLF_CHECK(dense.basis.kind == BasisKind::Wavelet && !dense.sparse(), "keep_largest needs a dense wavelet projection");
     SLF_CHECK(k >= 1, "k = {}", k);
     ProjectedIncoming out;
@@ -238,10 +267,10 @@ ProjectedIncoming keep_largest(const ProjectedIncoming& dense, std::size_t k) {
     out.kept = k;
     out.index.assign(n * k, 0);
     out.values.assign(n * k * 3, 0.0f);
-    parallel_for(n, 256, [&](std::size_t b, std::size_t e) {
+    parallel_for(t_end - t_begin, 256, [&](std::size_t b, std::size_t e) {
         std::vector<float> mag(kk);
         std::vector<std::uint32_t> ids(kk);
-        for (std::size_t t = b; t < e; ++t) {
+        for (std::size_t t = t_begin + b; t < t_begin + e; ++t) {
             if (!dense.mask[t]) continue;
             const float* r = &dense.dense[t * 3 * kk];
             for (std::size_t j = 0; j < kk; ++j) mag[j] = std::abs(r[j]) + std::abs(r[kk + j]) + std::abs(r[2 * kk + j]);
@@ -257,6 +286,8 @@ ProjectedIncoming keep_largest(const ProjectedIncoming& dense, std::size_t k) {
     });
     return out;
 }
+
+}  // namespace
 
 ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const DirectionSet& views, const BasisSpec& basis,
                          const std::string& where) {
@@ -371,9 +402,11 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
     // centre's tile coordinate. One pass per corner k; within a pass each texel appears once, so
     // the passes accumulate without races and in a fixed order. When texel centres fall on tile
     // texel centres (atlas side = uv scale x tile side), corners 1..3 weigh 0 and are skipped.
+    // Only the texels of the shards asked for (kGenerateShardTexels), grouped shard by shard.
+    const auto [t_begin, t_end] = shard_texels(n, options.first_shard, options.last_shard);
     std::vector<std::array<Btf::SpatialTap, 4>> taps(n);
     std::size_t valid = 0;
-    for (std::size_t t = 0; t < n; ++t) {
+    for (std::size_t t = t_begin; t < t_end; ++t) {
         if (!li.mask[t]) continue;
         ++valid;
         const float u = options.uv_scale * (static_cast<float>(t % li.width) + 0.5f) / li.width;
@@ -384,28 +417,34 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
     Progress progress("convolve (" + li.basis.name() + ")", valid, "texels");
     std::size_t products = 0;  // (texel, spatial texel) pairs convolved
     for (int corner = 0; corner < 4; ++corner) {
-        // Texels of this corner with a non-zero weight, grouped by spatial texel (counting sort:
-        // deterministic order).
-        std::vector<std::size_t> start(s_count + 1, 0);
-        std::size_t members_count = 0;
-        for (std::size_t t = 0; t < n; ++t)
-            if (li.mask[t] && taps[t][corner].weight > 0) ++start[taps[t][corner].texel + 1], ++members_count;
-        if (members_count == 0) continue;
-        products += members_count;
-        for (std::size_t s = 0; s < s_count; ++s) start[s + 1] += start[s];
-        std::vector<std::uint32_t> members(members_count);
-        {
-            std::vector<std::size_t> fill(start.begin(), start.end() - 1);
-            for (std::size_t t = 0; t < n; ++t)
-                if (li.mask[t] && taps[t][corner].weight > 0) members[fill[taps[t][corner].texel]++] = static_cast<std::uint32_t>(t);
-        }
-        // Work items: (spatial texel, chunk of at most kTexelBlock of its texels).
+        // Per shard, the texels of this corner with a non-zero weight grouped by spatial texel
+        // (counting sort: deterministic order); work items: (spatial texel, chunk of at most
+        // kTexelBlock of its texels in one shard).
         struct Item {
             std::size_t s, begin, end;
         };
         std::vector<Item> items;
-        for (std::size_t s = 0; s < s_count; ++s)
-            for (std::size_t b = start[s]; b < start[s + 1]; b += kTexelBlock) items.push_back({s, b, std::min(start[s + 1], b + kTexelBlock)});
+        std::vector<std::uint32_t> members;
+        std::vector<std::size_t> start(s_count + 1), fill(s_count);
+        for (std::size_t t0 = t_begin; t0 < t_end; t0 += kGenerateShardTexels) {
+            const std::size_t t1 = std::min(t_end, t0 + kGenerateShardTexels);
+            std::fill(start.begin(), start.end(), 0);
+            std::size_t count = 0;
+            for (std::size_t t = t0; t < t1; ++t)
+                if (li.mask[t] && taps[t][corner].weight > 0) ++start[taps[t][corner].texel + 1], ++count;
+            if (count == 0) continue;
+            const std::size_t base = members.size();
+            members.resize(base + count);
+            for (std::size_t s = 0; s < s_count; ++s) start[s + 1] += start[s];
+            std::copy(start.begin(), start.end() - 1, fill.begin());
+            for (std::size_t t = t0; t < t1; ++t)
+                if (li.mask[t] && taps[t][corner].weight > 0) members[base + fill[taps[t][corner].texel]++] = static_cast<std::uint32_t>(t);
+            for (std::size_t s = 0; s < s_count; ++s)
+                for (std::size_t b = start[s]; b < start[s + 1]; b += kTexelBlock)
+                    items.push_back({s, base + b, base + std::min(start[s + 1], b + kTexelBlock)});
+        }
+        if (members.empty()) continue;
+        products += members.size();
 
         parallel_for(items.size(), 1, [&](std::size_t ib, std::size_t ie) {
             MatrixXfC coef(static_cast<Eigen::Index>(k_count), static_cast<Eigen::Index>(kTexelBlock));
@@ -487,7 +526,7 @@ SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const Ba
     const double t0 = now();
     ProjectedBtf pb = project_btf(btf, li.directions(), views, basis, where);
     const double t1 = now();
-    ProjectedIncoming pi = project_incoming(li, pb.basis);
+    ProjectedIncoming pi = project_incoming(li, pb.basis, options.first_shard, options.last_shard);
     const double t2 = now();
     SurfaceLightField lo = convolve(pi, pb, options, stats);
     if (stats) stats->seconds_project_btf = t1 - t0, stats->seconds_project_incoming = t2 - t1;

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # ctest (label mpi): `mpirun -np NP slf ...` against one process, byte for byte.
-#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress
+#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress | generate
 # bake:      incoming and image bakes at NP ranks give the files of one process.
 # bake-kill: a rank SIGKILLed mid-bake fails the job (non-zero, no output); a rerun at another
 #            rank count resumes from the checkpoint to the one-process file.
+# generate:  texel shards split over the ranks, gathered to the root: the one-process file.
 set -euo pipefail
 MPIRUN=$1 SLF=$2 NP=$3 CASE=$4
 DIR=$(mktemp -d "${TMPDIR:-/tmp}/slf-mpi-XXXXXX")
@@ -69,6 +70,18 @@ compress)
   mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc
   cmp one.slfc many.slfc || fail "compression at $NP ranks differs from one process"
   [ ! -e many.slfc.ckpt ] || fail "checkpoint left after a finished compression"
+  ;;
+generate)
+  # 450 x 450 texels: 4 shards of kGenerateShardTexels (65536; the last one short), split over the
+  # ranks. A non-integer uv scale gives every texel four bilinear BTF taps (all four corner passes).
+  "$SLF" --quiet synth --size 450 --directions parabolic:4 -o li.exr
+  "$SLF" --quiet btf make leather-light --size 8 --directions parabolic:6 -o m.btf.exr
+  for basis in sh:4 wavelet:6 naive; do
+    GEN=(generate li.exr --btf m.btf.exr --basis "$basis" --uv-scale 3.3 --view-directions parabolic:4 --float --threads 1)
+    "$SLF" --quiet "${GEN[@]}" -o one.exr
+    mpi "$NP" "$SLF" --quiet "${GEN[@]}" -o many.exr
+    cmp one.exr many.exr || fail "generate ($basis) at $NP ranks differs from one process"
+  done
   ;;
 *) fail "unknown case $CASE" ;;
 esac

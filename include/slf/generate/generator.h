@@ -115,6 +115,10 @@ public:
 };
 
 ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis);
+// Only the texels of shards [first_shard, last_shard) (see kGenerateShardTexels); the others'
+// coefficients are zero.
+ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis, std::size_t first_shard,
+                                   std::size_t last_shard);
 // The k largest coefficients per texel (by |R| + |G| + |B|, ties to the lower index) of a dense
 // wavelet projection.
 ProjectedIncoming keep_largest(const ProjectedIncoming& dense_wavelet, std::size_t k);
@@ -124,8 +128,21 @@ ProjectedIncoming keep_largest(const ProjectedIncoming& dense_wavelet, std::size
 ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const DirectionSet& views,
                          const BasisSpec& basis, const std::string& where = "BTF");
 
+// Generation works in fixed shards of kGenerateShardTexels consecutive texels (texel-major
+// order; the last shard may be shorter): no GEMM batch of the projection or the convolution spans
+// two shards, so a run that computes any set of whole shards gets, for their texels, the bits of
+// the whole run. `slf generate` under mpirun splits the shards over the ranks (dist::split).
+// A multiple of the 128-texel GEMM block.
+inline constexpr std::size_t kGenerateShardTexels = 65536;
+inline std::size_t generate_shard_count(std::size_t texels) {
+    return (texels + kGenerateShardTexels - 1) / kGenerateShardTexels;
+}
+
 struct GenerateOptions {
     float uv_scale = 1.0f;  // BTF tile repetitions across the atlas, in u and v
+    // Only the texels of shards [first_shard, last_shard) are computed (projected and convolved);
+    // the others' values are zero (their validity is still Li's). Default: every shard.
+    std::size_t first_shard = 0, last_shard = SIZE_MAX;
 };
 
 struct GenerateStats {
