@@ -21,6 +21,24 @@ namespace {
 
 Context g_world;
 bool g_mpi = false;  // MPI initialised by init()
+Traffic g_traffic;
+
+// Writes the root's counts to $SLF_DIST_TRAFFIC (JSON).
+void write_traffic() {
+    const char* path = std::getenv("SLF_DIST_TRAFFIC");
+    if (!path || !*path || !g_world.is_root()) return;
+    if (std::FILE* f = std::fopen(path, "w")) {
+        const Traffic& t = g_traffic;
+        std::fprintf(f,
+                     "{\"ranks\": %d, \"broadcast_calls\": %llu, \"broadcast_bytes\": %llu, \"allgather_calls\": %llu, "
+                     "\"allgather_bytes\": %llu, \"sum_calls\": %llu, \"to_root_messages\": %llu, \"to_root_bytes\": %llu}\n",
+                     g_world.size, (unsigned long long)t.broadcast_calls, (unsigned long long)t.broadcast_bytes,
+                     (unsigned long long)t.allgather_calls, (unsigned long long)t.allgather_bytes,
+                     (unsigned long long)t.sum_calls, (unsigned long long)t.to_root_messages,
+                     (unsigned long long)t.to_root_bytes);
+        std::fclose(f);
+    }
+}
 
 // Tag of the messages of send_to_root.
 constexpr int kResultTag = 7;
@@ -67,6 +85,8 @@ Message receive_probed(const MPI_Status& st) {
     Message m;
     m.source = st.MPI_SOURCE;
     m.bytes.resize(static_cast<std::size_t>(count));
+    ++g_traffic.to_root_messages;
+    g_traffic.to_root_bytes += m.bytes.size();
     MPI_Recv(m.bytes.data(), count, MPI_BYTE, st.MPI_SOURCE, kResultTag, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
     return m;
 }
@@ -104,6 +124,7 @@ void finalize() {
 #ifdef SLF_HAVE_MPI
     if (!g_mpi) return;
     complete_sends();
+    write_traffic();
     MPI_Finalize();
     g_mpi = false;
     g_world = Context{};
@@ -130,7 +151,8 @@ void barrier() {
 #endif
 }
 
-void broadcast(void* data, std::size_t bytes, int root) {
+namespace {
+void broadcast_raw(void* data, std::size_t bytes, int root) {
 #ifdef SLF_HAVE_MPI
     if (!g_mpi || g_world.size == 1) return;
     auto* p = static_cast<char*>(data);
@@ -140,6 +162,16 @@ void broadcast(void* data, std::size_t bytes, int root) {
 #else
     (void)data, (void)bytes, (void)root;
 #endif
+}
+}  // namespace
+
+const Traffic& traffic() { return g_traffic; }
+
+void broadcast(void* data, std::size_t bytes, int root) {
+    if (!g_world.distributed()) return;
+    ++g_traffic.broadcast_calls;
+    g_traffic.broadcast_bytes += bytes;
+    broadcast_raw(data, bytes, root);
 }
 
 void broadcast(std::string& s, int root) {
@@ -164,10 +196,12 @@ std::vector<std::uint8_t> allgather(std::span<const std::uint8_t> mine, std::vec
         for (int r = 0; r < n; ++r) {
             const std::size_t s = static_cast<std::size_t>(sizes[static_cast<std::size_t>(r)]);
             if (r == g_world.rank && s) std::memcpy(out.data() + at, mine.data(), s);
-            broadcast(out.data() + at, s, r);
+            broadcast_raw(out.data() + at, s, r);
             at += s;
         }
         if (counts) counts->assign(sizes.begin(), sizes.end());
+        ++g_traffic.allgather_calls;
+        g_traffic.allgather_bytes += total;
         return out;
     }
 #endif
@@ -180,6 +214,7 @@ std::uint64_t sum(std::uint64_t mine) {
     if (g_mpi && g_world.size > 1) {
         std::uint64_t out = 0;
         MPI_Allreduce(&mine, &out, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+        ++g_traffic.sum_calls;
         return out;
     }
 #endif
@@ -252,6 +287,8 @@ void send_to_root(std::vector<std::uint8_t> bytes) {
         g_sends.emplace_back();
         PendingSend& p = g_sends.back();
         p.bytes = std::move(bytes);
+        ++g_traffic.to_root_messages;
+        g_traffic.to_root_bytes += p.bytes.size();
         MPI_Isend(p.bytes.data(), static_cast<int>(p.bytes.size()), MPI_BYTE, 0, kResultTag, MPI_COMM_WORLD, &p.request);
         return;
     }

@@ -129,4 +129,21 @@ void complete_sends();
 std::optional<Message> poll_root();
 Message receive_root();
 
+// What this process has moved through the calls above since init(), payload bytes only (MPI's
+// own headers and the collectives' internal copies are not counted). Single process: zeros.
+//   broadcast:  each broadcast's payload (std::string / vector sizes included);
+//   allgather:  each allgather's result (every rank's part; ordered_sum is an allgather of the
+//               partials); the counts exchanged first are not counted;
+//   sum:        the 8-byte integer sums;
+//   to_root:    messages of send_to_root, sent (ranks > 0) or received (the root).
+// With the environment variable SLF_DIST_TRAFFIC=FILE, finalize() on the root writes its counts
+// there as JSON (benchmarks read it: bench/dist.cpp).
+struct Traffic {
+    std::uint64_t broadcast_calls = 0, broadcast_bytes = 0;
+    std::uint64_t allgather_calls = 0, allgather_bytes = 0;
+    std::uint64_t sum_calls = 0;
+    std::uint64_t to_root_messages = 0, to_root_bytes = 0;
+};
+const Traffic& traffic();
+
 }  // namespace slf::dist
