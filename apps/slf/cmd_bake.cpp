@@ -122,6 +122,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
             BakeOptions b = make_options(*o, *incoming, "hemicube:8", 64, 4);
             BakeStats stats;
             SurfaceLightField slf = bake_incoming(scene, b, &stats);
+            slf.provenance().tool = "slf bake incoming";
             if (!dist::world().is_root()) return 0;  // mpirun: the root writes
             write_slf_exr(o->output, slf, write_options(*o));
             remove_checkpoint(b.checkpoint);
@@ -147,6 +148,8 @@ std::function<int()> setup_bake(CLI::App& sub) {
                 slf = bake_outgoing(scene, m, b, &stats);
             }
             if (!dist::world().is_root()) return 0;  // mpirun: the root writes
+            slf.provenance().tool = "slf bake outgoing";
+            if (!o->btf.empty()) slf.provenance().btf = o->btf;  // the file, as generate records it
             write_slf_exr(o->output, slf, write_options(*o));
             remove_checkpoint(b.checkpoint);
             report(*o, stats, {{"kind", "outgoing"}, {"size", b.width}, {"directions", b.directions.name()},

@@ -31,6 +31,7 @@ std::function<int()> setup_decompress(CLI::App& sub) {
         // As CompressedSlf::decompress, texel by texel with progress.
         const CompressedLevel& lv = c.levels[o->level];
         SurfaceLightField slf(lv.width, lv.height, c.directions());
+        slf.set_provenance(c.provenance);  // the field it reconstructs is what was compressed
         Progress progress("decompress", lv.texel_count(), "texels");
         parallel_for(lv.texel_count(), 4096, [&](std::size_t b, std::size_t e) {
             for (std::size_t t = b; t < e; ++t) {

@@ -1,6 +1,7 @@
 // slf eval REFERENCE INPUT: INPUT (a .slfc, or a raw SLF .exr -- e.g. a generated SLF against the
-// path-traced reference) against REFERENCE over valid texels and in-disk directions. When the
-// direction sets differ, REFERENCE is resampled to INPUT's directions.
+// path-traced reference) against REFERENCE (a raw SLF, or a .slfc: its level-0 reconstruction)
+// over valid texels and in-disk directions. When the direction sets differ, REFERENCE is
+// resampled to INPUT's directions.
 #include "command.h"
 
 #include "slf/compress/metrics.h"
@@ -21,7 +22,7 @@ std::function<int()> setup_eval(CLI::App& sub) {
         bool json = false;
     };
     auto o = std::make_shared<Options>();
-    sub.add_option("REFERENCE", o->reference, "Raw SLF to compare against (.exr)")->required();
+    sub.add_option("REFERENCE", o->reference, "SLF to compare against: raw (.exr) or compressed (.slfc, its level 0)")->required();
     sub.add_option("INPUT", o->input, "Compressed (.slfc) or raw (.exr) SLF")->required();
     sub.add_flag("--json", o->json, "Machine-readable metrics on stdout");
     sub.add_option("--heatmap", o->heatmap, "Write per-view error heat maps (PNG) into this folder");
@@ -33,8 +34,11 @@ std::function<int()> setup_eval(CLI::App& sub) {
         else c = read_slfc(o->input);
         const DirectionSet& dirs = raw_input ? actual->directions() : c->directions();
         const int width = raw_input ? actual->width() : c->atlas_width, height = raw_input ? actual->height() : c->atlas_height;
-        SlfFileInfo info = read_slf_exr_info(o->reference);
-        SurfaceLightField ref = read_slf_exr(o->reference);
+        const bool raw_reference = std::filesystem::path(o->reference).extension() != ".slfc";
+        std::optional<SlfFileInfo> info;
+        if (raw_reference) info = read_slf_exr_info(o->reference);
+        SurfaceLightField ref = raw_reference ? read_slf_exr(o->reference) : read_slfc(o->reference).decompress(0);
+        const std::string ref_dirs = ref.directions().name();
         const bool same_dirs = ref.directions() == dirs;
         if (!same_dirs) ref = ref.resampled(dirs);
         if (ref.width() != width || ref.height() != height)
@@ -44,7 +48,7 @@ std::function<int()> setup_eval(CLI::App& sub) {
         std::error_code ec;
         m.file_bytes = std::filesystem::file_size(o->input, ec);
         // The reference as ZIP HALF: its own size when it is one, else measured by writing it.
-        if (same_dirs && info.pixel_type == ExrPixelType::Half && info.compression == "zip") m.zip_half_bytes = info.file_bytes;
+        if (info && same_dirs && info->pixel_type == ExrPixelType::Half && info->compression == "zip") m.zip_half_bytes = info->file_bytes;
         else if (!raw_input) m.zip_half_bytes = zip_half_exr_bytes(ref);
         std::vector<std::filesystem::path> maps;
         if (!o->heatmap.empty()) {
@@ -84,7 +88,7 @@ std::function<int()> setup_eval(CLI::App& sub) {
         else
             out += fmt::format("compressed:      {} ({} {} x {}, {} weights)\n", o->input, to_string(c->method), c->clusters,
                                c->components, to_string(c->encoding));
-        if (!same_dirs) out += fmt::format("reference:       resampled from {} to {}\n", info.directions.name(), dirs.name());
+        if (!same_dirs) out += fmt::format("reference:       resampled from {} to {}\n", ref_dirs, dirs.name());
         out += fmt::format("relative RMS:    {:.6f} (every direction weighs the same)\n", m.relative_rms);
         out += fmt::format("  solid angle:   {:.6f} (directions weighted by their solid angle)\n", m.relative_rms_solid_angle);
         out += fmt::format("PSNR:            {:.2f} dB (peak = 99.9th percentile = {:.4g})\n", m.psnr_db, m.peak);

@@ -17,6 +17,9 @@ std::function<int()> setup_import(CLI::App& sub) {
     sub.add_flag("--float", o->as_float, "Write FLOAT instead of HALF");
     return [o] {
         SurfaceLightField slf = import_view_folder(o->dir, o->manifest);
+        slf.provenance().kind = SlfKind::Imported;
+        slf.provenance().source_directions = slf.directions().name();
+        slf.provenance().tool = "slf import";
         if (!o->resample.empty()) slf = slf.resampled(DirectionSet::parse(o->resample, "--resample"));
         SlfWriteOptions wo;
         wo.pixel_type = o->as_float ? ExrPixelType::Float : ExrPixelType::Half;

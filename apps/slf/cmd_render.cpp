@@ -13,6 +13,7 @@
 #include "slf/render/tonemap.h"
 #include "slf/scene/mesh.h"
 
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 #endif
@@ -133,7 +134,7 @@ std::function<int()> setup_render(CLI::App& sub) {
                                  filter = "bilinear", shading = "texel", view = "radiance", output, hdr;
         float exposure = 0, white = 4, lod_bias = 0;
         double gpu_budget = 0;
-        bool auto_exposure = false, cpu = false;
+        bool auto_exposure = false, cpu = false, force = false;
         int msaa = 4, views = 1;
     };
     auto o = std::make_shared<Options>();
@@ -158,6 +159,7 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("--views", o->views, "Turntable: N views at azimuth steps of 360/N, files numbered _000...")
         ->check(CLI::Range(1, 360));
     sub.add_flag("--cpu", o->cpu, "Use the CPU reference renderer (no MSAA)");
+    sub.add_flag("--force", o->force, "Render a --mesh whose hash is not the one the SLF was made on (a warning instead of an error)");
     sub.add_option("-o,--output", o->output, "Tone-mapped image (.png, .jpg; the format follows the extension)")->required();
     sub.add_option("--hdr", o->hdr, "Also write the linear HDR image (.exr RGBA HALF, or .hdr RGBE)");
     return [o, camera_opt]() -> int {
@@ -199,8 +201,22 @@ std::function<int()> setup_render(CLI::App& sub) {
         }
         if (o->mesh.empty()) throw Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
         const CompressedSlf slfc = read_slfc(o->input);
-        const Mesh mesh = prepare_mesh_for_rendering(load_mesh(o->mesh), o->mesh);
+        Mesh loaded = load_mesh(o->mesh);
+        const std::string found = mesh_hash(loaded.positions, loaded.uvs, loaded.triangles);
+        const Mesh mesh = prepare_mesh_for_rendering(std::move(loaded), o->mesh);
         check_atlas_fits(mesh, slfc, o->input);
+        // Provenance: the mesh the SLF was baked on (docs/file-formats.md, "Provenance"), checked
+        // after the mesh's own problems.
+        if (const std::string& want = slfc.provenance.mesh_hash; !want.empty()) {
+            if (found != want) {
+                const Error e("--mesh", fmt::format("the mesh {} was made on (slf:meshHash {}{}; --force renders it anyway)",
+                                                    o->input, want,
+                                                    slfc.provenance.scene.empty() ? "" : ", scene " + slfc.provenance.scene),
+                              fmt::format("'{}' with hash {}", o->mesh, found));
+                if (!o->force) throw e;
+                std::fprintf(stderr, "warning: %s\n", e.what());
+            }
+        }
 
         std::unique_ptr<GlContext> context;
         std::unique_ptr<SlfMaterial> material;

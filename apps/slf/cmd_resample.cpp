@@ -26,6 +26,7 @@ std::function<int()> setup_resample(CLI::App& sub) {
             // As SurfaceLightField::resampled, texel by texel with progress.
             const DirectionSet to = DirectionSet::parse(o->directions, "--directions");
             SurfaceLightField out(slf.width(), slf.height(), to);
+            out.set_provenance(slf.provenance());
             const Resampler resampler(slf.directions(), to);
             Progress progress("resample", slf.texel_count(), "texels");
             parallel_for(slf.texel_count(), 4096, [&](std::size_t b, std::size_t e) {

@@ -4,8 +4,8 @@
 // default beside the BTF in .slf-cache/<name>.<basis>.<li directions>.proj), so that a swap pays
 // only the convolution and the compression. The clustering is seeded and iterated on a
 // subsample, then at most --warm-iterations iterations run on all texels; or, with --warm-start
-// PREVIOUS.slfc (same atlas and cluster count), it starts from that file's level-0 texel ->
-// cluster assignment instead (fast, but a different material's clusters fit the new one poorly:
+// PREVIOUS.slfc (same atlas; its cluster count and uv scale are adopted unless --clusters /
+// --uv-scale are given), it starts from that file's level-0 texel -> cluster assignment instead (fast, but a different material's clusters fit the new one poorly:
 // see bench/swap.cpp). --cold: a fit from scratch with the slf compress schedule.
 #include "command.h"
 
@@ -16,6 +16,7 @@
 #include "slf/generate/generator.h"
 #include "slf/generate/projection_cache.h"
 #include "slf/material/btf_io.h"
+#include "slf/package/manifest.h"
 #include "slf/package/precompute.h"
 #include "slf/slf/exr_io.h"
 
@@ -23,6 +24,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <optional>
 
 namespace slf::app {
 
@@ -51,7 +53,10 @@ std::function<int()> setup_swap(CLI::App& sub) {
     sub.add_option("-o,--output", o->output, "Compressed outgoing SLF (.slfc); not with a scene package");
     sub.add_option("--object", o->object, "With a scene package: the object to re-generate and re-compress");
     sub.add_option("--basis", o->basis, "sh:ORDER, wavelet:K, lights (the BTF's own light directions: exact, L coefficients) or naive");
-    sub.add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas")->check(CLI::PositiveNumber);
+    CLI::Option* uv_scale_opt = sub.add_option("--uv-scale", o->uv_scale,
+                                               "BTF tile repetitions across the atlas (default: the --warm-start file's, "
+                                               "a package object's own, else 1)")
+                                    ->check(CLI::PositiveNumber);
     sub.add_option("--li-cache", o->cache, "Projected-Li cache file (default: beside Li in .slf-cache/)");
     sub.add_option("--btf-cache", o->btf_cache, "Projected-BTF cache file (default: beside the BTF in .slf-cache/)");
     sub.add_flag("--no-cache", o->no_cache, "Neither read nor write the projected-Li and projected-BTF caches");
@@ -60,18 +65,26 @@ std::function<int()> setup_swap(CLI::App& sub) {
     sub.add_option("--warm-iterations", o->warm_iterations, "Most local PCA iterations after a warm start")
         ->check(CLI::Range(1, 10000));
     sub.add_option("--lo", o->lo_out, "Also write the raw outgoing SLF (.exr)");
-    sub.add_option("--clusters", o->clusters, "Local PCA clusters")->check(CLI::Range(1, 1 << 16));
+    CLI::Option* clusters_opt = sub.add_option("--clusters", o->clusters, "Local PCA clusters (default: the --warm-start file's, else 128)")
+                                    ->check(CLI::Range(1, 1 << 16));
     sub.add_option("--components", o->components, "Local PCA components per cluster")->check(CLI::Range(0, 64));
     sub.add_option("--iterations", o->iterations, "Most local PCA iterations")->check(CLI::Range(1, 10000));
     sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
     sub.add_flag("--json", o->json, "Per-stage timings on stdout");
-    return [o] {
+    return [o, uv_scale_opt, clusters_opt] {
         namespace fs = std::filesystem;
+        const bool uv_scale_given = uv_scale_opt->count() > 0, clusters_given = clusters_opt->count() > 0;
         ThreadLimit limit(o->threads);
         if (is_scene_package(o->input)) {
             if (o->object.empty()) throw Error("--object", "the object of the scene package to swap", "none");
             if (!o->output.empty()) throw Error("-o", "no output with a scene package (the package is updated)", o->output);
-            const double seconds = swap_package_object(o->input, o->object, o->btf, o->uv_scale, {});
+            // The object's uv scale as precomputed (its manifest entry) unless --uv-scale is given.
+            float uv_scale = o->uv_scale;
+            if (!uv_scale_given) {
+                const PackageManifest m = read_package(o->input);
+                uv_scale = m.objects[m.object_index(o->object)].uv_scale;
+            }
+            const double seconds = swap_package_object(o->input, o->object, o->btf, uv_scale, {});
             if (o->json) print(nlohmann::json({{"package", o->input}, {"object", o->object}, {"seconds", seconds}}).dump(2) + "\n");
             else if (!global_options().quiet) print(fmt::format("{}: '{}' now wears {} ({:.2f} s)\n", o->input, o->object, o->btf, seconds));
             return 0;
@@ -93,6 +106,17 @@ std::function<int()> setup_swap(CLI::App& sub) {
         bool cache_hit = false;
         if (!o->no_cache && basis.kind != BasisKind::Wavelet) li = read_projection_cache(cache, o->input, basis);
         SlfFileInfo li_info = read_slf_exr_info(o->input);
+        check_incoming_input(li_info.provenance, o->input);
+        // The previous material's .slfc (--warm-start): its clustering, and the uv scale and cluster
+        // count it was made with unless given.
+        std::optional<CompressedSlf> warm;
+        if (!o->cold && !o->warm_start.empty()) {
+            const auto tw = std::chrono::steady_clock::now();
+            warm = read_slfc(o->warm_start);
+            stages["read_warm_start"] = seconds_since(tw);
+        }
+        float uv_scale = o->uv_scale;
+        if (!uv_scale_given && warm && warm->provenance.uv_scale > 0) uv_scale = warm->provenance.uv_scale;
         if (li) {
             cache_hit = true;
             stages["read_projected_li"] = seconds_since(t);
@@ -126,20 +150,20 @@ std::function<int()> setup_swap(CLI::App& sub) {
             if (!o->no_cache) write_btf_projection_cache(btf_cache, *pb, o->btf);
         }
         t = std::chrono::steady_clock::now();
-        SurfaceLightField lo = convolve(*li, *pb, {o->uv_scale});
+        SurfaceLightField lo = convolve(*li, *pb, {uv_scale});
+        lo.set_provenance(outgoing_provenance(li_info.provenance, li_info.directions.name(), o->btf, uv_scale, "slf swap"));
         stages["convolve"] = seconds_since(t);
         if (!o->lo_out.empty()) write_slf_exr(o->lo_out, lo);
-        t = std::chrono::steady_clock::now();
         CompressOptions co;
-        co.clusters = o->clusters;
+        co.clusters = warm && !clusters_given ? warm->clusters : o->clusters;
         co.components = o->components;
         co.max_iterations = o->iterations;
         // Warm start from an explicit --warm-start only; it must match the atlas and cluster count.
         std::string warm_from;
-        if (!o->cold) {
+        if (warm) {
             const fs::path prev = fs::path(o->warm_start);
-            if (!o->warm_start.empty()) {
-                CompressedSlf p = read_slfc(prev);
+            {
+                CompressedSlf& p = *warm;
                 const bool match = p.atlas_width == lo.width() && p.atlas_height == lo.height() && p.clusters == co.clusters &&
                                    p.method == CompressionMethod::LocalPca && !p.levels.empty();
                 if (match) {
@@ -160,7 +184,6 @@ std::function<int()> setup_swap(CLI::App& sub) {
             co.warm_start_max_iterations = co.max_iterations;
             co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
         }
-        stages["read_warm_start"] = seconds_since(t);
         t = std::chrono::steady_clock::now();
         CompressResult r = compress(lo, co);
         stages["compress"] = seconds_since(t);
@@ -175,7 +198,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
         nlohmann::json j = {{"incoming", o->input}, {"btf", o->btf}, {"output", o->output}, {"basis", basis.name()},
                             {"atlas", {li_info.width, li_info.height}}, {"li_cache", cache_hit ? "hit" : "miss"},
                             {"btf_cache", btf_cache_hit ? "hit" : "miss"}, {"warm_start", warm_from},
-                            {"iterations", iterations}, {"fit_relative_rms", r.compressed.fit_relative_rms},
+                            {"uv_scale", uv_scale}, {"clusters", co.clusters}, {"iterations", iterations}, {"fit_relative_rms", r.compressed.fit_relative_rms},
                             {"seconds", stages}, {"seconds_generation_and_compression", swap}, {"seconds_total", total}};
         if (o->json) {
             print(j.dump(2) + "\n");

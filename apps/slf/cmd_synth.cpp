@@ -26,9 +26,14 @@ std::function<int()> setup_synth(CLI::App& sub) {
         wo.pixel_type = o->as_float ? ExrPixelType::Float : ExrPixelType::Half;
         SynthObject object;
         SurfaceLightField slf = object.make_slf(o->size, o->size, set);
+        const TriangleMesh mesh = object.make_mesh(o->mesh_resolution);
+        slf.provenance().kind = SlfKind::Synthetic;
+        slf.provenance().scene = "synth";
+        slf.provenance().mesh_hash = mesh_hash(mesh.positions, mesh.uvs, mesh.triangles);
+        slf.provenance().tool = "slf synth";
         check_outputs({{"-o", o->output}, {"--mesh-out", o->mesh_out}}, {});
         progress_stage("write", o->output, [&] { write_slf_exr(o->output, slf, wo); });
-        if (!o->mesh_out.empty()) write_obj(o->mesh_out, object.make_mesh(o->mesh_resolution));
+        if (!o->mesh_out.empty()) write_obj(o->mesh_out, mesh);
         return 0;
     };
 }

@@ -268,6 +268,20 @@ Vec3f above_horizon(Vec3f d) {
 
 }  // namespace
 
+namespace {
+
+// What bake_incoming / bake_outgoing write into their SLF (docs/file-formats.md, "Provenance").
+Provenance bake_provenance(const Scene& scene, SlfKind kind) {
+    Provenance p;
+    p.kind = kind;
+    p.scene = scene.name;
+    p.scene_hash = format_digest(scene.digest());
+    p.mesh_hash = mesh_hash(scene.object.mesh.positions, scene.object.mesh.uvs, scene.object.mesh.triangles);
+    return p;
+}
+
+}  // namespace
+
 SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& o, BakeStats* stats_out) {
     check_options(o);
     AtlasSampling atlas = sample_atlas(scene.object.mesh, o.width, o.height, scene.name + ": object");
@@ -300,7 +314,9 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& o, BakeSt
             out[3 * d] = sum.x(), out[3 * d + 1] = sum.y(), out[3 * d + 2] = sum.z();
         }
     };
-    return run_atlas_job(job, atlas, o, stats_out);
+    SurfaceLightField slf = run_atlas_job(job, atlas, o, stats_out);
+    slf.set_provenance(bake_provenance(scene, SlfKind::Incoming));
+    return slf;
 }
 
 namespace {
@@ -347,7 +363,11 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const Material& materia
             out[3 * d] = sum.x(), out[3 * d + 1] = sum.y(), out[3 * d + 2] = sum.z();
         }
     };
-    return run_atlas_job(job, atlas, o, stats_out);
+    SurfaceLightField slf = run_atlas_job(job, atlas, o, stats_out);
+    Provenance p = bake_provenance(scene, SlfKind::Reference);
+    if (btf) p.btf = btf->name(), p.uv_scale = uv_scale;
+    slf.set_provenance(std::move(p));
+    return slf;
 }
 
 std::uint64_t btf_identity(std::uint64_t h, const Btf& btf, float uv_scale) {

@@ -85,6 +85,7 @@ SurfaceLightField CompressedSlf::decompress(int level_index) const {
     SLF_CHECK(level_index >= 0 && static_cast<std::size_t>(level_index) < levels.size());
     const CompressedLevel& level = levels[static_cast<std::size_t>(level_index)];
     SurfaceLightField out(level.width, level.height, directions());
+    out.set_provenance(provenance);
     parallel_for(level.texel_count(), 4096, [&](std::size_t b, std::size_t e) {
         for (std::size_t t = b; t < e; ++t) {
             out.set_valid(t, level.valid[t] != 0);

@@ -239,6 +239,7 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     out.seed = options.seed;
     out.iterations = 0;
     for (const auto& r : fit.iterations) out.iterations += r.accepted;
+    out.provenance = slf.provenance();
     out.fit_relative_rms = std::sqrt(fit.assignment.total_error / std::max(fit.data_energy, std::numeric_limits<double>::min()));
 
     // Bases over all directions: in-disk values from the fit, rim values by least squares

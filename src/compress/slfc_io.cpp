@@ -136,6 +136,7 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
         h.insert(kAttrIterations, Imf::IntAttribute(s.iterations));
         h.insert(kAttrFitError, Imf::DoubleAttribute(s.fit_relative_rms));
         h.insert(kAttrChecksum, Imf::StringAttribute(payload_checksum(s)));
+        exr::write_provenance(h, s.provenance);
         headers.push_back(std::move(h));
     }
     if (ranged) {
@@ -252,6 +253,7 @@ CompressedSlf read_slfc(const fs::path& path) {
         }
         if (const auto* it = h0.findTypedAttribute<Imf::IntAttribute>(kAttrIterations)) out.iterations = it->value();
         if (const auto* fe = h0.findTypedAttribute<Imf::DoubleAttribute>(kAttrFitError)) out.fit_relative_rms = fe->value();
+        out.provenance = exr::read_provenance(h0, where);
 
         // Sizes, checked before anything is allocated.
         const int N = out.map_side;

@@ -257,6 +257,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 g.uv_scale = o.uv_scale;
                 // The BTF's own light directions: naive quadrature's result at L instead of D coefficients.
                 lo = generate(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, o.btf.string());
+                lo.set_provenance(outgoing_provenance(li.provenance(), li.directions().name(), o.btf.string(), o.uv_scale,
+                                                      "slf precompute"));
                 r.seconds_generate = now() - t0;
             }
             remove_checkpoint(b.checkpoint);
@@ -325,7 +327,9 @@ double swap_package_object(const fs::path& package, const std::string& object, c
     const SurfaceLightField li = read_slf_exr(o.incoming);
     GenerateOptions g;
     g.uv_scale = uv_scale;
-    const SurfaceLightField lo = generate(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, btf_path.string());
+    check_incoming_input(li.provenance(), o.incoming.string());
+    SurfaceLightField lo = generate(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, btf_path.string());
+    lo.set_provenance(outgoing_provenance(li.provenance(), li.directions().name(), btf_path.string(), uv_scale, "slf swap"));
     CompressResult c = compress(lo, compress_options_for(lo, preset, options.seed));
     write_slfc(o.slfc, c.compressed);
     std::error_code ec;

@@ -124,6 +124,7 @@ void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const Slf
         mask.insert(kAttrDirectionSet, Imf::StringAttribute(slf.directions().name()));
         mask.insert(kAttrDirectionCount, Imf::IntAttribute(static_cast<int>(d_count)));
         mask.insert(kAttrAtlasSize, Imf::V2iAttribute(Imath::V2i(w, h)));
+        exr::write_provenance(mask, slf.provenance());
         headers.push_back(std::move(mask));
     }
     const Imf::PixelType type = options.pixel_type == ExrPixelType::Half ? Imf::HALF : Imf::FLOAT;
@@ -287,6 +288,7 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
                 throw Error(where, fmt::format("direction {} of {} in part {}", d, name, view_part_name(d)),
                             fmt::format("[{}, {}, {}]", dirs[d].x(), dirs[d].y(), dirs[d].z()));
     }
+    info.provenance = exr::read_provenance(h0, where);
     info.pixel_type = *type;
     info.compression = exr::compression_name(in.header(1).compression());
     std::error_code ec;
@@ -310,6 +312,7 @@ SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& optio
         Imf::MultiPartInputFile in(path.c_str());
         SlfFileInfo info = parse_headers(path, in);
         SurfaceLightField out(info.width, info.height, info.directions);
+        out.set_provenance(info.provenance);
         const int w = info.width;
         const Imath::Box2i window = in.header(0).dataWindow();
         const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.y) * w + window.min.x;

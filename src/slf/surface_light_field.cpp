@@ -30,6 +30,7 @@ std::size_t SurfaceLightField::valid_count() const {
 SurfaceLightField SurfaceLightField::resampled(const DirectionSet& to) const {
     SurfaceLightField out(m_width, m_height, to);
     out.m_mask = m_mask;
+    out.m_provenance = m_provenance;
     Resampler resampler(m_directions, to);
     parallel_for(texel_count(), 1024, [&](size_t b, size_t e) {
         for (size_t t = b; t < e; ++t) resampler.apply(texel(t), out.texel(t), kChannels);

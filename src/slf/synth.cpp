@@ -159,8 +159,8 @@ void write_obj(const std::filesystem::path& path, const TriangleMesh& mesh) {
     // fmt::format_to into one buffer: a million-triangle mesh is ~100 MB of text.
     fmt::memory_buffer out;
     fmt::format_to(std::back_inserter(out), "# slfkit mesh: v, vt (atlas u, v), vn; triangles f v/vt/vn\n");
-    for (const auto& p : mesh.positions) fmt::format_to(std::back_inserter(out), "v {:.7g} {:.7g} {:.7g}\n", p.x(), p.y(), p.z());
-    for (const auto& t : mesh.uvs) fmt::format_to(std::back_inserter(out), "vt {:.7g} {:.7g}\n", t.x(), t.y());
+    for (const auto& p : mesh.positions) fmt::format_to(std::back_inserter(out), "v {} {} {}\n", p.x(), p.y(), p.z());
+    for (const auto& t : mesh.uvs) fmt::format_to(std::back_inserter(out), "vt {} {}\n", t.x(), t.y());
     for (const auto& n : mesh.normals) fmt::format_to(std::back_inserter(out), "vn {:.7g} {:.7g} {:.7g}\n", n.x(), n.y(), n.z());
     for (const auto& tri : mesh.triangles)
         fmt::format_to(std::back_inserter(out), "f {0}/{0}/{0} {1}/{1}/{1} {2}/{2}/{2}\n", tri[0] + 1, tri[1] + 1, tri[2] + 1);

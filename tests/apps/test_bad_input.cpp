@@ -88,6 +88,9 @@ protected:
         must("compress " + q(d / "good.exr") + " -o " + q(d / "good.slfc") + " --clusters 2 --components 1 --iterations 2 --no-checkpoint");
         must("btf make lambert:0.5 --size 2 --directions parabolic:2 -o " + q(d / "good.btf.exr"));
         must("export " + q(d / "good.exr") + " -o " + q(d / "views"));
+        // Provenance: an outgoing SLF, and a mesh other than the one good.exr was made on.
+        must("generate " + q(d / "good.exr") + " --btf " + q(d / "good.btf.exr") + " --basis naive --view-directions parabolic:2 -o " + q(d / "good-lo.exr"));
+        must("synth --size 4 --directions parabolic:2 -o " + q(d / "other.exr") + " --mesh-resolution 2 --mesh-out " + q(d / "other.obj"));
 
         const std::string exr = slurp(d / "good.exr"), btf = slurp(d / "good.btf.exr"), slfc = slurp(d / "good.slfc");
         // EXR-based files cut, emptied, replaced by text.
@@ -119,6 +122,8 @@ protected:
         spit(d / "version3.btf.exr", with_int_attribute(btf, "btf:version", "int", 3));
         spit(d / "clusters.slfc", with_int_attribute(slfc, "slfc:clusters", "int", 0));
         spit(d / "format.slfc", patched(slfc, "slf-compressed", "slf-compresseX"));
+        spit(d / "kind.exr", patched(exr, "synthetic", "synthetiX"));
+        spit(d / "kind.slfc", patched(slfc, "synthetic", "synthetiX"));
 
         // Meshes.
         spit(d / "index.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 99/3\n");
@@ -272,6 +277,12 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"btf slices {D}/text.exr -o {O}", {"text.exr", "magic number"}, "out.png"},
         {"generate {D}/good.exr --btf {D}/explicit99.btf.exr -o {O}", {"explicit99.btf.exr", "explicit:4"}},
         {"swap {D}/good.exr --btf {D}/cut.btf.exr -o {O}", {"cut.btf.exr", "expected a readable OpenEXR"}, "out.slfc"},
+        // Provenance (docs/file-formats.md): an outgoing SLF is no incoming one; a mesh is the SLF's own; kinds are known.
+        {"generate {D}/good-lo.exr --btf {D}/good.btf.exr -o {O}", {"good-lo.exr", "expected an incoming SLF", "found an outgoing SLF"}},
+        {"swap {D}/good-lo.exr --btf {D}/good.btf.exr --basis lights --no-cache -o {O}", {"good-lo.exr", "expected an incoming SLF"}, "out.slfc"},
+        {"render {D}/good.slfc --mesh {D}/other.obj --cpu -o {O}", {"--mesh", "slf:meshHash fnv1a64:", "other.obj' with hash fnv1a64:"}, "out.png"},
+        {"info {D}/kind.exr", {"kind.exr", "slf:kind", "an SLF kind", "\"synthetiX\""}, "never-written"},
+        {"render {D}/kind.slfc --mesh {D}/good.obj --cpu -o {O}", {"kind.slfc", "slf:kind", "\"synthetiX\""}, "out.png"},
         {"btf make fabric --size 1024 --directions parabolic:64 -o {O}", {"PRESET", "within the memory limit", "GiB"}, "out.btf.exr"},
         {"btf make velvet -o {O}", {"PRESET", "a preset leather-light"}, "out.btf.exr"},
         {"btf make lambert:0.5 --directions spiral:3 -o {O}", {"--directions", "a direction set"}, "out.btf.exr"},

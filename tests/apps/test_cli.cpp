@@ -190,3 +190,157 @@ TEST(Cli, NanValuesAreCountedByInfoAndRefusedElsewhere) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+nlohmann::json info_json(const fs::path& file, const fs::path& dir) {
+    auto r = test::run_slf("info --json '" + file.string() + "'", dir);
+    EXPECT_EQ(r.status, 0) << r.err;
+    return r.status == 0 ? nlohmann::json::parse(r.out) : nlohmann::json::object();
+}
+
+// Provenance (issue 11): what each command writes into its SLF, what `slf info` shows, and the
+// checks it enables -- generate refuses an outgoing SLF, render a mesh the SLF was not made on
+// (a warning with --force), swap adopts the warm start's uv scale and cluster count.
+TEST(Cli, ProvenanceIsWrittenShownAndChecked) {
+    auto dir = test::scratch_dir();
+    auto must = [&](const std::string& args) {
+        auto r = test::run_slf(args, dir);
+        EXPECT_EQ(r.status, 0) << args << ": " << r.err;
+        return r;
+    };
+    must("synth --size 16 --directions parabolic:2 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "m.obj"));
+    must("synth --size 16 --directions parabolic:2 -o " + q(dir / "s3.exr") + " --mesh-resolution 3 --mesh-out " + q(dir / "m3.obj"));
+    must("btf make lambert:0.5 --size 2 --directions parabolic:8 -o " + q(dir / "b.btf.exr"));  // views near every output view
+    const nlohmann::json s = info_json(dir / "s.exr", dir)["provenance"];
+    EXPECT_EQ(s["kind"], "synthetic");
+    EXPECT_EQ(s["tool"], "slf synth");
+    const std::string mesh = s.value("mesh_hash", "");
+    EXPECT_EQ(mesh.rfind("fnv1a64:", 0), 0u) << s.dump();
+    EXPECT_NE(info_json(dir / "s3.exr", dir)["provenance"].value("mesh_hash", ""), mesh);
+
+    // generate: outgoing, with the BTF, the uv scale and the incoming SLF's directions; the mesh kept.
+    must("generate " + q(dir / "s.exr") + " --btf " + q(dir / "b.btf.exr") + " --uv-scale 2 --basis naive -o " + q(dir / "lo.exr"));
+    const nlohmann::json lo = info_json(dir / "lo.exr", dir)["provenance"];
+    EXPECT_EQ(lo["kind"], "outgoing");
+    EXPECT_EQ(lo["btf"], (dir / "b.btf.exr").string());
+    EXPECT_EQ(lo["uv_scale"], 2.0);
+    EXPECT_EQ(lo["source_directions"], "parabolic:2");
+    EXPECT_EQ(lo["mesh_hash"], mesh);
+    EXPECT_EQ(lo["tool"], "slf generate");
+    auto r = test::run_slf("generate " + q(dir / "lo.exr") + " --btf " + q(dir / "b.btf.exr") + " -o " + q(dir / "lo2.exr"), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("expected an incoming SLF"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "lo2.exr"));
+
+    // compress and decompress keep it; info shows a .slfc too.
+    must("compress " + q(dir / "lo.exr") + " -o " + q(dir / "lo.slfc") + " --clusters 3 --components 1 --iterations 2 --no-checkpoint");
+    const nlohmann::json c = info_json(dir / "lo.slfc", dir);
+    EXPECT_EQ(c["format"], "slf-compressed");
+    EXPECT_EQ(c["clusters"], 3);
+    EXPECT_EQ(c["provenance"], lo);
+    must("decompress " + q(dir / "lo.slfc") + " -o " + q(dir / "d.exr"));
+    EXPECT_EQ(info_json(dir / "d.exr", dir)["provenance"], lo);
+    r = must("info " + q(dir / "lo.slfc"));
+    EXPECT_NE(r.out.find("provenance:  outgoing"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("uv scale 2"), std::string::npos) << r.out;
+
+    // swap --warm-start: the warm start's uv scale (2) and cluster count (3) unless given.
+    r = must("swap " + q(dir / "s.exr") + " --btf " + q(dir / "b.btf.exr") + " --basis lights --no-cache --components 1 --warm-start " +
+             q(dir / "lo.slfc") + " -o " + q(dir / "sw.slfc") + " --json");
+    const nlohmann::json sw = nlohmann::json::parse(r.out);
+    EXPECT_EQ(sw["clusters"], 3);
+    EXPECT_EQ(sw["uv_scale"], 2.0);
+    const nlohmann::json swp = info_json(dir / "sw.slfc", dir)["provenance"];
+    EXPECT_EQ(swp["kind"], "outgoing");
+    EXPECT_EQ(swp["uv_scale"], 2.0);
+    EXPECT_EQ(swp["tool"], "slf swap");
+    r = must("swap " + q(dir / "s.exr") + " --btf " + q(dir / "b.btf.exr") + " --basis lights --no-cache --components 1 --warm-start " +
+             q(dir / "lo.slfc") + " --uv-scale 4 -o " + q(dir / "sw4.slfc") + " --json");
+    EXPECT_EQ(nlohmann::json::parse(r.out)["uv_scale"], 4.0);
+    r = test::run_slf("swap " + q(dir / "lo.exr") + " --btf " + q(dir / "b.btf.exr") + " --basis lights --no-cache -o " + q(dir / "x.slfc"), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("expected an incoming SLF"), std::string::npos) << r.err;
+
+    // render: the mesh it was made on (written as OBJ and read back: the same hash) renders, another
+    // is refused, or rendered with a warning under --force.
+    const std::string render = "render " + q(dir / "lo.slfc") + " --cpu --size 32x24 -o ";
+    must(render + q(dir / "ok.png") + " --mesh " + q(dir / "m.obj"));
+    r = test::run_slf(render + q(dir / "no.png") + " --mesh " + q(dir / "m3.obj"), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("error: --mesh: expected the mesh"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(mesh), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "no.png"));
+    r = must(render + q(dir / "forced.png") + " --mesh " + q(dir / "m3.obj") + " --force");
+    EXPECT_NE(r.err.find("warning: --mesh"), std::string::npos) << r.err;
+    EXPECT_TRUE(fs::exists(dir / "forced.png"));
+}
+
+}  // namespace
+}  // namespace slf
+
+namespace slf {
+namespace {
+
+// slf eval compares any two SLFs (issue 11): raw vs raw, raw vs .slfc either way round, and
+// over different direction sets (the reference resampled to the input's) -- against errors
+// computed by hand.
+TEST(Cli, EvalComparesAnyTwoSlfsAgainstHandComputedErrors) {
+    auto dir = test::scratch_dir();
+    // Reference: radiance 1 + d in direction d (every channel, every texel) over parabolic:2;
+    // input: the same plus 0.5 in direction 0. Relative RMS = sqrt(0.5^2 / sum_d (1 + d)^2)
+    // = sqrt(0.25 / 30); the four directions of parabolic:2 have equal solid angles (symmetry),
+    // so the solid-angle-weighted value is the same.
+    const DirectionSet p2 = DirectionSet::parabolic(2);
+    SurfaceLightField ref(4, 4, p2), in(4, 4, p2);
+    for (std::size_t t = 0; t < ref.texel_count(); ++t)
+        for (std::size_t d = 0; d < 4; ++d) {
+            ref.set_radiance(t, d, Vec3f::Constant(1.0f + d));
+            in.set_radiance(t, d, Vec3f::Constant(1.0f + d + (d == 0 ? 0.5f : 0.0f)));
+        }
+    SlfWriteOptions fo;
+    fo.pixel_type = ExrPixelType::Float;
+    write_slf_exr(dir / "ref.exr", ref, fo);
+    write_slf_exr(dir / "in.exr", in, fo);
+    auto eval = [&](const std::string& a, const std::string& b) {
+        auto r = run_slf("eval " + q(dir / a) + " " + q(dir / b) + " --json", dir);
+        EXPECT_EQ(r.status, 0) << a << " " << b << ": " << r.err;
+        return r.status == 0 ? nlohmann::json::parse(r.out) : nlohmann::json::object();
+    };
+    const double expected = std::sqrt(0.25 / 30.0);
+    nlohmann::json j = eval("ref.exr", "in.exr");
+    EXPECT_NEAR(j["relative_rms"].get<double>(), expected, 1e-6);
+    EXPECT_NEAR(j["relative_rms_solid_angle"].get<double>(), expected, 1e-6);
+    EXPECT_NEAR(j["max_error"].get<double>(), 0.5, 1e-6);
+    EXPECT_EQ(j["values"], 4 * 4 * 4 * 3);
+
+    // Constant fields: 1 (reference) and 1.1 (input), relative RMS 0.1 whatever the directions.
+    // A constant resamples to itself, and compresses exactly (the cluster mean; weights 0).
+    SurfaceLightField one(4, 4, DirectionSet::parabolic(4)), more(4, 4, p2);
+    for (std::size_t t = 0; t < one.texel_count(); ++t) {
+        for (std::size_t d = 0; d < one.direction_count(); ++d) one.set_radiance(t, d, Vec3f::Constant(1.0f));
+        for (std::size_t d = 0; d < more.direction_count(); ++d) more.set_radiance(t, d, Vec3f::Constant(1.1f));
+    }
+    write_slf_exr(dir / "one.exr", one, fo);
+    write_slf_exr(dir / "more.exr", more, fo);
+    ASSERT_EQ(run_slf("compress " + q(dir / "one.exr") + " -o " + q(dir / "one.slfc") +
+                          " --clusters 1 --components 1 --iterations 2 --no-checkpoint",
+                      dir).status,
+              0);
+    ASSERT_EQ(run_slf("compress " + q(dir / "more.exr") + " -o " + q(dir / "more.slfc") +
+                          " --clusters 1 --components 1 --iterations 2 --no-checkpoint",
+                      dir).status,
+              0);
+    // float 1.1 is 1.10000002384; HALF weights of 0 are exact: 1e-6 covers float arithmetic.
+    constexpr double kTol = 1e-6;
+    j = eval("one.exr", "more.exr");  // parabolic:4 reference resampled to parabolic:2
+    EXPECT_NEAR(j["relative_rms"].get<double>(), 0.1, kTol);
+    EXPECT_EQ(j["reference_resampled_to"], "parabolic:2");
+    EXPECT_NEAR(eval("one.exr", "more.slfc")["relative_rms"].get<double>(), 0.1, kTol);  // raw vs .slfc (parabolic:8)
+    EXPECT_NEAR(eval("one.slfc", "more.exr")["relative_rms"].get<double>(), 0.1, kTol);  // .slfc vs raw
+    EXPECT_NEAR(eval("one.slfc", "more.slfc")["relative_rms"].get<double>(), 0.1, kTol); // .slfc vs .slfc
+}
+
+}  // namespace
+}  // namespace slf

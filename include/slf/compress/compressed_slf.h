@@ -52,6 +52,7 @@ struct CompressedSlf {
     std::uint64_t seed = 0;
     int iterations = 0;
     double fit_relative_rms = 0;  // of the unquantised level-0 fit, over weighted values
+    Provenance provenance;        // of the SLF it compresses (slf/slf/provenance.h)
 
     DirectionSet directions() const { return DirectionSet::parabolic(map_side); }
     std::size_t direction_count() const { return static_cast<std::size_t>(map_side) * map_side; }

@@ -33,12 +33,13 @@ struct SlfFileInfo {
     ExrPixelType pixel_type = ExrPixelType::Half;
     std::string compression;
     std::uint64_t file_bytes = 0;
+    Provenance provenance;  // kind "unknown" for files written before provenance existed
 };
 
 inline constexpr int kSlfFormatVersion = 1;
 inline constexpr float kHalfMax = 65504.0f;
 
-// Writes atomically. Throws slf::Error when HALF cannot represent a value (|v| > 65504).
+// Writes atomically, with slf.provenance() in part 0. Throws slf::Error when HALF cannot represent a value (|v| > 65504).
 void write_slf_exr(const std::filesystem::path& path, const SurfaceLightField& slf,
                    const SlfWriteOptions& options = {});
 SlfFileInfo read_slf_exr_info(const std::filesystem::path& path);

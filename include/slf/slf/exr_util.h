@@ -5,8 +5,10 @@
 
 #include "slf/core/error.h"
 #include "slf/slf/exr_io.h"
+#include "slf/slf/provenance.h"
 
 #include <ImfCompression.h>
+#include <ImfForward.h>
 
 #include <cstdint>
 #include <exception>
@@ -18,6 +20,12 @@ namespace slf::exr {
 
 Imf::Compression to_imf(ExrCompression compression);
 std::string compression_name(Imf::Compression compression);  // "zip", "piz", ...
+
+// Provenance attributes (slf:kind, slf:scene, ...; docs/file-formats.md, "Provenance") of a part
+// header: written only for known fields; read leniently -- absent attributes leave the field
+// unknown, a present one of the wrong type or an unknown kind throws slf::Error(where, ...).
+void write_provenance(Imf::Header& header, const Provenance& provenance);
+Provenance read_provenance(const Imf::Header& header, const std::string& where);
 
 // Sets OpenEXR's global thread pool to one thread per core, once.
 void init_threads();

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "slf/directions/direction_set.h"
+#include "slf/slf/provenance.h"
 
 #include <cstdint>
 #include <memory>
@@ -55,8 +56,13 @@ public:
     // Bytes of the radiance as 32-bit floats (W * H * D * 3 * 4).
     std::uint64_t raw_float_bytes() const { return value_count() * sizeof(float); }
 
-    // The same field over another direction set (see Resampler).
+    // The same field over another direction set (see Resampler); the provenance is kept.
     SurfaceLightField resampled(const DirectionSet& to) const;
+
+    // What the field is and what it was made from (written to and read from its file).
+    const Provenance& provenance() const { return m_provenance; }
+    Provenance& provenance() { return m_provenance; }
+    void set_provenance(Provenance p) { m_provenance = std::move(p); }
 
 private:
     int m_width = 0, m_height = 0;
@@ -64,6 +70,7 @@ private:
     // Not std::vector<float>: allocation without the value-initialising pass over ~1 GB.
     std::unique_ptr<float[]> m_data;
     std::vector<std::uint8_t> m_mask;
+    Provenance m_provenance;
 };
 
 // Value statistics over valid texels (and every direction).
