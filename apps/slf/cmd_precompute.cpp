@@ -1,10 +1,9 @@
 // slf precompute SCENE -o ROOM.slfscene: the whole pipeline on a whole scene -- every SLF object
 // baked, generated (BTF objects) and compressed into one scene package that slf render opens.
 // Resumable: rerun the same command after a kill (finished objects are kept, a bake in progress
-// resumes from its checkpoint).
+// resumes from its checkpoint). Under mpirun -np N each object's bake and compression are
+// shared by the ranks (src/package/scene_package.cpp); the package is the one of one process.
 #include "command.h"
-
-#include "slf/dist/dist.h"
 
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
@@ -36,9 +35,6 @@ std::function<int()> setup_precompute(CLI::App& sub) {
     sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 4096));
     sub.add_flag("--json", o->json, "Print a JSON summary to stdout");
     return [o] {
-        if (dist::world().distributed())
-            throw Error("mpirun", "one process for slf precompute (not distributed yet; bake and compress are)",
-                        fmt::format("{} processes", dist::world().size));
         ThreadLimit limit(o->threads);
         PrecomputeOptions p;
         p.quality = parse_quality(o->quality, "--quality");

@@ -11,6 +11,7 @@
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
 #include "slf/core/progress.h"
+#include "slf/dist/dist.h"
 #include "slf/generate/generator.h"
 #include "slf/material/btf_io.h"
 #include "slf/package/mesh_output.h"
@@ -137,8 +138,28 @@ void write_manifest(const PackageManifest& m) {
     write_file_atomic(m.folder / kManifestName, root.dump(2) + "\n");
 }
 
+namespace {
+
+// mpirun: the root's SLF (side x side texels over `directions`) on every rank (a distributed bake
+// returns its result on the root and an empty SLF elsewhere).
+void broadcast_slf(SurfaceLightField& s, int side, const DirectionSet& directions) {
+    if (!dist::world().distributed()) return;
+    if (!dist::world().is_root()) s = SurfaceLightField(side, side, directions);
+    std::vector<std::uint8_t> mask = s.mask();
+    dist::broadcast(mask);
+    SLF_CHECK(mask.size() == s.texel_count(), "mask of {} texels, SLF of {}", mask.size(), s.texel_count());
+    for (std::size_t t = 0; t < mask.size(); ++t) s.set_valid(t, mask[t] != 0);
+    dist::broadcast(s.data(), s.value_count() * sizeof(float));
+}
+
+}  // namespace
+
+// mpirun -np N: every rank runs this loop; the bakes and the compressions are collective (their
+// work shared, bake.h and compressor.h), the generation is replicated, and the root alone reads
+// the finished stamps and writes files.
 PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, const PrecomputeOptions& options) {
     const double t_start = now();
+    const bool root = dist::world().is_root();
     const Preset preset = preset_of(options);
     std::vector<SlfObject> objects = scene.objects;
     if (objects.empty()) objects.push_back(SlfObject{scene.object, {}, 1, 0});
@@ -174,9 +195,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     if (out.filename().empty()) out = out.parent_path();
     const fs::path partial = out.parent_path() / ("." + out.filename().string() + ".partial");
     std::error_code ec;
-    fs::create_directories(partial / "meshes", ec);
-    fs::create_directories(partial / "objects", ec);
-    fs::create_directories(partial / "cache", ec);
+    if (root) fs::create_directories(partial / "meshes", ec);
+    if (root) fs::create_directories(partial / "objects", ec);
+    if (root) fs::create_directories(partial / "cache", ec);
     if (ec) throw Error(partial.string(), "a writable folder for the package", ec.message());
 
     PackageManifest manifest;
@@ -189,7 +210,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     manifest.environment = scene.environment.map.empty() ? scene.environment.radiance : Vec3f::Zero();
     if (!scene.environment.map.empty()) {
         manifest.environment_map = manifest.folder / ("environment" + scene.environment.map.extension().string());
-        fs::copy_file(scene.environment.map, manifest.environment_map, fs::copy_options::overwrite_existing, ec);
+        if (root) fs::copy_file(scene.environment.map, manifest.environment_map, fs::copy_options::overwrite_existing, ec);
         if (ec) throw Error(manifest.environment_map.string(), "a copy of the environment map", ec.message());
         manifest.environment_scale = scene.environment.scale;
     }
@@ -226,9 +247,10 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         progress_message(fmt::format("precompute: object {}/{} '{}' ({}, atlas {}x{}{})", i + 1, objects.size(), o.surface.name,
                                      r.route, atlas[i], atlas[i], eta));
 
-        write_obj(mesh_path, triangle_mesh_of(o.surface.mesh));
-        const bool finished = fs::is_regular_file(slfc_path, ec) && fs::is_regular_file(stamp_path, ec) &&
-                              read_text(stamp_path) == stamp;
+        if (root) write_obj(mesh_path, triangle_mesh_of(o.surface.mesh));
+        std::uint8_t finished = root && fs::is_regular_file(slfc_path, ec) && fs::is_regular_file(stamp_path, ec) &&
+                                read_text(stamp_path) == stamp;
+        dist::broadcast(&finished, 1);
         if (finished) {
             r.resumed = true;
         } else {
@@ -243,13 +265,15 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 b.spp = preset.spp_outgoing;
                 b.checkpoint = manifest.folder / "cache" / (stem + ".lo.ckpt");
                 lo = bake_outgoing(one, o.surface.material, b, &stats);
+                broadcast_slf(lo, atlas[i], b.directions);
                 r.seconds_bake = now() - t0;
             } else {
                 b.directions = preset.incoming;
                 b.spp = preset.spp_incoming;
                 b.checkpoint = manifest.folder / "cache" / (stem + ".li.ckpt");
                 SurfaceLightField li = bake_incoming(one, b, &stats);
-                write_slf_exr(li_path, li);
+                broadcast_slf(li, atlas[i], b.directions);
+                if (root) write_slf_exr(li_path, li);
                 r.seconds_bake = now() - t0;
                 t0 = now();
                 const Btf btf = read_btf_exr(o.btf);
@@ -261,16 +285,16 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                                                       "slf precompute"));
                 r.seconds_generate = now() - t0;
             }
-            remove_checkpoint(b.checkpoint);
+            if (root) remove_checkpoint(b.checkpoint);
             t0 = now();
             // The fit resumes from its checkpoint after a kill (bit-identical .slfc).
             CompressOptions co = compress_options_for(lo, preset, options.seed);
             co.checkpoint = manifest.folder / "cache" / (stem + ".slfc.ckpt");
             CompressResult c = compress(lo, co);
-            write_slfc(slfc_path, c.compressed);
-            remove_fit_checkpoint(co.checkpoint);
+            if (root) write_slfc(slfc_path, c.compressed);
+            if (root) remove_fit_checkpoint(co.checkpoint);
             r.seconds_compress = now() - t0;
-            write_file_atomic(stamp_path, stamp);
+            if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);
         done_work += work[i];
@@ -293,8 +317,13 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         ps.name = s.name;
         ps.mesh = manifest.folder / "meshes" / ("surface-" + file_stem(s.name) + ".obj");
         ps.emission = s.material.emission;
-        write_obj(ps.mesh, triangle_mesh_of(s.mesh));
+        if (root) write_obj(ps.mesh, triangle_mesh_of(s.mesh));
         manifest.surfaces.push_back(ps);
+    }
+    if (!root) {  // mpirun: the root puts the package into place
+        dist::barrier();
+        report.seconds = now() - t_start;
+        return report;
     }
     write_manifest(manifest);
 
@@ -311,6 +340,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     for (const auto& entry : fs::recursive_directory_iterator(out, ec))
         if (entry.is_regular_file(ec)) report.package_bytes += entry.file_size(ec);
     report.seconds = now() - t_start;
+    dist::barrier();
     return report;
 }
 

@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # ctest (label mpi): `mpirun -np NP slf ...` against one process, byte for byte.
-#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress | generate
+#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress | generate | precompute
 # bake:      incoming and image bakes at NP ranks give the files of one process.
 # bake-kill: a rank SIGKILLed mid-bake fails the job (non-zero, no output); a rerun at another
 #            rank count resumes from the checkpoint to the one-process file.
 # generate:  texel shards split over the ranks, gathered to the root: the one-process file.
+# precompute: a scene package at NP ranks, every file as one process writes it.
 set -euo pipefail
 MPIRUN=$1 SLF=$2 NP=$3 CASE=$4
 DIR=$(mktemp -d "${TMPDIR:-/tmp}/slf-mpi-XXXXXX")
@@ -82,6 +83,28 @@ generate)
     mpi "$NP" "$SLF" --quiet "${GEN[@]}" -o many.exr
     cmp one.exr many.exr || fail "generate ($basis) at $NP ranks differs from one process"
   done
+  ;;
+precompute)
+  # The whole pipeline on a built-in scene (preview quality, a small atlas): the package folder of
+  # one process, file for file. Same package name in two folders (the manifest names its folder).
+  mkdir one many
+  PRE=(precompute cushion-box --quality preview --texel-density 8 --threads 1)
+  (cd one && "$SLF" --quiet "${PRE[@]}" -o room.slfscene)
+  (cd many && mpi "$NP" "$SLF" --quiet "${PRE[@]}" -o room.slfscene)
+  diff -r one many > diff.txt || fail "precompute at $NP ranks differs from one process: $(head -c 400 diff.txt)"
+  [ -n "$(ls many/room.slfscene/objects/*.slfc)" ] || fail "no .slfc in the package"
+  # A BTF object (incoming bake, generation, compression) beside a reference one.
+  "$SLF" --quiet btf make lambert:0.9 --size 2 --directions ubo81 -o a.btf.exr
+  cat > scene.json <<'JSON'
+{"objects": [{"name": "ball", "builtin": "sphere", "btf": "a.btf.exr", "atlas_size": 16},
+  {"name": "floor", "quad": {"corner": [-2, -2, -1], "edge_u": [4, 0, 0], "edge_v": [0, 4, 0]}, "atlas_size": 8}],
+ "environment": {"radiance": 1}}
+JSON
+  PRE=(precompute "$DIR/scene.json" --quality preview --spp 2 --threads 1 --json)
+  (cd one && "$SLF" --quiet "${PRE[@]}" -o btf.slfscene > ../one.json)
+  (cd many && mpi "$NP" "$SLF" --quiet "${PRE[@]}" -o btf.slfscene > ../many.json)
+  grep -q '"route": "btf"' many.json || fail "no BTF object precomputed: $(cat many.json)"
+  diff -r one/btf.slfscene many/btf.slfscene > diff.txt || fail "BTF precompute at $NP ranks differs: $(head -c 400 diff.txt)"
   ;;
 *) fail "unknown case $CASE" ;;
 esac
