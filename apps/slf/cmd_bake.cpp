@@ -5,20 +5,38 @@
 #include "slf/bake/bake.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/core/progress.h"
 #include "slf/dist/dist.h"
 #include "slf/material/btf_io.h"
 #include "slf/scene/builtin.h"
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
+
 namespace slf::app {
 
 namespace {
 
+// --quality presets of the SLF bakes (options given on the command line win). preview: minutes
+// on a 2-core machine (the demo's cushion-box incoming bake, 128^2 x hemicube:8 x 8 spp: 10.6 s, 40 s under load);
+// final: the paper-scale defaults of before (512^2 x 768 directions x 16 spp: about 3 h there).
+struct QualityPreset {
+    int size, spp;
+    const char* incoming_directions;
+};
+constexpr QualityPreset kPreview{128, 8, "hemicube:8"};
+constexpr QualityPreset kFinal{512, 16, "hemicube"};
+
+// The sample a bake's time is estimated from: its scene, directions and depth on this atlas
+// side at 1 spp.
+constexpr int kEstimateSampleSide = 32;
+
 struct BakeCli {
-    std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip", btf, object;
+    std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip", btf, object,
+        quality = "preview";
     float uv_scale = 1;
-    int size = 512, spp = 16, max_depth = 64, tile = 16, threads = 0, width = 0, height = 0;
+    int size = kPreview.size, spp = kPreview.spp, max_depth = 64, tile = 16, threads = 0, width = 0, height = 0;
     std::uint64_t seed = 1;
     bool no_checkpoint = false, as_float = false, quick = false, json = false;
 };
@@ -38,8 +56,14 @@ void add_common(CLI::App& c, BakeCli& o, const std::string& what) {
     c.add_flag("--json", o.json, "Print a JSON summary to stdout");
 }
 
-void add_slf_outputs(CLI::App& c, BakeCli& o, const char* default_dirs) {
-    c.add_option("--size", o.size, "Atlas width and height in texels")->check(CLI::Range(1, 8192));
+void add_slf_outputs(CLI::App& c, BakeCli& o, const char* default_dirs, const std::string& final_dirs) {
+    c.add_option("--quality", o.quality,
+                 fmt::format("Preset of --size, --spp{}: preview ({}^2, {} spp{}: minutes) or final ({}^2, {} spp{}: hours)",
+                             final_dirs.empty() ? "" : " and --directions", kPreview.size, kPreview.spp,
+                             final_dirs.empty() ? "" : std::string(", ") + default_dirs, kFinal.size, kFinal.spp,
+                             final_dirs.empty() ? "" : ", " + final_dirs))
+        ->check(CLI::IsMember({"preview", "final"}));
+    c.add_option("--size", o.size, "Atlas width and height in texels (--quality final: 512)")->check(CLI::Range(1, 8192));
     o.directions = default_dirs;
     c.add_option("--directions", o.directions, "Direction set: hemicube, hemicube:N, uniform:N, parabolic:N, ubo81");
     c.add_flag("--float", o.as_float, "Write FLOAT instead of HALF");
@@ -47,22 +71,64 @@ void add_slf_outputs(CLI::App& c, BakeCli& o, const char* default_dirs) {
 }
 
 // --quick replaces the defaults of the options the command line leaves out.
-BakeOptions make_options(const BakeCli& o, const CLI::App& cmd, const std::string& quick_dirs, int quick_size, int quick_spp) {
+// default_dirs: the subcommand's own (o.directions is shared by incoming and outgoing, and holds
+// the default of whichever was set up last unless --directions is given).
+BakeOptions make_options(const BakeCli& o, const CLI::App& cmd, const std::string& quick_dirs, int quick_size, int quick_spp,
+                         const std::string& default_dirs = "") {
     BakeOptions b;
     auto given = [&](const char* name) {
         const CLI::Option* opt = cmd.get_option_no_throw(name);
         return opt && opt->count() > 0;
     };
     bool q = o.quick;
-    b.width = b.height = (q && !given("--size")) ? quick_size : o.size;
-    b.spp = (q && !given("--spp")) ? quick_spp : o.spp;
-    std::string dirs = (q && !given("--directions")) ? quick_dirs : o.directions;
+    // --quality final (SLF bakes only: images have --width/--height) replaces the preview defaults.
+    const bool final_quality = o.quality == "final" && cmd.get_option_no_throw("--quality") != nullptr;
+    const int size = final_quality && !given("--size") ? kFinal.size : o.size;
+    const int spp = final_quality && !given("--spp") ? kFinal.spp : o.spp;
+    std::string preset_dirs = given("--directions") || default_dirs.empty() ? o.directions : default_dirs;
+    if (final_quality && !given("--directions") && cmd.get_name() == "incoming") preset_dirs = kFinal.incoming_directions;
+    b.width = b.height = (q && !given("--size")) ? quick_size : size;
+    b.spp = (q && !given("--spp")) ? quick_spp : spp;
+    std::string dirs = (q && !given("--directions")) ? quick_dirs : preset_dirs;
     if (!dirs.empty()) b.directions = DirectionSet::parse(dirs, "--directions");
     b.seed = o.seed;
     b.max_depth = o.max_depth;
     b.tile = o.tile;
     if (!o.no_checkpoint) b.checkpoint = o.checkpoint.empty() ? o.output + ".ckpt" : o.checkpoint;
     return b;
+}
+
+// The bake's time, estimated before it starts from a timed sample: the same scene, directions,
+// depth and seed on a kEstimateSampleSide^2 atlas at 1 spp (no checkpoint, no progress lines),
+// the full bake taking (W H / side^2) x spp times the sample's rays at the sample's rays/s.
+// Printed as a status line; 0 (and nothing printed) when the bake is no larger than the sample
+// or runs under mpirun (the sample would be a collective job).
+double estimate_seconds(const BakeOptions& full, const std::function<void(const BakeOptions&, BakeStats*)>& bake) {
+    if (dist::world().distributed() || full.width * full.height <= kEstimateSampleSide * kEstimateSampleSide) return 0;
+    BakeOptions sample = full;
+    sample.width = sample.height = kEstimateSampleSide;
+    sample.spp = 1;
+    sample.checkpoint.clear();
+    BakeStats s;
+    const bool had_sink = progress_sink() != nullptr;
+    set_progress_sink(nullptr);
+    try {
+        bake(sample, &s);
+    } catch (...) {
+        if (had_sink) set_progress_sink(make_stderr_progress_sink());
+        throw;
+    }
+    if (had_sink) set_progress_sink(make_stderr_progress_sink());
+    if (s.rays == 0 || !(s.rays_per_second() > 0)) return 0;
+    const double scale = double(full.width) * full.height / (double(kEstimateSampleSide) * kEstimateSampleSide) * full.spp;
+    const double seconds = double(s.rays) * scale / s.rays_per_second();
+    progress_message(fmt::format("estimate: about {} for {} x {} texels x {} directions x {} spp (basis: a {}^2-texel, 1-spp sample "
+                                 "traced {} rays at {:.3g} rays/s in {:.2f} s; its rays scaled by texels and spp)",
+                                 seconds < 120 ? fmt::format("{:.0f} s", seconds) : seconds < 7200 ? fmt::format("{:.0f} min", seconds / 60)
+                                                                                                 : fmt::format("{:.1f} h", seconds / 3600),
+                                 full.width, full.height, full.directions.size(), full.spp, kEstimateSampleSide, s.rays,
+                                 s.rays_per_second(), s.seconds));
+    return seconds;
 }
 
 void report(const BakeCli& o, const BakeStats& s, nlohmann::json extra) {
@@ -88,10 +154,10 @@ std::function<int()> setup_bake(CLI::App& sub) {
     sub.require_subcommand(1);
     CLI::App* incoming = sub.add_subcommand("incoming", "Incoming SLF: incident radiance per texel and direction cell (self-hits zero)");
     add_common(*incoming, *o, "Output raw SLF (.exr)");
-    add_slf_outputs(*incoming, *o, "hemicube");
+    add_slf_outputs(*incoming, *o, kPreview.incoming_directions, kFinal.incoming_directions);
     CLI::App* outgoing = sub.add_subcommand("outgoing", "Reference outgoing SLF with full global illumination (analytic BRDF or BTF)");
     add_common(*outgoing, *o, "Output raw SLF (.exr)");
-    add_slf_outputs(*outgoing, *o, "parabolic:8");
+    add_slf_outputs(*outgoing, *o, "parabolic:8", "");
     outgoing->add_option("--material", o->material,
                          "BRDF: scene, lambert:A|R,G,B, plastic:A|R,G,B:ROUGHNESS, mirror:F:A|R,G,B");
     auto* btf_opt = outgoing->add_option("--btf", o->btf, "The object wears this BTF (.btf.exr) instead of --material");
@@ -119,7 +185,8 @@ std::function<int()> setup_bake(CLI::App& sub) {
             scene = scene.for_object(i);
         }
         if (incoming->parsed()) {
-            BakeOptions b = make_options(*o, *incoming, "hemicube:8", 64, 4);
+            BakeOptions b = make_options(*o, *incoming, "hemicube:8", 64, 4, kPreview.incoming_directions);
+            const double estimate = estimate_seconds(b, [&](const BakeOptions& s, BakeStats* st) { bake_incoming(scene, s, st); });
             BakeStats stats;
             SurfaceLightField slf = bake_incoming(scene, b, &stats);
             slf.provenance().tool = "slf bake incoming";
@@ -127,24 +194,27 @@ std::function<int()> setup_bake(CLI::App& sub) {
             write_slf_exr(o->output, slf, write_options(*o));
             remove_checkpoint(b.checkpoint);
             report(*o, stats, {{"kind", "incoming"}, {"size", b.width}, {"directions", b.directions.name()},
-                               {"spp", b.spp}, {"valid_texels", slf.valid_count()}});
+                               {"spp", b.spp}, {"valid_texels", slf.valid_count()}, {"estimated_seconds", estimate}});
             return 0;
         }
         if (outgoing->parsed()) {
-            BakeOptions b = make_options(*o, *outgoing, "parabolic:8", 64, 4);
+            BakeOptions b = make_options(*o, *outgoing, "parabolic:8", 64, 4, "parabolic:8");
             const CLI::Option* material_opt = outgoing->get_option_no_throw("--material");
             if (!o->btf.empty() && material_opt && material_opt->count() > 0)
                 throw Error("--material", "either --material or --btf", "both");
             BakeStats stats;
             SurfaceLightField slf;
             std::string material_name;
+            double estimate = 0;
             if (!o->btf.empty()) {
                 Btf btf = read_btf_exr(o->btf);
                 material_name = "btf:" + btf.name();
+                estimate = estimate_seconds(b, [&](const BakeOptions& s, BakeStats* st) { bake_outgoing(scene, btf, o->uv_scale, s, st); });
                 slf = bake_outgoing(scene, btf, o->uv_scale, b, &stats);
             } else {
                 Material m = parse_material_spec(o->material, scene.object.material, "--material");
                 material_name = o->material;
+                estimate = estimate_seconds(b, [&](const BakeOptions& s, BakeStats* st) { bake_outgoing(scene, m, s, st); });
                 slf = bake_outgoing(scene, m, b, &stats);
             }
             if (!dist::world().is_root()) return 0;  // mpirun: the root writes
@@ -154,7 +224,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
             remove_checkpoint(b.checkpoint);
             report(*o, stats, {{"kind", "outgoing"}, {"size", b.width}, {"directions", b.directions.name()},
                                {"spp", b.spp}, {"valid_texels", slf.valid_count()}, {"material", material_name},
-                               {"uv_scale", o->uv_scale}});
+                               {"uv_scale", o->uv_scale}, {"estimated_seconds", estimate}});
             return 0;
         }
         check_hdr_image_output(o->output, "--output");  // before the bake

@@ -13,8 +13,11 @@
 #include "slf/render/tonemap.h"
 #include "slf/scene/mesh.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #endif
 
@@ -128,6 +131,26 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
 }  // namespace
 #endif
 
+// The default camera of `render X.slfc --mesh M`: orbit 30, 20 (degrees) about the centre of the
+// mesh's bounds, at the distance where the bounding sphere (centre: the box's, radius: the
+// farthest vertex) fits the narrower field of view with a 5 % margin.
+static Camera framing_camera(const Mesh& mesh, int width, int height) {
+    Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
+    for (const Vec3f& p : mesh.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    const Vec3f centre = 0.5f * (lo + hi);
+    float radius = 0;
+    for (const Vec3f& p : mesh.positions) radius = std::max(radius, (p - centre).norm());
+    Camera cam = Camera::orbit(30, 20, 1, centre);
+    const double half_v = 0.5 * cam.fov_y_deg * kPiD / 180.0;
+    const double half_h = std::atan(std::tan(half_v) * double(width) / double(height));
+    const double half = std::min(half_v, half_h);
+    const float distance = static_cast<float>(1.05 * std::max(radius, 1e-6f) / std::sin(half));
+    cam = Camera::orbit(30, 20, distance, centre);
+    cam.near_plane = std::max(1e-4f, 0.01f * distance);
+    cam.far_plane = std::max(cam.near_plane * 10, 2 * (distance + radius));
+    return cam;
+}
+
 std::function<int()> setup_render(CLI::App& sub) {
     struct Options {
         std::string input, mesh, scene, camera = "orbit:30,20,3", look_at, size = "1920x1080", tonemap = "neutral",
@@ -141,7 +164,9 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
     sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs (.obj, .gltf, .glb); not for a scene package");
     auto* camera_opt = sub.add_option("--camera", o->camera,
-                   "orbit:AZ,EL,DIST[,TX,TY,TZ] (degrees), look-at:EX,EY,EZ,TX,TY,TZ, or a scene package camera NAME / scene:NAME");
+                   "orbit:AZ,EL,DIST[,TX,TY,TZ] (degrees), look-at:EX,EY,EZ,TX,TY,TZ, or a scene package camera NAME / scene:NAME "
+                   "(not given, with --mesh: azimuth 30, elevation 20 about the mesh's bounding-sphere centre, at the distance "
+                   "that frames the sphere)");
     sub.add_option("--scene", o->scene, "With --camera scene:NAME on a .slfc: the scene file (or built-in) holding the camera");
     sub.add_option("--gpu-budget", o->gpu_budget, "Scene package: refuse more GPU texture memory than this (MB; 0: no limit)")
         ->check(CLI::Range(0.0, 1e9));
@@ -205,6 +230,7 @@ std::function<int()> setup_render(CLI::App& sub) {
         const std::string found = mesh_hash(loaded.positions, loaded.uvs, loaded.triangles);
         const Mesh mesh = prepare_mesh_for_rendering(std::move(loaded), o->mesh);
         check_atlas_fits(mesh, slfc, o->input);
+        if (camera_opt->count() == 0 && o->look_at.empty()) base = framing_camera(mesh, width, height);
         // Provenance: the mesh the SLF was baked on (docs/file-formats.md, "Provenance"), checked
         // after the mesh's own problems.
         if (const std::string& want = slfc.provenance.mesh_hash; !want.empty()) {

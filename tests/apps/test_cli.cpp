@@ -344,3 +344,86 @@ TEST(Cli, EvalComparesAnyTwoSlfsAgainstHandComputedErrors) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// The default render camera frames the object (issue 11): a mesh 10 x larger and 20 units off
+// the origin (rendered with --force: it is not the SLF's own) fills the picture without touching
+// its border, where the old default orbit:30,20,3 about the origin would not see it whole.
+TEST(Cli, DefaultRenderCameraFramesTheMesh) {
+    auto dir = test::scratch_dir();
+    ASSERT_EQ(run_slf("synth --size 16 --directions parabolic:2 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "m.obj"), dir).status, 0);
+    ASSERT_EQ(run_slf("compress " + q(dir / "s.exr") + " -o " + q(dir / "s.slfc") + " --clusters 2 --components 1 --iterations 2 --no-checkpoint", dir).status, 0);
+    {
+        std::ifstream in(dir / "m.obj");
+        std::ofstream out(dir / "big.obj");
+        for (std::string line; std::getline(in, line);) {
+            if (line.rfind("v ", 0) == 0) {
+                float x = 0, y = 0, z = 0;
+                std::sscanf(line.c_str(), "v %f %f %f", &x, &y, &z);
+                out << "v " << 10 * x + 20 << " " << 10 * y << " " << 10 * z << "\n";
+            } else {
+                out << line << "\n";
+            }
+        }
+    }
+    auto r = run_slf("render " + q(dir / "s.slfc") + " --mesh " + q(dir / "big.obj") + " --force --cpu --size 64x48 -o " +
+                         q(dir / "f.png") + " --hdr " + q(dir / "f.exr"),
+                     dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const RgbaImage img = read_rgba_exr(dir / "f.exr");
+    int x0 = img.width, x1 = -1, y0 = img.height, y1 = -1;
+    std::size_t covered = 0;
+    for (int y = 0; y < img.height; ++y)
+        for (int x = 0; x < img.width; ++x) {
+            const float* p = &img.rgba[(static_cast<std::size_t>(y) * img.width + x) * 4];
+            if (p[0] + p[1] + p[2] <= 0) continue;
+            ++covered, x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+    ASSERT_GT(covered, 0u);
+    // Framed: the sphere of the bounds fits the height with a 5 % margin, so the object spans
+    // most of it (a cube-sphere's silhouette is within its bounding sphere) and touches no edge.
+    EXPECT_GT(y1 - y0 + 1, img.height / 2) << y0 << ".." << y1;
+    EXPECT_GT(x0, 0);
+    EXPECT_GT(y0, 0);
+    EXPECT_LT(x1, img.width - 1);
+    EXPECT_LT(y1, img.height - 1);
+}
+
+}  // namespace
+}  // namespace slf
+
+namespace slf {
+namespace {
+
+// bake --quality (issue 11): preview by default (128^2, hemicube:8, 8 spp: minutes), final the
+// paper-scale settings (512^2, hemicube = 768 directions, 16 spp), explicit options winning; an
+// estimated time printed before the bake (from a timed 32^2, 1-spp sample).
+TEST(Cli, BakeQualityPresetsAndTimeEstimate) {
+    auto dir = test::scratch_dir();
+    auto r = run_slf("bake incoming --help", dir);
+    EXPECT_NE(r.out.find("=preview"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("in [1 - 8192]=128"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("--directions TEXT=hemicube:8"), std::string::npos) << r.out;
+    r = run_slf("bake incoming sphere-furnace --quality final --size 8 --spp 1 --no-checkpoint --json -o " + q(dir / "f.exr"), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["directions"], "hemicube");  // final's 768 directions; --size and --spp given win
+    EXPECT_EQ(j["size"], 8);
+    EXPECT_EQ(j["spp"], 1);
+    EXPECT_EQ(j["estimated_seconds"], 0.0);  // no larger than the sample: no estimate
+    r = run_slf("bake incoming sphere-furnace --size 40 --spp 2 --no-checkpoint --json -o " + q(dir / "p.exr"), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["directions"], "hemicube:8");  // preview's
+    EXPECT_GT(j["estimated_seconds"].get<double>(), 0.0);
+    // (The status line "estimate: about ... (basis: ...)" goes to the progress sink, silent under
+    // the --quiet the tests run with.)
+    r = run_slf("bake outgoing sphere-furnace --quality best -o " + q(dir / "x.exr"), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("--quality"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace slf

@@ -151,10 +151,25 @@ TEST(Precompute, BtfObjectsGoThroughTheIncomingBakeAndSwap) {
     const PackageManifest m = read_package(out);
     ASSERT_FALSE(m.objects[0].incoming.empty());
     const CompressedSlf before = read_slfc(m.objects[0].slfc);
+    // Provenance: the cached Li is incoming, the .slfc outgoing with its BTF, and both name the
+    // mesh the package holds (its OBJ read back hashes the same).
+    const Provenance li = read_slf_exr_info(m.objects[0].incoming).provenance;
+    EXPECT_EQ(li.kind, SlfKind::Incoming);
+    const Mesh ball = load_mesh(m.objects[0].mesh);
+    EXPECT_EQ(li.mesh_hash, mesh_hash(ball.positions, ball.uvs, ball.triangles));
+    EXPECT_EQ(before.provenance.kind, SlfKind::Outgoing);
+    EXPECT_EQ(before.provenance.mesh_hash, li.mesh_hash);
+    EXPECT_EQ(before.provenance.scene_hash, li.scene_hash);
+    EXPECT_EQ(fs::path(before.provenance.btf).filename(), "a.btf.exr");
+    EXPECT_EQ(before.provenance.source_directions, read_slf_exr_info(m.objects[0].incoming).directions.name());
+    EXPECT_EQ(before.provenance.tool, "slf precompute");
     swap_package_object(out, "ball", dir / "b.btf.exr", 1, o);
     const PackageManifest after = read_package(out);
     EXPECT_EQ(after.objects[0].btf.filename(), "b.btf.exr");
     const CompressedSlf swapped = read_slfc(after.objects[0].slfc);
+    EXPECT_EQ(fs::path(swapped.provenance.btf).filename(), "b.btf.exr");
+    EXPECT_EQ(swapped.provenance.tool, "slf swap");
+    EXPECT_EQ(swapped.provenance.mesh_hash, li.mesh_hash);
     // Albedo 0.9 against 0.5 under the same Li: the mean outgoing radiance grows by 0.9 / 0.5
     // (within the compression error of either file).
     auto mean_of = [](const CompressedSlf& c) {
