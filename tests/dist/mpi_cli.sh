@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # ctest (label mpi): `mpirun -np NP slf ...` against one process, byte for byte.
-#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress | generate | precompute
+#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress | compress-subsample | generate | precompute
 # bake:      incoming and image bakes at NP ranks give the files of one process.
 # bake-kill: a rank SIGKILLed mid-bake fails the job (non-zero, no output); a rerun at another
 #            rank count resumes from the checkpoint to the one-process file.
+# compress-subsample: the same with the subsample stage of large inputs.
 # generate:  texel shards split over the ranks, gathered to the root: the one-process file.
 # precompute: a scene package at NP ranks, every file as one process writes it.
 set -euo pipefail
@@ -71,6 +72,16 @@ compress)
   mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc
   cmp one.slfc many.slfc || fail "compression at $NP ranks differs from one process"
   [ ! -e many.slfc.ckpt ] || fail "checkpoint left after a finished compression"
+  ;;
+compress-subsample)
+  # Above 2 x 131072 valid texels the fit seeds and iterates on a subsample first, then on all
+  # rows (docs/architecture.md, "Compressing"): 600^2 synthetic texels, about 279000 valid.
+  "$SLF" --quiet synth --size 600 --directions parabolic:8 -o big.exr
+  CMP=(compress big.exr --clusters 8 --components 2 --threads 1 --json)
+  "$SLF" --quiet "${CMP[@]}" -o one.slfc > one.json
+  grep -q '"warm_start_iterations": [1-9]' one.json || fail "no subsample stage: $(head -c 300 one.json)"
+  mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc > many.json
+  cmp one.slfc many.slfc || fail "compression with a subsample stage at $NP ranks differs from one process"
   ;;
 generate)
   # 450 x 450 texels: 4 shards of kGenerateShardTexels (65536; the last one short), split over the
