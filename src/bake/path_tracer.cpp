@@ -13,6 +13,7 @@
 #include "slf/core/error.h"
 #include "slf/core/microfacet.h"
 #include "slf/core/parallel.h"
+#include "slf/core/progress.h"
 #include "slf/slf/exr_io.h"
 
 #include <embree3/rtcore.h>
@@ -296,17 +297,39 @@ struct PathTracer::Impl {
             env_map.w = img.width, env_map.h = img.height;
             env_map.rgb.resize(static_cast<size_t>(img.width) * img.height);
             std::vector<float> f(env_map.rgb.size());
+            // Values negative only by half-float or lossy (DWA) rounding -- |v| at most
+            // PathTracer::kEnvNegativeRounding of the map's largest value -- are clamped to 0 with a warning
+            // (Poly Haven-style DWAB HDRIs hold such texels); larger negatives are refused.
+            float peak = 0;
+            for (std::size_t i = 0; i < env_map.rgb.size(); ++i)
+                for (int k = 0; k < 3; ++k)
+                    if (std::isfinite(img.rgba[4 * i + k])) peak = std::max(peak, img.rgba[4 * i + k]);
+            const float allowed = PathTracer::kEnvNegativeRounding * peak;
+            std::size_t clamped = 0;
+            float most_negative = 0;
             for (int y = 0; y < img.height; ++y) {
                 float sin_theta = std::sin(kPi * (y + 0.5f) / img.height);
                 for (int x = 0; x < img.width; ++x) {
                     size_t i = static_cast<size_t>(y) * img.width + x;
                     Vec3f c(img.rgba[4 * i], img.rgba[4 * i + 1], img.rgba[4 * i + 2]);
+                    if (c.allFinite() && c.minCoeff() < 0 && c.minCoeff() >= -allowed) {
+                        ++clamped, most_negative = std::min(most_negative, c.minCoeff());
+                        c = c.cwiseMax(0.0f);
+                    }
                     if (!c.allFinite() || c.minCoeff() < 0)
-                        throw Error(scene.environment.map.string(), "finite, non-negative radiance", fmt::format("({}, {}, {}) at pixel ({}, {})", c.x(), c.y(), c.z(), x, y));
+                        throw Error(scene.environment.map.string(),
+                                    fmt::format("finite radiance, non-negative or negative only by rounding (>= -{:.3g}, {} of the "
+                                                "map's maximum {:.6g})",
+                                                allowed, PathTracer::kEnvNegativeRounding, peak),
+                                    fmt::format("({}, {}, {}) at pixel ({}, {})", c.x(), c.y(), c.z(), x, y));
                     env_map.rgb[i] = c * scene.environment.scale;
                     f[i] = luminance(env_map.rgb[i]) * sin_theta;
                 }
             }
+            if (clamped > 0)
+                progress_message(fmt::format("warning: {}: {} texels with values negative by rounding (down to {:.3g}, within {} of "
+                                             "the maximum {:.6g}) clamped to 0",
+                                             scene.environment.map.string(), clamped, most_negative, PathTracer::kEnvNegativeRounding, peak));
             env_map.dist.build(f, img.width, img.height);
             has_env_map = true;
             env_active = env_map.dist.integral > 0;

@@ -5,6 +5,7 @@
 // The fixtures -- good files made by the project's own commands, and bad ones derived from them
 // by cutting, byte patches of header attributes (same length, so the file stays well formed) or
 // hand-written text -- are made once for the whole table.
+#include "slf/slf/exr_io.h"
 #include "test_util.h"
 
 #include <algorithm>
@@ -159,6 +160,14 @@ protected:
         spit(d / "camera-size.json", "{" + object + R"(, "cameras": [{"name": "c", "width": -3}]})");
         spit(d / "env-missing.json", "{" + object + R"(, "environment": {"map": "no-sky.exr"}})");
         spit(d / "env-bomb.json", "{" + object + R"(, "environment": {"map": "bomb-env.exr"}})");
+        {  // an environment map negative beyond rounding (-0.5 with a maximum of 1)
+            RgbaImage env;
+            env.width = 8, env.height = 4;
+            env.rgba.assign(8 * 4 * 4, 1.0f);
+            env.rgba[4 * 9] = -0.5f;
+            write_rgba_exr(d / "negative-env.exr", env, ExrPixelType::Half);
+        }
+        spit(d / "env-negative.json", "{" + object + R"(, "environment": {"map": "negative-env.exr"}})");
 
         // View folders.
         auto views = [&](const std::string& name, const std::string& manifest) {
@@ -316,6 +325,7 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"scene export-mesh {D}/unknown-key.json -o {O}", {"unknown-key.json", "materail"}, "out.obj"},
         {"bake incoming {D}/overflow.json -o {O} --no-checkpoint", {"overflow.json", "valid JSON"}},
         {"bake incoming {D}/missing-mesh.json -o {O} --no-checkpoint", {"missing-mesh.json", "/object/mesh"}},
+        {"bake incoming {D}/env-negative.json --quick -o {O} --no-checkpoint", {"negative-env.exr", "negative only by rounding", "at pixel (1, 1)"}},
         {"bake incoming {D}/env-bomb.json -o {O} --no-checkpoint --size 16 --spp 1", {"bomb-env.exr", "attribute 'channels' (chlist)"}},
         {"precompute {D}/unknown-key.json -o {O}", {"unknown-key.json", "materail"}, "out.slfscene"},
         {"scene info no-such-scene", {"no-such-scene"}, "never-written"},

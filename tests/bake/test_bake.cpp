@@ -496,3 +496,45 @@ TEST(Cli, BakesIncomingOutgoingAndImagesAndReportsBadInput) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// Issue 11: an HDRI whose texels are negative only by half-float / DWA rounding (|v| <= 1e-3 of
+// its maximum) is read with those texels clamped to 0; a larger negative value is refused.
+TEST(EnvironmentMap, RoundingNegativesAreClampedLargerOnesRefused) {
+    auto dir = test::scratch_dir();
+    RgbaImage env;
+    env.width = 32, env.height = 16;
+    env.rgba.assign(32 * 16 * 4, 2.0f);  // maximum 2: rounding allowance 2e-3
+    // Every fourth column (8 stripes of 11.25 degrees of azimuth) at -1.5e-3, within the
+    // allowance: clamped to 0.
+    for (int i = 0; i < 32 * 16; i += 4)
+        for (int k = 0; k < 3; ++k) env.rgba[4 * i + k] = -1.5e-3f;
+    write_rgba_exr(dir / "env.exr", env, ExrPixelType::Float);
+    Scene scene = make_sphere_furnace(0.5f, 0.0f);
+    scene.environment.map = dir / "env.exr";
+    scene.environment.scale = 0.5f;
+    BakeOptions o;
+    o.width = 16, o.height = 8;
+    o.directions = DirectionSet::parabolic(2);
+    o.spp = 8;
+    SlfStats s;
+    EXPECT_NO_THROW(s = compute_stats(bake_outgoing(scene, lambert(0.5f), o)));
+    // The stripes are 0, the rest radiance 1: the Lambert sphere (albedo 0.5) reflects about
+    // 0.5 * 3/4 -- exactly for normals at the poles, within a few per cent of it elsewhere (the
+    // cosine-weighted share of the stripes in a hemisphere), hence 4x the furnace tolerance.
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(s.mean[c], 0.375f, 4 * kFurnaceMeanTolerance * 0.375f);
+    for (int c = 0; c < 3; ++c) EXPECT_GE(s.min[c], 0.0f);
+    // -3e-3 is beyond 1e-3 of the maximum: refused, naming the file and the pixel.
+    env.rgba[4 * 5 + 1] = -3e-3f;
+    write_rgba_exr(dir / "bad.exr", env, ExrPixelType::Float);
+    scene.environment.map = dir / "bad.exr";
+    const std::string e = test::error_of([&] { bake_outgoing(scene, lambert(0.5f), o); });
+    EXPECT_NE(e.find("bad.exr"), std::string::npos) << e;
+    EXPECT_NE(e.find("negative only by rounding"), std::string::npos) << e;
+    EXPECT_NE(e.find("at pixel (5, 0)"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace slf

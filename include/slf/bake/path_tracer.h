@@ -105,6 +105,9 @@ public:
     static constexpr int kRouletteDepth = 3;
     static constexpr float kRouletteMaxSurvival = 0.95f;
     static constexpr float kRayOffset = 1e-4f;  // relative to the scene's extent
+    // Environment-map values in [-kEnvNegativeRounding * max, 0) are rounding (HALF, DWA), clamped
+    // to 0 with a warning; more negative ones are refused.
+    static constexpr float kEnvNegativeRounding = 1e-3f;
 
 private:
     struct Impl;
