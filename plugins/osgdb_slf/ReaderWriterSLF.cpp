@@ -24,6 +24,11 @@ public:
     }
     const char* className() const override { return "slfkit surface light fields (osgSLF)"; }
 
+    // osgconv reads its input with osgDB::readRefObjectFile: the node, as for readNode.
+    ReadResult readObject(const std::string& file, const osgDB::ReaderWriter::Options* options) const override {
+        return readNode(file, options);
+    }
+
     ReadResult readNode(const std::string& file, const osgDB::ReaderWriter::Options* options) const override {
         const std::string ext = osgDB::getLowerCaseFileExtension(file);
         if (!acceptsExtension(ext)) return ReadResult::FILE_NOT_HANDLED;

@@ -217,3 +217,35 @@ TEST_F(OsgSlf, OlderContextFailsWithOneLine) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// Issue 11: stock OSG tools read what the plugin reads -- osgconv (which asks osgDB for an
+// object, not a node) converts a package and a single .slfc to .osgt without a GL context.
+TEST_F(OsgSlf, OsgconvConvertsAPackageAndASlfc) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path pkg = make_package(dir);
+    const std::string env = std::string("OSG_LIBRARY_PATH=") + OSGSLF_LIBRARY_DIR + " timeout 120 osgconv ";
+    ASSERT_EQ(run(env + pkg.string() + " " + (dir / "two.osgt").string() + " >" + (dir / "conv.txt").string() + " 2>&1"), 0)
+        << slurp(dir / "conv.txt");
+    const std::string text = slurp(dir / "two.osgt");
+    std::size_t geometries = 0;
+    for (std::size_t at = text.find("osg::Geometry"); at != std::string::npos; at = text.find("osg::Geometry", at + 1)) ++geometries;
+    EXPECT_GE(geometries, 3u);  // ball, floor, lamp
+    for (const char* name : {"\"ball\"", "\"floor\"", "\"lamp\""}) EXPECT_NE(text.find(name), std::string::npos) << name;
+    EXPECT_NE(text.find("osg::Program"), std::string::npos);  // the SLF material's GLSL program travels
+    const fs::path ball = pkg / "objects" / "ball.slfc";
+    ASSERT_EQ(run(env + "-O 'mesh=" + (pkg / "meshes" / "ball.obj").string() + "' " + ball.string() + " " + (dir / "ball.osgt").string() +
+                  " >" + (dir / "conv2.txt").string() + " 2>&1"),
+              0)
+        << slurp(dir / "conv2.txt");
+    EXPECT_NE(slurp(dir / "ball.osgt").find("osg::Geometry"), std::string::npos);
+    // Without its mesh the .slfc is refused, with the plugin's one error line.
+    EXPECT_NE(run(env + ball.string() + " " + (dir / "x.osgt").string() + " >" + (dir / "conv3.txt").string() + " 2>&1"), 0);
+    EXPECT_NE(slurp(dir / "conv3.txt").find("expected the mesh with the SLF's atlas uvs"), std::string::npos) << slurp(dir / "conv3.txt");
+    EXPECT_FALSE(fs::exists(dir / "x.osgt"));
+}
+
+}  // namespace
+}  // namespace slf
