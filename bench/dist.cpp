@@ -207,6 +207,20 @@ int main(int argc, char** argv) {
         out["compress_strong"]["iterations"] = c1.out.at("iterations").size();
         out["compress_strong"]["full_iteration_seconds_one_process"] = t_iter;
         out["compress_strong"]["full_iteration_seconds_two_ranks"] = full_iteration_seconds(c2.out);
+        // Where the time goes: the whole run (its read of the EXR included) against the fit and
+        // the levels, and what is left (reading, resampling, seeding, writing: replicated on every
+        // rank under mpirun, at one thread per rank).
+        for (const auto& [name, r] : {std::pair<const char*, const Run*>{"one_process", &c1}, {"two_ranks", &c2}}) {
+            const double fit = r->out.value("seconds_fit", 0.0), levels = r->out.value("seconds_levels", 0.0);
+            out["compress_strong"]["stages_" + std::string(name)] = {
+                {"seconds_process", r->seconds},
+                {"seconds_compress", r->out.value("seconds", 0.0)},
+                {"seconds_fit", fit},
+                {"seconds_levels", levels},
+                {"seconds_outside_fit_and_levels", r->seconds - fit - levels},
+                {"subsample_iterations", r->out.value("warm_start_iterations", 0)},
+                {"final_iterations", r->out.at("iterations").size()}};
+        }
         out["compress_strong"]["exchanged_bytes_two_ranks"] = exchanged(c2.traffic);
         out["compress_strong"]["traffic_two_ranks"] = c2.traffic;
 

@@ -5,53 +5,13 @@
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/dist/dist.h"
-#include "slf/generate/generator.h"
+#include "slf/generate/generate_distributed.h"
 #include "slf/material/btf_io.h"
 #include "slf/slf/exr_io.h"
 
 #include <nlohmann/json.hpp>
 
-#include <cstring>
-
 namespace slf::app {
-
-namespace {
-
-// Every rank's shards of `lo` (kGenerateShardTexels texels each, dist::split over the ranks)
-// into the root's `lo`: one message per shard, its index then its values.
-void gather_shards(SurfaceLightField& lo, std::size_t shards) {
-    const dist::Context& w = dist::world();
-    if (!w.distributed()) return;
-    const std::size_t n = lo.texel_count(), stride = lo.texel_stride();
-    auto texels = [&](std::size_t s) {
-        return std::pair{s * kGenerateShardTexels, std::min(n, (s + 1) * kGenerateShardTexels)};
-    };
-    if (!w.is_root()) {
-        const dist::Range mine = dist::my_range(shards);
-        for (std::size_t s = mine.begin; s < mine.end; ++s) {
-            const auto [t0, t1] = texels(s);
-            std::vector<std::uint8_t> bytes(8 + (t1 - t0) * stride * sizeof(float));
-            const std::uint64_t index = s;
-            std::memcpy(bytes.data(), &index, 8);
-            std::memcpy(bytes.data() + 8, lo.texel(t0), (t1 - t0) * stride * sizeof(float));
-            dist::send_to_root(std::move(bytes));
-        }
-        dist::complete_sends();
-        return;
-    }
-    for (std::size_t left = shards - dist::my_range(shards).size(); left > 0; --left) {
-        const dist::Message m = dist::receive_root();
-        std::uint64_t index = 0;
-        SLF_CHECK(m.bytes.size() >= 8, "shard message of {} bytes", m.bytes.size());
-        std::memcpy(&index, m.bytes.data(), 8);
-        SLF_CHECK(index < shards, "shard {} of {}", index, shards);
-        const auto [t0, t1] = texels(index);
-        SLF_CHECK(m.bytes.size() == 8 + (t1 - t0) * stride * sizeof(float), "shard {}: {} bytes", index, m.bytes.size());
-        std::memcpy(lo.texel(t0), m.bytes.data() + 8, (t1 - t0) * stride * sizeof(float));
-    }
-}
-
-}  // namespace
 
 std::function<int()> setup_generate(CLI::App& sub) {
     struct Options {
@@ -78,13 +38,8 @@ std::function<int()> setup_generate(CLI::App& sub) {
         check_incoming_input(li.provenance(), o->input);  // not an outgoing or reference SLF
         Btf btf = read_btf_exr(o->btf);
         GenerateStats st;
-        GenerateOptions go{o->uv_scale};
         // mpirun: the fixed texel shards split over the ranks, each sent to the root (which writes).
-        const std::size_t shards = generate_shard_count(li.texel_count());
-        const dist::Range mine = dist::my_range(shards);
-        go.first_shard = mine.begin, go.last_shard = mine.end;
-        SurfaceLightField lo = generate(li, btf, basis, views, go, &st, o->btf);
-        gather_shards(lo, shards);
+        SurfaceLightField lo = generate_distributed(li, btf, basis, views, {o->uv_scale}, &st, o->btf);
         st.texels = dist::sum(st.texels);
         if (!dist::world().is_root()) return 0;
         SlfWriteOptions wo;

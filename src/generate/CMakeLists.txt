@@ -1,5 +1,7 @@
 # Outgoing SLF generation from an incoming SLF and a BTF: naive quadrature, spherical harmonics,
-# Haar wavelets; Eigen GEMMs for the projected convolution.
+# Haar wavelets; Eigen GEMMs for the projected convolution; its texel shards over MPI ranks
+# (generate_distributed.cpp, through slf/dist).
 slf_add_module(generate
   SOURCES spherical_harmonics.cpp hemisphere_haar.cpp generator.cpp synthetic_incoming.cpp projection_cache.cpp
-  DEPS slf::slf slf::material nlohmann_json::nlohmann_json)
+          generate_distributed.cpp
+  DEPS slf::slf slf::material slf::dist nlohmann_json::nlohmann_json)

@@ -12,6 +12,7 @@
 #include "slf/core/error.h"
 #include "slf/core/progress.h"
 #include "slf/dist/dist.h"
+#include "slf/generate/generate_distributed.h"
 #include "slf/generate/generator.h"
 #include "slf/material/btf_io.h"
 #include "slf/package/mesh_output.h"
@@ -154,9 +155,9 @@ void broadcast_slf(SurfaceLightField& s, int side, const DirectionSet& direction
 
 }  // namespace
 
-// mpirun -np N: every rank runs this loop; the bakes and the compressions are collective (their
-// work shared, bake.h and compressor.h), the generation is replicated, and the root alone reads
-// the finished stamps and writes files.
+// mpirun -np N: every rank runs this loop; the bakes, the generations and the compressions are
+// collective (their work shared: bake.h, generate_distributed.h, compressor.h), and the root
+// alone reads the finished stamps and writes files.
 PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, const PrecomputeOptions& options) {
     const double t_start = now();
     const bool root = dist::world().is_root();
@@ -280,7 +281,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 GenerateOptions g;
                 g.uv_scale = o.uv_scale;
                 // The BTF's own light directions: naive quadrature's result at L instead of D coefficients.
-                lo = generate(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, o.btf.string());
+                // mpirun: texel shards over the ranks, gathered to the root, then on every rank for the fit.
+                lo = generate_distributed(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, o.btf.string());
+                broadcast_slf(lo, atlas[i], preset.views);
                 lo.set_provenance(outgoing_provenance(li.provenance(), li.directions().name(), o.btf.string(), o.uv_scale,
                                                       "slf precompute"));
                 r.seconds_generate = now() - t0;
