@@ -18,7 +18,7 @@ std::function<int()> setup_view(CLI::App& sub) {
                                  shading = "texel", view = "radiance", screenshot;
         float exposure = 0, speed = 0;
         bool auto_exposure = false, no_ui = false;
-        int msaa = 4, frames = 0;
+        int msaa = 0, frames = 0;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
@@ -35,7 +35,8 @@ std::function<int()> setup_view(CLI::App& sub) {
     sub.add_option("--filter", o->filter, "nearest, bilinear, trilinear");
     sub.add_option("--shading", o->shading, "texel or fragment");
     sub.add_option("--view", o->view, "radiance, clusters, levels");
-    sub.add_option("--msaa", o->msaa, "Samples per pixel")->check(CLI::Range(1, 32));
+    sub.add_option("--msaa", o->msaa, "Samples per pixel (0: auto -- 1 on llvmpipe, where MSAA is shaded in software, else 4)")
+        ->check(CLI::Range(0, 32));
     sub.add_option("--frames", o->frames, "Close after N frames (0: when the window is closed)")->check(CLI::Range(0, 1000000));
     sub.add_option("--screenshot", o->screenshot, "With --frames: write the 3D view at the last frame (.png, .jpg by the extension)");
     sub.add_flag("--no-ui", o->no_ui, "Hide the control panel");

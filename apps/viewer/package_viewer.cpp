@@ -187,7 +187,7 @@ int run_package(const ViewerOptions& o) {
     ImGuiSession imgui(window.window());
 
     std::unique_ptr<OffscreenRenderer> renderer;  // the HDR frame, drawn as `slf render` draws it
-    int msaa = o.msaa;
+    int msaa = choose_msaa(o.msaa);
     bool show_ui = o.show_ui;
     int frame = 0, screenshots = 0;
     double frame_ms = 0, draw_ms = 0;

@@ -66,7 +66,7 @@ int run(const ViewerOptions& o) {
     ImGuiSession imgui(window.window());
 
     std::unique_ptr<HdrFramebuffer> hdr;
-    int msaa = o.msaa;
+    int msaa = choose_msaa(o.msaa);
     bool show_ui = o.show_ui;
     int frame = 0, screenshots = 0;
     double frame_ms = 0, draw_ms = 0;

@@ -27,7 +27,7 @@ struct ViewerOptions {
     bool camera_given = false;
     float speed = 0;  // scene package: fly speed in m/s (0: from the size of the scene)
     int width = 1280, height = 720;
-    int msaa = 4;
+    int msaa = 0;  // 0: auto (choose_msaa: 1 on llvmpipe, else 4)
     ToneMapSettings tonemap;
     SlfDrawSettings draw;
     bool show_ui = true;

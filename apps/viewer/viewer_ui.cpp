@@ -12,6 +12,7 @@
 #include <imgui_impl_opengl3.h>
 
 #include <algorithm>
+#include <string_view>
 
 namespace slf::viewer {
 
@@ -45,6 +46,12 @@ void tone_map_panel(ToneMapSettings& tm, const ToneMapPass& pass) {
     ImGui::Checkbox("auto exposure", &tm.auto_exposure);
     if (tm.op == ToneMapper::Reinhard) ImGui::SliderFloat("white point", &tm.white, 0.5f, 32.0f);
     ImGui::Text("applied exposure %.2f EV", pass.last_exposure_ev());
+}
+
+int choose_msaa(int requested) {
+    if (requested > 0) return requested;
+    const auto* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    return renderer && std::string_view(renderer).find("llvmpipe") != std::string_view::npos ? 1 : 4;
 }
 
 void draw_settings_panel(SlfDrawSettings& s, int& msaa) {

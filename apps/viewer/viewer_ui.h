@@ -32,6 +32,9 @@ private:
 void tone_map_panel(ToneMapSettings& tm, const ToneMapPass& pass);
 // Spatial filter, shading space, debug view, lod bias and the MSAA sample count.
 void draw_settings_panel(SlfDrawSettings& settings, int& msaa);
+// The MSAA sample count for the window: `requested` when > 0; 0 (auto): 1 on llvmpipe (Mesa's
+// software rasteriser, where every sample is shaded on the CPU), else 4. Needs the GL context.
+int choose_msaa(int requested);
 
 // The next free default screenshot name: slf_view_NNN.png (NNN = counter), or `fixed` if set.
 std::filesystem::path screenshot_path(const std::filesystem::path& fixed, int counter);

@@ -143,3 +143,33 @@ TEST(ViewerSmoke, ScreenshotUnderXvfbEqualsHeadlessRender) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// slf view's MSAA default (issue 11): auto, i.e. 1 sample on llvmpipe (this machine's GL) --
+// the screenshot of the default equals --msaa 1's byte for byte, and --msaa 4's differs (its
+// edges are resolved from four samples).
+TEST(ViewerSmoke, MsaaIsOffByDefaultOnLlvmpipe) {
+    ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    auto shot = [&](const std::string& msaa, const std::string& name) {
+        const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+                                d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 " + msaa +
+                                " --size 160x120 --frames 3 --screenshot " + (dir / name).string() + " >" +
+                                (dir / (name + ".txt")).string() + " 2>&1";
+        EXPECT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / (name + ".txt"));
+        int w = 0, h = 0;
+        return load_png(dir / name, w, h);
+    };
+    const auto glinfo = test::run_slf("--version --gl", dir);
+    if (glinfo.out.find("llvmpipe") == std::string::npos) GTEST_SKIP() << "not llvmpipe: " << glinfo.out;
+    const auto def = shot("", "default.png"), one = shot("--msaa 1", "one.png"), four = shot("--msaa 4", "four.png");
+    ASSERT_FALSE(def.empty());
+    EXPECT_EQ(def, one);
+    EXPECT_NE(def, four);
+}
+
+}  // namespace
+}  // namespace slf
