@@ -17,7 +17,7 @@ std::function<int()> setup_view(CLI::App& sub) {
         std::string input, mesh, camera = "orbit:30,20,3", size = "1280x720", tonemap = "neutral", filter = "bilinear",
                                  shading = "texel", view = "radiance", screenshot;
         float exposure = 0, speed = 0;
-        bool auto_exposure = false, no_ui = false;
+        bool auto_exposure = false, no_ui = false, screenshot_ui = false;
         int msaa = 0, frames = 0;
     };
     auto o = std::make_shared<Options>();
@@ -40,6 +40,7 @@ std::function<int()> setup_view(CLI::App& sub) {
     sub.add_option("--frames", o->frames, "Close after N frames (0: when the window is closed)")->check(CLI::Range(0, 1000000));
     sub.add_option("--screenshot", o->screenshot, "With --frames: write the 3D view at the last frame (.png, .jpg by the extension)");
     sub.add_flag("--no-ui", o->no_ui, "Hide the control panel");
+    sub.add_flag("--screenshot-ui", o->screenshot_ui, "Screenshots (--screenshot, the UI's button) include the control panel");
     return [o, camera_opt]() -> int {
 #ifdef SLF_HAVE_RENDER
         std::error_code ec;
@@ -68,6 +69,7 @@ std::function<int()> setup_view(CLI::App& sub) {
         v.show_ui = !o->no_ui;
         if (!o->screenshot.empty()) check_ldr_image_output(o->screenshot, "--screenshot");
         v.screenshot = o->screenshot;
+        v.screenshot_ui = o->screenshot_ui;
         v.frames = o->frames;
         if (!v.screenshot.empty() && v.frames == 0) v.frames = 3;
         return viewer::run(v);

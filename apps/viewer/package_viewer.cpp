@@ -387,7 +387,7 @@ int run_package(const ViewerOptions& o) {
             if (!status.empty()) ImGui::TextWrapped("%s", status.c_str());
             ImGui::End();
         }
-        finish_frame(window.window(), take, o.screenshot, o.frames, frame, screenshots, status, fw, fh);
+        finish_frame(window.window(), take, o.screenshot, o.frames, frame, screenshots, status, fw, fh, o.screenshot_ui);
         window.swap_buffers();
         if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
     }

@@ -135,7 +135,7 @@ int run(const ViewerOptions& o) {
             if (!status.empty()) ImGui::TextWrapped("%s", status.c_str());
             ImGui::End();
         }
-        finish_frame(window.window(), take, o.screenshot, o.frames, frame, screenshots, status, fw, fh);
+        finish_frame(window.window(), take, o.screenshot, o.frames, frame, screenshots, status, fw, fh, o.screenshot_ui);
         window.swap_buffers();
         const auto now = std::chrono::steady_clock::now();
         frame_ms = std::chrono::duration<double, std::milli>(now - last).count();

@@ -34,6 +34,7 @@ struct ViewerOptions {
     // When set, the 3D view (without the UI) is written here after `frames` frames and the
     // window closes; with frames = 0 and no screenshot the window stays until closed.
     std::filesystem::path screenshot;
+    bool screenshot_ui = false;  // the screenshot includes the UI (the window as it shows)
     int frames = 0;
 };
 

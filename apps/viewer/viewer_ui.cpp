@@ -78,7 +78,23 @@ void write_back_buffer_png(const std::filesystem::path& path, int width, int hei
 }
 
 void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& screenshot, int frames, int frame,
-                  int& screenshots, std::string& status, int width, int height) {
+                  int& screenshots, std::string& status, int width, int height, bool with_ui) {
+    auto draw_ui = [&] {
+        ImGui::Render();
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        glViewport(0, 0, width, height);
+        ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    };
+    if (take && with_ui) {
+        // The window as it shows: the UI drawn first, then the back buffer read.
+        draw_ui();
+        const std::filesystem::path path = screenshot_path(screenshot, screenshots);
+        write_back_buffer_png(path, width, height);
+        ++screenshots;
+        status = "saved " + path.string();
+        if (frames > 0 && frame >= frames) glfwSetWindowShouldClose(window, GLFW_TRUE);
+        return;
+    }
     if (take) {
         // The 3D view only: read the window's back buffer before the UI is drawn over it.
         const std::filesystem::path path = screenshot_path(screenshot, screenshots);
@@ -87,10 +103,7 @@ void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& sc
         status = "saved " + path.string();
         if (frames > 0 && frame >= frames) glfwSetWindowShouldClose(window, GLFW_TRUE);
     }
-    ImGui::Render();
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
-    glViewport(0, 0, width, height);
-    ImGui_ImplOpenGL3_RenderDrawData(ImGui::GetDrawData());
+    draw_ui();
 }
 
 }  // namespace slf::viewer

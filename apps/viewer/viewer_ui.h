@@ -43,8 +43,9 @@ void write_back_buffer_png(const std::filesystem::path& path, int width, int hei
 
 // The end of a frame before the buffer swap: with `take`, the 3D view is saved as a screenshot
 // (numbered, or `screenshot` when set; `status` says where) and the window closes when `frames`
-// (> 0) have been drawn; then the UI is drawn over the view.
+// (> 0) have been drawn; then the UI is drawn over the view. With `with_ui` the screenshot is
+// taken after the UI is drawn: the window as it shows.
 void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& screenshot, int frames, int frame,
-                  int& screenshots, std::string& status, int width, int height);
+                  int& screenshots, std::string& status, int width, int height, bool with_ui = false);
 
 }  // namespace slf::viewer

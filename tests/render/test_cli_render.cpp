@@ -173,3 +173,35 @@ TEST(ViewerSmoke, MsaaIsOffByDefaultOnLlvmpipe) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// slf view --screenshot-ui (issue 11): the screenshot holds the control panel drawn over the
+// view; without it the 3D view alone (the same size, other pixels where the panel is).
+TEST(ViewerSmoke, ScreenshotIncludesTheUiWhenAsked) {
+    ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    auto shot = [&](const std::string& extra, const std::string& name) {
+        const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+                                d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 " + extra +
+                                " --size 320x240 --frames 3 --screenshot " + (dir / name).string() + " >" +
+                                (dir / (name + ".txt")).string() + " 2>&1";
+        EXPECT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / (name + ".txt"));
+        int w = 0, h = 0;
+        auto px = load_png(dir / name, w, h);
+        EXPECT_EQ(w, 320);
+        EXPECT_EQ(h, 240);
+        return px;
+    };
+    const auto plain = shot("", "plain.png"), ui = shot("--screenshot-ui", "ui.png"), hidden = shot("--screenshot-ui --no-ui", "hidden.png");
+    ASSERT_EQ(plain.size(), ui.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < plain.size(); ++i) differ += plain[i] != ui[i];
+    EXPECT_GT(differ, plain.size() / 50) << "the panel covers part of the window";
+    EXPECT_EQ(plain, hidden);  // no panel shown: the window is the 3D view
+}
+
+}  // namespace
+}  // namespace slf
