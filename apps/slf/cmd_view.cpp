@@ -25,7 +25,8 @@ std::function<int()> setup_view(CLI::App& sub) {
     sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs (required for a .slfc; not for a scene package)");
     auto* camera_opt = sub.add_option("--camera", o->camera,
                                       "Initial camera: orbit:AZ,EL,DIST[,TX,TY,TZ] or look-at:...; for a scene package also a "
-                                      "scene camera NAME / scene:NAME (default: fitted to the scene)");
+                                      "scene camera NAME / scene:NAME (default: fitted to the scene, or for a .slfc azimuth 30, elevation 20 "
+                                      "framing its mesh; F fits again, the right or middle button pans)");
     sub.add_option("--speed", o->speed, "Scene package: fly speed in m/s (default: from the size of the scene)")
         ->check(CLI::Range(0.01f, 1000.0f));
     sub.add_option("--size", o->size, "Window size WIDTHxHEIGHT");

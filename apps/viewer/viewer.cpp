@@ -16,8 +16,10 @@
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 
 namespace slf::viewer {
@@ -37,6 +39,21 @@ void init_orbit(OrbitState& s, const Camera& c) {
     s.elevation = a.elevation_deg;
     s.azimuth = a.azimuth_deg;
     s.target = c.target;
+}
+
+// Fit to the object: the orbit's target at the centre of the mesh's bounds, its distance the one
+// where the bounding sphere (radius: the farthest vertex) fits the narrower field of view with a
+// 5 % margin -- as `slf render` frames a mesh without --camera. The angles are kept.
+void fit_orbit(OrbitState& s, const Mesh& mesh, float fov_y_deg, int width, int height) {
+    Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
+    for (const Vec3f& p : mesh.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    const Vec3f centre = 0.5f * (lo + hi);
+    float radius = 0;
+    for (const Vec3f& p : mesh.positions) radius = std::max(radius, (p - centre).norm());
+    const double half_v = 0.5 * fov_y_deg * kPiD / 180.0;
+    const double half = std::min(half_v, std::atan(std::tan(half_v) * double(width) / double(std::max(height, 1))));
+    s.target = centre;
+    s.distance = static_cast<float>(1.05 * std::max(radius, 1e-6f) / std::sin(half));
 }
 
 }  // namespace
@@ -62,6 +79,8 @@ int run(const ViewerOptions& o) {
     ToneMapSettings tm = o.tonemap;
     OrbitState orbit;
     init_orbit(orbit, initial);
+    if (!o.camera_given) fit_orbit(orbit, mesh, initial.fov_y_deg, o.width, o.height);  // the default frames the object
+    bool panning = false, f_down = false;
 
     ImGuiSession imgui(window.window());
 
@@ -94,9 +113,26 @@ int run(const ViewerOptions& o) {
                 orbit.azimuth -= static_cast<float>(mx - orbit.last_x) * 0.4f;
                 orbit.elevation = std::clamp(orbit.elevation + static_cast<float>(my - orbit.last_y) * 0.4f, -89.0f, 89.0f);
             }
+            // Pan: the right (or middle) button drags the target in the view plane, one window
+            // height per 2 tan(fov / 2) x distance.
+            const bool pan = glfwGetMouseButton(window.window(), GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS ||
+                             glfwGetMouseButton(window.window(), GLFW_MOUSE_BUTTON_MIDDLE) == GLFW_PRESS;
+            if (pan && panning) {
+                const Camera c = Camera::orbit(orbit.azimuth, orbit.elevation, orbit.distance, orbit.target);
+                const Vec3f forward = (c.target - c.eye).normalized();
+                const Vec3f right = forward.cross(c.up).normalized(), up = right.cross(forward);
+                const float per_pixel = 2 * std::tan(0.5f * initial.fov_y_deg * kPi / 180) * orbit.distance / float(std::max(fh, 1));
+                orbit.target += per_pixel * (-static_cast<float>(mx - orbit.last_x) * right + static_cast<float>(my - orbit.last_y) * up);
+            }
+            panning = pan;
             orbit.dragging = down;
             orbit.last_x = mx, orbit.last_y = my;
             if (io.MouseWheel != 0) orbit.distance = std::max(0.05f, orbit.distance * std::pow(0.9f, io.MouseWheel));
+        }
+        if (!io.WantCaptureKeyboard) {  // F: fit to the object again
+            const bool f = glfwGetKey(window.window(), GLFW_KEY_F) == GLFW_PRESS;
+            if (f && !f_down) fit_orbit(orbit, mesh, initial.fov_y_deg, fw, fh);
+            f_down = f;
         }
         Camera cam = Camera::orbit(orbit.azimuth, orbit.elevation, orbit.distance, orbit.target);
         cam.fov_y_deg = initial.fov_y_deg;

@@ -205,3 +205,48 @@ TEST(ViewerSmoke, ScreenshotIncludesTheUiWhenAsked) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// slf view without --camera frames the object (issue 11): a mesh 10 x larger and 20 units off
+// the origin fills the screenshot without touching its border.
+TEST(ViewerSmoke, DefaultCameraFramesTheObject) {
+    ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    {
+        std::ifstream in(d.obj);
+        std::ofstream out(dir / "big.obj");
+        for (std::string line; std::getline(in, line);) {
+            float x = 0, y = 0, z = 0;
+            if (line.rfind("v ", 0) == 0 && std::sscanf(line.c_str(), "v %f %f %f", &x, &y, &z) == 3)
+                out << "v " << 10 * x + 20 << " " << 10 * y << " " << 10 * z << "\n";
+            else
+                out << line << "\n";
+        }
+    }
+    const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+                            d.slfc.string() + " --mesh " + (dir / "big.obj").string() + " --no-ui --size 160x120 --frames 3 --screenshot " +
+                            (dir / "v.png").string() + " >" + (dir / "v.txt").string() + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "v.txt");
+    int w = 0, h = 0;
+    const auto px = load_png(dir / "v.png", w, h);
+    ASSERT_EQ(w, 160);
+    int x0 = w, x1 = -1, y0 = h, y1 = -1;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = (static_cast<std::size_t>(y) * w + x) * 3;
+            if (px[i] + px[i + 1] + px[i + 2] == 0) continue;
+            x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+    ASSERT_GE(x1, 0) << "nothing drawn";
+    EXPECT_GT(y1 - y0 + 1, h / 2) << y0 << ".." << y1;
+    EXPECT_GT(x0, 0);
+    EXPECT_GT(y0, 0);
+    EXPECT_LT(x1, w - 1);
+    EXPECT_LT(y1, h - 1);
+}
+
+}  // namespace
+}  // namespace slf
