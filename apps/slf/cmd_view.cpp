@@ -15,9 +15,9 @@ namespace slf::app {
 std::function<int()> setup_view(CLI::App& sub) {
     struct Options {
         std::string input, mesh, camera = "orbit:30,20,3", size = "1280x720", tonemap = "neutral", filter = "bilinear",
-                                 shading = "texel", view = "radiance", screenshot;
+                                 shading = "texel", view = "radiance", screenshot, compare;
         float exposure = 0, speed = 0;
-        bool auto_exposure = false, no_ui = false, screenshot_ui = false;
+        bool auto_exposure = false, no_ui = false, screenshot_ui = false, show_b = false;
         int msaa = 0, frames = 0;
     };
     auto o = std::make_shared<Options>();
@@ -42,6 +42,8 @@ std::function<int()> setup_view(CLI::App& sub) {
     sub.add_option("--screenshot", o->screenshot, "With --frames: write the 3D view at the last frame (.png, .jpg by the extension)");
     sub.add_flag("--no-ui", o->no_ui, "Hide the control panel");
     sub.add_flag("--screenshot-ui", o->screenshot_ui, "Screenshots (--screenshot, the UI's button) include the control panel");
+    sub.add_option("--compare", o->compare, "A/B: a second .slfc of the same object (key B or the UI toggles which is drawn)");
+    sub.add_flag("--show-b", o->show_b, "With --compare: start with the second .slfc");
     return [o, camera_opt]() -> int {
 #ifdef SLF_HAVE_RENDER
         std::error_code ec;
@@ -71,6 +73,11 @@ std::function<int()> setup_view(CLI::App& sub) {
         if (!o->screenshot.empty()) check_ldr_image_output(o->screenshot, "--screenshot");
         v.screenshot = o->screenshot;
         v.screenshot_ui = o->screenshot_ui;
+        if (!o->compare.empty() && viewer::is_package_input(o->input))
+            throw Error("--compare", "a .slfc as input (A/B of one object)", "a scene package");
+        if (o->show_b && o->compare.empty()) throw Error("--show-b", "--compare B.slfc", "none");
+        v.compare = o->compare;
+        v.show_b = o->show_b;
         v.frames = o->frames;
         if (!v.screenshot.empty() && v.frames == 0) v.frames = 3;
         return viewer::run(v);

@@ -16,11 +16,15 @@
 #include <imgui_impl_glfw.h>
 #include <imgui_impl_opengl3.h>
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace slf::viewer {
 
@@ -66,14 +70,32 @@ bool is_package_input(const std::filesystem::path& path) {
 int run(const ViewerOptions& o) {
     if (is_package_input(o.slfc)) return run_package(o);
     if (o.mesh.empty()) throw Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
-    const CompressedSlf slfc = read_slfc(o.slfc);
+    // Slot 0: the .slfc; slot 1: --compare (A/B), of the same object.
+    std::vector<CompressedSlf> slfcs{read_slfc(o.slfc)};
     const Mesh mesh = prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string());
-    check_atlas_fits(mesh, slfc, o.slfc.string());
+    check_atlas_fits(mesh, slfcs[0], o.slfc.string());
+    if (!o.compare.empty()) {
+        slfcs.push_back(read_slfc(o.compare));
+        const CompressedSlf& a = slfcs[0];
+        const CompressedSlf& b = slfcs[1];
+        if (b.atlas_width != a.atlas_width || b.atlas_height != a.atlas_height)
+            throw Error("--compare", fmt::format("a .slfc of the same object as {} (a {} x {} atlas)", o.slfc.string(), a.atlas_width, a.atlas_height),
+                        fmt::format("'{}' with a {} x {} atlas", o.compare.string(), b.atlas_width, b.atlas_height));
+        if (!a.provenance.mesh_hash.empty() && !b.provenance.mesh_hash.empty() && a.provenance.mesh_hash != b.provenance.mesh_hash)
+            throw Error("--compare", fmt::format("a .slfc of the same object as {} (slf:meshHash {})", o.slfc.string(), a.provenance.mesh_hash),
+                        fmt::format("'{}' of mesh {}", o.compare.string(), b.provenance.mesh_hash));
+    }
+    const std::vector<std::string> names{o.slfc.string(), o.compare.string()};
     const Camera initial = Camera::parse(o.camera, "--camera");
 
     GlfwWindowContext window("slf view: " + o.slfc.filename().string(), o.width, o.height);
-    SlfMaterial material(slfc, mesh, o.slfc.string());
-    material.settings() = o.draw;
+    std::vector<std::unique_ptr<SlfMaterial>> materials;
+    for (std::size_t i = 0; i < slfcs.size(); ++i) {
+        materials.push_back(std::make_unique<SlfMaterial>(slfcs[i], mesh, names[i]));
+        materials.back()->settings() = o.draw;
+    }
+    std::size_t active = o.show_b && materials.size() > 1 ? 1 : 0;
+    bool b_down = false;
     GpuMesh gpu_mesh(mesh);
     ToneMapPass tonemap;
     ToneMapSettings tm = o.tonemap;
@@ -129,11 +151,20 @@ int run(const ViewerOptions& o) {
             orbit.last_x = mx, orbit.last_y = my;
             if (io.MouseWheel != 0) orbit.distance = std::max(0.05f, orbit.distance * std::pow(0.9f, io.MouseWheel));
         }
-        if (!io.WantCaptureKeyboard) {  // F: fit to the object again
+        if (!io.WantCaptureKeyboard) {  // F: fit to the object again; B: A/B
             const bool f = glfwGetKey(window.window(), GLFW_KEY_F) == GLFW_PRESS;
             if (f && !f_down) fit_orbit(orbit, mesh, initial.fov_y_deg, fw, fh);
             f_down = f;
+            const bool b = glfwGetKey(window.window(), GLFW_KEY_B) == GLFW_PRESS;
+            if (b && !b_down && materials.size() > 1) {
+                materials[1 - active]->settings() = materials[active]->settings();  // the same filter, shading, view
+                active = 1 - active;
+            }
+            b_down = b;
         }
+        // The material drawn this frame (A, or B after the toggle) and its file.
+        SlfMaterial& material = *materials[active];
+        const CompressedSlf& slfc = slfcs[active];
         Camera cam = Camera::orbit(orbit.azimuth, orbit.elevation, orbit.distance, orbit.target);
         cam.fov_y_deg = initial.fov_y_deg;
 
@@ -159,6 +190,13 @@ int run(const ViewerOptions& o) {
             if (tp.tiles_total > 0) ImGui::Text("texel pass: %zu of %zu tiles", tp.tiles_shaded, tp.tiles_total);
             ImGui::Text("%d x %d, %d clusters x %d components, %d levels", slfc.atlas_width, slfc.atlas_height, slfc.clusters,
                         slfc.components, material.levels());
+            if (materials.size() > 1) {
+                ImGui::Text("%s: %s", active == 0 ? "A" : "B", names[active].c_str());
+                if (ImGui::Button("A/B (key B)")) {
+                    materials[1 - active]->settings() = materials[active]->settings();
+                    active = 1 - active;
+                }
+            }
             ImGui::Separator();
             ImGui::SliderFloat("azimuth", &orbit.azimuth, -180, 180);
             ImGui::SliderFloat("elevation", &orbit.elevation, -89, 89);

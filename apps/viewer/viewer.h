@@ -28,6 +28,10 @@ struct ViewerOptions {
     float speed = 0;  // scene package: fly speed in m/s (0: from the size of the scene)
     int width = 1280, height = 720;
     int msaa = 0;  // 0: auto (choose_msaa: 1 on llvmpipe, else 4)
+    // A/B: a second .slfc of the same object (same atlas; same mesh hash when both carry one);
+    // B toggles which is drawn, `show_b` starts with it.
+    std::filesystem::path compare;
+    bool show_b = false;
     ToneMapSettings tonemap;
     SlfDrawSettings draw;
     bool show_ui = true;

@@ -250,3 +250,54 @@ TEST(ViewerSmoke, DefaultCameraFramesTheObject) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// slf view --compare (issue 11): A/B of two .slfc of one object -- with --show-b the window
+// shows B exactly as `slf view B` does, and not A; a .slfc of another atlas is refused.
+TEST(ViewerSmoke, CompareShowsTheSecondSlfcOfTheSameObject) {
+    ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    // B: the same SLF compressed coarser (1 cluster, no components): another picture of the object.
+    ASSERT_EQ(test::run_slf("compress " + (d.dir / "s.exr").string() + " -o " + (dir / "b.slfc").string() +
+                                " --clusters 1 --components 0 --no-checkpoint",
+                            dir).status,
+              0);
+    auto shot = [&](const std::string& input, const std::string& extra, const std::string& name) {
+        const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+                                input + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 --no-ui " + extra +
+                                " --size 160x120 --frames 3 --screenshot " + (dir / name).string() + " >" +
+                                (dir / (name + ".txt")).string() + " 2>&1";
+        const int rc = std::system(cmd.c_str());
+        int w = 0, h = 0;
+        return std::pair{rc, load_png(dir / name, w, h)};
+    };
+    const std::string b = (dir / "b.slfc").string();
+    const auto [rc_a, a] = shot(d.slfc.string(), "", "a.png");
+    const auto [rc_b, only_b] = shot(b, "", "b.png");
+    const auto [rc_ab, ab] = shot(d.slfc.string(), "--compare " + b + " --show-b", "ab.png");
+    const auto [rc_aa, aa] = shot(d.slfc.string(), "--compare " + b, "aa.png");
+    ASSERT_EQ(rc_a, 0);
+    ASSERT_EQ(rc_b, 0);
+    ASSERT_EQ(rc_ab, 0) << "see " << (dir / "ab.png.txt");
+    ASSERT_EQ(rc_aa, 0);
+    EXPECT_EQ(ab, only_b);
+    EXPECT_EQ(aa, a);
+    EXPECT_NE(a, only_b);
+    // Another object's .slfc (another atlas size): refused with one error line.
+    ASSERT_EQ(test::run_slf("synth --size 8 --directions parabolic:2 -o " + (dir / "o.exr").string(), dir).status, 0);
+    ASSERT_EQ(test::run_slf("compress " + (dir / "o.exr").string() + " -o " + (dir / "o.slfc").string() +
+                                " --clusters 1 --components 0 --no-checkpoint",
+                            dir).status,
+              0);
+    const auto [rc_bad, bad] = shot(d.slfc.string(), "--compare " + (dir / "o.slfc").string(), "bad.png");
+    EXPECT_EQ(WEXITSTATUS(rc_bad), 2);
+    std::ifstream log(dir / "bad.png.txt");
+    const std::string text((std::istreambuf_iterator<char>(log)), {});
+    EXPECT_NE(text.find("error: --compare: expected a .slfc of the same object"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace slf
