@@ -24,7 +24,10 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <functional>
 #include <numeric>
+
+#include <sys/resource.h>
 
 using namespace slf;
 
@@ -131,6 +134,91 @@ nlohmann::json to_json(const SlfMaterial::TexelPassStats& s) {
 
 }  // namespace
 
+double cpu_seconds() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return double(u.ru_utime.tv_sec + u.ru_stime.tv_sec) + 1e-6 * double(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+// For the frame decomposition: the diffuse shader over another texture (the SLF's radiance atlas).
+class TextureMaterial final : public Material {
+public:
+    explicit TextureMaterial(unsigned texture) : m_program(gl::make_program("mesh.vert", "diffuse.frag")), m_texture(texture) {}
+    void bind(const ViewUniforms& view) const override {
+        m_program.use();
+        glUniformMatrix4fv(m_program.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
+        glBindTextureUnit(0, m_texture);
+    }
+
+private:
+    gl::Program m_program;
+    unsigned m_texture;
+};
+
+// For the frame decomposition: an SLF material whose texel pass runs inside bind(), after the
+// target's clear.
+class LatePass final : public Material {
+public:
+    explicit LatePass(const SlfMaterial& m) : m_slf(m) {}
+    void bind(const ViewUniforms& view) const override { m_slf.bind(view); }
+
+private:
+    const SlfMaterial& m_slf;
+};
+
+// Where the SLF frame's time goes beyond the diffuse frame's (close view, bilinear): paired
+// rounds of pipelined batches of frames built from the SLF frame's parts. The parts: the texel
+// pass alone; the texel pass followed by the diffuse frame (the two passes, independent); the
+// texel pass followed by the diffuse shader sampling the radiance atlas the pass just wrote
+// (the dependency between them); the diffuse shader on that atlas without a pass that frame;
+// the SLF frame; the SLF frame with its texel pass inside bind(), after the target's clear (the
+// order before issue 15's fix); two SLF materials alternating (a radiance atlas per frame
+// parity: whether the next frame's pass waits for the last frame's reads). Wall time and the
+// process's CPU time (all threads) per frame, medians of kRounds.
+nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, const GpuMesh& gpu_mesh, SlfMaterial& slf_material,
+                                   DiffuseMaterial& diffuse, const Camera& cam) {
+    OffscreenRenderer r(kWidth, kHeight, 1);
+    slf_material.settings() = SlfDrawSettings{};
+    slf_material.settings().filter = SpatialFilter::Bilinear;
+    diffuse.set_filter(SpatialFilter::Bilinear);
+    const ViewUniforms vu = ViewUniforms::from_camera(cam, kWidth, kHeight);
+    SlfMaterial second(slfc, mesh, "bench");
+    second.settings() = slf_material.settings();
+    const TextureMaterial on_atlas(slf_material.radiance_atlas_texture());
+    const LatePass late(slf_material);
+    struct Part {
+        const char* name;
+        std::function<void(int)> frame;
+    };
+    const std::vector<Part> parts = {
+        {"diffuse", [&](int) { r.render(gpu_mesh, diffuse, cam); }},
+        {"slf", [&](int) { r.render(gpu_mesh, slf_material, cam); }},
+        {"texel_pass", [&](int) { slf_material.prepare(vu); }},
+        {"texel_pass_then_diffuse", [&](int) { slf_material.prepare(vu), r.render(gpu_mesh, diffuse, cam); }},
+        {"texel_pass_then_diffuse_shader_on_atlas", [&](int) { slf_material.prepare(vu), r.render(gpu_mesh, on_atlas, cam); }},
+        {"diffuse_shader_on_atlas_no_pass", [&](int) { r.render(gpu_mesh, on_atlas, cam); }},
+        {"slf_texel_pass_after_clear", [&](int) { r.render(gpu_mesh, late, cam); }},
+        {"slf_two_atlases_alternating", [&](int f) { r.render(gpu_mesh, f % 2 ? second : slf_material, cam); }},
+    };
+    for (const Part& p : parts)
+        for (int i = 0; i < kWarmup; ++i) p.frame(i);
+    std::vector<std::vector<double>> wall(parts.size()), cpu(parts.size());
+    for (int round = 0; round < kRounds; ++round)
+        for (std::size_t k = 0; k < parts.size(); ++k) {
+            glFinish();
+            const double c0 = cpu_seconds(), t0 = bench::now_seconds();
+            for (int f = 0; f < kBatch; ++f) parts[k].frame(f);
+            glFinish();
+            wall[k].push_back((bench::now_seconds() - t0) * 1e3 / kBatch);
+            cpu[k].push_back((cpu_seconds() - c0) * 1e3 / kBatch);
+        }
+    nlohmann::json j = {{"how", "paired rounds of pipelined batches (bench/render.cpp, frame_decomposition); ms per frame, medians of " +
+                                    std::to_string(kRounds) + " batches of " + std::to_string(kBatch) + " frames; cpu_ms: all threads of the process"}};
+    for (std::size_t k = 0; k < parts.size(); ++k) j[parts[k].name] = {{"ms", median(wall[k])}, {"cpu_ms", median(cpu[k])}};
+    slf_material.settings() = SlfDrawSettings{};
+    return j;
+}
+
 int main(int argc, char** argv) {
     const bench::Args args = bench::parse_args(argc, argv);
     try {
@@ -149,6 +237,37 @@ int main(int argc, char** argv) {
         GpuMesh empty_mesh(tiny);
         SlfMaterial slf_material(slfc, mesh, "bench");
         DiffuseMaterial diffuse(normal_view_texture(slfc));
+        // --profile slf|diffuse|texel [--frames N]: the close view's bilinear frames (or the
+        // texel pass alone) in one pipelined loop and nothing else, for perf; --profile
+        // decomposition: the frame decomposition below, printed.
+        for (int i = 1; i + 1 < argc; ++i)
+            if (std::string(argv[i]) == "--profile") {
+                const std::string what = argv[i + 1];
+                int frames = 200;
+                for (int k = 1; k + 1 < argc; ++k)
+                    if (std::string(argv[k]) == "--frames") frames = std::max(1, std::atoi(argv[k + 1]));
+                const Camera cam = Camera::orbit(30, 15, 1.75f);
+                if (what == "decomposition") {
+                    std::printf("%s\n", frame_decomposition(slfc, mesh, gpu_mesh, slf_material, diffuse, cam).dump(2).c_str());
+                    return 0;
+                }
+                OffscreenRenderer r(kWidth, kHeight, 1);
+                slf_material.settings().filter = SpatialFilter::Bilinear;
+                diffuse.set_filter(SpatialFilter::Bilinear);
+                const ViewUniforms vu = ViewUniforms::from_camera(cam, kWidth, kHeight);
+                auto frame = [&] {
+                    if (what == "texel") slf_material.prepare(vu);
+                    else if (what == "diffuse") r.render(gpu_mesh, diffuse, cam);
+                    else r.render(gpu_mesh, slf_material, cam);
+                };
+                for (int w = 0; w < kWarmup; ++w) frame();
+                glFinish();
+                const double t0 = bench::now_seconds();
+                for (int f = 0; f < frames; ++f) frame();
+                glFinish();
+                std::printf("%s: %.3f ms per frame over %d frames\n", what.c_str(), (bench::now_seconds() - t0) * 1e3 / frames, frames);
+                return 0;
+            }
         nlohmann::json views = nlohmann::json::object();
         struct View {
             const char* name;
@@ -186,6 +305,8 @@ int main(int argc, char** argv) {
                                     {"slf_ms_median", median(s_ms)}, {"diffuse_ms_median", median(d_ms)},
                                     {"slf_fps", 1000.0 / median(s_ms)}, {"diffuse_fps", 1000.0 / median(d_ms)}};
             j["texel_pass_tiles"] = to_json(slf_material.last_texel_pass());
+            if (std::string(v.name) == "close")
+                j["frame_decomposition"] = frame_decomposition(slfc, mesh, gpu_mesh, slf_material, diffuse, v.camera);
             targets[v.name] = {{"bilinear_over_diffuse", ratio}, {"slf_fps", 1000.0 / median(s_ms)},
                                {"tiles_shaded", slf_material.last_texel_pass().tiles_shaded},
                                {"tiles_total", slf_material.last_texel_pass().tiles_total},

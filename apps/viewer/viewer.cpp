@@ -171,8 +171,10 @@ int run(const ViewerOptions& o) {
         // Pipelined: no glFinish; the GPU time of the draw arrives frames later from a timer
         // query, the frame time is wall time between swaps.
         timer.begin();
+        const ViewUniforms view = ViewUniforms::from_camera(cam, fw, fh);
+        material.prepare(view);  // the texel pass before the target's clear (offscreen_renderer.cpp)
         hdr->begin();
-        draw(gpu_mesh, material, ViewUniforms::from_camera(cam, fw, fh));
+        draw(gpu_mesh, material, view);
         hdr->resolve();
         tonemap.run(hdr->color_texture(), fw, fh, tm, 0);
         timer.end();

@@ -5,8 +5,13 @@ namespace slf {
 OffscreenRenderer::OffscreenRenderer(int width, int height, int msaa) : m_hdr(width, height, msaa) {}
 
 void OffscreenRenderer::render(const GpuMesh& mesh, const Material& material, const Camera& camera) {
+    const ViewUniforms view = ViewUniforms::from_camera(camera, m_hdr.width(), m_hdr.height());
+    // The texel pass before the target is cleared: a pass drawn between the clear and the mesh
+    // switches framebuffers, which on a tiling rasteriser (llvmpipe) ends the clear's scene, so
+    // the mesh's scene must load the cleared colour and depth back from memory.
+    material.prepare(view);
     m_hdr.begin();
-    draw(mesh, material, ViewUniforms::from_camera(camera, m_hdr.width(), m_hdr.height()));
+    draw(mesh, material, view);
     m_hdr.resolve();
 }
 

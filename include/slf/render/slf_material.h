@@ -84,6 +84,8 @@ public:
     // `value`, so that a fragment that reads a texel no later texel pass wrote shows it.
     void fill_radiance_atlas(float value) const;
     std::uint64_t texture_bytes() const { return m_texture_bytes; }
+    // The radiance atlas the texel pass writes (GL texture name; 0 without texel shading).
+    unsigned radiance_atlas_texture() const { return m_shaded.id(); }
 
     static constexpr int kMaxComponents = 16;
 
