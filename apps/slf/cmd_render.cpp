@@ -114,7 +114,7 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
     }
     std::unique_ptr<EnvironmentBackground> background;
     if (!m.environment_map.empty())
-        background = std::make_unique<EnvironmentBackground>(read_rgba_exr(m.environment_map), m.environment_scale,
+        background = std::make_unique<EnvironmentBackground>(read_rgba_exr(m.environment_map), m.environment_scale, m.environment_rotate_deg,
                                                              m.environment_map.string());
     OffscreenRenderer renderer(width, height, msaa);
     renderer.render(draws, cam, m.environment, background.get());

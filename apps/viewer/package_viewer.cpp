@@ -175,7 +175,8 @@ int run_package(const ViewerOptions& o) {
     }
     std::unique_ptr<EnvironmentBackground> background;
     if (environment_map)
-        background = std::make_unique<EnvironmentBackground>(*environment_map, m.environment_scale, m.environment_map.string());
+        background = std::make_unique<EnvironmentBackground>(*environment_map, m.environment_scale, m.environment_rotate_deg,
+                                                              m.environment_map.string());
     environment_map.reset();
     ToneMapPass tonemap;
     ToneMapSettings tm = o.tonemap;

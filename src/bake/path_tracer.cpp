@@ -145,15 +145,12 @@ struct EnvMap {
     std::vector<Vec3f> rgb;
     Distribution2D dist;
 
-    static Vec2f uv_of(const Vec3f& d) {
-        float phi = std::atan2(d.y(), d.x());
-        if (phi < 0) phi += 2 * kPi;
-        return {phi / (2 * kPi), std::acos(std::clamp(d.z(), -1.0f, 1.0f)) / kPi};
-    }
-    static Vec3f dir_of(const Vec2f& uv) {
-        float phi = 2 * kPi * uv.x(), theta = kPi * uv.y();
-        return {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
-    }
+    float rotate_deg = 0;
+
+    // Blender's mapping (scene.h): the importance sampling's density over uv is the same up to
+    // the mirror and the turn, which keep |du dv| per solid angle.
+    Vec2f uv_of(const Vec3f& d) const { return equirect_uv(d, rotate_deg); }
+    Vec3f dir_of(const Vec2f& uv) const { return equirect_direction(uv, rotate_deg); }
     Vec3f lookup(const Vec3f& d) const {
         Vec2f uv = uv_of(d);
         int x = std::clamp(static_cast<int>(uv.x() * w), 0, w - 1), y = std::clamp(static_cast<int>(uv.y() * h), 0, h - 1);
@@ -295,6 +292,7 @@ struct PathTracer::Impl {
         if (!scene.environment.map.empty()) {
             RgbaImage img = read_rgba_exr(scene.environment.map);
             env_map.w = img.width, env_map.h = img.height;
+            env_map.rotate_deg = scene.environment.rotate_deg;
             env_map.rgb.resize(static_cast<size_t>(img.width) * img.height);
             std::vector<float> f(env_map.rgb.size());
             // Values negative only by half-float or lossy (DWA) rounding -- |v| at most
@@ -469,7 +467,7 @@ struct PathTracer::Impl {
     float environment_pdf(const Vec3f& d, const Vec3f& n) const {
         if (!env_active) return 0;
         if (!has_env_map) return std::max(0.0f, d.dot(n)) / kPi;
-        Vec2f uv = EnvMap::uv_of(d);
+        Vec2f uv = env_map.uv_of(d);
         float sin_theta = std::sin(kPi * uv.y());
         return sin_theta > 0 ? env_map.dist.pdf(uv) / (2 * kPi * kPi * sin_theta) : 0;
     }
@@ -567,7 +565,7 @@ struct PathTracer::Impl {
                 Vec2f uv = env_map.dist.sample(u, pdf_uv);
                 float sin_theta = std::sin(kPi * uv.y());
                 if (!(pdf_uv > 0) || !(sin_theta > 0)) return Vec3f::Zero();
-                wi = EnvMap::dir_of(uv);
+                wi = env_map.dir_of(uv);
                 pdf_l = pdf_uv / (2 * kPi * kPi * sin_theta);
             } else {
                 float r = std::sqrt(u.x()), phi = 2 * kPi * u.y();

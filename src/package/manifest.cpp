@@ -183,6 +183,7 @@ PackageManifest read_package(const fs::path& folder) {
         if (e.contains("map")) {
             m.environment_map = file_in(e, "map", "/environment");
             m.environment_scale = json_float(e, "scale", 1.0f, at("/environment"));
+            m.environment_rotate_deg = json_float(e, "rotate_deg", 0.0f, at("/environment"));
         }
     }
     return m;

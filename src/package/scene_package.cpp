@@ -134,8 +134,10 @@ void write_manifest(const PackageManifest& m) {
     json root = {{"format", "slfscene"}, {"version", kPackageVersion}, {"source", m.source}, {"quality", m.quality},
                  {"objects", objects}, {"surfaces", surfaces}, {"lights", lights}, {"cameras", cameras},
                  {"environment", {{"radiance", vec_json(m.environment)}}}};
-    if (!m.environment_map.empty())
+    if (!m.environment_map.empty()) {
         root["environment"]["map"] = rel(m.environment_map), root["environment"]["scale"] = m.environment_scale;
+        if (m.environment_rotate_deg != 0) root["environment"]["rotate_deg"] = m.environment_rotate_deg;
+    }
     write_file_atomic(m.folder / kManifestName, root.dump(2) + "\n");
 }
 
@@ -214,6 +216,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         if (root) fs::copy_file(scene.environment.map, manifest.environment_map, fs::copy_options::overwrite_existing, ec);
         if (ec) throw Error(manifest.environment_map.string(), "a copy of the environment map", ec.message());
         manifest.environment_scale = scene.environment.scale;
+        manifest.environment_rotate_deg = scene.environment.rotate_deg;
     }
 
     // Work per object for the ETA: valid-texel estimate (atlas area) x directions x spp.

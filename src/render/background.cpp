@@ -4,8 +4,8 @@
 
 namespace slf {
 
-EnvironmentBackground::EnvironmentBackground(const RgbaImage& map, float scale, const std::string& where)
-    : m_program(gl::make_program("fullscreen.vert", "background.frag")), m_scale(scale) {
+EnvironmentBackground::EnvironmentBackground(const RgbaImage& map, float scale, float rotate_deg, const std::string& where)
+    : m_program(gl::make_program("fullscreen.vert", "background.frag")), m_scale(scale), m_rotate_deg(rotate_deg) {
     if (map.width > gl::max_texture_size() || map.height > gl::max_texture_size())
         throw Error(where, fmt::format("an environment map of at most {} texels per side", gl::max_texture_size()),
                     fmt::format("{} x {}", map.width, map.height));
@@ -28,6 +28,7 @@ void EnvironmentBackground::draw(const Camera& camera, int width, int height) co
     glUniformMatrix4fv(m_program.uniform("u_inverse_view_projection"), 1, GL_FALSE, inverse.data());
     glUniform3f(m_program.uniform("u_eye"), camera.eye.x(), camera.eye.y(), camera.eye.z());
     glUniform1f(m_program.uniform("u_scale"), m_scale);
+    glUniform1f(m_program.uniform("u_rotation"), m_rotate_deg * 3.14159265358979f / 180.0f);
     glBindTextureUnit(0, m_texture.id());
     glBindVertexArray(m_vao.id());
     glDrawArrays(GL_TRIANGLES, 0, 3);

@@ -250,6 +250,19 @@ int atlas_side_for(const Mesh& mesh, float texels_per_metre, int min_side, int m
     return std::clamp(rounded, min_side, max_side);
 }
 
+Vec2f equirect_uv(const Vec3f& d, float rotate_deg) {
+    const float phi = std::atan2(d.y(), d.x()) - rotate_deg * (kPi / 180.0f);
+    float u = 0.5f - phi / (2 * kPi);
+    u -= std::floor(u);
+    if (u >= 1.0f) u = 0.0f;  // -tiny - floor(-tiny) rounds to 1
+    return {u, std::acos(std::clamp(d.z(), -1.0f, 1.0f)) / kPi};
+}
+
+Vec3f equirect_direction(const Vec2f& uv, float rotate_deg) {
+    const float phi = 2 * kPi * (0.5f - uv.x()) + rotate_deg * (kPi / 180.0f), theta = kPi * uv.y();
+    return {std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)};
+}
+
 std::uint64_t Scene::digest() const {
     std::uint64_t h = 1469598103934665603ull;
     auto mesh = [&](const Mesh& m) {
@@ -285,6 +298,7 @@ std::uint64_t Scene::digest() const {
     std::string map = environment.map.string();
     h = fnv1a(h, map.data(), map.size());
     h = fnv1a(h, &environment.scale, sizeof(float));
+    if (environment.rotate_deg != 0) h = fnv1a(h, &environment.rotate_deg, sizeof(float));  // older scenes keep their hash
     return h;
 }
 
@@ -474,12 +488,13 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
     }
     if (root.contains("environment")) {
         const json& j = root["environment"];
-        check_keys(c, j, "/environment", {"radiance", "map", "scale"});
+        check_keys(c, j, "/environment", {"radiance", "map", "scale", "rotate_deg"});
         if (j.contains("radiance") && j.contains("map"))
             throw Error(c.at("/environment"), "one of 'radiance' or 'map'", "both");
         if (j.contains("radiance")) scene.environment.radiance = get_colour(c, j["radiance"], "/environment/radiance", 1e9f);
         if (j.contains("map")) scene.environment.map = get_file(c, j["map"], "/environment/map");
         if (j.contains("scale")) scene.environment.scale = get_float_in(c, j["scale"], "/environment/scale", 0, 1e9f);
+        if (j.contains("rotate_deg")) scene.environment.rotate_deg = get_float_in(c, j["rotate_deg"], "/environment/rotate_deg", -360, 360);
     }
     if (root.contains("cameras")) {
         const json& arr = root["cameras"];

@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -284,6 +285,55 @@ TEST(PrecomputeCli, DrawsTheEnvironmentMapBehindTheScene) {
     EXPECT_NEAR(px(3, 2).x(), 0.4f, 0.01f);
     EXPECT_NEAR(px(60, 45).x(), 2.0f, 0.02f);  // bottom right: ground, orange x 2
     EXPECT_NEAR(px(60, 45).z(), 0.2f, 0.01f);
+}
+
+// Blender's orientation of an environment map and its turn about +z, the same in the path
+// tracer and in the GPU background: a map whose four quarters of width are red, green, blue and
+// white, seen along the horizon at azimuth 20 degrees. Blender maps that direction to u = 0.5 -
+// 20 / 360 (the green quarter); turned by 90 degrees to u = 0.5 + 70 / 360 (the blue one). The
+// mapping before (u = phi / 2 pi) showed red. Tolerances: HALF rounding of the images (the
+// colours are 0 or 1; the path tracer's estimate of an escaping camera ray is exact).
+TEST(PrecomputeCli, EnvironmentMapHasBlendersOrientationAndTurnsAboutZ) {
+    const fs::path dir = test::scratch_dir();
+    RgbaImage sky;
+    sky.width = 64, sky.height = 32, sky.has_alpha = true;
+    sky.rgba.resize(64 * 32 * 4);
+    const Vec3f quarter[4] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 1, 1}};
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x) {
+            float* p = &sky.rgba[(static_cast<size_t>(y) * 64 + x) * 4];
+            const Vec3f& c = quarter[x / 16];
+            p[0] = c.x(), p[1] = c.y(), p[2] = c.z(), p[3] = 1;
+        }
+    write_rgba_exr(dir / "sky.exr", sky, ExrPixelType::Float);
+    const float a = 20.0f * kPi / 180.0f;
+    for (const float rotate : {0.0f, 90.0f}) {
+        const std::string text = fmt::format(
+            R"({{"objects": [{{"name": "ball", "builtin": "sphere", "transform": {{"scale": 0.2}}, "atlas_size": 16}}],
+            "environment": {{"map": "sky.exr", "rotate_deg": {}}},
+            "cameras": [{{"name": "east", "position": [0, -3, 0], "look_at": [{}, {}, 0], "fov_deg": 10, "width": 16, "height": 16}}]}})",
+            rotate, std::cos(a), -3.0f + std::sin(a));
+        const fs::path scene = write_scene(dir, text);
+        const Vec3f expected = rotate == 0 ? quarter[1] : quarter[2];
+        // The path tracer.
+        const fs::path traced = dir / fmt::format("traced{}.exr", rotate);
+        auto r = test::run_slf("bake image " + scene.string() + " --spp 1 --no-checkpoint -o " + traced.string(), dir);
+        ASSERT_EQ(r.status, 0) << r.err;
+        const RgbaImage t = read_rgba_exr(traced);
+        const float* c = &t.rgba[(static_cast<size_t>(t.height / 2) * t.width + t.width / 2) * 4];
+        for (int i = 0; i < 3; ++i) EXPECT_NEAR(c[i], expected[i], 1e-3f) << "path tracer, rotate_deg " << rotate << ", channel " << i;
+        // The GPU background of the package.
+        const std::string pkg = (dir / fmt::format("east{}.slfscene", rotate)).string();
+        r = test::run_slf("precompute " + scene.string() + " --spp 1 -o " + pkg, dir);
+        ASSERT_EQ(r.status, 0) << r.err;
+        const fs::path drawn = dir / fmt::format("drawn{}.exr", rotate);
+        r = test::run_slf("render " + pkg + " --camera east --size 16x16 --msaa 1 -o " + (dir / "d.png").string() + " --hdr " + drawn.string(), dir);
+        if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
+        ASSERT_EQ(r.status, 0) << r.err;
+        const RgbaImage g = read_rgba_exr(drawn);
+        const float* d = &g.rgba[(static_cast<size_t>(g.height / 2) * g.width + g.width / 2) * 4];
+        for (int i = 0; i < 3; ++i) EXPECT_NEAR(d[i], expected[i], 1e-3f) << "GPU background, rotate_deg " << rotate << ", channel " << i;
+    }
 }
 
 }  // namespace

@@ -295,5 +295,32 @@ TEST(SceneFile, ObjFaceIndicesOutOfRangeAreErrors) {
     }
 }
 
+// Blender's equirectangular world mapping (Cycles, EEVEE): +x at the centre column, +y a quarter
+// of the width in, -y three quarters, the zenith in row 0; a turn about +z moves the map with
+// the world (the direction turned with it sees the same texel); uv -> direction -> uv round trips.
+TEST(Environment, EquirectUvIsBlendersMapping) {
+    auto near = [](const Vec2f& a, const Vec2f& b) { return (a - b).cwiseAbs().maxCoeff() < 1e-5f; };
+    EXPECT_TRUE(near(equirect_uv(Vec3f(1, 0, 0), 0), Vec2f(0.5f, 0.5f)));
+    EXPECT_TRUE(near(equirect_uv(Vec3f(0, 1, 0), 0), Vec2f(0.25f, 0.5f)));
+    EXPECT_TRUE(near(equirect_uv(Vec3f(0, -1, 0), 0), Vec2f(0.75f, 0.5f)));
+    EXPECT_NEAR(equirect_uv(Vec3f(0, 0, 1), 0).y(), 0.0f, 1e-6f);
+    EXPECT_NEAR(equirect_uv(Vec3f(0, 0, -1), 0).y(), 1.0f, 1e-6f);
+    const Vec2f back = equirect_uv(Vec3f(-1, 0, 0), 0);  // the seam: 0 (never 1)
+    EXPECT_TRUE(back.x() >= 0.0f && back.x() < 1.0f);
+    EXPECT_TRUE(near(equirect_uv(Vec3f(0, 1, 0), 90), Vec2f(0.5f, 0.5f)));  // +y now sees what +x saw
+    EXPECT_TRUE(near(equirect_uv(Vec3f(1, 0, 0), -90), Vec2f(0.25f, 0.5f)));
+    for (float rot : {0.0f, 30.0f, -135.0f})
+        for (int i = 0; i < 200; ++i) {
+            const Vec2f uv((i % 20 + 0.5f) / 20, (i / 20 + 0.5f) / 10);
+            const Vec3f d = equirect_direction(uv, rot);
+            EXPECT_NEAR(d.norm(), 1.0f, 1e-5f);
+            EXPECT_TRUE(near(equirect_uv(d, rot), uv)) << uv.transpose() << " at " << rot;
+            const float t = rot * kPi / 180;  // turning the direction with the map keeps the texel
+            const Vec3f d0 = equirect_direction(uv, 0);
+            const Vec3f turned(std::cos(t) * d0.x() - std::sin(t) * d0.y(), std::sin(t) * d0.x() + std::cos(t) * d0.y(), d0.z());
+            EXPECT_TRUE(near(equirect_uv(turned, rot), uv));
+        }
+}
+
 }  // namespace
 }  // namespace slf

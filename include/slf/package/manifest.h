@@ -69,6 +69,7 @@ struct PackageManifest {
     Vec3f environment = Vec3f::Zero();  // constant background radiance
     std::filesystem::path environment_map;  // equirectangular EXR copied into the package; empty: none
     float environment_scale = 1;
+    float environment_rotate_deg = 0;  // the map turned about +z (Environment::rotate_deg)
 
     std::size_t object_index(const std::string& name) const;  // throws slf::Error listing the names
 };

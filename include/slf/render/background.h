@@ -12,7 +12,8 @@ namespace slf {
 class EnvironmentBackground {
 public:
     // Throws slf::Error(where, ...) when the map exceeds the GL texture size limit.
-    EnvironmentBackground(const RgbaImage& map, float scale, const std::string& where);
+    // `rotate_deg`: the map turned about +z (slf::Environment::rotate_deg).
+    EnvironmentBackground(const RgbaImage& map, float scale, float rotate_deg, const std::string& where);
     // Draws into the bound framebuffer (viewport set by the caller).
     void draw(const Camera& camera, int width, int height) const;
 
@@ -20,7 +21,7 @@ private:
     gl::Program m_program;
     gl::Texture m_texture;
     gl::VertexArray m_vao;
-    float m_scale = 1;
+    float m_scale = 1, m_rotate_deg = 0;
 };
 
 }  // namespace slf

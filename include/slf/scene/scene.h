@@ -71,15 +71,25 @@ struct DirectionalLight {
 };
 
 // What rays that leave the scene see. With a map: radiance = scale * map(direction), where the
-// map is equirectangular over world directions: u = phi / 2 pi (phi from +x towards +y), v =
-// theta / pi (theta from +z), row 0 at the zenith. Without one: the constant `radiance`.
+// map is equirectangular over world directions as Blender's world texture maps it
+// (equirect_uv below), turned by rotate_deg about +z. Without one: the constant `radiance`.
 struct Environment {
     Vec3f radiance = Vec3f::Zero();
     std::filesystem::path map;  // empty: constant
     float scale = 1;
+    float rotate_deg = 0;  // the map turned about +z (counter-clockwise seen from above), as a Mapping node's Z rotation in Blender
 
     bool is_black() const { return map.empty() && radiance.maxCoeff() <= 0; }
 };
+
+// Blender's equirectangular world mapping (Cycles and EEVEE; +z up): for the unit direction d,
+// turned by -rotate_deg about +z, u = 0.5 - phi / 2 pi with phi = atan2(d.y, d.x) (so +x is
+// at the image's centre column, +y at a quarter of its width, -y at three quarters), wrapped to
+// [0, 1), and v = theta / pi with theta = acos(d.z) (row 0 at the zenith, as images are stored).
+// shaders/background.frag computes the same.
+Vec2f equirect_uv(const Vec3f& d, float rotate_deg);
+// The inverse: the unit world direction of map coordinates uv.
+Vec3f equirect_direction(const Vec2f& uv, float rotate_deg);
 
 struct Camera {
     std::string name;
