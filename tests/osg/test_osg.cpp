@@ -226,7 +226,7 @@ namespace {
 TEST_F(OsgSlf, OsgconvConvertsAPackageAndASlfc) {
     const fs::path dir = test::scratch_dir();
     const fs::path pkg = make_package(dir);
-    const std::string env = std::string("OSG_LIBRARY_PATH=") + OSGSLF_LIBRARY_DIR + " timeout 120 osgconv ";
+    const std::string env = std::string(OSGSLF_TOOL_PRELOAD) + "OSG_LIBRARY_PATH=" + OSGSLF_LIBRARY_DIR + " timeout 120 osgconv ";
     ASSERT_EQ(run(env + pkg.string() + " " + (dir / "two.osgt").string() + " >" + (dir / "conv.txt").string() + " 2>&1"), 0)
         << slurp(dir / "conv.txt");
     const std::string text = slurp(dir / "two.osgt");
