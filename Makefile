@@ -10,8 +10,9 @@ CTEST_FLAGS ?=
 # is off: Mesa's llvmpipe leaves allocations at exit that LeakSanitizer cannot attribute (its JIT
 # frames carry no unwind information, so the stacks end at calloc and no suppression can match
 # them), and every GL test and every `slf render` subprocess would fail on them. The mpi label
-# (mpirun of several ranks) is left out too until it has been run under the sanitizers: OpenMPI's
-# launcher and transports in ASan-instrumented ranks were not yet checked; the normal stage runs it.
+# (mpirun of several ranks) is left out for CI's time: it passed under the sanitizers when run by
+# hand (ctest -L mpi in build-asan, 14 of 14, 711 s on a loaded 2-core machine, 2026-12-16), and
+# the normal stage runs it.
 SANITIZE ?=
 ifeq ($(SANITIZE),1)
 BUILD := build-asan
