@@ -1,4 +1,5 @@
 #include "slf/bake/bake.h"
+#include "slf/core/hash.h"
 
 #include "slf/bake/checkpoint.h"
 #include "slf/bake/direction_cells.h"
@@ -25,12 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::uint64_t fnv1a(std::uint64_t h, const void* data, size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-    return h;
-}
-std::uint64_t fnv1a(std::uint64_t h, const std::string& s) { return fnv1a(h, s.data(), s.size()); }
 
 // A grid of items (texels or pixels) computed tile by tile, in parallel, with a checkpoint.
 struct TiledJob {
@@ -236,7 +231,7 @@ SurfaceLightField run_atlas_job(const TiledJob& job, const AtlasSampling& atlas,
 namespace {
 
 std::uint64_t options_identity(const std::string& mode, const Scene& scene, const BakeOptions& o) {
-    std::uint64_t h = fnv1a(1469598103934665603ull, mode);
+    std::uint64_t h = fnv1a(kFnv1aOffset, mode);
     std::uint64_t d = scene.digest();
     h = fnv1a(h, &d, sizeof d);
     h = fnv1a(h, o.directions.name());

@@ -1,4 +1,5 @@
 #include "slf/bake/checkpoint.h"
+#include "slf/core/hash.h"
 
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
@@ -16,11 +17,6 @@ namespace {
 constexpr char kCheckpointMagic[8] = {'S', 'L', 'F', 'C', 'K', 'P', 'T', '1'};
 constexpr std::uint32_t kTileMagic = 0x454c4954u;  // "TILE"
 
-std::uint64_t fnv1a(std::uint64_t h, const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-    return h;
-}
 
 }  // namespace
 
@@ -96,7 +92,7 @@ void Checkpoint::append(std::uint32_t t, const std::vector<float>& values) {
 }
 
 std::uint64_t Checkpoint::record_sum(std::uint32_t t, const float* v, std::size_t n) {
-    return fnv1a(fnv1a(1469598103934665603ull, &t, sizeof t), v, n * sizeof(float));
+    return fnv1a(fnv1a(kFnv1aOffset, &t, sizeof t), v, n * sizeof(float));
 }
 
 void Checkpoint::write(const void* p, std::size_t n) {

@@ -1,4 +1,5 @@
 #include "slf/scene/scene.h"
+#include "slf/core/hash.h"
 
 #include "slf/core/error.h"
 #include "slf/scene/atlas.h"
@@ -169,11 +170,6 @@ Camera parse_camera(const Context& c, const json& j, const std::string& ptr) {
     return cam;
 }
 
-std::uint64_t fnv1a(std::uint64_t h, const void* data, size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 1099511628211ull;
-    return h;
-}
 
 }  // namespace
 
@@ -264,7 +260,7 @@ Vec3f equirect_direction(const Vec2f& uv, float rotate_deg) {
 }
 
 std::uint64_t Scene::digest() const {
-    std::uint64_t h = 1469598103934665603ull;
+    std::uint64_t h = kFnv1aOffset;
     auto mesh = [&](const Mesh& m) {
         h = fnv1a(h, m.positions.data(), m.positions.size() * sizeof(Vec3f));
         h = fnv1a(h, m.normals.data(), m.normals.size() * sizeof(Vec3f));

@@ -1,4 +1,5 @@
 #include "slf/slf/provenance.h"
+#include "slf/core/hash.h"
 
 #include "slf/core/error.h"
 #include "slf/slf/exr_util.h"
@@ -25,14 +26,6 @@ constexpr const char* kAttrUvScale = "slf:uvScale";
 constexpr const char* kAttrSourceDirections = "slf:sourceDirectionSet";
 constexpr const char* kAttrTool = "slf:tool";
 
-constexpr std::uint64_t kFnvOffset = 1469598103934665603ull;
-constexpr std::uint64_t kFnvPrime = 1099511628211ull;
-
-std::uint64_t fnv1a(std::uint64_t h, const void* data, std::size_t n) {
-    const auto* p = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) h = (h ^ p[i]) * kFnvPrime;
-    return h;
-}
 
 std::uint32_t float_bits(float v) {
     if (v == 0.0f) v = 0.0f;  // -0 as +0
@@ -68,10 +61,10 @@ std::string mesh_hash(const std::vector<Vec3f>& positions, const std::vector<Vec
             for (int k = 0; k < 3; ++k) bits[c * 5 + k] = float_bits(p[k]);
             for (int k = 0; k < 2; ++k) bits[c * 5 + 3 + k] = float_bits(uv[k]);
         }
-        sum += fnv1a(kFnvOffset, bits, sizeof bits);
+        sum += fnv1a(kFnv1aOffset, bits, sizeof bits);
     }
     const std::uint64_t count = triangles.size();
-    std::uint64_t h = fnv1a(kFnvOffset, &count, sizeof count);
+    std::uint64_t h = fnv1a(kFnv1aOffset, &count, sizeof count);
     return format_digest(fnv1a(h, &sum, sizeof sum));
 }
 
