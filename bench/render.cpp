@@ -173,7 +173,9 @@ private:
 // (the dependency between them); the diffuse shader on that atlas without a pass that frame;
 // the SLF frame; the SLF frame with its texel pass inside bind(), after the target's clear (the
 // order before issue 15's fix); two SLF materials alternating (a radiance atlas per frame
-// parity: whether the next frame's pass waits for the last frame's reads). Wall time and the
+// parity: whether the next frame's pass waits for the last frame's reads); and the SLF frame,
+// the pass alone and the pass then the atlas's diffuse shader with the rasterised texel pass
+// (TexelPassKind::Raster) instead of the compute shader (the default). Wall time and the
 // process's CPU time (all threads) per frame, medians of kRounds.
 nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, const GpuMesh& gpu_mesh, SlfMaterial& slf_material,
                                    DiffuseMaterial& diffuse, const Camera& cam) {
@@ -186,6 +188,11 @@ nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, 
     second.settings() = slf_material.settings();
     const TextureMaterial on_atlas(slf_material.radiance_atlas_texture());
     const LatePass late(slf_material);
+    auto with_pass = [&](TexelPassKind kind, const std::function<void()>& f) {
+        slf_material.settings().texel_pass = kind;
+        f();
+        slf_material.settings().texel_pass = TexelPassKind::Compute;
+    };
     struct Part {
         const char* name;
         std::function<void(int)> frame;
@@ -199,6 +206,12 @@ nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, 
         {"diffuse_shader_on_atlas_no_pass", [&](int) { r.render(gpu_mesh, on_atlas, cam); }},
         {"slf_texel_pass_after_clear", [&](int) { r.render(gpu_mesh, late, cam); }},
         {"slf_two_atlases_alternating", [&](int f) { r.render(gpu_mesh, f % 2 ? second : slf_material, cam); }},
+        // The same with the texel pass rasterised (point sprites into the atlas as a render
+        // target), the pass before the compute shader.
+        {"slf_raster_pass", [&](int) { with_pass(TexelPassKind::Raster, [&] { r.render(gpu_mesh, slf_material, cam); }); }},
+        {"texel_pass_raster", [&](int) { with_pass(TexelPassKind::Raster, [&] { slf_material.prepare(vu); }); }},
+        {"texel_pass_raster_then_diffuse_shader_on_atlas",
+         [&](int) { with_pass(TexelPassKind::Raster, [&] { slf_material.prepare(vu), r.render(gpu_mesh, on_atlas, cam); }); }},
     };
     for (const Part& p : parts)
         for (int i = 0; i < kWarmup; ++i) p.frame(i);
@@ -237,7 +250,7 @@ int main(int argc, char** argv) {
         GpuMesh empty_mesh(tiny);
         SlfMaterial slf_material(slfc, mesh, "bench");
         DiffuseMaterial diffuse(normal_view_texture(slfc));
-        // --profile slf|diffuse|texel [--frames N]: the close view's bilinear frames (or the
+        // --profile slf|diffuse|texel [--frames N] [--texel-pass compute|raster]: the close view's bilinear frames (or the
         // texel pass alone) in one pipelined loop and nothing else, for perf; --profile
         // decomposition: the frame decomposition below, printed.
         for (int i = 1; i + 1 < argc; ++i)
@@ -252,6 +265,9 @@ int main(int argc, char** argv) {
                     return 0;
                 }
                 OffscreenRenderer r(kWidth, kHeight, 1);
+                for (int k = 1; k + 1 < argc; ++k)
+                    if (std::string(argv[k]) == "--texel-pass")
+                        slf_material.settings().texel_pass = parse_texel_pass(argv[k + 1], "--texel-pass");
                 slf_material.settings().filter = SpatialFilter::Bilinear;
                 diffuse.set_filter(SpatialFilter::Bilinear);
                 const ViewUniforms vu = ViewUniforms::from_camera(cam, kWidth, kHeight);
@@ -292,22 +308,30 @@ int main(int argc, char** argv) {
             slf_material.settings().filter = SpatialFilter::Bilinear;
             diffuse.set_filter(SpatialFilter::Bilinear);
             for (int i = 0; i < kWarmup; ++i) r.render(gpu_mesh, diffuse, v.camera), r.render(gpu_mesh, slf_material, v.camera);
-            std::vector<double> ratios, d_ms, s_ms;
+            // Each round also times the SLF frame with the rasterised texel pass (the pass before
+            // the compute shader), in the same round.
+            std::vector<double> ratios, raster_ratios, d_ms, s_ms, raster_ms;
             for (int round = 0; round < kRounds; ++round) {
                 d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera));
                 s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera));
+                slf_material.settings().texel_pass = TexelPassKind::Raster;
+                raster_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera));
+                slf_material.settings().texel_pass = TexelPassKind::Compute;
                 ratios.push_back(s_ms.back() / d_ms.back());
+                raster_ratios.push_back(raster_ms.back() / d_ms.back());
             }
             std::sort(ratios.begin(), ratios.end());
             const double ratio = median(ratios);
             j["bilinear_paired"] = {{"rounds", kRounds}, {"frames_per_batch", kBatch}, {"ratio_median", ratio},
                                     {"ratio_min", ratios.front()}, {"ratio_max", ratios.back()},
                                     {"slf_ms_median", median(s_ms)}, {"diffuse_ms_median", median(d_ms)},
-                                    {"slf_fps", 1000.0 / median(s_ms)}, {"diffuse_fps", 1000.0 / median(d_ms)}};
+                                    {"slf_fps", 1000.0 / median(s_ms)}, {"diffuse_fps", 1000.0 / median(d_ms)},
+                                    {"raster_pass_ratio_median", median(raster_ratios)}, {"raster_pass_slf_ms_median", median(raster_ms)}};
             j["texel_pass_tiles"] = to_json(slf_material.last_texel_pass());
             if (std::string(v.name) == "close")
                 j["frame_decomposition"] = frame_decomposition(slfc, mesh, gpu_mesh, slf_material, diffuse, v.camera);
             targets[v.name] = {{"bilinear_over_diffuse", ratio}, {"slf_fps", 1000.0 / median(s_ms)},
+                               {"raster_pass_bilinear_over_diffuse", median(raster_ratios)},
                                {"tiles_shaded", slf_material.last_texel_pass().tiles_shaded},
                                {"tiles_total", slf_material.last_texel_pass().tiles_total},
                                {"texel_fraction", static_cast<double>(slf_material.last_texel_pass().texels_shaded) /
@@ -347,6 +371,19 @@ int main(int argc, char** argv) {
                 }
                 j[cull ? "texel_pass_ms" : "texel_pass_unculled_ms"] = median(b);
             }
+            {
+                slf_material.settings().cull_texels = true;
+                slf_material.settings().texel_pass = TexelPassKind::Raster;
+                std::vector<double> b;
+                for (int rep = 0; rep < kBatches; ++rep) {
+                    glFinish();
+                    const double t0 = bench::now_seconds();
+                    for (int i = 0; i < kBatch; ++i) slf_material.prepare(vu);
+                    glFinish();
+                    b.push_back((bench::now_seconds() - t0) * 1e3 / kBatch);
+                }
+                j["texel_pass_raster_ms"] = median(b);
+            }
             slf_material.settings() = SlfDrawSettings{};
             {
                 OffscreenRenderer r4(kWidth, kHeight, 4);
@@ -363,6 +400,7 @@ int main(int argc, char** argv) {
         for (const View& v : kViews) {
             targets[v.name]["texel_pass_ms"] = views[v.name]["texel_pass_ms"];
             targets[v.name]["texel_pass_unculled_ms"] = views[v.name]["texel_pass_unculled_ms"];
+            targets[v.name]["texel_pass_raster_ms"] = views[v.name]["texel_pass_raster_ms"];
             targets[v.name]["coverage"] = views[v.name]["coverage"];
         }
         const char* lp = std::getenv("LP_NUM_THREADS");

@@ -1,29 +1,10 @@
 // Texel-space shading pass: one fragment per texel of a level (fullscreen.vert over the level's
-// mip level or its rectangle of the packed atlas), the radiance of that texel towards the eye
-// from its surface point (slf/render/texel_geometry.h). Texels without one get zero.
-#include "slf_common.glsl"
+// mip level or its rectangle of the packed atlas, or texel_tile.vert's point sprites over the
+// tiles a frame reads).
+#include "slf_texel_common.glsl"
 
-layout(binding = 4) uniform sampler2D u_position;  // xyz, w = 1 where the texel is defined
-layout(binding = 5) uniform sampler2D u_normal;
-layout(binding = 6) uniform sampler2D u_tangent;
-uniform vec3 u_eye;
 uniform ivec2 u_offset;  // packed-atlas texel = gl_FragCoord + u_offset
 
 out vec4 o_color;
 
-void main() {
-    ivec2 p = ivec2(gl_FragCoord.xy) + u_offset;
-    vec4 position = texelFetch(u_position, p, 0);
-    if (position.w < 0.5) {
-        o_color = vec4(0.0);
-        return;
-    }
-    // The stored frame is orthonormal (Frame::from_normal_tangent on the CPU, then HALF): no
-    // Gram-Schmidt here.
-    vec3 n = texelFetch(u_normal, p, 0).xyz;
-    vec3 t = texelFetch(u_tangent, p, 0).xyz;
-    vec3 v = normalize(u_eye - position.xyz);
-    vec3 d = vec3(dot(v, t), dot(v, cross(n, t)), dot(v, n));
-    vec2 pm = 0.5 * (d.xy / (1.0 + max(d.z, 0.0)) + 1.0);
-    o_color = vec4(reconstruct_texel(p, pm), 1.0);
-}
+void main() { o_color = texel_radiance(ivec2(gl_FragCoord.xy) + u_offset); }

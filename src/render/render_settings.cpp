@@ -50,4 +50,18 @@ std::string to_string(ShadingSpace s) {
     return "?";
 }
 
+TexelPassKind parse_texel_pass(const std::string& name, const std::string& where) {
+    if (name == "compute") return TexelPassKind::Compute;
+    if (name == "raster") return TexelPassKind::Raster;
+    throw Error(where, "compute or raster", "'" + name + "'");
+}
+
+std::string to_string(TexelPassKind k) {
+    switch (k) {
+        case TexelPassKind::Compute: return "compute";
+        case TexelPassKind::Raster: return "raster";
+    }
+    return "?";
+}
+
 }  // namespace slf

@@ -214,6 +214,9 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         glVertexArrayAttribIFormat(m_tile_vao.id(), 0, 4, GL_INT, 0);
         glVertexArrayAttribBinding(m_tile_vao.id(), 0, 0);
         m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag", slf_texel_program_defines(k));
+        std::vector<std::string> compute_defines = slf_texel_program_defines(k);
+        compute_defines.push_back(fmt::format("SLF_TILE {}", kTexelTileSize));
+        m_tile_compute = gl::make_compute_program("slf_texel.comp", compute_defines);
     }
 
     m_components = k;
@@ -251,7 +254,10 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
     glBindTextureUnit(5, m_normal.id());
     glBindTextureUnit(6, m_tangent.id());
     const int levels = m_settings.max_level >= 0 ? std::min(m_levels, m_settings.max_level + 1) : m_levels;
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbo.id());
+    const bool compute = m_settings.cull_texels && m_settings.texel_pass == TexelPassKind::Compute;
+    // The compute pass binds no framebuffer: on llvmpipe a target switch flushes the frame's
+    // binned draws.
+    if (!compute) glBindFramebuffer(GL_DRAW_FRAMEBUFFER, m_shaded_fbo.id());
     // The packed-atlas rectangles the pass wrote (level, x, y, width, height): what a mip chain
     // copies into its levels. Culled: runs of adjacent tiles along each row of tiles.
     struct Written {
@@ -283,6 +289,33 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
             // New storage every frame: the rasteriser may still read last frame's.
             glNamedBufferData(m_tile_buffer.id(), static_cast<GLsizeiptr>(m_tile_rects.size() * sizeof(std::array<int, 4>)),
                               m_tile_rects.data(), GL_STREAM_DRAW);
+        }
+        if (!m_tile_rects.empty() && compute) {
+            // One work group per tile, level by level into the level's image (a mip chain) or
+            // the packed atlas; at most GL's guaranteed 65535 groups per dispatch.
+            constexpr std::size_t kMaxGroups = 65535;
+            m_tile_compute.use();
+            glUniform3f(m_tile_compute.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
+            glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, m_tile_buffer.id());
+            std::size_t first = 0;
+            for (int l = 0; l < levels && first < m_tile_rects.size(); ++l) {
+                std::size_t end = first;
+                while (end < m_tile_rects.size() && (!m_mipmapped || m_tile_levels[end] == l)) ++end;
+                if (end == first) continue;
+                const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
+                glBindImageTexture(0, m_shaded.id(), m_mipmapped ? l : 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA16F);
+                glUniform2i(m_tile_compute.uniform("u_offset"), m_mipmapped ? o[0] : 0, m_mipmapped ? o[1] : 0);
+                for (std::size_t g = first; g < end; g += kMaxGroups) {
+                    glUniform1i(m_tile_compute.uniform("u_first"), static_cast<GLint>(g));
+                    glDispatchCompute(static_cast<GLuint>(std::min(kMaxGroups, end - g)), 1, 1);
+                }
+                first = end;
+            }
+            glBindImageTexture(0, 0, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA16F);
+            glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, 0);
+            glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+            written.clear();  // written in place: nothing to copy
+        } else if (!m_tile_rects.empty()) {
             m_tile_program.use();
             glUniform3f(m_tile_program.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
             glBindVertexArray(m_tile_vao.id());
@@ -340,8 +373,10 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
             glCopyImageSubData(m_shaded_packed.id(), GL_TEXTURE_2D, 0, w.x, w.y, 0, m_shaded.id(), GL_TEXTURE_2D, w.level,
                                w.x - o[0], w.y - o[1], 0, w.w, w.h, 1);
         }
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(framebuffer));
-    glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
+    if (!compute) {
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(framebuffer));
+        glViewport(viewport[0], viewport[1], viewport[2], viewport[3]);
+    }
     glScissor(scissor_box[0], scissor_box[1], scissor_box[2], scissor_box[3]);
     if (scissor) glEnable(GL_SCISSOR_TEST);
     if (depth) glEnable(GL_DEPTH_TEST);

@@ -129,7 +129,9 @@ void expect_culling_keeps_the_image(const Mesh& mesh, const std::vector<Camera>&
     full.settings().cull_texels = false;
     const GpuMesh gpu(mesh);
     EXPECT_EQ(culled.culls_back_faces(), gpu.culls_back_faces());
+    for (TexelPassKind kind : {TexelPassKind::Compute, TexelPassKind::Raster})
     for (int msaa : {1, 4}) {
+        culled.settings().texel_pass = kind;
         OffscreenRenderer r(kImage, kImage, msaa);
         for (SpatialFilter filter : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear})
             for (std::size_t i = 0; i < cameras.size(); ++i) {
@@ -141,7 +143,8 @@ void expect_culling_keeps_the_image(const Mesh& mesh, const std::vector<Camera>&
                 r.render(gpu, culled, cameras[i]);
                 const RgbaImage b = r.read_hdr();
                 const SlfMaterial::TexelPassStats& st = culled.last_texel_pass();
-                const std::string what = name + " view " + std::to_string(i) + " " + to_string(filter) + " msaa " + std::to_string(msaa);
+                const std::string what = name + " " + to_string(kind) + " view " + std::to_string(i) + " " + to_string(filter) +
+                                         " msaa " + std::to_string(msaa);
                 EXPECT_EQ(differing_pixels(a, b), 0u) << what << ": " << st.tiles_shaded << " of " << st.tiles_total << " tiles";
                 EXPECT_LE(st.tiles_shaded, st.tiles_total) << what;
                 EXPECT_EQ(full.last_texel_pass().texels_shaded, full.last_texel_pass().texels_total) << what;

@@ -37,6 +37,15 @@ enum class ShadingSpace {
 ShadingSpace parse_shading_space(const std::string& name, const std::string& where);
 std::string to_string(ShadingSpace s);
 
+// How the culled texel-space pass runs (docs/conventions.md, "Rendering"): the same texels
+// and the same arithmetic either way.
+enum class TexelPassKind {
+    Compute,  // a compute shader, one work group per tile, imageStore into the radiance atlas
+    Raster,   // point sprites rasterised into the radiance atlas as a render target
+};
+TexelPassKind parse_texel_pass(const std::string& name, const std::string& where);
+std::string to_string(TexelPassKind k);
+
 struct SlfDrawSettings {
     SpatialFilter filter = SpatialFilter::Bilinear;
     ShadingSpace shading = ShadingSpace::Texel;
@@ -46,6 +55,7 @@ struct SlfDrawSettings {
     // Texel shading: shade only the atlas tiles the view can read (slf/render/texel_tiles.h);
     // false shades every texel of every level used (the same image, tests/render).
     bool cull_texels = true;
+    TexelPassKind texel_pass = TexelPassKind::Compute;  // of the culled pass
 };
 
 // Level of detail (GL's lambda): 0.5 * log2(max(|d(uv*size)/dx|^2, |d(uv*size)/dy|^2)) + bias,

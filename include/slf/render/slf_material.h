@@ -98,6 +98,7 @@ private:
     mutable Vec3f m_prepared_eye = Vec3f::Zero();
     gl::Program m_texel_program;
     gl::Program m_tile_program;  // the texel pass over culled tiles (texel_tile.vert)
+    gl::Program m_tile_compute;  // the same as a compute shader (slf_texel.comp)
     TexelTiles m_tiles;
     gl::Buffer m_tile_buffer;    // per frame: the rects of the tiles shaded
     gl::VertexArray m_tile_vao;
