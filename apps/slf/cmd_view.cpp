@@ -17,8 +17,10 @@ std::function<int()> setup_view(CLI::App& sub) {
         std::string input, mesh, camera = "orbit:30,20,3", size = "1280x720", tonemap = "neutral", filter = "bilinear",
                                  shading = "texel", view = "radiance", screenshot, compare;
         float exposure = 0, speed = 0;
-        bool auto_exposure = false, no_ui = false, screenshot_ui = false, show_b = false;
+        double watch_interval = 0.5;
+        bool auto_exposure = false, no_ui = false, screenshot_ui = false, show_b = false, no_reload = false;
         int msaa = 0, frames = 0;
+        std::vector<std::string> test_replace;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
@@ -44,6 +46,13 @@ std::function<int()> setup_view(CLI::App& sub) {
     sub.add_flag("--screenshot-ui", o->screenshot_ui, "Screenshots (--screenshot, the UI's button) include the control panel");
     sub.add_option("--compare", o->compare, "A/B: a second .slfc of the same object (key B or the UI toggles which is drawn)");
     sub.add_flag("--show-b", o->show_b, "With --compare: start with the second .slfc");
+    sub.add_flag("--no-reload", o->no_reload,
+                 "Do not reload the shown files (.slfc, mesh, --compare, a package's files) when they change on disk");
+    sub.add_option("--watch-interval", o->watch_interval, "Seconds between looks at the shown files (0: every frame)")
+        ->check(CLI::Range(0.0, 3600.0));
+    // Test hook (tests/render): after frame FRAME, SRC is copied over DEST (a temporary renamed
+    // over it), so that a test fixes the frame a file is replaced at. Not in --help.
+    sub.add_option("--test-replace", o->test_replace, "FRAME SRC DEST")->type_size(3)->expected(1, 1000)->group("");
     return [o, camera_opt]() -> int {
 #ifdef SLF_HAVE_RENDER
         std::error_code ec;
@@ -79,6 +88,14 @@ std::function<int()> setup_view(CLI::App& sub) {
         v.compare = o->compare;
         v.show_b = o->show_b;
         v.frames = o->frames;
+        v.watch = !o->no_reload;
+        v.watch_interval_s = o->watch_interval;
+        for (std::size_t i = 0; i + 2 < o->test_replace.size(); i += 3) {
+            int frame = 0;
+            if (std::sscanf(o->test_replace[i].c_str(), "%d%c", &frame, &extra) != 1 || frame < 1)
+                throw Error("--test-replace", "FRAME SRC DEST with FRAME >= 1", "'" + o->test_replace[i] + "'");
+            v.replacements.push_back({frame, o->test_replace[i + 1], o->test_replace[i + 2]});
+        }
         if (!v.screenshot.empty() && v.frames == 0) v.frames = 3;
         return viewer::run(v);
 #else

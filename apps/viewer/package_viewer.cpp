@@ -7,6 +7,7 @@
 // scene camera equals the headless render.
 #include "viewer.h"
 
+#include "file_watcher.h"
 #include "fly_camera.h"
 #include "pick.h"
 #include "viewer_ui.h"
@@ -33,6 +34,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <optional>
 
@@ -102,82 +104,120 @@ struct CameraControl {
     }
 };
 
-}  // namespace
-
-int run_package(const ViewerOptions& o) {
-    if (!o.mesh.empty()) throw Error("--mesh", "no mesh with a scene package (its meshes are in it)", o.mesh.string());
-    // Everything that can fail on bad input happens before the window opens.
-    const PackageManifest m = read_package(o.slfc);
-    std::vector<CompressedSlf> slfcs;
-    std::vector<Mesh> meshes;  // objects, then surfaces, then lights: the draw order
+// A package as read from disk (everything that can fail on bad input): the manifest, the SLF
+// files, the meshes in draw order (objects, then surfaces, then lights) and what the UI shows.
+struct SceneData {
+    PackageManifest m;
+    std::vector<CompressedSlf> slfcs;  // emptied once uploaded
+    std::vector<Mesh> meshes;
+    std::vector<const Mesh*> mesh_ptrs;
     std::vector<Pickable> pickables;
     std::vector<ObjectInfo> infos;
-    slfcs.reserve(m.objects.size());
+    std::optional<RgbaImage> environment_map;  // behind the scene, as `slf render` draws it; emptied once uploaded
+    Camera fitted;
+    float radius = 1;  // of the scene's bounds
+};
+
+std::unique_ptr<SceneData> load_scene(const std::filesystem::path& folder, float aspect) {
+    auto d = std::make_unique<SceneData>();
+    d->m = read_package(folder);
+    const PackageManifest& m = d->m;
+    d->slfcs.reserve(m.objects.size());
     for (std::size_t i = 0; i < m.objects.size(); ++i) {
         const PackageObject& ob = m.objects[i];
-        slfcs.push_back(read_slfc(ob.slfc));
-        meshes.push_back(prepare_mesh_for_rendering(load_mesh(ob.mesh), ob.mesh.string()));
-        check_atlas_fits(meshes.back(), slfcs.back(), ob.slfc.string());
-        pickables.push_back({Pickable::Kind::Object, i});
-        const CompressedSlf& s = slfcs.back();
+        d->slfcs.push_back(read_slfc(ob.slfc));
+        d->meshes.push_back(prepare_mesh_for_rendering(load_mesh(ob.mesh), ob.mesh.string()));
+        check_atlas_fits(d->meshes.back(), d->slfcs.back(), ob.slfc.string());
+        d->pickables.push_back({Pickable::Kind::Object, i});
+        const CompressedSlf& s = d->slfcs.back();
         ObjectInfo info{ob.name, s.atlas_width, s.atlas_height, s.clusters, s.components, 0, ob.slfc_bytes, 0, s.fit_relative_rms};
         if (info.slfc_bytes == 0) {
             std::error_code ec;
             const auto size = std::filesystem::file_size(ob.slfc, ec);
             if (!ec) info.slfc_bytes = size;
         }
-        infos.push_back(info);
+        d->infos.push_back(info);
     }
     for (std::size_t i = 0; i < m.surfaces.size(); ++i) {
-        meshes.push_back(load_mesh(m.surfaces[i].mesh));
-        pickables.push_back({Pickable::Kind::Surface, i});
+        d->meshes.push_back(load_mesh(m.surfaces[i].mesh));
+        d->pickables.push_back({Pickable::Kind::Surface, i});
     }
     for (std::size_t i = 0; i < m.lights.size(); ++i) {
         const PackageLight& l = m.lights[i];
-        meshes.push_back(make_quad_mesh(l.corner, l.edge_u, l.edge_v));
-        pickables.push_back({Pickable::Kind::Light, i});
+        d->meshes.push_back(make_quad_mesh(l.corner, l.edge_u, l.edge_v));
+        d->pickables.push_back({Pickable::Kind::Light, i});
     }
-    std::optional<RgbaImage> environment_map;  // behind the scene, as `slf render` draws it
-    if (!m.environment_map.empty()) environment_map = read_rgba_exr(m.environment_map);
-    std::vector<const Mesh*> mesh_ptrs;
-    for (const Mesh& mesh : meshes) mesh_ptrs.push_back(&mesh);
-    const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
-    const Camera fitted = fit_scene(mesh_ptrs, kFitFovDeg, aspect);
-    const Camera initial = o.camera_given ? parse_package_camera(m, o.camera) : fitted;
+    if (!m.environment_map.empty()) d->environment_map = read_rgba_exr(m.environment_map);
+    for (const Mesh& mesh : d->meshes) d->mesh_ptrs.push_back(&mesh);
+    d->fitted = fit_scene(d->mesh_ptrs, kFitFovDeg, aspect);
     Bounds bounds;
-    for (const Mesh& mesh : meshes) bounds.extend(mesh_bounds(mesh));
-    const float scene_radius = bounds.empty() ? 1.0f : 0.5f * (bounds.hi - bounds.lo).norm();
-    float speed = o.speed > 0 ? o.speed : std::clamp(0.5f * scene_radius, 0.1f, 100.0f);
+    for (const Mesh& mesh : d->meshes) bounds.extend(mesh_bounds(mesh));
+    d->radius = bounds.empty() ? 1.0f : 0.5f * (bounds.hi - bounds.lo).norm();
+    return d;
+}
 
-    GlfwWindowContext window("slf view: " + m.folder.filename().string(), o.width, o.height);
+// The files a package's view depends on: its manifest and every file the manifest names.
+std::vector<std::filesystem::path> scene_files(const std::filesystem::path& folder, const PackageManifest& m) {
+    std::vector<std::filesystem::path> files{(m.folder.empty() ? folder : m.folder) / kManifestName};
+    for (const PackageObject& ob : m.objects) files.push_back(ob.slfc), files.push_back(ob.mesh);
+    for (const PackageSurface& sf : m.surfaces) files.push_back(sf.mesh);
+    files.push_back(m.environment_map);  // empty: none (not watched)
+    return files;
+}
+
+// The GL side of a SceneData: the draw list as `slf render` draws it.
+struct SceneGpu {
     std::vector<std::unique_ptr<SlfMaterial>> materials;
     std::vector<std::unique_ptr<EmissiveMaterial>> flat;
     std::vector<std::unique_ptr<GpuMesh>> gpu;
     std::vector<OffscreenRenderer::Draw> draws;
-    std::uint64_t texture_bytes = 0;
-    for (std::size_t i = 0; i < m.objects.size(); ++i) {
-        materials.push_back(std::make_unique<SlfMaterial>(slfcs[i], meshes[i], m.objects[i].slfc.string()));
-        materials.back()->settings() = o.draw;
-        infos[i].levels = materials.back()->levels();
-        infos[i].texture_bytes = materials.back()->texture_bytes();
-        texture_bytes += infos[i].texture_bytes;
-        gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
-        draws.push_back({gpu.back().get(), materials.back().get()});
-    }
-    slfcs.clear();
-    slfcs.shrink_to_fit();  // uploaded: the textures hold them now
-    for (std::size_t i = m.objects.size(); i < meshes.size(); ++i) {
-        const Pickable& p = pickables[i];
-        gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
-        flat.push_back(std::make_unique<EmissiveMaterial>(p.kind == Pickable::Kind::Surface ? m.surfaces[p.index].emission
-                                                                                         : m.lights[p.index].radiance));
-        draws.push_back({gpu.back().get(), flat.back().get()});
-    }
     std::unique_ptr<EnvironmentBackground> background;
-    if (environment_map)
-        background = std::make_unique<EnvironmentBackground>(*environment_map, m.environment_scale, m.environment_rotate_deg,
-                                                              m.environment_map.string());
-    environment_map.reset();
+    std::uint64_t texture_bytes = 0;
+};
+
+std::unique_ptr<SceneGpu> upload(SceneData& d, const SlfDrawSettings& draw_settings) {
+    auto g = std::make_unique<SceneGpu>();
+    const PackageManifest& m = d.m;
+    for (std::size_t i = 0; i < m.objects.size(); ++i) {
+        g->materials.push_back(std::make_unique<SlfMaterial>(d.slfcs[i], d.meshes[i], m.objects[i].slfc.string()));
+        g->materials.back()->settings() = draw_settings;
+        d.infos[i].levels = g->materials.back()->levels();
+        d.infos[i].texture_bytes = g->materials.back()->texture_bytes();
+        g->texture_bytes += d.infos[i].texture_bytes;
+        g->gpu.push_back(std::make_unique<GpuMesh>(d.meshes[i]));
+        g->draws.push_back({g->gpu.back().get(), g->materials.back().get()});
+    }
+    for (std::size_t i = m.objects.size(); i < d.meshes.size(); ++i) {
+        const Pickable& p = d.pickables[i];
+        g->gpu.push_back(std::make_unique<GpuMesh>(d.meshes[i]));
+        g->flat.push_back(std::make_unique<EmissiveMaterial>(p.kind == Pickable::Kind::Surface ? m.surfaces[p.index].emission
+                                                                                            : m.lights[p.index].radiance));
+        g->draws.push_back({g->gpu.back().get(), g->flat.back().get()});
+    }
+    if (d.environment_map)
+        g->background = std::make_unique<EnvironmentBackground>(*d.environment_map, m.environment_scale, m.environment_rotate_deg,
+                                                                 m.environment_map.string());
+    d.slfcs.clear();
+    d.slfcs.shrink_to_fit();  // uploaded: the textures hold them now
+    d.environment_map.reset();
+    return g;
+}
+
+}  // namespace
+
+int run_package(const ViewerOptions& o) {
+    if (!o.mesh.empty()) throw Error("--mesh", "no mesh with a scene package (its meshes are in it)", o.mesh.string());
+    // Everything that can fail on bad input happens before the window opens. The files are
+    // stamped before they are read (file_watcher.h): a change from now on is read again.
+    const float aspect = static_cast<float>(o.width) / static_cast<float>(o.height);
+    FileWatcher watcher;
+    if (o.watch) watcher.watch(scene_files(o.slfc, read_package(o.slfc)));
+    std::unique_ptr<SceneData> data = load_scene(o.slfc, aspect);
+    const Camera initial = o.camera_given ? parse_package_camera(data->m, o.camera) : data->fitted;
+    float speed = o.speed > 0 ? o.speed : std::clamp(0.5f * data->radius, 0.1f, 100.0f);
+
+    GlfwWindowContext window("slf view: " + data->m.folder.filename().string(), o.width, o.height);
+    std::unique_ptr<SceneGpu> scene = upload(*data, o.draw);
     ToneMapPass tonemap;
     ToneMapSettings tm = o.tonemap;
     SlfDrawSettings ds = o.draw;
@@ -208,12 +248,12 @@ int run_package(const ViewerOptions& o) {
     double last_time = glfwGetTime();
 
     auto jump_to = [&](int index) {
-        if (index < 0 || index >= static_cast<int>(m.cameras.size())) return;
-        control.jump(scene_camera(m.cameras[static_cast<std::size_t>(index)]));
+        if (index < 0 || index >= static_cast<int>(data->m.cameras.size())) return;
+        control.jump(scene_camera(data->m.cameras[static_cast<std::size_t>(index)]));
         bookmark = index;
     };
     auto fit = [&] {
-        control.jump(fitted);
+        control.jump(data->fitted);
         control.pinned.reset();
         bookmark = -1;
     };
@@ -223,14 +263,52 @@ int run_package(const ViewerOptions& o) {
         if (ww <= 0 || wh <= 0) return;
         const Ray ray = camera_ray(control.current(), static_cast<float>(x), static_cast<float>(y), static_cast<float>(ww),
                                    static_cast<float>(wh));
-        const std::optional<PickHit> hit = pick(mesh_ptrs, ray);
+        const std::optional<PickHit> hit = pick(data->mesh_ptrs, ray);
         selected = hit ? hit->mesh : -1;
         picked_distance = hit ? hit->t : -1.0f;
         picked_sky = !hit;
     };
 
+    // Reads the whole package again when one of its files changed (a manifest may name other
+    // files) and swaps it in when everything read and uploaded; else the previous version stays,
+    // with one warning line naming the file. Camera, speed and settings are kept; a selection or
+    // bookmark past the new lists is dropped.
+    PollSchedule poll_schedule(o.watch_interval_s, glfwGetTime());
+    auto reload = [&](const std::vector<std::filesystem::path>& changed) {
+        try {
+            FileWatcher next_watcher;
+            next_watcher.watch(scene_files(o.slfc, read_package(o.slfc)));
+            std::unique_ptr<SceneData> next = load_scene(o.slfc, aspect);
+            std::unique_ptr<SceneGpu> next_gpu = upload(*next, ds);
+            data = std::move(next);
+            scene = std::move(next_gpu);
+            // The files of the new manifest; those that changed meanwhile are read on their next change.
+            watcher = std::move(next_watcher);
+            if (selected >= static_cast<int>(data->pickables.size())) selected = -1;
+            if (bookmark >= static_cast<int>(data->m.cameras.size())) bookmark = -1;
+            for (const auto& p : changed) std::printf("slf view: reloaded %s\n", p.string().c_str());
+            std::fflush(stdout);
+            status = "reloaded " + changed.front().filename().string() + (changed.size() > 1 ? " and others" : "");
+        } catch (const slf::Error& e) {
+            // The file named by the error when it is one of the package's, else the changed one.
+            std::filesystem::path file = changed.front();
+            for (const auto& f : watcher.files())
+                if (e.where() == f.string()) file = f;
+            report_failed_reload(file, e.what(), status);
+        } catch (const std::exception& e) {
+            report_failed_reload(changed.front(), e.what(), status);
+        }
+    };
+
     while (!glfwWindowShouldClose(window.window())) {
         glfwPollEvents();
+        if (o.watch && poll_schedule.due(glfwGetTime())) {
+            const std::vector<std::filesystem::path> changed = watcher.poll();
+            if (!changed.empty()) reload(changed);
+        }
+        const PackageManifest& m = data->m;
+        const std::vector<Pickable>& pickables = data->pickables;
+        const std::vector<ObjectInfo>& infos = data->infos;
         // Frame-rate independent movement: the time since the previous frame, from GLFW's clock.
         const double now_s = glfwGetTime();
         const double elapsed_s = now_s - last_time;
@@ -295,9 +373,9 @@ int run_package(const ViewerOptions& o) {
         const Camera cam = control.current();
 
         // Pipelined: no glFinish; the GPU time arrives frames later from a timer query.
-        for (auto& mat : materials) mat->settings() = ds;
+        for (auto& mat : scene->materials) mat->settings() = ds;
         timer.begin();
-        renderer->render(draws, cam, m.environment, background.get());
+        renderer->render(scene->draws, cam, m.environment, scene->background.get());
         tonemap.run(renderer->hdr().color_texture(), fw, fh, tm, 0);
         timer.end();
         if (const auto ms = timer.poll()) draw_ms = *ms;
@@ -313,7 +391,7 @@ int run_package(const ViewerOptions& o) {
             ImGui::Text("frame %.2f ms (%.0f fps), GPU timer %.2f ms", frame_ms, frame_ms > 0 ? 1000.0 / frame_ms : 0.0, draw_ms);
             ImGui::Text("%s: %zu objects, %zu surfaces, %zu lights", m.folder.filename().string().c_str(), m.objects.size(),
                         m.surfaces.size(), m.lights.size());
-            ImGui::Text("GPU textures %s", format_bytes(texture_bytes).c_str());
+            ImGui::Text("GPU textures %s", format_bytes(scene->texture_bytes).c_str());
             ImGui::Separator();
             // Camera: position, angles, speed, bookmarks.
             ImGui::Text("eye %.2f, %.2f, %.2f m", cam.eye.x(), cam.eye.y(), cam.eye.z());
@@ -390,6 +468,7 @@ int run_package(const ViewerOptions& o) {
         }
         finish_frame(window.window(), take, o.screenshot, o.frames, frame, screenshots, status, fw, fh, o.screenshot_ui);
         window.swap_buffers();
+        apply_replacements(o.replacements, frame);
         if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
     }
     return 0;

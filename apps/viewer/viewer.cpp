@@ -1,5 +1,6 @@
 #include "viewer.h"
 
+#include "file_watcher.h"
 #include "viewer_ui.h"
 
 #include "slf/compress/slfc_io.h"
@@ -21,8 +22,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -60,6 +63,17 @@ void fit_orbit(OrbitState& s, const Mesh& mesh, float fov_y_deg, int width, int 
     s.distance = static_cast<float>(1.05 * std::max(radius, 1e-6f) / std::sin(half));
 }
 
+// --compare's B is of the same object as A: the same atlas, the same mesh hash when both carry one.
+void check_same_object(const CompressedSlf& a, const CompressedSlf& b, const std::filesystem::path& a_path,
+                       const std::filesystem::path& b_path) {
+    if (b.atlas_width != a.atlas_width || b.atlas_height != a.atlas_height)
+        throw Error("--compare", fmt::format("a .slfc of the same object as {} (a {} x {} atlas)", a_path.string(), a.atlas_width, a.atlas_height),
+                    fmt::format("'{}' with a {} x {} atlas", b_path.string(), b.atlas_width, b.atlas_height));
+    if (!a.provenance.mesh_hash.empty() && !b.provenance.mesh_hash.empty() && a.provenance.mesh_hash != b.provenance.mesh_hash)
+        throw Error("--compare", fmt::format("a .slfc of the same object as {} (slf:meshHash {})", a_path.string(), a.provenance.mesh_hash),
+                    fmt::format("'{}' of mesh {}", b_path.string(), b.provenance.mesh_hash));
+}
+
 }  // namespace
 
 bool is_package_input(const std::filesystem::path& path) {
@@ -70,22 +84,20 @@ bool is_package_input(const std::filesystem::path& path) {
 int run(const ViewerOptions& o) {
     if (is_package_input(o.slfc)) return run_package(o);
     if (o.mesh.empty()) throw Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
+    // The files shown, stamped before they are read (file_watcher.h): a change from now on is
+    // read again.
+    FileWatcher watcher;
+    if (o.watch) watcher.watch({o.slfc, o.mesh, o.compare});
     // Slot 0: the .slfc; slot 1: --compare (A/B), of the same object.
     std::vector<CompressedSlf> slfcs{read_slfc(o.slfc)};
-    const Mesh mesh = prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string());
+    Mesh mesh = prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string());
     check_atlas_fits(mesh, slfcs[0], o.slfc.string());
     if (!o.compare.empty()) {
         slfcs.push_back(read_slfc(o.compare));
-        const CompressedSlf& a = slfcs[0];
-        const CompressedSlf& b = slfcs[1];
-        if (b.atlas_width != a.atlas_width || b.atlas_height != a.atlas_height)
-            throw Error("--compare", fmt::format("a .slfc of the same object as {} (a {} x {} atlas)", o.slfc.string(), a.atlas_width, a.atlas_height),
-                        fmt::format("'{}' with a {} x {} atlas", o.compare.string(), b.atlas_width, b.atlas_height));
-        if (!a.provenance.mesh_hash.empty() && !b.provenance.mesh_hash.empty() && a.provenance.mesh_hash != b.provenance.mesh_hash)
-            throw Error("--compare", fmt::format("a .slfc of the same object as {} (slf:meshHash {})", o.slfc.string(), a.provenance.mesh_hash),
-                        fmt::format("'{}' of mesh {}", o.compare.string(), b.provenance.mesh_hash));
+        check_same_object(slfcs[0], slfcs[1], o.slfc, o.compare);
     }
     const std::vector<std::string> names{o.slfc.string(), o.compare.string()};
+    const std::vector<std::filesystem::path> paths{o.slfc, o.compare};
     const Camera initial = Camera::parse(o.camera, "--camera");
 
     GlfwWindowContext window("slf view: " + o.slfc.filename().string(), o.width, o.height);
@@ -96,7 +108,7 @@ int run(const ViewerOptions& o) {
     }
     std::size_t active = o.show_b && materials.size() > 1 ? 1 : 0;
     bool b_down = false;
-    GpuMesh gpu_mesh(mesh);
+    auto gpu_mesh = std::make_unique<GpuMesh>(mesh);
     ToneMapPass tonemap;
     ToneMapSettings tm = o.tonemap;
     OrbitState orbit;
@@ -114,9 +126,66 @@ int run(const ViewerOptions& o) {
     FrameTimer timer;
     std::string status;
     auto last = std::chrono::steady_clock::now();
+    PollSchedule poll_schedule(o.watch_interval_s, glfwGetTime());
+
+    // Reads the changed files again and swaps them in when all of them read and fit together;
+    // else the previous version stays, with one warning line naming the file.
+    auto reload = [&](const std::vector<std::filesystem::path>& changed) {
+        auto has = [&](const std::filesystem::path& p) { return !p.empty() && std::find(changed.begin(), changed.end(), p) != changed.end(); };
+        std::filesystem::path reading;  // the file the failure is reported for
+        try {
+            std::optional<Mesh> new_mesh;
+            if (has(o.mesh)) {
+                reading = o.mesh;
+                new_mesh = prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string());
+            }
+            const Mesh& m = new_mesh ? *new_mesh : mesh;
+            std::vector<std::optional<CompressedSlf>> fresh(slfcs.size());
+            for (std::size_t i = 0; i < slfcs.size(); ++i) {
+                if (!has(paths[i])) continue;
+                reading = paths[i];
+                fresh[i] = read_slfc(paths[i]);
+            }
+            auto slot = [&](std::size_t i) -> const CompressedSlf& { return fresh[i] ? *fresh[i] : slfcs[i]; };
+            for (std::size_t i = 0; i < slfcs.size(); ++i) {
+                reading = fresh[i] || !new_mesh ? paths[i] : o.mesh;
+                check_atlas_fits(m, slot(i), paths[i].string());
+            }
+            if (slfcs.size() > 1) {
+                reading = fresh[1] ? paths[1] : paths[0];
+                check_same_object(slot(0), slot(1), paths[0], paths[1]);
+            }
+            // The GL side: new materials for the new files (all of them on a new mesh).
+            std::vector<std::unique_ptr<SlfMaterial>> next(materials.size());
+            for (std::size_t i = 0; i < materials.size(); ++i) {
+                if (!fresh[i] && !new_mesh) continue;
+                reading = fresh[i] ? paths[i] : o.mesh;
+                next[i] = std::make_unique<SlfMaterial>(slot(i), m, names[i]);
+                next[i]->settings() = materials[i]->settings();  // filter, shading, view kept
+            }
+            std::unique_ptr<GpuMesh> next_mesh = new_mesh ? std::make_unique<GpuMesh>(*new_mesh) : nullptr;
+            for (std::size_t i = 0; i < materials.size(); ++i) {
+                if (next[i]) materials[i] = std::move(next[i]);
+                if (fresh[i]) slfcs[i] = std::move(*fresh[i]);
+            }
+            if (new_mesh) {
+                mesh = std::move(*new_mesh);
+                gpu_mesh = std::move(next_mesh);
+            }
+            for (const auto& p : changed) std::printf("slf view: reloaded %s\n", p.string().c_str());
+            std::fflush(stdout);
+            status = "reloaded " + changed.front().filename().string() + (changed.size() > 1 ? " and others" : "");
+        } catch (const std::exception& e) {
+            report_failed_reload(reading.empty() ? changed.front() : reading, e.what(), status);
+        }
+    };
 
     while (!glfwWindowShouldClose(window.window())) {
         glfwPollEvents();
+        if (o.watch && poll_schedule.due(glfwGetTime())) {
+            const std::vector<std::filesystem::path> changed = watcher.poll();
+            if (!changed.empty()) reload(changed);
+        }
         int fw = 0, fh = 0;
         glfwGetFramebufferSize(window.window(), &fw, &fh);
         if (fw <= 0 || fh <= 0) continue;
@@ -174,7 +243,7 @@ int run(const ViewerOptions& o) {
         const ViewUniforms view = ViewUniforms::from_camera(cam, fw, fh);
         material.prepare(view);  // the texel pass before the target's clear (offscreen_renderer.cpp)
         hdr->begin();
-        draw(gpu_mesh, material, view);
+        draw(*gpu_mesh, material, view);
         hdr->resolve();
         tonemap.run(hdr->color_texture(), fw, fh, tm, 0);
         timer.end();
@@ -216,6 +285,7 @@ int run(const ViewerOptions& o) {
         const auto now = std::chrono::steady_clock::now();
         frame_ms = std::chrono::duration<double, std::milli>(now - last).count();
         last = now;
+        apply_replacements(o.replacements, frame);
         if (o.frames > 0 && frame >= o.frames) glfwSetWindowShouldClose(window.window(), GLFW_TRUE);
     }
     return 0;

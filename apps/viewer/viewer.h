@@ -15,6 +15,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace slf::viewer {
 
@@ -40,6 +41,20 @@ struct ViewerOptions {
     std::filesystem::path screenshot;
     bool screenshot_ui = false;  // the screenshot includes the UI (the window as it shows)
     int frames = 0;
+    // Reload of changed files (file_watcher.h): the shown files are polled every
+    // `watch_interval_s` seconds (0: every frame); one whose change has settled is read again,
+    // camera and settings kept; one that fails to read leaves the previous version shown with
+    // one `warning:` line. Off with watch = false.
+    bool watch = true;
+    double watch_interval_s = 0.5;
+    // Test hook (hidden option --test-replace FRAME SRC DEST): after frame FRAME is drawn, SRC
+    // is copied over DEST as slfkit's writers replace a file (a temporary renamed over it), so a
+    // test fixes the frame a replacement happens at.
+    struct ScriptedReplace {
+        int frame = 0;
+        std::filesystem::path from, to;
+    };
+    std::vector<ScriptedReplace> replacements;
 };
 
 // True when `path` names a scene package (a folder with a manifest, or a path ending in

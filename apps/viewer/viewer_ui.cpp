@@ -12,7 +12,10 @@
 #include <imgui_impl_opengl3.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <string_view>
+#include <system_error>
+#include <unistd.h>
 
 namespace slf::viewer {
 
@@ -104,6 +107,30 @@ void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& sc
         if (frames > 0 && frame >= frames) glfwSetWindowShouldClose(window, GLFW_TRUE);
     }
     draw_ui();
+}
+
+void apply_replacements(const std::vector<ViewerOptions::ScriptedReplace>& replacements, int frame) {
+    for (const auto& r : replacements) {
+        if (r.frame != frame) continue;
+        const std::filesystem::path tmp = r.to.parent_path() / fmt::format(".{}.replace-{}", r.to.filename().string(), ::getpid());
+        std::error_code ec;
+        std::filesystem::copy_file(r.from, tmp, std::filesystem::copy_options::overwrite_existing, ec);
+        if (!ec) std::filesystem::rename(tmp, r.to, ec);
+        if (ec) {
+            std::filesystem::remove(tmp);
+            throw Error("--test-replace", fmt::format("{} copied over {}", r.from.string(), r.to.string()), ec.message());
+        }
+    }
+}
+
+void report_failed_reload(const std::filesystem::path& file, const std::string& why, std::string& status) {
+    std::string reason = why;
+    if (reason.rfind("error: ", 0) == 0) reason = reason.substr(7);
+    if (reason.rfind(file.string() + ": ", 0) == 0) reason = reason.substr(file.string().size() + 2);  // named once
+    const std::string line = fmt::format("{}: not reloaded ({}); showing the previous version", file.string(), reason);
+    std::fprintf(stderr, "warning: %s\n", line.c_str());
+    std::fflush(stderr);
+    status = "warning: " + line;
 }
 
 }  // namespace slf::viewer

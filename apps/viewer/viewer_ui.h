@@ -7,8 +7,11 @@
 #include "slf/render/tonemap.h"
 #include "slf/render/tonemap_pass.h"
 
+#include "viewer.h"
+
 #include <filesystem>
 #include <string>
+#include <vector>
 
 struct GLFWwindow;
 
@@ -47,5 +50,13 @@ void write_back_buffer_png(const std::filesystem::path& path, int width, int hei
 // taken after the UI is drawn: the window as it shows.
 void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& screenshot, int frames, int frame,
                   int& screenshots, std::string& status, int width, int height, bool with_ui = false);
+
+// The test hook of ViewerOptions::replacements: those of frame `frame`, applied in order (a
+// copy to DEST's folder, renamed over DEST). Throws slf::Error when one cannot be copied.
+void apply_replacements(const std::vector<ViewerOptions::ScriptedReplace>& replacements, int frame);
+
+// A reload that failed: one line on stderr, "warning: FILE: not reloaded (WHY); showing the
+// previous version", and the same in the UI's status line.
+void report_failed_reload(const std::filesystem::path& file, const std::string& why, std::string& status);
 
 }  // namespace slf::viewer
