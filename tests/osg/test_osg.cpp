@@ -249,3 +249,58 @@ TEST_F(OsgSlf, OsgconvConvertsAPackageAndASlfc) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+// Issue 11: every threading model of OSG draws what SingleThreaded draws. osgslf_render checks
+// the context in the viewer's realize operation (not by making it current from the main thread
+// once the draw threads own it: GLX BadAccess, the crash this replaced) and reads the frame
+// after its final draw callback. Three frames each, so that with a draw thread the cull of one
+// frame overlaps the draw of the one before (the per-frame eye StateSets of EyeCallback, the
+// texel pass re-run). Same tolerances as against slf render: the same OSG code and GL; what may
+// differ is only the draw's timing, which must not change a pixel (measured: identical images).
+TEST_F(OsgSlf, EveryThreadingModelRendersWhatSingleThreadedRenders) {
+    ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";
+    const fs::path dir = test::scratch_dir();
+    const fs::path pkg = make_package(dir);
+    for (const char* shading : {"texel", "fragment"}) {
+        auto render = [&](const std::string& model) {
+            const fs::path out = dir / fmt::format("{}_{}.exr", shading, model);
+            const std::string cmd = xvfb() + OSGSLF_RENDER +
+                                    fmt::format(" {} --camera {} --size {} --shading {} --near-far auto --frames 3 --threading {} --hdr {}",
+                                                pkg.string(), kCamera, kSize, shading, model, out.string()) +
+                                    " >" + (dir / "mt.out").string() + " 2>" + (dir / "mt.err").string();
+            EXPECT_EQ(run(cmd), 0) << model << ": " << slurp(dir / "mt.err");
+            EXPECT_NE(slurp(dir / "mt.out").find("(" + model + ")"), std::string::npos) << slurp(dir / "mt.out");
+            return out;
+        };
+        const fs::path single = render("SingleThreaded");
+        ASSERT_TRUE(fs::exists(single));
+        const RgbaImage reference = read_rgba_exr(single);
+        for (const char* model : {"CullDrawThreadPerContext", "DrawThreadPerContext", "CullThreadPerCameraDrawThreadPerContext"}) {
+            SCOPED_TRACE(std::string(shading) + " " + model);
+            const fs::path out = render(model);
+            ASSERT_TRUE(fs::exists(out));
+            const Comparison c = compare(read_rgba_exr(out), reference);
+            EXPECT_GT(c.image_mean, 0.005);
+            EXPECT_NEAR(c.max_value, kWallRadiance, 1e-2);
+            EXPECT_LE(c.mean_abs, kMeanTolerance * c.image_mean) << "mean |mt - single| " << c.mean_abs;
+            EXPECT_LE(c.p99_abs, kP99Tolerance * c.image_mean) << "p99 |mt - single| " << c.p99_abs;
+            std::printf("[%s %s] mean |mt - single| %.3g, p99 %.3g (image mean %.4g)\n", shading, model, c.mean_abs, c.p99_abs,
+                        c.image_mean);
+        }
+    }
+    // OSG's own choice (osgviewer's: DrawThreadPerContext on a multi-core machine) is the default.
+    const std::string cmd = xvfb() + OSGSLF_RENDER + fmt::format(" {} --camera {} --size {} --hdr {}", pkg.string(), kCamera, kSize,
+                                                                 (dir / "auto.exr").string()) +
+                            " >" + (dir / "auto.out").string() + " 2>&1";
+    EXPECT_EQ(run(cmd), 0) << slurp(dir / "auto.out");
+    EXPECT_EQ(run(xvfb() + OSGSLF_RENDER + " " + pkg.string() + " --threading Many -o " + (dir / "x.png").string() + " 2>" +
+                  (dir / "bad.err").string()),
+              2);
+    EXPECT_EQ(slurp(dir / "bad.err").rfind("error: --threading: expected auto, SingleThreaded", 0), 0u) << slurp(dir / "bad.err");
+}
+
+}  // namespace
+}  // namespace slf
