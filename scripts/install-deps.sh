@@ -23,7 +23,7 @@ PACKAGES=(
   libassimp-dev            # FBX, COLLADA, OBJ, PLY ... scene import (slf scene import, package)
   libepoxy-dev libegl-dev libegl-mesa0 libgl1-mesa-dri libgl-dev   # headless OpenGL 4.5 (render)
   libglfw3-dev libimgui-dev   # viewer window + Dear ImGui (glfw/opengl3 backends)
-  xvfb xauth               # viewer smoke test under a virtual X server
+  xvfb xauth               # viewer smoke tests under a virtual X server; stock osgviewer's window (Xvfb -fbdir, tests/osg)
   clang libclang-rt-14-dev # libFuzzer targets (make fuzz; libclang_rt.fuzzer)
   libopenmpi-dev openmpi-bin   # MPI bake, generation and compression (mpirun -np N slf ...)
   libopenscenegraph-dev openscenegraph   # osgSLF: the OpenSceneGraph node kit; osgviewer for packages

@@ -3,7 +3,9 @@ if(NOT TARGET osgSLF)
 endif()
 # The kit against slf render (same package, same camera, off-screen under Xvfb: OSG's pbuffer is
 # GLX), the plugin through osgDB, and bad input through the plugin.
-slf_add_test(osg SOURCES test_osg.cpp DEPS osgSLF Eigen3::Eigen fmt::fmt Imath::Imath OpenEXR::OpenEXR LABELS gl)
+# osgGA: the test computes stock osgviewer's home view with its TrackballManipulator.
+find_package(OpenSceneGraph 3.6 QUIET COMPONENTS osgGA)
+slf_add_test(osg SOURCES test_osg.cpp DEPS osgSLF Eigen3::Eigen fmt::fmt Imath::Imath OpenEXR::OpenEXR ${OSGGA_LIBRARY} LABELS gl)
 # Stock OSG tools (osgconv) are not instrumented: in a sanitized build they can load the
 # instrumented plugins only with the ASan runtime preloaded (it must come first).
 set(OSGSLF_TOOL_PRELOAD "")

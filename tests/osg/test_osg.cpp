@@ -8,15 +8,25 @@
 
 #include "test_util.h"
 
+#include <osg/DisplaySettings>
 #include <osg/MatrixTransform>
 #include <osgDB/ReadFile>
 #include <osgDB/Registry>
+#include <osgGA/TrackballManipulator>
 
 #include <gtest/gtest.h>
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
 #include <fstream>
+#include <optional>
+#include <thread>
 
 namespace slf {
 namespace {
@@ -300,6 +310,254 @@ TEST_F(OsgSlf, EveryThreadingModelRendersWhatSingleThreadedRenders) {
                   (dir / "bad.err").string()),
               2);
     EXPECT_EQ(slurp(dir / "bad.err").rfind("error: --threading: expected auto, SingleThreaded", 0), 0u) << slurp(dir / "bad.err");
+}
+
+}  // namespace
+}  // namespace slf
+
+namespace slf {
+namespace {
+
+// ---- Debian's stock osgviewer, in a window under Xvfb (issue 11) ------------------------------
+//
+// osgviewer loads the plugin (OSG_LIBRARY_PATH) and draws in its default threading model
+// (DrawThreadPerContext on a multi-core machine) into a 24-bit window filling an Xvfb screen
+// whose framebuffer Xvfb keeps in a file (-fbdir, XWD format): the test reads the window from
+// there while osgviewer runs (OSG_RUN_FRAME_COUNT bounds it), once two reads agree and show the
+// scene, then ends it. The camera is osgviewer's home view: the test computes it with the same
+// OSG code (osgGA::TrackballManipulator's home position of the node the plugin reads, osgViewer's
+// default vertical field of view from osg::DisplaySettings) and renders it with osgslf_render
+// (near/far fitted by OSG as osgviewer does). The window holds linear radiance clamped to 8 bits
+// (no tone mapping) over osgviewer's clear colour; osgslf_render's EXR is the same radiance, so
+// on the pixels it covers (alpha 1: the SLF objects and the emitters) the two agree to the 8-bit
+// rounding of a half float: tolerance mean 1 code, at most 1% of the pixels more than 8 codes
+// off (a silhouette pixel whose centre moves side with the projection's last bits).
+// Skips only without xvfb-run or osgviewer (Debian's openscenegraph package), and fails then
+// under SLF_REQUIRE_GL=1.
+constexpr int kWindowWidth = 160, kWindowHeight = 120;
+constexpr double kWindowMeanCodes = 1.0;
+constexpr double kWindowMaxFractionOff = 0.01;
+const std::array<int, 3> kOsgClearCodes = {51, 51, 102};  // osg::Camera's default clear colour (0.2, 0.2, 0.4)
+
+bool gl_required() {
+    const char* require = std::getenv("SLF_REQUIRE_GL");
+    return require && std::string(require) == "1";
+}
+
+struct Rgb8 {
+    int width = 0, height = 0;
+    std::vector<unsigned char> rgb;
+    bool operator==(const Rgb8&) const = default;
+};
+
+// An XWD file (Xvfb's -fbdir framebuffer): ZPixmap, 24-bit depth in 32-bit pixels.
+std::optional<Rgb8> read_xwd(const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    const std::string b((std::istreambuf_iterator<char>(in)), {});
+    if (b.size() < 100) return std::nullopt;
+    auto word = [&](std::size_t at, bool big) {
+        const auto* u = reinterpret_cast<const unsigned char*>(b.data() + at);
+        return big ? (std::uint32_t(u[0]) << 24 | std::uint32_t(u[1]) << 16 | std::uint32_t(u[2]) << 8 | u[3])
+                   : (std::uint32_t(u[3]) << 24 | std::uint32_t(u[2]) << 16 | std::uint32_t(u[1]) << 8 | u[0]);
+    };
+    const bool big_header = word(4, true) == 7;  // file_version
+    auto field = [&](int i) { return word(static_cast<std::size_t>(i) * 4, big_header); };
+    const std::uint32_t header = field(0), format = field(2), width = field(4), height = field(5), byte_order = field(7),
+                        bpp = field(11), line = field(12), masks[3] = {field(14), field(15), field(16)}, ncolors = field(19);
+    if (format != 2 || bpp != 32 || width == 0 || height == 0) return std::nullopt;
+    const std::size_t data = header + std::size_t(ncolors) * 12;
+    if (b.size() < data + std::size_t(line) * height) return std::nullopt;
+    Rgb8 img;
+    img.width = static_cast<int>(width), img.height = static_cast<int>(height);
+    img.rgb.resize(std::size_t(width) * height * 3);
+    for (std::uint32_t y = 0; y < height; ++y)
+        for (std::uint32_t x = 0; x < width; ++x) {
+            const std::uint32_t v = word(data + std::size_t(y) * line + std::size_t(x) * 4, byte_order == 1);
+            for (int c = 0; c < 3; ++c) {
+                int shift = 0;
+                while (shift < 32 && !((masks[c] >> shift) & 1u)) ++shift;
+                img.rgb[(std::size_t(y) * width + x) * 3 + std::size_t(c)] = static_cast<unsigned char>((v & masks[c]) >> shift);
+            }
+        }
+    return img;
+}
+
+// osgviewer's home view of `node` in a kWindowWidth x kWindowHeight window: what its
+// TrackballManipulator computes (bounding sphere of the node, the camera's frustum) with the
+// projection osgViewer::View starts with (vertical field of view from osg::DisplaySettings'
+// screen height and distance; the window's aspect ratio).
+struct HomeView {
+    osg::Vec3d eye, center, up;
+    double fov_y_deg = 0;
+};
+
+HomeView osgviewer_home(osg::Node* node) {
+    const osg::DisplaySettings* ds = osg::DisplaySettings::instance().get();
+    HomeView h;
+    h.fov_y_deg = osg::RadiansToDegrees(std::atan2(ds->getScreenHeight() / 2.0, ds->getScreenDistance()) * 2.0);
+    osg::ref_ptr<osg::Camera> camera = new osg::Camera;
+    camera->setProjectionMatrixAsPerspective(h.fov_y_deg, double(kWindowWidth) / kWindowHeight, 1.0, 10000.0);
+    osg::ref_ptr<osgGA::TrackballManipulator> m = new osgGA::TrackballManipulator;
+    m->setNode(node);
+    // The bounding sphere, not the box: OSG 3.6's DEFAULT_SETTINGS leave COMPUTE_HOME_USING_BBOX out
+    // (the texel pass's absolute-frame cameras have no bound in the sphere, unlike in a box).
+    m->computeHomePosition(camera.get(), false);
+    m->getHomePosition(h.eye, h.center, h.up);
+    return h;
+}
+
+// Runs osgviewer on `args` in a window filling an Xvfb screen and returns the window once it
+// shows the scene and two reads agree (or nothing, with the log, within 60 s).
+std::optional<Rgb8> osgviewer_window(const std::string& args, const std::string& env, const fs::path& dir, std::string& log) {
+    const fs::path fb = dir / "fb";
+    fs::remove_all(fb);  // no screen of an earlier run: Xvfb creates the file when it starts
+    fs::create_directories(fb);
+    const std::string cmd = fmt::format(
+        "exec timeout 120 xvfb-run -a -s '-screen 0 {}x{}x24 -fbdir {}' env {}{}OSG_LIBRARY_PATH={} OSG_RUN_FRAME_COUNT=100000 "
+        "osgviewer --window 0 0 {} {} {} >{} 2>&1",
+        kWindowWidth, kWindowHeight, fb.string(), OSGSLF_TOOL_PRELOAD, env, OSGSLF_LIBRARY_DIR, kWindowWidth, kWindowHeight, args,
+        (dir / "osgviewer.log").string());
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        ::setpgid(0, 0);
+        ::execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+        ::_exit(127);
+    }
+    if (pid < 0) return std::nullopt;
+    ::setpgid(pid, pid);
+    std::optional<Rgb8> last, shown;
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    int status = 0;
+    bool exited = false;
+    while (std::chrono::steady_clock::now() < deadline) {
+        if (::waitpid(pid, &status, WNOHANG) == pid) {
+            exited = true;
+            break;
+        }
+        std::optional<Rgb8> now = read_xwd(fb / "Xvfb_screen0");
+        // The scene is up: something other than the clear colour and the black of an unmapped screen.
+        bool content = false;
+        if (now && now->width == kWindowWidth && now->height == kWindowHeight) {
+            std::size_t clear = 0;
+            for (std::size_t i = 0; i < now->rgb.size(); i += 3)
+                clear += now->rgb[i] == kOsgClearCodes[0] && now->rgb[i + 1] == kOsgClearCodes[1] && now->rgb[i + 2] == kOsgClearCodes[2];
+            content = clear > now->rgb.size() / 3 / 10 && clear < now->rgb.size() / 3;
+        }
+        if (content && last && *now == *last) {
+            shown = now;
+            break;
+        }
+        last = content ? now : std::nullopt;
+        std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the next look; the condition decides, not the time
+    }
+    if (!exited) {
+        ::kill(-pid, SIGTERM);
+        ::waitpid(pid, &status, 0);
+    }
+    log = slurp(dir / "osgviewer.log");
+    return shown;
+}
+
+class StockOsgviewer : public OsgSlf {
+protected:
+    void SetUp() override {
+        std::string why;
+        if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) why = "xvfb-run missing (scripts/install-deps.sh: xvfb)";
+        else if (std::system("command -v osgviewer >/dev/null 2>&1") != 0)
+            why = "osgviewer missing (scripts/install-deps.sh: Debian's openscenegraph)";
+        if (why.empty()) return;
+        if (gl_required()) FAIL() << "SLF_REQUIRE_GL=1 but " << why;
+        GTEST_SKIP() << why;
+    }
+
+    // osgviewer on `input` against osgslf_render of its home view.
+    // `env`: e.g. "OSG_THREADING=DrawThreadPerContext " (osgviewer's threading model; none: its default).
+    void check(const std::string& input, const std::string& read_options, const std::string& render_args, const fs::path& dir,
+               const std::string& env = "") {
+        osg::ref_ptr<osgDB::Options> o = new osgDB::Options(read_options);
+        osg::ref_ptr<osg::Node> node = osgDB::readRefNodeFile(input, o.get());
+        ASSERT_TRUE(node.valid());
+        const HomeView h = osgviewer_home(node.get());
+        std::string log;
+        const std::optional<Rgb8> window =
+            osgviewer_window((read_options.empty() ? "" : "-O '" + read_options + "' ") + input, env, dir, log);
+        ASSERT_TRUE(window.has_value()) << "no settled window with the scene within 60 s; osgviewer said:\n" << log;
+        {  // kept for a look when the comparison fails
+            std::ofstream ppm(dir / "window.ppm", std::ios::binary);
+            ppm << "P6\n" << window->width << " " << window->height << "\n255\n";
+            ppm.write(reinterpret_cast<const char*>(window->rgb.data()), static_cast<std::streamsize>(window->rgb.size()));
+        }
+        const fs::path exr = dir / "home.exr";
+        const std::string cmd = xvfb() + OSGSLF_RENDER +
+                                fmt::format(" {} {} --camera look-at:{},{},{},{},{},{} --fov {} --size {}x{} --near-far auto --hdr {} -o {}",
+                                            input, render_args, h.eye.x(), h.eye.y(), h.eye.z(), h.center.x(), h.center.y(), h.center.z(),
+                                            h.fov_y_deg, kWindowWidth, kWindowHeight, exr.string(), (dir / "home.png").string()) +
+                                " >" + (dir / "home.out").string() + " 2>&1";
+        ASSERT_EQ(run(cmd), 0) << slurp(dir / "home.out");
+        ASSERT_NEAR(h.up.z(), 1.0, 1e-9);  // osgslf_render's look-at is z-up, as the home view
+        const RgbaImage ref = read_rgba_exr(exr);
+        ASSERT_EQ(ref.width, kWindowWidth);
+        ASSERT_EQ(ref.height, kWindowHeight);
+        {  // osgslf_render's radiance as the window would hold it (clamped, 8 bits), for a look
+            std::ofstream ppm(dir / "home_linear.ppm", std::ios::binary);
+            ppm << "P6\n" << ref.width << " " << ref.height << "\n255\n";
+            for (std::size_t i = 0; i < std::size_t(ref.width) * std::size_t(ref.height); ++i)
+                for (int c = 0; c < 3; ++c)
+                    ppm.put(static_cast<char>(std::lround(std::clamp(ref.rgba[i * 4 + std::size_t(c)], 0.0f, 1.0f) * 255.0f)));
+        }
+        double diff = 0, covered_codes = 0;
+        std::size_t covered = 0, off = 0, background = 0, background_clear = 0;
+        for (int y = 0; y < kWindowHeight; ++y)
+            for (int x = 0; x < kWindowWidth; ++x) {
+                const std::size_t i = std::size_t(y) * kWindowWidth + std::size_t(x);  // both top row first
+                const unsigned char* w = &window->rgb[i * 3];
+                if (ref.rgba[i * 4 + 3] < 0.5f) {
+                    ++background;
+                    background_clear += std::abs(w[0] - kOsgClearCodes[0]) <= 1 && std::abs(w[1] - kOsgClearCodes[1]) <= 1 &&
+                                        std::abs(w[2] - kOsgClearCodes[2]) <= 1;
+                    continue;
+                }
+                ++covered;
+                for (int c = 0; c < 3; ++c) {
+                    const double code = std::lround(std::clamp(ref.rgba[i * 4 + std::size_t(c)], 0.0f, 1.0f) * 255.0f);
+                    const double e = std::abs(double(w[c]) - code);
+                    diff += e;
+                    off += e > 8;
+                    covered_codes += w[c];
+                }
+            }
+        ASSERT_GT(covered, 0u);
+        const double mean = diff / (3.0 * double(covered)), fraction_off = double(off) / (3.0 * double(covered));
+        std::printf("[osgviewer %s %s] %zu covered pixels (mean code %.1f), mean |window - osgslf_render| %.3f codes, %.4f off by > 8; "
+                    "background %zu of %zu the clear colour\n",
+                    fs::path(input).filename().string().c_str(), env.empty() ? "default threading" : env.c_str(), covered, covered_codes / (3.0 * double(covered)), mean, fraction_off,
+                    background_clear, background);
+        // osgviewer's home view is distant (3.5 bounding radii): the objects cover a few hundred pixels.
+        EXPECT_GT(covered, std::size_t(kWindowWidth * kWindowHeight / 100)) << "the SLF objects cover too little of the view";
+        EXPECT_GT(covered_codes / (3.0 * double(covered)), 5.0);  // lit: radiance, not black
+        EXPECT_LE(mean, kWindowMeanCodes);
+        EXPECT_LE(fraction_off, kWindowMaxFractionOff);
+        EXPECT_GE(double(background_clear), 0.99 * double(background));
+    }
+};
+
+TEST_F(StockOsgviewer, ShowsAPackageAsOsgslfRenderDoes) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path pkg = make_package(dir);
+    check(pkg.string(), "", "", dir);
+    // And in each threading model (OSG_THREADING, which osgviewer honours): the plugin's scene
+    // graph needs none of them (issue 11; README).
+    for (const char* model : {"SingleThreaded", "CullDrawThreadPerContext", "DrawThreadPerContext", "CullThreadPerCameraDrawThreadPerContext"}) {
+        SCOPED_TRACE(model);
+        check(pkg.string(), "", "", dir, std::string("OSG_THREADING=") + model + " ");
+    }
+}
+
+TEST_F(StockOsgviewer, ShowsASlfcOnItsMeshAsOsgslfRenderDoes) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path pkg = make_package(dir);
+    const fs::path mesh = pkg / "meshes" / "ball.obj";
+    check((pkg / "objects" / "ball.slfc").string(), "mesh=" + mesh.string(), "--mesh " + mesh.string(), dir);
 }
 
 }  // namespace
