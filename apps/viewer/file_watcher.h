@@ -14,6 +14,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -52,12 +53,12 @@ public:
         watch(std::move(files));
     }
 
-    // Replaces the watched set (e.g. after a scene package's manifest named other files); the
-    // stamps of now are the shown ones.
+    // Replaces the watched set (e.g. after a scene package's manifest named other files; empty
+    // paths and repeats are left out); the stamps of now are the shown ones.
     void watch(std::vector<std::filesystem::path> files) {
         m_files.clear();
         for (auto& f : files) {
-            if (f.empty()) continue;
+            if (f.empty() || std::any_of(m_files.begin(), m_files.end(), [&](const Entry& e) { return e.path == f; })) continue;
             const FileStamp s = m_stat(f);
             m_files.push_back({std::move(f), s, s});
         }

@@ -118,11 +118,11 @@ TEST(FileWatcher, AReportedChangeIsNotReportedAgainUntilTheNextChange) {
     EXPECT_EQ(w.poll(), Paths{"a.slfc"});
 }
 
-TEST(FileWatcher, EmptyPathsAreNotWatchedAndWatchReplacesTheSet) {
+TEST(FileWatcher, EmptyAndRepeatedPathsAreWatchedOnceAndWatchReplacesTheSet) {
     FakeFiles f;
     f.write("a.slfc", 100, 1);
     f.write("c.slfc", 100, 1);
-    FileWatcher w({"a.slfc", "", "c.slfc"}, f.stat());
+    FileWatcher w({"a.slfc", "", "c.slfc", "a.slfc"}, f.stat());  // a package's meshes may repeat
     EXPECT_EQ(w.files(), (Paths{"a.slfc", "c.slfc"}));
     f.write("c.slfc", 1, 2);
     w.watch({"a.slfc", "c.slfc"});  // the stamps of now are the shown ones
