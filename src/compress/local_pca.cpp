@@ -16,6 +16,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <mutex>
 #include <numeric>
 #include <optional>
@@ -519,13 +520,28 @@ struct Stage {
     int max_iterations = 0;
 };
 
-FitData stage_data(const FitData& d, const Stage& s) {
-    FitData sub;
-    sub.data = d.data;
-    sub.stride = d.stride;
-    sub.columns = d.columns;
-    sub.rows.reserve(s.pick.size());
-    for (auto r : s.pick) sub.rows.push_back(d.rows[r]);
+// A subsample stage's rows copied out of the full data, contiguous and restricted to the
+// columns (rows x dims floats): the stage's iterations then read them in order instead of
+// gathering scattered rows of the whole SLF. The values and their order are those of the rows
+// picked, so every sum, and the fit, is the same as over the rows in place.
+struct StageData {
+    std::vector<float> values;
+    FitData fit;
+};
+
+std::unique_ptr<StageData> stage_data(const FitData& d, const Stage& s) {
+    auto sub = std::make_unique<StageData>();
+    const std::size_t dims = d.dims(), n = s.pick.size();
+    sub->values.resize(n * dims);
+    parallel_for(n, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
+        for (std::size_t r = b; r < e; ++r) gather_row(d, s.pick[r], nullptr, sub->values.data() + r * dims);
+    });
+    sub->fit.data = sub->values.data();
+    sub->fit.stride = dims;
+    sub->fit.columns.resize(dims);
+    std::iota(sub->fit.columns.begin(), sub->fit.columns.end(), 0u);
+    sub->fit.rows.resize(n);
+    std::iota(sub->fit.rows.begin(), sub->fit.rows.end(), 0u);
     return sub;
 }
 
@@ -828,9 +844,9 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     for (std::size_t s = first_stage; s < stages.size(); ++s) {
         const auto t_stage = std::chrono::steady_clock::now();
         const Stage& stage = stages[s];
-        std::optional<FitData> owned;
+        std::unique_ptr<StageData> owned;
         if (!stage.all) owned = stage_data(d, stage);
-        const FitData& sd = owned ? *owned : d;
+        const FitData& sd = owned ? owned->fit : d;
         const std::size_t sn = sd.rows.size();
         double energy = result.data_energy;
         if (owned) global_mean(sd, &energy);
