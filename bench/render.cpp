@@ -278,10 +278,11 @@ int main(int argc, char** argv) {
                 };
                 for (int w = 0; w < kWarmup; ++w) frame();
                 glFinish();
-                const double t0 = bench::now_seconds();
+                const double t0 = bench::now_seconds(), c0 = cpu_seconds();
                 for (int f = 0; f < frames; ++f) frame();
                 glFinish();
-                std::printf("%s: %.3f ms per frame over %d frames\n", what.c_str(), (bench::now_seconds() - t0) * 1e3 / frames, frames);
+                std::printf("%s: %.3f ms per frame (process CPU %.3f ms) over %d frames\n", what.c_str(),
+                            (bench::now_seconds() - t0) * 1e3 / frames, (cpu_seconds() - c0) * 1e3 / frames, frames);
                 return 0;
             }
         nlohmann::json views = nlohmann::json::object();

@@ -30,6 +30,7 @@
 #include <Eigen/Core>
 
 #include <fstream>
+#include <sstream>
 
 using namespace slf;
 namespace fs = std::filesystem;
@@ -42,7 +43,7 @@ constexpr int kBaselineBtfSize = 8;  // tile of the interpolate-first baseline p
 constexpr int kThreads = 2;
 constexpr float kUvScale = 4.0f;
 constexpr int kWarmIterations = 3;
-constexpr std::size_t kSwapSubsampleRows = 32768;
+constexpr std::size_t kSwapSubsampleRows = 65536;
 constexpr double kTargetSwapSeconds = 10;
 constexpr double kTargetErrorOverCold = 1.05;
 
@@ -107,8 +108,16 @@ nlohmann::json compress_json(const CompressResult& r, double seconds, double qua
 int main(int argc, char** argv) {
     const bench::Args args = bench::parse_args(argc, argv);
     int atlas = kAtlas;
-    for (int i = 1; i + 1 < argc; i += 2)
+    // --preset-rows N,M,...: for tuning the swap preset, only material B's convolution and the
+    // preset with each subsample size (time and relative RMS printed; the cold fit is not run).
+    std::vector<std::size_t> preset_rows;
+    for (int i = 1; i + 1 < argc; i += 2) {
         if (std::string(argv[i]) == "--atlas") atlas = std::max(16, std::atoi(argv[i + 1]));
+        if (std::string(argv[i]) == "--preset-rows") {
+            std::stringstream list(argv[i + 1]);
+            for (std::string item; std::getline(list, item, ',');) preset_rows.push_back(std::stoul(item));
+        }
+    }
     ThreadLimit limit(kThreads);
     nlohmann::json out;
     out["machine"] = bench::machine_json();
@@ -161,6 +170,23 @@ int main(int argc, char** argv) {
         per_material[names[m]] = j;
     }
     out["once_per_material"] = per_material;
+
+    if (!preset_rows.empty()) {
+        SurfaceLightField lo;
+        const double t_conv = bench::time_seconds([&] { lo = convolve(li, pb[1], {kUvScale}); });
+        std::fprintf(stderr, "convolution %.2f s\n", t_conv);
+        for (std::size_t rows : preset_rows) {
+            CompressOptions so;
+            so.warm_start_rows = rows;
+            so.warm_start_max_iterations = 30;
+            so.final_max_iterations = kWarmIterations;
+            CompressResult r;
+            const double t = bench::time_seconds([&] { r = compress(lo, so); });
+            std::fprintf(stderr, "preset %zu rows: %.2f s (fit %.2f s, %zu subsample iterations), relative RMS %.6f\n", rows, t,
+                         r.stats.seconds_fit, r.stats.warm_start_iterations.size(), relative_rms_error(r.compressed.decompress(0), lo));
+        }
+        return 0;
+    }
 
     // Material A, compressed from scratch: the previous state of the design session.
     SurfaceLightField lo_a;

@@ -33,7 +33,7 @@ namespace {
 // most of the remaining gain comes in the first few iterations.
 constexpr int kSwapWarmIterations = 3;
 // Rows of the subsample the clustering is seeded and iterated on when no warm start is given.
-constexpr std::size_t kSwapSubsampleRows = 32768;
+constexpr std::size_t kSwapSubsampleRows = 65536;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
