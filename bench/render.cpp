@@ -252,7 +252,8 @@ int main(int argc, char** argv) {
         DiffuseMaterial diffuse(normal_view_texture(slfc));
         // --profile slf|diffuse|texel [--frames N] [--texel-pass compute|raster]: the close view's bilinear frames (or the
         // texel pass alone) in one pipelined loop and nothing else, for perf; --profile
-        // decomposition: the frame decomposition below, printed.
+        // decomposition: the frame decomposition below, printed; --profile cull: the texel
+        // pass's CPU tile culling alone.
         for (int i = 1; i + 1 < argc; ++i)
             if (std::string(argv[i]) == "--profile") {
                 const std::string what = argv[i + 1];
@@ -260,6 +261,21 @@ int main(int argc, char** argv) {
                 for (int k = 1; k + 1 < argc; ++k)
                     if (std::string(argv[k]) == "--frames") frames = std::max(1, std::atoi(argv[k + 1]));
                 const Camera cam = Camera::orbit(30, 15, 1.75f);
+                if (what == "cull") {  // the CPU tile culling of the texel pass alone
+                    const TexelTiles tiles = compute_texel_tiles(mesh, pack_levels(slfc));
+                    const ViewUniforms vu = ViewUniforms::from_camera(cam, kWidth, kHeight);
+                    std::size_t kept = 0;
+                    const double t0 = bench::now_seconds();
+                    for (int f = 0; f < frames; ++f) {
+                        const TileCuller culler(vu.view_projection, vu.eye, vu.viewport, slf_material.levels(), 0.0f, false,
+                                                slf_material.culls_back_faces());
+                        for (const TexelTile& t : tiles.tiles) kept += culler.visible(t);
+                    }
+                    std::printf("cull: %.3f ms per frame over %d frames (%zu of %zu tiles kept)\n",
+                                (bench::now_seconds() - t0) * 1e3 / frames, frames, kept / static_cast<std::size_t>(frames),
+                                tiles.tiles.size());
+                    return 0;
+                }
                 if (what == "decomposition") {
                     std::printf("%s\n", frame_decomposition(slfc, mesh, gpu_mesh, slf_material, diffuse, cam).dump(2).c_str());
                     return 0;
