@@ -108,10 +108,13 @@ nlohmann::json compress_json(const CompressResult& r, double seconds, double qua
 int main(int argc, char** argv) {
     const bench::Args args = bench::parse_args(argc, argv);
     int atlas = kAtlas;
-    // --preset-rows N,M,...: for tuning the swap preset, only material B's convolution and the
-    // preset with each subsample size (time and relative RMS printed; the cold fit is not run).
+    // --preset-rows N,M,... [--preset-final N]: for tuning the swap preset, only material B's
+    // convolution and the preset with each subsample size (time and relative RMS printed; the
+    // cold fit is not run).
     std::vector<std::size_t> preset_rows;
+    int preset_final = kWarmIterations;  // --preset-final N: iterations on all texels after it
     for (int i = 1; i + 1 < argc; i += 2) {
+        if (std::string(argv[i]) == "--preset-final") preset_final = std::max(1, std::atoi(argv[i + 1]));
         if (std::string(argv[i]) == "--atlas") atlas = std::max(16, std::atoi(argv[i + 1]));
         if (std::string(argv[i]) == "--preset-rows") {
             std::stringstream list(argv[i + 1]);
@@ -179,7 +182,7 @@ int main(int argc, char** argv) {
             CompressOptions so;
             so.warm_start_rows = rows;
             so.warm_start_max_iterations = 30;
-            so.final_max_iterations = kWarmIterations;
+            so.final_max_iterations = preset_final;
             CompressResult r;
             const double t = bench::time_seconds([&] { r = compress(lo, so); });
             std::fprintf(stderr, "preset %zu rows: %.2f s (fit %.2f s, %zu subsample iterations), relative RMS %.6f\n", rows, t,
