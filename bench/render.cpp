@@ -374,10 +374,11 @@ int main(int argc, char** argv) {
             slf_material.settings() = SlfDrawSettings{};
             slf_material.settings().cull_texels = false;
             j["texel_shading_unculled_bilinear"] = to_json(time_frames(r, gpu_mesh, slf_material, v.camera));
-            // The texel-space pass alone (prepare()), culled and unculled, pipelined.
+            // The texel-space pass alone (prepare()), pipelined: culled (compute and rasterised) and unculled.
             const ViewUniforms vu = ViewUniforms::from_camera(v.camera, kWidth, kHeight);
-            for (bool cull : {true, false}) {
+            auto pass_ms = [&](bool cull, TexelPassKind kind) {
                 slf_material.settings().cull_texels = cull;
+                slf_material.settings().texel_pass = kind;
                 std::vector<double> b;
                 for (int rep = 0; rep < kBatches; ++rep) {
                     glFinish();
@@ -386,21 +387,11 @@ int main(int argc, char** argv) {
                     glFinish();
                     b.push_back((bench::now_seconds() - t0) * 1e3 / kBatch);
                 }
-                j[cull ? "texel_pass_ms" : "texel_pass_unculled_ms"] = median(b);
-            }
-            {
-                slf_material.settings().cull_texels = true;
-                slf_material.settings().texel_pass = TexelPassKind::Raster;
-                std::vector<double> b;
-                for (int rep = 0; rep < kBatches; ++rep) {
-                    glFinish();
-                    const double t0 = bench::now_seconds();
-                    for (int i = 0; i < kBatch; ++i) slf_material.prepare(vu);
-                    glFinish();
-                    b.push_back((bench::now_seconds() - t0) * 1e3 / kBatch);
-                }
-                j["texel_pass_raster_ms"] = median(b);
-            }
+                return median(b);
+            };
+            j["texel_pass_ms"] = pass_ms(true, TexelPassKind::Compute);
+            j["texel_pass_unculled_ms"] = pass_ms(false, TexelPassKind::Compute);
+            j["texel_pass_raster_ms"] = pass_ms(true, TexelPassKind::Raster);
             slf_material.settings() = SlfDrawSettings{};
             {
                 OffscreenRenderer r4(kWidth, kHeight, 4);

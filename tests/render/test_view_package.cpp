@@ -2,6 +2,7 @@
 // fitted start view, the viewer's screenshot from a scene camera against `slf render` of the same
 // camera (GLX under Xvfb vs headless EGL), and bad input.
 #include "test_util.h"
+#include "viewer_test_util.h"
 
 #include "../../apps/viewer/fly_camera.h"
 #include "../../apps/viewer/pick.h"
@@ -19,6 +20,8 @@
 
 namespace slf {
 namespace {
+
+using test::no_gl_reason;
 
 using viewer::Bounds;
 using viewer::FlyCamera;
@@ -174,29 +177,6 @@ std::vector<unsigned char> load_png(const std::filesystem::path& p, int& w, int&
     stbi_image_free(px);
     return v;
 }
-
-// Why the viewer cannot run here (no EGL 4.5 context for `slf render`, no xvfb-run for a GLX
-// window), or nothing.
-std::optional<std::string> no_gl_reason() {
-    try {
-        create_headless_context();
-    } catch (const Error& e) {
-        return std::string("EGL cannot create an OpenGL 4.5 core context: ") + e.what();
-    }
-    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) return std::string("xvfb-run missing (GLX under Xvfb)");
-    return std::nullopt;
-}
-
-bool gl_required() {
-    const char* require = std::getenv("SLF_REQUIRE_GL");
-    return require && std::string(require) == "1";
-}
-
-#define SLF_SKIP_WITHOUT_GL(reason_expr)                                              \
-    if (const std::optional<std::string> why = (reason_expr)) {                       \
-        if (gl_required()) FAIL() << "SLF_REQUIRE_GL=1 but " << *why;                  \
-        GTEST_SKIP() << *why;                                                         \
-    }
 
 struct ViewRun {
     int status = -1;

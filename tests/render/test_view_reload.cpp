@@ -6,6 +6,7 @@
 // compared with `slf render` of it (GLX under Xvfb vs headless EGL, the tolerances of
 // ViewerSmoke) -- or, for a corrupt replacement, still the old one, with one warning line.
 #include "test_util.h"
+#include "viewer_test_util.h"
 
 #include "slf/core/error.h"
 #include "slf/render/gl_context.h"
@@ -20,6 +21,8 @@
 
 namespace slf {
 namespace {
+
+using test::no_gl_reason;
 
 namespace fs = std::filesystem;
 
@@ -57,28 +60,6 @@ Diff diff(const std::vector<unsigned char>& a, const std::vector<unsigned char>&
     d.fraction_off = static_cast<double>(off) / static_cast<double>(a.size());
     return d;
 }
-
-bool gl_required() {
-    const char* require = std::getenv("SLF_REQUIRE_GL");
-    return require && std::string(require) == "1";
-}
-
-// Why the viewer cannot run here (no EGL 4.5 context for `slf render`, no xvfb-run), or nothing.
-std::optional<std::string> no_gl_reason() {
-    try {
-        create_headless_context();
-    } catch (const Error& e) {
-        return std::string("EGL cannot create an OpenGL 4.5 core context: ") + e.what();
-    }
-    if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) return std::string("xvfb-run missing (GLX under Xvfb)");
-    return std::nullopt;
-}
-
-#define SLF_SKIP_WITHOUT_GL(reason_expr)                                \
-    if (const std::optional<std::string> why = (reason_expr)) {         \
-        if (gl_required()) FAIL() << "SLF_REQUIRE_GL=1 but " << *why;   \
-        GTEST_SKIP() << *why;                                           \
-    }
 
 struct ViewRun {
     int status = -1;
