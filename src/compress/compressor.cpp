@@ -51,7 +51,8 @@ std::size_t fitted_values(const DirectionSet& map) {
 // Refuses, before anything is allocated, a fit this input cannot support or this machine cannot
 // hold. Fitted values per texel (dims: 3 per in-disk direction of the parabolic map) cost per
 // fitting thread 24 dims^2 bytes (the float product, two double accumulators and the float
-// eigen-problem of a cluster's covariance) and per cluster an O(dims^3) eigen-solve: on a 16^2
+// eigen-problem of a cluster's covariance), plus the subsample stage's copy of its rows, and per
+// cluster an O(dims^3) eigen-solve: on a 16^2
 // atlas, --map-side 64 (9684 values) took 2.9 GB and 90 s. A map finer than the default must
 // therefore have at least as many valid texels as values: with fewer, every covariance has rank
 // below its size, and a finer map adds unknowns but no data. The default map is always allowed
@@ -69,7 +70,13 @@ void check_fit_size(const SurfaceLightField& input, const CompressOptions& optio
     const double C = options.method == CompressionMethod::Pca ? 1.0 : options.clusters;
     const double K = options.method == CompressionMethod::Vq ? 0.0 : options.components;
     const double resampled = input.directions() == map ? 0.0 : double(input.texel_count()) * double(map.size()) * 3 * 4;
-    const double bytes = resampled + threads * 24.0 * double(dims) * double(dims) + 2.0 * C * (K + 1) * double(dims) * 4 +
+    // A subsample stage copies its rows (local_pca.cpp, stage_data): the largest stage holds
+    // warm_start_rows, or under half the rows with growing stages.
+    const double warm = static_cast<double>(options.warm_start_rows);
+    const double subsample = warm > 0 && double(valid) > 2 * warm
+                                 ? (options.warm_start_growth >= 2 ? double(valid) / 2 : warm) * double(dims) * 4
+                                 : 0.0;
+    const double bytes = resampled + subsample + threads * 24.0 * double(dims) * double(dims) + 2.0 * C * (K + 1) * double(dims) * 4 +
                          double(valid) * (K + 2) * 4;
     if (bytes > static_cast<double>(memory_limit_bytes()))
         throw Error("compress", fmt::format("a fit within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
