@@ -183,6 +183,14 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
                     if (length < 0 || static_cast<std::size_t>(length) > end - c) mismatch(fmt::format("a string of {} bytes", length));
                     c += static_cast<std::size_t>(length);
                 }
+            } else if (type == "floatvector") {
+                // OpenEXR 3.1 reads size / 4 floats: a size that is not a multiple of 4 leaves
+                // its last bytes to be read as the next attribute's name, type and size.
+                if (size % 4 != 0) mismatch(fmt::format("{} floats and {} bytes more", size / 4, size % 4));
+            } else if (type == "idmanifest") {
+                // An uncompressed size (4 bytes), then size - 4 bytes of data, which OpenEXR 3.1
+                // allocates as size - 4 without checking it.
+                if (size < 4) mismatch("no uncompressed size");
             } else if (type == "preview") {
                 // width u32, height u32, then 4 bytes per pixel.
                 if (size < 8) mismatch("no preview size");

@@ -9,6 +9,9 @@
 #include "test_util.h"
 
 #include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
 
 using namespace slf;
 
@@ -193,5 +196,35 @@ TEST(BtfIo, BadFilesGiveClearErrors) {
         FAIL();
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("non-negative"), std::string::npos) << e.what();
+    }
+}
+
+// Issue 12, class 4 (a long fuzz_slfc run found it): OpenEXR 3.1 reads a floatvector attribute
+// as size / 4 floats, so a declared size that is not a multiple of 4 leaves its last bytes to be
+// read as the next attribute's name, type and size -- which the header scan, skipping the whole
+// declared size, never saw (a 499-byte file cost 10 s and 1.9 GB). The scan refuses it first.
+TEST(BtfIo, AFloatVectorOfAPartialFloatIsRefusedBeforeOpenExrReadsIt) {
+    auto dir = test::scratch_dir();
+    std::vector<Vec3f> dirs = {Vec3f(0, 0, 1), Vec3f(0, 0.6f, 0.8f)};
+    write_btf_exr(dir / "e.btf.exr", Btf(2, 2, DirectionSet::from_directions(dirs), DirectionSet::ubo81()));
+    std::ifstream in(dir / "e.btf.exr", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), {});
+    const std::string key = std::string("btf:lightDirections") + '\0' + "floatvector" + '\0';
+    const std::size_t at = bytes.find(key);
+    ASSERT_NE(at, std::string::npos);
+    std::int32_t size;
+    std::memcpy(&size, bytes.data() + at + key.size(), 4);
+    ASSERT_EQ(size, 24);  // two directions, three floats each
+    size -= 1;
+    std::memcpy(bytes.data() + at + key.size(), &size, 4);
+    write_file_atomic(dir / "partial.btf.exr", bytes);
+    try {
+        read_btf_exr(dir / "partial.btf.exr");
+        FAIL();
+    } catch (const Error& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("attribute 'btf:lightDirections' (floatvector) is as long as it declares (23 bytes)"), std::string::npos)
+            << what;
+        EXPECT_NE(what.find("5 floats and 3 bytes more"), std::string::npos) << what;
     }
 }
