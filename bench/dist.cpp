@@ -69,7 +69,7 @@ Run run(const fs::path& work, int np, const std::string& args, bool parse_json) 
 }
 
 double exchanged(const json& t) {
-    return t.value("broadcast_bytes", 0.0) + t.value("allgather_bytes", 0.0) + 8.0 * t.value("sum_calls", 0.0);
+    return t.value("broadcast_bytes", 0.0) + t.value("allgather_bytes", 0.0) + t.value("sum_bytes", 0.0);
 }
 
 // Median seconds of `repeats` runs of one-process-two-threads and two-ranks-one-thread.
@@ -189,11 +189,13 @@ int main(int argc, char** argv) {
         const double per_row = (bytes_at[1] - bytes_at[0]) / (rows_at[1] - rows_at[0]);
         const double per_job = bytes_at[0] - per_row * rows_at[0];
         out["compress_traffic"] = {{"runs", traffic},
-                                   {"what", "dist layer payload (broadcast + allgather + 8 x integer sums), 2 ranks, "
+                                   {"what", "dist layer payload (broadcast + allgather + sums and maxima), 2 ranks, "
                                             "difference of 4 and 2 iterations / 2"},
                                    {"bytes_per_row_per_iteration", per_row},
                                    {"bytes_per_iteration_fixed", per_job},
-                                   {"expected_per_row", "4 + 4 K + 8 = 28 (cluster, K weights, error)"}};
+                                   {"expected_per_row", "8 / 256 = 0.03125 (one double per 256-row block: its error)"},
+                                   {"expected_fixed", "C (2 + D + D (D + 1) / 2) x 8 statistics + C K D x 4 bases + 8 "
+                                                      "(moved rows) = 19.56 MB at C = 128, K = 4, D = 192"}};
 
         // --- compression: strong scaling at paper scale ------------------------------------------
         run(work, 0, "synth --size " + std::to_string(side) + " --directions parabolic:8 -o " + w + "paper.exr'", false);
@@ -230,9 +232,10 @@ int main(int argc, char** argv) {
         const double d = 64 * 3, clusters = 128, k = 4;
         m.rows = target_texels * valid_fraction;
         m.core_seconds_per_row = t_iter * 2 / valid;
-        m.allgather_bytes = per_row * m.rows + per_job;
-        m.statistics_bytes = clusters * (1 + d + d * (d + 1) / 2) * 8;
-        m.bases_bytes = clusters * d * (1 + k) * 4;
+        m.statistics_bytes = clusters * (2 + d + d * (d + 1) / 2) * 8;
+        m.bases_bytes = clusters * d * k * 4;
+        m.error_bytes = per_row * m.rows;
+        m.before_bytes = (4 + 4 * k + 8) * m.rows + clusters * d * (1 + k) * 4;
         json pred = json::array();
         for (const auto& n : slf::bench::cluster_networks())
             for (double p : {8.0, 64.0, 512.0}) pred.push_back(m.predict(p, n));
@@ -240,9 +243,11 @@ int main(int argc, char** argv) {
                         {"rows", m.rows},
                         {"core_seconds_per_row_per_iteration", m.core_seconds_per_row},
                         {"seconds_per_iteration_one_core", m.compute(1)},
-                        {"allgather_bytes_per_iteration", m.allgather_bytes},
                         {"statistics_bytes_per_iteration", m.statistics_bytes},
                         {"bases_bytes_per_iteration", m.bases_bytes},
+                        {"error_bytes_per_iteration", m.error_bytes},
+                        {"before_allgather_bytes_per_iteration", m.before_bytes},
+                        {"measured_fixed_bytes_per_iteration", per_job},
                         {"assumptions", slf::bench::assumptions_json()},
                         {"predictions", pred}};
     } catch (const std::exception& e) {

@@ -3,12 +3,12 @@
 // (bench/dist.cpp fills it in; the assumptions are written into dist.json by assumptions_json).
 //
 //   T_compute(P) = rows x core_seconds_per_row / P      (one core per rank; perfect balance)
-//   allgather of A bytes (today's scheme: each rank's rows' assignments, one broadcast per rank;
-//   a large MPI_Bcast is scatter + allgather, about 2 m / B):
+//   built (2026-12-21): an allreduce of S bytes of fixed-point cluster statistics (Rabenseifner's
+//   reduce-scatter + allgather), the allgather of the bases (M bytes) and of the per-block errors
+//   (E bytes), each allgather as P broadcasts (dist::allgather):
+//     T_comm(P)  = 2 S (P - 1) / P / B + 2 (M + E) / B + (3 log2(P) + 2 P log2(P)) alpha
+//   before (2026-12-16 to 12-20): an allgather of every row's assignment (A bytes):
 //     T_comm(P)  = 2 A (P - 1) / P / B + P log2(P) alpha
-//   allreduce of S bytes of cluster statistics (issue 14's plan; Rabenseifner's reduce-scatter +
-//   allgather) plus the broadcast of the bases (M bytes):
-//     T_comm(P)  = 2 S (P - 1) / P / B + 2 M / B + 3 log2(P) alpha
 //   speed-up(P) = T_compute(1) / (T_compute(P) + T_comm(P))  (no overlap of compute and messages)
 #pragma once
 
@@ -35,44 +35,47 @@ inline std::vector<Network> cluster_networks() {
 struct IterationModel {
     double rows = 0;                  // valid texels
     double core_seconds_per_row = 0;  // one fit iteration, per row, one core
-    double allgather_bytes = 0;       // A: today's scheme, per iteration
-    double statistics_bytes = 0;      // S: planned allreduce, per iteration
-    double bases_bytes = 0;           // M: means + bases broadcast, per iteration
+    double statistics_bytes = 0;      // S: allreduced per iteration (built)
+    double bases_bytes = 0;           // M: bases allgathered per iteration (built)
+    double error_bytes = 0;           // E: per-block errors allgathered per iteration (built)
+    double before_bytes = 0;          // A: the scheme before, assignments allgathered per iteration
 
     double compute(double p) const { return rows * core_seconds_per_row / p; }
-    double comm_allgather(double p, const Network& n) const {
+    double comm_built(double p, const Network& n) const {
         if (p <= 1) return 0;
-        return 2 * allgather_bytes * (p - 1) / p / n.bytes_per_second + p * std::log2(p) * n.latency_seconds;
+        return 2 * statistics_bytes * (p - 1) / p / n.bytes_per_second + 2 * (bases_bytes + error_bytes) / n.bytes_per_second +
+               (3 * std::log2(p) + 2 * p * std::log2(p)) * n.latency_seconds;
     }
-    double comm_allreduce(double p, const Network& n) const {
+    double comm_before(double p, const Network& n) const {
         if (p <= 1) return 0;
-        return 2 * statistics_bytes * (p - 1) / p / n.bytes_per_second + 2 * bases_bytes / n.bytes_per_second +
-               3 * std::log2(p) * n.latency_seconds;
+        return 2 * before_bytes * (p - 1) / p / n.bytes_per_second + p * std::log2(p) * n.latency_seconds;
     }
     nlohmann::json predict(double p, const Network& n) const {
-        const double t1 = compute(1), tc = compute(p), ta = comm_allgather(p, n), tr = comm_allreduce(p, n);
+        const double t1 = compute(1), tc = compute(p), tb = comm_built(p, n), ta = comm_before(p, n);
         return {{"ranks", p},
                 {"network", n.name},
                 {"seconds_compute", tc},
-                {"today_allgather", {{"seconds_comm", ta}, {"seconds_per_iteration", tc + ta}, {"speedup", t1 / (tc + ta)}}},
-                {"planned_allreduce", {{"seconds_comm", tr}, {"seconds_per_iteration", tc + tr}, {"speedup", t1 / (tc + tr)}}}};
+                {"built_allreduce", {{"seconds_comm", tb}, {"seconds_per_iteration", tc + tb}, {"speedup", t1 / (tc + tb)}}},
+                {"before_allgather", {{"seconds_comm", ta}, {"seconds_per_iteration", tc + ta}, {"speedup", t1 / (tc + ta)}}}};
     }
 };
 
 inline nlohmann::json assumptions_json() {
     return nlohmann::json::array(
-        {"one rank per core, each as fast as one core of this machine (measured under load: compute per row is the "
-         "one-process two-thread fit iteration time x 2 / rows)",
+        {"one rank per core, each as fast as one core of this machine (compute per row is the one-process "
+         "two-thread fit iteration time x 2 / rows, measured in the same run)",
          "rows of the target = its atlas texels x the valid fraction of the synthetic paper-scale SLF; 64 directions "
          "x RGB = 192 dimensions, as at paper scale, 128 clusters x 4 components",
-         "compute scales as 1/P (perfect balance), no overlap of compute and communication",
-         "today's scheme: per iteration an allgather of every row's assignment (the measured bytes per row) and of "
-         "the clusters' means and bases; a large broadcast costs 2 m / B (scatter + allgather), P broadcasts add "
-         "P log2(P) latencies",
-         "planned scheme (not built): an allreduce of per-cluster count, sum and upper covariance in doubles, "
-         "C (1 + D + D (D + 1) / 2) x 8 bytes, costing 2 S (P - 1) / P / B, plus the bases' broadcast",
+         "compute scales as 1/P (perfect balance: the rows are split in whole shards of 65536), no overlap of "
+         "compute and communication",
+         "built scheme: per iteration an allreduce of the per-cluster fixed-point statistics, C (2 + D + D (D + 1) / 2) "
+         "x 8 bytes (count, bound, sums, upper scatter), costing 2 S (P - 1) / P / B; the bases (C K D x 4 bytes) and "
+         "the per-256-row-block errors (the measured bytes per row) allgathered as P broadcasts of 2 m / B each in "
+         "all, P log2(P) latencies per allgather",
+         "the scheme before (2026-12-16 to 12-20): an allgather of every row's assignment, 4 + 4 K + 8 = 28 bytes per "
+         "row (measured 28.03 on 2026-12-16), plus the means and bases",
          "10GbE: 1.1 GB/s sustained, 50 us latency; InfiniBand 100 Gb/s: 11 GB/s sustained, 2 us latency",
-         "the SLF itself is read by every rank (today) and not counted; memory per rank is not modelled"});
+         "the SLF itself is still read by every rank and not counted; memory per rank is not modelled"});
 }
 
 }  // namespace slf::bench

@@ -19,6 +19,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
         int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = CompressOptions{}.max_iterations,
             final_iterations = CompressOptions::kFinalMaxIterations, gutter = 2, map_side = 8;
         std::uint64_t seed = 1;
+        std::size_t shard_rows = FitOptions::kShardRows, scatter_bytes = FitOptions::kScatterBytes;
         double tolerance = 1e-3;
         bool json = false, no_checkpoint = false;
     };
@@ -47,6 +48,12 @@ std::function<int()> setup_compress(CLI::App& sub) {
     sub.add_option("--checkpoint", o->checkpoint,
                    "Fit checkpoint, written after every iteration (default: OUTPUT.ckpt); rerun the same command to resume");
     sub.add_flag("--no-checkpoint", o->no_checkpoint, "Do not write a checkpoint");
+    sub.add_option("--shard-rows", o->shard_rows,
+                   "Texels per shard, the unit in which mpirun's ranks share the fit (a multiple of 256; the result "
+                   "depends on it, not on the rank count)")
+        ->check(CLI::Range(std::size_t(256), std::size_t(1) << 30));
+    // Hidden (tests): the fit's clusters in smaller groups (FitOptions::scatter_bytes).
+    sub.add_option("--fit-scatter-bytes", o->scatter_bytes, "")->group("")->check(CLI::Range(std::size_t(1), std::size_t(1) << 40));
     sub.add_flag("--json", o->json, "Machine-readable summary on stdout");
     return [o, clusters, components, iterations] {
         CompressOptions co;
@@ -72,6 +79,10 @@ std::function<int()> setup_compress(CLI::App& sub) {
         co.tolerance = o->tolerance;
         co.gutter_rings = o->gutter;
         co.map_side = o->map_side;
+        if (o->shard_rows % kAssignBlockRows != 0)
+            throw Error("--shard-rows", fmt::format("a multiple of {}", kAssignBlockRows), std::to_string(o->shard_rows));
+        co.shard_rows = o->shard_rows;
+        co.scatter_bytes = o->scatter_bytes;
         if (!o->no_checkpoint) co.checkpoint = o->checkpoint.empty() ? o->output + ".ckpt" : o->checkpoint;
         ThreadLimit limit(o->threads);
         SurfaceLightField slf = read_slf_exr(o->input);

@@ -50,9 +50,10 @@ std::size_t fitted_values(const DirectionSet& map) {
 
 // Refuses, before anything is allocated, a fit this input cannot support or this machine cannot
 // hold. Fitted values per texel (dims: 3 per in-disk direction of the parabolic map) cost per
-// fitting thread 24 dims^2 bytes (the float product, two double accumulators and the float
-// eigen-problem of a cluster's covariance), plus the subsample stage's copy of its rows, and per
-// cluster an O(dims^3) eigen-solve: on a 16^2
+// fitting thread 8 dims^2 bytes (the float product and the float eigen-problem of a cluster's
+// covariance) and a 512-row batch, the fixed-point scatter matrices of a group of clusters
+// (4 dims^2 bytes each, at most 256 MB in all unless one is larger), the subsample stage's copy
+// of its rows, and per cluster an O(dims^3) eigen-solve: on a 16^2
 // atlas, --map-side 64 (9684 values) took 2.9 GB and 90 s. A map finer than the default must
 // therefore have at least as many valid texels as values: with fewer, every covariance has rank
 // below its size, and a finer map adds unknowns but no data. The default map is always allowed
@@ -76,7 +77,11 @@ void check_fit_size(const SurfaceLightField& input, const CompressOptions& optio
     const double subsample = warm > 0 && double(valid) > 2 * warm
                                  ? (options.warm_start_growth >= 2 ? double(valid) / 2 : warm) * double(dims) * 4
                                  : 0.0;
-    const double bytes = resampled + subsample + threads * 24.0 * double(dims) * double(dims) + 2.0 * C * (K + 1) * double(dims) * 4 +
+    // The fit's scatter matrices (fixed point, 8 bytes per upper-triangle entry) for a group of
+    // clusters at a time, at most scatter_bytes (256 MB) or one cluster's (FitOptions).
+    const double D = double(dims), scatter_one = 4.0 * D * (D + 1);
+    const double scatter = std::min(C * scatter_one, std::max(double(options.scatter_bytes), scatter_one));
+    const double bytes = resampled + subsample + scatter + threads * (8.0 * D * D + 2048.0 * D) + 2.0 * C * (K + 1) * D * 4 +
                          double(valid) * (K + 2) * 4;
     if (bytes > static_cast<double>(memory_limit_bytes()))
         throw Error("compress", fmt::format("a fit within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
@@ -204,6 +209,8 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     fo.warm_start_growth = options.warm_start_growth;
     fo.final_max_iterations = options.final_max_iterations;
     fo.stable_fraction = options.stable_fraction;
+    fo.shard_rows = options.shard_rows;
+    fo.scatter_bytes = options.scatter_bytes;
     fo.checkpoint = options.checkpoint;
     if (!options.initial_cluster.empty()) {
         if (options.initial_cluster.size() != slf.texel_count())

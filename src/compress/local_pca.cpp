@@ -139,33 +139,6 @@ double residual_energy(const float* __restrict x, const float* __restrict mu, co
     return e;
 }
 
-std::vector<double> global_mean(const FitData& d, double* energy) {
-    const std::size_t n = d.rows.size(), dims = d.dims();
-    const std::size_t blocks = (n + kFitChunkRows - 1) / kFitChunkRows;
-    std::vector<std::vector<double>> sums(blocks, std::vector<double>(dims, 0.0));
-    std::vector<double> energies(blocks, 0.0);
-    parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
-        std::vector<float> row(dims);
-        for (std::size_t b = b0; b < b1; ++b)
-            for (std::size_t r = b * kFitChunkRows; r < std::min(n, (b + 1) * kFitChunkRows); ++r) {
-                gather_row(d, r, nullptr, row.data());
-                for (std::size_t j = 0; j < dims; ++j) {
-                    sums[b][j] += row[j];
-                    energies[b] += double(row[j]) * row[j];
-                }
-            }
-    });
-    std::vector<double> mean(dims, 0.0);
-    double e = 0;
-    for (std::size_t b = 0; b < blocks; ++b) {
-        for (std::size_t j = 0; j < dims; ++j) mean[j] += sums[b][j];
-        e += energies[b];
-    }
-    for (auto& m : mean) m /= static_cast<double>(std::max<std::size_t>(n, 1));
-    if (energy) *energy = e;
-    return mean;
-}
-
 }  // namespace
 
 Assignment assign_rows(const FitData& d, const LocalPcaModel& model) {
@@ -262,23 +235,130 @@ void assign_rows(const FitData& d, const LocalPcaModel& model, Assignment& a) {
 }
 
 namespace {
-LocalPcaModel fit_cluster_range(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters, int components,
-                                const LocalPcaModel* previous, std::size_t c_begin, std::size_t c_end);
-}  // namespace
 
-LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters,
-                           int components, const LocalPcaModel* previous) {
-    return fit_cluster_range(d, cluster, clusters, components, previous, 0, static_cast<std::size_t>(std::max(clusters, 0)));
+// --- the fit over the rows of every process ------------------------------------------------
+// The rows of a stage are cut into fixed shards of FitOptions::shard_rows rows, and each process
+// of dist::world() works on a contiguous run of whole shards (dist::split over the shards; one
+// process: all of them). A process assigns only its rows. The fit's statistics are per-cluster
+// counts, sums and scatter matrices, accumulated in fixed point (int64; see the scales below) so
+// that their sum is exact: every process adds its rows' contributions in any order, the sums over
+// processes are exact integer sums (dist::sum_in_place), and the result is the same bits for any
+// process and thread count. The float products that enter the scatter are SSYRKs of batches of at
+// most kSyrkRows rows of one cluster within one shard, so their rounding does not depend on the
+// process count either. The eigen-solves are split over the processes by cluster.
+
+// The rows [begin, end) of a stage that this process fits.
+struct LocalRows {
+    std::size_t begin = 0, end = 0;
+    std::size_t size() const { return end - begin; }
+};
+
+LocalRows local_rows(std::size_t n, std::size_t shard_rows) {
+    const dist::Range r = dist::my_range((n + shard_rows - 1) / shard_rows);
+    return {std::min(n, r.begin * shard_rows), std::min(n, r.end * shard_rows)};
 }
 
-namespace {
+// d's rows [r.begin, r.end) (the same data, columns and stride).
+FitData slice_rows(const FitData& d, LocalRows r) {
+    FitData out;
+    out.data = d.data;
+    out.stride = d.stride;
+    out.columns = d.columns;
+    out.rows.assign(d.rows.begin() + static_cast<std::ptrdiff_t>(r.begin), d.rows.begin() + static_cast<std::ptrdiff_t>(r.end));
+    return out;
+}
 
-// fit_clusters for clusters [c_begin, c_end) only (the others keep zero means and bases).
-LocalPcaModel fit_cluster_range(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters, int components,
-                                const LocalPcaModel* previous, std::size_t c_begin, std::size_t c_end) {
+// The left-to-right sum, from 0, of every process's values concatenated in rank order.
+double ordered_total(std::span<const double> mine) {
+    const std::vector<double> all = dist::world().distributed() ? dist::allgather<double>(mine) : std::vector<double>(mine.begin(), mine.end());
+    double total = 0;
+    for (double v : all) total += v;
+    return total;
+}
+
+// Energy sum ||x||^2 (in blocks of kAssignBlockRows rows, added in block order over all
+// processes) and the largest |x_j| of a stage's rows, from each process's rows `mine`.
+struct StageMoments {
+    double energy = 0;
+    double bound = 0;
+};
+
+StageMoments stage_moments(const FitData& mine) {
+    const std::size_t n = mine.rows.size(), dims = mine.dims();
+    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
+    std::vector<double> energies(blocks, 0.0), bounds(blocks, 0.0);
+    parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
+        std::vector<float> row(dims);
+        for (std::size_t b = b0; b < b1; ++b) {
+            double e = 0;
+            float m = 0;
+            for (std::size_t r = b * kAssignBlockRows; r < std::min(n, (b + 1) * kAssignBlockRows); ++r) {
+                gather_row(mine, r, nullptr, row.data());
+                for (std::size_t j = 0; j < dims; ++j) {
+                    e += double(row[j]) * row[j];
+                    m = std::max(m, std::abs(row[j]));
+                }
+            }
+            energies[b] = e;
+            bounds[b] = m;
+        }
+    });
+    StageMoments out;
+    out.energy = ordered_total(energies);
+    double m = 0;
+    for (double b : bounds) m = std::max(m, b);
+    out.bound = dist::max(m);
+    return out;
+}
+
+// Assigns this process's rows (`mine`, the stage's rows from `first` on) and sets the total
+// error to the stage's, the block errors added in block order over all processes, as
+// assign_rows adds them on one process.
+void assign_local(const FitData& mine, const LocalPcaModel& model, Assignment& a) {
+    if (mine.rows.empty()) {
+        a.cluster.clear(), a.weights.clear(), a.error.clear();
+    } else {
+        assign_rows(mine, model, a);
+    }
+    if (!dist::world().distributed()) return;
+    const std::size_t n = mine.rows.size();
+    std::vector<double> block_error((n + kAssignBlockRows - 1) / kAssignBlockRows, 0.0);
+    for (std::size_t b = 0; b < block_error.size(); ++b) {
+        double sum = 0;
+        for (std::size_t r = b * kAssignBlockRows; r < std::min(n, (b + 1) * kAssignBlockRows); ++r) sum += a.error[r];
+        block_error[b] = sum;
+    }
+    a.total_error = ordered_total(block_error);
+}
+
+// 2^e with which the values of a fixed-point sum whose terms total at most `bound` in
+// magnitude are counted: the sum then stays below 2^61 (int64 with room for rounding).
+int fixed_point_exponent(double bound) {
+    return bound > 0 && std::isfinite(bound) ? std::ilogb(bound) + 1 - 61 : 0;
+}
+
+// v / 2^e (scale = 2^-e, so the product is exact) rounded half away from zero, as an int64 in
+// two's complement (the sums wrap modulo 2^64 like the int64 sums they stand for).
+inline std::uint64_t to_fixed(double v, double scale) {
+    const double x = v * scale;
+    return static_cast<std::uint64_t>(static_cast<std::int64_t>(x >= 0 ? x + 0.5 : x - 0.5));
+}
+// The int64 q as a double times `scale` (= 2^e).
+inline double from_fixed(std::uint64_t q, double scale) { return static_cast<double>(static_cast<std::int64_t>(q)) * scale; }
+
+// The model fitted to the clustering `cluster` of this process's rows `mine` (the stage's rows
+// [first, first + mine.rows.size()), first a multiple of shard_rows), from the fixed-point
+// statistics of every process's rows. `stage_rows` and `bound` (the largest |x_j| of the
+// stage) size the fixed-point scales. Clusters without rows keep the mean and basis of
+// `previous` (if given) or get a zero mean and unit basis. `counts` (if given): the rows per
+// cluster over all processes.
+LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shard_rows, std::size_t stage_rows,
+                        double bound, const std::vector<std::uint32_t>& cluster, int clusters, int components,
+                        const LocalPcaModel* previous, std::size_t scatter_bytes, std::vector<std::uint64_t>* counts = nullptr) {
     single_threaded_blas();
-    const std::size_t n = d.rows.size(), dims = d.dims();
+    const std::size_t n = mine.rows.size(), dims = mine.dims();
     SLF_CHECK(cluster.size() == n && clusters >= 1 && components >= 0 && static_cast<std::size_t>(components) <= dims);
+    SLF_CHECK(shard_rows > 0 && (n == 0 || first % shard_rows == 0));
     const std::size_t C = static_cast<std::size_t>(clusters), K = static_cast<std::size_t>(components);
 
     // Rows grouped by cluster, ascending within a cluster (counting sort).
@@ -294,158 +374,188 @@ LocalPcaModel fit_cluster_range(const FitData& d, const std::vector<std::uint32_
         for (std::size_t r = 0; r < n; ++r) order[fill[cluster[r]]++] = static_cast<std::uint32_t>(r);
     }
 
+    // The batches: consecutive rows of one cluster within one shard, at most kSyrkRows. Each
+    // batch's float and double partials depend only on its rows, so on no process count; they
+    // enter the sums in fixed point.
+    auto batch_end = [&](std::size_t c, std::size_t o) {
+        const std::size_t shard = (first + order[o]) / shard_rows, last = std::min(start[c + 1], o + kSyrkRows);
+        std::size_t e = o + 1;
+        while (e < last && (first + order[e]) / shard_rows == shard) ++e;
+        return e;
+    };
+
+    // Counts, sums and largest |x_j| per cluster. A batch's sum counts as round(sum / 2^es):
+    // with every |x_j| <= bound, a sum over all the stage's rows stays below 2^61.
+    const int es = fixed_point_exponent(double(stage_rows) * bound);
+    const double to_es = std::ldexp(1.0, -es);
+    const std::size_t w1 = 1 + dims;
+    std::vector<std::uint64_t> first_moments(C * w1, 0);
+    std::vector<double> cluster_bound(C, 0.0);
+    parallel_for(C, 1, [&](std::size_t c0, std::size_t c1) {
+        std::vector<float> row(dims);
+        std::vector<double> part(dims);
+        for (std::size_t c = c0; c < c1; ++c) {
+            std::uint64_t* m = first_moments.data() + c * w1;
+            m[0] = start[c + 1] - start[c];
+            float largest = 0;
+            for (std::size_t o = start[c]; o < start[c + 1];) {
+                const std::size_t e = batch_end(c, o);
+                std::fill(part.begin(), part.end(), 0.0);
+                for (; o < e; ++o) {
+                    gather_row(mine, order[o], nullptr, row.data());
+                    for (std::size_t j = 0; j < dims; ++j) {
+                        part[j] += row[j];
+                        largest = std::max(largest, std::abs(row[j]));
+                    }
+                }
+                for (std::size_t j = 0; j < dims; ++j) m[1 + j] += to_fixed(part[j], to_es);
+            }
+            cluster_bound[c] = largest;
+        }
+    });
+    dist::sum_in_place(first_moments);
+    dist::max_in_place(cluster_bound);
+    if (counts) {
+        counts->resize(C);
+        for (std::size_t c = 0; c < C; ++c) (*counts)[c] = first_moments[c * w1];
+    }
+
     LocalPcaModel model;
     model.clusters = clusters;
     model.components = components;
     model.dims = static_cast<int>(dims);
     model.mean.assign(C * dims, 0.0f);
     model.basis.assign(C * K * dims, 0.0f);
+    for (std::size_t c = 0; c < C; ++c) {
+        const std::uint64_t count = first_moments[c * w1];
+        float* mean = model.mean.data() + c * dims;
+        for (std::size_t j = 0; j < dims; ++j)
+            mean[j] = count > 0 ? static_cast<float>(from_fixed(first_moments[c * w1 + 1 + j], std::ldexp(1.0, es)) / static_cast<double>(count))
+                                : (previous ? previous->mean_of(static_cast<int>(c))[j] : 0.0f);
+    }
+    if (K == 0) return model;
 
-    // One work item per cluster: its mean, covariance and top-K eigenvectors. Within a cluster,
-    // sums run over fixed chunks of kFitChunkRows rows (a double partial each) added in chunk
-    // order, so the result does not depend on the thread count. Buffers are per thread and
-    // reused: allocating (and page-faulting) them per chunk and iteration cost as much as the
-    // arithmetic at subsample sizes.
-    parallel_for(c_end - c_begin, 1, [&](std::size_t i0, std::size_t i1) {
-        const std::size_t c0 = c_begin + i0, c1 = c_begin + i1;
-        thread_local std::vector<float> row, y, prod, a, top;
-        thread_local std::vector<double> sum, part;
-        row.resize(dims);
-        y.resize(kSyrkRows * dims);
-        prod.resize(dims * dims);
-        sum.resize(dims * dims);
-        part.resize(dims * dims);
-        for (std::size_t c = c0; c < c1; ++c) {
-            const std::size_t b0 = start[c], b1 = start[c + 1], count = b1 - b0;
-            // Mean.
-            std::fill_n(sum.begin(), dims, 0.0);
-            for (std::size_t b = b0; b < b1; b += kFitChunkRows) {
-                std::fill_n(part.begin(), dims, 0.0);
-                for (std::size_t o = b; o < std::min(b1, b + kFitChunkRows); ++o) {
-                    gather_row(d, order[o], nullptr, row.data());
-                    for (std::size_t j = 0; j < dims; ++j) part[j] += row[j];
-                }
-                for (std::size_t j = 0; j < dims; ++j) sum[j] += part[j];
-            }
-            float* mean = model.mean.data() + c * dims;
-            for (std::size_t j = 0; j < dims; ++j)
-                mean[j] = count > 0 ? static_cast<float>(sum[j] / static_cast<double>(count))
-                                    : (previous ? previous->mean_of(static_cast<int>(c))[j] : 0.0f);
-            if (K == 0) continue;
-            float* basis = model.basis.data() + c * K * dims;
-            if (count == 0) {
-                for (std::size_t k = 0; k < K; ++k)
-                    for (std::size_t j = 0; j < dims; ++j)
-                        basis[k * dims + j] = previous ? previous->basis_of(static_cast<int>(c), static_cast<int>(k))[j]
-                                                       : (j == k ? 1.0f : 0.0f);
-                continue;
-            }
-            // Covariance (upper triangle of the row-major product, accumulated in double).
-            std::fill(sum.begin(), sum.end(), 0.0);
-            for (std::size_t b = b0; b < b1; b += kFitChunkRows) {
-                const std::size_t e = std::min(b1, b + kFitChunkRows);
-                std::fill(part.begin(), part.end(), 0.0);
-                for (std::size_t o = b; o < e; o += kSyrkRows) {
-                    const std::size_t nb = std::min(e, o + kSyrkRows) - o;
-                    for (std::size_t r = 0; r < nb; ++r) {
-                        gather_row(d, order[o + r], nullptr, y.data() + r * dims);
-                        for (std::size_t j = 0; j < dims; ++j) y[r * dims + j] -= mean[j];
+    // Scatter about the cluster's mean, upper triangle packed row by row. A batch's SSYRK counts
+    // as round(p / 2^ec): |x_j - mu_j| <= 2 bound_c, so a cluster's sum stays below
+    // count 4 bound_c^2 (8: room for the float rounding of the SSYRK). Clusters go in groups
+    // whose scatter matrices fit scatter_bytes (a fixed grouping: every process the same; the
+    // result does not depend on it).
+    const std::size_t packed = dims * (dims + 1) / 2;
+    const std::size_t group = std::clamp<std::size_t>(scatter_bytes / (packed * 8), 1, C);
+    std::vector<std::uint64_t> scatter(group * packed);
+    std::vector<int> ec(C, 0);
+    for (std::size_t c = 0; c < C; ++c)
+        ec[c] = fixed_point_exponent(double(first_moments[c * w1]) * 8.0 * cluster_bound[c] * cluster_bound[c]);
+    std::vector<float> bases;  // this process's clusters' bases, group after group
+    for (std::size_t g0 = 0; g0 < C; g0 += group) {
+        const std::size_t gn = std::min(group, C - g0);
+        std::fill(scatter.begin(), scatter.end(), 0);
+        parallel_for(gn, 1, [&](std::size_t i0, std::size_t i1) {
+            thread_local std::vector<float> y, prod;
+            y.resize(kSyrkRows * dims);
+            prod.resize(dims * dims);
+            for (std::size_t c = g0 + i0; c < g0 + i1; ++c) {
+                const float* mean = model.mean.data() + c * dims;
+                std::uint64_t* q = scatter.data() + (c - g0) * packed;
+                const double to_ec = std::ldexp(1.0, -ec[c]);
+                for (std::size_t o = start[c]; o < start[c + 1];) {
+                    const std::size_t e = batch_end(c, o);
+                    std::size_t nb = 0;
+                    for (; o < e; ++o, ++nb) {
+                        gather_row(mine, order[o], nullptr, y.data() + nb * dims);
+                        for (std::size_t j = 0; j < dims; ++j) y[nb * dims + j] -= mean[j];
                     }
                     cblas_ssyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(dims), static_cast<int>(nb), 1.0f,
                                 y.data(), static_cast<int>(dims), 0.0f, prod.data(), static_cast<int>(dims));
+                    std::size_t k = 0;
                     for (std::size_t i = 0; i < dims; ++i)
-                        for (std::size_t j = i; j < dims; ++j) part[i * dims + j] += prod[i * dims + j];
+                        for (std::size_t j = i; j < dims; ++j) q[k++] += to_fixed(prod[i * dims + j], to_ec);
                 }
-                for (std::size_t i = 0; i < dims; ++i)
-                    for (std::size_t j = i; j < dims; ++j) sum[i * dims + j] += part[i * dims + j];
             }
-            // Accumulated in double, solved in float: the principal subspace is accurate to float
-            // round-off either way. Only the top K eigenvectors are computed (LAPACK SSYEVR);
-            // Eigen's full solver is the fallback should LAPACK fail.
-            a.resize(dims * dims);
-            for (std::size_t i = 0; i < dims; ++i)
-                for (std::size_t j = i; j < dims; ++j) a[i * dims + j] = a[j * dims + i] = static_cast<float>(sum[i * dims + j]);
-            Eigen::MatrixXf v;
-            if (top_eigenvectors(a, static_cast<int>(dims), static_cast<int>(K), top)) {
-                v = Eigen::Map<const Eigen::MatrixXf>(top.data(), static_cast<Eigen::Index>(dims), static_cast<Eigen::Index>(K));
-            } else {
-                for (std::size_t i = 0; i < dims; ++i)
-                    for (std::size_t j = i; j < dims; ++j) a[i * dims + j] = a[j * dims + i] = static_cast<float>(sum[i * dims + j]);
-                Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(
-                    Eigen::Map<const Eigen::MatrixXf>(a.data(), static_cast<Eigen::Index>(dims), static_cast<Eigen::Index>(dims)));
-                v = solver.eigenvectors().rowwise().reverse().leftCols(static_cast<Eigen::Index>(K));
+        });
+        dist::sum_in_place(std::span<std::uint64_t>(scatter.data(), gn * packed));
+
+        // The top-K eigenvectors, the group's clusters split over the processes (and their
+        // threads). Accumulated exactly, solved in float: the principal subspace is accurate to
+        // float round-off. Only the top K eigenvectors are computed (LAPACK SSYEVR); Eigen's full
+        // solver is the fallback should LAPACK fail.
+        const dist::Range cr = dist::my_range(gn);
+        parallel_for(cr.size(), 1, [&](std::size_t i0, std::size_t i1) {
+            thread_local std::vector<float> a, top;
+            for (std::size_t c = g0 + cr.begin + i0; c < g0 + cr.begin + i1; ++c) {
+                float* basis = model.basis.data() + c * K * dims;
+                if (first_moments[c * w1] == 0) {
+                    for (std::size_t k = 0; k < K; ++k)
+                        for (std::size_t j = 0; j < dims; ++j)
+                            basis[k * dims + j] = previous ? previous->basis_of(static_cast<int>(c), static_cast<int>(k))[j]
+                                                           : (j == k ? 1.0f : 0.0f);
+                    continue;
+                }
+                const std::uint64_t* q = scatter.data() + (c - g0) * packed;
+                const double from_ec = std::ldexp(1.0, ec[c]);
+                auto fill = [&] {
+                    a.resize(dims * dims);
+                    std::size_t k = 0;
+                    for (std::size_t i = 0; i < dims; ++i)
+                        for (std::size_t j = i; j < dims; ++j)
+                            a[i * dims + j] = a[j * dims + i] = static_cast<float>(from_fixed(q[k++], from_ec));
+                };
+                fill();
+                Eigen::MatrixXf v;
+                if (top_eigenvectors(a, static_cast<int>(dims), static_cast<int>(K), top)) {
+                    v = Eigen::Map<const Eigen::MatrixXf>(top.data(), static_cast<Eigen::Index>(dims), static_cast<Eigen::Index>(K));
+                } else {
+                    fill();
+                    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXf> solver(
+                        Eigen::Map<const Eigen::MatrixXf>(a.data(), static_cast<Eigen::Index>(dims), static_cast<Eigen::Index>(dims)));
+                    v = solver.eigenvectors().rowwise().reverse().leftCols(static_cast<Eigen::Index>(K));
+                }
+                for (std::size_t k = 0; k < K; ++k) {
+                    Eigen::VectorXd e = v.col(static_cast<Eigen::Index>(k)).cast<double>();
+                    // Sign convention: the entry of largest magnitude is positive.
+                    Eigen::Index arg = 0;
+                    e.cwiseAbs().maxCoeff(&arg);
+                    if (e(arg) < 0) e = -e;
+                    e.normalize();
+                    for (std::size_t j = 0; j < dims; ++j) basis[k * dims + j] = static_cast<float>(e(Eigen::Index(j)));
+                }
             }
-            for (std::size_t k = 0; k < K; ++k) {
-                Eigen::VectorXd e = v.col(static_cast<Eigen::Index>(k)).cast<double>();
-                // Sign convention: the entry of largest magnitude is positive.
-                Eigen::Index arg = 0;
-                e.cwiseAbs().maxCoeff(&arg);
-                if (e(arg) < 0) e = -e;
-                e.normalize();
-                for (std::size_t j = 0; j < dims; ++j) basis[k * dims + j] = static_cast<float>(e(Eigen::Index(j)));
+        });
+        if (dist::world().distributed()) {
+            const float* mine_first = model.basis.data() + (g0 + cr.begin) * K * dims;
+            bases.insert(bases.end(), mine_first, mine_first + cr.size() * K * dims);
+        }
+    }
+    if (dist::world().distributed()) {
+        // Each process's bases, group by group: gather them all, then put them in cluster order.
+        std::vector<std::size_t> sent;
+        const std::vector<std::uint8_t> all = dist::allgather(
+            std::span<const std::uint8_t>(reinterpret_cast<const std::uint8_t*>(bases.data()), bases.size() * sizeof(float)), &sent);
+        std::vector<std::size_t> at(sent.size(), 0);
+        for (std::size_t r = 1; r < sent.size(); ++r) at[r] = at[r - 1] + sent[r - 1];
+        const int P = dist::world().size;
+        for (std::size_t g0 = 0; g0 < C; g0 += group) {
+            const std::size_t gn = std::min(group, C - g0);
+            for (int r = 0; r < P; ++r) {
+                const dist::Range cr = dist::split(gn, r, P);
+                const std::size_t bytes = cr.size() * K * dims * sizeof(float);
+                std::memcpy(model.basis.data() + (g0 + cr.begin) * K * dims, all.data() + at[static_cast<std::size_t>(r)], bytes);
+                at[static_cast<std::size_t>(r)] += bytes;
             }
         }
-    });
-    return model;
-}
-
-// --- the fit over the processes of dist::world() ------------------------------------------
-// Every rank holds all rows (it read the whole SLF). The reassignment is split by whole blocks
-// of kAssignBlockRows rows (each block's rows, SGEMM and error sum are those of one process),
-// the fit by clusters (each cluster's sums, covariance and eigen-solve are those of one
-// process); results are gathered in rank order, and the total error is the fixed-order sum of
-// the per-block errors. So every rank ends each iteration with the one-process bits.
-
-void assign_rows_shared(const FitData& d, const LocalPcaModel& model, Assignment& a) {
-    if (!dist::world().distributed()) return assign_rows(d, model, a);
-    const std::size_t n = d.rows.size(), K = static_cast<std::size_t>(model.components);
-    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
-    const dist::Range br = dist::my_range(blocks);
-    const std::size_t r0 = std::min(n, br.begin * kAssignBlockRows), r1 = std::min(n, br.end * kAssignBlockRows);
-    FitData mine;
-    mine.data = d.data;
-    mine.stride = d.stride;
-    mine.columns = d.columns;
-    mine.rows.assign(d.rows.begin() + static_cast<std::ptrdiff_t>(r0), d.rows.begin() + static_cast<std::ptrdiff_t>(r1));
-    Assignment part;
-    if (!mine.rows.empty()) assign_rows(mine, model, part);
-    // Per-block error sums, as assign_rows adds them (row order from 0).
-    std::vector<double> block_error(br.size(), 0.0);
-    for (std::size_t b = 0; b < br.size(); ++b) {
-        double sum = 0;
-        for (std::size_t r = b * kAssignBlockRows; r < std::min(r1 - r0, (b + 1) * kAssignBlockRows); ++r) sum += part.error[r];
-        block_error[b] = sum;
     }
-    a.cluster = dist::allgather<std::uint32_t>(part.cluster);
-    a.weights = dist::allgather<float>(part.weights);
-    a.error = dist::allgather<double>(part.error);
-    SLF_CHECK(a.cluster.size() == n && a.weights.size() == n * K && a.error.size() == n);
-    const std::vector<double> total = dist::ordered_sum(block_error, blocks, 1);
-    a.total_error = 0;
-    a.total_error += total[0];  // assign_rows adds the block sums to 0 in block order
-}
-
-Assignment assign_rows_shared(const FitData& d, const LocalPcaModel& model) {
-    Assignment a;
-    assign_rows_shared(d, model, a);
-    return a;
-}
-
-LocalPcaModel fit_clusters_shared(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters, int components,
-                                  const LocalPcaModel* previous) {
-    if (!dist::world().distributed()) return fit_clusters(d, cluster, clusters, components, previous);
-    const dist::Range cr = dist::my_range(static_cast<std::size_t>(clusters));
-    LocalPcaModel model = fit_cluster_range(d, cluster, clusters, components, previous, cr.begin, cr.end);
-    const std::size_t dims = static_cast<std::size_t>(model.dims), K = static_cast<std::size_t>(components);
-    std::span<const float> mean(model.mean.data() + cr.begin * dims, cr.size() * dims);
-    std::span<const float> basis(model.basis.data() + cr.begin * K * dims, cr.size() * K * dims);
-    model.mean = dist::allgather<float>(mean);
-    model.basis = dist::allgather<float>(basis);
-    SLF_CHECK(model.mean.size() == static_cast<std::size_t>(clusters) * dims && model.basis.size() == static_cast<std::size_t>(clusters) * K * dims);
     return model;
 }
 
 }  // namespace
+
+LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters,
+                           int components, const LocalPcaModel* previous) {
+    SLF_CHECK(!dist::world().distributed(), "fit_clusters: one process only (the fit's processes use fit_local)");
+    const std::size_t n = d.rows.size();
+    return fit_local(d, 0, std::max<std::size_t>(n, 1), n, stage_moments(d).bound, cluster, clusters, components, previous,
+                     FitOptions::kScatterBytes);
+}
 
 std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::size_t sample_rows, std::uint64_t seed) {
     const std::size_t n = d.rows.size(), dims = d.dims(), C = static_cast<std::size_t>(clusters);
@@ -510,6 +620,31 @@ std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::
 
 namespace {
 
+// The stage rows of the `take` largest errors over all processes (ties: the lower row), largest
+// first; `error` holds this process's rows, the stage's rows from `first` on.
+std::vector<std::uint64_t> rows_of_largest_error(const std::vector<double>& error, std::size_t first, std::size_t take) {
+    auto before = [](double ea, std::uint64_t a, double eb, std::uint64_t b) { return ea != eb ? ea > eb : a < b; };
+    std::vector<std::uint32_t> local(error.size());
+    std::iota(local.begin(), local.end(), 0u);
+    const std::size_t mine = std::min(take, local.size());
+    std::partial_sort(local.begin(), local.begin() + static_cast<std::ptrdiff_t>(mine), local.end(),
+                      [&](std::uint32_t a, std::uint32_t b) { return before(error[a], a, error[b], b); });
+    std::vector<double> errors(mine);
+    std::vector<std::uint64_t> rows(mine);
+    for (std::size_t i = 0; i < mine; ++i) errors[i] = error[local[i]], rows[i] = first + local[i];
+    if (!dist::world().distributed()) return rows;
+    errors = dist::allgather<double>(errors);
+    rows = dist::allgather<std::uint64_t>(rows);
+    std::vector<std::size_t> at(rows.size());
+    std::iota(at.begin(), at.end(), std::size_t(0));
+    const std::size_t keep = std::min(take, at.size());
+    std::partial_sort(at.begin(), at.begin() + static_cast<std::ptrdiff_t>(keep), at.end(),
+                      [&](std::size_t a, std::size_t b) { return before(errors[a], rows[a], errors[b], rows[b]); });
+    std::vector<std::uint64_t> out(keep);
+    for (std::size_t i = 0; i < keep; ++i) out[i] = rows[at[i]];
+    return out;
+}
+
 // --- the schedule --------------------------------------------------------------------------
 
 // One stage: the rows it fits (indices into the full FitData's rows; empty with `all`) and its
@@ -520,21 +655,21 @@ struct Stage {
     int max_iterations = 0;
 };
 
-// A subsample stage's rows copied out of the full data, contiguous and restricted to the
-// columns (rows x dims floats): the stage's iterations then read them in order instead of
-// gathering scattered rows of the whole SLF. The values and their order are those of the rows
+// This process's share of a subsample stage's rows copied out of the full data, contiguous and
+// restricted to the columns (rows x dims floats): the stage's iterations then read them in
+// order instead of gathering scattered rows of the whole SLF. The values and their order are those of the rows
 // picked, so every sum, and the fit, is the same as over the rows in place.
 struct StageData {
     std::vector<float> values;
     FitData fit;
 };
 
-std::unique_ptr<StageData> stage_data(const FitData& d, const Stage& s) {
+std::unique_ptr<StageData> stage_data(const FitData& view, LocalRows lr) {
     auto sub = std::make_unique<StageData>();
-    const std::size_t dims = d.dims(), n = s.pick.size();
+    const std::size_t dims = view.dims(), n = lr.size();
     sub->values.resize(n * dims);
     parallel_for(n, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
-        for (std::size_t r = b; r < e; ++r) gather_row(d, s.pick[r], nullptr, sub->values.data() + r * dims);
+        for (std::size_t r = b; r < e; ++r) gather_row(view, lr.begin + r, nullptr, sub->values.data() + r * dims);
     });
     sub->fit.data = sub->values.data();
     sub->fit.stride = dims;
@@ -615,6 +750,7 @@ std::uint64_t fit_identity(const FitData& d, const FitOptions& o) {
     h = mix64(h, static_cast<std::uint64_t>(o.warm_start_growth));
     h = mix64(h, static_cast<std::uint64_t>(o.final_max_iterations));
     h = mix_bits(h, o.stable_fraction);
+    h = mix64(h, o.shard_rows);
     h = mix64(h, o.initial_assignment.size());
     for (auto c : o.initial_assignment) h = mix64(h, c);
     return h;
@@ -757,6 +893,8 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         throw Error("local PCA", fmt::format("at most as many components as dimensions D = {}", dims),
                     fmt::format("{} components", K));
     if (options.max_iterations < 1) throw Error("local PCA", "at least 1 iteration", std::to_string(options.max_iterations));
+    if (options.shard_rows == 0 || options.shard_rows % kAssignBlockRows != 0)
+        throw Error("local PCA", fmt::format("rows per shard a positive multiple of {}", kAssignBlockRows), std::to_string(options.shard_rows));
     if (!options.initial_assignment.empty()) {
         if (options.initial_assignment.size() != n)
             throw Error("local PCA", fmt::format("an initial assignment of {} rows", n),
@@ -767,7 +905,11 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     }
 
     FitResult result;
-    global_mean(d, &result.data_energy);
+    // This process's rows of the last stage (all rows), and their moments over all processes.
+    const LocalRows all_local = local_rows(n, options.shard_rows);
+    const FitData d_local = slice_rows(d, all_local);
+    const StageMoments all_moments = stage_moments(d_local);
+    result.data_energy = all_moments.energy;
     const std::size_t sample_rows = options.seed_rows > 0
                                         ? options.seed_rows
                                         : std::max(FitOptions::kSeedRowsPerCluster * static_cast<std::size_t>(C),
@@ -844,35 +986,49 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     for (std::size_t s = first_stage; s < stages.size(); ++s) {
         const auto t_stage = std::chrono::steady_clock::now();
         const Stage& stage = stages[s];
+        // The stage's rows: `view` holds all of them (seeding and re-seeding read it), `mine`
+        // this process's share (for a subsample, copied out contiguous).
+        FitData picked;
+        if (!stage.all) {
+            picked.data = d.data;
+            picked.stride = d.stride;
+            picked.columns = d.columns;
+            picked.rows.resize(stage.pick.size());
+            for (std::size_t i = 0; i < stage.pick.size(); ++i) picked.rows[i] = d.rows[stage.pick[i]];
+        }
+        const FitData& view = stage.all ? d : picked;
+        const std::size_t sn = view.rows.size();
+        const LocalRows lr = stage.all ? all_local : local_rows(sn, options.shard_rows);
         std::unique_ptr<StageData> owned;
-        if (!stage.all) owned = stage_data(d, stage);
-        const FitData& sd = owned ? owned->fit : d;
-        const std::size_t sn = sd.rows.size();
-        double energy = result.data_energy;
-        if (owned) global_mean(sd, &energy);
-        energy = std::max(energy, std::numeric_limits<double>::min());
+        if (!stage.all) owned = stage_data(view, lr);
+        const FitData& mine = owned ? owned->fit : d_local;
+        const StageMoments moments = stage.all ? all_moments : stage_moments(mine);
+        const double energy = std::max(moments.energy, std::numeric_limits<double>::min());
 
         int iteration0 = 0;
         if (s == first_stage && resume) {
             iteration0 = first_iteration;
-            state.current = assign_rows_shared(sd, state.model);
+            assign_local(mine, state.model, state.current);
             state.prev_error = state.current.total_error;
         } else if (state.have_model) {
-            state.current = assign_rows_shared(sd, state.model);  // the previous stage's model on these rows
+            assign_local(mine, state.model, state.current);  // the previous stage's model on these rows
             state.prev_error = state.current.total_error;
         } else if (!options.initial_assignment.empty()) {
             state.current = Assignment{};
-            state.current.cluster = options.initial_assignment;
+            state.current.cluster.assign(options.initial_assignment.begin() + static_cast<std::ptrdiff_t>(lr.begin),
+                                         options.initial_assignment.begin() + static_cast<std::ptrdiff_t>(lr.end));
             // Errors only serve to re-seed empty clusters (rows of largest error first): use the
             // distance to the origin, computed only when some cluster starts empty.
-            state.current.error.assign(n, 0.0);
-            std::vector<std::size_t> count(static_cast<std::size_t>(C), 0);
+            const std::size_t ln = lr.size();
+            state.current.error.assign(ln, 0.0);
+            std::vector<std::uint64_t> count(static_cast<std::size_t>(C), 0);
             for (auto c : state.current.cluster) ++count[c];
-            if (std::find(count.begin(), count.end(), std::size_t(0)) != count.end())
-                parallel_for(n, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
+            dist::sum_in_place(count);
+            if (std::find(count.begin(), count.end(), std::uint64_t(0)) != count.end())
+                parallel_for(ln, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
                     std::vector<float> row(dims);
                     for (std::size_t r = b; r < e; ++r) {
-                        gather_row(d, r, nullptr, row.data());
+                        gather_row(mine, r, nullptr, row.data());
                         double acc = 0;
                         for (float v : row) acc += double(v) * v;
                         state.current.error[r] = acc;
@@ -880,15 +1036,15 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 });
         } else {
             const auto t0 = std::chrono::steady_clock::now();
-            std::vector<std::uint32_t> seeds = kmeans_pp_seeds(sd, C, sample_rows, options.seed);
+            std::vector<std::uint32_t> seeds = kmeans_pp_seeds(view, C, sample_rows, options.seed);
             LocalPcaModel seed_model;
             seed_model.clusters = C;
             seed_model.components = 0;
             seed_model.dims = static_cast<int>(dims);
             seed_model.mean.resize(static_cast<std::size_t>(C) * dims);
             for (int c = 0; c < C; ++c)
-                gather_row(sd, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * dims);
-            state.current = assign_rows_shared(sd, seed_model);
+                gather_row(view, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * dims);
+            assign_local(mine, seed_model, state.current);
             result.seconds_seeding = seconds_since(t0);
         }
 
@@ -897,25 +1053,20 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         Assignment spare;
         for (int it = iteration0 + 1; it <= stage.max_iterations && !stage_done; ++it) {
             const auto t0 = std::chrono::steady_clock::now();
-            LocalPcaModel next = fit_clusters_shared(sd, state.current.cluster, C, K, state.have_model ? &state.model : nullptr);
+            std::vector<std::uint64_t> count;
+            LocalPcaModel next = fit_local(mine, lr.begin, options.shard_rows, sn, moments.bound, state.current.cluster, C, K,
+                                           state.have_model ? &state.model : nullptr, options.scatter_bytes, &count);
             IterationReport rep;
             rep.seconds_fit = seconds_since(t0);
             // Empty clusters: re-seed each at a distinct row of largest current error.
-            std::vector<std::size_t> count(static_cast<std::size_t>(C), 0);
-            for (auto c : state.current.cluster) ++count[c];
             std::vector<int> empty;
             for (int c = 0; c < C; ++c)
                 if (count[static_cast<std::size_t>(c)] == 0) empty.push_back(c);
             if (!empty.empty()) {
-                std::vector<std::uint32_t> by_error(sn);
-                std::iota(by_error.begin(), by_error.end(), 0u);
-                const std::size_t take = std::min(empty.size(), sn);
-                const auto& err = state.current.error;
-                std::partial_sort(by_error.begin(), by_error.begin() + static_cast<std::ptrdiff_t>(take), by_error.end(),
-                                  [&](std::uint32_t a, std::uint32_t b) { return err[a] != err[b] ? err[a] > err[b] : a < b; });
-                for (std::size_t i = 0; i < take; ++i) {
+                const std::vector<std::uint64_t> by_error = rows_of_largest_error(state.current.error, lr.begin, std::min(empty.size(), sn));
+                for (std::size_t i = 0; i < by_error.size(); ++i) {
                     const int c = empty[i];
-                    gather_row(sd, by_error[i], nullptr, next.mean.data() + static_cast<std::size_t>(c) * dims);
+                    gather_row(view, by_error[i], nullptr, next.mean.data() + static_cast<std::size_t>(c) * dims);
                     for (int k = 0; k < K; ++k)
                         for (std::size_t j = 0; j < dims; ++j)
                             next.basis[(static_cast<std::size_t>(c) * K + k) * dims + j] = j == static_cast<std::size_t>(k) ? 1.0f : 0.0f;
@@ -923,7 +1074,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             }
             const auto t1 = std::chrono::steady_clock::now();
             Assignment& assigned = spare;  // its buffers are reused from iteration to iteration
-            assign_rows_shared(sd, next, assigned);
+            assign_local(mine, next, assigned);
             rep.seconds_assign = seconds_since(t1);
             rep.iteration = it;
             rep.stage = static_cast<int>(s);
@@ -931,7 +1082,9 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             rep.error = assigned.total_error;
             rep.relative_rms = std::sqrt(assigned.total_error / energy);
             rep.reseeded = empty.size();
-            for (std::size_t r = 0; r < sn; ++r) rep.moved += assigned.cluster[r] != state.current.cluster[r];
+            std::uint64_t moved = 0;
+            for (std::size_t r = 0; r < lr.size(); ++r) moved += assigned.cluster[r] != state.current.cluster[r];
+            rep.moved = dist::sum(moved);
             rep.seconds = seconds_since(t0);
             if (state.have_model && assigned.total_error > state.prev_error) {
                 rep.accepted = false;
@@ -961,8 +1114,14 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         result.stages[s].seconds += seconds_since(t_stage);
     }
     if (first_stage == stages.size()) {  // resumed a finished fit: its assignment again
-        state.current = assign_rows_shared(d, state.model);
+        assign_local(d_local, state.model, state.current);
         result.stages.back().rows = n;
+    }
+    if (dist::world().distributed()) {  // every process's rows, in row order
+        state.current.cluster = dist::allgather<std::uint32_t>(state.current.cluster);
+        state.current.weights = dist::allgather<float>(state.current.weights);
+        state.current.error = dist::allgather<double>(state.current.error);
+        SLF_CHECK(state.current.cluster.size() == n && state.current.error.size() == n);
     }
     for (const auto& r : reports)
         (static_cast<std::size_t>(r.stage) + 1 == stages.size() ? result.iterations : result.warm_start_iterations).push_back(r);

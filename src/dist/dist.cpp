@@ -31,10 +31,11 @@ void write_traffic() {
         const Traffic& t = g_traffic;
         std::fprintf(f,
                      "{\"ranks\": %d, \"broadcast_calls\": %llu, \"broadcast_bytes\": %llu, \"allgather_calls\": %llu, "
-                     "\"allgather_bytes\": %llu, \"sum_calls\": %llu, \"to_root_messages\": %llu, \"to_root_bytes\": %llu}\n",
+                     "\"allgather_bytes\": %llu, \"sum_calls\": %llu, \"sum_bytes\": %llu, \"to_root_messages\": %llu, "
+                     "\"to_root_bytes\": %llu}\n",
                      g_world.size, (unsigned long long)t.broadcast_calls, (unsigned long long)t.broadcast_bytes,
                      (unsigned long long)t.allgather_calls, (unsigned long long)t.allgather_bytes,
-                     (unsigned long long)t.sum_calls, (unsigned long long)t.to_root_messages,
+                     (unsigned long long)t.sum_calls, (unsigned long long)t.sum_bytes, (unsigned long long)t.to_root_messages,
                      (unsigned long long)t.to_root_bytes);
         std::fclose(f);
     }
@@ -215,9 +216,42 @@ std::uint64_t sum(std::uint64_t mine) {
         std::uint64_t out = 0;
         MPI_Allreduce(&mine, &out, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
         ++g_traffic.sum_calls;
+        g_traffic.sum_bytes += sizeof out;
         return out;
     }
 #endif
+    return mine;
+}
+
+void sum_in_place(std::span<std::uint64_t> values) {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1) {
+        // In pieces whose count fits MPI's int.
+        constexpr std::size_t kPiece = std::size_t(1) << 28;
+        for (std::size_t at = 0; at < values.size(); at += kPiece) {
+            const int count = static_cast<int>(std::min(kPiece, values.size() - at));
+            MPI_Allreduce(MPI_IN_PLACE, values.data() + at, count, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+        }
+        ++g_traffic.sum_calls;
+        g_traffic.sum_bytes += values.size_bytes();
+    }
+#endif
+    (void)values;
+}
+
+void max_in_place(std::span<double> values) {
+#ifdef SLF_HAVE_MPI
+    if (g_mpi && g_world.size > 1 && !values.empty()) {
+        MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+        ++g_traffic.sum_calls;
+        g_traffic.sum_bytes += values.size_bytes();
+    }
+#endif
+    (void)values;
+}
+
+double max(double mine) {
+    max_in_place(std::span<double>(&mine, 1));
     return mine;
 }
 

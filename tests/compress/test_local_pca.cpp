@@ -293,6 +293,39 @@ TEST(Compress, DeterministicAcrossThreadCounts) {
     EXPECT_EQ(one.stats.iterations.size(), two.stats.iterations.size());
 }
 
+// The fit's statistics are exact fixed-point sums, so the order in which rows, batches and
+// cluster groups enter them changes nothing: small shards (many batch boundaries) give the same
+// result at 1 and 2 threads, and fitting the clusters one group at a time (each its own scatter
+// buffer and sum) gives the bits of fitting them all at once.
+TEST(LocalPca, TheFitDoesNotDependOnThreadsOrClusterGroups) {
+    Matrix m = piecewise_low_rank(3000, 24, 6, 2, 5);
+    FitOptions o;
+    o.clusters = 6, o.components = 2, o.shard_rows = 512;
+    FitResult one, two, grouped;
+    {
+        ThreadLimit limit(1);
+        one = fit_local_pca(m.fit_data(), o);
+    }
+    {
+        ThreadLimit limit(2);
+        two = fit_local_pca(m.fit_data(), o);
+        FitOptions g = o;
+        g.scatter_bytes = 1;  // one cluster per group
+        grouped = fit_local_pca(m.fit_data(), g);
+    }
+    for (const FitResult* r : {&two, &grouped}) {
+        EXPECT_EQ(r->model.mean, one.model.mean);
+        EXPECT_EQ(r->model.basis, one.model.basis);
+        EXPECT_EQ(r->assignment.cluster, one.assignment.cluster);
+        EXPECT_EQ(r->assignment.total_error, one.assignment.total_error);
+        EXPECT_EQ(r->iterations.size(), one.iterations.size());
+    }
+    EXPECT_LT(std::sqrt(one.assignment.total_error / one.data_energy), kExactRelativeRms);
+    // The shard size is part of the fit's definition: a multiple of the 256-row block.
+    o.shard_rows = 300;
+    EXPECT_THROW(fit_local_pca(m.fit_data(), o), Error);
+}
+
 TEST(Compress, RecoversPiecewiseLowRankSlfIncludingRim) {
     // Every texel is mean_c + B_c w over all 64 x 3 values (rim included): the fit sees the
     // in-disk values only, the rim fill must recover the rest.

@@ -65,12 +65,17 @@ bake-kill)
   cmp one.exr many.exr || fail "resumed bake differs from one process"
   ;;
 compress)
-  # A small baked Li (resampled to parabolic:8 by compress), 8 clusters x 2 components.
+  # A small baked Li (resampled to parabolic:8 by compress), 8 clusters x 2 components, in shards
+  # of 256 texels, so that every rank holds rows (and the last shard is short).
   "$SLF" --quiet bake incoming cushion-box --size 32 --directions hemicube:8 --spp 2 --tile 8 -o li.exr
-  CMP=(compress li.exr --clusters 8 --components 2 --threads 1)
-  "$SLF" --quiet "${CMP[@]}" -o one.slfc
-  mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc
+  CMP=(compress li.exr --clusters 8 --components 2 --threads 1 --shard-rows 256 --json)
+  "$SLF" --quiet "${CMP[@]}" -o one.slfc > one.json
+  grep -q '"valid_texels": \([6-9][0-9][0-9]\|[1-9][0-9][0-9][0-9]\)' one.json || fail "fewer texels than 3 shards: $(head -c 300 one.json)"
+  mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc > many.json
   cmp one.slfc many.slfc || fail "compression at $NP ranks differs from one process"
+  # The clusters fitted one at a time (each its own sum over the ranks): the same file.
+  mpi "$NP" "$SLF" --quiet "${CMP[@]}" --fit-scatter-bytes 1 -o grouped.slfc > /dev/null
+  cmp one.slfc grouped.slfc || fail "compression with clusters fitted one at a time at $NP ranks differs from one process"
   [ ! -e many.slfc.ckpt ] || fail "checkpoint left after a finished compression"
   ;;
 compress-subsample)

@@ -77,6 +77,25 @@ TEST(Dist, OrderedSumHasTheBitsOfTheSequentialSumAtAnyRankCount) {
     EXPECT_TRUE(differs);
 }
 
+// Integer sums and maxima are exact: every rank gets the same values whatever the rank count
+// (here the values of rank r are functions of r, so the expected sums are known).
+TEST(Dist, IntegerSumsAndMaximaAreExactOnEveryRank) {
+    const auto& w = dist::world();
+    std::vector<std::uint64_t> v(1000);
+    for (std::size_t i = 0; i < v.size(); ++i)
+        v[i] = static_cast<std::uint64_t>(static_cast<std::int64_t>(i) * (w.rank + 1) - 7);  // negatives wrap
+    dist::sum_in_place(v);
+    const std::int64_t ranks = w.size, rank_sum = ranks * (ranks + 1) / 2;
+    for (std::size_t i = 0; i < v.size(); ++i)
+        EXPECT_EQ(static_cast<std::int64_t>(v[i]), static_cast<std::int64_t>(i) * rank_sum - 7 * ranks) << i;
+    std::vector<double> m = {double(w.rank), -double(w.rank), 0.5};
+    dist::max_in_place(m);
+    EXPECT_EQ(m[0], double(w.size - 1));
+    EXPECT_EQ(m[1], 0.0);
+    EXPECT_EQ(m[2], 0.5);
+    EXPECT_EQ(dist::max(double(w.rank) * 2), double(w.size - 1) * 2);
+}
+
 TEST(Dist, WorkQueueHandsOutEveryIndexExactlyOnce) {
     const std::uint64_t count = 97;
     std::vector<std::uint64_t> got;

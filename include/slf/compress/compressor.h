@@ -39,6 +39,8 @@ struct CompressOptions {
     static constexpr int kFinalMaxIterations = 3;
     int warm_start_growth = 0;                                  // see FitOptions
     double stable_fraction = 0;                                 // see FitOptions
+    std::size_t shard_rows = FitOptions::kShardRows;           // see FitOptions (MPI work unit)
+    std::size_t scatter_bytes = FitOptions::kScatterBytes;     // see FitOptions
     // Fit checkpoint (see FitOptions::checkpoint), empty: none. The caller removes it after the
     // output is written (remove_fit_checkpoint).
     std::filesystem::path checkpoint;

@@ -15,7 +15,7 @@
 // Algorithm: k-means++ seeds on a subsample; every row goes to its nearest seed (for large data:
 // a coarse-to-fine schedule fits the model on nested random subsamples first, see FitOptions);
 // then alternate
-//  (a) per cluster: mean and top-K eigenvectors of the covariance (Eigen's self-adjoint solver),
+//  (a) per cluster: mean and top-K eigenvectors of the covariance (LAPACK SSYEVR),
 //  (b) every row to the cluster of least reconstruction error
 //        e(x, c) = ||x - mu_c||^2 - ||B_c^T (x - mu_c)||^2   (B_c orthonormal),
 //      computed for a block of rows against all clusters as one SGEMM X_block * [mu | B]
@@ -24,8 +24,10 @@
 // The total error never increases: an iteration that would increase it is discarded.
 //
 // Determinism: blocks are fixed (independent of the thread count), every block writes its own
-// outputs, reductions add per-block partials in block order; the result depends only on the data
-// and the seed.
+// outputs, error sums add per-block partials in block order, and the fit's per-cluster counts,
+// sums and scatter matrices are accumulated in fixed point (int64), whose sums are exact in any
+// order; the result depends only on the data, the seed and the shard size, not on the thread or
+// process count (docs/architecture.md, "Many processes").
 #pragma once
 
 #include <cstddef>
@@ -89,6 +91,16 @@ struct FitOptions {
     // Also stop a stage when at most this fraction of its rows changed cluster in an iteration
     // (the assignment is stable). 0: only the error tolerance (and "no row moved").
     double stable_fraction = 0;
+    // Rows per shard: the fixed unit in which every stage's rows are split over the processes of
+    // an MPI job (a positive multiple of kAssignBlockRows, 256). The result depends on it, but not
+    // on the process or thread count.
+    std::size_t shard_rows = kShardRows;
+    static constexpr std::size_t kShardRows = 65536;
+    // Most bytes of fixed-point scatter matrices held (and summed over the processes) at once:
+    // the clusters are fitted in groups of as many (all 128 at the default map, one at a time
+    // from about 8000 values per row). The result does not depend on it.
+    std::size_t scatter_bytes = kScatterBytes;
+    static constexpr std::size_t kScatterBytes = std::size_t(256) << 20;
     // Checkpoint file (docs/file-formats.md, "Compression checkpoints"), empty: none. Written
     // atomically after every iteration (the model and the reports so far); a fit started with
     // the same data and options resumes after the last finished iteration and gives a

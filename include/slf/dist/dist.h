@@ -79,6 +79,13 @@ std::vector<T> allgather(std::span<const T> mine) {
 
 // Integer sums are exact, so their order does not matter.
 std::uint64_t sum(std::uint64_t mine);
+// Every rank's vectors summed element by element, in place on every rank (same size
+// everywhere): exact modulo 2^64, so the result does not depend on the process count or the
+// reduction order (MPI_Allreduce). The fit's fixed-point statistics are summed this way.
+void sum_in_place(std::span<std::uint64_t> values);
+// The largest of every rank's values (exact): element by element in place, or one value.
+void max_in_place(std::span<double> values);
+double max(double mine);
 
 // A fixed decomposition of `count` units into contiguous ranges, one per rank, as even as
 // possible: rank r gets [begin, end).
@@ -134,14 +141,14 @@ Message receive_root();
 //   broadcast:  each broadcast's payload (std::string / vector sizes included);
 //   allgather:  each allgather's result (every rank's part; ordered_sum is an allgather of the
 //               partials); the counts exchanged first are not counted;
-//   sum:        the 8-byte integer sums;
+//   sum:        the integer sums (sum and sum_in_place: their payload, once per call) and max;
 //   to_root:    messages of send_to_root, sent (ranks > 0) or received (the root).
 // With the environment variable SLF_DIST_TRAFFIC=FILE, finalize() on the root writes its counts
 // there as JSON (benchmarks read it: bench/dist.cpp).
 struct Traffic {
     std::uint64_t broadcast_calls = 0, broadcast_bytes = 0;
     std::uint64_t allgather_calls = 0, allgather_bytes = 0;
-    std::uint64_t sum_calls = 0;
+    std::uint64_t sum_calls = 0, sum_bytes = 0;
     std::uint64_t to_root_messages = 0, to_root_bytes = 0;
 };
 const Traffic& traffic();
