@@ -195,7 +195,9 @@ int main(int argc, char** argv) {
                                    {"bytes_per_iteration_fixed", per_job},
                                    {"expected_per_row", "8 / 256 = 0.03125 (one double per 256-row block: its error)"},
                                    {"expected_fixed", "C (2 + D + D (D + 1) / 2) x 8 statistics + C K D x 4 bases + 8 "
-                                                      "(moved rows) = 19.56 MB at C = 128, K = 4, D = 192"}};
+                                                      "(moved rows): 13.02 MB at C = 128, K = 4 and the D = 156 fitted "
+                                                      "values of parabolic:8 (52 in-disk directions) measured here; 19.56 MB "
+                                                      "at D = 192 (64 directions, the model's target)"}};
 
         // --- compression: strong scaling at paper scale ------------------------------------------
         run(work, 0, "synth --size " + std::to_string(side) + " --directions parabolic:8 -o " + w + "paper.exr'", false);

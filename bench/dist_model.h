@@ -4,10 +4,10 @@
 //
 //   T_compute(P) = rows x core_seconds_per_row / P      (one core per rank; perfect balance)
 //   built (2026-12-21): an allreduce of S bytes of fixed-point cluster statistics (Rabenseifner's
-//   reduce-scatter + allgather), the allgather of the bases (M bytes) and of the per-block errors
-//   (E bytes), each allgather as P broadcasts (dist::allgather):
-//     T_comm(P)  = 2 S (P - 1) / P / B + 2 (M + E) / B + (3 log2(P) + 2 P log2(P)) alpha
-//   before (2026-12-16 to 12-20): an allgather of every row's assignment (A bytes):
+//   reduce-scatter + allgather), the allgathers (MPI_Allgatherv) of the bases (M bytes) and of the
+//   per-block errors (E bytes):
+//     T_comm(P)  = 2 S (P - 1) / P / B + (M + E) (P - 1) / P / B + (3 + 2) log2(P) alpha
+//   before (2026-12-16 to 12-20): an allgather of every row's assignment (A bytes) as P broadcasts:
 //     T_comm(P)  = 2 A (P - 1) / P / B + P log2(P) alpha
 //   speed-up(P) = T_compute(1) / (T_compute(P) + T_comm(P))  (no overlap of compute and messages)
 #pragma once
@@ -43,8 +43,8 @@ struct IterationModel {
     double compute(double p) const { return rows * core_seconds_per_row / p; }
     double comm_built(double p, const Network& n) const {
         if (p <= 1) return 0;
-        return 2 * statistics_bytes * (p - 1) / p / n.bytes_per_second + 2 * (bases_bytes + error_bytes) / n.bytes_per_second +
-               (3 * std::log2(p) + 2 * p * std::log2(p)) * n.latency_seconds;
+        return (2 * statistics_bytes + bases_bytes + error_bytes) * (p - 1) / p / n.bytes_per_second +
+               5 * std::log2(p) * n.latency_seconds;
     }
     double comm_before(double p, const Network& n) const {
         if (p <= 1) return 0;
@@ -69,9 +69,9 @@ inline nlohmann::json assumptions_json() {
          "compute scales as 1/P (perfect balance: the rows are split in whole shards of 65536), no overlap of "
          "compute and communication",
          "built scheme: per iteration an allreduce of the per-cluster fixed-point statistics, C (2 + D + D (D + 1) / 2) "
-         "x 8 bytes (count, bound, sums, upper scatter), costing 2 S (P - 1) / P / B; the bases (C K D x 4 bytes) and "
-         "the per-256-row-block errors (the measured bytes per row) allgathered as P broadcasts of 2 m / B each in "
-         "all, P log2(P) latencies per allgather",
+         "x 8 bytes (count, bound, sums, upper scatter), costing 2 S (P - 1) / P / B + 3 log2(P) latencies; the bases "
+         "(C K D x 4 bytes) and the per-256-row-block errors (the measured bytes per row) allgathered (MPI_Allgatherv), "
+         "m (P - 1) / P / B + log2(P) latencies each",
          "the scheme before (2026-12-16 to 12-20): an allgather of every row's assignment, 4 + 4 K + 8 = 28 bytes per "
          "row (measured 28.03 on 2026-12-16), plus the means and bases",
          "10GbE: 1.1 GB/s sustained, 50 us latency; InfiniBand 100 Gb/s: 11 GB/s sustained, 2 us latency",

@@ -325,7 +325,7 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
         for (int l = 1; l < level_count; ++l) {
             SurfaceLightField coarse = downsample_level(fine ? *fine : slf, count, coarse_count);
             FitData cd = make_fit_data(coarse, columns, &coarse_count);
-            if (!cd.rows.empty()) store_level(l, coarse.width(), coarse.height(), cd, assign_rows(cd, model));
+            if (!cd.rows.empty()) store_level(l, coarse.width(), coarse.height(), cd, assign_rows_shared(cd, model));
             else store_level(l, coarse.width(), coarse.height(), cd, Assignment{});
             fine = std::move(coarse);
             count.swap(coarse_count);

@@ -549,6 +549,22 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
 
 }  // namespace
 
+Assignment assign_rows_shared(const FitData& d, const LocalPcaModel& model) {
+    Assignment a;
+    if (!dist::world().distributed()) {
+        assign_rows(d, model, a);
+        return a;
+    }
+    const std::size_t n = d.rows.size();
+    const dist::Range blocks = dist::my_range((n + kAssignBlockRows - 1) / kAssignBlockRows);
+    assign_local(slice_rows(d, {std::min(n, blocks.begin * kAssignBlockRows), std::min(n, blocks.end * kAssignBlockRows)}), model, a);
+    a.cluster = dist::allgather<std::uint32_t>(a.cluster);
+    a.weights = dist::allgather<float>(a.weights);
+    a.error = dist::allgather<double>(a.error);
+    SLF_CHECK(a.cluster.size() == n && a.error.size() == n);
+    return a;
+}
+
 LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters,
                            int components, const LocalPcaModel* previous) {
     SLF_CHECK(!dist::world().distributed(), "fit_clusters: one process only (the fit's processes use fit_local)");

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <list>
 #include <thread>
 
@@ -192,13 +193,26 @@ std::vector<std::uint8_t> allgather(std::span<const std::uint8_t> mine, std::vec
         std::uint64_t total = 0;
         for (auto s : sizes) total += s;
         std::vector<std::uint8_t> out(static_cast<std::size_t>(total));
-        // One broadcast per rank (counts may pass 2^31 in all, MPI_Allgatherv's int limit).
-        std::uint64_t at = 0;
-        for (int r = 0; r < n; ++r) {
-            const std::size_t s = static_cast<std::size_t>(sizes[static_cast<std::size_t>(r)]);
-            if (r == g_world.rank && s) std::memcpy(out.data() + at, mine.data(), s);
-            broadcast_raw(out.data() + at, s, r);
-            at += s;
+        if (total <= static_cast<std::uint64_t>(std::numeric_limits<int>::max())) {
+            // MPI_Allgatherv (its counts and displacements are ints).
+            std::vector<int> lengths(static_cast<std::size_t>(n)), displs(static_cast<std::size_t>(n));
+            int at = 0;
+            for (int r = 0; r < n; ++r) {
+                lengths[static_cast<std::size_t>(r)] = static_cast<int>(sizes[static_cast<std::size_t>(r)]);
+                displs[static_cast<std::size_t>(r)] = at;
+                at += lengths[static_cast<std::size_t>(r)];
+            }
+            MPI_Allgatherv(mine.data(), static_cast<int>(mine.size()), MPI_BYTE, out.data(), lengths.data(), displs.data(), MPI_BYTE,
+                           MPI_COMM_WORLD);
+        } else {
+            // One broadcast per rank (the counts pass MPI_Allgatherv's int limit).
+            std::uint64_t at = 0;
+            for (int r = 0; r < n; ++r) {
+                const std::size_t s = static_cast<std::size_t>(sizes[static_cast<std::size_t>(r)]);
+                if (r == g_world.rank && s) std::memcpy(out.data() + at, mine.data(), s);
+                broadcast_raw(out.data() + at, s, r);
+                at += s;
+            }
         }
         if (counts) counts->assign(sizes.begin(), sizes.end());
         ++g_traffic.allgather_calls;

@@ -172,6 +172,10 @@ FitResult fit_local_pca(const FitData& data, const FitOptions& options, const It
 Assignment assign_rows(const FitData& data, const LocalPcaModel& model);
 // The same into `out`, reusing its buffers.
 void assign_rows(const FitData& data, const LocalPcaModel& model, Assignment& out);
+// assign_rows with the work shared by the processes of dist::world() (collective; one process:
+// assign_rows): each assigns a run of whole kAssignBlockRows blocks, and every process gets all
+// rows' results, the bits of assign_rows.
+Assignment assign_rows_shared(const FitData& data, const LocalPcaModel& model);
 
 // Per-cluster mean and top-K principal components of the rows assigned to it. Clusters without
 // rows keep the mean and basis of `previous` (if given) or get a zero mean and unit basis.
