@@ -11,7 +11,7 @@ endif()
 
 # The slf command under mpirun against one process (tests/dist/mpi_cli.sh).
 if(SLF_MPI AND SLF_MPIEXEC)
-  foreach(case bake bake-kill compress compress-subsample generate precompute)
+  foreach(case bake bake-kill compress compress-kill compress-subsample generate precompute)
     foreach(np 2 3)
       add_test(NAME dist.mpi_cli_${case}_np${np}
         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_cli.sh ${SLF_MPIEXEC} $<TARGET_FILE:slf> ${np} ${case})

@@ -1,10 +1,15 @@
 #!/usr/bin/env bash
 # ctest (label mpi): `mpirun -np NP slf ...` against one process, byte for byte.
-#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress | compress-subsample | generate | precompute
+#   mpi_cli.sh MPIRUN SLF NP CASE      CASE: bake | bake-kill | compress | compress-kill | compress-subsample |
+#                                            generate | precompute
 # bake:      incoming and image bakes at NP ranks give the files of one process.
 # bake-kill: a rank SIGKILLed mid-bake fails the job (non-zero, no output); a rerun at another
 #            rank count resumes from the checkpoint to the one-process file.
-# compress-subsample: the same with the subsample stage of large inputs.
+# compress:  compression at NP ranks (small shards; clusters also fitted one group at a time)
+#            gives the file of one process.
+# compress-kill: a rank SIGKILLed mid-fit fails the job; a rerun at another rank count resumes
+#            from the root's fit checkpoint to the one-process file.
+# compress-subsample: the same as compress with the subsample stage of large inputs.
 # generate:  texel shards split over the ranks, gathered to the root: the one-process file.
 # precompute: a scene package at NP ranks, every file as one process writes it.
 set -euo pipefail
@@ -76,6 +81,37 @@ compress)
   # The clusters fitted one at a time (each its own sum over the ranks): the same file.
   mpi "$NP" "$SLF" --quiet "${CMP[@]}" --fit-scatter-bytes 1 -o grouped.slfc > /dev/null
   cmp one.slfc grouped.slfc || fail "compression with clusters fitted one at a time at $NP ranks differs from one process"
+  [ ! -e many.slfc.ckpt ] || fail "checkpoint left after a finished compression"
+  ;;
+compress-kill)
+  # A rank SIGKILLed mid-fit (after the root has checkpointed an iteration) fails the job with no
+  # output; a rerun at the other rank count resumes the fit to the one-process file.
+  "$SLF" --quiet synth --size 200 --directions parabolic:8 -o li.exr
+  CMP=(compress li.exr --clusters 64 --components 4 --tolerance 0 --iterations 25 --shard-rows 2048 --threads 1)
+  "$SLF" --quiet "${CMP[@]}" -o one.slfc --no-checkpoint
+  mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc &
+  job=$!
+  for _ in $(seq 1 3000); do
+    if [ -e many.slfc.ckpt ]; then break; fi
+    sleep 0.01
+  done
+  [ -e many.slfc.ckpt ] || fail "no checkpoint written"
+  launcher=$(pgrep -P "$job" -f "$MPIRUN" | head -n 1 || true)
+  [ -n "$launcher" ] || fail "no mpirun found"
+  victim=$(pgrep -P "$launcher" -f "$SLF" | tail -n 1 || true)
+  [ -n "$victim" ] || fail "no rank to kill (the fit finished first?)"
+  kill -9 "$victim"
+  set +e
+  wait "$job"
+  status=$?
+  set -e
+  [ "$status" -ne 0 ] || fail "the job succeeded although a rank was killed"
+  [ ! -e many.slfc ] || fail "a failed job left its output"
+  [ -e many.slfc.ckpt ] || fail "no checkpoint after the failed job"
+  NP2=$(( NP == 2 ? 3 : 2 ))
+  mpi "$NP2" "$SLF" --quiet "${CMP[@]}" --json -o many.slfc > resumed.json
+  grep -q '"resumed_iterations": [1-9]' resumed.json || fail "nothing resumed: $(head -c 300 resumed.json)"
+  cmp one.slfc many.slfc || fail "resumed compression differs from one process"
   [ ! -e many.slfc.ckpt ] || fail "checkpoint left after a finished compression"
   ;;
 compress-subsample)
