@@ -281,12 +281,15 @@ double ordered_total(std::span<const double> mine) {
 struct StageMoments {
     double energy = 0;
     double bound = 0;
+    std::vector<float> row_bound;  // per row of `mine`: its largest |x_j|
 };
 
 StageMoments stage_moments(const FitData& mine) {
     const std::size_t n = mine.rows.size(), dims = mine.dims();
     const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
     std::vector<double> energies(blocks, 0.0), bounds(blocks, 0.0);
+    StageMoments out;
+    out.row_bound.resize(n);
     parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
         std::vector<float> row(dims);
         for (std::size_t b = b0; b < b1; ++b) {
@@ -294,16 +297,18 @@ StageMoments stage_moments(const FitData& mine) {
             float m = 0;
             for (std::size_t r = b * kAssignBlockRows; r < std::min(n, (b + 1) * kAssignBlockRows); ++r) {
                 gather_row(mine, r, nullptr, row.data());
+                float rm = 0;
                 for (std::size_t j = 0; j < dims; ++j) {
                     e += double(row[j]) * row[j];
-                    m = std::max(m, std::abs(row[j]));
+                    rm = std::max(rm, std::abs(row[j]));
                 }
+                out.row_bound[r] = rm;
+                m = std::max(m, rm);
             }
             energies[b] = e;
             bounds[b] = m;
         }
     });
-    StageMoments out;
     out.energy = ordered_total(energies);
     double m = 0;
     for (double b : bounds) m = std::max(m, b);
@@ -348,17 +353,17 @@ inline double from_fixed(std::uint64_t q, double scale) { return static_cast<dou
 
 // The model fitted to the clustering `cluster` of this process's rows `mine` (the stage's rows
 // [first, first + mine.rows.size()), first a multiple of shard_rows), from the fixed-point
-// statistics of every process's rows. `stage_rows` and `bound` (the largest |x_j| of the
-// stage) size the fixed-point scales. Clusters without rows keep the mean and basis of
+// statistics of every process's rows. `stage_rows` and `moments` (the largest |x_j| of the
+// stage and of each of this process's rows) size the fixed-point scales. Clusters without rows keep the mean and basis of
 // `previous` (if given) or get a zero mean and unit basis. `counts` (if given): the rows per
 // cluster over all processes.
 LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shard_rows, std::size_t stage_rows,
-                        double bound, const std::vector<std::uint32_t>& cluster, int clusters, int components,
+                        const StageMoments& moments, const std::vector<std::uint32_t>& cluster, int clusters, int components,
                         const LocalPcaModel* previous, std::size_t scatter_bytes, std::vector<std::uint64_t>* counts = nullptr) {
     single_threaded_blas();
     const std::size_t n = mine.rows.size(), dims = mine.dims();
     SLF_CHECK(cluster.size() == n && clusters >= 1 && components >= 0 && static_cast<std::size_t>(components) <= dims);
-    SLF_CHECK(shard_rows > 0 && (n == 0 || first % shard_rows == 0));
+    SLF_CHECK(shard_rows > 0 && (n == 0 || first % shard_rows == 0) && moments.row_bound.size() == n);
     const std::size_t C = static_cast<std::size_t>(clusters), K = static_cast<std::size_t>(components);
 
     // Rows grouped by cluster, ascending within a cluster (counting sort).
@@ -386,7 +391,7 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
 
     // Counts, sums and largest |x_j| per cluster. A batch's sum counts as round(sum / 2^es):
     // with every |x_j| <= bound, a sum over all the stage's rows stays below 2^61.
-    const int es = fixed_point_exponent(double(stage_rows) * bound);
+    const int es = fixed_point_exponent(double(stage_rows) * moments.bound);
     const double to_es = std::ldexp(1.0, -es);
     const std::size_t w1 = 1 + dims;
     std::vector<std::uint64_t> first_moments(C * w1, 0);
@@ -403,10 +408,8 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
                 std::fill(part.begin(), part.end(), 0.0);
                 for (; o < e; ++o) {
                     gather_row(mine, order[o], nullptr, row.data());
-                    for (std::size_t j = 0; j < dims; ++j) {
-                        part[j] += row[j];
-                        largest = std::max(largest, std::abs(row[j]));
-                    }
+                    for (std::size_t j = 0; j < dims; ++j) part[j] += row[j];
+                    largest = std::max(largest, moments.row_bound[order[o]]);
                 }
                 for (std::size_t j = 0; j < dims; ++j) m[1 + j] += to_fixed(part[j], to_es);
             }
@@ -435,9 +438,9 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
     }
     if (K == 0) return model;
 
-    // Scatter about the cluster's mean, upper triangle packed row by row. A batch's SSYRK counts
-    // as round(p / 2^ec): |x_j - mu_j| <= 2 bound_c, so a cluster's sum stays below
-    // count 4 bound_c^2 (8: room for the float rounding of the SSYRK). Clusters go in groups
+    // Scatter about the cluster's mean, upper triangle packed row by row. A shard's sum of its
+    // batches' SSYRKs counts as round(p / 2^ec): |x_j - mu_j| <= 2 bound_c, so a cluster's sum
+    // stays below count 4 bound_c^2 (8: room for the float rounding). Clusters go in groups
     // whose scatter matrices fit scatter_bytes (a fixed grouping: every process the same; the
     // result does not depend on it).
     const std::size_t packed = dims * (dims + 1) / 2;
@@ -452,24 +455,34 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
         std::fill(scatter.begin(), scatter.end(), 0);
         parallel_for(gn, 1, [&](std::size_t i0, std::size_t i1) {
             thread_local std::vector<float> y, prod;
+            thread_local std::vector<double> part;
             y.resize(kSyrkRows * dims);
             prod.resize(dims * dims);
+            part.resize(dims * dims);
             for (std::size_t c = g0 + i0; c < g0 + i1; ++c) {
                 const float* mean = model.mean.data() + c * dims;
                 std::uint64_t* q = scatter.data() + (c - g0) * packed;
                 const double to_ec = std::ldexp(1.0, -ec[c]);
+                // The batches of one shard add up in double (in batch order), and each shard's
+                // sum enters the fixed-point scatter once.
                 for (std::size_t o = start[c]; o < start[c + 1];) {
-                    const std::size_t e = batch_end(c, o);
-                    std::size_t nb = 0;
-                    for (; o < e; ++o, ++nb) {
-                        gather_row(mine, order[o], nullptr, y.data() + nb * dims);
-                        for (std::size_t j = 0; j < dims; ++j) y[nb * dims + j] -= mean[j];
+                    const std::size_t shard = (first + order[o]) / shard_rows;
+                    std::fill(part.begin(), part.end(), 0.0);
+                    while (o < start[c + 1] && (first + order[o]) / shard_rows == shard) {
+                        const std::size_t e = batch_end(c, o);
+                        std::size_t nb = 0;
+                        for (; o < e; ++o, ++nb) {
+                            gather_row(mine, order[o], nullptr, y.data() + nb * dims);
+                            for (std::size_t j = 0; j < dims; ++j) y[nb * dims + j] -= mean[j];
+                        }
+                        cblas_ssyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(dims), static_cast<int>(nb), 1.0f,
+                                    y.data(), static_cast<int>(dims), 0.0f, prod.data(), static_cast<int>(dims));
+                        for (std::size_t i = 0; i < dims; ++i)
+                            for (std::size_t j = i; j < dims; ++j) part[i * dims + j] += prod[i * dims + j];
                     }
-                    cblas_ssyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(dims), static_cast<int>(nb), 1.0f,
-                                y.data(), static_cast<int>(dims), 0.0f, prod.data(), static_cast<int>(dims));
                     std::size_t k = 0;
                     for (std::size_t i = 0; i < dims; ++i)
-                        for (std::size_t j = i; j < dims; ++j) q[k++] += to_fixed(prod[i * dims + j], to_ec);
+                        for (std::size_t j = i; j < dims; ++j) q[k++] += to_fixed(part[i * dims + j], to_ec);
                 }
             }
         });
@@ -569,7 +582,7 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
                            int components, const LocalPcaModel* previous) {
     SLF_CHECK(!dist::world().distributed(), "fit_clusters: one process only (the fit's processes use fit_local)");
     const std::size_t n = d.rows.size();
-    return fit_local(d, 0, std::max<std::size_t>(n, 1), n, stage_moments(d).bound, cluster, clusters, components, previous,
+    return fit_local(d, 0, std::max<std::size_t>(n, 1), n, stage_moments(d), cluster, clusters, components, previous,
                      FitOptions::kScatterBytes);
 }
 
@@ -1018,7 +1031,9 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         std::unique_ptr<StageData> owned;
         if (!stage.all) owned = stage_data(view, lr);
         const FitData& mine = owned ? owned->fit : d_local;
-        const StageMoments moments = stage.all ? all_moments : stage_moments(mine);
+        StageMoments subsample_moments;
+        if (!stage.all) subsample_moments = stage_moments(mine);
+        const StageMoments& moments = stage.all ? all_moments : subsample_moments;
         const double energy = std::max(moments.energy, std::numeric_limits<double>::min());
 
         int iteration0 = 0;
@@ -1070,7 +1085,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         for (int it = iteration0 + 1; it <= stage.max_iterations && !stage_done; ++it) {
             const auto t0 = std::chrono::steady_clock::now();
             std::vector<std::uint64_t> count;
-            LocalPcaModel next = fit_local(mine, lr.begin, options.shard_rows, sn, moments.bound, state.current.cluster, C, K,
+            LocalPcaModel next = fit_local(mine, lr.begin, options.shard_rows, sn, moments, state.current.cluster, C, K,
                                            state.have_model ? &state.model : nullptr, options.scatter_bytes, &count);
             IterationReport rep;
             rep.seconds_fit = seconds_since(t0);
