@@ -19,6 +19,23 @@ trap 'rm -rf "$DIR"' EXIT
 cd "$DIR"
 mpi() { "$MPIRUN" --oversubscribe --allow-run-as-root -np "$1" "${@:2}"; }
 fail() { echo "FAIL: $*" >&2; exit 1; }
+# SIGKILLs one rank of the background job $1 (mpirun's last child, not mpirun), waits for the job
+# and checks that it failed, left no output $2 and kept its checkpoint $3.
+kill_a_rank() {
+  local job=$1 out=$2 ckpt=$3 launcher victim status
+  launcher=$(pgrep -P "$job" -f "$MPIRUN" | head -n 1 || true)
+  [ -n "$launcher" ] || fail "no mpirun found"
+  victim=$(pgrep -P "$launcher" -f "$SLF" | tail -n 1 || true)
+  [ -n "$victim" ] || fail "no rank to kill (the job finished first?)"
+  kill -9 "$victim"
+  set +e
+  wait "$job"
+  status=$?
+  set -e
+  [ "$status" -ne 0 ] || fail "the job succeeded although a rank was killed"
+  [ ! -e "$out" ] || fail "a failed job left its output"
+  [ -e "$ckpt" ] || fail "no checkpoint after the failed job"
+}
 
 case "$CASE" in
 bake)
@@ -51,18 +68,7 @@ bake-kill)
     if [ -e many.exr.ckpt ] && [ "$(stat -c %s many.exr.ckpt)" -gt $((6 * tile_bytes)) ]; then break; fi
     sleep 0.01
   done
-  launcher=$(pgrep -P "$job" -f "$MPIRUN" | head -n 1 || true)
-  [ -n "$launcher" ] || fail "no mpirun found"
-  victim=$(pgrep -P "$launcher" -f "$SLF" | tail -n 1 || true)
-  [ -n "$victim" ] || fail "no rank to kill (the bake finished first?)"
-  kill -9 "$victim"
-  set +e
-  wait "$job"
-  status=$?
-  set -e
-  [ "$status" -ne 0 ] || fail "the job succeeded although a rank was killed"
-  [ ! -e many.exr ] || fail "a failed job left its output"
-  [ -e many.exr.ckpt ] || fail "no checkpoint after the failed job"
+  kill_a_rank "$job" many.exr many.exr.ckpt
   # Resume at another rank count.
   NP2=$(( NP == 2 ? 3 : 2 ))
   mpi "$NP2" "$SLF" --quiet "${INC[@]}" --json -o many.exr > resumed.json
@@ -96,18 +102,7 @@ compress-kill)
     sleep 0.01
   done
   [ -e many.slfc.ckpt ] || fail "no checkpoint written"
-  launcher=$(pgrep -P "$job" -f "$MPIRUN" | head -n 1 || true)
-  [ -n "$launcher" ] || fail "no mpirun found"
-  victim=$(pgrep -P "$launcher" -f "$SLF" | tail -n 1 || true)
-  [ -n "$victim" ] || fail "no rank to kill (the fit finished first?)"
-  kill -9 "$victim"
-  set +e
-  wait "$job"
-  status=$?
-  set -e
-  [ "$status" -ne 0 ] || fail "the job succeeded although a rank was killed"
-  [ ! -e many.slfc ] || fail "a failed job left its output"
-  [ -e many.slfc.ckpt ] || fail "no checkpoint after the failed job"
+  kill_a_rank "$job" many.slfc many.slfc.ckpt
   NP2=$(( NP == 2 ? 3 : 2 ))
   mpi "$NP2" "$SLF" --quiet "${CMP[@]}" --json -o many.slfc > resumed.json
   grep -q '"resumed_iterations": [1-9]' resumed.json || fail "nothing resumed: $(head -c 300 resumed.json)"
