@@ -562,15 +562,22 @@ void read_primitive(GltfReader& r, int node_index, int mesh_index, int prim_inde
     std::vector<std::uint32_t> idx;
     if (prim.indices >= 0) {
         const std::vector<double> raw = read_accessor(r.model, prim.indices, 1, where + ", indices");
+        // glTF 2.0, 3.7.2.1: index accessors are UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT.
+        const int type = r.model.accessors[static_cast<std::size_t>(prim.indices)].componentType;
+        if (type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+            type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+            throw Error(fmt::format("{}, indices, accessor {}", where, prim.indices),
+                        "an unsigned integer component type (5121, 5123 or 5125)", std::to_string(type));
         idx.reserve(raw.size());
-        for (double d : raw) idx.push_back(static_cast<std::uint32_t>(d));
+        for (std::size_t i = 0; i < raw.size(); ++i) {
+            if (!(raw[i] >= 0 && raw[i] < static_cast<double>(positions.size()) && raw[i] == std::floor(raw[i])))
+                throw Error(where + ", indices", fmt::format("whole vertex indices below {}", positions.size()),
+                            fmt::format("{} at index {}", raw[i], i));
+            idx.push_back(static_cast<std::uint32_t>(raw[i]));
+        }
     } else {
         for (std::size_t i = 0; i < positions.size(); ++i) idx.push_back(static_cast<std::uint32_t>(i));
     }
-    for (std::size_t i = 0; i < idx.size(); ++i)
-        if (idx[i] >= positions.size())
-            throw Error(where + ", indices", fmt::format("vertex indices below {}", positions.size()),
-                        fmt::format("{} at index {}", idx[i], i));
     o.mesh.triangles = triangles_of(prim.mode, idx, where);
     if (o.mesh.triangles.empty()) {
         r.out.warnings.push_back(where + ": no triangles, skipped");
