@@ -25,10 +25,11 @@ namespace slf {
 
 namespace {
 
-// Rows per partial sum when fitting cluster means and covariances: a cluster's rows are split
-// into fixed chunks of this size, summed separately and combined in chunk order.
+// Rows per block of the checkpoint's identity digest (fit_identity), digested in parallel and
+// combined in block order.
 constexpr std::size_t kFitChunkRows = 8192;
-// Rows per SSYRK call inside a chunk (the float product is added to a double accumulator).
+// Most rows per SSYRK batch of the cluster fit (consecutive rows of one cluster within one shard;
+// a shard's batches add up in double before entering the fixed-point scatter).
 constexpr std::size_t kSyrkRows = 512;
 // Rows per block in seeding distance updates.
 constexpr std::size_t kSeedBlockRows = 1024;
