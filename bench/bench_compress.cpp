@@ -1,11 +1,13 @@
 // Benchmarks of the compressor (issues 3, 13 and 15):
 //  * paper scale (1024 x 1024 texels, parabolic 8 x 8, RGB, 128 clusters x 4 components), end
 //    to end as `slf compress` runs it (read the HALF EXR, compress with a checkpoint, write the
-//    .slfc), median of kRepeats runs, with the stage breakdown (read, resample, fit stages,
-//    rim fill, mip levels, quantisation and dilation, write; target <= 15 s on 2 cores), against
-//    the schedule before issue 15 (one 131072-row warm start, then up to 30 iterations on all
-//    rows to a 1e-3 tolerance: "today's converged result") on the same data, relative RMS side by
-//    side (target: within 2%), and the flops the run does against the SGEMM throughput;
+//    .slfc), medians over kRepeats seeds of the time and of the relative RMS, with the stage
+//    breakdown of seed 1 (read, resample, fit stages, rim fill, mip levels, quantisation and
+//    dilation, write; target <= 15 s on 2 cores), against the same schedule without the reduced
+//    warm start and against the schedule before issue 15 (one 131072-row warm start, then up to
+//    30 iterations on all rows to a 1e-3 tolerance: "today's converged result"), each over the
+//    same seeds and data (target: median relative RMS within 2%), and the flops the run does
+//    against the SGEMM throughput;
 //  * one reassignment pass against one cblas_sgemm of the same shape (n x D times D x C(K+1))
 //    into a 2 GB result, and against the same SGEMM blocked like the pass (256-row blocks into a
 //    cache-resident per-thread buffer), at 1 and 2 threads, median of kPassRepeats;
@@ -67,6 +69,7 @@ CompressOptions previous_schedule() {
     o.max_iterations = 30;
     o.tolerance = 1e-3;
     o.stable_fraction = 0;
+    o.warm_start_residual = 0;
     return o;
 }
 
@@ -107,12 +110,18 @@ nlohmann::json iterations_json(const std::vector<IterationReport>& its) {
 // the epilogues are left out (small against these).
 double run_gflop(const CompressStats& s, const CompressedSlf& c) {
     const double D = static_cast<double>(s.weighted_dims), N = double(c.clusters) * (c.components + 1);
+    // The reduced warm start: its stages in d dimensions, after a second moment (n D^2) and a
+    // projection (2 n D d) of each subsample stage's rows.
+    const double d = s.warm_start_dims > 0 ? double(s.warm_start_dims) : D;
     double flop = 0;
-    auto iteration = [&](const IterationReport& r) { flop += 2.0 * r.rows * D * N + double(r.rows) * D * (D + 1); };
-    for (const auto& r : s.warm_start_iterations) iteration(r);
-    for (const auto& r : s.iterations) iteration(r);
-    for (std::size_t i = 0; i < s.stages.size(); ++i)  // the pass that starts each stage
-        flop += 2.0 * s.stages[i].rows * D * (i == 0 ? double(c.clusters) : N);
+    auto iteration = [&](const IterationReport& r, double dims) { flop += 2.0 * r.rows * dims * N + double(r.rows) * dims * (dims + 1); };
+    for (const auto& r : s.warm_start_iterations) iteration(r, d);
+    for (const auto& r : s.iterations) iteration(r, D);
+    for (std::size_t i = 0; i < s.stages.size(); ++i) {  // the pass that starts each stage
+        const bool last = i + 1 == s.stages.size();
+        flop += 2.0 * s.stages[i].rows * (last ? D : d) * (i == 0 ? double(c.clusters) : N);
+        if (!last && s.warm_start_dims > 0) flop += double(s.stages[i].rows) * D * (D + 2 * d);
+    }
     for (std::size_t l = 1; l < c.levels.size(); ++l) {
         std::size_t valid = 0;
         for (auto v : c.levels[l].valid) valid += v;
@@ -178,49 +187,90 @@ Timed compress_and_write(const SurfaceLightField& slf, CompressOptions o, const 
     return t;
 }
 
-// The default schedule (kRepeats runs, median) against the previous one, on the same data.
-nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work, const std::string& name, int repeats,
-                              double read_seconds, CompressResult* keep = nullptr) {
-    std::vector<double> totals;
-    Timed best;
-    nlohmann::json runs = nlohmann::json::array();
-    for (int r = 0; r < repeats; ++r) {
-        Timed t = compress_and_write(slf, CompressOptions{}, work / (name + ".slfc"));
-        totals.push_back(t.seconds_compress_and_write + read_seconds);
-        runs.push_back({{"seconds_compress_and_write", t.seconds_compress_and_write}, {"seconds_write", t.seconds_write}});
-        if (r == 0 || t.seconds_compress_and_write <= best.seconds_compress_and_write) best = std::move(t);
+// One schedule run with seeds 1..seeds (the k-means++ seeding decides which local minimum a fit
+// ends in: at paper scale the relative RMS differs by up to 9% from seed to seed, more than the
+// schedules differ, so both the time and the error are medians over seeds, not repeats of one).
+struct ScheduleRuns {
+    std::vector<double> totals, rms;
+    Timed first;  // seed 1
+    nlohmann::json quality_first, runs = nlohmann::json::array();
+};
+
+ScheduleRuns run_schedule(const SurfaceLightField& slf, const fs::path& work, const std::string& name, const CompressOptions& base,
+                          int seeds, double read_seconds) {
+    ScheduleRuns out;
+    for (int s = 1; s <= seeds; ++s) {
+        CompressOptions o = base;
+        o.seed = static_cast<std::uint64_t>(s);
+        const fs::path file = work / fmt::format("{}_seed{}.slfc", name, s);
+        Timed t = compress_and_write(slf, o, file);
+        const nlohmann::json q = ratios_json(slf, t.result.compressed, file);
+        out.totals.push_back(t.seconds_compress_and_write + read_seconds);
+        out.rms.push_back(q["relative_rms"].get<double>());
+        out.runs.push_back({{"seed", s},
+                            {"seconds_compress_and_write", t.seconds_compress_and_write},
+                            {"seconds_write", t.seconds_write},
+                            {"relative_rms", q["relative_rms"]},
+                            {"warm_start_iterations", t.result.stats.warm_start_iterations.size()},
+                            {"warm_start_dims", t.result.stats.warm_start_dims},
+                            {"iterations", t.result.stats.iterations.size()}});
+        if (s == 1) out.first = std::move(t), out.quality_first = q;
     }
-    nlohmann::json now = ratios_json(slf, best.result.compressed, work / (name + ".slfc"));
-    Timed ref = compress_and_write(slf, previous_schedule(), work / (name + "_previous.slfc"));
-    nlohmann::json before = ratios_json(slf, ref.result.compressed, work / (name + "_previous.slfc"));
-    const double t_now = bench::median(totals), t_before = ref.seconds_compress_and_write + read_seconds;
-    const double rms_ratio = now["relative_rms"].get<double>() / before["relative_rms"].get<double>();
-    const double gflop = run_gflop(best.result.stats, best.result.compressed);
-    nlohmann::json breakdown = stats_json(best.result.stats, best.result.compressed);
+    return out;
+}
+
+// The default schedule against the same without the reduced warm start and against the schedule
+// before issue 15, each over the same seeds, on the same data.
+nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work, const std::string& name, int seeds,
+                              double read_seconds, CompressResult* keep = nullptr) {
+    ScheduleRuns now = run_schedule(slf, work, name, CompressOptions{}, seeds, read_seconds);
+    CompressOptions unreduced;
+    unreduced.warm_start_residual = 0;
+    ScheduleRuns full_dims = run_schedule(slf, work, name + "_unreduced", unreduced, seeds, read_seconds);
+    ScheduleRuns before = run_schedule(slf, work, name + "_previous", previous_schedule(), seeds, read_seconds);
+    const double t_now = bench::median(now.totals), t_full = bench::median(full_dims.totals), t_before = bench::median(before.totals);
+    const double rms_now = bench::median(now.rms), rms_full = bench::median(full_dims.rms), rms_before = bench::median(before.rms);
+    const double rms_ratio = rms_now / rms_before;
+    const double gflop = run_gflop(now.first.result.stats, now.first.result.compressed);
+    nlohmann::json breakdown = stats_json(now.first.result.stats, now.first.result.compressed);
     breakdown["seconds_read"] = read_seconds;
-    breakdown["seconds_write"] = best.seconds_write;
-    if (keep) *keep = std::move(best.result);
+    breakdown["seconds_write"] = now.first.seconds_write;
+    breakdown["warm_start_dims"] = now.first.result.stats.warm_start_dims;
     nlohmann::json j = {
+        {"seeds", seeds},
         {"end_to_end_seconds_median", t_now},
-        {"end_to_end_seconds_runs", totals},
-        {"runs", runs},
+        {"end_to_end_seconds_runs", now.totals},
+        {"relative_rms_median", rms_now},
+        {"runs", now.runs},
         {"seconds_read", read_seconds},
-        {"breakdown_fastest_run", breakdown},
-        {"quality", now},
-        {"gflop", gflop},
+        {"breakdown_seed_1", breakdown},
+        {"quality_seed_1", now.quality_first},
+        {"gflop_seed_1", gflop},
+        {"unreduced_warm_start",
+         {{"end_to_end_seconds_median", t_full},
+          {"relative_rms_median", rms_full},
+          {"runs", full_dims.runs},
+          {"breakdown_seed_1", stats_json(full_dims.first.result.stats, full_dims.first.result.compressed)}}},
         {"previous_schedule",
-         {{"end_to_end_seconds", t_before},
-          {"breakdown", stats_json(ref.result.stats, ref.result.compressed)},
-          {"quality", before},
-          {"gflop", run_gflop(ref.result.stats, ref.result.compressed)}}},
+         {{"end_to_end_seconds_median", t_before},
+          {"relative_rms_median", rms_before},
+          {"runs", before.runs},
+          {"breakdown_seed_1", stats_json(before.first.result.stats, before.first.result.compressed)},
+          {"quality_seed_1", before.quality_first},
+          {"gflop_seed_1", run_gflop(before.first.result.stats, before.first.result.compressed)}}},
         {"speedup_over_previous", t_before / t_now},
+        {"speedup_over_unreduced", t_full / t_now},
         {"relative_rms_over_previous", rms_ratio},
+        {"relative_rms_over_unreduced", rms_now / rms_full},
+        {"relative_rms_over_previous_seed_1", now.rms.front() / before.rms.front()},
         {"target_seconds_at_most", kTargetSeconds},
         {"target_relative_rms_over_previous_at_most", kTargetRmsRatio},
         {"met_time", t_now <= kTargetSeconds},
         {"met_quality", rms_ratio <= kTargetRmsRatio}};
-    std::printf("%s: %.1f s end to end (previous schedule %.1f s), relative RMS %.5f (previous %.5f, ratio %.4f)\n", name.c_str(),
-                t_now, t_before, now["relative_rms"].get<double>(), before["relative_rms"].get<double>(), rms_ratio);
+    if (keep) *keep = std::move(now.first.result);
+    std::printf("%s: medians over %d seeds: %.1f s end to end, relative RMS %.5f; without the reduced warm start %.1f s, %.5f; "
+                "previous schedule %.1f s, %.5f (ratio %.4f)\n",
+                name.c_str(), seeds, t_now, rms_now, t_full, rms_full, t_before, rms_before, rms_ratio);
     std::fflush(stdout);
     return j;
 }
@@ -367,7 +417,7 @@ int main(int argc, char** argv) {
     out["reassignment_vs_sgemm"] = pass_vs_sgemm(slf, paper.compressed);
     {
         // The physical limit: the run's flops at the blocked SGEMM's throughput.
-        const double gflop = out["paper_scale"]["gflop"].get<double>();
+        const double gflop = out["paper_scale"]["gflop_seed_1"].get<double>();
         const double rate = out["reassignment_vs_sgemm"]["blocked_sgemm_gflops_2_threads"].get<double>();
         const double fit = paper.stats.seconds_fit;
         out["paper_scale"]["sgemm_bound"] = {

@@ -20,7 +20,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
             final_iterations = CompressOptions::kFinalMaxIterations, gutter = 2, map_side = 8;
         std::uint64_t seed = 1;
         std::size_t shard_rows = FitOptions::kShardRows, scatter_bytes = FitOptions::kScatterBytes;
-        double tolerance = 1e-3;
+        double tolerance = 1e-3, warm_start_residual = FitOptions::kWarmStartResidual;
         bool json = false, no_checkpoint = false;
     };
     auto o = std::make_shared<Options>();
@@ -42,6 +42,10 @@ std::function<int()> setup_compress(CLI::App& sub) {
                    "Most iterations on all texels after the subsample stage (large inputs; see docs/architecture.md)")
         ->check(CLI::Range(1, 10000));
     sub.add_option("--tolerance", o->tolerance, "Stop when the error improves by less than this fraction")
+        ->check(CLI::Range(0.0, 1.0));
+    sub.add_option("--warm-start-residual", o->warm_start_residual,
+                   "Subsample stages fit in the top principal directions of the data that leave at most this relative "
+                   "RMS residual (0: in all directions; see docs/architecture.md)")
         ->check(CLI::Range(0.0, 1.0));
     sub.add_option("--gutter", o->gutter, "Rings of gutter dilation per level")->check(CLI::Range(0, 1024));
     sub.add_option("--map-side", o->map_side, "Resample view directions to parabolic:N")->check(CLI::Range(2, 64));
@@ -77,6 +81,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
         co.final_max_iterations = o->final_iterations;
         if (iterations->count() > 0) co.warm_start_max_iterations = o->iterations;
         co.tolerance = o->tolerance;
+        co.warm_start_residual = o->warm_start_residual;
         co.gutter_rings = o->gutter;
         co.map_side = o->map_side;
         if (o->shard_rows % kAssignBlockRows != 0)
@@ -113,6 +118,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
                                 {"fit_relative_rms", c.fit_relative_rms},
                                 {"iterations", its},
                                 {"warm_start_iterations", r.stats.warm_start_iterations.size()},
+                                {"warm_start_dims", r.stats.warm_start_dims},
                                 {"resumed_iterations", r.stats.resumed_iterations},
                                 {"payload_bytes", c.payload_bytes()},
                                 {"file_bytes", file_bytes},
@@ -125,11 +131,17 @@ std::function<int()> setup_compress(CLI::App& sub) {
             return 0;
         }
         print(fmt::format("compressed {} -> {}: {} {} clusters x {} components, {} weights, {} levels\n"
-                          "fit:     {} iterations, relative RMS {:.6f} over {} valid texels x {} values\n"
+                          "fit:     {} iterations{}, relative RMS {:.6f} over {} valid texels x {} values\n"
                           "bytes:   {} payload, {} file; raw HALF {} (1:{:.1f})\n"
                           "time:    {:.2f} s (fit {:.2f} s, levels {:.2f} s)\n",
                           o->input, o->output, to_string(c.method), c.clusters, c.components, to_string(c.encoding),
-                          c.levels.size(), c.iterations, c.fit_relative_rms, r.stats.valid_texels, r.stats.weighted_dims,
+                          c.levels.size(), c.iterations,
+                          r.stats.warm_start_iterations.empty()
+                              ? std::string()
+                              : fmt::format(" after {} on a subsample{}", r.stats.warm_start_iterations.size(),
+                                            r.stats.warm_start_dims > 0 ? fmt::format(" in {} dimensions", r.stats.warm_start_dims)
+                                                                        : std::string()),
+                          c.fit_relative_rms, r.stats.valid_texels, r.stats.weighted_dims,
                           c.payload_bytes(), file_bytes, raw_half, file_bytes ? double(raw_half) / double(file_bytes) : 0.0,
                           r.stats.seconds_total, r.stats.seconds_fit, r.stats.seconds_levels));
         return 0;

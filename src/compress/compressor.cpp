@@ -71,8 +71,9 @@ void check_fit_size(const SurfaceLightField& input, const CompressOptions& optio
     const double C = options.method == CompressionMethod::Pca ? 1.0 : options.clusters;
     const double K = options.method == CompressionMethod::Vq ? 0.0 : options.components;
     const double resampled = input.directions() == map ? 0.0 : double(input.texel_count()) * double(map.size()) * 3 * 4;
-    // A subsample stage copies its rows (local_pca.cpp, stage_data): the largest stage holds
-    // warm_start_rows, or under half the rows with growing stages.
+    // A subsample stage copies its rows (local_pca.cpp: stage_data, or reduced_rows in fewer
+    // values per row): the largest stage holds warm_start_rows, or under half the rows with
+    // growing stages.
     const double warm = static_cast<double>(options.warm_start_rows);
     const double subsample = warm > 0 && double(valid) > 2 * warm
                                  ? (options.warm_start_growth >= 2 ? double(valid) / 2 : warm) * double(dims) * 4
@@ -81,7 +82,12 @@ void check_fit_size(const SurfaceLightField& input, const CompressOptions& optio
     // clusters at a time, at most scatter_bytes (256 MB) or one cluster's (FitOptions).
     const double D = double(dims), scatter_one = 4.0 * D * (D + 1);
     const double scatter = std::min(C * scatter_one, std::max(double(options.scatter_bytes), scatter_one));
-    const double bytes = resampled + subsample + scatter + threads * (8.0 * D * D + 2048.0 * D) + 2.0 * C * (K + 1) * D * 4 +
+    // The reduced warm start's second moment (FitOptions::warm_start_residual): a D x D double
+    // partial per thread, their sum and its eigenvectors.
+    const double reduction = subsample > 0 && options.warm_start_residual > 0 && dims <= FitOptions::kMaxReducedDims
+                                 ? (threads + 3) * 8.0 * D * D
+                                 : 0.0;
+    const double bytes = resampled + subsample + scatter + reduction + threads * (8.0 * D * D + 2048.0 * D) + 2.0 * C * (K + 1) * D * 4 +
                          double(valid) * (K + 2) * 4;
     if (bytes > static_cast<double>(memory_limit_bytes()))
         throw Error("compress", fmt::format("a fit within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
@@ -209,6 +215,7 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     fo.warm_start_growth = options.warm_start_growth;
     fo.final_max_iterations = options.final_max_iterations;
     fo.stable_fraction = options.stable_fraction;
+    fo.warm_start_residual = options.warm_start_residual;
     fo.shard_rows = options.shard_rows;
     fo.scatter_bytes = options.scatter_bytes;
     fo.checkpoint = options.checkpoint;
@@ -236,6 +243,7 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     stats.warm_start_iterations = fit.warm_start_iterations;
     stats.stages = fit.stages;
     stats.seconds_seeding = fit.seconds_seeding;
+    stats.warm_start_dims = fit.warm_start_dims;
     stats.seconds_checkpoint = fit.seconds_checkpoint;
     stats.resumed_iterations = fit.resumed_iterations;
     const int C = fo.clusters, K = fo.components;

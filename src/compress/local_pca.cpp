@@ -682,6 +682,7 @@ std::vector<std::uint64_t> rows_of_largest_error(const std::vector<double>& erro
 struct Stage {
     std::vector<std::uint32_t> pick;
     bool all = false;
+    bool reduced = false;  // fits in the reduced warm start's span
     int max_iterations = 0;
 };
 
@@ -708,6 +709,139 @@ std::unique_ptr<StageData> stage_data(const FitData& view, LocalRows lr) {
     sub->fit.rows.resize(n);
     std::iota(sub->fit.rows.begin(), sub->fit.rows.end(), 0u);
     return sub;
+}
+
+// --- the reduced warm start (FitOptions::warm_start_residual) -------------------------------
+// Every process computes the same span from the same rows (the subsample is known to all), in
+// fixed blocks added in a fixed order: the result depends on neither the thread nor the
+// process count.
+
+// Rows per chunk of the second-moment sum (one task each; chunks added in order).
+constexpr std::size_t kReduceChunkRows = 16 * kAssignBlockRows;
+
+struct Reduction {
+    int dims = 0;               // d: dimensions kept (0: no reduction)
+    std::vector<float> basis;   // d x D, row-major: row j the j-th eigenvector (unit, descending)
+};
+
+// The span of the top eigenvectors of sum_r x_r x_r^T over `view`'s rows with a relative RMS
+// residual of at most `residual`, at least `min_dims` of them; none when that keeps more than
+// 3/4 of the dimensions.
+Reduction warm_start_reduction(const FitData& view, double residual, int min_dims) {
+    Reduction out;
+    const std::size_t n = view.rows.size(), D = view.dims();
+    if (residual <= 0 || n == 0 || D < 4 || D > FitOptions::kMaxReducedDims) return out;
+    single_threaded_blas();
+    // Chunks are summed in chunk order, a group of (thread count) chunks at a time: the partials
+    // held at once are bounded, and the order of the sum does not depend on the group size.
+    const std::size_t chunks = (n + kReduceChunkRows - 1) / kReduceChunkRows;
+    const std::size_t group = static_cast<std::size_t>(std::max(1, hardware_threads()));
+    Eigen::MatrixXd m = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(D), static_cast<Eigen::Index>(D));
+    std::vector<std::vector<double>> part(std::min(group, chunks));
+    for (std::size_t g0 = 0; g0 < chunks; g0 += group) {
+        const std::size_t g1 = std::min(chunks, g0 + group);
+        parallel_for(g1 - g0, 1, [&](std::size_t c0, std::size_t c1) {
+            // In double: the eigenvalues that decide the residual are a small fraction of the
+            // largest, below a float product's rounding.
+            std::vector<float> row(D);
+            std::vector<double> x(kAssignBlockRows * D);
+            for (std::size_t c = g0 + c0; c < g0 + c1; ++c) {
+                std::vector<double>& p = part[c - g0];
+                p.assign(D * D, 0.0);
+                const std::size_t end = std::min(n, (c + 1) * kReduceChunkRows);
+                for (std::size_t r0 = c * kReduceChunkRows; r0 < end; r0 += kAssignBlockRows) {
+                    const std::size_t nb = std::min(end, r0 + kAssignBlockRows) - r0;
+                    for (std::size_t r = 0; r < nb; ++r) {
+                        gather_row(view, r0 + r, nullptr, row.data());
+                        std::copy(row.begin(), row.end(), x.begin() + static_cast<std::ptrdiff_t>(r * D));
+                    }
+                    cblas_dsyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(D), static_cast<int>(nb), 1.0,
+                                x.data(), static_cast<int>(D), 1.0, p.data(), static_cast<int>(D));
+                }
+            }
+        });
+        for (std::size_t c = g0; c < g1; ++c)
+            for (std::size_t i = 0; i < D; ++i)
+                for (std::size_t j = i; j < D; ++j) m(Eigen::Index(i), Eigen::Index(j)) += part[c - g0][i * D + j];
+    }
+    m = m.selfadjointView<Eigen::Upper>();
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(m);  // ascending eigenvalues
+    if (es.info() != Eigen::Success) return out;
+    const Eigen::VectorXd& ev = es.eigenvalues();
+    double total = 0;
+    for (Eigen::Index i = 0; i < ev.size(); ++i) total += std::max(ev(i), 0.0);
+    if (!(total > 0)) return out;
+    // The fewest top eigenvectors whose complement holds at most residual^2 of the energy.
+    std::size_t keep = D;
+    double dropped = 0;
+    for (std::size_t i = 0; i < D; ++i) {
+        dropped += std::max(ev(Eigen::Index(i)), 0.0);
+        if (dropped > residual * residual * total) break;
+        keep = D - 1 - i;
+    }
+    keep = std::max(keep, static_cast<std::size_t>(std::max(min_dims, 1)));
+    if (4 * keep > 3 * D) return out;
+    out.dims = static_cast<int>(keep);
+    out.basis.resize(keep * D);
+    for (std::size_t j = 0; j < keep; ++j)
+        for (std::size_t i = 0; i < D; ++i)
+            out.basis[j * D + i] = static_cast<float>(es.eigenvectors()(Eigen::Index(i), Eigen::Index(D - 1 - j)));
+    return out;
+}
+
+// Every row of `view` in the reduced coordinates (y = G x, G = red.basis), contiguous
+// (rows x d floats, in view's row order): fixed blocks of kAssignBlockRows rows, one SGEMM each.
+struct ReducedRows {
+    std::vector<float> values;
+    FitData fit;  // over `values`: columns 0..d-1, rows 0..n-1
+};
+
+std::unique_ptr<ReducedRows> reduced_rows(const FitData& view, const Reduction& red) {
+    single_threaded_blas();
+    auto out = std::make_unique<ReducedRows>();
+    const std::size_t n = view.rows.size(), D = view.dims(), d = static_cast<std::size_t>(red.dims);
+    out->values.resize(n * d);
+    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
+    parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
+        std::vector<float> x(kAssignBlockRows * D);
+        for (std::size_t b = b0; b < b1; ++b) {
+            const std::size_t r0 = b * kAssignBlockRows, nb = std::min(n, r0 + kAssignBlockRows) - r0;
+            for (std::size_t r = 0; r < nb; ++r) gather_row(view, r0 + r, nullptr, x.data() + r * D);
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, static_cast<int>(nb), static_cast<int>(d), static_cast<int>(D),
+                        1.0f, x.data(), static_cast<int>(D), red.basis.data(), static_cast<int>(D), 0.0f,
+                        out->values.data() + r0 * d, static_cast<int>(d));
+        }
+    });
+    out->fit.data = out->values.data();
+    out->fit.stride = d;
+    out->fit.columns.resize(d);
+    std::iota(out->fit.columns.begin(), out->fit.columns.end(), 0u);
+    out->fit.rows.resize(n);
+    std::iota(out->fit.rows.begin(), out->fit.rows.end(), 0u);
+    return out;
+}
+
+// A model of the reduced coordinates as the same model in all D dimensions: mean G^T mu and
+// bases G^T b (still orthonormal: G's rows are).
+LocalPcaModel lifted(const LocalPcaModel& m, const Reduction& red, std::size_t D) {
+    LocalPcaModel out;
+    out.clusters = m.clusters, out.components = m.components, out.dims = static_cast<int>(D);
+    const std::size_t d = static_cast<std::size_t>(red.dims), vectors = static_cast<std::size_t>(m.clusters) * (1 + m.components);
+    out.mean.resize(static_cast<std::size_t>(m.clusters) * D);
+    out.basis.resize(static_cast<std::size_t>(m.clusters) * m.components * D);
+    parallel_for(vectors, 16, [&](std::size_t v0, std::size_t v1) {
+        std::vector<double> acc(D);
+        for (std::size_t v = v0; v < v1; ++v) {
+            const std::size_t c = v / (1 + m.components), k = v % (1 + m.components);
+            const float* src = k == 0 ? m.mean_of(int(c)) : m.basis_of(int(c), int(k - 1));
+            float* dst = k == 0 ? out.mean.data() + c * D : out.basis.data() + (c * m.components + (k - 1)) * D;
+            std::fill(acc.begin(), acc.end(), 0.0);
+            for (std::size_t j = 0; j < d; ++j)
+                for (std::size_t i = 0; i < D; ++i) acc[i] += double(src[j]) * red.basis[j * D + i];
+            for (std::size_t i = 0; i < D; ++i) dst[i] = static_cast<float>(acc[i]);
+        }
+    });
+    return out;
 }
 
 // The iteration state between two iterations of a stage. After an accepted iteration (and at
@@ -780,6 +914,7 @@ std::uint64_t fit_identity(const FitData& d, const FitOptions& o) {
     h = mix64(h, static_cast<std::uint64_t>(o.warm_start_growth));
     h = mix64(h, static_cast<std::uint64_t>(o.final_max_iterations));
     h = mix_bits(h, o.stable_fraction);
+    h = mix_bits(h, o.warm_start_residual);
     h = mix64(h, o.shard_rows);
     h = mix64(h, o.initial_assignment.size());
     for (auto c : o.initial_assignment) h = mix64(h, c);
@@ -840,19 +975,24 @@ void write_fit_checkpoint(const std::filesystem::path& path, const FitCheckpoint
 }
 
 // The checkpoint at `path` if it is intact and for this identity and shape; otherwise nothing
-// (a message says why when a file was there).
+// (a message says why when a file was there). stage_dims[s]: the dimensions of the model with
+// which stage s continues (s = stage count: the finished fit's).
 std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& path, std::uint64_t identity, int clusters,
-                                                 int components, std::size_t dims, std::size_t stage_count) {
+                                                 int components, const std::vector<std::size_t>& stage_dims) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) return std::nullopt;
     auto discard = [&](const char* why) -> std::optional<FitCheckpoint> {
         progress_message(fmt::format("{}: checkpoint {}; starting over", path.string(), why));
         return std::nullopt;
     };
-    const std::size_t model_floats = static_cast<std::size_t>(clusters) * dims * (1 + static_cast<std::size_t>(components));
+    const std::size_t stage_count = stage_dims.size() - 1;
+    auto fixed_bytes = [&](std::size_t dims) {
+        return kCheckpointHeaderBytes + static_cast<std::size_t>(clusters) * dims * (1 + static_cast<std::size_t>(components)) * 4 + 8;
+    };
+    const std::size_t smallest = fixed_bytes(*std::min_element(stage_dims.begin(), stage_dims.end()));
+    const std::size_t largest = fixed_bytes(*std::max_element(stage_dims.begin(), stage_dims.end()));
     const std::uintmax_t size = std::filesystem::file_size(path, ec);
-    const std::size_t fixed = kCheckpointHeaderBytes + model_floats * 4 + 8;
-    if (ec || size < fixed || size > fixed + kMaxCheckpointReports * kReportBytes) return discard("of another size");
+    if (ec || size < smallest || size > largest + kMaxCheckpointReports * kReportBytes) return discard("of another size");
     std::ifstream in(path, std::ios::binary);
     std::string bytes(static_cast<std::size_t>(size), '\0');
     if (!in.read(bytes.data(), static_cast<std::streamsize>(size))) return discard("unreadable");
@@ -875,9 +1015,11 @@ std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& pa
     get(co);
     get(di);
     get(count);
-    if (c.identity != identity || cl != clusters || co != components || di != static_cast<std::int32_t>(dims))
-        return discard("is for other data or settings");
-    if (size != fixed + std::uintmax_t(count) * kReportBytes || c.stage > stage_count) return discard("damaged");
+    if (c.identity != identity || cl != clusters || co != components) return discard("is for other data or settings");
+    if (c.stage > stage_count) return discard("damaged");
+    const std::size_t dims = stage_dims[c.stage];
+    if (di != static_cast<std::int32_t>(dims)) return discard("is for other data or settings");
+    if (size != fixed_bytes(dims) + std::uintmax_t(count) * kReportBytes) return discard("damaged");
     c.model.clusters = clusters, c.model.components = components, c.model.dims = static_cast<int>(dims);
     c.model.mean.resize(static_cast<std::size_t>(clusters) * dims);
     c.model.basis.resize(static_cast<std::size_t>(clusters) * components * dims);
@@ -975,6 +1117,25 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         stages.push_back(std::move(all));
     }
     result.stages.resize(stages.size());
+    // A subsample stage's rows (indices into d.rows): the same data, columns and stride.
+    auto picked_rows = [&](const Stage& stage) {
+        FitData picked;
+        picked.data = d.data;
+        picked.stride = d.stride;
+        picked.columns = d.columns;
+        picked.rows.resize(stage.pick.size());
+        for (std::size_t i = 0; i < stage.pick.size(); ++i) picked.rows[i] = d.rows[stage.pick[i]];
+        return picked;
+    };
+    // The reduced warm start's span, from the first subsample's rows.
+    Reduction reduction;
+    if (stages.size() > 1 && options.warm_start_residual > 0)
+        reduction = warm_start_reduction(picked_rows(stages[0]), options.warm_start_residual, K + 1);
+    result.warm_start_dims = reduction.dims;
+    for (std::size_t s = 0; s + 1 < stages.size(); ++s) stages[s].reduced = reduction.dims > 0;
+    std::vector<std::size_t> stage_dims(stages.size() + 1, dims);
+    for (std::size_t s = 0; s < stages.size(); ++s)
+        if (stages[s].reduced) stage_dims[s] = static_cast<std::size_t>(reduction.dims);
 
     // Resume from a checkpoint, if there is one for this fit.
     std::uint64_t identity = 0;
@@ -983,7 +1144,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     if (!options.checkpoint.empty()) {
         const auto t0 = std::chrono::steady_clock::now();
         identity = fit_identity(d, options);
-        resume = read_fit_checkpoint(options.checkpoint, identity, C, K, dims, stages.size());
+        resume = read_fit_checkpoint(options.checkpoint, identity, C, K, stage_dims);
         result.seconds_checkpoint += seconds_since(t0);
     }
     auto save = [&](std::uint32_t stage, std::uint32_t iteration, const LocalPcaModel& model) {
@@ -1017,25 +1178,32 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         const auto t_stage = std::chrono::steady_clock::now();
         const Stage& stage = stages[s];
         // The stage's rows: `view` holds all of them (seeding and re-seeding read it), `mine`
-        // this process's share (for a subsample, copied out contiguous).
-        FitData picked;
-        if (!stage.all) {
-            picked.data = d.data;
-            picked.stride = d.stride;
-            picked.columns = d.columns;
-            picked.rows.resize(stage.pick.size());
-            for (std::size_t i = 0; i < stage.pick.size(); ++i) picked.rows[i] = d.rows[stage.pick[i]];
-        }
-        const FitData& view = stage.all ? d : picked;
-        const std::size_t sn = view.rows.size();
+        // this process's share (for a subsample, copied out contiguous; reduced: every row of
+        // the subsample in the reduced coordinates, on every process).
+        const bool reduced = stage.reduced;
+        const FitData picked = stage.all ? FitData{} : picked_rows(stage);
+        const std::size_t sn = stage.all ? n : picked.rows.size();
         const LocalRows lr = stage.all ? all_local : local_rows(sn, options.shard_rows);
         std::unique_ptr<StageData> owned;
-        if (!stage.all) owned = stage_data(view, lr);
-        const FitData& mine = owned ? owned->fit : d_local;
+        std::unique_ptr<ReducedRows> reduced_view;
+        FitData reduced_mine;
+        if (reduced) {
+            reduced_view = reduced_rows(picked, reduction);
+            reduced_mine = slice_rows(reduced_view->fit, lr);
+        } else if (!stage.all) {
+            owned = stage_data(picked, lr);
+        }
+        const FitData& view = stage.all ? d : reduced ? reduced_view->fit : picked;
+        const FitData& mine = stage.all ? d_local : reduced ? reduced_mine : owned->fit;
+        const std::size_t stage_dims_now = view.dims();
         StageMoments subsample_moments;
         if (!stage.all) subsample_moments = stage_moments(mine);
         const StageMoments& moments = stage.all ? all_moments : subsample_moments;
-        const double energy = std::max(moments.energy, std::numeric_limits<double>::min());
+        // Reported errors are those of the model in all dimensions: in a reduced stage, the
+        // fit's error plus the rows' energy outside the span (`outside`).
+        const double full_energy = reduced ? stage_moments(slice_rows(picked, lr)).energy : moments.energy;
+        const double outside = reduced ? std::max(0.0, full_energy - moments.energy) : 0.0;
+        const double energy = std::max(full_energy, std::numeric_limits<double>::min());
 
         int iteration0 = 0;
         if (s == first_stage && resume) {
@@ -1072,10 +1240,10 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             LocalPcaModel seed_model;
             seed_model.clusters = C;
             seed_model.components = 0;
-            seed_model.dims = static_cast<int>(dims);
-            seed_model.mean.resize(static_cast<std::size_t>(C) * dims);
+            seed_model.dims = static_cast<int>(stage_dims_now);
+            seed_model.mean.resize(static_cast<std::size_t>(C) * stage_dims_now);
             for (int c = 0; c < C; ++c)
-                gather_row(view, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * dims);
+                gather_row(view, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * stage_dims_now);
             assign_local(mine, seed_model, state.current);
             result.seconds_seeding = seconds_since(t0);
         }
@@ -1098,10 +1266,11 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 const std::vector<std::uint64_t> by_error = rows_of_largest_error(state.current.error, lr.begin, std::min(empty.size(), sn));
                 for (std::size_t i = 0; i < by_error.size(); ++i) {
                     const int c = empty[i];
-                    gather_row(view, by_error[i], nullptr, next.mean.data() + static_cast<std::size_t>(c) * dims);
+                    const std::size_t sd = stage_dims_now;
+                    gather_row(view, by_error[i], nullptr, next.mean.data() + static_cast<std::size_t>(c) * sd);
                     for (int k = 0; k < K; ++k)
-                        for (std::size_t j = 0; j < dims; ++j)
-                            next.basis[(static_cast<std::size_t>(c) * K + k) * dims + j] = j == static_cast<std::size_t>(k) ? 1.0f : 0.0f;
+                        for (std::size_t j = 0; j < sd; ++j)
+                            next.basis[(static_cast<std::size_t>(c) * K + k) * sd + j] = j == static_cast<std::size_t>(k) ? 1.0f : 0.0f;
                 }
             }
             const auto t1 = std::chrono::steady_clock::now();
@@ -1111,8 +1280,8 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             rep.iteration = it;
             rep.stage = static_cast<int>(s);
             rep.rows = sn;
-            rep.error = assigned.total_error;
-            rep.relative_rms = std::sqrt(assigned.total_error / energy);
+            rep.error = assigned.total_error + outside;
+            rep.relative_rms = std::sqrt(rep.error / energy);
             rep.reseeded = empty.size();
             std::uint64_t moved = 0;
             for (std::size_t r = 0; r < lr.size(); ++r) moved += assigned.cluster[r] != state.current.cluster[r];
@@ -1125,15 +1294,17 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 state.model = std::move(next);
                 state.have_model = true;
                 std::swap(state.current, assigned);
+                const double before = state.prev_error + outside;
                 const bool converged = rep.moved == 0 || rep.error <= 0 ||
-                                       (std::isfinite(state.prev_error) &&
-                                        state.prev_error - rep.error <= options.tolerance * state.prev_error) ||
+                                       (std::isfinite(before) && before - rep.error <= options.tolerance * before) ||
                                        (options.stable_fraction > 0 && double(rep.moved) <= options.stable_fraction * double(sn));
-                state.prev_error = rep.error;
+                state.prev_error = state.current.total_error;
                 stage_done = converged || it == stage.max_iterations;
             }
             reports.push_back(rep);
             ++result.stages[s].iterations;
+            // The reduced stages' model, in all dimensions for the stage on all rows.
+            if (stage_done && reduced && stage_dims[s + 1] != stage_dims_now) state.model = lifted(state.model, reduction, dims);
             if (stage_done) save(static_cast<std::uint32_t>(s + 1), 0, state.model);
             else save(static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(it), state.model);
             if (on_iteration) {

@@ -420,6 +420,84 @@ TEST(LocalPca, CoarseToFineStagesGrowAndEndOnAllRows) {
     EXPECT_EQ(fit_local_pca(m.fit_data(), o).stages.size(), 2u);
 }
 
+// The reduced warm start (FitOptions::warm_start_residual): data whose clusters lie in a
+// 10-dimensional subspace of 40 dimensions, plus +-a along one direction outside it (a random
+// sign per row: a relative RMS of 2e-4 of the energy, below the default residual, and no
+// cluster's principal direction). The subsample stage fits in the 10 top directions and reports
+// the error of its model in all 40, the energy outside included; the stage on all rows fits in
+// all 40 and leaves exactly that energy. The result does not depend on the thread count.
+TEST(LocalPca, ReducedWarmStartFitsInTheTopDirectionsAndReportsFullErrors) {
+    constexpr std::size_t kDims = 40, kSpan = 10, kRows = 6000;
+    constexpr double kOffsetShare = 2e-4;  // relative RMS of the offset (< kWarmStartResidual)
+    std::mt19937 rng(3);
+    std::normal_distribution<double> g(0.0, 1.0);
+    // 4 clusters, each a mean plus 2 orthonormal directions, weights as spread as the means (so
+    // that no direction of the span is weak next to the signs' cross terms).
+    Matrix low;
+    low.rows = kRows, low.cols = kSpan;
+    std::vector<Eigen::VectorXd> means;
+    std::vector<Eigen::MatrixXd> bases;
+    for (int c = 0; c < 4; ++c) {
+        Eigen::VectorXd mu(kSpan);
+        Eigen::MatrixXd b(kSpan, 2);
+        for (auto& v : mu) v = 10.0 * g(rng);
+        for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = g(rng);
+        b = Eigen::HouseholderQR<Eigen::MatrixXd>(b).householderQ() * Eigen::MatrixXd::Identity(kSpan, 2);
+        means.push_back(mu), bases.push_back(b);
+    }
+    for (std::size_t r = 0; r < kRows; ++r) {
+        const Eigen::VectorXd w = Eigen::Vector2d(10.0 * g(rng), 10.0 * g(rng));
+        const Eigen::VectorXd x = means[r % 4] + bases[r % 4] * w;
+        for (std::size_t j = 0; j < kSpan; ++j) low.values.push_back(static_cast<float>(x(Eigen::Index(j))));
+    }
+    Eigen::MatrixXd q(kDims, kDims);
+    for (Eigen::Index i = 0; i < q.size(); ++i) q.data()[i] = g(rng);
+    q = Eigen::HouseholderQR<Eigen::MatrixXd>(q).householderQ();  // columns: an orthonormal basis
+    double energy = 0;
+    for (float v : low.values) energy += double(v) * v;
+    const double offset = kOffsetShare * std::sqrt(energy / kRows);
+
+    Matrix m;
+    m.rows = kRows, m.cols = kDims;
+    m.values.resize(kRows * kDims);
+    for (std::size_t r = 0; r < kRows; ++r) {
+        Eigen::VectorXd y = Eigen::VectorXd::Zero(kDims);
+        for (std::size_t j = 0; j < kSpan; ++j) y(Eigen::Index(j)) = low.values[r * kSpan + j];
+        y(kDims - 1) = rng() % 2 ? offset : -offset;
+        const Eigen::VectorXd x = q * y;
+        for (std::size_t j = 0; j < kDims; ++j) m.values[r * kDims + j] = static_cast<float>(x(Eigen::Index(j)));
+    }
+    FitOptions o;
+    o.clusters = 4, o.components = 2, o.tolerance = 0, o.warm_start_rows = 1000, o.max_iterations = 8;
+    ASSERT_GT(FitOptions::kWarmStartResidual, kOffsetShare);
+    FitResult r;
+    {
+        ThreadLimit limit(2);
+        r = fit_local_pca(m.fit_data(), o);
+    }
+    EXPECT_EQ(r.warm_start_dims, static_cast<int>(kSpan));
+    ASSERT_FALSE(r.warm_start_iterations.empty());
+    // The model in 10 dimensions cannot hold the signs' direction: at least its energy stays.
+    const double outside = 1000 * offset * offset;
+    // (Up to 10% less: the span found tilts a little towards the signs' direction, as the signs
+    // of 1000 rows are uncorrelated with the rest only to about 1 / sqrt(1000); 4% here.)
+    for (const auto& it : r.warm_start_iterations) EXPECT_GE(it.error, 0.9 * outside) << "iteration " << it.iteration;
+    EXPECT_LT(r.warm_start_iterations.back().error, 1.01 * outside);  // and nothing else is left
+    EXPECT_NEAR(r.iterations.back().relative_rms, kOffsetShare, 0.01 * kOffsetShare);
+    {
+        ThreadLimit limit(1);
+        const FitResult one = fit_local_pca(m.fit_data(), o);
+        EXPECT_TRUE(one.model.mean == r.model.mean && one.model.basis == r.model.basis &&
+                    one.assignment.cluster == r.assignment.cluster && one.assignment.total_error == r.assignment.total_error);
+    }
+    // Off (0), or when it would keep most dimensions (the offset's share above the residual).
+    FitOptions off = o;
+    off.warm_start_residual = 0;
+    EXPECT_EQ(fit_local_pca(m.fit_data(), off).warm_start_dims, 0);
+    off.warm_start_residual = kOffsetShare / 4;  // keeps 11 of 40: still reduced
+    EXPECT_EQ(fit_local_pca(m.fit_data(), off).warm_start_dims, static_cast<int>(kSpan) + 1);
+}
+
 // The assignment is stable: a stage stops once at most stable_fraction of its rows moved.
 TEST(LocalPca, StableFractionStopsAStage) {
     SurfaceLightField slf = SynthObject().make_slf(48, 48, DirectionSet::parabolic(8));
@@ -456,8 +534,10 @@ TEST(LocalPca, CheckpointResumesBitIdenticallyAfterEveryIteration) {
     FitOptions o;
     o.clusters = 8, o.components = 2, o.tolerance = 1e-4, o.max_iterations = 6, o.seed = 3;
     o.warm_start_rows = 300, o.warm_start_growth = 2, o.warm_start_max_iterations = 5;
+    o.warm_start_residual = 2e-3;  // the subsample stages in fewer dimensions (their own checkpoints)
     const FitResult ref = fit_local_pca(d, o);
     ASSERT_GE(ref.stages.size(), 3u);
+    ASSERT_GT(ref.warm_start_dims, 0);
     const std::size_t total = ref.iterations.size() + ref.warm_start_iterations.size();
     ASSERT_GE(total, 6u);
     {

@@ -116,6 +116,7 @@ compress-subsample)
   CMP=(compress big.exr --clusters 8 --components 2 --threads 1 --json)
   "$SLF" --quiet "${CMP[@]}" -o one.slfc > one.json
   grep -q '"warm_start_iterations": [1-9]' one.json || fail "no subsample stage: $(head -c 300 one.json)"
+  grep -q '"warm_start_dims": [1-9]' one.json || fail "the subsample stage was not reduced: $(head -c 300 one.json)"
   mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc > many.json
   cmp one.slfc many.slfc || fail "compression with a subsample stage at $NP ranks differs from one process"
   ;;

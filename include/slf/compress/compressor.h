@@ -39,6 +39,7 @@ struct CompressOptions {
     static constexpr int kFinalMaxIterations = 3;
     int warm_start_growth = 0;                                  // see FitOptions
     double stable_fraction = 0;                                 // see FitOptions
+    double warm_start_residual = FitOptions::kWarmStartResidual;  // see FitOptions (0: off)
     std::size_t shard_rows = FitOptions::kShardRows;           // see FitOptions (MPI work unit)
     std::size_t scatter_bytes = FitOptions::kScatterBytes;     // see FitOptions
     // Fit checkpoint (see FitOptions::checkpoint), empty: none. The caller removes it after the
@@ -61,6 +62,7 @@ struct CompressStats {
     std::size_t resumed_iterations = 0;                  // read back from the checkpoint
     std::size_t valid_texels = 0;
     std::size_t weighted_dims = 0;  // D used in the fit: in-disk directions x 3
+    int warm_start_dims = 0;        // of which the reduced warm start kept (0: none; FitResult)
 };
 
 struct CompressResult {

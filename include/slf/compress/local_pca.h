@@ -88,6 +88,19 @@ struct FitOptions {
     // before, drawn by continuing the same shuffle), while a stage holds less than half the rows;
     // each iterates to `tolerance`, the next starts from its model. 0 or 1: one warm-start stage.
     int warm_start_growth = 0;
+    // Reduced warm start: the subsample stages fit in the span of the top eigenvectors of the
+    // first subsample's second moment (uncentred), as few as leave a relative RMS residual of at
+    // most warm_start_residual (sqrt of the dropped eigenvalues' share of the energy; at least
+    // components + 1 of them); the last stage, on all rows, fits in all dimensions from the
+    // lifted model. Exact in the span: a model there reconstructs a row with the same weights
+    // and an error larger by the row's energy outside it, which the reports include. No
+    // reduction when it would keep more than 3/4 of the dimensions. 0: the subsample stages fit
+    // in all dimensions.
+    double warm_start_residual = kWarmStartResidual;
+    static constexpr double kWarmStartResidual = 5e-4;
+    // Most dimensions reduced (the D x D eigen-solve, in double, is O(D^3)): the default map has
+    // 156, --map-side 16 about 600.
+    static constexpr std::size_t kMaxReducedDims = 1024;
     // Also stop a stage when at most this fraction of its rows changed cluster in an iteration
     // (the assignment is stable). 0: only the error tolerance (and "no row moved").
     double stable_fraction = 0;
@@ -150,6 +163,7 @@ struct FitResult {
     std::vector<IterationReport> iterations;  // on all rows
     std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsamples (if any), all stages
     std::vector<StageReport> stages;                     // the schedule, the last stage on all rows
+    int warm_start_dims = 0;  // dimensions of the reduced warm start (0: none, see FitOptions)
     double data_energy = 0;  // sum ||x||^2 over the rows
     std::size_t resumed_iterations = 0;  // iterations read back from the checkpoint (not rerun)
     double seconds_seeding = 0;          // k-means++ seeding and the first assignment
