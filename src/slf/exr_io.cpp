@@ -28,6 +28,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <mutex>
 #include <optional>
 
@@ -49,6 +50,11 @@ constexpr const char* kAttrSolidAngle = "slf:solidAngle";
 constexpr const char* kFormatRaw = "slf-raw";
 constexpr const char* kMaskPart = "mask";
 constexpr const char* kMaskChannel = "valid";
+// Reading views in bands of scanlines (read_slf_exr): at most this many bytes of decoded band
+// (all views, float RGB), and at most this many rows (a multiple of ZIP's 16 and PIZ's 32
+// scanlines per chunk, so that a band decodes whole chunks).
+constexpr size_t kReadBandBytes = size_t(64) << 20;
+constexpr size_t kMaxReadBandRows = 64;
 
 std::string view_part_name(size_t d) { return fmt::format("view_{:03d}", d); }
 
@@ -326,16 +332,38 @@ SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& optio
             part.readPixels(window.min.y, window.max.y);
             for (size_t t = 0; t < mask.size(); ++t) out.set_valid(t, mask[t] != 0);
         }
-        const size_t xs = out.texel_stride() * sizeof(float), ys = xs * w;
-        for (size_t d = 0; d < out.direction_count(); ++d) {
-            Imf::InputPart part(in, static_cast<int>(d + 1));
-            Imf::FrameBuffer fb;
-            const char* names[3] = {"R", "G", "B"};
-            char* base = reinterpret_cast<char*>(out.data()) - origin * static_cast<std::ptrdiff_t>(xs);
-            for (int c = 0; c < 3; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + (d * 3 + c) * sizeof(float), xs, ys));
-            part.setFrameBuffer(fb);
-            part.readPixels(window.min.y, window.max.y);
+        // The views in bands of scanlines: every view part's band into its own contiguous RGB
+        // buffer (OpenEXR's threads decode the band's chunks), then the band interleaved into
+        // the texels, in parallel. Reading a part straight into the interleaved texels writes 12
+        // bytes per texel stride (D x 12 bytes) apart, a cache line each: 0.6 s of the 2.9 s
+        // that reading the paper-scale SLF took.
+        const size_t D = out.direction_count(), stride = out.texel_stride();
+        size_t band = std::clamp<size_t>(kReadBandBytes / (size_t(w) * D * 3 * sizeof(float)), 1, kMaxReadBandRows);
+        if (band >= 32) band -= band % 32;
+        std::vector<float> planes(band * size_t(w) * 3 * D);
+        std::vector<std::unique_ptr<Imf::InputPart>> parts;
+        for (size_t d = 0; d < D; ++d) parts.push_back(std::make_unique<Imf::InputPart>(in, static_cast<int>(d + 1)));
+        for (int y0 = window.min.y; y0 <= window.max.y; y0 += static_cast<int>(band)) {
+            const int y1 = std::min(window.max.y, y0 + static_cast<int>(band) - 1);
+            const size_t rows = static_cast<size_t>(y1 - y0 + 1), texels = rows * size_t(w);
+            for (size_t d = 0; d < D; ++d) {
+                Imf::FrameBuffer fb;
+                const char* names[3] = {"R", "G", "B"};
+                float* plane = planes.data() + d * band * size_t(w) * 3;
+                char* base = reinterpret_cast<char*>(plane) -
+                             (static_cast<std::ptrdiff_t>(y0) * w + window.min.x) * static_cast<std::ptrdiff_t>(3 * sizeof(float));
+                for (int c = 0; c < 3; ++c)
+                    fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 3 * sizeof(float), 3 * sizeof(float) * w));
+                parts[d]->setFrameBuffer(fb);
+                parts[d]->readPixels(y0, y1);
+            }
+            float* first = out.texel(static_cast<size_t>(y0 - window.min.y) * size_t(w));
+            parallel_for(texels, 1024, [&](size_t t0, size_t t1) {
+                for (size_t d = 0; d < D; ++d) {
+                    const float* plane = planes.data() + d * band * size_t(w) * 3;
+                    for (size_t t = t0; t < t1; ++t) std::copy_n(plane + t * 3, 3, first + t * stride + d * 3);
+                }
+            });
         }
         return out;
     });

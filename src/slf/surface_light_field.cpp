@@ -14,7 +14,7 @@ namespace slf {
 SurfaceLightField::SurfaceLightField(int width, int height, DirectionSet directions)
     : m_width(width), m_height(height), m_directions(std::move(directions)) {
     SLF_CHECK(width > 0 && height > 0 && !m_directions.empty());
-    m_data.reset(new float[value_count()]);
+    m_data = allocate_large<float>(value_count());
     float* p = m_data.get();
     const size_t stride = texel_stride();
     parallel_for(texel_count(), 4096, [&](size_t b, size_t e) {

@@ -7,6 +7,7 @@
 // the row index (docs/conventions.md, "Atlas"). Invalid texels (outside every chart) hold zeros.
 #pragma once
 
+#include "slf/core/large_buffer.h"
 #include "slf/directions/direction_set.h"
 #include "slf/slf/provenance.h"
 
@@ -67,8 +68,9 @@ public:
 private:
     int m_width = 0, m_height = 0;
     DirectionSet m_directions;
-    // Not std::vector<float>: allocation without the value-initialising pass over ~1 GB.
-    std::unique_ptr<float[]> m_data;
+    // Not std::vector<float>: allocation without the value-initialising pass over ~1 GB, in
+    // huge pages (large_buffer.h); the constructor zeroes it in parallel.
+    LargeBuffer<float> m_data;
     std::vector<std::uint8_t> m_mask;
     Provenance m_provenance;
 };
