@@ -1,6 +1,7 @@
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
 #include "slf/core/image.h"
+#include "slf/core/large_buffer.h"
 #include "slf/core/parallel.h"
 #include "test_util.h"
 
@@ -105,6 +106,19 @@ TEST(Image, TextIsDrawnInsideItsBox) {
     auto dir = test::scratch_dir();
     write_png(dir / "t.png", img);
     EXPECT_GT(std::filesystem::file_size(dir / "t.png"), 50u);
+}
+
+// Large buffers are 2 MiB-aligned (the unit of a transparent huge page) from kHugePageBufferBytes
+// on, smaller ones plain; every size, zero included, gives writable storage of that size.
+TEST(LargeBuffer, LargeOnesAreAlignedToHugePagesAndEverySizeIsUsable) {
+    for (std::size_t count : {std::size_t(0), std::size_t(1), std::size_t(1000), kHugePageBufferBytes / 4 + 3}) {
+        LargeBuffer<float> b = allocate_large<float>(count);
+        ASSERT_NE(b.get(), nullptr) << count;
+        for (std::size_t i = 0; i < count; i += 4096) b[i] = float(i);
+        if (count > 0) b[count - 1] = 1.0f;
+        if (count * sizeof(float) >= kHugePageBufferBytes)
+            EXPECT_EQ(reinterpret_cast<std::uintptr_t>(b.get()) % (std::uintptr_t(2) << 20), 0u) << count;
+    }
 }
 
 }  // namespace
