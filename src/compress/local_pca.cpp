@@ -686,28 +686,33 @@ struct Stage {
     int max_iterations = 0;
 };
 
-// This process's share of a subsample stage's rows copied out of the full data, contiguous and
-// restricted to the columns (rows x dims floats): the stage's iterations then read them in
-// order instead of gathering scattered rows of the whole SLF. The values and their order are those of the rows
-// picked, so every sum, and the fit, is the same as over the rows in place.
+// Rows of a subsample stage, contiguous (rows x dims floats): this process's share copied out of
+// the full data, restricted to the columns (stage_data), or every row in the reduced
+// coordinates (reduced_rows). The stage's iterations then read them in order instead of
+// gathering scattered rows of the whole SLF; copied, the values and their order are those of the
+// rows picked, so every sum, and the fit, is the same as over the rows in place.
 struct StageData {
     std::vector<float> values;
-    FitData fit;
+    FitData fit;  // over `values`: columns 0..dims-1, rows 0..n-1
+    // Sizes `values` for n rows of `dims` floats and points `fit` at them.
+    void resize(std::size_t n, std::size_t dims) {
+        values.resize(n * dims);
+        fit.data = values.data();
+        fit.stride = dims;
+        fit.columns.resize(dims);
+        std::iota(fit.columns.begin(), fit.columns.end(), 0u);
+        fit.rows.resize(n);
+        std::iota(fit.rows.begin(), fit.rows.end(), 0u);
+    }
 };
 
 std::unique_ptr<StageData> stage_data(const FitData& view, LocalRows lr) {
     auto sub = std::make_unique<StageData>();
     const std::size_t dims = view.dims(), n = lr.size();
-    sub->values.resize(n * dims);
+    sub->resize(n, dims);
     parallel_for(n, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
         for (std::size_t r = b; r < e; ++r) gather_row(view, lr.begin + r, nullptr, sub->values.data() + r * dims);
     });
-    sub->fit.data = sub->values.data();
-    sub->fit.stride = dims;
-    sub->fit.columns.resize(dims);
-    std::iota(sub->fit.columns.begin(), sub->fit.columns.end(), 0u);
-    sub->fit.rows.resize(n);
-    std::iota(sub->fit.rows.begin(), sub->fit.rows.end(), 0u);
     return sub;
 }
 
@@ -791,16 +796,11 @@ Reduction warm_start_reduction(const FitData& view, double residual, int min_dim
 
 // Every row of `view` in the reduced coordinates (y = G x, G = red.basis), contiguous
 // (rows x d floats, in view's row order): fixed blocks of kAssignBlockRows rows, one SGEMM each.
-struct ReducedRows {
-    std::vector<float> values;
-    FitData fit;  // over `values`: columns 0..d-1, rows 0..n-1
-};
-
-std::unique_ptr<ReducedRows> reduced_rows(const FitData& view, const Reduction& red) {
+std::unique_ptr<StageData> reduced_rows(const FitData& view, const Reduction& red) {
     single_threaded_blas();
-    auto out = std::make_unique<ReducedRows>();
+    auto out = std::make_unique<StageData>();
     const std::size_t n = view.rows.size(), D = view.dims(), d = static_cast<std::size_t>(red.dims);
-    out->values.resize(n * d);
+    out->resize(n, d);
     const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
     parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
         std::vector<float> x(kAssignBlockRows * D);
@@ -812,12 +812,6 @@ std::unique_ptr<ReducedRows> reduced_rows(const FitData& view, const Reduction& 
                         out->values.data() + r0 * d, static_cast<int>(d));
         }
     });
-    out->fit.data = out->values.data();
-    out->fit.stride = d;
-    out->fit.columns.resize(d);
-    std::iota(out->fit.columns.begin(), out->fit.columns.end(), 0u);
-    out->fit.rows.resize(n);
-    std::iota(out->fit.rows.begin(), out->fit.rows.end(), 0u);
     return out;
 }
 
@@ -1185,7 +1179,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         const std::size_t sn = stage.all ? n : picked.rows.size();
         const LocalRows lr = stage.all ? all_local : local_rows(sn, options.shard_rows);
         std::unique_ptr<StageData> owned;
-        std::unique_ptr<ReducedRows> reduced_view;
+        std::unique_ptr<StageData> reduced_view;
         FitData reduced_mine;
         if (reduced) {
             reduced_view = reduced_rows(picked, reduction);
