@@ -116,8 +116,9 @@ TEST(LargeBuffer, LargeOnesAreAlignedToHugePagesAndEverySizeIsUsable) {
         ASSERT_NE(b.get(), nullptr) << count;
         for (std::size_t i = 0; i < count; i += 4096) b[i] = float(i);
         if (count > 0) b[count - 1] = 1.0f;
-        if (count * sizeof(float) >= kHugePageBufferBytes)
+        if (count * sizeof(float) >= kHugePageBufferBytes) {
             EXPECT_EQ(reinterpret_cast<std::uintptr_t>(b.get()) % (std::uintptr_t(2) << 20), 0u) << count;
+        }
     }
 }
 
