@@ -51,8 +51,8 @@ constexpr const char* kFormatRaw = "slf-raw";
 constexpr const char* kMaskPart = "mask";
 constexpr const char* kMaskChannel = "valid";
 // Reading views in bands of scanlines (read_slf_exr): at most this many bytes of decoded band
-// (all views, float RGB), and at most this many rows (a multiple of ZIP's 16 and PIZ's 32
-// scanlines per chunk, so that a band decodes whole chunks).
+// (all views, float RGB), and at most this many rows; from 32 rows on, a multiple of 32 (ZIP's 16
+// and PIZ's 32 scanlines per chunk), so that a band decodes whole chunks.
 constexpr size_t kReadBandBytes = size_t(64) << 20;
 constexpr size_t kMaxReadBandRows = 64;
 
@@ -335,8 +335,8 @@ SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& optio
         // The views in bands of scanlines: every view part's band into its own contiguous RGB
         // buffer (OpenEXR's threads decode the band's chunks), then the band interleaved into
         // the texels, in parallel. Reading a part straight into the interleaved texels writes 12
-        // bytes per texel stride (D x 12 bytes) apart, a cache line each: 0.6 s of the 2.9 s
-        // that reading the paper-scale SLF took.
+        // bytes per texel stride (D x 12 bytes) apart, a cache line each: the paper-scale SLF
+        // read in 3.27 s that way, 3.13 s in bands (medians of 5, interleaved).
         const size_t D = out.direction_count(), stride = out.texel_stride();
         size_t band = std::clamp<size_t>(kReadBandBytes / (size_t(w) * D * 3 * sizeof(float)), 1, kMaxReadBandRows);
         if (band >= 32) band -= band % 32;
