@@ -112,13 +112,14 @@ stage "render the mirror wall from two viewpoints" bash -c \
   "$SLF" "$ROOM" "$ROOM_SIZE" "$OUT" || RENDER_OK=no
 
 # --- the room through OpenSceneGraph (osgSLF, its osgDB kit), beside slf render's closeup ----------
-# osgslf_render: an OSG pbuffer (GLX, so under xvfb-run), the same camera and tone mapping.
+# osgslf_render: an OSG pbuffer (GLX, so under xvfb-run), the same camera and tone mapping. Xvfb
+# -noreset: see tests/xvfb_run.h (a reset signals xvfb-run again and can turn its exit status into 5).
 OSG_RENDER="$(dirname "$SLF")/osgslf_render"
 export DEMO_OSG=no
 if [ -x "$OSG_RENDER" ] && command -v xvfb-run >/dev/null 2>&1; then
   rm -f "$OUT/osg.png" "$OUT/osg.exr"
   stage "render the room through OpenSceneGraph (osgSLF): camera closeup" bash -c \
-    'timeout 300 xvfb-run -a -s "-screen 0 640x480x24" "$0" "$1" --camera closeup --size "$2" --filter trilinear \
+    'timeout 300 xvfb-run -a -s "-screen 0 640x480x24 -noreset" "$0" "$1" --camera closeup --size "$2" --filter trilinear \
        --auto-exposure -o "$3/osg.png" --hdr "$3/osg.exr"' "$OSG_RENDER" "$ROOM" "$ROOM_SIZE" "$OUT" \
     || echo "== OpenSceneGraph render failed (see above); the report leaves it out"
   [ -f "$OUT/osg.png" ] && DEMO_OSG=yes

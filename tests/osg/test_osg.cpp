@@ -7,6 +7,7 @@
 #include "slf/slf/exr_io.h"
 
 #include "test_util.h"
+#include "xvfb_run.h"
 
 #include <osg/DisplaySettings>
 #include <osg/MatrixTransform>
@@ -98,7 +99,7 @@ std::string slurp(const fs::path& p) {
     return ss.str();
 }
 
-std::string xvfb() { return "timeout 120 xvfb-run -a -s '-screen 0 640x480x24' "; }
+std::string xvfb() { return test::xvfb_run(); }
 
 class OsgSlf : public ::testing::Test {
 protected:
@@ -412,11 +413,10 @@ std::optional<Rgb8> osgviewer_window(const std::string& args, const std::string&
     const fs::path fb = dir / "fb";
     fs::remove_all(fb);  // no screen of an earlier run: Xvfb creates the file when it starts
     fs::create_directories(fb);
-    const std::string cmd = fmt::format(
-        "exec timeout 120 xvfb-run -a -s '-screen 0 {}x{}x24 -fbdir {}' env {}{}OSG_LIBRARY_PATH={} OSG_RUN_FRAME_COUNT=100000 "
-        "osgviewer --window 0 0 {} {} {} >{} 2>&1",
-        kWindowWidth, kWindowHeight, fb.string(), OSGSLF_TOOL_PRELOAD, env, OSGSLF_LIBRARY_DIR, kWindowWidth, kWindowHeight, args,
-        (dir / "osgviewer.log").string());
+    const std::string cmd =
+        "exec " + test::xvfb_run(fmt::format("{}x{}x24", kWindowWidth, kWindowHeight), "-fbdir " + fb.string()) +
+        fmt::format("env {}{}OSG_LIBRARY_PATH={} OSG_RUN_FRAME_COUNT=100000 osgviewer --window 0 0 {} {} {} >{} 2>&1",
+                    OSGSLF_TOOL_PRELOAD, env, OSGSLF_LIBRARY_DIR, kWindowWidth, kWindowHeight, args, (dir / "osgviewer.log").string());
     const pid_t pid = ::fork();
     if (pid == 0) {
         ::setpgid(0, 0);

@@ -1,5 +1,6 @@
 // slf render and slf view from the command line: outputs, clear errors, the viewer under Xvfb.
 #include "test_util.h"
+#include "xvfb_run.h"
 
 #include "slf/core/error.h"
 #include "slf/slf/exr_io.h"
@@ -117,7 +118,7 @@ TEST(ViewerSmoke, ScreenshotUnderXvfbEqualsHeadlessRender) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
     const std::string view = " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 --tonemap aces --exposure 0.5 ";
-    const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
                             d.slfc.string() + view + "--size 200x150 --frames 3 --screenshot " + (dir / "view.png").string() +
                             " >" + (dir / "out.txt").string() + " 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "out.txt");
@@ -155,7 +156,7 @@ TEST(ViewerSmoke, MsaaIsOffByDefaultOnLlvmpipe) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
     auto shot = [&](const std::string& msaa, const std::string& name) {
-        const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
                                 d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 " + msaa +
                                 " --size 160x120 --frames 3 --screenshot " + (dir / name).string() + " >" +
                                 (dir / (name + ".txt")).string() + " 2>&1";
@@ -184,7 +185,7 @@ TEST(ViewerSmoke, ScreenshotIncludesTheUiWhenAsked) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
     auto shot = [&](const std::string& extra, const std::string& name) {
-        const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
                                 d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 " + extra +
                                 " --size 320x240 --frames 3 --screenshot " + (dir / name).string() + " >" +
                                 (dir / (name + ".txt")).string() + " 2>&1";
@@ -226,7 +227,7 @@ TEST(ViewerSmoke, DefaultCameraFramesTheObject) {
                 out << line << "\n";
         }
     }
-    const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
                             d.slfc.string() + " --mesh " + (dir / "big.obj").string() + " --no-ui --size 160x120 --frames 3 --screenshot " +
                             (dir / "v.png").string() + " >" + (dir / "v.txt").string() + " 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "v.txt");
@@ -266,7 +267,7 @@ TEST(ViewerSmoke, CompareShowsTheSecondSlfcOfTheSameObject) {
                             dir).status,
               0);
     auto shot = [&](const std::string& input, const std::string& extra, const std::string& name) {
-        const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " +
+        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
                                 input + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 --no-ui " + extra +
                                 " --size 160x120 --frames 3 --screenshot " + (dir / name).string() + " >" +
                                 (dir / (name + ".txt")).string() + " 2>&1";

@@ -2,6 +2,7 @@
 // fitted start view, the viewer's screenshot from a scene camera against `slf render` of the same
 // camera (GLX under Xvfb vs headless EGL), and bad input.
 #include "test_util.h"
+#include "xvfb_run.h"
 #include "viewer_test_util.h"
 
 #include "../../apps/viewer/fly_camera.h"
@@ -185,7 +186,7 @@ struct ViewRun {
 
 ViewRun run_view(const std::string& args, const std::filesystem::path& dir) {
     const auto out = dir / "view_out.txt";
-    const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " + args +
+    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + args +
                             " >" + out.string() + " 2>&1";
     const int raw = std::system(cmd.c_str());
     ViewRun r;

@@ -6,6 +6,7 @@
 // compared with `slf render` of it (GLX under Xvfb vs headless EGL, the tolerances of
 // ViewerSmoke) -- or, for a corrupt replacement, still the old one, with one warning line.
 #include "test_util.h"
+#include "xvfb_run.h"
 #include "viewer_test_util.h"
 
 #include "slf/core/error.h"
@@ -74,7 +75,7 @@ std::string slurp(const fs::path& p) {
 }
 
 ViewRun run_view(const std::string& args, const fs::path& dir) {
-    const std::string cmd = std::string("timeout 120 xvfb-run -a -s '-screen 0 640x480x24' ") + SLF_BINARY + " --quiet view " + args +
+    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + args +
                             " >" + (dir / "view_out.txt").string() + " 2>" + (dir / "view_err.txt").string();
     const int raw = std::system(cmd.c_str());
     return {WIFEXITED(raw) ? WEXITSTATUS(raw) : 128, slurp(dir / "view_out.txt"), slurp(dir / "view_err.txt")};
