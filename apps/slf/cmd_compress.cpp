@@ -90,9 +90,9 @@ std::function<int()> setup_compress(CLI::App& sub) {
         co.scatter_bytes = o->scatter_bytes;
         if (!o->no_checkpoint) co.checkpoint = o->checkpoint.empty() ? o->output + ".ckpt" : o->checkpoint;
         ThreadLimit limit(o->threads);
-        SurfaceLightField slf = read_slf_exr(o->input);
-        // mpirun: every rank reads the whole SLF and shares the fit's work (local_pca.cpp); the
-        // root writes.
+        // mpirun: each rank decodes a share of the rows and the shares are exchanged, so every
+        // rank holds the whole SLF; the ranks share the fit's work (local_pca.cpp); the root writes.
+        SurfaceLightField slf = read_slf_exr_shared(o->input);
         CompressResult r = compress(slf, co);
         if (!dist::world().is_root()) return 0;
         write_slfc(o->output, r.compressed);

@@ -34,7 +34,8 @@ std::function<int()> setup_generate(CLI::App& sub) {
         ThreadLimit limit(o->threads);
         const BasisSpec basis = BasisSpec::parse(o->basis, "--basis");
         const DirectionSet views = DirectionSet::parse(o->views, "--view-directions");
-        SurfaceLightField li = read_slf_exr(o->input);
+        // mpirun: each rank decodes a share of the rows, and the shares are exchanged.
+        SurfaceLightField li = read_slf_exr_shared(o->input);
         check_incoming_input(li.provenance(), o->input);  // not an outgoing or reference SLF
         Btf btf = read_btf_exr(o->btf);
         GenerateStats st;

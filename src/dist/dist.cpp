@@ -224,6 +224,17 @@ std::vector<std::uint8_t> allgather(std::span<const std::uint8_t> mine, std::vec
     return {mine.begin(), mine.end()};
 }
 
+void allgather_in_place(void* data, std::span<const std::size_t> offsets) {
+    if (!g_world.distributed()) return;
+    SLF_CHECK(offsets.size() == static_cast<std::size_t>(g_world.size) + 1, "{} offsets for {} ranks", offsets.size(), g_world.size);
+    for (std::size_t r = 0; r < static_cast<std::size_t>(g_world.size); ++r) {
+        SLF_CHECK(offsets[r] <= offsets[r + 1], "offsets {} > {} (rank {})", offsets[r], offsets[r + 1], r);
+        broadcast_raw(static_cast<char*>(data) + offsets[r], offsets[r + 1] - offsets[r], static_cast<int>(r));
+    }
+    ++g_traffic.allgather_calls;
+    g_traffic.allgather_bytes += offsets.back() - offsets.front();
+}
+
 std::uint64_t sum(std::uint64_t mine) {
 #ifdef SLF_HAVE_MPI
     if (g_mpi && g_world.size > 1) {

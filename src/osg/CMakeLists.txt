@@ -42,7 +42,10 @@ function(_osgslf_add module)
 endfunction()
 _osgslf_add(core)
 _osgslf_add(directions)
-_osgslf_add(slf)
+# The slf module without exr_io_shared.cpp (mpirun's shared read: the plugin needs no MPI).
+get_target_property(_slf_files slf_slf SOURCES)
+list(REMOVE_ITEM _slf_files exr_io_shared.cpp)
+_osgslf_add(slf ${_slf_files})
 _osgslf_add(compress compressed_slf.cpp slfc_io.cpp)
 _osgslf_add(scene mesh.cpp atlas.cpp)
 _osgslf_add(render gl_util.cpp slf_material.cpp texel_geometry.cpp texel_tiles.cpp face_culling.cpp

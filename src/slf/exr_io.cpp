@@ -343,8 +343,11 @@ SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& optio
         std::vector<float> planes(band * size_t(w) * 3 * D);
         std::vector<std::unique_ptr<Imf::InputPart>> parts;
         for (size_t d = 0; d < D; ++d) parts.push_back(std::make_unique<Imf::InputPart>(in, static_cast<int>(d + 1)));
-        for (int y0 = window.min.y; y0 <= window.max.y; y0 += static_cast<int>(band)) {
-            const int y1 = std::min(window.max.y, y0 + static_cast<int>(band) - 1);
+        // Rows [first, last) of the atlas, in the data window's coordinates.
+        const int first = window.min.y + std::clamp(options.first_row, 0, info.height);
+        const int last = window.min.y + std::clamp(options.last_row, std::clamp(options.first_row, 0, info.height), info.height);
+        for (int y0 = first; y0 < last; y0 += static_cast<int>(band)) {
+            const int y1 = std::min(last - 1, y0 + static_cast<int>(band) - 1);
             const size_t rows = static_cast<size_t>(y1 - y0 + 1), texels = rows * size_t(w);
             for (size_t d = 0; d < D; ++d) {
                 Imf::FrameBuffer fb;
@@ -357,11 +360,11 @@ SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& optio
                 parts[d]->setFrameBuffer(fb);
                 parts[d]->readPixels(y0, y1);
             }
-            float* first = out.texel(static_cast<size_t>(y0 - window.min.y) * size_t(w));
+            float* band_texels = out.texel(static_cast<size_t>(y0 - window.min.y) * size_t(w));
             parallel_for(texels, 1024, [&](size_t t0, size_t t1) {
                 for (size_t d = 0; d < D; ++d) {
                     const float* plane = planes.data() + d * band * size_t(w) * 3;
-                    for (size_t t = t0; t < t1; ++t) std::copy_n(plane + t * 3, 3, first + t * stride + d * 3);
+                    for (size_t t = t0; t < t1; ++t) std::copy_n(plane + t * 3, 3, band_texels + t * stride + d * 3);
                 }
             });
         }

@@ -6,7 +6,7 @@
 # bake-kill: a rank SIGKILLed mid-bake fails the job (non-zero, no output); a rerun at another
 #            rank count resumes from the checkpoint to the one-process file.
 # compress:  compression at NP ranks (small shards; clusters also fitted one group at a time)
-#            gives the file of one process.
+#            gives the file of one process; a truncated input is one error line at NP ranks.
 # compress-kill: a rank SIGKILLed mid-fit fails the job; a rerun at another rank count resumes
 #            from the root's fit checkpoint to the one-process file.
 # compress-subsample: the same as compress with the subsample stage of large inputs.
@@ -88,6 +88,16 @@ compress)
   mpi "$NP" "$SLF" --quiet "${CMP[@]}" --fit-scatter-bytes 1 -o grouped.slfc > /dev/null
   cmp one.slfc grouped.slfc || fail "compression with clusters fitted one at a time at $NP ranks differs from one process"
   [ ! -e many.slfc.ckpt ] || fail "checkpoint left after a finished compression"
+  # The shared read (each rank decodes a share of the rows): a truncated SLF is one error line
+  # naming it, exit status 2, no output.
+  head -c 20000 li.exr > cut.exr
+  set +e
+  mpi "$NP" "$SLF" --quiet compress cut.exr --clusters 8 --components 2 -o cut.slfc 2> err.txt
+  status=$?
+  set -e
+  [ "$status" -eq 2 ] || fail "a truncated SLF exited $status, expected 2: $(cat err.txt)"
+  [ "$(grep -c '^error: .*cut.exr' err.txt)" -eq 1 ] || fail "not one error line naming the file: $(cat err.txt)"
+  [ ! -e cut.slfc ] || fail "output after an error"
   ;;
 compress-kill)
   # A rank SIGKILLed mid-fit (after the root has checkpointed an iteration) fails the job with no

@@ -127,6 +127,26 @@ TEST(Dist, BroadcastAndAllgatherCarryTheRootsAndEveryRanksBytes) {
     EXPECT_EQ(dist::sum(static_cast<std::uint64_t>(w.rank) + 1), static_cast<std::uint64_t>(w.size) * (w.size + 1) / 2);
 }
 
+TEST(Dist, AllgatherInPlaceFillsEveryRanksPartOfOneBuffer) {
+    const auto& w = dist::world();
+    // Rank r holds [offsets[r], offsets[r + 1]) of 1000 bytes, parts of uneven sizes (one empty
+    // at three ranks), the rest of its buffer garbage until the gather.
+    const std::size_t n = 1000;
+    std::vector<std::size_t> offsets(static_cast<std::size_t>(w.size) + 1);
+    for (int r = 0; r <= w.size; ++r) offsets[static_cast<std::size_t>(r)] = n * static_cast<std::size_t>(r * r) / (w.size * w.size);
+    if (w.size == 3) offsets[2] = offsets[1];
+    auto value = [](std::size_t i) { return static_cast<std::uint8_t>(i * 7 + 3); };
+    std::vector<std::uint8_t> buffer(n, 0xee);
+    for (std::size_t i = offsets[static_cast<std::size_t>(w.rank)]; i < offsets[static_cast<std::size_t>(w.rank) + 1]; ++i)
+        buffer[i] = value(i);
+    const std::uint64_t before = dist::traffic().allgather_bytes;
+    dist::allgather_in_place(buffer.data(), offsets);
+    std::size_t wrong = 0;
+    for (std::size_t i = 0; i < n; ++i) wrong += buffer[i] != value(i);
+    EXPECT_EQ(wrong, 0u) << "bytes not gathered";
+    EXPECT_EQ(dist::traffic().allgather_bytes - before, w.distributed() ? n : 0u);
+}
+
 TEST(Dist, ResultsSentToTheRootArriveWithTheirSource) {
     const auto& w = dist::world();
     if (!w.distributed()) {

@@ -6,6 +6,7 @@
 
 #include <Imath/half.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -50,6 +51,39 @@ TEST(ExrIo, FloatRoundTripIsExact) {
         EXPECT_EQ(info.compression, "zip");
     }
     EXPECT_TRUE(test::temporaries(dir).empty());
+}
+
+// SlfReadOptions::first_row / last_row (the shares of read_slf_exr_shared under mpirun): the
+// rows asked for have the bits of a whole read, the others are zero, the mask is whole. 70 rows
+// of 7 texels decode in two bands of 64 rows (exr_io.cpp), so ranges cross a band boundary.
+TEST(ExrIo, ARowRangeDecodesOnlyThoseRowsAndTheWholeMask) {
+    auto dir = test::scratch_dir();
+    const SurfaceLightField slf = sample_slf(DirectionSet::parabolic(4), 7, 70);
+    for (auto c : {ExrCompression::Zip, ExrCompression::Piz}) {
+        SlfWriteOptions o;
+        o.compression = c;
+        write_slf_exr(dir / "rows.exr", slf, o);
+        const SurfaceLightField whole = read_slf_exr(dir / "rows.exr");
+        const std::size_t row_values = 7 * whole.texel_stride();
+        for (auto [first, last] : {std::pair{0, 70}, {3, 41}, {60, 70}, {64, 65}, {69, 200}, {50, 20}, {-5, 2}, {0, 0}}) {
+            SlfReadOptions ro;
+            ro.first_row = first, ro.last_row = last;
+            const SurfaceLightField part = read_slf_exr(dir / "rows.exr", ro);
+            EXPECT_EQ(part.mask(), whole.mask());
+            const int y0 = std::clamp(first, 0, 70), y1 = std::clamp(last, y0, 70);
+            std::size_t wrong = 0;
+            for (int y = 0; y < 70; ++y)
+                for (std::size_t i = 0; i < row_values; ++i) {
+                    const float got = part.data()[y * row_values + i];
+                    wrong += y >= y0 && y < y1 ? got != whole.data()[y * row_values + i] : got != 0.0f;
+                }
+            EXPECT_EQ(wrong, 0u) << "rows " << first << " to " << last;
+        }
+        // One process: the shared read is the whole read.
+        const SurfaceLightField shared = read_slf_exr_shared(dir / "rows.exr");
+        EXPECT_EQ(std::memcmp(shared.data(), whole.data(), whole.value_count() * sizeof(float)), 0);
+        EXPECT_EQ(shared.mask(), whole.mask());
+    }
 }
 
 TEST(ExrIo, HalfRoundTripWithinHalfPrecision) {

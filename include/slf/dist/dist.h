@@ -77,6 +77,12 @@ std::vector<T> allgather(std::span<const T> mine) {
     return out;
 }
 
+// The parts of one buffer that every rank holds, gathered in place: rank r holds bytes
+// [offsets[r], offsets[r + 1]) of `data` (offsets: size + 1 ascending values) and receives every
+// other rank's part at its place. One broadcast per rank, so no part is limited to int counts.
+// Counted as an allgather of offsets[size] - offsets[0] bytes.
+void allgather_in_place(void* data, std::span<const std::size_t> offsets);
+
 // Integer sums are exact, so their order does not matter.
 std::uint64_t sum(std::uint64_t mine);
 // Every rank's vectors summed element by element, in place on every rank (same size

@@ -8,6 +8,7 @@
 #include "slf/slf/surface_light_field.h"
 
 #include <filesystem>
+#include <limits>
 #include <string>
 
 namespace slf {
@@ -23,6 +24,9 @@ struct SlfWriteOptions {
 struct SlfReadOptions {
     // When false (the default), NaN or Inf radiance is an error that reports the count.
     bool allow_non_finite = false;
+    // Only the views of atlas rows [first_row, last_row) are decoded (clamped to the atlas); the
+    // other texels' values are zero, and their validity is still read. Default: every row.
+    int first_row = 0, last_row = std::numeric_limits<int>::max();
 };
 
 // What a raw SLF file holds, read from its headers only (validated, nothing large allocated).
@@ -44,6 +48,13 @@ void write_slf_exr(const std::filesystem::path& path, const SurfaceLightField& s
                    const SlfWriteOptions& options = {});
 SlfFileInfo read_slf_exr_info(const std::filesystem::path& path);
 SurfaceLightField read_slf_exr(const std::filesystem::path& path, const SlfReadOptions& options = {});
+// read_slf_exr for the processes of an mpirun job (dist::world()): each rank decodes only its
+// share of the atlas rows (dist::split over whole blocks of kSharedReadRows rows) and the shares
+// are exchanged (dist::allgather_in_place), so every rank ends with the whole SLF -- the same
+// bits as read_slf_exr -- after about 1/N of the decoding. One process: read_slf_exr.
+// options.first_row / last_row must be the defaults.
+inline constexpr int kSharedReadRows = 32;  // PIZ's chunk, two of ZIP's: a share decodes whole chunks
+SurfaceLightField read_slf_exr_shared(const std::filesystem::path& path, const SlfReadOptions& options = {});
 
 // Throws slf::Error(where, ...) if any value is NaN or Inf, with their count and the first one.
 void check_finite(const SurfaceLightField& slf, const std::string& where);
