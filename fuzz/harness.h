@@ -40,6 +40,14 @@ void feed_slf_exr(const std::uint8_t* data, std::size_t size, Run&& run) {
     const auto path = write_input(data, size, "input.exr");
     run([&] { read_slf_exr_info(path); });
     run([&] { read_slf_exr(path); });
+    // A share of the rows, as a rank of `mpirun slf compress` reads it (read_slf_exr_shared):
+    // from row 0 to 6 (by the input's size), 33 rows, so that a share starts and ends inside a band.
+    run([&] {
+        SlfReadOptions rows;
+        rows.first_row = static_cast<int>(size % 7);
+        rows.last_row = rows.first_row + 33;
+        read_slf_exr(path, rows);
+    });
 }
 
 template <class Run>
