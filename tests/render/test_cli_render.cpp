@@ -1,4 +1,5 @@
 // slf render and slf view from the command line: outputs, clear errors, the viewer under Xvfb.
+#include "png_util.h"
 #include "test_util.h"
 #include "xvfb_run.h"
 
@@ -11,6 +12,18 @@
 #include <cstdlib>
 
 namespace slf {
+
+namespace test {
+std::vector<unsigned char> load_png(const std::filesystem::path& p, int& w, int& h) {
+    int n = 0;
+    unsigned char* px = stbi_load(p.string().c_str(), &w, &h, &n, 3);
+    if (!px) return {};
+    std::vector<unsigned char> v(px, px + static_cast<std::size_t>(w) * h * 3);
+    stbi_image_free(px);
+    return v;
+}
+}  // namespace test
+
 namespace {
 
 // Viewer screenshot (GLX under Xvfb, llvmpipe) vs headless render (EGL): 8-bit codes.
@@ -37,15 +50,6 @@ const Data& data() {
     return d;
 }
 
-std::vector<unsigned char> load_png(const std::filesystem::path& p, int& w, int& h) {
-    int n = 0;
-    unsigned char* px = stbi_load(p.string().c_str(), &w, &h, &n, 3);
-    if (!px) return {};
-    std::vector<unsigned char> v(px, px + static_cast<std::size_t>(w) * h * 3);
-    stbi_image_free(px);
-    return v;
-}
-
 TEST(RenderCli, WritesPngAndExrForEveryViewOfATurntable) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
@@ -56,7 +60,7 @@ TEST(RenderCli, WritesPngAndExrForEveryViewOfATurntable) {
     ASSERT_EQ(r.status, 0) << r.err;
     for (int i = 0; i < 3; ++i) {
         int w = 0, h = 0;
-        EXPECT_EQ(load_png(dir / fmt::format("v_{:03d}.png", i), w, h).size(), 120u * 80u * 3u);
+        EXPECT_EQ(test::load_png(dir / fmt::format("v_{:03d}.png", i), w, h).size(), 120u * 80u * 3u);
         const RgbaImage hdr = read_rgba_exr(dir / fmt::format("v_{:03d}.exr", i));
         EXPECT_EQ(hdr.width, 120);
         float maxv = 0;
@@ -124,7 +128,7 @@ TEST(ViewerSmoke, ScreenshotUnderXvfbEqualsHeadlessRender) {
     ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "out.txt");
     ASSERT_EQ(test::run_slf("render " + d.slfc.string() + view + "--size 200x150 -o " + (dir / "render.png").string(), dir).status, 0);
     int w1 = 0, h1 = 0, w2 = 0, h2 = 0;
-    const auto a = load_png(dir / "view.png", w1, h1), b = load_png(dir / "render.png", w2, h2);
+    const auto a = test::load_png(dir / "view.png", w1, h1), b = test::load_png(dir / "render.png", w2, h2);
     ASSERT_EQ(w1, 200);
     ASSERT_EQ(h1, 150);
     ASSERT_EQ(a.size(), b.size());
@@ -162,7 +166,7 @@ TEST(ViewerSmoke, MsaaIsOffByDefaultOnLlvmpipe) {
                                 (dir / (name + ".txt")).string() + " 2>&1";
         EXPECT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / (name + ".txt"));
         int w = 0, h = 0;
-        return load_png(dir / name, w, h);
+        return test::load_png(dir / name, w, h);
     };
     const auto glinfo = test::run_slf("--version --gl", dir);
     if (glinfo.out.find("llvmpipe") == std::string::npos) GTEST_SKIP() << "not llvmpipe: " << glinfo.out;
@@ -191,7 +195,7 @@ TEST(ViewerSmoke, ScreenshotIncludesTheUiWhenAsked) {
                                 (dir / (name + ".txt")).string() + " 2>&1";
         EXPECT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / (name + ".txt"));
         int w = 0, h = 0;
-        auto px = load_png(dir / name, w, h);
+        auto px = test::load_png(dir / name, w, h);
         EXPECT_EQ(w, 320);
         EXPECT_EQ(h, 240);
         return px;
@@ -232,7 +236,7 @@ TEST(ViewerSmoke, DefaultCameraFramesTheObject) {
                             (dir / "v.png").string() + " >" + (dir / "v.txt").string() + " 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "v.txt");
     int w = 0, h = 0;
-    const auto px = load_png(dir / "v.png", w, h);
+    const auto px = test::load_png(dir / "v.png", w, h);
     ASSERT_EQ(w, 160);
     int x0 = w, x1 = -1, y0 = h, y1 = -1;
     for (int y = 0; y < h; ++y)
@@ -273,7 +277,7 @@ TEST(ViewerSmoke, CompareShowsTheSecondSlfcOfTheSameObject) {
                                 (dir / (name + ".txt")).string() + " 2>&1";
         const int rc = std::system(cmd.c_str());
         int w = 0, h = 0;
-        return std::pair{rc, load_png(dir / name, w, h)};
+        return std::pair{rc, test::load_png(dir / name, w, h)};
     };
     const std::string b = (dir / "b.slfc").string();
     const auto [rc_a, a] = shot(d.slfc.string(), "", "a.png");

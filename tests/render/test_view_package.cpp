@@ -1,6 +1,7 @@
 // slf view on a scene package: picking (CPU ray cast over the meshes), the fly camera and the
 // fitted start view, the viewer's screenshot from a scene camera against `slf render` of the same
 // camera (GLX under Xvfb vs headless EGL), and bad input.
+#include "png_util.h"
 #include "test_util.h"
 #include "xvfb_run.h"
 #include "viewer_test_util.h"
@@ -11,10 +12,6 @@
 #include "slf/core/error.h"
 #include "slf/render/gl_context.h"
 
-// Private to this file (the test executable has another stb_image implementation).
-#define STB_IMAGE_STATIC
-#define STB_IMAGE_IMPLEMENTATION
-#include <stb_image.h>
 
 #include <cstdlib>
 #include <optional>
@@ -170,15 +167,6 @@ const std::filesystem::path& small_package() {
     return p.package;
 }
 
-std::vector<unsigned char> load_png(const std::filesystem::path& p, int& w, int& h) {
-    int n = 0;
-    unsigned char* px = stbi_load(p.string().c_str(), &w, &h, &n, 3);
-    if (!px) return {};
-    std::vector<unsigned char> v(px, px + static_cast<std::size_t>(w) * h * 3);
-    stbi_image_free(px);
-    return v;
-}
-
 struct ViewRun {
     int status = -1;
     std::string output;
@@ -228,7 +216,7 @@ TEST(ViewPackage, ScreenshotFromASceneCameraEqualsSlfRender) {
     if (r.status != 0) r = test::run_slf(render, dir);
     ASSERT_EQ(r.status, 0) << r.err;
     int w1 = 0, h1 = 0, w2 = 0, h2 = 0;
-    const auto a = load_png(dir / "view.png", w1, h1), b = load_png(dir / "render.png", w2, h2);
+    const auto a = test::load_png(dir / "view.png", w1, h1), b = test::load_png(dir / "render.png", w2, h2);
     ASSERT_EQ(w1, 200);
     ASSERT_EQ(h1, 150);
     ASSERT_EQ(w2, 200);
@@ -259,7 +247,7 @@ TEST(ViewPackage, FittedStartViewShowsTheRoom) {
     SLF_SKIP_WITHOUT_GL(no_window_reason(v));
     ASSERT_EQ(v.status, 0) << v.output;
     int w = 0, h = 0;
-    const auto a = load_png(dir / "fit.png", w, h);
+    const auto a = test::load_png(dir / "fit.png", w, h);
     ASSERT_EQ(w, 160);
     std::size_t lit = 0;
     for (unsigned char c : a) lit += c > 20;

@@ -5,6 +5,7 @@
 // frame and settled at the one after, so the screenshot at the last frame shows the new file --
 // compared with `slf render` of it (GLX under Xvfb vs headless EGL, the tolerances of
 // ViewerSmoke) -- or, for a corrupt replacement, still the old one, with one warning line.
+#include "png_util.h"
 #include "test_util.h"
 #include "xvfb_run.h"
 #include "viewer_test_util.h"
@@ -12,10 +13,6 @@
 #include "slf/core/error.h"
 #include "slf/render/gl_context.h"
 
-// Private to this file (the test executable has another stb_image implementation).
-#define STB_IMAGE_STATIC
-#define STB_IMAGE_IMPLEMENTATION
-#include <stb_image.h>
 
 #include <cstdlib>
 #include <optional>
@@ -33,15 +30,6 @@ constexpr double kMeanCodeTolerance = 1.0;
 constexpr double kMaxFractionOff = 0.01;  // pixels differing by more than 8 codes
 // The two SLFs of the test differ visibly: a mean difference of many codes (measured ~6).
 constexpr double kDistinctMeanCodes = 2.0;
-
-std::vector<unsigned char> load_png(const fs::path& p, int& w, int& h) {
-    int n = 0;
-    unsigned char* px = stbi_load(p.string().c_str(), &w, &h, &n, 3);
-    if (!px) return {};
-    std::vector<unsigned char> v(px, px + static_cast<std::size_t>(w) * h * 3);
-    stbi_image_free(px);
-    return v;
-}
 
 struct Diff {
     double mean = 0, fraction_off = 0;
@@ -124,7 +112,7 @@ std::vector<unsigned char> render(const fs::path& slfc, const fs::path& dir, con
     const auto r = test::run_slf("render " + slfc.string() + " --mesh " + files().obj.string() + kView + "-o " + (dir / name).string(), dir);
     EXPECT_EQ(r.status, 0) << r.err;
     int w = 0, h = 0;
-    return load_png(dir / name, w, h);
+    return test::load_png(dir / name, w, h);
 }
 
 // The viewer on dir/shown.slfc (a copy of A) for `frames` frames with the scripted replacements,
@@ -136,7 +124,7 @@ std::pair<ViewRun, std::vector<unsigned char>> view_with_replacements(const fs::
                                    " --screenshot " + (dir / "view.png").string(),
                                dir);
     int w = 0, h = 0;
-    return {v, load_png(dir / "view.png", w, h)};
+    return {v, test::load_png(dir / "view.png", w, h)};
 }
 
 std::string replace(int frame, const fs::path& from, const fs::path& dir) {
@@ -203,7 +191,7 @@ TEST(ViewReload, CompareSlfcAndMeshAreWatchedToo) {
                          dir);
     ASSERT_EQ(v.status, 0) << v.err;
     int w = 0, h = 0;
-    EXPECT_LT(diff(load_png(dir / "view.png", w, h), ref_b).mean, kMeanCodeTolerance);
+    EXPECT_LT(diff(test::load_png(dir / "view.png", w, h), ref_b).mean, kMeanCodeTolerance);
     // A mesh replaced by one the atlas does not fit (uvs outside [0, 1]): refused, named.
     fs::copy_file(files().obj, dir / "m.obj", fs::copy_options::overwrite_existing);
     std::ofstream(dir / "big.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 3 0\nvt 0 3\nvn 0 0 1\nf 1/1/1 2/2/1 3/3/1\n";
@@ -246,7 +234,7 @@ TEST(ViewReload, APackageObjectReplacedShowsAndACorruptOneIsNamed) {
         const auto rr = test::run_slf("render " + package.string() + opts + "-o " + (dir / name).string(), dir);
         EXPECT_EQ(rr.status, 0) << rr.err;
         int w = 0, h = 0;
-        return load_png(dir / name, w, h);
+        return test::load_png(dir / name, w, h);
     };
     const auto before = render_png(pkg, "before.png"), after = render_png(dir / "coarse.slfscene", "after.png");
     ASSERT_GT(diff(before, after).mean, 0.5) << "the replaced object must change the picture";
@@ -255,7 +243,7 @@ TEST(ViewReload, APackageObjectReplacedShowsAndACorruptOneIsNamed) {
                                        std::to_string(frames) + " --screenshot " + (dir / "view.png").string(),
                                    dir);
         int w = 0, h = 0;
-        return std::pair{v, load_png(dir / "view.png", w, h)};
+        return std::pair{v, test::load_png(dir / "view.png", w, h)};
     };
     // Corrupt first: the old picture, one warning naming the object's file.
     const fs::path original = dir / "original.slfc";
