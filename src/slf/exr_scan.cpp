@@ -48,6 +48,14 @@ std::size_t fixed_value_bytes(const std::string& type) {
     return 0;
 }
 
+// A name from the file as it appears in a message: bytes outside printable ASCII as \xNN, so
+// that an error line stays one line of text.
+std::string printable(const std::string& name) {
+    std::string out;
+    for (const unsigned char c : name) out += c >= 0x20 && c < 0x7f ? std::string(1, static_cast<char>(c)) : fmt::format("\\x{:02x}", c);
+    return out;
+}
+
 }  // namespace
 
 double max_expansion(int compression) {
@@ -138,10 +146,12 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
             if (++attributes > kMaxAttributesPerHeader)
                 throw Error(where, fmt::format("a readable OpenEXR file (at most {} attributes per header)", kMaxAttributesPerHeader), "more");
             const std::string attr = name("attribute names");
-            const std::string type = name(fmt::format("the type name of attribute '{}'", attr));
-            const std::uint32_t size = u32(fmt::format("size of attribute '{}'", attr));
+            const std::string shown = printable(attr);
+            const std::string type = name(fmt::format("the type name of attribute '{}'", shown));
+            const std::string shown_type = printable(type);
+            const std::uint32_t size = u32(fmt::format("size of attribute '{}'", shown));
             if (size > n - pos)
-                throw Error(where, fmt::format("a readable OpenEXR file whose attribute '{}' ({}) lies within the file ({} bytes)", attr, type, file_bytes),
+                throw Error(where, fmt::format("a readable OpenEXR file whose attribute '{}' ({}) lies within the file ({} bytes)", shown, shown_type, file_bytes),
                             fmt::format("a declared size of {} bytes, {} past the end", size, size - (n - pos)));
             const std::size_t value = pos;
             pos += size;
@@ -149,7 +159,7 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
             // rest of the header under it (and make it read sizes out of attribute values).
             auto mismatch = [&](const std::string& why) {
                 throw Error(where, fmt::format("a readable OpenEXR file whose attribute '{}' ({}) is as long as it declares ({} bytes)",
-                                               attr, type, size),
+                                               shown, shown_type, size),
                             why);
             };
             if (const std::size_t fixed = fixed_value_bytes(type); fixed && fixed != size)
@@ -188,9 +198,14 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
                 // its last bytes to be read as the next attribute's name, type and size.
                 if (size % 4 != 0) mismatch(fmt::format("{} floats and {} bytes more", size / 4, size % 4));
             } else if (type == "idmanifest") {
-                // An uncompressed size (4 bytes), then size - 4 bytes of data, which OpenEXR 3.1
-                // allocates as size - 4 without checking it.
-                if (size < 4) mismatch("no uncompressed size");
+                // Refused whatever its size: Debian's OpenEXR 3.1.5 reads an 8-byte uncompressed
+                // size and then size - 4 bytes of data, 4 bytes past the declared end, so the rest
+                // of the header desynchronises under it and OpenEXR sizes buffers from other bytes
+                // (fuzz_slf_exr: a 275-byte file made it allocate and clear 825 MB, and one of 2.7 KB
+                // allocate 1.8 GB). Other OpenEXR versions read a 4-byte size, so no one size is
+                // right; slfkit never writes the attribute.
+                throw Error(where, "a readable OpenEXR file without an 'idmanifest' attribute (OpenEXR 3.1 reads it 4 bytes past its declared size)",
+                            fmt::format("attribute '{}' of type idmanifest", shown));
             } else if (type == "preview") {
                 // width u32, height u32, then 4 bytes per pixel.
                 if (size < 8) mismatch("no preview size");

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -61,6 +63,27 @@ TEST(FuzzRegressions, EveryFindingIsAnErrorNow) {
         }
     }
     EXPECT_GT(inputs, 0u);
+}
+
+// fuzz_slf_exr's two idmanifest headers (exr_scan.cpp: OpenEXR 3.1.5 reads the attribute 4 bytes
+// past its declared size, and the desynchronised header made it allocate 825 MB and 1.8 GB from
+// files of 275 and 2714 bytes, 3.4 s and 11-25 s under ASan): refused by the header scan, by name,
+// in one printable line, before OpenEXR reads them.
+TEST(FuzzRegressions, IdmanifestHeadersAreRefusedByNameAtOnce) {
+    const fs::path dir = fs::path(SLF_FUZZ_DATA_DIR) / "slf_exr";
+    for (const char* name : {"idmanifest-825mb-string.exr", "idmanifest-1.8gb-opaque.exr"}) {
+        const auto t0 = std::chrono::steady_clock::now();
+        std::string message;
+        try {
+            read_slf_exr(dir / name);
+        } catch (const Error& e) {
+            message = e.what();
+        }
+        EXPECT_NE(message.find("without an 'idmanifest' attribute"), std::string::npos) << name << ": " << message;
+        EXPECT_TRUE(std::all_of(message.begin(), message.end(), [](char c) { return c >= 0x20 && c < 0x7f; })) << message;
+        // Far below the seconds it took; the scan reads a few KB.
+        EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0) << name;
+    }
 }
 
 }  // namespace

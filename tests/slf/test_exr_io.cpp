@@ -274,6 +274,26 @@ TEST(ExrIo, AttributeSizeBombsAreRefusedBeforeOpenExrReadsThem) {
         EXPECT_NE(e.find("past the end"), std::string::npos) << e;
         EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
     }
+    // An idmanifest attribute, which OpenEXR 3.1.5 reads 4 bytes past its declared size (the
+    // header then desynchronises: fuzz_slf_exr's 825 MB string from 275 bytes,
+    // tests/data/fuzz/slf_exr/idmanifest-*): refused by name, at once.
+    {
+        std::string bytes = file_bytes(dir / "s.exr");
+        // Rename the first string attribute's type to idmanifest: "slf:format\0string\0" has the
+        // room for "idmanifest\0" if the name shrinks by 4 ("slf:format" -> "slf:fo").
+        const std::string from = std::string("slf:format") + '\0' + "string" + '\0';
+        const std::string to = std::string("slf:fo") + '\0' + "idmanifest" + '\0';
+        ASSERT_EQ(from.size(), to.size());
+        const std::size_t at = bytes.find(from);
+        ASSERT_NE(at, std::string::npos);
+        bytes.replace(at, from.size(), to);
+        std::ofstream(dir / "idmanifest.exr", std::ios::binary) << bytes;
+        const auto t0 = std::chrono::steady_clock::now();
+        const std::string e = error_of([&] { read_slf_exr(dir / "idmanifest.exr"); });
+        EXPECT_NE(e.find("without an 'idmanifest' attribute"), std::string::npos) << e;
+        EXPECT_NE(e.find("attribute 'slf:fo' of type idmanifest"), std::string::npos) << e;
+        EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 1.0);
+    }
     // The same guard in front of the RGBA image reader (environment maps, view images).
     RgbaImage img;
     img.width = 2, img.height = 2;
