@@ -13,6 +13,6 @@ function(slf_add_fuzzer name)
 endfunction()
 
 add_custom_target(slf_fuzzers)
-foreach(target slf_exr slfc btf_exr projection_cache checkpoint scene_json directions_json obj gltf ubo_names env_map slfscene)
+foreach(target slf_exr slfc btf_exr projection_cache checkpoint fit_checkpoint scene_json directions_json obj gltf ubo_names env_map slfscene)
   slf_add_fuzzer(${target})
 endforeach()

@@ -9,6 +9,7 @@
 #include "fuzz_util.h"
 
 #include "slf/bake/checkpoint.h"
+#include "slf/compress/local_pca.h"
 #include "slf/compress/slfc_io.h"
 #include "slf/generate/projection_cache.h"
 #include "slf/material/btf_io.h"
@@ -25,6 +26,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstring>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -156,6 +159,90 @@ template <class Run>
 void feed_checkpoint(const std::uint8_t* data, std::size_t size, Run&& run) {
     const auto path = write_input(data, size, "input.ckpt");
     run([&] { resume_checkpoint(path, kCheckpointIdentity); });
+}
+
+// --- the compression fit's checkpoints (docs/file-formats.md, "Compression checkpoints") ------
+// A fixed small fit with a reduced subsample stage (600 rows of 12 values near a 4-dimensional
+// subspace, 3 clusters x 1 component, 128-row subsample, 256-row shards), resumed from the input
+// as its checkpoint. Mutations would almost never get past the checkpoint's FNV-1a checksum (its
+// last 8 bytes) or its identity (bytes 8-15, a digest of the data and options), so an input of at
+// least 24 bytes gets this fit's identity and a recomputed checksum: the parser and the resume
+// see everything else as the input has it.
+struct FitFixture {
+    std::vector<float> values;
+    FitData data;
+    FitOptions options;
+    std::uint64_t identity = 0;
+};
+
+inline std::uint64_t fnv1a64(const char* p, std::size_t n) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 1099511628211ull;
+    return h;
+}
+
+inline std::string read_all(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// The fixture; `seeds` (if given) receives the checkpoint as it stood after every iteration.
+inline const FitFixture& fit_fixture(const fs::path* seeds = nullptr) {
+    static const FitFixture fixture = [&] {
+        FitFixture f;
+        const std::size_t n = 600, d = 12;
+        std::uint64_t z = 7;
+        auto next = [&] {
+            z = z * 6364136223846793005ull + 1442695040888963407ull;
+            return static_cast<float>((z >> 40) & 0xffffff) / 16777216.0f - 0.5f;
+        };
+        f.values.resize(n * d);
+        for (std::size_t r = 0; r < n; ++r) {
+            const float a[4] = {next(), next(), next(), 1.0f + 0.2f * next()};
+            for (std::size_t j = 0; j < d; ++j) f.values[r * d + j] = a[j % 4] * (1.0f + 0.1f * static_cast<float>(j / 4)) + 1e-3f * next();
+        }
+        f.data.data = f.values.data();
+        f.data.stride = d;
+        for (std::uint32_t j = 0; j < d; ++j) f.data.columns.push_back(j);
+        for (std::uint32_t r = 0; r < n; ++r) f.data.rows.push_back(r);
+        f.options.clusters = 3;
+        f.options.components = 1;
+        f.options.max_iterations = 4;
+        f.options.warm_start_rows = 128;
+        f.options.warm_start_max_iterations = 3;
+        f.options.warm_start_residual = 1e-2;  // the 4-dimensional span: a reduced stage
+        f.options.shard_rows = 256;
+        f.options.checkpoint = scratch_dir() / "fixture.ckpt";
+        std::size_t iteration = 0;
+        fit_local_pca(f.data, f.options, [&](const IterationReport&) {
+            if (seeds) fs::copy_file(f.options.checkpoint, *seeds / fmt::format("iteration-{:02d}.ckpt", ++iteration),
+                                     fs::copy_options::overwrite_existing);
+        });
+        const std::string bytes = read_all(f.options.checkpoint);  // the finished fit's (kept)
+        if (bytes.size() >= 16) std::memcpy(&f.identity, bytes.data() + 8, 8);
+        if (seeds) fs::copy_file(f.options.checkpoint, *seeds / "finished.ckpt", fs::copy_options::overwrite_existing);
+        f.options.checkpoint = scratch_dir() / "input.ckpt";
+        return f;
+    }();
+    return fixture;
+}
+
+template <class Run>
+void feed_fit_checkpoint(const std::uint8_t* data, std::size_t size, Run&& run) {
+    const FitFixture& f = fit_fixture();
+    std::string bytes(reinterpret_cast<const char*>(data), size);
+    if (bytes.size() >= 24) {
+        std::memcpy(bytes.data() + 8, &f.identity, 8);
+        const std::uint64_t sum = fnv1a64(bytes.data(), bytes.size() - 8);
+        std::memcpy(bytes.data() + bytes.size() - 8, &sum, 8);
+    }
+    write_bytes(f.options.checkpoint, bytes.data(), bytes.size());
+    run([&] { fit_local_pca(f.data, f.options); });
+}
+
+inline void write_fit_checkpoint_seeds(const fs::path& dir) {
+    fs::create_directories(dir);
+    fit_fixture(&dir);
 }
 
 inline void write_checkpoint_seeds(const fs::path& dir) {

@@ -11,7 +11,7 @@ slf=$(realpath "$1"); bin=$(realpath "$2"); out=$3
 mkdir -p "$out"; out=$(realpath "$out")
 work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
 q=--quiet
-for t in slf_exr slfc btf_exr projection_cache checkpoint scene_json directions_json obj gltf ubo_names env_map slfscene; do
+for t in slf_exr slfc btf_exr projection_cache checkpoint fit_checkpoint scene_json directions_json obj gltf ubo_names env_map slfscene; do
   mkdir -p "$out/$t"
 done
 
@@ -93,7 +93,7 @@ printf 'tl000_pl000_tv000_pv000.exr\ntl000_pl000_tv030_pv090.exr\ntl030_pl090_tv
   > "$out/ubo_names/complete.txt"
 printf 'tl015_pl060_tv030_pv120.exr\ntl15.5_pl60_tv30_pv120.png\ntv030_pv120_tl015_pl060.jpg\n' > "$out/ubo_names/mixed.txt"
 # The library's own writers, with the targets' fixed stamps and jobs.
-for t in projection_cache checkpoint slfscene; do
+for t in projection_cache checkpoint fit_checkpoint slfscene; do
   SLF_FUZZ_WRITE_SEEDS="$out/$t" "$bin/fuzz_$t"
 done
 for t in "$out"/*; do echo "make_corpus: $(basename "$t"): $(ls "$t" | wc -l) seeds"; done

@@ -10,7 +10,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 slf=$1; build=$(realpath "$2"); seconds=$3
-targets=${FUZZ_ONLY:-"slf_exr slfc btf_exr projection_cache checkpoint scene_json directions_json obj gltf ubo_names env_map slfscene"}
+targets=${FUZZ_ONLY:-"slf_exr slfc btf_exr projection_cache checkpoint fit_checkpoint scene_json directions_json obj gltf ubo_names env_map slfscene"}
 jobs=${FUZZ_JOBS:-1}
 corpus=$build/corpus
 if [ ! -d "$corpus" ]; then bash "$root/fuzz/make_corpus.sh" "$slf" "$build/fuzz" "$corpus"; fi

@@ -27,6 +27,7 @@ const std::map<std::string, Feed>& feeds() {
         {"env_map", [](auto d, auto n, auto& r) { fuzz::feed_env_map(d, n, r); }},
         {"projection_cache", [](auto d, auto n, auto& r) { fuzz::feed_projection_cache(d, n, r); }},
         {"checkpoint", [](auto d, auto n, auto& r) { fuzz::feed_checkpoint(d, n, r); }},
+        {"fit_checkpoint", [](auto d, auto n, auto& r) { fuzz::feed_fit_checkpoint(d, n, r); }},
         {"scene_json", [](auto d, auto n, auto& r) { fuzz::feed_scene_json(d, n, r); }},
         {"obj", [](auto d, auto n, auto& r) { fuzz::feed_obj(d, n, r); }},
         {"gltf", [](auto d, auto n, auto& r) { fuzz::feed_gltf(d, n, r); }},
@@ -58,7 +59,10 @@ TEST(FuzzRegressions, EveryFindingIsAnErrorNow) {
                     ADD_FAILURE() << file.path() << ": an exception other than slf::Error: " << e.what();
                 }
             });
-            EXPECT_GT(errors, 0u) << file.path() << ": accepted without an slf::Error";
+            // A damaged fit checkpoint is not an error: the fit reports it, starts over and succeeds.
+            if (name != "fit_checkpoint") {
+                EXPECT_GT(errors, 0u) << file.path() << ": accepted without an slf::Error";
+            }
             ++inputs;
         }
     }
