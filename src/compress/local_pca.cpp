@@ -970,11 +970,11 @@ void write_fit_checkpoint(const std::filesystem::path& path, const FitCheckpoint
 
 // The checkpoint at `path` if it is intact and for this identity and shape; otherwise nothing
 // (a message says why when a file was there). stage_dims[s]: the dimensions of the model with
-// which stage s continues (s = stage count: the finished fit's); stage_limits[s]: stage s's
-// iteration limit (the writer moves to the next stage at it, so a checkpoint never reaches it).
+// which stage s continues (s = stage count: the finished fit's). A stage's iteration limit is never
+// reached in a checkpoint: the writer moves to the next stage at it.
 std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& path, std::uint64_t identity, int clusters,
-                                                 int components, const std::vector<std::size_t>& stage_dims,
-                                                 const std::vector<int>& stage_limits) {
+                                                 int components, const std::vector<Stage>& stages,
+                                                 const std::vector<std::size_t>& stage_dims) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) return std::nullopt;
     auto discard = [&](const char* why) -> std::optional<FitCheckpoint> {
@@ -1015,7 +1015,7 @@ std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& pa
     if (c.stage > stage_count) return discard("damaged");
     // Iterations done within the stage to continue: below its limit, none once the fit is finished
     // (a stage resumed at its limit would hand the next stage a model it never lifted: fuzz_fit_checkpoint).
-    if (c.stage < stage_count ? static_cast<std::int64_t>(c.iteration) >= stage_limits[c.stage] : c.iteration != 0)
+    if (c.stage < stage_count ? static_cast<std::int64_t>(c.iteration) >= stages[c.stage].max_iterations : c.iteration != 0)
         return discard("damaged");
     const std::size_t dims = stage_dims[c.stage];
     if (di != static_cast<std::int32_t>(dims)) return discard("is for other data or settings");
@@ -1144,9 +1144,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     if (!options.checkpoint.empty()) {
         const auto t0 = std::chrono::steady_clock::now();
         identity = fit_identity(d, options);
-        std::vector<int> stage_limits;
-        for (const Stage& st : stages) stage_limits.push_back(st.max_iterations);
-        resume = read_fit_checkpoint(options.checkpoint, identity, C, K, stage_dims, stage_limits);
+        resume = read_fit_checkpoint(options.checkpoint, identity, C, K, stages, stage_dims);
         result.seconds_checkpoint += seconds_since(t0);
     }
     auto save = [&](std::uint32_t stage, std::uint32_t iteration, const LocalPcaModel& model) {
