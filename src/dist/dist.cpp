@@ -44,6 +44,11 @@ void write_traffic() {
 
 // Tag of the messages of send_to_root.
 constexpr int kResultTag = 7;
+// Tag of the root's notice to the other ranks that it is ending the job (error_exit).
+constexpr int kErrorTag = 9;
+// How long a rank other than the root waits for that notice before reporting its own error: longer
+// than ranks that meet the same error drift apart on a loaded machine.
+constexpr std::chrono::seconds kErrorNoticeWait{5};
 
 bool started_by_launcher() {
     for (const char* v : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
@@ -136,9 +141,45 @@ void finalize() {
 int error_exit(const std::string& line, int code) {
 #ifdef SLF_HAVE_MPI
     if (g_mpi && g_world.size > 1) {
-        if (!g_world.is_root()) std::this_thread::sleep_for(std::chrono::milliseconds(300));
-        std::fprintf(stderr, "%s\n", line.c_str());
-        std::fflush(stderr);
+        // An error every rank meets (an argument, an unreadable input) is reported once, by the root;
+        // an error of one rank's own work by that rank. The root tells every other rank that it is
+        // ending the job (a one-byte message, sent before its line is printed); a rank that gets
+        // the notice stays silent and waits for MPI_Abort to end it. A rank that has no notice
+        // within kErrorNoticeWait reports its own error: the root is then busy elsewhere (e.g. waiting
+        // for this rank in a collective) and would not report it.
+        if (g_world.is_root()) {
+            static const char notice = 1;
+            std::vector<MPI_Request> sent(static_cast<std::size_t>(g_world.size - 1), MPI_REQUEST_NULL);
+            for (int r = 1; r < g_world.size; ++r)
+                MPI_Isend(&notice, 1, MPI_BYTE, r, kErrorTag, MPI_COMM_WORLD, &sent[static_cast<std::size_t>(r - 1)]);
+            std::fprintf(stderr, "%s\n", line.c_str());
+            std::fflush(stderr);
+            // Let the notices leave (small messages complete at once) before the job is ended.
+            const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+            int done = 0;
+            while (!done && std::chrono::steady_clock::now() < deadline) {
+                MPI_Testall(static_cast<int>(sent.size()), sent.data(), &done, MPI_STATUSES_IGNORE);
+                if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            }
+        } else {
+            char notice = 0;
+            MPI_Request pending = MPI_REQUEST_NULL;
+            MPI_Irecv(&notice, 1, MPI_BYTE, 0, kErrorTag, MPI_COMM_WORLD, &pending);
+            const auto deadline = std::chrono::steady_clock::now() + kErrorNoticeWait;
+            int noticed = 0;
+            while (!noticed && std::chrono::steady_clock::now() < deadline) {
+                MPI_Test(&pending, &noticed, MPI_STATUS_IGNORE);
+                if (!noticed) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+            }
+            if (noticed) {
+                // The root reports and ends the job; should its MPI_Abort not reach this rank, end
+                // it quietly after a while.
+                std::this_thread::sleep_for(std::chrono::seconds(60));
+            } else {
+                std::fprintf(stderr, "%s\n", line.c_str());
+                std::fflush(stderr);
+            }
+        }
         MPI_Abort(MPI_COMM_WORLD, code);
         std::_Exit(code);
     }

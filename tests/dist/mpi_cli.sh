@@ -6,7 +6,8 @@
 # bake-kill: a rank SIGKILLed mid-bake fails the job (non-zero, no output); a rerun at another
 #            rank count resumes from the checkpoint to the one-process file.
 # compress:  compression at NP ranks (small shards; clusters also fitted one group at a time)
-#            gives the file of one process; a truncated input is one error line at NP ranks.
+#            gives the file of one process; a truncated input (every rank's error) and a damaged
+#            last share (one rank's error) are one error line each at NP ranks.
 # compress-kill: a rank SIGKILLed mid-fit fails the job; a rerun at another rank count resumes
 #            from the root's fit checkpoint to the one-process file.
 # compress-subsample: the same as compress with the subsample stage of large inputs.
@@ -98,6 +99,18 @@ compress)
   [ "$status" -eq 2 ] || fail "a truncated SLF exited $status, expected 2: $(cat err.txt)"
   [ "$(grep -c '^error: .*cut.exr' err.txt)" -eq 1 ] || fail "not one error line naming the file: $(cat err.txt)"
   [ ! -e cut.slfc ] || fail "output after an error"
+  # An error of one rank's own share: the last rows (the end of the last part, the last rank's
+  # share) damaged. That rank reports it, in one line, and the job ends with exit status 2.
+  "$SLF" --quiet synth --size 200 --directions parabolic:8 -o tall.exr
+  size=$(stat -c %s tall.exr)
+  dd if=/dev/zero of=tall.exr bs=1 seek=$((size - 3000)) count=1000 conv=notrunc status=none
+  set +e
+  mpi "$NP" "$SLF" --quiet compress tall.exr --clusters 8 --components 2 -o tall.slfc 2> err.txt
+  status=$?
+  set -e
+  [ "$status" -eq 2 ] || fail "a damaged last share exited $status, expected 2: $(cat err.txt)"
+  [ "$(grep -c '^error: .*tall.exr.*decompression' err.txt)" -eq 1 ] || fail "not one error line naming the file: $(cat err.txt)"
+  [ ! -e tall.slfc ] || fail "output after an error"
   ;;
 compress-kill)
   # A rank SIGKILLed mid-fit (after the root has checkpointed an iteration) fails the job with no

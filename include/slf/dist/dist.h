@@ -49,8 +49,10 @@ struct Session {
 };
 
 // Prints `line` (e.g. "error: ...") to stderr. Single process: returns `code`. Distributed: ends
-// every rank with exit status `code` (MPI_Abort) and does not return; a rank other than the
-// root waits briefly first, so that an error every rank meets is reported once, by the root.
+// every rank with exit status `code` (MPI_Abort) and does not return. An error every rank meets
+// is reported once, by the root: the root notifies the others before printing, and a rank other
+// than the root prints its own line only when no notice came within a few seconds (its error is
+// then its own: the root is waiting for it, or working).
 int error_exit(const std::string& line, int code);
 
 void barrier();
