@@ -93,7 +93,7 @@ struct SplitMix64 {
 
 // Copies row r (restricted to the columns) into out, minus `offset` (may be null).
 inline void gather_row(const FitData& d, std::size_t r, const float* offset, float* out) {
-    const float* src = d.data + static_cast<std::size_t>(d.rows[r]) * d.stride;
+    const float* src = d.data + static_cast<std::size_t>(d.rows[r] - d.base) * d.stride;
     const std::size_t n = d.columns.size();
     if (offset)
         for (std::size_t j = 0; j < n; ++j) out[j] = src[d.columns[j]] - offset[j];
@@ -248,24 +248,47 @@ namespace {
 // most kSyrkRows rows of one cluster within one shard, so their rounding does not depend on the
 // process count either. The eigen-solves are split over the processes by cluster.
 
-// The rows [begin, end) of a stage that this process fits.
-struct LocalRows {
-    std::size_t begin = 0, end = 0;
-    std::size_t size() const { return end - begin; }
-};
+using LocalRows = RowRange;
 
-LocalRows local_rows(std::size_t n, std::size_t shard_rows) {
-    const dist::Range r = dist::my_range((n + shard_rows - 1) / shard_rows);
-    return {std::min(n, r.begin * shard_rows), std::min(n, r.end * shard_rows)};
-}
+LocalRows local_rows(std::size_t n, std::size_t shard_rows) { return local_rows_of_fit(n, shard_rows); }
 
-// d's rows [r.begin, r.end) (the same data, columns and stride).
+// d's rows [r.begin, r.end) (the same data, columns and stride; the held rows among them).
 FitData slice_rows(const FitData& d, LocalRows r) {
     FitData out;
     out.data = d.data;
     out.stride = d.stride;
+    out.base = d.base;
     out.columns = d.columns;
     out.rows.assign(d.rows.begin() + static_cast<std::ptrdiff_t>(r.begin), d.rows.begin() + static_cast<std::ptrdiff_t>(r.end));
+    out.held_begin = std::clamp(d.held_begin, r.begin, r.end) - r.begin;
+    out.held_end = std::clamp(d.held_end, r.begin, r.end) - r.begin;
+    if (d.holds_all()) out.held_begin = 0, out.held_end = SIZE_MAX;
+    return out;
+}
+
+// The values of rows idx (ascending indices into d.rows) restricted to the columns, contiguous
+// (idx.size() x dims floats), on every process. Data holding every row: copied here. Sharded
+// data (collective): each process copies those in its rows of the fit, local_rows_of_fit(n,
+// shard_rows), which are consecutive in idx and follow those of the lower ranks.
+std::vector<float> fetch_rows(const FitData& d, std::span<const std::uint32_t> idx, std::size_t shard_rows) {
+    const std::size_t dims = d.dims();
+    SLF_CHECK(std::is_sorted(idx.begin(), idx.end()), "fetch_rows: rows not ascending");
+    std::span<const std::uint32_t> mine = idx;
+    if (!d.holds_all()) {
+        const LocalRows own = local_rows(d.rows.size(), shard_rows);
+        SLF_CHECK(d.held_begin <= own.begin && own.end <= d.held_end, "rows {} to {} of the fit, {} to {} held", own.begin,
+                  own.end, d.held_begin, d.held_end);
+        const auto lo = std::lower_bound(idx.begin(), idx.end(), own.begin);
+        const auto hi = std::lower_bound(lo, idx.end(), own.end);
+        mine = idx.subspan(static_cast<std::size_t>(lo - idx.begin()), static_cast<std::size_t>(hi - lo));
+    }
+    std::vector<float> out(mine.size() * dims);
+    parallel_for(mine.size(), kSeedBlockRows, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) gather_row(d, mine[i], nullptr, out.data() + i * dims);
+    });
+    if (d.holds_all()) return out;
+    out = dist::allgather<float>(out);
+    SLF_CHECK(out.size() == idx.size() * dims, "fetch_rows: {} values for {} rows", out.size(), idx.size());
     return out;
 }
 
@@ -561,9 +584,25 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
     return model;
 }
 
+// k-means++ seeds (kmeans_pp_seeds) with their values: rows (indices into d.rows) and their
+// values, restricted to the columns (clusters x dims floats). Sharded data: collective (the
+// sample's rows are fetched from the processes that hold them).
+struct SeedRows {
+    std::vector<std::uint32_t> rows;
+    std::vector<float> values;
+};
+SeedRows kmeans_pp(const FitData& d, int clusters, std::size_t sample_rows, std::uint64_t seed, std::size_t shard_rows);
+
 }  // namespace
 
+RowRange local_rows_of_fit(std::size_t n, std::size_t shard_rows) {
+    SLF_CHECK(shard_rows > 0);
+    const dist::Range r = dist::my_range((n + shard_rows - 1) / shard_rows);
+    return {std::min(n, r.begin * shard_rows), std::min(n, r.end * shard_rows)};
+}
+
 Assignment assign_rows_shared(const FitData& d, const LocalPcaModel& model) {
+    SLF_CHECK(d.holds_all(), "assign_rows_shared: data holding every row");
     Assignment a;
     if (!dist::world().distributed()) {
         assign_rows(d, model, a);
@@ -588,6 +627,12 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
 }
 
 std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::size_t sample_rows, std::uint64_t seed) {
+    return kmeans_pp(d, clusters, sample_rows, seed, FitOptions::kShardRows).rows;
+}
+
+namespace {
+
+SeedRows kmeans_pp(const FitData& d, int clusters, std::size_t sample_rows, std::uint64_t seed, std::size_t shard_rows) {
     const std::size_t n = d.rows.size(), dims = d.dims(), C = static_cast<std::size_t>(clusters);
     SLF_CHECK(clusters >= 1 && C <= n);
     SplitMix64 rng{seed};
@@ -599,18 +644,17 @@ std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::
         sample.resize(m);
         std::sort(sample.begin(), sample.end());
     }
-    std::vector<float> s(m * dims);
-    parallel_for(m, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
-        for (std::size_t i = b; i < e; ++i) gather_row(d, sample[i], nullptr, s.data() + i * dims);
-    });
+    const std::vector<float> s = fetch_rows(d, sample, shard_rows);
     std::vector<double> dist(m, std::numeric_limits<double>::infinity());
     std::vector<unsigned char> chosen(m, 0);
-    std::vector<std::uint32_t> seeds;
-    seeds.reserve(C);
+    SeedRows seeds;
+    seeds.rows.reserve(C);
+    seeds.values.reserve(C * dims);
     auto add_seed = [&](std::size_t i) {
         chosen[i] = 1;
-        seeds.push_back(sample[i]);
+        seeds.rows.push_back(sample[i]);
         const float* c = s.data() + i * dims;
+        seeds.values.insert(seeds.values.end(), c, c + dims);
         const std::size_t blocks = (m + kSeedBlockRows - 1) / kSeedBlockRows;
         parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
             for (std::size_t r = b0 * kSeedBlockRows; r < std::min(m, b1 * kSeedBlockRows); ++r) {
@@ -625,7 +669,7 @@ std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::
         });
     };
     add_seed(rng.below(m));
-    while (seeds.size() < C) {
+    while (seeds.rows.size() < C) {
         double total = 0;
         for (std::size_t i = 0; i < m; ++i)
             if (!chosen[i]) total += dist[i];
@@ -646,9 +690,6 @@ std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::
     }
     return seeds;
 }
-
-
-namespace {
 
 // The stage rows of the `take` largest errors over all processes (ties: the lower row), largest
 // first; `error` holds this process's rows, the stage's rows from `first` on.
@@ -686,11 +727,12 @@ struct Stage {
     int max_iterations = 0;
 };
 
-// Rows of a subsample stage, contiguous (rows x dims floats): this process's share copied out of
-// the full data, restricted to the columns (stage_data), or every row in the reduced
-// coordinates (reduced_rows). The stage's iterations then read them in order instead of
-// gathering scattered rows of the whole SLF; copied, the values and their order are those of the
-// rows picked, so every sum, and the fit, is the same as over the rows in place.
+// Rows of a subsample stage, contiguous (rows x dims floats), on every process: the rows picked,
+// restricted to the columns (picked_data; fetched from the processes that hold them when the
+// data is sharded), or in the reduced coordinates (reduced_rows). The stage's iterations then
+// read them in order instead of gathering scattered rows of the whole SLF; copied, the values and
+// their order are those of the rows picked, so every sum, and the fit, is the same as over the
+// rows in place.
 struct StageData {
     std::vector<float> values;
     FitData fit;  // over `values`: columns 0..dims-1, rows 0..n-1
@@ -706,13 +748,12 @@ struct StageData {
     }
 };
 
-std::unique_ptr<StageData> stage_data(const FitData& view, LocalRows lr) {
+// The rows `pick` (ascending indices into d.rows) of d. Sharded data: collective.
+std::unique_ptr<StageData> picked_data(const FitData& d, const std::vector<std::uint32_t>& pick, std::size_t shard_rows) {
     auto sub = std::make_unique<StageData>();
-    const std::size_t dims = view.dims(), n = lr.size();
-    sub->resize(n, dims);
-    parallel_for(n, kSeedBlockRows, [&](std::size_t b, std::size_t e) {
-        for (std::size_t r = b; r < e; ++r) gather_row(view, lr.begin + r, nullptr, sub->values.data() + r * dims);
-    });
+    sub->resize(pick.size(), d.dims());
+    sub->values = fetch_rows(d, pick, shard_rows);
+    sub->fit.data = sub->values.data();
     return sub;
 }
 
@@ -869,17 +910,28 @@ std::uint64_t mix_bits(std::uint64_t h, const T& v) {
 }
 
 // A digest of everything the fit's result depends on: the values of every row (in the fit's
-// columns), the rows, the columns and the options. Blocks are digested in parallel, combined in
-// block order.
+// columns), the rows, the columns and the options. Blocks (kFitChunkRows rows, also ended at
+// every shard's end) are digested in parallel, each process its rows of the fit, and combined in
+// block order: the digest depends on neither the thread nor the process count. Collective.
 std::uint64_t fit_identity(const FitData& d, const FitOptions& o) {
     const std::size_t n = d.rows.size(), dims = d.dims();
-    const std::size_t blocks = (n + kFitChunkRows - 1) / kFitChunkRows;
-    std::vector<std::uint64_t> part(blocks, 0);
-    parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
+    // The blocks' first rows, all processes' (the grid of kFitChunkRows and of shard_rows), and
+    // this process's blocks [mine_begin, mine_end).
+    std::vector<std::size_t> starts;
+    for (std::size_t s0 = 0; s0 < n; s0 += o.shard_rows)
+        for (std::size_t r = s0; r < std::min(n, s0 + o.shard_rows); r = (r / kFitChunkRows + 1) * kFitChunkRows)
+            starts.push_back(r);
+    const std::size_t blocks = starts.size();
+    starts.push_back(n);
+    const LocalRows own = local_rows(n, o.shard_rows);
+    const std::size_t mine_begin = static_cast<std::size_t>(std::lower_bound(starts.begin(), starts.end() - 1, own.begin) - starts.begin());
+    const std::size_t mine_end = static_cast<std::size_t>(std::lower_bound(starts.begin(), starts.end() - 1, own.end) - starts.begin());
+    std::vector<std::uint64_t> part(mine_end - mine_begin, 0);
+    parallel_for(part.size(), 1, [&](std::size_t b0, std::size_t b1) {
         std::vector<float> row(dims);
-        for (std::size_t b = b0; b < b1; ++b) {
+        for (std::size_t b = mine_begin + b0; b < mine_begin + b1; ++b) {
             std::uint64_t h = 0x6a09e667f3bcc909ull ^ b;
-            for (std::size_t r = b * kFitChunkRows; r < std::min(n, (b + 1) * kFitChunkRows); ++r) {
+            for (std::size_t r = starts[b]; r < std::min(n, starts[b + 1]); ++r) {
                 gather_row(d, r, nullptr, row.data());
                 std::uint64_t acc = d.rows[r];
                 for (std::size_t j = 0; j + 1 < dims; j += 2) {
@@ -891,9 +943,11 @@ std::uint64_t fit_identity(const FitData& d, const FitOptions& o) {
                 if (dims % 2) acc = mix_bits(acc, row[dims - 1]);
                 h = mix64(h, acc);
             }
-            part[b] = h;
+            part[b - mine_begin] = h;
         }
     });
+    if (dist::world().distributed()) part = dist::allgather<std::uint64_t>(part);
+    SLF_CHECK(part.size() == blocks, "fit identity: {} of {} blocks", part.size(), blocks);
     std::uint64_t h = mix64(0x243f6a8885a308d3ull, n);
     for (auto p : part) h = mix64(h, p);
     for (auto c : d.columns) h = mix64(h, c);
@@ -1079,6 +1133,8 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     FitResult result;
     // This process's rows of the last stage (all rows), and their moments over all processes.
     const LocalRows all_local = local_rows(n, options.shard_rows);
+    SLF_CHECK(d.held_begin <= all_local.begin && all_local.end <= d.held_end,
+              "local PCA: rows {} to {} of the fit, {} to {} held", all_local.begin, all_local.end, d.held_begin, d.held_end);
     const FitData d_local = slice_rows(d, all_local);
     const StageMoments all_moments = stage_moments(d_local);
     result.data_energy = all_moments.energy;
@@ -1117,20 +1173,12 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         stages.push_back(std::move(all));
     }
     result.stages.resize(stages.size());
-    // A subsample stage's rows (indices into d.rows): the same data, columns and stride.
-    auto picked_rows = [&](const Stage& stage) {
-        FitData picked;
-        picked.data = d.data;
-        picked.stride = d.stride;
-        picked.columns = d.columns;
-        picked.rows.resize(stage.pick.size());
-        for (std::size_t i = 0; i < stage.pick.size(); ++i) picked.rows[i] = d.rows[stage.pick[i]];
-        return picked;
-    };
-    // The reduced warm start's span, from the first subsample's rows.
+    // The first subsample's rows (kept for its stage), and the reduced warm start's span from them.
+    std::unique_ptr<StageData> first_picked;
+    if (stages.size() > 1) first_picked = picked_data(d, stages[0].pick, options.shard_rows);
     Reduction reduction;
-    if (stages.size() > 1 && options.warm_start_residual > 0)
-        reduction = warm_start_reduction(picked_rows(stages[0]), options.warm_start_residual, K + 1);
+    if (first_picked && options.warm_start_residual > 0)
+        reduction = warm_start_reduction(first_picked->fit, options.warm_start_residual, K + 1);
     result.warm_start_dims = reduction.dims;
     for (std::size_t s = 0; s + 1 < stages.size(); ++s) stages[s].reduced = reduction.dims > 0;
     std::vector<std::size_t> stage_dims(stages.size() + 1, dims);
@@ -1177,24 +1225,20 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     for (std::size_t s = first_stage; s < stages.size(); ++s) {
         const auto t_stage = std::chrono::steady_clock::now();
         const Stage& stage = stages[s];
-        // The stage's rows: `view` holds all of them (seeding and re-seeding read it), `mine`
-        // this process's share (for a subsample, copied out contiguous; reduced: every row of
-        // the subsample in the reduced coordinates, on every process).
+        // The stage's rows: `view` holds all of them (seeding and re-seeding read it; sharded
+        // data: through fetch_rows), `mine` this process's share (a subsample: every row of it
+        // copied out contiguous, or in the reduced coordinates, on every process).
         const bool reduced = stage.reduced;
-        const FitData picked = stage.all ? FitData{} : picked_rows(stage);
+        std::unique_ptr<StageData> picked_owned;
+        if (!stage.all) picked_owned = s == 0 && first_picked ? std::move(first_picked) : picked_data(d, stage.pick, options.shard_rows);
+        const FitData& picked = stage.all ? d : picked_owned->fit;
         const std::size_t sn = stage.all ? n : picked.rows.size();
         const LocalRows lr = stage.all ? all_local : local_rows(sn, options.shard_rows);
-        std::unique_ptr<StageData> owned;
         std::unique_ptr<StageData> reduced_view;
-        FitData reduced_mine;
-        if (reduced) {
-            reduced_view = reduced_rows(picked, reduction);
-            reduced_mine = slice_rows(reduced_view->fit, lr);
-        } else if (!stage.all) {
-            owned = stage_data(picked, lr);
-        }
-        const FitData& view = stage.all ? d : reduced ? reduced_view->fit : picked;
-        const FitData& mine = stage.all ? d_local : reduced ? reduced_mine : owned->fit;
+        if (reduced) reduced_view = reduced_rows(picked, reduction);
+        const FitData& view = reduced ? reduced_view->fit : picked;
+        const FitData picked_mine = stage.all ? FitData{} : slice_rows(view, lr);
+        const FitData& mine = stage.all ? d_local : picked_mine;
         const std::size_t stage_dims_now = view.dims();
         StageMoments subsample_moments;
         if (!stage.all) subsample_moments = stage_moments(mine);
@@ -1236,14 +1280,13 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 });
         } else {
             const auto t0 = std::chrono::steady_clock::now();
-            std::vector<std::uint32_t> seeds = kmeans_pp_seeds(view, C, sample_rows, options.seed);
+            SeedRows seeds = kmeans_pp(view, C, sample_rows, options.seed, options.shard_rows);
             LocalPcaModel seed_model;
             seed_model.clusters = C;
             seed_model.components = 0;
             seed_model.dims = static_cast<int>(stage_dims_now);
-            seed_model.mean.resize(static_cast<std::size_t>(C) * stage_dims_now);
-            for (int c = 0; c < C; ++c)
-                gather_row(view, seeds[static_cast<std::size_t>(c)], nullptr, seed_model.mean.data() + c * stage_dims_now);
+            seed_model.mean = std::move(seeds.values);
+            SLF_CHECK(seed_model.mean.size() == static_cast<std::size_t>(C) * stage_dims_now);
             assign_local(mine, seed_model, state.current);
             result.seconds_seeding = seconds_since(t0);
         }
@@ -1264,10 +1307,17 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 if (count[static_cast<std::size_t>(c)] == 0) empty.push_back(c);
             if (!empty.empty()) {
                 const std::vector<std::uint64_t> by_error = rows_of_largest_error(state.current.error, lr.begin, std::min(empty.size(), sn));
+                // Their values, fetched in row order (sharded data: from the processes holding them).
+                std::vector<std::uint32_t> ascending(by_error.begin(), by_error.end());
+                std::sort(ascending.begin(), ascending.end());
+                const std::vector<float> values = fetch_rows(view, ascending, options.shard_rows);
+                const std::size_t sd = stage_dims_now;
                 for (std::size_t i = 0; i < by_error.size(); ++i) {
                     const int c = empty[i];
-                    const std::size_t sd = stage_dims_now;
-                    gather_row(view, by_error[i], nullptr, next.mean.data() + static_cast<std::size_t>(c) * sd);
+                    const std::size_t at = static_cast<std::size_t>(
+                        std::lower_bound(ascending.begin(), ascending.end(), static_cast<std::uint32_t>(by_error[i])) - ascending.begin());
+                    std::copy_n(values.begin() + static_cast<std::ptrdiff_t>(at * sd), sd,
+                                next.mean.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(c) * sd));
                     for (int k = 0; k < K; ++k)
                         for (std::size_t j = 0; j < sd; ++j)
                             next.basis[(static_cast<std::size_t>(c) * K + k) * sd + j] = j == static_cast<std::size_t>(k) ? 1.0f : 0.0f;

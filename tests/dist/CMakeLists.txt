@@ -1,6 +1,6 @@
 # test_dist has its own main (the MPI session). One process: label dist; under mpirun -np 2 and
 # -np 3 (as root and on fewer cores than ranks, as CI runs): label mpi.
-slf_add_test(dist SOURCES test_dist.cpp DEPS slf::dist)
+slf_add_test(dist SOURCES test_dist.cpp DEPS slf::dist slf::compress)
 if(SLF_MPI AND SLF_MPIEXEC)
   foreach(np 2 3)
     add_test(NAME dist.mpi_np${np}

@@ -1,12 +1,15 @@
 // dist: the process group, run as one process (ctest label dist) and under mpirun -np 2 and 3
 // (label mpi). Every test is collective: all ranks run the same tests in the same order.
+#include "slf/compress/local_pca.h"
 #include "slf/dist/dist.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <numeric>
 
 namespace slf {
@@ -172,6 +175,154 @@ TEST(Dist, ResultsSentToTheRootArriveWithTheirSource) {
         }
     }
     dist::barrier();
+}
+
+
+// --- the fit over sharded data (FitData::held_begin/held_end) -----------------------------
+
+// Rows of `stride` floats (the fit's columns every other one of the first 2 * dims), every
+// seventh texel invalid: points around `centres` centres in a 6-dimensional subspace plus a little
+// noise, so that the reduced warm start has a span to find.
+struct ShardedProblem {
+    std::size_t texels = 0, stride = 0;
+    std::vector<float> values;
+    FitData full;  // every row held
+
+    ShardedProblem(std::size_t n_texels, std::size_t dims, int centres) : texels(n_texels), stride(2 * dims + 1) {
+        values.resize(texels * stride);
+        std::uint64_t z = 77;
+        auto next = [&z] {
+            z = z * 6364136223846793005ull + 1442695040888963407ull;
+            return static_cast<double>(z >> 11) * 0x1.0p-53;
+        };
+        std::vector<double> axes(6 * dims), centre(static_cast<std::size_t>(centres) * 6);
+        for (double& a : axes) a = next() - 0.5;
+        for (double& c : centre) c = 4.0 * (next() - 0.5);
+        for (std::size_t t = 0; t < texels; ++t) {
+            const std::size_t c = t % static_cast<std::size_t>(centres);
+            double coef[6];
+            for (std::size_t a = 0; a < 6; ++a) coef[a] = centre[c * 6 + a] + 0.3 * (next() - 0.5);
+            for (std::size_t j = 0; j < dims; ++j) {
+                double v = 1e-4 * (next() - 0.5);
+                for (std::size_t a = 0; a < 6; ++a) v += coef[a] * axes[a * dims + j];
+                values[t * stride + 2 * j] = static_cast<float>(v);
+                values[t * stride + 2 * j + 1] = -1e30f;  // never a column of the fit
+            }
+        }
+        full.data = values.data();
+        full.stride = stride;
+        for (std::size_t j = 0; j < dims; ++j) full.columns.push_back(static_cast<std::uint32_t>(2 * j));
+        for (std::size_t t = 0; t < texels; ++t)
+            if (t % 7 != 3) full.rows.push_back(static_cast<std::uint32_t>(t));
+    }
+
+    // This process's rows of the fit only, copied into `band` (the texels they span): the
+    // data as a process holding only its shard of the SLF has it.
+    FitData sharded(std::size_t shard_rows, std::vector<float>& band) const {
+        FitData d = full;
+        const RowRange own = local_rows_of_fit(full.rows.size(), shard_rows);
+        d.held_begin = own.begin, d.held_end = own.end;
+        band.clear();
+        d.data = nullptr;
+        d.base = 0;
+        if (own.size() > 0) {
+            const std::size_t t0 = full.rows[own.begin], t1 = full.rows[own.end - 1] + 1;
+            band.assign(values.begin() + static_cast<std::ptrdiff_t>(t0 * stride), values.begin() + static_cast<std::ptrdiff_t>(t1 * stride));
+            d.data = band.data();
+            d.base = t0;
+        }
+        return d;
+    }
+};
+
+void expect_same_fit(const FitResult& a, const FitResult& b, const char* what) {
+    SCOPED_TRACE(what);
+    ASSERT_EQ(a.model.mean.size(), b.model.mean.size());
+    ASSERT_EQ(a.model.basis.size(), b.model.basis.size());
+    EXPECT_EQ(0, std::memcmp(a.model.mean.data(), b.model.mean.data(), a.model.mean.size() * sizeof(float)));
+    EXPECT_EQ(0, std::memcmp(a.model.basis.data(), b.model.basis.data(), a.model.basis.size() * sizeof(float)));
+    EXPECT_EQ(a.assignment.cluster, b.assignment.cluster);
+    EXPECT_EQ(a.assignment.weights, b.assignment.weights);
+    EXPECT_EQ(a.assignment.error, b.assignment.error);
+    EXPECT_EQ(a.assignment.total_error, b.assignment.total_error);
+    ASSERT_EQ(a.iterations.size(), b.iterations.size());
+    ASSERT_EQ(a.warm_start_iterations.size(), b.warm_start_iterations.size());
+    for (std::size_t i = 0; i < a.iterations.size(); ++i) EXPECT_EQ(a.iterations[i].error, b.iterations[i].error) << i;
+    EXPECT_EQ(a.warm_start_dims, b.warm_start_dims);
+}
+
+TEST(DistFit, AProcessHoldingOnlyItsShardFitsTheBitsOfOneHoldingEveryRow) {
+    const ShardedProblem p(3500, 24, 9);
+    const std::size_t n = p.full.rows.size();  // 3000
+    struct Case {
+        const char* name;
+        std::size_t shard_rows, warm_start_rows;
+        double residual;
+        bool initial;
+    };
+    const Case cases[] = {
+        {"subsample stage, reduced", 256, 512, FitOptions::kWarmStartResidual, false},
+        {"subsample stage, all dimensions", 256, 512, 0.0, false},
+        {"seeded on all rows", 256, 0, 0.0, false},
+        {"initial assignment with an empty cluster (re-seeded)", 256, 0, 0.0, true},
+        {"two shards (a rank without rows at 3 ranks)", 2048, 512, FitOptions::kWarmStartResidual, false},
+    };
+    for (const Case& c : cases) {
+        FitOptions o;
+        o.clusters = 8;
+        o.components = 2;
+        o.seed = 5;
+        o.max_iterations = 6;
+        o.tolerance = 0;
+        o.seed_rows = 1000;
+        o.shard_rows = c.shard_rows;
+        o.warm_start_rows = c.warm_start_rows;
+        o.warm_start_residual = c.residual;
+        if (c.initial) {
+            o.initial_assignment.resize(n);
+            for (std::size_t r = 0; r < n; ++r) o.initial_assignment[r] = static_cast<std::uint32_t>(r % 7);  // cluster 7 empty
+        }
+        std::vector<float> band;
+        const FitData mine = p.sharded(c.shard_rows, band);
+        const FitResult held = fit_local_pca(p.full, o);
+        const FitResult sharded = fit_local_pca(mine, o);
+        expect_same_fit(held, sharded, c.name);
+        if (c.warm_start_rows > 0) {
+            EXPECT_FALSE(sharded.warm_start_iterations.empty()) << c.name;
+        }
+        if (c.residual > 0 && c.warm_start_rows > 0) {
+            EXPECT_GT(sharded.warm_start_dims, 0) << c.name;
+        }
+        if (c.initial) {
+            ASSERT_FALSE(sharded.iterations.empty());
+            EXPECT_GT(sharded.iterations.front().reseeded, 0u) << c.name;
+        }
+    }
+}
+
+TEST(DistFit, ACheckpointOfShardedDataIsTheCheckpointOfTheSameDataHeldWhole) {
+    const ShardedProblem p(3500, 24, 9);
+    // One path for every rank: the root's process id.
+    std::int64_t pid = static_cast<std::int64_t>(::getpid());
+    dist::broadcast(&pid, sizeof pid, 0);
+    const std::filesystem::path ckpt =
+        std::filesystem::temp_directory_path() / ("slf-test-dist-fit-" + std::to_string(pid) + ".ckpt");
+    FitOptions o;
+    o.clusters = 8;
+    o.components = 2;
+    o.max_iterations = 4;
+    o.seed_rows = 1000;
+    o.shard_rows = 256;
+    o.warm_start_rows = 512;
+    o.checkpoint = ckpt;
+    std::vector<float> band;
+    const FitResult sharded = fit_local_pca(p.sharded(o.shard_rows, band), o);
+    dist::barrier();
+    const FitResult resumed = fit_local_pca(p.full, o);  // finds the sharded fit's checkpoint: its identity
+    EXPECT_GT(resumed.resumed_iterations, 0u);
+    expect_same_fit(sharded, resumed, "resumed");
+    dist::barrier();
+    if (dist::world().is_root()) remove_fit_checkpoint(ckpt);
 }
 
 }  // namespace

@@ -39,14 +39,31 @@
 namespace slf {
 
 // Rows of a row-major float matrix, restricted to some columns. Row r of the problem is
-// data[rows[r] * stride + columns[j]], j = 0..columns.size()-1.
+// data[(rows[r] - base) * stride + columns[j]], j = 0..columns.size()-1.
+//
+// Sharded data (an MPI job whose processes each hold a part of the matrix): a process holds the
+// values of rows [held_begin, held_end) only; `data` and `base` address those (base: the matrix
+// row of data's first row). fit_local_pca then needs held to contain this process's rows of the
+// fit, local_rows_of_fit(rows.size(), shard_rows), and reads the others' rows (seeds, subsamples)
+// from the processes that hold them. Default: every row is held.
 struct FitData {
     const float* data = nullptr;
     std::size_t stride = 0;
+    std::uint64_t base = 0;
     std::vector<std::uint32_t> columns;  // the dimensions that carry weight
     std::vector<std::uint32_t> rows;     // the rows that carry weight (valid texels)
+    std::size_t held_begin = 0, held_end = SIZE_MAX;
     std::size_t dims() const { return columns.size(); }
+    bool holds_all() const { return held_begin == 0 && held_end >= rows.size(); }
 };
+
+// The rows [begin, end) of n rows that this process fits under dist::world() (whole shards of
+// shard_rows rows, split over the processes with dist::split); one process: all.
+struct RowRange {
+    std::size_t begin = 0, end = 0;
+    std::size_t size() const { return end - begin; }
+};
+RowRange local_rows_of_fit(std::size_t n, std::size_t shard_rows);
 
 // Means and orthonormal bases over the FitData dimensions.
 struct LocalPcaModel {
