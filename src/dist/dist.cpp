@@ -33,11 +33,12 @@ void write_traffic() {
         std::fprintf(f,
                      "{\"ranks\": %d, \"broadcast_calls\": %llu, \"broadcast_bytes\": %llu, \"allgather_calls\": %llu, "
                      "\"allgather_bytes\": %llu, \"sum_calls\": %llu, \"sum_bytes\": %llu, \"to_root_messages\": %llu, "
-                     "\"to_root_bytes\": %llu}\n",
+                     "\"to_root_bytes\": %llu, \"exchange_calls\": %llu, \"exchange_bytes\": %llu}\n",
                      g_world.size, (unsigned long long)t.broadcast_calls, (unsigned long long)t.broadcast_bytes,
                      (unsigned long long)t.allgather_calls, (unsigned long long)t.allgather_bytes,
                      (unsigned long long)t.sum_calls, (unsigned long long)t.sum_bytes, (unsigned long long)t.to_root_messages,
-                     (unsigned long long)t.to_root_bytes);
+                     (unsigned long long)t.to_root_bytes, (unsigned long long)t.exchange_calls,
+                     (unsigned long long)t.exchange_bytes);
         std::fclose(f);
     }
 }
@@ -287,6 +288,40 @@ std::uint64_t sum(std::uint64_t mine) {
     }
 #endif
     return mine;
+}
+
+std::vector<std::vector<std::uint8_t>> exchange(const std::vector<std::vector<std::uint8_t>>& to_rank) {
+    const std::size_t n = static_cast<std::size_t>(g_world.size);
+    SLF_CHECK(to_rank.size() == n, "exchange: {} parts for {} ranks", to_rank.size(), n);
+    if (!g_world.distributed()) return to_rank;
+#ifdef SLF_HAVE_MPI
+    constexpr std::uint64_t kMaxPart = static_cast<std::uint64_t>(std::numeric_limits<int>::max());
+    std::vector<std::uint64_t> send_sizes(n), recv_sizes(n);
+    for (std::size_t q = 0; q < n; ++q) send_sizes[q] = to_rank[q].size();
+    MPI_Alltoall(send_sizes.data(), 1, MPI_UINT64_T, recv_sizes.data(), 1, MPI_UINT64_T, MPI_COMM_WORLD);
+    std::vector<int> send_counts(n), send_displs(n), recv_counts(n), recv_displs(n);
+    std::uint64_t send_total = 0, recv_total = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+        SLF_CHECK(send_total + send_sizes[q] <= kMaxPart && recv_total + recv_sizes[q] <= kMaxPart,
+                  "exchange: parts of {} and {} bytes beyond MPI's int counts", send_sizes[q], recv_sizes[q]);
+        send_counts[q] = static_cast<int>(send_sizes[q]), send_displs[q] = static_cast<int>(send_total);
+        recv_counts[q] = static_cast<int>(recv_sizes[q]), recv_displs[q] = static_cast<int>(recv_total);
+        send_total += send_sizes[q], recv_total += recv_sizes[q];
+    }
+    std::vector<std::uint8_t> send(static_cast<std::size_t>(send_total)), recv(static_cast<std::size_t>(recv_total));
+    for (std::size_t q = 0; q < n; ++q)
+        if (!to_rank[q].empty()) std::memcpy(send.data() + send_displs[q], to_rank[q].data(), to_rank[q].size());
+    MPI_Alltoallv(send.data(), send_counts.data(), send_displs.data(), MPI_BYTE, recv.data(), recv_counts.data(), recv_displs.data(),
+                  MPI_BYTE, MPI_COMM_WORLD);
+    std::vector<std::vector<std::uint8_t>> out(n);
+    for (std::size_t q = 0; q < n; ++q)
+        out[q].assign(recv.begin() + recv_displs[q], recv.begin() + recv_displs[q] + recv_counts[q]);
+    ++g_traffic.exchange_calls;
+    g_traffic.exchange_bytes += send_total - send_sizes[static_cast<std::size_t>(g_world.rank)];
+    return out;
+#else
+    return to_rank;
+#endif
 }
 
 void sum_in_place(std::span<std::uint64_t> values) {

@@ -150,6 +150,27 @@ TEST(Dist, AllgatherInPlaceFillsEveryRanksPartOfOneBuffer) {
     EXPECT_EQ(dist::traffic().allgather_bytes - before, w.distributed() ? n : 0u);
 }
 
+TEST(Dist, ExchangeDeliversEveryRanksPartForEachRank) {
+    const int me = dist::world().rank, n = dist::world().size;
+    // Rank r sends rank q (3 r + q) % 5 bytes (some empty), byte i = 16 r + q + i.
+    auto part = [](int r, int q) {
+        std::vector<std::uint8_t> v;
+        for (int i = 0; i < (3 * r + q) % 5; ++i) v.push_back(static_cast<std::uint8_t>(16 * r + q + i));
+        return v;
+    };
+    std::vector<std::vector<std::uint8_t>> out(static_cast<std::size_t>(n));
+    for (int q = 0; q < n; ++q) out[static_cast<std::size_t>(q)] = part(me, q);
+    const std::uint64_t before = dist::traffic().exchange_bytes;
+    const auto in = dist::exchange(out);
+    ASSERT_EQ(in.size(), static_cast<std::size_t>(n));
+    std::uint64_t sent = 0;
+    for (int q = 0; q < n; ++q) {
+        EXPECT_EQ(in[static_cast<std::size_t>(q)], part(q, me)) << "from rank " << q;
+        if (q != me) sent += part(me, q).size();
+    }
+    EXPECT_EQ(dist::traffic().exchange_bytes - before, n > 1 ? sent : 0u);
+}
+
 TEST(Dist, ResultsSentToTheRootArriveWithTheirSource) {
     const auto& w = dist::world();
     if (!w.distributed()) {

@@ -85,6 +85,11 @@ std::vector<T> allgather(std::span<const T> mine) {
 // Counted as an allgather of offsets[size] - offsets[0] bytes.
 void allgather_in_place(void* data, std::span<const std::size_t> offsets);
 
+// Every rank sends to_rank[q] to rank q (to_rank: one entry per rank, its own included) and
+// receives what every rank sent it: result[q] from rank q (MPI_Alltoallv; every part below 2 GB).
+// Collective. One process: its own part back.
+std::vector<std::vector<std::uint8_t>> exchange(const std::vector<std::vector<std::uint8_t>>& to_rank);
+
 // Integer sums are exact, so their order does not matter.
 std::uint64_t sum(std::uint64_t mine);
 // Every rank's vectors summed element by element, in place on every rank (same size
@@ -150,7 +155,8 @@ Message receive_root();
 //   allgather:  each allgather's result (every rank's part; ordered_sum is an allgather of the
 //               partials); the counts exchanged first are not counted;
 //   sum:        the integer sums (sum and sum_in_place: their payload, once per call) and max;
-//   to_root:    messages of send_to_root, sent (ranks > 0) or received (the root).
+//   to_root:    messages of send_to_root, sent (ranks > 0) or received (the root);
+//   exchange:   the parts this rank sent to other ranks.
 // With the environment variable SLF_DIST_TRAFFIC=FILE, finalize() on the root writes its counts
 // there as JSON (benchmarks read it: bench/dist.cpp).
 struct Traffic {
@@ -158,6 +164,7 @@ struct Traffic {
     std::uint64_t allgather_calls = 0, allgather_bytes = 0;
     std::uint64_t sum_calls = 0, sum_bytes = 0;
     std::uint64_t to_root_messages = 0, to_root_bytes = 0;
+    std::uint64_t exchange_calls = 0, exchange_bytes = 0;  // exchange: the bytes this rank sent to others
 };
 const Traffic& traffic();
 
