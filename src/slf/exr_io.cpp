@@ -312,47 +312,67 @@ SlfFileInfo read_slf_exr_info(const fs::path& path) {
     });
 }
 
-SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& options) {
+namespace {
+
+// Rows [first_row, last_row) of the atlas (clamped) into `out`: the whole atlas (band false:
+// other rows zero) or an SLF of those rows only (band true; default-constructed when there are
+// none). The mask is always read whole: into out's validity (band: its rows) and, if asked, into
+// atlas_mask; the headers' information into `info` if asked.
+SurfaceLightField read_rows(const fs::path& path, int first_row, int last_row, bool band, std::vector<std::uint8_t>* atlas_mask,
+                            SlfFileInfo* info_out = nullptr) {
     exr::init_threads();
-    SurfaceLightField slf = exr::guard_read(path, "a readable OpenEXR file", [&] {
+    return exr::guard_read(path, "a readable OpenEXR file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
         SlfFileInfo info = parse_headers(path, in);
-        SurfaceLightField out(info.width, info.height, info.directions);
-        out.set_provenance(info.provenance);
+        if (info_out) *info_out = info;
         const int w = info.width;
+        // Rows [first, last) of the atlas.
+        const int first = std::clamp(first_row, 0, info.height);
+        const int last = std::clamp(last_row, first, info.height);
+        const int row0 = band ? first : 0;  // the atlas row of out's row 0
+        const int out_rows = band ? last - first : info.height;
+        SurfaceLightField out;
+        if (out_rows > 0) {
+            out = SurfaceLightField(info.width, out_rows, info.directions);
+            out.set_provenance(info.provenance);
+        }
         const Imath::Box2i window = in.header(0).dataWindow();
         const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.y) * w + window.min.x;
         {
-            std::vector<std::uint32_t> mask(out.texel_count(), 0);
+            std::vector<std::uint32_t> mask(static_cast<std::size_t>(w) * static_cast<std::size_t>(info.height), 0);
             Imf::InputPart part(in, 0);
             Imf::FrameBuffer fb;
             char* base = reinterpret_cast<char*>(mask.data() - origin);
             fb.insert(kMaskChannel, Imf::Slice(Imf::UINT, base, sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
             part.setFrameBuffer(fb);
             part.readPixels(window.min.y, window.max.y);
-            for (size_t t = 0; t < mask.size(); ++t) out.set_valid(t, mask[t] != 0);
+            const std::size_t t0 = static_cast<std::size_t>(row0) * static_cast<std::size_t>(w);
+            for (size_t t = 0; t < out.texel_count(); ++t) out.set_valid(t, mask[t0 + t] != 0);
+            if (atlas_mask) {
+                atlas_mask->resize(mask.size());
+                for (size_t t = 0; t < mask.size(); ++t) (*atlas_mask)[t] = mask[t] != 0 ? 1 : 0;
+            }
         }
+        if (out_rows == 0) return out;
         // The views in bands of scanlines: every view part's band into its own contiguous RGB
         // buffer (OpenEXR's threads decode the band's chunks), then the band interleaved into
         // the texels, in parallel. Reading a part straight into the interleaved texels writes 12
         // bytes per texel stride (D x 12 bytes) apart, a cache line each: the paper-scale SLF
         // read in 3.27 s that way, 3.13 s in bands (medians of 5, interleaved).
         const size_t D = out.direction_count(), stride = out.texel_stride();
-        size_t band = std::clamp<size_t>(kReadBandBytes / (size_t(w) * D * 3 * sizeof(float)), 1, kMaxReadBandRows);
-        if (band >= 32) band -= band % 32;
-        std::vector<float> planes(band * size_t(w) * 3 * D);
+        size_t chunk = std::clamp<size_t>(kReadBandBytes / (size_t(w) * D * 3 * sizeof(float)), 1, kMaxReadBandRows);
+        if (chunk >= 32) chunk -= chunk % 32;
+        std::vector<float> planes(chunk * size_t(w) * 3 * D);
         std::vector<std::unique_ptr<Imf::InputPart>> parts;
         for (size_t d = 0; d < D; ++d) parts.push_back(std::make_unique<Imf::InputPart>(in, static_cast<int>(d + 1)));
-        // Rows [first, last) of the atlas, in the data window's coordinates.
-        const int first = window.min.y + std::clamp(options.first_row, 0, info.height);
-        const int last = window.min.y + std::clamp(options.last_row, std::clamp(options.first_row, 0, info.height), info.height);
-        for (int y0 = first; y0 < last; y0 += static_cast<int>(band)) {
-            const int y1 = std::min(last - 1, y0 + static_cast<int>(band) - 1);
+        // In the data window's coordinates.
+        for (int y0 = window.min.y + first; y0 < window.min.y + last; y0 += static_cast<int>(chunk)) {
+            const int y1 = std::min(window.min.y + last - 1, y0 + static_cast<int>(chunk) - 1);
             const size_t rows = static_cast<size_t>(y1 - y0 + 1), texels = rows * size_t(w);
             for (size_t d = 0; d < D; ++d) {
                 Imf::FrameBuffer fb;
                 const char* names[3] = {"R", "G", "B"};
-                float* plane = planes.data() + d * band * size_t(w) * 3;
+                float* plane = planes.data() + d * chunk * size_t(w) * 3;
                 char* base = reinterpret_cast<char*>(plane) -
                              (static_cast<std::ptrdiff_t>(y0) * w + window.min.x) * static_cast<std::ptrdiff_t>(3 * sizeof(float));
                 for (int c = 0; c < 3; ++c)
@@ -360,18 +380,31 @@ SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& optio
                 parts[d]->setFrameBuffer(fb);
                 parts[d]->readPixels(y0, y1);
             }
-            float* band_texels = out.texel(static_cast<size_t>(y0 - window.min.y) * size_t(w));
+            float* band_texels = out.texel(static_cast<size_t>(y0 - window.min.y - row0) * size_t(w));
             parallel_for(texels, 1024, [&](size_t t0, size_t t1) {
                 for (size_t d = 0; d < D; ++d) {
-                    const float* plane = planes.data() + d * band * size_t(w) * 3;
+                    const float* plane = planes.data() + d * chunk * size_t(w) * 3;
                     for (size_t t = t0; t < t1; ++t) std::copy_n(plane + t * 3, 3, band_texels + t * stride + d * 3);
                 }
             });
         }
         return out;
     });
+}
+
+}  // namespace
+
+SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& options) {
+    SurfaceLightField slf = read_rows(path, options.first_row, options.last_row, false, nullptr);
     if (!options.allow_non_finite) check_finite(slf, path.string());
     return slf;
+}
+
+SlfBand read_slf_exr_band(const fs::path& path, int first_row, int last_row) {
+    SlfBand out;
+    out.slf = read_rows(path, first_row, last_row, true, &out.atlas_mask, &out.info);
+    out.first_row = std::clamp(first_row, 0, out.info.height);
+    return out;
 }
 
 RgbaImage read_rgba_exr(const fs::path& path) {

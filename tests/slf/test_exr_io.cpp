@@ -86,6 +86,38 @@ TEST(ExrIo, ARowRangeDecodesOnlyThoseRowsAndTheWholeMask) {
     }
 }
 
+TEST(ExrIo, ABandHoldsOnlyItsRowsWithTheWholeMask) {
+    auto dir = test::scratch_dir();
+    SurfaceLightField slf = sample_slf(DirectionSet::parabolic(4), 7, 70);
+    for (std::size_t t = 0; t < slf.texel_count(); t += 5) slf.set_valid(t, false);
+    write_slf_exr(dir / "band.exr", slf);
+    const SurfaceLightField whole = read_slf_exr(dir / "band.exr");
+    const std::size_t row_values = 7 * whole.texel_stride();
+    for (auto [first, last] : {std::pair{0, 70}, {3, 41}, {64, 65}, {69, 200}, {-5, 2}, {50, 20}, {0, 0}}) {
+        const SlfBand band = read_slf_exr_band(dir / "band.exr", first, last);
+        const int y0 = std::clamp(first, 0, 70), y1 = std::clamp(last, y0, 70);
+        EXPECT_EQ(band.first_row, y0);
+        EXPECT_EQ(band.info.width, 7);
+        EXPECT_EQ(band.info.height, 70);
+        EXPECT_EQ(band.info.directions, whole.directions());
+        ASSERT_EQ(band.atlas_mask.size(), whole.texel_count());
+        for (std::size_t t = 0; t < whole.texel_count(); ++t) ASSERT_EQ(band.atlas_mask[t], whole.mask()[t]) << t;
+        if (y1 == y0) {
+            EXPECT_EQ(band.slf.texel_count(), 0u) << "rows " << first << " to " << last;
+            continue;
+        }
+        ASSERT_EQ(band.slf.width(), 7);
+        ASSERT_EQ(band.slf.height(), y1 - y0);
+        EXPECT_EQ(std::memcmp(band.slf.data(), whole.data() + static_cast<std::size_t>(y0) * row_values,
+                              static_cast<std::size_t>(y1 - y0) * row_values * sizeof(float)),
+                  0)
+            << "rows " << first << " to " << last;
+        for (std::size_t t = 0; t < band.slf.texel_count(); ++t)
+            ASSERT_EQ(band.slf.valid(t), whole.valid(static_cast<std::size_t>(y0) * 7 + t));
+        EXPECT_EQ(band.slf.provenance().kind, whole.provenance().kind);
+    }
+}
+
 TEST(ExrIo, HalfRoundTripWithinHalfPrecision) {
     auto dir = test::scratch_dir();
     SurfaceLightField slf = sample_slf(DirectionSet::parabolic(8));

@@ -56,6 +56,21 @@ SurfaceLightField read_slf_exr(const std::filesystem::path& path, const SlfReadO
 inline constexpr int kSharedReadRows = 32;  // PIZ's chunk, two of ZIP's: a share decodes whole chunks
 SurfaceLightField read_slf_exr_shared(const std::filesystem::path& path, const SlfReadOptions& options = {});
 
+// A band of a raw SLF's atlas rows, for a process that holds only its part (slf compress under
+// mpirun): rows [first_row, first_row + slf.height()) as an SLF of that height (their validity,
+// values and the provenance; default-constructed when the band is empty), the headers'
+// information and the validity of every texel of the atlas.
+struct SlfBand {
+    SlfFileInfo info;
+    SurfaceLightField slf;
+    int first_row = 0;
+    std::vector<std::uint8_t> atlas_mask;  // info.width x info.height, 1 = valid
+};
+// Rows [first_row, last_row) of the atlas (clamped) and the whole mask; first_row >= last_row:
+// only the mask and the headers. Values are not checked for NaN or Inf (the caller checks the
+// rows it owns).
+SlfBand read_slf_exr_band(const std::filesystem::path& path, int first_row, int last_row);
+
 // Throws slf::Error(where, ...) if any value is NaN or Inf, with their count and the first one.
 void check_finite(const SurfaceLightField& slf, const std::string& where);
 
