@@ -92,8 +92,15 @@ std::function<int()> setup_compress(CLI::App& sub) {
         ThreadLimit limit(o->threads);
         // mpirun: each rank decodes a share of the rows and the shares are exchanged, so every
         // rank holds the whole SLF; the ranks share the fit's work (local_pca.cpp); the root writes.
-        SurfaceLightField slf = read_slf_exr_shared(o->input);
-        CompressResult r = compress(slf, co);
+        // Each process reads only the rows it compresses (mpirun; one process: every row).
+        SlfBand band;
+        {
+            const SlfBand headers = read_slf_exr_band(o->input, 0, 0);
+            const auto [first, last] = compress_band_rows(headers.atlas_mask, headers.info.width, headers.info.height, co);
+            band = read_slf_exr_band(o->input, first, last);
+        }
+        CompressResult r = compress_band(band, o->input, co);
+        band = SlfBand{};
         if (!dist::world().is_root()) return 0;
         write_slfc(o->output, r.compressed);
         remove_fit_checkpoint(co.checkpoint);

@@ -8,6 +8,7 @@
 #include "slf/core/memory_limit.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
+#include "slf/dist/dist.h"
 #include "slf/slf/exr_io.h"
 
 #include <Eigen/Cholesky>
@@ -16,7 +17,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <numeric>
 #include <optional>
 
 namespace slf {
@@ -29,17 +32,6 @@ constexpr double kRimRidge = 1e-9;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-FitData make_fit_data(const SurfaceLightField& s, const std::vector<std::uint32_t>& columns,
-                      const std::vector<std::uint32_t>* count) {
-    FitData d;
-    d.data = s.data();
-    d.stride = s.texel_stride();
-    d.columns = columns;
-    for (std::size_t t = 0; t < s.texel_count(); ++t)
-        if (count ? (*count)[t] > 0 : s.valid(t)) d.rows.push_back(static_cast<std::uint32_t>(t));
-    return d;
 }
 
 std::size_t fitted_values(const DirectionSet& map) {
@@ -57,10 +49,11 @@ std::size_t fitted_values(const DirectionSet& map) {
 // atlas, --map-side 64 (9684 values) took 2.9 GB and 90 s. A map finer than the default must
 // therefore have at least as many valid texels as values: with fewer, every covariance has rank
 // below its size, and a finer map adds unknowns but no data. The default map is always allowed
-// (small objects of a scene have few texels).
-void check_fit_size(const SurfaceLightField& input, const CompressOptions& options) {
+// (small objects of a scene have few texels). `held_texels`: the texels this process holds
+// (resampled if the directions differ from the map).
+void check_fit_size(std::size_t valid, std::size_t held_texels, const DirectionSet& directions, const CompressOptions& options) {
     const DirectionSet map = DirectionSet::parabolic(options.map_side);
-    const std::size_t dims = fitted_values(map), valid = input.valid_count();
+    const std::size_t dims = fitted_values(map);
     const std::size_t default_dims = fitted_values(DirectionSet::parabolic(CompressOptions{}.map_side));
     if (dims > default_dims && dims > valid)
         throw Error("--map-side", fmt::format("a parabolic map with at most as many fitted values per texel as the input has "
@@ -70,10 +63,10 @@ void check_fit_size(const SurfaceLightField& input, const CompressOptions& optio
     const double threads = static_cast<double>(std::max(1, hardware_threads()));
     const double C = options.method == CompressionMethod::Pca ? 1.0 : options.clusters;
     const double K = options.method == CompressionMethod::Vq ? 0.0 : options.components;
-    const double resampled = input.directions() == map ? 0.0 : double(input.texel_count()) * double(map.size()) * 3 * 4;
-    // A subsample stage copies its rows (local_pca.cpp: stage_data, or reduced_rows in fewer
-    // values per row): the largest stage holds warm_start_rows, or under half the rows with
-    // growing stages.
+    const double resampled = directions == map ? 0.0 : double(held_texels) * double(map.size()) * 3 * 4;
+    // A subsample stage's rows are held whole by every process (local_pca.cpp: picked_data, or
+    // reduced_rows in fewer values per row): the largest stage holds warm_start_rows, or under
+    // half the rows with growing stages.
     const double warm = static_cast<double>(options.warm_start_rows);
     const double subsample = warm > 0 && double(valid) > 2 * warm
                                  ? (options.warm_start_growth >= 2 ? double(valid) / 2 : warm) * double(dims) * 4
@@ -96,80 +89,189 @@ void check_fit_size(const SurfaceLightField& input, const CompressOptions& optio
                                 bytes, dims, options.map_side, C, K, threads));
 }
 
-}  // namespace
+// Atlas rows [begin, end).
+struct RowSpan {
+    int begin = 0, end = 0;
+    bool empty() const { return end <= begin; }
+    bool contains(int y) const { return y >= begin && y < end; }
+};
 
-int full_mip_chain(int width, int height) {
-    int levels = 1;
-    while (width > 1 || height > 1) width = (width + 1) / 2, height = (height + 1) / 2, ++levels;
-    return levels;
+// Every rank's level-0 rows for a fit of `rows` (the valid texels of a `width`-wide atlas of
+// `height` rows, ascending) in shards of shard_rows (local_rows_of_fit): `owned` partitions the
+// atlas rows in rank order, a rank owning from the row of its first texel of the fit (the first
+// rank from row 0) to the next such row (the last rank to the end); a rank without rows of the
+// fit owns none. `band`: the rows a rank holds, its owned rows and the next one (which holds the
+// rest of its texels of the fit, and which the box filter of the mip levels needs); none for a
+// rank without rows of the fit.
+struct Level0Rows {
+    std::vector<RowSpan> owned, band;
+};
+
+Level0Rows level0_rows(const std::vector<std::uint32_t>& rows, int width, int height, std::size_t shard_rows) {
+    const int ranks = dist::world().size;
+    shard_rows = std::max<std::size_t>(shard_rows, 1);
+    const std::size_t n = rows.size(), shards = (n + shard_rows - 1) / shard_rows;
+    std::vector<int> first(static_cast<std::size_t>(ranks), -1);
+    for (int r = 0; r < ranks; ++r) {
+        const dist::Range s = dist::split(shards, r, ranks);
+        const std::size_t a = std::min(n, s.begin * shard_rows), b = std::min(n, s.end * shard_rows);
+        if (a < b) first[static_cast<std::size_t>(r)] = static_cast<int>(rows[a] / static_cast<std::uint32_t>(width));
+    }
+    Level0Rows out;
+    out.owned.resize(static_cast<std::size_t>(ranks));
+    out.band.resize(static_cast<std::size_t>(ranks));
+    int at = 0;
+    bool any = false;
+    for (int r = 0; r < ranks; ++r) {
+        const std::size_t ur = static_cast<std::size_t>(r);
+        if (first[ur] < 0) {
+            out.owned[ur] = {at, at};
+            continue;
+        }
+        int next = height;
+        for (int q = r + 1; q < ranks; ++q)
+            if (first[static_cast<std::size_t>(q)] >= 0) {
+                next = first[static_cast<std::size_t>(q)];
+                break;
+            }
+        out.owned[ur] = {any ? first[ur] : 0, next};
+        out.band[ur] = {out.owned[ur].begin, std::min(height, next + 1)};
+        at = next;
+        any = true;
+    }
+    return out;
 }
 
-SurfaceLightField downsample_level(const SurfaceLightField& fine, const std::vector<std::uint32_t>& fine_count,
-                                   std::vector<std::uint32_t>& coarse_count) {
-    const int fw = fine.width(), fh = fine.height();
+// The rows this process holds: atlas rows [row0, row0 + rows->height()) of a width x height
+// atlas (none: null), the atlas's validity, and what names the input in errors.
+struct Source {
+    const SurfaceLightField* rows = nullptr;
+    int row0 = 0;
+    int width = 0, height = 0;
+    const std::vector<std::uint8_t>* mask = nullptr;
+    DirectionSet directions;
+    Provenance provenance;
+    std::string where;
+};
+
+int held_rows(const Source& src) { return src.rows ? src.rows->height() : 0; }
+
+// check_finite over the rows `mine` of every rank (a partition of the atlas rows): the count
+// over all ranks and the first value in atlas order, the message of check_finite on the whole
+// SLF. Collective.
+void check_finite_rows(const Source& src, RowSpan mine, const std::string& where) {
+    const std::size_t stride = src.directions.size() * SurfaceLightField::kChannels;
+    std::uint64_t count = 0, first = std::numeric_limits<std::uint64_t>::max();
+    float first_value = 0;
+    if (!mine.empty()) {
+        const std::size_t row_values = static_cast<std::size_t>(src.width) * stride;
+        const float* data = src.rows->data() + static_cast<std::size_t>(mine.begin - src.row0) * row_values;
+        const std::size_t values = static_cast<std::size_t>(mine.end - mine.begin) * row_values;
+        std::vector<std::uint64_t> counts((values + 4096 * stride - 1) / (4096 * stride), 0);
+        parallel_for(counts.size(), 1, [&](std::size_t b, std::size_t e) {
+            for (std::size_t blk = b; blk < e; ++blk) {
+                const std::size_t end = std::min(values, (blk + 1) * 4096 * stride);
+                for (std::size_t i = blk * 4096 * stride; i < end; ++i) counts[blk] += !std::isfinite(data[i]);
+            }
+        });
+        for (auto c : counts) count += c;
+        if (count > 0) {
+            std::size_t i = 0;
+            while (std::isfinite(data[i])) ++i;
+            first = static_cast<std::uint64_t>(mine.begin) * row_values + i;
+            first_value = data[i];
+        }
+    }
+    const std::uint64_t total = dist::sum(count);
+    if (total == 0) return;
+    if (dist::world().distributed()) {
+        const std::vector<std::uint64_t> firsts = dist::allgather<std::uint64_t>(std::span<const std::uint64_t>(&first, 1));
+        const std::vector<float> values = dist::allgather<float>(std::span<const float>(&first_value, 1));
+        const auto at = static_cast<std::size_t>(std::min_element(firsts.begin(), firsts.end()) - firsts.begin());
+        first = firsts[at], first_value = values[at];
+    }
+    const std::uint64_t texel = first / stride, d = (first % stride) / 3;
+    throw Error(where, "finite radiance values",
+                fmt::format("{} NaN/Inf values (first at texel ({}, {}), direction {}: {})", total,
+                            texel % static_cast<std::uint64_t>(src.width), texel / static_cast<std::uint64_t>(src.width), d,
+                            first_value));
+}
+
+// Valid level-0 texels under each texel of the level above (0: none).
+std::vector<std::uint32_t> downsample_counts(const std::vector<std::uint32_t>& fine_count, int fw, int fh) {
     const int cw = (fw + 1) / 2, ch = (fh + 1) / 2;
-    SurfaceLightField coarse(cw, ch, fine.directions());
-    coarse_count.assign(coarse.texel_count(), 0);
-    const std::size_t stride = fine.texel_stride();
-    parallel_for(static_cast<std::size_t>(ch), 1, [&](std::size_t y0, std::size_t y1) {
+    std::vector<std::uint32_t> out(static_cast<std::size_t>(cw) * static_cast<std::size_t>(ch), 0);
+    for (int y = 0; y < ch; ++y)
+        for (int x = 0; x < cw; ++x) {
+            std::uint32_t n = 0;
+            for (int dy = 0; dy < 2; ++dy)
+                for (int dx = 0; dx < 2; ++dx) {
+                    const int fx = 2 * x + dx, fy = 2 * y + dy;
+                    if (fx < fw && fy < fh) n += fine_count[static_cast<std::size_t>(fy) * static_cast<std::size_t>(fw) + fx];
+                }
+            out[static_cast<std::size_t>(y) * static_cast<std::size_t>(cw) + x] = n;
+        }
+    return out;
+}
+
+// Rows [c0, c1) of the level above a fw x fh level (values averaged over valid level-0 texels,
+// weighted by fine_count, the valid level-0 texels under each fine texel), as an SLF of those
+// rows; fine_row[y]: fine row y's values (needed for the rows under [c0, c1)). Empty: none.
+SurfaceLightField downsample_rows(const std::vector<const float*>& fine_row, int fw, int fh, const std::vector<std::uint32_t>& fine_count,
+                                  const DirectionSet& directions, int c0, int c1) {
+    if (c1 <= c0) return {};
+    const int cw = (fw + 1) / 2;
+    SurfaceLightField coarse(cw, c1 - c0, directions);
+    const std::size_t stride = coarse.texel_stride();
+    parallel_for(static_cast<std::size_t>(c1 - c0), 1, [&](std::size_t y0, std::size_t y1) {
         std::vector<double> acc(stride);
-        for (std::size_t y = y0; y < y1; ++y)
+        for (std::size_t yl = y0; yl < y1; ++yl) {
+            const int y = c0 + static_cast<int>(yl);
             for (int x = 0; x < cw; ++x) {
                 std::fill(acc.begin(), acc.end(), 0.0);
                 std::uint32_t n = 0;
                 for (int dy = 0; dy < 2; ++dy)
                     for (int dx = 0; dx < 2; ++dx) {
-                        const int fx = 2 * x + dx, fy = 2 * static_cast<int>(y) + dy;
+                        const int fx = 2 * x + dx, fy = 2 * y + dy;
                         if (fx >= fw || fy >= fh) continue;
-                        const std::size_t ft = fine.texel_index(fx, fy);
-                        const std::uint32_t w = fine_count[ft];
+                        const std::uint32_t w = fine_count[static_cast<std::size_t>(fy) * static_cast<std::size_t>(fw) + fx];
                         if (w == 0) continue;
                         n += w;
-                        const float* v = fine.texel(ft);
+                        SLF_CHECK(fine_row[static_cast<std::size_t>(fy)], "downsample: fine row {} not held", fy);
+                        const float* v = fine_row[static_cast<std::size_t>(fy)] + static_cast<std::size_t>(fx) * stride;
                         for (std::size_t i = 0; i < stride; ++i) acc[i] += double(w) * v[i];
                     }
-                const std::size_t ct = coarse.texel_index(x, static_cast<int>(y));
-                coarse_count[ct] = n;
+                const std::size_t ct = coarse.texel_index(x, static_cast<int>(yl));
                 coarse.set_valid(ct, n > 0);
                 if (n == 0) continue;
                 float* out = coarse.texel(ct);
                 for (std::size_t i = 0; i < stride; ++i) out[i] = static_cast<float>(acc[i] / n);
             }
+        }
     });
     return coarse;
 }
 
-void dilate_level(CompressedLevel& level, int components, int rings) {
-    const int w = level.width, h = level.height;
-    const std::size_t K = static_cast<std::size_t>(components);
-    std::vector<std::uint8_t> filled(level.valid.begin(), level.valid.end());
-    static constexpr int kOffsets[8][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
-    for (int r = 0; r < rings; ++r) {
-        std::vector<std::uint8_t> next = filled;
-        parallel_for(static_cast<std::size_t>(h), 16, [&](std::size_t y0, std::size_t y1) {
-            for (std::size_t y = y0; y < y1; ++y)
-                for (int x = 0; x < w; ++x) {
-                    const std::size_t t = y * static_cast<std::size_t>(w) + x;
-                    if (filled[t]) continue;
-                    for (const auto& o : kOffsets) {
-                        const int nx = x + o[0], ny = static_cast<int>(y) + o[1];
-                        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
-                        const std::size_t s = static_cast<std::size_t>(ny) * w + nx;
-                        if (!filled[s]) continue;
-                        level.cluster[t] = level.cluster[s];
-                        std::copy_n(level.weights.begin() + static_cast<std::ptrdiff_t>(s * K), K,
-                                    level.weights.begin() + static_cast<std::ptrdiff_t>(t * K));
-                        next[t] = 1;
-                        break;
-                    }
-                }
-        });
-        if (next == filled) break;
-        filled.swap(next);
+// The ranks' shares of a level's n valid texels for the reassignment (assign_rows_share).
+std::vector<RowRange> assign_shares(std::size_t n) {
+    const int ranks = dist::world().size;
+    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
+    std::vector<RowRange> out(static_cast<std::size_t>(ranks));
+    for (int r = 0; r < ranks; ++r) {
+        const dist::Range b = dist::split(blocks, r, ranks);
+        out[static_cast<std::size_t>(r)] = {std::min(n, b.begin * kAssignBlockRows), std::min(n, b.end * kAssignBlockRows)};
     }
+    return out;
 }
 
-CompressResult compress(const SurfaceLightField& input, const CompressOptions& options, const IterationCallback& on_iteration) {
+template <class T>
+std::vector<std::uint8_t> to_bytes(const T* p, std::size_t n) {
+    std::vector<std::uint8_t> out(n * sizeof(T));
+    if (n) std::memcpy(out.data(), p, out.size());
+    return out;
+}
+
+CompressResult compress_rows(const Source& src, const CompressOptions& options, const IterationCallback& on_iteration) {
     const auto t_start = std::chrono::steady_clock::now();
     CompressResult result;
     CompressStats& stats = result.stats;
@@ -177,27 +279,47 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
         throw Error("compress", "a parabolic map of 2 to 64 texels a side", std::to_string(options.map_side));
     if (options.levels < 0) throw Error("compress", "0 (full chain) or more mip levels", std::to_string(options.levels));
     if (options.gutter_rings < 0) throw Error("compress", "0 or more gutter rings", std::to_string(options.gutter_rings));
+    const int W = src.width, H = src.height, rank = dist::world().rank;
     auto t0 = std::chrono::steady_clock::now();
-    check_finite(input, "compress input");
-    check_fit_size(input, options);
+    // The fit's rows (the valid texels) and every rank's level-0 rows.
+    std::vector<std::uint32_t> rows;
+    for (std::size_t t = 0; t < src.mask->size(); ++t)
+        if ((*src.mask)[t]) rows.push_back(static_cast<std::uint32_t>(t));
+    const Level0Rows l0 = level0_rows(rows, W, H, options.shard_rows);
+    const RowSpan band = l0.band[static_cast<std::size_t>(rank)];
+    SLF_CHECK(band.empty() || (src.row0 <= band.begin && band.end <= src.row0 + held_rows(src)),
+              "compress: rows {} to {} needed, {} to {} held", band.begin, band.end, src.row0, src.row0 + held_rows(src));
+    check_finite_rows(src, l0.owned[static_cast<std::size_t>(rank)], src.where);
+    check_fit_size(rows.size(), static_cast<std::size_t>(held_rows(src)) * static_cast<std::size_t>(W), src.directions, options);
     stats.seconds_prepare = seconds_since(t0);
 
     // Resample to the parabolic map the renderer filters.
     const DirectionSet target = DirectionSet::parabolic(options.map_side);
     std::optional<SurfaceLightField> resampled;
     t0 = std::chrono::steady_clock::now();
-    if (!(input.directions() == target)) resampled = input.resampled(target);
-    const SurfaceLightField& slf = resampled ? *resampled : input;
+    if (src.rows && !(src.directions == target)) resampled = src.rows->resampled(target);
+    const SurfaceLightField* slf = resampled ? &*resampled : src.rows;
     stats.seconds_resample = seconds_since(t0);
 
-    const std::size_t D = slf.direction_count(), values = D * 3;
+    const std::size_t D = target.size(), values = D * 3;
     std::vector<std::uint32_t> columns, rim;
     for (std::size_t d = 0; d < D; ++d)
         for (std::uint32_t c = 0; c < 3; ++c)
             (target.in_domain(d) ? columns : rim).push_back(static_cast<std::uint32_t>(d * 3 + c));
 
     t0 = std::chrono::steady_clock::now();
-    FitData data = make_fit_data(slf, columns, nullptr);
+    FitData data;
+    data.data = slf ? slf->data() : nullptr;
+    data.stride = values;
+    data.base = static_cast<std::uint64_t>(src.row0) * static_cast<std::uint64_t>(W);
+    data.columns = columns;
+    data.rows = rows;
+    {
+        const std::uint64_t t_begin = data.base, t_end = data.base + static_cast<std::uint64_t>(held_rows(src)) * static_cast<std::uint64_t>(W);
+        data.held_begin = static_cast<std::size_t>(std::lower_bound(rows.begin(), rows.end(), t_begin) - rows.begin());
+        data.held_end = static_cast<std::size_t>(std::lower_bound(rows.begin(), rows.end(), t_end) - rows.begin());
+        if (data.held_begin == 0 && data.held_end == rows.size()) data.held_end = SIZE_MAX;
+    }
     stats.seconds_prepare += seconds_since(t0);
     stats.valid_texels = data.rows.size();
     stats.weighted_dims = columns.size();
@@ -220,8 +342,8 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     fo.scatter_bytes = options.scatter_bytes;
     fo.checkpoint = options.checkpoint;
     if (!options.initial_cluster.empty()) {
-        if (options.initial_cluster.size() != slf.texel_count())
-            throw Error("compress warm start", fmt::format("a cluster index per texel of the {} x {} atlas", slf.width(), slf.height()),
+        if (options.initial_cluster.size() != static_cast<std::size_t>(W) * static_cast<std::size_t>(H))
+            throw Error("compress warm start", fmt::format("a cluster index per texel of the {} x {} atlas", W, H),
                         fmt::format("{} indices", options.initial_cluster.size()));
         fo.initial_assignment.reserve(data.rows.size());
         for (auto t : data.rows) fo.initial_assignment.push_back(options.initial_cluster[t]);
@@ -255,17 +377,19 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     out.map_side = options.map_side;
     out.clusters = C;
     out.components = K;
-    out.atlas_width = slf.width();
-    out.atlas_height = slf.height();
+    out.atlas_width = W;
+    out.atlas_height = H;
     out.encoding = K > 0 ? options.encoding : WeightEncoding::Half;
     out.seed = options.seed;
     out.iterations = 0;
     for (const auto& r : fit.iterations) out.iterations += r.accepted;
-    out.provenance = slf.provenance();
+    out.provenance = src.provenance;
     out.fit_relative_rms = std::sqrt(fit.assignment.total_error / std::max(fit.data_energy, std::numeric_limits<double>::min()));
 
     // Bases over all directions: in-disk values from the fit, rim values by least squares
-    // x_rim ~ m_rim + B_rim w over each cluster's texels.
+    // x_rim ~ m_rim + B_rim w over each cluster's texels: the normal equations summed per shard of
+    // the fit (each process its own shards' rows, which it holds), the shards' partials added in
+    // shard order (dist::ordered_sum), so the sums do not depend on the process count.
     t0 = std::chrono::steady_clock::now();
     out.bases.assign(static_cast<std::size_t>(C) * Kp * values, 0.0f);
     for (int c = 0; c < C; ++c)
@@ -274,26 +398,51 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
             for (int k = 0; k < K; ++k) out.layer(c, k + 1)[columns[j]] = model.basis_of(c, k)[j];
         }
     if (!rim.empty()) {
-        std::vector<std::vector<std::uint32_t>> members(static_cast<std::size_t>(C));
-        for (std::size_t r = 0; r < data.rows.size(); ++r) members[fit.assignment.cluster[r]].push_back(static_cast<std::uint32_t>(r));
-        parallel_for(static_cast<std::size_t>(C), 1, [&](std::size_t c0, std::size_t c1) {
-            for (std::size_t c = c0; c < c1; ++c) {
-                if (members[c].empty()) continue;
-                Eigen::MatrixXd g = Eigen::MatrixXd::Zero(Eigen::Index(Kp), Eigen::Index(Kp));
-                Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(Eigen::Index(Kp), Eigen::Index(rim.size()));
-                Eigen::VectorXd a(static_cast<Eigen::Index>(Kp));
-                for (auto r : members[c]) {
+        const std::size_t n = data.rows.size(), R = rim.size(), Cs = static_cast<std::size_t>(C);
+        const std::size_t shard = options.shard_rows, shards = (n + shard - 1) / shard;
+        const dist::Range mine = dist::my_range(shards);
+        const std::size_t per_cluster = Kp * Kp + Kp * R, width = Cs * per_cluster;
+        // Per cluster, its rows of this process's shards, ascending.
+        std::vector<std::vector<std::uint32_t>> members(Cs);
+        for (std::size_t r = std::min(n, mine.begin * shard); r < std::min(n, mine.end * shard); ++r)
+            members[fit.assignment.cluster[r]].push_back(static_cast<std::uint32_t>(r));
+        std::vector<double> part(mine.size() * width, 0.0);
+        parallel_for(mine.size() * Cs, 1, [&](std::size_t i0, std::size_t i1) {
+            Eigen::VectorXd a(static_cast<Eigen::Index>(Kp));
+            for (std::size_t i = i0; i < i1; ++i) {
+                const std::size_t s = i / Cs, c = i % Cs;
+                const std::uint32_t r0 = static_cast<std::uint32_t>((mine.begin + s) * shard);
+                const std::uint32_t r1 = static_cast<std::uint32_t>(std::min(n, (mine.begin + s + 1) * shard));
+                const auto b = std::lower_bound(members[c].begin(), members[c].end(), r0);
+                const auto e = std::lower_bound(b, members[c].end(), r1);
+                if (b == e) continue;
+                double* p = part.data() + s * width + c * per_cluster;
+                Eigen::Map<Eigen::MatrixXd> g(p, Eigen::Index(Kp), Eigen::Index(Kp));
+                Eigen::Map<Eigen::MatrixXd> rhs(p + Kp * Kp, Eigen::Index(Kp), Eigen::Index(R));
+                for (auto it = b; it != e; ++it) {
+                    const std::size_t r = *it;
                     a(0) = 1.0;
                     for (int k = 0; k < K; ++k) a(k + 1) = fit.assignment.weights[r * static_cast<std::size_t>(K) + k];
                     g.selfadjointView<Eigen::Lower>().rankUpdate(a);
-                    const float* x = slf.texel(data.rows[r]);
-                    for (std::size_t j = 0; j < rim.size(); ++j) rhs.col(Eigen::Index(j)) += a * double(x[rim[j]]);
+                    const float* x = data.data + static_cast<std::size_t>(data.rows[r] - data.base) * data.stride;
+                    for (std::size_t j = 0; j < R; ++j) rhs.col(Eigen::Index(j)) += a * double(x[rim[j]]);
                 }
+            }
+        });
+        const std::vector<double> total = dist::ordered_sum(part, shards, width);
+        std::vector<std::uint64_t> count(Cs, 0);
+        for (auto c : fit.assignment.cluster) ++count[c];
+        parallel_for(Cs, 1, [&](std::size_t c0, std::size_t c1) {
+            for (std::size_t c = c0; c < c1; ++c) {
+                if (count[c] == 0) continue;
+                const double* p = total.data() + c * per_cluster;
+                Eigen::MatrixXd g = Eigen::Map<const Eigen::MatrixXd>(p, Eigen::Index(Kp), Eigen::Index(Kp));
+                const Eigen::MatrixXd rhs = Eigen::Map<const Eigen::MatrixXd>(p + Kp * Kp, Eigen::Index(Kp), Eigen::Index(R));
                 g = g.selfadjointView<Eigen::Lower>();
                 const double ridge = kRimRidge * std::max(g.trace(), 1.0);
                 g.diagonal().array() += ridge;
                 Eigen::MatrixXd beta = g.ldlt().solve(rhs);  // Kp x rim
-                for (std::size_t j = 0; j < rim.size(); ++j)
+                for (std::size_t j = 0; j < R; ++j)
                     for (std::size_t k = 0; k < Kp; ++k)
                         out.layer(static_cast<int>(c), static_cast<int>(k))[rim[j]] =
                             static_cast<float>(beta(Eigen::Index(k), Eigen::Index(j)));
@@ -303,13 +452,16 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
 
     stats.seconds_rim = seconds_since(t0);
 
-    // Levels: cluster and float weights per texel.
+    // Levels: cluster and float weights per texel. Level l + 1's rows are computed by the ranks
+    // owning level l's even rows (the partition halves with each level), from their rows and
+    // the next rank's first row when that one is odd (sent to them); each level's valid texels
+    // then go to the ranks' reassignment shares (whole 256-row blocks, as assign_rows_shared
+    // splits them) and every rank gets every texel's result.
     t0 = std::chrono::steady_clock::now();
-    const int level_count = options.levels > 0 ? std::min(options.levels, full_mip_chain(slf.width(), slf.height()))
-                                               : full_mip_chain(slf.width(), slf.height());
+    const int level_count = options.levels > 0 ? std::min(options.levels, full_mip_chain(W, H)) : full_mip_chain(W, H);
     std::vector<std::vector<float>> level_weights(static_cast<std::size_t>(level_count));
     out.levels.resize(static_cast<std::size_t>(level_count));
-    auto store_level = [&](int l, int w, int h, const FitData& d, const Assignment& a) {
+    auto store_level = [&](int l, int w, int h, const std::vector<std::uint32_t>& level_rows, const Assignment& a) {
         CompressedLevel& lv = out.levels[static_cast<std::size_t>(l)];
         lv.width = w, lv.height = h;
         const std::size_t n = lv.texel_count();
@@ -318,25 +470,107 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
         lv.weights.assign(n * static_cast<std::size_t>(K), 0);
         std::vector<float>& wts = level_weights[static_cast<std::size_t>(l)];
         wts.assign(n * static_cast<std::size_t>(K), 0.0f);
-        for (std::size_t r = 0; r < d.rows.size(); ++r) {
-            const std::size_t t = d.rows[r];
+        for (std::size_t r = 0; r < level_rows.size(); ++r) {
+            const std::size_t t = level_rows[r];
             lv.cluster[t] = a.cluster[r];
             lv.valid[t] = 1;
             std::copy_n(a.weights.begin() + static_cast<std::ptrdiff_t>(r * K), K, wts.begin() + static_cast<std::ptrdiff_t>(t * K));
         }
     };
-    store_level(0, slf.width(), slf.height(), data, fit.assignment);
+    store_level(0, W, H, data.rows, fit.assignment);
     {
-        std::vector<std::uint32_t> count(slf.texel_count()), coarse_count;
-        for (std::size_t t = 0; t < count.size(); ++t) count[t] = slf.valid(t) ? 1u : 0u;
-        std::optional<SurfaceLightField> fine;
+        const int ranks = dist::world().size;
+        std::vector<std::uint32_t> count(static_cast<std::size_t>(W) * static_cast<std::size_t>(H));
+        for (std::size_t t = 0; t < count.size(); ++t) count[t] = (*src.mask)[t] ? 1u : 0u;
+        std::vector<RowSpan> owned = l0.owned;
+        // The fine level's rows this process holds: [fine_row0, fine_row0 + fine->height()).
+        const SurfaceLightField* fine = slf;
+        int fine_row0 = src.row0;
+        std::optional<SurfaceLightField> fine_store;
+        int fw = W, fh = H;
         for (int l = 1; l < level_count; ++l) {
-            SurfaceLightField coarse = downsample_level(fine ? *fine : slf, count, coarse_count);
-            FitData cd = make_fit_data(coarse, columns, &coarse_count);
-            if (!cd.rows.empty()) store_level(l, coarse.width(), coarse.height(), cd, assign_rows_shared(cd, model));
-            else store_level(l, coarse.width(), coarse.height(), cd, Assignment{});
-            fine = std::move(coarse);
+            const int cw = (fw + 1) / 2, ch = (fh + 1) / 2;
+            const std::size_t row_values = static_cast<std::size_t>(fw) * values;
+            std::vector<const float*> fine_row(static_cast<std::size_t>(fh), nullptr);
+            if (fine)
+                for (int y = 0; y < fine->height(); ++y)
+                    fine_row[static_cast<std::size_t>(fine_row0 + y)] = fine->data() + static_cast<std::size_t>(y) * row_values;
+            // The halo: a rank whose first owned row is odd sends it to the owner of the row before.
+            std::vector<float> halo;
+            if (dist::world().distributed()) {
+                std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
+                const RowSpan me = owned[static_cast<std::size_t>(rank)];
+                if (!me.empty() && me.begin % 2 == 1)
+                    for (int p = 0; p < ranks; ++p)
+                        if (owned[static_cast<std::size_t>(p)].contains(me.begin - 1)) {
+                            SLF_CHECK(fine_row[static_cast<std::size_t>(me.begin)], "level {}: row {} not held", l - 1, me.begin);
+                            to_rank[static_cast<std::size_t>(p)] = to_bytes(fine_row[static_cast<std::size_t>(me.begin)], row_values);
+                        }
+                const auto got = dist::exchange(to_rank);
+                for (const auto& part : got)
+                    if (!part.empty()) {
+                        SLF_CHECK(part.size() == row_values * sizeof(float) && me.end < fh, "level {}: a halo row of {} bytes", l - 1, part.size());
+                        halo.resize(row_values);
+                        std::memcpy(halo.data(), part.data(), part.size());
+                        fine_row[static_cast<std::size_t>(me.end)] = halo.data();
+                    }
+            }
+            std::vector<RowSpan> coarse_owned(owned.size());
+            for (std::size_t r = 0; r < owned.size(); ++r)
+                coarse_owned[r] = owned[r].empty() ? RowSpan{(owned[r].begin + 1) / 2, (owned[r].begin + 1) / 2}
+                                                   : RowSpan{(owned[r].begin + 1) / 2, (owned[r].end + 1) / 2};
+            const RowSpan mine = coarse_owned[static_cast<std::size_t>(rank)];
+            SurfaceLightField coarse = downsample_rows(fine_row, fw, fh, count, target, mine.begin, mine.end);
+            std::vector<std::uint32_t> coarse_count = downsample_counts(count, fw, fh);
+            std::vector<std::uint32_t> level_rows;
+            for (std::size_t t = 0; t < coarse_count.size(); ++t)
+                if (coarse_count[t] > 0) level_rows.push_back(static_cast<std::uint32_t>(t));
+            // This process's valid texels [s0, s1) of the level, to the reassignment shares.
+            const auto row_at = [&](int y) {
+                return static_cast<std::size_t>(std::lower_bound(level_rows.begin(), level_rows.end(),
+                                                                 static_cast<std::uint32_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(cw))) -
+                                                level_rows.begin());
+            };
+            const std::size_t s0 = mine.empty() ? 0 : row_at(mine.begin), s1 = mine.empty() ? 0 : row_at(mine.end);
+            const std::vector<RowRange> shares = assign_shares(level_rows.size());
+            const std::size_t dims = columns.size();
+            std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
+            for (int q = 0; q < ranks; ++q) {
+                const RowRange& sh = shares[static_cast<std::size_t>(q)];
+                const std::size_t a = std::max(s0, sh.begin), b = std::min(s1, sh.end);
+                if (a >= b) continue;
+                std::vector<float> v((b - a) * dims);
+                for (std::size_t r = a; r < b; ++r) {
+                    const float* x = coarse.texel(level_rows[r] - static_cast<std::size_t>(mine.begin) * static_cast<std::size_t>(cw));
+                    for (std::size_t j = 0; j < dims; ++j) v[(r - a) * dims + j] = x[columns[j]];
+                }
+                to_rank[static_cast<std::size_t>(q)] = to_bytes(v.data(), v.size());
+            }
+            const auto got = dist::exchange(to_rank);
+            const RowRange my_share = shares[static_cast<std::size_t>(rank)];
+            std::vector<float> share_values(my_share.size() * dims);
+            std::size_t filled = 0;
+            for (const auto& part : got) {
+                SLF_CHECK(filled + part.size() <= share_values.size() * sizeof(float), "level {}: {} bytes too many", l, part.size());
+                if (!part.empty()) std::memcpy(reinterpret_cast<std::uint8_t*>(share_values.data()) + filled, part.data(), part.size());
+                filled += part.size();
+            }
+            SLF_CHECK(filled == share_values.size() * sizeof(float), "level {}: {} of {} bytes", l, filled, share_values.size() * sizeof(float));
+            FitData cd;
+            cd.data = share_values.data();
+            cd.stride = dims;
+            cd.columns.resize(dims);
+            std::iota(cd.columns.begin(), cd.columns.end(), 0u);
+            cd.rows.resize(my_share.size());
+            std::iota(cd.rows.begin(), cd.rows.end(), 0u);
+            if (!level_rows.empty()) store_level(l, cw, ch, level_rows, assign_rows_shared(cd, level_rows.size(), model));
+            else store_level(l, cw, ch, level_rows, Assignment{});
+            fine_store = coarse.texel_count() > 0 ? std::optional<SurfaceLightField>(std::move(coarse)) : std::nullopt;
+            fine = fine_store ? &*fine_store : nullptr;
+            fine_row0 = mine.begin;
+            owned = std::move(coarse_owned);
             count.swap(coarse_count);
+            fw = cw, fh = ch;
         }
     }
     fit = FitResult{};
@@ -387,6 +621,88 @@ CompressResult compress(const SurfaceLightField& input, const CompressOptions& o
     stats.seconds_quantise = seconds_since(t0);
     stats.seconds_total = seconds_since(t_start);
     return result;
+}
+
+}  // namespace
+
+int full_mip_chain(int width, int height) {
+    int levels = 1;
+    while (width > 1 || height > 1) width = (width + 1) / 2, height = (height + 1) / 2, ++levels;
+    return levels;
+}
+
+SurfaceLightField downsample_level(const SurfaceLightField& fine, const std::vector<std::uint32_t>& fine_count,
+                                   std::vector<std::uint32_t>& coarse_count) {
+    const int fw = fine.width(), fh = fine.height();
+    std::vector<const float*> fine_row(static_cast<std::size_t>(fh));
+    for (int y = 0; y < fh; ++y) fine_row[static_cast<std::size_t>(y)] = fine.texel(fine.texel_index(0, y));
+    coarse_count = downsample_counts(fine_count, fw, fh);
+    return downsample_rows(fine_row, fw, fh, fine_count, fine.directions(), 0, (fh + 1) / 2);
+}
+
+void dilate_level(CompressedLevel& level, int components, int rings) {
+    const int w = level.width, h = level.height;
+    const std::size_t K = static_cast<std::size_t>(components);
+    std::vector<std::uint8_t> filled(level.valid.begin(), level.valid.end());
+    static constexpr int kOffsets[8][2] = {{-1, 0}, {1, 0}, {0, -1}, {0, 1}, {-1, -1}, {1, -1}, {-1, 1}, {1, 1}};
+    for (int r = 0; r < rings; ++r) {
+        std::vector<std::uint8_t> next = filled;
+        parallel_for(static_cast<std::size_t>(h), 16, [&](std::size_t y0, std::size_t y1) {
+            for (std::size_t y = y0; y < y1; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const std::size_t t = y * static_cast<std::size_t>(w) + x;
+                    if (filled[t]) continue;
+                    for (const auto& o : kOffsets) {
+                        const int nx = x + o[0], ny = static_cast<int>(y) + o[1];
+                        if (nx < 0 || ny < 0 || nx >= w || ny >= h) continue;
+                        const std::size_t s = static_cast<std::size_t>(ny) * w + nx;
+                        if (!filled[s]) continue;
+                        level.cluster[t] = level.cluster[s];
+                        std::copy_n(level.weights.begin() + static_cast<std::ptrdiff_t>(s * K), K,
+                                    level.weights.begin() + static_cast<std::ptrdiff_t>(t * K));
+                        next[t] = 1;
+                        break;
+                    }
+                }
+        });
+        if (next == filled) break;
+        filled.swap(next);
+    }
+}
+
+std::pair<int, int> compress_band_rows(const std::vector<std::uint8_t>& atlas_mask, int width, int height,
+                                       const CompressOptions& options) {
+    std::vector<std::uint32_t> rows;
+    for (std::size_t t = 0; t < atlas_mask.size(); ++t)
+        if (atlas_mask[t]) rows.push_back(static_cast<std::uint32_t>(t));
+    const RowSpan b = level0_rows(rows, width, height, options.shard_rows).band[static_cast<std::size_t>(dist::world().rank)];
+    return {b.begin, b.end};
+}
+
+CompressResult compress(const SurfaceLightField& input, const CompressOptions& options, const IterationCallback& on_iteration) {
+    Source src;
+    src.rows = &input;
+    src.width = input.width(), src.height = input.height();
+    src.mask = &input.mask();
+    src.directions = input.directions();
+    src.provenance = input.provenance();
+    src.where = "compress input";
+    return compress_rows(src, options, on_iteration);
+}
+
+CompressResult compress_band(const SlfBand& band, const std::string& where, const CompressOptions& options,
+                             const IterationCallback& on_iteration) {
+    Source src;
+    src.rows = band.slf.texel_count() > 0 ? &band.slf : nullptr;
+    src.row0 = band.first_row;
+    src.width = band.info.width, src.height = band.info.height;
+    src.mask = &band.atlas_mask;
+    src.directions = band.info.directions;
+    src.provenance = band.info.provenance;
+    src.where = where;
+    SLF_CHECK(band.atlas_mask.size() == static_cast<std::size_t>(src.width) * static_cast<std::size_t>(src.height),
+              "compress: a mask of {} texels for {} x {}", band.atlas_mask.size(), src.width, src.height);
+    return compress_rows(src, options, on_iteration);
 }
 
 }  // namespace slf

@@ -192,7 +192,8 @@ void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const Slf
 
 namespace {
 
-SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
+// rows_held: the atlas rows the caller will hold (checked against the memory limit); -1: all.
+SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in, long long rows_held = -1) {
     const std::string where = path.string();
     SlfFileInfo info;
     const int parts = in.parts();
@@ -230,11 +231,14 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
     if (!atlas || atlas->value().x != w || atlas->value().y != hgt)
         throw Error(where, fmt::format("attribute {} equal to the data window ({} x {})", kAttrAtlasSize, w, hgt),
                     atlas ? fmt::format("{} x {}", atlas->value().x, atlas->value().y) : std::string("no such attribute"));
-    const std::uint64_t bytes = std::uint64_t(w) * std::uint64_t(hgt) * d_count * 3 * sizeof(float);
+    const long long held = rows_held < 0 ? hgt : std::min(rows_held, hgt);
+    const std::uint64_t bytes = std::uint64_t(w) * std::uint64_t(held) * d_count * 3 * sizeof(float);
     const std::uint64_t limit = exr::physical_memory_bytes();
     if (bytes > limit)
         throw Error(where, fmt::format("an SLF within the memory limit ({} bytes, --max-memory)", limit),
-                    fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes));
+                    held == hgt ? fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes)
+                                : fmt::format("{} x {} texels (rows {} of {}) x {} directions = {} bytes", w, held, held, hgt, d_count,
+                                              bytes));
 
     std::vector<Vec3f> dirs(d_count);
     std::vector<float> omega(d_count);
@@ -323,7 +327,7 @@ SurfaceLightField read_rows(const fs::path& path, int first_row, int last_row, b
     exr::init_threads();
     return exr::guard_read(path, "a readable OpenEXR file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
-        SlfFileInfo info = parse_headers(path, in);
+        SlfFileInfo info = parse_headers(path, in, band ? std::max(0, last_row - std::max(0, first_row)) : -1);
         if (info_out) *info_out = info;
         const int w = info.width;
         // Rows [first, last) of the atlas.

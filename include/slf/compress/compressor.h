@@ -12,6 +12,11 @@
 
 #include "slf/compress/compressed_slf.h"
 #include "slf/compress/local_pca.h"
+#include "slf/slf/exr_io.h"
+
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace slf {
 
@@ -74,6 +79,17 @@ struct CompressResult {
 // non-finite values, no valid texel). Reports each iteration with progress_message().
 CompressResult compress(const SurfaceLightField& slf, const CompressOptions& options,
                         const IterationCallback& on_iteration = {});
+
+// compress() for the processes of an mpirun job (dist::world()) that each hold only a band of
+// the SLF's rows: compress_band_rows gives a process the rows [first, last) to read (from the
+// atlas's validity; read_slf_exr_band), compress_band compresses with them. Collective: every
+// process gets the whole result, the bits of compress() on the whole SLF with the same options
+// at any process count (one process: the band is every row). Non-finite values are refused with
+// `where` naming the input (check_finite's message).
+std::pair<int, int> compress_band_rows(const std::vector<std::uint8_t>& atlas_mask, int width, int height,
+                                       const CompressOptions& options);
+CompressResult compress_band(const SlfBand& band, const std::string& where, const CompressOptions& options,
+                             const IterationCallback& on_iteration = {});
 
 // Number of levels of the full chain for an atlas: down to 1 x 1.
 int full_mip_chain(int width, int height);

@@ -68,7 +68,7 @@ struct SlfBand {
 };
 // Rows [first_row, last_row) of the atlas (clamped) and the whole mask; first_row >= last_row:
 // only the mask and the headers. Values are not checked for NaN or Inf (the caller checks the
-// rows it owns).
+// rows it owns). The memory limit applies to the band's values (and the mask).
 SlfBand read_slf_exr_band(const std::filesystem::path& path, int first_row, int last_row);
 
 // Throws slf::Error(where, ...) if any value is NaN or Inf, with their count and the first one.
