@@ -69,7 +69,8 @@ Run run(const fs::path& work, int np, const std::string& args, bool parse_json) 
 }
 
 double exchanged(const json& t) {
-    return t.value("broadcast_bytes", 0.0) + t.value("allgather_bytes", 0.0) + t.value("sum_bytes", 0.0);
+    return t.value("broadcast_bytes", 0.0) + t.value("allgather_bytes", 0.0) + t.value("sum_bytes", 0.0) +
+           t.value("exchange_bytes", 0.0);
 }
 
 // Median seconds of `repeats` runs of one-process-two-threads and two-ranks-one-thread.
@@ -223,6 +224,8 @@ int main(int argc, char** argv) {
                 {"seconds_levels", levels},
                 {"seconds_outside_fit_and_levels", r->seconds - fit - levels},
                 {"subsample_iterations", r->out.value("warm_start_iterations", 0)},
+                {"peak_rss_bytes_root", r->out.value("peak_rss_bytes", 0.0)},
+                {"peak_rss_bytes_largest_rank", r->out.value("peak_rss_bytes_largest_rank", 0.0)},
                 {"final_iterations", r->out.at("iterations").size()}};
         }
         out["compress_strong"]["exchanged_bytes_two_ranks"] = exchanged(c2.traffic);

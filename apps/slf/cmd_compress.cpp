@@ -11,6 +11,8 @@
 
 #include <filesystem>
 
+#include <sys/resource.h>
+
 namespace slf::app {
 
 std::function<int()> setup_compress(CLI::App& sub) {
@@ -101,6 +103,11 @@ std::function<int()> setup_compress(CLI::App& sub) {
         }
         CompressResult r = compress_band(band, o->input, co);
         band = SlfBand{};
+        // Peak resident memory (--json): the root's and the largest of every rank's.
+        struct rusage usage {};
+        getrusage(RUSAGE_SELF, &usage);
+        const double peak_rss = static_cast<double>(usage.ru_maxrss) * 1024.0;
+        const double peak_rss_largest = dist::max(peak_rss);
         if (!dist::world().is_root()) return 0;
         write_slfc(o->output, r.compressed);
         remove_fit_checkpoint(co.checkpoint);
@@ -133,7 +140,9 @@ std::function<int()> setup_compress(CLI::App& sub) {
                                 {"ratio_raw_half", file_bytes ? double(raw_half) / double(file_bytes) : 0.0},
                                 {"seconds", r.stats.seconds_total},
                                 {"seconds_fit", r.stats.seconds_fit},
-                                {"seconds_levels", r.stats.seconds_levels}};
+                                {"seconds_levels", r.stats.seconds_levels},
+                                {"peak_rss_bytes", peak_rss},
+                                {"peak_rss_bytes_largest_rank", peak_rss_largest}};
             print(j.dump(2) + "\n");
             return 0;
         }

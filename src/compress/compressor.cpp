@@ -525,44 +525,74 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
             std::vector<std::uint32_t> level_rows;
             for (std::size_t t = 0; t < coarse_count.size(); ++t)
                 if (coarse_count[t] > 0) level_rows.push_back(static_cast<std::uint32_t>(t));
-            // This process's valid texels [s0, s1) of the level, to the reassignment shares.
+            // Every rank's valid texels [s0, s1) of the level (those of its owned rows) go to the
+            // reassignment shares: this process's own part copied in place, the others' exchanged.
             const auto row_at = [&](int y) {
                 return static_cast<std::size_t>(std::lower_bound(level_rows.begin(), level_rows.end(),
                                                                  static_cast<std::uint32_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(cw))) -
                                                 level_rows.begin());
             };
-            const std::size_t s0 = mine.empty() ? 0 : row_at(mine.begin), s1 = mine.empty() ? 0 : row_at(mine.end);
+            const auto segment = [&](int r) {
+                const RowSpan o = coarse_owned[static_cast<std::size_t>(r)];
+                return o.empty() ? RowRange{} : RowRange{row_at(o.begin), row_at(o.end)};
+            };
+            const RowRange own = segment(rank);
             const std::vector<RowRange> shares = assign_shares(level_rows.size());
-            const std::size_t dims = columns.size();
-            std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
-            for (int q = 0; q < ranks; ++q) {
-                const RowRange& sh = shares[static_cast<std::size_t>(q)];
-                const std::size_t a = std::max(s0, sh.begin), b = std::min(s1, sh.end);
-                if (a >= b) continue;
-                std::vector<float> v((b - a) * dims);
-                for (std::size_t r = a; r < b; ++r) {
-                    const float* x = coarse.texel(level_rows[r] - static_cast<std::size_t>(mine.begin) * static_cast<std::size_t>(cw));
-                    for (std::size_t j = 0; j < dims; ++j) v[(r - a) * dims + j] = x[columns[j]];
-                }
-                to_rank[static_cast<std::size_t>(q)] = to_bytes(v.data(), v.size());
-            }
-            const auto got = dist::exchange(to_rank);
             const RowRange my_share = shares[static_cast<std::size_t>(rank)];
-            std::vector<float> share_values(my_share.size() * dims);
-            std::size_t filled = 0;
-            for (const auto& part : got) {
-                SLF_CHECK(filled + part.size() <= share_values.size() * sizeof(float), "level {}: {} bytes too many", l, part.size());
-                if (!part.empty()) std::memcpy(reinterpret_cast<std::uint8_t*>(share_values.data()) + filled, part.data(), part.size());
-                filled += part.size();
+            const std::size_t dims = columns.size();
+            // Rows [a, b) of the level (this process's own) restricted to the fit's columns, into dst.
+            const auto pack = [&](std::size_t a, std::size_t b, float* dst) {
+                parallel_for(b - a, 1024, [&](std::size_t i0, std::size_t i1) {
+                    for (std::size_t i = i0; i < i1; ++i) {
+                        const float* x = coarse.texel(level_rows[a + i] - static_cast<std::size_t>(mine.begin) * static_cast<std::size_t>(cw));
+                        for (std::size_t j = 0; j < dims; ++j) dst[i * dims + j] = x[columns[j]];
+                    }
+                });
+            };
+            // The others' rows of this process's own segment, sent to them.
+            std::vector<std::vector<std::uint8_t>> got;
+            if (dist::world().distributed()) {
+                std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
+                for (int q = 0; q < ranks; ++q) {
+                    const RowRange& sh = shares[static_cast<std::size_t>(q)];
+                    const std::size_t a = std::max(own.begin, sh.begin), b = std::min(own.end, sh.end);
+                    if (q == rank || a >= b) continue;
+                    std::vector<std::uint8_t>& bytes = to_rank[static_cast<std::size_t>(q)];
+                    bytes.resize((b - a) * dims * sizeof(float));
+                    pack(a, b, reinterpret_cast<float*>(bytes.data()));
+                }
+                got = dist::exchange(to_rank);
             }
-            SLF_CHECK(filled == share_values.size() * sizeof(float), "level {}: {} of {} bytes", l, filled, share_values.size() * sizeof(float));
             FitData cd;
-            cd.data = share_values.data();
-            cd.stride = dims;
-            cd.columns.resize(dims);
-            std::iota(cd.columns.begin(), cd.columns.end(), 0u);
-            cd.rows.resize(my_share.size());
-            std::iota(cd.rows.begin(), cd.rows.end(), 0u);
+            std::vector<float> share_values;
+            if (own.begin <= my_share.begin && my_share.end <= own.end) {
+                // The whole share is this process's own (always so for one process): read in place.
+                cd.data = coarse.texel_count() > 0 ? coarse.data() : nullptr;
+                cd.stride = values;
+                cd.base = static_cast<std::uint64_t>(mine.begin) * static_cast<std::uint64_t>(cw);
+                cd.columns = columns;
+                cd.rows.assign(level_rows.begin() + static_cast<std::ptrdiff_t>(my_share.begin),
+                               level_rows.begin() + static_cast<std::ptrdiff_t>(my_share.end));
+            } else {
+                share_values.resize(my_share.size() * dims);
+                const std::size_t a = std::max(own.begin, my_share.begin), b = std::min(own.end, my_share.end);
+                if (a < b) pack(a, b, share_values.data() + (a - my_share.begin) * dims);
+                for (int q = 0; q < ranks && !got.empty(); ++q) {
+                    if (q == rank) continue;
+                    const RowRange from = segment(q);
+                    const std::size_t fa = std::max(from.begin, my_share.begin), fb = std::min(from.end, my_share.end);
+                    const auto& part = got[static_cast<std::size_t>(q)];
+                    SLF_CHECK(part.size() == (fa < fb ? (fb - fa) * dims * sizeof(float) : 0), "level {}: {} bytes from rank {}", l,
+                              part.size(), q);
+                    if (!part.empty()) std::memcpy(share_values.data() + (fa - my_share.begin) * dims, part.data(), part.size());
+                }
+                cd.data = share_values.data();
+                cd.stride = dims;
+                cd.columns.resize(dims);
+                std::iota(cd.columns.begin(), cd.columns.end(), 0u);
+                cd.rows.resize(my_share.size());
+                std::iota(cd.rows.begin(), cd.rows.end(), 0u);
+            }
             if (!level_rows.empty()) store_level(l, cw, ch, level_rows, assign_rows_shared(cd, level_rows.size(), model));
             else store_level(l, cw, ch, level_rows, Assignment{});
             fine_store = coarse.texel_count() > 0 ? std::optional<SurfaceLightField>(std::move(coarse)) : std::nullopt;

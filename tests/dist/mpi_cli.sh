@@ -10,7 +10,8 @@
 #            last share (one rank's error) are one error line each at NP ranks.
 # compress-kill: a rank SIGKILLed mid-fit fails the job; a rerun at another rank count resumes
 #            from the root's fit checkpoint to the one-process file.
-# compress-subsample: the same as compress with the subsample stage of large inputs.
+# compress-subsample: the same as compress with the subsample stage of large inputs; under a
+#            memory limit below the whole SLF, NP ranks (each holding its band) still compress it.
 # generate:  texel shards split over the ranks, gathered to the root: the one-process file.
 # precompute: a scene package at NP ranks, every file as one process writes it.
 set -euo pipefail
@@ -142,6 +143,17 @@ compress-subsample)
   grep -q '"warm_start_dims": [1-9]' one.json || fail "the subsample stage was not reduced: $(head -c 300 one.json)"
   mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc > many.json
   cmp one.slfc many.slfc || fail "compression with a subsample stage at $NP ranks differs from one process"
+  # Each rank holds only its band of the SLF: with a memory limit below the whole SLF (276 MB as
+  # floats) but above a rank's band, one process refuses the input and NP ranks compress it, to
+  # the same file.
+  set +e
+  "$SLF" --quiet --max-memory 200M "${CMP[@]}" -o limited_one.slfc > /dev/null 2> err.txt
+  status=$?
+  set -e
+  [ "$status" -eq 2 ] || fail "one process within 200M exited $status, expected 2: $(cat err.txt)"
+  grep -q '^error: big.exr: expected an SLF within the memory limit' err.txt || fail "not the memory limit: $(cat err.txt)"
+  mpi "$NP" "$SLF" --quiet --max-memory 200M "${CMP[@]}" -o limited.slfc > /dev/null
+  cmp one.slfc limited.slfc || fail "compression in bands within 200M at $NP ranks differs from one process"
   ;;
 generate)
   # 450 x 450 texels: 4 shards of kGenerateShardTexels (65536; the last one short), split over the
