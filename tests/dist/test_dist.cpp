@@ -256,6 +256,18 @@ struct ShardedProblem {
     }
 };
 
+// 8 clusters x 2 components, a 1000-row k-means++ sample, 256-row shards, a 512-row warm start.
+FitOptions small_fit(int max_iterations) {
+    FitOptions o;
+    o.clusters = 8;
+    o.components = 2;
+    o.max_iterations = max_iterations;
+    o.seed_rows = 1000;
+    o.shard_rows = 256;
+    o.warm_start_rows = 512;
+    return o;
+}
+
 void expect_same_fit(const FitResult& a, const FitResult& b, const char* what) {
     SCOPED_TRACE(what);
     ASSERT_EQ(a.model.mean.size(), b.model.mean.size());
@@ -289,13 +301,9 @@ TEST(DistFit, AProcessHoldingOnlyItsShardFitsTheBitsOfOneHoldingEveryRow) {
         {"two shards (a rank without rows at 3 ranks)", 2048, 512, FitOptions::kWarmStartResidual, false},
     };
     for (const Case& c : cases) {
-        FitOptions o;
-        o.clusters = 8;
-        o.components = 2;
+        FitOptions o = small_fit(6);
         o.seed = 5;
-        o.max_iterations = 6;
         o.tolerance = 0;
-        o.seed_rows = 1000;
         o.shard_rows = c.shard_rows;
         o.warm_start_rows = c.warm_start_rows;
         o.warm_start_residual = c.residual;
@@ -328,13 +336,7 @@ TEST(DistFit, ACheckpointOfShardedDataIsTheCheckpointOfTheSameDataHeldWhole) {
     dist::broadcast(&pid, sizeof pid, 0);
     const std::filesystem::path ckpt =
         std::filesystem::temp_directory_path() / ("slf-test-dist-fit-" + std::to_string(pid) + ".ckpt");
-    FitOptions o;
-    o.clusters = 8;
-    o.components = 2;
-    o.max_iterations = 4;
-    o.seed_rows = 1000;
-    o.shard_rows = 256;
-    o.warm_start_rows = 512;
+    FitOptions o = small_fit(4);
     o.checkpoint = ckpt;
     std::vector<float> band;
     const FitResult sharded = fit_local_pca(p.sharded(o.shard_rows, band), o);
