@@ -51,6 +51,13 @@ void feed_slf_exr(const std::uint8_t* data, std::size_t size, Run&& run) {
         rows.last_row = rows.first_row + 33;
         read_slf_exr(path, rows);
     });
+    // A band, as a rank of `mpirun slf compress` holds it (read_slf_exr_band): the mask only,
+    // then rows from row 1 to 5 (by the input's size), 21 rows.
+    run([&] { read_slf_exr_band(path, 0, 0); });
+    run([&] {
+        const int first = 1 + static_cast<int>(size % 5);
+        read_slf_exr_band(path, first, first + 21);
+    });
 }
 
 template <class Run>
