@@ -267,17 +267,19 @@ FitData slice_rows(const FitData& d, LocalRows r) {
 }
 
 // The values of rows idx (ascending indices into d.rows) restricted to the columns, contiguous
-// (idx.size() x dims floats), on every process. Data holding every row: copied here. Sharded
-// data (collective): each process copies those in its rows of the fit, local_rows_of_fit(n,
-// shard_rows), which are consecutive in idx and follow those of the lower ranks.
+// (idx.size() x dims floats), on every process. shard_rows 0: d holds every row on every process,
+// copied here. Otherwise (collective, on every process alike: the data is sharded on some
+// process) each process copies those in its rows of the fit, local_rows_of_fit(n, shard_rows),
+// which are consecutive in idx and follow those of the lower ranks.
 std::vector<float> fetch_rows(const FitData& d, std::span<const std::uint32_t> idx, std::size_t shard_rows) {
     const std::size_t dims = d.dims();
     SLF_CHECK(std::is_sorted(idx.begin(), idx.end()), "fetch_rows: rows not ascending");
+    SLF_CHECK(shard_rows > 0 || d.holds_all(), "fetch_rows: sharded data without its shards");
     std::span<const std::uint32_t> mine = idx;
-    if (!d.holds_all()) {
+    if (shard_rows > 0) {
         const LocalRows own = local_rows(d.rows.size(), shard_rows);
-        SLF_CHECK(d.held_begin <= own.begin && own.end <= d.held_end, "rows {} to {} of the fit, {} to {} held", own.begin,
-                  own.end, d.held_begin, d.held_end);
+        SLF_CHECK(own.size() == 0 || (d.held_begin <= own.begin && own.end <= d.held_end), "rows {} to {} of the fit, {} to {} held",
+                  own.begin, own.end, d.held_begin, d.held_end);
         const auto lo = std::lower_bound(idx.begin(), idx.end(), own.begin);
         const auto hi = std::lower_bound(lo, idx.end(), own.end);
         mine = idx.subspan(static_cast<std::size_t>(lo - idx.begin()), static_cast<std::size_t>(hi - lo));
@@ -286,7 +288,7 @@ std::vector<float> fetch_rows(const FitData& d, std::span<const std::uint32_t> i
     parallel_for(mine.size(), kSeedBlockRows, [&](std::size_t b, std::size_t e) {
         for (std::size_t i = b; i < e; ++i) gather_row(d, mine[i], nullptr, out.data() + i * dims);
     });
-    if (d.holds_all()) return out;
+    if (shard_rows == 0) return out;
     out = dist::allgather<float>(out);
     SLF_CHECK(out.size() == idx.size() * dims, "fetch_rows: {} values for {} rows", out.size(), idx.size());
     return out;
@@ -585,8 +587,8 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
 }
 
 // k-means++ seeds (kmeans_pp_seeds) with their values: rows (indices into d.rows) and their
-// values, restricted to the columns (clusters x dims floats). Sharded data: collective (the
-// sample's rows are fetched from the processes that hold them).
+// values, restricted to the columns (clusters x dims floats). shard_rows as fetch_rows's (0:
+// d holds every row on every process; otherwise collective).
 struct SeedRows {
     std::vector<std::uint32_t> rows;
     std::vector<float> values;
@@ -638,7 +640,7 @@ LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& c
 }
 
 std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& d, int clusters, std::size_t sample_rows, std::uint64_t seed) {
-    return kmeans_pp(d, clusters, sample_rows, seed, FitOptions::kShardRows).rows;
+    return kmeans_pp(d, clusters, sample_rows, seed, 0).rows;  // data holding every row
 }
 
 namespace {
@@ -759,7 +761,7 @@ struct StageData {
     }
 };
 
-// The rows `pick` (ascending indices into d.rows) of d. Sharded data: collective.
+// The rows `pick` (ascending indices into d.rows) of d; shard_rows as fetch_rows's.
 std::unique_ptr<StageData> picked_data(const FitData& d, const std::vector<std::uint32_t>& pick, std::size_t shard_rows) {
     auto sub = std::make_unique<StageData>();
     sub->resize(pick.size(), d.dims());
@@ -1144,7 +1146,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     FitResult result;
     // This process's rows of the last stage (all rows), and their moments over all processes.
     const LocalRows all_local = local_rows(n, options.shard_rows);
-    SLF_CHECK(d.held_begin <= all_local.begin && all_local.end <= d.held_end,
+    SLF_CHECK(all_local.size() == 0 || (d.held_begin <= all_local.begin && all_local.end <= d.held_end),
               "local PCA: rows {} to {} of the fit, {} to {} held", all_local.begin, all_local.end, d.held_begin, d.held_end);
     const FitData d_local = slice_rows(d, all_local);
     const StageMoments all_moments = stage_moments(d_local);
@@ -1184,9 +1186,13 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         stages.push_back(std::move(all));
     }
     result.stages.resize(stages.size());
+    // Rows of d beyond this process's are fetched from their holders when any process holds only
+    // its shards (fetch_rows): decided alike on every process.
+    const bool sharded = dist::world().distributed() && dist::max(d.holds_all() ? 0.0 : 1.0) > 0;
+    const std::size_t d_shards = sharded ? options.shard_rows : 0;
     // The first subsample's rows (kept for its stage), and the reduced warm start's span from them.
     std::unique_ptr<StageData> first_picked;
-    if (stages.size() > 1) first_picked = picked_data(d, stages[0].pick, options.shard_rows);
+    if (stages.size() > 1) first_picked = picked_data(d, stages[0].pick, d_shards);
     Reduction reduction;
     if (first_picked && options.warm_start_residual > 0)
         reduction = warm_start_reduction(first_picked->fit, options.warm_start_residual, K + 1);
@@ -1241,13 +1247,14 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         // copied out contiguous, or in the reduced coordinates, on every process).
         const bool reduced = stage.reduced;
         std::unique_ptr<StageData> picked_owned;
-        if (!stage.all) picked_owned = s == 0 && first_picked ? std::move(first_picked) : picked_data(d, stage.pick, options.shard_rows);
+        if (!stage.all) picked_owned = s == 0 && first_picked ? std::move(first_picked) : picked_data(d, stage.pick, d_shards);
         const FitData& picked = stage.all ? d : picked_owned->fit;
         const std::size_t sn = stage.all ? n : picked.rows.size();
         const LocalRows lr = stage.all ? all_local : local_rows(sn, options.shard_rows);
         std::unique_ptr<StageData> reduced_view;
         if (reduced) reduced_view = reduced_rows(picked, reduction);
         const FitData& view = reduced ? reduced_view->fit : picked;
+        const std::size_t view_shards = stage.all ? d_shards : 0;  // subsample views are whole on every process
         const FitData picked_mine = stage.all ? FitData{} : slice_rows(view, lr);
         const FitData& mine = stage.all ? d_local : picked_mine;
         const std::size_t stage_dims_now = view.dims();
@@ -1291,7 +1298,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 });
         } else {
             const auto t0 = std::chrono::steady_clock::now();
-            SeedRows seeds = kmeans_pp(view, C, sample_rows, options.seed, options.shard_rows);
+            SeedRows seeds = kmeans_pp(view, C, sample_rows, options.seed, view_shards);
             LocalPcaModel seed_model;
             seed_model.clusters = C;
             seed_model.components = 0;
@@ -1321,7 +1328,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 // Their values, fetched in row order (sharded data: from the processes holding them).
                 std::vector<std::uint32_t> ascending(by_error.begin(), by_error.end());
                 std::sort(ascending.begin(), ascending.end());
-                const std::vector<float> values = fetch_rows(view, ascending, options.shard_rows);
+                const std::vector<float> values = fetch_rows(view, ascending, view_shards);
                 const std::size_t sd = stage_dims_now;
                 for (std::size_t i = 0; i < by_error.size(); ++i) {
                     const int c = empty[i];

@@ -90,6 +90,10 @@ compress)
   mpi "$NP" "$SLF" --quiet "${CMP[@]}" --fit-scatter-bytes 1 -o grouped.slfc > /dev/null
   cmp one.slfc grouped.slfc || fail "compression with clusters fitted one at a time at $NP ranks differs from one process"
   [ ! -e many.slfc.ckpt ] || fail "checkpoint left after a finished compression"
+  # The default shards (65536 texels): one shard, so every rank but the root holds nothing.
+  "$SLF" --quiet compress li.exr --clusters 8 --components 2 --threads 1 -o one_shard.slfc
+  mpi "$NP" "$SLF" --quiet compress li.exr --clusters 8 --components 2 --threads 1 -o one_shard_many.slfc
+  cmp one_shard.slfc one_shard_many.slfc || fail "compression of one shard at $NP ranks differs from one process"
   # The shared read (each rank decodes a share of the rows): a truncated SLF is one error line
   # naming it, exit status 2, no output.
   head -c 20000 li.exr > cut.exr

@@ -219,7 +219,7 @@ LocalPcaModel fit_clusters(const FitData& data, const std::vector<std::uint32_t>
                            int components, const LocalPcaModel* previous = nullptr);
 
 // k-means++ seeds: `clusters` distinct rows of a deterministic subsample of `sample_rows` rows.
-// Returns indices into data.rows.
+// Returns indices into data.rows. `data` must hold every row (FitData::holds_all).
 std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& data, int clusters, std::size_t sample_rows,
                                            std::uint64_t seed);
 
