@@ -110,11 +110,11 @@ struct Level0Rows {
 Level0Rows level0_rows(const std::vector<std::uint32_t>& rows, int width, int height, std::size_t shard_rows) {
     const int ranks = dist::world().size;
     shard_rows = std::max<std::size_t>(shard_rows, 1);
-    const std::size_t n = rows.size(), shards = (n + shard_rows - 1) / shard_rows;
+    const std::size_t n = rows.size();
     std::vector<int> first(static_cast<std::size_t>(ranks), -1);
     for (int r = 0; r < ranks; ++r) {
-        const dist::Range s = dist::split(shards, r, ranks);
-        const std::size_t a = std::min(n, s.begin * shard_rows), b = std::min(n, s.end * shard_rows);
+        const RowRange s = fit_rows_of(n, shard_rows, r, ranks);
+        const std::size_t a = s.begin, b = s.end;
         if (a < b) first[static_cast<std::size_t>(r)] = static_cast<int>(rows[a] / static_cast<std::uint32_t>(width));
     }
     Level0Rows out;
@@ -400,7 +400,8 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
     if (!rim.empty()) {
         const std::size_t n = data.rows.size(), R = rim.size(), Cs = static_cast<std::size_t>(C);
         const std::size_t shard = options.shard_rows, shards = (n + shard - 1) / shard;
-        const dist::Range mine = dist::my_range(shards);
+        const RowRange own = local_rows_of_fit(n, shard);
+        const dist::Range mine{own.begin / shard, (own.end + shard - 1) / shard};
         const std::size_t per_cluster = Kp * Kp + Kp * R, width = Cs * per_cluster;
         // Per cluster, its rows of this process's shards, ascending.
         std::vector<std::vector<std::uint32_t>> members(Cs);

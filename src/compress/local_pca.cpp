@@ -597,10 +597,20 @@ SeedRows kmeans_pp(const FitData& d, int clusters, std::size_t sample_rows, std:
 
 }  // namespace
 
+RowRange fit_rows_of(std::size_t n, std::size_t shard_rows, int rank, int size) {
+    SLF_CHECK(shard_rows > 0 && size > 0 && rank >= 0 && rank < size);
+    const std::size_t shards = (n + shard_rows - 1) / shard_rows;
+    // The shard boundary nearest to r n / size (r = size: the end), in integers.
+    auto boundary = [&](int r) {
+        if (r >= size) return shards;
+        const std::uint64_t unit = static_cast<std::uint64_t>(size) * shard_rows;
+        return std::min<std::size_t>(shards, static_cast<std::size_t>((static_cast<std::uint64_t>(r) * n + unit / 2) / unit));
+    };
+    return {std::min(n, boundary(rank) * shard_rows), std::min(n, boundary(rank + 1) * shard_rows)};
+}
+
 RowRange local_rows_of_fit(std::size_t n, std::size_t shard_rows) {
-    SLF_CHECK(shard_rows > 0);
-    const dist::Range r = dist::my_range((n + shard_rows - 1) / shard_rows);
-    return {std::min(n, r.begin * shard_rows), std::min(n, r.end * shard_rows)};
+    return fit_rows_of(n, shard_rows, dist::world().rank, dist::world().size);
 }
 
 RowRange assign_rows_share(std::size_t n) {

@@ -59,8 +59,7 @@ bool started_by_launcher() {
 
 template <class T>
 std::vector<T> ordered_sum_impl(std::span<const T> mine, std::size_t shards, std::size_t width) {
-    const Range r = my_range(shards);
-    SLF_CHECK(mine.size() == r.size() * width, "ordered_sum: {} values for {} shards x {}", mine.size(), r.size(), width);
+    SLF_CHECK(width > 0 && mine.size() % width == 0, "ordered_sum: {} values in partials of {}", mine.size(), width);
     std::vector<T> all = world().distributed() ? allgather(mine) : std::vector<T>(mine.begin(), mine.end());
     SLF_CHECK(all.size() == shards * width);
     std::vector<T> out(width, T(0));

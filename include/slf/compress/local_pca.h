@@ -57,12 +57,14 @@ struct FitData {
     bool holds_all() const { return held_begin == 0 && held_end >= rows.size(); }
 };
 
-// The rows [begin, end) of n rows that this process fits under dist::world() (whole shards of
-// shard_rows rows, split over the processes with dist::split); one process: all.
+// The rows [begin, end) of n rows that process `rank` of `size` fits: whole shards of shard_rows
+// rows (the last one may be short), balanced by rows: rank r's run starts at the shard boundary
+// nearest to r n / size. local_rows_of_fit: this process's under dist::world() (one process: all).
 struct RowRange {
     std::size_t begin = 0, end = 0;
     std::size_t size() const { return end - begin; }
 };
+RowRange fit_rows_of(std::size_t n, std::size_t shard_rows, int rank, int size);
 RowRange local_rows_of_fit(std::size_t n, std::size_t shard_rows);
 
 // Means and orthonormal bases over the FitData dimensions.

@@ -109,9 +109,9 @@ struct Range {
 Range split(std::size_t count, int rank, int size);
 inline Range my_range(std::size_t count) { return split(count, world().rank, world().size); }
 
-// The sum, in a fixed order, of `shards` partial accumulators of `width` values each: shard s
-// belongs to the rank whose split(shards) range holds it, which passes its partials
-// (mine.size() == its range's size x width, shard-major). Every rank gets
+// The sum, in a fixed order, of `shards` partial accumulators of `width` values each: every rank
+// passes the partials of a run of consecutive shards (shard-major), the runs in rank order
+// covering every shard once (e.g. split(shards)'s ranges). Every rank gets
 //   result[j] = (...((p_0[j] + p_1[j]) + p_2[j]) + ...) + p_{shards-1}[j]
 // (p_0 first, then left to right): the same bits for any process count, as long as each shard's
 // partial is computed the same way whichever rank owns it. Gathered to the root, summed, and
