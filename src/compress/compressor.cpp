@@ -252,18 +252,6 @@ SurfaceLightField downsample_rows(const std::vector<const float*>& fine_row, int
     return coarse;
 }
 
-// The ranks' shares of a level's n valid texels for the reassignment (assign_rows_share).
-std::vector<RowRange> assign_shares(std::size_t n) {
-    const int ranks = dist::world().size;
-    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
-    std::vector<RowRange> out(static_cast<std::size_t>(ranks));
-    for (int r = 0; r < ranks; ++r) {
-        const dist::Range b = dist::split(blocks, r, ranks);
-        out[static_cast<std::size_t>(r)] = {std::min(n, b.begin * kAssignBlockRows), std::min(n, b.end * kAssignBlockRows)};
-    }
-    return out;
-}
-
 template <class T>
 std::vector<std::uint8_t> to_bytes(const T* p, std::size_t n) {
     std::vector<std::uint8_t> out(n * sizeof(T));
@@ -526,76 +514,99 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
             std::vector<std::uint32_t> level_rows;
             for (std::size_t t = 0; t < coarse_count.size(); ++t)
                 if (coarse_count[t] > 0) level_rows.push_back(static_cast<std::uint32_t>(t));
-            // Every rank's valid texels [s0, s1) of the level (those of its owned rows) go to the
-            // reassignment shares: this process's own part copied in place, the others' exchanged.
+            // The reassignment in kAssignBlockRows blocks of the level's valid texels counted from
+            // the first (one process's blocks): each rank assigns the blocks that start among its
+            // own texels [s0, s1), the rows of its own in place, and receives the rest of its last
+            // block from the ranks after it; its first rows, before its first block start, go to
+            // the rank assigning the block they belong to.
+            const std::size_t n_level = level_rows.size();
             const auto row_at = [&](int y) {
                 return static_cast<std::size_t>(std::lower_bound(level_rows.begin(), level_rows.end(),
                                                                  static_cast<std::uint32_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(cw))) -
                                                 level_rows.begin());
             };
-            const auto segment = [&](int r) {
+            std::vector<RowRange> segment(static_cast<std::size_t>(ranks));
+            for (int r = 0; r < ranks; ++r) {
                 const RowSpan o = coarse_owned[static_cast<std::size_t>(r)];
-                return o.empty() ? RowRange{} : RowRange{row_at(o.begin), row_at(o.end)};
+                if (!o.empty()) segment[static_cast<std::size_t>(r)] = {row_at(o.begin), row_at(o.end)};
+            }
+            constexpr std::size_t B = kAssignBlockRows;
+            const auto up = [](std::size_t r) { return (r + B - 1) / B * B; };
+            // Rank q assigns rows [first, last): from its first block start to the end of its last block.
+            const auto assigned = [&](int q) {
+                const RowRange sg = segment[static_cast<std::size_t>(q)];
+                const std::size_t first = up(sg.begin);
+                return first < sg.end ? RowRange{first, std::min(n_level, up(sg.end))} : RowRange{};
             };
-            const RowRange own = segment(rank);
-            const std::vector<RowRange> shares = assign_shares(level_rows.size());
-            const RowRange my_share = shares[static_cast<std::size_t>(rank)];
+            const RowRange own = segment[static_cast<std::size_t>(rank)];
+            const RowRange mine_rows = assigned(rank);
             const std::size_t dims = columns.size();
-            // Rows [a, b) of the level (this process's own) restricted to the fit's columns, into dst.
+            // Rows [a, b) of this process's own, restricted to the fit's columns, into dst.
             const auto pack = [&](std::size_t a, std::size_t b, float* dst) {
-                parallel_for(b - a, 1024, [&](std::size_t i0, std::size_t i1) {
-                    for (std::size_t i = i0; i < i1; ++i) {
-                        const float* x = coarse.texel(level_rows[a + i] - static_cast<std::size_t>(mine.begin) * static_cast<std::size_t>(cw));
-                        for (std::size_t j = 0; j < dims; ++j) dst[i * dims + j] = x[columns[j]];
-                    }
-                });
+                for (std::size_t r = a; r < b; ++r) {
+                    const float* x = coarse.texel(level_rows[r] - static_cast<std::size_t>(mine.begin) * static_cast<std::size_t>(cw));
+                    for (std::size_t j = 0; j < dims; ++j) dst[(r - a) * dims + j] = x[columns[j]];
+                }
             };
-            // The others' rows of this process's own segment, sent to them.
-            std::vector<std::vector<std::uint8_t>> got;
+            // The rest of this process's last block: [tail_begin, mine_rows.end), of which rows from
+            // own.end on come from other ranks.
+            const std::size_t full_end = mine_rows.size() > 0 ? mine_rows.begin + (std::min(own.end, mine_rows.end) - mine_rows.begin) / B * B : 0;
+            std::vector<float> tail(mine_rows.size() > 0 ? (mine_rows.end - full_end) * dims : 0);
+            if (mine_rows.size() > 0) pack(full_end, std::min(own.end, mine_rows.end), tail.data());
             if (dist::world().distributed()) {
                 std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
                 for (int q = 0; q < ranks; ++q) {
-                    const RowRange& sh = shares[static_cast<std::size_t>(q)];
-                    const std::size_t a = std::max(own.begin, sh.begin), b = std::min(own.end, sh.end);
-                    if (q == rank || a >= b) continue;
+                    if (q == rank) continue;
+                    const RowRange aq = assigned(q);
+                    const std::size_t a = std::max(own.begin, aq.begin), b = std::min(own.end, aq.end);
+                    if (a >= b) continue;
                     std::vector<std::uint8_t>& bytes = to_rank[static_cast<std::size_t>(q)];
                     bytes.resize((b - a) * dims * sizeof(float));
                     pack(a, b, reinterpret_cast<float*>(bytes.data()));
                 }
-                got = dist::exchange(to_rank);
-            }
-            FitData cd;
-            std::vector<float> share_values;
-            if (own.begin <= my_share.begin && my_share.end <= own.end) {
-                // The whole share is this process's own (always so for one process): read in place.
-                cd.data = coarse.texel_count() > 0 ? coarse.data() : nullptr;
-                cd.stride = values;
-                cd.base = static_cast<std::uint64_t>(mine.begin) * static_cast<std::uint64_t>(cw);
-                cd.columns = columns;
-                cd.rows.assign(level_rows.begin() + static_cast<std::ptrdiff_t>(my_share.begin),
-                               level_rows.begin() + static_cast<std::ptrdiff_t>(my_share.end));
-            } else {
-                share_values.resize(my_share.size() * dims);
-                const std::size_t a = std::max(own.begin, my_share.begin), b = std::min(own.end, my_share.end);
-                if (a < b) pack(a, b, share_values.data() + (a - my_share.begin) * dims);
-                for (int q = 0; q < ranks && !got.empty(); ++q) {
+                const auto got = dist::exchange(to_rank);
+                for (int q = 0; q < ranks; ++q) {
                     if (q == rank) continue;
-                    const RowRange from = segment(q);
-                    const std::size_t fa = std::max(from.begin, my_share.begin), fb = std::min(from.end, my_share.end);
+                    const RowRange from = segment[static_cast<std::size_t>(q)];
+                    const std::size_t a = std::max(from.begin, mine_rows.begin), b = std::min(from.end, mine_rows.end);
                     const auto& part = got[static_cast<std::size_t>(q)];
-                    SLF_CHECK(part.size() == (fa < fb ? (fb - fa) * dims * sizeof(float) : 0), "level {}: {} bytes from rank {}", l,
-                              part.size(), q);
-                    if (!part.empty()) std::memcpy(share_values.data() + (fa - my_share.begin) * dims, part.data(), part.size());
+                    SLF_CHECK(part.size() == (a < b ? (b - a) * dims * sizeof(float) : 0) && (a >= b || a >= full_end),
+                              "level {}: {} bytes from rank {}", l, part.size(), q);
+                    if (!part.empty()) std::memcpy(tail.data() + (a - full_end) * dims, part.data(), part.size());
                 }
-                cd.data = share_values.data();
-                cd.stride = dims;
-                cd.columns.resize(dims);
-                std::iota(cd.columns.begin(), cd.columns.end(), 0u);
-                cd.rows.resize(my_share.size());
-                std::iota(cd.rows.begin(), cd.rows.end(), 0u);
             }
-            if (!level_rows.empty()) store_level(l, cw, ch, level_rows, assign_rows_shared(cd, level_rows.size(), model));
-            else store_level(l, cw, ch, level_rows, Assignment{});
+            Assignment a;
+            if (mine_rows.size() > 0) {
+                // The whole blocks of its own, in place; then the last block from `tail`.
+                FitData in_place;
+                in_place.data = coarse.data();
+                in_place.stride = values;
+                in_place.base = static_cast<std::uint64_t>(mine.begin) * static_cast<std::uint64_t>(cw);
+                in_place.columns = columns;
+                in_place.rows.assign(level_rows.begin() + static_cast<std::ptrdiff_t>(mine_rows.begin),
+                                     level_rows.begin() + static_cast<std::ptrdiff_t>(full_end));
+                if (!in_place.rows.empty()) assign_rows(in_place, model, a);
+                if (full_end < mine_rows.end) {
+                    FitData last;
+                    last.data = tail.data();
+                    last.stride = dims;
+                    last.columns.resize(dims);
+                    std::iota(last.columns.begin(), last.columns.end(), 0u);
+                    last.rows.resize(mine_rows.end - full_end);
+                    std::iota(last.rows.begin(), last.rows.end(), 0u);
+                    const Assignment b = assign_rows(last, model);
+                    a.cluster.insert(a.cluster.end(), b.cluster.begin(), b.cluster.end());
+                    a.weights.insert(a.weights.end(), b.weights.begin(), b.weights.end());
+                    a.error.insert(a.error.end(), b.error.begin(), b.error.end());
+                }
+            }
+            if (dist::world().distributed()) {
+                a.cluster = dist::allgather<std::uint32_t>(a.cluster);
+                a.weights = dist::allgather<float>(a.weights);
+            }
+            SLF_CHECK(a.cluster.size() == n_level && a.weights.size() == n_level * static_cast<std::size_t>(K),
+                      "level {}: {} of {} texels assigned", l, a.cluster.size(), n_level);
+            store_level(l, cw, ch, level_rows, a);
             fine_store = coarse.texel_count() > 0 ? std::optional<SurfaceLightField>(std::move(coarse)) : std::nullopt;
             fine = fine_store ? &*fine_store : nullptr;
             fine_row0 = mine.begin;

@@ -613,27 +613,16 @@ RowRange local_rows_of_fit(std::size_t n, std::size_t shard_rows) {
     return fit_rows_of(n, shard_rows, dist::world().rank, dist::world().size);
 }
 
-RowRange assign_rows_share(std::size_t n) {
-    const dist::Range blocks = dist::my_range((n + kAssignBlockRows - 1) / kAssignBlockRows);
-    return {std::min(n, blocks.begin * kAssignBlockRows), std::min(n, blocks.end * kAssignBlockRows)};
-}
-
 Assignment assign_rows_shared(const FitData& d, const LocalPcaModel& model) {
     SLF_CHECK(d.holds_all(), "assign_rows_shared: data holding every row");
+    Assignment a;
     if (!dist::world().distributed()) {
-        Assignment a;
         assign_rows(d, model, a);
         return a;
     }
-    return assign_rows_shared(slice_rows(d, assign_rows_share(d.rows.size())), d.rows.size(), model);
-}
-
-Assignment assign_rows_shared(const FitData& mine, std::size_t n, const LocalPcaModel& model) {
-    SLF_CHECK(mine.holds_all() && mine.rows.size() == assign_rows_share(n).size(), "assign_rows_shared: {} rows of a share of {}",
-              mine.rows.size(), assign_rows_share(n).size());
-    Assignment a;
-    assign_local(mine, model, a);
-    if (!dist::world().distributed()) return a;
+    const std::size_t n = d.rows.size();
+    const dist::Range blocks = dist::my_range((n + kAssignBlockRows - 1) / kAssignBlockRows);
+    assign_local(slice_rows(d, {std::min(n, blocks.begin * kAssignBlockRows), std::min(n, blocks.end * kAssignBlockRows)}), model, a);
     a.cluster = dist::allgather<std::uint32_t>(a.cluster);
     a.weights = dist::allgather<float>(a.weights);
     a.error = dist::allgather<double>(a.error);

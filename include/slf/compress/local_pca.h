@@ -209,11 +209,6 @@ void assign_rows(const FitData& data, const LocalPcaModel& model, Assignment& ou
 // assign_rows): each assigns a run of whole kAssignBlockRows blocks, and every process gets all
 // rows' results, the bits of assign_rows.
 Assignment assign_rows_shared(const FitData& data, const LocalPcaModel& model);
-// The rows of n that assign_rows_shared gives this process (whole kAssignBlockRows blocks).
-RowRange assign_rows_share(std::size_t n);
-// assign_rows_shared where this process passes only the rows of its share, assign_rows_share(n)
-// of n (`mine`, holding every one of its rows): every process gets all n rows' results.
-Assignment assign_rows_shared(const FitData& mine, std::size_t n, const LocalPcaModel& model);
 
 // Per-cluster mean and top-K principal components of the rows assigned to it. Clusters without
 // rows keep the mean and basis of `previous` (if given) or get a zero mean and unit basis.
