@@ -444,8 +444,8 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
     // Levels: cluster and float weights per texel. Level l + 1's rows are computed by the ranks
     // owning level l's even rows (the partition halves with each level), from their rows and
     // the next rank's first row when that one is odd (sent to them); each level's valid texels
-    // then go to the ranks' reassignment shares (whole 256-row blocks, as assign_rows_shared
-    // splits them) and every rank gets every texel's result.
+    // are reassigned in one process's 256-row blocks, a block by the rank holding its start, and
+    // every rank gets every texel's result.
     t0 = std::chrono::steady_clock::now();
     const int level_count = options.levels > 0 ? std::min(options.levels, full_mip_chain(W, H)) : full_mip_chain(W, H);
     std::vector<std::vector<float>> level_weights(static_cast<std::size_t>(level_count));
