@@ -137,6 +137,18 @@ int main(int argc, char** argv) {
         Run a, b;
         out["bake_strong"] = strong(work, bake, repeats, &a, &b);
         out["bake_strong"]["tiles"] = 36;
+        // The same bake at 4 x the texels (144 tiles, about 7 s): mpirun's start-up (below), a
+        // fixed cost, weighs a quarter as much.
+        const std::string bake_longer =
+            "bake incoming cushion-box --size 96 --directions hemicube:8 --spp 8 --tile 8 --no-checkpoint -o " + w + "li96.exr'";
+        out["bake_strong_longer"] = strong(work, bake_longer, repeats, &a, &b);
+        out["bake_strong_longer"]["tiles"] = 144;
+        // mpirun's start-up and shut-down: `mpirun -np 2 slf --version`, median of 5.
+        {
+            std::vector<double> t;
+            for (int i = 0; i < 5; ++i) t.push_back(run(work, 2, "--version", false).seconds);
+            out["mpirun_np2_version_seconds"] = slf::bench::median(t);
+        }
 
         // --- bake: weak scaling, one thread per rank, tiles per rank about constant -------------
         const int weak_repeats = std::max(1, repeats - 2);
