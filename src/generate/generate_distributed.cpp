@@ -10,6 +10,19 @@
 
 namespace slf {
 
+namespace {
+
+// The job's progress: every rank runs a stage's rounds together; the counts are summed (the
+// root reports them: its sink is the only one).
+class JobProgress final : public GenerateProgressRelay {
+public:
+    std::size_t rounds(std::size_t my_shards) override { return static_cast<std::size_t>(dist::max(static_cast<double>(my_shards))); }
+    std::uint64_t job_total(std::uint64_t mine) override { return dist::sum(mine); }
+    std::uint64_t job_done(std::uint64_t mine) override { return dist::sum(mine); }
+};
+
+}  // namespace
+
 SurfaceLightField generate_distributed(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis,
                                        const DirectionSet& views, const GenerateOptions& options, GenerateStats* stats,
                                        const std::string& where) {
@@ -19,6 +32,8 @@ SurfaceLightField generate_distributed(const SurfaceLightField& li, const Btf& b
     const dist::Range mine = dist::my_range(shards);
     GenerateOptions go = options;
     go.first_shard = mine.begin, go.last_shard = mine.end;
+    JobProgress progress;
+    go.relay = &progress;
     SurfaceLightField lo = generate(li, btf, basis, views, go, stats, where);
     const std::size_t stride = lo.texel_stride();
     auto texels = [&](std::size_t s) { return std::pair{s * kGenerateShardTexels, std::min(n, (s + 1) * kGenerateShardTexels)}; };

@@ -170,7 +170,7 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
 }
 
 ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis, std::size_t first_shard,
-                                   std::size_t last_shard) {
+                                   std::size_t last_shard, GenerateProgressRelay* relay) {
     SLF_CHECK(basis.kind != BasisKind::SphericalHarmonics || (basis.order >= 1 && basis.order <= sh::kMaxOrder),
               "SH order {}", basis.order);
     SLF_CHECK(basis.kind != BasisKind::Lights || !basis.lights.empty(), "the lights basis is not bound to a BTF light set");
@@ -187,53 +187,77 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
     // Blocks of kTexelBlock texels counted from texel 0 (shards hold whole blocks), so a block's
     // GEMM is the same whichever shards are computed.
     const auto [t_begin, t_end] = shard_texels(n, first_shard, last_shard);
-    const std::size_t block0 = t_begin / kTexelBlock, blocks = (t_end + kTexelBlock - 1) / kTexelBlock - block0;
-    Progress progress("project incoming (" + basis.name() + ")", t_end - t_begin, "texels");
-    if (basis.kind == BasisKind::Naive) {
-        parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
-            b += block0, e += block0;
-            for (std::size_t t = b * kTexelBlock; t < std::min(n, e * kTexelBlock); ++t) {
-                if (!li.valid(t)) continue;
-                const float* src = li.texel(t);
-                for (int c = 0; c < 3; ++c) {
-                    float* dst = &out.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count];
-                    for (std::size_t d = 0; d < d_count; ++d) dst[d] = src[d * 3 + static_cast<std::size_t>(c)] * li.directions().solid_angle(d);
-                }
-            }
-            progress.add(std::min(n, e * kTexelBlock) - b * kTexelBlock);
-        });
-    } else if (basis.kind == BasisKind::SphericalHarmonics || basis.kind == BasisKind::Lights) {
-        const MatrixXfC a = basis.kind == BasisKind::Lights ? lights_weighted_matrix(basis.lights, li.directions())
-                                                            : sh_weighted_matrix(basis.order, li.directions());
-        parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
-            MatrixXfC x(static_cast<Eigen::Index>(d_count), static_cast<Eigen::Index>(3 * kTexelBlock));
-            for (std::size_t blk = block0 + b; blk < block0 + e; ++blk) {
-                const std::size_t t0 = blk * kTexelBlock, t1 = std::min(n, t0 + kTexelBlock), nb = t1 - t0;
-                for (std::size_t t = t0; t < t1; ++t) {
+    Progress progress("project incoming (" + basis.name() + ")", relay ? relay->job_total(t_end - t_begin) : t_end - t_begin,
+                      "texels");
+    // Projects the texels [t0, t1) (whole blocks from texel 0, the last one possibly short).
+    auto project = [&](std::size_t t0, std::size_t t1) {
+        const std::size_t block0 = t0 / kTexelBlock, blocks = (t1 + kTexelBlock - 1) / kTexelBlock - block0;
+        auto add = [&](std::uint64_t texels) {
+            if (!relay) progress.add(texels);
+        };
+        if (basis.kind == BasisKind::Naive) {
+            parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
+                b += block0, e += block0;
+                for (std::size_t t = b * kTexelBlock; t < std::min(n, e * kTexelBlock); ++t) {
+                    if (!li.valid(t)) continue;
                     const float* src = li.texel(t);
-                    const bool valid = li.valid(t);
                     for (int c = 0; c < 3; ++c) {
-                        float* col = x.data() + ((t - t0) * 3 + static_cast<std::size_t>(c)) * d_count;
-                        for (std::size_t d = 0; d < d_count; ++d) col[d] = valid ? src[d * 3 + static_cast<std::size_t>(c)] : 0.0f;
+                        float* dst = &out.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count];
+                        for (std::size_t d = 0; d < d_count; ++d) dst[d] = src[d * 3 + static_cast<std::size_t>(c)] * li.directions().solid_angle(d);
                     }
                 }
-                Eigen::Map<MatrixXfC> dst(&out.dense[t0 * 3 * k_count], static_cast<Eigen::Index>(k_count),
-                                          static_cast<Eigen::Index>(3 * nb));
-                dst.noalias() = a * x.leftCols(static_cast<Eigen::Index>(3 * nb));
-                progress.add(nb);
-            }
-        });
+                add(std::min(n, e * kTexelBlock) - b * kTexelBlock);
+            });
+        } else if (basis.kind == BasisKind::SphericalHarmonics || basis.kind == BasisKind::Lights) {
+            const MatrixXfC a = basis.kind == BasisKind::Lights ? lights_weighted_matrix(basis.lights, li.directions())
+                                                                : sh_weighted_matrix(basis.order, li.directions());
+            parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
+                MatrixXfC x(static_cast<Eigen::Index>(d_count), static_cast<Eigen::Index>(3 * kTexelBlock));
+                for (std::size_t blk = block0 + b; blk < block0 + e; ++blk) {
+                    const std::size_t b0 = blk * kTexelBlock, b1 = std::min(n, b0 + kTexelBlock), nb = b1 - b0;
+                    for (std::size_t t = b0; t < b1; ++t) {
+                        const float* src = li.texel(t);
+                        const bool valid = li.valid(t);
+                        for (int c = 0; c < 3; ++c) {
+                            float* col = x.data() + ((t - b0) * 3 + static_cast<std::size_t>(c)) * d_count;
+                            for (std::size_t d = 0; d < d_count; ++d) col[d] = valid ? src[d * 3 + static_cast<std::size_t>(c)] : 0.0f;
+                        }
+                    }
+                    Eigen::Map<MatrixXfC> dst(&out.dense[b0 * 3 * k_count], static_cast<Eigen::Index>(k_count),
+                                              static_cast<Eigen::Index>(3 * nb));
+                    dst.noalias() = a * x.leftCols(static_cast<Eigen::Index>(3 * nb));
+                    add(nb);
+                }
+            });
+        } else {
+            const HemisphereHaar haar(li.directions());
+            parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
+                b += block0, e += block0;
+                for (std::size_t t = b * kTexelBlock; t < std::min(n, e * kTexelBlock); ++t) {
+                    if (!li.valid(t)) continue;
+                    for (int c = 0; c < 3; ++c)
+                        haar.forward(li.texel(t) + c, 3, &out.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count]);
+                }
+                add(std::min(n, e * kTexelBlock) - b * kTexelBlock);
+            });
+        }
+    };
+    if (!relay) {
+        if (t_end > t_begin) project(t_begin, t_end);
     } else {
-        const HemisphereHaar haar(li.directions());
-        parallel_for(blocks, 1, [&](std::size_t b, std::size_t e) {
-            b += block0, e += block0;
-            for (std::size_t t = b * kTexelBlock; t < std::min(n, e * kTexelBlock); ++t) {
-                if (!li.valid(t)) continue;
-                for (int c = 0; c < 3; ++c)
-                    haar.forward(li.texel(t) + c, 3, &out.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count]);
+        // One shard per round; after each, the job's count of the round.
+        const std::size_t first = t_begin / kGenerateShardTexels;
+        const std::size_t mine = t_end > t_begin ? (t_end - t_begin + kGenerateShardTexels - 1) / kGenerateShardTexels : 0;
+        const std::size_t rounds = relay->rounds(mine);
+        for (std::size_t r = 0; r < rounds; ++r) {
+            std::size_t done = 0;
+            if (r < mine) {
+                const std::size_t t0 = (first + r) * kGenerateShardTexels, t1 = std::min(t_end, t0 + kGenerateShardTexels);
+                project(t0, t1);
+                done = t1 - t0;
             }
-            progress.add(std::min(n, e * kTexelBlock) - b * kTexelBlock);
-        });
+            progress.add(relay->job_done(done));
+        }
     }
     progress.finish();
     if (basis.kind == BasisKind::Wavelet && basis.coefficients > 0 && static_cast<std::size_t>(basis.coefficients) < k_count)
@@ -414,91 +438,113 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
         taps[t] = Btf::bilinear_texels(u, v, btf.width, btf.height);
     }
     const std::size_t s_count = btf.texel_count();
-    Progress progress("convolve (" + li.basis.name() + ")", valid, "texels");
+    GenerateProgressRelay* relay = options.relay;
+    Progress progress("convolve (" + li.basis.name() + ")", relay ? relay->job_total(valid) : valid, "texels");
     std::size_t products = 0;  // (texel, spatial texel) pairs convolved
-    for (int corner = 0; corner < 4; ++corner) {
-        // Per shard, the texels of this corner with a non-zero weight grouped by spatial texel
-        // (counting sort: deterministic order); work items: (spatial texel, chunk of at most
-        // kTexelBlock of its texels in one shard).
-        struct Item {
-            std::size_t s, begin, end;
-        };
-        std::vector<Item> items;
-        std::vector<std::uint32_t> members;
-        std::vector<std::size_t> start(s_count + 1), fill(s_count);
-        for (std::size_t t0 = t_begin; t0 < t_end; t0 += kGenerateShardTexels) {
-            const std::size_t t1 = std::min(t_end, t0 + kGenerateShardTexels);
-            std::fill(start.begin(), start.end(), 0);
-            std::size_t count = 0;
-            for (std::size_t t = t0; t < t1; ++t)
-                if (li.mask[t] && taps[t][corner].weight > 0) ++start[taps[t][corner].texel + 1], ++count;
-            if (count == 0) continue;
-            const std::size_t base = members.size();
-            members.resize(base + count);
-            for (std::size_t s = 0; s < s_count; ++s) start[s + 1] += start[s];
-            std::copy(start.begin(), start.end() - 1, fill.begin());
-            for (std::size_t t = t0; t < t1; ++t)
-                if (li.mask[t] && taps[t][corner].weight > 0) members[base + fill[taps[t][corner].texel]++] = static_cast<std::uint32_t>(t);
-            for (std::size_t s = 0; s < s_count; ++s)
-                for (std::size_t b = start[s]; b < start[s + 1]; b += kTexelBlock)
-                    items.push_back({s, base + b, base + std::min(start[s + 1], b + kTexelBlock)});
-        }
-        if (members.empty()) continue;
-        products += members.size();
+    // Convolves the texels [range_begin, range_end) (whole shards), corner by corner: each texel's
+    // corners add in corner order whatever the range.
+    auto convolve_range = [&](std::size_t range_begin, std::size_t range_end) {
+        for (int corner = 0; corner < 4; ++corner) {
+            // Per shard, the texels of this corner with a non-zero weight grouped by spatial texel
+            // (counting sort: deterministic order); work items: (spatial texel, chunk of at most
+            // kTexelBlock of its texels in one shard).
+            struct Item {
+                std::size_t s, begin, end;
+            };
+            std::vector<Item> items;
+            std::vector<std::uint32_t> members;
+            std::vector<std::size_t> start(s_count + 1), fill(s_count);
+            for (std::size_t t0 = range_begin; t0 < range_end; t0 += kGenerateShardTexels) {
+                const std::size_t t1 = std::min(range_end, t0 + kGenerateShardTexels);
+                std::fill(start.begin(), start.end(), 0);
+                std::size_t count = 0;
+                for (std::size_t t = t0; t < t1; ++t)
+                    if (li.mask[t] && taps[t][corner].weight > 0) ++start[taps[t][corner].texel + 1], ++count;
+                if (count == 0) continue;
+                const std::size_t base = members.size();
+                members.resize(base + count);
+                for (std::size_t s = 0; s < s_count; ++s) start[s + 1] += start[s];
+                std::copy(start.begin(), start.end() - 1, fill.begin());
+                for (std::size_t t = t0; t < t1; ++t)
+                    if (li.mask[t] && taps[t][corner].weight > 0) members[base + fill[taps[t][corner].texel]++] = static_cast<std::uint32_t>(t);
+                for (std::size_t s = 0; s < s_count; ++s)
+                    for (std::size_t b = start[s]; b < start[s + 1]; b += kTexelBlock)
+                        items.push_back({s, base + b, base + std::min(start[s + 1], b + kTexelBlock)});
+            }
+            if (members.empty()) continue;
+            products += members.size();
 
-        parallel_for(items.size(), 1, [&](std::size_t ib, std::size_t ie) {
-            MatrixXfC coef(static_cast<Eigen::Index>(k_count), static_cast<Eigen::Index>(kTexelBlock));
-            MatrixXfC result(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(kTexelBlock));
-            std::vector<float> acc(v_count * 3);
-            for (std::size_t it = ib; it < ie; ++it) {
-                const Item& item = items[it];
-                const std::size_t nb = item.end - item.begin;
-                if (!li.sparse()) {
-                    for (int c = 0; c < 3; ++c) {
-                        for (std::size_t j = 0; j < nb; ++j) {
-                            const std::size_t t = members[item.begin + j];
-                            std::copy_n(&li.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count], k_count, coef.data() + j * k_count);
-                        }
-                        Eigen::Map<const MatrixXfC> tm(btf.matrix(item.s, c), static_cast<Eigen::Index>(v_count),
-                                                       static_cast<Eigen::Index>(k_count));
-                        result.leftCols(static_cast<Eigen::Index>(nb)).noalias() = tm * coef.leftCols(static_cast<Eigen::Index>(nb));
-                        for (std::size_t j = 0; j < nb; ++j) {
-                            const std::size_t t = members[item.begin + j];
-                            const float w = taps[t][corner].weight;
-                            float* dst = lo.texel(t) + c;
-                            const float* col = result.data() + j * v_count;
-                            for (std::size_t v = 0; v < v_count; ++v) dst[v * 3] += w * col[v];
-                        }
-                    }
-                } else {
-                    const float* m[3] = {btf.matrix(item.s, 0), btf.matrix(item.s, 1), btf.matrix(item.s, 2)};
-                    for (std::size_t j = 0; j < nb; ++j) {
-                        const std::size_t t = members[item.begin + j];
-                        std::fill(acc.begin(), acc.end(), 0.0f);
-                        float* a0 = acc.data();
-                        float* a1 = a0 + v_count;
-                        float* a2 = a1 + v_count;
-                        for (std::size_t q = 0; q < li.kept; ++q) {
-                            const std::size_t idx = li.index[t * li.kept + q];
-                            const float* wq = &li.values[(t * li.kept + q) * 3];
-                            const float* c0 = m[0] + idx * v_count;
-                            const float* c1 = m[1] + idx * v_count;
-                            const float* c2 = m[2] + idx * v_count;
-                            for (std::size_t v = 0; v < v_count; ++v) {
-                                a0[v] += wq[0] * c0[v];
-                                a1[v] += wq[1] * c1[v];
-                                a2[v] += wq[2] * c2[v];
+            parallel_for(items.size(), 1, [&](std::size_t ib, std::size_t ie) {
+                MatrixXfC coef(static_cast<Eigen::Index>(k_count), static_cast<Eigen::Index>(kTexelBlock));
+                MatrixXfC result(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(kTexelBlock));
+                std::vector<float> acc(v_count * 3);
+                for (std::size_t it = ib; it < ie; ++it) {
+                    const Item& item = items[it];
+                    const std::size_t nb = item.end - item.begin;
+                    if (!li.sparse()) {
+                        for (int c = 0; c < 3; ++c) {
+                            for (std::size_t j = 0; j < nb; ++j) {
+                                const std::size_t t = members[item.begin + j];
+                                std::copy_n(&li.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count], k_count, coef.data() + j * k_count);
+                            }
+                            Eigen::Map<const MatrixXfC> tm(btf.matrix(item.s, c), static_cast<Eigen::Index>(v_count),
+                                                           static_cast<Eigen::Index>(k_count));
+                            result.leftCols(static_cast<Eigen::Index>(nb)).noalias() = tm * coef.leftCols(static_cast<Eigen::Index>(nb));
+                            for (std::size_t j = 0; j < nb; ++j) {
+                                const std::size_t t = members[item.begin + j];
+                                const float w = taps[t][corner].weight;
+                                float* dst = lo.texel(t) + c;
+                                const float* col = result.data() + j * v_count;
+                                for (std::size_t v = 0; v < v_count; ++v) dst[v * 3] += w * col[v];
                             }
                         }
-                        const float w = taps[t][corner].weight;
-                        float* dst = lo.texel(t);
-                        for (std::size_t v = 0; v < v_count; ++v)
-                            dst[v * 3] += w * a0[v], dst[v * 3 + 1] += w * a1[v], dst[v * 3 + 2] += w * a2[v];
+                    } else {
+                        const float* m[3] = {btf.matrix(item.s, 0), btf.matrix(item.s, 1), btf.matrix(item.s, 2)};
+                        for (std::size_t j = 0; j < nb; ++j) {
+                            const std::size_t t = members[item.begin + j];
+                            std::fill(acc.begin(), acc.end(), 0.0f);
+                            float* a0 = acc.data();
+                            float* a1 = a0 + v_count;
+                            float* a2 = a1 + v_count;
+                            for (std::size_t q = 0; q < li.kept; ++q) {
+                                const std::size_t idx = li.index[t * li.kept + q];
+                                const float* wq = &li.values[(t * li.kept + q) * 3];
+                                const float* c0 = m[0] + idx * v_count;
+                                const float* c1 = m[1] + idx * v_count;
+                                const float* c2 = m[2] + idx * v_count;
+                                for (std::size_t v = 0; v < v_count; ++v) {
+                                    a0[v] += wq[0] * c0[v];
+                                    a1[v] += wq[1] * c1[v];
+                                    a2[v] += wq[2] * c2[v];
+                                }
+                            }
+                            const float w = taps[t][corner].weight;
+                            float* dst = lo.texel(t);
+                            for (std::size_t v = 0; v < v_count; ++v)
+                                dst[v * 3] += w * a0[v], dst[v * 3 + 1] += w * a1[v], dst[v * 3 + 2] += w * a2[v];
+                        }
                     }
+                    if (corner == 0 && !relay) progress.add(nb);
                 }
-                if (corner == 0) progress.add(nb);
+            });
+        }
+    };
+    if (!relay) {
+        convolve_range(t_begin, t_end);
+    } else {
+        // One shard per round; after each, the job's count of valid texels convolved.
+        const std::size_t first = t_begin / kGenerateShardTexels;
+        const std::size_t mine = t_end > t_begin ? (t_end - t_begin + kGenerateShardTexels - 1) / kGenerateShardTexels : 0;
+        const std::size_t rounds = relay->rounds(mine);
+        for (std::size_t r = 0; r < rounds; ++r) {
+            std::size_t done = 0;
+            if (r < mine) {
+                const std::size_t t0 = (first + r) * kGenerateShardTexels, t1 = std::min(t_end, t0 + kGenerateShardTexels);
+                convolve_range(t0, t1);
+                for (std::size_t t = t0; t < t1; ++t) done += li.mask[t] != 0;
             }
-        });
+            progress.add(relay->job_done(done));
+        }
     }
     progress.finish();
     // Invalid texels hold zeros (the SLF constructor zero-fills; nothing above writes them).
@@ -526,7 +572,7 @@ SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const Ba
     const double t0 = now();
     ProjectedBtf pb = project_btf(btf, li.directions(), views, basis, where);
     const double t1 = now();
-    ProjectedIncoming pi = project_incoming(li, pb.basis, options.first_shard, options.last_shard);
+    ProjectedIncoming pi = project_incoming(li, pb.basis, options.first_shard, options.last_shard, options.relay);
     const double t2 = now();
     SurfaceLightField lo = convolve(pi, pb, options, stats);
     if (stats) stats->seconds_project_btf = t1 - t0, stats->seconds_project_incoming = t2 - t1;

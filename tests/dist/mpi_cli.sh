@@ -12,7 +12,8 @@
 #            from the root's fit checkpoint to the one-process file.
 # compress-subsample: the same as compress with the subsample stage of large inputs; under a
 #            memory limit below the whole SLF, NP ranks (each holding its band) still compress it.
-# generate:  texel shards split over the ranks, gathered to the root: the one-process file.
+# generate:  texel shards split over the ranks, gathered to the root: the one-process file; the
+#            root's progress counts the whole job's texels.
 # precompute: a scene package at NP ranks, every file as one process writes it.
 set -euo pipefail
 MPIRUN=$1 SLF=$2 NP=$3 CASE=$4
@@ -169,6 +170,14 @@ generate)
     "$SLF" --quiet "${GEN[@]}" -o one.exr
     mpi "$NP" "$SLF" --quiet "${GEN[@]}" -o many.exr
     cmp one.exr many.exr || fail "generate ($basis) at $NP ranks differs from one process"
+  done
+  # Progress: the root reports the whole job's stages, the counts of one process.
+  "$SLF" "${GEN[@]}" -o one.exr 2> one_progress.txt
+  mpi "$NP" "$SLF" "${GEN[@]}" -o many.exr 2> many_progress.txt
+  for stage in "project incoming" "convolve"; do
+    want=$(grep "^$stage (naive): [0-9]* texels in" one_progress.txt | sed 's/ in .*//')
+    got=$(grep "^$stage (naive): [0-9]* texels in" many_progress.txt | sed 's/ in .*//')
+    [ -n "$want" ] && [ "$want" = "$got" ] || fail "$stage at $NP ranks reported '$got', one process '$want'"
   done
   ;;
 precompute)

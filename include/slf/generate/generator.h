@@ -114,11 +114,23 @@ public:
     std::uint64_t bytes() const { return transfer.size() * 4; }
 };
 
+// The progress of a generation shared by the processes of a job (generate_distributed): a stage
+// over texel shards then runs in rounds, one shard per process per round, and reports the job's
+// counts. Called on the calling thread only, between parallel loops, by every process alike
+// (the calls may be collective).
+class GenerateProgressRelay {
+public:
+    virtual ~GenerateProgressRelay() = default;
+    virtual std::size_t rounds(std::size_t my_shards) = 0;   // the most shards of any process
+    virtual std::uint64_t job_total(std::uint64_t mine) = 0;  // a stage's total over every process
+    virtual std::uint64_t job_done(std::uint64_t mine) = 0;   // a round's count over every process
+};
+
 ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis);
 // Only the texels of shards [first_shard, last_shard) (see kGenerateShardTexels); the others'
-// coefficients are zero.
+// coefficients are zero. With a relay: shard by shard, reporting the job's progress.
 ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis, std::size_t first_shard,
-                                   std::size_t last_shard);
+                                   std::size_t last_shard, GenerateProgressRelay* relay = nullptr);
 // The k largest coefficients per texel (by |R| + |G| + |B|, ties to the lower index) of a dense
 // wavelet projection.
 ProjectedIncoming keep_largest(const ProjectedIncoming& dense_wavelet, std::size_t k);
@@ -143,6 +155,9 @@ struct GenerateOptions {
     // Only the texels of shards [first_shard, last_shard) are computed (projected and convolved);
     // the others' values are zero (their validity is still Li's). Default: every shard.
     std::size_t first_shard = 0, last_shard = SIZE_MAX;
+    // The job's progress when the shards are shared by processes (generate_distributed); null:
+    // this process's own.
+    GenerateProgressRelay* relay = nullptr;
 };
 
 struct GenerateStats {
