@@ -163,6 +163,30 @@ std::pair<std::size_t, std::size_t> shard_texels(std::size_t n, std::size_t firs
 
 ProjectedIncoming keep_largest_in(const ProjectedIncoming& dense, std::size_t k, std::size_t t_begin, std::size_t t_end);
 
+// Runs work(t0, t1) over the texels [t_begin, t_end) (whole shards): at once without a relay
+// (work reports its own progress); with one, a shard per round, every process the same number of
+// rounds, adding the job's count of each round (this process's: count(t0, t1)) to `progress`.
+template <class Work, class Count>
+void over_shards(GenerateProgressRelay* relay, Progress& progress, std::size_t t_begin, std::size_t t_end, Work&& work,
+                 Count&& count) {
+    if (!relay) {
+        if (t_end > t_begin) work(t_begin, t_end);
+        return;
+    }
+    const std::size_t first = t_begin / kGenerateShardTexels;
+    const std::size_t mine = t_end > t_begin ? (t_end - t_begin + kGenerateShardTexels - 1) / kGenerateShardTexels : 0;
+    const std::size_t rounds = relay->rounds(mine);
+    for (std::size_t r = 0; r < rounds; ++r) {
+        std::uint64_t done = 0;
+        if (r < mine) {
+            const std::size_t t0 = (first + r) * kGenerateShardTexels, t1 = std::min(t_end, t0 + kGenerateShardTexels);
+            work(t0, t1);
+            done = count(t0, t1);
+        }
+        progress.add(relay->job_done(done));
+    }
+}
+
 }  // namespace
 
 ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis) {
@@ -242,23 +266,7 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
             });
         }
     };
-    if (!relay) {
-        if (t_end > t_begin) project(t_begin, t_end);
-    } else {
-        // One shard per round; after each, the job's count of the round.
-        const std::size_t first = t_begin / kGenerateShardTexels;
-        const std::size_t mine = t_end > t_begin ? (t_end - t_begin + kGenerateShardTexels - 1) / kGenerateShardTexels : 0;
-        const std::size_t rounds = relay->rounds(mine);
-        for (std::size_t r = 0; r < rounds; ++r) {
-            std::size_t done = 0;
-            if (r < mine) {
-                const std::size_t t0 = (first + r) * kGenerateShardTexels, t1 = std::min(t_end, t0 + kGenerateShardTexels);
-                project(t0, t1);
-                done = t1 - t0;
-            }
-            progress.add(relay->job_done(done));
-        }
-    }
+    over_shards(relay, progress, t_begin, t_end, project, [](std::size_t t0, std::size_t t1) { return t1 - t0; });
     progress.finish();
     if (basis.kind == BasisKind::Wavelet && basis.coefficients > 0 && static_cast<std::size_t>(basis.coefficients) < k_count)
         return keep_largest_in(out, static_cast<std::size_t>(basis.coefficients), t_begin, t_end);
@@ -529,23 +537,11 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
             });
         }
     };
-    if (!relay) {
-        convolve_range(t_begin, t_end);
-    } else {
-        // One shard per round; after each, the job's count of valid texels convolved.
-        const std::size_t first = t_begin / kGenerateShardTexels;
-        const std::size_t mine = t_end > t_begin ? (t_end - t_begin + kGenerateShardTexels - 1) / kGenerateShardTexels : 0;
-        const std::size_t rounds = relay->rounds(mine);
-        for (std::size_t r = 0; r < rounds; ++r) {
-            std::size_t done = 0;
-            if (r < mine) {
-                const std::size_t t0 = (first + r) * kGenerateShardTexels, t1 = std::min(t_end, t0 + kGenerateShardTexels);
-                convolve_range(t0, t1);
-                for (std::size_t t = t0; t < t1; ++t) done += li.mask[t] != 0;
-            }
-            progress.add(relay->job_done(done));
-        }
-    }
+    over_shards(relay, progress, t_begin, t_end, convolve_range, [&](std::size_t t0, std::size_t t1) {
+        std::uint64_t valid_in = 0;
+        for (std::size_t t = t0; t < t1; ++t) valid_in += li.mask[t] != 0;
+        return valid_in;
+    });
     progress.finish();
     // Invalid texels hold zeros (the SLF constructor zero-fills; nothing above writes them).
     if (stats) {

@@ -40,6 +40,20 @@ kill_a_rank() {
   [ -e "$ckpt" ] || fail "no checkpoint after the failed job"
 }
 
+# Runs the job "$@" that must fail: exit status 2, exactly one error line matching $2, no output $3.
+# $1 says what the input is.
+expect_one_error() {
+  local what=$1 pattern=$2 out=$3 status
+  shift 3
+  set +e
+  "$@" 2> err.txt
+  status=$?
+  set -e
+  [ "$status" -eq 2 ] || fail "$what exited $status, expected 2: $(cat err.txt)"
+  [ "$(grep -c "$pattern" err.txt)" -eq 1 ] || fail "$what: not one error line naming the file: $(cat err.txt)"
+  [ ! -e "$out" ] || fail "$what: output after an error"
+}
+
 case "$CASE" in
 bake)
   INC=(bake incoming cushion-box --size 32 --directions hemicube:8 --spp 4 --tile 4 --threads 1)
@@ -98,25 +112,15 @@ compress)
   # The shared read (each rank decodes a share of the rows): a truncated SLF is one error line
   # naming it, exit status 2, no output.
   head -c 20000 li.exr > cut.exr
-  set +e
-  mpi "$NP" "$SLF" --quiet compress cut.exr --clusters 8 --components 2 -o cut.slfc 2> err.txt
-  status=$?
-  set -e
-  [ "$status" -eq 2 ] || fail "a truncated SLF exited $status, expected 2: $(cat err.txt)"
-  [ "$(grep -c '^error: .*cut.exr' err.txt)" -eq 1 ] || fail "not one error line naming the file: $(cat err.txt)"
-  [ ! -e cut.slfc ] || fail "output after an error"
+  expect_one_error "a truncated SLF" '^error: .*cut.exr' cut.slfc \
+    mpi "$NP" "$SLF" --quiet compress cut.exr --clusters 8 --components 2 -o cut.slfc
   # An error of one rank's own share: the last rows (the end of the last part, the last rank's
   # share) damaged. That rank reports it, in one line, and the job ends with exit status 2.
   "$SLF" --quiet synth --size 200 --directions parabolic:8 -o tall.exr
   size=$(stat -c %s tall.exr)
   dd if=/dev/zero of=tall.exr bs=1 seek=$((size - 3000)) count=1000 conv=notrunc status=none
-  set +e
-  mpi "$NP" "$SLF" --quiet compress tall.exr --clusters 8 --components 2 -o tall.slfc 2> err.txt
-  status=$?
-  set -e
-  [ "$status" -eq 2 ] || fail "a damaged last share exited $status, expected 2: $(cat err.txt)"
-  [ "$(grep -c '^error: .*tall.exr.*decompression' err.txt)" -eq 1 ] || fail "not one error line naming the file: $(cat err.txt)"
-  [ ! -e tall.slfc ] || fail "output after an error"
+  expect_one_error "a damaged last share" '^error: .*tall.exr.*decompression' tall.slfc \
+    mpi "$NP" "$SLF" --quiet compress tall.exr --clusters 8 --components 2 -o tall.slfc
   ;;
 compress-kill)
   # A rank SIGKILLed mid-fit (after the root has checkpointed an iteration) fails the job with no
