@@ -389,7 +389,8 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
         const std::size_t n = data.rows.size(), R = rim.size(), Cs = static_cast<std::size_t>(C);
         const std::size_t shard = options.shard_rows, shards = (n + shard - 1) / shard;
         const RowRange own = local_rows_of_fit(n, shard);
-        const dist::Range mine{own.begin / shard, (own.end + shard - 1) / shard};
+        // This process's shards (none for an empty range, which may start at n).
+        const dist::Range mine = own.size() == 0 ? dist::Range{} : dist::Range{own.begin / shard, (own.end + shard - 1) / shard};
         const std::size_t per_cluster = Kp * Kp + Kp * R, width = Cs * per_cluster;
         // Per cluster, its rows of this process's shards, ascending.
         std::vector<std::vector<std::uint32_t>> members(Cs);

@@ -109,6 +109,12 @@ compress)
   "$SLF" --quiet compress li.exr --clusters 8 --components 2 --threads 1 -o one_shard.slfc
   mpi "$NP" "$SLF" --quiet compress li.exr --clusters 8 --components 2 --threads 1 -o one_shard_many.slfc
   cmp one_shard.slfc one_shard_many.slfc || fail "compression of one shard at $NP ranks differs from one process"
+  # More ranks than the shards fill: 506 texels in two 256-texel shards at NP + 3 ranks, so that the
+  # last ranks' ranges are empty at the end of the rows.
+  "$SLF" --quiet synth --size 25 --directions parabolic:8 -o s25.exr
+  "$SLF" --quiet compress s25.exr --clusters 4 --components 2 --shard-rows 256 --threads 1 -o s25_one.slfc > /dev/null
+  mpi $((NP + 3)) "$SLF" --quiet compress s25.exr --clusters 4 --components 2 --shard-rows 256 --threads 1 -o s25_many.slfc > /dev/null
+  cmp s25_one.slfc s25_many.slfc || fail "compression of 2 shards at $((NP + 3)) ranks differs from one process"
   # The shared read (each rank decodes a share of the rows): a truncated SLF is one error line
   # naming it, exit status 2, no output.
   head -c 20000 li.exr > cut.exr
