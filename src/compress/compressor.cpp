@@ -161,40 +161,24 @@ int held_rows(const Source& src) { return src.rows ? src.rows->height() : 0; }
 // SLF. Collective.
 void check_finite_rows(const Source& src, RowSpan mine, const std::string& where) {
     const std::size_t stride = src.directions.size() * SurfaceLightField::kChannels;
-    std::uint64_t count = 0, first = std::numeric_limits<std::uint64_t>::max();
-    float first_value = 0;
+    const std::size_t row_values = static_cast<std::size_t>(src.width) * stride;
+    NonFinite n;
+    n.first = std::numeric_limits<std::uint64_t>::max();
     if (!mine.empty()) {
-        const std::size_t row_values = static_cast<std::size_t>(src.width) * stride;
-        const float* data = src.rows->data() + static_cast<std::size_t>(mine.begin - src.row0) * row_values;
-        const std::size_t values = static_cast<std::size_t>(mine.end - mine.begin) * row_values;
-        std::vector<std::uint64_t> counts((values + 4096 * stride - 1) / (4096 * stride), 0);
-        parallel_for(counts.size(), 1, [&](std::size_t b, std::size_t e) {
-            for (std::size_t blk = b; blk < e; ++blk) {
-                const std::size_t end = std::min(values, (blk + 1) * 4096 * stride);
-                for (std::size_t i = blk * 4096 * stride; i < end; ++i) counts[blk] += !std::isfinite(data[i]);
-            }
-        });
-        for (auto c : counts) count += c;
-        if (count > 0) {
-            std::size_t i = 0;
-            while (std::isfinite(data[i])) ++i;
-            first = static_cast<std::uint64_t>(mine.begin) * row_values + i;
-            first_value = data[i];
-        }
+        const NonFinite local = find_non_finite(src.rows->data() + static_cast<std::size_t>(mine.begin - src.row0) * row_values,
+                                                static_cast<std::size_t>(mine.end - mine.begin) * row_values);
+        if (local.count > 0) n = local, n.first += static_cast<std::uint64_t>(mine.begin) * row_values;
     }
-    const std::uint64_t total = dist::sum(count);
+    const std::uint64_t total = dist::sum(n.count);
     if (total == 0) return;
     if (dist::world().distributed()) {
-        const std::vector<std::uint64_t> firsts = dist::allgather<std::uint64_t>(std::span<const std::uint64_t>(&first, 1));
-        const std::vector<float> values = dist::allgather<float>(std::span<const float>(&first_value, 1));
+        const std::vector<std::uint64_t> firsts = dist::allgather<std::uint64_t>(std::span<const std::uint64_t>(&n.first, 1));
+        const std::vector<float> values = dist::allgather<float>(std::span<const float>(&n.first_value, 1));
         const auto at = static_cast<std::size_t>(std::min_element(firsts.begin(), firsts.end()) - firsts.begin());
-        first = firsts[at], first_value = values[at];
+        n.first = firsts[at], n.first_value = values[at];
     }
-    const std::uint64_t texel = first / stride, d = (first % stride) / 3;
-    throw Error(where, "finite radiance values",
-                fmt::format("{} NaN/Inf values (first at texel ({}, {}), direction {}: {})", total,
-                            texel % static_cast<std::uint64_t>(src.width), texel / static_cast<std::uint64_t>(src.width), d,
-                            first_value));
+    n.count = total;
+    throw non_finite_error(where, n, src.width, stride);
 }
 
 // Valid level-0 texels under each texel of the level above (0: none).

@@ -80,24 +80,33 @@ ExrCompression parse_compression(const std::string& name, const std::string& whe
     throw Error(where, "compression none, zip or piz", fmt::format("'{}'", name));
 }
 
-void check_finite(const SurfaceLightField& slf, const std::string& where) {
-    const size_t stride = slf.texel_stride();
-    std::vector<size_t> counts((slf.texel_count() + 4095) / 4096, 0);
+NonFinite find_non_finite(const float* values, std::size_t count) {
+    constexpr std::size_t kBlock = std::size_t(1) << 20;
+    std::vector<std::uint64_t> counts((count + kBlock - 1) / kBlock, 0);
     parallel_for(counts.size(), 1, [&](size_t b, size_t e) {
         for (size_t blk = b; blk < e; ++blk) {
-            size_t end = std::min(slf.texel_count(), (blk + 1) * 4096) * stride;
-            for (size_t i = blk * 4096 * stride; i < end; ++i) counts[blk] += !std::isfinite(slf.data()[i]);
+            const size_t end = std::min(count, (blk + 1) * kBlock);
+            for (size_t i = blk * kBlock; i < end; ++i) counts[blk] += !std::isfinite(values[i]);
         }
     });
-    size_t total = 0;
-    for (auto c : counts) total += c;
-    if (total == 0) return;
-    size_t first = 0;
-    while (std::isfinite(slf.data()[first])) ++first;
-    size_t texel = first / stride, d = (first % stride) / 3;
-    throw Error(where, "finite radiance values",
-                fmt::format("{} NaN/Inf values (first at texel ({}, {}), direction {}: {})", total,
-                            texel % slf.width(), texel / slf.width(), d, slf.data()[first]));
+    NonFinite out;
+    for (auto c : counts) out.count += c;
+    if (out.count == 0) return out;
+    while (std::isfinite(values[out.first])) ++out.first;
+    out.first_value = values[out.first];
+    return out;
+}
+
+Error non_finite_error(const std::string& where, const NonFinite& n, int width, std::size_t stride) {
+    const std::uint64_t texel = n.first / stride, d = (n.first % stride) / 3, w = static_cast<std::uint64_t>(width);
+    return Error(where, "finite radiance values",
+                 fmt::format("{} NaN/Inf values (first at texel ({}, {}), direction {}: {})", n.count, texel % w, texel / w, d,
+                             n.first_value));
+}
+
+void check_finite(const SurfaceLightField& slf, const std::string& where) {
+    const NonFinite n = find_non_finite(slf.data(), slf.value_count());
+    if (n.count > 0) throw non_finite_error(where, n, slf.width(), slf.texel_stride());
 }
 
 void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const SlfWriteOptions& options) {

@@ -5,9 +5,11 @@
 // direction as a V3f attribute.
 #pragma once
 
+#include "slf/core/error.h"
 #include "slf/slf/surface_light_field.h"
 
 #include <filesystem>
+#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -73,6 +75,16 @@ SlfBand read_slf_exr_band(const std::filesystem::path& path, int first_row, int 
 
 // Throws slf::Error(where, ...) if any value is NaN or Inf, with their count and the first one.
 void check_finite(const SurfaceLightField& slf, const std::string& where);
+// The NaN / Inf among `count` values: how many, and the index and value of the first one.
+struct NonFinite {
+    std::uint64_t count = 0;
+    std::uint64_t first = 0;
+    float first_value = 0;
+};
+NonFinite find_non_finite(const float* values, std::size_t count);
+// check_finite's error for `n` (its first index counted from texel 0 of a width-wide atlas of
+// `stride` values per texel).
+Error non_finite_error(const std::string& where, const NonFinite& n, int width, std::size_t stride);
 
 std::string to_string(ExrPixelType type);
 ExrCompression parse_compression(const std::string& name, const std::string& where);
