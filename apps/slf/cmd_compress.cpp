@@ -95,12 +95,9 @@ std::function<int()> setup_compress(CLI::App& sub) {
         // mpirun: each rank decodes a share of the rows and the shares are exchanged, so every
         // rank holds the whole SLF; the ranks share the fit's work (local_pca.cpp); the root writes.
         // Each process reads only the rows it compresses (mpirun; one process: every row).
-        SlfBand band;
-        {
-            const SlfBand headers = read_slf_exr_band(o->input, 0, 0);
-            const auto [first, last] = compress_band_rows(headers.atlas_mask, headers.info.width, headers.info.height, co);
-            band = read_slf_exr_band(o->input, first, last);
-        }
+        SlfBand band = read_slf_exr_band(o->input, [&](const SlfFileInfo& info, const std::vector<std::uint8_t>& mask) {
+            return compress_band_rows(mask, info.width, info.height, co);
+        });
         CompressResult r = compress_band(band, o->input, co);
         band = SlfBand{};
         // Peak resident memory (--json): the root's and the largest of every rank's.

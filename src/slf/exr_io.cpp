@@ -28,6 +28,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -201,6 +202,18 @@ void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const Slf
 
 namespace {
 
+// Refuses to hold `held` of an SLF's hgt rows (w texels each, d_count directions as floats) beyond
+// the memory limit.
+void check_held_memory(const std::string& where, long long w, long long hgt, long long held, std::size_t d_count) {
+    const std::uint64_t bytes = std::uint64_t(w) * std::uint64_t(held) * d_count * 3 * sizeof(float);
+    const std::uint64_t limit = exr::physical_memory_bytes();
+    if (bytes > limit)
+        throw Error(where, fmt::format("an SLF within the memory limit ({} bytes, --max-memory)", limit),
+                    held == hgt ? fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes)
+                                : fmt::format("{} x {} texels (rows {} of {}) x {} directions = {} bytes", w, held, held, hgt, d_count,
+                                              bytes));
+}
+
 // rows_held: the atlas rows the caller will hold (checked against the memory limit); -1: all.
 SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in, long long rows_held = -1) {
     const std::string where = path.string();
@@ -240,14 +253,7 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in, lon
     if (!atlas || atlas->value().x != w || atlas->value().y != hgt)
         throw Error(where, fmt::format("attribute {} equal to the data window ({} x {})", kAttrAtlasSize, w, hgt),
                     atlas ? fmt::format("{} x {}", atlas->value().x, atlas->value().y) : std::string("no such attribute"));
-    const long long held = rows_held < 0 ? hgt : std::min(rows_held, hgt);
-    const std::uint64_t bytes = std::uint64_t(w) * std::uint64_t(held) * d_count * 3 * sizeof(float);
-    const std::uint64_t limit = exr::physical_memory_bytes();
-    if (bytes > limit)
-        throw Error(where, fmt::format("an SLF within the memory limit ({} bytes, --max-memory)", limit),
-                    held == hgt ? fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes)
-                                : fmt::format("{} x {} texels (rows {} of {}) x {} directions = {} bytes", w, held, held, hgt, d_count,
-                                              bytes));
+    check_held_memory(where, w, hgt, rows_held < 0 ? hgt : std::min(rows_held, hgt), d_count);
 
     std::vector<Vec3f> dirs(d_count);
     std::vector<float> omega(d_count);
@@ -327,21 +333,41 @@ SlfFileInfo read_slf_exr_info(const fs::path& path) {
 
 namespace {
 
-// Rows [first_row, last_row) of the atlas (clamped) into `out`: the whole atlas (band false:
-// other rows zero) or an SLF of those rows only (band true; default-constructed when there are
-// none). The mask is always read whole: into out's validity (band: its rows) and, if asked, into
-// atlas_mask; the headers' information into `info` if asked.
-SurfaceLightField read_rows(const fs::path& path, int first_row, int last_row, bool band, std::vector<std::uint8_t>* atlas_mask,
-                            SlfFileInfo* info_out = nullptr) {
+// The atlas rows [first, last) to read, chosen from the headers and the whole validity mask.
+using RowChooser = std::function<std::pair<int, int>(const SlfFileInfo&, const std::vector<std::uint8_t>&)>;
+
+// The rows `choose` gives (clamped) into `out`: the whole atlas (band false: other rows zero) or
+// an SLF of those rows only (band true; default-constructed when there are none). The mask is
+// always read whole: into out's validity (band: its rows) and, if asked, into atlas_mask; the
+// headers' information into `info` if asked. One pass over the headers.
+SurfaceLightField read_rows(const fs::path& path, const RowChooser& choose, bool band, std::vector<std::uint8_t>* atlas_mask,
+                            SlfFileInfo* info_out = nullptr, int* first_out = nullptr) {
     exr::init_threads();
     return exr::guard_read(path, "a readable OpenEXR file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
-        SlfFileInfo info = parse_headers(path, in, band ? std::max(0, last_row - std::max(0, first_row)) : -1);
+        // A band's memory is checked once its rows are known.
+        SlfFileInfo info = parse_headers(path, in, band ? 0 : -1);
         if (info_out) *info_out = info;
         const int w = info.width;
+        const Imath::Box2i window = in.header(0).dataWindow();
+        const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.y) * w + window.min.x;
+        std::vector<std::uint8_t> valid(static_cast<std::size_t>(w) * static_cast<std::size_t>(info.height));
+        {
+            std::vector<std::uint32_t> mask(valid.size(), 0);
+            Imf::InputPart part(in, 0);
+            Imf::FrameBuffer fb;
+            char* base = reinterpret_cast<char*>(mask.data() - origin);
+            fb.insert(kMaskChannel, Imf::Slice(Imf::UINT, base, sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
+            part.setFrameBuffer(fb);
+            part.readPixels(window.min.y, window.max.y);
+            for (size_t t = 0; t < mask.size(); ++t) valid[t] = mask[t] != 0 ? 1 : 0;
+        }
         // Rows [first, last) of the atlas.
+        const auto [first_row, last_row] = choose(info, valid);
         const int first = std::clamp(first_row, 0, info.height);
         const int last = std::clamp(last_row, first, info.height);
+        if (first_out) *first_out = first;
+        if (band) check_held_memory(path.string(), w, info.height, last - first, info.directions.size());
         const int row0 = band ? first : 0;  // the atlas row of out's row 0
         const int out_rows = band ? last - first : info.height;
         SurfaceLightField out;
@@ -349,23 +375,9 @@ SurfaceLightField read_rows(const fs::path& path, int first_row, int last_row, b
             out = SurfaceLightField(info.width, out_rows, info.directions);
             out.set_provenance(info.provenance);
         }
-        const Imath::Box2i window = in.header(0).dataWindow();
-        const std::ptrdiff_t origin = static_cast<std::ptrdiff_t>(window.min.y) * w + window.min.x;
-        {
-            std::vector<std::uint32_t> mask(static_cast<std::size_t>(w) * static_cast<std::size_t>(info.height), 0);
-            Imf::InputPart part(in, 0);
-            Imf::FrameBuffer fb;
-            char* base = reinterpret_cast<char*>(mask.data() - origin);
-            fb.insert(kMaskChannel, Imf::Slice(Imf::UINT, base, sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
-            part.setFrameBuffer(fb);
-            part.readPixels(window.min.y, window.max.y);
-            const std::size_t t0 = static_cast<std::size_t>(row0) * static_cast<std::size_t>(w);
-            for (size_t t = 0; t < out.texel_count(); ++t) out.set_valid(t, mask[t0 + t] != 0);
-            if (atlas_mask) {
-                atlas_mask->resize(mask.size());
-                for (size_t t = 0; t < mask.size(); ++t) (*atlas_mask)[t] = mask[t] != 0 ? 1 : 0;
-            }
-        }
+        const std::size_t first_texel = static_cast<std::size_t>(row0) * static_cast<std::size_t>(w);
+        for (size_t t = 0; t < out.texel_count(); ++t) out.set_valid(t, valid[first_texel + t] != 0);
+        if (atlas_mask) *atlas_mask = std::move(valid);
         if (out_rows == 0) return out;
         // The views in bands of scanlines: every view part's band into its own contiguous RGB
         // buffer (OpenEXR's threads decode the band's chunks), then the band interleaved into
@@ -408,15 +420,21 @@ SurfaceLightField read_rows(const fs::path& path, int first_row, int last_row, b
 }  // namespace
 
 SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& options) {
-    SurfaceLightField slf = read_rows(path, options.first_row, options.last_row, false, nullptr);
+    SurfaceLightField slf = read_rows(
+        path, [&](const SlfFileInfo&, const std::vector<std::uint8_t>&) { return std::pair{options.first_row, options.last_row}; },
+        false, nullptr);
     if (!options.allow_non_finite) check_finite(slf, path.string());
     return slf;
 }
 
 SlfBand read_slf_exr_band(const fs::path& path, int first_row, int last_row) {
+    return read_slf_exr_band(path, [&](const SlfFileInfo&, const std::vector<std::uint8_t>&) { return std::pair{first_row, last_row}; });
+}
+
+SlfBand read_slf_exr_band(const fs::path& path,
+                          const std::function<std::pair<int, int>(const SlfFileInfo&, const std::vector<std::uint8_t>&)>& rows) {
     SlfBand out;
-    out.slf = read_rows(path, first_row, last_row, true, &out.atlas_mask, &out.info);
-    out.first_row = std::clamp(first_row, 0, out.info.height);
+    out.slf = read_rows(path, rows, true, &out.atlas_mask, &out.info, &out.first_row);
     return out;
 }
 

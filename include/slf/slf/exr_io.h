@@ -9,9 +9,11 @@
 #include "slf/slf/surface_light_field.h"
 
 #include <filesystem>
+#include <functional>
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 
 namespace slf {
 
@@ -72,6 +74,10 @@ struct SlfBand {
 // only the mask and the headers. Values are not checked for NaN or Inf (the caller checks the
 // rows it owns). The memory limit applies to the band's values (and the mask).
 SlfBand read_slf_exr_band(const std::filesystem::path& path, int first_row, int last_row);
+// The same with the rows chosen from the headers and the whole mask (e.g. compress_band_rows): one
+// pass over the file's headers and mask.
+SlfBand read_slf_exr_band(const std::filesystem::path& path,
+                          const std::function<std::pair<int, int>(const SlfFileInfo&, const std::vector<std::uint8_t>&)>& rows);
 
 // Throws slf::Error(where, ...) if any value is NaN or Inf, with their count and the first one.
 void check_finite(const SurfaceLightField& slf, const std::string& where);
