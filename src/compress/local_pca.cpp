@@ -248,12 +248,8 @@ namespace {
 // most kSyrkRows rows of one cluster within one shard, so their rounding does not depend on the
 // process count either. The eigen-solves are split over the processes by cluster.
 
-using LocalRows = RowRange;
-
-LocalRows local_rows(std::size_t n, std::size_t shard_rows) { return local_rows_of_fit(n, shard_rows); }
-
 // d's rows [r.begin, r.end) (the same data, columns and stride; the held rows among them).
-FitData slice_rows(const FitData& d, LocalRows r) {
+FitData slice_rows(const FitData& d, RowRange r) {
     FitData out;
     out.data = d.data;
     out.stride = d.stride;
@@ -277,7 +273,7 @@ std::vector<float> fetch_rows(const FitData& d, std::span<const std::uint32_t> i
     SLF_CHECK(shard_rows > 0 || d.holds_all(), "fetch_rows: sharded data without its shards");
     std::span<const std::uint32_t> mine = idx;
     if (shard_rows > 0) {
-        const LocalRows own = local_rows(d.rows.size(), shard_rows);
+        const RowRange own = local_rows_of_fit(d.rows.size(), shard_rows);
         SLF_CHECK(own.size() == 0 || (d.held_begin <= own.begin && own.end <= d.held_end), "rows {} to {} of the fit, {} to {} held",
                   own.begin, own.end, d.held_begin, d.held_end);
         const auto lo = std::lower_bound(idx.begin(), idx.end(), own.begin);
@@ -935,7 +931,7 @@ std::uint64_t fit_identity(const FitData& d, const FitOptions& o) {
             starts.push_back(r);
     const std::size_t blocks = starts.size();
     starts.push_back(n);
-    const LocalRows own = local_rows(n, o.shard_rows);
+    const RowRange own = local_rows_of_fit(n, o.shard_rows);
     const std::size_t mine_begin = static_cast<std::size_t>(std::lower_bound(starts.begin(), starts.end() - 1, own.begin) - starts.begin());
     const std::size_t mine_end = static_cast<std::size_t>(std::lower_bound(starts.begin(), starts.end() - 1, own.end) - starts.begin());
     std::vector<std::uint64_t> part(mine_end - mine_begin, 0);
@@ -1144,7 +1140,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
 
     FitResult result;
     // This process's rows of the last stage (all rows), and their moments over all processes.
-    const LocalRows all_local = local_rows(n, options.shard_rows);
+    const RowRange all_local = local_rows_of_fit(n, options.shard_rows);
     SLF_CHECK(all_local.size() == 0 || (d.held_begin <= all_local.begin && all_local.end <= d.held_end),
               "local PCA: rows {} to {} of the fit, {} to {} held", all_local.begin, all_local.end, d.held_begin, d.held_end);
     const FitData d_local = slice_rows(d, all_local);
@@ -1249,7 +1245,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         if (!stage.all) picked_owned = s == 0 && first_picked ? std::move(first_picked) : picked_data(d, stage.pick, d_shards);
         const FitData& picked = stage.all ? d : picked_owned->fit;
         const std::size_t sn = stage.all ? n : picked.rows.size();
-        const LocalRows lr = stage.all ? all_local : local_rows(sn, options.shard_rows);
+        const RowRange lr = stage.all ? all_local : local_rows_of_fit(sn, options.shard_rows);
         std::unique_ptr<StageData> reduced_view;
         if (reduced) reduced_view = reduced_rows(picked, reduction);
         const FitData& view = reduced ? reduced_view->fit : picked;
