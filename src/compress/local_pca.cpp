@@ -101,7 +101,21 @@ inline void gather_row(const FitData& d, std::size_t r, const float* offset, flo
         for (std::size_t j = 0; j < n; ++j) out[j] = src[d.columns[j]];
 }
 
-// The two hot loops of the reassignment epilogue, compiled twice on x86-64 (AVX2+FMA and the
+// Asks for row r's span of columns ahead of its use: the fit visits rows in cluster order, a
+// random walk over the data whose loads would otherwise each wait on memory. Always inlined: GCC
+// finds a call with no effect but prefetches pure and drops it.
+[[gnu::always_inline]] inline void prefetch_row(const FitData& d, std::size_t r) {
+    if (d.columns.empty()) return;
+    const char* src = reinterpret_cast<const char*>(d.data + static_cast<std::size_t>(d.rows[r] - d.base) * d.stride);
+    const char* first = src + std::size_t{d.columns.front()} * sizeof(float);
+    const char* last = src + std::size_t{d.columns.back()} * sizeof(float);
+    for (const char* p = first; p <= last; p += 64) __builtin_prefetch(p, 0, 3);
+    __builtin_prefetch(last, 0, 3);
+}
+// Rows ahead that prefetch_row asks for (a row is about 10 cache lines).
+constexpr std::size_t kPrefetchRows = 6;
+
+// The hot loops of the reassignment epilogue, compiled twice on x86-64 (AVX2+FMA and the
 // baseline ISA, chosen at load time): both are elementwise over clusters or dimensions.
 #if defined(__x86_64__) && defined(__GNUC__)
 #define SLF_SIMD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
@@ -135,9 +149,31 @@ double residual_energy(const float* __restrict x, const float* __restrict mu, co
         const float wk = w[k];
         for (std::size_t j = 0; j < dims; ++j) resid[j] -= wk * bk[j];
     }
-    double e = 0;
-    for (std::size_t j = 0; j < dims; ++j) e += double(resid[j]) * resid[j];
-    return e;
+    // Eight partial sums, lane t over j = t mod 8, added in a fixed order: one serial chain of
+    // dependent double adds would cost as much as the rest of the epilogue.
+    double lane[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    std::size_t j = 0;
+    for (; j + 8 <= dims; j += 8)
+        for (std::size_t t = 0; t < 8; ++t) lane[t] += double(resid[j + t]) * resid[j + t];
+    for (std::size_t t = 0; j < dims; ++j, ++t) lane[t] += double(resid[j]) * resid[j];
+    return ((lane[0] + lane[1]) + (lane[2] + lane[3])) + ((lane[4] + lane[5]) + (lane[6] + lane[7]));
+}
+
+// The first c < C of least e[c] (as the loop "if (e[c] < e[best]) best = c" finds it): the least
+// value by eight running minima, then its first position.
+SLF_SIMD_CLONES
+std::size_t first_least(const float* __restrict e, std::size_t C) {
+    float lane[8];
+    for (std::size_t t = 0; t < 8; ++t) lane[t] = e[0];
+    std::size_t c = 0;
+    for (; c + 8 <= C; c += 8)
+        for (std::size_t t = 0; t < 8; ++t) lane[t] = e[c + t] < lane[t] ? e[c + t] : lane[t];
+    float least = lane[0];
+    for (std::size_t t = 1; t < 8; ++t) least = lane[t] < least ? lane[t] : least;
+    for (; c < C; ++c) least = e[c] < least ? e[c] : least;
+    for (c = 0; c < C; ++c)
+        if (e[c] == least) return c;
+    return 0;  // e holds a NaN
 }
 
 }  // namespace
@@ -216,9 +252,7 @@ void assign_rows(const FitData& d, const LocalPcaModel& model, Assignment& a) {
                 // Squared error of cluster c up to the common ||x||^2:
                 //   ||mu_c||^2 - 2 x.mu_c - sum_k (x.b_ck - mu_c.b_ck)^2   (centred coordinates)
                 cluster_errors(pi, mean_norm.data(), basis_dot_mean.data(), Cs, Ks, e.data());
-                std::size_t best = 0;
-                for (std::size_t c = 1; c < Cs; ++c)
-                    if (e[c] < e[best]) best = c;
+                const std::size_t best = first_least(e.data(), Cs);
                 // Weights of the chosen cluster from the GEMM; the error is that of the
                 // reconstruction with exactly these weights, summed in double.
                 float* w = a.weights.data() + (r0 + i) * Ks;
@@ -429,6 +463,7 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
                 const std::size_t e = batch_end(c, o);
                 std::fill(part.begin(), part.end(), 0.0);
                 for (; o < e; ++o) {
+                    if (o + kPrefetchRows < start[c1]) prefetch_row(mine, order[o + kPrefetchRows]);
                     gather_row(mine, order[o], nullptr, row.data());
                     for (std::size_t j = 0; j < dims; ++j) part[j] += row[j];
                     largest = std::max(largest, moments.row_bound[order[o]]);
@@ -494,6 +529,7 @@ LocalPcaModel fit_local(const FitData& mine, std::size_t first, std::size_t shar
                         const std::size_t e = batch_end(c, o);
                         std::size_t nb = 0;
                         for (; o < e; ++o, ++nb) {
+                            if (o + kPrefetchRows < start[g0 + i1]) prefetch_row(mine, order[o + kPrefetchRows]);
                             gather_row(mine, order[o], nullptr, y.data() + nb * dims);
                             for (std::size_t j = 0; j < dims; ++j) y[nb * dims + j] -= mean[j];
                         }
