@@ -113,8 +113,10 @@ int main(int argc, char** argv) {
     // cold fit is not run).
     std::vector<std::size_t> preset_rows;
     int preset_final = kWarmIterations;  // --preset-final N: iterations on all texels after it
+    int convolve_repeats = 1;            // --convolve-repeats N: times material B's convolution runs (profiling)
     for (int i = 1; i + 1 < argc; i += 2) {
         if (std::string(argv[i]) == "--preset-final") preset_final = std::max(1, std::atoi(argv[i + 1]));
+        if (std::string(argv[i]) == "--convolve-repeats") convolve_repeats = std::max(1, std::atoi(argv[i + 1]));
         if (std::string(argv[i]) == "--atlas") atlas = std::max(16, std::atoi(argv[i + 1]));
         if (std::string(argv[i]) == "--preset-rows") {
             std::stringstream list(argv[i + 1]);
@@ -176,8 +178,10 @@ int main(int argc, char** argv) {
 
     if (!preset_rows.empty()) {
         SurfaceLightField lo;
-        const double t_conv = bench::time_seconds([&] { lo = convolve(li, pb[1], {kUvScale}); });
-        std::fprintf(stderr, "convolution %.2f s\n", t_conv);
+        for (int r = 0; r < convolve_repeats; ++r) {
+            const double t_conv = bench::time_seconds([&] { lo = convolve(li, pb[1], {kUvScale}); });
+            std::fprintf(stderr, "convolution %.3f s\n", t_conv);
+        }
         for (std::size_t rows : preset_rows) {
             CompressOptions so;
             so.warm_start_rows = rows;

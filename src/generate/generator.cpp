@@ -14,6 +14,7 @@
 #include "slf/generate/spherical_harmonics.h"
 
 #include <Eigen/Eigenvalues>
+#include <cblas.h>
 
 #include <algorithm>
 #include <array>
@@ -21,6 +22,7 @@
 #include <cstring>
 #include <chrono>
 #include <cmath>
+#include <mutex>
 #include <numeric>
 
 namespace slf {
@@ -29,6 +31,12 @@ namespace {
 
 using MatrixXfC = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
 constexpr std::size_t kTexelBlock = 128;  // texels per GEMM block (projection and convolution)
+
+// The GEMMs run inside parallel_for: OpenBLAS must not start threads of its own.
+void single_threaded_blas() {
+    static std::once_flag once;
+    std::call_once(once, [] { openblas_set_num_threads(1); });
+}
 
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
@@ -482,29 +490,50 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
             if (members.empty()) continue;
             products += members.size();
 
+            single_threaded_blas();
             parallel_for(items.size(), 1, [&](std::size_t ib, std::size_t ie) {
-                MatrixXfC coef(static_cast<Eigen::Index>(k_count), static_cast<Eigen::Index>(kTexelBlock));
-                MatrixXfC result(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(kTexelBlock));
+                // Per channel: the block's coefficients and its Lo (v_count per texel).
+                MatrixXfC coef[3], result[3];
+                for (int c = 0; c < 3; ++c) {
+                    coef[c].resize(static_cast<Eigen::Index>(k_count), static_cast<Eigen::Index>(kTexelBlock));
+                    result[c].resize(static_cast<Eigen::Index>(v_count), static_cast<Eigen::Index>(kTexelBlock));
+                }
                 std::vector<float> acc(v_count * 3);
                 for (std::size_t it = ib; it < ie; ++it) {
                     const Item& item = items[it];
                     const std::size_t nb = item.end - item.begin;
                     if (!li.sparse()) {
-                        for (int c = 0; c < 3; ++c) {
-                            for (std::size_t j = 0; j < nb; ++j) {
-                                const std::size_t t = members[item.begin + j];
-                                std::copy_n(&li.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count], k_count, coef.data() + j * k_count);
+                        // The block's texels are scattered over the atlas (grouped by spatial
+                        // texel): each texel's coefficients are read once and its Lo written once,
+                        // all three channels together, the next texels' asked for ahead.
+                        for (std::size_t j = 0; j < nb; ++j) {
+                            if (j + 4 < nb) {
+                                const char* ahead = reinterpret_cast<const char*>(&li.dense[members[item.begin + j + 4] * 3 * k_count]);
+                                for (std::size_t b = 0; b < 3 * k_count * sizeof(float); b += 64) __builtin_prefetch(ahead + b, 0, 3);
                             }
-                            Eigen::Map<const MatrixXfC> tm(btf.matrix(item.s, c), static_cast<Eigen::Index>(v_count),
-                                                           static_cast<Eigen::Index>(k_count));
-                            result.leftCols(static_cast<Eigen::Index>(nb)).noalias() = tm * coef.leftCols(static_cast<Eigen::Index>(nb));
-                            for (std::size_t j = 0; j < nb; ++j) {
-                                const std::size_t t = members[item.begin + j];
-                                const float w = taps[t][corner].weight;
-                                float* dst = lo.texel(t) + c;
-                                const float* col = result.data() + j * v_count;
-                                for (std::size_t v = 0; v < v_count; ++v) dst[v * 3] += w * col[v];
+                            const float* src = &li.dense[members[item.begin + j] * 3 * k_count];
+                            for (int c = 0; c < 3; ++c)
+                                std::copy_n(src + static_cast<std::size_t>(c) * k_count, k_count, coef[c].data() + j * k_count);
+                        }
+                        // Lo = T(s) c, column-major (v_count x k_count times k_count x nb): OpenBLAS's
+                        // kernels for the CPU it runs on (the build's Eigen is limited to SSE2).
+                        for (int c = 0; c < 3; ++c)
+                            cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(v_count), static_cast<int>(nb),
+                                        static_cast<int>(k_count), 1.0f, btf.matrix(item.s, c), static_cast<int>(v_count),
+                                        coef[c].data(), static_cast<int>(k_count), 0.0f, result[c].data(), static_cast<int>(v_count));
+                        for (std::size_t j = 0; j < nb; ++j) {
+                            const std::size_t t = members[item.begin + j];
+                            if (j + 4 < nb) {
+                                const char* ahead = reinterpret_cast<const char*>(lo.texel(members[item.begin + j + 4]));
+                                for (std::size_t b = 0; b < v_count * 3 * sizeof(float); b += 64) __builtin_prefetch(ahead + b, 1, 3);
                             }
+                            const float w = taps[t][corner].weight;
+                            float* dst = lo.texel(t);
+                            const float* c0 = result[0].data() + j * v_count;
+                            const float* c1 = result[1].data() + j * v_count;
+                            const float* c2 = result[2].data() + j * v_count;
+                            for (std::size_t v = 0; v < v_count; ++v)
+                                dst[v * 3] += w * c0[v], dst[v * 3 + 1] += w * c1[v], dst[v * 3 + 2] += w * c2[v];
                         }
                     } else {
                         const float* m[3] = {btf.matrix(item.s, 0), btf.matrix(item.s, 1), btf.matrix(item.s, 2)};
