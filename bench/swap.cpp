@@ -44,6 +44,7 @@ constexpr int kThreads = 2;
 constexpr float kUvScale = 4.0f;
 constexpr int kWarmIterations = 3;
 constexpr std::size_t kSwapSubsampleRows = 65536;
+constexpr int kSwapFinalIterations = 2;  // slf swap's preset (cmd_swap.cpp)
 constexpr double kTargetSwapSeconds = 10;
 constexpr double kTargetErrorOverCold = 1.05;
 
@@ -112,7 +113,7 @@ int main(int argc, char** argv) {
     // convolution and the preset with each subsample size (time and relative RMS printed; the
     // cold fit is not run).
     std::vector<std::size_t> preset_rows;
-    int preset_final = kWarmIterations;  // --preset-final N: iterations on all texels after it
+    int preset_final = kSwapFinalIterations;  // --preset-final N: iterations on all texels after it
     int convolve_repeats = 1;            // --convolve-repeats N: times material B's convolution runs (profiling)
     for (int i = 1; i + 1 < argc; i += 2) {
         if (std::string(argv[i]) == "--preset-final") preset_final = std::max(1, std::atoi(argv[i + 1]));
@@ -191,6 +192,13 @@ int main(int argc, char** argv) {
             const double t = bench::time_seconds([&] { r = compress(lo, so); });
             std::fprintf(stderr, "preset %zu rows: %.2f s (fit %.2f s, %zu subsample iterations), relative RMS %.6f\n", rows, t,
                          r.stats.seconds_fit, r.stats.warm_start_iterations.size(), relative_rms_error(r.compressed.decompress(0), lo));
+            std::fprintf(stderr, "  prepare %.2f s, seeding %.2f s, levels %.2f s, rim %.2f s\n", r.stats.seconds_prepare,
+                         r.stats.seconds_seeding, r.stats.seconds_levels, r.stats.seconds_rim);
+            for (const StageReport& st : r.stats.stages)
+                std::fprintf(stderr, "  stage: %zu rows, %d iterations, %.2f s\n", st.rows, st.iterations, st.seconds);
+            for (const IterationReport& it : r.stats.iterations)
+                std::fprintf(stderr, "  all rows: iteration %d %.2f s (assign %.2f, fit %.2f), moved %zu, rel. RMS %.6f\n", it.iteration,
+                             it.seconds, it.seconds_assign, it.seconds_fit, it.moved, it.relative_rms);
         }
         return 0;
     }
@@ -233,10 +241,10 @@ int main(int argc, char** argv) {
     CompressOptions so = co;
     so.warm_start_rows = kSwapSubsampleRows;
     so.warm_start_max_iterations = 30;
-    so.final_max_iterations = kWarmIterations;
+    so.final_max_iterations = kSwapFinalIterations;
     const CompressResult sub = run(so, "swap", t_sub, q_sub);
     const double swap_sub = t_conv_b + t_sub;
-    out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"final_max_iterations", kWarmIterations},
+    out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"final_max_iterations", kSwapFinalIterations},
                              {"compress_and_write", compress_json(sub, t_sub, q_sub)}, {"seconds_swap", swap_sub},
                              {"error_over_cold", q_sub / q_cold}, {"target_seconds", kTargetSwapSeconds},
                              {"target_error_over_cold_at_most", kTargetErrorOverCold},

@@ -19,7 +19,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
     struct Options {
         std::string input, output, method = "local-pca", checkpoint;
         int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = CompressOptions{}.max_iterations,
-            final_iterations = CompressOptions::kFinalMaxIterations, gutter = 2, map_side = 8;
+            final_iterations = CompressOptions::kFinalMaxIterations, gutter = 2, map_side = 8, warm_start_growth = 0;
         std::uint64_t seed = 1;
         std::size_t shard_rows = FitOptions::kShardRows, scatter_bytes = FitOptions::kScatterBytes;
         double tolerance = 1e-3, warm_start_residual = FitOptions::kWarmStartResidual;
@@ -49,6 +49,10 @@ std::function<int()> setup_compress(CLI::App& sub) {
                    "Subsample stages fit in the top principal directions of the data that leave at most this relative "
                    "RMS residual (0: in all directions; see docs/architecture.md)")
         ->check(CLI::Range(0.0, 1.0));
+    sub.add_option("--warm-start-growth", o->warm_start_growth,
+                   "Coarse-to-fine: after the first subsample stage, nested stages of this many times the rows each "
+                   "while a stage holds less than half the texels (0 or 1: one subsample stage; see docs/architecture.md)")
+        ->check(CLI::Range(0, 64));
     sub.add_option("--gutter", o->gutter, "Rings of gutter dilation per level")->check(CLI::Range(0, 1024));
     sub.add_option("--map-side", o->map_side, "Resample view directions to parabolic:N")->check(CLI::Range(2, 64));
     sub.add_option("--checkpoint", o->checkpoint,
@@ -84,6 +88,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
         if (iterations->count() > 0) co.warm_start_max_iterations = o->iterations;
         co.tolerance = o->tolerance;
         co.warm_start_residual = o->warm_start_residual;
+        co.warm_start_growth = o->warm_start_growth;
         co.gutter_rings = o->gutter;
         co.map_side = o->map_side;
         if (o->shard_rows % kAssignBlockRows != 0)

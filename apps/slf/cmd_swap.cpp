@@ -32,8 +32,11 @@ namespace {
 // Iterations after a warm start: the previous material's clusters are close to the new optimum;
 // most of the remaining gain comes in the first few iterations.
 constexpr int kSwapWarmIterations = 3;
-// Rows of the subsample the clustering is seeded and iterated on when no warm start is given.
+// Rows of the subsample the clustering is seeded and iterated on when no warm start is given,
+// and the iterations on all texels after it (bench_swap, 1024^2: 2 end within 3.5% of a cold
+// full fit, 1.2 s sooner than 3, which gain 0.3%).
 constexpr std::size_t kSwapSubsampleRows = 65536;
+constexpr int kSwapFinalIterations = 2;
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -182,6 +185,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
             // (swap bench, 512 x 512: relative RMS within 3% of a full cold fit, 3.5x faster).
             co.warm_start_rows = kSwapSubsampleRows;
             co.warm_start_max_iterations = co.max_iterations;
+            co.final_max_iterations = std::min(co.max_iterations, kSwapFinalIterations);
             co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
         }
         t = std::chrono::steady_clock::now();
