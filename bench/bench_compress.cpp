@@ -1,7 +1,7 @@
 // Benchmarks of the compressor (issues 3, 13 and 15):
 //  * paper scale (1024 x 1024 texels, parabolic 8 x 8, RGB, 128 clusters x 4 components), end
 //    to end as `slf compress` runs it (read the HALF EXR, compress with a checkpoint, write the
-//    .slfc), medians over kRepeats seeds of the time and of the relative RMS, with the stage
+//    .slfc), medians over kPaperSeeds (cushion: kRepeats) seeds of the time and of the relative RMS, with the stage
 //    breakdown of seed 1 (read, resample, fit stages, rim fill, mip levels, quantisation and
 //    dilation, write; target <= 15 s on 2 cores), against the same schedule without the reduced
 //    warm start and against the schedule before issue 15 (one 131072-row warm start, then up to
@@ -47,6 +47,10 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kRepeats = 3;
+// Seeds of the synthetic paper-scale SLF: its error differs by up to 12% from seed to seed
+// (more than between schedules), so 3 seeds' medians move by several percent with the data's
+// bits; 5 give a steadier comparison (the medians over seeds 1-3 are reported too).
+constexpr int kPaperSeeds = 5;
 constexpr int kPassRepeats = 5;
 constexpr double kTargetSeconds = 15;
 constexpr double kTargetRmsRatio = 1.02;
@@ -267,6 +271,14 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
         {"target_relative_rms_over_previous_at_most", kTargetRmsRatio},
         {"met_time", t_now <= kTargetSeconds},
         {"met_quality", rms_ratio <= kTargetRmsRatio}};
+    std::vector<double> per_seed;
+    for (std::size_t i = 0; i < now.rms.size(); ++i) per_seed.push_back(now.rms[i] / before.rms[i]);
+    j["relative_rms_over_previous_per_seed"] = per_seed;
+    if (seeds > 3) {
+        const auto first3 = [](const std::vector<double>& v) { return bench::median(std::vector<double>(v.begin(), v.begin() + 3)); };
+        j["relative_rms_over_previous_seeds_1_3"] = first3(now.rms) / first3(before.rms);
+        j["end_to_end_seconds_median_seeds_1_3"] = first3(now.totals);
+    }
     if (keep) *keep = std::move(now.first.result);
     std::printf("%s: medians over %d seeds: %.1f s end to end, relative RMS %.5f; without the reduced warm start %.1f s, %.5f; "
                 "previous schedule %.1f s, %.5f (ratio %.4f)\n",
@@ -401,7 +413,7 @@ int main(int argc, char** argv) {
     read_back = SurfaceLightField();
     const double raw = static_cast<double>(slf.raw_float_bytes());
     CompressResult paper;
-    out["paper_scale"] = schedules_json(slf, args.work, "paper", kRepeats, t_read, &paper);
+    out["paper_scale"] = schedules_json(slf, args.work, "paper", quick ? kRepeats : kPaperSeeds, t_read, &paper);
     out["paper_scale"]["texels"] = slf.texel_count();
     out["paper_scale"]["valid_texels"] = paper.stats.valid_texels;
     out["paper_scale"]["weighted_dims"] = paper.stats.weighted_dims;

@@ -236,6 +236,7 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"compress {D}/good.exr -o {O} --map-side 64 --no-checkpoint", {"--map-side", "valid texels (224)", "9684 values"},
          "out.slfc"},
         {"compress {D}/good.exr -o {O} --shard-rows 300 --no-checkpoint", {"--shard-rows", "a multiple of 256", "300"}, "out.slfc"},
+        {"compress {D}/good.exr -o {O} --warm-start-growth 65 --no-checkpoint", {"--warm-start-growth", "65"}, "out.slfc"},
         {"--max-memory 1M compress {D}/good.exr -o {O} --no-checkpoint",
          {"within the memory limit", "--max-memory", "--map-side 8"}, "out.slfc"},
         {"--max-memory 100K generate {D}/good.exr --btf {D}/good.btf.exr -o {O}",
