@@ -200,6 +200,82 @@ TEST(LocalPca, GlobalPcaEqualsReference) {
     EXPECT_EQ(r.iterations.size(), 1u);  // nothing can move with one cluster
 }
 
+// The reassignment against a naive double-precision reference: each row's cluster minimises its
+// reconstruction error (a repeated cluster's copies are equal to round-off: any of them), and the
+// reported error and weights are the chosen cluster's. 37 clusters and 13 dimensions leave tails
+// after the eight-wide loops of the epilogue.
+TEST(LocalPca, AssignmentMatchesANaiveReference) {
+    const int C = 37, K = 2;
+    const std::size_t dims = 13, n = 900;
+    std::mt19937 rng(21);
+    std::normal_distribution<double> g(0.0, 1.0);
+    LocalPcaModel model;
+    model.clusters = C, model.components = K, model.dims = static_cast<int>(dims);
+    model.mean.resize(std::size_t(C) * dims);
+    model.basis.resize(std::size_t(C) * K * dims);
+    for (int c = 0; c < C; ++c) {
+        for (std::size_t j = 0; j < dims; ++j) model.mean[c * dims + j] = static_cast<float>(4.0 * g(rng));
+        Eigen::MatrixXd b(static_cast<Eigen::Index>(dims), K);
+        for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = g(rng);
+        b = Eigen::HouseholderQR<Eigen::MatrixXd>(b).householderQ() * Eigen::MatrixXd::Identity(b.rows(), K);
+        for (int k = 0; k < K; ++k)
+            for (std::size_t j = 0; j < dims; ++j) model.basis[(c * K + k) * dims + j] = static_cast<float>(b(Eigen::Index(j), k));
+    }
+    // Clusters 20 and 36 repeat cluster 5, cluster 33 repeats 30 (in the search's tail).
+    auto copy_cluster = [&](int from, int to) {
+        std::copy_n(model.mean_of(from), dims, model.mean.begin() + to * dims);
+        for (int k = 0; k < K; ++k) std::copy_n(model.basis_of(from, k), dims, model.basis.begin() + (to * K + k) * dims);
+    };
+    copy_cluster(5, 20), copy_cluster(5, 36), copy_cluster(30, 33);
+    auto original = [](int c) { return c == 20 || c == 36 ? 5 : c == 33 ? 30 : c; };
+    Matrix m;
+    m.rows = n, m.cols = dims;
+    for (std::size_t r = 0; r < n; ++r) {
+        const int c = r % 3 == 0 ? 5 : r % 3 == 1 ? 30 : static_cast<int>(r % C);
+        for (std::size_t j = 0; j < dims; ++j) m.values.push_back(model.mean_of(c)[j] + static_cast<float>(0.5 * g(rng)));
+    }
+    const Assignment a = assign_rows(m.fit_data(), model);
+    ASSERT_EQ(a.cluster.size(), n);
+    std::size_t clear = 0;
+    double total = 0;
+    for (std::size_t r = 0; r < n; ++r) {
+        const float* x = m.values.data() + r * dims;
+        std::vector<double> err(C);
+        for (int c = 0; c < C; ++c) {
+            Eigen::VectorXd y(static_cast<Eigen::Index>(dims));
+            for (std::size_t j = 0; j < dims; ++j) y(Eigen::Index(j)) = double(x[j]) - model.mean_of(c)[j];
+            double e = y.squaredNorm();
+            for (int k = 0; k < K; ++k) {
+                double w = 0;
+                for (std::size_t j = 0; j < dims; ++j) w += y(Eigen::Index(j)) * model.basis_of(c, k)[j];
+                e -= w * w;
+            }
+            err[static_cast<std::size_t>(c)] = e;
+        }
+        int best = 0;
+        for (int c = 1; c < C; ++c)
+            if (err[static_cast<std::size_t>(c)] < err[static_cast<std::size_t>(best)]) best = c;
+        double second = std::numeric_limits<double>::infinity();
+        for (int c = 0; c < C; ++c)
+            if (original(c) != original(best)) second = std::min(second, err[static_cast<std::size_t>(c)]);
+        const double best_err = err[static_cast<std::size_t>(best)];
+        const int got = static_cast<int>(a.cluster[r]);
+        if (second - best_err > 1e-3 * (1.0 + best_err)) {  // clear winners: float round-off decides near-ties
+            EXPECT_EQ(original(got), original(best)) << "row " << r;
+            ++clear;
+        }
+        EXPECT_NEAR(a.error[r], err[a.cluster[r]], 1e-4 * (1.0 + err[a.cluster[r]])) << "row " << r;
+        total += a.error[r];
+        for (int k = 0; k < K; ++k) {  // the weights: the chosen cluster's projections
+            double w = 0;
+            for (std::size_t j = 0; j < dims; ++j) w += (double(x[j]) - model.mean_of(got)[j]) * model.basis_of(got, k)[j];
+            EXPECT_NEAR(a.weights[r * K + static_cast<std::size_t>(k)], w, 1e-4 * (1.0 + std::abs(w))) << "row " << r;
+        }
+    }
+    EXPECT_GT(clear, n * 9 / 10);
+    EXPECT_NEAR(a.total_error, total, kErrorSlack * total);
+}
+
 TEST(LocalPca, VqEqualsReferenceKMeans) {
     std::mt19937 rng(11);
     std::normal_distribution<double> g(0.0, 1.0);
