@@ -33,8 +33,8 @@ namespace {
 // most of the remaining gain comes in the first few iterations.
 constexpr int kSwapWarmIterations = 3;
 // Rows of the subsample the clustering is seeded and iterated on when no warm start is given,
-// and the iterations on all texels after it (bench_swap, 1024^2: 2 end within 3.5% of a cold
-// full fit, 1.2 s sooner than 3, which gain 0.3%).
+// and the iterations on all texels after it (bench_swap, 1024^2: 2 end 2.9% above a cold full
+// fit's error, 1.2 s sooner than 3, which end 2.6% above).
 constexpr std::size_t kSwapSubsampleRows = 65536;
 constexpr int kSwapFinalIterations = 2;
 
