@@ -2,8 +2,10 @@
 #include "slf/compress/local_pca.h"
 
 #include "slf/core/atomic_file.h"
+#include "slf/core/blas.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
+#include "slf/core/prefetch.h"
 #include "slf/core/progress.h"
 #include "slf/dist/dist.h"
 
@@ -17,7 +19,6 @@
 #include <fstream>
 #include <limits>
 #include <memory>
-#include <mutex>
 #include <numeric>
 #include <optional>
 
@@ -33,11 +34,6 @@ constexpr std::size_t kFitChunkRows = 8192;
 constexpr std::size_t kSyrkRows = 512;
 // Rows per block in seeding distance updates.
 constexpr std::size_t kSeedBlockRows = 1024;
-
-void single_threaded_blas() {
-    static std::once_flag once;
-    std::call_once(once, [] { openblas_set_num_threads(1); });
-}
 
 // LAPACK's SSYEVR (MRRR; E. Anderson et al., 1999, "LAPACK Users' Guide"), as exported by
 // OpenBLAS (LP64, gfortran calling convention: hidden string lengths last).
@@ -102,15 +98,11 @@ inline void gather_row(const FitData& d, std::size_t r, const float* offset, flo
 }
 
 // Asks for row r's span of columns ahead of its use: the fit visits rows in cluster order, a
-// random walk over the data whose loads would otherwise each wait on memory. Always inlined: GCC
-// finds a call with no effect but prefetches pure and drops it.
+// random walk over the data whose loads would otherwise each wait on memory.
 [[gnu::always_inline]] inline void prefetch_row(const FitData& d, std::size_t r) {
     if (d.columns.empty()) return;
-    const char* src = reinterpret_cast<const char*>(d.data + static_cast<std::size_t>(d.rows[r] - d.base) * d.stride);
-    const char* first = src + std::size_t{d.columns.front()} * sizeof(float);
-    const char* last = src + std::size_t{d.columns.back()} * sizeof(float);
-    for (const char* p = first; p <= last; p += 64) __builtin_prefetch(p, 0, 3);
-    __builtin_prefetch(last, 0, 3);
+    const float* src = d.data + static_cast<std::size_t>(d.rows[r] - d.base) * d.stride;
+    prefetch_span(src + d.columns.front(), (std::size_t{d.columns.back()} - d.columns.front() + 1) * sizeof(float));
 }
 // Rows ahead that prefetch_row asks for (a row is about 10 cache lines).
 constexpr std::size_t kPrefetchRows = 6;

@@ -5,16 +5,17 @@
 // P. Hanrahan, 2003, "All-Frequency Shadows Using Non-linear Wavelet Lighting Approximation".
 #include "slf/generate/generator.h"
 
+#include "slf/core/blas.h"
 #include "slf/core/error.h"
 #include "slf/core/memory_limit.h"
 #include "slf/core/parallel.h"
+#include "slf/core/prefetch.h"
 #include "slf/core/progress.h"
 #include "slf/directions/resample.h"
 #include "slf/generate/hemisphere_haar.h"
 #include "slf/generate/spherical_harmonics.h"
 
 #include <Eigen/Eigenvalues>
-#include <cblas.h>
 
 #include <algorithm>
 #include <array>
@@ -22,7 +23,6 @@
 #include <cstring>
 #include <chrono>
 #include <cmath>
-#include <mutex>
 #include <numeric>
 
 namespace slf {
@@ -31,12 +31,6 @@ namespace {
 
 using MatrixXfC = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
 constexpr std::size_t kTexelBlock = 128;  // texels per GEMM block (projection and convolution)
-
-// The GEMMs run inside parallel_for: OpenBLAS must not start threads of its own.
-void single_threaded_blas() {
-    static std::once_flag once;
-    std::call_once(once, [] { openblas_set_num_threads(1); });
-}
 
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
@@ -507,10 +501,7 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
                         // texel): each texel's coefficients are read once and its Lo written once,
                         // all three channels together, the next texels' asked for ahead.
                         for (std::size_t j = 0; j < nb; ++j) {
-                            if (j + 4 < nb) {
-                                const char* ahead = reinterpret_cast<const char*>(&li.dense[members[item.begin + j + 4] * 3 * k_count]);
-                                for (std::size_t b = 0; b < 3 * k_count * sizeof(float); b += 64) __builtin_prefetch(ahead + b, 0, 3);
-                            }
+                            if (j + 4 < nb) prefetch_span(&li.dense[members[item.begin + j + 4] * 3 * k_count], 3 * k_count * sizeof(float));
                             const float* src = &li.dense[members[item.begin + j] * 3 * k_count];
                             for (int c = 0; c < 3; ++c)
                                 std::copy_n(src + static_cast<std::size_t>(c) * k_count, k_count, coef[c].data() + j * k_count);
@@ -523,10 +514,7 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
                                         coef[c].data(), static_cast<int>(k_count), 0.0f, result[c].data(), static_cast<int>(v_count));
                         for (std::size_t j = 0; j < nb; ++j) {
                             const std::size_t t = members[item.begin + j];
-                            if (j + 4 < nb) {
-                                const char* ahead = reinterpret_cast<const char*>(lo.texel(members[item.begin + j + 4]));
-                                for (std::size_t b = 0; b < v_count * 3 * sizeof(float); b += 64) __builtin_prefetch(ahead + b, 1, 3);
-                            }
+                            if (j + 4 < nb) prefetch_span<true>(lo.texel(members[item.begin + j + 4]), v_count * 3 * sizeof(float));
                             const float w = taps[t][corner].weight;
                             float* dst = lo.texel(t);
                             const float* c0 = result[0].data() + j * v_count;
