@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # make demo: the whole pipeline on the built-in cushion-box:
 #   bake the incoming SLF (cached) -> BTF leather-light -> generate the outgoing SLF (SH) ->
-#   compress (local PCA) -> render several views -> contact sheets -> eval -> the trust report
+#   compress (local PCA) -> render several views -> contact sheets -> eval -> material swap
+#   (slf swap to fabric and back, cached projections) -> the trust report
 #   (slf fidelity) -> whole scenes: the cushion room with every surface an SLF (slf precompute,
 #   slf render of the package) and a glTF room the demo writes and imports -> report.md
 # Every stage's wall time is measured here; out/demo/report.md collects images, metrics, timings.
@@ -91,6 +92,24 @@ stage "render 6 turntable views (EGL, tone-mapped PNG + HDR EXR)" "$SLF" render 
 stage "render the cluster map" "$SLF" render "$SLFC" --mesh "$MESH" --camera orbit:30,35,1.6,0,0,0.55 \
   --size "$RENDER_SIZE" --view clusters --tonemap clamp -o "$OUT/cushion_clusters.png" || RENDER_OK=no
 
+# --- material swap: the designer changes the material (projections cached per scene and material) --
+FABRIC="$OUT/fabric_${BTF_SIZE}.btf.exr"
+if [ -f "$FABRIC" ]; then echo "== btf: $FABRIC exists (cached)"; else
+  stage "BTF fabric (${BTF_SIZE}^2 texels)" "$SLF" btf make fabric --size "$BTF_SIZE" -o "$FABRIC"
+fi
+SWAP_CACHE="$OUT/swap-cache"
+rm -rf "$SWAP_CACHE"; mkdir -p "$SWAP_CACHE"
+# swap_to NAME BTF: slf swap Li -> NAME.slfc, the projected Li cached across swaps.
+swap_to() {
+  "$SLF" swap "$LI" --btf "$2" --uv-scale "$UV_SCALE" --basis "$BASIS" --clusters "$CLUSTERS" --components "$COMPONENTS" \
+    --li-cache "$SWAP_CACHE/li.proj" --btf-cache "$SWAP_CACHE/$1.btf.proj" -o "$OUT/cushion_$1.slfc" --json > "$OUT/swap_$1.json"
+}
+stage "material swap leather-light -> fabric (slf swap; Li and BTF projected, cached)" swap_to fabric "$FABRIC"
+stage "material swap fabric -> leather-light (slf swap; the cached Li projection)" swap_to leather-light "$BTF"
+stage "render the swapped material (fabric)" "$SLF" render "$OUT/cushion_fabric.slfc" --mesh "$MESH" \
+  --camera orbit:30,35,1.6,0,0,0.55 --size "$RENDER_SIZE" --msaa 4 --filter trilinear --tonemap neutral --auto-exposure \
+  -o "$OUT/cushion_fabric.png" || RENDER_OK=no
+
 # --- the trust report: real-time vs path-traced reference, with the error budget per stage -------
 stage "fidelity report: cushion with leather-light, camera closeup" bash -c \
   '"$0" -q fidelity cushion-box --btf "$1" --uv-scale "$2" --camera closeup -o "$3" '"$FIDELITY_ARGS"' --json > "$3.json"' \
@@ -152,7 +171,7 @@ def fmt(v, nd=4):
     return str(v)
 L = [f"# slfkit demo: cushion-box ({quality})", ""]
 L.append("Pipeline: `bake incoming` -> `btf make leather-light` -> `generate` -> `compress` -> `render`, "
-         "`slices`, `eval`. All paths below are relative to this file.")
+         "`slices`, `eval`, `swap` (another material). All paths below are relative to this file.")
 L.append("")
 L.append("## Timings (wall seconds, this run)")
 L.append("")
@@ -198,6 +217,19 @@ for v in views: L.append(f"![{os.path.basename(v)}]({os.path.basename(v)})")
 if os.path.exists(os.path.join(out, "cushion_clusters.png")):
     L += ["", "Cluster map (false colour):", "", "![clusters](cushion_clusters.png)"]
 L += ["", "HDR (linear) renders: `cushion_NNN.exr`."]
+L += ["", "## Material swap", "",
+      "`slf swap` re-generates and re-compresses the cushion for another BTF from the same incoming SLF: the projected "
+      "Li is cached per scene and each projected BTF per material, so a swap costs the convolution and the compression.", "",
+      "| swap | Li projection | BTF projection | convolve (s) | compress (s) | swap proper (s) | whole command (s) | fit relative RMS |",
+      "|---|---|---|---:|---:|---:|---:|---:|"]
+for name, title in (("fabric", "leather-light -> fabric"), ("leather-light", "fabric -> leather-light")):
+    j = load(f"swap_{name}.json")
+    if not j: L.append(f"| {title} | not available | | | | | | |"); continue
+    sec = j["seconds"]
+    L.append(f"| {title} | {j['li_cache']} | {j['btf_cache']} | {sec['convolve']:.3f} | {sec['compress']:.3f} | "
+             f"{j['seconds_generation_and_compression']:.3f} | {j['seconds_total']:.2f} | {100 * j['fit_relative_rms']:.2f} % |")
+if os.path.exists(os.path.join(out, "cushion_fabric.png")): L += ["", "The cushion in fabric:", "", "![fabric](cushion_fabric.png)"]
+L.append("")
 def package_section(title, summary_name, images, note):
     rows = [f"## {title}", "", note, ""]
     j = load(summary_name)
