@@ -70,6 +70,7 @@ CompressOptions previous_schedule() {
     o.warm_start_growth = 0;
     o.warm_start_max_iterations = 0;
     o.final_max_iterations = 0;
+    o.reduced_max_iterations = 0;
     o.max_iterations = 30;
     o.tolerance = 1e-3;
     o.stable_fraction = 0;
@@ -223,14 +224,15 @@ ScheduleRuns run_schedule(const SurfaceLightField& slf, const fs::path& work, co
     return out;
 }
 
-// The default schedule against the same without the reduced warm start and against the schedule
-// before issue 15, each over the same seeds, on the same data.
+// The default schedule against the same with the reduced stage's reassignment among all clusters
+// (no candidates: the exhaustive SGEMM) and against the schedule before issue 15, each over the
+// same seeds, on the same data.
 nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work, const std::string& name, int seeds,
                               double read_seconds, CompressResult* keep = nullptr) {
     ScheduleRuns now = run_schedule(slf, work, name, CompressOptions{}, seeds, read_seconds);
-    CompressOptions unreduced;
-    unreduced.warm_start_residual = 0;
-    ScheduleRuns full_dims = run_schedule(slf, work, name + "_unreduced", unreduced, seeds, read_seconds);
+    CompressOptions exhaustive;
+    exhaustive.candidates = 0;
+    ScheduleRuns full_dims = run_schedule(slf, work, name + "_exhaustive", exhaustive, seeds, read_seconds);
     ScheduleRuns before = run_schedule(slf, work, name + "_previous", previous_schedule(), seeds, read_seconds);
     const double t_now = bench::median(now.totals), t_full = bench::median(full_dims.totals), t_before = bench::median(before.totals);
     const double rms_now = bench::median(now.rms), rms_full = bench::median(full_dims.rms), rms_before = bench::median(before.rms);
@@ -250,7 +252,7 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
         {"breakdown_seed_1", breakdown},
         {"quality_seed_1", now.quality_first},
         {"gflop_seed_1", gflop},
-        {"unreduced_warm_start",
+        {"exhaustive_reduced_stage",
          {{"end_to_end_seconds_median", t_full},
           {"relative_rms_median", rms_full},
           {"runs", full_dims.runs},
@@ -263,9 +265,9 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
           {"quality_seed_1", before.quality_first},
           {"gflop_seed_1", run_gflop(before.first.result.stats, before.first.result.compressed)}}},
         {"speedup_over_previous", t_before / t_now},
-        {"speedup_over_unreduced", t_full / t_now},
+        {"speedup_over_exhaustive", t_full / t_now},
         {"relative_rms_over_previous", rms_ratio},
-        {"relative_rms_over_unreduced", rms_now / rms_full},
+        {"relative_rms_over_exhaustive", rms_now / rms_full},
         {"relative_rms_over_previous_seed_1", now.rms.front() / before.rms.front()},
         {"target_seconds_at_most", kTargetSeconds},
         {"target_relative_rms_over_previous_at_most", kTargetRmsRatio},
@@ -280,7 +282,7 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
         j["end_to_end_seconds_median_seeds_1_3"] = first3(now.totals);
     }
     if (keep) *keep = std::move(now.first.result);
-    std::printf("%s: medians over %d seeds: %.1f s end to end, relative RMS %.5f; without the reduced warm start %.1f s, %.5f; "
+    std::printf("%s: medians over %d seeds: %.1f s end to end, relative RMS %.5f; reduced stage among all clusters %.1f s, %.5f; "
                 "previous schedule %.1f s, %.5f (ratio %.4f)\n",
                 name.c_str(), seeds, t_now, rms_now, t_full, rms_full, t_before, rms_before, rms_ratio);
     std::fflush(stdout);

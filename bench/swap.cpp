@@ -188,6 +188,7 @@ int main(int argc, char** argv) {
             so.warm_start_rows = rows;
             so.warm_start_max_iterations = 30;
             so.final_max_iterations = preset_final;
+            so.reduced_max_iterations = 0;
             CompressResult r;
             const double t = bench::time_seconds([&] { r = compress(lo, so); });
             std::fprintf(stderr, "preset %zu rows: %.2f s (fit %.2f s, %zu subsample iterations), relative RMS %.6f\n", rows, t,
@@ -228,7 +229,7 @@ int main(int argc, char** argv) {
     // The cold full fit: the schedule before issue 15 (warm start capped at 30 iterations, then up
     // to 30 on all texels).
     CompressOptions full = co;
-    full.warm_start_max_iterations = 0, full.final_max_iterations = 0, full.max_iterations = 30;
+    full.warm_start_max_iterations = 0, full.final_max_iterations = 0, full.reduced_max_iterations = 0, full.max_iterations = 30;
     double t_cold = 0, q_cold = 0, t_default = 0, q_default = 0, t_warm = 0, q_warm = 0, t_sub = 0, q_sub = 0;
     const CompressResult cold = run(full, "cold", t_cold, q_cold);
     const CompressResult dflt = run(co, "default", t_default, q_default);
@@ -242,6 +243,7 @@ int main(int argc, char** argv) {
     so.warm_start_rows = kSwapSubsampleRows;
     so.warm_start_max_iterations = 30;
     so.final_max_iterations = kSwapFinalIterations;
+    so.reduced_max_iterations = 0;
     const CompressResult sub = run(so, "swap", t_sub, q_sub);
     const double swap_sub = t_conv_b + t_sub;
     out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"final_max_iterations", kSwapFinalIterations},

@@ -15,11 +15,31 @@
 
 namespace slf::app {
 
+namespace {
+
+// How the iterations split over the schedule's stages (docs/architecture.md, "Compressing"):
+// empty for a fit on all texels alone.
+std::string schedule_summary(const CompressStats& st) {
+    if (st.warm_start_iterations.empty()) return {};
+    const std::size_t last = st.stages.empty() ? 0 : st.stages.size() - 1;
+    std::size_t reduced = 0;
+    for (const auto& it : st.iterations) reduced += static_cast<std::size_t>(it.stage) != last;
+    const std::string dims = st.warm_start_dims > 0 ? fmt::format(" in {} dimensions", st.warm_start_dims) : std::string();
+    std::string out = fmt::format(" after {} on a subsample{}", st.warm_start_iterations.size(), dims);
+    if (reduced > 0 || (st.stages.size() > 2 && st.stages[last - 1].rows == st.valid_texels))
+        out = fmt::format(" ({} in all dimensions) after {} on a subsample and {} on all texels{}",
+                          st.iterations.size() - reduced, st.warm_start_iterations.size(), reduced, dims);
+    return out;
+}
+
+}  // namespace
+
 std::function<int()> setup_compress(CLI::App& sub) {
     struct Options {
         std::string input, output, method = "local-pca", checkpoint;
         int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = CompressOptions{}.max_iterations,
-            final_iterations = CompressOptions::kFinalMaxIterations, gutter = 2, map_side = 8, warm_start_growth = 0;
+            final_iterations = std::max(0, CompressOptions::kFinalMaxIterations),
+            reduced_iterations = CompressOptions::kReducedMaxIterations, candidates = FitOptions::kCandidates, gutter = 2, map_side = 8, warm_start_growth = 0;
         std::uint64_t seed = 1;
         std::size_t shard_rows = FitOptions::kShardRows, scatter_bytes = FitOptions::kScatterBytes;
         double tolerance = 1e-3, warm_start_residual = FitOptions::kWarmStartResidual;
@@ -38,11 +58,20 @@ std::function<int()> setup_compress(CLI::App& sub) {
     sub.add_option("--seed", o->seed, "Seed of the k-means++ seeding");
     sub.add_option("--levels", o->levels, "Spatial mip levels (0: down to 1 x 1)")->check(CLI::Range(0, 32));
     auto* iterations = sub.add_option("--iterations", o->iterations,
-                                      "Most fit/reassign iterations per stage (default: 30, and 60 for a subsample stage)")
+                                      "Most fit/reassign iterations per stage (default: 30, and 20 for a subsample stage)")
                            ->check(CLI::Range(1, 10000));
     sub.add_option("--final-iterations", o->final_iterations,
-                   "Most iterations on all texels after the subsample stage (large inputs; see docs/architecture.md)")
-        ->check(CLI::Range(1, 10000));
+                   "Most iterations on all texels in all dimensions after the subsample and reduced stages (large inputs; "
+                   "0: none; see docs/architecture.md)")
+        ->check(CLI::Range(0, 10000));
+    sub.add_option("--reduced-iterations", o->reduced_iterations,
+                   "Most iterations on all texels in the subsample stage's reduced dimensions, before the final "
+                   "iterations in all dimensions (0: none; see docs/architecture.md)")
+        ->check(CLI::Range(0, 10000));
+    sub.add_option("--candidates", o->candidates,
+                   "In the reduced iterations on all texels, reassign each texel only among its this many clusters of "
+                   "least error (0: among all)")
+        ->check(CLI::Range(0, static_cast<int>(FitOptions::kMaxCandidates)));
     sub.add_option("--tolerance", o->tolerance, "Stop when the error improves by less than this fraction")
         ->check(CLI::Range(0.0, 1.0));
     sub.add_option("--warm-start-residual", o->warm_start_residual,
@@ -84,7 +113,9 @@ std::function<int()> setup_compress(CLI::App& sub) {
         co.seed = o->seed;
         co.levels = o->levels;
         co.max_iterations = o->iterations;
-        co.final_max_iterations = o->final_iterations;
+        co.final_max_iterations = o->final_iterations > 0 ? o->final_iterations : -1;
+        co.reduced_max_iterations = o->reduced_iterations;
+        co.candidates = o->candidates;
         if (iterations->count() > 0) co.warm_start_max_iterations = o->iterations;
         co.tolerance = o->tolerance;
         co.warm_start_residual = o->warm_start_residual;
@@ -120,8 +151,11 @@ std::function<int()> setup_compress(CLI::App& sub) {
         if (o->json) {
             nlohmann::json its = nlohmann::json::array();
             for (const auto& it : r.stats.iterations)
-                its.push_back({{"iteration", it.iteration}, {"relative_rms", it.relative_rms}, {"moved", it.moved},
+                its.push_back({{"iteration", it.iteration}, {"stage", it.stage}, {"relative_rms", it.relative_rms}, {"moved", it.moved},
                                {"reseeded", it.reseeded}, {"seconds", it.seconds}, {"accepted", it.accepted}});
+            nlohmann::json stages = nlohmann::json::array();
+            for (const auto& st : r.stats.stages)
+                stages.push_back({{"rows", st.rows}, {"iterations", st.iterations}, {"seconds", st.seconds}});
             nlohmann::json j = {{"input", o->input},
                                 {"output", o->output},
                                 {"method", to_string(c.method)},
@@ -135,6 +169,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
                                 {"iterations", its},
                                 {"warm_start_iterations", r.stats.warm_start_iterations.size()},
                                 {"warm_start_dims", r.stats.warm_start_dims},
+                                {"stages", stages},
                                 {"resumed_iterations", r.stats.resumed_iterations},
                                 {"payload_bytes", c.payload_bytes()},
                                 {"file_bytes", file_bytes},
@@ -154,11 +189,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
                           "time:    {:.2f} s (fit {:.2f} s, levels {:.2f} s)\n",
                           o->input, o->output, to_string(c.method), c.clusters, c.components, to_string(c.encoding),
                           c.levels.size(), c.iterations,
-                          r.stats.warm_start_iterations.empty()
-                              ? std::string()
-                              : fmt::format(" after {} on a subsample{}", r.stats.warm_start_iterations.size(),
-                                            r.stats.warm_start_dims > 0 ? fmt::format(" in {} dimensions", r.stats.warm_start_dims)
-                                                                        : std::string()),
+                          schedule_summary(r.stats),
                           c.fit_relative_rms, r.stats.valid_texels, r.stats.weighted_dims,
                           c.payload_bytes(), file_bytes, raw_half, file_bytes ? double(raw_half) / double(file_bytes) : 0.0,
                           r.stats.seconds_total, r.stats.seconds_fit, r.stats.seconds_levels));

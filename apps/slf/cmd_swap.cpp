@@ -186,6 +186,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
             co.warm_start_rows = kSwapSubsampleRows;
             co.warm_start_max_iterations = co.max_iterations;
             co.final_max_iterations = std::min(co.max_iterations, kSwapFinalIterations);
+            co.reduced_max_iterations = 0;  // the swap's figures (bench_swap) are for this schedule
             co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
         }
         t = std::chrono::steady_clock::now();

@@ -308,6 +308,8 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
     fo.warm_start_max_iterations = options.warm_start_max_iterations;
     fo.warm_start_growth = options.warm_start_growth;
     fo.final_max_iterations = options.final_max_iterations;
+    fo.reduced_max_iterations = options.reduced_max_iterations;
+    fo.candidates = options.candidates;
     fo.stable_fraction = options.stable_fraction;
     fo.warm_start_residual = options.warm_start_residual;
     fo.shard_rows = options.shard_rows;

@@ -168,6 +168,94 @@ std::size_t first_least(const float* __restrict e, std::size_t C) {
     return 0;  // e holds a NaN
 }
 
+// Eight floats, one AVX register in the x86-64-v3 clone (two SSE registers in the baseline).
+typedef float V8 __attribute__((vector_size(32)));
+// (Loads by memcpy and lanes by reference: no V8 crosses a call, whose ABI would differ between
+// the clones.)
+#define SLF_LOAD8(v, p) std::memcpy(&(v), (p), sizeof(V8))
+inline float lanes_total(const V8& a) { return ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7])); }
+
+// Among the clusters cand[0..count) (each `vectors` = K + 1 rows of `padded` floats, a multiple
+// of 8, in `packed`: the centred mean, then the basis), the one of least error for the centred
+// row x (padded alike), as cluster_errors computes it from the products x . m: ties go to the
+// lower cluster index. Its K + 1 products go to best_q; q is scratch of K + 1 floats.
+SLF_SIMD_CLONES
+std::uint32_t least_among(const float* __restrict x, const float* __restrict packed, const std::uint32_t* __restrict cand,
+                          std::size_t count, std::size_t vectors, std::size_t padded, const float* __restrict mean_norm,
+                          const float* __restrict basis_dot_mean, float* __restrict q, float* __restrict best_q) {
+    const std::size_t K = vectors - 1;
+    std::uint32_t best = cand[0];
+    float best_e = 0;
+    for (std::size_t i = 0; i < count; ++i) {
+        const std::uint32_t c = cand[i];
+        const float* m = packed + std::size_t{c} * vectors * padded;
+        std::size_t v = 0;
+        // Four products at a time: four independent chains of adds instead of one.
+        for (; v + 4 <= vectors; v += 4, m += 4 * padded) {
+            V8 a0 = {}, a1 = {}, a2 = {}, a3 = {};
+            for (std::size_t j = 0; j < padded; j += 8) {
+                V8 xj, b0, b1, b2, b3;
+                SLF_LOAD8(xj, x + j);
+                SLF_LOAD8(b0, m + j);
+                SLF_LOAD8(b1, m + padded + j);
+                SLF_LOAD8(b2, m + 2 * padded + j);
+                SLF_LOAD8(b3, m + 3 * padded + j);
+                a0 += xj * b0, a1 += xj * b1, a2 += xj * b2, a3 += xj * b3;
+            }
+            q[v] = lanes_total(a0), q[v + 1] = lanes_total(a1), q[v + 2] = lanes_total(a2), q[v + 3] = lanes_total(a3);
+        }
+        for (; v < vectors; ++v, m += padded) {
+            V8 a = {};
+            for (std::size_t j = 0; j < padded; j += 8) {
+                V8 xj, b;
+                SLF_LOAD8(xj, x + j);
+                SLF_LOAD8(b, m + j);
+                a += xj * b;
+            }
+            q[v] = lanes_total(a);
+        }
+        float e = mean_norm[c] - 2.0f * q[0];
+        const float* bm = basis_dot_mean + std::size_t{c} * K;
+        for (std::size_t k = 0; k < K; ++k) {
+            const float w = q[k + 1] - bm[k];
+            e -= w * w;
+        }
+        if (i == 0 || e < best_e || (e == best_e && c < best)) {
+            best = c, best_e = e;
+            for (std::size_t u = 0; u < vectors; ++u) best_q[u] = q[u];
+        }
+    }
+    return best;
+}
+
+// The mean of the cluster means: assignments work in coordinates centred on it, so that their
+// products are of small numbers and the error formula loses less to cancellation.
+std::vector<float> means_centre(const LocalPcaModel& model) {
+    const std::size_t dims = static_cast<std::size_t>(model.dims);
+    std::vector<double> acc(dims, 0.0);
+    for (int c = 0; c < model.clusters; ++c)
+        for (std::size_t j = 0; j < dims; ++j) acc[j] += model.mean_of(c)[j];
+    std::vector<float> centre(dims);
+    for (std::size_t j = 0; j < dims; ++j) centre[j] = static_cast<float>(acc[j] / model.clusters);
+    return centre;
+}
+
+// The `count` clusters of least e (ties: the lower index), least first, into `top`; slots that
+// no finite error fills (e holds NaNs) repeat `best`.
+// `value` is scratch of `count` floats.
+void least_clusters(const float* e, std::size_t C, std::size_t count, std::uint32_t best, std::uint32_t* top, float* value) {
+    std::size_t filled = 0;
+    for (std::size_t c = 0; c < C; ++c) {
+        const float v = e[c];
+        if (!(filled < count || v < value[count - 1])) continue;
+        std::size_t i = filled < count ? filled++ : count - 1;
+        for (; i > 0 && v < value[i - 1]; --i) value[i] = value[i - 1], top[i] = top[i - 1];
+        value[i] = v, top[i] = static_cast<std::uint32_t>(c);
+    }
+    if (filled == 0 || top[0] != best) top[0] = best, filled = std::max<std::size_t>(filled, 1);
+    for (std::size_t i = filled; i < count; ++i) top[i] = best;
+}
+
 }  // namespace
 
 Assignment assign_rows(const FitData& d, const LocalPcaModel& model) {
@@ -176,22 +264,18 @@ Assignment assign_rows(const FitData& d, const LocalPcaModel& model) {
     return a;
 }
 
-void assign_rows(const FitData& d, const LocalPcaModel& model, Assignment& a) {
+void assign_rows(const FitData& d, const LocalPcaModel& model, Assignment& a) { assign_rows_finding(d, model, a, 0, nullptr); }
+
+void assign_rows_finding(const FitData& d, const LocalPcaModel& model, Assignment& a, std::size_t candidates, std::uint32_t* top) {
     single_threaded_blas();
     const std::size_t n = d.rows.size(), dims = d.dims();
     SLF_CHECK(static_cast<std::size_t>(model.dims) == dims && model.clusters >= 1 && model.components >= 0);
+    SLF_CHECK((candidates == 0) == (top == nullptr));
     const int C = model.clusters, K = model.components;
     const std::size_t cols = static_cast<std::size_t>(C) * (K + 1);
 
-    // Centre everything on the mean of the cluster means: the GEMM then works on small numbers
-    // and the error formula loses less to cancellation.
-    std::vector<float> centre(dims, 0.0f);
-    {
-        std::vector<double> acc(dims, 0.0);
-        for (int c = 0; c < C; ++c)
-            for (std::size_t j = 0; j < dims; ++j) acc[j] += model.mean_of(c)[j];
-        for (std::size_t j = 0; j < dims; ++j) centre[j] = static_cast<float>(acc[j] / C);
-    }
+    // Centre everything on the mean of the cluster means (means_centre).
+    const std::vector<float> centre = means_centre(model);
     // M (dims x C(K+1), row-major), component-major columns: column c = mu_c - centre and
     // column (k+1) C + c = b_ck, so that the error of every cluster is a contiguous loop over c.
     const std::size_t Cs = static_cast<std::size_t>(C), Ks = static_cast<std::size_t>(K);
@@ -226,11 +310,12 @@ void assign_rows(const FitData& d, const LocalPcaModel& model, Assignment& a) {
     const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
     std::vector<double> block_error(blocks, 0.0);
     parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
-        thread_local std::vector<float> xb, p, e, resid;
+        thread_local std::vector<float> xb, p, e, resid, least;
         xb.resize(kAssignBlockRows * dims);
         p.resize(kAssignBlockRows * cols);
         e.resize(Cs);
         resid.resize(dims);
+        least.resize(candidates);
         for (std::size_t b = b0; b < b1; ++b) {
             const std::size_t r0 = b * kAssignBlockRows, r1 = std::min(n, r0 + kAssignBlockRows), nb = r1 - r0;
             for (std::size_t i = 0; i < nb; ++i) gather_row(d, r0 + i, centre.data(), xb.data() + i * dims);
@@ -253,6 +338,64 @@ void assign_rows(const FitData& d, const LocalPcaModel& model, Assignment& a) {
                                                    w, dims, Ks, resid.data());
                 a.cluster[r0 + i] = static_cast<std::uint32_t>(best);
                 a.error[r0 + i] = err;
+                sum += err;
+                if (top) least_clusters(e.data(), Cs, candidates, static_cast<std::uint32_t>(best), top + (r0 + i) * candidates, least.data());
+            }
+            block_error[b] = sum;
+        }
+    });
+    for (double e : block_error) a.total_error += e;
+}
+
+void assign_rows_among(const FitData& d, const LocalPcaModel& model, std::size_t candidates, const std::uint32_t* top,
+                       Assignment& a) {
+    const std::size_t n = d.rows.size(), dims = d.dims();
+    SLF_CHECK(static_cast<std::size_t>(model.dims) == dims && model.clusters >= 1 && model.components >= 0 && candidates >= 1);
+    const std::size_t Cs = static_cast<std::size_t>(model.clusters), Ks = static_cast<std::size_t>(model.components);
+    const std::size_t padded = (dims + 7) / 8 * 8, vectors = Ks + 1;
+    const std::vector<float> centre = means_centre(model);
+    // Per cluster: the centred mean and the K basis vectors, zero-padded rows of `padded` floats.
+    std::vector<float> packed(Cs * vectors * padded, 0.0f), centred_mean(Cs * dims), mean_norm(Cs), basis_dot_mean(Cs * Ks);
+    for (std::size_t c = 0; c < Cs; ++c) {
+        float* pc = packed.data() + c * vectors * padded;
+        double nn = 0;
+        for (std::size_t j = 0; j < dims; ++j) {
+            const float v = model.mean_of(static_cast<int>(c))[j] - centre[j];
+            centred_mean[c * dims + j] = pc[j] = v;
+            nn += double(v) * v;
+        }
+        mean_norm[c] = static_cast<float>(nn);
+        for (std::size_t k = 0; k < Ks; ++k) {
+            const float* bk = model.basis_of(static_cast<int>(c), static_cast<int>(k));
+            double dot = 0;
+            for (std::size_t j = 0; j < dims; ++j) {
+                pc[(k + 1) * padded + j] = bk[j];
+                dot += double(bk[j]) * centred_mean[c * dims + j];
+            }
+            basis_dot_mean[c * Ks + k] = static_cast<float>(dot);
+        }
+    }
+    a.cluster.resize(n);
+    a.weights.resize(n * Ks);
+    a.error.resize(n);
+    a.total_error = 0;
+    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
+    std::vector<double> block_error(blocks, 0.0);
+    parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
+        std::vector<float> x(padded, 0.0f), q(vectors), best_q(vectors), resid(dims);
+        for (std::size_t b = b0; b < b1; ++b) {
+            const std::size_t r0 = b * kAssignBlockRows, r1 = std::min(n, r0 + kAssignBlockRows);
+            double sum = 0;
+            for (std::size_t r = r0; r < r1; ++r) {
+                gather_row(d, r, centre.data(), x.data());
+                const std::uint32_t best = least_among(x.data(), packed.data(), top + r * candidates, candidates, vectors, padded,
+                                                       mean_norm.data(), basis_dot_mean.data(), q.data(), best_q.data());
+                float* w = a.weights.data() + r * Ks;
+                for (std::size_t k = 0; k < Ks; ++k) w[k] = best_q[k + 1] - basis_dot_mean[best * Ks + k];
+                const double err = residual_energy(x.data(), centred_mean.data() + best * dims, model.basis_of(static_cast<int>(best), 0), w,
+                                                   dims, Ks, resid.data());
+                a.cluster[r] = best;
+                a.error[r] = err;
                 sum += err;
             }
             block_error[b] = sum;
@@ -367,11 +510,16 @@ StageMoments stage_moments(const FitData& mine) {
 // Assigns this process's rows (`mine`, the stage's rows from `first` on) and sets the total
 // error to the stage's, the block errors added in block order over all processes, as
 // assign_rows adds them on one process.
-void assign_local(const FitData& mine, const LocalPcaModel& model, Assignment& a) {
+// With `find`: also each row's `candidates` clusters of least error (assign_rows_finding); with
+// `among`: only among those (assign_rows_among).
+void assign_local(const FitData& mine, const LocalPcaModel& model, Assignment& a, std::size_t candidates = 0,
+                  std::uint32_t* find = nullptr, const std::uint32_t* among = nullptr) {
     if (mine.rows.empty()) {
         a.cluster.clear(), a.weights.clear(), a.error.clear();
+    } else if (among) {
+        assign_rows_among(mine, model, candidates, among, a);
     } else {
-        assign_rows(mine, model, a);
+        assign_rows_finding(mine, model, a, find ? candidates : 0, find);
     }
     if (!dist::world().distributed()) return;
     const std::size_t n = mine.rows.size();
@@ -760,6 +908,7 @@ struct Stage {
     std::vector<std::uint32_t> pick;
     bool all = false;
     bool reduced = false;  // fits in the reduced warm start's span
+    bool among = false;    // reassigns among each row's candidates (FitOptions::candidates)
     int max_iterations = 0;
 };
 
@@ -892,6 +1041,19 @@ std::unique_ptr<StageData> reduced_rows(const FitData& view, const Reduction& re
     return out;
 }
 
+// Rows of D values (contiguous) in the reduced coordinates, G x each.
+std::vector<float> projected(const std::vector<float>& rows, const Reduction& red) {
+    const std::size_t d = static_cast<std::size_t>(red.dims), D = red.basis.size() / d, n = rows.size() / D;
+    std::vector<float> out(n * d);
+    for (std::size_t r = 0; r < n; ++r)
+        for (std::size_t j = 0; j < d; ++j) {
+            double acc = 0;
+            for (std::size_t i = 0; i < D; ++i) acc += double(red.basis[j * D + i]) * rows[r * D + i];
+            out[r * d + j] = static_cast<float>(acc);
+        }
+    return out;
+}
+
 // A model of the reduced coordinates as the same model in all D dimensions: mean G^T mu and
 // bases G^T b (still orthonormal: G's rows are).
 LocalPcaModel lifted(const LocalPcaModel& m, const Reduction& red, std::size_t D) {
@@ -997,6 +1159,8 @@ std::uint64_t fit_identity(const FitData& d, const FitOptions& o) {
     h = mix64(h, static_cast<std::uint64_t>(o.warm_start_max_iterations));
     h = mix64(h, static_cast<std::uint64_t>(o.warm_start_growth));
     h = mix64(h, static_cast<std::uint64_t>(o.final_max_iterations));
+    h = mix64(h, static_cast<std::uint64_t>(o.reduced_max_iterations));
+    h = mix64(h, static_cast<std::uint64_t>(o.candidates));
     h = mix_bits(h, o.stable_fraction);
     h = mix_bits(h, o.warm_start_residual);
     h = mix64(h, o.shard_rows);
@@ -1010,6 +1174,9 @@ struct FitCheckpoint {
     std::uint32_t stage = 0;      // the stage to continue; == stage count: the fit is finished
     std::uint32_t iteration = 0;  // iterations of that stage already done
     LocalPcaModel model;
+    // Within a stage that reassigns among candidates (Stage::among, iteration > 0): the stage's
+    // first model, from which the candidates follow.
+    std::optional<LocalPcaModel> stage_model;
     std::vector<IterationReport> reports;  // every finished iteration, all stages, in order
 };
 
@@ -1040,6 +1207,11 @@ void write_fit_checkpoint(const std::filesystem::path& path, const FitCheckpoint
     put(out, static_cast<std::uint32_t>(c.reports.size()));
     out.append(reinterpret_cast<const char*>(c.model.mean.data()), c.model.mean.size() * 4);
     out.append(reinterpret_cast<const char*>(c.model.basis.data()), c.model.basis.size() * 4);
+    if (c.stage_model) {
+        SLF_CHECK(c.stage_model->mean.size() == c.model.mean.size() && c.stage_model->basis.size() == c.model.basis.size());
+        out.append(reinterpret_cast<const char*>(c.stage_model->mean.data()), c.stage_model->mean.size() * 4);
+        out.append(reinterpret_cast<const char*>(c.stage_model->basis.data()), c.stage_model->basis.size() * 4);
+    }
     for (const auto& r : c.reports) {
         put(out, static_cast<std::int32_t>(r.iteration));
         put(out, static_cast<std::int32_t>(r.stage));
@@ -1072,11 +1244,11 @@ std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& pa
         return std::nullopt;
     };
     const std::size_t stage_count = stage_dims.size() - 1;
-    auto fixed_bytes = [&](std::size_t dims) {
-        return kCheckpointHeaderBytes + static_cast<std::size_t>(clusters) * dims * (1 + static_cast<std::size_t>(components)) * 4 + 8;
-    };
+    auto model_bytes = [&](std::size_t dims) { return static_cast<std::size_t>(clusters) * dims * (1 + static_cast<std::size_t>(components)) * 4; };
+    auto fixed_bytes = [&](std::size_t dims) { return kCheckpointHeaderBytes + model_bytes(dims) + 8; };
     const std::size_t smallest = fixed_bytes(*std::min_element(stage_dims.begin(), stage_dims.end()));
-    const std::size_t largest = fixed_bytes(*std::max_element(stage_dims.begin(), stage_dims.end()));
+    const std::size_t largest = fixed_bytes(*std::max_element(stage_dims.begin(), stage_dims.end())) +
+                                model_bytes(*std::max_element(stage_dims.begin(), stage_dims.end()));
     const std::uintmax_t size = std::filesystem::file_size(path, ec);
     if (ec || size < smallest || size > largest + kMaxCheckpointReports * kReportBytes) return discard("of another size");
     std::ifstream in(path, std::ios::binary);
@@ -1105,22 +1277,30 @@ std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& pa
     if (c.stage > stage_count) return discard("damaged");
     // Iterations done within the stage to continue: below its limit, none once the fit is finished
     // (a stage resumed at its limit would hand the next stage a model it never lifted: fuzz_fit_checkpoint).
-    if (c.stage < stage_count ? static_cast<std::int64_t>(c.iteration) >= stages[c.stage].max_iterations : c.iteration != 0)
+    if (c.stage < stage_count ? c.iteration > 0 && static_cast<std::int64_t>(c.iteration) >= stages[c.stage].max_iterations
+                              : c.iteration != 0)
         return discard("damaged");
     const std::size_t dims = stage_dims[c.stage];
     if (di != static_cast<std::int32_t>(dims)) return discard("is for other data or settings");
-    if (size != fixed_bytes(dims) + std::uintmax_t(count) * kReportBytes) return discard("damaged");
-    c.model.clusters = clusters, c.model.components = components, c.model.dims = static_cast<int>(dims);
-    c.model.mean.resize(static_cast<std::size_t>(clusters) * dims);
-    c.model.basis.resize(static_cast<std::size_t>(clusters) * components * dims);
-    std::memcpy(c.model.mean.data(), bytes.data() + at, c.model.mean.size() * 4);
-    at += c.model.mean.size() * 4;
-    std::memcpy(c.model.basis.data(), bytes.data() + at, c.model.basis.size() * 4);
-    at += c.model.basis.size() * 4;
-    for (float v : c.model.mean)
-        if (!std::isfinite(v)) return discard("damaged");
-    for (float v : c.model.basis)
-        if (!std::isfinite(v)) return discard("damaged");
+    const bool with_stage_model = c.stage < stage_count && stages[c.stage].among && c.iteration > 0;
+    if (size != fixed_bytes(dims) + (with_stage_model ? model_bytes(dims) : 0) + std::uintmax_t(count) * kReportBytes)
+        return discard("damaged");
+    auto get_model = [&](LocalPcaModel& m) {
+        m.clusters = clusters, m.components = components, m.dims = static_cast<int>(dims);
+        m.mean.resize(static_cast<std::size_t>(clusters) * dims);
+        m.basis.resize(static_cast<std::size_t>(clusters) * components * dims);
+        std::memcpy(m.mean.data(), bytes.data() + at, m.mean.size() * 4);
+        at += m.mean.size() * 4;
+        std::memcpy(m.basis.data(), bytes.data() + at, m.basis.size() * 4);
+        at += m.basis.size() * 4;
+        for (float v : m.mean)
+            if (!std::isfinite(v)) return false;
+        for (float v : m.basis)
+            if (!std::isfinite(v)) return false;
+        return true;
+    };
+    if (!get_model(c.model)) return discard("damaged");
+    if (with_stage_model && !get_model(c.stage_model.emplace())) return discard("damaged");
     c.reports.resize(count);
     for (auto& r : c.reports) {
         std::int32_t it = 0, st = 0;
@@ -1155,6 +1335,8 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         throw Error("local PCA", fmt::format("at most as many components as dimensions D = {}", dims),
                     fmt::format("{} components", K));
     if (options.max_iterations < 1) throw Error("local PCA", "at least 1 iteration", std::to_string(options.max_iterations));
+    if (options.candidates < 0 || static_cast<std::size_t>(options.candidates) > FitOptions::kMaxCandidates)
+        throw Error("local PCA", fmt::format("0 to {} candidate clusters per row", FitOptions::kMaxCandidates), std::to_string(options.candidates));
     if (options.shard_rows == 0 || options.shard_rows % kAssignBlockRows != 0)
         throw Error("local PCA", fmt::format("rows per shard a positive multiple of {}", kAssignBlockRows), std::to_string(options.shard_rows));
     if (!options.initial_assignment.empty()) {
@@ -1201,14 +1383,24 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             size *= static_cast<std::size_t>(options.warm_start_growth);
         }
     }
+    const bool warm_started = !stages.empty();
+    if (warm_started && options.reduced_max_iterations > 0 && options.warm_start_residual > 0) {
+        Stage all;  // in the reduced span: dropped below when there is no reduction
+        all.all = true;
+        all.reduced = true;
+        all.among = options.candidates > 0;
+        all.max_iterations = options.reduced_max_iterations;
+        stages.push_back(std::move(all));
+    }
     {
         Stage all;
         all.all = true;
-        all.max_iterations = !stages.empty() && options.final_max_iterations > 0 ? options.final_max_iterations
-                                                                                 : options.max_iterations;
+        all.max_iterations = !warm_started ? options.max_iterations
+                             : options.final_max_iterations > 0 ? options.final_max_iterations
+                             : options.final_max_iterations < 0 ? 0  // none: the stages before give the model
+                                                                : options.max_iterations;
         stages.push_back(std::move(all));
     }
-    result.stages.resize(stages.size());
     // Rows of d beyond this process's are fetched from their holders when any process holds only
     // its shards (fetch_rows): decided alike on every process.
     const bool sharded = dist::world().distributed() && dist::max(d.holds_all() ? 0.0 : 1.0) > 0;
@@ -1220,7 +1412,10 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     if (first_picked && options.warm_start_residual > 0)
         reduction = warm_start_reduction(first_picked->fit, options.warm_start_residual, K + 1);
     result.warm_start_dims = reduction.dims;
+    if (reduction.dims == 0)
+        stages.erase(std::remove_if(stages.begin(), stages.end(), [](const Stage& s) { return s.all && s.reduced; }), stages.end());
     for (std::size_t s = 0; s + 1 < stages.size(); ++s) stages[s].reduced = reduction.dims > 0;
+    result.stages.resize(stages.size());
     std::vector<std::size_t> stage_dims(stages.size() + 1, dims);
     for (std::size_t s = 0; s < stages.size(); ++s)
         if (stages[s].reduced) stage_dims[s] = static_cast<std::size_t>(reduction.dims);
@@ -1235,7 +1430,8 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         resume = read_fit_checkpoint(options.checkpoint, identity, C, K, stages, stage_dims);
         result.seconds_checkpoint += seconds_since(t0);
     }
-    auto save = [&](std::uint32_t stage, std::uint32_t iteration, const LocalPcaModel& model) {
+    auto save = [&](std::uint32_t stage, std::uint32_t iteration, const LocalPcaModel& model,
+                    const std::optional<LocalPcaModel>& stage_model) {
         if (options.checkpoint.empty() || !dist::world().is_root()) return;  // mpirun: the root writes it
         const auto t0 = std::chrono::steady_clock::now();
         FitCheckpoint c;
@@ -1243,6 +1439,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         c.stage = stage;
         c.iteration = iteration;
         c.model = model;
+        if (stage < stages.size() && stages[stage].among && iteration > 0) c.stage_model = stage_model;
         c.reports = reports;
         write_fit_checkpoint(options.checkpoint, c);
         result.seconds_checkpoint += seconds_since(t0);
@@ -1274,29 +1471,50 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         const FitData& picked = stage.all ? d : picked_owned->fit;
         const std::size_t sn = stage.all ? n : picked.rows.size();
         const RowRange lr = stage.all ? all_local : local_rows_of_fit(sn, options.shard_rows);
+        // A reduced stage on all rows holds only this process's rows in the reduced coordinates
+        // (`mine`); its `view` stays the data in all dimensions (re-seeding projects the rows).
         std::unique_ptr<StageData> reduced_view;
-        if (reduced) reduced_view = reduced_rows(picked, reduction);
-        const FitData& view = reduced ? reduced_view->fit : picked;
+        if (reduced) reduced_view = reduced_rows(stage.all ? d_local : picked, reduction);
+        const FitData& view = reduced && !stage.all ? reduced_view->fit : picked;
         const std::size_t view_shards = stage.all ? d_shards : 0;  // subsample views are whole on every process
         const FitData picked_mine = stage.all ? FitData{} : slice_rows(view, lr);
-        const FitData& mine = stage.all ? d_local : picked_mine;
-        const std::size_t stage_dims_now = view.dims();
+        const FitData& mine = stage.all ? (reduced ? reduced_view->fit : d_local) : picked_mine;
+        const std::size_t stage_dims_now = reduced ? static_cast<std::size_t>(reduction.dims) : dims;
         StageMoments subsample_moments;
-        if (!stage.all) subsample_moments = stage_moments(mine);
-        const StageMoments& moments = stage.all ? all_moments : subsample_moments;
+        if (!stage.all || reduced) subsample_moments = stage_moments(mine);
+        const StageMoments& moments = stage.all && !reduced ? all_moments : subsample_moments;
         // Reported errors are those of the model in all dimensions: in a reduced stage, the
         // fit's error plus the rows' energy outside the span (`outside`).
-        const double full_energy = reduced ? stage_moments(slice_rows(picked, lr)).energy : moments.energy;
+        const double full_energy = !reduced       ? moments.energy
+                                   : stage.all    ? all_moments.energy
+                                                  : stage_moments(slice_rows(picked, lr)).energy;
         const double outside = reduced ? std::max(0.0, full_energy - moments.energy) : 0.0;
         const double energy = std::max(full_energy, std::numeric_limits<double>::min());
 
+        // A reduced stage on all rows reassigns each row among its `candidates` clusters of least
+        // error under the stage's first model (FitOptions::candidates), found by the exhaustive
+        // reassignment that starts the stage.
+        const std::size_t candidates = stage.among ? std::min<std::size_t>(static_cast<std::size_t>(options.candidates), static_cast<std::size_t>(C)) : 0;
+        std::optional<LocalPcaModel> stage_model;  // the model the candidates follow from (checkpoints)
+        std::vector<std::uint32_t> top(candidates * mine.rows.size());
+        std::uint32_t* const find = candidates > 0 ? top.data() : nullptr;
+        const std::uint32_t* const among = candidates > 0 ? top.data() : nullptr;
         int iteration0 = 0;
         if (s == first_stage && resume) {
             iteration0 = first_iteration;
-            assign_local(mine, state.model, state.current);
+            if (candidates > 0 && iteration0 > 0) {  // the candidates of the stage's first model, then the model's assignment among them
+                SLF_CHECK(resume->stage_model.has_value(), "local PCA: a checkpoint without the stage's first model");
+                stage_model = resume->stage_model;
+                assign_local(mine, *stage_model, state.current, candidates, find);
+                assign_local(mine, state.model, state.current, candidates, nullptr, among);
+            } else {
+                assign_local(mine, state.model, state.current, candidates, find);
+                if (candidates > 0) stage_model = state.model;
+            }
             state.prev_error = state.current.total_error;
         } else if (state.have_model) {
-            assign_local(mine, state.model, state.current);  // the previous stage's model on these rows
+            assign_local(mine, state.model, state.current, candidates, find);  // the previous stage's model on these rows
+            if (candidates > 0) stage_model = state.model;
             state.prev_error = state.current.total_error;
         } else if (!options.initial_assignment.empty()) {
             state.current = Assignment{};
@@ -1320,6 +1538,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                     }
                 });
         } else {
+            SLF_CHECK(view.dims() == stage_dims_now, "local PCA: seeding a stage of {} dimensions from {}", stage_dims_now, view.dims());
             const auto t0 = std::chrono::steady_clock::now();
             SeedRows seeds = kmeans_pp(view, C, sample_rows, options.seed, view_shards);
             LocalPcaModel seed_model;
@@ -1332,7 +1551,6 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             result.seconds_seeding = seconds_since(t0);
         }
 
-        const bool last = s + 1 == stages.size();
         bool stage_done = false;
         Assignment spare;
         for (int it = iteration0 + 1; it <= stage.max_iterations && !stage_done; ++it) {
@@ -1342,16 +1560,19 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                                            state.have_model ? &state.model : nullptr, options.scatter_bytes, &count);
             IterationReport rep;
             rep.seconds_fit = seconds_since(t0);
-            // Empty clusters: re-seed each at a distinct row of largest current error.
+            // Empty clusters: re-seed each at a distinct row of largest current error. Not among
+            // candidates (no row would have the new seed among its own): such a cluster keeps its
+            // model, and the next stage's exhaustive reassignment re-seeds it if it stays empty.
             std::vector<int> empty;
-            for (int c = 0; c < C; ++c)
+            for (int c = 0; c < C && candidates == 0; ++c)
                 if (count[static_cast<std::size_t>(c)] == 0) empty.push_back(c);
             if (!empty.empty()) {
                 const std::vector<std::uint64_t> by_error = rows_of_largest_error(state.current.error, lr.begin, std::min(empty.size(), sn));
                 // Their values, fetched in row order (sharded data: from the processes holding them).
                 std::vector<std::uint32_t> ascending(by_error.begin(), by_error.end());
                 std::sort(ascending.begin(), ascending.end());
-                const std::vector<float> values = fetch_rows(view, ascending, view_shards);
+                std::vector<float> values = fetch_rows(view, ascending, view_shards);
+                if (view.dims() != stage_dims_now) values = projected(values, reduction);
                 const std::size_t sd = stage_dims_now;
                 for (std::size_t i = 0; i < by_error.size(); ++i) {
                     const int c = empty[i];
@@ -1366,7 +1587,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             }
             const auto t1 = std::chrono::steady_clock::now();
             Assignment& assigned = spare;  // its buffers are reused from iteration to iteration
-            assign_local(mine, next, assigned);
+            assign_local(mine, next, assigned, candidates, nullptr, among);
             rep.seconds_assign = seconds_since(t1);
             rep.iteration = it;
             rep.stage = static_cast<int>(s);
@@ -1396,11 +1617,11 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             ++result.stages[s].iterations;
             // The reduced stages' model, in all dimensions for the stage on all rows.
             if (stage_done && reduced && stage_dims[s + 1] != stage_dims_now) state.model = lifted(state.model, reduction, dims);
-            if (stage_done) save(static_cast<std::uint32_t>(s + 1), 0, state.model);
-            else save(static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(it), state.model);
+            if (stage_done) save(static_cast<std::uint32_t>(s + 1), 0, state.model, std::nullopt);
+            else save(static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(it), state.model, stage_model);
             if (on_iteration) {
                 IterationReport tagged = rep;
-                if (!last) tagged.iteration = -rep.iteration;  // negative: warm-start iterations
+                if (!stage.all) tagged.iteration = -rep.iteration;  // negative: warm-start iterations on a subsample
                 on_iteration(tagged);
             }
         }
@@ -1418,7 +1639,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         SLF_CHECK(state.current.cluster.size() == n && state.current.error.size() == n);
     }
     for (const auto& r : reports)
-        (static_cast<std::size_t>(r.stage) + 1 == stages.size() ? result.iterations : result.warm_start_iterations).push_back(r);
+        (stages[static_cast<std::size_t>(r.stage)].all ? result.iterations : result.warm_start_iterations).push_back(r);
     result.model = std::move(state.model);
     result.assignment = std::move(state.current);
     return result;

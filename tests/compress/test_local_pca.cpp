@@ -8,11 +8,13 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
 #include <random>
+#include <set>
 
 #include <unistd.h>
 
@@ -276,6 +278,120 @@ TEST(LocalPca, AssignmentMatchesANaiveReference) {
     EXPECT_NEAR(a.total_error, total, kErrorSlack * total);
 }
 
+// The candidates (assign_rows_finding) and the reassignment among them (assign_rows_among)
+// against naive double-precision errors: each row's candidates are its clusters of least error in
+// order, the first its cluster; among them, the reassignment under another model picks the least
+// of those candidates' errors under that model, with its error and weights. 37 clusters and 13
+// dimensions leave tails after the eight-wide loops and the padding to eight floats.
+TEST(LocalPca, ReassignmentAmongCandidatesMatchesANaiveReference) {
+    const int C = 37, K = 2;
+    const std::size_t dims = 13, n = 900, L = 5;
+    std::mt19937 rng(23);
+    std::normal_distribution<double> g(0.0, 1.0);
+    auto random_model = [&] {
+        LocalPcaModel model;
+        model.clusters = C, model.components = K, model.dims = static_cast<int>(dims);
+        model.mean.resize(std::size_t(C) * dims);
+        model.basis.resize(std::size_t(C) * K * dims);
+        for (int c = 0; c < C; ++c) {
+            for (std::size_t j = 0; j < dims; ++j) model.mean[c * dims + j] = static_cast<float>(4.0 * g(rng));
+            Eigen::MatrixXd b(static_cast<Eigen::Index>(dims), K);
+            for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = g(rng);
+            b = Eigen::HouseholderQR<Eigen::MatrixXd>(b).householderQ() * Eigen::MatrixXd::Identity(b.rows(), K);
+            for (int k = 0; k < K; ++k)
+                for (std::size_t j = 0; j < dims; ++j) model.basis[(c * K + k) * dims + j] = static_cast<float>(b(Eigen::Index(j), k));
+        }
+        return model;
+    };
+    const LocalPcaModel model = random_model();
+    // The second model: the first moved a little (the next iteration's).
+    LocalPcaModel moved = model;
+    for (auto& v : moved.mean) v += static_cast<float>(0.3 * g(rng));
+    Matrix m;
+    m.rows = n, m.cols = dims;
+    for (std::size_t r = 0; r < n; ++r) {
+        const int c = static_cast<int>(r % C);
+        for (std::size_t j = 0; j < dims; ++j) m.values.push_back(model.mean_of(c)[j] + static_cast<float>(1.5 * g(rng)));
+    }
+    auto naive = [&](const LocalPcaModel& md, std::size_t r, int c, std::vector<double>* w = nullptr) {
+        const float* x = m.values.data() + r * dims;
+        Eigen::VectorXd y(static_cast<Eigen::Index>(dims));
+        for (std::size_t j = 0; j < dims; ++j) y(Eigen::Index(j)) = double(x[j]) - md.mean_of(c)[j];
+        double e = y.squaredNorm();
+        for (int k = 0; k < K; ++k) {
+            double p = 0;
+            for (std::size_t j = 0; j < dims; ++j) p += y(Eigen::Index(j)) * md.basis_of(c, k)[j];
+            e -= p * p;
+            if (w) w->push_back(p);
+        }
+        return e;
+    };
+    Assignment a;
+    std::vector<std::uint32_t> top(n * L);
+    assign_rows_finding(m.fit_data(), model, a, L, top.data());
+    EXPECT_TRUE(a.cluster == assign_rows(m.fit_data(), model).cluster);  // the same assignment as without candidates
+    Assignment among;
+    {
+        ThreadLimit one(1);
+        assign_rows_among(m.fit_data(), moved, L, top.data(), among);
+    }
+    Assignment among2;
+    assign_rows_among(m.fit_data(), moved, L, top.data(), among2);
+    EXPECT_TRUE(among.cluster == among2.cluster && among.weights == among2.weights && among.error == among2.error);
+    std::size_t clear_order = 0, clear_pick = 0;
+    for (std::size_t r = 0; r < n; ++r) {
+        const std::uint32_t* t = top.data() + r * L;
+        EXPECT_EQ(t[0], a.cluster[r]) << "row " << r;
+        std::vector<std::pair<double, int>> all;
+        for (int c = 0; c < C; ++c) all.emplace_back(naive(model, r, c), c);
+        std::sort(all.begin(), all.end());
+        // The candidates are the L least, in order, wherever the order is clear.
+        bool clear = true;
+        for (std::size_t i = 0; i < L; ++i) clear = clear && all[i + 1].first - all[i].first > 1e-3 * (1.0 + all[i].first);
+        if (clear) {
+            for (std::size_t i = 0; i < L; ++i) EXPECT_EQ(t[i], static_cast<std::uint32_t>(all[i].second)) << "row " << r << " slot " << i;
+            ++clear_order;
+        }
+        // Among them, under the moved model: the least of their errors, and nothing else.
+        std::vector<std::pair<double, int>> cand;
+        for (std::size_t i = 0; i < L; ++i) cand.emplace_back(naive(moved, r, static_cast<int>(t[i])), static_cast<int>(t[i]));
+        std::sort(cand.begin(), cand.end());
+        const int got = static_cast<int>(among.cluster[r]);
+        EXPECT_TRUE(std::any_of(cand.begin(), cand.end(), [&](const auto& p) { return p.second == got; })) << "row " << r;
+        if (cand[1].first - cand[0].first > 1e-3 * (1.0 + cand[0].first)) {
+            EXPECT_EQ(got, cand[0].second) << "row " << r;
+            ++clear_pick;
+        }
+        std::vector<double> w;
+        const double e = naive(moved, r, got, &w);
+        EXPECT_NEAR(among.error[r], e, 1e-4 * (1.0 + e)) << "row " << r;
+        for (int k = 0; k < K; ++k)
+            EXPECT_NEAR(among.weights[r * K + static_cast<std::size_t>(k)], w[static_cast<std::size_t>(k)], 1e-4 * (1.0 + std::abs(w[k])))
+                << "row " << r;
+    }
+    EXPECT_GT(clear_order, n / 2);
+    EXPECT_GT(clear_pick, n * 9 / 10);
+    // With every cluster a candidate, the reassignment among them is the exhaustive one.
+    std::vector<std::uint32_t> every(n * C);
+    assign_rows_finding(m.fit_data(), model, a, C, every.data());
+    assign_rows_among(m.fit_data(), moved, C, every.data(), among);
+    const Assignment exhaustive = assign_rows(m.fit_data(), moved);
+    std::size_t same = 0;
+    for (std::size_t r = 0; r < n; ++r) same += among.cluster[r] == exhaustive.cluster[r];
+    EXPECT_GE(same, n - n / 100);  // float round-off decides near-ties either way
+    EXPECT_NEAR(among.total_error, exhaustive.total_error, 1e-5 * exhaustive.total_error);
+    // Fewer clusters than candidates: the last slots repeat the row's cluster.
+    LocalPcaModel three = model;
+    three.clusters = 3;
+    three.mean.resize(3 * dims), three.basis.resize(3 * K * dims);
+    std::vector<std::uint32_t> few(n * 4);
+    assign_rows_finding(m.fit_data(), three, a, 4, few.data());
+    for (std::size_t r = 0; r < n; ++r) {
+        EXPECT_EQ(few[r * 4 + 3], a.cluster[r]);
+        EXPECT_EQ(std::set<std::uint32_t>(few.begin() + r * 4, few.begin() + r * 4 + 3).size(), 3u);
+    }
+}
+
 TEST(LocalPca, VqEqualsReferenceKMeans) {
     std::mt19937 rng(11);
     std::normal_distribution<double> g(0.0, 1.0);
@@ -340,6 +456,11 @@ TEST(LocalPca, BadOptionsAreErrors) {
     EXPECT_NO_THROW(fit_local_pca(m.fit_data(), o));
     o.clusters = 0;
     EXPECT_THROW(fit_local_pca(m.fit_data(), o), Error);
+    o.clusters = 2;
+    for (int candidates : {-1, static_cast<int>(FitOptions::kMaxCandidates) + 1}) {
+        o.candidates = candidates;
+        EXPECT_THROW(fit_local_pca(m.fit_data(), o), Error) << candidates;
+    }
 }
 
 bool same(const CompressedSlf& a, const CompressedSlf& b) {
@@ -590,6 +711,54 @@ TEST(LocalPca, StableFractionStopsAStage) {
     EXPECT_LT(stable.iterations.size(), all.iterations.size());
 }
 
+// The stage on all rows in the reduced span, each row reassigned among its candidates: between
+// the subsample stage and the last, its errors (in all dimensions) never rise, it ends within 1%
+// of the same stage reassigning among all clusters, and its result does not depend on the thread
+// count. Without final iterations (negative), the result is the exhaustive reassignment in all
+// dimensions of the lifted model; with them, the last stage lowers the error further.
+TEST(LocalPca, ReducedStageOnAllRowsAmongCandidates) {
+    SurfaceLightField slf = SynthObject().make_slf(96, 96, DirectionSet::parabolic(8));
+    const FitData d = fit_data_of(slf);
+    FitOptions o;
+    o.clusters = 24, o.components = 3, o.seed = 5, o.tolerance = 1e-4;
+    o.warm_start_rows = 1024, o.warm_start_max_iterations = 6, o.reduced_max_iterations = 12, o.final_max_iterations = -1;
+    o.candidates = 6;
+    ASSERT_GT(d.rows.size(), 2 * o.warm_start_rows);
+    const FitResult r = fit_local_pca(d, o);
+    ASSERT_GT(r.warm_start_dims, 0);
+    ASSERT_EQ(r.stages.size(), 3u);
+    EXPECT_EQ(r.stages[1].rows, d.rows.size());
+    EXPECT_GE(r.stages[1].iterations, 3);
+    EXPECT_EQ(r.stages[2].iterations, 0);
+    ASSERT_EQ(r.iterations.size(), static_cast<std::size_t>(r.stages[1].iterations));  // the reduced stage's: on all rows
+    for (std::size_t i = 0; i + 1 < r.iterations.size(); ++i) EXPECT_LE(r.iterations[i + 1].error, r.iterations[i].error) << i;
+    // The result: the lifted model's exhaustive reassignment in all dimensions.
+    const Assignment again = assign_rows(d, r.model);
+    EXPECT_TRUE(again.cluster == r.assignment.cluster && again.weights == r.assignment.weights && again.error == r.assignment.error);
+    // Its error in all dimensions: that of the reduced stage's last model, up to the rows whose
+    // best cluster lay outside their candidates (reassigned now: lower).
+    EXPECT_LE(r.assignment.total_error, r.iterations.back().error * (1 + 1e-6));
+    {
+        ThreadLimit one(1);
+        const FitResult one_thread = fit_local_pca(d, o);
+        EXPECT_TRUE(one_thread.model.mean == r.model.mean && one_thread.model.basis == r.model.basis &&
+                    one_thread.assignment.cluster == r.assignment.cluster);
+    }
+    FitOptions exhaustive = o;
+    exhaustive.candidates = 0;
+    const FitResult e = fit_local_pca(d, exhaustive);
+    EXPECT_LT(r.assignment.total_error, 1.01 * e.assignment.total_error);
+    FitOptions final_iterations = o;
+    final_iterations.final_max_iterations = 2;
+    const FitResult f = fit_local_pca(d, final_iterations);
+    EXPECT_EQ(f.stages.back().iterations, 2);
+    EXPECT_LT(f.assignment.total_error, r.assignment.total_error);
+    // Without a reduction there is no such stage.
+    FitOptions unreduced = o;
+    unreduced.warm_start_residual = 0;
+    EXPECT_EQ(fit_local_pca(d, unreduced).stages.size(), 2u);
+}
+
 bool same_fit(const FitResult& a, const FitResult& b) {
     return a.model.mean == b.model.mean && a.model.basis == b.model.basis && a.assignment.cluster == b.assignment.cluster &&
            a.assignment.weights == b.assignment.weights && a.assignment.error == b.assignment.error &&
@@ -611,8 +780,10 @@ TEST(LocalPca, CheckpointResumesBitIdenticallyAfterEveryIteration) {
     o.clusters = 8, o.components = 2, o.tolerance = 1e-4, o.max_iterations = 6, o.seed = 3;
     o.warm_start_rows = 300, o.warm_start_growth = 2, o.warm_start_max_iterations = 5;
     o.warm_start_residual = 2e-3;  // the subsample stages in fewer dimensions (their own checkpoints)
+    o.reduced_max_iterations = 4, o.candidates = 3;  // and the stage on all rows among candidates (the stage's first model too)
     const FitResult ref = fit_local_pca(d, o);
-    ASSERT_GE(ref.stages.size(), 3u);
+    ASSERT_GE(ref.stages.size(), 4u);
+    ASSERT_GE(ref.stages[ref.stages.size() - 2].iterations, 2);  // a checkpoint within the stage among candidates
     ASSERT_GT(ref.warm_start_dims, 0);
     const std::size_t total = ref.iterations.size() + ref.warm_start_iterations.size();
     ASSERT_GE(total, 6u);

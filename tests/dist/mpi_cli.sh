@@ -152,10 +152,12 @@ compress-subsample)
   # Above 2 x 131072 valid texels the fit seeds and iterates on a subsample first, then on all
   # rows (docs/architecture.md, "Compressing"): 600^2 synthetic texels, about 279000 valid.
   "$SLF" --quiet synth --size 600 --directions parabolic:8 -o big.exr
-  CMP=(compress big.exr --clusters 8 --components 2 --threads 1 --json)
+  # --candidates 3: the stage on all rows in the reduced span reassigns among 3 of the 8 clusters.
+  CMP=(compress big.exr --clusters 8 --components 2 --candidates 3 --threads 1 --json)
   "$SLF" --quiet "${CMP[@]}" -o one.slfc > one.json
   grep -q '"warm_start_iterations": [1-9]' one.json || fail "no subsample stage: $(head -c 300 one.json)"
   grep -q '"warm_start_dims": [1-9]' one.json || fail "the subsample stage was not reduced: $(head -c 300 one.json)"
+  grep -q '"stage": 1' one.json || fail "no reduced stage on all rows: $(head -c 300 one.json)"
   mpi "$NP" "$SLF" --quiet "${CMP[@]}" -o many.slfc > many.json
   cmp one.slfc many.slfc || fail "compression with a subsample stage at $NP ranks differs from one process"
   # Each rank holds only its band of the SLF: with a memory limit below the whole SLF (276 MB as

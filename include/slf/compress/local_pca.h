@@ -98,10 +98,26 @@ struct FitOptions {
     // max_iterations for the full data (e.g. a material swap), the cheap subsample iterations
     // can still run to convergence.
     int warm_start_max_iterations = 0;
-    // Most iterations on all rows after warm-start stages (0: max_iterations). The subsample
-    // stages converge cheaply; on all rows the error then improves by a fraction of a percent
-    // per iteration (bench_compress: 3 iterations end within 1.5% of 17).
+    // Most iterations on all rows in all dimensions after warm-start stages (0: max_iterations;
+    // negative: none, the model of the stages before is only reassigned in all dimensions). The
+    // subsample stages converge cheaply; on all rows the error then improves by a fraction of a
+    // percent per iteration.
     int final_max_iterations = 0;
+    // Most iterations on all rows in the reduced span (see warm_start_residual) between the
+    // subsample stages and the last stage in all dimensions (0: none; also none without a
+    // reduction). Exact in the span as the subsample stages are, and cheaper than an iteration in
+    // all dimensions by about the ratio of the dimensions (the reassignment) and its square (the
+    // scatter): the slow tail of the convergence on all rows runs there, and the last stage then
+    // needs only an iteration or two to fit the bases outside the span.
+    int reduced_max_iterations = 0;
+    // In that stage, each row is reassigned only among its `candidates` clusters of least error
+    // under the stage's first model (found by the exhaustive reassignment that starts the stage):
+    // rows move between neighbouring clusters, and the per-candidate products cost C / candidates
+    // times less than the SGEMM over all clusters. The last stage reassigns exhaustively.
+    // 0: exhaustive there too. At most kMaxCandidates.
+    int candidates = kCandidates;
+    static constexpr int kCandidates = 8;
+    static constexpr std::size_t kMaxCandidates = 32;
     // Coarse-to-fine schedule: after the first warm-start stage, further stages of
     // warm_start_growth times as many rows each (nested: every stage holds the rows of the one
     // before, drawn by continuing the same shuffle), while a stage holds less than half the rows;
@@ -179,7 +195,7 @@ struct Assignment {
 struct FitResult {
     LocalPcaModel model;
     Assignment assignment;
-    std::vector<IterationReport> iterations;  // on all rows
+    std::vector<IterationReport> iterations;  // on all rows (the reduced stage's, then the last stage's)
     std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsamples (if any), all stages
     std::vector<StageReport> stages;                     // the schedule, the last stage on all rows
     int warm_start_dims = 0;  // dimensions of the reduced warm start (0: none, see FitOptions)
@@ -205,6 +221,21 @@ FitResult fit_local_pca(const FitData& data, const FitOptions& options, const It
 Assignment assign_rows(const FitData& data, const LocalPcaModel& model);
 // The same into `out`, reusing its buffers.
 void assign_rows(const FitData& data, const LocalPcaModel& model, Assignment& out);
+// assign_rows, and with `top` (candidates >= 1) also each
+// row's `candidates` clusters of least error, least first: top[r * candidates + i], i <
+// candidates (the first is the row's cluster; with fewer clusters than candidates, or NaN
+// errors, the last slots repeat it). top holds rows x candidates entries.
+void assign_rows_finding(const FitData& data, const LocalPcaModel& model, Assignment& out, std::size_t candidates,
+                         std::uint32_t* top);
+
+// assign_rows restricted to each row's `candidates` clusters top[r * candidates + i] (as
+// assign_rows_finding gives them, for this or another model): the cluster of least error among
+// those (ties: the lower index), its weights and its error as assign_rows computes them. The
+// errors are per-candidate dot products instead of one SGEMM over every cluster: C / candidates
+// times fewer products. The same bits for any thread count.
+void assign_rows_among(const FitData& data, const LocalPcaModel& model, std::size_t candidates, const std::uint32_t* top,
+                       Assignment& out);
+
 // assign_rows with the work shared by the processes of dist::world() (collective; one process:
 // assign_rows): each assigns a run of whole kAssignBlockRows blocks, and every process gets all
 // rows' results, the bits of assign_rows.
