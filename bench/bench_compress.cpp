@@ -113,19 +113,32 @@ nlohmann::json iterations_json(const std::vector<IterationReport>& its) {
 // Floating-point operations of a compression: every reassignment pass (2 n D C(K+1)), every
 // covariance (n D (D + 1), SSYRK's triangle) and the mip levels' passes; eigen-solves, means and
 // the epilogues are left out (small against these).
-double run_gflop(const CompressStats& s, const CompressedSlf& c) {
+// `candidates`: the options' (FitOptions::candidates; 0: the reduced stage on all rows reassigns
+// among all clusters).
+double run_gflop(const CompressStats& s, const CompressedSlf& c, int candidates) {
     const double D = static_cast<double>(s.weighted_dims), N = double(c.clusters) * (c.components + 1);
-    // The reduced warm start: its stages in d dimensions, after a second moment (n D^2) and a
-    // projection (2 n D d) of each subsample stage's rows.
+    // The reduced warm start: its stages in d dimensions, after a second moment (n D^2, the first
+    // subsample) and a projection (2 n D d) of each reduced stage's rows. The reduced stage on all
+    // rows reassigns among `candidates` clusters (L (K + 1) products a row instead of N), and so
+    // does the last stage's one pass after it when it has no iterations.
     const double d = s.warm_start_dims > 0 ? double(s.warm_start_dims) : D;
+    const std::size_t last = s.stages.empty() ? 0 : s.stages.size() - 1;
+    const bool reduced_all = s.warm_start_dims > 0 && s.stages.size() >= 3 && s.stages[last - 1].rows == s.stages[last].rows;
+    const double among = candidates > 0 ? double(std::min(candidates, c.clusters)) * (c.components + 1) : N;
     double flop = 0;
-    auto iteration = [&](const IterationReport& r, double dims) { flop += 2.0 * r.rows * dims * N + double(r.rows) * dims * (dims + 1); };
-    for (const auto& r : s.warm_start_iterations) iteration(r, d);
-    for (const auto& r : s.iterations) iteration(r, D);
-    for (std::size_t i = 0; i < s.stages.size(); ++i) {  // the pass that starts each stage
-        const bool last = i + 1 == s.stages.size();
-        flop += 2.0 * s.stages[i].rows * (last ? D : d) * (i == 0 ? double(c.clusters) : N);
-        if (!last && s.warm_start_dims > 0) flop += double(s.stages[i].rows) * D * (D + 2 * d);
+    auto iteration = [&](const IterationReport& r, double dims, double products) {
+        flop += 2.0 * r.rows * dims * products + double(r.rows) * dims * (dims + 1);
+    };
+    for (const auto& r : s.warm_start_iterations) iteration(r, d, N);
+    for (const auto& r : s.iterations) {
+        const bool in_reduced = reduced_all && static_cast<std::size_t>(r.stage) + 1 == last;
+        iteration(r, in_reduced ? d : D, in_reduced ? among : N);
+    }
+    for (std::size_t i = 0; i < s.stages.size(); ++i) {  // the pass that starts each stage (exhaustive, but the carried one)
+        const bool is_last = i == last, reduced = !is_last && s.warm_start_dims > 0;
+        const bool carried = is_last && reduced_all && s.stages[i].iterations == 0;
+        flop += 2.0 * s.stages[i].rows * (reduced ? d : D) * (i == 0 ? double(c.clusters) : carried ? among : N);
+        if (reduced) flop += double(s.stages[i].rows) * D * ((i == 0 ? D : 0.0) + 2 * d);
     }
     for (std::size_t l = 1; l < c.levels.size(); ++l) {
         std::size_t valid = 0;
@@ -135,7 +148,7 @@ double run_gflop(const CompressStats& s, const CompressedSlf& c) {
     return flop / 1e9;
 }
 
-nlohmann::json stats_json(const CompressStats& s, const CompressedSlf& c) {
+nlohmann::json stats_json(const CompressStats& s, const CompressedSlf& c, int candidates) {
     nlohmann::json stages = nlohmann::json::array();
     for (const auto& st : s.stages) stages.push_back({{"rows", st.rows}, {"iterations", st.iterations}, {"seconds", st.seconds}});
     return {{"seconds_compress", s.seconds_total},
@@ -150,7 +163,7 @@ nlohmann::json stats_json(const CompressStats& s, const CompressedSlf& c) {
             {"seconds_quantise_dilate", s.seconds_quantise},
             {"iterations", iterations_json(s.iterations)},
             {"warm_start_iterations", iterations_json(s.warm_start_iterations)},
-            {"gflop", run_gflop(s, c)}};
+            {"gflop", run_gflop(s, c, candidates)}};
 }
 
 // Compression ratios of `c` (written to `file`) against the raw data `slf`.
@@ -237,8 +250,9 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
     const double t_now = bench::median(now.totals), t_full = bench::median(full_dims.totals), t_before = bench::median(before.totals);
     const double rms_now = bench::median(now.rms), rms_full = bench::median(full_dims.rms), rms_before = bench::median(before.rms);
     const double rms_ratio = rms_now / rms_before;
-    const double gflop = run_gflop(now.first.result.stats, now.first.result.compressed);
-    nlohmann::json breakdown = stats_json(now.first.result.stats, now.first.result.compressed);
+    const int candidates = CompressOptions{}.candidates;
+    const double gflop = run_gflop(now.first.result.stats, now.first.result.compressed, candidates);
+    nlohmann::json breakdown = stats_json(now.first.result.stats, now.first.result.compressed, candidates);
     breakdown["seconds_read"] = read_seconds;
     breakdown["seconds_write"] = now.first.seconds_write;
     breakdown["warm_start_dims"] = now.first.result.stats.warm_start_dims;
@@ -256,14 +270,14 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
          {{"end_to_end_seconds_median", t_full},
           {"relative_rms_median", rms_full},
           {"runs", full_dims.runs},
-          {"breakdown_seed_1", stats_json(full_dims.first.result.stats, full_dims.first.result.compressed)}}},
+          {"breakdown_seed_1", stats_json(full_dims.first.result.stats, full_dims.first.result.compressed, exhaustive.candidates)}}},
         {"previous_schedule",
          {{"end_to_end_seconds_median", t_before},
           {"relative_rms_median", rms_before},
           {"runs", before.runs},
-          {"breakdown_seed_1", stats_json(before.first.result.stats, before.first.result.compressed)},
+          {"breakdown_seed_1", stats_json(before.first.result.stats, before.first.result.compressed, 0)},
           {"quality_seed_1", before.quality_first},
-          {"gflop_seed_1", run_gflop(before.first.result.stats, before.first.result.compressed)}}},
+          {"gflop_seed_1", run_gflop(before.first.result.stats, before.first.result.compressed, 0)}}},
         {"speedup_over_previous", t_before / t_now},
         {"speedup_over_exhaustive", t_full / t_now},
         {"relative_rms_over_previous", rms_ratio},

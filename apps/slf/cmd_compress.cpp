@@ -41,7 +41,8 @@ std::function<int()> setup_compress(CLI::App& sub) {
             final_iterations = std::max(0, CompressOptions::kFinalMaxIterations),
             reduced_iterations = CompressOptions::kReducedMaxIterations, candidates = FitOptions::kCandidates, gutter = 2, map_side = 8, warm_start_growth = 0;
         std::uint64_t seed = 1;
-        std::size_t shard_rows = FitOptions::kShardRows, scatter_bytes = FitOptions::kScatterBytes;
+        std::size_t shard_rows = FitOptions::kShardRows, scatter_bytes = FitOptions::kScatterBytes,
+                    warm_start_rows = CompressOptions::kWarmStartRows;
         double tolerance = 1e-3, warm_start_residual = FitOptions::kWarmStartResidual;
         bool json = false, no_checkpoint = false;
     };
@@ -87,6 +88,9 @@ std::function<int()> setup_compress(CLI::App& sub) {
     sub.add_option("--checkpoint", o->checkpoint,
                    "Fit checkpoint, written after every iteration (default: OUTPUT.ckpt); rerun the same command to resume");
     sub.add_flag("--no-checkpoint", o->no_checkpoint, "Do not write a checkpoint");
+    sub.add_option("--warm-start-rows", o->warm_start_rows,
+                   "Rows of the subsample stage; used above twice as many valid texels (0: no subsample stage)")
+        ->check(CLI::Range(std::size_t(0), std::size_t(1) << 40));
     sub.add_option("--shard-rows", o->shard_rows,
                    "Texels per shard, the unit in which mpirun's ranks share the fit (a multiple of 256; the result "
                    "depends on it, not on the rank count)")
@@ -125,6 +129,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
         if (o->shard_rows % kAssignBlockRows != 0)
             throw Error("--shard-rows", fmt::format("a multiple of {}", kAssignBlockRows), std::to_string(o->shard_rows));
         co.shard_rows = o->shard_rows;
+        co.warm_start_rows = o->warm_start_rows;
         co.scatter_bytes = o->scatter_bytes;
         if (!o->no_checkpoint) co.checkpoint = o->checkpoint.empty() ? o->output + ".ckpt" : o->checkpoint;
         ThreadLimit limit(o->threads);

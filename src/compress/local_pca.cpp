@@ -909,6 +909,9 @@ struct Stage {
     bool all = false;
     bool reduced = false;  // fits in the reduced warm start's span
     bool among = false;    // reassigns among each row's candidates (FitOptions::candidates)
+    // The last stage, of no iterations, after a stage among candidates: its one reassignment, in
+    // all dimensions, is among that stage's candidates too.
+    bool among_carried = false;
     int max_iterations = 0;
 };
 
@@ -1174,8 +1177,9 @@ struct FitCheckpoint {
     std::uint32_t stage = 0;      // the stage to continue; == stage count: the fit is finished
     std::uint32_t iteration = 0;  // iterations of that stage already done
     LocalPcaModel model;
-    // Within a stage that reassigns among candidates (Stage::among, iteration > 0): the stage's
-    // first model, from which the candidates follow.
+    // Within a stage that reassigns among candidates (Stage::among, iteration > 0), or at the
+    // start of the last stage that reassigns among its candidates (Stage::among_carried): that
+    // stage's first model, from which the candidates follow (in that stage's dimensions).
     std::optional<LocalPcaModel> stage_model;
     std::vector<IterationReport> reports;  // every finished iteration, all stages, in order
 };
@@ -1208,7 +1212,6 @@ void write_fit_checkpoint(const std::filesystem::path& path, const FitCheckpoint
     out.append(reinterpret_cast<const char*>(c.model.mean.data()), c.model.mean.size() * 4);
     out.append(reinterpret_cast<const char*>(c.model.basis.data()), c.model.basis.size() * 4);
     if (c.stage_model) {
-        SLF_CHECK(c.stage_model->mean.size() == c.model.mean.size() && c.stage_model->basis.size() == c.model.basis.size());
         out.append(reinterpret_cast<const char*>(c.stage_model->mean.data()), c.stage_model->mean.size() * 4);
         out.append(reinterpret_cast<const char*>(c.stage_model->basis.data()), c.stage_model->basis.size() * 4);
     }
@@ -1282,13 +1285,15 @@ std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& pa
         return discard("damaged");
     const std::size_t dims = stage_dims[c.stage];
     if (di != static_cast<std::int32_t>(dims)) return discard("is for other data or settings");
-    const bool with_stage_model = c.stage < stage_count && stages[c.stage].among && c.iteration > 0;
-    if (size != fixed_bytes(dims) + (with_stage_model ? model_bytes(dims) : 0) + std::uintmax_t(count) * kReportBytes)
+    const bool with_stage_model =
+        c.stage < stage_count && ((stages[c.stage].among && c.iteration > 0) || (stages[c.stage].among_carried && c.stage > 0));
+    const std::size_t stage_model_dims = with_stage_model && stages[c.stage].among_carried ? stage_dims[c.stage - 1] : dims;
+    if (size != fixed_bytes(dims) + (with_stage_model ? model_bytes(stage_model_dims) : 0) + std::uintmax_t(count) * kReportBytes)
         return discard("damaged");
-    auto get_model = [&](LocalPcaModel& m) {
-        m.clusters = clusters, m.components = components, m.dims = static_cast<int>(dims);
-        m.mean.resize(static_cast<std::size_t>(clusters) * dims);
-        m.basis.resize(static_cast<std::size_t>(clusters) * components * dims);
+    auto get_model = [&](LocalPcaModel& m, std::size_t model_dims) {
+        m.clusters = clusters, m.components = components, m.dims = static_cast<int>(model_dims);
+        m.mean.resize(static_cast<std::size_t>(clusters) * model_dims);
+        m.basis.resize(static_cast<std::size_t>(clusters) * components * model_dims);
         std::memcpy(m.mean.data(), bytes.data() + at, m.mean.size() * 4);
         at += m.mean.size() * 4;
         std::memcpy(m.basis.data(), bytes.data() + at, m.basis.size() * 4);
@@ -1299,8 +1304,8 @@ std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& pa
             if (!std::isfinite(v)) return false;
         return true;
     };
-    if (!get_model(c.model)) return discard("damaged");
-    if (with_stage_model && !get_model(c.stage_model.emplace())) return discard("damaged");
+    if (!get_model(c.model, dims)) return discard("damaged");
+    if (with_stage_model && !get_model(c.stage_model.emplace(), stage_model_dims)) return discard("damaged");
     c.reports.resize(count);
     for (auto& r : c.reports) {
         std::int32_t it = 0, st = 0;
@@ -1415,6 +1420,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
     if (reduction.dims == 0)
         stages.erase(std::remove_if(stages.begin(), stages.end(), [](const Stage& s) { return s.all && s.reduced; }), stages.end());
     for (std::size_t s = 0; s + 1 < stages.size(); ++s) stages[s].reduced = reduction.dims > 0;
+    if (stages.size() >= 2 && stages[stages.size() - 2].among && stages.back().max_iterations == 0) stages.back().among_carried = true;
     result.stages.resize(stages.size());
     std::vector<std::size_t> stage_dims(stages.size() + 1, dims);
     for (std::size_t s = 0; s < stages.size(); ++s)
@@ -1439,13 +1445,14 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         c.stage = stage;
         c.iteration = iteration;
         c.model = model;
-        if (stage < stages.size() && stages[stage].among && iteration > 0) c.stage_model = stage_model;
+        if (stage < stages.size() && ((stages[stage].among && iteration > 0) || stages[stage].among_carried)) c.stage_model = stage_model;
         c.reports = reports;
         write_fit_checkpoint(options.checkpoint, c);
         result.seconds_checkpoint += seconds_since(t0);
     };
 
     FitState state;
+    std::vector<std::uint32_t> carried_top;  // a stage among candidates' candidates, for the last stage (among_carried)
     std::size_t first_stage = 0;
     int first_iteration = 0;
     if (resume) {
@@ -1494,13 +1501,28 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
         // A reduced stage on all rows reassigns each row among its `candidates` clusters of least
         // error under the stage's first model (FitOptions::candidates), found by the exhaustive
         // reassignment that starts the stage.
-        const std::size_t candidates = stage.among ? std::min<std::size_t>(static_cast<std::size_t>(options.candidates), static_cast<std::size_t>(C)) : 0;
+        // The last stage after it (of no iterations) reassigns among the same candidates.
+        const std::size_t candidates = stage.among || stage.among_carried
+                                           ? std::min<std::size_t>(static_cast<std::size_t>(options.candidates), static_cast<std::size_t>(C))
+                                           : 0;
         std::optional<LocalPcaModel> stage_model;  // the model the candidates follow from (checkpoints)
-        std::vector<std::uint32_t> top(candidates * mine.rows.size());
+        std::vector<std::uint32_t> top;
+        if (stage.among_carried && !(s == first_stage && resume)) top.swap(carried_top);
+        top.resize(candidates * mine.rows.size());
         std::uint32_t* const find = candidates > 0 ? top.data() : nullptr;
         const std::uint32_t* const among = candidates > 0 ? top.data() : nullptr;
         int iteration0 = 0;
-        if (s == first_stage && resume) {
+        if (stage.among_carried) {
+            if (s == first_stage && resume) {  // the candidates again, from the stage before's first model on its rows
+                SLF_CHECK(resume->stage_model.has_value(), "local PCA: a checkpoint without the previous stage's first model");
+                stage_model = resume->stage_model;
+                const std::unique_ptr<StageData> rows = reduced_rows(d_local, reduction);
+                Assignment found;
+                assign_local(rows->fit, *stage_model, found, candidates, find);
+            }
+            assign_local(mine, state.model, state.current, candidates, nullptr, among);
+            state.prev_error = state.current.total_error;
+        } else if (s == first_stage && resume) {
             iteration0 = first_iteration;
             if (candidates > 0 && iteration0 > 0) {  // the candidates of the stage's first model, then the model's assignment among them
                 SLF_CHECK(resume->stage_model.has_value(), "local PCA: a checkpoint without the stage's first model");
@@ -1617,7 +1639,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             ++result.stages[s].iterations;
             // The reduced stages' model, in all dimensions for the stage on all rows.
             if (stage_done && reduced && stage_dims[s + 1] != stage_dims_now) state.model = lifted(state.model, reduction, dims);
-            if (stage_done) save(static_cast<std::uint32_t>(s + 1), 0, state.model, std::nullopt);
+            if (stage_done) save(static_cast<std::uint32_t>(s + 1), 0, state.model, stage_model);
             else save(static_cast<std::uint32_t>(s), static_cast<std::uint32_t>(it), state.model, stage_model);
             if (on_iteration) {
                 IterationReport tagged = rep;
@@ -1625,6 +1647,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 on_iteration(tagged);
             }
         }
+        if (stage.among) carried_top = std::move(top);
         result.stages[s].rows = sn;
         result.stages[s].seconds += seconds_since(t_stage);
     }

@@ -237,6 +237,8 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
          "out.slfc"},
         {"compress {D}/good.exr -o {O} --shard-rows 300 --no-checkpoint", {"--shard-rows", "a multiple of 256", "300"}, "out.slfc"},
         {"compress {D}/good.exr -o {O} --warm-start-growth 65 --no-checkpoint", {"--warm-start-growth", "65"}, "out.slfc"},
+        {"compress {D}/good.exr -o {O} --candidates 33 --no-checkpoint", {"--candidates", "33"}, "out.slfc"},
+        {"compress {D}/good.exr -o {O} --reduced-iterations -1 --no-checkpoint", {"--reduced-iterations", "-1"}, "out.slfc"},
         {"--max-memory 1M compress {D}/good.exr -o {O} --no-checkpoint",
          {"within the memory limit", "--max-memory", "--map-side 8"}, "out.slfc"},
         {"--max-memory 100K generate {D}/good.exr --btf {D}/good.btf.exr -o {O}",

@@ -714,8 +714,8 @@ TEST(LocalPca, StableFractionStopsAStage) {
 // The stage on all rows in the reduced span, each row reassigned among its candidates: between
 // the subsample stage and the last, its errors (in all dimensions) never rise, it ends within 1%
 // of the same stage reassigning among all clusters, and its result does not depend on the thread
-// count. Without final iterations (negative), the result is the exhaustive reassignment in all
-// dimensions of the lifted model; with them, the last stage lowers the error further.
+// count. Without final iterations (negative), the result is the lifted model's reassignment in
+// all dimensions among the same candidates; with them, the last stage lowers the error further.
 TEST(LocalPca, ReducedStageOnAllRowsAmongCandidates) {
     SurfaceLightField slf = SynthObject().make_slf(96, 96, DirectionSet::parabolic(8));
     const FitData d = fit_data_of(slf);
@@ -732,12 +732,16 @@ TEST(LocalPca, ReducedStageOnAllRowsAmongCandidates) {
     EXPECT_EQ(r.stages[2].iterations, 0);
     ASSERT_EQ(r.iterations.size(), static_cast<std::size_t>(r.stages[1].iterations));  // the reduced stage's: on all rows
     for (std::size_t i = 0; i + 1 < r.iterations.size(); ++i) EXPECT_LE(r.iterations[i + 1].error, r.iterations[i].error) << i;
-    // The result: the lifted model's exhaustive reassignment in all dimensions.
-    const Assignment again = assign_rows(d, r.model);
-    EXPECT_TRUE(again.cluster == r.assignment.cluster && again.weights == r.assignment.weights && again.error == r.assignment.error);
-    // Its error in all dimensions: that of the reduced stage's last model, up to the rows whose
-    // best cluster lay outside their candidates (reassigned now: lower).
-    EXPECT_LE(r.assignment.total_error, r.iterations.back().error * (1 + 1e-6));
+    // The result: the lifted model's reassignment in all dimensions among the same candidates,
+    // whose error is the reduced stage's last (the same clusters and weights; float round-off);
+    // reassigning among all clusters moves few rows and lowers the error a little.
+    EXPECT_NEAR(r.assignment.total_error, r.iterations.back().error, 1e-5 * r.iterations.back().error);
+    const Assignment exhaustive_end = assign_rows(d, r.model);
+    std::size_t same = 0;
+    for (std::size_t i = 0; i < d.rows.size(); ++i) same += exhaustive_end.cluster[i] == r.assignment.cluster[i];
+    EXPECT_GE(same, d.rows.size() - d.rows.size() / 50);
+    EXPECT_LE(exhaustive_end.total_error, r.assignment.total_error * (1 + 1e-6));
+    EXPECT_GT(exhaustive_end.total_error, 0.99 * r.assignment.total_error);
     {
         ThreadLimit one(1);
         const FitResult one_thread = fit_local_pca(d, o);
@@ -771,7 +775,10 @@ struct Interrupted {};
 // A fit interrupted after any iteration (the callback throws, as a kill would stop it) and
 // rerun with the same checkpoint gives a bit-identical result, through every stage change;
 // a finished fit's checkpoint resumes to the same result without iterating.
-TEST(LocalPca, CheckpointResumesBitIdenticallyAfterEveryIteration) {
+// final_iterations < 0: the last stage only reassigns among the reduced stage's candidates
+// (its checkpoint holds that stage's first model).
+void expect_bit_identical_resumes(int final_iterations) {
+    SCOPED_TRACE(final_iterations);
     SurfaceLightField slf = SynthObject().make_slf(48, 48, DirectionSet::parabolic(8));
     const FitData d = fit_data_of(slf);
     const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("slfkit-ckpt-" + std::to_string(::getpid()));
@@ -780,10 +787,11 @@ TEST(LocalPca, CheckpointResumesBitIdenticallyAfterEveryIteration) {
     o.clusters = 8, o.components = 2, o.tolerance = 1e-4, o.max_iterations = 6, o.seed = 3;
     o.warm_start_rows = 300, o.warm_start_growth = 2, o.warm_start_max_iterations = 5;
     o.warm_start_residual = 2e-3;  // the subsample stages in fewer dimensions (their own checkpoints)
-    o.reduced_max_iterations = 4, o.candidates = 3;  // and the stage on all rows among candidates (the stage's first model too)
+    o.reduced_max_iterations = 4, o.candidates = 3, o.final_max_iterations = final_iterations;  // and the stage on all rows among candidates (the stage's first model too)
     const FitResult ref = fit_local_pca(d, o);
     ASSERT_GE(ref.stages.size(), 4u);
-    ASSERT_GE(ref.stages[ref.stages.size() - 2].iterations, 2);  // a checkpoint within the stage among candidates
+    ASSERT_GE(ref.stages[ref.stages.size() - 2].iterations, 2);
+    EXPECT_EQ(ref.stages.back().iterations == 0, final_iterations < 0);  // a checkpoint within the stage among candidates
     ASSERT_GT(ref.warm_start_dims, 0);
     const std::size_t total = ref.iterations.size() + ref.warm_start_iterations.size();
     ASSERT_GE(total, 6u);
@@ -812,6 +820,11 @@ TEST(LocalPca, CheckpointResumesBitIdenticallyAfterEveryIteration) {
     remove_fit_checkpoint(o.checkpoint);
     EXPECT_FALSE(std::filesystem::exists(o.checkpoint));
     std::filesystem::remove_all(dir);
+}
+
+TEST(LocalPca, CheckpointResumesBitIdenticallyAfterEveryIteration) {
+    expect_bit_identical_resumes(0);
+    expect_bit_identical_resumes(-1);
 }
 
 // A checkpoint for other options, a damaged or a truncated one is ignored (and replaced).
