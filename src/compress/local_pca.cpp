@@ -177,12 +177,13 @@ inline float lanes_total(const V8& a) { return ((a[0] + a[1]) + (a[2] + a[3])) +
 
 // Among the clusters cand[0..count) (each `vectors` = K + 1 rows of `padded` floats, a multiple
 // of 8, in `packed`: the centred mean, then the basis), the one of least error for the centred
-// row x (padded alike), as cluster_errors computes it from the products x . m: ties go to the
-// lower cluster index. Its K + 1 products go to best_q; q is scratch of K + 1 floats.
+// row x (padded alike), as cluster_errors computes it from the products x . m (basis_dot_mean
+// [k C + c], CentredModel's): ties go to the lower cluster index. Its K + 1 products go to best_q;
+// q is scratch of K + 1 floats.
 SLF_SIMD_CLONES
 std::uint32_t least_among(const float* __restrict x, const float* __restrict packed, const std::uint32_t* __restrict cand,
                           std::size_t count, std::size_t vectors, std::size_t padded, const float* __restrict mean_norm,
-                          const float* __restrict basis_dot_mean, float* __restrict q, float* __restrict best_q) {
+                          const float* __restrict basis_dot_mean, std::size_t C, float* __restrict q, float* __restrict best_q) {
     const std::size_t K = vectors - 1;
     std::uint32_t best = cand[0];
     float best_e = 0;
@@ -215,9 +216,8 @@ std::uint32_t least_among(const float* __restrict x, const float* __restrict pac
             q[v] = lanes_total(a);
         }
         float e = mean_norm[c] - 2.0f * q[0];
-        const float* bm = basis_dot_mean + std::size_t{c} * K;
         for (std::size_t k = 0; k < K; ++k) {
-            const float w = q[k + 1] - bm[k];
+            const float w = q[k + 1] - basis_dot_mean[k * C + c];
             e -= w * w;
         }
         if (i == 0 || e < best_e || (e == best_e && c < best)) {
@@ -228,16 +228,54 @@ std::uint32_t least_among(const float* __restrict x, const float* __restrict pac
     return best;
 }
 
-// The mean of the cluster means: assignments work in coordinates centred on it, so that their
-// products are of small numbers and the error formula loses less to cancellation.
-std::vector<float> means_centre(const LocalPcaModel& model) {
-    const std::size_t dims = static_cast<std::size_t>(model.dims);
+// A model in coordinates centred on the mean of its cluster means, the terms every reassignment
+// needs: its products are then of small numbers and the error formula loses less to
+// cancellation.
+struct CentredModel {
+    std::vector<float> centre;          // the mean of the cluster means
+    std::vector<float> mean;            // mu_c - centre, row per cluster
+    std::vector<float> mean_norm;       // ||mu_c - centre||^2
+    std::vector<float> basis_dot_mean;  // [k C + c] = b_ck . (mu_c - centre)
+};
+
+CentredModel centred(const LocalPcaModel& model) {
+    const std::size_t dims = static_cast<std::size_t>(model.dims), C = static_cast<std::size_t>(model.clusters),
+                      K = static_cast<std::size_t>(model.components);
+    CentredModel out;
     std::vector<double> acc(dims, 0.0);
-    for (int c = 0; c < model.clusters; ++c)
-        for (std::size_t j = 0; j < dims; ++j) acc[j] += model.mean_of(c)[j];
-    std::vector<float> centre(dims);
-    for (std::size_t j = 0; j < dims; ++j) centre[j] = static_cast<float>(acc[j] / model.clusters);
-    return centre;
+    for (std::size_t c = 0; c < C; ++c)
+        for (std::size_t j = 0; j < dims; ++j) acc[j] += model.mean_of(static_cast<int>(c))[j];
+    out.centre.resize(dims);
+    for (std::size_t j = 0; j < dims; ++j) out.centre[j] = static_cast<float>(acc[j] / static_cast<double>(C));
+    out.mean.resize(C * dims);
+    out.mean_norm.resize(C);
+    out.basis_dot_mean.resize(K * C);
+    for (std::size_t c = 0; c < C; ++c) {
+        float* mc = out.mean.data() + c * dims;
+        double nn = 0;
+        for (std::size_t j = 0; j < dims; ++j) {
+            mc[j] = model.mean_of(static_cast<int>(c))[j] - out.centre[j];
+            nn += double(mc[j]) * mc[j];
+        }
+        out.mean_norm[c] = static_cast<float>(nn);
+        for (std::size_t k = 0; k < K; ++k) {
+            const float* bk = model.basis_of(static_cast<int>(c), static_cast<int>(k));
+            double dot = 0;
+            for (std::size_t j = 0; j < dims; ++j) dot += double(bk[j]) * mc[j];
+            out.basis_dot_mean[k * C + c] = static_cast<float>(dot);
+        }
+    }
+    return out;
+}
+
+// Sizes `a` for n rows of K weights each, total 0; returns the rows' kAssignBlockRows blocks'
+// error sums, zero (added in block order at the end).
+std::vector<double> sized_for(Assignment& a, std::size_t n, std::size_t K) {
+    a.cluster.resize(n);
+    a.weights.resize(n * K);
+    a.error.resize(n);
+    a.total_error = 0;
+    return std::vector<double>((n + kAssignBlockRows - 1) / kAssignBlockRows, 0.0);
 }
 
 // The `count` clusters of least e (ties: the lower index), least first, into `top`; slots that
@@ -274,41 +312,24 @@ void assign_rows_finding(const FitData& d, const LocalPcaModel& model, Assignmen
     const int C = model.clusters, K = model.components;
     const std::size_t cols = static_cast<std::size_t>(C) * (K + 1);
 
-    // Centre everything on the mean of the cluster means (means_centre).
-    const std::vector<float> centre = means_centre(model);
+    // Centre everything on the mean of the cluster means (CentredModel).
+    const CentredModel cm = centred(model);
+    const std::vector<float>&centre = cm.centre, &centred_mean = cm.mean, &mean_norm = cm.mean_norm,
+                             &basis_dot_mean = cm.basis_dot_mean;
     // M (dims x C(K+1), row-major), component-major columns: column c = mu_c - centre and
     // column (k+1) C + c = b_ck, so that the error of every cluster is a contiguous loop over c.
     const std::size_t Cs = static_cast<std::size_t>(C), Ks = static_cast<std::size_t>(K);
     std::vector<float> m(dims * cols);
-    std::vector<float> centred_mean(Cs * dims);  // mu_c - centre, row per cluster
-    std::vector<float> mean_norm(Cs);            // ||mu_c - centre||^2
-    std::vector<float> basis_dot_mean(Ks * Cs);  // [k C + c] = b_ck . (mu_c - centre)
     for (std::size_t c = 0; c < Cs; ++c) {
-        double nn = 0;
-        for (std::size_t j = 0; j < dims; ++j) {
-            const float v = model.mean_of(static_cast<int>(c))[j] - centre[j];
-            centred_mean[c * dims + j] = v;
-            m[j * cols + c] = v;
-            nn += double(v) * v;
-        }
-        mean_norm[c] = static_cast<float>(nn);
+        for (std::size_t j = 0; j < dims; ++j) m[j * cols + c] = centred_mean[c * dims + j];
         for (std::size_t k = 0; k < Ks; ++k) {
             const float* bk = model.basis_of(static_cast<int>(c), static_cast<int>(k));
-            double dot = 0;
-            for (std::size_t j = 0; j < dims; ++j) {
-                m[j * cols + (k + 1) * Cs + c] = bk[j];
-                dot += double(bk[j]) * centred_mean[c * dims + j];
-            }
-            basis_dot_mean[k * Cs + c] = static_cast<float>(dot);
+            for (std::size_t j = 0; j < dims; ++j) m[j * cols + (k + 1) * Cs + c] = bk[j];
         }
     }
 
-    a.cluster.resize(n);
-    a.weights.resize(n * Ks);
-    a.error.resize(n);
-    a.total_error = 0;
-    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
-    std::vector<double> block_error(blocks, 0.0);
+    std::vector<double> block_error = sized_for(a, n, Ks);
+    const std::size_t blocks = block_error.size();
     parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
         thread_local std::vector<float> xb, p, e, resid, least;
         xb.resize(kAssignBlockRows * dims);
@@ -353,34 +374,17 @@ void assign_rows_among(const FitData& d, const LocalPcaModel& model, std::size_t
     SLF_CHECK(static_cast<std::size_t>(model.dims) == dims && model.clusters >= 1 && model.components >= 0 && candidates >= 1);
     const std::size_t Cs = static_cast<std::size_t>(model.clusters), Ks = static_cast<std::size_t>(model.components);
     const std::size_t padded = (dims + 7) / 8 * 8, vectors = Ks + 1;
-    const std::vector<float> centre = means_centre(model);
+    const CentredModel cm = centred(model);
+    const std::vector<float>&centre = cm.centre, &centred_mean = cm.mean;
     // Per cluster: the centred mean and the K basis vectors, zero-padded rows of `padded` floats.
-    std::vector<float> packed(Cs * vectors * padded, 0.0f), centred_mean(Cs * dims), mean_norm(Cs), basis_dot_mean(Cs * Ks);
+    std::vector<float> packed(Cs * vectors * padded, 0.0f);
     for (std::size_t c = 0; c < Cs; ++c) {
         float* pc = packed.data() + c * vectors * padded;
-        double nn = 0;
-        for (std::size_t j = 0; j < dims; ++j) {
-            const float v = model.mean_of(static_cast<int>(c))[j] - centre[j];
-            centred_mean[c * dims + j] = pc[j] = v;
-            nn += double(v) * v;
-        }
-        mean_norm[c] = static_cast<float>(nn);
-        for (std::size_t k = 0; k < Ks; ++k) {
-            const float* bk = model.basis_of(static_cast<int>(c), static_cast<int>(k));
-            double dot = 0;
-            for (std::size_t j = 0; j < dims; ++j) {
-                pc[(k + 1) * padded + j] = bk[j];
-                dot += double(bk[j]) * centred_mean[c * dims + j];
-            }
-            basis_dot_mean[c * Ks + k] = static_cast<float>(dot);
-        }
+        std::copy_n(centred_mean.data() + c * dims, dims, pc);
+        for (std::size_t k = 0; k < Ks; ++k) std::copy_n(model.basis_of(static_cast<int>(c), static_cast<int>(k)), dims, pc + (k + 1) * padded);
     }
-    a.cluster.resize(n);
-    a.weights.resize(n * Ks);
-    a.error.resize(n);
-    a.total_error = 0;
-    const std::size_t blocks = (n + kAssignBlockRows - 1) / kAssignBlockRows;
-    std::vector<double> block_error(blocks, 0.0);
+    std::vector<double> block_error = sized_for(a, n, Ks);
+    const std::size_t blocks = block_error.size();
     parallel_for(blocks, 1, [&](std::size_t b0, std::size_t b1) {
         std::vector<float> x(padded, 0.0f), q(vectors), best_q(vectors), resid(dims);
         for (std::size_t b = b0; b < b1; ++b) {
@@ -389,9 +393,9 @@ void assign_rows_among(const FitData& d, const LocalPcaModel& model, std::size_t
             for (std::size_t r = r0; r < r1; ++r) {
                 gather_row(d, r, centre.data(), x.data());
                 const std::uint32_t best = least_among(x.data(), packed.data(), top + r * candidates, candidates, vectors, padded,
-                                                       mean_norm.data(), basis_dot_mean.data(), q.data(), best_q.data());
+                                                       cm.mean_norm.data(), cm.basis_dot_mean.data(), Cs, q.data(), best_q.data());
                 float* w = a.weights.data() + r * Ks;
-                for (std::size_t k = 0; k < Ks; ++k) w[k] = best_q[k + 1] - basis_dot_mean[best * Ks + k];
+                for (std::size_t k = 0; k < Ks; ++k) w[k] = best_q[k + 1] - cm.basis_dot_mean[k * Cs + best];
                 const double err = residual_energy(x.data(), centred_mean.data() + best * dims, model.basis_of(static_cast<int>(best), 0), w,
                                                    dims, Ks, resid.data());
                 a.cluster[r] = best;

@@ -202,14 +202,8 @@ TEST(LocalPca, GlobalPcaEqualsReference) {
     EXPECT_EQ(r.iterations.size(), 1u);  // nothing can move with one cluster
 }
 
-// The reassignment against a naive double-precision reference: each row's cluster minimises its
-// reconstruction error (a repeated cluster's copies are equal to round-off: any of them), and the
-// reported error and weights are the chosen cluster's. 37 clusters and 13 dimensions leave tails
-// after the eight-wide loops of the epilogue.
-TEST(LocalPca, AssignmentMatchesANaiveReference) {
-    const int C = 37, K = 2;
-    const std::size_t dims = 13, n = 900;
-    std::mt19937 rng(21);
+// C clusters of random means (spread 4) and random orthonormal K-dimensional bases.
+LocalPcaModel random_model(int C, int K, std::size_t dims, std::mt19937& rng) {
     std::normal_distribution<double> g(0.0, 1.0);
     LocalPcaModel model;
     model.clusters = C, model.components = K, model.dims = static_cast<int>(dims);
@@ -223,6 +217,19 @@ TEST(LocalPca, AssignmentMatchesANaiveReference) {
         for (int k = 0; k < K; ++k)
             for (std::size_t j = 0; j < dims; ++j) model.basis[(c * K + k) * dims + j] = static_cast<float>(b(Eigen::Index(j), k));
     }
+    return model;
+}
+
+// The reassignment against a naive double-precision reference: each row's cluster minimises its
+// reconstruction error (a repeated cluster's copies are equal to round-off: any of them), and the
+// reported error and weights are the chosen cluster's. 37 clusters and 13 dimensions leave tails
+// after the eight-wide loops of the epilogue.
+TEST(LocalPca, AssignmentMatchesANaiveReference) {
+    const int C = 37, K = 2;
+    const std::size_t dims = 13, n = 900;
+    std::mt19937 rng(21);
+    std::normal_distribution<double> g(0.0, 1.0);
+    LocalPcaModel model = random_model(C, K, dims, rng);
     // Clusters 20 and 36 repeat cluster 5, cluster 33 repeats 30 (in the search's tail).
     auto copy_cluster = [&](int from, int to) {
         std::copy_n(model.mean_of(from), dims, model.mean.begin() + to * dims);
@@ -288,22 +295,7 @@ TEST(LocalPca, ReassignmentAmongCandidatesMatchesANaiveReference) {
     const std::size_t dims = 13, n = 900, L = 5;
     std::mt19937 rng(23);
     std::normal_distribution<double> g(0.0, 1.0);
-    auto random_model = [&] {
-        LocalPcaModel model;
-        model.clusters = C, model.components = K, model.dims = static_cast<int>(dims);
-        model.mean.resize(std::size_t(C) * dims);
-        model.basis.resize(std::size_t(C) * K * dims);
-        for (int c = 0; c < C; ++c) {
-            for (std::size_t j = 0; j < dims; ++j) model.mean[c * dims + j] = static_cast<float>(4.0 * g(rng));
-            Eigen::MatrixXd b(static_cast<Eigen::Index>(dims), K);
-            for (Eigen::Index i = 0; i < b.size(); ++i) b.data()[i] = g(rng);
-            b = Eigen::HouseholderQR<Eigen::MatrixXd>(b).householderQ() * Eigen::MatrixXd::Identity(b.rows(), K);
-            for (int k = 0; k < K; ++k)
-                for (std::size_t j = 0; j < dims; ++j) model.basis[(c * K + k) * dims + j] = static_cast<float>(b(Eigen::Index(j), k));
-        }
-        return model;
-    };
-    const LocalPcaModel model = random_model();
+    const LocalPcaModel model = random_model(C, K, dims, rng);
     // The second model: the first moved a little (the next iteration's).
     LocalPcaModel moved = model;
     for (auto& v : moved.mean) v += static_cast<float>(0.3 * g(rng));
