@@ -32,12 +32,13 @@ struct CompressOptions {
     int levels = 0;         // spatial mip levels; 0: down to 1 x 1
     int gutter_rings = 2;   // rings of dilation per level (0: none)
     std::size_t seed_rows = 0;  // see FitOptions
-    // The schedule (see FitOptions): above 2 x warm_start_rows (131072) valid texels, seeding and up to
+    // The schedule (see FitOptions): above 2 x warm_start_rows valid texels, seeding and up to
     // warm_start_max_iterations iterations on a warm_start_rows subsample in the reduced span
     // (warm_start_residual), up to reduced_max_iterations on all texels in that span, each texel
     // reassigned among its `candidates` nearest clusters (to `tolerance`), then
     // final_max_iterations in all dimensions (negative: none, only the reassignment in all
-    // dimensions that gives the weights); smaller inputs: up to max_iterations on all texels.
+    // dimensions, among the same candidates, that gives the clusters and weights); smaller
+    // inputs: up to max_iterations on all texels.
     // Before issue 15: 30 iterations on the subsample in all dimensions, then up to 30 on all
     // texels (22 at paper scale; bench_compress reports both schedules).
     std::size_t warm_start_rows = kWarmStartRows;  // 0: off
