@@ -1048,19 +1048,6 @@ std::unique_ptr<StageData> reduced_rows(const FitData& view, const Reduction& re
     return out;
 }
 
-// Rows of D values (contiguous) in the reduced coordinates, G x each.
-std::vector<float> projected(const std::vector<float>& rows, const Reduction& red) {
-    const std::size_t d = static_cast<std::size_t>(red.dims), D = red.basis.size() / d, n = rows.size() / D;
-    std::vector<float> out(n * d);
-    for (std::size_t r = 0; r < n; ++r)
-        for (std::size_t j = 0; j < d; ++j) {
-            double acc = 0;
-            for (std::size_t i = 0; i < D; ++i) acc += double(red.basis[j * D + i]) * rows[r * D + i];
-            out[r * d + j] = static_cast<float>(acc);
-        }
-    return out;
-}
-
 // A model of the reduced coordinates as the same model in all D dimensions: mean G^T mu and
 // bases G^T b (still orthonormal: G's rows are).
 LocalPcaModel lifted(const LocalPcaModel& m, const Reduction& red, std::size_t D) {
@@ -1588,7 +1575,7 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
             rep.seconds_fit = seconds_since(t0);
             // Empty clusters: re-seed each at a distinct row of largest current error. Not among
             // candidates (no row would have the new seed among its own): such a cluster keeps its
-            // model, and the next stage's exhaustive reassignment re-seeds it if it stays empty.
+            // model, unused unless a later stage's iterations in all dimensions re-seed it.
             std::vector<int> empty;
             for (int c = 0; c < C && candidates == 0; ++c)
                 if (count[static_cast<std::size_t>(c)] == 0) empty.push_back(c);
@@ -1597,8 +1584,10 @@ FitResult fit_local_pca(const FitData& d, const FitOptions& options, const Itera
                 // Their values, fetched in row order (sharded data: from the processes holding them).
                 std::vector<std::uint32_t> ascending(by_error.begin(), by_error.end());
                 std::sort(ascending.begin(), ascending.end());
-                std::vector<float> values = fetch_rows(view, ascending, view_shards);
-                if (view.dims() != stage_dims_now) values = projected(values, reduction);
+                // (A reduced stage on all rows: its view is in all dimensions, the rows projected as its own.)
+                const std::vector<float> values = view.dims() == stage_dims_now
+                                                      ? fetch_rows(view, ascending, view_shards)
+                                                      : reduced_rows(picked_data(view, ascending, view_shards)->fit, reduction)->values;
                 const std::size_t sd = stage_dims_now;
                 for (std::size_t i = 0; i < by_error.size(); ++i) {
                     const int c = empty[i];
