@@ -2,10 +2,11 @@
 // bilinear, trilinear; MSAA 1 and 4) against the plain diffuse-texture shader on the same mesh,
 // with the same back-face culling (the mesh is closed) and the same mip filter, at 1920 x 1080.
 // Frames are pipelined as in `slf view`: a batch of frames is issued with no glFinish between
-// them and timed over wall time up to one glFinish at its end (ms per frame = batch time /
-// frames); GL_TIME_ELAPSED queries are reported beside it (on llvmpipe they time the rasteriser
-// threads only). The target ratio is the median of kRounds paired batches (diffuse, then SLF,
-// in one run). The targets are read off texel shading (the default).
+// them, each frame ended with a glFlush as a buffer swap ends it, and timed over wall time up to
+// one glFinish at its end (ms per frame = batch time / frames); GL_TIME_ELAPSED queries are
+// reported beside it (on llvmpipe they time the rasteriser threads only). The target ratio is
+// the median of kRounds paired batches (diffuse, then SLF, in one run; the same without the
+// flush per frame reported beside). The targets are read off texel shading (the default).
 //
 // The SLF: 1024 x 1024 texels, 128 clusters x 4 components, 11 levels. To keep set-up time
 // small on the benchmark machine it is built from a real local-PCA compression (8 iterations)
@@ -87,11 +88,18 @@ double median(std::vector<double> v) {
     return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
-// One pipelined batch: frames issued back to back, one glFinish at the end.
-double batch_ms(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam, int frames = kBatch) {
+// One pipelined batch: frames issued back to back, each ended with a glFlush as a buffer swap
+// ends a frame of `slf view` (a swap flushes; it does not wait), one glFinish at the end. On
+// llvmpipe a flush closes the frame's scene, so that it is rasterised while the next is binned;
+// without it the frames of a batch pile into the same scenes (flush = false: reported beside).
+double batch_ms(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam, int frames = kBatch,
+                bool flush = true) {
     glFinish();
     const double t0 = bench::now_seconds();
-    for (int i = 0; i < frames; ++i) r.render(mesh, m, cam);
+    for (int i = 0; i < frames; ++i) {
+        r.render(mesh, m, cam);
+        if (flush) glFlush();
+    }
     glFinish();
     return (bench::now_seconds() - t0) * 1e3 / frames;
 }
@@ -129,7 +137,7 @@ nlohmann::json to_json(const Timing& t) {
 
 nlohmann::json to_json(const SlfMaterial::TexelPassStats& s) {
     return {{"tiles_shaded", s.tiles_shaded}, {"tiles_total", s.tiles_total}, {"texels_shaded", s.texels_shaded},
-            {"texels_total", s.texels_total}, {"texel_fraction", static_cast<double>(s.texels_shaded) / static_cast<double>(s.texels_total)}};
+            {"texels_total", s.texels_total}, {"dispatches", s.dispatches}, {"texel_fraction", static_cast<double>(s.texels_shaded) / static_cast<double>(s.texels_total)}};
 }
 
 }  // namespace
@@ -175,10 +183,12 @@ private:
 // order before issue 15's fix); two SLF materials alternating (a radiance atlas per frame
 // parity: whether the next frame's pass waits for the last frame's reads); and the SLF frame,
 // the pass alone and the pass then the atlas's diffuse shader with the rasterised texel pass
-// (TexelPassKind::Raster) instead of the compute shader (the default). Wall time and the
-// process's CPU time (all threads) per frame, medians of kRounds.
+// (TexelPassKind::Raster) instead of the compute shader (the default), on raster_material;
+// and the SLF frame with the compute pass on raster_material, whose atlas has been a render
+// target. Frames end with a glFlush (batch_ms). Wall time and the process's CPU time (all
+// threads) per frame, medians of kRounds.
 nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, const GpuMesh& gpu_mesh, SlfMaterial& slf_material,
-                                   DiffuseMaterial& diffuse, const Camera& cam) {
+                                   SlfMaterial& raster_material, DiffuseMaterial& diffuse, const Camera& cam) {
     OffscreenRenderer r(kWidth, kHeight, 1);
     slf_material.settings() = SlfDrawSettings{};
     slf_material.settings().filter = SpatialFilter::Bilinear;
@@ -186,12 +196,15 @@ nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, 
     const ViewUniforms vu = ViewUniforms::from_camera(cam, kWidth, kHeight);
     SlfMaterial second(slfc, mesh, "bench");
     second.settings() = slf_material.settings();
+    raster_material.settings() = slf_material.settings();
+    raster_material.settings().texel_pass = TexelPassKind::Raster;
     const TextureMaterial on_atlas(slf_material.radiance_atlas_texture());
+    const TextureMaterial on_raster_atlas(raster_material.radiance_atlas_texture());
     const LatePass late(slf_material);
-    auto with_pass = [&](TexelPassKind kind, const std::function<void()>& f) {
-        slf_material.settings().texel_pass = kind;
+    auto with_compute_pass = [&](const std::function<void()>& f) {
+        raster_material.settings().texel_pass = TexelPassKind::Compute;
         f();
-        slf_material.settings().texel_pass = TexelPassKind::Compute;
+        raster_material.settings().texel_pass = TexelPassKind::Raster;
     };
     struct Part {
         const char* name;
@@ -208,10 +221,11 @@ nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, 
         {"slf_two_atlases_alternating", [&](int f) { r.render(gpu_mesh, f % 2 ? second : slf_material, cam); }},
         // The same with the texel pass rasterised (point sprites into the atlas as a render
         // target), the pass before the compute shader.
-        {"slf_raster_pass", [&](int) { with_pass(TexelPassKind::Raster, [&] { r.render(gpu_mesh, slf_material, cam); }); }},
-        {"texel_pass_raster", [&](int) { with_pass(TexelPassKind::Raster, [&] { slf_material.prepare(vu); }); }},
-        {"texel_pass_raster_then_diffuse_shader_on_atlas",
-         [&](int) { with_pass(TexelPassKind::Raster, [&] { slf_material.prepare(vu), r.render(gpu_mesh, on_atlas, cam); }); }},
+        {"slf_raster_pass", [&](int) { r.render(gpu_mesh, raster_material, cam); }},
+        {"texel_pass_raster", [&](int) { raster_material.prepare(vu); }},
+        {"texel_pass_raster_then_diffuse_shader_on_atlas", [&](int) { raster_material.prepare(vu), r.render(gpu_mesh, on_raster_atlas, cam); }},
+        // The compute pass into an atlas once drawn into as a render target.
+        {"slf_on_an_atlas_once_rasterised", [&](int) { with_compute_pass([&] { r.render(gpu_mesh, raster_material, cam); }); }},
     };
     for (const Part& p : parts)
         for (int i = 0; i < kWarmup; ++i) p.frame(i);
@@ -220,7 +234,7 @@ nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, 
         for (std::size_t k = 0; k < parts.size(); ++k) {
             glFinish();
             const double c0 = cpu_seconds(), t0 = bench::now_seconds();
-            for (int f = 0; f < kBatch; ++f) parts[k].frame(f);
+            for (int f = 0; f < kBatch; ++f) parts[k].frame(f), glFlush();
             glFinish();
             wall[k].push_back((bench::now_seconds() - t0) * 1e3 / kBatch);
             cpu[k].push_back((cpu_seconds() - c0) * 1e3 / kBatch);
@@ -229,6 +243,8 @@ nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, 
                                     std::to_string(kRounds) + " batches of " + std::to_string(kBatch) + " frames; cpu_ms: all threads of the process"}};
     for (std::size_t k = 0; k < parts.size(); ++k) j[parts[k].name] = {{"ms", median(wall[k])}, {"cpu_ms", median(cpu[k])}};
     slf_material.settings() = SlfDrawSettings{};
+    raster_material.settings() = SlfDrawSettings{};
+    raster_material.settings().texel_pass = TexelPassKind::Raster;
     return j;
 }
 
@@ -249,6 +265,15 @@ int main(int argc, char** argv) {
         Mesh tiny = prepare_mesh_for_rendering(make_quad_mesh(Vec3f(1e3f, 1e3f, 1e3f), Vec3f(1e-3f, 0, 0), Vec3f(0, 1e-3f, 0)), "tiny");
         GpuMesh empty_mesh(tiny);
         SlfMaterial slf_material(slfc, mesh, "bench");
+        // Every measurement of the rasterised texel pass (TexelPassKind::Raster, and the
+        // unculled pass, which always rasterises) draws on a material of its own: on llvmpipe
+        // (Mesa 22.3), once a radiance atlas has been drawn into as a render target, every later
+        // frame that samples it after the compute pass wrote it costs more (close view, 2026-12-22:
+        // 23.0 against 20.4 ms, frame_decomposition's slf_on_an_atlas_once_rasterised; with one
+        // dispatch per level, before: 24.4 against 20.8 ms), and the SLF frame of `slf view` and
+        // `slf render` never rasterises its pass.
+        SlfMaterial raster_material(slfc, mesh, "bench");
+        raster_material.settings().texel_pass = TexelPassKind::Raster;
         DiffuseMaterial diffuse(normal_view_texture(slfc));
         // --profile slf|diffuse|texel [--frames N] [--texel-pass compute|raster]: the close view's bilinear frames (or the
         // texel pass alone) in one pipelined loop and nothing else, for perf; --profile
@@ -277,10 +302,36 @@ int main(int argc, char** argv) {
                     return 0;
                 }
                 if (what == "decomposition") {
-                    std::printf("%s\n", frame_decomposition(slfc, mesh, gpu_mesh, slf_material, diffuse, cam).dump(2).c_str());
+                    std::printf("%s\n", frame_decomposition(slfc, mesh, gpu_mesh, slf_material, raster_material, diffuse, cam).dump(2).c_str());
                     return 0;
                 }
                 OffscreenRenderer r(kWidth, kHeight, 1);
+                if (what == "paired") {  // the target's paired rounds alone
+                    // --raster-first: one frame of the rasterised pass on the material first (the
+                    // Mesa behaviour the benchmark keeps apart, see kRasterMaterial); --no-flush.
+                    bool raster_first = false, flush = true;
+                    for (int k = 1; k < argc; ++k) {
+                        raster_first |= std::string(argv[k]) == "--raster-first";
+                        flush &= std::string(argv[k]) != "--no-flush";
+                    }
+                    slf_material.settings().filter = SpatialFilter::Bilinear;
+                    diffuse.set_filter(SpatialFilter::Bilinear);
+                    if (raster_first) {
+                        slf_material.settings().texel_pass = TexelPassKind::Raster;
+                        r.render(gpu_mesh, slf_material, cam);
+                        slf_material.settings().texel_pass = TexelPassKind::Compute;
+                    }
+                    for (int w = 0; w < kWarmup; ++w) r.render(gpu_mesh, diffuse, cam), r.render(gpu_mesh, slf_material, cam);
+                    std::vector<double> ratios, d_ms, s_ms;
+                    for (int round = 0; round < 9; ++round) {
+                        d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, cam, kBatch, flush));
+                        s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, cam, kBatch, flush));
+                        ratios.push_back(s_ms.back() / d_ms.back());
+                    }
+                    std::printf("paired%s%s: ratio %.3f (median of 9), SLF %.2f ms, diffuse %.2f ms\n", raster_first ? " --raster-first" : "",
+                                flush ? "" : " --no-flush", median(ratios), median(s_ms), median(d_ms));
+                    return 0;
+                }
                 for (int k = 1; k + 1 < argc; ++k)
                     if (std::string(argv[k]) == "--texel-pass")
                         slf_material.settings().texel_pass = parse_texel_pass(argv[k + 1], "--texel-pass");
@@ -323,19 +374,23 @@ int main(int argc, char** argv) {
             // filter (GL_LINEAR_MIPMAP_NEAREST both), kRounds paired pipelined batches.
             slf_material.settings() = SlfDrawSettings{};
             slf_material.settings().filter = SpatialFilter::Bilinear;
+            raster_material.settings() = slf_material.settings();
+            raster_material.settings().texel_pass = TexelPassKind::Raster;
             diffuse.set_filter(SpatialFilter::Bilinear);
-            for (int i = 0; i < kWarmup; ++i) r.render(gpu_mesh, diffuse, v.camera), r.render(gpu_mesh, slf_material, v.camera);
+            for (int i = 0; i < kWarmup; ++i)
+                r.render(gpu_mesh, diffuse, v.camera), r.render(gpu_mesh, slf_material, v.camera), r.render(gpu_mesh, raster_material, v.camera);
             // Each round also times the SLF frame with the rasterised texel pass (the pass before
-            // the compute shader), in the same round.
-            std::vector<double> ratios, raster_ratios, d_ms, s_ms, raster_ms;
+            // the compute shader), and the diffuse and SLF frames without a flush per frame.
+            std::vector<double> ratios, raster_ratios, d_ms, s_ms, raster_ms, nf_ratios, d_nf_ms, s_nf_ms;
             for (int round = 0; round < kRounds; ++round) {
                 d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera));
                 s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera));
-                slf_material.settings().texel_pass = TexelPassKind::Raster;
-                raster_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera));
-                slf_material.settings().texel_pass = TexelPassKind::Compute;
+                raster_ms.push_back(batch_ms(r, gpu_mesh, raster_material, v.camera));
+                d_nf_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera, kBatch, false));
+                s_nf_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera, kBatch, false));
                 ratios.push_back(s_ms.back() / d_ms.back());
                 raster_ratios.push_back(raster_ms.back() / d_ms.back());
+                nf_ratios.push_back(s_nf_ms.back() / d_nf_ms.back());
             }
             std::sort(ratios.begin(), ratios.end());
             const double ratio = median(ratios);
@@ -343,10 +398,12 @@ int main(int argc, char** argv) {
                                     {"ratio_min", ratios.front()}, {"ratio_max", ratios.back()},
                                     {"slf_ms_median", median(s_ms)}, {"diffuse_ms_median", median(d_ms)},
                                     {"slf_fps", 1000.0 / median(s_ms)}, {"diffuse_fps", 1000.0 / median(d_ms)},
-                                    {"raster_pass_ratio_median", median(raster_ratios)}, {"raster_pass_slf_ms_median", median(raster_ms)}};
+                                    {"raster_pass_ratio_median", median(raster_ratios)}, {"raster_pass_slf_ms_median", median(raster_ms)},
+                                    {"no_flush_ratio_median", median(nf_ratios)}, {"no_flush_slf_ms_median", median(s_nf_ms)},
+                                    {"no_flush_diffuse_ms_median", median(d_nf_ms)}};
             j["texel_pass_tiles"] = to_json(slf_material.last_texel_pass());
             if (std::string(v.name) == "close")
-                j["frame_decomposition"] = frame_decomposition(slfc, mesh, gpu_mesh, slf_material, diffuse, v.camera);
+                j["frame_decomposition"] = frame_decomposition(slfc, mesh, gpu_mesh, slf_material, raster_material, diffuse, v.camera);
             targets[v.name] = {{"bilinear_over_diffuse", ratio}, {"slf_fps", 1000.0 / median(s_ms)},
                                {"raster_pass_bilinear_over_diffuse", median(raster_ratios)},
                                {"tiles_shaded", slf_material.last_texel_pass().tiles_shaded},
@@ -372,18 +429,20 @@ int main(int argc, char** argv) {
             }
             // Texel shading, bilinear, without tile culling (every texel of every level): what culling saves.
             slf_material.settings() = SlfDrawSettings{};
-            slf_material.settings().cull_texels = false;
-            j["texel_shading_unculled_bilinear"] = to_json(time_frames(r, gpu_mesh, slf_material, v.camera));
+            raster_material.settings() = SlfDrawSettings{};
+            raster_material.settings().cull_texels = false;
+            j["texel_shading_unculled_bilinear"] = to_json(time_frames(r, gpu_mesh, raster_material, v.camera));
             // The texel-space pass alone (prepare()), pipelined: culled (compute and rasterised) and unculled.
             const ViewUniforms vu = ViewUniforms::from_camera(v.camera, kWidth, kHeight);
             auto pass_ms = [&](bool cull, TexelPassKind kind) {
-                slf_material.settings().cull_texels = cull;
-                slf_material.settings().texel_pass = kind;
+                SlfMaterial& m = cull && kind == TexelPassKind::Compute ? slf_material : raster_material;
+                m.settings().cull_texels = cull;
+                m.settings().texel_pass = kind;
                 std::vector<double> b;
                 for (int rep = 0; rep < kBatches; ++rep) {
                     glFinish();
                     const double t0 = bench::now_seconds();
-                    for (int i = 0; i < kBatch; ++i) slf_material.prepare(vu);
+                    for (int i = 0; i < kBatch; ++i) m.prepare(vu), glFlush();
                     glFinish();
                     b.push_back((bench::now_seconds() - t0) * 1e3 / kBatch);
                 }
@@ -426,7 +485,7 @@ int main(int argc, char** argv) {
                                       "levels 2.. its levels (bench/render.cpp)"}}},
             {"mesh_triangles", mesh.triangles.size()},
             {"mesh_closed", gpu_mesh.culls_back_faces()},
-            {"timing", "pipelined batches of " + std::to_string(kBatch) + " frames, wall time per frame; median of " +
+            {"timing", "pipelined batches of " + std::to_string(kBatch) + " frames, each ended with glFlush as a swap ends it, wall time per frame; median of " +
                            std::to_string(kBatches) + " batches (fragment shading, MSAA: 1); target ratios: median of " +
                            std::to_string(kRounds) + " paired batches; serial_ms: glFinish after each frame, median of 5; "
                            "timer_query_ms: GL_TIME_ELAPSED of those frames"},

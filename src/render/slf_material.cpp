@@ -214,9 +214,17 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         glVertexArrayAttribIFormat(m_tile_vao.id(), 0, 4, GL_INT, 0);
         glVertexArrayAttribBinding(m_tile_vao.id(), 0, 0);
         m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag", slf_texel_program_defines(k));
-        std::vector<std::string> compute_defines = slf_texel_program_defines(k);
-        compute_defines.push_back(fmt::format("SLF_TILE {}", kTexelTileSize));
-        m_tile_compute = gl::make_compute_program("slf_texel.comp", compute_defines);
+        // The compute pass writes a mip chain's levels through one image unit each, as many
+        // levels per dispatch as the compute stage has image units (all 11 of a 1024^2 chain in
+        // one dispatch on llvmpipe: each dispatch wakes its threads and waits for them).
+        GLint image_uniforms = 0, image_units = 0;
+        glGetIntegerv(GL_MAX_COMPUTE_IMAGE_UNIFORMS, &image_uniforms);
+        glGetIntegerv(GL_MAX_IMAGE_UNITS, &image_units);
+        m_max_compute_targets = m_mipmapped ? std::clamp(std::min(image_uniforms, image_units), 1, m_levels) : 1;
+        m_tile_level_buffer = gl::create_buffer();
+        m_compute_defines = slf_texel_program_defines(k);
+        m_compute_defines.push_back(fmt::format("SLF_TILE {}", kTexelTileSize));
+        set_compute_levels_per_dispatch(m_max_compute_targets);
     }
 
     m_components = k;
@@ -233,6 +241,14 @@ const gl::Program& SlfMaterial::program() const {
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;
+}
+
+void SlfMaterial::set_compute_levels_per_dispatch(int levels) {
+    if (m_compute_defines.empty()) return;  // no texel shading
+    m_compute_targets = std::clamp(levels, 1, m_max_compute_targets);
+    std::vector<std::string> defines = m_compute_defines;
+    defines.push_back(fmt::format("SLF_TARGETS {}", m_compute_targets));
+    m_tile_compute = gl::make_compute_program("slf_texel.comp", defines);
 }
 
 void SlfMaterial::shade_texels(const ViewUniforms& view) const {
@@ -291,28 +307,45 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
                               m_tile_rects.data(), GL_STREAM_DRAW);
         }
         if (!m_tile_rects.empty() && compute) {
-            // One work group per tile, level by level into the level's image (a mip chain) or
-            // the packed atlas; at most GL's guaranteed 65535 groups per dispatch.
+            // One work group per tile. A dispatch covers up to m_compute_targets consecutive
+            // levels of a mip chain (image unit i: level first_level + i; the tile's level from
+            // u_tile_levels) or the packed atlas; at most GL's guaranteed 65535 groups each.
             constexpr std::size_t kMaxGroups = 65535;
+            if (m_mipmapped)
+                glNamedBufferData(m_tile_level_buffer.id(), static_cast<GLsizeiptr>(m_tile_levels.size() * sizeof(int)),
+                                  m_tile_levels.data(), GL_STREAM_DRAW);
             m_tile_compute.use();
             glUniform3f(m_tile_compute.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
             glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, m_tile_buffer.id());
-            std::size_t first = 0;
-            for (int l = 0; l < levels && first < m_tile_rects.size(); ++l) {
+            glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, m_mipmapped ? m_tile_level_buffer.id() : 0);
+            glUniform1i(m_tile_compute.uniform("u_chain"), m_mipmapped ? 1 : 0);
+            std::vector<GLint> offsets(static_cast<std::size_t>(2 * m_compute_targets), 0);
+            for (std::size_t first = 0; first < m_tile_rects.size();) {
+                const int first_level = m_mipmapped ? m_tile_levels[first] : 0;
+                const int end_level = std::min(levels, first_level + m_compute_targets);
                 std::size_t end = first;
-                while (end < m_tile_rects.size() && (!m_mipmapped || m_tile_levels[end] == l)) ++end;
-                if (end == first) continue;
-                const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
-                glBindImageTexture(0, m_shaded.id(), m_mipmapped ? l : 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA16F);
-                glUniform2i(m_tile_compute.uniform("u_offset"), m_mipmapped ? o[0] : 0, m_mipmapped ? o[1] : 0);
+                while (end < m_tile_rects.size() && (!m_mipmapped || m_tile_levels[end] < end_level)) ++end;
+                for (int i = 0; i < m_compute_targets; ++i) {
+                    // Units past the chain's last level repeat it: every unit of the array is bound.
+                    const int l = std::min(first_level + i, end_level - 1);
+                    glBindImageTexture(static_cast<GLuint>(i), m_shaded.id(), m_mipmapped ? l : 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA16F);
+                    const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
+                    offsets[static_cast<std::size_t>(2 * i)] = m_mipmapped ? o[0] : 0;
+                    offsets[static_cast<std::size_t>(2 * i + 1)] = m_mipmapped ? o[1] : 0;
+                }
+                glUniform2iv(m_tile_compute.uniform("u_offset"), m_compute_targets, offsets.data());
+                glUniform1i(m_tile_compute.uniform("u_first_level"), first_level);
                 for (std::size_t g = first; g < end; g += kMaxGroups) {
                     glUniform1i(m_tile_compute.uniform("u_first"), static_cast<GLint>(g));
                     glDispatchCompute(static_cast<GLuint>(std::min(kMaxGroups, end - g)), 1, 1);
+                    ++m_last_pass.dispatches;
                 }
                 first = end;
             }
-            glBindImageTexture(0, 0, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA16F);
+            for (int i = 0; i < m_compute_targets; ++i)
+                glBindImageTexture(static_cast<GLuint>(i), 0, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA16F);
             glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, 0);
+            glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, 0);
             glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
             written.clear();  // written in place: nothing to copy
         } else if (!m_tile_rects.empty()) {

@@ -129,9 +129,14 @@ void expect_culling_keeps_the_image(const Mesh& mesh, const std::vector<Camera>&
     full.settings().cull_texels = false;
     const GpuMesh gpu(mesh);
     EXPECT_EQ(culled.culls_back_faces(), gpu.culls_back_faces());
-    for (TexelPassKind kind : {TexelPassKind::Compute, TexelPassKind::Raster})
+    // The compute pass with every level in one dispatch (as many as the context's image units
+    // allow), with 2 levels per dispatch, and the rasterised pass.
+    const int all_levels = culled.compute_levels_per_dispatch();
+    for (int variant : {0, 1, 2})
     for (int msaa : {1, 4}) {
+        const TexelPassKind kind = variant == 2 ? TexelPassKind::Raster : TexelPassKind::Compute;
         culled.settings().texel_pass = kind;
+        culled.set_compute_levels_per_dispatch(variant == 1 ? 2 : all_levels);
         OffscreenRenderer r(kImage, kImage, msaa);
         for (SpatialFilter filter : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear})
             for (std::size_t i = 0; i < cameras.size(); ++i) {
@@ -143,8 +148,13 @@ void expect_culling_keeps_the_image(const Mesh& mesh, const std::vector<Camera>&
                 r.render(gpu, culled, cameras[i]);
                 const RgbaImage b = r.read_hdr();
                 const SlfMaterial::TexelPassStats& st = culled.last_texel_pass();
-                const std::string what = name + " " + to_string(kind) + " view " + std::to_string(i) + " " + to_string(filter) +
-                                         " msaa " + std::to_string(msaa);
+                const std::string what = name + " " + to_string(kind) + (variant == 1 ? " (2 levels per dispatch)" : "") +
+                                         " view " + std::to_string(i) + " " + to_string(filter) + " msaa " + std::to_string(msaa);
+                if (kind == TexelPassKind::Compute && st.tiles_shaded > 0) {
+                    const int per = culled.compute_levels_per_dispatch();
+                    EXPECT_GE(st.dispatches, 1u) << what;
+                    EXPECT_LE(st.dispatches, static_cast<std::size_t>((culled.levels() + per - 1) / per)) << what;
+                }
                 EXPECT_EQ(differing_pixels(a, b), 0u) << what << ": " << st.tiles_shaded << " of " << st.tiles_total << " tiles";
                 EXPECT_LE(st.tiles_shaded, st.tiles_total) << what;
                 EXPECT_EQ(full.last_texel_pass().texels_shaded, full.last_texel_pass().texels_total) << what;

@@ -77,12 +77,18 @@ public:
     // the tiles of every level's grid; without culling every texel of the levels used.
     struct TexelPassStats {
         std::size_t tiles_shaded = 0, tiles_total = 0, texels_shaded = 0, texels_total = 0;
+        std::size_t dispatches = 0;  // compute dispatches (0: the rasterised or unculled pass)
     };
     const TexelPassStats& last_texel_pass() const { return m_last_pass; }
     bool culls_back_faces() const { return m_cull_back; }
     // Tests: fills every texel of the radiance atlas (each level, and the staging atlas) with
     // `value`, so that a fragment that reads a texel no later texel pass wrote shows it.
     void fill_radiance_atlas(float value) const;
+    // The compute pass's levels per dispatch (image units bound at once): by default as many as
+    // the context has compute image units, up to the chain's levels; tests lower it to check the
+    // pass over several dispatches. Clamped to 1 .. that default.
+    void set_compute_levels_per_dispatch(int levels);
+    int compute_levels_per_dispatch() const { return m_compute_targets; }
     std::uint64_t texture_bytes() const { return m_texture_bytes; }
     // The radiance atlas the texel pass writes (GL texture name; 0 without texel shading).
     unsigned radiance_atlas_texture() const { return m_shaded.id(); }
@@ -101,6 +107,10 @@ private:
     gl::Program m_tile_compute;  // the same as a compute shader (slf_texel.comp)
     TexelTiles m_tiles;
     gl::Buffer m_tile_buffer;    // per frame: the rects of the tiles shaded
+    gl::Buffer m_tile_level_buffer;  // per frame, mip chains: the level of each (the compute pass)
+    int m_compute_targets = 1;       // image units (levels) per dispatch of the compute pass
+    int m_max_compute_targets = 1;   // the most the context allows
+    std::vector<std::string> m_compute_defines;
     gl::VertexArray m_tile_vao;
     std::vector<gl::Framebuffer> m_level_fbos;  // mip chains: one per level of m_shaded
     mutable std::vector<std::array<int, 4>> m_tile_rects;
