@@ -1,13 +1,14 @@
 // Benchmarks of the compressor (issues 3, 13 and 15):
 //  * paper scale (1024 x 1024 texels, parabolic 8 x 8, RGB, 128 clusters x 4 components), end
 //    to end as `slf compress` runs it (read the HALF EXR, compress with a checkpoint, write the
-//    .slfc), medians over kPaperSeeds (cushion: kRepeats) seeds of the time and of the relative RMS, with the stage
-//    breakdown of seed 1 (read, resample, fit stages, rim fill, mip levels, quantisation and
-//    dilation, write; target <= 15 s on 2 cores), against the same schedule without the reduced
-//    warm start and against the schedule before issue 15 (one 131072-row warm start, then up to
-//    30 iterations on all rows to a 1e-3 tolerance: "today's converged result"), each over the
-//    same seeds and data (target: median relative RMS within 2%), and the flops the run does
-//    against the SGEMM throughput;
+//    .slfc), over kPaperSeeds (cushion: kCushionSeeds) seeds: the median time and the relative
+//    RMS, with the stage breakdown of seed 1 (read, resample, fit stages, rim fill, mip levels,
+//    quantisation and dilation, write; target <= 15 s on 2 cores), against the schedule before
+//    issue 15 (one 131072-row warm start, then up to 30 iterations on all rows to a 1e-3
+//    tolerance: "today's converged result") over the same seeds and data (target: relative RMS
+//    within 2%, as the geometric mean of the per-seed ratios; see kPaperSeeds) and against the
+//    same schedule with the reduced stage's reassignment among all clusters (seeds 1-3), and
+//    the flops the run does against the SGEMM throughput;
 //  * one reassignment pass against one cblas_sgemm of the same shape (n x D times D x C(K+1))
 //    into a 2 GB result, and against the same SGEMM blocked like the pass (256-row blocks into a
 //    cache-resident per-thread buffer), at 1 and 2 threads, median of kPassRepeats;
@@ -47,10 +48,17 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kRepeats = 3;
-// Seeds of the synthetic paper-scale SLF: its error differs by up to 12% from seed to seed
-// (more than between schedules), so 3 seeds' medians move by several percent with the data's
-// bits; 5 give a steadier comparison (the medians over seeds 1-3 are reported too).
-constexpr int kPaperSeeds = 5;
+// Seeds of the schedule comparisons. The error of a fit is a random variable over seeds (which
+// local minimum the k-means++ seeding leads to): at paper scale its spread is about 5% (sd over
+// mean; up to 12% between two seeds), more than the 2% the target allows, so a ratio of
+// medians over 5 seeds moves by about 2% from one set of seeds to the next. A seed gives both
+// schedules the same warm-start subsample and nearly the same seeding (the reduced span keeps
+// the distances k-means++ draws by), so their errors are paired by seed: the per-seed ratios
+// spread by about 3%. The target statistic is their geometric mean, reported with its standard
+// error, the median of the ratios and the ratio of the medians beside it.
+constexpr int kPaperSeeds = 8;
+constexpr int kCushionSeeds = 5;
+constexpr int kAblationSeeds = 3;  // the reduced stage among all clusters
 constexpr int kPassRepeats = 5;
 constexpr double kTargetSeconds = 15;
 constexpr double kTargetRmsRatio = 1.02;
@@ -245,11 +253,22 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
     ScheduleRuns now = run_schedule(slf, work, name, CompressOptions{}, seeds, read_seconds);
     CompressOptions exhaustive;
     exhaustive.candidates = 0;
-    ScheduleRuns full_dims = run_schedule(slf, work, name + "_exhaustive", exhaustive, seeds, read_seconds);
+    ScheduleRuns full_dims = run_schedule(slf, work, name + "_exhaustive", exhaustive, std::min(seeds, kAblationSeeds), read_seconds);
     ScheduleRuns before = run_schedule(slf, work, name + "_previous", previous_schedule(), seeds, read_seconds);
     const double t_now = bench::median(now.totals), t_full = bench::median(full_dims.totals), t_before = bench::median(before.totals);
     const double rms_now = bench::median(now.rms), rms_full = bench::median(full_dims.rms), rms_before = bench::median(before.rms);
-    const double rms_ratio = rms_now / rms_before;
+    // Paired by seed (see kPaperSeeds): the geometric mean of the per-seed ratios and the
+    // standard error of its logarithm.
+    std::vector<double> per_seed, log_ratio;
+    for (std::size_t i = 0; i < now.rms.size(); ++i) per_seed.push_back(now.rms[i] / before.rms[i]), log_ratio.push_back(std::log(per_seed.back()));
+    double mean_log = 0, var_log = 0;
+    for (double v : log_ratio) mean_log += v / static_cast<double>(log_ratio.size());
+    for (double v : log_ratio) var_log += (v - mean_log) * (v - mean_log) / std::max<double>(1.0, static_cast<double>(log_ratio.size()) - 1);
+    const double rms_ratio = std::exp(mean_log);
+    const double rms_ratio_se = std::sqrt(var_log / static_cast<double>(log_ratio.size()));
+    const double rms_ratio_of_medians = rms_now / rms_before;
+    // The exhaustive ablation over its seeds, against the default schedule's same seeds.
+    const double rms_now_ablation_seeds = bench::median(std::vector<double>(now.rms.begin(), now.rms.begin() + static_cast<std::ptrdiff_t>(full_dims.rms.size())));
     const int candidates = CompressOptions{}.candidates;
     const double gflop = run_gflop(now.first.result.stats, now.first.result.compressed, candidates);
     nlohmann::json breakdown = stats_json(now.first.result.stats, now.first.result.compressed, candidates);
@@ -281,14 +300,17 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
         {"speedup_over_previous", t_before / t_now},
         {"speedup_over_exhaustive", t_full / t_now},
         {"relative_rms_over_previous", rms_ratio},
-        {"relative_rms_over_exhaustive", rms_now / rms_full},
+        {"relative_rms_over_previous_statistic", "geometric mean of the per-seed ratios (paired by seed)"},
+        {"relative_rms_over_previous_log_standard_error", rms_ratio_se},
+        {"relative_rms_over_previous_median_of_ratios", bench::median(per_seed)},
+        {"relative_rms_over_previous_ratio_of_medians", rms_ratio_of_medians},
+        {"relative_rms_over_exhaustive", rms_now_ablation_seeds / rms_full},
+        {"exhaustive_seeds", full_dims.rms.size()},
         {"relative_rms_over_previous_seed_1", now.rms.front() / before.rms.front()},
         {"target_seconds_at_most", kTargetSeconds},
         {"target_relative_rms_over_previous_at_most", kTargetRmsRatio},
         {"met_time", t_now <= kTargetSeconds},
         {"met_quality", rms_ratio <= kTargetRmsRatio}};
-    std::vector<double> per_seed;
-    for (std::size_t i = 0; i < now.rms.size(); ++i) per_seed.push_back(now.rms[i] / before.rms[i]);
     j["relative_rms_over_previous_per_seed"] = per_seed;
     if (seeds > 3) {
         const auto first3 = [](const std::vector<double>& v) { return bench::median(std::vector<double>(v.begin(), v.begin() + 3)); };
@@ -296,9 +318,11 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
         j["end_to_end_seconds_median_seeds_1_3"] = first3(now.totals);
     }
     if (keep) *keep = std::move(now.first.result);
-    std::printf("%s: medians over %d seeds: %.1f s end to end, relative RMS %.5f; reduced stage among all clusters %.1f s, %.5f; "
-                "previous schedule %.1f s, %.5f (ratio %.4f)\n",
-                name.c_str(), seeds, t_now, rms_now, t_full, rms_full, t_before, rms_before, rms_ratio);
+    std::printf("%s: medians over %d seeds: %.1f s end to end, relative RMS %.5f; reduced stage among all clusters %.1f s, %.5f "
+                "(%zu seeds); previous schedule %.1f s, %.5f (per-seed ratios: geometric mean %.4f, log standard error %.4f; "
+                "ratio of medians %.4f)\n",
+                name.c_str(), seeds, t_now, rms_now, t_full, rms_full, full_dims.rms.size(), t_before, rms_before, rms_ratio,
+                rms_ratio_se, rms_ratio_of_medians);
     std::fflush(stdout);
     return j;
 }
@@ -502,7 +526,7 @@ int main(int argc, char** argv) {
         SurfaceLightField back;
         const double t_lo_read = bench::time_seconds([&] { back = read_slf_exr(lo_file); });
         back = SurfaceLightField();
-        out["cushion_lo"] = schedules_json(lo, args.work, "cushion", quick ? 1 : kRepeats, t_lo_read);
+        out["cushion_lo"] = schedules_json(lo, args.work, "cushion", quick ? 1 : kCushionSeeds, t_lo_read);
         out["cushion_lo"]["incoming"] = li_info;
         out["cushion_lo"]["btf"] = "leather-light (synthetic, 64 x 64 tile)";
         out["cushion_lo"]["uv_scale"] = kCushionUvScale;
