@@ -193,9 +193,10 @@ inline std::string read_all(const fs::path& path) {
     return {std::istreambuf_iterator<char>(in), {}};
 }
 
-// The fixture; `seeds` (if given) receives the checkpoint as it stood after every iteration.
-inline const FitFixture& fit_fixture(const fs::path* seeds = nullptr) {
-    static const FitFixture fixture = [&] {
+// The fixture, made by a fit whose checkpoint `seeds` (if given) receives as it stood after
+// every iteration, and finished.
+inline FitFixture make_fit_fixture(const fs::path* seeds) {
+    {
         FitFixture f;
         const std::size_t n = 600, d = 12;
         std::uint64_t z = 7;
@@ -218,8 +219,16 @@ inline const FitFixture& fit_fixture(const fs::path* seeds = nullptr) {
         f.options.warm_start_rows = 128;
         f.options.warm_start_max_iterations = 3;
         f.options.warm_start_residual = 1e-2;  // the 4-dimensional span: a reduced stage
+        // Then the reduced stage on all rows among 2 candidate clusters, and the last stage's
+        // one reassignment among the carried candidates: every stage kind a checkpoint can hold
+        // (its stage model included), as `slf compress`'s default schedule has them.
+        f.options.reduced_max_iterations = 3;
+        f.options.candidates = 2;
+        f.options.final_max_iterations = -1;
         f.options.shard_rows = 256;
         f.options.checkpoint = scratch_dir() / "fixture.ckpt";
+        std::error_code ec;
+        fs::remove(f.options.checkpoint, ec);  // a fixture made before in this process left it finished
         std::size_t iteration = 0;
         fit_local_pca(f.data, f.options, [&](const IterationReport&) {
             if (seeds) fs::copy_file(f.options.checkpoint, *seeds / fmt::format("iteration-{:02d}.ckpt", ++iteration),
@@ -230,7 +239,11 @@ inline const FitFixture& fit_fixture(const fs::path* seeds = nullptr) {
         if (seeds) fs::copy_file(f.options.checkpoint, *seeds / "finished.ckpt", fs::copy_options::overwrite_existing);
         f.options.checkpoint = scratch_dir() / "input.ckpt";
         return f;
-    }();
+    }
+}
+
+inline const FitFixture& fit_fixture() {
+    static const FitFixture fixture = make_fit_fixture(nullptr);
     return fixture;
 }
 
@@ -249,7 +262,7 @@ void feed_fit_checkpoint(const std::uint8_t* data, std::size_t size, Run&& run) 
 
 inline void write_fit_checkpoint_seeds(const fs::path& dir) {
     fs::create_directories(dir);
-    fit_fixture(&dir);
+    make_fit_fixture(&dir);
 }
 
 inline void write_checkpoint_seeds(const fs::path& dir) {

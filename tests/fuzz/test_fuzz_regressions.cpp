@@ -12,6 +12,8 @@
 #include <functional>
 #include <map>
 
+#include <unistd.h>
+
 namespace slf {
 namespace {
 
@@ -67,6 +69,36 @@ TEST(FuzzRegressions, EveryFindingIsAnErrorNow) {
         }
     }
     EXPECT_GT(inputs, 0u);
+}
+
+// The fit_checkpoint target's seeds (fuzz/make_corpus.sh) hold every stage kind of the default
+// schedule's fit: subsample, reduced on all rows among candidates (with its stage model) and
+// the last reassignment among the carried candidates. Each resumes where it stood.
+TEST(FuzzSeeds, FitCheckpointSeedsResumeInEveryStage) {
+    const fs::path dir = fs::temp_directory_path() / ("slf_fit_seeds_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    fuzz::write_fit_checkpoint_seeds(dir);
+    const fuzz::FitFixture& f = fuzz::fit_fixture();
+    const FitResult finished = fit_local_pca(f.data, [&] {
+        FitOptions o = f.options;
+        o.checkpoint.clear();
+        return o;
+    }());
+    ASSERT_EQ(finished.stages.size(), 3u);
+    EXPECT_GT(finished.stages[1].iterations, 0u) << "no iteration on all rows among candidates";
+    std::size_t seeds = 0;
+    for (std::size_t it = 1;; ++it) {
+        const fs::path seed = dir / fmt::format("iteration-{:02d}.ckpt", it);
+        if (!fs::exists(seed)) break;
+        fs::copy_file(seed, f.options.checkpoint, fs::copy_options::overwrite_existing);
+        const FitResult r = fit_local_pca(f.data, f.options);
+        EXPECT_EQ(r.resumed_iterations, it) << seed;
+        EXPECT_EQ(r.model.mean, finished.model.mean) << seed << ": a resumed fit ends where the uninterrupted one does";
+        ++seeds;
+    }
+    EXPECT_EQ(seeds, finished.warm_start_iterations.size() + finished.iterations.size());
+    EXPECT_TRUE(fs::exists(dir / "finished.ckpt"));
+    fs::remove_all(dir);
 }
 
 // fuzz_slf_exr's two idmanifest headers (exr_scan.cpp: OpenEXR 3.1.5 reads the attribute 4 bytes
