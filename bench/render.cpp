@@ -308,7 +308,7 @@ int main(int argc, char** argv) {
                 OffscreenRenderer r(kWidth, kHeight, 1);
                 if (what == "paired") {  // the target's paired rounds alone
                     // --raster-first: one frame of the rasterised pass on the material first (the
-                    // Mesa behaviour the benchmark keeps apart, see kRasterMaterial); --no-flush.
+                    // Mesa behaviour the benchmark keeps apart, see raster_material); --no-flush.
                     bool raster_first = false, flush = true;
                     for (int k = 1; k < argc; ++k) {
                         raster_first |= std::string(argv[k]) == "--raster-first";

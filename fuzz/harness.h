@@ -196,50 +196,48 @@ inline std::string read_all(const fs::path& path) {
 // The fixture, made by a fit whose checkpoint `seeds` (if given) receives as it stood after
 // every iteration, and finished.
 inline FitFixture make_fit_fixture(const fs::path* seeds) {
-    {
-        FitFixture f;
-        const std::size_t n = 600, d = 12;
-        std::uint64_t z = 7;
-        auto next = [&] {
-            z = z * 6364136223846793005ull + 1442695040888963407ull;
-            return static_cast<float>((z >> 40) & 0xffffff) / 16777216.0f - 0.5f;
-        };
-        f.values.resize(n * d);
-        for (std::size_t r = 0; r < n; ++r) {
-            const float a[4] = {next(), next(), next(), 1.0f + 0.2f * next()};
-            for (std::size_t j = 0; j < d; ++j) f.values[r * d + j] = a[j % 4] * (1.0f + 0.1f * static_cast<float>(j / 4)) + 1e-3f * next();
-        }
-        f.data.data = f.values.data();
-        f.data.stride = d;
-        for (std::uint32_t j = 0; j < d; ++j) f.data.columns.push_back(j);
-        for (std::uint32_t r = 0; r < n; ++r) f.data.rows.push_back(r);
-        f.options.clusters = 3;
-        f.options.components = 1;
-        f.options.max_iterations = 4;
-        f.options.warm_start_rows = 128;
-        f.options.warm_start_max_iterations = 3;
-        f.options.warm_start_residual = 1e-2;  // the 4-dimensional span: a reduced stage
-        // Then the reduced stage on all rows among 2 candidate clusters, and the last stage's
-        // one reassignment among the carried candidates: every stage kind a checkpoint can hold
-        // (its stage model included), as `slf compress`'s default schedule has them.
-        f.options.reduced_max_iterations = 3;
-        f.options.candidates = 2;
-        f.options.final_max_iterations = -1;
-        f.options.shard_rows = 256;
-        f.options.checkpoint = scratch_dir() / "fixture.ckpt";
-        std::error_code ec;
-        fs::remove(f.options.checkpoint, ec);  // a fixture made before in this process left it finished
-        std::size_t iteration = 0;
-        fit_local_pca(f.data, f.options, [&](const IterationReport&) {
-            if (seeds) fs::copy_file(f.options.checkpoint, *seeds / fmt::format("iteration-{:02d}.ckpt", ++iteration),
-                                     fs::copy_options::overwrite_existing);
-        });
-        const std::string bytes = read_all(f.options.checkpoint);  // the finished fit's (kept)
-        if (bytes.size() >= 16) std::memcpy(&f.identity, bytes.data() + 8, 8);
-        if (seeds) fs::copy_file(f.options.checkpoint, *seeds / "finished.ckpt", fs::copy_options::overwrite_existing);
-        f.options.checkpoint = scratch_dir() / "input.ckpt";
-        return f;
+    FitFixture f;
+    const std::size_t n = 600, d = 12;
+    std::uint64_t z = 7;
+    auto next = [&] {
+        z = z * 6364136223846793005ull + 1442695040888963407ull;
+        return static_cast<float>((z >> 40) & 0xffffff) / 16777216.0f - 0.5f;
+    };
+    f.values.resize(n * d);
+    for (std::size_t r = 0; r < n; ++r) {
+        const float a[4] = {next(), next(), next(), 1.0f + 0.2f * next()};
+        for (std::size_t j = 0; j < d; ++j) f.values[r * d + j] = a[j % 4] * (1.0f + 0.1f * static_cast<float>(j / 4)) + 1e-3f * next();
     }
+    f.data.data = f.values.data();
+    f.data.stride = d;
+    for (std::uint32_t j = 0; j < d; ++j) f.data.columns.push_back(j);
+    for (std::uint32_t r = 0; r < n; ++r) f.data.rows.push_back(r);
+    f.options.clusters = 3;
+    f.options.components = 1;
+    f.options.max_iterations = 4;
+    f.options.warm_start_rows = 128;
+    f.options.warm_start_max_iterations = 3;
+    f.options.warm_start_residual = 1e-2;  // the 4-dimensional span: a reduced stage
+    // Then the reduced stage on all rows among 2 candidate clusters, and the last stage's
+    // one reassignment among the carried candidates: every stage kind a checkpoint can hold
+    // (its stage model included), as `slf compress`'s default schedule has them.
+    f.options.reduced_max_iterations = 3;
+    f.options.candidates = 2;
+    f.options.final_max_iterations = -1;
+    f.options.shard_rows = 256;
+    f.options.checkpoint = scratch_dir() / "fixture.ckpt";
+    std::error_code ec;
+    fs::remove(f.options.checkpoint, ec);  // a fixture made before in this process left it finished
+    std::size_t iteration = 0;
+    fit_local_pca(f.data, f.options, [&](const IterationReport&) {
+        if (seeds) fs::copy_file(f.options.checkpoint, *seeds / fmt::format("iteration-{:02d}.ckpt", ++iteration),
+                                 fs::copy_options::overwrite_existing);
+    });
+    const std::string bytes = read_all(f.options.checkpoint);  // the finished fit's (kept)
+    if (bytes.size() >= 16) std::memcpy(&f.identity, bytes.data() + 8, 8);
+    if (seeds) fs::copy_file(f.options.checkpoint, *seeds / "finished.ckpt", fs::copy_options::overwrite_existing);
+    f.options.checkpoint = scratch_dir() / "input.ckpt";
+    return f;
 }
 
 inline const FitFixture& fit_fixture() {

@@ -7,7 +7,8 @@
 // texture bound for sampling when the frame still draws into it).
 //
 // Defines: SLF_K, SLF_LAYERS (slf_common.glsl), SLF_TILE (texels per tile side), SLF_TARGETS
-// (image units bound: levels per dispatch, 1 for the packed atlas).
+// (image units bound: levels per dispatch, 1 for the packed atlas), SLF_CHAIN (1: a mip chain,
+// u_tile_levels bound; 0: the packed atlas).
 #include "slf_texel_common.glsl"
 
 layout(local_size_x = SLF_TILE, local_size_y = SLF_TILE) in;
@@ -20,7 +21,6 @@ layout(std430, binding = 1) readonly buffer TileLevels {
 };
 layout(rgba16f, binding = 0) writeonly uniform image2D u_target[SLF_TARGETS];
 uniform int u_first;                  // the dispatch's first tile in u_rects
-uniform int u_chain;                  // 1: a mip chain (u_tile_levels is bound)
 uniform int u_first_level;            // the level of u_target[0]
 uniform ivec2 u_offset[SLF_TARGETS];  // u_target[i]'s texel = packed-atlas texel - u_offset[i]
 
@@ -30,7 +30,11 @@ void main() {
     ivec2 local = ivec2(gl_LocalInvocationID.xy);
     if (any(greaterThanEqual(local, r.zw))) return;
     // Dynamically uniform (one tile per work group), as indexing an image array requires.
-    int i = u_chain != 0 ? u_tile_levels[tile] - u_first_level : 0;
+#if SLF_CHAIN
+    int i = u_tile_levels[tile] - u_first_level;
+#else
+    int i = 0;
+#endif
     ivec2 p = r.xy + local;
     imageStore(u_target[i], p - u_offset[i], texel_radiance(p));
 }

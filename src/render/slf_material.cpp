@@ -224,6 +224,7 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         m_tile_level_buffer = gl::create_buffer();
         m_compute_defines = slf_texel_program_defines(k);
         m_compute_defines.push_back(fmt::format("SLF_TILE {}", kTexelTileSize));
+        m_compute_defines.push_back(fmt::format("SLF_CHAIN {}", m_mipmapped ? 1 : 0));
         set_compute_levels_per_dispatch(m_max_compute_targets);
     }
 
@@ -318,7 +319,6 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
             glUniform3f(m_tile_compute.uniform("u_eye"), view.eye.x(), view.eye.y(), view.eye.z());
             glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, m_tile_buffer.id());
             glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, m_mipmapped ? m_tile_level_buffer.id() : 0);
-            glUniform1i(m_tile_compute.uniform("u_chain"), m_mipmapped ? 1 : 0);
             std::vector<GLint> offsets(static_cast<std::size_t>(2 * m_compute_targets), 0);
             for (std::size_t first = 0; first < m_tile_rects.size();) {
                 const int first_level = m_mipmapped ? m_tile_levels[first] : 0;
