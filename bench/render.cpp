@@ -5,8 +5,8 @@
 // them, each frame ended with a glFlush as a buffer swap ends it, and timed over wall time up to
 // one glFinish at its end (ms per frame = batch time / frames); GL_TIME_ELAPSED queries are
 // reported beside it (on llvmpipe they time the rasteriser threads only). The target ratio is
-// the median of kRounds paired batches (diffuse, then SLF, in one run; the same without the
-// flush per frame reported beside). The targets are read off texel shading (the default).
+// the median of kRounds paired batches (diffuse and SLF, in alternating order, in one run; the
+// same without the flush per frame reported beside). The targets are read off texel shading (the default).
 //
 // The SLF: 1024 x 1024 texels, 128 clusters x 4 components, 11 levels. To keep set-up time
 // small on the benchmark machine it is built from a real local-PCA compression (8 iterations)
@@ -102,6 +102,14 @@ double batch_ms(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, co
     }
     glFinish();
     return (bench::now_seconds() - t0) * 1e3 / frames;
+}
+
+// A paired round's two batches, the baseline first in even rounds and second in odd ones, so
+// that neither side always follows the same batch (what runs before a batch moves it by a few
+// percent on llvmpipe: caches, the rasteriser's scenes).
+void paired_batches(int round, const std::function<void()>& baseline, const std::function<void()>& other) {
+    if (round % 2 == 0) baseline(), other();
+    else other(), baseline();
 }
 
 Timing time_frames(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam, int batches = kBatches) {
@@ -324,8 +332,8 @@ int main(int argc, char** argv) {
                     for (int w = 0; w < kWarmup; ++w) r.render(gpu_mesh, diffuse, cam), r.render(gpu_mesh, slf_material, cam);
                     std::vector<double> ratios, d_ms, s_ms;
                     for (int round = 0; round < 9; ++round) {
-                        d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, cam, kBatch, flush));
-                        s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, cam, kBatch, flush));
+                        paired_batches(round, [&] { d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, cam, kBatch, flush)); },
+                                       [&] { s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, cam, kBatch, flush)); });
                         ratios.push_back(s_ms.back() / d_ms.back());
                     }
                     std::printf("paired%s%s: ratio %.3f (median of 9), SLF %.2f ms, diffuse %.2f ms\n", raster_first ? " --raster-first" : "",
@@ -383,11 +391,11 @@ int main(int argc, char** argv) {
             // the compute shader), and the diffuse and SLF frames without a flush per frame.
             std::vector<double> ratios, raster_ratios, d_ms, s_ms, raster_ms, nf_ratios, d_nf_ms, s_nf_ms;
             for (int round = 0; round < kRounds; ++round) {
-                d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera));
-                s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera));
+                paired_batches(round, [&] { d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera)); },
+                               [&] { s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera)); });
                 raster_ms.push_back(batch_ms(r, gpu_mesh, raster_material, v.camera));
-                d_nf_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera, kBatch, false));
-                s_nf_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera, kBatch, false));
+                paired_batches(round, [&] { d_nf_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera, kBatch, false)); },
+                               [&] { s_nf_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera, kBatch, false)); });
                 ratios.push_back(s_ms.back() / d_ms.back());
                 raster_ratios.push_back(raster_ms.back() / d_ms.back());
                 nf_ratios.push_back(s_nf_ms.back() / d_nf_ms.back());
