@@ -15,6 +15,11 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
 endif()
 
+# Position-independent module libraries: the OpenSceneGraph kit (a shared library, src/osg) links
+# them. -fno-semantic-interposition keeps calls within a library as direct (and inlinable) as in
+# an executable: nothing interposes the modules' functions.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
 option(SLF_WERROR "Treat warnings as errors (CI)" OFF)
 option(SLF_BUILD_TESTS "Build the test suite" ON)
 option(SLF_BUILD_BENCH "Build the benchmarks" ON)
@@ -54,7 +59,7 @@ find_program(SLF_MPIEXEC NAMES mpirun mpiexec)
 
 # Common compile settings for every slfkit target.
 add_library(slf_options INTERFACE)
-target_compile_options(slf_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+target_compile_options(slf_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -fno-semantic-interposition)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   # GCC 12 reports false -Wrestrict positives inside std::string concatenation (GCC bug 105329).
   target_compile_options(slf_options INTERFACE -Wno-restrict)
@@ -73,7 +78,7 @@ function(slf_add_module name)
 endfunction()
 
 # Modules in dependency order (docs/architecture.md); each src/<module> defines slf_<module>.
-set(SLF_MODULES core dist directions slf compress scene atlas bake material generate package render osg)
+set(SLF_MODULES core directions slf dist compress scene package_format atlas bake material generate package render fidelity osg)
 set(SLF_BUILT_MODULES "")
 foreach(module IN LISTS SLF_MODULES)
   if(EXISTS ${PROJECT_SOURCE_DIR}/src/${module}/CMakeLists.txt)

@@ -6,18 +6,17 @@ CMAKE_FLAGS ?=
 QUALITY ?= default
 CTEST_FLAGS ?=
 # make test SANITIZE=1: the whole suite built with ASan + UBSan at -O1 in build-asan/ (README,
-# "Hardening"), without the slow label. Address errors and undefined behaviour abort; leak checking
+# "Hardening"), without the mpi label. Address errors and undefined behaviour abort; leak checking
 # is off: Mesa's llvmpipe leaves allocations at exit that LeakSanitizer cannot attribute (its JIT
 # frames carry no unwind information, so the stacks end at calloc and no suppression can match
 # them), and every GL test and every `slf render` subprocess would fail on them. The mpi label
-# (mpirun of several ranks) is left out for CI's time: it passed under the sanitizers when run by
-# hand (ctest -L mpi in build-asan, 14 of 14, 711 s on a loaded 2-core machine, 2026-12-16), and
-# the normal stage runs it.
+# (mpirun of several ranks) is left out for CI's time (it takes longer than the rest of the
+# sanitized suite on 2 cores); the normal stage runs it.
 SANITIZE ?=
 ifeq ($(SANITIZE),1)
 BUILD := build-asan
 CMAKE_FLAGS += -DSLF_SANITIZE=ON -DSLF_BUILD_BENCH=OFF
-CTEST_FLAGS += -LE "slow|mpi" --timeout 900
+CTEST_FLAGS += -LE mpi --timeout 900
 export ASAN_OPTIONS ?= detect_leaks=0:abort_on_error=1:detect_stack_use_after_return=0
 export UBSAN_OPTIONS ?= print_stacktrace=1:halt_on_error=1
 endif

@@ -8,7 +8,7 @@
 #include "bench_util.h"
 
 #include "slf/compress/slfc_io.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
 

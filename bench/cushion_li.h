@@ -14,6 +14,7 @@
 
 #include "slf/bake/bake.h"
 #include "slf/core/error.h"
+#include "slf/core/files.h"
 #include "slf/core/parallel.h"
 #include "slf/generate/generator.h"
 #include "slf/generate/projection_cache.h"
@@ -48,9 +49,7 @@ inline ProjectedIncoming cushion_projected_li(const std::filesystem::path& cache
     fs::create_directories(cache_dir);
     const std::string key = fmt::format("cushion-box_li_{}_from_{}_{}spp_{}_{}", side, bake_side, kCushionLiSpp,
                                         incoming.name(), basis.name());
-    std::string file_key = key;
-    for (auto& ch : file_key)
-        if (ch == ':') ch = '_';
+    const std::string file_key = portable_file_name(key);
     const fs::path stamp = cache_dir / (file_key + ".stamp"), cache = cache_dir / (file_key + ".proj");
     info = {{"scene", "cushion-box"}, {"directions", incoming.name()}, {"basis", basis.name()}, {"atlas", side},
             {"bake_side", bake_side}, {"spp", kCushionLiSpp}, {"cache", cache.string()},

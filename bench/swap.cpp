@@ -20,6 +20,7 @@
 
 #include "slf/compress/compressor.h"
 #include "slf/compress/slfc_io.h"
+#include "slf/compress/swap_schedule.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/resample.h"
 #include "slf/generate/generator.h"
@@ -42,9 +43,6 @@ constexpr int kBtfSize = 64;
 constexpr int kBaselineBtfSize = 8;  // tile of the interpolate-first baseline projection
 constexpr int kThreads = 2;
 constexpr float kUvScale = 4.0f;
-constexpr int kWarmIterations = 3;
-constexpr std::size_t kSwapSubsampleRows = 65536;
-constexpr int kSwapFinalIterations = 2;  // slf swap's preset (cmd_swap.cpp)
 constexpr double kTargetSwapSeconds = 10;
 constexpr double kTargetErrorOverCold = 1.05;
 
@@ -234,16 +232,12 @@ int main(int argc, char** argv) {
     const CompressResult cold = run(full, "cold", t_cold, q_cold);
     const CompressResult dflt = run(co, "default", t_default, q_default);
     CompressOptions wo = co;
-    wo.initial_cluster = ra.compressed.levels[0].cluster;
-    wo.max_iterations = kWarmIterations;
+    use_swap_warm_start(wo, ra.compressed.levels[0].cluster);
     const CompressResult warm = run(wo, "warm", t_warm, q_warm);
     // Swap preset (slf swap without --warm-start): seeding and most iterations on a subsample
     // of B itself, then a few iterations on all texels.
     CompressOptions so = co;
-    so.warm_start_rows = kSwapSubsampleRows;
-    so.warm_start_max_iterations = 30;
-    so.final_max_iterations = kSwapFinalIterations;
-    so.reduced_max_iterations = 0;
+    use_swap_schedule(so);
     const CompressResult sub = run(so, "swap", t_sub, q_sub);
     const double swap_sub = t_conv_b + t_sub;
     out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"final_max_iterations", kSwapFinalIterations},
@@ -256,7 +250,7 @@ int main(int argc, char** argv) {
                    {"components", co.components}, {"seconds_convolve", t_conv_b},
                    {"cold_full_fit", compress_json(cold, t_cold, q_cold)},
                    {"default_schedule", compress_json(dflt, t_default, q_default)},
-                   {"warm", compress_json(warm, t_warm, q_warm)}, {"warm_max_iterations", kWarmIterations},
+                   {"warm", compress_json(warm, t_warm, q_warm)}, {"warm_max_iterations", kSwapWarmIterations},
                    {"seconds_swap_cold", t_conv_b + t_cold}, {"seconds_swap_default", t_conv_b + t_default},
                    {"seconds_swap_warm", swap_warm}, {"warm_error_over_cold", q_warm / q_cold},
                    {"default_error_over_cold", q_default / q_cold}, {"target_seconds", kTargetSwapSeconds},

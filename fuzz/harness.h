@@ -15,9 +15,10 @@
 #include "slf/material/btf_io.h"
 #include "slf/material/ubo_import.h"
 #include "slf/package/importer.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 #include "slf/scene/mesh.h"
 #include "slf/scene/scene.h"
+#include "slf/dist/shared_read.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/view_folder.h"
 

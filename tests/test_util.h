@@ -7,9 +7,11 @@
 
 #include <array>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -17,6 +19,13 @@
 #include <unistd.h>
 
 namespace slf::test {
+
+// GL tests skip, with the reason, only where the machine lacks what they need (an EGL 4.5
+// context, xvfb-run, osgviewer); SLF_REQUIRE_GL=1 (CI) turns every such skip into a failure.
+inline bool gl_required() {
+    const char* require = std::getenv("SLF_REQUIRE_GL");
+    return require && std::string(require) == "1";
+}
 
 // A fresh scratch folder per test, removed afterwards unless the test failed.
 inline std::filesystem::path scratch_dir() {
@@ -72,3 +81,13 @@ inline std::string error_of(const std::function<void()>& f) {
 }
 
 }  // namespace slf::test
+
+// Skips the test with the reason (an std::optional<std::string>; nullopt: nothing is missing),
+// or fails it under SLF_REQUIRE_GL=1.
+#define SLF_SKIP_WITHOUT_GL(reason_expr)                                               \
+    do {                                                                               \
+        if (const std::optional<std::string> why_ = (reason_expr)) {                   \
+            if (::slf::test::gl_required()) FAIL() << "SLF_REQUIRE_GL=1 but " << *why_; \
+            GTEST_SKIP() << *why_;                                                     \
+        }                                                                              \
+    } while (false)

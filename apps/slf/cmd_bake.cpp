@@ -3,6 +3,7 @@
 
 #include "slf/slf/image_output.h"
 #include "slf/bake/bake.h"
+#include "slf/bake/quality.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
@@ -18,15 +19,9 @@ namespace slf::app {
 
 namespace {
 
-// --quality presets of the SLF bakes (options given on the command line win). preview: minutes
-// on a 2-core machine (the demo's cushion-box incoming bake, 128^2 x hemicube:8 x 8 spp: 10.6 s, 40 s under load);
-// final: the paper-scale defaults of before (512^2 x 768 directions x 16 spp: about 3 h there).
-struct QualityPreset {
-    int size, spp;
-    const char* incoming_directions;
-};
-constexpr QualityPreset kPreview{128, 8, "hemicube:8"};
-constexpr QualityPreset kFinal{512, 16, "hemicube"};
+// --quality presets of the SLF bakes (slf/bake/quality.h; options given on the command line win).
+const BakePreset kPreview = bake_preset(Quality::Preview);
+const BakePreset kFinal = bake_preset(Quality::Final);
 
 // The sample a bake's time is estimated from: its scene, directions and depth on this atlas
 // side at 1 spp.
@@ -82,7 +77,7 @@ BakeOptions make_options(const BakeCli& o, const CLI::App& cmd, const std::strin
     };
     bool q = o.quick;
     // --quality final (SLF bakes only: images have --width/--height) replaces the preview defaults.
-    const bool final_quality = o.quality == "final" && cmd.get_option_no_throw("--quality") != nullptr;
+    const bool final_quality = cmd.get_option_no_throw("--quality") != nullptr && parse_quality(o.quality, "--quality") == Quality::Final;
     const int size = final_quality && !given("--size") ? kFinal.size : o.size;
     const int spp = final_quality && !given("--spp") ? kFinal.spp : o.spp;
     std::string preset_dirs = given("--directions") || default_dirs.empty() ? o.directions : default_dirs;
@@ -212,7 +207,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
                 estimate = estimate_seconds(b, [&](const BakeOptions& s, BakeStats* st) { bake_outgoing(scene, btf, o->uv_scale, s, st); });
                 slf = bake_outgoing(scene, btf, o->uv_scale, b, &stats);
             } else {
-                Material m = parse_material_spec(o->material, scene.object.material, "--material");
+                SurfaceMaterial m = parse_material_spec(o->material, scene.object.material, "--material");
                 material_name = o->material;
                 estimate = estimate_seconds(b, [&](const BakeOptions& s, BakeStats* st) { bake_outgoing(scene, m, s, st); });
                 slf = bake_outgoing(scene, m, b, &stats);
@@ -229,7 +224,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
         }
         check_hdr_image_output(o->output, "--output");  // before the bake
         if (scene.cameras.empty()) throw Error(scene.name, "a scene with at least one camera", "none");
-        const Camera& cam = o->camera.empty() ? scene.cameras.front() : scene.camera(o->camera);
+        const SceneCamera& cam = o->camera.empty() ? scene.cameras.front() : scene.camera(o->camera);
         BakeOptions b = make_options(*o, *image, "", 0, 8);
         b.width = o->width ? o->width : (o->quick ? std::max(1, cam.width / 2) : cam.width);
         b.height = o->height ? o->height : (o->quick ? std::max(1, cam.height / 2) : cam.height);

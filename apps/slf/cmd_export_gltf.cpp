@@ -6,7 +6,7 @@
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
 #include "slf/package/gltf_export.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 
 #include <nlohmann/json.hpp>
 

@@ -59,12 +59,6 @@ namespace slf::app {
 
 namespace fs = std::filesystem;
 
-PackageCamera scene_camera(const std::string& scene_name, const std::string& name) {
-    const Scene scene = load_scene_or_builtin(scene_name);
-    const Camera& c = scene.camera(name);
-    return {c.name, c.position, c.look_at, c.up, c.fov_deg, c.width, c.height};
-}
-
 namespace {
 
 // Samples per texel of the bake towards the camera, per sample of the SLF bakes: it traces one
@@ -301,7 +295,7 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
             throw Error(whole.name, "an object with a lightmap atlas", "one without (run slf precompute or slf scene import)");
         const Scene scene = whole.for_object(index);
         if (scene.cameras.empty()) throw Error(scene.name, "a scene with at least one camera", "none");
-        const Camera& cam = o->camera.empty() ? scene.cameras.front() : scene.camera(o->camera);
+        const SceneCamera& cam = o->camera.empty() ? scene.cameras.front() : scene.camera(o->camera);
         const Btf btf = read_btf_exr(o->btf);
         const int width = o->width ? o->width : cam.width, height = o->height ? o->height : cam.height;
         fs::create_directories(out);
@@ -354,7 +348,8 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
         const fs::path mesh_path = out / "object.obj";
         write_obj(mesh_path, triangle_mesh_of(scene.object.mesh));
         write_slfc(out / "realtime.slfc", realtime);
-        const PackageCamera pc{cam.name, cam.position, cam.look_at, cam.up, cam.fov_deg, width, height};
+        SceneCamera pc = cam;
+        pc.width = width, pc.height = height;
         progress_message("fidelity: stage images (CPU reference renderer)");
         const RgbaImage e_a = render_texel_values_for_fidelity(mesh_path, ref_mean, eye_a.dilated(CompressOptions{}.gutter_rings), pc, width, height);
         const RgbaImage e_b = render_texel_values_for_fidelity(mesh_path, ref_mean, eye_b.dilated(CompressOptions{}.gutter_rings), pc, width, height);

@@ -7,6 +7,7 @@
 #include "slf/dist/dist.h"
 #include "slf/generate/generate_distributed.h"
 #include "slf/material/btf_io.h"
+#include "slf/dist/shared_read.h"
 #include "slf/slf/exr_io.h"
 
 #include <nlohmann/json.hpp>

@@ -1,17 +1,18 @@
 // slf render: headless rendering of a .slfc on its mesh to PNG (tone-mapped) and EXR (linear).
 #include "command.h"
-#include "fidelity.h"
 
 #ifdef SLF_HAVE_RENDER
 #include "slf/slf/image_output.h"
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
+#include "slf/render/package_scene.h"
 #include "slf/render/reference_renderer.h"
 #include "slf/render/tonemap.h"
 #include "slf/scene/mesh.h"
+#include "slf/scene/scene.h"
 
 #include <algorithm>
 #include <cmath>
@@ -26,74 +27,25 @@ namespace slf::app {
 #ifdef SLF_HAVE_RENDER
 namespace {
 
-std::pair<int, int> parse_size(const std::string& s, const std::string& where) {
-    int w = 0, h = 0;
-    char x = 0, extra = 0;
-    if (std::sscanf(s.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1 || w > 16384 || h > 16384)
-        throw Error(where, "WIDTHxHEIGHT, e.g. 1920x1080", "'" + s + "'");
-    return {w, h};
-}
-
 std::filesystem::path numbered(const std::filesystem::path& p, int i, int n) {
     if (n <= 1) return p;
     return p.parent_path() / fmt::format("{}_{:03d}{}", p.stem().string(), i, p.extension().string());
 }
 
-// A camera of a scene package by name ("NAME" or "scene:NAME"), else the usual spellings.
-Camera package_camera(const PackageManifest& m, const std::string& spec, bool given) {
-    std::string name = spec.rfind("scene:", 0) == 0 ? spec.substr(6) : spec;
-    if (!given) {
-        if (m.cameras.empty()) return Camera::orbit(30, 20, 3);
-        name = m.cameras.front().name;
-    }
-    if (name.find(':') == std::string::npos) {
-        std::string names;
-        for (const auto& c : m.cameras) {
-            if (c.name == name) {
-                Camera cam = Camera::look_at(c.position, c.look_at);
-                cam.up = c.up;
-                cam.fov_y_deg = c.fov_deg;
-                return cam;
-            }
-            names += (names.empty() ? "" : ", ") + c.name;
-        }
-        throw Error("--camera", fmt::format("a camera of {} (one of: {}) or orbit:/look-at:", m.folder.string(), names),
-                    "'" + spec + "'");
-    }
-    return Camera::parse(spec, "--camera");
-}
-
 // Every object of a scene package with its SLF material, emitters with their radiance, the other
-// surfaces with their emission (black when none).
+// surfaces with their emission (black when none): render/package_scene.h.
 int render_package(const std::string& input, const std::string& camera_spec, bool camera_given, int width, int height,
                    int msaa, const SlfDrawSettings& ds, const ToneMapSettings& tm, const std::string& output,
                    const std::string& hdr_output, double gpu_budget_mb) {
-    const PackageManifest m = read_package(input);
-    const Camera cam = package_camera(m, camera_spec, camera_given);
-    std::vector<CompressedSlf> slfcs;
-    std::vector<Mesh> meshes;
-    slfcs.reserve(m.objects.size());
-    for (const auto& o : m.objects) {
-        slfcs.push_back(read_slfc(o.slfc));
-        meshes.push_back(prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string()));
-        check_atlas_fits(meshes.back(), slfcs.back(), o.slfc.string());
-    }
+    PackageScene scene = load_package_scene(input);
+    const PackageManifest& m = scene.manifest;
+    const Camera cam = camera_given ? package_camera(m, camera_spec) : default_package_camera(m);
     std::unique_ptr<GlContext> context = create_headless_context();
-    std::vector<std::unique_ptr<SlfMaterial>> materials;
-    std::vector<std::unique_ptr<EmissiveMaterial>> flat;
-    std::vector<std::unique_ptr<GpuMesh>> gpu;
-    std::vector<OffscreenRenderer::Draw> draws;
-    std::vector<std::pair<std::uint64_t, std::string>> bytes;
-    std::uint64_t total = 0;
-    for (size_t i = 0; i < m.objects.size(); ++i) {
-        materials.push_back(std::make_unique<SlfMaterial>(slfcs[i], meshes[i], m.objects[i].slfc.string()));
-        materials.back()->settings() = ds;
-        gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
-        draws.push_back({gpu.back().get(), materials.back().get()});
-        bytes.emplace_back(materials.back()->texture_bytes(), m.objects[i].name);
-        total += materials.back()->texture_bytes();
-    }
+    const PackageDraws d = upload_package_scene(scene, ds);
+    const std::uint64_t total = d.texture_bytes;
     if (gpu_budget_mb > 0 && double(total) > gpu_budget_mb * 1e6) {
+        std::vector<std::pair<std::uint64_t, std::string>> bytes;
+        for (size_t i = 0; i < m.objects.size(); ++i) bytes.emplace_back(d.materials[i]->texture_bytes(), m.objects[i].name);
         std::sort(bytes.rbegin(), bytes.rend());
         std::string largest;
         for (size_t i = 0; i < std::min<size_t>(3, bytes.size()); ++i)
@@ -101,23 +53,8 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
         throw Error("--gpu-budget", fmt::format("GPU textures of at most {:.1f} MB", gpu_budget_mb),
                     fmt::format("{:.1f} MB for {} objects (largest: {})", total / 1e6, m.objects.size(), largest));
     }
-    for (const auto& s : m.surfaces) {
-        Mesh mesh = load_mesh(s.mesh);
-        gpu.push_back(std::make_unique<GpuMesh>(mesh));
-        flat.push_back(std::make_unique<EmissiveMaterial>(s.emission));
-        draws.push_back({gpu.back().get(), flat.back().get()});
-    }
-    for (const auto& l : m.lights) {
-        gpu.push_back(std::make_unique<GpuMesh>(make_quad_mesh(l.corner, l.edge_u, l.edge_v)));
-        flat.push_back(std::make_unique<EmissiveMaterial>(l.radiance));
-        draws.push_back({gpu.back().get(), flat.back().get()});
-    }
-    std::unique_ptr<EnvironmentBackground> background;
-    if (!m.environment_map.empty())
-        background = std::make_unique<EnvironmentBackground>(read_rgba_exr(m.environment_map), m.environment_scale, m.environment_rotate_deg,
-                                                             m.environment_map.string());
     OffscreenRenderer renderer(width, height, msaa);
-    renderer.render(draws, cam, m.environment, background.get());
+    renderer.render(d.draws, cam, m.environment, d.background.get());
     const Image8 ldr = renderer.tone_mapped(tm);
     context->check_errors("slf render");
     write_image(output, ldr);
@@ -189,15 +126,12 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("--hdr", o->hdr, "Also write the linear HDR image (.exr RGBA HALF, or .hdr RGBE)");
     return [o, camera_opt]() -> int {
 #ifdef SLF_HAVE_RENDER
-        const auto [width, height] = parse_size(o->size, "--size");
+        const auto [width, height] = parse_image_size(o->size, "--size");
         const bool package = is_scene_package(o->input);
         Camera base;
         if (!package && o->camera.rfind("scene:", 0) == 0) {
             if (o->scene.empty()) throw Error("--camera", "--scene SCENE with a scene camera", o->camera);
-            const PackageCamera c = scene_camera(o->scene, o->camera.substr(6));
-            base = Camera::look_at(c.position, c.look_at);
-            base.up = c.up;
-            base.fov_y_deg = c.fov_deg;  // the scene camera's own field of view
+            base = Camera::from_scene(load_scene_or_builtin(o->scene).camera(o->camera.substr(6)));
         } else if (!package) {
             base = Camera::parse(o->look_at.empty() ? o->camera : "look-at:" + o->look_at, o->look_at.empty() ? "--camera" : "--look-at");
         }

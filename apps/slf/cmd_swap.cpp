@@ -11,12 +11,14 @@
 
 #include "slf/compress/compressor.h"
 #include "slf/compress/slfc_io.h"
+#include "slf/compress/swap_schedule.h"
+#include "slf/core/clock.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/generate/generator.h"
 #include "slf/generate/projection_cache.h"
 #include "slf/material/btf_io.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 #include "slf/package/precompute.h"
 #include "slf/slf/exr_io.h"
 
@@ -27,21 +29,6 @@
 #include <optional>
 
 namespace slf::app {
-
-namespace {
-// Iterations after a warm start: the previous material's clusters are close to the new optimum;
-// most of the remaining gain comes in the first few iterations.
-constexpr int kSwapWarmIterations = 3;
-// Rows of the subsample the clustering is seeded and iterated on when no warm start is given,
-// and the iterations on all texels after it (bench_swap, 1024^2: 2 end 2.9% above a cold full
-// fit's error, 1.2 s sooner than 3, which end 2.6% above).
-constexpr std::size_t kSwapSubsampleRows = 65536;
-constexpr int kSwapFinalIterations = 2;
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-}  // namespace
 
 std::function<int()> setup_swap(CLI::App& sub) {
     struct Options {
@@ -100,11 +87,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
         nlohmann::json stages = nlohmann::json::object();
         auto t = std::chrono::steady_clock::now();
         const auto t_total = t;
-        fs::path cache = o->cache.empty() ? fs::path(o->input).parent_path() / ".slf-cache" /
-                                                (fs::path(o->input).filename().string() + "." + basis.name() + ".proj")
-                                          : fs::path(o->cache);
-        for (auto& ch : const_cast<std::string&>(cache.native()))
-            if (ch == ':') ch = '_';
+        const fs::path cache = o->cache.empty() ? default_projection_cache_path(o->input, basis) : fs::path(o->cache);
         std::optional<ProjectedIncoming> li;
         bool cache_hit = false;
         if (!o->no_cache && basis.kind != BasisKind::Wavelet) li = read_projection_cache(cache, o->input, basis);
@@ -132,12 +115,8 @@ std::function<int()> setup_swap(CLI::App& sub) {
             if (!o->no_cache && !li->sparse()) write_projection_cache(cache, *li, o->input);
         }
         const DirectionSet views = DirectionSet::parabolic(8);
-        fs::path btf_cache = o->btf_cache.empty()
-                                 ? fs::path(o->btf).parent_path() / ".slf-cache" /
-                                       (fs::path(o->btf).filename().string() + "." + basis.name() + "." + li->directions.name() + ".proj")
-                                 : fs::path(o->btf_cache);
-        for (auto& ch : const_cast<std::string&>(btf_cache.native()))
-            if (ch == ':') ch = '_';
+        const fs::path btf_cache =
+            o->btf_cache.empty() ? default_btf_projection_cache_path(o->btf, basis, li->directions) : fs::path(o->btf_cache);
         t = std::chrono::steady_clock::now();
         std::optional<ProjectedBtf> pb;
         if (!o->no_cache) pb = read_btf_projection_cache(btf_cache, o->btf, basis, li->directions, views);
@@ -170,8 +149,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
                 const bool match = p.atlas_width == lo.width() && p.atlas_height == lo.height() && p.clusters == co.clusters &&
                                    p.method == CompressionMethod::LocalPca && !p.levels.empty();
                 if (match) {
-                    co.initial_cluster = std::move(p.levels[0].cluster);
-                    co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
+                    use_swap_warm_start(co, std::move(p.levels[0].cluster), o->warm_iterations);
                     warm_from = prev.string();
                 } else {
                     throw Error(prev.string(), fmt::format("a local PCA .slfc of a {} x {} atlas with {} clusters", lo.width(),
@@ -180,15 +158,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
                 }
             }
         }
-        if (!o->cold && warm_from.empty()) {
-            // No previous clustering: seed and iterate on a subsample, then a few full iterations
-            // (swap bench, 512 x 512: relative RMS within 3% of a full cold fit, 3.5x faster).
-            co.warm_start_rows = kSwapSubsampleRows;
-            co.warm_start_max_iterations = co.max_iterations;
-            co.final_max_iterations = std::min(co.max_iterations, kSwapFinalIterations);
-            co.reduced_max_iterations = 0;  // the swap's figures (bench_swap) are for this schedule
-            co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
-        }
+        if (!o->cold && warm_from.empty()) use_swap_schedule(co, o->warm_iterations);
         t = std::chrono::steady_clock::now();
         CompressResult r = compress(lo, co);
         stages["compress"] = seconds_since(t);

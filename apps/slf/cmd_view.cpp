@@ -7,6 +7,7 @@
 #include "slf/core/error.h"
 #include "viewer.h"
 
+#include <cstdio>
 #include <filesystem>
 #endif
 
@@ -66,11 +67,8 @@ std::function<int()> setup_view(CLI::App& sub) {
         v.camera = o->camera;
         v.camera_given = camera_opt->count() > 0;
         v.speed = o->speed;
-        int w = 0, h = 0;
-        char x = 0, extra = 0;
-        if (std::sscanf(o->size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1)
-            throw Error("--size", "WIDTHxHEIGHT", "'" + o->size + "'");
-        v.width = w, v.height = h;
+        const ImageSize size = parse_image_size(o->size, "--size");
+        v.width = size.width, v.height = size.height;
         v.msaa = o->msaa;
         v.tonemap.op = parse_tone_mapper(o->tonemap, "--tonemap");
         v.tonemap.exposure_ev = o->exposure;
@@ -92,6 +90,7 @@ std::function<int()> setup_view(CLI::App& sub) {
         v.watch_interval_s = o->watch_interval;
         for (std::size_t i = 0; i + 2 < o->test_replace.size(); i += 3) {
             int frame = 0;
+            char extra = 0;
             if (std::sscanf(o->test_replace[i].c_str(), "%d%c", &frame, &extra) != 1 || frame < 1)
                 throw Error("--test-replace", "FRAME SRC DEST with FRAME >= 1", "'" + o->test_replace[i] + "'");
             v.replacements.push_back({frame, o->test_replace[i + 1], o->test_replace[i + 2]});

@@ -1,12 +1,10 @@
-// slf fidelity: the two halves of the trust report. The render module's Camera and Material are
-// not the scene module's, so the command lives in two translation units: cmd_fidelity.cpp (scene,
-// bake, generate, compress, metrics, report) and fidelity_render.cpp (GL renders and tone-mapped
-// pictures), which share only these plain types.
+// slf fidelity: the renders of the trust report (fidelity_render.cpp, compiled with or without
+// the render module), used by cmd_fidelity.cpp (scene, bake, generate, compress, metrics, report).
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
 #include "slf/core/image.h"
-#include "slf/package/manifest.h"
+#include "slf/scene/scene.h"
 #include "slf/slf/exr_io.h"
 
 #include <filesystem>
@@ -23,7 +21,7 @@ struct FidelityRender {
 // Renders each .slfc on its mesh from the camera (vertical fov as given) at width x height with
 // the default draw settings (texel shading, bilinear) and MSAA 4: linear HDR, alpha = coverage.
 // Returns also the renderer's description.
-std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const PackageCamera& camera, int width,
+std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const SceneCamera& camera, int width,
                                            int height, std::string* renderer);
 
 // One CPU render (render/reference_renderer.h) of a .slfc in memory, with the real-time image's
@@ -34,18 +32,15 @@ struct FidelityCpuRender {
     int max_level = -1;
 };
 std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path& mesh, const std::vector<FidelityCpuRender>& renders,
-                                               const PackageCamera& camera, int width, int height);
+                                               const SceneCamera& camera, int width, int height);
 // Per-texel radiance values of the level-0 atlas (`layout`'s size; row-major, texel = y * W + x)
 // drawn as the texel shader filters a level-0 texel's radiance (bilinear, level 0, no MSAA).
 RgbaImage render_texel_values_for_fidelity(const std::filesystem::path& mesh, const CompressedSlf& layout,
-                                           const std::vector<Vec3f>& values, const PackageCamera& camera, int width, int height);
+                                           const std::vector<Vec3f>& values, const SceneCamera& camera, int width, int height);
 
 // Tone-maps (neutral, exposure `ev`) an HDR image to 8 bits.
 Image8 tone_map_for_fidelity(const RgbaImage& hdr, float ev);
 // The automatic exposure (EV) of an image (log-average luminance to key 0.18).
 float exposure_for_fidelity(const RgbaImage& hdr);
-
-// A scene camera by name, as the manifest's plain camera (for slf render --camera scene:NAME).
-PackageCamera scene_camera(const std::string& scene, const std::string& name);
 
 }  // namespace slf::app

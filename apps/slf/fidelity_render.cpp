@@ -14,12 +14,10 @@
 namespace slf::app {
 
 #ifdef SLF_HAVE_RENDER
-std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const PackageCamera& c, int width,
+std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const SceneCamera& c, int width,
                                            int height, std::string* renderer) {
     auto context = create_headless_context();
-    Camera cam = Camera::look_at(c.position, c.look_at);
-    cam.up = c.up;
-    cam.fov_y_deg = c.fov_deg;
+    const Camera cam = Camera::from_scene(c);
     OffscreenRenderer r(width, height, 4);
     std::vector<RgbaImage> out;
     for (const auto& f : renders) {
@@ -36,21 +34,10 @@ std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& re
     return out;
 }
 
-namespace {
-
-Camera render_camera(const PackageCamera& c) {
-    Camera cam = Camera::look_at(c.position, c.look_at);
-    cam.up = c.up;
-    cam.fov_y_deg = c.fov_deg;
-    return cam;
-}
-
-}  // namespace
-
 std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path& mesh_path, const std::vector<FidelityCpuRender>& renders,
-                                               const PackageCamera& c, int width, int height) {
+                                               const SceneCamera& c, int width, int height) {
     const Mesh mesh = prepare_mesh_for_rendering(load_mesh(mesh_path), mesh_path.string());
-    const Camera cam = render_camera(c);
+    const Camera cam = Camera::from_scene(c);
     std::vector<RgbaImage> out;
     for (const auto& f : renders) {
         check_atlas_fits(mesh, *f.slfc, "slf fidelity");
@@ -62,11 +49,11 @@ std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path& mesh
 }
 
 RgbaImage render_texel_values_for_fidelity(const std::filesystem::path& mesh_path, const CompressedSlf& layout,
-                                           const std::vector<Vec3f>& values, const PackageCamera& c, int width, int height) {
+                                           const std::vector<Vec3f>& values, const SceneCamera& c, int width, int height) {
     SLF_CHECK(values.size() == static_cast<std::size_t>(layout.atlas_width) * layout.atlas_height, "texel values of the atlas");
     const Mesh mesh = prepare_mesh_for_rendering(load_mesh(mesh_path), mesh_path.string());
     check_atlas_fits(mesh, layout, "slf fidelity");
-    return render_reference_with(mesh, render_camera(c), width, height, [&](const ShadePoint& sp) {
+    return render_reference_with(mesh, Camera::from_scene(c), width, height, [&](const ShadePoint& sp) {
         return filter_radiance(layout, sp.uv, 0.0f, SpatialFilter::Bilinear, [&](int, int x, int y) {
             return values[static_cast<std::size_t>(y) * static_cast<std::size_t>(layout.atlas_width) + static_cast<std::size_t>(x)];
         });
@@ -87,15 +74,15 @@ float exposure_for_fidelity(const RgbaImage& hdr) {
     return effective_exposure_ev(hdr, tm);
 }
 #else
-std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>&, const PackageCamera&, int, int, std::string*) {
+std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>&, const SceneCamera&, int, int, std::string*) {
     throw Error("slf fidelity", "a build with the render module", "none");
 }
-std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path&, const std::vector<FidelityCpuRender>&, const PackageCamera&,
+std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path&, const std::vector<FidelityCpuRender>&, const SceneCamera&,
                                                int, int) {
     throw Error("slf fidelity", "a build with the render module", "none");
 }
 RgbaImage render_texel_values_for_fidelity(const std::filesystem::path&, const CompressedSlf&, const std::vector<Vec3f>&,
-                                           const PackageCamera&, int, int) {
+                                           const SceneCamera&, int, int) {
     throw Error("slf fidelity", "a build with the render module", "none");
 }
 Image8 tone_map_for_fidelity(const RgbaImage&, float) { throw Error("slf fidelity", "a build with the render module", "none"); }

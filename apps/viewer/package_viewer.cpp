@@ -14,12 +14,13 @@
 
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 #include "slf/render/background.h"
 #include "slf/render/frame_timer.h"
 #include "slf/render/framebuffer.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
+#include "slf/render/package_scene.h"
 #include "slf/scene/mesh.h"
 #include "slf/slf/exr_io.h"
 
@@ -50,28 +51,6 @@ constexpr float kFastFactor = 4.0f;         // with shift held
 constexpr float kMinSpeed = 0.01f, kMaxSpeed = 1000.0f;  // m/s
 constexpr double kMaxFrameDt = 0.25;        // s: a stall does not teleport the camera
 
-// A scene camera as `slf render` builds it.
-Camera scene_camera(const PackageCamera& c) {
-    Camera cam = Camera::look_at(c.position, c.look_at);
-    cam.up = c.up;
-    cam.fov_y_deg = c.fov_deg;
-    return cam;
-}
-
-// --camera for a package: a scene camera NAME or scene:NAME, else orbit:/look-at: (the
-// spellings of `slf render`).
-Camera parse_package_camera(const PackageManifest& m, const std::string& spec) {
-    const std::string name = spec.rfind("scene:", 0) == 0 ? spec.substr(6) : spec;
-    if (name.find(':') != std::string::npos) return Camera::parse(spec, "--camera");
-    std::string names;
-    for (const auto& c : m.cameras) {
-        if (c.name == name) return scene_camera(c);
-        names += (names.empty() ? "" : ", ") + c.name;
-    }
-    throw Error("--camera", fmt::format("a camera of {} (one of: {}) or orbit:/look-at:", m.folder.string(), names.empty() ? "none" : names),
-                "'" + spec + "'");
-}
-
 std::string format_bytes(std::uint64_t b) {
     if (b >= 1000000) return fmt::format("{:.2f} MB", static_cast<double>(b) / 1e6);
     if (b >= 1000) return fmt::format("{:.1f} kB", static_cast<double>(b) / 1e3);
@@ -86,12 +65,6 @@ struct ObjectInfo {
     double fit_relative_rms = 0;
 };
 
-// What a mesh of the draw list is: an object, a surface or a light of the manifest.
-struct Pickable {
-    enum class Kind { Object, Surface, Light } kind;
-    std::size_t index;  // into the manifest's objects / surfaces / lights
-};
-
 struct CameraControl {
     FlyCamera fly;
     // The exact camera of the last jump (a scene camera or --camera) until the user moves: the
@@ -104,32 +77,25 @@ struct CameraControl {
     }
 };
 
-// A package as read from disk (everything that can fail on bad input): the manifest, the SLF
-// files, the meshes in draw order (objects, then surfaces, then lights) and what the UI shows.
+// A package as read from disk (everything that can fail on bad input: render/package_scene.h)
+// and what the UI shows of it.
 struct SceneData {
-    PackageManifest m;
-    std::vector<CompressedSlf> slfcs;  // emptied once uploaded
-    std::vector<Mesh> meshes;
+    PackageScene scene;  // its meshes in draw order: objects, then surfaces, then lights
     std::vector<const Mesh*> mesh_ptrs;
-    std::vector<Pickable> pickables;
     std::vector<ObjectInfo> infos;
-    std::optional<RgbaImage> environment_map;  // behind the scene, as `slf render` draws it; emptied once uploaded
     Camera fitted;
     float radius = 1;  // of the scene's bounds
+
+    const PackageManifest& m() const { return scene.manifest; }
 };
 
 std::unique_ptr<SceneData> load_scene(const std::filesystem::path& folder, float aspect) {
     auto d = std::make_unique<SceneData>();
-    d->m = read_package(folder);
-    const PackageManifest& m = d->m;
-    d->slfcs.reserve(m.objects.size());
+    d->scene = load_package_scene(folder);
+    const PackageManifest& m = d->m();
     for (std::size_t i = 0; i < m.objects.size(); ++i) {
         const PackageObject& ob = m.objects[i];
-        d->slfcs.push_back(read_slfc(ob.slfc));
-        d->meshes.push_back(prepare_mesh_for_rendering(load_mesh(ob.mesh), ob.mesh.string()));
-        check_atlas_fits(d->meshes.back(), d->slfcs.back(), ob.slfc.string());
-        d->pickables.push_back({Pickable::Kind::Object, i});
-        const CompressedSlf& s = d->slfcs.back();
+        const CompressedSlf& s = d->scene.slfcs[i];
         ObjectInfo info{ob.name, s.atlas_width, s.atlas_height, s.clusters, s.components, 0, ob.slfc_bytes, 0, s.fit_relative_rms};
         if (info.slfc_bytes == 0) {
             std::error_code ec;
@@ -138,20 +104,10 @@ std::unique_ptr<SceneData> load_scene(const std::filesystem::path& folder, float
         }
         d->infos.push_back(info);
     }
-    for (std::size_t i = 0; i < m.surfaces.size(); ++i) {
-        d->meshes.push_back(load_mesh(m.surfaces[i].mesh));
-        d->pickables.push_back({Pickable::Kind::Surface, i});
-    }
-    for (std::size_t i = 0; i < m.lights.size(); ++i) {
-        const PackageLight& l = m.lights[i];
-        d->meshes.push_back(make_quad_mesh(l.corner, l.edge_u, l.edge_v));
-        d->pickables.push_back({Pickable::Kind::Light, i});
-    }
-    if (!m.environment_map.empty()) d->environment_map = read_rgba_exr(m.environment_map);
-    for (const Mesh& mesh : d->meshes) d->mesh_ptrs.push_back(&mesh);
+    for (const Mesh& mesh : d->scene.meshes) d->mesh_ptrs.push_back(&mesh);
     d->fitted = fit_scene(d->mesh_ptrs, kFitFovDeg, aspect);
     Bounds bounds;
-    for (const Mesh& mesh : d->meshes) bounds.extend(mesh_bounds(mesh));
+    for (const Mesh& mesh : d->scene.meshes) bounds.extend(mesh_bounds(mesh));
     d->radius = bounds.empty() ? 1.0f : 0.5f * (bounds.hi - bounds.lo).norm();
     return d;
 }
@@ -166,40 +122,12 @@ std::vector<std::filesystem::path> scene_files(const std::filesystem::path& fold
 }
 
 // The GL side of a SceneData: the draw list as `slf render` draws it.
-struct SceneGpu {
-    std::vector<std::unique_ptr<SlfMaterial>> materials;
-    std::vector<std::unique_ptr<EmissiveMaterial>> flat;
-    std::vector<std::unique_ptr<GpuMesh>> gpu;
-    std::vector<OffscreenRenderer::Draw> draws;
-    std::unique_ptr<EnvironmentBackground> background;
-    std::uint64_t texture_bytes = 0;
-};
-
-std::unique_ptr<SceneGpu> upload(SceneData& d, const SlfDrawSettings& draw_settings) {
-    auto g = std::make_unique<SceneGpu>();
-    const PackageManifest& m = d.m;
-    for (std::size_t i = 0; i < m.objects.size(); ++i) {
-        g->materials.push_back(std::make_unique<SlfMaterial>(d.slfcs[i], d.meshes[i], m.objects[i].slfc.string()));
-        g->materials.back()->settings() = draw_settings;
-        d.infos[i].levels = g->materials.back()->levels();
-        d.infos[i].texture_bytes = g->materials.back()->texture_bytes();
-        g->texture_bytes += d.infos[i].texture_bytes;
-        g->gpu.push_back(std::make_unique<GpuMesh>(d.meshes[i]));
-        g->draws.push_back({g->gpu.back().get(), g->materials.back().get()});
+std::unique_ptr<PackageDraws> upload(SceneData& d, const SlfDrawSettings& draw_settings) {
+    auto g = std::make_unique<PackageDraws>(upload_package_scene(d.scene, draw_settings));
+    for (std::size_t i = 0; i < g->materials.size(); ++i) {
+        d.infos[i].levels = g->materials[i]->levels();
+        d.infos[i].texture_bytes = g->materials[i]->texture_bytes();
     }
-    for (std::size_t i = m.objects.size(); i < d.meshes.size(); ++i) {
-        const Pickable& p = d.pickables[i];
-        g->gpu.push_back(std::make_unique<GpuMesh>(d.meshes[i]));
-        g->flat.push_back(std::make_unique<EmissiveMaterial>(p.kind == Pickable::Kind::Surface ? m.surfaces[p.index].emission
-                                                                                            : m.lights[p.index].radiance));
-        g->draws.push_back({g->gpu.back().get(), g->flat.back().get()});
-    }
-    if (d.environment_map)
-        g->background = std::make_unique<EnvironmentBackground>(*d.environment_map, m.environment_scale, m.environment_rotate_deg,
-                                                                 m.environment_map.string());
-    d.slfcs.clear();
-    d.slfcs.shrink_to_fit();  // uploaded: the textures hold them now
-    d.environment_map.reset();
     return g;
 }
 
@@ -213,11 +141,11 @@ int run_package(const ViewerOptions& o) {
     FileWatcher watcher;
     if (o.watch) watcher.watch(scene_files(o.slfc, read_package(o.slfc)));
     std::unique_ptr<SceneData> data = load_scene(o.slfc, aspect);
-    const Camera initial = o.camera_given ? parse_package_camera(data->m, o.camera) : data->fitted;
+    const Camera initial = o.camera_given ? package_camera(data->m(), o.camera) : data->fitted;
     float speed = o.speed > 0 ? o.speed : std::clamp(0.5f * data->radius, 0.1f, 100.0f);
 
-    GlfwWindowContext window("slf view: " + data->m.folder.filename().string(), o.width, o.height);
-    std::unique_ptr<SceneGpu> scene = upload(*data, o.draw);
+    GlfwWindowContext window("slf view: " + data->m().folder.filename().string(), o.width, o.height);
+    std::unique_ptr<PackageDraws> scene = upload(*data, o.draw);
     ToneMapPass tonemap;
     ToneMapSettings tm = o.tonemap;
     SlfDrawSettings ds = o.draw;
@@ -248,8 +176,8 @@ int run_package(const ViewerOptions& o) {
     double last_time = glfwGetTime();
 
     auto jump_to = [&](int index) {
-        if (index < 0 || index >= static_cast<int>(data->m.cameras.size())) return;
-        control.jump(scene_camera(data->m.cameras[static_cast<std::size_t>(index)]));
+        if (index < 0 || index >= static_cast<int>(data->m().cameras.size())) return;
+        control.jump(Camera::from_scene(data->m().cameras[static_cast<std::size_t>(index)]));
         bookmark = index;
     };
     auto fit = [&] {
@@ -279,13 +207,13 @@ int run_package(const ViewerOptions& o) {
             FileWatcher next_watcher;
             next_watcher.watch(scene_files(o.slfc, read_package(o.slfc)));
             std::unique_ptr<SceneData> next = load_scene(o.slfc, aspect);
-            std::unique_ptr<SceneGpu> next_gpu = upload(*next, ds);
+            std::unique_ptr<PackageDraws> next_gpu = upload(*next, ds);
             data = std::move(next);
             scene = std::move(next_gpu);
             // The files of the new manifest; those that changed meanwhile are read on their next change.
             watcher = std::move(next_watcher);
-            if (selected >= static_cast<int>(data->pickables.size())) selected = -1;
-            if (bookmark >= static_cast<int>(data->m.cameras.size())) bookmark = -1;
+            if (selected >= static_cast<int>(data->scene.parts.size())) selected = -1;
+            if (bookmark >= static_cast<int>(data->m().cameras.size())) bookmark = -1;
             for (const auto& p : changed) std::printf("slf view: reloaded %s\n", p.string().c_str());
             std::fflush(stdout);
             status = "reloaded " + changed.front().filename().string() + (changed.size() > 1 ? " and others" : "");
@@ -306,8 +234,8 @@ int run_package(const ViewerOptions& o) {
             const std::vector<std::filesystem::path> changed = watcher.poll();
             if (!changed.empty()) reload(changed);
         }
-        const PackageManifest& m = data->m;
-        const std::vector<Pickable>& pickables = data->pickables;
+        const PackageManifest& m = data->m();
+        const std::vector<PackageScene::Part>& pickables = data->scene.parts;
         const std::vector<ObjectInfo>& infos = data->infos;
         // Frame-rate independent movement: the time since the previous frame, from GLFW's clock.
         const double now_s = glfwGetTime();
@@ -416,21 +344,21 @@ int run_package(const ViewerOptions& o) {
             ImGui::Separator();
             // The selected object.
             if (selected >= 0) {
-                const Pickable& p = pickables[static_cast<std::size_t>(selected)];
+                const PackageScene::Part& p = pickables[static_cast<std::size_t>(selected)];
                 const std::string at = picked_distance >= 0 ? fmt::format(" at {:.2f} m", picked_distance) : std::string();
-                if (p.kind == Pickable::Kind::Object) {
+                if (p.kind == PackageScene::Kind::Object) {
                     const ObjectInfo& info = infos[p.index];
                     ImGui::Text("%s%s", info.name.c_str(), at.c_str());
                     ImGui::Text("atlas %d x %d, %d levels", info.atlas_width, info.atlas_height, info.levels);
                     ImGui::Text("%d clusters x %d components", info.clusters, info.components);
                     ImGui::Text(".slfc %s, GPU %s", format_bytes(info.slfc_bytes).c_str(), format_bytes(info.texture_bytes).c_str());
                     ImGui::Text("fit error %.3f%% relative RMS", 100.0 * info.fit_relative_rms);
-                } else if (p.kind == Pickable::Kind::Surface) {
+                } else if (p.kind == PackageScene::Kind::Surface) {
                     const PackageSurface& s = m.surfaces[p.index];
                     ImGui::Text("%s%s: surface, no SLF", s.name.c_str(), at.c_str());
                     ImGui::Text("emission %.3g, %.3g, %.3g", s.emission.x(), s.emission.y(), s.emission.z());
                 } else {
-                    const PackageLight& l = m.lights[p.index];
+                    const QuadLight& l = m.lights[p.index];
                     ImGui::Text("%s%s: light", l.name.c_str(), at.c_str());
                     ImGui::Text("radiance %.3g, %.3g, %.3g", l.radiance.x(), l.radiance.y(), l.radiance.z());
                 }

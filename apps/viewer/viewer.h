@@ -2,7 +2,7 @@
 // exposure, tone mapper, spatial filter, false-colour views of clusters and levels, frame
 // time, screenshots. Runs under Xvfb; --frames and --screenshot make it scriptable.
 //
-// On a scene package (ROOM.slfscene, slf/package/manifest.h) it walks through the whole scene:
+// On a scene package (ROOM.slfscene, slf/package_format/manifest.h) it walks through the whole scene:
 // every object with its SLF material (one set of draw settings for all), surfaces and quad
 // lights with their emission; a fly-through camera (WASD, Q/E, mouse look, speed in m/s), the
 // scene's cameras as bookmarks (keys 1..9), fit-to-scene, and picking of objects by a click

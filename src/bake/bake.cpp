@@ -241,7 +241,7 @@ std::uint64_t options_identity(const std::string& mode, const Scene& scene, cons
     return h;
 }
 
-std::uint64_t material_identity(std::uint64_t h, const Material& m) {
+std::uint64_t material_identity(std::uint64_t h, const SurfaceMaterial& m) {
     float v[9] = {m.diffuse.x(), m.diffuse.y(), m.diffuse.z(), m.mirror, m.specular, m.roughness,
                   m.emission.x(), m.emission.y(), m.emission.z()};
     return fnv1a(h, v, sizeof v);
@@ -317,7 +317,7 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& o, BakeSt
 namespace {
 
 // The outgoing bake for an analytic material or (btf set) a BTF.
-SurfaceLightField bake_outgoing_impl(const Scene& scene, const Material& material, const Btf* btf, float uv_scale,
+SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& material, const Btf* btf, float uv_scale,
                                      std::uint64_t identity, const BakeOptions& o, BakeStats* stats_out) {
     check_options(o);
     AtlasSampling atlas = sample_atlas(scene.object.mesh, o.width, o.height, scene.name + ": object");
@@ -376,7 +376,7 @@ std::uint64_t btf_identity(std::uint64_t h, const Btf& btf, float uv_scale) {
 
 }  // namespace
 
-SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, const BakeOptions& o, BakeStats* stats_out) {
+SurfaceLightField bake_outgoing(const Scene& scene, const SurfaceMaterial& material, const BakeOptions& o, BakeStats* stats_out) {
     return bake_outgoing_impl(scene, material, nullptr, 1, material_identity(options_identity("outgoing", scene, o), material), o,
                               stats_out);
 }
@@ -384,7 +384,7 @@ SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, co
 SurfaceLightField bake_outgoing(const Scene& scene, const Btf& btf, float uv_scale, const BakeOptions& o, BakeStats* stats_out) {
     SLF_CHECK(uv_scale > 0, "uv scale {}", uv_scale);
     SLF_CHECK(btf.texel_count() > 0 && btf.data() != nullptr, "empty BTF");
-    Material carrier = scene.object.material;  // emission and mirror off: the BTF is all the reflection
+    SurfaceMaterial carrier = scene.object.material;  // emission and mirror off: the BTF is all the reflection
     carrier.emission = Vec3f::Zero();
     carrier.mirror = 0;
     return bake_outgoing_impl(scene, carrier, &btf, uv_scale, btf_identity(options_identity("outgoing-btf", scene, o), btf, uv_scale), o,
@@ -393,7 +393,7 @@ SurfaceLightField bake_outgoing(const Scene& scene, const Btf& btf, float uv_sca
 
 namespace {
 
-RgbaImage bake_image_impl(const Scene& scene, const Camera& cam, const PathTracerOptions& po, std::uint64_t identity,
+RgbaImage bake_image_impl(const Scene& scene, const SceneCamera& cam, const PathTracerOptions& po, std::uint64_t identity,
                           const BakeOptions& o, BakeStats* stats_out, std::vector<std::uint8_t>* mask) {
     check_options(o);
     PathTracer tracer(scene, po);
@@ -453,7 +453,7 @@ RgbaImage bake_image_impl(const Scene& scene, const Camera& cam, const PathTrace
 
 }  // namespace
 
-RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& material, const BakeOptions& o,
+RgbaImage bake_image(const Scene& scene, const SceneCamera& cam, const SurfaceMaterial& material, const BakeOptions& o,
                      BakeStats* stats_out, std::vector<std::uint8_t>* object_mask) {
     PathTracerOptions po;
     po.max_depth = o.max_depth;
@@ -462,7 +462,7 @@ RgbaImage bake_image(const Scene& scene, const Camera& cam, const Material& mate
                            object_mask);
 }
 
-RgbaImage bake_image(const Scene& scene, const Camera& cam, const Btf& btf, float uv_scale, const BakeOptions& o,
+RgbaImage bake_image(const Scene& scene, const SceneCamera& cam, const Btf& btf, float uv_scale, const BakeOptions& o,
                      BakeStats* stats_out, std::vector<std::uint8_t>* object_mask) {
     SLF_CHECK(uv_scale > 0 && std::isfinite(uv_scale), "uv scale {}", uv_scale);
     PathTracerOptions po;
@@ -516,10 +516,10 @@ Vec3f parse_albedo(const std::string& s, const std::string& where, const std::st
 
 }  // namespace
 
-Material parse_material_spec(const std::string& spec, const Material& scene_material, const std::string& where) {
+SurfaceMaterial parse_material_spec(const std::string& spec, const SurfaceMaterial& scene_material, const std::string& where) {
     if (spec == "scene") return scene_material;
     auto parts = split(spec, ':');
-    Material m;
+    SurfaceMaterial m;
     if (parts[0] == "lambert" && parts.size() == 2) {
         m.diffuse = parse_albedo(parts[1], where, spec);
         return m;

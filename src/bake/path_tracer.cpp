@@ -10,6 +10,7 @@
 // I. Wald et al. 2014, "Embree: A Kernel Framework for Efficient CPU Ray Tracing", SIGGRAPH.
 #include "slf/bake/path_tracer.h"
 
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/microfacet.h"
 #include "slf/core/parallel.h"
@@ -33,14 +34,13 @@ constexpr float kShadowEpsilon = 1e-4f;       // shadow rays stop this fraction 
 constexpr float kSpecularSampleFraction = 0.5f;  // of non-mirror samples drawn from the GGX lobe
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-float luminance(const Vec3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
 float power_heuristic(float a, float b) {
     float a2 = a * a, b2 = b * b;
     return a2 + b2 > 0 ? a2 / (a2 + b2) : 0.0f;
 }
 
-// The non-mirror part of a Material, local directions (z up), both above the surface.
-Vec3f eval_bsdf(const Material& m, const Vec3f& wi, const Vec3f& wo) {
+// The non-mirror part of a SurfaceMaterial, local directions (z up), both above the surface.
+Vec3f eval_bsdf(const SurfaceMaterial& m, const Vec3f& wi, const Vec3f& wo) {
     if (wi.z() <= 0 || wo.z() <= 0) return Vec3f::Zero();
     Vec3f f = m.diffuse / kPi;
     if (m.specular > 0) {
@@ -51,7 +51,7 @@ Vec3f eval_bsdf(const Material& m, const Vec3f& wi, const Vec3f& wo) {
     return (1 - m.mirror) * f;
 }
 
-float pdf_bsdf(const Material& m, const Vec3f& wi, const Vec3f& wo) {
+float pdf_bsdf(const SurfaceMaterial& m, const Vec3f& wi, const Vec3f& wo) {
     if (wi.z() <= 0 || wo.z() <= 0) return 0;
     float ps = m.specular > 0 ? kSpecularSampleFraction : 0.0f;
     float p = (1 - ps) * wi.z() / kPi;
@@ -70,7 +70,7 @@ struct BsdfSample {
     bool specular = false;
 };
 
-bool sample_bsdf(const Material& m, const Vec3f& wo, Pcg32& rng, BsdfSample& s) {
+bool sample_bsdf(const SurfaceMaterial& m, const Vec3f& wo, Pcg32& rng, BsdfSample& s) {
     float u0 = rng.next();
     Vec2f u = rng.next2();
     if (u0 < m.mirror) {
@@ -162,7 +162,7 @@ enum class GeomKind { Object, Surface, Light };
 struct GeomRecord {
     GeomKind kind;
     const Mesh* mesh = nullptr;  // Object, Surface
-    const Material* material = nullptr;
+    const SurfaceMaterial* material = nullptr;
     int light = -1;
     int first_emitter = -1;  // an emissive Surface: the emitter of its triangle 0 (one per triangle)
 };
@@ -179,7 +179,7 @@ struct Emitter {
 struct Vertex {
     Vec3f p, ng;  // ng on the side the path arrived from
     Frame frame;
-    const Material* material;
+    const SurfaceMaterial* material;
     const Btf* btf = nullptr;  // set: reflects by this BTF's spatial texel btf_texel
     std::size_t btf_texel = 0;
 };
@@ -734,7 +734,7 @@ bool PathTracer::first_hit_is_object(const Vec3f& origin, const Vec3f& dir) cons
 }
 
 Vec3f PathTracer::irradiance(const Vec3f& point, const Vec3f& normal, Pcg32& rng, RayCount& count) const {
-    static const Material kWhite{Vec3f::Ones(), 0, 0, 0.3f, Vec3f::Zero()};
+    static const SurfaceMaterial kWhite{Vec3f::Ones(), 0, 0, 0.3f, Vec3f::Zero()};
     Vertex v;
     v.p = point;
     v.ng = normal.normalized();

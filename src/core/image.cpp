@@ -9,8 +9,18 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 
 namespace slf {
+
+ImageSize parse_image_size(const std::string& spec, const std::string& where) {
+    int w = 0, h = 0;
+    char x = 0, extra = 0;
+    if (std::sscanf(spec.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || x != 'x' || w < 1 || h < 1 || w > kMaxImageSide ||
+        h > kMaxImageSide)
+        throw Error(where, fmt::format("WIDTHxHEIGHT, e.g. 1920x1080, each side in [1, {}]", kMaxImageSide), "'" + spec + "'");
+    return {w, h};
+}
 
 Image8::Image8(int width, int height, Rgb8 fill)
     : m_width(width), m_height(height), m_pixels(static_cast<size_t>(width) * height, fill) {

@@ -6,6 +6,7 @@
 #include "slf/generate/generator.h"
 
 #include "slf/core/blas.h"
+#include "slf/core/clock.h"
 #include "slf/core/error.h"
 #include "slf/core/memory_limit.h"
 #include "slf/core/parallel.h"
@@ -31,8 +32,6 @@ namespace {
 
 using MatrixXfC = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::ColMajor>;
 constexpr std::size_t kTexelBlock = 128;  // texels per GEMM block (projection and convolution)
-
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 int parse_positive(std::string_view text, const std::string& where, const std::string& spec) {
     int v = 0;
@@ -419,7 +418,7 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
 
 SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf, const GenerateOptions& options,
                            GenerateStats* stats) {
-    const double t_start = now();
+    const double t_start = steady_seconds();
     const bool same_basis =
         li.basis.kind == btf.basis.kind && li.basis.order == btf.basis.order && li.basis.lights == btf.basis.lights;
     SLF_CHECK(same_basis, "incoming projected in {}, BTF in {}", li.basis.name(), btf.basis.name());
@@ -562,7 +561,7 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
     progress.finish();
     // Invalid texels hold zeros (the SLF constructor zero-fills; nothing above writes them).
     if (stats) {
-        stats->seconds_convolve = now() - t_start;
+        stats->seconds_convolve = steady_seconds() - t_start;
         stats->texels = valid;
         stats->multiply_adds = static_cast<double>(products) * static_cast<double>(v_count) * 3.0 *
                                static_cast<double>(li.sparse() ? li.kept : k_count);
@@ -582,11 +581,11 @@ SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const Ba
                     fmt::format("a generation within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
                     fmt::format("about {:.0f} bytes: {} x {} texels, {} output view directions ({}), {} coefficients ({})",
                                 bytes, li.width(), li.height(), views.size(), views.name(), k, basis.name()));
-    const double t0 = now();
+    const double t0 = steady_seconds();
     ProjectedBtf pb = project_btf(btf, li.directions(), views, basis, where);
-    const double t1 = now();
+    const double t1 = steady_seconds();
     ProjectedIncoming pi = project_incoming(li, pb.basis, options.first_shard, options.last_shard, options.relay);
-    const double t2 = now();
+    const double t2 = steady_seconds();
     SurfaceLightField lo = convolve(pi, pb, options, stats);
     if (stats) stats->seconds_project_btf = t1 - t0, stats->seconds_project_incoming = t2 - t1;
     return lo;

@@ -2,6 +2,7 @@
 
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/core/files.h"
 #include "slf/slf/exr_io.h"
 
 #include <nlohmann/json.hpp>
@@ -14,6 +15,16 @@
 #include <sstream>
 
 namespace slf {
+
+std::filesystem::path default_projection_cache_path(const std::filesystem::path& li, const BasisSpec& basis) {
+    return li.parent_path() / kCacheFolder / portable_file_name(li.filename().string() + "." + basis.name() + ".proj");
+}
+
+std::filesystem::path default_btf_projection_cache_path(const std::filesystem::path& btf, const BasisSpec& basis,
+                                                        const DirectionSet& incoming) {
+    return btf.parent_path() / kCacheFolder /
+           portable_file_name(btf.filename().string() + "." + basis.name() + "." + incoming.name() + ".proj");
+}
 
 namespace fs = std::filesystem;
 

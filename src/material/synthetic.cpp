@@ -7,6 +7,7 @@
 #include "slf/material/synthetic.h"
 
 #include "slf/core/error.h"
+#include "slf/core/hash.h"
 #include "slf/core/memory_limit.h"
 #include "slf/material/btf_io.h"
 #include "slf/core/parallel.h"
@@ -26,20 +27,14 @@ constexpr int kRefineSteps = 6;          // bisection steps after the first cros
 constexpr float kShadowBias = 0.25f;     // start of the shadow march, in micro samples
 constexpr float kMinViewZ = 0.02f;       // views below this elevation are treated as grazing
 
-std::uint64_t splitmix(std::uint64_t& state) {
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-}
-float uniform01(std::uint64_t& state) { return static_cast<float>(splitmix(state) >> 40) / static_cast<float>(1 << 24); }
+float uniform01(SplitMix64& rng) { return static_cast<float>(rng.next() >> 40) / static_cast<float>(1 << 24); }
 
 // Lattice value noise with period `period` cells over the tile (periodic, smooth).
 struct PeriodicNoise {
     int period;
     std::vector<float> lattice;
     PeriodicNoise(int p, std::uint64_t seed) : period(p), lattice(static_cast<std::size_t>(p) * p) {
-        std::uint64_t s = seed;
+        SplitMix64 s{seed};
         for (auto& v : lattice) v = uniform01(s);
     }
     float at(float u, float v) const {
@@ -58,7 +53,7 @@ MicroGeometry make_leather(int m, std::uint64_t seed) {
     g.size = m;
     const int cells = std::max(2, m / 7);
     g.depth = 0.25f / static_cast<float>(cells);  // grain relief about a quarter of a grain
-    std::uint64_t s = seed * 7919 + 1;
+    SplitMix64 s{seed * 7919 + 1};
     std::vector<Vec2f> points(static_cast<std::size_t>(cells) * cells);
     for (int j = 0; j < cells; ++j)
         for (int i = 0; i < cells; ++i)
@@ -134,7 +129,7 @@ MicroGeometry make_brushed_metal(int m, std::uint64_t seed) {
     MicroGeometry g;
     g.size = m;
     g.depth = 1.2f / static_cast<float>(m);  // groove slopes of about 15 degrees across v
-    std::uint64_t s = seed * 104729 + 11;
+    SplitMix64 s{seed * 104729 + 11};
     // Grooves along u: height varies quickly with v, slowly with u.
     std::vector<float> rows(static_cast<std::size_t>(m));
     for (auto& r : rows) r = uniform01(s);

@@ -3,6 +3,7 @@
 // 2005, "Acquisition, Synthesis and Rendering of Bidirectional Texture Functions".
 #include "slf/material/ubo_import.h"
 
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/memory_limit.h"
 #include "slf/material/btf_io.h"
@@ -56,8 +57,6 @@ struct Entry {
     Angles light, view;
     fs::path path;
 };
-
-float srgb_to_linear(float c) { return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f); }
 
 RgbaImage load_image(const fs::path& path) {
     std::string ext = path.extension().string();

@@ -1,4 +1,4 @@
-// osgSLF::read_package: a scene package (slf/package/manifest.h) as an OSG group -- the objects
+// osgSLF::read_package: a scene package (slf/package_format/manifest.h) as an OSG group -- the objects
 // with their SLF material, the surfaces without an SLF and the quad emitters with constant
 // radiance, as slf render draws a package.
 #include "osgSLF/osgSLF.h"
@@ -6,7 +6,7 @@
 #include "object_data.h"
 
 #include "slf/core/error.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 
 #include <osg/Geode>
 #include <osg/MatrixTransform>

@@ -1,4 +1,4 @@
-# Whole scenes: the .slfscene package (manifest + one .slfc per object), the precompute job, and
+# Whole scenes: the precompute job writing .slfscene packages (the format: src/package_format), and
 # scene import (glTF through tinygltf, the other formats through Assimp) into scene JSON + OBJs.
 find_package(TinyGLTF REQUIRED CONFIG)
 # Assimp through pkg-config (-lassimp only), not its CMake package: that one links libdraco
@@ -8,7 +8,5 @@ find_package(TinyGLTF REQUIRED CONFIG)
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
 slf_add_module(package
   SOURCES scene_package.cpp mesh_output.cpp importer.cpp import_assimp.cpp gltf_writer.cpp gltf_export.cpp lightmap.cpp
-  DEPS slf::bake slf::generate slf::compress slf::material slf::slf slf::atlas nlohmann_json::nlohmann_json)
+  DEPS slf::package_format slf::bake slf::generate slf::compress slf::material slf::slf slf::atlas nlohmann_json::nlohmann_json)
 target_link_libraries(slf_package PRIVATE TinyGLTF::TinyGLTF PkgConfig::ASSIMP)
-# The manifest reader on its own (readers of packages need neither bake nor scene: src/osg).
-target_sources(slf_package PRIVATE manifest.cpp)

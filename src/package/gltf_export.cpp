@@ -4,6 +4,7 @@
 
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
+#include "slf/core/files.h"
 #include "slf/core/image.h"
 #include "slf/core/progress.h"
 #include "slf/directions/frame.h"
@@ -91,12 +92,7 @@ std::vector<std::uint8_t> coefficient_png(const BakedLightmap& lm, int i, std::a
     return encode_png(img);
 }
 
-std::string image_name(const std::string& object, const std::string& what) {
-    std::string s = object + "_" + what;
-    for (char& c : s)
-        if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.')) c = '_';
-    return s;
-}
+std::string image_name(const std::string& object, const std::string& what) { return portable_file_name(object + "_" + what); }
 
 // emissiveFactor x emissiveStrength = scale: factor min(scale, 1), strength max(scale, 1).
 void set_emission(nlohmann::json& material, gltf::Writer& w, const Vec3f& factor_rgb, float scale) {

@@ -261,7 +261,7 @@ void read_cameras(AssimpReader& r, bool full_angle_fov) {
         const float hfov = full_angle_fov ? ac->mHorizontalFOV : 2 * ac->mHorizontalFOV;  // radians, full
         const float aspect = ac->mAspect > 0 ? ac->mAspect : kDefaultAspect;
         const float yfov_deg = degrees(2 * std::atan(std::tan(hfov / 2) / aspect));
-        Camera c = camera_looking(world->point(vec(ac->mPosition)), forward, up, yfov_deg, aspect);
+        SceneCamera c = camera_looking(world->point(vec(ac->mPosition)), forward, up, yfov_deg, aspect);
         c.name = unique_name(r.camera_names, ac->mName.C_Str(), fmt::format("camera{}", i));
         r.out.cameras.push_back(c);
     }

@@ -8,6 +8,9 @@
 // plain intermediate scene description.
 #include "slf/package/importer.h"
 
+#include "slf/core/clock.h"
+#include "slf/core/colour.h"
+#include "slf/core/files.h"
 #include "slf/package/mesh_output.h"
 
 #include "slf/atlas/atlas_generator.h"
@@ -47,10 +50,6 @@ constexpr int kMaxImageSide = 16384;
 constexpr int kMinAtlas = 16;
 constexpr std::size_t kMaxFileStem = 80;
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
 std::string lower_extension(const fs::path& p) {
     std::string e = p.extension().string();
     std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -61,12 +60,6 @@ std::string lower_extension(const fs::path& p) {
 
 // --- Building blocks -------------------------------------------------------------------------
 
-float luminance(const Vec3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
-
-float srgb_to_linear(float v) {
-    v = std::clamp(v, 0.0f, 1.0f);
-    return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
-}
 
 Eigen::Matrix3f z_up_from_y_up() {
     Eigen::Matrix3f m;
@@ -76,11 +69,11 @@ Eigen::Matrix3f z_up_from_y_up() {
     return m;
 }
 
-Material material_from_metallic_roughness(const MetallicRoughness& p) {
+SurfaceMaterial material_from_metallic_roughness(const MetallicRoughness& p) {
     const Vec3f base = p.base_colour.cwiseMax(0.0f).cwiseMin(1.0f);
     const float metal = std::clamp(p.metallic, 0.0f, 1.0f);
     const float perceptual = std::clamp(p.perceptual_roughness, 0.0f, 1.0f);
-    Material m;
+    SurfaceMaterial m;
     m.diffuse = base * (1 - metal);
     m.specular = std::clamp(0.04f * (1 - metal) + metal * luminance(base), 0.0f, 1.0f);
     m.roughness = std::max(kMinRoughness, perceptual * perceptual);
@@ -102,8 +95,8 @@ std::string unique_name(std::set<std::string>& used, const std::string& base, co
     return name;
 }
 
-Camera camera_looking(const Vec3f& position, const Vec3f& forward, const Vec3f& up, float yfov_deg, float aspect) {
-    Camera c;
+SceneCamera camera_looking(const Vec3f& position, const Vec3f& forward, const Vec3f& up, float yfov_deg, float aspect) {
+    SceneCamera c;
     c.position = position;
     c.look_at = position + forward;
     c.up = up;
@@ -667,7 +660,7 @@ void read_camera(GltfReader& r, int node_index, const Transform& world) {
         return;
     }
     const float fov = degrees(float(gc.perspective.yfov));
-    Camera c = camera_looking(world.translation, forward, up, fov, float(gc.perspective.aspectRatio));
+    SceneCamera c = camera_looking(world.translation, forward, up, fov, float(gc.perspective.aspectRatio));
     if (c.fov_deg != fov) r.out.warnings.push_back(fmt::format("{}: yfov {} degrees clamped to {}", where, fov, c.fov_deg));
     c.name = unique_name(r.camera_names, !node.name.empty() ? node.name : gc.name, fmt::format("camera{}", node.camera));
     r.out.cameras.push_back(c);
@@ -842,7 +835,7 @@ void write_pretty(std::string& out, const json& j, int depth) {
     out += "\n" + std::string(2 * std::size_t(depth), ' ') + (j.is_object() ? "}" : "]");
 }
 
-json material_json(const Material& m) {
+json material_json(const SurfaceMaterial& m) {
     return {{"diffuse", vec_json(m.diffuse)}, {"specular", tidy(m.specular)}, {"roughness", tidy(m.roughness)},
             {"mirror", tidy(m.mirror)},        {"emission", vec_json(m.emission)}};
 }
@@ -864,15 +857,14 @@ json light_json(const ImportedLight& l) {
     return {{"type", "directional"}, {"name", l.name}, {"direction", vec_json(l.direction)}, {"irradiance", vec_json(l.irradiance)}};
 }
 
-json camera_json(const Camera& c) {
+json camera_json(const SceneCamera& c) {
     return {{"name", c.name},       {"position", vec_json(c.position)}, {"look_at", vec_json(c.look_at)}, {"up", vec_json(c.up)},
             {"fov_deg", tidy(c.fov_deg)}, {"width", c.width},           {"height", c.height}};
 }
 
-// A portable file name for an object: [A-Za-z0-9._-] kept, the rest '_', unique ignoring case.
+// A portable file name for an object (portable_file_name), not hidden, unique ignoring case.
 std::string mesh_file_name(const std::string& name, std::set<std::string>& used_lower) {
-    std::string stem;
-    for (unsigned char c : name) stem += std::isalnum(c) || c == '-' || c == '_' || c == '.' ? static_cast<char>(c) : '_';
+    std::string stem = portable_file_name(name);
     if (stem.size() > kMaxFileStem) stem.resize(kMaxFileStem);
     if (stem.empty() || stem[0] == '.') stem = "_" + stem;
     std::string file = stem;

@@ -9,7 +9,9 @@
 #include "slf/compress/compressor.h"
 #include "slf/compress/slfc_io.h"
 #include "slf/core/atomic_file.h"
+#include "slf/core/clock.h"
 #include "slf/core/error.h"
+#include "slf/core/files.h"
 #include "slf/core/progress.h"
 #include "slf/dist/dist.h"
 #include "slf/generate/generate_distributed.h"
@@ -36,42 +38,18 @@ using nlohmann::json;
 
 namespace {
 
-double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+// A file name for an object: its name made portable, "object" when it has none.
+std::string file_stem(const std::string& name) { return name.empty() ? "object" : portable_file_name(name); }
 
-json vec_json(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
-
-json material_json(const Material& m) {
-    return {{"diffuse", vec_json(m.diffuse)}, {"mirror", m.mirror}, {"specular", m.specular},
-            {"roughness", m.roughness}, {"emission", vec_json(m.emission)}};
-}
-
-// A file name for an object: its name with anything but [A-Za-z0-9._+-] replaced by '_'.
-std::string file_stem(const std::string& name) {
-    std::string s = name;
-    for (char& ch : s)
-        if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '.' || ch == '_' || ch == '-' || ch == '+')) ch = '_';
-    return s.empty() ? "object" : s;
-}
-
-struct Preset {
-    float texel_density;  // texels per metre
-    int min_atlas, max_atlas;
-    DirectionSet views, incoming;
-    int spp_outgoing, spp_incoming;
-    int clusters, components;
-};
-
-Preset preset_of(const PrecomputeOptions& o) {
-    Preset p = o.quality == Quality::Preview
-                   ? Preset{16, 16, 256, DirectionSet::parabolic(8), DirectionSet::hemicube(8), 4, 2, 32, 4}
-                   : Preset{64, 32, 2048, DirectionSet::parabolic(8), DirectionSet::hemicube(16), 64, 16, 128, 4};
+ScenePreset preset_of(const PrecomputeOptions& o) {
+    ScenePreset p = scene_preset(o.quality);
     if (o.texel_density > 0) p.texel_density = o.texel_density;
     if (o.spp > 0) p.spp_outgoing = p.spp_incoming = o.spp;
     if (o.clusters > 0) p.clusters = o.clusters;
     return p;
 }
 
-CompressOptions compress_options_for(const SurfaceLightField& lo, const Preset& p, std::uint64_t seed) {
+CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePreset& p, std::uint64_t seed) {
     CompressOptions c;
     // Small objects (a pedestal face) have few texels: at least 16 texels per cluster.
     c.clusters = std::max(1, std::min<int>(p.clusters, static_cast<int>(lo.valid_count() / 16)));
@@ -81,7 +59,7 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const Preset& 
 }
 
 // Identity of one object's work: its one-object scene, the route and the settings.
-std::uint64_t object_identity(const Scene& one, const SlfObject& o, const Preset& p, std::uint64_t seed, int atlas) {
+std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -96,50 +74,7 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const Preset
     return h;
 }
 
-std::string read_text(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(path.string(), "a readable file", std::strerror(errno));
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
-}
-
 }  // namespace
-
-Quality parse_quality(const std::string& name, const std::string& where) {
-    if (name == "preview") return Quality::Preview;
-    if (name == "final") return Quality::Final;
-    throw Error(where, "preview or final", "'" + name + "'");
-}
-
-void write_manifest(const PackageManifest& m) {
-    auto rel = [&](const fs::path& p) { return p.empty() ? std::string() : fs::relative(p, m.folder).generic_string(); };
-    json objects = json::array(), surfaces = json::array(), lights = json::array(), cameras = json::array();
-    for (const auto& o : m.objects) {
-        Material mat;
-        mat.diffuse = o.diffuse, mat.emission = o.emission, mat.mirror = o.mirror, mat.specular = o.specular, mat.roughness = o.roughness;
-        json j = {{"name", o.name}, {"mesh", rel(o.mesh)}, {"slfc", rel(o.slfc)}, {"atlas_size", o.atlas_size},
-                  {"material", material_json(mat)}, {"slfc_bytes", o.slfc_bytes}};
-        if (!o.btf.empty()) j["btf"] = fs::absolute(o.btf).string(), j["uv_scale"] = o.uv_scale;
-        if (!o.incoming.empty()) j["incoming"] = rel(o.incoming);
-        objects.push_back(j);
-    }
-    for (const auto& s : m.surfaces) surfaces.push_back({{"name", s.name}, {"mesh", rel(s.mesh)}, {"emission", vec_json(s.emission)}});
-    for (const auto& l : m.lights)
-        lights.push_back({{"name", l.name}, {"corner", vec_json(l.corner)}, {"edge_u", vec_json(l.edge_u)},
-                          {"edge_v", vec_json(l.edge_v)}, {"radiance", vec_json(l.radiance)}});
-    for (const auto& c : m.cameras)
-        cameras.push_back({{"name", c.name}, {"position", vec_json(c.position)}, {"look_at", vec_json(c.look_at)},
-                           {"up", vec_json(c.up)}, {"fov_deg", c.fov_deg}, {"width", c.width}, {"height", c.height}});
-    json root = {{"format", "slfscene"}, {"version", kPackageVersion}, {"source", m.source}, {"quality", m.quality},
-                 {"objects", objects}, {"surfaces", surfaces}, {"lights", lights}, {"cameras", cameras},
-                 {"environment", {{"radiance", vec_json(m.environment)}}}};
-    if (!m.environment_map.empty()) {
-        root["environment"]["map"] = rel(m.environment_map), root["environment"]["scale"] = m.environment_scale;
-        if (m.environment_rotate_deg != 0) root["environment"]["rotate_deg"] = m.environment_rotate_deg;
-    }
-    write_file_atomic(m.folder / kManifestName, root.dump(2) + "\n");
-}
 
 namespace {
 
@@ -161,9 +96,9 @@ void broadcast_slf(SurfaceLightField& s, int side, const DirectionSet& direction
 // collective (their work shared: bake.h, generate_distributed.h, compressor.h), and the root
 // alone reads the finished stamps and writes files.
 PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, const PrecomputeOptions& options) {
-    const double t_start = now();
+    const double t_start = steady_seconds();
     const bool root = dist::world().is_root();
-    const Preset preset = preset_of(options);
+    const ScenePreset preset = preset_of(options);
     std::vector<SlfObject> objects = scene.objects;
     if (objects.empty()) objects.push_back(SlfObject{scene.object, {}, 1, 0});
 
@@ -206,7 +141,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     PackageManifest manifest;
     manifest.folder = fs::absolute(partial);
     manifest.source = scene.name;
-    manifest.quality = options.quality == Quality::Preview ? "preview" : "final";
+    manifest.quality = to_string(options.quality);
     for (const auto& l : scene.lights) manifest.lights.push_back({l.name, l.corner, l.edge_u, l.edge_v, l.radiance});
     for (const auto& c : scene.cameras)
         manifest.cameras.push_back({c.name, c.position, c.look_at, c.up, c.fov_deg, c.width, c.height});
@@ -230,7 +165,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     }
 
     PrecomputeReport report;
-    const double t_work = now();
+    const double t_work = steady_seconds();
     for (size_t i = 0; i < objects.size(); ++i) {
         const SlfObject& o = objects[i];
         const Scene one = work_scene.objects.empty() ? work_scene : work_scene.for_object(i);
@@ -246,14 +181,14 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         r.name = o.surface.name;
         r.atlas_size = atlas[i];
         r.route = o.btf.empty() ? "reference" : "btf";
-        const double elapsed = now() - t_work;
+        const double elapsed = steady_seconds() - t_work;
         const std::string eta = done_work > 0 ? fmt::format(", ETA {:.0f} s", elapsed / done_work * (total_work - done_work)) : "";
         progress_message(fmt::format("precompute: object {}/{} '{}' ({}, atlas {}x{}{})", i + 1, objects.size(), o.surface.name,
                                      r.route, atlas[i], atlas[i], eta));
 
         if (root) write_obj(mesh_path, triangle_mesh_of(o.surface.mesh));
         std::uint8_t finished = root && fs::is_regular_file(slfc_path, ec) && fs::is_regular_file(stamp_path, ec) &&
-                                read_text(stamp_path) == stamp;
+                                read_text_file(stamp_path) == stamp;
         dist::broadcast(&finished, 1);
         if (finished) {
             r.resumed = true;
@@ -262,7 +197,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             b.width = b.height = atlas[i];
             b.seed = options.seed;
             SurfaceLightField lo;
-            double t0 = now();
+            double t0 = steady_seconds();
             BakeStats stats;
             if (o.btf.empty()) {
                 b.directions = preset.views;
@@ -270,7 +205,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 b.checkpoint = manifest.folder / "cache" / (stem + ".lo.ckpt");
                 lo = bake_outgoing(one, o.surface.material, b, &stats);
                 broadcast_slf(lo, atlas[i], b.directions);
-                r.seconds_bake = now() - t0;
+                r.seconds_bake = steady_seconds() - t0;
             } else {
                 b.directions = preset.incoming;
                 b.spp = preset.spp_incoming;
@@ -278,8 +213,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 SurfaceLightField li = bake_incoming(one, b, &stats);
                 broadcast_slf(li, atlas[i], b.directions);
                 if (root) write_slf_exr(li_path, li);
-                r.seconds_bake = now() - t0;
-                t0 = now();
+                r.seconds_bake = steady_seconds() - t0;
+                t0 = steady_seconds();
                 const Btf btf = read_btf_exr(o.btf);
                 GenerateOptions g;
                 g.uv_scale = o.uv_scale;
@@ -289,17 +224,17 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 broadcast_slf(lo, atlas[i], preset.views);
                 lo.set_provenance(outgoing_provenance(li.provenance(), li.directions().name(), o.btf.string(), o.uv_scale,
                                                       "slf precompute"));
-                r.seconds_generate = now() - t0;
+                r.seconds_generate = steady_seconds() - t0;
             }
             if (root) remove_checkpoint(b.checkpoint);
-            t0 = now();
+            t0 = steady_seconds();
             // The fit resumes from its checkpoint after a kill (bit-identical .slfc).
             CompressOptions co = compress_options_for(lo, preset, options.seed);
             co.checkpoint = manifest.folder / "cache" / (stem + ".slfc.ckpt");
             CompressResult c = compress(lo, co);
             if (root) write_slfc(slfc_path, c.compressed);
             if (root) remove_fit_checkpoint(co.checkpoint);
-            r.seconds_compress = now() - t0;
+            r.seconds_compress = steady_seconds() - t0;
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);
@@ -310,9 +245,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         po.mesh = mesh_path;
         po.slfc = slfc_path;
         if (!o.btf.empty()) po.incoming = li_path, po.btf = o.btf, po.uv_scale = o.uv_scale;
-        const Material& mat = o.surface.material;
-        po.diffuse = mat.diffuse, po.emission = mat.emission, po.mirror = mat.mirror, po.specular = mat.specular;
-        po.roughness = mat.roughness;
+        const SurfaceMaterial& mat = o.surface.material;
+        po.material = mat;
         po.atlas_size = atlas[i];
         po.slfc_bytes = r.slfc_bytes;
         manifest.objects.push_back(po);
@@ -328,7 +262,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     }
     if (!root) {  // mpirun: the root puts the package into place
         dist::barrier();
-        report.seconds = now() - t_start;
+        report.seconds = steady_seconds() - t_start;
         return report;
     }
     write_manifest(manifest);
@@ -345,20 +279,20 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     fs::remove_all(old, ec);
     for (const auto& entry : fs::recursive_directory_iterator(out, ec))
         if (entry.is_regular_file(ec)) report.package_bytes += entry.file_size(ec);
-    report.seconds = now() - t_start;
+    report.seconds = steady_seconds() - t_start;
     dist::barrier();
     return report;
 }
 
 double swap_package_object(const fs::path& package, const std::string& object, const fs::path& btf_path, float uv_scale,
                            const PrecomputeOptions& options) {
-    const double t0 = now();
+    const double t0 = steady_seconds();
     PackageManifest m = read_package(package);
     PackageObject& o = m.objects[m.object_index(object)];
     if (o.incoming.empty())
         throw Error(package.string(), fmt::format("object '{}' precomputed with a BTF (it has a cached incoming SLF)", object),
                     "an object with an analytic material (re-run slf precompute with \"btf\" in its scene entry)");
-    const Preset preset = preset_of(options);
+    const ScenePreset preset = preset_of(options);
     const Btf btf = read_btf_exr(btf_path);
     const SurfaceLightField li = read_slf_exr(o.incoming);
     GenerateOptions g;
@@ -376,7 +310,7 @@ double swap_package_object(const fs::path& package, const std::string& object, c
     write_manifest(m);
     // The object's stamp no longer describes its .slfc: a precompute rerun would keep it.
     fs::remove(m.folder / "objects" / (file_stem(object) + ".done"), ec);
-    return now() - t0;
+    return steady_seconds() - t0;
 }
 
 }  // namespace slf

@@ -1,6 +1,7 @@
 #include "slf/render/camera.h"
 
 #include "slf/core/error.h"
+#include "slf/scene/scene.h"
 
 #include <cmath>
 #include <sstream>
@@ -33,6 +34,13 @@ Camera Camera::look_at(const Vec3f& eye, const Vec3f& target) {
     c.target = target;
     const Vec3f f = (target - eye).normalized();
     if (std::abs(f.dot(c.up)) > 0.9999f) c.up = Vec3f(0, 1, 0);
+    return c;
+}
+
+Camera Camera::from_scene(const SceneCamera& sc) {
+    Camera c = look_at(sc.position, sc.look_at);
+    c.up = sc.up;
+    c.fov_y_deg = sc.fov_deg;
     return c;
 }
 

@@ -193,7 +193,7 @@ Scene make_sphere_box() {
     scene.object.name = "sphere";
     scene.object.mesh = make_sphere_mesh();
     transform_mesh(scene.object.mesh, Transform::from_trs({0, 0, 0.72f}, {0, 0, 0}, {0.25f, 0.25f, 0.25f}));
-    scene.object.material = Material{};
+    scene.object.material = SurfaceMaterial{};
     scene.object.material.diffuse = Vec3f::Constant(0.6f);
     validate_atlas(scene.object.mesh, "sphere-box: object");
     scene.objects = {SlfObject{scene.object, {}, 1, 0}};

@@ -99,7 +99,7 @@ fs::path get_file(const Context& c, const json& j, const std::string& ptr) {
     return p;
 }
 
-Material parse_material(const Context& c, const json& j, const std::string& ptr, Material m = {}) {
+SurfaceMaterial parse_material(const Context& c, const json& j, const std::string& ptr, SurfaceMaterial m = {}) {
     check_keys(c, j, ptr, {"diffuse", "mirror", "specular", "roughness", "emission"});
     if (j.contains("diffuse")) m.diffuse = get_colour(c, j["diffuse"], ptr + "/diffuse", 1);
     if (j.contains("mirror")) m.mirror = get_float_in(c, j["mirror"], ptr + "/mirror", 0, 1);
@@ -153,9 +153,9 @@ Mesh parse_shape(const Context& c, const json& j, const std::string& ptr, bool o
     return mesh;
 }
 
-Camera parse_camera(const Context& c, const json& j, const std::string& ptr) {
+SceneCamera parse_camera(const Context& c, const json& j, const std::string& ptr) {
     check_keys(c, j, ptr, {"name", "position", "look_at", "up", "fov_deg", "width", "height"});
-    Camera cam;
+    SceneCamera cam;
     if (!j.contains("name")) throw Error(c.at(ptr), "a key 'name'", "none");
     cam.name = get_string(c, j["name"], ptr + "/name");
     if (j.contains("position")) cam.position = get_vec3(c, j["position"], ptr + "/position");
@@ -173,7 +173,7 @@ Camera parse_camera(const Context& c, const json& j, const std::string& ptr) {
 
 }  // namespace
 
-const Camera& Scene::camera(const std::string& camera_name) const {
+const SceneCamera& Scene::camera(const std::string& camera_name) const {
     for (const auto& c : cameras)
         if (c.name == camera_name) return c;
     std::string names;
@@ -268,7 +268,7 @@ std::uint64_t Scene::digest() const {
         h = fnv1a(h, m.uvs.data(), m.uvs.size() * sizeof(Vec2f));
         h = fnv1a(h, m.triangles.data(), m.triangles.size() * sizeof(m.triangles[0]));
     };
-    auto material = [&](const Material& m) {
+    auto material = [&](const SurfaceMaterial& m) {
         float v[10] = {m.diffuse.x(), m.diffuse.y(), m.diffuse.z(), m.mirror, m.specular, m.roughness,
                        m.emission.x(), m.emission.y(), m.emission.z(), 0};
         h = fnv1a(h, v, sizeof v);
@@ -345,7 +345,7 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
     auto parse_entry = [&](const json& j, const std::string& ptr, const std::string& default_name,
                            bool object) -> std::vector<Surface> {
         std::string name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : default_name;
-        Material mat = j.contains("material") ? parse_material(c, j["material"], ptr + "/material") : Material{};
+        SurfaceMaterial mat = j.contains("material") ? parse_material(c, j["material"], ptr + "/material") : SurfaceMaterial{};
         std::vector<Surface> out;
         if (j.contains("box")) {
             if (int(j.contains("mesh")) + int(j.contains("quad")) + int(j.contains("builtin")) > 0)
@@ -497,7 +497,7 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
         if (!arr.is_array()) throw Error(c.at("/cameras"), "an array", type_name(arr));
         std::set<std::string> names;
         for (size_t i = 0; i < arr.size(); ++i) {
-            Camera cam = parse_camera(c, arr[i], "/cameras/" + std::to_string(i));
+            SceneCamera cam = parse_camera(c, arr[i], "/cameras/" + std::to_string(i));
             if (!names.insert(cam.name).second)
                 throw Error(c.at("/cameras/" + std::to_string(i) + "/name"), "a unique camera name", cam.name);
             scene.cameras.push_back(cam);

@@ -1,5 +1,6 @@
 #include "slf/slf/contact_sheet.h"
 
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/directions/frame.h"
 
@@ -10,7 +11,6 @@ namespace slf {
 
 namespace {
 
-float luminance(const Vec3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
 
 }  // namespace
 

@@ -30,8 +30,8 @@ constexpr float kMirrorAngleDeg = 8.0f;          // hemicube:16 cells are ~7 deg
 
 using test::error_of;
 
-Material lambert(float a) {
-    Material m;
+SurfaceMaterial lambert(float a) {
+    SurfaceMaterial m;
     m.diffuse = Vec3f::Constant(a);
     return m;
 }
@@ -114,7 +114,7 @@ TEST(Furnace, ClosedEmissiveRoomConvergesThroughManyBounces) {
     o.width = 24, o.height = 16;
     o.directions = DirectionSet::parabolic(2);
     o.spp = 32;
-    Material sphere = lambert(0.5f);
+    SurfaceMaterial sphere = lambert(0.5f);
     sphere.emission = Vec3f::Constant(1.0f);
     SurfaceLightField lo = bake_outgoing(scene, sphere, o);
     SlfStats s = compute_stats(lo);
@@ -339,7 +339,7 @@ TEST(Determinism, ResultsDoNotDependOnTheThreadCount) {
     EXPECT_EQ(std::memcmp(one.data(), two.data(), one.value_count() * sizeof(float)), 0);
     EXPECT_EQ(one.mask(), two.mask());
     RgbaImage a, b;
-    const Camera& cam = scene.camera("overview");
+    const SceneCamera& cam = scene.camera("overview");
     o.width = 32, o.height = 24;
     {
         ThreadLimit limit(1);
@@ -399,10 +399,10 @@ TEST(DirectionCells, CellWeightsIntegrateToOne) {
 }
 
 TEST(Materials, SpecsParse) {
-    Material base = lambert(0.3f);
+    SurfaceMaterial base = lambert(0.3f);
     EXPECT_FLOAT_EQ(parse_material_spec("scene", base, "--material").diffuse.x(), 0.3f);
     EXPECT_FLOAT_EQ(parse_material_spec("lambert:0.8", base, "--material").diffuse.y(), 0.8f);
-    Material p = parse_material_spec("plastic:0.5,0.4,0.3:0.2", base, "--material");
+    SurfaceMaterial p = parse_material_spec("plastic:0.5,0.4,0.3:0.2", base, "--material");
     EXPECT_FLOAT_EQ(p.diffuse.z(), 0.3f);
     EXPECT_FLOAT_EQ(p.roughness, 0.2f);
     EXPECT_GT(p.specular, 0);

@@ -115,7 +115,7 @@ TEST(ReferenceOutgoing, ALambertBtfMatchesTheAnalyticLambertBake) {
     const Scene scene = flat_quad_scene();
     const float albedo = 0.5f;
     const Btf btf = make_lambert_btf(Vec3f::Constant(albedo), DirectionSet::ubo81(), DirectionSet::ubo81());
-    Material m;
+    SurfaceMaterial m;
     m.diffuse = Vec3f::Constant(albedo);
     BakeOptions o;
     o.width = o.height = 8;

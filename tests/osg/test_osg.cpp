@@ -340,11 +340,6 @@ constexpr double kWindowMeanCodes = 1.0;
 constexpr double kWindowMaxFractionOff = 0.01;
 const std::array<int, 3> kOsgClearCodes = {51, 51, 102};  // osg::Camera's default clear colour (0.2, 0.2, 0.4)
 
-bool gl_required() {
-    const char* require = std::getenv("SLF_REQUIRE_GL");
-    return require && std::string(require) == "1";
-}
-
 struct Rgb8 {
     int width = 0, height = 0;
     std::vector<unsigned char> rgb;
@@ -465,9 +460,7 @@ protected:
         if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) why = "xvfb-run missing (scripts/install-deps.sh: xvfb)";
         else if (std::system("command -v osgviewer >/dev/null 2>&1") != 0)
             why = "osgviewer missing (scripts/install-deps.sh: Debian's openscenegraph)";
-        if (why.empty()) return;
-        if (gl_required()) FAIL() << "SLF_REQUIRE_GL=1 but " << why;
-        GTEST_SKIP() << why;
+        if (!why.empty()) SLF_SKIP_WITHOUT_GL(why);
     }
 
     // osgviewer on `input` against osgslf_render of its home view.

@@ -3,6 +3,7 @@
 // flattening and names, axes, lightmap uv choice, materials, emitters, lights, cameras, the
 // written scene (load_scene, slf precompute), and every kind of bad input.
 #include "slf/atlas/atlas_generator.h"
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/package/importer.h"
 #include "slf/scene/scene.h"
@@ -328,7 +329,7 @@ TEST(Import, MetallicRoughnessMapsToTheSceneMaterial) {
     dielectric.base_colour = Vec3f(0.8f, 0.4f, 0.2f);
     dielectric.metallic = 0;
     dielectric.perceptual_roughness = 0.5f;
-    Material m = material_from_metallic_roughness(dielectric);
+    SurfaceMaterial m = material_from_metallic_roughness(dielectric);
     expect_vec(m.diffuse, Vec3f(0.8f, 0.4f, 0.2f));
     EXPECT_FLOAT_EQ(m.specular, 0.04f);
     EXPECT_FLOAT_EQ(m.roughness, 0.25f);
@@ -379,18 +380,18 @@ TEST(Import, GltfMaterialsUseFactorsTimesTextureMeansInLinearSpace) {
     const ImportedScene s = read_gltf(g.write(dir / "m.gltf"));
     // Base: 0.5 x mean(red, blue) = (0.25, 0, 0.5); metallic = mean blue of texture 1 = 0.5 (linear);
     // roughness = mean green = (128 + 64) / 2 / 255.
-    const Material& t = object_named(s, "textured").material;
+    const SurfaceMaterial& t = object_named(s, "textured").material;
     const float metal = 0.5f, rough = (128 + 64) / 2.0f / 255.0f;
     const Vec3f base(0.25f, 0, 0.5f);
     expect_vec(t.diffuse, base * (1 - metal), 1e-4f);
     EXPECT_NEAR(t.specular, 0.04f * (1 - metal) + metal * luminance(base), 1e-4);
     EXPECT_NEAR(t.roughness, rough * rough, 1e-4);
-    const Material& p = object_named(s, "plain").material;
+    const SurfaceMaterial& p = object_named(s, "plain").material;
     expect_vec(p.diffuse, Vec3f(0.2f, 0.3f, 0.4f));
     EXPECT_NEAR(p.roughness, 0.49f, 1e-6);
     EXPECT_FLOAT_EQ(p.specular, 0.04f);
     // No material: glTF's default (base 1, metallic 1, roughness 1).
-    const Material& d = object_named(s, "default").material;
+    const SurfaceMaterial& d = object_named(s, "default").material;
     expect_vec(d.diffuse, Vec3f::Zero());
     EXPECT_NEAR(d.specular, 1.0f, 1e-6);
     EXPECT_FLOAT_EQ(d.roughness, 1.0f);
@@ -818,7 +819,7 @@ TEST(ImportAssimp, ColladaLightsAndCamerasInTheProjectFrame) {
     expect_vec(s.lights[0].position, Vec3f(1, 2, 3));
     expect_vec(s.lights[0].intensity, Vec3f(10, 8, 6));
     ASSERT_EQ(s.cameras.size(), 1u);
-    const Camera& c = s.cameras[0];
+    const SceneCamera& c = s.cameras[0];
     expect_vec(c.position, Vec3f(0, -5, 1), 1e-4f);
     expect_vec(c.look_at - c.position, Vec3f(0, 1, 0), 1e-4f);
     expect_vec(c.up, Vec3f(0, 0, 1), 1e-4f);

@@ -229,7 +229,7 @@ TEST(PrecomputeCli, RendersAPackageAndRefusesBadInput) {
     r = test::run_slf("render " + pkg + " --camera inside --size 64x48 --msaa 1 -o " + (dir / "room.png").string() + " --hdr " +
                           (dir / "room.exr").string(),
                       dir);
-    if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
+    if (r.status != 0 && r.err.find("EGL") != std::string::npos) SLF_SKIP_WITHOUT_GL(r.err);
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_TRUE(fs::exists(dir / "room.png"));
     r = test::run_slf("render " + pkg + " --camera sofa -o " + (dir / "x.png").string(), dir);
@@ -276,7 +276,7 @@ TEST(PrecomputeCli, DrawsTheEnvironmentMapBehindTheScene) {
     r = test::run_slf("render " + pkg + " --camera level --size 64x48 --msaa 1 -o " + (dir / "s.png").string() + " --hdr " +
                           (dir / "s.exr").string(),
                       dir);
-    if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
+    if (r.status != 0 && r.err.find("EGL") != std::string::npos) SLF_SKIP_WITHOUT_GL(r.err);
     ASSERT_EQ(r.status, 0) << r.err;
     const RgbaImage img = read_rgba_exr(dir / "s.exr");
     auto px = [&](int x, int y) { return Vec3f(img.rgba[(static_cast<size_t>(y) * img.width + x) * 4], img.rgba[(static_cast<size_t>(y) * img.width + x) * 4 + 1],
@@ -328,7 +328,7 @@ TEST(PrecomputeCli, EnvironmentMapHasBlendersOrientationAndTurnsAboutZ) {
         ASSERT_EQ(r.status, 0) << r.err;
         const fs::path drawn = dir / fmt::format("drawn{}.exr", rotate);
         r = test::run_slf("render " + pkg + " --camera east --size 16x16 --msaa 1 -o " + (dir / "d.png").string() + " --hdr " + drawn.string(), dir);
-        if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
+        if (r.status != 0 && r.err.find("EGL") != std::string::npos) SLF_SKIP_WITHOUT_GL(r.err);
         ASSERT_EQ(r.status, 0) << r.err;
         const RgbaImage g = read_rgba_exr(drawn);
         const float* d = &g.rgba[(static_cast<size_t>(g.height / 2) * g.width + g.width / 2) * 4];
@@ -353,7 +353,7 @@ TEST(Fidelity, ReportOnTheWhiteFurnace) {
     r = test::run_slf("fidelity sphere-furnace --btf " + (dir / "l.btf.exr").string() +
                           " --atlas 32 --spp-image 16 --spp 4 --width 64 --height 64 --json -o " + out.string(),
                       dir);
-    if (r.status != 0 && r.err.find("EGL") != std::string::npos && !std::getenv("SLF_REQUIRE_GL")) GTEST_SKIP() << r.err;
+    if (r.status != 0 && r.err.find("EGL") != std::string::npos) SLF_SKIP_WITHOUT_GL(r.err);
     ASSERT_EQ(r.status, 0) << r.err;
     const auto j = nlohmann::json::parse(r.out);
     for (const char* f : {"report.md", "report.json", "reference.png", "S1_texels.png", "S7_realtime.png", "heat_realtime.png",

@@ -4,11 +4,13 @@
 
 #include "slf/core/error.h"
 #include "slf/render/gl_context.h"
+#include "test_util.h"
 
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace slf::test {
@@ -16,13 +18,13 @@ namespace slf::test {
 class GlTest : public ::testing::Test {
 protected:
     void SetUp() override {
+        std::optional<std::string> why;
         try {
             m_context = create_headless_context();
         } catch (const Error& e) {
-            const char* require = std::getenv("SLF_REQUIRE_GL");
-            if (require && std::string(require) == "1") FAIL() << "no GL 4.5 context: " << e.what();
-            GTEST_SKIP() << "EGL cannot create an OpenGL 4.5 core context here: " << e.what();
+            why = std::string("EGL cannot create an OpenGL 4.5 core context here: ") + e.what();
         }
+        SLF_SKIP_WITHOUT_GL(why);
     }
     void TearDown() override {
         if (m_context) {

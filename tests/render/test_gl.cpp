@@ -52,11 +52,13 @@ TEST(GlContextErrors, DebugOutputBecomesAnError) {
     ContextOptions o;
     o.debug = true;
     std::unique_ptr<GlContext> ctx;
+    std::optional<std::string> why;
     try {
         ctx = create_headless_context(o);
     } catch (const Error& e) {
-        GTEST_SKIP() << "no GL 4.5 context: " << e.what();
+        why = std::string("no GL 4.5 context: ") + e.what();
     }
+    SLF_SKIP_WITHOUT_GL(why);
     ASSERT_TRUE(ctx->debug());
     glBindTexture(GL_TEXTURE_2D, 987654);  // not a name from glGen/glCreate: invalid in core
     try {

@@ -1,20 +1,16 @@
 // What the viewer tests (a GLX window under Xvfb, compared with headless EGL renders) need from
-// the machine, and how they skip without it: only where SLF_REQUIRE_GL is not 1.
+// the machine (they skip without it through SLF_SKIP_WITHOUT_GL, test_util.h).
 #pragma once
 
 #include "slf/core/error.h"
 #include "slf/render/gl_context.h"
+#include "test_util.h"
 
 #include <cstdlib>
 #include <optional>
 #include <string>
 
 namespace slf::test {
-
-inline bool gl_required() {
-    const char* require = std::getenv("SLF_REQUIRE_GL");
-    return require && std::string(require) == "1";
-}
 
 // Why the viewer cannot run here (no EGL 4.5 context for `slf render`, no xvfb-run for a GLX
 // window), or nothing.
@@ -29,10 +25,3 @@ inline std::optional<std::string> no_gl_reason() {
 }
 
 }  // namespace slf::test
-
-// Skips the test with the reason, or fails it under SLF_REQUIRE_GL=1.
-#define SLF_SKIP_WITHOUT_GL(reason_expr)                                          \
-    if (const std::optional<std::string> why = (reason_expr)) {                   \
-        if (::slf::test::gl_required()) FAIL() << "SLF_REQUIRE_GL=1 but " << *why; \
-        GTEST_SKIP() << *why;                                                     \
-    }

@@ -1,6 +1,7 @@
 #include "exr_fixtures.h"
 #include "slf/core/error.h"
 #include "slf/core/memory_limit.h"
+#include "slf/dist/shared_read.h"
 #include "slf/slf/exr_io.h"
 #include "test_util.h"
 

@@ -48,7 +48,7 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& options, 
 
 // The reference outgoing SLF of the object wearing `material`, full global illumination
 // (object interreflection included), radiance point-sampled at each view direction.
-SurfaceLightField bake_outgoing(const Scene& scene, const Material& material, const BakeOptions& options,
+SurfaceLightField bake_outgoing(const Scene& scene, const SurfaceMaterial& material, const BakeOptions& options,
                                 BakeStats* stats = nullptr);
 
 // The reference outgoing SLF of the object wearing a BTF (btf.h: the apparent BRDF, cosine
@@ -61,11 +61,11 @@ SurfaceLightField bake_outgoing(const Scene& scene, const Btf& btf, float uv_sca
 // A path-traced picture from a camera of the scene (the object wears `material`); RGBA, alpha 1.
 // `object_mask`, when given, receives per pixel 1 where the pixel centre's primary ray hits the
 // object first, else 0.
-RgbaImage bake_image(const Scene& scene, const Camera& camera, const Material& material, const BakeOptions& options,
+RgbaImage bake_image(const Scene& scene, const SceneCamera& camera, const SurfaceMaterial& material, const BakeOptions& options,
                      BakeStats* stats = nullptr, std::vector<std::uint8_t>* object_mask = nullptr);
 // The same with the object wearing a BTF, read at uv_scale * the atlas uv of each hit (as
 // bake_outgoing with a BTF does): the path-traced reference picture of a material.
-RgbaImage bake_image(const Scene& scene, const Camera& camera, const Btf& btf, float uv_scale, const BakeOptions& options,
+RgbaImage bake_image(const Scene& scene, const SceneCamera& camera, const Btf& btf, float uv_scale, const BakeOptions& options,
                      BakeStats* stats = nullptr, std::vector<std::uint8_t>* object_mask = nullptr);
 
 // Removes a finished bake's checkpoint (call after its output is written).
@@ -77,6 +77,6 @@ void remove_checkpoint(const std::filesystem::path& checkpoint);
 //   mirror:F:A|R,G,B                   fraction F perfect mirror, the rest Lambertian
 //   scene                              the object's material in the scene file
 // Throws slf::Error(where, ...) on a bad spelling.
-Material parse_material_spec(const std::string& spec, const Material& scene_material, const std::string& where);
+SurfaceMaterial parse_material_spec(const std::string& spec, const SurfaceMaterial& scene_material, const std::string& where);
 
 }  // namespace slf

@@ -11,18 +11,12 @@
 // used to stratify samples within a pixel or a direction cell, with a Cranley-Patterson shift).
 #pragma once
 
+#include "slf/core/hash.h"
 #include "slf/core/math.h"
 
 #include <cstdint>
 
 namespace slf {
-
-inline std::uint64_t splitmix64(std::uint64_t x) {
-    x += 0x9e3779b97f4a7c15ull;
-    x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ull;
-    x = (x ^ (x >> 27)) * 0x94d049bb133111ebull;
-    return x ^ (x >> 31);
-}
 
 inline std::uint64_t stream_key(std::uint64_t seed, std::uint64_t a, std::uint64_t b = 0, std::uint64_t c = 0) {
     return splitmix64(splitmix64(splitmix64(splitmix64(seed) ^ a) ^ b) ^ c);

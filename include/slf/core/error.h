@@ -2,8 +2,10 @@
 //
 // Two kinds of failure:
 //  * contract violations (a bug in the caller) -> SLF_CHECK: prints file:line and aborts;
-//  * bad data or environment (corrupt file, bad manifest, no GL) -> slf::Error, which carries
-//    the context a user needs: which file, what was expected, what was found.
+//  * bad data or environment (corrupt file, bad manifest, no GL, an output that cannot be
+//    written: a full disk, a read-only folder) -> slf::Error, which carries the context a user
+//    needs: which file, what was expected, what was found. The `slf` command exits 2 with it;
+//    anything else that escapes (out of memory, an unexpected exception) exits 1.
 #pragma once
 
 #include <fmt/format.h>
@@ -24,12 +26,6 @@ public:
 
 private:
     std::string m_where;
-};
-
-// Internal failure that is not the caller's fault (e.g. an OS error while writing).
-class InternalError : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
 };
 
 [[noreturn]] void check_failed(const char* expr, const char* file, int line, const std::string& msg);

@@ -35,6 +35,14 @@ private:
     std::vector<Rgb8> m_pixels;
 };
 
+// An image size spelled WIDTHxHEIGHT (e.g. 1920x1080), each side in [1, kMaxImageSide]: the
+// --size of the renderers and viewers. Throws slf::Error(where, ...) on anything else.
+inline constexpr int kMaxImageSide = 16384;
+struct ImageSize {
+    int width = 0, height = 0;
+};
+ImageSize parse_image_size(const std::string& spec, const std::string& where);
+
 // Writes a PNG atomically; throws slf::Error on failure.
 void write_png(const std::filesystem::path& path, const Image8& image);
 

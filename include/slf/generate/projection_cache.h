@@ -18,6 +18,14 @@
 
 namespace slf {
 
+// Where `slf swap` keeps the caches unless told: beside the file they stand for, in .slf-cache/:
+// <Li file name>.<basis>.proj and <BTF file name>.<basis>.<Li directions>.proj, each file name
+// made portable (portable_file_name: the ':' of sh:6 or hemicube:8 becomes '_').
+inline constexpr const char* kCacheFolder = ".slf-cache";
+std::filesystem::path default_projection_cache_path(const std::filesystem::path& li, const BasisSpec& basis);
+std::filesystem::path default_btf_projection_cache_path(const std::filesystem::path& btf, const BasisSpec& basis,
+                                                        const DirectionSet& incoming);
+
 void write_projection_cache(const std::filesystem::path& path, const ProjectedIncoming& li,
                             const std::filesystem::path& source);
 // Nothing when the file is missing or stands for another source or basis; throws slf::Error

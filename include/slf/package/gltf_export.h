@@ -11,7 +11,7 @@
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 #include "slf/scene/mesh.h"
 
 #include <filesystem>

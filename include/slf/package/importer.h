@@ -7,7 +7,7 @@
 // model, in the project's frame (+z up, right-handed, metres) -- and nothing downstream knows
 // glTF or Assimp. The stages:
 //   1. read_gltf() / read_assimp(): node hierarchy flattened (every node x mesh primitive one
-//      object, world space), materials mapped to the scene's Material, punctual lights, cameras;
+//      object, world space), materials mapped to the scene's SurfaceMaterial, punctual lights, cameras;
 //   2. assign_lightmaps(): per object the lightmap atlas -- TEXCOORD_1 when usable, else
 //      TEXCOORD_0 when usable, else a generated atlas (slf/atlas/atlas_generator.h);
 //   3. write_imported_scene(): scene.json + scene.meshes/NAME.obj, all into a temporary folder
@@ -48,7 +48,7 @@ struct ImportedObject {
     // assign_lightmaps() fills them with the chosen atlas.
     Mesh mesh;
     std::vector<Vec2f> uv0, uv1;  // the file's texture coordinate sets 0 and 1 (empty: none)
-    Material material;
+    SurfaceMaterial material;
     bool slf = true;  // false: a pure emitter (emissive, black base colour): lights, carries no SLF
     int atlas_size = 0;
     UvSource uv_source = UvSource::None;
@@ -73,7 +73,7 @@ struct ImportedScene {
     std::string format;  // "glTF" or the Assimp importer's name
     std::vector<ImportedObject> objects;
     std::vector<ImportedLight> lights;
-    std::vector<Camera> cameras;  // names unique
+    std::vector<SceneCamera> cameras;  // names unique
     std::vector<std::string> warnings;  // what was skipped or approximated, one line each
 };
 
@@ -90,20 +90,16 @@ struct MetallicRoughness {
 // specular (Schlick F0) = 0.04 (1 - metallic) + metallic luminance(base); roughness (GGX alpha)
 // = max(1e-3, perceptual^2); mirror = metallic when alpha^2 < 0.01 (a polished metal), else 0;
 // emission as given. Inputs are clamped to their ranges first.
-Material material_from_metallic_roughness(const MetallicRoughness& m);
+SurfaceMaterial material_from_metallic_roughness(const MetallicRoughness& m);
 // Emissive with a black base colour: it lights the scene but carries no SLF ("slf": false).
 bool is_pure_emitter(const MetallicRoughness& m);
-// Rec. 709 luminance of a linear colour.
-float luminance(const Vec3f& linear);
-// The sRGB transfer function inverted (IEC 61966-2-1): encoded value in [0, 1] -> linear.
-float srgb_to_linear(float encoded);
 // A +y-up right-handed frame (glTF, Assimp's default) -> the project's +z-up one:
 // (x, y, z) -> (x, -z, y), a rotation by +90 degrees about x.
 Eigen::Matrix3f z_up_from_y_up();
 // A scene camera at `position` looking along `forward` with `up` (both unit, not parallel):
 // 1280 pixels wide, round(1280 / aspect) high (720 when aspect <= 0), the vertical field of view
 // clamped to the scene parser's [1, 170] degrees. Name left empty.
-Camera camera_looking(const Vec3f& position, const Vec3f& forward, const Vec3f& up, float yfov_deg, float aspect);
+SceneCamera camera_looking(const Vec3f& position, const Vec3f& forward, const Vec3f& up, float yfov_deg, float aspect);
 // `base` (`fallback` when empty) made unique among `used` by appending .1, .2, ...; inserted.
 std::string unique_name(std::set<std::string>& used, const std::string& base, const std::string& fallback);
 

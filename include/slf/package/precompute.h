@@ -1,16 +1,14 @@
 // The whole-scene precomputation into a scene package (manifest.h) and the per-object swap.
 #pragma once
 
-#include "slf/package/manifest.h"
+#include "slf/bake/quality.h"
+#include "slf/package_format/manifest.h"
 #include "slf/scene/scene.h"
 
 namespace slf {
 
-enum class Quality { Preview, Final };
-Quality parse_quality(const std::string& name, const std::string& where);
-
 struct PrecomputeOptions {
-    Quality quality = Quality::Preview;
+    Quality quality = Quality::Preview;  // the preset (scene_preset)
     float texel_density = 0;  // texels per metre; 0: the preset's
     std::uint64_t seed = 1;
     // Overrides of the preset (0: the preset's).

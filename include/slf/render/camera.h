@@ -13,6 +13,8 @@
 
 namespace slf {
 
+struct SceneCamera;
+
 using Mat4f = Eigen::Matrix4f;
 
 struct Camera {
@@ -25,6 +27,8 @@ struct Camera {
 
     static Camera orbit(float azimuth_deg, float elevation_deg, float distance, const Vec3f& target = Vec3f::Zero());
     static Camera look_at(const Vec3f& eye, const Vec3f& target);
+    // A scene's (or a package's) named camera: its position, target, up and vertical fov.
+    static Camera from_scene(const SceneCamera& camera);
 
     // The orbit parameters of this camera about its target (the inverse of orbit()).
     struct OrbitAngles {

@@ -9,6 +9,7 @@
 // T. Sobotka, AgX (2022-2023), in the minimal fitted form used by Blender / three.js.
 #pragma once
 
+#include "slf/core/colour.h"
 #include "slf/core/image.h"
 #include "slf/core/math.h"
 #include "slf/slf/exr_io.h"
@@ -30,9 +31,6 @@ struct ToneMapSettings {
     float key = 0.18f;           // Reinhard's middle grey
     float white = 4.0f;          // Reinhard extended: smallest exposed luminance mapped to white
 };
-
-// Luminance of linear Rec. 709 RGB.
-inline float luminance(const Vec3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
 
 // Offset inside the log of the log-average, so that black pixels stay finite.
 inline constexpr float kLogLuminanceEpsilon = 1e-4f;

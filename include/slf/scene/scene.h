@@ -17,7 +17,7 @@ namespace slf {
 
 // A surface's reflectance: (1 - mirror) * (Lambert(diffuse) + GGX specular) + mirror * perfect
 // mirror. specular = 0 means no glossy lobe (the default); roughness is the GGX alpha.
-struct Material {
+struct SurfaceMaterial {
     Vec3f diffuse{0.5f, 0.5f, 0.5f};
     float mirror = 0;
     float specular = 0;   // Schlick F0 of the GGX lobe
@@ -30,7 +30,7 @@ struct Material {
 struct Surface {
     std::string name;
     Mesh mesh;
-    Material material;
+    SurfaceMaterial material;
 };
 
 // A one-sided rectangular emitter corner + s * edge_u + t * edge_v, s, t in [0, 1], emitting
@@ -91,7 +91,7 @@ Vec2f equirect_uv(const Vec3f& d, float rotate_deg);
 // The inverse: the unit world direction of map coordinates uv.
 Vec3f equirect_direction(const Vec2f& uv, float rotate_deg);
 
-struct Camera {
+struct SceneCamera {
     std::string name;
     Vec3f position{0, -3, 1};
     Vec3f look_at{0, 0, 1};
@@ -122,9 +122,9 @@ struct Scene {
     std::vector<PointLight> point_lights;              // "type": "point" and "spot"
     std::vector<DirectionalLight> directional_lights;  // "type": "directional"
     Environment environment;
-    std::vector<Camera> cameras;
+    std::vector<SceneCamera> cameras;
 
-    const Camera& camera(const std::string& name) const;  // throws slf::Error listing the names
+    const SceneCamera& camera(const std::string& name) const;  // throws slf::Error listing the names
     // Index of the SLF object called `name`; throws slf::Error listing the names.
     std::size_t object_index(const std::string& name) const;
     // The one-object view of a whole scene that the bake works on: `object` = objects[i], every

@@ -52,14 +52,6 @@ void write_slf_exr(const std::filesystem::path& path, const SurfaceLightField& s
                    const SlfWriteOptions& options = {});
 SlfFileInfo read_slf_exr_info(const std::filesystem::path& path);
 SurfaceLightField read_slf_exr(const std::filesystem::path& path, const SlfReadOptions& options = {});
-// read_slf_exr for the processes of an mpirun job (dist::world()): each rank decodes only its
-// share of the atlas rows (dist::split over whole blocks of kSharedReadRows rows) and the shares
-// are exchanged (dist::allgather_in_place), so every rank ends with the whole SLF -- the same
-// bits as read_slf_exr -- after about 1/N of the decoding. One process: read_slf_exr.
-// options.first_row / last_row must be the defaults.
-inline constexpr int kSharedReadRows = 32;  // PIZ's chunk, two of ZIP's: a share decodes whole chunks
-SurfaceLightField read_slf_exr_shared(const std::filesystem::path& path, const SlfReadOptions& options = {});
-
 // A band of a raw SLF's atlas rows, for a process that holds only its part (slf compress under
 // mpirun): rows [first_row, first_row + slf.height()) as an SLF of that height (their validity,
 // values and the provenance; default-constructed when the band is empty), the headers'

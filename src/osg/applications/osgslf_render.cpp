@@ -17,8 +17,9 @@
 
 #include "slf/core/error.h"
 #include "slf/core/image.h"
-#include "slf/package/manifest.h"
+#include "slf/package_format/manifest.h"
 #include "slf/render/camera.h"
+#include "slf/render/package_camera.h"
 #include "slf/render/tonemap.h"
 #include "slf/slf/exr_io.h"
 
@@ -42,22 +43,9 @@ int fail(const std::string& message) {
 }
 
 slf::Camera camera_of(const std::string& input, const std::string& spec, bool given) {
-    if (slf::is_scene_package(input) && (!given || spec.find(':') == std::string::npos)) {
-        const slf::PackageManifest m = slf::read_package(input);
-        std::string names;
-        for (const auto& c : m.cameras) {
-            if (!given || c.name == spec) {
-                slf::Camera cam = slf::Camera::look_at(c.position, c.look_at);
-                cam.up = c.up;
-                cam.fov_y_deg = c.fov_deg;
-                return cam;
-            }
-            names += (names.empty() ? "" : ", ") + c.name;
-        }
-        if (!given) return slf::Camera::orbit(30, 20, 3);  // slf render's default without cameras
-        throw slf::Error("--camera", "a camera of " + input + " (one of: " + names + ") or orbit:/look-at:", "'" + spec + "'");
-    }
-    return slf::Camera::parse(spec, "--camera");
+    if (!slf::is_scene_package(input)) return slf::Camera::parse(spec, "--camera");
+    const slf::PackageManifest m = slf::read_package(input);
+    return given ? slf::package_camera(m, spec) : slf::default_package_camera(m);
 }
 
 // The viewer's realize operation: runs once per context, with it current, in realize() before
@@ -163,11 +151,8 @@ int main(int argc, char** argv) {
     if (input.empty()) return fail("input: expected a scene package or a .slfc, found none");
     if (!opt.count("--hdr") && !opt.count("-o")) return fail("-o/--hdr: expected an output (PNG and/or EXR), found none");
     try {
-        int width = 0, height = 0;
-        char x = 0, extra = 0;
-        if (std::sscanf(opt["--size"].c_str(), "%d%c%d%c", &width, &x, &height, &extra) != 3 || x != 'x' || width < 1 || height < 1 ||
-            width > 16384 || height > 16384)
-            throw slf::Error("--size", "WIDTHxHEIGHT, e.g. 640x480", "'" + opt["--size"] + "'");
+        const auto [width, height] = slf::parse_image_size(opt["--size"], "--size");
+        char extra = 0;
         slf::Camera cam = camera_of(input, opt["--camera"], camera_given);
         if (opt.count("--fov")) {  // the vertical field of view, e.g. osgviewer's 30 degrees
             const std::string& f = opt["--fov"];

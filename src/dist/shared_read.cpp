@@ -1,7 +1,6 @@
-// read_slf_exr_shared (exr_io.h): the raw SLF read by the processes of an mpirun job, each
-// decoding a share of the rows. Apart from exr_io.cpp so that the readers' other users (the
-// OpenSceneGraph plugin compiles exr_io.cpp itself) need no MPI.
-#include "slf/slf/exr_io.h"
+// read_slf_exr_shared (shared_read.h): the raw SLF read by the processes of an mpirun job, each
+// decoding a share of the rows and exchanging them.
+#include "slf/dist/shared_read.h"
 
 #include "slf/core/error.h"
 #include "slf/dist/dist.h"

@@ -16,6 +16,7 @@
 #pragma once
 
 #include "slf/core/math.h"
+#include "slf/scene/scene.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -32,9 +33,7 @@ struct PackageObject {
     std::filesystem::path incoming;  // empty unless the object wears a BTF
     std::filesystem::path btf;       // empty: analytic material
     float uv_scale = 1;
-    // The analytic material (what it shows the other objects; scene.h's Material).
-    Vec3f diffuse{0.5f, 0.5f, 0.5f}, emission = Vec3f::Zero();
-    float mirror = 0, specular = 0, roughness = 0.3f;
+    SurfaceMaterial material;  // the analytic material (what it shows the other objects)
     int atlas_size = 0;
     std::uint64_t slfc_bytes = 0;
 };
@@ -45,18 +44,6 @@ struct PackageSurface {  // carries no SLF: drawn with its emission (black when 
     Vec3f emission = Vec3f::Zero();
 };
 
-// The scene module's QuadLight and Camera, without its types (the render module has its own
-// Camera and Material: this header is what both sides include).
-struct PackageLight {
-    std::string name;
-    Vec3f corner = Vec3f::Zero(), edge_u = Vec3f::UnitX(), edge_v = Vec3f::UnitY(), radiance = Vec3f::Ones();
-};
-struct PackageCamera {
-    std::string name;
-    Vec3f position{0, -3, 1}, look_at{0, 0, 1}, up{0, 0, 1};
-    float fov_deg = 45;  // vertical
-    int width = 320, height = 240;
-};
 
 struct PackageManifest {
     std::filesystem::path folder;  // the package
@@ -64,8 +51,8 @@ struct PackageManifest {
     std::string quality;
     std::vector<PackageObject> objects;
     std::vector<PackageSurface> surfaces;
-    std::vector<PackageLight> lights;
-    std::vector<PackageCamera> cameras;
+    std::vector<QuadLight> lights;
+    std::vector<SceneCamera> cameras;
     Vec3f environment = Vec3f::Zero();  // constant background radiance
     std::filesystem::path environment_map;  // equirectangular EXR copied into the package; empty: none
     float environment_scale = 1;

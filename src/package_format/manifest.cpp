@@ -1,9 +1,11 @@
-// The scene package manifest (slf/package/manifest.h): reading and checking it. Apart from
-// scene_package.cpp (the precompute job, which writes it) so that readers of packages -- the
-// OpenSceneGraph kit (src/osg) among them -- need neither the bake nor the scene module.
-#include "slf/package/manifest.h"
+// The scene package manifest (slf/package_format/manifest.h): reading, checking and writing it.
+// A module of its own so that readers of packages -- the viewers and the OpenSceneGraph kit
+// (src/osg) -- need neither the precompute job nor its bake (Embree) and MPI.
+#include "slf/package_format/manifest.h"
 
+#include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/core/files.h"
 #include "slf/slf/exr_io.h"
 
 #include <nlohmann/json.hpp>
@@ -61,12 +63,11 @@ std::string json_string(const json& j, const char* key, const std::string& fallb
     return j[key].get<std::string>();
 }
 
-std::string read_text(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(path.string(), "a readable file", std::strerror(errno));
-    std::stringstream ss;
-    ss << in.rdbuf();
-    return ss.str();
+json vec_json(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
+
+json material_json(const SurfaceMaterial& m) {
+    return {{"diffuse", vec_json(m.diffuse)}, {"mirror", m.mirror}, {"specular", m.specular},
+            {"roughness", m.roughness}, {"emission", vec_json(m.emission)}};
 }
 
 }  // namespace
@@ -89,7 +90,7 @@ PackageManifest read_package(const fs::path& folder) {
     if (!is_scene_package(folder)) throw Error(folder.string(), "a scene package (a folder with scene.json)", "none");
     json root;
     try {
-        root = json::parse(read_text(file));
+        root = json::parse(read_text_file(file));
     } catch (const json::exception& e) {
         throw Error(file.string(), "a valid scene package manifest", e.what());
     }
@@ -130,11 +131,11 @@ PackageManifest read_package(const fs::path& folder) {
         if (j.contains("slfc_bytes") && j["slfc_bytes"].is_number_unsigned()) o.slfc_bytes = j["slfc_bytes"].get<std::uint64_t>();
         if (j.contains("material") && j["material"].is_object()) {
             const json& mj = j["material"];
-            if (mj.contains("diffuse")) o.diffuse = json_vec(mj["diffuse"], at(ptr + "/material/diffuse"));
-            if (mj.contains("emission")) o.emission = json_vec(mj["emission"], at(ptr + "/material/emission"));
-            o.mirror = json_float(mj, "mirror", 0.0f, at(ptr + "/material"));
-            o.specular = json_float(mj, "specular", 0.0f, at(ptr + "/material"));
-            o.roughness = json_float(mj, "roughness", 0.3f, at(ptr + "/material"));
+            if (mj.contains("diffuse")) o.material.diffuse = json_vec(mj["diffuse"], at(ptr + "/material/diffuse"));
+            if (mj.contains("emission")) o.material.emission = json_vec(mj["emission"], at(ptr + "/material/emission"));
+            o.material.mirror = json_float(mj, "mirror", 0.0f, at(ptr + "/material"));
+            o.material.specular = json_float(mj, "specular", 0.0f, at(ptr + "/material"));
+            o.material.roughness = json_float(mj, "roughness", 0.3f, at(ptr + "/material"));
         }
         m.objects.push_back(std::move(o));
     }
@@ -152,7 +153,7 @@ PackageManifest read_package(const fs::path& folder) {
         for (size_t i = 0; i < root["lights"].size(); ++i) {
             const json& j = root["lights"][i];
             const std::string ptr = "/lights/" + std::to_string(i);
-            PackageLight l;
+            QuadLight l;
             l.name = str(j, "name", ptr);
             for (const char* k : {"corner", "edge_u", "edge_v", "radiance"})
                 if (!j.contains(k)) throw Error(at(ptr), fmt::format("a key '{}'", k), "none");
@@ -166,7 +167,7 @@ PackageManifest read_package(const fs::path& folder) {
         for (size_t i = 0; i < root["cameras"].size(); ++i) {
             const json& j = root["cameras"][i];
             const std::string ptr = "/cameras/" + std::to_string(i);
-            PackageCamera c;
+            SceneCamera c;
             c.name = str(j, "name", ptr);
             if (j.contains("position")) c.position = json_vec(j["position"], at(ptr + "/position"));
             if (j.contains("look_at")) c.look_at = json_vec(j["look_at"], at(ptr + "/look_at"));
@@ -187,6 +188,33 @@ PackageManifest read_package(const fs::path& folder) {
         }
     }
     return m;
+}
+
+void write_manifest(const PackageManifest& m) {
+    auto rel = [&](const fs::path& p) { return p.empty() ? std::string() : fs::relative(p, m.folder).generic_string(); };
+    json objects = json::array(), surfaces = json::array(), lights = json::array(), cameras = json::array();
+    for (const auto& o : m.objects) {
+        json j = {{"name", o.name}, {"mesh", rel(o.mesh)}, {"slfc", rel(o.slfc)}, {"atlas_size", o.atlas_size},
+                  {"material", material_json(o.material)}, {"slfc_bytes", o.slfc_bytes}};
+        if (!o.btf.empty()) j["btf"] = fs::absolute(o.btf).string(), j["uv_scale"] = o.uv_scale;
+        if (!o.incoming.empty()) j["incoming"] = rel(o.incoming);
+        objects.push_back(j);
+    }
+    for (const auto& s : m.surfaces) surfaces.push_back({{"name", s.name}, {"mesh", rel(s.mesh)}, {"emission", vec_json(s.emission)}});
+    for (const auto& l : m.lights)
+        lights.push_back({{"name", l.name}, {"corner", vec_json(l.corner)}, {"edge_u", vec_json(l.edge_u)},
+                          {"edge_v", vec_json(l.edge_v)}, {"radiance", vec_json(l.radiance)}});
+    for (const auto& c : m.cameras)
+        cameras.push_back({{"name", c.name}, {"position", vec_json(c.position)}, {"look_at", vec_json(c.look_at)},
+                           {"up", vec_json(c.up)}, {"fov_deg", c.fov_deg}, {"width", c.width}, {"height", c.height}});
+    json root = {{"format", "slfscene"}, {"version", kPackageVersion}, {"source", m.source}, {"quality", m.quality},
+                 {"objects", objects}, {"surfaces", surfaces}, {"lights", lights}, {"cameras", cameras},
+                 {"environment", {{"radiance", vec_json(m.environment)}}}};
+    if (!m.environment_map.empty()) {
+        root["environment"]["map"] = rel(m.environment_map), root["environment"]["scale"] = m.environment_scale;
+        if (m.environment_rotate_deg != 0) root["environment"]["rotate_deg"] = m.environment_rotate_deg;
+    }
+    write_file_atomic(m.folder / kManifestName, root.dump(2) + "\n");
 }
 
 }  // namespace slf

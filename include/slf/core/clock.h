@@ -1,0 +1,18 @@
+// The wall-clock seconds the jobs report (their --json timings), from the steady clock.
+#pragma once
+
+#include <chrono>
+
+namespace slf {
+
+// Seconds of the steady clock since t0.
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The steady clock in seconds (from an arbitrary origin): differences are durations.
+inline double steady_seconds() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace slf

@@ -1,0 +1,18 @@
+// The camera of a scene package (slf/package_format/manifest.h) as `slf render`, `slf view` and
+// `osgslf_render` choose it. No GL here: OpenSceneGraph programs include it after OSG's GL headers.
+#pragma once
+
+#include "slf/package_format/manifest.h"
+#include "slf/render/camera.h"
+
+#include <string>
+
+namespace slf {
+
+// --camera for a package: a camera of the manifest by name ("NAME" or "scene:NAME"), else the
+// spellings of Camera::parse (orbit:, look-at:). Throws slf::Error listing the package's cameras.
+Camera package_camera(const PackageManifest& manifest, const std::string& spec);
+// The camera of a package without --camera: its first camera, orbit 30, 20, 3 when it has none.
+Camera default_package_camera(const PackageManifest& manifest);
+
+}  // namespace slf

@@ -1,0 +1,21 @@
+#include "slf/compress/swap_schedule.h"
+
+#include <algorithm>
+#include <utility>
+
+namespace slf {
+
+void use_swap_schedule(CompressOptions& o, int warm_iterations) {
+    o.warm_start_rows = kSwapSubsampleRows;
+    o.warm_start_max_iterations = o.max_iterations;
+    o.final_max_iterations = std::min(o.max_iterations, kSwapFinalIterations);
+    o.reduced_max_iterations = 0;
+    o.max_iterations = std::min(o.max_iterations, warm_iterations);
+}
+
+void use_swap_warm_start(CompressOptions& o, std::vector<std::uint32_t> cluster, int warm_iterations) {
+    o.initial_cluster = std::move(cluster);
+    o.max_iterations = std::min(o.max_iterations, warm_iterations);
+}
+
+}  // namespace slf

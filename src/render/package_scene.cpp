@@ -1,0 +1,63 @@
+#include "slf/render/package_scene.h"
+
+#include "slf/compress/slfc_io.h"
+#include "slf/core/error.h"
+#include "slf/slf/exr_io.h"
+
+namespace slf {
+
+PackageScene load_package_scene(const std::filesystem::path& folder) {
+    PackageScene s;
+    s.manifest = read_package(folder);
+    const PackageManifest& m = s.manifest;
+    s.slfcs.reserve(m.objects.size());
+    for (std::size_t i = 0; i < m.objects.size(); ++i) {
+        const PackageObject& o = m.objects[i];
+        s.slfcs.push_back(read_slfc(o.slfc));
+        s.meshes.push_back(prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string()));
+        check_atlas_fits(s.meshes.back(), s.slfcs.back(), o.slfc.string());
+        s.parts.push_back({PackageScene::Kind::Object, i});
+    }
+    for (std::size_t i = 0; i < m.surfaces.size(); ++i) {
+        s.meshes.push_back(load_mesh(m.surfaces[i].mesh));
+        s.parts.push_back({PackageScene::Kind::Surface, i});
+    }
+    for (std::size_t i = 0; i < m.lights.size(); ++i) {
+        const QuadLight& l = m.lights[i];
+        s.meshes.push_back(make_quad_mesh(l.corner, l.edge_u, l.edge_v));
+        s.parts.push_back({PackageScene::Kind::Light, i});
+    }
+    if (!m.environment_map.empty()) s.environment_map = read_rgba_exr(m.environment_map);
+    return s;
+}
+
+PackageDraws upload_package_scene(PackageScene& s, const SlfDrawSettings& settings) {
+    PackageDraws d;
+    const PackageManifest& m = s.manifest;
+    SLF_CHECK(s.slfcs.size() == m.objects.size(), "{} .slfc files for {} objects (uploaded twice?)", s.slfcs.size(), m.objects.size());
+    for (std::size_t i = 0; i < s.meshes.size(); ++i) {
+        const PackageScene::Part& p = s.parts[i];
+        d.gpu.push_back(std::make_unique<GpuMesh>(s.meshes[i]));
+        const Material* material = nullptr;
+        if (p.kind == PackageScene::Kind::Object) {
+            d.materials.push_back(std::make_unique<SlfMaterial>(s.slfcs[p.index], s.meshes[i], m.objects[p.index].slfc.string()));
+            d.materials.back()->settings() = settings;
+            d.texture_bytes += d.materials.back()->texture_bytes();
+            material = d.materials.back().get();
+        } else {
+            d.flat.push_back(std::make_unique<EmissiveMaterial>(p.kind == PackageScene::Kind::Surface ? m.surfaces[p.index].emission
+                                                                                                       : m.lights[p.index].radiance));
+            material = d.flat.back().get();
+        }
+        d.draws.push_back({d.gpu.back().get(), material});
+    }
+    if (s.environment_map)
+        d.background = std::make_unique<EnvironmentBackground>(*s.environment_map, m.environment_scale, m.environment_rotate_deg,
+                                                               m.environment_map.string());
+    s.slfcs.clear();
+    s.slfcs.shrink_to_fit();
+    s.environment_map.reset();
+    return d;
+}
+
+}  // namespace slf
