@@ -342,46 +342,6 @@ TEST(PrecomputeCli, EnvironmentMapHasBlendersOrientationAndTurnsAboutZ) {
 namespace slf {
 namespace {
 
-// slf fidelity on the white furnace (a Lambert BTF sphere in a uniform environment: the converged
-// picture is rho L everywhere): the report's files, the budget's shares adding up to the final
-// error (successive substitution telescopes), the mean ratio within 2 % of 1, bad input.
-TEST(Fidelity, ReportOnTheWhiteFurnace) {
-    const fs::path dir = test::scratch_dir();
-    auto r = test::run_slf("btf make lambert:0.6 --size 2 -o " + (dir / "l.btf.exr").string(), dir);
-    ASSERT_EQ(r.status, 0) << r.err;
-    const fs::path out = dir / "report";
-    r = test::run_slf("fidelity sphere-furnace --btf " + (dir / "l.btf.exr").string() +
-                          " --atlas 32 --spp-image 16 --spp 4 --width 64 --height 64 --json -o " + out.string(),
-                      dir);
-    if (r.status != 0 && r.err.find("EGL") != std::string::npos) SLF_SKIP_WITHOUT_GL(r.err);
-    ASSERT_EQ(r.status, 0) << r.err;
-    const auto j = nlohmann::json::parse(r.out);
-    for (const char* f : {"report.md", "report.json", "reference.png", "S1_texels.png", "S7_realtime.png", "heat_realtime.png",
-                          "difference.exr"})
-        EXPECT_TRUE(fs::exists(out / f)) << f;
-    ASSERT_EQ(j["stages"].size(), 7u);
-    double sum = 0;
-    for (const auto& s : j["stages"]) sum += s["added_relative_rmse"].get<double>();
-    const auto& final_m = j["realtime_vs_reference"];
-    EXPECT_NEAR(sum, final_m["relative_rmse_noise_removed"].get<double>(), 1e-9);
-    EXPECT_GT(final_m["pixels"].get<int>(), 500);
-    for (int c = 0; c < 3; ++c) EXPECT_NEAR(final_m["mean_ratio_rgb"][c].get<double>(), 1.0, 0.02);
-    EXPECT_LT(final_m["relative_rmse_noise_removed"].get<double>(), 0.05);
-
-    r = test::run_slf("fidelity sphere-furnace --btf " + (dir / "none.btf.exr").string() + " -o " + (dir / "r2").string(), dir);
-    EXPECT_EQ(r.status, 2);
-    EXPECT_NE(r.err.find("none.btf.exr"), std::string::npos) << r.err;
-    r = test::run_slf("fidelity sphere-furnace --btf " + (dir / "l.btf.exr").string() + " --camera sofa -o " + (dir / "r3").string(), dir);
-    EXPECT_EQ(r.status, 2);
-    EXPECT_NE(r.err.find("front"), std::string::npos) << r.err;
-}
-
-}  // namespace
-}  // namespace slf
-
-namespace slf {
-namespace {
-
 bool same_file_bytes(const fs::path& a, const fs::path& b) {
     std::ifstream fa(a, std::ios::binary), fb(b, std::ios::binary);
     return std::string(std::istreambuf_iterator<char>(fa), {}) == std::string(std::istreambuf_iterator<char>(fb), {});

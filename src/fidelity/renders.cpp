@@ -1,21 +1,19 @@
-// The GL half of slf fidelity (fidelity.h).
-#include "fidelity.h"
+// The trust report's renders (renders.h).
+#include "slf/fidelity/renders.h"
 
-#ifdef SLF_HAVE_RENDER
 #include "slf/compress/slfc_io.h"
+#include "slf/core/error.h"
 #include "slf/render/gl_context.h"
+#include "slf/render/gpu_mesh.h"
 #include "slf/render/offscreen_renderer.h"
 #include "slf/render/reference_renderer.h"
-#include "slf/render/tonemap.h"
+#include "slf/render/slf_material.h"
 #include "slf/scene/mesh.h"
-#endif
-#include "slf/core/error.h"
 
-namespace slf::app {
+namespace slf {
 
-#ifdef SLF_HAVE_RENDER
-std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const SceneCamera& c, int width,
-                                           int height, std::string* renderer) {
+std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>& renders, const SceneCamera& c, int width, int height,
+                                           std::string* renderer) {
     auto context = create_headless_context();
     const Camera cam = Camera::from_scene(c);
     OffscreenRenderer r(width, height, 4);
@@ -40,6 +38,7 @@ std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path& mesh
     const Camera cam = Camera::from_scene(c);
     std::vector<RgbaImage> out;
     for (const auto& f : renders) {
+        SLF_CHECK(f.slfc, "a CPU render of an SLF");
         check_atlas_fits(mesh, *f.slfc, "slf fidelity");
         SlfDrawSettings s;
         s.max_level = f.max_level;
@@ -60,33 +59,4 @@ RgbaImage render_texel_values_for_fidelity(const std::filesystem::path& mesh_pat
     });
 }
 
-Image8 tone_map_for_fidelity(const RgbaImage& hdr, float ev) {
-    ToneMapSettings tm;
-    tm.op = ToneMapper::Neutral;
-    tm.exposure_ev = ev;
-    tm.auto_exposure = false;
-    return tone_map_image(hdr, tm);
-}
-
-float exposure_for_fidelity(const RgbaImage& hdr) {
-    ToneMapSettings tm;
-    tm.auto_exposure = true;
-    return effective_exposure_ev(hdr, tm);
-}
-#else
-std::vector<RgbaImage> render_for_fidelity(const std::vector<FidelityRender>&, const SceneCamera&, int, int, std::string*) {
-    throw Error("slf fidelity", "a build with the render module", "none");
-}
-std::vector<RgbaImage> render_cpu_for_fidelity(const std::filesystem::path&, const std::vector<FidelityCpuRender>&, const SceneCamera&,
-                                               int, int) {
-    throw Error("slf fidelity", "a build with the render module", "none");
-}
-RgbaImage render_texel_values_for_fidelity(const std::filesystem::path&, const CompressedSlf&, const std::vector<Vec3f>&,
-                                           const SceneCamera&, int, int) {
-    throw Error("slf fidelity", "a build with the render module", "none");
-}
-Image8 tone_map_for_fidelity(const RgbaImage&, float) { throw Error("slf fidelity", "a build with the render module", "none"); }
-float exposure_for_fidelity(const RgbaImage&) { return 0; }
-#endif
-
-}  // namespace slf::app
+}  // namespace slf
