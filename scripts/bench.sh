@@ -16,4 +16,5 @@ for exe in "$BUILD"/bench-bin/bench_*; do
 done
 rm -rf "$BUILD/bench/work"
 echo "bench: results in $BUILD/bench/"
+/usr/bin/python3 "$(dirname "$0")/../bench/make_results.py" "$BUILD"
 exit $status
