@@ -3,6 +3,7 @@
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/frame.h"
+#include "slf/directions/hemisphere.h"
 #include "slf/directions/parabolic.h"
 
 #include <algorithm>
@@ -14,20 +15,6 @@ namespace {
 
 constexpr int kVoronoiDensePoints = 1 << 16;  // dense set that finds each cell's extent
 constexpr float kCapMargin = 0.02f;           // radians added to the measured cell radius
-
-// The ubo81 rings (must match DirectionSet::ubo81()).
-constexpr int kUboCount[6] = {1, 6, 12, 18, 20, 24};
-constexpr double kUboBoundDeg[7] = {0, 7.5, 22.5, 37.5, 52.5, 67.5, 90};
-
-std::vector<Vec3f> dense_hemisphere(int n) {
-    std::vector<Vec3f> dirs(static_cast<size_t>(n));
-    const double golden = kPiD * (3.0 - std::sqrt(5.0));
-    for (int i = 0; i < n; ++i) {
-        double z = 1.0 - (i + 0.5) / n, r = std::sqrt(std::max(0.0, 1.0 - z * z));
-        dirs[static_cast<size_t>(i)] = Vec3f(float(r * std::cos(golden * i)), float(r * std::sin(golden * i)), float(z));
-    }
-    return dirs;
-}
 
 Vec3f lift(Vec3f d) {
     d.z() = DirectionCells::kHorizonLift;
@@ -44,19 +31,8 @@ DirectionCells::DirectionCells(const DirectionSet& set) : m_set(set) {
     const auto kind = set.kind();
     if (kind != DirectionSetKind::Uniform && kind != DirectionSetKind::Explicit) return;
     const size_t n = set.size();
-    std::vector<Vec3f> dense = dense_hemisphere(kVoronoiDensePoints);
-    std::vector<std::uint32_t> nearest(dense.size());
-    parallel_for(dense.size(), 1024, [&](size_t b, size_t e) {
-        for (size_t p = b; p < e; ++p) {
-            float best = -2;
-            std::uint32_t k = 0;
-            for (size_t d = 0; d < n; ++d) {
-                float c = dense[p].dot(set.direction(d));
-                if (c > best) best = c, k = static_cast<std::uint32_t>(d);
-            }
-            nearest[p] = k;
-        }
-    });
+    const std::vector<Vec3f> dense = fibonacci_hemisphere(kVoronoiDensePoints);
+    const std::vector<std::uint32_t> nearest = nearest_directions(dense, set.directions());
     std::vector<float> radius(n, 0.0f);
     for (size_t p = 0; p < dense.size(); ++p) {
         size_t d = nearest[p];
@@ -111,9 +87,9 @@ CellSample DirectionCells::sample(std::size_t d, const Vec2f& u) const {
     }
     case DirectionSetKind::Ubo81: {
         size_t ring = 0, first = 0;
-        while (d >= first + static_cast<size_t>(kUboCount[ring])) first += static_cast<size_t>(kUboCount[ring++]);
-        const int count = kUboCount[ring];
-        double c0 = std::cos(kUboBoundDeg[ring] * kPiD / 180), c1 = std::cos(kUboBoundDeg[ring + 1] * kPiD / 180);
+        while (d >= first + static_cast<size_t>(kUbo81Count[ring])) first += static_cast<size_t>(kUbo81Count[ring++]);
+        const int count = kUbo81Count[ring];
+        double c0 = std::cos(kUbo81BoundDeg[ring] * kPiD / 180), c1 = std::cos(kUbo81BoundDeg[ring + 1] * kPiD / 180);
         double z = c0 + (c1 - c0) * u.x();
         double phi = 2 * kPiD * (static_cast<double>(d - first) + u.y() - 0.5) / count;
         if (count == 1) phi = 2 * kPiD * u.y();

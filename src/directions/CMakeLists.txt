@@ -1,3 +1,3 @@
 slf_add_module(directions
-  SOURCES frame.cpp parabolic.cpp direction_set.cpp resample.cpp
+  SOURCES frame.cpp parabolic.cpp direction_set.cpp hemisphere.cpp resample.cpp
   DEPS slf::core)

@@ -3,6 +3,7 @@
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/frame.h"
+#include "slf/directions/hemisphere.h"
 #include "slf/directions/parabolic.h"
 
 #include <algorithm>
@@ -22,19 +23,6 @@ constexpr int kHemicubeMax = 256;
 constexpr int kSolidAngleSubsamples = 32;  // per texel side, for the parabolic texel integral
 
 // Spherical Fibonacci points on the upper hemisphere, each of solid angle 2 pi / n.
-std::vector<Vec3f> fibonacci_hemisphere(int n) {
-    std::vector<Vec3f> dirs(static_cast<size_t>(n));
-    const double golden_angle = kPiD * (3.0 - std::sqrt(5.0));
-    for (int i = 0; i < n; ++i) {
-        double z = 1.0 - (i + 0.5) / n;
-        double r = std::sqrt(std::max(0.0, 1.0 - z * z));
-        double phi = golden_angle * i;
-        dirs[static_cast<size_t>(i)] = Vec3f(static_cast<float>(r * std::cos(phi)),
-                                             static_cast<float>(r * std::sin(phi)), static_cast<float>(z));
-    }
-    return dirs;
-}
-
 // Solid angle subtended by the rectangle [a0, a1] x [b0, b1] on a plane at unit distance.
 double rectangle_solid_angle(double a0, double a1, double b0, double b1) {
     auto f = [](double a, double b) { return std::atan(a * b / std::sqrt(1.0 + a * a + b * b)); };
@@ -171,23 +159,20 @@ DirectionSet DirectionSet::hemicube(int n) {
 }
 
 DirectionSet DirectionSet::ubo81() {
-    // Bonn BTF Database, UBO2003 sampling: 81 directions on 6 rings.
-    constexpr int kThetaDeg[6] = {0, 15, 30, 45, 60, 75};
-    constexpr int kCount[6] = {1, 6, 12, 18, 20, 24};
-    constexpr double kBoundDeg[7] = {0, 7.5, 22.5, 37.5, 52.5, 67.5, 90};
+    // Bonn BTF Database, UBO2003 sampling: 81 directions on 6 rings (hemisphere.h).
     DirectionSet set;
     set.m_kind = DirectionSetKind::Ubo81;
-    for (int r = 0; r < 6; ++r) {
-        const double b0 = kBoundDeg[r] * kPiD / 180, b1 = kBoundDeg[r + 1] * kPiD / 180;
+    for (int r = 0; r < kUbo81Rings; ++r) {
+        const double b0 = kUbo81BoundDeg[r] * kPiD / 180, b1 = kUbo81BoundDeg[r + 1] * kPiD / 180;
         const double ring = 2 * kPiD * (std::cos(b0) - std::cos(b1));
         // Integral of cos theta over the ring: pi (sin^2 b1 - sin^2 b0).
         const double ring_cos = kPiD * (std::sin(b1) * std::sin(b1) - std::sin(b0) * std::sin(b0));
-        const double cos_centre = std::cos(kThetaDeg[r] * kPiD / 180);
-        for (int k = 0; k < kCount[r]; ++k) {
-            float phi = static_cast<float>(2 * kPiD * k / kCount[r]);
-            set.m_dirs.push_back(direction_from_angles(radians(float(kThetaDeg[r])), phi));
-            set.m_solid_angle.push_back(static_cast<float>(ring / kCount[r]));
-            set.m_cosine_weight.push_back(static_cast<float>(ring_cos / kCount[r] / cos_centre));
+        const double cos_centre = std::cos(kUbo81ThetaDeg[r] * kPiD / 180);
+        for (int k = 0; k < kUbo81Count[r]; ++k) {
+            float phi = static_cast<float>(2 * kPiD * k / kUbo81Count[r]);
+            set.m_dirs.push_back(direction_from_angles(radians(float(kUbo81ThetaDeg[r])), phi));
+            set.m_solid_angle.push_back(static_cast<float>(ring / kUbo81Count[r]));
+            set.m_cosine_weight.push_back(static_cast<float>(ring_cos / kUbo81Count[r] / cos_centre));
         }
     }
     set.m_in_domain.assign(set.m_dirs.size(), 1);
@@ -205,19 +190,7 @@ DirectionSet DirectionSet::from_directions(std::vector<Vec3f> directions) {
     if (count == 0) return set;
     // Voronoi cell areas, estimated with a dense equal-area point set (deterministic).
     const int samples = static_cast<int>(std::clamp<size_t>(count * 256, 65536, 1 << 21));
-    std::vector<Vec3f> points = fibonacci_hemisphere(samples);
-    std::vector<std::uint32_t> nearest(points.size());
-    parallel_for(points.size(), 4096, [&](size_t begin, size_t end) {
-        for (size_t p = begin; p < end; ++p) {
-            float best = -2;
-            std::uint32_t best_k = 0;
-            for (size_t k = 0; k < count; ++k) {
-                float c = points[p].dot(set.m_dirs[k]);
-                if (c > best) best = c, best_k = static_cast<std::uint32_t>(k);
-            }
-            nearest[p] = best_k;
-        }
-    });
+    const std::vector<std::uint32_t> nearest = nearest_directions(fibonacci_hemisphere(samples), set.m_dirs);
     std::vector<int> hits(count, 0);
     for (auto k : nearest) ++hits[k];
     for (size_t k = 0; k < count; ++k)

@@ -24,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kDiskSize = "2m";      // the tmpfs
+constexpr const char* kDiskSize = "8m";      // the tmpfs: room for each job's whole output
 constexpr std::uintmax_t kRoomLeft = 8192;   // bytes the filler leaves: less than any output here
 
 std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
