@@ -1,4 +1,4 @@
-// Atlas benchmark (whole-scene issue): lightmap UV generation (segmentation, LSCM, packing) for
+// Atlas benchmark: lightmap UV generation (segmentation, LSCM, packing) for
 // meshes of ~100 k triangles, beside the time to merely parse the same mesh from an OBJ file.
 // Median of kRepeats; the target is <= 10 s on 2 cores.
 #include "bench_util.h"

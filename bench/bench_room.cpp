@@ -1,4 +1,4 @@
-// Whole-scene benchmark (issue: whole scenes): the cushion room precomputed into a scene package
+// Whole-scene benchmark: the cushion room precomputed into a scene package
 // (12 SLF objects), then drawn at 1920 x 1080 from its overview camera with every object's SLF
 // material (texel shading, trilinear) against the same meshes, atlases and target drawn with the
 // plain diffuse-texture shader (each object's level-0 radiance towards the normal, trilinear

@@ -1,4 +1,4 @@
-// The bake-derived incoming SLF of the compression and swap benchmarks (issue 15): cushion-box's
+// The bake-derived incoming SLF of the compression and swap benchmarks: cushion-box's
 // cushion, Li path-traced once over the 768 hemicube directions at a low sample count, projected
 // onto spherical harmonics and brought to the benchmark's atlas side, cached and reused.
 //

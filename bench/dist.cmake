@@ -1,4 +1,4 @@
-# MPI benchmark (issue 14): strong scaling (2 ranks x 1 thread vs 1 process x 2 threads) of the
+# MPI benchmark: strong scaling (2 ranks x 1 thread vs 1 process x 2 threads) of the
 # bake and of the paper-scale compression, weak scaling of the bake to 3 ranks, bytes exchanged
 # per compression iteration (counted by the dist layer) and a model of larger clusters
 # (dist_model.h). It launches `mpirun ... slf` itself; without MPI it records why it skipped.

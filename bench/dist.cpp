@@ -1,4 +1,4 @@
-// MPI benchmark (issue 14), written to BUILD/bench/dist.json by `make bench`:
+// MPI benchmark, written to BUILD/bench/dist.json by `make bench`:
 //   * strong scaling on this machine's 2 cores: `mpirun -np 2 slf ... --threads 1` against
 //     `slf ... --threads 2` (one process), on the same incoming bake and on the paper-scale
 //     compression (the 1024^2 synthetic SLF of bench_compress: `slf synth --size 1024

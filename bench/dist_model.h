@@ -1,13 +1,14 @@
-// A small model of distributed compression (issue 14): time per fit iteration and speed-up at P
+// A small model of distributed compression: time per fit iteration and speed-up at P
 // ranks from the measured compute per row and the measured bytes exchanged per iteration
 // (bench/dist.cpp fills it in; the assumptions are written into dist.json by assumptions_json).
 //
 //   T_compute(P) = rows x core_seconds_per_row / P      (one core per rank; perfect balance)
-//   built (2026-12-21): an allreduce of S bytes of fixed-point cluster statistics (Rabenseifner's
+//   built: an allreduce of S bytes of fixed-point cluster statistics (Rabenseifner's
 //   reduce-scatter + allgather), the allgathers (MPI_Allgatherv) of the bases (M bytes) and of the
 //   per-block errors (E bytes):
 //     T_comm(P)  = 2 S (P - 1) / P / B + (M + E) (P - 1) / P / B + (3 + 2) log2(P) alpha
-//   before (2026-12-16 to 12-20): an allgather of every row's assignment (A bytes) as P broadcasts:
+//   before (the replaced scheme, modelled for comparison): an allgather of every row's assignment
+//   (A bytes) as P broadcasts:
 //     T_comm(P)  = 2 A (P - 1) / P / B + P log2(P) alpha
 //   speed-up(P) = T_compute(1) / (T_compute(P) + T_comm(P))  (no overlap of compute and messages)
 #pragma once

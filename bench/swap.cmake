@@ -1,4 +1,4 @@
-# The designer's material swap at paper scale (issue 15): the cushion's bake-derived incoming
+# The designer's material swap at paper scale: the cushion's bake-derived incoming
 # SLF at 1024 x 1024 over the 768 hemicube directions (cushion_li.h, cached), Li and each BTF
 # projected once (reported separately), then convolution + local PCA compression, against a cold
 # full fit.

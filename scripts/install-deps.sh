@@ -25,6 +25,7 @@ PACKAGES=(
   libglfw3-dev libimgui-dev   # viewer window + Dear ImGui (glfw/opengl3 backends)
   xvfb xauth               # viewer smoke tests under a virtual X server; stock osgviewer's window (Xvfb -fbdir, tests/osg)
   clang libclang-rt-14-dev # libFuzzer targets (make fuzz; libclang_rt.fuzzer)
+  clang-format             # the layout check (scripts/check-format.sh, docs/code-style.md)
   libopenmpi-dev openmpi-bin   # MPI bake, generation and compression (mpirun -np N slf ...)
   libopenscenegraph-dev openscenegraph   # osgSLF: the OpenSceneGraph node kit; osgviewer for packages
   libmeshoptimizer-dev     # simplified meshes for the final pass

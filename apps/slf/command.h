@@ -78,8 +78,8 @@ void print(const std::string& text);
 
 // For commands with several outputs, before any is written: every output's folder exists and is
 // writable, no output names an input, no two outputs are the same file. Throws slf::Error
-// naming the option. So a second output that cannot be written never leaves the first behind
-// (issue 12, class 8). Entries: {option, path}; empty paths are skipped.
+// naming the option. So a second output that cannot be written never leaves the first behind.
+// Entries: {option, path}; empty paths are skipped.
 struct NamedPath {
     const char* option;
     std::string path;

@@ -85,7 +85,7 @@ void check_finite_numbers(const CLI::App& app) {
 }
 
 // An output (-o/--output) that names an existing input of the same command would replace the
-// input (issue 12, class 8): refused for every subcommand at once, before anything runs. Inputs
+// input: refused for every subcommand at once, before anything runs. Inputs
 // are the other option and positional values that name existing files.
 void check_output_is_not_an_input(const CLI::App& app) {
     namespace fs = std::filesystem;

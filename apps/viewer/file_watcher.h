@@ -1,4 +1,4 @@
-// slf view's reload of changed files (issue 11): which of the files the window shows have changed
+// slf view's reload of changed files: which of the files the window shows have changed
 // on disk and settled, so that they are read again. Header-only, no GL: tests/render drives it
 // with an injected stat function.
 //

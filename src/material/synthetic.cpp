@@ -318,8 +318,8 @@ Btf make_synthetic_btf(const std::string& preset, const SyntheticBtfOptions& opt
     if (std::find(presets.begin(), presets.end(), preset) == presets.end())
         throw Error(where, "a preset leather-light, fabric, brushed-metal, lambert:A|R,G,B or ggx:ALPHA[:A|R,G,B]",
                     fmt::format("'{}'", preset));
-    // Refused up front, with the estimate, rather than running out of memory on the way (issue
-    // 12, class 6): the BTF itself (floats), at most kMaxBtfValues values as every reader.
+    // Refused up front, with the estimate, rather than running out of memory on the way: the BTF
+    // itself (floats), at most kMaxBtfValues values as every reader.
     const std::uint64_t values =
         std::uint64_t(options.size) * options.size * options.lights.size() * options.views.size() * 3;
     const std::uint64_t bytes = values * sizeof(float);

@@ -1,4 +1,4 @@
-// The bad-input catalogue (issue 12): every command and every format, each bad input answered
+// The bad-input catalogue: every command and every format, each bad input answered
 // with exit status 2, exactly one stderr line "error: ..." that names the file or option and
 // what was expected, and no output (nor a temporary of one) left behind.
 //
@@ -232,7 +232,7 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"export {D}/bomb.exr -o {O}", {"bomb.exr", "attribute 'slf:directionSet'", "past the end"}, "out-views"},
         {"resample {D}/huge-window.exr -o {O}", {"huge-window.exr", "chunk offset tables"}},
         {"compress {D}/huge-window.exr -o {O} --no-checkpoint", {"huge-window.exr"}, "out.slfc"},
-        // Fits this input cannot support or this machine cannot hold (class 6), refused up front.
+        // Fits this input cannot support or this machine cannot hold, refused up front.
         {"compress {D}/good.exr -o {O} --map-side 64 --no-checkpoint", {"--map-side", "valid texels (224)", "9684 values"},
          "out.slfc"},
         {"compress {D}/good.exr -o {O} --shard-rows 300 --no-checkpoint", {"--shard-rows", "a multiple of 256", "300"}, "out.slfc"},
@@ -256,7 +256,7 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"--max-memory 4K info {D}/good.exr", {"good.exr", "within the memory limit", "--max-memory"}},
         {"--max-memory lots info {D}/good.exr", {"--max-memory", "a memory size such as 512M"}},
         {"--max-memory 0 info {D}/good.exr", {"--max-memory", "a memory size"}},
-        // Outputs that name an input (class 8) or cannot be written.
+        // Outputs that name an input or cannot be written.
         {"resample {D}/good.exr -o {D}/good.exr", {"--output", "an output other than the input"}, "never-written"},
         {"compress {D}/good.exr -o {D}/good.exr --no-checkpoint", {"--output", "an output other than the input"}, "never-written"},
         {"decompress {D}/good.slfc -o {D}/good.slfc", {"--output", "an output other than the input"}, "never-written"},
@@ -336,7 +336,7 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         // Scene packages.
         {"render {D}/bad.slfscene -o {O}", {"scene.json", "/objects/0", "an existing file"}, "out.png"},
         {"render {D}/format.slfscene -o {O}", {"scene.json", "\"format\": \"slfscene\""}, "out.png"},
-        // glTF export (issue 11): wrong file kind, missing mesh, unwritable or unsupported output.
+        // glTF export: wrong file kind, missing mesh, unwritable or unsupported output.
         {"export-gltf {D}/good.exr --mesh {D}/good.obj -o {O}", {"good.exr"}, "out.glb"},
         {"export-gltf {D}/good.slfc -o {O}", {"--mesh", "needs --mesh"}, "out.glb"},
         {"export-gltf {D}/good.slfc --mesh {D}/no-uv.obj -o {O}", {"no-uv.obj", "atlas uvs"}, "out.gltf"},
@@ -344,7 +344,7 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"export-gltf {D}/no-such.slfscene -o {O}", {"no-such.slfscene", "no such file"}, "out.glb"},
         {"export-gltf {D}/good.slfc --mesh {D}/good.obj -o {O}", {"--output", "a .glb or .gltf file"}, "out.fbx"},
         {"export-gltf {D}/good.slfc --mesh {D}/good.obj -o /proc/out.glb", {"--output", "writable folder"}, "never-written"},
-        // Output formats follow the extension (issue 11): refused before any work.
+        // Output formats follow the extension: refused before any work.
         {"render {D}/good.slfc --mesh {D}/good.obj --cpu -o {O}", {"-o", ".tif"}, "out.tif"},
         {"render {D}/good.slfc --mesh {D}/good.obj --cpu -o {O}", {"-o", "8-bit image"}, "out.exr"},
         {"render {D}/good.slfc --mesh {D}/good.obj --cpu -o {D}/never.png --hdr {O}", {"--hdr", "HDR image"}, "out.png"},

@@ -32,7 +32,7 @@ TEST(Cli, HelpAndUsageErrors) {
     EXPECT_FALSE(fs::exists(dir / "x.exr"));
 }
 
-// Issue 12, classes 3 and 10: every floating-point option refuses non-finite values (NaN passes
+// Every floating-point option refuses non-finite values (NaN passes
 // CLI11's range checks), and command-line errors are one line with the `error:` prefix.
 TEST(Cli, NonFiniteNumbersAndParseErrorsAreOneErrorLine) {
     auto dir = test::scratch_dir();
@@ -46,7 +46,7 @@ TEST(Cli, NonFiniteNumbersAndParseErrorsAreOneErrorLine) {
         {"precompute cushion-room --texel-density inf", "--texel-density"},
         {"btf make fabric --size 0", "--size"},
         {"synth --size abc", "--size"},
-        {"btf make lambert:2", "albedos in [0, 1]"},  // class 7: albedo > 1
+        {"btf make lambert:2", "albedos in [0, 1]"},  // an albedo > 1
         {"btf slices m.btf.exr --light-theta 200", "--light-theta"},
     };
     for (const auto& c : cases) {
@@ -59,7 +59,7 @@ TEST(Cli, NonFiniteNumbersAndParseErrorsAreOneErrorLine) {
     }
 }
 
-// Issue 12, class 8: a command with two outputs checks both before writing either, and refuses
+// A command with two outputs checks both before writing either, and refuses
 // an output that names an input.
 TEST(Cli, TwoOutputsAreCheckedBeforeEitherIsWritten) {
     auto dir = test::scratch_dir();
@@ -200,7 +200,7 @@ nlohmann::json info_json(const fs::path& file, const fs::path& dir) {
     return r.status == 0 ? nlohmann::json::parse(r.out) : nlohmann::json::object();
 }
 
-// Provenance (issue 11): what each command writes into its SLF, what `slf info` shows, and the
+// Provenance: what each command writes into its SLF, what `slf info` shows, and the
 // checks it enables -- generate refuses an outgoing SLF, render a mesh the SLF was not made on
 // (a warning with --force), swap adopts the warm start's uv scale and cluster count.
 TEST(Cli, ProvenanceIsWrittenShownAndChecked) {
@@ -283,7 +283,7 @@ TEST(Cli, ProvenanceIsWrittenShownAndChecked) {
 namespace slf {
 namespace {
 
-// slf eval compares any two SLFs (issue 11): raw vs raw, raw vs .slfc either way round, and
+// slf eval compares any two SLFs: raw vs raw, raw vs .slfc either way round, and
 // over different direction sets (the reference resampled to the input's) -- against errors
 // computed by hand.
 TEST(Cli, EvalComparesAnyTwoSlfsAgainstHandComputedErrors) {
@@ -348,9 +348,9 @@ TEST(Cli, EvalComparesAnyTwoSlfsAgainstHandComputedErrors) {
 namespace slf {
 namespace {
 
-// The default render camera frames the object (issue 11): a mesh 10 x larger and 20 units off
+// The default render camera frames the object: a mesh 10 x larger and 20 units off
 // the origin (rendered with --force: it is not the SLF's own) fills the picture without touching
-// its border, where the old default orbit:30,20,3 about the origin would not see it whole.
+// its border, where a fixed orbit:30,20,3 about the origin would not see it whole.
 TEST(Cli, DefaultRenderCameraFramesTheMesh) {
     auto dir = test::scratch_dir();
     ASSERT_EQ(run_slf("synth --size 16 --directions parabolic:2 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "m.obj"), dir).status, 0);
@@ -397,7 +397,7 @@ TEST(Cli, DefaultRenderCameraFramesTheMesh) {
 namespace slf {
 namespace {
 
-// bake --quality (issue 11): preview by default (128^2, hemicube:8, 8 spp: minutes), final the
+// bake --quality: preview by default (128^2, hemicube:8, 8 spp: minutes), final the
 // paper-scale settings (512^2, hemicube = 768 directions, 16 spp), explicit options winning; an
 // estimated time printed before the bake (from a timed 32^2, 1-spp sample).
 TEST(Cli, BakeQualityPresetsAndTimeEstimate) {

@@ -500,8 +500,8 @@ TEST(Cli, BakesIncomingOutgoingAndImagesAndReportsBadInput) {
 namespace slf {
 namespace {
 
-// Issue 11: an HDRI whose texels are negative only by half-float / DWA rounding (|v| <= 1e-3 of
-// its maximum) is read with those texels clamped to 0; a larger negative value is refused.
+// An HDRI whose texels are negative only by half-float / DWA rounding (|v| <= 1e-3 of its
+// maximum) is read with those texels clamped to 0; a larger negative value is refused.
 TEST(EnvironmentMap, RoundingNegativesAreClampedLargerOnesRefused) {
     auto dir = test::scratch_dir();
     RgbaImage env;

@@ -1,11 +1,11 @@
 // Direct light from quad emitters against Lambert's polygon formula (closed form), over a grid of
 // floors, light sizes, positions and heights, with an unseen object at two places in the scene.
 //
-// This grid caught the shadow-ray bug of issue 13: the shadow ray left the offset origin along
-// the direction from the un-offset point, so it crossed the light's plane offset * sin^2 / cos
-// before its end point and the light occluded itself for oblique lights (0.5 % of the radiance
-// was left on a 3 m floor lit 35 degrees off-axis). The offset scales with the scene bounds,
-// which is why floor size and the unseen object's position mattered.
+// This grid catches a shadow-ray bug: a shadow ray that leaves the offset origin along the
+// direction from the un-offset point crosses the light's plane offset * sin^2 / cos before its
+// end point, and the light occludes itself for oblique lights (0.5 % of the radiance is left on
+// a 3 m floor lit 35 degrees off-axis). The offset scales with the scene bounds, which is why
+// floor size and the unseen object's position matter.
 #include "slf/bake/path_tracer.h"
 #include "slf/directions/frame.h"
 #include "slf/scene/builtin.h"

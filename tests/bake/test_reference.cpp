@@ -1,4 +1,4 @@
-// Issue 6's cross-check of the fast path against the slow one: for an object that cannot see
+// A cross-check of the fast path against the slow one: for an object that cannot see
 // itself (a flat quad), naive generation from the baked incoming SLF equals the reference
 // outgoing bake with the same BTF, within the Monte Carlo noise of the two bakes.
 #include "slf/bake/bake.h"

@@ -46,7 +46,7 @@ TEST(AtomicFile, CommitRenamesAndAbandonRemoves) {
     EXPECT_EQ(s, "abc");
 }
 
-// Issue 12, class 9: temporaries of processes that died during their final write (kill -9) are
+// Temporaries of processes that died during their final write (kill -9) are
 // removed by the next write of the same output; a live process's are kept.
 TEST(AtomicFile, StaleTemporariesOfDeadProcessesAreCleaned) {
     const auto dir = test::scratch_dir();

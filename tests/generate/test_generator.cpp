@@ -188,9 +188,9 @@ TEST(Generate, ErrorFallsMonotonicallyWithTheCoefficientCount) {
     }
 }
 
-// Issue 13, bug 2: a Lambert BTF on the 81-direction UBO2003 light set must reproduce analytic
-// Lambert within 1 % (it was ~9 % relative RMS: values renormalised to 0.944 rho / pi and light
-// interpolation holding cos 75 degrees down to the horizon). Under a uniform field Lo = rho L;
+// A Lambert BTF on the 81-direction UBO2003 light set must reproduce analytic Lambert within 1 %
+// (values renormalised to 0.944 rho / pi together with light interpolation holding cos 75
+// degrees down to the horizon give ~9 % relative RMS). Under a uniform field Lo = rho L;
 // under a single light (one hemicube cell lit, at each of several elevations down to 84 degrees)
 // Lo = rho / pi cos theta_d L omega_d, the analytic Lambert reflection of that cell.
 TEST(Generate, LambertBtfOnUbo81MatchesAnalyticLambert) {

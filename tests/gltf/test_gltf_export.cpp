@@ -310,7 +310,7 @@ TEST(MeshOutput, GlbFollowsTheExtension) {
 namespace slf {
 namespace {
 
-// slf --version lists the libraries; --help shows every option's default (issue 11).
+// slf --version lists the libraries; --help shows every option's default.
 TEST(Cli, VersionAndHelpDefaults) {
     const std::filesystem::path dir = test::scratch_dir();
     auto r = test::run_slf("--version", dir);

@@ -199,10 +199,10 @@ TEST(BtfIo, BadFilesGiveClearErrors) {
     }
 }
 
-// Issue 12, class 4 (a long fuzz_slfc run found it): OpenEXR 3.1 reads a floatvector attribute
-// as size / 4 floats, so a declared size that is not a multiple of 4 leaves its last bytes to be
-// read as the next attribute's name, type and size -- which the header scan, skipping the whole
-// declared size, never saw (a 499-byte file cost 10 s and 1.9 GB). The scan refuses it first.
+// OpenEXR 3.1 reads a floatvector attribute as size / 4 floats, so a declared size that is not a
+// multiple of 4 leaves its last bytes to be read as the next attribute's name, type and size --
+// which a header scan skipping the whole declared size never sees (a 499-byte file can cost 10 s
+// and 1.9 GB). The scan refuses it first.
 TEST(BtfIo, AFloatVectorOfAPartialFloatIsRefusedBeforeOpenExrReadsIt) {
     auto dir = test::scratch_dir();
     std::vector<Vec3f> dirs = {Vec3f(0, 0, 1), Vec3f(0, 0.6f, 0.8f)};

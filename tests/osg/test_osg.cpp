@@ -232,7 +232,7 @@ TEST_F(OsgSlf, OlderContextFailsWithOneLine) {
 namespace slf {
 namespace {
 
-// Issue 11: stock OSG tools read what the plugin reads -- osgconv (which asks osgDB for an
+// Stock OSG tools read what the plugin reads -- osgconv (which asks osgDB for an
 // object, not a node) converts a package and a single .slfc to .osgt without a GL context.
 TEST_F(OsgSlf, OsgconvConvertsAPackageAndASlfc) {
     const fs::path dir = test::scratch_dir();
@@ -264,9 +264,9 @@ TEST_F(OsgSlf, OsgconvConvertsAPackageAndASlfc) {
 namespace slf {
 namespace {
 
-// Issue 11: every threading model of OSG draws what SingleThreaded draws. osgslf_render checks
+// Every threading model of OSG draws what SingleThreaded draws. osgslf_render checks
 // the context in the viewer's realize operation (not by making it current from the main thread
-// once the draw threads own it: GLX BadAccess, the crash this replaced) and reads the frame
+// once the draw threads own it, which fails with GLX BadAccess) and reads the frame
 // after its final draw callback. Three frames each, so that with a draw thread the cull of one
 // frame overlaps the draw of the one before (the per-frame eye StateSets of EyeCallback, the
 // texel pass re-run). Same tolerances as against slf render: the same OSG code and GL; what may
@@ -319,7 +319,7 @@ TEST_F(OsgSlf, EveryThreadingModelRendersWhatSingleThreadedRenders) {
 namespace slf {
 namespace {
 
-// ---- Debian's stock osgviewer, in a window under Xvfb (issue 11) ------------------------------
+// ---- Debian's stock osgviewer, in a window under Xvfb -----------------------------------------
 //
 // osgviewer loads the plugin (OSG_LIBRARY_PATH) and draws in its default threading model
 // (DrawThreadPerContext on a multi-core machine) into a 24-bit window filling an Xvfb screen
@@ -539,7 +539,7 @@ TEST_F(StockOsgviewer, ShowsAPackageAsOsgslfRenderDoes) {
     const fs::path pkg = make_package(dir);
     check(pkg.string(), "", "", dir);
     // And in each threading model (OSG_THREADING, which osgviewer honours): the plugin's scene
-    // graph needs none of them (issue 11; README).
+    // graph needs none of them (README).
     for (const char* model : {"SingleThreaded", "CullDrawThreadPerContext", "DrawThreadPerContext", "CullThreadPerCameraDrawThreadPerContext"}) {
         SCOPED_TRACE(model);
         check(pkg.string(), "", "", dir, std::string("OSG_THREADING=") + model + " ");

@@ -675,8 +675,8 @@ TEST(ImportErrors, OutOfRangeIndices) {
     vertex.root["accessors"][1]["count"] = 6;
     vertex.bin.replace(std::size_t(vertex.root["bufferViews"][1]["byteOffset"].get<int>()), 4, std::string("\x09\0\0\0", 4));
     expect_refused(vertex.write(dir / "vertex.gltf"), {"vertex.gltf", "mesh 'seat'", "vertex indices below 4", "9"});
-    // Signed or float indices (a fuzz finding: a SHORT -32768 became an out-of-range unsigned
-    // conversion) are refused by their component type, as glTF 2.0 requires unsigned ones.
+    // Signed or float indices (a SHORT -32768 would be an out-of-range unsigned conversion) are
+    // refused by their component type, as glTF 2.0 requires unsigned ones.
     Gltf signed_indices = one_quad();
     signed_indices.root["accessors"][1]["componentType"] = 5122;  // SHORT
     expect_refused(signed_indices.write(dir / "signed.gltf"),

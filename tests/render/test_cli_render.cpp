@@ -152,7 +152,7 @@ TEST(ViewerSmoke, ScreenshotUnderXvfbEqualsHeadlessRender) {
 namespace slf {
 namespace {
 
-// slf view's MSAA default (issue 11): auto, i.e. 1 sample on llvmpipe (this machine's GL) --
+// slf view's MSAA default: auto, i.e. 1 sample on llvmpipe (this machine's GL) --
 // the screenshot of the default equals --msaa 1's byte for byte, and --msaa 4's differs (its
 // edges are resolved from four samples).
 TEST(ViewerSmoke, MsaaIsOffByDefaultOnLlvmpipe) {
@@ -182,7 +182,7 @@ TEST(ViewerSmoke, MsaaIsOffByDefaultOnLlvmpipe) {
 namespace slf {
 namespace {
 
-// slf view --screenshot-ui (issue 11): the screenshot holds the control panel drawn over the
+// slf view --screenshot-ui: the screenshot holds the control panel drawn over the
 // view; without it the 3D view alone (the same size, other pixels where the panel is).
 TEST(ViewerSmoke, ScreenshotIncludesTheUiWhenAsked) {
     ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";
@@ -214,7 +214,7 @@ TEST(ViewerSmoke, ScreenshotIncludesTheUiWhenAsked) {
 namespace slf {
 namespace {
 
-// slf view without --camera frames the object (issue 11): a mesh 10 x larger and 20 units off
+// slf view without --camera frames the object: a mesh 10 x larger and 20 units off
 // the origin fills the screenshot without touching its border.
 TEST(ViewerSmoke, DefaultCameraFramesTheObject) {
     ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";
@@ -259,7 +259,7 @@ TEST(ViewerSmoke, DefaultCameraFramesTheObject) {
 namespace slf {
 namespace {
 
-// slf view --compare (issue 11): A/B of two .slfc of one object -- with --show-b the window
+// slf view --compare: A/B of two .slfc of one object -- with --show-b the window
 // shows B exactly as `slf view B` does, and not A; a .slfc of another atlas is refused.
 TEST(ViewerSmoke, CompareShowsTheSecondSlfcOfTheSameObject) {
     ASSERT_EQ(std::system("command -v xvfb-run >/dev/null 2>&1"), 0) << "xvfb-run missing: run scripts/install-deps.sh";

@@ -1,5 +1,5 @@
-// slf view reloads the files it shows when they change on disk (issue 11; apps/viewer/
-// file_watcher.h), tested end to end without timing: the viewer looks at its files every frame
+// slf view reloads the files it shows when they change on disk (apps/viewer/file_watcher.h),
+// tested end to end without timing: the viewer looks at its files every frame
 // (--watch-interval 0) and the hidden --test-replace FRAME SRC DEST replaces a file after frame
 // FRAME, as slfkit's writers do (a temporary renamed over it). The change is seen at the next
 // frame and settled at the one after, so the screenshot at the last frame shows the new file --

@@ -276,8 +276,8 @@ TEST(SceneFile, PointSpotAndDirectionalLights) {
 namespace slf {
 namespace {
 
-// Issue 12, class 1: OBJ face indices are range-checked before they are read (they used to read
-// out of bounds and often exit 0 with garbage geometry).
+// OBJ face indices are range-checked before they are read (unchecked, they read out of bounds
+// and the run often exits 0 with garbage geometry).
 TEST(SceneFile, ObjFaceIndicesOutOfRangeAreErrors) {
     const auto dir = test::scratch_dir();
     const std::pair<const char*, const char*> cases[] = {

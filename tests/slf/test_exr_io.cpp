@@ -292,8 +292,8 @@ void set_int_after(std::string& bytes, const std::string& name, const std::strin
     std::memcpy(bytes.data() + at + key.size() + offset, &value, 4);
 }
 
-// Issue 12, class 4: a header attribute declaring far more bytes than the file has is refused by
-// the bounded header scan before OpenEXR sizes a buffer from it (it used to cost seconds and GBs).
+// A header attribute declaring far more bytes than the file has is refused by the bounded
+// header scan before OpenEXR sizes a buffer from it (unchecked, it costs seconds and GBs).
 TEST(ExrIo, AttributeSizeBombsAreRefusedBeforeOpenExrReadsThem) {
     auto dir = test::scratch_dir();
     write_slf_exr(dir / "s.exr", sample_slf(DirectionSet::parabolic(2)));
@@ -338,7 +338,7 @@ TEST(ExrIo, AttributeSizeBombsAreRefusedBeforeOpenExrReadsThem) {
     EXPECT_NE(error_of([&] { read_rgba_exr(dir / "bomb-image.exr"); }).find("attribute 'channels' (chlist)"), std::string::npos);
 }
 
-// Issue 12, class 5: sizes from a header are bounded by what the file can hold (an 8000^2-texel
+// Sizes from a header are bounded by what the file can hold (an 8000^2-texel
 // SLF in a few KB is refused before anything is allocated) and by --max-memory.
 TEST(ExrIo, AllocationsAreBoundedByTheFileAndTheMemoryLimit) {
     auto dir = test::scratch_dir();
@@ -375,7 +375,7 @@ TEST(ExrIo, AllocationsAreBoundedByTheFileAndTheMemoryLimit) {
     EXPECT_NE(error_of([] { parse_memory_size("2X", "--max-memory"); }).find("--max-memory: expected a memory size"), std::string::npos);
 }
 
-// Issue 12, class 7: headers that contradict themselves are refused, not read.
+// Headers that contradict themselves are refused, not read.
 TEST(ExrIo, InconsistentManifestsAreRefused) {
     auto dir = test::scratch_dir();
     write_slf_exr(dir / "s.exr", sample_slf(DirectionSet::parabolic(2), 8, 8));
