@@ -64,9 +64,9 @@ void check_fit_size(std::size_t valid, std::size_t held_texels, const DirectionS
     const double C = options.method == CompressionMethod::Pca ? 1.0 : options.clusters;
     const double K = options.method == CompressionMethod::Vq ? 0.0 : options.components;
     const double resampled = directions == map ? 0.0 : double(held_texels) * double(map.size()) * 3 * 4;
-    // A subsample stage's rows are held whole by every process (local_pca.cpp: picked_data, or
-    // reduced_rows in fewer values per row): the largest stage holds warm_start_rows, or under
-    // half the rows with growing stages.
+    // A subsample stage's rows are held whole by every process (local_pca_schedule.cpp:
+    // picked_data, or reduced_rows in fewer values per row): the largest stage holds
+    // warm_start_rows, or under half the rows with growing stages.
     const double warm = static_cast<double>(options.warm_start_rows);
     const double subsample = warm > 0 && double(valid) > 2 * warm
                                  ? (options.warm_start_growth >= 2 ? double(valid) / 2 : warm) * double(dims) * 4
@@ -243,43 +243,28 @@ std::vector<std::uint8_t> to_bytes(const T* p, std::size_t n) {
     return out;
 }
 
-CompressResult compress_rows(const Source& src, const CompressOptions& options, const IterationCallback& on_iteration) {
-    const auto t_start = std::chrono::steady_clock::now();
-    CompressResult result;
-    CompressStats& stats = result.stats;
+// Throws slf::Error for options compress cannot use (fit_local_pca checks the fit's).
+void check_compress_options(const CompressOptions& options) {
     if (options.map_side < 2 || options.map_side > 64)
         throw Error("compress", "a parabolic map of 2 to 64 texels a side", std::to_string(options.map_side));
     if (options.levels < 0) throw Error("compress", "0 (full chain) or more mip levels", std::to_string(options.levels));
     if (options.gutter_rings < 0) throw Error("compress", "0 or more gutter rings", std::to_string(options.gutter_rings));
-    const int W = src.width, H = src.height, rank = dist::world().rank;
-    auto t0 = std::chrono::steady_clock::now();
-    // The fit's rows (the valid texels) and every rank's level-0 rows.
-    std::vector<std::uint32_t> rows;
-    for (std::size_t t = 0; t < src.mask->size(); ++t)
-        if ((*src.mask)[t]) rows.push_back(static_cast<std::uint32_t>(t));
-    const Level0Rows l0 = level0_rows(rows, W, H, options.shard_rows);
-    const RowSpan band = l0.band[static_cast<std::size_t>(rank)];
-    SLF_CHECK(band.empty() || (src.row0 <= band.begin && band.end <= src.row0 + held_rows(src)),
-              "compress: rows {} to {} needed, {} to {} held", band.begin, band.end, src.row0, src.row0 + held_rows(src));
-    check_finite_rows(src, l0.owned[static_cast<std::size_t>(rank)], src.where);
-    check_fit_size(rows.size(), static_cast<std::size_t>(held_rows(src)) * static_cast<std::size_t>(W), src.directions, options);
-    stats.seconds_prepare = seconds_since(t0);
+}
 
-    // Resample to the parabolic map the renderer filters.
-    const DirectionSet target = DirectionSet::parabolic(options.map_side);
-    std::optional<SurfaceLightField> resampled;
-    t0 = std::chrono::steady_clock::now();
-    if (src.rows && !(src.directions == target)) resampled = src.rows->resampled(target);
-    const SurfaceLightField* slf = resampled ? &*resampled : src.rows;
-    stats.seconds_resample = seconds_since(t0);
-
-    const std::size_t D = target.size(), values = D * 3;
-    std::vector<std::uint32_t> columns, rim;
+// The values of the parabolic map `target` (3 per direction): those of in-disk directions are
+// the fit's columns, the others the rim's (fill_rim).
+void split_columns(const DirectionSet& target, std::vector<std::uint32_t>& columns, std::vector<std::uint32_t>& rim) {
+    const std::size_t D = target.size();
     for (std::size_t d = 0; d < D; ++d)
         for (std::uint32_t c = 0; c < 3; ++c)
             (target.in_domain(d) ? columns : rim).push_back(static_cast<std::uint32_t>(d * 3 + c));
+}
 
-    t0 = std::chrono::steady_clock::now();
+// The fit's data: the valid texels `rows` in the fit's columns, of which this process holds
+// those of its atlas rows (`slf`: src's rows on the parabolic map, `values` floats per texel).
+FitData fit_data_of(const Source& src, const SurfaceLightField* slf, std::size_t values, const std::vector<std::uint32_t>& columns,
+                    const std::vector<std::uint32_t>& rows) {
+    const int W = src.width;
     FitData data;
     data.data = slf ? slf->data() : nullptr;
     data.stride = values;
@@ -292,11 +277,12 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
         data.held_end = static_cast<std::size_t>(std::lower_bound(rows.begin(), rows.end(), t_end) - rows.begin());
         if (data.held_begin == 0 && data.held_end == rows.size()) data.held_end = SIZE_MAX;
     }
-    stats.seconds_prepare += seconds_since(t0);
-    stats.valid_texels = data.rows.size();
-    stats.weighted_dims = columns.size();
-    if (data.rows.empty()) throw Error("compress input", "at least one valid texel", "none");
+    return data;
+}
 
+// The fit's options: the method's clusters and components, the options' schedule, and the warm
+// start's cluster per row of the fit (from initial_cluster, per texel of the W x H atlas).
+FitOptions fit_options_of(const CompressOptions& options, const FitData& data, int W, int H) {
     FitOptions fo;
     fo.clusters = options.method == CompressionMethod::Pca ? 1 : options.clusters;
     fo.components = options.method == CompressionMethod::Vq ? 0 : options.components;
@@ -322,8 +308,14 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
         fo.initial_assignment.reserve(data.rows.size());
         for (auto t : data.rows) fo.initial_assignment.push_back(options.initial_cluster[t]);
     }
-    const std::string method_name = to_string(options.method);
-    t0 = std::chrono::steady_clock::now();
+    return fo;
+}
+
+// The fit, each iteration reported (progress_message, on_iteration), and its figures in stats.
+FitResult run_fit(const FitData& data, const FitOptions& fo, CompressionMethod method, const IterationCallback& on_iteration,
+                  CompressStats& stats) {
+    const std::string method_name = to_string(method);
+    const auto t0 = std::chrono::steady_clock::now();
     FitResult fit = fit_local_pca(data, fo, [&](const IterationReport& r) {
         progress_message(fmt::format("{} {}x{} {} {}: relative RMS {:.6f}, {} texels moved{}, {:.2f} s{}",
                                      method_name, fo.clusters, fo.components,
@@ -342,271 +334,333 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
     stats.warm_start_dims = fit.warm_start_dims;
     stats.seconds_checkpoint = fit.seconds_checkpoint;
     stats.resumed_iterations = fit.resumed_iterations;
-    const int C = fo.clusters, K = fo.components;
-    const std::size_t Kp = static_cast<std::size_t>(K) + 1;
-    const LocalPcaModel& model = fit.model;
+    return fit;
+}
 
-    CompressedSlf& out = result.compressed;
+// The output's header: method, map, C and K, atlas size, encoding, seed and provenance, the
+// fit's accepted iterations on all texels and its relative RMS.
+void set_header(CompressedSlf& out, const CompressOptions& options, const Source& src, const FitResult& fit, int C, int K) {
     out.method = options.method;
     out.map_side = options.map_side;
     out.clusters = C;
     out.components = K;
-    out.atlas_width = W;
-    out.atlas_height = H;
+    out.atlas_width = src.width;
+    out.atlas_height = src.height;
     out.encoding = K > 0 ? options.encoding : WeightEncoding::Half;
     out.seed = options.seed;
     out.iterations = 0;
     for (const auto& r : fit.iterations) out.iterations += r.accepted;
     out.provenance = src.provenance;
     out.fit_relative_rms = std::sqrt(fit.assignment.total_error / std::max(fit.data_energy, std::numeric_limits<double>::min()));
+}
 
-    // Bases over all directions: in-disk values from the fit, rim values by least squares
-    // x_rim ~ m_rim + B_rim w over each cluster's texels: the normal equations summed per shard of
-    // the fit (each process its own shards' rows, which it holds), the shards' partials added in
-    // shard order (dist::ordered_sum), so the sums do not depend on the process count.
-    t0 = std::chrono::steady_clock::now();
+// The rim values of the bases (out.bases' values `rim`) by least squares x_rim ~ m_rim + B_rim w
+// over each cluster's texels: the normal equations summed per shard of the fit (each process
+// its own shards' rows, which it holds), the shards' partials added in shard order
+// (dist::ordered_sum), so the sums do not depend on the process count.
+void fill_rim(CompressedSlf& out, const FitData& data, const FitResult& fit, const std::vector<std::uint32_t>& rim,
+              std::size_t shard_rows) {
+    const int C = out.clusters, K = out.components;
+    const std::size_t Kp = static_cast<std::size_t>(K) + 1;
+    const std::size_t n = data.rows.size(), R = rim.size(), Cs = static_cast<std::size_t>(C);
+    const std::size_t shard = shard_rows, shards = (n + shard - 1) / shard;
+    const RowRange own = local_rows_of_fit(n, shard);
+    // This process's shards (none for an empty range, which may start at n).
+    const dist::Range mine = own.size() == 0 ? dist::Range{} : dist::Range{own.begin / shard, (own.end + shard - 1) / shard};
+    const std::size_t per_cluster = Kp * Kp + Kp * R, width = Cs * per_cluster;
+    // Per cluster, its rows of this process's shards, ascending.
+    std::vector<std::vector<std::uint32_t>> members(Cs);
+    for (std::size_t r = std::min(n, mine.begin * shard); r < std::min(n, mine.end * shard); ++r)
+        members[fit.assignment.cluster[r]].push_back(static_cast<std::uint32_t>(r));
+    std::vector<double> part(mine.size() * width, 0.0);
+    parallel_for(mine.size() * Cs, 1, [&](std::size_t i0, std::size_t i1) {
+        Eigen::VectorXd a(static_cast<Eigen::Index>(Kp));
+        for (std::size_t i = i0; i < i1; ++i) {
+            const std::size_t s = i / Cs, c = i % Cs;
+            const std::uint32_t r0 = static_cast<std::uint32_t>((mine.begin + s) * shard);
+            const std::uint32_t r1 = static_cast<std::uint32_t>(std::min(n, (mine.begin + s + 1) * shard));
+            const auto b = std::lower_bound(members[c].begin(), members[c].end(), r0);
+            const auto e = std::lower_bound(b, members[c].end(), r1);
+            if (b == e) continue;
+            double* p = part.data() + s * width + c * per_cluster;
+            Eigen::Map<Eigen::MatrixXd> g(p, Eigen::Index(Kp), Eigen::Index(Kp));
+            Eigen::Map<Eigen::MatrixXd> rhs(p + Kp * Kp, Eigen::Index(Kp), Eigen::Index(R));
+            for (auto it = b; it != e; ++it) {
+                const std::size_t r = *it;
+                a(0) = 1.0;
+                for (int k = 0; k < K; ++k) a(k + 1) = fit.assignment.weights[r * static_cast<std::size_t>(K) + k];
+                g.selfadjointView<Eigen::Lower>().rankUpdate(a);
+                const float* x = data.data + static_cast<std::size_t>(data.rows[r] - data.base) * data.stride;
+                for (std::size_t j = 0; j < R; ++j) rhs.col(Eigen::Index(j)) += a * double(x[rim[j]]);
+            }
+        }
+    });
+    const std::vector<double> total = dist::ordered_sum(part, shards, width);
+    std::vector<std::uint64_t> count(Cs, 0);
+    for (auto c : fit.assignment.cluster) ++count[c];
+    parallel_for(Cs, 1, [&](std::size_t c0, std::size_t c1) {
+        for (std::size_t c = c0; c < c1; ++c) {
+            if (count[c] == 0) continue;
+            const double* p = total.data() + c * per_cluster;
+            Eigen::MatrixXd g = Eigen::Map<const Eigen::MatrixXd>(p, Eigen::Index(Kp), Eigen::Index(Kp));
+            const Eigen::MatrixXd rhs = Eigen::Map<const Eigen::MatrixXd>(p + Kp * Kp, Eigen::Index(Kp), Eigen::Index(R));
+            g = g.selfadjointView<Eigen::Lower>();
+            const double ridge = kRimRidge * std::max(g.trace(), 1.0);
+            g.diagonal().array() += ridge;
+            Eigen::MatrixXd beta = g.ldlt().solve(rhs);  // Kp x rim
+            for (std::size_t j = 0; j < R; ++j)
+                for (std::size_t k = 0; k < Kp; ++k)
+                    out.layer(static_cast<int>(c), static_cast<int>(k))[rim[j]] =
+                        static_cast<float>(beta(Eigen::Index(k), Eigen::Index(j)));
+        }
+    });
+}
+
+// Bases over all directions (`values` per layer): in-disk values (the fit's columns) from the
+// fit's model, rim values by least squares (fill_rim).
+void fill_bases(CompressedSlf& out, const FitData& data, const FitResult& fit, const std::vector<std::uint32_t>& columns,
+                const std::vector<std::uint32_t>& rim, std::size_t values, std::size_t shard_rows) {
+    const LocalPcaModel& model = fit.model;
+    const int C = out.clusters, K = out.components;
+    const std::size_t Kp = static_cast<std::size_t>(K) + 1;
     out.bases.assign(static_cast<std::size_t>(C) * Kp * values, 0.0f);
     for (int c = 0; c < C; ++c)
         for (std::size_t j = 0; j < columns.size(); ++j) {
             out.layer(c, 0)[columns[j]] = model.mean_of(c)[j];
             for (int k = 0; k < K; ++k) out.layer(c, k + 1)[columns[j]] = model.basis_of(c, k)[j];
         }
-    if (!rim.empty()) {
-        const std::size_t n = data.rows.size(), R = rim.size(), Cs = static_cast<std::size_t>(C);
-        const std::size_t shard = options.shard_rows, shards = (n + shard - 1) / shard;
-        const RowRange own = local_rows_of_fit(n, shard);
-        // This process's shards (none for an empty range, which may start at n).
-        const dist::Range mine = own.size() == 0 ? dist::Range{} : dist::Range{own.begin / shard, (own.end + shard - 1) / shard};
-        const std::size_t per_cluster = Kp * Kp + Kp * R, width = Cs * per_cluster;
-        // Per cluster, its rows of this process's shards, ascending.
-        std::vector<std::vector<std::uint32_t>> members(Cs);
-        for (std::size_t r = std::min(n, mine.begin * shard); r < std::min(n, mine.end * shard); ++r)
-            members[fit.assignment.cluster[r]].push_back(static_cast<std::uint32_t>(r));
-        std::vector<double> part(mine.size() * width, 0.0);
-        parallel_for(mine.size() * Cs, 1, [&](std::size_t i0, std::size_t i1) {
-            Eigen::VectorXd a(static_cast<Eigen::Index>(Kp));
-            for (std::size_t i = i0; i < i1; ++i) {
-                const std::size_t s = i / Cs, c = i % Cs;
-                const std::uint32_t r0 = static_cast<std::uint32_t>((mine.begin + s) * shard);
-                const std::uint32_t r1 = static_cast<std::uint32_t>(std::min(n, (mine.begin + s + 1) * shard));
-                const auto b = std::lower_bound(members[c].begin(), members[c].end(), r0);
-                const auto e = std::lower_bound(b, members[c].end(), r1);
-                if (b == e) continue;
-                double* p = part.data() + s * width + c * per_cluster;
-                Eigen::Map<Eigen::MatrixXd> g(p, Eigen::Index(Kp), Eigen::Index(Kp));
-                Eigen::Map<Eigen::MatrixXd> rhs(p + Kp * Kp, Eigen::Index(Kp), Eigen::Index(R));
-                for (auto it = b; it != e; ++it) {
-                    const std::size_t r = *it;
-                    a(0) = 1.0;
-                    for (int k = 0; k < K; ++k) a(k + 1) = fit.assignment.weights[r * static_cast<std::size_t>(K) + k];
-                    g.selfadjointView<Eigen::Lower>().rankUpdate(a);
-                    const float* x = data.data + static_cast<std::size_t>(data.rows[r] - data.base) * data.stride;
-                    for (std::size_t j = 0; j < R; ++j) rhs.col(Eigen::Index(j)) += a * double(x[rim[j]]);
-                }
-            }
-        });
-        const std::vector<double> total = dist::ordered_sum(part, shards, width);
-        std::vector<std::uint64_t> count(Cs, 0);
-        for (auto c : fit.assignment.cluster) ++count[c];
-        parallel_for(Cs, 1, [&](std::size_t c0, std::size_t c1) {
-            for (std::size_t c = c0; c < c1; ++c) {
-                if (count[c] == 0) continue;
-                const double* p = total.data() + c * per_cluster;
-                Eigen::MatrixXd g = Eigen::Map<const Eigen::MatrixXd>(p, Eigen::Index(Kp), Eigen::Index(Kp));
-                const Eigen::MatrixXd rhs = Eigen::Map<const Eigen::MatrixXd>(p + Kp * Kp, Eigen::Index(Kp), Eigen::Index(R));
-                g = g.selfadjointView<Eigen::Lower>();
-                const double ridge = kRimRidge * std::max(g.trace(), 1.0);
-                g.diagonal().array() += ridge;
-                Eigen::MatrixXd beta = g.ldlt().solve(rhs);  // Kp x rim
-                for (std::size_t j = 0; j < R; ++j)
-                    for (std::size_t k = 0; k < Kp; ++k)
-                        out.layer(static_cast<int>(c), static_cast<int>(k))[rim[j]] =
-                            static_cast<float>(beta(Eigen::Index(k), Eigen::Index(j)));
-            }
-        });
+    if (!rim.empty()) fill_rim(out, data, fit, rim, shard_rows);
+}
+
+// Every level's float weights (texels x K), beside out.levels' encoded ones (quantise_levels).
+using LevelWeights = std::vector<std::vector<float>>;
+
+// Level l (w x h) from the assignment `a` of its valid texels level_rows: clusters, validity and
+// float weights (uncovered texels: cluster 0, zero weights).
+void store_level(CompressedSlf& out, LevelWeights& level_weights, int l, int w, int h, const std::vector<std::uint32_t>& level_rows,
+                 const Assignment& a) {
+    const int K = out.components;
+    CompressedLevel& lv = out.levels[static_cast<std::size_t>(l)];
+    lv.width = w, lv.height = h;
+    const std::size_t n = lv.texel_count();
+    lv.cluster.assign(n, 0);
+    lv.valid.assign(n, 0);
+    lv.weights.assign(n * static_cast<std::size_t>(K), 0);
+    std::vector<float>& wts = level_weights[static_cast<std::size_t>(l)];
+    wts.assign(n * static_cast<std::size_t>(K), 0.0f);
+    for (std::size_t r = 0; r < level_rows.size(); ++r) {
+        const std::size_t t = level_rows[r];
+        lv.cluster[t] = a.cluster[r];
+        lv.valid[t] = 1;
+        std::copy_n(a.weights.begin() + static_cast<std::ptrdiff_t>(r * K), K, wts.begin() + static_cast<std::ptrdiff_t>(t * K));
     }
+}
 
-    stats.seconds_rim = seconds_since(t0);
+// The fine level of the chain of spatial levels, as this process holds it: its rows
+// [fine_row0, fine_row0 + fine->height()) (none: null), every rank's rows (`owned`), and the
+// valid level-0 texels under each texel (`count`).
+struct LevelChain {
+    std::vector<RowSpan> owned;
+    const SurfaceLightField* fine = nullptr;
+    int fine_row0 = 0;
+    std::optional<SurfaceLightField> fine_store;
+    std::vector<std::uint32_t> count;
+    int fw = 0, fh = 0;
+};
 
-    // Levels: cluster and float weights per texel. Level l + 1's rows are computed by the ranks
-    // owning level l's even rows (the partition halves with each level), from their rows and
-    // the next rank's first row when that one is odd (sent to them); each level's valid texels
-    // are reassigned in one process's 256-row blocks, a block by the rank holding its start, and
-    // every rank gets every texel's result.
-    t0 = std::chrono::steady_clock::now();
-    const int level_count = options.levels > 0 ? std::min(options.levels, full_mip_chain(W, H)) : full_mip_chain(W, H);
-    std::vector<std::vector<float>> level_weights(static_cast<std::size_t>(level_count));
-    out.levels.resize(static_cast<std::size_t>(level_count));
-    auto store_level = [&](int l, int w, int h, const std::vector<std::uint32_t>& level_rows, const Assignment& a) {
-        CompressedLevel& lv = out.levels[static_cast<std::size_t>(l)];
-        lv.width = w, lv.height = h;
-        const std::size_t n = lv.texel_count();
-        lv.cluster.assign(n, 0);
-        lv.valid.assign(n, 0);
-        lv.weights.assign(n * static_cast<std::size_t>(K), 0);
-        std::vector<float>& wts = level_weights[static_cast<std::size_t>(l)];
-        wts.assign(n * static_cast<std::size_t>(K), 0.0f);
-        for (std::size_t r = 0; r < level_rows.size(); ++r) {
-            const std::size_t t = level_rows[r];
-            lv.cluster[t] = a.cluster[r];
-            lv.valid[t] = 1;
-            std::copy_n(a.weights.begin() + static_cast<std::ptrdiff_t>(r * K), K, wts.begin() + static_cast<std::ptrdiff_t>(t * K));
+// The fine level's rows, fine_row[y] (null: not held): this process's, and the halo: a rank
+// whose first owned row is odd sends it to the owner of the row before, here into `halo`.
+// Collective.
+std::vector<const float*> fine_rows_with_halo(const LevelChain& chain, int l, std::size_t values, std::vector<float>& halo) {
+    const int ranks = dist::world().size, rank = dist::world().rank;
+    const SurfaceLightField* fine = chain.fine;
+    const int fw = chain.fw, fh = chain.fh, fine_row0 = chain.fine_row0;
+    const std::vector<RowSpan>& owned = chain.owned;
+    const std::size_t row_values = static_cast<std::size_t>(fw) * values;
+    std::vector<const float*> fine_row(static_cast<std::size_t>(fh), nullptr);
+    if (fine)
+        for (int y = 0; y < fine->height(); ++y)
+            fine_row[static_cast<std::size_t>(fine_row0 + y)] = fine->data() + static_cast<std::size_t>(y) * row_values;
+    if (dist::world().distributed()) {
+        std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
+        const RowSpan me = owned[static_cast<std::size_t>(rank)];
+        if (!me.empty() && me.begin % 2 == 1)
+            for (int p = 0; p < ranks; ++p)
+                if (owned[static_cast<std::size_t>(p)].contains(me.begin - 1)) {
+                    SLF_CHECK(fine_row[static_cast<std::size_t>(me.begin)], "level {}: row {} not held", l - 1, me.begin);
+                    to_rank[static_cast<std::size_t>(p)] = to_bytes(fine_row[static_cast<std::size_t>(me.begin)], row_values);
+                }
+        const auto got = dist::exchange(to_rank);
+        for (const auto& part : got)
+            if (!part.empty()) {
+                SLF_CHECK(part.size() == row_values * sizeof(float) && me.end < fh, "level {}: a halo row of {} bytes", l - 1, part.size());
+                halo.resize(row_values);
+                std::memcpy(halo.data(), part.data(), part.size());
+                fine_row[static_cast<std::size_t>(me.end)] = halo.data();
+            }
+    }
+    return fine_row;
+}
+
+// Every rank's rows of the level above: the rows of level l + 1 over its rows of level l.
+std::vector<RowSpan> coarse_partition(const std::vector<RowSpan>& owned) {
+    std::vector<RowSpan> coarse_owned(owned.size());
+    for (std::size_t r = 0; r < owned.size(); ++r)
+        coarse_owned[r] = owned[r].empty() ? RowSpan{(owned[r].begin + 1) / 2, (owned[r].begin + 1) / 2}
+                                           : RowSpan{(owned[r].begin + 1) / 2, (owned[r].end + 1) / 2};
+    return coarse_owned;
+}
+
+// The reassignment of level l's valid texels level_rows (of a cw-wide level; this process's rows
+// `mine` of it in `coarse`) to the model, every rank getting every texel's result: in
+// kAssignBlockRows blocks of the level's valid texels counted from the first (one process's
+// blocks), each rank assigns the blocks that start among its own texels [s0, s1), the rows of
+// its own in place, and receives the rest of its last block from the ranks after it; its first
+// rows, before its first block start, go to the rank assigning the block they belong to.
+// Collective.
+Assignment assign_level(const SurfaceLightField& coarse, RowSpan mine, int cw, const std::vector<RowSpan>& coarse_owned,
+                        const std::vector<std::uint32_t>& level_rows, const std::vector<std::uint32_t>& columns, std::size_t values,
+                        const LocalPcaModel& model, int l) {
+    const int ranks = dist::world().size, rank = dist::world().rank;
+    const int K = model.components;
+    const std::size_t n_level = level_rows.size();
+    const auto row_at = [&](int y) {
+        return static_cast<std::size_t>(std::lower_bound(level_rows.begin(), level_rows.end(),
+                                                         static_cast<std::uint32_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(cw))) -
+                                        level_rows.begin());
+    };
+    std::vector<RowRange> segment(static_cast<std::size_t>(ranks));
+    for (int r = 0; r < ranks; ++r) {
+        const RowSpan o = coarse_owned[static_cast<std::size_t>(r)];
+        if (!o.empty()) segment[static_cast<std::size_t>(r)] = {row_at(o.begin), row_at(o.end)};
+    }
+    constexpr std::size_t B = kAssignBlockRows;
+    const auto up = [](std::size_t r) { return (r + B - 1) / B * B; };
+    // Rank q assigns rows [first, last): from its first block start to the end of its last block.
+    const auto assigned = [&](int q) {
+        const RowRange sg = segment[static_cast<std::size_t>(q)];
+        const std::size_t first = up(sg.begin);
+        return first < sg.end ? RowRange{first, std::min(n_level, up(sg.end))} : RowRange{};
+    };
+    const RowRange own = segment[static_cast<std::size_t>(rank)];
+    const RowRange mine_rows = assigned(rank);
+    const std::size_t dims = columns.size();
+    // Rows [a, b) of this process's own, restricted to the fit's columns, into dst.
+    const auto pack = [&](std::size_t a, std::size_t b, float* dst) {
+        for (std::size_t r = a; r < b; ++r) {
+            const float* x = coarse.texel(level_rows[r] - static_cast<std::size_t>(mine.begin) * static_cast<std::size_t>(cw));
+            for (std::size_t j = 0; j < dims; ++j) dst[(r - a) * dims + j] = x[columns[j]];
         }
     };
-    store_level(0, W, H, data.rows, fit.assignment);
-    {
-        const int ranks = dist::world().size;
-        std::vector<std::uint32_t> count(static_cast<std::size_t>(W) * static_cast<std::size_t>(H));
-        for (std::size_t t = 0; t < count.size(); ++t) count[t] = (*src.mask)[t] ? 1u : 0u;
-        std::vector<RowSpan> owned = l0.owned;
-        // The fine level's rows this process holds: [fine_row0, fine_row0 + fine->height()).
-        const SurfaceLightField* fine = slf;
-        int fine_row0 = src.row0;
-        std::optional<SurfaceLightField> fine_store;
-        int fw = W, fh = H;
-        for (int l = 1; l < level_count; ++l) {
-            const int cw = (fw + 1) / 2, ch = (fh + 1) / 2;
-            const std::size_t row_values = static_cast<std::size_t>(fw) * values;
-            std::vector<const float*> fine_row(static_cast<std::size_t>(fh), nullptr);
-            if (fine)
-                for (int y = 0; y < fine->height(); ++y)
-                    fine_row[static_cast<std::size_t>(fine_row0 + y)] = fine->data() + static_cast<std::size_t>(y) * row_values;
-            // The halo: a rank whose first owned row is odd sends it to the owner of the row before.
-            std::vector<float> halo;
-            if (dist::world().distributed()) {
-                std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
-                const RowSpan me = owned[static_cast<std::size_t>(rank)];
-                if (!me.empty() && me.begin % 2 == 1)
-                    for (int p = 0; p < ranks; ++p)
-                        if (owned[static_cast<std::size_t>(p)].contains(me.begin - 1)) {
-                            SLF_CHECK(fine_row[static_cast<std::size_t>(me.begin)], "level {}: row {} not held", l - 1, me.begin);
-                            to_rank[static_cast<std::size_t>(p)] = to_bytes(fine_row[static_cast<std::size_t>(me.begin)], row_values);
-                        }
-                const auto got = dist::exchange(to_rank);
-                for (const auto& part : got)
-                    if (!part.empty()) {
-                        SLF_CHECK(part.size() == row_values * sizeof(float) && me.end < fh, "level {}: a halo row of {} bytes", l - 1, part.size());
-                        halo.resize(row_values);
-                        std::memcpy(halo.data(), part.data(), part.size());
-                        fine_row[static_cast<std::size_t>(me.end)] = halo.data();
-                    }
-            }
-            std::vector<RowSpan> coarse_owned(owned.size());
-            for (std::size_t r = 0; r < owned.size(); ++r)
-                coarse_owned[r] = owned[r].empty() ? RowSpan{(owned[r].begin + 1) / 2, (owned[r].begin + 1) / 2}
-                                                   : RowSpan{(owned[r].begin + 1) / 2, (owned[r].end + 1) / 2};
-            const RowSpan mine = coarse_owned[static_cast<std::size_t>(rank)];
-            SurfaceLightField coarse = downsample_rows(fine_row, fw, fh, count, target, mine.begin, mine.end);
-            std::vector<std::uint32_t> coarse_count = downsample_counts(count, fw, fh);
-            std::vector<std::uint32_t> level_rows;
-            for (std::size_t t = 0; t < coarse_count.size(); ++t)
-                if (coarse_count[t] > 0) level_rows.push_back(static_cast<std::uint32_t>(t));
-            // The reassignment in kAssignBlockRows blocks of the level's valid texels counted from
-            // the first (one process's blocks): each rank assigns the blocks that start among its
-            // own texels [s0, s1), the rows of its own in place, and receives the rest of its last
-            // block from the ranks after it; its first rows, before its first block start, go to
-            // the rank assigning the block they belong to.
-            const std::size_t n_level = level_rows.size();
-            const auto row_at = [&](int y) {
-                return static_cast<std::size_t>(std::lower_bound(level_rows.begin(), level_rows.end(),
-                                                                 static_cast<std::uint32_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(cw))) -
-                                                level_rows.begin());
-            };
-            std::vector<RowRange> segment(static_cast<std::size_t>(ranks));
-            for (int r = 0; r < ranks; ++r) {
-                const RowSpan o = coarse_owned[static_cast<std::size_t>(r)];
-                if (!o.empty()) segment[static_cast<std::size_t>(r)] = {row_at(o.begin), row_at(o.end)};
-            }
-            constexpr std::size_t B = kAssignBlockRows;
-            const auto up = [](std::size_t r) { return (r + B - 1) / B * B; };
-            // Rank q assigns rows [first, last): from its first block start to the end of its last block.
-            const auto assigned = [&](int q) {
-                const RowRange sg = segment[static_cast<std::size_t>(q)];
-                const std::size_t first = up(sg.begin);
-                return first < sg.end ? RowRange{first, std::min(n_level, up(sg.end))} : RowRange{};
-            };
-            const RowRange own = segment[static_cast<std::size_t>(rank)];
-            const RowRange mine_rows = assigned(rank);
-            const std::size_t dims = columns.size();
-            // Rows [a, b) of this process's own, restricted to the fit's columns, into dst.
-            const auto pack = [&](std::size_t a, std::size_t b, float* dst) {
-                for (std::size_t r = a; r < b; ++r) {
-                    const float* x = coarse.texel(level_rows[r] - static_cast<std::size_t>(mine.begin) * static_cast<std::size_t>(cw));
-                    for (std::size_t j = 0; j < dims; ++j) dst[(r - a) * dims + j] = x[columns[j]];
-                }
-            };
-            // The rest of this process's last block: [tail_begin, mine_rows.end), of which rows from
-            // own.end on come from other ranks.
-            const std::size_t full_end = mine_rows.size() > 0 ? mine_rows.begin + (std::min(own.end, mine_rows.end) - mine_rows.begin) / B * B : 0;
-            std::vector<float> tail(mine_rows.size() > 0 ? (mine_rows.end - full_end) * dims : 0);
-            if (mine_rows.size() > 0) pack(full_end, std::min(own.end, mine_rows.end), tail.data());
-            if (dist::world().distributed()) {
-                std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
-                for (int q = 0; q < ranks; ++q) {
-                    if (q == rank) continue;
-                    const RowRange aq = assigned(q);
-                    const std::size_t a = std::max(own.begin, aq.begin), b = std::min(own.end, aq.end);
-                    if (a >= b) continue;
-                    std::vector<std::uint8_t>& bytes = to_rank[static_cast<std::size_t>(q)];
-                    bytes.resize((b - a) * dims * sizeof(float));
-                    pack(a, b, reinterpret_cast<float*>(bytes.data()));
-                }
-                const auto got = dist::exchange(to_rank);
-                for (int q = 0; q < ranks; ++q) {
-                    if (q == rank) continue;
-                    const RowRange from = segment[static_cast<std::size_t>(q)];
-                    const std::size_t a = std::max(from.begin, mine_rows.begin), b = std::min(from.end, mine_rows.end);
-                    const auto& part = got[static_cast<std::size_t>(q)];
-                    SLF_CHECK(part.size() == (a < b ? (b - a) * dims * sizeof(float) : 0) && (a >= b || a >= full_end),
-                              "level {}: {} bytes from rank {}", l, part.size(), q);
-                    if (!part.empty()) std::memcpy(tail.data() + (a - full_end) * dims, part.data(), part.size());
-                }
-            }
-            Assignment a;
-            if (mine_rows.size() > 0) {
-                // The whole blocks of its own, in place; then the last block from `tail`.
-                FitData in_place;
-                in_place.data = coarse.data();
-                in_place.stride = values;
-                in_place.base = static_cast<std::uint64_t>(mine.begin) * static_cast<std::uint64_t>(cw);
-                in_place.columns = columns;
-                in_place.rows.assign(level_rows.begin() + static_cast<std::ptrdiff_t>(mine_rows.begin),
-                                     level_rows.begin() + static_cast<std::ptrdiff_t>(full_end));
-                if (!in_place.rows.empty()) assign_rows(in_place, model, a);
-                if (full_end < mine_rows.end) {
-                    FitData last;
-                    last.data = tail.data();
-                    last.stride = dims;
-                    last.columns.resize(dims);
-                    std::iota(last.columns.begin(), last.columns.end(), 0u);
-                    last.rows.resize(mine_rows.end - full_end);
-                    std::iota(last.rows.begin(), last.rows.end(), 0u);
-                    const Assignment b = assign_rows(last, model);
-                    a.cluster.insert(a.cluster.end(), b.cluster.begin(), b.cluster.end());
-                    a.weights.insert(a.weights.end(), b.weights.begin(), b.weights.end());
-                    a.error.insert(a.error.end(), b.error.begin(), b.error.end());
-                }
-            }
-            if (dist::world().distributed()) {
-                a.cluster = dist::allgather<std::uint32_t>(a.cluster);
-                a.weights = dist::allgather<float>(a.weights);
-            }
-            SLF_CHECK(a.cluster.size() == n_level && a.weights.size() == n_level * static_cast<std::size_t>(K),
-                      "level {}: {} of {} texels assigned", l, a.cluster.size(), n_level);
-            store_level(l, cw, ch, level_rows, a);
-            fine_store = coarse.texel_count() > 0 ? std::optional<SurfaceLightField>(std::move(coarse)) : std::nullopt;
-            fine = fine_store ? &*fine_store : nullptr;
-            fine_row0 = mine.begin;
-            owned = std::move(coarse_owned);
-            count.swap(coarse_count);
-            fw = cw, fh = ch;
+    // The rest of this process's last block: [tail_begin, mine_rows.end), of which rows from
+    // own.end on come from other ranks.
+    const std::size_t full_end = mine_rows.size() > 0 ? mine_rows.begin + (std::min(own.end, mine_rows.end) - mine_rows.begin) / B * B : 0;
+    std::vector<float> tail(mine_rows.size() > 0 ? (mine_rows.end - full_end) * dims : 0);
+    if (mine_rows.size() > 0) pack(full_end, std::min(own.end, mine_rows.end), tail.data());
+    if (dist::world().distributed()) {
+        std::vector<std::vector<std::uint8_t>> to_rank(static_cast<std::size_t>(ranks));
+        for (int q = 0; q < ranks; ++q) {
+            if (q == rank) continue;
+            const RowRange aq = assigned(q);
+            const std::size_t a = std::max(own.begin, aq.begin), b = std::min(own.end, aq.end);
+            if (a >= b) continue;
+            std::vector<std::uint8_t>& bytes = to_rank[static_cast<std::size_t>(q)];
+            bytes.resize((b - a) * dims * sizeof(float));
+            pack(a, b, reinterpret_cast<float*>(bytes.data()));
+        }
+        const auto got = dist::exchange(to_rank);
+        for (int q = 0; q < ranks; ++q) {
+            if (q == rank) continue;
+            const RowRange from = segment[static_cast<std::size_t>(q)];
+            const std::size_t a = std::max(from.begin, mine_rows.begin), b = std::min(from.end, mine_rows.end);
+            const auto& part = got[static_cast<std::size_t>(q)];
+            SLF_CHECK(part.size() == (a < b ? (b - a) * dims * sizeof(float) : 0) && (a >= b || a >= full_end),
+                      "level {}: {} bytes from rank {}", l, part.size(), q);
+            if (!part.empty()) std::memcpy(tail.data() + (a - full_end) * dims, part.data(), part.size());
         }
     }
-    fit = FitResult{};
-    stats.seconds_levels = seconds_since(t0);
+    Assignment a;
+    if (mine_rows.size() > 0) {
+        // The whole blocks of its own, in place; then the last block from `tail`.
+        FitData in_place;
+        in_place.data = coarse.data();
+        in_place.stride = values;
+        in_place.base = static_cast<std::uint64_t>(mine.begin) * static_cast<std::uint64_t>(cw);
+        in_place.columns = columns;
+        in_place.rows.assign(level_rows.begin() + static_cast<std::ptrdiff_t>(mine_rows.begin),
+                             level_rows.begin() + static_cast<std::ptrdiff_t>(full_end));
+        if (!in_place.rows.empty()) assign_rows(in_place, model, a);
+        if (full_end < mine_rows.end) {
+            FitData last;
+            last.data = tail.data();
+            last.stride = dims;
+            last.columns.resize(dims);
+            std::iota(last.columns.begin(), last.columns.end(), 0u);
+            last.rows.resize(mine_rows.end - full_end);
+            std::iota(last.rows.begin(), last.rows.end(), 0u);
+            const Assignment b = assign_rows(last, model);
+            a.cluster.insert(a.cluster.end(), b.cluster.begin(), b.cluster.end());
+            a.weights.insert(a.weights.end(), b.weights.begin(), b.weights.end());
+            a.error.insert(a.error.end(), b.error.begin(), b.error.end());
+        }
+    }
+    if (dist::world().distributed()) {
+        a.cluster = dist::allgather<std::uint32_t>(a.cluster);
+        a.weights = dist::allgather<float>(a.weights);
+    }
+    SLF_CHECK(a.cluster.size() == n_level && a.weights.size() == n_level * static_cast<std::size_t>(K),
+              "level {}: {} of {} texels assigned", l, a.cluster.size(), n_level);
+    return a;
+}
 
-    // Quantisation with per-cluster, per-component ranges over the covered texels of all levels.
-    t0 = std::chrono::steady_clock::now();
+// Levels: cluster and float weights per texel, level 0 from the fit's assignment. Level l + 1's
+// rows are computed by the ranks owning level l's even rows (the partition halves with each
+// level), from their rows and the next rank's first row when that one is odd (sent to them);
+// each level's valid texels are reassigned in one process's 256-row blocks, a block by the rank
+// holding its start, and every rank gets every texel's result (assign_level). Collective.
+LevelWeights compute_levels(CompressedSlf& out, const Source& src, const Level0Rows& l0, const SurfaceLightField* slf,
+                            const DirectionSet& target, std::size_t values, const std::vector<std::uint32_t>& columns,
+                            const FitData& data, const FitResult& fit, int levels) {
+    const int W = src.width, H = src.height;
+    const int level_count = levels > 0 ? std::min(levels, full_mip_chain(W, H)) : full_mip_chain(W, H);
+    LevelWeights level_weights(static_cast<std::size_t>(level_count));
+    out.levels.resize(static_cast<std::size_t>(level_count));
+    store_level(out, level_weights, 0, W, H, data.rows, fit.assignment);
+    LevelChain chain;
+    chain.count.resize(static_cast<std::size_t>(W) * static_cast<std::size_t>(H));
+    for (std::size_t t = 0; t < chain.count.size(); ++t) chain.count[t] = (*src.mask)[t] ? 1u : 0u;
+    chain.owned = l0.owned;
+    chain.fine = slf;
+    chain.fine_row0 = src.row0;
+    chain.fw = W, chain.fh = H;
+    for (int l = 1; l < level_count; ++l) {
+        const int fw = chain.fw, fh = chain.fh;
+        const int cw = (fw + 1) / 2, ch = (fh + 1) / 2;
+        std::vector<float> halo;
+        const std::vector<const float*> fine_row = fine_rows_with_halo(chain, l, values, halo);
+        std::vector<RowSpan> coarse_owned = coarse_partition(chain.owned);
+        const RowSpan mine = coarse_owned[static_cast<std::size_t>(dist::world().rank)];
+        SurfaceLightField coarse = downsample_rows(fine_row, fw, fh, chain.count, target, mine.begin, mine.end);
+        std::vector<std::uint32_t> coarse_count = downsample_counts(chain.count, fw, fh);
+        std::vector<std::uint32_t> level_rows;
+        for (std::size_t t = 0; t < coarse_count.size(); ++t)
+            if (coarse_count[t] > 0) level_rows.push_back(static_cast<std::uint32_t>(t));
+        const Assignment a = assign_level(coarse, mine, cw, coarse_owned, level_rows, columns, values, fit.model, l);
+        store_level(out, level_weights, l, cw, ch, level_rows, a);
+        chain.fine_store = coarse.texel_count() > 0 ? std::optional<SurfaceLightField>(std::move(coarse)) : std::nullopt;
+        chain.fine = chain.fine_store ? &*chain.fine_store : nullptr;
+        chain.fine_row0 = mine.begin;
+        chain.owned = std::move(coarse_owned);
+        chain.count.swap(coarse_count);
+        chain.fw = cw, chain.fh = ch;
+    }
+    return level_weights;
+}
+
+// Quantisation of every level's weights with per-cluster, per-component ranges over the covered
+// texels of all levels (8 and 16 bits; HALF: unranged), then the gutter dilation.
+void quantise_levels(CompressedSlf& out, const LevelWeights& level_weights, int gutter_rings) {
+    const int C = out.clusters, K = out.components;
     if (K > 0 && out.encoding != WeightEncoding::Half) {
         const std::size_t nr = static_cast<std::size_t>(C) * K;
         out.range_lo.assign(nr, std::numeric_limits<float>::infinity());
@@ -645,8 +699,64 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
                 }
             }
         });
-        dilate_level(lv, K, options.gutter_rings);
+        dilate_level(lv, K, gutter_rings);
     }
+}
+
+CompressResult compress_rows(const Source& src, const CompressOptions& options, const IterationCallback& on_iteration) {
+    const auto t_start = std::chrono::steady_clock::now();
+    CompressResult result;
+    CompressStats& stats = result.stats;
+    check_compress_options(options);
+    const int W = src.width, H = src.height, rank = dist::world().rank;
+    auto t0 = std::chrono::steady_clock::now();
+    // The fit's rows (the valid texels) and every rank's level-0 rows.
+    std::vector<std::uint32_t> rows;
+    for (std::size_t t = 0; t < src.mask->size(); ++t)
+        if ((*src.mask)[t]) rows.push_back(static_cast<std::uint32_t>(t));
+    const Level0Rows l0 = level0_rows(rows, W, H, options.shard_rows);
+    const RowSpan band = l0.band[static_cast<std::size_t>(rank)];
+    SLF_CHECK(band.empty() || (src.row0 <= band.begin && band.end <= src.row0 + held_rows(src)),
+              "compress: rows {} to {} needed, {} to {} held", band.begin, band.end, src.row0, src.row0 + held_rows(src));
+    check_finite_rows(src, l0.owned[static_cast<std::size_t>(rank)], src.where);
+    check_fit_size(rows.size(), static_cast<std::size_t>(held_rows(src)) * static_cast<std::size_t>(W), src.directions, options);
+    stats.seconds_prepare = seconds_since(t0);
+
+    // Resample to the parabolic map the renderer filters.
+    const DirectionSet target = DirectionSet::parabolic(options.map_side);
+    std::optional<SurfaceLightField> resampled;
+    t0 = std::chrono::steady_clock::now();
+    if (src.rows && !(src.directions == target)) resampled = src.rows->resampled(target);
+    const SurfaceLightField* slf = resampled ? &*resampled : src.rows;
+    stats.seconds_resample = seconds_since(t0);
+
+    const std::size_t values = target.size() * 3;
+    std::vector<std::uint32_t> columns, rim;
+    split_columns(target, columns, rim);
+
+    t0 = std::chrono::steady_clock::now();
+    const FitData data = fit_data_of(src, slf, values, columns, rows);
+    stats.seconds_prepare += seconds_since(t0);
+    stats.valid_texels = data.rows.size();
+    stats.weighted_dims = columns.size();
+    if (data.rows.empty()) throw Error("compress input", "at least one valid texel", "none");
+
+    const FitOptions fo = fit_options_of(options, data, W, H);
+    FitResult fit = run_fit(data, fo, options.method, on_iteration, stats);
+    CompressedSlf& out = result.compressed;
+    set_header(out, options, src, fit, fo.clusters, fo.components);
+
+    t0 = std::chrono::steady_clock::now();
+    fill_bases(out, data, fit, columns, rim, values, options.shard_rows);
+    stats.seconds_rim = seconds_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    const LevelWeights level_weights = compute_levels(out, src, l0, slf, target, values, columns, data, fit, options.levels);
+    fit = FitResult{};
+    stats.seconds_levels = seconds_since(t0);
+
+    t0 = std::chrono::steady_clock::now();
+    quantise_levels(out, level_weights, options.gutter_rings);
     stats.seconds_quantise = seconds_since(t0);
     stats.seconds_total = seconds_since(t_start);
     return result;
