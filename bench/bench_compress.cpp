@@ -74,15 +74,15 @@ std::string load_average() {
 // The schedule before issue 15 (the reference "today's converged result").
 CompressOptions previous_schedule() {
     CompressOptions o;
-    o.warm_start_rows = 131072;
-    o.warm_start_growth = 0;
-    o.warm_start_max_iterations = 0;
-    o.final_max_iterations = 0;
-    o.reduced_max_iterations = 0;
-    o.max_iterations = 30;
-    o.tolerance = 1e-3;
-    o.stable_fraction = 0;
-    o.warm_start_residual = 0;
+    o.fit.warm_start_rows = 131072;
+    o.fit.warm_start_growth = 0;
+    o.fit.warm_start_max_iterations = 0;
+    o.fit.final_max_iterations = 0;
+    o.fit.reduced_max_iterations = 0;
+    o.fit.max_iterations = 30;
+    o.fit.tolerance = 1e-3;
+    o.fit.stable_fraction = 0;
+    o.fit.warm_start_residual = 0;
     return o;
 }
 
@@ -203,12 +203,12 @@ struct Timed {
 // compress + write as `slf compress` does (checkpoint on, removed after the write).
 Timed compress_and_write(const SurfaceLightField& slf, CompressOptions o, const fs::path& out) {
     Timed t;
-    o.checkpoint = out.string() + ".ckpt";
-    remove_fit_checkpoint(o.checkpoint);
+    o.fit.checkpoint = out.string() + ".ckpt";
+    remove_fit_checkpoint(o.fit.checkpoint);
     t.seconds_compress_and_write = bench::time_seconds([&] {
         t.result = compress(slf, o);
         t.seconds_write = bench::time_seconds([&] { write_slfc(out, t.result.compressed); });
-        remove_fit_checkpoint(o.checkpoint);
+        remove_fit_checkpoint(o.fit.checkpoint);
     });
     return t;
 }
@@ -227,7 +227,7 @@ ScheduleRuns run_schedule(const SurfaceLightField& slf, const fs::path& work, co
     ScheduleRuns out;
     for (int s = 1; s <= seeds; ++s) {
         CompressOptions o = base;
-        o.seed = static_cast<std::uint64_t>(s);
+        o.fit.seed = static_cast<std::uint64_t>(s);
         const fs::path file = work / fmt::format("{}_seed{}.slfc", name, s);
         Timed t = compress_and_write(slf, o, file);
         const nlohmann::json q = ratios_json(slf, t.result.compressed, file);
@@ -252,7 +252,7 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
                               double read_seconds, CompressResult* keep = nullptr) {
     ScheduleRuns now = run_schedule(slf, work, name, CompressOptions{}, seeds, read_seconds);
     CompressOptions exhaustive;
-    exhaustive.candidates = 0;
+    exhaustive.fit.candidates = 0;
     ScheduleRuns full_dims = run_schedule(slf, work, name + "_exhaustive", exhaustive, std::min(seeds, kAblationSeeds), read_seconds);
     ScheduleRuns before = run_schedule(slf, work, name + "_previous", previous_schedule(), seeds, read_seconds);
     const double t_now = bench::median(now.totals), t_full = bench::median(full_dims.totals), t_before = bench::median(before.totals);
@@ -269,7 +269,7 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
     const double rms_ratio_of_medians = rms_now / rms_before;
     // The exhaustive ablation over its seeds, against the default schedule's same seeds.
     const double rms_now_ablation_seeds = bench::median(std::vector<double>(now.rms.begin(), now.rms.begin() + static_cast<std::ptrdiff_t>(full_dims.rms.size())));
-    const int candidates = CompressOptions{}.candidates;
+    const int candidates = CompressOptions{}.fit.candidates;
     const double gflop = run_gflop(now.first.result.stats, now.first.result.compressed, candidates);
     nlohmann::json breakdown = stats_json(now.first.result.stats, now.first.result.compressed, candidates);
     breakdown["seconds_read"] = read_seconds;
@@ -289,7 +289,7 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
          {{"end_to_end_seconds_median", t_full},
           {"relative_rms_median", rms_full},
           {"runs", full_dims.runs},
-          {"breakdown_seed_1", stats_json(full_dims.first.result.stats, full_dims.first.result.compressed, exhaustive.candidates)}}},
+          {"breakdown_seed_1", stats_json(full_dims.first.result.stats, full_dims.first.result.compressed, exhaustive.fit.candidates)}}},
         {"previous_schedule",
          {{"end_to_end_seconds_median", t_before},
           {"relative_rms_median", rms_before},
@@ -335,8 +335,8 @@ nlohmann::json pca_at_equal_bytes(const SurfaceLightField& slf, const CompressOp
     for (int k = 1; k <= 64; ++k) {
         CompressOptions o = base;
         o.method = CompressionMethod::Pca;
-        o.clusters = 1;
-        o.components = k;
+        o.fit.clusters = 1;
+        o.fit.components = k;
         CompressResult r = compress(slf, o);
         RdPoint p;
         p.method = CompressionMethod::Pca;

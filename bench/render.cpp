@@ -43,9 +43,9 @@ CompressedSlf make_bench_slfc(const std::filesystem::path& cache) {
     SynthObject obj;
     const SurfaceLightField slf = obj.make_slf(kSourceAtlas, kSourceAtlas, DirectionSet::parabolic(8));
     CompressOptions o;
-    o.clusters = kClusters;
-    o.components = kComponents;
-    o.max_iterations = 8;
+    o.fit.clusters = kClusters;
+    o.fit.components = kComponents;
+    o.fit.max_iterations = 8;
     CompressedSlf src = compress(slf, o).compressed;
     CompressedSlf out = src;
     out.atlas_width = out.atlas_height = kAtlas;

@@ -185,10 +185,10 @@ int main(int argc, char** argv) {
         }
         for (std::size_t rows : preset_rows) {
             CompressOptions so;
-            so.warm_start_rows = rows;
-            so.warm_start_max_iterations = 30;
-            so.final_max_iterations = preset_final;
-            so.reduced_max_iterations = 0;
+            so.fit.warm_start_rows = rows;
+            so.fit.warm_start_max_iterations = 30;
+            so.fit.final_max_iterations = preset_final;
+            so.fit.reduced_max_iterations = 0;
             CompressResult r;
             const double t = bench::time_seconds([&] { r = compress(lo, so); });
             std::fprintf(stderr, "preset %zu rows: %.2f s (fit %.2f s, %zu subsample iterations), relative RMS %.6f\n", rows, t,
@@ -229,21 +229,22 @@ int main(int argc, char** argv) {
     // The cold full fit: the schedule before issue 15 (warm start capped at 30 iterations, then up
     // to 30 on all texels).
     CompressOptions full = co;
-    full.warm_start_max_iterations = 0, full.final_max_iterations = 0, full.reduced_max_iterations = 0, full.max_iterations = 30;
+    full.fit.warm_start_max_iterations = 0, full.fit.final_max_iterations = 0, full.fit.reduced_max_iterations = 0;
+    full.fit.max_iterations = 30;
     double t_cold = 0, q_cold = 0, t_default = 0, q_default = 0, t_warm = 0, q_warm = 0, t_sub = 0, q_sub = 0;
     const CompressResult cold = run(full, "cold", t_cold, q_cold);
     const CompressResult dflt = run(co, "default", t_default, q_default);
     CompressOptions wo = co;
     wo.initial_cluster = ra.compressed.levels[0].cluster;
-    wo.max_iterations = kWarmIterations;
+    wo.fit.max_iterations = kWarmIterations;
     const CompressResult warm = run(wo, "warm", t_warm, q_warm);
     // Swap preset (slf swap without --warm-start): seeding and most iterations on a subsample
     // of B itself, then a few iterations on all texels.
     CompressOptions so = co;
-    so.warm_start_rows = kSwapSubsampleRows;
-    so.warm_start_max_iterations = 30;
-    so.final_max_iterations = kSwapFinalIterations;
-    so.reduced_max_iterations = 0;
+    so.fit.warm_start_rows = kSwapSubsampleRows;
+    so.fit.warm_start_max_iterations = 30;
+    so.fit.final_max_iterations = kSwapFinalIterations;
+    so.fit.reduced_max_iterations = 0;
     const CompressResult sub = run(so, "swap", t_sub, q_sub);
     const double swap_sub = t_conv_b + t_sub;
     out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"final_max_iterations", kSwapFinalIterations},
@@ -252,8 +253,8 @@ int main(int argc, char** argv) {
                              {"target_error_over_cold_at_most", kTargetErrorOverCold},
                              {"met", swap_sub <= kTargetSwapSeconds && q_sub / q_cold <= kTargetErrorOverCold}};
     const double swap_warm = t_conv_b + t_warm;
-    out["swap"] = {{"from", names[0]}, {"to", names[1]}, {"atlas", atlas}, {"clusters", co.clusters},
-                   {"components", co.components}, {"seconds_convolve", t_conv_b},
+    out["swap"] = {{"from", names[0]}, {"to", names[1]}, {"atlas", atlas}, {"clusters", co.fit.clusters},
+                   {"components", co.fit.components}, {"seconds_convolve", t_conv_b},
                    {"cold_full_fit", compress_json(cold, t_cold, q_cold)},
                    {"default_schedule", compress_json(dflt, t_default, q_default)},
                    {"warm", compress_json(warm, t_warm, q_warm)}, {"warm_max_iterations", kWarmIterations},

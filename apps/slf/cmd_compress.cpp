@@ -37,12 +37,12 @@ std::string schedule_summary(const CompressStats& st) {
 std::function<int()> setup_compress(CLI::App& sub) {
     struct Options {
         std::string input, output, method = "local-pca", checkpoint;
-        int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = CompressOptions{}.max_iterations,
+        int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = CompressOptions{}.fit.max_iterations,
             final_iterations = std::max(0, CompressOptions::kFinalMaxIterations),
             reduced_iterations = CompressOptions::kReducedMaxIterations, candidates = FitOptions::kCandidates, gutter = 2, map_side = 8, warm_start_growth = 0;
         std::uint64_t seed = 1;
         std::size_t shard_rows = FitOptions::kShardRows, scatter_bytes = FitOptions::kScatterBytes,
-                    warm_start_rows = CompressOptions::kWarmStartRows;
+                    warm_start_rows = FitOptions::kWarmStartRows;
         double tolerance = 1e-3, warm_start_residual = FitOptions::kWarmStartResidual;
         bool json = false, no_checkpoint = false;
     };
@@ -101,41 +101,40 @@ std::function<int()> setup_compress(CLI::App& sub) {
     return [o, clusters, components, iterations] {
         CompressOptions co;
         co.method = parse_compression_method(o->method, "--method");
-        co.clusters = o->clusters;
-        co.components = o->components;
+        co.fit.clusters = o->clusters;
+        co.fit.components = o->components;
         if (co.method == CompressionMethod::Pca) {
             if (clusters->count() > 0 && o->clusters != 1)
                 throw Error("--clusters", "1 (or nothing) with --method pca", std::to_string(o->clusters));
-            co.clusters = 1;
+            co.fit.clusters = 1;
         }
         if (co.method == CompressionMethod::Vq) {
             if (components->count() > 0 && o->components != 0)
                 throw Error("--components", "0 (or nothing) with --method vq", std::to_string(o->components));
-            co.components = 0;
+            co.fit.components = 0;
         }
         co.encoding = o->bits == 16 ? WeightEncoding::Unorm16 : o->bits == 8 ? WeightEncoding::Unorm8 : WeightEncoding::Half;
-        co.seed = o->seed;
+        co.fit.seed = o->seed;
         co.levels = o->levels;
-        co.max_iterations = o->iterations;
-        co.final_max_iterations = o->final_iterations > 0 ? o->final_iterations : -1;
-        co.reduced_max_iterations = o->reduced_iterations;
-        co.candidates = o->candidates;
-        if (iterations->count() > 0) co.warm_start_max_iterations = o->iterations;
-        co.tolerance = o->tolerance;
-        co.warm_start_residual = o->warm_start_residual;
-        co.warm_start_growth = o->warm_start_growth;
+        co.fit.max_iterations = o->iterations;
+        co.fit.final_max_iterations = o->final_iterations > 0 ? o->final_iterations : -1;
+        co.fit.reduced_max_iterations = o->reduced_iterations;
+        co.fit.candidates = o->candidates;
+        if (iterations->count() > 0) co.fit.warm_start_max_iterations = o->iterations;
+        co.fit.tolerance = o->tolerance;
+        co.fit.warm_start_residual = o->warm_start_residual;
+        co.fit.warm_start_growth = o->warm_start_growth;
         co.gutter_rings = o->gutter;
         co.map_side = o->map_side;
         if (o->shard_rows % kAssignBlockRows != 0)
             throw Error("--shard-rows", fmt::format("a multiple of {}", kAssignBlockRows), std::to_string(o->shard_rows));
-        co.shard_rows = o->shard_rows;
-        co.warm_start_rows = o->warm_start_rows;
-        co.scatter_bytes = o->scatter_bytes;
-        if (!o->no_checkpoint) co.checkpoint = o->checkpoint.empty() ? o->output + ".ckpt" : o->checkpoint;
+        co.fit.shard_rows = o->shard_rows;
+        co.fit.warm_start_rows = o->warm_start_rows;
+        co.fit.scatter_bytes = o->scatter_bytes;
+        if (!o->no_checkpoint) co.fit.checkpoint = o->checkpoint.empty() ? o->output + ".ckpt" : o->checkpoint;
         ThreadLimit limit(o->threads);
-        // mpirun: each rank decodes a share of the rows and the shares are exchanged, so every
-        // rank holds the whole SLF; the ranks share the fit's work (local_pca.cpp); the root writes.
-        // Each process reads only the rows it compresses (mpirun; one process: every row).
+        // mpirun: each process reads only the rows it compresses (one process: every row), the
+        // ranks share the fit's work (local_pca_distributed.h) and the root writes.
         SlfBand band = read_slf_exr_band(o->input, [&](const SlfFileInfo& info, const std::vector<std::uint8_t>& mask) {
             return compress_band_rows(mask, info.width, info.height, co);
         });
@@ -148,7 +147,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
         const double peak_rss_largest = dist::max(peak_rss);
         if (!dist::world().is_root()) return 0;
         write_slfc(o->output, r.compressed);
-        remove_fit_checkpoint(co.checkpoint);
+        remove_fit_checkpoint(co.fit.checkpoint);
         std::error_code ec;
         const std::uint64_t file_bytes = std::filesystem::file_size(o->output, ec);
         const CompressedSlf& c = r.compressed;

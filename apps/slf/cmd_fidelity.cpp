@@ -254,9 +254,9 @@ Image8 heat_map(const RgbaImage& a, const RgbaImage& r, const std::vector<std::u
 
 CompressedSlf compress_with(const SurfaceLightField& lo, int clusters, int components, std::uint64_t seed) {
     CompressOptions o;
-    o.clusters = std::max(1, std::min<int>(clusters, static_cast<int>(lo.valid_count() / 4)));
-    o.components = components;
-    o.seed = seed;
+    o.fit.clusters = std::max(1, std::min<int>(clusters, static_cast<int>(lo.valid_count() / 4)));
+    o.fit.components = components;
+    o.fit.seed = seed;
     return compress(lo, o).compressed;
 }
 

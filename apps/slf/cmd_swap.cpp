@@ -158,24 +158,24 @@ std::function<int()> setup_swap(CLI::App& sub) {
         stages["convolve"] = seconds_since(t);
         if (!o->lo_out.empty()) write_slf_exr(o->lo_out, lo);
         CompressOptions co;
-        co.clusters = warm && !clusters_given ? warm->clusters : o->clusters;
-        co.components = o->components;
-        co.max_iterations = o->iterations;
+        co.fit.clusters = warm && !clusters_given ? warm->clusters : o->clusters;
+        co.fit.components = o->components;
+        co.fit.max_iterations = o->iterations;
         // Warm start from an explicit --warm-start only; it must match the atlas and cluster count.
         std::string warm_from;
         if (warm) {
             const fs::path prev = fs::path(o->warm_start);
             {
                 CompressedSlf& p = *warm;
-                const bool match = p.atlas_width == lo.width() && p.atlas_height == lo.height() && p.clusters == co.clusters &&
+                const bool match = p.atlas_width == lo.width() && p.atlas_height == lo.height() && p.clusters == co.fit.clusters &&
                                    p.method == CompressionMethod::LocalPca && !p.levels.empty();
                 if (match) {
                     co.initial_cluster = std::move(p.levels[0].cluster);
-                    co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
+                    co.fit.max_iterations = std::min(co.fit.max_iterations, o->warm_iterations);
                     warm_from = prev.string();
                 } else {
                     throw Error(prev.string(), fmt::format("a local PCA .slfc of a {} x {} atlas with {} clusters", lo.width(),
-                                                           lo.height(), co.clusters),
+                                                           lo.height(), co.fit.clusters),
                                 fmt::format("{} x {}, {} clusters ({})", p.atlas_width, p.atlas_height, p.clusters, to_string(p.method)));
                 }
             }
@@ -183,11 +183,11 @@ std::function<int()> setup_swap(CLI::App& sub) {
         if (!o->cold && warm_from.empty()) {
             // No previous clustering: seed and iterate on a subsample, then a few full iterations
             // (swap bench, 512 x 512: relative RMS within 3% of a full cold fit, 3.5x faster).
-            co.warm_start_rows = kSwapSubsampleRows;
-            co.warm_start_max_iterations = co.max_iterations;
-            co.final_max_iterations = std::min(co.max_iterations, kSwapFinalIterations);
-            co.reduced_max_iterations = 0;  // the swap's figures (bench_swap) are for this schedule
-            co.max_iterations = std::min(co.max_iterations, o->warm_iterations);
+            co.fit.warm_start_rows = kSwapSubsampleRows;
+            co.fit.warm_start_max_iterations = co.fit.max_iterations;
+            co.fit.final_max_iterations = std::min(co.fit.max_iterations, kSwapFinalIterations);
+            co.fit.reduced_max_iterations = 0;  // the swap's figures (bench_swap) are for this schedule
+            co.fit.max_iterations = std::min(co.fit.max_iterations, o->warm_iterations);
         }
         t = std::chrono::steady_clock::now();
         CompressResult r = compress(lo, co);
@@ -203,7 +203,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
         nlohmann::json j = {{"incoming", o->input}, {"btf", o->btf}, {"output", o->output}, {"basis", basis.name()},
                             {"atlas", {li_info.width, li_info.height}}, {"li_cache", cache_hit ? "hit" : "miss"},
                             {"btf_cache", btf_cache_hit ? "hit" : "miss"}, {"warm_start", warm_from},
-                            {"uv_scale", uv_scale}, {"clusters", co.clusters}, {"iterations", iterations}, {"fit_relative_rms", r.compressed.fit_relative_rms},
+                            {"uv_scale", uv_scale}, {"clusters", co.fit.clusters}, {"iterations", iterations}, {"fit_relative_rms", r.compressed.fit_relative_rms},
                             {"seconds", stages}, {"seconds_generation_and_compression", swap}, {"seconds_total", total}};
         if (o->json) {
             print(j.dump(2) + "\n");

@@ -61,23 +61,23 @@ void check_fit_size(std::size_t valid, std::size_t held_texels, const DirectionS
                                               valid, CompressOptions{}.map_side),
                     fmt::format("--map-side {}: {} values per texel", options.map_side, dims));
     const double threads = static_cast<double>(std::max(1, hardware_threads()));
-    const double C = options.method == CompressionMethod::Pca ? 1.0 : options.clusters;
-    const double K = options.method == CompressionMethod::Vq ? 0.0 : options.components;
+    const double C = options.method == CompressionMethod::Pca ? 1.0 : options.fit.clusters;
+    const double K = options.method == CompressionMethod::Vq ? 0.0 : options.fit.components;
     const double resampled = directions == map ? 0.0 : double(held_texels) * double(map.size()) * 3 * 4;
     // A subsample stage's rows are held whole by every process (local_pca_schedule.cpp:
     // picked_data, or reduced_rows in fewer values per row): the largest stage holds
     // warm_start_rows, or under half the rows with growing stages.
-    const double warm = static_cast<double>(options.warm_start_rows);
+    const double warm = static_cast<double>(options.fit.warm_start_rows);
     const double subsample = warm > 0 && double(valid) > 2 * warm
-                                 ? (options.warm_start_growth >= 2 ? double(valid) / 2 : warm) * double(dims) * 4
+                                 ? (options.fit.warm_start_growth >= 2 ? double(valid) / 2 : warm) * double(dims) * 4
                                  : 0.0;
     // The fit's scatter matrices (fixed point, 8 bytes per upper-triangle entry) for a group of
     // clusters at a time, at most scatter_bytes (256 MB) or one cluster's (FitOptions).
     const double D = double(dims), scatter_one = 4.0 * D * (D + 1);
-    const double scatter = std::min(C * scatter_one, std::max(double(options.scatter_bytes), scatter_one));
+    const double scatter = std::min(C * scatter_one, std::max(double(options.fit.scatter_bytes), scatter_one));
     // The reduced warm start's second moment (FitOptions::warm_start_residual): a D x D double
     // partial per thread, their sum and its eigenvectors.
-    const double reduction = subsample > 0 && options.warm_start_residual > 0 && dims <= FitOptions::kMaxReducedDims
+    const double reduction = subsample > 0 && options.fit.warm_start_residual > 0 && dims <= FitOptions::kMaxReducedDims
                                  ? (threads + 3) * 8.0 * D * D
                                  : 0.0;
     const double bytes = resampled + subsample + scatter + reduction + threads * (8.0 * D * D + 2048.0 * D) + 2.0 * C * (K + 1) * D * 4 +
@@ -280,27 +280,13 @@ FitData fit_data_of(const Source& src, const SurfaceLightField* slf, std::size_t
     return data;
 }
 
-// The fit's options: the method's clusters and components, the options' schedule, and the warm
-// start's cluster per row of the fit (from initial_cluster, per texel of the W x H atlas).
+// The fit's options: options.fit with the method's clusters and components, and the warm start's
+// cluster per row of the fit (from initial_cluster, per texel of the W x H atlas).
 FitOptions fit_options_of(const CompressOptions& options, const FitData& data, int W, int H) {
-    FitOptions fo;
-    fo.clusters = options.method == CompressionMethod::Pca ? 1 : options.clusters;
-    fo.components = options.method == CompressionMethod::Vq ? 0 : options.components;
-    fo.seed = options.seed;
-    fo.max_iterations = options.max_iterations;
-    fo.tolerance = options.tolerance;
-    fo.seed_rows = options.seed_rows;
-    fo.warm_start_rows = options.warm_start_rows;
-    fo.warm_start_max_iterations = options.warm_start_max_iterations;
-    fo.warm_start_growth = options.warm_start_growth;
-    fo.final_max_iterations = options.final_max_iterations;
-    fo.reduced_max_iterations = options.reduced_max_iterations;
-    fo.candidates = options.candidates;
-    fo.stable_fraction = options.stable_fraction;
-    fo.warm_start_residual = options.warm_start_residual;
-    fo.shard_rows = options.shard_rows;
-    fo.scatter_bytes = options.scatter_bytes;
-    fo.checkpoint = options.checkpoint;
+    SLF_CHECK(options.fit.initial_assignment.empty(), "compress: CompressOptions::fit.initial_assignment is set (the warm start is initial_cluster)");
+    FitOptions fo = options.fit;
+    fo.clusters = options.method == CompressionMethod::Pca ? 1 : options.fit.clusters;
+    fo.components = options.method == CompressionMethod::Vq ? 0 : options.fit.components;
     if (!options.initial_cluster.empty()) {
         if (options.initial_cluster.size() != static_cast<std::size_t>(W) * static_cast<std::size_t>(H))
             throw Error("compress warm start", fmt::format("a cluster index per texel of the {} x {} atlas", W, H),
@@ -347,7 +333,7 @@ void set_header(CompressedSlf& out, const CompressOptions& options, const Source
     out.atlas_width = src.width;
     out.atlas_height = src.height;
     out.encoding = K > 0 ? options.encoding : WeightEncoding::Half;
-    out.seed = options.seed;
+    out.seed = options.fit.seed;
     out.iterations = 0;
     for (const auto& r : fit.iterations) out.iterations += r.accepted;
     out.provenance = src.provenance;
@@ -714,7 +700,7 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
     std::vector<std::uint32_t> rows;
     for (std::size_t t = 0; t < src.mask->size(); ++t)
         if ((*src.mask)[t]) rows.push_back(static_cast<std::uint32_t>(t));
-    const Level0Rows l0 = level0_rows(rows, W, H, options.shard_rows);
+    const Level0Rows l0 = level0_rows(rows, W, H, options.fit.shard_rows);
     const RowSpan band = l0.band[static_cast<std::size_t>(rank)];
     SLF_CHECK(band.empty() || (src.row0 <= band.begin && band.end <= src.row0 + held_rows(src)),
               "compress: rows {} to {} needed, {} to {} held", band.begin, band.end, src.row0, src.row0 + held_rows(src));
@@ -747,7 +733,7 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
     set_header(out, options, src, fit, fo.clusters, fo.components);
 
     t0 = std::chrono::steady_clock::now();
-    fill_bases(out, data, fit, columns, rim, values, options.shard_rows);
+    fill_bases(out, data, fit, columns, rim, values, options.fit.shard_rows);
     stats.seconds_rim = seconds_since(t0);
 
     t0 = std::chrono::steady_clock::now();
@@ -814,7 +800,7 @@ std::pair<int, int> compress_band_rows(const std::vector<std::uint8_t>& atlas_ma
     std::vector<std::uint32_t> rows;
     for (std::size_t t = 0; t < atlas_mask.size(); ++t)
         if (atlas_mask[t]) rows.push_back(static_cast<std::uint32_t>(t));
-    const RowSpan b = level0_rows(rows, width, height, options.shard_rows).band[static_cast<std::size_t>(dist::world().rank)];
+    const RowSpan b = level0_rows(rows, width, height, options.fit.shard_rows).band[static_cast<std::size_t>(dist::world().rank)];
     return {b.begin, b.end};
 }
 

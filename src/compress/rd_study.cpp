@@ -52,12 +52,12 @@ RdStudy run_rd_study(const SurfaceLightField& input, const RdOptions& options, c
         }
         CompressOptions co;
         co.method = cfg.method;
-        co.clusters = cfg.c;
-        co.components = cfg.k;
+        co.fit.clusters = cfg.c;
+        co.fit.components = cfg.k;
         co.encoding = options.encoding;
-        co.seed = options.seed;
-        co.max_iterations = options.max_iterations;
-        co.tolerance = options.tolerance;
+        co.fit.seed = options.seed;
+        co.fit.max_iterations = options.max_iterations;
+        co.fit.tolerance = options.tolerance;
         co.map_side = options.map_side;
         co.levels = 1;
         CompressResult r = compress(slf, co);

@@ -74,9 +74,9 @@ Preset preset_of(const PrecomputeOptions& o) {
 CompressOptions compress_options_for(const SurfaceLightField& lo, const Preset& p, std::uint64_t seed) {
     CompressOptions c;
     // Small objects (a pedestal face) have few texels: at least 16 texels per cluster.
-    c.clusters = std::max(1, std::min<int>(p.clusters, static_cast<int>(lo.valid_count() / 16)));
-    c.components = p.components;
-    c.seed = seed;
+    c.fit.clusters = std::max(1, std::min<int>(p.clusters, static_cast<int>(lo.valid_count() / 16)));
+    c.fit.components = p.components;
+    c.fit.seed = seed;
     return c;
 }
 
@@ -295,10 +295,10 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             t0 = now();
             // The fit resumes from its checkpoint after a kill (bit-identical .slfc).
             CompressOptions co = compress_options_for(lo, preset, options.seed);
-            co.checkpoint = manifest.folder / "cache" / (stem + ".slfc.ckpt");
+            co.fit.checkpoint = manifest.folder / "cache" / (stem + ".slfc.ckpt");
             CompressResult c = compress(lo, co);
             if (root) write_slfc(slfc_path, c.compressed);
-            if (root) remove_fit_checkpoint(co.checkpoint);
+            if (root) remove_fit_checkpoint(co.fit.checkpoint);
             r.seconds_compress = now() - t0;
             if (root) write_file_atomic(stamp_path, stamp);
         }

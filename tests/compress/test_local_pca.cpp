@@ -468,7 +468,7 @@ bool same(const CompressedSlf& a, const CompressedSlf& b) {
 TEST(Compress, DeterministicAcrossThreadCounts) {
     SurfaceLightField slf = SynthObject().make_slf(48, 48, DirectionSet::parabolic(8));
     CompressOptions o;
-    o.clusters = 16, o.components = 3, o.encoding = WeightEncoding::Unorm16;
+    o.fit.clusters = 16, o.fit.components = 3, o.encoding = WeightEncoding::Unorm16;
     CompressResult one, two;
     {
         ThreadLimit limit(1);
@@ -523,7 +523,7 @@ TEST(Compress, RecoversPiecewiseLowRankSlfIncludingRim) {
     SurfaceLightField slf(32, 32, DirectionSet::parabolic(8));
     for (std::size_t i = 0; i < slf.value_count(); ++i) slf.data()[i] = m.values[i] * 0.01f + 2.0f;
     CompressOptions o;
-    o.clusters = C, o.components = K, o.encoding = WeightEncoding::Unorm16, o.tolerance = 0;
+    o.fit.clusters = C, o.fit.components = K, o.encoding = WeightEncoding::Unorm16, o.fit.tolerance = 0;
     CompressResult r = compress(slf, o);
     EXPECT_LT(r.compressed.fit_relative_rms, kExactRelativeRms);
     SurfaceLightField back = r.compressed.decompress(0);
@@ -540,27 +540,27 @@ TEST(Compress, BaselinesAndBadInputs) {
     SurfaceLightField slf = SynthObject().make_slf(16, 16, DirectionSet::parabolic(8));
     CompressOptions o;
     o.method = CompressionMethod::Pca;
-    o.components = 5;
+    o.fit.components = 5;
     CompressResult pca = compress(slf, o);
     EXPECT_EQ(pca.compressed.clusters, 1);
     o.method = CompressionMethod::Vq;
-    o.clusters = 10;
+    o.fit.clusters = 10;
     CompressResult vq = compress(slf, o);
     EXPECT_EQ(vq.compressed.components, 0);
 
     o.method = CompressionMethod::LocalPca;
-    o.clusters = static_cast<int>(slf.valid_count()) + 1;
-    o.components = 2;
+    o.fit.clusters = static_cast<int>(slf.valid_count()) + 1;
+    o.fit.components = 2;
     try {
         compress(slf, o);
         FAIL() << "C > valid texels accepted";
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("valid texels"), std::string::npos) << e.what();
     }
-    o.clusters = 4;
-    o.components = 52 * 3 + 1;
+    o.fit.clusters = 4;
+    o.fit.components = 52 * 3 + 1;
     EXPECT_THROW(compress(slf, o), Error);
-    o.components = 2;
+    o.fit.components = 2;
     slf.texel(slf.texel_index(8, 8))[5] = std::numeric_limits<float>::quiet_NaN();
     try {
         compress(slf, o);
@@ -574,10 +574,10 @@ TEST(Compress, LocalPcaBeatsPcaAtSimilarBytes) {
     SurfaceLightField slf = SynthObject().make_slf(64, 64, DirectionSet::parabolic(8));
     CompressOptions o;
     o.levels = 1;
-    o.clusters = 16, o.components = 3;
+    o.fit.clusters = 16, o.fit.components = 3;
     CompressResult lp = compress(slf, o);
     o.method = CompressionMethod::Pca;
-    o.components = 10;  // more bytes than the local PCA above at this size
+    o.fit.components = 10;  // more bytes than the local PCA above at this size
     CompressResult pca = compress(slf, o);
     EXPECT_GT(pca.compressed.payload_bytes(), lp.compressed.payload_bytes());
     EXPECT_LT(compute_metrics(slf, lp.compressed).relative_rms, compute_metrics(slf, pca.compressed).relative_rms);

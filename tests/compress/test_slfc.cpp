@@ -59,7 +59,7 @@ TEST(Slfc, RoundTripEveryEncoding) {
                                std::pair{CompressionMethod::Vq, WeightEncoding::Half},
                                std::pair{CompressionMethod::Pca, WeightEncoding::Unorm8}}) {
         CompressOptions o;
-        o.method = method, o.clusters = 6, o.components = 3, o.encoding = enc, o.max_iterations = 5;
+        o.method = method, o.fit.clusters = 6, o.fit.components = 3, o.encoding = enc, o.fit.max_iterations = 5;
         CompressResult r = compress(small_slf(), o);
         const fs::path p = dir / fmt::format("{}_{}.slfc", to_string(method), to_string(enc));
         write_slfc(p, r.compressed);
@@ -95,7 +95,7 @@ std::string read_bytes(const fs::path& p) {
 TEST(Slfc, CorruptFilesAreClearErrors) {
     const fs::path dir = test::scratch_dir();
     CompressOptions o;
-    o.clusters = 4, o.components = 2, o.max_iterations = 3, o.encoding = WeightEncoding::Unorm8;
+    o.fit.clusters = 4, o.fit.components = 2, o.fit.max_iterations = 3, o.encoding = WeightEncoding::Unorm8;
     const fs::path good = dir / "good.slfc";
     write_slfc(good, compress(small_slf(), o).compressed);
     const std::string bytes = read_bytes(good);
@@ -127,7 +127,7 @@ TEST(Slfc, CorruptFilesAreClearErrors) {
 
 TEST(Slfc, InvalidContentIsRefusedOnWrite) {
     CompressOptions o;
-    o.clusters = 4, o.components = 2, o.max_iterations = 2;
+    o.fit.clusters = 4, o.fit.components = 2, o.fit.max_iterations = 2;
     CompressedSlf c = compress(small_slf(), o).compressed;
     c.levels[0].cluster[5] = 4;  // out of range
     EXPECT_THROW(write_slfc(test::scratch_dir() / "bad.slfc", c), Error);
@@ -163,7 +163,7 @@ TEST(MipLevels, AverageOverValidTexelsAndDilate) {
 
 TEST(MipLevels, CompressedLevelsCoverTheAtlasAndGutter) {
     CompressOptions o;
-    o.clusters = 16, o.components = 3, o.max_iterations = 5, o.gutter_rings = 1;
+    o.fit.clusters = 16, o.fit.components = 3, o.fit.max_iterations = 5, o.gutter_rings = 1;
     CompressedSlf c = compress(small_slf(), o).compressed;
     ASSERT_EQ(static_cast<int>(c.levels.size()), full_mip_chain(40, 24));
     EXPECT_EQ(c.levels.back().width, 1);
@@ -227,7 +227,7 @@ TEST(Metrics, PercentileIsExactAndIdenticalDataHasNoError) {
 TEST(Metrics, HeatMapsAndZipBytes) {
     const fs::path dir = test::scratch_dir();
     CompressOptions o;
-    o.clusters = 4, o.components = 2, o.max_iterations = 3;
+    o.fit.clusters = 4, o.fit.components = 2, o.fit.max_iterations = 3;
     CompressedSlf c = compress(small_slf(), o).compressed;
     auto maps = write_error_heat_maps(small_slf(), c, dir / "heat");
     EXPECT_EQ(maps.size(), small_slf().directions().domain_size() + 1);

@@ -37,9 +37,9 @@ const CompressedSlf& sphere_slfc() {
     static const CompressedSlf c = [] {
         const SurfaceLightField slf = SynthObject().make_slf(kAtlas, kAtlas, DirectionSet::parabolic(8));
         CompressOptions o;
-        o.clusters = 16;
-        o.components = 4;
-        o.max_iterations = 6;
+        o.fit.clusters = 16;
+        o.fit.components = 4;
+        o.fit.max_iterations = 6;
         return compress(slf, o).compressed;
     }();
     return c;

@@ -45,9 +45,9 @@ const Fixture& fixture() {
         Fixture x;
         const SurfaceLightField slf = x.obj.make_slf(kAtlas, kAtlas, DirectionSet::parabolic(8));
         CompressOptions o;
-        o.clusters = 16;
-        o.components = 4;
-        o.max_iterations = 10;
+        o.fit.clusters = 16;
+        o.fit.components = 4;
+        o.fit.max_iterations = 10;
         x.slfc = compress(slf, o).compressed;
         x.mesh = synth_mesh(x.obj);
         return x;
@@ -154,9 +154,9 @@ TEST_F(Render, GpuMatchesCpuReferenceOnANonPowerOfTwoAtlas) {
     const Fixture& f = fixture();
     const SurfaceLightField slf = f.obj.make_slf(48, 40, DirectionSet::parabolic(8));
     CompressOptions o;
-    o.clusters = 8;
-    o.components = 3;
-    o.max_iterations = 6;
+    o.fit.clusters = 8;
+    o.fit.components = 3;
+    o.fit.max_iterations = 6;
     const CompressedSlf slfc = compress(slf, o).compressed;
     ASSERT_EQ(slfc.levels[3].width, 6);
     ASSERT_EQ(slfc.levels[3].height, 5);

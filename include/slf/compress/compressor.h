@@ -22,42 +22,35 @@ namespace slf {
 
 struct CompressOptions {
     CompressionMethod method = CompressionMethod::LocalPca;
-    int clusters = 128;   // forced to 1 for Pca
-    int components = 4;   // forced to 0 for Vq
     WeightEncoding encoding = WeightEncoding::Half;
-    std::uint64_t seed = 1;
-    int max_iterations = 30;
-    double tolerance = 1e-3;
     int map_side = 8;       // the data is resampled to parabolic:map_side if needed
     int levels = 0;         // spatial mip levels; 0: down to 1 x 1
     int gutter_rings = 2;   // rings of dilation per level (0: none)
-    std::size_t seed_rows = 0;  // see FitOptions
-    // The schedule (see FitOptions): above 2 x warm_start_rows valid texels, seeding and up to
-    // warm_start_max_iterations iterations on a warm_start_rows subsample in the reduced span
-    // (warm_start_residual), up to reduced_max_iterations on all texels in that span, each texel
-    // reassigned among its `candidates` nearest clusters (to `tolerance`), then
+    // The fit (see FitOptions): clusters (forced to 1 for Pca), components (forced to 0 for Vq),
+    // seed, iterations, tolerance, the schedule, the MPI shard size and the checkpoint. Its
+    // initial_assignment stays empty: compress sets it from initial_cluster.
+    //
+    // The schedule, with the defaults of default_fit(): above 2 x warm_start_rows valid texels,
+    // seeding and up to warm_start_max_iterations iterations on a warm_start_rows subsample in the
+    // reduced span (warm_start_residual), up to reduced_max_iterations on all texels in that span,
+    // each texel reassigned among its `candidates` nearest clusters (to `tolerance`), then
     // final_max_iterations in all dimensions (negative: none, only the reassignment in all
     // dimensions, among the same candidates, that gives the clusters and weights); smaller
-    // inputs: up to max_iterations on all texels.
-    // Before issue 15: 30 iterations on the subsample in all dimensions, then up to 30 on all
-    // texels (22 at paper scale; bench_compress reports both schedules).
-    std::size_t warm_start_rows = kWarmStartRows;  // 0: off
-    static constexpr std::size_t kWarmStartRows = 131072;
-    int warm_start_max_iterations = kWarmStartMaxIterations;
-    int final_max_iterations = kFinalMaxIterations;
+    // inputs: up to max_iterations on all texels. The checkpoint (see FitOptions::checkpoint),
+    // empty: none; the caller removes it after the output is written (remove_fit_checkpoint).
+    FitOptions fit = default_fit();
     static constexpr int kWarmStartMaxIterations = 20;
     static constexpr int kFinalMaxIterations = -1;
-    int reduced_max_iterations = kReducedMaxIterations;
     static constexpr int kReducedMaxIterations = 32;
-    int candidates = FitOptions::kCandidates;
-    int warm_start_growth = 0;                                  // see FitOptions
-    double stable_fraction = 0;                                 // see FitOptions
-    double warm_start_residual = FitOptions::kWarmStartResidual;  // see FitOptions (0: off)
-    std::size_t shard_rows = FitOptions::kShardRows;           // see FitOptions (MPI work unit)
-    std::size_t scatter_bytes = FitOptions::kScatterBytes;     // see FitOptions
-    // Fit checkpoint (see FitOptions::checkpoint), empty: none. The caller removes it after the
-    // output is written (remove_fit_checkpoint).
-    std::filesystem::path checkpoint;
+    // FitOptions' defaults but for the schedule's iteration limits: kWarmStartMaxIterations,
+    // kFinalMaxIterations and kReducedMaxIterations (FitOptions: 0, 0 and 0).
+    static FitOptions default_fit() {
+        FitOptions f;
+        f.warm_start_max_iterations = kWarmStartMaxIterations;
+        f.final_max_iterations = kFinalMaxIterations;
+        f.reduced_max_iterations = kReducedMaxIterations;
+        return f;
+    }
     // Warm start (material swap): a level-0 cluster index per atlas texel (width x height), e.g.
     // CompressedSlf::levels[0].cluster of the previous material's .slfc with the same atlas and
     // cluster count; see FitOptions::initial_assignment. Empty: seed as usual.
