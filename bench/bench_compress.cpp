@@ -1,14 +1,14 @@
-// Benchmarks of the compressor (issues 3, 13 and 15):
+// Benchmarks of the compressor:
 //  * paper scale (1024 x 1024 texels, parabolic 8 x 8, RGB, 128 clusters x 4 components), end
 //    to end as `slf compress` runs it (read the HALF EXR, compress with a checkpoint, write the
 //    .slfc), over kPaperSeeds (cushion: kCushionSeeds) seeds: the median time and the relative
 //    RMS, with the stage breakdown of seed 1 (read, resample, fit stages, rim fill, mip levels,
-//    quantisation and dilation, write; target <= 15 s on 2 cores), against the schedule before
-//    issue 15 (one 131072-row warm start, then up to 30 iterations on all rows to a 1e-3
-//    tolerance: "today's converged result") over the same seeds and data (target: relative RMS
-//    within 2%, as the geometric mean of the per-seed ratios; see kPaperSeeds) and against the
-//    same schedule with the reduced stage's reassignment among all clusters (seeds 1-3), and
-//    the flops the run does against the SGEMM throughput;
+//    quantisation and dilation, write; target <= 15 s on 2 cores), against the reference
+//    schedule (previous_schedule: one 131072-row warm start, then up to 30 iterations on all
+//    rows to a 1e-3 tolerance: "today's converged result") over the same seeds and data
+//    (target: relative RMS within 2%, as the geometric mean of the per-seed ratios; see
+//    kPaperSeeds) and against the same schedule with the reduced stage's reassignment among all
+//    clusters (seeds 1-3), and the flops the run does against the SGEMM throughput;
 //  * one reassignment pass against one cblas_sgemm of the same shape (n x D times D x C(K+1))
 //    into a 2 GB result, and against the same SGEMM blocked like the pass (256-row blocks into a
 //    cache-resident per-thread buffer), at 1 and 2 threads, median of kPassRepeats;
@@ -71,7 +71,8 @@ std::string load_average() {
     return line;
 }
 
-// The schedule before issue 15 (the reference "today's converged result").
+// The reference schedule ("today's converged result"): up to 30 iterations on a 131072-row
+// warm start in all dimensions, then up to 30 on all rows to a 1e-3 tolerance.
 CompressOptions previous_schedule() {
     CompressOptions o;
     o.fit.warm_start_rows = 131072;
@@ -246,8 +247,8 @@ ScheduleRuns run_schedule(const SurfaceLightField& slf, const fs::path& work, co
 }
 
 // The default schedule against the same with the reduced stage's reassignment among all clusters
-// (no candidates: the exhaustive SGEMM) and against the schedule before issue 15, each over the
-// same seeds, on the same data.
+// (no candidates: the exhaustive SGEMM) and against the reference schedule (previous_schedule),
+// each over the same seeds, on the same data.
 nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work, const std::string& name, int seeds,
                               double read_seconds, CompressResult* keep = nullptr) {
     ScheduleRuns now = run_schedule(slf, work, name, CompressOptions{}, seeds, read_seconds);

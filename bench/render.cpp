@@ -187,8 +187,8 @@ private:
 // pass alone; the texel pass followed by the diffuse frame (the two passes, independent); the
 // texel pass followed by the diffuse shader sampling the radiance atlas the pass just wrote
 // (the dependency between them); the diffuse shader on that atlas without a pass that frame;
-// the SLF frame; the SLF frame with its texel pass inside bind(), after the target's clear (the
-// order before issue 15's fix); two SLF materials alternating (a radiance atlas per frame
+// the SLF frame; the SLF frame with its texel pass inside bind(), after the target's clear (an
+// order the renderer does not use); two SLF materials alternating (a radiance atlas per frame
 // parity: whether the next frame's pass waits for the last frame's reads); and the SLF frame,
 // the pass alone and the pass then the atlas's diffuse shader with the rasterised texel pass
 // (TexelPassKind::Raster) instead of the compute shader (the default), on raster_material;
@@ -276,10 +276,9 @@ int main(int argc, char** argv) {
         // Every measurement of the rasterised texel pass (TexelPassKind::Raster, and the
         // unculled pass, which always rasterises) draws on a material of its own: on llvmpipe
         // (Mesa 22.3), once a radiance atlas has been drawn into as a render target, every later
-        // frame that samples it after the compute pass wrote it costs more (close view, 2026-12-22:
-        // 23.0 against 20.4 ms, frame_decomposition's slf_on_an_atlas_once_rasterised; with one
-        // dispatch per level, before: 24.4 against 20.8 ms), and the SLF frame of `slf view` and
-        // `slf render` never rasterises its pass.
+        // frame that samples it after the compute pass wrote it costs more (close view: 23.0
+        // against 20.4 ms, frame_decomposition's slf_on_an_atlas_once_rasterised), and the SLF
+        // frame of `slf view` and `slf render` never rasterises its pass.
         SlfMaterial raster_material(slfc, mesh, "bench");
         raster_material.settings().texel_pass = TexelPassKind::Raster;
         DiffuseMaterial diffuse(normal_view_texture(slfc));

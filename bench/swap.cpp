@@ -1,4 +1,4 @@
-// Material swap benchmark (issue 15 target: generation + compression + write of a 1024 x 1024
+// Material swap benchmark (target: generation + compression + write of a 1024 x 1024
 // texel, 128 x 4 material swap in at most 10 s on 2 cores, error within 5% of a cold full fit).
 // The incoming SLF is bake-derived (cushion_li.h): cushion-box's cushion, Li path-traced once at
 // a low sample count over the 768 hemicube directions, projected on SH order 6, cached in
@@ -8,8 +8,8 @@
 //   baseline, and the projected-BTF cache write/read), then material A -> B: convolution +
 //   compression + write with the swap preset (`slf swap`: seeding and iterations on a subsample,
 //   then a few on all texels), warm (from A's texel -> cluster assignment), with the default
-//   `slf compress` schedule, and the cold full fit it is judged against (the schedule before
-//   issue 15: up to 30 iterations on all texels).
+//   `slf compress` schedule, and the cold full fit it is judged against (the reference
+//   schedule: up to 30 iterations on all texels).
 // Quality: relative RMS of the decompressed level 0 against the uncompressed generated Lo
 // (in-disk directions, valid texels). The load average (/proc/loadavg) is recorded before and
 // after: the machine is shared.
@@ -226,8 +226,8 @@ int main(int argc, char** argv) {
         quality = relative_rms_error(r.compressed.decompress(0), lo_b);
         return r;
     };
-    // The cold full fit: the schedule before issue 15 (warm start capped at 30 iterations, then up
-    // to 30 on all texels).
+    // The cold full fit: the reference schedule (warm start capped at 30 iterations, then up to
+    // 30 on all texels).
     CompressOptions full = co;
     full.fit.warm_start_max_iterations = 0, full.fit.final_max_iterations = 0, full.fit.reduced_max_iterations = 0;
     full.fit.max_iterations = 30;

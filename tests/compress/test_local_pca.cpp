@@ -604,7 +604,7 @@ TEST(LocalPca, CoarseToFineStagesGrowAndEndOnAllRows) {
         EXPECT_EQ(it.rows, 20000u);
     }
     EXPECT_LT(r.iterations.back().relative_rms, kExactRelativeRms);
-    // One warm-start stage (growth 0) is the schedule before issue 15: one stage of 1000 rows.
+    // One warm-start stage (growth 0): one stage of 1000 rows, then all rows.
     o.warm_start_growth = 0;
     EXPECT_EQ(fit_local_pca(m.fit_data(), o).stages.size(), 2u);
 }
