@@ -3,12 +3,12 @@
 //    to end as `slf compress` runs it (read the HALF EXR, compress with a checkpoint, write the
 //    .slfc), over kPaperSeeds (cushion: kCushionSeeds) seeds: the median time and the relative
 //    RMS, with the stage breakdown of seed 1 (read, resample, fit stages, rim fill, mip levels,
-//    quantisation and dilation, write; target <= 15 s on 2 cores), against the converged reference
-//    schedule (one 131072-row warm start, then up to 30 iterations on all rows to a 1e-3
-//    tolerance: "today's converged result") over the same seeds and data (target: relative RMS
-//    within 2%, as the geometric mean of the per-seed ratios; see kPaperSeeds) and against the
-//    same schedule with the reduced stage's reassignment among all clusters (seeds 1-3), and
-//    the flops the run does against the SGEMM throughput;
+//    quantisation and dilation, write; target <= 15 s on 2 cores), against the reference
+//    schedule (previous_schedule: one 131072-row warm start, then up to 30 iterations on all
+//    rows to a 1e-3 tolerance: "today's converged result") over the same seeds and data
+//    (target: relative RMS within 2%, as the geometric mean of the per-seed ratios; see
+//    kPaperSeeds) and against the same schedule with the reduced stage's reassignment among all
+//    clusters (seeds 1-3), and the flops the run does against the SGEMM throughput;
 //  * one reassignment pass against one cblas_sgemm of the same shape (n x D times D x C(K+1))
 //    into a 2 GB result, and against the same SGEMM blocked like the pass (256-row blocks into a
 //    cache-resident per-thread buffer), at 1 and 2 threads, median of kPassRepeats;
@@ -71,19 +71,19 @@ std::string load_average() {
     return line;
 }
 
-// The converged reference schedule ("today's converged result"): one 131072-row warm start,
-// then up to 30 iterations on all rows to a 1e-3 tolerance.
+// The reference schedule ("today's converged result"): up to 30 iterations on a 131072-row
+// warm start in all dimensions, then up to 30 on all rows to a 1e-3 tolerance.
 CompressOptions previous_schedule() {
     CompressOptions o;
-    o.warm_start_rows = 131072;
-    o.warm_start_growth = 0;
-    o.warm_start_max_iterations = 0;
-    o.final_max_iterations = 0;
-    o.reduced_max_iterations = 0;
-    o.max_iterations = 30;
-    o.tolerance = 1e-3;
-    o.stable_fraction = 0;
-    o.warm_start_residual = 0;
+    o.fit.warm_start_rows = 131072;
+    o.fit.warm_start_growth = 0;
+    o.fit.warm_start_max_iterations = 0;
+    o.fit.final_max_iterations = 0;
+    o.fit.reduced_max_iterations = 0;
+    o.fit.max_iterations = 30;
+    o.fit.tolerance = 1e-3;
+    o.fit.stable_fraction = 0;
+    o.fit.warm_start_residual = 0;
     return o;
 }
 
@@ -204,12 +204,12 @@ struct Timed {
 // compress + write as `slf compress` does (checkpoint on, removed after the write).
 Timed compress_and_write(const SurfaceLightField& slf, CompressOptions o, const fs::path& out) {
     Timed t;
-    o.checkpoint = out.string() + ".ckpt";
-    remove_fit_checkpoint(o.checkpoint);
+    o.fit.checkpoint = out.string() + ".ckpt";
+    remove_fit_checkpoint(o.fit.checkpoint);
     t.seconds_compress_and_write = bench::time_seconds([&] {
         t.result = compress(slf, o);
         t.seconds_write = bench::time_seconds([&] { write_slfc(out, t.result.compressed); });
-        remove_fit_checkpoint(o.checkpoint);
+        remove_fit_checkpoint(o.fit.checkpoint);
     });
     return t;
 }
@@ -228,7 +228,7 @@ ScheduleRuns run_schedule(const SurfaceLightField& slf, const fs::path& work, co
     ScheduleRuns out;
     for (int s = 1; s <= seeds; ++s) {
         CompressOptions o = base;
-        o.seed = static_cast<std::uint64_t>(s);
+        o.fit.seed = static_cast<std::uint64_t>(s);
         const fs::path file = work / fmt::format("{}_seed{}.slfc", name, s);
         Timed t = compress_and_write(slf, o, file);
         const nlohmann::json q = ratios_json(slf, t.result.compressed, file);
@@ -247,13 +247,13 @@ ScheduleRuns run_schedule(const SurfaceLightField& slf, const fs::path& work, co
 }
 
 // The default schedule against the same with the reduced stage's reassignment among all clusters
-// (no candidates: the exhaustive SGEMM) and against the converged reference schedule, each over the
-// same seeds, on the same data.
+// (no candidates: the exhaustive SGEMM) and against the reference schedule (previous_schedule),
+// each over the same seeds, on the same data.
 nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work, const std::string& name, int seeds,
                               double read_seconds, CompressResult* keep = nullptr) {
     ScheduleRuns now = run_schedule(slf, work, name, CompressOptions{}, seeds, read_seconds);
     CompressOptions exhaustive;
-    exhaustive.candidates = 0;
+    exhaustive.fit.candidates = 0;
     ScheduleRuns full_dims = run_schedule(slf, work, name + "_exhaustive", exhaustive, std::min(seeds, kAblationSeeds), read_seconds);
     ScheduleRuns before = run_schedule(slf, work, name + "_previous", previous_schedule(), seeds, read_seconds);
     const double t_now = bench::median(now.totals), t_full = bench::median(full_dims.totals), t_before = bench::median(before.totals);
@@ -270,7 +270,7 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
     const double rms_ratio_of_medians = rms_now / rms_before;
     // The exhaustive ablation over its seeds, against the default schedule's same seeds.
     const double rms_now_ablation_seeds = bench::median(std::vector<double>(now.rms.begin(), now.rms.begin() + static_cast<std::ptrdiff_t>(full_dims.rms.size())));
-    const int candidates = CompressOptions{}.candidates;
+    const int candidates = CompressOptions{}.fit.candidates;
     const double gflop = run_gflop(now.first.result.stats, now.first.result.compressed, candidates);
     nlohmann::json breakdown = stats_json(now.first.result.stats, now.first.result.compressed, candidates);
     breakdown["seconds_read"] = read_seconds;
@@ -290,7 +290,7 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
          {{"end_to_end_seconds_median", t_full},
           {"relative_rms_median", rms_full},
           {"runs", full_dims.runs},
-          {"breakdown_seed_1", stats_json(full_dims.first.result.stats, full_dims.first.result.compressed, exhaustive.candidates)}}},
+          {"breakdown_seed_1", stats_json(full_dims.first.result.stats, full_dims.first.result.compressed, exhaustive.fit.candidates)}}},
         {"previous_schedule",
          {{"end_to_end_seconds_median", t_before},
           {"relative_rms_median", rms_before},
@@ -336,8 +336,8 @@ nlohmann::json pca_at_equal_bytes(const SurfaceLightField& slf, const CompressOp
     for (int k = 1; k <= 64; ++k) {
         CompressOptions o = base;
         o.method = CompressionMethod::Pca;
-        o.clusters = 1;
-        o.components = k;
+        o.fit.clusters = 1;
+        o.fit.components = k;
         CompressResult r = compress(slf, o);
         RdPoint p;
         p.method = CompressionMethod::Pca;

@@ -8,7 +8,7 @@
 //   baseline, and the projected-BTF cache write/read), then material A -> B: convolution +
 //   compression + write with the swap preset (`slf swap`: seeding and iterations on a subsample,
 //   then a few on all texels), warm (from A's texel -> cluster assignment), with the default
-//   `slf compress` schedule, and the cold full fit it is judged against (the all-texels
+//   `slf compress` schedule, and the cold full fit it is judged against (the reference
 //   schedule: up to 30 iterations on all texels).
 // Quality: relative RMS of the decompressed level 0 against the uncompressed generated Lo
 // (in-disk directions, valid texels). The load average (/proc/loadavg) is recorded before and
@@ -183,10 +183,10 @@ int main(int argc, char** argv) {
         }
         for (std::size_t rows : preset_rows) {
             CompressOptions so;
-            so.warm_start_rows = rows;
-            so.warm_start_max_iterations = 30;
-            so.final_max_iterations = preset_final;
-            so.reduced_max_iterations = 0;
+            so.fit.warm_start_rows = rows;
+            so.fit.warm_start_max_iterations = 30;
+            so.fit.final_max_iterations = preset_final;
+            so.fit.reduced_max_iterations = 0;
             CompressResult r;
             const double t = bench::time_seconds([&] { r = compress(lo, so); });
             std::fprintf(stderr, "preset %zu rows: %.2f s (fit %.2f s, %zu subsample iterations), relative RMS %.6f\n", rows, t,
@@ -224,10 +224,11 @@ int main(int argc, char** argv) {
         quality = relative_rms_error(r.compressed.decompress(0), lo_b);
         return r;
     };
-    // The cold full fit: the all-texels schedule (warm start capped at 30 iterations, then up
-    // to 30 on all texels).
+    // The cold full fit: the reference schedule (warm start capped at 30 iterations, then up to
+    // 30 on all texels).
     CompressOptions full = co;
-    full.warm_start_max_iterations = 0, full.final_max_iterations = 0, full.reduced_max_iterations = 0, full.max_iterations = 30;
+    full.fit.warm_start_max_iterations = 0, full.fit.final_max_iterations = 0, full.fit.reduced_max_iterations = 0;
+    full.fit.max_iterations = 30;
     double t_cold = 0, q_cold = 0, t_default = 0, q_default = 0, t_warm = 0, q_warm = 0, t_sub = 0, q_sub = 0;
     const CompressResult cold = run(full, "cold", t_cold, q_cold);
     const CompressResult dflt = run(co, "default", t_default, q_default);
@@ -246,8 +247,8 @@ int main(int argc, char** argv) {
                              {"target_error_over_cold_at_most", kTargetErrorOverCold},
                              {"met", swap_sub <= kTargetSwapSeconds && q_sub / q_cold <= kTargetErrorOverCold}};
     const double swap_warm = t_conv_b + t_warm;
-    out["swap"] = {{"from", names[0]}, {"to", names[1]}, {"atlas", atlas}, {"clusters", co.clusters},
-                   {"components", co.components}, {"seconds_convolve", t_conv_b},
+    out["swap"] = {{"from", names[0]}, {"to", names[1]}, {"atlas", atlas}, {"clusters", co.fit.clusters},
+                   {"components", co.fit.components}, {"seconds_convolve", t_conv_b},
                    {"cold_full_fit", compress_json(cold, t_cold, q_cold)},
                    {"default_schedule", compress_json(dflt, t_default, q_default)},
                    {"warm", compress_json(warm, t_warm, q_warm)}, {"warm_max_iterations", kSwapWarmIterations},

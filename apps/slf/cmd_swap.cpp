@@ -137,23 +137,23 @@ std::function<int()> setup_swap(CLI::App& sub) {
         stages["convolve"] = seconds_since(t);
         if (!o->lo_out.empty()) write_slf_exr(o->lo_out, lo);
         CompressOptions co;
-        co.clusters = warm && !clusters_given ? warm->clusters : o->clusters;
-        co.components = o->components;
-        co.max_iterations = o->iterations;
+        co.fit.clusters = warm && !clusters_given ? warm->clusters : o->clusters;
+        co.fit.components = o->components;
+        co.fit.max_iterations = o->iterations;
         // Warm start from an explicit --warm-start only; it must match the atlas and cluster count.
         std::string warm_from;
         if (warm) {
             const fs::path prev = fs::path(o->warm_start);
             {
                 CompressedSlf& p = *warm;
-                const bool match = p.atlas_width == lo.width() && p.atlas_height == lo.height() && p.clusters == co.clusters &&
+                const bool match = p.atlas_width == lo.width() && p.atlas_height == lo.height() && p.clusters == co.fit.clusters &&
                                    p.method == CompressionMethod::LocalPca && !p.levels.empty();
                 if (match) {
                     use_swap_warm_start(co, std::move(p.levels[0].cluster), o->warm_iterations);
                     warm_from = prev.string();
                 } else {
                     throw Error(prev.string(), fmt::format("a local PCA .slfc of a {} x {} atlas with {} clusters", lo.width(),
-                                                           lo.height(), co.clusters),
+                                                           lo.height(), co.fit.clusters),
                                 fmt::format("{} x {}, {} clusters ({})", p.atlas_width, p.atlas_height, p.clusters, to_string(p.method)));
                 }
             }
@@ -173,7 +173,7 @@ std::function<int()> setup_swap(CLI::App& sub) {
         nlohmann::json j = {{"incoming", o->input}, {"btf", o->btf}, {"output", o->output}, {"basis", basis.name()},
                             {"atlas", {li_info.width, li_info.height}}, {"li_cache", cache_hit ? "hit" : "miss"},
                             {"btf_cache", btf_cache_hit ? "hit" : "miss"}, {"warm_start", warm_from},
-                            {"uv_scale", uv_scale}, {"clusters", co.clusters}, {"iterations", iterations}, {"fit_relative_rms", r.compressed.fit_relative_rms},
+                            {"uv_scale", uv_scale}, {"clusters", co.fit.clusters}, {"iterations", iterations}, {"fit_relative_rms", r.compressed.fit_relative_rms},
                             {"seconds", stages}, {"seconds_generation_and_compression", swap}, {"seconds_total", total}};
         if (o->json) {
             print(j.dump(2) + "\n");

@@ -6,16 +6,16 @@
 namespace slf {
 
 void use_swap_schedule(CompressOptions& o, int warm_iterations) {
-    o.warm_start_rows = kSwapSubsampleRows;
-    o.warm_start_max_iterations = o.max_iterations;
-    o.final_max_iterations = std::min(o.max_iterations, kSwapFinalIterations);
-    o.reduced_max_iterations = 0;
-    o.max_iterations = std::min(o.max_iterations, warm_iterations);
+    o.fit.warm_start_rows = kSwapSubsampleRows;
+    o.fit.warm_start_max_iterations = o.fit.max_iterations;
+    o.fit.final_max_iterations = std::min(o.fit.max_iterations, kSwapFinalIterations);
+    o.fit.reduced_max_iterations = 0;
+    o.fit.max_iterations = std::min(o.fit.max_iterations, warm_iterations);
 }
 
 void use_swap_warm_start(CompressOptions& o, std::vector<std::uint32_t> cluster, int warm_iterations) {
     o.initial_cluster = std::move(cluster);
-    o.max_iterations = std::min(o.max_iterations, warm_iterations);
+    o.fit.max_iterations = std::min(o.fit.max_iterations, warm_iterations);
 }
 
 }  // namespace slf

@@ -20,8 +20,8 @@ inline constexpr int kSwapWarmIterations = 3;
 inline constexpr std::size_t kSwapSubsampleRows = 65536;
 inline constexpr int kSwapFinalIterations = 2;
 
-// Sets `o` (clusters, components and max_iterations already chosen) to the swap schedule
-// without a warm start: up to o.max_iterations on the subsample, then at most
+// Sets `o` (o.fit: clusters, components and max_iterations already chosen) to the swap schedule
+// without a warm start: up to o.fit.max_iterations on the subsample, then at most
 // kSwapFinalIterations on all texels, at most warm_iterations in all.
 void use_swap_schedule(CompressOptions& o, int warm_iterations = kSwapWarmIterations);
 

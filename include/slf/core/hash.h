@@ -40,6 +40,8 @@ struct SplitMix64 {
         state += kSplitMixGamma;
         return r;
     }
+    double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+    std::uint64_t below(std::uint64_t n) { return static_cast<std::uint64_t>(uniform() * static_cast<double>(n)) % n; }
 };
 
 }  // namespace slf
