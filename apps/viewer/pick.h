@@ -41,8 +41,7 @@ inline Ray camera_ray(const Camera& camera, float x, float y, float width, float
 }
 
 // Möller–Trumbore: the distance t > t_min along the ray to triangle (a, b, c), both faces.
-inline std::optional<float> intersect_triangle(const Ray& ray, const Vec3f& a, const Vec3f& b, const Vec3f& c,
-                                               float t_min = 1e-6f) {
+inline std::optional<float> intersect_triangle(const Ray& ray, const Vec3f& a, const Vec3f& b, const Vec3f& c, float t_min = 1e-6f) {
     constexpr float kParallel = 1e-12f;
     const Vec3f e1 = b - a, e2 = c - a;
     const Vec3f p = ray.dir.cross(e2);
@@ -101,9 +100,9 @@ inline bool ray_hits_bounds(const Ray& ray, const Bounds& b, float t_max) {
 }
 
 struct PickHit {
-    int mesh = -1;              // index into the meshes given to pick()
-    std::size_t triangle = 0;   // index into that mesh's triangles
-    float t = 0;                // distance along the (unit) ray
+    int mesh = -1;             // index into the meshes given to pick()
+    std::size_t triangle = 0;  // index into that mesh's triangles
+    float t = 0;               // distance along the (unit) ray
     Vec3f position = Vec3f::Zero();
     Vec3f normal = Vec3f::UnitZ();  // geometric normal of the triangle (winding order)
     bool front_facing = true;       // the ray arrives on the side the normal points to

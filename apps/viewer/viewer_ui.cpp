@@ -2,6 +2,7 @@
 
 #include "slf/core/error.h"
 #include "slf/render/framebuffer.h"
+#include "slf/render/gl_context.h"
 #include "slf/render/gl_util.h"
 
 #define GLFW_INCLUDE_NONE
@@ -80,8 +81,40 @@ void write_back_buffer_png(const std::filesystem::path& path, int width, int hei
     write_image(path, read_rgb8(0, 0, 0, width, height));
 }
 
-void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& screenshot, int frames, int frame,
-                  int& screenshots, std::string& status, int width, int height, bool with_ui) {
+int FrameLoop::run(GlfwWindowContext& window) {
+    GLFWwindow* w = window.window();
+    double last_time = glfwGetTime();
+    while (!glfwWindowShouldClose(w)) {
+        glfwPollEvents();
+        poll_files();
+        const double now_s = glfwGetTime();
+        const double elapsed_s = now_s - last_time;
+        const float dt = static_cast<float>(std::clamp(elapsed_s, 0.0, kMaxFrameDt));
+        last_time = now_s;
+        if (m_frame > 0) m_frame_ms = elapsed_s * 1000.0;
+        int fw = 0, fh = 0;
+        glfwGetFramebufferSize(w, &fw, &fh);
+        if (fw <= 0 || fh <= 0) continue;
+        resize(fw, fh);
+        ImGui_ImplOpenGL3_NewFrame();
+        ImGui_ImplGlfw_NewFrame();
+        ImGui::NewFrame();
+        handle_input(fw, fh, dt);
+        draw(fw, fh);
+        window.check_errors("slf view");
+        ++m_frame;
+        bool take = !m_o.screenshot.empty() && m_o.frames > 0 && m_frame == m_o.frames;
+        if (m_show_ui) panel(fw, fh, take);
+        finish_frame(w, take, m_o.screenshot, m_o.frames, m_frame, m_screenshots, m_status, fw, fh, m_o.screenshot_ui);
+        window.swap_buffers();
+        apply_replacements(m_o.replacements, m_frame);
+        if (m_o.frames > 0 && m_frame >= m_o.frames) glfwSetWindowShouldClose(w, GLFW_TRUE);
+    }
+    return 0;
+}
+
+void finish_frame(GLFWwindow* window, bool take, const std::filesystem::path& screenshot, int frames, int frame, int& screenshots,
+                  std::string& status, int width, int height, bool with_ui) {
     auto draw_ui = [&] {
         ImGui::Render();
         glBindFramebuffer(GL_FRAMEBUFFER, 0);

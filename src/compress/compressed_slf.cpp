@@ -147,4 +147,10 @@ void CompressedSlf::validate(const std::string& where) const {
     }
 }
 
+int full_mip_chain(int width, int height) {
+    int levels = 1;
+    while (width > 1 || height > 1) width = (width + 1) / 2, height = (height + 1) / 2, ++levels;
+    return levels;
+}
+
 }  // namespace slf

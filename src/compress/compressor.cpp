@@ -53,9 +53,10 @@ void check_fit_size(std::size_t valid, std::size_t held_texels, const DirectionS
     const std::size_t dims = fitted_values(map);
     const std::size_t default_dims = fitted_values(DirectionSet::parabolic(CompressOptions{}.map_side));
     if (dims > default_dims && dims > valid)
-        throw Error("--map-side", fmt::format("a parabolic map with at most as many fitted values per texel as the input has "
-                                              "valid texels ({}), or the default --map-side {}",
-                                              valid, CompressOptions{}.map_side),
+        throw Error("--map-side",
+                    fmt::format("a parabolic map with at most as many fitted values per texel as the input has "
+                                "valid texels ({}), or the default --map-side {}",
+                                valid, CompressOptions{}.map_side),
                     fmt::format("--map-side {}: {} values per texel", options.map_side, dims));
     const double threads = static_cast<double>(std::max(1, hardware_threads()));
     const double C = options.method == CompressionMethod::Pca ? 1.0 : options.fit.clusters;
@@ -253,8 +254,7 @@ void check_compress_options(const CompressOptions& options) {
 void split_columns(const DirectionSet& target, std::vector<std::uint32_t>& columns, std::vector<std::uint32_t>& rim) {
     const std::size_t D = target.size();
     for (std::size_t d = 0; d < D; ++d)
-        for (std::uint32_t c = 0; c < 3; ++c)
-            (target.in_domain(d) ? columns : rim).push_back(static_cast<std::uint32_t>(d * 3 + c));
+        for (std::uint32_t c = 0; c < 3; ++c) (target.in_domain(d) ? columns : rim).push_back(static_cast<std::uint32_t>(d * 3 + c));
 }
 
 // The fit's data: the valid texels `rows` in the fit's columns, of which this process holds
@@ -269,7 +269,8 @@ FitData fit_data_of(const Source& src, const SurfaceLightField* slf, std::size_t
     data.columns = columns;
     data.rows = rows;
     {
-        const std::uint64_t t_begin = data.base, t_end = data.base + static_cast<std::uint64_t>(held_rows(src)) * static_cast<std::uint64_t>(W);
+        const std::uint64_t t_begin = data.base,
+                            t_end = data.base + static_cast<std::uint64_t>(held_rows(src)) * static_cast<std::uint64_t>(W);
         data.held_begin = static_cast<std::size_t>(std::lower_bound(rows.begin(), rows.end(), t_begin) - rows.begin());
         data.held_end = static_cast<std::size_t>(std::lower_bound(rows.begin(), rows.end(), t_end) - rows.begin());
         if (data.held_begin == 0 && data.held_end == rows.size()) data.held_end = SIZE_MAX;
@@ -280,7 +281,8 @@ FitData fit_data_of(const Source& src, const SurfaceLightField* slf, std::size_t
 // The fit's options: options.fit with the method's clusters and components, and the warm start's
 // cluster per row of the fit (from initial_cluster, per texel of the W x H atlas).
 FitOptions fit_options_of(const CompressOptions& options, const FitData& data, int W, int H) {
-    SLF_CHECK(options.fit.initial_assignment.empty(), "compress: CompressOptions::fit.initial_assignment is set (the warm start is initial_cluster)");
+    SLF_CHECK(options.fit.initial_assignment.empty(),
+              "compress: CompressOptions::fit.initial_assignment is set (the warm start is initial_cluster)");
     FitOptions fo = options.fit;
     fo.clusters = options.method == CompressionMethod::Pca ? 1 : options.fit.clusters;
     fo.components = options.method == CompressionMethod::Vq ? 0 : options.fit.components;
@@ -300,12 +302,11 @@ FitResult run_fit(const FitData& data, const FitOptions& fo, CompressionMethod m
     const std::string method_name = to_string(method);
     const auto t0 = std::chrono::steady_clock::now();
     FitResult fit = fit_local_pca(data, fo, [&](const IterationReport& r) {
-        progress_message(fmt::format("{} {}x{} {} {}: relative RMS {:.6f}, {} texels moved{}, {:.2f} s{}",
-                                     method_name, fo.clusters, fo.components,
-                                     r.iteration < 0 ? "warm-start iteration" : "iteration", std::abs(r.iteration),
+        progress_message(fmt::format("{} {}x{} {} {}: relative RMS {:.6f}, {} texels moved{}, {:.2f} s{}", method_name, fo.clusters,
+                                     fo.components, r.iteration < 0 ? "warm-start iteration" : "iteration", std::abs(r.iteration),
                                      r.relative_rms, r.moved,
-                                     r.reseeded ? fmt::format(", {} clusters re-seeded", r.reseeded) : std::string(),
-                                     r.seconds, r.accepted ? "" : " (error rose: discarded, stopping)"));
+                                     r.reseeded ? fmt::format(", {} clusters re-seeded", r.reseeded) : std::string(), r.seconds,
+                                     r.accepted ? "" : " (error rose: discarded, stopping)"));
         if (on_iteration) on_iteration(r);
         fault_point("compress-iteration");  // the kill/resume tests (the checkpoint is written)
     });
@@ -393,8 +394,8 @@ void fill_rim(CompressedSlf& out, const FitData& data, const FitResult& fit, con
             Eigen::MatrixXd beta = g.ldlt().solve(rhs);  // Kp x rim
             for (std::size_t j = 0; j < R; ++j)
                 for (std::size_t k = 0; k < Kp; ++k)
-                    out.layer(static_cast<int>(c), static_cast<int>(k))[rim[j]] =
-                        static_cast<float>(beta(Eigen::Index(k), Eigen::Index(j)));
+                    out.layer(static_cast<int>(c),
+                              static_cast<int>(k))[rim[j]] = static_cast<float>(beta(Eigen::Index(k), Eigen::Index(j)));
         }
     });
 }
@@ -476,7 +477,8 @@ std::vector<const float*> fine_rows_with_halo(const LevelChain& chain, int l, st
         const auto got = dist::exchange(to_rank);
         for (const auto& part : got)
             if (!part.empty()) {
-                SLF_CHECK(part.size() == row_values * sizeof(float) && me.end < fh, "level {}: a halo row of {} bytes", l - 1, part.size());
+                SLF_CHECK(part.size() == row_values * sizeof(float) && me.end < fh, "level {}: a halo row of {} bytes", l - 1,
+                          part.size());
                 halo.resize(row_values);
                 std::memcpy(halo.data(), part.data(), part.size());
                 fine_row[static_cast<std::size_t>(me.end)] = halo.data();
@@ -508,9 +510,10 @@ Assignment assign_level(const SurfaceLightField& coarse, RowSpan mine, int cw, c
     const int K = model.components;
     const std::size_t n_level = level_rows.size();
     const auto row_at = [&](int y) {
-        return static_cast<std::size_t>(std::lower_bound(level_rows.begin(), level_rows.end(),
-                                                         static_cast<std::uint32_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(cw))) -
-                                        level_rows.begin());
+        return static_cast<std::size_t>(
+            std::lower_bound(level_rows.begin(), level_rows.end(),
+                             static_cast<std::uint32_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(cw))) -
+            level_rows.begin());
     };
     std::vector<RowRange> segment(static_cast<std::size_t>(ranks));
     for (int r = 0; r < ranks; ++r) {
@@ -537,7 +540,8 @@ Assignment assign_level(const SurfaceLightField& coarse, RowSpan mine, int cw, c
     };
     // The rest of this process's last block: [tail_begin, mine_rows.end), of which rows from
     // own.end on come from other ranks.
-    const std::size_t full_end = mine_rows.size() > 0 ? mine_rows.begin + (std::min(own.end, mine_rows.end) - mine_rows.begin) / B * B : 0;
+    const std::size_t full_end = mine_rows.size() > 0 ? mine_rows.begin + (std::min(own.end, mine_rows.end) - mine_rows.begin) / B * B
+                                                      : 0;
     std::vector<float> tail(mine_rows.size() > 0 ? (mine_rows.end - full_end) * dims : 0);
     if (mine_rows.size() > 0) pack(full_end, std::min(own.end, mine_rows.end), tail.data());
     if (dist::world().distributed()) {
@@ -746,12 +750,6 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
 }
 
 }  // namespace
-
-int full_mip_chain(int width, int height) {
-    int levels = 1;
-    while (width > 1 || height > 1) width = (width + 1) / 2, height = (height + 1) / 2, ++levels;
-    return levels;
-}
 
 SurfaceLightField downsample_level(const SurfaceLightField& fine, const std::vector<std::uint32_t>& fine_count,
                                    std::vector<std::uint32_t>& coarse_count) {

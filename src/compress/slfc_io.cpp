@@ -20,7 +20,6 @@
 #include <algorithm>
 #include <cmath>
 
-
 namespace slf {
 
 namespace fs = std::filesystem;
@@ -57,7 +56,9 @@ struct Fnv1a64 {
         for (std::size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 0x100000001b3ull;
     }
     template <class T>
-    void add(const std::vector<T>& v) { add(v.data(), v.size() * sizeof(T)); }
+    void add(const std::vector<T>& v) {
+        add(v.data(), v.size() * sizeof(T));
+    }
 };
 
 std::string payload_checksum(const CompressedSlf& s) {
@@ -82,14 +83,15 @@ const T& require_attr(const fs::path& path, const Imf::Header& h, const char* na
     return *a;
 }
 
-void require_channel(const fs::path& path, const Imf::Header& h, const std::string& part, const std::string& name,
-                     Imf::PixelType type) {
+void require_channel(const fs::path& path, const Imf::Header& h, const std::string& part, const std::string& name, Imf::PixelType type) {
     const Imf::Channel* ch = h.channels().findChannel(name);
     const char* tn = type == Imf::UINT ? "UINT" : type == Imf::HALF ? "HALF" : "FLOAT";
     if (!ch) throw Error(path.string(), fmt::format("channel {} ({}) in part {}", name, tn, part), "no such channel");
     if (ch->type != type)
         throw Error(path.string(), fmt::format("channel {}.{} of type {}", part, name, tn),
-                    ch->type == Imf::UINT ? "UINT" : ch->type == Imf::HALF ? "HALF" : "FLOAT");
+                    ch->type == Imf::UINT   ? "UINT"
+                    : ch->type == Imf::HALF ? "HALF"
+                                            : "FLOAT");
     if (ch->xSampling != 1 || ch->ySampling != 1)
         throw Error(path.string(), fmt::format("full-resolution channel {}.{}", part, name), "subsampled");
 }
@@ -179,10 +181,10 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
         if (ranged) {
             Imf::OutputPart part(out, part_index++);
             Imf::FrameBuffer fb;
-            fb.insert("lo", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(s.range_lo.data())),
-                                       sizeof(float), sizeof(float) * static_cast<std::size_t>(K)));
-            fb.insert("hi", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(s.range_hi.data())),
-                                       sizeof(float), sizeof(float) * static_cast<std::size_t>(K)));
+            fb.insert("lo", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(s.range_lo.data())), sizeof(float),
+                                       sizeof(float) * static_cast<std::size_t>(K)));
+            fb.insert("hi", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(const_cast<float*>(s.range_hi.data())), sizeof(float),
+                                       sizeof(float) * static_cast<std::size_t>(K)));
             part.setFrameBuffer(fb);
             part.writePixels(s.clusters);
         }
@@ -195,8 +197,8 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
             Imf::FrameBuffer fb;
             fb.insert("cluster", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(const_cast<std::uint32_t*>(lv.cluster.data())),
                                             sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
-            fb.insert("valid", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(valid.data()), sizeof(std::uint32_t),
-                                          sizeof(std::uint32_t) * w));
+            fb.insert("valid",
+                      Imf::Slice(Imf::UINT, reinterpret_cast<char*>(valid.data()), sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
             const std::size_t Ks = static_cast<std::size_t>(K);
             for (int k = 0; k < K; ++k) {
                 if (wtype == Imf::UINT)
@@ -236,8 +238,8 @@ CompressedSlf read_slfc(const fs::path& path) {
         out.method = parse_compression_method(require_attr<Imf::StringAttribute>(path, h0, kAttrMethod, kBasesPart).value(), where);
         out.clusters = require_attr<Imf::IntAttribute>(path, h0, kAttrClusters, kBasesPart).value();
         out.components = require_attr<Imf::IntAttribute>(path, h0, kAttrComponents, kBasesPart).value();
-        const DirectionSet dirs =
-            DirectionSet::parse(require_attr<Imf::StringAttribute>(path, h0, kAttrDirectionSet, kBasesPart).value(), where);
+        const DirectionSet dirs = DirectionSet::parse(require_attr<Imf::StringAttribute>(path, h0, kAttrDirectionSet, kBasesPart).value(),
+                                                      where);
         if (dirs.kind() != DirectionSetKind::Parabolic || dirs.parameter() < 1 || dirs.parameter() > 64)
             throw Error(where, fmt::format("{} parabolic:N with N from 1 to 64", kAttrDirectionSet), dirs.name());
         out.map_side = dirs.parameter();
@@ -265,11 +267,7 @@ CompressedSlf read_slfc(const fs::path& path) {
             throw Error(where, fmt::format("{} of 1 to {} texels a side", kAttrAtlasSize, kMaxAtlasSide),
                         fmt::format("{} x {}", atlas.x, atlas.y));
         out.atlas_width = atlas.x, out.atlas_height = atlas.y;
-        const int chain = [&] {
-            int w = atlas.x, h = atlas.y, n = 1;
-            while (w > 1 || h > 1) w = (w + 1) / 2, h = (h + 1) / 2, ++n;
-            return n;
-        }();
+        const int chain = full_mip_chain(atlas.x, atlas.y);
         if (level_count < 1 || level_count > chain)
             throw Error(where, fmt::format("{} from 1 to {} for a {} x {} atlas", kAttrLevels, chain, atlas.x, atlas.y),
                         std::to_string(level_count));
@@ -285,7 +283,8 @@ CompressedSlf read_slfc(const fs::path& path) {
         {
             int w = atlas.x, h = atlas.y;
             for (int l = 0; l < level_count; ++l) {
-                bytes += static_cast<std::uint64_t>(w) * h * (4 + 1 + 2 * static_cast<std::uint64_t>(K) + 4 * static_cast<std::uint64_t>(K));
+                bytes += static_cast<std::uint64_t>(w) * h *
+                         (4 + 1 + 2 * static_cast<std::uint64_t>(K) + 4 * static_cast<std::uint64_t>(K));
                 w = (w + 1) / 2, h = (h + 1) / 2;
             }
         }
@@ -357,8 +356,8 @@ CompressedSlf read_slfc(const fs::path& path) {
             Imf::FrameBuffer fb;
             fb.insert("cluster", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(lv.cluster.data()), sizeof(std::uint32_t),
                                             sizeof(std::uint32_t) * ws));
-            fb.insert("valid", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(valid.data()), sizeof(std::uint32_t),
-                                          sizeof(std::uint32_t) * ws));
+            fb.insert("valid",
+                      Imf::Slice(Imf::UINT, reinterpret_cast<char*>(valid.data()), sizeof(std::uint32_t), sizeof(std::uint32_t) * ws));
             for (int k = 0; k < K; ++k) {
                 if (wtype == Imf::UINT)
                     fb.insert(weight_channel(k), Imf::Slice(Imf::UINT, reinterpret_cast<char*>(codes.data() + k),
@@ -378,8 +377,9 @@ CompressedSlf read_slfc(const fs::path& path) {
             }
             for (std::size_t i = 0; i < codes.size(); ++i) {
                 if (codes[i] > max_code)
-                    throw Error(where, fmt::format("{} weight codes of at most {} in {}", to_string(out.encoding), max_code,
-                                                   level_part_name(static_cast<std::size_t>(l))),
+                    throw Error(where,
+                                fmt::format("{} weight codes of at most {} in {}", to_string(out.encoding), max_code,
+                                            level_part_name(static_cast<std::size_t>(l))),
                                 std::to_string(codes[i]));
                 lv.weights[i] = static_cast<std::uint16_t>(codes[i]);
             }

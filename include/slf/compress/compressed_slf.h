@@ -60,9 +60,7 @@ struct CompressedSlf {
     const float* layer(int c, int k) const {  // k = 0: mean
         return bases.data() + (static_cast<std::size_t>(c) * (components + 1) + k) * direction_count() * 3;
     }
-    float* layer(int c, int k) {
-        return bases.data() + (static_cast<std::size_t>(c) * (components + 1) + k) * direction_count() * 3;
-    }
+    float* layer(int c, int k) { return bases.data() + (static_cast<std::size_t>(c) * (components + 1) + k) * direction_count() * 3; }
 
     float weight(const CompressedLevel& level, std::size_t t, int k) const;
     // Writes the D * 3 reconstructed values of texel t of `level` to out.
@@ -82,5 +80,9 @@ struct CompressedSlf {
 // Encoding and decoding one weight.
 std::uint16_t encode_weight(float w, WeightEncoding e, float lo, float hi);
 float decode_weight(std::uint16_t code, WeightEncoding e, float lo, float hi);
+
+// Number of levels of the full mip chain of a width x height atlas: down to 1 x 1, each level
+// (w + 1) / 2 x (h + 1) / 2 of the one before.
+int full_mip_chain(int width, int height);
 
 }  // namespace slf

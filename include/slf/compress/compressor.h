@@ -23,9 +23,9 @@ namespace slf {
 struct CompressOptions {
     CompressionMethod method = CompressionMethod::LocalPca;
     WeightEncoding encoding = WeightEncoding::Half;
-    int map_side = 8;       // the data is resampled to parabolic:map_side if needed
-    int levels = 0;         // spatial mip levels; 0: down to 1 x 1
-    int gutter_rings = 2;   // rings of dilation per level (0: none)
+    int map_side = 8;      // the data is resampled to parabolic:map_side if needed
+    int levels = 0;        // spatial mip levels; 0: down to 1 x 1
+    int gutter_rings = 2;  // rings of dilation per level (0: none)
     // The fit (see FitOptions): clusters (forced to 1 for Pca), components (forced to 0 for Vq),
     // seed, iterations, tolerance, the schedule, the MPI shard size and the checkpoint. Its
     // initial_assignment stays empty: compress sets it from initial_cluster.
@@ -59,8 +59,8 @@ struct CompressOptions {
 
 struct CompressStats {
     double seconds_total = 0, seconds_resample = 0, seconds_fit = 0, seconds_levels = 0, seconds_quantise = 0;
-    double seconds_prepare = 0;  // validity/finiteness checks and the fit's row list
-    double seconds_rim = 0;      // least-squares rim fill of the bases
+    double seconds_prepare = 0;                          // validity/finiteness checks and the fit's row list
+    double seconds_rim = 0;                              // least-squares rim fill of the bases
     std::vector<IterationReport> iterations;             // on all valid texels
     std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsamples
     std::vector<StageReport> stages;                     // the fit's schedule (FitResult::stages)
@@ -78,8 +78,7 @@ struct CompressResult {
 
 // Throws slf::Error for bad options against the data (clusters > valid texels, components > D,
 // non-finite values, no valid texel). Reports each iteration with progress_message().
-CompressResult compress(const SurfaceLightField& slf, const CompressOptions& options,
-                        const IterationCallback& on_iteration = {});
+CompressResult compress(const SurfaceLightField& slf, const CompressOptions& options, const IterationCallback& on_iteration = {});
 
 // compress() for the processes of an mpirun job (dist::world()) that each hold only a band of
 // the SLF's rows: compress_band_rows gives a process the rows [first, last) to read (from the
@@ -91,9 +90,6 @@ std::pair<int, int> compress_band_rows(const std::vector<std::uint8_t>& atlas_ma
                                        const CompressOptions& options);
 CompressResult compress_band(const SlfBand& band, const std::string& where, const CompressOptions& options,
                              const IterationCallback& on_iteration = {});
-
-// Number of levels of the full chain for an atlas: down to 1 x 1.
-int full_mip_chain(int width, int height);
 
 // Level l + 1 of raw data from level l: values averaged over valid level-0 texels, `count` the
 // number of valid level-0 texels under each texel (updated to the coarse level's counts).
