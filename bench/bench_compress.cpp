@@ -113,9 +113,15 @@ LocalPcaModel model_of(const CompressedSlf& c, const std::vector<std::uint32_t>&
 nlohmann::json iterations_json(const std::vector<IterationReport>& its) {
     nlohmann::json a = nlohmann::json::array();
     for (const auto& it : its)
-        a.push_back({{"stage", it.stage}, {"rows", it.rows}, {"iteration", it.iteration}, {"relative_rms", it.relative_rms},
-                     {"moved", it.moved}, {"seconds", it.seconds}, {"seconds_fit", it.seconds_fit},
-                     {"seconds_assign", it.seconds_assign}, {"accepted", it.accepted}});
+        a.push_back({{"stage", it.stage},
+                     {"rows", it.rows},
+                     {"iteration", it.iteration},
+                     {"relative_rms", it.relative_rms},
+                     {"moved", it.moved},
+                     {"seconds", it.seconds},
+                     {"seconds_fit", it.seconds_fit},
+                     {"seconds_assign", it.seconds_assign},
+                     {"accepted", it.accepted}});
     return a;
 }
 
@@ -249,8 +255,8 @@ ScheduleRuns run_schedule(const SurfaceLightField& slf, const fs::path& work, co
 // The default schedule against the same with the reduced stage's reassignment among all clusters
 // (no candidates: the exhaustive SGEMM) and against the reference schedule (previous_schedule),
 // each over the same seeds, on the same data.
-nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work, const std::string& name, int seeds,
-                              double read_seconds, CompressResult* keep = nullptr) {
+nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work, const std::string& name, int seeds, double read_seconds,
+                              CompressResult* keep = nullptr) {
     ScheduleRuns now = run_schedule(slf, work, name, CompressOptions{}, seeds, read_seconds);
     CompressOptions exhaustive;
     exhaustive.fit.candidates = 0;
@@ -261,15 +267,18 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
     // Paired by seed (see kPaperSeeds): the geometric mean of the per-seed ratios and the
     // standard error of its logarithm.
     std::vector<double> per_seed, log_ratio;
-    for (std::size_t i = 0; i < now.rms.size(); ++i) per_seed.push_back(now.rms[i] / before.rms[i]), log_ratio.push_back(std::log(per_seed.back()));
+    for (std::size_t i = 0; i < now.rms.size(); ++i)
+        per_seed.push_back(now.rms[i] / before.rms[i]), log_ratio.push_back(std::log(per_seed.back()));
     double mean_log = 0, var_log = 0;
     for (double v : log_ratio) mean_log += v / static_cast<double>(log_ratio.size());
-    for (double v : log_ratio) var_log += (v - mean_log) * (v - mean_log) / std::max<double>(1.0, static_cast<double>(log_ratio.size()) - 1);
+    for (double v : log_ratio)
+        var_log += (v - mean_log) * (v - mean_log) / std::max<double>(1.0, static_cast<double>(log_ratio.size()) - 1);
     const double rms_ratio = std::exp(mean_log);
     const double rms_ratio_se = std::sqrt(var_log / static_cast<double>(log_ratio.size()));
     const double rms_ratio_of_medians = rms_now / rms_before;
     // The exhaustive ablation over its seeds, against the default schedule's same seeds.
-    const double rms_now_ablation_seeds = bench::median(std::vector<double>(now.rms.begin(), now.rms.begin() + static_cast<std::ptrdiff_t>(full_dims.rms.size())));
+    const double rms_now_ablation_seeds = bench::median(
+        std::vector<double>(now.rms.begin(), now.rms.begin() + static_cast<std::ptrdiff_t>(full_dims.rms.size())));
     const int candidates = CompressOptions{}.fit.candidates;
     const double gflop = run_gflop(now.first.result.stats, now.first.result.compressed, candidates);
     nlohmann::json breakdown = stats_json(now.first.result.stats, now.first.result.compressed, candidates);
@@ -319,11 +328,12 @@ nlohmann::json schedules_json(const SurfaceLightField& slf, const fs::path& work
         j["end_to_end_seconds_median_seeds_1_3"] = first3(now.totals);
     }
     if (keep) *keep = std::move(now.first.result);
-    std::printf("%s: medians over %d seeds: %.1f s end to end, relative RMS %.5f; reduced stage among all clusters %.1f s, %.5f "
-                "(%zu seeds); previous schedule %.1f s, %.5f (per-seed ratios: geometric mean %.4f, log standard error %.4f; "
-                "ratio of medians %.4f)\n",
-                name.c_str(), seeds, t_now, rms_now, t_full, rms_full, full_dims.rms.size(), t_before, rms_before, rms_ratio,
-                rms_ratio_se, rms_ratio_of_medians);
+    std::printf(
+        "%s: medians over %d seeds: %.1f s end to end, relative RMS %.5f; reduced stage among all clusters %.1f s, %.5f "
+        "(%zu seeds); previous schedule %.1f s, %.5f (per-seed ratios: geometric mean %.4f, log standard error %.4f; "
+        "ratio of medians %.4f)\n",
+        name.c_str(), seeds, t_now, rms_now, t_full, rms_full, full_dims.rms.size(), t_before, rms_before, rms_ratio, rms_ratio_se,
+        rms_ratio_of_medians);
     std::fflush(stdout);
     return j;
 }
@@ -384,9 +394,9 @@ nlohmann::json pass_vs_sgemm(const SurfaceLightField& slf, const CompressedSlf& 
             c.resize(kAssignBlockRows * N);
             for (std::size_t b = b0; b < b1; ++b) {
                 const std::size_t r0 = b * kAssignBlockRows, nb = std::min(n, r0 + kAssignBlockRows) - r0;
-                cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(nb), static_cast<int>(N),
-                            static_cast<int>(D), 1.0f, x.data() + r0 * D, static_cast<int>(D), m.data(), static_cast<int>(N), 0.0f,
-                            c.data(), static_cast<int>(N));
+                cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(nb), static_cast<int>(N), static_cast<int>(D),
+                            1.0f, x.data() + r0 * D, static_cast<int>(D), m.data(), static_cast<int>(N), 0.0f, c.data(),
+                            static_cast<int>(N));
             }
         });
     };
@@ -396,8 +406,10 @@ nlohmann::json pass_vs_sgemm(const SurfaceLightField& slf, const CompressedSlf& 
         for (int i = 0; i < kPassRepeats; ++i) t.push_back(bench::time_seconds(f));
         return bench::median(t);
     };
-    nlohmann::json j = {{"shape", fmt::format("{} x {} times {} x {}", n, D, D, N)}, {"gflop", gflop},
-                        {"repeats", kPassRepeats}, {"statistic", "median"}};
+    nlohmann::json j = {{"shape", fmt::format("{} x {} times {} x {}", n, D, D, N)},
+                        {"gflop", gflop},
+                        {"repeats", kPassRepeats},
+                        {"statistic", "median"}};
     Assignment a;
     for (int threads : {2, 1}) {
         ThreadLimit limit(threads);
@@ -414,8 +426,8 @@ nlohmann::json pass_vs_sgemm(const SurfaceLightField& slf, const CompressedSlf& 
     {
         std::vector<float> c(n * N);
         auto whole = [&] {
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(n), static_cast<int>(N), static_cast<int>(D),
-                        1.0f, x.data(), static_cast<int>(D), m.data(), static_cast<int>(N), 0.0f, c.data(), static_cast<int>(N));
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(n), static_cast<int>(N), static_cast<int>(D), 1.0f,
+                        x.data(), static_cast<int>(D), m.data(), static_cast<int>(N), 0.0f, c.data(), static_cast<int>(N));
         };
         openblas_set_num_threads(2);
         const double w2 = repeat(whole);
@@ -426,9 +438,8 @@ nlohmann::json pass_vs_sgemm(const SurfaceLightField& slf, const CompressedSlf& 
     }
     j["target_ratio_at_most"] = 2;
     j["met"] = j["ratio_pass_over_blocked_sgemm_2_threads"].get<double>() <= 2;
-    std::printf("reassignment pass %.3f s vs blocked sgemm %.3f s (%.0f GFLOP/s), 2 threads\n",
-                j["pass_seconds_2_threads"].get<double>(), j["blocked_sgemm_seconds_2_threads"].get<double>(),
-                j["blocked_sgemm_gflops_2_threads"].get<double>());
+    std::printf("reassignment pass %.3f s vs blocked sgemm %.3f s (%.0f GFLOP/s), 2 threads\n", j["pass_seconds_2_threads"].get<double>(),
+                j["blocked_sgemm_seconds_2_threads"].get<double>(), j["blocked_sgemm_gflops_2_threads"].get<double>());
     std::fflush(stdout);
     return j;
 }
@@ -440,8 +451,8 @@ int main(int argc, char** argv) {
     const int side = std::getenv("SLF_BENCH_SIZE") ? std::atoi(std::getenv("SLF_BENCH_SIZE")) : 1024;
     const bool quick = std::getenv("SLF_BENCH_QUICK") != nullptr;
     const fs::path cache_dir = (args.out.has_parent_path() ? args.out.parent_path() : fs::path(".")) / "cache";
-    nlohmann::json out = {{"machine", bench::machine_json()}, {"bench", "compress"}, {"threads", 2},
-                          {"load_average_start", load_average()}};
+    nlohmann::json out = {
+        {"machine", bench::machine_json()}, {"bench", "compress"}, {"threads", 2}, {"load_average_start", load_average()}};
     ThreadLimit two(2);
 
     // --- paper scale, synthetic SLF ----------------------------------------------------------
@@ -473,12 +484,11 @@ int main(int argc, char** argv) {
         const double gflop = out["paper_scale"]["gflop_seed_1"].get<double>();
         const double rate = out["reassignment_vs_sgemm"]["blocked_sgemm_gflops_2_threads"].get<double>();
         const double fit = paper.stats.seconds_fit;
-        out["paper_scale"]["sgemm_bound"] = {
-            {"gflop", gflop},
-            {"blocked_sgemm_gflops_2_threads", rate},
-            {"seconds_at_sgemm_rate", gflop / rate},
-            {"seconds_fit_and_levels", fit + paper.stats.seconds_levels},
-            {"fraction_of_sgemm_rate", (gflop / rate) / (fit + paper.stats.seconds_levels)}};
+        out["paper_scale"]["sgemm_bound"] = {{"gflop", gflop},
+                                             {"blocked_sgemm_gflops_2_threads", rate},
+                                             {"seconds_at_sgemm_rate", gflop / rate},
+                                             {"seconds_fit_and_levels", fit + paper.stats.seconds_levels},
+                                             {"fraction_of_sgemm_rate", (gflop / rate) / (fit + paper.stats.seconds_levels)}};
     }
 
     // --- thread speed-up of the whole compression ------------------------------------------------
@@ -490,7 +500,9 @@ int main(int argc, char** argv) {
             t1 = bench::time_seconds([&] { one = compress(slf, CompressOptions{}); });
         }
         t2 = bench::time_seconds([&] { paper = compress(slf, CompressOptions{}); });
-        out["thread_speedup"] = {{"compress_seconds_1_thread", t1}, {"compress_seconds_2_threads", t2}, {"speedup", t1 / t2},
+        out["thread_speedup"] = {{"compress_seconds_1_thread", t1},
+                                 {"compress_seconds_2_threads", t2},
+                                 {"speedup", t1 / t2},
                                  {"identical_results", one.compressed.bases == paper.compressed.bases &&
                                                            one.compressed.levels[0].cluster == paper.compressed.levels[0].cluster &&
                                                            one.compressed.levels[0].weights == paper.compressed.levels[0].weights}};

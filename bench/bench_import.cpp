@@ -44,8 +44,13 @@ double median(std::vector<double> v) {
 
 // A .glb being assembled: one binary chunk, float / uint32 accessors.
 struct Glb {
-    json root = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", json::array({{{"nodes", json::array()}}})},
-                 {"nodes", json::array()}, {"meshes", json::array()}, {"accessors", json::array()}, {"bufferViews", json::array()}};
+    json root = {{"asset", {{"version", "2.0"}}},
+                 {"scene", 0},
+                 {"scenes", json::array({{{"nodes", json::array()}}})},
+                 {"nodes", json::array()},
+                 {"meshes", json::array()},
+                 {"accessors", json::array()},
+                 {"bufferViews", json::array()}};
     std::string bin;
 
     template <class T>
@@ -53,8 +58,10 @@ struct Glb {
         while (bin.size() % 4) bin += '\0';
         root["bufferViews"].push_back({{"buffer", 0}, {"byteOffset", bin.size()}, {"byteLength", v.size() * sizeof(T)}});
         bin.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
-        json a = {{"bufferView", root["bufferViews"].size() - 1}, {"componentType", component_type},
-                  {"count", v.size() / std::size_t(comps)}, {"type", type}};
+        json a = {{"bufferView", root["bufferViews"].size() - 1},
+                  {"componentType", component_type},
+                  {"count", v.size() / std::size_t(comps)},
+                  {"type", type}};
         if (comps == 3) {
             json lo = json::array(), hi = json::array();
             for (int c = 0; c < 3; ++c) {
@@ -67,7 +74,8 @@ struct Glb {
         root["accessors"].push_back(a);
         return int(root["accessors"].size()) - 1;
     }
-    int mesh(const std::string& name, const std::vector<float>& pos, const std::vector<std::uint32_t>& idx, const std::vector<float>& uv1) {
+    int mesh(const std::string& name, const std::vector<float>& pos, const std::vector<std::uint32_t>& idx,
+             const std::vector<float>& uv1) {
         json prim = {{"attributes", {{"POSITION", accessor(pos, 3, 5126, "VEC3")}}}, {"indices", accessor(idx, 1, 5125, "SCALAR")}};
         if (!uv1.empty()) prim["attributes"]["TEXCOORD_1"] = accessor(uv1, 2, 5126, "VEC2");
         root["meshes"].push_back({{"name", name}, {"primitives", json::array({prim})}});
@@ -98,7 +106,8 @@ void terrain(int n, float size, std::vector<float>& pos, std::vector<std::uint32
         }
     const auto at = [&](int i, int j) { return std::uint32_t(i * (n + 1) + j); };
     for (int i = 0; i < n; ++i)
-        for (int j = 0; j < n; ++j) idx.insert(idx.end(), {at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i + 1, j)});
+        for (int j = 0; j < n; ++j)
+            idx.insert(idx.end(), {at(i, j), at(i, j + 1), at(i + 1, j + 1), at(i, j), at(i + 1, j + 1), at(i + 1, j)});
 }
 
 // A bumpy sphere of radius ~0.2 m: 2 (rings - 1) segments triangles, poles shared.
@@ -145,8 +154,8 @@ std::size_t write_unwrapped(const std::filesystem::path& path) {
         pebble(72, 70, k, pos, idx);  // 9 940 triangles
         triangles += idx.size() / 3;
         const std::string name = "pebble" + std::to_string(k);
-        g.root["nodes"].push_back({{"name", name}, {"mesh", g.mesh(name, pos, idx, {})},
-                                   {"translation", {0.5 * (k % 10), 0.2, 0.5 * (k / 10)}}});
+        g.root["nodes"].push_back(
+            {{"name", name}, {"mesh", g.mesh(name, pos, idx, {})}, {"translation", {0.5 * (k % 10), 0.2, 0.5 * (k / 10)}}});
         g.root["nodes"][0]["children"].push_back(g.root["nodes"].size() - 1);
     }
     g.write(path);
@@ -154,7 +163,7 @@ std::size_t write_unwrapped(const std::filesystem::path& path) {
 }
 
 json run_case(const std::string& name, const std::filesystem::path& glb, std::size_t triangles, const std::filesystem::path& work,
-             int repeats = kRepeats) {
+              int repeats = kRepeats) {
     std::vector<double> parse, total, read, lightmaps, write;
     ImportReport report;
     for (int r = 0; r < repeats; ++r) {

@@ -40,8 +40,8 @@ int main(int argc, char** argv) {
     const std::filesystem::path package = args.work / "room.slfscene";
     // Precomputed by the command (the render module's Camera and Material are not the scene
     // module's: one translation unit cannot hold both).
-    const std::string cmd = std::string(SLF_BINARY) + " -q precompute cushion-room --texel-density 24 --spp 4 -o '" +
-                            package.string() + "'";
+    const std::string cmd = std::string(SLF_BINARY) + " -q precompute cushion-room --texel-density 24 --spp 4 -o '" + package.string() +
+                            "'";
     double precompute_s = bench::time_seconds([&] {
         if (std::system(cmd.c_str()) != 0) {
             std::fprintf(stderr, "bench room: '%s' failed\n", cmd.c_str());
@@ -74,8 +74,10 @@ int main(int argc, char** argv) {
         slf_draws.push_back({gpu.back().get(), slf.back().get()});
         diffuse_draws.push_back({gpu.back().get(), diffuse.back().get()});
         slf_bytes += slf.back()->texture_bytes();
-        objects.push_back({{"name", m.objects[i].name}, {"atlas", m.objects[i].atlas_size},
-                           {"gpu_texture_bytes", slf.back()->texture_bytes()}, {"slfc_bytes", m.objects[i].slfc_bytes}});
+        objects.push_back({{"name", m.objects[i].name},
+                           {"atlas", m.objects[i].atlas_size},
+                           {"gpu_texture_bytes", slf.back()->texture_bytes()},
+                           {"slfc_bytes", m.objects[i].slfc_bytes}});
     }
     // The emitter, drawn in both variants.
     EmissiveMaterial light(m.lights.front().radiance);
@@ -109,9 +111,17 @@ int main(int argc, char** argv) {
                              {"package_bytes", package_bytes},
                              {"gpu_texture_bytes_total", slf_bytes},
                              {"objects", objects},
-                             {"frame", {{"size", "1920x1080"}, {"camera", c.name}, {"msaa", 1}, {"frames", kFrames},
-                                        {"slf_texel_trilinear_ms", s}, {"diffuse_trilinear_ms", d}, {"ratio", ratio}, {"pairs", kPairs},
-                                        {"ratios", ratios},
-                                        {"slf_fps", 1000.0 / s}, {"target_ratio", 1.5}}}});
+                             {"frame",
+                              {{"size", "1920x1080"},
+                               {"camera", c.name},
+                               {"msaa", 1},
+                               {"frames", kFrames},
+                               {"slf_texel_trilinear_ms", s},
+                               {"diffuse_trilinear_ms", d},
+                               {"ratio", ratio},
+                               {"pairs", kPairs},
+                               {"ratios", ratios},
+                               {"slf_fps", 1000.0 / s},
+                               {"target_ratio", 1.5}}}});
     return 0;
 }

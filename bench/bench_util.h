@@ -35,9 +35,7 @@ inline Args parse_args(int argc, char** argv) {
     return a;
 }
 
-inline double now_seconds() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+inline double now_seconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 // The median of repeated timings (the mean of the middle two for an even count; 0 when empty).
 inline double median(std::vector<double> v) {
@@ -73,7 +71,10 @@ inline nlohmann::json machine_json() {
     std::string cpu;
     std::ifstream in("/proc/cpuinfo");
     for (std::string line; std::getline(in, line);)
-        if (line.rfind("model name", 0) == 0) { cpu = line.substr(line.find(':') + 2); break; }
+        if (line.rfind("model name", 0) == 0) {
+            cpu = line.substr(line.find(':') + 2);
+            break;
+        }
     return {{"cpu", cpu}, {"threads", std::thread::hardware_concurrency()}, {"kernel", u.release}};
 }
 

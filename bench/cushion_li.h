@@ -47,12 +47,17 @@ inline ProjectedIncoming cushion_projected_li(const std::filesystem::path& cache
     const BasisSpec basis = BasisSpec::spherical_harmonics(kCushionLiShOrder);
     const DirectionSet incoming = DirectionSet::hemicube();
     fs::create_directories(cache_dir);
-    const std::string key = fmt::format("cushion-box_li_{}_from_{}_{}spp_{}_{}", side, bake_side, kCushionLiSpp,
-                                        incoming.name(), basis.name());
+    const std::string key = fmt::format("cushion-box_li_{}_from_{}_{}spp_{}_{}", side, bake_side, kCushionLiSpp, incoming.name(),
+                                        basis.name());
     const std::string file_key = portable_file_name(key);
     const fs::path stamp = cache_dir / (file_key + ".stamp"), cache = cache_dir / (file_key + ".proj");
-    info = {{"scene", "cushion-box"}, {"directions", incoming.name()}, {"basis", basis.name()}, {"atlas", side},
-            {"bake_side", bake_side}, {"spp", kCushionLiSpp}, {"cache", cache.string()},
+    info = {{"scene", "cushion-box"},
+            {"directions", incoming.name()},
+            {"basis", basis.name()},
+            {"atlas", side},
+            {"bake_side", bake_side},
+            {"spp", kCushionLiSpp},
+            {"cache", cache.string()},
             {"how", fmt::format("Li path-traced at {0}^2 x {1} directions, {2} spp, projected on {3}, upsampled to {4}^2 "
                                 "in the basis (bilinear over valid texels)",
                                 bake_side, incoming.size(), kCushionLiSpp, basis.name(), side)}};

@@ -51,7 +51,9 @@ Run run(const fs::path& work, int np, const std::string& args, bool parse_json) 
     const fs::path out = work / "stdout.json", traffic = work / "traffic.json";
     fs::remove(out), fs::remove(traffic);
     std::string cmd;
-    if (np > 0) cmd = "SLF_DIST_TRAFFIC='" + traffic.string() + "' '" + kMpirun + "' --oversubscribe --allow-run-as-root -np " + std::to_string(np) + " ";
+    if (np > 0)
+        cmd = "SLF_DIST_TRAFFIC='" + traffic.string() + "' '" + kMpirun + "' --oversubscribe --allow-run-as-root -np " +
+              std::to_string(np) + " ";
     cmd += "'" + kSlf + "' --quiet " + args + " > '" + out.string() + "'";
     Run r;
     int status = 0;
@@ -69,8 +71,7 @@ Run run(const fs::path& work, int np, const std::string& args, bool parse_json) 
 }
 
 double exchanged(const json& t) {
-    return t.value("broadcast_bytes", 0.0) + t.value("allgather_bytes", 0.0) + t.value("sum_bytes", 0.0) +
-           t.value("exchange_bytes", 0.0);
+    return t.value("broadcast_bytes", 0.0) + t.value("allgather_bytes", 0.0) + t.value("sum_bytes", 0.0) + t.value("exchange_bytes", 0.0);
 }
 
 // Median seconds of `repeats` runs of one-process-two-threads and two-ranks-one-thread.
@@ -133,7 +134,8 @@ int main(int argc, char** argv) {
     try {
         const std::string w = "'" + work.string() + "/";
         // --- bake: strong scaling --------------------------------------------------------------
-        const std::string bake = "bake incoming cushion-box --size 48 --directions hemicube:8 --spp 8 --tile 8 --no-checkpoint -o " + w + "li.exr'";
+        const std::string bake = "bake incoming cushion-box --size 48 --directions hemicube:8 --spp 8 --tile 8 --no-checkpoint -o " + w +
+                                 "li.exr'";
         Run a, b;
         out["bake_strong"] = strong(work, bake, repeats, &a, &b);
         out["bake_strong"]["tiles"] = 36;
@@ -174,8 +176,9 @@ int main(int argc, char** argv) {
         }
         out["bake_weak"] = {{"runs", weak},
                             {"repeats", weak_repeats},
-                            {"note", "one thread per rank on 2 shared cores: 3 ranks oversubscribe the machine, so "
-                                     "efficiency at 3 ranks is at most 2/3 here, and any other load lowers it further"}};
+                            {"note",
+                             "one thread per rank on 2 shared cores: 3 ranks oversubscribe the machine, so "
+                             "efficiency at 3 ranks is at most 2/3 here, and any other load lowers it further"}};
 
         // --- compression: bytes per iteration, by difference ------------------------------------
         json traffic = json::array();
@@ -186,8 +189,9 @@ int main(int argc, char** argv) {
             std::size_t valid = 0;
             for (int k = 0; k < 2; ++k) {
                 const int its = k == 0 ? 2 : 4;
-                const Run r = run(work, 2, "compress " + w + "small.exr' --clusters 128 --components 4 --tolerance 0 --iterations " +
-                                               std::to_string(its) + " --no-checkpoint --threads 1 --json -o " + w + "small.slfc'",
+                const Run r = run(work, 2,
+                                  "compress " + w + "small.exr' --clusters 128 --components 4 --tolerance 0 --iterations " +
+                                      std::to_string(its) + " --no-checkpoint --threads 1 --json -o " + w + "small.slfc'",
                                   true);
                 bytes[k] = exchanged(r.traffic);
                 valid = r.out.at("valid_texels").get<std::size_t>();
@@ -196,25 +200,31 @@ int main(int argc, char** argv) {
             const double per_iteration = (bytes[1] - bytes[0]) / 2;
             rows_at.push_back(double(valid));
             bytes_at.push_back(per_iteration);
-            traffic.push_back({{"atlas_side", s}, {"valid_rows", valid}, {"bytes_2_iterations", bytes[0]},
-                               {"bytes_4_iterations", bytes[1]}, {"bytes_per_iteration", per_iteration}});
+            traffic.push_back({{"atlas_side", s},
+                               {"valid_rows", valid},
+                               {"bytes_2_iterations", bytes[0]},
+                               {"bytes_4_iterations", bytes[1]},
+                               {"bytes_per_iteration", per_iteration}});
         }
         const double per_row = (bytes_at[1] - bytes_at[0]) / (rows_at[1] - rows_at[0]);
         const double per_job = bytes_at[0] - per_row * rows_at[0];
         out["compress_traffic"] = {{"runs", traffic},
-                                   {"what", "dist layer payload (broadcast + allgather + sums and maxima), 2 ranks, "
-                                            "difference of 4 and 2 iterations / 2"},
+                                   {"what",
+                                    "dist layer payload (broadcast + allgather + sums and maxima), 2 ranks, "
+                                    "difference of 4 and 2 iterations / 2"},
                                    {"bytes_per_row_per_iteration", per_row},
                                    {"bytes_per_iteration_fixed", per_job},
                                    {"expected_per_row", "8 / 256 = 0.03125 (one double per 256-row block: its error)"},
-                                   {"expected_fixed", "C (2 + D + D (D + 1) / 2) x 8 statistics + C K D x 4 bases + 8 "
-                                                      "(moved rows): 13.02 MB at C = 128, K = 4 and the D = 156 fitted "
-                                                      "values of parabolic:8 (52 in-disk directions) measured here; 19.56 MB "
-                                                      "at D = 192 (64 directions, the model's target)"}};
+                                   {"expected_fixed",
+                                    "C (2 + D + D (D + 1) / 2) x 8 statistics + C K D x 4 bases + 8 "
+                                    "(moved rows): 13.02 MB at C = 128, K = 4 and the D = 156 fitted "
+                                    "values of parabolic:8 (52 in-disk directions) measured here; 19.56 MB "
+                                    "at D = 192 (64 directions, the model's target)"}};
 
         // --- compression: strong scaling at paper scale ------------------------------------------
         run(work, 0, "synth --size " + std::to_string(side) + " --directions parabolic:8 -o " + w + "paper.exr'", false);
-        const std::string cmp = "compress " + w + "paper.exr' --clusters 128 --components 4 --no-checkpoint --json -o " + w + "paper.slfc'";
+        const std::string cmp = "compress " + w + "paper.exr' --clusters 128 --components 4 --no-checkpoint --json -o " + w +
+                                "paper.slfc'";
         Run c1, c2;
         out["compress_strong"] = strong(work, cmp, compress_repeats, &c1, &c2);
         out["compress_strong"]["atlas_side"] = side;

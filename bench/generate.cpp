@@ -26,12 +26,12 @@ using namespace slf;
 
 namespace {
 
-constexpr int kAtlas = 64;           // texels per side for the basis comparison
+constexpr int kAtlas = 64;  // texels per side for the basis comparison
 constexpr int kBtfSize = 16;
 constexpr int kThreads = 2;
 constexpr double kTargetError = 0.02, kTargetSpeedup = 20;
-constexpr int kRepeats = 5;          // every timing: the median of kRepeats runs
-constexpr int kBakeSpp = 4;          // the cushion-box incoming bake for the basis comparison
+constexpr int kRepeats = 5;  // every timing: the median of kRepeats runs
+constexpr int kBakeSpp = 4;  // the cushion-box incoming bake for the basis comparison
 
 struct Row {
     std::string basis;
@@ -88,13 +88,17 @@ int main(int argc, char** argv) {
     bo.spp = kBakeSpp;
     SurfaceLightField li;
     const double t_bake = bench::time_seconds([&] { li = bake_incoming(make_cushion_box(), bo); });
-    out["incoming"] = {{"source", fmt::format("cushion-box, slf bake incoming --size {} --directions {} --spp {}", kAtlas,
-                                              incoming.name(), kBakeSpp)},
-                       {"seconds_bake", t_bake}, {"atlas", kAtlas}, {"directions", incoming.name()}, {"views", views.name()}};
+    out["incoming"] = {
+        {"source", fmt::format("cushion-box, slf bake incoming --size {} --directions {} --spp {}", kAtlas, incoming.name(), kBakeSpp)},
+        {"seconds_bake", t_bake},
+        {"atlas", kAtlas},
+        {"directions", incoming.name()},
+        {"views", views.name()}};
     SyntheticBtfOptions so;
     so.size = kBtfSize;
     Btf btf;
-    out["btf"] = {{"preset", "leather-light"}, {"size", kBtfSize},
+    out["btf"] = {{"preset", "leather-light"},
+                  {"size", kBtfSize},
                   {"seconds_render", bench::time_seconds([&] { btf = make_synthetic_btf("leather-light", so); })}};
     const GenerateOptions go{2.0f};
 
@@ -144,13 +148,16 @@ int main(int argc, char** argv) {
     const Row& naive_row = rows[0];
     const Row& lights_row = rows[1];
     nlohmann::json table = nlohmann::json::array();
-    std::string md = "Speed-ups of the convolution alone (a swap with cached projections) and of a first, uncached generation "
-                     "(Li projection + convolution; the BTF projection is per material and listed apart), each against naive "
-                     "768-direction quadrature and against the exact quadrature on the BTF's 81 light directions (`lights`). "
-                     "Median of " + std::to_string(kRepeats) + " runs.\n\n"
-                     "| basis | coefficients | project Li (s) | project BTF (s) | convolve (s) | vs naive | vs lights | "
-                     "first run vs naive | first run vs lights | rel. RMS error |\n"
-                     "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+    std::string md =
+        "Speed-ups of the convolution alone (a swap with cached projections) and of a first, uncached generation "
+        "(Li projection + convolution; the BTF projection is per material and listed apart), each against naive "
+        "768-direction quadrature and against the exact quadrature on the BTF's 81 light directions (`lights`). "
+        "Median of " +
+        std::to_string(kRepeats) +
+        " runs.\n\n"
+        "| basis | coefficients | project Li (s) | project BTF (s) | convolve (s) | vs naive | vs lights | "
+        "first run vs naive | first run vs lights | rel. RMS error |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     const Row* best = nullptr;
     for (Row& r : rows) {
         r.speedup = naive_row.convolve / r.convolve;
@@ -158,17 +165,24 @@ int main(int argc, char** argv) {
         const double first = r.project_li + r.convolve;
         const double first_vs_naive = (naive_row.project_li + naive_row.convolve) / first;
         const double first_vs_lights = (lights_row.project_li + lights_row.convolve) / first;
-        table.push_back({{"basis", r.basis}, {"coefficients", r.coefficients}, {"seconds_project_li", r.project_li},
-                         {"seconds_project_btf", r.project_btf}, {"seconds_convolve", r.convolve}, {"speedup", r.speedup},
-                         {"speedup_vs_lights", vs_lights}, {"speedup_with_li_projection", first_vs_naive},
-                         {"speedup_with_li_projection_vs_lights", first_vs_lights}, {"relative_rms_error", r.error}});
+        table.push_back({{"basis", r.basis},
+                         {"coefficients", r.coefficients},
+                         {"seconds_project_li", r.project_li},
+                         {"seconds_project_btf", r.project_btf},
+                         {"seconds_convolve", r.convolve},
+                         {"speedup", r.speedup},
+                         {"speedup_vs_lights", vs_lights},
+                         {"speedup_with_li_projection", first_vs_naive},
+                         {"speedup_with_li_projection_vs_lights", first_vs_lights},
+                         {"relative_rms_error", r.error}});
         md += fmt::format("| {} | {} | {:.4f} | {:.3f} | {:.4f} | {:.1f}x | {:.2f}x | {:.1f}x | {:.2f}x | {:.2f}% |\n", r.basis,
-                          r.coefficients, r.project_li, r.project_btf, r.convolve, r.speedup, vs_lights, first_vs_naive,
-                          first_vs_lights, 100 * r.error);
+                          r.coefficients, r.project_li, r.project_btf, r.convolve, r.speedup, vs_lights, first_vs_naive, first_vs_lights,
+                          100 * r.error);
         if (r.basis != "naive" && r.basis != "lights" && r.error <= kTargetError && (!best || r.speedup > best->speedup)) best = &r;
     }
     out["table"] = table;
-    out["target"] = {{"max_error", kTargetError}, {"min_speedup", kTargetSpeedup},
+    out["target"] = {{"max_error", kTargetError},
+                     {"min_speedup", kTargetSpeedup},
                      {"best_basis_within_error", best ? best->basis : "none"},
                      {"best_speedup_within_error", best ? best->speedup : 0.0},
                      {"best_speedup_within_error_vs_lights", best ? lights_row.convolve / best->convolve : 0.0},

@@ -78,9 +78,9 @@ constexpr int kRounds = 7;   // paired batches of the target ratios
 constexpr int kBatches = 3;  // batches per plain timing (median)
 
 struct Timing {
-    double ms = 0;          // per frame, median over batches of (batch wall time / frames)
-    double serial_ms = 0;   // glFinish after every frame (the latency of one frame), median
-    double timer_ms = -1;   // GL_TIME_ELAPSED per frame, median (-1: no result)
+    double ms = 0;         // per frame, median over batches of (batch wall time / frames)
+    double serial_ms = 0;  // glFinish after every frame (the latency of one frame), median
+    double timer_ms = -1;  // GL_TIME_ELAPSED per frame, median (-1: no result)
 };
 
 double median(std::vector<double> v) {
@@ -92,8 +92,7 @@ double median(std::vector<double> v) {
 // ends a frame of `slf view` (a swap flushes; it does not wait), one glFinish at the end. On
 // llvmpipe a flush closes the frame's scene, so that it is rasterised while the next is binned;
 // without it the frames of a batch pile into the same scenes (flush = false: reported beside).
-double batch_ms(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam, int frames = kBatch,
-                bool flush = true) {
+double batch_ms(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam, int frames = kBatch, bool flush = true) {
     glFinish();
     const double t0 = bench::now_seconds();
     for (int i = 0; i < frames; ++i) {
@@ -144,8 +143,12 @@ nlohmann::json to_json(const Timing& t) {
 }
 
 nlohmann::json to_json(const SlfMaterial::TexelPassStats& s) {
-    return {{"tiles_shaded", s.tiles_shaded}, {"tiles_total", s.tiles_total}, {"texels_shaded", s.texels_shaded},
-            {"texels_total", s.texels_total}, {"dispatches", s.dispatches}, {"texel_fraction", static_cast<double>(s.texels_shaded) / static_cast<double>(s.texels_total)}};
+    return {{"tiles_shaded", s.tiles_shaded},
+            {"tiles_total", s.tiles_total},
+            {"texels_shaded", s.texels_shaded},
+            {"texels_total", s.texels_total},
+            {"dispatches", s.dispatches},
+            {"texel_fraction", static_cast<double>(s.texels_shaded) / static_cast<double>(s.texels_total)}};
 }
 
 }  // namespace
@@ -231,7 +234,8 @@ nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, 
         // target), the pass before the compute shader.
         {"slf_raster_pass", [&](int) { r.render(gpu_mesh, raster_material, cam); }},
         {"texel_pass_raster", [&](int) { raster_material.prepare(vu); }},
-        {"texel_pass_raster_then_diffuse_shader_on_atlas", [&](int) { raster_material.prepare(vu), r.render(gpu_mesh, on_raster_atlas, cam); }},
+        {"texel_pass_raster_then_diffuse_shader_on_atlas",
+         [&](int) { raster_material.prepare(vu), r.render(gpu_mesh, on_raster_atlas, cam); }},
         // The compute pass into an atlas once drawn into as a render target.
         {"slf_on_an_atlas_once_rasterised", [&](int) { with_compute_pass([&] { r.render(gpu_mesh, raster_material, cam); }); }},
     };
@@ -248,7 +252,8 @@ nlohmann::json frame_decomposition(const CompressedSlf& slfc, const Mesh& mesh, 
             cpu[k].push_back((cpu_seconds() - c0) * 1e3 / kBatch);
         }
     nlohmann::json j = {{"how", "paired rounds of pipelined batches (bench/render.cpp, frame_decomposition); ms per frame, medians of " +
-                                    std::to_string(kRounds) + " batches of " + std::to_string(kBatch) + " frames; cpu_ms: all threads of the process"}};
+                                    std::to_string(kRounds) + " batches of " + std::to_string(kBatch) +
+                                    " frames; cpu_ms: all threads of the process"}};
     for (std::size_t k = 0; k < parts.size(); ++k) j[parts[k].name] = {{"ms", median(wall[k])}, {"cpu_ms", median(cpu[k])}};
     slf_material.settings() = SlfDrawSettings{};
     raster_material.settings() = SlfDrawSettings{};
@@ -309,7 +314,8 @@ int main(int argc, char** argv) {
                     return 0;
                 }
                 if (what == "decomposition") {
-                    std::printf("%s\n", frame_decomposition(slfc, mesh, gpu_mesh, slf_material, raster_material, diffuse, cam).dump(2).c_str());
+                    std::printf("%s\n",
+                                frame_decomposition(slfc, mesh, gpu_mesh, slf_material, raster_material, diffuse, cam).dump(2).c_str());
                     return 0;
                 }
                 OffscreenRenderer r(kWidth, kHeight, 1);
@@ -331,12 +337,14 @@ int main(int argc, char** argv) {
                     for (int w = 0; w < kWarmup; ++w) r.render(gpu_mesh, diffuse, cam), r.render(gpu_mesh, slf_material, cam);
                     std::vector<double> ratios, d_ms, s_ms;
                     for (int round = 0; round < 9; ++round) {
-                        paired_batches(round, [&] { d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, cam, kBatch, flush)); },
-                                       [&] { s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, cam, kBatch, flush)); });
+                        paired_batches(
+                            round, [&] { d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, cam, kBatch, flush)); },
+                            [&] { s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, cam, kBatch, flush)); });
                         ratios.push_back(s_ms.back() / d_ms.back());
                     }
-                    std::printf("paired%s%s: ratio %.3f (median of 9), SLF %.2f ms, diffuse %.2f ms\n", raster_first ? " --raster-first" : "",
-                                flush ? "" : " --no-flush", median(ratios), median(s_ms), median(d_ms));
+                    std::printf("paired%s%s: ratio %.3f (median of 9), SLF %.2f ms, diffuse %.2f ms\n",
+                                raster_first ? " --raster-first" : "", flush ? "" : " --no-flush", median(ratios), median(s_ms),
+                                median(d_ms));
                     return 0;
                 }
                 for (int k = 1; k + 1 < argc; ++k)
@@ -385,33 +393,44 @@ int main(int argc, char** argv) {
             raster_material.settings().texel_pass = TexelPassKind::Raster;
             diffuse.set_filter(SpatialFilter::Bilinear);
             for (int i = 0; i < kWarmup; ++i)
-                r.render(gpu_mesh, diffuse, v.camera), r.render(gpu_mesh, slf_material, v.camera), r.render(gpu_mesh, raster_material, v.camera);
+                r.render(gpu_mesh, diffuse, v.camera), r.render(gpu_mesh, slf_material, v.camera),
+                    r.render(gpu_mesh, raster_material, v.camera);
             // Each round also times the SLF frame with the rasterised texel pass (the pass before
             // the compute shader), and the diffuse and SLF frames without a flush per frame.
             std::vector<double> ratios, raster_ratios, d_ms, s_ms, raster_ms, nf_ratios, d_nf_ms, s_nf_ms;
             for (int round = 0; round < kRounds; ++round) {
-                paired_batches(round, [&] { d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera)); },
-                               [&] { s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera)); });
+                paired_batches(
+                    round, [&] { d_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera)); },
+                    [&] { s_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera)); });
                 raster_ms.push_back(batch_ms(r, gpu_mesh, raster_material, v.camera));
-                paired_batches(round, [&] { d_nf_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera, kBatch, false)); },
-                               [&] { s_nf_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera, kBatch, false)); });
+                paired_batches(
+                    round, [&] { d_nf_ms.push_back(batch_ms(r, gpu_mesh, diffuse, v.camera, kBatch, false)); },
+                    [&] { s_nf_ms.push_back(batch_ms(r, gpu_mesh, slf_material, v.camera, kBatch, false)); });
                 ratios.push_back(s_ms.back() / d_ms.back());
                 raster_ratios.push_back(raster_ms.back() / d_ms.back());
                 nf_ratios.push_back(s_nf_ms.back() / d_nf_ms.back());
             }
             std::sort(ratios.begin(), ratios.end());
             const double ratio = median(ratios);
-            j["bilinear_paired"] = {{"rounds", kRounds}, {"frames_per_batch", kBatch}, {"ratio_median", ratio},
-                                    {"ratio_min", ratios.front()}, {"ratio_max", ratios.back()},
-                                    {"slf_ms_median", median(s_ms)}, {"diffuse_ms_median", median(d_ms)},
-                                    {"slf_fps", 1000.0 / median(s_ms)}, {"diffuse_fps", 1000.0 / median(d_ms)},
-                                    {"raster_pass_ratio_median", median(raster_ratios)}, {"raster_pass_slf_ms_median", median(raster_ms)},
-                                    {"no_flush_ratio_median", median(nf_ratios)}, {"no_flush_slf_ms_median", median(s_nf_ms)},
+            j["bilinear_paired"] = {{"rounds", kRounds},
+                                    {"frames_per_batch", kBatch},
+                                    {"ratio_median", ratio},
+                                    {"ratio_min", ratios.front()},
+                                    {"ratio_max", ratios.back()},
+                                    {"slf_ms_median", median(s_ms)},
+                                    {"diffuse_ms_median", median(d_ms)},
+                                    {"slf_fps", 1000.0 / median(s_ms)},
+                                    {"diffuse_fps", 1000.0 / median(d_ms)},
+                                    {"raster_pass_ratio_median", median(raster_ratios)},
+                                    {"raster_pass_slf_ms_median", median(raster_ms)},
+                                    {"no_flush_ratio_median", median(nf_ratios)},
+                                    {"no_flush_slf_ms_median", median(s_nf_ms)},
                                     {"no_flush_diffuse_ms_median", median(d_nf_ms)}};
             j["texel_pass_tiles"] = to_json(slf_material.last_texel_pass());
             if (std::string(v.name) == "close")
                 j["frame_decomposition"] = frame_decomposition(slfc, mesh, gpu_mesh, slf_material, raster_material, diffuse, v.camera);
-            targets[v.name] = {{"bilinear_over_diffuse", ratio}, {"slf_fps", 1000.0 / median(s_ms)},
+            targets[v.name] = {{"bilinear_over_diffuse", ratio},
+                               {"slf_fps", 1000.0 / median(s_ms)},
                                {"raster_pass_bilinear_over_diffuse", median(raster_ratios)},
                                {"tiles_shaded", slf_material.last_texel_pass().tiles_shaded},
                                {"tiles_total", slf_material.last_texel_pass().tiles_total},
@@ -481,20 +500,30 @@ int main(int argc, char** argv) {
         nlohmann::json out = {
             {"benchmark", "render"},
             {"machine", bench::machine_json()},
-            {"gl", {{"renderer", context->info().renderer}, {"version", context->info().version},
-                    {"platform", context->info().platform}, {"device", context->info().device},
-                    {"LP_NUM_THREADS", lp ? lp : ""}}},
+            {"gl",
+             {{"renderer", context->info().renderer},
+              {"version", context->info().version},
+              {"platform", context->info().platform},
+              {"device", context->info().device},
+              {"LP_NUM_THREADS", lp ? lp : ""}}},
             {"image", {{"width", kWidth}, {"height", kHeight}}},
-            {"slf", {{"atlas", kAtlas}, {"clusters", slfc.clusters}, {"components", slfc.components},
-                     {"levels", slfc.levels.size()}, {"texture_bytes", slf_material.texture_bytes()},
-                     {"construction", "synthetic cube-sphere SLF (parabolic 8x8) at 256^2, local-PCA 128 clusters x 4 components "
-                                      "(8 iterations); levels 0-1 of the 1024^2 SLF are its level 0 upsampled x4 and x2 (nearest), "
-                                      "levels 2.. its levels (bench/render.cpp)"}}},
+            {"slf",
+             {{"atlas", kAtlas},
+              {"clusters", slfc.clusters},
+              {"components", slfc.components},
+              {"levels", slfc.levels.size()},
+              {"texture_bytes", slf_material.texture_bytes()},
+              {"construction",
+               "synthetic cube-sphere SLF (parabolic 8x8) at 256^2, local-PCA 128 clusters x 4 components "
+               "(8 iterations); levels 0-1 of the 1024^2 SLF are its level 0 upsampled x4 and x2 (nearest), "
+               "levels 2.. its levels (bench/render.cpp)"}}},
             {"mesh_triangles", mesh.triangles.size()},
             {"mesh_closed", gpu_mesh.culls_back_faces()},
-            {"timing", "pipelined batches of " + std::to_string(kBatch) + " frames, each ended with glFlush as a swap ends it, wall time per frame; median of " +
+            {"timing", "pipelined batches of " + std::to_string(kBatch) +
+                           " frames, each ended with glFlush as a swap ends it, wall time per frame; median of " +
                            std::to_string(kBatches) + " batches (fragment shading, MSAA: 1); target ratios: median of " +
-                           std::to_string(kRounds) + " paired batches; serial_ms: glFinish after each frame, median of 5; "
+                           std::to_string(kRounds) +
+                           " paired batches; serial_ms: glFinish after each frame, median of 5; "
                            "timer_query_ms: GL_TIME_ELAPSED of those frames"},
             {"setup_seconds", setup_s},
             {"views", views},

@@ -13,7 +13,6 @@
 #include <cstdlib>
 #include <fstream>
 
-
 using namespace slf;
 
 namespace {
@@ -77,8 +76,8 @@ int main(int argc, char** argv) {
                    {"read_peak_rss_over_raw_float", rss_child / raw}};
         std::filesystem::remove(path);
     }
-    auto [t_sw, rss_sw] = run_child(std::string(SLF_BINARY) + " --quiet synth --size 1024 -o '" +
-                                    (args.work / "synth.exr").string() + "'", args.work);
+    auto [t_sw, rss_sw] = run_child(
+        std::string(SLF_BINARY) + " --quiet synth --size 1024 -o '" + (args.work / "synth.exr").string() + "'", args.work);
     j["synth_write_half_process"] = {{"seconds", t_sw}, {"peak_rss_bytes", rss_sw}, {"peak_rss_over_raw_float", rss_sw / raw}};
     std::filesystem::remove(args.work / "synth.exr");
     j["bench_process_peak_rss_bytes"] = bench::peak_rss_bytes();  // holds the original and a copy

@@ -82,7 +82,8 @@ ProjectedBtf project_btf_interpolating(const Btf& btf, const DirectionSet& incom
             }
             for (int c = 0; c < 3; ++c) {
                 for (std::size_t v = 0; v < V; ++v)
-                    for (std::size_t d = 0; d < D; ++d) fc(Eigen::Index(v), Eigen::Index(d)) = f[(v * D + d) * 3 + static_cast<std::size_t>(c)];
+                    for (std::size_t d = 0; d < D; ++d)
+                        fc(Eigen::Index(v), Eigen::Index(d)) = f[(v * D + d) * 3 + static_cast<std::size_t>(c)];
                 Eigen::Map<M> tm(out.transfer.data() + (s * 3 + static_cast<std::size_t>(c)) * V * K, static_cast<Eigen::Index>(V),
                                  static_cast<Eigen::Index>(K));
                 tm.noalias() = fc * b;
@@ -95,11 +96,19 @@ ProjectedBtf project_btf_interpolating(const Btf& btf, const DirectionSet& incom
 nlohmann::json compress_json(const CompressResult& r, double seconds, double quality) {
     nlohmann::json its = nlohmann::json::array();
     for (const auto& it : r.stats.iterations)
-        its.push_back({{"iteration", it.iteration}, {"relative_rms", it.relative_rms}, {"moved", it.moved},
-                       {"seconds", it.seconds}, {"accepted", it.accepted}});
-    return {{"seconds", seconds}, {"seconds_fit", r.stats.seconds_fit}, {"seconds_levels", r.stats.seconds_levels},
-            {"seconds_quantise", r.stats.seconds_quantise}, {"warm_start_subsample_iterations", r.stats.warm_start_iterations.size()},
-            {"iterations", its}, {"relative_rms_vs_lo", quality}, {"fit_relative_rms", r.compressed.fit_relative_rms}};
+        its.push_back({{"iteration", it.iteration},
+                       {"relative_rms", it.relative_rms},
+                       {"moved", it.moved},
+                       {"seconds", it.seconds},
+                       {"accepted", it.accepted}});
+    return {{"seconds", seconds},
+            {"seconds_fit", r.stats.seconds_fit},
+            {"seconds_levels", r.stats.seconds_levels},
+            {"seconds_quantise", r.stats.seconds_quantise},
+            {"warm_start_subsample_iterations", r.stats.warm_start_iterations.size()},
+            {"iterations", its},
+            {"relative_rms_vs_lo", quality},
+            {"fit_relative_rms", r.compressed.fit_relative_rms}};
 }
 
 }  // namespace
@@ -112,7 +121,7 @@ int main(int argc, char** argv) {
     // cold fit is not run).
     std::vector<std::size_t> preset_rows;
     int preset_final = kSwapFinalIterations;  // --preset-final N: iterations on all texels after it
-    int convolve_repeats = 1;            // --convolve-repeats N: times material B's convolution runs (profiling)
+    int convolve_repeats = 1;                 // --convolve-repeats N: times material B's convolution runs (profiling)
     for (int i = 1; i + 1 < argc; i += 2) {
         if (std::string(argv[i]) == "--preset-final") preset_final = std::max(1, std::atoi(argv[i + 1]));
         if (std::string(argv[i]) == "--convolve-repeats") convolve_repeats = std::max(1, std::atoi(argv[i + 1]));
@@ -156,9 +165,10 @@ int main(int argc, char** argv) {
         const double t_write = bench::time_seconds([&] { write_btf_projection_cache(cache, pb[m], source); });
         std::optional<ProjectedBtf> back;
         const double t_read = bench::time_seconds([&] { back = read_btf_projection_cache(cache, source, basis, incoming, views); });
-        nlohmann::json j = {{"btf_size", kBtfSize}, {"lights", btf.light_count()}, {"seconds_make_btf", t_make},
-                            {"seconds_project_btf", t_proj}, {"seconds_cache_write", t_write}, {"seconds_cache_read", t_read},
-                            {"cache_bytes", pb[m].bytes()}, {"cache_round_trip_exact", back && back->transfer == pb[m].transfer}};
+        nlohmann::json j = {{"btf_size", kBtfSize},           {"lights", btf.light_count()},
+                            {"seconds_make_btf", t_make},     {"seconds_project_btf", t_proj},
+                            {"seconds_cache_write", t_write}, {"seconds_cache_read", t_read},
+                            {"cache_bytes", pb[m].bytes()},   {"cache_round_trip_exact", back && back->transfer == pb[m].transfer}};
         if (m == 0) {
             // Baseline: the interpolate-first projection against the new one on a small tile.
             SyntheticBtfOptions small = bo;
@@ -241,20 +251,31 @@ int main(int argc, char** argv) {
     use_swap_schedule(so);
     const CompressResult sub = run(so, "swap", t_sub, q_sub);
     const double swap_sub = t_conv_b + t_sub;
-    out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows}, {"final_max_iterations", kSwapFinalIterations},
-                             {"compress_and_write", compress_json(sub, t_sub, q_sub)}, {"seconds_swap", swap_sub},
-                             {"error_over_cold", q_sub / q_cold}, {"target_seconds", kTargetSwapSeconds},
+    out["swap_subsample"] = {{"subsample_rows", kSwapSubsampleRows},
+                             {"final_max_iterations", kSwapFinalIterations},
+                             {"compress_and_write", compress_json(sub, t_sub, q_sub)},
+                             {"seconds_swap", swap_sub},
+                             {"error_over_cold", q_sub / q_cold},
+                             {"target_seconds", kTargetSwapSeconds},
                              {"target_error_over_cold_at_most", kTargetErrorOverCold},
                              {"met", swap_sub <= kTargetSwapSeconds && q_sub / q_cold <= kTargetErrorOverCold}};
     const double swap_warm = t_conv_b + t_warm;
-    out["swap"] = {{"from", names[0]}, {"to", names[1]}, {"atlas", atlas}, {"clusters", co.fit.clusters},
-                   {"components", co.fit.components}, {"seconds_convolve", t_conv_b},
+    out["swap"] = {{"from", names[0]},
+                   {"to", names[1]},
+                   {"atlas", atlas},
+                   {"clusters", co.fit.clusters},
+                   {"components", co.fit.components},
+                   {"seconds_convolve", t_conv_b},
                    {"cold_full_fit", compress_json(cold, t_cold, q_cold)},
                    {"default_schedule", compress_json(dflt, t_default, q_default)},
-                   {"warm", compress_json(warm, t_warm, q_warm)}, {"warm_max_iterations", kSwapWarmIterations},
-                   {"seconds_swap_cold", t_conv_b + t_cold}, {"seconds_swap_default", t_conv_b + t_default},
-                   {"seconds_swap_warm", swap_warm}, {"warm_error_over_cold", q_warm / q_cold},
-                   {"default_error_over_cold", q_default / q_cold}, {"target_seconds", kTargetSwapSeconds},
+                   {"warm", compress_json(warm, t_warm, q_warm)},
+                   {"warm_max_iterations", kSwapWarmIterations},
+                   {"seconds_swap_cold", t_conv_b + t_cold},
+                   {"seconds_swap_default", t_conv_b + t_default},
+                   {"seconds_swap_warm", swap_warm},
+                   {"warm_error_over_cold", q_warm / q_cold},
+                   {"default_error_over_cold", q_default / q_cold},
+                   {"target_seconds", kTargetSwapSeconds},
                    {"met_warm", swap_warm <= kTargetSwapSeconds && q_warm / q_cold <= kTargetErrorOverCold}};
     out["load_average_end"] = load_average();
     bench::write_json(args, out);

@@ -11,6 +11,7 @@
 #include "slf/bake/checkpoint.h"
 #include "slf/compress/local_pca.h"
 #include "slf/compress/slfc_io.h"
+#include "slf/dist/shared_read.h"
 #include "slf/generate/projection_cache.h"
 #include "slf/material/btf_io.h"
 #include "slf/material/ubo_import.h"
@@ -18,7 +19,6 @@
 #include "slf/package_format/manifest.h"
 #include "slf/scene/mesh.h"
 #include "slf/scene/scene.h"
-#include "slf/dist/shared_read.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/view_folder.h"
 
@@ -148,7 +148,8 @@ inline const std::vector<std::vector<std::uint32_t>>& checkpoint_tile_items() {
             const int x0 = (t % tx) * kCheckpointTile, y0 = (t / tx) * kCheckpointTile;
             for (int y = y0; y < std::min(y0 + kCheckpointTile, kCheckpointHeight); ++y)
                 for (int x = x0; x < std::min(x0 + kCheckpointTile, kCheckpointWidth); ++x)
-                    if ((x + y) % 5 != 0) out[static_cast<std::size_t>(t)].push_back(static_cast<std::uint32_t>(y * kCheckpointWidth + x));
+                    if ((x + y) % 5 != 0)
+                        out[static_cast<std::size_t>(t)].push_back(static_cast<std::uint32_t>(y * kCheckpointWidth + x));
         }
         return out;
     }();
@@ -231,8 +232,9 @@ inline FitFixture make_fit_fixture(const fs::path* seeds) {
     fs::remove(f.options.checkpoint, ec);  // a fixture made before in this process left it finished
     std::size_t iteration = 0;
     fit_local_pca(f.data, f.options, [&](const IterationReport&) {
-        if (seeds) fs::copy_file(f.options.checkpoint, *seeds / fmt::format("iteration-{:02d}.ckpt", ++iteration),
-                                 fs::copy_options::overwrite_existing);
+        if (seeds)
+            fs::copy_file(f.options.checkpoint, *seeds / fmt::format("iteration-{:02d}.ckpt", ++iteration),
+                          fs::copy_options::overwrite_existing);
     });
     const std::string bytes = read_all(f.options.checkpoint);  // the finished fit's (kept)
     if (bytes.size() >= 16) std::memcpy(&f.identity, bytes.data() + 8, 8);
@@ -293,8 +295,9 @@ inline const fs::path& scene_dir() {
     static const fs::path dir = [] {
         fs::path d = scratch_dir() / "scene";
         fs::create_directories(d);
-        const std::string quad = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
-                                 "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
+        const std::string quad =
+            "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+            "f 1/1 2/2 3/3\nf 1/1 3/3 4/4\n";
         write_bytes(d / "quad.obj", quad.data(), quad.size());
         RgbaImage sky;
         sky.width = 4, sky.height = 2;

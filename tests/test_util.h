@@ -30,8 +30,7 @@ inline bool gl_required() {
 // A fresh scratch folder per test, removed afterwards unless the test failed.
 inline std::filesystem::path scratch_dir() {
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::filesystem::path dir = std::filesystem::temp_directory_path() /
-                                ("slfkit-test-" + std::to_string(::getpid())) /
+    std::filesystem::path dir = std::filesystem::temp_directory_path() / ("slfkit-test-" + std::to_string(::getpid())) /
                                 (std::string(info->test_suite_name()) + "." + info->name());
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
@@ -84,10 +83,10 @@ inline std::string error_of(const std::function<void()>& f) {
 
 // Skips the test with the reason (an std::optional<std::string>; nullopt: nothing is missing),
 // or fails it under SLF_REQUIRE_GL=1.
-#define SLF_SKIP_WITHOUT_GL(reason_expr)                                               \
-    do {                                                                               \
-        if (const std::optional<std::string> why_ = (reason_expr)) {                   \
+#define SLF_SKIP_WITHOUT_GL(reason_expr)                                                \
+    do {                                                                                \
+        if (const std::optional<std::string> why_ = (reason_expr)) {                    \
             if (::slf::test::gl_required()) FAIL() << "SLF_REQUIRE_GL=1 but " << *why_; \
-            GTEST_SKIP() << *why_;                                                     \
-        }                                                                              \
+            GTEST_SKIP() << *why_;                                                      \
+        }                                                                               \
     } while (false)

@@ -1,7 +1,6 @@
 // slf bake incoming|outgoing|image: the path-traced precomputation (src/bake).
 #include "command.h"
 
-#include "slf/slf/image_output.h"
 #include "slf/bake/bake.h"
 #include "slf/bake/quality.h"
 #include "slf/core/error.h"
@@ -10,6 +9,7 @@
 #include "slf/dist/dist.h"
 #include "slf/material/btf_io.h"
 #include "slf/scene/builtin.h"
+#include "slf/slf/image_output.h"
 
 #include <nlohmann/json.hpp>
 
@@ -28,8 +28,7 @@ const BakePreset kFinal = bake_preset(Quality::Final);
 constexpr int kEstimateSampleSide = 32;
 
 struct BakeCli {
-    std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip", btf, object,
-        quality = "preview";
+    std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip", btf, object, quality = "preview";
     float uv_scale = 1;
     int size = kPreview.size, spp = kPreview.spp, max_depth = 64, tile = 16, threads = 0, width = 0, height = 0;
     std::uint64_t seed = 1;
@@ -117,19 +116,25 @@ double estimate_seconds(const BakeOptions& full, const std::function<void(const 
     if (s.rays == 0 || !(s.rays_per_second() > 0)) return 0;
     const double scale = double(full.width) * full.height / (double(kEstimateSampleSide) * kEstimateSampleSide) * full.spp;
     const double seconds = double(s.rays) * scale / s.rays_per_second();
-    progress_message(fmt::format("estimate: about {} for {} x {} texels x {} directions x {} spp (basis: a {}^2-texel, 1-spp sample "
-                                 "traced {} rays at {:.3g} rays/s in {:.2f} s; its rays scaled by texels and spp)",
-                                 seconds < 120 ? fmt::format("{:.0f} s", seconds) : seconds < 7200 ? fmt::format("{:.0f} min", seconds / 60)
-                                                                                                 : fmt::format("{:.1f} h", seconds / 3600),
-                                 full.width, full.height, full.directions.size(), full.spp, kEstimateSampleSide, s.rays,
-                                 s.rays_per_second(), s.seconds));
+    progress_message(fmt::format(
+        "estimate: about {} for {} x {} texels x {} directions x {} spp (basis: a {}^2-texel, 1-spp sample "
+        "traced {} rays at {:.3g} rays/s in {:.2f} s; its rays scaled by texels and spp)",
+        seconds < 120    ? fmt::format("{:.0f} s", seconds)
+        : seconds < 7200 ? fmt::format("{:.0f} min", seconds / 60)
+                         : fmt::format("{:.1f} h", seconds / 3600),
+        full.width, full.height, full.directions.size(), full.spp, kEstimateSampleSide, s.rays, s.rays_per_second(), s.seconds));
     return seconds;
 }
 
 void report(const BakeCli& o, const BakeStats& s, nlohmann::json extra) {
     if (!o.json) return;
-    nlohmann::json j = {{"output", o.output}, {"seconds", s.seconds}, {"rays", s.rays}, {"paths", s.paths},
-                        {"rays_per_second", s.rays_per_second()}, {"tiles", s.tiles}, {"tiles_resumed", s.tiles_resumed},
+    nlohmann::json j = {{"output", o.output},
+                        {"seconds", s.seconds},
+                        {"rays", s.rays},
+                        {"paths", s.paths},
+                        {"rays_per_second", s.rays_per_second()},
+                        {"tiles", s.tiles},
+                        {"tiles_resumed", s.tiles_resumed},
                         {"processes", dist::world().size}};
     j.update(extra);
     print(j.dump(2) + "\n");
@@ -153,8 +158,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
     CLI::App* outgoing = sub.add_subcommand("outgoing", "Reference outgoing SLF with full global illumination (analytic BRDF or BTF)");
     add_common(*outgoing, *o, "Output raw SLF (.exr)");
     add_slf_outputs(*outgoing, *o, "parabolic:8", "");
-    outgoing->add_option("--material", o->material,
-                         "BRDF: scene, lambert:A|R,G,B, plastic:A|R,G,B:ROUGHNESS, mirror:F:A|R,G,B");
+    outgoing->add_option("--material", o->material, "BRDF: scene, lambert:A|R,G,B, plastic:A|R,G,B:ROUGHNESS, mirror:F:A|R,G,B");
     auto* btf_opt = outgoing->add_option("--btf", o->btf, "The object wears this BTF (.btf.exr) instead of --material");
     outgoing->add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas (as slf generate)")
         ->check(CLI::PositiveNumber)
@@ -175,7 +179,8 @@ std::function<int()> setup_bake(CLI::App& sub) {
         if (!o->object.empty() || !scene.objects.empty()) {
             const std::size_t i = o->object.empty() ? 0 : scene.object_index(o->object);
             if (!scene.objects.empty() && scene.objects[i].needs_atlas)
-                throw Error(scene.name, fmt::format("object '{}' with a lightmap atlas (uvs in [0, 1], no overlaps)", scene.objects[i].surface.name),
+                throw Error(scene.name,
+                            fmt::format("object '{}' with a lightmap atlas (uvs in [0, 1], no overlaps)", scene.objects[i].surface.name),
                             "a mesh without one: slf precompute generates it, or slf scene import");
             scene = scene.for_object(i);
         }
@@ -188,8 +193,13 @@ std::function<int()> setup_bake(CLI::App& sub) {
             if (!dist::world().is_root()) return 0;  // mpirun: the root writes
             write_slf_exr(o->output, slf, write_options(*o));
             remove_checkpoint(b.checkpoint);
-            report(*o, stats, {{"kind", "incoming"}, {"size", b.width}, {"directions", b.directions.name()},
-                               {"spp", b.spp}, {"valid_texels", slf.valid_count()}, {"estimated_seconds", estimate}});
+            report(*o, stats,
+                   {{"kind", "incoming"},
+                    {"size", b.width},
+                    {"directions", b.directions.name()},
+                    {"spp", b.spp},
+                    {"valid_texels", slf.valid_count()},
+                    {"estimated_seconds", estimate}});
             return 0;
         }
         if (outgoing->parsed()) {
@@ -204,7 +214,8 @@ std::function<int()> setup_bake(CLI::App& sub) {
             if (!o->btf.empty()) {
                 Btf btf = read_btf_exr(o->btf);
                 material_name = "btf:" + btf.name();
-                estimate = estimate_seconds(b, [&](const BakeOptions& s, BakeStats* st) { bake_outgoing(scene, btf, o->uv_scale, s, st); });
+                estimate = estimate_seconds(b,
+                                            [&](const BakeOptions& s, BakeStats* st) { bake_outgoing(scene, btf, o->uv_scale, s, st); });
                 slf = bake_outgoing(scene, btf, o->uv_scale, b, &stats);
             } else {
                 SurfaceMaterial m = parse_material_spec(o->material, scene.object.material, "--material");
@@ -217,9 +228,15 @@ std::function<int()> setup_bake(CLI::App& sub) {
             if (!o->btf.empty()) slf.provenance().btf = o->btf;  // the file, as generate records it
             write_slf_exr(o->output, slf, write_options(*o));
             remove_checkpoint(b.checkpoint);
-            report(*o, stats, {{"kind", "outgoing"}, {"size", b.width}, {"directions", b.directions.name()},
-                               {"spp", b.spp}, {"valid_texels", slf.valid_count()}, {"material", material_name},
-                               {"uv_scale", o->uv_scale}, {"estimated_seconds", estimate}});
+            report(*o, stats,
+                   {{"kind", "outgoing"},
+                    {"size", b.width},
+                    {"directions", b.directions.name()},
+                    {"spp", b.spp},
+                    {"valid_texels", slf.valid_count()},
+                    {"material", material_name},
+                    {"uv_scale", o->uv_scale},
+                    {"estimated_seconds", estimate}});
             return 0;
         }
         check_hdr_image_output(o->output, "--output");  // before the bake
@@ -239,7 +256,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
         } else {
             img = bake_image(scene, cam, parse_material_spec(o->material, scene.object.material, "--material"), b, &stats);
         }
-        if (!dist::world().is_root()) return 0;  // mpirun: the root writes
+        if (!dist::world().is_root()) return 0;            // mpirun: the root writes
         write_image(o->output, img, ExrPixelType::Float);  // .exr or .hdr by the extension
         remove_checkpoint(b.checkpoint);
         report(*o, stats, {{"kind", "image"}, {"camera", cam.name}, {"width", b.width}, {"height", b.height}, {"spp", b.spp}});

@@ -1,8 +1,8 @@
 // slf btf info|slices|make|import: BTF files (docs/file-formats.md, "BTF files").
 #include "command.h"
 
-#include "slf/core/image.h"
 #include "slf/core/error.h"
+#include "slf/core/image.h"
 #include "slf/material/btf_io.h"
 #include "slf/material/synthetic.h"
 #include "slf/material/ubo_import.h"
@@ -79,23 +79,30 @@ std::function<int()> setup_btf(CLI::App& sub) {
             Btf btf = read_btf_exr(o->input);
             BtfStats st = compute_btf_stats(btf);
             if (o->json) {
-                nlohmann::json j = {{"file", o->input}, {"version", fi.version}, {"name", fi.name},
-                                    {"tile", {fi.width, fi.height}}, {"lights", fi.lights.name()},
-                                    {"light_count", fi.lights.size()}, {"views", fi.views.name()},
-                                    {"view_count", fi.views.size()}, {"pixel_type", to_string(fi.pixel_type)},
-                                    {"compression", fi.compression}, {"file_bytes", fi.file_bytes},
-                                    {"min", {st.min.x(), st.min.y(), st.min.z()}}, {"max", {st.max.x(), st.max.y(), st.max.z()}},
+                nlohmann::json j = {{"file", o->input},
+                                    {"version", fi.version},
+                                    {"name", fi.name},
+                                    {"tile", {fi.width, fi.height}},
+                                    {"lights", fi.lights.name()},
+                                    {"light_count", fi.lights.size()},
+                                    {"views", fi.views.name()},
+                                    {"view_count", fi.views.size()},
+                                    {"pixel_type", to_string(fi.pixel_type)},
+                                    {"compression", fi.compression},
+                                    {"file_bytes", fi.file_bytes},
+                                    {"min", {st.min.x(), st.min.y(), st.min.z()}},
+                                    {"max", {st.max.x(), st.max.y(), st.max.z()}},
                                     {"mean_albedo", {st.mean_albedo.x(), st.mean_albedo.y(), st.mean_albedo.z()}}};
                 print(j.dump(2) + "\n");
             } else {
-                print(fmt::format("{}\n  name        {}\n  tile        {} x {} texels\n  lights      {} ({} directions)\n"
-                                  "  views       {} ({} directions)\n  pixels      {}, {} compression, {:.1f} MB on disk\n"
-                                  "  values      min {:.4g} {:.4g} {:.4g}, max {:.4g} {:.4g} {:.4g}\n"
-                                  "  albedo      {:.3f} {:.3f} {:.3f} (mean directional-hemispherical reflectance)\n",
-                                  o->input, fi.name.empty() ? "-" : fi.name, fi.width, fi.height, fi.lights.name(), fi.lights.size(),
-                                  fi.views.name(), fi.views.size(), to_string(fi.pixel_type), fi.compression, fi.file_bytes / 1e6,
-                                  st.min.x(), st.min.y(), st.min.z(), st.max.x(), st.max.y(), st.max.z(), st.mean_albedo.x(),
-                                  st.mean_albedo.y(), st.mean_albedo.z()));
+                print(fmt::format(
+                    "{}\n  name        {}\n  tile        {} x {} texels\n  lights      {} ({} directions)\n"
+                    "  views       {} ({} directions)\n  pixels      {}, {} compression, {:.1f} MB on disk\n"
+                    "  values      min {:.4g} {:.4g} {:.4g}, max {:.4g} {:.4g} {:.4g}\n"
+                    "  albedo      {:.3f} {:.3f} {:.3f} (mean directional-hemispherical reflectance)\n",
+                    o->input, fi.name.empty() ? "-" : fi.name, fi.width, fi.height, fi.lights.name(), fi.lights.size(), fi.views.name(),
+                    fi.views.size(), to_string(fi.pixel_type), fi.compression, fi.file_bytes / 1e6, st.min.x(), st.min.y(), st.min.z(),
+                    st.max.x(), st.max.y(), st.max.z(), st.mean_albedo.x(), st.mean_albedo.y(), st.mean_albedo.z()));
             }
             return 0;
         }

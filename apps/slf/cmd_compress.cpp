@@ -27,8 +27,8 @@ std::string schedule_summary(const CompressStats& st) {
     const std::string dims = st.warm_start_dims > 0 ? fmt::format(" in {} dimensions", st.warm_start_dims) : std::string();
     std::string out = fmt::format(" after {} on a subsample{}", st.warm_start_iterations.size(), dims);
     if (reduced > 0 || (st.stages.size() > 2 && st.stages[last - 1].rows == st.valid_texels))
-        out = fmt::format(" ({} in all dimensions) after {} on a subsample and {} on all texels{}",
-                          st.iterations.size() - reduced, st.warm_start_iterations.size(), reduced, dims);
+        out = fmt::format(" ({} in all dimensions) after {} on a subsample and {} on all texels{}", st.iterations.size() - reduced,
+                          st.warm_start_iterations.size(), reduced, dims);
     return out;
 }
 
@@ -39,7 +39,8 @@ std::function<int()> setup_compress(CLI::App& sub) {
         std::string input, output, method = "local-pca", checkpoint;
         int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = CompressOptions{}.fit.max_iterations,
             final_iterations = std::max(0, CompressOptions::kFinalMaxIterations),
-            reduced_iterations = CompressOptions::kReducedMaxIterations, candidates = FitOptions::kCandidates, gutter = 2, map_side = 8, warm_start_growth = 0;
+            reduced_iterations = CompressOptions::kReducedMaxIterations, candidates = FitOptions::kCandidates, gutter = 2, map_side = 8,
+            warm_start_growth = 0;
         std::uint64_t seed = 1;
         std::size_t shard_rows = FitOptions::kShardRows, scatter_bytes = FitOptions::kScatterBytes,
                     warm_start_rows = FitOptions::kWarmStartRows;
@@ -50,8 +51,8 @@ std::function<int()> setup_compress(CLI::App& sub) {
     sub.add_option("INPUT", o->input, "Raw SLF (.exr)")->required();
     sub.add_option("-o,--output", o->output, "Compressed SLF (.slfc)")->required();
     auto* clusters = sub.add_option("--clusters", o->clusters, "Clusters C (local-pca, vq)")->check(CLI::Range(1, 1 << 16));
-    auto* components = sub.add_option("--components", o->components, "PCA components K per cluster (local-pca, pca)")
-                           ->check(CLI::Range(0, 1 << 16));
+    auto* components =
+        sub.add_option("--components", o->components, "PCA components K per cluster (local-pca, pca)")->check(CLI::Range(0, 1 << 16));
     sub.add_option("--method", o->method, "local-pca, pca (C = 1) or vq (K = 0)");
     sub.add_option("--bits", o->bits, "Quantise weights to 16 or 8 bits with per-cluster ranges (default: HALF)")
         ->check(CLI::IsMember({16, 8}));
@@ -73,8 +74,7 @@ std::function<int()> setup_compress(CLI::App& sub) {
                    "In the reduced iterations on all texels, reassign each texel only among its this many clusters of "
                    "least error (0: among all)")
         ->check(CLI::Range(0, static_cast<int>(FitOptions::kMaxCandidates)));
-    sub.add_option("--tolerance", o->tolerance, "Stop when the error improves by less than this fraction")
-        ->check(CLI::Range(0.0, 1.0));
+    sub.add_option("--tolerance", o->tolerance, "Stop when the error improves by less than this fraction")->check(CLI::Range(0.0, 1.0));
     sub.add_option("--warm-start-residual", o->warm_start_residual,
                    "Subsample stages fit in the top principal directions of the data that leave at most this relative "
                    "RMS residual (0: in all directions; see docs/architecture.md)")
@@ -155,8 +155,13 @@ std::function<int()> setup_compress(CLI::App& sub) {
         if (o->json) {
             nlohmann::json its = nlohmann::json::array();
             for (const auto& it : r.stats.iterations)
-                its.push_back({{"iteration", it.iteration}, {"stage", it.stage}, {"relative_rms", it.relative_rms}, {"moved", it.moved},
-                               {"reseeded", it.reseeded}, {"seconds", it.seconds}, {"accepted", it.accepted}});
+                its.push_back({{"iteration", it.iteration},
+                               {"stage", it.stage},
+                               {"relative_rms", it.relative_rms},
+                               {"moved", it.moved},
+                               {"reseeded", it.reseeded},
+                               {"seconds", it.seconds},
+                               {"accepted", it.accepted}});
             nlohmann::json stages = nlohmann::json::array();
             for (const auto& st : r.stats.stages)
                 stages.push_back({{"rows", st.rows}, {"iterations", st.iterations}, {"seconds", st.seconds}});
@@ -187,16 +192,15 @@ std::function<int()> setup_compress(CLI::App& sub) {
             print(j.dump(2) + "\n");
             return 0;
         }
-        print(fmt::format("compressed {} -> {}: {} {} clusters x {} components, {} weights, {} levels\n"
-                          "fit:     {} iterations{}, relative RMS {:.6f} over {} valid texels x {} values\n"
-                          "bytes:   {} payload, {} file; raw HALF {} (1:{:.1f})\n"
-                          "time:    {:.2f} s (fit {:.2f} s, levels {:.2f} s)\n",
-                          o->input, o->output, to_string(c.method), c.clusters, c.components, to_string(c.encoding),
-                          c.levels.size(), c.iterations,
-                          schedule_summary(r.stats),
-                          c.fit_relative_rms, r.stats.valid_texels, r.stats.weighted_dims,
-                          c.payload_bytes(), file_bytes, raw_half, file_bytes ? double(raw_half) / double(file_bytes) : 0.0,
-                          r.stats.seconds_total, r.stats.seconds_fit, r.stats.seconds_levels));
+        print(
+            fmt::format("compressed {} -> {}: {} {} clusters x {} components, {} weights, {} levels\n"
+                        "fit:     {} iterations{}, relative RMS {:.6f} over {} valid texels x {} values\n"
+                        "bytes:   {} payload, {} file; raw HALF {} (1:{:.1f})\n"
+                        "time:    {:.2f} s (fit {:.2f} s, levels {:.2f} s)\n",
+                        o->input, o->output, to_string(c.method), c.clusters, c.components, to_string(c.encoding), c.levels.size(),
+                        c.iterations, schedule_summary(r.stats), c.fit_relative_rms, r.stats.valid_texels, r.stats.weighted_dims,
+                        c.payload_bytes(), file_bytes, raw_half, file_bytes ? double(raw_half) / double(file_bytes) : 0.0,
+                        r.stats.seconds_total, r.stats.seconds_fit, r.stats.seconds_levels));
         return 0;
     };
 }

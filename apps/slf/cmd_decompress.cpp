@@ -26,8 +26,7 @@ std::function<int()> setup_decompress(CLI::App& sub) {
         wo.pixel_type = o->as_float ? ExrPixelType::Float : ExrPixelType::Half;
         CompressedSlf c = progress_stage("read", o->input, [&] { return read_slfc(o->input); });
         if (static_cast<std::size_t>(o->level) >= c.levels.size())
-            throw Error("--level", fmt::format("a level below {} (the file's level count)", c.levels.size()),
-                        std::to_string(o->level));
+            throw Error("--level", fmt::format("a level below {} (the file's level count)", c.levels.size()), std::to_string(o->level));
         // As CompressedSlf::decompress, texel by texel with progress.
         const CompressedLevel& lv = c.levels[o->level];
         SurfaceLightField slf(lv.width, lv.height, c.directions());

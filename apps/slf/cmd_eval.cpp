@@ -48,7 +48,8 @@ std::function<int()> setup_eval(CLI::App& sub) {
         std::error_code ec;
         m.file_bytes = std::filesystem::file_size(o->input, ec);
         // The reference as ZIP HALF: its own size when it is one, else measured by writing it.
-        if (info && same_dirs && info->pixel_type == ExrPixelType::Half && info->compression == "zip") m.zip_half_bytes = info->file_bytes;
+        if (info && same_dirs && info->pixel_type == ExrPixelType::Half && info->compression == "zip")
+            m.zip_half_bytes = info->file_bytes;
         else if (!raw_input) m.zip_half_bytes = zip_half_exr_bytes(ref);
         std::vector<std::filesystem::path> maps;
         if (!o->heatmap.empty()) {

@@ -23,9 +23,8 @@ std::function<int()> setup_export(CLI::App& sub) {
     return [o] {
         SurfaceLightField slf = read_slf_exr(o->input);
         if (o->dilate)
-            progress_stage("dilate", "every invalid texel filled", [&] {
-                fill_invalid_texels(slf.data(), slf.texel_stride(), slf.width(), slf.height(), slf.mask());
-            });
+            progress_stage("dilate", "every invalid texel filled",
+                           [&] { fill_invalid_texels(slf.data(), slf.texel_stride(), slf.width(), slf.height(), slf.mask()); });
         export_view_folder(slf, o->dir, o->as_float ? ExrPixelType::Float : ExrPixelType::Half);
         return 0;
     };

@@ -32,8 +32,7 @@ std::function<int()> setup_export_gltf(CLI::App& sub) {
         namespace fs = std::filesystem;
         std::string ext = fs::path(o->output).extension().string();
         std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-        if (ext != ".glb" && ext != ".gltf")
-            throw Error("--output", "a .glb or .gltf file", "'" + o->output + "'");
+        if (ext != ".glb" && ext != ".gltf") throw Error("--output", "a .glb or .gltf file", "'" + o->output + "'");
         check_outputs({{"--output", o->output}}, {{"INPUT", o->input}, {"--mesh", o->mesh}});
         GltfExportOptions options;
         options.directional = !o->no_directional;
@@ -51,15 +50,16 @@ std::function<int()> setup_export_gltf(CLI::App& sub) {
             GltfObjectInput in;
             in.slfc = read_slfc(o->input);
             in.mesh = load_mesh(o->mesh);
-            if (!in.mesh.has_uvs())
-                throw Error(o->mesh, "a mesh with the .slfc's atlas uvs", "a mesh without texture coordinates");
+            if (!in.mesh.has_uvs()) throw Error(o->mesh, "a mesh with the .slfc's atlas uvs", "a mesh without texture coordinates");
             in.name = fs::path(o->input).stem().string();
             r = export_gltf({std::move(in)}, {}, o->output, options);
         }
         if (o->json) {
             nlohmann::json objects = nlohmann::json::array();
             for (const auto& ob : r.objects)
-                objects.push_back({{"name", ob.name}, {"atlas", {ob.width, ob.height}}, {"triangles", ob.triangles},
+                objects.push_back({{"name", ob.name},
+                                   {"atlas", {ob.width, ob.height}},
+                                   {"triangles", ob.triangles},
                                    {"lightmap_max", ob.lightmap_max},
                                    {"lightmap_mean", {ob.lightmap_mean.x(), ob.lightmap_mean.y(), ob.lightmap_mean.z()}}});
             print(nlohmann::json({{"output", o->output}, {"objects", objects}, {"emitters", r.emitters}, {"bytes", r.bytes}}).dump(2) +

@@ -5,9 +5,9 @@
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/dist/dist.h"
+#include "slf/dist/shared_read.h"
 #include "slf/generate/generate_distributed.h"
 #include "slf/material/btf_io.h"
-#include "slf/dist/shared_read.h"
 #include "slf/slf/exr_io.h"
 
 #include <nlohmann/json.hpp>
@@ -25,7 +25,9 @@ std::function<int()> setup_generate(CLI::App& sub) {
     sub.add_option("INCOMING", o->input, "Incoming SLF (Li.exr, local incident directions)")->required();
     sub.add_option("--btf", o->btf, "Material (.btf.exr)")->required();
     sub.add_option("-o,--output", o->output, "Outgoing SLF (.exr)")->required();
-    sub.add_option("--basis", o->basis, "naive, lights (the BTF's own light directions: naive's result at L instead of D coefficients), sh:ORDER (1..20) or wavelet:K (K or all)");
+    sub.add_option("--basis", o->basis,
+                   "naive, lights (the BTF's own light directions: naive's result at L instead of D coefficients), sh:ORDER (1..20) or "
+                   "wavelet:K (K or all)");
     sub.add_option("--view-directions", o->views, "Output view directions (default parabolic:8, ready for slf compress)");
     sub.add_option("--uv-scale", o->uv_scale, "BTF tile repetitions across the atlas")->check(CLI::PositiveNumber);
     sub.add_option("--threads", o->threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));

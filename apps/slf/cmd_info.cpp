@@ -68,8 +68,8 @@ int info_slfc(const std::string& path, bool json) {
     out += fmt::format("file:        {} (compressed SLF, {}, {} on disk)\n", path, to_string(c.method), human_bytes(double(bytes)));
     out += fmt::format("atlas:       {} x {} texels, {} levels\n", c.atlas_width, c.atlas_height, c.levels.size());
     out += fmt::format("directions:  {}\n", c.directions().name());
-    out += fmt::format("fit:         {} clusters x {} components, weights {}, fit relative RMS {:.5f}\n", c.clusters,
-                       c.components, to_string(c.encoding), c.fit_relative_rms);
+    out += fmt::format("fit:         {} clusters x {} components, weights {}, fit relative RMS {:.5f}\n", c.clusters, c.components,
+                       to_string(c.encoding), c.fit_relative_rms);
     out += fmt::format("provenance:  {}\n", describe(c.provenance));
     print(out);
     return 0;
@@ -118,10 +118,10 @@ std::function<int()> setup_info(CLI::App& sub) {
             return 0;
         }
         std::string out;
-        out += fmt::format("file:        {} (raw SLF v{}, {} {}, {} on disk)\n", o->input, info.version,
-                           to_string(info.pixel_type), info.compression, human_bytes(double(info.file_bytes)));
-        out += fmt::format("atlas:       {} x {} texels, {} valid ({:.1f}%)\n", slf.width(), slf.height(),
-                           s.valid_texels, 100.0 * s.valid_texels / slf.texel_count());
+        out += fmt::format("file:        {} (raw SLF v{}, {} {}, {} on disk)\n", o->input, info.version, to_string(info.pixel_type),
+                           info.compression, human_bytes(double(info.file_bytes)));
+        out += fmt::format("atlas:       {} x {} texels, {} valid ({:.1f}%)\n", slf.width(), slf.height(), s.valid_texels,
+                           100.0 * s.valid_texels / slf.texel_count());
         out += fmt::format("directions:  {} ({} directions, {} in the domain)\n", set.name(), set.size(), set.domain_size());
         out += fmt::format("radiance:    min ({:.4g}, {:.4g}, {:.4g})  max ({:.4g}, {:.4g}, {:.4g})  mean ({:.4g}, {:.4g}, {:.4g})\n",
                            s.min.x(), s.min.y(), s.min.z(), s.max.x(), s.max.y(), s.max.z(), s.mean.x(), s.mean.y(), s.mean.z());

@@ -47,14 +47,18 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         if (o->json) {
             nlohmann::json objects = nlohmann::json::array();
             for (const auto& ob : r.objects)
-                objects.push_back({{"name", ob.name}, {"route", ob.route}, {"atlas_size", ob.atlas_size},
-                                   {"seconds_bake", ob.seconds_bake}, {"seconds_generate", ob.seconds_generate},
-                                   {"seconds_compress", ob.seconds_compress}, {"slfc_bytes", ob.slfc_bytes},
+                objects.push_back({{"name", ob.name},
+                                   {"route", ob.route},
+                                   {"atlas_size", ob.atlas_size},
+                                   {"seconds_bake", ob.seconds_bake},
+                                   {"seconds_generate", ob.seconds_generate},
+                                   {"seconds_compress", ob.seconds_compress},
+                                   {"slfc_bytes", ob.slfc_bytes},
                                    {"resumed", ob.resumed}});
-            print(nlohmann::json({{"package", o->output}, {"seconds", r.seconds}, {"package_bytes", r.package_bytes},
-                                  {"objects", objects}})
-                      .dump(2) +
-                  "\n");
+            print(
+                nlohmann::json({{"package", o->output}, {"seconds", r.seconds}, {"package_bytes", r.package_bytes}, {"objects", objects}})
+                    .dump(2) +
+                "\n");
         } else if (!global_options().quiet) {
             print(fmt::format("{}: {} objects, {:.1f} MB, {:.1f} s\n", o->output, r.objects.size(), r.package_bytes / 1e6, r.seconds));
         }

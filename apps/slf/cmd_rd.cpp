@@ -39,8 +39,8 @@ std::function<int()> setup_rd(CLI::App& sub) {
         write_file_atomic(dir / "rd.json", rd_json(study).dump(2) + "\n");
         write_png(dir / "rd.png", rd_plot(study));
         print(md);
-        print(fmt::format("\nrd: wrote {}, {} and {}\n", (dir / "rd.md").string(), (dir / "rd.json").string(),
-                          (dir / "rd.png").string()));
+        print(
+            fmt::format("\nrd: wrote {}, {} and {}\n", (dir / "rd.md").string(), (dir / "rd.json").string(), (dir / "rd.png").string()));
         return 0;
     };
 }

@@ -2,7 +2,6 @@
 #include "command.h"
 
 #ifdef SLF_HAVE_RENDER
-#include "slf/slf/image_output.h"
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
 #include "slf/package_format/manifest.h"
@@ -13,6 +12,7 @@
 #include "slf/render/tonemap.h"
 #include "slf/scene/mesh.h"
 #include "slf/scene/scene.h"
+#include "slf/slf/image_output.h"
 
 #include <algorithm>
 #include <cmath>
@@ -34,9 +34,9 @@ std::filesystem::path numbered(const std::filesystem::path& p, int i, int n) {
 
 // Every object of a scene package with its SLF material, emitters with their radiance, the other
 // surfaces with their emission (black when none): render/package_scene.h.
-int render_package(const std::string& input, const std::string& camera_spec, bool camera_given, int width, int height,
-                   int msaa, const SlfDrawSettings& ds, const ToneMapSettings& tm, const std::string& output,
-                   const std::string& hdr_output, double gpu_budget_mb) {
+int render_package(const std::string& input, const std::string& camera_spec, bool camera_given, int width, int height, int msaa,
+                   const SlfDrawSettings& ds, const ToneMapSettings& tm, const std::string& output, const std::string& hdr_output,
+                   double gpu_budget_mb) {
     PackageScene scene = load_package_scene(input);
     const PackageManifest& m = scene.manifest;
     const Camera cam = camera_given ? package_camera(m, camera_spec) : default_package_camera(m);
@@ -60,8 +60,8 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
     write_image(output, ldr);
     if (!hdr_output.empty()) write_image(hdr_output, renderer.read_hdr());
     if (!global_options().quiet)
-        print(fmt::format("{}: {} objects, {:.1f} MB of GPU textures, {}x{} with {}\n", output, m.objects.size(), total / 1e6,
-                          width, height, context->info().summary()));
+        print(fmt::format("{}: {} objects, {:.1f} MB of GPU textures, {}x{} with {}\n", output, m.objects.size(), total / 1e6, width,
+                          height, context->info().summary()));
     return 0;
 }
 
@@ -90,8 +90,8 @@ static Camera framing_camera(const Mesh& mesh, int width, int height) {
 
 std::function<int()> setup_render(CLI::App& sub) {
     struct Options {
-        std::string input, mesh, scene, camera = "orbit:30,20,3", look_at, size = "1920x1080", tonemap = "neutral",
-                                 filter = "bilinear", shading = "texel", view = "radiance", output, hdr;
+        std::string input, mesh, scene, camera = "orbit:30,20,3", look_at, size = "1920x1080", tonemap = "neutral", filter = "bilinear",
+                                        shading = "texel", view = "radiance", output, hdr;
         float exposure = 0, white = 4, lod_bias = 0;
         double gpu_budget = 0;
         bool auto_exposure = false, cpu = false, force = false;
@@ -100,10 +100,11 @@ std::function<int()> setup_render(CLI::App& sub) {
     auto o = std::make_shared<Options>();
     sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
     sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs (.obj, .gltf, .glb); not for a scene package");
-    auto* camera_opt = sub.add_option("--camera", o->camera,
-                   "orbit:AZ,EL,DIST[,TX,TY,TZ] (degrees), look-at:EX,EY,EZ,TX,TY,TZ, or a scene package camera NAME / scene:NAME "
-                   "(not given, with --mesh: azimuth 30, elevation 20 about the mesh's bounding-sphere centre, at the distance "
-                   "that frames the sphere)");
+    auto* camera_opt = sub.add_option(
+        "--camera", o->camera,
+        "orbit:AZ,EL,DIST[,TX,TY,TZ] (degrees), look-at:EX,EY,EZ,TX,TY,TZ, or a scene package camera NAME / scene:NAME "
+        "(not given, with --mesh: azimuth 30, elevation 20 about the mesh's bounding-sphere centre, at the distance "
+        "that frames the sphere)");
     sub.add_option("--scene", o->scene, "With --camera scene:NAME on a .slfc: the scene file (or built-in) holding the camera");
     sub.add_option("--gpu-budget", o->gpu_budget, "Scene package: refuse more GPU texture memory than this (MB; 0: no limit)")
         ->check(CLI::Range(0.0, 1e9));
@@ -149,14 +150,14 @@ std::function<int()> setup_render(CLI::App& sub) {
         // The formats follow the extensions (slf/core/image.h), checked before any work.
         check_ldr_image_output(o->output, "-o");
         if (!o->hdr.empty()) check_hdr_image_output(o->hdr, "--hdr");
-        if (o->views <= 1)
-            check_outputs({{"-o", o->output}, {"--hdr", o->hdr}}, {{"input", o->input}, {"--mesh", o->mesh}});
+        if (o->views <= 1) check_outputs({{"-o", o->output}, {"--hdr", o->hdr}}, {{"input", o->input}, {"--mesh", o->mesh}});
         if (is_scene_package(o->input)) {
             if (!o->mesh.empty()) throw Error("--mesh", "no mesh with a scene package (its meshes are in it)", o->mesh);
-            if (o->cpu || o->views > 1) throw Error(o->cpu ? "--cpu" : "--views", "the GPU renderer and one view for a scene package", "the option");
+            if (o->cpu || o->views > 1)
+                throw Error(o->cpu ? "--cpu" : "--views", "the GPU renderer and one view for a scene package", "the option");
             return render_package(o->input, o->look_at.empty() ? o->camera : "look-at:" + o->look_at,
-                                  camera_opt->count() > 0 || !o->look_at.empty(), width, height, o->msaa, ds, tm, o->output,
-                                  o->hdr, o->gpu_budget);
+                                  camera_opt->count() > 0 || !o->look_at.empty(), width, height, o->msaa, ds, tm, o->output, o->hdr,
+                                  o->gpu_budget);
         }
         if (o->mesh.empty()) throw Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
         const CompressedSlf slfc = read_slfc(o->input);
@@ -169,9 +170,9 @@ std::function<int()> setup_render(CLI::App& sub) {
         // after the mesh's own problems.
         if (const std::string& want = slfc.provenance.mesh_hash; !want.empty()) {
             if (found != want) {
-                const Error e("--mesh", fmt::format("the mesh {} was made on (slf:meshHash {}{}; --force renders it anyway)",
-                                                    o->input, want,
-                                                    slfc.provenance.scene.empty() ? "" : ", scene " + slfc.provenance.scene),
+                const Error e("--mesh",
+                              fmt::format("the mesh {} was made on (slf:meshHash {}{}; --force renders it anyway)", o->input, want,
+                                          slfc.provenance.scene.empty() ? "" : ", scene " + slfc.provenance.scene),
                               fmt::format("'{}' with hash {}", o->mesh, found));
                 if (!o->force) throw e;
                 std::fprintf(stderr, "warning: %s\n", e.what());

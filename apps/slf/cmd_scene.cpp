@@ -19,7 +19,6 @@ namespace {
 
 nlohmann::json vec_json(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
 
-
 struct ImportArgs {
     std::string input, output;
     float texel_density = 32;
@@ -36,11 +35,24 @@ int run_import(const ImportArgs& a) {
     if (a.json) {
         nlohmann::json objects = nlohmann::json::array();
         for (const auto& ob : r.objects)
-            objects.push_back({{"name", ob.name}, {"mesh", ob.mesh}, {"vertices", ob.vertices}, {"triangles", ob.triangles},
-                               {"uv_source", ob.uv_source}, {"atlas_size", ob.atlas_size}, {"slf", ob.slf}, {"emissive", ob.emissive}});
-        print(nlohmann::json({{"input", a.input}, {"scene", r.scene.string()}, {"meshes", r.meshes.string()}, {"format", r.format},
-                              {"objects", objects}, {"lights", r.lights}, {"cameras", r.cameras}, {"warnings", r.warnings},
-                              {"seconds_read", r.seconds_read}, {"seconds_lightmaps", r.seconds_lightmaps},
+            objects.push_back({{"name", ob.name},
+                               {"mesh", ob.mesh},
+                               {"vertices", ob.vertices},
+                               {"triangles", ob.triangles},
+                               {"uv_source", ob.uv_source},
+                               {"atlas_size", ob.atlas_size},
+                               {"slf", ob.slf},
+                               {"emissive", ob.emissive}});
+        print(nlohmann::json({{"input", a.input},
+                              {"scene", r.scene.string()},
+                              {"meshes", r.meshes.string()},
+                              {"format", r.format},
+                              {"objects", objects},
+                              {"lights", r.lights},
+                              {"cameras", r.cameras},
+                              {"warnings", r.warnings},
+                              {"seconds_read", r.seconds_read},
+                              {"seconds_lightmaps", r.seconds_lightmaps},
                               {"seconds_write", r.seconds_write}})
                   .dump(2) +
               "\n");
@@ -69,7 +81,8 @@ std::function<int()> setup_scene(CLI::App& sub) {
     CLI::App* info = sub.add_subcommand("info", "The scene's object, surfaces, lights and cameras");
     info->add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-box, sphere-furnace")->required();
     info->add_flag("--json", o->json, "Machine-readable summary on stdout");
-    CLI::App* mesh = sub.add_subcommand("export-mesh", "Write the object's mesh (world space, atlas uvs, normals) as OBJ, glTF or GLB (by the extension)");
+    CLI::App* mesh = sub.add_subcommand(
+        "export-mesh", "Write the object's mesh (world space, atlas uvs, normals) as OBJ, glTF or GLB (by the extension)");
     mesh->add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-box, sphere-furnace")->required();
     mesh->add_option("-o,--output", o->output, "Mesh (.obj, .gltf + .bin, .glb; the format follows the extension)")->required();
     mesh->add_flag("--json", o->json, "Machine-readable summary on stdout");
@@ -92,9 +105,8 @@ std::function<int()> setup_scene(CLI::App& sub) {
         const Mesh& m = scene.object.mesh;
         Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
         for (const auto& p : m.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
-        nlohmann::json object = {{"name", scene.object.name}, {"vertices", m.vertex_count()},
-                                 {"triangles", m.triangles.size()}, {"area", m.area()},
-                                 {"bounds_min", vec_json(lo)}, {"bounds_max", vec_json(hi)}};
+        nlohmann::json object = {{"name", scene.object.name}, {"vertices", m.vertex_count()}, {"triangles", m.triangles.size()},
+                                 {"area", m.area()},          {"bounds_min", vec_json(lo)},   {"bounds_max", vec_json(hi)}};
         if (mesh->parsed()) {
             if (!m.has_uvs()) throw Error(scene.name + ": object", "an object mesh with a UV atlas", "a mesh without uvs");
             write_mesh(o->output, triangle_mesh_of(m), scene.object.name);
@@ -107,16 +119,24 @@ std::function<int()> setup_scene(CLI::App& sub) {
         (void)info;
         nlohmann::json cams = nlohmann::json::array();
         for (const auto& c : scene.cameras)
-            cams.push_back({{"name", c.name}, {"position", vec_json(c.position)}, {"look_at", vec_json(c.look_at)},
-                            {"up", vec_json(c.up)}, {"fov_deg", c.fov_deg}, {"width", c.width}, {"height", c.height}});
-        nlohmann::json j = {{"scene", scene.name}, {"object", object}, {"surfaces", scene.surfaces.size()},
-                            {"lights", scene.lights.size()}, {"cameras", cams}};
+            cams.push_back({{"name", c.name},
+                            {"position", vec_json(c.position)},
+                            {"look_at", vec_json(c.look_at)},
+                            {"up", vec_json(c.up)},
+                            {"fov_deg", c.fov_deg},
+                            {"width", c.width},
+                            {"height", c.height}});
+        nlohmann::json j = {{"scene", scene.name},
+                            {"object", object},
+                            {"surfaces", scene.surfaces.size()},
+                            {"lights", scene.lights.size()},
+                            {"cameras", cams}};
         if (o->json) {
             print(j.dump(2) + "\n");
         } else {
-            std::string text = fmt::format("scene {}\n  object {}: {} vertices, {} triangles, bounds ({:.3g}, {:.3g}, {:.3g}) .. ({:.3g}, {:.3g}, {:.3g})\n",
-                                           scene.name, scene.object.name, m.vertex_count(), m.triangles.size(), lo.x(), lo.y(),
-                                           lo.z(), hi.x(), hi.y(), hi.z());
+            std::string text = fmt::format(
+                "scene {}\n  object {}: {} vertices, {} triangles, bounds ({:.3g}, {:.3g}, {:.3g}) .. ({:.3g}, {:.3g}, {:.3g})\n",
+                scene.name, scene.object.name, m.vertex_count(), m.triangles.size(), lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z());
             text += fmt::format("  {} surfaces, {} lights\n", scene.surfaces.size(), scene.lights.size());
             for (const auto& c : scene.cameras)
                 text += fmt::format("  camera {}: eye ({:.3g}, {:.3g}, {:.3g}) target ({:.3g}, {:.3g}, {:.3g}) fov {:.3g}\n", c.name,

@@ -5,8 +5,8 @@
 // only the convolution and the compression. The clustering is seeded and iterated on a
 // subsample, then at most --warm-iterations iterations run on all texels; or, with --warm-start
 // PREVIOUS.slfc (same atlas; its cluster count and uv scale are adopted unless --clusters /
-// --uv-scale are given), it starts from that file's level-0 texel -> cluster assignment instead (fast, but a different material's clusters fit the new one poorly:
-// see bench/swap.cpp). --cold: a fit from scratch with the slf compress schedule.
+// --uv-scale are given), it starts from that file's level-0 texel -> cluster assignment instead (fast, but a different material's
+// clusters fit the new one poorly: see bench/swap.cpp). --cold: a fit from scratch with the slf compress schedule.
 #include "command.h"
 
 #include "slf/compress/compressor.h"
@@ -18,8 +18,8 @@
 #include "slf/generate/generator.h"
 #include "slf/generate/projection_cache.h"
 #include "slf/material/btf_io.h"
-#include "slf/package_format/manifest.h"
 #include "slf/package/precompute.h"
+#include "slf/package_format/manifest.h"
 #include "slf/slf/exr_io.h"
 
 #include <nlohmann/json.hpp>
@@ -52,10 +52,10 @@ std::function<int()> setup_swap(CLI::App& sub) {
     sub.add_flag("--no-cache", o->no_cache, "Neither read nor write the projected-Li and projected-BTF caches");
     sub.add_option("--warm-start", o->warm_start, "Previous material's .slfc to start the clustering from");
     sub.add_flag("--cold", o->cold, "Local PCA fit from scratch with slf compress's schedule (no swap preset, no warm start)");
-    sub.add_option("--warm-iterations", o->warm_iterations, "Most local PCA iterations after a warm start")
-        ->check(CLI::Range(1, 10000));
+    sub.add_option("--warm-iterations", o->warm_iterations, "Most local PCA iterations after a warm start")->check(CLI::Range(1, 10000));
     sub.add_option("--lo", o->lo_out, "Also write the raw outgoing SLF (.exr)");
-    CLI::Option* clusters_opt = sub.add_option("--clusters", o->clusters, "Local PCA clusters (default: the --warm-start file's, else 128)")
+    CLI::Option* clusters_opt = sub.add_option("--clusters", o->clusters,
+                                               "Local PCA clusters (default: the --warm-start file's, else 128)")
                                     ->check(CLI::Range(1, 1 << 16));
     sub.add_option("--components", o->components, "Local PCA components per cluster")->check(CLI::Range(0, 64));
     sub.add_option("--iterations", o->iterations, "Most local PCA iterations")->check(CLI::Range(1, 10000));
@@ -76,7 +76,8 @@ std::function<int()> setup_swap(CLI::App& sub) {
             }
             const double seconds = swap_package_object(o->input, o->object, o->btf, uv_scale, {});
             if (o->json) print(nlohmann::json({{"package", o->input}, {"object", o->object}, {"seconds", seconds}}).dump(2) + "\n");
-            else if (!global_options().quiet) print(fmt::format("{}: '{}' now wears {} ({:.2f} s)\n", o->input, o->object, o->btf, seconds));
+            else if (!global_options().quiet)
+                print(fmt::format("{}: '{}' now wears {} ({:.2f} s)\n", o->input, o->object, o->btf, seconds));
             return 0;
         }
         if (!o->object.empty()) throw Error("--object", "a scene package as INCOMING", o->input);
@@ -115,8 +116,8 @@ std::function<int()> setup_swap(CLI::App& sub) {
             if (!o->no_cache && !li->sparse()) write_projection_cache(cache, *li, o->input);
         }
         const DirectionSet views = DirectionSet::parabolic(8);
-        const fs::path btf_cache =
-            o->btf_cache.empty() ? default_btf_projection_cache_path(o->btf, basis, li->directions) : fs::path(o->btf_cache);
+        const fs::path btf_cache = o->btf_cache.empty() ? default_btf_projection_cache_path(o->btf, basis, li->directions)
+                                                        : fs::path(o->btf_cache);
         t = std::chrono::steady_clock::now();
         std::optional<ProjectedBtf> pb;
         if (!o->no_cache) pb = read_btf_projection_cache(btf_cache, o->btf, basis, li->directions, views);
@@ -152,9 +153,10 @@ std::function<int()> setup_swap(CLI::App& sub) {
                     use_swap_warm_start(co, std::move(p.levels[0].cluster), o->warm_iterations);
                     warm_from = prev.string();
                 } else {
-                    throw Error(prev.string(), fmt::format("a local PCA .slfc of a {} x {} atlas with {} clusters", lo.width(),
-                                                           lo.height(), co.fit.clusters),
-                                fmt::format("{} x {}, {} clusters ({})", p.atlas_width, p.atlas_height, p.clusters, to_string(p.method)));
+                    throw Error(
+                        prev.string(),
+                        fmt::format("a local PCA .slfc of a {} x {} atlas with {} clusters", lo.width(), lo.height(), co.fit.clusters),
+                        fmt::format("{} x {}, {} clusters ({})", p.atlas_width, p.atlas_height, p.clusters, to_string(p.method)));
                 }
             }
         }
@@ -170,21 +172,32 @@ std::function<int()> setup_swap(CLI::App& sub) {
         const double swap = stages["convolve"].get<double>() + stages["compress"].get<double>();
         int iterations = 0;
         for (const auto& it : r.stats.iterations) iterations += it.accepted;
-        nlohmann::json j = {{"incoming", o->input}, {"btf", o->btf}, {"output", o->output}, {"basis", basis.name()},
-                            {"atlas", {li_info.width, li_info.height}}, {"li_cache", cache_hit ? "hit" : "miss"},
-                            {"btf_cache", btf_cache_hit ? "hit" : "miss"}, {"warm_start", warm_from},
-                            {"uv_scale", uv_scale}, {"clusters", co.fit.clusters}, {"iterations", iterations}, {"fit_relative_rms", r.compressed.fit_relative_rms},
-                            {"seconds", stages}, {"seconds_generation_and_compression", swap}, {"seconds_total", total}};
+        nlohmann::json j = {{"incoming", o->input},
+                            {"btf", o->btf},
+                            {"output", o->output},
+                            {"basis", basis.name()},
+                            {"atlas", {li_info.width, li_info.height}},
+                            {"li_cache", cache_hit ? "hit" : "miss"},
+                            {"btf_cache", btf_cache_hit ? "hit" : "miss"},
+                            {"warm_start", warm_from},
+                            {"uv_scale", uv_scale},
+                            {"clusters", co.fit.clusters},
+                            {"iterations", iterations},
+                            {"fit_relative_rms", r.compressed.fit_relative_rms},
+                            {"seconds", stages},
+                            {"seconds_generation_and_compression", swap},
+                            {"seconds_total", total}};
         if (o->json) {
             print(j.dump(2) + "\n");
         } else {
             std::string lines;
             for (auto& [k, v] : stages.items()) lines += fmt::format("  {:<20} {:8.3f} s\n", k, v.get<double>());
-            print(fmt::format("{} ({} x {}, {}, Li cache {}, BTF cache {}, {})\n{}  {} iterations, fit relative RMS {:.5f}\n"
-                              "  generation (convolution) + compression {:.3f} s, total {:.3f} s\n",
-                              o->output, li_info.width, li_info.height, basis.name(), cache_hit ? "hit" : "miss",
-                              btf_cache_hit ? "hit" : "miss", warm_from.empty() ? "cold start" : "warm start from " + warm_from,
-                              lines, iterations, r.compressed.fit_relative_rms, swap, total));
+            print(
+                fmt::format("{} ({} x {}, {}, Li cache {}, BTF cache {}, {})\n{}  {} iterations, fit relative RMS {:.5f}\n"
+                            "  generation (convolution) + compression {:.3f} s, total {:.3f} s\n",
+                            o->output, li_info.width, li_info.height, basis.name(), cache_hit ? "hit" : "miss",
+                            btf_cache_hit ? "hit" : "miss", warm_from.empty() ? "cold start" : "warm start from " + warm_from, lines,
+                            iterations, r.compressed.fit_relative_rms, swap, total));
         }
         return 0;
     };

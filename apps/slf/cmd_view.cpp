@@ -3,8 +3,8 @@
 #include "command.h"
 
 #ifdef SLF_HAVE_RENDER
-#include "slf/core/image.h"
 #include "slf/core/error.h"
+#include "slf/core/image.h"
 #include "viewer.h"
 
 #include <cstdio>
@@ -15,8 +15,8 @@ namespace slf::app {
 
 std::function<int()> setup_view(CLI::App& sub) {
     struct Options {
-        std::string input, mesh, camera = "orbit:30,20,3", size = "1280x720", tonemap = "neutral", filter = "bilinear",
-                                 shading = "texel", view = "radiance", screenshot, compare;
+        std::string input, mesh, camera = "orbit:30,20,3", size = "1280x720", tonemap = "neutral", filter = "bilinear", shading = "texel",
+                                 view = "radiance", screenshot, compare;
         float exposure = 0, speed = 0;
         double watch_interval = 0.5;
         bool auto_exposure = false, no_ui = false, screenshot_ui = false, show_b = false, no_reload = false;
@@ -26,10 +26,11 @@ std::function<int()> setup_view(CLI::App& sub) {
     auto o = std::make_shared<Options>();
     sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
     sub.add_option("--mesh", o->mesh, "Mesh with the SLF's atlas uvs (required for a .slfc; not for a scene package)");
-    auto* camera_opt = sub.add_option("--camera", o->camera,
-                                      "Initial camera: orbit:AZ,EL,DIST[,TX,TY,TZ] or look-at:...; for a scene package also a "
-                                      "scene camera NAME / scene:NAME (default: fitted to the scene, or for a .slfc azimuth 30, elevation 20 "
-                                      "framing its mesh; F fits again, the right or middle button pans)");
+    auto* camera_opt = sub.add_option(
+        "--camera", o->camera,
+        "Initial camera: orbit:AZ,EL,DIST[,TX,TY,TZ] or look-at:...; for a scene package also a "
+        "scene camera NAME / scene:NAME (default: fitted to the scene, or for a .slfc azimuth 30, elevation 20 "
+        "framing its mesh; F fits again, the right or middle button pans)");
     sub.add_option("--speed", o->speed, "Scene package: fly speed in m/s (default: from the size of the scene)")
         ->check(CLI::Range(0.01f, 1000.0f));
     sub.add_option("--size", o->size, "Window size WIDTHxHEIGHT");
@@ -58,8 +59,9 @@ std::function<int()> setup_view(CLI::App& sub) {
 #ifdef SLF_HAVE_RENDER
         std::error_code ec;
         if (!std::filesystem::exists(o->input, ec))
-            throw Error(o->input, viewer::is_package_input(o->input) ? "a scene package (a folder with scene.json)"
-                                                                      : "a compressed SLF (.slfc) or a scene package",
+            throw Error(o->input,
+                        viewer::is_package_input(o->input) ? "a scene package (a folder with scene.json)"
+                                                           : "a compressed SLF (.slfc) or a scene package",
                         "no such file or folder");
         viewer::ViewerOptions v;
         v.slfc = o->input;

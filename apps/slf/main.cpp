@@ -10,15 +10,15 @@
 #include <cctype>
 #include <filesystem>
 
-#include <fcntl.h>
-#include <unistd.h>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <fcntl.h>
 #include <iostream>
 #include <memory>
 #include <new>
+#include <unistd.h>
 
 namespace slf::app {
 
@@ -51,8 +51,7 @@ void check_outputs(const std::vector<NamedPath>& outputs, const std::vector<Name
         const fs::path probe = folder / fmt::format(".slf-probe-{}", ::getpid());
         const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
         if (fd < 0)
-            throw slf::Error(o.option, "an output in a writable folder",
-                             fmt::format("'{}': {}", folder.string(), std::strerror(errno)));
+            throw slf::Error(o.option, "an output in a writable folder", fmt::format("'{}': {}", folder.string(), std::strerror(errno)));
         ::close(fd);
         ::unlink(probe.c_str());
         for (const auto& in : inputs)
@@ -77,8 +76,7 @@ void check_finite_numbers(const CLI::App& app) {
             char* end = nullptr;
             const double v = std::strtod(begin, &end);
             if (end == begin || *end != '\0') continue;  // not a plain number (a path, a spec)
-            if (!std::isfinite(v))
-                throw slf::Error(opt->get_name(), "a finite number", "'" + value + "'");
+            if (!std::isfinite(v)) throw slf::Error(opt->get_name(), "a finite number", "'" + value + "'");
         }
     }
     for (const CLI::App* sub : app.get_subcommands()) check_finite_numbers(*sub);

@@ -29,7 +29,7 @@
 
 namespace osgSLF {
 
-enum class Shading { Texel, Fragment };  // slf render --shading texel | fragment
+enum class Shading { Texel, Fragment };              // slf render --shading texel | fragment
 enum class Filter { Nearest, Bilinear, Trilinear };  // slf render --filter
 
 struct Options {
@@ -47,8 +47,7 @@ Options parse_options(const std::string& text);
 // One SLF object: a group (named after the file) holding the texel-pass cameras and a geode
 // with one osg::Geometry (attributes 0-3: position, normal, tangent, atlas uv) carrying the SLF
 // StateSet. Its coordinates are the mesh's; put it under an osg::MatrixTransform to move it.
-osg::ref_ptr<osg::Group> create_object(const std::string& slfc_path, const std::string& mesh_path,
-                                       const Options& options = {});
+osg::ref_ptr<osg::Group> create_object(const std::string& slfc_path, const std::string& mesh_path, const Options& options = {});
 
 // A scene package (ROOM.slfscene, slf precompute): one osg::MatrixTransform per object (named
 // after it; identity: the package's meshes are in world coordinates) over its create_object

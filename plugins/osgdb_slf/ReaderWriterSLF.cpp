@@ -36,12 +36,16 @@ public:
         std::string path = file;
         if (!osgDB::fileExists(path)) {
             path = osgDB::findDataFile(file, options);
-            if (path.empty()) return ReadResult("error: " + file + ": expected an existing " + (ext == "slfc" ? "file" : "package folder") + ", found none");
+            if (path.empty())
+                return ReadResult("error: " + file + ": expected an existing " + (ext == "slfc" ? "file" : "package folder") +
+                                  ", found none");
         }
         try {
             osgSLF::Options o = osgSLF::parse_options(options ? options->getOptionString() : std::string());
             if (ext == "slfscene") {
-                if (!o.mesh.empty()) return ReadResult("error: osgDB option 'mesh=" + o.mesh + "': expected no mesh with a scene package " + path + " (its meshes are in it)");
+                if (!o.mesh.empty())
+                    return ReadResult("error: osgDB option 'mesh=" + o.mesh + "': expected no mesh with a scene package " + path +
+                                      " (its meshes are in it)");
                 return ReadResult(osgSLF::read_package(path, o).get());
             }
             if (o.mesh.empty())

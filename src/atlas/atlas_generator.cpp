@@ -18,10 +18,10 @@ namespace slf {
 
 namespace {
 
-constexpr double kDegenerateTexelArea = 1e-10;  // triangles at or below this (texels^2) get no chart
-constexpr float kDegenerateUvArea = 1e-14f;     // as slf/scene/atlas.cpp: uv triangles it skips
+constexpr double kDegenerateTexelArea = 1e-10;         // triangles at or below this (texels^2) get no chart
+constexpr float kDegenerateUvArea = 1e-14f;            // as slf/scene/atlas.cpp: uv triangles it skips
 constexpr double kMaxDegenerateUvAreaFraction = 0.01;  // atlas_is_usable(): surface on zero-area uvs
-constexpr std::size_t kMaxChartTriangles = 8192;   // larger charts are bisected before LSCM (its cost)
+constexpr std::size_t kMaxChartTriangles = 8192;       // larger charts are bisected before LSCM (its cost)
 
 struct Chart {
     std::vector<std::uint32_t> triangles;  // ascending
@@ -88,8 +88,7 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
     Segmentation segmentation = segment_charts(positions, triangles, adjacency, seg_options);
 
     std::vector<Vec3d> welded_position(adjacency.welded_count);  // texels
-    for (std::size_t v = 0; v < positions.size(); ++v)
-        welded_position[adjacency.welded[v]] = positions[v].cast<double>() * density;
+    for (std::size_t v = 0; v < positions.size(); ++v) welded_position[adjacency.welded[v]] = positions[v].cast<double>() * density;
 
     // 2. Parameterisation, splitting charts that fail until every part passes; rounds keep the
     // chart order independent of the thread count.
@@ -119,8 +118,8 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
         std::sort(acc.vertices.begin(), acc.vertices.end());
         acc.vertices.erase(std::unique(acc.vertices.begin(), acc.vertices.end()), acc.vertices.end());
         auto local = [&](std::uint32_t v) {
-            return static_cast<std::uint32_t>(
-                std::lower_bound(acc.vertices.begin(), acc.vertices.end(), adjacency.welded[v]) - acc.vertices.begin());
+            return static_cast<std::uint32_t>(std::lower_bound(acc.vertices.begin(), acc.vertices.end(), adjacency.welded[v]) -
+                                              acc.vertices.begin());
         };
         std::vector<Vec3d> local_positions(acc.vertices.size());
         for (std::size_t i = 0; i < acc.vertices.size(); ++i) local_positions[i] = welded_position[acc.vertices[i]];
@@ -190,8 +189,7 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
             for (std::size_t i = 0; i < ch.triangles.size(); ++i)
                 for (std::size_t k = 0; k < 3; ++k)
                     pack_input[c].triangles[i][k] = static_cast<std::uint32_t>(
-                        std::lower_bound(ch.vertices.begin(), ch.vertices.end(),
-                                         adjacency.welded[triangles[ch.triangles[i]][k]]) -
+                        std::lower_bound(ch.vertices.begin(), ch.vertices.end(), adjacency.welded[triangles[ch.triangles[i]][k]]) -
                         ch.vertices.begin());
         }
     });

@@ -18,20 +18,16 @@ namespace slf {
 
 namespace {
 
-constexpr int kMaxHullCandidates = 512;     // hull edges tried for the rectangle (subsampled above)
-constexpr double kCellSlack = 1e-6;         // texels a chart may overhang its cell (rounding)
-constexpr double kAreaTie = 1e-9;           // relative area difference treated as a tie
-constexpr std::size_t kManyCharts = 4096;   // above: fewer strip widths are tried
+constexpr int kMaxHullCandidates = 512;    // hull edges tried for the rectangle (subsampled above)
+constexpr double kCellSlack = 1e-6;        // texels a chart may overhang its cell (rounding)
+constexpr double kAreaTie = 1e-9;          // relative area difference treated as a tie
+constexpr std::size_t kManyCharts = 4096;  // above: fewer strip widths are tried
 
-double cross(const Vec2d& o, const Vec2d& a, const Vec2d& b) {
-    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
-}
+double cross(const Vec2d& o, const Vec2d& a, const Vec2d& b) { return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x(); }
 
 std::vector<Vec2d> convex_hull(std::span<const Vec2d> points) {
     std::vector<Vec2d> p(points.begin(), points.end());
-    std::sort(p.begin(), p.end(), [](const Vec2d& a, const Vec2d& b) {
-        return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y();
-    });
+    std::sort(p.begin(), p.end(), [](const Vec2d& a, const Vec2d& b) { return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y(); });
     p.erase(std::unique(p.begin(), p.end()), p.end());
     if (p.size() < 3) return p;
     std::vector<Vec2d> hull(2 * p.size());
@@ -98,7 +94,8 @@ Variant make_variant(const PackChart& chart, const Eigen::Matrix2d& rotation) {
     // clipped to x in [c, c + 1], from its corners inside the strip and its edges' crossings.
     auto rasterise = [&](const std::array<Vec2d, 3>& t) {
         const double xmin = std::min({t[0].x(), t[1].x(), t[2].x()}), xmax = std::max({t[0].x(), t[1].x(), t[2].x()});
-        const int c0 = static_cast<int>(std::floor(xmin - kCellSlack)), c1 = std::max(c0, static_cast<int>(std::ceil(xmax + kCellSlack)) - 1);
+        const int c0 = static_cast<int>(std::floor(xmin - kCellSlack)),
+                  c1 = std::max(c0, static_cast<int>(std::ceil(xmax + kCellSlack)) - 1);
         for (int c = c0; c <= c1; ++c) {
             const double x0 = c - kCellSlack, x1 = c + 1 + kCellSlack;
             double ylo = std::numeric_limits<double>::infinity(), yhi = -ylo;
@@ -136,9 +133,9 @@ struct Placement {
 };
 
 struct SkylineResult {
-    bool fits = true;                 // every chart found room within the strip's width
+    bool fits = true;                     // every chart found room within the strip's width
     int used_width = 0, used_height = 0;  // including the trailing gutter
-    std::vector<Placement> placement; // per chart, in the order given
+    std::vector<Placement> placement;     // per chart, in the order given
 };
 
 // Lowest-top-first packing of chart profiles onto a per-column skyline (sky[c]: the lowest row a
@@ -147,8 +144,8 @@ struct SkylineResult {
 // apart. Positions tried: the starts of runs of equal skyline height and the positions ending
 // flush with them; at worst O(width * chart width) per chart variant, cut short once a position
 // cannot win or no better one can exist.
-SkylineResult pack_profiles(std::span<const std::array<Variant, 4>> charts, std::span<const std::size_t> order,
-                            int bin_width, int gutter) {
+SkylineResult pack_profiles(std::span<const std::array<Variant, 4>> charts, std::span<const std::size_t> order, int bin_width,
+                            int gutter) {
     SkylineResult out;
     out.placement.resize(charts.size());
     std::vector<int> sky(static_cast<std::size_t>(bin_width), gutter);
@@ -224,8 +221,7 @@ double min_area_rotation(std::span<const Vec2d> points) {
     double best_angle = 0, best_area = std::numeric_limits<double>::infinity();
     for (double a : candidates) {
         const double area = rotated_box(hull, rotation_matrix(a)).volume();
-        if (area < best_area * (1 - kAreaTie) ||
-            (area <= best_area * (1 + kAreaTie) && std::abs(a) < std::abs(best_angle))) {
+        if (area < best_area * (1 - kAreaTie) || (area <= best_area * (1 + kAreaTie) && std::abs(a) < std::abs(best_angle))) {
             best_area = std::min(best_area, area);
             best_angle = a;
         }
@@ -265,9 +261,7 @@ PackedAtlas pack_charts(std::span<const PackChart> charts, const PackOptions& op
         return Vec2i(std::max(options.min_size, s.used_width), std::max(options.min_size, s.used_height));
     };
     auto too_large = [&](const Vec2i& size) {
-        std::string density = options.texel_density > 0
-                                  ? fmt::format(" at {} texels per metre", options.texel_density)
-                                  : std::string();
+        std::string density = options.texel_density > 0 ? fmt::format(" at {} texels per metre", options.texel_density) : std::string();
         return Error(where, fmt::format("a lightmap atlas of at most {0} x {0} texels", options.max_size),
                      fmt::format("{} x {} texels needed for {} charts{}", size.x(), size.y(), n, density));
     };

@@ -19,9 +19,7 @@ double signed_area(const Vec2d& a, const Vec2d& b, const Vec2d& c) {
     return 0.5 * ((b - a).x() * (c - a).y() - (c - a).x() * (b - a).y());
 }
 
-double area_3d(std::span<const Vec3d> p, const TriangleIndices& t) {
-    return 0.5 * (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).norm();
-}
+double area_3d(std::span<const Vec3d> p, const TriangleIndices& t) { return 0.5 * (p[t[1]] - p[t[0]]).cross(p[t[2]] - p[t[0]]).norm(); }
 
 std::size_t farthest_from(std::span<const Vec3d> p, std::size_t from) {
     std::size_t best = from;
@@ -180,16 +178,15 @@ bool chart_self_overlaps(std::span<const Vec2d> uv, std::span<const TriangleIndi
                     const Eigen::AlignedBox2d both = box[i].intersection(box[j]);
                     if (both.isEmpty() || (both.sizes().array() <= tolerance).any()) continue;
                     // Test each pair once: in the cell holding the lower corner of the boxes' overlap.
-                    if (cell_of(both.min().x(), all.min().x(), nx) != cx || cell_of(both.min().y(), all.min().y(), ny) != cy)
-                        continue;
+                    if (cell_of(both.min().x(), all.min().x(), nx) != cx || cell_of(both.min().y(), all.min().y(), ny) != cy) continue;
                     if (triangles_overlap(corners(i), corners(j), tolerance)) return true;
                 }
         }
     return false;
 }
 
-ChartCheck normalise_and_check(std::span<const Vec3d> positions, std::span<const TriangleIndices> triangles,
-                               std::vector<Vec2d>& uv, const ParameterizeOptions& options) {
+ChartCheck normalise_and_check(std::span<const Vec3d> positions, std::span<const TriangleIndices> triangles, std::vector<Vec2d>& uv,
+                               const ParameterizeOptions& options) {
     ChartCheck check;
     for (const auto& p : uv)
         if (!p.allFinite()) {
@@ -271,8 +268,7 @@ ChartParameterization parameterize_chart(std::span<const Vec3d> positions_in, st
     const bool nearly_flat = has_mean && min_cos >= std::cos(options.planar_shortcut_deg * kPiD / 180.0);
     if (nearly_flat && accept(planar_projection(positions, mean), ChartMethod::planar_mean_normal)) return result;
     if (std::vector<Vec2d> uv; lscm(positions, triangles, uv) && accept(std::move(uv), ChartMethod::lscm)) return result;
-    if (!nearly_flat && has_mean && accept(planar_projection(positions, mean), ChartMethod::planar_mean_normal))
-        return result;
+    if (!nearly_flat && has_mean && accept(planar_projection(positions, mean), ChartMethod::planar_mean_normal)) return result;
     if (cone_axis.norm() > 0 && accept(planar_projection(positions, cone_axis.normalized()), ChartMethod::planar_cone_axis))
         return result;
     return result;

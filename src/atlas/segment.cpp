@@ -63,10 +63,10 @@ TriangleAdjacency build_adjacency(std::span<const Vec3f> positions, std::span<co
     }
 
     struct EdgeUse {
-        std::uint64_t key;      // (low position, high position)
+        std::uint64_t key;  // (low position, high position)
         std::uint32_t triangle;
-        std::uint8_t corner;    // the edge runs from corner to corner + 1
-        bool forward;           // runs from low to high
+        std::uint8_t corner;  // the edge runs from corner to corner + 1
+        bool forward;         // runs from low to high
     };
     std::vector<EdgeUse> edges;
     edges.reserve(triangles.size() * 3);
@@ -241,10 +241,8 @@ int chart_euler_characteristic(std::span<const std::uint32_t> chart, std::span<c
     return static_cast<int>(v - e + static_cast<std::ptrdiff_t>(chart.size()));
 }
 
-std::array<std::vector<std::uint32_t>, 2> bisect_chart(std::span<const std::uint32_t> chart,
-                                                       std::span<const Vec3f> positions,
-                                                       std::span<const TriangleIndices> triangles,
-                                                       const TriangleAdjacency& adjacency) {
+std::array<std::vector<std::uint32_t>, 2> bisect_chart(std::span<const std::uint32_t> chart, std::span<const Vec3f> positions,
+                                                       std::span<const TriangleIndices> triangles, const TriangleAdjacency& adjacency) {
     SLF_CHECK(chart.size() >= 2, "a chart of one triangle cannot be split");
     SLF_CHECK(std::is_sorted(chart.begin(), chart.end()));
     const std::size_t n = chart.size();
@@ -287,8 +285,7 @@ std::array<std::vector<std::uint32_t>, 2> bisect_chart(std::span<const std::uint
     std::array<std::vector<std::uint32_t>, 2> parts;
     for (std::size_t i = 0; i < n; ++i) {
         // Triangles the search did not reach (a chart that is not edge-connected): nearest seed.
-        int p = part[i] >= 0 ? part[i]
-                             : ((centre[i] - centre[a]).squaredNorm() <= (centre[i] - centre[b]).squaredNorm() ? 0 : 1);
+        int p = part[i] >= 0 ? part[i] : ((centre[i] - centre[a]).squaredNorm() <= (centre[i] - centre[b]).squaredNorm() ? 0 : 1);
         parts[static_cast<std::size_t>(p)].push_back(chart[i]);
     }
     return parts;

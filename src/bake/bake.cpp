@@ -26,7 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-
 // A grid of items (texels or pixels) computed tile by tile, in parallel, with a checkpoint.
 struct TiledJob {
     std::string stage;
@@ -61,13 +60,14 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
         ckpt = std::make_unique<Checkpoint>(checkpoint_path, job.identity, job.width, job.height, job.tile, job.floats_per_item);
         stats.tiles_resumed = ckpt->resume(data, done, items);
         if (stats.tiles_resumed)
-            progress_message(fmt::format("{}: resuming, {} of {} tiles from {}", job.stage, stats.tiles_resumed, tiles,
-                                         checkpoint_path.string()));
+            progress_message(
+                fmt::format("{}: resuming, {} of {} tiles from {}", job.stage, stats.tiles_resumed, tiles, checkpoint_path.string()));
     }
     std::vector<std::uint32_t> todo;
     std::uint64_t todo_work = 0;
     for (size_t t = 0; t < tiles; ++t)
-        if (!done[t] && !items[t].empty()) todo.push_back(static_cast<std::uint32_t>(t)), todo_work += items[t].size() * job.work_per_item;
+        if (!done[t] && !items[t].empty())
+            todo.push_back(static_cast<std::uint32_t>(t)), todo_work += items[t].size() * job.work_per_item;
         else if (!done[t] && ckpt) ckpt->append(static_cast<std::uint32_t>(t), {});
     (void)total_work;
     Progress progress(job.stage, todo_work, "primary rays");
@@ -102,8 +102,8 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
     stats.rays = rays.load();
     stats.shadow_rays = shadow_rays.load();
     stats.paths = paths.load();
-    progress.finish(fmt::format("{:.4g} rays in all ({:.3g} rays/s incl. bounces and shadow rays)",
-                                static_cast<double>(stats.rays), stats.rays_per_second()));
+    progress.finish(fmt::format("{:.4g} rays in all ({:.3g} rays/s incl. bounces and shadow rays)", static_cast<double>(stats.rays),
+                                stats.rays_per_second()));
     return data;
 }
 
@@ -136,11 +136,12 @@ std::vector<float> run_tiled_distributed(const TiledJob& job, const fs::path& ch
             ckpt = std::make_unique<Checkpoint>(checkpoint_path, job.identity, job.width, job.height, job.tile, job.floats_per_item);
             resumed = ckpt->resume(data, done, items);
             if (resumed)
-                progress_message(fmt::format("{}: resuming, {} of {} tiles from {}", job.stage, resumed, tiles,
-                                             checkpoint_path.string()));
+                progress_message(
+                    fmt::format("{}: resuming, {} of {} tiles from {}", job.stage, resumed, tiles, checkpoint_path.string()));
         }
         for (size_t t = 0; t < tiles; ++t)
-            if (!done[t] && !items[t].empty()) todo.push_back(static_cast<std::uint32_t>(t)), todo_work += items[t].size() * job.work_per_item;
+            if (!done[t] && !items[t].empty())
+                todo.push_back(static_cast<std::uint32_t>(t)), todo_work += items[t].size() * job.work_per_item;
             else if (!done[t] && ckpt) ckpt->append(static_cast<std::uint32_t>(t), {});
     }
     dist::broadcast(todo);
@@ -208,8 +209,8 @@ std::vector<float> run_tiled_distributed(const TiledJob& job, const fs::path& ch
     stats.rays = dist::sum(total.rays);
     stats.shadow_rays = dist::sum(total.shadow_rays);
     stats.paths = dist::sum(total.paths);
-    progress.finish(fmt::format("{:.4g} rays in all ({:.3g} rays/s incl. bounces and shadow rays)",
-                                static_cast<double>(stats.rays), stats.rays_per_second()));
+    progress.finish(fmt::format("{:.4g} rays in all ({:.3g} rays/s incl. bounces and shadow rays)", static_cast<double>(stats.rays),
+                                stats.rays_per_second()));
     return data;
 }
 
@@ -242,8 +243,8 @@ std::uint64_t options_identity(const std::string& mode, const Scene& scene, cons
 }
 
 std::uint64_t material_identity(std::uint64_t h, const SurfaceMaterial& m) {
-    float v[9] = {m.diffuse.x(), m.diffuse.y(), m.diffuse.z(), m.mirror, m.specular, m.roughness,
-                  m.emission.x(), m.emission.y(), m.emission.z()};
+    float v[9] = {m.diffuse.x(), m.diffuse.y(),  m.diffuse.z(),  m.mirror,      m.specular,
+                  m.roughness,   m.emission.x(), m.emission.y(), m.emission.z()};
     return fnv1a(h, v, sizeof v);
 }
 
@@ -406,8 +407,17 @@ RgbaImage bake_image_impl(const Scene& scene, const SceneCamera& cam, const Path
     job.stage = "bake image";
     job.width = o.width, job.height = o.height, job.tile = o.tile;
     job.floats_per_item = 3;
-    float camv[11] = {cam.position.x(), cam.position.y(), cam.position.z(), cam.look_at.x(), cam.look_at.y(),
-                      cam.look_at.z(), cam.up.x(), cam.up.y(), cam.up.z(), cam.fov_deg, 0};
+    float camv[11] = {cam.position.x(),
+                      cam.position.y(),
+                      cam.position.z(),
+                      cam.look_at.x(),
+                      cam.look_at.y(),
+                      cam.look_at.z(),
+                      cam.up.x(),
+                      cam.up.y(),
+                      cam.up.z(),
+                      cam.fov_deg,
+                      0};
     job.identity = fnv1a(identity, camv, sizeof camv);
     job.work_per_item = static_cast<std::uint64_t>(o.spp);
     job.active = [](int, int) { return true; };
@@ -445,7 +455,8 @@ RgbaImage bake_image_impl(const Scene& scene, const SceneCamera& cam, const Path
         mask->assign(static_cast<size_t>(o.width) * o.height, 0);
         for (int y = 0; y < o.height; ++y)
             for (int x = 0; x < o.width; ++x)
-                (*mask)[static_cast<size_t>(y) * o.width + x] = tracer.first_hit_is_object(cam.position, ray_dir(x + 0.5f, y + 0.5f)) ? 1 : 0;
+                (*mask)[static_cast<size_t>(y) * o.width + x] = tracer.first_hit_is_object(cam.position, ray_dir(x + 0.5f, y + 0.5f)) ? 1
+                                                                                                                                      : 0;
     }
     if (stats_out) *stats_out = stats;
     return img;
@@ -458,8 +469,7 @@ RgbaImage bake_image(const Scene& scene, const SceneCamera& cam, const SurfaceMa
     PathTracerOptions po;
     po.max_depth = o.max_depth;
     po.object_material = material;
-    return bake_image_impl(scene, cam, po, material_identity(options_identity("image", scene, o), material), o, stats_out,
-                           object_mask);
+    return bake_image_impl(scene, cam, po, material_identity(options_identity("image", scene, o), material), o, stats_out, object_mask);
 }
 
 RgbaImage bake_image(const Scene& scene, const SceneCamera& cam, const Btf& btf, float uv_scale, const BakeOptions& o,
@@ -500,7 +510,8 @@ float parse_number(const std::string& s, const std::string& where, const std::st
     float v = 0;
     auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
     if (ec != std::errc() || ptr != s.data() + s.size() || !(v >= lo && v <= hi))
-        throw Error(where, fmt::format("a number in [{}, {}] in a material like lambert:0.8, plastic:0.5,0.4,0.3:0.2 or mirror:0.5:0.8", lo, hi),
+        throw Error(where,
+                    fmt::format("a number in [{}, {}] in a material like lambert:0.8, plastic:0.5,0.4,0.3:0.2 or mirror:0.5:0.8", lo, hi),
                     fmt::format("'{}' in '{}'", s, spec));
     return v;
 }
@@ -535,8 +546,7 @@ SurfaceMaterial parse_material_spec(const std::string& spec, const SurfaceMateri
         m.diffuse = parse_albedo(parts[2], where, spec);
         return m;
     }
-    throw Error(where, "a material: scene, lambert:A|R,G,B, plastic:A|R,G,B:ROUGHNESS or mirror:F:A|R,G,B",
-                fmt::format("'{}'", spec));
+    throw Error(where, "a material: scene, lambert:A|R,G,B, plastic:A|R,G,B:ROUGHNESS or mirror:F:A|R,G,B", fmt::format("'{}'", spec));
 }
 
 }  // namespace slf

@@ -17,7 +17,6 @@ namespace {
 constexpr char kCheckpointMagic[8] = {'S', 'L', 'F', 'C', 'K', 'P', 'T', '1'};
 constexpr std::uint32_t kTileMagic = 0x454c4954u;  // "TILE"
 
-
 }  // namespace
 
 Checkpoint::Checkpoint(fs::path path, std::uint64_t identity, int width, int height, int tile, std::size_t floats_per_item)

@@ -74,8 +74,8 @@ CellSample DirectionCells::sample(std::size_t d, const Vec2f& u) const {
             int i = static_cast<int>(d % static_cast<size_t>(n)), j = static_cast<int>(d / static_cast<size_t>(n));
             p = Vec3f(-1 + (i + u.x()) * cell, -1 + (j + u.y()) * cell, 1);
         } else {
-            static const Vec3f kAxes[4][2] = {{{1, 0, 0}, {0, 1, 0}}, {{0, 1, 0}, {-1, 0, 0}},
-                                              {{-1, 0, 0}, {0, -1, 0}}, {{0, -1, 0}, {1, 0, 0}}};
+            static const Vec3f kAxes[4][2] = {
+                {{1, 0, 0}, {0, 1, 0}}, {{0, 1, 0}, {-1, 0, 0}}, {{-1, 0, 0}, {0, -1, 0}}, {{0, -1, 0}, {1, 0, 0}}};
             size_t r = d - top, per_face = static_cast<size_t>(n) * static_cast<size_t>(n / 2);
             size_t f = r / per_face, rem = r % per_face;
             int k = static_cast<int>(rem / static_cast<size_t>(n)), i = static_cast<int>(rem % static_cast<size_t>(n));

@@ -30,7 +30,7 @@ namespace slf {
 
 namespace {
 
-constexpr float kShadowEpsilon = 1e-4f;       // shadow rays stop this fraction short of the light
+constexpr float kShadowEpsilon = 1e-4f;          // shadow rays stop this fraction short of the light
 constexpr float kSpecularSampleFraction = 0.5f;  // of non-mirror samples drawn from the GGX lobe
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
@@ -64,8 +64,8 @@ float pdf_bsdf(const SurfaceMaterial& m, const Vec3f& wi, const Vec3f& wo) {
 }
 
 struct BsdfSample {
-    Vec3f wi;          // local
-    Vec3f weight;      // f cos / pdf
+    Vec3f wi;      // local
+    Vec3f weight;  // f cos / pdf
     float pdf = 0;
     bool specular = false;
 };
@@ -119,7 +119,8 @@ struct Distribution2D {
             marg_cdf[static_cast<size_t>(y) + 1] = marg_cdf[static_cast<size_t>(y)] + row_integral[static_cast<size_t>(y)] / h;
         }
         integral = marg_cdf[static_cast<size_t>(h)];
-        for (int y = 1; y <= h; ++y) marg_cdf[static_cast<size_t>(y)] = integral > 0 ? marg_cdf[static_cast<size_t>(y)] / integral : float(y) / h;
+        for (int y = 1; y <= h; ++y)
+            marg_cdf[static_cast<size_t>(y)] = integral > 0 ? marg_cdf[static_cast<size_t>(y)] / integral : float(y) / h;
     }
     static int find(const float* cdf, int n, float u) {  // largest i with cdf[i] <= u, i < n
         int i = static_cast<int>(std::upper_bound(cdf, cdf + n + 1, u) - cdf) - 1;
@@ -127,7 +128,8 @@ struct Distribution2D {
     }
     Vec2f sample(const Vec2f& u, float& pdf) const {
         int y = find(marg_cdf.data(), h, u.y());
-        float dy = (u.y() - marg_cdf[static_cast<size_t>(y)]) / std::max(marg_cdf[static_cast<size_t>(y) + 1] - marg_cdf[static_cast<size_t>(y)], 1e-30f);
+        float dy = (u.y() - marg_cdf[static_cast<size_t>(y)]) /
+                   std::max(marg_cdf[static_cast<size_t>(y) + 1] - marg_cdf[static_cast<size_t>(y)], 1e-30f);
         const float* c = &cond_cdf[static_cast<size_t>(y) * (w + 1)];
         int x = find(c, w, u.x());
         float dx = (u.x() - c[x]) / std::max(c[x + 1] - c[x], 1e-30f);
@@ -172,7 +174,7 @@ struct GeomRecord {
 enum class EmitterKind { Quad, Triangle, Point, Directional, Environment };
 struct Emitter {
     EmitterKind kind;
-    int index = 0;            // into scene.lights / point_lights / directional_lights
+    int index = 0;                // into scene.lights / point_lights / directional_lights
     unsigned geom = 0, prim = 0;  // Triangle
 };
 
@@ -255,10 +257,10 @@ struct PathTracer::Impl {
     void add_mesh(const Mesh& mesh, GeomRecord rec) {
         RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
         raise_if_error("creating a geometry");
-        auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                              3 * sizeof(float), mesh.positions.size()));
-        auto* ix = static_cast<unsigned*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                  3 * sizeof(unsigned), mesh.triangles.size()));
+        auto* v = static_cast<float*>(
+            rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
+        auto* ix = static_cast<unsigned*>(
+            rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangles.size()));
         raise_if_error("allocating geometry buffers");
         for (size_t i = 0; i < mesh.positions.size(); ++i)
             for (int c = 0; c < 3; ++c) v[3 * i + static_cast<size_t>(c)] = mesh.positions[i][c];
@@ -325,9 +327,10 @@ struct PathTracer::Impl {
                 }
             }
             if (clamped > 0)
-                progress_message(fmt::format("warning: {}: {} texels with values negative by rounding (down to {:.3g}, within {} of "
-                                             "the maximum {:.6g}) clamped to 0",
-                                             scene.environment.map.string(), clamped, most_negative, PathTracer::kEnvNegativeRounding, peak));
+                progress_message(
+                    fmt::format("warning: {}: {} texels with values negative by rounding (down to {:.3g}, within {} of "
+                                "the maximum {:.6g}) clamped to 0",
+                                scene.environment.map.string(), clamped, most_negative, PathTracer::kEnvNegativeRounding, peak));
             env_map.dist.build(f, img.width, img.height);
             has_env_map = true;
             env_active = env_map.dist.integral > 0;
@@ -341,8 +344,7 @@ struct PathTracer::Impl {
             for (unsigned t = 0; t < geoms[g].mesh->triangles.size(); ++t) emitters.push_back({EmitterKind::Triangle, 0, g, t});
         }
         for (size_t l = 0; l < scene.point_lights.size(); ++l) emitters.push_back({EmitterKind::Point, static_cast<int>(l)});
-        for (size_t l = 0; l < scene.directional_lights.size(); ++l)
-            emitters.push_back({EmitterKind::Directional, static_cast<int>(l)});
+        for (size_t l = 0; l < scene.directional_lights.size(); ++l) emitters.push_back({EmitterKind::Directional, static_cast<int>(l)});
         if (env_active) emitters.push_back({EmitterKind::Environment});
         build_light_selection(lo, hi);
     }
@@ -371,7 +373,8 @@ struct PathTracer::Impl {
                 break;
             }
             case EmitterKind::Directional:  // pi r^2 E
-                power.push_back(kPi * r * r * std::max(0.0f, luminance(scene.directional_lights[static_cast<size_t>(e.index)].irradiance)));
+                power.push_back(kPi * r * r *
+                                std::max(0.0f, luminance(scene.directional_lights[static_cast<size_t>(e.index)].irradiance)));
                 break;
             case EmitterKind::Environment: break;
             }
@@ -382,8 +385,7 @@ struct PathTracer::Impl {
                 double sum = 0;
                 for (int y = 0; y < env_map.h; ++y) {
                     const double sin_theta = std::sin(kPi * (y + 0.5) / env_map.h);
-                    for (int x = 0; x < env_map.w; ++x)
-                        sum += luminance(env_map.rgb[static_cast<size_t>(y) * env_map.w + x]) * sin_theta;
+                    for (int x = 0; x < env_map.w; ++x) sum += luminance(env_map.rgb[static_cast<size_t>(y) * env_map.w + x]) * sin_theta;
                 }
                 // sum * (2 pi / W) (pi / H) is the integral over the sphere.
                 mean = sum * (2 * kPi / env_map.w) * (kPi / env_map.h) / (4 * kPi);
@@ -452,9 +454,7 @@ struct PathTracer::Impl {
         ++count.shadow_rays;
         return r.tfar < 0;
     }
-    Vec3f origin(const Vec3f& p, const Vec3f& ng, const Vec3f& dir) const {
-        return p + ng * (dir.dot(ng) >= 0 ? offset : -offset);
-    }
+    Vec3f origin(const Vec3f& p, const Vec3f& ng, const Vec3f& dir) const { return p + ng * (dir.dot(ng) >= 0 ? offset : -offset); }
 
     // --- emitters ---------------------------------------------------------------------------
     Vec3f environment(const Vec3f& d) const {
@@ -656,8 +656,8 @@ struct PathTracer::Impl {
                 // Emissive surfaces are also sampled by next-event estimation: MIS-weight the hit.
                 float w = 1;
                 if (!bs.specular && g.first_emitter >= 0)
-                    w = power_heuristic(bs.pdf, triangle_pdf(g, h.prim, wi, h.t) *
-                                                    light_pmf[static_cast<size_t>(g.first_emitter) + h.prim]);
+                    w = power_heuristic(bs.pdf,
+                                        triangle_pdf(g, h.prim, wi, h.t) * light_pmf[static_cast<size_t>(g.first_emitter) + h.prim]);
                 radiance += throughput.cwiseProduct(next.material->emission) * w;
             }
             if (depth + 1 >= options.max_depth) break;

@@ -62,12 +62,12 @@ std::uint64_t fit_identity(const FitData& d, const FitOptions& o) {
     // this process's blocks [mine_begin, mine_end).
     std::vector<std::size_t> starts;
     for (std::size_t s0 = 0; s0 < n; s0 += o.shard_rows)
-        for (std::size_t r = s0; r < std::min(n, s0 + o.shard_rows); r = (r / kFitChunkRows + 1) * kFitChunkRows)
-            starts.push_back(r);
+        for (std::size_t r = s0; r < std::min(n, s0 + o.shard_rows); r = (r / kFitChunkRows + 1) * kFitChunkRows) starts.push_back(r);
     const std::size_t blocks = starts.size();
     starts.push_back(n);
     const RowRange own = local_rows_of_fit(n, o.shard_rows);
-    const std::size_t mine_begin = static_cast<std::size_t>(std::lower_bound(starts.begin(), starts.end() - 1, own.begin) - starts.begin());
+    const std::size_t mine_begin = static_cast<std::size_t>(std::lower_bound(starts.begin(), starts.end() - 1, own.begin) -
+                                                            starts.begin());
     const std::size_t mine_end = static_cast<std::size_t>(std::lower_bound(starts.begin(), starts.end() - 1, own.end) - starts.begin());
     std::vector<std::uint64_t> part(mine_end - mine_begin, 0);
     parallel_for(part.size(), 1, [&](std::size_t b0, std::size_t b1) {
@@ -149,9 +149,8 @@ void write_fit_checkpoint(const std::filesystem::path& path, const FitCheckpoint
     write_file_atomic(path, out);
 }
 
-std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& path, std::uint64_t identity, int clusters,
-                                                 int components, const std::vector<Stage>& stages,
-                                                 const std::vector<std::size_t>& stage_dims) {
+std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& path, std::uint64_t identity, int clusters, int components,
+                                                 const std::vector<Stage>& stages, const std::vector<std::size_t>& stage_dims) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) return std::nullopt;
     auto discard = [&](const char* why) -> std::optional<FitCheckpoint> {
@@ -159,7 +158,9 @@ std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& pa
         return std::nullopt;
     };
     const std::size_t stage_count = stage_dims.size() - 1;
-    auto model_bytes = [&](std::size_t dims) { return static_cast<std::size_t>(clusters) * dims * (1 + static_cast<std::size_t>(components)) * 4; };
+    auto model_bytes = [&](std::size_t dims) {
+        return static_cast<std::size_t>(clusters) * dims * (1 + static_cast<std::size_t>(components)) * 4;
+    };
     auto fixed_bytes = [&](std::size_t dims) { return kCheckpointHeaderBytes + model_bytes(dims) + 8; };
     const std::size_t smallest = fixed_bytes(*std::min_element(stage_dims.begin(), stage_dims.end()));
     const std::size_t largest = fixed_bytes(*std::max_element(stage_dims.begin(), stage_dims.end())) +
@@ -197,8 +198,8 @@ std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& pa
         return discard("damaged");
     const std::size_t dims = stage_dims[c.stage];
     if (di != static_cast<std::int32_t>(dims)) return discard("is for other data or settings");
-    const bool with_stage_model =
-        c.stage < stage_count && ((stages[c.stage].among && c.iteration > 0) || (stages[c.stage].among_carried && c.stage > 0));
+    const bool with_stage_model = c.stage < stage_count &&
+                                  ((stages[c.stage].among && c.iteration > 0) || (stages[c.stage].among_carried && c.stage > 0));
     const std::size_t stage_model_dims = with_stage_model && stages[c.stage].among_carried ? stage_dims[c.stage - 1] : dims;
     if (size != fixed_bytes(dims) + (with_stage_model ? model_bytes(stage_model_dims) : 0) + std::uintmax_t(count) * kReportBytes)
         return discard("damaged");

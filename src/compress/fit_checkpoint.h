@@ -39,8 +39,7 @@ void write_fit_checkpoint(const std::filesystem::path& path, const FitCheckpoint
 // (a message says why when a file was there). stage_dims[s]: the dimensions of the model with
 // which stage s continues (s = stage count: the finished fit's). A stage's iteration limit is never
 // reached in a checkpoint: the writer moves to the next stage at it.
-std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& path, std::uint64_t identity, int clusters,
-                                                 int components, const std::vector<Stage>& stages,
-                                                 const std::vector<std::size_t>& stage_dims);
+std::optional<FitCheckpoint> read_fit_checkpoint(const std::filesystem::path& path, std::uint64_t identity, int clusters, int components,
+                                                 const std::vector<Stage>& stages, const std::vector<std::size_t>& stage_dims);
 
 }  // namespace slf::local_pca

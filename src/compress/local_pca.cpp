@@ -98,8 +98,7 @@ void assign_rows_finding(const FitData& d, const LocalPcaModel& model, Assignmen
 
     // Centre everything on the mean of the cluster means (CentredModel).
     const CentredModel cm = centred(model);
-    const std::vector<float>&centre = cm.centre, &centred_mean = cm.mean, &mean_norm = cm.mean_norm,
-                             &basis_dot_mean = cm.basis_dot_mean;
+    const std::vector<float>&centre = cm.centre, &centred_mean = cm.mean, &mean_norm = cm.mean_norm, &basis_dot_mean = cm.basis_dot_mean;
     // M (dims x C(K+1), row-major), component-major columns: column c = mu_c - centre and
     // column (k+1) C + c = b_ck, so that the error of every cluster is a contiguous loop over c.
     const std::size_t Cs = static_cast<std::size_t>(C), Ks = static_cast<std::size_t>(K);
@@ -124,9 +123,9 @@ void assign_rows_finding(const FitData& d, const LocalPcaModel& model, Assignmen
         for (std::size_t b = b0; b < b1; ++b) {
             const std::size_t r0 = b * kAssignBlockRows, r1 = std::min(n, r0 + kAssignBlockRows), nb = r1 - r0;
             for (std::size_t i = 0; i < nb; ++i) gather_row(d, r0 + i, centre.data(), xb.data() + i * dims);
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(nb), static_cast<int>(cols),
-                        static_cast<int>(dims), 1.0f, xb.data(), static_cast<int>(dims), m.data(),
-                        static_cast<int>(cols), 0.0f, p.data(), static_cast<int>(cols));
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(nb), static_cast<int>(cols), static_cast<int>(dims),
+                        1.0f, xb.data(), static_cast<int>(dims), m.data(), static_cast<int>(cols), 0.0f, p.data(),
+                        static_cast<int>(cols));
             double sum = 0;
             for (std::size_t i = 0; i < nb; ++i) {
                 const float* x = xb.data() + i * dims;
@@ -139,12 +138,13 @@ void assign_rows_finding(const FitData& d, const LocalPcaModel& model, Assignmen
                 // reconstruction with exactly these weights, summed in double.
                 float* w = a.weights.data() + (r0 + i) * Ks;
                 for (std::size_t k = 0; k < Ks; ++k) w[k] = pi[(k + 1) * Cs + best] - basis_dot_mean[k * Cs + best];
-                const double err = residual_energy(x, centred_mean.data() + best * dims, model.basis_of(static_cast<int>(best), 0),
-                                                   w, dims, Ks, resid.data());
+                const double err = residual_energy(x, centred_mean.data() + best * dims, model.basis_of(static_cast<int>(best), 0), w,
+                                                   dims, Ks, resid.data());
                 a.cluster[r0 + i] = static_cast<std::uint32_t>(best);
                 a.error[r0 + i] = err;
                 sum += err;
-                if (top) least_clusters(e.data(), Cs, candidates, static_cast<std::uint32_t>(best), top + (r0 + i) * candidates, least.data());
+                if (top)
+                    least_clusters(e.data(), Cs, candidates, static_cast<std::uint32_t>(best), top + (r0 + i) * candidates, least.data());
             }
             block_error[b] = sum;
         }
@@ -152,8 +152,7 @@ void assign_rows_finding(const FitData& d, const LocalPcaModel& model, Assignmen
     for (double e : block_error) a.total_error += e;
 }
 
-void assign_rows_among(const FitData& d, const LocalPcaModel& model, std::size_t candidates, const std::uint32_t* top,
-                       Assignment& a) {
+void assign_rows_among(const FitData& d, const LocalPcaModel& model, std::size_t candidates, const std::uint32_t* top, Assignment& a) {
     const std::size_t n = d.rows.size(), dims = d.dims();
     SLF_CHECK(static_cast<std::size_t>(model.dims) == dims && model.clusters >= 1 && model.components >= 0 && candidates >= 1);
     const std::size_t Cs = static_cast<std::size_t>(model.clusters), Ks = static_cast<std::size_t>(model.components);
@@ -165,7 +164,8 @@ void assign_rows_among(const FitData& d, const LocalPcaModel& model, std::size_t
     for (std::size_t c = 0; c < Cs; ++c) {
         float* pc = packed.data() + c * vectors * padded;
         std::copy_n(centred_mean.data() + c * dims, dims, pc);
-        for (std::size_t k = 0; k < Ks; ++k) std::copy_n(model.basis_of(static_cast<int>(c), static_cast<int>(k)), dims, pc + (k + 1) * padded);
+        for (std::size_t k = 0; k < Ks; ++k)
+            std::copy_n(model.basis_of(static_cast<int>(c), static_cast<int>(k)), dims, pc + (k + 1) * padded);
     }
     std::vector<double> block_error = sized_for(a, n, Ks);
     const std::size_t blocks = block_error.size();
@@ -180,8 +180,8 @@ void assign_rows_among(const FitData& d, const LocalPcaModel& model, std::size_t
                                                        cm.mean_norm.data(), cm.basis_dot_mean.data(), Cs, q.data(), best_q.data());
                 float* w = a.weights.data() + r * Ks;
                 for (std::size_t k = 0; k < Ks; ++k) w[k] = best_q[k + 1] - cm.basis_dot_mean[k * Cs + best];
-                const double err = residual_energy(x.data(), centred_mean.data() + best * dims, model.basis_of(static_cast<int>(best), 0), w,
-                                                   dims, Ks, resid.data());
+                const double err = residual_energy(x.data(), centred_mean.data() + best * dims, model.basis_of(static_cast<int>(best), 0),
+                                                   w, dims, Ks, resid.data());
                 a.cluster[r] = best;
                 a.error[r] = err;
                 sum += err;
@@ -192,8 +192,8 @@ void assign_rows_among(const FitData& d, const LocalPcaModel& model, std::size_t
     for (double e : block_error) a.total_error += e;
 }
 
-LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters,
-                           int components, const LocalPcaModel* previous) {
+LocalPcaModel fit_clusters(const FitData& d, const std::vector<std::uint32_t>& cluster, int clusters, int components,
+                           const LocalPcaModel* previous) {
     SLF_CHECK(!dist::world().distributed(), "fit_clusters: one process only (the fit's processes use fit_local)");
     const std::size_t n = d.rows.size();
     return local_pca::fit_local(d, 0, std::max<std::size_t>(n, 1), n, local_pca::stage_moments(d), cluster, clusters, components,

@@ -8,10 +8,10 @@ namespace slf::local_pca {
 
 // LAPACK's SSYEVR (MRRR; E. Anderson et al., 1999, "LAPACK Users' Guide"), as exported by
 // OpenBLAS (LP64, gfortran calling convention: hidden string lengths last).
-extern "C" void ssyevr_(const char* jobz, const char* range, const char* uplo, const int* n, float* a, const int* lda,
-                        const float* vl, const float* vu, const int* il, const int* iu, const float* abstol, int* m,
-                        float* w, float* z, const int* ldz, int* isuppz, float* work, const int* lwork, int* iwork,
-                        const int* liwork, int* info, std::size_t, std::size_t, std::size_t);
+extern "C" void ssyevr_(const char* jobz, const char* range, const char* uplo, const int* n, float* a, const int* lda, const float* vl,
+                        const float* vu, const int* il, const int* iu, const float* abstol, int* m, float* w, float* z, const int* ldz,
+                        int* isuppz, float* work, const int* lwork, int* iwork, const int* liwork, int* info, std::size_t, std::size_t,
+                        std::size_t);
 
 bool top_eigenvectors(std::vector<float>& a, int dims, int k, std::vector<float>& vectors) {
     const char jobz = 'V', range = 'I', uplo = 'U';
@@ -21,15 +21,15 @@ bool top_eigenvectors(std::vector<float>& a, int dims, int k, std::vector<float>
     float work_query = 0;
     std::vector<float> w(static_cast<std::size_t>(dims)), z(static_cast<std::size_t>(dims) * k);
     std::vector<int> isuppz(2 * static_cast<std::size_t>(k));
-    ssyevr_(&jobz, &range, &uplo, &dims, a.data(), &lda, &zero, &zero, &il, &iu, &zero, &m, w.data(), z.data(), &lda,
-            isuppz.data(), &work_query, &lwork, &iwork_query, &liwork, &info, 1, 1, 1);
+    ssyevr_(&jobz, &range, &uplo, &dims, a.data(), &lda, &zero, &zero, &il, &iu, &zero, &m, w.data(), z.data(), &lda, isuppz.data(),
+            &work_query, &lwork, &iwork_query, &liwork, &info, 1, 1, 1);
     if (info != 0) return false;
     lwork = std::max(static_cast<int>(work_query), 26 * dims);
     liwork = std::max(iwork_query, 10 * dims);
     std::vector<float> work(static_cast<std::size_t>(lwork));
     std::vector<int> iwork(static_cast<std::size_t>(liwork));
-    ssyevr_(&jobz, &range, &uplo, &dims, a.data(), &lda, &zero, &zero, &il, &iu, &zero, &m, w.data(), z.data(), &lda,
-            isuppz.data(), work.data(), &lwork, iwork.data(), &liwork, &info, 1, 1, 1);
+    ssyevr_(&jobz, &range, &uplo, &dims, a.data(), &lda, &zero, &zero, &il, &iu, &zero, &m, w.data(), z.data(), &lda, isuppz.data(),
+            work.data(), &lwork, iwork.data(), &liwork, &info, 1, 1, 1);
     if (info != 0 || m != k) return false;
     vectors.resize(static_cast<std::size_t>(dims) * k);
     for (int j = 0; j < k; ++j)  // ascending from LAPACK: reverse
@@ -46,8 +46,8 @@ bool top_eigenvectors(std::vector<float>& a, int dims, int k, std::vector<float>
 #endif
 
 SLF_SIMD_CLONES
-void cluster_errors(const float* __restrict q, const float* __restrict mean_norm, const float* __restrict bm,
-                    std::size_t C, std::size_t K, float* __restrict e) {
+void cluster_errors(const float* __restrict q, const float* __restrict mean_norm, const float* __restrict bm, std::size_t C,
+                    std::size_t K, float* __restrict e) {
     for (std::size_t c = 0; c < C; ++c) e[c] = mean_norm[c] - 2.0f * q[c];
     for (std::size_t k = 0; k < K; ++k) {
         const float* qk = q + (k + 1) * C;
@@ -60,8 +60,8 @@ void cluster_errors(const float* __restrict q, const float* __restrict mean_norm
 }
 
 SLF_SIMD_CLONES
-double residual_energy(const float* __restrict x, const float* __restrict mu, const float* __restrict basis,
-                       const float* __restrict w, std::size_t dims, std::size_t K, float* __restrict resid) {
+double residual_energy(const float* __restrict x, const float* __restrict mu, const float* __restrict basis, const float* __restrict w,
+                       std::size_t dims, std::size_t K, float* __restrict resid) {
     for (std::size_t j = 0; j < dims; ++j) resid[j] = x[j] - mu[j];
     for (std::size_t k = 0; k < K; ++k) {
         const float* bk = basis + k * dims;

@@ -47,13 +47,13 @@ inline constexpr std::size_t kPrefetchRows = 6;
 bool top_eigenvectors(std::vector<float>& a, int dims, int k, std::vector<float>& vectors);
 
 // e[c] = mean_norm[c] - 2 q[c] - sum_k (q[(k+1) C + c] - bm[k C + c])^2 for c < C.
-void cluster_errors(const float* __restrict q, const float* __restrict mean_norm, const float* __restrict bm,
-                    std::size_t C, std::size_t K, float* __restrict e);
+void cluster_errors(const float* __restrict q, const float* __restrict mean_norm, const float* __restrict bm, std::size_t C,
+                    std::size_t K, float* __restrict e);
 
 // ||x - mu - sum_k w_k b_k||^2 with the K basis vectors contiguous from `basis` (dims each);
 // the residual is formed in float, its energy summed in double.
-double residual_energy(const float* __restrict x, const float* __restrict mu, const float* __restrict basis,
-                       const float* __restrict w, std::size_t dims, std::size_t K, float* __restrict resid);
+double residual_energy(const float* __restrict x, const float* __restrict mu, const float* __restrict basis, const float* __restrict w,
+                       std::size_t dims, std::size_t K, float* __restrict resid);
 
 // The first c < C of least e[c] (as the loop "if (e[c] < e[best]) best = c" finds it).
 std::size_t first_least(const float* __restrict e, std::size_t C);

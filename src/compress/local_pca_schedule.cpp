@@ -6,13 +6,13 @@
 #include "local_pca_distributed.h"
 #include "local_pca_kernels.h"
 #include "local_pca_stats.h"
-#include "warm_start_reduction.h"
 #include "slf/core/clock.h"
 #include "slf/core/error.h"
 #include "slf/core/hash.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
 #include "slf/dist/dist.h"
+#include "warm_start_reduction.h"
 
 #include <algorithm>
 #include <chrono>
@@ -43,14 +43,14 @@ using local_pca::fetch_rows;
 using local_pca::FitCheckpoint;
 using local_pca::gather_row;
 using local_pca::picked_data;
-using local_pca::Reduction;
 using local_pca::reduced_rows;
+using local_pca::Reduction;
 using local_pca::SeedRows;
 using local_pca::slice_rows;
 using local_pca::Stage;
+using local_pca::stage_moments;
 using local_pca::StageData;
 using local_pca::StageMoments;
-using local_pca::stage_moments;
 
 // The iteration state between two iterations of a stage. After an accepted iteration (and at
 // the start of a stage with a model) `current` is exactly assign_rows(stage rows, model) and
@@ -70,16 +70,16 @@ void check_fit_options(const FitData& d, const FitOptions& options) {
     if (K < 0) throw Error("local PCA", "0 or more components", std::to_string(K));
     if (dims == 0) throw Error("local PCA", "at least one dimension with weight", "none");
     if (static_cast<std::size_t>(C) > n)
-        throw Error("local PCA", fmt::format("at most as many clusters as valid texels ({})", n),
-                    fmt::format("{} clusters", C));
+        throw Error("local PCA", fmt::format("at most as many clusters as valid texels ({})", n), fmt::format("{} clusters", C));
     if (static_cast<std::size_t>(K) > dims)
-        throw Error("local PCA", fmt::format("at most as many components as dimensions D = {}", dims),
-                    fmt::format("{} components", K));
+        throw Error("local PCA", fmt::format("at most as many components as dimensions D = {}", dims), fmt::format("{} components", K));
     if (options.max_iterations < 1) throw Error("local PCA", "at least 1 iteration", std::to_string(options.max_iterations));
     if (options.candidates < 0 || static_cast<std::size_t>(options.candidates) > FitOptions::kMaxCandidates)
-        throw Error("local PCA", fmt::format("0 to {} candidate clusters per row", FitOptions::kMaxCandidates), std::to_string(options.candidates));
+        throw Error("local PCA", fmt::format("0 to {} candidate clusters per row", FitOptions::kMaxCandidates),
+                    std::to_string(options.candidates));
     if (options.shard_rows == 0 || options.shard_rows % kAssignBlockRows != 0)
-        throw Error("local PCA", fmt::format("rows per shard a positive multiple of {}", kAssignBlockRows), std::to_string(options.shard_rows));
+        throw Error("local PCA", fmt::format("rows per shard a positive multiple of {}", kAssignBlockRows),
+                    std::to_string(options.shard_rows));
     if (!options.initial_assignment.empty()) {
         if (options.initial_assignment.size() != n)
             throw Error("local PCA", fmt::format("an initial assignment of {} rows", n),
@@ -170,7 +170,7 @@ std::vector<Stage> plan_stages(std::size_t n, const FitOptions& options) {
     {
         Stage all;
         all.all = true;
-        all.max_iterations = !warm_started ? options.max_iterations
+        all.max_iterations = !warm_started                      ? options.max_iterations
                              : options.final_max_iterations > 0 ? options.final_max_iterations
                              : options.final_max_iterations < 0 ? 0  // none: the stages before give the model
                                                                 : options.max_iterations;
@@ -421,8 +421,8 @@ std::size_t reseed_empty_clusters(Fit& f, const StageRows& rows, std::size_t can
     for (int c = 0; c < C && candidates == 0; ++c)
         if (count[static_cast<std::size_t>(c)] == 0) empty.push_back(c);
     if (!empty.empty()) {
-        const std::vector<std::uint64_t> by_error =
-            local_pca::rows_of_largest_error(f.state.current.error, rows.lr.begin, std::min(empty.size(), rows.sn));
+        const std::vector<std::uint64_t> by_error = local_pca::rows_of_largest_error(f.state.current.error, rows.lr.begin,
+                                                                                     std::min(empty.size(), rows.sn));
         // Their values, fetched in row order (sharded data: from the processes holding them).
         std::vector<std::uint32_t> ascending(by_error.begin(), by_error.end());
         std::sort(ascending.begin(), ascending.end());

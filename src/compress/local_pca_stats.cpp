@@ -17,7 +17,8 @@
 namespace slf::local_pca {
 
 double ordered_total(std::span<const double> mine) {
-    const std::vector<double> all = dist::world().distributed() ? dist::allgather<double>(mine) : std::vector<double>(mine.begin(), mine.end());
+    const std::vector<double> all = dist::world().distributed() ? dist::allgather<double>(mine)
+                                                                : std::vector<double>(mine.begin(), mine.end());
     double total = 0;
     for (double v : all) total += v;
     return total;
@@ -59,9 +60,7 @@ namespace {
 
 // 2^e with which the values of a fixed-point sum whose terms total at most `bound` in
 // magnitude are counted: the sum then stays below 2^61 (int64 with room for rounding).
-int fixed_point_exponent(double bound) {
-    return bound > 0 && std::isfinite(bound) ? std::ilogb(bound) + 1 - 61 : 0;
-}
+int fixed_point_exponent(double bound) { return bound > 0 && std::isfinite(bound) ? std::ilogb(bound) + 1 - 61 : 0; }
 
 // v / 2^e (scale = 2^-e, so the product is exact) rounded half away from zero, as an int64 in
 // two's complement (the sums wrap modulo 2^64 like the int64 sums they stand for).
@@ -165,8 +164,7 @@ FirstMoments first_moments_of(const FitData& mine, const ClusterRows& rows, std:
 }
 
 // The model with the clusters' means (clusters without rows: `previous`'s, or zero) and zero bases.
-LocalPcaModel model_of_means(const FirstMoments& fm, int clusters, int components, std::size_t dims,
-                             const LocalPcaModel* previous) {
+LocalPcaModel model_of_means(const FirstMoments& fm, int clusters, int components, std::size_t dims, const LocalPcaModel* previous) {
     const std::size_t C = static_cast<std::size_t>(clusters), K = static_cast<std::size_t>(components);
     const std::size_t w1 = fm.width;
     const std::vector<std::uint64_t>& first_moments = fm.sums;
@@ -181,7 +179,8 @@ LocalPcaModel model_of_means(const FirstMoments& fm, int clusters, int component
         const std::uint64_t count = first_moments[c * w1];
         float* mean = model.mean.data() + c * dims;
         for (std::size_t j = 0; j < dims; ++j)
-            mean[j] = count > 0 ? static_cast<float>(from_fixed(first_moments[c * w1 + 1 + j], std::ldexp(1.0, es)) / static_cast<double>(count))
+            mean[j] = count > 0 ? static_cast<float>(from_fixed(first_moments[c * w1 + 1 + j], std::ldexp(1.0, es)) /
+                                                     static_cast<double>(count))
                                 : (previous ? previous->mean_of(static_cast<int>(c))[j] : 0.0f);
     }
     return model;
@@ -220,8 +219,8 @@ void accumulate_scatter(const FitData& mine, const ClusterRows& rows, const Loca
                         gather_row(mine, order[o], nullptr, y.data() + nb * dims);
                         for (std::size_t j = 0; j < dims; ++j) y[nb * dims + j] -= mean[j];
                     }
-                    cblas_ssyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(dims), static_cast<int>(nb), 1.0f,
-                                y.data(), static_cast<int>(dims), 0.0f, prod.data(), static_cast<int>(dims));
+                    cblas_ssyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(dims), static_cast<int>(nb), 1.0f, y.data(),
+                                static_cast<int>(dims), 0.0f, prod.data(), static_cast<int>(dims));
                     for (std::size_t i = 0; i < dims; ++i)
                         for (std::size_t j = i; j < dims; ++j) part[i * dims + j] += prod[i * dims + j];
                 }

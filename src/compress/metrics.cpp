@@ -119,8 +119,8 @@ Metrics metrics_of(const SurfaceLightField& ref, Fill&& fill) {
     });
     Partial all;
     for (const auto& p : parts)
-        all.err2 += p.err2, all.ref2 += p.ref2, all.err2_sa += p.err2_sa, all.ref2_sa += p.ref2_sa,
-            all.max = std::max(all.max, p.max), all.n += p.n;
+        all.err2 += p.err2, all.ref2 += p.ref2, all.err2_sa += p.err2_sa, all.ref2_sa += p.ref2_sa, all.max = std::max(all.max, p.max),
+                                                                                                    all.n += p.n;
     Metrics m;
     m.values = all.n;
     m.relative_rms = all.ref2 > 0 ? std::sqrt(all.err2 / all.ref2) : 0.0;
@@ -177,9 +177,7 @@ Rgb8 heat_colour(float x) {
     x = std::clamp(std::isfinite(x) ? x : 1.0f, 0.0f, 1.0f) * (kStops.size() - 1);
     const std::size_t i = std::min<std::size_t>(static_cast<std::size_t>(x), kStops.size() - 2);
     const float f = x - static_cast<float>(i);
-    auto mix = [&](int c) {
-        return static_cast<std::uint8_t>(std::lround(kStops[i][c] * (1 - f) + kStops[i + 1][c] * f));
-    };
+    auto mix = [&](int c) { return static_cast<std::uint8_t>(std::lround(kStops[i][c] * (1 - f) + kStops[i + 1][c] * f)); };
     return {mix(0), mix(1), mix(2)};
 }
 

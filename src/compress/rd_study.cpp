@@ -11,9 +11,7 @@ namespace slf {
 
 namespace {
 
-std::string point_name(const RdPoint& p) {
-    return fmt::format("{} C={} K={}", to_string(p.method), p.clusters, p.components);
-}
+std::string point_name(const RdPoint& p) { return fmt::format("{} C={} K={}", to_string(p.method), p.clusters, p.components); }
 
 }  // namespace
 
@@ -69,8 +67,8 @@ RdStudy run_rd_study(const SurfaceLightField& input, const RdOptions& options, c
         p.seconds = r.stats.seconds_total;
         p.iterations = r.compressed.iterations;
         study.points.push_back(p);
-        progress_message(fmt::format("rd {}: {} bytes, relative RMS {:.5f}, {:.2f} s", point_name(p), p.payload_bytes,
-                                     p.relative_rms, p.seconds));
+        progress_message(
+            fmt::format("rd {}: {} bytes, relative RMS {:.5f}, {:.2f} s", point_name(p), p.payload_bytes, p.relative_rms, p.seconds));
         if (on_point) on_point(p);
     }
     for (RdPoint& p : study.points)
@@ -99,20 +97,22 @@ std::optional<double> error_at_bytes(const RdStudy& study, CompressionMethod met
 }
 
 std::string rd_markdown(const RdStudy& s) {
-    std::string out = fmt::format("# Rate-distortion study\n\n{} x {} texels ({} valid), raw HALF {} bytes. "
-                                  "Relative RMS error over valid texels and in-disk directions; bytes = payload "
-                                  "(bases as float, per texel an index and K weights), level 0 only.\n\n",
-                                  s.width, s.height, s.valid_texels, s.raw_half_bytes);
-    out += "| method | C | K | bytes | ratio vs raw HALF | relative RMS | PSNR (dB) | max error | PCA at same bytes | "
-           "local PCA / PCA | VQ at same bytes | iterations | seconds |\n";
+    std::string out = fmt::format(
+        "# Rate-distortion study\n\n{} x {} texels ({} valid), raw HALF {} bytes. "
+        "Relative RMS error over valid texels and in-disk directions; bytes = payload "
+        "(bases as float, per texel an index and K weights), level 0 only.\n\n",
+        s.width, s.height, s.valid_texels, s.raw_half_bytes);
+    out +=
+        "| method | C | K | bytes | ratio vs raw HALF | relative RMS | PSNR (dB) | max error | PCA at same bytes | "
+        "local PCA / PCA | VQ at same bytes | iterations | seconds |\n";
     out += "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
     auto opt = [](const std::optional<double>& v) { return v ? fmt::format("{:.5f}", *v) : std::string("-"); };
     for (const auto& p : s.points) {
         std::string ratio = p.pca_at_bytes && *p.pca_at_bytes > 0 ? fmt::format("{:.3f}", p.relative_rms / *p.pca_at_bytes) : "-";
         out += fmt::format("| {} | {} | {} | {} | {:.1f} | {:.5f} | {:.2f} | {:.4g} | {} | {} | {} | {} | {:.2f} |\n",
                            to_string(p.method), p.clusters, p.components, p.payload_bytes,
-                           p.payload_bytes ? double(s.raw_half_bytes) / double(p.payload_bytes) : 0.0, p.relative_rms,
-                           p.psnr_db, p.max_error, opt(p.pca_at_bytes), ratio, opt(p.vq_at_bytes), p.iterations, p.seconds);
+                           p.payload_bytes ? double(s.raw_half_bytes) / double(p.payload_bytes) : 0.0, p.relative_rms, p.psnr_db,
+                           p.max_error, opt(p.pca_at_bytes), ratio, opt(p.vq_at_bytes), p.iterations, p.seconds);
     }
     if (!s.skipped.empty()) {
         out += "\nSkipped:\n\n";
@@ -124,15 +124,15 @@ std::string rd_markdown(const RdStudy& s) {
 nlohmann::json rd_json(const RdStudy& s) {
     nlohmann::json pts = nlohmann::json::array();
     for (const auto& p : s.points) {
-        nlohmann::json j = {{"method", to_string(p.method)}, {"clusters", p.clusters}, {"components", p.components},
+        nlohmann::json j = {{"method", to_string(p.method)},    {"clusters", p.clusters},         {"components", p.components},
                             {"payload_bytes", p.payload_bytes}, {"relative_rms", p.relative_rms}, {"psnr_db", p.psnr_db},
-                            {"max_error", p.max_error}, {"iterations", p.iterations}, {"seconds", p.seconds}};
+                            {"max_error", p.max_error},         {"iterations", p.iterations},     {"seconds", p.seconds}};
         j["pca_relative_rms_at_bytes"] = p.pca_at_bytes ? nlohmann::json(*p.pca_at_bytes) : nlohmann::json(nullptr);
         j["vq_relative_rms_at_bytes"] = p.vq_at_bytes ? nlohmann::json(*p.vq_at_bytes) : nlohmann::json(nullptr);
         pts.push_back(j);
     }
-    return {{"width", s.width}, {"height", s.height}, {"valid_texels", s.valid_texels},
-            {"raw_half_bytes", s.raw_half_bytes}, {"points", pts}, {"skipped", s.skipped}};
+    return {{"width", s.width}, {"height", s.height},  {"valid_texels", s.valid_texels}, {"raw_half_bytes", s.raw_half_bytes},
+            {"points", pts},    {"skipped", s.skipped}};
 }
 
 void draw_line(Image8& img, int x0, int y0, int x1, int y1, Rgb8 colour, int thickness) {
@@ -175,7 +175,9 @@ Image8 rd_plot(const RdStudy& s) {
             if (std::log10(b) < lx0 || std::log10(b) > lx1) continue;
             const int x = px(b);
             draw_line(img, x, kTop, x, kTop + ph, grid);
-            const std::string label = b >= 1e6 ? fmt::format("{:g}M", b / 1e6) : b >= 1e3 ? fmt::format("{:g}k", b / 1e3) : fmt::format("{:g}", b);
+            const std::string label = b >= 1e6   ? fmt::format("{:g}M", b / 1e6)
+                                      : b >= 1e3 ? fmt::format("{:g}k", b / 1e3)
+                                                 : fmt::format("{:g}", b);
             img.draw_text(x - Image8::text_width(label) / 2, kTop + ph + 6, label, black);
         }
     for (int dec = static_cast<int>(std::floor(ly0)); dec <= static_cast<int>(std::ceil(ly1)); ++dec)
@@ -203,7 +205,8 @@ Image8 rd_plot(const RdStudy& s) {
         if (p.method == CompressionMethod::LocalPca) by_k[p.components].push_back(&p);
         else (p.method == CompressionMethod::Pca ? pca : vq).pts.push_back(&p);
     }
-    static const Rgb8 kColours[] = {{214, 39, 40}, {31, 119, 180}, {44, 160, 44}, {255, 127, 14}, {148, 103, 189}, {140, 86, 75}, {227, 119, 194}, {23, 190, 207}};
+    static const Rgb8 kColours[] = {{214, 39, 40},   {31, 119, 180}, {44, 160, 44},   {255, 127, 14},
+                                    {148, 103, 189}, {140, 86, 75},  {227, 119, 194}, {23, 190, 207}};
     std::vector<Series> series;
     int ci = 0;
     for (auto& [k, pts] : by_k) series.push_back({fmt::format("local PCA K = {} (over C)", k), kColours[ci++ % 8], pts});

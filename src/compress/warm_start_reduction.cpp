@@ -47,8 +47,8 @@ Reduction warm_start_reduction(const FitData& view, double residual, int min_dim
                         gather_row(view, r0 + r, nullptr, row.data());
                         std::copy(row.begin(), row.end(), x.begin() + static_cast<std::ptrdiff_t>(r * D));
                     }
-                    cblas_dsyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(D), static_cast<int>(nb), 1.0,
-                                x.data(), static_cast<int>(D), 1.0, p.data(), static_cast<int>(D));
+                    cblas_dsyrk(CblasRowMajor, CblasUpper, CblasTrans, static_cast<int>(D), static_cast<int>(nb), 1.0, x.data(),
+                                static_cast<int>(D), 1.0, p.data(), static_cast<int>(D));
                 }
             }
         });
@@ -92,9 +92,9 @@ std::unique_ptr<StageData> reduced_rows(const FitData& view, const Reduction& re
         for (std::size_t b = b0; b < b1; ++b) {
             const std::size_t r0 = b * kAssignBlockRows, nb = std::min(n, r0 + kAssignBlockRows) - r0;
             for (std::size_t r = 0; r < nb; ++r) gather_row(view, r0 + r, nullptr, x.data() + r * D);
-            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, static_cast<int>(nb), static_cast<int>(d), static_cast<int>(D),
-                        1.0f, x.data(), static_cast<int>(D), red.basis.data(), static_cast<int>(D), 0.0f,
-                        out->values.data() + r0 * d, static_cast<int>(d));
+            cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, static_cast<int>(nb), static_cast<int>(d), static_cast<int>(D), 1.0f,
+                        x.data(), static_cast<int>(D), red.basis.data(), static_cast<int>(D), 0.0f, out->values.data() + r0 * d,
+                        static_cast<int>(d));
         }
     });
     return out;

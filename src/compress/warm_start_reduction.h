@@ -17,8 +17,8 @@
 namespace slf::local_pca {
 
 struct Reduction {
-    int dims = 0;               // d: dimensions kept (0: no reduction)
-    std::vector<float> basis;   // d x D, row-major: row j the j-th eigenvector (unit, descending)
+    int dims = 0;              // d: dimensions kept (0: no reduction)
+    std::vector<float> basis;  // d x D, row-major: row j the j-th eigenvector (unit, descending)
 };
 
 // The span of the top eigenvectors of sum_r x_r x_r^T over `view`'s rows with a relative RMS

@@ -22,8 +22,7 @@ void ensure_parent_directory(const fs::path& path) {
     if (parent.empty()) return;
     std::error_code ec;
     fs::create_directories(parent, ec);
-    if (ec || !fs::is_directory(parent))
-        throw Error(parent.string(), "a writable directory", ec ? ec.message() : "not a directory");
+    if (ec || !fs::is_directory(parent)) throw Error(parent.string(), "a writable directory", ec ? ec.message() : "not a directory");
 }
 
 namespace {
@@ -55,8 +54,8 @@ AtomicFile::AtomicFile(fs::path target) : m_target(std::move(target)) {
     static std::atomic<unsigned> counter{0};
     ensure_parent_directory(m_target);
     remove_stale_temporaries(m_target);
-    std::string name = fmt::format(".{}.tmp{}-{}{}", m_target.stem().string(), ::getpid(),
-                                   counter.fetch_add(1), m_target.extension().string());
+    std::string name = fmt::format(".{}.tmp{}-{}{}", m_target.stem().string(), ::getpid(), counter.fetch_add(1),
+                                   m_target.extension().string());
     m_temp = m_target.parent_path() / name;
 }
 

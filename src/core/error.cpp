@@ -12,8 +12,7 @@ Error::Error(std::string where, std::string_view expected, std::string_view foun
     : Error(std::move(where), fmt::format("expected {}, found {}", expected, found)) {}
 
 void check_failed(const char* expr, const char* file, int line, const std::string& msg) {
-    std::fprintf(stderr, "%s:%d: check failed: %s%s%s\n", file, line, expr, msg.empty() ? "" : ": ",
-                 msg.c_str());
+    std::fprintf(stderr, "%s:%d: check failed: %s%s%s\n", file, line, expr, msg.empty() ? "" : ": ", msg.c_str());
     std::fflush(stderr);
     std::abort();
 }

@@ -22,8 +22,7 @@ ImageSize parse_image_size(const std::string& spec, const std::string& where) {
     return {w, h};
 }
 
-Image8::Image8(int width, int height, Rgb8 fill)
-    : m_width(width), m_height(height), m_pixels(static_cast<size_t>(width) * height, fill) {
+Image8::Image8(int width, int height, Rgb8 fill) : m_width(width), m_height(height), m_pixels(static_cast<size_t>(width) * height, fill) {
     SLF_CHECK(width >= 0 && height >= 0);
 }
 
@@ -58,8 +57,7 @@ int Image8::text_width(const std::string& text, int scale) {
 void write_png(const std::filesystem::path& path, const Image8& image) {
     SLF_CHECK(image.width() > 0 && image.height() > 0);
     AtomicFile file(path);
-    int ok = stbi_write_png(file.temp_path().c_str(), image.width(), image.height(), 3,
-                            image.pixels().data(), image.width() * 3);
+    int ok = stbi_write_png(file.temp_path().c_str(), image.width(), image.height(), 3, image.pixels().data(), image.width() * 3);
     if (!ok) throw Error(path.string(), "a writable PNG file", "stbi_write_png failed");
     file.commit();
 }
@@ -85,8 +83,7 @@ void check_ldr_image_output(const std::filesystem::path& path, const std::string
 
 void check_hdr_image_output(const std::filesystem::path& path, const std::string& option) {
     if (!is_hdr_format(image_format_of(path, option)))
-        throw Error(option, "an HDR image (.exr, .hdr) for linear radiance",
-                    "'" + path.string() + "' (an 8-bit format would clip it)");
+        throw Error(option, "an HDR image (.exr, .hdr) for linear radiance", "'" + path.string() + "' (an 8-bit format would clip it)");
 }
 
 void write_image(const std::filesystem::path& path, const Image8& image) {

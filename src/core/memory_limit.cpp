@@ -35,8 +35,8 @@ std::uint64_t available_memory_bytes() {
 
 std::uint64_t memory_limit_bytes() {
     if (g_limit) return g_limit;
-    static const std::uint64_t by_default =
-        static_cast<std::uint64_t>(kDefaultMemoryFraction * static_cast<double>(available_memory_bytes()));
+    static const std::uint64_t by_default = static_cast<std::uint64_t>(kDefaultMemoryFraction *
+                                                                       static_cast<double>(available_memory_bytes()));
     return by_default;
 }
 

@@ -47,9 +47,8 @@ public:
     void end(double seconds, const std::string& summary) override {
         std::lock_guard lock(m_mutex);
         double rate = seconds > 0 ? static_cast<double>(m_total) / seconds : 0.0;
-        std::string line = fmt::format("{}: {} {} in {} ({:.3g} {}/s){}{}", m_stage, m_total, m_unit,
-                                       format_duration(seconds), rate, m_unit,
-                                       summary.empty() ? "" : ", ", summary);
+        std::string line = fmt::format("{}: {} {} in {} ({:.3g} {}/s){}{}", m_stage, m_total, m_unit, format_duration(seconds), rate,
+                                       m_unit, summary.empty() ? "" : ", ", summary);
         if (m_tty) std::fprintf(stderr, "\r\033[K%s\n", line.c_str());
         else std::fprintf(stderr, "%s\n", line.c_str());
         std::fflush(stderr);
@@ -70,8 +69,8 @@ private:
         bar.resize(kWidth, '.');
         double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
         double eta = rate > 0 ? static_cast<double>(m_total - done) / rate : 0.0;
-        std::fprintf(stderr, "\r\033[K%s [%s] %3.0f%% %.3g %s/s ETA %s", m_stage.c_str(), bar.c_str(),
-                     100 * frac, rate, m_unit.c_str(), format_duration(eta).c_str());
+        std::fprintf(stderr, "\r\033[K%s [%s] %3.0f%% %.3g %s/s ETA %s", m_stage.c_str(), bar.c_str(), 100 * frac, rate, m_unit.c_str(),
+                     format_duration(eta).c_str());
         std::fflush(stderr);
     }
 
@@ -100,8 +99,7 @@ struct Progress::State {
     bool finished = false;
 };
 
-Progress::Progress(std::string stage, std::uint64_t total, std::string unit)
-    : m_state(std::make_unique<State>()) {
+Progress::Progress(std::string stage, std::uint64_t total, std::string unit) : m_state(std::make_unique<State>()) {
     m_state->stage = std::move(stage);
     m_state->total = total;
     if (auto* s = progress_sink()) s->begin(m_state->stage, total, unit);

@@ -52,8 +52,7 @@ int parse_int(std::string_view text, const std::string& where, std::string_view 
     int value = 0;
     auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
     if (ec != std::errc() || ptr != text.data() + text.size())
-        throw Error(where, "a direction set like parabolic:8, uniform:256, hemicube or ubo81",
-                    fmt::format("'{}'", spec));
+        throw Error(where, "a direction set like parabolic:8, uniform:256, hemicube or ubo81", fmt::format("'{}'", spec));
     return value;
 }
 
@@ -79,8 +78,7 @@ DirectionSet DirectionSet::parabolic(int n) {
             double sum = 0, sum_cos = 0;
             for (int sy = 0; sy < kSolidAngleSubsamples; ++sy)
                 for (int sx = 0; sx < kSolidAngleSubsamples; ++sx) {
-                    Vec2f uv((i + (sx + 0.5f) / kSolidAngleSubsamples) / n,
-                             (j + (sy + 0.5f) / kSolidAngleSubsamples) / n);
+                    Vec2f uv((i + (sx + 0.5f) / kSolidAngleSubsamples) / n, (j + (sy + 0.5f) / kSolidAngleSubsamples) / n);
                     const double jac = parabolic::jacobian(uv);
                     sum += jac;
                     if (jac > 0) sum_cos += jac * std::max(0.0f, parabolic::direction_from_map(uv).z());
@@ -133,10 +131,7 @@ DirectionSet DirectionSet::hemicube(int n) {
             }));
         }
     // Side faces +x, +y, -x, -y: rows in z from the horizon up, columns along the face.
-    const Vec3d axes[4][2] = {{{1, 0, 0}, {0, 1, 0}},
-                              {{0, 1, 0}, {-1, 0, 0}},
-                              {{-1, 0, 0}, {0, -1, 0}},
-                              {{0, -1, 0}, {1, 0, 0}}};
+    const Vec3d axes[4][2] = {{{1, 0, 0}, {0, 1, 0}}, {{0, 1, 0}, {-1, 0, 0}}, {{-1, 0, 0}, {0, -1, 0}}, {{0, -1, 0}, {1, 0, 0}}};
     for (const auto& axis : axes) {
         for (int k = 0; k < n / 2; ++k)
             for (int i = 0; i < n; ++i) {
@@ -193,8 +188,7 @@ DirectionSet DirectionSet::from_directions(std::vector<Vec3f> directions) {
     const std::vector<std::uint32_t> nearest = nearest_directions(fibonacci_hemisphere(samples), set.m_dirs);
     std::vector<int> hits(count, 0);
     for (auto k : nearest) ++hits[k];
-    for (size_t k = 0; k < count; ++k)
-        set.m_solid_angle[k] = static_cast<float>(2 * kPiD * hits[k] / samples);
+    for (size_t k = 0; k < count; ++k) set.m_solid_angle[k] = static_cast<float>(2 * kPiD * hits[k] / samples);
     return set;
 }
 
@@ -202,9 +196,7 @@ DirectionSet DirectionSet::parse(std::string_view spec, const std::string& where
     auto colon = spec.find(':');
     std::string_view head = spec.substr(0, colon);
     std::string_view arg = colon == std::string_view::npos ? std::string_view{} : spec.substr(colon + 1);
-    auto bad_range = [&](std::string_view what) {
-        return Error(where, what, fmt::format("'{}'", spec));
-    };
+    auto bad_range = [&](std::string_view what) { return Error(where, what, fmt::format("'{}'", spec)); };
     if (head == "parabolic") {
         int n = arg.empty() ? 8 : parse_int(arg, where, spec);
         if (n < 1 || n > kParabolicMax) throw bad_range("parabolic:N with 1 <= N <= 256");
@@ -222,8 +214,7 @@ DirectionSet DirectionSet::parse(std::string_view spec, const std::string& where
         return hemicube(n);
     }
     if (head == "ubo81" && arg.empty()) return ubo81();
-    throw Error(where, "a direction set like parabolic:8, uniform:256, hemicube or ubo81",
-                fmt::format("'{}'", spec));
+    throw Error(where, "a direction set like parabolic:8, uniform:256, hemicube or ubo81", fmt::format("'{}'", spec));
 }
 
 DirectionSet DirectionSet::recognise(std::vector<Vec3f> dirs) {
@@ -236,8 +227,7 @@ DirectionSet DirectionSet::recognise(std::vector<Vec3f> dirs) {
     };
     std::vector<DirectionSet> candidates;
     int root = static_cast<int>(std::lround(std::sqrt(static_cast<double>(d))));
-    if (root >= 1 && static_cast<size_t>(root) * root == d && root <= kParabolicMax)
-        candidates.push_back(parabolic(root));
+    if (root >= 1 && static_cast<size_t>(root) * root == d && root <= kParabolicMax) candidates.push_back(parabolic(root));
     if (d == 81) candidates.push_back(ubo81());
     int hroot = static_cast<int>(std::lround(std::sqrt(d / 3.0)));
     if (hroot >= 2 && hroot % 2 == 0 && static_cast<size_t>(3 * hroot * hroot) == d && hroot <= kHemicubeMax)
@@ -259,9 +249,7 @@ std::string DirectionSet::name() const {
     return "?";
 }
 
-std::size_t DirectionSet::domain_size() const {
-    return static_cast<size_t>(std::count(m_in_domain.begin(), m_in_domain.end(), 1));
-}
+std::size_t DirectionSet::domain_size() const { return static_cast<size_t>(std::count(m_in_domain.begin(), m_in_domain.end(), 1)); }
 
 bool DirectionSet::operator==(const DirectionSet& o) const {
     if (m_kind != o.m_kind || m_param != o.m_param || m_dirs.size() != o.m_dirs.size()) return false;
@@ -280,8 +268,7 @@ void validate_directions(const std::vector<Vec3f>& dirs, const std::string& wher
         if (std::abs(d.norm() - 1.0f) > kUnitTolerance)
             throw Error(where, fmt::format("unit direction {} (|d| = 1 +- {})", k, kUnitTolerance),
                         fmt::format("{} of length {}", text, d.norm()));
-        if (d.z() < -kUnitTolerance)
-            throw Error(where, fmt::format("direction {} in the upper hemisphere (z >= 0)", k), text);
+        if (d.z() < -kUnitTolerance) throw Error(where, fmt::format("direction {} in the upper hemisphere (z >= 0)", k), text);
     }
 }
 
@@ -308,8 +295,8 @@ void check_distinct_directions(const std::vector<Vec3f>& dirs, const std::string
                     for (auto it = range.first; it != range.second; ++it)
                         if ((dirs[it->second] - dirs[k]).norm() < kDistinctChord)
                             throw Error(where, fmt::format("distinct directions (no two within {})", kDistinctChord),
-                                        fmt::format("directions {} and {} both [{}, {}, {}]", it->second, k, dirs[k].x(),
-                                                    dirs[k].y(), dirs[k].z()));
+                                        fmt::format("directions {} and {} both [{}, {}, {}]", it->second, k, dirs[k].x(), dirs[k].y(),
+                                                    dirs[k].z()));
                 }
         grid.emplace(key_of(c), k);
     }

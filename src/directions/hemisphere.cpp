@@ -14,8 +14,8 @@ std::vector<Vec3f> fibonacci_hemisphere(int n) {
         double z = 1.0 - (i + 0.5) / n;
         double r = std::sqrt(std::max(0.0, 1.0 - z * z));
         double phi = golden_angle * i;
-        dirs[static_cast<size_t>(i)] = Vec3f(static_cast<float>(r * std::cos(phi)),
-                                             static_cast<float>(r * std::sin(phi)), static_cast<float>(z));
+        dirs[static_cast<size_t>(i)] = Vec3f(static_cast<float>(r * std::cos(phi)), static_cast<float>(r * std::sin(phi)),
+                                             static_cast<float>(z));
     }
     return dirs;
 }

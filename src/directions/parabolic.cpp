@@ -40,8 +40,7 @@ float jacobian(const Vec2f& uv) {
 }
 
 Vec2f texel_centre(int i, int j, int n) {
-    return {(static_cast<float>(i) + 0.5f) / static_cast<float>(n),
-            (static_cast<float>(j) + 0.5f) / static_cast<float>(n)};
+    return {(static_cast<float>(i) + 0.5f) / static_cast<float>(n), (static_cast<float>(j) + 0.5f) / static_cast<float>(n)};
 }
 
 }  // namespace slf::parabolic

@@ -29,10 +29,8 @@ void bilinear_taps(const Vec3f& dir, int n, std::vector<Resampler::Tap>& out) {
     float wx, wy;
     axis(uv.x(), i0, i1, wx);
     axis(uv.y(), j0, j1, wy);
-    const std::array<std::pair<int, float>, 4> corners = {{{j0 * n + i0, (1 - wx) * (1 - wy)},
-                                                           {j0 * n + i1, wx * (1 - wy)},
-                                                           {j1 * n + i0, (1 - wx) * wy},
-                                                           {j1 * n + i1, wx * wy}}};
+    const std::array<std::pair<int, float>, 4> corners = {
+        {{j0 * n + i0, (1 - wx) * (1 - wy)}, {j0 * n + i1, wx * (1 - wy)}, {j1 * n + i0, (1 - wx) * wy}, {j1 * n + i1, wx * wy}}};
     size_t first = out.size();
     for (const auto& corner : corners) {
         // Not a structured binding: clang before 16 cannot capture one (the fuzz build uses clang).

@@ -35,10 +35,9 @@ void write_traffic() {
                      "\"allgather_bytes\": %llu, \"sum_calls\": %llu, \"sum_bytes\": %llu, \"to_root_messages\": %llu, "
                      "\"to_root_bytes\": %llu, \"exchange_calls\": %llu, \"exchange_bytes\": %llu}\n",
                      g_world.size, (unsigned long long)t.broadcast_calls, (unsigned long long)t.broadcast_bytes,
-                     (unsigned long long)t.allgather_calls, (unsigned long long)t.allgather_bytes,
-                     (unsigned long long)t.sum_calls, (unsigned long long)t.sum_bytes, (unsigned long long)t.to_root_messages,
-                     (unsigned long long)t.to_root_bytes, (unsigned long long)t.exchange_calls,
-                     (unsigned long long)t.exchange_bytes);
+                     (unsigned long long)t.allgather_calls, (unsigned long long)t.allgather_bytes, (unsigned long long)t.sum_calls,
+                     (unsigned long long)t.sum_bytes, (unsigned long long)t.to_root_messages, (unsigned long long)t.to_root_bytes,
+                     (unsigned long long)t.exchange_calls, (unsigned long long)t.exchange_bytes);
         std::fclose(f);
     }
 }
@@ -313,8 +312,7 @@ std::vector<std::vector<std::uint8_t>> exchange(const std::vector<std::vector<st
     MPI_Alltoallv(send.data(), send_counts.data(), send_displs.data(), MPI_BYTE, recv.data(), recv_counts.data(), recv_displs.data(),
                   MPI_BYTE, MPI_COMM_WORLD);
     std::vector<std::vector<std::uint8_t>> out(n);
-    for (std::size_t q = 0; q < n; ++q)
-        out[q].assign(recv.begin() + recv_displs[q], recv.begin() + recv_displs[q] + recv_counts[q]);
+    for (std::size_t q = 0; q < n; ++q) out[q].assign(recv.begin() + recv_displs[q], recv.begin() + recv_displs[q] + recv_counts[q]);
     ++g_traffic.exchange_calls;
     g_traffic.exchange_bytes += send_total - send_sizes[static_cast<std::size_t>(g_world.rank)];
     return out;

@@ -23,9 +23,8 @@ public:
 
 }  // namespace
 
-SurfaceLightField generate_distributed(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis,
-                                       const DirectionSet& views, const GenerateOptions& options, GenerateStats* stats,
-                                       const std::string& where) {
+SurfaceLightField generate_distributed(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis, const DirectionSet& views,
+                                       const GenerateOptions& options, GenerateStats* stats, const std::string& where) {
     const dist::Context& w = dist::world();
     if (!w.distributed()) return generate(li, btf, basis, views, options, stats, where);
     const std::size_t n = li.texel_count(), shards = generate_shard_count(n);

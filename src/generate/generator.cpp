@@ -21,9 +21,9 @@
 #include <algorithm>
 #include <array>
 #include <charconv>
-#include <cstring>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 
 namespace slf {
@@ -111,9 +111,8 @@ void check_coverage(const DirectionSet& have, const DirectionSet& need, const st
         if (best < min_cos) {
             const Vec3f& n = need.direction(i);
             throw Error(where, fmt::format("{} directions within {} degrees of every {} direction", what, kMaxDirectionGapDeg, need_name),
-                        fmt::format("{} {} directions ({}); the nearest to ({:.3f}, {:.3f}, {:.3f}) is {:.1f} degrees away",
-                                    have.size(), what, have.name(), n.x(), n.y(), n.z(),
-                                    degrees(std::acos(std::clamp(best, -1.0f, 1.0f)))));
+                        fmt::format("{} {} directions ({}); the nearest to ({:.3f}, {:.3f}, {:.3f}) is {:.1f} degrees away", have.size(),
+                                    what, have.name(), n.x(), n.y(), n.z(), degrees(std::acos(std::clamp(best, -1.0f, 1.0f)))));
         }
     }
 }
@@ -125,8 +124,7 @@ BasisSpec BasisSpec::parse(const std::string& spec, const std::string& where) {
     if (spec == "lights") return btf_lights({});
     if (spec.rfind("sh:", 0) == 0) {
         int order = parse_positive(std::string_view(spec).substr(3), where, spec);
-        if (order > sh::kMaxOrder)
-            throw Error(where, fmt::format("an SH order of at most {}", sh::kMaxOrder), fmt::format("'{}'", spec));
+        if (order > sh::kMaxOrder) throw Error(where, fmt::format("an SH order of at most {}", sh::kMaxOrder), fmt::format("'{}'", spec));
         return spherical_harmonics(order);
     }
     if (spec == "wavelet:all" || spec == "wavelet") return wavelet(0);
@@ -168,8 +166,7 @@ ProjectedIncoming keep_largest_in(const ProjectedIncoming& dense, std::size_t k,
 // (work reports its own progress); with one, a shard per round, every process the same number of
 // rounds, adding the job's count of each round (this process's: count(t0, t1)) to `progress`.
 template <class Work, class Count>
-void over_shards(GenerateProgressRelay* relay, Progress& progress, std::size_t t_begin, std::size_t t_end, Work&& work,
-                 Count&& count) {
+void over_shards(GenerateProgressRelay* relay, Progress& progress, std::size_t t_begin, std::size_t t_end, Work&& work, Count&& count) {
     if (!relay) {
         if (t_end > t_begin) work(t_begin, t_end);
         return;
@@ -194,10 +191,10 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
     return project_incoming(li, basis, 0, SIZE_MAX);
 }
 
-ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis, std::size_t first_shard,
-                                   std::size_t last_shard, GenerateProgressRelay* relay) {
-    SLF_CHECK(basis.kind != BasisKind::SphericalHarmonics || (basis.order >= 1 && basis.order <= sh::kMaxOrder),
-              "SH order {}", basis.order);
+ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis, std::size_t first_shard, std::size_t last_shard,
+                                   GenerateProgressRelay* relay) {
+    SLF_CHECK(basis.kind != BasisKind::SphericalHarmonics || (basis.order >= 1 && basis.order <= sh::kMaxOrder), "SH order {}",
+              basis.order);
     SLF_CHECK(basis.kind != BasisKind::Lights || !basis.lights.empty(), "the lights basis is not bound to a BTF light set");
     ProjectedIncoming out;
     out.basis = basis;
@@ -212,8 +209,7 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
     // Blocks of kTexelBlock texels counted from texel 0 (shards hold whole blocks), so a block's
     // GEMM is the same whichever shards are computed.
     const auto [t_begin, t_end] = shard_texels(n, first_shard, last_shard);
-    Progress progress("project incoming (" + basis.name() + ")", relay ? relay->job_total(t_end - t_begin) : t_end - t_begin,
-                      "texels");
+    Progress progress("project incoming (" + basis.name() + ")", relay ? relay->job_total(t_end - t_begin) : t_end - t_begin, "texels");
     // Projects the texels [t0, t1) (whole blocks from texel 0, the last one possibly short).
     auto project = [&](std::size_t t0, std::size_t t1) {
         const std::size_t block0 = t0 / kTexelBlock, blocks = (t1 + kTexelBlock - 1) / kTexelBlock - block0;
@@ -228,7 +224,8 @@ ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec&
                     const float* src = li.texel(t);
                     for (int c = 0; c < 3; ++c) {
                         float* dst = &out.dense[(t * 3 + static_cast<std::size_t>(c)) * k_count];
-                        for (std::size_t d = 0; d < d_count; ++d) dst[d] = src[d * 3 + static_cast<std::size_t>(c)] * li.directions().solid_angle(d);
+                        for (std::size_t d = 0; d < d_count; ++d)
+                            dst[d] = src[d * 3 + static_cast<std::size_t>(c)] * li.directions().solid_angle(d);
                     }
                 }
                 add(std::min(n, e * kTexelBlock) - b * kTexelBlock);
@@ -416,11 +413,9 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
     return out;
 }
 
-SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf, const GenerateOptions& options,
-                           GenerateStats* stats) {
+SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf, const GenerateOptions& options, GenerateStats* stats) {
     const double t_start = steady_seconds();
-    const bool same_basis =
-        li.basis.kind == btf.basis.kind && li.basis.order == btf.basis.order && li.basis.lights == btf.basis.lights;
+    const bool same_basis = li.basis.kind == btf.basis.kind && li.basis.order == btf.basis.order && li.basis.lights == btf.basis.lights;
     SLF_CHECK(same_basis, "incoming projected in {}, BTF in {}", li.basis.name(), btf.basis.name());
     if (!(li.directions == btf.incoming) || li.dense_size != btf.dense_size)
         throw Error("generate", fmt::format("a BTF projected on the incoming SLF's directions ({})", li.directions.name()),
@@ -475,7 +470,8 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
                 for (std::size_t s = 0; s < s_count; ++s) start[s + 1] += start[s];
                 std::copy(start.begin(), start.end() - 1, fill.begin());
                 for (std::size_t t = t0; t < t1; ++t)
-                    if (li.mask[t] && taps[t][corner].weight > 0) members[base + fill[taps[t][corner].texel]++] = static_cast<std::uint32_t>(t);
+                    if (li.mask[t] && taps[t][corner].weight > 0)
+                        members[base + fill[taps[t][corner].texel]++] = static_cast<std::uint32_t>(t);
                 for (std::size_t s = 0; s < s_count; ++s)
                     for (std::size_t b = start[s]; b < start[s + 1]; b += kTexelBlock)
                         items.push_back({s, base + b, base + std::min(start[s + 1], b + kTexelBlock)});
@@ -500,7 +496,8 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
                         // texel): each texel's coefficients are read once and its Lo written once,
                         // all three channels together, the next texels' asked for ahead.
                         for (std::size_t j = 0; j < nb; ++j) {
-                            if (j + 4 < nb) prefetch_span(&li.dense[members[item.begin + j + 4] * 3 * k_count], 3 * k_count * sizeof(float));
+                            if (j + 4 < nb)
+                                prefetch_span(&li.dense[members[item.begin + j + 4] * 3 * k_count], 3 * k_count * sizeof(float));
                             const float* src = &li.dense[members[item.begin + j] * 3 * k_count];
                             for (int c = 0; c < 3; ++c)
                                 std::copy_n(src + static_cast<std::size_t>(c) * k_count, k_count, coef[c].data() + j * k_count);
@@ -509,8 +506,8 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
                         // kernels for the CPU it runs on (the build's Eigen is limited to SSE2).
                         for (int c = 0; c < 3; ++c)
                             cblas_sgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, static_cast<int>(v_count), static_cast<int>(nb),
-                                        static_cast<int>(k_count), 1.0f, btf.matrix(item.s, c), static_cast<int>(v_count),
-                                        coef[c].data(), static_cast<int>(k_count), 0.0f, result[c].data(), static_cast<int>(v_count));
+                                        static_cast<int>(k_count), 1.0f, btf.matrix(item.s, c), static_cast<int>(v_count), coef[c].data(),
+                                        static_cast<int>(k_count), 0.0f, result[c].data(), static_cast<int>(v_count));
                         for (std::size_t j = 0; j < nb; ++j) {
                             const std::size_t t = members[item.begin + j];
                             if (j + 4 < nb) prefetch_span<true>(lo.texel(members[item.begin + j + 4]), v_count * 3 * sizeof(float));
@@ -574,13 +571,14 @@ SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const Ba
     // Refused before anything is allocated: the transfer, Li's coefficients and the outgoing SLF
     // together within the memory limit (--max-memory; wavelet:K's sparse Li counted dense).
     const std::uint64_t k = dense_size_of(basis.bound_to(btf.lights()), li.directions());
-    const double bytes = 4.0 * 3 * (double(btf.texel_count()) * double(views.size()) * double(k) +
-                                    double(li.texel_count()) * (double(k) + double(views.size())));
+    const double bytes = 4.0 * 3 *
+                         (double(btf.texel_count()) * double(views.size()) * double(k) +
+                          double(li.texel_count()) * (double(k) + double(views.size())));
     if (bytes > static_cast<double>(memory_limit_bytes()))
         throw Error(where.empty() ? std::string("generate") : where,
                     fmt::format("a generation within the memory limit ({} bytes, --max-memory)", memory_limit_bytes()),
-                    fmt::format("about {:.0f} bytes: {} x {} texels, {} output view directions ({}), {} coefficients ({})",
-                                bytes, li.width(), li.height(), views.size(), views.name(), k, basis.name()));
+                    fmt::format("about {:.0f} bytes: {} x {} texels, {} output view directions ({}), {} coefficients ({})", bytes,
+                                li.width(), li.height(), views.size(), views.name(), k, basis.name()));
     const double t0 = steady_seconds();
     ProjectedBtf pb = project_btf(btf, li.directions(), views, basis, where);
     const double t1 = steady_seconds();
@@ -593,8 +591,8 @@ SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const Ba
 
 double relative_rms_error(const SurfaceLightField& a, const SurfaceLightField& r) {
     if (a.width() != r.width() || a.height() != r.height() || !(a.directions() == r.directions()))
-        throw Error("error metric", fmt::format("SLFs of the same size and directions ({} x {}, {})", r.width(), r.height(),
-                                                r.directions().name()),
+        throw Error("error metric",
+                    fmt::format("SLFs of the same size and directions ({} x {}, {})", r.width(), r.height(), r.directions().name()),
                     fmt::format("{} x {}, {}", a.width(), a.height(), a.directions().name()));
     std::vector<double> num(r.height(), 0.0), den(r.height(), 0.0);
     const std::size_t d_count = r.direction_count();

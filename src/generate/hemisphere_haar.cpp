@@ -128,8 +128,7 @@ void HemisphereHaar::inverse(const float* coefficients, float* out, std::size_t 
         work[it->a] = it->c * scaling + it->s * wavelet;
         work[it->b] = it->s * scaling - it->c * wavelet;
     }
-    for (std::size_t d = 0; d < m_size; ++d)
-        out[d * stride] = m_sqrt_mass[d] > 0 ? work[m_leaf_slot[d]] / m_sqrt_mass[d] : 0.0f;
+    for (std::size_t d = 0; d < m_size; ++d) out[d * stride] = m_sqrt_mass[d] > 0 ? work[m_leaf_slot[d]] / m_sqrt_mass[d] : 0.0f;
 }
 
 }  // namespace slf

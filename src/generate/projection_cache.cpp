@@ -11,8 +11,8 @@
 #include <fstream>
 #include <initializer_list>
 #include <optional>
-#include <string_view>
 #include <sstream>
+#include <string_view>
 
 namespace slf {
 
@@ -70,7 +70,8 @@ std::uint64_t payload_bytes(std::ifstream& in, const fs::path& path) {
     std::error_code ec;
     const std::uint64_t size = fs::file_size(path, ec);
     const auto pos = in.tellg();
-    if (ec || pos < 0 || static_cast<std::uint64_t>(pos) > size) throw Error(path.string(), "a readable cache file", "an unreadable one; delete it");
+    if (ec || pos < 0 || static_cast<std::uint64_t>(pos) > size)
+        throw Error(path.string(), "a readable cache file", "an unreadable one; delete it");
     return size - static_cast<std::uint64_t>(pos);
 }
 
@@ -84,8 +85,7 @@ std::uint64_t expected_dense_size(const BasisSpec& basis, const DirectionSet& in
 }
 
 // A cache file: 8 magic bytes, u32 header length, the JSON header, then the payload.
-void write_cache(const fs::path& path, const char (&magic)[8], const nlohmann::json& h,
-                 std::initializer_list<std::string_view> payload) {
+void write_cache(const fs::path& path, const char (&magic)[8], const nlohmann::json& h, std::initializer_list<std::string_view> payload) {
     const std::string header = h.dump();
     std::string bytes(magic, sizeof magic);
     const auto n = static_cast<std::uint32_t>(header.size());
@@ -97,8 +97,7 @@ void write_cache(const fs::path& path, const char (&magic)[8], const nlohmann::j
 }
 
 // Reads the magic and the JSON header, leaving `in` at the payload; nothing when there is no file.
-std::optional<nlohmann::json> read_cache_header(std::ifstream& in, const fs::path& path, const char (&magic)[8],
-                                                const char* what) {
+std::optional<nlohmann::json> read_cache_header(std::ifstream& in, const fs::path& path, const char (&magic)[8], const char* what) {
     if (!in) return std::nullopt;
     char found[8] = {};
     std::uint32_t n = 0;
@@ -140,16 +139,18 @@ std::optional<ProjectedIncoming> read_projection_cache(const fs::path& path, con
     if (li.width <= 0 || li.height <= 0 || li.dense_size == 0)
         throw Error(path.string(), "a projection cache with a positive size", "zero sizes; delete the file");
     if (li.dense_size != expected_dense_size(basis, li.directions))
-        throw Error(path.string(), fmt::format("{} coefficients per channel ({} over {})", expected_dense_size(basis, li.directions),
-                                               basis.name(), li.directions.name()),
+        throw Error(path.string(),
+                    fmt::format("{} coefficients per channel ({} over {})", expected_dense_size(basis, li.directions), basis.name(),
+                                li.directions.name()),
                     fmt::format("{}; delete the file", li.dense_size));
     // Sizes are bounded above (32768^2 x 65536 x 3 x 4 < 2^64), so the products cannot overflow.
     const std::uint64_t texels = li.texel_count();
     const std::uint64_t bytes = texels + texels * 3 * li.dense_size * sizeof(float);
     const std::uint64_t held = payload_bytes(in, path);
     if (bytes != held)
-        throw Error(path.string(), fmt::format("a projection cache of {} payload bytes ({} x {} texels, {} coefficients)", bytes,
-                                               li.width, li.height, li.dense_size),
+        throw Error(path.string(),
+                    fmt::format("a projection cache of {} payload bytes ({} x {} texels, {} coefficients)", bytes, li.width, li.height,
+                                li.dense_size),
                     fmt::format("{} bytes; delete the file", held));
     li.mask.resize(li.texel_count());
     li.dense.resize(li.texel_count() * 3 * li.dense_size);
@@ -193,13 +194,15 @@ std::optional<ProjectedBtf> read_btf_projection_cache(const fs::path& path, cons
         throw Error(path.string(), "a BTF projection cache with positive sizes within limits",
                     fmt::format("{} x {} texels, {} coefficients; delete the file", b.width, b.height, b.dense_size));
     if (b.basis.kind != BasisKind::Lights && b.dense_size != expected_dense_size(b.basis, incoming))
-        throw Error(path.string(), fmt::format("{} coefficients per channel ({} over {})", expected_dense_size(b.basis, incoming),
-                                               b.basis.name(), incoming.name()),
+        throw Error(path.string(),
+                    fmt::format("{} coefficients per channel ({} over {})", expected_dense_size(b.basis, incoming), b.basis.name(),
+                                incoming.name()),
                     fmt::format("{}; delete the file", b.dense_size));
     const std::uint64_t held = payload_bytes(in, path);
     if (count * sizeof(float) != held)
-        throw Error(path.string(), fmt::format("a BTF projection cache of {} payload bytes ({} x {} texels, {} views, {} coefficients)",
-                                               count * sizeof(float), b.width, b.height, views.size(), b.dense_size),
+        throw Error(path.string(),
+                    fmt::format("a BTF projection cache of {} payload bytes ({} x {} texels, {} views, {} coefficients)",
+                                count * sizeof(float), b.width, b.height, views.size(), b.dense_size),
                     fmt::format("{} bytes; delete the file", held));
     b.transfer.resize(count);
     in.read(reinterpret_cast<char*>(b.transfer.data()), static_cast<std::streamsize>(count * sizeof(float)));

@@ -32,7 +32,7 @@ void evaluate(int order, const Vec3d& dir, double* out) {
     SLF_CHECK(order >= 1 && order <= kMaxOrder, "SH order {}", order);
     static const Normalisation kNorm;
     const Vec3d d = dir.normalized();
-    const double x = d.z();                                   // cos theta
+    const double x = d.z();  // cos theta
     const double sin_theta = std::sqrt(std::max(0.0, 1 - x * x));
     const double phi = std::atan2(d.y(), d.x());
     // P_l^m(x) with the Condon-Shortley phase, column by column in m.

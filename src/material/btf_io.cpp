@@ -51,13 +51,11 @@ std::vector<float> flatten(const DirectionSet& set) {
     return out;
 }
 
-DirectionSet decode_set(const fs::path& path, const Imf::Header& h, const char* name_attr, const char* dirs_attr,
-                        const char* what) {
+DirectionSet decode_set(const fs::path& path, const Imf::Header& h, const char* name_attr, const char* dirs_attr, const char* what) {
     const auto* name = h.findTypedAttribute<Imf::StringAttribute>(name_attr);
     const auto* dirs = h.findTypedAttribute<Imf::FloatVectorAttribute>(dirs_attr);
     if (!name || !dirs)
-        throw Error(path.string(), fmt::format("attributes {} and {} ({} directions)", name_attr, dirs_attr, what),
-                    "missing attributes");
+        throw Error(path.string(), fmt::format("attributes {} and {} ({} directions)", name_attr, dirs_attr, what), "missing attributes");
     const std::vector<float>& v = dirs->value();
     if (v.empty() || v.size() % 3 != 0 || v.size() / 3 > kMaxDirections)
         throw Error(path.string(), fmt::format("{} as 3 x D floats (1 <= D <= {})", dirs_attr, kMaxDirections),
@@ -68,15 +66,14 @@ DirectionSet decode_set(const fs::path& path, const Imf::Header& h, const char* 
     const std::string& spelling = name->value();
     if (spelling.rfind("explicit", 0) == 0) {
         if (spelling != fmt::format("explicit:{}", list.size()))
-            throw Error(path.string(), fmt::format("{} = 'explicit:{}' ({} has {} directions)", name_attr, list.size(), dirs_attr,
-                                                   list.size()),
+            throw Error(path.string(),
+                        fmt::format("{} = 'explicit:{}' ({} has {} directions)", name_attr, list.size(), dirs_attr, list.size()),
                         fmt::format("'{}'", spelling));
         check_distinct_directions(list, path.string() + " (" + dirs_attr + ")");
     } else {
         DirectionSet set = DirectionSet::parse(spelling, path.string() + " (" + name_attr + ")");
         bool same = set.size() == list.size();
-        for (std::size_t i = 0; same && i < list.size(); ++i)
-            same = (set.direction(i) - list[i].normalized()).norm() < kDirectionMatch;
+        for (std::size_t i = 0; same && i < list.size(); ++i) same = (set.direction(i) - list[i].normalized()).norm() < kDirectionMatch;
         if (!same)
             throw Error(path.string(), fmt::format("{} directions matching the set '{}'", what, spelling),
                         fmt::format("{} different directions", list.size()));
@@ -99,8 +96,7 @@ BtfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
                     version ? std::to_string(version->value()) : std::string("none"));
     info.version = version->value();
     const auto* size = h.findTypedAttribute<Imf::V2iAttribute>(kAttrTileSize);
-    if (!size || size->value().x <= 0 || size->value().y <= 0 || size->value().x > kMaxAtlasSide ||
-        size->value().y > kMaxAtlasSide)
+    if (!size || size->value().x <= 0 || size->value().y <= 0 || size->value().x > kMaxAtlasSide || size->value().y > kMaxAtlasSide)
         throw Error(path.string(), "a positive tile size", size ? fmt::format("{} x {}", size->value().x, size->value().y) : "none");
     info.width = size->value().x;
     info.height = size->value().y;
@@ -108,8 +104,7 @@ BtfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
     info.views = decode_set(path, h, kAttrViewSet, kAttrViewDirs, "view");
     if (const auto* name = h.findTypedAttribute<Imf::StringAttribute>(kAttrName)) info.name = name->value();
     const std::uint64_t values = std::uint64_t(info.width) * info.height * info.lights.size() * info.views.size() * 3;
-    if (values > kMaxBtfValues)
-        throw Error(path.string(), fmt::format("at most {} values", kMaxBtfValues), fmt::format("{}", values));
+    if (values > kMaxBtfValues) throw Error(path.string(), fmt::format("at most {} values", kMaxBtfValues), fmt::format("{}", values));
     // The BTF and one view's image, both float.
     const std::uint64_t bytes = values * sizeof(float) + values / info.views.size() * sizeof(float);
     if (bytes > memory_limit_bytes())
@@ -128,15 +123,16 @@ BtfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in) {
                         index ? std::to_string(index->value()) : std::string("no such attribute"));
         const auto* view_dir = vh.findTypedAttribute<Imf::V3fAttribute>(kAttrViewDir);
         const Vec3f expected_dir = info.views.direction(static_cast<std::size_t>(p - 1));
-        if (!view_dir || !((Vec3f(view_dir->value().x, view_dir->value().y, view_dir->value().z) - expected_dir).norm() < kDirectionMatch))
+        if (!view_dir ||
+            !((Vec3f(view_dir->value().x, view_dir->value().y, view_dir->value().z) - expected_dir).norm() < kDirectionMatch))
             throw Error(path.string(),
                         fmt::format("attribute {} in view part {} equal to view direction {} [{}, {}, {}]", kAttrViewDir, p, p - 1,
                                     expected_dir.x(), expected_dir.y(), expected_dir.z()),
                         view_dir ? fmt::format("[{}, {}, {}]", view_dir->value().x, view_dir->value().y, view_dir->value().z)
                                  : std::string("no such attribute"));
         if (vh.dataWindow() != expected)
-            throw Error(path.string(), fmt::format("view part {} of {} x {} pixels (tile x lights)", p, info.width,
-                                                   info.height * info.lights.size()),
+            throw Error(path.string(),
+                        fmt::format("view part {} of {} x {} pixels (tile x lights)", p, info.width, info.height * info.lights.size()),
                         fmt::format("{} x {}", vh.dataWindow().max.x - vh.dataWindow().min.x + 1,
                                     vh.dataWindow().max.y - vh.dataWindow().min.y + 1));
         for (const char* c : {"R", "G", "B"}) {
@@ -268,8 +264,8 @@ Btf read_btf_exr(const fs::path& path) {
             Imf::FrameBuffer fb;
             const char* names[3] = {"R", "G", "B"};
             for (int c = 0; c < 3; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(image.data() + c), 3 * sizeof(float),
-                                               3 * sizeof(float) * w));
+                fb.insert(names[c],
+                          Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(image.data() + c), 3 * sizeof(float), 3 * sizeof(float) * w));
             part.setFrameBuffer(fb);
             part.readPixels(0, hh * l_count - 1);
             for (int ty = 0; ty < hh; ++ty)

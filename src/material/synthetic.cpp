@@ -9,10 +9,10 @@
 #include "slf/core/error.h"
 #include "slf/core/hash.h"
 #include "slf/core/memory_limit.h"
-#include "slf/material/btf_io.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/frame.h"
 #include "slf/material/analytic.h"
+#include "slf/material/btf_io.h"
 
 #include <algorithm>
 #include <charconv>
@@ -22,10 +22,10 @@ namespace slf {
 
 namespace {
 
-constexpr float kMarchStep = 0.5f;       // height-field march step, in micro samples
-constexpr int kRefineSteps = 6;          // bisection steps after the first crossing
-constexpr float kShadowBias = 0.25f;     // start of the shadow march, in micro samples
-constexpr float kMinViewZ = 0.02f;       // views below this elevation are treated as grazing
+constexpr float kMarchStep = 0.5f;    // height-field march step, in micro samples
+constexpr int kRefineSteps = 6;       // bisection steps after the first crossing
+constexpr float kShadowBias = 0.25f;  // start of the shadow march, in micro samples
+constexpr float kMinViewZ = 0.02f;    // views below this elevation are treated as grazing
 
 float uniform01(SplitMix64& rng) { return static_cast<float>(rng.next() >> 40) / static_cast<float>(1 << 24); }
 
@@ -57,8 +57,8 @@ MicroGeometry make_leather(int m, std::uint64_t seed) {
     std::vector<Vec2f> points(static_cast<std::size_t>(cells) * cells);
     for (int j = 0; j < cells; ++j)
         for (int i = 0; i < cells; ++i)
-            points[static_cast<std::size_t>(j) * cells + i] =
-                Vec2f((i + 0.15f + 0.7f * uniform01(s)) / cells, (j + 0.15f + 0.7f * uniform01(s)) / cells);
+            points[static_cast<std::size_t>(j) * cells + i] = Vec2f((i + 0.15f + 0.7f * uniform01(s)) / cells,
+                                                                    (j + 0.15f + 0.7f * uniform01(s)) / cells);
     PeriodicNoise fine(std::max(2, m / 3), seed * 31 + 5), tint(4, seed * 131 + 7);
     const std::size_t n = static_cast<std::size_t>(m) * m;
     g.height.resize(n), g.diffuse.resize(n), g.f0.resize(n), g.alpha.resize(n);
@@ -260,17 +260,17 @@ Btf render_btf(const MicroGeometry& g, const SyntheticBtfOptions& options) {
                         // The view ray enters the height field's top plane above the sample point.
                         const float u0 = (tx + (sx + 0.5f) / ss) / n, v0 = (ty + (sy + 0.5f) / ss) / n;
                         const float horizontal = std::sqrt(std::max(0.0f, 1 - wo.z() * wo.z()));
-                        const float dt = horizontal > 1e-6f ? kMarchStep * micro / horizontal
-                                                            : g.depth + 1e-6f;
+                        const float dt = horizontal > 1e-6f ? kMarchStep * micro / horizontal : g.depth + 1e-6f;
                         float t_prev = 0, t = 0;
-                        auto below = [&](float tt) {
-                            return g.depth - tt * wo.z() <= g.height_at(u0 - tt * wo.x(), v0 - tt * wo.y());
-                        };
+                        auto below = [&](float tt) { return g.depth - tt * wo.z() <= g.height_at(u0 - tt * wo.x(), v0 - tt * wo.y()); };
                         if (g.depth > 0) {
                             while (!below(t)) {
                                 t_prev = t;
                                 t += dt;
-                                if (g.depth - t * wo.z() < 0) { t = g.depth / wo.z(); break; }
+                                if (g.depth - t * wo.z() < 0) {
+                                    t = g.depth / wo.z();
+                                    break;
+                                }
                             }
                             for (int r = 0; r < kRefineSteps; ++r) {
                                 const float mid = 0.5f * (t_prev + t);
@@ -320,12 +320,12 @@ Btf make_synthetic_btf(const std::string& preset, const SyntheticBtfOptions& opt
                     fmt::format("'{}'", preset));
     // Refused up front, with the estimate, rather than running out of memory on the way: the BTF
     // itself (floats), at most kMaxBtfValues values as every reader.
-    const std::uint64_t values =
-        std::uint64_t(options.size) * options.size * options.lights.size() * options.views.size() * 3;
+    const std::uint64_t values = std::uint64_t(options.size) * options.size * options.lights.size() * options.views.size() * 3;
     const std::uint64_t bytes = values * sizeof(float);
     if (values > kMaxBtfValues || bytes > memory_limit_bytes())
-        throw Error(where, fmt::format("a BTF of at most {} values and within the memory limit ({:.1f} GiB, --max-memory)",
-                                       kMaxBtfValues, memory_limit_bytes() / 1073741824.0),
+        throw Error(where,
+                    fmt::format("a BTF of at most {} values and within the memory limit ({:.1f} GiB, --max-memory)", kMaxBtfValues,
+                                memory_limit_bytes() / 1073741824.0),
                     fmt::format("{} values = {:.1f} GiB ({}^2 texels x {} lights x {} views x 3); use a smaller --size or "
                                 "direction set",
                                 values, bytes / 1073741824.0, options.size, options.lights.size(), options.views.size()));

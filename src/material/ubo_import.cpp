@@ -6,9 +6,9 @@
 #include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/memory_limit.h"
-#include "slf/material/btf_io.h"
 #include "slf/core/parallel.h"
 #include "slf/directions/frame.h"
+#include "slf/material/btf_io.h"
 #include "slf/slf/exr_io.h"
 
 #define STB_IMAGE_STATIC
@@ -127,15 +127,13 @@ Btf import_ubo_folder(const fs::path& dir, const UboImportOptions& options) {
         }
         if (seen != 15) continue;
         if (v[0] > 90 || v[2] > 90)
-            throw Error(e.path().string(), "light and view elevations theta <= 90 degrees",
-                        fmt::format("tl {} tv {}", v[0], v[2]));
+            throw Error(e.path().string(), "light and view elevations theta <= 90 degrees", fmt::format("tl {} tv {}", v[0], v[2]));
         Entry entry{{v[0], std::fmod(v[1], 360.0f)}, {v[2], std::fmod(v[3], 360.0f)}, e.path()};
         if (entry.light.theta < kAngleMatchDeg) entry.light.phi = 0;
         if (entry.view.theta < kAngleMatchDeg) entry.view.phi = 0;
         entries.push_back(entry);
     }
-    if (entries.empty())
-        throw Error(dir.string(), "images named tl<THETA>_pl<PHI>_tv<THETA>_pv<PHI>.(exr|png|jpg)", "no such images");
+    if (entries.empty()) throw Error(dir.string(), "images named tl<THETA>_pl<PHI>_tv<THETA>_pv<PHI>.(exr|png|jpg)", "no such images");
     std::map<Angles, std::size_t> light_index, view_index;
     for (const auto& e : entries) light_index.emplace(e.light, 0), view_index.emplace(e.view, 0);
     std::vector<Vec3f> light_dirs, view_dirs;
@@ -184,8 +182,9 @@ Btf import_ubo_folder(const fs::path& dir, const UboImportOptions& options) {
     // Before allocating: the BTF's size within every reader's bounds (btf_io.h, --max-memory).
     const std::uint64_t values = std::uint64_t(bw) * std::uint64_t(bh) * l_count * v_count * 3;
     if (values > kMaxBtfValues || values * sizeof(float) > memory_limit_bytes())
-        throw Error(dir.string(), fmt::format("a BTF of at most {} values within the memory limit ({} bytes, --max-memory)",
-                                              kMaxBtfValues, memory_limit_bytes()),
+        throw Error(dir.string(),
+                    fmt::format("a BTF of at most {} values within the memory limit ({} bytes, --max-memory)", kMaxBtfValues,
+                                memory_limit_bytes()),
                     fmt::format("{} x {} texels x {} lights x {} views = {} values; use --max-side", bw, bh, l_count, v_count, values));
     Btf btf(bw, bh, lights, views);
     btf.set_name(dir.filename().string());

@@ -15,7 +15,7 @@ namespace osgSLF::detail {
 struct MeshArrays {
     std::vector<float> positions, normals, tangents, uvs;  // 3, 3, 3, 2 floats per vertex
     std::vector<std::uint32_t> indices;                    // triangles
-    bool cull_back = false;  // closed mesh: back faces culled, as slf render does (face_culling.h)
+    bool cull_back = false;                                // closed mesh: back faces culled, as slf render does (face_culling.h)
 };
 
 struct SlfArrays {
@@ -24,7 +24,7 @@ struct SlfArrays {
     bool half_weights = false, mipmapped = false;
     std::vector<float> bases;  // layers x N x N RGBA
     std::vector<std::uint16_t> clusters;
-    std::vector<float> weights;  // weight_layers x packed RGBA
+    std::vector<float> weights;                    // weight_layers x packed RGBA
     std::vector<std::array<int, 2>> origin, size;  // per level, in the packed atlas
     // Texel geometry (texel shading); empty with the reason in texel_error when the charts overlap.
     std::vector<float> position, normal, tangent;

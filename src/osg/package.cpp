@@ -45,7 +45,8 @@ osg::ref_ptr<osg::Group> read_package(const std::string& folder, const Options& 
     }
     for (const auto& s : m.surfaces) root->addChild(create_emissive(s.mesh.string(), vec(s.emission)).get());
     for (const auto& l : m.lights)
-        root->addChild(detail::emissive_geode(detail::quad_mesh(arr(l.corner), arr(l.edge_u), arr(l.edge_v)), vec(l.radiance), l.name).get());
+        root->addChild(
+            detail::emissive_geode(detail::quad_mesh(arr(l.corner), arr(l.edge_u), arr(l.edge_v)), vec(l.radiance), l.name).get());
     return root;
 }
 

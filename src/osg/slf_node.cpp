@@ -104,8 +104,7 @@ public:
     }
 };
 
-osg::ref_ptr<osg::Image> image_of(int w, int h, int d, GLint internal, GLenum format, GLenum type, const void* data,
-                                  std::size_t bytes) {
+osg::ref_ptr<osg::Image> image_of(int w, int h, int d, GLint internal, GLenum format, GLenum type, const void* data, std::size_t bytes) {
     osg::ref_ptr<osg::Image> img = new osg::Image;
     img->allocateImage(w, h, d, format, type);
     img->setInternalTextureFormat(internal);
@@ -126,8 +125,7 @@ void plain_texture(T* t, bool linear) {
 }
 
 // A 2D array texture from `layers` RGBA float layers of w x h.
-osg::ref_ptr<osg::Texture2DArray> array_texture(int w, int h, int layers, GLint internal, const std::vector<float>& rgba,
-                                                bool linear) {
+osg::ref_ptr<osg::Texture2DArray> array_texture(int w, int h, int layers, GLint internal, const std::vector<float>& rgba, bool linear) {
     osg::ref_ptr<osg::Texture2DArray> t = new osg::Texture2DArray;
     t->setTextureSize(w, h, layers);
     t->setInternalFormat(internal);
@@ -135,8 +133,8 @@ osg::ref_ptr<osg::Texture2DArray> array_texture(int w, int h, int layers, GLint 
     t->setSourceType(GL_FLOAT);
     const std::size_t layer_floats = static_cast<std::size_t>(w) * h * 4;
     for (int l = 0; l < layers; ++l)
-        t->setImage(static_cast<unsigned>(l), image_of(w, h, 1, internal, GL_RGBA, GL_FLOAT, rgba.data() + l * layer_floats,
-                                                       layer_floats * sizeof(float)));
+        t->setImage(static_cast<unsigned>(l),
+                    image_of(w, h, 1, internal, GL_RGBA, GL_FLOAT, rgba.data() + l * layer_floats, layer_floats * sizeof(float)));
     plain_texture(t.get(), linear);
     return t;
 }
@@ -205,7 +203,8 @@ osg::ref_ptr<osg::Group> texel_pass(const SlfArrays& s, osg::Texture2D* shaded, 
     osg::ref_ptr<osg::Group> pass = new osg::Group;
     pass->setName(name + " texel pass");
     osg::StateSet* ss = pass->getOrCreateStateSet();
-    ss->setAttribute(program_of(detail::texel_program(s.components), "slf_texel"), osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
+    ss->setAttribute(program_of(detail::texel_program(s.components), "slf_texel"),
+                     osg::StateAttribute::ON | osg::StateAttribute::OVERRIDE);
     ss->setMode(GL_DEPTH_TEST, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
     ss->setMode(GL_CULL_FACE, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
     ss->setMode(GL_BLEND, osg::StateAttribute::OFF | osg::StateAttribute::OVERRIDE);
@@ -269,9 +268,7 @@ Options parse_options(const std::string& text) {
     for (std::string item; in >> item;) {
         const auto eq = item.find('=');
         const std::string key = item.substr(0, eq), value = eq == std::string::npos ? std::string() : item.substr(eq + 1);
-        auto bad = [&](const char* expected) {
-            return std::runtime_error("osgDB option '" + item + "': expected " + expected);
-        };
+        auto bad = [&](const char* expected) { return std::runtime_error("osgDB option '" + item + "': expected " + expected); };
         if (eq == std::string::npos) throw bad("KEY=VALUE (mesh, shading, filter, lod_bias)");
         if (key == "mesh") {
             o.mesh = value;
@@ -351,7 +348,8 @@ osg::ref_ptr<osg::Group> create_object(const std::string& slfc_path, const std::
             sampler->setFilter(osg::Texture::MIN_FILTER, options.filter == Filter::Nearest    ? osg::Texture::NEAREST_MIPMAP_NEAREST
                                                          : options.filter == Filter::Bilinear ? osg::Texture::LINEAR_MIPMAP_NEAREST
                                                                                               : osg::Texture::LINEAR_MIPMAP_LINEAR);
-            sampler->setFilter(osg::Texture::MAG_FILTER, options.filter == Filter::Nearest ? osg::Texture::NEAREST : osg::Texture::LINEAR);
+            sampler->setFilter(osg::Texture::MAG_FILTER,
+                               options.filter == Filter::Nearest ? osg::Texture::NEAREST : osg::Texture::LINEAR);
             sampler->setWrap(osg::Texture::WRAP_S, osg::Texture::CLAMP_TO_EDGE);
             sampler->setWrap(osg::Texture::WRAP_T, osg::Texture::CLAMP_TO_EDGE);
             sampler->setMinLOD(0.0f);
@@ -378,7 +376,8 @@ osg::ref_ptr<osg::Group> create_object(const std::string& slfc_path, const std::
     if (sampler) ss->setTextureAttribute(3, sampler.get());
     raster_state(ss, obj.mesh.cull_back);
     ss->addUniform(new osg::Uniform("u_atlas_size", osg::Vec2f(static_cast<float>(s.atlas_width), static_cast<float>(s.atlas_height))));
-    ss->addUniform(new osg::Uniform("u_packed_size", osg::Vec2f(static_cast<float>(s.packed_width), static_cast<float>(s.packed_height))));
+    ss->addUniform(
+        new osg::Uniform("u_packed_size", osg::Vec2f(static_cast<float>(s.packed_width), static_cast<float>(s.packed_height))));
     ss->addUniform(new osg::Uniform("u_levels", s.levels));
     ss->addUniform(new osg::Uniform("u_lod_bias", options.lod_bias));
     ss->addUniform(ivec2_array("u_level_origin", s.origin).get());

@@ -154,13 +154,12 @@ GltfExportReport export_gltf(const std::vector<GltfObjectInput>& objects, const 
                 const int tex = w.add_texture(w.add_png(png, image_name(ob.name, fmt::format("sh{}", i))));
                 coefficients.push_back({{"index", tex}, {"texCoord", 1}, {"offset", offset}, {"scale", step}});
             }
-            material["extensions"][kDirectionalLightmapExtension] = {
-                {"basis", "sh-l1"},
-                {"frame", "tangent"},
-                {"encoding", "linear-unorm8"},
-                {"coefficients", coefficients},
-                {"viewDirections", ob.slfc.directions().name()},
-                {"atlasSize", {lm.width, lm.height}}};
+            material["extensions"][kDirectionalLightmapExtension] = {{"basis", "sh-l1"},
+                                                                     {"frame", "tangent"},
+                                                                     {"encoding", "linear-unorm8"},
+                                                                     {"coefficients", coefficients},
+                                                                     {"viewDirections", ob.slfc.directions().name()},
+                                                                     {"atlasSize", {lm.width, lm.height}}};
             w.use_extension(kDirectionalLightmapExtension);
         }
         const int mat = add_material(w, std::move(material));

@@ -38,8 +38,8 @@ public:
     // A buffer view over a copy of `bytes` (4-byte aligned); target 0: none.
     int add_view(const void* bytes, std::size_t size, int target);
     // An accessor over a whole view; min/max written when given.
-    int add_accessor(int view, int component_type, std::size_t count, const char* type,
-                     const std::vector<double>& min = {}, const std::vector<double>& max = {});
+    int add_accessor(int view, int component_type, std::size_t count, const char* type, const std::vector<double>& min = {},
+                     const std::vector<double>& max = {});
     // An image from encoded PNG bytes (bufferView in .glb, a side file STEM_NAME.png in .gltf).
     int add_png(const std::vector<std::uint8_t>& png, const std::string& name);
     // A texture over image `image` with the one shared sampler (bilinear, trilinear mips, clamp).

@@ -46,7 +46,6 @@ Transform transform_of(const aiMatrix4x4& m) {
     return t;
 }
 
-
 Vec3f vec(const aiVector3D& v) { return Vec3f(v.x, v.y, v.z); }
 Vec3f colour(const aiColor3D& c) { return Vec3f(c.r, c.g, c.b); }
 
@@ -137,8 +136,11 @@ void read_mesh(AssimpReader& r, const aiNode* node, unsigned mesh_index, std::si
     for (unsigned f = 0; f < m->mNumFaces; ++f) {
         const aiFace& face = m->mFaces[f];
         if (face.mNumIndices != 3)
-            throw Error(where, "triangle faces", fmt::format("a face of {} vertices ({})", face.mNumIndices,
-                                                             face.mNumIndices == 1 ? "a point" : face.mNumIndices == 2 ? "a line" : "a polygon"));
+            throw Error(where, "triangle faces",
+                        fmt::format("a face of {} vertices ({})", face.mNumIndices,
+                                    face.mNumIndices == 1   ? "a point"
+                                    : face.mNumIndices == 2 ? "a line"
+                                                            : "a polygon"));
         std::array<std::uint32_t, 3> t{};
         for (int c = 0; c < 3; ++c) {
             t[static_cast<std::size_t>(c)] = face.mIndices[c];
@@ -153,7 +155,8 @@ void read_mesh(AssimpReader& r, const aiNode* node, unsigned mesh_index, std::si
     }
     for (unsigned v = 0; v < m->mNumVertices; ++v) {
         const Vec3f p = vec(m->mVertices[v]);
-        if (!p.allFinite()) throw Error(where, "finite vertex positions", fmt::format("({}, {}, {}) at vertex {}", p.x(), p.y(), p.z(), v));
+        if (!p.allFinite())
+            throw Error(where, "finite vertex positions", fmt::format("({}, {}, {}) at vertex {}", p.x(), p.y(), p.z(), v));
         o.mesh.positions.push_back(p);
     }
     if (m->HasNormals()) {
@@ -248,7 +251,8 @@ void read_cameras(AssimpReader& r, bool full_angle_fov) {
     for (unsigned i = 0; i < r.scene->mNumCameras; ++i) {
         const aiCamera* ac = r.scene->mCameras[i];
         if (ac->mOrthographicWidth > 0) {
-            r.out.warnings.push_back(fmt::format("{}: orthographic camera '{}' skipped (only perspective cameras)", r.file, ac->mName.C_Str()));
+            r.out.warnings.push_back(
+                fmt::format("{}: orthographic camera '{}' skipped (only perspective cameras)", r.file, ac->mName.C_Str()));
             continue;
         }
         const Transform* world = node_world(r, ac->mName, "camera");
@@ -273,8 +277,8 @@ ImportedScene read_assimp(const fs::path& path) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) throw Error(path.string(), "an existing scene file", "no such file");
     Assimp::Importer importer;
-    const aiScene* scene =
-        importer.ReadFile(path.string(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure);
+    const aiScene* scene = importer.ReadFile(path.string(),
+                                             aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure);
     if (!scene || !scene->mRootNode) {
         std::string why = importer.GetErrorString();
         if (why.empty()) why = "no scene";

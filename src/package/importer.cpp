@@ -41,9 +41,9 @@ using json = nlohmann::ordered_json;  // keys in the order written: the scene fi
 namespace {
 
 constexpr float kPolishedAlphaSquared = 0.01f;  // GGX alpha^2 below this: a polished metal -> mirror
-constexpr float kMinRoughness = 1e-3f;           // the scene parser's lower bound
-constexpr float kMaxEmission = 1e6f;             // the scene parser's upper bound
-constexpr float kBlackBase = 1e-3f;              // base colour at or below this: black
+constexpr float kMinRoughness = 1e-3f;          // the scene parser's lower bound
+constexpr float kMaxEmission = 1e6f;            // the scene parser's upper bound
+constexpr float kBlackBase = 1e-3f;             // base colour at or below this: black
 constexpr int kCameraWidth = 1280, kCameraDefaultHeight = 720;
 constexpr float kMinFovDeg = 1, kMaxFovDeg = 170;  // the scene parser's range
 constexpr int kMaxImageSide = 16384;
@@ -59,7 +59,6 @@ std::string lower_extension(const fs::path& p) {
 }  // namespace
 
 // --- Building blocks -------------------------------------------------------------------------
-
 
 Eigen::Matrix3f z_up_from_y_up() {
     Eigen::Matrix3f m;
@@ -83,9 +82,7 @@ SurfaceMaterial material_from_metallic_roughness(const MetallicRoughness& p) {
     return m;
 }
 
-bool is_pure_emitter(const MetallicRoughness& p) {
-    return p.emission.maxCoeff() > 0 && p.base_colour.maxCoeff() <= kBlackBase;
-}
+bool is_pure_emitter(const MetallicRoughness& p) { return p.emission.maxCoeff() > 0 && p.base_colour.maxCoeff() <= kBlackBase; }
 
 std::string unique_name(std::set<std::string>& used, const std::string& base, const std::string& fallback) {
     const std::string stem = base.empty() ? fallback : base;
@@ -122,8 +119,8 @@ namespace {
 
 // Extensions whose being required we honour: lights and emissive strength are read, quantized
 // attributes are decoded, and a texture transform leaves a texture's mean (all we use) as it is.
-constexpr const char* kSupportedRequired[] = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
-                                              "KHR_mesh_quantization", "KHR_texture_transform"};
+constexpr const char* kSupportedRequired[] = {"KHR_lights_punctual", "KHR_materials_emissive_strength", "KHR_mesh_quantization",
+                                              "KHR_texture_transform"};
 
 std::string quoted_name(const std::string& kind, const std::string& name, int index) {
     return name.empty() ? fmt::format("{} {}", kind, index) : fmt::format("{} '{}' ({})", kind, name, index);
@@ -254,8 +251,8 @@ struct ByteView {
     std::size_t stride = 0;
 };
 
-ByteView locate(const tinygltf::Model& model, int view_index, std::size_t byte_offset, std::size_t count,
-                std::size_t element_bytes, const std::string& where) {
+ByteView locate(const tinygltf::Model& model, int view_index, std::size_t byte_offset, std::size_t count, std::size_t element_bytes,
+                const std::string& where) {
     if (view_index < 0 || static_cast<std::size_t>(view_index) >= model.bufferViews.size())
         throw Error(where, fmt::format("a bufferView index below {}", model.bufferViews.size()), std::to_string(view_index));
     const auto& view = model.bufferViews[static_cast<std::size_t>(view_index)];
@@ -276,21 +273,43 @@ ByteView locate(const tinygltf::Model& model, int view_index, std::size_t byte_o
 
 double component_value(const unsigned char* p, int type, bool normalized) {
     switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, p, 4); return f; }
-    case TINYGLTF_COMPONENT_TYPE_BYTE: { auto v = static_cast<std::int8_t>(*p); return normalized ? std::max(v / 127.0, -1.0) : v; }
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+        float f;
+        std::memcpy(&f, p, 4);
+        return f;
+    }
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+        auto v = static_cast<std::int8_t>(*p);
+        return normalized ? std::max(v / 127.0, -1.0) : v;
+    }
     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? *p / 255.0 : *p;
-    case TINYGLTF_COMPONENT_TYPE_SHORT: { std::int16_t v; std::memcpy(&v, p, 2); return normalized ? std::max(v / 32767.0, -1.0) : v; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t v; std::memcpy(&v, p, 2); return normalized ? v / 65535.0 : v; }
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { std::uint32_t v; std::memcpy(&v, p, 4); return normalized ? v / 4294967295.0 : v; }
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+        std::int16_t v;
+        std::memcpy(&v, p, 2);
+        return normalized ? std::max(v / 32767.0, -1.0) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+        std::uint16_t v;
+        std::memcpy(&v, p, 2);
+        return normalized ? v / 65535.0 : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+        std::uint32_t v;
+        std::memcpy(&v, p, 4);
+        return normalized ? v / 4294967295.0 : v;
+    }
     default: return 0;
     }
 }
 
 int component_bytes(int type) {
     switch (type) {
-    case TINYGLTF_COMPONENT_TYPE_BYTE: case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
-    case TINYGLTF_COMPONENT_TYPE_SHORT: case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
-    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+    case TINYGLTF_COMPONENT_TYPE_BYTE:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+    case TINYGLTF_COMPONENT_TYPE_SHORT:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
     default: return 0;
     }
 }
@@ -311,8 +330,8 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
         const ByteView v = locate(model, acc.bufferView, acc.byteOffset, acc.count, element_bytes, at);
         for (std::size_t e = 0; e < acc.count; ++e)
             for (int c = 0; c < components; ++c)
-                out[e * static_cast<std::size_t>(components) + static_cast<std::size_t>(c)] =
-                    component_value(v.data + e * v.stride + static_cast<std::size_t>(c * csize), acc.componentType, acc.normalized);
+                out[e * static_cast<std::size_t>(components) + static_cast<std::size_t>(c)] = component_value(
+                    v.data + e * v.stride + static_cast<std::size_t>(c * csize), acc.componentType, acc.normalized);
     }
     if (acc.sparse.isSparse) {
         const auto& sp = acc.sparse;
@@ -329,9 +348,8 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
                 throw Error(at + ", sparse indices", fmt::format("indices below {}", acc.count), fmt::format("{}", target));
             const std::size_t e = static_cast<std::size_t>(target);
             for (int c = 0; c < components; ++c)
-                out[e * static_cast<std::size_t>(components) + static_cast<std::size_t>(c)] =
-                    component_value(vv.data + k * element_bytes + static_cast<std::size_t>(c * csize), acc.componentType,
-                                    acc.normalized);
+                out[e * static_cast<std::size_t>(components) + static_cast<std::size_t>(c)] = component_value(
+                    vv.data + k * element_bytes + static_cast<std::size_t>(c * csize), acc.componentType, acc.normalized);
         }
     }
     return out;
@@ -340,8 +358,7 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
 std::vector<Vec3f> read_vec3(const tinygltf::Model& model, int index, const std::string& where) {
     const std::vector<double> v = read_accessor(model, index, 3, where);
     std::vector<Vec3f> out(v.size() / 3);
-    for (std::size_t i = 0; i < out.size(); ++i)
-        out[i] = Vec3f(float(v[3 * i]), float(v[3 * i + 1]), float(v[3 * i + 2]));
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = Vec3f(float(v[3 * i]), float(v[3 * i + 1]), float(v[3 * i + 2]));
     return out;
 }
 
@@ -356,8 +373,7 @@ std::vector<Vec2f> read_vec2(const tinygltf::Model& model, int index, const std:
 std::vector<std::array<std::uint32_t, 3>> triangles_of(int mode, const std::vector<std::uint32_t>& idx, const std::string& where) {
     std::vector<std::array<std::uint32_t, 3>> tris;
     if (mode == TINYGLTF_MODE_TRIANGLES || mode == -1) {
-        if (idx.size() % 3 != 0)
-            throw Error(where, "a multiple of 3 indices for a triangle list", std::to_string(idx.size()));
+        if (idx.size() % 3 != 0) throw Error(where, "a multiple of 3 indices for a triangle list", std::to_string(idx.size()));
         tris.reserve(idx.size() / 3);
         for (std::size_t i = 0; i + 2 < idx.size(); i += 3) tris.push_back({idx[i], idx[i + 1], idx[i + 2]});
     } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
@@ -434,8 +450,9 @@ std::vector<int> root_nodes(const tinygltf::Model& model, const std::vector<int>
                 throw Error(fmt::format("{}: scene {}", file, s), fmt::format("node indices below {}", model.nodes.size()),
                             std::to_string(r));
             if (parent[static_cast<std::size_t>(r)] >= 0)
-                throw Error(fmt::format("{}: scene {}", file, s), "root nodes without a parent",
-                            fmt::format("{}, a child of {}", node_label(model, r), node_label(model, parent[static_cast<std::size_t>(r)])));
+                throw Error(
+                    fmt::format("{}: scene {}", file, s), "root nodes without a parent",
+                    fmt::format("{}, a child of {}", node_label(model, r), node_label(model, parent[static_cast<std::size_t>(r)])));
         }
         return model.scenes[static_cast<std::size_t>(s)].nodes;
     }
@@ -503,7 +520,8 @@ MetallicRoughness gltf_material(GltfReader& r, int index, const std::string& whe
     const std::string at = fmt::format("{}, {}", where, quoted_name("material", m.name, index));
     const auto& pbr = m.pbrMetallicRoughness;
     p.base_colour = factor3(pbr.baseColorFactor, Vec3f::Ones());
-    if (pbr.baseColorTexture.index >= 0) p.base_colour = p.base_colour.cwiseProduct(texture_mean(r, pbr.baseColorTexture.index, true, at));
+    if (pbr.baseColorTexture.index >= 0)
+        p.base_colour = p.base_colour.cwiseProduct(texture_mean(r, pbr.baseColorTexture.index, true, at));
     p.metallic = float(pbr.metallicFactor);
     p.perceptual_roughness = float(pbr.roughnessFactor);
     if (pbr.metallicRoughnessTexture.index >= 0) {
@@ -670,8 +688,8 @@ void read_node(GltfReader& r, int n, const Transform& world) {
     const auto& node = r.model.nodes[static_cast<std::size_t>(n)];
     if (node.mesh >= 0) {
         if (static_cast<std::size_t>(node.mesh) >= r.model.meshes.size())
-            throw Error(fmt::format("{}: {}", r.file, node_label(r.model, n)), fmt::format("a mesh index below {}", r.model.meshes.size()),
-                        std::to_string(node.mesh));
+            throw Error(fmt::format("{}: {}", r.file, node_label(r.model, n)),
+                        fmt::format("a mesh index below {}", r.model.meshes.size()), std::to_string(node.mesh));
         if (node.skin >= 0)
             r.out.warnings.push_back(fmt::format("{}: {}: skin ignored (the mesh as bound)", r.file, node_label(r.model, n)));
         const auto& prims = r.model.meshes[static_cast<std::size_t>(node.mesh)].primitives;
@@ -722,7 +740,8 @@ namespace {
 // the resolution load_scene() validates them at (kOverlapCheckSize): overlaps finer than the
 // object's texels would be refused there.
 bool usable_at(const Mesh& mesh, int side) {
-    return atlas_is_usable(mesh, side, side) && (side == kOverlapCheckSize || atlas_is_usable(mesh, kOverlapCheckSize, kOverlapCheckSize));
+    return atlas_is_usable(mesh, side, side) &&
+           (side == kOverlapCheckSize || atlas_is_usable(mesh, kOverlapCheckSize, kOverlapCheckSize));
 }
 
 void assign_lightmap(ImportedObject& o, const ImportOptions& options, const std::string& file) {
@@ -836,8 +855,11 @@ void write_pretty(std::string& out, const json& j, int depth) {
 }
 
 json material_json(const SurfaceMaterial& m) {
-    return {{"diffuse", vec_json(m.diffuse)}, {"specular", tidy(m.specular)}, {"roughness", tidy(m.roughness)},
-            {"mirror", tidy(m.mirror)},        {"emission", vec_json(m.emission)}};
+    return {{"diffuse", vec_json(m.diffuse)},
+            {"specular", tidy(m.specular)},
+            {"roughness", tidy(m.roughness)},
+            {"mirror", tidy(m.mirror)},
+            {"emission", vec_json(m.emission)}};
 }
 
 json light_json(const ImportedLight& l) {
@@ -858,8 +880,9 @@ json light_json(const ImportedLight& l) {
 }
 
 json camera_json(const SceneCamera& c) {
-    return {{"name", c.name},       {"position", vec_json(c.position)}, {"look_at", vec_json(c.look_at)}, {"up", vec_json(c.up)},
-            {"fov_deg", tidy(c.fov_deg)}, {"width", c.width},           {"height", c.height}};
+    return {{"name", c.name},       {"position", vec_json(c.position)}, {"look_at", vec_json(c.look_at)},
+            {"up", vec_json(c.up)}, {"fov_deg", tidy(c.fov_deg)},       {"width", c.width},
+            {"height", c.height}};
 }
 
 // A portable file name for an object (portable_file_name), not hidden, unique ignoring case.
@@ -947,12 +970,11 @@ ImportReport write_imported_scene(const ImportedScene& scene, const fs::path& js
     for (const auto& o : scene.objects) {
         files.push_back(mesh_file_name(o.name, used));
         relative.push_back(meshes_name + "/" + files.back());
-        report.objects.push_back({o.name, relative.back(), o.mesh.vertex_count(), o.mesh.triangles.size(),
-                                  uv_source_name(o.uv_source), o.atlas_size, o.slf, o.material.is_emissive()});
+        report.objects.push_back({o.name, relative.back(), o.mesh.vertex_count(), o.mesh.triangles.size(), uv_source_name(o.uv_source),
+                                  o.atlas_size, o.slf, o.material.is_emissive()});
     }
-    for_each_object(scene.objects.size(), [&](std::size_t i) {
-        write_obj(staging.path() / meshes_name / files[i], triangle_mesh_of(scene.objects[i].mesh));
-    });
+    for_each_object(scene.objects.size(),
+                    [&](std::size_t i) { write_obj(staging.path() / meshes_name / files[i], triangle_mesh_of(scene.objects[i].mesh)); });
     write_file_atomic(staging.path() / json_path.filename(), imported_scene_json(scene, relative));
 
     // Into place: the mesh folder (an older one moved into the staging folder, removed with it),

@@ -107,8 +107,8 @@ BakedLightmap bake_lightmap(const CompressedSlf& slfc, int level, bool fill_gutt
 namespace {
 
 // One pull step: the 2 x 2 weighted mean of `fine` (weights in [0, 1]), coarse weight min(1, sum).
-void pull(const std::vector<float>& fine, const std::vector<float>& wf, int fw, int fh, std::size_t ch,
-          std::vector<float>& coarse, std::vector<float>& wc, int cw, int chh) {
+void pull(const std::vector<float>& fine, const std::vector<float>& wf, int fw, int fh, std::size_t ch, std::vector<float>& coarse,
+          std::vector<float>& wc, int cw, int chh) {
     coarse.assign(static_cast<std::size_t>(cw) * chh * ch, 0.0f);
     wc.assign(static_cast<std::size_t>(cw) * chh, 0.0f);
     for (int y = 0; y < chh; ++y)
@@ -171,7 +171,10 @@ void fill_invalid_texels(float* data, std::size_t channels, int width, int heigh
                         for (int dx = -1; dx <= 1; ++dx) {
                             const int xx = x + dx, yy = y + dy;
                             if (xx < 0 || yy < 0 || xx >= width || yy >= height) continue;
-                            if (filled[static_cast<std::size_t>(yy) * width + xx]) { next[t] = 1; break; }
+                            if (filled[static_cast<std::size_t>(yy) * width + xx]) {
+                                next[t] = 1;
+                                break;
+                            }
                         }
                 }
             filled.swap(next);

@@ -143,8 +143,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     manifest.source = scene.name;
     manifest.quality = to_string(options.quality);
     for (const auto& l : scene.lights) manifest.lights.push_back({l.name, l.corner, l.edge_u, l.edge_v, l.radiance});
-    for (const auto& c : scene.cameras)
-        manifest.cameras.push_back({c.name, c.position, c.look_at, c.up, c.fov_deg, c.width, c.height});
+    for (const auto& c : scene.cameras) manifest.cameras.push_back({c.name, c.position, c.look_at, c.up, c.fov_deg, c.width, c.height});
     manifest.environment = scene.environment.map.empty() ? scene.environment.radiance : Vec3f::Zero();
     if (!scene.environment.map.empty()) {
         manifest.environment_map = manifest.folder / ("environment" + scene.environment.map.extension().string());
@@ -183,8 +182,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         r.route = o.btf.empty() ? "reference" : "btf";
         const double elapsed = steady_seconds() - t_work;
         const std::string eta = done_work > 0 ? fmt::format(", ETA {:.0f} s", elapsed / done_work * (total_work - done_work)) : "";
-        progress_message(fmt::format("precompute: object {}/{} '{}' ({}, atlas {}x{}{})", i + 1, objects.size(), o.surface.name,
-                                     r.route, atlas[i], atlas[i], eta));
+        progress_message(fmt::format("precompute: object {}/{} '{}' ({}, atlas {}x{}{})", i + 1, objects.size(), o.surface.name, r.route,
+                                     atlas[i], atlas[i], eta));
 
         if (root) write_obj(mesh_path, triangle_mesh_of(o.surface.mesh));
         std::uint8_t finished = root && fs::is_regular_file(slfc_path, ec) && fs::is_regular_file(stamp_path, ec) &&
@@ -222,8 +221,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 // mpirun: texel shards over the ranks, gathered to the root, then on every rank for the fit.
                 lo = generate_distributed(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, o.btf.string());
                 broadcast_slf(lo, atlas[i], preset.views);
-                lo.set_provenance(outgoing_provenance(li.provenance(), li.directions().name(), o.btf.string(), o.uv_scale,
-                                                      "slf precompute"));
+                lo.set_provenance(
+                    outgoing_provenance(li.provenance(), li.directions().name(), o.btf.string(), o.uv_scale, "slf precompute"));
                 r.seconds_generate = steady_seconds() - t0;
             }
             if (root) remove_checkpoint(b.checkpoint);

@@ -66,8 +66,11 @@ std::string json_string(const json& j, const char* key, const std::string& fallb
 json vec_json(const Vec3f& v) { return {v.x(), v.y(), v.z()}; }
 
 json material_json(const SurfaceMaterial& m) {
-    return {{"diffuse", vec_json(m.diffuse)}, {"mirror", m.mirror}, {"specular", m.specular},
-            {"roughness", m.roughness}, {"emission", vec_json(m.emission)}};
+    return {{"diffuse", vec_json(m.diffuse)},
+            {"mirror", m.mirror},
+            {"specular", m.specular},
+            {"roughness", m.roughness},
+            {"emission", vec_json(m.emission)}};
 }
 
 }  // namespace
@@ -108,7 +111,8 @@ PackageManifest read_package(const fs::path& folder) {
     if (!root.is_object() || !root.contains("format") || root["format"] != "slfscene")
         throw Error(file.string(), "a manifest with \"format\": \"slfscene\"", "another JSON file");
     if (!root.contains("version") || !root["version"].is_number_integer() || root["version"].get<int>() != kPackageVersion)
-        throw Error(at("/version"), fmt::format("version {}", kPackageVersion), root.contains("version") ? root["version"].dump() : "none");
+        throw Error(at("/version"), fmt::format("version {}", kPackageVersion),
+                    root.contains("version") ? root["version"].dump() : "none");
     PackageManifest m;
     m.folder = fs::absolute(folder);
     m.source = json_string(root, "source", "", at(""));
@@ -173,7 +177,8 @@ PackageManifest read_package(const fs::path& folder) {
             if (j.contains("look_at")) c.look_at = json_vec(j["look_at"], at(ptr + "/look_at"));
             if (j.contains("up")) c.up = json_vec(j["up"], at(ptr + "/up"));
             c.fov_deg = json_float(j, "fov_deg", 45.0f, at(ptr));
-            if (!(c.fov_deg > 0 && c.fov_deg < 180)) throw Error(at(ptr + "/fov_deg"), "a field of view in (0, 180)", std::to_string(c.fov_deg));
+            if (!(c.fov_deg > 0 && c.fov_deg < 180))
+                throw Error(at(ptr + "/fov_deg"), "a field of view in (0, 180)", std::to_string(c.fov_deg));
             c.width = json_int(j, "width", 320, 1, 16384, at(ptr));
             c.height = json_int(j, "height", 240, 1, 16384, at(ptr));
             m.cameras.push_back(c);
@@ -194,22 +199,34 @@ void write_manifest(const PackageManifest& m) {
     auto rel = [&](const fs::path& p) { return p.empty() ? std::string() : fs::relative(p, m.folder).generic_string(); };
     json objects = json::array(), surfaces = json::array(), lights = json::array(), cameras = json::array();
     for (const auto& o : m.objects) {
-        json j = {{"name", o.name}, {"mesh", rel(o.mesh)}, {"slfc", rel(o.slfc)}, {"atlas_size", o.atlas_size},
-                  {"material", material_json(o.material)}, {"slfc_bytes", o.slfc_bytes}};
+        json j = {{"name", o.name},
+                  {"mesh", rel(o.mesh)},
+                  {"slfc", rel(o.slfc)},
+                  {"atlas_size", o.atlas_size},
+                  {"material", material_json(o.material)},
+                  {"slfc_bytes", o.slfc_bytes}};
         if (!o.btf.empty()) j["btf"] = fs::absolute(o.btf).string(), j["uv_scale"] = o.uv_scale;
         if (!o.incoming.empty()) j["incoming"] = rel(o.incoming);
         objects.push_back(j);
     }
     for (const auto& s : m.surfaces) surfaces.push_back({{"name", s.name}, {"mesh", rel(s.mesh)}, {"emission", vec_json(s.emission)}});
     for (const auto& l : m.lights)
-        lights.push_back({{"name", l.name}, {"corner", vec_json(l.corner)}, {"edge_u", vec_json(l.edge_u)},
-                          {"edge_v", vec_json(l.edge_v)}, {"radiance", vec_json(l.radiance)}});
+        lights.push_back({{"name", l.name},
+                          {"corner", vec_json(l.corner)},
+                          {"edge_u", vec_json(l.edge_u)},
+                          {"edge_v", vec_json(l.edge_v)},
+                          {"radiance", vec_json(l.radiance)}});
     for (const auto& c : m.cameras)
-        cameras.push_back({{"name", c.name}, {"position", vec_json(c.position)}, {"look_at", vec_json(c.look_at)},
-                           {"up", vec_json(c.up)}, {"fov_deg", c.fov_deg}, {"width", c.width}, {"height", c.height}});
-    json root = {{"format", "slfscene"}, {"version", kPackageVersion}, {"source", m.source}, {"quality", m.quality},
-                 {"objects", objects}, {"surfaces", surfaces}, {"lights", lights}, {"cameras", cameras},
-                 {"environment", {{"radiance", vec_json(m.environment)}}}};
+        cameras.push_back({{"name", c.name},
+                           {"position", vec_json(c.position)},
+                           {"look_at", vec_json(c.look_at)},
+                           {"up", vec_json(c.up)},
+                           {"fov_deg", c.fov_deg},
+                           {"width", c.width},
+                           {"height", c.height}});
+    json root = {{"format", "slfscene"}, {"version", kPackageVersion}, {"source", m.source},
+                 {"quality", m.quality}, {"objects", objects},         {"surfaces", surfaces},
+                 {"lights", lights},     {"cameras", cameras},         {"environment", {{"radiance", vec_json(m.environment)}}}};
     if (!m.environment_map.empty()) {
         root["environment"]["map"] = rel(m.environment_map), root["environment"]["scale"] = m.environment_scale;
         if (m.environment_rotate_deg != 0) root["environment"]["rotate_deg"] = m.environment_rotate_deg;

@@ -83,9 +83,9 @@ bool is_closed_mesh(const Mesh& mesh) {
 
 bool culls_back_faces(const Mesh& mesh, FaceCulling culling) {
     switch (culling) {
-        case FaceCulling::Back: return true;
-        case FaceCulling::None: return false;
-        case FaceCulling::Auto: break;
+    case FaceCulling::Back: return true;
+    case FaceCulling::None: return false;
+    case FaceCulling::Auto: break;
     }
     return is_closed_mesh(mesh);
 }

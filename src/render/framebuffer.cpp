@@ -10,8 +10,7 @@ namespace {
 
 void check_complete(GLuint fbo, const char* what) {
     const GLenum status = glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER);
-    if (status != GL_FRAMEBUFFER_COMPLETE)
-        throw Error(what, "a complete framebuffer", fmt::format("status 0x{:x}", status));
+    if (status != GL_FRAMEBUFFER_COMPLETE) throw Error(what, "a complete framebuffer", fmt::format("status 0x{:x}", status));
 }
 
 }  // namespace
@@ -58,8 +57,8 @@ void HdrFramebuffer::begin(const Vec3f& background) {
 
 void HdrFramebuffer::resolve() {
     if (m_samples <= 1) return;
-    glBlitNamedFramebuffer(m_msaa_fbo.id(), m_resolve_fbo.id(), 0, 0, m_width, m_height, 0, 0, m_width, m_height,
-                           GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    glBlitNamedFramebuffer(m_msaa_fbo.id(), m_resolve_fbo.id(), 0, 0, m_width, m_height, 0, 0, m_width, m_height, GL_COLOR_BUFFER_BIT,
+                           GL_NEAREST);
 }
 
 RgbaImage HdrFramebuffer::read() const {

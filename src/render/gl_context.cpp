@@ -34,38 +34,41 @@ bool has_extension(const char* list, const char* ext) {
 
 std::string egl_error_name(EGLint e) {
     switch (e) {
-        case EGL_SUCCESS: return "EGL_SUCCESS";
-        case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
-        case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
-        case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
-        case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
-        case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
-        case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
-        case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
-        case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
-        case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
-        default: return fmt::format("EGL error 0x{:x}", e);
+    case EGL_SUCCESS: return "EGL_SUCCESS";
+    case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
+    case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
+    case EGL_BAD_ALLOC: return "EGL_BAD_ALLOC";
+    case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
+    case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
+    case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
+    case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
+    case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
+    case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
+    default: return fmt::format("EGL error 0x{:x}", e);
     }
 }
 
 std::string gl_error_name(GLenum e) {
     switch (e) {
-        case GL_INVALID_ENUM: return "GL_INVALID_ENUM";
-        case GL_INVALID_VALUE: return "GL_INVALID_VALUE";
-        case GL_INVALID_OPERATION: return "GL_INVALID_OPERATION";
-        case GL_INVALID_FRAMEBUFFER_OPERATION: return "GL_INVALID_FRAMEBUFFER_OPERATION";
-        case GL_OUT_OF_MEMORY: return "GL_OUT_OF_MEMORY";
-        default: return fmt::format("GL error 0x{:x}", e);
+    case GL_INVALID_ENUM: return "GL_INVALID_ENUM";
+    case GL_INVALID_VALUE: return "GL_INVALID_VALUE";
+    case GL_INVALID_OPERATION: return "GL_INVALID_OPERATION";
+    case GL_INVALID_FRAMEBUFFER_OPERATION: return "GL_INVALID_FRAMEBUFFER_OPERATION";
+    case GL_OUT_OF_MEMORY: return "GL_OUT_OF_MEMORY";
+    default: return fmt::format("GL error 0x{:x}", e);
     }
 }
 
 // Never lets an exception escape into the driver.
-void GLAPIENTRY debug_callback(GLenum /*source*/, GLenum type, GLuint id, GLenum severity, GLsizei length,
-                               const GLchar* message, const void* user) noexcept {
+void GLAPIENTRY debug_callback(GLenum /*source*/, GLenum type, GLuint id, GLenum severity, GLsizei length, const GLchar* message,
+                               const void* user) noexcept {
     if (type != GL_DEBUG_TYPE_ERROR && severity != GL_DEBUG_SEVERITY_HIGH) return;
     try {
         auto* log = static_cast<GlDebugLog*>(const_cast<void*>(user));
-        if (log->errors.size() >= kMaxDebugErrors) { ++log->dropped; return; }
+        if (log->errors.size() >= kMaxDebugErrors) {
+            ++log->dropped;
+            return;
+        }
         std::string text = length >= 0 ? std::string(message, static_cast<std::size_t>(length)) : std::string(message);
         log->errors.push_back(fmt::format("GL debug [{}]: {}", id, text));
     } catch (...) {
@@ -143,7 +146,10 @@ EglContext::EglContext(const ContextOptions& options) {
             index = i;
         } else {
             for (std::size_t i = 0; i < devices.size(); ++i)
-                if (is_nvidia(devices[i])) { index = i; break; }
+                if (is_nvidia(devices[i])) {
+                    index = i;
+                    break;
+                }
         }
         device_description = fmt::format("device {} of {}: {}", index, devices.size(), describe_device(devices[index]));
         m_display = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[index], nullptr);
@@ -164,12 +170,12 @@ EglContext::EglContext(const ContextOptions& options) {
         const EGLint any_surface[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
         if (!eglChooseConfig(m_display, any_surface, &config, 1, &count) || count == 0) {
             const char* dext = eglQueryString(m_display, EGL_EXTENSIONS);
-            if (!has_extension(dext, "EGL_KHR_no_config_context"))
-                throw Error(where, "an EGL config with OpenGL support", "none");
+            if (!has_extension(dext, "EGL_KHR_no_config_context")) throw Error(where, "an EGL config with OpenGL support", "none");
             config = EGL_NO_CONFIG_KHR;
         }
     }
-    std::vector<EGLint> attribs = {EGL_CONTEXT_MAJOR_VERSION, options.major, EGL_CONTEXT_MINOR_VERSION, options.minor,
+    std::vector<EGLint> attribs = {EGL_CONTEXT_MAJOR_VERSION,       options.major,
+                                   EGL_CONTEXT_MINOR_VERSION,       options.minor,
                                    EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT};
     const bool debug = options.debug || env("SLF_GL_DEBUG") == "1";
     if (debug) attribs.insert(attribs.end(), {EGL_CONTEXT_OPENGL_DEBUG, EGL_TRUE});
@@ -235,9 +241,9 @@ EglPlatform parse_egl_platform(const std::string& name, const std::string& where
 
 std::string to_string(EglPlatform p) {
     switch (p) {
-        case EglPlatform::Auto: return "auto";
-        case EglPlatform::Surfaceless: return "surfaceless";
-        case EglPlatform::Device: return "device";
+    case EglPlatform::Auto: return "auto";
+    case EglPlatform::Surfaceless: return "surfaceless";
+    case EglPlatform::Device: return "device";
     }
     return "?";
 }
@@ -286,12 +292,9 @@ void GlContext::check_errors(const std::string& where) {
     throw Error(where, "no OpenGL errors", found);
 }
 
-std::unique_ptr<GlContext> create_headless_context(const ContextOptions& options) {
-    return std::make_unique<EglContext>(options);
-}
+std::unique_ptr<GlContext> create_headless_context(const ContextOptions& options) { return std::make_unique<EglContext>(options); }
 
-GlfwWindowContext::GlfwWindowContext(const std::string& title, int width, int height, const ContextOptions& options,
-                                     bool visible) {
+GlfwWindowContext::GlfwWindowContext(const std::string& title, int width, int height, const ContextOptions& options, bool visible) {
     glfwSetErrorCallback(glfw_error_callback);
     if (!glfwInit()) throw Error("GLFW", "a display to open windows on (X11 or Wayland; Xvfb when headless)", last_glfw_error());
     ++g_glfw_users;

@@ -20,8 +20,8 @@ Mesh prepare_mesh_for_rendering(Mesh mesh, const std::string& where) {
 }
 
 GpuMesh::GpuMesh(const Mesh& mesh, FaceCulling culling) : m_cull_back(slf::culls_back_faces(mesh, culling)) {
-    SLF_CHECK(mesh.has_uvs() && mesh.normals.size() == mesh.positions.size() &&
-              mesh.tangents.size() == mesh.positions.size(), "mesh not prepared for rendering");
+    SLF_CHECK(mesh.has_uvs() && mesh.normals.size() == mesh.positions.size() && mesh.tangents.size() == mesh.positions.size(),
+              "mesh not prepared for rendering");
     std::vector<float> v(mesh.positions.size() * kFloatsPerVertex);
     for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
         float* p = &v[i * kFloatsPerVertex];

@@ -32,8 +32,6 @@ Image8 OffscreenRenderer::tone_mapped(const ToneMapSettings& settings) {
     return m_ldr->read();
 }
 
-void write_hdr_exr(const std::filesystem::path& path, const RgbaImage& hdr) {
-    write_rgba_exr(path, hdr, ExrPixelType::Half);
-}
+void write_hdr_exr(const std::filesystem::path& path, const RgbaImage& hdr) { write_rgba_exr(path, hdr, ExrPixelType::Half); }
 
 }  // namespace slf

@@ -16,7 +16,8 @@ Camera package_camera(const PackageManifest& m, const std::string& spec) {
         if (c.name == name) return Camera::from_scene(c);
         names += (names.empty() ? "" : ", ") + c.name;
     }
-    throw Error("--camera", fmt::format("a camera of {} (one of: {}) or orbit:/look-at:", m.folder.string(), names.empty() ? "none" : names),
+    throw Error("--camera",
+                fmt::format("a camera of {} (one of: {}) or orbit:/look-at:", m.folder.string(), names.empty() ? "none" : names),
                 "'" + spec + "'");
 }
 

@@ -46,7 +46,7 @@ PackageDraws upload_package_scene(PackageScene& s, const SlfDrawSettings& settin
             material = d.materials.back().get();
         } else {
             d.flat.push_back(std::make_unique<EmissiveMaterial>(p.kind == PackageScene::Kind::Surface ? m.surfaces[p.index].emission
-                                                                                                       : m.lights[p.index].radiance));
+                                                                                                      : m.lights[p.index].radiance));
             material = d.flat.back().get();
         }
         d.draws.push_back({d.gpu.back().get(), material});

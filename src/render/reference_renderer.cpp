@@ -69,16 +69,16 @@ Vec3f bilinear(const CompressedSlf& s, int l, const Vec2f& uv, const TexelRadian
 Vec3f filter_radiance(const CompressedSlf& s, const Vec2f& uv, float lambda, SpatialFilter filter, const TexelRadiance& texel) {
     const int levels = static_cast<int>(s.levels.size());
     switch (filter) {
-        case SpatialFilter::Nearest: return nearest(s, static_cast<int>(std::floor(lambda + 0.5f)), uv, texel);
-        case SpatialFilter::Bilinear: return bilinear(s, static_cast<int>(std::floor(lambda + 0.5f)), uv, texel);
-        case SpatialFilter::Trilinear: {
-            const int l0 = static_cast<int>(std::floor(lambda));
-            const int l1 = std::min(l0 + 1, levels - 1);
-            const float t = lambda - static_cast<float>(l0);
-            Vec3f r = bilinear(s, l0, uv, texel);
-            if (t > 0) r = r * (1 - t) + bilinear(s, l1, uv, texel) * t;
-            return r;
-        }
+    case SpatialFilter::Nearest: return nearest(s, static_cast<int>(std::floor(lambda + 0.5f)), uv, texel);
+    case SpatialFilter::Bilinear: return bilinear(s, static_cast<int>(std::floor(lambda + 0.5f)), uv, texel);
+    case SpatialFilter::Trilinear: {
+        const int l0 = static_cast<int>(std::floor(lambda));
+        const int l1 = std::min(l0 + 1, levels - 1);
+        const float t = lambda - static_cast<float>(l0);
+        Vec3f r = bilinear(s, l0, uv, texel);
+        if (t > 0) r = r * (1 - t) + bilinear(s, l1, uv, texel) * t;
+        return r;
+    }
     }
     return Vec3f::Zero();
 }
@@ -186,7 +186,8 @@ RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int widt
                 sp.duv_dy = interp2(mesh.uvs, bary(x, y + 1.0f)) - sp.uv;
                 sp.dir_local = sp.frame.to_local((camera.eye - sp.position).normalized());
                 const Vec3f rgb = shade(sp);
-                float* o = &out.rgba[(static_cast<std::size_t>(sp.y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(px)) * 4];
+                float* o =
+                    &out.rgba[(static_cast<std::size_t>(sp.y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(px)) * 4];
                 o[0] = rgb.x(), o[1] = rgb.y(), o[2] = rgb.z(), o[3] = 1.0f;
             }
     });
@@ -208,9 +209,8 @@ RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Ca
     if (!geometry) geometry = &own.emplace(compute_texel_geometry(mesh, slfc, "reference renderer"));
     return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {
         const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
-        return filter_radiance(slfc, sp.uv, lambda, settings.filter, [&](int l, int x, int y) {
-            return texel_space_radiance(slfc, *geometry, camera.eye, l, x, y);
-        });
+        return filter_radiance(slfc, sp.uv, lambda, settings.filter,
+                               [&](int l, int x, int y) { return texel_space_radiance(slfc, *geometry, camera.eye, l, x, y); });
     });
 }
 

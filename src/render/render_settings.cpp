@@ -13,9 +13,9 @@ SpatialFilter parse_spatial_filter(const std::string& name, const std::string& w
 
 std::string to_string(SpatialFilter f) {
     switch (f) {
-        case SpatialFilter::Nearest: return "nearest";
-        case SpatialFilter::Bilinear: return "bilinear";
-        case SpatialFilter::Trilinear: return "trilinear";
+    case SpatialFilter::Nearest: return "nearest";
+    case SpatialFilter::Bilinear: return "bilinear";
+    case SpatialFilter::Trilinear: return "trilinear";
     }
     return "?";
 }
@@ -29,9 +29,9 @@ DebugView parse_debug_view(const std::string& name, const std::string& where) {
 
 std::string to_string(DebugView v) {
     switch (v) {
-        case DebugView::Radiance: return "radiance";
-        case DebugView::Clusters: return "clusters";
-        case DebugView::Levels: return "levels";
+    case DebugView::Radiance: return "radiance";
+    case DebugView::Clusters: return "clusters";
+    case DebugView::Levels: return "levels";
     }
     return "?";
 }
@@ -44,8 +44,8 @@ ShadingSpace parse_shading_space(const std::string& name, const std::string& whe
 
 std::string to_string(ShadingSpace s) {
     switch (s) {
-        case ShadingSpace::Texel: return "texel";
-        case ShadingSpace::Fragment: return "fragment";
+    case ShadingSpace::Texel: return "texel";
+    case ShadingSpace::Fragment: return "fragment";
     }
     return "?";
 }
@@ -58,8 +58,8 @@ TexelPassKind parse_texel_pass(const std::string& name, const std::string& where
 
 std::string to_string(TexelPassKind k) {
     switch (k) {
-        case TexelPassKind::Compute: return "compute";
-        case TexelPassKind::Raster: return "raster";
+    case TexelPassKind::Compute: return "compute";
+    case TexelPassKind::Raster: return "raster";
     }
     return "?";
 }

@@ -7,7 +7,6 @@
 #include "slf/directions/parabolic.h"
 #include "slf/render/reference_renderer.h"
 
-
 #include <algorithm>
 #include <cmath>
 
@@ -49,8 +48,8 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
                 const std::size_t p = static_cast<std::size_t>(oy + y) * pw + (ox + x);
                 a.clusters[p] = static_cast<std::uint16_t>(lv.cluster[t]);
                 for (int j = 0; j < k; ++j)
-                    a.weights[static_cast<std::size_t>(j / 4) * layer_stride + p * 4 + static_cast<std::size_t>(j % 4)] =
-                        slfc.weight(lv, t, j);
+                    a.weights[static_cast<std::size_t>(j / 4) * layer_stride + p * 4 + static_cast<std::size_t>(j % 4)] = slfc.weight(
+                        lv, t, j);
             }
     }
     return a;
@@ -258,8 +257,7 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
     glGetIntegerv(GL_VIEWPORT, viewport);
     GLint scissor_box[4] = {0, 0, 0, 0};
     glGetIntegerv(GL_SCISSOR_BOX, scissor_box);
-    const GLboolean depth = glIsEnabled(GL_DEPTH_TEST), scissor = glIsEnabled(GL_SCISSOR_TEST),
-                    cull = glIsEnabled(GL_CULL_FACE);
+    const GLboolean depth = glIsEnabled(GL_DEPTH_TEST), scissor = glIsEnabled(GL_SCISSOR_TEST), cull = glIsEnabled(GL_CULL_FACE);
     glDisable(GL_DEPTH_TEST);
     glDisable(GL_SCISSOR_TEST);
     glDisable(GL_CULL_FACE);
@@ -298,8 +296,7 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
             Written* last = written.empty() ? nullptr : &written.back();
             if (last && last->level == t.level && last->y == t.rect[1] && last->h == t.rect[3] && last->x + last->w == t.rect[0])
                 last->w += t.rect[2];
-            else
-                written.push_back({t.level, t.rect[0], t.rect[1], t.rect[2], t.rect[3]});
+            else written.push_back({t.level, t.rect[0], t.rect[1], t.rect[2], t.rect[3]});
         }
         m_last_pass.tiles_shaded = m_tile_rects.size();
         if (!m_tile_rects.empty()) {
@@ -328,7 +325,8 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
                 for (int i = 0; i < m_compute_targets; ++i) {
                     // Units past the chain's last level repeat it: every unit of the array is bound.
                     const int l = std::min(first_level + i, end_level - 1);
-                    glBindImageTexture(static_cast<GLuint>(i), m_shaded.id(), m_mipmapped ? l : 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA16F);
+                    glBindImageTexture(static_cast<GLuint>(i), m_shaded.id(), m_mipmapped ? l : 0, GL_FALSE, 0, GL_WRITE_ONLY,
+                                       GL_RGBA16F);
                     const auto& o = m_packing.origin[static_cast<std::size_t>(l)];
                     offsets[static_cast<std::size_t>(2 * i)] = m_mipmapped ? o[0] : 0;
                     offsets[static_cast<std::size_t>(2 * i + 1)] = m_mipmapped ? o[1] : 0;
@@ -403,8 +401,8 @@ void SlfMaterial::shade_texels(const ViewUniforms& view) const {
     if (m_mipmapped)
         for (const Written& w : written) {
             const auto& o = m_packing.origin[static_cast<std::size_t>(w.level)];
-            glCopyImageSubData(m_shaded_packed.id(), GL_TEXTURE_2D, 0, w.x, w.y, 0, m_shaded.id(), GL_TEXTURE_2D, w.level,
-                               w.x - o[0], w.y - o[1], 0, w.w, w.h, 1);
+            glCopyImageSubData(m_shaded_packed.id(), GL_TEXTURE_2D, 0, w.x, w.y, 0, m_shaded.id(), GL_TEXTURE_2D, w.level, w.x - o[0],
+                               w.y - o[1], 0, w.w, w.h, 1);
         }
     if (!compute) {
         glBindFramebuffer(GL_DRAW_FRAMEBUFFER, static_cast<GLuint>(framebuffer));
@@ -450,7 +448,8 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
     glUniform1f(prog.uniform("u_lod_bias"), m_settings.lod_bias);
     std::vector<GLint> origin, size;
     for (int l = 0; l < m_levels; ++l) {
-        origin.insert(origin.end(), m_packing.origin[static_cast<std::size_t>(l)].begin(), m_packing.origin[static_cast<std::size_t>(l)].end());
+        origin.insert(origin.end(), m_packing.origin[static_cast<std::size_t>(l)].begin(),
+                      m_packing.origin[static_cast<std::size_t>(l)].end());
         size.insert(size.end(), m_packing.size[static_cast<std::size_t>(l)].begin(), m_packing.size[static_cast<std::size_t>(l)].end());
     }
     glUniform2iv(prog.uniform("u_level_origin"), m_levels, origin.data());
@@ -572,8 +571,10 @@ void check_atlas_fits(const Mesh& mesh, const CompressedSlf& slfc, const std::st
     }
     const double fraction = samples ? static_cast<double>(uncovered) / static_cast<double>(samples) : 0.0;
     if (fraction > kMaxUncoveredFraction)
-        throw Error(where, fmt::format("an atlas whose valid texels cover the mesh's uvs (at most {:.0f}% uncovered)", 100 * kMaxUncoveredFraction),
-                    fmt::format("{:.1f}% of uv samples on invalid texels ({} x {} atlas)", 100 * fraction, lv.width, lv.height));
+        throw Error(
+            where,
+            fmt::format("an atlas whose valid texels cover the mesh's uvs (at most {:.0f}% uncovered)", 100 * kMaxUncoveredFraction),
+            fmt::format("{:.1f}% of uv samples on invalid texels ({} x {} atlas)", 100 * fraction, lv.width, lv.height));
 }
 
 }  // namespace slf

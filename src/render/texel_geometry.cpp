@@ -35,8 +35,7 @@ TexelGeometry compute_texel_geometry(const Mesh& mesh, const CompressedSlf& slfc
     try {
         atlas = sample_atlas(mesh, w0, h0, where);
     } catch (const Error& e) {
-        throw Error(where, "a mesh whose charts do not overlap (texel-space shading; --shading fragment draws it)",
-                    e.what());
+        throw Error(where, "a mesh whose charts do not overlap (texel-space shading; --shading fragment draws it)", e.what());
     }
 
     TexelGeometry g;

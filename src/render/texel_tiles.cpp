@@ -168,8 +168,8 @@ TexelTiles compute_texel_tiles(const Mesh& mesh, const LevelPacking& packing, in
     return out;
 }
 
-TileCuller::TileCuller(const Mat4f& vp, const Vec3f& eye, const Vec2f& viewport, int levels, float lod_bias,
-                       bool trilinear, bool back_faces_culled)
+TileCuller::TileCuller(const Mat4f& vp, const Vec3f& eye, const Vec2f& viewport, int levels, float lod_bias, bool trilinear,
+                       bool back_faces_culled)
     : m_eye(eye), m_levels(levels), m_lod_bias(lod_bias), m_trilinear(trilinear), m_back_faces_culled(back_faces_culled) {
     // Gribb and Hartmann 2001, "Fast Extraction of Viewing Frustum Planes from the World-View-
     // Projection Matrix": left, right, bottom, top, near, far.

@@ -28,15 +28,14 @@ Mat3 column_major(const float (&v)[9]) {
 }
 
 const Mat3& agx_inset() {
-    static const Mat3 m = column_major({0.842479062253094f, 0.0423282422610123f, 0.0423756549057051f,
-                                        0.0784335999999992f, 0.878468636469772f, 0.0784336f,
-                                        0.0792237451477643f, 0.0791661274605434f, 0.879142973793104f});
+    static const Mat3 m = column_major({0.842479062253094f, 0.0423282422610123f, 0.0423756549057051f, 0.0784335999999992f,
+                                        0.878468636469772f, 0.0784336f, 0.0792237451477643f, 0.0791661274605434f, 0.879142973793104f});
     return m;
 }
 const Mat3& agx_outset() {
-    static const Mat3 m = column_major({1.19687900512017f, -0.0528968517574562f, -0.0529716355144438f,
-                                        -0.0980208811401368f, 1.15190312990417f, -0.0980434501171241f,
-                                        -0.0990297440797205f, -0.0989611768448433f, 1.15107367264116f});
+    static const Mat3 m = column_major({1.19687900512017f, -0.0528968517574562f, -0.0529716355144438f, -0.0980208811401368f,
+                                        1.15190312990417f, -0.0980434501171241f, -0.0990297440797205f, -0.0989611768448433f,
+                                        1.15107367264116f});
     return m;
 }
 
@@ -93,11 +92,11 @@ ToneMapper parse_tone_mapper(const std::string& name, const std::string& where) 
 
 std::string to_string(ToneMapper op) {
     switch (op) {
-        case ToneMapper::Clamp: return "clamp";
-        case ToneMapper::Reinhard: return "reinhard";
-        case ToneMapper::Aces: return "aces";
-        case ToneMapper::Neutral: return "neutral";
-        case ToneMapper::Agx: return "agx";
+    case ToneMapper::Clamp: return "clamp";
+    case ToneMapper::Reinhard: return "reinhard";
+    case ToneMapper::Aces: return "aces";
+    case ToneMapper::Neutral: return "neutral";
+    case ToneMapper::Agx: return "agx";
     }
     return "?";
 }
@@ -105,11 +104,11 @@ std::string to_string(ToneMapper op) {
 Vec3f tone_map(ToneMapper op, const Vec3f& exposed, float white) {
     const Vec3f c = exposed.cwiseMax(0.0f);
     switch (op) {
-        case ToneMapper::Clamp: return c.cwiseMin(1.0f);
-        case ToneMapper::Reinhard: return reinhard(c, white);
-        case ToneMapper::Aces: return {aces(c.x()), aces(c.y()), aces(c.z())};
-        case ToneMapper::Neutral: return neutral(c);
-        case ToneMapper::Agx: return agx(c);
+    case ToneMapper::Clamp: return c.cwiseMin(1.0f);
+    case ToneMapper::Reinhard: return reinhard(c, white);
+    case ToneMapper::Aces: return {aces(c.x()), aces(c.y()), aces(c.z())};
+    case ToneMapper::Neutral: return neutral(c);
+    case ToneMapper::Agx: return agx(c);
     }
     return c;
 }

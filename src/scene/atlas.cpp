@@ -47,8 +47,7 @@ Coverage rasterise(const Mesh& mesh, int width, int height, const std::string& w
                 size_t t = static_cast<size_t>(y) * width + x;
                 if (cov.owner[t] >= 0 && m > kOverlapInterior && cov.inside[t] > kOverlapInterior)
                     throw Error(where, "a UV atlas whose charts do not overlap",
-                                fmt::format("triangles {} and {} both covering uv ({:.4f}, {:.4f})",
-                                            cov.owner[t], ti, p.x(), p.y()));
+                                fmt::format("triangles {} and {} both covering uv ({:.4f}, {:.4f})", cov.owner[t], ti, p.x(), p.y()));
                 if (m > cov.inside[t]) {
                     cov.owner[t] = static_cast<std::int32_t>(ti);
                     cov.inside[t] = m;
@@ -60,15 +59,12 @@ Coverage rasterise(const Mesh& mesh, int width, int height, const std::string& w
 
 }  // namespace
 
-std::size_t AtlasSampling::valid_count() const {
-    return static_cast<size_t>(std::count(valid.begin(), valid.end(), 1));
-}
+std::size_t AtlasSampling::valid_count() const { return static_cast<size_t>(std::count(valid.begin(), valid.end(), 1)); }
 
 AtlasSampling sample_atlas(const Mesh& mesh, int width, int height, const std::string& where) {
     SLF_CHECK(width > 0 && height > 0);
     if (!mesh.has_uvs()) throw Error(where, "a mesh with texture coordinates (a UV atlas)", "none");
-    SLF_CHECK(mesh.has_normals() && mesh.tangents.size() == mesh.positions.size(),
-              "atlas meshes carry normals and tangents");
+    SLF_CHECK(mesh.has_normals() && mesh.tangents.size() == mesh.positions.size(), "atlas meshes carry normals and tangents");
     Coverage cov = rasterise(mesh, width, height, where);
     AtlasSampling s;
     s.width = width;
@@ -124,16 +120,13 @@ void validate_atlas(const Mesh& mesh, const std::string& where) {
         throw Error(where, "a mesh with texture coordinates (a UV atlas)", "none");
     for (size_t i = 0; i < mesh.uvs.size(); ++i) {
         const Vec2f& uv = mesh.uvs[i];
-        if (!(uv.x() >= -kEdgeTolerance && uv.x() <= 1 + kEdgeTolerance && uv.y() >= -kEdgeTolerance &&
-              uv.y() <= 1 + kEdgeTolerance))
-            throw Error(where, "texture coordinates in [0, 1]^2",
-                        fmt::format("({}, {}) at vertex {}", uv.x(), uv.y(), i));
+        if (!(uv.x() >= -kEdgeTolerance && uv.x() <= 1 + kEdgeTolerance && uv.y() >= -kEdgeTolerance && uv.y() <= 1 + kEdgeTolerance))
+            throw Error(where, "texture coordinates in [0, 1]^2", fmt::format("({}, {}) at vertex {}", uv.x(), uv.y(), i));
     }
     rasterise(mesh, kOverlapCheckSize, kOverlapCheckSize, where);
 }
 
-void dilate_gutter(float* data, std::size_t stride, int width, int height, const std::vector<std::uint8_t>& valid,
-                   int rings) {
+void dilate_gutter(float* data, std::size_t stride, int width, int height, const std::vector<std::uint8_t>& valid, int rings) {
     SLF_CHECK(valid.size() == static_cast<size_t>(width) * height);
     std::vector<std::uint8_t> filled = valid;
     std::vector<float> sum(stride);

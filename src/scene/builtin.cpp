@@ -59,9 +59,9 @@ Vec2d superellipse(double theta, double p) {
 struct CubeFace {
     Vec3d n, u, v;
 };
-const CubeFace kCubeFaces[6] = {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}},  {{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}},
-                                {{0, 1, 0}, {0, 0, 1}, {1, 0, 0}},  {{0, -1, 0}, {1, 0, 0}, {0, 0, 1}},
-                                {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}},  {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}}};
+const CubeFace kCubeFaces[6] = {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, {{-1, 0, 0}, {0, 0, 1}, {0, 1, 0}},
+                                {{0, 1, 0}, {0, 0, 1}, {1, 0, 0}}, {{0, -1, 0}, {1, 0, 0}, {0, 0, 1}},
+                                {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}}, {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}}};
 
 Vec3d cube_sphere_point(int f, double a, double b) {
     const CubeFace& face = kCubeFaces[f];
@@ -161,7 +161,7 @@ Scene make_cushion_box() {
         else if (face.name == "+y") s.material.diffuse = Vec3f(0.72f, 0.72f, 0.70f), s.material.mirror = 0.5f;
         else if (face.name == "-y") s.material.diffuse = Vec3f(0.72f, 0.72f, 0.70f), s.material.mirror = 0.3f;
         else if (face.name == "-z") s.material.diffuse = Vec3f(0.50f, 0.46f, 0.42f);  // floor
-        else s.material.diffuse = Vec3f(0.78f, 0.78f, 0.78f);                          // ceiling
+        else s.material.diffuse = Vec3f(0.78f, 0.78f, 0.78f);                         // ceiling
         scene.surfaces.push_back(std::move(s));
     }
     // A pedestal under the cushion (1 cm gap), faces pointing outwards.
@@ -230,7 +230,8 @@ Scene builtin_scene(const std::string& name) {
     if (name == "cushion-room") return make_cushion_room();
     if (name == "sphere-box") return make_sphere_box();
     if (name == "sphere-furnace") return make_sphere_furnace();
-    throw Error("scene", "a built-in scene (cushion-box, cushion-room, sphere-box, sphere-furnace) or a scene file", fmt::format("'{}'", name));
+    throw Error("scene", "a built-in scene (cushion-box, cushion-room, sphere-box, sphere-furnace) or a scene file",
+                fmt::format("'{}'", name));
 }
 
 }  // namespace slf

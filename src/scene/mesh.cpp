@@ -9,8 +9,8 @@
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
-#include <cstring>
 #include <cmath>
+#include <cstring>
 #include <functional>
 #include <map>
 #include <tuple>
@@ -156,10 +156,16 @@ std::vector<float> read_accessor(const tinygltf::Model& model, int index, int co
             switch (acc.componentType) {
             case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&v, p, 4); break;
             case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: v = *p / 255.0f; break;
-            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, p, 2); v = s / 65535.0f; break; }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+                std::uint16_t s;
+                std::memcpy(&s, p, 2);
+                v = s / 65535.0f;
+                break;
+            }
             default: throw Error(where, "float, normalised ubyte or ushort components", std::to_string(acc.componentType));
             }
-            if (!std::isfinite(v)) throw Error(where, fmt::format("finite values in accessor {}", index), fmt::format("{} in element {}", v, e));
+            if (!std::isfinite(v))
+                throw Error(where, fmt::format("finite values in accessor {}", index), fmt::format("{} in element {}", v, e));
             out[e * static_cast<size_t>(components) + static_cast<size_t>(c)] = v;
         }
     return out;
@@ -179,7 +185,12 @@ std::vector<std::uint32_t> read_indices(const tinygltf::Model& model, int index,
         const unsigned char* p = bytes.data + e * bytes.stride;
         switch (acc.componentType) {
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: out[e] = *p; break;
-        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { std::uint16_t s; std::memcpy(&s, p, 2); out[e] = s; break; }
+        case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+            std::uint16_t s;
+            std::memcpy(&s, p, 2);
+            out[e] = s;
+            break;
+        }
         case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: std::memcpy(&out[e], p, 4); break;
         default: throw Error(where, "unsigned integer indices", std::to_string(acc.componentType));
         }
@@ -241,7 +252,8 @@ Mesh load_gltf(const fs::path& path) {
                                 fmt::format("{} normals, {} uvs", m.normals.size(), m.uvs.size()));
                 std::vector<std::uint32_t> idx;
                 if (prim.indices >= 0) idx = read_indices(model, prim.indices, where);
-                else for (std::uint32_t i = 0; i < m.positions.size(); ++i) idx.push_back(i);
+                else
+                    for (std::uint32_t i = 0; i < m.positions.size(); ++i) idx.push_back(i);
                 for (size_t i = 0; i + 2 < idx.size(); i += 3) {
                     for (int k = 0; k < 3; ++k)
                         if (idx[i + static_cast<size_t>(k)] >= m.positions.size())
@@ -292,8 +304,7 @@ Vec3f Mesh::face_normal(std::size_t i) const {
 
 double Mesh::area() const {
     double a = 0;
-    for (const auto& t : triangles)
-        a += 0.5 * (positions[t[1]] - positions[t[0]]).cross(positions[t[2]] - positions[t[0]]).norm();
+    for (const auto& t : triangles) a += 0.5 * (positions[t[1]] - positions[t[0]]).cross(positions[t[2]] - positions[t[0]]).norm();
     return a;
 }
 
@@ -314,7 +325,7 @@ void Mesh::append(const Mesh& other) {
 }
 
 Transform Transform::from_gltf_node(const std::vector<double>& matrix, const std::vector<double>& translation,
-                                     const std::vector<double>& rotation, const std::vector<double>& scale) {
+                                    const std::vector<double>& rotation, const std::vector<double>& scale) {
     Transform t;
     if (matrix.size() == 16) {  // column-major
         for (int r = 0; r < 3; ++r)
@@ -342,9 +353,7 @@ Transform Transform::from_trs(const Vec3f& translate, const Vec3f& rotate_deg, c
     return t;
 }
 
-bool Transform::is_identity() const {
-    return linear.isIdentity(0) && translation.isZero(0);
-}
+bool Transform::is_identity() const { return linear.isIdentity(0) && translation.isZero(0); }
 
 void transform_mesh(Mesh& mesh, const Transform& xf) {
     if (xf.is_identity()) return;
@@ -419,12 +428,9 @@ std::vector<NamedMesh> make_box_faces(const Vec3f& lo, const Vec3f& hi, bool inw
     const Vec3f ex(d.x(), 0, 0), ey(0, d.y(), 0), ez(0, 0, d.z());
     // Outward-facing quads (edge_u x edge_v along the outward normal).
     std::vector<NamedMesh> faces = {
-        {"-x", make_quad_mesh(lo, ez, ey)},
-        {"+x", make_quad_mesh(Vec3f(hi.x(), lo.y(), lo.z()), ey, ez)},
-        {"-y", make_quad_mesh(lo, ex, ez)},
-        {"+y", make_quad_mesh(Vec3f(lo.x(), hi.y(), lo.z()), ez, ex)},
-        {"-z", make_quad_mesh(lo, ey, ex)},
-        {"+z", make_quad_mesh(Vec3f(lo.x(), lo.y(), hi.z()), ex, ey)},
+        {"-x", make_quad_mesh(lo, ez, ey)}, {"+x", make_quad_mesh(Vec3f(hi.x(), lo.y(), lo.z()), ey, ez)},
+        {"-y", make_quad_mesh(lo, ex, ez)}, {"+y", make_quad_mesh(Vec3f(lo.x(), hi.y(), lo.z()), ez, ex)},
+        {"-z", make_quad_mesh(lo, ey, ex)}, {"+z", make_quad_mesh(Vec3f(lo.x(), lo.y(), hi.z()), ex, ey)},
     };
     if (inward)
         for (auto& f : faces) {

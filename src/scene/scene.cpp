@@ -81,8 +81,7 @@ Vec3f get_vec3(const Context& c, const json& j, const std::string& ptr) {
 Vec3f get_colour(const Context& c, const json& j, const std::string& ptr, float hi) {
     Vec3f v = j.is_number() ? Vec3f::Constant(get_float(c, j, ptr)) : get_vec3(c, j, ptr);
     for (int i = 0; i < 3; ++i)
-        if (!(v[i] >= 0 && v[i] <= hi))
-            throw Error(c.at(ptr), fmt::format("values in [0, {}]", hi), fmt::format("{}", v[i]));
+        if (!(v[i] >= 0 && v[i] <= hi)) throw Error(c.at(ptr), fmt::format("values in [0, {}]", hi), fmt::format("{}", v[i]));
     return v;
 }
 
@@ -115,8 +114,7 @@ Transform parse_transform(const Context& c, const json& j, const std::string& pt
     if (j.contains("translate")) t = get_vec3(c, j["translate"], ptr + "/translate");
     if (j.contains("rotate_deg")) r = get_vec3(c, j["rotate_deg"], ptr + "/rotate_deg");
     if (j.contains("scale")) {
-        s = j["scale"].is_number() ? Vec3f::Constant(get_float(c, j["scale"], ptr + "/scale"))
-                                   : get_vec3(c, j["scale"], ptr + "/scale");
+        s = j["scale"].is_number() ? Vec3f::Constant(get_float(c, j["scale"], ptr + "/scale")) : get_vec3(c, j["scale"], ptr + "/scale");
         if (!(s.cwiseAbs().minCoeff() > 0)) throw Error(c.at(ptr + "/scale"), "non-zero scale factors", j["scale"].dump());
     }
     return Transform::from_trs(t, r, s);
@@ -169,7 +167,6 @@ SceneCamera parse_camera(const Context& c, const json& j, const std::string& ptr
         throw Error(c.at(ptr), "a look_at away from the position and an up not along the view", "a degenerate camera");
     return cam;
 }
-
 
 }  // namespace
 
@@ -269,8 +266,8 @@ std::uint64_t Scene::digest() const {
         h = fnv1a(h, m.triangles.data(), m.triangles.size() * sizeof(m.triangles[0]));
     };
     auto material = [&](const SurfaceMaterial& m) {
-        float v[10] = {m.diffuse.x(), m.diffuse.y(), m.diffuse.z(), m.mirror, m.specular, m.roughness,
-                       m.emission.x(), m.emission.y(), m.emission.z(), 0};
+        float v[10] = {m.diffuse.x(), m.diffuse.y(),  m.diffuse.z(),  m.mirror,       m.specular,
+                       m.roughness,   m.emission.x(), m.emission.y(), m.emission.z(), 0};
         h = fnv1a(h, v, sizeof v);
     };
     mesh(object.mesh);
@@ -282,8 +279,8 @@ std::uint64_t Scene::digest() const {
         h = fnv1a(h, v, sizeof v);
     }
     for (const auto& l : point_lights) {
-        float v[11] = {l.position.x(), l.position.y(), l.position.z(), l.intensity.x(), l.intensity.y(), l.intensity.z(),
-                       l.direction.x(), l.direction.y(), l.direction.z(), l.cos_inner, l.cos_outer};
+        float v[11] = {l.position.x(),  l.position.y(),  l.position.z(),  l.intensity.x(), l.intensity.y(), l.intensity.z(),
+                       l.direction.x(), l.direction.y(), l.direction.z(), l.cos_inner,     l.cos_outer};
         h = fnv1a(h, v, sizeof v);
     }
     for (const auto& l : directional_lights) {
@@ -342,8 +339,7 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
         add_object(std::move(o), "/object", at, true);
     }
     // An entry of `objects` or `surfaces`: one surface, or six for a box (named NAME-x ... NAME+z).
-    auto parse_entry = [&](const json& j, const std::string& ptr, const std::string& default_name,
-                           bool object) -> std::vector<Surface> {
+    auto parse_entry = [&](const json& j, const std::string& ptr, const std::string& default_name, bool object) -> std::vector<Surface> {
         std::string name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : default_name;
         SurfaceMaterial mat = j.contains("material") ? parse_material(c, j["material"], ptr + "/material") : SurfaceMaterial{};
         std::vector<Surface> out;
@@ -391,8 +387,8 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
         for (size_t i = 0; i < arr.size(); ++i) {
             const std::string ptr = "/objects/" + std::to_string(i);
             const json& j = arr[i];
-            check_keys(c, j, ptr, {"name", "mesh", "quad", "builtin", "box", "transform", "material", "slf", "btf",
-                                   "uv_scale", "atlas_size"});
+            check_keys(c, j, ptr,
+                       {"name", "mesh", "quad", "builtin", "box", "transform", "material", "slf", "btf", "uv_scale", "atlas_size"});
             bool slf = true;
             if (j.contains("slf")) {
                 if (!j["slf"].is_boolean()) throw Error(c.at(ptr + "/slf"), "true or false", type_name(j["slf"]));
@@ -409,8 +405,8 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
                 if (j.contains("btf")) o.btf = get_file(c, j["btf"], ptr + "/btf");
                 if (j.contains("uv_scale")) o.uv_scale = get_float_in(c, j["uv_scale"], ptr + "/uv_scale", 1e-3f, 1e4f);
                 if (j.contains("atlas_size")) o.atlas_size = get_int_in(c, j["atlas_size"], ptr + "/atlas_size", 4, 8192);
-                const std::string at =
-                    j.contains("mesh") ? get_file(c, j["mesh"], ptr + "/mesh").string() : c.at(ptr) + " (" + o.surface.name + ")";
+                const std::string at = j.contains("mesh") ? get_file(c, j["mesh"], ptr + "/mesh").string()
+                                                          : c.at(ptr) + " (" + o.surface.name + ")";
                 add_object(std::move(o), ptr, at, false);
             }
         }
@@ -445,13 +441,18 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
                 check_keys(c, j, ptr, {"name", "type", "position", "intensity", "direction", "inner_cone_deg", "outer_cone_deg"});
                 PointLight l;
                 l.name = light_name;
-                if (!j.contains("position") || !j.contains("intensity")) throw Error(c.at(ptr), "keys 'position' and 'intensity'", "one missing");
+                if (!j.contains("position") || !j.contains("intensity"))
+                    throw Error(c.at(ptr), "keys 'position' and 'intensity'", "one missing");
                 l.position = get_vec3(c, j["position"], ptr + "/position");
                 l.intensity = get_colour(c, j["intensity"], ptr + "/intensity", 1e12f);
                 if (type == "spot") {
                     l.direction = unit("direction");
-                    const float outer = j.contains("outer_cone_deg") ? get_float_in(c, j["outer_cone_deg"], ptr + "/outer_cone_deg", 0.01f, 90) : 45;
-                    const float inner = j.contains("inner_cone_deg") ? get_float_in(c, j["inner_cone_deg"], ptr + "/inner_cone_deg", 0, outer) : 0;
+                    const float outer = j.contains("outer_cone_deg")
+                                            ? get_float_in(c, j["outer_cone_deg"], ptr + "/outer_cone_deg", 0.01f, 90)
+                                            : 45;
+                    const float inner = j.contains("inner_cone_deg")
+                                            ? get_float_in(c, j["inner_cone_deg"], ptr + "/inner_cone_deg", 0, outer)
+                                            : 0;
                     l.cos_outer = std::cos(radians(outer));
                     l.cos_inner = std::cos(radians(inner));
                 }
@@ -485,12 +486,12 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
     if (root.contains("environment")) {
         const json& j = root["environment"];
         check_keys(c, j, "/environment", {"radiance", "map", "scale", "rotate_deg"});
-        if (j.contains("radiance") && j.contains("map"))
-            throw Error(c.at("/environment"), "one of 'radiance' or 'map'", "both");
+        if (j.contains("radiance") && j.contains("map")) throw Error(c.at("/environment"), "one of 'radiance' or 'map'", "both");
         if (j.contains("radiance")) scene.environment.radiance = get_colour(c, j["radiance"], "/environment/radiance", 1e9f);
         if (j.contains("map")) scene.environment.map = get_file(c, j["map"], "/environment/map");
         if (j.contains("scale")) scene.environment.scale = get_float_in(c, j["scale"], "/environment/scale", 0, 1e9f);
-        if (j.contains("rotate_deg")) scene.environment.rotate_deg = get_float_in(c, j["rotate_deg"], "/environment/rotate_deg", -360, 360);
+        if (j.contains("rotate_deg"))
+            scene.environment.rotate_deg = get_float_in(c, j["rotate_deg"], "/environment/rotate_deg", -360, 360);
     }
     if (root.contains("cameras")) {
         const json& arr = root["cameras"];

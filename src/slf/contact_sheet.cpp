@@ -9,17 +9,13 @@
 
 namespace slf {
 
-namespace {
-
-
-}  // namespace
+namespace {}  // namespace
 
 std::vector<std::size_t> contact_sheet_directions(const SurfaceLightField& slf, const ContactSheetOptions& o) {
     const DirectionSet& set = slf.directions();
     if (!o.directions.empty()) {
         for (auto d : o.directions)
-            if (d >= set.size())
-                throw Error("--directions", fmt::format("direction indices below {}", set.size()), std::to_string(d));
+            if (d >= set.size()) throw Error("--directions", fmt::format("direction indices below {}", set.size()), std::to_string(d));
         return o.directions;
     }
     std::vector<std::size_t> domain;
@@ -77,8 +73,7 @@ Image8 make_contact_sheet(const SurfaceLightField& slf, const ContactSheetOption
         if (*nth > 0) scale = 0.9f / *nth;
     }
 
-    const int columns = o.columns > 0 ? o.columns
-                                      : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(picked.size()))));
+    const int columns = o.columns > 0 ? o.columns : static_cast<int>(std::ceil(std::sqrt(static_cast<double>(picked.size()))));
     const int rows = static_cast<int>((picked.size() + columns - 1) / columns);
     constexpr int kPad = 8, kLabel = 14;
     const int cell_w = std::max(tw, 120) + kPad, cell_h = th + kLabel + kPad;
@@ -100,8 +95,7 @@ Image8 make_contact_sheet(const SurfaceLightField& slf, const ContactSheetOption
                 sheet.at(ox + tx, oy + ty) = c;
             }
         const Vec3f& dir = slf.directions().direction(picked[s]);
-        std::string label = fmt::format("#{} theta {:.0f} phi {:.0f}", picked[s], degrees(theta_of(dir)),
-                                        degrees(phi_of(dir)));
+        std::string label = fmt::format("#{} theta {:.0f} phi {:.0f}", picked[s], degrees(theta_of(dir)), degrees(phi_of(dir)));
         sheet.draw_text(ox, oy + th + 3, label, Rgb8{220, 220, 220});
     }
     return sheet;

@@ -8,12 +8,13 @@
 #include "slf/core/parallel.h"
 
 #include <ImfChannelList.h>
+#include <ImfCompression.h>
+#include <ImfFloatAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
 #include <ImfInputFile.h>
 #include <ImfInputPart.h>
 #include <ImfIntAttribute.h>
-#include <ImfFloatAttribute.h>
 #include <ImfMultiPartInputFile.h>
 #include <ImfMultiPartOutputFile.h>
 #include <ImfOutputFile.h>
@@ -22,7 +23,6 @@
 #include <ImfStringAttribute.h>
 #include <ImfThreading.h>
 #include <ImfVecAttribute.h>
-#include <ImfCompression.h>
 
 #include <Imath/half.h>
 
@@ -32,7 +32,6 @@
 #include <memory>
 #include <mutex>
 #include <optional>
-
 
 namespace slf {
 
@@ -100,9 +99,9 @@ NonFinite find_non_finite(const float* values, std::size_t count) {
 
 Error non_finite_error(const std::string& where, const NonFinite& n, int width, std::size_t stride) {
     const std::uint64_t texel = n.first / stride, d = (n.first % stride) / 3, w = static_cast<std::uint64_t>(width);
-    return Error(where, "finite radiance values",
-                 fmt::format("{} NaN/Inf values (first at texel ({}, {}), direction {}: {})", n.count, texel % w, texel / w, d,
-                             n.first_value));
+    return Error(
+        where, "finite radiance values",
+        fmt::format("{} NaN/Inf values (first at texel ({}, {}), direction {}: {})", n.count, texel % w, texel / w, d, n.first_value));
 }
 
 void check_finite(const SurfaceLightField& slf, const std::string& where) {
@@ -162,8 +161,8 @@ void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const Slf
         {
             Imf::OutputPart part(out, 0);
             Imf::FrameBuffer fb;
-            fb.insert(kMaskChannel, Imf::Slice(Imf::UINT, reinterpret_cast<char*>(mask.data()),
-                                               sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
+            fb.insert(kMaskChannel,
+                      Imf::Slice(Imf::UINT, reinterpret_cast<char*>(mask.data()), sizeof(std::uint32_t), sizeof(std::uint32_t) * w));
             part.setFrameBuffer(fb);
             part.writePixels(h);
         }
@@ -185,11 +184,10 @@ void write_slf_exr(const fs::path& path, const SurfaceLightField& slf, const Slf
                 });
                 char* hb = reinterpret_cast<char*>(view_half.data());
                 for (int c = 0; c < 3; ++c)
-                    fb.insert(names[c], Imf::Slice(Imf::HALF, hb + c * sizeof(Imath::half), 3 * sizeof(Imath::half),
-                                                   3 * sizeof(Imath::half) * w));
+                    fb.insert(names[c],
+                              Imf::Slice(Imf::HALF, hb + c * sizeof(Imath::half), 3 * sizeof(Imath::half), 3 * sizeof(Imath::half) * w));
             } else {
-                for (int c = 0; c < 3; ++c)
-                    fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + (d * 3 + c) * sizeof(float), xs, ys));
+                for (int c = 0; c < 3; ++c) fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + (d * 3 + c) * sizeof(float), xs, ys));
             }
             part.setFrameBuffer(fb);
             part.writePixels(h);
@@ -209,9 +207,9 @@ void check_held_memory(const std::string& where, long long w, long long hgt, lon
     const std::uint64_t limit = exr::physical_memory_bytes();
     if (bytes > limit)
         throw Error(where, fmt::format("an SLF within the memory limit ({} bytes, --max-memory)", limit),
-                    held == hgt ? fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes)
-                                : fmt::format("{} x {} texels (rows {} of {}) x {} directions = {} bytes", w, held, held, hgt, d_count,
-                                              bytes));
+                    held == hgt
+                        ? fmt::format("{} x {} texels x {} directions = {} bytes", w, hgt, d_count, bytes)
+                        : fmt::format("{} x {} texels (rows {} of {}) x {} directions = {} bytes", w, held, held, hgt, d_count, bytes));
 }
 
 // rows_held: the atlas rows the caller will hold (checked against the memory limit); -1: all.
@@ -234,14 +232,12 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in, lon
                     h0.hasName() ? fmt::format("part \"{}\"", h0.name()) : std::string("an unnamed part"));
     const auto* count = find_attr<Imf::IntAttribute>(h0, kAttrDirectionCount);
     const auto* set_name = find_attr<Imf::StringAttribute>(h0, kAttrDirectionSet);
-    if (!count || !set_name)
-        throw Error(where, fmt::format("attributes {} and {}", kAttrDirectionCount, kAttrDirectionSet), "missing");
+    if (!count || !set_name) throw Error(where, fmt::format("attributes {} and {}", kAttrDirectionCount, kAttrDirectionSet), "missing");
     if (count->value() < 1 || static_cast<size_t>(count->value()) > kMaxDirections)
         throw Error(where, fmt::format("1 to {} directions", kMaxDirections), std::to_string(count->value()));
     const size_t d_count = static_cast<size_t>(count->value());
     if (static_cast<size_t>(parts) != d_count + 1)
-        throw Error(where, fmt::format("{} parts (mask + {} views)", d_count + 1, d_count),
-                    fmt::format("{} parts", parts));
+        throw Error(where, fmt::format("{} parts (mask + {} views)", d_count + 1, d_count), fmt::format("{} parts", parts));
     const Imath::Box2i window = h0.dataWindow();
     const long long w = static_cast<long long>(window.max.x) - window.min.x + 1;
     const long long hgt = static_cast<long long>(window.max.y) - window.min.y + 1;
@@ -272,12 +268,11 @@ SlfFileInfo parse_headers(const fs::path& path, Imf::MultiPartInputFile& in, lon
         if (!index || index->value() != static_cast<int>(d))
             throw Error(where, fmt::format("attribute {} = {} in part {}", kAttrDirectionIndex, d, part),
                         index ? std::to_string(index->value()) : std::string("no such attribute"));
-        if (h.hasType() && h.type() != Imf::SCANLINEIMAGE)
-            throw Error(where, fmt::format("part {} a scanline image", part), h.type());
+        if (h.hasType() && h.type() != Imf::SCANLINEIMAGE) throw Error(where, fmt::format("part {} a scanline image", part), h.type());
         if (h.dataWindow() != window)
-            throw Error(where, fmt::format("part {} with the data window of the mask ({} x {})", part, w, hgt),
-                        fmt::format("{} x {}", h.dataWindow().max.x - h.dataWindow().min.x + 1,
-                                    h.dataWindow().max.y - h.dataWindow().min.y + 1));
+            throw Error(
+                where, fmt::format("part {} with the data window of the mask ({} x {})", part, w, hgt),
+                fmt::format("{} x {}", h.dataWindow().max.x - h.dataWindow().min.x + 1, h.dataWindow().max.y - h.dataWindow().min.y + 1));
         for (const char* c : {"R", "G", "B"}) {
             const Imf::Channel* ch = h.channels().findChannel(c);
             if (!ch) throw Error(where, fmt::format("channels R, G, B in part {}", part), fmt::format("no channel {}", c));
@@ -421,7 +416,10 @@ SurfaceLightField read_rows(const fs::path& path, const RowChooser& choose, bool
 
 SurfaceLightField read_slf_exr(const fs::path& path, const SlfReadOptions& options) {
     SurfaceLightField slf = read_rows(
-        path, [&](const SlfFileInfo&, const std::vector<std::uint8_t>&) { return std::pair{options.first_row, options.last_row}; },
+        path,
+        [&](const SlfFileInfo&, const std::vector<std::uint8_t>&) {
+            return std::pair{options.first_row, options.last_row};
+        },
         false, nullptr);
     if (!options.allow_non_finite) check_finite(slf, path.string());
     return slf;
@@ -449,8 +447,7 @@ RgbaImage read_rgba_exr(const fs::path& path) {
         const long long w = static_cast<long long>(window.max.x) - window.min.x + 1;
         const long long hgt = static_cast<long long>(window.max.y) - window.min.y + 1;
         if (w < 1 || hgt < 1 || w > kMaxAtlasSide || hgt > kMaxAtlasSide)
-            throw Error(path.string(), fmt::format("an image of 1 to {} pixels a side", kMaxAtlasSide),
-                        fmt::format("{} x {}", w, hgt));
+            throw Error(path.string(), fmt::format("an image of 1 to {} pixels a side", kMaxAtlasSide), fmt::format("{} x {}", w, hgt));
         const Imf::ChannelList& ch = h.channels();
         bool rgb = ch.findChannel("R") && ch.findChannel("G") && ch.findChannel("B");
         bool grey = ch.findChannel("Y") != nullptr;
@@ -508,8 +505,7 @@ void write_rgba_exr(const fs::path& path, const RgbaImage& image, ExrPixelType t
         const size_t elem = t == Imf::HALF ? sizeof(Imath::half) : sizeof(float);
         char* base = t == Imf::HALF ? reinterpret_cast<char*>(halves.data())
                                     : reinterpret_cast<char*>(const_cast<float*>(image.rgba.data()));
-        for (int c = 0; c < channels; ++c)
-            fb.insert(names[c], Imf::Slice(t, base + c * elem, 4 * elem, 4 * elem * image.width));
+        for (int c = 0; c < channels; ++c) fb.insert(names[c], Imf::Slice(t, base + c * elem, 4 * elem, 4 * elem * image.width));
         out.setFrameBuffer(fb);
         out.writePixels(image.height);
     } catch (const std::exception& e) {

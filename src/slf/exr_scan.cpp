@@ -27,10 +27,16 @@ constexpr std::size_t kMaxAttributesPerHeader = 4096;
 // OpenEXR compression ids (ImfCompression.h) and lines per scanline chunk.
 int lines_per_chunk(int compression) {
     switch (compression) {
-    case 0: case 1: case 2: return 1;      // none, rle, zips
-    case 3: case 5: return 16;             // zip, pxr24
-    case 4: case 6: case 7: case 8: return 32;  // piz, b44, b44a, dwaa
-    case 9: return 256;                    // dwab
+    case 0:
+    case 1:
+    case 2: return 1;  // none, rle, zips
+    case 3:
+    case 5: return 16;  // zip, pxr24
+    case 4:
+    case 6:
+    case 7:
+    case 8: return 32;   // piz, b44, b44a, dwaa
+    case 9: return 256;  // dwab
     default: return 1;
     }
 }
@@ -38,11 +44,30 @@ int lines_per_chunk(int compression) {
 // The bytes OpenEXR 3.1 reads for a value of a fixed-size attribute type, whatever the header
 // declares (it reads the type's fields, not `size` bytes); 0: a variable-size or unknown type.
 std::size_t fixed_value_bytes(const std::string& type) {
-    static const std::pair<const char*, std::size_t> kTypes[] = {
-        {"box2i", 16}, {"box2f", 16}, {"v2i", 8}, {"v2f", 8}, {"v2d", 16}, {"v3i", 12}, {"v3f", 12}, {"v3d", 24},
-        {"int", 4}, {"float", 4}, {"double", 8}, {"compression", 1}, {"lineOrder", 1}, {"envmap", 1},
-        {"deepImageState", 1}, {"tiledesc", 9}, {"chromaticities", 32}, {"keycode", 28}, {"timecode", 8},
-        {"rational", 8}, {"m33f", 36}, {"m44f", 64}, {"m33d", 72}, {"m44d", 128}};
+    static const std::pair<const char*, std::size_t> kTypes[] = {{"box2i", 16},
+                                                                 {"box2f", 16},
+                                                                 {"v2i", 8},
+                                                                 {"v2f", 8},
+                                                                 {"v2d", 16},
+                                                                 {"v3i", 12},
+                                                                 {"v3f", 12},
+                                                                 {"v3d", 24},
+                                                                 {"int", 4},
+                                                                 {"float", 4},
+                                                                 {"double", 8},
+                                                                 {"compression", 1},
+                                                                 {"lineOrder", 1},
+                                                                 {"envmap", 1},
+                                                                 {"deepImageState", 1},
+                                                                 {"tiledesc", 9},
+                                                                 {"chromaticities", 32},
+                                                                 {"keycode", 28},
+                                                                 {"timecode", 8},
+                                                                 {"rational", 8},
+                                                                 {"m33f", 36},
+                                                                 {"m44f", 64},
+                                                                 {"m33d", 72},
+                                                                 {"m44d", 128}};
     for (const auto& [name, bytes] : kTypes)
         if (type == name) return bytes;
     return 0;
@@ -65,10 +90,12 @@ double max_expansion(int compression) {
     switch (compression) {
     case 0: return 1.0;
     case 1: return 128.0;
-    case 2: case 3: return 1100.0;
+    case 2:
+    case 3: return 1100.0;
     case 4: return 1024.0;
     case 5: return 2800.0;
-    case 6: case 7: return 64.0;
+    case 6:
+    case 7: return 64.0;
     case 8: return 16384.0;
     case 9: return 65536.0;
     default: return 65536.0;
@@ -115,7 +142,8 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
         const std::size_t limit = std::min(n - pos, max_name + 1);
         const void* end = std::memchr(bytes.data() + pos, 0, limit);
         if (!end)
-            throw Error(where, fmt::format("a readable OpenEXR file ({} of at most {} characters, terminated inside the file)", what, max_name),
+            throw Error(where,
+                        fmt::format("a readable OpenEXR file ({} of at most {} characters, terminated inside the file)", what, max_name),
                         "an unterminated or longer one");
         const char* first = bytes.data() + pos;
         std::string s(first, static_cast<std::size_t>(static_cast<const char*>(end) - first));
@@ -144,22 +172,26 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
         std::size_t attributes = 0;
         while (bytes[pos] != 0) {
             if (++attributes > kMaxAttributesPerHeader)
-                throw Error(where, fmt::format("a readable OpenEXR file (at most {} attributes per header)", kMaxAttributesPerHeader), "more");
+                throw Error(where, fmt::format("a readable OpenEXR file (at most {} attributes per header)", kMaxAttributesPerHeader),
+                            "more");
             const std::string attr = name("attribute names");
             const std::string shown = printable(attr);
             const std::string type = name(fmt::format("the type name of attribute '{}'", shown));
             const std::string shown_type = printable(type);
             const std::uint32_t size = u32(fmt::format("size of attribute '{}'", shown));
             if (size > n - pos)
-                throw Error(where, fmt::format("a readable OpenEXR file whose attribute '{}' ({}) lies within the file ({} bytes)", shown, shown_type, file_bytes),
+                throw Error(where,
+                            fmt::format("a readable OpenEXR file whose attribute '{}' ({}) lies within the file ({} bytes)", shown,
+                                        shown_type, file_bytes),
                             fmt::format("a declared size of {} bytes, {} past the end", size, size - (n - pos)));
             const std::size_t value = pos;
             pos += size;
             // OpenEXR reads what the type says, not what `size` says: a mismatch would shift the
             // rest of the header under it (and make it read sizes out of attribute values).
             auto mismatch = [&](const std::string& why) {
-                throw Error(where, fmt::format("a readable OpenEXR file whose attribute '{}' ({}) is as long as it declares ({} bytes)",
-                                               shown, shown_type, size),
+                throw Error(where,
+                            fmt::format("a readable OpenEXR file whose attribute '{}' ({}) is as long as it declares ({} bytes)", shown,
+                                        shown_type, size),
                             why);
             };
             if (const std::size_t fixed = fixed_value_bytes(type); fixed && fixed != size)
@@ -204,8 +236,10 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
                 // (fuzz_slf_exr: a 275-byte file made it allocate and clear 825 MB, and one of 2.7 KB
                 // allocate 1.8 GB). Other OpenEXR versions read a 4-byte size, so no one size is
                 // right; slfkit never writes the attribute.
-                throw Error(where, "a readable OpenEXR file without an 'idmanifest' attribute (OpenEXR 3.1 reads it 4 bytes past its declared size)",
-                            fmt::format("attribute '{}' of type idmanifest", shown));
+                throw Error(
+                    where,
+                    "a readable OpenEXR file without an 'idmanifest' attribute (OpenEXR 3.1 reads it 4 bytes past its declared size)",
+                    fmt::format("attribute '{}' of type idmanifest", shown));
             } else if (type == "preview") {
                 // width u32, height u32, then 4 bytes per pixel.
                 if (size < 8) mismatch("no preview size");
@@ -255,14 +289,17 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
     scan.pixel_bytes = static_cast<std::uint64_t>(std::min(pixel_bytes_total, 1.8e19));
     const double rest = double(file_bytes - pos);
     if (chunk_table_bytes > rest)
-        throw Error(where, fmt::format("a readable OpenEXR file whose chunk offset tables fit in it ({} bytes after the headers)", file_bytes - pos),
-                    fmt::format("headers declaring {:.0f} bytes of them", chunk_table_bytes));
+        throw Error(
+            where,
+            fmt::format("a readable OpenEXR file whose chunk offset tables fit in it ({} bytes after the headers)", file_bytes - pos),
+            fmt::format("headers declaring {:.0f} bytes of them", chunk_table_bytes));
     if (chunk_table_bytes + least_pixel_bytes > rest)
-        throw Error(where,
-                    fmt::format("a readable OpenEXR file whose pixels its {} bytes can hold (data windows and channels "
-                                "within what its compression can expand to)", file_bytes),
-                    fmt::format("headers declaring {} bytes of pixels, at least {:.0f} bytes compressed", scan.pixel_bytes,
-                                least_pixel_bytes));
+        throw Error(
+            where,
+            fmt::format("a readable OpenEXR file whose pixels its {} bytes can hold (data windows and channels "
+                        "within what its compression can expand to)",
+                        file_bytes),
+            fmt::format("headers declaring {} bytes of pixels, at least {:.0f} bytes compressed", scan.pixel_bytes, least_pixel_bytes));
     return scan;
 }
 

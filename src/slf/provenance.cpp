@@ -26,7 +26,6 @@ constexpr const char* kAttrUvScale = "slf:uvScale";
 constexpr const char* kAttrSourceDirections = "slf:sourceDirectionSet";
 constexpr const char* kAttrTool = "slf:tool";
 
-
 std::uint32_t float_bits(float v) {
     if (v == 0.0f) v = 0.0f;  // -0 as +0
     std::uint32_t b;
@@ -43,8 +42,7 @@ std::string to_string(SlfKind kind) { return kKindNames[static_cast<int>(kind)];
 SlfKind parse_slf_kind(const std::string& name, const std::string& where) {
     for (int i = 0; i < 6; ++i)
         if (name == kKindNames[i]) return static_cast<SlfKind>(i);
-    throw Error(where, "an SLF kind: unknown, incoming, outgoing, reference, synthetic or imported",
-                fmt::format("\"{}\"", name));
+    throw Error(where, "an SLF kind: unknown, incoming, outgoing, reference, synthetic or imported", fmt::format("\"{}\"", name));
 }
 
 std::string format_digest(std::uint64_t digest) { return fmt::format("fnv1a64:{:016x}", digest); }
@@ -80,8 +78,8 @@ std::string describe(const Provenance& p) {
     return s;
 }
 
-Provenance outgoing_provenance(const Provenance& incoming, const std::string& incoming_directions,
-                               const std::string& btf, float uv_scale, const std::string& tool) {
+Provenance outgoing_provenance(const Provenance& incoming, const std::string& incoming_directions, const std::string& btf, float uv_scale,
+                               const std::string& tool) {
     Provenance p = incoming;
     p.kind = SlfKind::Outgoing;
     p.btf = btf;
@@ -94,8 +92,7 @@ Provenance outgoing_provenance(const Provenance& incoming, const std::string& in
 void check_incoming_input(const Provenance& p, const std::string& where) {
     if (p.kind == SlfKind::Outgoing || p.kind == SlfKind::Reference)
         throw Error(where, "an incoming SLF (Li; slf:kind incoming, or a file without provenance)",
-                    fmt::format("an {} SLF{} (slf:kind {})", to_string(p.kind), p.btf.empty() ? "" : " of " + p.btf,
-                                to_string(p.kind)));
+                    fmt::format("an {} SLF{} (slf:kind {})", to_string(p.kind), p.btf.empty() ? "" : " of " + p.btf, to_string(p.kind)));
 }
 
 namespace exr {

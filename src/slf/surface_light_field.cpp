@@ -17,15 +17,11 @@ SurfaceLightField::SurfaceLightField(int width, int height, DirectionSet directi
     m_data = allocate_large<float>(value_count());
     float* p = m_data.get();
     const size_t stride = texel_stride();
-    parallel_for(texel_count(), 4096, [&](size_t b, size_t e) {
-        std::memset(p + b * stride, 0, (e - b) * stride * sizeof(float));
-    });
+    parallel_for(texel_count(), 4096, [&](size_t b, size_t e) { std::memset(p + b * stride, 0, (e - b) * stride * sizeof(float)); });
     m_mask.assign(texel_count(), 1);
 }
 
-std::size_t SurfaceLightField::valid_count() const {
-    return static_cast<size_t>(std::count(m_mask.begin(), m_mask.end(), 1));
-}
+std::size_t SurfaceLightField::valid_count() const { return static_cast<size_t>(std::count(m_mask.begin(), m_mask.end(), 1)); }
 
 SurfaceLightField SurfaceLightField::resampled(const DirectionSet& to) const {
     SurfaceLightField out(m_width, m_height, to);
@@ -60,7 +56,10 @@ SlfStats compute_stats(const SurfaceLightField& slf) {
                 for (size_t k = 0; k < d; ++k)
                     for (int c = 0; c < 3; ++c) {
                         float x = v[k * 3 + c];
-                        if (!std::isfinite(x)) { ++p.non_finite; continue; }
+                        if (!std::isfinite(x)) {
+                            ++p.non_finite;
+                            continue;
+                        }
                         if (!valid) continue;
                         p.lo[c] = std::min(p.lo[c], x);
                         p.hi[c] = std::max(p.hi[c], x);

@@ -119,8 +119,7 @@ SurfaceLightField SynthObject::make_slf(int width, int height, const DirectionSe
                 auto p = surface_at(uv);
                 slf.set_valid(t, p.has_value());
                 if (!p) continue;
-                for (size_t d = 0; d < directions.size(); ++d)
-                    slf.set_radiance(t, d, radiance(*p, directions.direction(d)));
+                for (size_t d = 0; d < directions.size(); ++d) slf.set_radiance(t, d, radiance(*p, directions.direction(d)));
             }
             progress.add(static_cast<std::uint64_t>(width));
         }

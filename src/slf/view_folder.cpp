@@ -37,8 +37,7 @@ SurfaceLightField import_view_folder(const fs::path& dir, const fs::path& manife
     const fs::path manifest = manifest_arg.empty() ? dir / "directions.json" : manifest_arg;
     if (!fs::exists(manifest, ec)) {
         bool empty = fs::is_empty(dir, ec);
-        throw Error(manifest.string(), "a directions manifest",
-                    empty ? "an empty folder" : "no such file");
+        throw Error(manifest.string(), "a directions manifest", empty ? "an empty folder" : "no such file");
     }
     const std::string where = manifest.string();
     json j = read_json(manifest);
@@ -100,8 +99,8 @@ SurfaceLightField import_view_folder(const fs::path& dir, const fs::path& manife
         }
     }
     check_finite(slf, dir.string());
-    progress.finish(fmt::format("{} x {} texels, {} valid, directions {}", slf.width(), slf.height(),
-                                slf.texel_count() - invalid, set.name()));
+    progress.finish(
+        fmt::format("{} x {} texels, {} valid, directions {}", slf.width(), slf.height(), slf.texel_count() - invalid, set.name()));
     return slf;
 }
 

@@ -41,8 +41,8 @@ std::string patched(std::string bytes, const std::string& pattern, const std::st
 
 // The 4-byte little-endian int `value` written over the value of EXR attribute `name` of type
 // `type` (its nth occurrence): the value starts after "name\0type\0" and the 4-byte size.
-std::string with_int_attribute(std::string bytes, const std::string& name, const std::string& type, std::int32_t value,
-                               int nth = 0, std::size_t offset = 0) {
+std::string with_int_attribute(std::string bytes, const std::string& name, const std::string& type, std::int32_t value, int nth = 0,
+                               std::size_t offset = 0) {
     const std::string key = name + std::string(1, '\0') + type + std::string(1, '\0');
     std::size_t at = bytes.find(key);
     for (int i = 0; i < nth && at != std::string::npos; ++i) at = bytes.find(key, at + 1);
@@ -86,12 +86,15 @@ protected:
         };
         // Good files, from the project's own commands.
         must("synth --size 16 --directions parabolic:2 -o " + q(d / "good.exr") + " --mesh-out " + q(d / "good.obj"));
-        must("compress " + q(d / "good.exr") + " -o " + q(d / "good.slfc") + " --clusters 2 --components 1 --iterations 2 --no-checkpoint");
+        must("compress " + q(d / "good.exr") + " -o " + q(d / "good.slfc") +
+             " --clusters 2 --components 1 --iterations 2 --no-checkpoint");
         must("btf make lambert:0.5 --size 2 --directions parabolic:2 -o " + q(d / "good.btf.exr"));
         must("export " + q(d / "good.exr") + " -o " + q(d / "views"));
         // Provenance: an outgoing SLF, and a mesh other than the one good.exr was made on.
-        must("generate " + q(d / "good.exr") + " --btf " + q(d / "good.btf.exr") + " --basis naive --view-directions parabolic:2 -o " + q(d / "good-lo.exr"));
-        must("synth --size 4 --directions parabolic:2 -o " + q(d / "other.exr") + " --mesh-resolution 2 --mesh-out " + q(d / "other.obj"));
+        must("generate " + q(d / "good.exr") + " --btf " + q(d / "good.btf.exr") + " --basis naive --view-directions parabolic:2 -o " +
+             q(d / "good-lo.exr"));
+        must("synth --size 4 --directions parabolic:2 -o " + q(d / "other.exr") + " --mesh-resolution 2 --mesh-out " +
+             q(d / "other.obj"));
 
         const std::string exr = slurp(d / "good.exr"), btf = slurp(d / "good.btf.exr"), slfc = slurp(d / "good.slfc");
         // EXR-based files cut, emptied, replaced by text.
@@ -149,7 +152,8 @@ protected:
 
         // Scenes.
         const std::string object = R"("object": {"mesh": "good.obj"})";
-        spit(d / "overflow.json", "{" + object + R"(, "lights": [{"corner": [0, 0, 1e999], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0], "radiance": 1}]})");
+        spit(d / "overflow.json",
+             "{" + object + R"(, "lights": [{"corner": [0, 0, 1e999], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0], "radiance": 1}]})");
         spit(d / "unknown-key.json", "{" + object + R"(, "materail": {}})");
         spit(d / "missing-mesh.json", R"({"object": {"mesh": "no-such.obj"}})");
         spit(d / "bad-index-scene.json", R"({"object": {"mesh": "index.obj"}})");
@@ -195,7 +199,8 @@ protected:
 
         // Scene packages.
         fs::create_directories(d / "bad.slfscene");
-        spit(d / "bad.slfscene" / "scene.json", R"({"format": "slfscene", "version": 1, "objects": [{"name": "a", "mesh": "meshes/a.obj", "slfc": "objects/a.slfc"}]})");
+        spit(d / "bad.slfscene" / "scene.json",
+             R"({"format": "slfscene", "version": 1, "objects": [{"name": "a", "mesh": "meshes/a.obj", "slfc": "objects/a.slfc"}]})");
         fs::create_directories(d / "format.slfscene");
         spit(d / "format.slfscene" / "scene.json", R"({"format": 7, "version": 1})");
     }
@@ -209,9 +214,9 @@ protected:
 fs::path BadInput::s_dir;
 
 struct Case {
-    std::string args;                  // with {D} for the fixture folder, {O} for the output
+    std::string args;                   // with {D} for the fixture folder, {O} for the output
     std::vector<std::string> expected;  // each must appear in the error line
-    std::string output = "out.exr";    // must not exist afterwards
+    std::string output = "out.exr";     // must not exist afterwards
 };
 
 std::string expand(std::string s, const fs::path& d, const fs::path& out) {
@@ -233,14 +238,14 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"resample {D}/huge-window.exr -o {O}", {"huge-window.exr", "chunk offset tables"}},
         {"compress {D}/huge-window.exr -o {O} --no-checkpoint", {"huge-window.exr"}, "out.slfc"},
         // Fits this input cannot support or this machine cannot hold, refused up front.
-        {"compress {D}/good.exr -o {O} --map-side 64 --no-checkpoint", {"--map-side", "valid texels (224)", "9684 values"},
-         "out.slfc"},
+        {"compress {D}/good.exr -o {O} --map-side 64 --no-checkpoint", {"--map-side", "valid texels (224)", "9684 values"}, "out.slfc"},
         {"compress {D}/good.exr -o {O} --shard-rows 300 --no-checkpoint", {"--shard-rows", "a multiple of 256", "300"}, "out.slfc"},
         {"compress {D}/good.exr -o {O} --warm-start-growth 65 --no-checkpoint", {"--warm-start-growth", "65"}, "out.slfc"},
         {"compress {D}/good.exr -o {O} --candidates 33 --no-checkpoint", {"--candidates", "33"}, "out.slfc"},
         {"compress {D}/good.exr -o {O} --reduced-iterations -1 --no-checkpoint", {"--reduced-iterations", "-1"}, "out.slfc"},
         {"--max-memory 1M compress {D}/good.exr -o {O} --no-checkpoint",
-         {"within the memory limit", "--max-memory", "--map-side 8"}, "out.slfc"},
+         {"within the memory limit", "--max-memory", "--map-side 8"},
+         "out.slfc"},
         {"--max-memory 100K generate {D}/good.exr --btf {D}/good.btf.exr -o {O}",
          {"within the memory limit", "--max-memory", "parabolic:8"}},
         {"info {D}/atlas-size.exr", {"atlas-size.exr", "slf:atlasSize equal to the data window (16 x 16)", "17 x 16"}},
@@ -292,8 +297,12 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"swap {D}/good.exr --btf {D}/cut.btf.exr -o {O}", {"cut.btf.exr", "expected a readable OpenEXR"}, "out.slfc"},
         // Provenance (docs/file-formats.md): an outgoing SLF is no incoming one; a mesh is the SLF's own; kinds are known.
         {"generate {D}/good-lo.exr --btf {D}/good.btf.exr -o {O}", {"good-lo.exr", "expected an incoming SLF", "found an outgoing SLF"}},
-        {"swap {D}/good-lo.exr --btf {D}/good.btf.exr --basis lights --no-cache -o {O}", {"good-lo.exr", "expected an incoming SLF"}, "out.slfc"},
-        {"render {D}/good.slfc --mesh {D}/other.obj --cpu -o {O}", {"--mesh", "slf:meshHash fnv1a64:", "other.obj' with hash fnv1a64:"}, "out.png"},
+        {"swap {D}/good-lo.exr --btf {D}/good.btf.exr --basis lights --no-cache -o {O}",
+         {"good-lo.exr", "expected an incoming SLF"},
+         "out.slfc"},
+        {"render {D}/good.slfc --mesh {D}/other.obj --cpu -o {O}",
+         {"--mesh", "slf:meshHash fnv1a64:", "other.obj' with hash fnv1a64:"},
+         "out.png"},
         {"info {D}/kind.exr", {"kind.exr", "slf:kind", "an SLF kind", "\"synthetiX\""}, "never-written"},
         {"render {D}/kind.slfc --mesh {D}/good.obj --cpu -o {O}", {"kind.slfc", "slf:kind", "\"synthetiX\""}, "out.png"},
         {"btf make fabric --size 1024 --directions parabolic:64 -o {O}", {"PRESET", "within the memory limit", "GiB"}, "out.btf.exr"},
@@ -305,10 +314,14 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         // Meshes and scenes.
         {"render {D}/good.slfc --mesh {D}/index.obj --cpu -o {O}", {"index.obj", "99"}, "out.png"},
         {"render {D}/good.slfc --mesh {D}/uv-index.obj --cpu -o {O}", {"uv-index.obj"}, "out.png"},
-        {"render {D}/good.slfc --mesh {D}/inf.obj --cpu -o {O}", {"inf.obj", "finite vertex positions", "(inf, 0, 0) at vertex 1"}, "out.png"},
+        {"render {D}/good.slfc --mesh {D}/inf.obj --cpu -o {O}",
+         {"inf.obj", "finite vertex positions", "(inf, 0, 0) at vertex 1"},
+         "out.png"},
         {"render {D}/good.slfc --mesh {D}/inf-uv.obj --cpu -o {O}", {"inf-uv.obj", "finite texture coordinates", "at vt 2"}, "out.png"},
         {"render {D}/good.slfc --mesh {D}/no-uv.obj --cpu -o {O}", {"no-uv.obj"}, "out.png"},
-        {"render {D}/good.slfc --mesh {D}/view-index.gltf --cpu -o {O}", {"view-index.gltf", "buffer view index below 1", "5"}, "out.png"},
+        {"render {D}/good.slfc --mesh {D}/view-index.gltf --cpu -o {O}",
+         {"view-index.gltf", "buffer view index below 1", "5"},
+         "out.png"},
         {"render {D}/good.slfc --mesh {D}/buffer-index.gltf --cpu -o {O}", {"buffer-index.gltf", "buffer index below 1", "3"}, "out.png"},
         {"render {D}/good.slfc --mesh {D}/cycle.gltf --cpu -o {O}", {"cycle.gltf", "no cycles"}, "out.png"},
         {"render {D}/good.slfc --mesh {D}/child-index.gltf --cpu -o {O}", {"child-index.gltf", "node indices below 1", "9"}, "out.png"},
@@ -323,13 +336,16 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"scene info {D}/cycle-scene.json", {"cycle.gltf", "no cycles"}, "never-written"},
         {"scene info {D}/version2.json", {"version2.json", "/version"}, "never-written"},
         {"scene info {D}/not-json.json", {"not-json.json", "valid JSON"}, "never-written"},
-        {"scene info {D}/huge-float.json", {"huge-float.json", "/environment/radiance/0", "finite number within float range"}, "never-written"},
+        {"scene info {D}/huge-float.json",
+         {"huge-float.json", "/environment/radiance/0", "finite number within float range"},
+         "never-written"},
         {"scene info {D}/camera-size.json", {"camera-size.json", "/cameras/0/width"}, "never-written"},
         {"scene info {D}/env-missing.json", {"env-missing.json", "/environment/map"}, "never-written"},
         {"scene export-mesh {D}/unknown-key.json -o {O}", {"unknown-key.json", "materail"}, "out.obj"},
         {"bake incoming {D}/overflow.json -o {O} --no-checkpoint", {"overflow.json", "valid JSON"}},
         {"bake incoming {D}/missing-mesh.json -o {O} --no-checkpoint", {"missing-mesh.json", "/object/mesh"}},
-        {"bake incoming {D}/env-negative.json --quick -o {O} --no-checkpoint", {"negative-env.exr", "negative only by rounding", "at pixel (1, 1)"}},
+        {"bake incoming {D}/env-negative.json --quick -o {O} --no-checkpoint",
+         {"negative-env.exr", "negative only by rounding", "at pixel (1, 1)"}},
         {"bake incoming {D}/env-bomb.json -o {O} --no-checkpoint --size 16 --spp 1", {"bomb-env.exr", "attribute 'channels' (chlist)"}},
         {"precompute {D}/unknown-key.json -o {O}", {"unknown-key.json", "materail"}, "out.slfscene"},
         {"scene info no-such-scene", {"no-such-scene"}, "never-written"},
@@ -362,7 +378,8 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         EXPECT_EQ(r.status, 2) << args << "\n" << r.err;
         EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << args << "\n" << r.err;
         EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << args << "\n" << r.err;
-        for (const std::string& e : c.expected) EXPECT_NE(r.err.find(expand(e, s_dir, out)), std::string::npos) << args << "\n  expected '" << e << "' in: " << r.err;
+        for (const std::string& e : c.expected)
+            EXPECT_NE(r.err.find(expand(e, s_dir, out)), std::string::npos) << args << "\n  expected '" << e << "' in: " << r.err;
         EXPECT_FALSE(fs::exists(out)) << args;
         EXPECT_TRUE(test::temporaries(out_dir).empty()) << args;
     }

@@ -259,7 +259,8 @@ TEST(Cli, ProvenanceIsWrittenShownAndChecked) {
     r = must("swap " + q(dir / "s.exr") + " --btf " + q(dir / "b.btf.exr") + " --basis lights --no-cache --components 1 --warm-start " +
              q(dir / "lo.slfc") + " --uv-scale 4 -o " + q(dir / "sw4.slfc") + " --json");
     EXPECT_EQ(nlohmann::json::parse(r.out)["uv_scale"], 4.0);
-    r = test::run_slf("swap " + q(dir / "lo.exr") + " --btf " + q(dir / "b.btf.exr") + " --basis lights --no-cache -o " + q(dir / "x.slfc"), dir);
+    r = test::run_slf(
+        "swap " + q(dir / "lo.exr") + " --btf " + q(dir / "b.btf.exr") + " --basis lights --no-cache -o " + q(dir / "x.slfc"), dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("expected an incoming SLF"), std::string::npos) << r.err;
 
@@ -326,20 +327,22 @@ TEST(Cli, EvalComparesAnyTwoSlfsAgainstHandComputedErrors) {
     write_slf_exr(dir / "more.exr", more, fo);
     ASSERT_EQ(run_slf("compress " + q(dir / "one.exr") + " -o " + q(dir / "one.slfc") +
                           " --clusters 1 --components 1 --iterations 2 --no-checkpoint",
-                      dir).status,
+                      dir)
+                  .status,
               0);
     ASSERT_EQ(run_slf("compress " + q(dir / "more.exr") + " -o " + q(dir / "more.slfc") +
                           " --clusters 1 --components 1 --iterations 2 --no-checkpoint",
-                      dir).status,
+                      dir)
+                  .status,
               0);
     // float 1.1 is 1.10000002384; HALF weights of 0 are exact: 1e-6 covers float arithmetic.
     constexpr double kTol = 1e-6;
     j = eval("one.exr", "more.exr");  // parabolic:4 reference resampled to parabolic:2
     EXPECT_NEAR(j["relative_rms"].get<double>(), 0.1, kTol);
     EXPECT_EQ(j["reference_resampled_to"], "parabolic:2");
-    EXPECT_NEAR(eval("one.exr", "more.slfc")["relative_rms"].get<double>(), 0.1, kTol);  // raw vs .slfc (parabolic:8)
-    EXPECT_NEAR(eval("one.slfc", "more.exr")["relative_rms"].get<double>(), 0.1, kTol);  // .slfc vs raw
-    EXPECT_NEAR(eval("one.slfc", "more.slfc")["relative_rms"].get<double>(), 0.1, kTol); // .slfc vs .slfc
+    EXPECT_NEAR(eval("one.exr", "more.slfc")["relative_rms"].get<double>(), 0.1, kTol);   // raw vs .slfc (parabolic:8)
+    EXPECT_NEAR(eval("one.slfc", "more.exr")["relative_rms"].get<double>(), 0.1, kTol);   // .slfc vs raw
+    EXPECT_NEAR(eval("one.slfc", "more.slfc")["relative_rms"].get<double>(), 0.1, kTol);  // .slfc vs .slfc
 }
 
 }  // namespace
@@ -353,8 +356,13 @@ namespace {
 // its border, where a fixed orbit:30,20,3 about the origin would not see it whole.
 TEST(Cli, DefaultRenderCameraFramesTheMesh) {
     auto dir = test::scratch_dir();
-    ASSERT_EQ(run_slf("synth --size 16 --directions parabolic:2 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "m.obj"), dir).status, 0);
-    ASSERT_EQ(run_slf("compress " + q(dir / "s.exr") + " -o " + q(dir / "s.slfc") + " --clusters 2 --components 1 --iterations 2 --no-checkpoint", dir).status, 0);
+    ASSERT_EQ(run_slf("synth --size 16 --directions parabolic:2 -o " + q(dir / "s.exr") + " --mesh-out " + q(dir / "m.obj"), dir).status,
+              0);
+    ASSERT_EQ(run_slf("compress " + q(dir / "s.exr") + " -o " + q(dir / "s.slfc") +
+                          " --clusters 2 --components 1 --iterations 2 --no-checkpoint",
+                      dir)
+                  .status,
+              0);
     {
         std::ifstream in(dir / "m.obj");
         std::ofstream out(dir / "big.obj");

@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 using test::run_slf;
 
 constexpr double kLambertAlbedoTolerance = 0.02;  // btf info's albedo of make lambert:A (renormalised)
-constexpr float kUniformLoTolerance = 0.02f;       // generate: lambert A under uniform Li = A * Li (HALF)
+constexpr float kUniformLoTolerance = 0.02f;      // generate: lambert A under uniform Li = A * Li (HALF)
 
 std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 
@@ -66,7 +66,8 @@ TEST(CliMaterial, GenerateLambertScalesTheIncomingRadiance) {
     for (size_t i = 0; i < li.value_count(); ++i) li.data()[i] = 2.0f;
     write_slf_exr(f.dir / "uniform.exr", li);
     auto r = run_slf("generate " + q(f.dir / "uniform.exr") + " --btf " + q(f.btf) +
-                         " --basis naive --view-directions parabolic:4 --json -o " + q(f.dir / "lo.exr"), f.dir);
+                         " --basis naive --view-directions parabolic:4 --json -o " + q(f.dir / "lo.exr"),
+                     f.dir);
     ASSERT_EQ(r.status, 0) << r.err;
     auto j = nlohmann::json::parse(r.out);
     EXPECT_EQ(j["basis"], "naive");
@@ -87,7 +88,8 @@ TEST(CliMaterial, GenerateLambertScalesTheIncomingRadiance) {
 TEST(CliMaterial, SwapWritesACompressedSlfAndTimesItsStages) {
     Fixture f;
     auto r = run_slf("swap " + q(f.li) + " --btf " + q(f.btf) + " --basis sh:3 --clusters 4 --components 2 --no-cache --json -o " +
-                         q(f.dir / "m.slfc"), f.dir);
+                         q(f.dir / "m.slfc"),
+                     f.dir);
     ASSERT_EQ(r.status, 0) << r.err;
     auto j = nlohmann::json::parse(r.out);
     EXPECT_TRUE(j.contains("seconds_total")) << r.out;
@@ -130,7 +132,8 @@ TEST(CliMaterial, BadInputsExitTwoWithFileExpectedFound) {
     expect_error("btf info " + q(f.dir / "junk.btf.exr"), f.dir, (f.dir / "junk.btf.exr").string(), "");
     // Bad basis spellings (the "file" is the option).
     expect_error("generate " + q(f.li) + " --btf " + q(f.btf) + " --basis sh:x -o " + q(f.dir / "o.exr"), f.dir, "--basis", "a basis");
-    expect_error("generate " + q(f.li) + " --btf " + q(f.btf) + " --basis fourier:3 -o " + q(f.dir / "o.exr"), f.dir, "--basis", "a basis");
+    expect_error("generate " + q(f.li) + " --btf " + q(f.btf) + " --basis fourier:3 -o " + q(f.dir / "o.exr"), f.dir, "--basis",
+                 "a basis");
     expect_error("swap " + q(f.li) + " --btf " + q(f.btf) + " --basis wavelets:8 --no-cache -o " + q(f.dir / "o.slfc"), f.dir, "--basis",
                  "a basis");
     auto r = run_slf("btf make marble -o " + q(f.dir / "m.btf.exr"), f.dir);

@@ -46,10 +46,10 @@ TEST(FileWatcher, AnAtomicReplaceIsReportedOnceAtTheSecondPoll) {
     FakeFiles f;
     f.write("a.slfc", 100, 1, 7);
     FileWatcher w({"a.slfc"}, f.stat());
-    f.write("a.slfc", 120, 2, 8);  // renamed over: new inode, time and size at once
-    EXPECT_TRUE(w.poll().empty());  // seen changing
+    f.write("a.slfc", 120, 2, 8);          // renamed over: new inode, time and size at once
+    EXPECT_TRUE(w.poll().empty());         // seen changing
     EXPECT_EQ(w.poll(), Paths{"a.slfc"});  // unchanged since: settled
-    EXPECT_TRUE(w.poll().empty());  // reported once
+    EXPECT_TRUE(w.poll().empty());         // reported once
     EXPECT_TRUE(w.poll().empty());
 }
 

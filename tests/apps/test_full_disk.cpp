@@ -24,8 +24,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kDiskSize = "8m";      // the tmpfs: room for each job's whole output
-constexpr std::uintmax_t kRoomLeft = 8192;   // bytes the filler leaves: less than any output here
+constexpr const char* kDiskSize = "8m";     // the tmpfs: room for each job's whole output
+constexpr std::uintmax_t kRoomLeft = 8192;  // bytes the filler leaves: less than any output here
 
 std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
 

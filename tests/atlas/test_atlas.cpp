@@ -355,8 +355,7 @@ TEST_P(AtlasInvariant, HonoursTexelDensity) {
     EXPECT_GE(valid, expected / kDensityFactor);
 }
 
-INSTANTIATE_TEST_SUITE_P(Meshes, AtlasInvariant,
-                         ::testing::Values("sphere", "box", "torus", "tiled_grid", "large_bumpy_torus"),
+INSTANTIATE_TEST_SUITE_P(Meshes, AtlasInvariant, ::testing::Values("sphere", "box", "torus", "tiled_grid", "large_bumpy_torus"),
                          [](const ::testing::TestParamInfo<std::string>& param) { return param.param; });
 
 // (7) An atlas larger than max_size is an slf::Error naming `where`, the size needed and the limit.

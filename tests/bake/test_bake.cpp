@@ -21,12 +21,12 @@ extern char** environ;
 namespace slf {
 namespace {
 
-constexpr float kFurnaceMeanTolerance = 0.01f;   // relative, mean over every value
-constexpr float kFurnaceValueTolerance = 0.08f;  // relative, each value
-constexpr float kIrradianceTolerance = 0.01f;    // path tracer estimate vs Lambert's formula
+constexpr float kFurnaceMeanTolerance = 0.01f;     // relative, mean over every value
+constexpr float kFurnaceValueTolerance = 0.08f;    // relative, each value
+constexpr float kIrradianceTolerance = 0.01f;      // path tracer estimate vs Lambert's formula
 constexpr float kCellIrradianceTolerance = 0.03f;  // sum of cell averages * cos * solid angle
 constexpr float kMirrorEnergyTolerance = 0.05f;
-constexpr float kMirrorAngleDeg = 8.0f;          // hemicube:16 cells are ~7 degrees wide
+constexpr float kMirrorAngleDeg = 8.0f;  // hemicube:16 cells are ~7 degrees wide
 
 using test::error_of;
 
@@ -425,8 +425,9 @@ TEST(Cli, ResumeAfterKillGivesTheSameFileAsAnUninterruptedRun) {
     auto resumed = dir / "resumed.exr", ckpt = dir / "resumed.exr.ckpt";
     // Start the bake as a child and kill it (SIGKILL) once a few tiles are in the checkpoint.
     std::string out = resumed.string();
-    std::vector<std::string> args = {SLF_BINARY, "--quiet", "bake", "incoming", "cushion-box", "--size", "48", "--directions",
-                                     "hemicube:8", "--spp", "8", "--tile", "4", "--threads", "1", "-o", out};
+    std::vector<std::string> args = {SLF_BINARY,   "--quiet", "bake", "incoming", "cushion-box", "--size",    "48", "--directions",
+                                     "hemicube:8", "--spp",   "8",    "--tile",   "4",           "--threads", "1",  "-o",
+                                     out};
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -468,7 +469,8 @@ TEST(Cli, BakesIncomingOutgoingAndImagesAndReportsBadInput) {
     SlfFileInfo info = read_slf_exr_info(dir / "li.exr");
     EXPECT_EQ(info.width, 16);
     EXPECT_EQ(info.directions.name(), "parabolic:4");
-    r = test::run_slf("bake outgoing sphere-furnace --quick --size 16 --material lambert:0.5 --spp 8 --json -o " + (dir / "lo.exr").string(), dir);
+    r = test::run_slf(
+        "bake outgoing sphere-furnace --quick --size 16 --material lambert:0.5 --spp 8 --json -o " + (dir / "lo.exr").string(), dir);
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_NE(r.out.find("rays_per_second"), std::string::npos);
     SlfStats s = compute_stats(read_slf_exr(dir / "lo.exr"));

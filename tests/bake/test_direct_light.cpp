@@ -55,8 +55,7 @@ Scene make_case(const Case& c) {
     transform_mesh(s.object.mesh, t);
     Surface floor;
     floor.name = "floor";
-    floor.mesh = make_quad_mesh(Vec3f(-c.floor_side / 2, -c.floor_side / 2, 0), Vec3f(c.floor_side, 0, 0),
-                                Vec3f(0, c.floor_side, 0));
+    floor.mesh = make_quad_mesh(Vec3f(-c.floor_side / 2, -c.floor_side / 2, 0), Vec3f(c.floor_side, 0, 0), Vec3f(0, c.floor_side, 0));
     floor.material.diffuse = Vec3f::Constant(kAlbedo);
     s.surfaces.push_back(floor);
     QuadLight l;  // facing down: edge_u x edge_v = -z
@@ -71,8 +70,7 @@ Scene make_case(const Case& c) {
 // Mean of the floor radiance estimate at p (a camera ray straight down from just above it, below
 // every light), in batches until the relative standard error is below kMaxStandardError; the
 // final standard error in *standard_error.
-double floor_radiance(const PathTracer& tracer, const Vec3f& p, double expected, std::uint64_t key,
-                      double* standard_error = nullptr) {
+double floor_radiance(const PathTracer& tracer, const Vec3f& p, double expected, std::uint64_t key, double* standard_error = nullptr) {
     Pcg32 rng(stream_key(11, key));
     RayCount rc;
     double sum = 0, sum2 = 0, mean = 0, se = 1;
@@ -94,11 +92,13 @@ TEST(DirectLight, FloorRadianceMatchesLambertsPolygonFormulaOverAGrid) {
     const float lights[] = {0.05f, 0.1f, 0.3f, 1.0f};
     // A dozen light positions (x, y, height): overhead, 0.3 / 0.7 / 1.5 m off-axis in several
     // directions, low and high.
-    const Vec3f positions[] = {{0, 0, 1},      {0.3f, 0, 1},      {0.7f, 0, 1},   {0, -0.7f, 1},
-                               {-0.7f, 0.5f, 1}, {1.5f, 1.0f, 1}, {0, 0, 0.3f},   {0.7f, 0, 0.3f},
-                               {0.5f, 0.5f, 2.5f}, {-1.5f, 0, 2.5f}, {0.7f, 0.0f, 5}, {3, 3, 1.5f}};
+    const Vec3f positions[] = {{0, 0, 1},    {0.3f, 0, 1},    {0.7f, 0, 1},       {0, -0.7f, 1},    {-0.7f, 0.5f, 1}, {1.5f, 1.0f, 1},
+                               {0, 0, 0.3f}, {0.7f, 0, 0.3f}, {0.5f, 0.5f, 2.5f}, {-1.5f, 0, 2.5f}, {0.7f, 0.0f, 5},  {3, 3, 1.5f}};
     const Vec3f points[] = {{0, 0, 0}, {0.2f, -0.1f, 0}, {-0.3f, 0.25f, 0}};
-    struct Unseen { Vec3f at; float scale; };
+    struct Unseen {
+        Vec3f at;
+        float scale;
+    };
     const Unseen objects[] = {{{0, 0, -0.5f}, 0.01f}, {{0, 0, -5}, 1.0f}};
     int checked = 0;
     double worst = 0, worst_se = 0;
@@ -117,24 +117,22 @@ TEST(DirectLight, FloorRadianceMatchesLambertsPolygonFormulaOverAGrid) {
                     for (size_t k = 0; k < std::size(points); ++k) {
                         const Vec3f& p = points[k];
                         if (std::abs(p.x()) >= floor_side / 2 || std::abs(p.y()) >= floor_side / 2) continue;
-                        const double expected =
-                            kAlbedo / kPiD * polygon_irradiance(p.cast<double>(), Vec3d::UnitZ(), corners, kRadiance);
+                        const double expected = kAlbedo / kPiD * polygon_irradiance(p.cast<double>(), Vec3d::UnitZ(), corners, kRadiance);
                         double se = 0;
                         const double mean = floor_radiance(tracer, p, expected, static_cast<std::uint64_t>(checked), &se);
                         const double rel = mean / expected - 1;
                         worst = std::max(worst, std::abs(rel));
                         worst_se = std::max(worst_se, se);
                         EXPECT_LT(std::abs(rel), kDirectLightTolerance)
-                            << "floor " << floor_side << " m, light " << light_side << " m at (" << pos.x() << ", " << pos.y()
-                            << ", " << pos.z() << "), object at z " << obj.at.z() << ", point (" << p.x() << ", " << p.y()
-                            << "): " << mean << " vs " << expected;
+                            << "floor " << floor_side << " m, light " << light_side << " m at (" << pos.x() << ", " << pos.y() << ", "
+                            << pos.z() << "), object at z " << obj.at.z() << ", point (" << p.x() << ", " << p.y() << "): " << mean
+                            << " vs " << expected;
                         EXPECT_LT(se, kMaxStandardError) << "too noisy to test at 1 %";
                         ++checked;
                     }
                 }
     EXPECT_GT(checked, 400);
-    std::printf("direct light grid: %d points, worst relative error %.4f, worst standard error %.4f\n", checked, worst,
-                worst_se);
+    std::printf("direct light grid: %d points, worst relative error %.4f, worst standard error %.4f\n", checked, worst, worst_se);
 }
 
 Scene floor_scene() {

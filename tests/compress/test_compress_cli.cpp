@@ -104,7 +104,6 @@ TEST(CompressCli, BadInputsExitWithStatus2) {
     EXPECT_FALSE(fs::exists(dir / "x.exr"));
 }
 
-
 // Reports in a fit checkpoint (u32 at byte 36, docs/file-formats.md), 0 while there is none.
 std::uint32_t checkpoint_reports(const fs::path& ckpt) {
     std::ifstream f(ckpt, std::ios::binary);
@@ -131,9 +130,8 @@ TEST(CompressCli, KilledCompressResumesToTheSameFile) {
     const fs::path out = dir / "killed.slfc", ckpt = dir / "killed.slfc.ckpt";
     std::uint32_t last = 0;
     for (std::uint32_t kill_after : {3u, 8u}) {
-        std::vector<std::string> args = {SLF_BINARY, "--quiet", "compress", in,       "-o",       out.string(),  "--clusters",
-                                         "32",       "--components", "4",  "--tolerance", "0", "--iterations", "30",
-                                         "--threads", "1"};
+        std::vector<std::string> args = {SLF_BINARY,     "--quiet", "compress",    in,  "-o",           out.string(), "--clusters", "32",
+                                         "--components", "4",       "--tolerance", "0", "--iterations", "30",         "--threads",  "1"};
         std::vector<char*> argv;
         for (auto& a : args) argv.push_back(a.data());
         argv.push_back(nullptr);

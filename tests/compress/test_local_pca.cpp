@@ -87,8 +87,7 @@ TEST(LocalPca, RecoversExactlyPiecewiseLowRankData) {
     FitResult r = fit_local_pca(m.fit_data(), o);
     EXPECT_LT(r.iterations.back().relative_rms, kExactRelativeRms);
     // Every cluster holds exactly the rows of one generating cluster.
-    for (std::size_t i = 0; i < m.rows; ++i)
-        EXPECT_EQ(r.assignment.cluster[i], r.assignment.cluster[i % 5]) << "row " << i;
+    for (std::size_t i = 0; i < m.rows; ++i) EXPECT_EQ(r.assignment.cluster[i], r.assignment.cluster[i % 5]) << "row " << i;
 }
 
 TEST(LocalPca, WarmStartOnSubsampleThenAllRows) {
@@ -116,7 +115,9 @@ TEST(LocalPca, ErrorNeverIncreasesAcrossIterations) {
     FitOptions o;
     o.clusters = 12, o.components = 2, o.tolerance = 0, o.max_iterations = 25;
     std::vector<double> seen;
-    FitResult r = fit_local_pca(d, o, [&](const IterationReport& it) { if (it.accepted) seen.push_back(it.error); });
+    FitResult r = fit_local_pca(d, o, [&](const IterationReport& it) {
+        if (it.accepted) seen.push_back(it.error);
+    });
     ASSERT_GE(seen.size(), 3u);
     for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_LE(seen[i], seen[i - 1] * (1 + kErrorSlack)) << "iteration " << i + 1;
     // The reported error is the error of the returned model and assignment.
@@ -154,7 +155,9 @@ TEST(LocalPca, WarmStartFromInitialAssignment) {
     for (auto& c : warm.initial_assignment)
         if (c == 4) c = 5;
     std::vector<double> seen;
-    FitResult r = fit_local_pca(d, warm, [&](const IterationReport& it) { if (it.accepted) seen.push_back(it.error); });
+    FitResult r = fit_local_pca(d, warm, [&](const IterationReport& it) {
+        if (it.accepted) seen.push_back(it.error);
+    });
     ASSERT_FALSE(seen.empty());
     for (std::size_t i = 1; i < seen.size(); ++i) EXPECT_LE(seen[i], seen[i - 1] * (1 + kErrorSlack)) << "iteration " << i + 1;
     EXPECT_NEAR(r.assignment.total_error, seen.back(), seen.back() * kErrorSlack);
@@ -341,7 +344,8 @@ TEST(LocalPca, ReassignmentAmongCandidatesMatchesANaiveReference) {
         bool clear = true;
         for (std::size_t i = 0; i < L; ++i) clear = clear && all[i + 1].first - all[i].first > 1e-3 * (1.0 + all[i].first);
         if (clear) {
-            for (std::size_t i = 0; i < L; ++i) EXPECT_EQ(t[i], static_cast<std::uint32_t>(all[i].second)) << "row " << r << " slot " << i;
+            for (std::size_t i = 0; i < L; ++i)
+                EXPECT_EQ(t[i], static_cast<std::uint32_t>(all[i].second)) << "row " << r << " slot " << i;
             ++clear_order;
         }
         // Among them, under the moved model: the least of their errors, and nothing else.
@@ -456,8 +460,7 @@ TEST(LocalPca, BadOptionsAreErrors) {
 }
 
 bool same(const CompressedSlf& a, const CompressedSlf& b) {
-    if (a.bases != b.bases || a.range_lo != b.range_lo || a.range_hi != b.range_hi || a.levels.size() != b.levels.size())
-        return false;
+    if (a.bases != b.bases || a.range_lo != b.range_lo || a.range_hi != b.range_hi || a.levels.size() != b.levels.size()) return false;
     for (std::size_t l = 0; l < a.levels.size(); ++l)
         if (a.levels[l].cluster != b.levels[l].cluster || a.levels[l].weights != b.levels[l].weights ||
             a.levels[l].valid != b.levels[l].valid)
@@ -582,7 +585,6 @@ TEST(Compress, LocalPcaBeatsPcaAtSimilarBytes) {
     EXPECT_GT(pca.compressed.payload_bytes(), lp.compressed.payload_bytes());
     EXPECT_LT(compute_metrics(slf, lp.compressed).relative_rms, compute_metrics(slf, pca.compressed).relative_rms);
 }
-
 
 // --- the coarse-to-fine schedule and checkpoints ------------------------------------------
 
@@ -779,7 +781,8 @@ void expect_bit_identical_resumes(int final_iterations) {
     o.clusters = 8, o.components = 2, o.tolerance = 1e-4, o.max_iterations = 6, o.seed = 3;
     o.warm_start_rows = 300, o.warm_start_growth = 2, o.warm_start_max_iterations = 5;
     o.warm_start_residual = 2e-3;  // the subsample stages in fewer dimensions (their own checkpoints)
-    o.reduced_max_iterations = 4, o.candidates = 3, o.final_max_iterations = final_iterations;  // and the stage on all rows among candidates (the stage's first model too)
+    o.reduced_max_iterations = 4, o.candidates = 3,
+    o.final_max_iterations = final_iterations;  // and the stage on all rows among candidates (the stage's first model too)
     const FitResult ref = fit_local_pca(d, o);
     ASSERT_GE(ref.stages.size(), 4u);
     ASSERT_GE(ref.stages[ref.stages.size() - 2].iterations, 2);

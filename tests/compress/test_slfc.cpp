@@ -53,11 +53,10 @@ const SurfaceLightField& small_slf() {
 
 TEST(Slfc, RoundTripEveryEncoding) {
     const fs::path dir = test::scratch_dir();
-    for (auto [method, enc] : {std::pair{CompressionMethod::LocalPca, WeightEncoding::Half},
-                               std::pair{CompressionMethod::LocalPca, WeightEncoding::Unorm16},
-                               std::pair{CompressionMethod::LocalPca, WeightEncoding::Unorm8},
-                               std::pair{CompressionMethod::Vq, WeightEncoding::Half},
-                               std::pair{CompressionMethod::Pca, WeightEncoding::Unorm8}}) {
+    for (auto [method, enc] :
+         {std::pair{CompressionMethod::LocalPca, WeightEncoding::Half}, std::pair{CompressionMethod::LocalPca, WeightEncoding::Unorm16},
+          std::pair{CompressionMethod::LocalPca, WeightEncoding::Unorm8}, std::pair{CompressionMethod::Vq, WeightEncoding::Half},
+          std::pair{CompressionMethod::Pca, WeightEncoding::Unorm8}}) {
         CompressOptions o;
         o.method = method, o.fit.clusters = 6, o.fit.components = 3, o.encoding = enc, o.fit.max_iterations = 5;
         CompressResult r = compress(small_slf(), o);

@@ -137,10 +137,11 @@ TEST(DirectionSets, Ubo81Rings) {
 
 TEST(DirectionSets, QuadratureOfCosineIsPi) {
     // Integral of cos(theta) over the hemisphere = pi; tolerance per set from its cell size.
-    const std::pair<const char*, double> cases[] = {
-        {"parabolic:8", 0.02}, {"uniform:256", 0.01}, {"hemicube", 0.005},
-        // The dome's outer ring (67.5..90 degrees) is sampled at 75 degrees: 6% high.
-        {"ubo81", 0.07}};
+    const std::pair<const char*, double> cases[] = {{"parabolic:8", 0.02},
+                                                    {"uniform:256", 0.01},
+                                                    {"hemicube", 0.005},
+                                                    // The dome's outer ring (67.5..90 degrees) is sampled at 75 degrees: 6% high.
+                                                    {"ubo81", 0.07}};
     for (auto [spec, tol] : cases) {
         DirectionSet s = DirectionSet::parse(spec);
         double sum = 0;
@@ -248,8 +249,8 @@ TEST(Resample, BilinearParabolicNearTheHorizonIsCorrected) {
     DirectionSet p16 = DirectionSet::parabolic(16);
     std::vector<float> map(p16.size());
     for (size_t i = 0; i < p16.size(); ++i) map[i] = smooth(p16.direction(i));
-    DirectionSet near_horizon = DirectionSet::from_directions({direction_from_angles(radians(85), radians(10)),
-                                                               direction_from_angles(radians(88), radians(200))});
+    DirectionSet near_horizon = DirectionSet::from_directions(
+        {direction_from_angles(radians(85), radians(10)), direction_from_angles(radians(88), radians(200))});
     std::vector<float> out(2);
     Resampler(p16, near_horizon).apply(map.data(), out.data(), 1);
     for (size_t i = 0; i < 2; ++i) EXPECT_NEAR(out[i], smooth(near_horizon.direction(i)), 0.05);

@@ -198,7 +198,6 @@ TEST(Dist, ResultsSentToTheRootArriveWithTheirSource) {
     dist::barrier();
 }
 
-
 // --- the fit over sharded data (FitData::held_begin/held_end) -----------------------------
 
 // Rows of `stride` floats (the fit's columns every other one of the first 2 * dims), every
@@ -248,7 +247,8 @@ struct ShardedProblem {
         d.base = 0;
         if (own.size() > 0) {
             const std::size_t t0 = full.rows[own.begin], t1 = full.rows[own.end - 1] + 1;
-            band.assign(values.begin() + static_cast<std::ptrdiff_t>(t0 * stride), values.begin() + static_cast<std::ptrdiff_t>(t1 * stride));
+            band.assign(values.begin() + static_cast<std::ptrdiff_t>(t0 * stride),
+                        values.begin() + static_cast<std::ptrdiff_t>(t1 * stride));
             d.data = band.data();
             d.base = t0;
         }
@@ -334,8 +334,7 @@ TEST(DistFit, ACheckpointOfShardedDataIsTheCheckpointOfTheSameDataHeldWhole) {
     // One path for every rank: the root's process id.
     std::int64_t pid = static_cast<std::int64_t>(::getpid());
     dist::broadcast(&pid, sizeof pid, 0);
-    const std::filesystem::path ckpt =
-        std::filesystem::temp_directory_path() / ("slf-test-dist-fit-" + std::to_string(pid) + ".ckpt");
+    const std::filesystem::path ckpt = std::filesystem::temp_directory_path() / ("slf-test-dist-fit-" + std::to_string(pid) + ".ckpt");
     FitOptions o = small_fit(4);
     o.checkpoint = ckpt;
     std::vector<float> band;

@@ -17,13 +17,13 @@
 using namespace slf;
 
 namespace {
-constexpr double kExactRelTolerance = 1e-5;     // float rounding of a 768-term sum
-constexpr double kQuadratureTolerance = 3e-3;   // hemicube quadrature vs closed-form integral
+constexpr double kExactRelTolerance = 1e-5;    // float rounding of a 768-term sum
+constexpr double kQuadratureTolerance = 3e-3;  // hemicube quadrature vs closed-form integral
 // A Lambert BTF holds exactly rho / pi cos theta; Li's hemicube:16 cell-centre quadrature
 // integrates the cosine to 1.0013 pi (DirectionSet::cosine_quadrature_weight), so a uniform field
 // gives rho L (1 + 1.3e-3) rather than rho L.
 constexpr double kHemicubeCosineTolerance = 2e-3;
-constexpr double kShUniformTolerance = 0.02;    // SH of a hemisphere-supported constant (ringing)
+constexpr double kShUniformTolerance = 0.02;  // SH of a hemisphere-supported constant (ringing)
 constexpr int kAtlas = 8;
 
 const DirectionSet& hemicube() {
@@ -130,8 +130,8 @@ TEST_P(AllBases, ProjectionsOnDifferentDirectionSetsDoNotMix) {
 
 INSTANTIATE_TEST_SUITE_P(Bases, AllBases,
                          ::testing::Values(Case{"naive", kExactRelTolerance, true}, Case{"lights", kExactRelTolerance, true},
-                                           Case{"sh:10", 0.02, false},
-                                           Case{"wavelet:all", kExactRelTolerance, true}, Case{"wavelet:128", 0.05, true}),
+                                           Case{"sh:10", 0.02, false}, Case{"wavelet:all", kExactRelTolerance, true},
+                                           Case{"wavelet:128", 0.05, true}),
                          [](const auto& param_info) {
                              std::string n = param_info.param.basis;
                              for (auto& ch : n)
@@ -144,7 +144,8 @@ TEST(Generate, NaiveMatchesAnAnalyticIntegral) {
     // gives Lo = a L (1 + integral cos^2 / integral cos) = a L (1 + 2/3) in every view.
     SurfaceLightField li(3, 3, hemicube());
     for (std::size_t t = 0; t < li.texel_count(); ++t)
-        for (std::size_t d = 0; d < hemicube().size(); ++d) li.set_radiance(t, d, Vec3f::Constant(2.0f * (1 + hemicube().direction(d).z())));
+        for (std::size_t d = 0; d < hemicube().size(); ++d)
+            li.set_radiance(t, d, Vec3f::Constant(2.0f * (1 + hemicube().direction(d).z())));
     SurfaceLightField lo = generate(li, make_lambert_btf(Vec3f::Constant(0.5f), hemicube(), views()), BasisSpec::naive(), views());
     for (std::size_t v = 0; v < views().size(); ++v) EXPECT_NEAR(lo.radiance(4, v).x(), 0.5 * 2.0 * (5.0 / 3.0), kQuadratureTolerance);
 }
@@ -198,8 +199,8 @@ TEST(Generate, LambertBtfOnUbo81MatchesAnalyticLambert) {
     const float rho = 0.7f;
     const Btf btf = make_lambert_btf(Vec3f::Constant(rho), DirectionSet::ubo81(), views());
     for (const char* basis : {"naive", "wavelet:all"}) {
-        SurfaceLightField uniform = generate(make_uniform_incoming(2, 2, hemicube(), Vec3f::Ones()), btf,
-                                             BasisSpec::parse(basis), views());
+        SurfaceLightField uniform = generate(make_uniform_incoming(2, 2, hemicube(), Vec3f::Ones()), btf, BasisSpec::parse(basis),
+                                             views());
         for (std::size_t v = 0; v < views().size(); ++v)
             EXPECT_NEAR(uniform.radiance(0, v).x(), rho, kLambertUbo81Tolerance * rho) << basis << " view " << v;
     }

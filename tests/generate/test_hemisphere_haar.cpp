@@ -10,7 +10,7 @@ using namespace slf;
 namespace {
 constexpr float kRoundTripTolerance = 1e-4f;
 constexpr double kDotTolerance = 1e-4;  // relative, float arithmetic over 768 terms
-}
+}  // namespace
 
 TEST(HemisphereHaar, EqualAreaMapRoundTripAndAreaPreservation) {
     std::mt19937 rng(5);

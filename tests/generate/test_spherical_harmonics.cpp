@@ -107,7 +107,8 @@ TEST(SphericalHarmonics, ClampedCosineMatchesRamamoorthiHanrahan) {
     std::vector<double> c(9, 0.0), y(9);
     for (const auto& p : pts) {
         sh::evaluate(order, p, y.data());
-        for (int i = 0; i < 9; ++i) c[static_cast<std::size_t>(i)] += std::max(0.0, p.z()) * y[static_cast<std::size_t>(i)] * 4 * kPiD / kSpherePoints;
+        for (int i = 0; i < 9; ++i)
+            c[static_cast<std::size_t>(i)] += std::max(0.0, p.z()) * y[static_cast<std::size_t>(i)] * 4 * kPiD / kSpherePoints;
     }
     const double a[3] = {kPiD, 2 * kPiD / 3, kPiD / 4};
     for (int l = 0; l < 3; ++l)

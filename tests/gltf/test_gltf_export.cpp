@@ -247,8 +247,8 @@ TEST(GltfExport, GltfWithSideFilesAndTheCommandLine) {
     EXPECT_EQ(model.images.size(), 10u);  // per object: lightmap + 4 coefficient images
     // One .slfc on its mesh, without the directional part.
     const PackageManifest m = read_package(pkg);
-    r = test::run_slf("export-gltf " + m.objects[0].slfc.string() + " --mesh " + m.objects[0].mesh.string() +
-                          " --no-directional -o " + (dir / "ball.glb").string(),
+    r = test::run_slf("export-gltf " + m.objects[0].slfc.string() + " --mesh " + m.objects[0].mesh.string() + " --no-directional -o " +
+                          (dir / "ball.glb").string(),
                       dir);
     ASSERT_EQ(r.status, 0) << r.err;
     tinygltf::Model ball;

@@ -16,7 +16,7 @@
 using namespace slf;
 
 namespace {
-constexpr float kHalfRelTolerance = 1e-3f;     // HALF keeps 11 significant bits
+constexpr float kHalfRelTolerance = 1e-3f;  // HALF keeps 11 significant bits
 constexpr float kExactTolerance = 1e-6f;
 constexpr double kEnergyTolerance = 1e-5;
 

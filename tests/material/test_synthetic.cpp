@@ -76,8 +76,7 @@ TEST(Synthetic, ParallaxShiftsTheSlicesWithTheView) {
     // so the spatial pattern decorrelates more than between two nearby top views.
     Btf leather = make_synthetic_btf("leather-light", small_options());
     const std::size_t l = nearest(leather.lights(), 0, 0);
-    const std::size_t v0 = nearest(leather.views(), 0, 0), v15 = nearest(leather.views(), 15, 0),
-                      v60 = nearest(leather.views(), 60, 0);
+    const std::size_t v0 = nearest(leather.views(), 0, 0), v15 = nearest(leather.views(), 15, 0), v60 = nearest(leather.views(), 60, 0);
     const double near_corr = slice_correlation(leather, l, v0, l, v15);
     const double far_corr = slice_correlation(leather, l, v0, l, v60);
     EXPECT_LT(far_corr, near_corr);

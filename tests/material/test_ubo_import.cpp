@@ -26,8 +26,7 @@ float value_of(std::size_t l, std::size_t v, int x, int y, int c) {
     return 0.01f * static_cast<float>(l) + 0.1f * static_cast<float>(v) + 0.001f * static_cast<float>(x + 3 * y) + 0.0001f * c;
 }
 
-void write_folder(const std::filesystem::path& dir, const std::vector<Vec3f>& lights, const std::vector<Vec3f>& views,
-                  int w, int h) {
+void write_folder(const std::filesystem::path& dir, const std::vector<Vec3f>& lights, const std::vector<Vec3f>& views, int w, int h) {
     std::filesystem::create_directories(dir);
     for (std::size_t l = 0; l < lights.size(); ++l)
         for (std::size_t v = 0; v < views.size(); ++v) {
@@ -44,10 +43,8 @@ void write_folder(const std::filesystem::path& dir, const std::vector<Vec3f>& li
 }  // namespace
 
 TEST(UboImport, FileNamesCarryTheAngles) {
-    EXPECT_EQ(ubo_file_name(Vec3f(0, 0, 1), direction_from_angles(radians(30), radians(120)), ".exr"),
-              "tl000_pl000_tv030_pv120.exr");
-    EXPECT_EQ(ubo_file_name(direction_from_angles(radians(22.5f), radians(45)), Vec3f(0, 0, 1), ".png"),
-              "tl022.5_pl045_tv000_pv000.png");
+    EXPECT_EQ(ubo_file_name(Vec3f(0, 0, 1), direction_from_angles(radians(30), radians(120)), ".exr"), "tl000_pl000_tv030_pv120.exr");
+    EXPECT_EQ(ubo_file_name(direction_from_angles(radians(22.5f), radians(45)), Vec3f(0, 0, 1), ".png"), "tl022.5_pl045_tv000_pv000.png");
 }
 
 TEST(UboImport, ExplicitDomeFromExrFolder) {

@@ -128,20 +128,23 @@ TEST_F(OsgSlf, RendersAPackageAsSlfRenderDoesInBothShadingSpaces) {
         const char *shading, *filter, *near_far;
         int frames;
     };
-    const Run runs[] = {{"texel", "bilinear", "camera", 1}, {"texel", "trilinear", "camera", 1}, {"fragment", "bilinear", "camera", 1},
+    const Run runs[] = {{"texel", "bilinear", "camera", 1},
+                        {"texel", "trilinear", "camera", 1},
+                        {"fragment", "bilinear", "camera", 1},
                         {"texel", "bilinear", "auto", 3}};
     for (const auto& [shading, filter, near_far, frames] : runs) {
         const std::string tag = std::string(shading) + "_" + filter + "_" + near_far;
         SCOPED_TRACE(tag);
         const fs::path ours = dir / ("slf_" + tag + ".exr"), theirs = dir / ("osg_" + tag + ".exr");
-        const auto r = test::run_slf(fmt::format("render {} --camera {} --size {} --msaa 1 --shading {} --filter {} --hdr {} -o {}",
-                                                 pkg.string(), kCamera, kSize, shading, filter, ours.string(),
-                                                 (dir / ("slf_" + tag + ".png")).string()),
-                                     dir);
+        const auto r = test::run_slf(
+            fmt::format("render {} --camera {} --size {} --msaa 1 --shading {} --filter {} --hdr {} -o {}", pkg.string(), kCamera, kSize,
+                        shading, filter, ours.string(), (dir / ("slf_" + tag + ".png")).string()),
+            dir);
         ASSERT_EQ(r.status, 0) << r.err;
         const std::string cmd = xvfb() + OSGSLF_RENDER +
                                 fmt::format(" {} --camera {} --size {} --shading {} --filter {} --near-far {} --frames {} --hdr {} -o {}",
-                                            pkg.string(), kCamera, kSize, shading, filter, near_far, frames, theirs.string(), (dir / ("osg_" + tag + ".png")).string()) +
+                                            pkg.string(), kCamera, kSize, shading, filter, near_far, frames, theirs.string(),
+                                            (dir / ("osg_" + tag + ".png")).string()) +
                                 " >" + (dir / "osg.out").string() + " 2>" + (dir / "osg.err").string();
         ASSERT_EQ(run(cmd), 0) << slurp(dir / "osg.err");
         const Comparison c = compare(read_rgba_exr(theirs), read_rgba_exr(ours));
@@ -150,8 +153,8 @@ TEST_F(OsgSlf, RendersAPackageAsSlfRenderDoesInBothShadingSpaces) {
         EXPECT_NEAR(c.max_value, kWallRadiance, 1e-2);
         EXPECT_LE(c.mean_abs, kMeanTolerance * c.image_mean) << "mean |osg - slf| " << c.mean_abs << ", image mean " << c.image_mean;
         EXPECT_LE(c.p99_abs, kP99Tolerance * c.image_mean) << "p99 |osg - slf| " << c.p99_abs << ", image mean " << c.image_mean;
-        std::printf("[%s] image mean %.4g, mean |osg - slf| %.3g (%.2g of the mean), p99 %.3g\n", tag.c_str(), c.image_mean,
-                    c.mean_abs, c.mean_abs / c.image_mean, c.p99_abs);
+        std::printf("[%s] image mean %.4g, mean |osg - slf| %.3g (%.2g of the mean), p99 %.3g\n", tag.c_str(), c.image_mean, c.mean_abs,
+                    c.mean_abs / c.image_mean, c.p99_abs);
     }
 }
 
@@ -279,8 +282,9 @@ TEST_F(OsgSlf, EveryThreadingModelRendersWhatSingleThreadedRenders) {
         auto render = [&](const std::string& model) {
             const fs::path out = dir / fmt::format("{}_{}.exr", shading, model);
             const std::string cmd = xvfb() + OSGSLF_RENDER +
-                                    fmt::format(" {} --camera {} --size {} --shading {} --near-far auto --frames 3 --threading {} --hdr {}",
-                                                pkg.string(), kCamera, kSize, shading, model, out.string()) +
+                                    fmt::format(
+                                        " {} --camera {} --size {} --shading {} --near-far auto --frames 3 --threading {} --hdr {}",
+                                        pkg.string(), kCamera, kSize, shading, model, out.string()) +
                                     " >" + (dir / "mt.out").string() + " 2>" + (dir / "mt.err").string();
             EXPECT_EQ(run(cmd), 0) << model << ": " << slurp(dir / "mt.err");
             EXPECT_NE(slurp(dir / "mt.out").find("(" + model + ")"), std::string::npos) << slurp(dir / "mt.out");
@@ -303,8 +307,8 @@ TEST_F(OsgSlf, EveryThreadingModelRendersWhatSingleThreadedRenders) {
         }
     }
     // OSG's own choice (osgviewer's: DrawThreadPerContext on a multi-core machine) is the default.
-    const std::string cmd = xvfb() + OSGSLF_RENDER + fmt::format(" {} --camera {} --size {} --hdr {}", pkg.string(), kCamera, kSize,
-                                                                 (dir / "auto.exr").string()) +
+    const std::string cmd = xvfb() + OSGSLF_RENDER +
+                            fmt::format(" {} --camera {} --size {} --hdr {}", pkg.string(), kCamera, kSize, (dir / "auto.exr").string()) +
                             " >" + (dir / "auto.out").string() + " 2>&1";
     EXPECT_EQ(run(cmd), 0) << slurp(dir / "auto.out");
     EXPECT_EQ(run(xvfb() + OSGSLF_RENDER + " " + pkg.string() + " --threading Many -o " + (dir / "x.png").string() + " 2>" +
@@ -358,8 +362,8 @@ std::optional<Rgb8> read_xwd(const fs::path& p) {
     };
     const bool big_header = word(4, true) == 7;  // file_version
     auto field = [&](int i) { return word(static_cast<std::size_t>(i) * 4, big_header); };
-    const std::uint32_t header = field(0), format = field(2), width = field(4), height = field(5), byte_order = field(7),
-                        bpp = field(11), line = field(12), masks[3] = {field(14), field(15), field(16)}, ncolors = field(19);
+    const std::uint32_t header = field(0), format = field(2), width = field(4), height = field(5), byte_order = field(7), bpp = field(11),
+                        line = field(12), masks[3] = {field(14), field(15), field(16)}, ncolors = field(19);
     if (format != 2 || bpp != 32 || width == 0 || height == 0) return std::nullopt;
     const std::size_t data = header + std::size_t(ncolors) * 12;
     if (b.size() < data + std::size_t(line) * height) return std::nullopt;
@@ -408,10 +412,10 @@ std::optional<Rgb8> osgviewer_window(const std::string& args, const std::string&
     const fs::path fb = dir / "fb";
     fs::remove_all(fb);  // no screen of an earlier run: Xvfb creates the file when it starts
     fs::create_directories(fb);
-    const std::string cmd =
-        "exec " + test::xvfb_run(fmt::format("{}x{}x24", kWindowWidth, kWindowHeight), "-fbdir " + fb.string()) +
-        fmt::format("env {}{}OSG_LIBRARY_PATH={} OSG_RUN_FRAME_COUNT=100000 osgviewer --window 0 0 {} {} {} >{} 2>&1",
-                    OSGSLF_TOOL_PRELOAD, env, OSGSLF_LIBRARY_DIR, kWindowWidth, kWindowHeight, args, (dir / "osgviewer.log").string());
+    const std::string cmd = "exec " + test::xvfb_run(fmt::format("{}x{}x24", kWindowWidth, kWindowHeight), "-fbdir " + fb.string()) +
+                            fmt::format("env {}{}OSG_LIBRARY_PATH={} OSG_RUN_FRAME_COUNT=100000 osgviewer --window 0 0 {} {} {} >{} 2>&1",
+                                        OSGSLF_TOOL_PRELOAD, env, OSGSLF_LIBRARY_DIR, kWindowWidth, kWindowHeight, args,
+                                        (dir / "osgviewer.log").string());
     const pid_t pid = ::fork();
     if (pid == 0) {
         ::setpgid(0, 0);
@@ -472,8 +476,8 @@ protected:
         ASSERT_TRUE(node.valid());
         const HomeView h = osgviewer_home(node.get());
         std::string log;
-        const std::optional<Rgb8> window =
-            osgviewer_window((read_options.empty() ? "" : "-O '" + read_options + "' ") + input, env, dir, log);
+        const std::optional<Rgb8> window = osgviewer_window((read_options.empty() ? "" : "-O '" + read_options + "' ") + input, env, dir,
+                                                            log);
         ASSERT_TRUE(window.has_value()) << "no settled window with the scene within 60 s; osgviewer said:\n" << log;
         {  // kept for a look when the comparison fails
             std::ofstream ppm(dir / "window.ppm", std::ios::binary);
@@ -482,9 +486,10 @@ protected:
         }
         const fs::path exr = dir / "home.exr";
         const std::string cmd = xvfb() + OSGSLF_RENDER +
-                                fmt::format(" {} {} --camera look-at:{},{},{},{},{},{} --fov {} --size {}x{} --near-far auto --hdr {} -o {}",
-                                            input, render_args, h.eye.x(), h.eye.y(), h.eye.z(), h.center.x(), h.center.y(), h.center.z(),
-                                            h.fov_y_deg, kWindowWidth, kWindowHeight, exr.string(), (dir / "home.png").string()) +
+                                fmt::format(
+                                    " {} {} --camera look-at:{},{},{},{},{},{} --fov {} --size {}x{} --near-far auto --hdr {} -o {}",
+                                    input, render_args, h.eye.x(), h.eye.y(), h.eye.z(), h.center.x(), h.center.y(), h.center.z(),
+                                    h.fov_y_deg, kWindowWidth, kWindowHeight, exr.string(), (dir / "home.png").string()) +
                                 " >" + (dir / "home.out").string() + " 2>&1";
         ASSERT_EQ(run(cmd), 0) << slurp(dir / "home.out");
         ASSERT_NEAR(h.up.z(), 1.0, 1e-9);  // osgslf_render's look-at is z-up, as the home view
@@ -521,10 +526,11 @@ protected:
             }
         ASSERT_GT(covered, 0u);
         const double mean = diff / (3.0 * double(covered)), fraction_off = double(off) / (3.0 * double(covered));
-        std::printf("[osgviewer %s %s] %zu covered pixels (mean code %.1f), mean |window - osgslf_render| %.3f codes, %.4f off by > 8; "
-                    "background %zu of %zu the clear colour\n",
-                    fs::path(input).filename().string().c_str(), env.empty() ? "default threading" : env.c_str(), covered, covered_codes / (3.0 * double(covered)), mean, fraction_off,
-                    background_clear, background);
+        std::printf(
+            "[osgviewer %s %s] %zu covered pixels (mean code %.1f), mean |window - osgslf_render| %.3f codes, %.4f off by > 8; "
+            "background %zu of %zu the clear colour\n",
+            fs::path(input).filename().string().c_str(), env.empty() ? "default threading" : env.c_str(), covered,
+            covered_codes / (3.0 * double(covered)), mean, fraction_off, background_clear, background);
         // osgviewer's home view is distant (3.5 bounding radii): the objects cover a few hundred pixels.
         EXPECT_GT(covered, std::size_t(kWindowWidth * kWindowHeight / 100)) << "the SLF objects cover too little of the view";
         EXPECT_GT(covered_codes / (3.0 * double(covered)), 5.0);  // lit: radiance, not black
@@ -540,7 +546,8 @@ TEST_F(StockOsgviewer, ShowsAPackageAsOsgslfRenderDoes) {
     check(pkg.string(), "", "", dir);
     // And in each threading model (OSG_THREADING, which osgviewer honours): the plugin's scene
     // graph needs none of them (README).
-    for (const char* model : {"SingleThreaded", "CullDrawThreadPerContext", "DrawThreadPerContext", "CullThreadPerCameraDrawThreadPerContext"}) {
+    for (const char* model :
+         {"SingleThreaded", "CullDrawThreadPerContext", "DrawThreadPerContext", "CullThreadPerCameraDrawThreadPerContext"}) {
         SCOPED_TRACE(model);
         check(pkg.string(), "", "", dir, std::string("OSG_THREADING=") + model + " ");
     }

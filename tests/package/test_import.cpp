@@ -49,8 +49,13 @@ std::string base64(const std::string& bytes) {
 // Builds a glTF 2.0 asset: one binary buffer, accessors, meshes, nodes; written as .gltf (data
 // URI or an external .bin) or .glb.
 struct Gltf {
-    json root = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", json::array({{{"nodes", json::array()}}})},
-                 {"nodes", json::array()}, {"meshes", json::array()}, {"accessors", json::array()}, {"bufferViews", json::array()}};
+    json root = {{"asset", {{"version", "2.0"}}},
+                 {"scene", 0},
+                 {"scenes", json::array({{{"nodes", json::array()}}})},
+                 {"nodes", json::array()},
+                 {"meshes", json::array()},
+                 {"accessors", json::array()},
+                 {"bufferViews", json::array()}};
     std::string bin;
 
     int view(const void* data, std::size_t bytes) {
@@ -61,7 +66,9 @@ struct Gltf {
     }
     int accessor(const std::vector<float>& v, int comps) {
         static const char* kTypes[] = {"", "SCALAR", "VEC2", "VEC3", "VEC4"};
-        json a = {{"bufferView", view(v.data(), v.size() * 4)}, {"componentType", 5126}, {"count", v.size() / std::size_t(comps)},
+        json a = {{"bufferView", view(v.data(), v.size() * 4)},
+                  {"componentType", 5126},
+                  {"count", v.size() / std::size_t(comps)},
                   {"type", kTypes[comps]}};
         if (comps == 3) {  // POSITION needs min and max
             json lo = json::array(), hi = json::array();
@@ -228,8 +235,8 @@ TEST(Import, GltfYUpBecomesZUpWithWindingAndNormalsKept) {
     const Mesh& m = s.objects[0].mesh;
     expect_vec(m.positions[0], Vec3f(1, -3, 2));  // (x, y, z) -> (x, -z, y)
     expect_vec(m.positions[1], Vec3f(2, -3, 2));
-    expect_vec(m.normals[0], Vec3f(0, -1, 0));    // glTF +z (towards the viewer) -> project -y
-    expect_vec(m.face_normal(0), Vec3f(0, -1, 0)); // counter-clockwise winding kept
+    expect_vec(m.normals[0], Vec3f(0, -1, 0));      // glTF +z (towards the viewer) -> project -y
+    expect_vec(m.face_normal(0), Vec3f(0, -1, 0));  // counter-clockwise winding kept
 }
 
 // --- 3. lightmap uvs ----------------------------------------------------------------------------
@@ -302,16 +309,20 @@ TEST(Import, SparseAndQuantizedAccessorsAreDecoded) {
     g.root["extensionsRequired"] = {"KHR_mesh_quantization"};
     // Quantized: int16 positions (not normalised) of a 2 x 2 quad.
     const std::vector<std::int16_t> q = {0, 0, 0, 2, 0, 0, 2, 2, 0, 0, 2, 0};
-    g.root["accessors"].push_back({{"bufferView", g.view(q.data(), q.size() * 2)}, {"componentType", 5122}, {"count", 4},
-                                   {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {2, 2, 0}}});
+    g.root["accessors"].push_back({{"bufferView", g.view(q.data(), q.size() * 2)},
+                                   {"componentType", 5122},
+                                   {"count", 4},
+                                   {"type", "VEC3"},
+                                   {"min", {0, 0, 0}},
+                                   {"max", {2, 2, 0}}});
     json quantized = {{"attributes", {{"POSITION", 0}}}, {"indices", g.indices(kQuadIdx)}};
     // Sparse: the unit quad with vertex 2 moved to (3, 3, 0).
     const int dense = g.accessor(kQuad, 3);
     const std::vector<std::uint32_t> which = {2};
     const std::vector<float> moved = {3, 3, 0};
     g.root["accessors"][std::size_t(dense)]["sparse"] = {{"count", 1},
-                                                        {"indices", {{"bufferView", g.view(which.data(), 4)}, {"componentType", 5125}}},
-                                                        {"values", {{"bufferView", g.view(moved.data(), 12)}}}};
+                                                         {"indices", {{"bufferView", g.view(which.data(), 4)}, {"componentType", 5125}}},
+                                                         {"values", {{"bufferView", g.view(moved.data(), 12)}}}};
     g.root["accessors"][std::size_t(dense)]["max"] = {3, 3, 0};
     json sparse = {{"attributes", {{"POSITION", dense}}}, {"indices", g.indices(kQuadIdx)}};
     g.node({{"name", "quantized"}, {"mesh", g.mesh("q", {quantized})}});
@@ -359,9 +370,7 @@ TEST(Import, MetallicRoughnessMapsToTheSceneMaterial) {
 }
 
 // A 2 x 1 binary PPM (stb_image, which tinygltf decodes with, reads it like a PNG).
-std::string ppm(std::initializer_list<unsigned char> rgb) {
-    return std::string("P6\n2 1\n255\n") + std::string(rgb.begin(), rgb.end());
-}
+std::string ppm(std::initializer_list<unsigned char> rgb) { return std::string("P6\n2 1\n255\n") + std::string(rgb.begin(), rgb.end()); }
 
 TEST(Import, GltfMaterialsUseFactorsTimesTextureMeansInLinearSpace) {
     const fs::path dir = test::scratch_dir();
@@ -370,10 +379,13 @@ TEST(Import, GltfMaterialsUseFactorsTimesTextureMeansInLinearSpace) {
                                     {{"uri", "data:image/png;base64," + base64(ppm({0, 128, 255, 0, 64, 0}))}}});
     g.root["textures"] = json::array({{{"source", 0}}, {{"source", 1}}});
     const int textured = g.material({{"pbrMetallicRoughness",
-                                      {{"baseColorFactor", {0.5, 1, 1, 1}}, {"baseColorTexture", {{"index", 0}}},
-                                       {"metallicFactor", 1.0}, {"roughnessFactor", 1.0}, {"metallicRoughnessTexture", {{"index", 1}}}}}});
-    const int plain = g.material({{"pbrMetallicRoughness", {{"baseColorFactor", {0.2, 0.3, 0.4, 1}}, {"metallicFactor", 0.0},
-                                                            {"roughnessFactor", 0.7}}}});
+                                      {{"baseColorFactor", {0.5, 1, 1, 1}},
+                                       {"baseColorTexture", {{"index", 0}}},
+                                       {"metallicFactor", 1.0},
+                                       {"roughnessFactor", 1.0},
+                                       {"metallicRoughnessTexture", {{"index", 1}}}}}});
+    const int plain = g.material(
+        {{"pbrMetallicRoughness", {{"baseColorFactor", {0.2, 0.3, 0.4, 1}}, {"metallicFactor", 0.0}, {"roughnessFactor", 0.7}}}});
     g.node({{"name", "textured"}, {"mesh", g.mesh("a", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, textured)})}});
     g.node({{"name", "plain"}, {"mesh", g.mesh("b", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, plain)})}});
     g.node({{"name", "default"}, {"mesh", g.mesh("c", {g.primitive(kQuad, kQuadIdx, kQuadUv)})}});
@@ -436,16 +448,18 @@ TEST(Import, PunctualLightsBecomeSceneLightsInWorldSpace) {
     const fs::path dir = test::scratch_dir();
     Gltf g;
     g.root["extensionsUsed"] = {"KHR_lights_punctual"};
-    g.root["extensions"] = {{"KHR_lights_punctual",
-                             {{"lights",
-                               {{{"type", "point"}, {"name", "bulb"}, {"color", {1, 0.5, 0.25}}, {"intensity", 20}, {"range", 5}},
-                                {{"type", "spot"}, {"color", {1, 1, 1}}, {"intensity", 100},
-                                 {"spot", {{"innerConeAngle", 0.2}, {"outerConeAngle", 0.5}}}},
-                                {{"type", "directional"}, {"intensity", 3}}}}}}};
+    g.root["extensions"] = {
+        {"KHR_lights_punctual",
+         {{"lights",
+           {{{"type", "point"}, {"name", "bulb"}, {"color", {1, 0.5, 0.25}}, {"intensity", 20}, {"range", 5}},
+            {{"type", "spot"}, {"color", {1, 1, 1}}, {"intensity", 100}, {"spot", {{"innerConeAngle", 0.2}, {"outerConeAngle", 0.5}}}},
+            {{"type", "directional"}, {"intensity", 3}}}}}}};
     auto light = [](int i) { return json{{"KHR_lights_punctual", {{"light", i}}}}; };
     g.node({{"name", "quad"}, {"mesh", g.mesh("q", {g.primitive(kQuad, kQuadIdx, kQuadUv)})}});
     g.node({{"name", "lamp"}, {"translation", {1, 2, 3}}, {"extensions", light(0)}});
-    g.node({{"name", "lamp"}, {"translation", {0, 3, 0}}, {"rotation", {-std::sqrt(0.5), 0, 0, std::sqrt(0.5)}},
+    g.node({{"name", "lamp"},
+            {"translation", {0, 3, 0}},
+            {"rotation", {-std::sqrt(0.5), 0, 0, std::sqrt(0.5)}},
             {"extensions", light(1)}});  // -90 degrees about x: -z -> -y (pointing down in glTF)
     g.node({{"name", "sun"}, {"extensions", light(2)}});
     const fs::path out = dir / "scene.json";
@@ -557,9 +571,8 @@ TEST(Import, CommandLineImportThenPrecomputeRuns) {
     g.root["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.9}, {"znear", 0.1}, {"aspectRatio", 1.0}}}}};
     g.node({{"name", "eye"}, {"camera", 0}, {"translation", {0, 1, 3}}});
     g.write(dir / "room.gltf");
-    const auto r = test::run_slf(fmt::format("scene import {} -o {} --texel-density 8 --json", (dir / "room.gltf").string(),
-                                             (dir / "room.json").string()),
-                                 dir);
+    const auto r = test::run_slf(
+        fmt::format("scene import {} -o {} --texel-density 8 --json", (dir / "room.gltf").string(), (dir / "room.json").string()), dir);
     ASSERT_EQ(r.status, 0) << r.err;
     const json summary = json::parse(r.out);
     ASSERT_EQ(summary["objects"].size(), 3u);
@@ -567,9 +580,8 @@ TEST(Import, CommandLineImportThenPrecomputeRuns) {
     EXPECT_EQ(summary["objects"][1]["uv_source"], "generated");
     EXPECT_EQ(summary["objects"][2]["slf"], false);
     EXPECT_EQ(summary["cameras"], 1);
-    const auto p = test::run_slf(fmt::format("precompute {} --spp 1 --threads 2 -o {}", (dir / "room.json").string(),
-                                             (dir / "room.slfscene").string()),
-                                 dir);
+    const auto p = test::run_slf(
+        fmt::format("precompute {} --spp 1 --threads 2 -o {}", (dir / "room.json").string(), (dir / "room.slfscene").string()), dir);
     ASSERT_EQ(p.status, 0) << p.err;
     EXPECT_TRUE(fs::exists(dir / "room.slfscene" / "scene.json"));
     // The text summary names each object's lightmap source.
@@ -652,7 +664,8 @@ TEST(ImportErrors, OutOfRangeIndices) {
     const fs::path dir = test::scratch_dir();
     Gltf accessor = one_quad();
     accessor.root["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = 17;
-    expect_refused(accessor.write(dir / "accessor.gltf"), {"accessor.gltf", "node 'chair'", "mesh 'seat'", "POSITION", "accessor index", "17"});
+    expect_refused(accessor.write(dir / "accessor.gltf"),
+                   {"accessor.gltf", "node 'chair'", "mesh 'seat'", "POSITION", "accessor index", "17"});
     Gltf view = one_quad();
     view.root["accessors"][0]["bufferView"] = 9;
     expect_refused(view.write(dir / "view.gltf"), {"view.gltf", "mesh 'seat'", "bufferView index", "9"});

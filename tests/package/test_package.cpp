@@ -81,19 +81,20 @@ TEST(Objects, BadInputNamesTheEntry) {
     EXPECT_NE(e.find("unique object name"), std::string::npos) << e;
     EXPECT_NE(error_of([] { parse_scene(R"({"objects": [{"builtin": "sphere", "slf": 1}]})", "s.json", "."); }).find("/objects/0/slf"),
               std::string::npos);
-    EXPECT_NE(error_of([] { parse_scene(R"({"objects": [{"builtin": "sphere", "slf": false}]})", "s.json", "."); })
-                  .find("at least one object"),
-              std::string::npos);
-    EXPECT_NE(error_of([] { parse_scene(R"({"objects": [{"builtin": "sphere", "atlas_size": 1}]})", "s.json", "."); })
-                  .find("/objects/0/atlas_size"),
+    EXPECT_NE(
+        error_of([] { parse_scene(R"({"objects": [{"builtin": "sphere", "slf": false}]})", "s.json", "."); }).find("at least one object"),
+        std::string::npos);
+    EXPECT_NE(error_of([] {
+                  parse_scene(R"({"objects": [{"builtin": "sphere", "atlas_size": 1}]})", "s.json", ".");
+              }).find("/objects/0/atlas_size"),
               std::string::npos);
 }
 
 TEST(Objects, AtlasSideFollowsTheTexelDensity) {
     const Mesh quad = make_quad_mesh(Vec3f::Zero(), Vec3f(3, 0, 0), Vec3f(0, 3, 0));
-    EXPECT_EQ(atlas_side_for(quad, 16), 64);  // 48 texels: the nearest power of two in log scale
-    EXPECT_EQ(atlas_side_for(quad, 10), 32);  // 30 texels
-    EXPECT_EQ(atlas_side_for(quad, 1), 16);          // the minimum
+    EXPECT_EQ(atlas_side_for(quad, 16), 64);              // 48 texels: the nearest power of two in log scale
+    EXPECT_EQ(atlas_side_for(quad, 10), 32);              // 30 texels
+    EXPECT_EQ(atlas_side_for(quad, 1), 16);               // the minimum
     EXPECT_EQ(atlas_side_for(quad, 1e4f, 16, 512), 512);  // the maximum
 }
 
@@ -273,15 +274,17 @@ TEST(PrecomputeCli, DrawsTheEnvironmentMapBehindTheScene) {
     auto r = test::run_slf("precompute " + write_scene(dir, text).string() + " --spp 1 -o " + pkg, dir);
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_TRUE(fs::exists(dir / "sky.slfscene" / "environment.exr"));
-    r = test::run_slf("render " + pkg + " --camera level --size 64x48 --msaa 1 -o " + (dir / "s.png").string() + " --hdr " +
-                          (dir / "s.exr").string(),
-                      dir);
+    r = test::run_slf(
+        "render " + pkg + " --camera level --size 64x48 --msaa 1 -o " + (dir / "s.png").string() + " --hdr " + (dir / "s.exr").string(),
+        dir);
     if (r.status != 0 && r.err.find("EGL") != std::string::npos) SLF_SKIP_WITHOUT_GL(r.err);
     ASSERT_EQ(r.status, 0) << r.err;
     const RgbaImage img = read_rgba_exr(dir / "s.exr");
-    auto px = [&](int x, int y) { return Vec3f(img.rgba[(static_cast<size_t>(y) * img.width + x) * 4], img.rgba[(static_cast<size_t>(y) * img.width + x) * 4 + 1],
-                                               img.rgba[(static_cast<size_t>(y) * img.width + x) * 4 + 2]); };
-    EXPECT_NEAR(px(3, 2).z(), 2.0f, 0.02f);   // top left: sky, blue x scale 2
+    auto px = [&](int x, int y) {
+        return Vec3f(img.rgba[(static_cast<size_t>(y) * img.width + x) * 4], img.rgba[(static_cast<size_t>(y) * img.width + x) * 4 + 1],
+                     img.rgba[(static_cast<size_t>(y) * img.width + x) * 4 + 2]);
+    };
+    EXPECT_NEAR(px(3, 2).z(), 2.0f, 0.02f);  // top left: sky, blue x scale 2
     EXPECT_NEAR(px(3, 2).x(), 0.4f, 0.01f);
     EXPECT_NEAR(px(60, 45).x(), 2.0f, 0.02f);  // bottom right: ground, orange x 2
     EXPECT_NEAR(px(60, 45).z(), 0.2f, 0.01f);
@@ -327,7 +330,8 @@ TEST(PrecomputeCli, EnvironmentMapHasBlendersOrientationAndTurnsAboutZ) {
         r = test::run_slf("precompute " + scene.string() + " --spp 1 -o " + pkg, dir);
         ASSERT_EQ(r.status, 0) << r.err;
         const fs::path drawn = dir / fmt::format("drawn{}.exr", rotate);
-        r = test::run_slf("render " + pkg + " --camera east --size 16x16 --msaa 1 -o " + (dir / "d.png").string() + " --hdr " + drawn.string(), dir);
+        r = test::run_slf(
+            "render " + pkg + " --camera east --size 16x16 --msaa 1 -o " + (dir / "d.png").string() + " --hdr " + drawn.string(), dir);
         if (r.status != 0 && r.err.find("EGL") != std::string::npos) SLF_SKIP_WITHOUT_GL(r.err);
         ASSERT_EQ(r.status, 0) << r.err;
         const RgbaImage g = read_rgba_exr(drawn);

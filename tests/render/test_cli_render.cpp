@@ -73,7 +73,8 @@ TEST(RenderCli, WritesPngAndExrForEveryViewOfATurntable) {
 TEST(RenderCli, GpuAndCpuRenderersAgree) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
-    const std::string common = "render " + d.slfc.string() + " --mesh " + d.obj.string() + " --size 96x96 --msaa 1 --camera orbit:20,10,3 ";
+    const std::string common = "render " + d.slfc.string() + " --mesh " + d.obj.string() +
+                               " --size 96x96 --msaa 1 --camera orbit:20,10,3 ";
     for (const std::string shading : {"texel", "fragment"}) {
         const std::string opts = common + "--shading " + shading + " ";
         ASSERT_EQ(test::run_slf(opts + "-o " + (dir / "g.png").string() + " --hdr " + (dir / "g.exr").string(), dir).status, 0);
@@ -95,7 +96,8 @@ TEST(RenderCli, ClearErrors) {
         std::ofstream f(dir / "nouv.obj");
         f << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
     }
-    auto r = test::run_slf("render " + d.slfc.string() + " --mesh " + (dir / "nouv.obj").string() + " -o " + (dir / "x.png").string(), dir);
+    auto r = test::run_slf("render " + d.slfc.string() + " --mesh " + (dir / "nouv.obj").string() + " -o " + (dir / "x.png").string(),
+                           dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("uv"), std::string::npos) << r.err;
     // An atlas that does not fit the mesh: uvs outside [0, 1].
@@ -106,13 +108,16 @@ TEST(RenderCli, ClearErrors) {
     r = test::run_slf("render " + d.slfc.string() + " --mesh " + (dir / "big.obj").string() + " -o " + (dir / "x.png").string(), dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("s.slfc"), std::string::npos) << r.err;
-    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --tonemap filmic -o " + (dir / "x.png").string(), dir);
+    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --tonemap filmic -o " + (dir / "x.png").string(),
+                      dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("--tonemap"), std::string::npos) << r.err;
-    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --shading vertex -o " + (dir / "x.png").string(), dir);
+    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --shading vertex -o " + (dir / "x.png").string(),
+                      dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_NE(r.err.find("--shading"), std::string::npos) << r.err;
-    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:1,2 -o " + (dir / "x.png").string(), dir);
+    r = test::run_slf("render " + d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:1,2 -o " + (dir / "x.png").string(),
+                      dir);
     EXPECT_EQ(r.status, 2);
     EXPECT_FALSE(std::filesystem::exists(dir / "x.png"));
 }
@@ -122,9 +127,9 @@ TEST(ViewerSmoke, ScreenshotUnderXvfbEqualsHeadlessRender) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
     const std::string view = " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 --tonemap aces --exposure 0.5 ";
-    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
-                            d.slfc.string() + view + "--size 200x150 --frames 3 --screenshot " + (dir / "view.png").string() +
-                            " >" + (dir / "out.txt").string() + " 2>&1";
+    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + d.slfc.string() + view +
+                            "--size 200x150 --frames 3 --screenshot " + (dir / "view.png").string() + " >" + (dir / "out.txt").string() +
+                            " 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "out.txt");
     ASSERT_EQ(test::run_slf("render " + d.slfc.string() + view + "--size 200x150 -o " + (dir / "render.png").string(), dir).status, 0);
     int w1 = 0, h1 = 0, w2 = 0, h2 = 0;
@@ -160,10 +165,9 @@ TEST(ViewerSmoke, MsaaIsOffByDefaultOnLlvmpipe) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
     auto shot = [&](const std::string& msaa, const std::string& name) {
-        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
-                                d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 " + msaa +
-                                " --size 160x120 --frames 3 --screenshot " + (dir / name).string() + " >" +
-                                (dir / (name + ".txt")).string() + " 2>&1";
+        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + d.slfc.string() + " --mesh " + d.obj.string() +
+                                " --camera orbit:35,20,3 " + msaa + " --size 160x120 --frames 3 --screenshot " + (dir / name).string() +
+                                " >" + (dir / (name + ".txt")).string() + " 2>&1";
         EXPECT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / (name + ".txt"));
         int w = 0, h = 0;
         return test::load_png(dir / name, w, h);
@@ -189,10 +193,9 @@ TEST(ViewerSmoke, ScreenshotIncludesTheUiWhenAsked) {
     const Data& d = data();
     const auto dir = test::scratch_dir();
     auto shot = [&](const std::string& extra, const std::string& name) {
-        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
-                                d.slfc.string() + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 " + extra +
-                                " --size 320x240 --frames 3 --screenshot " + (dir / name).string() + " >" +
-                                (dir / (name + ".txt")).string() + " 2>&1";
+        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + d.slfc.string() + " --mesh " + d.obj.string() +
+                                " --camera orbit:35,20,3 --msaa 1 " + extra + " --size 320x240 --frames 3 --screenshot " +
+                                (dir / name).string() + " >" + (dir / (name + ".txt")).string() + " 2>&1";
         EXPECT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / (name + ".txt"));
         int w = 0, h = 0;
         auto px = test::load_png(dir / name, w, h);
@@ -200,7 +203,8 @@ TEST(ViewerSmoke, ScreenshotIncludesTheUiWhenAsked) {
         EXPECT_EQ(h, 240);
         return px;
     };
-    const auto plain = shot("", "plain.png"), ui = shot("--screenshot-ui", "ui.png"), hidden = shot("--screenshot-ui --no-ui", "hidden.png");
+    const auto plain = shot("", "plain.png"), ui = shot("--screenshot-ui", "ui.png"),
+               hidden = shot("--screenshot-ui --no-ui", "hidden.png");
     ASSERT_EQ(plain.size(), ui.size());
     std::size_t differ = 0;
     for (std::size_t i = 0; i < plain.size(); ++i) differ += plain[i] != ui[i];
@@ -227,13 +231,12 @@ TEST(ViewerSmoke, DefaultCameraFramesTheObject) {
             float x = 0, y = 0, z = 0;
             if (line.rfind("v ", 0) == 0 && std::sscanf(line.c_str(), "v %f %f %f", &x, &y, &z) == 3)
                 out << "v " << 10 * x + 20 << " " << 10 * y << " " << 10 * z << "\n";
-            else
-                out << line << "\n";
+            else out << line << "\n";
         }
     }
-    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
-                            d.slfc.string() + " --mesh " + (dir / "big.obj").string() + " --no-ui --size 160x120 --frames 3 --screenshot " +
-                            (dir / "v.png").string() + " >" + (dir / "v.txt").string() + " 2>&1";
+    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + d.slfc.string() + " --mesh " + (dir / "big.obj").string() +
+                            " --no-ui --size 160x120 --frames 3 --screenshot " + (dir / "v.png").string() + " >" +
+                            (dir / "v.txt").string() + " 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << "see " << (dir / "v.txt");
     int w = 0, h = 0;
     const auto px = test::load_png(dir / "v.png", w, h);
@@ -268,13 +271,13 @@ TEST(ViewerSmoke, CompareShowsTheSecondSlfcOfTheSameObject) {
     // B: the same SLF compressed coarser (1 cluster, no components): another picture of the object.
     ASSERT_EQ(test::run_slf("compress " + (d.dir / "s.exr").string() + " -o " + (dir / "b.slfc").string() +
                                 " --clusters 1 --components 0 --no-checkpoint",
-                            dir).status,
+                            dir)
+                  .status,
               0);
     auto shot = [&](const std::string& input, const std::string& extra, const std::string& name) {
-        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " +
-                                input + " --mesh " + d.obj.string() + " --camera orbit:35,20,3 --msaa 1 --no-ui " + extra +
-                                " --size 160x120 --frames 3 --screenshot " + (dir / name).string() + " >" +
-                                (dir / (name + ".txt")).string() + " 2>&1";
+        const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + input + " --mesh " + d.obj.string() +
+                                " --camera orbit:35,20,3 --msaa 1 --no-ui " + extra + " --size 160x120 --frames 3 --screenshot " +
+                                (dir / name).string() + " >" + (dir / (name + ".txt")).string() + " 2>&1";
         const int rc = std::system(cmd.c_str());
         int w = 0, h = 0;
         return std::pair{rc, test::load_png(dir / name, w, h)};
@@ -295,7 +298,8 @@ TEST(ViewerSmoke, CompareShowsTheSecondSlfcOfTheSameObject) {
     ASSERT_EQ(test::run_slf("synth --size 8 --directions parabolic:2 -o " + (dir / "o.exr").string(), dir).status, 0);
     ASSERT_EQ(test::run_slf("compress " + (dir / "o.exr").string() + " -o " + (dir / "o.slfc").string() +
                                 " --clusters 1 --components 0 --no-checkpoint",
-                            dir).status,
+                            dir)
+                  .status,
               0);
     const auto [rc_bad, bad] = shot(d.slfc.string(), "--compare " + (dir / "o.slfc").string(), "bad.png");
     EXPECT_EQ(WEXITSTATUS(rc_bad), 2);

@@ -133,39 +133,39 @@ void expect_culling_keeps_the_image(const Mesh& mesh, const std::vector<Camera>&
     // allow), with 2 levels per dispatch, and the rasterised pass.
     const int all_levels = culled.compute_levels_per_dispatch();
     for (int variant : {0, 1, 2})
-    for (int msaa : {1, 4}) {
-        const TexelPassKind kind = variant == 2 ? TexelPassKind::Raster : TexelPassKind::Compute;
-        culled.settings().texel_pass = kind;
-        culled.set_compute_levels_per_dispatch(variant == 1 ? 2 : all_levels);
-        OffscreenRenderer r(kImage, kImage, msaa);
-        for (SpatialFilter filter : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear})
-            for (std::size_t i = 0; i < cameras.size(); ++i) {
-                if (msaa == 4 && filter != SpatialFilter::Bilinear) continue;
-                full.settings().filter = culled.settings().filter = filter;
-                r.render(gpu, full, cameras[i]);
-                const RgbaImage a = r.read_hdr();
-                culled.fill_radiance_atlas(kPoison);
-                r.render(gpu, culled, cameras[i]);
-                const RgbaImage b = r.read_hdr();
-                const SlfMaterial::TexelPassStats& st = culled.last_texel_pass();
-                const std::string what = name + " " + to_string(kind) + (variant == 1 ? " (2 levels per dispatch)" : "") +
-                                         " view " + std::to_string(i) + " " + to_string(filter) + " msaa " + std::to_string(msaa);
-                if (kind == TexelPassKind::Compute && st.tiles_shaded > 0) {
-                    const int per = culled.compute_levels_per_dispatch();
-                    EXPECT_GE(st.dispatches, 1u) << what;
-                    EXPECT_LE(st.dispatches, static_cast<std::size_t>((culled.levels() + per - 1) / per)) << what;
+        for (int msaa : {1, 4}) {
+            const TexelPassKind kind = variant == 2 ? TexelPassKind::Raster : TexelPassKind::Compute;
+            culled.settings().texel_pass = kind;
+            culled.set_compute_levels_per_dispatch(variant == 1 ? 2 : all_levels);
+            OffscreenRenderer r(kImage, kImage, msaa);
+            for (SpatialFilter filter : {SpatialFilter::Nearest, SpatialFilter::Bilinear, SpatialFilter::Trilinear})
+                for (std::size_t i = 0; i < cameras.size(); ++i) {
+                    if (msaa == 4 && filter != SpatialFilter::Bilinear) continue;
+                    full.settings().filter = culled.settings().filter = filter;
+                    r.render(gpu, full, cameras[i]);
+                    const RgbaImage a = r.read_hdr();
+                    culled.fill_radiance_atlas(kPoison);
+                    r.render(gpu, culled, cameras[i]);
+                    const RgbaImage b = r.read_hdr();
+                    const SlfMaterial::TexelPassStats& st = culled.last_texel_pass();
+                    const std::string what = name + " " + to_string(kind) + (variant == 1 ? " (2 levels per dispatch)" : "") + " view " +
+                                             std::to_string(i) + " " + to_string(filter) + " msaa " + std::to_string(msaa);
+                    if (kind == TexelPassKind::Compute && st.tiles_shaded > 0) {
+                        const int per = culled.compute_levels_per_dispatch();
+                        EXPECT_GE(st.dispatches, 1u) << what;
+                        EXPECT_LE(st.dispatches, static_cast<std::size_t>((culled.levels() + per - 1) / per)) << what;
+                    }
+                    EXPECT_EQ(differing_pixels(a, b), 0u) << what << ": " << st.tiles_shaded << " of " << st.tiles_total << " tiles";
+                    EXPECT_LE(st.tiles_shaded, st.tiles_total) << what;
+                    EXPECT_EQ(full.last_texel_pass().texels_shaded, full.last_texel_pass().texels_total) << what;
+                    culled_tiles += st.tiles_total - st.tiles_shaded;
+                    if (::testing::Test::HasFailure()) {
+                        write_rgba_exr(name + "_culled_actual.exr", b, ExrPixelType::Float);
+                        write_rgba_exr(name + "_unculled_actual.exr", a, ExrPixelType::Float);
+                        return;
+                    }
                 }
-                EXPECT_EQ(differing_pixels(a, b), 0u) << what << ": " << st.tiles_shaded << " of " << st.tiles_total << " tiles";
-                EXPECT_LE(st.tiles_shaded, st.tiles_total) << what;
-                EXPECT_EQ(full.last_texel_pass().texels_shaded, full.last_texel_pass().texels_total) << what;
-                culled_tiles += st.tiles_total - st.tiles_shaded;
-                if (::testing::Test::HasFailure()) {
-                    write_rgba_exr(name + "_culled_actual.exr", b, ExrPixelType::Float);
-                    write_rgba_exr(name + "_unculled_actual.exr", a, ExrPixelType::Float);
-                    return;
-                }
-            }
-    }
+        }
 }
 
 std::vector<Camera> views_around(float min_distance) {

@@ -76,7 +76,8 @@ TEST_F(Gl, EveryEmbeddedShaderCompiles) {
     for (const std::string& n : names) {
         if (n.ends_with(".glsl")) continue;
         const GLenum type = n.ends_with(".vert") ? GL_VERTEX_SHADER : n.ends_with(".frag") ? GL_FRAGMENT_SHADER : GL_COMPUTE_SHADER;
-        const std::string src = gl::assemble_shader(n, {"SLF_K 4", "SLF_LAYERS 1", "SLF_FILTER 1", "SLF_VIEW 0", "SLF_TILE 8", "SLF_TARGETS 4", "SLF_CHAIN 1"});
+        const std::string src = gl::assemble_shader(
+            n, {"SLF_K 4", "SLF_LAYERS 1", "SLF_FILTER 1", "SLF_VIEW 0", "SLF_TILE 8", "SLF_TARGETS 4", "SLF_CHAIN 1"});
         GLuint s = glCreateShader(type);
         const char* p = src.c_str();
         glShaderSource(s, 1, &p, nullptr);

@@ -64,7 +64,9 @@ struct Stats {
 // are covered too (away from silhouettes).
 Stats compare(const RgbaImage& a, const RgbaImage& b, float floor_value = 0.02f) {
     std::vector<double> e;
-    auto covered = [&](const RgbaImage& im, int x, int y) { return im.rgba[(static_cast<std::size_t>(y) * im.width + x) * 4 + 3] > 0.5f; };
+    auto covered = [&](const RgbaImage& im, int x, int y) {
+        return im.rgba[(static_cast<std::size_t>(y) * im.width + x) * 4 + 3] > 0.5f;
+    };
     for (int y = 1; y + 1 < a.height; ++y)
         for (int x = 1; x + 1 < a.width; ++x) {
             bool ok = true;
@@ -99,7 +101,8 @@ RgbaImage analytic_truth(const Fixture& f, const Camera& cam) {
         if (d.z() < 0.25f) return Vec3f(-1, -1, -1);
         const Vec3f a = f.obj.albedo(p->position);
         const float e = kEdgeTexels / kAtlas;
-        for (const Vec2f& o : {Vec2f(e, 0), Vec2f(-e, 0), Vec2f(0, e), Vec2f(0, -e), Vec2f(e, e), Vec2f(-e, -e), Vec2f(e, -e), Vec2f(-e, e)}) {
+        for (const Vec2f& o :
+             {Vec2f(e, 0), Vec2f(-e, 0), Vec2f(0, e), Vec2f(0, -e), Vec2f(e, e), Vec2f(-e, -e), Vec2f(e, -e), Vec2f(-e, e)}) {
             const auto q = f.obj.surface_at(sp.uv + o);
             if (q && (f.obj.albedo(q->position) - a).norm() > kCheckerJump) return Vec3f(-1, -1, -1);
         }
@@ -235,38 +238,39 @@ TEST_F(Render, NoSeamsAcrossClusterAndChartBorders) {
     });
     const RgbaImage truth = analytic_truth(f, cam);
     for (ShadingSpace shading : {ShadingSpace::Texel, ShadingSpace::Fragment})
-    for (SpatialFilter filter : {SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
-        material.settings().filter = filter;
-        material.settings().shading = shading;
-        const std::string what = to_string(shading) + "_" + to_string(filter);
-        r.render(gpu_mesh, material, cam);
-        const RgbaImage img = r.read_hdr();
-        double across = 0, inside = 0;
-        std::size_t n_across = 0, n_inside = 0;
-        auto error = [&](std::size_t i) {
-            const double ref = luminance({truth.rgba[i * 4], truth.rgba[i * 4 + 1], truth.rgba[i * 4 + 2]}) + 0.02;
-            double d = 0;
-            for (int c = 0; c < 3; ++c) d += std::abs(img.rgba[i * 4 + c] - truth.rgba[i * 4 + c]);
-            return d / 3.0 / ref;
-        };
-        for (int y = 0; y < kImage; ++y)
-            for (int x = 0; x + 1 < kImage; ++x) {
-                const std::size_t a = static_cast<std::size_t>(y) * kImage + x, b = a + 1;
-                if (uv_image.rgba[a * 4 + 3] < 0.5f || uv_image.rgba[b * 4 + 3] < 0.5f) continue;
-                if (truth.rgba[a * 4 + 3] < 0.5f || truth.rgba[b * 4 + 3] < 0.5f) continue;
-                const bool border = uv_image.rgba[a * 4] != uv_image.rgba[b * 4] || uv_image.rgba[a * 4 + 1] != uv_image.rgba[b * 4 + 1];
-                const double e = 0.5 * (error(a) + error(b));
-                (border ? across : inside) += e;
-                ++(border ? n_across : n_inside);
-            }
-        ASSERT_GT(n_across, 20u);
-        ASSERT_GT(n_inside, 1000u);
-        // Seams would show as extra error where the chart or cluster changes.
-        const double ratio = (across / static_cast<double>(n_across)) / (inside / static_cast<double>(n_inside));
-        EXPECT_LT(ratio, kSeamRatio) << what << ": " << n_across << " border pairs";
-        RecordProperty("seam_ratio_" + what, std::to_string(ratio));
-        save_on_failure(img, "seams_" + what);
-    }
+        for (SpatialFilter filter : {SpatialFilter::Bilinear, SpatialFilter::Trilinear}) {
+            material.settings().filter = filter;
+            material.settings().shading = shading;
+            const std::string what = to_string(shading) + "_" + to_string(filter);
+            r.render(gpu_mesh, material, cam);
+            const RgbaImage img = r.read_hdr();
+            double across = 0, inside = 0;
+            std::size_t n_across = 0, n_inside = 0;
+            auto error = [&](std::size_t i) {
+                const double ref = luminance({truth.rgba[i * 4], truth.rgba[i * 4 + 1], truth.rgba[i * 4 + 2]}) + 0.02;
+                double d = 0;
+                for (int c = 0; c < 3; ++c) d += std::abs(img.rgba[i * 4 + c] - truth.rgba[i * 4 + c]);
+                return d / 3.0 / ref;
+            };
+            for (int y = 0; y < kImage; ++y)
+                for (int x = 0; x + 1 < kImage; ++x) {
+                    const std::size_t a = static_cast<std::size_t>(y) * kImage + x, b = a + 1;
+                    if (uv_image.rgba[a * 4 + 3] < 0.5f || uv_image.rgba[b * 4 + 3] < 0.5f) continue;
+                    if (truth.rgba[a * 4 + 3] < 0.5f || truth.rgba[b * 4 + 3] < 0.5f) continue;
+                    const bool border = uv_image.rgba[a * 4] != uv_image.rgba[b * 4] ||
+                                        uv_image.rgba[a * 4 + 1] != uv_image.rgba[b * 4 + 1];
+                    const double e = 0.5 * (error(a) + error(b));
+                    (border ? across : inside) += e;
+                    ++(border ? n_across : n_inside);
+                }
+            ASSERT_GT(n_across, 20u);
+            ASSERT_GT(n_inside, 1000u);
+            // Seams would show as extra error where the chart or cluster changes.
+            const double ratio = (across / static_cast<double>(n_across)) / (inside / static_cast<double>(n_inside));
+            EXPECT_LT(ratio, kSeamRatio) << what << ": " << n_across << " border pairs";
+            RecordProperty("seam_ratio_" + what, std::to_string(ratio));
+            save_on_failure(img, "seams_" + what);
+        }
 }
 
 TEST_F(Render, DebugViewsAndMsaaRender) {
@@ -279,7 +283,8 @@ TEST_F(Render, DebugViewsAndMsaaRender) {
         r.render(gpu_mesh, material, Camera::orbit(10, 10, 3.5f));
         const RgbaImage img = r.read_hdr();
         std::size_t lit = 0;
-        for (std::size_t i = 0; i < img.rgba.size() / 4; ++i) lit += img.rgba[i * 4 + 3] > 0.5f && img.rgba[i * 4] + img.rgba[i * 4 + 1] + img.rgba[i * 4 + 2] > 0.05f;
+        for (std::size_t i = 0; i < img.rgba.size() / 4; ++i)
+            lit += img.rgba[i * 4 + 3] > 0.5f && img.rgba[i * 4] + img.rgba[i * 4 + 1] + img.rgba[i * 4 + 2] > 0.05f;
         EXPECT_GT(lit, 1000u) << to_string(v);
     }
     const Image8 png = r.tone_mapped({});

@@ -3,15 +3,14 @@
 // camera (GLX under Xvfb vs headless EGL), and bad input.
 #include "png_util.h"
 #include "test_util.h"
-#include "xvfb_run.h"
 #include "viewer_test_util.h"
+#include "xvfb_run.h"
 
 #include "../../apps/viewer/fly_camera.h"
 #include "../../apps/viewer/pick.h"
 
 #include "slf/core/error.h"
 #include "slf/render/gl_context.h"
-
 
 #include <cstdlib>
 #include <optional>
@@ -174,8 +173,7 @@ struct ViewRun {
 
 ViewRun run_view(const std::string& args, const std::filesystem::path& dir) {
     const auto out = dir / "view_out.txt";
-    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + args +
-                            " >" + out.string() + " 2>&1";
+    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + args + " >" + out.string() + " 2>&1";
     const int raw = std::system(cmd.c_str());
     ViewRun r;
     r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : 128;
@@ -243,7 +241,8 @@ TEST(ViewPackage, FittedStartViewShowsTheRoom) {
     SLF_SKIP_WITHOUT_GL(no_gl_reason());
     const auto& pkg = small_package();
     const auto dir = test::scratch_dir();
-    const ViewRun v = run_view(pkg.string() + " --size 160x90 --msaa 1 --no-ui --frames 2 --screenshot " + (dir / "fit.png").string(), dir);
+    const ViewRun v = run_view(pkg.string() + " --size 160x90 --msaa 1 --no-ui --frames 2 --screenshot " + (dir / "fit.png").string(),
+                               dir);
     SLF_SKIP_WITHOUT_GL(no_window_reason(v));
     ASSERT_EQ(v.status, 0) << v.output;
     int w = 0, h = 0;

@@ -7,12 +7,11 @@
 // ViewerSmoke) -- or, for a corrupt replacement, still the old one, with one warning line.
 #include "png_util.h"
 #include "test_util.h"
-#include "xvfb_run.h"
 #include "viewer_test_util.h"
+#include "xvfb_run.h"
 
 #include "slf/core/error.h"
 #include "slf/render/gl_context.h"
-
 
 #include <cstdlib>
 #include <optional>
@@ -63,8 +62,8 @@ std::string slurp(const fs::path& p) {
 }
 
 ViewRun run_view(const std::string& args, const fs::path& dir) {
-    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + args +
-                            " >" + (dir / "view_out.txt").string() + " 2>" + (dir / "view_err.txt").string();
+    const std::string cmd = test::xvfb_run() + SLF_BINARY + " --quiet view " + args + " >" + (dir / "view_out.txt").string() + " 2>" +
+                            (dir / "view_err.txt").string();
     const int raw = std::system(cmd.c_str());
     return {WIFEXITED(raw) ? WEXITSTATUS(raw) : 128, slurp(dir / "view_out.txt"), slurp(dir / "view_err.txt")};
 }
@@ -87,9 +86,11 @@ struct Files {
         a = dir / "a.slfc", b = dir / "b.slfc", corrupt = dir / "corrupt.slfc", obj = dir / "s.obj";
         auto r = test::run_slf("synth --size 64 -o " + (dir / "s.exr").string() + " --mesh-out " + obj.string(), dir);
         EXPECT_EQ(r.status, 0) << r.err;
-        r = test::run_slf("compress " + (dir / "s.exr").string() + " -o " + a.string() + " --clusters 16 --components 4 --no-checkpoint", dir);
+        r = test::run_slf("compress " + (dir / "s.exr").string() + " -o " + a.string() + " --clusters 16 --components 4 --no-checkpoint",
+                          dir);
         EXPECT_EQ(r.status, 0) << r.err;
-        r = test::run_slf("compress " + (dir / "s.exr").string() + " -o " + b.string() + " --clusters 1 --components 0 --no-checkpoint", dir);
+        r = test::run_slf("compress " + (dir / "s.exr").string() + " -o " + b.string() + " --clusters 1 --components 0 --no-checkpoint",
+                          dir);
         EXPECT_EQ(r.status, 0) << r.err;
         const std::string bytes = slurp(b);
         std::ofstream(corrupt, std::ios::binary) << bytes.substr(0, bytes.size() / 2);
@@ -109,7 +110,8 @@ const std::string kView = " --camera orbit:35,20,3 --msaa 1 --tonemap aces --siz
 
 // `slf render` of `slfc` with the viewer's camera and settings.
 std::vector<unsigned char> render(const fs::path& slfc, const fs::path& dir, const std::string& name) {
-    const auto r = test::run_slf("render " + slfc.string() + " --mesh " + files().obj.string() + kView + "-o " + (dir / name).string(), dir);
+    const auto r = test::run_slf("render " + slfc.string() + " --mesh " + files().obj.string() + kView + "-o " + (dir / name).string(),
+                                 dir);
     EXPECT_EQ(r.status, 0) << r.err;
     int w = 0, h = 0;
     return test::load_png(dir / name, w, h);
@@ -119,9 +121,8 @@ std::vector<unsigned char> render(const fs::path& slfc, const fs::path& dir, con
 // its last frame's screenshot.
 std::pair<ViewRun, std::vector<unsigned char>> view_with_replacements(const fs::path& dir, const std::string& replacements, int frames) {
     fs::copy_file(files().a, dir / "shown.slfc", fs::copy_options::overwrite_existing);
-    const ViewRun v = run_view((dir / "shown.slfc").string() + " --mesh " + files().obj.string() + kView +
-                                   "--no-ui --watch-interval 0 " + replacements + " --frames " + std::to_string(frames) +
-                                   " --screenshot " + (dir / "view.png").string(),
+    const ViewRun v = run_view((dir / "shown.slfc").string() + " --mesh " + files().obj.string() + kView + "--no-ui --watch-interval 0 " +
+                                   replacements + " --frames " + std::to_string(frames) + " --screenshot " + (dir / "view.png").string(),
                                dir);
     int w = 0, h = 0;
     return {v, test::load_png(dir / "view.png", w, h)};

@@ -14,13 +14,11 @@ namespace {
 
 using test::error_of;
 
-constexpr float kFrameTolerance = 1e-4f;     // orthonormality of texel frames
-constexpr float kSeamTolerance = 1e-3f;      // positions / normals where the cushion halves meet
-constexpr float kTangentAlignment = 0.9f;    // cos between the frame tangent and the atlas +u step
+constexpr float kFrameTolerance = 1e-4f;   // orthonormality of texel frames
+constexpr float kSeamTolerance = 1e-3f;    // positions / normals where the cushion halves meet
+constexpr float kTangentAlignment = 0.9f;  // cos between the frame tangent and the atlas +u step
 
-void write_text(const std::filesystem::path& p, const std::string& text) {
-    std::ofstream(p) << text;
-}
+void write_text(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 TEST(Cushion, AtlasIsCleanWithOrthonormalFramesAndTangentsAlongU) {
     Mesh mesh = make_cushion_mesh();
@@ -134,7 +132,7 @@ TEST(SceneFile, LoadsObjectSurfacesLightsEnvironmentAndCameras) {
     EXPECT_NEAR(s.object.mesh.positions[2].x(), 2, 1e-6f);
     ASSERT_EQ(s.object.mesh.tangents.size(), 4u);
     EXPECT_GT(s.object.mesh.tangents[0].x(), 0.99f);  // +u runs along +x
-    EXPECT_EQ(s.surfaces.size(), 6u);                  // five box faces + the panel
+    EXPECT_EQ(s.surfaces.size(), 6u);                 // five box faces + the panel
     EXPECT_EQ(s.surfaces[0].name, "room-x");
     EXPECT_FLOAT_EQ(s.surfaces[0].material.diffuse.x(), 0.6f);
     EXPECT_FLOAT_EQ(s.surfaces[3].material.mirror, 0.5f);
@@ -208,7 +206,9 @@ TEST(SceneFile, BadInputGivesClearErrors) {
     EXPECT_NE(e.find("/object/mesh"), std::string::npos) << e;
     EXPECT_NE(e.find("gone.obj"), std::string::npos) << e;
 
-    write_text(dir / "badmirror.json", R"({"object": {"mesh": "quad.obj"}, "surfaces": [{"quad": {"corner": [0,0,0], "edge_u": [1,0,0], "edge_v": [0,1,0]}, "material": {"mirror": 2}}]})");
+    write_text(
+        dir / "badmirror.json",
+        R"({"object": {"mesh": "quad.obj"}, "surfaces": [{"quad": {"corner": [0,0,0], "edge_u": [1,0,0], "edge_v": [0,1,0]}, "material": {"mirror": 2}}]})");
     e = error_of([&] { load_scene(dir / "badmirror.json"); });
     EXPECT_NE(e.find("/surfaces/0/material/mirror"), std::string::npos) << e;
 

@@ -249,8 +249,7 @@ TEST(ExrIo, PlainImagesAndWrongStructureAreRefused) {
     write_parts(dir / "channels.exr", 3, 3, true, false);
     EXPECT_NE(error_of([&] { read_slf_exr(dir / "channels.exr"); }).find("found no channel B"), std::string::npos);
     write_parts(dir / "window.exr", 3, 3, false, true);
-    EXPECT_NE(error_of([&] { read_slf_exr(dir / "window.exr"); }).find("with the data window of the mask"),
-              std::string::npos);
+    EXPECT_NE(error_of([&] { read_slf_exr(dir / "window.exr"); }).find("with the data window of the mask"), std::string::npos);
 }
 
 TEST(ExrIo, RgbaImagesRoundTrip) {

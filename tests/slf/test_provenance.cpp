@@ -52,8 +52,8 @@ TEST(Provenance, FilesWithoutItReadAsUnknown) {
     // An older file: the attribute names renamed (same length), so OpenEXR keeps them as
     // attributes slfkit does not know.
     std::string bytes = slurp(dir / "p.exr");
-    for (const char* name : {"slf:kind", "slf:scene", "slf:sceneHash", "slf:meshHash", "slf:btf", "slf:uvScale",
-                             "slf:sourceDirectionSet", "slf:tool"}) {
+    for (const char* name :
+         {"slf:kind", "slf:scene", "slf:sceneHash", "slf:meshHash", "slf:btf", "slf:uvScale", "slf:sourceDirectionSet", "slf:tool"}) {
         const std::string key = std::string(name) + '\0';
         const std::size_t at = bytes.find(key);
         ASSERT_NE(at, std::string::npos) << name;

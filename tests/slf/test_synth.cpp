@@ -50,8 +50,7 @@ TEST(Synth, RadianceHasTheClosedFormInSimpleCases) {
                 }
                 Vec3f lambert = object.albedo(p->position).cwiseProduct(object.ambient());
                 for (const auto& l : object.lights())
-                    lambert += object.albedo(p->position) / kPi * std::max(0.0f, p->frame.n.dot(l.direction)) *
-                               l.irradiance.x();
+                    lambert += object.albedo(p->position) / kPi * std::max(0.0f, p->frame.n.dot(l.direction)) * l.irradiance.x();
                 EXPECT_GE(lo.x(), lambert.x() - 1e-5f);  // specular adds, never subtracts
             }
     EXPECT_FALSE(object.surface_at(Vec2f(0.001f, 0.001f)));  // gutter

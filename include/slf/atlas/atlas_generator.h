@@ -37,11 +37,11 @@
 namespace slf {
 
 struct AtlasOptions {
-    float texel_density = 64;                       // texels per metre (scene units are metres)
-    float max_cone_deg = 60;                        // chart normal-cone half-angle (segment.h)
-    int gutter = kGutterTexels;                     // empty texels between charts and to the border
-    int max_size = 8192;                            // largest atlas width or height (texels)
-    int min_size = 16;                              // smallest atlas width or height (texels)
+    float texel_density = 64;                         // texels per metre (scene units are metres)
+    float max_cone_deg = 60;                          // chart normal-cone half-angle (segment.h)
+    int gutter = kGutterTexels;                       // empty texels between charts and to the border
+    int max_size = 8192;                              // largest atlas width or height (texels)
+    int min_size = 16;                                // smallest atlas width or height (texels)
     double max_area_distortion = kMaxAreaDistortion;  // per-triangle area ratio bound (parameterize.h)
 };
 
@@ -50,11 +50,11 @@ struct GeneratedAtlas {
     // duplicated along chart seams; normals computed when the input had none), atlas uvs and
     // tangents from compute_vertex_tangents().
     Mesh mesh;
-    int width = 0, height = 0;                 // atlas size (texels) the uvs were packed for
-    std::size_t charts = 0;                    // including the cell of degenerate triangles, if any
-    std::vector<std::uint32_t> triangle_chart; // per triangle: its chart
-    double max_area_distortion = 1;            // max over triangles of max(r, 1 / r), r = uv / 3D area
-    double seconds = 0;                        // wall time of generate_atlas()
+    int width = 0, height = 0;                  // atlas size (texels) the uvs were packed for
+    std::size_t charts = 0;                     // including the cell of degenerate triangles, if any
+    std::vector<std::uint32_t> triangle_chart;  // per triangle: its chart
+    double max_area_distortion = 1;             // max over triangles of max(r, 1 / r), r = uv / 3D area
+    double seconds = 0;                         // wall time of generate_atlas()
 };
 
 // Builds the atlas (segmentation, parameterisation, packing). Throws slf::Error naming `where`

@@ -32,16 +32,16 @@
 namespace slf {
 
 struct PackOptions {
-    int gutter = kGutterTexels;   // empty texels between cells and to the border
-    int max_size = 8192;          // largest width or height (texels)
-    int min_size = 16;            // smallest width or height (texels)
-    double texel_density = 0;     // texels per metre, only quoted in error messages (0: not quoted)
+    int gutter = kGutterTexels;  // empty texels between cells and to the border
+    int max_size = 8192;         // largest width or height (texels)
+    int min_size = 16;           // smallest width or height (texels)
+    double texel_density = 0;    // texels per metre, only quoted in error messages (0: not quoted)
 };
 
 struct PackChart {
-    std::vector<Vec2d> points;                        // the chart's uv vertices (texels)
+    std::vector<Vec2d> points;                            // the chart's uv vertices (texels)
     std::vector<std::array<std::uint32_t, 3>> triangles;  // into points; empty: points alone
-    Vec2d anchor = Vec2d::Zero();                     // placed on a texel centre (e.g. an incentre)
+    Vec2d anchor = Vec2d::Zero();                         // placed on a texel centre (e.g. an incentre)
 };
 
 // atlas texel coordinates = rotation * point + translation (rotation is proper: no mirroring).

@@ -43,16 +43,16 @@ struct ParameterizeOptions {
 enum class ChartMethod : std::uint8_t { lscm, planar_mean_normal, planar_cone_axis, single_triangle };
 
 struct ChartParameterization {
-    bool ok = false;                   // false: no method met the checks; split the chart
+    bool ok = false;  // false: no method met the checks; split the chart
     ChartMethod method = ChartMethod::lscm;
-    std::vector<Vec2d> uv;             // per chart vertex (empty when !ok)
-    double max_area_distortion = 1;    // max over non-degenerate triangles of max(r, 1 / r)
+    std::vector<Vec2d> uv;           // per chart vertex (empty when !ok)
+    double max_area_distortion = 1;  // max over non-degenerate triangles of max(r, 1 / r)
 };
 
 struct ChartCheck {
     bool ok = false;
     double max_area_distortion = 1;
-    const char* failure = "";          // "flipped", "distorted", "overlapping", "not finite"
+    const char* failure = "";  // "flipped", "distorted", "overlapping", "not finite"
 };
 
 // LSCM of a chart (positions and triangles indexed 0..n-1, one connected patch). Returns false
@@ -66,8 +66,8 @@ std::vector<Vec2d> planar_projection(std::span<const Vec3d> positions, const Vec
 // Scales `uv` uniformly so the chart's uv area equals its 3D area, then checks it: no triangle
 // with a 3D area above degenerate_area has a non-positive uv area, no such triangle's area
 // ratio leaves [1 / max, max] and no two triangles overlap by more than overlap_tolerance.
-ChartCheck normalise_and_check(std::span<const Vec3d> positions, std::span<const TriangleIndices> triangles,
-                               std::vector<Vec2d>& uv, const ParameterizeOptions& options = {});
+ChartCheck normalise_and_check(std::span<const Vec3d> positions, std::span<const TriangleIndices> triangles, std::vector<Vec2d>& uv,
+                               const ParameterizeOptions& options = {});
 
 // True when two triangles' interiors intersect by more than `tolerance` (separating axes).
 bool triangles_overlap(const std::array<Vec2d, 3>& a, const std::array<Vec2d, 3>& b, double tolerance);

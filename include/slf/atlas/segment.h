@@ -71,9 +71,7 @@ int chart_euler_characteristic(std::span<const std::uint32_t> chart, std::span<c
 // two far-apart seeds (the triangle whose centroid is farthest from the first triangle's, then
 // the one farthest from that) grow by breadth-first search at the same pace; every triangle joins
 // the part that reaches it first. Both parts are non-empty and ascending.
-std::array<std::vector<std::uint32_t>, 2> bisect_chart(std::span<const std::uint32_t> chart,
-                                                       std::span<const Vec3f> positions,
-                                                       std::span<const TriangleIndices> triangles,
-                                                       const TriangleAdjacency& adjacency);
+std::array<std::vector<std::uint32_t>, 2> bisect_chart(std::span<const std::uint32_t> chart, std::span<const Vec3f> positions,
+                                                       std::span<const TriangleIndices> triangles, const TriangleAdjacency& adjacency);
 
 }  // namespace slf

@@ -25,13 +25,13 @@
 namespace slf {
 
 struct BakeOptions {
-    int width = 512, height = 512;          // atlas texels (or image pixels)
+    int width = 512, height = 512;  // atlas texels (or image pixels)
     DirectionSet directions = DirectionSet::hemicube();
-    int spp = 16;                           // samples per texel and direction (per pixel)
+    int spp = 16;  // samples per texel and direction (per pixel)
     std::uint64_t seed = 1;
     int max_depth = 64;
-    int tile = 16;                          // tile side in texels
-    std::filesystem::path checkpoint;       // empty: none
+    int tile = 16;                     // tile side in texels
+    std::filesystem::path checkpoint;  // empty: none
 };
 
 struct BakeStats {

@@ -28,8 +28,7 @@ class Checkpoint {
 public:
     // The checkpoint of a width x height job in tile x tile tiles, floats_per_item values per item,
     // identity: a hash of every setting the values depend on.
-    Checkpoint(std::filesystem::path path, std::uint64_t identity, int width, int height, int tile,
-               std::size_t floats_per_item);
+    Checkpoint(std::filesystem::path path, std::uint64_t identity, int width, int height, int tile, std::size_t floats_per_item);
     ~Checkpoint();
     Checkpoint(const Checkpoint&) = delete;
     Checkpoint& operator=(const Checkpoint&) = delete;

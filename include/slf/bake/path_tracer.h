@@ -57,8 +57,8 @@ enum class LightSelection {
 
 struct PathTracerOptions {
     LightSelection light_selection = LightSelection::Power;
-    int max_depth = 64;           // bounces after the first hit; Russian roulette ends most paths
-    SurfaceMaterial object_material;     // how the object reflects (outgoing, image, and indirect hits)
+    int max_depth = 64;               // bounces after the first hit; Russian roulette ends most paths
+    SurfaceMaterial object_material;  // how the object reflects (outgoing, image, and indirect hits)
     // When set, the object reflects by this BTF instead (its emission and mirror fraction are
     // object_material's, which should then be zero): the apparent BRDF f*(wi, wo) of btf.h, which
     // already holds the foreshortening cos theta_i, so a vertex adds f* Li (not f Li cos). The

@@ -73,9 +73,7 @@ struct LocalPcaModel {
     std::vector<float> mean;   // clusters x dims
     std::vector<float> basis;  // clusters x components x dims (row k of cluster c: a unit vector)
     const float* mean_of(int c) const { return mean.data() + static_cast<std::size_t>(c) * dims; }
-    const float* basis_of(int c, int k) const {
-        return basis.data() + (static_cast<std::size_t>(c) * components + k) * dims;
-    }
+    const float* basis_of(int c, int k) const { return basis.data() + (static_cast<std::size_t>(c) * components + k) * dims; }
 };
 
 struct FitOptions {
@@ -164,16 +162,16 @@ struct FitOptions {
 
 struct IterationReport {
     int iteration = 0;
-    double error = 0;          // sum of squared reconstruction errors over all rows
-    double relative_rms = 0;   // sqrt(error / sum ||x||^2)
-    std::size_t moved = 0;     // rows that changed cluster
-    std::size_t reseeded = 0;  // empty clusters given a new seed
-    double seconds = 0;        // wall time of this iteration
-    double seconds_fit = 0;    // of which fitting means and bases (fit_clusters)
-    double seconds_assign = 0; // of which the reassignment (assign_rows)
-    bool accepted = true;      // false: it increased the error and was discarded
-    int stage = 0;             // schedule stage (0: the first; the last stage has all rows)
-    std::size_t rows = 0;      // rows of that stage
+    double error = 0;           // sum of squared reconstruction errors over all rows
+    double relative_rms = 0;    // sqrt(error / sum ||x||^2)
+    std::size_t moved = 0;      // rows that changed cluster
+    std::size_t reseeded = 0;   // empty clusters given a new seed
+    double seconds = 0;         // wall time of this iteration
+    double seconds_fit = 0;     // of which fitting means and bases (fit_clusters)
+    double seconds_assign = 0;  // of which the reassignment (assign_rows)
+    bool accepted = true;       // false: it increased the error and was discarded
+    int stage = 0;              // schedule stage (0: the first; the last stage has all rows)
+    std::size_t rows = 0;       // rows of that stage
 };
 
 // One stage of the schedule: its rows, iterations and wall time (iterations plus the
@@ -195,14 +193,14 @@ struct Assignment {
 struct FitResult {
     LocalPcaModel model;
     Assignment assignment;
-    std::vector<IterationReport> iterations;  // on all rows (the reduced stage's, then the last stage's)
+    std::vector<IterationReport> iterations;             // on all rows (the reduced stage's, then the last stage's)
     std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsamples (if any), all stages
     std::vector<StageReport> stages;                     // the schedule, the last stage on all rows
-    int warm_start_dims = 0;  // dimensions of the reduced warm start (0: none, see FitOptions)
-    double data_energy = 0;  // sum ||x||^2 over the rows
-    std::size_t resumed_iterations = 0;  // iterations read back from the checkpoint (not rerun)
-    double seconds_seeding = 0;          // k-means++ seeding and the first assignment
-    double seconds_checkpoint = 0;       // identity digest, checkpoint reads and writes
+    int warm_start_dims = 0;                             // dimensions of the reduced warm start (0: none, see FitOptions)
+    double data_energy = 0;                              // sum ||x||^2 over the rows
+    std::size_t resumed_iterations = 0;                  // iterations read back from the checkpoint (not rerun)
+    double seconds_seeding = 0;                          // k-means++ seeding and the first assignment
+    double seconds_checkpoint = 0;                       // identity digest, checkpoint reads and writes
 };
 
 // Called after every iteration (e.g. to report progress); may be empty.
@@ -225,8 +223,7 @@ void assign_rows(const FitData& data, const LocalPcaModel& model, Assignment& ou
 // row's `candidates` clusters of least error, least first: top[r * candidates + i], i <
 // candidates (the first is the row's cluster; with fewer clusters than candidates, or NaN
 // errors, the last slots repeat it). top holds rows x candidates entries.
-void assign_rows_finding(const FitData& data, const LocalPcaModel& model, Assignment& out, std::size_t candidates,
-                         std::uint32_t* top);
+void assign_rows_finding(const FitData& data, const LocalPcaModel& model, Assignment& out, std::size_t candidates, std::uint32_t* top);
 
 // assign_rows restricted to each row's `candidates` clusters top[r * candidates + i] (as
 // assign_rows_finding gives them, for this or another model): the cluster of least error among
@@ -243,13 +240,12 @@ Assignment assign_rows_shared(const FitData& data, const LocalPcaModel& model);
 
 // Per-cluster mean and top-K principal components of the rows assigned to it. Clusters without
 // rows keep the mean and basis of `previous` (if given) or get a zero mean and unit basis.
-LocalPcaModel fit_clusters(const FitData& data, const std::vector<std::uint32_t>& cluster, int clusters,
-                           int components, const LocalPcaModel* previous = nullptr);
+LocalPcaModel fit_clusters(const FitData& data, const std::vector<std::uint32_t>& cluster, int clusters, int components,
+                           const LocalPcaModel* previous = nullptr);
 
 // k-means++ seeds: `clusters` distinct rows of a deterministic subsample of `sample_rows` rows.
 // Returns indices into data.rows. `data` must hold every row (FitData::holds_all).
-std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& data, int clusters, std::size_t sample_rows,
-                                           std::uint64_t seed);
+std::vector<std::uint32_t> kmeans_pp_seeds(const FitData& data, int clusters, std::size_t sample_rows, std::uint64_t seed);
 
 // Removes a fit checkpoint (after the output it led to is written). Missing files are fine.
 void remove_fit_checkpoint(const std::filesystem::path& checkpoint);

@@ -49,8 +49,7 @@ struct RdStudy {
 };
 
 // Runs every configuration (in the order: local PCA, PCA, VQ). on_point is called after each.
-RdStudy run_rd_study(const SurfaceLightField& slf, const RdOptions& options,
-                     const std::function<void(const RdPoint&)>& on_point = {});
+RdStudy run_rd_study(const SurfaceLightField& slf, const RdOptions& options, const std::function<void(const RdPoint&)>& on_point = {});
 
 // Relative RMS of `method` at `bytes`, interpolated linearly in log(bytes)-log(error) between
 // the two nearest measured points; none outside the measured range.

@@ -11,8 +11,6 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 
 // The steady clock in seconds (from an arbitrary origin): differences are durations.
-inline double steady_seconds() {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+inline double steady_seconds() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 }  // namespace slf

@@ -32,7 +32,7 @@ private:
 
 }  // namespace slf
 
-#define SLF_CHECK(cond, ...)                                                                  \
-    do {                                                                                      \
+#define SLF_CHECK(cond, ...)                                                                        \
+    do {                                                                                            \
         if (!(cond)) ::slf::check_failed(#cond, __FILE__, __LINE__, ::fmt::format("" __VA_ARGS__)); \
     } while (false)

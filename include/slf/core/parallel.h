@@ -8,8 +8,7 @@
 namespace slf {
 
 // Calls body(begin, end) over [0, n) in blocks of at most `grain` items, in parallel.
-void parallel_for(std::size_t n, std::size_t grain,
-                  const std::function<void(std::size_t, std::size_t)>& body);
+void parallel_for(std::size_t n, std::size_t grain, const std::function<void(std::size_t, std::size_t)>& body);
 
 // Limits the number of worker threads for the lifetime of the returned object (0: all cores).
 class ThreadLimit {

@@ -55,9 +55,7 @@ public:
     // degrees): with plain solid angles sum_i cos theta_i omega_i is 1.059 pi there, 1.0013 pi on
     // hemicube:16. Analytic for ubo81, numerical for hemicube and parabolic sets; equal to
     // solid_angle(i) for uniform and explicit sets.
-    float cosine_quadrature_weight(std::size_t i) const {
-        return m_cosine_weight.empty() ? m_solid_angle[i] : m_cosine_weight[i];
-    }
+    float cosine_quadrature_weight(std::size_t i) const { return m_cosine_weight.empty() ? m_solid_angle[i] : m_cosine_weight[i]; }
     // False only for parabolic texels whose centre lies outside the disk (the rim fill): they
     // carry no weight in fitting and error metrics.
     bool in_domain(std::size_t i) const { return m_in_domain[i] != 0; }

@@ -52,8 +52,7 @@ public:
 
     // The taps that interpolate `from` at one direction, appended to `out`: the same rule as a
     // Resampler's rows, without building a target set (for lookups at arbitrary directions).
-    static void taps_at(const DirectionSet& from, const Vec3f& dir_local, std::vector<Tap>& out,
-                        Weighting weighting = Weighting::Plain);
+    static void taps_at(const DirectionSet& from, const Vec3f& dir_local, std::vector<Tap>& out, Weighting weighting = Weighting::Plain);
 
     static constexpr int kNeighbours = 4;
     // Source cosines below this are clamped in Weighting::Cosine (cos 89.4 degrees: the rim texels

@@ -9,8 +9,8 @@
 
 namespace slf {
 
-SurfaceLightField generate_distributed(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis,
-                                       const DirectionSet& views, const GenerateOptions& options = {},
-                                       GenerateStats* stats = nullptr, const std::string& where = "BTF");
+SurfaceLightField generate_distributed(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis, const DirectionSet& views,
+                                       const GenerateOptions& options = {}, GenerateStats* stats = nullptr,
+                                       const std::string& where = "BTF");
 
 }  // namespace slf

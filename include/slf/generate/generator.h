@@ -81,9 +81,9 @@ class ProjectedIncoming {
 public:
     BasisSpec basis;
     int width = 0, height = 0;
-    DirectionSet directions;           // Li's directions
-    std::vector<std::uint8_t> mask;    // valid texels
-    std::size_t dense_size = 0;        // coefficients per channel of the full basis (K)
+    DirectionSet directions;         // Li's directions
+    std::vector<std::uint8_t> mask;  // valid texels
+    std::size_t dense_size = 0;      // coefficients per channel of the full basis (K)
     // Dense (naive, sh, wavelet:all): coefficients[(t * 3 + c) * K + k].
     std::vector<float> dense;
     // Sparse (wavelet:K): per texel `kept` entries: index[t * kept + j] and
@@ -100,7 +100,7 @@ public:
 // The BTF in a basis: per spatial texel and channel a V x K column-major transfer matrix.
 class ProjectedBtf {
 public:
-    BasisSpec basis;     // for wavelets, coefficients is 0 (the transfer holds every coefficient)
+    BasisSpec basis;  // for wavelets, coefficients is 0 (the transfer holds every coefficient)
     int width = 0, height = 0;
     DirectionSet incoming;  // the quadrature directions (Li's) it was projected with
     DirectionSet views;     // output view directions
@@ -121,7 +121,7 @@ public:
 class GenerateProgressRelay {
 public:
     virtual ~GenerateProgressRelay() = default;
-    virtual std::size_t rounds(std::size_t my_shards) = 0;   // the most shards of any process
+    virtual std::size_t rounds(std::size_t my_shards) = 0;    // the most shards of any process
     virtual std::uint64_t job_total(std::uint64_t mine) = 0;  // a stage's total over every process
     virtual std::uint64_t job_done(std::uint64_t mine) = 0;   // a round's count over every process
 };
@@ -129,16 +129,16 @@ public:
 ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis);
 // Only the texels of shards [first_shard, last_shard) (see kGenerateShardTexels); the others'
 // coefficients are zero. With a relay: shard by shard, reporting the job's progress.
-ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis, std::size_t first_shard,
-                                   std::size_t last_shard, GenerateProgressRelay* relay = nullptr);
+ProjectedIncoming project_incoming(const SurfaceLightField& li, const BasisSpec& basis, std::size_t first_shard, std::size_t last_shard,
+                                   GenerateProgressRelay* relay = nullptr);
 // The k largest coefficients per texel (by |R| + |G| + |B|, ties to the lower index) of a dense
 // wavelet projection.
 ProjectedIncoming keep_largest(const ProjectedIncoming& dense_wavelet, std::size_t k);
 
 // Throws slf::Error(where, ...) when the BTF lacks directions near Li's or the output views,
 // or the transfer would exceed kMaxTransferBytes.
-ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const DirectionSet& views,
-                         const BasisSpec& basis, const std::string& where = "BTF");
+ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const DirectionSet& views, const BasisSpec& basis,
+                         const std::string& where = "BTF");
 
 // Generation works in fixed shards of kGenerateShardTexels consecutive texels (texel-major
 // order; the last shard may be shorter): no GEMM batch of the projection or the convolution spans
@@ -146,9 +146,7 @@ ProjectedBtf project_btf(const Btf& btf, const DirectionSet& incoming, const Dir
 // the whole run. `slf generate` under mpirun splits the shards over the ranks (dist::split).
 // A multiple of the 128-texel GEMM block.
 inline constexpr std::size_t kGenerateShardTexels = 65536;
-inline std::size_t generate_shard_count(std::size_t texels) {
-    return (texels + kGenerateShardTexels - 1) / kGenerateShardTexels;
-}
+inline std::size_t generate_shard_count(std::size_t texels) { return (texels + kGenerateShardTexels - 1) / kGenerateShardTexels; }
 
 struct GenerateOptions {
     float uv_scale = 1.0f;  // BTF tile repetitions across the atlas, in u and v
@@ -171,9 +169,8 @@ SurfaceLightField convolve(const ProjectedIncoming& li, const ProjectedBtf& btf,
                            GenerateStats* stats = nullptr);
 
 // project_incoming + project_btf + convolve.
-SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis,
-                           const DirectionSet& views, const GenerateOptions& options = {},
-                           GenerateStats* stats = nullptr, const std::string& where = "BTF");
+SurfaceLightField generate(const SurfaceLightField& li, const Btf& btf, const BasisSpec& basis, const DirectionSet& views,
+                           const GenerateOptions& options = {}, GenerateStats* stats = nullptr, const std::string& where = "BTF");
 
 // Relative RMS error sqrt(sum (a - r)^2 / sum r^2) over valid texels, in-domain directions and
 // channels (weights 1). Throws slf::Error when sizes or direction sets differ.

@@ -49,14 +49,14 @@ public:
 
 private:
     struct Merge {
-        std::uint32_t a, b;        // slots: a receives the scaling coefficient
-        std::uint32_t wavelet;     // output index of the wavelet coefficient
-        float c, s;                // rotation
+        std::uint32_t a, b;     // slots: a receives the scaling coefficient
+        std::uint32_t wavelet;  // output index of the wavelet coefficient
+        float c, s;             // rotation
     };
     std::size_t m_size = 0;
-    std::vector<float> m_sqrt_mass;       // per direction
+    std::vector<float> m_sqrt_mass;          // per direction
     std::vector<std::uint32_t> m_leaf_slot;  // direction -> slot
-    std::vector<Merge> m_merges;          // bottom-up order
+    std::vector<Merge> m_merges;             // bottom-up order
     std::uint32_t m_root_slot = 0;
 };
 

@@ -26,19 +26,16 @@ std::filesystem::path default_projection_cache_path(const std::filesystem::path&
 std::filesystem::path default_btf_projection_cache_path(const std::filesystem::path& btf, const BasisSpec& basis,
                                                         const DirectionSet& incoming);
 
-void write_projection_cache(const std::filesystem::path& path, const ProjectedIncoming& li,
-                            const std::filesystem::path& source);
+void write_projection_cache(const std::filesystem::path& path, const ProjectedIncoming& li, const std::filesystem::path& source);
 // Nothing when the file is missing or stands for another source or basis; throws slf::Error
 // when it is corrupt.
-std::optional<ProjectedIncoming> read_projection_cache(const std::filesystem::path& path,
-                                                       const std::filesystem::path& source, const BasisSpec& basis);
+std::optional<ProjectedIncoming> read_projection_cache(const std::filesystem::path& path, const std::filesystem::path& source,
+                                                       const BasisSpec& basis);
 
-void write_btf_projection_cache(const std::filesystem::path& path, const ProjectedBtf& btf,
-                                const std::filesystem::path& source);
+void write_btf_projection_cache(const std::filesystem::path& path, const ProjectedBtf& btf, const std::filesystem::path& source);
 // Nothing when the file is missing or stands for another BTF file, basis, incoming or view
 // direction set; throws slf::Error when it is corrupt.
 std::optional<ProjectedBtf> read_btf_projection_cache(const std::filesystem::path& path, const std::filesystem::path& source,
-                                                      const BasisSpec& basis, const DirectionSet& incoming,
-                                                      const DirectionSet& views);
+                                                      const BasisSpec& basis, const DirectionSet& incoming, const DirectionSet& views);
 
 }  // namespace slf

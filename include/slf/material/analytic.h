@@ -29,7 +29,6 @@ Vec3f microfacet_brdf(const Vec3f& wi, const Vec3f& wo, const Vec3f& diffuse, co
 
 // Degenerate BTFs: `size` x `size` identical texels.
 Btf make_lambert_btf(const Vec3f& albedo, const DirectionSet& lights, const DirectionSet& views, int size = 1);
-Btf make_ggx_btf(const Vec3f& diffuse, float alpha, const DirectionSet& lights, const DirectionSet& views,
-                 int size = 1);
+Btf make_ggx_btf(const Vec3f& diffuse, float alpha, const DirectionSet& lights, const DirectionSet& views, int size = 1);
 
 }  // namespace slf

@@ -50,9 +50,7 @@ public:
     const float* data() const { return m_data.get(); }
     // The L * 3 floats of (texel s, view v): light-major, RGB innermost.
     float* slice(std::size_t s, std::size_t v) { return m_data.get() + (s * view_count() + v) * light_count() * kChannels; }
-    const float* slice(std::size_t s, std::size_t v) const {
-        return m_data.get() + (s * view_count() + v) * light_count() * kChannels;
-    }
+    const float* slice(std::size_t s, std::size_t v) const { return m_data.get() + (s * view_count() + v) * light_count() * kChannels; }
     Vec3f value(std::size_t s, std::size_t l, std::size_t v) const {
         const float* p = slice(s, v) + l * kChannels;
         return {p[0], p[1], p[2]};

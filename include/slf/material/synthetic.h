@@ -31,25 +31,25 @@
 namespace slf {
 
 struct MicroGeometry {
-    int size = 0;                  // size x size samples over one tile (periodic)
-    float depth = 0;               // height field amplitude, in tile widths
-    std::vector<float> height;     // in [0, 1], scaled by depth
-    std::vector<Vec3f> diffuse;    // Lambert albedo per sample
-    std::vector<Vec3f> f0;         // Fresnel reflectance at normal incidence per sample
-    std::vector<float> alpha;      // GGX roughness per sample
+    int size = 0;                // size x size samples over one tile (periodic)
+    float depth = 0;             // height field amplitude, in tile widths
+    std::vector<float> height;   // in [0, 1], scaled by depth
+    std::vector<Vec3f> diffuse;  // Lambert albedo per sample
+    std::vector<Vec3f> f0;       // Fresnel reflectance at normal incidence per sample
+    std::vector<float> alpha;    // GGX roughness per sample
 
-    float height_at(float u, float v) const;   // bilinear, periodic, in tile widths
-    Vec3f normal_at(float u, float v) const;   // from central differences
+    float height_at(float u, float v) const;       // bilinear, periodic, in tile widths
+    Vec3f normal_at(float u, float v) const;       // from central differences
     std::size_t index_at(float u, float v) const;  // nearest sample
 };
 
 struct SyntheticBtfOptions {
-    int size = 64;                                      // spatial texels per tile side
+    int size = 64;  // spatial texels per tile side
     DirectionSet lights = DirectionSet::ubo81();
     DirectionSet views = DirectionSet::ubo81();
     std::uint64_t seed = 1;
-    static constexpr int kSuperSamples = 2;            // per texel side
-    static constexpr int kMicroPerTexel = 2;           // micro-geometry samples per texel side
+    static constexpr int kSuperSamples = 2;   // per texel side
+    static constexpr int kMicroPerTexel = 2;  // micro-geometry samples per texel side
 };
 
 // The names `make_synthetic_btf` accepts (without the lambert/ggx parameter forms).
@@ -62,7 +62,6 @@ MicroGeometry make_micro_geometry(const std::string& preset, int size, std::uint
 Btf render_btf(const MicroGeometry& geometry, const SyntheticBtfOptions& options);
 
 // A preset by name (see above); throws slf::Error(where, ...) for an unknown name.
-Btf make_synthetic_btf(const std::string& preset, const SyntheticBtfOptions& options,
-                       const std::string& where = "preset");
+Btf make_synthetic_btf(const std::string& preset, const SyntheticBtfOptions& options, const std::string& where = "preset");
 
 }  // namespace slf

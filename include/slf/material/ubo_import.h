@@ -18,8 +18,8 @@
 namespace slf {
 
 struct UboImportOptions {
-    float scale = 1.0f;          // multiplies every value
-    int max_side = 0;            // > 0: box-downsample images whose side exceeds it
+    float scale = 1.0f;  // multiplies every value
+    int max_side = 0;    // > 0: box-downsample images whose side exceeds it
 };
 
 Btf import_ubo_folder(const std::filesystem::path& dir, const UboImportOptions& options = {});

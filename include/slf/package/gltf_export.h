@@ -21,8 +21,8 @@
 namespace slf {
 
 struct GltfExportOptions {
-    bool directional = true;  // write the SLFKIT_directional_lightmap coefficients
-    bool fill_gutters = true; // fill invalid texels (lightmap.h) so filtering never reads black
+    bool directional = true;   // write the SLFKIT_directional_lightmap coefficients
+    bool fill_gutters = true;  // fill invalid texels (lightmap.h) so filtering never reads black
 };
 
 struct GltfObjectInput {

@@ -30,8 +30,8 @@
 namespace slf {
 
 struct ImportOptions {
-    float texel_density = 32;  // texels per metre of generated atlases and of atlas_size
-    int max_atlas_size = 8192; // largest atlas side (texels): a generated atlas beyond it is an error
+    float texel_density = 32;   // texels per metre of generated atlases and of atlas_size
+    int max_atlas_size = 8192;  // largest atlas side (texels): a generated atlas beyond it is an error
     // false: a TEXCOORD_1 set is taken as the lightmap without the atlas_is_usable() test (for
     // files whose lightmap uvs are known good; load_scene still validates them).
     bool check_lightmap_uvs = true;
@@ -60,11 +60,11 @@ struct ImportedObject {
 struct ImportedLight {
     enum class Type { Point, Spot, Directional };
     Type type = Type::Point;
-    std::string name;                         // unique among the lights
-    Vec3f position = Vec3f::Zero();           // point, spot
-    Vec3f direction = -Vec3f::UnitZ();        // spot, directional: unit, the way light travels
-    Vec3f intensity = Vec3f::Ones();          // point, spot: radiant intensity (per steradian)
-    Vec3f irradiance = Vec3f::Ones();         // directional: at normal incidence
+    std::string name;                               // unique among the lights
+    Vec3f position = Vec3f::Zero();                 // point, spot
+    Vec3f direction = -Vec3f::UnitZ();              // spot, directional: unit, the way light travels
+    Vec3f intensity = Vec3f::Ones();                // point, spot: radiant intensity (per steradian)
+    Vec3f irradiance = Vec3f::Ones();               // directional: at normal incidence
     float inner_cone_deg = 0, outer_cone_deg = 45;  // spot: half-angles from the axis
 };
 
@@ -73,7 +73,7 @@ struct ImportedScene {
     std::string format;  // "glTF" or the Assimp importer's name
     std::vector<ImportedObject> objects;
     std::vector<ImportedLight> lights;
-    std::vector<SceneCamera> cameras;  // names unique
+    std::vector<SceneCamera> cameras;   // names unique
     std::vector<std::string> warnings;  // what was skipped or approximated, one line each
 };
 
@@ -147,7 +147,6 @@ std::string imported_scene_json(const ImportedScene& scene, const std::vector<st
 ImportReport write_imported_scene(const ImportedScene& scene, const std::filesystem::path& json_path);
 
 // read_scene_file + assign_lightmaps + write_imported_scene, timed.
-ImportReport import_scene(const std::filesystem::path& input, const std::filesystem::path& json_path,
-                          const ImportOptions& options = {});
+ImportReport import_scene(const std::filesystem::path& input, const std::filesystem::path& json_path, const ImportOptions& options = {});
 
 }  // namespace slf

@@ -40,7 +40,7 @@ public:
     const std::vector<double>& mean_weights() const { return m_mean; }
 
 private:
-    std::vector<double> m_mean;                                   // D, sums to 1
+    std::vector<double> m_mean;                                     // D, sums to 1
     std::array<std::vector<double>, kLightmapShCoefficients> m_sh;  // 4 x D
 };
 

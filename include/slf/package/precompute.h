@@ -9,7 +9,7 @@ namespace slf {
 
 struct PrecomputeOptions {
     Quality quality = Quality::Preview;  // the preset (scene_preset)
-    float texel_density = 0;  // texels per metre; 0: the preset's
+    float texel_density = 0;             // texels per metre; 0: the preset's
     std::uint64_t seed = 1;
     // Overrides of the preset (0: the preset's).
     int spp = 0;
@@ -41,7 +41,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const std::filesystem::pat
 
 // Re-generates and re-compresses one BTF object of a package from its cached incoming SLF with
 // another BTF; rewrites its .slfc and the manifest. Returns seconds taken.
-double swap_package_object(const std::filesystem::path& package, const std::string& object,
-                           const std::filesystem::path& btf, float uv_scale, const PrecomputeOptions& options);
+double swap_package_object(const std::filesystem::path& package, const std::string& object, const std::filesystem::path& btf,
+                           float uv_scale, const PrecomputeOptions& options);
 
 }  // namespace slf

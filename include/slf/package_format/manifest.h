@@ -44,7 +44,6 @@ struct PackageSurface {  // carries no SLF: drawn with its emission (black when 
     Vec3f emission = Vec3f::Zero();
 };
 
-
 struct PackageManifest {
     std::filesystem::path folder;  // the package
     std::string source;            // the scene it was precomputed from
@@ -53,7 +52,7 @@ struct PackageManifest {
     std::vector<PackageSurface> surfaces;
     std::vector<QuadLight> lights;
     std::vector<SceneCamera> cameras;
-    Vec3f environment = Vec3f::Zero();  // constant background radiance
+    Vec3f environment = Vec3f::Zero();      // constant background radiance
     std::filesystem::path environment_map;  // equirectangular EXR copied into the package; empty: none
     float environment_scale = 1;
     float environment_rotate_deg = 0;  // the map turned about +z (Environment::rotate_deg)

@@ -38,8 +38,8 @@ struct Camera {
     // Throws slf::Error(where, ...) on a bad spelling.
     static Camera parse(const std::string& spec, const std::string& where);
 
-    Mat4f view() const;                     // world -> eye
-    Mat4f projection(float aspect) const;   // eye -> clip, OpenGL depth [-1, 1]
+    Mat4f view() const;                    // world -> eye
+    Mat4f projection(float aspect) const;  // eye -> clip, OpenGL depth [-1, 1]
     Mat4f view_projection(float aspect) const { return projection(aspect) * view(); }
 };
 

@@ -39,7 +39,7 @@ struct ContextOptions {
 struct GlInfo {
     std::string platform;  // "egl-surfaceless", "egl-device", "glfw"
     std::string vendor, renderer, version, glsl_version;
-    std::string device;    // EGL device description (device platform), empty otherwise
+    std::string device;           // EGL device description (device platform), empty otherwise
     std::string summary() const;  // "renderer | version | platform"
 };
 
@@ -82,8 +82,7 @@ std::unique_ptr<GlContext> create_headless_context(const ContextOptions& options
 // initialise (no display) or the window cannot be created.
 class GlfwWindowContext final : public GlContext {
 public:
-    GlfwWindowContext(const std::string& title, int width, int height, const ContextOptions& options = {},
-                      bool visible = true);
+    GlfwWindowContext(const std::string& title, int width, int height, const ContextOptions& options = {}, bool visible = true);
     ~GlfwWindowContext() override;
     void make_current() override;
     GLFWwindow* window() const { return m_window; }

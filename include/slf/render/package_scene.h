@@ -12,9 +12,9 @@
 #include "slf/core/image.h"
 #include "slf/package_format/manifest.h"
 #include "slf/render/background.h"
-#include "slf/render/package_camera.h"
 #include "slf/render/gpu_mesh.h"
 #include "slf/render/offscreen_renderer.h"
+#include "slf/render/package_camera.h"
 #include "slf/render/slf_material.h"
 #include "slf/scene/mesh.h"
 
@@ -49,12 +49,12 @@ PackageScene load_package_scene(const std::filesystem::path& folder);
 
 // The GL side: the draw list and what it holds.
 struct PackageDraws {
-    std::vector<std::unique_ptr<SlfMaterial>> materials;    // one per object
-    std::vector<std::unique_ptr<EmissiveMaterial>> flat;    // one per surface and light
-    std::vector<std::unique_ptr<GpuMesh>> gpu;              // one per mesh
-    std::vector<OffscreenRenderer::Draw> draws;             // one per mesh, in PackageScene's order
-    std::unique_ptr<EnvironmentBackground> background;      // null: the manifest's constant radiance
-    std::uint64_t texture_bytes = 0;                        // the SLF materials' GPU textures
+    std::vector<std::unique_ptr<SlfMaterial>> materials;  // one per object
+    std::vector<std::unique_ptr<EmissiveMaterial>> flat;  // one per surface and light
+    std::vector<std::unique_ptr<GpuMesh>> gpu;            // one per mesh
+    std::vector<OffscreenRenderer::Draw> draws;           // one per mesh, in PackageScene's order
+    std::unique_ptr<EnvironmentBackground> background;    // null: the manifest's constant radiance
+    std::uint64_t texture_bytes = 0;                      // the SLF materials' GPU textures
 };
 
 // Uploads `scene` into the current GL context with `settings` on every SLF material, then

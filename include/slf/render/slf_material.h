@@ -60,8 +60,7 @@ public:
     // exceed the GL limits or the file has more levels or components than the shader supports.
     // `culling` must be the GpuMesh's: the texel pass skips back-facing tiles only when the
     // mesh's back faces are culled.
-    SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where,
-                FaceCulling culling = FaceCulling::Auto);
+    SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where, FaceCulling culling = FaceCulling::Auto);
     // For texel shading of radiance, first runs the texel-space pass into the material's own
     // framebuffer (the draw framebuffer, viewport, scissor and depth test are restored), then
     // binds. Texel shading of a mesh whose charts overlap throws slf::Error naming the file.
@@ -106,7 +105,7 @@ private:
     gl::Program m_tile_program;  // the texel pass over culled tiles (texel_tile.vert)
     gl::Program m_tile_compute;  // the same as a compute shader (slf_texel.comp)
     TexelTiles m_tiles;
-    gl::Buffer m_tile_buffer;    // per frame: the rects of the tiles shaded
+    gl::Buffer m_tile_buffer;        // per frame: the rects of the tiles shaded
     gl::Buffer m_tile_level_buffer;  // per frame, mip chains: the level of each (the compute pass)
     int m_compute_targets = 1;       // image units (levels) per dispatch of the compute pass
     int m_max_compute_targets = 1;   // the most the context allows
@@ -120,7 +119,7 @@ private:
     int m_components = 0;
     gl::Texture m_bases, m_clusters, m_weights;
     gl::Texture m_shaded, m_position, m_normal, m_tangent;
-    gl::Texture m_shaded_packed;  // mip chains: the packed staging atlas the texel pass draws into
+    gl::Texture m_shaded_packed;   // mip chains: the packed staging atlas the texel pass draws into
     gl::Framebuffer m_shaded_fbo;  // the packed atlas the texel pass draws into (m_shaded or m_shaded_packed)
     bool m_mipmapped = false;
     std::optional<Error> m_texel_error;  // why texel shading is unavailable (overlapping charts)

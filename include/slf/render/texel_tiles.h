@@ -37,7 +37,7 @@ struct TexelTile {
     int level = 0;
     Vec3f center = Vec3f::Zero();  // bounding sphere
     float radius = 0;
-    Vec3f cone_axis = Vec3f::Zero();  // unit; normals n of the tile satisfy dot(n, axis) >= cone_cos
+    Vec3f cone_axis = Vec3f::Zero();    // unit; normals n of the tile satisfy dot(n, axis) >= cone_cos
     float cone_cos = -1, cone_sin = 0;  // cone_cos <= 0: no cone (the facing test never culls)
     float max_texel_extent = 0;         // world length per level-0 texel, max over the tile's triangles (inf: degenerate uvs)
     float min_texel_extent = 0;         // the same, min (0: degenerate uvs)
@@ -69,8 +69,8 @@ public:
     // `levels`: the levels the frame's fragments use (lambda clamps to levels - 1); `lod_bias`
     // as SlfDrawSettings; `trilinear`: fragments blend two levels; `back_faces_culled`: the
     // mesh is drawn with back faces culled.
-    TileCuller(const Mat4f& view_projection, const Vec3f& eye, const Vec2f& viewport, int levels, float lod_bias,
-               bool trilinear, bool back_faces_culled);
+    TileCuller(const Mat4f& view_projection, const Vec3f& eye, const Vec2f& viewport, int levels, float lod_bias, bool trilinear,
+               bool back_faces_culled);
     bool visible(const TexelTile& tile) const;
     bool in_frustum(const TexelTile& tile) const;
     bool back_facing(const TexelTile& tile) const;

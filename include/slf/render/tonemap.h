@@ -21,8 +21,8 @@ namespace slf {
 enum class ToneMapper { Clamp = 0, Reinhard = 1, Aces = 2, Neutral = 3, Agx = 4 };
 ToneMapper parse_tone_mapper(const std::string& name, const std::string& where);
 std::string to_string(ToneMapper op);
-inline constexpr ToneMapper kAllToneMappers[] = {ToneMapper::Clamp, ToneMapper::Reinhard, ToneMapper::Aces,
-                                                  ToneMapper::Neutral, ToneMapper::Agx};
+inline constexpr ToneMapper kAllToneMappers[] = {ToneMapper::Clamp, ToneMapper::Reinhard, ToneMapper::Aces, ToneMapper::Neutral,
+                                                 ToneMapper::Agx};
 
 struct ToneMapSettings {
     ToneMapper op = ToneMapper::Neutral;

@@ -35,10 +35,10 @@ struct AtlasSampling {
     std::size_t texel_count() const { return texels.size(); }
 };
 
-inline constexpr float kEdgeTolerance = 1e-5f;     // barycentric slack: shared edges stay covered
-inline constexpr float kOverlapInterior = 1e-3f;   // both triangles this far inside: an overlap
+inline constexpr float kEdgeTolerance = 1e-5f;    // barycentric slack: shared edges stay covered
+inline constexpr float kOverlapInterior = 1e-3f;  // both triangles this far inside: an overlap
 inline constexpr int kGutterTexels = 2;
-inline constexpr int kOverlapCheckSize = 1024;     // atlas resolution of validate_atlas()
+inline constexpr int kOverlapCheckSize = 1024;  // atlas resolution of validate_atlas()
 
 // Rasterises the atlas of `mesh` (which must have uvs). Throws slf::Error(where, ...) when two
 // triangles cover the same texel centre (overlapping charts).
@@ -51,7 +51,7 @@ void validate_atlas(const Mesh& mesh, const std::string& where);
 
 // Fills gutter values from their valid (or already filled) neighbours, ring by ring, up to
 // `rings` texels out: data holds W * H * stride floats, texel-major.
-void dilate_gutter(float* data, std::size_t stride, int width, int height,
-                   const std::vector<std::uint8_t>& valid, int rings = kGutterTexels);
+void dilate_gutter(float* data, std::size_t stride, int width, int height, const std::vector<std::uint8_t>& valid,
+                   int rings = kGutterTexels);
 
 }  // namespace slf

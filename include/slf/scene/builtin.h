@@ -21,10 +21,10 @@ namespace slf {
 
 struct CushionShape {
     float half_x = 0.45f, half_y = 0.25f;  // footprint half extents (m)
-    float half_thickness = 0.07f;           // at the rim
-    float bulge = 0.035f;                   // extra height at the centre
-    float superellipse = 4;                 // footprint exponent (2: ellipse, large: rectangle)
-    int rings = 40, segments = 160;         // mesh resolution per chart
+    float half_thickness = 0.07f;          // at the rim
+    float bulge = 0.035f;                  // extra height at the centre
+    float superellipse = 4;                // footprint exponent (2: ellipse, large: rectangle)
+    int rings = 40, segments = 160;        // mesh resolution per chart
 };
 
 // The cushion centred at the origin, z up. Top chart: atlas v in [0, 0.5], bottom chart: v in

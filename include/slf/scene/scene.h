@@ -20,7 +20,7 @@ namespace slf {
 struct SurfaceMaterial {
     Vec3f diffuse{0.5f, 0.5f, 0.5f};
     float mirror = 0;
-    float specular = 0;   // Schlick F0 of the GGX lobe
+    float specular = 0;  // Schlick F0 of the GGX lobe
     float roughness = 0.3f;
     Vec3f emission = Vec3f::Zero();  // radiance leaving the surface (both sides)
 
@@ -54,7 +54,7 @@ struct PointLight {
     std::string name;
     Vec3f position = Vec3f::Zero();
     Vec3f intensity = Vec3f::Ones();
-    Vec3f direction = -Vec3f::UnitZ();  // spot axis (unit), the way the light shines
+    Vec3f direction = -Vec3f::UnitZ();     // spot axis (unit), the way the light shines
     float cos_inner = -1, cos_outer = -1;  // spot cone; -1: a point light (all directions)
 
     bool is_spot() const { return cos_outer > -1; }
@@ -113,8 +113,8 @@ struct SlfObject {
 };
 
 struct Scene {
-    std::string name;          // file path or builtin name, for messages
-    Surface object;            // carries the SLF; its mesh has a validated UV atlas (objects[0])
+    std::string name;  // file path or builtin name, for messages
+    Surface object;    // carries the SLF; its mesh has a validated UV atlas (objects[0])
     // Every surface that carries an SLF, `object` first (the single `object` key gives one).
     std::vector<SlfObject> objects;
     std::vector<Surface> surfaces;  // light and occlude the objects, carry no SLF
@@ -147,8 +147,7 @@ int atlas_side_for(const Mesh& mesh, float texels_per_metre, int min_side = 16, 
 // wrong types, a mesh without uvs, overlapping UV charts.
 Scene load_scene(const std::filesystem::path& path);
 // Parses scene JSON text; `where` names it in errors, `base_dir` resolves relative paths.
-Scene parse_scene(const std::string& json_text, const std::string& where,
-                  const std::filesystem::path& base_dir);
+Scene parse_scene(const std::string& json_text, const std::string& where, const std::filesystem::path& base_dir);
 
 // The built-in scenes (builtin.h) or a file: "cushion-box", "sphere-furnace", or a path.
 Scene load_scene_or_builtin(const std::string& name_or_path);

@@ -11,11 +11,11 @@
 namespace slf {
 
 struct ContactSheetOptions {
-    std::size_t count = 0;        // slices to show, spread over the set (0: all, at most kMaxSlices)
+    std::size_t count = 0;                // slices to show, spread over the set (0: all, at most kMaxSlices)
     std::vector<std::size_t> directions;  // explicit direction indices (overrides count)
-    int tile = 192;               // longest side of a slice, in pixels
-    std::optional<float> exposure_ev;  // none: the 99th luminance percentile maps to 0.9
-    int columns = 0;              // 0: about square
+    int tile = 192;                       // longest side of a slice, in pixels
+    std::optional<float> exposure_ev;     // none: the 99th luminance percentile maps to 0.9
+    int columns = 0;                      // 0: about square
     static constexpr std::size_t kMaxSlices = 64;
 };
 

@@ -8,9 +8,9 @@
 #include "slf/core/error.h"
 #include "slf/slf/surface_light_field.h"
 
+#include <cstdint>
 #include <filesystem>
 #include <functional>
-#include <cstdint>
 #include <limits>
 #include <string>
 #include <utility>
@@ -48,8 +48,7 @@ inline constexpr int kSlfFormatVersion = 1;
 inline constexpr float kHalfMax = 65504.0f;
 
 // Writes atomically, with slf.provenance() in part 0. Throws slf::Error when HALF cannot represent a value (|v| > 65504).
-void write_slf_exr(const std::filesystem::path& path, const SurfaceLightField& slf,
-                   const SlfWriteOptions& options = {});
+void write_slf_exr(const std::filesystem::path& path, const SurfaceLightField& slf, const SlfWriteOptions& options = {});
 SlfFileInfo read_slf_exr_info(const std::filesystem::path& path);
 SurfaceLightField read_slf_exr(const std::filesystem::path& path, const SlfReadOptions& options = {});
 // A band of a raw SLF's atlas rows, for a process that holds only its part (slf compress under

@@ -25,13 +25,13 @@ SlfKind parse_slf_kind(const std::string& name, const std::string& where);
 
 struct Provenance {
     SlfKind kind = SlfKind::Unknown;
-    std::string scene;       // the scene's name (built-in) or file it was baked from
-    std::string scene_hash;  // "fnv1a64:<16 hex>" of Scene::digest(); empty: unknown
-    std::string mesh_hash;   // mesh_hash() of the object's mesh; empty: unknown
-    std::string btf;         // the BTF file (outgoing, reference); empty: none or unknown
-    float uv_scale = 0;      // BTF tile repetitions across the atlas; 0: none or unknown
+    std::string scene;              // the scene's name (built-in) or file it was baked from
+    std::string scene_hash;         // "fnv1a64:<16 hex>" of Scene::digest(); empty: unknown
+    std::string mesh_hash;          // mesh_hash() of the object's mesh; empty: unknown
+    std::string btf;                // the BTF file (outgoing, reference); empty: none or unknown
+    float uv_scale = 0;             // BTF tile repetitions across the atlas; 0: none or unknown
     std::string source_directions;  // direction set of the field it was derived from (Li's for Lo)
-    std::string tool;        // the command that wrote it, e.g. "slf bake incoming"
+    std::string tool;               // the command that wrote it, e.g. "slf bake incoming"
 
     bool operator==(const Provenance&) const = default;
 };
@@ -47,8 +47,8 @@ std::string format_digest(std::uint64_t digest);  // "fnv1a64:<16 hex digits>"
 
 // The provenance of an outgoing SLF generated from `incoming` (its scene and mesh kept) with the
 // BTF file `btf` at `uv_scale`; source_directions = the incoming SLF's direction set.
-Provenance outgoing_provenance(const Provenance& incoming, const std::string& incoming_directions,
-                               const std::string& btf, float uv_scale, const std::string& tool);
+Provenance outgoing_provenance(const Provenance& incoming, const std::string& incoming_directions, const std::string& btf, float uv_scale,
+                               const std::string& tool);
 
 // Throws slf::Error(where, ...) unless the field may be the input of generate/swap: an incoming
 // SLF, or one of unknown, synthetic or imported kind (slfkit cannot tell); outgoing and

@@ -78,7 +78,7 @@ private:
 // Value statistics over valid texels (and every direction).
 struct SlfStats {
     std::size_t valid_texels = 0;
-    std::size_t non_finite = 0;       // NaN or Inf values, valid texels or not
+    std::size_t non_finite = 0;                       // NaN or Inf values, valid texels or not
     Vec3f min{0, 0, 0}, max{0, 0, 0}, mean{0, 0, 0};  // per channel, finite values of valid texels
 };
 SlfStats compute_stats(const SurfaceLightField& slf);

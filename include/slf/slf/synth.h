@@ -24,7 +24,7 @@ namespace slf {
 struct TriangleMesh {
     std::vector<Vec3f> positions;
     std::vector<Vec3f> normals;
-    std::vector<Vec2f> uvs;  // atlas coordinates, conventions as SurfaceLightField
+    std::vector<Vec2f> uvs;                               // atlas coordinates, conventions as SurfaceLightField
     std::vector<std::array<std::uint32_t, 3>> triangles;  // indices into all three arrays
 };
 

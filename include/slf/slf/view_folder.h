@@ -13,11 +13,9 @@ namespace slf {
 
 // `manifest` empty: DIR/directions.json. File names in the manifest are relative to DIR.
 // Directions that coincide with a named set (parabolic:N, ubo81, ...) are stored as that set.
-SurfaceLightField import_view_folder(const std::filesystem::path& dir,
-                                     const std::filesystem::path& manifest = {});
+SurfaceLightField import_view_folder(const std::filesystem::path& dir, const std::filesystem::path& manifest = {});
 
 // Writes view_NNN.exr (RGBA, alpha = validity) and directions.json (written last, atomically).
-void export_view_folder(const SurfaceLightField& slf, const std::filesystem::path& dir,
-                        ExrPixelType pixel_type = ExrPixelType::Half);
+void export_view_folder(const SurfaceLightField& slf, const std::filesystem::path& dir, ExrPixelType pixel_type = ExrPixelType::Half);
 
 }  // namespace slf

@@ -108,38 +108,42 @@ std::string fmt_frames(int frames) { return std::to_string(frames) + " frames dr
 const char* threading_name(osgViewer::ViewerBase::ThreadingModel m) {
     using V = osgViewer::ViewerBase;
     switch (m) {
-        case V::SingleThreaded: return "SingleThreaded";
-        case V::CullDrawThreadPerContext: return "CullDrawThreadPerContext";
-        case V::DrawThreadPerContext: return "DrawThreadPerContext";
-        case V::CullThreadPerCameraDrawThreadPerContext: return "CullThreadPerCameraDrawThreadPerContext";
-        default: return "automatic";
+    case V::SingleThreaded: return "SingleThreaded";
+    case V::CullDrawThreadPerContext: return "CullDrawThreadPerContext";
+    case V::DrawThreadPerContext: return "DrawThreadPerContext";
+    case V::CullThreadPerCameraDrawThreadPerContext: return "CullThreadPerCameraDrawThreadPerContext";
+    default: return "automatic";
     }
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    std::map<std::string, std::string> opt = {{"--camera", "orbit:30,20,3"}, {"--size", "640x480"}, {"--shading", "texel"},
-                                              {"--filter", "bilinear"}, {"--lod-bias", "0"}, {"--near-far", "camera"}, {"--frames", "1"},
-                                              {"--threading", "auto"}};
+    std::map<std::string, std::string> opt = {
+        {"--camera", "orbit:30,20,3"}, {"--size", "640x480"},    {"--shading", "texel"}, {"--filter", "bilinear"},
+        {"--lod-bias", "0"},           {"--near-far", "camera"}, {"--frames", "1"},      {"--threading", "auto"}};
     std::string input;
     bool camera_given = false;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         if (a == "-h" || a == "--help") {
-            std::printf("usage: osgslf_render INPUT(.slfscene | .slfc) [--mesh M] [--shading texel|fragment] "
-                        "[--filter nearest|bilinear|trilinear] [--lod-bias X] [--camera orbit:...|look-at:...|NAME] [--fov DEG] [--size WxH] "
-                        "[--near-far camera|auto] [--frames N] "
-                        "[--threading auto|SingleThreaded|CullDrawThreadPerContext|DrawThreadPerContext|CullThreadPerCameraDrawThreadPerContext] "
-                        "[--auto-exposure] [--hdr OUT.exr] [-o OUT.png]\n");
+            std::printf(
+                "usage: osgslf_render INPUT(.slfscene | .slfc) [--mesh M] [--shading texel|fragment] "
+                "[--filter nearest|bilinear|trilinear] [--lod-bias X] [--camera orbit:...|look-at:...|NAME] [--fov DEG] [--size WxH] "
+                "[--near-far camera|auto] [--frames N] "
+                "[--threading auto|SingleThreaded|CullDrawThreadPerContext|DrawThreadPerContext|CullThreadPerCameraDrawThreadPerContext] "
+                "[--auto-exposure] [--hdr OUT.exr] [-o OUT.png]\n");
             return 0;
         }
         if (a == "--auto-exposure") {
             opt[a] = "1";
         } else if (a.rfind("-", 0) == 0) {
             if (i + 1 >= argc) return fail(a + ": expected a value, found none");
-            if (a != "--mesh" && a != "--shading" && a != "--filter" && a != "--lod-bias" && a != "--near-far" && a != "--frames" && a != "--threading" && a != "--fov" && a != "--camera" && a != "--size" && a != "--hdr" && a != "-o")
-                return fail(a + ": expected one of --mesh --shading --filter --lod-bias --near-far --frames --threading --fov --camera --size --hdr -o, found an unknown option");
+            if (a != "--mesh" && a != "--shading" && a != "--filter" && a != "--lod-bias" && a != "--near-far" && a != "--frames" &&
+                a != "--threading" && a != "--fov" && a != "--camera" && a != "--size" && a != "--hdr" && a != "-o")
+                return fail(a +
+                            ": expected one of --mesh --shading --filter --lod-bias --near-far --frames --threading --fov --camera "
+                            "--size --hdr -o, found an unknown option");
             opt[a] = argv[++i];
             camera_given = camera_given || a == "--camera";
         } else if (input.empty()) {
@@ -159,7 +163,8 @@ int main(int argc, char** argv) {
             if (std::sscanf(f.c_str(), "%f%c", &cam.fov_y_deg, &extra) != 1 || !(cam.fov_y_deg > 0 && cam.fov_y_deg < 180))
                 throw slf::Error("--fov", "a vertical field of view in degrees in (0, 180)", "'" + f + "'");
         }
-        const osgSLF::Options o = osgSLF::parse_options("shading=" + opt["--shading"] + " filter=" + opt["--filter"] + " lod_bias=" + opt["--lod-bias"]);
+        const osgSLF::Options o = osgSLF::parse_options("shading=" + opt["--shading"] + " filter=" + opt["--filter"] +
+                                                        " lod_bias=" + opt["--lod-bias"]);
         osg::ref_ptr<osg::Group> scene;
         osg::Vec3 environment(0, 0, 0);
         if (slf::is_scene_package(input)) {
@@ -210,7 +215,7 @@ int main(int argc, char** argv) {
         if (opt["--near-far"] != "camera" && opt["--near-far"] != "auto")
             throw slf::Error("--near-far", "camera or auto", "'" + opt["--near-far"] + "'");
         camera->setComputeNearFarMode(opt["--near-far"] == "auto" ? osg::CullSettings::COMPUTE_NEAR_FAR_USING_BOUNDING_VOLUMES
-                                                                   : osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
+                                                                  : osg::CullSettings::DO_NOT_COMPUTE_NEAR_FAR);
         camera->setProjectionMatrixAsPerspective(cam.fov_y_deg, static_cast<double>(width) / height, cam.near_plane, cam.far_plane);
         camera->setViewMatrixAsLookAt(osg::Vec3d(cam.eye.x(), cam.eye.y(), cam.eye.z()),
                                       osg::Vec3d(cam.target.x(), cam.target.y(), cam.target.z()),
