@@ -269,7 +269,7 @@ if os.environ.get("DEMO_OSG") == "yes":
           "The same package and camera through OpenSceneGraph 3.6: the osgSLF node kit's SLF material (the textures and "
           "GLSL programs of `slf render` as an `osg::StateSet`, the eye from OSG's cull visitor), rendered off-screen by "
           "`osgslf_render` (no MSAA; `slf render` here uses 4x). `osgviewer room.slfscene` shows the same "
-          "(README, \"OpenSceneGraph\").", "",
+          "(docs/osg.md).", "",
           "| slf render | OpenSceneGraph (osgSLF) |", "|---|---|", "| ![](room_closeup.png) | ![](osg.png) |", ""]
 gi = load("gltf_import.json")
 L += package_section("A designer's scene: glTF in", "gltf_room.json", ["gltf_room_door.png"],

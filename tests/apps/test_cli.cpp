@@ -1,5 +1,5 @@
 // The `slf` command line: help, exit codes, error messages and outputs of every subcommand of
-// the foundation (docs: README "Commands").
+// the foundation (docs/cli.md).
 #include "slf/slf/exr_io.h"
 #include "test_util.h"
 

@@ -104,7 +104,7 @@ std::string xvfb() { return test::xvfb_run(); }
 class OsgSlf : public ::testing::Test {
 protected:
     static void SetUpTestSuite() {
-        // The plugins: <build>/lib/osgPlugins-3.6.5/osgdb_slf*.so (README: OSG_LIBRARY_PATH).
+        // The plugins: <build>/lib/osgPlugins-3.6.5/osgdb_slf*.so (docs/osg.md: OSG_LIBRARY_PATH).
         osgDB::Registry::instance()->getLibraryFilePathList().push_front(OSGSLF_LIBRARY_DIR);
     }
     // A package precomputed once per test (a second: preview quality, 32^2 atlases, 1 spp).
@@ -545,7 +545,7 @@ TEST_F(StockOsgviewer, ShowsAPackageAsOsgslfRenderDoes) {
     const fs::path pkg = make_package(dir);
     check(pkg.string(), "", "", dir);
     // And in each threading model (OSG_THREADING, which osgviewer honours): the plugin's scene
-    // graph needs none of them (README).
+    // graph needs none of them (docs/osg.md).
     for (const char* model :
          {"SingleThreaded", "CullDrawThreadPerContext", "DrawThreadPerContext", "CullThreadPerCameraDrawThreadPerContext"}) {
         SCOPED_TRACE(model);
