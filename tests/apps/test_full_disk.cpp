@@ -70,19 +70,24 @@ protected:
         EXPECT_TRUE(test::temporaries(m_disk).empty());
     }
 
+    // `slf ARGS -o ref` (the run that never fails), then `-o out` on the full disk (a clean
+    // failure), then `-o out` again once there is room (it succeeds).
+    void fail_then_resume(const std::string& args, const fs::path& ref, const fs::path& out) {
+        ASSERT_EQ(test::run_slf(args + " -o " + quoted(ref), m_dir).status, 0);
+        ASSERT_NO_FATAL_FAILURE(fill());
+        expect_clean_failure(test::run_slf(args + " -o " + quoted(out), m_dir), out);
+        make_room();
+        const test::RunResult again = test::run_slf(args + " -o " + quoted(out), m_dir);
+        ASSERT_EQ(again.status, 0) << again.err;
+    }
+
     fs::path m_dir, m_disk;
     bool m_mounted = false;
 };
 
 TEST_F(FullDisk, BakeFailsCleanlyAndResumes) {
-    const std::string args = "bake incoming cushion-box --quick --size 24 --spp 2 --tile 8";
     const fs::path ref = m_dir / "ref.exr", out = m_disk / "li.exr";
-    ASSERT_EQ(test::run_slf(args + " -o " + quoted(ref), m_dir).status, 0);
-    fill();
-    expect_clean_failure(test::run_slf(args + " -o " + quoted(out), m_dir), out);
-    make_room();
-    const test::RunResult again = test::run_slf(args + " -o " + quoted(out), m_dir);
-    ASSERT_EQ(again.status, 0) << again.err;
+    ASSERT_NO_FATAL_FAILURE(fail_then_resume("bake incoming cushion-box --quick --size 24 --spp 2 --tile 8", ref, out));
     EXPECT_EQ(file_bytes(out), file_bytes(ref));
     EXPECT_FALSE(fs::exists(m_disk / "li.exr.ckpt")) << "the checkpoint outlived the finished bake";
 }
@@ -90,26 +95,14 @@ TEST_F(FullDisk, BakeFailsCleanlyAndResumes) {
 TEST_F(FullDisk, CompressFailsCleanlyAndResumes) {
     const fs::path input = m_dir / "synth.exr";
     ASSERT_EQ(test::run_slf("synth --size 48 --directions parabolic:8 -o " + quoted(input), m_dir).status, 0);
-    const std::string args = "compress " + quoted(input) + " --clusters 8 --components 2";
     const fs::path ref = m_dir / "ref.slfc", out = m_disk / "synth.slfc";
-    ASSERT_EQ(test::run_slf(args + " -o " + quoted(ref), m_dir).status, 0);
-    fill();
-    expect_clean_failure(test::run_slf(args + " -o " + quoted(out), m_dir), out);
-    make_room();
-    const test::RunResult again = test::run_slf(args + " -o " + quoted(out), m_dir);
-    ASSERT_EQ(again.status, 0) << again.err;
+    ASSERT_NO_FATAL_FAILURE(fail_then_resume("compress " + quoted(input) + " --clusters 8 --components 2", ref, out));
     EXPECT_EQ(file_bytes(out), file_bytes(ref));
 }
 
 TEST_F(FullDisk, PrecomputeFailsCleanlyAndResumes) {
-    const std::string args = "precompute cushion-room --texel-density 4 --spp 1 --clusters 2";
     const fs::path ref = m_dir / "ref.slfscene", out = m_disk / "room.slfscene";
-    ASSERT_EQ(test::run_slf(args + " -o " + quoted(ref), m_dir).status, 0);
-    fill();
-    expect_clean_failure(test::run_slf(args + " -o " + quoted(out), m_dir), out);
-    make_room();
-    const test::RunResult again = test::run_slf(args + " -o " + quoted(out), m_dir);
-    ASSERT_EQ(again.status, 0) << again.err;
+    ASSERT_NO_FATAL_FAILURE(fail_then_resume("precompute cushion-room --texel-density 4 --spp 1 --clusters 2", ref, out));
     // Every .slfc of the package has the bits of the run that never failed.
     std::size_t compared = 0;
     for (const auto& e : fs::directory_iterator(ref / "objects")) {
