@@ -219,6 +219,215 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
     file.commit();
 }
 
+namespace {
+
+// What part 0's attributes say of a .slfc's layout, checked (before anything is allocated)
+// against the limits and the memory.
+struct SlfcLayout {
+    int N = 0, K = 0, level_count = 0;
+    bool ranged = false;   // weights quantised with per-cluster ranges: a ranges part
+    long long layers = 0;  // bases atlas layers: clusters x (K + 1)
+    Imath::V2i atlas{0, 0};
+};
+
+// The attributes of part 0 into `out` (method, clusters, components, map side, encoding, seed,
+// iterations, fit error, provenance) and the layout they give.
+SlfcLayout read_slfc_attributes(const fs::path& path, const Imf::Header& h0, CompressedSlf& out) {
+    const std::string where = path.string();
+    const auto* format = h0.findTypedAttribute<Imf::StringAttribute>(kAttrFormat);
+    if (!format || format->value() != kFormat)
+        throw Error(where, fmt::format("a compressed SLF (attribute {} = \"{}\" in part 0)", kAttrFormat, kFormat),
+                    format ? fmt::format("\"{}\"", format->value()) : std::string("no such attribute"));
+    const int version = require_attr<Imf::IntAttribute>(path, h0, kAttrVersion, kBasesPart).value();
+    if (version < 1 || version > kSlfcFormatVersion)
+        throw Error(where, fmt::format("{} between 1 and {}", kAttrVersion, kSlfcFormatVersion), std::to_string(version));
+    out.method = parse_compression_method(require_attr<Imf::StringAttribute>(path, h0, kAttrMethod, kBasesPart).value(), where);
+    out.clusters = require_attr<Imf::IntAttribute>(path, h0, kAttrClusters, kBasesPart).value();
+    out.components = require_attr<Imf::IntAttribute>(path, h0, kAttrComponents, kBasesPart).value();
+    const DirectionSet dirs = DirectionSet::parse(require_attr<Imf::StringAttribute>(path, h0, kAttrDirectionSet, kBasesPart).value(),
+                                                  where);
+    if (dirs.kind() != DirectionSetKind::Parabolic || dirs.parameter() < 1 || dirs.parameter() > 64)
+        throw Error(where, fmt::format("{} parabolic:N with N from 1 to 64", kAttrDirectionSet), dirs.name());
+    out.map_side = dirs.parameter();
+    const Imath::V2i atlas = require_attr<Imf::V2iAttribute>(path, h0, kAttrAtlasSize, kBasesPart).value();
+    const int level_count = require_attr<Imf::IntAttribute>(path, h0, kAttrLevels, kBasesPart).value();
+    out.encoding = parse_weight_encoding(require_attr<Imf::StringAttribute>(path, h0, kAttrEncoding, kBasesPart).value(), where);
+    if (const auto* seed = h0.findTypedAttribute<Imf::StringAttribute>(kAttrSeed)) {
+        try {
+            out.seed = std::stoull(seed->value());
+        } catch (const std::exception&) {
+            throw Error(where, fmt::format("{} a decimal integer", kAttrSeed), fmt::format("\"{}\"", seed->value()));
+        }
+    }
+    if (const auto* it = h0.findTypedAttribute<Imf::IntAttribute>(kAttrIterations)) out.iterations = it->value();
+    if (const auto* fe = h0.findTypedAttribute<Imf::DoubleAttribute>(kAttrFitError)) out.fit_relative_rms = fe->value();
+    out.provenance = exr::read_provenance(h0, where);
+
+    SlfcLayout layout;
+    layout.atlas = atlas;
+    layout.level_count = level_count;
+    return layout;
+}
+
+// The sizes of the layout: within the limits, the part count, the memory they need.
+void check_slfc_sizes(const fs::path& path, int parts, CompressedSlf& out, SlfcLayout& lay) {
+    const std::string where = path.string();
+    const Imath::V2i atlas = lay.atlas;
+    const int level_count = lay.level_count;
+    const int N = out.map_side;
+    if (out.clusters < 1 || out.clusters > kMaxClusters)
+        throw Error(where, fmt::format("{} from 1 to {}", kAttrClusters, kMaxClusters), std::to_string(out.clusters));
+    if (out.components < 0 || out.components > N * N * 3)
+        throw Error(where, fmt::format("{} from 0 to {}", kAttrComponents, N * N * 3), std::to_string(out.components));
+    if (atlas.x < 1 || atlas.y < 1 || atlas.x > kMaxAtlasSide || atlas.y > kMaxAtlasSide)
+        throw Error(where, fmt::format("{} of 1 to {} texels a side", kAttrAtlasSize, kMaxAtlasSide),
+                    fmt::format("{} x {}", atlas.x, atlas.y));
+    out.atlas_width = atlas.x, out.atlas_height = atlas.y;
+    const int chain = full_mip_chain(atlas.x, atlas.y);
+    if (level_count < 1 || level_count > chain)
+        throw Error(where, fmt::format("{} from 1 to {} for a {} x {} atlas", kAttrLevels, chain, atlas.x, atlas.y),
+                    std::to_string(level_count));
+    const int K = out.components;
+    const bool ranged = out.encoding != WeightEncoding::Half && K > 0;
+    const int expected_parts = 1 + (ranged ? 1 : 0) + level_count;
+    if (parts != expected_parts)
+        throw Error(where, fmt::format("{} parts (bases{}, {} levels)", expected_parts, ranged ? ", ranges" : "", level_count),
+                    fmt::format("{} parts", parts));
+    const long long layers = static_cast<long long>(out.clusters) * (K + 1);
+    if (layers * N > (1ll << 30)) throw Error(where, "a bases atlas below 2^30 rows", std::to_string(layers * N));
+    std::uint64_t bytes = static_cast<std::uint64_t>(layers) * N * N * 3 * sizeof(float);
+    {
+        int w = atlas.x, h = atlas.y;
+        for (int l = 0; l < level_count; ++l) {
+            bytes += static_cast<std::uint64_t>(w) * h * (4 + 1 + 2 * static_cast<std::uint64_t>(K) + 4 * static_cast<std::uint64_t>(K));
+            w = (w + 1) / 2, h = (h + 1) / 2;
+        }
+    }
+    if (bytes > exr::physical_memory_bytes())
+        throw Error(where, fmt::format("a compressed SLF that fits in memory ({} bytes)", exr::physical_memory_bytes()),
+                    fmt::format("{} bytes", bytes));
+    lay.N = N, lay.K = K, lay.ranged = ranged, lay.layers = layers;
+}
+
+// Every part's header: names, sizes and channels as the layout says.
+void check_slfc_parts(const fs::path& path, Imf::MultiPartInputFile& in, const CompressedSlf& out, const SlfcLayout& lay) {
+    const Imf::Header& h0 = in.header(0);
+    const int N = lay.N, K = lay.K, level_count = lay.level_count;
+    const bool ranged = lay.ranged;
+    const long long layers = lay.layers;
+    const Imath::V2i atlas = lay.atlas;
+    require_part(path, h0, 0, kBasesPart, N, static_cast<int>(layers * N));
+    for (const char* c : {"R", "G", "B"}) require_channel(path, h0, kBasesPart, c, Imf::FLOAT);
+    int part_index = 1;
+    if (ranged) {
+        const Imf::Header& h = in.header(part_index);
+        require_part(path, h, part_index, kRangesPart, K, out.clusters);
+        require_channel(path, h, kRangesPart, "lo", Imf::FLOAT);
+        require_channel(path, h, kRangesPart, "hi", Imf::FLOAT);
+        ++part_index;
+    }
+    const Imf::PixelType wtype = out.encoding == WeightEncoding::Half ? Imf::HALF : Imf::UINT;
+    {
+        int w = atlas.x, hh = atlas.y;
+        for (int l = 0; l < level_count; ++l) {
+            const Imf::Header& h = in.header(part_index + l);
+            const std::string name = level_part_name(static_cast<std::size_t>(l));
+            require_part(path, h, part_index + l, name, w, hh);
+            require_channel(path, h, name, "cluster", Imf::UINT);
+            require_channel(path, h, name, "valid", Imf::UINT);
+            for (int k = 0; k < K; ++k) require_channel(path, h, name, weight_channel(k), wtype);
+            w = (w + 1) / 2, hh = (hh + 1) / 2;
+        }
+    }
+}
+
+// The bases (part 0) and the ranges (part 1, quantised weights) into `out`.
+void read_slfc_bases_and_ranges(Imf::MultiPartInputFile& in, CompressedSlf& out, const SlfcLayout& lay) {
+    const int N = lay.N, K = lay.K;
+    const bool ranged = lay.ranged;
+    const long long layers = lay.layers;
+    out.bases.assign(static_cast<std::size_t>(layers) * N * N * 3, 0.0f);
+    {
+        Imf::InputPart part(in, 0);
+        Imf::FrameBuffer fb;
+        char* base = reinterpret_cast<char*>(out.bases.data());
+        const char* names[3] = {"R", "G", "B"};
+        for (int c = 0; c < 3; ++c)
+            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 3 * sizeof(float),
+                                           3 * sizeof(float) * static_cast<std::size_t>(N)));
+        part.setFrameBuffer(fb);
+        part.readPixels(0, static_cast<int>(layers * N) - 1);
+    }
+    if (ranged) {
+        const std::size_t nr = static_cast<std::size_t>(out.clusters) * K;
+        out.range_lo.assign(nr, 0.0f);
+        out.range_hi.assign(nr, 0.0f);
+        Imf::InputPart part(in, 1);
+        Imf::FrameBuffer fb;
+        fb.insert("lo", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(out.range_lo.data()), sizeof(float),
+                                   sizeof(float) * static_cast<std::size_t>(K)));
+        fb.insert("hi", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(out.range_hi.data()), sizeof(float),
+                                   sizeof(float) * static_cast<std::size_t>(K)));
+        part.setFrameBuffer(fb);
+        part.readPixels(0, out.clusters - 1);
+    }
+}
+
+// The levels (the parts after the bases and ranges): cluster, valid flag and weights per texel.
+void read_slfc_levels(const fs::path& path, Imf::MultiPartInputFile& in, CompressedSlf& out, const SlfcLayout& lay) {
+    const std::string where = path.string();
+    const int K = lay.K, level_count = lay.level_count;
+    const int part_index = lay.ranged ? 2 : 1;
+    const Imf::PixelType wtype = out.encoding == WeightEncoding::Half ? Imf::HALF : Imf::UINT;
+    int w = lay.atlas.x, hh = lay.atlas.y;
+    const std::size_t Ks = static_cast<std::size_t>(K);
+    const std::uint32_t max_code = out.encoding == WeightEncoding::Unorm8 ? 255u : 65535u;
+    for (int l = 0; l < level_count; ++l) {
+        CompressedLevel lv;
+        lv.width = w, lv.height = hh;
+        const std::size_t n = lv.texel_count(), ws = static_cast<std::size_t>(w);
+        lv.cluster.assign(n, 0);
+        std::vector<std::uint32_t> valid(n, 0), codes;
+        lv.weights.assign(n * Ks, 0);
+        if (wtype == Imf::UINT) codes.assign(n * Ks, 0);
+        Imf::InputPart part(in, part_index + l);
+        Imf::FrameBuffer fb;
+        fb.insert("cluster",
+                  Imf::Slice(Imf::UINT, reinterpret_cast<char*>(lv.cluster.data()), sizeof(std::uint32_t), sizeof(std::uint32_t) * ws));
+        fb.insert("valid",
+                  Imf::Slice(Imf::UINT, reinterpret_cast<char*>(valid.data()), sizeof(std::uint32_t), sizeof(std::uint32_t) * ws));
+        for (int k = 0; k < K; ++k) {
+            if (wtype == Imf::UINT)
+                fb.insert(weight_channel(k), Imf::Slice(Imf::UINT, reinterpret_cast<char*>(codes.data() + k), sizeof(std::uint32_t) * Ks,
+                                                        sizeof(std::uint32_t) * Ks * ws));
+            else
+                fb.insert(weight_channel(k), Imf::Slice(Imf::HALF, reinterpret_cast<char*>(lv.weights.data() + k),
+                                                        sizeof(std::uint16_t) * Ks, sizeof(std::uint16_t) * Ks * ws));
+        }
+        part.setFrameBuffer(fb);
+        part.readPixels(0, hh - 1);
+        lv.valid.resize(n);
+        for (std::size_t t = 0; t < n; ++t) {
+            if (valid[t] > 1)
+                throw Error(where, fmt::format("valid flags 0 or 1 in {}", level_part_name(static_cast<std::size_t>(l))),
+                            fmt::format("{} at texel ({}, {})", valid[t], t % ws, t / ws));
+            lv.valid[t] = static_cast<std::uint8_t>(valid[t]);
+        }
+        for (std::size_t i = 0; i < codes.size(); ++i) {
+            if (codes[i] > max_code)
+                throw Error(where,
+                            fmt::format("{} weight codes of at most {} in {}", to_string(out.encoding), max_code,
+                                        level_part_name(static_cast<std::size_t>(l))),
+                            std::to_string(codes[i]));
+            lv.weights[i] = static_cast<std::uint16_t>(codes[i]);
+        }
+        out.levels.push_back(std::move(lv));
+        w = (w + 1) / 2, hh = (hh + 1) / 2;
+    }
+}
+
+}  // namespace
+
 CompressedSlf read_slfc(const fs::path& path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
@@ -226,166 +435,12 @@ CompressedSlf read_slfc(const fs::path& path) {
     const std::string where = path.string();
     CompressedSlf s = exr::guard_read(path, "a readable .slfc (OpenEXR) file", [&] {
         Imf::MultiPartInputFile in(path.c_str());
-        const Imf::Header& h0 = in.header(0);
-        const auto* format = h0.findTypedAttribute<Imf::StringAttribute>(kAttrFormat);
-        if (!format || format->value() != kFormat)
-            throw Error(where, fmt::format("a compressed SLF (attribute {} = \"{}\" in part 0)", kAttrFormat, kFormat),
-                        format ? fmt::format("\"{}\"", format->value()) : std::string("no such attribute"));
-        const int version = require_attr<Imf::IntAttribute>(path, h0, kAttrVersion, kBasesPart).value();
-        if (version < 1 || version > kSlfcFormatVersion)
-            throw Error(where, fmt::format("{} between 1 and {}", kAttrVersion, kSlfcFormatVersion), std::to_string(version));
         CompressedSlf out;
-        out.method = parse_compression_method(require_attr<Imf::StringAttribute>(path, h0, kAttrMethod, kBasesPart).value(), where);
-        out.clusters = require_attr<Imf::IntAttribute>(path, h0, kAttrClusters, kBasesPart).value();
-        out.components = require_attr<Imf::IntAttribute>(path, h0, kAttrComponents, kBasesPart).value();
-        const DirectionSet dirs = DirectionSet::parse(require_attr<Imf::StringAttribute>(path, h0, kAttrDirectionSet, kBasesPart).value(),
-                                                      where);
-        if (dirs.kind() != DirectionSetKind::Parabolic || dirs.parameter() < 1 || dirs.parameter() > 64)
-            throw Error(where, fmt::format("{} parabolic:N with N from 1 to 64", kAttrDirectionSet), dirs.name());
-        out.map_side = dirs.parameter();
-        const Imath::V2i atlas = require_attr<Imf::V2iAttribute>(path, h0, kAttrAtlasSize, kBasesPart).value();
-        const int level_count = require_attr<Imf::IntAttribute>(path, h0, kAttrLevels, kBasesPart).value();
-        out.encoding = parse_weight_encoding(require_attr<Imf::StringAttribute>(path, h0, kAttrEncoding, kBasesPart).value(), where);
-        if (const auto* seed = h0.findTypedAttribute<Imf::StringAttribute>(kAttrSeed)) {
-            try {
-                out.seed = std::stoull(seed->value());
-            } catch (const std::exception&) {
-                throw Error(where, fmt::format("{} a decimal integer", kAttrSeed), fmt::format("\"{}\"", seed->value()));
-            }
-        }
-        if (const auto* it = h0.findTypedAttribute<Imf::IntAttribute>(kAttrIterations)) out.iterations = it->value();
-        if (const auto* fe = h0.findTypedAttribute<Imf::DoubleAttribute>(kAttrFitError)) out.fit_relative_rms = fe->value();
-        out.provenance = exr::read_provenance(h0, where);
-
-        // Sizes, checked before anything is allocated.
-        const int N = out.map_side;
-        if (out.clusters < 1 || out.clusters > kMaxClusters)
-            throw Error(where, fmt::format("{} from 1 to {}", kAttrClusters, kMaxClusters), std::to_string(out.clusters));
-        if (out.components < 0 || out.components > N * N * 3)
-            throw Error(where, fmt::format("{} from 0 to {}", kAttrComponents, N * N * 3), std::to_string(out.components));
-        if (atlas.x < 1 || atlas.y < 1 || atlas.x > kMaxAtlasSide || atlas.y > kMaxAtlasSide)
-            throw Error(where, fmt::format("{} of 1 to {} texels a side", kAttrAtlasSize, kMaxAtlasSide),
-                        fmt::format("{} x {}", atlas.x, atlas.y));
-        out.atlas_width = atlas.x, out.atlas_height = atlas.y;
-        const int chain = full_mip_chain(atlas.x, atlas.y);
-        if (level_count < 1 || level_count > chain)
-            throw Error(where, fmt::format("{} from 1 to {} for a {} x {} atlas", kAttrLevels, chain, atlas.x, atlas.y),
-                        std::to_string(level_count));
-        const int K = out.components;
-        const bool ranged = out.encoding != WeightEncoding::Half && K > 0;
-        const int expected_parts = 1 + (ranged ? 1 : 0) + level_count;
-        if (in.parts() != expected_parts)
-            throw Error(where, fmt::format("{} parts (bases{}, {} levels)", expected_parts, ranged ? ", ranges" : "", level_count),
-                        fmt::format("{} parts", in.parts()));
-        const long long layers = static_cast<long long>(out.clusters) * (K + 1);
-        if (layers * N > (1ll << 30)) throw Error(where, "a bases atlas below 2^30 rows", std::to_string(layers * N));
-        std::uint64_t bytes = static_cast<std::uint64_t>(layers) * N * N * 3 * sizeof(float);
-        {
-            int w = atlas.x, h = atlas.y;
-            for (int l = 0; l < level_count; ++l) {
-                bytes += static_cast<std::uint64_t>(w) * h *
-                         (4 + 1 + 2 * static_cast<std::uint64_t>(K) + 4 * static_cast<std::uint64_t>(K));
-                w = (w + 1) / 2, h = (h + 1) / 2;
-            }
-        }
-        if (bytes > exr::physical_memory_bytes())
-            throw Error(where, fmt::format("a compressed SLF that fits in memory ({} bytes)", exr::physical_memory_bytes()),
-                        fmt::format("{} bytes", bytes));
-        require_part(path, h0, 0, kBasesPart, N, static_cast<int>(layers * N));
-        for (const char* c : {"R", "G", "B"}) require_channel(path, h0, kBasesPart, c, Imf::FLOAT);
-        int part_index = 1;
-        if (ranged) {
-            const Imf::Header& h = in.header(part_index);
-            require_part(path, h, part_index, kRangesPart, K, out.clusters);
-            require_channel(path, h, kRangesPart, "lo", Imf::FLOAT);
-            require_channel(path, h, kRangesPart, "hi", Imf::FLOAT);
-            ++part_index;
-        }
-        const Imf::PixelType wtype = out.encoding == WeightEncoding::Half ? Imf::HALF : Imf::UINT;
-        {
-            int w = atlas.x, hh = atlas.y;
-            for (int l = 0; l < level_count; ++l) {
-                const Imf::Header& h = in.header(part_index + l);
-                const std::string name = level_part_name(static_cast<std::size_t>(l));
-                require_part(path, h, part_index + l, name, w, hh);
-                require_channel(path, h, name, "cluster", Imf::UINT);
-                require_channel(path, h, name, "valid", Imf::UINT);
-                for (int k = 0; k < K; ++k) require_channel(path, h, name, weight_channel(k), wtype);
-                w = (w + 1) / 2, hh = (hh + 1) / 2;
-            }
-        }
-
-        // Pixels.
-        out.bases.assign(static_cast<std::size_t>(layers) * N * N * 3, 0.0f);
-        {
-            Imf::InputPart part(in, 0);
-            Imf::FrameBuffer fb;
-            char* base = reinterpret_cast<char*>(out.bases.data());
-            const char* names[3] = {"R", "G", "B"};
-            for (int c = 0; c < 3; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 3 * sizeof(float),
-                                               3 * sizeof(float) * static_cast<std::size_t>(N)));
-            part.setFrameBuffer(fb);
-            part.readPixels(0, static_cast<int>(layers * N) - 1);
-        }
-        if (ranged) {
-            const std::size_t nr = static_cast<std::size_t>(out.clusters) * K;
-            out.range_lo.assign(nr, 0.0f);
-            out.range_hi.assign(nr, 0.0f);
-            Imf::InputPart part(in, 1);
-            Imf::FrameBuffer fb;
-            fb.insert("lo", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(out.range_lo.data()), sizeof(float),
-                                       sizeof(float) * static_cast<std::size_t>(K)));
-            fb.insert("hi", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(out.range_hi.data()), sizeof(float),
-                                       sizeof(float) * static_cast<std::size_t>(K)));
-            part.setFrameBuffer(fb);
-            part.readPixels(0, out.clusters - 1);
-        }
-        int w = atlas.x, hh = atlas.y;
-        const std::size_t Ks = static_cast<std::size_t>(K);
-        const std::uint32_t max_code = out.encoding == WeightEncoding::Unorm8 ? 255u : 65535u;
-        for (int l = 0; l < level_count; ++l) {
-            CompressedLevel lv;
-            lv.width = w, lv.height = hh;
-            const std::size_t n = lv.texel_count(), ws = static_cast<std::size_t>(w);
-            lv.cluster.assign(n, 0);
-            std::vector<std::uint32_t> valid(n, 0), codes;
-            lv.weights.assign(n * Ks, 0);
-            if (wtype == Imf::UINT) codes.assign(n * Ks, 0);
-            Imf::InputPart part(in, part_index + l);
-            Imf::FrameBuffer fb;
-            fb.insert("cluster", Imf::Slice(Imf::UINT, reinterpret_cast<char*>(lv.cluster.data()), sizeof(std::uint32_t),
-                                            sizeof(std::uint32_t) * ws));
-            fb.insert("valid",
-                      Imf::Slice(Imf::UINT, reinterpret_cast<char*>(valid.data()), sizeof(std::uint32_t), sizeof(std::uint32_t) * ws));
-            for (int k = 0; k < K; ++k) {
-                if (wtype == Imf::UINT)
-                    fb.insert(weight_channel(k), Imf::Slice(Imf::UINT, reinterpret_cast<char*>(codes.data() + k),
-                                                            sizeof(std::uint32_t) * Ks, sizeof(std::uint32_t) * Ks * ws));
-                else
-                    fb.insert(weight_channel(k), Imf::Slice(Imf::HALF, reinterpret_cast<char*>(lv.weights.data() + k),
-                                                            sizeof(std::uint16_t) * Ks, sizeof(std::uint16_t) * Ks * ws));
-            }
-            part.setFrameBuffer(fb);
-            part.readPixels(0, hh - 1);
-            lv.valid.resize(n);
-            for (std::size_t t = 0; t < n; ++t) {
-                if (valid[t] > 1)
-                    throw Error(where, fmt::format("valid flags 0 or 1 in {}", level_part_name(static_cast<std::size_t>(l))),
-                                fmt::format("{} at texel ({}, {})", valid[t], t % ws, t / ws));
-                lv.valid[t] = static_cast<std::uint8_t>(valid[t]);
-            }
-            for (std::size_t i = 0; i < codes.size(); ++i) {
-                if (codes[i] > max_code)
-                    throw Error(where,
-                                fmt::format("{} weight codes of at most {} in {}", to_string(out.encoding), max_code,
-                                            level_part_name(static_cast<std::size_t>(l))),
-                                std::to_string(codes[i]));
-                lv.weights[i] = static_cast<std::uint16_t>(codes[i]);
-            }
-            out.levels.push_back(std::move(lv));
-            w = (w + 1) / 2, hh = (hh + 1) / 2;
-        }
+        SlfcLayout layout = read_slfc_attributes(path, in.header(0), out);
+        check_slfc_sizes(path, in.parts(), out, layout);
+        check_slfc_parts(path, in, out, layout);
+        read_slfc_bases_and_ranges(in, out, layout);
+        read_slfc_levels(path, in, out, layout);
         return out;
     });
     s.validate(where);
