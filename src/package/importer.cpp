@@ -11,6 +11,7 @@
 #include "slf/core/clock.h"
 #include "slf/core/colour.h"
 #include "slf/core/files.h"
+#include "slf/core/image.h"
 #include "slf/package/mesh_output.h"
 
 #include "slf/atlas/atlas_generator.h"
@@ -46,7 +47,6 @@ constexpr float kMaxEmission = 1e6f;            // the scene parser's upper boun
 constexpr float kBlackBase = 1e-3f;             // base colour at or below this: black
 constexpr int kCameraWidth = 1280, kCameraDefaultHeight = 720;
 constexpr float kMinFovDeg = 1, kMaxFovDeg = 170;  // the scene parser's range
-constexpr int kMaxImageSide = 16384;
 constexpr int kMinAtlas = 16;
 constexpr std::size_t kMaxFileStem = 80;
 

@@ -2,6 +2,7 @@
 #include "slf/core/hash.h"
 
 #include "slf/core/error.h"
+#include "slf/core/image.h"
 #include "slf/scene/atlas.h"
 #include "slf/scene/builtin.h"
 
@@ -23,7 +24,6 @@ using nlohmann::json;
 namespace {
 
 constexpr int kSceneVersion = 1;
-constexpr int kMaxImageSide = 16384;
 
 // Parsing context: the file (for messages) and the folder relative paths are resolved against.
 struct Context {
@@ -295,6 +295,213 @@ std::uint64_t Scene::digest() const {
     return h;
 }
 
+namespace {
+
+// The SLF objects so far and their names (unique). `strict`: the single `object` key needs a
+// valid atlas; entries of `objects` without one are marked needs_atlas (precompute generates it).
+void add_object(const Context& c, std::set<std::string>& object_names, Scene& scene, SlfObject o, const std::string& ptr,
+                const std::string& atlas_where, bool strict) {
+    if (!object_names.insert(o.surface.name).second)
+        throw Error(c.at(ptr + "/name"), "a unique object name", fmt::format("a second object '{}'", o.surface.name));
+    if (strict) {
+        validate_atlas(o.surface.mesh, atlas_where);
+    } else {
+        try {
+            validate_atlas(o.surface.mesh, atlas_where);
+        } catch (const Error&) {
+            o.needs_atlas = true;
+        }
+    }
+    scene.objects.push_back(std::move(o));
+}
+
+// The single `object` key.
+void parse_single_object(const Context& c, const json& root, std::set<std::string>& object_names, Scene& scene) {
+    const json& j = root["object"];
+    check_keys(c, j, "/object", {"name", "mesh", "quad", "builtin", "transform", "material"});
+    SlfObject o;
+    o.surface.name = j.contains("name") ? get_string(c, j["name"], "/object/name") : "object";
+    o.surface.mesh = parse_shape(c, j, "/object", true);
+    if (j.contains("material")) o.surface.material = parse_material(c, j["material"], "/object/material");
+    std::string at = c.at(j.contains("mesh") ? "/object/mesh" : "/object");
+    if (j.contains("mesh")) at = get_file(c, j["mesh"], "/object/mesh").string();
+    add_object(c, object_names, scene, std::move(o), "/object", at, true);
+}
+
+// An entry of `objects` or `surfaces`: one surface, or six for a box (named NAME-x ... NAME+z).
+std::vector<Surface> parse_entry(const Context& c, const json& j, const std::string& ptr, const std::string& default_name, bool object) {
+    std::string name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : default_name;
+    SurfaceMaterial mat = j.contains("material") ? parse_material(c, j["material"], ptr + "/material") : SurfaceMaterial{};
+    std::vector<Surface> out;
+    if (j.contains("box")) {
+        if (int(j.contains("mesh")) + int(j.contains("quad")) + int(j.contains("builtin")) > 0)
+            throw Error(c.at(ptr), "exactly one of 'mesh', 'quad', 'builtin', 'box'", "more than one");
+        const json& b = j["box"];
+        const std::string bp = ptr + "/box";
+        check_keys(c, b, bp, {"min", "max", "inward", "faces"});
+        if (!b.contains("min") || !b.contains("max")) throw Error(c.at(bp), "keys 'min' and 'max'", "one missing");
+        Vec3f lo = get_vec3(c, b["min"], bp + "/min"), hi = get_vec3(c, b["max"], bp + "/max");
+        if (!((hi - lo).minCoeff() > 0)) throw Error(c.at(bp), "max > min on every axis", b.dump());
+        bool inward = false;
+        if (b.contains("inward")) {
+            if (!b["inward"].is_boolean()) throw Error(c.at(bp + "/inward"), "true or false", type_name(b["inward"]));
+            inward = b["inward"].get<bool>();
+        }
+        if (b.contains("faces")) check_keys(c, b["faces"], bp + "/faces", {"-x", "+x", "-y", "+y", "-z", "+z"});
+        Transform xf = j.contains("transform") ? parse_transform(c, j["transform"], ptr + "/transform") : Transform{};
+        for (auto& face : make_box_faces(lo, hi, inward)) {
+            Surface s;
+            s.name = name + face.name;
+            s.mesh = std::move(face.mesh);
+            transform_mesh(s.mesh, xf);
+            s.material = mat;
+            if (b.contains("faces") && b["faces"].contains(face.name)) {
+                const json& f = b["faces"][face.name];
+                if (f.is_null()) continue;  // null: leave this face out
+                s.material = parse_material(c, f, bp + "/faces/" + face.name, mat);
+            }
+            out.push_back(std::move(s));
+        }
+        return out;
+    }
+    Surface s;
+    s.name = name;
+    s.mesh = parse_shape(c, j, ptr, object);
+    s.material = mat;
+    out.push_back(std::move(s));
+    return out;
+}
+
+// The `objects` array: SLF objects, and entries with "slf": false, which join the surfaces.
+void parse_objects(const Context& c, const json& root, std::set<std::string>& object_names, Scene& scene) {
+    const json& arr = root["objects"];
+    if (!arr.is_array()) throw Error(c.at("/objects"), "an array", type_name(arr));
+    for (size_t i = 0; i < arr.size(); ++i) {
+        const std::string ptr = "/objects/" + std::to_string(i);
+        const json& j = arr[i];
+        check_keys(c, j, ptr,
+                   {"name", "mesh", "quad", "builtin", "box", "transform", "material", "slf", "btf", "uv_scale", "atlas_size"});
+        bool slf = true;
+        if (j.contains("slf")) {
+            if (!j["slf"].is_boolean()) throw Error(c.at(ptr + "/slf"), "true or false", type_name(j["slf"]));
+            slf = j["slf"].get<bool>();
+        }
+        std::vector<Surface> parts = parse_entry(c, j, ptr, fmt::format("object{}", i), true);
+        if (!slf) {
+            for (auto& p : parts) scene.surfaces.push_back(std::move(p));
+            continue;
+        }
+        for (auto& p : parts) {
+            SlfObject o;
+            o.surface = std::move(p);
+            if (j.contains("btf")) o.btf = get_file(c, j["btf"], ptr + "/btf");
+            if (j.contains("uv_scale")) o.uv_scale = get_float_in(c, j["uv_scale"], ptr + "/uv_scale", 1e-3f, 1e4f);
+            if (j.contains("atlas_size")) o.atlas_size = get_int_in(c, j["atlas_size"], ptr + "/atlas_size", 4, 8192);
+            const std::string at = j.contains("mesh") ? get_file(c, j["mesh"], ptr + "/mesh").string()
+                                                      : c.at(ptr) + " (" + o.surface.name + ")";
+            add_object(c, object_names, scene, std::move(o), ptr, at, false);
+        }
+    }
+    if (scene.objects.empty()) throw Error(c.at("/objects"), "at least one object with \"slf\": true", "none");
+}
+
+void parse_surfaces(const Context& c, const json& root, Scene& scene) {
+    const json& arr = root["surfaces"];
+    if (!arr.is_array()) throw Error(c.at("/surfaces"), "an array", type_name(arr));
+    for (size_t i = 0; i < arr.size(); ++i) {
+        const std::string ptr = "/surfaces/" + std::to_string(i);
+        const json& j = arr[i];
+        check_keys(c, j, ptr, {"name", "mesh", "quad", "box", "transform", "material"});
+        for (auto& p : parse_entry(c, j, ptr, fmt::format("surface{}", i), false)) scene.surfaces.push_back(std::move(p));
+    }
+}
+
+// Quad, point, spot and directional lights.
+void parse_lights(const Context& c, const json& root, Scene& scene) {
+    const json& arr = root["lights"];
+    if (!arr.is_array()) throw Error(c.at("/lights"), "an array", type_name(arr));
+    for (size_t i = 0; i < arr.size(); ++i) {
+        const std::string ptr = "/lights/" + std::to_string(i);
+        const json& j = arr[i];
+        const std::string type = j.contains("type") ? get_string(c, j["type"], ptr + "/type") : "quad";
+        const std::string light_name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : fmt::format("light{}", i);
+        auto unit = [&](const char* key) {
+            if (!j.contains(key)) throw Error(c.at(ptr), fmt::format("a key '{}'", key), "none");
+            const Vec3f d = get_vec3(c, j[key], ptr + "/" + key);
+            if (!(d.norm() > 0) || !d.allFinite()) throw Error(c.at(ptr + "/" + key), "a non-zero direction", j[key].dump());
+            return Vec3f(d.normalized());
+        };
+        if (type == "point" || type == "spot") {
+            check_keys(c, j, ptr, {"name", "type", "position", "intensity", "direction", "inner_cone_deg", "outer_cone_deg"});
+            PointLight l;
+            l.name = light_name;
+            if (!j.contains("position") || !j.contains("intensity"))
+                throw Error(c.at(ptr), "keys 'position' and 'intensity'", "one missing");
+            l.position = get_vec3(c, j["position"], ptr + "/position");
+            l.intensity = get_colour(c, j["intensity"], ptr + "/intensity", 1e12f);
+            if (type == "spot") {
+                l.direction = unit("direction");
+                const float outer = j.contains("outer_cone_deg")
+                                        ? get_float_in(c, j["outer_cone_deg"], ptr + "/outer_cone_deg", 0.01f, 90)
+                                        : 45;
+                const float inner = j.contains("inner_cone_deg") ? get_float_in(c, j["inner_cone_deg"], ptr + "/inner_cone_deg", 0, outer)
+                                                                 : 0;
+                l.cos_outer = std::cos(radians(outer));
+                l.cos_inner = std::cos(radians(inner));
+            }
+            scene.point_lights.push_back(l);
+            continue;
+        }
+        if (type == "directional") {
+            check_keys(c, j, ptr, {"name", "type", "direction", "irradiance"});
+            DirectionalLight l;
+            l.name = light_name;
+            l.direction = unit("direction");
+            if (!j.contains("irradiance")) throw Error(c.at(ptr), "a key 'irradiance'", "none");
+            l.irradiance = get_colour(c, j["irradiance"], ptr + "/irradiance", 1e12f);
+            scene.directional_lights.push_back(l);
+            continue;
+        }
+        if (type != "quad") throw Error(c.at(ptr + "/type"), "'quad', 'point', 'spot' or 'directional'", j["type"].dump());
+        check_keys(c, j, ptr, {"name", "type", "corner", "edge_u", "edge_v", "radiance"});
+        for (const char* k : {"corner", "edge_u", "edge_v", "radiance"})
+            if (!j.contains(k)) throw Error(c.at(ptr), fmt::format("a key '{}'", k), "none");
+        QuadLight l;
+        l.name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : fmt::format("light{}", i);
+        l.corner = get_vec3(c, j["corner"], ptr + "/corner");
+        l.edge_u = get_vec3(c, j["edge_u"], ptr + "/edge_u");
+        l.edge_v = get_vec3(c, j["edge_v"], ptr + "/edge_v");
+        l.radiance = get_colour(c, j["radiance"], ptr + "/radiance", 1e9f);
+        if (!(l.area() > 0)) throw Error(c.at(ptr), "edges spanning a non-zero area", "parallel edges");
+        scene.lights.push_back(l);
+    }
+}
+
+void parse_environment(const Context& c, const json& root, Scene& scene) {
+    const json& j = root["environment"];
+    check_keys(c, j, "/environment", {"radiance", "map", "scale", "rotate_deg"});
+    if (j.contains("radiance") && j.contains("map")) throw Error(c.at("/environment"), "one of 'radiance' or 'map'", "both");
+    if (j.contains("radiance")) scene.environment.radiance = get_colour(c, j["radiance"], "/environment/radiance", 1e9f);
+    if (j.contains("map")) scene.environment.map = get_file(c, j["map"], "/environment/map");
+    if (j.contains("scale")) scene.environment.scale = get_float_in(c, j["scale"], "/environment/scale", 0, 1e9f);
+    if (j.contains("rotate_deg")) scene.environment.rotate_deg = get_float_in(c, j["rotate_deg"], "/environment/rotate_deg", -360, 360);
+}
+
+// Named cameras, the names unique.
+void parse_cameras(const Context& c, const json& root, Scene& scene) {
+    const json& arr = root["cameras"];
+    if (!arr.is_array()) throw Error(c.at("/cameras"), "an array", type_name(arr));
+    std::set<std::string> names;
+    for (size_t i = 0; i < arr.size(); ++i) {
+        SceneCamera cam = parse_camera(c, arr[i], "/cameras/" + std::to_string(i));
+        if (!names.insert(cam.name).second)
+            throw Error(c.at("/cameras/" + std::to_string(i) + "/name"), "a unique camera name", cam.name);
+        scene.cameras.push_back(cam);
+    }
+}
+
+}  // namespace
+
 Scene parse_scene(const std::string& text, const std::string& where, const fs::path& base_dir) {
     Context c{where, base_dir};
     json root;
@@ -311,199 +518,13 @@ Scene parse_scene(const std::string& text, const std::string& where, const fs::p
     if (!root.contains("object") && !root.contains("objects"))
         throw Error(where, "a key 'object' or 'objects' (the meshes that carry SLFs)", "neither");
     std::set<std::string> object_names;
-    // `strict`: the single `object` key needs a valid atlas; entries of `objects` without one are
-    // marked needs_atlas (precompute generates it).
-    auto add_object = [&](SlfObject o, const std::string& ptr, const std::string& atlas_where, bool strict) {
-        if (!object_names.insert(o.surface.name).second)
-            throw Error(c.at(ptr + "/name"), "a unique object name", fmt::format("a second object '{}'", o.surface.name));
-        if (strict) {
-            validate_atlas(o.surface.mesh, atlas_where);
-        } else {
-            try {
-                validate_atlas(o.surface.mesh, atlas_where);
-            } catch (const Error&) {
-                o.needs_atlas = true;
-            }
-        }
-        scene.objects.push_back(std::move(o));
-    };
-    if (root.contains("object")) {
-        const json& j = root["object"];
-        check_keys(c, j, "/object", {"name", "mesh", "quad", "builtin", "transform", "material"});
-        SlfObject o;
-        o.surface.name = j.contains("name") ? get_string(c, j["name"], "/object/name") : "object";
-        o.surface.mesh = parse_shape(c, j, "/object", true);
-        if (j.contains("material")) o.surface.material = parse_material(c, j["material"], "/object/material");
-        std::string at = c.at(j.contains("mesh") ? "/object/mesh" : "/object");
-        if (j.contains("mesh")) at = get_file(c, j["mesh"], "/object/mesh").string();
-        add_object(std::move(o), "/object", at, true);
-    }
-    // An entry of `objects` or `surfaces`: one surface, or six for a box (named NAME-x ... NAME+z).
-    auto parse_entry = [&](const json& j, const std::string& ptr, const std::string& default_name, bool object) -> std::vector<Surface> {
-        std::string name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : default_name;
-        SurfaceMaterial mat = j.contains("material") ? parse_material(c, j["material"], ptr + "/material") : SurfaceMaterial{};
-        std::vector<Surface> out;
-        if (j.contains("box")) {
-            if (int(j.contains("mesh")) + int(j.contains("quad")) + int(j.contains("builtin")) > 0)
-                throw Error(c.at(ptr), "exactly one of 'mesh', 'quad', 'builtin', 'box'", "more than one");
-            const json& b = j["box"];
-            const std::string bp = ptr + "/box";
-            check_keys(c, b, bp, {"min", "max", "inward", "faces"});
-            if (!b.contains("min") || !b.contains("max")) throw Error(c.at(bp), "keys 'min' and 'max'", "one missing");
-            Vec3f lo = get_vec3(c, b["min"], bp + "/min"), hi = get_vec3(c, b["max"], bp + "/max");
-            if (!((hi - lo).minCoeff() > 0)) throw Error(c.at(bp), "max > min on every axis", b.dump());
-            bool inward = false;
-            if (b.contains("inward")) {
-                if (!b["inward"].is_boolean()) throw Error(c.at(bp + "/inward"), "true or false", type_name(b["inward"]));
-                inward = b["inward"].get<bool>();
-            }
-            if (b.contains("faces")) check_keys(c, b["faces"], bp + "/faces", {"-x", "+x", "-y", "+y", "-z", "+z"});
-            Transform xf = j.contains("transform") ? parse_transform(c, j["transform"], ptr + "/transform") : Transform{};
-            for (auto& face : make_box_faces(lo, hi, inward)) {
-                Surface s;
-                s.name = name + face.name;
-                s.mesh = std::move(face.mesh);
-                transform_mesh(s.mesh, xf);
-                s.material = mat;
-                if (b.contains("faces") && b["faces"].contains(face.name)) {
-                    const json& f = b["faces"][face.name];
-                    if (f.is_null()) continue;  // null: leave this face out
-                    s.material = parse_material(c, f, bp + "/faces/" + face.name, mat);
-                }
-                out.push_back(std::move(s));
-            }
-            return out;
-        }
-        Surface s;
-        s.name = name;
-        s.mesh = parse_shape(c, j, ptr, object);
-        s.material = mat;
-        out.push_back(std::move(s));
-        return out;
-    };
-    if (root.contains("objects")) {
-        const json& arr = root["objects"];
-        if (!arr.is_array()) throw Error(c.at("/objects"), "an array", type_name(arr));
-        for (size_t i = 0; i < arr.size(); ++i) {
-            const std::string ptr = "/objects/" + std::to_string(i);
-            const json& j = arr[i];
-            check_keys(c, j, ptr,
-                       {"name", "mesh", "quad", "builtin", "box", "transform", "material", "slf", "btf", "uv_scale", "atlas_size"});
-            bool slf = true;
-            if (j.contains("slf")) {
-                if (!j["slf"].is_boolean()) throw Error(c.at(ptr + "/slf"), "true or false", type_name(j["slf"]));
-                slf = j["slf"].get<bool>();
-            }
-            std::vector<Surface> parts = parse_entry(j, ptr, fmt::format("object{}", i), true);
-            if (!slf) {
-                for (auto& p : parts) scene.surfaces.push_back(std::move(p));
-                continue;
-            }
-            for (auto& p : parts) {
-                SlfObject o;
-                o.surface = std::move(p);
-                if (j.contains("btf")) o.btf = get_file(c, j["btf"], ptr + "/btf");
-                if (j.contains("uv_scale")) o.uv_scale = get_float_in(c, j["uv_scale"], ptr + "/uv_scale", 1e-3f, 1e4f);
-                if (j.contains("atlas_size")) o.atlas_size = get_int_in(c, j["atlas_size"], ptr + "/atlas_size", 4, 8192);
-                const std::string at = j.contains("mesh") ? get_file(c, j["mesh"], ptr + "/mesh").string()
-                                                          : c.at(ptr) + " (" + o.surface.name + ")";
-                add_object(std::move(o), ptr, at, false);
-            }
-        }
-        if (scene.objects.empty()) throw Error(c.at("/objects"), "at least one object with \"slf\": true", "none");
-    }
+    if (root.contains("object")) parse_single_object(c, root, object_names, scene);
+    if (root.contains("objects")) parse_objects(c, root, object_names, scene);
     scene.object = scene.objects.front().surface;  // (its atlas may still be missing: needs_atlas)
-    if (root.contains("surfaces")) {
-        const json& arr = root["surfaces"];
-        if (!arr.is_array()) throw Error(c.at("/surfaces"), "an array", type_name(arr));
-        for (size_t i = 0; i < arr.size(); ++i) {
-            const std::string ptr = "/surfaces/" + std::to_string(i);
-            const json& j = arr[i];
-            check_keys(c, j, ptr, {"name", "mesh", "quad", "box", "transform", "material"});
-            for (auto& p : parse_entry(j, ptr, fmt::format("surface{}", i), false)) scene.surfaces.push_back(std::move(p));
-        }
-    }
-    if (root.contains("lights")) {
-        const json& arr = root["lights"];
-        if (!arr.is_array()) throw Error(c.at("/lights"), "an array", type_name(arr));
-        for (size_t i = 0; i < arr.size(); ++i) {
-            const std::string ptr = "/lights/" + std::to_string(i);
-            const json& j = arr[i];
-            const std::string type = j.contains("type") ? get_string(c, j["type"], ptr + "/type") : "quad";
-            const std::string light_name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : fmt::format("light{}", i);
-            auto unit = [&](const char* key) {
-                if (!j.contains(key)) throw Error(c.at(ptr), fmt::format("a key '{}'", key), "none");
-                const Vec3f d = get_vec3(c, j[key], ptr + "/" + key);
-                if (!(d.norm() > 0) || !d.allFinite()) throw Error(c.at(ptr + "/" + key), "a non-zero direction", j[key].dump());
-                return Vec3f(d.normalized());
-            };
-            if (type == "point" || type == "spot") {
-                check_keys(c, j, ptr, {"name", "type", "position", "intensity", "direction", "inner_cone_deg", "outer_cone_deg"});
-                PointLight l;
-                l.name = light_name;
-                if (!j.contains("position") || !j.contains("intensity"))
-                    throw Error(c.at(ptr), "keys 'position' and 'intensity'", "one missing");
-                l.position = get_vec3(c, j["position"], ptr + "/position");
-                l.intensity = get_colour(c, j["intensity"], ptr + "/intensity", 1e12f);
-                if (type == "spot") {
-                    l.direction = unit("direction");
-                    const float outer = j.contains("outer_cone_deg")
-                                            ? get_float_in(c, j["outer_cone_deg"], ptr + "/outer_cone_deg", 0.01f, 90)
-                                            : 45;
-                    const float inner = j.contains("inner_cone_deg")
-                                            ? get_float_in(c, j["inner_cone_deg"], ptr + "/inner_cone_deg", 0, outer)
-                                            : 0;
-                    l.cos_outer = std::cos(radians(outer));
-                    l.cos_inner = std::cos(radians(inner));
-                }
-                scene.point_lights.push_back(l);
-                continue;
-            }
-            if (type == "directional") {
-                check_keys(c, j, ptr, {"name", "type", "direction", "irradiance"});
-                DirectionalLight l;
-                l.name = light_name;
-                l.direction = unit("direction");
-                if (!j.contains("irradiance")) throw Error(c.at(ptr), "a key 'irradiance'", "none");
-                l.irradiance = get_colour(c, j["irradiance"], ptr + "/irradiance", 1e12f);
-                scene.directional_lights.push_back(l);
-                continue;
-            }
-            if (type != "quad") throw Error(c.at(ptr + "/type"), "'quad', 'point', 'spot' or 'directional'", j["type"].dump());
-            check_keys(c, j, ptr, {"name", "type", "corner", "edge_u", "edge_v", "radiance"});
-            for (const char* k : {"corner", "edge_u", "edge_v", "radiance"})
-                if (!j.contains(k)) throw Error(c.at(ptr), fmt::format("a key '{}'", k), "none");
-            QuadLight l;
-            l.name = j.contains("name") ? get_string(c, j["name"], ptr + "/name") : fmt::format("light{}", i);
-            l.corner = get_vec3(c, j["corner"], ptr + "/corner");
-            l.edge_u = get_vec3(c, j["edge_u"], ptr + "/edge_u");
-            l.edge_v = get_vec3(c, j["edge_v"], ptr + "/edge_v");
-            l.radiance = get_colour(c, j["radiance"], ptr + "/radiance", 1e9f);
-            if (!(l.area() > 0)) throw Error(c.at(ptr), "edges spanning a non-zero area", "parallel edges");
-            scene.lights.push_back(l);
-        }
-    }
-    if (root.contains("environment")) {
-        const json& j = root["environment"];
-        check_keys(c, j, "/environment", {"radiance", "map", "scale", "rotate_deg"});
-        if (j.contains("radiance") && j.contains("map")) throw Error(c.at("/environment"), "one of 'radiance' or 'map'", "both");
-        if (j.contains("radiance")) scene.environment.radiance = get_colour(c, j["radiance"], "/environment/radiance", 1e9f);
-        if (j.contains("map")) scene.environment.map = get_file(c, j["map"], "/environment/map");
-        if (j.contains("scale")) scene.environment.scale = get_float_in(c, j["scale"], "/environment/scale", 0, 1e9f);
-        if (j.contains("rotate_deg"))
-            scene.environment.rotate_deg = get_float_in(c, j["rotate_deg"], "/environment/rotate_deg", -360, 360);
-    }
-    if (root.contains("cameras")) {
-        const json& arr = root["cameras"];
-        if (!arr.is_array()) throw Error(c.at("/cameras"), "an array", type_name(arr));
-        std::set<std::string> names;
-        for (size_t i = 0; i < arr.size(); ++i) {
-            SceneCamera cam = parse_camera(c, arr[i], "/cameras/" + std::to_string(i));
-            if (!names.insert(cam.name).second)
-                throw Error(c.at("/cameras/" + std::to_string(i) + "/name"), "a unique camera name", cam.name);
-            scene.cameras.push_back(cam);
-        }
-    }
+    if (root.contains("surfaces")) parse_surfaces(c, root, scene);
+    if (root.contains("lights")) parse_lights(c, root, scene);
+    if (root.contains("environment")) parse_environment(c, root, scene);
+    if (root.contains("cameras")) parse_cameras(c, root, scene);
     return scene;
 }
 
