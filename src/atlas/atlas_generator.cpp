@@ -52,6 +52,152 @@ Vec2d incentre(const Vec2d& a, const Vec2d& b, const Vec2d& c, double& radius) {
 
 }  // namespace
 
+namespace {
+
+// What the charts' parameterisation reads: the input mesh, its welded adjacency, the welded
+// positions in texels, the options and the largest chart side that still packs.
+struct ChartContext {
+    std::span<const Vec3f> positions;
+    std::span<const TriangleIndices> triangles;
+    const TriangleAdjacency& adjacency;
+    const std::vector<Vec3d>& welded_position;
+    ParameterizeOptions param_options;
+    double max_chart_side;
+};
+
+// One chart parameterised (LSCM), or why not: split it (too large, not a disc, flipped or too
+// distorted, too long a side) or collapse it (a single triangle that fails).
+ChartOutcome process_chart(const Chart& chart, const ChartContext& x) {
+    const std::span<const TriangleIndices> triangles = x.triangles;
+    const TriangleAdjacency& adjacency = x.adjacency;
+    ChartOutcome out;
+    const std::size_t nt = chart.triangles.size();
+    auto split = [&] {
+        if (nt == 1) {
+            out.collapse = true;
+        } else {
+            out.parts = bisect_chart(chart.triangles, x.positions, triangles, adjacency);
+        }
+        return out;
+    };
+    // LSCM's sparse solve grows faster than linearly with the chart: very large charts (a
+    // million-triangle terrain is one normal cone) are bisected first.
+    if (nt > kMaxChartTriangles) return split();
+    if (nt > 1 && chart_euler_characteristic(chart.triangles, triangles, adjacency) != 1) return split();
+    AcceptedChart& acc = out.chart;
+    acc.triangles = chart.triangles;
+    for (std::uint32_t t : chart.triangles)
+        for (std::uint32_t v : triangles[t]) acc.vertices.push_back(adjacency.welded[v]);
+    std::sort(acc.vertices.begin(), acc.vertices.end());
+    acc.vertices.erase(std::unique(acc.vertices.begin(), acc.vertices.end()), acc.vertices.end());
+    auto local = [&](std::uint32_t v) {
+        return static_cast<std::uint32_t>(std::lower_bound(acc.vertices.begin(), acc.vertices.end(), adjacency.welded[v]) -
+                                          acc.vertices.begin());
+    };
+    std::vector<Vec3d> local_positions(acc.vertices.size());
+    for (std::size_t i = 0; i < acc.vertices.size(); ++i) local_positions[i] = x.welded_position[acc.vertices[i]];
+    std::vector<TriangleIndices> local_triangles(nt);
+    for (std::size_t i = 0; i < nt; ++i)
+        for (std::size_t k = 0; k < 3; ++k) local_triangles[i][k] = local(triangles[chart.triangles[i]][k]);
+    ChartParameterization param = parameterize_chart(local_positions, local_triangles, chart.axis, x.param_options);
+    if (!param.ok) return split();
+    if (nt > 1) {
+        const Eigen::Matrix2d r = Eigen::Rotation2Dd(min_area_rotation(param.uv)).toRotationMatrix();
+        Eigen::AlignedBox2d box;
+        for (const auto& p : param.uv) box.extend(Vec2d(r * p));
+        if (box.sizes().maxCoeff() > x.max_chart_side) return split();
+    }
+    acc.uv = std::move(param.uv);
+    acc.max_area_distortion = param.max_area_distortion;
+    double best_radius = -1;
+    for (const auto& t : local_triangles) {
+        double radius = 0;
+        Vec2d c = incentre(acc.uv[t[0]], acc.uv[t[1]], acc.uv[t[2]], radius);
+        if (radius > best_radius) {
+            best_radius = radius;
+            acc.anchor = c;
+        }
+    }
+    out.accepted = true;
+    return out;
+}
+
+// Every chart parameterised, splitting charts that fail until every part passes; rounds keep
+// the chart order independent of the thread count. `collapsed` receives the triangles left
+// without a chart.
+std::vector<AcceptedChart> parameterize_charts(Segmentation& segmentation, const ChartContext& x, std::vector<std::uint32_t>& collapsed) {
+    const std::span<const TriangleIndices> triangles = x.triangles;
+    std::vector<Chart> pending(segmentation.charts.size());
+    for (std::size_t c = 0; c < pending.size(); ++c) {
+        pending[c].triangles = std::move(segmentation.charts[c]);
+        pending[c].axis = segmentation.axis[c];
+    }
+    std::vector<AcceptedChart> accepted;
+    for (std::size_t t = 0; t < triangles.size(); ++t)
+        if (segmentation.chart[t] < 0) collapsed.push_back(static_cast<std::uint32_t>(t));
+    while (!pending.empty()) {
+        std::vector<ChartOutcome> outcomes(pending.size());
+        parallel_for(pending.size(), 1, [&](std::size_t b, std::size_t e) {
+            for (std::size_t i = b; i < e; ++i) outcomes[i] = process_chart(pending[i], x);
+        });
+        std::vector<Chart> next;
+        for (std::size_t i = 0; i < pending.size(); ++i) {
+            ChartOutcome& o = outcomes[i];
+            if (o.accepted) {
+                accepted.push_back(std::move(o.chart));
+            } else if (o.collapse) {
+                collapsed.insert(collapsed.end(), pending[i].triangles.begin(), pending[i].triangles.end());
+            } else {
+                for (auto& part : o.parts) next.push_back(Chart{std::move(part), pending[i].axis});
+            }
+        }
+        pending = std::move(next);
+    }
+    std::sort(collapsed.begin(), collapsed.end());
+    return accepted;
+}
+
+// The output mesh: one vertex per (chart, input vertex), in order of first use, at its chart's
+// packed place.
+void build_atlas_mesh(const Mesh& input, const std::vector<Vec3f>& normals, const TriangleAdjacency& adjacency,
+                      const std::vector<AcceptedChart>& accepted, const PackedAtlas& packed, GeneratedAtlas& result) {
+    const std::span<const Vec3f> positions(input.positions);
+    const std::span<const TriangleIndices> triangles(input.triangles);
+    Mesh& out = result.mesh;
+    out.triangles.resize(triangles.size());
+    out.positions.reserve(positions.size() * 5 / 4);
+    out.normals.reserve(positions.size() * 5 / 4);
+    out.uvs.reserve(positions.size() * 5 / 4);
+    std::unordered_map<std::uint64_t, std::uint32_t> vertex_of;
+    vertex_of.reserve(positions.size() * 5 / 4);
+    const Vec2d inv_size(1.0 / packed.width, 1.0 / packed.height);
+    for (std::size_t t = 0; t < triangles.size(); ++t) {
+        const std::uint32_t c = result.triangle_chart[t];
+        for (std::size_t k = 0; k < 3; ++k) {
+            const std::uint32_t v = triangles[t][k];
+            const std::uint64_t key = (static_cast<std::uint64_t>(c) << 32) | v;
+            auto [it, inserted] = vertex_of.try_emplace(key, static_cast<std::uint32_t>(out.positions.size()));
+            if (inserted) {
+                Vec2d texel;
+                if (c < accepted.size()) {
+                    const AcceptedChart& ch = accepted[c];
+                    const auto i = static_cast<std::size_t>(
+                        std::lower_bound(ch.vertices.begin(), ch.vertices.end(), adjacency.welded[v]) - ch.vertices.begin());
+                    texel = packed.placements[c].apply(ch.uv[i]);
+                } else {
+                    texel = packed.placements[c].apply(Vec2d::Zero());
+                }
+                out.positions.push_back(positions[v]);
+                out.normals.push_back(normals[v]);
+                out.uvs.push_back(texel.cwiseProduct(inv_size).cast<float>());
+            }
+            out.triangles[t][k] = it->second;
+        }
+    }
+}
+
+}  // namespace
+
 GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, const std::string& where) {
     const auto start = std::chrono::steady_clock::now();
     SLF_CHECK(std::isfinite(options.texel_density) && options.texel_density > 0, "texel density > 0");
@@ -90,93 +236,14 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
     std::vector<Vec3d> welded_position(adjacency.welded_count);  // texels
     for (std::size_t v = 0; v < positions.size(); ++v) welded_position[adjacency.welded[v]] = positions[v].cast<double>() * density;
 
-    // 2. Parameterisation, splitting charts that fail until every part passes; rounds keep the
-    // chart order independent of the thread count.
+    // 2. Parameterisation.
     ParameterizeOptions param_options;
     param_options.max_area_distortion = options.max_area_distortion;
     param_options.degenerate_area = kDegenerateTexelArea;
-    const double max_chart_side = options.max_size - 2.0 * options.gutter - 2.0;
-    auto process = [&](const Chart& chart) {
-        ChartOutcome out;
-        const std::size_t nt = chart.triangles.size();
-        auto split = [&] {
-            if (nt == 1) {
-                out.collapse = true;
-            } else {
-                out.parts = bisect_chart(chart.triangles, positions, triangles, adjacency);
-            }
-            return out;
-        };
-        // LSCM's sparse solve grows faster than linearly with the chart: very large charts (a
-        // million-triangle terrain is one normal cone) are bisected first.
-        if (nt > kMaxChartTriangles) return split();
-        if (nt > 1 && chart_euler_characteristic(chart.triangles, triangles, adjacency) != 1) return split();
-        AcceptedChart& acc = out.chart;
-        acc.triangles = chart.triangles;
-        for (std::uint32_t t : chart.triangles)
-            for (std::uint32_t v : triangles[t]) acc.vertices.push_back(adjacency.welded[v]);
-        std::sort(acc.vertices.begin(), acc.vertices.end());
-        acc.vertices.erase(std::unique(acc.vertices.begin(), acc.vertices.end()), acc.vertices.end());
-        auto local = [&](std::uint32_t v) {
-            return static_cast<std::uint32_t>(std::lower_bound(acc.vertices.begin(), acc.vertices.end(), adjacency.welded[v]) -
-                                              acc.vertices.begin());
-        };
-        std::vector<Vec3d> local_positions(acc.vertices.size());
-        for (std::size_t i = 0; i < acc.vertices.size(); ++i) local_positions[i] = welded_position[acc.vertices[i]];
-        std::vector<TriangleIndices> local_triangles(nt);
-        for (std::size_t i = 0; i < nt; ++i)
-            for (std::size_t k = 0; k < 3; ++k) local_triangles[i][k] = local(triangles[chart.triangles[i]][k]);
-        ChartParameterization param = parameterize_chart(local_positions, local_triangles, chart.axis, param_options);
-        if (!param.ok) return split();
-        if (nt > 1) {
-            const Eigen::Matrix2d r = Eigen::Rotation2Dd(min_area_rotation(param.uv)).toRotationMatrix();
-            Eigen::AlignedBox2d box;
-            for (const auto& p : param.uv) box.extend(Vec2d(r * p));
-            if (box.sizes().maxCoeff() > max_chart_side) return split();
-        }
-        acc.uv = std::move(param.uv);
-        acc.max_area_distortion = param.max_area_distortion;
-        double best_radius = -1;
-        for (const auto& t : local_triangles) {
-            double radius = 0;
-            Vec2d c = incentre(acc.uv[t[0]], acc.uv[t[1]], acc.uv[t[2]], radius);
-            if (radius > best_radius) {
-                best_radius = radius;
-                acc.anchor = c;
-            }
-        }
-        out.accepted = true;
-        return out;
-    };
-
-    std::vector<Chart> pending(segmentation.charts.size());
-    for (std::size_t c = 0; c < pending.size(); ++c) {
-        pending[c].triangles = std::move(segmentation.charts[c]);
-        pending[c].axis = segmentation.axis[c];
-    }
-    std::vector<AcceptedChart> accepted;
+    const ChartContext context{positions,       triangles,     adjacency,
+                               welded_position, param_options, options.max_size - 2.0 * options.gutter - 2.0};
     std::vector<std::uint32_t> collapsed;  // triangles without a chart
-    for (std::size_t t = 0; t < triangles.size(); ++t)
-        if (segmentation.chart[t] < 0) collapsed.push_back(static_cast<std::uint32_t>(t));
-    while (!pending.empty()) {
-        std::vector<ChartOutcome> outcomes(pending.size());
-        parallel_for(pending.size(), 1, [&](std::size_t b, std::size_t e) {
-            for (std::size_t i = b; i < e; ++i) outcomes[i] = process(pending[i]);
-        });
-        std::vector<Chart> next;
-        for (std::size_t i = 0; i < pending.size(); ++i) {
-            ChartOutcome& o = outcomes[i];
-            if (o.accepted) {
-                accepted.push_back(std::move(o.chart));
-            } else if (o.collapse) {
-                collapsed.insert(collapsed.end(), pending[i].triangles.begin(), pending[i].triangles.end());
-            } else {
-                for (auto& part : o.parts) next.push_back(Chart{std::move(part), pending[i].axis});
-            }
-        }
-        pending = std::move(next);
-    }
-    std::sort(collapsed.begin(), collapsed.end());
+    std::vector<AcceptedChart> accepted = parameterize_charts(segmentation, context, collapsed);
 
     // 3. Packing (the collapsed triangles share one point, in the last cell).
     std::vector<PackChart> pack_input(accepted.size() + (collapsed.empty() ? 0 : 1));
@@ -213,38 +280,8 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
     }
     for (std::uint32_t t : collapsed) result.triangle_chart[t] = static_cast<std::uint32_t>(accepted.size());
 
-    Mesh& out = result.mesh;
-    out.triangles.resize(triangles.size());
-    out.positions.reserve(positions.size() * 5 / 4);
-    out.normals.reserve(positions.size() * 5 / 4);
-    out.uvs.reserve(positions.size() * 5 / 4);
-    std::unordered_map<std::uint64_t, std::uint32_t> vertex_of;
-    vertex_of.reserve(positions.size() * 5 / 4);
-    const Vec2d inv_size(1.0 / packed.width, 1.0 / packed.height);
-    for (std::size_t t = 0; t < triangles.size(); ++t) {
-        const std::uint32_t c = result.triangle_chart[t];
-        for (std::size_t k = 0; k < 3; ++k) {
-            const std::uint32_t v = triangles[t][k];
-            const std::uint64_t key = (static_cast<std::uint64_t>(c) << 32) | v;
-            auto [it, inserted] = vertex_of.try_emplace(key, static_cast<std::uint32_t>(out.positions.size()));
-            if (inserted) {
-                Vec2d texel;
-                if (c < accepted.size()) {
-                    const AcceptedChart& ch = accepted[c];
-                    const auto i = static_cast<std::size_t>(
-                        std::lower_bound(ch.vertices.begin(), ch.vertices.end(), adjacency.welded[v]) - ch.vertices.begin());
-                    texel = packed.placements[c].apply(ch.uv[i]);
-                } else {
-                    texel = packed.placements[c].apply(Vec2d::Zero());
-                }
-                out.positions.push_back(positions[v]);
-                out.normals.push_back(normals[v]);
-                out.uvs.push_back(texel.cwiseProduct(inv_size).cast<float>());
-            }
-            out.triangles[t][k] = it->second;
-        }
-    }
-    compute_vertex_tangents(out);
+    build_atlas_mesh(input, normals, adjacency, accepted, packed, result);
+    compute_vertex_tangents(result.mesh);
     result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return result;
 }
