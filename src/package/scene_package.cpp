@@ -95,16 +95,12 @@ void broadcast_slf(SurfaceLightField& s, int side, const DirectionSet& direction
 // mpirun -np N: every rank runs this loop; the bakes, the generations and the compressions are
 // collective (their work shared: bake.h, generate_distributed.h, compressor.h), and the root
 // alone reads the finished stamps and writes files.
-PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, const PrecomputeOptions& options) {
-    const double t_start = steady_seconds();
-    const bool root = dist::world().is_root();
-    const ScenePreset preset = preset_of(options);
-    std::vector<SlfObject> objects = scene.objects;
-    if (objects.empty()) objects.push_back(SlfObject{scene.object, {}, 1, 0});
+namespace {
 
-    // Everything that can be refused is checked before any work or any file. Objects without a
-    // usable atlas get a generated one (src/atlas) at the texel density, in this copy of the scene.
-    Scene work_scene = scene;
+// Objects without a usable atlas get a generated one (src/atlas) at the preset's texel density,
+// in `objects` and in `work_scene` (the copy of the scene the bakes see). Returns each object's
+// atlas side.
+std::vector<int> prepare_atlases(const Scene& scene, const ScenePreset& preset, std::vector<SlfObject>& objects, Scene& work_scene) {
     std::vector<int> atlas(objects.size());
     for (size_t i = 0; i < objects.size(); ++i) {
         SlfObject& o = objects[i];
@@ -129,15 +125,13 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             (void)info;
         }
     }
-    fs::path out = output;
-    if (out.filename().empty()) out = out.parent_path();
-    const fs::path partial = out.parent_path() / ("." + out.filename().string() + ".partial");
-    std::error_code ec;
-    if (root) fs::create_directories(partial / "meshes", ec);
-    if (root) fs::create_directories(partial / "objects", ec);
-    if (root) fs::create_directories(partial / "cache", ec);
-    if (ec) throw Error(partial.string(), "a writable folder for the package", ec.message());
+    return atlas;
+}
 
+// The manifest of the package being written in `partial`: lights, cameras and the environment
+// (its map copied into the package by the root).
+PackageManifest start_manifest(const Scene& scene, const fs::path& partial, const PrecomputeOptions& options, bool root) {
+    std::error_code ec;
     PackageManifest manifest;
     manifest.folder = fs::absolute(partial);
     manifest.source = scene.name;
@@ -152,6 +146,98 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         manifest.environment_scale = scene.environment.scale;
         manifest.environment_rotate_deg = scene.environment.rotate_deg;
     }
+    return manifest;
+}
+
+// One object's SLF, baked (outgoing; or incoming, then generated with its BTF) and compressed
+// into `slfc_path`, each stage resuming from its checkpoint in the package's cache.
+void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, const ScenePreset& preset, const PrecomputeOptions& options,
+                       const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
+                       bool root, PrecomputeObjectReport& r) {
+    BakeOptions b;
+    b.width = b.height = atlas_side;
+    b.seed = options.seed;
+    SurfaceLightField lo;
+    double t0 = steady_seconds();
+    BakeStats stats;
+    if (o.btf.empty()) {
+        b.directions = preset.views;
+        b.spp = preset.spp_outgoing;
+        b.checkpoint = manifest.folder / "cache" / (stem + ".lo.ckpt");
+        lo = bake_outgoing(one, o.surface.material, b, &stats);
+        broadcast_slf(lo, atlas_side, b.directions);
+        r.seconds_bake = steady_seconds() - t0;
+    } else {
+        b.directions = preset.incoming;
+        b.spp = preset.spp_incoming;
+        b.checkpoint = manifest.folder / "cache" / (stem + ".li.ckpt");
+        SurfaceLightField li = bake_incoming(one, b, &stats);
+        broadcast_slf(li, atlas_side, b.directions);
+        if (root) write_slf_exr(li_path, li);
+        r.seconds_bake = steady_seconds() - t0;
+        t0 = steady_seconds();
+        const Btf btf = read_btf_exr(o.btf);
+        GenerateOptions g;
+        g.uv_scale = o.uv_scale;
+        // The BTF's own light directions: naive quadrature's result at L instead of D coefficients.
+        // mpirun: texel shards over the ranks, gathered to the root, then on every rank for the fit.
+        lo = generate_distributed(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, o.btf.string());
+        broadcast_slf(lo, atlas_side, preset.views);
+        lo.set_provenance(outgoing_provenance(li.provenance(), li.directions().name(), o.btf.string(), o.uv_scale, "slf precompute"));
+        r.seconds_generate = steady_seconds() - t0;
+    }
+    if (root) remove_checkpoint(b.checkpoint);
+    t0 = steady_seconds();
+    // The fit resumes from its checkpoint after a kill (bit-identical .slfc).
+    CompressOptions co = compress_options_for(lo, preset, options.seed);
+    co.fit.checkpoint = manifest.folder / "cache" / (stem + ".slfc.ckpt");
+    CompressResult c = compress(lo, co);
+    if (root) write_slfc(slfc_path, c.compressed);
+    if (root) remove_fit_checkpoint(co.fit.checkpoint);
+    r.seconds_compress = steady_seconds() - t0;
+}
+
+// The finished package at `partial` moved to `out`: an existing package is replaced only now,
+// by renames. Adds the package's bytes to the report.
+void place_package(const fs::path& partial, const fs::path& out, PrecomputeReport& report) {
+    std::error_code ec;
+    // Into place: an existing package is replaced only now, by renames.
+    const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old");
+    fs::remove_all(old, ec);
+    if (fs::exists(out, ec)) {
+        fs::rename(out, old, ec);
+        if (ec) throw Error(out.string(), "a package folder that can be replaced", ec.message());
+    }
+    fs::rename(partial, out, ec);
+    if (ec) throw Error(out.string(), "a package folder that can be written", ec.message());
+    fs::remove_all(old, ec);
+    for (const auto& entry : fs::recursive_directory_iterator(out, ec))
+        if (entry.is_regular_file(ec)) report.package_bytes += entry.file_size(ec);
+}
+
+}  // namespace
+
+PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, const PrecomputeOptions& options) {
+    const double t_start = steady_seconds();
+    const bool root = dist::world().is_root();
+    const ScenePreset preset = preset_of(options);
+    std::vector<SlfObject> objects = scene.objects;
+    if (objects.empty()) objects.push_back(SlfObject{scene.object, {}, 1, 0});
+
+    // Everything that can be refused is checked before any work or any file. Objects without a
+    // usable atlas get a generated one (src/atlas) at the texel density, in this copy of the scene.
+    Scene work_scene = scene;
+    const std::vector<int> atlas = prepare_atlases(scene, preset, objects, work_scene);
+    fs::path out = output;
+    if (out.filename().empty()) out = out.parent_path();
+    const fs::path partial = out.parent_path() / ("." + out.filename().string() + ".partial");
+    std::error_code ec;
+    if (root) fs::create_directories(partial / "meshes", ec);
+    if (root) fs::create_directories(partial / "objects", ec);
+    if (root) fs::create_directories(partial / "cache", ec);
+    if (ec) throw Error(partial.string(), "a writable folder for the package", ec.message());
+
+    PackageManifest manifest = start_manifest(scene, partial, options, root);
 
     // Work per object for the ETA: valid-texel estimate (atlas area) x directions x spp.
     std::vector<double> work(objects.size());
@@ -192,48 +278,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         if (finished) {
             r.resumed = true;
         } else {
-            BakeOptions b;
-            b.width = b.height = atlas[i];
-            b.seed = options.seed;
-            SurfaceLightField lo;
-            double t0 = steady_seconds();
-            BakeStats stats;
-            if (o.btf.empty()) {
-                b.directions = preset.views;
-                b.spp = preset.spp_outgoing;
-                b.checkpoint = manifest.folder / "cache" / (stem + ".lo.ckpt");
-                lo = bake_outgoing(one, o.surface.material, b, &stats);
-                broadcast_slf(lo, atlas[i], b.directions);
-                r.seconds_bake = steady_seconds() - t0;
-            } else {
-                b.directions = preset.incoming;
-                b.spp = preset.spp_incoming;
-                b.checkpoint = manifest.folder / "cache" / (stem + ".li.ckpt");
-                SurfaceLightField li = bake_incoming(one, b, &stats);
-                broadcast_slf(li, atlas[i], b.directions);
-                if (root) write_slf_exr(li_path, li);
-                r.seconds_bake = steady_seconds() - t0;
-                t0 = steady_seconds();
-                const Btf btf = read_btf_exr(o.btf);
-                GenerateOptions g;
-                g.uv_scale = o.uv_scale;
-                // The BTF's own light directions: naive quadrature's result at L instead of D coefficients.
-                // mpirun: texel shards over the ranks, gathered to the root, then on every rank for the fit.
-                lo = generate_distributed(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, o.btf.string());
-                broadcast_slf(lo, atlas[i], preset.views);
-                lo.set_provenance(
-                    outgoing_provenance(li.provenance(), li.directions().name(), o.btf.string(), o.uv_scale, "slf precompute"));
-                r.seconds_generate = steady_seconds() - t0;
-            }
-            if (root) remove_checkpoint(b.checkpoint);
-            t0 = steady_seconds();
-            // The fit resumes from its checkpoint after a kill (bit-identical .slfc).
-            CompressOptions co = compress_options_for(lo, preset, options.seed);
-            co.fit.checkpoint = manifest.folder / "cache" / (stem + ".slfc.ckpt");
-            CompressResult c = compress(lo, co);
-            if (root) write_slfc(slfc_path, c.compressed);
-            if (root) remove_fit_checkpoint(co.fit.checkpoint);
-            r.seconds_compress = steady_seconds() - t0;
+            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, r);
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);
@@ -266,18 +311,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     }
     write_manifest(manifest);
 
-    // Into place: an existing package is replaced only now, by renames.
-    const fs::path old = out.parent_path() / ("." + out.filename().string() + ".old");
-    fs::remove_all(old, ec);
-    if (fs::exists(out, ec)) {
-        fs::rename(out, old, ec);
-        if (ec) throw Error(out.string(), "a package folder that can be replaced", ec.message());
-    }
-    fs::rename(partial, out, ec);
-    if (ec) throw Error(out.string(), "a package folder that can be written", ec.message());
-    fs::remove_all(old, ec);
-    for (const auto& entry : fs::recursive_directory_iterator(out, ec))
-        if (entry.is_regular_file(ec)) report.package_bytes += entry.file_size(ec);
+    place_package(partial, out, report);
     report.seconds = steady_seconds() - t_start;
     dist::barrier();
     return report;
