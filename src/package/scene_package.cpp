@@ -136,8 +136,8 @@ PackageManifest start_manifest(const Scene& scene, const fs::path& partial, cons
     manifest.folder = fs::absolute(partial);
     manifest.source = scene.name;
     manifest.quality = to_string(options.quality);
-    for (const auto& l : scene.lights) manifest.lights.push_back({l.name, l.corner, l.edge_u, l.edge_v, l.radiance});
-    for (const auto& c : scene.cameras) manifest.cameras.push_back({c.name, c.position, c.look_at, c.up, c.fov_deg, c.width, c.height});
+    manifest.lights = scene.lights;
+    manifest.cameras = scene.cameras;
     manifest.environment = scene.environment.map.empty() ? scene.environment.radiance : Vec3f::Zero();
     if (!scene.environment.map.empty()) {
         manifest.environment_map = manifest.folder / ("environment" + scene.environment.map.extension().string());
