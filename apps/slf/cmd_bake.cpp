@@ -29,7 +29,9 @@ constexpr int kEstimateSampleSide = 32;
 
 struct BakeCli {
     std::string scene, output, checkpoint, directions, material = "scene", camera, compression = "zip", btf, object, quality = "preview";
-    float uv_scale = 1;
+    float uv_scale = 1, target_error = 0;
+    double time_limit = 0;
+    int max_spp = 0;
     int size = kPreview.size, spp = kPreview.spp, max_depth = 64, tile = 16, threads = 0, width = 0, height = 0;
     std::uint64_t seed = 1;
     bool no_checkpoint = false, as_float = false, quick = false, json = false, independent = false;
@@ -102,6 +104,7 @@ double estimate_seconds(const BakeOptions& full, const std::function<void(const 
     BakeOptions sample = full;
     sample.width = sample.height = kEstimateSampleSide;
     sample.spp = 1;
+    sample.target_error = 0;  // adaptive bakes: the estimate is of their minimum, spp per direction
     sample.checkpoint.clear();
     BakeStats s;
     const bool had_sink = progress_sink() != nullptr;
@@ -140,6 +143,17 @@ void report(const BakeCli& o, const BakeStats& s, nlohmann::json extra) {
     print(j.dump(2) + "\n");
 }
 
+// What adaptive sampling did (null for a bake without a target error).
+nlohmann::json adaptive_json(const BakeOptions& b, const BakeStats& s) {
+    if (!(b.target_error > 0)) return nullptr;
+    return {{"target_error", b.target_error},
+            {"max_spp", b.max_spp > 0 ? b.max_spp : kDefaultMaxSppFactor * b.spp},
+            {"mean_spp", s.mean_spp},
+            {"rms_relative_error", s.rms_relative_error},
+            {"texels_at_max_spp", s.texels_at_max},
+            {"deadline_reached", s.deadline_reached}};
+}
+
 SlfWriteOptions write_options(const BakeCli& o) {
     SlfWriteOptions w;
     w.pixel_type = o.as_float ? ExrPixelType::Float : ExrPixelType::Half;
@@ -168,6 +182,20 @@ std::function<int()> setup_bake(CLI::App& sub) {
                    "Trace --spp paths per direction on their own instead of sharing all the texel's samples among its directions "
                    "(the same rays, more noise on diffuse and rough surfaces; for comparisons)")
         ->excludes(btf_opt);
+    auto* target = outgoing
+                       ->add_option("--target-error", o->target_error,
+                                    "Adaptive sampling: each texel takes batches of samples until the estimated relative standard error "
+                                    "of its radiance is at most this (e.g. 0.02), --spp being the minimum")
+                       ->check(CLI::Range(1e-6, 1.0))
+                       ->excludes(btf_opt);
+    outgoing->add_option("--max-spp", o->max_spp, "Adaptive sampling: most samples per texel and direction (default: 8 x --spp)")
+        ->check(CLI::Range(1, 1 << 20))
+        ->needs(target);
+    outgoing
+        ->add_option("--time-limit", o->time_limit,
+                     "Adaptive sampling: seconds after which texels stop at their minimum (the result then depends on timing)")
+        ->check(CLI::Range(0.001, 1e9))
+        ->needs(target);
     CLI::App* image = sub.add_subcommand("image", "Path-traced reference picture from a named camera (RGBA EXR)");
     add_common(*image, *o, "Output image (.exr)");
     image->add_option("--camera", o->camera, "Camera name (default: the scene's first camera)");
@@ -210,6 +238,15 @@ std::function<int()> setup_bake(CLI::App& sub) {
         if (outgoing->parsed()) {
             BakeOptions b = make_options(*o, *outgoing, "parabolic:8", 64, 4, "parabolic:8");
             b.shared_directions = !o->independent;
+            if (o->target_error > 0 && o->independent)
+                throw Error("--target-error", "shared view directions", "--independent-directions");
+            b.target_error = o->target_error;
+            b.max_spp = o->max_spp;
+            if (o->max_spp > 0 && o->max_spp < b.spp)
+                throw Error("--max-spp", fmt::format("at least --spp ({})", b.spp), std::to_string(o->max_spp));
+            if (o->time_limit > 0)
+                b.deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                                    std::chrono::duration<double>(o->time_limit));
             const CLI::Option* material_opt = outgoing->get_option_no_throw("--material");
             if (!o->btf.empty() && material_opt && material_opt->count() > 0)
                 throw Error("--material", "either --material or --btf", "both");
@@ -243,7 +280,8 @@ std::function<int()> setup_bake(CLI::App& sub) {
                     {"material", material_name},
                     {"samples", o->btf.empty() && b.shared_directions ? "shared" : "per direction"},
                     {"uv_scale", o->uv_scale},
-                    {"estimated_seconds", estimate}});
+                    {"estimated_seconds", estimate},
+                    {"adaptive", adaptive_json(b, stats)}});
             return 0;
         }
         check_hdr_image_output(o->output, "--output");  // before the bake

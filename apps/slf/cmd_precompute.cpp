@@ -17,8 +17,9 @@ namespace slf::app {
 std::function<int()> setup_precompute(CLI::App& sub) {
     struct Options {
         std::string scene, output, quality = "preview";
-        float texel_density = 0;
-        int spp = 0, clusters = 0, threads = 0;
+        float texel_density = 0, target_error = 0;
+        double time_limit = 0;
+        int spp = 0, clusters = 0, threads = 0, max_spp = 0;
         std::uint64_t seed = 1;
         bool json = false, independent = false, no_denoise = false;
     };
@@ -36,6 +37,18 @@ std::function<int()> setup_precompute(CLI::App& sub) {
     sub.add_flag("--independent-directions", o->independent,
                  "Outgoing bakes: trace --spp paths per direction on their own instead of sharing each texel's samples among its "
                  "directions (the same rays, more noise; for comparisons)");
+    auto* target = sub.add_option("--target-error", o->target_error,
+                                  "Outgoing bakes, adaptive sampling: each texel takes batches of samples until the estimated "
+                                  "relative standard error of its radiance is at most this (e.g. 0.02); --spp is the minimum")
+                       ->check(CLI::Range(1e-6, 1.0));
+    sub.add_option("--max-spp", o->max_spp, "Adaptive sampling: most samples per texel and direction (default: 8 x the minimum)")
+        ->check(CLI::Range(1, 1 << 20))
+        ->needs(target);
+    sub.add_option("--time-limit", o->time_limit,
+                   "Adaptive sampling: seconds for the whole precomputation; each object's texels stop at their minimum once its "
+                   "share of the time is spent (the result then depends on timing)")
+        ->check(CLI::Range(0.001, 1e9))
+        ->needs(target);
     sub.add_flag("--no-denoise", o->no_denoise, "Keep the baked SLFs as they are (by default each is denoised before compression)");
     sub.add_flag("--json", o->json, "Print a JSON summary to stdout");
     return [o] {
@@ -48,6 +61,10 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         p.shared_directions = !o->independent;
         p.denoise = !o->no_denoise;
         p.seed = o->seed;
+        if (o->target_error > 0 && o->independent) throw Error("--target-error", "shared view directions", "--independent-directions");
+        p.target_error = o->target_error;
+        p.max_spp = o->max_spp;
+        p.time_limit = o->time_limit;
         const Scene scene = load_scene_or_builtin(o->scene);
         const PrecomputeReport r = precompute_scene(scene, o->output, p);
         if (o->json) {
@@ -63,6 +80,12 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                                    {"relative_noise", ob.relative_noise},
                                    {"relative_noise_after", ob.relative_noise_after},
                                    {"seconds_compress", ob.seconds_compress},
+                                   {"adaptive", p.target_error > 0 && ob.route == "reference"
+                                                    ? nlohmann::json({{"mean_spp", ob.mean_spp},
+                                                                      {"rms_relative_error", ob.rms_relative_error},
+                                                                      {"texels_at_max_spp", ob.texels_at_max_spp},
+                                                                      {"deadline_reached", ob.deadline_reached}})
+                                                    : nlohmann::json(nullptr)},
                                    {"slfc_bytes", ob.slfc_bytes},
                                    {"resumed", ob.resumed}});
             print(

@@ -4,6 +4,7 @@
 #include "slf/bake/checkpoint.h"
 #include "slf/bake/direction_cells.h"
 #include "slf/core/atomic_file.h"
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
@@ -33,9 +34,11 @@ struct TiledJob {
     int width = 0, height = 0, tile = 16;
     std::size_t floats_per_item = 0;
     std::uint64_t identity = 0;
-    std::uint64_t work_per_item = 1;  // progress units (primary rays) per active item
+    std::uint64_t work_per_item = 1;  // progress units per active item
+    std::string unit = "primary rays";
     std::function<bool(int, int)> active;
     std::function<void(int, int, float*, RayCount&)> compute;
+    std::function<std::string()> note;  // optional: a running figure for the progress bar
 };
 
 std::vector<float> run_tiled_distributed(const TiledJob& job, const fs::path& checkpoint_path, BakeStats& stats);
@@ -71,7 +74,7 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
             todo.push_back(static_cast<std::uint32_t>(t)), todo_work += items[t].size() * job.work_per_item;
         else if (!done[t] && ckpt) ckpt->append(static_cast<std::uint32_t>(t), {});
     (void)total_work;
-    Progress progress(job.stage, todo_work, "primary rays");
+    Progress progress(job.stage, todo_work, job.unit);
     std::mutex mutex;
     std::atomic<std::uint64_t> rays{0}, paths{0}, shadow_rays{0};
     auto t0 = std::chrono::steady_clock::now();
@@ -97,6 +100,7 @@ std::vector<float> run_tiled(const TiledJob& job, const fs::path& checkpoint_pat
             shadow_rays += rc.shadow_rays;
             paths += rc.paths;
             progress.add(its.size() * job.work_per_item);
+            if (job.note) progress.note(job.note());
         }
     });
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -148,7 +152,7 @@ std::vector<float> run_tiled_distributed(const TiledJob& job, const fs::path& ch
     dist::broadcast(todo);
     dist::broadcast(&resumed, sizeof resumed);
     stats.tiles_resumed = resumed;
-    Progress progress(fmt::format("{} ({} processes)", job.stage, dist::world().size), todo_work, "primary rays");
+    Progress progress(fmt::format("{} ({} processes)", job.stage, dist::world().size), todo_work, job.unit);
     // The root files a finished tile: its values into the result, a record into the checkpoint.
     auto file_tile = [&](std::uint32_t t, const std::vector<float>& values) {
         const auto& its = items[t];
@@ -187,6 +191,7 @@ std::vector<float> run_tiled_distributed(const TiledJob& job, const fs::path& ch
                 }
             });
             for (const auto& rc : counts) total.rays += rc.rays, total.shadow_rays += rc.shadow_rays, total.paths += rc.paths;
+            if (root && job.note) progress.note(job.note());  // this rank's texels
             ++mine;
             if (root) {
                 file_tile(t, values);
@@ -218,40 +223,66 @@ std::vector<float> run_tiled_distributed(const TiledJob& job, const fs::path& ch
 // The stream of a texel's coverage rays: past every direction index and the shared stream.
 constexpr std::uint64_t kCoverageStream = (std::uint64_t(1) << 32) + 1;
 
+// A second, collective stage of an atlas job (the adaptive bake's refinement): called on every
+// rank with the root's values (empty elsewhere) and the root's covered-texel mask, before the
+// covered texels are filled; updates the values in place and adds its work to the stats.
+using RefineStage = std::function<void(std::vector<float>& data, const std::vector<std::uint8_t>& covered, BakeStats& stats)>;
+
+// Texels of the atlas covered by other geometry (BakeOptions::hide_covered), 1 where covered.
+std::vector<std::uint8_t> covered_texels(const AtlasSampling& atlas, const PathTracer& tracer, const BakeOptions& o) {
+    std::vector<std::uint8_t> covered(atlas.valid.size(), 0);
+    const float near = 0.5f * median_texel_spacing(atlas);
+    if (near > 0)
+        parallel_for(covered.size(), 64, [&](std::size_t b, std::size_t e) {
+            for (std::size_t t = b; t < e; ++t) {
+                if (!atlas.valid[t]) continue;
+                Pcg32 rng(stream_key(o.seed, t, kCoverageStream));
+                covered[t] = tracer.covered_fraction(atlas.texels[t], kCoverageRays, near, rng) >= kCoveredFraction;
+            }
+        });
+    return covered;
+}
+
 // Runs a per-texel job over the atlas and collects its values into an SLF with the atlas's mask;
-// covered texels (o.hide_covered) filled from their visible neighbours.
+// covered texels (o.hide_covered) filled from their visible neighbours. A job whose items hold
+// `extra` floats after the SLF's 3 x directions returns them in *extras (W x H x extra), filled
+// alike. `refine`, when given, runs between the job and the fill (RefineStage).
 SurfaceLightField run_atlas_job(const TiledJob& job, const AtlasSampling& atlas, const PathTracer& tracer, const BakeOptions& o,
-                                BakeStats* stats_out) {
+                                BakeStats* stats_out, std::size_t extra = 0, std::vector<float>* extras = nullptr,
+                                const RefineStage* refine = nullptr) {
     BakeStats stats;
     std::vector<float> data = run_tiled(job, o.checkpoint, stats);
+    std::vector<std::uint8_t> covered;
+    if (!data.empty() && o.hide_covered) covered = covered_texels(atlas, tracer, o);
+    if (refine) (*refine)(data, covered, stats);
     if (stats_out) *stats_out = stats;
     if (data.empty()) return {};  // a rank other than the root of a distributed bake
     SurfaceLightField slf(o.width, o.height, o.directions);
-    std::memcpy(slf.data(), data.data(), data.size() * sizeof(float));
-    for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
-    if (o.hide_covered) {
-        const float near = 0.5f * median_texel_spacing(atlas);
-        std::vector<std::uint8_t> covered(slf.texel_count(), 0);
-        if (near > 0)
-            parallel_for(slf.texel_count(), 64, [&](std::size_t b, std::size_t e) {
-                for (std::size_t t = b; t < e; ++t) {
-                    if (!atlas.valid[t]) continue;
-                    Pcg32 rng(stream_key(o.seed, t, kCoverageStream));
-                    covered[t] = tracer.covered_fraction(atlas.texels[t], kCoverageRays, near, rng) >= kCoveredFraction;
-                }
-            });
-        // An object covered everywhere (a face hidden under another) keeps its texels: no
-        // visible neighbour could fill them.
-        const std::size_t n_covered = static_cast<std::size_t>(std::count(covered.begin(), covered.end(), std::uint8_t(1)));
-        if (n_covered < slf.valid_count()) {
-            // Covered texels take their visible atlas neighbours' mean, ring by ring inwards, and
-            // stay valid: the hidden part continues its visible surroundings.
-            std::vector<std::uint8_t> visible = slf.mask();
-            for (std::size_t t = 0; t < covered.size(); ++t) visible[t] &= covered[t] ? 0 : 1;
-            dilate_gutter(slf.data(), slf.texel_stride(), slf.width(), slf.height(), visible, std::max(slf.width(), slf.height()),
-                          &covered);
-            stats.covered_texels = n_covered;
+    const std::size_t own = job.floats_per_item - extra;
+    SLF_CHECK(own == slf.texel_stride());
+    if (extra == 0) {
+        std::memcpy(slf.data(), data.data(), data.size() * sizeof(float));
+    } else {
+        extras->assign(slf.texel_count() * extra, 0.0f);
+        for (std::size_t t = 0; t < slf.texel_count(); ++t) {
+            const float* item = &data[t * job.floats_per_item];
+            std::copy(item, item + own, slf.data() + t * own);
+            std::copy(item + own, item + job.floats_per_item, extras->data() + t * extra);
         }
+    }
+    for (size_t t = 0; t < slf.texel_count(); ++t) slf.set_valid(t, atlas.valid[t] != 0);
+    // An object covered everywhere (a face hidden under another) keeps its texels: no visible
+    // neighbour could fill them.
+    const std::size_t n_covered = static_cast<std::size_t>(std::count(covered.begin(), covered.end(), std::uint8_t(1)));
+    if (n_covered > 0 && n_covered < slf.valid_count()) {
+        // Covered texels take their visible atlas neighbours' mean, ring by ring inwards, and
+        // stay valid: the hidden part continues its visible surroundings.
+        std::vector<std::uint8_t> visible = slf.mask();
+        for (std::size_t t = 0; t < covered.size(); ++t) visible[t] &= covered[t] ? 0 : 1;
+        const int rings = std::max(slf.width(), slf.height());
+        dilate_gutter(slf.data(), slf.texel_stride(), slf.width(), slf.height(), visible, rings, &covered);
+        if (extra) dilate_gutter(extras->data(), extra, slf.width(), slf.height(), visible, rings, &covered);
+        stats.covered_texels = n_covered;
     }
     if (stats_out) *stats_out = stats;
     return slf;
@@ -269,6 +300,10 @@ std::uint64_t options_identity(const std::string& mode, const Scene& scene, cons
     std::int64_t v[6] = {o.width, o.height, o.spp, static_cast<std::int64_t>(o.seed), o.max_depth, o.tile};
     h = fnv1a(h, v, sizeof v);
     for (const auto& dir : o.directions.directions()) h = fnv1a(h, dir.data(), sizeof(Vec3f));
+    if (o.target_error > 0) {  // adaptive: other values in the checkpoint's texels
+        const float a[2] = {o.target_error, static_cast<float>(o.max_spp)};
+        h = fnv1a(h, a, sizeof a);
+    }
     return h;
 }
 
@@ -281,6 +316,7 @@ std::uint64_t material_identity(std::uint64_t h, const SurfaceMaterial& m) {
 void check_options(const BakeOptions& o) {
     SLF_CHECK(o.width > 0 && o.height > 0 && o.spp > 0 && o.tile > 0 && o.max_depth > 0);
     SLF_CHECK(!o.directions.empty());
+    SLF_CHECK(o.target_error >= 0 && o.max_spp >= 0);
 }
 
 // A direction in the texel's upper hemisphere (rim directions lifted off the horizon).
@@ -363,10 +399,216 @@ SharedBudget shared_budget(const SurfaceMaterial& m, std::size_t directions, int
     return b;
 }
 
+// One texel's batches of shared samples: radiance sums and the luminance moments of the error
+// estimate.
+struct TexelBatches {
+    std::vector<double> sum, lum, lum_sq;  // 3 x directions; per direction
+    double view_mean = 0, view_mean_sq = 0;
+    int n = 0;
+    explicit TexelBatches(std::size_t directions) : sum(3 * directions, 0.0), lum(directions, 0.0), lum_sq(directions, 0.0) {}
+    void add(const float* batch) {
+        const std::size_t dcount = lum.size();
+        double m = 0;
+        for (std::size_t d = 0; d < dcount; ++d) {
+            const Vec3f c(batch[3 * d], batch[3 * d + 1], batch[3 * d + 2]);
+            for (int k = 0; k < 3; ++k) sum[3 * d + k] += c[k];
+            const double y = luminance(c);
+            lum[d] += y, lum_sq[d] += y * y, m += y;
+        }
+        m /= static_cast<double>(dcount);
+        view_mean += m, view_mean_sq += m * m;
+        ++n;
+    }
+    // Sample variance between batches of each direction's luminance, averaged over the directions.
+    double direction_variance() const {
+        if (n < 2) return 0;
+        double v = 0;
+        for (std::size_t d = 0; d < lum.size(); ++d) v += std::max(0.0, lum_sq[d] - lum[d] * lum[d] / n) / (n - 1);
+        return v / static_cast<double>(lum.size());
+    }
+    // Sample variance between batches of the view-mean luminance.
+    double view_mean_variance() const { return n < 2 ? 0 : std::max(0.0, view_mean_sq - view_mean * view_mean / n) / (n - 1); }
+    double mean() const { return n > 0 ? view_mean / n : 0; }
+    // Writes the mean radiance and, after it, {view-mean variance, direction variance, mean
+    // luminance, batches} (kBatchExtras floats).
+    void write(float* out) const {
+        for (std::size_t i = 0; i < sum.size(); ++i) out[i] = n > 0 ? static_cast<float>(sum[i] / n) : 0.0f;
+        float* e = out + sum.size();
+        e[0] = static_cast<float>(view_mean_variance()), e[1] = static_cast<float>(direction_variance());
+        e[2] = static_cast<float>(mean()), e[3] = static_cast<float>(n);
+    }
+};
+constexpr std::size_t kBatchExtras = 4;
+
+// The random stream of a texel's adaptive batches after the first pass: past the coverage stream.
+constexpr std::uint64_t kAdaptiveStream = (std::uint64_t(1) << 32) + 2;
+
+// The adaptive outgoing bake (BakeOptions::target_error), in two passes. The first gives every
+// texel the minimum, min_batches batches. Each texel's batch count is then chosen from its
+// neighbours' first pass only -- the pooled relative variance of the valid, uncovered texels in
+// the 5 x 5 atlas window around it, the texel itself left out -- so the choice does not depend on
+// its own samples and the mean of all its batches stays unbiased (stopping on a texel's own running
+// error would not: a texel that has not met its rare bright paths yet looks converged and stops
+// low). The second pass draws the extra batches from another stream, until the deadline.
+SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const PathTracer& tracer, const SurfaceMaterial& material,
+                                const std::vector<Vec3f>& wo_local, const BakeOptions& o, BakeStats* stats_out) {
+    const std::size_t dcount = wo_local.size(), stride = 3 * dcount + kBatchExtras;
+    const int batch_spp = adaptive_batch_spp(o.spp);
+    const int min_batches = std::max(kMinAdaptiveBatches, (o.spp + batch_spp - 1) / batch_spp);
+    const int max_spp = o.max_spp > 0 ? o.max_spp : kDefaultMaxSppFactor * o.spp;
+    const int max_batches = std::max(min_batches, max_spp / batch_spp);
+    const SharedBudget shared = shared_budget(material, dcount, batch_spp);
+    const DirectionCells cells(o.directions);
+    const double target2 = static_cast<double>(o.target_error) * o.target_error;
+    auto run_batches = [&](std::size_t t, std::uint64_t stream, int count, bool stop_at_deadline, RayCount& rc) {
+        Pcg32 rng(stream_key(o.seed, t, stream));
+        std::vector<float> batch(3 * dcount);
+        TexelBatches tb(dcount);
+        for (int k = 0; k < count; ++k) {
+            if (stop_at_deadline && o.deadline && std::chrono::steady_clock::now() >= *o.deadline) break;
+            tracer.outgoing_shared(atlas.texels[t], wo_local, &cells, shared.samples, shared.mirror_samples, rng, rc, batch.data());
+            tb.add(batch.data());
+        }
+        return tb;
+    };
+    // Running figures for the progress line: the texels' own estimated relative errors.
+    std::atomic<std::uint64_t> texels_done{0}, batches_done{0};
+    std::atomic<double> error_squares{0};
+    auto note = [&](const TexelBatches& tb, int total_batches) {
+        const double m = tb.mean();
+        const double e2 = m > 0 ? tb.direction_variance() / (total_batches * m * m) : 0.0;
+        texels_done += 1, batches_done += static_cast<std::uint64_t>(total_batches), error_squares += e2;
+    };
+    auto note_text = [&] {
+        const double k = static_cast<double>(texels_done.load());
+        if (k == 0) return std::string();
+        return fmt::format("error {:.2g} (target {:.2g}), {:.3g} spp", std::sqrt(error_squares.load() / k), o.target_error,
+                           static_cast<double>(batches_done.load()) * batch_spp / k);
+    };
+
+    job.floats_per_item = stride;
+    job.work_per_item = dcount * static_cast<std::uint64_t>(min_batches) * batch_spp;
+    job.compute = [&](int x, int y, float* out, RayCount& rc) {
+        const std::size_t t = static_cast<std::size_t>(y) * o.width + x;
+        const TexelBatches tb = run_batches(t, kSharedStream, min_batches, false, rc);
+        tb.write(out);
+        note(tb, min_batches);
+    };
+    job.note = note_text;
+
+    bool cut_short = false;
+    std::vector<int> batches;  // per texel after both passes (root)
+    const RefineStage refine = [&](std::vector<float>& data, const std::vector<std::uint8_t>& covered, BakeStats& stats) {
+        const int w = o.width, h = o.height;
+        const std::size_t texels = static_cast<std::size_t>(w) * h;
+        // Extra batches per texel, chosen on the root from the neighbours' first pass.
+        std::vector<std::int32_t> extra(texels, 0);
+        if (!data.empty()) {
+            auto usable = [&](std::size_t q) { return atlas.valid[q] && (covered.empty() || !covered[q]); };
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    const std::size_t t = static_cast<std::size_t>(y) * w + x;
+                    if (!usable(t)) continue;
+                    double var = 0, mean2 = 0;
+                    for (int dy = -2; dy <= 2; ++dy)
+                        for (int dx = -2; dx <= 2; ++dx) {
+                            const int qx = x + dx, qy = y + dy;
+                            if ((dx == 0 && dy == 0) || qx < 0 || qy < 0 || qx >= w || qy >= h) continue;
+                            const std::size_t q = static_cast<std::size_t>(qy) * w + qx;
+                            if (!usable(q)) continue;
+                            const float* e = &data[q * stride + 3 * dcount];
+                            var += e[1], mean2 += static_cast<double>(e[2]) * e[2];
+                        }
+                    if (!(mean2 > 0)) continue;
+                    // Relative variance of the mean of n batches: var / (n mean^2) <= target^2.
+                    const double needed = std::ceil(var / (mean2 * target2));
+                    const int n = static_cast<int>(
+                        std::clamp(needed, static_cast<double>(min_batches), static_cast<double>(max_batches)));
+                    extra[t] = n - min_batches;
+                }
+        }
+        dist::broadcast(extra);
+        TiledJob second = job;
+        second.stage = "bake outgoing, adaptive";
+        second.identity = fnv1a(job.identity, "adaptive second pass");
+        second.work_per_item = 1;  // the texels' extra batches vary
+        second.unit = "texels";
+        second.active = [&](int x, int y) { return extra[static_cast<std::size_t>(y) * w + x] > 0; };
+        std::atomic<bool> late{false};
+        second.compute = [&](int x, int y, float* out, RayCount& rc) {
+            const std::size_t t = static_cast<std::size_t>(y) * w + x;
+            const TexelBatches tb = run_batches(t, kAdaptiveStream, extra[t], true, rc);
+            if (tb.n < extra[t]) late = true;
+            tb.write(out);
+            note(tb, min_batches + tb.n);
+        };
+        texels_done = 0, batches_done = 0, error_squares = 0;
+        BakeStats second_stats;
+        // Removed with the first pass's by remove_checkpoint().
+        const fs::path checkpoint = o.checkpoint.empty() ? fs::path() : fs::path(o.checkpoint.string() + ".adaptive");
+        const std::vector<float> more = run_tiled(second, checkpoint, second_stats);
+        stats.rays += second_stats.rays, stats.shadow_rays += second_stats.shadow_rays, stats.paths += second_stats.paths;
+        stats.seconds += second_stats.seconds;
+        cut_short = dist::sum(late.load() ? 1 : 0) > 0;
+        if (data.empty()) return;
+        // Both passes' batches pooled, per texel.
+        batches.assign(texels, 0);
+        for (std::size_t t = 0; t < texels; ++t) {
+            if (!atlas.valid[t]) continue;
+            float* a = &data[t * stride];
+            const float* b = &more[t * stride];
+            float* ea = a + 3 * dcount;
+            const float* eb = b + 3 * dcount;
+            const double n1 = ea[3], n2 = extra[t] > 0 ? eb[3] : 0.0, n = n1 + n2;
+            batches[t] = static_cast<int>(n);
+            if (n2 == 0) continue;
+            for (std::size_t i = 0; i < 3 * dcount; ++i) a[i] = static_cast<float>((n1 * a[i] + n2 * b[i]) / n);
+            // Pooled variances (the passes estimate the same mean) and the mean luminance.
+            const double dof = (n1 - 1) + std::max(0.0, n2 - 1);
+            ea[0] = static_cast<float>(((n1 - 1) * ea[0] + std::max(0.0, n2 - 1) * eb[0]) / dof);
+            ea[1] = static_cast<float>(((n1 - 1) * ea[1] + std::max(0.0, n2 - 1) * eb[1]) / dof);
+            ea[2] = static_cast<float>((n1 * ea[2] + n2 * eb[2]) / n);
+            ea[3] = static_cast<float>(n);
+        }
+    };
+
+    std::vector<float> extras;
+    BakeStats stats;
+    SurfaceLightField slf = run_atlas_job(job, atlas, tracer, o, &stats, kBatchExtras, &extras, &refine);
+    if (!extras.empty()) {
+        stats.variance.assign(slf.texel_count(), 0.0f);
+        stats.relative_error.assign(slf.texel_count(), 0.0f);
+        stats.spp.assign(slf.texel_count(), 0.0f);
+        double spp_sum = 0, e2_sum = 0;
+        std::size_t valid = 0;
+        for (std::size_t t = 0; t < slf.texel_count(); ++t) {
+            if (!slf.valid(t)) continue;
+            const float* e = &extras[t * kBatchExtras];
+            const double n = std::max(1.0f, e[3]);
+            // Of the estimate (the mean of n batches): the view mean's variance and the relative
+            // standard error of the directions' radiance.
+            stats.variance[t] = static_cast<float>(e[0] / n);
+            const double rel = e[2] > 0 ? std::sqrt(e[1] / n) / e[2] : 0.0;
+            stats.relative_error[t] = static_cast<float>(rel);
+            stats.spp[t] = static_cast<float>(n * batch_spp);
+            ++valid, spp_sum += n * batch_spp, e2_sum += rel * rel;
+            if (e[3] >= static_cast<float>(max_batches)) ++stats.texels_at_max;
+        }
+        stats.mean_spp = valid ? spp_sum / static_cast<double>(valid) : 0;
+        stats.rms_relative_error = valid ? std::sqrt(e2_sum / static_cast<double>(valid)) : 0;
+    }
+    stats.deadline_reached = cut_short;
+    if (stats_out) *stats_out = stats;
+    return slf;
+}
+
 // The outgoing bake for an analytic material or (btf set) a BTF.
 SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& material, const Btf* btf, float uv_scale,
                                      std::uint64_t identity, const BakeOptions& o, BakeStats* stats_out) {
     check_options(o);
+    if (o.target_error > 0 && (btf || !o.shared_directions))
+        throw Error(scene.name, "adaptive sampling (a target error): an analytic material with shared view directions",
+                    btf ? "a BTF" : "independent view directions");
     AtlasSampling atlas = sample_atlas(scene.object.mesh, o.width, o.height, scene.name + ": object");
     PathTracerOptions po;
     po.max_depth = o.max_depth;
@@ -384,6 +626,11 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
     job.active = [&](int x, int y) { return atlas.valid[static_cast<size_t>(y) * o.width + x] != 0; };
     std::vector<Vec3f> wo_local(dcount);
     for (size_t d = 0; d < dcount; ++d) wo_local[d] = above_horizon(o.directions.direction(d));
+    if (!btf && o.shared_directions && o.target_error > 0) {
+        SurfaceLightField slf = bake_adaptive(job, atlas, tracer, material, wo_local, o, stats_out);
+        slf.set_provenance(bake_provenance(scene, SlfKind::Reference));
+        return slf;
+    }
     if (!btf && o.shared_directions) {
         const SharedBudget shared = shared_budget(material, dcount, o.spp);
         const DirectionCells cells(o.directions);
@@ -550,6 +797,7 @@ void remove_checkpoint(const fs::path& checkpoint) {
     if (checkpoint.empty()) return;
     std::error_code ec;
     fs::remove(checkpoint, ec);
+    fs::remove(checkpoint.string() + ".adaptive", ec);  // an adaptive bake's second pass
 }
 
 namespace {

@@ -32,6 +32,7 @@ public:
         m_stage = stage;
         m_total = total;
         m_unit = unit;
+        m_note.clear();
         m_start = std::chrono::steady_clock::now();
         m_last_draw = m_start;
         if (m_tty) draw(0);
@@ -53,6 +54,10 @@ public:
         else std::fprintf(stderr, "%s\n", line.c_str());
         std::fflush(stderr);
     }
+    void note(const std::string& text) override {
+        std::lock_guard lock(m_mutex);
+        m_note = text;
+    }
     void message(const std::string& line) override {
         std::lock_guard lock(m_mutex);
         std::fprintf(stderr, "%s%s\n", m_tty ? "\r\033[K" : "", line.c_str());
@@ -69,14 +74,14 @@ private:
         bar.resize(kWidth, '.');
         double rate = elapsed > 0 ? static_cast<double>(done) / elapsed : 0.0;
         double eta = rate > 0 ? static_cast<double>(m_total - done) / rate : 0.0;
-        std::fprintf(stderr, "\r\033[K%s [%s] %3.0f%% %.3g %s/s ETA %s", m_stage.c_str(), bar.c_str(), 100 * frac, rate, m_unit.c_str(),
-                     format_duration(eta).c_str());
+        std::fprintf(stderr, "\r\033[K%s [%s] %3.0f%% %.3g %s/s ETA %s%s%s", m_stage.c_str(), bar.c_str(), 100 * frac, rate,
+                     m_unit.c_str(), format_duration(eta).c_str(), m_note.empty() ? "" : ", ", m_note.c_str());
         std::fflush(stderr);
     }
 
     bool m_tty;
     std::mutex m_mutex;
-    std::string m_stage, m_unit;
+    std::string m_stage, m_unit, m_note;
     std::uint64_t m_total = 0;
     std::chrono::steady_clock::time_point m_start, m_last_draw;
 };
@@ -110,6 +115,10 @@ Progress::~Progress() = default;  // an unfinished stage (an exception) reports 
 void Progress::add(std::uint64_t n) {
     std::uint64_t done = m_state->done.fetch_add(n) + n;
     if (auto* s = progress_sink()) s->update(done);
+}
+
+void Progress::note(const std::string& text) {
+    if (auto* s = progress_sink()) s->note(text);
 }
 
 void Progress::finish(const std::string& summary) {

@@ -60,7 +60,7 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
 
 // Identity of one object's work: its one-object scene, the route and the settings.
 std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised) {
+                              bool denoised, float adaptive_target, int adaptive_max_spp) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -75,6 +75,10 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     const char* samples = shared ? "shared" : "independent";  // the outgoing bake's estimator
     mix(samples, std::strlen(samples));
     if (denoised) mix("denoised", 8);
+    if (o.btf.empty() && adaptive_target > 0) {
+        mix(&adaptive_target, sizeof adaptive_target);
+        mix(&adaptive_max_spp, sizeof adaptive_max_spp);
+    }
     return h;
 }
 
@@ -157,7 +161,7 @@ PackageManifest start_manifest(const Scene& scene, const fs::path& partial, cons
 // into `slfc_path`, each stage resuming from its checkpoint in the package's cache.
 void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, const ScenePreset& preset, const PrecomputeOptions& options,
                        const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
-                       bool root, PrecomputeObjectReport& r) {
+                       bool root, std::optional<std::chrono::steady_clock::time_point> deadline, PrecomputeObjectReport& r) {
     BakeOptions b;
     b.width = b.height = atlas_side;
     b.seed = options.seed;
@@ -168,8 +172,13 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         b.directions = preset.views;
         b.spp = preset.spp_outgoing;
         b.shared_directions = options.shared_directions;
+        b.target_error = options.target_error;
+        b.max_spp = options.max_spp;
+        b.deadline = deadline;
         b.checkpoint = manifest.folder / "cache" / (stem + ".lo.ckpt");
         lo = bake_outgoing(one, o.surface.material, b, &stats);
+        r.mean_spp = stats.mean_spp, r.rms_relative_error = stats.rms_relative_error;
+        r.texels_at_max_spp = stats.texels_at_max, r.deadline_reached = stats.deadline_reached;
         broadcast_slf(lo, atlas_side, b.directions);
         r.seconds_bake = steady_seconds() - t0;
     } else {
@@ -197,7 +206,14 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         t0 = steady_seconds();
         // Deterministic: every rank gets the same result from the same SLF.
         DenoiseStats ds;
-        lo = denoise(lo, denoise_guides(sample_atlas(one.object.mesh, atlas_side, atlas_side, one.name)), DenoiseOptions{}, &ds);
+        DenoiseGuides guides = denoise_guides(sample_atlas(one.object.mesh, atlas_side, atlas_side, one.name));
+        // An adaptive bake measured each texel's noise: the filter's edge-stopping uses it. Sent
+        // with the SLF under mpirun (only the root's bake holds it).
+        if (options.target_error > 0 && o.btf.empty()) {
+            guides.variance = stats.variance;
+            dist::broadcast(guides.variance);
+        }
+        lo = denoise(lo, guides, DenoiseOptions{}, &ds);
         r.seconds_denoise = steady_seconds() - t0;
         r.relative_noise = ds.relative_noise, r.relative_noise_after = ds.relative_noise_after;
     }
@@ -238,6 +254,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     std::vector<SlfObject> objects = scene.objects;
     if (objects.empty()) objects.push_back(SlfObject{scene.object, {}, 1, 0});
 
+    if (options.target_error > 0 && options.max_spp > 0 && options.max_spp < preset.spp_outgoing)
+        throw Error("--max-spp", fmt::format("at least the minimum samples per direction ({})", preset.spp_outgoing),
+                    std::to_string(options.max_spp));
     // Everything that can be refused is checked before any work or any file. Objects without a
     // usable atlas get a generated one (src/atlas) at the texel density, in this copy of the scene.
     Scene work_scene = scene;
@@ -273,8 +292,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path slfc_path = manifest.folder / "objects" / (stem + ".slfc");
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
-        const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions,
-                                                       options.denoise);
+        const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
+                                                       options.target_error, options.max_spp);
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;
@@ -293,7 +312,15 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         if (finished) {
             r.resumed = true;
         } else {
-            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, r);
+            std::optional<std::chrono::steady_clock::time_point> deadline;
+            if (options.time_limit > 0) {
+                // This object's share of the time left, in proportion to its work.
+                const double left = std::max(0.0, options.time_limit - (steady_seconds() - t_start));
+                const double share = total_work > done_work ? work[i] / (total_work - done_work) : 1.0;
+                deadline = std::chrono::steady_clock::now() +
+                           std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(left * share));
+            }
+            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, r);
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);

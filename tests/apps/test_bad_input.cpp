@@ -346,6 +346,16 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
          {"negative-env.exr", "negative only by rounding", "at pixel (1, 1)"}},
         {"bake incoming {D}/env-bomb.json -o {O} --no-checkpoint --size 16 --spp 1", {"bomb-env.exr", "attribute 'channels' (chlist)"}},
         {"precompute {D}/unknown-key.json -o {O}", {"unknown-key.json", "materail"}, "out.slfscene"},
+        // Adaptive sampling where it does not apply.
+        {"bake outgoing cushion-box --target-error 0.02 --independent-directions --size 16 -o {O} --no-checkpoint",
+         {"--target-error", "shared view directions", "--independent-directions"},
+         "out.exr"},
+        {"bake outgoing cushion-box --target-error 0.02 --spp 8 --max-spp 4 --size 16 -o {O} --no-checkpoint",
+         {"--max-spp", "at least --spp (8)", "found 4"},
+         "out.exr"},
+        {"precompute cushion-box --target-error 0.02 --max-spp 2 -o {O}",
+         {"--max-spp", "at least the minimum", "found 2"},
+         "out.slfscene"},
         {"scene info no-such-scene", {"no-such-scene"}, "never-written"},
         // Scene packages.
         {"render {D}/bad.slfscene -o {O}", {"scene.json", "/objects/0", "an existing file"}, "out.png"},

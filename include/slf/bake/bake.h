@@ -19,7 +19,9 @@
 #include "slf/slf/exr_io.h"
 #include "slf/slf/surface_light_field.h"
 
+#include <chrono>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace slf {
@@ -38,6 +40,17 @@ struct BakeOptions {
     // neighbours (ring by ring inwards), so that bilinear filtering at the edge of what is visible
     // does not bleed their darkness into it. An SLF covered everywhere keeps its values.
     bool hide_covered = true;
+    // Adaptive sampling (outgoing bakes with shared directions only; 0: every texel takes `spp`).
+    // Texels draw batches of adaptive_batch_spp(spp) samples per direction: first the minimum
+    // (kMinAdaptiveBatches batches and at least `spp`), then as many more as make the estimated
+    // relative standard error of the radiance (the batches' variance, averaged over the
+    // directions, over the batch count, relative to the mean luminance) at most target_error,
+    // judged from the texel's atlas neighbours so that the estimate stays unbiased (bake.cpp,
+    // bake_adaptive), up to max_spp (0: kDefaultMaxSppFactor x spp), and none once the deadline
+    // has passed (the result then depends on timing: BakeStats::deadline_reached says so).
+    float target_error = 0;
+    int max_spp = 0;
+    std::optional<std::chrono::steady_clock::time_point> deadline;
     std::uint64_t seed = 1;
     int max_depth = 64;
     int tile = 16;                     // tile side in texels
@@ -45,6 +58,10 @@ struct BakeOptions {
 };
 
 inline constexpr int kCoverageRays = 32;
+inline constexpr int kMinAdaptiveBatches = 4;
+inline constexpr int kDefaultMaxSppFactor = 8;
+// The samples per direction of one adaptive batch: a quarter of spp, at least 1.
+inline int adaptive_batch_spp(int spp) { return spp >= 4 ? spp / 4 : 1; }
 inline constexpr float kCoveredFraction = 0.9f;
 
 struct BakeStats {
@@ -53,6 +70,17 @@ struct BakeStats {
     std::uint64_t shadow_rays = 0;   // of `rays`, the rtcOccluded1 ones (the rest are rtcIntersect1)
     std::size_t tiles = 0, tiles_resumed = 0;
     double seconds = 0;
+    // Adaptive bakes (BakeOptions::target_error > 0), over the valid texels: per texel (W x H,
+    // row-major, 0 elsewhere) the variance of the estimate of its view-mean luminance (the
+    // denoiser's guide, DenoiseGuides::variance), its estimated relative standard error and its
+    // samples per direction; the
+    // mean samples per direction taken, the root mean square of the relative errors, the texels
+    // that stopped at max_spp, and whether the deadline cut any texel short.
+    std::vector<float> variance, relative_error, spp;
+    double mean_spp = 0;
+    double rms_relative_error = 0;
+    std::size_t texels_at_max = 0;
+    bool deadline_reached = false;
     double rays_per_second() const { return seconds > 0 ? static_cast<double>(rays) / seconds : 0; }
 };
 
@@ -83,7 +111,8 @@ RgbaImage bake_image(const Scene& scene, const SceneCamera& camera, const Surfac
 RgbaImage bake_image(const Scene& scene, const SceneCamera& camera, const Btf& btf, float uv_scale, const BakeOptions& options,
                      BakeStats* stats = nullptr, std::vector<std::uint8_t>* object_mask = nullptr);
 
-// Removes a finished bake's checkpoint (call after its output is written).
+// Removes a finished bake's checkpoint (call after its output is written), and an adaptive
+// bake's second-pass checkpoint beside it (CHECKPOINT.adaptive).
 void remove_checkpoint(const std::filesystem::path& checkpoint);
 
 // Analytic BRDFs by name, for `slf bake outgoing --material`:

@@ -18,6 +18,9 @@ public:
     virtual void update(std::uint64_t done) = 0;  // thread-safe callers: see Progress
     virtual void end(double seconds, const std::string& summary) = 0;
     virtual void message(const std::string& line) = 0;  // a free-standing status line
+    // A short figure shown after the running stage's bar (e.g. an estimated error); may be
+    // ignored (logs show the stage's summary instead). Thread-safe callers: see Progress.
+    virtual void note(const std::string& text) { (void)text; }
 };
 
 // Installs the sink used by every Progress (nullptr: silent). Not thread-safe; call at start-up.
@@ -39,6 +42,7 @@ public:
     Progress& operator=(const Progress&) = delete;
 
     void add(std::uint64_t n);
+    void note(const std::string& text);  // shown after the bar (ProgressSink::note)
     void finish(const std::string& summary = {});
     double elapsed_seconds() const;
 

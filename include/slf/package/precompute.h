@@ -19,6 +19,13 @@ struct PrecomputeOptions {
     bool shared_directions = true;
     // Every object's outgoing SLF is denoised (slf/denoise/denoiser.h) before it is compressed.
     bool denoise = true;
+    // Adaptive sampling of the outgoing bakes (BakeOptions::target_error, max_spp; 0: off), the
+    // preset's or --spp's samples being each texel's minimum. time_limit (seconds, 0: none) caps
+    // the whole precomputation's bakes: each object gets a deadline at its share of the time
+    // left, in proportion to its work, after which its texels stop at their minimum.
+    float target_error = 0;
+    int max_spp = 0;
+    double time_limit = 0;
 };
 
 struct PrecomputeObjectReport {
@@ -27,6 +34,10 @@ struct PrecomputeObjectReport {
     double seconds_bake = 0, seconds_generate = 0, seconds_denoise = 0, seconds_compress = 0;
     float relative_noise = 0, relative_noise_after = 0;  // the denoiser's estimates before and after
     std::size_t covered_texels = 0;                      // left to the compressor's fill (BakeStats)
+    // Adaptive bakes (PrecomputeOptions::target_error): BakeStats' figures; 0 otherwise.
+    double mean_spp = 0, rms_relative_error = 0;
+    std::size_t texels_at_max_spp = 0;
+    bool deadline_reached = false;
     std::uint64_t slfc_bytes = 0;
     bool resumed = false;  // finished by an earlier, interrupted run
     std::string route;     // "reference" (analytic material) or "btf" (incoming + generate)
