@@ -292,8 +292,12 @@ nlohmann::json stages_json() {
     auto row = [](const char* stage, const char* why) { return nlohmann::json{{"stage", stage}, {"measured", false}, {"why", why}}; };
     return nlohmann::json::array(
         {row("bake noise", "the package keeps one bake per object (no second seed to estimate its noise)"),
-         row("denoising", "slfkit has no SLF denoiser yet"),
-         row("sharing across view directions", "slfkit bakes each view direction independently (no shared estimate to compare)"),
+         row("denoising",
+             "the package keeps only the denoised SLFs: compare with a package made by `slf precompute --no-denoise` "
+             "(the same --reference-cache reuses the reference pictures)"),
+         row("sharing across view directions",
+             "the package keeps one estimator's bake: compare with a package made by `slf precompute "
+             "--independent-directions`"),
          row("compression", "the package keeps only the compressed .slfc of analytic objects (the uncompressed SLF is not kept)"),
          row("rendering",
              "no CPU reference renderer for a whole package frame (the GPU image is compared with the path tracer "
