@@ -21,7 +21,7 @@ namespace slf::app {
 std::function<int()> setup_fidelity(CLI::App& sub) {
     struct Options {
         FidelityOptions fidelity;
-        int msaa = 4;
+        int msaa = 4, supersample = 4;
         std::string reference_cache;
         bool json = false;
     };
@@ -58,6 +58,10 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
     sub.add_option("--msaa", opt->msaa, "Scene package: samples per pixel of the real-time frame (slf render's)")
         ->check(CLI::Range(1, 32))
         ->capture_default_str();
+    sub.add_option("--supersample", opt->supersample,
+                   "Scene package: the rendering stage's anti-aliasing figure draws the frame at K x the size and filters it down "
+                   "(1: off; lowered to keep 4096 pixels a side)")
+        ->check(CLI::Range(1, 16));
     sub.add_option("--reference-cache", opt->reference_cache,
                    "Scene package: a folder keeping the path-traced reference pictures, reused by later runs with the same source "
                    "scene, camera, size, samples and seed (comparisons of several packages)");
@@ -70,7 +74,8 @@ std::function<int()> setup_fidelity(CLI::App& sub) {
             if (!f.btf.empty()) throw Error("--btf", "no --btf with a scene package (its objects carry their materials)", f.btf);
             FrameFidelityOptions fo;
             fo.package = f.scene, fo.camera = f.camera, fo.output = f.output, fo.spp_image = f.spp_image;
-            fo.width = f.width, fo.height = f.height, fo.msaa = opt->msaa, fo.threads = f.threads, fo.seed = f.seed;
+            fo.width = f.width, fo.height = f.height, fo.msaa = opt->msaa, fo.supersample = opt->supersample, fo.threads = f.threads,
+            fo.seed = f.seed;
             fo.reference_cache = opt->reference_cache;
             const nlohmann::json report = run_frame_fidelity(fo);
             if (opt->json) {

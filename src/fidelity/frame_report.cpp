@@ -233,16 +233,53 @@ struct Realtime {
     double seconds = 0;
 };
 
-Realtime realtime_frame(const FrameFidelityOptions& o, const FrameInputs& in) {
+// The supersampling factor used: o.supersample, lowered so that the large frame stays within
+// kMaxSupersampledSide pixels a side (its MSAA framebuffer within a few hundred MB).
+constexpr int kMaxSupersampledSide = 4096;
+int supersample_factor(const FrameFidelityOptions& o, const SceneCamera& camera) {
+    return std::max(1, std::min(o.supersample, kMaxSupersampledSide / std::max({camera.width, camera.height, 1})));
+}
+
+// The mean of every k x k block of pixels.
+RgbaImage box_downsample(const RgbaImage& in, int k) {
+    RgbaImage out;
+    out.width = in.width / k, out.height = in.height / k, out.has_alpha = in.has_alpha;
+    out.rgba.assign(static_cast<std::size_t>(out.width) * out.height * 4, 0.0f);
+    const float inv = 1.0f / static_cast<float>(k * k);
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (int c = 0; c < 4; ++c) {
+                double sum = 0;
+                for (int j = 0; j < k; ++j)
+                    for (int i = 0; i < k; ++i) sum += in.rgba[(static_cast<std::size_t>(y * k + j) * in.width + (x * k + i)) * 4 + c];
+                out.rgba[(static_cast<std::size_t>(y) * out.width + x) * 4 + c] = static_cast<float>(sum) * inv;
+            }
+    return out;
+}
+
+// The real-time frame as slf render draws it; with `supersample` k > 1 also drawn at k times the
+// size in each axis and box-filtered down (k^2 x MSAA samples per pixel): the same frame with
+// its edges anti-aliased nearly as the path tracer's pixel filter does.
+Realtime realtime_frame(const FrameFidelityOptions& o, const FrameInputs& in, RgbaImage* supersampled) {
     progress_message("fidelity: real-time frame (slf render's package route)");
     const double t0 = steady_seconds();
     PackageScene scene = load_package_scene(o.package);
     std::unique_ptr<GlContext> context = create_headless_context();
     const PackageDraws d = upload_package_scene(scene, SlfDrawSettings{});
-    OffscreenRenderer renderer(in.camera.width, in.camera.height, o.msaa);
-    renderer.render(d.draws, Camera::from_scene(in.camera), scene.manifest.environment, d.background.get());
     Realtime r;
-    r.image = renderer.read_hdr();
+    {
+        OffscreenRenderer renderer(in.camera.width, in.camera.height, o.msaa);
+        renderer.render(d.draws, Camera::from_scene(in.camera), scene.manifest.environment, d.background.get());
+        r.image = renderer.read_hdr();
+    }
+    const int k = supersample_factor(o, in.camera);
+    if (supersampled && k > 1) {
+        SceneCamera big = in.camera;
+        big.width *= k, big.height *= k;
+        OffscreenRenderer renderer(big.width, big.height, o.msaa);
+        renderer.render(d.draws, Camera::from_scene(big), scene.manifest.environment, d.background.get());
+        *supersampled = box_downsample(renderer.read_hdr(), k);
+    }
     context->check_errors("slf fidelity");
     r.renderer = context->info().summary();
     r.seconds = steady_seconds() - t0;
@@ -286,11 +323,32 @@ Image8 side_by_side(const std::vector<const Image8*>& images, const std::vector<
 
 std::string pct(double x) { return fmt::format("{:.2f} %", 100 * x); }
 
-nlohmann::json stages_json() {
+// The rendering stage's anti-aliasing part: the frame's figures with its edges supersampled
+// (realtime_frame) beside the frame's own; null when not measured.
+nlohmann::json antialiasing_stage(const FrameFidelityOptions& o, int k, const FrameFigures& frame, const FrameFigures* ss) {
+    if (!ss) return nullptr;
+    nlohmann::json scales = nlohmann::json::array();
+    for (std::size_t i = 0; i < frame.scales.size(); ++i)
+        scales.push_back({{"blur", frame.scales[i].blur},
+                          {"relative_rmse", frame.scales[i].relative_rmse},
+                          {"relative_rmse_supersampled", ss->scales[i].relative_rmse}});
+    return {{"stage", "rendering: anti-aliasing"},
+            {"measured", true},
+            {"what", fmt::format("the same package drawn at {0} x {0} the size and box-filtered down ({1} samples per pixel instead of "
+                                 "MSAA {2}): the error left once edges are anti-aliased nearly as the reference's pixel filter does",
+                                 k, k * k * o.msaa, o.msaa)},
+            {"supersample", k},
+            {"scales", scales},
+            {"firefly_p999", frame.firefly},
+            {"firefly_p999_supersampled", ss->firefly},
+            {"mean_ratio_supersampled", ss->mean_ratio}};
+}
+
+nlohmann::json stages_json(const nlohmann::json& antialiasing) {
     // Successive substitution needs each stage's image; what the package holds today does not
     // separate them, so they are reported as not measured rather than invented.
     auto row = [](const char* stage, const char* why) { return nlohmann::json{{"stage", stage}, {"measured", false}, {"why", why}}; };
-    return nlohmann::json::array(
+    nlohmann::json rows = nlohmann::json::array(
         {row("bake noise", "the package keeps one bake per object (no second seed to estimate its noise)"),
          row("denoising",
              "the package keeps only the denoised SLFs: compare with a package made by `slf precompute --no-denoise` "
@@ -299,22 +357,26 @@ nlohmann::json stages_json() {
              "the package keeps one estimator's bake: compare with a package made by `slf precompute "
              "--independent-directions`"),
          row("compression", "the package keeps only the compressed .slfc of analytic objects (the uncompressed SLF is not kept)"),
-         row("rendering",
+         row("rendering: shading",
              "no CPU reference renderer for a whole package frame (the GPU image is compared with the path tracer "
              "directly)")});
+    if (!antialiasing.is_null()) rows.push_back(antialiasing);
+    return rows;
 }
 
 }  // namespace
 
 nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
-    SLF_CHECK(o.spp_image >= 1 && o.width >= 0 && o.height >= 0 && o.msaa >= 1 && o.threads >= 0, "frame fidelity options");
+    SLF_CHECK(o.spp_image >= 1 && o.width >= 0 && o.height >= 0 && o.msaa >= 1 && o.threads >= 0 && o.supersample >= 1,
+              "frame fidelity options");
     ThreadLimit limit(o.threads);
     const double t_start = steady_seconds();
     const FrameInputs in = load_frame_inputs(o);
     const int w = in.camera.width, h = in.camera.height;
 
     // The real-time frame first: a missing GL context fails before the long path tracing.
-    const Realtime rt = realtime_frame(o, in);
+    RgbaImage supersampled;
+    const Realtime rt = realtime_frame(o, in, &supersampled);
     const Reference ref = reference_pictures(in, o);
     progress_message("fidelity: object ids (first hit per pixel)");
     const double t_ids = steady_seconds();
@@ -323,6 +385,9 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
 
     const LuminanceImage lt = luminance_of(rt.image), la = luminance_of(ref.a), lb = luminance_of(ref.b);
     const FrameFigures f = frame_figures(lt, la, lb);
+    std::optional<FrameFigures> f_ss;
+    if (!supersampled.rgba.empty()) f_ss = frame_figures(luminance_of(supersampled), la, lb);
+    const nlohmann::json aa = antialiasing_stage(o, supersample_factor(o, in.camera), f, f_ss ? &*f_ss : nullptr);
     std::vector<std::string> names;
     for (const PackageObject& ob : in.manifest.objects) names.push_back(ob.name);
     std::vector<std::uint32_t> group(ids.size());
@@ -357,7 +422,7 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
         {"luminance", "Rec. 709"},
         {"frame", frame_figures_json(f)},
         {"objects", object_figures_json(objects)},
-        {"stages", stages_json()},
+        {"stages", stages_json(aa)},
         {"estimators",
          {{"relative_rmse", "sqrt(max(0, sum((t - m)^2 - v)) / sum(m^2 - v)), m = (a + b) / 2, v = (a - b)^2 / 4 per pixel"},
           {"per_pixel", fmt::format("|ratio - 1| = sqrt(max(0, (t - m)^2 - v_local)) / m, v_local the {0} x {0} box mean of v; "
@@ -397,9 +462,20 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
         md += fmt::format("| {} | {} | {} | {:.3f} | {} |\n", ob.name, ob.pixels, pct(ob.relative_rmse), ob.mean_ratio,
                           pct(ob.error_share));
     md += "\n## Material model\n\n" + std::string(kMaterialModel) + "\n";
-    md += "\n## Stages\n\n| stage | measured | why not |\n|---|---|---|\n";
-    for (const auto& s : report["stages"])
-        md += fmt::format("| {} | no | {} |\n", s["stage"].get<std::string>(), s["why"].get<std::string>());
+    md += "\n## Stages\n\n| stage | measured | figures, or why not |\n|---|---|---|\n";
+    for (const auto& s : report["stages"]) {
+        if (!s["measured"].get<bool>()) {
+            md += fmt::format("| {} | no | {} |\n", s["stage"].get<std::string>(), s["why"].get<std::string>());
+            continue;
+        }
+        std::string figures;
+        for (const auto& sc : s["scales"])
+            figures += fmt::format("{0} x {0}: {1} (as drawn {2}); ", sc["blur"].get<int>(), pct(sc["relative_rmse_supersampled"]),
+                                   pct(sc["relative_rmse"]));
+        md += fmt::format("| {} | yes | {}: relative RMSE {}99.9th percentile {:.3f} (as drawn {:.3f}) |\n",
+                          s["stage"].get<std::string>(), s["what"].get<std::string>(), figures,
+                          s["firefly_p999_supersampled"].get<double>(), s["firefly_p999"].get<double>());
+    }
     md += fmt::format(
         "\n## Estimators\n\nm = (a + b) / 2 is the reference, a and b its two seeds; v = (a - b)^2 / 4 per pixel estimates the "
         "variance of m without bias. Relative RMSE = sqrt(max(0, sum((t - m)^2 - v)) / sum(m^2 - v)) over every pixel of the "

@@ -81,7 +81,20 @@ TEST(FrameFidelityCli, ReportsTheWholeFrameOfAPackage) {
     EXPECT_NEAR(share, 1.0, 1e-9);
     EXPECT_EQ(pixels, 48 * 36);
     EXPECT_GT(j["objects"][0]["pixels"].get<int>(), 20) << "the ball is in view";
-    EXPECT_EQ(j["stages"].size(), 5u);
+    // Five stages named, and the anti-aliasing part of rendering measured: the same package
+    // drawn 4 x 4 larger and filtered down, whose mean moves only at the edges.
+    ASSERT_EQ(j["stages"].size(), 6u);
+    const auto& aa = j["stages"][5];
+    EXPECT_EQ(aa["stage"], "rendering: anti-aliasing");
+    EXPECT_TRUE(aa["measured"].get<bool>());
+    EXPECT_EQ(aa["supersample"].get<int>(), 4);
+    ASSERT_EQ(aa["scales"].size(), 3u);
+    EXPECT_DOUBLE_EQ(aa["scales"][0]["relative_rmse"].get<double>(), fr["relative_rmse"][0]["relative_rmse"].get<double>());
+    EXPECT_GE(aa["scales"][0]["relative_rmse_supersampled"].get<double>(), 0.0);
+    EXPECT_NEAR(aa["mean_ratio_supersampled"].get<double>() / fr["mean_ratio"].get<double>(), 1.0, 0.03);
+    r = test::run_slf("fidelity " + pkg + " --camera inside --spp-image 4 --supersample 1 --json -o " + (dir / "r0").string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["stages"].size(), 5u) << "--supersample 1: not measured";
 
     // Bad input: one error line, exit 2, no report folder.
     r = test::run_slf("fidelity " + pkg + " -o " + (dir / "r1").string(), dir);

@@ -33,6 +33,9 @@ struct FrameFidelityOptions {
     int spp_image = 512;        // samples per pixel of each reference picture
     int width = 0, height = 0;  // 0: the camera's
     int msaa = 4;               // the real-time frame's MSAA (slf render's default)
+    // The rendering stage's anti-aliasing figure: the frame also drawn at supersample x the size
+    // in each axis and box-filtered down (1: not measured).
+    int supersample = 4;
     int threads = 0;
     std::uint64_t seed = 1;  // the reference seeds: seed, seed + 1
     // Non-empty: a folder where the two reference pictures are kept (REFERENCE_KEY.seedN.exr, the
