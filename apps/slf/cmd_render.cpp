@@ -35,8 +35,8 @@ std::filesystem::path numbered(const std::filesystem::path& p, int i, int n) {
 // Every object of a scene package with its SLF material, emitters with their radiance, the other
 // surfaces with their emission (black when none): render/package_scene.h.
 int render_package(const std::string& input, const std::string& camera_spec, bool camera_given, int width, int height, int msaa,
-                   const SlfDrawSettings& ds, const ToneMapSettings& tm, const std::string& output, const std::string& hdr_output,
-                   double gpu_budget_mb) {
+                   int supersample, const SlfDrawSettings& ds, const ToneMapSettings& tm, const std::string& output,
+                   const std::string& hdr_output, double gpu_budget_mb) {
     PackageScene scene = load_package_scene(input);
     const PackageManifest& m = scene.manifest;
     const Camera cam = camera_given ? package_camera(m, camera_spec) : default_package_camera(m);
@@ -53,12 +53,19 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
         throw Error("--gpu-budget", fmt::format("GPU textures of at most {:.1f} MB", gpu_budget_mb),
                     fmt::format("{:.1f} MB for {} objects (largest: {})", total / 1e6, m.objects.size(), largest));
     }
-    OffscreenRenderer renderer(width, height, msaa);
+    OffscreenRenderer renderer(width * supersample, height * supersample, msaa);
     renderer.render(d.draws, cam, m.environment, d.background.get());
-    const Image8 ldr = renderer.tone_mapped(tm);
-    context->check_errors("slf render");
-    write_image(output, ldr);
-    if (!hdr_output.empty()) write_image(hdr_output, renderer.read_hdr());
+    if (supersample > 1) {  // filtered down, then tone-mapped on the CPU (the same formulas)
+        const RgbaImage hdr = box_downsample(renderer.read_hdr(), supersample);
+        context->check_errors("slf render");
+        write_image(output, tone_map_image(hdr, tm));
+        if (!hdr_output.empty()) write_image(hdr_output, hdr);
+    } else {
+        const Image8 ldr = renderer.tone_mapped(tm);
+        context->check_errors("slf render");
+        write_image(output, ldr);
+        if (!hdr_output.empty()) write_image(hdr_output, renderer.read_hdr());
+    }
     if (!global_options().quiet)
         print(fmt::format("{}: {} objects, {:.1f} MB of GPU textures, {}x{} with {}\n", output, m.objects.size(), total / 1e6, width,
                           height, context->info().summary()));
@@ -95,7 +102,7 @@ std::function<int()> setup_render(CLI::App& sub) {
         float exposure = 0, white = 4, lod_bias = 0;
         double gpu_budget = 0;
         bool auto_exposure = false, cpu = false, force = false;
-        int msaa = 4, views = 1;
+        int msaa = 4, views = 1, supersample = 1;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
@@ -119,6 +126,10 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("--lod-bias", o->lod_bias, "Added to the level of detail");
     sub.add_option("--view", o->view, "radiance, clusters (false colour), levels (false colour)");
     sub.add_option("--msaa", o->msaa, "Samples per pixel (1: off)")->check(CLI::Range(1, 32));
+    sub.add_option("--supersample", o->supersample,
+                   "Draw at K x the size in each axis and filter down (K^2 x --msaa samples per pixel: edges anti-aliased as a "
+                   "path tracer's pixel filter does; GPU renderer)")
+        ->check(CLI::Range(1, 16));
     sub.add_option("--views", o->views, "Turntable: N views at azimuth steps of 360/N, files numbered _000...")
         ->check(CLI::Range(1, 360));
     sub.add_flag("--cpu", o->cpu, "Use the CPU reference renderer (no MSAA)");
@@ -150,14 +161,18 @@ std::function<int()> setup_render(CLI::App& sub) {
         // The formats follow the extensions (slf/core/image.h), checked before any work.
         check_ldr_image_output(o->output, "-o");
         if (!o->hdr.empty()) check_hdr_image_output(o->hdr, "--hdr");
+        if (o->supersample > 1 && o->cpu) throw Error("--supersample", "the GPU renderer", "--cpu");
+        if (std::max(width, height) * o->supersample > kMaxSupersampledSide)
+            throw Error("--supersample", fmt::format("a frame of at most {} pixels a side once supersampled", kMaxSupersampledSide),
+                        fmt::format("{}x{} x {}", width, height, o->supersample));
         if (o->views <= 1) check_outputs({{"-o", o->output}, {"--hdr", o->hdr}}, {{"input", o->input}, {"--mesh", o->mesh}});
         if (is_scene_package(o->input)) {
             if (!o->mesh.empty()) throw Error("--mesh", "no mesh with a scene package (its meshes are in it)", o->mesh);
             if (o->cpu || o->views > 1)
                 throw Error(o->cpu ? "--cpu" : "--views", "the GPU renderer and one view for a scene package", "the option");
             return render_package(o->input, o->look_at.empty() ? o->camera : "look-at:" + o->look_at,
-                                  camera_opt->count() > 0 || !o->look_at.empty(), width, height, o->msaa, ds, tm, o->output, o->hdr,
-                                  o->gpu_budget);
+                                  camera_opt->count() > 0 || !o->look_at.empty(), width, height, o->msaa, o->supersample, ds, tm,
+                                  o->output, o->hdr, o->gpu_budget);
         }
         if (o->mesh.empty()) throw Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
         const CompressedSlf slfc = read_slfc(o->input);
@@ -190,7 +205,7 @@ std::function<int()> setup_render(CLI::App& sub) {
             material = std::make_unique<SlfMaterial>(slfc, mesh, o->input);
             material->settings() = ds;
             gpu_mesh = std::make_unique<GpuMesh>(mesh);
-            renderer = std::make_unique<OffscreenRenderer>(width, height, o->msaa);
+            renderer = std::make_unique<OffscreenRenderer>(width * o->supersample, height * o->supersample, o->msaa);
         }
         // Turntable about the target, keeping the base camera's elevation and distance.
         const Camera::OrbitAngles a = base.orbit_angles();
@@ -205,8 +220,13 @@ std::function<int()> setup_render(CLI::App& sub) {
                 ldr = tone_map_image(hdr, tm);
             } else {
                 renderer->render(*gpu_mesh, *material, cam);
-                ldr = renderer->tone_mapped(tm);
-                if (!o->hdr.empty()) hdr = renderer->read_hdr();
+                if (o->supersample > 1) {  // filtered down, then tone-mapped on the CPU (the same formulas)
+                    hdr = box_downsample(renderer->read_hdr(), o->supersample);
+                    ldr = tone_map_image(hdr, tm);
+                } else {
+                    ldr = renderer->tone_mapped(tm);
+                    if (!o->hdr.empty()) hdr = renderer->read_hdr();
+                }
                 context->check_errors("slf render");
             }
             const auto png = numbered(o->output, i, o->views);

@@ -234,27 +234,10 @@ struct Realtime {
 };
 
 // The supersampling factor used: o.supersample, lowered so that the large frame stays within
-// kMaxSupersampledSide pixels a side (its MSAA framebuffer within a few hundred MB).
-constexpr int kMaxSupersampledSide = 4096;
+// kFidelitySupersampledSide pixels a side (its MSAA framebuffer within a few hundred MB).
+constexpr int kFidelitySupersampledSide = 4096;
 int supersample_factor(const FrameFidelityOptions& o, const SceneCamera& camera) {
-    return std::max(1, std::min(o.supersample, kMaxSupersampledSide / std::max({camera.width, camera.height, 1})));
-}
-
-// The mean of every k x k block of pixels.
-RgbaImage box_downsample(const RgbaImage& in, int k) {
-    RgbaImage out;
-    out.width = in.width / k, out.height = in.height / k, out.has_alpha = in.has_alpha;
-    out.rgba.assign(static_cast<std::size_t>(out.width) * out.height * 4, 0.0f);
-    const float inv = 1.0f / static_cast<float>(k * k);
-    for (int y = 0; y < out.height; ++y)
-        for (int x = 0; x < out.width; ++x)
-            for (int c = 0; c < 4; ++c) {
-                double sum = 0;
-                for (int j = 0; j < k; ++j)
-                    for (int i = 0; i < k; ++i) sum += in.rgba[(static_cast<std::size_t>(y * k + j) * in.width + (x * k + i)) * 4 + c];
-                out.rgba[(static_cast<std::size_t>(y) * out.width + x) * 4 + c] = static_cast<float>(sum) * inv;
-            }
-    return out;
+    return std::max(1, std::min(o.supersample, kFidelitySupersampledSide / std::max({camera.width, camera.height, 1})));
 }
 
 // The real-time frame as slf render draws it; with `supersample` k > 1 also drawn at k times the

@@ -1,4 +1,5 @@
 #include "slf/render/offscreen_renderer.h"
+#include "slf/core/error.h"
 
 namespace slf {
 
@@ -30,6 +31,23 @@ Image8 OffscreenRenderer::tone_mapped(const ToneMapSettings& settings) {
     if (!m_tonemap) m_tonemap.emplace();
     m_tonemap->run(m_hdr.color_texture(), m_hdr.width(), m_hdr.height(), settings, m_ldr->framebuffer());
     return m_ldr->read();
+}
+
+RgbaImage box_downsample(const RgbaImage& in, int k) {
+    SLF_CHECK(k >= 1);
+    RgbaImage out;
+    out.width = in.width / k, out.height = in.height / k, out.has_alpha = in.has_alpha;
+    out.rgba.assign(static_cast<std::size_t>(out.width) * out.height * 4, 0.0f);
+    const double inv = 1.0 / static_cast<double>(k * k);
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x)
+            for (int c = 0; c < 4; ++c) {
+                double sum = 0;
+                for (int j = 0; j < k; ++j)
+                    for (int i = 0; i < k; ++i) sum += in.rgba[(static_cast<std::size_t>(y * k + j) * in.width + (x * k + i)) * 4 + c];
+                out.rgba[(static_cast<std::size_t>(y) * out.width + x) * 4 + c] = static_cast<float>(sum * inv);
+            }
+    return out;
 }
 
 void write_hdr_exr(const std::filesystem::path& path, const RgbaImage& hdr) { write_rgba_exr(path, hdr, ExrPixelType::Half); }

@@ -88,6 +88,43 @@ TEST(RenderCli, GpuAndCpuRenderersAgree) {
     }
 }
 
+// --supersample K: the frame drawn K x larger and filtered down. Inside the object it is the
+// same picture (the mean of the K^2 samples of a smooth SLF), at the silhouette it covers the
+// pixel's area instead of MSAA's few samples: the mean over the frame stays within 2 %, and the
+// CPU filter is the block mean (checked on a constant-per-block image).
+TEST(RenderCli, SupersampledFramesFilterDown) {
+    const Data& d = data();
+    const auto dir = test::scratch_dir();
+    const std::string common = "render " + d.slfc.string() + " --mesh " + d.obj.string() + " --size 64x48 --camera orbit:20,10,3 ";
+    auto r = test::run_slf(common + "-o " + (dir / "a.png").string() + " --hdr " + (dir / "a.exr").string(), dir);
+    if (r.status != 0 && r.err.find("EGL") != std::string::npos) GTEST_SKIP() << r.err;
+    ASSERT_EQ(r.status, 0) << r.err;
+    r = test::run_slf(common + "--supersample 3 -o " + (dir / "s.png").string() + " --hdr " + (dir / "s.exr").string(), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const RgbaImage a = read_rgba_exr(dir / "a.exr"), s = read_rgba_exr(dir / "s.exr");
+    ASSERT_EQ(s.width, 64);
+    ASSERT_EQ(s.height, 48);
+    int w = 0, h = 0;
+    ASSERT_FALSE(test::load_png(dir / "s.png", w, h).empty());
+    EXPECT_EQ(w, 64);
+    EXPECT_EQ(h, 48);
+    double sa = 0, ss = 0;
+    for (std::size_t i = 0; i < a.rgba.size(); i += 4)
+        for (int k = 0; k < 3; ++k) sa += a.rgba[i + k], ss += s.rgba[i + k];
+    ASSERT_GT(sa, 0);
+    EXPECT_NEAR(ss / sa, 1.0, 0.02);
+    // Refused: with the CPU renderer, and beyond the largest frame.
+    r = test::run_slf(common + "--supersample 2 --cpu -o " + (dir / "c.png").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("--supersample"), std::string::npos) << r.err;
+    r = test::run_slf(
+        "render " + d.slfc.string() + " --mesh " + d.obj.string() + " --size 4096x2048 --supersample 4 -o " + (dir / "c.png").string(),
+        dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_NE(r.err.find("at most 8192 pixels a side"), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "c.png"));
+}
+
 TEST(RenderCli, ClearErrors) {
     const Data& d = data();
     const auto dir = test::scratch_dir();

@@ -437,3 +437,27 @@ TEST(TexelGeometry, FlatQuadLevelsAreExactAndTheGutterIsBounded) {
 
 }  // namespace
 }  // namespace slf
+
+namespace slf {
+namespace {
+
+TEST(BoxDownsample, IsTheMeanOfEachBlock) {
+    RgbaImage in;
+    in.width = 6, in.height = 4;
+    in.rgba.resize(6 * 4 * 4);
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 6; ++x)
+            for (int c = 0; c < 4; ++c) in.rgba[(static_cast<std::size_t>(y) * 6 + x) * 4 + c] = static_cast<float>(x + 10 * y + 100 * c);
+    const RgbaImage out = box_downsample(in, 2);
+    ASSERT_EQ(out.width, 3);
+    ASSERT_EQ(out.height, 2);
+    for (int y = 0; y < 2; ++y)
+        for (int x = 0; x < 3; ++x)
+            for (int c = 0; c < 4; ++c)  // the block's x: 2x + 0.5 on average, its y: 2y + 0.5
+                EXPECT_FLOAT_EQ(out.rgba[(static_cast<std::size_t>(y) * 3 + x) * 4 + c], 2 * x + 0.5f + 10 * (2 * y + 0.5f) + 100 * c);
+    const RgbaImage same = box_downsample(in, 1);
+    EXPECT_EQ(same.rgba, in.rgba);
+}
+
+}  // namespace
+}  // namespace slf

@@ -12,6 +12,13 @@
 
 namespace slf {
 
+// The mean of every k x k block of pixels (a frame drawn k times larger in each axis, filtered
+// down: supersampling); the size is divided by k, rounding down.
+RgbaImage box_downsample(const RgbaImage& image, int k);
+
+// The largest frame side a supersampled frame may have (`slf render --supersample`).
+inline constexpr int kMaxSupersampledSide = 8192;
+
 class OffscreenRenderer {
 public:
     OffscreenRenderer(int width, int height, int msaa = 1);
