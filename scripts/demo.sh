@@ -283,8 +283,14 @@ def frame_section(name, title):
              f"relative RMSE of luminance per pixel **{100 * rmse[1]:.1f} %** (5×5 blur {100 * rmse[5]:.1f} %, 15×15 "
              f"{100 * rmse[15]:.1f} %), mean ratio {fr['mean_ratio']:.3f}, firefly figure (99.9th percentile of "
              f"|ratio − 1|) {fr['firefly_p999']:.2f}, {100 * fr['fraction_off_10pct_5x5']:.0f} % of pixels more than 10 % off "
-             f"after a 5×5 blur; the reference's own noise removed (two seeds of {j['reference']['spp']} spp).", "",
-             "| object | pixels | relative RMSE | share of the squared error |", "|---|---:|---:|---:|"]
+             f"after a 5×5 blur; the reference's own noise removed (two seeds of {j['reference']['spp']} spp).", ""]
+    aa = next((s for s in j.get("stages", []) if s.get("measured") and s["stage"] == "rendering: anti-aliasing"), None)
+    if aa:
+        ss = {x["blur"]: x["relative_rmse_supersampled"] for x in aa["scales"]}
+        rows += [f"Drawn {aa['supersample']}×{aa['supersample']} larger and filtered down (the report's anti-aliasing "
+                 f"stage), the same frame is {100 * ss[1]:.1f} % off per pixel: the rest of the {100 * rmse[1]:.1f} % is "
+                 f"edge aliasing of 4× MSAA against the path tracer's pixel filter.", ""]
+    rows += ["| object | pixels | relative RMSE | share of the squared error |", "|---|---:|---:|---:|"]
     for o in sorted(j["objects"], key=lambda o: -o["error_share"])[:6]:
         rows.append(f"| {o['name']} | {o['pixels']} | {100 * o['relative_rmse']:.1f} % | {100 * o['error_share']:.0f} % |")
     rows += ["", f"![reference, real-time, |ratio − 1|]({name}/side_by_side.png)", ""]
