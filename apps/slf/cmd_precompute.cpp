@@ -21,7 +21,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         double time_limit = 0;
         int spp = 0, clusters = 0, threads = 0, max_spp = 0;
         std::uint64_t seed = 1;
-        bool json = false, independent = false, no_denoise = false;
+        bool json = false, independent = false, no_denoise = false, stitch_seams = false;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-room, cushion-box, sphere-furnace")->required();
@@ -49,6 +49,9 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                    "share of the time is spent (the result then depends on timing)")
         ->check(CLI::Range(0.001, 1e9))
         ->needs(target);
+    sub.add_flag("--stitch-seams", o->stitch_seams,
+                 "Move each SLF's texels along its chart seams so that bilinear lookups on both sides agree (least squares; "
+                 "creases left alone)");
     sub.add_flag("--no-denoise", o->no_denoise, "Keep the baked SLFs as they are (by default each is denoised before compression)");
     sub.add_flag("--json", o->json, "Print a JSON summary to stdout");
     return [o] {
@@ -60,6 +63,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         p.clusters = o->clusters;
         p.shared_directions = !o->independent;
         p.denoise = !o->no_denoise;
+        p.stitch_seams = o->stitch_seams;
         p.seed = o->seed;
         if (o->target_error > 0 && o->independent) throw Error("--target-error", "shared view directions", "--independent-directions");
         p.target_error = o->target_error;
@@ -79,6 +83,9 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                                    {"covered_texels", ob.covered_texels},
                                    {"relative_noise", ob.relative_noise},
                                    {"relative_noise_after", ob.relative_noise_after},
+                                   {"seam_edges", ob.seam_edges},
+                                   {"seam_mismatch_before", ob.seam_mismatch_before},
+                                   {"seam_mismatch_after", ob.seam_mismatch_after},
                                    {"seconds_compress", ob.seconds_compress},
                                    {"adaptive", p.target_error > 0 && ob.route == "reference"
                                                     ? nlohmann::json({{"mean_spp", ob.mean_spp},

@@ -13,6 +13,7 @@
 #include "slf/core/files.h"
 #include "slf/core/progress.h"
 #include "slf/denoise/denoiser.h"
+#include "slf/denoise/seams.h"
 #include "slf/dist/dist.h"
 #include "slf/generate/generate_distributed.h"
 #include "slf/generate/generator.h"
@@ -60,7 +61,7 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
 
 // Identity of one object's work: its one-object scene, the route and the settings.
 std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised, float adaptive_target, int adaptive_max_spp) {
+                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -75,6 +76,7 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     const char* samples = shared ? "shared" : "independent";  // the outgoing bake's estimator
     mix(samples, std::strlen(samples));
     if (denoised) mix("denoised", 8);
+    if (stitched) mix("stitched", 8);
     if (o.btf.empty() && adaptive_target > 0) {
         mix(&adaptive_target, sizeof adaptive_target);
         mix(&adaptive_max_spp, sizeof adaptive_max_spp);
@@ -217,6 +219,12 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         r.seconds_denoise = steady_seconds() - t0;
         r.relative_noise = ds.relative_noise, r.relative_noise_after = ds.relative_noise_after;
     }
+    if (options.stitch_seams) {
+        const double t_seams = steady_seconds();
+        const SeamStats ss = stitch_seams(lo, one.object.mesh);  // deterministic: the same on every rank
+        r.seam_edges = ss.seam_edges, r.seam_mismatch_before = ss.mismatch_before, r.seam_mismatch_after = ss.mismatch_after;
+        r.seconds_denoise += steady_seconds() - t_seams;
+    }
     t0 = steady_seconds();
     // The fit resumes from its checkpoint after a kill (bit-identical .slfc).
     CompressOptions co = compress_options_for(lo, preset, options.seed);
@@ -293,7 +301,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
         const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
-                                                       options.target_error, options.max_spp);
+                                                       options.stitch_seams, options.target_error, options.max_spp);
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;

@@ -19,6 +19,11 @@ struct PrecomputeOptions {
     bool shared_directions = true;
     // Every object's outgoing SLF is denoised (slf/denoise/denoiser.h) before it is compressed.
     bool denoise = true;
+    // Every object's chart seams stitched (slf/denoise/seams.h) after denoising, before
+    // compression. Off by default: on the cushion-room it removes the line along the cushion's
+    // rim seam but pulls the texels on both sides of that tightly curved rim together, and the
+    // cushion's per-pixel error against the path tracer rises from 6 to 7 % (docs/architecture.md).
+    bool stitch_seams = false;
     // Adaptive sampling of the outgoing bakes (BakeOptions::target_error, max_spp; 0: off), the
     // preset's or --spp's samples being each texel's minimum. time_limit (seconds, 0: none) caps
     // the whole precomputation's bakes: each object gets a deadline at its share of the time
@@ -34,6 +39,8 @@ struct PrecomputeObjectReport {
     double seconds_bake = 0, seconds_generate = 0, seconds_denoise = 0, seconds_compress = 0;
     float relative_noise = 0, relative_noise_after = 0;  // the denoiser's estimates before and after
     std::size_t covered_texels = 0;                      // left to the compressor's fill (BakeStats)
+    std::size_t seam_edges = 0;                          // stitched (SeamStats)
+    double seam_mismatch_before = 0, seam_mismatch_after = 0;
     // Adaptive bakes (PrecomputeOptions::target_error): BakeStats' figures; 0 otherwise.
     double mean_spp = 0, rms_relative_error = 0;
     std::size_t texels_at_max_spp = 0;
