@@ -355,9 +355,81 @@ std::string trimmed(std::string s) {
 
 }  // namespace
 
+bool is_gltf1_file(const fs::path& path) {
+    std::error_code ec;
+    if (!fs::is_regular_file(path, ec)) return false;
+    char header[8] = {};
+    std::ifstream(path, std::ios::binary).read(header, 8);
+    if (std::memcmp(header, "glTF", 4) == 0) {
+        std::uint32_t version = 0;
+        std::memcpy(&version, header + 4, 4);
+        return version == 1;  // KHR_binary_glTF; glTF 2.0's GLB is version 2
+    }
+    // A SAX pass that stops at the answer: files write "asset" first, so a large .gltf with
+    // embedded buffers is not parsed twice.
+    struct Scan : nlohmann::json_sax<nlohmann::json> {
+        int depth = 0;
+        std::string last_key;     // the last key at depth 1 or 2
+        bool in_asset = false;    // inside the top-level "asset"
+        bool collection = false;  // the last depth-1 key names a collection
+        int verdict = -1;         // -1: unknown; 0: not 1.0; 1: 1.0
+        bool null() override { return true; }
+        bool boolean(bool) override { return true; }
+        bool number_integer(number_integer_t) override { return true; }
+        bool number_unsigned(number_unsigned_t) override { return true; }
+        bool number_float(number_float_t, const string_t&) override { return true; }
+        bool binary(binary_t&) override { return true; }
+        bool string(string_t& v) override {
+            if (in_asset && depth == 2 && last_key == "version") {
+                verdict = v.rfind("1", 0) == 0 ? 1 : 0;
+                return false;
+            }
+            return true;
+        }
+        bool start_object(std::size_t) override {
+            ++depth;
+            if (depth == 2 && collection) {  // 1.0's collections are objects keyed by id
+                verdict = 1;
+                return false;
+            }
+            if (depth == 2 && last_key == "asset") in_asset = true;
+            return true;
+        }
+        bool end_object() override {
+            if (depth == 2) in_asset = false;
+            --depth;
+            return true;
+        }
+        bool start_array(std::size_t) override {
+            ++depth;
+            return true;
+        }
+        bool end_array() override {
+            --depth;
+            return true;
+        }
+        bool key(string_t& k) override {
+            if (depth == 1) {
+                static constexpr const char* kCollections[] = {"meshes", "nodes", "accessors", "buffers", "bufferViews", "scenes"};
+                collection = std::any_of(std::begin(kCollections), std::end(kCollections), [&](const char* c) { return k == c; });
+            }
+            if (depth <= 2) last_key = k;
+            return true;
+        }
+        bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception&) override { return false; }
+    } scan;
+    std::ifstream in(path, std::ios::binary);
+    nlohmann::json::sax_parse(in, &scan, nlohmann::json::input_format_t::json, false);
+    return scan.verdict == 1;
+}
+
 GltfFile::GltfFile(const fs::path& path) : m_model(std::make_unique<tinygltf::Model>()), m_file(path.string()) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) throw Error(m_file, "an existing glTF file", "no such file");
+    if (is_gltf1_file(path))
+        throw Error(m_file, "a glTF 2.0 file",
+                    "glTF 1.0, which this reader does not read: `slf scene import` reads it through Assimp; or convert it to "
+                    "glTF 2.0 (e.g. `npx gltf-pipeline -i FILE -o NEW.gltf`, or Blender)");
     char magic[4] = {};
     std::ifstream(path, std::ios::binary).read(magic, 4);
     const bool binary = std::memcmp(magic, "glTF", 4) == 0;
@@ -477,6 +549,10 @@ std::optional<GltfPrimitive> GltfFile::primitive(int node_index, int mesh_index,
         return std::nullopt;
     }
     transform_mesh(o.mesh, world);
+    for (std::size_t v = 0; v < o.mesh.positions.size(); ++v)  // finite in the file, overflowing in the world (a huge scale)
+        if (!o.mesh.positions[v].allFinite())
+            throw Error(where + ", POSITION", "finite world-space vertex positions (the node transforms overflow float)",
+                        fmt::format("a non-finite one at vertex {}", v));
     if (!o.mesh.has_normals()) compute_vertex_normals(o.mesh);
     return o;
 }

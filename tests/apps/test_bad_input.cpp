@@ -135,6 +135,9 @@ protected:
         spit(d / "inf.obj", "v 1e999 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
         spit(d / "inf-uv.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1e999 0\nvt 0 1\nf 1/1 2/2 3/3\n");
         spit(d / "no-uv.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        // tinyobjloader reads "nan" and "inf" as 0: refused by the loader's own scan.
+        spit(d / "nan.obj", "# a NaN vertex\nv 0 0 0\nv 1 nan 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+        spit(d / "inf-normal.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nvn 0 -inf 1\nf 1//1 2//2 3//1\n");
         const std::string buffer = "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA";
         auto gltf = [&](const std::string& nodes, const std::string& accessor_view, const std::string& view_buffer) {
             return R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": )" + nodes +
@@ -156,6 +159,8 @@ protected:
              "{" + object + R"(, "lights": [{"corner": [0, 0, 1e999], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0], "radiance": 1}]})");
         spit(d / "unknown-key.json", "{" + object + R"(, "materail": {}})");
         spit(d / "missing-mesh.json", R"({"object": {"mesh": "no-such.obj"}})");
+        spit(d / "nan-scene.json", R"({"object": {"mesh": "good.obj"}, "surfaces": [{"mesh": "nan.obj"}]})");
+        spit(d / "nan-object.json", R"({"object": {"mesh": "nan.obj"}})");
         spit(d / "bad-index-scene.json", R"({"object": {"mesh": "index.obj"}})");
         spit(d / "cycle-scene.json", R"({"object": {"mesh": "good.obj"}, "surfaces": [{"mesh": "cycle.gltf"}]})");
         spit(d / "version2.json", "{" + object + R"(, "version": 2})");
@@ -315,7 +320,7 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"render {D}/good.slfc --mesh {D}/index.obj --cpu -o {O}", {"index.obj", "99"}, "out.png"},
         {"render {D}/good.slfc --mesh {D}/uv-index.obj --cpu -o {O}", {"uv-index.obj"}, "out.png"},
         {"render {D}/good.slfc --mesh {D}/inf.obj --cpu -o {O}",
-         {"inf.obj", "finite vertex positions", "(inf, 0, 0) at vertex 1"},
+         {"inf.obj", "finite vertex positions", "'1e999' at vertex 1 (line 1)"},
          "out.png"},
         {"render {D}/good.slfc --mesh {D}/inf-uv.obj --cpu -o {O}", {"inf-uv.obj", "finite texture coordinates", "at vt 2"}, "out.png"},
         {"render {D}/good.slfc --mesh {D}/no-uv.obj --cpu -o {O}", {"no-uv.obj"}, "out.png"},
@@ -342,6 +347,13 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"scene export-mesh {D}/unknown-key.json -o {O}", {"unknown-key.json", "materail"}, "out.obj"},
         {"bake incoming {D}/overflow.json -o {O} --no-checkpoint", {"overflow.json", "valid JSON"}},
         {"bake incoming {D}/missing-mesh.json -o {O} --no-checkpoint", {"missing-mesh.json", "/object/mesh"}},
+        {"bake incoming {D}/nan-scene.json -o {O} --no-checkpoint --size 16 --spp 1",
+         {"nan.obj", "finite vertex positions", "'nan' at vertex 2 (line 3)"}},
+        {"bake outgoing {D}/nan-object.json -o {O} --no-checkpoint --size 16 --spp 1", {"nan.obj", "'nan' at vertex 2"}},
+        {"scene info {D}/nan-scene.json", {"nan.obj", "finite vertex positions"}, "never-written"},
+        {"render {D}/good.slfc --mesh {D}/inf-normal.obj --cpu -o {O}",
+         {"inf-normal.obj", "finite normals", "'-inf' at vn 2"},
+         "out.png"},
         {"bake incoming {D}/env-negative.json --quick -o {O} --no-checkpoint",
          {"negative-env.exr", "negative only by rounding", "at pixel (1, 1)"}},
         {"bake incoming {D}/env-bomb.json -o {O} --no-checkpoint --size 16 --spp 1", {"bomb-env.exr", "attribute 'channels' (chlist)"}},

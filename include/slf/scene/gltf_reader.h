@@ -38,6 +38,12 @@ Eigen::Matrix3f z_up_from_y_up();
 inline constexpr const char* kGltfSupportedExtensions[] = {"KHR_lights_punctual", "KHR_materials_emissive_strength",
                                                            "KHR_mesh_quantization", "KHR_texture_transform"};
 
+// True for a glTF 1.0 file (Khronos 2015, "glTF 1.0 Specification"), which tinygltf does not read:
+// a .gltf whose asset.version is "1.x" (or, without a version, whose top-level collections are
+// objects keyed by id, 1.0's layout, instead of arrays), or a binary glTF 1.0 (KHR_binary_glTF:
+// header version 1). Never throws: an unreadable file is not glTF 1.0 (GltfFile says why).
+bool is_gltf1_file(const std::filesystem::path& path);
+
 // "node 'Lamp' (3)", or "node 3" when unnamed.
 std::string gltf_quoted_name(const std::string& kind, const std::string& name, int index);
 
@@ -54,7 +60,8 @@ struct GltfPrimitive {
 class GltfFile {
 public:
     // Throws slf::Error naming the file (and the buffer, or the extension) when it is missing,
-    // unreadable or needs an unsupported extension, or when its node hierarchy is not a forest.
+    // unreadable, glTF 1.0 (is_gltf1_file: the message says what reads it) or needs an
+    // unsupported extension, or when its node hierarchy is not a forest.
     explicit GltfFile(const std::filesystem::path& path);
     ~GltfFile();
     GltfFile(const GltfFile&) = delete;
