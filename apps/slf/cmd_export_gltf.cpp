@@ -62,10 +62,13 @@ std::function<int()> setup_export_gltf(CLI::App& sub) {
                                    {"triangles", ob.triangles},
                                    {"lightmap_max", ob.lightmap_max},
                                    {"lightmap_mean", {ob.lightmap_mean.x(), ob.lightmap_mean.y(), ob.lightmap_mean.z()}}});
-            print(nlohmann::json({{"output", o->output}, {"objects", objects}, {"emitters", r.emitters}, {"bytes", r.bytes}}).dump(2) +
+            print(nlohmann::json(
+                      {{"output", o->output}, {"objects", objects}, {"emitters", r.emitters}, {"cameras", r.cameras}, {"bytes", r.bytes}})
+                      .dump(2) +
                   "\n");
         } else if (!global_options().quiet) {
-            print(fmt::format("{}: {} objects, {} emitters, {} bytes\n", o->output, r.objects.size(), r.emitters, r.bytes));
+            print(fmt::format("{}: {} objects, {} emitters, {} cameras, {} bytes\n", o->output, r.objects.size(), r.emitters, r.cameras,
+                              r.bytes));
         }
         return 0;
     };

@@ -117,7 +117,31 @@ int add_material(gltf::Writer& w, nlohmann::json material) {
     return static_cast<int>(list.size()) - 1;
 }
 
+constexpr float kCameraZNear = 0.01f;  // metres: glTF requires a near plane; no zfar (infinite)
+
 }  // namespace
+
+GltfCameraPose gltf_camera_pose(const SceneCamera& c) {
+    GltfCameraPose pose;
+    pose.translation = gltf::to_gltf_axes(c.position);
+    Vec3f forward = gltf::to_gltf_axes(c.look_at - c.position);
+    forward = forward.squaredNorm() > 0 && forward.allFinite() ? Vec3f(forward.normalized()) : Vec3f(0, 0, -1);
+    const Vec3f back = -forward;  // the camera's +z
+    Vec3f up = gltf::to_gltf_axes(c.up);
+    Vec3f right = up.cross(back);
+    if (!(right.norm() > 1e-6f)) {  // up along the view: the scene's +z (glTF +y), else the scene's +y (glTF -z)
+        up = std::abs(forward.y()) < 0.999f ? Vec3f(0, 1, 0) : Vec3f(0, 0, -1);
+        right = up.cross(back);
+    }
+    right.normalize();
+    Eigen::Matrix3f r;
+    r.col(0) = right;
+    r.col(1) = back.cross(right);
+    r.col(2) = back;
+    const Eigen::Quaternionf q = Eigen::Quaternionf(r).normalized();
+    pose.rotation = {q.x(), q.y(), q.z(), q.w()};
+    return pose;
+}
 
 GltfExportReport export_gltf(const std::vector<GltfObjectInput>& objects, const std::vector<GltfEmitterInput>& emitters,
                              const fs::path& output, const GltfExportOptions& options) {
@@ -178,8 +202,15 @@ GltfExportReport export_gltf(const std::vector<GltfObjectInput>& objects, const 
         w.add_triangle_mesh(em.name, v.positions, v.normals, {}, v.uvs, em.mesh.triangles, mat);
         ++report.emitters;
     }
+    for (const auto& c : options.cameras) {
+        const GltfCameraPose pose = gltf_camera_pose(c);
+        const float aspect = c.height > 0 ? float(c.width) / float(c.height) : 1.0f;
+        w.add_perspective_camera(c.name, pose.translation, pose.rotation, radians(c.fov_deg), aspect, kCameraZNear);
+        ++report.cameras;
+    }
     report.bytes = w.write();
-    progress.finish(fmt::format("{} objects, {} emitters, {} bytes", report.objects.size(), report.emitters, report.bytes));
+    progress.finish(fmt::format("{} objects, {} emitters, {} cameras, {} bytes", report.objects.size(), report.emitters, report.cameras,
+                                report.bytes));
     return report;
 }
 
@@ -195,7 +226,9 @@ GltfExportReport export_package_gltf(const PackageManifest& package, const fs::p
     std::vector<GltfEmitterInput> emitters;
     for (const auto& s : package.surfaces) emitters.push_back({s.name, load_mesh(s.mesh), s.emission});
     for (const auto& l : package.lights) emitters.push_back({l.name, make_quad_mesh(l.corner, l.edge_u, l.edge_v), l.radiance});
-    return export_gltf(objects, emitters, output, options);
+    GltfExportOptions with_cameras = options;
+    with_cameras.cameras.insert(with_cameras.cameras.end(), package.cameras.begin(), package.cameras.end());
+    return export_gltf(objects, emitters, output, with_cameras);
 }
 
 }  // namespace slf

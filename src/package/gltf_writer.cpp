@@ -69,6 +69,19 @@ int Writer::add_accessor(int view, int component_type, std::size_t count, const 
     return static_cast<int>(m_json["accessors"].size()) - 1;
 }
 
+int Writer::add_perspective_camera(const std::string& name, const Vec3f& translation, const std::array<float, 4>& rotation, float yfov,
+                                   float aspect, float znear) {
+    m_json["cameras"].push_back(
+        {{"name", name}, {"type", "perspective"}, {"perspective", {{"yfov", yfov}, {"aspectRatio", aspect}, {"znear", znear}}}});
+    const int camera = static_cast<int>(m_json["cameras"].size()) - 1;
+    m_json["nodes"].push_back({{"name", name},
+                               {"camera", camera},
+                               {"translation", {translation.x(), translation.y(), translation.z()}},
+                               {"rotation", {rotation[0], rotation[1], rotation[2], rotation[3]}}});
+    m_json["scenes"][0]["nodes"].push_back(static_cast<int>(m_json["nodes"].size()) - 1);
+    return camera;
+}
+
 int Writer::add_png(const std::vector<std::uint8_t>& png, const std::string& name) {
     nlohmann::json image = {{"name", name}};
     if (m_binary) {

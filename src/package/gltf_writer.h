@@ -52,6 +52,13 @@ public:
                           const std::vector<std::array<float, 4>>& tangents, const std::vector<Vec2f>& uvs,
                           const std::vector<std::array<std::uint32_t, 3>>& triangles, int material);
 
+    // A perspective camera (glTF 2.0 3.10: looking along its node's -z with +y up) on a node of
+    // the scene at `translation` turned by the unit quaternion `rotation` (x, y, z, w), both in
+    // glTF axes; yfov in radians, aspect = width / height, no zfar (an infinite projection).
+    // Returns the camera index.
+    int add_perspective_camera(const std::string& name, const Vec3f& translation, const std::array<float, 4>& rotation, float yfov,
+                               float aspect, float znear);
+
     // Writes every file (see the header comment). Returns the bytes written in all.
     std::uint64_t write();
 

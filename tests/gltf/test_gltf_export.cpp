@@ -6,6 +6,7 @@
 #include "slf/core/image.h"
 #include "slf/generate/spherical_harmonics.h"
 #include "slf/package/gltf_export.h"
+#include "slf/package/importer.h"
 #include "slf/package/lightmap.h"
 #include "slf/package/mesh_output.h"
 #include "slf/package/precompute.h"
@@ -41,6 +42,8 @@ constexpr double kMeanTolerance = 5e-3;
 // the maximum is about 2 % of the value; rounding errors average out over the texels), plus
 // 2e-4 of the maximum absolute.
 constexpr double kEmissiveRelTolerance = 0.01, kEmissiveAbsTolerance = 2e-4;
+// A camera through the export and the importer: two float rotations and a quaternion.
+constexpr float kCameraTolerance = 1e-5f;
 
 TEST(Lightmap, L1ProjectionRecoversALinearField) {
     const DirectionSet set = DirectionSet::parabolic(8);
@@ -131,7 +134,9 @@ constexpr const char* kScene = R"({"version": 1,
    {"name": "floor", "quad": {"corner": [-1, -1, 0], "edge_u": [2, 0, 0], "edge_v": [0, 2, 0]},
     "material": {"diffuse": [0.5, 0.4, 0.3]}, "atlas_size": 16},
    {"name": "blocker", "quad": {"corner": [0.5, 0.5, 0.2], "edge_u": [0.2, 0, 0], "edge_v": [0, 0.2, 0]}, "slf": false}],
- "lights": [{"name": "lamp", "corner": [-0.2, -0.2, 1.95], "edge_u": [0, 0.4, 0], "edge_v": [0.4, 0, 0], "radiance": 8}]})";
+ "lights": [{"name": "lamp", "corner": [-0.2, -0.2, 1.95], "edge_u": [0, 0.4, 0], "edge_v": [0.4, 0, 0], "radiance": 8}],
+ "cameras": [{"name": "front", "position": [0.5, -3, 1.2], "look_at": [0, 0, 0.5], "up": [0, 0, 1], "fov_deg": 40,
+              "width": 320, "height": 240}]})";
 
 fs::path make_package(const fs::path& dir) {
     std::ofstream(dir / "scene.json") << kScene;
@@ -172,7 +177,12 @@ TEST(GltfExport, PackageReReadsInTinygltfAndAssimpAndValidates) {
     tinygltf::TinyGLTF loader;
     std::string err, warn;
     ASSERT_TRUE(loader.LoadBinaryFromFile(&model, &err, &warn, glb.string())) << err;
-    EXPECT_EQ(model.nodes.size(), 4u);
+    EXPECT_EQ(model.nodes.size(), 5u);  // 4 meshes and the camera
+    EXPECT_EQ(r.cameras, 1u);
+    ASSERT_EQ(model.cameras.size(), 1u);
+    EXPECT_EQ(model.cameras[0].type, "perspective");
+    EXPECT_NEAR(model.cameras[0].perspective.yfov, 40 * kPiD / 180, 1e-6);
+    EXPECT_NEAR(model.cameras[0].perspective.aspectRatio, 320.0 / 240.0, 1e-6);
     EXPECT_EQ(model.meshes.size(), 4u);
     std::size_t primitives = 0;
     for (const auto& mesh : model.meshes) primitives += mesh.primitives.size();
@@ -218,7 +228,8 @@ TEST(GltfExport, PackageReReadsInTinygltfAndAssimpAndValidates) {
     const aiScene* scene = aiImportFile(glb.c_str(), aiProcess_Triangulate);
     ASSERT_NE(scene, nullptr) << aiGetErrorString();
     EXPECT_EQ(scene->mNumMeshes, 4u);
-    EXPECT_EQ(scene->mRootNode->mNumChildren, 4u);
+    EXPECT_EQ(scene->mRootNode->mNumChildren, 5u);
+    EXPECT_EQ(scene->mNumCameras, 1u);
     for (unsigned i = 0; i < 2; ++i) {
         EXPECT_TRUE(scene->mMeshes[i]->HasTextureCoords(1)) << i;
         EXPECT_EQ(scene->mMeshes[i]->mNumFaces, r.objects[i].triangles) << i;
@@ -232,12 +243,46 @@ TEST(GltfExport, PackageReReadsInTinygltfAndAssimpAndValidates) {
     EXPECT_NE(report.find("errors 0 "), std::string::npos) << report;
 }
 
+// The package's camera read back by the project's own importer (glTF +y up -> the scene's +z up):
+// the same position, view direction and field of view, `up` orthogonalised against the view in
+// the plane of the original up, the aspect ratio kept (1280 x 960 for 320 x 240).
+TEST(GltfExport, CamerasReadBackByTheImporterAsTheyWere) {
+    const fs::path dir = test::scratch_dir();
+    const fs::path pkg = make_package(dir);
+    const PackageManifest m = read_package(pkg);
+    ASSERT_EQ(m.cameras.size(), 1u);
+    const SceneCamera& c = m.cameras[0];
+    export_package_gltf(m, dir / "room.glb");
+    const ImportedScene s = read_gltf(dir / "room.glb");
+    ASSERT_EQ(s.cameras.size(), 1u);
+    const SceneCamera& back = s.cameras[0];
+    EXPECT_EQ(back.name, "front");
+    EXPECT_LT((back.position - c.position).norm(), kCameraTolerance);
+    const Vec3f forward = (c.look_at - c.position).normalized(), forward_back = (back.look_at - back.position).normalized();
+    EXPECT_LT((forward_back - forward).norm(), kCameraTolerance);
+    const Vec3f up_expected = (c.up - forward * forward.dot(c.up)).normalized();
+    EXPECT_LT((back.up.normalized() - up_expected).norm(), kCameraTolerance);
+    EXPECT_NEAR(back.fov_deg, c.fov_deg, 1e-4);
+    EXPECT_EQ(back.width, 1280);
+    EXPECT_EQ(back.height, 960);
+    // Looking straight down with up along the view: a valid rotation all the same.
+    SceneCamera down;
+    down.position = Vec3f(0, 0, 3);
+    down.look_at = Vec3f(0, 0, 0);
+    down.up = Vec3f(0, 0, 1);
+    const GltfCameraPose pose = gltf_camera_pose(down);
+    const Eigen::Quaternionf q(pose.rotation[3], pose.rotation[0], pose.rotation[1], pose.rotation[2]);
+    EXPECT_NEAR(q.norm(), 1.0f, 1e-6f);
+    EXPECT_LT((q * Vec3f(0, 0, -1) - Vec3f(0, -1, 0)).norm(), kCameraTolerance);  // glTF -y: the scene's -z
+}
+
 TEST(GltfExport, GltfWithSideFilesAndTheCommandLine) {
     const fs::path dir = test::scratch_dir();
     const fs::path pkg = make_package(dir);
     auto r = test::run_slf("export-gltf " + pkg.string() + " -o " + (dir / "room.gltf").string() + " --json", dir);
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_NE(r.out.find("\"emitters\": 2"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("\"cameras\": 1"), std::string::npos) << r.out;
     EXPECT_TRUE(fs::exists(dir / "room.bin"));
     EXPECT_TRUE(fs::exists(dir / "room_ball_lightmap.png"));
     EXPECT_TRUE(fs::exists(dir / "room_floor_sh3.png"));

@@ -7,13 +7,16 @@
 // (KHR_materials_specular) and the view-averaged lightmap (lightmap.h) as its emissiveTexture,
 // scaled by KHR_materials_emissive_strength; and the L1 spherical-harmonic coefficients of the
 // view-dependent radiance under the custom extension SLFKIT_directional_lightmap (used, never
-// required). Surfaces without an SLF and the quad lights are meshes with a constant emission.
+// required). Surfaces without an SLF and the quad lights are meshes with a constant emission; the
+// package's cameras are perspective cameras on nodes of their own.
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
 #include "slf/package_format/manifest.h"
 #include "slf/scene/mesh.h"
+#include "slf/scene/scene.h"
 
+#include <array>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -23,7 +26,21 @@ namespace slf {
 struct GltfExportOptions {
     bool directional = true;   // write the SLFKIT_directional_lightmap coefficients
     bool fill_gutters = true;  // fill invalid texels (lightmap.h) so filtering never reads black
+    // Written as perspective cameras on nodes of the scene (glTF axes: gltf_camera_pose);
+    // export_package_gltf adds the package's own.
+    std::vector<SceneCamera> cameras;
 };
+
+// A scene camera's node in glTF axes (+y up): the translation and the unit rotation quaternion
+// (x, y, z, w) that turns glTF's camera frame (looking along -z, +y up) to look from `position`
+// towards `look_at` with `up` orthogonalised against the view direction (docs/file-formats.md,
+// "glTF export"). An `up` parallel to the view is replaced by the scene's +z (or +y when the
+// camera looks straight up or down).
+struct GltfCameraPose {
+    Vec3f translation = Vec3f::Zero();
+    std::array<float, 4> rotation = {0, 0, 0, 1};
+};
+GltfCameraPose gltf_camera_pose(const SceneCamera& camera);
 
 struct GltfObjectInput {
     std::string name;
@@ -48,6 +65,7 @@ struct GltfExportObjectReport {
 struct GltfExportReport {
     std::vector<GltfExportObjectReport> objects;
     std::size_t emitters = 0;
+    std::size_t cameras = 0;
     std::uint64_t bytes = 0;  // all files written
 };
 
