@@ -18,6 +18,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
     struct Options {
         std::string scene, output, quality = "preview";
         float texel_density = 0;
+        std::int64_t texel_budget = 0;
         int spp = 0, clusters = 0, threads = 0;
         std::uint64_t seed = 1;
         bool json = false, independent = false, no_denoise = false;
@@ -29,6 +30,11 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         ->capture_default_str();
     sub.add_option("--texel-density", o->texel_density, "Texels per metre (default: the preset's); objects' atlas_size wins")
         ->check(CLI::Range(0.01f, 100000.0f));
+    sub.add_option("--texel-budget", o->texel_budget,
+                   "Total atlas texels of all objects (0: none); above it every atlas side is scaled by one factor (predictable "
+                   "bake time)")
+        ->capture_default_str()
+        ->check(CLI::Range(std::int64_t(0), std::int64_t(1) << 40));
     sub.add_option("--spp", o->spp, "Samples per texel and direction (default: the preset's)")->check(CLI::Range(1, 1 << 20));
     sub.add_option("--clusters", o->clusters, "Local PCA clusters per object (default: the preset's)")->check(CLI::Range(1, 1 << 16));
     sub.add_option("--seed", o->seed, "Random seed");
@@ -43,6 +49,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         PrecomputeOptions p;
         p.quality = parse_quality(o->quality, "--quality");
         p.texel_density = o->texel_density;
+        p.texel_budget = o->texel_budget;
         p.spp = o->spp;
         p.clusters = o->clusters;
         p.shared_directions = !o->independent;
@@ -56,6 +63,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                 objects.push_back({{"name", ob.name},
                                    {"route", ob.route},
                                    {"atlas_size", ob.atlas_size},
+                                   {"texel_density", ob.texel_density},
                                    {"seconds_bake", ob.seconds_bake},
                                    {"seconds_generate", ob.seconds_generate},
                                    {"seconds_denoise", ob.seconds_denoise},
@@ -65,12 +73,19 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                                    {"seconds_compress", ob.seconds_compress},
                                    {"slfc_bytes", ob.slfc_bytes},
                                    {"resumed", ob.resumed}});
-            print(
-                nlohmann::json({{"package", o->output}, {"seconds", r.seconds}, {"package_bytes", r.package_bytes}, {"objects", objects}})
-                    .dump(2) +
-                "\n");
+            print(nlohmann::json({{"package", o->output},
+                                  {"seconds", r.seconds},
+                                  {"package_bytes", r.package_bytes},
+                                  {"texels", r.texels},
+                                  {"warnings", r.warnings},
+                                  {"objects", objects}})
+                      .dump(2) +
+                  "\n");
         } else if (!global_options().quiet) {
-            print(fmt::format("{}: {} objects, {:.1f} MB, {:.1f} s\n", o->output, r.objects.size(), r.package_bytes / 1e6, r.seconds));
+            std::string text = fmt::format("{}: {} objects, {:.1f} MB, {:.1f} s\n", o->output, r.objects.size(), r.package_bytes / 1e6,
+                                           r.seconds);
+            for (const auto& w : r.warnings) text += "  warning: " + w + "\n";
+            print(text);
         }
         return 0;
     };

@@ -23,6 +23,7 @@ struct ImportArgs {
     std::string input, output;
     float texel_density = 32;
     int max_atlas = 8192;
+    std::int64_t texel_budget = 0;
     bool json = false, no_lightmap_check = false;
 };
 
@@ -30,6 +31,7 @@ int run_import(const ImportArgs& a) {
     ImportOptions options;
     options.texel_density = a.texel_density;
     options.max_atlas_size = a.max_atlas;
+    options.texel_budget = a.texel_budget;
     options.check_lightmap_uvs = !a.no_lightmap_check;
     const ImportReport r = import_scene(a.input, a.output, options);
     if (a.json) {
@@ -41,6 +43,7 @@ int run_import(const ImportArgs& a) {
                                {"triangles", ob.triangles},
                                {"uv_source", ob.uv_source},
                                {"atlas_size", ob.atlas_size},
+                               {"texel_density", ob.texel_density},
                                {"slf", ob.slf},
                                {"emissive", ob.emissive}});
         print(nlohmann::json({{"input", a.input},
@@ -50,6 +53,7 @@ int run_import(const ImportArgs& a) {
                               {"objects", objects},
                               {"lights", r.lights},
                               {"cameras", r.cameras},
+                              {"texels", r.texels},
                               {"warnings", r.warnings},
                               {"seconds_read", r.seconds_read},
                               {"seconds_lightmaps", r.seconds_lightmaps},
@@ -62,8 +66,9 @@ int run_import(const ImportArgs& a) {
     std::string text = fmt::format("{}: {} objects, {} lights, {} cameras from {} ({}) in {:.2f} s\n", r.scene.string(), r.objects.size(),
                                    r.lights, r.cameras, a.input, r.format, r.seconds_read + r.seconds_lightmaps + r.seconds_write);
     for (const auto& ob : r.objects)
-        text += fmt::format("  {}: {} triangles, lightmap {} ({}^2){}{}\n", ob.name, ob.triangles, ob.uv_source, ob.atlas_size,
-                            ob.emissive ? ", emissive" : "", ob.slf ? "" : ", no SLF (pure emitter)");
+        text += fmt::format("  {}: {} triangles, lightmap {} ({}^2{}){}{}\n", ob.name, ob.triangles, ob.uv_source, ob.atlas_size,
+                            ob.slf ? fmt::format(", {:.3g} texels/m", ob.texel_density) : "", ob.emissive ? ", emissive" : "",
+                            ob.slf ? "" : ", no SLF (pure emitter)");
     for (const auto& w : r.warnings) text += "  warning: " + w + "\n";
     print(text);
     return 0;
@@ -93,9 +98,13 @@ std::function<int()> setup_scene(CLI::App& sub) {
     imp->add_option("--texel-density", a->texel_density, "Texels per metre of the lightmap atlases (atlas_size)")
         ->capture_default_str()
         ->check(CLI::Range(0.01f, 100000.0f));
-    imp->add_option("--max-atlas", a->max_atlas, "Largest atlas side in texels; a larger generated atlas is an error")
+    imp->add_option("--max-atlas", a->max_atlas, "Largest atlas side in texels; a larger object gets a lower density (a warning)")
         ->capture_default_str()
         ->check(CLI::Range(16, 8192));
+    imp->add_option("--texel-budget", a->texel_budget,
+                    "Total atlas texels of all objects (0: none); above it every object's density is scaled by one factor")
+        ->capture_default_str()
+        ->check(CLI::Range(std::int64_t(0), std::int64_t(1) << 40));
     imp->add_flag("--no-lightmap-check", a->no_lightmap_check, "Take TEXCOORD_1 as the lightmap without checking it for overlaps");
     imp->add_flag("--json", a->json, "Machine-readable summary on stdout");
     return [o, a, info, mesh, imp] {

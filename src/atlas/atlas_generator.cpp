@@ -214,7 +214,11 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
         if (!input.positions[v].allFinite())
             throw Error(where, "finite vertex positions", fmt::format("a non-finite one at vertex {}", v));
 
-    const double density = options.texel_density;
+    double density = options.texel_density;
+    if (options.fit_density) {  // the charts' area at most kFitFill of the largest atlas (see the header)
+        const double area = input.area();
+        if (area > 0 && std::isfinite(area)) density = std::min(density, std::sqrt(kFitFill) * options.max_size / std::sqrt(area));
+    }
     std::vector<Vec3f> normals = input.normals;
     if (normals.size() != input.positions.size()) {
         Mesh copy;
@@ -245,13 +249,12 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
     std::vector<std::uint32_t> collapsed;  // triangles without a chart
     std::vector<AcceptedChart> accepted = parameterize_charts(segmentation, context, collapsed);
 
-    // 3. Packing (the collapsed triangles share one point, in the last cell).
+    // 3. Packing (the collapsed triangles share one point, in the last cell), the charts scaled by
+    // `scale` (texels of the density reached over texels as parameterised).
     std::vector<PackChart> pack_input(accepted.size() + (collapsed.empty() ? 0 : 1));
     parallel_for(accepted.size(), 16, [&](std::size_t b, std::size_t e) {
         for (std::size_t c = b; c < e; ++c) {
             const AcceptedChart& ch = accepted[c];
-            pack_input[c].points = ch.uv;
-            pack_input[c].anchor = ch.anchor;
             pack_input[c].triangles.resize(ch.triangles.size());
             for (std::size_t i = 0; i < ch.triangles.size(); ++i)
                 for (std::size_t k = 0; k < 3; ++k)
@@ -265,14 +268,56 @@ GeneratedAtlas generate_atlas(const Mesh& input, const AtlasOptions& options, co
     pack_options.gutter = options.gutter;
     pack_options.max_size = options.max_size;
     pack_options.min_size = options.min_size;
-    pack_options.texel_density = density;
-    const PackedAtlas packed = pack_charts(pack_input, pack_options, where);
+    auto pack_at = [&](double s) {
+        parallel_for(accepted.size(), 16, [&](std::size_t b, std::size_t e) {
+            for (std::size_t c = b; c < e; ++c) {
+                pack_input[c].points.resize(accepted[c].uv.size());
+                for (std::size_t i = 0; i < accepted[c].uv.size(); ++i) pack_input[c].points[i] = accepted[c].uv[i] * s;
+                pack_input[c].anchor = accepted[c].anchor * s;
+            }
+        });
+        pack_options.texel_density = density * s;
+        return pack_charts(pack_input, pack_options, where);
+    };
+    double scale = 1;
+    PackedAtlas packed;
+    for (int attempt = 1;; ++attempt) {
+        try {
+            packed = pack_at(scale);
+            break;
+        } catch (const AtlasTooLarge& e) {
+            if (!options.fit_density) throw;
+            if (attempt >= kMaxFitAttempts)
+                throw Error(where,
+                            fmt::format("charts that fit a lightmap atlas of at most {0} x {0} texels at some density", options.max_size),
+                            fmt::format("{} x {} texels needed for {} charts even at {:.4g} texels per metre (their gutters alone fill "
+                                        "the atlas: too many charts for one atlas page)",
+                                        e.needed().x(), e.needed().y(), pack_input.size(), density * scale));
+            scale *= std::min(0.97, 0.97 * options.max_size / double(e.needed().maxCoeff()));
+        }
+    }
+    if (options.fit_density && density * scale < options.texel_density &&
+        std::max(packed.width, packed.height) < 0.8 * options.max_size) {  // lowered too far: one larger try
+        const double up = std::min(options.texel_density / (density * scale),
+                                   0.95 * options.max_size / std::max(packed.width, packed.height));
+        if (up > 1) {
+            try {
+                packed = pack_at(scale * up);
+                scale *= up;
+            } catch (const AtlasTooLarge&) {
+            }
+        }
+    }
+    if (scale != 1)  // the output's uvs: the very products that were packed
+        for (auto& ch : accepted)
+            for (auto& uv : ch.uv) uv = uv * scale;
 
     // 4. The output mesh: one vertex per (chart, input vertex), in order of first use.
     GeneratedAtlas result;
     result.width = packed.width;
     result.height = packed.height;
     result.charts = pack_input.size();
+    result.texel_density = density * scale;
     result.triangle_chart.assign(triangles.size(), 0);
     for (std::size_t c = 0; c < accepted.size(); ++c) {
         for (std::uint32_t t : accepted[c].triangles) result.triangle_chart[t] = static_cast<std::uint32_t>(c);

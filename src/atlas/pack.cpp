@@ -262,8 +262,8 @@ PackedAtlas pack_charts(std::span<const PackChart> charts, const PackOptions& op
     };
     auto too_large = [&](const Vec2i& size) {
         std::string density = options.texel_density > 0 ? fmt::format(" at {} texels per metre", options.texel_density) : std::string();
-        return Error(where, fmt::format("a lightmap atlas of at most {0} x {0} texels", options.max_size),
-                     fmt::format("{} x {} texels needed for {} charts{}", size.x(), size.y(), n, density));
+        return AtlasTooLarge(where, fmt::format("a lightmap atlas of at most {0} x {0} texels", options.max_size),
+                             fmt::format("{} x {} texels needed for {} charts{}", size.x(), size.y(), n, density), size);
     };
     if (narrowest_needed > options.max_size) {
         int longest = 0;

@@ -311,6 +311,19 @@ ImportedScene read_gltf(const fs::path& path) {
 
 ImportedScene read_scene_file(const fs::path& path) {
     const std::string ext = lower_extension(path);
+    if ((ext == ".gltf" || ext == ".glb") && is_gltf1_file(path)) {
+        // glTF 1.0: tinygltf reads 2.0 only; Assimp's glTF importer reads 1.0 (+y up, metres too).
+        ImportedScene scene;
+        try {
+            scene = read_assimp(path);
+        } catch (const Error& e) {
+            throw Error(path.string(), "a glTF 1.0 file Assimp can read (glTF 1.0 is read through Assimp only)",
+                        fmt::format("{}; convert it to glTF 2.0 (e.g. `npx gltf-pipeline -i FILE -o NEW.gltf`, or Blender)", e.what()));
+        }
+        scene.format = "glTF 1.0 (Assimp)";
+        scene.warnings.push_back(path.string() + ": glTF 1.0, read through Assimp");
+        return scene;
+    }
     if (ext == ".gltf" || ext == ".glb") return read_gltf(path);
     return read_assimp(path);
 }
@@ -327,32 +340,43 @@ bool usable_at(const Mesh& mesh, int side) {
            (side == kOverlapCheckSize || atlas_is_usable(mesh, kOverlapCheckSize, kOverlapCheckSize));
 }
 
-void assign_lightmap(ImportedObject& o, const ImportOptions& options, const std::string& file) {
+// One object's lightmap at `density` texels per metre. `regenerate`: the object already has a
+// generated atlas (an earlier round of the texel budget): generate it again from its mesh.
+// `warning` receives a line when the atlas limit lowered the density.
+void assign_lightmap(ImportedObject& o, const ImportOptions& options, float density, int max_side, bool regenerate,
+                     const std::string& file, std::string& warning) {
     const std::pair<const std::vector<Vec2f>*, UvSource> candidates[] = {{&o.uv1, UvSource::Texcoord1}, {&o.uv0, UvSource::Texcoord0}};
+    warning.clear();
     if (!o.slf) {  // a pure emitter carries no SLF: the file's uvs as they are, or zeros
         o.mesh.uvs = !o.uv1.empty() ? o.uv1 : !o.uv0.empty() ? o.uv0 : std::vector<Vec2f>(o.mesh.positions.size(), Vec2f::Zero());
         o.uv_source = !o.uv1.empty() ? UvSource::Texcoord1 : !o.uv0.empty() ? UvSource::Texcoord0 : UvSource::None;
         o.atlas_size = kMinAtlas;
         return;
     }
+    const std::string label = fmt::format("object '{}' ({})", o.name, o.origin);
     for (const auto& [uvs, source] : candidates) {
-        if (uvs->empty()) continue;
+        if (regenerate || uvs->empty()) continue;
         o.mesh.uvs = *uvs;
-        const int side = atlas_side_for(o.mesh, options.texel_density, kMinAtlas, options.max_atlas_size);
+        const int side = atlas_side_for(o.mesh, density, std::min(kMinAtlas, max_side), max_side);
         const bool trusted = !options.check_lightmap_uvs && source == UvSource::Texcoord1;
         if (trusted || usable_at(o.mesh, side)) {
             o.uv_source = source;
             o.atlas_size = side;
+            o.texel_density = atlas_texel_density(o.mesh, side);
+            if (side == options.max_atlas_size && max_side == options.max_atlas_size && o.texel_density < density * 0.999f)
+                warning = fmt::format("{}: {} atlas at the largest side, {} texels: {:.4g} texels per metre instead of {:.4g}", label,
+                                      uv_source_name(source), side, o.texel_density, density);
             return;
         }
     }
     o.mesh.uvs.clear();
     o.mesh.tangents.clear();
     AtlasOptions ao;
-    ao.texel_density = options.texel_density;
-    ao.max_size = options.max_atlas_size;
-    ao.min_size = std::min(kMinAtlas, options.max_atlas_size);
-    GeneratedAtlas g = generate_atlas(o.mesh, ao, fmt::format("{}: object '{}' ({})", file, o.name, o.origin));
+    ao.texel_density = density;
+    ao.max_size = max_side;
+    ao.min_size = std::min(kMinAtlas, max_side);
+    ao.fit_density = true;
+    GeneratedAtlas g = generate_atlas(o.mesh, ao, fmt::format("{}: {}", file, label));
     // The scene's atlases are square: pad W x H to S x S (uv scaled so texel centres stay put).
     const int side = std::max(g.width, g.height);
     const Vec2f scale(float(g.width) / float(side), float(g.height) / float(side));
@@ -361,6 +385,11 @@ void assign_lightmap(ImportedObject& o, const ImportOptions& options, const std:
     o.uv_source = UvSource::Generated;
     o.atlas_size = side;
     o.charts = g.charts;
+    o.texel_density = float(g.texel_density);
+    if (g.texel_density < density * 0.999 && max_side == options.max_atlas_size)
+        warning = fmt::format(
+            "{}: generated atlas of {} x {} texels at {:.4g} texels per metre instead of {:.4g} (at most {} texels a side)", label,
+            g.width, g.height, g.texel_density, density, options.max_atlas_size);
 }
 
 // Runs body(i) for every i in [0, n) in parallel; rethrows the first failure in index order.
@@ -384,8 +413,52 @@ void for_each_object(std::size_t n, const std::function<void(std::size_t)>& body
 void assign_lightmaps(ImportedScene& scene, const ImportOptions& options) {
     SLF_CHECK(options.texel_density > 0 && std::isfinite(options.texel_density), "texel density > 0");
     SLF_CHECK(options.max_atlas_size >= 4);
+    SLF_CHECK(options.texel_budget >= 0);
     const std::string file = scene.source.string();
-    for_each_object(scene.objects.size(), [&](std::size_t i) { assign_lightmap(scene.objects[i], options, file); });
+    const std::size_t n = scene.objects.size();
+    std::vector<std::string> warnings(n);
+    std::vector<float> density(n, options.texel_density);
+    std::vector<int> max_side(n, options.max_atlas_size);
+    std::vector<bool> redo(n, true);
+    auto assign = [&] {
+        for_each_object(n, [&](std::size_t i) {
+            if (!redo[i]) return;
+            ImportedObject& o = scene.objects[i];
+            assign_lightmap(o, options, density[i], max_side[i], o.uv_source == UvSource::Generated, file, warnings[i]);
+        });
+    };
+    auto texels = [&] {
+        std::int64_t total = 0;
+        for (const auto& o : scene.objects)
+            if (o.slf) total += std::int64_t(o.atlas_size) * o.atlas_size;
+        return total;
+    };
+    assign();
+    const std::int64_t requested = texels();
+    double factor = 1;
+    // The budget: one factor s for every object's density, its side capped at s times the side it
+    // had (file atlases: the power of two at or below, as atlas_side_for rounds), so that every
+    // round lowers the sum.
+    for (int round = 0; options.texel_budget > 0 && round < 4 && texels() > options.texel_budget; ++round) {
+        const double s = std::sqrt(double(options.texel_budget) / double(texels())) * (round >= 2 ? 0.95 : 1.0);
+        factor *= s;
+        for (std::size_t i = 0; i < n; ++i) {
+            const ImportedObject& o = scene.objects[i];
+            redo[i] = o.slf && o.atlas_size > kMinAtlas;
+            if (!redo[i]) continue;
+            density[i] = float(std::max(1e-9, double(o.texel_density > 0 ? o.texel_density : density[i]) * s));
+            int cap = std::max(kMinAtlas, static_cast<int>(std::floor(o.atlas_size * s)));
+            if (o.uv_source != UvSource::Generated) cap = std::max(kMinAtlas, 1 << static_cast<int>(std::floor(std::log2(double(cap)))));
+            max_side[i] = std::min(cap, options.max_atlas_size);
+        }
+        assign();
+    }
+    for (const auto& w : warnings)
+        if (!w.empty()) scene.warnings.push_back(file + ": " + w);
+    if (options.texel_budget > 0 && requested > options.texel_budget)
+        scene.warnings.push_back(fmt::format("{}: texel budget {}: densities scaled by {:.3g}, {} texels instead of {}{}", file,
+                                             options.texel_budget, factor, texels(), requested,
+                                             texels() > options.texel_budget ? " (every atlas at least 16 texels a side)" : ""));
 }
 
 // --- Scene JSON and writing ------------------------------------------------------------------
@@ -554,7 +627,8 @@ ImportReport write_imported_scene(const ImportedScene& scene, const fs::path& js
         files.push_back(mesh_file_name(o.name, used));
         relative.push_back(meshes_name + "/" + files.back());
         report.objects.push_back({o.name, relative.back(), o.mesh.vertex_count(), o.mesh.triangles.size(), uv_source_name(o.uv_source),
-                                  o.atlas_size, o.slf, o.material.is_emissive()});
+                                  o.atlas_size, o.texel_density, o.slf, o.material.is_emissive()});
+        if (o.slf) report.texels += std::int64_t(o.atlas_size) * o.atlas_size;
     }
     for_each_object(scene.objects.size(),
                     [&](std::size_t i) { write_obj(staging.path() / meshes_name / files[i], triangle_mesh_of(scene.objects[i].mesh)); });

@@ -101,25 +101,44 @@ void broadcast_slf(SurfaceLightField& s, int side, const DirectionSet& direction
 // alone reads the finished stamps and writes files.
 namespace {
 
-// Objects without a usable atlas get a generated one (src/atlas) at the preset's texel density,
-// in `objects` and in `work_scene` (the copy of the scene the bakes see). Returns each object's
-// atlas side.
-std::vector<int> prepare_atlases(const Scene& scene, const ScenePreset& preset, std::vector<SlfObject>& objects, Scene& work_scene) {
+constexpr int kBudgetMinAtlas = 16;  // the texel budget lowers no atlas below this side
+
+// A generated atlas for `o` at `density` within max_side texels (the density lowered to fit),
+// square (uvs rescaled), in `o` and in `work_scene`. Returns the side.
+int generate_object_atlas(const Scene& scene, std::size_t i, SlfObject& o, float density, int max_side, Scene& work_scene) {
+    AtlasOptions ao;
+    ao.texel_density = density;
+    ao.max_size = max_side;
+    ao.min_size = std::min(ao.min_size, max_side);
+    ao.fit_density = true;
+    GeneratedAtlas g = generate_atlas(o.surface.mesh, ao, scene.name + ": object '" + o.surface.name + "'");
+    o.surface.mesh = std::move(g.mesh);
+    o.needs_atlas = false;
+    // The SLF atlas is square (the bake's texel grid): the larger side, uvs rescaled.
+    const int side = std::max(g.width, g.height);
+    for (auto& uv : o.surface.mesh.uvs) uv = Vec2f(uv.x() * g.width / side, uv.y() * g.height / side);
+    compute_vertex_tangents(o.surface.mesh);
+    if (!work_scene.objects.empty()) work_scene.objects[i] = o;
+    return side;
+}
+
+// Objects without a usable atlas get a generated one (src/atlas) at the preset's texel density
+// (lowered to fit the preset's largest atlas), in `objects` and in `work_scene` (the copy of the
+// scene the bakes see); then the texel budget. Returns each object's atlas side; `warnings`
+// receives a line per lowered density.
+std::vector<int> prepare_atlases(const Scene& scene, const ScenePreset& preset, std::int64_t texel_budget,
+                                 std::vector<SlfObject>& objects, Scene& work_scene, std::vector<std::string>& warnings) {
     std::vector<int> atlas(objects.size());
     for (size_t i = 0; i < objects.size(); ++i) {
         SlfObject& o = objects[i];
         if (o.needs_atlas) {
-            AtlasOptions ao;
-            ao.texel_density = preset.texel_density;
-            ao.max_size = preset.max_atlas;
-            GeneratedAtlas g = generate_atlas(o.surface.mesh, ao, scene.name + ": object '" + o.surface.name + "'");
-            o.surface.mesh = std::move(g.mesh);
-            o.needs_atlas = false;
-            // The SLF atlas is square (the bake's texel grid): the larger side, uvs rescaled.
-            const int side = std::max(g.width, g.height);
-            for (auto& uv : o.surface.mesh.uvs) uv = Vec2f(uv.x() * g.width / side, uv.y() * g.height / side);
-            compute_vertex_tangents(o.surface.mesh);
+            const int side = generate_object_atlas(scene, i, o, preset.texel_density, preset.max_atlas, work_scene);
             if (o.atlas_size == 0) o.atlas_size = side;
+            const float got = atlas_texel_density(o.surface.mesh, side);
+            if (got < preset.texel_density * 0.999f)
+                warnings.push_back(
+                    fmt::format("object '{}': generated atlas of {} texels a side at {:.4g} texels per metre instead of {:.4g}",
+                                o.surface.name, side, got, preset.texel_density));
             if (!work_scene.objects.empty()) work_scene.objects[i] = o;
         }
         atlas[i] = o.atlas_size > 0 ? o.atlas_size
@@ -129,6 +148,39 @@ std::vector<int> prepare_atlases(const Scene& scene, const ScenePreset& preset, 
             (void)info;
         }
     }
+    auto texels = [&] {
+        std::int64_t total = 0;
+        for (int side : atlas) total += std::int64_t(side) * side;
+        return total;
+    };
+    const std::int64_t requested = texels();
+    if (texel_budget <= 0 || requested <= texel_budget) return atlas;
+    // The budget: one factor for every side. An object keeps its uvs while its side is at least
+    // half the side it had (a generated atlas's gutters stay a texel wide or more) and they have
+    // no overlap at the new side; otherwise its atlas is generated again at the new side.
+    const std::vector<int> before = atlas;
+    double factor = 1;
+    for (int round = 0; round < 4 && texels() > texel_budget; ++round) {
+        const double s = std::sqrt(double(texel_budget) / double(texels())) * (round >= 2 ? 0.95 : 1.0);
+        factor *= s;
+        for (size_t i = 0; i < objects.size(); ++i) {
+            if (atlas[i] <= kBudgetMinAtlas) continue;
+            SlfObject& o = objects[i];
+            const int side = std::max(kBudgetMinAtlas, static_cast<int>(std::floor(atlas[i] * s)));
+            const float density = atlas_texel_density(o.surface.mesh, atlas[i]) * float(side) / float(atlas[i]);
+            if (!(density > 0) || (2 * side >= before[i] && atlas_is_usable(o.surface.mesh, side, side))) {
+                atlas[i] = side;
+            } else {  // gutters gone or charts overlapping at the lower resolution: packed again at it
+                o.surface.mesh.uvs.clear();
+                o.surface.mesh.tangents.clear();
+                atlas[i] = generate_object_atlas(scene, i, o, density, side, work_scene);
+            }
+            o.atlas_size = atlas[i];
+            if (!work_scene.objects.empty()) work_scene.objects[i].atlas_size = atlas[i];
+        }
+    }
+    warnings.push_back(fmt::format("texel budget {}: atlas sides scaled by {:.3g}, {} texels instead of {}{}", texel_budget, factor,
+                                   texels(), requested, texels() > texel_budget ? " (every atlas at least 16 texels a side)" : ""));
     return atlas;
 }
 
@@ -241,7 +293,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     // Everything that can be refused is checked before any work or any file. Objects without a
     // usable atlas get a generated one (src/atlas) at the texel density, in this copy of the scene.
     Scene work_scene = scene;
-    const std::vector<int> atlas = prepare_atlases(scene, preset, objects, work_scene);
+    std::vector<std::string> warnings;
+    const std::vector<int> atlas = prepare_atlases(scene, preset, options.texel_budget, objects, work_scene, warnings);
+    for (const auto& w : warnings) progress_message("precompute: warning: " + w);
     fs::path out = output;
     if (out.filename().empty()) out = out.parent_path();
     const fs::path partial = out.parent_path() / ("." + out.filename().string() + ".partial");
@@ -264,6 +318,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     }
 
     PrecomputeReport report;
+    report.warnings = warnings;
+    for (int side : atlas) report.texels += std::int64_t(side) * side;
     const double t_work = steady_seconds();
     for (size_t i = 0; i < objects.size(); ++i) {
         const SlfObject& o = objects[i];
@@ -280,6 +336,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         PrecomputeObjectReport r;
         r.name = o.surface.name;
         r.atlas_size = atlas[i];
+        r.texel_density = atlas_texel_density(o.surface.mesh, atlas[i]);
         r.route = o.btf.empty() ? "reference" : "btf";
         const double elapsed = steady_seconds() - t_work;
         const std::string eta = done_work > 0 ? fmt::format(", ETA {:.0f} s", elapsed / done_work * (total_work - done_work)) : "";

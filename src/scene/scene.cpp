@@ -243,6 +243,17 @@ int atlas_side_for(const Mesh& mesh, float texels_per_metre, int min_side, int m
     return std::clamp(rounded, min_side, max_side);
 }
 
+float atlas_texel_density(const Mesh& mesh, int side) {
+    if (mesh.uvs.size() != mesh.positions.size()) return 0;
+    double uv_area = 0;
+    for (const auto& t : mesh.triangles) {
+        const Vec2f a = mesh.uvs[t[1]] - mesh.uvs[t[0]], b = mesh.uvs[t[2]] - mesh.uvs[t[0]];
+        uv_area += 0.5 * std::abs(double(a.x()) * b.y() - double(a.y()) * b.x());
+    }
+    const double area = mesh.area();
+    return area > 0 && uv_area > 0 ? float(std::sqrt(uv_area / area) * side) : 0.0f;
+}
+
 Vec2f equirect_uv(const Vec3f& d, float rotate_deg) {
     const float phi = std::atan2(d.y(), d.x()) - rotate_deg * (kPi / 180.0f);
     float u = 0.5f - phi / (2 * kPi);

@@ -8,6 +8,7 @@
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/scene/atlas.h"
+#include "slf/scene/mesh.h"
 
 #include <gtest/gtest.h>
 
@@ -377,6 +378,52 @@ TEST(AtlasGenerator, MaxSizeExceededNamesWhereAndSizes) {
     // One chart wider than the limit on its own.
     o.max_size = 64;
     EXPECT_THROW(generate_atlas(make_quad_mesh(Vec3f::Zero(), Vec3f(2, 0, 0), Vec3f(0, 2, 0)), o, "q"), Error);
+}
+
+// Uv area in texels^2 of a generated atlas over its 3D area: texel_density^2 (equal-area charts).
+double texels_per_square_metre(const GeneratedAtlas& a) {
+    double uv = 0;
+    for (const auto& t : a.mesh.triangles) {
+        const Vec2f p = a.mesh.uvs[t[1]] - a.mesh.uvs[t[0]], q = a.mesh.uvs[t[2]] - a.mesh.uvs[t[0]];
+        uv += 0.5 * std::abs(double(p.x()) * q.y() - double(p.y()) * q.x()) * a.width * a.height;
+    }
+    return uv / a.mesh.area();
+}
+
+// (8) Any unit, any size: with fit_density the density is lowered until the charts fit, the
+// invariants hold at the density reached, and it is not lowered far below what fits.
+TEST(AtlasGenerator, FitDensityLowersTheDensityUntilTheChartsFit) {
+    AtlasOptions o;
+    o.texel_density = 64;
+    o.max_size = 128;
+    o.fit_density = true;
+    const GeneratedAtlas ball = generate_atlas(make_uv_sphere(1.0f, 24, 12), o, "ball");
+    EXPECT_LE(std::max(ball.width, ball.height), 128);
+    EXPECT_GE(std::max(ball.width, ball.height), 64);  // the larger try: not far below the limit
+    EXPECT_LT(ball.texel_density, 64);
+    EXPECT_GT(ball.texel_density, 10);
+    EXPECT_NEAR(texels_per_square_metre(ball), ball.texel_density * ball.texel_density, 0.01 * ball.texel_density * ball.texel_density);
+    EXPECT_NO_THROW(sample_atlas(ball.mesh, ball.width, ball.height, "ball"));
+    EXPECT_TRUE(atlas_is_usable(ball.mesh, ball.width, ball.height));
+    // A 1 m cube modelled in millimetres (1000 units a side) at 32 texels per unit: 32000 texels
+    // a face, refused without fit_density, a valid atlas with it.
+    Mesh cube;
+    for (const auto& f : make_box_faces(Vec3f::Zero(), Vec3f::Constant(1000), false)) cube.append(f.mesh);
+    cube.uvs.clear();
+    cube.tangents.clear();
+    AtlasOptions mm;
+    mm.texel_density = 32;
+    EXPECT_THROW(generate_atlas(cube, mm, "cube.obj"), AtlasTooLarge);
+    mm.fit_density = true;
+    const GeneratedAtlas a = generate_atlas(cube, mm, "cube.obj");
+    EXPECT_EQ(a.charts, 6u);
+    EXPECT_LE(std::max(a.width, a.height), 8192);
+    EXPECT_GE(std::max(a.width, a.height), 4096);
+    EXPECT_NEAR(texels_per_square_metre(a), a.texel_density * a.texel_density, 0.01 * a.texel_density * a.texel_density);
+    EXPECT_TRUE(atlas_is_usable(a.mesh, a.width, a.height));
+    // A density that already fits is left as it is.
+    o.max_size = 8192;
+    EXPECT_EQ(generate_atlas(make_uv_sphere(1.0f, 24, 12), o, "ball").texel_density, 64.0);
 }
 
 TEST(AtlasGenerator, BadMeshesAreErrors) {

@@ -6,6 +6,7 @@
 #include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/package/importer.h"
+#include "slf/scene/gltf_reader.h"
 #include "slf/scene/scene.h"
 
 #include "test_util.h"
@@ -616,10 +617,14 @@ TEST(Import, CommandLineImportThenPrecomputeRuns) {
     g.node({{"name", "eye"}, {"camera", 0}, {"translation", {0, 1, 3}}});
     g.root["extensionsUsed"] = {"KHR_lights_punctual"};
     json spot = {{"type", "spot"}, {"intensity", 5}, {"spot", {{"outerConeAngle", 0.7}}}};
-    g.root["extensions"]["KHR_lights_punctual"]["lights"] = json::array({spot});
+    json sun = {{"type", "directional"}, {"intensity", 2}};
+    g.root["extensions"]["KHR_lights_punctual"]["lights"] = json::array({spot, sun});
     json spot_node = {{"name", "spot"}, {"translation", {0, 2, 0}}};
     spot_node["extensions"]["KHR_lights_punctual"]["light"] = 0;
     g.node(spot_node);
+    json sun_node = {{"name", "sun"}, {"rotation", {-0.3826834, 0, 0, 0.9238795}}};  // 45 degrees down about x
+    sun_node["extensions"]["KHR_lights_punctual"]["light"] = 1;
+    g.node(sun_node);
     g.write(dir / "room.gltf");
     const auto r = test::run_slf(
         fmt::format("scene import {} -o {} --texel-density 8 --json", (dir / "room.gltf").string(), (dir / "room.json").string()), dir);
@@ -630,7 +635,7 @@ TEST(Import, CommandLineImportThenPrecomputeRuns) {
     EXPECT_EQ(summary["objects"][1]["uv_source"], "generated");
     EXPECT_EQ(summary["objects"][2]["slf"], false);
     EXPECT_EQ(summary["cameras"], 1);
-    EXPECT_EQ(summary["lights"], 1);
+    EXPECT_EQ(summary["lights"], 2);
     // scene info counts what the import summary counts: every SLF object, lights of every kind.
     const auto info = test::run_slf(fmt::format("scene info {} --json", (dir / "room.json").string()), dir);
     ASSERT_EQ(info.status, 0) << info.err;
@@ -639,6 +644,7 @@ TEST(Import, CommandLineImportThenPrecomputeRuns) {
     EXPECT_EQ(in["surfaces"], 1);
     EXPECT_EQ(in["lights"], summary["lights"]);
     EXPECT_EQ(in["light_kinds"]["spot"], 1);
+    EXPECT_EQ(in["light_kinds"]["directional"], 1);
     const auto p = test::run_slf(
         fmt::format("precompute {} --spp 1 --threads 2 -o {}", (dir / "room.json").string(), (dir / "room.slfscene").string()), dir);
     ASSERT_EQ(p.status, 0) << p.err;
@@ -762,12 +768,77 @@ TEST(ImportErrors, FilesAssimpCannotRead) {
     expect_refused(dir / "absent.dae", {"absent.dae", "no such file"});
 }
 
-TEST(ImportErrors, AGeneratedAtlasBeyondTheSizeLimit) {
+// Any unit, any size: a hall and a cube in millimetres import, each density lowered to fit the
+// atlas limit with a warning naming the object and the density it got; the scene precomputes
+// within a texel budget.
+TEST(Import, AnyUnitAndSizeImportsWithTheDensityAdapted) {
     const fs::path dir = test::scratch_dir();
     Gltf g;
     // A 300 m triangle at 32 texels/m needs ~9600 texels: more than 8192.
     g.node({{"name", "hall"}, {"mesh", g.mesh("floor", {g.primitive({0, 0, 0, 300, 0, 0, 0, 0, -300}, {0, 1, 2})})}});
-    expect_refused(g.write(dir / "big.gltf"), {"big.gltf", "'hall'", "mesh 'floor'"});
+    std::vector<float> bpos, buv;
+    std::vector<std::uint32_t> bidx;
+    box(1000, bpos, bidx, buv);  // a 1 m cube in millimetres, tiled uvs: generated
+    g.node({{"name", "cube_mm"}, {"translation", {400, 0, 0}}, {"mesh", g.mesh("c", {g.primitive(bpos, bidx, buv)})}});
+    const fs::path out = dir / "big.json";
+    const ImportReport r = import_scene(g.write(dir / "big.gltf"), out);
+    ASSERT_EQ(r.objects.size(), 2u);
+    for (const auto& ob : r.objects) {
+        EXPECT_EQ(ob.uv_source, "generated") << ob.name;
+        EXPECT_LE(ob.atlas_size, 8192) << ob.name;
+        EXPECT_GE(ob.atlas_size, 4096) << ob.name;  // lowered no further than it needs
+        EXPECT_LT(ob.texel_density, 32) << ob.name;
+        bool warned = false;
+        for (const auto& w : r.warnings)
+            warned |= w.find("'" + ob.name + "'") != std::string::npos &&
+                      w.find(fmt::format("{:.4g} texels per metre instead of 32", ob.texel_density)) != std::string::npos;
+        EXPECT_TRUE(warned) << ob.name << ": " << ::testing::PrintToString(r.warnings);
+    }
+    EXPECT_NEAR(r.objects[0].texel_density, 26.5, 1.0);  // ~8000 texels along the 300 m legs
+    const Scene s = load_scene(out);
+    EXPECT_EQ(s.objects[1].atlas_size, r.objects[1].atlas_size);
+    // The scene precomputes (preview) within a texel budget of 2 x 64^2 texels.
+    const auto p = test::run_slf(
+        fmt::format("precompute {} --spp 1 --threads 2 --texel-budget 8192 --json -o {}", out.string(), (dir / "big.slfscene").string()),
+        dir);
+    ASSERT_EQ(p.status, 0) << p.err;
+    const json summary = json::parse(p.out);
+    EXPECT_LE(summary["texels"].get<std::int64_t>(), 8192);
+    EXPECT_GE(summary["texels"].get<std::int64_t>(), 2048);
+    EXPECT_EQ(summary["objects"].size(), 2u);
+    ASSERT_EQ(summary["warnings"].size(), 1u);
+    EXPECT_NE(summary["warnings"][0].get<std::string>().find("texel budget 8192"), std::string::npos) << summary["warnings"];
+    EXPECT_TRUE(fs::exists(dir / "big.slfscene" / "objects" / "cube_mm.slfc"));
+}
+
+// --texel-budget at import: one factor for every object's density, the sum of texels within it.
+TEST(Import, TheTexelBudgetScalesEveryDensity) {
+    const fs::path dir = test::scratch_dir();
+    Gltf g;
+    std::vector<float> bpos, buv;
+    std::vector<std::uint32_t> bidx;
+    box(2, bpos, bidx, buv);
+    g.node({{"name", "floor"}, {"mesh", g.mesh("f", {g.primitive({-8, 0, 8, 8, 0, 8, 8, 0, -8, -8, 0, -8}, kQuadIdx, kQuadUv)})}});
+    g.node({{"name", "crate"}, {"mesh", g.mesh("c", {g.primitive(bpos, bidx, buv)})}});
+    g.write(dir / "room.gltf");
+    ImportOptions o;
+    o.texel_density = 64;
+    const ImportReport full = import_scene(dir / "room.gltf", dir / "full.json", o);
+    EXPECT_EQ(full.objects[0].atlas_size, 1024);  // 16 m of floor at 64 texels/m
+    EXPECT_GT(full.texels, 1024 * 1024);
+    o.texel_budget = 256 * 256;
+    const ImportReport r = import_scene(dir / "room.gltf", dir / "budget.json", o);
+    EXPECT_LE(r.texels, o.texel_budget);
+    EXPECT_GE(r.texels, o.texel_budget / 4);
+    // One factor: both objects' densities fell alike (within the power-of-two rounding).
+    const double f0 = r.objects[0].texel_density / full.objects[0].texel_density;
+    const double f1 = r.objects[1].texel_density / full.objects[1].texel_density;
+    EXPECT_LT(f0, 0.5);
+    EXPECT_NEAR(f0 / f1, 1.0, 0.5);
+    bool warned = false;
+    for (const auto& w : r.warnings) warned |= w.find("texel budget 65536") != std::string::npos;
+    EXPECT_TRUE(warned) << ::testing::PrintToString(r.warnings);
+    EXPECT_NO_THROW(load_scene(dir / "budget.json"));
 }
 
 TEST(ImportErrors, OnlyEmittersOrNothing) {
@@ -795,6 +866,79 @@ TEST(ImportAssimp, ObjIsTakenAsYUp) {
     const ImportReport r = import_scene(dir / "tri.obj", out);
     EXPECT_EQ(r.objects[0].uv_source, "generated");
     EXPECT_NO_THROW(load_scene(out));
+}
+
+// A glTF 1.0 file (objects keyed by id, KHR_materials_common-free): a 1 m quad on the glTF
+// x-z floor facing +y, its buffer a data URI (4 float positions, 6 unsigned short indices).
+std::string gltf1_quad(bool with_version = true) {
+    json j = {
+        {"buffers",
+         {{"buf",
+           {{"byteLength", 60},
+            {"type", "arraybuffer"},
+            {"uri",
+             "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAACAPwAAAAAAAIC/AAAAAAAAAAAAAIC/AAABAAIAAAACAAMA"}}}}},
+        {"bufferViews",
+         {{"positions", {{"buffer", "buf"}, {"byteOffset", 0}, {"byteLength", 48}, {"target", 34962}}},
+          {"indices", {{"buffer", "buf"}, {"byteOffset", 48}, {"byteLength", 12}, {"target", 34963}}}}},
+        {"accessors",
+         {{"pos",
+           {{"bufferView", "positions"},
+            {"byteOffset", 0},
+            {"byteStride", 12},
+            {"componentType", 5126},
+            {"count", 4},
+            {"type", "VEC3"},
+            {"min", {0, 0, -1}},
+            {"max", {1, 0, 0}}}},
+          {"idx", {{"bufferView", "indices"}, {"byteOffset", 0}, {"componentType", 5123}, {"count", 6}, {"type", "SCALAR"}}}}},
+        {"materials", {{"grey", {{"values", {{"diffuse", {0.5, 0.5, 0.5, 1}}}}}}}},
+        {"meshes",
+         {{"floor", {{"primitives", {{{"attributes", {{"POSITION", "pos"}}}, {"indices", "idx"}, {"mode", 4}, {"material", "grey"}}}}}}}},
+        {"nodes", {{"floor_node", {{"name", "floor"}, {"meshes", {"floor"}}}}}},
+        {"scene", "main"},
+        {"scenes", {{"main", {{"nodes", {"floor_node"}}}}}}};
+    if (with_version) j["asset"] = {{"version", "1.0"}};
+    return j.dump(1);
+}
+
+TEST(ImportAssimp, Gltf1IsReadThroughAssimpAndRefusedByTheGltf2Reader) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "old.gltf") << gltf1_quad();
+    std::ofstream(dir / "unversioned.gltf") << gltf1_quad(false);
+    EXPECT_TRUE(is_gltf1_file(dir / "old.gltf"));
+    EXPECT_TRUE(is_gltf1_file(dir / "unversioned.gltf"));  // 1.0's layout: collections keyed by id
+    Gltf two = one_quad();
+    EXPECT_FALSE(is_gltf1_file(two.write(dir / "new.gltf")));
+    EXPECT_FALSE(is_gltf1_file(two.write_glb(dir / "new.glb")));
+    {  // a binary glTF 1.0 (KHR_binary_glTF): header version 1
+        std::string bytes = "glTF";
+        const std::uint32_t version = 1, length = 20, content = 0, format = 0;
+        for (std::uint32_t v : {version, length, content, format}) bytes.append(reinterpret_cast<const char*>(&v), 4);
+        std::ofstream(dir / "old.glb", std::ios::binary) << bytes;
+        EXPECT_TRUE(is_gltf1_file(dir / "old.glb"));
+    }
+    // The importer reads it through Assimp, in the project frame (+z up).
+    const ImportedScene s = read_scene_file(dir / "old.gltf");
+    EXPECT_EQ(s.format, "glTF 1.0 (Assimp)");
+    ASSERT_EQ(s.objects.size(), 1u);
+    const Mesh& m = s.objects[0].mesh;
+    EXPECT_EQ(m.triangles.size(), 2u);
+    EXPECT_NEAR(m.area(), 1.0, 1e-5);
+    Vec3f lo = Vec3f::Constant(1e9f), hi = -lo;
+    for (const auto& p : m.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    expect_vec(lo, Vec3f(0, 0, 0));
+    expect_vec(hi, Vec3f(1, 1, 0));  // glTF (x, y, z) -> (x, -z, y): the floor at z = 0
+    for (std::size_t t = 0; t < m.triangles.size(); ++t) EXPECT_GT(m.face_normal(t).z(), 0.99f);
+    const auto r = test::run_slf(fmt::format("scene import {} -o {}", (dir / "old.gltf").string(), (dir / "old.json").string()), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NO_THROW(load_scene(dir / "old.json"));
+    // A scene's mesh (load_mesh: the glTF 2.0 reader) is refused with what to do instead.
+    const std::string e = error_of([&] { load_mesh(dir / "old.gltf"); });
+    for (const char* want : {"old.gltf", "expected a glTF 2.0 file", "glTF 1.0", "slf scene import", "convert it to glTF 2.0"})
+        EXPECT_NE(e.find(want), std::string::npos) << want << " not in: " << e;
+    // A binary glTF 1.0 Assimp cannot read: one error naming glTF 1.0 and the conversion.
+    expect_refused(dir / "old.glb", {"old.glb", "glTF 1.0", "convert it to glTF 2.0"});
 }
 
 // An ASCII FBX 7.4 file: one triangle in a Z-up file whose unit is the metre (UnitScaleFactor 100).

@@ -43,6 +43,10 @@ struct AtlasOptions {
     int max_size = 8192;                              // largest atlas width or height (texels)
     int min_size = 16;                                // smallest atlas width or height (texels)
     double max_area_distortion = kMaxAreaDistortion;  // per-triangle area ratio bound (parameterize.h)
+    // true: when the charts would not fit max_size at texel_density, the density is lowered
+    // until they do (GeneratedAtlas::texel_density says to what) instead of throwing; see
+    // generate_atlas. Throws only when no density fits (too many charts for one atlas).
+    bool fit_density = false;
 };
 
 struct GeneratedAtlas {
@@ -54,6 +58,7 @@ struct GeneratedAtlas {
     std::size_t charts = 0;                     // including the cell of degenerate triangles, if any
     std::vector<std::uint32_t> triangle_chart;  // per triangle: its chart
     double max_area_distortion = 1;             // max over triangles of max(r, 1 / r), r = uv / 3D area
+    double texel_density = 0;                   // texels per metre of the uvs: options.texel_density unless fitted
     double seconds = 0;                         // wall time of generate_atlas()
 };
 
@@ -61,6 +66,17 @@ struct GeneratedAtlas {
 // for a mesh without triangles, with out-of-range indices or non-finite positions, and when the
 // charts need more than options.max_size texels in either direction (the message gives the size
 // needed and the limit).
+//
+// With options.fit_density the density adapts instead (a mesh in millimetres, a hall): it starts
+// at min(texel_density, sqrt(kFitFill) max_size / sqrt(area)), the density at which the
+// charts' area is kFitFill of the largest atlas; when the packing still needs more than
+// max_size, the charts are scaled by 0.97 max_size / needed (at most 0.97) and packed again, up
+// to kMaxFitAttempts times; when the density was lowered and the atlas came out smaller than
+// 0.8 max_size, one larger packing (towards 0.95 max_size, never above the requested density)
+// is tried and kept if it fits. Parameterisation is in texels, linear in the density, so the
+// charts are scaled, not recomputed: the guarantees above hold at the density reached.
+inline constexpr double kFitFill = 0.5;
+inline constexpr int kMaxFitAttempts = 12;
 GeneratedAtlas generate_atlas(const Mesh& mesh, const AtlasOptions& options, const std::string& where);
 
 // True when `mesh` can carry an SLF as it is at width x height texels: it has one uv per vertex,

@@ -20,6 +20,7 @@
 // it owns at least that texel.
 #pragma once
 
+#include "slf/core/error.h"
 #include "slf/core/math.h"
 #include "slf/scene/atlas.h"
 
@@ -58,13 +59,25 @@ struct PackedAtlas {
     std::vector<ChartPlacement> placements;  // one per chart, in input order
 };
 
+// What pack_charts throws when the charts need more than options.max_size texels in either
+// direction: the size they needed (the smallest packing found).
+class AtlasTooLarge : public Error {
+public:
+    AtlasTooLarge(std::string where, std::string_view expected, std::string_view found, Vec2i needed)
+        : Error(std::move(where), expected, found), m_needed(std::move(needed)) {}
+    const Vec2i& needed() const { return m_needed; }
+
+private:
+    Vec2i m_needed;
+};
+
 // Angle (radians) of the rotation that turns the points' minimum-area bounding rectangle to the
 // axes, wider than tall (ties: the smaller angle, so axis-aligned rectangles stay put).
 double min_area_rotation(std::span<const Vec2d> points);
 
 // Packs the charts (in decreasing order of height) into the smallest atlas found over a few
 // skyline widths (least area, then the smaller longest side). Throws slf::Error naming `where`, the size needed and the limit when it
-// exceeds options.max_size in either direction. Deterministic.
+// exceeds options.max_size in either direction (an AtlasTooLarge). Deterministic.
 PackedAtlas pack_charts(std::span<const PackChart> charts, const PackOptions& options, const std::string& where);
 
 }  // namespace slf

@@ -22,6 +22,7 @@
 #include "slf/scene/mesh.h"
 #include "slf/scene/scene.h"
 
+#include <cstdint>
 #include <filesystem>
 #include <set>
 #include <string>
@@ -31,10 +32,13 @@ namespace slf {
 
 struct ImportOptions {
     float texel_density = 32;   // texels per metre of generated atlases and of atlas_size
-    int max_atlas_size = 8192;  // largest atlas side (texels): a generated atlas beyond it is an error
+    int max_atlas_size = 8192;  // largest atlas side (texels): beyond it an object's density is lowered (a warning)
     // false: a TEXCOORD_1 set is taken as the lightmap without the atlas_is_usable() test (for
     // files whose lightmap uvs are known good; load_scene still validates them).
     bool check_lightmap_uvs = true;
+    // Total texels of all SLF objects' atlases (0: no budget): above it every object's density
+    // is scaled by one factor until the sum fits (assign_lightmaps; a warning names the factor).
+    std::int64_t texel_budget = 0;
 };
 
 // Where an object's lightmap uvs came from.
@@ -52,7 +56,8 @@ struct ImportedObject {
     bool slf = true;  // false: a pure emitter (emissive, black base colour): lights, carries no SLF
     int atlas_size = 0;
     UvSource uv_source = UvSource::None;
-    std::size_t charts = 0;  // of a generated atlas
+    std::size_t charts = 0;   // of a generated atlas
+    float texel_density = 0;  // texels per metre its atlas got: sqrt(uv area x atlas_size^2 / area)
 };
 
 // KHR_lights_punctual semantics in the project's frame. Radiometric values are the file's
@@ -117,8 +122,14 @@ ImportedScene read_assimp(const std::filesystem::path& path);
 ImportedScene read_scene_file(const std::filesystem::path& path);
 
 // Chooses or generates every SLF object's lightmap atlas and its atlas_size (pure emitters get
-// file uvs or none). Throws slf::Error naming the object when a generated atlas would exceed
-// options.max_atlas_size.
+// file uvs or none). Any unit, any size: an object whose atlas would exceed
+// options.max_atlas_size at the texel density gets a lower density (a file atlas: the largest
+// side; a generated one: AtlasOptions::fit_density) and a warning naming it and the density it
+// got. With options.texel_budget, when the objects' texels sum above it, every SLF object's
+// density is scaled by sqrt(budget / sum) and its atlas chosen again (generated atlases
+// regenerated), up to four rounds (the last ones 5 % lower: sides round to powers of two and to
+// at least 16 texels); a warning gives the factor and the total. Throws slf::Error naming the
+// object only when no density fits (too many charts for one atlas).
 void assign_lightmaps(ImportedScene& scene, const ImportOptions& options);
 
 struct ImportReport {
@@ -127,6 +138,7 @@ struct ImportReport {
         std::size_t vertices = 0, triangles = 0;
         std::string uv_source;
         int atlas_size = 0;
+        float texel_density = 0;  // texels per metre its atlas got
         bool slf = true;
         bool emissive = false;
     };
@@ -134,6 +146,7 @@ struct ImportReport {
     std::string format;
     std::vector<Object> objects;
     std::size_t lights = 0, cameras = 0;
+    std::int64_t texels = 0;  // over the SLF objects' atlases
     std::vector<std::string> warnings;
     double seconds_read = 0, seconds_lightmaps = 0, seconds_write = 0;
 };

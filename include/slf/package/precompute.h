@@ -5,11 +5,18 @@
 #include "slf/package_format/manifest.h"
 #include "slf/scene/scene.h"
 
+#include <cstdint>
+#include <string>
+#include <vector>
+
 namespace slf {
 
 struct PrecomputeOptions {
     Quality quality = Quality::Preview;  // the preset (scene_preset)
     float texel_density = 0;             // texels per metre; 0: the preset's
+    // Total texels of all objects' atlases (0: none): above it every object's atlas side is
+    // scaled by one factor (precompute_scene; a warning in the report).
+    std::int64_t texel_budget = 0;
     std::uint64_t seed = 1;
     // Overrides of the preset (0: the preset's).
     int spp = 0;
@@ -24,6 +31,7 @@ struct PrecomputeOptions {
 struct PrecomputeObjectReport {
     std::string name;
     int atlas_size = 0;
+    float texel_density = 0;  // texels per metre of its atlas at atlas_size
     double seconds_bake = 0, seconds_generate = 0, seconds_denoise = 0, seconds_compress = 0;
     float relative_noise = 0, relative_noise_after = 0;  // the denoiser's estimates before and after
     std::size_t covered_texels = 0;                      // left to the compressor's fill (BakeStats)
@@ -34,6 +42,8 @@ struct PrecomputeObjectReport {
 
 struct PrecomputeReport {
     std::vector<PrecomputeObjectReport> objects;
+    std::int64_t texels = 0;            // over all objects' atlases
+    std::vector<std::string> warnings;  // densities lowered (the atlas limit, the texel budget), one line each
     double seconds = 0;
     std::uint64_t package_bytes = 0;
 };
@@ -43,7 +53,13 @@ struct PrecomputeReport {
 // (full global illumination, the other objects lit by the same path tracer); objects with a BTF
 // get the incoming bake (self-hits zero: the fast path neglects only the object's own
 // interreflection; the other objects appear with their analytic materials) and naive generation.
-// Throws slf::Error before any work on bad input (atlas too large, unreadable BTF).
+// Any unit, any size: an object without a usable atlas gets a generated one whose density is
+// lowered until it fits the preset's largest atlas (AtlasOptions::fit_density; a warning names
+// the object and the density). With options.texel_budget, when the objects' atlases sum above
+// it, every side is scaled by one factor sqrt(budget / sum) (at least 16 texels; up to four
+// rounds); an object whose side more than halves (its gutters would go) or whose uvs overlap at
+// the new side gets an atlas generated at it.
+// Throws slf::Error before any work on bad input (too many charts for any atlas, unreadable BTF).
 PrecomputeReport precompute_scene(const Scene& scene, const std::filesystem::path& output, const PrecomputeOptions& options);
 
 // Re-generates and re-compresses one BTF object of a package from its cached incoming SLF with

@@ -141,6 +141,9 @@ struct Scene {
 // rounded to the nearest power of two (in log scale: the renderer filters power-of-two atlases
 // with hardware mip maps) and clamped to [min_side, max_side].
 int atlas_side_for(const Mesh& mesh, float texels_per_metre, int min_side = 16, int max_side = 2048);
+// The texel density (texels per metre) of a mesh's uvs at side x side texels: sqrt(uv area /
+// 3D area) * side; 0 for a mesh without area or uv area.
+float atlas_texel_density(const Mesh& mesh, int side);
 
 // Loads a scene file; paths in it are relative to the file's folder. Throws slf::Error with the
 // file and the JSON path of the offending entry on any problem: missing files, unknown keys,
