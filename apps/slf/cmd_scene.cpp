@@ -24,6 +24,7 @@ struct ImportArgs {
     float texel_density = 32;
     int max_atlas = 8192;
     std::int64_t texel_budget = 0;
+    int max_pages = 1;
     bool json = false, no_lightmap_check = false;
 };
 
@@ -32,6 +33,7 @@ int run_import(const ImportArgs& a) {
     options.texel_density = a.texel_density;
     options.max_atlas_size = a.max_atlas;
     options.texel_budget = a.texel_budget;
+    options.max_pages = a.max_pages;
     options.check_lightmap_uvs = !a.no_lightmap_check;
     const ImportReport r = import_scene(a.input, a.output, options);
     if (a.json) {
@@ -105,6 +107,11 @@ std::function<int()> setup_scene(CLI::App& sub) {
                     "Total atlas texels of all objects (0: none); above it every object's density is scaled by one factor")
         ->capture_default_str()
         ->check(CLI::Range(std::int64_t(0), std::int64_t(1) << 40));
+    imp->add_option("--max-pages", a->max_pages,
+                    "Atlas pages per object: an object too large for one atlas at the density is cut into up to N objects "
+                    "NAME.page1 ... (1: its density is lowered instead)")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 64));
     imp->add_flag("--no-lightmap-check", a->no_lightmap_check, "Take TEXCOORD_1 as the lightmap without checking it for overlaps");
     imp->add_flag("--json", a->json, "Machine-readable summary on stdout");
     return [o, a, info, mesh, imp] {

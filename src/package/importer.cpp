@@ -392,6 +392,60 @@ void assign_lightmap(ImportedObject& o, const ImportOptions& options, float dens
             g.width, g.height, g.texel_density, density, options.max_atlas_size);
 }
 
+// An object's triangles in two halves of equal area, cut across the longest axis of their
+// centroids' bounding box (each half at least one triangle): two atlas pages. Vertices are
+// compacted; uvs, tangents and the file's uv sets dropped (a page's atlas is generated).
+std::array<ImportedObject, 2> split_in_two(const ImportedObject& o) {
+    const Mesh& m = o.mesh;
+    const std::size_t nt = m.triangles.size();
+    std::vector<Vec3f> centroid(nt);
+    std::vector<double> area(nt);
+    Eigen::AlignedBox3f box;
+    for (std::size_t t = 0; t < nt; ++t) {
+        const auto& tri = m.triangles[t];
+        centroid[t] = (m.positions[tri[0]] + m.positions[tri[1]] + m.positions[tri[2]]) / 3.0f;
+        area[t] = 0.5 * double((m.positions[tri[1]] - m.positions[tri[0]]).cross(m.positions[tri[2]] - m.positions[tri[0]]).norm());
+        box.extend(centroid[t]);
+    }
+    Eigen::Index axis = 0;
+    box.sizes().maxCoeff(&axis);
+    std::vector<std::uint32_t> order(nt);
+    for (std::size_t t = 0; t < nt; ++t) order[t] = static_cast<std::uint32_t>(t);
+    std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return centroid[a][axis] < centroid[b][axis]; });
+    double total = 0;
+    for (double a : area) total += a;
+    std::size_t cut = 0;
+    for (double sum = 0; cut + 1 < nt && sum + area[order[cut]] <= total / 2; ++cut) sum += area[order[cut]];
+    cut = std::clamp<std::size_t>(cut, 1, nt - 1);
+    std::array<ImportedObject, 2> half;
+    for (int h = 0; h < 2; ++h) {
+        ImportedObject& p = half[static_cast<std::size_t>(h)];
+        p.name = o.name;
+        p.origin = o.origin;
+        p.material = o.material;
+        p.slf = o.slf;
+        p.uv_source = UvSource::Generated;  // the next assignment generates its atlas
+        std::vector<std::uint32_t> remap(m.positions.size(), ~0u);
+        const std::size_t from = h == 0 ? 0 : cut, to = h == 0 ? cut : nt;
+        std::vector<std::uint32_t> tris(order.begin() + std::ptrdiff_t(from), order.begin() + std::ptrdiff_t(to));
+        std::sort(tris.begin(), tris.end());  // the file's triangle order within a page
+        for (std::uint32_t t : tris) {
+            TriangleIndices out{};
+            for (std::size_t k = 0; k < 3; ++k) {
+                const std::uint32_t v = m.triangles[t][k];
+                if (remap[v] == ~0u) {
+                    remap[v] = static_cast<std::uint32_t>(p.mesh.positions.size());
+                    p.mesh.positions.push_back(m.positions[v]);
+                    if (m.has_normals()) p.mesh.normals.push_back(m.normals[v]);
+                }
+                out[k] = remap[v];
+            }
+            p.mesh.triangles.push_back(out);
+        }
+    }
+    return half;
+}
+
 // Runs body(i) for every i in [0, n) in parallel; rethrows the first failure in index order.
 void for_each_object(std::size_t n, const std::function<void(std::size_t)>& body) {
     std::vector<std::exception_ptr> errors(n);
@@ -415,7 +469,7 @@ void assign_lightmaps(ImportedScene& scene, const ImportOptions& options) {
     SLF_CHECK(options.max_atlas_size >= 4);
     SLF_CHECK(options.texel_budget >= 0);
     const std::string file = scene.source.string();
-    const std::size_t n = scene.objects.size();
+    std::size_t n = scene.objects.size();
     std::vector<std::string> warnings(n);
     std::vector<float> density(n, options.texel_density);
     std::vector<int> max_side(n, options.max_atlas_size);
@@ -434,6 +488,69 @@ void assign_lightmaps(ImportedScene& scene, const ImportOptions& options) {
         return total;
     };
     assign();
+    // Atlas pages: an object whose generated atlas got a lower density than asked is cut in two
+    // (split_in_two) and each half gets an atlas of its own, again until every page has the
+    // density or the object has options.max_pages pages. Pages are objects of the scene (the
+    // renderer and the package carry them as they carry any object), named NAME.page1 ...
+    std::vector<std::size_t> source(n);
+    for (std::size_t i = 0; i < n; ++i) source[i] = i;
+    std::vector<int> pages(n, 1);
+    for (bool split = options.max_pages > 1; split;) {
+        split = false;
+        std::vector<ImportedObject> next;
+        std::vector<std::size_t> next_source;
+        std::vector<std::string> next_warnings;
+        std::vector<bool> fresh;
+        for (std::size_t i = 0; i < n; ++i) {
+            ImportedObject& o = scene.objects[i];
+            const bool lowered = o.slf && o.uv_source == UvSource::Generated && o.texel_density < options.texel_density * 0.999f;
+            if (lowered && pages[source[i]] < options.max_pages && o.mesh.triangles.size() >= 2) {
+                for (auto& half : split_in_two(o)) {
+                    next.push_back(std::move(half));
+                    next_source.push_back(source[i]);
+                    next_warnings.emplace_back();
+                    fresh.push_back(true);
+                }
+                ++pages[source[i]];
+                split = true;
+            } else {
+                next.push_back(std::move(o));
+                next_source.push_back(source[i]);
+                next_warnings.push_back(std::move(warnings[i]));
+                fresh.push_back(false);
+            }
+        }
+        scene.objects = std::move(next);
+        source = std::move(next_source);
+        warnings = std::move(next_warnings);
+        n = scene.objects.size();
+        density.assign(n, options.texel_density);
+        max_side.assign(n, options.max_atlas_size);
+        redo = fresh;
+        if (split) assign();
+    }
+    if (n != pages.size()) {  // names: NAME.pageK, unique among the objects
+        std::set<std::string> used;
+        for (std::size_t i = 0; i < n; ++i)
+            if (pages[source[i]] == 1) used.insert(scene.objects[i].name);
+        std::vector<int> k(pages.size(), 0);
+        for (std::size_t i = 0; i < n; ++i) {
+            if (pages[source[i]] == 1) continue;
+            ImportedObject& o = scene.objects[i];
+            const int page = ++k[source[i]];
+            const std::string base = o.name;
+            o.name = unique_name(used, fmt::format("{}.page{}", base, page), base);
+            o.origin = fmt::format("{}, atlas page {} of {}", o.origin, page, pages[source[i]]);
+            if (page == pages[source[i]]) {
+                float lowest = options.texel_density;
+                for (std::size_t j = 0; j < n; ++j)
+                    if (source[j] == source[i]) lowest = std::min(lowest, scene.objects[j].texel_density);
+                scene.warnings.push_back(
+                    fmt::format("{}: object '{}': {} atlas pages ({}.page1 ... {}.page{}), {:.4g} texels per metre or more", file, base,
+                                pages[source[i]], base, base, page, lowest));
+            }
+        }
+    }
     const std::int64_t requested = texels();
     double factor = 1;
     // The budget: one factor s for every object's density, its side capped at s times the side it

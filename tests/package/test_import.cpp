@@ -811,6 +811,51 @@ TEST(Import, AnyUnitAndSizeImportsWithTheDensityAdapted) {
     EXPECT_TRUE(fs::exists(dir / "big.slfscene" / "objects" / "cube_mm.slfc"));
 }
 
+// Atlas pages: a 300 m x 300 m floor (8 x 8 quads) needs ~9600^2 texels at 32 texels/m. With
+// --max-pages it is cut into pages that each hold the density; without, its density is lowered.
+TEST(Import, AMeshTooLargeForOnePageGetsSeveralPages) {
+    const fs::path dir = test::scratch_dir();
+    std::vector<float> pos;
+    std::vector<std::uint32_t> idx;
+    constexpr int kQuads = 8;
+    for (int j = 0; j <= kQuads; ++j)
+        for (int i = 0; i <= kQuads; ++i)
+            for (float c : {300.0f * float(i) / kQuads, 0.0f, -300.0f * float(j) / kQuads}) pos.push_back(c);
+    for (int j = 0; j < kQuads; ++j)
+        for (int i = 0; i < kQuads; ++i) {
+            const std::uint32_t a = std::uint32_t(j * (kQuads + 1) + i), b = a + 1, c = a + kQuads + 1, d = c + 1;
+            for (std::uint32_t v : {a, b, d, a, d, c}) idx.push_back(v);
+        }
+    Gltf g;
+    g.node({{"name", "hall"}, {"mesh", g.mesh("floor", {g.primitive(pos, idx)})}});
+    g.write(dir / "hall.gltf");
+    ImportOptions o;
+    o.max_pages = 8;
+    const ImportReport r = import_scene(dir / "hall.gltf", dir / "hall.json", o);
+    ASSERT_GT(r.objects.size(), 1u);
+    ASSERT_LE(r.objects.size(), 8u);
+    std::size_t triangles = 0;
+    for (std::size_t i = 0; i < r.objects.size(); ++i) {
+        EXPECT_EQ(r.objects[i].name, fmt::format("hall.page{}", i + 1));
+        EXPECT_NEAR(r.objects[i].texel_density, 32.0, 1e-3) << r.objects[i].name;  // every page at the density asked
+        EXPECT_LE(r.objects[i].atlas_size, 8192);
+        triangles += r.objects[i].triangles;
+    }
+    EXPECT_EQ(triangles, 128u);
+    bool warned = false;
+    for (const auto& w : r.warnings)
+        warned |= w.find(fmt::format("object 'hall': {} atlas pages", r.objects.size())) != std::string::npos;
+    EXPECT_TRUE(warned) << ::testing::PrintToString(r.warnings);
+    const Scene s = load_scene(dir / "hall.json");
+    double area = 0;
+    for (const auto& ob : s.objects) area += ob.surface.mesh.area();
+    EXPECT_NEAR(area, 90000.0, 1.0);
+    // One page: the density lowered instead.
+    const ImportReport one = import_scene(dir / "hall.gltf", dir / "one.json");
+    ASSERT_EQ(one.objects.size(), 1u);
+    EXPECT_LT(one.objects[0].texel_density, 32);
+}
+
 // --texel-budget at import: one factor for every object's density, the sum of texels within it.
 TEST(Import, TheTexelBudgetScalesEveryDensity) {
     const fs::path dir = test::scratch_dir();

@@ -39,6 +39,10 @@ struct ImportOptions {
     // Total texels of all SLF objects' atlases (0: no budget): above it every object's density
     // is scaled by one factor until the sum fits (assign_lightmaps; a warning names the factor).
     std::int64_t texel_budget = 0;
+    // Largest number of atlas pages per object (1: one atlas, the density lowered to fit): an
+    // object whose generated atlas cannot hold the texel density is cut into up to this many
+    // pages, each an object with an atlas of its own (assign_lightmaps).
+    int max_pages = 1;
 };
 
 // Where an object's lightmap uvs came from.
@@ -130,6 +134,12 @@ ImportedScene read_scene_file(const std::filesystem::path& path);
 // regenerated), up to four rounds (the last ones 5 % lower: sides round to powers of two and to
 // at least 16 texels); a warning gives the factor and the total. Throws slf::Error naming the
 // object only when no density fits (too many charts for one atlas).
+// With options.max_pages > 1, before the budget: an object whose generated atlas got a lower
+// density is cut in two halves of equal area across the longest axis of its triangles'
+// centroids, and each half gets its own atlas at the requested density; halves that still get
+// less are cut again, until the object has max_pages pages. The pages are objects named
+// NAME.page1 ... NAME.pageK (a warning says so), with the object's material; where two pages
+// meet, their SLFs meet as two objects' do.
 void assign_lightmaps(ImportedScene& scene, const ImportOptions& options);
 
 struct ImportReport {
