@@ -23,7 +23,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
 #include <map>
+#include <sstream>
 
 namespace slf {
 
@@ -272,11 +276,67 @@ void read_cameras(AssimpReader& r, bool full_angle_fov) {
     }
 }
 
+// Assimp's ASCII PLY reader takes a number it cannot parse ("nan", "inf") as something finite
+// without a word: the vertex element's scalar properties are checked here first, so that a
+// non-finite or unreadable one is refused with its vertex (0-based, as PLY faces count) and line.
+void check_ascii_ply_numbers(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    if (!std::getline(in, line) || line.rfind("ply", 0) != 0) return;
+    struct Element {
+        std::string name;
+        std::size_t count = 0;
+        bool lists = false;  // has list properties: its lines are not checked
+    };
+    std::vector<Element> elements;
+    std::size_t line_number = 1;
+    bool ascii = false;
+    while (std::getline(in, line)) {
+        ++line_number;
+        std::istringstream words(line);
+        std::string word;
+        words >> word;
+        if (word == "format") {
+            words >> word;
+            ascii = word == "ascii";
+        } else if (word == "element") {
+            Element e;
+            words >> e.name >> e.count;
+            elements.push_back(e);
+        } else if (word == "property" && !elements.empty()) {
+            words >> word;
+            elements.back().lists |= word == "list";
+        } else if (word == "end_header") {
+            break;
+        }
+    }
+    if (!ascii) return;
+    for (const Element& e : elements) {
+        for (std::size_t i = 0; i < e.count && std::getline(in, line); ++i) {
+            ++line_number;
+            if (e.name != "vertex" || e.lists) continue;
+            std::istringstream words(line);
+            for (std::string token; words >> token;) {
+                char* stop = nullptr;
+                const double value = std::strtod(token.c_str(), &stop);
+                const bool decimal = token.find_first_not_of("0123456789+-.eE") == std::string::npos;
+                if (!decimal || stop != token.c_str() + token.size() || !std::isfinite(value) ||
+                    std::abs(value) > double(std::numeric_limits<float>::max()))
+                    throw Error(path.string(), "finite vertex properties",
+                                fmt::format("'{}' at vertex {} (line {})", token, i, line_number));
+            }
+        }
+        if (e.name == "vertex") return;
+    }
+}
+
 }  // namespace
 
 ImportedScene read_assimp(const fs::path& path) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) throw Error(path.string(), "an existing scene file", "no such file");
+    if (lower_extension(path) == ".ply") check_ascii_ply_numbers(path);
+    if (lower_extension(path) == ".obj") check_obj_numbers(path);
     Assimp::Importer importer;
     const aiScene* scene = importer.ReadFile(path.string(),
                                              aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure);

@@ -31,48 +31,6 @@ std::string lower_extension(const fs::path& p) {
     return e;
 }
 
-// tinyobjloader reads a number it cannot parse ("nan", "inf", "1.#QNAN", a typo) as 0 without a
-// word: every v, vt and vn line's coordinates are checked here first, so that a non-finite or
-// unreadable one is refused with the element's index (1-based, as the file's faces count them)
-// and its line instead of being baked as the origin.
-void check_obj_numbers(const fs::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw Error(path.string(), "a readable Wavefront OBJ file", "a file that cannot be opened");
-    std::string line;
-    std::size_t line_number = 0, counts[3] = {0, 0, 0};
-    while (std::getline(in, line)) {
-        ++line_number;
-        std::size_t i = line.find_first_not_of(" \t");
-        if (i == std::string::npos || line[i] != 'v') continue;
-        int kind = -1, coordinates = 0;  // 0: v (3 checked), 1: vt (2), 2: vn (3)
-        auto blank = [&](std::size_t k) { return k >= line.size() || line[k] == ' ' || line[k] == '\t' || line[k] == '\r'; };
-        if (blank(i + 1)) kind = 0, coordinates = 3, i += 1;
-        else if (line[i + 1] == 't' && blank(i + 2)) kind = 1, coordinates = 2, i += 2;
-        else if (line[i + 1] == 'n' && blank(i + 2)) kind = 2, coordinates = 3, i += 2;
-        if (kind < 0) continue;
-        const std::size_t index = ++counts[kind];
-        for (int c = 0; c < coordinates; ++c) {
-            i = line.find_first_not_of(" \t\r", i);
-            if (i == std::string::npos) break;  // fewer numbers: tinyobjloader's defaults, as before
-            const std::size_t end = std::min(line.find_first_of(" \t\r", i), line.size());
-            const std::string token = line.substr(i, end - i);
-            char* stop = nullptr;
-            const double value = std::strtod(token.c_str(), &stop);
-            // Decimal notation only (what tinyobjloader reads): no "nan", "inf" or hexadecimal.
-            const bool decimal = token.find_first_not_of("0123456789+-.eE") == std::string::npos;
-            const bool ok = decimal && stop == token.c_str() + token.size() && std::isfinite(value) &&
-                            std::abs(value) <= double(std::numeric_limits<float>::max());
-            if (!ok) {
-                static constexpr const char* kExpected[3] = {"finite vertex positions", "finite texture coordinates", "finite normals"};
-                static constexpr const char* kElement[3] = {"vertex", "vt", "vn"};
-                throw Error(path.string(), kExpected[kind],
-                            fmt::format("'{}' at {} {} (line {})", token, kElement[kind], index, line_number));
-            }
-            i = end;
-        }
-    }
-}
-
 Mesh load_obj(const fs::path& path) {
     check_obj_numbers(path);
     tinyobj::ObjReaderConfig config;
@@ -180,6 +138,45 @@ Mesh load_gltf(const fs::path& path) {
 }
 
 }  // namespace
+
+// (mesh.h) tinyobjloader reads a number it cannot parse as 0, Assimp some of them as finite.
+void check_obj_numbers(const fs::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw Error(path.string(), "a readable Wavefront OBJ file", "a file that cannot be opened");
+    std::string line;
+    std::size_t line_number = 0, counts[3] = {0, 0, 0};
+    while (std::getline(in, line)) {
+        ++line_number;
+        std::size_t i = line.find_first_not_of(" \t");
+        if (i == std::string::npos || line[i] != 'v') continue;
+        int kind = -1, coordinates = 0;  // 0: v (3 checked), 1: vt (2), 2: vn (3)
+        auto blank = [&](std::size_t k) { return k >= line.size() || line[k] == ' ' || line[k] == '\t' || line[k] == '\r'; };
+        if (blank(i + 1)) kind = 0, coordinates = 3, i += 1;
+        else if (line[i + 1] == 't' && blank(i + 2)) kind = 1, coordinates = 2, i += 2;
+        else if (line[i + 1] == 'n' && blank(i + 2)) kind = 2, coordinates = 3, i += 2;
+        if (kind < 0) continue;
+        const std::size_t index = ++counts[kind];
+        for (int c = 0; c < coordinates; ++c) {
+            i = line.find_first_not_of(" \t\r", i);
+            if (i == std::string::npos) break;  // fewer numbers: tinyobjloader's defaults, as before
+            const std::size_t end = std::min(line.find_first_of(" \t\r", i), line.size());
+            const std::string token = line.substr(i, end - i);
+            char* stop = nullptr;
+            const double value = std::strtod(token.c_str(), &stop);
+            // Decimal notation only (what tinyobjloader reads): no "nan", "inf" or hexadecimal.
+            const bool decimal = token.find_first_not_of("0123456789+-.eE") == std::string::npos;
+            const bool ok = decimal && stop == token.c_str() + token.size() && std::isfinite(value) &&
+                            std::abs(value) <= double(std::numeric_limits<float>::max());
+            if (!ok) {
+                static constexpr const char* kExpected[3] = {"finite vertex positions", "finite texture coordinates", "finite normals"};
+                static constexpr const char* kElement[3] = {"vertex", "vt", "vn"};
+                throw Error(path.string(), kExpected[kind],
+                            fmt::format("'{}' at {} {} (line {})", token, kElement[kind], index, line_number));
+            }
+            i = end;
+        }
+    }
+}
 
 Vec3f Mesh::face_normal(std::size_t i) const {
     const auto& t = triangles[i];

@@ -714,6 +714,23 @@ TEST(ImportErrors, NanPositions) {
     expect_refused(g.write(dir / "nan.gltf"), {"nan.gltf", "node 'broken'", "mesh 'shard'", "POSITION", "finite", "vertex 1"});
 }
 
+// Assimp reads some OBJ "nan"s as finite numbers and an ASCII PLY's too: both files' vertex
+// lines are checked before Assimp reads them.
+TEST(ImportErrors, NanAndInfVerticesInObjAndPly) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "nan.obj") << "v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n";
+    expect_refused(dir / "nan.obj", {"nan.obj", "finite vertex positions", "'nan' at vertex 2 (line 2)"});
+    const std::string header =
+        "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+        "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+    std::ofstream(dir / "nan.ply") << header << "0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n";
+    expect_refused(dir / "nan.ply", {"nan.ply", "finite vertex properties", "'nan' at vertex 1 (line 11)"});
+    std::ofstream(dir / "inf.ply") << header << "0 0 0\n1 0 0\n0 -inf 0\n3 0 1 2\n";
+    expect_refused(dir / "inf.ply", {"inf.ply", "'-inf' at vertex 2 (line 12)"});
+    std::ofstream(dir / "good.ply") << header << "0 0 0\n1 0 0\n0 1e0 0\n3 0 1 2\n";
+    EXPECT_NO_THROW(read_scene_file(dir / "good.ply"));
+}
+
 TEST(ImportErrors, NodeCycle) {
     const fs::path dir = test::scratch_dir();
     Gltf g = one_quad();

@@ -65,6 +65,12 @@ void compute_vertex_tangents(Mesh& mesh);
 // to the project's +z up; uvs TEXCOORD_1 when every primitive has it, else TEXCOORD_0). Missing
 // normals are computed; tangents are computed when the mesh has uvs. Throws slf::Error naming the file on a missing or malformed file.
 Mesh load_mesh(const std::filesystem::path& path);
+// Throws slf::Error naming the file, the element (vertex, vt or vn, 1-based as faces count them)
+// and the line for a coordinate of a v, vt or vn line of an OBJ file that is not a finite decimal
+// number within float range ("nan", "inf", "1e999", hexadecimal, a typo): tinyobjloader reads
+// such a number as 0 and Assimp some of them as finite ones, without a word. load_mesh and the
+// importer call it before they parse an OBJ.
+void check_obj_numbers(const std::filesystem::path& path);
 
 // A quad corner + s * edge_u + t * edge_v, s, t in [0, 1], uv = (s, t), two triangles facing
 // edge_u x edge_v.
