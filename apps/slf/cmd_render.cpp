@@ -39,7 +39,11 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
                    double gpu_budget_mb) {
     PackageScene scene = load_package_scene(input);
     const PackageManifest& m = scene.manifest;
-    const Camera cam = camera_given ? package_camera(m, camera_spec) : default_package_camera(m);
+    Camera cam = camera_given ? package_camera(m, camera_spec) : default_package_camera(m);
+    Vec3f lo = Vec3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
+    for (const Mesh& mesh : scene.meshes)
+        for (const Vec3f& p : mesh.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+    fit_clip_planes(cam, lo, hi);  // a hall, a model in millimetres: beyond the default 100 m
     std::unique_ptr<GlContext> context = create_headless_context();
     const PackageDraws d = upload_package_scene(scene, ds);
     const std::uint64_t total = d.texture_bytes;

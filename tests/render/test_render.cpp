@@ -5,6 +5,7 @@
 #include "slf/compress/compressor.h"
 #include "slf/render/gpu_mesh.h"
 #include "slf/render/offscreen_renderer.h"
+#include "slf/render/package_camera.h"
 #include "slf/render/reference_renderer.h"
 #include "slf/slf/synth.h"
 
@@ -395,6 +396,19 @@ TEST_F(Render, TexelShadingOfOverlappingChartsIsAClearError) {
 // are affine in uv, so every level's texel centre (the mean of its level-0 texel centres)
 // lies exactly where the quad maps it; texels more than kTexelGeometryRings past the chart stay
 // undefined; the frame is the quad's.
+// Any size: a 400 m scene seen from 500 m is inside the clip planes; a small one keeps the defaults.
+TEST(PackageCamera, ClipPlanesHoldTheWholeScene) {
+    Camera far = Camera::orbit(30, 35, 500);
+    fit_clip_planes(far, Vec3f(-200, -200, -10), Vec3f(200, 200, 10));
+    const float radius = 0.5f * Vec3f(400, 400, 20).norm();
+    EXPECT_GE(far.far_plane, 500 + radius);
+    EXPECT_NEAR(far.near_plane, far.far_plane * 1e-5f, 1e-6f);
+    Camera near = Camera::orbit(30, 20, 3);
+    fit_clip_planes(near, Vec3f(-1, -1, 0), Vec3f(1, 1, 2));
+    EXPECT_EQ(near.far_plane, 100.0f);
+    EXPECT_EQ(near.near_plane, 0.01f);
+}
+
 TEST(TexelGeometry, FlatQuadLevelsAreExactAndTheGutterIsBounded) {
     Mesh quad = make_quad_mesh(Vec3f(1, 2, 3), Vec3f(2, 0, 0), Vec3f(0, 0, 1));
     constexpr float kU = 10.0f / 16.0f;

@@ -14,5 +14,10 @@ namespace slf {
 Camera package_camera(const PackageManifest& manifest, const std::string& spec);
 // The camera of a package without --camera: its first camera, orbit 30, 20, 3 when it has none.
 Camera default_package_camera(const PackageManifest& manifest);
+// Any size: the far plane moved out to hold the scene's bounding sphere (centre: the box's centre,
+// radius: half its diagonal) seen from the eye, 2 (distance + radius), never nearer than the
+// camera's own; the near plane raised to far / 1e5 when that is farther than its own (depth
+// precision). A scene within 100 m keeps the default planes.
+void fit_clip_planes(Camera& camera, const Vec3f& bounds_min, const Vec3f& bounds_max);
 
 }  // namespace slf
