@@ -48,6 +48,8 @@ find_package(fmt REQUIRED CONFIG)
 find_package(nlohmann_json 3.11 REQUIRED CONFIG)
 find_package(CLI11 2.1 REQUIRED CONFIG)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+# zstd frames around files on disk (slf/core/zstd_frame.h).
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 # MPI (OpenMPI): mpirun -np N slf bake|compress|generate (src/dist). On when found; OFF builds
 # the same code as one process.
 find_package(MPI COMPONENTS CXX QUIET)

@@ -31,6 +31,10 @@ printf '{"directions": [[0, 0, 1], [0.6, 0, 0.8], [0, 0.6, 0.8], [-0.6, 0, 0.8]]
 # Compressed SLFs: HALF weights and 8-bit quantised weights, several levels.
 "$slf" compress "$out/slf_exr/p2.exr" -o "$out/slfc/half.slfc" --clusters 2 --components 1 --iterations 2 --no-checkpoint $q
 "$slf" compress "$out/slf_exr/p2-piz.exr" -o "$out/slfc/u8.slfc" --clusters 2 --components 2 --bits 8 --iterations 2 --no-checkpoint $q
+# Block-compressed weights (version 2, blocks parts) and zstd frames around the OpenEXR file.
+"$slf" compress "$out/slf_exr/p2.exr" -o "$out/slfc/bc4.slfc" --clusters 2 --components 2 --weights bc4 --iterations 2 --no-checkpoint $q
+"$slf" compress "$out/slf_exr/p2.exr" -o "$out/slfc/bc5-zstd.slfc" --clusters 2 --components 3 --weights bc5 --zstd 3 --iterations 2 --no-checkpoint $q
+"$slf" compress "$out/slf_exr/p2.exr" -o "$out/slfc/half-zstd.slfc" --clusters 2 --components 1 --zstd 1 --iterations 2 --no-checkpoint $q
 # BTFs: analytic presets on small sets, HALF.
 "$slf" btf make lambert:0.5 -o "$out/btf_exr/lambert.btf.exr" --size 2 --directions parabolic:2 $q
 "$slf" btf make ggx:0.3 -o "$out/btf_exr/ggx.btf.exr" --size 2 --directions hemicube --view-directions parabolic:2 $q

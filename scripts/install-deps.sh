@@ -10,6 +10,7 @@ PACKAGES=(
   bc python3               # the demo script: stage timings and report.md
   libeigen3-dev            # linear algebra, eigen-solvers
   libopenexr-dev libimath-dev openexr   # HDR I/O (+ exrheader)
+  libzstd-dev              # zstd frames around .slfc files on disk (slf compress --zstd)
   openimageio-tools        # oiiotool, used by tests to check our files are readable
   libopenblas-dev          # SGEMM in the compressor
   libtbb-dev               # parallel loops

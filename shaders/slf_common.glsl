@@ -4,7 +4,16 @@
 // "Compressed SLF (.slfc)"). The CPU reference renderer (src/render/reference_renderer.cpp)
 // computes the same formulas.
 //
-// Defines: SLF_K (components), SLF_LAYERS (weight texture layers, max(1, ceil(K / 4))).
+// Defines: SLF_K (components), SLF_LAYERS (max(1, ceil(K / 4)): the weights the reconstruction
+// holds as vec4s, and the weight texture's layers of the float encodings), SLF_BLOCKS (0 or
+// undefined: float weights, 4 per layer; 1: BC4 layers, component k in layer k; 2: BC5 layers,
+// components 2j, 2j + 1 in layer j's red and green). Block weights are the samples s = q / 255
+// of their 8-bit codes q; the uploaded bases fold each cluster's ranges in (slf_texture_arrays:
+// mean + sum_k lo_k B_k, and (hi_k - lo_k) B_k), so that the reconstruction is the same sum.
+
+#ifndef SLF_BLOCKS
+#define SLF_BLOCKS 0
+#endif
 
 const int K = SLF_K;
 const int LAYERS = SLF_LAYERS;
@@ -46,8 +55,22 @@ vec3 reconstruct(uint c, vec4 w[LAYERS], vec2 pm) {
     return max(l, vec3(0.0));  // radiance is never negative (as the CPU reference)
 }
 
+// The weights of packed-atlas texel p.
 void fetch_weights(ivec2 p, out vec4 w[LAYERS]) {
+#if SLF_BLOCKS == 0
     for (int j = 0; j < LAYERS; ++j) w[j] = texelFetch(u_weights, ivec3(p, j), 0);
+#else
+    for (int j = 0; j < LAYERS; ++j) w[j] = vec4(0.0);
+#if SLF_BLOCKS == 1
+    for (int k = 0; k < K; ++k) w[k >> 2][k & 3] = texelFetch(u_weights, ivec3(p, k), 0).r;
+#else
+    for (int j = 0; 2 * j < K; ++j) {
+        vec2 q = texelFetch(u_weights, ivec3(p, j), 0).rg;
+        w[j >> 1][(2 * j) & 3] = q.x;
+        if (2 * j + 1 < K) w[j >> 1][(2 * j + 1) & 3] = q.y;
+    }
+#endif
+#endif
 }
 
 // Radiance of packed-atlas texel p towards parabolic coordinates pm.

@@ -34,7 +34,7 @@ std::string schedule_summary(const CompressStats& st) {
 
 // The command line of `slf compress`.
 struct CompressCli {
-    std::string input, output, method = "local-pca", checkpoint;
+    std::string input, output, method = "local-pca", checkpoint, weights;
     int clusters = 128, components = 4, bits = 0, threads = 0, levels = 0, iterations = CompressOptions{}.fit.max_iterations,
         final_iterations = std::max(0, CompressOptions::kFinalMaxIterations), reduced_iterations = CompressOptions::kReducedMaxIterations,
         candidates = FitOptions::kCandidates, gutter = 2, map_side = 8, warm_start_growth = 0;
@@ -43,6 +43,7 @@ struct CompressCli {
                 warm_start_rows = FitOptions::kWarmStartRows;
     double tolerance = 1e-3, warm_start_residual = FitOptions::kWarmStartResidual;
     bool json = false, no_checkpoint = false;
+    int zstd = 0;
 };
 
 // The options whose presence, not only their value, decides something.
@@ -59,6 +60,13 @@ GivenOptions add_compress_options(CLI::App& sub, CompressCli& o) {
     sub.add_option("--method", o.method, "local-pca, pca (C = 1) or vq (K = 0)");
     sub.add_option("--bits", o.bits, "Quantise weights to 16 or 8 bits with per-cluster ranges (default: HALF)")
         ->check(CLI::IsMember({16, 8}));
+    sub.add_option("--weights", o.weights,
+                   "Weight encoding: half, u16, u8 (per-cluster ranges) or the GPU block formats bc4, bc5 (8-bit codes in "
+                   "RGTC blocks the shaders sample; default: half, or --bits)")
+        ->check(CLI::IsMember({"half", "u16", "u8", "unorm16", "unorm8", "bc4", "bc5"}));
+    sub.add_option("--zstd", o.zstd,
+                   "Write the file as one zstd frame at this level (1 to 22; 0: plain OpenEXR with ZIP); readers take both")
+        ->check(CLI::Range(0, 22));
     sub.add_option("--threads", o.threads, "Worker threads (0: all cores)")->check(CLI::Range(0, 1024));
     sub.add_option("--seed", o.seed, "Seed of the k-means++ seeding");
     sub.add_option("--levels", o.levels, "Spatial mip levels (0: down to 1 x 1)")->check(CLI::Range(0, 32));
@@ -120,6 +128,15 @@ CompressOptions compress_options_of(const CompressCli& o, const GivenOptions& gi
         co.fit.components = 0;
     }
     co.encoding = o.bits == 16 ? WeightEncoding::Unorm16 : o.bits == 8 ? WeightEncoding::Unorm8 : WeightEncoding::Half;
+    if (!o.weights.empty()) {
+        const WeightEncoding e = parse_weight_encoding(o.weights == "u16"  ? "unorm16"
+                                                       : o.weights == "u8" ? "unorm8"
+                                                                           : o.weights,
+                                                       "--weights");
+        if (o.bits != 0 && e != co.encoding)
+            throw Error("--weights", fmt::format("an encoding that agrees with --bits {} (or no --bits)", o.bits), o.weights);
+        co.encoding = e;
+    }
     co.fit.seed = o.seed;
     co.levels = o.levels;
     co.fit.max_iterations = o.iterations;
@@ -212,7 +229,9 @@ int run_compress(const CompressCli& o, const GivenOptions& given) {
     const double peak_rss = static_cast<double>(usage.ru_maxrss) * 1024.0;
     const double peak_rss_largest = dist::max(peak_rss);
     if (!dist::world().is_root()) return 0;
-    write_slfc(o.output, r.compressed);
+    SlfcWriteOptions wo;
+    wo.zstd_level = o.zstd;
+    write_slfc(o.output, r.compressed, wo);
     remove_fit_checkpoint(co.fit.checkpoint);
     std::error_code ec;
     const std::uint64_t file_bytes = std::filesystem::file_size(o.output, ec);

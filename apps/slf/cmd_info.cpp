@@ -58,14 +58,19 @@ int info_slfc(const std::string& path, bool json) {
                               {"levels", levels},
                               {"fit_relative_rms", c.fit_relative_rms},
                               {"payload_bytes", c.payload_bytes()},
+                              {"gpu_bytes", c.payload_bytes()},
                               {"file_bytes", bytes},
+                              {"file_encoding", slfc_is_zstd(path) ? "zstd" : "openexr"},
                               {"provenance", provenance_json(c.provenance)}})
                   .dump(2) +
               "\n");
         return 0;
     }
     std::string out;
-    out += fmt::format("file:        {} (compressed SLF, {}, {} on disk)\n", path, to_string(c.method), human_bytes(double(bytes)));
+    out += fmt::format("file:        {} (compressed SLF, {}, {} on disk{})\n", path, to_string(c.method), human_bytes(double(bytes)),
+                       slfc_is_zstd(path) ? ", zstd" : "");
+    out += fmt::format("bytes:       {} in the file, {} on the GPU (payload)\n", human_bytes(double(bytes)),
+                       human_bytes(double(c.payload_bytes())));
     out += fmt::format("atlas:       {} x {} texels, {} levels\n", c.atlas_width, c.atlas_height, c.levels.size());
     out += fmt::format("directions:  {}\n", c.directions().name());
     out += fmt::format("fit:         {} clusters x {} components, weights {}, fit relative RMS {:.5f}\n", c.clusters, c.components,

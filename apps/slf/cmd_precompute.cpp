@@ -21,6 +21,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         int spp = 0, clusters = 0, threads = 0;
         std::uint64_t seed = 1;
         bool json = false, independent = false, no_denoise = false;
+        int zstd = 0;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-room, cushion-box, sphere-furnace")->required();
@@ -37,6 +38,8 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                  "Outgoing bakes: trace --spp paths per direction on their own instead of sharing each texel's samples among its "
                  "directions (the same rays, more noise; for comparisons)");
     sub.add_flag("--no-denoise", o->no_denoise, "Keep the baked SLFs as they are (by default each is denoised before compression)");
+    sub.add_option("--zstd", o->zstd, "Write every object's .slfc as a zstd frame at this level (1 to 22; 0: plain OpenEXR)")
+        ->check(CLI::Range(0, 22));
     sub.add_flag("--json", o->json, "Print a JSON summary to stdout");
     return [o] {
         ThreadLimit limit(o->threads);
@@ -47,6 +50,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         p.clusters = o->clusters;
         p.shared_directions = !o->independent;
         p.denoise = !o->no_denoise;
+        p.zstd_level = o->zstd;
         p.seed = o->seed;
         const Scene scene = load_scene_or_builtin(o->scene);
         const PrecomputeReport r = precompute_scene(scene, o->output, p);

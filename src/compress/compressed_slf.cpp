@@ -1,5 +1,6 @@
 #include "slf/compress/compressed_slf.h"
 
+#include "slf/compress/rgtc.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 
@@ -31,6 +32,8 @@ std::string to_string(WeightEncoding e) {
     case WeightEncoding::Half: return "half";
     case WeightEncoding::Unorm16: return "unorm16";
     case WeightEncoding::Unorm8: return "unorm8";
+    case WeightEncoding::Bc4: return "bc4";
+    case WeightEncoding::Bc5: return "bc5";
     }
     return "half";
 }
@@ -39,14 +42,69 @@ WeightEncoding parse_weight_encoding(const std::string& name, const std::string&
     if (name == "half") return WeightEncoding::Half;
     if (name == "unorm16") return WeightEncoding::Unorm16;
     if (name == "unorm8") return WeightEncoding::Unorm8;
-    throw Error(where, "weight encoding half, unorm16 or unorm8", fmt::format("'{}'", name));
+    if (name == "bc4") return WeightEncoding::Bc4;
+    if (name == "bc5") return WeightEncoding::Bc5;
+    throw Error(where, "weight encoding half, unorm16, unorm8, bc4 or bc5", fmt::format("'{}'", name));
 }
 
-int weight_bits(WeightEncoding e) { return e == WeightEncoding::Unorm8 ? 8 : 16; }
+int weight_bits(WeightEncoding e) { return is_block_encoding(e) ? 4 : e == WeightEncoding::Unorm8 ? 8 : 16; }
+int weight_code_bits(WeightEncoding e) { return e == WeightEncoding::Half || e == WeightEncoding::Unorm16 ? 16 : 8; }
+bool is_block_encoding(WeightEncoding e) { return e == WeightEncoding::Bc4 || e == WeightEncoding::Bc5; }
+int block_channels(WeightEncoding e) { return e == WeightEncoding::Bc4 ? 1 : e == WeightEncoding::Bc5 ? 2 : 0; }
+int block_layers(WeightEncoding e, int components) {
+    return e == WeightEncoding::Bc4 ? components : e == WeightEncoding::Bc5 ? (components + 1) / 2 : 0;
+}
+
+std::size_t level_block_bytes(const CompressedLevel& level, WeightEncoding e, int components) {
+    if (!is_block_encoding(e)) return 0;
+    return static_cast<std::size_t>(block_layers(e, components)) * rgtc_image_bytes(level.width, level.height, block_channels(e));
+}
+
+void decode_level_blocks(CompressedLevel& lv, WeightEncoding e, int K) {
+    SLF_CHECK(lv.blocks.size() == level_block_bytes(lv, e, K), "level blocks of {} bytes, {} expected", lv.blocks.size(),
+              level_block_bytes(lv, e, K));
+    const int ch = block_channels(e), layers = block_layers(e, K);
+    const std::size_t n = lv.texel_count(), image = rgtc_image_bytes(lv.width, lv.height, ch);
+    lv.weights.assign(n * static_cast<std::size_t>(K), 0);
+    for (int j = 0; j < layers; ++j) {
+        const std::vector<std::uint8_t> codes = decode_rgtc_image(lv.blocks.data() + static_cast<std::size_t>(j) * image, lv.width,
+                                                                  lv.height, ch);
+        for (int c = 0; c < ch; ++c) {
+            const int k = j * ch + c;
+            if (k >= K) break;
+            for (std::size_t t = 0; t < n; ++t)
+                lv.weights[t * static_cast<std::size_t>(K) + static_cast<std::size_t>(k)] =
+                    codes[t * static_cast<std::size_t>(ch) + static_cast<std::size_t>(c)];
+        }
+    }
+}
+
+void encode_level_blocks(CompressedLevel& lv, WeightEncoding e, int K, const std::vector<float>& codes,
+                         const std::vector<float>& importance) {
+    const int ch = block_channels(e), layers = block_layers(e, K);
+    SLF_CHECK(ch > 0, "block encoding expected, {} found", to_string(e));
+    const std::size_t n = lv.texel_count(), Ks = static_cast<std::size_t>(K);
+    SLF_CHECK(importance.size() == n * Ks && codes.size() == n * Ks, "level of {} texels x {} weights", n, K);
+    lv.blocks.clear();
+    std::vector<float> target(n * static_cast<std::size_t>(ch)), weight(n * static_cast<std::size_t>(ch));
+    for (int j = 0; j < layers; ++j) {
+        for (int c = 0; c < ch; ++c) {
+            const int k = j * ch + c;
+            for (std::size_t t = 0; t < n; ++t) {
+                const std::size_t v = t * static_cast<std::size_t>(ch) + static_cast<std::size_t>(c);
+                target[v] = k < K ? codes[t * Ks + static_cast<std::size_t>(k)] : 0.0f;
+                weight[v] = k < K ? importance[t * Ks + static_cast<std::size_t>(k)] : 0.0f;
+            }
+        }
+        const std::vector<std::uint8_t> b = encode_rgtc_image(target, weight, lv.width, lv.height, ch);
+        lv.blocks.insert(lv.blocks.end(), b.begin(), b.end());
+    }
+    decode_level_blocks(lv, e, K);
+}
 
 std::uint16_t encode_weight(float w, WeightEncoding e, float lo, float hi) {
     if (e == WeightEncoding::Half) return Imath::half(w).bits();
-    const float top = e == WeightEncoding::Unorm16 ? 65535.0f : 255.0f;
+    const float top = e == WeightEncoding::Unorm16 ? 65535.0f : 255.0f;  // 8-bit and block codes: 255
     if (!(hi > lo)) return 0;
     float q = std::round((w - lo) / (hi - lo) * top);
     return static_cast<std::uint16_t>(std::clamp(q, 0.0f, top));
@@ -101,9 +159,10 @@ int CompressedSlf::index_bytes(int clusters) { return clusters <= 256 ? 1 : clus
 
 std::uint64_t CompressedSlf::payload_bytes() const {
     std::uint64_t bytes = bases.size() * sizeof(float) + (range_lo.size() + range_hi.size()) * sizeof(float);
+    const bool blocks = is_block_encoding(encoding);
     const std::uint64_t per_texel = static_cast<std::uint64_t>(index_bytes(clusters)) +
-                                    static_cast<std::uint64_t>(components) * (weight_bits(encoding) / 8);
-    for (const auto& l : levels) bytes += l.texel_count() * per_texel;
+                                    (blocks ? 0 : static_cast<std::uint64_t>(components) * (weight_bits(encoding) / 8));
+    for (const auto& l : levels) bytes += l.texel_count() * per_texel + level_block_bytes(l, encoding, components);
     return bytes;
 }
 
@@ -143,9 +202,25 @@ void CompressedSlf::validate(const std::string& where) const {
             for (std::size_t i = 0; i < lv.weights.size(); ++i)
                 if ((lv.weights[i] & 0x7c00u) == 0x7c00u)
                     throw Error(where, fmt::format("finite HALF weights in level {}", l), "NaN or Inf");
-        if (encoding == WeightEncoding::Unorm8)
+        if (weight_code_bits(encoding) == 8)
             for (std::size_t i = 0; i < lv.weights.size(); ++i)
                 if (lv.weights[i] > 255) throw Error(where, "8-bit weight codes (0..255)", std::to_string(lv.weights[i]));
+        if (is_block_encoding(encoding)) {
+            if (lv.blocks.size() != level_block_bytes(lv, encoding, components))
+                throw Error(
+                    where,
+                    fmt::format("{} bytes of {} blocks in level {}", level_block_bytes(lv, encoding, components), to_string(encoding), l),
+                    fmt::format("{} bytes", lv.blocks.size()));
+            CompressedLevel decoded;
+            decoded.width = lv.width, decoded.height = lv.height, decoded.blocks = lv.blocks;
+            decode_level_blocks(decoded, encoding, components);
+            if (decoded.weights != lv.weights)
+                throw Error(where, fmt::format("weight codes equal to the decode of the {} blocks in level {}", to_string(encoding), l),
+                            "other codes");
+        } else if (!lv.blocks.empty()) {
+            throw Error(where, fmt::format("no blocks in level {} ({} weights)", l, to_string(encoding)),
+                        fmt::format("{} bytes", lv.blocks.size()));
+        }
     }
 }
 

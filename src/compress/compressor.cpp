@@ -3,6 +3,8 @@
 // the paper this project implements (DESIGN.md). Container: docs/file-formats.md.
 #include "slf/compress/compressor.h"
 
+#include "slf/compress/rgtc.h"
+
 #include "slf/core/clock.h"
 #include "slf/core/error.h"
 #include "slf/core/fault_injection.h"
@@ -644,8 +646,11 @@ LevelWeights compute_levels(CompressedSlf& out, const Source& src, const Level0R
     return level_weights;
 }
 
+constexpr float kGutterBlockImportance = 0.1f;
+
 // Quantisation of every level's weights with per-cluster, per-component ranges over the covered
-// texels of all levels (8 and 16 bits; HALF: unranged), then the gutter dilation.
+// texels of all levels (8 and 16 bits, blocks of 8-bit codes; HALF: unranged), then the gutter
+// dilation and, for the block encodings, the blocks of the dilated codes.
 void quantise_levels(CompressedSlf& out, const LevelWeights& level_weights, int gutter_rings) {
     const int C = out.clusters, K = out.components;
     if (K > 0 && out.encoding != WeightEncoding::Half) {
@@ -687,6 +692,23 @@ void quantise_levels(CompressedSlf& out, const LevelWeights& level_weights, int 
             }
         });
         dilate_level(lv, K, gutter_rings);
+        if (is_block_encoding(out.encoding)) {
+            // The codes' error in radiance: a code step is (hi - lo) / 255 of a weight on an
+            // orthonormal component, so texel t's squared error counts (hi - lo)^2; the gutter
+            // (read by filtering at chart borders only) a tenth of that.
+            // Targets: the unrounded codes of the covered texels, the dilated codes elsewhere.
+            std::vector<float> importance(lv.weights.size(), 0.0f), target(lv.weights.size(), 0.0f);
+            for (std::size_t t = 0; t < lv.texel_count(); ++t)
+                for (int k = 0; k < K; ++k) {
+                    const std::size_t r = static_cast<std::size_t>(lv.cluster[t]) * K + k;
+                    const float span = out.range_hi[r] - out.range_lo[r];
+                    importance[t * K + k] = span * span * (lv.valid[t] ? 1.0f : kGutterBlockImportance);
+                    target[t * K + k] = lv.valid[t] && span > 0
+                                            ? std::clamp((wts[t * K + k] - out.range_lo[r]) / span * 255.0f, 0.0f, 255.0f)
+                                            : static_cast<float>(lv.weights[t * K + k]);
+                }
+            encode_level_blocks(lv, out.encoding, K, target, importance);
+        }
     }
 }
 

@@ -2,6 +2,7 @@
 
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
+#include "slf/core/zstd_frame.h"
 #include "slf/slf/exr_util.h"
 
 #include <ImfChannelList.h>
@@ -14,11 +15,15 @@
 #include <ImfMultiPartOutputFile.h>
 #include <ImfOutputPart.h>
 #include <ImfPartType.h>
+#include <ImfStdIO.h>
 #include <ImfStringAttribute.h>
 #include <ImfVecAttribute.h>
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <memory>
+#include <optional>
 
 namespace slf {
 
@@ -45,6 +50,12 @@ constexpr const char* kBasesPart = "bases";
 constexpr const char* kRangesPart = "ranges";
 
 std::string level_part_name(std::size_t l) { return fmt::format("level_{:02d}", l); }
+std::string blocks_part_name(std::size_t l) { return fmt::format("blocks_{:02d}", l); }
+std::string block_channel(int i) { return fmt::format("b{}", i); }
+// Block encodings: one pixel per 4 x 4 block, its bytes as little-endian 32-bit words.
+int block_words(WeightEncoding e) { return block_channels(e) * 2; }
+// The version a file needs: 2 for block-compressed weights (the blocks parts), else 1.
+int slfc_version_of(WeightEncoding e) { return is_block_encoding(e) ? 2 : 1; }
 std::string weight_channel(int k) { return fmt::format("w{:02d}", k); }
 
 // FNV-1a (64 bit) over the payload in a fixed order: bases, ranges, then per level the cluster
@@ -115,7 +126,8 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
     const int N = s.map_side, K = s.components;
     const int layers = static_cast<int>(s.layer_count());
     const bool ranged = s.encoding != WeightEncoding::Half && K > 0;
-    const Imf::Compression comp = exr::to_imf(options.compression);
+    // In a zstd frame the parts are stored raw: zstd over raw values packs better than over ZIP's.
+    const Imf::Compression comp = options.zstd_level > 0 ? Imf::NO_COMPRESSION : exr::to_imf(options.compression);
     // Multi-part files share one display window: the level-0 atlas.
     const Imath::Box2i display = window_of(s.atlas_width, s.atlas_height);
     std::vector<Imf::Header> headers;
@@ -126,7 +138,7 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
         h.compression() = comp;
         for (const char* c : {"R", "G", "B"}) h.channels().insert(c, Imf::Channel(Imf::FLOAT));
         h.insert(kAttrFormat, Imf::StringAttribute(kFormat));
-        h.insert(kAttrVersion, Imf::IntAttribute(kSlfcFormatVersion));
+        h.insert(kAttrVersion, Imf::IntAttribute(slfc_version_of(s.encoding)));
         h.insert(kAttrMethod, Imf::StringAttribute(to_string(s.method)));
         h.insert(kAttrClusters, Imf::IntAttribute(s.clusters));
         h.insert(kAttrComponents, Imf::IntAttribute(K));
@@ -150,6 +162,8 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
         headers.push_back(std::move(h));
     }
     const Imf::PixelType wtype = s.encoding == WeightEncoding::Half ? Imf::HALF : Imf::UINT;
+    const bool blocks = is_block_encoding(s.encoding);
+    const int block_layer_count = block_layers(s.encoding, K);
     for (std::size_t l = 0; l < s.levels.size(); ++l) {
         const CompressedLevel& lv = s.levels[l];
         Imf::Header h(display, window_of(lv.width, lv.height));
@@ -158,14 +172,32 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
         h.compression() = comp;
         h.channels().insert("cluster", Imf::Channel(Imf::UINT));
         h.channels().insert("valid", Imf::Channel(Imf::UINT));
-        for (int k = 0; k < K; ++k) h.channels().insert(weight_channel(k), Imf::Channel(wtype));
+        if (!blocks)
+            for (int k = 0; k < K; ++k) h.channels().insert(weight_channel(k), Imf::Channel(wtype));
         h.insert(kAttrLevel, Imf::IntAttribute(static_cast<int>(l)));
         headers.push_back(std::move(h));
     }
+    if (blocks)
+        for (std::size_t l = 0; l < s.levels.size(); ++l) {
+            const CompressedLevel& lv = s.levels[l];
+            Imf::Header h(display, window_of((lv.width + 3) / 4, (lv.height + 3) / 4 * block_layer_count));
+            h.setName(blocks_part_name(l));
+            h.setType(Imf::SCANLINEIMAGE);
+            h.compression() = comp;
+            for (int i = 0; i < block_words(s.encoding); ++i) h.channels().insert(block_channel(i), Imf::Channel(Imf::UINT));
+            h.insert(kAttrLevel, Imf::IntAttribute(static_cast<int>(l)));
+            headers.push_back(std::move(h));
+        }
 
     AtomicFile file(path);
+    std::optional<Imf::StdOSStream> memory;
+    if (options.zstd_level > 0) memory.emplace();
     try {
-        Imf::MultiPartOutputFile out(file.temp_path().c_str(), headers.data(), static_cast<int>(headers.size()));
+        std::unique_ptr<Imf::MultiPartOutputFile> out_file =
+            memory
+                ? std::make_unique<Imf::MultiPartOutputFile>(*memory, headers.data(), static_cast<int>(headers.size()))
+                : std::make_unique<Imf::MultiPartOutputFile>(file.temp_path().c_str(), headers.data(), static_cast<int>(headers.size()));
+        Imf::MultiPartOutputFile& out = *out_file;
         int part_index = 0;
         {
             Imf::OutputPart part(out, part_index++);
@@ -213,8 +245,33 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
             part.setFrameBuffer(fb);
             part.writePixels(lv.height);
         }
+        if (blocks)
+            for (const CompressedLevel& lv : s.levels) {
+                Imf::OutputPart part(out, part_index++);
+                const int words = block_words(s.encoding);
+                const std::size_t bx = static_cast<std::size_t>((lv.width + 3) / 4);
+                // The blocks' bytes as little-endian words (the slices read them as uint32).
+                std::vector<std::uint32_t> w(lv.blocks.size() / 4);
+                for (std::size_t i = 0; i < w.size(); ++i)
+                    w[i] = static_cast<std::uint32_t>(lv.blocks[4 * i]) | static_cast<std::uint32_t>(lv.blocks[4 * i + 1]) << 8 |
+                           static_cast<std::uint32_t>(lv.blocks[4 * i + 2]) << 16 |
+                           static_cast<std::uint32_t>(lv.blocks[4 * i + 3]) << 24;
+                Imf::FrameBuffer fb;
+                for (int i = 0; i < words; ++i)
+                    fb.insert(block_channel(i), Imf::Slice(Imf::UINT, reinterpret_cast<char*>(w.data() + i),
+                                                           sizeof(std::uint32_t) * words, sizeof(std::uint32_t) * words * bx));
+                part.setFrameBuffer(fb);
+                part.writePixels(static_cast<int>(w.size() / (words * bx)));
+            }
     } catch (const std::exception& e) {
         throw Error(path.string(), "a writable OpenEXR file", e.what());
+    }
+    if (memory) {
+        const std::string frame = zstd_compress(memory->str(), options.zstd_level);
+        std::ofstream f(file.temp_path(), std::ios::binary | std::ios::trunc);
+        f.write(frame.data(), static_cast<std::streamsize>(frame.size()));
+        f.close();
+        if (!f) throw Error(path.string(), "a writable file", "a write error");
     }
     file.commit();
 }
@@ -225,6 +282,7 @@ namespace {
 // against the limits and the memory.
 struct SlfcLayout {
     int N = 0, K = 0, level_count = 0;
+    int version = 1;
     bool ranged = false;   // weights quantised with per-cluster ranges: a ranges part
     long long layers = 0;  // bases atlas layers: clusters x (K + 1)
     Imath::V2i atlas{0, 0};
@@ -264,6 +322,7 @@ SlfcLayout read_slfc_attributes(const fs::path& path, const Imf::Header& h0, Com
     out.provenance = exr::read_provenance(h0, where);
 
     SlfcLayout layout;
+    layout.version = version;
     layout.atlas = atlas;
     layout.level_count = level_count;
     return layout;
@@ -289,9 +348,15 @@ void check_slfc_sizes(const fs::path& path, int parts, CompressedSlf& out, SlfcL
                     std::to_string(level_count));
     const int K = out.components;
     const bool ranged = out.encoding != WeightEncoding::Half && K > 0;
-    const int expected_parts = 1 + (ranged ? 1 : 0) + level_count;
+    const bool blocks = is_block_encoding(out.encoding);
+    if (blocks && lay.version < 2)
+        throw Error(where, fmt::format("{} 2 or later for {} weights", kAttrVersion, to_string(out.encoding)),
+                    std::to_string(lay.version));
+    const int expected_parts = 1 + (ranged ? 1 : 0) + level_count * (blocks ? 2 : 1);
     if (parts != expected_parts)
-        throw Error(where, fmt::format("{} parts (bases{}, {} levels)", expected_parts, ranged ? ", ranges" : "", level_count),
+        throw Error(where,
+                    fmt::format("{} parts (bases{}, {} levels{})", expected_parts, ranged ? ", ranges" : "", level_count,
+                                blocks ? fmt::format(", {} blocks parts", level_count) : std::string()),
                     fmt::format("{} parts", parts));
     const long long layers = static_cast<long long>(out.clusters) * (K + 1);
     if (layers * N > (1ll << 30)) throw Error(where, "a bases atlas below 2^30 rows", std::to_string(layers * N));
@@ -335,7 +400,20 @@ void check_slfc_parts(const fs::path& path, Imf::MultiPartInputFile& in, const C
             require_part(path, h, part_index + l, name, w, hh);
             require_channel(path, h, name, "cluster", Imf::UINT);
             require_channel(path, h, name, "valid", Imf::UINT);
-            for (int k = 0; k < K; ++k) require_channel(path, h, name, weight_channel(k), wtype);
+            if (!is_block_encoding(out.encoding))
+                for (int k = 0; k < K; ++k) require_channel(path, h, name, weight_channel(k), wtype);
+            w = (w + 1) / 2, hh = (hh + 1) / 2;
+        }
+    }
+    if (is_block_encoding(out.encoding)) {
+        const int layers_b = block_layers(out.encoding, K);
+        int w = atlas.x, hh = atlas.y;
+        for (int l = 0; l < level_count; ++l) {
+            const int index = part_index + level_count + l;
+            const Imf::Header& h = in.header(index);
+            const std::string name = blocks_part_name(static_cast<std::size_t>(l));
+            require_part(path, h, index, name, (w + 3) / 4, (hh + 3) / 4 * layers_b);
+            for (int i = 0; i < block_words(out.encoding); ++i) require_channel(path, h, name, block_channel(i), Imf::UINT);
             w = (w + 1) / 2, hh = (hh + 1) / 2;
         }
     }
@@ -381,7 +459,8 @@ void read_slfc_levels(const fs::path& path, Imf::MultiPartInputFile& in, Compres
     const Imf::PixelType wtype = out.encoding == WeightEncoding::Half ? Imf::HALF : Imf::UINT;
     int w = lay.atlas.x, hh = lay.atlas.y;
     const std::size_t Ks = static_cast<std::size_t>(K);
-    const std::uint32_t max_code = out.encoding == WeightEncoding::Unorm8 ? 255u : 65535u;
+    const std::uint32_t max_code = weight_code_bits(out.encoding) == 8 ? 255u : 65535u;
+    const bool blocks = is_block_encoding(out.encoding);
     for (int l = 0; l < level_count; ++l) {
         CompressedLevel lv;
         lv.width = w, lv.height = hh;
@@ -389,14 +468,14 @@ void read_slfc_levels(const fs::path& path, Imf::MultiPartInputFile& in, Compres
         lv.cluster.assign(n, 0);
         std::vector<std::uint32_t> valid(n, 0), codes;
         lv.weights.assign(n * Ks, 0);
-        if (wtype == Imf::UINT) codes.assign(n * Ks, 0);
+        if (wtype == Imf::UINT && !blocks) codes.assign(n * Ks, 0);
         Imf::InputPart part(in, part_index + l);
         Imf::FrameBuffer fb;
         fb.insert("cluster",
                   Imf::Slice(Imf::UINT, reinterpret_cast<char*>(lv.cluster.data()), sizeof(std::uint32_t), sizeof(std::uint32_t) * ws));
         fb.insert("valid",
                   Imf::Slice(Imf::UINT, reinterpret_cast<char*>(valid.data()), sizeof(std::uint32_t), sizeof(std::uint32_t) * ws));
-        for (int k = 0; k < K; ++k) {
+        for (int k = 0; k < K && !blocks; ++k) {
             if (wtype == Imf::UINT)
                 fb.insert(weight_channel(k), Imf::Slice(Imf::UINT, reinterpret_cast<char*>(codes.data() + k), sizeof(std::uint32_t) * Ks,
                                                         sizeof(std::uint32_t) * Ks * ws));
@@ -424,17 +503,82 @@ void read_slfc_levels(const fs::path& path, Imf::MultiPartInputFile& in, Compres
         out.levels.push_back(std::move(lv));
         w = (w + 1) / 2, hh = (hh + 1) / 2;
     }
+    if (!blocks) return;
+    // The blocks parts: each level's blocks, then its codes decoded from them.
+    const int words = block_words(out.encoding);
+    for (int l = 0; l < level_count; ++l) {
+        CompressedLevel& lv = out.levels[static_cast<std::size_t>(l)];
+        const std::size_t bx = static_cast<std::size_t>((lv.width + 3) / 4);
+        const std::size_t bytes = level_block_bytes(lv, out.encoding, K);
+        std::vector<std::uint32_t> wv(bytes / 4, 0);
+        Imf::InputPart part(in, part_index + level_count + l);
+        Imf::FrameBuffer fb;
+        for (int i = 0; i < words; ++i)
+            fb.insert(block_channel(i), Imf::Slice(Imf::UINT, reinterpret_cast<char*>(wv.data() + i), sizeof(std::uint32_t) * words,
+                                                   sizeof(std::uint32_t) * words * bx));
+        part.setFrameBuffer(fb);
+        part.readPixels(0, static_cast<int>(wv.size() / (words * bx)) - 1);
+        lv.blocks.resize(bytes);
+        for (std::size_t i = 0; i < wv.size(); ++i)
+            for (int b = 0; b < 4; ++b) lv.blocks[4 * i + static_cast<std::size_t>(b)] = static_cast<std::uint8_t>(wv[i] >> (8 * b));
+        decode_level_blocks(lv, out.encoding, K);
+    }
 }
 
 }  // namespace
+
+namespace {
+
+// A .slfc as OpenEXR reads it: the file itself, or the content of its zstd frame in memory.
+struct SlfcSource {
+    fs::path path;
+    std::optional<std::string> content;  // a zstd frame's content
+    std::unique_ptr<Imf::StdISStream> stream;
+
+    std::unique_ptr<Imf::MultiPartInputFile> open() {
+        if (!content) return std::make_unique<Imf::MultiPartInputFile>(path.c_str());
+        stream = std::make_unique<Imf::StdISStream>();
+        stream->str(*content);
+        return std::make_unique<Imf::MultiPartInputFile>(*stream);
+    }
+};
+
+SlfcSource open_slfc_source(const fs::path& path) {
+    SlfcSource src;
+    src.path = path;
+    exr::check_input_file(path);
+    std::ifstream f(path, std::ios::binary);
+    char magic[4] = {};
+    f.read(magic, 4);
+    if (f.gcount() == 4 && is_zstd_frame(std::string_view(magic, 4))) {
+        f.seekg(0);
+        const std::string frame((std::istreambuf_iterator<char>(f)), {});
+        src.content = zstd_decompress(frame, path.string(), exr::physical_memory_bytes());
+        exr::scan_exr_header_bytes(*src.content, path.string());
+    } else {
+        exr::scan_exr_headers(path);
+    }
+    return src;
+}
+
+}  // namespace
+
+bool slfc_is_zstd(const fs::path& path) {
+    std::ifstream f(path, std::ios::binary);
+    char magic[4] = {};
+    f.read(magic, 4);
+    return f.gcount() == 4 && is_zstd_frame(std::string_view(magic, 4));
+}
 
 CompressedSlf read_slfc(const fs::path& path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) throw Error(path.string(), "an existing file", "no such file");
     if (fs::is_directory(path, ec)) throw Error(path.string(), "a file", "a directory");
     const std::string where = path.string();
-    CompressedSlf s = exr::guard_read(path, "a readable .slfc (OpenEXR) file", [&] {
-        Imf::MultiPartInputFile in(path.c_str());
+    SlfcSource source = open_slfc_source(path);
+    CompressedSlf s = exr::guard(path, "a readable .slfc (OpenEXR) file", [&] {
+        const std::unique_ptr<Imf::MultiPartInputFile> file = source.open();
+        Imf::MultiPartInputFile& in = *file;
         CompressedSlf out;
         SlfcLayout layout = read_slfc_attributes(path, in.header(0), out);
         check_slfc_sizes(path, in.parts(), out, layout);
@@ -445,8 +589,8 @@ CompressedSlf read_slfc(const fs::path& path) {
     });
     s.validate(where);
     const std::string sum = exr::guard(path, "a readable .slfc (OpenEXR) file", [&] {
-        Imf::MultiPartInputFile in(path.c_str());
-        const auto* a = in.header(0).findTypedAttribute<Imf::StringAttribute>(kAttrChecksum);
+        const std::unique_ptr<Imf::MultiPartInputFile> file = source.open();
+        const auto* a = file->header(0).findTypedAttribute<Imf::StringAttribute>(kAttrChecksum);
         return a ? a->value() : std::string();
     });
     if (!sum.empty() && sum != payload_checksum(s))

@@ -12,6 +12,7 @@
 #include "slf/core/error.h"
 #include "slf/core/files.h"
 #include "slf/core/progress.h"
+#include "slf/core/zstd_frame.h"
 #include "slf/denoise/denoiser.h"
 #include "slf/dist/dist.h"
 #include "slf/generate/generate_distributed.h"
@@ -206,7 +207,9 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
     CompressOptions co = compress_options_for(lo, preset, options.seed);
     co.fit.checkpoint = manifest.folder / "cache" / (stem + ".slfc.ckpt");
     CompressResult c = compress(lo, co);
-    if (root) write_slfc(slfc_path, c.compressed);
+    SlfcWriteOptions wo;
+    wo.zstd_level = options.zstd_level;
+    if (root) write_slfc(slfc_path, c.compressed, wo);
     if (root) remove_fit_checkpoint(co.fit.checkpoint);
     r.seconds_compress = steady_seconds() - t0;
 }
@@ -349,7 +352,9 @@ double swap_package_object(const fs::path& package, const std::string& object, c
     SurfaceLightField lo = generate(li, btf, BasisSpec::btf_lights(btf.lights()), preset.views, g, nullptr, btf_path.string());
     lo.set_provenance(outgoing_provenance(li.provenance(), li.directions().name(), btf_path.string(), uv_scale, "slf swap"));
     CompressResult c = compress(lo, compress_options_for(lo, preset, options.seed));
-    write_slfc(o.slfc, c.compressed);
+    SlfcWriteOptions wo;  // a zstd object stays one
+    wo.zstd_level = options.zstd_level > 0 ? options.zstd_level : fs::exists(o.slfc) && slfc_is_zstd(o.slfc) ? kDefaultZstdLevel : 0;
+    write_slfc(o.slfc, c.compressed, wo);
     std::error_code ec;
     o.btf = fs::absolute(btf_path);
     o.uv_scale = uv_scale;

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 namespace slf {
 
@@ -18,6 +19,22 @@ int weight_layers(int k) { return std::max(1, (k + 3) / 4); }
 
 }  // namespace
 
+unsigned gl_block_format(WeightEncoding e) {
+    return e == WeightEncoding::Bc4 ? GL_COMPRESSED_RED_RGTC1 : e == WeightEncoding::Bc5 ? GL_COMPRESSED_RG_RGTC2 : 0u;
+}
+
+bool gl_can_sample(WeightEncoding e) {
+    const unsigned format = gl_block_format(e);
+    if (format == 0) return true;
+    if (const char* deny = std::getenv("SLF_GL_DENY_FORMATS")) {
+        const std::string list = fmt::format(",{},", deny), name = fmt::format(",{},", to_string(e));
+        if (list.find(name) != std::string::npos) return false;
+    }
+    GLint supported = GL_FALSE;
+    glGetInternalformativ(GL_TEXTURE_2D_ARRAY, format, GL_INTERNALFORMAT_SUPPORTED, 1, &supported);
+    return supported == GL_TRUE;
+}
+
 ViewUniforms ViewUniforms::from_camera(const Camera& camera, int width, int height) {
     ViewUniforms v;
     v.view_projection = camera.view_projection(static_cast<float>(width) / static_cast<float>(height));
@@ -26,18 +43,54 @@ ViewUniforms ViewUniforms::from_camera(const Camera& camera, int width, int heig
     return v;
 }
 
-SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing) {
+SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing, bool blocks) {
     SlfTextureArrays a;
     const int n = slfc.map_side, k = slfc.components;
+    SLF_CHECK(!blocks || (is_block_encoding(slfc.encoding) && packing.width % 4 == 0 && packing.height % 4 == 0),
+              "block textures of {} weights", to_string(slfc.encoding));
     a.layers = static_cast<int>(slfc.layer_count());
-    a.weight_layers = weight_layers(k);
+    a.weight_layers = blocks ? std::max(1, block_layers(slfc.encoding, k)) : weight_layers(k);
     a.half_weights = slfc.encoding == WeightEncoding::Half;
+    a.block_channels = blocks ? block_channels(slfc.encoding) : 0;
     a.bases.assign(static_cast<std::size_t>(a.layers) * n * n * 4, 1.0f);
     for (std::size_t i = 0; i < static_cast<std::size_t>(a.layers) * n * n; ++i)
         for (int c = 0; c < 3; ++c) a.bases[i * 4 + c] = slfc.bases[i * 3 + c];
     const int pw = packing.width, ph = packing.height, wl = a.weight_layers;
     a.clusters.assign(static_cast<std::size_t>(pw) * ph, 0);
-    a.weights.assign(static_cast<std::size_t>(pw) * ph * 4 * wl, 0.0f);
+    if (blocks) {
+        // Each level's blocks at its origin's block, layer by layer; the rest zero blocks.
+        const std::size_t bb = a.block_channels == 1 ? 8 : 16, bpw = static_cast<std::size_t>(pw / 4);
+        const std::size_t layer_bytes = bpw * static_cast<std::size_t>(ph / 4) * bb;
+        a.weight_blocks.assign(layer_bytes * static_cast<std::size_t>(wl), 0);
+        for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
+            const CompressedLevel& lv = slfc.levels[l];
+            const std::size_t bx = static_cast<std::size_t>((lv.width + 3) / 4), by = static_cast<std::size_t>((lv.height + 3) / 4);
+            const std::size_t ox = static_cast<std::size_t>(packing.origin[l][0] / 4),
+                              oy = static_cast<std::size_t>(packing.origin[l][1] / 4);
+            for (int j = 0; j < block_layers(slfc.encoding, k); ++j)
+                for (std::size_t y = 0; y < by; ++y)
+                    std::copy_n(lv.blocks.data() + ((static_cast<std::size_t>(j) * by + y) * bx) * bb, bx * bb,
+                                a.weight_blocks.data() + static_cast<std::size_t>(j) * layer_bytes + ((oy + y) * bpw + ox) * bb);
+        }
+        // The ranges folded into the bases: w_k = lo_k + s_k (hi_k - lo_k) for the sample
+        // s_k = q_k / 255, so mean' = mean + sum_k lo_k B_k and B'_k = (hi_k - lo_k) B_k.
+        const std::size_t d = static_cast<std::size_t>(n) * n;
+        for (int c = 0; c < slfc.clusters; ++c) {
+            float* mean = a.bases.data() + static_cast<std::size_t>(c) * (k + 1) * d * 4;
+            for (int j = 0; j < k; ++j) {
+                const std::size_t r = static_cast<std::size_t>(c) * k + static_cast<std::size_t>(j);
+                const float lo = slfc.range_lo[r], span = slfc.range_hi[r] - slfc.range_lo[r];
+                float* b = mean + static_cast<std::size_t>(j + 1) * d * 4;
+                for (std::size_t i = 0; i < d; ++i)
+                    for (int ch = 0; ch < 3; ++ch) {
+                        mean[i * 4 + ch] += lo * b[i * 4 + ch];
+                        b[i * 4 + ch] *= span;
+                    }
+            }
+        }
+    } else {
+        a.weights.assign(static_cast<std::size_t>(pw) * ph * 4 * wl, 0.0f);
+    }
     const std::size_t layer_stride = static_cast<std::size_t>(pw) * ph * 4;
     for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
         const CompressedLevel& lv = slfc.levels[l];
@@ -47,6 +100,7 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
                 const std::size_t t = static_cast<std::size_t>(y) * lv.width + x;
                 const std::size_t p = static_cast<std::size_t>(oy + y) * pw + (ox + x);
                 a.clusters[p] = static_cast<std::uint16_t>(lv.cluster[t]);
+                if (blocks) continue;
                 for (int j = 0; j < k; ++j)
                     a.weights[static_cast<std::size_t>(j / 4) * layer_stride + p * 4 + static_cast<std::size_t>(j % 4)] = slfc.weight(
                         lv, t, j);
@@ -55,8 +109,9 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
     return a;
 }
 
-std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped) {
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, int block_channels) {
     return {fmt::format("SLF_K {}", components),
+            fmt::format("SLF_BLOCKS {}", block_channels),
             fmt::format("SLF_LAYERS {}", weight_layers(components)),
             fmt::format("SLF_FILTER {}", static_cast<int>(s.filter)),
             fmt::format("SLF_VIEW {}", static_cast<int>(s.view)),
@@ -64,8 +119,9 @@ std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int compo
             fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0)};
 }
 
-std::vector<std::string> slf_texel_program_defines(int components) {
-    return {fmt::format("SLF_K {}", components), fmt::format("SLF_LAYERS {}", weight_layers(components))};
+std::vector<std::string> slf_texel_program_defines(int components, int block_channels) {
+    return {fmt::format("SLF_K {}", components), fmt::format("SLF_LAYERS {}", weight_layers(components)),
+            fmt::format("SLF_BLOCKS {}", block_channels)};
 }
 
 bool slf_radiance_mipmapped(const CompressedSlf& slfc, const LevelPacking& packing) {
@@ -100,7 +156,14 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
 
     // Bases: RGBA32F array, N x N x layers, rows j in order (no flip); clusters and weights in
     // the packed level atlas (slf_texture_arrays).
-    const SlfTextureArrays arrays = slf_texture_arrays(slfc, m_packing);
+    const bool blocks = is_block_encoding(slfc.encoding) && k > 0;
+    if (blocks && !gl_can_sample(slfc.encoding))
+        throw Error(where,
+                    fmt::format("a GL context that samples {} weights ({} 2D array textures)", to_string(slfc.encoding),
+                                slfc.encoding == WeightEncoding::Bc4 ? "GL_COMPRESSED_RED_RGTC1" : "GL_COMPRESSED_RG_RGTC2"),
+                    fmt::format("{} without it", reinterpret_cast<const char*>(glGetString(GL_RENDERER))));
+    const SlfTextureArrays arrays = slf_texture_arrays(slfc, m_packing, blocks);
+    m_block_channels = arrays.block_channels;
     {
         m_bases = gl::create_texture(GL_TEXTURE_2D_ARRAY);
         glTextureStorage3D(m_bases.id(), 1, GL_RGBA32F, n, n, layers);
@@ -117,18 +180,33 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
     const std::vector<std::uint16_t>& clusters = arrays.clusters;
     const std::vector<float>& weights = arrays.weights;
     m_clusters = gl::create_texture(GL_TEXTURE_2D);
-    glTextureStorage2D(m_clusters.id(), 1, GL_R16UI, pw, ph);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    glTextureSubImage2D(m_clusters.id(), 0, 0, 0, pw, ph, GL_RED_INTEGER, GL_UNSIGNED_SHORT, clusters.data());
+    if (slfc.clusters <= 256) {  // R8UI: one byte an index, as payload_bytes() counts them
+        const std::vector<std::uint8_t> small(clusters.begin(), clusters.end());
+        glTextureStorage2D(m_clusters.id(), 1, GL_R8UI, pw, ph);
+        glTextureSubImage2D(m_clusters.id(), 0, 0, 0, pw, ph, GL_RED_INTEGER, GL_UNSIGNED_BYTE, small.data());
+        m_texture_bytes += clusters.size();
+    } else {
+        glTextureStorage2D(m_clusters.id(), 1, GL_R16UI, pw, ph);
+        glTextureSubImage2D(m_clusters.id(), 0, 0, 0, pw, ph, GL_RED_INTEGER, GL_UNSIGNED_SHORT, clusters.data());
+        m_texture_bytes += clusters.size() * 2;
+    }
     glTextureParameteri(m_clusters.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTextureParameteri(m_clusters.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    m_texture_bytes += clusters.size() * 2;
     m_weights = gl::create_texture(GL_TEXTURE_2D_ARRAY);
-    glTextureStorage3D(m_weights.id(), 1, half ? GL_RGBA16F : GL_RGBA32F, pw, ph, wl);
-    glTextureSubImage3D(m_weights.id(), 0, 0, 0, 0, pw, ph, wl, GL_RGBA, GL_FLOAT, weights.data());
+    if (blocks) {
+        const GLenum format = gl_block_format(slfc.encoding);
+        glTextureStorage3D(m_weights.id(), 1, format, pw, ph, wl);
+        glCompressedTextureSubImage3D(m_weights.id(), 0, 0, 0, 0, pw, ph, wl, format, static_cast<GLsizei>(arrays.weight_blocks.size()),
+                                      arrays.weight_blocks.data());
+        m_texture_bytes += arrays.weight_blocks.size();
+    } else {
+        glTextureStorage3D(m_weights.id(), 1, half ? GL_RGBA16F : GL_RGBA32F, pw, ph, wl);
+        glTextureSubImage3D(m_weights.id(), 0, 0, 0, 0, pw, ph, wl, GL_RGBA, GL_FLOAT, weights.data());
+        m_texture_bytes += weights.size() * (half ? 2 : 4);
+    }
     glTextureParameteri(m_weights.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glTextureParameteri(m_weights.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    m_texture_bytes += weights.size() * (half ? 2 : 4);
 
     // The radiance atlas: a GL mip chain when the level sizes are GL's (power-of-two atlases),
     // so that fragments filter it with one hardware texture() call; otherwise the packed layout,
@@ -212,7 +290,7 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         glEnableVertexArrayAttrib(m_tile_vao.id(), 0);
         glVertexArrayAttribIFormat(m_tile_vao.id(), 0, 4, GL_INT, 0);
         glVertexArrayAttribBinding(m_tile_vao.id(), 0, 0);
-        m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag", slf_texel_program_defines(k));
+        m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag", slf_texel_program_defines(k, m_block_channels));
         // The compute pass writes a mip chain's levels through one image unit each, as many
         // levels per dispatch as the compute stage has image units (all 11 of a 1024^2 chain in
         // one dispatch on llvmpipe: each dispatch wakes its threads and waits for them).
@@ -221,14 +299,14 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         glGetIntegerv(GL_MAX_IMAGE_UNITS, &image_units);
         m_max_compute_targets = m_mipmapped ? std::clamp(std::min(image_uniforms, image_units), 1, m_levels) : 1;
         m_tile_level_buffer = gl::create_buffer();
-        m_compute_defines = slf_texel_program_defines(k);
+        m_compute_defines = slf_texel_program_defines(k, m_block_channels);
         m_compute_defines.push_back(fmt::format("SLF_TILE {}", kTexelTileSize));
         m_compute_defines.push_back(fmt::format("SLF_CHAIN {}", m_mipmapped ? 1 : 0));
         set_compute_levels_per_dispatch(m_max_compute_targets);
     }
 
     m_components = k;
-    m_texel_program = gl::make_program("fullscreen.vert", "slf_texel.frag", slf_texel_program_defines(k));
+    m_texel_program = gl::make_program("fullscreen.vert", "slf_texel.frag", slf_texel_program_defines(k, m_block_channels));
     program();  // compile the default variant now: shader errors surface at construction
 }
 
@@ -237,7 +315,7 @@ const gl::Program& SlfMaterial::program() const {
                     static_cast<int>(m_settings.view);
     auto it = m_programs.find(key);
     if (it == m_programs.end()) {
-        const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped);
+        const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped, m_block_channels);
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;

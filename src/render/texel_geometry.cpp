@@ -10,18 +10,22 @@ namespace slf {
 
 LevelPacking pack_levels(const CompressedSlf& slfc) {
     LevelPacking p;
+    // Block-compressed weights: every level starts on a block (4 x 4) boundary, and the atlas
+    // is whole blocks, so that each level's blocks are copied into the packed atlas as they are.
+    const int align = is_block_encoding(slfc.encoding) ? 4 : 1;
+    auto up = [&](int v) { return (v + align - 1) / align * align; };
     int y = 0;
     for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
         const auto& lv = slfc.levels[l];
         if (l == 0) {
             p.origin.push_back({0, 0});
         } else {
-            p.origin.push_back({slfc.levels[0].width, y});
-            y += lv.height;
+            p.origin.push_back({up(slfc.levels[0].width), y});
+            y += up(lv.height);
         }
         p.size.push_back({lv.width, lv.height});
-        p.width = std::max(p.width, p.origin.back()[0] + lv.width);
-        p.height = std::max(p.height, p.origin.back()[1] + lv.height);
+        p.width = std::max(p.width, up(p.origin.back()[0] + lv.width));
+        p.height = std::max(p.height, up(p.origin.back()[1] + lv.height));
     }
     return p;
 }

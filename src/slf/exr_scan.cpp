@@ -382,8 +382,9 @@ double max_expansion(int compression) {
     }
 }
 
-ExrScan scan_exr_headers(const std::filesystem::path& path) {
-    HeaderCursor in = read_header_bytes(path);
+namespace {
+
+ExrScan scan_headers(HeaderCursor& in) {
     const std::uint32_t version = read_magic_and_version(in);
     const bool multi_part = version & kFlagMultiPart;
 
@@ -407,6 +408,21 @@ ExrScan scan_exr_headers(const std::filesystem::path& path) {
     scan.pixel_bytes = static_cast<std::uint64_t>(std::min(sizes.pixel_bytes_total, 1.8e19));
     check_declared_sizes(in, sizes, scan.pixel_bytes);
     return scan;
+}
+
+}  // namespace
+
+ExrScan scan_exr_headers(const std::filesystem::path& path) {
+    HeaderCursor in = read_header_bytes(path);
+    return scan_headers(in);
+}
+
+ExrScan scan_exr_header_bytes(std::string_view bytes, const std::string& where) {
+    HeaderCursor in;
+    in.where = where;
+    in.file_bytes = bytes.size();
+    in.bytes.assign(bytes.begin(), bytes.end());
+    return scan_headers(in);
 }
 
 }  // namespace slf::exr

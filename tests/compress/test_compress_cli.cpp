@@ -1,10 +1,12 @@
 #include "slf/compress/slfc_io.h"
+#include "slf/core/error.h"
 #include "slf/slf/exr_io.h"
 #include "test_util.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <filesystem>
@@ -22,6 +24,16 @@ namespace slf {
 namespace {
 
 namespace fs = std::filesystem;
+
+std::string file_bytes_of(const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+}
+
+void write_file(const fs::path& p, const std::string& bytes) {
+    std::ofstream f(p, std::ios::binary);
+    f << bytes;
+}
 
 TEST(CompressCli, CompressEvalDecompressRd) {
     const fs::path dir = test::scratch_dir();
@@ -102,6 +114,71 @@ TEST(CompressCli, BadInputsExitWithStatus2) {
     expect_2(fmt::format("decompress {} -o {}", (dir / "trunc.slfc").string(), (dir / "x.exr").string()), "trunc.slfc");
     expect_2(fmt::format("decompress {} -o {} --level 40", out, (dir / "x.exr").string()), "--level");
     EXPECT_FALSE(fs::exists(dir / "x.exr"));
+}
+
+// --weights bc4 / bc5 and --zstd: the same fit, the block file's codes, zstd files read like
+// plain ones; `slf info` reports file and GPU bytes. Then bad input: a truncated or corrupt zstd
+// frame, trailing bytes, a block file whose blocks part is cut short -- one error line, status 2,
+// no output file.
+TEST(CompressCli, BlockWeightsZstdFilesAndTheirBadInputs) {
+    const fs::path dir = test::scratch_dir();
+    const std::string in = (dir / "s.exr").string();
+    ASSERT_EQ(test::run_slf("synth --size 32 -o " + in, dir).status, 0);
+    const std::string common = "--clusters 6 --components 3 --iterations 4 --no-checkpoint";
+    const std::string bc4 = (dir / "bc4.slfc").string(), bc4z = (dir / "bc4z.slfc").string(), half = (dir / "half.slfc").string();
+    ASSERT_EQ(test::run_slf(fmt::format("compress {} -o {} {} --weights bc4", in, bc4, common), dir).status, 0);
+    auto r = test::run_slf(fmt::format("compress {} -o {} {} --weights bc4 --zstd 9 --json", in, bc4z, common), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)["weight_encoding"], "bc4");
+    ASSERT_EQ(test::run_slf(fmt::format("compress {} -o {} {}", in, half, common), dir).status, 0);
+    EXPECT_TRUE(slfc_is_zstd(bc4z));
+    EXPECT_FALSE(slfc_is_zstd(bc4));
+    const CompressedSlf a = read_slfc(bc4), b = read_slfc(bc4z), h = read_slfc(half);
+    EXPECT_EQ(a.encoding, WeightEncoding::Bc4);
+    EXPECT_EQ(a.levels[0].blocks, b.levels[0].blocks);
+    EXPECT_EQ(a.levels.back().weights, b.levels.back().weights);
+    EXPECT_EQ(a.levels[0].cluster, h.levels[0].cluster);  // the same fit
+    EXPECT_LT(a.payload_bytes(), h.payload_bytes());
+    r = test::run_slf(fmt::format("info {} --json", bc4z), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["file_encoding"], "zstd");
+    EXPECT_EQ(j["gpu_bytes"].get<std::uint64_t>(), a.payload_bytes());
+    EXPECT_EQ(j["file_bytes"].get<std::uint64_t>(), fs::file_size(bc4z));
+    r = test::run_slf(fmt::format("info {}", bc4), dir);
+    EXPECT_NE(r.out.find("on the GPU"), std::string::npos) << r.out;
+    // Conflicting options.
+    r = test::run_slf(fmt::format("compress {} -o {} {} --weights bc4 --bits 8", in, (dir / "x.slfc").string(), common), dir);
+    EXPECT_EQ(r.status, 2) << r.err;
+
+    auto expect_2 = [&](const fs::path& file, const std::string& fragment) {
+        const fs::path out = dir / "out.exr";
+        auto res = test::run_slf(fmt::format("decompress {} -o {}", file.string(), out.string()), dir);
+        EXPECT_EQ(res.status, 2) << file << "\n" << res.err;
+        EXPECT_NE(res.err.find(fragment), std::string::npos) << file << "\n" << res.err;
+        EXPECT_NE(res.err.find(file.filename().string()), std::string::npos) << res.err;
+        EXPECT_EQ(res.err.find("internal"), std::string::npos) << res.err;
+        EXPECT_EQ(std::count(res.err.begin(), res.err.end(), '\n'), 1) << res.err;
+        EXPECT_FALSE(fs::exists(out));
+    };
+    const std::string zbytes = file_bytes_of(bc4z);
+    write_file(dir / "ztrunc.slfc", zbytes.substr(0, zbytes.size() / 2));
+    expect_2(dir / "ztrunc.slfc", "zstd");
+    std::string flipped = zbytes;
+    for (std::size_t i = zbytes.size() / 2; i < zbytes.size() / 2 + 32; ++i) flipped[i] = static_cast<char>(~flipped[i]);
+    write_file(dir / "zflip.slfc", flipped);
+    expect_2(dir / "zflip.slfc", "zstd");
+    write_file(dir / "ztrail.slfc", zbytes + "xyz");
+    expect_2(dir / "ztrail.slfc", "after the frame");
+    write_file(dir / "zmagic.slfc", zbytes.substr(0, 6));
+    expect_2(dir / "zmagic.slfc", "zstd");
+    // A block file whose last blocks part declares fewer blocks than its level needs.
+    CompressedSlf cut = a;
+    cut.levels[0].blocks.resize(cut.levels[0].blocks.size() - 8);
+    EXPECT_THROW(write_slfc(dir / "cut.slfc", cut), Error);
+    const std::string pbytes = file_bytes_of(bc4);
+    write_file(dir / "btrunc.slfc", pbytes.substr(0, pbytes.size() - 40));
+    expect_2(dir / "btrunc.slfc", "btrunc.slfc");
 }
 
 // Reports in a fit checkpoint (u32 at byte 36, docs/file-formats.md), 0 while there is none.

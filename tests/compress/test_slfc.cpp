@@ -43,6 +43,7 @@ void expect_same(const CompressedSlf& a, const CompressedSlf& b) {
         EXPECT_EQ(a.levels[l].cluster, b.levels[l].cluster);
         EXPECT_EQ(a.levels[l].valid, b.levels[l].valid);
         EXPECT_EQ(a.levels[l].weights, b.levels[l].weights);
+        EXPECT_EQ(a.levels[l].blocks, b.levels[l].blocks);
     }
 }
 
@@ -56,7 +57,8 @@ TEST(Slfc, RoundTripEveryEncoding) {
     for (auto [method, enc] :
          {std::pair{CompressionMethod::LocalPca, WeightEncoding::Half}, std::pair{CompressionMethod::LocalPca, WeightEncoding::Unorm16},
           std::pair{CompressionMethod::LocalPca, WeightEncoding::Unorm8}, std::pair{CompressionMethod::Vq, WeightEncoding::Half},
-          std::pair{CompressionMethod::Pca, WeightEncoding::Unorm8}}) {
+          std::pair{CompressionMethod::Pca, WeightEncoding::Unorm8}, std::pair{CompressionMethod::LocalPca, WeightEncoding::Bc4},
+          std::pair{CompressionMethod::LocalPca, WeightEncoding::Bc5}, std::pair{CompressionMethod::Pca, WeightEncoding::Bc4}}) {
         CompressOptions o;
         o.method = method, o.fit.clusters = 6, o.fit.components = 3, o.encoding = enc, o.fit.max_iterations = 5;
         CompressResult r = compress(small_slf(), o);
@@ -122,6 +124,60 @@ TEST(Slfc, CorruptFilesAreClearErrors) {
     // A raw SLF is not a compressed one.
     write_slf_exr(dir / "raw.exr", small_slf());
     expect_error(dir / "raw.exr", "slf-compressed");
+}
+
+// Block weights: 8-bit codes that are the decode of the blocks, a version-2 file, and an error
+// no more than a few times the 8-bit codes' on the same fit; old files keep version 1.
+TEST(Slfc, BlockWeightsAreDecodedCodesInAVersion2File) {
+    const fs::path dir = test::scratch_dir();
+    CompressOptions o;
+    o.fit.clusters = 6, o.fit.components = 3, o.fit.max_iterations = 5;
+    o.encoding = WeightEncoding::Unorm8;
+    const CompressResult u8 = compress(small_slf(), o);
+    double e8 = compute_metrics(small_slf(), u8.compressed).relative_rms;
+    for (WeightEncoding enc : {WeightEncoding::Bc4, WeightEncoding::Bc5}) {
+        o.encoding = enc;
+        const CompressResult r = compress(small_slf(), o);
+        const CompressedSlf& c = r.compressed;
+        EXPECT_EQ(c.range_lo, u8.compressed.range_lo);  // the same fit, the same ranges
+        for (const CompressedLevel& lv : c.levels) {
+            EXPECT_EQ(lv.blocks.size(), static_cast<std::size_t>(block_layers(enc, 3)) * ((lv.width + 3) / 4) * ((lv.height + 3) / 4) *
+                                            (enc == WeightEncoding::Bc4 ? 8u : 16u));
+            CompressedLevel d = lv;
+            decode_level_blocks(d, enc, 3);
+            EXPECT_EQ(d.weights, lv.weights);
+        }
+        const double e = compute_metrics(small_slf(), c).relative_rms;
+        EXPECT_LT(e, 3.0 * e8) << to_string(enc);
+        EXPECT_GE(e, e8 * 0.9) << to_string(enc);
+        // GPU bytes: blocks are 4 bits a weight.
+        EXPECT_LT(c.payload_bytes(), u8.compressed.payload_bytes());
+        const fs::path p = dir / fmt::format("{}.slfc", to_string(enc));
+        write_slfc(p, c);
+        Imf::MultiPartInputFile in(p.c_str());
+        EXPECT_EQ(in.header(0).findTypedAttribute<Imf::IntAttribute>("slfc:version")->value(), 2);
+        EXPECT_EQ(in.parts(), 2 + 2 * static_cast<int>(c.levels.size()));
+    }
+    write_slfc(dir / "u8.slfc", u8.compressed);
+    Imf::MultiPartInputFile in((dir / "u8.slfc").c_str());
+    EXPECT_EQ(in.header(0).findTypedAttribute<Imf::IntAttribute>("slfc:version")->value(), 1);
+}
+
+// Blocks that disagree with the codes, or are missing, are refused.
+TEST(Slfc, InconsistentBlocksAreRefused) {
+    CompressOptions o;
+    o.fit.clusters = 4, o.fit.components = 2, o.fit.max_iterations = 2, o.encoding = WeightEncoding::Bc4;
+    const CompressedSlf good = compress(small_slf(), o).compressed;
+    CompressedSlf c = good;
+    c.levels[0].blocks.resize(c.levels[0].blocks.size() - 8);  // a block short
+    EXPECT_THROW(c.validate("truncated"), Error);
+    c = good;
+    c.levels[0].blocks[0] ^= 0x55;  // an endpoint changed: the codes no longer decode from it
+    c.levels[0].blocks[1] ^= 0x0f;
+    EXPECT_THROW(c.validate("changed"), Error);
+    c = good;
+    c.encoding = WeightEncoding::Unorm8;  // blocks without a block encoding
+    EXPECT_THROW(c.validate("extra"), Error);
 }
 
 TEST(Slfc, InvalidContentIsRefusedOnWrite) {

@@ -167,6 +167,28 @@ TEST_F(Render, GpuMatchesCpuReferenceOnANonPowerOfTwoAtlas) {
     expect_gpu_matches_cpu(slfc, f.mesh, "npot");
 }
 
+// Block-compressed weights (BC4, BC5) sampled by the shaders: the GPU decodes the blocks, the CPU
+// reference their decoded codes. On the 48 x 40 atlas the levels' sizes are not multiples of 4:
+// the packed atlas starts every level on a block.
+TEST_F(Render, GpuMatchesCpuReferenceWithBlockWeights) {
+    const Fixture& f = fixture();
+    const SurfaceLightField slf = f.obj.make_slf(48, 40, DirectionSet::parabolic(8));
+    for (WeightEncoding enc : {WeightEncoding::Bc4, WeightEncoding::Bc5}) {
+        CompressOptions o;
+        o.fit.clusters = 8;
+        o.fit.components = 3;
+        o.fit.max_iterations = 6;
+        o.encoding = enc;
+        const CompressedSlf slfc = compress(slf, o).compressed;
+        const LevelPacking packing = pack_levels(slfc);
+        for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
+            EXPECT_EQ(packing.origin[l][0] % 4, 0);
+            EXPECT_EQ(packing.origin[l][1] % 4, 0);
+        }
+        expect_gpu_matches_cpu(slfc, f.mesh, to_string(enc));
+    }
+}
+
 // The two shading spaces differ in the local view direction at which each texel is evaluated:
 // texel shading takes the direction from the texel's own surface point in the texel's own frame
 // (an exact sample of the SLF, then interpolated), fragment shading the fragment's direction in

@@ -24,16 +24,25 @@ CompressionMethod parse_compression_method(const std::string& name, const std::s
 
 // How weights are stored: HALF floats, or unsigned codes q with
 // w = lo[c][k] + q * (hi[c][k] - lo[c][k]) / (2^bits - 1) for per-cluster, per-component ranges.
-enum class WeightEncoding { Half, Unorm16, Unorm8 };
+// The block encodings hold 8-bit codes (bits = 8) in GPU blocks the shaders sample directly
+// (slf/compress/rgtc.h): BC4, one component per block layer; BC5, two (components 2j, 2j + 1).
+enum class WeightEncoding { Half, Unorm16, Unorm8, Bc4, Bc5 };
 std::string to_string(WeightEncoding e);
 WeightEncoding parse_weight_encoding(const std::string& name, const std::string& where);
-int weight_bits(WeightEncoding e);  // 16, 16, 8
+int weight_bits(WeightEncoding e);       // bits per weight and texel on the GPU: 16, 16, 8, 4, 4
+int weight_code_bits(WeightEncoding e);  // bits of a decoded code: 16, 16, 8, 8, 8
+bool is_block_encoding(WeightEncoding e);
+int block_channels(WeightEncoding e);                // 1 (BC4), 2 (BC5); 0 otherwise
+int block_layers(WeightEncoding e, int components);  // K (BC4), ceil(K / 2) (BC5); 0 otherwise
 
 struct CompressedLevel {
     int width = 0, height = 0;
     std::vector<std::uint32_t> cluster;  // per texel
     std::vector<std::uint8_t> valid;     // 1: covers valid level-0 texels; 0: gutter or empty
     std::vector<std::uint16_t> weights;  // per texel, K codes
+    // Block encodings only: block_layers(encoding, K) images of ceil(W / 4) x ceil(H / 4) RGTC
+    // blocks (layer-major, then row-major); `weights` holds their decoded codes.
+    std::vector<std::uint8_t> blocks;
     std::size_t texel_count() const { return static_cast<std::size_t>(width) * height; }
 };
 
@@ -69,13 +78,23 @@ struct CompressedSlf {
     SurfaceLightField decompress(int level = 0) const;
 
     // Bytes the renderer uploads: bases as float, per texel of every level an index of
-    // 1, 2 or 4 bytes (by cluster count) and K weights of weight_bits / 8 bytes, ranges as float.
+    // 1, 2 or 4 bytes (by cluster count) and K weights of weight_bits / 8 bytes (the block
+    // encodings: their blocks), ranges as float.
     std::uint64_t payload_bytes() const;
     static int index_bytes(int clusters);
 
     // Throws slf::Error(where, ...) when sizes disagree or a cluster index or value is invalid.
     void validate(const std::string& where) const;
 };
+
+// Block encodings: the level's codes from its blocks (the decode the GL driver does).
+void decode_level_blocks(CompressedLevel& level, WeightEncoding e, int components);
+// Block encodings: the blocks of `target` (codes as floats in [0, 255], texel-major like the
+// codes: the unrounded ones where known), each texel's error weighted by importance[t * K + k],
+// then the level's codes from the blocks.
+void encode_level_blocks(CompressedLevel& level, WeightEncoding e, int components, const std::vector<float>& target,
+                         const std::vector<float>& importance);
+std::size_t level_block_bytes(const CompressedLevel& level, WeightEncoding e, int components);
 
 // Encoding and decoding one weight.
 std::uint16_t encode_weight(float w, WeightEncoding e, float lo, float hi);

@@ -6,7 +6,10 @@
 //                       the metadata attributes (slfc:format, slfc:version, ...)
 //   part "ranges"       (unorm encodings only) FLOAT "lo", "hi", K x C
 //   parts "level_LL"    per mip level: UINT "cluster", UINT "valid", and K weight channels
-//                       "w00", "w01", ... (HALF for the half encoding, UINT codes otherwise)
+//                       "w00", "w01", ... (HALF for the half encoding, UINT codes otherwise;
+//                       none for the block encodings)
+//   parts "blocks_LL"   (block encodings bc4, bc5 only, version 2) per mip level: UINT "b0".."b(2B-1)",
+//                       one pixel per 4 x 4 RGTC block, ceil(W / 4) x (ceil(H / 4) * layers)
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
@@ -16,11 +19,15 @@
 
 namespace slf {
 
-inline constexpr int kSlfcFormatVersion = 1;
+// The newest version read and written (written: the lowest one a file needs; 2 for block weights).
+inline constexpr int kSlfcFormatVersion = 2;
 inline constexpr int kMaxClusters = 1 << 16;
 
 struct SlfcWriteOptions {
     ExrCompression compression = ExrCompression::Zip;
+    // > 0: the whole file one zstd frame at this level (1 to 22) around the OpenEXR file, whose
+    // parts are then stored raw (docs/file-formats.md, "Entropy-coded files"); 0: plain OpenEXR.
+    int zstd_level = 0;
 };
 
 // Writes atomically; throws slf::Error on failure.
@@ -28,6 +35,9 @@ void write_slfc(const std::filesystem::path& path, const CompressedSlf& slfc, co
 
 // Reads and validates (sizes before allocating, then indices, codes and values); throws
 // slf::Error naming the file and what was expected and found.
+// Plain OpenEXR files and zstd frames around them alike.
 CompressedSlf read_slfc(const std::filesystem::path& path);
+// True when the file is a zstd frame (its first 4 bytes the frame magic).
+bool slfc_is_zstd(const std::filesystem::path& path);
 
 }  // namespace slf

@@ -19,6 +19,8 @@ struct PrecomputeOptions {
     bool shared_directions = true;
     // Every object's outgoing SLF is denoised (slf/denoise/denoiser.h) before it is compressed.
     bool denoise = true;
+    // > 0: every objects/NAME.slfc written as a zstd frame at this level (SlfcWriteOptions).
+    int zstd_level = 0;
 };
 
 struct PrecomputeObjectReport {

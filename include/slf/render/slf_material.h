@@ -8,7 +8,11 @@
 //   unit 1  clusters  2D R16UI, every mip level packed in one atlas (level 0 at the origin,
 //                     levels >= 1 stacked to its right), fetched with texelFetch
 //   unit 2  weights   2D array RGBA16F (half encoding) or RGBA32F, same packing, ceil(K / 4)
-//                     layers holding weights 4k..4k+3
+//                     layers holding weights 4k..4k+3; block encodings: the file's own blocks,
+//                     COMPRESSED_RED_RGTC1 (bc4, K layers) or COMPRESSED_RG_RGTC2 (bc5,
+//                     ceil(K / 2) layers), each level's blocks at its origin (a multiple of 4),
+//                     sampled as s = q / 255; the bases then carry each cluster's ranges
+//                     (mean + sum_k lo_k B_k, (hi_k - lo_k) B_k), so the shaders' sum is unchanged
 //   unit 3  shaded    2D RGBA16F: the radiance atlas of the texel-space pass (texel shading
 //                     only): a GL mip chain filtered by the hardware when the level sizes are
 //                     GL's (power-of-two atlases), else the same packing, linear filtering
@@ -140,6 +144,7 @@ private:
     bool m_cull_back = false;
     int m_components = 0;
     gl::Texture m_bases, m_clusters, m_weights;
+    int m_block_channels = 0;  // 1: BC4 weights, 2: BC5, 0: float weights
     gl::Texture m_shaded, m_position, m_normal, m_tangent;
     gl::Texture m_shaded_packed;   // mip chains: the packed staging atlas the texel pass draws into
     gl::Framebuffer m_shaded_fbo;  // the packed atlas the texel pass draws into (m_shaded or m_shaded_packed)
@@ -182,17 +187,28 @@ private:
 // What SlfMaterial uploads, as plain arrays (also what the OpenSceneGraph kit, src/osg, uploads
 // through OSG): bases RGBA (layer-major, N x N each, alpha 1), the packed cluster indices and
 // ceil(K / 4) layers of packed weights (4 per texel), the layout of the header's comment.
+// With `blocks` (a block encoding only), the weights are the file's blocks instead: `weight_blocks`
+// holds weight_layers images of packing.width / 4 x packing.height / 4 blocks, and the bases
+// carry the ranges (mean + sum_k lo_k B_k, (hi_k - lo_k) B_k) for weights sampled as q / 255.
 struct SlfTextureArrays {
     int layers = 0, weight_layers = 0;
     bool half_weights = false;  // RGBA16F weights (else RGBA32F)
+    int block_channels = 0;     // 1 (BC4) or 2 (BC5) when the weights are blocks
     std::vector<float> bases;
     std::vector<std::uint16_t> clusters;
     std::vector<float> weights;
+    std::vector<std::uint8_t> weight_blocks;
 };
-SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing);
-// The defines of slf.frag / mesh.vert (one program per combination) and of slf_texel.frag.
-std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped);
-std::vector<std::string> slf_texel_program_defines(int components);
+SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing, bool blocks = false);
+// The defines of slf.frag / mesh.vert (one program per combination) and of slf_texel.frag;
+// block_channels as SlfTextureArrays' (0: float weights).
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped, int block_channels = 0);
+std::vector<std::string> slf_texel_program_defines(int components, int block_channels = 0);
+// The GL internal format of a block encoding's weight layers (0 for the others), and whether the
+// current context can sample it in 2D array textures. SLF_GL_DENY_FORMATS=bc4,bc5 (tests) makes
+// the check fail for those encodings, as on a context without RGTC.
+unsigned gl_block_format(WeightEncoding e);
+bool gl_can_sample(WeightEncoding e);
 // True when the radiance atlas of texel shading is a GL mip chain (every level's size is GL's).
 bool slf_radiance_mipmapped(const CompressedSlf& slfc, const LevelPacking& packing);
 

@@ -14,6 +14,7 @@
 #include <exception>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <utility>
 
 namespace slf::exr {
@@ -46,6 +47,9 @@ struct ExrScan {
 // tables cannot fit in the file, or the declared pixels are more than the file's bytes can
 // expand to under its compression (max_expansion()).
 ExrScan scan_exr_headers(const std::filesystem::path& path);
+// The same over a file's whole content in memory (a zstd frame's, slf/core/zstd_frame.h),
+// errors naming `where`.
+ExrScan scan_exr_header_bytes(std::string_view bytes, const std::string& where);
 // An upper bound of how much OpenEXR compression `compression` (Imf::Compression id) expands
 // its bytes on decoding: 1 for none, about 1000 for zip, ... (measured, with a margin).
 double max_expansion(int compression);

@@ -1,0 +1,197 @@
+// Block-compressed weights and entropy-coded files (issue 29, items 1 and 4): for each case --
+// the paper-scale synthetic SLF (1024 x 1024 texels, parabolic 8 x 8, 128 clusters x 4
+// components) and a small one (256 x 256, the same C x K: the bases weigh more) -- every weight
+// encoding on the same fit (same seed, same schedule as `slf compress`):
+//   GPU bytes (CompressedSlf::payload_bytes, and what SlfMaterial allocates for the SLF's
+//   textures), file bytes (OpenEXR ZIP as today, and a zstd frame at kZstdLevels), relative RMS
+//   against the SLF, compression time (compress(), median of kRepeats where set) and the time to
+//   write each file; then frame times at 1920 x 1080 on the cube-sphere mesh (texel and fragment
+//   shading, trilinear), HALF and block weights in paired, alternating batches (bench/render.cpp's
+//   method). Also BC4 with more components at equal error (K = 5, 6), since BC4's 8-bit codes
+//   cannot reach HALF's error at the same K.
+// Targets (issue 29): relative RMS within 2 % of HALF 128 x 4; GPU bytes >= 4x smaller and files
+// >= 6x smaller at that error; frame time <= 1.1x; compression time <= 1.2x.
+// Environment: SLF_BENCH_SIZE overrides the paper-scale side; SLF_BENCH_QUICK=1 skips K = 5, 6
+// and the small case's frame times.
+#include "bench_util.h"
+
+#include "slf/compress/compressor.h"
+#include "slf/compress/metrics.h"
+#include "slf/compress/slfc_io.h"
+#include "slf/render/gl_context.h"
+#include "slf/render/gpu_mesh.h"
+#include "slf/render/offscreen_renderer.h"
+#include "slf/render/slf_material.h"
+#include "slf/slf/synth.h"
+
+#include <fmt/format.h>
+
+#include <cstdlib>
+#include <functional>
+
+using namespace slf;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kWidth = 1920, kHeight = 1080;
+constexpr int kBatch = 8, kRounds = 5, kWarmup = 2;
+constexpr int kZstdLevels[] = {3, 12, 19};
+constexpr double kTargetRms = 1.02, kTargetGpu = 4.0, kTargetFile = 6.0, kTargetFrame = 1.1, kTargetCompress = 1.2;
+
+struct Entry {
+    std::string name;
+    WeightEncoding encoding;
+    int components;
+    CompressedSlf slfc;
+    double seconds = 0, rms = 0;
+};
+
+nlohmann::json measure(Entry& e, const SurfaceLightField& slf, const fs::path& work) {
+    nlohmann::json j;
+    j["weights"] = to_string(e.encoding);
+    j["clusters"] = e.slfc.clusters;
+    j["components"] = e.components;
+    j["compress_seconds"] = e.seconds;
+    e.rms = compute_metrics(slf, e.slfc).relative_rms;
+    j["relative_rms"] = e.rms;
+    j["gpu_bytes"] = e.slfc.payload_bytes();
+    const fs::path zip = work / (e.name + ".slfc");
+    j["write_seconds_zip"] = bench::time_seconds([&] { write_slfc(zip, e.slfc); });
+    j["file_bytes_zip"] = fs::file_size(zip);
+    for (int level : kZstdLevels) {
+        const fs::path z = work / fmt::format("{}.zstd{}.slfc", e.name, level);
+        SlfcWriteOptions wo;
+        wo.zstd_level = level;
+        j[fmt::format("write_seconds_zstd{}", level)] = bench::time_seconds([&] { write_slfc(z, e.slfc, wo); });
+        j[fmt::format("file_bytes_zstd{}", level)] = fs::file_size(z);
+        j[fmt::format("read_seconds_zstd{}", level)] = bench::time_seconds([&] { (void)read_slfc(z); });
+        fs::remove(z);
+    }
+    j["read_seconds_zip"] = bench::time_seconds([&] { (void)read_slfc(zip); });
+    fs::remove(zip);
+    return j;
+}
+
+double batch_ms(OffscreenRenderer& r, const GpuMesh& mesh, const Material& m, const Camera& cam) {
+    glFinish();
+    const double t0 = bench::now_seconds();
+    for (int i = 0; i < kBatch; ++i) {
+        r.render(mesh, m, cam);
+        glFlush();
+    }
+    glFinish();
+    return (bench::now_seconds() - t0) * 1e3 / kBatch;
+}
+
+// Frame times of the HALF baseline and each other entry, paired batches in alternating order.
+nlohmann::json frame_times(const std::vector<Entry>& entries, const Mesh& mesh) {
+    nlohmann::json out;
+    OffscreenRenderer r(kWidth, kHeight);
+    GpuMesh gpu(mesh);
+    const Camera cam = Camera::orbit(30, 20, 2.6f);
+    std::vector<std::unique_ptr<SlfMaterial>> mats;
+    for (const Entry& e : entries) mats.push_back(std::make_unique<SlfMaterial>(e.slfc, mesh, e.name));
+    for (std::size_t i = 0; i < entries.size(); ++i) out[entries[i].name]["texture_bytes"] = mats[i]->texture_bytes();
+    for (ShadingSpace shading : {ShadingSpace::Texel, ShadingSpace::Fragment}) {
+        for (auto& m : mats) {
+            m->settings().shading = shading;
+            m->settings().filter = SpatialFilter::Trilinear;
+            for (int i = 0; i < kWarmup; ++i) r.render(gpu, *m, cam);
+        }
+        for (std::size_t i = 1; i < entries.size(); ++i) {
+            std::vector<double> base, other, ratio;
+            for (int round = 0; round < kRounds; ++round) {
+                double a = 0, b = 0;
+                if (round % 2 == 0) a = batch_ms(r, gpu, *mats[0], cam), b = batch_ms(r, gpu, *mats[i], cam);
+                else b = batch_ms(r, gpu, *mats[i], cam), a = batch_ms(r, gpu, *mats[0], cam);
+                base.push_back(a), other.push_back(b), ratio.push_back(b / a);
+            }
+            nlohmann::json& j = out[entries[i].name][to_string(shading)];
+            j["baseline_ms"] = bench::median(base);
+            j["ms"] = bench::median(other);
+            j["ratio_median"] = bench::median(ratio);
+            j["target_met"] = bench::median(ratio) <= kTargetFrame;
+        }
+    }
+    return out;
+}
+
+nlohmann::json run_case(const std::string& name, int side, bool frames, bool more_components, const fs::path& work) {
+    fmt::print("== {}: {} x {}\n", name, side, side);
+    SynthObject obj;
+    const SurfaceLightField slf = obj.make_slf(side, side, DirectionSet::parabolic(8));
+    std::vector<Entry> entries = {{"half_128x4", WeightEncoding::Half, 4, {}},
+                                  {"u8_128x4", WeightEncoding::Unorm8, 4, {}},
+                                  {"bc4_128x4", WeightEncoding::Bc4, 4, {}},
+                                  {"bc5_128x4", WeightEncoding::Bc5, 4, {}}};
+    if (more_components) {
+        entries.push_back({"bc4_128x5", WeightEncoding::Bc4, 5, {}});
+        entries.push_back({"bc4_128x6", WeightEncoding::Bc4, 6, {}});
+    }
+    nlohmann::json out;
+    out["texels"] = slf.texel_count();
+    for (Entry& e : entries) {
+        CompressOptions o;
+        o.fit.clusters = 128;
+        o.fit.components = e.components;
+        o.encoding = e.encoding;
+        CompressResult r;
+        e.seconds = bench::time_seconds([&] { r = compress(slf, o); });
+        e.slfc = std::move(r.compressed);
+        out["entries"][e.name] = measure(e, slf, work);
+        out["entries"][e.name]["quantise_seconds"] = r.stats.seconds_quantise;
+        out["entries"][e.name]["fit_seconds"] = r.stats.seconds_fit;
+        fmt::print("{}: rms {:.6f}, gpu {} B, file {} B (zip) {} B (zstd12), {:.2f} s\n", e.name, e.rms, e.slfc.payload_bytes(),
+                   out["entries"][e.name]["file_bytes_zip"].get<std::uint64_t>(),
+                   out["entries"][e.name]["file_bytes_zstd12"].get<std::uint64_t>(), e.seconds);
+        std::fflush(stdout);
+    }
+    // Against the HALF default of this run.
+    const nlohmann::json& base = out["entries"]["half_128x4"];
+    for (auto& [k, j] : out["entries"].items()) {
+        j["rms_ratio"] = j["relative_rms"].get<double>() / base["relative_rms"].get<double>();
+        j["rms_target_met"] = j["rms_ratio"].get<double>() <= kTargetRms;
+        j["gpu_ratio"] = base["gpu_bytes"].get<double>() / j["gpu_bytes"].get<double>();
+        j["file_ratio_zstd12"] = base["file_bytes_zip"].get<double>() / j["file_bytes_zstd12"].get<double>();
+        j["file_ratio_zstd19"] = base["file_bytes_zip"].get<double>() / j["file_bytes_zstd19"].get<double>();
+        j["compress_time_ratio"] = j["compress_seconds"].get<double>() / base["compress_seconds"].get<double>();
+        j["gpu_target_met"] = j["rms_target_met"].get<bool>() && j["gpu_ratio"].get<double>() >= kTargetGpu;
+        j["file_target_met"] = j["rms_target_met"].get<bool>() && j["file_ratio_zstd19"].get<double>() >= kTargetFile;
+        j["compress_time_target_met"] = j["compress_time_ratio"].get<double>() <= kTargetCompress;
+    }
+    if (frames) {
+        const TriangleMesh t = obj.make_mesh(64);
+        Mesh m;
+        m.positions = t.positions, m.normals = t.normals, m.uvs = t.uvs, m.triangles = t.triangles;
+        const Mesh mesh = prepare_mesh_for_rendering(m, "cube sphere");
+        std::vector<Entry> shown;
+        for (Entry& e : entries)
+            if (e.name == "half_128x4" || e.name == "bc4_128x4" || e.name == "bc5_128x4" || e.name == "bc4_128x6") shown.push_back(e);
+        out["frames"] = frame_times(shown, mesh);
+        out["frames"]["size"] = fmt::format("{}x{}", kWidth, kHeight);
+    }
+    return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const bench::Args args = bench::parse_args(argc, argv);
+    const bool quick = std::getenv("SLF_BENCH_QUICK") != nullptr;
+    const int side = std::getenv("SLF_BENCH_SIZE") ? std::atoi(std::getenv("SLF_BENCH_SIZE")) : 1024;
+    auto context = create_headless_context();
+    nlohmann::json out;
+    out["machine"] = bench::machine_json();
+    out["gl_renderer"] = context->info().summary();
+    out["targets"] = {{"rms_ratio", kTargetRms},
+                      {"gpu_ratio", kTargetGpu},
+                      {"file_ratio", kTargetFile},
+                      {"frame_ratio", kTargetFrame},
+                      {"compress_time_ratio", kTargetCompress}};
+    out["small"] = run_case("small", 256, !quick, !quick, args.work);
+    out["paper_scale"] = run_case("paper_scale", side, true, !quick, args.work);
+    std::ofstream(args.out) << out.dump(2) << "\n";
+    fmt::print("bench block_weights: {}\n", args.out.string());
+    return 0;
+}
