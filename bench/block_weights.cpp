@@ -183,7 +183,7 @@ int main(int argc, char** argv) {
     auto context = create_headless_context();
     nlohmann::json out;
     out["machine"] = bench::machine_json();
-    out["gl_renderer"] = context->info().summary();
+    out["gl"] = context->info().summary();
     out["targets"] = {{"rms_ratio", kTargetRms},
                       {"gpu_ratio", kTargetGpu},
                       {"file_ratio", kTargetFile},

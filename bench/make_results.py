@@ -339,6 +339,48 @@ def rows(benches):
                        "512 spp, noise removed), mean ratio, 99.9th percentile of |ratio − 1|; preview preset, 4 spp",
                        "≤ 6 % per pixel, mean within 2 %, p99.9 ≤ 0.35 (the old route: independent paths, no denoiser)",
                        frame(scene, limit)))
+    # Block-compressed weights and zstd files (bench/block_weights.cpp), against HALF 128 x 4 in the same run.
+    def block(case, what):
+        def m(j):
+            e = need(j, f"{case}.entries", number=False)
+            bc4, u8 = e.get("bc4_128x4"), e.get("u8_128x4")
+            if not bc4 or not u8:
+                raise KeyError(f"{case}.entries.bc4_128x4")
+            if what == "rms":
+                return (f"BC4 {ratio(bc4['rms_ratio'], 4)} (relative RMS {pct(bc4['relative_rms'], 4)}; 128 × 6: "
+                        f"{ratio(get(e, 'bc4_128x6.rms_ratio', float('nan')), 4)}); u8 {ratio(u8['rms_ratio'], 4)}",
+                        verdict_of(bc4.get("rms_target_met"), None))
+            if what == "gpu":
+                return (f"BC4 {ratio(bc4['gpu_ratio'])} smaller ({bc4['gpu_bytes']} B) at {ratio(bc4['rms_ratio'], 3)} the error; "
+                        f"u8 {ratio(u8['gpu_ratio'])} at {ratio(u8['rms_ratio'], 3)}", verdict_of(bc4.get("gpu_target_met"), None))
+            if what == "file":
+                return (f"BC4 + zstd 19 {ratio(bc4['file_ratio_zstd19'])} smaller; u8 + zstd 19 {ratio(u8['file_ratio_zstd19'])} "
+                        f"(at {ratio(u8['rms_ratio'], 3)} the error)", verdict_of(bc4.get("file_target_met"), None))
+            if what == "compress":
+                return (f"BC4 {ratio(bc4['compress_time_ratio'])} ({seconds(bc4['compress_seconds'])} vs "
+                        f"{seconds(get(e, 'half_128x4.compress_seconds', float('nan')))})",
+                        verdict_of(bc4.get("compress_time_target_met"), None))
+            tex = need(j, f"{case}.frames.bc4_128x4.texel.ratio_median")
+            frag = get(j, f"{case}.frames.bc4_128x4.fragment.ratio_median")
+            bc5 = get(j, f"{case}.frames.bc5_128x4.texel.ratio_median")
+            return (f"BC4 texel shading {ratio(tex)}, fragment {ratio(frag)}; BC5 texel {ratio(bc5)}",
+                    verdict_of(get(j, f"{case}.frames.bc4_128x4.texel.target_met", None), None))
+        return m
+    for case, label in (("paper_scale", "synthetic 1024² SLF"), ("small", "synthetic 256² SLF")):
+        base = "HALF 128 × 4 weights in the same run"
+        out.append(row(benches, "block_weights", f"block weights: error within 2 % ({label})",
+                       "relative RMS of `--weights bc4` (and u8) over HALF's, 128 × 4, same fit schedule and seed", base,
+                       block(case, "rms")))
+        out.append(row(benches, "block_weights", f"block weights: GPU bytes ≥ 4× smaller at equal error ({label})",
+                       "payload bytes (what the renderer uploads) of BC4 weights over HALF's", base, block(case, "gpu")))
+        out.append(row(benches, "block_weights", f"block weights: files ≥ 6× smaller at equal error ({label})",
+                       "`.slfc` bytes, zstd frame (level 19), over HALF's OpenEXR ZIP file", base, block(case, "file")))
+        out.append(row(benches, "block_weights", f"block weights: compression ≤ 1.2× ({label})",
+                       "compress() seconds with BC4 weights over HALF's (noisy on a shared machine)", base,
+                       block(case, "compress")))
+    out.append(row(benches, "block_weights", "block weights: frame ≤ 1.1× (synthetic 1024² SLF)",
+                   "1920×1080 frame time, cube sphere, trilinear, BC4 (BC5) weights over HALF's; median of paired batches",
+                   "HALF 128 × 4 weights in the same run", block("paper_scale", "frame")))
     return out
 
 
@@ -379,7 +421,7 @@ def main(argv):
     build = argv[1] if len(argv) > 1 else "build"
     output = argv[2] if len(argv) > 2 else os.path.join(HERE, "RESULTS.md")
     names = ["render", "render_gpu", "room", "swap", "compress", "generate", "bake", "dist", "import", "atlas", "slf_io",
-             "time_to_error"]
+             "time_to_error", "block_weights"]
     benches = {n: Bench(build, n) for n in names}
     text = render(build, rows(benches))
     # Atomic: a temporary file in the same folder, renamed over the output.

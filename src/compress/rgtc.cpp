@@ -41,6 +41,8 @@ void decode_bc4_block(const std::uint8_t* block, std::uint8_t* codes) {
 
 namespace {
 
+constexpr int kSearch = 1;  // the +-search around the refined pair
+
 struct Fit {
     double cost = std::numeric_limits<double>::infinity();
     int r0 = 0, r1 = 0;
@@ -123,8 +125,8 @@ void search_mode(Fit& best, const float* t, const float* s, int r0, int r1, bool
     }
     if (mode.cost == std::numeric_limits<double>::infinity()) return;
     const int c0 = mode.r0, c1 = mode.r1;
-    for (int d0 = -1; d0 <= 1; ++d0)
-        for (int d1 = -1; d1 <= 1; ++d1)
+    for (int d0 = -kSearch; d0 <= kSearch; ++d0)
+        for (int d1 = -kSearch; d1 <= kSearch; ++d1)
             if ((d0 || d1) && valid(c0 + d0, c1 + d1)) consider(mode, t, s, c0 + d0, c1 + d1);
     if (mode.cost < best.cost) best = mode;
 }

@@ -126,8 +126,12 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
     const int N = s.map_side, K = s.components;
     const int layers = static_cast<int>(s.layer_count());
     const bool ranged = s.encoding != WeightEncoding::Half && K > 0;
-    // In a zstd frame the parts are stored raw: zstd over raw values packs better than over ZIP's.
-    const Imf::Compression comp = options.zstd_level > 0 ? Imf::NO_COMPRESSION : exr::to_imf(options.compression);
+    // In a zstd frame the parts of integer codes (UINT level parts of the quantised and block
+    // encodings, blocks parts) are stored raw: zstd packs them better than ZIP does. Parts of
+    // floating-point values (bases, ranges, HALF weights) keep their compression: OpenEXR's ZIP
+    // reorders their bytes first, which zstd over raw values does not (bench/block_weights.cpp).
+    const Imf::Compression comp = exr::to_imf(options.compression);
+    const Imf::Compression int_comp = options.zstd_level > 0 ? Imf::NO_COMPRESSION : comp;
     // Multi-part files share one display window: the level-0 atlas.
     const Imath::Box2i display = window_of(s.atlas_width, s.atlas_height);
     std::vector<Imf::Header> headers;
@@ -169,7 +173,7 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
         Imf::Header h(display, window_of(lv.width, lv.height));
         h.setName(level_part_name(l));
         h.setType(Imf::SCANLINEIMAGE);
-        h.compression() = comp;
+        h.compression() = s.encoding == WeightEncoding::Half ? comp : int_comp;
         h.channels().insert("cluster", Imf::Channel(Imf::UINT));
         h.channels().insert("valid", Imf::Channel(Imf::UINT));
         if (!blocks)
@@ -183,7 +187,7 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
             Imf::Header h(display, window_of((lv.width + 3) / 4, (lv.height + 3) / 4 * block_layer_count));
             h.setName(blocks_part_name(l));
             h.setType(Imf::SCANLINEIMAGE);
-            h.compression() = comp;
+            h.compression() = int_comp;
             for (int i = 0; i < block_words(s.encoding); ++i) h.channels().insert(block_channel(i), Imf::Channel(Imf::UINT));
             h.insert(kAttrLevel, Imf::IntAttribute(static_cast<int>(l)));
             headers.push_back(std::move(h));

@@ -26,7 +26,8 @@ inline constexpr int kMaxClusters = 1 << 16;
 struct SlfcWriteOptions {
     ExrCompression compression = ExrCompression::Zip;
     // > 0: the whole file one zstd frame at this level (1 to 22) around the OpenEXR file, whose
-    // parts are then stored raw (docs/file-formats.md, "Entropy-coded files"); 0: plain OpenEXR.
+    // parts of integer codes are then stored raw (docs/file-formats.md, "Entropy-coded files");
+    // 0: plain OpenEXR.
     int zstd_level = 0;
 };
 
