@@ -347,7 +347,8 @@ def rows(benches):
             if not bc4 or not u8:
                 raise KeyError(f"{case}.entries.bc4_128x4")
             if what == "rms":
-                return (f"BC4 {ratio(bc4['rms_ratio'], 4)} (relative RMS {pct(bc4['relative_rms'], 4)}; 128 × 6: "
+                return (f"BC4 {ratio(bc4['rms_ratio'], 4)} (relative RMS {pct(bc4['relative_rms'], 4)}; 128 × 5: "
+                        f"{ratio(get(e, 'bc4_128x5.rms_ratio', float('nan')), 4)}, 128 × 6: "
                         f"{ratio(get(e, 'bc4_128x6.rms_ratio', float('nan')), 4)}); u8 {ratio(u8['rms_ratio'], 4)}",
                         verdict_of(bc4.get("rms_target_met"), None))
             if what == "gpu":
