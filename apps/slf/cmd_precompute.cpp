@@ -23,6 +23,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         int spp = 0, clusters = 0, threads = 0, max_spp = 0;
         std::uint64_t seed = 1;
         bool json = false, independent = false, no_denoise = false, stitch_seams = false;
+        int zstd = 0;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-room, cushion-box, sphere-furnace")->required();
@@ -59,6 +60,8 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                  "Move each SLF's texels along its chart seams so that bilinear lookups on both sides agree (least squares; "
                  "creases left alone)");
     sub.add_flag("--no-denoise", o->no_denoise, "Keep the baked SLFs as they are (by default each is denoised before compression)");
+    sub.add_option("--zstd", o->zstd, "Write every object's .slfc as a zstd frame at this level (1 to 22; 0: plain OpenEXR)")
+        ->check(CLI::Range(0, 22));
     sub.add_flag("--json", o->json, "Print a JSON summary to stdout");
     return [o] {
         ThreadLimit limit(o->threads);
@@ -71,6 +74,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         p.shared_directions = !o->independent;
         p.denoise = !o->no_denoise;
         p.stitch_seams = o->stitch_seams;
+        p.zstd_level = o->zstd;
         p.seed = o->seed;
         if (o->target_error > 0 && o->independent) throw Error("--target-error", "shared view directions", "--independent-directions");
         p.target_error = o->target_error;

@@ -38,6 +38,8 @@ struct PrecomputeOptions {
     float target_error = 0;
     int max_spp = 0;
     double time_limit = 0;
+    // > 0: every objects/NAME.slfc written as a zstd frame at this level (SlfcWriteOptions).
+    int zstd_level = 0;
 };
 
 struct PrecomputeObjectReport {
