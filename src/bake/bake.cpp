@@ -1,5 +1,6 @@
 #include "slf/bake/bake.h"
 #include "slf/core/hash.h"
+#include "slf/scene/albedo_atlas.h"
 
 #include "slf/bake/checkpoint.h"
 #include "slf/bake/direction_cells.h"
@@ -384,13 +385,18 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
     job.active = [&](int x, int y) { return atlas.valid[static_cast<size_t>(y) * o.width + x] != 0; };
     std::vector<Vec3f> wo_local(dcount);
     for (size_t d = 0; d < dcount; ++d) wo_local[d] = above_horizon(o.directions.direction(d));
+    // A diffuse texture: each texel's albedo is the mean over its footprint (the albedo detail
+    // atlas box-filtered to the SLF's texels), which the renderers' detail ratio divides by.
+    const std::vector<Vec3f> albedo = btf ? std::vector<Vec3f>() : texel_albedo(scene.object.mesh, material, o.width, o.height);
+    auto texel_diffuse = [&](size_t t) { return albedo.empty() ? nullptr : &albedo[t]; };
     if (!btf && o.shared_directions) {
         const SharedBudget shared = shared_budget(material, dcount, o.spp);
         const DirectionCells cells(o.directions);
         job.compute = [&](int x, int y, float* out, RayCount& rc) {
             const size_t t = static_cast<size_t>(y) * o.width + x;
             Pcg32 rng(stream_key(o.seed, t, kSharedStream));
-            tracer.outgoing_shared(atlas.texels[t], wo_local, &cells, shared.samples, shared.mirror_samples, rng, rc, out);
+            tracer.outgoing_shared(atlas.texels[t], wo_local, &cells, shared.samples, shared.mirror_samples, rng, rc, out,
+                                   texel_diffuse(t));
         };
         SurfaceLightField slf = run_atlas_job(job, atlas, tracer, o, stats_out);
         slf.set_provenance(bake_provenance(scene, SlfKind::Reference));
@@ -409,7 +415,7 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
             Vec3f sum = Vec3f::Zero();
             for (int s = 0; s < o.spp; ++s) {
                 if (!btf) {
-                    sum += tracer.outgoing(texel, wo, rng, rc);
+                    sum += tracer.outgoing(texel, wo, rng, rc, texel_diffuse(t));
                     continue;
                 }
                 const float xi_u = rng.next(), xi_v = rng.next();
@@ -436,6 +442,12 @@ std::uint64_t btf_identity(std::uint64_t h, const Btf& btf, float uv_scale) {
 }
 
 }  // namespace
+
+std::vector<Vec3f> texel_albedo(const Mesh& mesh, const SurfaceMaterial& material, int width, int height) {
+    if (!material.diffuse_texture || !mesh.has_material_uvs() || !mesh.has_uvs() || width != height) return {};
+    const int side = albedo_atlas_side(mesh, *material.diffuse_texture, width);
+    return albedo_at_atlas(rasterise_albedo_atlas(mesh, *material.diffuse_texture, side), width, height);
+}
 
 SurfaceLightField bake_outgoing(const Scene& scene, const SurfaceMaterial& material, const BakeOptions& o, BakeStats* stats_out) {
     const char* mode = o.shared_directions ? "outgoing-shared" : "outgoing";

@@ -197,7 +197,29 @@ struct Vertex {
     const SurfaceMaterial* material;
     const Btf* btf = nullptr;  // set: reflects by this BTF's spatial texel btf_texel
     std::size_t btf_texel = 0;
+    // A textured material evaluated at the vertex (`textured`): *material with its diffuse colour
+    // and emission read from its textures at the vertex's material uv (texture pointers null).
+    bool textured = false;
+    SurfaceMaterial local;
+    const SurfaceMaterial& mat() const { return textured ? local : *material; }
+    // Binds `m`, or its evaluation at `uv` when textured; `diffuse`, when given, replaces the
+    // diffuse colour (an object texel's albedo averaged over its footprint).
+    void bind(const SurfaceMaterial* m, const Vec2f& uv, const Vec3f* diffuse = nullptr) {
+        material = m;
+        textured = m->is_textured() || diffuse;
+        if (!textured) return;
+        local.diffuse = diffuse ? *diffuse : m->diffuse_texture ? m->diffuse_texture->evaluate(uv) : m->diffuse;
+        local.mirror = m->mirror, local.specular = m->specular, local.roughness = m->roughness;
+        local.emission = m->emission_texture ? m->emission_texture->evaluate(uv) : m->emission;
+    }
 };
+
+// The material uv of a point with barycentrics (w0, u, v) on triangle `prim` (zero without).
+Vec2f material_uv_at(const Mesh& m, unsigned prim, float w0, float u, float v) {
+    if (m.material_uvs.size() != m.positions.size()) return Vec2f::Zero();
+    const auto& tri = m.triangles[prim];
+    return w0 * m.material_uvs[tri[0]] + u * m.material_uvs[tri[1]] + v * m.material_uvs[tri[2]];
+}
 
 constexpr float kUniformHemispherePdf = 1.0f / (2 * kPi);
 
@@ -211,16 +233,16 @@ float triangle_area(const Mesh& m, unsigned prim) {
 Vec3f eval_cos(const Vertex& v, const Vec3f& wi, const Vec3f& wo) {
     if (wi.z() <= 0 || wo.z() <= 0) return Vec3f::Zero();
     if (v.btf) return v.btf->interpolate(v.btf_texel, wi, wo).cwiseMax(0.0f);
-    return eval_bsdf(*v.material, wi, wo) * wi.z();
+    return eval_bsdf(v.mat(), wi, wo) * wi.z();
 }
 
 float pdf_vertex(const Vertex& v, const Vec3f& wi, const Vec3f& wo) {
     if (v.btf) return wi.z() > 0 && wo.z() > 0 ? kUniformHemispherePdf : 0.0f;
-    return pdf_bsdf(*v.material, wi, wo);
+    return pdf_bsdf(v.mat(), wi, wo);
 }
 
 bool sample_vertex(const Vertex& v, const Vec3f& wo, Pcg32& rng, BsdfSample& s) {
-    if (!v.btf) return sample_bsdf(*v.material, wo, rng, s);
+    if (!v.btf) return sample_bsdf(v.mat(), wo, rng, s);
     (void)rng.next();  // the lobe choice, drawn as for materials: streams stay aligned
     Vec2f u = rng.next2();
     float z = u.x(), r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * u.y();
@@ -602,7 +624,9 @@ struct PathTracer::Impl {
             ls.wi = d / dist;
             ls.pdf = triangle_pdf(g, e.prim, ls.wi, dist);
             if (!(ls.pdf > 0)) return false;
-            ls.le = g.material->emission;
+            ls.le = g.material->emission_texture
+                        ? g.material->emission_texture->evaluate(material_uv_at(*g.mesh, e.prim, 1 - su, su * (1 - u.y()), su * u.y()))
+                        : g.material->emission;
             if (!aim_at(q)) return false;
             break;
         }
@@ -654,7 +678,7 @@ struct PathTracer::Impl {
 
     // Direct light at a vertex by light sampling, MIS-weighted against BSDF sampling.
     Vec3f next_event(const Vertex& v, const Vec3f& wo_l, Pcg32& rng, RayCount& count) const {
-        if (emitters.empty() || v.material->mirror >= 1) return Vec3f::Zero();
+        if (emitters.empty() || v.mat().mirror >= 1) return Vec3f::Zero();
         LightSample ls;
         if (!sample_light(v, rng, ls)) return Vec3f::Zero();
         Vec3f wi_l = v.frame.to_local(ls.wi);
@@ -685,7 +709,8 @@ struct PathTracer::Impl {
         } else {
             v.frame = Frame::from_normal(ns);
         }
-        v.material = g.material;
+        if (g.material->is_textured()) v.bind(g.material, material_uv_at(m, h.prim, w0, h.u, h.v));
+        else v.material = g.material;
         if (g.kind == GeomKind::Object && options.object_btf && m.has_uvs()) {
             Vec2f uv = w0 * m.uvs[tri[0]] + h.u * m.uvs[tri[1]] + h.v * m.uvs[tri[2]];
             v.btf = options.object_btf;
@@ -741,11 +766,11 @@ struct PathTracer::Impl {
                 break;  // emitters absorb
             }
             Vertex next = vertex_at(h, o, wi, rng);
-            if (next.material->is_emissive()) {
+            if (next.mat().is_emissive()) {
                 // Emissive surfaces are also sampled by next-event estimation: MIS-weight the hit.
                 float w = 1;
                 if (!bs.specular && g.first_emitter >= 0) w = power_heuristic(bs.pdf, light_pdf_of_hit(v, o, wi, h));
-                radiance += throughput.cwiseProduct(next.material->emission) * w;
+                radiance += throughput.cwiseProduct(next.mat().emission) * w;
             }
             if (depth + 1 >= options.max_depth) break;
             if (depth + 1 >= PathTracer::kRouletteDepth) {
@@ -771,7 +796,7 @@ struct PathTracer::Impl {
         if (g.kind == GeomKind::Object && object_black) return Vec3f::Zero();
         Vertex v = vertex_at(h, o, dir, rng);
         ++count.paths;
-        return v.material->emission + path_from(v, -dir, rng, count);
+        return v.mat().emission + path_from(v, -dir, rng, count);
     }
 
     // Radiance arriving at v from world direction wi, drawn with solid-angle density `pdf` by a
@@ -789,9 +814,9 @@ struct PathTracer::Impl {
         }
         const Vertex next = vertex_at(h, o, wi, rng);
         Vec3f radiance = Vec3f::Zero();
-        if (next.material->is_emissive()) {
+        if (next.mat().is_emissive()) {
             const float w = g.first_emitter >= 0 ? power_heuristic(pdf, light_pdf_of_hit(v, o, wi, h)) : 1.0f;
-            radiance += next.material->emission * w;
+            radiance += next.mat().emission * w;
         }
         return radiance + path_from(next, -wi, rng, count);
     }
@@ -878,12 +903,12 @@ Vec3f PathTracer::incident(const AtlasTexel& texel, const Vec3f& dir, Pcg32& rng
     return m_impl->along_ray(o, dir, true, rng, count);
 }
 
-Vec3f PathTracer::outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const {
+Vec3f PathTracer::outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng, RayCount& count, const Vec3f* texel_diffuse) const {
     Vertex v;
     v.p = texel.position;
     v.ng = texel.geometric_normal;
     v.frame = texel.frame;
-    v.material = &m_impl->options.object_material;
+    v.bind(&m_impl->options.object_material, texel.material_uv, texel_diffuse);
     ++count.paths;
     return m_impl->path_from(v, wo, rng, count);
 }
@@ -903,7 +928,8 @@ Vec3f PathTracer::outgoing(const AtlasTexel& texel, std::size_t btf_texel, const
 }
 
 void PathTracer::outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3f>& wo_local, const DirectionCells* mirror_cells,
-                                 int shared_samples, int mirror_samples, Pcg32& rng, RayCount& count, float* out) const {
+                                 int shared_samples, int mirror_samples, Pcg32& rng, RayCount& count, float* out,
+                                 const Vec3f* texel_diffuse) const {
     SLF_CHECK(!mirror_cells || mirror_cells->set().size() == wo_local.size());
     SLF_CHECK(m_impl->options.object_btf == nullptr, "outgoing_shared is for analytic materials");
     SLF_CHECK(shared_samples >= 0 && mirror_samples >= 0);
@@ -911,11 +937,11 @@ void PathTracer::outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3
     v.p = texel.position;
     v.ng = texel.geometric_normal;
     v.frame = texel.frame;
-    v.material = &m_impl->options.object_material;
+    v.bind(&m_impl->options.object_material, texel.material_uv, texel_diffuse);
     ViewLobes lobes;
-    lobes.material = v.material;
+    lobes.material = &v.mat();
     lobes.views = &wo_local;
-    lobes.diffuse_fraction = shared_diffuse_fraction(*v.material);
+    lobes.diffuse_fraction = shared_diffuse_fraction(v.mat());
     m_impl->outgoing_shared(v, lobes, mirror_cells, shared_samples, mirror_samples, rng, count, out);
 }
 

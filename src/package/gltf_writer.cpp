@@ -101,8 +101,10 @@ void Writer::use_extension(const std::string& name) {
 
 int Writer::add_triangle_mesh(const std::string& name, const std::vector<Vec3f>& positions, const std::vector<Vec3f>& normals,
                               const std::vector<std::array<float, 4>>& tangents, const std::vector<Vec2f>& uvs,
-                              const std::vector<std::array<std::uint32_t, 3>>& triangles, int material) {
+                              const std::vector<std::array<std::uint32_t, 3>>& triangles, int material,
+                              const std::vector<Vec2f>* texcoord0) {
     const std::size_t n = positions.size();
+    SLF_CHECK(!texcoord0 || texcoord0->size() == n);
     SLF_CHECK(n > 0 && normals.size() == n && uvs.size() == n && (tangents.empty() || tangents.size() == n));
     std::vector<double> lo(3, std::numeric_limits<double>::max()), hi(3, -std::numeric_limits<double>::max());
     for (const auto& p : positions)
@@ -118,6 +120,10 @@ int Writer::add_triangle_mesh(const std::string& name, const std::vector<Vec3f>&
     for (std::size_t i = 0; i < n; ++i) uv[i * 2] = uvs[i].x(), uv[i * 2 + 1] = uvs[i].y();
     const int tex = add_accessor(add_view(uv.data(), uv.size() * 4, kArrayBuffer), kFloat, n, "VEC2");
     nlohmann::json attributes = {{"POSITION", pos}, {"NORMAL", nor}, {"TEXCOORD_0", tex}, {"TEXCOORD_1", tex}};
+    if (texcoord0) {  // material uvs apart from the atlas
+        for (std::size_t i = 0; i < n; ++i) uv[i * 2] = (*texcoord0)[i].x(), uv[i * 2 + 1] = (*texcoord0)[i].y();
+        attributes["TEXCOORD_0"] = add_accessor(add_view(uv.data(), uv.size() * 4, kArrayBuffer), kFloat, n, "VEC2");
+    }
     if (!tangents.empty()) {
         const int tan = add_accessor(add_view(tangents.data(), n * 16, kArrayBuffer), kFloat, n, "VEC4");
         attributes["TANGENT"] = tan;

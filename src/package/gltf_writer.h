@@ -47,10 +47,12 @@ public:
     void use_extension(const std::string& name);  // listed in extensionsUsed (never required)
 
     // Positions, normals, 4-component tangents, uvs (the same accessor as TEXCOORD_0 and
-    // TEXCOORD_1) and triangles, already in glTF axes; returns the mesh index.
+    // TEXCOORD_1) and triangles, already in glTF axes; returns the mesh index. `texcoord0`, when
+    // given, is TEXCOORD_0 instead (material uvs; `uvs` stays TEXCOORD_1, the lightmap).
     int add_triangle_mesh(const std::string& name, const std::vector<Vec3f>& positions, const std::vector<Vec3f>& normals,
                           const std::vector<std::array<float, 4>>& tangents, const std::vector<Vec2f>& uvs,
-                          const std::vector<std::array<std::uint32_t, 3>>& triangles, int material);
+                          const std::vector<std::array<std::uint32_t, 3>>& triangles, int material,
+                          const std::vector<Vec2f>* texcoord0 = nullptr);
 
     // Writes every file (see the header comment). Returns the bytes written in all.
     std::uint64_t write();

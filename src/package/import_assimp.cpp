@@ -12,6 +12,8 @@
 #include "slf/package/importer.h"
 
 #include "slf/core/error.h"
+#include "slf/core/files.h"
+#include "slf/core/image.h"
 #include "slf/scene/gltf_reader.h"
 
 #include <assimp/Importer.hpp>
@@ -23,6 +25,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <map>
 
 namespace slf {
@@ -122,7 +125,89 @@ struct AssimpReader {
     ImportedScene& out;
     std::set<std::string> object_names, light_names, camera_names;
     std::map<std::string, Transform> world_of_node;  // by name, for lights and cameras
+    // Kept texture images by the material's texture path: out.images index and decoded (sRGB).
+    std::map<std::string, std::pair<int, std::shared_ptr<const TextureImage>>> images;
+    std::set<std::string> image_files;  // lower-case names used
 };
+
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+}
+
+WrapMode wrap_of(int mode) {
+    switch (mode) {
+    case aiTextureMapMode_Clamp: return WrapMode::ClampToEdge;
+    case aiTextureMapMode_Mirror: return WrapMode::MirroredRepeat;
+    default: return WrapMode::Repeat;
+    }
+}
+
+// The material's first texture of `type` (an embedded one, "*N" or by name, or a file beside the
+// scene file), decoded (sRGB) and kept; none when the material has no such texture. Throws naming
+// the material and the file when the file is missing or unreadable, not an image or too large.
+ImportedTexture assimp_texture(AssimpReader& r, const aiMaterial* m, aiTextureType type, const std::string& where,
+                               std::shared_ptr<const TextureImage>& image) {
+    ImportedTexture t;
+    image = nullptr;
+    if (m->GetTextureCount(type) == 0) return t;
+    aiString path;
+    aiTextureMapping mapping = aiTextureMapping_UV;
+    unsigned uv_index = 0;
+    aiTextureMapMode modes[2] = {aiTextureMapMode_Wrap, aiTextureMapMode_Wrap};
+    if (m->GetTexture(type, 0, &path, &mapping, &uv_index, nullptr, nullptr, modes) != aiReturn_SUCCESS) return t;
+    const std::string at = fmt::format("{}, material '{}', texture '{}'", where, m->GetName().C_Str(), path.C_Str());
+    if (mapping != aiTextureMapping_UV || uv_index != 0) {
+        r.out.warnings.push_back(at + ": not mapped by the first uv set, ignored");
+        return t;
+    }
+    auto it = r.images.find(path.C_Str());
+    if (it == r.images.end()) {
+        std::vector<std::uint8_t> bytes;
+        std::string name;
+        if (const aiTexture* e = r.scene->GetEmbeddedTexture(path.C_Str())) {
+            if (e->mHeight == 0) {  // compressed: mWidth bytes of a file
+                const auto* b = reinterpret_cast<const std::uint8_t*>(e->pcData);
+                bytes.assign(b, b + e->mWidth);
+                name = fs::path(e->mFilename.length ? e->mFilename.C_Str() : "embedded").stem().string() + "." +
+                       (e->achFormatHint[0] ? std::string(e->achFormatHint) : std::string("png"));
+            } else {  // uncompressed texels (BGRA)
+                Image8 img(static_cast<int>(e->mWidth), static_cast<int>(e->mHeight));
+                for (unsigned y = 0; y < e->mHeight; ++y)
+                    for (unsigned x = 0; x < e->mWidth; ++x) {
+                        const aiTexel& p = e->pcData[y * e->mWidth + x];
+                        img.at(static_cast<int>(x), static_cast<int>(y)) = {p.r, p.g, p.b};
+                    }
+                bytes = encode_png(img);
+                name = "embedded.png";
+            }
+        } else {
+            std::string rel = path.C_Str();
+            std::replace(rel.begin(), rel.end(), '\\', '/');
+            fs::path file = fs::path(rel).is_absolute() ? fs::path(rel) : fs::path(r.file).parent_path() / rel;
+            std::error_code ec;
+            if (!fs::is_regular_file(file, ec))
+                throw Error(at, "an existing image file", fmt::format("no such file '{}'", file.string()));
+            std::ifstream in(file, std::ios::binary);
+            bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+            if (in.bad()) throw Error(at, "a readable image file", fmt::format("'{}' cannot be read", file.string()));
+            name = file.filename().string();
+        }
+        auto decoded = std::make_shared<const TextureImage>(decode_texture_image(bytes.data(), bytes.size(), ColourSpace::Srgb, at));
+        fs::path np(name);
+        std::string stem = portable_file_name(np.stem().string()), ext = lower(np.extension().string());
+        if (stem.empty() || stem[0] == '.') stem = "_" + stem;
+        std::string file_name = stem + ext;
+        for (int k = 1; r.image_files.count(lower(file_name)); ++k) file_name = fmt::format("{}-{}{}", stem, k, ext);
+        r.image_files.insert(lower(file_name));
+        r.out.images.push_back({file_name, std::move(bytes)});
+        it = r.images.emplace(path.C_Str(), std::make_pair(static_cast<int>(r.out.images.size()) - 1, decoded)).first;
+    }
+    t.image = it->second.first;
+    image = it->second.second;
+    t.wrap_s = wrap_of(modes[0]), t.wrap_t = wrap_of(modes[1]);
+    return t;
+}
 
 std::string node_label(const aiNode* n) { return fmt::format("node '{}'", n->mName.C_Str()); }
 
@@ -181,9 +266,34 @@ void read_mesh(AssimpReader& r, const aiNode* node, unsigned mesh_index, std::si
     transform_mesh(o.mesh, world);
     if (!o.mesh.has_normals()) compute_vertex_normals(o.mesh);
     MetallicRoughness mr;
-    if (m->mMaterialIndex < r.scene->mNumMaterials) mr = assimp_material(r.scene->mMaterials[m->mMaterialIndex]);
+    ImportedTexture base_texture, emissive;
+    Vec3f base_factor = Vec3f::Ones(), emission_factor = Vec3f::Zero();
+    if (m->mMaterialIndex < r.scene->mNumMaterials) {
+        const aiMaterial* am = r.scene->mMaterials[m->mMaterialIndex];
+        mr = assimp_material(am);
+        base_factor = mr.base_colour, emission_factor = mr.emission;
+        std::shared_ptr<const TextureImage> image;
+        base_texture = assimp_texture(r, am, aiTextureType_BASE_COLOR, where, image);
+        if (!base_texture.kept()) base_texture = assimp_texture(r, am, aiTextureType_DIFFUSE, where, image);
+        if (image) mr.base_colour = mr.base_colour.cwiseProduct(image->mean());
+        emissive = assimp_texture(r, am, aiTextureType_EMISSIVE, where, image);
+        if (image) {
+            // A texture with a black (unset) emissive colour: the texture alone.
+            if (!(emission_factor.maxCoeff() > 0)) emission_factor = Vec3f::Ones();
+            mr.emission = emission_factor.cwiseProduct(image->mean());
+        }
+    }
     o.material = material_from_metallic_roughness(mr);
     o.slf = !is_pure_emitter(mr);
+    if (!o.uv0.empty()) {  // Assimp's uvs have v up (OpenGL); material uvs are v down (glTF)
+        std::vector<Vec2f> flipped = o.uv0;
+        for (auto& uv : flipped) uv.y() = 1 - uv.y();
+        std::swap(o.uv0, flipped);
+        keep_textures(o, mr, base_factor, emission_factor, base_texture, emissive, where, r.out.warnings);
+        std::swap(o.uv0, flipped);
+    } else {
+        keep_textures(o, mr, base_factor, emission_factor, base_texture, emissive, where, r.out.warnings);
+    }
     const std::string base = node->mName.length ? node->mName.C_Str() : m->mName.C_Str();
     const std::string stem = node->mNumMeshes > 1 ? fmt::format("{}:{}", base.empty() ? "node" : base, k) : base;
     o.name = unique_name(r.object_names, stem, "node");
@@ -291,7 +401,7 @@ ImportedScene read_assimp(const fs::path& path) {
     const size_t importer_index = importer.GetImporterIndex(ext.c_str());
     const aiImporterDesc* desc = importer_index != static_cast<size_t>(-1) ? importer.GetImporterInfo(importer_index) : nullptr;
     out.format = desc ? desc->mName : "Assimp";
-    AssimpReader r{scene, path.string(), out, {}, {}, {}, {}};
+    AssimpReader r{scene, path.string(), out, {}, {}, {}, {}, {}, {}};
     read_nodes(r, project_from_file(scene, r.file, out.warnings));
     read_lights(r);
     // aiCamera::mHorizontalFOV is documented as the half angle, but the FBX and COLLADA loaders

@@ -76,6 +76,28 @@ SurfaceMaterial material_from_metallic_roughness(const MetallicRoughness& p) {
     return m;
 }
 
+void keep_textures(ImportedObject& o, const MetallicRoughness& mr, const Vec3f& base_factor, const Vec3f& emission_factor,
+                   const ImportedTexture& base, const ImportedTexture& emissive, const std::string& where,
+                   std::vector<std::string>& warnings) {
+    if (!base.kept() && !emissive.kept()) return;
+    if (o.uv0.size() != o.mesh.positions.size()) {
+        warnings.push_back(where + ": textured, but the mesh has no TEXCOORD_0: the textures' means are used");
+        return;
+    }
+    if (base.kept()) {
+        MetallicRoughness f = mr;
+        f.base_colour = base_factor;
+        o.diffuse_texture = base;
+        o.diffuse_texture.factor = material_from_metallic_roughness(f).diffuse;
+    }
+    if (emissive.kept()) {
+        o.emission_texture = emissive;
+        o.emission_texture.factor = emission_factor.cwiseMax(0.0f).cwiseMin(kMaxEmission);
+        if (!o.emission_texture.factor.allFinite()) o.emission_texture.factor = Vec3f::Zero();
+    }
+    o.mesh.material_uvs = o.uv0;
+}
+
 bool is_pure_emitter(const MetallicRoughness& p) { return p.emission.maxCoeff() > 0 && p.base_colour.maxCoeff() <= kBlackBase; }
 
 std::string unique_name(std::set<std::string>& used, const std::string& base, const std::string& fallback) {
@@ -111,93 +133,207 @@ const char* uv_source_name(UvSource s) {
 
 namespace {
 
+// A glTF material: the metallic-roughness parameters with texture means, the base colour and
+// emissive factors alone, and the textures kept.
+struct GltfMaterial {
+    MetallicRoughness mr;
+    Vec3f base_factor = Vec3f::Ones(), emission_factor = Vec3f::Zero();
+    ImportedTexture base_colour, emissive;
+    std::string where;  // for warnings: file, node, material
+};
+
 struct GltfReader {
     const GltfFile& gltf;
     const tinygltf::Model& model;
     std::string file;
     ImportedScene& out;
     std::set<std::string> object_names, light_names, camera_names;
-    std::map<std::pair<int, bool>, Vec3f> texture_means;  // (texture, sRGB) -> mean linear RGB
-    std::map<int, MetallicRoughness> materials;           // read once (and warned about once) each
+    std::map<std::pair<int, bool>, std::shared_ptr<const TextureImage>> decoded;  // (image, sRGB)
+    std::map<int, int> kept_image;                                                // glTF image -> out.images
+    std::set<std::string> image_files;                                            // lower-case names used
+    std::map<int, GltfMaterial> materials;                                        // read once (and warned about once) each
 };
 
-// Mean linear RGB of a texture's image; `srgb`: decode the transfer function first (base colour,
-// emissive), else the values are linear (metallic-roughness). Nothing (ones) when not loaded.
-Vec3f texture_mean(GltfReader& r, int texture, bool srgb, const std::string& where) {
-    const auto key = std::make_pair(texture, srgb);
-    if (auto it = r.texture_means.find(key); it != r.texture_means.end()) return it->second;
-    Vec3f mean = Vec3f::Ones();
+std::string lower(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+    return s;
+}
+
+// "image 'wood' (2) 'textures/wood.png'" for messages.
+std::string image_label(const tinygltf::Image& img, int index) {
+    std::string label = gltf_quoted_name("image", img.name, index);
+    if (!img.uri.empty() && img.uri.rfind("data:", 0) != 0) label += fmt::format(" '{}'", img.uri);
+    return label;
+}
+
+// The glTF image of texture `texture` (range-checked), -1 when it has no source.
+int texture_source(const GltfReader& r, int texture, const std::string& where) {
     if (texture < 0 || static_cast<std::size_t>(texture) >= r.model.textures.size())
         throw Error(where, fmt::format("a texture index below {}", r.model.textures.size()), std::to_string(texture));
     const int source = r.model.textures[static_cast<std::size_t>(texture)].source;
     if (source >= 0 && static_cast<std::size_t>(source) >= r.model.images.size())
         throw Error(fmt::format("{}, texture {}", where, texture), fmt::format("an image index below {}", r.model.images.size()),
                     std::to_string(source));
-    const tinygltf::Image* img = source >= 0 ? &r.model.images[static_cast<std::size_t>(source)] : nullptr;
-    const bool usable = img && img->width > 0 && img->height > 0 && img->component >= 1 && img->component <= 4 &&
-                        (img->bits == 8 || img->bits == 16) &&
-                        img->image.size() >= static_cast<std::size_t>(img->width) * static_cast<std::size_t>(img->height) *
-                                                 static_cast<std::size_t>(img->component) * static_cast<std::size_t>(img->bits / 8);
-    if (!usable) {
-        r.out.warnings.push_back(fmt::format("{}: texture {} has no decoded image: its factor is used alone", where, texture));
-    } else {
-        std::array<float, 256> lut8{};
-        for (int i = 0; i < 256; ++i) lut8[static_cast<std::size_t>(i)] = srgb ? srgb_to_linear(i / 255.0f) : i / 255.0f;
-        const std::size_t texels = static_cast<std::size_t>(img->width) * static_cast<std::size_t>(img->height);
-        const std::size_t comp = static_cast<std::size_t>(img->component);
-        double sum[3] = {0, 0, 0};
-        for (std::size_t t = 0; t < texels; ++t)
-            for (std::size_t c = 0; c < 3; ++c) {
-                const std::size_t ch = comp >= 3 ? c : 0;  // grey (+ alpha) images: one channel
-                float v;
-                if (img->bits == 8) {
-                    v = lut8[img->image[t * comp + ch]];
-                } else {
-                    std::uint16_t s;
-                    std::memcpy(&s, &img->image[(t * comp + ch) * 2], 2);
-                    v = srgb ? srgb_to_linear(s / 65535.0f) : s / 65535.0f;
-                }
-                sum[c] += v;
-            }
-        mean = Vec3f(float(sum[0] / double(texels)), float(sum[1] / double(texels)), float(sum[2] / double(texels)));
+    return source;
+}
+
+// The decoded image of texture `texture` (null when it has no source). Throws naming the
+// material (`where`), the texture and the image file when the file is missing or unreadable, is
+// not an image, or is larger than kMaxTextureSide.
+std::shared_ptr<const TextureImage> texture_image(GltfReader& r, int texture, bool srgb, const std::string& where) {
+    const int source = texture_source(r, texture, where);
+    if (source < 0) return nullptr;
+    const auto key = std::make_pair(source, srgb);
+    if (auto it = r.decoded.find(key); it != r.decoded.end()) return it->second;
+    const tinygltf::Image& img = r.model.images[static_cast<std::size_t>(source)];
+    const std::string at = fmt::format("{}, texture {}, {}", where, texture, image_label(img, source));
+    if (img.image.empty()) {
+        if (!img.uri.empty() && img.uri.rfind("data:", 0) != 0) {
+            const fs::path file = fs::path(r.file).parent_path() / img.uri;
+            std::error_code ec;
+            throw Error(at, "an existing, readable image file",
+                        fs::exists(file, ec) ? fmt::format("'{}' cannot be read", file.string())
+                                             : fmt::format("no such file '{}'", file.string()));
+        }
+        throw Error(at, "image data (a uri or a bufferView)", "none");
     }
-    r.texture_means[key] = mean;
-    return mean;
+    auto image = std::make_shared<const TextureImage>(
+        decode_texture_image(img.image.data(), img.image.size(), srgb ? ColourSpace::Srgb : ColourSpace::Linear, at));
+    r.decoded[key] = image;
+    return image;
+}
+
+// Mean linear RGB of a texture's image (ones when it has no source); `srgb`: decode the transfer
+// function first (base colour, emissive), else the values are linear (metallic-roughness).
+Vec3f texture_mean(GltfReader& r, int texture, bool srgb, const std::string& where) {
+    const auto image = texture_image(r, texture, srgb, where);
+    if (!image) {
+        r.out.warnings.push_back(fmt::format("{}: texture {} has no image: its factor is used alone", where, texture));
+        return Vec3f::Ones();
+    }
+    return image->mean();
+}
+
+WrapMode wrap_of(int gl) {
+    switch (gl) {
+    case 33071: return WrapMode::ClampToEdge;
+    case 33648: return WrapMode::MirroredRepeat;
+    default: return WrapMode::Repeat;  // 10497 and anything else (glTF's default)
+    }
+}
+
+// The encoded file name an image is written under: its uri's file name, else its name, else
+// imageN, with the extension of its format; unique ignoring case.
+std::string image_file_name(GltfReader& r, const tinygltf::Image& img, int index) {
+    std::string stem, ext;
+    if (!img.uri.empty() && img.uri.rfind("data:", 0) != 0) {
+        const fs::path p(img.uri);
+        stem = p.stem().string(), ext = lower(p.extension().string());
+    }
+    if (stem.empty()) stem = !img.name.empty() ? img.name : fmt::format("image{}", index);
+    const auto& b = img.image;
+    if (b.size() >= 4 && b[0] == 0x89 && b[1] == 'P' && b[2] == 'N' && b[3] == 'G') ext = ".png";
+    else if (b.size() >= 3 && b[0] == 0xFF && b[1] == 0xD8 && b[2] == 0xFF) ext = ".jpg";
+    else if (ext.empty()) ext = img.mimeType == "image/jpeg" ? ".jpg" : ".png";
+    stem = portable_file_name(stem);
+    if (stem.size() > kMaxFileStem) stem.resize(kMaxFileStem);
+    if (stem.empty() || stem[0] == '.') stem = "_" + stem;
+    std::string name = stem + ext;
+    for (int k = 1; r.image_files.count(lower(name)); ++k) name = fmt::format("{}-{}{}", stem, k, ext);
+    r.image_files.insert(lower(name));
+    return name;
+}
+
+// A texture kept for the path tracer and the renderers: its image (decoded once, to check it),
+// sampler and KHR_texture_transform. Nothing kept (and a warning) for texture coordinates other
+// than TEXCOORD_0.
+ImportedTexture keep_texture(GltfReader& r, const tinygltf::TextureInfo& info, bool srgb, const std::string& where) {
+    ImportedTexture t;
+    const auto image = texture_image(r, info.index, srgb, where);
+    if (!image) return t;
+    int tex_coord = info.texCoord;
+    if (auto it = info.extensions.find("KHR_texture_transform"); it != info.extensions.end()) {
+        const tinygltf::Value& x = it->second;
+        auto number = [](const tinygltf::Value& v, double fallback) { return v.IsNumber() ? v.GetNumberAsDouble() : fallback; };
+        const auto& offset = x.Get("offset");
+        if (offset.IsArray() && offset.ArrayLen() == 2)
+            t.transform.offset = Vec2f(float(number(offset.Get(0), 0)), float(number(offset.Get(1), 0)));
+        t.transform.rotation = float(number(x.Get("rotation"), 0));
+        const auto& scale = x.Get("scale");
+        if (scale.IsArray() && scale.ArrayLen() == 2)
+            t.transform.scale = Vec2f(float(number(scale.Get(0), 1)), float(number(scale.Get(1), 1)));
+        if (x.Get("texCoord").IsInt()) tex_coord = x.Get("texCoord").GetNumberAsInt();
+        if (!t.transform.offset.allFinite() || !t.transform.scale.allFinite() || !std::isfinite(t.transform.rotation)) {
+            r.out.warnings.push_back(fmt::format("{}: texture {}: a non-finite KHR_texture_transform, ignored", where, info.index));
+            t.transform = UvTransform{};
+        }
+    }
+    if (tex_coord != 0) {
+        r.out.warnings.push_back(
+            fmt::format("{}: texture {} reads TEXCOORD_{}: only TEXCOORD_0 is kept, its mean is used", where, info.index, tex_coord));
+        return t;
+    }
+    const int texture = info.index;
+    const int sampler = r.model.textures[static_cast<std::size_t>(texture)].sampler;
+    if (sampler >= 0 && static_cast<std::size_t>(sampler) < r.model.samplers.size()) {
+        t.wrap_s = wrap_of(r.model.samplers[static_cast<std::size_t>(sampler)].wrapS);
+        t.wrap_t = wrap_of(r.model.samplers[static_cast<std::size_t>(sampler)].wrapT);
+    }
+    const int source = r.model.textures[static_cast<std::size_t>(texture)].source;
+    auto it = r.kept_image.find(source);
+    if (it == r.kept_image.end()) {
+        const tinygltf::Image& img = r.model.images[static_cast<std::size_t>(source)];
+        r.out.images.push_back({image_file_name(r, img, source), img.image});
+        it = r.kept_image.emplace(source, static_cast<int>(r.out.images.size()) - 1).first;
+    }
+    t.image = it->second;
+    return t;
 }
 
 Vec3f factor3(const std::vector<double>& f, const Vec3f& fallback) {
     return f.size() >= 3 ? Vec3f(float(f[0]), float(f[1]), float(f[2])) : fallback;
 }
 
-MetallicRoughness gltf_material(GltfReader& r, int index, const std::string& where) {
-    MetallicRoughness p;  // glTF's default material: base 1, metallic 1, roughness 1, no emission
-    if (index < 0) return p;
+GltfMaterial gltf_material(GltfReader& r, int index, const std::string& where) {
+    GltfMaterial g;  // glTF's default material: base 1, metallic 1, roughness 1, no emission
+    g.where = where;
+    if (index < 0) return g;
     if (static_cast<std::size_t>(index) >= r.model.materials.size())
         throw Error(where, fmt::format("a material index below {}", r.model.materials.size()), std::to_string(index));
     if (auto it = r.materials.find(index); it != r.materials.end()) return it->second;
     const auto& m = r.model.materials[static_cast<std::size_t>(index)];
     const std::string at = fmt::format("{}, {}", where, gltf_quoted_name("material", m.name, index));
+    g.where = at;
+    MetallicRoughness& p = g.mr;
     const auto& pbr = m.pbrMetallicRoughness;
-    p.base_colour = factor3(pbr.baseColorFactor, Vec3f::Ones());
-    if (pbr.baseColorTexture.index >= 0)
+    g.base_factor = p.base_colour = factor3(pbr.baseColorFactor, Vec3f::Ones());
+    if (pbr.baseColorTexture.index >= 0) {
         p.base_colour = p.base_colour.cwiseProduct(texture_mean(r, pbr.baseColorTexture.index, true, at));
+        g.base_colour = keep_texture(r, pbr.baseColorTexture, true, at);
+    }
     p.metallic = float(pbr.metallicFactor);
     p.perceptual_roughness = float(pbr.roughnessFactor);
     if (pbr.metallicRoughnessTexture.index >= 0) {
         const Vec3f mr = texture_mean(r, pbr.metallicRoughnessTexture.index, false, at);
         p.perceptual_roughness *= mr.y();  // green: roughness
         p.metallic *= mr.z();              // blue: metalness
+        r.out.warnings.push_back(fmt::format("{}: metallicRoughness texture averaged (metallic {:.3g}, roughness {:.3g}), not kept", at,
+                                             p.metallic, p.perceptual_roughness));
     }
-    p.emission = factor3(m.emissiveFactor, Vec3f::Zero());
-    if (m.emissiveTexture.index >= 0) p.emission = p.emission.cwiseProduct(texture_mean(r, m.emissiveTexture.index, true, at));
+    if (m.normalTexture.index >= 0) r.out.warnings.push_back(fmt::format("{}: normal texture ignored", at));
+    g.emission_factor = p.emission = factor3(m.emissiveFactor, Vec3f::Zero());
+    if (m.emissiveTexture.index >= 0) {
+        p.emission = p.emission.cwiseProduct(texture_mean(r, m.emissiveTexture.index, true, at));
+        g.emissive = keep_texture(r, m.emissiveTexture, true, at);
+    }
     if (auto it = m.extensions.find("KHR_materials_emissive_strength"); it != m.extensions.end()) {
         const auto& s = it->second.Get("emissiveStrength");
-        if (s.IsNumber()) p.emission *= float(s.GetNumberAsDouble());
+        if (s.IsNumber()) p.emission *= float(s.GetNumberAsDouble()), g.emission_factor *= float(s.GetNumberAsDouble());
     }
     if (m.alphaMode == "BLEND" || m.alphaMode == "MASK")
         r.out.warnings.push_back(fmt::format("{}: alphaMode {} ignored (treated as opaque)", at, m.alphaMode));
-    r.materials[index] = p;
-    return p;
+    r.materials[index] = g;
+    return g;
 }
 
 // One (node, primitive) instance as an object, in world space.
@@ -211,9 +347,11 @@ void read_primitive(GltfReader& r, int node_index, int mesh_index, int prim_inde
     o.mesh = std::move(prim->mesh);
     o.uv0 = std::move(prim->uv0);
     o.uv1 = std::move(prim->uv1);
-    const MetallicRoughness mr = gltf_material(r, prim->material, fmt::format("{}: {}", r.file, o.origin));
+    const GltfMaterial gm = gltf_material(r, prim->material, fmt::format("{}: {}", r.file, o.origin));
+    const MetallicRoughness& mr = gm.mr;
     o.material = material_from_metallic_roughness(mr);
     o.slf = !is_pure_emitter(mr);
+    keep_textures(o, gm.mr, gm.base_factor, gm.emission_factor, gm.base_colour, gm.emissive, gm.where, r.out.warnings);
     const std::string base = !node.name.empty() ? node.name : gmesh.name;
     const std::string stem = gmesh.primitives.size() > 1
                                  ? fmt::format("{}:{}", base.empty() ? fmt::format("node{}", node_index) : base, prim_index)
@@ -445,6 +583,34 @@ json material_json(const SurfaceMaterial& m) {
             {"emission", vec_json(m.emission)}};
 }
 
+json texture_json(const ImportedTexture& t, const ImportedScene& scene, const std::string& folder) {
+    json j = {{"file", folder + "/" + scene.images[static_cast<std::size_t>(t.image)].file_name}};
+    if (t.wrap_s != WrapMode::Repeat || t.wrap_t != WrapMode::Repeat)
+        j["wrap"] = t.wrap_s == t.wrap_t ? json(wrap_mode_name(t.wrap_s))
+                                         : json::array({wrap_mode_name(t.wrap_s), wrap_mode_name(t.wrap_t)});
+    if (!t.transform.is_identity()) {
+        const UvTransform& x = t.transform;
+        j["transform"] = {{"offset", json::array({tidy(x.offset.x()), tidy(x.offset.y())})},
+                          {"rotation", tidy(x.rotation)},
+                          {"scale", json::array({tidy(x.scale.x()), tidy(x.scale.y())})}};
+    }
+    return j;
+}
+
+// The object's material: with kept textures, the colours are the textures' factors.
+json object_material_json(const ImportedObject& o, const ImportedScene& scene, const std::string& folder) {
+    json j = material_json(o.material);
+    if (o.diffuse_texture.kept()) {
+        j["diffuse"] = vec_json(o.diffuse_texture.factor);
+        j["diffuse_texture"] = texture_json(o.diffuse_texture, scene, folder);
+    }
+    if (o.emission_texture.kept()) {
+        j["emission"] = vec_json(o.emission_texture.factor);
+        j["emission_texture"] = texture_json(o.emission_texture, scene, folder);
+    }
+    return j;
+}
+
 json light_json(const ImportedLight& l) {
     switch (l.type) {
     case ImportedLight::Type::Point:
@@ -469,7 +635,7 @@ json camera_json(const SceneCamera& c) {
 }
 
 // A portable file name for an object (portable_file_name), not hidden, unique ignoring case.
-std::string mesh_file_name(const std::string& name, std::set<std::string>& used_lower) {
+std::string mesh_file_name(const std::string& name, std::set<std::string>& used_lower, const char* extension = ".obj") {
     std::string stem = portable_file_name(name);
     if (stem.size() > kMaxFileStem) stem.resize(kMaxFileStem);
     if (stem.empty() || stem[0] == '.') stem = "_" + stem;
@@ -480,7 +646,7 @@ std::string mesh_file_name(const std::string& name, std::set<std::string>& used_
     };
     for (int k = 1; used_lower.count(lower(file)); ++k) file = fmt::format("{}-{}", stem, k);
     used_lower.insert(lower(file));
-    return file + ".obj";
+    return file + extension;
 }
 
 // A folder beside the output, removed unless commit() moved its contents into place.
@@ -512,12 +678,16 @@ void rename_or_throw(const fs::path& from, const fs::path& to) {
 
 }  // namespace
 
-std::string imported_scene_json(const ImportedScene& scene, const std::vector<std::string>& mesh_files) {
+std::string imported_scene_json(const ImportedScene& scene, const std::vector<std::string>& mesh_files,
+                                const std::string& texture_folder) {
     SLF_CHECK(mesh_files.size() == scene.objects.size());
     json objects = json::array(), lights = json::array(), cameras = json::array();
     for (std::size_t i = 0; i < scene.objects.size(); ++i) {
         const ImportedObject& o = scene.objects[i];
-        json j = {{"name", o.name}, {"mesh", mesh_files[i]}, {"atlas_size", o.atlas_size}, {"material", material_json(o.material)}};
+        json j = {{"name", o.name},
+                  {"mesh", mesh_files[i]},
+                  {"atlas_size", o.atlas_size},
+                  {"material", object_material_json(o, scene, texture_folder)}};
         if (!o.slf) j["slf"] = false;
         objects.push_back(std::move(j));
     }
@@ -535,6 +705,7 @@ ImportReport write_imported_scene(const ImportedScene& scene, const fs::path& js
                     scene.objects.empty() ? "no triangle meshes" : "only emitters");
     const fs::path folder = json_path.parent_path().empty() ? fs::path(".") : json_path.parent_path();
     const std::string meshes_name = json_path.stem().string() + ".meshes";
+    const std::string textures_name = json_path.stem().string() + ".textures";
     std::error_code ec;
     fs::create_directories(folder, ec);
     StagingFolder staging(folder / fmt::format(".{}.import.tmp{}", json_path.filename().string(), ::getpid()));
@@ -550,21 +721,40 @@ ImportReport write_imported_scene(const ImportedScene& scene, const fs::path& js
     report.warnings = scene.warnings;
     std::set<std::string> used;
     std::vector<std::string> files, relative;
+    auto textured = [](const ImportedObject& o) {
+        return (o.diffuse_texture.kept() || o.emission_texture.kept()) && o.mesh.material_uvs.size() == o.mesh.positions.size();
+    };
     for (const auto& o : scene.objects) {
-        files.push_back(mesh_file_name(o.name, used));
+        files.push_back(mesh_file_name(o.name, used, textured(o) ? ".glb" : ".obj"));
         relative.push_back(meshes_name + "/" + files.back());
         report.objects.push_back({o.name, relative.back(), o.mesh.vertex_count(), o.mesh.triangles.size(), uv_source_name(o.uv_source),
                                   o.atlas_size, o.slf, o.material.is_emissive()});
     }
-    for_each_object(scene.objects.size(),
-                    [&](std::size_t i) { write_obj(staging.path() / meshes_name / files[i], triangle_mesh_of(scene.objects[i].mesh)); });
-    write_file_atomic(staging.path() / json_path.filename(), imported_scene_json(scene, relative));
+    for_each_object(scene.objects.size(), [&](std::size_t i) {
+        const ImportedObject& o = scene.objects[i];
+        if (textured(o)) write_mesh(staging.path() / meshes_name / files[i], triangle_mesh_of(o.mesh), o.name, &o.mesh.material_uvs);
+        else write_obj(staging.path() / meshes_name / files[i], triangle_mesh_of(o.mesh));
+    });
+    if (!scene.images.empty()) {
+        fs::create_directories(staging.path() / textures_name, ec);
+        if (ec) throw Error((staging.path() / textures_name).string(), "a writable folder", ec.message());
+        for (const auto& img : scene.images) {
+            const std::string text(img.bytes.begin(), img.bytes.end());
+            write_file_atomic(staging.path() / textures_name / img.file_name, text);
+        }
+        report.textures = folder / textures_name;
+        report.texture_files = scene.images.size();
+    }
+    write_file_atomic(staging.path() / json_path.filename(), imported_scene_json(scene, relative, textures_name));
 
     // Into place: the mesh folder (an older one moved into the staging folder, removed with it),
     // then the scene file, which only now refers to them.
     const fs::path final_meshes = folder / meshes_name;
     if (fs::exists(final_meshes, ec)) rename_or_throw(final_meshes, staging.path() / "previous.meshes");
     rename_or_throw(staging.path() / meshes_name, final_meshes);
+    const fs::path final_textures = folder / textures_name;
+    if (fs::exists(final_textures, ec)) rename_or_throw(final_textures, staging.path() / "previous.textures");
+    if (!scene.images.empty()) rename_or_throw(staging.path() / textures_name, final_textures);
     rename_or_throw(staging.path() / json_path.filename(), json_path);
     return report;
 }

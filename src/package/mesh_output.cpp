@@ -31,8 +31,10 @@ void check_mesh_output(const std::filesystem::path& path, const std::string& opt
         throw Error(option, "a mesh file named .obj, .gltf or .glb", "'" + path.string() + "'");
 }
 
-void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name) {
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name,
+                const std::vector<Vec2f>* material_uvs) {
     check_mesh_output(path, path.string());
+    SLF_CHECK(!material_uvs || gltf::is_gltf_path(path), "material uvs need a glTF mesh file");
     if (!gltf::is_gltf_path(path)) return write_obj(path, mesh);
     std::vector<Vec3f> positions(mesh.positions.size()), normals(mesh.positions.size());
     for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
@@ -44,7 +46,7 @@ void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, con
     std::vector<Vec2f> uvs = mesh.uvs;
     if (uvs.size() != positions.size()) uvs.assign(positions.size(), Vec2f::Zero());
     gltf::Writer w(path);
-    w.add_triangle_mesh(name, positions, normals, {}, uvs, mesh.triangles, -1);
+    w.add_triangle_mesh(name, positions, normals, {}, uvs, mesh.triangles, -1, material_uvs);
     w.write();
 }
 

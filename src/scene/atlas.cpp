@@ -95,6 +95,8 @@ AtlasSampling sample_atlas(const Mesh& mesh, int width, int height, const std::s
                 Vec3f tangent = w0 * mesh.tangents[tri[0]] + w1 * mesh.tangents[tri[1]] + w2 * mesh.tangents[tri[2]];
                 if (!(normal.norm() > 0)) normal = tx.geometric_normal;
                 tx.frame = Frame::from_normal_tangent(normal, tangent);
+                if (mesh.material_uvs.size() == mesh.positions.size())
+                    tx.material_uv = w0 * mesh.material_uvs[tri[0]] + w1 * mesh.material_uvs[tri[1]] + w2 * mesh.material_uvs[tri[2]];
                 s.valid[t] = 1;
             }
     });

@@ -362,6 +362,15 @@ GltfFile::GltfFile(const fs::path& path) : m_model(std::make_unique<tinygltf::Mo
     std::ifstream(path, std::ios::binary).read(magic, 4);
     const bool binary = std::memcmp(magic, "glTF", 4) == 0;
     tinygltf::TinyGLTF loader;
+    // Images are kept encoded, as they came (Filament's ResourceLoader: decoded apart from the
+    // structure): the importer decodes the ones materials use and names the material on failure.
+    loader.SetImageLoader(
+        [](tinygltf::Image* image, const int, std::string*, std::string*, int, int, const unsigned char* bytes, int size, void*) {
+            image->image.assign(bytes, bytes + size);
+            image->width = image->height = image->component = image->bits = 0;
+            return true;
+        },
+        nullptr);
     std::string err, warn;
     const bool ok = binary ? loader.LoadBinaryFromFile(m_model.get(), &err, &warn, m_file)
                            : loader.LoadASCIIFromFile(m_model.get(), &err, &warn, m_file);

@@ -106,7 +106,8 @@ Mesh load_obj(const fs::path& path) {
 
 // Every triangle primitive of the default scene, world space in the project's frame
 // (slf/scene/gltf_reader.h), merged. The uvs are the lightmap set the importer prefers:
-// TEXCOORD_1 when every primitive has it, else TEXCOORD_0 when every primitive has it.
+// TEXCOORD_1 when every primitive has it, else TEXCOORD_0 when every primitive has it. The
+// material uvs are TEXCOORD_0 when every primitive has it.
 Mesh load_gltf(const fs::path& path) {
     const GltfFile gltf(path);
     std::vector<std::string> warnings;  // skipped primitives: the mesh is what remains
@@ -124,6 +125,7 @@ Mesh load_gltf(const fs::path& path) {
         throw Error(path.string(), "TEXCOORD_1 or TEXCOORD_0 on every primitive or on none", "some primitives without");
     Mesh result;
     for (auto& p : parts) {
+        if (all_uv0) p.mesh.material_uvs = p.uv0;
         if (all_uv1) p.mesh.uvs = std::move(p.uv1);
         else if (all_uv0) p.mesh.uvs = std::move(p.uv0);
         result.append(p.mesh);
@@ -161,6 +163,7 @@ void Mesh::append(const Mesh& other) {
     extend(normals, other.normals, Vec3f(0, 0, 1));
     extend(tangents, other.tangents, Vec3f(1, 0, 0));
     extend(uvs, other.uvs, Vec2f(0, 0));
+    extend(material_uvs, other.material_uvs, Vec2f(0, 0));
     positions.insert(positions.end(), other.positions.begin(), other.positions.end());
     for (const auto& t : other.triangles) triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
 }

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <initializer_list>
 #include <limits>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -29,6 +30,9 @@ constexpr int kSceneVersion = 1;
 struct Context {
     std::string file;
     fs::path base;
+    // Texture images decoded so far, by (file, colour space): each file decoded once per scene.
+    std::shared_ptr<std::map<std::pair<std::string, int>, std::shared_ptr<const TextureImage>>> images =
+        std::make_shared<std::map<std::pair<std::string, int>, std::shared_ptr<const TextureImage>>>();
 
     std::string at(const std::string& pointer) const { return file + ": " + (pointer.empty() ? "/" : pointer); }
 };
@@ -98,14 +102,101 @@ fs::path get_file(const Context& c, const json& j, const std::string& ptr) {
     return p;
 }
 
+WrapMode parse_wrap(const Context& c, const json& j, const std::string& ptr) {
+    const std::string w = get_string(c, j, ptr);
+    if (w == "repeat") return WrapMode::Repeat;
+    if (w == "clamp") return WrapMode::ClampToEdge;
+    if (w == "mirror") return WrapMode::MirroredRepeat;
+    throw Error(c.at(ptr), "'repeat', 'clamp' or 'mirror'", j.dump());
+}
+
+// A material texture (docs/file-formats.md, "material"): {"file", "colour_space", "wrap",
+// "transform": {"offset", "rotation", "scale"}}; the image decoded once per scene.
+MaterialTexture parse_texture(const Context& c, const json& j, const std::string& ptr, ColourSpace default_space) {
+    check_keys(c, j, ptr, {"file", "colour_space", "wrap", "transform"});
+    if (!j.contains("file")) throw Error(c.at(ptr), "a key 'file' (the texture's image)", "none");
+    MaterialTexture t;
+    fs::path p = get_string(c, j["file"], ptr + "/file");
+    if (p.is_relative()) p = c.base / p;
+    t.file = p;
+    ColourSpace space = default_space;
+    if (j.contains("colour_space")) {
+        const std::string s = get_string(c, j["colour_space"], ptr + "/colour_space");
+        if (s == "srgb") space = ColourSpace::Srgb;
+        else if (s == "linear") space = ColourSpace::Linear;
+        else throw Error(c.at(ptr + "/colour_space"), "'srgb' or 'linear'", j["colour_space"].dump());
+    }
+    if (j.contains("wrap")) {
+        const json& w = j["wrap"];
+        if (w.is_array()) {
+            if (w.size() != 2) throw Error(c.at(ptr + "/wrap"), "one wrap mode or two (s, t)", w.dump());
+            t.wrap_s = parse_wrap(c, w[0], ptr + "/wrap/0");
+            t.wrap_t = parse_wrap(c, w[1], ptr + "/wrap/1");
+        } else {
+            t.wrap_s = t.wrap_t = parse_wrap(c, w, ptr + "/wrap");
+        }
+    }
+    if (j.contains("transform")) {
+        const json& x = j["transform"];
+        const std::string xp = ptr + "/transform";
+        check_keys(c, x, xp, {"offset", "rotation", "scale"});
+        auto vec2 = [&](const json& v, const std::string& vp) {
+            if (v.is_number()) return Vec2f::Constant(get_float(c, v, vp)).eval();
+            if (!v.is_array() || v.size() != 2) throw Error(c.at(vp), "an array of 2 numbers", v.dump());
+            return Vec2f(get_float(c, v[0], vp + "/0"), get_float(c, v[1], vp + "/1"));
+        };
+        if (x.contains("offset")) t.transform.offset = vec2(x["offset"], xp + "/offset");
+        if (x.contains("rotation")) t.transform.rotation = get_float_in(c, x["rotation"], xp + "/rotation", -1e3f, 1e3f);
+        if (x.contains("scale")) t.transform.scale = vec2(x["scale"], xp + "/scale");
+        if (!t.transform.offset.allFinite() || !(t.transform.offset.cwiseAbs().maxCoeff() <= 1e6f) ||
+            !(t.transform.scale.cwiseAbs().maxCoeff() <= 1e6f))
+            throw Error(c.at(xp), "offsets and scales within [-1e6, 1e6]", x.dump());
+    }
+    const auto key = std::make_pair(p.lexically_normal().string(), static_cast<int>(space));
+    auto it = c.images->find(key);
+    if (it == c.images->end())
+        it = c.images->emplace(key, std::make_shared<const TextureImage>(load_texture_image(p, space, c.at(ptr)))).first;
+    t.image = it->second;
+    return t;
+}
+
+// A material; `m` is the one it overrides (box faces: the entry's material). With a texture, the
+// scene file's colour is the texture's factor and m.diffuse (m.emission) the factor x its mean.
 SurfaceMaterial parse_material(const Context& c, const json& j, const std::string& ptr, SurfaceMaterial m = {}) {
-    check_keys(c, j, ptr, {"diffuse", "mirror", "specular", "roughness", "emission"});
-    if (j.contains("diffuse")) m.diffuse = get_colour(c, j["diffuse"], ptr + "/diffuse", 1);
+    check_keys(c, j, ptr, {"diffuse", "mirror", "specular", "roughness", "emission", "diffuse_texture", "emission_texture"});
+    Vec3f diffuse = m.diffuse_texture ? m.diffuse_texture->factor : m.diffuse;
+    Vec3f emission = m.emission_texture ? m.emission_texture->factor : m.emission;
+    if (j.contains("diffuse")) diffuse = get_colour(c, j["diffuse"], ptr + "/diffuse", 1);
     if (j.contains("mirror")) m.mirror = get_float_in(c, j["mirror"], ptr + "/mirror", 0, 1);
     if (j.contains("specular")) m.specular = get_float_in(c, j["specular"], ptr + "/specular", 0, 1);
     if (j.contains("roughness")) m.roughness = get_float_in(c, j["roughness"], ptr + "/roughness", 1e-3f, 1);
-    if (j.contains("emission")) m.emission = get_colour(c, j["emission"], ptr + "/emission", 1e6f);
+    if (j.contains("emission")) emission = get_colour(c, j["emission"], ptr + "/emission", 1e6f);
+    auto bind = [&](std::shared_ptr<const MaterialTexture>& slot, const char* key, const Vec3f& factor) {
+        if (j.contains(key)) {
+            MaterialTexture t = parse_texture(c, j[key], ptr + "/" + key, ColourSpace::Srgb);
+            t.factor = factor;
+            slot = std::make_shared<const MaterialTexture>(std::move(t));
+        } else if (slot && slot->factor != factor) {
+            MaterialTexture t = *slot;
+            t.factor = factor;
+            slot = std::make_shared<const MaterialTexture>(std::move(t));
+        }
+    };
+    bind(m.diffuse_texture, "diffuse_texture", diffuse);
+    bind(m.emission_texture, "emission_texture", emission);
+    m.diffuse = m.diffuse_texture ? m.diffuse_texture->mean() : diffuse;
+    m.emission = m.emission_texture ? m.emission_texture->mean() : emission;
     return m;
+}
+
+// A textured material reads the mesh's material uvs: TEXCOORD_0 of a glTF mesh, else its (atlas)
+// uvs (an OBJ's, a quad's or a box face's).
+void give_material_uvs(const Context& c, Surface& s, const std::string& ptr) {
+    if (!s.material.is_textured() || s.mesh.has_material_uvs()) return;
+    if (!s.mesh.has_uvs())
+        throw Error(c.at(ptr), fmt::format("a mesh with texture coordinates for the textured material of '{}'", s.name),
+                    "a mesh without uvs");
+    s.mesh.material_uvs = s.mesh.uvs;
 }
 
 Transform parse_transform(const Context& c, const json& j, const std::string& ptr) {
@@ -269,7 +360,18 @@ std::uint64_t Scene::digest() const {
         float v[10] = {m.diffuse.x(), m.diffuse.y(),  m.diffuse.z(),  m.mirror,       m.specular,
                        m.roughness,   m.emission.x(), m.emission.y(), m.emission.z(), 0};
         h = fnv1a(h, v, sizeof v);
+        // Textured materials only (untextured scenes keep their digests): the textures and uvs.
+        for (const auto* t : {m.diffuse_texture.get(), m.emission_texture.get()}) {
+            const std::uint64_t d = t ? t->digest() : 0;
+            if (m.is_textured()) h = fnv1a(h, &d, sizeof d);
+        }
     };
+    auto textured = [&](const Surface& s) {
+        if (s.material.is_textured()) h = fnv1a(h, s.mesh.material_uvs.data(), s.mesh.material_uvs.size() * sizeof(Vec2f));
+    };
+    textured(object);
+    for (std::size_t i = 1; i < objects.size(); ++i) textured(objects[i].surface);
+    for (const auto& s : surfaces) textured(s);
     mesh(object.mesh);
     material(object.material);
     for (std::size_t i = 1; i < objects.size(); ++i) mesh(objects[i].surface.mesh), material(objects[i].surface.material);
@@ -323,6 +425,7 @@ void parse_single_object(const Context& c, const json& root, std::set<std::strin
     o.surface.name = j.contains("name") ? get_string(c, j["name"], "/object/name") : "object";
     o.surface.mesh = parse_shape(c, j, "/object", true);
     if (j.contains("material")) o.surface.material = parse_material(c, j["material"], "/object/material");
+    give_material_uvs(c, o.surface, "/object");
     std::string at = c.at(j.contains("mesh") ? "/object/mesh" : "/object");
     if (j.contains("mesh")) at = get_file(c, j["mesh"], "/object/mesh").string();
     add_object(c, object_names, scene, std::move(o), "/object", at, true);
@@ -360,6 +463,7 @@ std::vector<Surface> parse_entry(const Context& c, const json& j, const std::str
                 if (f.is_null()) continue;  // null: leave this face out
                 s.material = parse_material(c, f, bp + "/faces/" + face.name, mat);
             }
+            give_material_uvs(c, s, ptr);
             out.push_back(std::move(s));
         }
         return out;
@@ -368,6 +472,7 @@ std::vector<Surface> parse_entry(const Context& c, const json& j, const std::str
     s.name = name;
     s.mesh = parse_shape(c, j, ptr, object);
     s.material = mat;
+    give_material_uvs(c, s, ptr);
     out.push_back(std::move(s));
     return out;
 }

@@ -5,6 +5,7 @@
 #include "slf/atlas/atlas_generator.h"
 #include "slf/core/colour.h"
 #include "slf/core/error.h"
+#include "slf/core/image.h"
 #include "slf/package/importer.h"
 #include "slf/scene/scene.h"
 
@@ -16,6 +17,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <functional>
 #include <limits>
 
 namespace slf {
@@ -899,5 +901,127 @@ TEST(ImportAssimp, ColladaLightsAndCamerasInTheProjectFrame) {
     EXPECT_EQ(c.height, 853);
 }
 
+// --- 10. textures kept ---------------------------------------------------------------------------
+
+// An sRGB PNG of w x h pixels, pixel (x, y) = f(x, y).
+std::string png_bytes(int w, int h, const std::function<Rgb8(int, int)>& f) {
+    Image8 img(w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) img.at(x, y) = f(x, y);
+    const std::vector<std::uint8_t> b = encode_png(img);
+    return std::string(b.begin(), b.end());
+}
+
+// A quad with a baseColor texture (image 0, `image` json) and a sampler + transform.
+Gltf textured_quad(const json& image) {
+    Gltf g;
+    g.root["images"] = json::array({image});
+    g.root["samplers"] = json::array({{{"wrapS", 33071}, {"wrapT", 33648}}});
+    g.root["textures"] = json::array({{{"source", 0}, {"sampler", 0}}});
+    json info = {{"index", 0}};
+    info["extensions"]["KHR_texture_transform"] = {{"offset", {0.25, 0.5}}, {"rotation", 0.5}, {"scale", {2, 3}}};
+    g.root["extensionsUsed"] = {"KHR_texture_transform"};
+    const int m = g.material(
+        {{"name", "print"},
+         {"pbrMetallicRoughness", {{"baseColorFactor", {0.5, 1, 1, 1}}, {"baseColorTexture", info}, {"metallicFactor", 0.0}}}});
+    g.node({{"name", "cushion"}, {"mesh", g.mesh("top", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, m)})}});
+    return g;
+}
+
+TEST(ImportTextures, GltfBaseColourTexturesAreKeptWithSamplerAndTransform) {
+    const fs::path dir = test::scratch_dir();
+    const std::string png = png_bytes(4, 2, [](int x, int) { return x < 2 ? Rgb8{255, 0, 0} : Rgb8{0, 0, 255}; });
+    std::ofstream(dir / "print.png", std::ios::binary) << png;
+    const Gltf g = textured_quad({{"uri", "print.png"}});
+    const ImportReport report = import_scene(g.write(dir / "m.gltf"), dir / "out" / "scene.json");
+    EXPECT_EQ(report.texture_files, 1u);
+    ASSERT_TRUE(fs::exists(dir / "out" / "scene.textures" / "print.png"));
+    EXPECT_EQ(fs::file_size(dir / "out" / "scene.textures" / "print.png"), png.size());  // copied as it came
+    EXPECT_EQ(report.objects[0].mesh, "scene.meshes/cushion.glb");
+    const Scene s = load_scene(dir / "out" / "scene.json");
+    const SurfaceMaterial& m = s.objects[0].surface.material;
+    ASSERT_TRUE(m.diffuse_texture);
+    EXPECT_EQ(m.diffuse_texture->wrap_s, WrapMode::ClampToEdge);
+    EXPECT_EQ(m.diffuse_texture->wrap_t, WrapMode::MirroredRepeat);
+    EXPECT_NEAR(m.diffuse_texture->transform.offset.x(), 0.25f, 1e-6f);
+    EXPECT_NEAR(m.diffuse_texture->transform.rotation, 0.5f, 1e-6f);
+    EXPECT_NEAR(m.diffuse_texture->transform.scale.y(), 3.0f, 1e-6f);
+    // The factor is the base colour factor alone; the mean colour (0.5 x (0.5, 0, 0.5)) as before.
+    expect_vec(m.diffuse_texture->factor, Vec3f(0.5f, 1, 1), 1e-6f);
+    expect_vec(m.diffuse, Vec3f(0.25f, 0, 0.5f), 1e-6f);
+    // The material uvs are TEXCOORD_0 as the file has them (v down); the atlas uvs the same set here.
+    const Mesh& mesh = s.objects[0].surface.mesh;
+    ASSERT_EQ(mesh.material_uvs.size(), mesh.positions.size());
+    for (std::size_t i = 0; i < mesh.uvs.size(); ++i) EXPECT_LT((mesh.uvs[i] - mesh.material_uvs[i]).norm(), 1e-6f);
+}
+
+TEST(ImportTextures, GlbEmbeddedImagesAndGeneratedAtlasesKeepTheirMaterialUvs) {
+    const fs::path dir = test::scratch_dir();
+    const std::string png = png_bytes(8, 8, [](int x, int y) { return (x + y) % 2 ? Rgb8{255, 255, 255} : Rgb8{0, 0, 0}; });
+    Gltf g;
+    const int view = g.view(png.data(), png.size());
+    g.root["images"] = json::array({{{"bufferView", view}, {"mimeType", "image/png"}, {"name", "checker"}}});
+    g.root["textures"] = json::array({{{"source", 0}}});
+    const int m = g.material({{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicFactor", 0.0}}}});
+    // Tiled uvs (0 .. 4): no usable lightmap, an atlas is generated; the material uvs stay the file's.
+    std::vector<float> uv4 = kQuadUv;
+    for (auto& v : uv4) v *= 4;
+    g.node({{"name", "floor"}, {"mesh", g.mesh("f", {g.primitive(kQuad, kQuadIdx, uv4, {}, m)})}});
+    const ImportReport report = import_scene(g.write_glb(dir / "m.glb"), dir / "scene.json", {.texel_density = 16});
+    EXPECT_EQ(report.objects[0].uv_source, "generated");
+    ASSERT_TRUE(fs::exists(dir / "scene.textures" / "checker.png"));
+    const Scene s = load_scene(dir / "scene.json");
+    const Mesh& mesh = s.objects[0].surface.mesh;
+    ASSERT_EQ(mesh.material_uvs.size(), mesh.positions.size());
+    float hi = 0;
+    for (const auto& uv : mesh.material_uvs) hi = std::max(hi, uv.maxCoeff());
+    EXPECT_NEAR(hi, 4.0f, 1e-6f);
+    EXPECT_NEAR(s.objects[0].surface.material.diffuse.x(), 0.5f, 1e-6f);
+}
+
+TEST(ImportTextures, ObjTextureFilesThroughAssimp) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "wood.png", std::ios::binary) << png_bytes(2, 2, [](int, int y) {
+        return y == 0 ? Rgb8{255, 255, 255} : Rgb8{0, 0, 0};
+    });
+    std::ofstream(dir / "m.mtl") << "newmtl wood\nKd 1 1 1\nmap_Kd wood.png\n";
+    std::ofstream(dir / "m.obj") << "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                                    "vn 0 1 0\nusemtl wood\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n";
+    import_scene(dir / "m.obj", dir / "scene.json");
+    const Scene s = load_scene(dir / "scene.json");
+    const SurfaceMaterial& m = s.objects[0].surface.material;
+    ASSERT_TRUE(m.diffuse_texture);
+    EXPECT_NEAR(m.diffuse.x(), 0.5f, 1e-6f);
+    // OBJ's vt has v up: the material uv of the vertex at vt (0, 0) is (0, 1), the image's bottom row (black).
+    const Mesh& mesh = s.objects[0].surface.mesh;
+    for (std::size_t i = 0; i < mesh.positions.size(); ++i)
+        if (mesh.positions[i].isZero(1e-6f)) {
+            EXPECT_NEAR(mesh.material_uvs[i].y(), 1.0f, 1e-6f);
+            EXPECT_NEAR(m.diffuse_texture->evaluate(mesh.material_uvs[i]).x(), 0.0f, 1e-6f);
+        }
+}
+
+TEST(ImportTextures, BadTexturesAreRefusedNamingTheMaterialAndTheFile) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "notes.png") << "not an image at all";
+    std::ofstream(dir / "huge.png", std::ios::binary) << png_bytes(kMaxTextureSide + 1, 1, [](int, int) { return Rgb8{1, 2, 3}; });
+    fs::create_directories(dir / "dir.png");
+    struct Case {
+        const char* name;
+        std::string uri, expect;
+    } cases[] = {{"missing", "gone.png", "no such file"},
+                 {"notimage", "notes.png", "an image"},
+                 {"huge", "huge.png", "too large"},
+                 {"unreadable", "dir.png", "cannot be read"}};
+    for (const auto& c : cases) {
+        const fs::path in = textured_quad({{"uri", c.uri}}).write(dir / (std::string(c.name) + ".gltf"));
+        expect_refused(in, {std::string(c.name) + ".gltf", "material 'print'", c.uri, c.expect});
+        EXPECT_FALSE(fs::exists(dir / "out.textures"));
+    }
+    // Through Assimp: an OBJ whose map_Kd is missing.
+    std::ofstream(dir / "m.mtl") << "newmtl wood\nmap_Kd nowhere.png\n";
+    std::ofstream(dir / "m.obj") << "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nusemtl wood\nf 1/1 2/2 3/3\n";
+    expect_refused(dir / "m.obj", {"m.obj", "material 'wood'", "nowhere.png", "no such file"});
+}
 }  // namespace
 }  // namespace slf

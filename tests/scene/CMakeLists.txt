@@ -1,1 +1,1 @@
-slf_add_test(scene SOURCES test_scene.cpp DEPS slf::scene)
+slf_add_test(scene SOURCES test_scene.cpp test_texture.cpp DEPS slf::scene)

@@ -48,7 +48,8 @@ struct AtlasOptions {
 struct GeneratedAtlas {
     // The input's triangles in the input's order, with its positions and normals (vertices
     // duplicated along chart seams; normals computed when the input had none), atlas uvs and
-    // tangents from compute_vertex_tangents().
+    // tangents from compute_vertex_tangents(); the input's material uvs carried to every copy of
+    // a vertex.
     Mesh mesh;
     int width = 0, height = 0;                  // atlas size (texels) the uvs were packed for
     std::size_t charts = 0;                     // including the cell of degenerate triangles, if any

@@ -60,9 +60,16 @@ struct BakeStats {
 // direction's solid-angle cell (direction_cells.h); zero where the ray hits the object.
 SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& options, BakeStats* stats = nullptr);
 
+// The albedo of every texel of a width x height SLF atlas of `mesh` for a material with a diffuse
+// texture: the albedo detail atlas (slf/scene/albedo_atlas.h) box-filtered to the texels; empty
+// for an untextured material, a mesh without material uvs or a non-square atlas.
+std::vector<Vec3f> texel_albedo(const Mesh& mesh, const SurfaceMaterial& material, int width, int height);
+
 // The reference outgoing SLF of the object wearing `material`, full global illumination
 // (object interreflection included), radiance point-sampled at each view direction: from samples
-// the directions share (options.shared_directions), or spp paths per direction.
+// the directions share (options.shared_directions), or spp paths per direction. With a diffuse
+// texture, a texel's own diffuse colour is texel_albedo()'s (its footprint's mean); every deeper
+// hit reads the textures at its material uv.
 SurfaceLightField bake_outgoing(const Scene& scene, const SurfaceMaterial& material, const BakeOptions& options,
                                 BakeStats* stats = nullptr);
 

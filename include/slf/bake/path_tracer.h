@@ -60,8 +60,11 @@ enum class LightSelection {
 
 struct PathTracerOptions {
     LightSelection light_selection = LightSelection::Power;
-    int max_depth = 64;               // bounces after the first hit; Russian roulette ends most paths
-    SurfaceMaterial object_material;  // how the object reflects (outgoing, image, and indirect hits)
+    int max_depth = 64;  // bounces after the first hit; Russian roulette ends most paths
+    // How the object reflects (outgoing, image, and indirect hits). Textured materials of the
+    // object and the surfaces are read at every hit through the meshes' material uvs, bilinearly
+    // filtered (slf/scene/texture.h).
+    SurfaceMaterial object_material;
     // When set, the object reflects by this BTF instead (its emission and mirror fraction are
     // object_material's, which should then be zero): the apparent BRDF f*(wi, wo) of btf.h, which
     // already holds the foreshortening cos theta_i, so a vertex adds f* Li (not f Li cos). The
@@ -87,8 +90,10 @@ public:
     // below the geometric surface.
     Vec3f incident(const AtlasTexel& texel, const Vec3f& dir, Pcg32& rng, RayCount& count) const;
     // Radiance leaving the texel's surface point towards world direction `wo`, with full global
-    // illumination including the object's interreflection (the reference outgoing SLF).
-    Vec3f outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const;
+    // illumination including the object's interreflection (the reference outgoing SLF). A
+    // textured object_material is read at the texel's material uv; `texel_diffuse`, when given,
+    // is the texel's diffuse colour instead (its footprint's mean albedo, bake.h).
+    Vec3f outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng, RayCount& count, const Vec3f* texel_diffuse = nullptr) const;
     // The same with the object's BTF spatial texel given (options.object_btf set): the bake reads
     // it at the atlas texel's centre, as generate() does.
     Vec3f outgoing(const AtlasTexel& texel, std::size_t btf_texel, const Vec3f& wo, Pcg32& rng, RayCount& count) const;
@@ -101,8 +106,10 @@ public:
     // takes `mirror_samples` paths per direction along its reflection: of views drawn in the
     // direction's cell of `mirror_cells` (its cell average, direction_cells.h), or of the direction
     // itself when null. Unbiased, as outgoing() (for the cell average, of that average).
+    // `texel_diffuse` as for outgoing().
     void outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3f>& wo_local, const DirectionCells* mirror_cells,
-                         int shared_samples, int mirror_samples, Pcg32& rng, RayCount& count, float* out) const;
+                         int shared_samples, int mirror_samples, Pcg32& rng, RayCount& count, float* out,
+                         const Vec3f* texel_diffuse = nullptr) const;
     // Radiance along a camera ray.
     Vec3f camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const;
     // True when the first surface along the ray is the object (the pixel mask of a picture).

@@ -21,6 +21,7 @@
 
 #include "slf/scene/mesh.h"
 #include "slf/scene/scene.h"
+#include "slf/scene/texture.h"
 
 #include <filesystem>
 #include <set>
@@ -41,6 +42,22 @@ struct ImportOptions {
 enum class UvSource { Texcoord1, Texcoord0, Generated, None };
 const char* uv_source_name(UvSource s);  // "TEXCOORD_1", "TEXCOORD_0", "generated", "none"
 
+// A texture a material keeps: an image of ImportedScene::images, its sampler and transform, the
+// factor it multiplies (the scene file's "diffuse" or "emission").
+struct ImportedTexture {
+    int image = -1;  // -1: none (the material's colour is the factor x the texture's mean, or the factor)
+    WrapMode wrap_s = WrapMode::Repeat, wrap_t = WrapMode::Repeat;
+    UvTransform transform;
+    Vec3f factor = Vec3f::Ones();
+    bool kept() const { return image >= 0; }
+};
+
+// An image file a kept texture reads, written beside the scene as STEM.textures/file_name.
+struct ImportedImage {
+    std::string file_name;            // unique (ignoring case), portable
+    std::vector<std::uint8_t> bytes;  // the encoded file as it came (PNG, JPEG, ...)
+};
+
 struct ImportedObject {
     std::string name;    // unique among the objects
     std::string origin;  // for messages: "node 'Lamp' (3), mesh 'Shade' (1), primitive 0"
@@ -48,7 +65,9 @@ struct ImportedObject {
     // assign_lightmaps() fills them with the chosen atlas.
     Mesh mesh;
     std::vector<Vec2f> uv0, uv1;  // the file's texture coordinate sets 0 and 1 (empty: none)
-    SurfaceMaterial material;
+    SurfaceMaterial material;     // untextured view: colours are factor x texture mean
+    // Kept textures, read at the mesh's material uvs (mesh.material_uvs: TEXCOORD_0, v down).
+    ImportedTexture diffuse_texture, emission_texture;
     bool slf = true;  // false: a pure emitter (emissive, black base colour): lights, carries no SLF
     int atlas_size = 0;
     UvSource uv_source = UvSource::None;
@@ -74,6 +93,7 @@ struct ImportedScene {
     std::vector<ImportedObject> objects;
     std::vector<ImportedLight> lights;
     std::vector<SceneCamera> cameras;   // names unique
+    std::vector<ImportedImage> images;  // the kept textures' images
     std::vector<std::string> warnings;  // what was skipped or approximated, one line each
 };
 
@@ -91,6 +111,14 @@ struct MetallicRoughness {
 // = max(1e-3, perceptual^2); mirror = metallic when alpha^2 < 0.01 (a polished metal), else 0;
 // emission as given. Inputs are clamped to their ranges first.
 SurfaceMaterial material_from_metallic_roughness(const MetallicRoughness& m);
+// Binds the kept textures `base` and `emissive` (either may be none) to `o`, reading them at its
+// TEXCOORD_0 (o.uv0, which becomes o.mesh.material_uvs): the diffuse texture's factor is the
+// diffuse colour of `mr` with the base colour factor alone (`base_factor`), the emission
+// texture's the emissive factor x strength. Without TEXCOORD_0 nothing is kept (a warning: the
+// means in o.material stand).
+void keep_textures(ImportedObject& o, const MetallicRoughness& mr, const Vec3f& base_factor, const Vec3f& emission_factor,
+                   const ImportedTexture& base, const ImportedTexture& emissive, const std::string& where,
+                   std::vector<std::string>& warnings);
 // Emissive with a black base colour: it lights the scene but carries no SLF ("slf": false).
 bool is_pure_emitter(const MetallicRoughness& m);
 // A +y-up right-handed frame (glTF, Assimp's default) -> the project's +z-up one:
@@ -131,6 +159,8 @@ struct ImportReport {
         bool emissive = false;
     };
     std::filesystem::path scene, meshes;  // the written scene file and mesh folder
+    std::filesystem::path textures;       // the texture folder (empty: no texture kept)
+    std::size_t texture_files = 0;
     std::string format;
     std::vector<Object> objects;
     std::size_t lights = 0, cameras = 0;
@@ -139,11 +169,14 @@ struct ImportReport {
 };
 
 // The scene JSON of an imported scene (after assign_lightmaps), mesh paths as `mesh_files`
-// (one per object, relative to the JSON's folder).
-std::string imported_scene_json(const ImportedScene& scene, const std::vector<std::string>& mesh_files);
+// (one per object, relative to the JSON's folder), images as `texture_folder`/file_name.
+std::string imported_scene_json(const ImportedScene& scene, const std::vector<std::string>& mesh_files,
+                                const std::string& texture_folder = "textures");
 
-// Writes `json_path` and its mesh folder (json_path's stem + ".meshes") beside it. Everything is
-// written into a temporary folder first and renamed into place; on failure nothing is left.
+// Writes `json_path` and its mesh folder (json_path's stem + ".meshes") beside it, and the kept
+// textures' images in STEM.textures. Objects with kept textures get a .glb mesh (TEXCOORD_0 the
+// material uvs, TEXCOORD_1 the atlas), the others an OBJ. Everything is written into a temporary
+// folder first and renamed into place; on failure nothing is left.
 ImportReport write_imported_scene(const ImportedScene& scene, const std::filesystem::path& json_path);
 
 // read_scene_file + assign_lightmaps + write_imported_scene, timed.

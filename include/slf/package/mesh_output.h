@@ -15,6 +15,9 @@ TriangleMesh triangle_mesh_of(const Mesh& mesh);
 // the atlas uvs as TEXCOORD_0 and TEXCOORD_1, unit normals, no material). Any other extension
 // is an slf::Error naming `option`; check_mesh_output() raises it before any work.
 void check_mesh_output(const std::filesystem::path& path, const std::string& option);
-void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name = "mesh");
+// `material_uvs` (glTF files only), when given: TEXCOORD_0, the atlas uvs TEXCOORD_1 (a textured
+// object's mesh, read back by load_mesh with both sets).
+void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name = "mesh",
+                const std::vector<Vec2f>* material_uvs = nullptr);
 
 }  // namespace slf

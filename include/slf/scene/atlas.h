@@ -23,6 +23,7 @@ struct AtlasTexel {
     Vec3f geometric_normal = Vec3f::UnitZ();
     Frame frame;
     std::uint32_t triangle = 0;
+    Vec2f material_uv = Vec2f::Zero();  // the texel centre's material uv (Mesh::material_uvs), when the mesh has them
 };
 
 struct AtlasSampling {

@@ -60,6 +60,8 @@ public:
     GltfFile(const GltfFile&) = delete;
     GltfFile& operator=(const GltfFile&) = delete;
 
+    // The model; its images hold their encoded bytes (Image::image, width 0) or nothing when an
+    // external image file could not be read (Image::uri names it).
     const tinygltf::Model& model() const { return *m_model; }
     const std::string& file() const { return m_file; }
     // What tinygltf warned about while loading (at most one line, prefixed with the file).

@@ -24,10 +24,14 @@ struct Mesh {
     std::vector<Vec3f> normals;   // shading normals, unit (empty: flat shading)
     std::vector<Vec3f> tangents;  // unit, along +u, orthogonal to the normal (empty without uvs)
     std::vector<Vec2f> uvs;       // atlas coordinates in [0, 1]^2 (empty: none)
+    // Material texture coordinates (glTF TEXCOORD_0, any range; empty: none), one per vertex: where
+    // the material's textures are read (slf/scene/texture.h). Apart from the atlas uvs above.
+    std::vector<Vec2f> material_uvs;
     std::vector<std::array<std::uint32_t, 3>> triangles;
 
     bool has_uvs() const { return !uvs.empty(); }
     bool has_normals() const { return !normals.empty(); }
+    bool has_material_uvs() const { return !material_uvs.empty(); }
     std::size_t vertex_count() const { return positions.size(); }
     // Geometric normal of triangle i (unit, right-handed winding).
     Vec3f face_normal(std::size_t i) const;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include "slf/scene/mesh.h"
+#include "slf/scene/texture.h"
 
 #include <filesystem>
 #include <optional>
@@ -17,14 +18,23 @@ namespace slf {
 
 // A surface's reflectance: (1 - mirror) * (Lambert(diffuse) + GGX specular) + mirror * perfect
 // mirror. specular = 0 means no glossy lobe (the default); roughness is the GGX alpha.
+//
+// Textured materials (docs/file-formats.md, "material"): with a diffuse (emission) texture, the
+// diffuse colour (emission) at a surface point is the texture evaluated at its material uv
+// (Mesh::material_uvs, TEXCOORD_0) -- the texture's factor (the scene file's "diffuse") times the
+// filtered image. `diffuse` and `emission` then hold factor x the image's mean: what every reader
+// that does not sample textures (the GL diffuse baseline, light selection by power, BTF generation)
+// sees. Only the path tracer and the albedo-detail stage of the renderers sample textures.
 struct SurfaceMaterial {
     Vec3f diffuse{0.5f, 0.5f, 0.5f};
     float mirror = 0;
     float specular = 0;  // Schlick F0 of the GGX lobe
     float roughness = 0.3f;
-    Vec3f emission = Vec3f::Zero();  // radiance leaving the surface (both sides)
+    Vec3f emission = Vec3f::Zero();                                            // radiance leaving the surface (both sides)
+    std::shared_ptr<const MaterialTexture> diffuse_texture, emission_texture;  // null: untextured
 
     bool is_emissive() const { return emission.maxCoeff() > 0; }
+    bool is_textured() const { return diffuse_texture || emission_texture; }
 };
 
 struct Surface {

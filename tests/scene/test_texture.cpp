@@ -1,0 +1,196 @@
+// Material textures (slf/scene/texture.h) and textured materials in scene files: sRGB decode,
+// bilinear filtering, wrap modes, KHR_texture_transform against hand-computed uvs, means, the
+// albedo detail atlas, and every kind of bad texture file.
+#include "slf/core/colour.h"
+#include "slf/core/error.h"
+#include "slf/core/image.h"
+#include "slf/scene/albedo_atlas.h"
+#include "slf/scene/scene.h"
+#include "slf/scene/texture.h"
+
+#include "test_util.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+
+namespace slf {
+namespace {
+
+namespace fs = std::filesystem;
+using test::error_of;
+
+constexpr float kTol = 1e-6f;
+
+TextureImage image_of(int w, int h, const std::vector<Rgb8>& px, ColourSpace space) {
+    std::vector<std::uint8_t> rgba;
+    for (const auto& p : px) rgba.insert(rgba.end(), {p.r, p.g, p.b, 255});
+    return TextureImage(w, h, std::move(rgba), space);
+}
+
+TEST(Texture, SrgbDecodeMatchesTheTransferFunction) {
+    const TextureImage srgb = image_of(3, 1, {{0, 0, 0}, {128, 128, 128}, {255, 255, 255}}, ColourSpace::Srgb);
+    EXPECT_FLOAT_EQ(srgb.texel(0, 0).x(), 0.0f);
+    // IEC 61966-2-1: ((128/255 + 0.055) / 1.055)^2.4 = 0.2158605
+    EXPECT_NEAR(srgb.texel(1, 0).x(), 0.2158605f, 1e-6f);
+    EXPECT_FLOAT_EQ(srgb.texel(2, 0).x(), 1.0f);
+    const TextureImage lin = image_of(3, 1, {{0, 0, 0}, {128, 128, 128}, {255, 255, 255}}, ColourSpace::Linear);
+    EXPECT_NEAR(lin.texel(1, 0).x(), 128.0f / 255.0f, kTol);
+    // Low values are on the linear segment: 10/255 / 12.92.
+    const TextureImage low = image_of(1, 1, {{10, 10, 10}}, ColourSpace::Srgb);
+    EXPECT_NEAR(low.texel(0, 0).x(), 10.0f / 255.0f / 12.92f, kTol);
+}
+
+TEST(Texture, CheckerMeanIsTheMeanOfItsDecodedTexels) {
+    std::vector<Rgb8> px;
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) px.push_back((x + y) % 2 ? Rgb8{255, 255, 255} : Rgb8{64, 64, 64});
+    const TextureImage t = image_of(8, 8, px, ColourSpace::Srgb);
+    EXPECT_NEAR(t.mean().x(), 0.5f * (1.0f + srgb_to_linear(64.0f / 255.0f)), 1e-6f);
+}
+
+TEST(Texture, BilinearFilteringBetweenTexelCentres) {
+    const TextureImage t = image_of(2, 1, {{0, 0, 0}, {255, 255, 255}}, ColourSpace::Linear);
+    // Texel centres at u = 0.25 and 0.75; halfway: 0.5. Clamp: beyond the centres the edge value.
+    EXPECT_NEAR(sample_bilinear(t, {0.5f, 0.5f}, WrapMode::ClampToEdge, WrapMode::ClampToEdge).x(), 0.5f, kTol);
+    EXPECT_NEAR(sample_bilinear(t, {0.25f, 0.5f}, WrapMode::ClampToEdge, WrapMode::ClampToEdge).x(), 0.0f, kTol);
+    EXPECT_NEAR(sample_bilinear(t, {0.375f, 0.5f}, WrapMode::ClampToEdge, WrapMode::ClampToEdge).x(), 0.25f, kTol);
+    EXPECT_NEAR(sample_bilinear(t, {0.0f, 0.5f}, WrapMode::ClampToEdge, WrapMode::ClampToEdge).x(), 0.0f, kTol);
+    // Repeat: at u = 0 the left neighbour is the last texel: halfway between them.
+    EXPECT_NEAR(sample_bilinear(t, {0.0f, 0.5f}, WrapMode::Repeat, WrapMode::Repeat).x(), 0.5f, kTol);
+    // Mirrored repeat: at u = 0 the neighbour across the edge is the first texel itself.
+    EXPECT_NEAR(sample_bilinear(t, {0.0f, 0.5f}, WrapMode::MirroredRepeat, WrapMode::MirroredRepeat).x(), 0.0f, kTol);
+}
+
+TEST(Texture, WrapModesFollowGl) {
+    // n = 4: repeat ... 2 3 | 0 1 2 3 | 0 1; mirror ... 1 0 | 0 1 2 3 | 3 2 1 0 | 0 1; clamp 0 .. 3.
+    EXPECT_EQ(wrap_index(-1, 4, WrapMode::Repeat), 3);
+    EXPECT_EQ(wrap_index(5, 4, WrapMode::Repeat), 1);
+    EXPECT_EQ(wrap_index(-9, 4, WrapMode::Repeat), 3);
+    EXPECT_EQ(wrap_index(-1, 4, WrapMode::MirroredRepeat), 0);
+    EXPECT_EQ(wrap_index(-2, 4, WrapMode::MirroredRepeat), 1);
+    EXPECT_EQ(wrap_index(4, 4, WrapMode::MirroredRepeat), 3);
+    EXPECT_EQ(wrap_index(7, 4, WrapMode::MirroredRepeat), 0);
+    EXPECT_EQ(wrap_index(8, 4, WrapMode::MirroredRepeat), 0);
+    EXPECT_EQ(wrap_index(-5, 4, WrapMode::ClampToEdge), 0);
+    EXPECT_EQ(wrap_index(9, 4, WrapMode::ClampToEdge), 3);
+    // A repeated texture one period on is the same texture.
+    const TextureImage t = image_of(2, 2, {{10, 20, 30}, {200, 100, 0}, {0, 255, 0}, {90, 90, 90}}, ColourSpace::Srgb);
+    for (float u : {0.1f, 0.37f, 0.8f})
+        for (float v : {0.2f, 0.6f}) {
+            const Vec3f a = sample_bilinear(t, {u, v}, WrapMode::Repeat, WrapMode::Repeat);
+            const Vec3f b = sample_bilinear(t, {u + 3, v - 2}, WrapMode::Repeat, WrapMode::Repeat);
+            EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-5f);
+        }
+}
+
+TEST(Texture, KhrTextureTransformAgainstHandComputedUvs) {
+    UvTransform x;
+    x.offset = Vec2f(0.5f, -0.25f);
+    x.rotation = kPi / 2;
+    x.scale = Vec2f(2, 3);
+    // uv' = T R S uv, R = [[cos, sin], [-sin, cos]]: (0.1, 0.2) -> S (0.2, 0.6) -> R (0.6, -0.2) -> T (1.1, -0.45).
+    const Vec2f out = x.apply(Vec2f(0.1f, 0.2f));
+    EXPECT_NEAR(out.x(), 1.1f, 1e-6f);
+    EXPECT_NEAR(out.y(), -0.45f, 1e-6f);
+    // The KHR_texture_transform spec's example: offset [0, 1], scale [0.5, 0.5], rotation 0 maps
+    // (1, 1) to (0.5, 1.5).
+    UvTransform y;
+    y.offset = Vec2f(0, 1);
+    y.scale = Vec2f(0.5f, 0.5f);
+    EXPECT_NEAR(y.apply(Vec2f(1, 1)).x(), 0.5f, kTol);
+    EXPECT_NEAR(y.apply(Vec2f(1, 1)).y(), 1.5f, kTol);
+    // A material texture reads its image at the transformed uv.
+    MaterialTexture m;
+    m.image = std::make_shared<const TextureImage>(image_of(2, 1, {{0, 0, 0}, {255, 255, 255}}, ColourSpace::Linear));
+    m.wrap_s = m.wrap_t = WrapMode::ClampToEdge;
+    m.transform.offset = Vec2f(0.5f, 0);
+    m.factor = Vec3f(0.5f, 1, 2);
+    const Vec3f e = m.evaluate(Vec2f(0.25f, 0.5f));  // reads u = 0.75: white
+    EXPECT_NEAR(e.x(), 0.5f, kTol);
+    EXPECT_NEAR(e.z(), 2.0f, kTol);
+}
+
+fs::path write_checker(const fs::path& path, int n, Rgb8 a, Rgb8 b) {
+    Image8 img(n, n);
+    for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) img.at(x, y) = (x + y) % 2 ? a : b;
+    write_png(path, img);
+    return path;
+}
+
+std::string quad_scene(const std::string& material) {
+    return R"({"objects": [{"name": "floor", "quad": {"corner": [0, 0, 0], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0]},
+               "material": )" +
+           material + "}]}";
+}
+
+TEST(Texture, SceneMaterialsKeepTexturesAndTheirMeans) {
+    const fs::path dir = test::scratch_dir();
+    write_checker(dir / "checker.png", 4, {255, 255, 255}, {0, 0, 0});
+    const Scene s = parse_scene(
+        quad_scene(R"({"diffuse": [0.8, 0.5, 1], "diffuse_texture": {"file": "checker.png", "wrap": ["clamp", "mirror"],
+                      "transform": {"offset": [0.5, 0], "rotation": 0.1, "scale": 4}}})"),
+        "t.json", dir);
+    const SurfaceMaterial& m = s.objects[0].surface.material;
+    ASSERT_TRUE(m.diffuse_texture);
+    EXPECT_EQ(m.diffuse_texture->wrap_s, WrapMode::ClampToEdge);
+    EXPECT_EQ(m.diffuse_texture->wrap_t, WrapMode::MirroredRepeat);
+    EXPECT_FLOAT_EQ(m.diffuse_texture->transform.scale.y(), 4.0f);
+    EXPECT_FLOAT_EQ(m.diffuse_texture->transform.rotation, 0.1f);
+    // diffuse = factor x the image mean (0.5: half white, half black).
+    EXPECT_NEAR(m.diffuse.x(), 0.4f, 1e-6f);
+    EXPECT_NEAR(m.diffuse.y(), 0.25f, 1e-6f);
+    // A quad's material uvs are its uvs.
+    EXPECT_EQ(s.objects[0].surface.mesh.material_uvs, s.objects[0].surface.mesh.uvs);
+    // Textured scenes differ in their digest from the untextured scene of the same mean.
+    const Scene plain = parse_scene(quad_scene(R"({"diffuse": [0.4, 0.25, 0.5]})"), "p.json", dir);
+    EXPECT_NE(s.digest(), plain.digest());
+}
+
+TEST(Texture, BadTextureFilesAreRefusedNamingTheMaterialAndTheFile) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "notes.png") << "these are not pixels";
+    std::ofstream(dir / "empty.png");
+    write_png(dir / "huge.png", Image8(kMaxTextureSide + 1, 1));
+    fs::create_directories(dir / "folder.png");
+    struct Case {
+        std::string file, expect;
+    } cases[] = {{"missing.png", "no such file"},
+                 {"notes.png", "an image"},
+                 {"empty.png", "an empty file"},
+                 {"huge.png", "too large"},
+                 {"folder.png", "not a regular file"}};
+    for (const auto& c : cases) {
+        const std::string e = error_of(
+            [&] { parse_scene(quad_scene(R"({"diffuse_texture": {"file": ")" + c.file + R"("}})"), "t.json", dir); });
+        EXPECT_NE(e.find("/objects/0/material/diffuse_texture"), std::string::npos) << e;
+        EXPECT_NE(e.find(c.file), std::string::npos) << e;
+        EXPECT_NE(e.find(c.expect), std::string::npos) << e;
+    }
+    EXPECT_NE(error_of([&] {
+                  parse_scene(quad_scene(R"({"diffuse_texture": {"file": "x.png", "wrap": "tile"}})"), "t.json", dir);
+              }).find("'repeat', 'clamp' or 'mirror'"),
+              std::string::npos);
+}
+
+TEST(Texture, AlbedoAtlasOfAConstantTextureIsConstantAndAFineCheckerAveragesOut) {
+    const fs::path dir = test::scratch_dir();
+    write_checker(dir / "grey.png", 2, {128, 128, 128}, {128, 128, 128});
+    write_checker(dir / "checker.png", 256, {255, 255, 255}, {0, 0, 0});
+    for (const char* file : {"grey.png", "checker.png"}) {
+        const Scene s = parse_scene(quad_scene(fmt::format(R"({{"diffuse": 1, "diffuse_texture": {{"file": "{}"}}}})", file)), "t.json",
+                                    dir);
+        const Mesh& mesh = s.objects[0].surface.mesh;
+        const MaterialTexture& tex = *s.objects[0].surface.material.diffuse_texture;
+        const int side = albedo_atlas_side(mesh, tex, 16);
+        EXPECT_EQ(side, std::string(file) == "grey.png" ? 16 : 256);  // the texture's density, from 16
+        const AlbedoAtlas atlas = rasterise_albedo_atlas(mesh, tex, side);
+        const std::vector<Vec3f> lo = albedo_at_atlas(atlas, 16, 16);
+        for (const Vec3f& a : lo) EXPECT_NEAR(a.x(), tex.mean().x(), 2e-3f) << file;
+    }
+}
+
+}  // namespace
+}  // namespace slf
