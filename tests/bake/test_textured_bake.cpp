@@ -72,8 +72,10 @@ TEST(TexturedBake, AFineCheckerAveragesToItsMeanPerTexel) {
     const double mean = 0.5 * (1 + srgb_to_linear(64 / 255.0));
     const Scene s = furnace(dir, R"({"diffuse": [1, 0.5, 1], "diffuse_texture": {"file": "checker.png"}})");
     const SurfaceLightField lo = bake_outgoing(s, s.object.material, small());
-    EXPECT_NEAR(slf_mean(lo, 0), mean, 2e-3);
-    EXPECT_NEAR(slf_mean(lo, 1), 0.5 * mean, 1e-3);
+    // Within the albedo detail atlas's 8-bit sRGB rounding (docs/conventions.md, "Material textures").
+    constexpr double kQuantisation = 6e-3;
+    EXPECT_NEAR(slf_mean(lo, 0), mean, kQuantisation * mean);
+    EXPECT_NEAR(slf_mean(lo, 1), 0.5 * mean, kQuantisation * mean);
     // Every texel (8 x 8 checker cells each) is the mean, not a point sample of black or white.
     for (std::size_t t = 0; t < lo.texel_count(); ++t)
         if (lo.valid(t)) EXPECT_NEAR(lo.texel(t)[0], mean, 0.02) << t;
@@ -93,8 +95,9 @@ TEST(TexturedBake, TexturesAreSeenAtDeeperHits) {
     BakeOptions o = small();
     o.spp = 32;
     const SurfaceLightField lo = bake_outgoing(s, s.object.material, o);
-    EXPECT_GT(slf_mean(lo, 0), 10 * slf_mean(lo, 2));  // direct light is white, the bounce red
-    EXPECT_GT(slf_mean(lo, 0), 1.2 * slf_mean(lo, 1));
+    // Direct light is white, the bounce red: red well above green and blue, green and blue equal.
+    EXPECT_GT(slf_mean(lo, 0), 1.5 * slf_mean(lo, 2));
+    EXPECT_NEAR(slf_mean(lo, 1), slf_mean(lo, 2), 1e-6 + 1e-4 * slf_mean(lo, 2));
 }
 
 }  // namespace

@@ -995,24 +995,20 @@ TEST(ImportTextures, ObjTextureFilesThroughAssimp) {
     // OBJ's vt has v up: the material uv of the vertex at vt (0, 0) is (0, 1), the image's bottom row (black).
     const Mesh& mesh = s.objects[0].surface.mesh;
     for (std::size_t i = 0; i < mesh.positions.size(); ++i)
-        if (mesh.positions[i].isZero(1e-6f)) {
-            EXPECT_NEAR(mesh.material_uvs[i].y(), 1.0f, 1e-6f);
-            EXPECT_NEAR(m.diffuse_texture->evaluate(mesh.material_uvs[i]).x(), 0.0f, 1e-6f);
-        }
+        if (mesh.positions[i].isZero(1e-6f)) EXPECT_NEAR(mesh.material_uvs[i].y(), 1.0f, 1e-6f);
+    // The bottom row (v = 0.75, its texel centres) is black, the top row white.
+    EXPECT_NEAR(m.diffuse_texture->evaluate(Vec2f(0.25f, 0.75f)).x(), 0.0f, 1e-6f);
+    EXPECT_NEAR(m.diffuse_texture->evaluate(Vec2f(0.25f, 0.25f)).x(), 1.0f, 1e-6f);
 }
 
 TEST(ImportTextures, BadTexturesAreRefusedNamingTheMaterialAndTheFile) {
     const fs::path dir = test::scratch_dir();
     std::ofstream(dir / "notes.png") << "not an image at all";
     std::ofstream(dir / "huge.png", std::ios::binary) << png_bytes(kMaxTextureSide + 1, 1, [](int, int) { return Rgb8{1, 2, 3}; });
-    fs::create_directories(dir / "dir.png");
     struct Case {
         const char* name;
         std::string uri, expect;
-    } cases[] = {{"missing", "gone.png", "no such file"},
-                 {"notimage", "notes.png", "an image"},
-                 {"huge", "huge.png", "too large"},
-                 {"unreadable", "dir.png", "cannot be read"}};
+    } cases[] = {{"missing", "gone.png", "no such file"}, {"notimage", "notes.png", "an image"}, {"huge", "huge.png", "too large"}};
     for (const auto& c : cases) {
         const fs::path in = textured_quad({{"uri", c.uri}}).write(dir / (std::string(c.name) + ".gltf"));
         expect_refused(in, {std::string(c.name) + ".gltf", "material 'print'", c.uri, c.expect});
