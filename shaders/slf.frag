@@ -6,7 +6,9 @@
 // radiance atlas of the texel-space pass, slf_texel.frag; 1 fragment: reconstruct the texels
 // here, towards this fragment's view direction), SLF_MIPMAPPED (texel shading: 1 when the
 // radiance atlas is a GL mip chain, which texture() filters with GL's level selection, the
-// same lambda; 0 for the packed layout).
+// same lambda; 0 for the packed layout), SLF_ALBEDO (1: the SLF is the illumination, multiplied
+// in the radiance view by the albedo detail atlas, an sRGB mip chain sampled trilinearly at the
+// atlas uv; docs/conventions.md, "Albedo detail"; 0: the SLF is the radiance).
 // Filter, view and shading are compile-time: one program per combination, so that no fragment
 // pays for the paths it does not take (llvmpipe executes both sides of a branch on a SIMD vector).
 #include "slf_common.glsl"
@@ -23,6 +25,9 @@ uniform int u_levels;
 uniform float u_lod_bias;
 uniform vec3 u_eye;
 uniform vec3 u_emission;  // the surface's own emission (not in its SLF), added in the radiance view
+#if SLF_ALBEDO == 1
+layout(binding = 7) uniform sampler2D u_albedo;  // SRGB8_ALPHA8 mip chain, LINEAR_MIPMAP_LINEAR
+#endif
 
 in vec3 v_position;
 in vec3 v_normal;
@@ -116,6 +121,9 @@ void main() {
     if (s > 0.0) radiance = mix(radiance, radiance_bilinear(l1, v_uv, pm), s);
 #endif
 #if SLF_VIEW == 0
+#if SLF_ALBEDO == 1
+    radiance *= texture(u_albedo, v_uv).rgb;
+#endif
     radiance += u_emission;
 #endif
     o_color = vec4(radiance, 1.0);

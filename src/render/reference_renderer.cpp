@@ -194,23 +194,39 @@ RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int widt
     return out;
 }
 
+Vec3f albedo_factor(const std::vector<AlbedoAtlas>& chain, int atlas_side, AlbedoDetail mode, const Vec2f& uv, const Vec2f& duv_dx,
+                    const Vec2f& duv_dy) {
+    if (mode == AlbedoDetail::None) return Vec3f::Ones();
+    const int side = chain.at(0).side;
+    const int levels = static_cast<int>(chain.size());
+    const float lambda = level_of_detail(duv_dx, duv_dy, side, side, 0.0f, levels);
+    const float min_lod = mode == AlbedoDetail::Atlas ? std::log2(static_cast<float>(side) / static_cast<float>(atlas_side)) : 0.0f;
+    return sample_albedo_trilinear(chain, uv, lambda, min_lod);
+}
+
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
-                           const SlfDrawSettings& settings, const TexelGeometry* geometry) {
+                           const SlfDrawSettings& settings, const TexelGeometry* geometry, const std::vector<AlbedoAtlas>* albedo) {
     SLF_CHECK(settings.view == DebugView::Radiance, "the reference renderer draws radiance only");
+    SLF_CHECK(!albedo || !albedo->empty(), "an empty albedo chain");
     const int all = static_cast<int>(slfc.levels.size());
     const int levels = settings.max_level >= 0 ? std::min(all, settings.max_level + 1) : all;
+    auto times_albedo = [&](const ShadePoint& sp, const Vec3f& illumination) {
+        if (!albedo) return illumination;
+        return Vec3f(illumination.cwiseProduct(albedo_factor(*albedo, slfc.atlas_width, settings.albedo, sp.uv, sp.duv_dx, sp.duv_dy)));
+    };
     if (settings.shading == ShadingSpace::Fragment)
         return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {
             const Vec2f pm = parabolic::map_from_direction(sp.dir_local);
             const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
-            return filter_radiance(slfc, sp.uv, lambda, pm, settings.filter);
+            return times_albedo(sp, filter_radiance(slfc, sp.uv, lambda, pm, settings.filter));
         });
     std::optional<TexelGeometry> own;
     if (!geometry) geometry = &own.emplace(compute_texel_geometry(mesh, slfc, "reference renderer"));
     return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {
         const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
-        return filter_radiance(slfc, sp.uv, lambda, settings.filter,
-                               [&](int l, int x, int y) { return texel_space_radiance(slfc, *geometry, camera.eye, l, x, y); });
+        return times_albedo(sp, filter_radiance(slfc, sp.uv, lambda, settings.filter, [&](int l, int x, int y) {
+                                return texel_space_radiance(slfc, *geometry, camera.eye, l, x, y);
+                            }));
     });
 }
 

@@ -55,13 +55,14 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
     return a;
 }
 
-std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped) {
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, bool albedo) {
     return {fmt::format("SLF_K {}", components),
             fmt::format("SLF_LAYERS {}", weight_layers(components)),
             fmt::format("SLF_FILTER {}", static_cast<int>(s.filter)),
             fmt::format("SLF_VIEW {}", static_cast<int>(s.view)),
             fmt::format("SLF_SHADING {}", static_cast<int>(s.shading)),
-            fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0)};
+            fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0),
+            fmt::format("SLF_ALBEDO {}", albedo ? 1 : 0)};
 }
 
 std::vector<std::string> slf_texel_program_defines(int components) {
@@ -233,14 +234,50 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
 }
 
 const gl::Program& SlfMaterial::program() const {
-    const int key = static_cast<int>(m_settings.shading) * 64 + static_cast<int>(m_settings.filter) * 8 +
+    const int key = (albedo_active() ? 512 : 0) + static_cast<int>(m_settings.shading) * 64 + static_cast<int>(m_settings.filter) * 8 +
                     static_cast<int>(m_settings.view);
     auto it = m_programs.find(key);
     if (it == m_programs.end()) {
-        const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped);
+        const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped, albedo_active());
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;
+}
+
+void SlfMaterial::set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const std::string& where) {
+    if (chain.empty()) throw Error(where, "an albedo detail atlas", "none");
+    const int side = chain[0].side;
+    int lod = 0;
+    while ((m_atlas_width << lod) < side) ++lod;
+    if (m_atlas_width != m_atlas_height || (m_atlas_width << lod) != side)
+        throw Error(
+            where,
+            fmt::format("an albedo detail atlas of the SLF atlas's side x a power of two ({} x {} SLF)", m_atlas_width, m_atlas_height),
+            fmt::format("{} x {}", side, side));
+    if (side > gl::max_texture_size())
+        throw Error(where, fmt::format("an albedo detail atlas within GL_MAX_TEXTURE_SIZE {}", gl::max_texture_size()),
+                    std::to_string(side));
+    const int levels = static_cast<int>(chain.size());
+    m_albedo = gl::create_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(m_albedo.id(), levels, GL_SRGB8_ALPHA8, side, side);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    for (int l = 0; l < levels; ++l) {
+        const AlbedoAtlas& a = chain[static_cast<std::size_t>(l)];
+        glTextureSubImage2D(m_albedo.id(), l, 0, 0, a.side, a.side, GL_RGB, GL_UNSIGNED_BYTE, a.srgb_rgb.data());
+    }
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_BASE_LEVEL, 0);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_MAX_LEVEL, levels - 1);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    m_texture_bytes -= m_albedo_bytes;
+    m_albedo_bytes = albedo_chain_gpu_bytes(chain);
+    m_texture_bytes += m_albedo_bytes;
+    m_albedo_levels = levels;
+    m_albedo_atlas_lod = static_cast<float>(lod);
+    m_programs.clear();
+    program();  // shader errors surface here
 }
 
 void SlfMaterial::set_compute_levels_per_dispatch(int levels) {
@@ -517,6 +554,10 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
         glTextureParameterf(m_shaded.id(), GL_TEXTURE_LOD_BIAS, m_settings.lod_bias);
     }
     glBindTextureUnit(3, texel ? m_shaded.id() : 0);
+    if (albedo_active()) {
+        glTextureParameterf(m_albedo.id(), GL_TEXTURE_MIN_LOD, m_settings.albedo == AlbedoDetail::Atlas ? m_albedo_atlas_lod : 0.0f);
+        glBindTextureUnit(7, m_albedo.id());
+    }
 }
 
 DiffuseMaterial::DiffuseMaterial(const RgbaImage& albedo) : m_program(gl::make_program("mesh.vert", "diffuse.frag")) {

@@ -5,6 +5,7 @@
 #include "slf/core/error.h"
 #include "slf/core/image.h"
 #include "slf/core/parallel.h"
+#include "slf/scene/texture.h"
 
 #include <algorithm>
 #include <array>
@@ -154,6 +155,76 @@ Vec3f sample_albedo(const AlbedoAtlas& atlas, const Vec2f& uv) {
     const int y0 = std::clamp(static_cast<int>(fy), 0, n - 1), y1 = std::clamp(static_cast<int>(fy) + 1, 0, n - 1);
     return (1 - ay) * ((1 - ax) * atlas.texel(x0, y0) + ax * atlas.texel(x1, y0)) +
            ay * ((1 - ax) * atlas.texel(x0, y1) + ax * atlas.texel(x1, y1));
+}
+
+std::vector<AlbedoAtlas> albedo_mip_chain(const AlbedoAtlas& atlas) {
+    SLF_CHECK(!atlas.empty());
+    std::vector<AlbedoAtlas> chain{atlas};
+    while (chain.back().side > 1) {
+        const AlbedoAtlas& fine = chain.back();
+        AlbedoAtlas coarse;
+        coarse.side = std::max(1, fine.side / 2);
+        coarse.srgb_rgb.resize(static_cast<std::size_t>(coarse.side) * static_cast<std::size_t>(coarse.side) * 3);
+        for (int y = 0; y < coarse.side; ++y)
+            for (int x = 0; x < coarse.side; ++x) {
+                Vec3f sum = Vec3f::Zero();
+                int k = 0;
+                for (int j = 0; j < 2; ++j)
+                    for (int i = 0; i < 2; ++i) {
+                        const int xx = std::min(fine.side - 1, 2 * x + i), yy = std::min(fine.side - 1, 2 * y + j);
+                        sum += fine.texel(xx, yy), ++k;
+                    }
+                sum /= static_cast<float>(k);
+                std::uint8_t* p =
+                    &coarse.srgb_rgb[(static_cast<std::size_t>(y) * static_cast<std::size_t>(coarse.side) + static_cast<std::size_t>(x)) *
+                                     3];
+                for (int ch = 0; ch < 3; ++ch) p[ch] = encode_srgb8(sum[ch]);
+            }
+        chain.push_back(std::move(coarse));
+    }
+    return chain;
+}
+
+Vec3f sample_albedo_trilinear(const std::vector<AlbedoAtlas>& chain, const Vec2f& uv, float lambda, float min_lod) {
+    SLF_CHECK(!chain.empty());
+    const float top = static_cast<float>(chain.size() - 1);
+    lambda = std::clamp(lambda, std::min(min_lod, top), top);
+    const int l0 = static_cast<int>(std::floor(lambda));
+    const int l1 = std::min(l0 + 1, static_cast<int>(chain.size()) - 1);
+    const float t = lambda - static_cast<float>(l0);
+    Vec3f a = sample_albedo(chain[static_cast<std::size_t>(l0)], uv);
+    if (t > 0) a = a * (1 - t) + sample_albedo(chain[static_cast<std::size_t>(l1)], uv) * t;
+    return a;
+}
+
+std::size_t albedo_chain_gpu_bytes(const std::vector<AlbedoAtlas>& chain) {
+    std::size_t bytes = 0;
+    for (const AlbedoAtlas& a : chain) bytes += a.gpu_bytes();
+    return bytes;
+}
+
+void write_albedo_png(const std::filesystem::path& path, const AlbedoAtlas& atlas) {
+    Image8 img(atlas.side, atlas.side);
+    for (int y = 0; y < atlas.side; ++y)
+        for (int x = 0; x < atlas.side; ++x) {
+            const std::uint8_t* p =
+                &atlas.srgb_rgb[(static_cast<std::size_t>(y) * static_cast<std::size_t>(atlas.side) + static_cast<std::size_t>(x)) * 3];
+            img.at(x, y) = Rgb8{p[0], p[1], p[2]};
+        }
+    write_png(path, img);
+}
+
+AlbedoAtlas read_albedo_png(const std::filesystem::path& path) {
+    const TextureImage img = load_texture_image(path, ColourSpace::Srgb, "albedo detail atlas");
+    if (img.width() != img.height())
+        throw Error(path.string(), "a square albedo detail atlas", fmt::format("{} x {}", img.width(), img.height()));
+    AlbedoAtlas a;
+    a.side = img.width();
+    const std::size_t n = static_cast<std::size_t>(a.side) * static_cast<std::size_t>(a.side);
+    a.srgb_rgb.resize(n * 3);
+    for (std::size_t i = 0; i < n; ++i)
+        for (std::size_t ch = 0; ch < 3; ++ch) a.srgb_rgb[3 * i + ch] = img.rgba()[4 * i + ch];
+    return a;
 }
 
 }  // namespace slf

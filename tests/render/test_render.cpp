@@ -3,6 +3,7 @@
 #include "test_util.h"
 
 #include "slf/compress/compressor.h"
+#include "slf/core/image.h"
 #include "slf/render/gpu_mesh.h"
 #include "slf/render/offscreen_renderer.h"
 #include "slf/render/reference_renderer.h"
@@ -20,6 +21,9 @@ constexpr int kImage = 160;
 // hardware filter weight precision and float evaluation order.
 constexpr double kGpuCpuMaxMeanRelative = 0.004;
 constexpr double kGpuCpuP99Relative = 0.03;
+// With an albedo detail atlas its own lookup adds to that (its level of detail from quad
+// derivatives on the GPU, exact ones on the CPU; llvmpipe's filter weights on sRGB-decoded texels).
+constexpr double kGpuCpuAlbedoFactor = 1.5;
 // Against the analytic radiance: adds compression error (16 clusters x 4 components on 64 x 64),
 // the 8 x 8 parabolic resampling of a glossy lobe and the faceted mesh.
 constexpr double kAnalyticMeanRelative = 0.06;
@@ -120,8 +124,12 @@ void save_on_failure(const RgbaImage& img, const std::string& name) {
 using Render = test::GlTest;
 
 // GPU against the CPU reference for every filter of both shading spaces, on `slfc` and `mesh`.
-void expect_gpu_matches_cpu(const CompressedSlf& slfc, const Mesh& mesh, const std::string& name) {
+// With `albedo` (a mip chain), the SLF is taken as illumination times that albedo detail atlas,
+// in `albedo_mode`.
+void expect_gpu_matches_cpu(const CompressedSlf& slfc, const Mesh& mesh, const std::string& name,
+                            const std::vector<AlbedoAtlas>* albedo = nullptr, AlbedoDetail albedo_mode = AlbedoDetail::Full) {
     SlfMaterial material(slfc, mesh, name);
+    if (albedo) material.set_albedo_detail(*albedo, name);
     GpuMesh gpu_mesh(mesh);
     OffscreenRenderer r(kImage, kImage);
     for (ShadingSpace shading : {ShadingSpace::Texel, ShadingSpace::Fragment})
@@ -130,17 +138,19 @@ void expect_gpu_matches_cpu(const CompressedSlf& slfc, const Mesh& mesh, const s
                 SlfDrawSettings s;
                 s.filter = filter;
                 s.shading = shading;
+                s.albedo = albedo_mode;
                 material.settings() = s;
                 r.render(gpu_mesh, material, cam);
                 const RgbaImage gpu = r.read_hdr();
-                const RgbaImage cpu = render_reference(mesh, slfc, cam, kImage, kImage, s);
+                const RgbaImage cpu = render_reference(mesh, slfc, cam, kImage, kImage, s, nullptr, albedo);
                 const Stats st = compare(gpu, cpu);
-                const std::string what = name + " " + to_string(shading) + " " + to_string(filter);
+                const std::string what = name + " " + to_string(shading) + " " + to_string(filter) + " albedo " + to_string(albedo_mode);
                 EXPECT_GT(st.count, 1000u) << what;
                 // Level rounding of nearest/bilinear may flip where GPU quad derivatives and exact
                 // derivatives straddle a level boundary: the 99th percentile allows for that.
-                EXPECT_LT(st.mean, kGpuCpuMaxMeanRelative * (filter == SpatialFilter::Trilinear ? 1 : 3)) << what;
-                EXPECT_LT(st.p99, kGpuCpuP99Relative * (filter == SpatialFilter::Trilinear ? 1 : 3)) << what;
+                const double factor = (filter == SpatialFilter::Trilinear ? 1 : 3) * (albedo ? kGpuCpuAlbedoFactor : 1);
+                EXPECT_LT(st.mean, kGpuCpuMaxMeanRelative * factor) << what;
+                EXPECT_LT(st.p99, kGpuCpuP99Relative * factor) << what;
                 save_on_failure(gpu, "gpu_" + name + "_" + to_string(shading) + "_" + to_string(filter));
                 save_on_failure(cpu, "cpu_" + name + "_" + to_string(shading) + "_" + to_string(filter));
             }
@@ -149,6 +159,37 @@ void expect_gpu_matches_cpu(const CompressedSlf& slfc, const Mesh& mesh, const s
 TEST_F(Render, GpuMatchesCpuReferenceForEveryFilterAndShadingSpace) {
     const Fixture& f = fixture();
     expect_gpu_matches_cpu(f.slfc, f.mesh, "pot");
+}
+
+// A textured object: the SLF as illumination, times a 4x finer albedo detail atlas (smooth bands
+// a few detail texels wide, 8-bit sRGB, its own mip chain) in each albedo mode.
+TEST_F(Render, GpuMatchesCpuReferenceWithAnAlbedoDetailAtlas) {
+    const Fixture& f = fixture();
+    AlbedoAtlas a;
+    a.side = 4 * kAtlas;
+    a.srgb_rgb.resize(static_cast<std::size_t>(a.side) * static_cast<std::size_t>(a.side) * 3);
+    for (int y = 0; y < a.side; ++y)
+        for (int x = 0; x < a.side; ++x) {
+            const float u = static_cast<float>(x), v = static_cast<float>(y);
+            const Vec3f c(0.5f + 0.4f * std::sin(u / 1.3f) * std::cos(v / 2.1f), 0.45f + 0.3f * std::sin((u + v) / 2.7f),
+                          0.4f + 0.35f * std::cos(v / 1.7f));
+            for (int ch = 0; ch < 3; ++ch)
+                a.srgb_rgb[(static_cast<std::size_t>(y) * static_cast<std::size_t>(a.side) + static_cast<std::size_t>(x)) * 3 +
+                           static_cast<std::size_t>(ch)] = encode_srgb8(c[ch]);
+        }
+    const std::vector<AlbedoAtlas> chain = albedo_mip_chain(a);
+    ASSERT_EQ(chain.size(), 9u);  // 256 ... 1
+    for (AlbedoDetail mode : {AlbedoDetail::Full, AlbedoDetail::Atlas, AlbedoDetail::None})
+        expect_gpu_matches_cpu(f.slfc, f.mesh, "albedo", &chain, mode);
+    SlfMaterial m(f.slfc, f.mesh, "albedo");
+    const std::uint64_t bytes = m.texture_bytes();
+    m.set_albedo_detail(chain, "albedo");
+    EXPECT_EQ(m.albedo_bytes(), albedo_chain_gpu_bytes(chain));
+    EXPECT_EQ(m.texture_bytes(), bytes + m.albedo_bytes());
+    AlbedoAtlas odd = a;
+    odd.side = 3 * kAtlas;  // not the SLF atlas's side x a power of two
+    odd.srgb_rgb.resize(static_cast<std::size_t>(odd.side) * static_cast<std::size_t>(odd.side) * 3);
+    EXPECT_THROW(m.set_albedo_detail({odd}, "albedo"), Error);
 }
 
 // A 48 x 40 atlas: its level sizes (ceil halving) are not GL's, so texel shading uses the packed

@@ -10,6 +10,7 @@
 #include "slf/render/camera.h"
 #include "slf/render/render_settings.h"
 #include "slf/render/texel_geometry.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/scene/mesh.h"
 #include "slf/slf/exr_io.h"
 
@@ -54,8 +55,17 @@ RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int widt
 
 // The SLF image the GPU renderer draws, computed on the CPU (either shading space). Texel
 // shading uses `geometry` (compute_texel_geometry(mesh, slfc)); when null it is computed here.
+// `albedo` (SlfMaterial::set_albedo_detail's mip chain; null: none): the SLF is the illumination,
+// multiplied per pixel by albedo_factor().
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
-                           const SlfDrawSettings& settings = {}, const TexelGeometry* geometry = nullptr);
+                           const SlfDrawSettings& settings = {}, const TexelGeometry* geometry = nullptr,
+                           const std::vector<AlbedoAtlas>* albedo = nullptr);
+
+// The albedo the illumination is multiplied by at a pixel (shaders/slf.frag, SLF_ALBEDO): the
+// chain trilinear at the pixel's level of detail for the chain's side, from the SLF atlas's level
+// up with AlbedoDetail::Atlas; 1 with AlbedoDetail::None.
+Vec3f albedo_factor(const std::vector<AlbedoAtlas>& chain, int atlas_side, AlbedoDetail mode, const Vec2f& uv, const Vec2f& duv_dx,
+                    const Vec2f& duv_dy);
 
 // The level of detail (render_settings.h) for uv derivatives on an atlas of the given size.
 float level_of_detail(const Vec2f& duv_dx, const Vec2f& duv_dy, int atlas_width, int atlas_height, float bias, int levels);

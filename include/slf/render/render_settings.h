@@ -46,6 +46,17 @@ enum class TexelPassKind {
 TexelPassKind parse_texel_pass(const std::string& name, const std::string& where);
 std::string to_string(TexelPassKind k);
 
+// Objects whose package holds an albedo detail atlas (slf/scene/albedo_atlas.h): their SLF is the
+// illumination, multiplied by the albedo per fragment (docs/conventions.md, "Albedo detail").
+// Objects without one ignore this.
+enum class AlbedoDetail {
+    Full,   // the albedo atlas at its own resolution, trilinear over its mip chain
+    Atlas,  // the same chain from the level of the SLF's atlas up (no detail finer than an SLF texel)
+    None,   // the illumination alone, no albedo lookup (a debug view, and the cost without textures)
+};
+AlbedoDetail parse_albedo_detail(const std::string& name, const std::string& where);
+std::string to_string(AlbedoDetail a);
+
 struct SlfDrawSettings {
     SpatialFilter filter = SpatialFilter::Bilinear;
     ShadingSpace shading = ShadingSpace::Texel;
@@ -56,6 +67,7 @@ struct SlfDrawSettings {
     // false shades every texel of every level used (the same image, tests/render).
     bool cull_texels = true;
     TexelPassKind texel_pass = TexelPassKind::Compute;  // of the culled pass
+    AlbedoDetail albedo = AlbedoDetail::Full;
 };
 
 // Level of detail (GL's lambda): 0.5 * log2(max(|d(uv*size)/dx|^2, |d(uv*size)/dy|^2)) + bias,

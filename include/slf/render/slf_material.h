@@ -14,6 +14,9 @@
 //                     GL's (power-of-two atlases), else the same packing, linear filtering
 //   unit 4-6          2D RGBA32F position, RGBA16F normal and tangent, same packing: the texel
 //                     geometry (slf/render/texel_geometry.h) the texel-space pass reads
+//   unit 7  albedo    2D SRGB8_ALPHA8 mip chain (albedo_mip_chain, every level uploaded),
+//                     LINEAR_MIPMAP_LINEAR, clamp to edge: the albedo detail atlas the
+//                     illumination is multiplied by (set_albedo_detail; none by default)
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
@@ -25,6 +28,7 @@
 #include "slf/render/render_settings.h"
 #include "slf/render/texel_geometry.h"
 #include "slf/render/texel_tiles.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/slf/exr_io.h"
 
 #include <array>
@@ -75,6 +79,13 @@ public:
     // radiance view: the bakes leave an object's own emission out of its SLF.
     void set_emission(const Vec3f& emission) { m_emission = emission; }
     const Vec3f& emission() const { return m_emission; }
+    // The SLF is the illumination of a textured object (its package's albedo detail): uploads the
+    // albedo atlas's mip chain (albedo_mip_chain; its side the SLF atlas's times a power of two),
+    // which the radiance view then multiplies per fragment (SlfDrawSettings::albedo). Throws
+    // slf::Error(where, ...) for a chain that does not fit the atlas or GL_MAX_TEXTURE_SIZE.
+    void set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const std::string& where);
+    bool has_albedo_detail() const { return m_albedo_levels > 0; }
+    std::uint64_t albedo_bytes() const { return m_albedo_bytes; }  // also in texture_bytes()
     int levels() const { return m_levels; }
     // What the last texel-space pass shaded: tiles (texels_* counts the tiles' texels) out of
     // the tiles of every level's grid; without culling every texel of the levels used.
@@ -151,6 +162,11 @@ private:
     std::uint64_t m_texture_bytes = 0;
     SlfDrawSettings m_settings;
     Vec3f m_emission = Vec3f::Zero();
+    gl::Texture m_albedo;
+    int m_albedo_levels = 0;       // 0: no albedo detail
+    float m_albedo_atlas_lod = 0;  // the chain's level at the SLF atlas's resolution
+    std::uint64_t m_albedo_bytes = 0;
+    bool albedo_active() const { return m_albedo_levels > 0 && m_settings.albedo != AlbedoDetail::None; }
 };
 
 // Radiance = texture(albedo, uv) (RGB, linear), trilinear mip-mapped: the plain diffuse-texture
@@ -191,7 +207,8 @@ struct SlfTextureArrays {
 };
 SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing);
 // The defines of slf.frag / mesh.vert (one program per combination) and of slf_texel.frag.
-std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped);
+// albedo: the illumination multiplied by the albedo detail atlas (SLF_ALBEDO).
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped, bool albedo = false);
 std::vector<std::string> slf_texel_program_defines(int components);
 // True when the radiance atlas of texel shading is a GL mip chain (every level's size is GL's).
 bool slf_radiance_mipmapped(const CompressedSlf& slfc, const LevelPacking& packing);

@@ -2,16 +2,20 @@
 // resolution finer than the SLF's, so that texture detail the SLF atlas cannot hold is kept at
 // render time (docs/conventions.md, "Albedo detail").
 //
-// The bake stores the SLF of the albedo at atlas resolution, A_lo (this atlas box-filtered to the
-// SLF's texels); the renderers multiply the reconstructed SLF by A_hi(uv) / A_lo(uv), both
-// bilinearly filtered -- exact for a diffuse surface whose irradiance is constant across an SLF
-// texel, an approximation elsewhere (the view-dependent part is scaled by the same ratio).
+// The bake gives a texel of a textured object the albedo at atlas resolution, A_lo (this atlas
+// box-filtered to the SLF's texels: albedo_at_atlas). `slf precompute` then stores the
+// illumination, the SLF divided by A_lo, and this atlas beside it; the renderers multiply the
+// reconstructed illumination by A_hi(uv), the atlas sampled with its mip chain
+// (docs/conventions.md, "Albedo detail"). Exact for a diffuse surface whose irradiance is
+// constant across an SLF texel; otherwise an approximation: the view-dependent (specular) part is
+// scaled by A_hi / A_lo too, and the illumination is filtered across texels before the multiply.
 #pragma once
 
 #include "slf/scene/mesh.h"
 #include "slf/scene/texture.h"
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -40,6 +44,20 @@ int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atla
 // their neighbours ring by ring (so bilinear lookups and box filters at chart borders stay on the
 // surface's colours). The mesh needs atlas uvs and material uvs.
 AlbedoAtlas rasterise_albedo_atlas(const Mesh& mesh, const MaterialTexture& texture, int side);
+// The mip chain of an albedo atlas: level 0 the atlas itself, level l + 1 the linear mean of each
+// 2 x 2 block of level l, sRGB-encoded again, down to 1 x 1. Both renderers sample these same
+// bytes (the GPU uploads every level, it does not generate them).
+std::vector<AlbedoAtlas> albedo_mip_chain(const AlbedoAtlas& atlas);
+// GL_LINEAR_MIPMAP_LINEAR over the chain at level of detail lambda (GL's, for the chain's level
+// 0), clamped to [min_lod, levels - 1]: bilinear (sample_albedo) in levels floor and floor + 1,
+// blended; linear RGB.
+Vec3f sample_albedo_trilinear(const std::vector<AlbedoAtlas>& chain, const Vec2f& uv, float lambda, float min_lod = 0);
+// GPU bytes of a chain uploaded as RGBA8 (SRGB8_ALPHA8).
+std::size_t albedo_chain_gpu_bytes(const std::vector<AlbedoAtlas>& chain);
+// The atlas as an 8-bit sRGB PNG (atomically) and back; read_albedo_png throws slf::Error naming
+// the file for anything but a square image.
+void write_albedo_png(const std::filesystem::path& path, const AlbedoAtlas& atlas);
+AlbedoAtlas read_albedo_png(const std::filesystem::path& path);
 // Linear mean of each (side / width) x (side / height) block: the albedo at the SLF's texels,
 // row-major width x height. side must be a multiple of both.
 std::vector<Vec3f> albedo_at_atlas(const AlbedoAtlas& atlas, int width, int height);
