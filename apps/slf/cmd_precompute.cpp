@@ -64,6 +64,8 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                                    {"relative_noise_after", ob.relative_noise_after},
                                    {"seconds_compress", ob.seconds_compress},
                                    {"slfc_bytes", ob.slfc_bytes},
+                                   {"albedo_side", ob.albedo_side},
+                                   {"albedo_gpu_bytes", ob.albedo_gpu_bytes},
                                    {"resumed", ob.resumed}});
             print(
                 nlohmann::json({{"package", o->output}, {"seconds", r.seconds}, {"package_bytes", r.package_bytes}, {"objects", objects}})
@@ -71,6 +73,10 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                 "\n");
         } else if (!global_options().quiet) {
             print(fmt::format("{}: {} objects, {:.1f} MB, {:.1f} s\n", o->output, r.objects.size(), r.package_bytes / 1e6, r.seconds));
+            for (const auto& ob : r.objects)
+                if (ob.albedo_side > 0)
+                    print(fmt::format("  {}: albedo detail {}^2 over a {}^2 SLF atlas ({:.2f} MB of GPU texture with mips)\n", ob.name,
+                                      ob.albedo_side, ob.atlas_size, ob.albedo_gpu_bytes / 1e6));
         }
         return 0;
     };

@@ -60,7 +60,8 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
     write_image(output, ldr);
     if (!hdr_output.empty()) write_image(hdr_output, renderer.read_hdr());
     if (!global_options().quiet)
-        print(fmt::format("{}: {} objects, {:.1f} MB of GPU textures, {}x{} with {}\n", output, m.objects.size(), total / 1e6, width,
+        print(fmt::format("{}: {} objects, {:.1f} MB of GPU textures{}, {}x{} with {}\n", output, m.objects.size(), total / 1e6,
+                          d.albedo_bytes > 0 ? fmt::format(" ({:.1f} MB of them albedo detail)", d.albedo_bytes / 1e6) : "", width,
                           height, context->info().summary()));
     return 0;
 }
@@ -91,7 +92,7 @@ static Camera framing_camera(const Mesh& mesh, int width, int height) {
 std::function<int()> setup_render(CLI::App& sub) {
     struct Options {
         std::string input, mesh, scene, camera = "orbit:30,20,3", look_at, size = "1920x1080", tonemap = "neutral", filter = "bilinear",
-                                        shading = "texel", view = "radiance", output, hdr;
+                                        shading = "texel", view = "radiance", albedo = "full", output, hdr;
         float exposure = 0, white = 4, lod_bias = 0;
         double gpu_budget = 0;
         bool auto_exposure = false, cpu = false, force = false;
@@ -117,6 +118,9 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("--filter", o->filter, "Spatial filter: nearest, bilinear, trilinear");
     sub.add_option("--shading", o->shading, "Where the SLF is reconstructed: texel (once per atlas texel, then filtered) or fragment");
     sub.add_option("--lod-bias", o->lod_bias, "Added to the level of detail");
+    sub.add_option("--albedo", o->albedo,
+                   "Textured objects of a scene package: full (the albedo detail atlas), atlas (the albedo at SLF atlas resolution) or "
+                   "none (the illumination alone)");
     sub.add_option("--view", o->view, "radiance, clusters (false colour), levels (false colour)");
     sub.add_option("--msaa", o->msaa, "Samples per pixel (1: off)")->check(CLI::Range(1, 32));
     sub.add_option("--views", o->views, "Turntable: N views at azimuth steps of 360/N, files numbered _000...")
@@ -146,6 +150,7 @@ std::function<int()> setup_render(CLI::App& sub) {
         ds.view = parse_debug_view(o->view, "--view");
         ds.shading = parse_shading_space(o->shading, "--shading");
         ds.lod_bias = o->lod_bias;
+        ds.albedo = parse_albedo_detail(o->albedo, "--albedo");
         if (o->cpu && ds.view != DebugView::Radiance) throw Error("--cpu", "--view radiance", o->view);
         // The formats follow the extensions (slf/core/image.h), checked before any work.
         check_ldr_image_output(o->output, "-o");

@@ -227,22 +227,58 @@ std::vector<std::uint32_t> object_ids(const FrameInputs& in) {
 }
 
 // The real-time frame, as slf render ROOM.slfscene --camera NAME draws it (default draw settings).
+// A package with albedo detail atlases also gives the frame with the albedo at atlas resolution
+// (AlbedoDetail::Atlas: no detail finer than an SLF texel) and the frame time with the albedo
+// lookups and without them (AlbedoDetail::None), pipelined frames in the same context.
 struct Realtime {
     RgbaImage image;
+    std::optional<RgbaImage> atlas_albedo;  // textured packages only
     std::string renderer;
     double seconds = 0;
+    double ms_full = 0, ms_none = 0;          // per frame, textured packages only
+    std::vector<std::uint64_t> albedo_bytes;  // per object (0: none)
 };
+
+constexpr int kTimingWarmup = 2, kTimingFrames = 8, kTimingBatches = 3;
 
 Realtime realtime_frame(const FrameFidelityOptions& o, const FrameInputs& in) {
     progress_message("fidelity: real-time frame (slf render's package route)");
     const double t0 = steady_seconds();
     PackageScene scene = load_package_scene(o.package);
     std::unique_ptr<GlContext> context = create_headless_context();
-    const PackageDraws d = upload_package_scene(scene, SlfDrawSettings{});
+    PackageDraws d = upload_package_scene(scene, SlfDrawSettings{});
     OffscreenRenderer renderer(in.camera.width, in.camera.height, o.msaa);
-    renderer.render(d.draws, Camera::from_scene(in.camera), scene.manifest.environment, d.background.get());
+    const Camera cam = Camera::from_scene(in.camera);
+    auto draw = [&] { renderer.render(d.draws, cam, scene.manifest.environment, d.background.get()); };
+    auto set_albedo = [&](AlbedoDetail a) {
+        for (auto& m : d.materials) m->settings().albedo = a;
+    };
+    draw();
     Realtime r;
     r.image = renderer.read_hdr();
+    bool textured = false;
+    for (const auto& m : d.materials) r.albedo_bytes.push_back(m->albedo_bytes()), textured = textured || m->has_albedo_detail();
+    if (textured) {
+        set_albedo(AlbedoDetail::Atlas);
+        draw();
+        r.atlas_albedo = renderer.read_hdr();
+        // Frame times: batches of pipelined frames, alternating, the fastest batch of each.
+        auto batch_ms = [&](AlbedoDetail a) {
+            set_albedo(a);
+            for (int i = 0; i < kTimingWarmup; ++i) draw();
+            glFinish();
+            const double t = steady_seconds();
+            for (int i = 0; i < kTimingFrames; ++i) draw();
+            glFinish();
+            return (steady_seconds() - t) * 1e3 / kTimingFrames;
+        };
+        r.ms_full = r.ms_none = 1e300;
+        for (int b = 0; b < kTimingBatches; ++b) {
+            r.ms_full = std::min(r.ms_full, batch_ms(AlbedoDetail::Full));
+            r.ms_none = std::min(r.ms_none, batch_ms(AlbedoDetail::None));
+        }
+        set_albedo(AlbedoDetail::Full);
+    }
     context->check_errors("slf fidelity");
     r.renderer = context->info().summary();
     r.seconds = steady_seconds() - t0;
@@ -286,11 +322,11 @@ Image8 side_by_side(const std::vector<const Image8*>& images, const std::vector<
 
 std::string pct(double x) { return fmt::format("{:.2f} %", 100 * x); }
 
-nlohmann::json stages_json() {
+nlohmann::json stages_json(const std::optional<nlohmann::json>& albedo_stage) {
     // Successive substitution needs each stage's image; what the package holds today does not
     // separate them, so they are reported as not measured rather than invented.
     auto row = [](const char* stage, const char* why) { return nlohmann::json{{"stage", stage}, {"measured", false}, {"why", why}}; };
-    return nlohmann::json::array(
+    nlohmann::json stages = nlohmann::json::array(
         {row("bake noise", "the package keeps one bake per object (no second seed to estimate its noise)"),
          row("denoising", "slfkit has no SLF denoiser yet"),
          row("sharing across view directions", "slfkit bakes each view direction independently (no shared estimate to compare)"),
@@ -298,6 +334,8 @@ nlohmann::json stages_json() {
          row("rendering",
              "no CPU reference renderer for a whole package frame (the GPU image is compared with the path tracer "
              "directly)")});
+    if (albedo_stage) stages.push_back(*albedo_stage);
+    return stages;
 }
 
 }  // namespace
@@ -324,6 +362,60 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
     std::vector<std::uint32_t> group(ids.size());
     for (size_t i = 0; i < ids.size(); ++i) group[i] = ids[i] == kOtherId ? static_cast<std::uint32_t>(names.size()) : ids[i];
     const std::vector<ObjectFigures> objects = object_figures(lt, la, lb, group, names, kOtherName);
+
+    // Albedo detail (docs/conventions.md): the frame with the albedo at atlas resolution against
+    // the same reference, and what the detail costs.
+    std::optional<nlohmann::json> albedo_stage;
+    nlohmann::json albedo_json = nullptr;
+    std::string albedo_md;
+    if (rt.atlas_albedo) {
+        const FrameFigures fa = frame_figures(luminance_of(*rt.atlas_albedo), la, lb);
+        nlohmann::json rmse = nlohmann::json::object();
+        for (size_t k = 0; k < f.scales.size() && k < fa.scales.size(); ++k)
+            rmse[fmt::format("{0}x{0}", f.scales[k].blur)] = {{"with_detail", f.scales[k].relative_rmse},
+                                                              {"atlas_resolution", fa.scales[k].relative_rmse}};
+        albedo_stage = nlohmann::json{
+            {"stage", "albedo detail"},
+            {"measured", true},
+            {"what",
+             "textured objects store the illumination (SLF / albedo at atlas resolution) and the renderers multiply it by the "
+             "full-resolution albedo atlas; approximate for the view-dependent part (scaled by the same albedo ratio) and where the "
+             "irradiance varies within an SLF texel"},
+            {"relative_rmse", rmse},
+            {"mean_ratio", {{"with_detail", f.mean_ratio}, {"atlas_resolution", fa.mean_ratio}}}};
+        nlohmann::json per_object = nlohmann::json::array();
+        std::uint64_t total = 0;
+        albedo_md =
+            "\n## Albedo detail\n\nTextured objects keep their texture finer than the SLF atlas: the package stores their "
+            "illumination (the SLF divided by the albedo at atlas resolution) and the renderers multiply it by the "
+            "full-resolution albedo atlas (an sRGB mip chain). Approximation: the view-dependent part is scaled by the same "
+            "albedo ratio, and the illumination is filtered across SLF texels before the multiply (docs/conventions.md, "
+            "\"Albedo detail\").\n\n| frame | relative RMSE 1 x 1 | 5 x 5 | mean ratio |\n|---|---:|---:|---:|\n";
+        albedo_md += fmt::format("| with the detail (full-resolution albedo) | {} | {} | {:.4f} |\n", pct(f.scales[0].relative_rmse),
+                                 pct(f.scales.size() > 1 ? f.scales[1].relative_rmse : 0.0), f.mean_ratio);
+        albedo_md += fmt::format("| without (albedo at atlas resolution) | {} | {} | {:.4f} |\n\n", pct(fa.scales[0].relative_rmse),
+                                 pct(fa.scales.size() > 1 ? fa.scales[1].relative_rmse : 0.0), fa.mean_ratio);
+        albedo_md += "| object | SLF atlas | albedo atlas | GPU bytes (RGBA8 mip chain) |\n|---|---:|---:|---:|\n";
+        for (size_t i = 0; i < in.manifest.objects.size(); ++i) {
+            const PackageObject& ob = in.manifest.objects[i];
+            if (ob.albedo_detail.empty()) continue;
+            const std::uint64_t bytes = i < rt.albedo_bytes.size() ? rt.albedo_bytes[i] : 0;
+            total += bytes;
+            per_object.push_back(
+                {{"name", ob.name}, {"atlas_size", ob.atlas_size}, {"albedo_side", ob.albedo_side}, {"gpu_bytes", bytes}});
+            albedo_md += fmt::format("| {} | {}² | {}² | {} |\n", ob.name, ob.atlas_size, ob.albedo_side, bytes);
+        }
+        albedo_md += fmt::format(
+            "\nGPU bytes of the albedo atlases: {} in all. Frame time (pipelined, fastest of {} batches of {} frames, MSAA {}): "
+            "{:.2f} ms with the albedo lookups, {:.2f} ms without them (the illumination alone), {:.3f} x.\n",
+            total, kTimingBatches, kTimingFrames, o.msaa, rt.ms_full, rt.ms_none, rt.ms_none > 0 ? rt.ms_full / rt.ms_none : 0.0);
+        albedo_json = {
+            {"objects", per_object},
+            {"gpu_bytes", total},
+            {"frame_atlas_resolution", frame_figures_json(fa)},
+            {"frame_ms",
+             {{"with_albedo", rt.ms_full}, {"without_albedo", rt.ms_none}, {"frames", kTimingFrames}, {"batches", kTimingBatches}}}};
+    }
 
     // The pictures, tone-mapped with the reference's automatic exposure.
     const float ev = exposure_for_fidelity(ref.mean);
@@ -353,7 +445,7 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
         {"luminance", "Rec. 709"},
         {"frame", frame_figures_json(f)},
         {"objects", object_figures_json(objects)},
-        {"stages", stages_json()},
+        {"stages", stages_json(albedo_stage)},
         {"estimators",
          {{"relative_rmse", "sqrt(max(0, sum((t - m)^2 - v)) / sum(m^2 - v)), m = (a + b) / 2, v = (a - b)^2 / 4 per pixel"},
           {"per_pixel", fmt::format("|ratio - 1| = sqrt(max(0, (t - m)^2 - v_local)) / m, v_local the {0} x {0} box mean of v; "
@@ -395,7 +487,9 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
     md += "\n## Material model\n\n" + std::string(kMaterialModel) + "\n";
     md += "\n## Stages\n\n| stage | measured | why not |\n|---|---|---|\n";
     for (const auto& s : report["stages"])
-        md += fmt::format("| {} | no | {} |\n", s["stage"].get<std::string>(), s["why"].get<std::string>());
+        if (s["measured"].get<bool>()) md += fmt::format("| {} | yes (below) | |\n", s["stage"].get<std::string>());
+        else md += fmt::format("| {} | no | {} |\n", s["stage"].get<std::string>(), s["why"].get<std::string>());
+    md += albedo_md;
     md += fmt::format(
         "\n## Estimators\n\nm = (a + b) / 2 is the reference, a and b its two seeds; v = (a - b)^2 / 4 per pixel estimates the "
         "variance of m without bias. Relative RMSE = sqrt(max(0, sum((t - m)^2 - v)) / sum(m^2 - v)) over every pixel of the "
@@ -404,6 +498,7 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
         "pixels). Times: reference {5:.1f} s, real-time frame {6:.1f} s, object ids {7:.1f} s.\n",
         kNoiseWindow, f.floor, kReferenceFloor, f.ratio_pixels, f.pixels, ref.seconds, rt.seconds, seconds_ids);
 
+    if (!albedo_json.is_null()) report["albedo_detail"] = albedo_json;
     // Everything computed: now the folder and its files.
     const fs::path out = o.output;
     fs::create_directories(out);

@@ -18,6 +18,7 @@
 #include "slf/generate/generator.h"
 #include "slf/material/btf_io.h"
 #include "slf/package/mesh_output.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/synth.h"
 
@@ -28,6 +29,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -60,7 +62,7 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
 
 // Identity of one object's work: its one-object scene, the route and the settings.
 std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised) {
+                              bool denoised, bool albedo_detail) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -75,7 +77,33 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     const char* samples = shared ? "shared" : "independent";  // the outgoing bake's estimator
     mix(samples, std::strlen(samples));
     if (denoised) mix("denoised", 8);
+    if (albedo_detail) mix("albedo-detail", 13);  // the .slfc holds the illumination
     return h;
+}
+
+// A textured analytic object's albedo detail atlas (slf/scene/albedo_atlas.h), as the bake's
+// texel_albedo() computes it; none for an untextured or BTF object, or a mesh without material uvs.
+std::optional<AlbedoAtlas> albedo_detail_of(const Scene& one, const SlfObject& o, int atlas_side) {
+    const Mesh& mesh = one.object.mesh;
+    const SurfaceMaterial& m = o.surface.material;
+    if (!o.btf.empty() || !m.diffuse_texture || !mesh.has_material_uvs() || !mesh.has_uvs()) return std::nullopt;
+    return rasterise_albedo_atlas(mesh, *m.diffuse_texture, albedo_atlas_side(mesh, *m.diffuse_texture, atlas_side));
+}
+
+// The SLF of a textured object divided by its albedo at atlas resolution (every direction and
+// channel of each valid texel; the divisor at least kAlbedoRatioFloor): the illumination the
+// renderers multiply by the albedo detail atlas. The specular part is divided too (the
+// approximation docs/conventions.md, "Albedo detail", states).
+void demodulate(SurfaceLightField& lo, const std::vector<Vec3f>& albedo) {
+    SLF_CHECK(albedo.size() == lo.texel_count(), "{} albedo texels for an SLF of {}", albedo.size(), lo.texel_count());
+    const std::size_t dirs = lo.direction_count();
+    for (std::size_t t = 0; t < lo.texel_count(); ++t) {
+        if (!lo.valid(t)) continue;
+        const Vec3f inv = albedo[t].cwiseMax(kAlbedoRatioFloor).cwiseInverse();
+        float* v = lo.data() + t * lo.texel_stride();
+        for (std::size_t d = 0; d < dirs; ++d)
+            for (int ch = 0; ch < 3; ++ch) v[d * 3 + static_cast<std::size_t>(ch)] *= inv[ch];
+    }
 }
 
 }  // namespace
@@ -157,7 +185,7 @@ PackageManifest start_manifest(const Scene& scene, const fs::path& partial, cons
 // into `slfc_path`, each stage resuming from its checkpoint in the package's cache.
 void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, const ScenePreset& preset, const PrecomputeOptions& options,
                        const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
-                       bool root, PrecomputeObjectReport& r) {
+                       bool root, const AlbedoAtlas* albedo, PrecomputeObjectReport& r) {
     BakeOptions b;
     b.width = b.height = atlas_side;
     b.seed = options.seed;
@@ -193,6 +221,9 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
     }
     if (root) remove_checkpoint(b.checkpoint);
     r.covered_texels = stats.covered_texels;
+    // A textured object keeps its illumination (denoised and compressed as such): the albedo at
+    // atlas resolution is what the bake gave its texels (texel_albedo).
+    if (albedo) demodulate(lo, albedo_at_atlas(*albedo, atlas_side, atlas_side));
     if (options.denoise) {
         t0 = steady_seconds();
         // Deterministic: every rank gets the same result from the same SLF.
@@ -273,8 +304,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path slfc_path = manifest.folder / "objects" / (stem + ".slfc");
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
-        const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions,
-                                                       options.denoise);
+        const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i]);
+        const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
+                                                       albedo.has_value());
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;
@@ -293,7 +325,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         if (finished) {
             r.resumed = true;
         } else {
-            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, r);
+            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, albedo ? &*albedo : nullptr,
+                              r);
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);
@@ -308,6 +341,14 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         po.material = mat;
         po.atlas_size = atlas[i];
         po.slfc_bytes = r.slfc_bytes;
+        if (albedo) {
+            po.albedo_detail = manifest.folder / "objects" / (stem + ".albedo.png");
+            po.albedo_side = albedo->side;
+            po.albedo_gpu_bytes = albedo_chain_gpu_bytes(albedo_mip_chain(*albedo));
+            if (root) write_albedo_png(po.albedo_detail, *albedo);
+            r.albedo_side = albedo->side;
+            r.albedo_gpu_bytes = po.albedo_gpu_bytes;
+        }
         manifest.objects.push_back(po);
         report.objects.push_back(r);
     }

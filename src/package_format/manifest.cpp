@@ -133,6 +133,14 @@ PackageManifest read_package(const fs::path& folder) {
         o.uv_scale = json_float(j, "uv_scale", o.uv_scale, at(ptr));
         o.atlas_size = json_int(j, "atlas_size", 0, 0, kMaxAtlasSide, at(ptr));
         if (j.contains("slfc_bytes") && j["slfc_bytes"].is_number_unsigned()) o.slfc_bytes = j["slfc_bytes"].get<std::uint64_t>();
+        if (j.contains("albedo_detail")) {
+            const json& a = j["albedo_detail"];
+            const std::string aptr = ptr + "/albedo_detail";
+            if (!a.is_object()) throw Error(at(aptr), "an object", a.dump());
+            o.albedo_detail = file_in(a, "image", aptr);
+            o.albedo_side = json_int(a, "side", 0, 1, 1 << 16, at(aptr));
+            if (a.contains("gpu_bytes") && a["gpu_bytes"].is_number_unsigned()) o.albedo_gpu_bytes = a["gpu_bytes"].get<std::uint64_t>();
+        }
         if (j.contains("material") && j["material"].is_object()) {
             const json& mj = j["material"];
             if (mj.contains("diffuse")) o.material.diffuse = json_vec(mj["diffuse"], at(ptr + "/material/diffuse"));
@@ -207,6 +215,8 @@ void write_manifest(const PackageManifest& m) {
                   {"slfc_bytes", o.slfc_bytes}};
         if (!o.btf.empty()) j["btf"] = fs::absolute(o.btf).string(), j["uv_scale"] = o.uv_scale;
         if (!o.incoming.empty()) j["incoming"] = rel(o.incoming);
+        if (!o.albedo_detail.empty())
+            j["albedo_detail"] = {{"image", rel(o.albedo_detail)}, {"side", o.albedo_side}, {"gpu_bytes", o.albedo_gpu_bytes}};
         objects.push_back(j);
     }
     for (const auto& s : m.surfaces) surfaces.push_back({{"name", s.name}, {"mesh", rel(s.mesh)}, {"emission", vec_json(s.emission)}});

@@ -16,6 +16,20 @@ PackageScene load_package_scene(const std::filesystem::path& folder) {
         s.slfcs.push_back(read_slfc(o.slfc));
         s.meshes.push_back(prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string()));
         check_atlas_fits(s.meshes.back(), s.slfcs.back(), o.slfc.string());
+        s.albedo.emplace_back();
+        if (!o.albedo_detail.empty()) {
+            const AlbedoAtlas a = read_albedo_png(o.albedo_detail);
+            const CompressedSlf& c = s.slfcs.back();
+            int side = c.atlas_width;
+            while (side < a.side) side *= 2;
+            if (c.atlas_width != c.atlas_height || side != a.side || (o.albedo_side > 0 && o.albedo_side != a.side))
+                throw Error(
+                    o.albedo_detail.string(),
+                    fmt::format("a square albedo detail atlas of the SLF atlas's side ({} x {}) times a power of two{}", c.atlas_width,
+                                c.atlas_height, o.albedo_side > 0 ? fmt::format(", {} as the manifest says", o.albedo_side) : ""),
+                    fmt::format("{} x {}", a.side, a.side));
+            s.albedo.back() = albedo_mip_chain(a);
+        }
         s.parts.push_back({PackageScene::Kind::Object, i});
     }
     for (std::size_t i = 0; i < m.surfaces.size(); ++i) {
@@ -43,6 +57,10 @@ PackageDraws upload_package_scene(PackageScene& s, const SlfDrawSettings& settin
             d.materials.push_back(std::make_unique<SlfMaterial>(s.slfcs[p.index], s.meshes[i], m.objects[p.index].slfc.string()));
             d.materials.back()->settings() = settings;
             d.materials.back()->set_emission(m.objects[p.index].material.emission);
+            if (!s.albedo[p.index].empty()) {
+                d.materials.back()->set_albedo_detail(s.albedo[p.index], m.objects[p.index].albedo_detail.string());
+                d.albedo_bytes += d.materials.back()->albedo_bytes();
+            }
             d.texture_bytes += d.materials.back()->texture_bytes();
             material = d.materials.back().get();
         } else {
@@ -57,6 +75,8 @@ PackageDraws upload_package_scene(PackageScene& s, const SlfDrawSettings& settin
                                                                m.environment_map.string());
     s.slfcs.clear();
     s.slfcs.shrink_to_fit();
+    s.albedo.clear();
+    s.albedo.shrink_to_fit();
     s.environment_map.reset();
     return d;
 }

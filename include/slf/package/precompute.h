@@ -28,8 +28,10 @@ struct PrecomputeObjectReport {
     float relative_noise = 0, relative_noise_after = 0;  // the denoiser's estimates before and after
     std::size_t covered_texels = 0;                      // left to the compressor's fill (BakeStats)
     std::uint64_t slfc_bytes = 0;
-    bool resumed = false;  // finished by an earlier, interrupted run
-    std::string route;     // "reference" (analytic material) or "btf" (incoming + generate)
+    int albedo_side = 0;                 // a textured object's albedo detail atlas (0: none)
+    std::uint64_t albedo_gpu_bytes = 0;  // its mip chain on the GPU (RGBA8)
+    bool resumed = false;                // finished by an earlier, interrupted run
+    std::string route;                   // "reference" (analytic material) or "btf" (incoming + generate)
 };
 
 struct PrecomputeReport {

@@ -16,6 +16,7 @@
 #include "slf/render/offscreen_renderer.h"
 #include "slf/render/package_camera.h"
 #include "slf/render/slf_material.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/scene/mesh.h"
 
 #include <filesystem>
@@ -31,6 +32,9 @@ namespace slf {
 struct PackageScene {
     PackageManifest manifest;
     std::vector<CompressedSlf> slfcs;  // one per object; released by upload_package_scene()
+    // One per object: the albedo detail atlas's mip chain (albedo_mip_chain), empty for an object
+    // without one; released by upload_package_scene().
+    std::vector<std::vector<AlbedoAtlas>> albedo;
     std::vector<Mesh> meshes;
     std::optional<RgbaImage> environment_map;  // released by upload_package_scene()
 
@@ -54,7 +58,8 @@ struct PackageDraws {
     std::vector<std::unique_ptr<GpuMesh>> gpu;            // one per mesh
     std::vector<OffscreenRenderer::Draw> draws;           // one per mesh, in PackageScene's order
     std::unique_ptr<EnvironmentBackground> background;    // null: the manifest's constant radiance
-    std::uint64_t texture_bytes = 0;                      // the SLF materials' GPU textures
+    std::uint64_t texture_bytes = 0;                      // the SLF materials' GPU textures (albedo included)
+    std::uint64_t albedo_bytes = 0;                       // of which the albedo detail atlases' (mip chains)
 };
 
 // Uploads `scene` into the current GL context with `settings` on every SLF material, then
