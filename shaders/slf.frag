@@ -6,9 +6,10 @@
 // radiance atlas of the texel-space pass, slf_texel.frag; 1 fragment: reconstruct the texels
 // here, towards this fragment's view direction), SLF_MIPMAPPED (texel shading: 1 when the
 // radiance atlas is a GL mip chain, which texture() filters with GL's level selection, the
-// same lambda; 0 for the packed layout), SLF_ALBEDO (1: the SLF is the illumination, multiplied
-// in the radiance view by the albedo detail atlas, an sRGB mip chain sampled trilinearly at the
-// atlas uv; docs/conventions.md, "Albedo detail"; 0: the SLF is the radiance).
+// same lambda; 0 for the packed layout), SLF_ALBEDO (1: the radiance view multiplies the filtered
+// SLF by the albedo detail ratio A_hi / A_lo: A_hi an sRGB mip chain sampled trilinearly at the
+// atlas uv, A_lo the albedo at atlas resolution filtered exactly as the SLF is, same levels and
+// weights; docs/conventions.md, "Albedo detail").
 // Filter, view and shading are compile-time: one program per combination, so that no fragment
 // pays for the paths it does not take (llvmpipe executes both sides of a branch on a SIMD vector).
 #include "slf_common.glsl"
@@ -26,7 +27,10 @@ uniform float u_lod_bias;
 uniform vec3 u_eye;
 uniform vec3 u_emission;  // the surface's own emission (not in its SLF), added in the radiance view
 #if SLF_ALBEDO == 1
-layout(binding = 7) uniform sampler2D u_albedo;  // SRGB8_ALPHA8 mip chain, LINEAR_MIPMAP_LINEAR
+layout(binding = 7) uniform sampler2D u_albedo;           // A_hi: SRGB8_ALPHA8 mip chain, LINEAR_MIPMAP_LINEAR
+layout(binding = 8) uniform sampler2D u_albedo_lo;        // A_lo of every level, packed, LINEAR
+layout(binding = 9) uniform sampler2D u_albedo_lo_chain;  // A_lo as u_shaded's mip chain (texel shading, mipmapped)
+const float ALBEDO_FLOOR = 1e-4;                          // kAlbedoRatioFloor
 #endif
 
 in vec3 v_position;
@@ -78,6 +82,15 @@ vec3 radiance_bilinear(int l, vec2 uv, vec2 pm) {
 
 #endif
 
+#if SLF_ALBEDO == 1
+// A_lo as radiance_bilinear filters the radiance (the hardware's 4-texel blend at the clamped
+// coordinate; fragment shading's blend of 4 reconstructions has the same weights).
+vec3 albedo_lo_bilinear(int l, vec2 uv) {
+    vec2 q = clamp(level_coord(l, uv), vec2(0.5), vec2(u_level_size[l]) - 0.5) + vec2(u_level_origin[l]);
+    return textureLod(u_albedo_lo, q / u_packed_size, 0.0).rgb;
+}
+#endif
+
 vec3 false_colour(uint c) {
     uint h = c * 2654435761u;
     return vec3(float((h >> 8) & 255u), float((h >> 16) & 255u), float((h >> 24) & 255u)) / 255.0 * 0.8 + 0.2;
@@ -122,7 +135,21 @@ void main() {
 #endif
 #if SLF_VIEW == 0
 #if SLF_ALBEDO == 1
-    radiance *= texture(u_albedo, v_uv).rgb;
+    vec3 albedo_lo;
+#if SLF_SHADING == 0 && SLF_MIPMAPPED == 1
+    albedo_lo = texture(u_albedo_lo_chain, v_uv).rgb;
+#elif SLF_FILTER == 0
+    albedo_lo = texelFetch(u_albedo_lo, nearest_texel(int(floor(lambda + 0.5)), v_uv), 0).rgb;
+#elif SLF_FILTER == 1
+    albedo_lo = albedo_lo_bilinear(int(floor(lambda + 0.5)), v_uv);
+#else
+    int a0 = int(floor(lambda));
+    int a1 = min(a0 + 1, u_levels - 1);
+    float as = lambda - float(a0);
+    albedo_lo = albedo_lo_bilinear(a0, v_uv);
+    if (as > 0.0) albedo_lo = mix(albedo_lo, albedo_lo_bilinear(a1, v_uv), as);
+#endif
+    radiance *= texture(u_albedo, v_uv).rgb / max(albedo_lo, vec3(ALBEDO_FLOOR));
 #endif
     radiance += u_emission;
 #endif

@@ -119,8 +119,8 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("--shading", o->shading, "Where the SLF is reconstructed: texel (once per atlas texel, then filtered) or fragment");
     sub.add_option("--lod-bias", o->lod_bias, "Added to the level of detail");
     sub.add_option("--albedo", o->albedo,
-                   "Textured objects of a scene package: full (the albedo detail atlas), atlas (the albedo at SLF atlas resolution) or "
-                   "none (the illumination alone)");
+                   "Textured objects of a scene package: full (their albedo detail atlas) or none (the SLF as baked: the albedo at "
+                   "SLF atlas resolution)");
     sub.add_option("--view", o->view, "radiance, clusters (false colour), levels (false colour)");
     sub.add_option("--msaa", o->msaa, "Samples per pixel (1: off)")->check(CLI::Range(1, 32));
     sub.add_option("--views", o->views, "Turntable: N views at azimuth steps of 360/N, files numbered _000...")

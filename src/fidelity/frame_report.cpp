@@ -227,12 +227,12 @@ std::vector<std::uint32_t> object_ids(const FrameInputs& in) {
 }
 
 // The real-time frame, as slf render ROOM.slfscene --camera NAME draws it (default draw settings).
-// A package with albedo detail atlases also gives the frame with the albedo at atlas resolution
-// (AlbedoDetail::Atlas: no detail finer than an SLF texel) and the frame time with the albedo
-// lookups and without them (AlbedoDetail::None), pipelined frames in the same context.
+// A package with albedo detail atlases also gives the frame without the detail (AlbedoDetail::None:
+// the SLF as baked, its texels' albedo at atlas resolution) and the frame time with and without
+// the detail's lookups, pipelined frames in the same context.
 struct Realtime {
     RgbaImage image;
-    std::optional<RgbaImage> atlas_albedo;  // textured packages only
+    std::optional<RgbaImage> atlas_albedo;  // without the detail; textured packages only
     std::string renderer;
     double seconds = 0;
     double ms_full = 0, ms_none = 0;          // per frame, textured packages only
@@ -259,7 +259,7 @@ Realtime realtime_frame(const FrameFidelityOptions& o, const FrameInputs& in) {
     bool textured = false;
     for (const auto& m : d.materials) r.albedo_bytes.push_back(m->albedo_bytes()), textured = textured || m->has_albedo_detail();
     if (textured) {
-        set_albedo(AlbedoDetail::Atlas);
+        set_albedo(AlbedoDetail::None);
         draw();
         r.atlas_albedo = renderer.read_hdr();
         // Frame times: batches of pipelined frames, alternating, the fastest batch of each.
@@ -369,52 +369,66 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
     nlohmann::json albedo_json = nullptr;
     std::string albedo_md;
     if (rt.atlas_albedo) {
-        const FrameFigures fa = frame_figures(luminance_of(*rt.atlas_albedo), la, lb);
+        const LuminanceImage lt_atlas = luminance_of(*rt.atlas_albedo);
+        const FrameFigures fa = frame_figures(lt_atlas, la, lb);
+        const std::vector<ObjectFigures> objects_atlas = object_figures(lt_atlas, la, lb, group, names, kOtherName);
         nlohmann::json rmse = nlohmann::json::object();
         for (size_t k = 0; k < f.scales.size() && k < fa.scales.size(); ++k)
             rmse[fmt::format("{0}x{0}", f.scales[k].blur)] = {{"with_detail", f.scales[k].relative_rmse},
-                                                              {"atlas_resolution", fa.scales[k].relative_rmse}};
+                                                              {"without", fa.scales[k].relative_rmse}};
         albedo_stage = nlohmann::json{
             {"stage", "albedo detail"},
             {"measured", true},
             {"what",
-             "textured objects store the illumination (SLF / albedo at atlas resolution) and the renderers multiply it by the "
-             "full-resolution albedo atlas; approximate for the view-dependent part (scaled by the same albedo ratio) and where the "
-             "irradiance varies within an SLF texel"},
+             "textured objects: the renderers multiply the filtered SLF by the full-resolution albedo atlas over the albedo at "
+             "atlas resolution filtered as the SLF is; approximate for the view-dependent part (scaled by the same ratio) and where "
+             "the irradiance varies within an SLF texel"},
             {"relative_rmse", rmse},
-            {"mean_ratio", {{"with_detail", f.mean_ratio}, {"atlas_resolution", fa.mean_ratio}}}};
+            {"mean_ratio", {{"with_detail", f.mean_ratio}, {"without", fa.mean_ratio}}}};
         nlohmann::json per_object = nlohmann::json::array();
         std::uint64_t total = 0;
         albedo_md =
-            "\n## Albedo detail\n\nTextured objects keep their texture finer than the SLF atlas: the package stores their "
-            "illumination (the SLF divided by the albedo at atlas resolution) and the renderers multiply it by the "
-            "full-resolution albedo atlas (an sRGB mip chain). Approximation: the view-dependent part is scaled by the same "
-            "albedo ratio, and the illumination is filtered across SLF texels before the multiply (docs/conventions.md, "
-            "\"Albedo detail\").\n\n| frame | relative RMSE 1 x 1 | 5 x 5 | mean ratio |\n|---|---:|---:|---:|\n";
+            "\n## Albedo detail\n\nTextured objects keep their texture finer than the SLF atlas: the renderers multiply the "
+            "filtered SLF by the full-resolution albedo atlas (an sRGB mip chain) over the albedo at atlas resolution filtered as "
+            "the SLF is. Approximation: exact for a diffuse surface whose irradiance is constant across an SLF texel; the "
+            "view-dependent part is scaled by the same ratio (docs/conventions.md, \"Albedo detail\").\n\n"
+            "| frame | relative RMSE 1 x 1 | 5 x 5 | mean ratio |\n|---|---:|---:|---:|\n";
         albedo_md += fmt::format("| with the detail (full-resolution albedo) | {} | {} | {:.4f} |\n", pct(f.scales[0].relative_rmse),
                                  pct(f.scales.size() > 1 ? f.scales[1].relative_rmse : 0.0), f.mean_ratio);
-        albedo_md += fmt::format("| without (albedo at atlas resolution) | {} | {} | {:.4f} |\n\n", pct(fa.scales[0].relative_rmse),
-                                 pct(fa.scales.size() > 1 ? fa.scales[1].relative_rmse : 0.0), fa.mean_ratio);
-        albedo_md += "| object | SLF atlas | albedo atlas | GPU bytes (RGBA8 mip chain) |\n|---|---:|---:|---:|\n";
+        albedo_md += fmt::format("| without (the SLF as baked: albedo at atlas resolution) | {} | {} | {:.4f} |\n\n",
+                                 pct(fa.scales[0].relative_rmse), pct(fa.scales.size() > 1 ? fa.scales[1].relative_rmse : 0.0),
+                                 fa.mean_ratio);
+        albedo_md +=
+            "| object | SLF atlas | albedo atlas | GPU bytes (albedo textures) | pixels | relative RMSE (mean ratio) with the detail | "
+            "without |\n|---|---:|---:|---:|---:|---:|---:|\n";
         for (size_t i = 0; i < in.manifest.objects.size(); ++i) {
             const PackageObject& ob = in.manifest.objects[i];
             if (ob.albedo_detail.empty()) continue;
             const std::uint64_t bytes = i < rt.albedo_bytes.size() ? rt.albedo_bytes[i] : 0;
             total += bytes;
-            per_object.push_back(
-                {{"name", ob.name}, {"atlas_size", ob.atlas_size}, {"albedo_side", ob.albedo_side}, {"gpu_bytes", bytes}});
-            albedo_md += fmt::format("| {} | {}² | {}² | {} |\n", ob.name, ob.atlas_size, ob.albedo_side, bytes);
+            const ObjectFigures& with = objects[i];
+            const ObjectFigures& without = objects_atlas[i];
+            per_object.push_back({{"name", ob.name},
+                                  {"atlas_size", ob.atlas_size},
+                                  {"albedo_side", ob.albedo_side},
+                                  {"gpu_bytes", bytes},
+                                  {"pixels", with.pixels},
+                                  {"relative_rmse", {{"with_detail", with.relative_rmse}, {"without", without.relative_rmse}}},
+                                  {"mean_ratio", {{"with_detail", with.mean_ratio}, {"without", without.mean_ratio}}}});
+            albedo_md += fmt::format("| {} | {}² | {}² | {} | {} | {} ({:.3f}) | {} ({:.3f}) |\n", ob.name, ob.atlas_size, ob.albedo_side,
+                                     bytes, with.pixels, pct(with.relative_rmse), with.mean_ratio, pct(without.relative_rmse),
+                                     without.mean_ratio);
         }
         albedo_md += fmt::format(
             "\nGPU bytes of the albedo atlases: {} in all. Frame time (pipelined, fastest of {} batches of {} frames, MSAA {}): "
-            "{:.2f} ms with the albedo lookups, {:.2f} ms without them (the illumination alone), {:.3f} x.\n",
+            "{:.2f} ms with the detail, {:.2f} ms without it, {:.3f} x.\n",
             total, kTimingBatches, kTimingFrames, o.msaa, rt.ms_full, rt.ms_none, rt.ms_none > 0 ? rt.ms_full / rt.ms_none : 0.0);
         albedo_json = {
             {"objects", per_object},
             {"gpu_bytes", total},
-            {"frame_atlas_resolution", frame_figures_json(fa)},
+            {"frame_without_detail", frame_figures_json(fa)},
             {"frame_ms",
-             {{"with_albedo", rt.ms_full}, {"without_albedo", rt.ms_none}, {"frames", kTimingFrames}, {"batches", kTimingBatches}}}};
+             {{"with_detail", rt.ms_full}, {"without_detail", rt.ms_none}, {"frames", kTimingFrames}, {"batches", kTimingBatches}}}};
     }
 
     // The pictures, tone-mapped with the reference's automatic exposure.

@@ -62,7 +62,7 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
 
 // Identity of one object's work: its one-object scene, the route and the settings.
 std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised, bool albedo_detail) {
+                              bool denoised) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -77,7 +77,6 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     const char* samples = shared ? "shared" : "independent";  // the outgoing bake's estimator
     mix(samples, std::strlen(samples));
     if (denoised) mix("denoised", 8);
-    if (albedo_detail) mix("albedo-detail", 13);  // the .slfc holds the illumination
     return h;
 }
 
@@ -88,22 +87,6 @@ std::optional<AlbedoAtlas> albedo_detail_of(const Scene& one, const SlfObject& o
     const SurfaceMaterial& m = o.surface.material;
     if (!o.btf.empty() || !m.diffuse_texture || !mesh.has_material_uvs() || !mesh.has_uvs()) return std::nullopt;
     return rasterise_albedo_atlas(mesh, *m.diffuse_texture, albedo_atlas_side(mesh, *m.diffuse_texture, atlas_side));
-}
-
-// The SLF of a textured object divided by its albedo at atlas resolution (every direction and
-// channel of each valid texel; the divisor at least kAlbedoRatioFloor): the illumination the
-// renderers multiply by the albedo detail atlas. The specular part is divided too (the
-// approximation docs/conventions.md, "Albedo detail", states).
-void demodulate(SurfaceLightField& lo, const std::vector<Vec3f>& albedo) {
-    SLF_CHECK(albedo.size() == lo.texel_count(), "{} albedo texels for an SLF of {}", albedo.size(), lo.texel_count());
-    const std::size_t dirs = lo.direction_count();
-    for (std::size_t t = 0; t < lo.texel_count(); ++t) {
-        if (!lo.valid(t)) continue;
-        const Vec3f inv = albedo[t].cwiseMax(kAlbedoRatioFloor).cwiseInverse();
-        float* v = lo.data() + t * lo.texel_stride();
-        for (std::size_t d = 0; d < dirs; ++d)
-            for (int ch = 0; ch < 3; ++ch) v[d * 3 + static_cast<std::size_t>(ch)] *= inv[ch];
-    }
 }
 
 }  // namespace
@@ -185,7 +168,7 @@ PackageManifest start_manifest(const Scene& scene, const fs::path& partial, cons
 // into `slfc_path`, each stage resuming from its checkpoint in the package's cache.
 void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, const ScenePreset& preset, const PrecomputeOptions& options,
                        const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
-                       bool root, const AlbedoAtlas* albedo, PrecomputeObjectReport& r) {
+                       bool root, PrecomputeObjectReport& r) {
     BakeOptions b;
     b.width = b.height = atlas_side;
     b.seed = options.seed;
@@ -221,9 +204,6 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
     }
     if (root) remove_checkpoint(b.checkpoint);
     r.covered_texels = stats.covered_texels;
-    // A textured object keeps its illumination (denoised and compressed as such): the albedo at
-    // atlas resolution is what the bake gave its texels (texel_albedo).
-    if (albedo) demodulate(lo, albedo_at_atlas(*albedo, atlas_side, atlas_side));
     if (options.denoise) {
         t0 = steady_seconds();
         // Deterministic: every rank gets the same result from the same SLF.
@@ -305,8 +285,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
         const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i]);
-        const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
-                                                       albedo.has_value());
+        const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions,
+                                                       options.denoise);
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;
@@ -325,8 +305,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         if (finished) {
             r.resumed = true;
         } else {
-            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, albedo ? &*albedo : nullptr,
-                              r);
+            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, r);
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);

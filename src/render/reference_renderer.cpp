@@ -194,14 +194,41 @@ RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int widt
     return out;
 }
 
-Vec3f albedo_factor(const std::vector<AlbedoAtlas>& chain, int atlas_side, AlbedoDetail mode, const Vec2f& uv, const Vec2f& duv_dx,
-                    const Vec2f& duv_dy) {
-    if (mode == AlbedoDetail::None) return Vec3f::Ones();
+std::vector<std::array<int, 2>> level_sizes_of(const CompressedSlf& slfc) {
+    std::vector<std::array<int, 2>> sizes;
+    for (const CompressedLevel& lv : slfc.levels) sizes.push_back({lv.width, lv.height});
+    return sizes;
+}
+
+AlbedoLevels albedo_at_levels(const AlbedoAtlas& detail, const std::vector<std::array<int, 2>>& level_sizes) {
+    SLF_CHECK(!level_sizes.empty());
+    const int w = level_sizes[0][0], h = level_sizes[0][1];
+    const std::vector<Vec3f> base = albedo_at_atlas(detail, w, h);
+    AlbedoLevels out{base};
+    for (std::size_t l = 1; l < level_sizes.size(); ++l) {
+        const int lw = level_sizes[l][0], lh = level_sizes[l][1], s = 1 << l;
+        std::vector<Vec3f> level(static_cast<std::size_t>(lw) * static_cast<std::size_t>(lh), Vec3f::Zero());
+        for (int y = 0; y < lh; ++y)
+            for (int x = 0; x < lw; ++x) {
+                Vec3f sum = Vec3f::Zero();
+                int n = 0;
+                for (int yy = y * s; yy < std::min(h, (y + 1) * s); ++yy)
+                    for (int xx = x * s; xx < std::min(w, (x + 1) * s); ++xx)
+                        sum += base[static_cast<std::size_t>(yy) * static_cast<std::size_t>(w) + static_cast<std::size_t>(xx)], ++n;
+                if (n > 0)
+                    level[static_cast<std::size_t>(y) * static_cast<std::size_t>(lw) + static_cast<std::size_t>(x)] =
+                        sum / static_cast<float>(n);
+            }
+        out.push_back(std::move(level));
+    }
+    return out;
+}
+
+Vec3f albedo_ratio(const std::vector<AlbedoAtlas>& chain, const Vec3f& filtered_lo, const Vec2f& uv, const Vec2f& duv_dx,
+                   const Vec2f& duv_dy) {
     const int side = chain.at(0).side;
-    const int levels = static_cast<int>(chain.size());
-    const float lambda = level_of_detail(duv_dx, duv_dy, side, side, 0.0f, levels);
-    const float min_lod = mode == AlbedoDetail::Atlas ? std::log2(static_cast<float>(side) / static_cast<float>(atlas_side)) : 0.0f;
-    return sample_albedo_trilinear(chain, uv, lambda, min_lod);
+    const float lambda = level_of_detail(duv_dx, duv_dy, side, side, 0.0f, static_cast<int>(chain.size()));
+    return sample_albedo_trilinear(chain, uv, lambda).cwiseQuotient(filtered_lo.cwiseMax(kAlbedoRatioFloor));
 }
 
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
@@ -210,23 +237,32 @@ RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Ca
     SLF_CHECK(!albedo || !albedo->empty(), "an empty albedo chain");
     const int all = static_cast<int>(slfc.levels.size());
     const int levels = settings.max_level >= 0 ? std::min(all, settings.max_level + 1) : all;
-    auto times_albedo = [&](const ShadePoint& sp, const Vec3f& illumination) {
-        if (!albedo) return illumination;
-        return Vec3f(illumination.cwiseProduct(albedo_factor(*albedo, slfc.atlas_width, settings.albedo, sp.uv, sp.duv_dx, sp.duv_dy)));
+    const bool ratio = albedo && settings.albedo == AlbedoDetail::Full;
+    AlbedoLevels lo;
+    if (ratio) lo = albedo_at_levels(albedo->at(0), level_sizes_of(slfc));
+    const TexelRadiance lo_texel = [&](int l, int x, int y) {
+        const std::size_t w = static_cast<std::size_t>(slfc.levels[static_cast<std::size_t>(l)].width);
+        return lo[static_cast<std::size_t>(l)][static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x)];
+    };
+    // The SLF's filtered radiance at a pixel, times the detail ratio with A_lo filtered alike.
+    auto times_ratio = [&](const ShadePoint& sp, float lambda, const Vec3f& radiance) {
+        if (!ratio) return radiance;
+        const Vec3f filtered_lo = filter_radiance(slfc, sp.uv, lambda, settings.filter, lo_texel);
+        return Vec3f(radiance.cwiseProduct(albedo_ratio(*albedo, filtered_lo, sp.uv, sp.duv_dx, sp.duv_dy)));
     };
     if (settings.shading == ShadingSpace::Fragment)
         return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {
             const Vec2f pm = parabolic::map_from_direction(sp.dir_local);
             const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
-            return times_albedo(sp, filter_radiance(slfc, sp.uv, lambda, pm, settings.filter));
+            return times_ratio(sp, lambda, filter_radiance(slfc, sp.uv, lambda, pm, settings.filter));
         });
     std::optional<TexelGeometry> own;
     if (!geometry) geometry = &own.emplace(compute_texel_geometry(mesh, slfc, "reference renderer"));
     return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {
         const float lambda = level_of_detail(sp.duv_dx, sp.duv_dy, slfc.atlas_width, slfc.atlas_height, settings.lod_bias, levels);
-        return times_albedo(sp, filter_radiance(slfc, sp.uv, lambda, settings.filter, [&](int l, int x, int y) {
-                                return texel_space_radiance(slfc, *geometry, camera.eye, l, x, y);
-                            }));
+        return times_ratio(sp, lambda, filter_radiance(slfc, sp.uv, lambda, settings.filter, [&](int l, int x, int y) {
+                               return texel_space_radiance(slfc, *geometry, camera.eye, l, x, y);
+                           }));
     });
 }
 

@@ -66,15 +66,13 @@ std::string to_string(TexelPassKind k) {
 
 AlbedoDetail parse_albedo_detail(const std::string& name, const std::string& where) {
     if (name == "full") return AlbedoDetail::Full;
-    if (name == "atlas") return AlbedoDetail::Atlas;
     if (name == "none") return AlbedoDetail::None;
-    throw Error(where, "full, atlas or none", "'" + name + "'");
+    throw Error(where, "full or none", "'" + name + "'");
 }
 
 std::string to_string(AlbedoDetail a) {
     switch (a) {
     case AlbedoDetail::Full: return "full";
-    case AlbedoDetail::Atlas: return "atlas";
     case AlbedoDetail::None: return "none";
     }
     return "?";

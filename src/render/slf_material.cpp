@@ -271,11 +271,50 @@ void SlfMaterial::set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const
     glTextureParameteri(m_albedo.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTextureParameteri(m_albedo.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTextureParameteri(m_albedo.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    std::uint64_t bytes = albedo_chain_gpu_bytes(chain);
+    // A_lo of every level: packed as the clusters are, and (mip chains) as the radiance atlas is.
+    const AlbedoLevels lo = albedo_at_levels(chain[0], m_packing.size);
+    const int pw = m_packing.width, ph = m_packing.height;
+    std::vector<float> packed(static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph) * 4, 1.0f);
+    for (std::size_t l = 0; l < lo.size(); ++l) {
+        const auto [ox, oy] = m_packing.origin[l];
+        const auto [lw, lh] = m_packing.size[l];
+        for (int y = 0; y < lh; ++y)
+            for (int x = 0; x < lw; ++x)
+                for (int c = 0; c < 3; ++c)
+                    packed[(static_cast<std::size_t>(oy + y) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(ox + x)) * 4 +
+                           static_cast<std::size_t>(c)] =
+                        lo[l][static_cast<std::size_t>(y) * static_cast<std::size_t>(lw) + static_cast<std::size_t>(x)][c];
+    }
+    m_albedo_lo = gl::create_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(m_albedo_lo.id(), 1, GL_RGBA16F, pw, ph);
+    glTextureSubImage2D(m_albedo_lo.id(), 0, 0, 0, pw, ph, GL_RGBA, GL_FLOAT, packed.data());
+    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    bytes += static_cast<std::uint64_t>(pw) * static_cast<std::uint64_t>(ph) * 8;
+    m_albedo_lo_chain = gl::Texture();
+    if (m_mipmapped) {
+        m_albedo_lo_chain = gl::create_texture(GL_TEXTURE_2D);
+        glTextureStorage2D(m_albedo_lo_chain.id(), m_levels, GL_RGBA16F, m_atlas_width, m_atlas_height);
+        for (std::size_t l = 0; l < lo.size(); ++l) {
+            const auto [lw, lh] = m_packing.size[l];
+            std::vector<float> rgba(static_cast<std::size_t>(lw) * static_cast<std::size_t>(lh) * 4, 1.0f);
+            for (std::size_t t = 0; t < lo[l].size(); ++t)
+                for (int c = 0; c < 3; ++c) rgba[t * 4 + static_cast<std::size_t>(c)] = lo[l][t][c];
+            glTextureSubImage2D(m_albedo_lo_chain.id(), static_cast<GLint>(l), 0, 0, lw, lh, GL_RGBA, GL_FLOAT, rgba.data());
+            bytes += static_cast<std::uint64_t>(lw) * static_cast<std::uint64_t>(lh) * 8;
+        }
+        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_BASE_LEVEL, 0);
+        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_MAX_LEVEL, m_levels - 1);
+        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    }
     m_texture_bytes -= m_albedo_bytes;
-    m_albedo_bytes = albedo_chain_gpu_bytes(chain);
+    m_albedo_bytes = bytes;
     m_texture_bytes += m_albedo_bytes;
     m_albedo_levels = levels;
-    m_albedo_atlas_lod = static_cast<float>(lod);
     m_programs.clear();
     program();  // shader errors surface here
 }
@@ -555,8 +594,18 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
     }
     glBindTextureUnit(3, texel ? m_shaded.id() : 0);
     if (albedo_active()) {
-        glTextureParameterf(m_albedo.id(), GL_TEXTURE_MIN_LOD, m_settings.albedo == AlbedoDetail::Atlas ? m_albedo_atlas_lod : 0.0f);
         glBindTextureUnit(7, m_albedo.id());
+        glBindTextureUnit(8, m_albedo_lo.id());
+        if (texel && m_mipmapped) {
+            // A_lo filtered as the radiance atlas is: the same sizes, filters, level limit and bias.
+            for (GLenum p : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_MAX_LEVEL}) {
+                GLint v = 0;
+                glGetTextureParameteriv(m_shaded.id(), p, &v);
+                glTextureParameteri(m_albedo_lo_chain.id(), p, v);
+            }
+            glTextureParameterf(m_albedo_lo_chain.id(), GL_TEXTURE_LOD_BIAS, m_settings.lod_bias);
+            glBindTextureUnit(9, m_albedo_lo_chain.id());
+        }
     }
 }
 

@@ -1,8 +1,11 @@
 // Whole scenes: the `objects` key, one-object views, the precompute job into a scene package,
 // resuming, the per-object swap, rendering a package, and bad input.
 #include "slf/compress/slfc_io.h"
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
+#include "slf/core/image.h"
 #include "slf/package/precompute.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/scene/atlas.h"
 #include "slf/scene/builtin.h"
 #include "slf/slf/exr_io.h"
@@ -218,6 +221,72 @@ TEST(Precompute, GeneratesTheAtlasOfAMeshWithoutUvs) {
     EXPECT_NO_THROW(validate_atlas(mesh, "generated"));
     const CompressedSlf c = read_slfc(m.objects[0].slfc);
     EXPECT_EQ(c.levels.at(0).width, m.objects[0].atlas_size);
+}
+
+// A textured quad alone in a uniform environment of radiance 1 reflects its albedo (a furnace):
+// its .slfc is the radiance as before (the texture's mean), and the albedo detail atlas is written
+// beside it at the texture's density; `slf render` reads it.
+TEST(Precompute, WritesTheAlbedoDetailOfATexturedObject) {
+    const fs::path dir = test::scratch_dir();
+    {
+        Image8 img(64, 64);
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x) img.at(x, y) = (x / 2 + y / 2) % 2 ? Rgb8{230, 200, 60} : Rgb8{40, 60, 120};
+        write_png(dir / "checker.png", img);
+    }
+    const std::string text = R"({"objects": [
+        {"name": "quad", "quad": {"corner": [0, 0, 0], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0]}, "atlas_size": 8,
+         "material": {"diffuse": 1, "diffuse_texture": {"file": "checker.png"}}},
+        {"name": "plain", "quad": {"corner": [2, 0, 0], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0]}, "atlas_size": 8,
+         "material": {"diffuse": 0.5}}],
+        "cameras": [{"name": "top", "position": [1.5, 0.5, 2.5], "look_at": [1.5, 0.5, 0], "up": [0, 1, 0], "fov_deg": 60,
+                     "width": 64, "height": 48}],
+        "environment": {"radiance": 1}})";
+    const Scene scene = load_scene(write_scene(dir, text));
+    PrecomputeOptions o;
+    o.spp = 8;
+    const fs::path out = dir / "tex.slfscene";
+    const PrecomputeReport r = precompute_scene(scene, out, o);
+    const PackageManifest m = read_package(out);
+    ASSERT_EQ(m.objects.size(), 2u);
+    const PackageObject& q = m.objects[0];
+    ASSERT_FALSE(q.albedo_detail.empty());
+    EXPECT_TRUE(m.objects[1].albedo_detail.empty());  // untextured: the .slfc is the radiance
+    EXPECT_EQ(q.albedo_side, 64);                     // 64^2 texels over the 8^2 atlas
+    EXPECT_EQ(r.objects[0].albedo_side, 64);
+    const AlbedoAtlas a = read_albedo_png(q.albedo_detail);
+    EXPECT_EQ(a.side, 64);
+    EXPECT_EQ(q.albedo_gpu_bytes, albedo_chain_gpu_bytes(albedo_mip_chain(a)));
+    // The checker's two colours both appear at detail resolution (2 x 2 atlas texels per cell).
+    EXPECT_GT((a.texel(10, 10) - a.texel(12, 10)).norm(), 0.3f);
+    auto mean = [](const SurfaceLightField& s) {
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        std::size_t n = 0;
+        for (std::size_t t = 0; t < s.texel_count(); ++t)
+            if (s.valid(t))
+                for (std::size_t d = 0; d < s.direction_count(); ++d, ++n)
+                    for (int c = 0; c < 3; ++c) sum[c] += s.texel(t)[d * 3 + static_cast<std::size_t>(c)];
+        return Eigen::Vector3d(sum / double(n));
+    };
+    Eigen::Vector3d albedo_mean = Eigen::Vector3d::Zero();
+    for (int y = 0; y < a.side; ++y)
+        for (int x = 0; x < a.side; ++x) albedo_mean += a.texel(x, y).cast<double>() / double(a.side * a.side);
+    const Eigen::Vector3d lit = mean(read_slfc(q.slfc).decompress());
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(lit[c] / albedo_mean[c], 1.0, 0.05) << c;  // the radiance
+    const Eigen::Vector3d plain = mean(read_slfc(m.objects[1].slfc).decompress());
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(plain[c], 0.5, 0.05) << c;  // the radiance
+    // Resumed: the objects found finished, the albedo atlas written again, the same.
+    fs::rename(out, dir / ".tex.slfscene.partial");
+    const PrecomputeReport again = precompute_scene(scene, out, o);
+    for (const auto& ob : again.objects) EXPECT_TRUE(ob.resumed) << ob.name;
+    EXPECT_EQ(read_albedo_png(read_package(out).objects[0].albedo_detail).srgb_rgb, a.srgb_rgb);
+    // slf render multiplies by the albedo (full) or not (none); a broken albedo file is refused.
+    auto rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "full.png").string(), dir);
+    EXPECT_EQ(rendered.status, 0) << rendered.err;
+    { std::ofstream(read_package(out).objects[0].albedo_detail, std::ios::trunc) << "not a png"; }
+    rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "bad.png").string(), dir);
+    EXPECT_EQ(rendered.status, 2);
+    EXPECT_NE(rendered.err.find("quad.albedo.png"), std::string::npos) << rendered.err;
 }
 
 TEST(PrecomputeCli, RendersAPackageAndRefusesBadInput) {

@@ -124,8 +124,8 @@ void save_on_failure(const RgbaImage& img, const std::string& name) {
 using Render = test::GlTest;
 
 // GPU against the CPU reference for every filter of both shading spaces, on `slfc` and `mesh`.
-// With `albedo` (a mip chain), the SLF is taken as illumination times that albedo detail atlas,
-// in `albedo_mode`.
+// With `albedo` (a mip chain), the SLF is multiplied by that albedo detail atlas's ratio, in
+// `albedo_mode`.
 void expect_gpu_matches_cpu(const CompressedSlf& slfc, const Mesh& mesh, const std::string& name,
                             const std::vector<AlbedoAtlas>* albedo = nullptr, AlbedoDetail albedo_mode = AlbedoDetail::Full) {
     SlfMaterial material(slfc, mesh, name);
@@ -161,8 +161,8 @@ TEST_F(Render, GpuMatchesCpuReferenceForEveryFilterAndShadingSpace) {
     expect_gpu_matches_cpu(f.slfc, f.mesh, "pot");
 }
 
-// A textured object: the SLF as illumination, times a 4x finer albedo detail atlas (smooth bands
-// a few detail texels wide, 8-bit sRGB, its own mip chain) in each albedo mode.
+// A textured object: the filtered SLF times the detail ratio of a 4x finer albedo detail atlas
+// (smooth bands a few detail texels wide, 8-bit sRGB, its own mip chain), in both albedo modes.
 TEST_F(Render, GpuMatchesCpuReferenceWithAnAlbedoDetailAtlas) {
     const Fixture& f = fixture();
     AlbedoAtlas a;
@@ -179,12 +179,11 @@ TEST_F(Render, GpuMatchesCpuReferenceWithAnAlbedoDetailAtlas) {
         }
     const std::vector<AlbedoAtlas> chain = albedo_mip_chain(a);
     ASSERT_EQ(chain.size(), 9u);  // 256 ... 1
-    for (AlbedoDetail mode : {AlbedoDetail::Full, AlbedoDetail::Atlas, AlbedoDetail::None})
-        expect_gpu_matches_cpu(f.slfc, f.mesh, "albedo", &chain, mode);
+    for (AlbedoDetail mode : {AlbedoDetail::Full, AlbedoDetail::None}) expect_gpu_matches_cpu(f.slfc, f.mesh, "albedo", &chain, mode);
     SlfMaterial m(f.slfc, f.mesh, "albedo");
     const std::uint64_t bytes = m.texture_bytes();
     m.set_albedo_detail(chain, "albedo");
-    EXPECT_EQ(m.albedo_bytes(), albedo_chain_gpu_bytes(chain));
+    EXPECT_GT(m.albedo_bytes(), albedo_chain_gpu_bytes(chain));  // the chain and the A_lo levels
     EXPECT_EQ(m.texture_bytes(), bytes + m.albedo_bytes());
     AlbedoAtlas odd = a;
     odd.side = 3 * kAtlas;  // not the SLF atlas's side x a power of two

@@ -6,8 +6,7 @@
 //     scene.json            the manifest (PackageManifest): objects, meshes, .slfc files,
 //                           surfaces without an SLF, quad emitters, cameras, environment
 //     meshes/NAME.obj       world-space meshes with their atlas uvs (one per object or surface)
-//     objects/NAME.slfc     the compressed outgoing SLF of each object (of a textured object: its
-//                           illumination, the SLF divided by the albedo at atlas resolution)
+//     objects/NAME.slfc     the compressed outgoing SLF of each object
 //     objects/NAME.albedo.png  a textured object's albedo detail atlas (8-bit sRGB, square, the
 //                           SLF atlas's side x a power of two; slf/scene/albedo_atlas.h)
 //     cache/NAME.li.exr     the incoming SLF of each BTF object (for `slf swap --object`)
@@ -39,8 +38,8 @@ struct PackageObject {
     SurfaceMaterial material;  // the analytic material (what it shows the other objects)
     int atlas_size = 0;
     std::uint64_t slfc_bytes = 0;
-    // A textured object's albedo detail atlas (empty: none, the .slfc is the radiance): the .slfc
-    // holds the illumination, which the renderers multiply by this atlas (docs/file-formats.md).
+    // A textured object's albedo detail atlas (empty: none): the renderers multiply its filtered
+    // SLF by this atlas over the albedo at atlas resolution (docs/file-formats.md).
     std::filesystem::path albedo_detail;
     int albedo_side = 0;
     std::uint64_t albedo_gpu_bytes = 0;  // its mip chain as RGBA8 on the GPU

@@ -14,6 +14,7 @@
 #include "slf/scene/mesh.h"
 #include "slf/slf/exr_io.h"
 
+#include <array>
 #include <functional>
 
 namespace slf {
@@ -55,17 +56,25 @@ RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int widt
 
 // The SLF image the GPU renderer draws, computed on the CPU (either shading space). Texel
 // shading uses `geometry` (compute_texel_geometry(mesh, slfc)); when null it is computed here.
-// `albedo` (SlfMaterial::set_albedo_detail's mip chain; null: none): the SLF is the illumination,
-// multiplied per pixel by albedo_factor().
+// `albedo` (SlfMaterial::set_albedo_detail's mip chain; null: none): the filtered SLF is multiplied
+// per pixel by the albedo detail ratio (albedo_ratio()) with AlbedoDetail::Full.
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
                            const SlfDrawSettings& settings = {}, const TexelGeometry* geometry = nullptr,
                            const std::vector<AlbedoAtlas>* albedo = nullptr);
 
-// The albedo the illumination is multiplied by at a pixel (shaders/slf.frag, SLF_ALBEDO): the
-// chain trilinear at the pixel's level of detail for the chain's side, from the SLF atlas's level
-// up with AlbedoDetail::Atlas; 1 with AlbedoDetail::None.
-Vec3f albedo_factor(const std::vector<AlbedoAtlas>& chain, int atlas_side, AlbedoDetail mode, const Vec2f& uv, const Vec2f& duv_dx,
-                    const Vec2f& duv_dy);
+// The albedo at atlas resolution of every level of an SLF whose level sizes are `level_sizes`
+// (level 0 the atlas): level 0 the detail atlas box-filtered to its texels (albedo_at_atlas),
+// level l texel (x, y) the mean of the level-0 texels [x 2^l, (x + 1) 2^l) x [y 2^l, (y + 1) 2^l)
+// inside the atlas; row-major per level, linear RGB.
+using AlbedoLevels = std::vector<std::vector<Vec3f>>;
+AlbedoLevels albedo_at_levels(const AlbedoAtlas& detail, const std::vector<std::array<int, 2>>& level_sizes);
+std::vector<std::array<int, 2>> level_sizes_of(const CompressedSlf& slfc);
+
+// The detail ratio at a pixel (shaders/slf.frag, SLF_ALBEDO): the chain trilinear at the pixel's
+// level of detail for the chain's side, over max(kAlbedoRatioFloor, A_lo filtered as the SLF is:
+// `filtered_lo`).
+Vec3f albedo_ratio(const std::vector<AlbedoAtlas>& chain, const Vec3f& filtered_lo, const Vec2f& uv, const Vec2f& duv_dx,
+                   const Vec2f& duv_dy);
 
 // The level of detail (render_settings.h) for uv derivatives on an atlas of the given size.
 float level_of_detail(const Vec2f& duv_dx, const Vec2f& duv_dy, int atlas_width, int atlas_height, float bias, int levels);

@@ -46,13 +46,12 @@ enum class TexelPassKind {
 TexelPassKind parse_texel_pass(const std::string& name, const std::string& where);
 std::string to_string(TexelPassKind k);
 
-// Objects whose package holds an albedo detail atlas (slf/scene/albedo_atlas.h): their SLF is the
-// illumination, multiplied by the albedo per fragment (docs/conventions.md, "Albedo detail").
-// Objects without one ignore this.
+// Objects whose package holds an albedo detail atlas (slf/scene/albedo_atlas.h): their filtered
+// SLF multiplied per fragment by the detail atlas over the albedo at atlas resolution filtered as
+// the SLF is (docs/conventions.md, "Albedo detail"). Objects without one ignore this.
 enum class AlbedoDetail {
-    Full,   // the albedo atlas at its own resolution, trilinear over its mip chain
-    Atlas,  // the same chain from the level of the SLF's atlas up (no detail finer than an SLF texel)
-    None,   // the illumination alone, no albedo lookup (a debug view, and the cost without textures)
+    Full,  // the detail ratio applied
+    None,  // the SLF as baked (its texels' albedo at atlas resolution): the frame without the detail
 };
 AlbedoDetail parse_albedo_detail(const std::string& name, const std::string& where);
 std::string to_string(AlbedoDetail a);

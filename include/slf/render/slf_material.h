@@ -15,8 +15,12 @@
 //   unit 4-6          2D RGBA32F position, RGBA16F normal and tangent, same packing: the texel
 //                     geometry (slf/render/texel_geometry.h) the texel-space pass reads
 //   unit 7  albedo    2D SRGB8_ALPHA8 mip chain (albedo_mip_chain, every level uploaded),
-//                     LINEAR_MIPMAP_LINEAR, clamp to edge: the albedo detail atlas the
-//                     illumination is multiplied by (set_albedo_detail; none by default)
+//                     LINEAR_MIPMAP_LINEAR, clamp to edge: the albedo detail atlas A_hi
+//                     (set_albedo_detail; none by default)
+//   unit 8  albedo_lo 2D RGBA16F, the packed level atlas: the albedo at atlas resolution of every
+//                     level (albedo_at_levels), linear filtering: A_lo filtered as the SLF is
+//   unit 9            texel shading of a mip chain: the same as a GL mip chain, sampled with the
+//                     radiance atlas's filter, level limit and bias
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
@@ -79,13 +83,15 @@ public:
     // radiance view: the bakes leave an object's own emission out of its SLF.
     void set_emission(const Vec3f& emission) { m_emission = emission; }
     const Vec3f& emission() const { return m_emission; }
-    // The SLF is the illumination of a textured object (its package's albedo detail): uploads the
-    // albedo atlas's mip chain (albedo_mip_chain; its side the SLF atlas's times a power of two),
-    // which the radiance view then multiplies per fragment (SlfDrawSettings::albedo). Throws
+    // A textured object's albedo detail (its package's albedo atlas): uploads the atlas's mip chain
+    // (albedo_mip_chain; its side the SLF atlas's times a power of two) and the albedo at atlas
+    // resolution of every level; the radiance view then multiplies the filtered SLF by their ratio
+    // per fragment (SlfDrawSettings::albedo; docs/conventions.md, "Albedo detail"). Throws
     // slf::Error(where, ...) for a chain that does not fit the atlas or GL_MAX_TEXTURE_SIZE.
     void set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const std::string& where);
     bool has_albedo_detail() const { return m_albedo_levels > 0; }
-    std::uint64_t albedo_bytes() const { return m_albedo_bytes; }  // also in texture_bytes()
+    // GPU bytes of the albedo textures (the detail chain and A_lo), also in texture_bytes().
+    std::uint64_t albedo_bytes() const { return m_albedo_bytes; }
     int levels() const { return m_levels; }
     // What the last texel-space pass shaded: tiles (texels_* counts the tiles' texels) out of
     // the tiles of every level's grid; without culling every texel of the levels used.
@@ -162,9 +168,8 @@ private:
     std::uint64_t m_texture_bytes = 0;
     SlfDrawSettings m_settings;
     Vec3f m_emission = Vec3f::Zero();
-    gl::Texture m_albedo;
-    int m_albedo_levels = 0;       // 0: no albedo detail
-    float m_albedo_atlas_lod = 0;  // the chain's level at the SLF atlas's resolution
+    gl::Texture m_albedo, m_albedo_lo, m_albedo_lo_chain;  // A_hi; A_lo packed; A_lo as a mip chain (mipmapped only)
+    int m_albedo_levels = 0;                               // 0: no albedo detail
     std::uint64_t m_albedo_bytes = 0;
     bool albedo_active() const { return m_albedo_levels > 0 && m_settings.albedo != AlbedoDetail::None; }
 };
@@ -207,7 +212,7 @@ struct SlfTextureArrays {
 };
 SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing);
 // The defines of slf.frag / mesh.vert (one program per combination) and of slf_texel.frag.
-// albedo: the illumination multiplied by the albedo detail atlas (SLF_ALBEDO).
+// albedo: the filtered SLF multiplied by the albedo detail ratio (SLF_ALBEDO).
 std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped, bool albedo = false);
 std::vector<std::string> slf_texel_program_defines(int components);
 // True when the radiance atlas of texel shading is a GL mip chain (every level's size is GL's).

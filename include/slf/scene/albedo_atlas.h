@@ -3,12 +3,12 @@
 // render time (docs/conventions.md, "Albedo detail").
 //
 // The bake gives a texel of a textured object the albedo at atlas resolution, A_lo (this atlas
-// box-filtered to the SLF's texels: albedo_at_atlas). `slf precompute` then stores the
-// illumination, the SLF divided by A_lo, and this atlas beside it; the renderers multiply the
-// reconstructed illumination by A_hi(uv), the atlas sampled with its mip chain
-// (docs/conventions.md, "Albedo detail"). Exact for a diffuse surface whose irradiance is
+// box-filtered to the SLF's texels: albedo_at_atlas); `slf precompute` writes this atlas beside
+// the object's SLF, and the renderers multiply the filtered SLF by A_hi(uv) / A_lo(uv): A_hi this
+// atlas sampled with its mip chain, A_lo filtered exactly as the SLF is (same levels, same
+// weights) (docs/conventions.md, "Albedo detail"). Exact for a diffuse surface whose irradiance is
 // constant across an SLF texel; otherwise an approximation: the view-dependent (specular) part is
-// scaled by A_hi / A_lo too, and the illumination is filtered across texels before the multiply.
+// scaled by the same ratio.
 #pragma once
 
 #include "slf/scene/mesh.h"
