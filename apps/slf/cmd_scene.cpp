@@ -50,6 +50,7 @@ int run_import(const ImportArgs& a) {
                               {"objects", objects},
                               {"lights", r.lights},
                               {"cameras", r.cameras},
+                              {"textures", r.texture_files},
                               {"warnings", r.warnings},
                               {"seconds_read", r.seconds_read},
                               {"seconds_lightmaps", r.seconds_lightmaps},
@@ -59,8 +60,9 @@ int run_import(const ImportArgs& a) {
         return 0;
     }
     if (global_options().quiet) return 0;
-    std::string text = fmt::format("{}: {} objects, {} lights, {} cameras from {} ({}) in {:.2f} s\n", r.scene.string(), r.objects.size(),
-                                   r.lights, r.cameras, a.input, r.format, r.seconds_read + r.seconds_lightmaps + r.seconds_write);
+    std::string text = fmt::format("{}: {} objects, {} lights, {} cameras, {} textures from {} ({}) in {:.2f} s\n", r.scene.string(),
+                                   r.objects.size(), r.lights, r.cameras, r.texture_files, a.input, r.format,
+                                   r.seconds_read + r.seconds_lightmaps + r.seconds_write);
     for (const auto& ob : r.objects)
         text += fmt::format("  {}: {} triangles, lightmap {} ({}^2){}{}\n", ob.name, ob.triangles, ob.uv_source, ob.atlas_size,
                             ob.emissive ? ", emissive" : "", ob.slf ? "" : ", no SLF (pure emitter)");

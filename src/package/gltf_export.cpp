@@ -15,6 +15,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 
 namespace slf {
 
@@ -162,6 +164,20 @@ GltfExportReport export_gltf(const std::vector<GltfObjectInput>& objects, const 
                                                                      {"atlasSize", {lm.width, lm.height}}};
             w.use_extension(kDirectionalLightmapExtension);
         }
+        if (!ob.albedo_detail.empty()) {
+            // The base texture beside the baked light: the albedo detail atlas in atlas space.
+            std::ifstream in(ob.albedo_detail, std::ios::binary);
+            const std::vector<std::uint8_t> png((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+            if (!in.good() && !in.eof()) throw Error(ob.albedo_detail.string(), "a readable albedo detail atlas", "a read error");
+            const int tex = w.add_texture(w.add_png(png, image_name(ob.name, "albedo")));
+            material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", tex}, {"texCoord", 1}};
+            material["extensions"][kAlbedoDetailExtension] = {{"texture", {{"index", tex}, {"texCoord", 1}}},
+                                                              {"colourSpace", "srgb"},
+                                                              {"side", ob.albedo_side},
+                                                              {"atlasSize", {lm.width, lm.height}}};
+            w.use_extension(kAlbedoDetailExtension);
+            r.albedo_side = ob.albedo_side;
+        }
         const int mat = add_material(w, std::move(material));
         const GltfVertices v = to_gltf_vertices(ob.mesh, true);
         w.add_triangle_mesh(ob.name, v.positions, v.normals, v.tangents, v.uvs, ob.mesh.triangles, mat);
@@ -190,6 +206,8 @@ GltfExportReport export_package_gltf(const PackageManifest& package, const fs::p
         in.name = ob.name;
         in.mesh = load_mesh(ob.mesh);
         in.slfc = read_slfc(ob.slfc);
+        in.albedo_detail = ob.albedo_detail;
+        in.albedo_side = ob.albedo_side;
         objects.push_back(std::move(in));
     }
     std::vector<GltfEmitterInput> emitters;

@@ -7,7 +7,10 @@
 // (KHR_materials_specular) and the view-averaged lightmap (lightmap.h) as its emissiveTexture,
 // scaled by KHR_materials_emissive_strength; and the L1 spherical-harmonic coefficients of the
 // view-dependent radiance under the custom extension SLFKIT_directional_lightmap (used, never
-// required). Surfaces without an SLF and the quad lights are meshes with a constant emission.
+// required). A textured object's albedo detail atlas (its package's, in atlas space) is its
+// baseColorTexture on TEXCOORD_1 under the black baseColorFactor (carried, the look unchanged)
+// and under the custom extension SLFKIT_albedo_detail (how to apply it to the lightmap).
+// Surfaces without an SLF and the quad lights are meshes with a constant emission.
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
@@ -29,6 +32,8 @@ struct GltfObjectInput {
     std::string name;
     Mesh mesh;  // world space (+z up) with its atlas uvs
     CompressedSlf slfc;
+    std::filesystem::path albedo_detail;  // the albedo detail atlas PNG (empty: none), copied as it is
+    int albedo_side = 0;
 };
 
 struct GltfEmitterInput {  // a surface without an SLF or a quad light: constant emission
@@ -43,6 +48,7 @@ struct GltfExportObjectReport {
     std::size_t triangles = 0;
     float lightmap_max = 0;               // the emissive strength scale M
     Vec3f lightmap_mean = Vec3f::Zero();  // over the valid texels, linear
+    int albedo_side = 0;                  // the albedo detail atlas written (0: none)
 };
 
 struct GltfExportReport {
@@ -62,5 +68,6 @@ GltfExportReport export_package_gltf(const PackageManifest& package, const std::
 
 // The extension's name and the PNG encodings (docs/file-formats.md).
 inline constexpr const char* kDirectionalLightmapExtension = "SLFKIT_directional_lightmap";
+inline constexpr const char* kAlbedoDetailExtension = "SLFKIT_albedo_detail";
 
 }  // namespace slf
