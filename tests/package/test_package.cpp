@@ -283,6 +283,20 @@ TEST(Precompute, WritesTheAlbedoDetailOfATexturedObject) {
     // slf render multiplies by the albedo (full) or not (none); a broken albedo file is refused.
     auto rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "full.png").string(), dir);
     EXPECT_EQ(rendered.status, 0) << rendered.err;
+    // export-gltf: the albedo atlas is the textured object's baseColorTexture (TEXCOORD_1) and
+    // under SLFKIT_albedo_detail; the untextured object has neither.
+    const auto exported = test::run_slf("export-gltf " + out.string() + " -o " + (dir / "tex.gltf").string(), dir);
+    ASSERT_EQ(exported.status, 0) << exported.err;
+    {
+        std::ifstream in(dir / "tex.gltf");
+        const nlohmann::json g = nlohmann::json::parse(in);
+        const nlohmann::json& mq = g["materials"][0];
+        ASSERT_TRUE(mq["pbrMetallicRoughness"].contains("baseColorTexture")) << mq.dump();
+        EXPECT_EQ(mq["pbrMetallicRoughness"]["baseColorTexture"]["texCoord"], 1);
+        EXPECT_EQ(mq["extensions"]["SLFKIT_albedo_detail"]["side"], 64);
+        EXPECT_FALSE(g["materials"][1]["pbrMetallicRoughness"].contains("baseColorTexture"));
+        EXPECT_TRUE(fs::exists(dir / "tex_quad_albedo.png"));
+    }
     { std::ofstream(read_package(out).objects[0].albedo_detail, std::ios::trunc) << "not a png"; }
     rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "bad.png").string(), dir);
     EXPECT_EQ(rendered.status, 2);
