@@ -106,6 +106,8 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                                                                       {"deadline_reached", ob.deadline_reached}})
                                                     : nlohmann::json(nullptr)},
                                    {"slfc_bytes", ob.slfc_bytes},
+                                   {"albedo_side", ob.albedo_side},
+                                   {"albedo_gpu_bytes", ob.albedo_gpu_bytes},
                                    {"resumed", ob.resumed}});
             print(nlohmann::json({{"package", o->output},
                                   {"seconds", r.seconds},
@@ -118,6 +120,10 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         } else if (!global_options().quiet) {
             std::string text = fmt::format("{}: {} objects, {:.1f} MB, {:.1f} s\n", o->output, r.objects.size(), r.package_bytes / 1e6,
                                            r.seconds);
+            for (const auto& ob : r.objects)
+                if (ob.albedo_side > 0)
+                    text += fmt::format("  {}: albedo detail {}^2 over a {}^2 SLF atlas ({:.2f} MB of GPU texture with mips)\n", ob.name,
+                                        ob.albedo_side, ob.atlas_size, ob.albedo_gpu_bytes / 1e6);
             for (const auto& w : r.warnings) text += "  warning: " + w + "\n";
             print(text);
         }

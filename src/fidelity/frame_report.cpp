@@ -227,11 +227,19 @@ std::vector<std::uint32_t> object_ids(const FrameInputs& in) {
 }
 
 // The real-time frame, as slf render ROOM.slfscene --camera NAME draws it (default draw settings).
+// A package with albedo detail atlases also gives the frame without the detail (AlbedoDetail::None:
+// the SLF as baked, its texels' albedo at atlas resolution) and the frame time with and without
+// the detail's lookups, pipelined frames in the same context.
 struct Realtime {
     RgbaImage image;
+    std::optional<RgbaImage> atlas_albedo;  // without the detail; textured packages only
     std::string renderer;
     double seconds = 0;
+    double ms_full = 0, ms_none = 0;          // per frame, textured packages only
+    std::vector<std::uint64_t> albedo_bytes;  // per object (0: none)
 };
+
+constexpr int kTimingWarmup = 2, kTimingFrames = 8, kTimingBatches = 3;
 
 // The supersampling factor used: o.supersample, lowered so that the large frame stays within
 // kFidelitySupersampledSide pixels a side (its MSAA framebuffer within a few hundred MB).
@@ -248,20 +256,46 @@ Realtime realtime_frame(const FrameFidelityOptions& o, const FrameInputs& in, Rg
     const double t0 = steady_seconds();
     PackageScene scene = load_package_scene(o.package);
     std::unique_ptr<GlContext> context = create_headless_context();
-    const PackageDraws d = upload_package_scene(scene, SlfDrawSettings{});
+    PackageDraws d = upload_package_scene(scene, SlfDrawSettings{});
+    OffscreenRenderer renderer(in.camera.width, in.camera.height, o.msaa);
+    const Camera cam = Camera::from_scene(in.camera);
+    auto draw = [&] { renderer.render(d.draws, cam, scene.manifest.environment, d.background.get()); };
+    auto set_albedo = [&](AlbedoDetail a) {
+        for (auto& m : d.materials) m->settings().albedo = a;
+    };
+    draw();
     Realtime r;
-    {
-        OffscreenRenderer renderer(in.camera.width, in.camera.height, o.msaa);
-        renderer.render(d.draws, Camera::from_scene(in.camera), scene.manifest.environment, d.background.get());
-        r.image = renderer.read_hdr();
+    r.image = renderer.read_hdr();
+    bool textured = false;
+    for (const auto& m : d.materials) r.albedo_bytes.push_back(m->albedo_bytes()), textured = textured || m->has_albedo_detail();
+    if (textured) {
+        set_albedo(AlbedoDetail::None);
+        draw();
+        r.atlas_albedo = renderer.read_hdr();
+        // Frame times: batches of pipelined frames, alternating, the fastest batch of each.
+        auto batch_ms = [&](AlbedoDetail a) {
+            set_albedo(a);
+            for (int i = 0; i < kTimingWarmup; ++i) draw();
+            glFinish();
+            const double t = steady_seconds();
+            for (int i = 0; i < kTimingFrames; ++i) draw();
+            glFinish();
+            return (steady_seconds() - t) * 1e3 / kTimingFrames;
+        };
+        r.ms_full = r.ms_none = 1e300;
+        for (int b = 0; b < kTimingBatches; ++b) {
+            r.ms_full = std::min(r.ms_full, batch_ms(AlbedoDetail::Full));
+            r.ms_none = std::min(r.ms_none, batch_ms(AlbedoDetail::None));
+        }
+        set_albedo(AlbedoDetail::Full);
     }
     const int k = supersample_factor(o, in.camera);
     if (supersampled && k > 1) {
         SceneCamera big = in.camera;
         big.width *= k, big.height *= k;
-        OffscreenRenderer renderer(big.width, big.height, o.msaa);
-        renderer.render(d.draws, Camera::from_scene(big), scene.manifest.environment, d.background.get());
-        *supersampled = box_downsample(renderer.read_hdr(), k);
+        OffscreenRenderer large(big.width, big.height, o.msaa);
+        large.render(d.draws, Camera::from_scene(big), scene.manifest.environment, d.background.get());
+        *supersampled = box_downsample(large.read_hdr(), k);
     }
     context->check_errors("slf fidelity");
     r.renderer = context->info().summary();
@@ -327,7 +361,7 @@ nlohmann::json antialiasing_stage(const FrameFidelityOptions& o, int k, const Fr
             {"mean_ratio_supersampled", ss->mean_ratio}};
 }
 
-nlohmann::json stages_json(const nlohmann::json& antialiasing) {
+nlohmann::json stages_json(const nlohmann::json& antialiasing, const std::optional<nlohmann::json>& albedo_stage) {
     // Successive substitution needs each stage's image; what the package holds today does not
     // separate them, so they are reported as not measured rather than invented.
     auto row = [](const char* stage, const char* why) { return nlohmann::json{{"stage", stage}, {"measured", false}, {"why", why}}; };
@@ -344,6 +378,7 @@ nlohmann::json stages_json(const nlohmann::json& antialiasing) {
              "no CPU reference renderer for a whole package frame (the GPU image is compared with the path tracer "
              "directly)")});
     if (!antialiasing.is_null()) rows.push_back(antialiasing);
+    if (albedo_stage) rows.push_back(*albedo_stage);
     return rows;
 }
 
@@ -377,6 +412,74 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
     for (size_t i = 0; i < ids.size(); ++i) group[i] = ids[i] == kOtherId ? static_cast<std::uint32_t>(names.size()) : ids[i];
     const std::vector<ObjectFigures> objects = object_figures(lt, la, lb, group, names, kOtherName);
 
+    // Albedo detail (docs/conventions.md): the frame with the albedo at atlas resolution against
+    // the same reference, and what the detail costs.
+    std::optional<nlohmann::json> albedo_stage;
+    nlohmann::json albedo_json = nullptr;
+    std::string albedo_md;
+    if (rt.atlas_albedo) {
+        const LuminanceImage lt_atlas = luminance_of(*rt.atlas_albedo);
+        const FrameFigures fa = frame_figures(lt_atlas, la, lb);
+        const std::vector<ObjectFigures> objects_atlas = object_figures(lt_atlas, la, lb, group, names, kOtherName);
+        nlohmann::json rmse = nlohmann::json::object();
+        for (size_t k = 0; k < f.scales.size() && k < fa.scales.size(); ++k)
+            rmse[fmt::format("{0}x{0}", f.scales[k].blur)] = {{"with_detail", f.scales[k].relative_rmse},
+                                                              {"without", fa.scales[k].relative_rmse}};
+        albedo_stage = nlohmann::json{
+            {"stage", "albedo detail"},
+            {"measured", true},
+            {"what",
+             "textured objects: the renderers multiply the filtered SLF by the full-resolution albedo atlas over the albedo at "
+             "atlas resolution filtered as the SLF is; approximate for the view-dependent part (scaled by the same ratio) and where "
+             "the irradiance varies within an SLF texel"},
+            {"relative_rmse", rmse},
+            {"mean_ratio", {{"with_detail", f.mean_ratio}, {"without", fa.mean_ratio}}}};
+        nlohmann::json per_object = nlohmann::json::array();
+        std::uint64_t total = 0;
+        albedo_md =
+            "\n## Albedo detail\n\nTextured objects keep their texture finer than the SLF atlas: the renderers multiply the "
+            "filtered SLF by the full-resolution albedo atlas (an sRGB mip chain) over the albedo at atlas resolution filtered as "
+            "the SLF is. Approximation: exact for a diffuse surface whose irradiance is constant across an SLF texel; the "
+            "view-dependent part is scaled by the same ratio (docs/conventions.md, \"Albedo detail\").\n\n"
+            "| frame | relative RMSE 1 x 1 | 5 x 5 | mean ratio |\n|---|---:|---:|---:|\n";
+        albedo_md += fmt::format("| with the detail (full-resolution albedo) | {} | {} | {:.4f} |\n", pct(f.scales[0].relative_rmse),
+                                 pct(f.scales.size() > 1 ? f.scales[1].relative_rmse : 0.0), f.mean_ratio);
+        albedo_md += fmt::format("| without (the SLF as baked: albedo at atlas resolution) | {} | {} | {:.4f} |\n\n",
+                                 pct(fa.scales[0].relative_rmse), pct(fa.scales.size() > 1 ? fa.scales[1].relative_rmse : 0.0),
+                                 fa.mean_ratio);
+        albedo_md +=
+            "| object | SLF atlas | albedo atlas | GPU bytes (albedo textures) | pixels | relative RMSE (mean ratio) with the detail | "
+            "without |\n|---|---:|---:|---:|---:|---:|---:|\n";
+        for (size_t i = 0; i < in.manifest.objects.size(); ++i) {
+            const PackageObject& ob = in.manifest.objects[i];
+            if (ob.albedo_detail.empty()) continue;
+            const std::uint64_t bytes = i < rt.albedo_bytes.size() ? rt.albedo_bytes[i] : 0;
+            total += bytes;
+            const ObjectFigures& with = objects[i];
+            const ObjectFigures& without = objects_atlas[i];
+            per_object.push_back({{"name", ob.name},
+                                  {"atlas_size", ob.atlas_size},
+                                  {"albedo_side", ob.albedo_side},
+                                  {"gpu_bytes", bytes},
+                                  {"pixels", with.pixels},
+                                  {"relative_rmse", {{"with_detail", with.relative_rmse}, {"without", without.relative_rmse}}},
+                                  {"mean_ratio", {{"with_detail", with.mean_ratio}, {"without", without.mean_ratio}}}});
+            albedo_md += fmt::format("| {} | {}² | {}² | {} | {} | {} ({:.3f}) | {} ({:.3f}) |\n", ob.name, ob.atlas_size, ob.albedo_side,
+                                     bytes, with.pixels, pct(with.relative_rmse), with.mean_ratio, pct(without.relative_rmse),
+                                     without.mean_ratio);
+        }
+        albedo_md += fmt::format(
+            "\nGPU bytes of the albedo atlases: {} in all. Frame time (pipelined, fastest of {} batches of {} frames, MSAA {}): "
+            "{:.2f} ms with the detail, {:.2f} ms without it, {:.3f} x.\n",
+            total, kTimingBatches, kTimingFrames, o.msaa, rt.ms_full, rt.ms_none, rt.ms_none > 0 ? rt.ms_full / rt.ms_none : 0.0);
+        albedo_json = {
+            {"objects", per_object},
+            {"gpu_bytes", total},
+            {"frame_without_detail", frame_figures_json(fa)},
+            {"frame_ms",
+             {{"with_detail", rt.ms_full}, {"without_detail", rt.ms_none}, {"frames", kTimingFrames}, {"batches", kTimingBatches}}}};
+    }
+
     // The pictures, tone-mapped with the reference's automatic exposure.
     const float ev = exposure_for_fidelity(ref.mean);
     const Image8 ref_ldr = tone_map_for_fidelity(ref.mean, ev), test_ldr = tone_map_for_fidelity(rt.image, ev);
@@ -405,7 +508,7 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
         {"luminance", "Rec. 709"},
         {"frame", frame_figures_json(f)},
         {"objects", object_figures_json(objects)},
-        {"stages", stages_json(aa)},
+        {"stages", stages_json(aa, albedo_stage)},
         {"estimators",
          {{"relative_rmse", "sqrt(max(0, sum((t - m)^2 - v)) / sum(m^2 - v)), m = (a + b) / 2, v = (a - b)^2 / 4 per pixel"},
           {"per_pixel", fmt::format("|ratio - 1| = sqrt(max(0, (t - m)^2 - v_local)) / m, v_local the {0} x {0} box mean of v; "
@@ -451,6 +554,10 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
             md += fmt::format("| {} | no | {} |\n", s["stage"].get<std::string>(), s["why"].get<std::string>());
             continue;
         }
+        if (!s.contains("scales")) {  // the albedo detail stage: its own section below
+            md += fmt::format("| {} | yes (below) | |\n", s["stage"].get<std::string>());
+            continue;
+        }
         std::string figures;
         for (const auto& sc : s["scales"])
             figures += fmt::format("{0} x {0}: {1} (as drawn {2}); ", sc["blur"].get<int>(), pct(sc["relative_rmse_supersampled"]),
@@ -459,6 +566,7 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
                           s["stage"].get<std::string>(), s["what"].get<std::string>(), figures,
                           s["firefly_p999_supersampled"].get<double>(), s["firefly_p999"].get<double>());
     }
+    md += albedo_md;
     md += fmt::format(
         "\n## Estimators\n\nm = (a + b) / 2 is the reference, a and b its two seeds; v = (a - b)^2 / 4 per pixel estimates the "
         "variance of m without bias. Relative RMSE = sqrt(max(0, sum((t - m)^2 - v)) / sum(m^2 - v)) over every pixel of the "
@@ -467,6 +575,7 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
         "pixels). Times: reference {5:.1f} s, real-time frame {6:.1f} s, object ids {7:.1f} s.\n",
         kNoiseWindow, f.floor, kReferenceFloor, f.ratio_pixels, f.pixels, ref.seconds, rt.seconds, seconds_ids);
 
+    if (!albedo_json.is_null()) report["albedo_detail"] = albedo_json;
     // Everything computed: now the folder and its files.
     const fs::path out = o.output;
     fs::create_directories(out);

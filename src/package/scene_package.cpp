@@ -20,6 +20,7 @@
 #include "slf/generate/generator.h"
 #include "slf/material/btf_io.h"
 #include "slf/package/mesh_output.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/synth.h"
 
@@ -30,6 +31,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -83,6 +85,15 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
         mix(&adaptive_max_spp, sizeof adaptive_max_spp);
     }
     return h;
+}
+
+// A textured analytic object's albedo detail atlas (slf/scene/albedo_atlas.h), as the bake's
+// texel_albedo() computes it; none for an untextured or BTF object, or a mesh without material uvs.
+std::optional<AlbedoAtlas> albedo_detail_of(const Scene& one, const SlfObject& o, int atlas_side) {
+    const Mesh& mesh = one.object.mesh;
+    const SurfaceMaterial& m = o.surface.material;
+    if (!o.btf.empty() || !m.diffuse_texture || !mesh.has_material_uvs() || !mesh.has_uvs()) return std::nullopt;
+    return rasterise_albedo_atlas(mesh, *m.diffuse_texture, albedo_atlas_side(mesh, *m.diffuse_texture, atlas_side));
 }
 
 }  // namespace
@@ -359,6 +370,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path slfc_path = manifest.folder / "objects" / (stem + ".slfc");
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
+        const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i]);
         const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
                                                        options.stitch_seams, options.target_error, options.max_spp);
         const std::string stamp = fmt::format("{:016x}\n", identity);
@@ -403,6 +415,14 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         po.material = mat;
         po.atlas_size = atlas[i];
         po.slfc_bytes = r.slfc_bytes;
+        if (albedo) {
+            po.albedo_detail = manifest.folder / "objects" / (stem + ".albedo.png");
+            po.albedo_side = albedo->side;
+            po.albedo_gpu_bytes = albedo_chain_gpu_bytes(albedo_mip_chain(*albedo));
+            if (root) write_albedo_png(po.albedo_detail, *albedo);
+            r.albedo_side = albedo->side;
+            r.albedo_gpu_bytes = po.albedo_gpu_bytes;
+        }
         manifest.objects.push_back(po);
         report.objects.push_back(r);
     }

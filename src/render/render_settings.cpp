@@ -64,4 +64,18 @@ std::string to_string(TexelPassKind k) {
     return "?";
 }
 
+AlbedoDetail parse_albedo_detail(const std::string& name, const std::string& where) {
+    if (name == "full") return AlbedoDetail::Full;
+    if (name == "none") return AlbedoDetail::None;
+    throw Error(where, "full or none", "'" + name + "'");
+}
+
+std::string to_string(AlbedoDetail a) {
+    switch (a) {
+    case AlbedoDetail::Full: return "full";
+    case AlbedoDetail::None: return "none";
+    }
+    return "?";
+}
+
 }  // namespace slf

@@ -109,14 +109,15 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
     return a;
 }
 
-std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, int block_channels) {
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, int block_channels, bool albedo) {
     return {fmt::format("SLF_K {}", components),
             fmt::format("SLF_BLOCKS {}", block_channels),
             fmt::format("SLF_LAYERS {}", weight_layers(components)),
             fmt::format("SLF_FILTER {}", static_cast<int>(s.filter)),
             fmt::format("SLF_VIEW {}", static_cast<int>(s.view)),
             fmt::format("SLF_SHADING {}", static_cast<int>(s.shading)),
-            fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0)};
+            fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0),
+            fmt::format("SLF_ALBEDO {}", albedo ? 1 : 0)};
 }
 
 std::vector<std::string> slf_texel_program_defines(int components, int block_channels) {
@@ -311,14 +312,90 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
 }
 
 const gl::Program& SlfMaterial::program() const {
-    const int key = static_cast<int>(m_settings.shading) * 64 + static_cast<int>(m_settings.filter) * 8 +
+    const int key = (albedo_active() ? 512 : 0) + static_cast<int>(m_settings.shading) * 64 + static_cast<int>(m_settings.filter) * 8 +
                     static_cast<int>(m_settings.view);
     auto it = m_programs.find(key);
     if (it == m_programs.end()) {
-        const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped, m_block_channels);
+        const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped, m_block_channels,
+                                                                     albedo_active());
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;
+}
+
+void SlfMaterial::set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const std::string& where) {
+    if (chain.empty()) throw Error(where, "an albedo detail atlas", "none");
+    const int side = chain[0].side;
+    int lod = 0;
+    while ((m_atlas_width << lod) < side) ++lod;
+    if (m_atlas_width != m_atlas_height || (m_atlas_width << lod) != side)
+        throw Error(
+            where,
+            fmt::format("an albedo detail atlas of the SLF atlas's side x a power of two ({} x {} SLF)", m_atlas_width, m_atlas_height),
+            fmt::format("{} x {}", side, side));
+    if (side > gl::max_texture_size())
+        throw Error(where, fmt::format("an albedo detail atlas within GL_MAX_TEXTURE_SIZE {}", gl::max_texture_size()),
+                    std::to_string(side));
+    const int levels = static_cast<int>(chain.size());
+    m_albedo = gl::create_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(m_albedo.id(), levels, GL_SRGB8_ALPHA8, side, side);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    for (int l = 0; l < levels; ++l) {
+        const AlbedoAtlas& a = chain[static_cast<std::size_t>(l)];
+        glTextureSubImage2D(m_albedo.id(), l, 0, 0, a.side, a.side, GL_RGB, GL_UNSIGNED_BYTE, a.srgb_rgb.data());
+    }
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_BASE_LEVEL, 0);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_MAX_LEVEL, levels - 1);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(m_albedo.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    std::uint64_t bytes = albedo_chain_gpu_bytes(chain);
+    // A_lo of every level: packed as the clusters are, and (mip chains) as the radiance atlas is.
+    const AlbedoLevels lo = albedo_at_levels(chain[0], m_packing.size);
+    const int pw = m_packing.width, ph = m_packing.height;
+    std::vector<float> packed(static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph) * 4, 1.0f);
+    for (std::size_t l = 0; l < lo.size(); ++l) {
+        const auto [ox, oy] = m_packing.origin[l];
+        const auto [lw, lh] = m_packing.size[l];
+        for (int y = 0; y < lh; ++y)
+            for (int x = 0; x < lw; ++x)
+                for (int c = 0; c < 3; ++c)
+                    packed[(static_cast<std::size_t>(oy + y) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(ox + x)) * 4 +
+                           static_cast<std::size_t>(c)] =
+                        lo[l][static_cast<std::size_t>(y) * static_cast<std::size_t>(lw) + static_cast<std::size_t>(x)][c];
+    }
+    m_albedo_lo = gl::create_texture(GL_TEXTURE_2D);
+    glTextureStorage2D(m_albedo_lo.id(), 1, GL_RGBA16F, pw, ph);
+    glTextureSubImage2D(m_albedo_lo.id(), 0, 0, 0, pw, ph, GL_RGBA, GL_FLOAT, packed.data());
+    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    bytes += static_cast<std::uint64_t>(pw) * static_cast<std::uint64_t>(ph) * 8;
+    m_albedo_lo_chain = gl::Texture();
+    if (m_mipmapped) {
+        m_albedo_lo_chain = gl::create_texture(GL_TEXTURE_2D);
+        glTextureStorage2D(m_albedo_lo_chain.id(), m_levels, GL_RGBA16F, m_atlas_width, m_atlas_height);
+        for (std::size_t l = 0; l < lo.size(); ++l) {
+            const auto [lw, lh] = m_packing.size[l];
+            std::vector<float> rgba(static_cast<std::size_t>(lw) * static_cast<std::size_t>(lh) * 4, 1.0f);
+            for (std::size_t t = 0; t < lo[l].size(); ++t)
+                for (int c = 0; c < 3; ++c) rgba[t * 4 + static_cast<std::size_t>(c)] = lo[l][t][c];
+            glTextureSubImage2D(m_albedo_lo_chain.id(), static_cast<GLint>(l), 0, 0, lw, lh, GL_RGBA, GL_FLOAT, rgba.data());
+            bytes += static_cast<std::uint64_t>(lw) * static_cast<std::uint64_t>(lh) * 8;
+        }
+        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_BASE_LEVEL, 0);
+        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_MAX_LEVEL, m_levels - 1);
+        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    }
+    m_texture_bytes -= m_albedo_bytes;
+    m_albedo_bytes = bytes;
+    m_texture_bytes += m_albedo_bytes;
+    m_albedo_levels = levels;
+    m_programs.clear();
+    program();  // shader errors surface here
 }
 
 void SlfMaterial::set_compute_levels_per_dispatch(int levels) {
@@ -595,6 +672,20 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
         glTextureParameterf(m_shaded.id(), GL_TEXTURE_LOD_BIAS, m_settings.lod_bias);
     }
     glBindTextureUnit(3, texel ? m_shaded.id() : 0);
+    if (albedo_active()) {
+        glBindTextureUnit(7, m_albedo.id());
+        glBindTextureUnit(8, m_albedo_lo.id());
+        if (texel && m_mipmapped) {
+            // A_lo filtered as the radiance atlas is: the same sizes, filters, level limit and bias.
+            for (GLenum p : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_MAX_LEVEL}) {
+                GLint v = 0;
+                glGetTextureParameteriv(m_shaded.id(), p, &v);
+                glTextureParameteri(m_albedo_lo_chain.id(), p, v);
+            }
+            glTextureParameterf(m_albedo_lo_chain.id(), GL_TEXTURE_LOD_BIAS, m_settings.lod_bias);
+            glBindTextureUnit(9, m_albedo_lo_chain.id());
+        }
+    }
 }
 
 DiffuseMaterial::DiffuseMaterial(const RgbaImage& albedo) : m_program(gl::make_program("mesh.vert", "diffuse.frag")) {

@@ -56,8 +56,10 @@ struct PrecomputeObjectReport {
     std::size_t texels_at_max_spp = 0;
     bool deadline_reached = false;
     std::uint64_t slfc_bytes = 0;
-    bool resumed = false;  // finished by an earlier, interrupted run
-    std::string route;     // "reference" (analytic material) or "btf" (incoming + generate)
+    int albedo_side = 0;                 // a textured object's albedo detail atlas (0: none)
+    std::uint64_t albedo_gpu_bytes = 0;  // its mip chain on the GPU (RGBA8)
+    bool resumed = false;                // finished by an earlier, interrupted run
+    std::string route;                   // "reference" (analytic material) or "btf" (incoming + generate)
 };
 
 struct PrecomputeReport {

@@ -46,6 +46,16 @@ enum class TexelPassKind {
 TexelPassKind parse_texel_pass(const std::string& name, const std::string& where);
 std::string to_string(TexelPassKind k);
 
+// Objects whose package holds an albedo detail atlas (slf/scene/albedo_atlas.h): their filtered
+// SLF multiplied per fragment by the detail atlas over the albedo at atlas resolution filtered as
+// the SLF is (docs/conventions.md, "Albedo detail"). Objects without one ignore this.
+enum class AlbedoDetail {
+    Full,  // the detail ratio applied
+    None,  // the SLF as baked (its texels' albedo at atlas resolution): the frame without the detail
+};
+AlbedoDetail parse_albedo_detail(const std::string& name, const std::string& where);
+std::string to_string(AlbedoDetail a);
+
 struct SlfDrawSettings {
     SpatialFilter filter = SpatialFilter::Bilinear;
     ShadingSpace shading = ShadingSpace::Texel;
@@ -56,6 +66,7 @@ struct SlfDrawSettings {
     // false shades every texel of every level used (the same image, tests/render).
     bool cull_texels = true;
     TexelPassKind texel_pass = TexelPassKind::Compute;  // of the culled pass
+    AlbedoDetail albedo = AlbedoDetail::Full;
 };
 
 // Level of detail (GL's lambda): 0.5 * log2(max(|d(uv*size)/dx|^2, |d(uv*size)/dy|^2)) + bias,
