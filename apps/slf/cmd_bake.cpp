@@ -3,6 +3,7 @@
 
 #include "slf/bake/bake.h"
 #include "slf/bake/quality.h"
+#include "slf/core/clock.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
 #include "slf/core/progress.h"
@@ -244,9 +245,7 @@ std::function<int()> setup_bake(CLI::App& sub) {
             b.max_spp = o->max_spp;
             if (o->max_spp > 0 && o->max_spp < b.spp)
                 throw Error("--max-spp", fmt::format("at least --spp ({})", b.spp), std::to_string(o->max_spp));
-            if (o->time_limit > 0)
-                b.deadline = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                                    std::chrono::duration<double>(o->time_limit));
+            if (o->time_limit > 0) b.deadline = steady_deadline(o->time_limit);
             const CLI::Option* material_opt = outgoing->get_option_no_throw("--material");
             if (!o->btf.empty() && material_opt && material_opt->count() > 0)
                 throw Error("--material", "either --material or --btf", "both");

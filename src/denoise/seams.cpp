@@ -174,21 +174,19 @@ SeamStats stitch_seams(SurfaceLightField& slf, const Mesh& mesh, const SeamOptio
         for (std::size_t c = 0; c < dim; ++c) done &= rr[c] <= double(o.tolerance) * o.tolerance * std::max(rhs[c], 1e-30);
         if (done) break;
         apply(p, q);
-        std::vector<double> pq(dim, 0.0), rr_new(dim, 0.0);
+        std::vector<double> alpha(dim, 0.0), beta(dim, 0.0), rr_new(dim, 0.0);
         for (std::size_t i = 0; i < n; ++i)
-            for (std::size_t c = 0; c < dim; ++c) pq[c] += p[i * dim + c] * q[i * dim + c];
+            for (std::size_t c = 0; c < dim; ++c) alpha[c] += p[i * dim + c] * q[i * dim + c];  // p.q for now
+        for (std::size_t c = 0; c < dim; ++c) alpha[c] = alpha[c] > 0 ? rr[c] / alpha[c] : 0.0;
         for (std::size_t i = 0; i < n; ++i)
             for (std::size_t c = 0; c < dim; ++c) {
-                const double alpha = pq[c] > 0 ? rr[c] / pq[c] : 0.0;
-                x[i * dim + c] += alpha * p[i * dim + c];
-                r[i * dim + c] -= alpha * q[i * dim + c];
+                x[i * dim + c] += alpha[c] * p[i * dim + c];
+                r[i * dim + c] -= alpha[c] * q[i * dim + c];
                 rr_new[c] += r[i * dim + c] * r[i * dim + c];
             }
+        for (std::size_t c = 0; c < dim; ++c) beta[c] = rr[c] > 0 ? rr_new[c] / rr[c] : 0.0;
         for (std::size_t i = 0; i < n; ++i)
-            for (std::size_t c = 0; c < dim; ++c) {
-                const double beta = rr[c] > 0 ? rr_new[c] / rr[c] : 0.0;
-                p[i * dim + c] = r[i * dim + c] + beta * p[i * dim + c];
-            }
+            for (std::size_t c = 0; c < dim; ++c) p[i * dim + c] = r[i * dim + c] + beta[c] * p[i * dim + c];
         rr = rr_new;
     }
     stats.iterations = it;

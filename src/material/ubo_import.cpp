@@ -68,8 +68,7 @@ RgbaImage load_image(const fs::path& path) {
     RgbaImage img;
     img.width = w, img.height = h;
     img.rgba.resize(static_cast<std::size_t>(w) * h * 4);
-    float lut[256];
-    for (int i = 0; i < 256; ++i) lut[i] = srgb_to_linear(static_cast<float>(i) / 255.0f);
+    const auto& lut = srgb8_to_linear_table();
     for (std::size_t i = 0; i < static_cast<std::size_t>(w) * h; ++i) {
         for (int c = 0; c < 3; ++c) img.rgba[i * 4 + c] = lut[pixels[i * 3 + c]];
         img.rgba[i * 4 + 3] = 1;

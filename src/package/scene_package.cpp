@@ -397,8 +397,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 // This object's share of the time left, in proportion to its work.
                 const double left = std::max(0.0, options.time_limit - (steady_seconds() - t_start));
                 const double share = total_work > done_work ? work[i] / (total_work - done_work) : 1.0;
-                deadline = std::chrono::steady_clock::now() +
-                           std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(left * share));
+                deadline = steady_deadline(left * share);
             }
             precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, r);
             if (root) write_file_atomic(stamp_path, stamp);

@@ -15,21 +15,12 @@ namespace slf {
 
 namespace {
 
-const std::array<float, 256>& srgb_lut() {
-    static const std::array<float, 256> lut = [] {
-        std::array<float, 256> t{};
-        for (int i = 0; i < 256; ++i) t[static_cast<std::size_t>(i)] = srgb_to_linear(static_cast<float>(i) / 255.0f);
-        return t;
-    }();
-    return lut;
-}
-
 constexpr int kFillRings = 8;  // rings filled around the charts at detail resolution
 
 }  // namespace
 
 Vec3f AlbedoAtlas::texel(int x, int y) const {
-    const auto& lut = srgb_lut();
+    const auto& lut = srgb8_to_linear_table();
     const std::uint8_t* p = &srgb_rgb[(static_cast<std::size_t>(y) * static_cast<std::size_t>(side) + static_cast<std::size_t>(x)) * 3];
     return Vec3f(lut[p[0]], lut[p[1]], lut[p[2]]);
 }

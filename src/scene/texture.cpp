@@ -41,9 +41,9 @@ const char* wrap_mode_name(WrapMode w) {
 TextureImage::TextureImage(int width, int height, std::vector<std::uint8_t> rgba, ColourSpace space)
     : m_width(width), m_height(height), m_space(space), m_rgba(std::move(rgba)) {
     SLF_CHECK(width > 0 && height > 0 && m_rgba.size() == static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
-    for (int i = 0; i < 256; ++i)
-        m_lut[static_cast<std::size_t>(i)] = space == ColourSpace::Srgb ? srgb_to_linear(static_cast<float>(i) / 255.0f)
-                                                                        : static_cast<float>(i) / 255.0f;
+    if (space == ColourSpace::Srgb) m_lut = srgb8_to_linear_table();
+    else
+        for (int i = 0; i < 256; ++i) m_lut[static_cast<std::size_t>(i)] = static_cast<float>(i) / 255.0f;
     double sum[3] = {0, 0, 0};
     const std::size_t n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
     for (std::size_t t = 0; t < n; ++t)

@@ -5,7 +5,9 @@
 #include "slf/core/math.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 
 namespace slf {
 
@@ -21,6 +23,16 @@ inline float srgb_to_linear(float encoded) {
 inline double srgb_to_linear(double encoded) {
     const double v = std::clamp(encoded, 0.0, 1.0);
     return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
+}
+
+// Linear values of the 256 8-bit sRGB codes (srgb_to_linear(code / 255)), computed once.
+inline const std::array<float, 256>& srgb8_to_linear_table() {
+    static const std::array<float, 256> table = [] {
+        std::array<float, 256> t{};
+        for (int i = 0; i < 256; ++i) t[static_cast<std::size_t>(i)] = srgb_to_linear(static_cast<float>(i) / 255.0f);
+        return t;
+    }();
+    return table;
 }
 
 }  // namespace slf
