@@ -5,8 +5,10 @@ Usage: time_to_error.py BUILD_DIR OUT.json WORK_DIR
 
 For the demo's two rooms (the built-in cushion-room from its camera `overview`, 320 x 240; the
 glTF room of scripts/make_demo_gltf.py, imported, from its camera `door`, 320 x 200) and for
---spp 1, 2, 4, 8, 16 at the preview preset, it precomputes the package twice:
-  * "shared + denoised": slfkit's default (samples shared among view directions, then denoised);
+--spp 1, 2, 4, 8, 16 at the preview preset, it precomputes the package three times:
+  * "shared + denoised": slfkit's default (samples shared among view directions, then denoised,
+    mirrors drawn by the renderer: planar reflections and reflection probes);
+  * "mirrors baked": the same with --mirrors baked (the mirror images baked into the SLFs);
   * "independent": the old route (--independent-directions --no-denoise: spp paths per direction);
 and measures the whole frame with `slf fidelity` against the same path-traced reference (two
 seeds of 512 samples per pixel, kept in a reference cache so that every point compares with the
@@ -22,7 +24,7 @@ import sys
 import time
 
 SPPS = [1, 2, 4, 8, 16]
-ROUTES = {"shared + denoised": [], "independent": ["--independent-directions", "--no-denoise"]}
+ROUTES = {"shared + denoised": [], "mirrors baked": ["--mirrors", "baked"], "independent": ["--independent-directions", "--no-denoise"]}
 
 
 def machine():

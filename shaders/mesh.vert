@@ -6,6 +6,9 @@ layout(location = 2) in vec3 a_tangent;
 layout(location = 3) in vec2 a_uv;
 
 uniform mat4 u_view_projection;
+// A view reflected in a planar mirror keeps what lies in front of the mirror's plane (the
+// renderer enables GL_CLIP_DISTANCE0 for it; ignored otherwise).
+uniform vec4 u_clip_plane;
 
 out vec3 v_position;
 out vec3 v_normal;
@@ -18,4 +21,5 @@ void main() {
     v_tangent = a_tangent;
     v_uv = a_uv;
     gl_Position = u_view_projection * vec4(a_position, 1.0);
+    gl_ClipDistance[0] = dot(u_clip_plane, vec4(a_position, 1.0));
 }

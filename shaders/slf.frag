@@ -26,6 +26,15 @@ uniform int u_levels;
 uniform float u_lod_bias;
 uniform vec3 u_eye;
 uniform vec3 u_emission;  // the surface's own emission (not in its SLF), added in the radiance view
+// A mirror drawn at render time (slf/render/planar_mirror.h): u_mirror times the scene seen in it
+// -- for a planar mirror the reflection pass's resolved frame at this pixel, for a curved one its
+// reflection probe along the reflected view direction, past the recursion depth the mirror's
+// mean reflected radiance -- added in the radiance view (0: not a mirror).
+uniform float u_mirror;
+uniform int u_mirror_texture;  // 1: u_reflection, 2: u_probe, 0: u_mirror_radiance
+uniform vec3 u_mirror_radiance;
+layout(binding = 10) uniform sampler2D u_reflection;
+layout(binding = 11) uniform samplerCube u_probe;
 #if SLF_ALBEDO == 1
 layout(binding = 7) uniform sampler2D u_albedo;           // A_hi: SRGB8_ALPHA8 mip chain, LINEAR_MIPMAP_LINEAR
 layout(binding = 8) uniform sampler2D u_albedo_lo;        // A_lo of every level, packed, LINEAR
@@ -152,6 +161,12 @@ void main() {
     radiance *= texture(u_albedo, v_uv).rgb / max(albedo_lo, vec3(ALBEDO_FLOOR));
 #endif
     radiance += u_emission;
+    if (u_mirror > 0.0) {  // a uniform branch: the probe's lookup takes derivatives
+        vec3 seen = u_mirror_radiance;
+        if (u_mirror_texture == 1) seen = texelFetch(u_reflection, ivec2(gl_FragCoord.xy), 0).rgb;
+        if (u_mirror_texture == 2) seen = texture(u_probe, reflect(normalize(v_position - u_eye), normalize(v_normal))).rgb;
+        radiance += (gl_FrontFacing ? u_mirror : 0.0) * seen;  // the back of a mirror reflects nothing
+    }
 #endif
     o_color = vec4(radiance, 1.0);
 }

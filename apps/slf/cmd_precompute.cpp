@@ -16,7 +16,7 @@ namespace slf::app {
 
 std::function<int()> setup_precompute(CLI::App& sub) {
     struct Options {
-        std::string scene, output, quality = "preview";
+        std::string scene, output, quality = "preview", mirrors = "render";
         float texel_density = 0, target_error = 0;
         double time_limit = 0;
         std::int64_t texel_budget = 0;
@@ -59,6 +59,12 @@ std::function<int()> setup_precompute(CLI::App& sub) {
     sub.add_flag("--stitch-seams", o->stitch_seams,
                  "Move each SLF's texels along its chart seams so that bilinear lookups on both sides agree (least squares; "
                  "creases left alone)");
+    sub.add_option("--mirrors", o->mirrors,
+                   "Objects with a mirror part: 'render' (the renderers draw their reflection -- flat ones as planar mirrors, "
+                   "curved ones from a reflection probe; the SLF keeps the rest) or 'baked' (the mirror image baked into the SLF, "
+                   "blurred to its view directions)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"render", "baked"}));
     sub.add_flag("--no-denoise", o->no_denoise, "Keep the baked SLFs as they are (by default each is denoised before compression)");
     sub.add_option("--zstd", o->zstd, "Write every object's .slfc as a zstd frame at this level (1 to 22; 0: plain OpenEXR)")
         ->check(CLI::Range(0, 22));
@@ -74,6 +80,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         p.shared_directions = !o->independent;
         p.denoise = !o->no_denoise;
         p.stitch_seams = o->stitch_seams;
+        p.mirrors_at_render = o->mirrors == "render";
         p.zstd_level = o->zstd;
         p.seed = o->seed;
         if (o->target_error > 0 && o->independent) throw Error("--target-error", "shared view directions", "--independent-directions");
@@ -87,6 +94,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
             for (const auto& ob : r.objects)
                 objects.push_back({{"name", ob.name},
                                    {"route", ob.route},
+                                   {"mirror", ob.mirror.empty() ? nlohmann::json(nullptr) : nlohmann::json(ob.mirror)},
                                    {"atlas_size", ob.atlas_size},
                                    {"texel_density", ob.texel_density},
                                    {"seconds_bake", ob.seconds_bake},

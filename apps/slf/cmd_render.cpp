@@ -35,7 +35,7 @@ std::filesystem::path numbered(const std::filesystem::path& p, int i, int n) {
 // Every object of a scene package with its SLF material, emitters with their radiance, the other
 // surfaces with their emission (black when none): render/package_scene.h.
 int render_package(const std::string& input, const std::string& camera_spec, bool camera_given, int width, int height, int msaa,
-                   int supersample, const SlfDrawSettings& ds, const ToneMapSettings& tm, const std::string& output,
+                   int supersample, int reflections, const SlfDrawSettings& ds, const ToneMapSettings& tm, const std::string& output,
                    const std::string& hdr_output, double gpu_budget_mb) {
     PackageScene scene = load_package_scene(input);
     const PackageManifest& m = scene.manifest;
@@ -58,6 +58,7 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
                     fmt::format("{:.1f} MB for {} objects (largest: {})", total / 1e6, m.objects.size(), largest));
     }
     OffscreenRenderer renderer(width * supersample, height * supersample, msaa);
+    renderer.set_reflection_depth(reflections);
     renderer.render(d.draws, cam, m.environment, d.background.get());
     if (supersample > 1) {  // filtered down, then tone-mapped on the CPU (the same formulas)
         const RgbaImage hdr = box_downsample(renderer.read_hdr(), supersample);
@@ -71,9 +72,11 @@ int render_package(const std::string& input, const std::string& camera_spec, boo
         if (!hdr_output.empty()) write_image(hdr_output, renderer.read_hdr());
     }
     if (!global_options().quiet)
-        print(fmt::format("{}: {} objects, {:.1f} MB of GPU textures{}, {}x{} with {}\n", output, m.objects.size(), total / 1e6,
-                          d.albedo_bytes > 0 ? fmt::format(" ({:.1f} MB of them albedo detail)", d.albedo_bytes / 1e6) : "", width,
-                          height, context->info().summary()));
+        print(fmt::format(
+            "{}: {} objects, {:.1f} MB of GPU textures{}{}, {}x{} with {}\n", output, m.objects.size(), total / 1e6,
+            d.albedo_bytes > 0 ? fmt::format(" ({:.1f} MB of them albedo detail)", d.albedo_bytes / 1e6) : "",
+            renderer.last_reflection_passes() > 0 ? fmt::format(", {} mirror reflection passes", renderer.last_reflection_passes()) : "",
+            width, height, context->info().summary()));
     return 0;
 }
 
@@ -107,7 +110,7 @@ std::function<int()> setup_render(CLI::App& sub) {
         float exposure = 0, white = 4, lod_bias = 0;
         double gpu_budget = 0;
         bool auto_exposure = false, cpu = false, force = false;
-        int msaa = 4, views = 1, supersample = 1;
+        int msaa = 4, views = 1, supersample = 1, reflections = kDefaultReflectionDepth;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("input", o->input, "Compressed SLF (.slfc), or a scene package (ROOM.slfscene)")->required();
@@ -132,6 +135,10 @@ std::function<int()> setup_render(CLI::App& sub) {
     sub.add_option("--albedo", o->albedo,
                    "Textured objects of a scene package: full (their albedo detail atlas) or none (the SLF as baked: the albedo at "
                    "SLF atlas resolution)");
+    sub.add_option("--reflections", o->reflections,
+                   "Scene package: nested reflections drawn in planar mirrors (0: each mirror shows its mean reflected radiance)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, kMaxReflectionDepth));
     sub.add_option("--view", o->view, "radiance, clusters (false colour), levels (false colour)");
     sub.add_option("--msaa", o->msaa, "Samples per pixel (1: off)")->check(CLI::Range(1, 32));
     sub.add_option("--supersample", o->supersample,
@@ -180,8 +187,8 @@ std::function<int()> setup_render(CLI::App& sub) {
             if (o->cpu || o->views > 1)
                 throw Error(o->cpu ? "--cpu" : "--views", "the GPU renderer and one view for a scene package", "the option");
             return render_package(o->input, o->look_at.empty() ? o->camera : "look-at:" + o->look_at,
-                                  camera_opt->count() > 0 || !o->look_at.empty(), width, height, o->msaa, o->supersample, ds, tm,
-                                  o->output, o->hdr, o->gpu_budget);
+                                  camera_opt->count() > 0 || !o->look_at.empty(), width, height, o->msaa, o->supersample, o->reflections,
+                                  ds, tm, o->output, o->hdr, o->gpu_budget);
         }
         if (o->mesh.empty()) throw Error("--mesh", "the mesh with the SLF's atlas uvs", "none");
         const CompressedSlf slfc = read_slfc(o->input);

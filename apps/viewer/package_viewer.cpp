@@ -205,6 +205,7 @@ private:
             std::unique_ptr<PackageDraws> next_gpu = upload(*next, m_ds);
             m_data = std::move(next);
             m_scene = std::move(next_gpu);
+            if (m_renderer) m_renderer->invalidate_probes();  // drawn of the old materials
             // The files of the new manifest; those that changed meanwhile are read on their next change.
             m_watcher = std::move(next_watcher);
             if (m_selected >= static_cast<int>(m_data->scene.parts.size())) m_selected = -1;
@@ -281,6 +282,8 @@ private:
     // Pipelined: no glFinish; the GPU time arrives frames later from a timer query.
     void draw(int fw, int fh) override {
         m_cam = m_control.current();
+        // The reflection probes saw the scene with the previous settings: drawn again with these.
+        if (!m_scene->materials.empty() && !(m_scene->materials.front()->settings() == m_ds)) m_renderer->invalidate_probes();
         for (auto& mat : m_scene->materials) mat->settings() = m_ds;
         m_timer.begin();
         m_renderer->render(m_scene->draws, m_cam, m_data->m().environment, m_scene->background.get());

@@ -305,6 +305,7 @@ std::uint64_t options_identity(const std::string& mode, const Scene& scene, cons
         const float a[2] = {o.target_error, static_cast<float>(o.max_spp)};
         h = fnv1a(h, a, sizeof a);
     }
+    if (o.leave_out_mirror) h = fnv1a(h, "leave out mirror");
     return h;
 }
 
@@ -318,6 +319,7 @@ void check_options(const BakeOptions& o) {
     SLF_CHECK(o.width > 0 && o.height > 0 && o.spp > 0 && o.tile > 0 && o.max_depth > 0);
     SLF_CHECK(!o.directions.empty());
     SLF_CHECK(o.target_error >= 0 && o.max_spp >= 0);
+    SLF_CHECK(!o.leave_out_mirror || o.shared_directions, "leave_out_mirror needs shared directions");
 }
 
 // A direction in the texel's upper hemisphere (rim directions lifted off the horizon).
@@ -392,11 +394,11 @@ constexpr std::uint64_t kSharedStream = std::uint64_t(1) << 32;
 struct SharedBudget {
     int samples = 0, mirror_samples = 0;
 };
-SharedBudget shared_budget(const SurfaceMaterial& m, std::size_t directions, int spp) {
+SharedBudget shared_budget(const SurfaceMaterial& m, std::size_t directions, int spp, bool leave_out_mirror) {
     const double total = static_cast<double>(directions) * spp;
     SharedBudget b;
     if (m.mirror < 1) b.samples = static_cast<int>(std::max(1.0, std::round(total * (1 - m.mirror))));
-    if (m.mirror > 0) b.mirror_samples = std::max(1, static_cast<int>(std::lround(spp * m.mirror)));
+    if (m.mirror > 0 && !leave_out_mirror) b.mirror_samples = std::max(1, static_cast<int>(std::lround(spp * m.mirror)));
     return b;
 }
 
@@ -459,7 +461,7 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
     const int min_batches = std::max(kMinAdaptiveBatches, (o.spp + batch_spp - 1) / batch_spp);
     const int max_spp = o.max_spp > 0 ? o.max_spp : kDefaultMaxSppFactor * o.spp;
     const int max_batches = std::max(min_batches, max_spp / batch_spp);
-    const SharedBudget shared = shared_budget(material, dcount, batch_spp);
+    const SharedBudget shared = shared_budget(material, dcount, batch_spp, o.leave_out_mirror);
     const DirectionCells cells(o.directions);
     const double target2 = static_cast<double>(o.target_error) * o.target_error;
     auto run_batches = [&](std::size_t t, std::uint64_t stream, int count, bool stop_at_deadline, RayCount& rc) {
@@ -639,7 +641,7 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
         return slf;
     }
     if (!btf && o.shared_directions) {
-        const SharedBudget shared = shared_budget(material, dcount, o.spp);
+        const SharedBudget shared = shared_budget(material, dcount, o.spp, o.leave_out_mirror);
         const DirectionCells cells(o.directions);
         job.compute = [&](int x, int y, float* out, RayCount& rc) {
             const size_t t = static_cast<size_t>(y) * o.width + x;

@@ -262,6 +262,7 @@ Realtime realtime_frame(const FrameFidelityOptions& o, const FrameInputs& in, Rg
     auto draw = [&] { renderer.render(d.draws, cam, scene.manifest.environment, d.background.get()); };
     auto set_albedo = [&](AlbedoDetail a) {
         for (auto& m : d.materials) m->settings().albedo = a;
+        renderer.invalidate_probes();  // what the probes saw changed with it
     };
     draw();
     Realtime r;

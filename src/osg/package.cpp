@@ -41,6 +41,12 @@ osg::ref_ptr<osg::Group> read_package(const std::string& folder, const Options& 
         osg::ref_ptr<osg::MatrixTransform> t = new osg::MatrixTransform;  // identity: world-space meshes
         t->setName(o.name);
         t->addChild(create_object(o.slfc.string(), o.mesh.string(), options).get());
+        // Added to the reconstructed radiance as slf render adds it: the object's own emission, and
+        // for a planar mirror its fraction x its mean reflected radiance (no reflection pass here).
+        slf::Vec3f added = o.material.emission;
+        if (o.planar_mirror) added += o.material.mirror * o.planar_mirror->mean_reflected;
+        if (o.mirror_probe) added += o.material.mirror * o.mirror_probe->mean_reflected;
+        t->getOrCreateStateSet()->addUniform(new osg::Uniform("u_emission", vec(added)));
         root->addChild(t.get());
     }
     for (const auto& s : m.surfaces) root->addChild(create_emissive(s.mesh.string(), vec(s.emission)).get());

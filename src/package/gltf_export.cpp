@@ -158,7 +158,7 @@ GltfExportReport export_gltf(const std::vector<GltfObjectInput>& objects, const 
     GltfExportReport report;
     Progress progress("export-gltf", objects.size(), "objects");
     for (const auto& ob : objects) {
-        const BakedLightmap lm = bake_lightmap(ob.slfc, 0, options.fill_gutters);
+        const BakedLightmap lm = bake_lightmap(ob.slfc, 0, options.fill_gutters, ob.added_radiance);
         GltfExportObjectReport r;
         r.name = ob.name;
         r.width = lm.width;
@@ -239,6 +239,8 @@ GltfExportReport export_package_gltf(const PackageManifest& package, const fs::p
         in.slfc = read_slfc(ob.slfc);
         in.albedo_detail = ob.albedo_detail;
         in.albedo_side = ob.albedo_side;
+        if (ob.planar_mirror) in.added_radiance = ob.material.mirror * ob.planar_mirror->mean_reflected;
+        if (ob.mirror_probe) in.added_radiance = ob.material.mirror * ob.mirror_probe->mean_reflected;
         objects.push_back(std::move(in));
     }
     std::vector<GltfEmitterInput> emitters;

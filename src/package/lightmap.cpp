@@ -78,7 +78,7 @@ Vec3f BakedLightmap::mean_average() const {
     return count ? Vec3f((s / static_cast<double>(count)).cast<float>()) : Vec3f::Zero();
 }
 
-BakedLightmap bake_lightmap(const CompressedSlf& slfc, int level, bool fill_gutters) {
+BakedLightmap bake_lightmap(const CompressedSlf& slfc, int level, bool fill_gutters, const Vec3f& added) {
     SLF_CHECK(level >= 0 && level < static_cast<int>(slfc.levels.size()));
     const CompressedLevel& lv = slfc.levels[level];
     const ViewProjection projection(slfc.directions());
@@ -94,6 +94,8 @@ BakedLightmap bake_lightmap(const CompressedSlf& slfc, int level, bool fill_gutt
         for (std::size_t t = b; t < e; ++t) {
             if (!lv.valid[t]) continue;
             slfc.reconstruct(lv, t, values.data());
+            for (std::size_t k = 0; k < d; ++k)
+                for (int ch = 0; ch < 3; ++ch) values[k * 3 + static_cast<std::size_t>(ch)] += added[ch];
             projection.project(values.data(), &out.mean[t * 3], &out.sh[t * kLightmapShCoefficients * 3]);
         }
     });

@@ -5,6 +5,8 @@
 
 #include "slf/atlas/atlas_generator.h"
 #include "slf/bake/bake.h"
+#include "slf/bake/path_tracer.h"
+#include "slf/bake/random.h"
 #include "slf/compress/compressor.h"
 #include "slf/compress/slfc_io.h"
 #include "slf/core/atomic_file.h"
@@ -15,6 +17,7 @@
 #include "slf/core/zstd_frame.h"
 #include "slf/denoise/denoiser.h"
 #include "slf/denoise/seams.h"
+#include "slf/directions/frame.h"
 #include "slf/dist/dist.h"
 #include "slf/generate/generate_distributed.h"
 #include "slf/generate/generator.h"
@@ -26,6 +29,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -64,7 +68,7 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
 
 // Identity of one object's work: its one-object scene, the route and the settings.
 std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp) {
+                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp, const std::string& mirror) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -80,6 +84,7 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     mix(samples, std::strlen(samples));
     if (denoised) mix("denoised", 8);
     if (stitched) mix("stitched", 8);
+    if (!mirror.empty()) mix(mirror.data(), mirror.size());  // its mirror part left to the renderers
     if (o.btf.empty() && adaptive_target > 0) {
         mix(&adaptive_target, sizeof adaptive_target);
         mix(&adaptive_max_spp, sizeof adaptive_max_spp);
@@ -229,6 +234,7 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
                        const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
                        bool root, std::optional<std::chrono::steady_clock::time_point> deadline, PrecomputeObjectReport& r) {
     BakeOptions b;
+    b.leave_out_mirror = !r.mirror.empty();
     b.width = b.height = atlas_side;
     b.seed = options.seed;
     SurfaceLightField lo;
@@ -371,8 +377,15 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
         const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i]);
+        // A mirror part the renderers draw (PrecomputeOptions::mirrors_at_render): planar or a probe.
+        std::optional<Vec4f> mirror_plane;
+        std::string mirror;
+        if (options.mirrors_at_render && options.shared_directions && o.btf.empty() && o.surface.material.mirror > 0) {
+            mirror_plane = fit_mirror_plane(o.surface.mesh);
+            mirror = mirror_plane ? "planar" : "probe";
+        }
         const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
-                                                       options.stitch_seams, options.target_error, options.max_spp);
+                                                       options.stitch_seams, options.target_error, options.max_spp, mirror);
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;
@@ -380,6 +393,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         r.atlas_size = atlas[i];
         r.texel_density = atlas_texel_density(o.surface.mesh, atlas[i]);
         r.route = o.btf.empty() ? "reference" : "btf";
+        r.mirror = mirror;
         const double elapsed = steady_seconds() - t_work;
         const std::string eta = done_work > 0 ? fmt::format(", ETA {:.0f} s", elapsed / done_work * (total_work - done_work)) : "";
         progress_message(fmt::format("precompute: object {}/{} '{}' ({}, atlas {}x{}{})", i + 1, objects.size(), o.surface.name, r.route,
@@ -414,6 +428,16 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         po.material = mat;
         po.atlas_size = atlas[i];
         po.slfc_bytes = r.slfc_bytes;
+        if (!mirror.empty()) {
+            const Vec3f mean = mean_reflected_radiance(one, o.surface.mesh, options.seed);
+            if (mirror_plane) {
+                po.planar_mirror = PackageObject::Mirror{*mirror_plane, mean};
+            } else {
+                Vec3f lo = o.surface.mesh.positions.at(0), hi = lo;
+                for (const Vec3f& p : o.surface.mesh.positions) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+                po.mirror_probe = PackageObject::Probe{0.5f * (lo + hi), mean};
+            }
+        }
         if (albedo) {
             po.albedo_detail = manifest.folder / "objects" / (stem + ".albedo.png");
             po.albedo_side = albedo->side;
@@ -444,6 +468,43 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     report.seconds = steady_seconds() - t_start;
     dist::barrier();
     return report;
+}
+
+Vec3f mean_reflected_radiance(const Scene& scene, const Mesh& mesh, std::uint64_t seed, int samples) {
+    SLF_CHECK(samples > 0 && !mesh.triangles.empty());
+    std::vector<double> cdf;
+    double area = 0;
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+        const auto& tri = mesh.triangles[t];
+        area += 0.5 * (mesh.positions[tri[1]] - mesh.positions[tri[0]]).cross(mesh.positions[tri[2]] - mesh.positions[tri[0]]).norm();
+        cdf.push_back(area);
+    }
+    if (!(area > 0)) return Vec3f::Zero();
+    const PathTracer tracer(scene);
+    RayCount count;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int k = 0; k < samples; ++k) {
+        Pcg32 rng(stream_key(seed, 0x6d6972726f72ull, static_cast<std::uint64_t>(k)));  // "mirror"
+        const double pick = rng.next() * area;
+        const std::size_t t = std::min<std::size_t>(std::lower_bound(cdf.begin(), cdf.end(), pick) - cdf.begin(), cdf.size() - 1);
+        const auto& tri = mesh.triangles[t];
+        Vec2f u = rng.next2();
+        if (u.x() + u.y() > 1) u = Vec2f(1 - u.x(), 1 - u.y());
+        const Vec3f p = mesh.positions[tri[0]] + u.x() * (mesh.positions[tri[1]] - mesh.positions[tri[0]]) +
+                        u.y() * (mesh.positions[tri[2]] - mesh.positions[tri[0]]);
+        // A viewer's direction, cosine-distributed about the face's normal; the ray it sees reflected.
+        const Vec3f n = mesh.face_normal(t);
+        if (!n.allFinite()) continue;  // a degenerate triangle (no area: hardly ever picked)
+        const Vec2f v = rng.next2();
+        const float r = std::sqrt(v.x()), phi = 2 * kPi * v.y();
+        const Vec3f wo = Frame::from_normal(n).to_world(
+            Vec3f(r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - v.x()))));
+        const Vec3f wi = 2 * n.dot(wo) * n - wo;
+        const float offset = 1e-4f * std::max(1.0f, p.cwiseAbs().maxCoeff());
+        const Vec3f li = tracer.camera(p + offset * n, wi, rng, count);
+        if (li.allFinite()) sum += li.cast<double>();
+    }
+    return (sum / samples).cast<float>();
 }
 
 double swap_package_object(const fs::path& package, const std::string& object, const fs::path& btf_path, float uv_scale,

@@ -149,6 +149,46 @@ PackageManifest read_package(const fs::path& folder) {
             o.material.specular = json_float(mj, "specular", 0.0f, at(ptr + "/material"));
             o.material.roughness = json_float(mj, "roughness", 0.3f, at(ptr + "/material"));
         }
+        if (j.contains("planar_mirror")) {
+            const json& pm = j["planar_mirror"];
+            const std::string mptr = ptr + "/planar_mirror";
+            if (!pm.is_object() || !pm.contains("plane") || !pm.contains("mean_reflected"))
+                throw Error(at(mptr), "an object with 'plane' and 'mean_reflected'", pm.dump());
+            const json& pl = pm["plane"];
+            const std::string what = "[nx, ny, nz, d]: 4 finite numbers, (nx, ny, nz) of unit length";
+            if (!pl.is_array() || pl.size() != 4) throw Error(at(mptr + "/plane"), what, pl.dump());
+            PackageObject::Mirror mirror;
+            for (int k = 0; k < 4; ++k) {
+                const json& v = pl[static_cast<size_t>(k)];
+                const double d = v.is_number() ? v.get<double>() : std::numeric_limits<double>::quiet_NaN();
+                if (!(std::abs(d) <= std::numeric_limits<float>::max())) throw Error(at(mptr + "/plane"), what, pl.dump());
+                mirror.plane[k] = static_cast<float>(d);
+            }
+            if (!(std::abs(mirror.plane.head<3>().norm() - 1.0f) <= 1e-3f)) throw Error(at(mptr + "/plane"), what, pl.dump());
+            mirror.mean_reflected = json_vec(pm["mean_reflected"], at(mptr + "/mean_reflected"));
+            if (!(mirror.mean_reflected.minCoeff() >= 0))
+                throw Error(at(mptr + "/mean_reflected"), "radiance >= 0", pm["mean_reflected"].dump());
+            if (!(o.material.mirror > 0 && o.material.mirror <= 1))
+                throw Error(at(ptr + "/material/mirror"), "a mirror fraction in (0, 1] for a planar mirror",
+                            std::to_string(o.material.mirror));
+            o.planar_mirror = mirror;
+        }
+        if (j.contains("mirror_probe")) {
+            const json& pm = j["mirror_probe"];
+            const std::string mptr = ptr + "/mirror_probe";
+            if (!pm.is_object() || !pm.contains("centre") || !pm.contains("mean_reflected"))
+                throw Error(at(mptr), "an object with 'centre' and 'mean_reflected'", pm.dump());
+            if (o.planar_mirror) throw Error(at(mptr), "either a planar mirror or a mirror probe", "both");
+            PackageObject::Probe probe;
+            probe.centre = json_vec(pm["centre"], at(mptr + "/centre"));
+            probe.mean_reflected = json_vec(pm["mean_reflected"], at(mptr + "/mean_reflected"));
+            if (!(probe.mean_reflected.minCoeff() >= 0))
+                throw Error(at(mptr + "/mean_reflected"), "radiance >= 0", pm["mean_reflected"].dump());
+            if (!(o.material.mirror > 0 && o.material.mirror <= 1))
+                throw Error(at(ptr + "/material/mirror"), "a mirror fraction in (0, 1] for a mirror probe",
+                            std::to_string(o.material.mirror));
+            o.mirror_probe = probe;
+        }
         m.objects.push_back(std::move(o));
     }
     if (root.contains("surfaces") && root["surfaces"].is_array())
@@ -217,6 +257,14 @@ void write_manifest(const PackageManifest& m) {
         if (!o.incoming.empty()) j["incoming"] = rel(o.incoming);
         if (!o.albedo_detail.empty())
             j["albedo_detail"] = {{"image", rel(o.albedo_detail)}, {"side", o.albedo_side}, {"gpu_bytes", o.albedo_gpu_bytes}};
+        if (o.planar_mirror) {
+            const Vec4f& pl = o.planar_mirror->plane;
+            j["planar_mirror"] = {{"plane", {pl.x(), pl.y(), pl.z(), pl.w()}},
+                                  {"mean_reflected", vec_json(o.planar_mirror->mean_reflected)}};
+        }
+        if (o.mirror_probe)
+            j["mirror_probe"] = {{"centre", vec_json(o.mirror_probe->centre)},
+                                 {"mean_reflected", vec_json(o.mirror_probe->mean_reflected)}};
         objects.push_back(j);
     }
     for (const auto& s : m.surfaces) surfaces.push_back({{"name", s.name}, {"mesh", rel(s.mesh)}, {"emission", vec_json(s.emission)}});

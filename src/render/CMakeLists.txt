@@ -20,7 +20,7 @@ add_custom_command(OUTPUT ${SLF_SHADERS_CPP}
 
 slf_add_module(render
   SOURCES gl_context.cpp gl_util.cpp framebuffer.cpp tonemap.cpp tonemap_pass.cpp camera.cpp
-          gpu_mesh.cpp face_culling.cpp frame_timer.cpp slf_material.cpp texel_tiles.cpp texel_geometry.cpp render_settings.cpp reference_renderer.cpp offscreen_renderer.cpp
+          gpu_mesh.cpp face_culling.cpp frame_timer.cpp slf_material.cpp texel_tiles.cpp texel_geometry.cpp render_settings.cpp reference_renderer.cpp offscreen_renderer.cpp planar_mirror.cpp
           background.cpp package_camera.cpp package_scene.cpp
           ${SLF_SHADERS_CPP}
   DEPS slf::package_format slf::compress slf::scene slf::slf slf::core PkgConfig::EPOXY glfw)

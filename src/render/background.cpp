@@ -21,12 +21,16 @@ EnvironmentBackground::EnvironmentBackground(const RgbaImage& map, float scale, 
 }
 
 void EnvironmentBackground::draw(const Camera& camera, int width, int height) const {
-    const Mat4f inverse = camera.view_projection(static_cast<float>(width) / static_cast<float>(height)).inverse();
+    draw(camera.view_projection(static_cast<float>(width) / static_cast<float>(height)), camera.eye);
+}
+
+void EnvironmentBackground::draw(const Mat4f& view_projection, const Vec3f& eye) const {
+    const Mat4f inverse = view_projection.inverse();
     glDisable(GL_DEPTH_TEST);
     glDepthMask(GL_FALSE);
     m_program.use();
     glUniformMatrix4fv(m_program.uniform("u_inverse_view_projection"), 1, GL_FALSE, inverse.data());
-    glUniform3f(m_program.uniform("u_eye"), camera.eye.x(), camera.eye.y(), camera.eye.z());
+    glUniform3f(m_program.uniform("u_eye"), eye.x(), eye.y(), eye.z());
     glUniform1f(m_program.uniform("u_scale"), m_scale);
     glUniform1f(m_program.uniform("u_rotation"), m_rotate_deg * 3.14159265358979f / 180.0f);
     glBindTextureUnit(0, m_texture.id());

@@ -1,6 +1,8 @@
 #include "slf/render/offscreen_renderer.h"
 #include "slf/core/error.h"
 
+#include <cmath>
+
 namespace slf {
 
 OffscreenRenderer::OffscreenRenderer(int width, int height, int msaa) : m_hdr(width, height, msaa) {}
@@ -18,12 +20,109 @@ void OffscreenRenderer::render(const GpuMesh& mesh, const Material& material, co
 
 void OffscreenRenderer::render(const std::vector<Draw>& draws, const Camera& camera, const Vec3f& background,
                                const EnvironmentBackground* environment) {
+    m_reflection_passes = 0;
     const ViewUniforms view = ViewUniforms::from_camera(camera, m_hdr.width(), m_hdr.height());
-    for (const Draw& d : draws) d.material->prepare(view);  // every texel pass before the frame's target
-    m_hdr.begin(background);
-    if (environment) environment->draw(camera, m_hdr.width(), m_hdr.height());
-    for (const Draw& d : draws) draw(*d.mesh, *d.material, view);
-    m_hdr.resolve();
+    render_view(draws, view, background, environment, m_hdr, 0, nullptr);
+}
+
+void OffscreenRenderer::set_reflection_depth(int depth) {
+    SLF_CHECK(depth >= 0 && depth <= kMaxReflectionDepth, "reflection depth {}", depth);
+    m_reflection_depth = depth;
+}
+
+namespace {
+
+// Whether `view` can see the front of the mirror: its eye in front of the plane, and the mirror's
+// bounds not wholly outside one side of the view's frustum or behind its clip plane.
+bool sees_mirror(const PlanarMirror& m, const ViewUniforms& view) {
+    if (m.plane.dot(view.eye.homogeneous()) <= 0) return false;
+    int outside[7] = {0, 0, 0, 0, 0, 0, 0};
+    for (int i = 0; i < 8; ++i) {
+        const Vec3f p((i & 1) ? m.hi.x() : m.lo.x(), (i & 2) ? m.hi.y() : m.lo.y(), (i & 4) ? m.hi.z() : m.lo.z());
+        const Eigen::Vector4f c = view.view_projection * p.homogeneous();
+        for (int a = 0; a < 3; ++a) outside[2 * a] += c[a]<-c.w(), outside[2 * a + 1] += c[a]> c.w();
+        outside[6] += view.clipped && view.clip_plane.dot(p.homogeneous()) < 0;
+    }
+    for (int n : outside)
+        if (n == 8) return false;
+    return true;
+}
+
+}  // namespace
+
+void OffscreenRenderer::render_view(const std::vector<Draw>& draws, const ViewUniforms& view, const Vec3f& background,
+                                    const EnvironmentBackground* environment, HdrFramebuffer& target, int level,
+                                    const Material* exclude) {
+    // The mirrors this view sees, each with its reflection (0: the mean reflected radiance).
+    std::vector<std::pair<const Material*, unsigned>> reflections;
+    for (const Draw& d : draws) {
+        const PlanarMirror* m = d.material->planar_mirror();
+        if (!m || d.material == exclude || !sees_mirror(*m, view)) continue;
+        unsigned texture = 0;
+        if (level < m_reflection_depth) {
+            auto& t = m_reflections[{d.material, level + 1}];
+            if (!t) t = std::make_unique<HdrFramebuffer>(m_hdr.width(), m_hdr.height(), m_hdr.samples());
+            render_view(draws, view.reflected(m->plane), background, environment, *t, level + 1, d.material);
+            ++m_reflection_passes;
+            texture = t->color_texture();
+        }
+        reflections.emplace_back(d.material, texture);
+    }
+    // Reflection probes: drawn once (kept), none inside another probe.
+    for (const Draw& d : draws) {
+        if (!d.material->mirror_probe() || d.material == exclude) continue;
+        const bool draw_probe = m_reflection_depth > 0 && !m_in_probe;
+        reflections.emplace_back(d.material, draw_probe ? probe_texture(draws, d.material, background, environment) : 0u);
+    }
+    // Every texel pass before the target: a pass drawn between the clear and the meshes switches
+    // framebuffers, which on a tiling rasteriser (llvmpipe) ends the clear's scene.
+    for (const Draw& d : draws)
+        if (d.material != exclude) d.material->prepare(view);
+    target.begin(background);
+    if (environment) environment->draw(view.view_projection, view.eye);
+    for (const Draw& d : draws) {
+        if (d.material == exclude) continue;
+        if (d.material->planar_mirror() || d.material->mirror_probe()) {
+            unsigned texture = 0;
+            for (const auto& [material, t] : reflections)
+                if (material == d.material) texture = t;
+            if (d.material->planar_mirror()) d.material->set_reflection(texture);
+            else d.material->set_probe(texture);
+        }
+        draw(*d.mesh, *d.material, view);
+    }
+    target.resolve();
+}
+
+unsigned OffscreenRenderer::probe_texture(const std::vector<Draw>& draws, const Material* mirror, const Vec3f& background,
+                                          const EnvironmentBackground* environment) {
+    Probe& p = m_probes[mirror];
+    if (p.cube) return p.cube.id();
+    const MirrorProbe& probe = *mirror->mirror_probe();
+    const int levels = 1 + static_cast<int>(std::log2(kProbeSide));
+    p.cube = gl::create_texture(GL_TEXTURE_CUBE_MAP);
+    glTextureStorage2D(p.cube.id(), levels, GL_RGBA16F, kProbeSide, kProbeSide);
+    if (!p.face) p.face = std::make_unique<HdrFramebuffer>(kProbeSide, kProbeSide, 1);
+    // 1 mm to 10 km about the centre, in metres: with a 24-bit depth buffer, surfaces 10 m away
+    // stay resolved to about 6 mm.
+    const float near_plane = 1e-3f, far_plane = 1e4f;
+    m_in_probe = true;
+    for (int face = 0; face < 6; ++face) {
+        ViewUniforms v;
+        v.view_projection = probe_face_view_projection(probe.centre, face, near_plane, far_plane);
+        v.eye = probe.centre;
+        v.viewport = Vec2f(static_cast<float>(kProbeSide), static_cast<float>(kProbeSide));
+        render_view(draws, v, background, environment, *p.face, 1, mirror);
+        glCopyImageSubData(p.face->color_texture(), GL_TEXTURE_2D, 0, 0, 0, 0, p.cube.id(), GL_TEXTURE_CUBE_MAP, 0, 0, 0, face,
+                           kProbeSide, kProbeSide, 1);
+    }
+    m_in_probe = false;
+    ++m_reflection_passes;
+    glGenerateTextureMipmap(p.cube.id());
+    glTextureParameteri(p.cube.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTextureParameteri(p.cube.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glEnable(GL_TEXTURE_CUBE_MAP_SEAMLESS);
+    return p.cube.id();
 }
 
 Image8 OffscreenRenderer::tone_mapped(const ToneMapSettings& settings) {

@@ -57,6 +57,20 @@ PackageDraws upload_package_scene(PackageScene& s, const SlfDrawSettings& settin
             d.materials.push_back(std::make_unique<SlfMaterial>(s.slfcs[p.index], s.meshes[i], m.objects[p.index].slfc.string()));
             d.materials.back()->settings() = settings;
             d.materials.back()->set_emission(m.objects[p.index].material.emission);
+            if (const auto& pm = m.objects[p.index].planar_mirror) {
+                PlanarMirror mirror;
+                mirror.plane = pm->plane;
+                mirror.fraction = m.objects[p.index].material.mirror;
+                mirror.mean_reflected = pm->mean_reflected;
+                d.materials.back()->set_planar_mirror(mirror);
+            }
+            if (const auto& pp = m.objects[p.index].mirror_probe) {
+                MirrorProbe probe;
+                probe.centre = pp->centre;
+                probe.fraction = m.objects[p.index].material.mirror;
+                probe.mean_reflected = pp->mean_reflected;
+                d.materials.back()->set_mirror_probe(probe);
+            }
             if (!s.albedo[p.index].empty()) {
                 d.materials.back()->set_albedo_detail(s.albedo[p.index], m.objects[p.index].albedo_detail.string());
                 d.albedo_bytes += d.materials.back()->albedo_bytes();

@@ -43,6 +43,22 @@ ViewUniforms ViewUniforms::from_camera(const Camera& camera, int width, int heig
     return v;
 }
 
+ViewUniforms ViewUniforms::reflected(const Vec4f& plane) const {
+    const Mat4f r = reflection_matrix(plane);
+    ViewUniforms v = *this;
+    v.view_projection = view_projection * r;
+    v.eye = (r * eye.homogeneous()).head<3>();
+    v.mirrored = !mirrored;
+    v.clipped = true;
+    v.clip_plane = plane;
+    return v;
+}
+
+void SlfMaterial::set_planar_mirror(const PlanarMirror& mirror) {
+    m_mirror = mirror;
+    m_mirror->lo = m_mesh_lo, m_mirror->hi = m_mesh_hi;
+}
+
 SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing, bool blocks) {
     SlfTextureArrays a;
     const int n = slfc.map_side, k = slfc.components;
@@ -136,6 +152,10 @@ bool slf_radiance_mipmapped(const CompressedSlf& slfc, const LevelPacking& packi
 SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std::string& where, FaceCulling culling)
     : m_cull_back(slf::culls_back_faces(mesh, culling)) {
     slfc.validate(where);
+    if (!mesh.positions.empty()) {
+        m_mesh_lo = m_mesh_hi = mesh.positions[0];
+        for (const Vec3f& p : mesh.positions) m_mesh_lo = m_mesh_lo.cwiseMin(p), m_mesh_hi = m_mesh_hi.cwiseMax(p);
+    }
     const int n = slfc.map_side, k = slfc.components;
     if (slfc.levels.empty()) throw Error(where, "at least one level", "none");
     if (static_cast<int>(slfc.levels.size()) > kMaxRenderLevels)
@@ -648,6 +668,16 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
     glUniform1i(prog.uniform("u_levels"), levels);
     glUniform1f(prog.uniform("u_lod_bias"), m_settings.lod_bias);
     glUniform3f(prog.uniform("u_emission"), m_emission.x(), m_emission.y(), m_emission.z());
+    glUniform4fv(prog.uniform("u_clip_plane"), 1, view.clip_plane.data());
+    // A planar mirror: its reflection (or past the depth its mean reflected radiance) times the
+    // mirror fraction, added in the radiance view (shaders/slf.frag).
+    // A reflection probe's cube map instead for a curved mirror.
+    glUniform1f(prog.uniform("u_mirror"), m_mirror ? m_mirror->fraction : m_probe ? m_probe->fraction : 0.0f);
+    glUniform1i(prog.uniform("u_mirror_texture"), m_mirror && m_reflection ? 1 : m_probe && m_probe_texture ? 2 : 0);
+    const Vec3f mean = m_mirror ? m_mirror->mean_reflected : m_probe ? m_probe->mean_reflected : Vec3f::Zero();
+    glUniform3f(prog.uniform("u_mirror_radiance"), mean.x(), mean.y(), mean.z());
+    glBindTextureUnit(10, m_mirror ? m_reflection : 0);
+    glBindTextureUnit(11, m_probe ? m_probe_texture : 0);
     std::vector<GLint> origin, size;
     for (int l = 0; l < m_levels; ++l) {
         origin.insert(origin.end(), m_packing.origin[static_cast<std::size_t>(l)].begin(),
@@ -712,6 +742,7 @@ void DiffuseMaterial::set_filter(SpatialFilter filter) {
 void DiffuseMaterial::bind(const ViewUniforms& view) const {
     m_program.use();
     glUniformMatrix4fv(m_program.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
+    glUniform4fv(m_program.uniform("u_clip_plane"), 1, view.clip_plane.data());
     glBindTextureUnit(0, m_texture.id());
 }
 
@@ -722,21 +753,29 @@ void EmissiveMaterial::bind(const ViewUniforms& view) const {
     m_program.use();
     glUniformMatrix4fv(m_program.uniform("u_view_projection"), 1, GL_FALSE, view.view_projection.data());
     glUniform3f(m_program.uniform("u_radiance"), m_radiance.x(), m_radiance.y(), m_radiance.z());
+    glUniform4fv(m_program.uniform("u_clip_plane"), 1, view.clip_plane.data());
 }
 
 void draw(const GpuMesh& mesh, const Material& material, const ViewUniforms& view) {
+    // Bound first: an SLF material not prepared for this view runs its texel pass here, with
+    // the state it needs; the draw's state follows.
+    material.bind(view);
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     if (mesh.culls_back_faces()) {
         glEnable(GL_CULL_FACE);
         glCullFace(GL_BACK);
-        glFrontFace(GL_CCW);
     } else {
         glDisable(GL_CULL_FACE);
     }
+    // A reflected view mirrors the winding and is clipped to the mirror's front
+    // (ViewUniforms::reflected); left as it was found for the passes that follow.
+    glFrontFace(view.mirrored ? GL_CW : GL_CCW);
+    if (view.clipped) glEnable(GL_CLIP_DISTANCE0);
     glDisable(GL_BLEND);
-    material.bind(view);
     mesh.draw();
+    glFrontFace(GL_CCW);
+    if (view.clipped) glDisable(GL_CLIP_DISTANCE0);
 }
 
 RgbaImage normal_view_texture(const CompressedSlf& slfc) {

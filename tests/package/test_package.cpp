@@ -3,6 +3,7 @@
 #include "slf/compress/slfc_io.h"
 #include "slf/core/colour.h"
 #include "slf/core/error.h"
+#include "slf/core/files.h"
 #include "slf/core/image.h"
 #include "slf/package/precompute.h"
 #include "slf/scene/albedo_atlas.h"
@@ -20,6 +21,7 @@
 #include <chrono>
 #include <csignal>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <thread>
 
@@ -301,6 +303,88 @@ TEST(Precompute, WritesTheAlbedoDetailOfATexturedObject) {
     rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "bad.png").string(), dir);
     EXPECT_EQ(rendered.status, 2);
     EXPECT_NE(rendered.err.find("quad.albedo.png"), std::string::npos) << rendered.err;
+}
+
+// A flat object with a mirror part becomes a planar mirror: its SLF without the mirror part, the
+// manifest with its plane and mean reflected radiance; a curved one keeps the baked route. Under a
+// uniform environment of radiance 1 (the sphere aside), the quad's Lambert part is
+// (1 - m) diffuse = 0.2 and what it reflects is 1.
+TEST(Precompute, FlatMirrorsBecomePlanarMirrors) {
+    const fs::path dir = test::scratch_dir();
+    const std::string text = R"({"objects": [
+        {"name": "glass", "quad": {"corner": [0, 0, 0], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0]}, "atlas_size": 8,
+         "material": {"diffuse": 0.5, "mirror": 0.6}},
+        {"name": "ball", "builtin": "sphere", "transform": {"translate": [4, 4, 3], "scale": 0.3}, "atlas_size": 8,
+         "material": {"diffuse": 0.5, "mirror": 0.6}}],
+        "cameras": [{"name": "top", "position": [0.5, -1.5, 1.5], "look_at": [0.5, 0.5, 0], "fov_deg": 60, "width": 64, "height": 48}],
+        "environment": {"radiance": 1}})";
+    const Scene scene = load_scene(write_scene(dir, text));
+    PrecomputeOptions o;
+    o.spp = 8;
+    auto slf_mean = [](const fs::path& slfc) {
+        const SurfaceLightField s = read_slfc(slfc).decompress();
+        double sum = 0;
+        std::size_t n = 0;
+        for (std::size_t t = 0; t < s.texel_count(); ++t)
+            if (s.valid(t))
+                for (std::size_t d = 0; d < s.direction_count(); ++d, ++n) sum += s.texel(t)[d * 3 + 1];
+        return sum / double(n);
+    };
+    const fs::path out = dir / "mirror.slfscene";
+    const PrecomputeReport r = precompute_scene(scene, out, o);
+    EXPECT_EQ(r.objects[0].mirror, "planar");
+    EXPECT_EQ(r.objects[1].mirror, "probe");  // a sphere: a reflection probe
+    const PackageManifest m = read_package(out);
+    ASSERT_TRUE(m.objects[0].planar_mirror.has_value());
+    EXPECT_FALSE(m.objects[1].planar_mirror.has_value());
+    ASSERT_TRUE(m.objects[1].mirror_probe.has_value());
+    EXPECT_NEAR((m.objects[1].mirror_probe->centre - Vec3f(4, 4, 3)).norm(), 0.0f, 0.02f);
+    EXPECT_NEAR((m.objects[0].planar_mirror->plane - Vec4f(0, 0, 1, 0)).norm(), 0.0f, 1e-5f);
+    // The reflected radiance: the environment, less the sphere's small solid angle (it shows 0.8).
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_GT(m.objects[0].planar_mirror->mean_reflected[c], 0.95f) << c;
+        EXPECT_LT(m.objects[0].planar_mirror->mean_reflected[c], 1.02f) << c;
+    }
+    EXPECT_NEAR(slf_mean(m.objects[0].slfc), 0.2, 0.01);  // the Lambert part alone
+    // --mirrors baked: the mirror part in the SLF (0.2 + 0.6).
+    PrecomputeOptions baked = o;
+    baked.mirrors_at_render = false;
+    const fs::path out_baked = dir / "baked.slfscene";
+    precompute_scene(scene, out_baked, baked);
+    const PackageManifest mb = read_package(out_baked);
+    EXPECT_FALSE(mb.objects[0].planar_mirror.has_value());
+    EXPECT_FALSE(mb.objects[1].mirror_probe.has_value());
+    EXPECT_NEAR(slf_mean(mb.objects[0].slfc), 0.8, 0.03);
+    // slf render: any depth 0 .. 8, nothing else.
+    for (const char* depth : {"0", "2"}) {
+        const auto rr = test::run_slf("render " + out.string() + " --camera top --reflections " + std::string(depth) + " -o " +
+                                          (dir / fmt::format("d{}.png", depth)).string(),
+                                      dir);
+        if (rr.status != 0 && rr.err.find("EGL") != std::string::npos) SLF_SKIP_WITHOUT_GL(rr.err);
+        EXPECT_EQ(rr.status, 0) << rr.err;
+    }
+    const auto deep = test::run_slf("render " + out.string() + " --camera top --reflections 9 -o " + (dir / "d9.png").string(), dir);
+    EXPECT_EQ(deep.status, 2);
+    EXPECT_FALSE(fs::exists(dir / "d9.png"));
+    // A broken planar_mirror entry: one error naming the key.
+    const std::string manifest_text = read_text_file(out / "scene.json");
+    auto broken = [&](const std::function<void(nlohmann::json&)>& edit) {
+        nlohmann::json j = nlohmann::json::parse(manifest_text);
+        edit(j["objects"][0]);
+        std::ofstream(out / "scene.json", std::ios::trunc) << j.dump();
+        return error_of([&] { read_package(out); });
+    };
+    EXPECT_NE(broken([](nlohmann::json& e) {
+                  e["planar_mirror"]["plane"] = {0, 0, 2, 0};
+              }).find("planar_mirror/plane"),
+              std::string::npos);
+    EXPECT_NE(broken([](nlohmann::json& e) { e["planar_mirror"]["plane"] = {0, 0, 1}; }).find("planar_mirror/plane"), std::string::npos);
+    EXPECT_NE(broken([](nlohmann::json& e) {
+                  e["planar_mirror"]["mean_reflected"] = {-1, 0, 0};
+              }).find("mean_reflected"),
+              std::string::npos);
+    EXPECT_NE(broken([](nlohmann::json& e) { e["material"]["mirror"] = 0; }).find("material/mirror"), std::string::npos);
+    EXPECT_NE(broken([](nlohmann::json& e) { e["planar_mirror"] = 3; }).find("planar_mirror"), std::string::npos);
 }
 
 TEST(PrecomputeCli, RendersAPackageAndRefusesBadInput) {

@@ -34,6 +34,10 @@ struct BakeOptions {
     // (PathTracer::outgoing_shared: spp x directions samples for the non-mirror part, the mirror
     // part per direction) instead of spp independent paths per direction. The same rays.
     bool shared_directions = true;
+    // Outgoing bakes with shared directions: the material's perfect-mirror part left out of the
+    // SLF (no mirror samples; the non-mirror part as before), for a planar mirror whose
+    // reflection the renderers draw (slf/render/planar_mirror.h).
+    bool leave_out_mirror = false;
     // SLF bakes: texels covered by other geometry (at least kCoveredFraction of kCoverageRays rays
     // blocked: a hit within half a texel spacing or on the back of a face -- inside an object
     // resting on the surface or pressed against it) take the mean of their visible atlas

@@ -51,6 +51,9 @@ struct GltfObjectInput {
     CompressedSlf slfc;
     std::filesystem::path albedo_detail;  // the albedo detail atlas PNG (empty: none), copied as it is
     int albedo_side = 0;
+    // Added to the SLF's radiance in the lightmap (bake_lightmap): a planar mirror's fraction x
+    // its mean reflected radiance, the view average of the reflection the renderers draw.
+    Vec3f added_radiance = Vec3f::Zero();
 };
 
 struct GltfEmitterInput {  // a surface without an SLF or a quad light: constant emission

@@ -57,8 +57,10 @@ struct BakedLightmap {
 // The lightmap of level `level` of a compressed SLF: every valid texel reconstructed (the
 // compress module's reconstruction) and projected; invalid texels 0. With `fill_gutters`, every
 // invalid texel is then filled from the valid ones (fill_invalid_texels), so that bilinear and
-// mip-mapped lookups at chart borders never blend in black.
-BakedLightmap bake_lightmap(const CompressedSlf& slfc, int level = 0, bool fill_gutters = true);
+// mip-mapped lookups at chart borders never blend in black. `added`: radiance added to every
+// direction of every valid texel first (a planar mirror's fraction x its mean reflected radiance,
+// which its SLF leaves to the renderers).
+BakedLightmap bake_lightmap(const CompressedSlf& slfc, int level = 0, bool fill_gutters = true, const Vec3f& added = Vec3f::Zero());
 
 // Fills every texel whose valid flag is 0: first kGutterTexels + 2 rings of 8-neighbour averages
 // (dilate_gutter, as the compressor's levels), then push-pull over a pyramid of 2 x 2 weighted

@@ -40,7 +40,22 @@ struct PrecomputeOptions {
     double time_limit = 0;
     // > 0: every objects/NAME.slfc written as a zstd frame at this level (SlfcWriteOptions).
     int zstd_level = 0;
+    // Objects with a perfect-mirror part (an analytic material, shared directions) whose
+    // reflection the renderers draw: a flat one (fit_mirror_plane) becomes a planar mirror, a
+    // curved one gets a reflection probe at its bounds' centre. Their SLF is baked without the
+    // mirror part (BakeOptions::leave_out_mirror), and the manifest carries the plane or the
+    // probe's centre and the mean reflected radiance (mean_reflected_radiance). false: the mirror
+    // part baked into the SLF like the rest (its image blurred to the direction set's cells).
+    bool mirrors_at_render = true;
 };
+
+// Samples of mean_reflected_radiance.
+inline constexpr int kMirrorMeanSamples = 4096;
+
+// The mean radiance a mirror reflects: `samples` points on the mesh (by area), each seen from a
+// cosine-distributed direction about its triangle's normal, the radiance the path tracer of
+// `scene` finds along the reflected ray; deterministic for a seed.
+Vec3f mean_reflected_radiance(const Scene& scene, const Mesh& mesh, std::uint64_t seed, int samples = kMirrorMeanSamples);
 
 struct PrecomputeObjectReport {
     std::string name;
@@ -60,6 +75,7 @@ struct PrecomputeObjectReport {
     std::uint64_t albedo_gpu_bytes = 0;  // its mip chain on the GPU (RGBA8)
     bool resumed = false;                // finished by an earlier, interrupted run
     std::string route;                   // "reference" (analytic material) or "btf" (incoming + generate)
+    std::string mirror;                  // "planar", "probe" (PrecomputeOptions::mirrors_at_render) or empty
 };
 
 struct PrecomputeReport {

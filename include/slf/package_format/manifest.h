@@ -18,11 +18,13 @@
 #pragma once
 
 #include "slf/core/math.h"
+#include "slf/scene/mirror_plane.h"
 #include "slf/scene/scene.h"
 
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +45,23 @@ struct PackageObject {
     std::filesystem::path albedo_detail;
     int albedo_side = 0;
     std::uint64_t albedo_gpu_bytes = 0;  // its mip chain as RGBA8 on the GPU
+    // A planar mirror drawn at render time (slf/render/planar_mirror.h): its SLF holds the
+    // material's non-mirror part only, and the renderers add material.mirror times the scene
+    // reflected in `plane` ((n, d), n towards the reflecting side), or past their reflection
+    // depth times `mean_reflected` (docs/file-formats.md).
+    struct Mirror {
+        Vec4f plane = Vec4f(0, 0, 1, 0);
+        Vec3f mean_reflected = Vec3f::Zero();
+    };
+    std::optional<Mirror> planar_mirror;
+    // A curved mirror drawn with a reflection probe: its SLF holds the non-mirror part only, and
+    // the renderers add material.mirror times a cube map of the scene seen from `centre`, looked up
+    // along the reflected view direction (past their reflection depth times `mean_reflected`).
+    struct Probe {
+        Vec3f centre = Vec3f::Zero();
+        Vec3f mean_reflected = Vec3f::Zero();
+    };
+    std::optional<Probe> mirror_probe;
 };
 
 struct PackageSurface {  // carries no SLF: drawn with its emission (black when it has none)

@@ -16,6 +16,8 @@ public:
     EnvironmentBackground(const RgbaImage& map, float scale, float rotate_deg, const std::string& where);
     // Draws into the bound framebuffer (viewport set by the caller).
     void draw(const Camera& camera, int width, int height) const;
+    // The same for a view's matrix and eye (a view reflected in a mirror among them).
+    void draw(const Mat4f& view_projection, const Vec3f& eye) const;
 
 private:
     gl::Program m_program;

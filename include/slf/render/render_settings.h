@@ -67,6 +67,7 @@ struct SlfDrawSettings {
     bool cull_texels = true;
     TexelPassKind texel_pass = TexelPassKind::Compute;  // of the culled pass
     AlbedoDetail albedo = AlbedoDetail::Full;
+    bool operator==(const SlfDrawSettings&) const = default;
 };
 
 // Level of detail (GL's lambda): 0.5 * log2(max(|d(uv*size)/dx|^2, |d(uv*size)/dy|^2)) + bias,

@@ -33,6 +33,7 @@
 #include "slf/render/face_culling.h"
 #include "slf/render/gl_util.h"
 #include "slf/render/gpu_mesh.h"
+#include "slf/render/planar_mirror.h"
 #include "slf/render/render_settings.h"
 #include "slf/render/texel_geometry.h"
 #include "slf/render/texel_tiles.h"
@@ -50,7 +51,16 @@ struct ViewUniforms {
     Mat4f view_projection = Mat4f::Identity();
     Vec3f eye = Vec3f::Zero();
     Vec2f viewport{1, 1};
+    // A view reflected in a planar mirror (slf/render/planar_mirror.h): view_projection includes
+    // the reflection, eye is the reflected eye, the triangles' winding is flipped (front faces
+    // clockwise) and only what lies in front of the mirror's plane is drawn (gl_ClipDistance[0]
+    // = clip_plane . (x, 1) in mesh.vert, enabled by draw()).
+    bool mirrored = false;
+    bool clipped = false;
+    Vec4f clip_plane = Vec4f(0, 0, 0, 1);
     static ViewUniforms from_camera(const Camera& camera, int width, int height);
+    // This view seen in the mirror `plane` (planar_mirror.h): reflected, clipped to its front.
+    ViewUniforms reflected(const Vec4f& plane) const;
 };
 
 class Material {
@@ -63,6 +73,19 @@ public:
     // rasteriser switches targets once rather than twice per object (on llvmpipe each switch
     // flushes the frame's binned geometry). bind() does it itself when it was not done.
     virtual void prepare(const ViewUniforms& view) const { (void)view; }
+    // A planar mirror drawn at render time (the SLF holds its non-mirror part only): the
+    // renderer draws the scene seen in it before the frame (OffscreenRenderer) and passes it to
+    // set_reflection() before bind(). Null: not a mirror.
+    virtual const PlanarMirror* planar_mirror() const { return nullptr; }
+    // The resolved reflection (an RGBA16F texture of the frame's size, read at the fragment's
+    // pixel), or 0: the mirror's mean reflected radiance instead (past the recursion depth).
+    virtual void set_reflection(unsigned texture) const { (void)texture; }
+    // A curved mirror drawn with a reflection probe (the SLF holds its non-mirror part only):
+    // the renderer draws the cube map once and passes it to set_probe() before bind(). Null:
+    // not one.
+    virtual const MirrorProbe* mirror_probe() const { return nullptr; }
+    // The probe's cube map (RGBA16F, mip-mapped), or 0: the mean reflected radiance instead.
+    virtual void set_probe(unsigned cube_texture) const { (void)cube_texture; }
 };
 
 class SlfMaterial final : public Material {
@@ -87,6 +110,16 @@ public:
     // radiance view: the bakes leave an object's own emission out of its SLF.
     void set_emission(const Vec3f& emission) { m_emission = emission; }
     const Vec3f& emission() const { return m_emission; }
+    // Makes the object a planar mirror drawn at render time (its SLF without the mirror part);
+    // `mirror.lo` / `hi` are filled from the mesh here.
+    void set_planar_mirror(const PlanarMirror& mirror);
+    const PlanarMirror* planar_mirror() const override { return m_mirror ? &*m_mirror : nullptr; }
+    void set_reflection(unsigned texture) const override { m_reflection = texture; }
+    // Makes the object a curved mirror drawn with a reflection probe (its SLF without the mirror
+    // part).
+    void set_mirror_probe(const MirrorProbe& probe) { m_probe = probe; }
+    const MirrorProbe* mirror_probe() const override { return m_probe ? &*m_probe : nullptr; }
+    void set_probe(unsigned cube_texture) const override { m_probe_texture = cube_texture; }
     // A textured object's albedo detail (its package's albedo atlas): uploads the atlas's mip chain
     // (albedo_mip_chain; its side the SLF atlas's times a power of two) and the albedo at atlas
     // resolution of every level; the radiance view then multiplies the filtered SLF by their ratio
@@ -173,6 +206,11 @@ private:
     std::uint64_t m_texture_bytes = 0;
     SlfDrawSettings m_settings;
     Vec3f m_emission = Vec3f::Zero();
+    std::optional<PlanarMirror> m_mirror;
+    Vec3f m_mesh_lo = Vec3f::Zero(), m_mesh_hi = Vec3f::Zero();  // the mesh's bounds
+    mutable unsigned m_reflection = 0;
+    std::optional<MirrorProbe> m_probe;
+    mutable unsigned m_probe_texture = 0;
     gl::Texture m_albedo, m_albedo_lo, m_albedo_lo_chain;  // A_hi; A_lo packed; A_lo as a mip chain (mipmapped only)
     int m_albedo_levels = 0;                               // 0: no albedo detail
     std::uint64_t m_albedo_bytes = 0;
