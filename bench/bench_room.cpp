@@ -70,6 +70,9 @@ int main(int argc, char** argv) {
         gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
         slf.push_back(std::make_unique<SlfMaterial>(slfcs[i], meshes[i], m.objects[i].slfc.string()));
         slf.back()->settings().filter = SpatialFilter::Trilinear;  // the baseline's filter: like with like
+        // The half-mirror walls: planar mirrors (their reflection passes timed apart below).
+        if (const auto& pm = m.objects[i].planar_mirror)
+            slf.back()->set_planar_mirror({pm->plane, m.objects[i].material.mirror, pm->mean_reflected, {}, {}});
         diffuse.push_back(std::make_unique<DiffuseMaterial>(normal_view_texture(slfcs[i])));
         slf_draws.push_back({gpu.back().get(), slf.back().get()});
         diffuse_draws.push_back({gpu.back().get(), diffuse.back().get()});
@@ -90,14 +93,22 @@ int main(int argc, char** argv) {
     Camera cam = Camera::look_at(c.position, c.look_at);
     cam.fov_y_deg = c.fov_deg;
     OffscreenRenderer r(kWidth, kHeight, 1);
-    // Alternate the two variants kPairs times and take the median of the per-pair ratios: the
-    // shared machine's speed drifts by tens of per cent within a minute.
+    // Alternate the variants kPairs times and take the median of the per-pair ratios: the shared
+    // machine's speed drifts by tens of per cent within a minute. Like with like: the SLF frame
+    // without reflection passes (depth 0: the mirrors show their mean reflected radiance) against
+    // the diffuse baseline, which draws none either; then with them (the default depth).
     constexpr int kPairs = 9;
-    std::vector<double> slf_ms, diffuse_ms, ratios;
+    std::vector<double> slf_ms, diffuse_ms, reflect_ms, ratios, reflect_ratios;
+    int passes = 0;
     for (int rep = 0; rep < kPairs; ++rep) {
         diffuse_ms.push_back(frame_ms(r, diffuse_draws, cam));
+        r.set_reflection_depth(0);
         slf_ms.push_back(frame_ms(r, slf_draws, cam));
+        r.set_reflection_depth(kDefaultReflectionDepth);
+        reflect_ms.push_back(frame_ms(r, slf_draws, cam));
+        passes = r.last_reflection_passes();
         ratios.push_back(slf_ms.back() / diffuse_ms.back());
+        reflect_ratios.push_back(reflect_ms.back() / diffuse_ms.back());
     }
     auto median = [](std::vector<double> v) {
         std::sort(v.begin(), v.end());
@@ -122,6 +133,10 @@ int main(int argc, char** argv) {
                                {"pairs", kPairs},
                                {"ratios", ratios},
                                {"slf_fps", 1000.0 / s},
+                               {"slf_with_reflections_ms", median(reflect_ms)},
+                               {"reflection_depth", kDefaultReflectionDepth},
+                               {"reflection_passes", passes},
+                               {"ratio_with_reflections", median(reflect_ratios)},
                                {"target_ratio", 1.5}}}});
     return 0;
 }

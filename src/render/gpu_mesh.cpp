@@ -22,6 +22,10 @@ Mesh prepare_mesh_for_rendering(Mesh mesh, const std::string& where) {
 GpuMesh::GpuMesh(const Mesh& mesh, FaceCulling culling) : m_cull_back(slf::culls_back_faces(mesh, culling)) {
     SLF_CHECK(mesh.has_uvs() && mesh.normals.size() == mesh.positions.size() && mesh.tangents.size() == mesh.positions.size(),
               "mesh not prepared for rendering");
+    if (!mesh.positions.empty()) {
+        m_lo = m_hi = mesh.positions[0];
+        for (const Vec3f& p : mesh.positions) m_lo = m_lo.cwiseMin(p), m_hi = m_hi.cwiseMax(p);
+    }
     std::vector<float> v(mesh.positions.size() * kFloatsPerVertex);
     for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
         float* p = &v[i * kFloatsPerVertex];

@@ -32,20 +32,25 @@ void OffscreenRenderer::set_reflection_depth(int depth) {
 
 namespace {
 
-// Whether `view` can see the front of the mirror: its eye in front of the plane, and the mirror's
-// bounds not wholly outside one side of the view's frustum or behind its clip plane.
-bool sees_mirror(const PlanarMirror& m, const ViewUniforms& view) {
-    if (m.plane.dot(view.eye.homogeneous()) <= 0) return false;
+// False when the box [lo, hi] lies wholly outside one side of the view's frustum or behind its
+// clip plane (nothing of it can be drawn); true otherwise (conservative).
+bool box_in_view(const Vec3f& lo, const Vec3f& hi, const ViewUniforms& view) {
     int outside[7] = {0, 0, 0, 0, 0, 0, 0};
     for (int i = 0; i < 8; ++i) {
-        const Vec3f p((i & 1) ? m.hi.x() : m.lo.x(), (i & 2) ? m.hi.y() : m.lo.y(), (i & 4) ? m.hi.z() : m.lo.z());
+        const Vec3f p((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
         const Eigen::Vector4f c = view.view_projection * p.homogeneous();
-        for (int a = 0; a < 3; ++a) outside[2 * a] += c[a]<-c.w(), outside[2 * a + 1] += c[a]> c.w();
+        for (int a = 0; a < 3; ++a) outside[2 * a] += c[a] < -c.w(), outside[2 * a + 1] += c[a] > c.w();
         outside[6] += view.clipped && view.clip_plane.dot(p.homogeneous()) < 0;
     }
     for (int n : outside)
         if (n == 8) return false;
     return true;
+}
+
+// Whether `view` can see the front of the mirror: its eye in front of the plane, and the mirror's
+// bounds in the view.
+bool sees_mirror(const PlanarMirror& m, const ViewUniforms& view) {
+    return m.plane.dot(view.eye.homogeneous()) > 0 && box_in_view(m.lo, m.hi, view);
 }
 
 }  // namespace
@@ -55,9 +60,15 @@ void OffscreenRenderer::render_view(const std::vector<Draw>& draws, const ViewUn
                                     const Material* exclude) {
     // The mirrors this view sees, each with its reflection (0: the mean reflected radiance).
     std::vector<std::pair<const Material*, unsigned>> reflections;
-    for (const Draw& d : draws) {
+    // The draws this view can show: the others cost no GL work (no texel pass, no draw).
+    std::vector<const Draw*> shown;
+    for (const Draw& d : draws)
+        if (d.material != exclude && box_in_view(d.mesh->bounds_lo(), d.mesh->bounds_hi(), view)) shown.push_back(&d);
+    if (level == 0) m_culled_draws = static_cast<int>(draws.size() - shown.size());
+    for (const Draw* s : shown) {
+        const Draw& d = *s;
         const PlanarMirror* m = d.material->planar_mirror();
-        if (!m || d.material == exclude || !sees_mirror(*m, view)) continue;
+        if (!m || !sees_mirror(*m, view)) continue;
         unsigned texture = 0;
         if (level < m_reflection_depth) {
             auto& t = m_reflections[{d.material, level + 1}];
@@ -69,19 +80,19 @@ void OffscreenRenderer::render_view(const std::vector<Draw>& draws, const ViewUn
         reflections.emplace_back(d.material, texture);
     }
     // Reflection probes: drawn once (kept), none inside another probe.
-    for (const Draw& d : draws) {
-        if (!d.material->mirror_probe() || d.material == exclude) continue;
+    for (const Draw* s : shown) {
+        const Draw& d = *s;
+        if (!d.material->mirror_probe()) continue;
         const bool draw_probe = m_reflection_depth > 0 && !m_in_probe;
         reflections.emplace_back(d.material, draw_probe ? probe_texture(draws, d.material, background, environment) : 0u);
     }
     // Every texel pass before the target: a pass drawn between the clear and the meshes switches
     // framebuffers, which on a tiling rasteriser (llvmpipe) ends the clear's scene.
-    for (const Draw& d : draws)
-        if (d.material != exclude) d.material->prepare(view);
+    for (const Draw* s : shown) s->material->prepare(view);
     target.begin(background);
     if (environment) environment->draw(view.view_projection, view.eye);
-    for (const Draw& d : draws) {
-        if (d.material == exclude) continue;
+    for (const Draw* s : shown) {
+        const Draw& d = *s;
         if (d.material->planar_mirror() || d.material->mirror_probe()) {
             unsigned texture = 0;
             for (const auto& [material, t] : reflections)

@@ -21,8 +21,12 @@ public:
     void draw() const;
     std::size_t triangle_count() const { return m_triangles; }
     bool culls_back_faces() const { return m_cull_back; }
+    // The vertices' bounds (world space): what a frame skips when they lie outside its view.
+    const Vec3f& bounds_lo() const { return m_lo; }
+    const Vec3f& bounds_hi() const { return m_hi; }
 
 private:
+    Vec3f m_lo = Vec3f::Zero(), m_hi = Vec3f::Zero();
     gl::VertexArray m_vao;
     gl::Buffer m_vertices, m_indices;
     std::size_t m_triangles = 0;

@@ -32,7 +32,8 @@ public:
     // Clears, draws and resolves.
     void render(const GpuMesh& mesh, const Material& material, const Camera& camera);
     // A whole scene: every (mesh, material) pair into one frame, depth-tested, over a constant
-    // background radiance (the scene's constant environment).
+    // background radiance (the scene's constant environment); pairs whose mesh bounds lie
+    // outside the view's frustum are skipped before any GL work.
     struct Draw {
         const GpuMesh* mesh;
         const Material* material;
@@ -51,6 +52,9 @@ public:
     // The reflection passes the last whole-scene render drew (planar mirrors; a reflection
     // probe's six faces count as one).
     int last_reflection_passes() const { return m_reflection_passes; }
+    // The draws the last whole-scene render skipped: their meshes' bounds outside the view's
+    // frustum (no texel pass, no draw call).
+    int last_culled_draws() const { return m_culled_draws; }
     // Reflection probes (Material::mirror_probe()) are drawn once, at the first frame that shows
     // their mirror, and kept: the scene is static. Call this after changing what the draws show
     // (their settings), so that the next frame draws them again.
@@ -79,6 +83,7 @@ private:
     HdrFramebuffer m_hdr;
     int m_reflection_depth = kDefaultReflectionDepth;
     int m_reflection_passes = 0;
+    int m_culled_draws = 0;
     // One per mirror and level (1 .. depth), made when first needed.
     std::map<std::pair<const Material*, int>, std::unique_ptr<HdrFramebuffer>> m_reflections;
     std::optional<LdrTarget> m_ldr;
