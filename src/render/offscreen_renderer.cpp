@@ -39,7 +39,7 @@ bool box_in_view(const Vec3f& lo, const Vec3f& hi, const ViewUniforms& view) {
     for (int i = 0; i < 8; ++i) {
         const Vec3f p((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z());
         const Eigen::Vector4f c = view.view_projection * p.homogeneous();
-        for (int a = 0; a < 3; ++a) outside[2 * a] += c[a] < -c.w(), outside[2 * a + 1] += c[a] > c.w();
+        for (int a = 0; a < 3; ++a) outside[2 * a] += c[a]<-c.w(), outside[2 * a + 1] += c[a]> c.w();
         outside[6] += view.clipped && view.clip_plane.dot(p.homogeneous()) < 0;
     }
     for (int n : outside)

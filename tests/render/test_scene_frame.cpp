@@ -17,9 +17,9 @@ namespace {
 class SceneFrame : public test::GlTest {};
 
 TEST_F(SceneFrame, DrawsOutsideTheViewAreSkippedAndChangeNothing) {
-    const Mesh front = make_quad_mesh(Vec3f(-0.5f, -0.5f, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0));               // in view
-    const Mesh behind = make_quad_mesh(Vec3f(-0.5f, -0.5f, 6), Vec3f(1, 0, 0), Vec3f(0, 1, 0));              // behind the eye
-    const Mesh aside = make_quad_mesh(Vec3f(40, -0.5f, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0));                  // far to the right
+    const Mesh front = make_quad_mesh(Vec3f(-0.5f, -0.5f, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0));                // in view
+    const Mesh behind = make_quad_mesh(Vec3f(-0.5f, -0.5f, 6), Vec3f(1, 0, 0), Vec3f(0, 1, 0));               // behind the eye
+    const Mesh aside = make_quad_mesh(Vec3f(40, -0.5f, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0));                   // far to the right
     const Mesh straddling = make_quad_mesh(Vec3f(-0.2f, -0.1f, 2.5f), Vec3f(0.4f, 0, 0), Vec3f(0, 0.5f, 1));  // crosses the near plane
     EmissiveMaterial red(Vec3f(1, 0, 0)), green(Vec3f(0, 1, 0)), blue(Vec3f(0, 0, 1)), white(Vec3f(1, 1, 1));
     GpuMesh g_front(front), g_behind(behind), g_aside(aside), g_straddling(straddling);
