@@ -18,6 +18,9 @@ namespace {
 constexpr float kSeamNormalCos = 0.95f;  // the noise estimate's neighbours: nearly coplanar
 constexpr float kNoiseRadius = 1.5f;     // the noise estimate's neighbourhood, texel spacings
 constexpr float kMadToSigma = 1.4826f;   // standard deviation of a normal over its median |x|
+// The noise estimate's neighbours, with an albedo guide: ln(albedo) within this many albedo_sigma.
+constexpr float kNoiseAlbedoSigmas = 2.0f;
+constexpr float kAlbedoFloor = 1e-4f;  // the guide's albedo is at least this
 constexpr std::size_t kGrain = 256;
 
 // Valid texels sorted by the 3D cell of side `cell` they fall in: the cells around a point are
@@ -72,7 +75,7 @@ std::vector<float> view_mean_luminance(const SurfaceLightField& slf, const std::
         double s = 0;
         for (std::size_t d = 0; d < dirs; ++d) s += luminance(slf.radiance(t, d));
         m[t] = static_cast<float>(s / static_cast<double>(dirs));
-        if (albedo) m[t] /= std::max((*albedo)[t], 1e-4f);
+        if (albedo) m[t] /= std::max((*albedo)[t], kAlbedoFloor);
     }
     return m;
 }
@@ -81,8 +84,10 @@ std::vector<float> view_mean_luminance(const SurfaceLightField& slf, const std::
 // within kNoiseRadius spacings, relative to that mean; the median absolute deviation as a sigma,
 // corrected for the neighbours' own noise (the difference has variance sigma^2 (1 + 1 / k)).
 float estimate_relative_noise(const std::vector<float>& m, const DenoiseGuides& g, const std::vector<std::uint32_t>& texels,
-                              const HashGrid& grid, float spacing) {
+                              const HashGrid& grid, float spacing, float albedo_sigma) {
     const float r2 = kNoiseRadius * kNoiseRadius * spacing * spacing;
+    const float max_log_albedo = kNoiseAlbedoSigmas * albedo_sigma;
+    auto log_albedo = [&](std::uint32_t t) { return std::log(std::max(g.albedo[t], kAlbedoFloor)); };
     std::vector<float> dev(texels.size(), -1.0f);
     std::vector<float> count(texels.size(), 0.0f);
     parallel_for(texels.size(), kGrain, [&](std::size_t b, std::size_t e) {
@@ -93,6 +98,7 @@ float estimate_relative_noise(const std::vector<float>& m, const DenoiseGuides& 
             grid.for_each_near(g.positions[t], [&](std::uint32_t q) {
                 if (q == t || (g.positions[q] - g.positions[t]).squaredNorm() > r2 || g.normals[q].dot(g.normals[t]) < kSeamNormalCos)
                     return;
+                if (!g.albedo.empty() && !(std::abs(log_albedo(q) - log_albedo(t)) <= max_log_albedo)) return;
                 sum += m[q], ++k;
             });
             if (k < 3 || !(sum > 0)) continue;
@@ -130,7 +136,7 @@ SurfaceLightField denoise(const SurfaceLightField& slf, const DenoiseGuides& gui
               "guides of {} texels, SLF of {}", guides.positions.size(), slf.texel_count());
     SLF_CHECK(guides.albedo.empty() || guides.albedo.size() == slf.texel_count());
     SLF_CHECK(guides.variance.empty() || guides.variance.size() == slf.texel_count());
-    SLF_CHECK(o.radius > 0 && o.normal_power >= 0 && o.range_sigmas > 0);
+    SLF_CHECK(o.radius > 0 && o.normal_power >= 0 && o.range_sigmas > 0 && o.albedo_sigma > 0);
     SurfaceLightField out(slf.width(), slf.height(), slf.directions());
     out.set_provenance(slf.provenance());
     std::copy(slf.data(), slf.data() + slf.value_count(), out.data());
@@ -154,7 +160,7 @@ SurfaceLightField denoise(const SurfaceLightField& slf, const DenoiseGuides& gui
     float s_rel = 0;
     if (guides.variance.empty()) {
         // The grid's cells are `radius` wide: it serves the smaller noise neighbourhood too.
-        s_rel = estimate_relative_noise(m, guides, texels, grid, spacing);
+        s_rel = estimate_relative_noise(m, guides, texels, grid, spacing, o.albedo_sigma);
         stats.relative_noise = s_rel;
     }
     auto variance = [&](std::uint32_t t) { return guides.variance.empty() ? s_rel * s_rel * m[t] * m[t] : guides.variance[t]; };
@@ -162,6 +168,12 @@ SurfaceLightField denoise(const SurfaceLightField& slf, const DenoiseGuides& gui
     const std::size_t stride = slf.texel_stride();
     const float inv_2sp2 = 1.0f / (2 * (0.5f * radius) * (0.5f * radius));
     const float inv_2c2 = 1.0f / (2 * o.range_sigmas * o.range_sigmas);
+    const float inv_2a2 = 1.0f / (2 * o.albedo_sigma * o.albedo_sigma);
+    std::vector<float> log_albedo;
+    if (albedo) {
+        log_albedo.assign(slf.texel_count(), 0.0f);
+        for (std::uint32_t t : texels) log_albedo[t] = std::log(std::max((*albedo)[t], kAlbedoFloor));
+    }
     std::vector<double> neighbours(texels.size(), 0.0);
     parallel_for(texels.size(), kGrain, [&](std::size_t b, std::size_t e) {
         std::vector<double> acc(stride);
@@ -181,17 +193,21 @@ SurfaceLightField denoise(const SurfaceLightField& slf, const DenoiseGuides& gui
                 const float v = vt + variance(q);
                 const float dm = m[t] - m[q];
                 const float w_range = v > 0 ? std::exp(-dm * dm * inv_2c2 / v) : (dm == 0 ? 1.0f : 0.0f);
-                const float w = std::exp(-d2 * inv_2sp2) * std::pow(cos_n, o.normal_power) * w_range;
+                float w = std::exp(-d2 * inv_2sp2) * std::pow(cos_n, o.normal_power) * w_range;
+                if (albedo) {
+                    const float dl = log_albedo[t] - log_albedo[q];
+                    w *= std::exp(-dl * dl * inv_2a2);
+                }
                 if (!(w > 0)) return;
                 const float* src = slf.texel(q);
-                const float a = albedo ? 1.0f / std::max((*albedo)[q], 1e-4f) : 1.0f;
+                const float a = albedo ? 1.0f / std::max((*albedo)[q], kAlbedoFloor) : 1.0f;
                 for (std::size_t j = 0; j < stride; ++j) acc[j] += double(w * a) * src[j];
                 wsum += w, ++k;
             });
             neighbours[i] = k;
             if (!(wsum > 0)) continue;
             float* dst = out.texel(t);
-            const double scale = (albedo ? std::max((*albedo)[t], 1e-4f) : 1.0f) / wsum;
+            const double scale = (albedo ? std::max((*albedo)[t], kAlbedoFloor) : 1.0f) / wsum;
             for (std::size_t j = 0; j < stride; ++j) dst[j] = static_cast<float>(acc[j] * scale);
         }
     });
@@ -208,7 +224,8 @@ SurfaceLightField denoise(const SurfaceLightField& slf, const DenoiseGuides& gui
     for (double k : neighbours) nsum += k;
     stats.mean_neighbours = nsum / static_cast<double>(texels.size());
     if (guides.variance.empty())
-        stats.relative_noise_after = estimate_relative_noise(view_mean_luminance(out, texels, albedo), guides, texels, grid, spacing);
+        stats.relative_noise_after = estimate_relative_noise(view_mean_luminance(out, texels, albedo), guides, texels, grid, spacing,
+                                                             o.albedo_sigma);
     stats.seconds = steady_seconds() - t0;
     if (stats_out) *stats_out = stats;
     return out;

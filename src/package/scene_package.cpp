@@ -9,6 +9,7 @@
 #include "slf/compress/slfc_io.h"
 #include "slf/core/atomic_file.h"
 #include "slf/core/clock.h"
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/files.h"
 #include "slf/core/progress.h"
@@ -64,7 +65,7 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
 
 // Identity of one object's work: its one-object scene, the route and the settings.
 std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp) {
+                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp, bool textured) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -79,6 +80,7 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     const char* samples = shared ? "shared" : "independent";  // the outgoing bake's estimator
     mix(samples, std::strlen(samples));
     if (denoised) mix("denoised", 8);
+    if (denoised && textured) mix("albedo-guided", 13);  // the denoiser's albedo guide (textured objects)
     if (stitched) mix("stitched", 8);
     if (o.btf.empty() && adaptive_target > 0) {
         mix(&adaptive_target, sizeof adaptive_target);
@@ -227,7 +229,8 @@ PackageManifest start_manifest(const Scene& scene, const fs::path& partial, cons
 // into `slfc_path`, each stage resuming from its checkpoint in the package's cache.
 void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, const ScenePreset& preset, const PrecomputeOptions& options,
                        const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
-                       bool root, std::optional<std::chrono::steady_clock::time_point> deadline, PrecomputeObjectReport& r) {
+                       bool root, std::optional<std::chrono::steady_clock::time_point> deadline, const std::optional<AlbedoAtlas>& albedo,
+                       PrecomputeObjectReport& r) {
     BakeOptions b;
     b.width = b.height = atlas_side;
     b.seed = options.seed;
@@ -273,6 +276,10 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         // Deterministic: every rank gets the same result from the same SLF.
         DenoiseStats ds;
         DenoiseGuides guides = denoise_guides(sample_atlas(one.object.mesh, atlas_side, atlas_side, one.name));
+        // A textured object: its texel albedo (as the bake's, texel_albedo) guides the filter, which
+        // stops at the texture's edges (a checker's squares are not blurred into each other).
+        if (albedo && o.btf.empty())
+            for (const Vec3f& a : albedo_at_atlas(*albedo, atlas_side, atlas_side)) guides.albedo.push_back(luminance(a));
         // An adaptive bake measured each texel's noise: the filter's edge-stopping uses it. Sent
         // with the SLF under mpirun (only the root's bake holds it).
         if (options.target_error > 0 && o.btf.empty()) {
@@ -372,7 +379,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
         const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i]);
         const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
-                                                       options.stitch_seams, options.target_error, options.max_spp);
+                                                       options.stitch_seams, options.target_error, options.max_spp, albedo.has_value());
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;
@@ -399,7 +406,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 const double share = total_work > done_work ? work[i] / (total_work - done_work) : 1.0;
                 deadline = steady_deadline(left * share);
             }
-            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, r);
+            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, albedo, r);
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);

@@ -104,6 +104,38 @@ TEST(Denoiser, DoesNotMixAcrossACrease) {
     EXPECT_LT(rms_error(out, atlas, truth, by_crease), 0.12);
 }
 
+TEST(Denoiser, AnAlbedoGuideKeepsACheckersSquaresApart) {
+    // The demo room's checker floor in small: squares of 0.2 m (about 4.4 texels, as its 64^2
+    // atlas holds 0.4 m squares in 5), albedo 0.03 and 0.6 (sRGB 48 and 205), under a light of 1
+    // plus a 0.04 view-independent gloss; relative noise 0.1 per direction (0.05 on the view mean).
+    const Mesh mesh = two_quads(Vec3f(2, 0, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0));
+    const AtlasSampling atlas = sample_atlas(mesh, kSide, kSide);
+    constexpr float kDark = 0.03f, kBright = 0.6f, kGloss = 0.04f, kLightNoise = 0.1f;
+    auto albedo = [](const Vec3f& p) {
+        const int i = static_cast<int>(std::floor(p.x() / 0.2f)) + static_cast<int>(std::floor(p.y() / 0.2f));
+        return i % 2 ? kBright : kDark;
+    };
+    auto truth = [&](const Vec3f& p) { return albedo(p) + kGloss; };
+    const SurfaceLightField in = noisy_slf(atlas, truth, 6, kLightNoise);
+    DenoiseGuides guides = denoise_guides(atlas);
+    DenoiseStats plain_stats, guided_stats;
+    const SurfaceLightField plain = denoise(in, guides, {}, &plain_stats);
+    for (std::size_t t = 0; t < atlas.texel_count(); ++t)
+        guides.albedo.push_back(atlas.valid[t] ? albedo(atlas.texels[t].position) : 1.0f);
+    const SurfaceLightField guided = denoise(in, guides, {}, &guided_stats);
+    auto dark = [&](const Vec3f& p) { return p.x() < 1 && albedo(p) == kDark; };
+    const double before = rms_error(in, atlas, truth, dark);
+    const double without = rms_error(plain, atlas, truth, dark), with = rms_error(guided, atlas, truth, dark);
+    EXPECT_NEAR(before, kLightNoise, 0.02);
+    // Unguided, the squares' edges pass for noise (the estimate several times the true 0.05) and
+    // the dark squares take in their bright neighbours' light: far more than their noise off.
+    EXPECT_GT(plain_stats.relative_noise, 3 * kLightNoise / 2);
+    EXPECT_GT(without, 5 * before) << without;
+    // Guided: the noise estimated as it is (within 30 %) and the dark squares denoised, not blurred.
+    EXPECT_NEAR(guided_stats.relative_noise, kLightNoise / 2, 0.3 * kLightNoise / 2);
+    EXPECT_LT(with, 0.4 * before) << before << " -> " << with;
+}
+
 TEST(Denoiser, TexelsOnBothSidesOfAChartSeamAgree) {
     // The second chart continues the first in 3D (x in [1, 2]): a seam at x = 1, far apart in the atlas.
     const Mesh mesh = two_quads(Vec3f(1, 0, 0), Vec3f(1, 0, 0), Vec3f(0, 1, 0));

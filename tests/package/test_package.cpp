@@ -223,6 +223,48 @@ TEST(Precompute, GeneratesTheAtlasOfAMeshWithoutUvs) {
     EXPECT_EQ(c.levels.at(0).width, m.objects[0].atlas_size);
 }
 
+// A coarse checker (4 x 4 atlas texels a square, albedo 0.013 and 0.72) in a furnace: each texel
+// reflects its own albedo. The denoiser, guided by the texel albedo, does not blur the squares into
+// each other (unguided, the dark squares came out several times too bright: the edges between
+// squares passed for noise).
+TEST(Precompute, DenoisesATexturedObjectWithinItsTexturesSquares) {
+    const fs::path dir = test::scratch_dir();
+    {
+        Image8 img(64, 64);
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x) img.at(x, y) = (x / 16 + y / 16) % 2 ? Rgb8{220, 220, 220} : Rgb8{30, 30, 30};
+        write_png(dir / "squares.png", img);
+    }
+    const std::string text = R"({"objects": [
+        {"name": "quad", "quad": {"corner": [0, 0, 0], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0]}, "atlas_size": 16,
+         "material": {"diffuse": 1, "diffuse_texture": {"file": "squares.png"}}}],
+        "environment": {"radiance": 1}})";
+    const Scene scene = load_scene(write_scene(dir, text));
+    PrecomputeOptions o;
+    o.spp = 8;
+    const PrecomputeReport r = precompute_scene(scene, dir / "sq.slfscene", o);
+    ASSERT_EQ(r.objects.size(), 1u);
+    const PackageObject q = read_package(dir / "sq.slfscene").objects.at(0);
+    ASSERT_FALSE(q.albedo_detail.empty());
+    const std::vector<Vec3f> albedo = albedo_at_atlas(read_albedo_png(q.albedo_detail), 16, 16);
+    const SurfaceLightField lo = read_slfc(q.slfc).decompress();
+    double dark = 0, bright = 0;
+    int n_dark = 0, n_bright = 0;
+    for (std::size_t t = 0; t < lo.texel_count(); ++t) {
+        if (!lo.valid(t)) continue;
+        double m = 0;
+        for (std::size_t d = 0; d < lo.direction_count(); ++d) m += luminance(lo.radiance(t, d));
+        const double ratio = m / double(lo.direction_count()) / luminance(albedo[t]);
+        (luminance(albedo[t]) < 0.1f ? (dark += ratio, ++n_dark) : (bright += ratio, ++n_bright));
+    }
+    ASSERT_GT(n_dark, 50);
+    ASSERT_GT(n_bright, 50);
+    // 8 spp per direction over 64 directions, denoised: the view means within a few per cent.
+    EXPECT_NEAR(dark / n_dark, 1.0, 0.1);
+    EXPECT_NEAR(bright / n_bright, 1.0, 0.05);
+    EXPECT_LT(r.objects[0].relative_noise, 0.2);  // the estimate is of the noise, not the squares
+}
+
 // A textured quad alone in a uniform environment of radiance 1 reflects its albedo (a furnace):
 // its .slfc is the radiance as before (the texture's mean), and the albedo detail atlas is written
 // beside it at the texture's density; `slf render` reads it.

@@ -17,8 +17,14 @@
 // with v the noise variance of m: given per texel (DenoiseGuides::variance), or else
 // s_rel^2 m^2 with s_rel the object's relative noise, estimated robustly from how far each texel
 // lies from the mean of its nearest neighbours. All directions of q are averaged with the same
-// weight, so the view-dependent structure of each texel is kept as a whole. An albedo guide, when
-// given, demodulates before and modulates after (texture detail is not blurred). Finally every
+// weight, so the view-dependent structure of each texel is kept as a whole. An albedo guide a (a
+// textured object's texel albedo), when given, demodulates before and modulates after, and stops
+// the filter at the texture's edges: w(t, q) is multiplied by
+//   exp(-ln(a_t / a_q)^2 / (2 albedo_sigma^2)),
+// and the noise estimate's neighbours are those within kNoiseAlbedoSigmas albedo_sigma of ln a_t,
+// so that a checker's dark and bright squares are neither mixed nor taken for noise (the ratio
+// of their view-mean luminances would pass the range term: on the demo room's checker floor the
+// relative noise came out 0.33 instead of about 0.1). Finally every
 // channel of every direction is scaled so that its mean over the valid texels is the input's:
 // the filter moves light between neighbouring texels but neither adds nor removes any.
 #pragma once
@@ -33,12 +39,13 @@ struct DenoiseOptions {
     float radius = 2.5f;        // neighbourhood radius in texel spacings
     float normal_power = 32;    // exponent of n_t . n_q (32: half weight at 12 degrees)
     float range_sigmas = 2.5f;  // luminance differences up to this many noise sigmas pass
+    float albedo_sigma = 0.1f;  // with an albedo guide: the spread of ln(albedo) that passes (10 %)
 };
 
 // Per-texel guides, W * H each (row-major as the SLF); positions and normals from the atlas.
 struct DenoiseGuides {
     std::vector<Vec3f> positions, normals;
-    std::vector<float> albedo;    // luminance of the diffuse albedo, or empty (constant)
+    std::vector<float> albedo;    // luminance of the diffuse albedo (texel_albedo), or empty (constant)
     std::vector<float> variance;  // of the view-mean luminance, or empty (estimated)
     float texel_spacing = 0;      // world distance between neighbouring texels; 0: estimated
 };
