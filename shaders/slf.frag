@@ -9,7 +9,8 @@
 // same lambda; 0 for the packed layout), SLF_ALBEDO (1: the radiance view multiplies the filtered
 // SLF by the albedo detail ratio A_hi / A_lo: A_hi an sRGB mip chain sampled trilinearly at the
 // atlas uv, A_lo the albedo at atlas resolution filtered exactly as the SLF is, same levels and
-// weights; docs/conventions.md, "Albedo detail").
+// weights; 2: the same ratio scales only the diffuse part of the filtered SLF, its diffuse
+// radiance D filtered alike: L + min(D, L) (ratio - 1); docs/conventions.md, "Albedo detail").
 // Filter, view and shading are compile-time: one program per combination, so that no fragment
 // pays for the paths it does not take (llvmpipe executes both sides of a branch on a SIMD vector).
 #include "slf_common.glsl"
@@ -26,11 +27,15 @@ uniform int u_levels;
 uniform float u_lod_bias;
 uniform vec3 u_eye;
 uniform vec3 u_emission;  // the surface's own emission (not in its SLF), added in the radiance view
-#if SLF_ALBEDO == 1
+#if SLF_ALBEDO >= 1
 layout(binding = 7) uniform sampler2D u_albedo;           // A_hi: SRGB8_ALPHA8 mip chain, LINEAR_MIPMAP_LINEAR
 layout(binding = 8) uniform sampler2D u_albedo_lo;        // A_lo of every level, packed, LINEAR
 layout(binding = 9) uniform sampler2D u_albedo_lo_chain;  // A_lo as u_shaded's mip chain (texel shading, mipmapped)
 const float ALBEDO_FLOOR = 1e-4;                          // kAlbedoRatioFloor
+#endif
+#if SLF_ALBEDO == 2
+layout(binding = 10) uniform sampler2D u_diffuse_lo;        // the diffuse radiance of every level, packed as u_albedo_lo
+layout(binding = 11) uniform sampler2D u_diffuse_lo_chain;  // the same as u_shaded's mip chain
 #endif
 
 in vec3 v_position;
@@ -82,12 +87,30 @@ vec3 radiance_bilinear(int l, vec2 uv, vec2 pm) {
 
 #endif
 
-#if SLF_ALBEDO == 1
-// A_lo as radiance_bilinear filters the radiance (the hardware's 4-texel blend at the clamped
-// coordinate; fragment shading's blend of 4 reconstructions has the same weights).
-vec3 albedo_lo_bilinear(int l, vec2 uv) {
+#if SLF_ALBEDO >= 1
+// A_lo (or the diffuse radiance) as radiance_bilinear filters the radiance (the hardware's
+// 4-texel blend at the clamped coordinate; fragment shading's blend of 4 reconstructions has the
+// same weights).
+vec3 level_bilinear(sampler2D s, int l, vec2 uv) {
     vec2 q = clamp(level_coord(l, uv), vec2(0.5), vec2(u_level_size[l]) - 0.5) + vec2(u_level_origin[l]);
-    return textureLod(u_albedo_lo, q / u_packed_size, 0.0).rgb;
+    return textureLod(s, q / u_packed_size, 0.0).rgb;
+}
+// A per-level RGB atlas (level_atlas packed; `chain` its mip chain) filtered as the SLF is at this fragment.
+vec3 filtered_levels(sampler2D level_atlas, sampler2D chain, float lambda) {
+#if SLF_SHADING == 0 && SLF_MIPMAPPED == 1
+    return texture(chain, v_uv).rgb;
+#elif SLF_FILTER == 0
+    return texelFetch(level_atlas, nearest_texel(int(floor(lambda + 0.5)), v_uv), 0).rgb;
+#elif SLF_FILTER == 1
+    return level_bilinear(level_atlas, int(floor(lambda + 0.5)), v_uv);
+#else
+    int a0 = int(floor(lambda));
+    int a1 = min(a0 + 1, u_levels - 1);
+    float as = lambda - float(a0);
+    vec3 a = level_bilinear(level_atlas, a0, v_uv);
+    if (as > 0.0) a = mix(a, level_bilinear(level_atlas, a1, v_uv), as);
+    return a;
+#endif
 }
 #endif
 
@@ -134,22 +157,15 @@ void main() {
     if (s > 0.0) radiance = mix(radiance, radiance_bilinear(l1, v_uv, pm), s);
 #endif
 #if SLF_VIEW == 0
+#if SLF_ALBEDO >= 1
+    vec3 albedo_lo = filtered_levels(u_albedo_lo, u_albedo_lo_chain, lambda);
+    vec3 ratio = texture(u_albedo, v_uv).rgb / max(albedo_lo, vec3(ALBEDO_FLOOR));
 #if SLF_ALBEDO == 1
-    vec3 albedo_lo;
-#if SLF_SHADING == 0 && SLF_MIPMAPPED == 1
-    albedo_lo = texture(u_albedo_lo_chain, v_uv).rgb;
-#elif SLF_FILTER == 0
-    albedo_lo = texelFetch(u_albedo_lo, nearest_texel(int(floor(lambda + 0.5)), v_uv), 0).rgb;
-#elif SLF_FILTER == 1
-    albedo_lo = albedo_lo_bilinear(int(floor(lambda + 0.5)), v_uv);
+    radiance *= ratio;
 #else
-    int a0 = int(floor(lambda));
-    int a1 = min(a0 + 1, u_levels - 1);
-    float as = lambda - float(a0);
-    albedo_lo = albedo_lo_bilinear(a0, v_uv);
-    if (as > 0.0) albedo_lo = mix(albedo_lo, albedo_lo_bilinear(a1, v_uv), as);
+    vec3 diffuse = min(filtered_levels(u_diffuse_lo, u_diffuse_lo_chain, lambda), radiance);
+    radiance += diffuse * (ratio - 1.0);
 #endif
-    radiance *= texture(u_albedo, v_uv).rgb / max(albedo_lo, vec3(ALBEDO_FLOOR));
 #endif
     radiance += u_emission;
 #endif

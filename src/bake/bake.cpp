@@ -404,9 +404,12 @@ SharedBudget shared_budget(const SurfaceMaterial& m, std::size_t directions, int
 // estimate.
 struct TexelBatches {
     std::vector<double> sum, lum, lum_sq;  // 3 x directions; per direction
+    std::vector<double> lambert;           // 3 (the Lambertian term's sum; textured objects) or none
     double view_mean = 0, view_mean_sq = 0;
     int n = 0;
-    explicit TexelBatches(std::size_t directions) : sum(3 * directions, 0.0), lum(directions, 0.0), lum_sq(directions, 0.0) {}
+    TexelBatches(std::size_t directions, bool with_lambert)
+        : sum(3 * directions, 0.0), lum(directions, 0.0), lum_sq(directions, 0.0), lambert(with_lambert ? 3 : 0, 0.0) {}
+    // A batch's radiance (3 x directions) and, with_lambert, its Lambertian term after it.
     void add(const float* batch) {
         const std::size_t dcount = lum.size();
         double m = 0;
@@ -418,6 +421,7 @@ struct TexelBatches {
         }
         m /= static_cast<double>(dcount);
         view_mean += m, view_mean_sq += m * m;
+        for (std::size_t k = 0; k < lambert.size(); ++k) lambert[k] += batch[3 * dcount + k];
         ++n;
     }
     // Sample variance between batches of each direction's luminance, averaged over the directions.
@@ -431,15 +435,36 @@ struct TexelBatches {
     double view_mean_variance() const { return n < 2 ? 0 : std::max(0.0, view_mean_sq - view_mean * view_mean / n) / (n - 1); }
     double mean() const { return n > 0 ? view_mean / n : 0; }
     // Writes the mean radiance and, after it, {view-mean variance, direction variance, mean
-    // luminance, batches} (kBatchExtras floats).
+    // luminance, batches} (kBatchExtras floats), then the mean Lambertian term (with_lambert).
     void write(float* out) const {
         for (std::size_t i = 0; i < sum.size(); ++i) out[i] = n > 0 ? static_cast<float>(sum[i] / n) : 0.0f;
         float* e = out + sum.size();
         e[0] = static_cast<float>(view_mean_variance()), e[1] = static_cast<float>(direction_variance());
         e[2] = static_cast<float>(mean()), e[3] = static_cast<float>(n);
+        for (std::size_t k = 0; k < lambert.size(); ++k) e[4 + k] = n > 0 ? static_cast<float>(lambert[k] / n) : 0.0f;
     }
 };
 constexpr std::size_t kBatchExtras = 4;
+constexpr std::size_t kLambertFloats = 3;  // a textured object's texel items: its Lambertian term (RGB)
+
+// The Lambertian term's share of each valid texel's view-mean radiance, per channel (BakeStats::
+// diffuse_share): `lambert` holds the term at `offset` of every `stride` floats, texel-major.
+std::vector<Vec3f> lambert_share(const SurfaceLightField& slf, const std::vector<float>& lambert, std::size_t stride,
+                                 std::size_t offset) {
+    std::vector<Vec3f> share(slf.texel_count(), Vec3f::Zero());
+    const std::size_t dcount = slf.direction_count();
+    for (std::size_t t = 0; t < slf.texel_count(); ++t) {
+        if (!slf.valid(t)) continue;
+        Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+        for (std::size_t d = 0; d < dcount; ++d) mean += slf.radiance(t, d).cast<double>();
+        mean /= static_cast<double>(dcount);
+        for (int c = 0; c < 3; ++c) {
+            const double l = lambert[t * stride + offset + static_cast<std::size_t>(c)];
+            share[t][c] = mean[c] > 0 ? static_cast<float>(std::clamp(l / mean[c], 0.0, 1.0)) : 1.0f;
+        }
+    }
+    return share;
+}
 
 // The random stream of a texel's adaptive batches after the first pass: past the coverage stream.
 constexpr std::uint64_t kAdaptiveStream = (std::uint64_t(1) << 32) + 2;
@@ -454,7 +479,9 @@ constexpr std::uint64_t kAdaptiveStream = (std::uint64_t(1) << 32) + 2;
 SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const PathTracer& tracer, const SurfaceMaterial& material,
                                 const std::vector<Vec3f>& wo_local, const std::vector<Vec3f>& albedo, const BakeOptions& o,
                                 BakeStats* stats_out) {
-    const std::size_t dcount = wo_local.size(), stride = 3 * dcount + kBatchExtras;
+    const bool with_lambert = !albedo.empty();  // textured: the Lambertian term too (BakeStats::diffuse_share)
+    const std::size_t dcount = wo_local.size(), extras_per_texel = kBatchExtras + (with_lambert ? kLambertFloats : 0);
+    const std::size_t stride = 3 * dcount + extras_per_texel;
     const int batch_spp = adaptive_batch_spp(o.spp);
     const int min_batches = std::max(kMinAdaptiveBatches, (o.spp + batch_spp - 1) / batch_spp);
     const int max_spp = o.max_spp > 0 ? o.max_spp : kDefaultMaxSppFactor * o.spp;
@@ -464,12 +491,14 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
     const double target2 = static_cast<double>(o.target_error) * o.target_error;
     auto run_batches = [&](std::size_t t, std::uint64_t stream, int count, bool stop_at_deadline, RayCount& rc) {
         Pcg32 rng(stream_key(o.seed, t, stream));
-        std::vector<float> batch(3 * dcount);
-        TexelBatches tb(dcount);
+        std::vector<float> batch(3 * dcount + (with_lambert ? kLambertFloats : 0));
+        TexelBatches tb(dcount, with_lambert);
+        Vec3f lambert = Vec3f::Zero();
         for (int k = 0; k < count; ++k) {
             if (stop_at_deadline && o.deadline && std::chrono::steady_clock::now() >= *o.deadline) break;
             tracer.outgoing_shared(atlas.texels[t], wo_local, &cells, shared.samples, shared.mirror_samples, rng, rc, batch.data(),
-                                   albedo.empty() ? nullptr : &albedo[t]);
+                                   albedo.empty() ? nullptr : &albedo[t], with_lambert ? &lambert : nullptr);
+            if (with_lambert) std::copy(lambert.data(), lambert.data() + 3, batch.data() + 3 * dcount);
             tb.add(batch.data());
         }
         return tb;
@@ -490,6 +519,7 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
     };
 
     job.floats_per_item = stride;
+    if (with_lambert) job.identity = fnv1a(job.identity, "lambert term");
     job.work_per_item = dcount * static_cast<std::uint64_t>(min_batches) * batch_spp;
     job.compute = [&](int x, int y, float* out, RayCount& rc) {
         const std::size_t t = static_cast<std::size_t>(y) * o.width + x;
@@ -566,6 +596,7 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
             batches[t] = static_cast<int>(n);
             if (n2 == 0) continue;
             for (std::size_t i = 0; i < 3 * dcount; ++i) a[i] = static_cast<float>((n1 * a[i] + n2 * b[i]) / n);
+            for (std::size_t i = 3 * dcount + kBatchExtras; i < stride; ++i) a[i] = static_cast<float>((n1 * a[i] + n2 * b[i]) / n);
             // Pooled variances (the passes estimate the same mean) and the mean luminance.
             const double dof = (n1 - 1) + std::max(0.0, n2 - 1);
             ea[0] = static_cast<float>(((n1 - 1) * ea[0] + std::max(0.0, n2 - 1) * eb[0]) / dof);
@@ -577,7 +608,7 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
 
     std::vector<float> extras;
     BakeStats stats;
-    SurfaceLightField slf = run_atlas_job(job, atlas, tracer, o, &stats, kBatchExtras, &extras, &refine);
+    SurfaceLightField slf = run_atlas_job(job, atlas, tracer, o, &stats, extras_per_texel, &extras, &refine);
     if (!extras.empty()) {
         stats.variance.assign(slf.texel_count(), 0.0f);
         stats.relative_error.assign(slf.texel_count(), 0.0f);
@@ -586,7 +617,7 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
         std::size_t valid = 0;
         for (std::size_t t = 0; t < slf.texel_count(); ++t) {
             if (!slf.valid(t)) continue;
-            const float* e = &extras[t * kBatchExtras];
+            const float* e = &extras[t * extras_per_texel];
             const double n = std::max(1.0f, e[3]);
             // Of the estimate (the mean of n batches): the view mean's variance and the relative
             // standard error of the directions' radiance.
@@ -601,6 +632,7 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
         stats.rms_relative_error = valid ? std::sqrt(e2_sum / static_cast<double>(valid)) : 0;
     }
     stats.deadline_reached = cut_short;
+    if (with_lambert && !extras.empty()) stats.diffuse_share = lambert_share(slf, extras, extras_per_texel, kBatchExtras);
     if (stats_out) *stats_out = stats;
     return slf;
 }
@@ -641,13 +673,21 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
     if (!btf && o.shared_directions) {
         const SharedBudget shared = shared_budget(material, dcount, o.spp);
         const DirectionCells cells(o.directions);
+        // A textured object's items carry its Lambertian term after the radiance (diffuse_share).
+        const bool with_lambert = !albedo.empty();
+        if (with_lambert) job.floats_per_item += kLambertFloats, job.identity = fnv1a(job.identity, "lambert term");
         job.compute = [&](int x, int y, float* out, RayCount& rc) {
             const size_t t = static_cast<size_t>(y) * o.width + x;
             Pcg32 rng(stream_key(o.seed, t, kSharedStream));
+            Vec3f lambert = Vec3f::Zero();
             tracer.outgoing_shared(atlas.texels[t], wo_local, &cells, shared.samples, shared.mirror_samples, rng, rc, out,
-                                   texel_diffuse(t));
+                                   texel_diffuse(t), with_lambert ? &lambert : nullptr);
+            if (with_lambert) std::copy(lambert.data(), lambert.data() + 3, out + 3 * dcount);
         };
-        SurfaceLightField slf = run_atlas_job(job, atlas, tracer, o, stats_out);
+        std::vector<float> extras;
+        SurfaceLightField slf = run_atlas_job(job, atlas, tracer, o, stats_out, with_lambert ? kLambertFloats : 0,
+                                              with_lambert ? &extras : nullptr);
+        if (stats_out && with_lambert && !extras.empty()) stats_out->diffuse_share = lambert_share(slf, extras, kLambertFloats, 0);
         slf.set_provenance(bake_provenance(scene, SlfKind::Reference));
         return slf;
     }

@@ -822,7 +822,7 @@ struct PathTracer::Impl {
     }
 
     void outgoing_shared(const Vertex& v, const ViewLobes& lobes, const DirectionCells* mirror_cells, int shared_samples,
-                         int mirror_samples, Pcg32& rng, RayCount& count, float* out) const;
+                         int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out) const;
 };
 
 // Outgoing radiance towards many view directions from shared samples: see ViewLobes.
@@ -832,7 +832,7 @@ struct PathTracer::Impl {
 // other), A the estimate of the integral of Li cos and B_d that of s_d Li cos; Lm_d the mean of
 // `mirror_samples` paths along view d's reflection.
 void PathTracer::Impl::outgoing_shared(const Vertex& v, const ViewLobes& lobes, const DirectionCells* mirror_cells, int shared_samples,
-                                       int mirror_samples, Pcg32& rng, RayCount& count, float* out) const {
+                                       int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out) const {
     const SurfaceMaterial& m = *lobes.material;
     const std::size_t views = lobes.views->size();
     std::vector<float> spec(views, 0.0f);
@@ -866,6 +866,7 @@ void PathTracer::Impl::outgoing_shared(const Vertex& v, const ViewLobes& lobes, 
         add(li * (wi_l.z() / mixture));
     }
     const float inv_n = shared_samples > 0 ? 1.0f / static_cast<float>(shared_samples) : 0.0f;
+    if (lambert_out) *lambert_out = (1 - m.mirror) * m.diffuse.cwiseProduct(a) / kPi * inv_n;
     for (std::size_t d = 0; d < views; ++d) {
         Vec3f lo = (1 - m.mirror) * (m.diffuse.cwiseProduct(a) / kPi + b[d]) * inv_n;
         if (m.mirror > 0 && mirror_samples > 0) {
@@ -929,7 +930,7 @@ Vec3f PathTracer::outgoing(const AtlasTexel& texel, std::size_t btf_texel, const
 
 void PathTracer::outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3f>& wo_local, const DirectionCells* mirror_cells,
                                  int shared_samples, int mirror_samples, Pcg32& rng, RayCount& count, float* out,
-                                 const Vec3f* texel_diffuse) const {
+                                 const Vec3f* texel_diffuse, Vec3f* lambert_out) const {
     SLF_CHECK(!mirror_cells || mirror_cells->set().size() == wo_local.size());
     SLF_CHECK(m_impl->options.object_btf == nullptr, "outgoing_shared is for analytic materials");
     SLF_CHECK(shared_samples >= 0 && mirror_samples >= 0);
@@ -942,7 +943,7 @@ void PathTracer::outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3
     lobes.material = &v.mat();
     lobes.views = &wo_local;
     lobes.diffuse_fraction = shared_diffuse_fraction(v.mat());
-    m_impl->outgoing_shared(v, lobes, mirror_cells, shared_samples, mirror_samples, rng, count, out);
+    m_impl->outgoing_shared(v, lobes, mirror_cells, shared_samples, mirror_samples, rng, count, out, lambert_out);
 }
 
 Vec3f PathTracer::camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const {

@@ -429,18 +429,19 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
             {"stage", "albedo detail"},
             {"measured", true},
             {"what",
-             "textured objects: the renderers multiply the filtered SLF by the full-resolution albedo atlas over the albedo at "
-             "atlas resolution filtered as the SLF is; approximate for the view-dependent part (scaled by the same ratio) and where "
-             "the irradiance varies within an SLF texel"},
+             "textured objects: the renderers scale the diffuse part of the filtered SLF (the whole SLF in packages without a "
+             "diffuse share) by the full-resolution albedo atlas over the albedo at atlas resolution filtered as the SLF is; "
+             "approximate where the irradiance varies within an SLF texel"},
             {"relative_rmse", rmse},
             {"mean_ratio", {{"with_detail", f.mean_ratio}, {"without", fa.mean_ratio}}}};
         nlohmann::json per_object = nlohmann::json::array();
         std::uint64_t total = 0;
         albedo_md =
             "\n## Albedo detail\n\nTextured objects keep their texture finer than the SLF atlas: the renderers multiply the "
-            "filtered SLF by the full-resolution albedo atlas (an sRGB mip chain) over the albedo at atlas resolution filtered as "
-            "the SLF is. Approximation: exact for a diffuse surface whose irradiance is constant across an SLF texel; the "
-            "view-dependent part is scaled by the same ratio (docs/conventions.md, \"Albedo detail\").\n\n"
+            "diffuse part of the filtered SLF (the bake's diffuse share of it; the whole SLF in packages without one) by the "
+            "full-resolution albedo atlas (an sRGB mip chain) over the albedo at atlas resolution filtered as the SLF is. "
+            "Approximation: exact where the irradiance and the gloss are constant across the filtered SLF texels "
+            "(docs/conventions.md, \"Albedo detail\").\n\n"
             "| frame | relative RMSE 1 x 1 | 5 x 5 | mean ratio |\n|---|---:|---:|---:|\n";
         albedo_md += fmt::format("| with the detail (full-resolution albedo) | {} | {} | {:.4f} |\n", pct(f.scales[0].relative_rmse),
                                  pct(f.scales.size() > 1 ? f.scales[1].relative_rmse : 0.0), f.mean_ratio);

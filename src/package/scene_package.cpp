@@ -22,6 +22,7 @@
 #include "slf/material/btf_io.h"
 #include "slf/package/mesh_output.h"
 #include "slf/scene/albedo_atlas.h"
+#include "slf/scene/atlas.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/synth.h"
 
@@ -87,6 +88,24 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
         mix(&adaptive_max_spp, sizeof adaptive_max_spp);
     }
     return h;
+}
+
+// A textured object's diffuse share (BakeStats::diffuse_share) as the package keeps it: RGB HALF,
+// W x H, the texels outside the charts filled from their neighbours (as the SLF's gutter is, so
+// that the renderers' filtered share at chart borders stays the surface's).
+void write_diffuse_share(const fs::path& path, const std::vector<Vec3f>& share, const SurfaceLightField& lo) {
+    SLF_CHECK(share.size() == lo.texel_count());
+    std::vector<float> data(3 * share.size());
+    for (std::size_t t = 0; t < share.size(); ++t)
+        for (int c = 0; c < 3; ++c) data[3 * t + static_cast<std::size_t>(c)] = share[t][c];
+    std::vector<std::uint8_t> filled = lo.mask();
+    dilate_gutter(data.data(), 3, lo.width(), lo.height(), filled, std::max(lo.width(), lo.height()));
+    RgbaImage img;
+    img.width = lo.width(), img.height = lo.height();
+    img.rgba.assign(4 * share.size(), 1.0f);
+    for (std::size_t t = 0; t < share.size(); ++t)
+        for (std::size_t c = 0; c < 3; ++c) img.rgba[4 * t + c] = data[3 * t + c];
+    write_rgba_exr(path, img, ExrPixelType::Half);
 }
 
 // A textured analytic object's albedo detail atlas (slf/scene/albedo_atlas.h), as the bake's
@@ -230,7 +249,7 @@ PackageManifest start_manifest(const Scene& scene, const fs::path& partial, cons
 void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, const ScenePreset& preset, const PrecomputeOptions& options,
                        const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
                        bool root, std::optional<std::chrono::steady_clock::time_point> deadline, const std::optional<AlbedoAtlas>& albedo,
-                       PrecomputeObjectReport& r) {
+                       const fs::path& share_path, PrecomputeObjectReport& r) {
     BakeOptions b;
     b.width = b.height = atlas_side;
     b.seed = options.seed;
@@ -249,6 +268,8 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         r.mean_spp = stats.mean_spp, r.rms_relative_error = stats.rms_relative_error;
         r.texels_at_max_spp = stats.texels_at_max, r.deadline_reached = stats.deadline_reached;
         broadcast_slf(lo, atlas_side, b.directions);
+        // A textured object: the Lambertian term's share of its SLF (the root's bake holds it).
+        if (root && albedo && !stats.diffuse_share.empty()) write_diffuse_share(share_path, stats.diffuse_share, lo);
         r.seconds_bake = steady_seconds() - t0;
     } else {
         b.directions = preset.incoming;
@@ -377,6 +398,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path slfc_path = manifest.folder / "objects" / (stem + ".slfc");
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
+        const fs::path share_path = manifest.folder / "objects" / (stem + ".share.exr");
         const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i]);
         const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
                                                        options.stitch_seams, options.target_error, options.max_spp, albedo.has_value());
@@ -406,7 +428,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 const double share = total_work > done_work ? work[i] / (total_work - done_work) : 1.0;
                 deadline = steady_deadline(left * share);
             }
-            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, albedo, r);
+            if (root) fs::remove(share_path, ec);
+            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, albedo, share_path,
+                              r);
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);
@@ -424,6 +448,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         if (albedo) {
             po.albedo_detail = manifest.folder / "objects" / (stem + ".albedo.png");
             po.albedo_side = albedo->side;
+            if (fs::is_regular_file(share_path, ec)) po.diffuse_share = share_path;
             po.albedo_gpu_bytes = albedo_chain_gpu_bytes(albedo_mip_chain(*albedo));
             if (root) write_albedo_png(po.albedo_detail, *albedo);
             r.albedo_side = albedo->side;

@@ -140,6 +140,7 @@ PackageManifest read_package(const fs::path& folder) {
             o.albedo_detail = file_in(a, "image", aptr);
             o.albedo_side = json_int(a, "side", 0, 1, 1 << 16, at(aptr));
             if (a.contains("gpu_bytes") && a["gpu_bytes"].is_number_unsigned()) o.albedo_gpu_bytes = a["gpu_bytes"].get<std::uint64_t>();
+            if (a.contains("diffuse_share")) o.diffuse_share = file_in(a, "diffuse_share", aptr);
         }
         if (j.contains("material") && j["material"].is_object()) {
             const json& mj = j["material"];
@@ -215,8 +216,10 @@ void write_manifest(const PackageManifest& m) {
                   {"slfc_bytes", o.slfc_bytes}};
         if (!o.btf.empty()) j["btf"] = fs::absolute(o.btf).string(), j["uv_scale"] = o.uv_scale;
         if (!o.incoming.empty()) j["incoming"] = rel(o.incoming);
-        if (!o.albedo_detail.empty())
+        if (!o.albedo_detail.empty()) {
             j["albedo_detail"] = {{"image", rel(o.albedo_detail)}, {"side", o.albedo_side}, {"gpu_bytes", o.albedo_gpu_bytes}};
+            if (!o.diffuse_share.empty()) j["albedo_detail"]["diffuse_share"] = rel(o.diffuse_share);
+        }
         objects.push_back(j);
     }
     for (const auto& s : m.surfaces) surfaces.push_back({{"name", s.name}, {"mesh", rel(s.mesh)}, {"emission", vec_json(s.emission)}});

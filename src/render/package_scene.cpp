@@ -2,9 +2,35 @@
 
 #include "slf/compress/slfc_io.h"
 #include "slf/core/error.h"
+#include "slf/render/reference_renderer.h"
 #include "slf/slf/exr_io.h"
 
+#include <cmath>
+
 namespace slf {
+
+namespace {
+
+// A textured object's diffuse share (docs/file-formats.md): the SLF atlas's W x H, RGB in [0, 1].
+std::vector<Vec3f> read_diffuse_share(const std::filesystem::path& path, const CompressedSlf& c) {
+    const RgbaImage img = read_rgba_exr(path);
+    if (img.width != c.atlas_width || img.height != c.atlas_height)
+        throw Error(path.string(), fmt::format("a diffuse share of the SLF atlas's {} x {} texels", c.atlas_width, c.atlas_height),
+                    fmt::format("{} x {}", img.width, img.height));
+    std::vector<Vec3f> share(static_cast<std::size_t>(img.width) * static_cast<std::size_t>(img.height));
+    for (std::size_t t = 0; t < share.size(); ++t)
+        for (int ch = 0; ch < 3; ++ch) {
+            const float v = img.rgba[4 * t + static_cast<std::size_t>(ch)];
+            if (!(v >= 0 && v <= 1))
+                throw Error(path.string(), "diffuse shares in [0, 1]",
+                            fmt::format("{} at texel ({}, {})", v, t % static_cast<std::size_t>(img.width),
+                                        t / static_cast<std::size_t>(img.width)));
+            share[t][ch] = v;
+        }
+    return share;
+}
+
+}  // namespace
 
 PackageScene load_package_scene(const std::filesystem::path& folder) {
     PackageScene s;
@@ -30,6 +56,9 @@ PackageScene load_package_scene(const std::filesystem::path& folder) {
                     fmt::format("{} x {}", a.side, a.side));
             s.albedo.back() = albedo_mip_chain(a);
         }
+        s.diffuse.emplace_back();
+        if (!o.albedo_detail.empty() && !o.diffuse_share.empty())
+            s.diffuse.back() = diffuse_at_levels(s.slfcs.back(), read_diffuse_share(o.diffuse_share, s.slfcs.back()));
         s.parts.push_back({PackageScene::Kind::Object, i});
     }
     for (std::size_t i = 0; i < m.surfaces.size(); ++i) {
@@ -58,7 +87,9 @@ PackageDraws upload_package_scene(PackageScene& s, const SlfDrawSettings& settin
             d.materials.back()->settings() = settings;
             d.materials.back()->set_emission(m.objects[p.index].material.emission);
             if (!s.albedo[p.index].empty()) {
-                d.materials.back()->set_albedo_detail(s.albedo[p.index], m.objects[p.index].albedo_detail.string());
+                const AlbedoLevels& diffuse = s.diffuse[p.index];
+                d.materials.back()->set_albedo_detail(s.albedo[p.index], m.objects[p.index].albedo_detail.string(),
+                                                      diffuse.empty() ? nullptr : &diffuse);
                 d.albedo_bytes += d.materials.back()->albedo_bytes();
             }
             d.texture_bytes += d.materials.back()->texture_bytes();
@@ -77,6 +108,8 @@ PackageDraws upload_package_scene(PackageScene& s, const SlfDrawSettings& settin
     s.slfcs.shrink_to_fit();
     s.albedo.clear();
     s.albedo.shrink_to_fit();
+    s.diffuse.clear();
+    s.diffuse.shrink_to_fit();
     s.environment_map.reset();
     return d;
 }

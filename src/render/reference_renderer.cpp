@@ -200,10 +200,10 @@ std::vector<std::array<int, 2>> level_sizes_of(const CompressedSlf& slfc) {
     return sizes;
 }
 
-AlbedoLevels albedo_at_levels(const AlbedoAtlas& detail, const std::vector<std::array<int, 2>>& level_sizes) {
+AlbedoLevels means_at_levels(const std::vector<Vec3f>& base, const std::vector<std::array<int, 2>>& level_sizes) {
     SLF_CHECK(!level_sizes.empty());
     const int w = level_sizes[0][0], h = level_sizes[0][1];
-    const std::vector<Vec3f> base = albedo_at_atlas(detail, w, h);
+    SLF_CHECK(base.size() == static_cast<std::size_t>(w) * static_cast<std::size_t>(h));
     AlbedoLevels out{base};
     for (std::size_t l = 1; l < level_sizes.size(); ++l) {
         const int lw = level_sizes[l][0], lh = level_sizes[l][1], s = 1 << l;
@@ -224,6 +224,37 @@ AlbedoLevels albedo_at_levels(const AlbedoAtlas& detail, const std::vector<std::
     return out;
 }
 
+AlbedoLevels albedo_at_levels(const AlbedoAtlas& detail, const std::vector<std::array<int, 2>>& level_sizes) {
+    SLF_CHECK(!level_sizes.empty());
+    return means_at_levels(albedo_at_atlas(detail, level_sizes[0][0], level_sizes[0][1]), level_sizes);
+}
+
+AlbedoLevels diffuse_at_levels(const CompressedSlf& slfc, const std::vector<Vec3f>& share) {
+    SLF_CHECK(!slfc.levels.empty());
+    const CompressedLevel& lv = slfc.levels[0];
+    SLF_CHECK(share.size() == lv.texel_count(), "a diffuse share of {} texels for {}", share.size(), lv.texel_count());
+    // Level 0 from its reconstruction; the others the means of it, as the SLF's levels are of its
+    // texels (the mean of the shares times the mean radiance would not be: the diffuse radiance
+    // of a level texel over a dark and a bright square is the mean of theirs).
+    std::vector<Vec3f> base(lv.texel_count());
+    const std::size_t dcount = slfc.direction_count();
+    parallel_for(lv.texel_count(), 256, [&](std::size_t b, std::size_t e) {
+        std::vector<float> values(dcount * 3);
+        for (std::size_t t = b; t < e; ++t) {
+            slfc.reconstruct(lv, t, values.data());
+            Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+            for (std::size_t d = 0; d < dcount; ++d) mean += Eigen::Vector3d(values[3 * d], values[3 * d + 1], values[3 * d + 2]);
+            base[t] = share[t].cwiseProduct((mean / static_cast<double>(dcount)).cast<float>().cwiseMax(0.0f));
+        }
+    });
+    return means_at_levels(base, level_sizes_of(slfc));
+}
+
+Vec3f apply_albedo_detail(const Vec3f& radiance, const Vec3f& ratio, const Vec3f* filtered_diffuse) {
+    if (!filtered_diffuse) return radiance.cwiseProduct(ratio);
+    return radiance + filtered_diffuse->cwiseMin(radiance).cwiseProduct(ratio - Vec3f::Ones());
+}
+
 Vec3f albedo_ratio(const std::vector<AlbedoAtlas>& chain, const Vec3f& filtered_lo, const Vec2f& uv, const Vec2f& duv_dx,
                    const Vec2f& duv_dy) {
     const int side = chain.at(0).side;
@@ -232,7 +263,8 @@ Vec3f albedo_ratio(const std::vector<AlbedoAtlas>& chain, const Vec3f& filtered_
 }
 
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
-                           const SlfDrawSettings& settings, const TexelGeometry* geometry, const std::vector<AlbedoAtlas>* albedo) {
+                           const SlfDrawSettings& settings, const TexelGeometry* geometry, const std::vector<AlbedoAtlas>* albedo,
+                           const AlbedoLevels* diffuse) {
     SLF_CHECK(settings.view == DebugView::Radiance, "the reference renderer draws radiance only");
     SLF_CHECK(!albedo || !albedo->empty(), "an empty albedo chain");
     const int all = static_cast<int>(slfc.levels.size());
@@ -240,15 +272,25 @@ RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Ca
     const bool ratio = albedo && settings.albedo == AlbedoDetail::Full;
     AlbedoLevels lo;
     if (ratio) lo = albedo_at_levels(albedo->at(0), level_sizes_of(slfc));
+    SLF_CHECK(!diffuse || diffuse->size() == slfc.levels.size(), "diffuse radiance of {} levels for {}", diffuse ? diffuse->size() : 0,
+              slfc.levels.size());
     const TexelRadiance lo_texel = [&](int l, int x, int y) {
         const std::size_t w = static_cast<std::size_t>(slfc.levels[static_cast<std::size_t>(l)].width);
         return lo[static_cast<std::size_t>(l)][static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x)];
     };
-    // The SLF's filtered radiance at a pixel, times the detail ratio with A_lo filtered alike.
+    const TexelRadiance diffuse_texel = [&](int l, int x, int y) {
+        const std::size_t w = static_cast<std::size_t>(slfc.levels[static_cast<std::size_t>(l)].width);
+        return (*diffuse)[static_cast<std::size_t>(l)][static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x)];
+    };
+    // The SLF's filtered radiance at a pixel, its detail applied with A_lo (and the diffuse
+    // radiance) filtered alike.
     auto times_ratio = [&](const ShadePoint& sp, float lambda, const Vec3f& radiance) {
         if (!ratio) return radiance;
         const Vec3f filtered_lo = filter_radiance(slfc, sp.uv, lambda, settings.filter, lo_texel);
-        return Vec3f(radiance.cwiseProduct(albedo_ratio(*albedo, filtered_lo, sp.uv, sp.duv_dx, sp.duv_dy)));
+        const Vec3f r = albedo_ratio(*albedo, filtered_lo, sp.uv, sp.duv_dx, sp.duv_dy);
+        if (!diffuse) return apply_albedo_detail(radiance, r, nullptr);
+        const Vec3f filtered_diffuse = filter_radiance(slfc, sp.uv, lambda, settings.filter, diffuse_texel);
+        return apply_albedo_detail(radiance, r, &filtered_diffuse);
     };
     if (settings.shading == ShadingSpace::Fragment)
         return render_reference_with(mesh, camera, width, height, [&](const ShadePoint& sp) {

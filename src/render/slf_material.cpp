@@ -109,7 +109,7 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
     return a;
 }
 
-std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, int block_channels, bool albedo) {
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, int block_channels, int albedo) {
     return {fmt::format("SLF_K {}", components),
             fmt::format("SLF_BLOCKS {}", block_channels),
             fmt::format("SLF_LAYERS {}", weight_layers(components)),
@@ -117,7 +117,7 @@ std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int compo
             fmt::format("SLF_VIEW {}", static_cast<int>(s.view)),
             fmt::format("SLF_SHADING {}", static_cast<int>(s.shading)),
             fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0),
-            fmt::format("SLF_ALBEDO {}", albedo ? 1 : 0)};
+            fmt::format("SLF_ALBEDO {}", albedo)};
 }
 
 std::vector<std::string> slf_texel_program_defines(int components, int block_channels) {
@@ -312,18 +312,18 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
 }
 
 const gl::Program& SlfMaterial::program() const {
-    const int key = (albedo_active() ? 512 : 0) + static_cast<int>(m_settings.shading) * 64 + static_cast<int>(m_settings.filter) * 8 +
+    const int key = albedo_mode() * 512 + static_cast<int>(m_settings.shading) * 64 + static_cast<int>(m_settings.filter) * 8 +
                     static_cast<int>(m_settings.view);
     auto it = m_programs.find(key);
     if (it == m_programs.end()) {
         const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped, m_block_channels,
-                                                                     albedo_active());
+                                                                     albedo_mode());
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;
 }
 
-void SlfMaterial::set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const std::string& where) {
+void SlfMaterial::set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const std::string& where, const AlbedoLevels* diffuse) {
     if (chain.empty()) throw Error(where, "an albedo detail atlas", "none");
     const int side = chain[0].side;
     int lod = 0;
@@ -350,46 +350,54 @@ void SlfMaterial::set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const
     glTextureParameteri(m_albedo.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
     glTextureParameteri(m_albedo.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
     glTextureParameteri(m_albedo.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    if (diffuse && diffuse->size() != m_packing.size.size())
+        throw Error(where, fmt::format("a diffuse share of the SLF's {} levels", m_packing.size.size()), std::to_string(diffuse->size()));
     std::uint64_t bytes = albedo_chain_gpu_bytes(chain);
-    // A_lo of every level: packed as the clusters are, and (mip chains) as the radiance atlas is.
-    const AlbedoLevels lo = albedo_at_levels(chain[0], m_packing.size);
-    const int pw = m_packing.width, ph = m_packing.height;
-    std::vector<float> packed(static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph) * 4, 1.0f);
-    for (std::size_t l = 0; l < lo.size(); ++l) {
-        const auto [ox, oy] = m_packing.origin[l];
-        const auto [lw, lh] = m_packing.size[l];
-        for (int y = 0; y < lh; ++y)
-            for (int x = 0; x < lw; ++x)
-                for (int c = 0; c < 3; ++c)
-                    packed[(static_cast<std::size_t>(oy + y) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(ox + x)) * 4 +
-                           static_cast<std::size_t>(c)] =
-                        lo[l][static_cast<std::size_t>(y) * static_cast<std::size_t>(lw) + static_cast<std::size_t>(x)][c];
-    }
-    m_albedo_lo = gl::create_texture(GL_TEXTURE_2D);
-    glTextureStorage2D(m_albedo_lo.id(), 1, GL_RGBA16F, pw, ph);
-    glTextureSubImage2D(m_albedo_lo.id(), 0, 0, 0, pw, ph, GL_RGBA, GL_FLOAT, packed.data());
-    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTextureParameteri(m_albedo_lo.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    bytes += static_cast<std::uint64_t>(pw) * static_cast<std::uint64_t>(ph) * 8;
-    m_albedo_lo_chain = gl::Texture();
-    if (m_mipmapped) {
-        m_albedo_lo_chain = gl::create_texture(GL_TEXTURE_2D);
-        glTextureStorage2D(m_albedo_lo_chain.id(), m_levels, GL_RGBA16F, m_atlas_width, m_atlas_height);
+    // Per-level RGB of every level (A_lo; the diffuse radiance): packed as the clusters are, and
+    // (mip chains) as the radiance atlas is.
+    auto upload_levels = [&](const AlbedoLevels& lo, gl::Texture& packed_tex, gl::Texture& chain_tex) {
+        const int pw = m_packing.width, ph = m_packing.height;
+        std::vector<float> packed(static_cast<std::size_t>(pw) * static_cast<std::size_t>(ph) * 4, 1.0f);
         for (std::size_t l = 0; l < lo.size(); ++l) {
+            const auto [ox, oy] = m_packing.origin[l];
             const auto [lw, lh] = m_packing.size[l];
-            std::vector<float> rgba(static_cast<std::size_t>(lw) * static_cast<std::size_t>(lh) * 4, 1.0f);
-            for (std::size_t t = 0; t < lo[l].size(); ++t)
-                for (int c = 0; c < 3; ++c) rgba[t * 4 + static_cast<std::size_t>(c)] = lo[l][t][c];
-            glTextureSubImage2D(m_albedo_lo_chain.id(), static_cast<GLint>(l), 0, 0, lw, lh, GL_RGBA, GL_FLOAT, rgba.data());
-            bytes += static_cast<std::uint64_t>(lw) * static_cast<std::uint64_t>(lh) * 8;
+            for (int y = 0; y < lh; ++y)
+                for (int x = 0; x < lw; ++x)
+                    for (int c = 0; c < 3; ++c)
+                        packed[(static_cast<std::size_t>(oy + y) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(ox + x)) * 4 +
+                               static_cast<std::size_t>(c)] =
+                            lo[l][static_cast<std::size_t>(y) * static_cast<std::size_t>(lw) + static_cast<std::size_t>(x)][c];
         }
-        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_BASE_LEVEL, 0);
-        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_MAX_LEVEL, m_levels - 1);
-        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTextureParameteri(m_albedo_lo_chain.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    }
+        packed_tex = gl::create_texture(GL_TEXTURE_2D);
+        glTextureStorage2D(packed_tex.id(), 1, GL_RGBA16F, pw, ph);
+        glTextureSubImage2D(packed_tex.id(), 0, 0, 0, pw, ph, GL_RGBA, GL_FLOAT, packed.data());
+        glTextureParameteri(packed_tex.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(packed_tex.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(packed_tex.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(packed_tex.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        bytes += static_cast<std::uint64_t>(pw) * static_cast<std::uint64_t>(ph) * 8;
+        chain_tex = gl::Texture();
+        if (m_mipmapped) {
+            chain_tex = gl::create_texture(GL_TEXTURE_2D);
+            glTextureStorage2D(chain_tex.id(), m_levels, GL_RGBA16F, m_atlas_width, m_atlas_height);
+            for (std::size_t l = 0; l < lo.size(); ++l) {
+                const auto [lw, lh] = m_packing.size[l];
+                std::vector<float> rgba(static_cast<std::size_t>(lw) * static_cast<std::size_t>(lh) * 4, 1.0f);
+                for (std::size_t t = 0; t < lo[l].size(); ++t)
+                    for (int c = 0; c < 3; ++c) rgba[t * 4 + static_cast<std::size_t>(c)] = lo[l][t][c];
+                glTextureSubImage2D(chain_tex.id(), static_cast<GLint>(l), 0, 0, lw, lh, GL_RGBA, GL_FLOAT, rgba.data());
+                bytes += static_cast<std::uint64_t>(lw) * static_cast<std::uint64_t>(lh) * 8;
+            }
+            glTextureParameteri(chain_tex.id(), GL_TEXTURE_BASE_LEVEL, 0);
+            glTextureParameteri(chain_tex.id(), GL_TEXTURE_MAX_LEVEL, m_levels - 1);
+            glTextureParameteri(chain_tex.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+            glTextureParameteri(chain_tex.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        }
+    };
+    upload_levels(albedo_at_levels(chain[0], m_packing.size), m_albedo_lo, m_albedo_lo_chain);
+    m_diffuse_lo = gl::Texture(), m_diffuse_lo_chain = gl::Texture();
+    m_albedo_split = diffuse != nullptr;
+    if (diffuse) upload_levels(*diffuse, m_diffuse_lo, m_diffuse_lo_chain);
     m_texture_bytes -= m_albedo_bytes;
     m_albedo_bytes = bytes;
     m_texture_bytes += m_albedo_bytes;
@@ -684,7 +692,17 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
             }
             glTextureParameterf(m_albedo_lo_chain.id(), GL_TEXTURE_LOD_BIAS, m_settings.lod_bias);
             glBindTextureUnit(9, m_albedo_lo_chain.id());
+            if (m_albedo_split) {
+                for (GLenum p : {GL_TEXTURE_MIN_FILTER, GL_TEXTURE_MAG_FILTER, GL_TEXTURE_MAX_LEVEL}) {
+                    GLint v = 0;
+                    glGetTextureParameteriv(m_shaded.id(), p, &v);
+                    glTextureParameteri(m_diffuse_lo_chain.id(), p, v);
+                }
+                glTextureParameterf(m_diffuse_lo_chain.id(), GL_TEXTURE_LOD_BIAS, m_settings.lod_bias);
+                glBindTextureUnit(11, m_diffuse_lo_chain.id());
+            }
         }
+        if (m_albedo_split) glBindTextureUnit(10, m_diffuse_lo.id());
     }
 }
 

@@ -83,6 +83,63 @@ TEST(TexturedBake, AFineCheckerAveragesToItsMeanPerTexel) {
         }
 }
 
+// BakeStats::diffuse_share: the Lambertian term's share of each texel's view-mean radiance. In
+// the furnace the Lambertian term is the albedo itself (irradiance pi), so share x view mean = the
+// texel's albedo; a Lambertian texture's share is 1, a glossy one's the less the darker the texel.
+TEST(TexturedBake, TheDiffuseShareIsTheLambertianTermsPartOfTheRadiance) {
+    const fs::path dir = test::scratch_dir();
+    {  // 2 x 2 squares of 32 x 32 pixels, 4 x 4 atlas texels each (bilinear blends only at their edges)
+        Image8 img(64, 64);
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x) img.at(x, y) = (x / 32 + y / 32) % 2 ? Rgb8{220, 220, 220} : Rgb8{40, 40, 40};
+        write_png(dir / "squares.png", img);
+    }
+    const double dark = srgb_to_linear(40 / 255.0), bright = srgb_to_linear(220 / 255.0);
+    auto view_mean = [](const SurfaceLightField& s, std::size_t t, int c) {
+        double m = 0;
+        for (std::size_t d = 0; d < s.direction_count(); ++d) m += s.radiance(t, d)[c];
+        return m / double(s.direction_count());
+    };
+    for (const float target_error : {0.0f, 0.2f}) {  // the shared estimator as it is, and adaptive
+        BakeOptions o = small();
+        o.target_error = target_error;
+        const std::string what = target_error > 0 ? "adaptive" : "fixed spp";
+        const Scene matte = furnace(dir, R"({"diffuse": 1, "diffuse_texture": {"file": "squares.png"}})");
+        BakeStats st;
+        const SurfaceLightField lo = bake_outgoing(matte, matte.object.material, o, &st);
+        ASSERT_EQ(st.diffuse_share.size(), lo.texel_count()) << what;
+        for (std::size_t t = 0; t < lo.texel_count(); ++t)
+            if (lo.valid(t)) {
+                for (int c = 0; c < 3; ++c) EXPECT_NEAR(st.diffuse_share[t][c], 1.0f, 1e-5f) << what << " texel " << t;
+            }
+        const Scene glossy = furnace(dir,
+                                     R"({"diffuse": 1, "specular": 0.5, "roughness": 0.4, "diffuse_texture": {"file": "squares.png"}})");
+        const SurfaceLightField g = bake_outgoing(glossy, glossy.object.material, o, &st);
+        ASSERT_EQ(st.diffuse_share.size(), g.texel_count()) << what;
+        double dark_share = 0, bright_share = 0;
+        int n_dark = 0, n_bright = 0;
+        for (std::size_t t = 0; t < g.texel_count(); ++t) {
+            if (!g.valid(t)) continue;
+            const bool is_dark = (t % 8 < 4) == (t / 8 < 4);  // the checker's (x + y) % 2 == 0 squares
+            // share x view mean = the Lambertian term = the albedo, to the estimate's noise (8 spp).
+            EXPECT_NEAR(st.diffuse_share[t][1] * view_mean(g, t, 1), is_dark ? dark : bright, 0.15 * (is_dark ? dark : bright))
+                << what << " texel " << t;
+            (is_dark ? dark_share : bright_share) += st.diffuse_share[t][1];
+            ++(is_dark ? n_dark : n_bright);
+        }
+        ASSERT_GT(n_dark, 0);
+        ASSERT_GT(n_bright, 0);
+        // The gloss (Schlick F0 0.5) is most of a dark texel's light, a small part of a bright one's.
+        EXPECT_LT(dark_share / n_dark, 0.3) << what;
+        EXPECT_GT(bright_share / n_bright, 0.5) << what;
+    }
+    // Untextured: no share (the renderers apply no detail).
+    const Scene plain = furnace(dir, R"({"diffuse": 0.5, "specular": 0.5})");
+    BakeStats st;
+    (void)bake_outgoing(plain, plain.object.material, small(), &st);
+    EXPECT_TRUE(st.diffuse_share.empty());
+}
+
 TEST(TexturedBake, TexturesAreSeenAtDeeperHits) {
     // A white quad under a red- or blue-textured ceiling lit from the sides: the light it gets
     // back from the ceiling takes the ceiling texture's colour.

@@ -322,6 +322,20 @@ TEST(Precompute, WritesTheAlbedoDetailOfATexturedObject) {
     const PrecomputeReport again = precompute_scene(scene, out, o);
     for (const auto& ob : again.objects) EXPECT_TRUE(ob.resumed) << ob.name;
     EXPECT_EQ(read_albedo_png(read_package(out).objects[0].albedo_detail).srgb_rgb, a.srgb_rgb);
+    // The diffuse share beside it, at the SLF atlas's size: a Lambertian object's light is all
+    // its Lambertian term (share 1); the untextured object has none.
+    ASSERT_FALSE(q.diffuse_share.empty());
+    EXPECT_TRUE(m.objects[1].diffuse_share.empty());
+    EXPECT_EQ(read_package(out).objects[0].diffuse_share, q.diffuse_share);  // kept on resume
+    {
+        const RgbaImage share = read_rgba_exr(q.diffuse_share);
+        ASSERT_EQ(share.width, 8);
+        ASSERT_EQ(share.height, 8);
+        for (std::size_t i = 0; i < share.rgba.size(); ++i)
+            if (i % 4 != 3) {
+                EXPECT_NEAR(share.rgba[i], 1.0f, 1e-3f) << i;
+            }
+    }
     // slf render multiplies by the albedo (full) or not (none); a broken albedo file is refused.
     auto rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "full.png").string(), dir);
     EXPECT_EQ(rendered.status, 0) << rendered.err;
@@ -338,6 +352,15 @@ TEST(Precompute, WritesTheAlbedoDetailOfATexturedObject) {
         EXPECT_EQ(mq["extensions"]["SLFKIT_albedo_detail"]["side"], 64);
         EXPECT_FALSE(g["materials"][1]["pbrMetallicRoughness"].contains("baseColorTexture"));
         EXPECT_TRUE(fs::exists(dir / "tex_quad_albedo.png"));
+    }
+    {  // a diffuse share of another size than the SLF atlas is refused, naming the file
+        RgbaImage small_share;
+        small_share.width = small_share.height = 4;
+        small_share.rgba.assign(4 * 16, 1.0f);
+        write_rgba_exr(q.diffuse_share, small_share, ExrPixelType::Half);
+        rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "bad.png").string(), dir);
+        EXPECT_EQ(rendered.status, 2);
+        EXPECT_NE(rendered.err.find("quad.share.exr"), std::string::npos) << rendered.err;
     }
     { std::ofstream(read_package(out).objects[0].albedo_detail, std::ios::trunc) << "not a png"; }
     rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "bad.png").string(), dir);

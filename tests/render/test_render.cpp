@@ -126,11 +126,12 @@ using Render = test::GlTest;
 
 // GPU against the CPU reference for every filter of both shading spaces, on `slfc` and `mesh`.
 // With `albedo` (a mip chain), the SLF is multiplied by that albedo detail atlas's ratio, in
-// `albedo_mode`.
+// `albedo_mode`; with `diffuse` too (diffuse_at_levels), only its diffuse part is.
 void expect_gpu_matches_cpu(const CompressedSlf& slfc, const Mesh& mesh, const std::string& name,
-                            const std::vector<AlbedoAtlas>* albedo = nullptr, AlbedoDetail albedo_mode = AlbedoDetail::Full) {
+                            const std::vector<AlbedoAtlas>* albedo = nullptr, AlbedoDetail albedo_mode = AlbedoDetail::Full,
+                            const AlbedoLevels* diffuse = nullptr) {
     SlfMaterial material(slfc, mesh, name);
-    if (albedo) material.set_albedo_detail(*albedo, name);
+    if (albedo) material.set_albedo_detail(*albedo, name, diffuse);
     GpuMesh gpu_mesh(mesh);
     OffscreenRenderer r(kImage, kImage);
     for (ShadingSpace shading : {ShadingSpace::Texel, ShadingSpace::Fragment})
@@ -143,9 +144,10 @@ void expect_gpu_matches_cpu(const CompressedSlf& slfc, const Mesh& mesh, const s
                 material.settings() = s;
                 r.render(gpu_mesh, material, cam);
                 const RgbaImage gpu = r.read_hdr();
-                const RgbaImage cpu = render_reference(mesh, slfc, cam, kImage, kImage, s, nullptr, albedo);
+                const RgbaImage cpu = render_reference(mesh, slfc, cam, kImage, kImage, s, nullptr, albedo, diffuse);
                 const Stats st = compare(gpu, cpu);
-                const std::string what = name + " " + to_string(shading) + " " + to_string(filter) + " albedo " + to_string(albedo_mode);
+                const std::string what = name + " " + to_string(shading) + " " + to_string(filter) + " albedo " + to_string(albedo_mode) +
+                                         (diffuse ? " (diffuse share)" : "");
                 EXPECT_GT(st.count, 1000u) << what;
                 // Level rounding of nearest/bilinear may flip where GPU quad derivatives and exact
                 // derivatives straddle a level boundary: the 99th percentile allows for that.
@@ -181,6 +183,17 @@ TEST_F(Render, GpuMatchesCpuReferenceWithAnAlbedoDetailAtlas) {
     const std::vector<AlbedoAtlas> chain = albedo_mip_chain(a);
     ASSERT_EQ(chain.size(), 9u);  // 256 ... 1
     for (AlbedoDetail mode : {AlbedoDetail::Full, AlbedoDetail::None}) expect_gpu_matches_cpu(f.slfc, f.mesh, "albedo", &chain, mode);
+    // With a diffuse share (smooth, 0.2 - 0.9 per channel, as a glossy texture's): the ratio scales
+    // only that part of the filtered SLF, in both renderers alike.
+    std::vector<Vec3f> share(static_cast<std::size_t>(kAtlas) * kAtlas);
+    for (int y = 0; y < kAtlas; ++y)
+        for (int x = 0; x < kAtlas; ++x)
+            share[static_cast<std::size_t>(y) * kAtlas + static_cast<std::size_t>(x)] = Vec3f(
+                0.55f + 0.35f * std::sin(x / 5.0f), 0.6f + 0.3f * std::cos(y / 7.0f), 0.5f + 0.3f * std::sin((x + y) / 9.0f));
+    const AlbedoLevels diffuse = diffuse_at_levels(f.slfc, share);
+    ASSERT_EQ(diffuse.size(), f.slfc.levels.size());
+    for (AlbedoDetail mode : {AlbedoDetail::Full, AlbedoDetail::None})
+        expect_gpu_matches_cpu(f.slfc, f.mesh, "albedo_share", &chain, mode, &diffuse);
     SlfMaterial m(f.slfc, f.mesh, "albedo");
     const std::uint64_t bytes = m.texture_bytes();
     m.set_albedo_detail(chain, "albedo");
@@ -190,6 +203,38 @@ TEST_F(Render, GpuMatchesCpuReferenceWithAnAlbedoDetailAtlas) {
     odd.side = 3 * kAtlas;  // not the SLF atlas's side x a power of two
     odd.srgb_rgb.resize(static_cast<std::size_t>(odd.side) * static_cast<std::size_t>(odd.side) * 3);
     EXPECT_THROW(m.set_albedo_detail({odd}, "albedo"), Error);
+    const AlbedoLevels short_levels(diffuse.begin(), diffuse.begin() + 1);
+    EXPECT_THROW(m.set_albedo_detail(chain, "albedo", &short_levels), Error);  // not the SLF's levels
+    const std::uint64_t without_share = m.albedo_bytes();
+    m.set_albedo_detail(chain, "albedo", &diffuse);
+    EXPECT_GT(m.albedo_bytes(), without_share);  // the diffuse radiance's levels too
+}
+
+// The detail applied to the diffuse part only (apply_albedo_detail), on the demo floor's case: a
+// dark (0.025) and a bright (0.55) checker square under irradiance pi (diffuse radiance = albedo)
+// with a gloss of 0.04 the same on both, a pixel on the dark side of an edge whose filtered texels
+// mix the two squares half and half.
+TEST(AlbedoDetail, ScalesOnlyTheDiffusePart) {
+    const Vec3f dark = Vec3f::Constant(0.025f), bright = Vec3f::Constant(0.55f), gloss = Vec3f::Constant(0.04f);
+    const Vec3f filtered_albedo = 0.5f * (dark + bright);
+    const Vec3f filtered_radiance = filtered_albedo + gloss, filtered_diffuse = filtered_albedo;
+    const Vec3f ratio = dark.cwiseQuotient(filtered_albedo);  // A_hi at the pixel over filtered A_lo
+    // The ratio over the whole SLF darkens the gloss with the albedo (the demo floor's dark rims).
+    const Vec3f whole = apply_albedo_detail(filtered_radiance, ratio, nullptr);
+    EXPECT_LT(whole.x(), 0.6f * (dark + gloss).x());
+    // Over the diffuse part only: the dark square's radiance exactly (piecewise constant light).
+    const Vec3f split = apply_albedo_detail(filtered_radiance, ratio, &filtered_diffuse);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(split[c], (dark + gloss)[c], 1e-6f);
+    const Vec3f bright_side = apply_albedo_detail(filtered_radiance, bright.cwiseQuotient(filtered_albedo), &filtered_diffuse);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(bright_side[c], (bright + gloss)[c], 1e-6f);
+    // No diffuse part: the SLF as filtered; a diffuse part above the radiance (noise, filtering)
+    // is capped at it: the ratio over the whole, never negative.
+    const Vec3f none = Vec3f::Zero(), above = 2 * filtered_radiance;
+    EXPECT_EQ(apply_albedo_detail(filtered_radiance, ratio, &none), filtered_radiance);
+    const Vec3f capped = apply_albedo_detail(filtered_radiance, ratio, &above);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(capped[c], whole[c], 1e-6f);
+    const Vec3f zero_ratio = apply_albedo_detail(filtered_radiance, Vec3f::Zero(), &above);
+    EXPECT_GE(zero_ratio.minCoeff(), 0.0f);
 }
 
 // A 48 x 40 atlas: its level sizes (ceil halving) are not GL's, so texel shading uses the packed

@@ -77,6 +77,13 @@ struct BakeStats {
     // mean samples per direction taken, the root mean square of the relative errors, the texels
     // that stopped at max_spp, and whether the deadline cut any texel short.
     std::vector<float> variance, relative_error, spp;
+    // A textured object's shared-sample bake (an analytic material with a diffuse texture, shared
+    // directions): per texel (W x H, row-major; zero outside the charts) and channel, the share of
+    // its view-mean radiance (the plain mean over the directions) that is the Lambertian term,
+    // (1 - mirror) albedo / pi times the estimated integral of Li cos, from the same samples; in
+    // [0, 1] (1 where the mean is 0). The renderers scale only this share by the albedo detail
+    // ratio (docs/conventions.md, "Albedo detail"). Empty otherwise, and on ranks but the root.
+    std::vector<Vec3f> diffuse_share;
     double mean_spp = 0;
     double rms_relative_error = 0;
     std::size_t texels_at_max = 0;

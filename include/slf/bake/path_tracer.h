@@ -106,10 +106,13 @@ public:
     // takes `mirror_samples` paths per direction along its reflection: of views drawn in the
     // direction's cell of `mirror_cells` (its cell average, direction_cells.h), or of the direction
     // itself when null. Unbiased, as outgoing() (for the cell average, of that average).
-    // `texel_diffuse` as for outgoing().
+    // `texel_diffuse` as for outgoing(). `lambert_out`, when given, receives the estimate's
+    // Lambertian term, (1 - mirror) diffuse / pi times the estimate of the integral of Li cos: the
+    // part of every direction's radiance that is the same for all (the renderers' albedo detail
+    // scales only this part; docs/conventions.md, "Albedo detail").
     void outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3f>& wo_local, const DirectionCells* mirror_cells,
                          int shared_samples, int mirror_samples, Pcg32& rng, RayCount& count, float* out,
-                         const Vec3f* texel_diffuse = nullptr) const;
+                         const Vec3f* texel_diffuse = nullptr, Vec3f* lambert_out = nullptr) const;
     // Radiance along a camera ray.
     Vec3f camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const;
     // True when the first surface along the ray is the object (the pixel mask of a picture).

@@ -9,6 +9,8 @@
 //     objects/NAME.slfc     the compressed outgoing SLF of each object
 //     objects/NAME.albedo.png  a textured object's albedo detail atlas (8-bit sRGB, square, the
 //                           SLF atlas's side x a power of two; slf/scene/albedo_atlas.h)
+//     objects/NAME.share.exr   its diffuse share (the SLF atlas's W x H, RGBA HALF: per channel
+//                           the Lambertian term's share of each texel's view-mean radiance)
 //     cache/NAME.li.exr     the incoming SLF of each BTF object (for `slf swap --object`)
 //
 // precompute_scene() writes the package in a sibling folder `.ROOM.slfscene.partial` and renames
@@ -43,6 +45,9 @@ struct PackageObject {
     std::filesystem::path albedo_detail;
     int albedo_side = 0;
     std::uint64_t albedo_gpu_bytes = 0;  // its mip chain as RGBA8 on the GPU
+    // Its diffuse share (empty: none, the ratio scales the whole SLF as before): the renderers
+    // scale only this share of the filtered SLF by the detail ratio (docs/file-formats.md).
+    std::filesystem::path diffuse_share;
 };
 
 struct PackageSurface {  // carries no SLF: drawn with its emission (black when it has none)

@@ -35,6 +35,9 @@ struct PackageScene {
     // One per object: the albedo detail atlas's mip chain (albedo_mip_chain), empty for an object
     // without one; released by upload_package_scene().
     std::vector<std::vector<AlbedoAtlas>> albedo;
+    // One per object: the diffuse radiance of every level (diffuse_at_levels, from the package's
+    // diffuse share), empty for an object without one; released by upload_package_scene().
+    std::vector<AlbedoLevels> diffuse;
     std::vector<Mesh> meshes;
     std::optional<RgbaImage> environment_map;  // released by upload_package_scene()
 

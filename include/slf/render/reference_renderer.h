@@ -57,17 +57,27 @@ RgbaImage render_reference_with(const Mesh& mesh, const Camera& camera, int widt
 // The SLF image the GPU renderer draws, computed on the CPU (either shading space). Texel
 // shading uses `geometry` (compute_texel_geometry(mesh, slfc)); when null it is computed here.
 // `albedo` (SlfMaterial::set_albedo_detail's mip chain; null: none): the filtered SLF is multiplied
-// per pixel by the albedo detail ratio (albedo_ratio()) with AlbedoDetail::Full.
+// per pixel by the albedo detail ratio (albedo_ratio()) with AlbedoDetail::Full; with `diffuse`
+// (diffuse_at_levels()) only the diffuse part of it is (apply_albedo_detail()).
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,
                            const SlfDrawSettings& settings = {}, const TexelGeometry* geometry = nullptr,
-                           const std::vector<AlbedoAtlas>* albedo = nullptr);
+                           const std::vector<AlbedoAtlas>* albedo = nullptr, const AlbedoLevels* diffuse = nullptr);
 
 // The albedo at atlas resolution of every level of an SLF whose level sizes are `level_sizes`
 // (level 0 the atlas): level 0 the detail atlas box-filtered to its texels (albedo_at_atlas),
 // level l texel (x, y) the mean of the level-0 texels [x 2^l, (x + 1) 2^l) x [y 2^l, (y + 1) 2^l)
 // inside the atlas; row-major per level, linear RGB.
-using AlbedoLevels = std::vector<std::vector<Vec3f>>;
 AlbedoLevels albedo_at_levels(const AlbedoAtlas& detail, const std::vector<std::array<int, 2>>& level_sizes);
+// The same means of any level-0 image (W x H, row-major) over the levels.
+AlbedoLevels means_at_levels(const std::vector<Vec3f>& base, const std::vector<std::array<int, 2>>& level_sizes);
+// The diffuse radiance of every level of `slfc`: at level 0 a texel's diffuse share (`share`,
+// W x H, the package's) times its view-mean radiance (the mean of its reconstruction over the
+// SLF's directions, at least 0); the other levels the means of that (means_at_levels), as A_lo's.
+AlbedoLevels diffuse_at_levels(const CompressedSlf& slfc, const std::vector<Vec3f>& share);
+// The albedo detail at a pixel (shaders/slf.frag, SLF_ALBEDO): L the filtered SLF, ratio
+// albedo_ratio()'s; without the diffuse radiance D (filtered as L is) L x ratio, with it
+// L + min(D, L) (ratio - 1): only the diffuse part scaled, the rest (gloss, mirror) as filtered.
+Vec3f apply_albedo_detail(const Vec3f& radiance, const Vec3f& ratio, const Vec3f* filtered_diffuse);
 std::vector<std::array<int, 2>> level_sizes_of(const CompressedSlf& slfc);
 
 // The detail ratio at a pixel (shaders/slf.frag, SLF_ALBEDO): the chain trilinear at the pixel's

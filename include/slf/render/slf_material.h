@@ -25,6 +25,9 @@
 //                     level (albedo_at_levels), linear filtering: A_lo filtered as the SLF is
 //   unit 9            texel shading of a mip chain: the same as a GL mip chain, sampled with the
 //                     radiance atlas's filter, level limit and bias
+//   unit 10 diffuse_lo 2D RGBA16F, packed as unit 8: the diffuse radiance of every level
+//                     (diffuse_at_levels; a diffuse share given to set_albedo_detail)
+//   unit 11           texel shading of a mip chain: the same as a GL mip chain, as unit 9
 #pragma once
 
 #include "slf/compress/compressed_slf.h"
@@ -90,9 +93,12 @@ public:
     // A textured object's albedo detail (its package's albedo atlas): uploads the atlas's mip chain
     // (albedo_mip_chain; its side the SLF atlas's times a power of two) and the albedo at atlas
     // resolution of every level; the radiance view then multiplies the filtered SLF by their ratio
-    // per fragment (SlfDrawSettings::albedo; docs/conventions.md, "Albedo detail"). Throws
-    // slf::Error(where, ...) for a chain that does not fit the atlas or GL_MAX_TEXTURE_SIZE.
-    void set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const std::string& where);
+    // per fragment (SlfDrawSettings::albedo; docs/conventions.md, "Albedo detail"). `diffuse`
+    // (diffuse_at_levels(), one per SLF level; null: none): the diffuse radiance of every level,
+    // uploaded as A_lo is; the ratio then scales only that part of the filtered SLF (SLF_ALBEDO
+    // 2). Throws slf::Error(where, ...) for a chain that does not fit the atlas or
+    // GL_MAX_TEXTURE_SIZE, or levels that do not match the SLF's.
+    void set_albedo_detail(const std::vector<AlbedoAtlas>& chain, const std::string& where, const AlbedoLevels* diffuse = nullptr);
     bool has_albedo_detail() const { return m_albedo_levels > 0; }
     // GPU bytes of the albedo textures (the detail chain and A_lo), also in texture_bytes().
     std::uint64_t albedo_bytes() const { return m_albedo_bytes; }
@@ -174,9 +180,12 @@ private:
     SlfDrawSettings m_settings;
     Vec3f m_emission = Vec3f::Zero();
     gl::Texture m_albedo, m_albedo_lo, m_albedo_lo_chain;  // A_hi; A_lo packed; A_lo as a mip chain (mipmapped only)
+    gl::Texture m_diffuse_lo, m_diffuse_lo_chain;          // the diffuse radiance, as A_lo (a diffuse share given)
     int m_albedo_levels = 0;                               // 0: no albedo detail
+    bool m_albedo_split = false;                           // the ratio scales the diffuse radiance only
     std::uint64_t m_albedo_bytes = 0;
     bool albedo_active() const { return m_albedo_levels > 0 && m_settings.albedo != AlbedoDetail::None; }
+    int albedo_mode() const { return !albedo_active() ? 0 : m_albedo_split ? 2 : 1; }  // SLF_ALBEDO
 };
 
 // Radiance = texture(albedo, uv) (RGB, linear), trilinear mip-mapped: the plain diffuse-texture
@@ -222,10 +231,10 @@ struct SlfTextureArrays {
 };
 SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPacking& packing, bool blocks = false);
 // The defines of slf.frag / mesh.vert (one program per combination) and of slf_texel.frag;
-// block_channels as SlfTextureArrays' (0: float weights); albedo: the filtered SLF multiplied by
-// the albedo detail ratio (SLF_ALBEDO).
+// block_channels as SlfTextureArrays' (0: float weights); albedo (SLF_ALBEDO): 0 none, 1 the
+// filtered SLF multiplied by the albedo detail ratio, 2 only its diffuse part scaled by it.
 std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped, int block_channels = 0,
-                                             bool albedo = false);
+                                             int albedo = 0);
 std::vector<std::string> slf_texel_program_defines(int components, int block_channels = 0);
 // The GL internal format of a block encoding's weight layers (0 for the others), and whether the
 // current context can sample it in 2D array textures. SLF_GL_DENY_FORMATS=bc4,bc5 (tests) makes

@@ -25,6 +25,10 @@ inline constexpr int kMaxAlbedoAtlasSide = 4096;
 // The ratio's denominator is at least this (a black albedo texel: the ratio is 0 or 1).
 inline constexpr float kAlbedoRatioFloor = 1e-4f;
 
+// Linear RGB per texel of every level of an SLF atlas (row-major per level; level 0 the atlas):
+// the albedo at atlas resolution, or the diffuse radiance (render/reference_renderer.h).
+using AlbedoLevels = std::vector<std::vector<Vec3f>>;
+
 struct AlbedoAtlas {
     int side = 0;                        // texels per side (square, atlas side x a power of two)
     std::vector<std::uint8_t> srgb_rgb;  // side^2 x 3 bytes, sRGB-encoded, row 0 first (v down)
