@@ -95,6 +95,20 @@ vec3 level_bilinear(sampler2D s, int l, vec2 uv) {
     vec2 q = clamp(level_coord(l, uv), vec2(0.5), vec2(u_level_size[l]) - 0.5) + vec2(u_level_origin[l]);
     return textureLod(s, q / u_packed_size, 0.0).rgb;
 }
+// A_hi filtered over the fragment's footprint (sample_albedo_footprint): ALBEDO_TAPS trilinear
+// lookups along its longer axis at the level of detail of max(shorter, longer / ALBEDO_TAPS).
+const int ALBEDO_TAPS = 4;  // kAlbedoTaps
+vec3 albedo_hi() {
+    vec2 side = vec2(textureSize(u_albedo, 0));
+    vec2 dx = dFdx(v_uv), dy = dFdy(v_uv);
+    float lx = dot(dx * side, dx * side), ly = dot(dy * side, dy * side);
+    vec2 major = lx >= ly ? dx : dy;
+    float taps = float(ALBEDO_TAPS);
+    float lod = log2(max(max(sqrt(min(lx, ly)), sqrt(max(lx, ly)) / taps), 1e-10));
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < ALBEDO_TAPS; ++i) sum += textureLod(u_albedo, v_uv + major * ((float(i) + 0.5) / taps - 0.5), lod).rgb;
+    return sum / taps;
+}
 // A per-level RGB atlas (level_atlas packed; `chain` its mip chain) filtered as the SLF is at this fragment.
 vec3 filtered_levels(sampler2D level_atlas, sampler2D chain, float lambda) {
 #if SLF_SHADING == 0 && SLF_MIPMAPPED == 1
@@ -159,7 +173,7 @@ void main() {
 #if SLF_VIEW == 0
 #if SLF_ALBEDO >= 1
     vec3 albedo_lo = filtered_levels(u_albedo_lo, u_albedo_lo_chain, lambda);
-    vec3 ratio = texture(u_albedo, v_uv).rgb / max(albedo_lo, vec3(ALBEDO_FLOOR));
+    vec3 ratio = albedo_hi() / max(albedo_lo, vec3(ALBEDO_FLOOR));
 #if SLF_ALBEDO == 1
     radiance *= ratio;
 #else

@@ -257,9 +257,7 @@ Vec3f apply_albedo_detail(const Vec3f& radiance, const Vec3f& ratio, const Vec3f
 
 Vec3f albedo_ratio(const std::vector<AlbedoAtlas>& chain, const Vec3f& filtered_lo, const Vec2f& uv, const Vec2f& duv_dx,
                    const Vec2f& duv_dy) {
-    const int side = chain.at(0).side;
-    const float lambda = level_of_detail(duv_dx, duv_dy, side, side, 0.0f, static_cast<int>(chain.size()));
-    return sample_albedo_trilinear(chain, uv, lambda).cwiseQuotient(filtered_lo.cwiseMax(kAlbedoRatioFloor));
+    return sample_albedo_footprint(chain, uv, duv_dx, duv_dy).cwiseQuotient(filtered_lo.cwiseMax(kAlbedoRatioFloor));
 }
 
 RgbaImage render_reference(const Mesh& mesh, const CompressedSlf& slfc, const Camera& camera, int width, int height,

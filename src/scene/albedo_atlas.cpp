@@ -188,6 +188,20 @@ Vec3f sample_albedo_trilinear(const std::vector<AlbedoAtlas>& chain, const Vec2f
     return a;
 }
 
+Vec3f sample_albedo_footprint(const std::vector<AlbedoAtlas>& chain, const Vec2f& uv, const Vec2f& duv_dx, const Vec2f& duv_dy) {
+    SLF_CHECK(!chain.empty());
+    const float side = static_cast<float>(chain[0].side);
+    const float lx = (duv_dx * side).squaredNorm(), ly = (duv_dy * side).squaredNorm();
+    const Vec2f major = lx >= ly ? duv_dx : duv_dy;
+    const float major_len = std::sqrt(std::max(lx, ly)), minor_len = std::sqrt(std::min(lx, ly));
+    constexpr float kTaps = static_cast<float>(kAlbedoTaps);
+    const float lambda = std::log2(std::max(std::max(minor_len, major_len / kTaps), 1e-10f));
+    Vec3f sum = Vec3f::Zero();
+    for (int i = 0; i < kAlbedoTaps; ++i)
+        sum += sample_albedo_trilinear(chain, uv + major * ((static_cast<float>(i) + 0.5f) / kTaps - 0.5f), lambda);
+    return sum / kTaps;
+}
+
 std::size_t albedo_chain_gpu_bytes(const std::vector<AlbedoAtlas>& chain) {
     std::size_t bytes = 0;
     for (const AlbedoAtlas& a : chain) bytes += a.gpu_bytes();

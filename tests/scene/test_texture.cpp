@@ -175,6 +175,35 @@ TEST(Texture, BadTextureFilesAreRefusedNamingTheMaterialAndTheFile) {
               std::string::npos);
 }
 
+// A_hi over a grazing footprint (sample_albedo_footprint): stripes 8 texels wide across v seen with
+// a footprint 16 texels long along them (u) and 1 across: the probes along u keep the stripe, GL's
+// isotropic level of detail (the longer axis, level 4) averages it with its neighbours.
+TEST(Texture, AnAlbedoFootprintKeepsStripesAlongItsLongerAxis) {
+    constexpr int kSide = 64;
+    constexpr float kDark = 0.05f, kBright = 0.8f;
+    AlbedoAtlas a;
+    a.side = kSide;
+    a.srgb_rgb.resize(static_cast<std::size_t>(kSide) * kSide * 3);
+    for (int y = 0; y < kSide; ++y)
+        for (int x = 0; x < kSide; ++x)
+            for (int c = 0; c < 3; ++c)
+                a.srgb_rgb[(static_cast<std::size_t>(y) * kSide + static_cast<std::size_t>(x)) * 3 + static_cast<std::size_t>(c)] =
+                    encode_srgb8((y / 8) % 2 ? kBright : kDark);
+    const std::vector<AlbedoAtlas> chain = albedo_mip_chain(a);
+    const Vec2f uv(0.5f, 4.0f / kSide);  // the middle of the first (dark) stripe
+    const Vec2f along(16.0f / kSide, 0), across(0, 1.0f / kSide);
+    const float probes = sample_albedo_footprint(chain, uv, along, across).y();
+    const float isotropic = sample_albedo_trilinear(chain, uv, std::log2(16.0f)).y();
+    constexpr float kQuantisation = 0.01f;  // 8-bit sRGB codes of the levels
+    EXPECT_NEAR(probes, kDark, kQuantisation) << "level 2 (16 / 4 texels), 4 x 4 blocks inside the 8-texel stripe";
+    EXPECT_GT(isotropic, 3 * kDark) << "level 4: 16 x 16 blocks over two stripes";
+    // The axes swapped: the same (the longer one is found).
+    EXPECT_FLOAT_EQ(sample_albedo_footprint(chain, uv, across, along).y(), probes);
+    // No footprint (magnified): the bilinear lookup of level 0.
+    const Vec3f magnified = sample_albedo_footprint(chain, uv, Vec2f::Zero(), Vec2f::Zero()), level0 = sample_albedo(chain[0], uv);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(magnified[c], level0[c], 1e-6f);
+}
+
 TEST(Texture, AlbedoAtlasOfAConstantTextureIsConstantAndAFineCheckerAveragesOut) {
     const fs::path dir = test::scratch_dir();
     write_checker(dir / "grey.png", 2, {128, 128, 128}, {128, 128, 128});

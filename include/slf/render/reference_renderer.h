@@ -80,8 +80,8 @@ AlbedoLevels diffuse_at_levels(const CompressedSlf& slfc, const std::vector<Vec3
 Vec3f apply_albedo_detail(const Vec3f& radiance, const Vec3f& ratio, const Vec3f* filtered_diffuse);
 std::vector<std::array<int, 2>> level_sizes_of(const CompressedSlf& slfc);
 
-// The detail ratio at a pixel (shaders/slf.frag, SLF_ALBEDO): the chain trilinear at the pixel's
-// level of detail for the chain's side, over max(kAlbedoRatioFloor, A_lo filtered as the SLF is:
+// The detail ratio at a pixel (shaders/slf.frag, SLF_ALBEDO): the chain filtered over the pixel's
+// footprint (sample_albedo_footprint), over max(kAlbedoRatioFloor, A_lo filtered as the SLF is:
 // `filtered_lo`).
 Vec3f albedo_ratio(const std::vector<AlbedoAtlas>& chain, const Vec3f& filtered_lo, const Vec2f& uv, const Vec2f& duv_dx,
                    const Vec2f& duv_dy);

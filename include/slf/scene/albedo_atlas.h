@@ -56,6 +56,15 @@ std::vector<AlbedoAtlas> albedo_mip_chain(const AlbedoAtlas& atlas);
 // 0), clamped to [min_lod, levels - 1]: bilinear (sample_albedo) in levels floor and floor + 1,
 // blended; linear RGB.
 Vec3f sample_albedo_trilinear(const std::vector<AlbedoAtlas>& chain, const Vec2f& uv, float lambda, float min_lod = 0);
+// The chain filtered over a pixel's footprint (the renderers' A_hi; shaders/slf.frag,
+// albedo_hi): kAlbedoTaps GL_LINEAR_MIPMAP_LINEAR lookups (sample_albedo_trilinear) spread evenly
+// along the footprint's longer axis (duv_dx or duv_dy, whichever is longer in the chain's
+// texels), centred on uv, at the level of detail log2(max(shorter axis, longer axis /
+// kAlbedoTaps)) -- anisotropic filtering by probes. GL's own level of detail (the longer axis)
+// blurs a texture seen at a grazing angle across its short axis: on the demo room's checker floor
+// it brightened the dark squares by their edges by up to 40 %.
+inline constexpr int kAlbedoTaps = 4;
+Vec3f sample_albedo_footprint(const std::vector<AlbedoAtlas>& chain, const Vec2f& uv, const Vec2f& duv_dx, const Vec2f& duv_dy);
 // GPU bytes of a chain uploaded as RGBA8 (SRGB8_ALPHA8).
 std::size_t albedo_chain_gpu_bytes(const std::vector<AlbedoAtlas>& chain);
 // The atlas as an 8-bit sRGB PNG (atomically) and back; read_albedo_png throws slf::Error naming
