@@ -24,6 +24,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         std::uint64_t seed = 1;
         bool json = false, independent = false, no_denoise = false, stitch_seams = false;
         int zstd = 0;
+        int albedo_max_side = kDefaultAlbedoMaxSide;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-room, cushion-box, sphere-furnace")->required();
@@ -62,6 +63,11 @@ std::function<int()> setup_precompute(CLI::App& sub) {
     sub.add_flag("--no-denoise", o->no_denoise, "Keep the baked SLFs as they are (by default each is denoised before compression)");
     sub.add_option("--zstd", o->zstd, "Write every object's .slfc as a zstd frame at this level (1 to 22; 0: plain OpenEXR)")
         ->check(CLI::Range(0, 22));
+    sub.add_option("--albedo-max-side", o->albedo_max_side,
+                   fmt::format("Textured objects: the albedo detail atlas's side at most this many texels (or the SLF atlas's, if "
+                               "larger; 1 to {}, default {})",
+                               kMaxAlbedoAtlasSide, kDefaultAlbedoMaxSide))
+        ->check(CLI::Range(1, kMaxAlbedoAtlasSide));
     sub.add_flag("--json", o->json, "Print a JSON summary to stdout");
     return [o] {
         ThreadLimit limit(o->threads);
@@ -75,6 +81,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         p.denoise = !o->no_denoise;
         p.stitch_seams = o->stitch_seams;
         p.zstd_level = o->zstd;
+        p.albedo_max_side = o->albedo_max_side;
         p.seed = o->seed;
         if (o->target_error > 0 && o->independent) throw Error("--target-error", "shared view directions", "--independent-directions");
         p.target_error = o->target_error;

@@ -663,7 +663,9 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
     for (size_t d = 0; d < dcount; ++d) wo_local[d] = above_horizon(o.directions.direction(d));
     // A diffuse texture: each texel's albedo is the mean over its footprint (the albedo detail
     // atlas box-filtered to the SLF's texels), which the renderers' detail ratio divides by.
-    const std::vector<Vec3f> albedo = btf ? std::vector<Vec3f>() : texel_albedo(scene.object.mesh, material, o.width, o.height);
+    const std::vector<Vec3f> albedo = btf ? std::vector<Vec3f>()
+                                          : texel_albedo(scene.object.mesh, material, o.width, o.height, o.albedo_max_side);
+    if (!albedo.empty() && o.albedo_max_side != kMaxAlbedoAtlasSide) job.identity = fnv1a(job.identity, &o.albedo_max_side, sizeof(int));
     auto texel_diffuse = [&](size_t t) { return albedo.empty() ? nullptr : &albedo[t]; };
     if (!btf && o.shared_directions && o.target_error > 0) {
         SurfaceLightField slf = bake_adaptive(job, atlas, tracer, material, wo_local, albedo, o, stats_out);
@@ -732,9 +734,9 @@ std::uint64_t btf_identity(std::uint64_t h, const Btf& btf, float uv_scale) {
 
 }  // namespace
 
-std::vector<Vec3f> texel_albedo(const Mesh& mesh, const SurfaceMaterial& material, int width, int height) {
+std::vector<Vec3f> texel_albedo(const Mesh& mesh, const SurfaceMaterial& material, int width, int height, int albedo_max_side) {
     if (!material.diffuse_texture || !mesh.has_material_uvs() || !mesh.has_uvs() || width != height) return {};
-    const int side = albedo_atlas_side(mesh, *material.diffuse_texture, width);
+    const int side = albedo_atlas_side(mesh, *material.diffuse_texture, width, albedo_max_side);
     return albedo_at_atlas(rasterise_albedo_atlas(mesh, *material.diffuse_texture, side), width, height);
 }
 

@@ -66,7 +66,8 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
 
 // Identity of one object's work: its one-object scene, the route and the settings.
 std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp, bool textured) {
+                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp, bool textured,
+                              int albedo_max_side) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -81,7 +82,8 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     const char* samples = shared ? "shared" : "independent";  // the outgoing bake's estimator
     mix(samples, std::strlen(samples));
     if (denoised) mix("denoised", 8);
-    if (denoised && textured) mix("albedo-guided", 13);  // the denoiser's albedo guide (textured objects)
+    if (denoised && textured) mix("albedo-guided", 13);           // the denoiser's albedo guide (textured objects)
+    if (textured) mix(&albedo_max_side, sizeof albedo_max_side);  // the texel albedo's detail atlas
     if (stitched) mix("stitched", 8);
     if (o.btf.empty() && adaptive_target > 0) {
         mix(&adaptive_target, sizeof adaptive_target);
@@ -110,11 +112,11 @@ void write_diffuse_share(const fs::path& path, const std::vector<Vec3f>& share, 
 
 // A textured analytic object's albedo detail atlas (slf/scene/albedo_atlas.h), as the bake's
 // texel_albedo() computes it; none for an untextured or BTF object, or a mesh without material uvs.
-std::optional<AlbedoAtlas> albedo_detail_of(const Scene& one, const SlfObject& o, int atlas_side) {
+std::optional<AlbedoAtlas> albedo_detail_of(const Scene& one, const SlfObject& o, int atlas_side, int max_side) {
     const Mesh& mesh = one.object.mesh;
     const SurfaceMaterial& m = o.surface.material;
     if (!o.btf.empty() || !m.diffuse_texture || !mesh.has_material_uvs() || !mesh.has_uvs()) return std::nullopt;
-    return rasterise_albedo_atlas(mesh, *m.diffuse_texture, albedo_atlas_side(mesh, *m.diffuse_texture, atlas_side));
+    return rasterise_albedo_atlas(mesh, *m.diffuse_texture, albedo_atlas_side(mesh, *m.diffuse_texture, atlas_side, max_side));
 }
 
 }  // namespace
@@ -260,6 +262,7 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         b.directions = preset.views;
         b.spp = preset.spp_outgoing;
         b.shared_directions = options.shared_directions;
+        b.albedo_max_side = options.albedo_max_side;
         b.target_error = options.target_error;
         b.max_spp = options.max_spp;
         b.deadline = deadline;
@@ -399,9 +402,10 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
         const fs::path share_path = manifest.folder / "objects" / (stem + ".share.exr");
-        const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i]);
+        const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i], options.albedo_max_side);
         const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
-                                                       options.stitch_seams, options.target_error, options.max_spp, albedo.has_value());
+                                                       options.stitch_seams, options.target_error, options.max_spp, albedo.has_value(),
+                                                       options.albedo_max_side);
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;

@@ -25,8 +25,9 @@ Vec3f AlbedoAtlas::texel(int x, int y) const {
     return Vec3f(lut[p[0]], lut[p[1]], lut[p[2]]);
 }
 
-int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atlas_side) {
+int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atlas_side, int max_side) {
     SLF_CHECK(atlas_side > 0 && mesh.uvs.size() == mesh.positions.size() && mesh.material_uvs.size() == mesh.positions.size());
+    SLF_CHECK(max_side >= 1 && max_side <= kMaxAlbedoAtlasSide, "albedo detail side cap {}", max_side);
     double texture_area = 0, atlas_area = 0;
     for (const auto& t : mesh.triangles) {
         auto area = [&](const std::vector<Vec2f>& uv) {
@@ -39,7 +40,7 @@ int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atla
     const double scale = std::abs(double(texture.transform.scale.x()) * texture.transform.scale.y());
     const double texels = texture_area * scale * texture.image->width() * texture.image->height();
     const double wanted = atlas_area > 0 ? std::sqrt(texels / atlas_area) : 0;
-    const int cap = std::max(kMaxAlbedoAtlasSide, atlas_side);
+    const int cap = std::max(max_side, atlas_side);
     int side = atlas_side;
     while (side < wanted && side * 2 <= cap) side *= 2;
     return side;

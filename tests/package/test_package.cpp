@@ -322,6 +322,23 @@ TEST(Precompute, WritesTheAlbedoDetailOfATexturedObject) {
     const PrecomputeReport again = precompute_scene(scene, out, o);
     for (const auto& ob : again.objects) EXPECT_TRUE(ob.resumed) << ob.name;
     EXPECT_EQ(read_albedo_png(read_package(out).objects[0].albedo_detail).srgb_rgb, a.srgb_rgb);
+    {  // --albedo-max-side: the detail atlas capped (32^2 over the 8^2 atlas instead of 64^2), the
+       // objects precomputed again (their texel albedo comes from it); out of range: exit 2
+        PrecomputeOptions capped = o;
+        capped.albedo_max_side = 32;
+        const fs::path cap_out = dir / "capped.slfscene";
+        const PrecomputeReport rc = precompute_scene(scene, cap_out, capped);
+        const PackageObject cq = read_package(cap_out).objects.at(0);
+        EXPECT_EQ(cq.albedo_side, 32);
+        EXPECT_EQ(read_albedo_png(cq.albedo_detail).side, 32);
+        EXPECT_EQ(cq.albedo_gpu_bytes, albedo_chain_gpu_bytes(albedo_mip_chain(read_albedo_png(cq.albedo_detail))));
+        EXPECT_LT(cq.albedo_gpu_bytes, q.albedo_gpu_bytes / 3);
+        EXPECT_EQ(rc.objects.at(0).albedo_side, 32);
+        const auto bad = test::run_slf(
+            "precompute " + (dir / "scene.json").string() + " -o " + (dir / "bad.slfscene").string() + " --albedo-max-side 0", dir);
+        EXPECT_EQ(bad.status, 2);
+        EXPECT_NE(bad.err.find("--albedo-max-side"), std::string::npos) << bad.err;
+    }
     // The diffuse share beside it, at the SLF atlas's size: a Lambertian object's light is all
     // its Lambertian term (share 1); the untextured object has none.
     ASSERT_FALSE(q.diffuse_share.empty());

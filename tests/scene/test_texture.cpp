@@ -215,6 +215,9 @@ TEST(Texture, AlbedoAtlasOfAConstantTextureIsConstantAndAFineCheckerAveragesOut)
         const MaterialTexture& tex = *s.objects[0].surface.material.diffuse_texture;
         const int side = albedo_atlas_side(mesh, tex, 16);
         EXPECT_EQ(side, std::string(file) == "grey.png" ? 16 : 256);  // the texture's density, from 16
+        // A cap: the largest atlas side x 2^k within it, never below the atlas side.
+        EXPECT_EQ(albedo_atlas_side(mesh, tex, 16, 100), std::string(file) == "grey.png" ? 16 : 64);
+        EXPECT_EQ(albedo_atlas_side(mesh, tex, 16, 8), 16);
         const AlbedoAtlas atlas = rasterise_albedo_atlas(mesh, tex, side);
         const std::vector<Vec3f> lo = albedo_at_atlas(atlas, 16, 16);
         for (const Vec3f& a : lo) EXPECT_NEAR(a.x(), tex.mean().x(), 2e-3f) << file;

@@ -15,6 +15,7 @@
 #include "slf/bake/path_tracer.h"
 #include "slf/directions/direction_set.h"
 #include "slf/material/btf.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/scene/scene.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/surface_light_field.h"
@@ -34,6 +35,9 @@ struct BakeOptions {
     // (PathTracer::outgoing_shared: spp x directions samples for the non-mirror part, the mirror
     // part per direction) instead of spp independent paths per direction. The same rays.
     bool shared_directions = true;
+    // A textured object's texel albedo (texel_albedo) from an albedo detail atlas of at most this
+    // side (albedo_atlas_side; the package's A_hi has the same).
+    int albedo_max_side = kMaxAlbedoAtlasSide;
     // SLF bakes: texels covered by other geometry (at least kCoveredFraction of kCoverageRays rays
     // blocked: a hit within half a texel spacing or on the back of a face -- inside an object
     // resting on the surface or pressed against it) take the mean of their visible atlas
@@ -98,7 +102,8 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& options, 
 // The albedo of every texel of a width x height SLF atlas of `mesh` for a material with a diffuse
 // texture: the albedo detail atlas (slf/scene/albedo_atlas.h) box-filtered to the texels; empty
 // for an untextured material, a mesh without material uvs or a non-square atlas.
-std::vector<Vec3f> texel_albedo(const Mesh& mesh, const SurfaceMaterial& material, int width, int height);
+std::vector<Vec3f> texel_albedo(const Mesh& mesh, const SurfaceMaterial& material, int width, int height,
+                                int albedo_max_side = kMaxAlbedoAtlasSide);
 
 // The reference outgoing SLF of the object wearing `material`, full global illumination
 // (object interreflection included), radiance point-sampled at each view direction: from samples

@@ -3,6 +3,7 @@
 
 #include "slf/bake/quality.h"
 #include "slf/package_format/manifest.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/scene/scene.h"
 
 #include <cstdint>
@@ -40,6 +41,9 @@ struct PrecomputeOptions {
     double time_limit = 0;
     // > 0: every objects/NAME.slfc written as a zstd frame at this level (SlfcWriteOptions).
     int zstd_level = 0;
+    // A textured object's albedo detail atlas side at most this (or its SLF atlas's side, if
+    // larger; albedo_atlas_side), in [1, kMaxAlbedoAtlasSide].
+    int albedo_max_side = kDefaultAlbedoMaxSide;
 };
 
 struct PrecomputeObjectReport {

@@ -22,6 +22,11 @@
 namespace slf {
 
 inline constexpr int kMaxAlbedoAtlasSide = 4096;
+// The detail side's default cap (PrecomputeOptions::albedo_max_side, `slf precompute
+// --albedo-max-side`): 2048^2 texels are already finer than a full-HD frame's pixels on an object
+// filling it; the demo cushion's 256^2 print over a 20^2 atlas wanted 2560^2 (35 MB of GPU
+// texture with its mips), capped 1280^2 (8.7 MB).
+inline constexpr int kDefaultAlbedoMaxSide = 2048;
 // The ratio's denominator is at least this (a black albedo texel: the ratio is 0 or 1).
 inline constexpr float kAlbedoRatioFloor = 1e-4f;
 
@@ -41,8 +46,9 @@ struct AlbedoAtlas {
 
 // The detail side for an SLF atlas of `atlas_side` texels: the texture's texel density over the
 // lightmap (texture texels per atlas area, through the material uvs and the texture transform)
-// rounded up to atlas_side x 2^k, at most max(kMaxAlbedoAtlasSide, atlas_side).
-int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atlas_side);
+// rounded up to atlas_side x 2^k, at most max(max_side, atlas_side) (max_side in [1,
+// kMaxAlbedoAtlasSide]).
+int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atlas_side, int max_side = kMaxAlbedoAtlasSide);
 // Rasterises `texture` over the mesh's atlas uvs at side^2 texel centres (material uvs
 // interpolated, the texture filtered bilinearly), then fills the texels outside the charts from
 // their neighbours ring by ring (so bilinear lookups and box filters at chart borders stay on the
