@@ -11,6 +11,7 @@
 #include "slf/compress/slfc_io.h"
 #include "slf/core/atomic_file.h"
 #include "slf/core/clock.h"
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/files.h"
 #include "slf/core/progress.h"
@@ -24,6 +25,7 @@
 #include "slf/material/btf_io.h"
 #include "slf/package/mesh_output.h"
 #include "slf/scene/albedo_atlas.h"
+#include "slf/scene/atlas.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/synth.h"
 
@@ -68,7 +70,8 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
 
 // Identity of one object's work: its one-object scene, the route and the settings.
 std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp, const std::string& mirror) {
+                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp, bool textured,
+                              int albedo_max_side, const std::string& mirror) {
     std::uint64_t h = one.digest();
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
@@ -83,6 +86,8 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     const char* samples = shared ? "shared" : "independent";  // the outgoing bake's estimator
     mix(samples, std::strlen(samples));
     if (denoised) mix("denoised", 8);
+    if (denoised && textured) mix("albedo-guided", 13);           // the denoiser's albedo guide (textured objects)
+    if (textured) mix(&albedo_max_side, sizeof albedo_max_side);  // the texel albedo's detail atlas
     if (stitched) mix("stitched", 8);
     if (!mirror.empty()) mix(mirror.data(), mirror.size());  // its mirror part left to the renderers
     if (o.btf.empty() && adaptive_target > 0) {
@@ -92,13 +97,31 @@ std::uint64_t object_identity(const Scene& one, const SlfObject& o, const SceneP
     return h;
 }
 
+// A textured object's diffuse share (BakeStats::diffuse_share) as the package keeps it: RGB HALF,
+// W x H, the texels outside the charts filled from their neighbours (as the SLF's gutter is, so
+// that the renderers' filtered share at chart borders stays the surface's).
+void write_diffuse_share(const fs::path& path, const std::vector<Vec3f>& share, const SurfaceLightField& lo) {
+    SLF_CHECK(share.size() == lo.texel_count());
+    std::vector<float> data(3 * share.size());
+    for (std::size_t t = 0; t < share.size(); ++t)
+        for (int c = 0; c < 3; ++c) data[3 * t + static_cast<std::size_t>(c)] = share[t][c];
+    std::vector<std::uint8_t> filled = lo.mask();
+    dilate_gutter(data.data(), 3, lo.width(), lo.height(), filled, std::max(lo.width(), lo.height()));
+    RgbaImage img;
+    img.width = lo.width(), img.height = lo.height();
+    img.rgba.assign(4 * share.size(), 1.0f);
+    for (std::size_t t = 0; t < share.size(); ++t)
+        for (std::size_t c = 0; c < 3; ++c) img.rgba[4 * t + c] = data[3 * t + c];
+    write_rgba_exr(path, img, ExrPixelType::Half);
+}
+
 // A textured analytic object's albedo detail atlas (slf/scene/albedo_atlas.h), as the bake's
 // texel_albedo() computes it; none for an untextured or BTF object, or a mesh without material uvs.
-std::optional<AlbedoAtlas> albedo_detail_of(const Scene& one, const SlfObject& o, int atlas_side) {
+std::optional<AlbedoAtlas> albedo_detail_of(const Scene& one, const SlfObject& o, int atlas_side, int max_side) {
     const Mesh& mesh = one.object.mesh;
     const SurfaceMaterial& m = o.surface.material;
     if (!o.btf.empty() || !m.diffuse_texture || !mesh.has_material_uvs() || !mesh.has_uvs()) return std::nullopt;
-    return rasterise_albedo_atlas(mesh, *m.diffuse_texture, albedo_atlas_side(mesh, *m.diffuse_texture, atlas_side));
+    return rasterise_albedo_atlas(mesh, *m.diffuse_texture, albedo_atlas_side(mesh, *m.diffuse_texture, atlas_side, max_side));
 }
 
 }  // namespace
@@ -232,7 +255,8 @@ PackageManifest start_manifest(const Scene& scene, const fs::path& partial, cons
 // into `slfc_path`, each stage resuming from its checkpoint in the package's cache.
 void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, const ScenePreset& preset, const PrecomputeOptions& options,
                        const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
-                       bool root, std::optional<std::chrono::steady_clock::time_point> deadline, PrecomputeObjectReport& r) {
+                       bool root, std::optional<std::chrono::steady_clock::time_point> deadline, const std::optional<AlbedoAtlas>& albedo,
+                       const fs::path& share_path, PrecomputeObjectReport& r) {
     BakeOptions b;
     b.leave_out_mirror = !r.mirror.empty();
     b.width = b.height = atlas_side;
@@ -244,6 +268,7 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         b.directions = preset.views;
         b.spp = preset.spp_outgoing;
         b.shared_directions = options.shared_directions;
+        b.albedo_max_side = options.albedo_max_side;
         b.target_error = options.target_error;
         b.max_spp = options.max_spp;
         b.deadline = deadline;
@@ -252,6 +277,8 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         r.mean_spp = stats.mean_spp, r.rms_relative_error = stats.rms_relative_error;
         r.texels_at_max_spp = stats.texels_at_max, r.deadline_reached = stats.deadline_reached;
         broadcast_slf(lo, atlas_side, b.directions);
+        // A textured object: the Lambertian term's share of its SLF (the root's bake holds it).
+        if (root && albedo && !stats.diffuse_share.empty()) write_diffuse_share(share_path, stats.diffuse_share, lo);
         r.seconds_bake = steady_seconds() - t0;
     } else {
         b.directions = preset.incoming;
@@ -279,6 +306,10 @@ void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, con
         // Deterministic: every rank gets the same result from the same SLF.
         DenoiseStats ds;
         DenoiseGuides guides = denoise_guides(sample_atlas(one.object.mesh, atlas_side, atlas_side, one.name));
+        // A textured object: its texel albedo (as the bake's, texel_albedo) guides the filter, which
+        // stops at the texture's edges (a checker's squares are not blurred into each other).
+        if (albedo && o.btf.empty())
+            for (const Vec3f& a : albedo_at_atlas(*albedo, atlas_side, atlas_side)) guides.albedo.push_back(luminance(a));
         // An adaptive bake measured each texel's noise: the filter's edge-stopping uses it. Sent
         // with the SLF under mpirun (only the root's bake holds it).
         if (options.target_error > 0 && o.btf.empty()) {
@@ -376,7 +407,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const fs::path slfc_path = manifest.folder / "objects" / (stem + ".slfc");
         const fs::path stamp_path = manifest.folder / "objects" / (stem + ".done");
         const fs::path li_path = manifest.folder / "cache" / (stem + ".li.exr");
-        const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i]);
+        const fs::path share_path = manifest.folder / "objects" / (stem + ".share.exr");
+        const std::optional<AlbedoAtlas> albedo = albedo_detail_of(one, o, atlas[i], options.albedo_max_side);
         // A mirror part the renderers draw (PrecomputeOptions::mirrors_at_render): planar or a probe.
         std::optional<Vec4f> mirror_plane;
         std::string mirror;
@@ -385,7 +417,8 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             mirror = mirror_plane ? "planar" : "probe";
         }
         const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
-                                                       options.stitch_seams, options.target_error, options.max_spp, mirror);
+                                                       options.stitch_seams, options.target_error, options.max_spp, albedo.has_value(),
+                                                       options.albedo_max_side, mirror);
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;
@@ -413,7 +446,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
                 const double share = total_work > done_work ? work[i] / (total_work - done_work) : 1.0;
                 deadline = steady_deadline(left * share);
             }
-            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, r);
+            if (root) fs::remove(share_path, ec);
+            precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, albedo, share_path,
+                              r);
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);
@@ -441,6 +476,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         if (albedo) {
             po.albedo_detail = manifest.folder / "objects" / (stem + ".albedo.png");
             po.albedo_side = albedo->side;
+            if (fs::is_regular_file(share_path, ec)) po.diffuse_share = share_path;
             po.albedo_gpu_bytes = albedo_chain_gpu_bytes(albedo_mip_chain(*albedo));
             if (root) write_albedo_png(po.albedo_detail, *albedo);
             r.albedo_side = albedo->side;

@@ -25,8 +25,9 @@ Vec3f AlbedoAtlas::texel(int x, int y) const {
     return Vec3f(lut[p[0]], lut[p[1]], lut[p[2]]);
 }
 
-int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atlas_side) {
+int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atlas_side, int max_side) {
     SLF_CHECK(atlas_side > 0 && mesh.uvs.size() == mesh.positions.size() && mesh.material_uvs.size() == mesh.positions.size());
+    SLF_CHECK(max_side >= 1 && max_side <= kMaxAlbedoAtlasSide, "albedo detail side cap {}", max_side);
     double texture_area = 0, atlas_area = 0;
     for (const auto& t : mesh.triangles) {
         auto area = [&](const std::vector<Vec2f>& uv) {
@@ -39,7 +40,7 @@ int albedo_atlas_side(const Mesh& mesh, const MaterialTexture& texture, int atla
     const double scale = std::abs(double(texture.transform.scale.x()) * texture.transform.scale.y());
     const double texels = texture_area * scale * texture.image->width() * texture.image->height();
     const double wanted = atlas_area > 0 ? std::sqrt(texels / atlas_area) : 0;
-    const int cap = std::max(kMaxAlbedoAtlasSide, atlas_side);
+    const int cap = std::max(max_side, atlas_side);
     int side = atlas_side;
     while (side < wanted && side * 2 <= cap) side *= 2;
     return side;
@@ -186,6 +187,20 @@ Vec3f sample_albedo_trilinear(const std::vector<AlbedoAtlas>& chain, const Vec2f
     Vec3f a = sample_albedo(chain[static_cast<std::size_t>(l0)], uv);
     if (t > 0) a = a * (1 - t) + sample_albedo(chain[static_cast<std::size_t>(l1)], uv) * t;
     return a;
+}
+
+Vec3f sample_albedo_footprint(const std::vector<AlbedoAtlas>& chain, const Vec2f& uv, const Vec2f& duv_dx, const Vec2f& duv_dy) {
+    SLF_CHECK(!chain.empty());
+    const float side = static_cast<float>(chain[0].side);
+    const float lx = (duv_dx * side).squaredNorm(), ly = (duv_dy * side).squaredNorm();
+    const Vec2f major = lx >= ly ? duv_dx : duv_dy;
+    const float major_len = std::sqrt(std::max(lx, ly)), minor_len = std::sqrt(std::min(lx, ly));
+    constexpr float kTaps = static_cast<float>(kAlbedoTaps);
+    const float lambda = std::log2(std::max(std::max(minor_len, major_len / kTaps), 1e-10f));
+    Vec3f sum = Vec3f::Zero();
+    for (int i = 0; i < kAlbedoTaps; ++i)
+        sum += sample_albedo_trilinear(chain, uv + major * ((static_cast<float>(i) + 0.5f) / kTaps - 0.5f), lambda);
+    return sum / kTaps;
 }
 
 std::size_t albedo_chain_gpu_bytes(const std::vector<AlbedoAtlas>& chain) {

@@ -225,6 +225,48 @@ TEST(Precompute, GeneratesTheAtlasOfAMeshWithoutUvs) {
     EXPECT_EQ(c.levels.at(0).width, m.objects[0].atlas_size);
 }
 
+// A coarse checker (4 x 4 atlas texels a square, albedo 0.013 and 0.72) in a furnace: each texel
+// reflects its own albedo. The denoiser, guided by the texel albedo, does not blur the squares into
+// each other (unguided, the dark squares came out several times too bright: the edges between
+// squares passed for noise).
+TEST(Precompute, DenoisesATexturedObjectWithinItsTexturesSquares) {
+    const fs::path dir = test::scratch_dir();
+    {
+        Image8 img(64, 64);
+        for (int y = 0; y < 64; ++y)
+            for (int x = 0; x < 64; ++x) img.at(x, y) = (x / 16 + y / 16) % 2 ? Rgb8{220, 220, 220} : Rgb8{30, 30, 30};
+        write_png(dir / "squares.png", img);
+    }
+    const std::string text = R"({"objects": [
+        {"name": "quad", "quad": {"corner": [0, 0, 0], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0]}, "atlas_size": 16,
+         "material": {"diffuse": 1, "diffuse_texture": {"file": "squares.png"}}}],
+        "environment": {"radiance": 1}})";
+    const Scene scene = load_scene(write_scene(dir, text));
+    PrecomputeOptions o;
+    o.spp = 8;
+    const PrecomputeReport r = precompute_scene(scene, dir / "sq.slfscene", o);
+    ASSERT_EQ(r.objects.size(), 1u);
+    const PackageObject q = read_package(dir / "sq.slfscene").objects.at(0);
+    ASSERT_FALSE(q.albedo_detail.empty());
+    const std::vector<Vec3f> albedo = albedo_at_atlas(read_albedo_png(q.albedo_detail), 16, 16);
+    const SurfaceLightField lo = read_slfc(q.slfc).decompress();
+    double dark = 0, bright = 0;
+    int n_dark = 0, n_bright = 0;
+    for (std::size_t t = 0; t < lo.texel_count(); ++t) {
+        if (!lo.valid(t)) continue;
+        double m = 0;
+        for (std::size_t d = 0; d < lo.direction_count(); ++d) m += luminance(lo.radiance(t, d));
+        const double ratio = m / double(lo.direction_count()) / luminance(albedo[t]);
+        (luminance(albedo[t]) < 0.1f ? (dark += ratio, ++n_dark) : (bright += ratio, ++n_bright));
+    }
+    ASSERT_GT(n_dark, 50);
+    ASSERT_GT(n_bright, 50);
+    // 8 spp per direction over 64 directions, denoised: the view means within a few per cent.
+    EXPECT_NEAR(dark / n_dark, 1.0, 0.1);
+    EXPECT_NEAR(bright / n_bright, 1.0, 0.05);
+    EXPECT_LT(r.objects[0].relative_noise, 0.2);  // the estimate is of the noise, not the squares
+}
+
 // A textured quad alone in a uniform environment of radiance 1 reflects its albedo (a furnace):
 // its .slfc is the radiance as before (the texture's mean), and the albedo detail atlas is written
 // beside it at the texture's density; `slf render` reads it.
@@ -282,6 +324,37 @@ TEST(Precompute, WritesTheAlbedoDetailOfATexturedObject) {
     const PrecomputeReport again = precompute_scene(scene, out, o);
     for (const auto& ob : again.objects) EXPECT_TRUE(ob.resumed) << ob.name;
     EXPECT_EQ(read_albedo_png(read_package(out).objects[0].albedo_detail).srgb_rgb, a.srgb_rgb);
+    {  // --albedo-max-side: the detail atlas capped (32^2 over the 8^2 atlas instead of 64^2), the
+       // objects precomputed again (their texel albedo comes from it); out of range: exit 2
+        PrecomputeOptions capped = o;
+        capped.albedo_max_side = 32;
+        const fs::path cap_out = dir / "capped.slfscene";
+        const PrecomputeReport rc = precompute_scene(scene, cap_out, capped);
+        const PackageObject cq = read_package(cap_out).objects.at(0);
+        EXPECT_EQ(cq.albedo_side, 32);
+        EXPECT_EQ(read_albedo_png(cq.albedo_detail).side, 32);
+        EXPECT_EQ(cq.albedo_gpu_bytes, albedo_chain_gpu_bytes(albedo_mip_chain(read_albedo_png(cq.albedo_detail))));
+        EXPECT_LT(cq.albedo_gpu_bytes, q.albedo_gpu_bytes / 3);
+        EXPECT_EQ(rc.objects.at(0).albedo_side, 32);
+        const auto bad = test::run_slf(
+            "precompute " + (dir / "scene.json").string() + " -o " + (dir / "bad.slfscene").string() + " --albedo-max-side 0", dir);
+        EXPECT_EQ(bad.status, 2);
+        EXPECT_NE(bad.err.find("--albedo-max-side"), std::string::npos) << bad.err;
+    }
+    // The diffuse share beside it, at the SLF atlas's size: a Lambertian object's light is all
+    // its Lambertian term (share 1); the untextured object has none.
+    ASSERT_FALSE(q.diffuse_share.empty());
+    EXPECT_TRUE(m.objects[1].diffuse_share.empty());
+    EXPECT_EQ(read_package(out).objects[0].diffuse_share, q.diffuse_share);  // kept on resume
+    {
+        const RgbaImage share = read_rgba_exr(q.diffuse_share);
+        ASSERT_EQ(share.width, 8);
+        ASSERT_EQ(share.height, 8);
+        for (std::size_t i = 0; i < share.rgba.size(); ++i)
+            if (i % 4 != 3) {
+                EXPECT_NEAR(share.rgba[i], 1.0f, 1e-3f) << i;
+            }
+    }
     // slf render multiplies by the albedo (full) or not (none); a broken albedo file is refused.
     auto rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "full.png").string(), dir);
     EXPECT_EQ(rendered.status, 0) << rendered.err;
@@ -298,6 +371,15 @@ TEST(Precompute, WritesTheAlbedoDetailOfATexturedObject) {
         EXPECT_EQ(mq["extensions"]["SLFKIT_albedo_detail"]["side"], 64);
         EXPECT_FALSE(g["materials"][1]["pbrMetallicRoughness"].contains("baseColorTexture"));
         EXPECT_TRUE(fs::exists(dir / "tex_quad_albedo.png"));
+    }
+    {  // a diffuse share of another size than the SLF atlas is refused, naming the file
+        RgbaImage small_share;
+        small_share.width = small_share.height = 4;
+        small_share.rgba.assign(4 * 16, 1.0f);
+        write_rgba_exr(q.diffuse_share, small_share, ExrPixelType::Half);
+        rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "bad.png").string(), dir);
+        EXPECT_EQ(rendered.status, 2);
+        EXPECT_NE(rendered.err.find("quad.share.exr"), std::string::npos) << rendered.err;
     }
     { std::ofstream(read_package(out).objects[0].albedo_detail, std::ios::trunc) << "not a png"; }
     rendered = test::run_slf("render " + out.string() + " --camera top -o " + (dir / "bad.png").string(), dir);

@@ -15,6 +15,7 @@
 #include "slf/bake/path_tracer.h"
 #include "slf/directions/direction_set.h"
 #include "slf/material/btf.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/scene/scene.h"
 #include "slf/slf/exr_io.h"
 #include "slf/slf/surface_light_field.h"
@@ -38,6 +39,9 @@ struct BakeOptions {
     // SLF (no mirror samples; the non-mirror part as before), for a planar mirror whose
     // reflection the renderers draw (slf/render/planar_mirror.h).
     bool leave_out_mirror = false;
+    // A textured object's texel albedo (texel_albedo) from an albedo detail atlas of at most this
+    // side (albedo_atlas_side; the package's A_hi has the same).
+    int albedo_max_side = kMaxAlbedoAtlasSide;
     // SLF bakes: texels covered by other geometry (at least kCoveredFraction of kCoverageRays rays
     // blocked: a hit within half a texel spacing or on the back of a face -- inside an object
     // resting on the surface or pressed against it) take the mean of their visible atlas
@@ -81,6 +85,13 @@ struct BakeStats {
     // mean samples per direction taken, the root mean square of the relative errors, the texels
     // that stopped at max_spp, and whether the deadline cut any texel short.
     std::vector<float> variance, relative_error, spp;
+    // A textured object's shared-sample bake (an analytic material with a diffuse texture, shared
+    // directions): per texel (W x H, row-major; zero outside the charts) and channel, the share of
+    // its view-mean radiance (the plain mean over the directions) that is the Lambertian term,
+    // (1 - mirror) albedo / pi times the estimated integral of Li cos, from the same samples; in
+    // [0, 1] (1 where the mean is 0). The renderers scale only this share by the albedo detail
+    // ratio (docs/conventions.md, "Albedo detail"). Empty otherwise, and on ranks but the root.
+    std::vector<Vec3f> diffuse_share;
     double mean_spp = 0;
     double rms_relative_error = 0;
     std::size_t texels_at_max = 0;
@@ -95,7 +106,8 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& options, 
 // The albedo of every texel of a width x height SLF atlas of `mesh` for a material with a diffuse
 // texture: the albedo detail atlas (slf/scene/albedo_atlas.h) box-filtered to the texels; empty
 // for an untextured material, a mesh without material uvs or a non-square atlas.
-std::vector<Vec3f> texel_albedo(const Mesh& mesh, const SurfaceMaterial& material, int width, int height);
+std::vector<Vec3f> texel_albedo(const Mesh& mesh, const SurfaceMaterial& material, int width, int height,
+                                int albedo_max_side = kMaxAlbedoAtlasSide);
 
 // The reference outgoing SLF of the object wearing `material`, full global illumination
 // (object interreflection included), radiance point-sampled at each view direction: from samples

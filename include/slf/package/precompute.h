@@ -3,6 +3,7 @@
 
 #include "slf/bake/quality.h"
 #include "slf/package_format/manifest.h"
+#include "slf/scene/albedo_atlas.h"
 #include "slf/scene/scene.h"
 
 #include <cstdint>
@@ -47,6 +48,9 @@ struct PrecomputeOptions {
     // probe's centre and the mean reflected radiance (mean_reflected_radiance). false: the mirror
     // part baked into the SLF like the rest (its image blurred to the direction set's cells).
     bool mirrors_at_render = true;
+    // A textured object's albedo detail atlas side at most this (or its SLF atlas's side, if
+    // larger; albedo_atlas_side), in [1, kMaxAlbedoAtlasSide].
+    int albedo_max_side = kDefaultAlbedoMaxSide;
 };
 
 // Samples of mean_reflected_radiance.
