@@ -121,7 +121,7 @@ void main() {
     // u_levels and u_lod_bias (a bias argument here would cost llvmpipe a per-pixel lambda).
     radiance = texture(u_shaded, v_uv).rgb;
 #elif SLF_VIEW == 1
-    radiance = false_colour(texelFetch(u_clusters, nearest_texel(int(floor(lambda + 0.5)), v_uv), 0).r);
+    radiance = false_colour(cluster_at(nearest_texel(int(floor(lambda + 0.5)), v_uv)));
 #elif SLF_FILTER == 0
     radiance = radiance_nearest(int(floor(lambda + 0.5)), v_uv, pm);
 #elif SLF_FILTER == 1

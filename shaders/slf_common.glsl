@@ -14,6 +14,11 @@
 #ifndef SLF_BLOCKS
 #define SLF_BLOCKS 0
 #endif
+// log2 of the cluster block side: u_clusters holds one index per 2^SLF_CLUSTER_SHIFT square
+// block of packed-atlas texels (0: per texel; 2: per 4 x 4 block, CompressedSlf::cluster_block).
+#ifndef SLF_CLUSTER_SHIFT
+#define SLF_CLUSTER_SHIFT 0
+#endif
 
 const int K = SLF_K;
 const int LAYERS = SLF_LAYERS;
@@ -55,6 +60,9 @@ vec3 reconstruct(uint c, vec4 w[LAYERS], vec2 pm) {
     return max(l, vec3(0.0));  // radiance is never negative (as the CPU reference)
 }
 
+// The cluster of packed-atlas texel p.
+uint cluster_at(ivec2 p) { return texelFetch(u_clusters, p >> SLF_CLUSTER_SHIFT, 0).r; }
+
 // The weights of packed-atlas texel p.
 void fetch_weights(ivec2 p, out vec4 w[LAYERS]) {
 #if SLF_BLOCKS == 0
@@ -77,5 +85,5 @@ void fetch_weights(ivec2 p, out vec4 w[LAYERS]) {
 vec3 reconstruct_texel(ivec2 p, vec2 pm) {
     vec4 w[LAYERS];
     fetch_weights(p, w);
-    return reconstruct(texelFetch(u_clusters, p, 0).r, w, pm);
+    return reconstruct(cluster_at(p), w, pm);
 }

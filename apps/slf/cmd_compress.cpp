@@ -44,6 +44,8 @@ struct CompressCli {
     double tolerance = 1e-3, warm_start_residual = FitOptions::kWarmStartResidual;
     bool json = false, no_checkpoint = false;
     int zstd = 0;
+    int cluster_block = 1, block_refits = CompressOptions{}.block_refits;
+    std::string bases = "float";
 };
 
 // The options whose presence, not only their value, decides something.
@@ -64,6 +66,14 @@ GivenOptions add_compress_options(CLI::App& sub, CompressCli& o) {
                    "Weight encoding: half, u16, u8 (per-cluster ranges) or the GPU block formats bc4, bc5 (8-bit codes in "
                    "RGTC blocks the shaders sample; default: half, or --bits)")
         ->check(CLI::IsMember({"half", "u16", "u8", "unorm16", "unorm8", "bc4", "bc5"}));
+    sub.add_option("--cluster-block", o.cluster_block,
+                   "One cluster per 1 x 1 (default) or 4 x 4 texel block: BC4/BC5 blocks of one cluster, one cluster index per "
+                   "block on the GPU (one process)")
+        ->check(CLI::IsMember({1, 4}));
+    sub.add_option("--block-refits", o.block_refits, "With --cluster-block 4: most refits of the model to the blocks (default: 2)")
+        ->check(CLI::Range(0, 100));
+    sub.add_option("--bases", o.bases, "Basis values: float (default) or half (half their GPU bytes)")
+        ->check(CLI::IsMember({"float", "half"}));
     sub.add_option("--zstd", o.zstd,
                    "Write the file as one zstd frame at this level (1 to 22; 0: plain OpenEXR with ZIP); readers take both")
         ->check(CLI::Range(0, 22));
@@ -137,6 +147,9 @@ CompressOptions compress_options_of(const CompressCli& o, const GivenOptions& gi
             throw Error("--weights", fmt::format("an encoding that agrees with --bits {} (or no --bits)", o.bits), o.weights);
         co.encoding = e;
     }
+    co.cluster_block = o.cluster_block;
+    co.block_refits = o.block_refits;
+    co.half_bases = o.bases == "half";
     co.fit.seed = o.seed;
     co.levels = o.levels;
     co.fit.max_iterations = o.iterations;

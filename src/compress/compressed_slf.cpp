@@ -1,5 +1,6 @@
 #include "slf/compress/compressed_slf.h"
 
+#include "slf/compress/block_clusters.h"
 #include "slf/compress/rgtc.h"
 #include "slf/core/error.h"
 #include "slf/core/parallel.h"
@@ -158,11 +159,16 @@ SurfaceLightField CompressedSlf::decompress(int level_index) const {
 int CompressedSlf::index_bytes(int clusters) { return clusters <= 256 ? 1 : clusters <= 65536 ? 2 : 4; }
 
 std::uint64_t CompressedSlf::payload_bytes() const {
-    std::uint64_t bytes = bases.size() * sizeof(float) + (range_lo.size() + range_hi.size()) * sizeof(float);
+    std::uint64_t bytes = bases.size() * (half_bases ? 2 : sizeof(float)) + (range_lo.size() + range_hi.size()) * sizeof(float);
     const bool blocks = is_block_encoding(encoding);
-    const std::uint64_t per_texel = static_cast<std::uint64_t>(index_bytes(clusters)) +
-                                    (blocks ? 0 : static_cast<std::uint64_t>(components) * (weight_bits(encoding) / 8));
-    for (const auto& l : levels) bytes += l.texel_count() * per_texel + level_block_bytes(l, encoding, components);
+    const std::uint64_t per_texel = blocks ? 0 : static_cast<std::uint64_t>(components) * (weight_bits(encoding) / 8);
+    const std::uint64_t cb = static_cast<std::uint64_t>(std::max(1, cluster_block));
+    for (const auto& l : levels) {
+        const std::uint64_t indices = ((static_cast<std::uint64_t>(l.width) + cb - 1) / cb) *
+                                      ((static_cast<std::uint64_t>(l.height) + cb - 1) / cb);
+        bytes += indices * static_cast<std::uint64_t>(index_bytes(clusters)) + l.texel_count() * per_texel +
+                 level_block_bytes(l, encoding, components);
+    }
     return bytes;
 }
 
@@ -175,6 +181,11 @@ void CompressedSlf::validate(const std::string& where) const {
         throw Error(where, fmt::format("{} basis values", layer_count() * direction_count() * 3), std::to_string(bases.size()));
     for (float v : bases)
         if (!std::isfinite(v)) throw Error(where, "finite basis values", "NaN or Inf");
+    if (cluster_block != 1 && cluster_block != kClusterBlockSide)
+        throw Error(where, fmt::format("a cluster block of 1 or {} texels", kClusterBlockSide), std::to_string(cluster_block));
+    if (half_bases)
+        for (float v : bases)
+            if (static_cast<float>(Imath::half(v)) != v) throw Error(where, "HALF basis values", fmt::format("{}", v));
     const bool ranged = encoding != WeightEncoding::Half && components > 0;
     const std::size_t nr = ranged ? static_cast<std::size_t>(clusters) * components : 0;
     if (range_lo.size() != nr || range_hi.size() != nr)
@@ -198,6 +209,13 @@ void CompressedSlf::validate(const std::string& where) const {
             if (lv.cluster[t] >= static_cast<std::uint32_t>(clusters))
                 throw Error(where, fmt::format("cluster indices below {} in level {}", clusters, l),
                             fmt::format("{} at texel ({}, {})", lv.cluster[t], t % lv.width, t / lv.width));
+        if (cluster_block > 1) {
+            bool coherent = true;
+            (void)block_cluster_map(lv.cluster, lv.width, lv.height, cluster_block, &coherent);
+            if (!coherent)
+                throw Error(where, fmt::format("one cluster per {0} x {0} block in level {1} (cluster block {0})", cluster_block, l),
+                            "a block of several clusters");
+        }
         if (encoding == WeightEncoding::Half)
             for (std::size_t i = 0; i < lv.weights.size(); ++i)
                 if ((lv.weights[i] & 0x7c00u) == 0x7c00u)

@@ -3,6 +3,7 @@
 // the paper this project implements (DESIGN.md). Container: docs/file-formats.md.
 #include "slf/compress/compressor.h"
 
+#include "slf/compress/block_clusters.h"
 #include "slf/compress/rgtc.h"
 
 #include "slf/core/clock.h"
@@ -16,6 +17,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
+#include <Imath/half.h>
 
 #include <algorithm>
 #include <chrono>
@@ -249,6 +251,12 @@ void check_compress_options(const CompressOptions& options) {
         throw Error("compress", "a parabolic map of 2 to 64 texels a side", std::to_string(options.map_side));
     if (options.levels < 0) throw Error("compress", "0 (full chain) or more mip levels", std::to_string(options.levels));
     if (options.gutter_rings < 0) throw Error("compress", "0 or more gutter rings", std::to_string(options.gutter_rings));
+    if (options.cluster_block != 1 && options.cluster_block != kClusterBlockSide)
+        throw Error("compress", fmt::format("a cluster block of 1 or {} texels", kClusterBlockSide),
+                    std::to_string(options.cluster_block));
+    if (options.block_refits < 0) throw Error("compress", "0 or more block refits", std::to_string(options.block_refits));
+    if (options.cluster_block > 1 && dist::world().distributed())
+        throw Error("compress", "cluster blocks in one process", fmt::format("an MPI job of {} processes", dist::world().size));
 }
 
 // The values of the parabolic map `target` (3 per direction): those of in-disk directions are
@@ -323,6 +331,35 @@ FitResult run_fit(const FitData& data, const FitOptions& fo, CompressionMethod m
     return fit;
 }
 
+// The block-coherent assignment of the fit's rows (assign_blocks), then up to block_refits
+// refits of the model to it (see CompressOptions::cluster_block). One process.
+// The first refit finds each row's `candidates` clusters of least error under its model
+// (assign_rows_finding, exhaustive); later refits reassign each row among those (as the fit's
+// reduced stage does), C / candidates times fewer products.
+void block_fit(const FitData& data, const FitOptions& fo, const CompressOptions& options, int W, FitResult& fit) {
+    assign_blocks(data, fit.model, W, options.cluster_block, fit.assignment);
+    const std::size_t candidates = static_cast<std::size_t>(std::max(1, fo.candidates));
+    std::vector<std::uint32_t> top;
+    for (int i = 0; i < options.block_refits; ++i) {
+        LocalPcaModel model = fit_clusters(data, fit.assignment.cluster, fo.clusters, fo.components, &fit.model);
+        Assignment a;
+        if (i == 0) {
+            top.assign(data.rows.size() * candidates, 0);
+            assign_rows_finding(data, model, a, candidates, top.data());
+        } else {
+            assign_rows_among(data, model, candidates, top.data(), a);
+        }
+        assign_blocks(data, model, W, options.cluster_block, a);
+        const double before = fit.assignment.total_error;
+        progress_message(fmt::format("cluster blocks: refit {}: relative RMS {:.6f}", i + 1,
+                                     std::sqrt(a.total_error / std::max(fit.data_energy, std::numeric_limits<double>::min()))));
+        if (!(a.total_error < before)) break;
+        fit.model = std::move(model);
+        fit.assignment = std::move(a);
+        if (before - fit.assignment.total_error < fo.tolerance * before) break;
+    }
+}
+
 // The output's header: method, map, C and K, atlas size, encoding, seed and provenance, the
 // fit's accepted iterations on all texels and its relative RMS.
 void set_header(CompressedSlf& out, const CompressOptions& options, const Source& src, const FitResult& fit, int C, int K) {
@@ -333,6 +370,8 @@ void set_header(CompressedSlf& out, const CompressOptions& options, const Source
     out.atlas_width = src.width;
     out.atlas_height = src.height;
     out.encoding = K > 0 ? options.encoding : WeightEncoding::Half;
+    out.cluster_block = options.cluster_block;
+    out.half_bases = options.half_bases;
     out.seed = options.fit.seed;
     out.iterations = 0;
     for (const auto& r : fit.iterations) out.iterations += r.accepted;
@@ -609,7 +648,7 @@ Assignment assign_level(const SurfaceLightField& coarse, RowSpan mine, int cw, c
 // holding its start, and every rank gets every texel's result (assign_level). Collective.
 LevelWeights compute_levels(CompressedSlf& out, const Source& src, const Level0Rows& l0, const SurfaceLightField* slf,
                             const DirectionSet& target, std::size_t values, const std::vector<std::uint32_t>& columns,
-                            const FitData& data, const FitResult& fit, int levels) {
+                            const FitData& data, const FitResult& fit, int levels, int cluster_block) {
     const int W = src.width, H = src.height;
     const int level_count = levels > 0 ? std::min(levels, full_mip_chain(W, H)) : full_mip_chain(W, H);
     LevelWeights level_weights(static_cast<std::size_t>(level_count));
@@ -634,7 +673,16 @@ LevelWeights compute_levels(CompressedSlf& out, const Source& src, const Level0R
         std::vector<std::uint32_t> level_rows;
         for (std::size_t t = 0; t < coarse_count.size(); ++t)
             if (coarse_count[t] > 0) level_rows.push_back(static_cast<std::uint32_t>(t));
-        const Assignment a = assign_level(coarse, mine, cw, coarse_owned, level_rows, columns, values, fit.model, l);
+        Assignment a = assign_level(coarse, mine, cw, coarse_owned, level_rows, columns, values, fit.model, l);
+        if (cluster_block > 1 && !level_rows.empty()) {
+            FitData fd;
+            fd.data = coarse.data();
+            fd.stride = values;
+            fd.base = static_cast<std::uint64_t>(mine.begin) * static_cast<std::uint64_t>(cw);
+            fd.columns = columns;
+            fd.rows = level_rows;
+            assign_blocks(fd, fit.model, cw, cluster_block, a);
+        }
         store_level(out, level_weights, l, cw, ch, level_rows, a);
         chain.fine_store = coarse.texel_count() > 0 ? std::optional<SurfaceLightField>(std::move(coarse)) : std::nullopt;
         chain.fine = chain.fine_store ? &*chain.fine_store : nullptr;
@@ -647,6 +695,65 @@ LevelWeights compute_levels(CompressedSlf& out, const Source& src, const Level0R
 }
 
 constexpr float kGutterBlockImportance = 0.1f;
+
+// Cluster blocks after the gutter dilation: every texel of a block takes the block's cluster
+// (that of its covered texels, which assign_blocks made one; without any, that of its first
+// filled texel; else 0). A gutter texel filled from a texel of another cluster gets the
+// projection of that texel's reconstruction (in-disk values) on the block's cluster.
+void cohere_gutter(const CompressedSlf& out, CompressedLevel& lv, const std::vector<std::uint8_t>& filled) {
+    const int cb = out.cluster_block, K = out.components, w = lv.width, h = lv.height;
+    const DirectionSet map = out.directions();
+    std::vector<std::uint32_t> cols;
+    for (std::size_t d = 0; d < map.size(); ++d)
+        if (map.in_domain(d))
+            for (std::uint32_t c = 0; c < 3; ++c) cols.push_back(static_cast<std::uint32_t>(d * 3 + c));
+    const bool ranged = out.encoding != WeightEncoding::Half;
+    const auto lo = [&](std::uint32_t c, int k) { return ranged ? out.range_lo[static_cast<std::size_t>(c) * K + k] : 0.0f; };
+    const auto hi = [&](std::uint32_t c, int k) { return ranged ? out.range_hi[static_cast<std::size_t>(c) * K + k] : 0.0f; };
+    const int bw = (w + cb - 1) / cb, bh = (h + cb - 1) / cb;
+    parallel_for(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh), 256, [&](std::size_t b0, std::size_t b1) {
+        std::vector<float> y(cols.size());
+        std::vector<std::size_t> texels;
+        for (std::size_t b = b0; b < b1; ++b) {
+            const int x0 = static_cast<int>(b % static_cast<std::size_t>(bw)) * cb,
+                      y0 = static_cast<int>(b / static_cast<std::size_t>(bw)) * cb;
+            texels.clear();
+            for (int dy = 0; dy < cb && y0 + dy < h; ++dy)
+                for (int dx = 0; dx < cb && x0 + dx < w; ++dx)
+                    texels.push_back(static_cast<std::size_t>(y0 + dy) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x0 + dx));
+            std::uint32_t bc = 0;
+            bool found = false;
+            for (std::size_t t : texels)
+                if (!found && lv.valid[t]) bc = lv.cluster[t], found = true;
+            for (std::size_t t : texels)
+                if (!found && filled[t]) bc = lv.cluster[t], found = true;
+            for (std::size_t t : texels) {
+                const std::uint32_t s = lv.cluster[t];
+                if (s == bc) continue;
+                SLF_CHECK(!lv.valid[t], "cohere_gutter: a covered texel outside its block's cluster");
+                if (filled[t] && K > 0) {
+                    std::uint16_t* code = lv.weights.data() + t * static_cast<std::size_t>(K);
+                    for (std::size_t j = 0; j < cols.size(); ++j) y[j] = out.layer(static_cast<int>(s), 0)[cols[j]];
+                    for (int k = 0; k < K; ++k) {
+                        const float wk = decode_weight(code[k], out.encoding, lo(s, k), hi(s, k));
+                        const float* bk = out.layer(static_cast<int>(s), k + 1);
+                        for (std::size_t j = 0; j < cols.size(); ++j) y[j] += wk * bk[cols[j]];
+                    }
+                    const float* mb = out.layer(static_cast<int>(bc), 0);
+                    for (int k = 0; k < K; ++k) {
+                        const float* bk = out.layer(static_cast<int>(bc), k + 1);
+                        double p = 0;
+                        for (std::size_t j = 0; j < cols.size(); ++j) p += double(bk[cols[j]]) * (y[j] - mb[cols[j]]);
+                        float v = static_cast<float>(p);
+                        v = ranged ? std::clamp(v, lo(bc, k), hi(bc, k)) : std::clamp(v, -kHalfMax, kHalfMax);
+                        code[k] = encode_weight(v, out.encoding, lo(bc, k), hi(bc, k));
+                    }
+                }
+                lv.cluster[t] = bc;
+            }
+        }
+    });
+}
 
 // Quantisation of every level's weights with per-cluster, per-component ranges over the covered
 // texels of all levels (8 and 16 bits, blocks of 8-bit codes; HALF: unranged), then the gutter
@@ -691,7 +798,13 @@ void quantise_levels(CompressedSlf& out, const LevelWeights& level_weights, int 
                 }
             }
         });
-        dilate_level(lv, K, gutter_rings);
+        if (out.cluster_block > 1) {
+            std::vector<std::uint8_t> filled;
+            dilate_level(lv, K, gutter_rings, &filled);
+            cohere_gutter(out, lv, filled);
+        } else {
+            dilate_level(lv, K, gutter_rings);
+        }
         if (is_block_encoding(out.encoding)) {
             // The codes' error in radiance: a code step is (hi - lo) / 255 of a weight on an
             // orthonormal component, so texel t's squared error counts (hi - lo)^2; the gutter
@@ -752,6 +865,12 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
 
     const FitOptions fo = fit_options_of(options, data, W, H);
     FitResult fit = run_fit(data, fo, options.method, on_iteration, stats);
+    if (options.cluster_block > 1) {
+        t0 = std::chrono::steady_clock::now();
+        block_fit(data, fo, options, W, fit);
+        stats.seconds_block_fit = seconds_since(t0);
+        stats.seconds_fit += stats.seconds_block_fit;
+    }
     CompressedSlf& out = result.compressed;
     set_header(out, options, src, fit, fo.clusters, fo.components);
 
@@ -760,12 +879,15 @@ CompressResult compress_rows(const Source& src, const CompressOptions& options, 
     stats.seconds_rim = seconds_since(t0);
 
     t0 = std::chrono::steady_clock::now();
-    const LevelWeights level_weights = compute_levels(out, src, l0, slf, target, values, columns, data, fit, options.levels);
+    const LevelWeights level_weights = compute_levels(out, src, l0, slf, target, values, columns, data, fit, options.levels,
+                                                      options.cluster_block);
     fit = FitResult{};
     stats.seconds_levels = seconds_since(t0);
 
     t0 = std::chrono::steady_clock::now();
     quantise_levels(out, level_weights, options.gutter_rings);
+    if (out.half_bases)
+        for (float& v : out.bases) v = static_cast<float>(Imath::half(v));
     stats.seconds_quantise = seconds_since(t0);
     stats.seconds_total = seconds_since(t_start);
     return result;
@@ -782,7 +904,7 @@ SurfaceLightField downsample_level(const SurfaceLightField& fine, const std::vec
     return downsample_rows(fine_row, fw, fh, fine_count, fine.directions(), 0, (fh + 1) / 2);
 }
 
-void dilate_level(CompressedLevel& level, int components, int rings) {
+void dilate_level(CompressedLevel& level, int components, int rings, std::vector<std::uint8_t>* filled_out) {
     const int w = level.width, h = level.height;
     const std::size_t K = static_cast<std::size_t>(components);
     std::vector<std::uint8_t> filled(level.valid.begin(), level.valid.end());
@@ -810,6 +932,7 @@ void dilate_level(CompressedLevel& level, int components, int rings) {
         if (next == filled) break;
         filled.swap(next);
     }
+    if (filled_out) *filled_out = std::move(filled);
 }
 
 std::pair<int, int> compress_band_rows(const std::vector<std::uint8_t>& atlas_mask, int width, int height,

@@ -1,10 +1,13 @@
 #include "slf/compress/slfc_io.h"
 
+#include "slf/compress/block_clusters.h"
+
 #include "slf/core/atomic_file.h"
 #include "slf/core/error.h"
 #include "slf/core/zstd_frame.h"
 #include "slf/slf/exr_util.h"
 
+#include <Imath/half.h>
 #include <ImfChannelList.h>
 #include <ImfDoubleAttribute.h>
 #include <ImfFrameBuffer.h>
@@ -45,6 +48,7 @@ constexpr const char* kAttrIterations = "slfc:iterations";
 constexpr const char* kAttrFitError = "slfc:fitRelativeRms";
 constexpr const char* kAttrLevel = "slfc:level";
 constexpr const char* kAttrChecksum = "slfc:checksum";
+constexpr const char* kAttrClusterBlock = "slfc:clusterBlock";
 constexpr const char* kFormat = "slf-compressed";
 constexpr const char* kBasesPart = "bases";
 constexpr const char* kRangesPart = "ranges";
@@ -54,8 +58,12 @@ std::string blocks_part_name(std::size_t l) { return fmt::format("blocks_{:02d}"
 std::string block_channel(int i) { return fmt::format("b{}", i); }
 // Block encodings: one pixel per 4 x 4 block, its bytes as little-endian 32-bit words.
 int block_words(WeightEncoding e) { return block_channels(e) * 2; }
-// The version a file needs: 2 for block-compressed weights (the blocks parts), else 1.
-int slfc_version_of(WeightEncoding e) { return is_block_encoding(e) ? 2 : 1; }
+// The version a file needs: 3 for cluster blocks or HALF bases, 2 for block-compressed weights
+// (the blocks parts), else 1.
+int slfc_version_of(const CompressedSlf& s) {
+    if (s.cluster_block > 1 || s.half_bases) return 3;
+    return is_block_encoding(s.encoding) ? 2 : 1;
+}
 std::string weight_channel(int k) { return fmt::format("w{:02d}", k); }
 
 // FNV-1a (64 bit) over the payload in a fixed order: bases, ranges, then per level the cluster
@@ -140,9 +148,10 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
         h.setName(kBasesPart);
         h.setType(Imf::SCANLINEIMAGE);
         h.compression() = comp;
-        for (const char* c : {"R", "G", "B"}) h.channels().insert(c, Imf::Channel(Imf::FLOAT));
+        for (const char* c : {"R", "G", "B"}) h.channels().insert(c, Imf::Channel(s.half_bases ? Imf::HALF : Imf::FLOAT));
         h.insert(kAttrFormat, Imf::StringAttribute(kFormat));
-        h.insert(kAttrVersion, Imf::IntAttribute(slfc_version_of(s.encoding)));
+        h.insert(kAttrVersion, Imf::IntAttribute(slfc_version_of(s)));
+        if (s.cluster_block > 1) h.insert(kAttrClusterBlock, Imf::IntAttribute(s.cluster_block));
         h.insert(kAttrMethod, Imf::StringAttribute(to_string(s.method)));
         h.insert(kAttrClusters, Imf::IntAttribute(s.clusters));
         h.insert(kAttrComponents, Imf::IntAttribute(K));
@@ -206,11 +215,16 @@ void write_slfc(const fs::path& path, const CompressedSlf& s, const SlfcWriteOpt
         {
             Imf::OutputPart part(out, part_index++);
             Imf::FrameBuffer fb;
-            char* base = reinterpret_cast<char*>(const_cast<float*>(s.bases.data()));
+            // HALF bases: OpenEXR writes a channel from a slice of its own type.
+            std::vector<Imath::half> half_bases;
+            if (s.half_bases) half_bases.assign(s.bases.begin(), s.bases.end());
+            const std::size_t value = s.half_bases ? sizeof(Imath::half) : sizeof(float);
+            char* base = s.half_bases ? reinterpret_cast<char*>(half_bases.data())
+                                      : reinterpret_cast<char*>(const_cast<float*>(s.bases.data()));
             const char* names[3] = {"R", "G", "B"};
             for (int c = 0; c < 3; ++c)
-                fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + c * sizeof(float), 3 * sizeof(float),
-                                               3 * sizeof(float) * static_cast<std::size_t>(N)));
+                fb.insert(names[c], Imf::Slice(s.half_bases ? Imf::HALF : Imf::FLOAT, base + c * value, 3 * value,
+                                               3 * value * static_cast<std::size_t>(N)));
             part.setFrameBuffer(fb);
             part.writePixels(N * layers);
         }
@@ -324,6 +338,17 @@ SlfcLayout read_slfc_attributes(const fs::path& path, const Imf::Header& h0, Com
     if (const auto* it = h0.findTypedAttribute<Imf::IntAttribute>(kAttrIterations)) out.iterations = it->value();
     if (const auto* fe = h0.findTypedAttribute<Imf::DoubleAttribute>(kAttrFitError)) out.fit_relative_rms = fe->value();
     out.provenance = exr::read_provenance(h0, where);
+    if (const auto* cb = h0.findTypedAttribute<Imf::IntAttribute>(kAttrClusterBlock)) {
+        if (version < 3)
+            throw Error(where, fmt::format("{} 3 or later with {}", kAttrVersion, kAttrClusterBlock), std::to_string(version));
+        out.cluster_block = cb->value();
+        if (out.cluster_block != 1 && out.cluster_block != kClusterBlockSide)
+            throw Error(where, fmt::format("{} 1 or {}", kAttrClusterBlock, kClusterBlockSide), std::to_string(out.cluster_block));
+    }
+    if (const Imf::Channel* r = h0.channels().findChannel("R"); r && r->type == Imf::HALF) {
+        if (version < 3) throw Error(where, fmt::format("{} 3 or later with HALF bases", kAttrVersion), std::to_string(version));
+        out.half_bases = true;
+    }
 
     SlfcLayout layout;
     layout.version = version;
@@ -386,7 +411,7 @@ void check_slfc_parts(const fs::path& path, Imf::MultiPartInputFile& in, const C
     const long long layers = lay.layers;
     const Imath::V2i atlas = lay.atlas;
     require_part(path, h0, 0, kBasesPart, N, static_cast<int>(layers * N));
-    for (const char* c : {"R", "G", "B"}) require_channel(path, h0, kBasesPart, c, Imf::FLOAT);
+    for (const char* c : {"R", "G", "B"}) require_channel(path, h0, kBasesPart, c, out.half_bases ? Imf::HALF : Imf::FLOAT);
     int part_index = 1;
     if (ranged) {
         const Imf::Header& h = in.header(part_index);

@@ -106,23 +106,46 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
                         lv, t, j);
             }
     }
+    if (slfc.cluster_block > 1) {
+        SLF_CHECK(pw % slfc.cluster_block == 0 && ph % slfc.cluster_block == 0, "cluster blocks in a {}x{} packing", pw, ph);
+        const int cb = slfc.cluster_block, bw = pw / cb, bh = ph / cb;
+        a.cluster_block = cb;
+        a.block_clusters.assign(static_cast<std::size_t>(bw) * static_cast<std::size_t>(bh), 0);
+        for (int by = 0; by < bh; ++by)
+            for (int bx = 0; bx < bw; ++bx)
+                a.block_clusters[static_cast<std::size_t>(by) * static_cast<std::size_t>(bw) + static_cast<std::size_t>(bx)] =
+                    a.clusters[static_cast<std::size_t>(by * cb) * static_cast<std::size_t>(pw) + static_cast<std::size_t>(bx * cb)];
+    }
     return a;
 }
 
-std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, int block_channels, bool albedo) {
-    return {fmt::format("SLF_K {}", components),
-            fmt::format("SLF_BLOCKS {}", block_channels),
-            fmt::format("SLF_LAYERS {}", weight_layers(components)),
-            fmt::format("SLF_FILTER {}", static_cast<int>(s.filter)),
-            fmt::format("SLF_VIEW {}", static_cast<int>(s.view)),
-            fmt::format("SLF_SHADING {}", static_cast<int>(s.shading)),
-            fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0),
-            fmt::format("SLF_ALBEDO {}", albedo ? 1 : 0)};
+namespace {
+int cluster_shift(int cluster_block) {
+    int s = 0;
+    while ((1 << s) < cluster_block) ++s;
+    return s;
+}
+}  // namespace
+
+std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, int block_channels, bool albedo,
+                                             int cluster_block) {
+    std::vector<std::string> d = {fmt::format("SLF_K {}", components),
+                                  fmt::format("SLF_BLOCKS {}", block_channels),
+                                  fmt::format("SLF_LAYERS {}", weight_layers(components)),
+                                  fmt::format("SLF_FILTER {}", static_cast<int>(s.filter)),
+                                  fmt::format("SLF_VIEW {}", static_cast<int>(s.view)),
+                                  fmt::format("SLF_SHADING {}", static_cast<int>(s.shading)),
+                                  fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0),
+                                  fmt::format("SLF_ALBEDO {}", albedo ? 1 : 0)};
+    if (cluster_block > 1) d.push_back(fmt::format("SLF_CLUSTER_SHIFT {}", cluster_shift(cluster_block)));
+    return d;
 }
 
-std::vector<std::string> slf_texel_program_defines(int components, int block_channels) {
-    return {fmt::format("SLF_K {}", components), fmt::format("SLF_LAYERS {}", weight_layers(components)),
-            fmt::format("SLF_BLOCKS {}", block_channels)};
+std::vector<std::string> slf_texel_program_defines(int components, int block_channels, int cluster_block) {
+    std::vector<std::string> d = {fmt::format("SLF_K {}", components), fmt::format("SLF_LAYERS {}", weight_layers(components)),
+                                  fmt::format("SLF_BLOCKS {}", block_channels)};
+    if (cluster_block > 1) d.push_back(fmt::format("SLF_CLUSTER_SHIFT {}", cluster_shift(cluster_block)));
+    return d;
 }
 
 bool slf_radiance_mipmapped(const CompressedSlf& slfc, const LevelPacking& packing) {
@@ -165,31 +188,35 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
                     fmt::format("{} without it", reinterpret_cast<const char*>(glGetString(GL_RENDERER))));
     const SlfTextureArrays arrays = slf_texture_arrays(slfc, m_packing, blocks);
     m_block_channels = arrays.block_channels;
+    m_cluster_block = arrays.cluster_block;
     {
         m_bases = gl::create_texture(GL_TEXTURE_2D_ARRAY);
-        glTextureStorage3D(m_bases.id(), 1, GL_RGBA32F, n, n, layers);
+        // HALF bases (CompressedSlf::half_bases): RGBA16F, half the bytes (the driver converts).
+        glTextureStorage3D(m_bases.id(), 1, slfc.half_bases ? GL_RGBA16F : GL_RGBA32F, n, n, layers);
         glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
         glTextureSubImage3D(m_bases.id(), 0, 0, 0, 0, n, n, layers, GL_RGBA, GL_FLOAT, arrays.bases.data());
         glTextureParameteri(m_bases.id(), GL_TEXTURE_MIN_FILTER, GL_LINEAR);
         glTextureParameteri(m_bases.id(), GL_TEXTURE_MAG_FILTER, GL_LINEAR);
         glTextureParameteri(m_bases.id(), GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
         glTextureParameteri(m_bases.id(), GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-        m_texture_bytes += arrays.bases.size() * sizeof(float);
+        m_texture_bytes += arrays.bases.size() * (slfc.half_bases ? 2 : sizeof(float));
     }
     const int pw = m_packing.width, ph = m_packing.height, wl = arrays.weight_layers;
     const bool half = arrays.half_weights;
-    const std::vector<std::uint16_t>& clusters = arrays.clusters;
+    // Cluster blocks: one index per packed 4 x 4 block (SLF_CLUSTER_SHIFT).
+    const std::vector<std::uint16_t>& clusters = arrays.cluster_block > 1 ? arrays.block_clusters : arrays.clusters;
+    const int cw = pw / arrays.cluster_block, chh = ph / arrays.cluster_block;
     const std::vector<float>& weights = arrays.weights;
     m_clusters = gl::create_texture(GL_TEXTURE_2D);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     if (slfc.clusters <= 256) {  // R8UI: one byte an index, as payload_bytes() counts them
         const std::vector<std::uint8_t> small(clusters.begin(), clusters.end());
-        glTextureStorage2D(m_clusters.id(), 1, GL_R8UI, pw, ph);
-        glTextureSubImage2D(m_clusters.id(), 0, 0, 0, pw, ph, GL_RED_INTEGER, GL_UNSIGNED_BYTE, small.data());
+        glTextureStorage2D(m_clusters.id(), 1, GL_R8UI, cw, chh);
+        glTextureSubImage2D(m_clusters.id(), 0, 0, 0, cw, chh, GL_RED_INTEGER, GL_UNSIGNED_BYTE, small.data());
         m_texture_bytes += clusters.size();
     } else {
-        glTextureStorage2D(m_clusters.id(), 1, GL_R16UI, pw, ph);
-        glTextureSubImage2D(m_clusters.id(), 0, 0, 0, pw, ph, GL_RED_INTEGER, GL_UNSIGNED_SHORT, clusters.data());
+        glTextureStorage2D(m_clusters.id(), 1, GL_R16UI, cw, chh);
+        glTextureSubImage2D(m_clusters.id(), 0, 0, 0, cw, chh, GL_RED_INTEGER, GL_UNSIGNED_SHORT, clusters.data());
         m_texture_bytes += clusters.size() * 2;
     }
     glTextureParameteri(m_clusters.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);
@@ -291,7 +318,8 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         glEnableVertexArrayAttrib(m_tile_vao.id(), 0);
         glVertexArrayAttribIFormat(m_tile_vao.id(), 0, 4, GL_INT, 0);
         glVertexArrayAttribBinding(m_tile_vao.id(), 0, 0);
-        m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag", slf_texel_program_defines(k, m_block_channels));
+        m_tile_program = gl::make_program("texel_tile.vert", "slf_texel.frag",
+                                          slf_texel_program_defines(k, m_block_channels, m_cluster_block));
         // The compute pass writes a mip chain's levels through one image unit each, as many
         // levels per dispatch as the compute stage has image units (all 11 of a 1024^2 chain in
         // one dispatch on llvmpipe: each dispatch wakes its threads and waits for them).
@@ -300,14 +328,15 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
         glGetIntegerv(GL_MAX_IMAGE_UNITS, &image_units);
         m_max_compute_targets = m_mipmapped ? std::clamp(std::min(image_uniforms, image_units), 1, m_levels) : 1;
         m_tile_level_buffer = gl::create_buffer();
-        m_compute_defines = slf_texel_program_defines(k, m_block_channels);
+        m_compute_defines = slf_texel_program_defines(k, m_block_channels, m_cluster_block);
         m_compute_defines.push_back(fmt::format("SLF_TILE {}", kTexelTileSize));
         m_compute_defines.push_back(fmt::format("SLF_CHAIN {}", m_mipmapped ? 1 : 0));
         set_compute_levels_per_dispatch(m_max_compute_targets);
     }
 
     m_components = k;
-    m_texel_program = gl::make_program("fullscreen.vert", "slf_texel.frag", slf_texel_program_defines(k, m_block_channels));
+    m_texel_program = gl::make_program("fullscreen.vert", "slf_texel.frag",
+                                       slf_texel_program_defines(k, m_block_channels, m_cluster_block));
     program();  // compile the default variant now: shader errors surface at construction
 }
 
@@ -317,7 +346,7 @@ const gl::Program& SlfMaterial::program() const {
     auto it = m_programs.find(key);
     if (it == m_programs.end()) {
         const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped, m_block_channels,
-                                                                     albedo_active());
+                                                                     albedo_active(), m_cluster_block);
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;

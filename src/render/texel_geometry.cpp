@@ -12,7 +12,9 @@ LevelPacking pack_levels(const CompressedSlf& slfc) {
     LevelPacking p;
     // Block-compressed weights: every level starts on a block (4 x 4) boundary, and the atlas
     // is whole blocks, so that each level's blocks are copied into the packed atlas as they are.
-    const int align = is_block_encoding(slfc.encoding) ? 4 : 1;
+    // Cluster blocks (CompressedSlf::cluster_block): the same, so that each packed 4 x 4 block
+    // is one block of one level, whose cluster is one index of the block-resolution texture.
+    const int align = is_block_encoding(slfc.encoding) || slfc.cluster_block > 1 ? 4 : 1;
     auto up = [&](int v) { return (v + align - 1) / align * align; };
     int y = 0;
     for (std::size_t l = 0; l < slfc.levels.size(); ++l) {

@@ -230,6 +230,35 @@ TEST_F(Render, GpuMatchesCpuReferenceWithBlockWeights) {
     }
 }
 
+// Cluster blocks (one cluster index per 4 x 4 block, SLF_CLUSTER_SHIFT 2) with HALF bases
+// (RGBA16F), with BC4 and HALF weights: the shaders read each texel's cluster from the block
+// texture at p >> 2, the CPU reference from the level's per-texel clusters (equal on every block).
+// HALF bases: the GPU rounds the bases with the ranges folded in (mean + sum_k lo_k B_k and
+// (hi_k - lo_k) B_k) to HALF once more, relative 2^-11 of each term, well inside the tolerance.
+TEST_F(Render, GpuMatchesCpuReferenceWithClusterBlocks) {
+    const Fixture& f = fixture();
+    const SurfaceLightField slf = f.obj.make_slf(48, 40, DirectionSet::parabolic(8));
+    for (WeightEncoding enc : {WeightEncoding::Bc4, WeightEncoding::Half}) {
+        CompressOptions o;
+        o.fit.clusters = 8;
+        o.fit.components = 3;
+        o.fit.max_iterations = 6;
+        o.encoding = enc;
+        o.cluster_block = 4;
+        o.half_bases = true;
+        const CompressedSlf slfc = compress(slf, o).compressed;
+        const LevelPacking packing = pack_levels(slfc);
+        for (std::size_t l = 0; l < slfc.levels.size(); ++l) {
+            EXPECT_EQ(packing.origin[l][0] % 4, 0);
+            EXPECT_EQ(packing.origin[l][1] % 4, 0);
+        }
+        const SlfTextureArrays a = slf_texture_arrays(slfc, packing, is_block_encoding(enc));
+        ASSERT_EQ(a.cluster_block, 4);
+        EXPECT_EQ(a.block_clusters.size(), a.clusters.size() / 16);
+        expect_gpu_matches_cpu(slfc, f.mesh, "cluster_blocks_" + to_string(enc));
+    }
+}
+
 // The two shading spaces differ in the local view direction at which each texel is evaluated:
 // texel shading takes the direction from the texel's own surface point in the texel's own frame
 // (an exact sample of the SLF, then interpolated), fragment shading the fragment's direction in

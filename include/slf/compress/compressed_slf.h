@@ -52,6 +52,13 @@ struct CompressedSlf {
     int clusters = 0, components = 0;
     int atlas_width = 0, atlas_height = 0;
     WeightEncoding encoding = WeightEncoding::Half;
+    // Side of the texel blocks that share one cluster index (1: per texel; 4: per 4 x 4 block,
+    // block_clusters.h). With 4 every level's `cluster` is constant over each 4 x 4 block (blocks
+    // start at the level's origin) and the GPU holds one index per block.
+    int cluster_block = 1;
+    // HALF bases: every basis value is representable as a HALF float, and the GPU holds them
+    // as HALF (2 bytes a value; false: float, 4 bytes).
+    bool half_bases = false;
     // Layer l = c * (K + 1) + k (k = 0: the mean, k >= 1: component k - 1), each an N x N RGB
     // image: bases[((l * N + j) * N + i) * 3 + ch] for parabolic texel (i, j), direction j * N + i.
     std::vector<float> bases;
@@ -77,9 +84,9 @@ struct CompressedSlf {
     // The raw SLF of one level (its mask from the level's valid flags, zeros elsewhere).
     SurfaceLightField decompress(int level = 0) const;
 
-    // Bytes the renderer uploads: bases as float, per texel of every level an index of
-    // 1, 2 or 4 bytes (by cluster count) and K weights of weight_bits / 8 bytes (the block
-    // encodings: their blocks), ranges as float.
+    // Bytes the renderer uploads: bases as float (half_bases: HALF), per texel (cluster_block 4:
+    // per 4 x 4 block) of every level an index of 1, 2 or 4 bytes (by cluster count), per texel K weights of weight_bits / 8 bytes (the
+    // block encodings: their blocks), ranges as float.
     std::uint64_t payload_bytes() const;
     static int index_bytes(int clusters);
 

@@ -26,6 +26,16 @@ struct CompressOptions {
     int map_side = 8;      // the data is resampled to parabolic:map_side if needed
     int levels = 0;        // spatial mip levels; 0: down to 1 x 1
     int gutter_rings = 2;  // rings of dilation per level (0: none)
+    // One cluster per cluster_block x cluster_block texel block of every level (1: per texel;
+    // 4: per 4 x 4 block, CompressedSlf::cluster_block; block_clusters.h). With 4, the fit's
+    // model is then refitted up to block_refits times to its block-coherent assignment (each
+    // refit: the means and bases of the blocks' texels, every texel's least-error cluster under
+    // them, the blocks' choice again; kept while the error falls by more than fit.tolerance).
+    // Needs one process (not an MPI job).
+    int cluster_block = 1;
+    int block_refits = 2;
+    // Bases rounded to HALF (CompressedSlf::half_bases: half their GPU bytes).
+    bool half_bases = false;
     // The fit (see FitOptions): clusters (forced to 1 for Pca), components (forced to 0 for Vq),
     // seed, iterations, tolerance, the schedule, the MPI shard size and the checkpoint. Its
     // initial_assignment stays empty: compress sets it from initial_cluster.
@@ -61,6 +71,7 @@ struct CompressStats {
     double seconds_total = 0, seconds_resample = 0, seconds_fit = 0, seconds_levels = 0, seconds_quantise = 0;
     double seconds_prepare = 0;                          // validity/finiteness checks and the fit's row list
     double seconds_rim = 0;                              // least-squares rim fill of the bases
+    double seconds_block_fit = 0;                        // cluster blocks (part of seconds_fit)
     std::vector<IterationReport> iterations;             // on all valid texels
     std::vector<IterationReport> warm_start_iterations;  // on the warm-start subsamples
     std::vector<StageReport> stages;                     // the fit's schedule (FitResult::stages)
@@ -97,6 +108,7 @@ SurfaceLightField downsample_level(const SurfaceLightField& fine, const std::vec
                                    std::vector<std::uint32_t>& coarse_count);
 
 // Gutter dilation of one level in place (see above). Texels with valid == 1 are the sources.
-void dilate_level(CompressedLevel& level, int components, int rings);
+// `filled` (if given): 1 for the sources and the texels the rings reached.
+void dilate_level(CompressedLevel& level, int components, int rings, std::vector<std::uint8_t>* filled = nullptr);
 
 }  // namespace slf

@@ -1,7 +1,7 @@
 // The compressed SLF file (.slfc): one OpenEXR multi-part file (normative spec:
 // docs/file-formats.md, "Compressed SLF (.slfc)").
 //
-//   part 0 "bases"      RGB FLOAT, N x (N * C * (K + 1)): layer c * (K + 1) + k is rows
+//   part 0 "bases"      RGB FLOAT (HALF bases: HALF, version 3), N x (N * C * (K + 1)): layer c * (K + 1) + k is rows
 //                       [l * N, (l + 1) * N) -- the texture array the renderer uploads; carries
 //                       the metadata attributes (slfc:format, slfc:version, ...)
 //   part "ranges"       (unorm encodings only) FLOAT "lo", "hi", K x C
@@ -19,8 +19,10 @@
 
 namespace slf {
 
-// The newest version read and written (written: the lowest one a file needs; 2 for block weights).
-inline constexpr int kSlfcFormatVersion = 2;
+// Version 3: slfc:clusterBlock 4 (one cluster per 4 x 4 block, CompressedSlf::cluster_block) or
+// HALF bases. The newest version read and written (written: the lowest one a file needs; 2 for
+// block weights, 3 for cluster blocks or HALF bases).
+inline constexpr int kSlfcFormatVersion = 3;
 inline constexpr int kMaxClusters = 1 << 16;
 
 struct SlfcWriteOptions {

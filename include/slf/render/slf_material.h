@@ -162,6 +162,7 @@ private:
     int m_components = 0;
     gl::Texture m_bases, m_clusters, m_weights;
     int m_block_channels = 0;  // 1: BC4 weights, 2: BC5, 0: float weights
+    int m_cluster_block = 1;   // 4: one cluster index per 4 x 4 block (SLF_CLUSTER_SHIFT 2)
     gl::Texture m_shaded, m_position, m_normal, m_tangent;
     gl::Texture m_shaded_packed;   // mip chains: the packed staging atlas the texel pass draws into
     gl::Framebuffer m_shaded_fbo;  // the packed atlas the texel pass draws into (m_shaded or m_shaded_packed)
@@ -216,7 +217,11 @@ struct SlfTextureArrays {
     bool half_weights = false;  // RGBA16F weights (else RGBA32F)
     int block_channels = 0;     // 1 (BC4) or 2 (BC5) when the weights are blocks
     std::vector<float> bases;
-    std::vector<std::uint16_t> clusters;
+    std::vector<std::uint16_t> clusters;  // per packed texel
+    // Cluster blocks (CompressedSlf::cluster_block 4): one index per packed 4 x 4 block
+    // (width / 4 x height / 4), what the renderer uploads; cluster_block 1: empty.
+    int cluster_block = 1;
+    std::vector<std::uint16_t> block_clusters;
     std::vector<float> weights;
     std::vector<std::uint8_t> weight_blocks;
 };
@@ -224,9 +229,10 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
 // The defines of slf.frag / mesh.vert (one program per combination) and of slf_texel.frag;
 // block_channels as SlfTextureArrays' (0: float weights); albedo: the filtered SLF multiplied by
 // the albedo detail ratio (SLF_ALBEDO).
+// cluster_block: SlfTextureArrays' (SLF_CLUSTER_SHIFT).
 std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped, int block_channels = 0,
-                                             bool albedo = false);
-std::vector<std::string> slf_texel_program_defines(int components, int block_channels = 0);
+                                             bool albedo = false, int cluster_block = 1);
+std::vector<std::string> slf_texel_program_defines(int components, int block_channels = 0, int cluster_block = 1);
 // The GL internal format of a block encoding's weight layers (0 for the others), and whether the
 // current context can sample it in 2D array textures. SLF_GL_DENY_FORMATS=bc4,bc5 (tests) makes
 // the check fail for those encodings, as on a context without RGTC.
