@@ -252,7 +252,9 @@ nlohmann::json run_case(const std::string& name, int side, bool frames, bool mor
         const Mesh mesh = prepare_mesh_for_rendering(m, "cube sphere");
         std::vector<Entry> shown;
         for (Entry& e : entries)
-            if (e.name == "half_128x4" || e.name == "bc4_128x4" || e.name == "bc5_128x4" || e.name == "bc4_128x6") shown.push_back(e);
+            if (e.name == "half_128x4" || e.name == "bc4_128x4" || e.name == "bc5_128x4" || e.name == "bc4_128x6" ||
+                e.name == "bc4_192x4_blk_r12")
+                shown.push_back(e);
         out["frames"] = frame_times(shown, mesh);
         out["frames"]["size"] = fmt::format("{}x{}", kWidth, kHeight);
     }

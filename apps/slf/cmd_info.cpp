@@ -55,6 +55,8 @@ int info_slfc(const std::string& path, bool json) {
                               {"clusters", c.clusters},
                               {"components", c.components},
                               {"weight_encoding", to_string(c.encoding)},
+                              {"cluster_block", c.cluster_block},
+                              {"bases", c.half_bases ? "half" : "float"},
                               {"levels", levels},
                               {"fit_relative_rms", c.fit_relative_rms},
                               {"payload_bytes", c.payload_bytes()},
@@ -73,8 +75,10 @@ int info_slfc(const std::string& path, bool json) {
                        human_bytes(double(c.payload_bytes())));
     out += fmt::format("atlas:       {} x {} texels, {} levels\n", c.atlas_width, c.atlas_height, c.levels.size());
     out += fmt::format("directions:  {}\n", c.directions().name());
-    out += fmt::format("fit:         {} clusters x {} components, weights {}, fit relative RMS {:.5f}\n", c.clusters, c.components,
-                       to_string(c.encoding), c.fit_relative_rms);
+    out += fmt::format("fit:         {} clusters x {} components, weights {}, fit relative RMS {:.5f}{}{}\n", c.clusters, c.components,
+                       to_string(c.encoding), c.fit_relative_rms,
+                       c.cluster_block > 1 ? fmt::format(", one cluster per {0} x {0} block", c.cluster_block) : std::string(),
+                       c.half_bases ? ", HALF bases" : "");
     out += fmt::format("provenance:  {}\n", describe(c.provenance));
     print(out);
     return 0;

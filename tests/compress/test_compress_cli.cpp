@@ -199,6 +199,34 @@ std::string file_bytes(const fs::path& p) {
 // slf compress killed (SIGKILL) twice at different iterations resumes from its checkpoint each
 // time, to a .slfc byte-identical to an uninterrupted run's; no output under the final name
 // before, no checkpoint or temporary file after.
+// --cluster-block 4 --bases half: a version-3 file, `slf info` reports the blocks and the GPU
+// bytes; bad values: one error line, status 2, no output file (a file whose blocks mix clusters:
+// BlockClusters.BadBlocksAndOptionsAreRefused).
+TEST(CompressCli, ClusterBlocksAndTheirBadInputs) {
+    const fs::path dir = test::scratch_dir();
+    const std::string in = (dir / "s.exr").string();
+    ASSERT_EQ(test::run_slf("synth --size 32 -o " + in, dir).status, 0);
+    const std::string common = "--clusters 6 --components 3 --iterations 4 --no-checkpoint --weights bc4";
+    const std::string blk = (dir / "blk.slfc").string();
+    auto r = test::run_slf(fmt::format("compress {} -o {} {} --cluster-block 4 --block-refits 3 --bases half", in, blk, common), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const CompressedSlf c = read_slfc(blk);
+    EXPECT_EQ(c.cluster_block, 4);
+    EXPECT_TRUE(c.half_bases);
+    r = test::run_slf(fmt::format("info {} --json", blk), dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["cluster_block"], 4);
+    EXPECT_EQ(j["bases"], "half");
+    EXPECT_EQ(j["gpu_bytes"].get<std::uint64_t>(), c.payload_bytes());
+    for (const char* bad : {"--cluster-block 3", "--bases double", "--block-refits -1"}) {
+        r = test::run_slf(fmt::format("compress {} -o {} {} {}", in, (dir / "x.slfc").string(), common, bad), dir);
+        EXPECT_EQ(r.status, 2) << bad << "\n" << r.err;
+        EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
+        EXPECT_FALSE(fs::exists(dir / "x.slfc")) << bad;
+    }
+}
+
 TEST(CompressCli, KilledCompressResumesToTheSameFile) {
     const fs::path dir = test::scratch_dir();
     const std::string in = (dir / "s.exr").string();
