@@ -161,20 +161,21 @@ nlohmann::json run_case(const std::string& name, int side, bool frames, bool mor
         entries.push_back({"bc4_128x5", WeightEncoding::Bc4, 5, {}});
         entries.push_back({"bc4_128x6", WeightEncoding::Bc4, 6, {}});
     }
-    // Cluster blocks (one cluster per 4 x 4 block, the model refitted to them), HALF bases.
+    // Cluster blocks (one cluster per 4 x 4 block, the model refitted to them: _rN N refits, else
+    // 2), HALF bases.
     const char* variants = std::getenv("SLF_BENCH_BLOCK_VARIANTS");
     const std::string want = variants ? variants : "all";
     auto add = [&](Entry e) {
         if (want == "all" || want.find("," + e.name + ",") != std::string::npos || want == e.name) entries.push_back(std::move(e));
     };
-    add(blocked("half_128x4_blk", WeightEncoding::Half, 128, 4));
-    add(blocked("bc4_128x4_blk", WeightEncoding::Bc4, 128, 4));
-    add(blocked("bc4_128x4_blk_float_bases", WeightEncoding::Bc4, 128, 4, false));
-    add(blocked("bc5_128x4_blk", WeightEncoding::Bc5, 128, 4));
+    add(blocked("half_128x4_blk", WeightEncoding::Half, 128, 4, true, 2));
+    add(blocked("bc4_128x4_blk", WeightEncoding::Bc4, 128, 4, true, 2));
+    add(blocked("bc4_128x4_blk_float_bases", WeightEncoding::Bc4, 128, 4, false, 2));
+    add(blocked("bc5_128x4_blk", WeightEncoding::Bc5, 128, 4, true, 2));
     add(blocked("bc4_128x4_blk_r0", WeightEncoding::Bc4, 128, 4, true, 0));
     add(blocked("bc4_128x4_blk_r6", WeightEncoding::Bc4, 128, 4, true, 6));
-    add(blocked("bc4_160x4_blk", WeightEncoding::Bc4, 160, 4));
-    add(blocked("bc4_192x4_blk", WeightEncoding::Bc4, 192, 4));
+    add(blocked("bc4_160x4_blk", WeightEncoding::Bc4, 160, 4, true, 2));
+    add(blocked("bc4_192x4_blk", WeightEncoding::Bc4, 192, 4, true, 2));
     add(blocked("bc4_192x4_blk_r6", WeightEncoding::Bc4, 192, 4, true, 6));
     add(blocked("bc4_192x4_blk_r12", WeightEncoding::Bc4, 192, 4, true, 12));
     add(blocked("bc4_176x4_blk_r12", WeightEncoding::Bc4, 176, 4, true, 12));
@@ -189,8 +190,8 @@ nlohmann::json run_case(const std::string& name, int side, bool frames, bool mor
         e.clusters = 256;
         add(std::move(e));
     }
-    add(blocked("bc4_256x4_blk", WeightEncoding::Bc4, 256, 4));
-    add(blocked("bc4_128x5_blk", WeightEncoding::Bc4, 128, 5));
+    add(blocked("bc4_256x4_blk", WeightEncoding::Bc4, 256, 4, true, 2));
+    add(blocked("bc4_128x5_blk", WeightEncoding::Bc4, 128, 5, true, 2));
     nlohmann::json out;
     out["texels"] = slf.texel_count();
     for (Entry& e : entries) {

@@ -70,7 +70,7 @@ GivenOptions add_compress_options(CLI::App& sub, CompressCli& o) {
                    "One cluster per 1 x 1 (default) or 4 x 4 texel block: BC4/BC5 blocks of one cluster, one cluster index per "
                    "block on the GPU (one process)")
         ->check(CLI::IsMember({1, 4}));
-    sub.add_option("--block-refits", o.block_refits, "With --cluster-block 4: most refits of the model to the blocks (default: 2)")
+    sub.add_option("--block-refits", o.block_refits, "With --cluster-block 4: most refits of the model to the blocks (default: 12)")
         ->check(CLI::Range(0, 100));
     sub.add_option("--bases", o.bases, "Basis values: float (default) or half (half their GPU bytes)")
         ->check(CLI::IsMember({"float", "half"}));

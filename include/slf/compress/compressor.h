@@ -33,7 +33,7 @@ struct CompressOptions {
     // them, the blocks' choice again; kept while the error falls by more than fit.tolerance).
     // Needs one process (not an MPI job).
     int cluster_block = 1;
-    int block_refits = 2;
+    int block_refits = 12;
     // Bases rounded to HALF (CompressedSlf::half_bases: half their GPU bytes).
     bool half_bases = false;
     // The fit (see FitOptions): clusters (forced to 1 for Pca), components (forced to 0 for Vq),
