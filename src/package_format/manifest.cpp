@@ -150,6 +150,15 @@ PackageManifest read_package(const fs::path& folder) {
             o.material.specular = json_float(mj, "specular", 0.0f, at(ptr + "/material"));
             o.material.roughness = json_float(mj, "roughness", 0.3f, at(ptr + "/material"));
         }
+        // A mirror entry's mean reflected radiance, checked with the material's mirror fraction.
+        auto mirror_mean = [&](const json& pm, const std::string& mptr, const char* kind) {
+            const Vec3f mean = json_vec(pm["mean_reflected"], at(mptr + "/mean_reflected"));
+            if (!(mean.minCoeff() >= 0)) throw Error(at(mptr + "/mean_reflected"), "radiance >= 0", pm["mean_reflected"].dump());
+            if (!(o.material.mirror > 0 && o.material.mirror <= 1))
+                throw Error(at(ptr + "/material/mirror"), fmt::format("a mirror fraction in (0, 1] for {}", kind),
+                            std::to_string(o.material.mirror));
+            return mean;
+        };
         if (j.contains("planar_mirror")) {
             const json& pm = j["planar_mirror"];
             const std::string mptr = ptr + "/planar_mirror";
@@ -166,12 +175,7 @@ PackageManifest read_package(const fs::path& folder) {
                 mirror.plane[k] = static_cast<float>(d);
             }
             if (!(std::abs(mirror.plane.head<3>().norm() - 1.0f) <= 1e-3f)) throw Error(at(mptr + "/plane"), what, pl.dump());
-            mirror.mean_reflected = json_vec(pm["mean_reflected"], at(mptr + "/mean_reflected"));
-            if (!(mirror.mean_reflected.minCoeff() >= 0))
-                throw Error(at(mptr + "/mean_reflected"), "radiance >= 0", pm["mean_reflected"].dump());
-            if (!(o.material.mirror > 0 && o.material.mirror <= 1))
-                throw Error(at(ptr + "/material/mirror"), "a mirror fraction in (0, 1] for a planar mirror",
-                            std::to_string(o.material.mirror));
+            mirror.mean_reflected = mirror_mean(pm, mptr, "a planar mirror");
             o.planar_mirror = mirror;
         }
         if (j.contains("mirror_probe")) {
@@ -182,12 +186,7 @@ PackageManifest read_package(const fs::path& folder) {
             if (o.planar_mirror) throw Error(at(mptr), "either a planar mirror or a mirror probe", "both");
             PackageObject::Probe probe;
             probe.centre = json_vec(pm["centre"], at(mptr + "/centre"));
-            probe.mean_reflected = json_vec(pm["mean_reflected"], at(mptr + "/mean_reflected"));
-            if (!(probe.mean_reflected.minCoeff() >= 0))
-                throw Error(at(mptr + "/mean_reflected"), "radiance >= 0", pm["mean_reflected"].dump());
-            if (!(o.material.mirror > 0 && o.material.mirror <= 1))
-                throw Error(at(ptr + "/material/mirror"), "a mirror fraction in (0, 1] for a mirror probe",
-                            std::to_string(o.material.mirror));
+            probe.mean_reflected = mirror_mean(pm, mptr, "a mirror probe");
             o.mirror_probe = probe;
         }
         m.objects.push_back(std::move(o));
