@@ -327,13 +327,20 @@ def rows(benches):
             o = next((q for q in old if q.get("spp") == 4), None)
             text = (f"{pct(p['relative_rmse_1x1'])} per pixel (5×5 {pct(p['relative_rmse_5x5'])}), mean {fmt(p['mean_ratio'])}, "
                     f"firefly p99.9 {fmt(p['firefly_p999'])}, precompute {seconds(p['precompute_seconds'])}")
+            if num(p.get("reference_noise_1x1")):
+                text += f" (the reference's own noise {pct(p['reference_noise_1x1'])} per pixel)"
+            paths = next((q for q in get(j, f"scenes.{scene}.paths", []) if q.get("spp") == 4), None)
+            if paths and num(paths.get("relative_rmse_1x1")):
+                text += (f"; scattered light from paths instead of photons: {pct(paths['relative_rmse_1x1'])}, p99.9 "
+                         f"{fmt(paths['firefly_p999'])}, {seconds(paths['precompute_seconds'])}")
             if o and num(o.get("relative_rmse_1x1")):
                 text += f"; independent paths, no denoising: {pct(o['relative_rmse_1x1'])}, p99.9 {fmt(o['firefly_p999'])}"
             ok = at_most(p["relative_rmse_1x1"], limit) and at_most(p["firefly_p999"], 0.35) and abs(p["mean_ratio"] - 1) <= 0.02
             return text, verdict_of(None, ok)
         return m
     for scene, label, limit in (("cushion-room", "cushion-room (mirror walls), camera overview", 0.06),
-                                ("gltf-room", "the demo's glTF room, camera door", 0.06)):
+                                ("gltf-room", "the demo's glTF room, camera door", 0.06),
+                                ("interior", "Blender-style interior (emissive ceiling panel), camera Camera", 0.06)):
         out.append(row(benches, "time_to_error", f"whole frame ≤ {pct(limit, 2)} at preview, p99.9 ≤ 0.35: {label}",
                        "relative RMSE of luminance per pixel (1×1) of `slf render` against slfkit's path tracer (two seeds of "
                        "512 spp, noise removed), mean ratio, 99.9th percentile of |ratio − 1|; preview preset, 4 spp",

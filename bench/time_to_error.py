@@ -4,11 +4,15 @@
 Usage: time_to_error.py BUILD_DIR OUT.json WORK_DIR
 
 For the demo's two rooms (the built-in cushion-room from its camera `overview`, 320 x 240; the
-glTF room of scripts/make_demo_gltf.py, imported, from its camera `door`, 320 x 200) and for
---spp 1, 2, 4, 8, 16 at the preview preset, it precomputes the package three times:
-  * "shared + denoised": slfkit's default (samples shared among view directions, then denoised,
-    mirrors drawn by the renderer: planar reflections and reflection probes);
-  * "mirrors baked": the same with --mirrors baked (the mirror images baked into the SLFs);
+glTF room of scripts/make_demo_gltf.py, imported, from its camera `door`, 320 x 200) and the
+Blender-style interior of scripts/make_interior_gltf.py (an emissive ceiling panel hung 1 cm
+below the ceiling; imported, from its camera `Camera`, 320 x 200), and for --spp 1, 2, 4, 8, 16
+at the preview preset (the interior: 2, 4, 8), it precomputes the package in these routes:
+  * "shared + denoised": slfkit's default (samples shared among view directions, the diffuse
+    light scattered at least once from light tracing, then denoised, mirrors drawn by the
+    renderer: planar reflections and reflection probes);
+  * "paths": the same with --indirect paths (each texel's samples trace the scattered light);
+  * "mirrors baked": the default with --mirrors baked (the cushion-room only: its mirror walls);
   * "independent": the old route (--independent-directions --no-denoise: spp paths per direction);
 and measures the whole frame with `slf fidelity` against the same path-traced reference (two
 seeds of 512 samples per pixel, kept in a reference cache so that every point compares with the
@@ -23,8 +27,8 @@ import subprocess
 import sys
 import time
 
-SPPS = [1, 2, 4, 8, 16]
-ROUTES = {"shared + denoised": [], "mirrors baked": ["--mirrors", "baked"], "independent": ["--independent-directions", "--no-denoise"]}
+ROUTES = {"shared + denoised": [], "paths": ["--indirect", "paths"], "mirrors baked": ["--mirrors", "baked"],
+          "independent": ["--independent-directions", "--no-denoise"]}
 
 
 def machine():
@@ -58,16 +62,26 @@ def main():
     run(["/usr/bin/python3", os.path.join(here, "..", "scripts", "make_demo_gltf.py"), gltf])
     gltf_scene = os.path.join(work, "gltf_room", "scene.json")
     run([slf, "-q", "scene", "import", gltf, "-o", gltf_scene, "--texel-density", "12"])
+    interior = os.path.join(work, "interior.gltf")
+    run(["/usr/bin/python3", os.path.join(here, "..", "scripts", "make_interior_gltf.py"), interior])
+    interior_scene = os.path.join(work, "interior", "scene.json")
+    run([slf, "-q", "scene", "import", interior, "-o", interior_scene])
+    all_spp = [1, 2, 4, 8, 16]
     scenes = {
-        "cushion-room": {"scene": "cushion-room", "camera": "overview", "size": ["--width", "320", "--height", "240"]},
-        "gltf-room": {"scene": gltf_scene, "camera": "door", "size": ["--width", "320", "--height", "200"]},
+        "cushion-room": {"scene": "cushion-room", "camera": "overview", "size": ["--width", "320", "--height", "240"],
+                         "spps": all_spp, "routes": list(ROUTES)},
+        "gltf-room": {"scene": gltf_scene, "camera": "door", "size": ["--width", "320", "--height", "200"],
+                      "spps": all_spp, "routes": ["shared + denoised", "paths", "independent"]},
+        "interior": {"scene": interior_scene, "camera": "Camera", "size": ["--width", "320", "--height", "200"],
+                     "spps": [2, 4, 8], "routes": ["shared + denoised", "paths", "independent"]},
     }
     result = {"machine": machine(), "spp_image": 512, "scenes": {}}
     for name, s in scenes.items():
         routes = {}
-        for route, flags in ROUTES.items():
+        for route in s["routes"]:
+            flags = ROUTES[route]
             points = []
-            for spp in SPPS:
+            for spp in s["spps"]:
                 pkg = os.path.join(work, f"{name}-{spp}.slfscene")
                 text, wall = run([slf, "-q", "precompute", s["scene"], "-o", pkg, "--spp", str(spp), "--json"] + flags)
                 pre = json.loads(text)
@@ -86,6 +100,9 @@ def main():
                     "relative_rmse_15x15": rmse.get("15"),
                     "mean_ratio": frame["mean_ratio"],
                     "firefly_p999": frame["firefly_p999"],
+                    "photon_seconds": pre.get("seconds_photons", 0),
+                    "reference_noise_1x1": next((x.get("reference_noise_relative_rmse") for x in frame["relative_rmse"]
+                                                 if x["blur"] == 1), None),
                 })
                 print(f"time_to_error: {name} {route} spp {spp}: {pre['seconds']:.1f} s, "
                       f"{100 * rmse.get('1', float('nan')):.1f} % per pixel", flush=True)

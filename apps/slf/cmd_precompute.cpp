@@ -16,7 +16,7 @@ namespace slf::app {
 
 std::function<int()> setup_precompute(CLI::App& sub) {
     struct Options {
-        std::string scene, output, quality = "preview", mirrors = "render";
+        std::string scene, output, quality = "preview", mirrors = "render", indirect = "photons";
         float texel_density = 0, target_error = 0;
         double time_limit = 0;
         std::int64_t texel_budget = 0;
@@ -25,6 +25,7 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         bool json = false, independent = false, no_denoise = false, stitch_seams = false;
         int zstd = 0;
         int albedo_max_side = kDefaultAlbedoMaxSide;
+        float photons = kDefaultPhotonsPerSample;
     };
     auto o = std::make_shared<Options>();
     sub.add_option("SCENE", o->scene, "Scene file (.json) or built-in: cushion-room, cushion-box, sphere-furnace")->required();
@@ -66,6 +67,14 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                    "blurred to its view directions)")
         ->capture_default_str()
         ->check(CLI::IsMember({"render", "baked"}));
+    sub.add_option("--indirect", o->indirect,
+                   "Analytic-material objects' diffuse light scattered at least once: 'photons' (light tracing, one pass for the "
+                   "whole scene: small bright secondary sources without fireflies) or 'paths' (each texel's own sample paths)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"photons", "paths"}));
+    sub.add_option("--photons", o->photons, "With --indirect photons: photons per sample (x the preset's spp x the atlas texels)")
+        ->capture_default_str()
+        ->check(CLI::Range(1e-3f, 1e4f));
     sub.add_flag("--no-denoise", o->no_denoise, "Keep the baked SLFs as they are (by default each is denoised before compression)");
     sub.add_option("--zstd", o->zstd, "Write every object's .slfc as a zstd frame at this level (1 to 22; 0: plain OpenEXR)")
         ->check(CLI::Range(0, 22));
@@ -87,6 +96,8 @@ std::function<int()> setup_precompute(CLI::App& sub) {
         p.denoise = !o->no_denoise;
         p.stitch_seams = o->stitch_seams;
         p.mirrors_at_render = o->mirrors == "render";
+        p.light_tracing = o->indirect == "photons";
+        p.photons_per_sample = o->photons;
         p.zstd_level = o->zstd;
         p.albedo_max_side = o->albedo_max_side;
         p.seed = o->seed;
@@ -128,6 +139,9 @@ std::function<int()> setup_precompute(CLI::App& sub) {
                                   {"seconds", r.seconds},
                                   {"package_bytes", r.package_bytes},
                                   {"texels", r.texels},
+                                  {"photons", r.photons},
+                                  {"photon_deposits", r.photon_deposits},
+                                  {"seconds_photons", r.seconds_photons},
                                   {"warnings", r.warnings},
                                   {"objects", objects}})
                       .dump(2) +

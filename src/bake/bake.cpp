@@ -389,6 +389,11 @@ namespace {
 // The random stream of a texel's shared samples: past every direction index.
 constexpr std::uint64_t kSharedStream = std::uint64_t(1) << 32;
 
+// Texel t's indirect irradiance from light tracing (BakeOptions::indirect_irradiance), or null.
+const Vec3f* indirect_at(const BakeOptions& o, std::size_t t) {
+    return o.indirect_irradiance && !o.indirect_irradiance->empty() ? &(*o.indirect_irradiance)[t] : nullptr;
+}
+
 // The shared estimator's work for the rays of `spp` per direction over `directions` directions:
 // the non-mirror fraction of them as shared samples, the mirror fraction per direction.
 struct SharedBudget {
@@ -499,7 +504,7 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
         for (int k = 0; k < count; ++k) {
             if (stop_at_deadline && o.deadline && std::chrono::steady_clock::now() >= *o.deadline) break;
             tracer.outgoing_shared(atlas.texels[t], wo_local, &cells, shared.samples, shared.mirror_samples, rng, rc, batch.data(),
-                                   albedo.empty() ? nullptr : &albedo[t], with_lambert ? &lambert : nullptr);
+                                   albedo.empty() ? nullptr : &albedo[t], with_lambert ? &lambert : nullptr, indirect_at(o, t));
             if (with_lambert) std::copy(lambert.data(), lambert.data() + 3, batch.data() + 3 * dcount);
             tb.add(batch.data());
         }
@@ -643,6 +648,13 @@ SurfaceLightField bake_adaptive(TiledJob& job, const AtlasSampling& atlas, const
 SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& material, const Btf* btf, float uv_scale,
                                      std::uint64_t identity, const BakeOptions& o, BakeStats* stats_out) {
     check_options(o);
+    if (o.indirect_irradiance && !o.indirect_irradiance->empty()) {
+        if (btf || !o.shared_directions)
+            throw Error(scene.name, "indirect light from light tracing: an analytic material with shared view directions",
+                        btf ? "a BTF" : "independent view directions");
+        SLF_CHECK(o.indirect_irradiance->size() == static_cast<std::size_t>(o.width) * o.height,
+                  "{} texels of indirect irradiance for {} x {}", o.indirect_irradiance->size(), o.width, o.height);
+    }
     if (o.target_error > 0 && (btf || !o.shared_directions))
         throw Error(scene.name, "adaptive sampling (a target error): an analytic material with shared view directions",
                     btf ? "a BTF" : "independent view directions");
@@ -668,6 +680,8 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
     const std::vector<Vec3f> albedo = btf ? std::vector<Vec3f>()
                                           : texel_albedo(scene.object.mesh, material, o.width, o.height, o.albedo_max_side);
     if (!albedo.empty() && o.albedo_max_side != kMaxAlbedoAtlasSide) job.identity = fnv1a(job.identity, &o.albedo_max_side, sizeof(int));
+    if (indirect_at(o, 0))
+        job.identity = fnv1a(job.identity, o.indirect_irradiance->data(), o.indirect_irradiance->size() * sizeof(Vec3f));
     auto texel_diffuse = [&](size_t t) { return albedo.empty() ? nullptr : &albedo[t]; };
     if (!btf && o.shared_directions && o.target_error > 0) {
         SurfaceLightField slf = bake_adaptive(job, atlas, tracer, material, wo_local, albedo, o, stats_out);
@@ -685,7 +699,7 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
             Pcg32 rng(stream_key(o.seed, t, kSharedStream));
             Vec3f lambert = Vec3f::Zero();
             tracer.outgoing_shared(atlas.texels[t], wo_local, &cells, shared.samples, shared.mirror_samples, rng, rc, out,
-                                   texel_diffuse(t), with_lambert ? &lambert : nullptr);
+                                   texel_diffuse(t), with_lambert ? &lambert : nullptr, indirect_at(o, t));
             if (with_lambert) std::copy(lambert.data(), lambert.data() + 3, out + 3 * dcount);
         };
         std::vector<float> extras;

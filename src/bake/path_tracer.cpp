@@ -305,6 +305,17 @@ struct ViewLobes {
 // there; the diffuse integral gets the other half of all the views' samples.
 float shared_diffuse_fraction(const SurfaceMaterial& m) { return m.specular > 0 ? 1 - kSpecularSampleFraction : 1.0f; }
 
+// The probability with which a shared sample traces the light scattered at its hit when the
+// diffuse term's indirect light comes from light tracing: only the GGX term still needs it, so in
+// proportion to the GGX lobe's share of the reflectance (its hemispherical albedo bounded by
+// F0 + (1 - F0) / 21 against the diffuse luminance), times 4, at least 1/8, at most 1. Unbiased
+// for any value in (0, 1] (the traced light is divided by it); 0 for a material without GGX lobe.
+float specular_continuation(const SurfaceMaterial& m) {
+    if (!(m.specular > 0)) return 0.0f;
+    const float s = m.specular + (1 - m.specular) / 21, dl = std::max(0.0f, luminance(m.diffuse));
+    return std::clamp(4 * s / (s + dl), 0.125f, 1.0f);
+}
+
 }  // namespace
 
 struct PathTracer::Impl {
@@ -425,7 +436,8 @@ struct PathTracer::Impl {
         }
         for (size_t l = 0; l < scene.lights.size(); ++l) emitters.push_back({EmitterKind::Quad, static_cast<int>(l)});
         for (unsigned g = 0; g < geoms.size(); ++g) {
-            if (geoms[g].kind != GeomKind::Surface || !geoms[g].material->is_emissive()) continue;
+            const bool may_emit = geoms[g].kind == GeomKind::Surface || (geoms[g].kind == GeomKind::Object && options.object_emits);
+            if (!may_emit || !geoms[g].material->is_emissive()) continue;
             geoms[g].first_emitter = static_cast<int>(emitters.size());
             for (unsigned t = 0; t < geoms[g].mesh->triangles.size(); ++t) emitters.push_back({EmitterKind::Triangle, 0, g, t});
         }
@@ -802,7 +814,12 @@ struct PathTracer::Impl {
     // Radiance arriving at v from world direction wi, drawn with solid-angle density `pdf` by a
     // strategy that next-event estimation at v competes with: emitters the ray hits are weighted
     // by the power heuristic against their light-sampling density, as in path_from.
-    Vec3f arriving(const Vertex& v, const Vec3f& wi, float pdf, Pcg32& rng, RayCount& count) const {
+    // `continuation` < 1: the light scattered at the hit (path_from) is traced with that
+    // probability only (weighted by its inverse) and returned in *scattered apart from the
+    // emitted part; 0: not traced.
+    Vec3f arriving(const Vertex& v, const Vec3f& wi, float pdf, Pcg32& rng, RayCount& count, float continuation = 1,
+                   Vec3f* scattered = nullptr) const {
+        if (scattered) *scattered = Vec3f::Zero();
         const Vec3f o = origin(v.p, v.ng, wi);
         const Hit h = intersect(o, wi, count);
         if (!h.found) return environment(wi) * power_heuristic(pdf, light_pdf_of_hit(v, o, wi, h));
@@ -818,11 +835,140 @@ struct PathTracer::Impl {
             const float w = g.first_emitter >= 0 ? power_heuristic(pdf, light_pdf_of_hit(v, o, wi, h)) : 1.0f;
             radiance += next.mat().emission * w;
         }
-        return radiance + path_from(next, -wi, rng, count);
+        if (!scattered) return radiance + path_from(next, -wi, rng, count);
+        if (continuation > 0 && rng.next() < continuation) *scattered = path_from(next, -wi, rng, count) / continuation;
+        return radiance;
     }
 
     void outgoing_shared(const Vertex& v, const ViewLobes& lobes, const DirectionCells* mirror_cells, int shared_samples,
-                         int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out) const;
+                         int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out,
+                         const Vec3f* indirect_irradiance) const;
+
+    // --- light tracing ----------------------------------------------------------------------
+    // A photon leaving an emitter: its origin, unit direction and flux weight (emitted radiance
+    // times cos over the densities of the emitter, the point and the direction). False when the
+    // emitter gives no light this way.
+    bool emit_photon(Pcg32& rng, Vec3f& o, Vec3f& d, Vec3f& beta) const {
+        if (emitters.empty()) return false;
+        const float pick = rng.next();
+        const Vec2f u = rng.next2(), w = rng.next2();
+        const int k = pick_light(pick);
+        const float pmf = light_pmf[static_cast<size_t>(k)];
+        if (!(pmf > 0)) return false;
+        auto cosine_dir = [&](const Vec3f& n) {
+            const float r = std::sqrt(w.x()), phi = 2 * kPi * w.y();
+            return Frame::from_normal(n).to_world(Vec3f(r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - w.x()))));
+        };
+        Vec3f lo, hi;
+        const Emitter& e = emitters[static_cast<size_t>(k)];
+        switch (e.kind) {
+        case EmitterKind::Quad: {  // one-sided: pi A L
+            const QuadLight& L = scene.lights[static_cast<size_t>(e.index)];
+            const Vec3f q = L.corner + u.x() * L.edge_u + u.y() * L.edge_v, n = L.normal();
+            d = cosine_dir(n);
+            o = origin(q, n, d);
+            beta = L.radiance * (kPi * L.area() / pmf);
+            break;
+        }
+        case EmitterKind::Triangle: {  // two-sided: 2 pi A L, a side drawn by the point's last bit
+            const GeomRecord& g = geoms[e.geom];
+            const auto& t = g.mesh->triangles[e.prim];
+            const float su = std::sqrt(u.x());
+            const Vec3f q = (1 - su) * g.mesh->positions[t[0]] + su * (1 - u.y()) * g.mesh->positions[t[1]] +
+                            su * u.y() * g.mesh->positions[t[2]];
+            const Vec3f le = g.material->emission_texture ? g.material->emission_texture->evaluate(
+                                                                material_uv_at(*g.mesh, e.prim, 1 - su, su * (1 - u.y()), su * u.y()))
+                                                          : g.material->emission;
+            const Vec3f n = g.mesh->face_normal(e.prim) * (rng.next() < 0.5f ? 1.0f : -1.0f);
+            d = cosine_dir(n);
+            o = origin(q, n, d);
+            beta = le * (2 * kPi * triangle_area(*g.mesh, e.prim) / pmf);
+            break;
+        }
+        case EmitterKind::Point: {  // uniform in the cone (a spot) or the sphere
+            const PointLight& L = scene.point_lights[static_cast<size_t>(e.index)];
+            const float cos_max = L.is_spot() ? L.cos_outer : -1.0f;
+            const float z = 1 - w.x() * (1 - cos_max), r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * w.y();
+            const Vec3f axis = L.is_spot() ? L.direction : Vec3f::UnitZ();
+            d = Frame::from_normal(axis).to_world(Vec3f(r * std::cos(phi), r * std::sin(phi), z));
+            o = L.position;
+            beta = L.intensity_towards(d) * (2 * kPi * (1 - cos_max) / pmf);
+            break;
+        }
+        case EmitterKind::Directional:
+        case EmitterKind::Environment: {  // through a disc of the scene's bounding radius across d
+            scene.bounds(lo, hi);
+            const Vec3f c = 0.5f * (lo + hi);
+            const float radius = 0.5f * (hi - lo).norm() * 1.01f + offset;
+            Vec3f le;
+            float pdf_dir = 1;
+            if (e.kind == EmitterKind::Directional) {
+                const DirectionalLight& L = scene.directional_lights[static_cast<size_t>(e.index)];
+                d = L.direction;
+                le = L.irradiance;
+            } else if (has_env_map) {
+                float pdf_uv;
+                const Vec2f uv = env_map.dist.sample(u, pdf_uv);
+                const float sin_theta = std::sin(kPi * uv.y());
+                if (!(pdf_uv > 0) || !(sin_theta > 0)) return false;
+                d = -env_map.dir_of(uv);
+                pdf_dir = pdf_uv / (2 * kPi * kPi * sin_theta);
+                le = environment(-d);
+            } else {
+                const float z = 1 - 2 * u.x(), r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * u.y();
+                d = Vec3f(r * std::cos(phi), r * std::sin(phi), z);
+                pdf_dir = 1 / (4 * kPi);
+                le = scene.environment.radiance;
+            }
+            const float rr = std::sqrt(w.x()), phi = 2 * kPi * w.y();
+            const Frame f = Frame::from_normal(d);
+            o = c + f.to_world(Vec3f(radius * rr * std::cos(phi), radius * rr * std::sin(phi), -radius));
+            beta = le * (kPi * radius * radius / (pdf_dir * pmf));
+            break;
+        }
+        }
+        return beta.maxCoeff() > 0 && beta.allFinite();
+    }
+
+    // One photon path: after its first bounce, every hit on the object or a surface calls
+    // deposit(geom, prim, u, v, flux) with the flux arriving there from the front of the face
+    // (the side its winding's normal faces). Russian roulette on the flux relative to the
+    // emitted flux; the shading-normal correction of the adjoint BSDF (E. Veach 1996, "Non-
+    // symmetric Scattering in Light Transport Algorithms", EGWR).
+    template <class Deposit>
+    void photon_path(Pcg32& rng, RayCount& count, Deposit&& deposit) const {
+        Vec3f o, d, beta;
+        ++count.paths;
+        if (!emit_photon(rng, o, d, beta)) return;
+        const float beta0 = beta.maxCoeff();
+        for (int depth = 0;; ++depth) {
+            const Hit h = intersect(o, d, count);
+            if (!h.found) return;
+            const GeomRecord& g = geoms[h.geom];
+            if (g.kind == GeomKind::Light) return;  // emitters absorb
+            const Vertex v = vertex_at(h, o, d, rng);
+            if (depth > 0 && g.mesh->face_normal(h.prim).dot(d) < 0) deposit(h.geom, h.prim, h.u, h.v, beta);
+            if (depth + 1 > options.max_depth) return;
+            const Vec3f wo_l = v.frame.to_local(-d);
+            if (wo_l.z() <= 0) return;
+            BsdfSample bs;
+            if (!sample_vertex(v, wo_l, rng, bs)) return;
+            const Vec3f wi = v.frame.to_world(bs.wi);
+            const float wi_ng = wi.dot(v.ng), wo_ng = -d.dot(v.ng);
+            if (wi_ng <= 0 || wo_ng <= 0) return;
+            // f(wo, wi) |wi . ns| / pdf from the sample; the adjoint's |wo . ns| |wi . ng| / (|wo . ng| |wi . ns|).
+            const float correction = bs.wi.z() > 0 ? wo_l.z() * wi_ng / (wo_ng * bs.wi.z()) : 0.0f;
+            beta = beta.cwiseProduct(bs.weight) * correction;
+            if (!(beta.maxCoeff() > 0) || !beta.allFinite()) return;
+            if (depth + 1 >= PathTracer::kRouletteDepth) {
+                const float q = std::min(beta.maxCoeff() / beta0, PathTracer::kRouletteMaxSurvival);
+                if (rng.next() >= q) return;
+                beta /= q;
+            }
+            o = origin(v.p, v.ng, wi);
+            d = wi;
+        }
+    }
 };
 
 // Outgoing radiance towards many view directions from shared samples: see ViewLobes.
@@ -832,16 +978,21 @@ struct PathTracer::Impl {
 // other), A the estimate of the integral of Li cos and B_d that of s_d Li cos; Lm_d the mean of
 // `mirror_samples` paths along view d's reflection.
 void PathTracer::Impl::outgoing_shared(const Vertex& v, const ViewLobes& lobes, const DirectionCells* mirror_cells, int shared_samples,
-                                       int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out) const {
+                                       int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out,
+                                       const Vec3f* indirect_irradiance) const {
     const SurfaceMaterial& m = *lobes.material;
     const std::size_t views = lobes.views->size();
     std::vector<float> spec(views, 0.0f);
     std::vector<Vec3f> b(views, Vec3f::Zero());
     Vec3f a = Vec3f::Zero();
-    auto add = [&](const Vec3f& li_cos_over_pdf) {  // spec holds s_d of the sample's direction
+    // With the indirect irradiance given (light tracing), the diffuse term takes only the direct
+    // light from these samples; the scattered light reaches the GGX term alone, traced with
+    // probability `continuation`.
+    const float continuation = indirect_irradiance ? specular_continuation(m) : 1.0f;
+    auto add = [&](const Vec3f& li_cos_over_pdf, const Vec3f& scattered_cos_over_pdf) {  // spec: s_d of the direction
         a += li_cos_over_pdf;
         if (m.specular > 0)
-            for (std::size_t d = 0; d < views; ++d) b[d] += spec[d] * li_cos_over_pdf;
+            for (std::size_t d = 0; d < views; ++d) b[d] += spec[d] * (li_cos_over_pdf + scattered_cos_over_pdf);
     };
     for (int k = 0; k < shared_samples; ++k) {
         ++count.paths;
@@ -851,7 +1002,7 @@ void PathTracer::Impl::outgoing_shared(const Vertex& v, const ViewLobes& lobes, 
             if (wi_l.z() > 0 && !occluded(origin(v.p, v.ng, ls.wi), ls.shadow_dir, ls.tfar, count)) {
                 const float mixture = lobes.evaluate(wi_l, spec.data());
                 const float w = ls.delta ? 1.0f : power_heuristic(ls.pdf, mixture);
-                add(ls.le * (wi_l.z() * w / ls.pdf));
+                add(ls.le * (wi_l.z() * w / ls.pdf), Vec3f::Zero());
             }
         }
         const float u0 = rng.next();
@@ -862,10 +1013,16 @@ void PathTracer::Impl::outgoing_shared(const Vertex& v, const ViewLobes& lobes, 
         if (wi.dot(v.ng) <= 0) continue;  // below the geometric surface: no contribution
         const float mixture = lobes.evaluate(wi_l, spec.data());
         if (!(mixture > 0)) continue;
-        const Vec3f li = arriving(v, wi, mixture, rng, count);
-        add(li * (wi_l.z() / mixture));
+        Vec3f scattered = Vec3f::Zero();
+        const Vec3f li = arriving(v, wi, mixture, rng, count, continuation, indirect_irradiance ? &scattered : nullptr);
+        add(li * (wi_l.z() / mixture), scattered * (wi_l.z() / mixture));
     }
-    const float inv_n = shared_samples > 0 ? 1.0f / static_cast<float>(shared_samples) : 0.0f;
+    float inv_n = shared_samples > 0 ? 1.0f / static_cast<float>(shared_samples) : 0.0f;
+    if (indirect_irradiance) {  // the diffuse term's irradiance: direct from the samples plus the indirect
+        a = a * inv_n + *indirect_irradiance;
+        for (auto& bd : b) bd *= inv_n;
+        inv_n = 1;
+    }
     if (lambert_out) *lambert_out = (1 - m.mirror) * m.diffuse.cwiseProduct(a) / kPi * inv_n;
     for (std::size_t d = 0; d < views; ++d) {
         Vec3f lo = (1 - m.mirror) * (m.diffuse.cwiseProduct(a) / kPi + b[d]) * inv_n;
@@ -930,7 +1087,7 @@ Vec3f PathTracer::outgoing(const AtlasTexel& texel, std::size_t btf_texel, const
 
 void PathTracer::outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3f>& wo_local, const DirectionCells* mirror_cells,
                                  int shared_samples, int mirror_samples, Pcg32& rng, RayCount& count, float* out,
-                                 const Vec3f* texel_diffuse, Vec3f* lambert_out) const {
+                                 const Vec3f* texel_diffuse, Vec3f* lambert_out, const Vec3f* indirect_irradiance) const {
     SLF_CHECK(!mirror_cells || mirror_cells->set().size() == wo_local.size());
     SLF_CHECK(m_impl->options.object_btf == nullptr, "outgoing_shared is for analytic materials");
     SLF_CHECK(shared_samples >= 0 && mirror_samples >= 0);
@@ -943,7 +1100,13 @@ void PathTracer::outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3
     lobes.material = &v.mat();
     lobes.views = &wo_local;
     lobes.diffuse_fraction = shared_diffuse_fraction(v.mat());
-    m_impl->outgoing_shared(v, lobes, mirror_cells, shared_samples, mirror_samples, rng, count, out, lambert_out);
+    m_impl->outgoing_shared(v, lobes, mirror_cells, shared_samples, mirror_samples, rng, count, out, lambert_out, indirect_irradiance);
+}
+
+void PathTracer::trace_photons(std::uint64_t photons, Pcg32& rng, RayCount& count, const PhotonDeposit& deposit) const {
+    for (std::uint64_t k = 0; k < photons; ++k)
+        m_impl->photon_path(rng, count,
+                            [&](unsigned geom, unsigned prim, float u, float v, const Vec3f& flux) { deposit(geom, prim, u, v, flux); });
 }
 
 Vec3f PathTracer::camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const {

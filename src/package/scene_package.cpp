@@ -6,6 +6,7 @@
 #include "slf/atlas/atlas_generator.h"
 #include "slf/bake/bake.h"
 #include "slf/bake/path_tracer.h"
+#include "slf/bake/photons.h"
 #include "slf/bake/random.h"
 #include "slf/compress/compressor.h"
 #include "slf/compress/slfc_io.h"
@@ -14,6 +15,7 @@
 #include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/files.h"
+#include "slf/core/hash.h"
 #include "slf/core/progress.h"
 #include "slf/core/zstd_frame.h"
 #include "slf/denoise/denoiser.h"
@@ -256,8 +258,9 @@ PackageManifest start_manifest(const Scene& scene, const fs::path& partial, cons
 void precompute_object(const Scene& one, const SlfObject& o, int atlas_side, const ScenePreset& preset, const PrecomputeOptions& options,
                        const PackageManifest& manifest, const std::string& stem, const fs::path& slfc_path, const fs::path& li_path,
                        bool root, std::optional<std::chrono::steady_clock::time_point> deadline, const std::optional<AlbedoAtlas>& albedo,
-                       const fs::path& share_path, PrecomputeObjectReport& r) {
+                       const fs::path& share_path, const std::vector<Vec3f>* indirect, PrecomputeObjectReport& r) {
     BakeOptions b;
+    b.indirect_irradiance = indirect;
     b.leave_out_mirror = !r.mirror.empty();
     b.width = b.height = atlas_side;
     b.seed = options.seed;
@@ -399,6 +402,28 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     report.warnings = warnings;
     for (int side : atlas) report.texels += std::int64_t(side) * side;
     const double t_work = steady_seconds();
+
+    // Light tracing for the objects whose diffuse term takes it: one pass for the whole scene
+    // (every rank traces all the photons: deterministic, the same on each).
+    auto takes_photons = [&](const SlfObject& o) { return options.light_tracing && options.shared_directions && o.btf.empty(); };
+    std::int64_t photon_texels = 0;
+    for (size_t i = 0; i < objects.size(); ++i)
+        if (takes_photons(objects[i])) photon_texels += std::int64_t(atlas[i]) * atlas[i];
+    PhotonIrradiance photons;
+    if (photon_texels > 0) {
+        if (!(options.photons_per_sample > 0) || !std::isfinite(options.photons_per_sample))
+            throw Error("--photons", "a positive number of photons per sample", fmt::format("{}", options.photons_per_sample));
+        PhotonOptions po;
+        po.photons = static_cast<std::uint64_t>(
+            std::ceil(double(options.photons_per_sample) * preset.spp_outgoing * double(photon_texels)));
+        po.seed = options.seed;
+        progress_message(fmt::format("precompute: light tracing, {} photons", po.photons));
+        Scene photon_scene = work_scene;
+        if (photon_scene.objects.empty()) photon_scene.objects = objects;
+        photons = trace_photon_irradiance(photon_scene, atlas, po);
+        report.photons = photons.photons, report.photon_deposits = photons.deposits, report.seconds_photons = photons.seconds;
+    }
+
     for (size_t i = 0; i < objects.size(); ++i) {
         const SlfObject& o = objects[i];
         const Scene one = work_scene.objects.empty() ? work_scene : work_scene.for_object(i);
@@ -419,7 +444,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
         const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
                                                        options.stitch_seams, options.target_error, options.max_spp, albedo.has_value(),
                                                        options.albedo_max_side, mirror);
-        const std::string stamp = fmt::format("{:016x}\n", identity);
+        const std::vector<Vec3f>* indirect = takes_photons(o) && !photons.objects.empty() ? &photons.objects[i] : nullptr;
+        const std::string stamp = fmt::format("{:016x}\n",
+                                              indirect ? fnv1a(identity, indirect->data(), indirect->size() * sizeof(Vec3f)) : identity);
 
         PrecomputeObjectReport r;
         r.name = o.surface.name;
@@ -448,7 +475,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             }
             if (root) fs::remove(share_path, ec);
             precompute_object(one, o, atlas[i], preset, options, manifest, stem, slfc_path, li_path, root, deadline, albedo, share_path,
-                              r);
+                              indirect, r);
             if (root) write_file_atomic(stamp_path, stamp);
         }
         r.slfc_bytes = fs::file_size(slfc_path, ec);

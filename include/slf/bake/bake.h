@@ -59,6 +59,11 @@ struct BakeOptions {
     float target_error = 0;
     int max_spp = 0;
     std::optional<std::chrono::steady_clock::time_point> deadline;
+    // Outgoing bakes with shared directions of an analytic material: when set (W x H texels,
+    // row-major), the irradiance from light scattered at least once (light tracing,
+    // slf/bake/photons.h), which the diffuse term takes instead of its samples' scattered light
+    // (PathTracer::outgoing_shared). Not owned.
+    const std::vector<Vec3f>* indirect_irradiance = nullptr;
     std::uint64_t seed = 1;
     int max_depth = 64;
     int tile = 16;                     // tile side in texels

@@ -32,6 +32,7 @@
 #include "slf/scene/scene.h"
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -76,7 +77,15 @@ struct PathTracerOptions {
     // hemisphere (f* is bounded, f* / cos need not be). Not owned; must outlive the tracer.
     const Btf* object_btf = nullptr;
     float btf_uv_scale = 1;
+    // The object's emission is an emitter too (light tracing of a whole scene, whose object is
+    // one SLF object among the others); otherwise only the surfaces' emission is.
+    bool object_emits = false;
 };
+
+// A photon's arrival at a surface (trace_photons): the geometry (0 the object, 1 + i surface i),
+// the triangle and the hit's barycentrics (u, v) on it, and the flux it carries (RGB watts per
+// photon before the division by the photon count).
+using PhotonDeposit = std::function<void(unsigned geom, unsigned prim, float u, float v, const Vec3f& flux)>;
 
 class PathTracer {
 public:
@@ -109,10 +118,24 @@ public:
     // `texel_diffuse` as for outgoing(). `lambert_out`, when given, receives the estimate's
     // Lambertian term, (1 - mirror) diffuse / pi times the estimate of the integral of Li cos: the
     // part of every direction's radiance that is the same for all (the renderers' albedo detail
-    // scales only this part; docs/conventions.md, "Albedo detail").
+    // scales only this part; docs/conventions.md, "Albedo detail"). `indirect_irradiance`, when
+    // given, is the texel's irradiance from light scattered at least once (light tracing,
+    // slf/bake/photons.h): the integral of Li cos in the diffuse term is then the samples'
+    // direct light (emitters met along their rays, next-event estimation) plus it, and the light
+    // scattered at their hits reaches only the GGX term, traced with a probability from that
+    // lobe's share of the reflectance (divided by it; not at all without a GGX lobe).
     void outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3f>& wo_local, const DirectionCells* mirror_cells,
                          int shared_samples, int mirror_samples, Pcg32& rng, RayCount& count, float* out,
-                         const Vec3f* texel_diffuse = nullptr, Vec3f* lambert_out = nullptr) const;
+                         const Vec3f* texel_diffuse = nullptr, Vec3f* lambert_out = nullptr,
+                         const Vec3f* indirect_irradiance = nullptr) const;
+    // Light tracing: `photons` paths from the emitters (chosen in proportion to power, as next-
+    // event estimation chooses them; points uniform on each, directions cosine-distributed, two-
+    // sided emitting triangles on either side with probability 1/2), scattered by BSDF sampling
+    // with Russian roulette. After each path's first bounce, every hit on the front of a face
+    // (the side its winding's normal faces) of the object or a surface is passed to `deposit`.
+    // The deposits' flux over `photons`, summed over a region of area A of a surface, estimates
+    // A times the irradiance there of the light that has been scattered at least once.
+    void trace_photons(std::uint64_t photons, Pcg32& rng, RayCount& count, const PhotonDeposit& deposit) const;
     // Radiance along a camera ray.
     Vec3f camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const;
     // True when the first surface along the ray is the object (the pixel mask of a picture).

@@ -12,6 +12,9 @@
 
 namespace slf {
 
+// PrecomputeOptions::photons_per_sample.
+inline constexpr float kDefaultPhotonsPerSample = 16;
+
 struct PrecomputeOptions {
     Quality quality = Quality::Preview;  // the preset (scene_preset)
     float texel_density = 0;             // texels per metre; 0: the preset's
@@ -51,6 +54,13 @@ struct PrecomputeOptions {
     // A textured object's albedo detail atlas side at most this (or its SLF atlas's side, if
     // larger; albedo_atlas_side), in [1, kMaxAlbedoAtlasSide].
     int albedo_max_side = kDefaultAlbedoMaxSide;
+    // The analytic-material objects' diffuse terms take the light scattered at least once from
+    // light tracing (slf/bake/photons.h; BakeOptions::indirect_irradiance) instead of their
+    // shared samples' paths: photons_per_sample x the preset's spp x the objects' atlas texels
+    // photons, one pass for the whole scene before the bakes. Objects with a BTF and
+    // independent-direction bakes keep their paths. false: every object's paths (the old route).
+    bool light_tracing = true;
+    float photons_per_sample = kDefaultPhotonsPerSample;
 };
 
 // Samples of mean_reflected_radiance.
@@ -88,6 +98,10 @@ struct PrecomputeReport {
     std::vector<std::string> warnings;  // densities lowered (the atlas limit, the texel budget), one line each
     double seconds = 0;
     std::uint64_t package_bytes = 0;
+    // Light tracing (PrecomputeOptions::light_tracing): photons traced, their deposits on the
+    // objects' texels, seconds; 0 when off.
+    std::uint64_t photons = 0, photon_deposits = 0;
+    double seconds_photons = 0;
 };
 
 // Bakes, generates and compresses every SLF object of `scene` into the package `output`
