@@ -81,7 +81,8 @@ TEST(Photons, TexelAreasAreTheCoveredWorldArea) {
 
 // In a closed box of albedo a, light of flux F is reflected at every bounce: the flux arriving
 // after the first bounce is F (a + a^2 + ...) = F a / (1 - a). For a point light F = 4 pi I, a
-// one-sided quad light pi A L, a two-sided emitting triangle mesh 2 pi A L. The quad light's and
+// spot light its profile's integral, a one-sided quad light pi A L, a two-sided emitting triangle
+// mesh 2 pi A L. The quad light's and
 // the emitting surface's own faces absorb what hits them (under 0.1 % of the box's area here).
 // Tolerance: 2 %, over 5 standard errors of the estimate from 200 k photons (each path's flux
 // has a relative spread of about 1.2 at a = 0.6).
@@ -99,6 +100,20 @@ TEST(Photons, EveryEmitterKindCarriesItsFlux) {
         const PhotonIrradiance p = trace_photon_irradiance(scene, std::vector<int>(6, 16), po);
         EXPECT_NEAR(deposited_flux(scene, p, 16), 4 * kPi * 2.0 * bounce, 0.02 * 4 * kPi * 2.0 * bounce);
         EXPECT_GT(p.deposits, po.photons);
+    }
+    {
+        // A spot: KHR_lights_punctual's profile, I inside the inner cone and I t^2 between the
+        // cones (t linear in cos): flux 2 pi I ((1 - cos_inner) + (cos_inner - cos_outer) / 3).
+        Scene scene = closed_box(a);
+        PointLight L;
+        L.position = Vec3f(0.1f, 0.0f, 0.5f);
+        L.direction = Vec3f(0.2f, 0.1f, -1.0f).normalized();
+        L.intensity = Vec3f::Constant(3.0f);
+        L.cos_inner = std::cos(0.35f), L.cos_outer = std::cos(0.6f);
+        scene.point_lights.push_back(L);
+        const double flux = 2 * kPi * 3.0 * ((1 - L.cos_inner) + (L.cos_inner - L.cos_outer) / 3);
+        const PhotonIrradiance p = trace_photon_irradiance(scene, std::vector<int>(6, 16), po);
+        EXPECT_NEAR(deposited_flux(scene, p, 16), flux * bounce, 0.02 * flux * bounce);
     }
     {
         Scene scene = closed_box(a);
