@@ -4,7 +4,8 @@
 #   compress (local PCA) -> render several views -> contact sheets -> eval -> material swap
 #   (slf swap to fabric and back, cached projections) -> the trust report
 #   (slf fidelity) -> whole scenes: the cushion room with every surface an SLF (slf precompute,
-#   slf render of the package) and a glTF room the demo writes and imports -> report.md
+#   slf render of the package), a glTF room and a Blender-style interior (an emissive ceiling panel)
+#   the demo writes and imports -> report.md
 # Every stage's wall time is measured here; out/demo/report.md collects images, metrics, timings.
 # Usage: scripts/demo.sh SLF_BINARY OUT_DIR [QUALITY]   (QUALITY: default | high)
 set -euo pipefail
@@ -163,6 +164,18 @@ stage "render the imported scene from its camera" "$SLF" -q render "$OUT/gltf_ro
 stage "whole-frame fidelity: the glTF room, camera door" bash -c \
   '"$0" -q fidelity "$1" --camera door --width 320 --height 200 --spp-image "$2" -o "$3/gltf_room_fidelity" --json > "$3/gltf_room_fidelity.json"' \
   "$SLF" "$OUT/gltf_room.slfscene" "$FRAME_SPP" "$OUT" || RENDER_OK=no
+
+# --- a Blender-style interior: lit only by an emissive ceiling panel hung 1 cm below the ceiling -----
+stage "write the Blender-style interior (scripts/make_interior_gltf.py)" /usr/bin/python3 "$(dirname "$0")/make_interior_gltf.py" "$OUT/interior.gltf"
+stage "import the interior" bash -c \
+  '"$0" -q scene import "$1" -o "$2" --texel-density 16 --json > "$3"' "$SLF" "$OUT/interior.gltf" "$OUT/interior/scene.json" "$OUT/interior_import.json"
+stage "precompute the interior (photons for the scattered light)" bash -c \
+  '"$0" -q precompute "$1" -o "$2" --json > "$3"' "$SLF" "$OUT/interior/scene.json" "$OUT/interior.slfscene" "$OUT/interior.json"
+stage "render the interior from its camera" "$SLF" -q render "$OUT/interior.slfscene" --camera Camera \
+  --size "$ROOM_SIZE" --filter trilinear --auto-exposure -o "$OUT/interior.png" || RENDER_OK=no
+stage "whole-frame fidelity: the interior, camera Camera" bash -c \
+  '"$0" -q fidelity "$1" --camera Camera --width 320 --height 200 --spp-image "$2" -o "$3/interior_fidelity" --json > "$3/interior_fidelity.json"' \
+  "$SLF" "$OUT/interior.slfscene" "$FRAME_SPP" "$OUT" || RENDER_OK=no
 T_TOTAL=$(echo "$(now) - $T_START" | bc -l)
 
 # --- report --------------------------------------------------------------------------------------
@@ -242,7 +255,9 @@ def package_section(title, summary_name, images, note):
     rows = [f"## {title}", "", note, ""]
     j = load(summary_name)
     if j:
-        rows += [f"{len(j['objects'])} objects, package {j['package_bytes'] / 1e6:.2f} MB on disk, precomputed in {j['seconds']:.1f} s.", "",
+        photons = (f" Light tracing: {j['photons']:,} photons, {j['photon_deposits']:,} deposits on the texels, "
+                   f"{j['seconds_photons']:.1f} s." if j.get("photons") else "")
+        rows += [f"{len(j['objects'])} objects, package {j['package_bytes'] / 1e6:.2f} MB on disk, precomputed in {j['seconds']:.1f} s.{photons}", "",
                  "| object | route | atlas | bake (s) | compress (s) | .slfc bytes |", "|---|---|---:|---:|---:|---:|"]
         for o in j["objects"]:
             rows.append(f"| {o['name']} | {o['route']} | {o['atlas_size']}² | {o['seconds_bake']:.2f} | {o['seconds_compress']:.2f} | {o['slfc_bytes']} |")
@@ -311,6 +326,14 @@ L += package_section("A designer's scene: glTF in", "gltf_room.json", ["gltf_roo
     "atlases, `slf precompute` and `slf render --camera door` do the rest.")
 L += frame_section("gltf_room_fidelity", "The glTF room")
 if gi: L += ["Import summary:", "", "```", json.dumps(gi, indent=1)[:2500], "```", ""]
+L += package_section("A Blender-style interior: an emissive panel under the ceiling", "interior.json", ["interior.png"],
+    "`scripts/make_interior_gltf.py` writes the kind of file Blender exports for a small room (Principled materials, "
+    "coloured walls, a cushion, a monkey head of intersecting parts, no lightmap uvs) lit only by a white, double-sided "
+    "emissive panel 1 cm below the ceiling. The light that bounces in that gap and escapes at its rim is a small, very "
+    "bright secondary source: traced from each texel it gave a room full of fireflies (`--indirect paths`); "
+    "`slf precompute` now traces it from the emitters instead (light tracing into the atlases, docs/architecture.md). "
+    "The path-traced reference below still shows such speckles: its own noise is removed from the figures.")
+L += frame_section("interior_fidelity", "The interior")
 with open(os.path.join(out, "report.md"), "w") as f: f.write("\n".join(L) + "\n")
 PY
 echo "demo: total $(printf %.1f "$T_TOTAL") s; report in $OUT/report.md"
