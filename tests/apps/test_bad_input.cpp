@@ -368,6 +368,9 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
         {"precompute cushion-box --target-error 0.02 --max-spp 2 -o {O}",
          {"--max-spp", "at least the minimum", "found 2"},
          "out.slfscene"},
+        // Light tracing: an unknown route, no photons.
+        {"precompute cushion-box --indirect rays -o {O}", {"--indirect", "rays"}, "out.slfscene"},
+        {"precompute cushion-box --photons 0 -o {O}", {"--photons", "0"}, "out.slfscene"},
         {"scene info no-such-scene", {"no-such-scene"}, "never-written"},
         // Scene packages.
         {"render {D}/bad.slfscene -o {O}", {"scene.json", "/objects/0", "an existing file"}, "out.png"},
