@@ -191,6 +191,7 @@ void build_atlas_mesh(const Mesh& input, const std::vector<Vec3f>& normals, cons
                 out.normals.push_back(normals[v]);
                 out.uvs.push_back(texel.cwiseProduct(inv_size).cast<float>());
                 if (input.material_uvs.size() == positions.size()) out.material_uvs.push_back(input.material_uvs[v]);
+                if (input.material_tangents.size() == positions.size()) out.material_tangents.push_back(input.material_tangents[v]);
             }
             out.triangles[t][k] = it->second;
         }

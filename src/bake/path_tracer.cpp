@@ -208,9 +208,16 @@ struct Vertex {
         material = m;
         textured = m->is_textured() || diffuse;
         if (!textured) return;
-        local.diffuse = diffuse ? *diffuse : m->diffuse_texture ? m->diffuse_texture->evaluate(uv) : m->diffuse;
         local.mirror = m->mirror, local.specular = m->specular, local.roughness = m->roughness;
         local.emission = m->emission_texture ? m->emission_texture->evaluate(uv) : m->emission;
+        if (m->metallic_roughness_texture) {  // the metallic-roughness form: the colour is the base colour
+            const Vec3f base = diffuse ? *diffuse : m->diffuse_texture ? m->diffuse_texture->evaluate(uv) : m->base_colour;
+            const Vec3f mr = m->metallic_roughness_texture->evaluate_exact(uv);  // G roughness, B metallic
+            const MetallicRoughnessLobes lobes = metallic_roughness_lobes(base, mr.z(), mr.y());
+            local.diffuse = lobes.diffuse, local.specular = lobes.specular, local.roughness = lobes.roughness;
+            return;
+        }
+        local.diffuse = diffuse ? *diffuse : m->diffuse_texture ? m->diffuse_texture->evaluate(uv) : m->diffuse;
     }
 };
 
@@ -219,6 +226,32 @@ Vec2f material_uv_at(const Mesh& m, unsigned prim, float w0, float u, float v) {
     if (m.material_uvs.size() != m.positions.size()) return Vec2f::Zero();
     const auto& tri = m.triangles[prim];
     return w0 * m.material_uvs[tri[0]] + u * m.material_uvs[tri[1]] + v * m.material_uvs[tri[2]];
+}
+
+// The shading normal perturbed by a tangent-space normal map at material uv `uv`
+// (docs/conventions.md, "Normal maps"): n' = normalize(x t + y b + z n), (x, y, z) the filtered
+// map times (scale, scale, 1), t the material tangent orthogonalised against the unit normal n,
+// b = w (n x t). False (n stays) where the map is exactly flat, (0, 0, 1), or the result degenerate.
+bool normal_mapped(const MaterialTexture& map, const Vec2f& uv, const Vec3f& n, const Vec4f& tangent, Vec3f& out) {
+    const Vec3f m = map.evaluate_exact(uv);
+    if (m == Vec3f::UnitZ()) return false;
+    Vec3f t = tangent.head<3>() - n * n.dot(tangent.head<3>());
+    if (!(t.norm() > 1e-6f)) t = Frame::from_normal(n).t;
+    t.normalize();
+    const Vec3f b = (tangent.w() < 0 ? -1.0f : 1.0f) * n.cross(t);
+    const Vec3f p = m.x() * t + m.y() * b + m.z() * n;
+    const float len = p.norm();
+    if (!(len > 1e-6f) || !p.allFinite()) return false;
+    out = p / len;
+    return true;
+}
+
+// An SLF texel's BSDF frame under its material's normal map (false: the texel's frame as it is).
+bool texel_shading_frame(const SurfaceMaterial& m, const AtlasTexel& texel, Frame& frame) {
+    Vec3f n;
+    if (!m.normal_texture || !normal_mapped(*m.normal_texture, texel.material_uv, texel.frame.n, texel.material_tangent, n)) return false;
+    frame = Frame::from_normal_tangent(n, texel.frame.t);
+    return true;
 }
 
 constexpr float kUniformHemispherePdf = 1.0f / (2 * kPi);
@@ -263,6 +296,8 @@ struct ViewLobes {
     const SurfaceMaterial* material = nullptr;
     const std::vector<Vec3f>* views = nullptr;  // local, above the surface (not owned)
     float diffuse_fraction = 1;
+    // Views may lie below the horizon (a normal-mapped frame): their lobes are zero there.
+    bool views_below = false;
 
     // Fills spec[d] = s_d(wi) for every view and returns the mixture density of wi (local, z > 0).
     float evaluate(const Vec3f& wi, float* spec) const {
@@ -273,12 +308,13 @@ struct ViewLobes {
         float lobe_pdf = 0;
         for (std::size_t d = 0; d < wo.size(); ++d) {
             const Vec3f& o = wo[d];
+            if (views_below && !(o.z() > 0)) spec[d] = 0;
             const Vec3f h = (wi + o).normalized();
             const float o_h = std::clamp(o.dot(h), 0.0f, 1.0f);
             const float ndf = ggx_ndf(h.z(), m.roughness);
             const float c = 1 - o_h, c2 = c * c;
             const float fresnel = m.specular + (1 - m.specular) * (c2 * c2 * c);
-            spec[d] = ndf * ggx_visibility(o.z(), wi.z(), m.roughness) * fresnel;
+            if (!views_below || o.z() > 0) spec[d] = ndf * ggx_visibility(o.z(), wi.z(), m.roughness) * fresnel;
             if (o_h > 0) lobe_pdf += ndf * h.z() / (4 * o_h);
         }
         return cos_part + (1 - diffuse_fraction) * lobe_pdf / static_cast<float>(wo.size());
@@ -701,7 +737,8 @@ struct PathTracer::Impl {
         v.ng = m.face_normal(h.prim);
         Vec3f ns = m.has_normals() ? Vec3f(w0 * m.normals[tri[0]] + h.u * m.normals[tri[1]] + h.v * m.normals[tri[2]]) : v.ng;
         if (!(ns.norm() > 0)) ns = v.ng;
-        if (v.ng.dot(dir) > 0) v.ng = -v.ng, ns = -ns;
+        const bool back = v.ng.dot(dir) > 0;
+        if (back) v.ng = -v.ng, ns = -ns;
         if (ns.dot(v.ng) < 0) ns = v.ng;  // shading normal flipped against the geometry: use the geometric one
         if (m.tangents.size() == m.positions.size()) {
             Vec3f t = w0 * m.tangents[tri[0]] + h.u * m.tangents[tri[1]] + h.v * m.tangents[tri[2]];
@@ -709,9 +746,25 @@ struct PathTracer::Impl {
         } else {
             v.frame = Frame::from_normal(ns);
         }
-        if (g.material->is_textured()) v.bind(g.material, material_uv_at(m, h.prim, w0, h.u, h.v));
-        else v.material = g.material;
-        if (g.kind == GeomKind::Object && options.object_btf && m.has_uvs()) {
+        const bool btf = g.kind == GeomKind::Object && options.object_btf && m.has_uvs();
+        if (g.material->is_textured()) {
+            const Vec2f uv = material_uv_at(m, h.prim, w0, h.u, h.v);
+            v.bind(g.material, uv);
+            // A normal map tilts the BSDF's frame (not a BTF's: it has its own mesostructure), on the
+            // back of a surface mirrored with it; the geometric normal stays for offsets and leaks.
+            if (g.material->normal_texture && !btf && m.material_tangents.size() == m.positions.size()) {
+                const Vec3f mt = w0 * m.material_tangents[tri[0]].head<3>() + h.u * m.material_tangents[tri[1]].head<3>() +
+                                 h.v * m.material_tangents[tri[2]].head<3>();
+                const float side = back ? -1.0f : 1.0f;
+                Vec3f np;
+                if (normal_mapped(*g.material->normal_texture, uv, side * v.frame.n,
+                                  Vec4f(mt.x(), mt.y(), mt.z(), m.material_tangents[tri[0]].w()), np))
+                    v.frame = Frame::from_normal_tangent(side * np, v.frame.t);
+            }
+        } else {
+            v.material = g.material;
+        }
+        if (btf) {
             Vec2f uv = w0 * m.uvs[tri[0]] + h.u * m.uvs[tri[1]] + h.v * m.uvs[tri[2]];
             v.btf = options.object_btf;
             // Bilinear spatial reconstruction, by stochastic filtering (Btf::texel_at_stochastic).
@@ -821,8 +874,11 @@ struct PathTracer::Impl {
         return radiance + path_from(next, -wi, rng, count);
     }
 
+    // `view_frame`: the frame the views (and mirror cells) are given in when v.frame is another
+    // (a normal map's): views below v.frame's horizon then reflect nothing.
     void outgoing_shared(const Vertex& v, const ViewLobes& lobes, const DirectionCells* mirror_cells, int shared_samples,
-                         int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out) const;
+                         int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out,
+                         const Frame* view_frame = nullptr) const;
 };
 
 // Outgoing radiance towards many view directions from shared samples: see ViewLobes.
@@ -832,7 +888,8 @@ struct PathTracer::Impl {
 // other), A the estimate of the integral of Li cos and B_d that of s_d Li cos; Lm_d the mean of
 // `mirror_samples` paths along view d's reflection.
 void PathTracer::Impl::outgoing_shared(const Vertex& v, const ViewLobes& lobes, const DirectionCells* mirror_cells, int shared_samples,
-                                       int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out) const {
+                                       int mirror_samples, Pcg32& rng, RayCount& count, float* out, Vec3f* lambert_out,
+                                       const Frame* view_frame) const {
     const SurfaceMaterial& m = *lobes.material;
     const std::size_t views = lobes.views->size();
     std::vector<float> spec(views, 0.0f);
@@ -868,6 +925,10 @@ void PathTracer::Impl::outgoing_shared(const Vertex& v, const ViewLobes& lobes, 
     const float inv_n = shared_samples > 0 ? 1.0f / static_cast<float>(shared_samples) : 0.0f;
     if (lambert_out) *lambert_out = (1 - m.mirror) * m.diffuse.cwiseProduct(a) / kPi * inv_n;
     for (std::size_t d = 0; d < views; ++d) {
+        if (view_frame && !((*lobes.views)[d].z() > 0)) {  // below the normal-mapped horizon (Mitsuba 3's normalmap)
+            out[3 * d] = out[3 * d + 1] = out[3 * d + 2] = 0;
+            continue;
+        }
         Vec3f lo = (1 - m.mirror) * (m.diffuse.cwiseProduct(a) / kPi + b[d]) * inv_n;
         if (m.mirror > 0 && mirror_samples > 0) {
             // The mirror image is far sharper than the direction set: averaged over view d's cell
@@ -880,7 +941,9 @@ void PathTracer::Impl::outgoing_shared(const Vertex& v, const ViewLobes& lobes, 
                 if (mirror_cells) {
                     const CellSample cs = mirror_cells->sample(d, r2_point(static_cast<std::uint32_t>(k), shift));
                     wo = cs.dir_local, weight = cs.weight;
+                    if (view_frame) wo = v.frame.to_local(view_frame->to_world(wo));
                 }
+                if (view_frame && !(wo.z() > 0)) continue;
                 const Vec3f wi = v.frame.to_world(Vec3f(-wo.x(), -wo.y(), wo.z()));
                 if (weight > 0 && wi.dot(v.ng) > 0) lm += weight * along_ray(origin(v.p, v.ng, wi), wi, false, rng, count);
             }
@@ -910,6 +973,7 @@ Vec3f PathTracer::outgoing(const AtlasTexel& texel, const Vec3f& wo, Pcg32& rng,
     v.ng = texel.geometric_normal;
     v.frame = texel.frame;
     v.bind(&m_impl->options.object_material, texel.material_uv, texel_diffuse);
+    texel_shading_frame(m_impl->options.object_material, texel, v.frame);
     ++count.paths;
     return m_impl->path_from(v, wo, rng, count);
 }
@@ -943,7 +1007,17 @@ void PathTracer::outgoing_shared(const AtlasTexel& texel, const std::vector<Vec3
     lobes.material = &v.mat();
     lobes.views = &wo_local;
     lobes.diffuse_fraction = shared_diffuse_fraction(v.mat());
-    m_impl->outgoing_shared(v, lobes, mirror_cells, shared_samples, mirror_samples, rng, count, out, lambert_out);
+    // A normal map: the BSDF's frame is tilted, the views (the SLF's, in the texel's frame) turned into it.
+    std::vector<Vec3f> shading_views;
+    const Frame* view_frame = nullptr;
+    if (texel_shading_frame(m_impl->options.object_material, texel, v.frame)) {
+        shading_views.reserve(wo_local.size());
+        for (const Vec3f& w : wo_local) shading_views.push_back(v.frame.to_local(texel.frame.to_world(w)));
+        lobes.views = &shading_views;
+        lobes.views_below = true;
+        view_frame = &texel.frame;
+    }
+    m_impl->outgoing_shared(v, lobes, mirror_cells, shared_samples, mirror_samples, rng, count, out, lambert_out, view_frame);
 }
 
 Vec3f PathTracer::camera(const Vec3f& origin, const Vec3f& dir, Pcg32& rng, RayCount& count) const {

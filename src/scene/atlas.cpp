@@ -97,6 +97,12 @@ AtlasSampling sample_atlas(const Mesh& mesh, int width, int height, const std::s
                 tx.frame = Frame::from_normal_tangent(normal, tangent);
                 if (mesh.material_uvs.size() == mesh.positions.size())
                     tx.material_uv = w0 * mesh.material_uvs[tri[0]] + w1 * mesh.material_uvs[tri[1]] + w2 * mesh.material_uvs[tri[2]];
+                if (mesh.material_tangents.size() == mesh.positions.size()) {
+                    const Vec4f& t0 = mesh.material_tangents[tri[0]];
+                    const Vec3f mt = w0 * t0.head<3>() + w1 * mesh.material_tangents[tri[1]].head<3>() +
+                                     w2 * mesh.material_tangents[tri[2]].head<3>();
+                    tx.material_tangent = Vec4f(mt.x(), mt.y(), mt.z(), t0.w());
+                }
                 s.valid[t] = 1;
             }
     });

@@ -206,6 +206,7 @@ void Mesh::append(const Mesh& other) {
     extend(tangents, other.tangents, Vec3f(1, 0, 0));
     extend(uvs, other.uvs, Vec2f(0, 0));
     extend(material_uvs, other.material_uvs, Vec2f(0, 0));
+    extend(material_tangents, other.material_tangents, Vec4f(1, 0, 0, 1));
     positions.insert(positions.end(), other.positions.begin(), other.positions.end());
     for (const auto& t : other.triangles) triangles.push_back({t[0] + base, t[1] + base, t[2] + base});
 }
@@ -230,6 +231,10 @@ void transform_mesh(Mesh& mesh, const Transform& xf) {
     const bool flips = xf.linear.determinant() < 0;
     for (auto& n : mesh.normals) n = (normal_matrix * n).normalized();
     for (auto& t : mesh.tangents) t = (xf.linear * t).normalized();
+    for (auto& t : mesh.material_tangents) {  // a mirroring transform flips the bitangent's side
+        const Vec3f x = (xf.linear * t.head<3>()).normalized();
+        t = Vec4f(x.x(), x.y(), x.z(), flips ? -t.w() : t.w());
+    }
     if (flips)
         for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
 }
@@ -264,6 +269,30 @@ void compute_vertex_tangents(Mesh& mesh) {
         Vec3f t = acc[v] - n * n.dot(acc[v]);
         float len = t.norm();
         mesh.tangents[v] = len > 1e-12f ? Vec3f(t / len) : Frame::from_normal(n).t;
+    }
+}
+
+void compute_material_tangents(Mesh& mesh) {
+    SLF_CHECK(mesh.material_uvs.size() == mesh.positions.size() && mesh.has_normals());
+    std::vector<Vec3f> su(mesh.positions.size(), Vec3f::Zero()), sv(mesh.positions.size(), Vec3f::Zero());
+    for (const auto& t : mesh.triangles) {
+        const Vec3f e1 = mesh.positions[t[1]] - mesh.positions[t[0]], e2 = mesh.positions[t[2]] - mesh.positions[t[0]];
+        const Vec2f d1 = mesh.material_uvs[t[1]] - mesh.material_uvs[t[0]], d2 = mesh.material_uvs[t[2]] - mesh.material_uvs[t[0]];
+        const float det = d1.x() * d2.y() - d2.x() * d1.y();
+        if (!(std::abs(det) >= kDegenerateUvArea)) continue;
+        // dp/du and dp/dv, each weighted by the triangle's uv area through the unnormalised solve.
+        const float s = det > 0 ? 1.0f : -1.0f;
+        const Vec3f dpdu = (e1 * d2.y() - e2 * d1.y()) * s, dpdv = (e2 * d1.x() - e1 * d2.x()) * s;
+        for (auto v : t) su[v] += dpdu, sv[v] += dpdv;
+    }
+    mesh.material_tangents.resize(mesh.positions.size());
+    for (size_t v = 0; v < su.size(); ++v) {
+        const Vec3f& n = mesh.normals[v];
+        Vec3f t = su[v] - n * n.dot(su[v]);
+        const float len = t.norm();
+        t = len > 1e-12f ? Vec3f(t / len) : Frame::from_normal(n).t;
+        const float w = n.cross(t).dot(-sv[v]) < 0 ? -1.0f : 1.0f;
+        mesh.material_tangents[v] = Vec4f(t.x(), t.y(), t.z(), w);
     }
 }
 

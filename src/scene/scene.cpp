@@ -1,6 +1,7 @@
 #include "slf/scene/scene.h"
 #include "slf/core/hash.h"
 
+#include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/image.h"
 #include "slf/scene/atlas.h"
@@ -112,15 +113,19 @@ WrapMode parse_wrap(const Context& c, const json& j, const std::string& ptr) {
 
 // A material texture (docs/file-formats.md, "material"): {"file", "colour_space", "wrap",
 // "transform": {"offset", "rotation", "scale"}}; the image decoded once per scene.
+// Data textures (metallic-roughness, normal maps) have a fixed decoding and keys of their own
+// (checked by the caller): no "colour_space".
 MaterialTexture parse_texture(const Context& c, const json& j, const std::string& ptr, ColourSpace default_space) {
-    check_keys(c, j, ptr, {"file", "colour_space", "wrap", "transform"});
+    if (default_space == ColourSpace::Linear) check_keys(c, j, ptr, {"file", "wrap", "transform", "metallic", "roughness"});
+    else if (default_space == ColourSpace::Normal) check_keys(c, j, ptr, {"file", "wrap", "transform", "scale"});
+    else check_keys(c, j, ptr, {"file", "colour_space", "wrap", "transform"});
     if (!j.contains("file")) throw Error(c.at(ptr), "a key 'file' (the texture's image)", "none");
     MaterialTexture t;
     fs::path p = get_string(c, j["file"], ptr + "/file");
     if (p.is_relative()) p = c.base / p;
     t.file = p;
     ColourSpace space = default_space;
-    if (j.contains("colour_space")) {
+    if (default_space == ColourSpace::Srgb && j.contains("colour_space")) {
         const std::string s = get_string(c, j["colour_space"], ptr + "/colour_space");
         if (s == "srgb") space = ColourSpace::Srgb;
         else if (s == "linear") space = ColourSpace::Linear;
@@ -163,8 +168,15 @@ MaterialTexture parse_texture(const Context& c, const json& j, const std::string
 // A material; `m` is the one it overrides (box faces: the entry's material). With a texture, the
 // scene file's colour is the texture's factor and m.diffuse (m.emission) the factor x its mean.
 SurfaceMaterial parse_material(const Context& c, const json& j, const std::string& ptr, SurfaceMaterial m = {}) {
-    check_keys(c, j, ptr, {"diffuse", "mirror", "specular", "roughness", "emission", "diffuse_texture", "emission_texture"});
-    Vec3f diffuse = m.diffuse_texture ? m.diffuse_texture->factor : m.diffuse;
+    check_keys(c, j, ptr,
+               {"diffuse", "mirror", "specular", "roughness", "emission", "diffuse_texture", "emission_texture",
+                "metallic_roughness_texture", "normal_texture"});
+    // The metallic-roughness form: "diffuse" is the base colour; specular and roughness come from the texture.
+    const bool metallic_roughness = j.contains("metallic_roughness_texture") || m.metallic_roughness_texture;
+    if (metallic_roughness && (j.contains("specular") || j.contains("roughness")))
+        throw Error(c.at(ptr), "no 'specular' or 'roughness' beside a 'metallic_roughness_texture' (they come from it)",
+                    j.contains("specular") ? "'specular'" : "'roughness'");
+    Vec3f diffuse = m.diffuse_texture ? m.diffuse_texture->factor : m.metallic_roughness_texture ? m.base_colour : m.diffuse;
     Vec3f emission = m.emission_texture ? m.emission_texture->factor : m.emission;
     if (j.contains("diffuse")) diffuse = get_colour(c, j["diffuse"], ptr + "/diffuse", 1);
     if (j.contains("mirror")) m.mirror = get_float_in(c, j["mirror"], ptr + "/mirror", 0, 1);
@@ -186,18 +198,67 @@ SurfaceMaterial parse_material(const Context& c, const json& j, const std::strin
     bind(m.emission_texture, "emission_texture", emission);
     m.diffuse = m.diffuse_texture ? m.diffuse_texture->mean() : diffuse;
     m.emission = m.emission_texture ? m.emission_texture->mean() : emission;
+    if (j.contains("metallic_roughness_texture")) {
+        const json& t = j["metallic_roughness_texture"];
+        const std::string tp = ptr + "/metallic_roughness_texture";
+        MaterialTexture mr = parse_texture(c, t, tp, ColourSpace::Linear);
+        const float metallic = t.contains("metallic") ? get_float_in(c, t["metallic"], tp + "/metallic", 0, 1) : 1.0f;
+        const float rough = t.contains("roughness") ? get_float_in(c, t["roughness"], tp + "/roughness", 0, 1) : 1.0f;
+        mr.factor = Vec3f(1, rough, metallic);
+        m.metallic_roughness_texture = std::make_shared<const MaterialTexture>(std::move(mr));
+    }
+    if (j.contains("normal_texture")) {
+        const json& t = j["normal_texture"];
+        const std::string tp = ptr + "/normal_texture";
+        MaterialTexture n = parse_texture(c, t, tp, ColourSpace::Normal);
+        const float scale = t.contains("scale") ? get_float_in(c, t["scale"], tp + "/scale", -100, 100) : 1.0f;
+        n.factor = Vec3f(scale, scale, 1);
+        m.normal_texture = std::make_shared<const MaterialTexture>(std::move(n));
+    }
+    if (m.metallic_roughness_texture) {  // what readers that sample no textures see: the lobes of the means
+        m.base_colour = diffuse;
+        const Vec3f mean = m.metallic_roughness_texture->mean();
+        const MetallicRoughnessLobes lobes = metallic_roughness_lobes(m.diffuse, mean.z(), mean.y());
+        m.diffuse = lobes.diffuse, m.specular = lobes.specular, m.roughness = lobes.roughness;
+    }
     return m;
 }
 
 // A textured material reads the mesh's material uvs: TEXCOORD_0 of a glTF mesh, else its (atlas)
 // uvs (an OBJ's, a quad's or a box face's).
-void give_material_uvs(const Context& c, Surface& s, const std::string& ptr) {
-    if (!s.material.is_textured() || s.mesh.has_material_uvs()) return;
-    if (!s.mesh.has_uvs())
-        throw Error(c.at(ptr), fmt::format("a mesh with texture coordinates for the textured material of '{}'", s.name),
-                    "a mesh without uvs");
-    s.mesh.material_uvs = s.mesh.uvs;
+// A normal map is read in the material uvs' tangent frame: the mesh file's (glTF TANGENT) or
+// generated (compute_material_tangents).
+void give_material_tangents(Surface& s) {
+    if (!s.material.normal_texture || s.mesh.material_tangents.size() == s.mesh.positions.size()) return;
+    if (!s.mesh.has_normals()) compute_vertex_normals(s.mesh);
+    compute_material_tangents(s.mesh);
 }
+
+void give_material_uvs(const Context& c, Surface& s, const std::string& ptr) {
+    if (!s.material.is_textured()) return;
+    if (!s.mesh.has_material_uvs()) {
+        if (!s.mesh.has_uvs())
+            throw Error(c.at(ptr), fmt::format("a mesh with texture coordinates for the textured material of '{}'", s.name),
+                        "a mesh without uvs");
+        s.mesh.material_uvs = s.mesh.uvs;
+    }
+    give_material_tangents(s);
+}
+
+}  // namespace
+
+MetallicRoughnessLobes metallic_roughness_lobes(const Vec3f& base_colour, float metallic, float perceptual_roughness) {
+    const Vec3f base = base_colour.cwiseMax(0.0f).cwiseMin(1.0f);
+    const float metal = std::clamp(metallic, 0.0f, 1.0f);
+    const float perceptual = std::clamp(perceptual_roughness, 0.0f, 1.0f);
+    MetallicRoughnessLobes l;
+    l.diffuse = base * (1 - metal);
+    l.specular = std::clamp(0.04f * (1 - metal) + metal * luminance(base), 0.0f, 1.0f);
+    l.roughness = std::max(1e-3f, perceptual * perceptual);
+    return l;
+}
+
+namespace {
 
 Transform parse_transform(const Context& c, const json& j, const std::string& ptr) {
     check_keys(c, j, ptr, {"translate", "rotate_deg", "scale"});
@@ -376,9 +437,17 @@ std::uint64_t Scene::digest() const {
             const std::uint64_t d = t ? t->digest() : 0;
             if (m.is_textured()) h = fnv1a(h, &d, sizeof d);
         }
+        // Material maps only where present (base-colour scenes keep their digests).
+        for (const auto* t : {m.metallic_roughness_texture.get(), m.normal_texture.get()}) {
+            if (!t) continue;
+            const std::uint64_t d = t->digest();
+            h = fnv1a(h, &d, sizeof d);
+        }
+        if (m.metallic_roughness_texture) h = fnv1a(h, m.base_colour.data(), sizeof(float) * 3);
     };
     auto textured = [&](const Surface& s) {
         if (s.material.is_textured()) h = fnv1a(h, s.mesh.material_uvs.data(), s.mesh.material_uvs.size() * sizeof(Vec2f));
+        if (s.material.normal_texture) h = fnv1a(h, s.mesh.material_tangents.data(), s.mesh.material_tangents.size() * sizeof(Vec4f));
     };
     textured(object);
     for (std::size_t i = 1; i < objects.size(); ++i) textured(objects[i].surface);

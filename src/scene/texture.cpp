@@ -42,6 +42,8 @@ TextureImage::TextureImage(int width, int height, std::vector<std::uint8_t> rgba
     : m_width(width), m_height(height), m_space(space), m_rgba(std::move(rgba)) {
     SLF_CHECK(width > 0 && height > 0 && m_rgba.size() == static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
     if (space == ColourSpace::Srgb) m_lut = srgb8_to_linear_table();
+    else if (space == ColourSpace::Normal)
+        for (int i = 0; i < 256; ++i) m_lut[static_cast<std::size_t>(i)] = std::max(-1.0f, static_cast<float>(i - 128) / 127.0f);
     else
         for (int i = 0; i < 256; ++i) m_lut[static_cast<std::size_t>(i)] = static_cast<float>(i) / 255.0f;
     double sum[3] = {0, 0, 0};
@@ -50,7 +52,7 @@ TextureImage::TextureImage(int width, int height, std::vector<std::uint8_t> rgba
         for (std::size_t c = 0; c < 3; ++c) sum[c] += m_lut[m_rgba[4 * t + c]];
     m_mean = Vec3f(float(sum[0] / double(n)), float(sum[1] / double(n)), float(sum[2] / double(n)));
     std::uint64_t h = kFnv1aOffset;
-    const int header[3] = {width, height, space == ColourSpace::Srgb ? 1 : 0};
+    const int header[3] = {width, height, space == ColourSpace::Srgb ? 1 : space == ColourSpace::Linear ? 0 : 2};
     h = fnv1a(h, header, sizeof header);
     m_digest = fnv1a(h, m_rgba.data(), m_rgba.size());
 }
@@ -121,6 +123,25 @@ Vec3f sample_bilinear(const TextureImage& image, const Vec2f& uv, WrapMode wrap_
     const int ya = wrap_index(y0, h, wrap_t), yb = wrap_index(y0 + 1, h, wrap_t);
     return (1 - ay) * ((1 - ax) * image.texel(xa, ya) + ax * image.texel(xb, ya)) +
            ay * ((1 - ax) * image.texel(xa, yb) + ax * image.texel(xb, yb));
+}
+
+Vec3f sample_bilinear_exact(const TextureImage& image, const Vec2f& uv, WrapMode wrap_s, WrapMode wrap_t) {
+    const int w = image.width(), h = image.height();
+    if (!uv.allFinite()) return image.texel(0, 0);
+    const float x = std::clamp(uv.x() * static_cast<float>(w) - 0.5f, -1e8f, 1e8f);
+    const float y = std::clamp(uv.y() * static_cast<float>(h) - 0.5f, -1e8f, 1e8f);
+    const float fx = std::floor(x), fy = std::floor(y);
+    const float ax = x - fx, ay = y - fy;
+    const int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
+    const int xa = wrap_index(x0, w, wrap_s), xb = wrap_index(x0 + 1, w, wrap_s);
+    const int ya = wrap_index(y0, h, wrap_t), yb = wrap_index(y0 + 1, h, wrap_t);
+    const Vec3f c00 = image.texel(xa, ya), c10 = image.texel(xb, ya), c01 = image.texel(xa, yb), c11 = image.texel(xb, yb);
+    const Vec3f top = c00 + ax * (c10 - c00), bottom = c01 + ax * (c11 - c01);
+    return top + ay * (bottom - top);
+}
+
+Vec3f MaterialTexture::evaluate_exact(const Vec2f& uv) const {
+    return factor.cwiseProduct(sample_bilinear_exact(*image, transform.apply(uv), wrap_s, wrap_t));
 }
 
 Vec3f MaterialTexture::evaluate(const Vec2f& uv) const {

@@ -175,6 +175,113 @@ TEST(Texture, BadTextureFilesAreRefusedNamingTheMaterialAndTheFile) {
               std::string::npos);
 }
 
+TEST(Texture, NormalMapsDecodeWith128AsZero) {
+    const TextureImage n = image_of(3, 1, {{0, 0, 0}, {128, 128, 128}, {255, 255, 255}}, ColourSpace::Normal);
+    EXPECT_EQ(n.texel(0, 0), Vec3f::Constant(-1));  // (0 - 128) / 127 clamped
+    EXPECT_EQ(n.texel(1, 0), Vec3f::Zero());        // exactly: a flat map is flat
+    EXPECT_EQ(n.texel(2, 0), Vec3f::Ones());
+    // The lerp-form filter reproduces a constant region exactly, and interpolates as the other.
+    const TextureImage c = image_of(2, 2, {{37, 128, 200}, {37, 128, 200}, {37, 128, 200}, {37, 128, 200}}, ColourSpace::Linear);
+    for (const Vec2f& uv : {Vec2f(0.1f, 0.3f), Vec2f(0.77f, 0.52f), Vec2f(-3.3f, 9.1f)})
+        EXPECT_EQ(sample_bilinear_exact(c, uv, WrapMode::Repeat, WrapMode::Repeat), c.texel(0, 0));
+    const TextureImage g = image_of(2, 1, {{0, 0, 0}, {255, 255, 255}}, ColourSpace::Linear);
+    const Vec2f uv(0.6f, 0.5f);
+    EXPECT_NEAR(sample_bilinear_exact(g, uv, WrapMode::ClampToEdge, WrapMode::ClampToEdge).x(),
+                sample_bilinear(g, uv, WrapMode::ClampToEdge, WrapMode::ClampToEdge).x(), 1e-6f);
+}
+
+// Tangents of the material uvs on a known quad (glTF's uv convention, v down the image): an
+// unmirrored mapping (image up = +y on the quad) gives tangent +x and w = +1, a mirrored one -1.
+TEST(Texture, MaterialTangentsOfAKnownQuad) {
+    Mesh m = make_quad_mesh(Vec3f::Zero(), Vec3f::UnitX(), Vec3f::UnitY());  // faces +z
+    m.material_uvs = {{0, 1}, {1, 1}, {1, 0}, {0, 0}};                       // v = 1 - y: the image upright on the quad
+    compute_material_tangents(m);
+    ASSERT_EQ(m.material_tangents.size(), 4u);
+    for (const auto& t : m.material_tangents) {
+        EXPECT_NEAR((t.head<3>() - Vec3f::UnitX()).norm(), 0.0f, kTol);
+        EXPECT_EQ(t.w(), 1.0f);
+    }
+    m.material_uvs = {{0, 0}, {1, 0}, {1, 1}, {0, 1}};  // v = y: the image upside down (mirrored)
+    compute_material_tangents(m);
+    for (const auto& t : m.material_tangents) {
+        EXPECT_NEAR((t.head<3>() - Vec3f::UnitX()).norm(), 0.0f, kTol);
+        EXPECT_EQ(t.w(), -1.0f);
+    }
+    // Turned by 90 degrees and stretched: u along +y.
+    m.material_uvs = {{0, 0}, {0, 3}, {2, 3}, {2, 0}};  // u = 2 y, v = 3 x
+    compute_material_tangents(m);
+    for (const auto& t : m.material_tangents) {
+        EXPECT_NEAR((t.head<3>() - Vec3f::UnitY()).norm(), 0.0f, kTol);
+        // n x t = z x y = -x; -dp/dv = -x (v grows with x): unmirrored.
+        EXPECT_EQ(t.w(), 1.0f);
+    }
+    // A mirroring transform flips the bitangent's side with the mesh.
+    Transform flip;
+    flip.linear = Eigen::Vector3f(-1, 1, 1).asDiagonal();
+    transform_mesh(m, flip);
+    for (const auto& t : m.material_tangents) EXPECT_EQ(t.w(), -1.0f);
+}
+
+TEST(Texture, SceneMaterialMapsAndTheirMeans) {
+    const fs::path dir = test::scratch_dir();
+    write_checker(dir / "mr.png", 2, {0, 255, 255}, {0, 0, 0});  // metallic and roughness 1 or 0: means 0.5
+    write_checker(dir / "n.png", 2, {128, 128, 255}, {128, 128, 255});
+    const Scene s = parse_scene(quad_scene(R"({"diffuse": [0.8, 0.5, 1], "metallic_roughness_texture": {"file": "mr.png", "metallic": 0.5,
+                      "roughness": 0.8, "wrap": "clamp"}, "normal_texture": {"file": "n.png", "scale": 0.25}})"),
+                                "t.json", dir);
+    const SurfaceMaterial& m = s.objects[0].surface.material;
+    ASSERT_TRUE(m.metallic_roughness_texture && m.normal_texture);
+    EXPECT_EQ(m.metallic_roughness_texture->factor, Vec3f(1, 0.8f, 0.5f));
+    EXPECT_EQ(m.metallic_roughness_texture->image->colour_space(), ColourSpace::Linear);
+    EXPECT_EQ(m.metallic_roughness_texture->wrap_s, WrapMode::ClampToEdge);
+    EXPECT_EQ(m.normal_texture->factor, Vec3f(0.25f, 0.25f, 1));
+    EXPECT_EQ(m.normal_texture->image->colour_space(), ColourSpace::Normal);
+    EXPECT_EQ(m.base_colour, Vec3f(0.8f, 0.5f, 1));
+    // The untextured view: the lobes of the means (metallic 0.25, perceptual roughness 0.4).
+    const MetallicRoughnessLobes l = metallic_roughness_lobes(Vec3f(0.8f, 0.5f, 1), 0.25f, 0.4f);
+    EXPECT_NEAR((m.diffuse - l.diffuse).norm(), 0.0f, kTol);
+    EXPECT_NEAR(m.specular, l.specular, kTol);
+    EXPECT_NEAR(m.roughness, 0.16f, kTol);
+    const Mesh& mesh = s.objects[0].surface.mesh;
+    EXPECT_EQ(mesh.material_tangents.size(), mesh.positions.size());
+    // The lobes come from the texture: "specular" or "roughness" beside it is refused.
+    for (const char* key : {"specular", "roughness"}) {
+        const std::string e = error_of([&] {
+            parse_scene(quad_scene(fmt::format(R"({{"{}": 0.5, "metallic_roughness_texture": {{"file": "mr.png"}}}})", key)), "t.json",
+                        dir);
+        });
+        EXPECT_NE(e.find("/objects/0/material"), std::string::npos) << e;
+        EXPECT_NE(e.find(key), std::string::npos) << e;
+    }
+    EXPECT_NE(error_of([&] {
+                  parse_scene(quad_scene(R"({"normal_texture": {"file": "n.png", "colour_space": "srgb"}})"), "t.json", dir);
+              }).find("colour_space"),
+              std::string::npos);
+    // Digests see the maps.
+    const Scene plain = parse_scene(
+        quad_scene(R"({"diffuse": [0.8, 0.5, 1], "metallic_roughness_texture": {"file": "mr.png", "metallic": 0.5,
+                      "roughness": 0.8, "wrap": "clamp"}})"),
+        "p.json", dir);
+    EXPECT_NE(s.digest(), plain.digest());
+}
+
+TEST(Texture, BadMaterialMapsAreRefusedNamingTheMaterialAndTheFile) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "notes.png") << "these are not pixels";
+    write_png(dir / "huge.png", Image8(1, kMaxTextureSide + 1));
+    struct Case {
+        std::string file, expect;
+    } cases[] = {{"missing.png", "no such file"}, {"notes.png", "an image"}, {"huge.png", "too large"}};
+    for (const char* slot : {"metallic_roughness_texture", "normal_texture"})
+        for (const auto& c : cases) {
+            const std::string e = error_of(
+                [&] { parse_scene(quad_scene(fmt::format(R"({{"{}": {{"file": "{}"}}}})", slot, c.file)), "t.json", dir); });
+            EXPECT_NE(e.find(std::string("/objects/0/material/") + slot), std::string::npos) << e;
+            EXPECT_NE(e.find(c.file), std::string::npos) << e;
+            EXPECT_NE(e.find(c.expect), std::string::npos) << e;
+        }
+}
+
 // A_hi over a grazing footprint (sample_albedo_footprint): stripes 8 texels wide across v seen with
 // a footprint 16 texels long along them (u) and 1 across: the probes along u keep the stripe, GL's
 // isotropic level of detail (the longer axis, level 4) averages it with its neighbours.

@@ -10,6 +10,7 @@ namespace slf {
 
 using Vec2f = Eigen::Vector2f;
 using Vec3f = Eigen::Vector3f;
+using Vec4f = Eigen::Vector4f;
 using Vec2d = Eigen::Vector2d;
 using Vec3d = Eigen::Vector3d;
 using Vec2i = Eigen::Vector2i;

@@ -24,6 +24,9 @@ struct AtlasTexel {
     Frame frame;
     std::uint32_t triangle = 0;
     Vec2f material_uv = Vec2f::Zero();  // the texel centre's material uv (Mesh::material_uvs), when the mesh has them
+    // The material uvs' tangent there (Mesh::material_tangents, interpolated, w the bitangent's
+    // sign), when the mesh has them: a normal map's frame.
+    Vec4f material_tangent = Vec4f(1, 0, 0, 1);
 };
 
 struct AtlasSampling {

@@ -27,6 +27,11 @@ struct Mesh {
     // Material texture coordinates (glTF TEXCOORD_0, any range; empty: none), one per vertex: where
     // the material's textures are read (slf/scene/texture.h). Apart from the atlas uvs above.
     std::vector<Vec2f> material_uvs;
+    // Tangents of the material uvs (empty: none), one per vertex: xyz unit along increasing material
+    // u, orthogonal to the normal; w = +1 or -1, the bitangent w (normal x tangent) pointing up the
+    // image (decreasing v; docs/conventions.md, "Normal maps"). glTF's TANGENT, or
+    // compute_material_tangents(). Normal maps are read in this frame.
+    std::vector<Vec4f> material_tangents;
     std::vector<std::array<std::uint32_t, 3>> triangles;
 
     bool has_uvs() const { return !uvs.empty(); }
@@ -63,6 +68,12 @@ void transform_mesh(Mesh& mesh, const Transform& transform);
 void compute_vertex_normals(Mesh& mesh);
 // Per-vertex tangents along +u (Lengyel 2001); requires uvs and normals.
 void compute_vertex_tangents(Mesh& mesh);
+
+// Per-vertex tangents of the material uvs (Mesh::material_tangents; requires material uvs and
+// normals): Lengyel 2001's accumulation of dp/du per triangle, Gram-Schmidt against the normal,
+// w = +1 where normal x tangent agrees with -dp/dv (the image's up: an unmirrored mapping), -1 where
+// the mapping is mirrored. Per-vertex like MikkTSpace, though not its exact weights.
+void compute_material_tangents(Mesh& mesh);
 
 // Loads .obj (tinyobjloader; positions as they are) or .gltf/.glb (slf/scene/gltf_reader.h: every
 // triangle primitive of the default scene with its node transforms, converted from glTF's +y up

@@ -32,10 +32,32 @@ struct SurfaceMaterial {
     float roughness = 0.3f;
     Vec3f emission = Vec3f::Zero();                                            // radiance leaving the surface (both sides)
     std::shared_ptr<const MaterialTexture> diffuse_texture, emission_texture;  // null: untextured
+    // glTF's metallic-roughness form (docs/file-formats.md, "material"): with this texture the
+    // diffuse colour (diffuse_texture's factor, or base_colour) is the base colour, and at each
+    // point metallic m = B x factor.z, perceptual roughness r = G x factor.y (the texture's factor is
+    // (1, roughnessFactor, metallicFactor), linear data) give diffuse, specular and roughness by
+    // metallic_roughness_lobes(). `diffuse`, `specular` and `roughness` then hold the lobes of the
+    // textures' means. Read with MaterialTexture::evaluate_exact.
+    std::shared_ptr<const MaterialTexture> metallic_roughness_texture;
+    Vec3f base_colour = Vec3f::Ones();  // the base colour without a diffuse texture (metallic-roughness form)
+    // A tangent-space normal map (ColourSpace::Normal, factor (scale, scale, 1)) perturbing the
+    // shading normal of the BSDF in the path tracer (docs/conventions.md, "Normal maps"); it needs
+    // the mesh's material tangents (Mesh::material_tangents).
+    std::shared_ptr<const MaterialTexture> normal_texture;
 
     bool is_emissive() const { return emission.maxCoeff() > 0; }
-    bool is_textured() const { return diffuse_texture || emission_texture; }
+    bool is_textured() const { return diffuse_texture || emission_texture || metallic_roughness_texture || normal_texture; }
 };
+
+// glTF 2.0's metallic-roughness model (3.9.2) as the scene's lobes, inputs clamped to [0, 1]:
+// diffuse = base (1 - m), specular (Schlick F0) = 0.04 (1 - m) + m luminance(base), roughness
+// (GGX alpha) = max(1e-3, r^2). The importer's factors and the path tracer's textured points both
+// use it.
+struct MetallicRoughnessLobes {
+    Vec3f diffuse;
+    float specular = 0, roughness = 1;
+};
+MetallicRoughnessLobes metallic_roughness_lobes(const Vec3f& base_colour, float metallic, float perceptual_roughness);
 
 struct Surface {
     std::string name;

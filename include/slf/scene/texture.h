@@ -28,7 +28,11 @@ namespace slf {
 // The largest texture side accepted (texels): larger images are refused as too large.
 inline constexpr int kMaxTextureSide = 8192;
 
-enum class ColourSpace { Srgb, Linear };
+// Srgb: colour (the transfer function inverted); Linear: 8-bit data c / 255 (metallic-roughness);
+// Normal: a tangent-space normal map, c -> max(-1, (c - 128) / 127) (the SNORM8 decode with 128 as
+// zero, so that a flat map (128, 128, 255) is exactly (0, 0, 1); it differs from glTF's
+// 2 c / 255 - 1 by at most 0.004, docs/conventions.md "Normal maps").
+enum class ColourSpace { Srgb, Linear, Normal };
 enum class WrapMode { Repeat, ClampToEdge, MirroredRepeat };
 const char* wrap_mode_name(WrapMode w);  // "repeat", "clamp", "mirror"
 
@@ -92,6 +96,10 @@ struct MaterialTexture {
 
     // Linear RGB at material uv: factor x the bilinearly filtered image at transform(uv).
     Vec3f evaluate(const Vec2f& uv) const;
+    // The same filter for data textures (metallic-roughness, normal maps) in lerp form
+    // (sample_bilinear_exact): a constant region gives its texel value exactly, so a constant
+    // texture is exactly its factor.
+    Vec3f evaluate_exact(const Vec2f& uv) const;
     // factor x the image's mean: what a renderer that does not sample textures uses.
     Vec3f mean() const { return factor.cwiseProduct(image->mean()); }
     std::uint64_t digest() const;
@@ -99,6 +107,9 @@ struct MaterialTexture {
 
 // Bilinear lookup of `image` at uv (already transformed) with the given wrap modes.
 Vec3f sample_bilinear(const TextureImage& image, const Vec2f& uv, WrapMode wrap_s, WrapMode wrap_t);
+// The same bilinear filter written as nested lerps a + t (b - a): equal neighbours give their
+// value bit for bit (the weighted-sum form above may differ in the last bit).
+Vec3f sample_bilinear_exact(const TextureImage& image, const Vec2f& uv, WrapMode wrap_s, WrapMode wrap_t);
 // A texel index wrapped into [0, n).
 int wrap_index(int i, int n, WrapMode mode);
 
