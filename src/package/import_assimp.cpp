@@ -269,7 +269,7 @@ void read_mesh(AssimpReader& r, const aiNode* node, unsigned mesh_index, std::si
     transform_mesh(o.mesh, world);
     if (!o.mesh.has_normals()) compute_vertex_normals(o.mesh);
     MetallicRoughness mr;
-    ImportedTexture base_texture, emissive;
+    ImportedTexture base_texture, emissive, normal;
     Vec3f base_factor = Vec3f::Ones(), emission_factor = Vec3f::Zero();
     if (m->mMaterialIndex < r.scene->mNumMaterials) {
         const aiMaterial* am = r.scene->mMaterials[m->mMaterialIndex];
@@ -285,6 +285,9 @@ void read_mesh(AssimpReader& r, const aiNode* node, unsigned mesh_index, std::si
             if (!(emission_factor.maxCoeff() > 0)) emission_factor = Vec3f::Ones();
             mr.emission = emission_factor.cwiseProduct(image->mean());
         }
+        // A tangent-space normal map (FBX NormalMap, OBJ norm; OBJ bump maps are heights, not read).
+        normal = assimp_texture(r, am, aiTextureType_NORMALS, where, image);
+        normal.factor = Vec3f::Ones();
     }
     o.material = material_from_metallic_roughness(mr);
     o.slf = !is_pure_emitter(mr);
@@ -293,9 +296,11 @@ void read_mesh(AssimpReader& r, const aiNode* node, unsigned mesh_index, std::si
         for (auto& uv : flipped) uv.y() = 1 - uv.y();
         std::swap(o.uv0, flipped);
         keep_textures(o, mr, base_factor, emission_factor, base_texture, emissive, where, r.out.warnings);
+        keep_material_maps(o, base_factor, ImportedTexture{}, normal, where, r.out.warnings);
         std::swap(o.uv0, flipped);
     } else {
         keep_textures(o, mr, base_factor, emission_factor, base_texture, emissive, where, r.out.warnings);
+        keep_material_maps(o, base_factor, ImportedTexture{}, normal, where, r.out.warnings);
     }
     const std::string base = node->mName.length ? node->mName.C_Str() : m->mName.C_Str();
     const std::string stem = node->mNumMeshes > 1 ? fmt::format("{}:{}", base.empty() ? "node" : base, k) : base;

@@ -44,7 +44,6 @@ using json = nlohmann::ordered_json;  // keys in the order written: the scene fi
 namespace {
 
 constexpr float kPolishedAlphaSquared = 0.01f;  // GGX alpha^2 below this: a polished metal -> mirror
-constexpr float kMinRoughness = 1e-3f;          // the scene parser's lower bound
 constexpr float kMaxEmission = 1e6f;            // the scene parser's upper bound
 constexpr float kBlackBase = 1e-3f;             // base colour at or below this: black
 constexpr int kCameraWidth = 1280, kCameraDefaultHeight = 720;
@@ -63,13 +62,12 @@ std::string lower_extension(const fs::path& p) {
 // --- Building blocks -------------------------------------------------------------------------
 
 SurfaceMaterial material_from_metallic_roughness(const MetallicRoughness& p) {
-    const Vec3f base = p.base_colour.cwiseMax(0.0f).cwiseMin(1.0f);
     const float metal = std::clamp(p.metallic, 0.0f, 1.0f);
-    const float perceptual = std::clamp(p.perceptual_roughness, 0.0f, 1.0f);
+    const MetallicRoughnessLobes lobes = metallic_roughness_lobes(p.base_colour, p.metallic, p.perceptual_roughness);
     SurfaceMaterial m;
-    m.diffuse = base * (1 - metal);
-    m.specular = std::clamp(0.04f * (1 - metal) + metal * luminance(base), 0.0f, 1.0f);
-    m.roughness = std::max(kMinRoughness, perceptual * perceptual);
+    m.diffuse = lobes.diffuse;
+    m.specular = lobes.specular;
+    m.roughness = lobes.roughness;
     m.mirror = m.roughness * m.roughness < kPolishedAlphaSquared ? metal : 0.0f;
     m.emission = p.emission.cwiseMax(0.0f).cwiseMin(kMaxEmission);
     if (!m.emission.allFinite()) m.emission = Vec3f::Zero();
@@ -95,6 +93,28 @@ void keep_textures(ImportedObject& o, const MetallicRoughness& mr, const Vec3f& 
         o.emission_texture.factor = emission_factor.cwiseMax(0.0f).cwiseMin(kMaxEmission);
         if (!o.emission_texture.factor.allFinite()) o.emission_texture.factor = Vec3f::Zero();
     }
+    o.mesh.material_uvs = o.uv0;
+}
+
+void keep_material_maps(ImportedObject& o, const Vec3f& base_factor, const ImportedTexture& metallic_roughness,
+                        const ImportedTexture& normal, const std::string& where, std::vector<std::string>& warnings) {
+    if (!metallic_roughness.kept() && !normal.kept()) return;
+    if (o.uv0.size() != o.mesh.positions.size()) {
+        warnings.push_back(where +
+                           ": material maps, but the mesh has no TEXCOORD_0: the metallic-roughness means are used, no normal map");
+        return;
+    }
+    if (metallic_roughness.kept()) {
+        if (o.material.mirror > 0) {  // a polished metal keeps the mirror model of its means
+            warnings.push_back(fmt::format("{}: metallicRoughness texture averaged (a polished metal: mirror {:.3g}), not kept", where,
+                                           o.material.mirror));
+        } else {
+            o.metallic_roughness_texture = metallic_roughness;
+            o.base_colour = base_factor.cwiseMax(0.0f).cwiseMin(1.0f);
+            if (o.diffuse_texture.kept()) o.diffuse_texture.factor = o.base_colour;
+        }
+    }
+    if (normal.kept()) o.normal_texture = normal;
     o.mesh.material_uvs = o.uv0;
 }
 
@@ -139,7 +159,8 @@ struct GltfMaterial {
     MetallicRoughness mr;
     Vec3f base_factor = Vec3f::Ones(), emission_factor = Vec3f::Zero();
     ImportedTexture base_colour, emissive;
-    std::string where;  // for warnings: file, node, material
+    ImportedTexture metallic_roughness, normal;  // kept maps (factors set: (1, roughness, metallic), (scale, scale, 1))
+    std::string where;                           // for warnings: file, node, material
 };
 
 struct GltfReader {
@@ -247,7 +268,8 @@ std::string image_file_name(GltfReader& r, const tinygltf::Image& img, int index
 // A texture kept for the path tracer and the renderers: its image (decoded once, to check it),
 // sampler and KHR_texture_transform. Nothing kept (and a warning) for texture coordinates other
 // than TEXCOORD_0.
-ImportedTexture keep_texture(GltfReader& r, const tinygltf::TextureInfo& info, bool srgb, const std::string& where) {
+template <class Info>  // tinygltf::TextureInfo or NormalTextureInfo
+ImportedTexture keep_texture(GltfReader& r, const Info& info, bool srgb, const std::string& where) {
     ImportedTexture t;
     const auto image = texture_image(r, info.index, srgb, where);
     if (!image) return t;
@@ -315,12 +337,20 @@ GltfMaterial gltf_material(GltfReader& r, int index, const std::string& where) {
     p.perceptual_roughness = float(pbr.roughnessFactor);
     if (pbr.metallicRoughnessTexture.index >= 0) {
         const Vec3f mr = texture_mean(r, pbr.metallicRoughnessTexture.index, false, at);
+        g.metallic_roughness = keep_texture(r, pbr.metallicRoughnessTexture, false, at);
+        g.metallic_roughness.factor = Vec3f(1, std::clamp(p.perceptual_roughness, 0.0f, 1.0f), std::clamp(p.metallic, 0.0f, 1.0f));
         p.perceptual_roughness *= mr.y();  // green: roughness
         p.metallic *= mr.z();              // blue: metalness
-        r.out.warnings.push_back(fmt::format("{}: metallicRoughness texture averaged (metallic {:.3g}, roughness {:.3g}), not kept", at,
-                                             p.metallic, p.perceptual_roughness));
+        if (!g.metallic_roughness.kept())
+            r.out.warnings.push_back(fmt::format("{}: metallicRoughness texture averaged (metallic {:.3g}, roughness {:.3g}), not kept",
+                                                 at, p.metallic, p.perceptual_roughness));
     }
-    if (m.normalTexture.index >= 0) r.out.warnings.push_back(fmt::format("{}: normal texture ignored", at));
+    if (m.normalTexture.index >= 0) {
+        g.normal = keep_texture(r, m.normalTexture, false, at);  // decoded here to refuse a bad image
+        const float scale = std::isfinite(m.normalTexture.scale) ? std::clamp(float(m.normalTexture.scale), -100.0f, 100.0f) : 1.0f;
+        g.normal.factor = Vec3f(scale, scale, 1);
+        if (!g.normal.kept()) r.out.warnings.push_back(fmt::format("{}: normal texture ignored", at));
+    }
     g.emission_factor = p.emission = factor3(m.emissiveFactor, Vec3f::Zero());
     if (m.emissiveTexture.index >= 0) {
         p.emission = p.emission.cwiseProduct(texture_mean(r, m.emissiveTexture.index, true, at));
@@ -352,6 +382,7 @@ void read_primitive(GltfReader& r, int node_index, int mesh_index, int prim_inde
     o.material = material_from_metallic_roughness(mr);
     o.slf = !is_pure_emitter(mr);
     keep_textures(o, gm.mr, gm.base_factor, gm.emission_factor, gm.base_colour, gm.emissive, gm.where, r.out.warnings);
+    keep_material_maps(o, gm.base_factor, gm.metallic_roughness, gm.normal, gm.where, r.out.warnings);
     const std::string base = !node.name.empty() ? node.name : gmesh.name;
     const std::string stem = gmesh.primitives.size() > 1
                                  ? fmt::format("{}:{}", base.empty() ? fmt::format("node{}", node_index) : base, prim_index)
@@ -798,6 +829,20 @@ json object_material_json(const ImportedObject& o, const ImportedScene& scene, c
         j["emission"] = vec_json(o.emission_texture.factor);
         j["emission_texture"] = texture_json(o.emission_texture, scene, folder);
     }
+    if (o.metallic_roughness_texture.kept()) {  // the metallic-roughness form: diffuse is the base colour
+        j.erase("specular");
+        j.erase("roughness");
+        if (!o.diffuse_texture.kept()) j["diffuse"] = vec_json(o.base_colour);
+        json t = texture_json(o.metallic_roughness_texture, scene, folder);
+        t["metallic"] = tidy(o.metallic_roughness_texture.factor.z());
+        t["roughness"] = tidy(o.metallic_roughness_texture.factor.y());
+        j["metallic_roughness_texture"] = t;
+    }
+    if (o.normal_texture.kept()) {
+        json t = texture_json(o.normal_texture, scene, folder);
+        if (o.normal_texture.factor.x() != 1) t["scale"] = tidy(o.normal_texture.factor.x());
+        j["normal_texture"] = t;
+    }
     return j;
 }
 
@@ -912,7 +957,9 @@ ImportReport write_imported_scene(const ImportedScene& scene, const fs::path& js
     std::set<std::string> used;
     std::vector<std::string> files, relative;
     auto textured = [](const ImportedObject& o) {
-        return (o.diffuse_texture.kept() || o.emission_texture.kept()) && o.mesh.material_uvs.size() == o.mesh.positions.size();
+        return (o.diffuse_texture.kept() || o.emission_texture.kept() || o.metallic_roughness_texture.kept() ||
+                o.normal_texture.kept()) &&
+               o.mesh.material_uvs.size() == o.mesh.positions.size();
     };
     for (const auto& o : scene.objects) {
         files.push_back(mesh_file_name(o.name, used, textured(o) ? ".glb" : ".obj"));

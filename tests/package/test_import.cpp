@@ -1227,5 +1227,108 @@ TEST(ImportTextures, BadTexturesAreRefusedNamingTheMaterialAndTheFile) {
     std::ofstream(dir / "m.obj") << "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nusemtl wood\nf 1/1 2/2 3/3\n";
     expect_refused(dir / "m.obj", {"m.obj", "material 'wood'", "nowhere.png", "no such file"});
 }
+// A quad whose material has a base colour factor, a metallic-roughness texture (image 0) and a
+// normal map (image 1, scale 0.5).
+Gltf mapped_quad(const json& mr_image, const json& normal_image, double metallic = 0.5) {
+    Gltf g;
+    g.root["images"] = json::array({mr_image, normal_image});
+    g.root["textures"] = json::array({{{"source", 0}}, {{"source", 1}}});
+    const int m = g.material({{"name", "print"},
+                              {"pbrMetallicRoughness",
+                               {{"baseColorFactor", {0.8, 0.6, 0.4, 1}},
+                                {"metallicFactor", metallic},
+                                {"roughnessFactor", 0.9},
+                                {"metallicRoughnessTexture", {{"index", 0}}}}},
+                              {"normalTexture", {{"index", 1}, {"scale", 0.5}}}});
+    g.node({{"name", "cushion"}, {"mesh", g.mesh("top", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, m)})}});
+    return g;
+}
+
+TEST(ImportTextures, GltfMetallicRoughnessAndNormalTexturesAreKept) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "mr.png", std::ios::binary) << png_bytes(2, 2, [](int x, int) { return x ? Rgb8{0, 255, 255} : Rgb8{0, 51, 0}; });
+    std::ofstream(dir / "n.png", std::ios::binary) << png_bytes(2, 2, [](int, int) { return Rgb8{171, 128, 247}; });
+    const ImportReport report = import_scene(mapped_quad({{"uri", "mr.png"}}, {{"uri", "n.png"}}).write(dir / "m.gltf"),
+                                             dir / "out" / "scene.json");
+    EXPECT_EQ(report.texture_files, 2u);
+    EXPECT_TRUE(fs::exists(dir / "out" / "scene.textures" / "mr.png"));
+    EXPECT_TRUE(fs::exists(dir / "out" / "scene.textures" / "n.png"));
+    for (const auto& w : report.warnings) EXPECT_EQ(w.find("normal texture ignored"), std::string::npos) << w;
+    std::ifstream in(dir / "out" / "scene.json");
+    const json j = json::parse(in);
+    const json& mj = j["objects"][0]["material"];
+    EXPECT_FALSE(mj.contains("specular"));  // the metallic-roughness form
+    EXPECT_EQ(mj["metallic_roughness_texture"]["metallic"].get<double>(), 0.5);
+    EXPECT_NEAR(mj["metallic_roughness_texture"]["roughness"].get<double>(), 0.9, 1e-6);
+    EXPECT_NEAR(mj["normal_texture"]["scale"].get<double>(), 0.5, 1e-6);
+    const Scene s = load_scene(dir / "out" / "scene.json");
+    const SurfaceMaterial& m = s.objects[0].surface.material;
+    ASSERT_TRUE(m.metallic_roughness_texture && m.normal_texture);
+    expect_vec(m.base_colour, Vec3f(0.8f, 0.6f, 0.4f), 1e-6f);
+    expect_vec(m.metallic_roughness_texture->factor, Vec3f(1, 0.9f, 0.5f), 1e-6f);
+    expect_vec(m.normal_texture->factor, Vec3f(0.5f, 0.5f, 1), 1e-6f);
+    // Texel x = 1 (u = 0.75): roughness 1 x 0.9, metallic 1 x 0.5; x = 0: roughness 0.2 x 0.9, metallic 0.
+    expect_vec(m.metallic_roughness_texture->evaluate_exact(Vec2f(0.75f, 0.25f)), Vec3f(0, 0.9f, 0.5f), 1e-6f);
+    expect_vec(m.metallic_roughness_texture->evaluate_exact(Vec2f(0.25f, 0.25f)), Vec3f(0, 0.18f, 0), 1e-6f);
+    // The untextured view: the lobes of the means (metallic 0.25, roughness 0.54), as before.
+    const SurfaceMaterial mean = material_from_metallic_roughness({Vec3f(0.8f, 0.6f, 0.4f), 0.25f, 0.54f, Vec3f::Zero()});
+    EXPECT_NEAR(m.specular, mean.specular, 1e-6f);
+    EXPECT_NEAR(m.roughness, mean.roughness, 1e-6f);
+    expect_vec(m.diffuse, mean.diffuse, 1e-6f);
+    const Mesh& mesh = s.objects[0].surface.mesh;
+    EXPECT_EQ(mesh.material_tangents.size(), mesh.positions.size());
+}
+
+TEST(ImportTextures, APolishedMetalAveragesItsMetallicRoughnessTexture) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "mr.png", std::ios::binary) << png_bytes(1, 1, [](int, int) { return Rgb8{0, 10, 255}; });
+    std::ofstream(dir / "n.png", std::ios::binary) << png_bytes(1, 1, [](int, int) { return Rgb8{128, 128, 255}; });
+    const ImportReport report = import_scene(mapped_quad({{"uri", "mr.png"}}, {{"uri", "n.png"}}, 1.0).write(dir / "m.gltf"),
+                                             dir / "scene.json");
+    bool warned = false;
+    for (const auto& w : report.warnings) warned |= w.find("polished metal") != std::string::npos;
+    EXPECT_TRUE(warned);
+    const Scene s = load_scene(dir / "scene.json");
+    EXPECT_FALSE(s.objects[0].surface.material.metallic_roughness_texture);
+    EXPECT_GT(s.objects[0].surface.material.mirror, 0.9f);
+    EXPECT_TRUE(s.objects[0].surface.material.normal_texture);
+}
+
+TEST(ImportTextures, BadMaterialMapsAreRefusedNamingTheMaterialAndTheFile) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "ok.png", std::ios::binary) << png_bytes(1, 1, [](int, int) { return Rgb8{128, 128, 255}; });
+    std::ofstream(dir / "notes.png") << "not an image at all";
+    std::ofstream(dir / "huge.png", std::ios::binary) << png_bytes(1, kMaxTextureSide + 1, [](int, int) { return Rgb8{1, 2, 3}; });
+    struct Case {
+        const char* name;
+        std::string uri, expect;
+    } cases[] = {{"missing", "gone.png", "no such file"}, {"notimage", "notes.png", "an image"}, {"huge", "huge.png", "too large"}};
+    for (const bool normal : {false, true})
+        for (const auto& c : cases) {
+            const std::string stem = std::string(normal ? "n-" : "mr-") + c.name;
+            const json bad = {{"uri", c.uri}}, good = {{"uri", "ok.png"}};
+            const fs::path in = (normal ? mapped_quad(good, bad) : mapped_quad(bad, good)).write(dir / (stem + ".gltf"));
+            expect_refused(in, {stem + ".gltf", "material 'print'", c.uri, c.expect});
+            EXPECT_FALSE(fs::exists(dir / "out.textures"));
+        }
+}
+TEST(ImportTextures, ObjNormalMapsThroughAssimp) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "n.png", std::ios::binary) << png_bytes(2, 2, [](int, int) { return Rgb8{171, 128, 247}; });
+    std::ofstream(dir / "m.mtl") << "newmtl wood\nKd 0.5 0.5 0.5\nnorm n.png\n";
+    std::ofstream(dir / "m.obj") << "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 0 -1\nv 0 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+                                    "vn 0 1 0\nusemtl wood\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n";
+    import_scene(dir / "m.obj", dir / "scene.json");
+    const Scene s = load_scene(dir / "scene.json");
+    const SurfaceMaterial& m = s.objects[0].surface.material;
+    ASSERT_TRUE(m.normal_texture);
+    EXPECT_FALSE(m.metallic_roughness_texture);
+    const Mesh& mesh = s.objects[0].surface.mesh;
+    EXPECT_EQ(mesh.material_tangents.size(), mesh.positions.size());
+    // A missing normal map is refused, naming the material and the file.
+    std::ofstream(dir / "bad.mtl") << "newmtl wood\nnorm nowhere.png\n";
+    std::ofstream(dir / "bad.obj") << "mtllib bad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nusemtl wood\nf 1/1 2/2 3/3\n";
+    expect_refused(dir / "bad.obj", {"bad.obj", "material 'wood'", "nowhere.png", "no such file"});
+}
 }  // namespace
 }  // namespace slf

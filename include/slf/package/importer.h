@@ -76,7 +76,13 @@ struct ImportedObject {
     SurfaceMaterial material;     // untextured view: colours are factor x texture mean
     // Kept textures, read at the mesh's material uvs (mesh.material_uvs: TEXCOORD_0, v down).
     ImportedTexture diffuse_texture, emission_texture;
-    bool slf = true;  // false: a pure emitter (emissive, black base colour): lights, carries no SLF
+    // Kept material maps (glTF), read at the material uvs too: the metallic-roughness texture
+    // (factor (1, roughnessFactor, metallicFactor); the material is then in the metallic-roughness
+    // form: diffuse_texture's factor and `base_colour` are the base colour) and the normal map
+    // (factor (scale, scale, 1)).
+    ImportedTexture metallic_roughness_texture, normal_texture;
+    Vec3f base_colour = Vec3f::Ones();  // the base colour factor (metallic-roughness form)
+    bool slf = true;                    // false: a pure emitter (emissive, black base colour): lights, carries no SLF
     int atlas_size = 0;
     UvSource uv_source = UvSource::None;
     std::size_t charts = 0;   // of a generated atlas
@@ -128,6 +134,13 @@ SurfaceMaterial material_from_metallic_roughness(const MetallicRoughness& m);
 void keep_textures(ImportedObject& o, const MetallicRoughness& mr, const Vec3f& base_factor, const Vec3f& emission_factor,
                    const ImportedTexture& base, const ImportedTexture& emissive, const std::string& where,
                    std::vector<std::string>& warnings);
+// Binds the kept glTF material maps (either may be none) to `o` at its TEXCOORD_0: the
+// metallic-roughness texture unless the material is a polished metal (o.material.mirror > 0: its
+// means stand, with a warning), which puts the material in the metallic-roughness form (the
+// diffuse texture's factor becomes `base_factor`); the normal map. Without TEXCOORD_0 neither (a
+// warning).
+void keep_material_maps(ImportedObject& o, const Vec3f& base_factor, const ImportedTexture& metallic_roughness,
+                        const ImportedTexture& normal, const std::string& where, std::vector<std::string>& warnings);
 // Emissive with a black base colour: it lights the scene but carries no SLF ("slf": false).
 bool is_pure_emitter(const MetallicRoughness& m);
 // A +y-up right-handed frame (glTF, Assimp's default) -> the project's +z-up one:
