@@ -970,7 +970,10 @@ ImportReport write_imported_scene(const ImportedScene& scene, const fs::path& js
     }
     for_each_object(scene.objects.size(), [&](std::size_t i) {
         const ImportedObject& o = scene.objects[i];
-        if (textured(o)) write_mesh(staging.path() / meshes_name / files[i], triangle_mesh_of(o.mesh), o.name, &o.mesh.material_uvs);
+        const bool tangents = o.normal_texture.kept() && o.mesh.material_tangents.size() == o.mesh.positions.size();
+        if (textured(o))
+            write_mesh(staging.path() / meshes_name / files[i], triangle_mesh_of(o.mesh), o.name, &o.mesh.material_uvs,
+                       tangents ? &o.mesh.material_tangents : nullptr);
         else write_obj(staging.path() / meshes_name / files[i], triangle_mesh_of(o.mesh));
     });
     if (!scene.images.empty()) {

@@ -32,9 +32,10 @@ void check_mesh_output(const std::filesystem::path& path, const std::string& opt
 }
 
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name,
-                const std::vector<Vec2f>* material_uvs) {
+                const std::vector<Vec2f>* material_uvs, const std::vector<Vec4f>* material_tangents) {
     check_mesh_output(path, path.string());
     SLF_CHECK(!material_uvs || gltf::is_gltf_path(path), "material uvs need a glTF mesh file");
+    SLF_CHECK(!material_tangents || (material_uvs && material_tangents->size() == mesh.positions.size()));
     if (!gltf::is_gltf_path(path)) return write_obj(path, mesh);
     std::vector<Vec3f> positions(mesh.positions.size()), normals(mesh.positions.size());
     for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
@@ -46,7 +47,13 @@ void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, con
     std::vector<Vec2f> uvs = mesh.uvs;
     if (uvs.size() != positions.size()) uvs.assign(positions.size(), Vec2f::Zero());
     gltf::Writer w(path);
-    w.add_triangle_mesh(name, positions, normals, {}, uvs, mesh.triangles, -1, material_uvs);
+    std::vector<std::array<float, 4>> tangents;
+    if (material_tangents)
+        for (const Vec4f& t : *material_tangents) {
+            const Vec3f x = gltf::to_gltf_axes(t.head<3>());  // a rotation: w stays
+            tangents.push_back({x.x(), x.y(), x.z(), t.w()});
+        }
+    w.add_triangle_mesh(name, positions, normals, tangents, uvs, mesh.triangles, -1, material_uvs);
     w.write();
 }
 

@@ -238,6 +238,14 @@ std::vector<Vec2f> read_vec2(const tinygltf::Model& model, int index, const std:
     return out;
 }
 
+std::vector<Vec4f> read_vec4(const tinygltf::Model& model, int index, const std::string& where) {
+    const std::vector<double> v = read_accessor(model, index, 4, where);
+    std::vector<Vec4f> out(v.size() / 4);
+    for (std::size_t i = 0; i < out.size(); ++i)
+        out[i] = Vec4f(float(v[4 * i]), float(v[4 * i + 1]), float(v[4 * i + 2]), float(v[4 * i + 3]));
+    return out;
+}
+
 // The triangles of a primitive (glTF 3.7.2.1): lists as they are, strips and fans converted.
 std::vector<std::array<std::uint32_t, 3>> triangles_of(int mode, const std::vector<std::uint32_t>& idx, const std::string& where) {
     std::vector<std::array<std::uint32_t, 3>> tris;
@@ -520,6 +528,8 @@ std::optional<GltfPrimitive> GltfFile::primitive(int node_index, int mesh_index,
     auto vec3 = [&](int i, const std::string& w) { return read_vec3(model, i, w); };
     auto vec2 = [&](int i, const std::string& w) { return read_vec2(model, i, w); };
     std::vector<Vec3f> normals = attribute("NORMAL", vec3);
+    auto vec4 = [&](int i, const std::string& w) { return read_vec4(model, i, w); };
+    std::vector<Vec4f> tangents = attribute("TANGENT", vec4);
     o.uv0 = attribute("TEXCOORD_0", vec2);
     o.uv1 = attribute("TEXCOORD_1", vec2);
     std::vector<std::uint32_t> idx;
@@ -552,6 +562,17 @@ std::optional<GltfPrimitive> GltfFile::primitive(int node_index, int mesh_index,
     if (good_normals) {
         for (auto& n : normals) n.normalize();
         o.mesh.normals = std::move(normals);
+        // TANGENT (xyz, w = +-1: bitangent = w normal x tangent) beside the file's normals only,
+        // when every one is finite and non-zero: else normal maps get generated tangents.
+        bool good_tangents = !tangents.empty();
+        for (const auto& t : tangents) good_tangents &= t.allFinite() && t.head<3>().norm() > 0;
+        if (good_tangents) {
+            for (auto& t : tangents) {
+                const Vec3f x = t.head<3>().normalized();
+                t = Vec4f(x.x(), x.y(), x.z(), t.w() < 0 ? -1.0f : 1.0f);
+            }
+            o.mesh.material_tangents = std::move(tangents);
+        }
     }
     if (!(std::abs(world.linear.determinant()) > 1e-30f)) {
         warnings.push_back(where + ": a singular (zero-scale) world transform, skipped");

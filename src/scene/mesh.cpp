@@ -126,9 +126,14 @@ Mesh load_gltf(const fs::path& path) {
     const bool any_uv = std::any_of(parts.begin(), parts.end(), [](const GltfPrimitive& p) { return !p.uv0.empty() || !p.uv1.empty(); });
     if (any_uv && !all_uv1 && !all_uv0)
         throw Error(path.string(), "TEXCOORD_1 or TEXCOORD_0 on every primitive or on none", "some primitives without");
+    // The file's tangents only when every primitive has them (normal maps read TEXCOORD_0's frame).
+    const bool all_tangents = all_uv0 && std::all_of(parts.begin(), parts.end(), [](const GltfPrimitive& p) {
+                                  return p.mesh.material_tangents.size() == p.mesh.positions.size();
+                              });
     Mesh result;
     for (auto& p : parts) {
         if (all_uv0) p.mesh.material_uvs = p.uv0;
+        if (!all_tangents) p.mesh.material_tangents.clear();
         if (all_uv1) p.mesh.uvs = std::move(p.uv1);
         else if (all_uv0) p.mesh.uvs = std::move(p.uv0);
         result.append(p.mesh);

@@ -1229,7 +1229,7 @@ TEST(ImportTextures, BadTexturesAreRefusedNamingTheMaterialAndTheFile) {
 }
 // A quad whose material has a base colour factor, a metallic-roughness texture (image 0) and a
 // normal map (image 1, scale 0.5).
-Gltf mapped_quad(const json& mr_image, const json& normal_image, double metallic = 0.5) {
+Gltf mapped_quad(const json& mr_image, const json& normal_image, double metallic = 0.5, const std::vector<float>& tangents = {}) {
     Gltf g;
     g.root["images"] = json::array({mr_image, normal_image});
     g.root["textures"] = json::array({{{"source", 0}}, {{"source", 1}}});
@@ -1240,7 +1240,12 @@ Gltf mapped_quad(const json& mr_image, const json& normal_image, double metallic
                                 {"roughnessFactor", 0.9},
                                 {"metallicRoughnessTexture", {{"index", 0}}}}},
                               {"normalTexture", {{"index", 1}, {"scale", 0.5}}}});
-    g.node({{"name", "cushion"}, {"mesh", g.mesh("top", {g.primitive(kQuad, kQuadIdx, kQuadUv, {}, m)})}});
+    json prim = g.primitive(kQuad, kQuadIdx, kQuadUv, {}, m);
+    if (!tangents.empty()) {  // TANGENT beside the NORMAL it needs
+        prim["attributes"]["NORMAL"] = g.accessor({0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1}, 3);
+        prim["attributes"]["TANGENT"] = g.accessor(tangents, 4);
+    }
+    g.node({{"name", "cushion"}, {"mesh", g.mesh("top", {prim})}});
     return g;
 }
 
@@ -1329,6 +1334,28 @@ TEST(ImportTextures, ObjNormalMapsThroughAssimp) {
     std::ofstream(dir / "bad.mtl") << "newmtl wood\nnorm nowhere.png\n";
     std::ofstream(dir / "bad.obj") << "mtllib bad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nusemtl wood\nf 1/1 2/2 3/3\n";
     expect_refused(dir / "bad.obj", {"bad.obj", "material 'wood'", "nowhere.png", "no such file"});
+}
+TEST(ImportTextures, TheFilesTangentsAreKeptForNormalMaps) {
+    const fs::path dir = test::scratch_dir();
+    std::ofstream(dir / "mr.png", std::ios::binary) << png_bytes(1, 1, [](int, int) { return Rgb8{0, 200, 0}; });
+    std::ofstream(dir / "n.png", std::ios::binary) << png_bytes(1, 1, [](int, int) { return Rgb8{171, 128, 247}; });
+    // glTF +y with w = -1 (generated ones would be +x, w = +1): (0, 1, 0) is the project's +z.
+    const std::vector<float> tangents = {0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1, 0, 1, 0, -1};
+    import_scene(mapped_quad({{"uri", "mr.png"}}, {{"uri", "n.png"}}, 0.0, tangents).write(dir / "m.gltf"), dir / "scene.json");
+    const Scene s = load_scene(dir / "scene.json");
+    const Mesh& mesh = s.objects[0].surface.mesh;
+    ASSERT_EQ(mesh.material_tangents.size(), mesh.positions.size());
+    for (const auto& t : mesh.material_tangents) {
+        expect_vec(t.head<3>(), Vec3f(0, 0, 1), 1e-6f);
+        EXPECT_EQ(t.w(), -1.0f);
+    }
+    // Without TANGENT: generated, along TEXCOORD_0's u (the project's +x), unmirrored.
+    import_scene(mapped_quad({{"uri", "mr.png"}}, {{"uri", "n.png"}}, 0.0).write(dir / "g.gltf"), dir / "gen.json");
+    const Scene g = load_scene(dir / "gen.json");
+    for (const auto& t : g.objects[0].surface.mesh.material_tangents) {
+        expect_vec(t.head<3>(), Vec3f(1, 0, 0), 1e-6f);
+        EXPECT_EQ(t.w(), 1.0f);
+    }
 }
 }  // namespace
 }  // namespace slf

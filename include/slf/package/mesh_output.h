@@ -16,8 +16,10 @@ TriangleMesh triangle_mesh_of(const Mesh& mesh);
 // is an slf::Error naming `option`; check_mesh_output() raises it before any work.
 void check_mesh_output(const std::filesystem::path& path, const std::string& option);
 // `material_uvs` (glTF files only), when given: TEXCOORD_0, the atlas uvs TEXCOORD_1 (a textured
-// object's mesh, read back by load_mesh with both sets).
+// object's mesh, read back by load_mesh with both sets); `material_tangents`, when given (with
+// material uvs): their tangents as TANGENT (a normal-mapped object's, read back as
+// Mesh::material_tangents).
 void write_mesh(const std::filesystem::path& path, const TriangleMesh& mesh, const std::string& name = "mesh",
-                const std::vector<Vec2f>* material_uvs = nullptr);
+                const std::vector<Vec2f>* material_uvs = nullptr, const std::vector<Vec4f>* material_tangents = nullptr);
 
 }  // namespace slf

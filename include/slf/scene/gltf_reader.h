@@ -51,7 +51,9 @@ std::string gltf_quoted_name(const std::string& kind, const std::string& name, i
 struct GltfPrimitive {
     std::string origin;  // for messages: "node 'Lamp' (3), mesh 'Shade' (1), primitive 0"
     // positions, triangles and unit normals (the file's when every one is finite and non-zero,
-    // else computed); no uvs or tangents: the caller picks a texture coordinate set.
+    // else computed); the file's TANGENT as material_tangents (beside the file's normals, when
+    // every one is finite and non-zero); no uvs or atlas tangents: the caller picks a texture
+    // coordinate set.
     Mesh mesh;
     std::vector<Vec2f> uv0, uv1;  // TEXCOORD_0 and TEXCOORD_1, one per vertex (empty: none)
     int material = -1;            // the primitive's material index (unchecked), -1: none
