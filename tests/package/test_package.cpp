@@ -469,6 +469,51 @@ TEST(Precompute, FlatMirrorsBecomePlanarMirrors) {
     EXPECT_NE(broken([](nlohmann::json& e) { e["planar_mirror"] = 3; }).find("planar_mirror"), std::string::npos);
 }
 
+// A normal map reaches the package's SLF: a quad whose map tilts its normal under a directional
+// light from +z (the only light) leaves the Lambert radiance albedo / pi cos(tilt) towards every
+// view above the tilted normal's horizon, 0 below it (docs/conventions.md, "Normal maps").
+TEST(Precompute, BakesANormalMappedObjectAndRefusesABadMap) {
+    const fs::path dir = test::scratch_dir();
+    Image8 img(4, 4, Rgb8{171, 128, 247});  // tilted towards the material tangent (+x here)
+    write_png(dir / "tilt.png", img);
+    const std::string text = R"({"objects": [
+        {"name": "quad", "quad": {"corner": [0, 0, 0], "edge_u": [1, 0, 0], "edge_v": [0, 1, 0]}, "atlas_size": 8,
+         "material": {"diffuse": 0.6, "normal_texture": {"file": "tilt.png"}}}],
+        "lights": [{"type": "directional", "direction": [0, 0, -1], "irradiance": 1}]})";
+    const Scene scene = load_scene(write_scene(dir, text));
+    PrecomputeOptions o;
+    o.spp = 4;
+    precompute_scene(scene, dir / "n.slfscene", o);
+    const SurfaceLightField lo = read_slfc(read_package(dir / "n.slfscene").objects.at(0).slfc).decompress();
+    const Vec3f n = Vec3f((171 - 128) / 127.0f, 0, (247 - 128) / 127.0f).normalized();
+    const float lit = 0.6f / kPi * n.z();
+    // HALF storage (relative 2^-11) and local PCA of a field that is the same in every texel.
+    constexpr float kTolerance = 2e-3f;
+    std::size_t seen_lit = 0, seen_dark = 0;
+    for (std::size_t t = 0; t < lo.texel_count(); ++t) {
+        if (!lo.valid(t)) continue;
+        for (std::size_t d = 0; d < lo.direction_count(); ++d) {
+            const float c = lo.directions().direction(d).dot(n);
+            if (std::abs(c) < 1e-3f) continue;  // on the horizon itself
+            const float want = c > 0 ? lit : 0.0f;
+            (c > 0 ? seen_lit : seen_dark) += 1;
+            EXPECT_NEAR(lo.radiance(t, d).x(), want, kTolerance * lit) << t << " " << d;
+        }
+    }
+    EXPECT_GT(seen_lit, 0u);
+    EXPECT_GT(seen_dark, 0u);
+    // A normal map that is not an image: exit 2 naming the material's entry and the file, no package.
+    std::ofstream(dir / "bad.png") << "not pixels";
+    std::string bad = text;
+    bad.replace(bad.find("tilt.png"), 8, "bad.png");
+    const auto r = test::run_slf("precompute " + write_scene(dir, bad).string() + " -o " + (dir / "bad.slfscene").string(), dir);
+    EXPECT_EQ(r.status, 2);
+    EXPECT_EQ(r.err.rfind("error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find("/objects/0/material/normal_texture"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("bad.png"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "bad.slfscene"));
+}
+
 TEST(PrecomputeCli, RendersAPackageAndRefusesBadInput) {
     const fs::path dir = test::scratch_dir();
     const fs::path scene = write_scene(dir, kTwoObjects);
