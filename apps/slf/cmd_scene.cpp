@@ -1,9 +1,11 @@
-// slf scene info|export-mesh|import: what a scene holds, its object's mesh as an OBJ for `slf render`,
-// and a designer's scene (glTF, FBX, COLLADA, OBJ, PLY) imported into scene JSON + one OBJ per object.
+// slf scene info|export-mesh|import|generate: what a scene holds, its object's mesh as an OBJ for
+// `slf render`, a designer's scene (glTF, FBX, COLLADA, OBJ, PLY) imported into scene JSON + one
+// OBJ per object, and a generated large interior written as glTF (slf/package/interior.h).
 #include "command.h"
 
 #include "slf/core/error.h"
 #include "slf/package/importer.h"
+#include "slf/package/interior.h"
 #include "slf/package/mesh_output.h"
 #include "slf/scene/builtin.h"
 #include "slf/scene/scene.h"
@@ -78,6 +80,38 @@ int run_import(const ImportArgs& a) {
     return 0;
 }
 
+struct GenerateArgs {
+    std::string output;
+    InteriorOptions options;
+    bool json = false;
+};
+
+int run_generate(const GenerateArgs& a) {
+    const InteriorReport r = generate_interior(a.output, a.options);
+    if (a.json) {
+        print(nlohmann::json({{"output", a.output},
+                              {"objects", r.objects},
+                              {"emitters", r.emitters},
+                              {"meshes", r.meshes},
+                              {"cameras", r.cameras},
+                              {"triangles", r.triangles},
+                              {"vertices", r.vertices},
+                              {"kinds", r.kinds},
+                              {"room", {r.width, r.depth, r.height}},
+                              {"seed", a.options.seed},
+                              {"detail", a.options.detail},
+                              {"bytes", r.bytes}})
+                  .dump(2) +
+              "\n");
+    } else if (!global_options().quiet) {
+        std::string kinds;
+        for (const auto& [k, count] : r.kinds) kinds += fmt::format("{}{} {}", kinds.empty() ? "" : ", ", count, k);
+        print(fmt::format("{}: {} objects ({} emitters), {} triangles, {} meshes, room {:.1f} x {:.1f} x {:.1f} m, {:.1f} MB\n  {}\n",
+                          a.output, r.objects, r.emitters, r.triangles, r.meshes, r.width, r.depth, r.height, r.bytes / 1e6, kinds));
+    }
+    return 0;
+}
+
 }  // namespace
 
 std::function<int()> setup_scene(CLI::App& sub) {
@@ -116,7 +150,20 @@ std::function<int()> setup_scene(CLI::App& sub) {
         ->check(CLI::Range(1, 64));
     imp->add_flag("--no-lightmap-check", a->no_lightmap_check, "Take TEXCOORD_1 as the lightmap without checking it for overlaps");
     imp->add_flag("--json", a->json, "Machine-readable summary on stdout");
-    return [o, a, info, mesh, imp] {
+    auto g = std::make_shared<GenerateArgs>();
+    CLI::App* gen = sub.add_subcommand(
+        "generate", "Write a generated office interior as glTF 2.0 (tables, chairs, shelves, lamps, panels; no uvs) to measure on");
+    gen->add_option("-o,--output", g->output, "glTF file to write (.gltf with a .bin beside it, or .glb)")->required();
+    gen->add_option("--objects", g->options.objects, "Objects (glTF nodes with a mesh), emitters included")
+        ->capture_default_str()
+        ->check(CLI::Range(kMinInteriorObjects, kMaxInteriorObjects));
+    gen->add_option("--seed", g->options.seed, "Layout, colours and vase shapes")->capture_default_str();
+    gen->add_option("--detail", g->options.detail, "Tessellation of the curved parts (triangles grow with its square)")
+        ->capture_default_str()
+        ->check(CLI::Range(kMinInteriorDetail, kMaxInteriorDetail));
+    gen->add_flag("--json", g->json, "Machine-readable summary on stdout");
+    return [o, a, g, info, mesh, imp, gen] {
+        if (gen->parsed()) return run_generate(*g);
         if (imp->parsed()) return run_import(*a);
         if (mesh->parsed()) check_mesh_output(o->output, "--output");
         Scene scene = load_scene_or_builtin(o->scene);

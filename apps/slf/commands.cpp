@@ -14,7 +14,7 @@ std::span<const Command> commands() {
         {"synth", "Synthesise an analytic SLF (and its mesh) with exactly known radiance", setup_synth},
         {"resample", "Resample an SLF to another direction set and/or pixel type", setup_resample},
         {"bake", "Path-trace a scene: incoming SLF, reference outgoing SLF, camera images", setup_bake},
-        {"scene", "Scene contents (object, lights, cameras) and the object's mesh as an OBJ for slf render", setup_scene},
+        {"scene", "Scene contents, its object as an OBJ, scene import, a generated large interior", setup_scene},
         {"compress", "Compress an SLF by local PCA (or PCA, VQ) into a .slfc file", setup_compress},
         {"decompress", "Reconstruct a raw SLF (.exr) from a .slfc file", setup_decompress},
         {"eval", "Error metrics and heat maps of a .slfc file against its reference SLF", setup_eval},

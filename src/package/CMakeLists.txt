@@ -7,6 +7,6 @@ find_package(TinyGLTF REQUIRED CONFIG)
 # not set"). As a dependency of libassimp only, libdraco is searched after libtinygltf.
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
 slf_add_module(package
-  SOURCES scene_package.cpp mesh_output.cpp importer.cpp import_assimp.cpp gltf_writer.cpp gltf_export.cpp lightmap.cpp
+  SOURCES scene_package.cpp mesh_output.cpp importer.cpp import_assimp.cpp gltf_writer.cpp gltf_export.cpp lightmap.cpp interior.cpp
   DEPS slf::package_format slf::bake slf::denoise slf::generate slf::compress slf::material slf::slf slf::atlas nlohmann_json::nlohmann_json)
 target_link_libraries(slf_package PRIVATE TinyGLTF::TinyGLTF PkgConfig::ASSIMP)

@@ -369,6 +369,10 @@ TEST_F(BadInput, EveryCaseExitsTwoWithOneErrorLineAndNoOutput) {
          {"--max-spp", "at least the minimum", "found 2"},
          "out.slfscene"},
         {"scene info no-such-scene", {"no-such-scene"}, "never-written"},
+        // The generated interior: counts and tessellation within range, a glTF output.
+        {"scene generate --objects 5 -o {O}", {"--objects", "not in range"}, "out.glb"},
+        {"scene generate --detail nan -o {O}", {"--detail", "finite number", "'nan'"}, "out.glb"},
+        {"scene generate -o {O}", {"out.obj", "ending in .gltf or .glb", ".obj"}, "out.obj"},
         // Scene packages.
         {"render {D}/bad.slfscene -o {O}", {"scene.json", "/objects/0", "an existing file"}, "out.png"},
         {"render {D}/format.slfscene -o {O}", {"scene.json", "\"format\": \"slfscene\""}, "out.png"},

@@ -1,1 +1,1 @@
-slf_add_test(package SOURCES test_package.cpp test_import.cpp DEPS slf::package)
+slf_add_test(package SOURCES test_package.cpp test_import.cpp test_interior.cpp DEPS slf::package)
