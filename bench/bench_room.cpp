@@ -3,12 +3,10 @@
 // material (texel shading, trilinear) against the same meshes, atlases and target drawn with the
 // plain diffuse-texture shader (each object's level-0 radiance towards the normal, trilinear
 // mip-mapped: the same filter), the same back-face culling. Pipelined frames (no glFinish between
-// them: kFrames over wall time after kWarmup), both measured in this run. Also: the package's
+// them; bench/package_frames.h), both measured in this run. Also: the package's
 // bytes on disk and the GPU texture bytes per object.
-#include "bench_util.h"
+#include "package_frames.h"
 
-#include "slf/compress/slfc_io.h"
-#include "slf/package_format/manifest.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
 
@@ -20,18 +18,6 @@ using namespace slf;
 namespace {
 
 constexpr int kWidth = 1920, kHeight = 1080;
-constexpr int kWarmup = 3, kFrames = 20;
-
-// Pipelined, as `slf view` draws: kFrames frames issued back to back, one glFinish at the end;
-// wall time per frame.
-double frame_ms(OffscreenRenderer& r, const std::vector<OffscreenRenderer::Draw>& draws, const Camera& cam) {
-    for (int i = 0; i < kWarmup; ++i) r.render(draws, cam);
-    glFinish();
-    const double t0 = bench::now_seconds();
-    for (int i = 0; i < kFrames; ++i) r.render(draws, cam);
-    glFinish();
-    return (bench::now_seconds() - t0) * 1e3 / kFrames;
-}
 
 }  // namespace
 
@@ -52,42 +38,20 @@ int main(int argc, char** argv) {
     for (const auto& e : std::filesystem::recursive_directory_iterator(package))
         if (e.is_regular_file()) package_bytes += e.file_size();
 
-    const PackageManifest m = read_package(package);
     auto context = create_headless_context();
-    std::vector<CompressedSlf> slfcs;
-    std::vector<Mesh> meshes;
-    for (const auto& o : m.objects) {
-        slfcs.push_back(read_slfc(o.slfc));
-        meshes.push_back(prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string()));
-    }
-    std::vector<std::unique_ptr<SlfMaterial>> slf;
-    std::vector<std::unique_ptr<DiffuseMaterial>> diffuse;
-    std::vector<std::unique_ptr<GpuMesh>> gpu;
-    std::vector<OffscreenRenderer::Draw> slf_draws, diffuse_draws;
+    // SLF materials (the half-mirror walls as planar mirrors: their reflection passes timed apart
+    // below) and the diffuse baseline over the same draw list (bench/package_frames.h).
+    bench::PackageFrames frames(package);
+    const PackageManifest& m = frames.scene.manifest;
     nlohmann::json objects = nlohmann::json::array();
-    std::uint64_t slf_bytes = 0;
-    for (size_t i = 0; i < m.objects.size(); ++i) {
-        gpu.push_back(std::make_unique<GpuMesh>(meshes[i]));
-        slf.push_back(std::make_unique<SlfMaterial>(slfcs[i], meshes[i], m.objects[i].slfc.string()));
-        slf.back()->settings().filter = SpatialFilter::Trilinear;  // the baseline's filter: like with like
-        // The half-mirror walls: planar mirrors (their reflection passes timed apart below).
-        if (const auto& pm = m.objects[i].planar_mirror)
-            slf.back()->set_planar_mirror({pm->plane, m.objects[i].material.mirror, pm->mean_reflected, {}, {}});
-        diffuse.push_back(std::make_unique<DiffuseMaterial>(normal_view_texture(slfcs[i])));
-        slf_draws.push_back({gpu.back().get(), slf.back().get()});
-        diffuse_draws.push_back({gpu.back().get(), diffuse.back().get()});
-        slf_bytes += slf.back()->texture_bytes();
+    for (size_t i = 0; i < m.objects.size(); ++i)
         objects.push_back({{"name", m.objects[i].name},
                            {"atlas", m.objects[i].atlas_size},
-                           {"gpu_texture_bytes", slf.back()->texture_bytes()},
+                           {"gpu_texture_bytes", frames.slf.materials[i]->texture_bytes()},
                            {"slfc_bytes", m.objects[i].slfc_bytes}});
-    }
-    // The emitter, drawn in both variants.
-    EmissiveMaterial light(m.lights.front().radiance);
-    const auto& l = m.lights.front();
-    gpu.push_back(std::make_unique<GpuMesh>(make_quad_mesh(l.corner, l.edge_u, l.edge_v)));
-    slf_draws.push_back({gpu.back().get(), &light});
-    diffuse_draws.push_back({gpu.back().get(), &light});
+    const std::uint64_t slf_bytes = frames.slf.texture_bytes;
+    const auto& slf_draws = frames.slf.draws;
+    const auto& diffuse_draws = frames.diffuse_draws;
 
     const auto& c = m.cameras.front();
     Camera cam = Camera::look_at(c.position, c.look_at);
@@ -98,23 +62,19 @@ int main(int argc, char** argv) {
     // without reflection passes (depth 0: the mirrors show their mean reflected radiance) against
     // the diffuse baseline, which draws none either; then with them (the default depth).
     constexpr int kPairs = 9;
-    std::vector<double> slf_ms, diffuse_ms, reflect_ms, ratios, reflect_ratios;
     int passes = 0;
-    for (int rep = 0; rep < kPairs; ++rep) {
-        diffuse_ms.push_back(frame_ms(r, diffuse_draws, cam));
-        r.set_reflection_depth(0);
-        slf_ms.push_back(frame_ms(r, slf_draws, cam));
-        r.set_reflection_depth(kDefaultReflectionDepth);
-        reflect_ms.push_back(frame_ms(r, slf_draws, cam));
-        passes = r.last_reflection_passes();
-        ratios.push_back(slf_ms.back() / diffuse_ms.back());
-        reflect_ratios.push_back(reflect_ms.back() / diffuse_ms.back());
-    }
-    auto median = [](std::vector<double> v) {
-        std::sort(v.begin(), v.end());
-        return v[v.size() / 2];
-    };
-    const double s = median(slf_ms), d = median(diffuse_ms), ratio = median(ratios);
+    const bench::PairedTimes t = bench::paired_times(kPairs, {[&] { return bench::frame_ms(r, diffuse_draws, cam); },
+                                                              [&] {
+                                                                  r.set_reflection_depth(0);
+                                                                  return bench::frame_ms(r, slf_draws, cam);
+                                                              },
+                                                              [&] {
+                                                                  r.set_reflection_depth(kDefaultReflectionDepth);
+                                                                  const double ms = bench::frame_ms(r, slf_draws, cam);
+                                                                  passes = r.last_reflection_passes();
+                                                                  return ms;
+                                                              }});
+    const double s = t.median_ms(1), d = t.median_ms(0), ratio = t.median_ratio(1);
     bench::write_json(args, {{"machine", bench::machine_json()},
                              {"gl", context->info().summary()},
                              {"scene", "cushion-room (12 SLF objects, texel density 24/m, 4 spp)"},
@@ -126,17 +86,17 @@ int main(int argc, char** argv) {
                               {{"size", "1920x1080"},
                                {"camera", c.name},
                                {"msaa", 1},
-                               {"frames", kFrames},
+                               {"frames", bench::kFrameCount},
                                {"slf_texel_trilinear_ms", s},
                                {"diffuse_trilinear_ms", d},
                                {"ratio", ratio},
                                {"pairs", kPairs},
-                               {"ratios", ratios},
+                               {"ratios", t.ratios[1]},
                                {"slf_fps", 1000.0 / s},
-                               {"slf_with_reflections_ms", median(reflect_ms)},
+                               {"slf_with_reflections_ms", t.median_ms(2)},
                                {"reflection_depth", kDefaultReflectionDepth},
                                {"reflection_passes", passes},
-                               {"ratio_with_reflections", median(reflect_ratios)},
+                               {"ratio_with_reflections", t.median_ratio(2)},
                                {"target_ratio", 1.5}}}});
     return 0;
 }

@@ -1,0 +1,5 @@
+if(TARGET slf::render AND TARGET slf::package)
+  slf_add_bench(large SOURCES bench_large.cpp DEPS slf::render slf::package_format)
+  target_compile_definitions(bench_large PRIVATE SLF_BINARY="$<TARGET_FILE:slf>")
+  add_dependencies(bench_large slf)
+endif()
