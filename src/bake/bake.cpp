@@ -345,6 +345,13 @@ Provenance bake_provenance(const Scene& scene, SlfKind kind) {
     return p;
 }
 
+// PathTracerOptions::fast_build for a bake of `samples` per valid texel of `atlas` in `scene`.
+bool fast_build_for(const Scene& scene, const AtlasSampling& atlas, double samples) {
+    double triangles = static_cast<double>(scene.object.mesh.triangles.size());
+    for (const auto& s : scene.surfaces) triangles += static_cast<double>(s.mesh.triangles.size());
+    return fast_build_pays(static_cast<double>(atlas.valid_count()) * samples, triangles);
+}
+
 }  // namespace
 
 SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& o, BakeStats* stats_out) {
@@ -353,6 +360,7 @@ SurfaceLightField bake_incoming(const Scene& scene, const BakeOptions& o, BakeSt
     PathTracerOptions po;
     po.max_depth = o.max_depth;
     po.object_material = scene.object.material;  // the object as the rest of the scene sees it
+    po.fast_build = fast_build_for(scene, atlas, static_cast<double>(o.directions.size()) * o.spp);
     PathTracer tracer(scene, po);
     DirectionCells cells(o.directions);
     const size_t dcount = o.directions.size();
@@ -652,6 +660,7 @@ SurfaceLightField bake_outgoing_impl(const Scene& scene, const SurfaceMaterial& 
     po.object_material = material;
     po.object_btf = btf;
     po.btf_uv_scale = uv_scale;
+    po.fast_build = fast_build_for(scene, atlas, static_cast<double>(o.directions.size()) * o.spp);
     PathTracer tracer(scene, po);
     const size_t dcount = o.directions.size();
     TiledJob job;

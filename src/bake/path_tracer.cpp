@@ -365,7 +365,7 @@ struct PathTracer::Impl {
         if (!device) throw Error(scene.name, "an Embree device", fmt::format("error {}", static_cast<int>(rtcGetDeviceError(nullptr))));
         rtcSetDeviceErrorFunction(device, &Impl::on_error, this);
         rtc = rtcNewScene(device);
-        rtcSetSceneBuildQuality(rtc, RTC_BUILD_QUALITY_HIGH);
+        rtcSetSceneBuildQuality(rtc, options.fast_build ? RTC_BUILD_QUALITY_MEDIUM : RTC_BUILD_QUALITY_HIGH);
         add_mesh(scene.object.mesh, {GeomKind::Object, &scene.object.mesh, &options.object_material, -1});
         for (const auto& s : scene.surfaces) add_mesh(s.mesh, {GeomKind::Surface, &s.mesh, &s.material, -1});
         for (size_t l = 0; l < scene.lights.size(); ++l) {

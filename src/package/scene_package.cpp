@@ -14,6 +14,7 @@
 #include "slf/core/colour.h"
 #include "slf/core/error.h"
 #include "slf/core/files.h"
+#include "slf/core/hash.h"
 #include "slf/core/progress.h"
 #include "slf/core/zstd_frame.h"
 #include "slf/denoise/denoiser.h"
@@ -68,11 +69,14 @@ CompressOptions compress_options_for(const SurfaceLightField& lo, const ScenePre
     return c;
 }
 
-// Identity of one object's work: its one-object scene, the route and the settings.
-std::uint64_t object_identity(const Scene& one, const SlfObject& o, const ScenePreset& p, std::uint64_t seed, int atlas, bool shared,
-                              bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp, bool textured,
-                              int albedo_max_side, const std::string& mirror) {
-    std::uint64_t h = one.digest();
+// Identity of one object's work: the scene it is baked in (the digest of the whole scene the
+// bakes see and the object's index: its one-object view, Scene::for_object, follows from them;
+// hashing each one-object view instead cost 0.16 s an object on the 1.24 M-triangle generated
+// office, 27 s of its precompute), the route and the settings.
+std::uint64_t object_identity(std::uint64_t scene_digest, std::size_t index, const SlfObject& o, const ScenePreset& p, std::uint64_t seed,
+                              int atlas, bool shared, bool denoised, bool stitched, float adaptive_target, int adaptive_max_spp,
+                              bool textured, int albedo_max_side, const std::string& mirror) {
+    std::uint64_t h = fnv1a(scene_digest, &index, sizeof index);
     auto mix = [&](const void* d, size_t n) {
         const auto* b = static_cast<const unsigned char*>(d);
         for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
@@ -398,6 +402,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
     PrecomputeReport report;
     report.warnings = warnings;
     for (int side : atlas) report.texels += std::int64_t(side) * side;
+    const std::uint64_t scene_digest = work_scene.digest();
     const double t_work = steady_seconds();
     for (size_t i = 0; i < objects.size(); ++i) {
         const SlfObject& o = objects[i];
@@ -416,9 +421,9 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             mirror_plane = fit_mirror_plane(o.surface.mesh);
             mirror = mirror_plane ? "planar" : "probe";
         }
-        const std::uint64_t identity = object_identity(one, o, preset, options.seed, atlas[i], options.shared_directions, options.denoise,
-                                                       options.stitch_seams, options.target_error, options.max_spp, albedo.has_value(),
-                                                       options.albedo_max_side, mirror);
+        const std::uint64_t identity = object_identity(scene_digest, i, o, preset, options.seed, atlas[i], options.shared_directions,
+                                                       options.denoise, options.stitch_seams, options.target_error, options.max_spp,
+                                                       albedo.has_value(), options.albedo_max_side, mirror);
         const std::string stamp = fmt::format("{:016x}\n", identity);
 
         PrecomputeObjectReport r;

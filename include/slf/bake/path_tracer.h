@@ -76,7 +76,21 @@ struct PathTracerOptions {
     // hemisphere (f* is bounded, f* / cos need not be). Not owned; must outlive the tracer.
     const Btf* object_btf = nullptr;
     float btf_uv_scale = 1;
+    // The ray-tracing BVH built for few rays: Embree's medium build quality (binned SAH) instead
+    // of high (SAH with spatial splits), several times faster to build, a little slower to trace.
+    // The hits are the same (each triangle's intersection does not depend on the BVH). For bakes
+    // that trace few paths per triangle of the scene (fast_build_pays), e.g. one small object of
+    // a scene of a million triangles, where the build would cost more than the tracing.
+    bool fast_build = false;
 };
+
+// Paths per scene triangle below which PathTracerOptions::fast_build pays: measured on the
+// generated office (bench/bench_large.cpp, 1.24 M triangles, 2 cores), the high-quality build
+// took about 1 s per object, as long as some 10^6 paths.
+inline constexpr double kFastBuildPathsPerTriangle = 16;
+// True when `paths` (texels x samples) are fewer than kFastBuildPathsPerTriangle per triangle of
+// `triangles`.
+inline bool fast_build_pays(double paths, double triangles) { return paths < kFastBuildPathsPerTriangle * triangles; }
 
 class PathTracer {
 public:
