@@ -11,6 +11,8 @@
 // and after: the machine is shared.
 #include "package_frames.h"
 
+#include "slf/compress/slfc_io.h"
+#include "slf/core/error.h"
 #include "slf/render/gl_context.h"
 #include "slf/render/offscreen_renderer.h"
 #include "slf/render/package_camera.h"
@@ -111,6 +113,26 @@ int main(int argc, char** argv) {
             if (e.path().extension() == ".slfc") slfc_bytes += e.file_size();
         }
 
+    // The renderers' atlas check (check_atlas_fits: at most 2 % of the mesh's uv samples away from
+    // valid texels), object by object: how many of the package's objects it refuses, the worst.
+    json refused = json::array();
+    std::size_t checked = 0;
+    {
+        const PackageManifest m = read_package(package);
+        std::vector<std::pair<double, std::string>> bad;
+        for (const PackageObject& o : m.objects) {
+            ++checked;
+            try {
+                check_atlas_fits(prepare_mesh_for_rendering(load_mesh(o.mesh), o.mesh.string()), read_slfc(o.slfc), o.slfc.string());
+            } catch (const Error& e) {
+                const std::string what = e.what();
+                const std::size_t at = what.find("found ");
+                bad.emplace_back(at == std::string::npos ? 0.0 : std::atof(what.c_str() + at + 6), o.name);
+            }
+        }
+        std::sort(bad.rbegin(), bad.rend());
+        for (const auto& [percent, name] : bad) refused.push_back({{"name", name}, {"uncovered_percent", percent}});
+    }
     // The frame: both variants of the package (bench/package_frames.h). A package the renderers
     // refuse (load_package_scene's checks) is reported as such, with the figures above.
     json frame, package_gpu;
@@ -162,7 +184,11 @@ int main(int argc, char** argv) {
     }
     std::size_t slf_objects = 0;
     for (const auto& o : imp["objects"]) slf_objects += o["slf"].get<bool>() ? 1 : 0;
-    json package_json = {{"bytes_on_disk", package_bytes}, {"slfc_bytes", slfc_bytes}};
+    json package_json = {{"bytes_on_disk", package_bytes},
+                         {"slfc_bytes", slfc_bytes},
+                         {"objects_checked", checked},
+                         {"objects_refused_by_atlas_check", refused.size()},
+                         {"refused", refused}};
     if (package_gpu.is_object()) package_json.update(package_gpu);
 
     bench::write_json(args, {{"machine", bench::machine_json()},

@@ -178,6 +178,27 @@ def rows(benches):
                    "median of the per-pair ratios",
                    "≤ 1.5× the diffuse-texture shader on the same meshes, atlases and filter", room))
 
+    def large_precompute(j):
+        t = need(j, "precompute.seconds")
+        tri, load = get(j, "scene.triangles"), get(j, "load_average_before", "")
+        detail = f" ({fmt(tri / 1e6)} M triangles; load average before: {load})" if num(tri) else ""
+        return seconds(t) + detail, verdict_of(get(j, "precompute.met", None),
+                                               at_most(t, get(j, "precompute.target_seconds", 600)))
+    out.append(row(benches, "large", "generated office: preview precompute ≤ 10 min",
+                   "`slf scene generate` (200 objects), imported at 16 texels/m, `slf precompute --quality preview`, "
+                   "2 cores of a shared machine",
+                   "≤ 600 s", large_precompute))
+
+    def large_frame(j):
+        err = get(j, "frame.error", None)
+        if isinstance(err, str):
+            return "not drawn: " + err.split(": ", 1)[-1], "not measured"
+        r = need(j, "frame.ratio")
+        return ratio(r), verdict_of(get(j, "frame.met", None), at_most(r, get(j, "frame.target_ratio", 1.3)))
+    out.append(row(benches, "large", "generated office: frame ≤ 1.3× the diffuse texture",
+                   "its package at 1920×1080, overview camera, texel shading, trilinear; median of the per-pair ratios",
+                   "≤ 1.3× the diffuse-texture shader on the same meshes, atlases and filter", large_frame))
+
     def swap(j):
         t, e = need(j, "swap_subsample.seconds_swap"), need(j, "swap_subsample.error_over_cold")
         ok = at_most(t, get(j, "swap_subsample.target_seconds", 10)) and at_most(
@@ -421,7 +442,7 @@ def main(argv):
         return 2
     build = argv[1] if len(argv) > 1 else "build"
     output = argv[2] if len(argv) > 2 else os.path.join(HERE, "RESULTS.md")
-    names = ["render", "render_gpu", "room", "swap", "compress", "generate", "bake", "dist", "import", "atlas", "slf_io",
+    names = ["render", "render_gpu", "room", "large", "swap", "compress", "generate", "bake", "dist", "import", "atlas", "slf_io",
              "time_to_error", "block_weights"]
     benches = {n: Bench(build, n) for n in names}
     text = render(build, rows(benches))

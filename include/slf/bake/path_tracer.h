@@ -84,10 +84,12 @@ struct PathTracerOptions {
     bool fast_build = false;
 };
 
-// Paths per scene triangle below which PathTracerOptions::fast_build pays: measured on the
-// generated office (bench/bench_large.cpp, 1.24 M triangles, 2 cores), the high-quality build
-// took about 1 s per object, as long as some 10^6 paths.
-inline constexpr double kFastBuildPathsPerTriangle = 16;
+// Paths per scene triangle below which PathTracerOptions::fast_build pays. On the generated
+// office (bench/bench_large.cpp, 1.24 M triangles, 2 shared cores) the high-quality build cost
+// about 1 s per object: vases (0.1 paths per triangle) went from 1.7 to 0.7 s, chairs (0.6) from
+// 2.0 to 1.7 s with the medium build, but at 16 the shelves (3 paths per triangle) went from 2.1
+// to 4.7 s (the medium BVH's slower tracing, or the machine's load): 2 keeps them on the high one.
+inline constexpr double kFastBuildPathsPerTriangle = 2;
 // True when `paths` (texels x samples) are fewer than kFastBuildPathsPerTriangle per triangle of
 // `triangles`.
 inline bool fast_build_pays(double paths, double triangles) { return paths < kFastBuildPathsPerTriangle * triangles; }
