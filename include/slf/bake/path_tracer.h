@@ -80,7 +80,23 @@ struct PathTracerOptions {
     // The object's emission is an emitter too (light tracing of a whole scene, whose object is
     // one SLF object among the others); otherwise only the surfaces' emission is.
     bool object_emits = false;
+    // The ray-tracing BVH built for few rays: Embree's medium build quality (binned SAH) instead
+    // of high (SAH with spatial splits), several times faster to build, a little slower to trace.
+    // The hits are the same (each triangle's intersection does not depend on the BVH). For bakes
+    // that trace few paths per triangle of the scene (fast_build_pays), e.g. one small object of
+    // a scene of a million triangles, where the build would cost more than the tracing.
+    bool fast_build = false;
 };
+
+// Paths per scene triangle below which PathTracerOptions::fast_build pays. On the generated
+// office (bench/bench_large.cpp, 1.24 M triangles, 2 shared cores) the high-quality build cost
+// about 1 s per object: vases (0.1 paths per triangle) went from 1.7 to 0.7 s, chairs (0.6) from
+// 2.0 to 1.7 s with the medium build, but at 16 the shelves (3 paths per triangle) went from 2.1
+// to 4.7 s (the medium BVH's slower tracing, or the machine's load): 2 keeps them on the high one.
+inline constexpr double kFastBuildPathsPerTriangle = 2;
+// True when `paths` (texels x samples) are fewer than kFastBuildPathsPerTriangle per triangle of
+// `triangles`.
+inline bool fast_build_pays(double paths, double triangles) { return paths < kFastBuildPathsPerTriangle * triangles; }
 
 // A photon's arrival at a surface (trace_photons): the geometry (0 the object, 1 + i surface i),
 // the triangle and the hit's barycentrics (u, v) on it, and the flux it carries (RGB watts per
