@@ -316,6 +316,7 @@ std::uint64_t material_identity(std::uint64_t h, const SurfaceMaterial& m) {
 }
 
 void check_options(const BakeOptions& o) {
+    SLF_CHECK(!o.burley_diffuse, "Burley's diffuse is for pictures of an analytic material only (bake_image)");
     SLF_CHECK(o.width > 0 && o.height > 0 && o.spp > 0 && o.tile > 0 && o.max_depth > 0);
     SLF_CHECK(!o.directions.empty());
     SLF_CHECK(o.target_error >= 0 && o.max_spp >= 0);
@@ -784,7 +785,9 @@ namespace {
 
 RgbaImage bake_image_impl(const Scene& scene, const SceneCamera& cam, const PathTracerOptions& po, std::uint64_t identity,
                           const BakeOptions& o, BakeStats* stats_out, std::vector<std::uint8_t>* mask) {
-    check_options(o);
+    BakeOptions checked = o;  // Burley's diffuse: pictures of an analytic material (bake_image's first form)
+    checked.burley_diffuse = false;
+    check_options(checked);
     PathTracer tracer(scene, po);
     const Vec3f forward = (cam.look_at - cam.position).normalized();
     const Vec3f right = forward.cross(cam.up).normalized();
@@ -857,12 +860,16 @@ RgbaImage bake_image(const Scene& scene, const SceneCamera& cam, const SurfaceMa
     PathTracerOptions po;
     po.max_depth = o.max_depth;
     po.object_material = material;
-    return bake_image_impl(scene, cam, po, material_identity(options_identity("image", scene, o), material), o, stats_out, object_mask);
+    po.burley_diffuse = o.burley_diffuse;
+    std::uint64_t identity = material_identity(options_identity("image", scene, o), material);
+    if (o.burley_diffuse) identity = fnv1a(identity, "burley diffuse");
+    return bake_image_impl(scene, cam, po, identity, o, stats_out, object_mask);
 }
 
 RgbaImage bake_image(const Scene& scene, const SceneCamera& cam, const Btf& btf, float uv_scale, const BakeOptions& o,
                      BakeStats* stats_out, std::vector<std::uint8_t>* object_mask) {
     SLF_CHECK(uv_scale > 0 && std::isfinite(uv_scale), "uv scale {}", uv_scale);
+    SLF_CHECK(!o.burley_diffuse, "Burley's diffuse with a BTF");
     PathTracerOptions po;
     po.max_depth = o.max_depth;
     po.object_material = scene.object.material;  // emission and mirror off: the BTF is all the reflection

@@ -53,9 +53,25 @@ float power_heuristic(float a, float b) {
 }
 
 // The non-mirror part of a SurfaceMaterial, local directions (z up), both above the surface.
-Vec3f eval_bsdf(const SurfaceMaterial& m, const Vec3f& wi, const Vec3f& wo) {
+// Burley's diffuse factor (B. Burley 2012, "Physically-Based Shading at Disney", SIGGRAPH course;
+// Blender's Principled BSDF v1): (1 + (F_D90 - 1) (1 - cos_i)^5) (1 + (F_D90 - 1) (1 - cos_o)^5),
+// F_D90 = 0.5 + 2 r cos^2 theta_d, r the perceptual roughness (sqrt of the GGX alpha the
+// importer stores, docs/conventions.md "Imported scenes"), theta_d between wi and the half vector.
+float burley_factor(const SurfaceMaterial& m, const Vec3f& wi, const Vec3f& wo) {
+    const Vec3f h = (wi + wo).normalized();
+    const float cos_d = std::clamp(wi.dot(h), 0.0f, 1.0f);
+    const float fd90 = 0.5f + 2 * std::sqrt(std::max(0.0f, m.roughness)) * cos_d * cos_d;
+    auto schlick = [](float c) {
+        const float x = 1 - std::clamp(c, 0.0f, 1.0f), x2 = x * x;
+        return x2 * x2 * x;
+    };
+    return (1 + (fd90 - 1) * schlick(wi.z())) * (1 + (fd90 - 1) * schlick(wo.z()));
+}
+
+Vec3f eval_bsdf(const SurfaceMaterial& m, const Vec3f& wi, const Vec3f& wo, bool burley = false) {
     if (wi.z() <= 0 || wo.z() <= 0) return Vec3f::Zero();
     Vec3f f = m.diffuse / kPi;
+    if (burley) f *= burley_factor(m, wi, wo);
     if (m.specular > 0) {
         Vec3f h = (wi + wo).normalized();
         float fresnel = m.specular + (1 - m.specular) * std::pow(1 - std::clamp(wo.dot(h), 0.0f, 1.0f), 5.0f);
@@ -83,7 +99,7 @@ struct BsdfSample {
     bool specular = false;
 };
 
-bool sample_bsdf(const SurfaceMaterial& m, const Vec3f& wo, Pcg32& rng, BsdfSample& s) {
+bool sample_bsdf(const SurfaceMaterial& m, const Vec3f& wo, Pcg32& rng, BsdfSample& s, bool burley = false) {
     float u0 = rng.next();
     Vec2f u = rng.next2();
     if (u0 < m.mirror) {
@@ -108,7 +124,7 @@ bool sample_bsdf(const SurfaceMaterial& m, const Vec3f& wo, Pcg32& rng, BsdfSamp
     s.specular = false;
     s.pdf = pdf_bsdf(m, s.wi, wo);
     if (!(s.pdf > 0)) return false;
-    s.weight = eval_bsdf(m, s.wi, wo) * s.wi.z() / s.pdf;
+    s.weight = eval_bsdf(m, s.wi, wo, burley) * s.wi.z() / s.pdf;
     return true;
 }
 
@@ -202,6 +218,7 @@ struct Vertex {
     bool textured = false;
     SurfaceMaterial local;
     const SurfaceMaterial& mat() const { return textured ? local : *material; }
+    bool burley = false;  // Burley's diffuse instead of Lambert's (PathTracerOptions::burley_diffuse)
     // Binds `m`, or its evaluation at `uv` when textured; `diffuse`, when given, replaces the
     // diffuse colour (an object texel's albedo averaged over its footprint).
     void bind(const SurfaceMaterial* m, const Vec2f& uv, const Vec3f* diffuse = nullptr) {
@@ -266,7 +283,7 @@ float triangle_area(const Mesh& m, unsigned prim) {
 Vec3f eval_cos(const Vertex& v, const Vec3f& wi, const Vec3f& wo) {
     if (wi.z() <= 0 || wo.z() <= 0) return Vec3f::Zero();
     if (v.btf) return v.btf->interpolate(v.btf_texel, wi, wo).cwiseMax(0.0f);
-    return eval_bsdf(v.mat(), wi, wo) * wi.z();
+    return eval_bsdf(v.mat(), wi, wo, v.burley) * wi.z();
 }
 
 float pdf_vertex(const Vertex& v, const Vec3f& wi, const Vec3f& wo) {
@@ -275,7 +292,7 @@ float pdf_vertex(const Vertex& v, const Vec3f& wi, const Vec3f& wo) {
 }
 
 bool sample_vertex(const Vertex& v, const Vec3f& wo, Pcg32& rng, BsdfSample& s) {
-    if (!v.btf) return sample_bsdf(v.mat(), wo, rng, s);
+    if (!v.btf) return sample_bsdf(v.mat(), wo, rng, s, v.burley);
     (void)rng.next();  // the lobe choice, drawn as for materials: streams stay aligned
     Vec2f u = rng.next2();
     float z = u.x(), r = std::sqrt(std::max(0.0f, 1 - z * z)), phi = 2 * kPi * u.y();
@@ -783,6 +800,7 @@ struct PathTracer::Impl {
             const float xi_u = rng.next(), xi_v = rng.next();
             v.btf_texel = v.btf->texel_at_stochastic(options.btf_uv_scale * uv.x(), options.btf_uv_scale * uv.y(), xi_u, xi_v);
         }
+        v.burley = options.burley_diffuse && !v.btf;
         return v;
     }
 

@@ -143,7 +143,20 @@ constexpr const char* kMaterialModel =
     "(docs/conventions.md, \"Imported scenes\"): a Lambertian diffuse lobe, a GGX lobe with height-correlated Smith "
     "visibility and Schlick's Fresnel, and a perfect-mirror fraction for polished metals. Blender's Principled BSDF uses "
     "Burley's diffuse instead of Lambert's, which makes a closed room a few per cent brighter: compare with Blender "
-    "knowing that difference; slfkit does not offer Burley's diffuse.";
+    "knowing that difference (measured below for this frame); slfkit bakes Lambert's.";
+
+// The picture with Burley's diffuse against Lambert's (Blender's Principled BSDF v1 against the
+// glTF BRDF), both path-traced from the same seed at spp_image / kModelSppDivisor (at least
+// kModelMinSpp) so that their ratio of mean luminance is far less noisy than either picture.
+constexpr int kModelSppDivisor = 16;
+constexpr int kModelMinSpp = 4;
+constexpr std::uint64_t kModelSeedOffset = 100;
+struct ModelComparison {
+    bool measured = false;
+    std::string why;
+    int spp = 0;
+    double burley_over_lambert = 0, seconds = 0;
+};
 
 // The reference cache's key: what the pictures depend on.
 std::uint64_t reference_key(const Scene& one, const SlfObject& obj, const SceneCamera& c, const FrameFidelityOptions& o) {
@@ -156,6 +169,56 @@ std::uint64_t reference_key(const Scene& one, const SlfObject& obj, const SceneC
     h = fnv1a(h, cam, sizeof cam);
     const std::int64_t v[4] = {c.width, c.height, o.spp_image, static_cast<std::int64_t>(o.seed)};
     return fnv1a(h, v, sizeof v);
+}
+
+double mean_luminance(const RgbaImage& img) {
+    double sum = 0;
+    const std::size_t n = static_cast<std::size_t>(img.width) * img.height;
+    for (std::size_t i = 0; i < n; ++i) sum += luminance(Vec3f(img.rgba[4 * i], img.rgba[4 * i + 1], img.rgba[4 * i + 2]));
+    return n > 0 ? sum / double(n) : 0.0;
+}
+
+ModelComparison model_comparison(const FrameInputs& in, const FrameFidelityOptions& o) {
+    ModelComparison m;
+    const SlfObject& obj = in.scene.objects[in.reference_object];
+    if (!obj.btf.empty()) {
+        m.why = "the reference object wears a BTF, which has no diffuse lobe to swap";
+        return m;
+    }
+    const double t0 = steady_seconds();
+    const Scene one = in.scene.for_object(in.reference_object);
+    BakeOptions bo;
+    bo.width = in.camera.width, bo.height = in.camera.height;
+    bo.spp = m.spp = std::max(kModelMinSpp, o.spp_image / kModelSppDivisor);
+    bo.seed = o.seed + kModelSeedOffset;
+    const fs::path cache = o.reference_cache;
+    FrameFidelityOptions ko = o;
+    ko.spp_image = bo.spp, ko.seed = bo.seed;
+    const std::string key = cache.empty() ? std::string() : fmt::format("{:016x}", reference_key(one, obj, in.camera, ko));
+    double mean[2] = {0, 0};
+    for (int k = 0; k < 2; ++k) {
+        bo.burley_diffuse = k == 1;
+        const fs::path cached = cache.empty() ? fs::path() : cache / fmt::format("{}.{}.exr", key, k == 1 ? "burley" : "lambert");
+        std::error_code ec;
+        RgbaImage img;
+        if (!cached.empty() && fs::is_regular_file(cached, ec)) {
+            img = read_rgba_exr(cached);
+        } else {
+            progress_message(
+                fmt::format("fidelity: {}'s diffuse, {} spp (the material model's comparison)", k == 1 ? "Burley" : "Lambert", bo.spp));
+            img = bake_image(one, in.camera, obj.surface.material, bo);
+            if (!cached.empty()) {
+                fs::create_directories(cache, ec);
+                if (!ec) write_rgba_exr(cached, img, ExrPixelType::Float);
+            }
+        }
+        mean[k] = mean_luminance(img);
+    }
+    m.measured = mean[0] > 0;
+    if (!m.measured) m.why = "the frame is black";
+    m.burley_over_lambert = m.measured ? mean[1] / mean[0] : 0.0;
+    m.seconds = steady_seconds() - t0;
+    return m;
 }
 
 Reference reference_pictures(const FrameInputs& in, const FrameFidelityOptions& o) {
@@ -397,6 +460,7 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
     RgbaImage supersampled;
     const Realtime rt = realtime_frame(o, in, &supersampled);
     const Reference ref = reference_pictures(in, o);
+    const ModelComparison model = model_comparison(in, o);
     progress_message("fidelity: object ids (first hit per pixel)");
     const double t_ids = steady_seconds();
     const std::vector<std::uint32_t> ids = object_ids(in);
@@ -495,6 +559,10 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
         {"source", in.manifest.source},
         {"quality", in.manifest.quality},
         {"material_model", kMaterialModel},
+        {"burley_diffuse", model.measured ? nlohmann::json({{"mean_luminance_over_lambert", model.burley_over_lambert},
+                                                            {"spp", model.spp},
+                                                            {"seconds", model.seconds}})
+                                          : nlohmann::json({{"measured", false}, {"why", model.why}})},
         {"camera", in.camera.name},
         {"image", {{"width", w}, {"height", h}}},
         {"reference",
@@ -550,6 +618,11 @@ nlohmann::json run_frame_fidelity(const FrameFidelityOptions& o) {
         md += fmt::format("| {} | {} | {} | {:.3f} | {} |\n", ob.name, ob.pixels, pct(ob.relative_rmse), ob.mean_ratio,
                           pct(ob.error_share));
     md += "\n## Material model\n\n" + std::string(kMaterialModel) + "\n";
+    md += model.measured ? fmt::format(
+                               "\nThe same frame path-traced with Burley's diffuse (Blender's Principled BSDF) on every surface "
+                               "is {:+.1f} % brighter on average than with Lambert's ({} spp each, the same seed).\n",
+                               100 * (model.burley_over_lambert - 1), model.spp)
+                         : "\nBurley's diffuse against Lambert's: not measured (" + model.why + ").\n";
     md += "\n## Stages\n\n| stage | measured | figures, or why not |\n|---|---|---|\n";
     for (const auto& s : report["stages"]) {
         if (!s["measured"].get<bool>()) {

@@ -1,1 +1,1 @@
-slf_add_test(bake SOURCES test_bake.cpp test_reference.cpp test_direct_light.cpp test_shared.cpp test_adaptive.cpp test_textured_bake.cpp test_material_maps.cpp test_photons.cpp DEPS slf::bake slf::generate)
+slf_add_test(bake SOURCES test_bake.cpp test_reference.cpp test_direct_light.cpp test_shared.cpp test_adaptive.cpp test_textured_bake.cpp test_material_maps.cpp test_photons.cpp test_burley.cpp DEPS slf::bake slf::generate)

@@ -64,6 +64,8 @@ struct BakeOptions {
     // slf/bake/photons.h), which the diffuse term takes instead of its samples' scattered light
     // (PathTracer::outgoing_shared). Not owned.
     const std::vector<Vec3f>* indirect_irradiance = nullptr;
+    // bake_image only: Burley's diffuse instead of Lambert's (PathTracerOptions::burley_diffuse).
+    bool burley_diffuse = false;
     std::uint64_t seed = 1;
     int max_depth = 64;
     int tile = 16;                     // tile side in texels

@@ -86,6 +86,10 @@ struct PathTracerOptions {
     // that trace few paths per triangle of the scene (fast_build_pays), e.g. one small object of
     // a scene of a million triangles, where the build would cost more than the tracing.
     bool fast_build = false;
+    // Pictures only (camera paths, bake_image): every surface's diffuse lobe is Burley's (Blender's
+    // Principled BSDF v1) instead of Lambert's, for the report's comparison of the two models. The
+    // texel estimators (outgoing_shared, incoming) keep Lambert's.
+    bool burley_diffuse = false;
 };
 
 // Paths per scene triangle below which PathTracerOptions::fast_build pays. On the generated
