@@ -11,7 +11,8 @@
 // atlas uv, A_lo the albedo at atlas resolution filtered exactly as the SLF is, same levels and
 // weights; 2: the same ratio scales only the diffuse part of the filtered SLF, its diffuse
 // radiance D filtered alike: L + min(D, L) (ratio - 1); docs/conventions.md, "Albedo detail").
-// Filter, view and shading are compile-time: one program per combination, so that no fragment
+// SLF_MIRROR: a mirror drawn at render time (below). Filter, view, shading, albedo and mirror are
+// compile-time: one program per combination, so that no fragment
 // pays for the paths it does not take (llvmpipe executes both sides of a branch on a SIMD vector).
 #include "slf_common.glsl"
 
@@ -31,11 +32,18 @@ uniform vec3 u_emission;  // the surface's own emission (not in its SLF), added 
 // -- for a planar mirror the reflection pass's resolved frame at this pixel, for a curved one its
 // reflection probe along the reflected view direction, past the recursion depth the mirror's
 // mean reflected radiance -- added in the radiance view (0: not a mirror).
+// SLF_MIRROR: 0 none, 1 the mean (u_mirror_radiance), 2 a planar mirror's reflection pass
+// (u_reflection), 3 a reflection probe (u_probe).
+#if SLF_MIRROR >= 1
 uniform float u_mirror;
-uniform int u_mirror_texture;  // 1: u_reflection, 2: u_probe, 0: u_mirror_radiance
 uniform vec3 u_mirror_radiance;
+#endif
+#if SLF_MIRROR == 2
 layout(binding = 12) uniform sampler2D u_reflection;
+#endif
+#if SLF_MIRROR == 3
 layout(binding = 13) uniform samplerCube u_probe;
+#endif
 #if SLF_ALBEDO >= 1
 layout(binding = 7) uniform sampler2D u_albedo;           // A_hi: SRGB8_ALPHA8 mip chain, LINEAR_MIPMAP_LINEAR
 layout(binding = 8) uniform sampler2D u_albedo_lo;        // A_lo of every level, packed, LINEAR
@@ -191,12 +199,15 @@ void main() {
 #endif
 #endif
     radiance += u_emission;
-    if (u_mirror > 0.0) {  // a uniform branch: the probe's lookup takes derivatives
-        vec3 seen = u_mirror_radiance;
-        if (u_mirror_texture == 1) seen = texelFetch(u_reflection, ivec2(gl_FragCoord.xy), 0).rgb;
-        if (u_mirror_texture == 2) seen = texture(u_probe, reflect(normalize(v_position - u_eye), normalize(v_normal))).rgb;
-        radiance += (gl_FrontFacing ? u_mirror : 0.0) * seen;  // the back of a mirror reflects nothing
-    }
+#if SLF_MIRROR >= 1
+    vec3 seen = u_mirror_radiance;
+#if SLF_MIRROR == 2
+    seen = texelFetch(u_reflection, ivec2(gl_FragCoord.xy), 0).rgb;
+#elif SLF_MIRROR == 3
+    seen = texture(u_probe, reflect(normalize(v_position - u_eye), normalize(v_normal))).rgb;
+#endif
+    radiance += (gl_FrontFacing ? u_mirror : 0.0) * seen;  // the back of a mirror reflects nothing
+#endif
 #endif
     o_color = vec4(radiance, 1.0);
 }

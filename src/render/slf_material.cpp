@@ -144,7 +144,7 @@ int cluster_shift(int cluster_block) {
 }  // namespace
 
 std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int components, bool mipmapped, int block_channels, int albedo,
-                                             int cluster_block) {
+                                             int cluster_block, int mirror) {
     std::vector<std::string> d = {fmt::format("SLF_K {}", components),
                                   fmt::format("SLF_BLOCKS {}", block_channels),
                                   fmt::format("SLF_LAYERS {}", weight_layers(components)),
@@ -152,7 +152,8 @@ std::vector<std::string> slf_program_defines(const SlfDrawSettings& s, int compo
                                   fmt::format("SLF_VIEW {}", static_cast<int>(s.view)),
                                   fmt::format("SLF_SHADING {}", static_cast<int>(s.shading)),
                                   fmt::format("SLF_MIPMAPPED {}", mipmapped ? 1 : 0),
-                                  fmt::format("SLF_ALBEDO {}", albedo)};
+                                  fmt::format("SLF_ALBEDO {}", albedo),
+                                  fmt::format("SLF_MIRROR {}", mirror)};
     if (cluster_block > 1) d.push_back(fmt::format("SLF_CLUSTER_SHIFT {}", cluster_shift(cluster_block)));
     return d;
 }
@@ -361,12 +362,12 @@ SlfMaterial::SlfMaterial(const CompressedSlf& slfc, const Mesh& mesh, const std:
 }
 
 const gl::Program& SlfMaterial::program() const {
-    const int key = albedo_mode() * 512 + static_cast<int>(m_settings.shading) * 64 + static_cast<int>(m_settings.filter) * 8 +
-                    static_cast<int>(m_settings.view);
+    const int key = mirror_mode() * 4096 + albedo_mode() * 512 + static_cast<int>(m_settings.shading) * 64 +
+                    static_cast<int>(m_settings.filter) * 8 + static_cast<int>(m_settings.view);
     auto it = m_programs.find(key);
     if (it == m_programs.end()) {
         const std::vector<std::string> defines = slf_program_defines(m_settings, m_components, m_mipmapped, m_block_channels,
-                                                                     albedo_mode(), m_cluster_block);
+                                                                     albedo_mode(), m_cluster_block, mirror_mode());
         it = m_programs.emplace(key, gl::make_program("mesh.vert", "slf.frag", defines)).first;
     }
     return it->second;
@@ -710,7 +711,6 @@ void SlfMaterial::bind(const ViewUniforms& view) const {
     // mirror fraction, added in the radiance view (shaders/slf.frag).
     // A reflection probe's cube map instead for a curved mirror.
     glUniform1f(prog.uniform("u_mirror"), m_mirror ? m_mirror->fraction : m_probe ? m_probe->fraction : 0.0f);
-    glUniform1i(prog.uniform("u_mirror_texture"), m_mirror && m_reflection ? 1 : m_probe && m_probe_texture ? 2 : 0);
     const Vec3f mean = m_mirror ? m_mirror->mean_reflected : m_probe ? m_probe->mean_reflected : Vec3f::Zero();
     glUniform3f(prog.uniform("u_mirror_radiance"), mean.x(), mean.y(), mean.z());
     glBindTextureUnit(12, m_mirror ? m_reflection : 0);

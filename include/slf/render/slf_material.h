@@ -229,6 +229,8 @@ private:
     std::uint64_t m_albedo_bytes = 0;
     bool albedo_active() const { return m_albedo_levels > 0 && m_settings.albedo != AlbedoDetail::None; }
     int albedo_mode() const { return !albedo_active() ? 0 : m_albedo_split ? 2 : 1; }  // SLF_ALBEDO
+    // SLF_MIRROR (slf_program_defines).
+    int mirror_mode() const { return m_mirror ? (m_reflection ? 2 : 1) : m_probe ? (m_probe_texture ? 3 : 1) : 0; }
 };
 
 // Radiance = texture(albedo, uv) (RGB, linear), trilinear mip-mapped: the plain diffuse-texture
@@ -280,9 +282,13 @@ SlfTextureArrays slf_texture_arrays(const CompressedSlf& slfc, const LevelPackin
 // The defines of slf.frag / mesh.vert (one program per combination) and of slf_texel.frag;
 // block_channels as SlfTextureArrays' (0: float weights); albedo (SLF_ALBEDO): 0 none, 1 the
 // filtered SLF multiplied by the albedo detail ratio, 2 only its diffuse part scaled by it;
-// cluster_block: SlfTextureArrays' (SLF_CLUSTER_SHIFT).
+// cluster_block: SlfTextureArrays' (SLF_CLUSTER_SHIFT); mirror (SLF_MIRROR): 0 not a mirror drawn
+// at render time, 1 its mean reflected radiance, 2 a planar mirror's reflection pass, 3 a
+// reflection probe -- compile-time, as the rest: on llvmpipe a uniform branch around the probe's
+// lookup cost every SLF fragment of the cushion-room (1.10x the diffuse baseline without it,
+// 1.84x with it).
 std::vector<std::string> slf_program_defines(const SlfDrawSettings& settings, int components, bool mipmapped, int block_channels = 0,
-                                             int albedo = 0, int cluster_block = 1);
+                                             int albedo = 0, int cluster_block = 1, int mirror = 0);
 std::vector<std::string> slf_texel_program_defines(int components, int block_channels = 0, int cluster_block = 1);
 // The GL internal format of a block encoding's weight layers (0 for the others), and whether the
 // current context can sample it in 2D array textures. SLF_GL_DENY_FORMATS=bc4,bc5 (tests) makes
