@@ -126,6 +126,17 @@ FrameInputs load_frame_inputs(const FrameFidelityOptions& o) {
         }
     }
     if (!in.scene.objects.empty()) in.scene.object = in.scene.objects[0].surface;
+    // Paths from the camera cannot find a delta light (point, spot, directional) through a
+    // perfect mirror: its caustics are missing from the reference, though light tracing
+    // (slf precompute's photons) puts them in the package.
+    bool mirror = false;
+    for (const SlfObject& so : in.scene.objects) mirror = mirror || so.surface.material.mirror > 0;
+    for (const Surface& su : in.scene.surfaces) mirror = mirror || su.material.mirror > 0;
+    if (mirror && (!in.scene.point_lights.empty() || !in.scene.directional_lights.empty()))
+        in.notes.push_back(
+            "the point, spot and directional lights' caustics through perfect mirrors are missing (no path from the camera "
+            "reaches a delta light through a mirror; the package's photons carry them, so the real-time frame is brighter "
+            "where they fall)");
     return in;
 }
 
