@@ -12,13 +12,15 @@ The panel is what makes this room hard for a path tracer, as in the file the iss
   * everything else (coloured walls, a pillow-shaped cushion, a monkey head made of intersecting
     parts, a low table) is lit indirectly or by that one panel.
 
-Usage: make_interior_gltf.py OUT.gltf   (standard library only)
+Usage: make_interior_gltf.py OUT.gltf   (standard library only; beside make_demo_gltf.py)
 """
 import base64
 import json
 import math
 import struct
 import sys
+
+from make_demo_gltf import look_rotation  # the same camera convention as the demo's glTF room
 
 ROOM = (4.0, 2.7, 4.0)  # x, y (up), z extents in metres; the room spans y in [0, 2.7]
 PANEL = (1.2, 0.8)  # the ceiling panel's x and z extents
@@ -151,21 +153,6 @@ def box(sx, sy, sz):
         quad([hx, -hy, hz], [0, 0, -2 * hz], [0, 2 * hy, 0], (1, 0, 0)),
         quad([-hx, -hy, -hz], [0, 0, 2 * hz], [0, 2 * hy, 0], (-1, 0, 0)),
     ])
-
-
-def quat_mul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return [aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz]
-
-
-def look_rotation(eye, target):
-    """The node rotation (x, y, z, w) that points a glTF camera (-Z forward, +Y up) at target."""
-    d = [target[i] - eye[i] for i in range(3)]
-    yaw = math.atan2(-d[0], -d[2])
-    pitch = math.atan2(d[1], math.hypot(d[0], d[2]))
-    return quat_mul([0, math.sin(yaw / 2), 0, math.cos(yaw / 2)], [math.sin(pitch / 2), 0, 0, math.cos(pitch / 2)])
 
 
 def principled(name, colour, roughness=0.5, **extra):

@@ -380,6 +380,8 @@ struct PathTracer::Impl {
     EnvMap env_map;
     bool has_env_map = false, env_active = false;
     float offset = 1e-4f;
+    Vec3f bounds_centre = Vec3f::Zero();  // of scene.bounds(), and half its diagonal
+    float bounds_radius = 0;
     std::vector<Emitter> emitters;
     // Emitter selection: pmf and cdf over `emitters` (the environment last, if active).
     std::vector<float> light_pmf, light_cdf;
@@ -441,6 +443,8 @@ struct PathTracer::Impl {
         Vec3f lo, hi;
         scene.bounds(lo, hi);
         offset = PathTracer::kRayOffset * std::max(1.0f, (hi - lo).maxCoeff() + lo.cwiseAbs().maxCoeff());
+        bounds_centre = 0.5f * (lo + hi);
+        bounds_radius = 0.5f * (hi - lo).norm();
         if (!scene.environment.map.empty()) {
             RgbaImage img = read_rgba_exr(scene.environment.map);
             env_map.w = img.width, env_map.h = img.height;
@@ -932,7 +936,6 @@ struct PathTracer::Impl {
             const float r = std::sqrt(w.x()), phi = 2 * kPi * w.y();
             return Frame::from_normal(n).to_world(Vec3f(r * std::cos(phi), r * std::sin(phi), std::sqrt(std::max(0.0f, 1 - w.x()))));
         };
-        Vec3f lo, hi;
         const Emitter& e = emitters[static_cast<size_t>(k)];
         switch (e.kind) {
         case EmitterKind::Quad: {  // one-sided: pi A L
@@ -970,9 +973,8 @@ struct PathTracer::Impl {
         }
         case EmitterKind::Directional:
         case EmitterKind::Environment: {  // through a disc of the scene's bounding radius across d
-            scene.bounds(lo, hi);
-            const Vec3f c = 0.5f * (lo + hi);
-            const float radius = 0.5f * (hi - lo).norm() * 1.01f + offset;
+            const Vec3f& c = bounds_centre;
+            const float radius = bounds_radius * 1.01f + offset;
             Vec3f le;
             float pdf_dir = 1;
             if (e.kind == EmitterKind::Directional) {

@@ -183,10 +183,10 @@ std::uint64_t reference_key(const Scene& one, const SlfObject& obj, const SceneC
 }
 
 double mean_luminance(const RgbaImage& img) {
+    const LuminanceImage l = luminance_of(img);
     double sum = 0;
-    const std::size_t n = static_cast<std::size_t>(img.width) * img.height;
-    for (std::size_t i = 0; i < n; ++i) sum += luminance(Vec3f(img.rgba[4 * i], img.rgba[4 * i + 1], img.rgba[4 * i + 2]));
-    return n > 0 ? sum / double(n) : 0.0;
+    for (double v : l.values) sum += v;
+    return l.values.empty() ? 0.0 : sum / double(l.values.size());
 }
 
 ModelComparison model_comparison(const FrameInputs& in, const FrameFidelityOptions& o) {

@@ -422,9 +422,7 @@ PrecomputeReport precompute_scene(const Scene& scene, const fs::path& output, co
             std::ceil(double(options.photons_per_sample) * preset.spp_outgoing * double(photon_texels)));
         po.seed = options.seed;
         progress_message(fmt::format("precompute: light tracing, {} photons", po.photons));
-        Scene photon_scene = work_scene;
-        if (photon_scene.objects.empty()) photon_scene.objects = objects;
-        photons = trace_photon_irradiance(photon_scene, atlas, po);
+        photons = trace_photon_irradiance(work_scene, atlas, po);  // a scene without `objects`: its `object` alone
         report.photons = photons.photons, report.photon_deposits = photons.deposits, report.seconds_photons = photons.seconds;
     }
 

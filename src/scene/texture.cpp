@@ -109,35 +109,39 @@ int wrap_index(int i, int n, WrapMode mode) {
     return r < n ? r : period - 1 - r;
 }
 
-Vec3f sample_bilinear(const TextureImage& image, const Vec2f& uv, WrapMode wrap_s, WrapMode wrap_t) {
+namespace {
+
+// The four texels around uv (texel centres at (i + 0.5) / W, wrapped) and the weights between them.
+struct BilinearTaps {
+    Vec3f c00, c10, c01, c11;
+    float ax = 0, ay = 0;
+};
+
+BilinearTaps bilinear_taps(const TextureImage& image, const Vec2f& uv, WrapMode wrap_s, WrapMode wrap_t) {
     const int w = image.width(), h = image.height();
-    if (!uv.allFinite()) return image.texel(0, 0);
-    // Texel centres at (i + 0.5) / W: the four around uv and their weights. Huge uvs are kept in
-    // range of int before the wrap (float repeats lose the fraction there anyway).
+    // Huge uvs are kept in range of int before the wrap (float repeats lose the fraction there anyway).
     const float x = std::clamp(uv.x() * static_cast<float>(w) - 0.5f, -1e8f, 1e8f);
     const float y = std::clamp(uv.y() * static_cast<float>(h) - 0.5f, -1e8f, 1e8f);
     const float fx = std::floor(x), fy = std::floor(y);
-    const float ax = x - fx, ay = y - fy;
     const int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
     const int xa = wrap_index(x0, w, wrap_s), xb = wrap_index(x0 + 1, w, wrap_s);
     const int ya = wrap_index(y0, h, wrap_t), yb = wrap_index(y0 + 1, h, wrap_t);
-    return (1 - ay) * ((1 - ax) * image.texel(xa, ya) + ax * image.texel(xb, ya)) +
-           ay * ((1 - ax) * image.texel(xa, yb) + ax * image.texel(xb, yb));
+    return {image.texel(xa, ya), image.texel(xb, ya), image.texel(xa, yb), image.texel(xb, yb), x - fx, y - fy};
+}
+
+}  // namespace
+
+Vec3f sample_bilinear(const TextureImage& image, const Vec2f& uv, WrapMode wrap_s, WrapMode wrap_t) {
+    if (!uv.allFinite()) return image.texel(0, 0);
+    const BilinearTaps t = bilinear_taps(image, uv, wrap_s, wrap_t);
+    return (1 - t.ay) * ((1 - t.ax) * t.c00 + t.ax * t.c10) + t.ay * ((1 - t.ax) * t.c01 + t.ax * t.c11);
 }
 
 Vec3f sample_bilinear_exact(const TextureImage& image, const Vec2f& uv, WrapMode wrap_s, WrapMode wrap_t) {
-    const int w = image.width(), h = image.height();
     if (!uv.allFinite()) return image.texel(0, 0);
-    const float x = std::clamp(uv.x() * static_cast<float>(w) - 0.5f, -1e8f, 1e8f);
-    const float y = std::clamp(uv.y() * static_cast<float>(h) - 0.5f, -1e8f, 1e8f);
-    const float fx = std::floor(x), fy = std::floor(y);
-    const float ax = x - fx, ay = y - fy;
-    const int x0 = static_cast<int>(fx), y0 = static_cast<int>(fy);
-    const int xa = wrap_index(x0, w, wrap_s), xb = wrap_index(x0 + 1, w, wrap_s);
-    const int ya = wrap_index(y0, h, wrap_t), yb = wrap_index(y0 + 1, h, wrap_t);
-    const Vec3f c00 = image.texel(xa, ya), c10 = image.texel(xb, ya), c01 = image.texel(xa, yb), c11 = image.texel(xb, yb);
-    const Vec3f top = c00 + ax * (c10 - c00), bottom = c01 + ax * (c11 - c01);
-    return top + ay * (bottom - top);
+    const BilinearTaps t = bilinear_taps(image, uv, wrap_s, wrap_t);
+    const Vec3f top = t.c00 + t.ax * (t.c10 - t.c00), bottom = t.c01 + t.ax * (t.c11 - t.c01);
+    return top + t.ay * (bottom - top);
 }
 
 Vec3f MaterialTexture::evaluate_exact(const Vec2f& uv) const {
